@@ -1,0 +1,29 @@
+# The two set-up commands of the README: `make run` and `make test`.
+# Both create the environment from nothing (Debian packages where apt is there,
+# a virtual environment in .venv with flowlight and its dependencies), then run.
+
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.flowlight-installed
+
+.PHONY: run test setup clean
+
+setup: $(STAMP)
+
+$(STAMP): pyproject.toml scripts/system-deps.sh
+	bash scripts/system-deps.sh
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -e '.[test]'
+	touch $@
+
+# The main job: every built-in scene on the default CPU backend, images in out/.
+run: $(STAMP)
+	$(VENV)/bin/flowlight demo --out out
+
+test: $(STAMP)
+	$(PY) -m pytest -q
+
+clean:
+	rm -rf $(VENV) out build dist .pytest_cache

@@ -1,0 +1,23 @@
+"""flowlight: cheap and dirty irradiance volumes, light that flows through a grid.
+
+A teaching simulator of Rune Vendler's iterative light flow, with one model contract
+(DESIGN.md) and several engines that compute it: the numpy reference, OpenCL kernels
+and moderngl fragment shaders.
+"""
+
+from .config import FlowConfig, neighbourhood
+from .errors import FlowlightError, NotConvergentError
+from .scene import Scene
+from .backends import get_backend, backend_names
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "FlowConfig",
+    "FlowlightError",
+    "NotConvergentError",
+    "Scene",
+    "get_backend",
+    "backend_names",
+    "neighbourhood",
+]

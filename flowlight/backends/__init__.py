@@ -1,0 +1,49 @@
+"""The backend registry: one name, one class.
+
+``get_backend(name)`` returns the class registered under a name; the modules of the
+optional engines (``opencl``, ``gl``) are imported only when asked for, so that a
+machine without them can still use the numpy reference.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+from ..errors import FlowlightError
+from .base import Backend
+
+# name -> module that defines and registers it
+_MODULES = {
+    "numpy": "flowlight.backends.numpy_backend",
+    "opencl": "flowlight.backends.opencl",
+    "gl": "flowlight.backends.gl",
+}
+_REGISTRY: dict[str, type[Backend]] = {}
+
+
+def register(cls: type[Backend]) -> type[Backend]:
+    """Class decorator: make ``cls`` available under ``cls.name``."""
+    _REGISTRY[cls.name] = cls
+    return cls
+
+
+def backend_names() -> list[str]:
+    """Every backend name flowlight knows, available here or not."""
+    return list(_MODULES)
+
+
+def get_backend(name: str) -> type[Backend]:
+    """The backend class called ``name``."""
+    if name not in _MODULES:
+        raise FlowlightError(f"backend: {name!r} is not one of {', '.join(_MODULES)}")
+    if name not in _REGISTRY:
+        try:
+            importlib.import_module(_MODULES[name])
+        except ModuleNotFoundError as exc:
+            if exc.name and exc.name.startswith("flowlight"):
+                raise FlowlightError(f"backend: {name!r} is not built yet in this version of flowlight") from None
+            raise FlowlightError(f"backend: {name!r} needs the Python package {exc.name!r}, which is not installed") from None
+    return _REGISTRY[name]
+
+
+__all__ = ["Backend", "register", "get_backend", "backend_names"]

@@ -1,0 +1,125 @@
+"""The narrow interface every backend implements.
+
+A backend owns the light of one scene on one device. It is created with a validated
+scene and config (the upload), then stepped, read and released:
+
+- ``step(n)`` queues n iterations of DESIGN.md's rule, without reading anything back;
+- ``read_light()`` returns the current light, shape ``grid + (C,)``, in the storage
+  dtype (float16 for float16 storage);
+- ``read_previous()`` returns the light one iteration before (the other buffer of the
+  ping-pong pair), which gives the residual without extra work per step;
+- ``write_light(light)`` replaces the light (a reset to dark, or a restored state);
+- ``update_scene(scene)`` swaps in an edited scene of the same shape and channels,
+  keeping the light, and uploads only the fields that changed;
+- ``release()`` frees device memory.
+
+Host-to-device transfer happens inside each backend's ``_upload`` methods, nowhere else.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+
+from ..config import FlowConfig
+from ..errors import FlowlightError
+from ..scene import Scene
+
+
+def changed_fields(old: Scene, new: Scene) -> set[str]:
+    """Which of ``transmittance``, ``axis_transmittance`` and ``emission`` differ."""
+    changed = set()
+    if not np.array_equal(old.transmittance, new.transmittance):
+        changed.add("transmittance")
+    a, b = old.axis_transmittance, new.axis_transmittance
+    if (a is None) != (b is None) or (a is not None and not np.array_equal(a, b)):
+        changed.add("axis_transmittance")
+    if old.is_sparse != new.is_sparse:
+        changed.add("emission")
+    elif old.is_sparse:
+        if not (
+            np.array_equal(old.emitter_cells, new.emitter_cells)
+            and np.array_equal(old.emitter_colours, new.emitter_colours)
+        ):
+            changed.add("emission")
+    elif not np.array_equal(old.emission, new.emission):
+        changed.add("emission")
+    return changed
+
+
+def relative_residual(light: np.ndarray, previous: np.ndarray) -> float:
+    """DESIGN.md's residual: max |L' - L| over cells and channels, divided by max |L'|."""
+    top = float(np.max(np.abs(light), initial=0.0))
+    if top == 0.0:
+        return 0.0
+    diff = np.abs(light.astype(np.float64) - previous.astype(np.float64))
+    return float(np.max(diff, initial=0.0)) / top
+
+
+class Backend:
+    """Base class: the registry's entries derive from it."""
+
+    name: ClassVar[str] = ""
+
+    def __init__(self, scene: Scene, config: FlowConfig, options=None):
+        if config.dims != scene.dims or config.channels != scene.channels:
+            raise FlowlightError(
+                f"config: made for a {config.dims}D {config.channels}-channel scene, "
+                f"the scene is {scene.dims}D with {scene.channels} channels"
+            )
+        self.scene = scene
+        self.config = config
+        self.options = options
+        self.iterations = 0
+
+    # The interface -----------------------------------------------------------------
+    def step(self, n: int = 1) -> None:
+        raise NotImplementedError
+
+    def read_light(self) -> np.ndarray:
+        raise NotImplementedError
+
+    def read_previous(self) -> np.ndarray:
+        raise NotImplementedError
+
+    def write_light(self, light: np.ndarray) -> None:
+        raise NotImplementedError
+
+    def update_scene(self, scene: Scene) -> None:
+        raise NotImplementedError
+
+    def release(self) -> None:
+        pass
+
+    # Shared helpers ---------------------------------------------------------------
+    def residual(self) -> float:
+        """The residual of the last step (0 before the first)."""
+        return relative_residual(self.read_light(), self.read_previous())
+
+    def describe(self) -> str:
+        """Which device or renderer computes the light."""
+        return self.name
+
+    def _check_edit(self, scene: Scene) -> set[str]:
+        if scene.shape != self.scene.shape or scene.channels != self.scene.channels:
+            raise FlowlightError(
+                f"scene: an edit keeps the grid {self.scene.shape} and {self.scene.channels} channel(s); "
+                f"got {scene.shape} with {scene.channels}"
+            )
+        return changed_fields(self.scene, scene)
+
+    def _check_light(self, light: np.ndarray) -> np.ndarray:
+        light = np.asarray(light)
+        expected = self.scene.shape + (self.scene.channels,)
+        if light.shape != expected:
+            raise FlowlightError(f"light: shape {light.shape}, expected {expected}")
+        if not np.isfinite(light).all() or (light < 0).any():
+            raise FlowlightError("light: values must be finite and >= 0")
+        return light
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.release()

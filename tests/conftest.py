@@ -1,0 +1,37 @@
+"""Shared fixtures and helpers for flowlight's tests."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from flowlight import Scene
+from flowlight.compare import compare
+
+VECTORS = Path(__file__).parent / "vectors"
+
+
+def load_vector_cases():
+    """(case, scene) pairs from the conformance vectors copied from shared/vectors."""
+    cases = json.loads((VECTORS / "cases.json").read_text())
+    out = []
+    for case in cases:
+        with np.load(VECTORS / case["file"], allow_pickle=False) as z:
+            data = {k: z[k] for k in z.files}
+        scene = Scene(
+            transmittance=data["transmittance"],
+            emission=data["emission"],
+            axis_transmittance=data.get("axis_transmittance"),
+        )
+        out.append((case, scene, data["light"]))
+    return out
+
+
+def assert_same_light(actual, expected, *, atol=0.0):
+    """Assert two light fields agree (bit for bit unless ``atol`` says otherwise),
+    reporting how many cells differ and the worst one."""
+    result = compare(actual, expected, atol=atol)
+    assert result.ok, str(result)

@@ -1,0 +1,28 @@
+"""The numpy reference reproduces shared/vectors bit for bit."""
+
+import pytest
+
+from flowlight import FlowConfig
+from flowlight.backends import get_backend
+
+from conftest import assert_same_light, load_vector_cases
+
+CASES = load_vector_cases()
+
+
+@pytest.mark.parametrize("case,scene,expected", CASES, ids=[c["file"].removesuffix(".npz") for c, _, _ in CASES])
+@pytest.mark.parametrize("sparse", [False, True], ids=["dense", "sparse"])
+def test_reference_reproduces_vector(case, scene, expected, sparse):
+    if sparse:
+        scene = scene.as_sparse()
+    config = FlowConfig(
+        dims=scene.dims,
+        channels=scene.channels,
+        kernel=case["kernel"],
+        boundary=case["boundary"],
+        self_weight=case["self_weight"],
+        precision=case["storage"],
+    )
+    backend = get_backend("numpy")(scene, config)
+    backend.step(case["iterations"])
+    assert_same_light(backend.read_light(), expected)
