@@ -21,3 +21,20 @@ __all__ = [
     "backend_names",
     "neighbourhood",
 ]
+
+from .simulation import RunResult, Simulation  # noqa: E402
+from .steady import check_convergent, steady_state  # noqa: E402
+from .sceneio import load_scene, save_scene, save_light, load_light  # noqa: E402
+from .builtins import builtin_scene  # noqa: E402
+
+__all__ += [
+    "Simulation",
+    "RunResult",
+    "steady_state",
+    "check_convergent",
+    "load_scene",
+    "save_scene",
+    "save_light",
+    "load_light",
+    "builtin_scene",
+]

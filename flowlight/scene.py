@@ -235,7 +235,7 @@ class Scene:
         return int(np.count_nonzero(self.emission.any(axis=-1)))
 
     def dense_emission(self) -> np.ndarray:
-        """E as a dense float32 array, shape ``grid + (C,)``."""
+        """E as a dense float32 array, shape ``grid + (C,)`` (read-only for dense scenes)."""
         if not self.is_sparse:
             return self.emission
         e = np.zeros(self.shape + (self.channels,), np.float32)
