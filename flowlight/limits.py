@@ -7,8 +7,29 @@ import os
 from .errors import ResourceLimitError
 
 
+def _memory_limit() -> int | None:
+    """FLOWLIGHT_MEMORY_LIMIT: a cap on what flowlight plans to use, in bytes, or with
+    a K, M or G suffix (binary units). Handy on shared machines, and for tests."""
+    text = os.environ.get("FLOWLIGHT_MEMORY_LIMIT", "").strip()
+    if not text:
+        return None
+    scale = {"K": 2**10, "M": 2**20, "G": 2**30}.get(text[-1].upper(), 1)
+    number = text[:-1] if scale != 1 else text
+    try:
+        return int(float(number) * scale)
+    except ValueError:
+        raise ResourceLimitError(f"FLOWLIGHT_MEMORY_LIMIT: {text!r} is not a size such as 512M or 4G") from None
+
+
 def available_memory() -> int:
-    """Bytes of memory available to this process now (MemAvailable, else physical)."""
+    """Bytes of memory available to this process now (MemAvailable, else physical),
+    capped by FLOWLIGHT_MEMORY_LIMIT where that is set."""
+    limit = _memory_limit()
+    free = _system_available()
+    return free if limit is None else min(free, limit)
+
+
+def _system_available() -> int:
     try:
         with open("/proc/meminfo") as f:
             for line in f:

@@ -52,7 +52,8 @@ def _as_float_array(name: str, value, shape: tuple[int, ...] | None, dims: int) 
             index = _first_bad(bad)
             what = "NaN" if np.isnan(arr[index]) else "Inf"
             raise FlowlightError(f"{name}: {what} at {_cell(index, dims)}")
-    out = np.ascontiguousarray(arr, dtype=np.float32)
+    with np.errstate(over="ignore"):
+        out = np.array(arr, dtype=np.float32, order="C", copy=True)  # a copy: the scene owns its fields
     bad = ~np.isfinite(out)  # finite float64 beyond float32's range
     if bad.any():
         index = _first_bad(bad)

@@ -18,6 +18,7 @@ HDR; a 3D volume laid out as DESIGN.md's atlas with its shape in the metadata).
 
 from __future__ import annotations
 
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +27,7 @@ from .atlas import atlas_columns, from_atlas, to_atlas
 from .builtins import builtin_scene
 from .errors import FlowlightError
 from .files import atomic_path
+from .limits import available_memory
 from .images import image_spec, read_image, srgb_decode, write_image
 from .scene import Scene
 
@@ -149,9 +151,39 @@ def save_scene(path, scene: Scene) -> None:
             np.savez_compressed(f, **fields)
 
 
+def _check_npz_members(path: Path) -> None:
+    """Refuse, from the headers alone, members that would need pickle or more memory
+    than there is (a hostile or corrupt file must not allocate without bound)."""
+    free = available_memory()
+    try:
+        with zipfile.ZipFile(path) as archive:
+            members = archive.infolist()
+            if len(members) > 64:
+                raise FlowlightError(f"{path}: {len(members)} entries is not a scene file")
+            for info in members:
+                with archive.open(info) as f:
+                    version = np.lib.format.read_magic(f)
+                    if version == (1, 0):
+                        shape, _, dtype = np.lib.format.read_array_header_1_0(f)
+                    else:
+                        shape, _, dtype = np.lib.format.read_array_header_2_0(f)
+                if dtype.hasobject:
+                    raise FlowlightError(f"{path}: entry {info.filename} holds Python objects (refused: loading would run pickle)")
+                size = dtype.itemsize * int(np.prod(shape, dtype=np.float64))
+                if size > free // 4:
+                    raise FlowlightError(f"{path}: entry {info.filename} of shape {shape} is too large for this machine's memory")
+    except FlowlightError:
+        raise
+    except FileNotFoundError:
+        raise FlowlightError(f"{path}: no such file") from None
+    except Exception as exc:
+        raise FlowlightError(f"{path}: not a readable scene file ({_short(exc)})") from None
+
+
 def read_scene_file(path) -> Scene:
     """Read a scene file written by :func:`save_scene`; never unpickles."""
     path = Path(path)
+    _check_npz_members(path)
     try:
         archive = np.load(path, allow_pickle=False)
     except FileNotFoundError:

@@ -1,0 +1,100 @@
+"""The simulation API: edits that keep the light flowing, refused edits, reset."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import assert_same_light
+from flowlight import FlowlightError, NotConvergentError, Simulation, builtin_scene, get_backend
+from flowlight.backends.base import changed_fields
+
+
+def test_edits_keep_the_light_flowing():
+    scene = builtin_scene("room")
+    sim = Simulation(scene)
+    sim.step(200)
+    before = sim.light
+    t = scene.transmittance.copy()
+    t[28:35, 48] = 0.0  # close the door
+    sim.edit(transmittance=t)
+    assert sim.iterations == 200
+    assert_same_light(sim.light, before)  # the edit itself changes no light
+    sim.step(1)
+    # one step later, the same as a reference that made the same edit at the same time
+    ref = get_backend("numpy")(scene, sim.config)
+    ref.step(200)
+    ref.update_scene(sim.scene)
+    ref.step(1)
+    assert_same_light(sim.light, ref.read_light())
+
+
+def test_closing_the_door_darkens_the_far_room():
+    scene = builtin_scene("room")
+    open_door = Simulation(scene)
+    open_door.step(3000)
+    t = scene.transmittance.copy()
+    t[28:35, 48] = 0.0
+    closed = Simulation(scene)
+    closed.step(1500)
+    closed.edit(transmittance=t)
+    closed.step(1500)
+    far = (slice(1, -1), slice(49, -1))
+    assert open_door.light[far].max() > 0
+    # what had flowed in before the door closed decays (slowly: the room's slowest mode)
+    assert closed.light[far].max() < 1e-2 * open_door.light[far].max()
+
+
+def test_refused_edit_leaves_the_simulation_as_it_was():
+    scene = builtin_scene("room")
+    sim = Simulation(scene, boundary="clamp")
+    sim.step(50)
+    light, config, current = sim.light, sim.config, sim.scene
+    bad = scene.transmittance.copy()
+    bad[3, 3] = np.nan
+    with pytest.raises(FlowlightError, match=r"transmittance: NaN at cell \(y=3, x=3\)"):
+        sim.edit(transmittance=bad)
+    with pytest.raises(NotConvergentError):
+        sim.edit(transmittance=np.ones(scene.shape, np.float32))  # no walls in a clamp box
+    with pytest.raises(FlowlightError, match="keeps the grid"):
+        sim.set_scene(builtin_scene("maze"))
+    assert sim.scene is current and sim.config == config and sim.iterations == 50
+    assert_same_light(sim.light, light)
+    sim.step(1)  # and it still runs exactly as before
+    ref = get_backend("numpy")(scene, config)
+    ref.step(51)
+    assert_same_light(sim.light, ref.read_light())
+
+
+def test_edit_reports_only_changed_fields():
+    scene = builtin_scene("room")
+    t = scene.transmittance.copy()
+    t[5, 5] = 0.5
+    assert changed_fields(scene, scene.replace(transmittance=t)) == {"transmittance"}
+    assert changed_fields(scene, scene.as_dense()) == {"emission"}
+    assert changed_fields(scene, scene) == set()
+
+
+def test_moving_a_light():
+    scene = builtin_scene("room")
+    sim = Simulation(scene)
+    sim.step(100)
+    cells, colours = scene.emitter_cells.copy(), scene.emitter_colours
+    cells[:, 1] += 60  # into the right room
+    sim.edit(emitter_cells=cells, emitter_colours=colours)
+    sim.step(400)
+    assert sim.light[10, 80].max() > sim.light[10, 18].max() * 0.5
+
+
+def test_reset_goes_back_to_dark():
+    sim = Simulation(builtin_scene("cornell"))
+    sim.step(10)
+    sim.reset()
+    assert sim.iterations == 0 and sim.light.max() == 0 and sim.residual == 0
+
+
+def test_unknown_backend_and_wrong_scene_type():
+    with pytest.raises(FlowlightError, match="backend: 'cuda' is not one of numpy, opencl, gl"):
+        Simulation(builtin_scene("room"), backend="cuda")
+    with pytest.raises(FlowlightError, match="expected a flowlight.Scene"):
+        Simulation(np.ones((3, 3)))
