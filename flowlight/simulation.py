@@ -134,8 +134,8 @@ class Simulation:
         """The estimated contraction per iteration rho, from the residual history
         (the largest of the last few estimates, to stay on the safe side), or nan."""
         rhos = []
-        h = self._history
-        for (i0, r0), (i1, r1) in zip(h[-4:-1], h[-3:]):
+        last = self._history[-4:]
+        for (i0, r0), (i1, r1) in zip(last[:-1], last[1:]):
             if r0 > 0 and r1 > 0 and i1 > i0:
                 rhos.append((r1 / r0) ** (1.0 / (i1 - i0)))
             elif r1 == 0:
@@ -241,6 +241,11 @@ class Simulation:
                 )
             else:
                 note = f"the residual reached {self.config.precision}'s rounding floor"
+        elif self._history and self._history[-1][1] == 0.0 and iterations:
+            note = (
+                f"the light reached a fixed point of {self.config.precision} arithmetic; "
+                "rounding keeps it a little way (about 1e-6 relative in float32) from the exact steady state"
+            )
         residual = self._history[-1][1] if self._history else 0.0
         error = self.estimated_error if self._history else float("inf")
         if stopped_by == "stalled":
