@@ -18,15 +18,21 @@ from .errors import FlowlightError
 from .scene import Scene
 
 
-def room() -> Scene:
-    """Two rooms joined by a door; a warm 2x2 light in the left one (RGB)."""
-    ny, nx = 48, 96
+def room(ny: int = 48, nx: int = 96, channels: int = 3) -> Scene:
+    """Two rooms joined by a door; a warm light in the left one. The layout scales with
+    the grid (the default 48 x 96 is the built-in; the study uses square rooms)."""
+    if ny < 8 or nx < 8:
+        raise FlowlightError(f"room: {ny}x{nx} is below 8x8")
     t = np.ones((ny, nx), np.float32)
     t[0, :] = t[-1, :] = t[:, 0] = t[:, -1] = 0.0
     t[:, nx // 2] = 0.0
-    t[28:35, nx // 2] = 1.0  # the door
-    e = np.zeros((ny, nx, 3), np.float32)
-    e[10:12, 18:20] = np.array([1.0, 0.85, 0.6], np.float32) * 100.0
+    door = slice(round(ny * 28 / 48), max(round(ny * 35 / 48), round(ny * 28 / 48) + 1))
+    t[door, nx // 2] = 1.0
+    e = np.zeros((ny, nx, channels), np.float32)
+    size = max(1, round(ny / 24))
+    y, x = round(ny * 10 / 48), round(nx * 18 / 96)
+    warm = np.array([1.0, 0.85, 0.6], np.float32)[:channels] if channels == 3 else np.ones(1, np.float32)
+    e[y : y + size, x : x + size] = warm * np.float32(100.0 * 4 / size**2)  # the same total power at any size
     return Scene(transmittance=t, emission=e, name="room").as_sparse()
 
 

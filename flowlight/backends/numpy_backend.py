@@ -14,9 +14,12 @@ padded source (no ``np.roll``, no copy per offset, no Python loop over cells).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..config import FlowConfig
+from ..errors import FlowlightError
 from ..scene import Scene
 from . import register
 from .base import Backend
@@ -39,6 +42,19 @@ def axis_products(axis_transmittance: np.ndarray, offsets, dtype) -> list[np.nda
     return out
 
 
+@dataclass(frozen=True)
+class NumpyOptions:
+    """Options of the numpy reference (they change its speed, never its result)."""
+
+    emission: str = "auto"
+    """How E is added: ``dense`` (one array add), ``sparse`` (at the emitter cells only),
+    or ``auto`` (sparse when fewer than one cell in eight emits)."""
+
+    def __post_init__(self):
+        if self.emission not in ("auto", "dense", "sparse"):
+            raise FlowlightError(f"emission: {self.emission!r} is not one of auto, dense, sparse")
+
+
 @register
 class NumpyBackend(Backend):
     """The reference backend, on the CPU with numpy."""
@@ -46,6 +62,9 @@ class NumpyBackend(Backend):
     name = "numpy"
 
     def __init__(self, scene: Scene, config: FlowConfig, options=None):
+        options = NumpyOptions() if options is None else options
+        if not isinstance(options, NumpyOptions):
+            raise FlowlightError(f"options: the numpy backend takes NumpyOptions, not {type(options).__name__}")
         super().__init__(scene, config, options)
         dtype = config.compute_dtype
         grid = scene.shape
@@ -80,12 +99,13 @@ class NumpyBackend(Backend):
         if "emission" in fields:
             # Sparse emitters are added where they are: adding 0 elsewhere changes nothing.
             cells, colours = scene.sparse_emitters()
-            if scene.is_sparse or len(cells) * 8 < scene.cells:
+            mode = self.options.emission
+            if mode == "sparse" or (mode == "auto" and len(cells) * 8 < scene.cells):
                 self._emit_index = (slice(None),) + tuple(cells.T)
                 self._emit_values = colours.T.astype(dtype)
                 self._emission = None
             else:
-                self._emission = np.moveaxis(scene.emission, -1, 0).astype(dtype)
+                self._emission = np.moveaxis(scene.dense_emission(), -1, 0).astype(dtype)
         self.scene = scene
 
     # ------------------------------------------------------------------ iteration

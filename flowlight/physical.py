@@ -1,0 +1,115 @@
+"""A physically based reference on the same grid: what the cheap and dirty flow approximates.
+
+The fluence at a point is the light arriving there from all directions (DESIGN.md's
+"light that flows through a point"). Here it is computed from the scene's emitters
+directly, with no scattering, by marching rays from every emitter to every cell:
+
+- each emitter cell is a uniform area (2D) or volume (3D) source, sampled by ``s^d``
+  points at the centres of an ``s x s (x s)`` subdivision of the cell, each carrying
+  ``E / s^d``;
+- a point source of power P at distance r gives fluence ``P / (2 pi r)`` in 2D (the
+  light spreads over a circle) and ``P / (4 pi r^2)`` in 3D (over a sphere);
+- along the segment from the source point to the centre of the target cell, every cell
+  it crosses keeps a share of the light: a length l (in cell units) inside a cell of
+  transmittance T passes ``T**l`` (Beer-Lambert with optical depth ``-ln T`` per cell;
+  T = 0 blocks). The emitter's own cell is not counted (the light starts inside it,
+  also for a lamp set in a wall); the target cell is, up to its centre;
+- the optical depth is exact: a grid traversal (Amanatides and Woo) finds every cell a
+  segment crosses and the length inside it.
+
+Only the source sampling approximates; it converges as ``s`` grows (penumbrae sharpen),
+and :func:`convergence_check` measures the change when ``s`` doubles, which the study
+reports and the tests bound.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .errors import FlowlightError
+from .scene import Scene
+
+_BLOCKED = np.float32(1e30)  # optical depth of a solid cell
+
+
+def optical_depth(transmittance: np.ndarray) -> np.ndarray:
+    """-ln T per cell, float32, with solid cells effectively infinite."""
+    t = transmittance.astype(np.float64)
+    with np.errstate(divide="ignore"):
+        tau = np.where(t > 0, -np.log(np.maximum(t, 1e-300)), _BLOCKED)
+    return tau.astype(np.float32)
+
+
+def _optical_depths(tau: np.ndarray, shape: np.ndarray, p: np.ndarray, targets: np.ndarray) -> np.ndarray:
+    """The optical depth from point p to each target point, by an exact grid traversal
+    (Amanatides and Woo): every cell a segment crosses adds tau * (length inside it);
+    the cell that holds p adds nothing."""
+    dims = len(shape)
+    strides = np.array([int(np.prod(shape[k + 1 :])) for k in range(dims)])
+    n = len(targets)
+    d = targets - p
+    length = np.sqrt((d**2).sum(axis=1))
+    start_cell = np.floor(p).astype(np.int64)
+    source_flat = int(np.dot(np.clip(start_cell, 0, shape - 1), strides))
+    cell = np.repeat(start_cell[None, :], n, axis=0)
+    step = np.sign(d).astype(np.int64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = np.where(d != 0, 1.0 / np.abs(d), np.inf)
+        boundary = np.where(step > 0, cell + 1.0, cell.astype(np.float64))
+        t_max = np.where(d != 0, (boundary - p) / np.where(d != 0, d, 1.0), np.inf)
+    depth = np.zeros(n)
+    t_now = np.zeros(n)
+    active = length > 0
+    rows = np.arange(n)
+    while active.any():
+        idx = rows[active]
+        t_next = np.minimum(t_max[idx].min(axis=1), 1.0)
+        flat = (np.clip(cell[idx], 0, shape - 1) * strides).sum(axis=1)
+        seg = (t_next - t_now[idx]) * length[idx]
+        depth[idx] += np.where(flat != source_flat, tau[flat] * seg, 0.0)
+        t_now[idx] = t_next
+        done = t_next >= 1.0
+        move = idx[~done]
+        axis = np.argmin(t_max[move], axis=1)
+        cell[move, axis] += step[move, axis]
+        t_max[move, axis] += inv[move, axis]
+        active[idx[done]] = False
+    return depth
+
+
+def fluence(scene: Scene, *, source_samples: int = 4) -> np.ndarray:
+    """The physical fluence at every cell centre, float64, shape ``grid + (C,)``."""
+    if source_samples < 1:
+        raise FlowlightError(f"source_samples: {source_samples} is below 1")
+    dims = scene.dims
+    shape = np.array(scene.shape)
+    tau = optical_depth(scene.transmittance).astype(np.float64).ravel()
+    centres = (np.indices(scene.shape).reshape(dims, -1).T + 0.5).astype(np.float64)
+    cells, colours = scene.sparse_emitters()
+    out = np.zeros((centres.shape[0], scene.channels))
+    s = source_samples
+    sub = (np.indices((s,) * dims).reshape(dims, -1).T + 0.5) / s  # offsets inside a cell
+    for cell, colour in zip(cells, colours.astype(np.float64)):
+        for offset in sub:
+            p = cell + offset
+            r = np.sqrt(((centres - p) ** 2).sum(axis=1))
+            depth = _optical_depths(tau, shape, p, centres)
+            with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+                spread = 1.0 / (2 * math.pi * r) if dims == 2 else 1.0 / (4 * math.pi * r * r)
+                weight = np.where(r > 0, spread * np.exp(-depth), 0.0)
+            out += weight[:, None] * (colour[None, :] / len(sub))
+    return out.reshape(scene.shape + (scene.channels,))
+
+
+def convergence_check(scene: Scene, *, source_samples: int = 4) -> float:
+    """The relative max change of the fluence over open non-emitter cells when the
+    source samples per axis are doubled: how converged ``fluence`` is (the traversal
+    itself is exact)."""
+    coarse = fluence(scene, source_samples=source_samples)
+    fine = fluence(scene, source_samples=source_samples * 2)
+    mask = (scene.transmittance > 0) & ~scene.dense_emission().any(axis=-1)
+    if not mask.any():
+        return 0.0
+    return float(np.abs(fine[mask] - coarse[mask]).max() / np.abs(fine[mask]).max())
