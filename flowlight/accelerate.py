@@ -5,14 +5,16 @@ A L = E + b with A = I - M, and its fixed point is the steady state. Plain itera
 removes smooth errors slowly (about N^2 iterations for a region N cells across).
 A multigrid cycle removes them on coarser grids:
 
-1. ``pre`` steps of the backend's own iteration (smoothing, on the device);
-2. the residual of the system at the light before the last step, which is exactly the
-   last step's change: ``r = L_k - L_{k-1}`` (two buffers the backend already holds);
+1. smoothing: ``pre`` steps of the backend's own iteration (on the device), then the
+   average of the last two iterates (Jacobi damped by 1/2: the plain 4- or 6-neighbour
+   average never damps the odd/even error, and multigrid needs it damped);
+2. one more step; the residual of the system at the light before it is exactly that
+   step's change, ``r = L_k - L_{k-1}`` (two buffers the backend already holds);
 3. a correction ``e = P A_c^-1 R r`` from the coarse grids: Galerkin operators
    ``A_c = R A P`` over factor-2 coarsenings, linear interpolation ``P`` (cell-centred,
    clamped at the edges), ``R = P^T``, weighted-Jacobi smoothing on each coarse level and
    an exact sparse solve on the coarsest, in float64 on the host;
-4. ``L_{k-1} + e`` written back, then ``post`` steps of the backend's iteration.
+4. ``L_{k-1} + e`` written back, then ``post`` smoothing steps as in 1.
 
 The result is still the contract's fixed point: the cycles only choose a better
 starting light for the same iteration, which the final steps run to the tolerance.
@@ -117,6 +119,14 @@ class CycleResult:
     setup_seconds: float
 
 
+def _damped_smoothing(backend, steps: int) -> None:
+    """``steps`` of the backend's iteration, then the average of its last two iterates:
+    Jacobi damped by 1/2, which also removes the odd/even (checkerboard) error that the
+    plain average of 4 or 6 neighbours never damps."""
+    backend.step(max(1, steps))
+    backend.write_light((backend.read_light().astype(np.float64) + backend.read_previous()) / 2.0)
+
+
 def multigrid_run_to(sim, tolerance: float, max_cycles: int = 200, pre: int = 2, post: int = 2, coarsest: int = 16) -> CycleResult:
     """Run ``sim`` (a :class:`flowlight.Simulation`, any backend) to ``tolerance`` with
     multigrid cycles around its own iteration (see the module docstring)."""
@@ -127,32 +137,36 @@ def multigrid_run_to(sim, tolerance: float, max_cycles: int = 200, pre: int = 2,
     setup = time.perf_counter() - start
     backend = sim.backend
     shape = sim.scene.shape + (sim.scene.channels,)
+    floor = 64 * float(np.finfo(sim.config.storage_dtype).eps)  # changes below this are rounding
     changes: list[float] = []
     previous = backend.read_light().astype(np.float64)
     stopped_by = "max_cycles"
     iterations = 0
     error = float("inf")
     for cycle in range(1, max_cycles + 1):
-        backend.step(max(1, pre))
-        iterations += max(1, pre)
+        _damped_smoothing(backend, pre)
+        backend.step(1)
+        iterations += max(1, pre) + 1
         light = backend.read_light().astype(np.float64)
         before = backend.read_previous().astype(np.float64)
         residual = (light - before).reshape(-1, shape[-1])
         corrected = before + coarse.correction(residual).reshape(shape)
         np.maximum(corrected, 0.0, out=corrected)  # light is never negative
         backend.write_light(corrected)
-        if post:
-            backend.step(post)
-            iterations += post
+        _damped_smoothing(backend, post)
+        iterations += max(1, post)
         now = backend.read_light().astype(np.float64)
         top = np.abs(now).max()
         changes.append(float(np.abs(now - previous).max() / top) if top > 0 else 0.0)
         previous = now
+        if changes[-1] <= floor:
+            stopped_by, error = "tolerance", changes[-1]
+            break
         if len(changes) >= 4:
             # the largest of the last three cycle contractions, to stay on the safe side
             q = max(b / a if a > 0 else 0.0 for a, b in zip(changes[-4:-1], changes[-3:]))
             error = changes[-1] * q / (1.0 - q) if q < 1 else float("inf")
-            if changes[-1] == 0.0 or error <= tolerance:
+            if error <= tolerance:
                 stopped_by = "tolerance"
                 break
     return CycleResult(cycle, iterations, error, stopped_by, time.perf_counter() - start, setup)

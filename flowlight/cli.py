@@ -91,6 +91,11 @@ def _parser() -> argparse.ArgumentParser:
     demo.add_argument("--backend", default=DEFAULT_BACKEND, choices=backend_names())
     demo.add_argument("--tolerance", type=_positive_float, default=1e-3)
 
+    from . import study
+
+    st = sub.add_parser("study", help="measure the trade: speed against accuracy, written as a report")
+    study.add_arguments(st)
+
     try:
         from . import bench
     except ImportError:
@@ -177,7 +182,9 @@ def _cmd_demo(args) -> int:
 def main(argv=None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
-    commands = {"run": _cmd_run, "scenes": _cmd_scenes, "demo": _cmd_demo}
+    from . import study
+
+    commands = {"run": _cmd_run, "scenes": _cmd_scenes, "demo": _cmd_demo, "study": study.run}
     if args.command == "bench":
         from . import bench
 
