@@ -169,4 +169,5 @@ def multigrid_run_to(sim, tolerance: float, max_cycles: int = 200, pre: int = 2,
             if error <= tolerance:
                 stopped_by = "tolerance"
                 break
+    sim.set_light(backend.read_light())  # the light was written from outside the iteration
     return CycleResult(cycle, iterations, error, stopped_by, time.perf_counter() - start, setup)

@@ -21,3 +21,13 @@ class BackendUnavailableError(FlowlightError):
 
 class ResourceLimitError(FlowlightError):
     """A grid too large for this machine's memory or the device's limits."""
+
+
+class LightOverflowError(FlowlightError):
+    """The light overflowed its storage (Inf or NaN appeared); ``iteration`` is the first
+    iteration that made it, ``cells`` the cells it reached (numpy indices)."""
+
+    def __init__(self, message: str, iteration: int = 0, cells=None):
+        super().__init__(message)
+        self.iteration = iteration
+        self.cells = cells

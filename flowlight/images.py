@@ -53,6 +53,16 @@ def _one_line(text: str) -> str:
     return " ".join(text.split())
 
 
+def _error_text(source=None) -> str:
+    """OpenImageIO's last error (of ``source``, or global) as one line; a corrupt file
+    can make even the error text undecodable."""
+    try:
+        text = source.geterror() if source is not None else _oiio().geterror()
+    except UnicodeDecodeError:
+        return "corrupt file"
+    return _one_line(text)
+
+
 def image_spec(path):
     """(width, height, channels, subimages, channel names) of an image, without reading pixels."""
     oiio = _oiio()
@@ -62,7 +72,7 @@ def image_spec(path):
     with _captured_stderr():
         inp = oiio.ImageInput.open(str(path))
         if inp is None:
-            raise FlowlightError(f"{path}: cannot read as an image ({_one_line(oiio.geterror()) or 'unknown format'})")
+            raise FlowlightError(f"{path}: cannot read as an image ({_error_text() or 'unknown format'})")
         try:
             spec = inp.spec()
             subimages = 1
@@ -71,6 +81,8 @@ def image_spec(path):
                 if subimages > 4096:
                     break
             return spec.width, spec.height, spec.nchannels, subimages, tuple(spec.channelnames)
+        except (UnicodeDecodeError, RuntimeError, ValueError) as exc:
+            raise FlowlightError(f"{path}: corrupt image header ({type(exc).__name__})") from None
         finally:
             inp.close()
 
@@ -92,16 +104,19 @@ def read_image(path, subimage: int = 0) -> np.ndarray:
     with _captured_stderr():
         inp = oiio.ImageInput.open(str(path))
         if inp is None:
-            raise FlowlightError(f"{path}: cannot read as an image ({_one_line(oiio.geterror())})")
+            raise FlowlightError(f"{path}: cannot read as an image ({_error_text()})")
         try:
             if subimage and not inp.seek_subimage(subimage, 0):
                 raise FlowlightError(f"{path}: cannot seek to subimage {subimage}")
-            pixels = inp.read_image(subimage, 0, 0, channels, "float")
-            error = inp.geterror()
+            try:
+                pixels = inp.read_image(subimage, 0, 0, channels, "float")
+            except (UnicodeDecodeError, RuntimeError, ValueError) as exc:
+                raise FlowlightError(f"{path}: cannot read the pixels ({type(exc).__name__})") from None
+            error = _error_text(inp)
         finally:
             inp.close()
     if pixels is None or error:
-        raise FlowlightError(f"{path}: cannot read the pixels ({_one_line(error or oiio.geterror()) or 'truncated or corrupt'})")
+        raise FlowlightError(f"{path}: cannot read the pixels ({error or _error_text() or 'truncated or corrupt'})")
     pixels = np.asarray(pixels, dtype=np.float32)
     if pixels.ndim == 2:
         pixels = pixels[:, :, None]
@@ -125,17 +140,17 @@ def write_image(path, pixels: np.ndarray, *, attributes: dict | None = None, cha
     with atomic_path(path) as tmp:
         out = oiio.ImageOutput.create(str(tmp))
         if out is None:
-            raise FlowlightError(f"{path}: OpenImageIO cannot write this format ({_one_line(oiio.geterror())})")
+            raise FlowlightError(f"{path}: OpenImageIO cannot write this format ({_error_text()})")
         spec = oiio.ImageSpec(w, h, c, fmt)
         if channel_names:
             spec.channelnames = tuple(channel_names)
         for key, value in (attributes or {}).items():
             spec.attribute(key, value)
         ok = out.open(str(tmp), spec) and out.write_image(pixels)
-        error = out.geterror()
+        error = _error_text(out)
         out.close()
         if not ok:
-            raise FlowlightError(f"{path}: cannot write ({_one_line(error)})")
+            raise FlowlightError(f"{path}: cannot write ({error})")
 
 
 # --------------------------------------------------------------------------- tone map

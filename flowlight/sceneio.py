@@ -28,7 +28,7 @@ from .builtins import builtin_scene
 from .errors import FlowlightError
 from .files import atomic_path
 from .limits import available_memory
-from .images import image_spec, read_image, srgb_decode, write_image
+from .images import _error_text, image_spec, read_image, srgb_decode, write_image
 from .scene import Scene
 
 FORMAT_NAME = "flowlight-scene"
@@ -287,7 +287,7 @@ def load_light(path) -> np.ndarray:
 
     inp = oiio.ImageInput.open(str(path))
     if inp is None:
-        raise FlowlightError(f"{path}: cannot read ({' '.join(oiio.geterror().split())})")
+        raise FlowlightError(f"{path}: cannot read ({_error_text()})")
     spec = inp.spec()
     shape = spec.getattribute("flowlight:shape")
     cols = spec.getattribute("flowlight:cols")

@@ -23,8 +23,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .backends import Backend, get_backend
+from .backends.base import relative_residual
 from .config import FlowConfig
-from .errors import FlowlightError
+from .errors import FlowlightError, LightOverflowError
 from .limits import check_fits, simulation_bytes
 from .scene import Scene
 from .steady import check_convergent
@@ -112,6 +113,7 @@ class Simulation:
         self.backend = cls(scene, self.config, options)
         self.scene = scene
         self._history: list[tuple[int, float]] = []
+        self._checkpoint = (0, np.zeros(scene.shape + (scene.channels,), self.config.storage_dtype))
 
     # ------------------------------------------------------------------ state
     @property
@@ -121,13 +123,61 @@ class Simulation:
 
     @property
     def light(self) -> np.ndarray:
-        """The current light, shape ``grid + (C,)``, in the storage dtype."""
-        return self.backend.read_light()
+        """The current light, shape ``grid + (C,)``, in the storage dtype. Never Inf or
+        NaN: light that overflowed raises :class:`LightOverflowError` instead."""
+        light = self.backend.read_light()
+        self._verify(light)
+        return light
 
     @property
     def residual(self) -> float:
         """The residual of the last step (0 before the first)."""
-        return self.backend.residual() if self.iterations else 0.0
+        if not self.iterations:
+            return 0.0
+        light = self.backend.read_light()
+        self._verify(light)
+        return relative_residual(light, self.backend.read_previous())
+
+    # ------------------------------------------------------------------ overflow
+    def _verify(self, light: np.ndarray) -> None:
+        """Keep the last finite light as a checkpoint; on Inf or NaN, find the first
+        iteration that made them, report it, and go back to the iteration before."""
+        if np.isfinite(light).all():
+            self._checkpoint = (self.iterations, light)
+            return
+        target = self.iterations
+        iteration, good = self._checkpoint
+        backend = self.backend
+        backend.write_light(good)
+        backend.iterations = iteration
+        while backend.iterations < target:
+            backend.step(1)
+            light = backend.read_light()
+            if not np.isfinite(light).all():
+                break
+            good = light
+        bad = ~np.isfinite(light)
+        if not bad.any():  # the light was written from outside the iteration: no replay
+            raise LightOverflowError(
+                f"light became non-finite between iterations {iteration} and {target}", iteration=target
+            )
+        first = tuple(int(i) for i in np.argwhere(bad)[0])
+        kind = "NaN" if np.isnan(light[first]) else "Inf"
+        count = int(np.count_nonzero(bad.any(axis=-1)))
+        at = backend.iterations
+        backend.write_light(good)
+        backend.iterations = at - 1
+        self._checkpoint = (at - 1, good)
+        self._history.clear()
+        names = ("z", "y", "x")[-self.scene.dims :]
+        cell = ", ".join(f"{n}={i}" for n, i in zip(names, first[:-1]))
+        raise LightOverflowError(
+            f"light overflowed {self.config.precision} storage at iteration {at}: {count} cell(s) became {kind}, "
+            f"the first at cell ({cell}) channel {first[-1]}; the simulation is kept at iteration {at - 1} "
+            f"(lower the emission, or use {'float32' if self.config.precision == 'float16' else 'float64'})",
+            iteration=at,
+            cells=np.argwhere(bad.any(axis=-1)),
+        )
 
     @property
     def contraction(self) -> float:
@@ -278,14 +328,27 @@ class Simulation:
                 f"got {scene.shape} with {scene.channels}"
             )
         check_convergent(scene, self.config)
+        current = self.light  # verified against the scene that made it
         self.backend.update_scene(scene)
         self.scene = scene
+        self._checkpoint = (self.iterations, current)
+        self._history.clear()
+
+    def set_light(self, light) -> None:
+        """Replace the light (a saved state, an initial guess); the iteration count stays."""
+        light = np.asarray(light)
+        if not np.isfinite(light).all():
+            raise FlowlightError("light: values must be finite")
+        self.backend.write_light(light)
+        self._checkpoint = (self.iterations, self.backend.read_light())
         self._history.clear()
 
     def reset(self) -> None:
         """Back to dark (all light zero), iteration count zero."""
-        self.backend.write_light(np.zeros(self.scene.shape + (self.scene.channels,), np.float32))
+        dark = np.zeros(self.scene.shape + (self.scene.channels,), self.config.storage_dtype)
+        self.backend.write_light(dark)
         self.backend.iterations = 0
+        self._checkpoint = (0, dark)
         self._history.clear()
 
     def release(self) -> None:

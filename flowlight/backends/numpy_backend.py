@@ -154,8 +154,11 @@ class NumpyBackend(Backend):
         self._current = 1 - self._current
 
     def step(self, n: int = 1) -> None:
-        for _ in range(int(n)):
-            self._iterate()
+        # Overflow to Inf (and the NaN that 0 * Inf makes) is the Simulation's to find
+        # and report; numpy's warnings would only repeat it, once per operation.
+        with np.errstate(over="ignore", invalid="ignore"):
+            for _ in range(int(n)):
+                self._iterate()
         self.iterations += int(n)
 
     # ------------------------------------------------------------------ transfer

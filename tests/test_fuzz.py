@@ -1,0 +1,52 @@
+"""Corrupt, truncated and hostile image and scene files: each refused with a clear
+error; none crashes the process or allocates without bound."""
+
+from __future__ import annotations
+
+import resource
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from flowlight import FlowlightError, load_scene
+
+HERE = Path(__file__).parent
+
+
+def limit_memory():
+    # 6 GiB of address space: a load that tried to allocate without bound fails here
+    resource.setrlimit(resource.RLIMIT_AS, (6 * 2**30, 6 * 2**30))
+
+
+def test_fuzzed_files_are_refused_cleanly():
+    done = subprocess.run(
+        [sys.executable, str(HERE / "fuzz_child.py"), "250"],
+        capture_output=True, text=True, timeout=240, preexec_fn=limit_memory, cwd=HERE,
+    )
+    last = done.stdout.strip().splitlines()[-1:] or ["(nothing)"]
+    assert done.returncode == 0, f"exit {done.returncode} after: {last[0]}\n{done.stderr[-3000:]}"
+    assert last[0] == "fuzz: done"
+
+
+def test_many_channels_are_refused(tmp_path):
+    import OpenImageIO as oiio
+
+    path = tmp_path / "wide.tif"
+    spec = oiio.ImageSpec(4, 4, 40, "uint8")
+    out = oiio.ImageOutput.create(str(path))
+    assert out.open(str(path), spec)
+    assert out.write_image(np.zeros((4, 4, 40), np.uint8))
+    out.close()
+    with pytest.raises(FlowlightError, match="image has 40 channels"):
+        load_scene(path)
+
+
+def test_huge_metadata_is_harmless(tmp_path):
+    from flowlight.images import write_image
+
+    path = tmp_path / "meta.png"
+    write_image(path, np.full((3, 3, 3), 255, np.uint8), attributes={"ImageDescription": "x" * 2_000_000})
+    assert load_scene(path).shape == (3, 3)
