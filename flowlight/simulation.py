@@ -9,7 +9,8 @@
 
 The residual and the error estimate follow DESIGN.md: the residual r of a step is
 max |L' - L| / max |L'|; the contraction rho per iteration is estimated from how the
-residual shrinks between checks, and the estimated distance to the steady state,
+mean residual sum |L' - L| / sum |L'| shrinks between checks (the max residual is too
+coarsely quantised late in a float32 run), and the estimated distance to the steady state,
 relative to max |L|, is r * rho / (1 - rho). :meth:`Simulation.run_to` stops on that
 estimate, never on the raw residual.
 """
@@ -184,7 +185,9 @@ class Simulation:
         """The estimated contraction per iteration rho, from the residual history
         (the largest of the last few estimates, to stay on the safe side), or nan."""
         rhos = []
-        last = self._history[-4:]
+        # From the mean residual (sum |L' - L| / sum |L'|): the max residual is a few
+        # units in the last place late in a run, too coarse to show how it shrinks.
+        last = [(i, mean) for i, _, mean in self._history[-4:]]
         for (i0, r0), (i1, r1) in zip(last[:-1], last[1:]):
             if r0 > 0 and r1 > 0 and i1 > i0:
                 rhos.append((r1 / r0) ** (1.0 / (i1 - i0)))
@@ -206,11 +209,21 @@ class Simulation:
         return r * rho / (1.0 - rho)
 
     def _record(self) -> float:
-        r = self.residual
-        if self._history and self._history[-1][0] == self.iterations:
-            self._history[-1] = (self.iterations, r)
+        """Measure and keep the residual (max, DESIGN.md's) and the mean residual."""
+        if self.iterations:
+            light = self.backend.read_light()
+            self._verify(light)
+            previous = self.backend.read_previous()
+            r = relative_residual(light, previous)
+            total = float(np.abs(light).sum(dtype=np.float64))
+            mean = float(np.abs(light.astype(np.float64) - previous).sum()) / total if total > 0 else 0.0
         else:
-            self._history.append((self.iterations, r))
+            r = mean = 0.0
+        entry = (self.iterations, r, mean)
+        if self._history and self._history[-1][0] == self.iterations:
+            self._history[-1] = entry
+        else:
+            self._history.append(entry)
         return r
 
     # ------------------------------------------------------------------ running
@@ -260,7 +273,7 @@ class Simulation:
             n = min(chunk, max_iterations - done)
             self.step(n)
             done += n
-            previous = self._history[-1][1] if self._history else None
+            previous = self._history[-1][1] if self._history else None  # the max residual
             r = self._record()
             if progress:
                 progress(done, max_iterations)
