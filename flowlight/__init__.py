@@ -38,3 +38,7 @@ __all__ += [
     "load_light",
     "builtin_scene",
 ]
+
+from .sampling import sample  # noqa: E402
+
+__all__ += ["sample"]
