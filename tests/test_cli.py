@@ -127,3 +127,28 @@ def test_a_lossless_painting_is_refused(tmp_path):
     assert done.returncode == 2
     assert "region of 25 open cell(s) (y 0..4, x 0..4) loses no light" in done.stderr
     assert not (tmp_path / "light.npy").exists()
+
+
+def test_progress_bar_on_a_terminal_only():
+    import fcntl
+    import pty
+    import select
+    import struct
+    import termios
+
+    master, slave = pty.openpty()
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))
+    proc = subprocess.Popen([sys.executable, "-m", "flowlight", "run", "builtin:maze", "--iterations", "30000"], stdout=subprocess.PIPE, stderr=slave)
+    os.close(slave)
+    seen = b""
+    while proc.poll() is None or select.select([master], [], [], 0.1)[0]:
+        if select.select([master], [], [], 0.2)[0]:
+            try:
+                seen += os.read(master, 65536)
+            except OSError:
+                break
+    stdout = proc.stdout.read().decode()
+    os.close(master)
+    assert proc.returncode == 0
+    assert b"maze:" in seen and b"/30000" in seen  # the bar, on the terminal
+    assert stdout.startswith("maze: 30000 iterations")  # the summary, on stdout
