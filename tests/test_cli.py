@@ -148,6 +148,7 @@ def test_progress_bar_on_a_terminal_only():
             except OSError:
                 break
     stdout = proc.stdout.read().decode()
+    proc.wait(timeout=60)
     os.close(master)
     assert proc.returncode == 0
     assert b"maze:" in seen and b"/30000" in seen  # the bar, on the terminal
