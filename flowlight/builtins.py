@@ -77,10 +77,17 @@ def maze(rooms: int = 10, corridor: int = 3, seed: int = 7) -> Scene:
     return Scene(transmittance=t, emission=e, name="maze").as_sparse()
 
 
-def cornell(n: int = 24) -> Scene:
-    """A closed box, walls one cell thick; a red light set in the left wall (x = 0), a
-    green one in the right wall, a white light under the ceiling (y = 1), and a divider
-    standing on the floor (RGB)."""
+CORNELL_RED = (0.75, 0.08, 0.06)
+CORNELL_GREEN = (0.1, 0.65, 0.08)
+CORNELL_WHITE = (0.73, 0.73, 0.73)
+
+
+def cornell(n: int = 24, lamps: bool = True) -> Scene:
+    """A closed box, walls one cell thick: the left wall (x = 0) red, the right wall
+    green, the rest white (albedo, for bounce); a red lamp set in the left wall, a green
+    one in the right wall and a white light under the ceiling (y = 1), unless ``lamps``
+    is False (then light it with direct lights, :mod:`flowlight.lighting`); a white
+    divider standing on the floor (RGB)."""
     if n < 12:
         raise FlowlightError(f"cornell: size {n} is below 12")
     t = np.zeros((n, n, n), np.float32)
@@ -88,12 +95,17 @@ def cornell(n: int = 24) -> Scene:
     e = np.zeros((n, n, n, 3), np.float32)
     q = n // 4
     mid = slice(n // 2 - q // 2, n // 2 + q // 2)
-    e[mid, mid, 0] = (60.0, 4.0, 4.0)  # red lamp in the left wall
-    e[mid, mid, n - 1] = (4.0, 60.0, 4.0)  # green lamp in the right wall
-    e[mid, 1, mid] = (40.0, 40.0, 40.0)  # white light under the ceiling
+    if lamps:
+        e[mid, mid, 0] = (60.0, 4.0, 4.0)  # red lamp in the left wall
+        e[mid, mid, n - 1] = (4.0, 60.0, 4.0)  # green lamp in the right wall
+        e[mid, 1, mid] = (40.0, 40.0, 40.0)  # white light under the ceiling
     # the divider: a slab across z, standing on the floor, half the height
     t[n // 3 : n - n // 3, n // 2 : n - 1, n // 2 + q] = 0.0
-    return Scene(transmittance=t, emission=e, name="cornell").as_sparse()
+    albedo = np.zeros((n, n, n, 3), np.float32)
+    albedo[t == 0] = CORNELL_WHITE
+    albedo[:, :, 0] = CORNELL_RED
+    albedo[:, :, n - 1] = CORNELL_GREEN
+    return Scene(transmittance=t, emission=e, albedo=albedo, name="cornell").as_sparse()
 
 
 def corridor(length: int = 64, width: int = 12, height: int = 10) -> Scene:

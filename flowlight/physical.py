@@ -42,18 +42,20 @@ def optical_depth(transmittance: np.ndarray) -> np.ndarray:
     return tau.astype(np.float32)
 
 
-def _optical_depths(tau: np.ndarray, shape: np.ndarray, p: np.ndarray, targets: np.ndarray) -> np.ndarray:
-    """The optical depth from point p to each target point, by an exact grid traversal
-    (Amanatides and Woo): every cell a segment crosses adds tau * (length inside it);
-    the cell that holds p adds nothing."""
+def _optical_depths(tau: np.ndarray, shape: np.ndarray, p: np.ndarray, targets: np.ndarray, skip: np.ndarray | None = None) -> np.ndarray:
+    """The optical depth from p to each target point, by an exact grid traversal
+    (Amanatides and Woo): every cell a segment crosses adds tau * (length inside it).
+    ``p`` is one point (d,) or one per target (n, d); the cell that holds a segment's
+    start adds nothing, nor does ``skip[i]`` (a flat cell index) for segment i."""
     dims = len(shape)
     strides = np.array([int(np.prod(shape[k + 1 :])) for k in range(dims)])
     n = len(targets)
+    p = np.broadcast_to(np.asarray(p, np.float64), targets.shape)
     d = targets - p
     length = np.sqrt((d**2).sum(axis=1))
-    start_cell = np.floor(p).astype(np.int64)
-    source_flat = int(np.dot(np.clip(start_cell, 0, shape - 1), strides))
-    cell = np.repeat(start_cell[None, :], n, axis=0)
+    cell = np.floor(p).astype(np.int64)
+    start_flat = (np.clip(cell, 0, shape - 1) * strides).sum(axis=1)
+    skip = np.full(n, -1, np.int64) if skip is None else np.asarray(skip, np.int64)
     step = np.sign(d).astype(np.int64)
     with np.errstate(divide="ignore", invalid="ignore"):
         inv = np.where(d != 0, 1.0 / np.abs(d), np.inf)
@@ -68,7 +70,8 @@ def _optical_depths(tau: np.ndarray, shape: np.ndarray, p: np.ndarray, targets: 
         t_next = np.minimum(t_max[idx].min(axis=1), 1.0)
         flat = (np.clip(cell[idx], 0, shape - 1) * strides).sum(axis=1)
         seg = (t_next - t_now[idx]) * length[idx]
-        depth[idx] += np.where(flat != source_flat, tau[flat] * seg, 0.0)
+        counted = (flat != start_flat[idx]) & (flat != skip[idx])
+        depth[idx] += np.where(counted, tau[flat] * seg, 0.0)
         t_now[idx] = t_next
         done = t_next >= 1.0
         move = idx[~done]

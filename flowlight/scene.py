@@ -87,6 +87,10 @@ class Scene:
     """Sparse emitters: their emission, shape ``(n, C)``, float32 >= 0."""
     name: str = ""
     """A label for summaries and file names."""
+    albedo: np.ndarray | None = None
+    """The surface colour of solid cells, shape ``grid + (C,)``, float32 in [0, 1): the
+    share of the direct light a wall face casts back into the volume (bounce). None: no
+    bounce. Values of open cells are ignored."""
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -126,7 +130,20 @@ class Scene:
             e = _as_float_array("emission", e, None, dims)
             _check_range("emission", e, dims, 0.0, None)
             set_(self, "emission", e)
-        for arr in (self.transmittance, self.emission, self.axis_transmittance, self.emitter_cells, self.emitter_colours):
+        if self.albedo is not None:
+            al = np.asarray(self.albedo)
+            if al.shape != grid + (self.channels,):
+                raise FlowlightError(f"albedo: shape {al.shape} does not match the grid, expected {grid + (self.channels,)}")
+            al = _as_float_array("albedo", al, None, dims)
+            bad = (al < 0) | (al >= 1)
+            if bad.any():
+                index = _first_bad(bad)
+                raise FlowlightError(
+                    f"albedo: {float(al[index]):g} at {_cell(index, dims)} is not in [0, 1) "
+                    "(at 1 a wall would give back all it receives and bounce light would never settle)"
+                )
+            set_(self, "albedo", al)
+        for arr in (self.transmittance, self.emission, self.axis_transmittance, self.emitter_cells, self.emitter_colours, self.albedo):
             if arr is not None:
                 arr.setflags(write=False)
 
@@ -192,6 +209,7 @@ class Scene:
             emitter_cells=self.emitter_cells,
             emitter_colours=self.emitter_colours,
             name=self.name,
+            albedo=self.albedo,
         )
         if "emission" in changes:
             fields["emitter_cells"] = fields["emitter_colours"] = None
@@ -266,9 +284,10 @@ class Scene:
         if channels == self.channels:
             return self
         if channels == 3 and self.channels == 1:
+            albedo = None if self.albedo is None else np.repeat(self.albedo, 3, axis=-1)
             if self.is_sparse:
-                return self.replace(emitter_cells=self.emitter_cells, emitter_colours=np.repeat(self.emitter_colours, 3, axis=1))
-            return self.replace(emission=np.repeat(self.emission, 3, axis=-1))
+                return self.replace(emitter_cells=self.emitter_cells, emitter_colours=np.repeat(self.emitter_colours, 3, axis=1), albedo=albedo)
+            return self.replace(emission=np.repeat(self.emission, 3, axis=-1), albedo=albedo)
         raise FlowlightError(f"channels: cannot turn a {self.channels}-channel scene into {channels} channels")
 
     def same_as(self, other: "Scene") -> bool:
@@ -282,6 +301,7 @@ class Scene:
         return (
             same(self.transmittance, other.transmittance)
             and same(self.axis_transmittance, other.axis_transmittance)
+            and same(self.albedo, other.albedo)
             and self.channels == other.channels
             and np.array_equal(self.dense_emission(), other.dense_emission())
         )

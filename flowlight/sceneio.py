@@ -35,7 +35,7 @@ FORMAT_NAME = "flowlight-scene"
 FORMAT_VERSION = 1
 GREY_TOLERANCE = 2.0 / 255.0
 """A pixel whose channels differ by at most this (as stored, in [0, 1]) is grey."""
-_SCENE_KEYS = {"format", "version", "name", "transmittance", "emission", "axis_transmittance", "emitter_cells", "emitter_colours"}
+_SCENE_KEYS = {"format", "version", "name", "transmittance", "emission", "axis_transmittance", "emitter_cells", "emitter_colours", "albedo"}
 
 
 # --------------------------------------------------------------------------- painted
@@ -146,6 +146,8 @@ def save_scene(path, scene: Scene) -> None:
         fields["emission"] = scene.emission
     if scene.axis_transmittance is not None:
         fields["axis_transmittance"] = scene.axis_transmittance
+    if scene.albedo is not None:
+        fields["albedo"] = scene.albedo
     with atomic_path(path) as tmp:
         with open(tmp, "wb") as f:
             np.savez_compressed(f, **fields)
@@ -216,6 +218,7 @@ def read_scene_file(path) -> Scene:
             axis_transmittance=fields.get("axis_transmittance"),
             emitter_cells=fields.get("emitter_cells"),
             emitter_colours=fields.get("emitter_colours"),
+            albedo=fields.get("albedo"),
             name=name,
         )
     except FlowlightError as exc:

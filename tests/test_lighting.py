@@ -1,0 +1,123 @@
+"""Direct light, bounce and the scratchpad."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from flowlight import FlowlightError, Scene, Simulation, builtin_scene, load_scene, save_scene
+from flowlight.builtins import cornell
+from flowlight.lighting import (
+    DirectionalLight,
+    LitSimulation,
+    PointLight,
+    SpotLight,
+    bounce_emission,
+    direct_light,
+    exposed_faces,
+)
+
+
+def slab_scene(albedo_value=0.5, shape=(9, 9, 15)):
+    """Open space split by a solid slab across x at x = 7."""
+    t = np.ones(shape, np.float32)
+    t[:, :, 7] = 0.0
+    albedo = np.zeros(shape + (3,), np.float32)
+    albedo[t == 0] = albedo_value
+    return Scene(transmittance=t, emission=np.zeros(shape + (3,), np.float32), albedo=albedo)
+
+
+LIGHT = PointLight(position=(3.5, 4.5, 4.5), colour=(1.0, 0.5, 0.25), intensity=100.0)
+
+
+def test_a_lit_wall_injects_only_on_its_lit_side():
+    scene = slab_scene()
+    faces = exposed_faces(scene.transmittance)
+    cells, received = direct_light(scene, [LIGHT], faces)
+    bounce = bounce_emission(scene, faces, received)
+    assert bounce[:, :, 6].max() > 0  # in front of the lit face
+    assert bounce[:, :, 8:].max() == 0  # nothing on the far side
+    assert cells[:, :, 8:].max() == 0  # and the wall casts a hard shadow
+    sim = LitSimulation(Simulation(scene), [LIGHT])
+    for _ in range(5):
+        sim.frame(40)
+    assert sim.sim.light[:, :, 8:].max() == 0  # the far side stays dark
+    assert sim.sim.light[:, :, :7].max() > 0
+
+
+def test_zero_albedo_gives_no_bounce_and_bounce_is_linear():
+    zero = slab_scene(0.0)
+    faces = exposed_faces(zero.transmittance)
+    _, received = direct_light(zero, [LIGHT], faces)
+    assert bounce_emission(zero, faces, received).max() == 0
+    half = bounce_emission(slab_scene(0.25), faces, received)
+    assert np.array_equal(bounce_emission(slab_scene(0.5), faces, received), 2 * half)  # linear in albedo
+    brighter = PointLight(LIGHT.position, LIGHT.colour, 2 * LIGHT.intensity)
+    _, received2 = direct_light(zero, [brighter], faces)
+    np.testing.assert_allclose(bounce_emission(slab_scene(0.25), faces, received2), 2 * half, rtol=1e-12)  # linear in intensity
+
+
+def test_fractional_occlusion_casts_a_partial_shadow():
+    t = np.ones((3, 3, 20), np.float32)
+    t[:, :, 10] = 0.5
+    scene = Scene(transmittance=t, emission=np.zeros((3, 3, 20, 1), np.float32))
+    sun = DirectionalLight(direction=(1.0, 0.0, 0.0), intensity=2.0)
+    cells, _ = direct_light(scene, [sun])
+    assert cells[1, 1, 5, 0] == pytest.approx(2.0)
+    assert cells[1, 1, 15, 0] == pytest.approx(1.0)  # half behind the half-transmitting slab
+
+
+def test_spot_light_cone():
+    scene = Scene.empty((1, 21, 21))
+    spot = SpotLight(position=(10.5, 10.5, 0.5), direction=(1.0, 0.0, 0.0), angle=20.0, softness=2.0, intensity=10.0)
+    cells, _ = direct_light(scene, [spot])
+    assert cells[0, 10, 18, 0] > 0  # on the axis
+    assert cells[0, 18, 10, 0] == 0  # 90 degrees off
+
+
+def test_scratchpad_light_lives_one_frame():
+    scene = builtin_scene("room").replace(emission=np.zeros((48, 96, 3), np.float32))
+    lit = LitSimulation(Simulation(scene))
+    lit.scratchpad.add((20, 20), (50.0, 50.0, 50.0))
+    assert lit.frame_emission()[20, 20, 0] == 50.0
+    lit.frame(8)
+    assert lit.frame_emission().max() == 0  # cleared: gone from the next frame's emission
+    after_flash = lit.sim.light[20, 20, 0]
+    lit.frame(8)
+    assert 0 < lit.sim.light[20, 20, 0] < after_flash  # what flowed into the volume fades
+
+
+def test_further_bounces_converge_and_add_light():
+    scene = cornell(16, lamps=False)
+    light = PointLight(position=(8.0, 3.0, 8.0), intensity=400.0)
+    one = LitSimulation(Simulation(scene), [light])
+    more = LitSimulation(Simulation(scene), [light], further_bounces=True)
+    for _ in range(60):
+        one.frame(20)
+        more.frame(20)
+    a, b = one.sim.light, more.sim.light
+    assert (b >= a - 1e-6).all() and b.sum() > 1.05 * a.sum()
+    previous = more.sim.light
+    more.frame(20)
+    assert np.abs(more.sim.light - previous).max() < 1e-3 * previous.max()  # settled
+
+
+def test_colour_bleeding_in_the_cornell_box():
+    scene = cornell(24, lamps=False)
+    lit = LitSimulation(Simulation(scene), [PointLight(position=(12.0, 3.0, 12.0), intensity=1000.0)])
+    for _ in range(20):
+        lit.frame(50)
+    light = lit.sim.light
+    near_red = light[8:16, 8:16, 1:3].reshape(-1, 3).mean(axis=0)
+    near_green = light[8:16, 8:16, 21:23].reshape(-1, 3).mean(axis=0)
+    assert near_red[0] > 1.5 * near_red[1]  # red in front of the red wall
+    assert near_green[1] > 1.5 * near_green[0]
+
+
+def test_albedo_is_validated_and_saved(tmp_path):
+    scene = cornell(12)
+    with pytest.raises(FlowlightError, match=r"albedo: 1 at cell .* is not in \[0, 1\)"):
+        scene.replace(albedo=np.ones((12, 12, 12, 3), np.float32))
+    save_scene(tmp_path / "c.npz", scene)
+    back = load_scene(tmp_path / "c.npz")
+    assert back.same_as(scene) and np.array_equal(back.albedo, scene.albedo)
