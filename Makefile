@@ -7,7 +7,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.flowlight-installed
 
-.PHONY: run test setup clean
+.PHONY: run test setup clean lessons lessons-html
 
 setup: $(STAMP)
 
@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml scripts/system-deps.sh
 	bash scripts/system-deps.sh
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e '.[test]'
+	$(PY) -m pip install -q -e '.[test,lessons]'
 	touch $@
 
 # The main job: every built-in scene on the default CPU backend, images in out/.
@@ -24,6 +24,14 @@ run: $(STAMP)
 
 test: $(STAMP)
 	$(PY) -m pytest -q
+
+# The lessons in JupyterLab, from this environment (jupytext opens lessons/*.py as notebooks).
+lessons: $(STAMP)
+	$(VENV)/bin/jupyter lab --notebook-dir=lessons
+
+# Executed HTML copies of the lessons for students who install nothing: docs/lessons/*.html
+lessons-html: $(STAMP)
+	$(PY) -m flowlight.lessons --html docs/lessons
 
 clean:
 	rm -rf $(VENV) out build dist .pytest_cache

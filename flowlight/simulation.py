@@ -70,9 +70,10 @@ class RunResult:
         """The one-line summary the CLI prints."""
         err = "unknown" if not math.isfinite(self.estimated_error) else f"{self.estimated_error:.2e}"
         head = f"{label}: " if label else ""
+        stop = "stalled" if self.stopped_by == "stalled" else f"stopped by {self.stopped_by}"
         line = (
             f"{head}{self.iterations} iterations, residual {self.residual:.2e}, est. error {err} "
-            f"(stopped by {self.stopped_by}), {self.seconds_per_iteration * 1e3:.3f} ms/iteration, "
+            f"({stop}), {self.seconds_per_iteration * 1e3:.3f} ms/iteration, "
             f"{self.cells_per_second / 1e6:.1f} M cells/s"
         )
         return line + (f"; {self.note}" if self.note else "")
@@ -256,7 +257,9 @@ class Simulation:
     def run_to(self, tolerance: float, max_iterations: int = 1_000_000, progress=None) -> RunResult:
         """Step until the estimated error to the steady state is at most ``tolerance``
         (relative, max norm), or ``max_iterations`` have run, or the light stalls
-        (float16 storage, or the working precision's rounding floor)."""
+        (the working precision's rounding floor). With float16 storage the estimate
+        cannot be trusted below half a unit in the last place (a stalled light looks
+        converged), so a float16 run goes on until it stalls and says so."""
         tolerance = float(tolerance)
         if not (tolerance > 0 and math.isfinite(tolerance)):
             raise FlowlightError(f"tolerance: {tolerance} is not a positive number")
@@ -284,7 +287,9 @@ class Simulation:
             if flat >= _STALL_CHECKS:
                 stopped_by = "stalled"
                 break
-            if len(self._history) >= 3 and self.estimated_error <= tolerance:
+            # float16 storage: below its resolution the estimate cannot be trusted (a
+            # stalled light looks converged), so such a run goes on until it stalls.
+            if self.config.precision != "float16" and len(self._history) >= 3 and self.estimated_error <= tolerance:
                 stopped_by = "tolerance"
                 break
         seconds = time.perf_counter() - start

@@ -1,0 +1,99 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 04 · High dynamic range and precision
+#
+# *About 20 minutes.* The talk: "needs high dynamic range to carry light any real
+# distance". Light falls off quickly away from a source and drops again at every door;
+# a volume that clamps its values to [0, 1], or stores them in 8 bits, loses the far
+# room. Then: what float16 storage costs (it stalls short of the steady state), and what
+# flowlight does at the numerical extremes (it reports overflow instead of spreading Inf).
+
+# %%
+import numpy as np
+
+import flowlight as fl
+from flowlight.builtins import room
+from flowlight.errors import LightOverflowError
+from flowlight.measures import convergence_error
+from flowlight.teach import QUICK, show
+
+n = 24 if QUICK else 48
+scene = room(n, 2 * n, channels=1)
+exact = fl.steady_state(scene, kernel=4)
+far = (slice(1, -1), slice(n + 1, -1))
+print(f"brightest light {exact.max():.3g}, brightest in the far room {exact[far].max():.3g}")
+
+# %% [markdown]
+# ## Low dynamic range: clamp to 1 every iteration
+#
+# A classic 8-bit render target holds values in [0, 1]. We run the same iteration but
+# clamp (and round to 1/255) after every step, as such a target would.
+
+# %%
+ldr = np.zeros_like(exact, dtype=np.float32)
+sim = fl.Simulation(scene)
+for _ in range(4 * n * n if not QUICK else 2 * n * n):
+    sim.step(1)
+    stored = np.round(np.clip(sim.light, 0, 1) * 255) / 255
+    sim.set_light(stored.astype(np.float32))
+ldr = sim.light
+show("04_ldr", ldr, scene.transmittance, exposure=0)
+show("04_hdr", exact, scene.transmittance, exposure=0)
+print("far room, HDR:", float(exact[far].max()), " 8-bit:", float(ldr[far].max()))
+
+# %% [markdown]
+# Rounding to 1/255 loses every update smaller than 1/510: far from the light the flow
+# stops entirely. HDR storage (float32) carries light as far as the scene lets it.
+#
+# ## float16 storage stalls
+#
+# Half floats are HDR, but have only 11 significant bits: an update smaller than half a
+# unit in the last place is lost. The iteration stops changing short of the steady
+# state, and flowlight reports `stalled`, not `tolerance`.
+
+# %%
+results = {}
+for precision in ("float32", "float16"):
+    sim = fl.Simulation(scene, precision=precision)
+    result = sim.run_to(1e-5, max_iterations=50 * n * n)
+    results[precision] = (result, convergence_error(sim.light, exact).max)
+    print(f"{precision}: {result.summary()}\n   true error {results[precision][1]:.2e}")
+
+# %% [markdown]
+# ## The extremes: overflow is reported, never spread
+#
+# A light near float32's largest value overflows after a few iterations. flowlight finds
+# the first iteration that made Inf, names the cells, and keeps the last finite light.
+
+# %%
+t = np.ones((5, 5), np.float32)
+t[0] = 0
+e = np.zeros((5, 5, 1), np.float32)
+e[2, 2] = 3e38
+sun = fl.Simulation(fl.Scene(transmittance=t, emission=e))
+try:
+    sun.run(10)
+    overflow = None
+except LightOverflowError as err:
+    overflow = err
+    print(err)
+
+# %% [markdown]
+# ## What this lesson claimed, checked
+
+# %%
+assert exact[far].max() > 0 and ldr[far].max() == 0, "8-bit storage loses the far room; HDR keeps it"
+assert results["float16"][0].stopped_by == "stalled", "float16 storage stalls and says so"
+assert results["float32"][0].stopped_by == "tolerance"
+assert results["float16"][1] > 10 * results["float32"][1], "and stops far from the steady state"
+assert overflow is not None and overflow.iteration == 3 and np.isfinite(sun.light).all()
+print("lesson 04: all claims hold")
