@@ -171,21 +171,25 @@ def _reaching(light, scene: Scene, tau: np.ndarray, points: np.ndarray, normals:
     return out
 
 
-def direct_light(scene: Scene, lights, faces: Faces | None = None):
-    """(cells, received): the direct light at every open cell (grid + (C,)) and the
-    light received by every exposed face ((n, C), :func:`exposed_faces` order)."""
+def direct_light(scene: Scene, lights, faces: Faces | None = None, cells: bool = True):
+    """(cells, received): the direct light at every open cell (grid + (C,); None when
+    ``cells`` is False, which the bounce alone does not need) and the light received by
+    every exposed face ((n, C), :func:`exposed_faces` order)."""
     faces = exposed_faces(scene.transmittance) if faces is None else faces
     tau = optical_depth(scene.transmittance).astype(np.float64).ravel()
     dims = scene.dims
-    centres = (np.indices(scene.shape).reshape(dims, -1).T[:, ::-1] + 0.5).astype(np.float64)
-    cells = np.zeros((scene.cells, scene.channels))
     received = np.zeros((len(faces.solid), scene.channels))
-    open_ = scene.transmittance.ravel() > 0
+    out = None
+    if cells:
+        centres = (np.indices(scene.shape).reshape(dims, -1).T[:, ::-1] + 0.5).astype(np.float64)
+        out = np.zeros((scene.cells, scene.channels))
+        open_ = scene.transmittance.ravel() > 0
     for light in lights:
-        cells[open_] += _reaching(light, scene, tau, centres[open_], None, None)
+        if cells:
+            out[open_] += _reaching(light, scene, tau, centres[open_], None, None)
         if len(faces.solid):
             received += _reaching(light, scene, tau, faces.centres, faces.normals, faces.solid)
-    return cells.reshape(scene.shape + (scene.channels,)), received
+    return (None if out is None else out.reshape(scene.shape + (scene.channels,))), received
 
 
 def bounce_emission(scene: Scene, faces: Faces, received: np.ndarray) -> np.ndarray:
@@ -251,12 +255,12 @@ class LitSimulation:
         """New walls or objects: the faces are found again, the light keeps flowing."""
         self.base = scene
         self.faces = exposed_faces(scene.transmittance)
-        self.direct_cells = None
+        self.direct_cells = self.received = None
 
     def frame_emission(self) -> np.ndarray:
         """This frame's emission (grid + (C,), float32)."""
-        if self.direct_cells is None:
-            self.direct_cells, self.received = direct_light(self.base, self.lights, self.faces)
+        if self.received is None:
+            _, self.received = direct_light(self.base, self.lights, self.faces, cells=False)
         e = self.base.dense_emission().astype(np.float64)
         e = e + bounce_emission(self.base, self.faces, self.received)
         if self.further_bounces:
@@ -274,7 +278,7 @@ class LitSimulation:
     def move_lights(self, lights) -> None:
         """Lights moved: the direct light is computed again next frame."""
         self.lights = list(lights)
-        self.direct_cells = None
+        self.direct_cells = self.received = None
 
     def total_light(self) -> np.ndarray:
         """Direct plus indirect light at the open cells (what the renderer shows)."""

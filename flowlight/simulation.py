@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .backends import Backend, get_backend
-from .backends.base import relative_residual
+from .backends.base import changed_fields, relative_residual
 from .config import FlowConfig
 from .errors import FlowlightError, LightOverflowError
 from .limits import check_fits, simulation_bytes
@@ -345,7 +345,8 @@ class Simulation:
                 f"scene: an edit keeps the grid {self.scene.shape} and {self.scene.channels} channel(s), "
                 f"got {scene.shape} with {scene.channels}"
             )
-        check_convergent(scene, self.config)
+        if changed_fields(self.scene, scene) & {"transmittance", "axis_transmittance"}:
+            check_convergent(scene, self.config)  # emission alone never changes convergence
         current = self.light  # verified against the scene that made it
         self.backend.update_scene(scene)
         self.scene = scene
