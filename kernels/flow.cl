@@ -1,0 +1,230 @@
+/* flowlight: one iteration of DESIGN.md's light flow, L -> L'.
+
+       s  = a_0 * L(c + o_0);  s = s + a_k * L(c + o_k)   in the order of K
+       G  = s * wn            (+ L(c) * wc  with CENTRE_WEIGHT)
+       L' = T * G             (+ E          with DENSE_EMISSION, or the emit kernel)
+
+   The rule is written once, in flow_cell(); the host specialises it with #defines
+   (flowlight/backends/opencl.py, _defines) and everything a scene does not use is
+   compiled out, never tested per cell:
+
+     DIMS            2 or 3
+     KERNEL          4, 8 (2D) or 6, 18, 26 (3D): the neighbour sum is unrolled below
+     CHANNELS        1 or 3, one plane per channel
+     BOUNDARY_HALO   dark or sky: the padded light buffers' one-cell halo holds the value
+     BOUNDARY_CLAMP  clamp: neighbour coordinates clamped to the grid
+     BOUNDARY_SKY    sky with half storage: the halo cannot hold a float32 sky exactly,
+                     so neighbours outside the grid are replaced by the sky constant
+     AXIS            axis transmittance a_o(c), products rounded once per multiply
+     CENTRE_WEIGHT   self_weight > 0
+     DENSE_EMISSION  E read from a dense array; otherwise the emit kernel, run after
+                     flow, recomputes the listed emitter cells with their E added
+     STORAGE_HALF    light stored as half (vload_half / vstore_half_rte), computed in float
+     USE_DOUBLE      compute and store in double
+
+   Layout: light buffers are planar, shape (C, nz+2, ny+2, nx+2) (2D: (C, ny+2, nx+2)),
+   the interior at +1; transmittance, axis transmittance (d planes) and dense emission
+   (C planes) are planar and unpadded, shape (nz, ny, nx). */
+
+#pragma OPENCL FP_CONTRACT OFF
+
+#ifdef USE_DOUBLE
+#pragma OPENCL EXTENSION cl_khr_fp64 : enable
+typedef double real;
+#else
+typedef float real;
+#endif
+
+#ifdef STORAGE_HALF
+typedef half store_t;
+#define LOAD(p, i) vload_half((i), (p))
+#define STORE(p, i, v) vstore_half_rte((v), (i), (p))
+#else
+typedef real store_t;
+#define LOAD(p, i) ((p)[i])
+#define STORE(p, i, v) ((p)[i] = (v))
+#endif
+
+/* One statement per channel. */
+#if CHANNELS == 1
+#define FOR_CH(X, ...) X(0, __VA_ARGS__)
+#elif CHANNELS == 3
+#define FOR_CH(X, ...) X(0, __VA_ARGS__) X(1, __VA_ARGS__) X(2, __VA_ARGS__)
+#else
+#error "CHANNELS must be 1 or 3"
+#endif
+
+/* The neighbourhood K as (dz, dy, dx), lexicographic over (-1, 0, 1)^d in numpy axis
+   order (config.neighbourhood); the first offset initialises the sum. */
+#if DIMS == 2 && KERNEL == 4
+#define NEIGHBOUR_SUM FIRST(0,-1,0) NEXT(0,0,-1) NEXT(0,0,1) NEXT(0,1,0)
+#elif DIMS == 2 && KERNEL == 8
+#define NEIGHBOUR_SUM FIRST(0,-1,-1) NEXT(0,-1,0) NEXT(0,-1,1) NEXT(0,0,-1) NEXT(0,0,1) \
+    NEXT(0,1,-1) NEXT(0,1,0) NEXT(0,1,1)
+#elif DIMS == 3 && KERNEL == 6
+#define NEIGHBOUR_SUM FIRST(-1,0,0) NEXT(0,-1,0) NEXT(0,0,-1) NEXT(0,0,1) NEXT(0,1,0) NEXT(1,0,0)
+#elif DIMS == 3 && KERNEL == 18
+#define NEIGHBOUR_SUM FIRST(-1,-1,0) NEXT(-1,0,-1) NEXT(-1,0,0) NEXT(-1,0,1) NEXT(-1,1,0) \
+    NEXT(0,-1,-1) NEXT(0,-1,0) NEXT(0,-1,1) NEXT(0,0,-1) NEXT(0,0,1) NEXT(0,1,-1) NEXT(0,1,0) \
+    NEXT(0,1,1) NEXT(1,-1,0) NEXT(1,0,-1) NEXT(1,0,0) NEXT(1,0,1) NEXT(1,1,0)
+#elif DIMS == 3 && KERNEL == 26
+#define NEIGHBOUR_SUM FIRST(-1,-1,-1) NEXT(-1,-1,0) NEXT(-1,-1,1) NEXT(-1,0,-1) NEXT(-1,0,0) \
+    NEXT(-1,0,1) NEXT(-1,1,-1) NEXT(-1,1,0) NEXT(-1,1,1) NEXT(0,-1,-1) NEXT(0,-1,0) \
+    NEXT(0,-1,1) NEXT(0,0,-1) NEXT(0,0,1) NEXT(0,1,-1) NEXT(0,1,0) NEXT(0,1,1) \
+    NEXT(1,-1,-1) NEXT(1,-1,0) NEXT(1,-1,1) NEXT(1,0,-1) NEXT(1,0,0) NEXT(1,0,1) \
+    NEXT(1,1,-1) NEXT(1,1,0) NEXT(1,1,1)
+#else
+#error "no such DIMS/KERNEL pair"
+#endif
+
+/* A compile-time choice by the sign of an offset component (folded by the compiler). */
+#define PICK(d, minus, zero, plus) ((d) < 0 ? (minus) : (d) > 0 ? (plus) : (zero))
+
+/* Padded index of the neighbour c + o. */
+#ifdef BOUNDARY_CLAMP
+#define NB_INDEX(dz, dy, dx) (PICK(dz, zm, zc, zp) + PICK(dy, ym, yc, yp) + PICK(dx, xm, xc, xp))
+#else
+#define NB_INDEX(dz, dy, dx) (ip + (dz) * SZ + (dy) * SY + (dx))
+#endif
+
+/* L(c + o) in channel ch, the boundary value outside the grid. */
+#ifdef BOUNDARY_SKY
+#define INSIDE(dz, dy, dx) (PICK(dz, z > 0, 1, z < nz - 1) && PICK(dy, y > 0, 1, y < ny - 1) \
+                            && PICK(dx, x > 0, 1, x < nx - 1))
+#define NB_VALUE(ch, dz, dy, dx) \
+    (INSIDE(dz, dy, dx) ? (real)LOAD(src##ch, NB_INDEX(dz, dy, dx)) : sky##ch)
+#else
+#define NB_VALUE(ch, dz, dy, dx) ((real)LOAD(src##ch, NB_INDEX(dz, dy, dx)))
+#endif
+
+/* a_o(c): the product over the axes o moves along, in increasing axis order. */
+#ifdef AXIS
+#if DIMS == 3
+#define AXIS_FACTOR(dz, dy, dx) \
+    ((dz) ? ((dy) ? ((dx) ? a012 : a01) : ((dx) ? a02 : a0)) : ((dy) ? ((dx) ? a12 : a1) : a2))
+#else
+#define AXIS_FACTOR(dz, dy, dx) ((dy) ? ((dx) ? a01 : a0) : a1)
+#endif
+#define TERM(ch, dz, dy, dx) (AXIS_FACTOR(dz, dy, dx) * NB_VALUE(ch, dz, dy, dx))
+#else
+#define TERM(ch, dz, dy, dx) NB_VALUE(ch, dz, dy, dx)
+#endif
+
+#define FIRST_CH(ch, dz, dy, dx) real s##ch = TERM(ch, dz, dy, dx);
+#define NEXT_CH(ch, dz, dy, dx) s##ch = s##ch + TERM(ch, dz, dy, dx);
+#define FIRST(dz, dy, dx) FOR_CH(FIRST_CH, dz, dy, dx)
+#define NEXT(dz, dy, dx) FOR_CH(NEXT_CH, dz, dy, dx)
+
+#ifdef CENTRE_WEIGHT
+#define GATHER(ch, _) const real g##ch = s##ch * wn + (real)LOAD(src##ch, ip) * wc;
+#else
+#define GATHER(ch, _) const real g##ch = s##ch * wn;
+#endif
+#define WRITE(ch, _) STORE(dst##ch, ip, emit ? t * g##ch + e##ch : t * g##ch);
+#define PLANES(ch, _) global const store_t* restrict src##ch = src + (size_t)(ch) * P; \
+                      global store_t* restrict dst##ch = dst + (size_t)(ch) * P;
+
+#define RULE_ARGS global const store_t* restrict src, global store_t* restrict dst, \
+    global const real* restrict transmittance, global const real* restrict axis, \
+    const int nx, const int ny, const int nz, const real wn, const real wc, \
+    const real sky0, const real sky1, const real sky2
+
+/* DESIGN.md's rule at cell (x, y, z) (z = 0 in 2D), written to dst; with emit, E = (e0,
+   e1, e2) is added after T * G (a compile-time constant after inlining). */
+inline void flow_cell(RULE_ARGS, const int x, const int y, const int z,
+                      const bool emit, const real e0, const real e1, const real e2)
+{
+    const int SY = nx + 2;
+#if DIMS == 3
+    const int SZ = SY * (ny + 2);
+    const int P = SZ * (nz + 2);
+    const int ip = (z + 1) * SZ + (y + 1) * SY + (x + 1);
+    const int j = (z * ny + y) * nx + x;
+    const int N = nx * ny * nz;
+#else
+    const int SZ = 0;
+    const int P = SY * (ny + 2);
+    const int ip = (y + 1) * SY + (x + 1);
+    const int j = y * nx + x;
+    const int N = nx * ny;
+#endif
+#ifdef BOUNDARY_CLAMP
+    const int xm = max(x - 1, 0) + 1, xc = x + 1, xp = min(x + 1, nx - 1) + 1;
+    const int ym = (max(y - 1, 0) + 1) * SY, yc = (y + 1) * SY, yp = (min(y + 1, ny - 1) + 1) * SY;
+#if DIMS == 3
+    const int zm = (max(z - 1, 0) + 1) * SZ, zc = (z + 1) * SZ, zp = (min(z + 1, nz - 1) + 1) * SZ;
+#else
+    const int zm = 0, zc = 0, zp = 0;
+#endif
+#endif
+#ifdef AXIS
+    const real a0 = axis[j];
+    const real a1 = axis[N + j];
+    const real a01 = a0 * a1;
+#if DIMS == 3
+    const real a2 = axis[2 * N + j];
+    const real a02 = a0 * a2;
+    const real a12 = a1 * a2;
+    const real a012 = a01 * a2;
+#endif
+#endif
+    FOR_CH(PLANES, _)
+    NEIGHBOUR_SUM
+    FOR_CH(GATHER, _)
+    const real t = transmittance[j];
+    FOR_CH(WRITE, _)
+}
+
+/* One iteration over the whole grid: global size (nx, ny[, nz]). */
+kernel void flow(RULE_ARGS, global const real* restrict emission)
+{
+    const int x = get_global_id(0);
+    const int y = get_global_id(1);
+#if DIMS == 3
+    const int z = get_global_id(2);
+    const int j = (z * ny + y) * nx + x;
+    const int N = nx * ny * nz;
+#else
+    const int z = 0;
+    const int j = y * nx + x;
+    const int N = nx * ny;
+#endif
+#ifdef DENSE_EMISSION
+    const real e0 = emission[j];
+#if CHANNELS == 3
+    const real e1 = emission[N + j], e2 = emission[2 * N + j];
+#else
+    const real e1 = 0, e2 = 0;
+#endif
+    flow_cell(src, dst, transmittance, axis, nx, ny, nz, wn, wc, sky0, sky1, sky2, x, y, z, true, e0, e1, e2);
+#else
+    flow_cell(src, dst, transmittance, axis, nx, ny, nz, wn, wc, sky0, sky1, sky2, x, y, z, false, 0, 0, 0);
+#endif
+}
+
+/* Sparse emitters, after flow on the same queue: recompute each listed cell (flat
+   unpadded index cells[k], colours[k * CHANNELS + ch]) with its E added, so that T * G + E
+   rounds exactly as in the dense rule, whatever the storage type. */
+kernel void emit(RULE_ARGS, global const int* restrict cells, global const real* restrict colours,
+                 const int count)
+{
+    const int k = get_global_id(0);
+    if (k >= count)
+        return;
+    const int cell = cells[k];
+    const int x = cell % nx;
+#if DIMS == 3
+    const int y = (cell / nx) % ny;
+    const int z = cell / (nx * ny);
+#else
+    const int y = cell / nx;
+    const int z = 0;
+#endif
+    const real e0 = colours[k * CHANNELS];
+#if CHANNELS == 3
+    const real e1 = colours[k * CHANNELS + 1], e2 = colours[k * CHANNELS + 2];
+#else
+    const real e1 = 0, e2 = 0;
+#endif
+    flow_cell(src, dst, transmittance, axis, nx, ny, nz, wn, wc, sky0, sky1, sky2, x, y, z, true, e0, e1, e2);
+}
