@@ -17,8 +17,8 @@
                      so neighbours outside the grid are replaced by the sky constant
      AXIS            axis transmittance a_o(c), products rounded once per multiply
      CENTRE_WEIGHT   self_weight > 0
-     DENSE_EMISSION  E read from a dense array; otherwise the emit kernel, run after
-                     flow, recomputes the listed emitter cells with their E added
+     DENSE_EMISSION  E read from a dense array; otherwise a second small kernel
+                     (emit_add, or emit for half storage) adds the listed emitters
      STORAGE_HALF    light stored as half (vload_half / vstore_half_rte), computed in float
      USE_DOUBLE      compute and store in double
 
@@ -36,9 +36,41 @@ typedef float real;
 #endif
 
 #ifdef STORAGE_HALF
-typedef half store_t;
-#define LOAD(p, i) vload_half((i), (p))
-#define STORE(p, i, v) vstore_half_rte((v), (i), (p))
+/* Half storage as raw 16-bit patterns, converted with integer operations that are
+   exactly vload_half and vstore_half_rte (IEEE binary16, round to nearest even) but,
+   unlike PoCL's library calls, vectorise with the work-item loop (measured 8-10x). */
+typedef ushort store_t;
+
+inline __attribute__((always_inline)) float half_bits_to_float(const uint h)
+{
+    const uint sign = (h & 0x8000u) << 16;
+    const uint exponent = (h >> 10) & 0x1fu;
+    const uint mantissa = h & 0x3ffu;
+    const uint normal = ((h & 0x7fffu) << 13) + ((127u - 15u) << 23);
+    const uint infnan = 0x7f800000u | (mantissa << 13);
+    /* subnormal halves: mantissa * 2^-24, exact in float */
+    const uint subnormal = as_uint((float)mantissa * 0x1.0p-24f);
+    const uint magnitude = exponent == 0 ? subnormal : exponent == 31 ? infnan : normal;
+    return as_float(sign | magnitude);
+}
+
+inline __attribute__((always_inline)) ushort float_to_half_bits(const float value)
+{
+    /* F. Giesen's float_to_half_fast3_rtne, branch-free: round to nearest even. */
+    uint f = as_uint(value);
+    const uint sign = f & 0x80000000u;
+    f ^= sign;
+    const uint overflow = f > 0x7f800000u ? 0x7e00u : 0x7c00u;        /* NaN : Inf */
+    const float magic = as_float(((127u - 15u) + (23u - 10u) + 1u) << 23);
+    const uint small = as_uint(as_float(f) + magic) - as_uint(magic);  /* subnormal, zero */
+    const uint odd = (f >> 13) & 1u;
+    const uint normal = (f + ((uint)(15 - 127) << 23) + 0xfffu + odd) >> 13;
+    const uint magnitude = f >= 0x47800000u ? overflow : f < 0x38800000u ? small : normal;
+    return (ushort)(magnitude | (sign >> 16));
+}
+
+#define LOAD(p, i) half_bits_to_float((p)[i])
+#define STORE(p, i, v) ((p)[i] = float_to_half_bits(v))
 #else
 typedef real store_t;
 #define LOAD(p, i) ((p)[i])
@@ -131,7 +163,9 @@ typedef real store_t;
 
 /* DESIGN.md's rule at cell (x, y, z) (z = 0 in 2D), written to dst; with emit, E = (e0,
    e1, e2) is added after T * G (a compile-time constant after inlining). */
-inline void flow_cell(RULE_ARGS, const int x, const int y, const int z,
+/* always_inline: past PoCL's inlining threshold (k26) a call in the work-item loop
+   stops the loop vectoriser (measured 5x slower). */
+inline __attribute__((always_inline)) void flow_cell(RULE_ARGS, const int x, const int y, const int z,
                       const bool emit, const real e0, const real e1, const real e2)
 {
     const int SY = nx + 2;
@@ -202,9 +236,35 @@ kernel void flow(RULE_ARGS, global const real* restrict emission)
 #endif
 }
 
-/* Sparse emitters, after flow on the same queue: recompute each listed cell (flat
-   unpadded index cells[k], colours[k * CHANNELS + ch]) with its E added, so that T * G + E
-   rounds exactly as in the dense rule, whatever the storage type. */
+/* Sparse emitters, after flow on the same queue, at the flat unpadded cells cells[k] with
+   colours[k * CHANNELS + ch]. With float or double storage, flow stored T * G rounded
+   once, so adding E there rounds exactly as the dense rule's T * G + E: */
+kernel void emit_add(global store_t* restrict dst, global const int* restrict cells,
+                     global const real* restrict colours, const int nx, const int ny,
+                     const int nz, const int count)
+{
+    const int k = get_global_id(0);
+    if (k >= count)
+        return;
+    const int cell = cells[k];
+    const int x = cell % nx;
+#if DIMS == 3
+    const int y = (cell / nx) % ny;
+    const int z = cell / (nx * ny);
+    const int SZ = (nx + 2) * (ny + 2);
+    const int P = SZ * (nz + 2);
+    const int ip = (z + 1) * SZ + (y + 1) * (nx + 2) + (x + 1);
+#else
+    const int y = cell / nx;
+    const int P = (nx + 2) * (ny + 2);
+    const int ip = (y + 1) * (nx + 2) + (x + 1);
+#endif
+    for (int ch = 0; ch < CHANNELS; ++ch)
+        STORE(dst, (size_t)ch * P + ip, (real)LOAD(dst, (size_t)ch * P + ip) + colours[k * CHANNELS + ch]);
+}
+
+/* ... but half storage has rounded T * G already, so there emit recomputes each listed
+   cell with its E added, for the single rounding of T * G + E. */
 kernel void emit(RULE_ARGS, global const int* restrict cells, global const real* restrict colours,
                  const int count)
 {

@@ -14,9 +14,10 @@ How it works (docs/opencl.md has the measurements):
 - each scene's program is specialised with ``#define``s (dimension, kernel, channels,
   boundary kind, axis transmittance, centre weight, dense or sparse emission, storage)
   and compiled once per context and specialisation for the process;
-- sparse emitters are handled by a second tiny kernel, ``emit``, that recomputes the
-  listed cells with their emission added, so the single rounding of ``T * G + E`` is
-  the same as the dense rule's.
+- sparse emitters are handled by a second tiny kernel after ``flow``: ``emit_add``
+  adds E at the listed cells (the same single rounding as the dense ``T * G + E``),
+  and with half storage, where ``T * G`` is already rounded to half, ``emit``
+  recomputes the listed cells with E added.
 
 Device selection: :class:`OpenCLOptions` ``device``, else the environment variable
 ``FLOWLIGHT_OPENCL_DEVICE`` (syntax in :func:`select_device`), else the first PoCL CPU
@@ -293,9 +294,14 @@ class OpenCLBackend(Backend):
             flow = cl.Kernel(program, "flow")
             flow.set_args(src, dst, *common, emission)
             self._flow.append(flow)
-            if self._emit_count:
+            if self._emit_count and self.config.precision == "float16":
                 emit = cl.Kernel(program, "emit")
                 emit.set_args(src, dst, *common, self._emit_cells, self._emit_colours, np.int32(self._emit_count))
+                self._emit.append(emit)
+            elif self._emit_count:
+                emit = cl.Kernel(program, "emit_add")
+                emit.set_args(dst, self._emit_cells, self._emit_colours, np.int32(nx), np.int32(ny), np.int32(nz),
+                              np.int32(self._emit_count))
                 self._emit.append(emit)
         self._defines_now = defines
 
