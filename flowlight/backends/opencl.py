@@ -103,6 +103,12 @@ def _all_devices() -> list[tuple[int, int, Any, Any]]:
     return out
 
 
+def _platform_text(platform) -> str:
+    """Name, vendor and version: PoCL calls itself "Portable Computing Language" by
+    name and "The pocl project" by vendor."""
+    return f"{platform.name} {platform.vendor} {platform.version}".lower()
+
+
 def _label(p: int, d: int, platform, device) -> str:
     return f"{p}:{d} {platform.name.strip()} / {device.name.strip()}"
 
@@ -115,7 +121,8 @@ def select_device(spec: str | None = None):
     device), or a text matched case-insensitively against ``"<platform> / <device>"``
     and the device type (``cpu``, ``gpu``), the first match winning: ``pocl``,
     ``nvidia``, ``gpu``. Unset or empty: the first PoCL CPU device, else the first CPU
-    device, else the first device. Raises :class:`BackendUnavailableError` when nothing
+    device, else the first device. The platform text includes its vendor and version
+    (PoCL: "Portable Computing Language", "The pocl project"). Raises :class:`BackendUnavailableError` when nothing
     matches or no device exists, with a one-line message saying what to do.
     """
     found = _all_devices()
@@ -127,7 +134,7 @@ def select_device(spec: str | None = None):
     choices = "; ".join(_label(*f) for f in found)
     if not spec:
         for wanted in (
-            lambda pl, dv: "pocl" in pl.name.lower() and dv.type & cl.device_type.CPU,
+            lambda pl, dv: "pocl" in _platform_text(pl) and dv.type & cl.device_type.CPU,
             lambda pl, dv: dv.type & cl.device_type.CPU,
             lambda pl, dv: True,
         ):
@@ -150,6 +157,15 @@ def select_device(spec: str | None = None):
     raise BackendUnavailableError(
         f"opencl: {DEVICE_ENV}={spec!r} matches no device (use P:D or a name; found: {choices})"
     )
+
+
+def check_precision(device, precision: str) -> None:
+    """Raise :class:`BackendUnavailableError` where ``device`` cannot run ``precision``
+    (float64 needs ``cl_khr_fp64``; float32 and float16 storage run everywhere)."""
+    if precision == "float64" and not device.double_fp_config:
+        raise BackendUnavailableError(
+            f"opencl: {device.name.strip()} has no double precision (cl_khr_fp64); use float32 or another device"
+        )
 
 
 # --------------------------------------------------------------------------- programs
@@ -199,10 +215,7 @@ class OpenCLBackend(Backend):
             self._device = select_device(options.device)
             self._context = cl.Context([self._device])
         device = self._device
-        if config.precision == "float64" and not device.double_fp_config:
-            raise BackendUnavailableError(
-                f"opencl: {device.name.strip()} has no double precision (cl_khr_fp64); use float32 or another device"
-            )
+        check_precision(device, config.precision)
         self._queue = cl.CommandQueue(self._context, device)
         self._real = config.compute_dtype
         self._store = config.storage_dtype
@@ -238,6 +251,7 @@ class OpenCLBackend(Backend):
         self._emit_cells = self._emit_colours = None
         self._emit_count = 0
         self._defines_now: dict | None = None
+        self._bound: tuple | None = None
         self._upload(scene, {"transmittance", "axis_transmittance", "emission"})
 
     # ------------------------------------------------------------------ specialisation
@@ -336,7 +350,13 @@ class OpenCLBackend(Backend):
                     self._emit_cells = self._to_device(flat, self._emit_cells)
                     self._emit_colours = self._to_device(colours.astype(real), self._emit_colours)
         self.scene = scene
-        self._bind(self._defines(scene))
+        # Rebind the kernels only when the specialisation or a buffer changed; the
+        # program itself is compiled once per specialisation (build_program).
+        defines = self._defines(scene)
+        bound = (self._transmittance, self._axis, self._emission, self._emit_cells, self._emit_colours, self._emit_count)
+        if defines != self._defines_now or bound != self._bound:
+            self._bind(defines)
+            self._bound = bound
 
     def _padded_light(self, light: np.ndarray) -> np.ndarray:
         """grid + (C,) light to the padded planar layout of the device buffers."""
