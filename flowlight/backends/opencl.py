@@ -122,8 +122,9 @@ def select_device(spec: str | None = None):
     and the device type (``cpu``, ``gpu``), the first match winning: ``pocl``,
     ``nvidia``, ``gpu``. Unset or empty: the first PoCL CPU device, else the first CPU
     device, else the first device. The platform text includes its vendor and version
-    (PoCL: "Portable Computing Language", "The pocl project"). Raises :class:`BackendUnavailableError` when nothing
-    matches or no device exists, with a one-line message saying what to do.
+    (PoCL: "Portable Computing Language", "The pocl project"). Raises
+    :class:`BackendUnavailableError` when nothing matches or no device exists, with a
+    one-line message saying what to do.
     """
     found = _all_devices()
     if not found:
@@ -152,7 +153,7 @@ def select_device(spec: str | None = None):
     text = spec.lower()
     for _, _, platform, device in found:
         kind = cl.device_type.to_string(device.type).lower()
-        if text in f"{platform.name} / {device.name}".lower() or text in kind:
+        if text in f"{_platform_text(platform)} / {device.name.lower()}" or text in kind:
             return device
     raise BackendUnavailableError(
         f"opencl: {DEVICE_ENV}={spec!r} matches no device (use P:D or a name; found: {choices})"
