@@ -1,0 +1,28 @@
+"""Standalone benchmark: the same as ``flowlight bench``.
+
+    PYTHONPATH=. python benchmarks/run_bench.py --quick
+    PYTHONPATH=. python benchmarks/run_bench.py --json benchmarks/results.json
+
+(``PYTHONPATH=.`` only where flowlight is not installed.) Options: ``--help``.
+"""
+
+import argparse
+import sys
+
+from flowlight import bench
+from flowlight.errors import FlowlightError
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="run_bench.py", description="flowlight's backends against the memory floor")
+    bench.add_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        return bench.run(args)
+    except FlowlightError as exc:
+        print(f"run_bench.py: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
