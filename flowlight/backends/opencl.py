@@ -63,8 +63,8 @@ class OpenCLOptions:
     PoCL CPU device (else the first CPU device, else the first device)."""
     local_size: tuple[int, ...] | None = None
     """Work-group size of the flow kernel, one entry per grid axis in (x, y[, z]) order,
-    each dividing the grid along that axis; None picks (up to 64, 1[, 1]) along x, which
-    measured fastest on PoCL (docs/opencl.md)."""
+    each dividing the grid along that axis; None picks up to 128 along x and up to 256
+    work-items in all (e.g. (128, 2, 1)), which measured fastest on PoCL (docs/opencl.md)."""
     context: Any = None
     """An existing ``pyopencl.Context`` to run in (its first device), shared between
     backends (the tests' session fixture); None creates one for the selected device."""
@@ -190,12 +190,19 @@ def build_program(context, defines: dict[str, object]):
     return program
 
 
-def _default_local_size(grid_xyz: tuple[int, ...], target: int = 64) -> tuple[int, ...]:
-    """The largest divisor of nx up to ``target`` along x, 1 elsewhere (OpenCL 1.2 needs
-    the global size to be a multiple of the local size)."""
-    nx = grid_xyz[0]
-    lx = max(d for d in range(1, min(nx, target) + 1) if nx % d == 0)
-    return (lx,) + (1,) * (len(grid_xyz) - 1)
+def _largest_divisor(n: int, limit: int) -> int:
+    return max(d for d in range(1, max(1, min(n, limit)) + 1) if n % d == 0)
+
+
+def _default_local_size(grid_xyz: tuple[int, ...], items: int = 256, along_x: int = 128) -> tuple[int, ...]:
+    """Up to ``along_x`` work-items along x, then along y up to ``items`` in all, each a
+    divisor of the grid (OpenCL 1.2 needs the global size to be a multiple of the local
+    size). On PoCL CPU, wide groups along x let the work-item loop vectorise over long
+    rows: (128, 2, 1) measured best at 128^3, (64, 1, 1) about 10-30% slower,
+    (16, 1, 1) 2x slower (benchmarks/local_size_sweep.py, docs/opencl.md)."""
+    lx = _largest_divisor(grid_xyz[0], along_x)
+    ly = _largest_divisor(grid_xyz[1], items // lx)
+    return (lx, ly) + (1,) * (len(grid_xyz) - 2)
 
 
 @register
