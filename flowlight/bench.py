@@ -93,12 +93,13 @@ def _opencl_copy_bandwidth(src: np.ndarray, repeat: int) -> float:
     copy = prg.copy
     copy.set_args(a, b)
     size = (src.size // 4,)
-    cl.enqueue_nd_range_kernel(queue, copy, size, (64,))
+    local = (1024,)  # large groups: PoCL's per-group overhead hides the bandwidth with small ones
+    cl.enqueue_nd_range_kernel(queue, copy, size, local)
     queue.finish()
     best = float("inf")
     for _ in range(repeat):
         t = time.perf_counter()
-        cl.enqueue_nd_range_kernel(queue, copy, size, (64,))
+        cl.enqueue_nd_range_kernel(queue, copy, size, local)
         queue.finish()
         best = min(best, time.perf_counter() - t)
     return 2 * src.nbytes / best
@@ -301,7 +302,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--max-iterations", type=int, default=1000, help="at most this many iterations per batch")
     parser.add_argument("--numpy-max-cells", type=int, default=0,
                         help="skip the numpy reference on grids with more cells than this (0: never skip)")
-    parser.add_argument("--json", default="benchmarks/results.json", help="where to write the JSON results")
+    parser.add_argument("--json", default="flowlight-bench.json",
+                        help="where to write the JSON results (default flowlight-bench.json here; empty: do not write)")
 
 
 def run(args: argparse.Namespace) -> int:
