@@ -95,10 +95,12 @@ def matrix(precisions, variants, channel_counts, boundaries=BOUNDARIES):
     return cases
 
 
-# float32 over everything; float16 storage and float64 with both features on.
+# float32 over everything; float16 storage and float64 with both features on and in
+# colour (grey half storage is in the vectors and the half tests below). Each case is a
+# specialisation that PoCL compiles on first use (0.5-2 s cold), which bounds the matrix.
 MATRIX = (
     matrix(["float32"], ["axis", "sw"], [1, 3])
-    + matrix(["float16"], ["axis-sw"], [1, 3])
+    + matrix(["float16"], ["axis-sw"], [3])
     + matrix(["float64"], ["axis-sw"], [3], boundaries=("clamp", "sky"))
 )
 
