@@ -184,7 +184,9 @@ def run_cases(args, log=print) -> dict:
     log(HEADER)
     seconds = args.seconds if args.seconds is not None else (0.02 if args.quick else 0.5)
     repeat = args.repeat if args.repeat is not None else (1 if args.quick else 3)
-    results: list[Result] = []
+    rounds = max(1, args.rounds)
+    best: dict[tuple, tuple] = {}  # case + backend -> (seconds per iteration, iterations, device)
+    cases = []
     for size in sizes:
         shape = parse_size(size)
         dims = len(shape)
@@ -192,42 +194,53 @@ def run_cases(args, log=print) -> dict:
             if args.kernels and kernel not in args.kernels:
                 continue
             for channels in args.channels:
-                scene = bench_scene(shape, channels)
                 for storage in args.storage:
-                    config = FlowConfig(dims=dims, channels=channels, kernel=kernel, precision=storage)
-                    nbytes = bytes_per_iteration(scene, config)
-                    floor = nbytes / floor_bandwidth
-                    numpy_time = None
-                    for name in args.backends:
-                        if name == "numpy" and args.numpy_max_cells and scene.cells > args.numpy_max_cells:
-                            continue
-                        iterations, per_it, device = time_backend(
-                            name, scene, config, seconds, repeat, args.max_iterations
-                        )
-                        if name == "numpy":
-                            numpy_time = per_it
-                        result = Result(
-                            backend=name,
-                            device=device,
-                            size=size,
-                            dims=dims,
-                            kernel=kernel,
-                            channels=channels,
-                            storage=storage,
-                            cells=scene.cells,
-                            iterations=iterations,
-                            seconds_per_iteration=per_it,
-                            cells_per_second=scene.cells / per_it,
-                            bytes_per_iteration=nbytes,
-                            floor_seconds_per_iteration=floor,
-                            percent_of_floor=100.0 * floor / per_it,
-                            speedup_over_numpy=None if numpy_time is None else numpy_time / per_it,
-                        )
-                        results.append(result)
-                        log(_row(result))
+                    cases.append((size, shape, kernel, channels, storage))
+    results: list[Result] = []
+    for round_ in range(rounds):
+        # Whole rounds, not repeats in a row, so that a noisy minute on a shared
+        # machine does not decide a case: each keeps its best over the rounds.
+        if rounds > 1:
+            log(f"round {round_ + 1} of {rounds}")
+        results = []
+        for size, shape, kernel, channels, storage in cases:
+            dims = len(shape)
+            scene = bench_scene(shape, channels)
+            config = FlowConfig(dims=dims, channels=channels, kernel=kernel, precision=storage)
+            nbytes = bytes_per_iteration(scene, config)
+            floor = nbytes / floor_bandwidth
+            for name in args.backends:
+                if name == "numpy" and args.numpy_max_cells and scene.cells > args.numpy_max_cells:
+                    continue
+                key = (size, kernel, channels, storage, name)
+                iterations, per_it, device = time_backend(name, scene, config, seconds, repeat, args.max_iterations)
+                if key not in best or per_it < best[key][0]:
+                    best[key] = (per_it, iterations, device)
+                per_it, iterations, device = best[key]
+                numpy_best = best.get((size, kernel, channels, storage, "numpy"))
+                result = Result(
+                    backend=name,
+                    device=device,
+                    size=size,
+                    dims=dims,
+                    kernel=kernel,
+                    channels=channels,
+                    storage=storage,
+                    cells=scene.cells,
+                    iterations=iterations,
+                    seconds_per_iteration=per_it,
+                    cells_per_second=scene.cells / per_it,
+                    bytes_per_iteration=nbytes,
+                    floor_seconds_per_iteration=floor,
+                    percent_of_floor=100.0 * floor / per_it,
+                    speedup_over_numpy=None if numpy_best is None else numpy_best[0] / per_it,
+                )
+                results.append(result)
+                log(_row(result))
     return {
         "command": " ".join(sys.argv),
         "date_utc": time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()),
+        "rounds": rounds,
         "machine": {
             "platform": platform.platform(),
             "processor": platform.processor() or platform.machine(),
@@ -299,6 +312,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seconds", type=float, default=None,
                         help="time to aim for per timed batch (default 0.5, quick 0.02): fewer iterations at big sizes")
     parser.add_argument("--repeat", type=int, default=None, help="timed batches per case, best kept (default 3, quick 1)")
+    parser.add_argument("--rounds", type=int, default=1,
+                        help="run every case this many times over, keeping each case's best (default 1)")
     parser.add_argument("--max-iterations", type=int, default=1000, help="at most this many iterations per batch")
     parser.add_argument("--numpy-max-cells", type=int, default=0,
                         help="skip the numpy reference on grids with more cells than this (0: never skip)")
