@@ -19,7 +19,8 @@
      CENTRE_WEIGHT   self_weight > 0
      DENSE_EMISSION  E read from a dense array; otherwise a second small kernel
                      (emit_add, or emit for half storage) adds the listed emitters
-     STORAGE_HALF    light stored as half (vload_half / vstore_half_rte), computed in float
+     STORAGE_HALF    light stored as binary16 bits, converted exactly as vload_half and
+                     vstore_half_rte would; computed in float
      USE_DOUBLE      compute and store in double
 
    Layout: light buffers are planar, shape (C, nz+2, ny+2, nx+2) (2D: (C, ny+2, nx+2)),
@@ -38,7 +39,7 @@ typedef float real;
 #ifdef STORAGE_HALF
 /* Half storage as raw 16-bit patterns, converted with integer operations that are
    exactly vload_half and vstore_half_rte (IEEE binary16, round to nearest even) but,
-   unlike PoCL's library calls, vectorise with the work-item loop (measured 8-10x). */
+   unlike PoCL's library calls, vectorise with the work-item loop (measured 7x faster). */
 typedef ushort store_t;
 
 inline __attribute__((always_inline)) float half_bits_to_float(const uint h)

@@ -46,7 +46,7 @@ def float_atol(cl_context):
     return 0.0 if device.single_fp_config & cl.device_fp_config.DENORM else SUBNORMAL_SLACK
 
 
-def run_both(scene, config, options, iterations, edit=None):
+def run_both(scene, config, options, iterations):
     """The light after ``iterations`` on the reference and on OpenCL."""
     reference = NumpyBackend(scene, config)
     backend = OpenCLBackend(scene, config, options)
