@@ -330,6 +330,12 @@ def test_local_size_must_divide_the_grid(cl_context):
         OpenCLBackend(scene, config_for(scene, 4, "dark"), OpenCLOptions(context=cl_context, local_size=(2, 1)))
 
 
+def test_local_size_within_the_device_limit(cl_context):
+    scene = random_scene(np.random.default_rng(0), (128, 128))
+    with pytest.raises(FlowlightError, match="local_size.*allows in a group"):
+        OpenCLBackend(scene, config_for(scene, 4, "dark"), OpenCLOptions(context=cl_context, local_size=(128, 128)))
+
+
 def test_explicit_local_size_gives_the_same_light(cl_context, float_atol):
     scene = random_scene(np.random.default_rng(8), (12, 16), channels=3)
     config = config_for(scene, 8, "clamp")

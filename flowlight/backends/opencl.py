@@ -245,6 +245,11 @@ class OpenCLBackend(Backend):
                 raise FlowlightError(
                     f"local_size: {local} must have {config.dims} sizes dividing the grid {self._grid_xyz} (x, y[, z])"
                 )
+            if int(np.prod(local)) > device.max_work_group_size:
+                raise FlowlightError(
+                    f"local_size: {local} is {int(np.prod(local))} work-items, more than "
+                    f"{device.name.strip()} allows in a group ({device.max_work_group_size})"
+                )
             self._local = local
         else:
             self._local = _default_local_size(self._grid_xyz)
