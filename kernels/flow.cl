@@ -237,6 +237,7 @@ kernel void flow(RULE_ARGS, global const real* restrict emission)
 #endif
 }
 
+#ifndef STORAGE_HALF
 /* Sparse emitters, after flow on the same queue, at the flat unpadded cells cells[k] with
    colours[k * CHANNELS + ch]. With float or double storage, flow stored T * G rounded
    once, so adding E there rounds exactly as the dense rule's T * G + E: */
@@ -264,6 +265,8 @@ kernel void emit_add(global store_t* restrict dst, global const int* restrict ce
         STORE(dst, (size_t)ch * P + ip, (real)LOAD(dst, (size_t)ch * P + ip) + colours[k * CHANNELS + ch]);
 }
 
+#else
+
 /* ... but half storage has rounded T * G already, so there emit recomputes each listed
    cell with its E added, for the single rounding of T * G + E. */
 kernel void emit(RULE_ARGS, global const int* restrict cells, global const real* restrict colours,
@@ -289,3 +292,4 @@ kernel void emit(RULE_ARGS, global const int* restrict cells, global const real*
 #endif
     flow_cell(src, dst, transmittance, axis, nx, ny, nz, wn, wc, sky0, sky1, sky2, x, y, z, true, e0, e1, e2);
 }
+#endif
