@@ -348,3 +348,16 @@ def test_explicit_local_size_gives_the_same_light(cl_context, float_atol):
     reference.step(30)
     for light in lights:
         assert_same_light(light, reference.read_light(), atol=float_atol)
+
+
+def test_specialised_source_keeps_the_contract(options):
+    """The kernel is compiled without fused multiply-add, with a #line marker so that
+    compiler messages point into kernels/flow.cl, and a bad specialisation fails with a
+    clear error rather than a wrong kernel."""
+    from flowlight import resources
+
+    text = resources.specialised_source("kernels", "flow.cl", {"DIMS": 3, "KERNEL": 26, "CHANNELS": 3})
+    assert '#line 1 "flow.cl"' in text
+    assert "#pragma OPENCL FP_CONTRACT OFF" in text
+    with pytest.raises(BackendUnavailableError, match="flow.cl failed to build"):
+        opencl.build_program(options.context, {"DIMS": 2, "KERNEL": 26, "CHANNELS": 1})
