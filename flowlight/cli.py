@@ -96,13 +96,10 @@ def _parser() -> argparse.ArgumentParser:
     st = sub.add_parser("study", help="measure the trade: speed against accuracy, written as a report")
     study.add_arguments(st)
 
-    try:
-        from . import bench
-    except ImportError:
-        bench = None
-    if bench is not None:
-        b = sub.add_parser("bench", help="measure cells per second against the bandwidth floor")
-        bench.add_arguments(b)
+    from . import bench
+
+    b = sub.add_parser("bench", help="measure cells per second against the bandwidth floor")
+    bench.add_arguments(b)
     return parser
 
 
@@ -182,13 +179,9 @@ def _cmd_demo(args) -> int:
 def main(argv=None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
-    from . import study
+    from . import bench, study
 
-    commands = {"run": _cmd_run, "scenes": _cmd_scenes, "demo": _cmd_demo, "study": study.run}
-    if args.command == "bench":
-        from . import bench
-
-        commands["bench"] = bench.run
+    commands = {"run": _cmd_run, "scenes": _cmd_scenes, "demo": _cmd_demo, "study": study.run, "bench": bench.run}
     try:
         return commands[args.command](args)
     except FlowlightError as exc:

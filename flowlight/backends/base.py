@@ -92,6 +92,9 @@ class Backend:
     def release(self) -> None:
         pass
 
+    def finish(self) -> None:
+        """Wait until every queued iteration has run (for timing); a no-op on the host."""
+
     # Shared helpers ---------------------------------------------------------------
     def residual(self) -> float:
         """The residual of the last step (0 before the first)."""
