@@ -1,0 +1,546 @@
+"""The GL backend: DESIGN.md's iteration as fragment-shader ping-pong (moderngl).
+
+The light lives in a pair of float textures; each iteration is one pass that draws
+the cells of the target texture while reading the source (:class:`PingPong`), then the
+two swap. The shader (``shaders/iterate_fs.glsl``) is the rule once, specialised per
+scene with ``#define``s; it addresses cells with ``texelFetch`` from ``gl_FragCoord``
+and writes the boundary rule out, and all its arithmetic is ``precise``, so that in
+float32 it agrees with the numpy reference bit for bit.
+
+- 3D volumes lie on DESIGN.md's sliced 2D atlas, without gutters: the shader turns a
+  texel into (x, y, z) and back to find the z neighbours in other tiles.
+- A 1-channel scene may pack four cells along x into one RGBA texel
+  (:attr:`GLOptions.pack`), so that a pass draws a quarter of the fragments.
+- Dense emission is read from a texture in the pass; a sparse emitter list is drawn
+  as point primitives in a second, additive pass (blend ONE, ONE).
+- float16 storage: half-float textures, the shader rounding to nearest even before
+  the store (llvmpipe truncates). float64 is not offered.
+
+The default context is a headless EGL context (GL >= 4.0, for ``precise``); pass
+``GLOptions(context=...)`` to compute in an existing one, such as a demo's window.
+"""
+
+from __future__ import annotations
+
+import weakref
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import resources
+from ..config import FlowConfig
+from ..errors import BackendUnavailableError, FlowlightError, ResourceLimitError
+from ..scene import Scene
+from . import register
+from .base import Backend
+
+try:
+    import moderngl
+except ModuleNotFoundError as exc:  # the registry turns this into a FlowlightError
+    raise ModuleNotFoundError(exc.msg, name="moderngl") from None
+
+REQUIRED_GL = 400  # `precise` needs GLSL 4.00
+GLSL_PRELUDE = "#version 430"
+PACK_CHOICES = ("auto", "on", "off")
+# ``pack="auto"`` packs a 1-channel scene at least this many cells wide (docs/gl.md:
+# packing pays everywhere it was measured; very narrow rows gain nothing).
+AUTO_PACK_MIN_NX = 8
+
+
+@dataclass(frozen=True)
+class GLOptions:
+    """Options of the GL backend, checked when made."""
+
+    context: object | None = None
+    """An existing moderngl context (GL >= 4.0) to compute in, such as the classroom
+    demo's window; the backend leaves it open. None: the backend creates a headless
+    EGL context of its own and releases it in :meth:`GLBackend.release`."""
+    pack: str = "auto"
+    """``auto``, ``on`` or ``off``: pack four cells along x into one RGBA texel
+    (1-channel scenes only). ``auto`` packs a 1-channel scene at least
+    ``AUTO_PACK_MIN_NX`` cells wide, where packing was measured to pay (docs/gl.md)."""
+
+    def __post_init__(self):
+        if self.pack not in PACK_CHOICES:
+            raise FlowlightError(f"pack: {self.pack!r} is not one of {', '.join(PACK_CHOICES)}")
+        if self.context is not None and not isinstance(self.context, moderngl.Context):
+            raise FlowlightError(f"context: {type(self.context).__name__} is not a moderngl.Context")
+
+
+def create_context():
+    """A headless EGL context with GL >= 4.0, or :class:`BackendUnavailableError`."""
+    try:
+        return moderngl.create_standalone_context(backend="egl", require=REQUIRED_GL)
+    except Exception as exc:  # glcontext raises plain Exceptions with the EGL reason
+        raise BackendUnavailableError(
+            f"gl: cannot create a headless EGL context with OpenGL >= {REQUIRED_GL // 100}.{REQUIRED_GL % 100 // 10} "
+            f"({exc}); install Mesa's EGL and llvmpipe, or pass GLOptions(context=...)"
+        ) from None
+
+
+# Compiled programs, per context and source text: a test session builds hundreds of
+# backends on one context from a few dozen distinct specialisations.
+_PROGRAMS: "weakref.WeakKeyDictionary[moderngl.Context, dict]" = weakref.WeakKeyDictionary()
+
+
+def _program(ctx, vertex: str, fragment: str, defines: dict):
+    def stage(name):
+        # flow_common.glsl, then the stage, each counted from line 1 (string 0, 1)
+        head = resources.specialised_source("shaders", "flow_common.glsl", defines, prelude=GLSL_PRELUDE)
+        return head + "\n#line 1 1\n" + resources.source("shaders", name)
+
+    vs, fs = stage(vertex), stage(fragment)
+    cache = _PROGRAMS.setdefault(ctx, {})
+    if (vs, fs) not in cache:
+        cache[vs, fs] = ctx.program(vertex_shader=vs, fragment_shader=fs)
+    return cache[vs, fs]
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Where the cells of a grid lie on a texture: DESIGN.md's atlas (tiles of
+    ``(ny, tile_w)`` texels, ``cols`` per row; a 2D grid is one tile), and, when
+    ``packed``, four cells along x per RGBA texel (x padded to ``4 * tile_w``)."""
+
+    grid: tuple[int, ...]
+    packed: bool
+    cols: int
+    rows: int
+    tile_w: int
+
+    @classmethod
+    def of(cls, grid: tuple[int, ...], packed: bool) -> "Layout":
+        nz, ny, nx = (1,) + grid if len(grid) == 2 else grid
+        cols = 1 if len(grid) == 2 else _atlas_columns(nz)
+        return cls(tuple(grid), packed, cols, -(-nz // cols), -(-nx // 4) if packed else nx)
+
+    @property
+    def volume(self) -> tuple[int, int, int]:
+        return (1,) + self.grid if len(self.grid) == 2 else self.grid
+
+    @property
+    def size(self) -> tuple[int, int]:
+        """(width, height) in texels."""
+        return self.cols * self.tile_w, self.rows * self.volume[1]
+
+    def components(self, channels: int) -> int:
+        """Texture components for a field of ``channels`` values per cell."""
+        return 4 if self.packed or channels == 3 else 1
+
+    def to_texels(self, field: np.ndarray) -> np.ndarray:
+        """``grid + (C,)`` -> the texture image ``(height, width, components)``."""
+        nz, ny, nx = self.volume
+        channels = field.shape[-1]
+        vol = field.reshape((nz, ny, nx, channels))
+        if self.packed:
+            pad = np.zeros((nz, ny, 4 * self.tile_w), field.dtype)
+            pad[..., :nx] = vol[..., 0]
+            vol = pad.reshape((nz, ny, self.tile_w, 4))
+        elif channels == 3:
+            vol = np.concatenate([vol, np.zeros((nz, ny, nx, 1), field.dtype)], axis=-1)
+        comps = vol.shape[-1]
+        tiles = np.zeros((self.rows * self.cols, ny, self.tile_w, comps), field.dtype)
+        tiles[:nz] = vol
+        tiles = tiles.reshape((self.rows, self.cols, ny, self.tile_w, comps)).swapaxes(1, 2)
+        return np.ascontiguousarray(tiles.reshape((self.rows * ny, self.cols * self.tile_w, comps)))
+
+    def from_texels(self, image: np.ndarray, channels: int) -> np.ndarray:
+        """The texture image ``(height, width, components)`` -> ``grid + (C,)``."""
+        nz, ny, nx = self.volume
+        comps = image.shape[-1]
+        tiles = image.reshape((self.rows, ny, self.cols, self.tile_w, comps)).swapaxes(1, 2)
+        vol = tiles.reshape((self.rows * self.cols, ny, self.tile_w, comps))[:nz]
+        if self.packed:
+            vol = vol.reshape((nz, ny, 4 * self.tile_w, 1))[:, :, :nx]
+        else:
+            vol = vol[..., :channels]
+        return np.ascontiguousarray(vol.reshape(self.grid + (channels,)))
+
+    def texel_cells(self, cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Cell indices ``(n, d)`` (numpy order) -> (x in texels, y, z) and the lane."""
+        cells = np.asarray(cells, np.int64).reshape(-1, len(self.grid))
+        z = cells[:, 0] if len(self.grid) == 3 else np.zeros(len(cells), np.int64)
+        y, x = cells[:, -2], cells[:, -1]
+        if self.packed:
+            return np.stack([x // 4, y, z], axis=1), x % 4
+        return np.stack([x, y, z], axis=1), np.zeros(len(cells), np.int64)
+
+    def cover(self) -> np.ndarray:
+        """Two triangles per rectangle covering every cell's texel once, in clip
+        coordinates: the whole texture in 2D, the filled tiles of the atlas in 3D."""
+        nz, ny, _ = self.volume
+        width, height = self.size
+        full_rows, rest = divmod(nz, self.cols)
+        rects = []
+        if full_rows:
+            rects.append((0, 0, width, full_rows * ny))
+        if rest:
+            rects.append((0, full_rows * ny, rest * self.tile_w, (full_rows + 1) * ny))
+        verts = []
+        for x0, y0, x1, y1 in rects:
+            a, b = 2 * x0 / width - 1, 2 * y0 / height - 1
+            c, d = 2 * x1 / width - 1, 2 * y1 / height - 1
+            verts += [a, b, c, b, a, d, a, d, c, b, c, d]
+        return np.array(verts, np.float32)
+
+
+def _atlas_columns(nz: int) -> int:
+    from ..atlas import atlas_columns
+
+    return atlas_columns(nz)
+
+
+class PingPong:
+    """The two light textures: each pass reads ``source`` and renders ``target``."""
+
+    def __init__(self, ctx, size: tuple[int, int], components: int, dtype: str):
+        self.textures = [ctx.texture(size, components, dtype=dtype) for _ in range(2)]
+        for texture in self.textures:
+            texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        self.framebuffers = [ctx.framebuffer(color_attachments=[t]) for t in self.textures]
+        self.current = 0
+
+    @property
+    def source(self):
+        """The texture that holds the light now."""
+        return self.textures[self.current]
+
+    @property
+    def previous(self):
+        """The texture that holds the light one iteration before."""
+        return self.textures[1 - self.current]
+
+    @property
+    def target(self):
+        """The framebuffer the next pass renders into (the previous light's texture)."""
+        return self.framebuffers[1 - self.current]
+
+    def swap(self) -> None:
+        self.current = 1 - self.current
+
+    def release(self) -> None:
+        for obj in self.framebuffers + self.textures:
+            obj.release()
+        self.framebuffers, self.textures = [], []
+
+
+# Texture units of the iteration pass.
+_UNITS = {"light": 0, "transmittance": 1, "axis_z": 2, "axis_y": 3, "axis_x": 4, "emission": 5}
+
+
+@register
+class GLBackend(Backend):
+    """DESIGN.md's iteration in GLSL fragment shaders, through moderngl."""
+
+    name = "gl"
+
+    def __init__(self, scene: Scene, config: FlowConfig, options: GLOptions | None = None):
+        options = GLOptions() if options is None else options
+        if not isinstance(options, GLOptions):
+            raise FlowlightError(f"options: the gl backend takes GLOptions, not {type(options).__name__}")
+        super().__init__(scene, config, options)
+        if config.precision == "float64":
+            raise BackendUnavailableError(
+                "precision: the gl backend computes in float32 (float32 or float16 storage); use numpy for float64"
+            )
+        if options.pack == "on" and scene.channels != 1:
+            raise FlowlightError(f"pack: 'on' packs 1-channel scenes only, this one has {scene.channels} channels")
+        self._owns_context = options.context is None
+        self.ctx = create_context() if self._owns_context else options.context
+        self._objects = []
+        try:
+            with self.ctx:
+                self._setup(scene, config, options)
+        except Exception:
+            self.release()
+            raise
+
+    # ------------------------------------------------------------------ set-up
+    def _setup(self, scene: Scene, config: FlowConfig, options: GLOptions) -> None:
+        ctx = self.ctx
+        if ctx.version_code < REQUIRED_GL:
+            raise BackendUnavailableError(
+                f"context: OpenGL {ctx.version_code / 100:.1f} is too old, the gl backend needs 4.0 (for precise)"
+            )
+        nx = scene.shape[-1]
+        if options.pack == "auto":
+            packed = scene.channels == 1 and nx >= AUTO_PACK_MIN_NX
+        else:
+            packed = options.pack == "on"
+        self.layout = layout = Layout.of(scene.shape, packed)
+        limit = int(ctx.info["GL_MAX_TEXTURE_SIZE"])
+        width, height = layout.size
+        if max(width, height) > limit:
+            what = f"the atlas of a {'x'.join(map(str, scene.shape))} volume" if scene.dims == 3 else "the texture"
+            raise ResourceLimitError(
+                f"grid: {what} would be {width}x{height} texels, beyond this renderer's GL_MAX_TEXTURE_SIZE {limit}"
+            )
+        self._half = config.precision == "float16"
+        self._components = layout.components(scene.channels)
+        self._light = PingPong(ctx, layout.size, self._components, "f2" if self._half else "f4")
+        cover = ctx.buffer(layout.cover())
+        self._objects.append(cover)
+        self._cover = cover
+        self._fields: dict[str, object] = {}
+        self._program = self._vao = None
+        self._points = self._points_vao = None
+        self._emission_fbo = None
+        self._renderer = ctx.info["GL_RENDERER"]
+        self._upload(scene, {"transmittance", "axis_transmittance", "emission"})
+        self._clear_light()
+
+    def _defines(self, scene: Scene) -> dict:
+        config, layout = self.config, self.layout
+        nz, ny, nx = layout.volume
+        defines = {
+            "DIMS": scene.dims,
+            "TILE_W": layout.tile_w,
+            "NY": ny,
+            "NZ": nz,
+            "COLS": layout.cols,
+            "CHANNELS": scene.channels,
+            f"BOUNDARY_{config.boundary_name.upper()}": True,
+        }
+        if layout.packed:
+            defines["PACKED"] = True
+            defines["LAST_LANE"] = (nx - 1) % 4
+        # offsets in config order, written (dx, dy, dz) for the shader
+        terms = " ".join(
+            f"X({k}, ivec3({o[-1]}, {o[-2]}, {o[0] if scene.dims == 3 else 0}))" for k, o in enumerate(config.offsets)
+        )
+        defines["NEIGHBOURHOOD(X)"] = terms
+        if scene.axis_transmittance is not None:
+            defines["AXIS"] = True
+        if config.self_weight > 0:
+            defines["CENTRE_WEIGHT"] = True
+        if self._dense_emission(scene):
+            defines["DENSE_EMISSION"] = True
+        if self._half:
+            defines["HALF_STORAGE"] = True
+        return defines
+
+    def _dense_emission(self, scene: Scene) -> bool:
+        # With half storage the additive point pass would round twice (T * G to half,
+        # then + E): there the points are drawn once into a float32 emission texture.
+        return not scene.is_sparse or self._half
+
+    def _specialise(self, scene: Scene) -> None:
+        """(Re)build the iteration and point programs for what ``scene`` uses."""
+        defines = self._defines(scene)
+        program = _program(self.ctx, "cover_vs.glsl", "iterate_fs.glsl", defines)
+        if program is not self._program:
+            if self._vao is not None:
+                self._vao.release()
+            self._program = program
+            self._vao = self.ctx.vertex_array(program, [(self._cover, "2f", "in_position")])
+        self._point_program = _program(self.ctx, "emitters_vs.glsl", "emitters_fs.glsl", defines)
+
+    def _set_uniforms(self) -> None:
+        # Programs are shared between backends of the same specialisation: their
+        # uniforms are set again before every step.
+        program = self._program
+        for name, unit in _UNITS.items():
+            if name in program:
+                program[name].value = unit
+        program["wn"].value = float(self.config.neighbour_weight)
+        if "wc" in program:
+            program["wc"].value = float(self.config.centre_weight)
+        if "sky" in program:
+            sky = self.config.sky or (0.0,) * self.scene.channels
+            if self.layout.packed:
+                program["sky"].value = (sky[0],) * 4
+            elif self.scene.channels == 3:
+                program["sky"].value = tuple(sky) + (0.0,)
+            else:
+                program["sky"].value = sky[0]
+        self._point_program["texture_size"].value = tuple(float(v) for v in self.layout.size)
+
+    # ------------------------------------------------------------------ transfer
+    def _field_texture(self, name: str, image: np.ndarray):
+        """Upload one float32 field image (height, width, components) under ``name``."""
+        old = self._fields.pop(name, None)
+        if old is not None:
+            old.release()
+        texture = self.ctx.texture(self.layout.size, image.shape[-1], np.ascontiguousarray(image, np.float32).tobytes(), dtype="f4")
+        texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        self._fields[name] = texture
+        return texture
+
+    def _upload(self, scene: Scene, fields: set[str]) -> None:
+        """Host to device: the changed fields of ``scene``, and the programs it needs."""
+        layout = self.layout
+        self.scene = scene
+        if "transmittance" in fields:
+            self._field_texture("transmittance", layout.to_texels(scene.transmittance[..., None]))
+        if "axis_transmittance" in fields:
+            for name in ("axis_z", "axis_y", "axis_x"):
+                old = self._fields.pop(name, None)
+                if old is not None:
+                    old.release()
+            a = scene.axis_transmittance
+            if a is not None:
+                names = ("axis_z", "axis_y", "axis_x")[-scene.dims :]
+                for k, name in enumerate(names):
+                    self._field_texture(name, layout.to_texels(a[..., k : k + 1]))
+        self._specialise(scene)
+        if "emission" in fields:
+            self._upload_emission(scene)
+
+    def _upload_emission(self, scene: Scene) -> None:
+        for obj in (self._points_vao, self._points, self._emission_fbo):
+            if obj is not None:
+                obj.release()
+        self._points = self._points_vao = self._emission_fbo = None
+        old = self._fields.pop("emission", None)
+        if old is not None:
+            old.release()
+        layout = self.layout
+        if not scene.is_sparse:
+            self._field_texture("emission", layout.to_texels(scene.emission))
+            return
+        cells, colours = scene.sparse_emitters()
+        if len(cells):
+            texels, lanes = layout.texel_cells(cells)
+            # one point per texel: its lanes (packed) or channels, zero elsewhere
+            keys, where = np.unique(texels, axis=0, return_inverse=True)
+            where = where.reshape(-1)
+            values = np.zeros((len(keys), 4), np.float32)
+            if layout.packed:
+                values[where, lanes] = colours[:, 0]
+            else:
+                values[where, : scene.channels] = colours
+            data = np.zeros(len(keys), dtype=[("cell", "i4", 3), ("colour", "f4", 4)])
+            data["cell"] = keys
+            data["colour"] = values
+            self._points = self.ctx.buffer(data.tobytes())
+            self._points_vao = self.ctx.vertex_array(
+                self._point_program, [(self._points, "3i 4f", "in_cell", "in_colour")]
+            )
+        if self._half:
+            texture = self._field_texture("emission", np.zeros(layout.size[::-1] + (self._components,), np.float32))
+            self._emission_fbo = self.ctx.framebuffer(color_attachments=[texture])
+            if self._points_vao is not None:
+                self._set_uniforms()
+                self._emission_fbo.use()
+                self._draw_points()
+
+    def _draw_points(self) -> None:
+        ctx = self.ctx
+        ctx.enable(moderngl.BLEND)
+        ctx.blend_func = moderngl.ONE, moderngl.ONE
+        ctx.blend_equation = moderngl.FUNC_ADD
+        self._points_vao.render(moderngl.POINTS)
+        ctx.disable(moderngl.BLEND)
+
+    def _write_image(self, light: np.ndarray) -> None:
+        image = self.layout.to_texels(light.astype(self.config.storage_dtype))
+        for texture in self._light.textures:
+            texture.write(image.tobytes())
+
+    def _clear_light(self) -> None:
+        shape = self.scene.shape + (self.scene.channels,)
+        self._write_image(np.zeros(shape, np.float32))
+
+    def _read(self, texture) -> np.ndarray:
+        dtype = self.config.storage_dtype
+        width, height = self.layout.size
+        image = np.frombuffer(texture.read(), dtype).reshape((height, width, self._components))
+        return self.layout.from_texels(image, self.scene.channels)
+
+    # ------------------------------------------------------------------ iteration
+    def step(self, n: int = 1) -> None:
+        """Queue n iterations (the GPU may still be working when this returns;
+        :meth:`read_light` and :meth:`finish` wait for it)."""
+        n = int(n)
+        if n <= 0:
+            return
+        ctx = self.ctx
+        with ctx:
+            ctx.disable(moderngl.BLEND | moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+            self._set_uniforms()
+            for name, texture in self._fields.items():
+                if name in _UNITS:
+                    texture.use(location=_UNITS[name])
+            sparse_pass = self._points_vao is not None and not self._half
+            light = self._light
+            for _ in range(n):
+                light.target.use()
+                light.source.use(location=0)
+                self._vao.render(moderngl.TRIANGLES)
+                if sparse_pass:
+                    self._draw_points()
+                light.swap()
+        self.iterations += n
+
+    def finish(self) -> None:
+        """Wait until every queued iteration is done."""
+        with self.ctx:
+            self.ctx.finish()
+
+    def read_light(self) -> np.ndarray:
+        with self.ctx:
+            return self._read(self._light.source)
+
+    def read_previous(self) -> np.ndarray:
+        with self.ctx:
+            return self._read(self._light.previous)
+
+    def read_atlas(self) -> np.ndarray:
+        """The light of a 3D volume as DESIGN.md's plain atlas image ``(rows * ny,
+        cols * nx, C)`` (unused tiles 0), read from the texture as it lies there; in
+        2D the light itself. Equals ``flowlight.atlas.to_atlas(read_light(), cols)``."""
+        with self.ctx:
+            width, height = self.layout.size
+            image = np.frombuffer(self._light.source.read(), self.config.storage_dtype)
+            image = image.reshape((height, width, self._components))
+        if self.layout.packed:
+            cells = image.reshape((height, width * 4, 1))
+            nx = self.scene.shape[-1]
+            tiles = cells.reshape((height, self.layout.cols, 4 * self.layout.tile_w, 1))[:, :, :nx]
+            return np.ascontiguousarray(tiles.reshape((height, self.layout.cols * nx, 1)))
+        return np.ascontiguousarray(image[..., : self.scene.channels])
+
+    @property
+    def atlas_columns(self) -> int:
+        """Tile columns of the atlas (1 in 2D)."""
+        return self.layout.cols
+
+    def write_light(self, light: np.ndarray) -> None:
+        light = self._check_light(light)
+        with self.ctx:
+            self._write_image(light)
+
+    def update_scene(self, scene: Scene) -> None:
+        changed = self._check_edit(scene)
+        if scene.is_sparse != self.scene.is_sparse:
+            changed.add("emission")
+        with self.ctx:
+            self._upload(scene, changed)
+
+    def release(self) -> None:
+        ctx = getattr(self, "ctx", None)
+        if ctx is None:
+            return
+        with ctx:
+            for obj in [self._vao, self._points_vao, self._points, self._emission_fbo] if hasattr(self, "_vao") else []:
+                if obj is not None:
+                    obj.release()
+            for texture in getattr(self, "_fields", {}).values():
+                texture.release()
+            if hasattr(self, "_light"):
+                self._light.release()
+            for obj in self._objects:
+                obj.release()
+        self._objects = []
+        self._fields = {}
+        if self._owns_context:
+            ctx.release()
+        self.ctx = None
+
+    def describe(self) -> str:
+        layout = self.layout
+        storage = "half" if self._half else "float32"
+        packing = "4 cells/texel" if layout.packed else "1 cell/texel"
+        where = f", atlas {layout.cols}x{layout.rows} tiles" if self.scene.dims == 3 else ""
+        width, height = layout.size
+        return f"gl: {self._renderer}, {width}x{height} {storage} textures, {packing}{where}"

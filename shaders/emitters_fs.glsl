@@ -1,0 +1,8 @@
+// flowlight: a point's emission, added to the target by blending (ONE, ONE):
+// dst = dst + E, one float32 addition rounded once, as L' = T * G + E.
+flat in vec4 colour;
+out vec4 result;
+
+void main() {
+    result = colour;
+}

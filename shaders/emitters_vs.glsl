@@ -1,0 +1,13 @@
+// flowlight: sparse emitters as point primitives, one point per texel that holds an
+// emitter (the talk's "added in another pass as point primitives").
+in ivec3 in_cell;       // (x in texels, y, z)
+in vec4 in_colour;      // the emission of the texel's cells or channels, 0 elsewhere
+flat out vec4 colour;
+
+uniform vec2 texture_size;
+
+void main() {
+    vec2 centre = vec2(texel_of(in_cell)) + 0.5;
+    gl_Position = vec4(centre / texture_size * 2.0 - 1.0, 0.0, 1.0);
+    colour = in_colour;
+}

@@ -1,0 +1,166 @@
+// flowlight: one iteration of DESIGN.md's rule, V (texture `light`) to V' (the target).
+//
+//     s  = a_0 * L(c + o_0);  s = s + a_k * L(c + o_k)   in the order of K
+//     G  = s * wn  (+ L(c) * wc when the scene has a centre weight)
+//     L' = T * G + E
+//
+// Specialised by gl.py with #defines, so that what a scene does not use is compiled
+// out rather than tested per cell:
+//   NEIGHBOURHOOD(X)  X(k, ivec3(dx, dy, dz)) for each offset, in config.offsets order
+//   AXIS              the scene has axis transmittance (textures axis_z, axis_y, axis_x)
+//   CENTRE_WEIGHT     self_weight > 0
+//   DENSE_EMISSION    E is read from a texture; otherwise the sparse emitters are
+//                     added afterwards by the point pass (emitters_*.glsl)
+//   HALF_STORAGE      the target is a half-float texture: round to nearest even here
+// Every arithmetic result is `precise`: rounded once, no fused multiply-add.
+
+uniform sampler2D light;
+uniform sampler2D transmittance;
+#ifdef AXIS
+uniform sampler2D axis_y;
+uniform sampler2D axis_x;
+#if DIMS == 3
+uniform sampler2D axis_z;
+#endif
+#endif
+#ifdef DENSE_EMISSION
+uniform sampler2D emission;
+#endif
+uniform float wn;               // (1 - sw) / |K|, rounded once to float32
+uniform float wc;               // sw
+uniform LIGHT sky;              // the boundary value (0 for dark; unused for clamp)
+
+out vec4 result;
+
+#ifdef PACKED
+LIGHT fetch(ivec3 q) { return texelFetch(light, texel_of(q), 0); }
+SCALAR fetch_scalar(sampler2D field, ivec3 q) { return texelFetch(field, texel_of(q), 0); }
+#elif CHANNELS == 1
+LIGHT fetch(ivec3 q) { return texelFetch(light, texel_of(q), 0).r; }
+SCALAR fetch_scalar(sampler2D field, ivec3 q) { return texelFetch(field, texel_of(q), 0).r; }
+#else
+LIGHT fetch(ivec3 q) { return texelFetch(light, texel_of(q), 0); }
+SCALAR fetch_scalar(sampler2D field, ivec3 q) { return texelFetch(field, texel_of(q), 0).r; }
+#endif
+
+// The boundary rule: outside the grid, L is 0 (dark), the nearest edge cell (clamp)
+// or the sky colour. The fetch address is always clamped into the grid, so that no
+// texel outside the texture or in a neighbouring tile is read.
+#if defined(BOUNDARY_CLAMP)
+#define OUTSIDE(value, edge) (edge)
+#else
+#define OUTSIDE(value, edge) (value)
+#endif
+
+#ifndef PACKED
+LIGHT neighbour(ivec3 c, ivec3 o) {
+    ivec3 q = c + o;
+    LIGHT value = fetch(clamp(q, ivec3(0), GRID - 1));
+#if defined(BOUNDARY_CLAMP)
+    return value;
+#else
+    bool inside = all(greaterThanEqual(q, ivec3(0))) && all(lessThan(q, GRID));
+    return inside ? value : sky;
+#endif
+}
+#else
+// Four cells along x per texel: the x neighbours of lanes 0..3 are the lanes shifted
+// by one, the end lanes taken from the texels west and east. At the ends of a row the
+// boundary value replaces the lane that crossed it (the lanes past LAST_LANE in a
+// row's last texel are padding, never read by a cell).
+LIGHT neighbour(ivec3 c, ivec3 o) {
+    ivec3 row = c + ivec3(0, o.y, o.z);
+    ivec3 q = ivec3(row.x, clamp(row.yz, ivec2(0), GRID.yz - 1));
+    LIGHT centre = fetch(q);
+    LIGHT value = centre;
+    if (o.x < 0) {
+        LIGHT west = fetch(ivec3(max(q.x - 1, 0), q.yz));
+        value = vec4(west.w, centre.xyz);
+        value.x = q.x == 0 ? OUTSIDE(sky.x, centre.x) : value.x;
+    } else if (o.x > 0) {
+        LIGHT east = fetch(ivec3(min(q.x + 1, TILE_W - 1), q.yz));
+        value = vec4(centre.yzw, east.x);
+        value[LAST_LANE] = q.x == TILE_W - 1 ? OUTSIDE(sky.x, centre[LAST_LANE]) : value[LAST_LANE];
+    }
+#if defined(BOUNDARY_CLAMP)
+    return value;
+#else
+    bool inside = all(greaterThanEqual(row.yz, ivec2(0))) && all(lessThan(row.yz, GRID.yz));
+    return inside ? value : sky;
+#endif
+}
+#endif
+
+#ifdef HALF_STORAGE
+// Round to the nearest half-float value, ties to even (numpy's float32 -> float16),
+// so that the store into the half texture is exact: llvmpipe truncates there.
+LIGHT to_half(LIGHT x) {
+    // below 2^-14: half subnormals, multiples of 2^-24 (scaling by 2^24 is exact)
+    precise LIGHT small = roundEven(x * 16777216.0) * (1.0 / 16777216.0);
+#if defined(PACKED) || CHANNELS == 3
+    uvec4 bits = floatBitsToUint(x);
+    bits = (bits + 0x0fffu + ((bits >> 13) & 1u)) & 0xffffe000u;
+    LIGHT normal = uintBitsToFloat(bits);
+    normal = mix(normal, sign(x) * uintBitsToFloat(0x7f800000u), greaterThan(abs(normal), vec4(65504.0)));
+    return mix(normal, small, lessThan(abs(x), vec4(1.0 / 16384.0)));
+#else
+    uint bits = floatBitsToUint(x);
+    bits = (bits + 0x0fffu + ((bits >> 13) & 1u)) & 0xffffe000u;
+    LIGHT normal = uintBitsToFloat(bits);
+    normal = abs(normal) > 65504.0 ? sign(x) * uintBitsToFloat(0x7f800000u) : normal;
+    return abs(x) < 1.0 / 16384.0 ? small : normal;
+#endif
+}
+#endif
+
+void main() {
+    ivec3 c = cell_of(ivec2(gl_FragCoord.xy));
+
+#ifdef AXIS
+    // a_o: the product of A[c, k] over the axes o moves along, in increasing numpy
+    // axis k (z, y, x), each multiplication rounded once.
+    precise SCALAR a_y = fetch_scalar(axis_y, c);
+    precise SCALAR a_x = fetch_scalar(axis_x, c);
+    precise SCALAR a_yx = a_y * a_x;
+#if DIMS == 3
+    precise SCALAR a_z = fetch_scalar(axis_z, c);
+    precise SCALAR a_zy = a_z * a_y;
+    precise SCALAR a_zx = a_z * a_x;
+    precise SCALAR a_zyx = a_zy * a_x;
+#define FACTOR(o) ((o).z != 0 ? ((o).y != 0 ? ((o).x != 0 ? a_zyx : a_zy) : ((o).x != 0 ? a_zx : a_z)) \
+                              : ((o).y != 0 ? ((o).x != 0 ? a_yx : a_y) : a_x))
+#else
+#define FACTOR(o) ((o).y != 0 ? ((o).x != 0 ? a_yx : a_y) : a_x)
+#endif
+#define TERM(o) (FACTOR(o) * neighbour(c, o))
+#else
+#define TERM(o) neighbour(c, o)
+#endif
+
+    precise LIGHT s = LIGHT(0.0);
+    precise LIGHT term;
+#define ACCUMULATE(k, o) term = TERM(o); s = (k) == 0 ? term : s + term;
+    NEIGHBOURHOOD(ACCUMULATE)
+
+    precise LIGHT g = s * wn;
+#ifdef CENTRE_WEIGHT
+    g = g + fetch(c) * wc;
+#endif
+    precise LIGHT next = fetch_scalar(transmittance, c) * g;
+#ifdef DENSE_EMISSION
+#if defined(PACKED) || CHANNELS == 3
+    next = next + texelFetch(emission, texel_of(c), 0);
+#else
+    next = next + texelFetch(emission, texel_of(c), 0).r;
+#endif
+#endif
+#ifdef HALF_STORAGE
+    next = to_half(next);
+#endif
+
+#if defined(PACKED) || CHANNELS == 3
+    result = next;
+#else
+    result = vec4(next, 0.0, 0.0, 0.0);
+#endif
+}
