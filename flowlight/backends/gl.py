@@ -42,6 +42,7 @@ except ModuleNotFoundError as exc:  # the registry turns this into a FlowlightEr
 REQUIRED_GL = 400  # `precise` needs GLSL 4.00
 GLSL_PRELUDE = "#version 430"
 PACK_CHOICES = ("auto", "on", "off")
+EMISSION_CHOICES = ("auto", "texture", "points")
 # ``pack="auto"`` packs a 1-channel scene at least this many cells wide (docs/gl.md:
 # packing pays everywhere it was measured; very narrow rows gain nothing).
 AUTO_PACK_MIN_NX = 8
@@ -60,7 +61,17 @@ class GLOptions:
     (1-channel scenes only). ``auto`` packs a 1-channel scene at least
     ``AUTO_PACK_MIN_NX`` cells wide, where packing was measured to pay (docs/gl.md)."""
 
+    emission: str = "auto"
+    """``auto``, ``texture`` or ``points``: read E from a dense texture in the pass, or
+    draw the emitters as points in a second, additive pass (same bits). ``auto``
+    draws points where emitters are few (fewer than one texel in eight, as the numpy
+    reference adds them sparsely), whichever way the scene holds them. With float16
+    storage the points are drawn once into a float32 emission texture instead (adding
+    after the half store would round twice)."""
+
     def __post_init__(self):
+        if self.emission not in EMISSION_CHOICES:
+            raise FlowlightError(f"emission: {self.emission!r} is not one of {', '.join(EMISSION_CHOICES)}")
         if self.pack not in PACK_CHOICES:
             raise FlowlightError(f"pack: {self.pack!r} is not one of {', '.join(PACK_CHOICES)}")
         if self.context is not None and not isinstance(self.context, moderngl.Context):
@@ -94,6 +105,16 @@ def _program(ctx, vertex: str, fragment: str, defines: dict):
     if (vs, fs) not in cache:
         cache[vs, fs] = ctx.program(vertex_shader=vs, fragment_shader=fs)
     return cache[vs, fs]
+
+
+_NULL_FRAMEBUFFERS: "weakref.WeakKeyDictionary[moderngl.Context, object]" = weakref.WeakKeyDictionary()
+
+
+def _null_framebuffer(ctx):
+    """Framebuffer 0 of ``ctx`` (the window's, or none on a headless context)."""
+    if ctx not in _NULL_FRAMEBUFFERS:
+        _NULL_FRAMEBUFFERS[ctx] = ctx.detect_framebuffer(0)
+    return _NULL_FRAMEBUFFERS[ctx]
 
 
 @dataclass(frozen=True)
@@ -319,10 +340,18 @@ class GLBackend(Backend):
             defines["HALF_STORAGE"] = True
         return defines
 
+    def _use_points(self, scene: Scene) -> bool:
+        """Whether the emitters are drawn as points (else read from a texture)."""
+        choice = self.options.emission
+        if choice == "auto":
+            texels = self.layout.size[0] * self.layout.size[1]
+            return len(scene.sparse_emitters()[0]) * 8 < texels
+        return choice == "points"
+
     def _dense_emission(self, scene: Scene) -> bool:
         # With half storage the additive point pass would round twice (T * G to half,
         # then + E): there the points are drawn once into a float32 emission texture.
-        return not scene.is_sparse or self._half
+        return not self._points_mode or self._half
 
     def _specialise(self, scene: Scene) -> None:
         """(Re)build the iteration and point programs for what ``scene`` uses."""
@@ -382,6 +411,8 @@ class GLBackend(Backend):
                 names = ("axis_z", "axis_y", "axis_x")[-scene.dims :]
                 for k, name in enumerate(names):
                     self._field_texture(name, layout.to_texels(a[..., k : k + 1]))
+        if "emission" in fields:
+            self._points_mode = self._use_points(scene)
         self._specialise(scene)
         if "emission" in fields:
             self._upload_emission(scene)
@@ -395,8 +426,8 @@ class GLBackend(Backend):
         if old is not None:
             old.release()
         layout = self.layout
-        if not scene.is_sparse:
-            self._field_texture("emission", layout.to_texels(scene.emission))
+        if not self._points_mode:
+            self._field_texture("emission", layout.to_texels(scene.dense_emission()))
             return
         cells, colours = scene.sparse_emitters()
         if len(cells):
@@ -421,8 +452,10 @@ class GLBackend(Backend):
             self._emission_fbo = self.ctx.framebuffer(color_attachments=[texture])
             if self._points_vao is not None:
                 self._set_uniforms()
+                outer = self.ctx.fbo
                 self._emission_fbo.use()
                 self._draw_points()
+                self._restore_framebuffer(outer)
 
     def _draw_points(self) -> None:
         ctx = self.ctx
@@ -463,6 +496,7 @@ class GLBackend(Backend):
                     texture.use(location=_UNITS[name])
             sparse_pass = self._points_vao is not None and not self._half
             light = self._light
+            outer = ctx.fbo
             for _ in range(n):
                 light.target.use()
                 light.source.use(location=0)
@@ -470,7 +504,16 @@ class GLBackend(Backend):
                 if sparse_pass:
                     self._draw_points()
                 light.swap()
+            self._restore_framebuffer(outer)
         self.iterations += n
+
+    def _restore_framebuffer(self, outer) -> None:
+        # Leave the framebuffer the caller had bound (a demo's window), or the default
+        # one: moderngl rebinds the last framebuffer used when a context is entered,
+        # which must not be one of ours after release().
+        if outer is None or outer in self._light.framebuffers or outer is self._emission_fbo:
+            outer = _null_framebuffer(self.ctx)
+        outer.use()
 
     def finish(self) -> None:
         """Wait until every queued iteration is done."""
@@ -512,8 +555,6 @@ class GLBackend(Backend):
 
     def update_scene(self, scene: Scene) -> None:
         changed = self._check_edit(scene)
-        if scene.is_sparse != self.scene.is_sparse:
-            changed.add("emission")
         with self.ctx:
             self._upload(scene, changed)
 
@@ -541,6 +582,7 @@ class GLBackend(Backend):
         layout = self.layout
         storage = "half" if self._half else "float32"
         packing = "4 cells/texel" if layout.packed else "1 cell/texel"
+        packing += ", emitters as points" if self._points_mode else ", emission texture"
         where = f", atlas {layout.cols}x{layout.rows} tiles" if self.scene.dims == 3 else ""
         width, height = layout.size
         return f"gl: {self._renderer}, {width}x{height} {storage} textures, {packing}{where}"

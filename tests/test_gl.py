@@ -1,0 +1,410 @@
+"""The GL backend (moderngl on Mesa llvmpipe through EGL) against the numpy reference.
+
+Tolerances: float32 runs are bit-identical except where DESIGN.md allows
+``SUBNORMAL_SLACK`` (llvmpipe may flush subnormals to zero). float16 storage is held
+to the reference that rounds the stored light to half (nearest even) each iteration,
+with the same tolerance and no more: the shader rounds to nearest even before the
+store (llvmpipe itself truncates), so every half value is exact; a flushed float32
+subnormal (< 2^-126) cannot move a half value, whose spacing is at least 2^-24.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from flowlight import FlowConfig, Scene
+from flowlight.atlas import atlas_columns, to_atlas
+from flowlight.backends import get_backend
+from flowlight.backends.gl import GLBackend, GLOptions, create_context
+from flowlight.backends.numpy_backend import NumpyBackend
+from flowlight.compare import SUBNORMAL_SLACK, compare
+from flowlight.errors import BackendUnavailableError, FlowlightError, ResourceLimitError
+
+from conftest import assert_same_light, load_vector_cases
+from scenes_for_tests import config_for, random_scene, scene_strategy
+
+SHAPES = {2: (9, 14), 3: (5, 4, 7)}  # nx % 4 != 0, and 5 slices on a 3x2 atlas
+
+
+# ---------------------------------------------------------------------- fixtures
+@pytest.fixture(scope="session")
+def gl_context():
+    """The one GL context of the session (headless EGL, llvmpipe)."""
+    ctx = create_context()
+    yield ctx
+    ctx.release()
+
+
+@pytest.fixture(autouse=True)
+def no_gl_errors(gl_context):
+    """Every test starts and ends with no pending GL error on the session context."""
+    with gl_context:
+        assert gl_context.error == "GL_NO_ERROR"
+    yield
+    with gl_context:
+        assert gl_context.error == "GL_NO_ERROR"
+
+
+@pytest.fixture
+def make(gl_context):
+    """make(scene, config, **options): a GL backend on the session context, released
+    after the test."""
+    made = []
+
+    def build(scene, config, **options):
+        backend = GLBackend(scene, config, GLOptions(context=gl_context, **options))
+        made.append(backend)
+        return backend
+
+    yield build
+    for backend in made:
+        backend.release()
+
+
+def reference(scene, config, iterations):
+    ref = NumpyBackend(scene, config)
+    ref.step(iterations)
+    return ref
+
+
+# ---------------------------------------------------------------------- vectors
+VECTORS = load_vector_cases()
+
+
+def _vector_params():
+    for case, scene, expected in VECTORS:
+        for emission in ("texture", "points"):
+            for pack in ("off", "on"):
+                if pack == "on" and scene.channels != 1:
+                    continue
+                name = f"{case['file'].removesuffix('.npz')}-{emission}-{'packed' if pack == 'on' else 'unpacked'}"
+                yield pytest.param(case, scene, expected, emission, pack, id=name)
+
+
+@pytest.mark.parametrize("case,scene,expected,emission,pack", list(_vector_params()))
+def test_reproduces_vector(make, case, scene, expected, emission, pack):
+    config = FlowConfig(
+        dims=scene.dims,
+        channels=scene.channels,
+        kernel=case["kernel"],
+        boundary=case["boundary"],
+        self_weight=case["self_weight"],
+        precision=case["storage"],
+    )
+    backend = make(scene.as_sparse() if emission == "points" else scene, config, pack=pack, emission=emission)
+    backend.step(case["iterations"])
+    # the vectors are bit-exact on llvmpipe (no subnormals arise in them)
+    assert_same_light(backend.read_light(), expected)
+
+
+# ---------------------------------------------------------------------- the matrix
+# dims x kernel x boundary x {axis, self_weight} x channels/packing x storage x emission
+FACTORS = {
+    "kernel": [(2, 4), (2, 8), (3, 6), (3, 18), (3, 26)],
+    "boundary": ["dark", "clamp", "sky"],
+    "extra": ["axis", "sw"],
+    "layout": [("grey", "packed"), ("grey", "unpacked"), ("rgb", "unpacked")],
+    "storage": ["float32", "float16"],
+    "emission": ["dense", "sparse"],
+}
+
+
+def _case_id(case):
+    (dims, kernel), boundary, extra, (colour, packing), storage, emission = case
+    return f"{dims}d-k{kernel}-{boundary}-{extra}-{colour}-{storage}-{emission}-{packing}"
+
+
+def _all_pairs(factors):
+    """A small set of cases covering every pair of factor values (greedy), so that the
+    1000-iteration runs stay within the time budget."""
+    values = list(factors.values())
+    full = list(itertools.product(*values))
+    uncovered = {
+        (i, a, j, b)
+        for i, j in itertools.combinations(range(len(values)), 2)
+        for a in range(len(values[i]))
+        for b in range(len(values[j]))
+    }
+    index = [{v: n for n, v in enumerate(vals)} for vals in values]
+
+    def pairs(case):
+        return {
+            (i, index[i][case[i]], j, index[j][case[j]]) for i, j in itertools.combinations(range(len(values)), 2)
+        }
+
+    chosen = []
+    while uncovered:
+        best = max(full, key=lambda case: len(pairs(case) & uncovered))
+        chosen.append(best)
+        uncovered -= pairs(best)
+    return chosen
+
+
+FULL = list(itertools.product(*FACTORS.values()))
+PAIRS = _all_pairs(FACTORS)
+
+
+def _run_case(make, case, iterations, seed):
+    (dims, kernel), boundary, extra, (colour, packing), storage, emission = case
+    rng = np.random.default_rng(seed)
+    channels = 1 if colour == "grey" else 3
+    scene = random_scene(rng, SHAPES[dims], channels=channels, axis=extra == "axis", sparse=emission == "sparse")
+    config = config_for(scene, kernel, boundary, self_weight=0.25 if extra == "sw" else 0.0, precision=storage)
+    backend = make(
+        scene,
+        config,
+        pack="on" if packing == "packed" else "off",
+        emission="points" if emission == "sparse" else "texture",
+    )
+    backend.step(iterations)
+    ref = reference(scene, config, iterations)
+    assert_same_light(backend.read_light(), ref.read_light(), atol=SUBNORMAL_SLACK)
+    assert_same_light(backend.read_previous(), ref.read_previous(), atol=SUBNORMAL_SLACK)
+
+
+@pytest.mark.parametrize("case", FULL, ids=[_case_id(c) for c in FULL])
+def test_matches_reference_after_one(make, case):
+    _run_case(make, case, 1, seed=1)
+
+
+@pytest.mark.parametrize("case", PAIRS, ids=[_case_id(c) for c in PAIRS])
+def test_matches_reference_after_1000(make, case):
+    _run_case(make, case, 1000, seed=2)
+
+
+@settings(max_examples=12, deadline=None)
+@given(
+    scene=st.one_of(scene_strategy(2), scene_strategy(3)),
+    data=st.data(),
+)
+def test_random_scenes_match_reference(gl_context, scene, data):
+    kernel = data.draw(st.sampled_from({2: (4, 8), 3: (6, 18, 26)}[scene.dims]), label="kernel")
+    boundary = data.draw(st.sampled_from(("dark", "clamp", "sky")), label="boundary")
+    self_weight = data.draw(st.sampled_from((0.0, 0.3)), label="self_weight")
+    pack = data.draw(st.sampled_from(("off", "on") if scene.channels == 1 else ("off",)), label="pack")
+    iterations = data.draw(st.integers(1, 40), label="iterations")
+    config = config_for(scene, kernel, boundary, self_weight=self_weight)
+    with GLBackend(scene, config, GLOptions(context=gl_context, pack=pack)) as backend:
+        backend.step(iterations)
+        assert_same_light(backend.read_light(), reference(scene, config, iterations).read_light(), atol=SUBNORMAL_SLACK)
+
+
+# ---------------------------------------------------------------------- emission
+@pytest.mark.parametrize(
+    "dims,channels,pack,storage",
+    [(2, 1, "on", "float32"), (2, 3, "off", "float32"), (3, 1, "on", "float32"), (3, 1, "off", "float16"), (2, 1, "off", "float16")],
+    ids=["2d-grey-packed", "2d-rgb", "3d-grey-packed", "3d-grey-half", "2d-grey-half"],
+)
+def test_points_and_texture_give_the_same_bits(make, dims, channels, pack, storage):
+    rng = np.random.default_rng(7)
+    scene = random_scene(rng, SHAPES[dims], channels=channels, emitters=12)
+    config = config_for(scene, 8 if dims == 2 else 18, "sky", precision=storage)
+    texture = make(scene, config, pack=pack, emission="texture")
+    points = make(scene.as_sparse(), config, pack=pack, emission="points")
+    texture.step(200)
+    points.step(200)
+    a, b = texture.read_light(), points.read_light()
+    assert a.tobytes() == b.tobytes(), str(compare(a, b))
+    assert "points" in points.describe() and "emission texture" in texture.describe()
+
+
+def test_scene_without_emitters_stays_dark(make):
+    scene = Scene.empty((6, 9))
+    backend = make(scene, FlowConfig(dims=2, channels=1, boundary="dark"))
+    backend.step(10)
+    assert not backend.read_light().any()
+
+
+# ---------------------------------------------------------------------- precision
+def test_half_storage_long_run_matches_rounding_reference(make):
+    """float16 storage stalls short of the steady state; every stored value is the
+    reference's round-to-nearest-even half (tolerance: none beyond the subnormal
+    rule, see the module docstring)."""
+    rng = np.random.default_rng(3)
+    scene = random_scene(rng, (16, 21), emitters=5)
+    config = config_for(scene, 4, "clamp", self_weight=0.1, precision="float16")
+    backend = make(scene, config, pack="on")
+    backend.step(600)
+    light = backend.read_light()
+    assert light.dtype == np.float16
+    assert_same_light(light, reference(scene, config, 600).read_light(), atol=SUBNORMAL_SLACK)
+
+
+def test_subnormal_rule(make):
+    """Light that fades into float32's subnormal range: DESIGN.md allows a difference
+    of at most 2^-120 where the backend flushes subnormals (llvmpipe may)."""
+    t = np.full((6, 40), 0.05, np.float32)
+    e = np.zeros((6, 40, 1), np.float32)
+    e[3, 0] = 1e-30
+    scene = Scene(transmittance=t, emission=e)
+    config = FlowConfig(dims=2, channels=1, kernel=4, boundary="dark")
+    backend = make(scene, config, pack="off")
+    backend.step(60)
+    expected = reference(scene, config, 60).read_light()
+    tiny = np.finfo(np.float32).tiny
+    assert ((expected > 0) & (expected < tiny)).any(), "the scene should produce subnormals"
+    assert_same_light(backend.read_light(), expected, atol=SUBNORMAL_SLACK)
+
+
+def test_float64_is_unavailable(gl_context):
+    scene = Scene.empty((4, 4))
+    with pytest.raises(BackendUnavailableError, match="float64"):
+        GLBackend(scene, FlowConfig(dims=2, channels=1, precision="float64"), GLOptions(context=gl_context))
+
+
+# ---------------------------------------------------------------------- scene edits
+@pytest.mark.parametrize("dims,pack", [(2, "on"), (2, "off"), (3, "on"), (3, "off")], ids=["2d-packed", "2d-unpacked", "3d-packed", "3d-unpacked"])
+def test_scene_edits_keep_the_light(make, dims, pack):
+    rng = np.random.default_rng(11)
+    scene = random_scene(rng, SHAPES[dims], emitters=4)
+    config = config_for(scene, 4 if dims == 2 else 26, "sky", self_weight=0.2)
+    backend = make(scene, config, pack=pack)
+    ref = NumpyBackend(scene, config)
+    wall = scene.transmittance.copy()
+    wall[..., 2] = 0.0
+    edits = [
+        scene.replace(transmittance=wall),
+        scene.replace(transmittance=wall, axis_transmittance=rng.uniform(0, 1, scene.shape + (dims,)).astype(np.float32)),
+        scene.as_sparse(),  # a different form, emission and axis changed back
+        scene.replace(emission=scene.dense_emission() * np.float32(3.0)),
+    ]
+    for edit in edits:
+        backend.step(17)
+        ref.step(17)
+        backend.update_scene(edit)
+        ref.update_scene(edit)
+    backend.step(23)
+    ref.step(23)
+    assert_same_light(backend.read_light(), ref.read_light(), atol=SUBNORMAL_SLACK)
+
+
+def test_write_light_and_previous(make):
+    rng = np.random.default_rng(5)
+    scene = random_scene(rng, (7, 10), channels=3)
+    config = config_for(scene, 8, "clamp")
+    backend = make(scene, config)
+    start = rng.uniform(0, 2, scene.shape + (3,)).astype(np.float32)
+    backend.write_light(start)
+    assert_same_light(backend.read_light(), start)
+    backend.step(1)
+    assert_same_light(backend.read_previous(), start)
+    ref = NumpyBackend(scene, config)
+    ref.write_light(start)
+    ref.step(1)
+    assert_same_light(backend.read_light(), ref.read_light())
+    with pytest.raises(FlowlightError, match="light"):
+        backend.write_light(start[..., :1])
+
+
+# ---------------------------------------------------------------------- the atlas
+@pytest.mark.parametrize("nz", [1, 2, 3, 5, 7, 10, 17], ids=lambda nz: f"nz{nz}")
+@pytest.mark.parametrize("pack", ["on", "off"], ids=["packed", "unpacked"])
+def test_uneven_slice_counts(make, nz, pack):
+    rng = np.random.default_rng(nz)
+    scene = random_scene(rng, (nz, 3, 9), emitters=4)
+    config = config_for(scene, 26, "clamp", self_weight=0.1)
+    backend = make(scene, config, pack=pack)
+    backend.step(30)
+    expected = reference(scene, config, 30).read_light()
+    assert_same_light(backend.read_light(), expected, atol=SUBNORMAL_SLACK)
+    assert backend.atlas_columns == atlas_columns(nz)
+
+
+@pytest.mark.parametrize("pack", ["on", "off"], ids=["packed", "unpacked"])
+def test_atlas_read_back(make, gl_context, pack):
+    rng = np.random.default_rng(9)
+    scene = random_scene(rng, (7, 5, 6), emitters=6)
+    config = config_for(scene, 18, "sky")
+    backend = make(scene, config, pack=pack)
+    backend.step(25)
+    expected = to_atlas(reference(scene, config, 25).read_light())
+    atlas = backend.read_atlas()
+    assert atlas.shape == (3 * 5, 3 * 6, 1)
+    assert_same_light(atlas, expected, atol=SUBNORMAL_SLACK)
+    assert not atlas[2 * 5 :, 6:].any(), "the tiles past the last slice stay 0"
+    if pack == "off":
+        # unpacked, the texture is DESIGN.md's plain atlas as it lies
+        with gl_context:
+            raw = np.frombuffer(backend._light.source.read(), np.float32).reshape(atlas.shape)
+        assert raw.tobytes() == atlas.tobytes()
+
+
+def test_atlas_beyond_max_texture_size_is_refused(gl_context):
+    limit = int(gl_context.info["GL_MAX_TEXTURE_SIZE"])
+    # 4 slices on a 2x2 atlas: 2 * (limit // 2 + 1) rows of texels
+    scene = Scene.empty((4, limit // 2 + 1, 1))
+    with pytest.raises(ResourceLimitError, match="GL_MAX_TEXTURE_SIZE"):
+        GLBackend(scene, FlowConfig(dims=3, channels=1), GLOptions(context=gl_context, pack="off"))
+    flat = Scene.empty((2, limit + 1))
+    with pytest.raises(ResourceLimitError, match="GL_MAX_TEXTURE_SIZE"):
+        GLBackend(flat, FlowConfig(dims=2, channels=1), GLOptions(context=gl_context, pack="off"))
+
+
+# ---------------------------------------------------------------------- contexts, options
+def test_existing_context_is_used_and_left_open(gl_context):
+    scene = random_scene(np.random.default_rng(1), (6, 8))
+    config = config_for(scene, 4, "dark")
+    backend = GLBackend(scene, config, GLOptions(context=gl_context))
+    assert backend.ctx is gl_context
+    backend.step(5)
+    backend.release()
+    with gl_context:
+        assert gl_context.texture((2, 2), 1, dtype="f4") is not None  # still usable
+
+
+def test_default_context_is_headless_egl(gl_context):
+    scene = random_scene(np.random.default_rng(2), (6, 8), channels=3)
+    config = config_for(scene, 8, "sky")
+    with get_backend("gl")(scene, config) as backend:
+        assert backend.ctx is not gl_context
+        assert "llvmpipe" in backend.describe() or "gl:" in backend.describe()
+        backend.step(9)
+        backend.finish()
+        assert_same_light(backend.read_light(), reference(scene, config, 9).read_light(), atol=SUBNORMAL_SLACK)
+
+
+def test_no_context_is_a_clear_error(monkeypatch):
+    import moderngl
+
+    def fail(**kwargs):
+        raise Exception("eglInitialize failed")
+
+    monkeypatch.setattr(moderngl, "create_standalone_context", fail)
+    with pytest.raises(BackendUnavailableError, match="EGL"):
+        create_context()
+
+
+def test_describe_names_the_renderer(make, gl_context):
+    scene = random_scene(np.random.default_rng(3), (4, 5, 6))
+    backend = make(scene, config_for(scene, 6, "dark"))
+    assert gl_context.info["GL_RENDERER"] in backend.describe()
+    assert "atlas" in backend.describe()
+
+
+@pytest.mark.parametrize(
+    "options,field",
+    [({"pack": "sideways"}, "pack"), ({"emission": "smoke"}, "emission"), ({"context": "window"}, "context")],
+    ids=["pack", "emission", "context"],
+)
+def test_options_are_validated(options, field):
+    with pytest.raises(FlowlightError, match=field):
+        GLOptions(**options)
+
+
+def test_packing_choice(make):
+    grey = random_scene(np.random.default_rng(4), (6, 16))
+    rgb = grey.with_channels(3)
+    assert make(grey, config_for(grey, 4, "dark")).layout.packed
+    assert not make(grey, config_for(grey, 4, "dark"), pack="off").layout.packed
+    assert not make(rgb, config_for(rgb, 4, "dark")).layout.packed
+    with pytest.raises(FlowlightError, match="pack"):
+        make(rgb, config_for(rgb, 4, "dark"), pack="on")
+
+
+def test_registry_names_the_gl_backend():
+    assert get_backend("gl") is GLBackend
