@@ -119,34 +119,29 @@ def _case_id(case):
     return f"{dims}d-k{kernel}-{boundary}-{extra}-{colour}-{storage}-{emission}-{packing}"
 
 
-def _all_pairs(factors):
-    """A small set of cases covering every pair of factor values (greedy), so that the
-    1000-iteration runs stay within the time budget."""
+def _covering(factors, strength):
+    """A small set of cases that covers every combination of ``strength`` factor
+    values (greedy), so that each case compiles its own shader variant and the file
+    stays within its time budget with a cold shader cache."""
     values = list(factors.values())
     full = list(itertools.product(*values))
-    uncovered = {
-        (i, a, j, b)
-        for i, j in itertools.combinations(range(len(values)), 2)
-        for a in range(len(values[i]))
-        for b in range(len(values[j]))
-    }
-    index = [{v: n for n, v in enumerate(vals)} for vals in values]
+    groups = list(itertools.combinations(range(len(values)), strength))
 
-    def pairs(case):
-        return {
-            (i, index[i][case[i]], j, index[j][case[j]]) for i, j in itertools.combinations(range(len(values)), 2)
-        }
+    def tuples(case):
+        return {(g, tuple(case[i] for i in g)) for g in groups}
 
+    uncovered = set().union(*(tuples(case) for case in full))
     chosen = []
     while uncovered:
-        best = max(full, key=lambda case: len(pairs(case) & uncovered))
+        best = max(full, key=lambda case: len(tuples(case) & uncovered))
         chosen.append(best)
-        uncovered -= pairs(best)
+        uncovered -= tuples(best)
     return chosen
 
 
-FULL = list(itertools.product(*FACTORS.values()))
-PAIRS = _all_pairs(FACTORS)
+# every combination of three factors' values (45 cases), after 1 and after 1000
+# iterations; the two runs of a case share one compiled shader variant
+TRIPLES = _covering(FACTORS, 3)
 
 
 def _run_case(make, case, iterations, seed):
@@ -167,12 +162,12 @@ def _run_case(make, case, iterations, seed):
     assert_same_light(backend.read_previous(), ref.read_previous(), atol=SUBNORMAL_SLACK)
 
 
-@pytest.mark.parametrize("case", FULL, ids=[_case_id(c) for c in FULL])
+@pytest.mark.parametrize("case", TRIPLES, ids=[_case_id(c) for c in TRIPLES])
 def test_matches_reference_after_one(make, case):
     _run_case(make, case, 1, seed=1)
 
 
-@pytest.mark.parametrize("case", PAIRS, ids=[_case_id(c) for c in PAIRS])
+@pytest.mark.parametrize("case", TRIPLES, ids=[_case_id(c) for c in TRIPLES])
 def test_matches_reference_after_1000(make, case):
     _run_case(make, case, 1000, seed=2)
 
