@@ -12,19 +12,30 @@
 //   DENSE_EMISSION    E is read from a texture; otherwise the sparse emitters are
 //                     added afterwards by the point pass (emitters_*.glsl)
 //   HALF_STORAGE      the target is a half-float texture: round to nearest even here
+//   IMAGE_LOAD        read the textures with imageLoad (bound as read-only images of
+//                     formats LIGHT_FORMAT, FIELD_FORMAT), not texelFetch: the same
+//                     exact integer addressing, about twice as fast on llvmpipe
 // Every arithmetic result is `precise`: rounded once, no fused multiply-add.
 
-uniform sampler2D light;
-uniform sampler2D transmittance;
-#ifdef AXIS
-uniform sampler2D axis_y;
-uniform sampler2D axis_x;
-#if DIMS == 3
-uniform sampler2D axis_z;
+#ifdef IMAGE_LOAD
+#define TEXTURE(format, unit) layout(format, binding = unit) readonly uniform image2D
+#define READ(field, texel) imageLoad(field, texel)
+#else
+#define TEXTURE(format, unit) uniform sampler2D
+#define READ(field, texel) texelFetch(field, texel, 0)
 #endif
+
+TEXTURE(LIGHT_FORMAT, 0) light;
+TEXTURE(FIELD_FORMAT, 1) transmittance;
+#ifdef AXIS
+#if DIMS == 3
+TEXTURE(FIELD_FORMAT, 2) axis_z;
+#endif
+TEXTURE(FIELD_FORMAT, 3) axis_y;
+TEXTURE(FIELD_FORMAT, 4) axis_x;
 #endif
 #ifdef DENSE_EMISSION
-uniform sampler2D emission;
+TEXTURE(EMISSION_FORMAT, 5) emission;
 #endif
 uniform float wn;               // (1 - sw) / |K|, rounded once to float32
 uniform float wc;               // sw
@@ -32,15 +43,20 @@ uniform LIGHT sky;              // the boundary value (0 for dark; unused for cl
 
 out vec4 result;
 
+// A cell's light, and a cell's value of a per-cell field (FETCH_SCALAR) or of the
+// emission (FETCH_EMISSION), at cell coordinates q.
 #ifdef PACKED
-LIGHT fetch(ivec3 q) { return texelFetch(light, texel_of(q), 0); }
-SCALAR fetch_scalar(sampler2D field, ivec3 q) { return texelFetch(field, texel_of(q), 0); }
+LIGHT fetch(ivec3 q) { return READ(light, texel_of(q)); }
+#define FETCH_SCALAR(field, q) READ(field, texel_of(q))
+#define FETCH_EMISSION(q) READ(emission, texel_of(q))
 #elif CHANNELS == 1
-LIGHT fetch(ivec3 q) { return texelFetch(light, texel_of(q), 0).r; }
-SCALAR fetch_scalar(sampler2D field, ivec3 q) { return texelFetch(field, texel_of(q), 0).r; }
+LIGHT fetch(ivec3 q) { return READ(light, texel_of(q)).r; }
+#define FETCH_SCALAR(field, q) READ(field, texel_of(q)).r
+#define FETCH_EMISSION(q) READ(emission, texel_of(q)).r
 #else
-LIGHT fetch(ivec3 q) { return texelFetch(light, texel_of(q), 0); }
-SCALAR fetch_scalar(sampler2D field, ivec3 q) { return texelFetch(field, texel_of(q), 0).r; }
+LIGHT fetch(ivec3 q) { return READ(light, texel_of(q)); }
+#define FETCH_SCALAR(field, q) READ(field, texel_of(q)).r
+#define FETCH_EMISSION(q) READ(emission, texel_of(q))
 #endif
 
 // The boundary rule: outside the grid, L is 0 (dark), the nearest edge cell (clamp)
@@ -119,11 +135,11 @@ void main() {
 #ifdef AXIS
     // a_o: the product of A[c, k] over the axes o moves along, in increasing numpy
     // axis k (z, y, x), each multiplication rounded once.
-    precise SCALAR a_y = fetch_scalar(axis_y, c);
-    precise SCALAR a_x = fetch_scalar(axis_x, c);
+    precise SCALAR a_y = FETCH_SCALAR(axis_y, c);
+    precise SCALAR a_x = FETCH_SCALAR(axis_x, c);
     precise SCALAR a_yx = a_y * a_x;
 #if DIMS == 3
-    precise SCALAR a_z = fetch_scalar(axis_z, c);
+    precise SCALAR a_z = FETCH_SCALAR(axis_z, c);
     precise SCALAR a_zy = a_z * a_y;
     precise SCALAR a_zx = a_z * a_x;
     precise SCALAR a_zyx = a_zy * a_x;
@@ -146,13 +162,9 @@ void main() {
 #ifdef CENTRE_WEIGHT
     g = g + fetch(c) * wc;
 #endif
-    precise LIGHT next = fetch_scalar(transmittance, c) * g;
+    precise LIGHT next = FETCH_SCALAR(transmittance, c) * g;
 #ifdef DENSE_EMISSION
-#if defined(PACKED) || CHANNELS == 3
-    next = next + texelFetch(emission, texel_of(c), 0);
-#else
-    next = next + texelFetch(emission, texel_of(c), 0).r;
-#endif
+    next = next + FETCH_EMISSION(c);
 #endif
 #ifdef HALF_STORAGE
     next = to_half(next);

@@ -78,16 +78,16 @@ VECTORS = load_vector_cases()
 
 def _vector_params():
     for case, scene, expected in VECTORS:
-        for emission in ("texture", "points"):
-            for pack in ("off", "on"):
-                if pack == "on" and scene.channels != 1:
-                    continue
-                name = f"{case['file'].removesuffix('.npz')}-{emission}-{'packed' if pack == 'on' else 'unpacked'}"
-                yield pytest.param(case, scene, expected, emission, pack, id=name)
+        for emission, pack, read in itertools.product(("texture", "points"), ("off", "on"), ("image_load", "texel_fetch")):
+            if pack == "on" and scene.channels != 1:
+                continue
+            packing = "packed" if pack == "on" else "unpacked"
+            name = f"{case['file'].removesuffix('.npz')}-{emission}-{packing}-{read.replace('_', '')}"
+            yield pytest.param(case, scene, expected, emission, pack, read, id=name)
 
 
-@pytest.mark.parametrize("case,scene,expected,emission,pack", list(_vector_params()))
-def test_reproduces_vector(make, case, scene, expected, emission, pack):
+@pytest.mark.parametrize("case,scene,expected,emission,pack,read", list(_vector_params()))
+def test_reproduces_vector(make, case, scene, expected, emission, pack, read):
     config = FlowConfig(
         dims=scene.dims,
         channels=scene.channels,
@@ -96,7 +96,7 @@ def test_reproduces_vector(make, case, scene, expected, emission, pack):
         self_weight=case["self_weight"],
         precision=case["storage"],
     )
-    backend = make(scene.as_sparse() if emission == "points" else scene, config, pack=pack, emission=emission)
+    backend = make(scene.as_sparse() if emission == "points" else scene, config, pack=pack, emission=emission, read=read)
     backend.step(case["iterations"])
     # the vectors are bit-exact on llvmpipe (no subnormals arise in them)
     assert_same_light(backend.read_light(), expected)
@@ -104,6 +104,7 @@ def test_reproduces_vector(make, case, scene, expected, emission, pack):
 
 # ---------------------------------------------------------------------- the matrix
 # dims x kernel x boundary x {axis, self_weight} x channels/packing x storage x emission
+# x how the shader reads (imageLoad or texelFetch)
 FACTORS = {
     "kernel": [(2, 4), (2, 8), (3, 6), (3, 18), (3, 26)],
     "boundary": ["dark", "clamp", "sky"],
@@ -111,12 +112,13 @@ FACTORS = {
     "layout": [("grey", "packed"), ("grey", "unpacked"), ("rgb", "unpacked")],
     "storage": ["float32", "float16"],
     "emission": ["dense", "sparse"],
+    "read": ["image_load", "texel_fetch"],
 }
 
 
 def _case_id(case):
-    (dims, kernel), boundary, extra, (colour, packing), storage, emission = case
-    return f"{dims}d-k{kernel}-{boundary}-{extra}-{colour}-{storage}-{emission}-{packing}"
+    (dims, kernel), boundary, extra, (colour, packing), storage, emission, read = case
+    return f"{dims}d-k{kernel}-{boundary}-{extra}-{colour}-{storage}-{emission}-{packing}-{read.replace('_', '')}"
 
 
 def _covering(factors, strength):
@@ -145,7 +147,7 @@ TRIPLES = _covering(FACTORS, 3)
 
 
 def _run_case(make, case, iterations, seed):
-    (dims, kernel), boundary, extra, (colour, packing), storage, emission = case
+    (dims, kernel), boundary, extra, (colour, packing), storage, emission, read = case
     rng = np.random.default_rng(seed)
     channels = 1 if colour == "grey" else 3
     scene = random_scene(rng, SHAPES[dims], channels=channels, axis=extra == "axis", sparse=emission == "sparse")
@@ -155,6 +157,7 @@ def _run_case(make, case, iterations, seed):
         config,
         pack="on" if packing == "packed" else "off",
         emission="points" if emission == "sparse" else "texture",
+        read=read,
     )
     backend.step(iterations)
     ref = reference(scene, config, iterations)
@@ -182,9 +185,10 @@ def test_random_scenes_match_reference(gl_context, scene, data):
     boundary = data.draw(st.sampled_from(("dark", "clamp", "sky")), label="boundary")
     self_weight = data.draw(st.sampled_from((0.0, 0.3)), label="self_weight")
     pack = data.draw(st.sampled_from(("off", "on") if scene.channels == 1 else ("off",)), label="pack")
+    read = data.draw(st.sampled_from(("image_load", "texel_fetch")), label="read")
     iterations = data.draw(st.integers(1, 40), label="iterations")
     config = config_for(scene, kernel, boundary, self_weight=self_weight)
-    with GLBackend(scene, config, GLOptions(context=gl_context, pack=pack)) as backend:
+    with GLBackend(scene, config, GLOptions(context=gl_context, pack=pack, read=read)) as backend:
         backend.step(iterations)
         assert_same_light(backend.read_light(), reference(scene, config, iterations).read_light(), atol=SUBNORMAL_SLACK)
 
@@ -383,8 +387,8 @@ def test_describe_names_the_renderer(make, gl_context):
 
 @pytest.mark.parametrize(
     "options,field",
-    [({"pack": "sideways"}, "pack"), ({"emission": "smoke"}, "emission"), ({"context": "window"}, "context")],
-    ids=["pack", "emission", "context"],
+    [({"pack": "sideways"}, "pack"), ({"emission": "smoke"}, "emission"), ({"read": "sample"}, "read"), ({"context": "window"}, "context")],
+    ids=["pack", "emission", "read", "context"],
 )
 def test_options_are_validated(options, field):
     with pytest.raises(FlowlightError, match=field):

@@ -43,6 +43,8 @@ REQUIRED_GL = 400  # `precise` needs GLSL 4.00
 GLSL_PRELUDE = "#version 430"
 PACK_CHOICES = ("auto", "on", "off")
 EMISSION_CHOICES = ("auto", "texture", "points")
+READ_CHOICES = ("auto", "texel_fetch", "image_load")
+IMAGE_LOAD_GL = 420  # image load/store
 # ``pack="auto"`` packs a 1-channel scene at least this many cells wide (docs/gl.md:
 # packing pays everywhere it was measured; very narrow rows gain nothing).
 AUTO_PACK_MIN_NX = 8
@@ -69,7 +71,16 @@ class GLOptions:
     storage the points are drawn once into a float32 emission texture instead (adding
     after the half store would round twice)."""
 
+    read: str = "auto"
+    """``auto``, ``texel_fetch`` or ``image_load``: how the shader reads the light and
+    the fields, both exact integer addressing from ``gl_FragCoord``. ``image_load``
+    (the textures bound as read-only images) measured about twice as fast as
+    ``texelFetch`` on llvmpipe (docs/gl.md); ``auto`` uses it where the context has
+    GL >= 4.2, else ``texel_fetch``."""
+
     def __post_init__(self):
+        if self.read not in READ_CHOICES:
+            raise FlowlightError(f"read: {self.read!r} is not one of {', '.join(READ_CHOICES)}")
         if self.emission not in EMISSION_CHOICES:
             raise FlowlightError(f"emission: {self.emission!r} is not one of {', '.join(EMISSION_CHOICES)}")
         if self.pack not in PACK_CHOICES:
@@ -297,6 +308,14 @@ class GLBackend(Backend):
                 f"grid: {what} would be {width}x{height} texels, beyond this renderer's GL_MAX_TEXTURE_SIZE {limit}"
             )
         self._half = config.precision == "float16"
+        if options.read == "auto":
+            self._image_load = ctx.version_code >= IMAGE_LOAD_GL
+        else:
+            self._image_load = options.read == "image_load"
+            if self._image_load and ctx.version_code < IMAGE_LOAD_GL:
+                raise BackendUnavailableError(
+                    f"read: image_load needs OpenGL 4.2, this context has {ctx.version_code / 100:.1f}"
+                )
         self._components = layout.components(scene.channels)
         self._light = PingPong(ctx, layout.size, self._components, "f2" if self._half else "f4")
         cover = ctx.buffer(layout.cover())
@@ -338,6 +357,12 @@ class GLBackend(Backend):
             defines["DENSE_EMISSION"] = True
         if self._half:
             defines["HALF_STORAGE"] = True
+        light_format = ("r", "rgba")[self._components == 4] + ("16f" if self._half else "32f")
+        defines["LIGHT_FORMAT"] = light_format
+        defines["FIELD_FORMAT"] = "rgba32f" if layout.packed else "r32f"
+        defines["EMISSION_FORMAT"] = "rgba32f" if self._components == 4 else "r32f"
+        if self._image_load:
+            defines["IMAGE_LOAD"] = True
         return defines
 
     def _use_points(self, scene: Scene) -> bool:
@@ -368,9 +393,10 @@ class GLBackend(Backend):
         # Programs are shared between backends of the same specialisation: their
         # uniforms are set again before every step.
         program = self._program
-        for name, unit in _UNITS.items():
-            if name in program:
-                program[name].value = unit
+        if not self._image_load:
+            for name, unit in _UNITS.items():
+                if name in program:
+                    program[name].value = unit
         program["wn"].value = float(self.config.neighbour_weight)
         if "wc" in program:
             program["wc"].value = float(self.config.centre_weight)
@@ -491,15 +517,22 @@ class GLBackend(Backend):
         with ctx:
             ctx.disable(moderngl.BLEND | moderngl.DEPTH_TEST | moderngl.CULL_FACE)
             self._set_uniforms()
+            image_load = self._image_load
             for name, texture in self._fields.items():
                 if name in _UNITS:
-                    texture.use(location=_UNITS[name])
+                    if image_load:
+                        texture.bind_to_image(_UNITS[name], read=True, write=False)
+                    else:
+                        texture.use(location=_UNITS[name])
             sparse_pass = self._points_vao is not None and not self._half
             light = self._light
             outer = ctx.fbo
             for _ in range(n):
                 light.target.use()
-                light.source.use(location=0)
+                if image_load:
+                    light.source.bind_to_image(0, read=True, write=False)
+                else:
+                    light.source.use(location=0)
                 self._vao.render(moderngl.TRIANGLES)
                 if sparse_pass:
                     self._draw_points()
@@ -583,6 +616,7 @@ class GLBackend(Backend):
         storage = "half" if self._half else "float32"
         packing = "4 cells/texel" if layout.packed else "1 cell/texel"
         packing += ", emitters as points" if self._points_mode else ", emission texture"
+        packing += ", imageLoad" if self._image_load else ", texelFetch"
         where = f", atlas {layout.cols}x{layout.rows} tiles" if self.scene.dims == 3 else ""
         width, height = layout.size
         return f"gl: {self._renderer}, {width}x{height} {storage} textures, {packing}{where}"
