@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import resources
+from ..atlas import atlas_columns
 from ..config import FlowConfig
 from ..errors import BackendUnavailableError, FlowlightError, ResourceLimitError
 from ..scene import Scene
@@ -143,7 +144,7 @@ class Layout:
     @classmethod
     def of(cls, grid: tuple[int, ...], packed: bool) -> "Layout":
         nz, ny, nx = (1,) + grid if len(grid) == 2 else grid
-        cols = 1 if len(grid) == 2 else _atlas_columns(nz)
+        cols = 1 if len(grid) == 2 else atlas_columns(nz)
         return cls(tuple(grid), packed, cols, -(-nz // cols), -(-nx // 4) if packed else nx)
 
     @property
@@ -216,12 +217,6 @@ class Layout:
         return np.array(verts, np.float32)
 
 
-def _atlas_columns(nz: int) -> int:
-    from ..atlas import atlas_columns
-
-    return atlas_columns(nz)
-
-
 class PingPong:
     """The two light textures: each pass reads ``source`` and renders ``target``."""
 
@@ -278,8 +273,11 @@ class GLBackend(Backend):
         if options.pack == "on" and scene.channels != 1:
             raise FlowlightError(f"pack: 'on' packs 1-channel scenes only, this one has {scene.channels} channels")
         self._owns_context = options.context is None
+        self._objects: list = []  # GL objects this backend made and releases
+        self._fields: dict[str, object] = {}  # field textures by uniform name
+        self._light = self._program = self._vao = None
+        self._points = self._points_vao = self._emission_fbo = None
         self.ctx = create_context() if self._owns_context else options.context
-        self._objects = []
         try:
             with self.ctx:
                 self._setup(scene, config, options)
@@ -321,10 +319,6 @@ class GLBackend(Backend):
         cover = ctx.buffer(layout.cover())
         self._objects.append(cover)
         self._cover = cover
-        self._fields: dict[str, object] = {}
-        self._program = self._vao = None
-        self._points = self._points_vao = None
-        self._emission_fbo = None
         self._renderer = ctx.info["GL_RENDERER"]
         self._upload(scene, {"transmittance", "axis_transmittance", "emission"})
         self._clear_light()
@@ -592,21 +586,21 @@ class GLBackend(Backend):
             self._upload(scene, changed)
 
     def release(self) -> None:
-        ctx = getattr(self, "ctx", None)
+        ctx = self.ctx
         if ctx is None:
             return
         with ctx:
-            for obj in [self._vao, self._points_vao, self._points, self._emission_fbo] if hasattr(self, "_vao") else []:
+            for obj in (self._vao, self._points_vao, self._points, self._emission_fbo):
                 if obj is not None:
                     obj.release()
-            for texture in getattr(self, "_fields", {}).values():
+            for texture in self._fields.values():
                 texture.release()
-            if hasattr(self, "_light"):
+            if self._light is not None:
                 self._light.release()
             for obj in self._objects:
                 obj.release()
-        self._objects = []
-        self._fields = {}
+        self._vao = self._points_vao = self._points = self._emission_fbo = self._light = None
+        self._objects, self._fields = [], {}
         if self._owns_context:
             ctx.release()
         self.ctx = None
