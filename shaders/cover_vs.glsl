@@ -1,5 +1,5 @@
-// flowlight: the rectangles that cover every cell of the light texture once
-// (the whole texture in 2D; the filled tiles of the atlas in 3D).
+// flowlight: the rectangles that cover every texel of the tiles in use (the one tile
+// in 2D; in 3D the slices' tiles and the two gutter tiles), gutters included.
 in vec2 in_position;
 
 void main() {

@@ -1,18 +1,21 @@
-// flowlight: where a cell lives on the light texture, and the boundary rule.
+// flowlight: where a cell lives on the light texture.
 //
 // Prepended to every stage by flowlight/backends/gl.py, which defines:
 //   DIMS              2 or 3
-//   TILE_W, NY, NZ    a tile's width in texels, its height, the slice count (1 in 2D)
-//   COLS              tile columns of the sliced atlas (1 in 2D)
+//   TILE_W, NY, NZ    a slice's width in texels, its height, the slice count (1 in 2D)
+//   COLS              tile columns of the atlas (1 in 2D)
 //   PACKED            four cells along x share one RGBA texel (lane = x % 4)
 //   LAST_LANE         with PACKED: the lane of the last cell of a row, (nx - 1) % 4
-//   CHANNELS          1 or 3 (3 rides in RGBA, alpha unused and kept 0)
+//   CHANNELS          1 or 3 (3 rides in RGBA, alpha unused)
 //   BOUNDARY_DARK, BOUNDARY_CLAMP or BOUNDARY_SKY
 //
 // Cells are addressed as ivec3(x, y, z), x in texels (so in groups of four when
-// PACKED), z = 0 in 2D. DESIGN.md's atlas: slice z is the tile at column z % COLS,
-// row z / COLS, without gutters; the boundary is written out in load() below,
-// since texelFetch ignores wrap modes.
+// PACKED), z = 0 in 2D. DESIGN.md's sliced atlas with a one-texel gutter: each slice
+// is a tile of (TILE_W + 2) x (NY + 2) texels, the cells inside a frame of gutter
+// texels, and a 3D volume has a gutter tile before slice 0 and after slice NZ - 1.
+// Tile t = z + 1 sits at tile column t % COLS, tile row t / COLS. The gutters are
+// what a cell next to the boundary reads: every pass redraws them with 0 (dark) or
+// the nearest edge cell (clamp); with a sky the shader selects the sky instead.
 
 #ifdef PACKED
 #define LIGHT vec4      // four cells' light (one channel)
@@ -21,21 +24,34 @@
 #define LIGHT float
 #define SCALAR float
 #else
-#define LIGHT vec4      // r, g, b and an unused 0
+#define LIGHT vec4      // r, g, b and an unused alpha
 #define SCALAR float
 #endif
 
 const ivec3 GRID = ivec3(TILE_W, NY, NZ);
+const int TILE_WG = TILE_W + 2;  // a tile's size with its gutter
+const int TILE_HG = NY + 2;
+
+// Integer division of a texel coordinate (>= 0, < 2^14) by a constant, in float:
+// (n + 0.5) / d lies at least 0.5 / d from an integer and float32 is off by less
+// than n * 2^-23 / d, so the truncation is exact; llvmpipe's vector integer
+// division is much slower.
+#define DIVIDE(n, d) int((float(n) + 0.5) * (1.0 / float(d)))
 
 #if DIMS == 3
-ivec2 tile_origin(int z) { return ivec2((z % COLS) * TILE_W, (z / COLS) * NY); }
+// the texel of cell (0, 0) of slice z (z = -1 and NZ: the gutter tiles)
+ivec2 tile_origin(int z) {
+    int t = z + 1;
+    int row = DIVIDE(t, COLS);
+    return ivec2((t - row * COLS) * TILE_WG + 1, row * TILE_HG + 1);
+}
 ivec2 texel_of(ivec3 cell) { return tile_origin(cell.z) + cell.xy; }
 ivec3 cell_of(ivec2 texel) {
-    int col = texel.x / TILE_W;
-    int row = texel.y / NY;
-    return ivec3(texel.x - col * TILE_W, texel.y - row * NY, row * COLS + col);
+    int col = DIVIDE(texel.x, TILE_WG);
+    int row = DIVIDE(texel.y, TILE_HG);
+    return ivec3(texel.x - col * TILE_WG - 1, texel.y - row * TILE_HG - 1, row * COLS + col - 1);
 }
 #else
-ivec2 texel_of(ivec3 cell) { return cell.xy; }
-ivec3 cell_of(ivec2 texel) { return ivec3(texel, 0); }
+ivec2 texel_of(ivec3 cell) { return cell.xy + 1; }
+ivec3 cell_of(ivec2 texel) { return ivec3(texel - 1, 0); }
 #endif

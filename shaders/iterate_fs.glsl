@@ -43,67 +43,66 @@ uniform LIGHT sky;              // the boundary value (0 for dark; unused for cl
 
 out vec4 result;
 
-// A cell's light, and a cell's value of a per-cell field (FETCH_SCALAR) or of the
-// emission (FETCH_EMISSION), at cell coordinates q.
+// the texel of cell c + o
+#define TEXEL_AT(c, o) texel_of((c) + (o))
+
+// The light of cell c + o, and a cell's value of a per-cell field (FETCH_SCALAR) or of
+// the emission (FETCH_EMISSION).
 #ifdef PACKED
-LIGHT fetch(ivec3 q) { return READ(light, texel_of(q)); }
-#define FETCH_SCALAR(field, q) READ(field, texel_of(q))
-#define FETCH_EMISSION(q) READ(emission, texel_of(q))
+#define FETCH(c, o) READ(light, TEXEL_AT(c, o))
+#define FETCH_SCALAR(field, c) READ(field, TEXEL_AT(c, ivec3(0)))
+#define FETCH_EMISSION(c) READ(emission, TEXEL_AT(c, ivec3(0)))
 #elif CHANNELS == 1
-LIGHT fetch(ivec3 q) { return READ(light, texel_of(q)).r; }
-#define FETCH_SCALAR(field, q) READ(field, texel_of(q)).r
-#define FETCH_EMISSION(q) READ(emission, texel_of(q)).r
+#define FETCH(c, o) READ(light, TEXEL_AT(c, o)).r
+#define FETCH_SCALAR(field, c) READ(field, TEXEL_AT(c, ivec3(0))).r
+#define FETCH_EMISSION(c) READ(emission, TEXEL_AT(c, ivec3(0))).r
 #else
-LIGHT fetch(ivec3 q) { return READ(light, texel_of(q)); }
-#define FETCH_SCALAR(field, q) READ(field, texel_of(q)).r
-#define FETCH_EMISSION(q) READ(emission, texel_of(q))
+#define FETCH(c, o) READ(light, TEXEL_AT(c, o))
+#define FETCH_SCALAR(field, c) READ(field, TEXEL_AT(c, ivec3(0))).r
+#define FETCH_EMISSION(c) READ(emission, TEXEL_AT(c, ivec3(0)))
 #endif
 
 // The boundary rule: outside the grid, L is 0 (dark), the nearest edge cell (clamp)
-// or the sky colour. The fetch address is always clamped into the grid, so that no
-// texel outside the texture or in a neighbouring tile is read.
-#if defined(BOUNDARY_CLAMP)
-#define OUTSIDE(value, edge) (edge)
-#else
-#define OUTSIDE(value, edge) (value)
-#endif
-
+// or the sky colour. A neighbour outside the grid is a gutter texel (flow_common.glsl),
+// which holds 0 or the edge cell; with a sky the shader selects the sky colour there
+// (a half texture could not hold it unrounded). No address is clamped per neighbour.
 #ifndef PACKED
 LIGHT neighbour(ivec3 c, ivec3 o) {
+    LIGHT value = FETCH(c, o);
+#ifdef BOUNDARY_SKY
     ivec3 q = c + o;
-    LIGHT value = fetch(clamp(q, ivec3(0), GRID - 1));
-#if defined(BOUNDARY_CLAMP)
-    return value;
-#else
     bool inside = all(greaterThanEqual(q, ivec3(0))) && all(lessThan(q, GRID));
-    return inside ? value : sky;
+    value = inside ? value : sky;
 #endif
+    return value;
 }
 #else
 // Four cells along x per texel: the x neighbours of lanes 0..3 are the lanes shifted
-// by one, the end lanes taken from the texels west and east. At the ends of a row the
-// boundary value replaces the lane that crossed it (the lanes past LAST_LANE in a
-// row's last texel are padding, never read by a cell).
+// by one, the end lanes taken from the texels west and east (a gutter texel at the
+// ends of a row; past LAST_LANE in a row's last texel, padding lanes that hold the
+// boundary value as the gutters do).
 LIGHT neighbour(ivec3 c, ivec3 o) {
     ivec3 row = c + ivec3(0, o.y, o.z);
-    ivec3 q = ivec3(row.x, clamp(row.yz, ivec2(0), GRID.yz - 1));
-    LIGHT centre = fetch(q);
+    LIGHT centre = FETCH(c, ivec3(0, o.y, o.z));
     LIGHT value = centre;
     if (o.x < 0) {
-        LIGHT west = fetch(ivec3(max(q.x - 1, 0), q.yz));
+        LIGHT west = FETCH(c, ivec3(-1, o.y, o.z));
         value = vec4(west.w, centre.xyz);
-        value.x = q.x == 0 ? OUTSIDE(sky.x, centre.x) : value.x;
-    } else if (o.x > 0) {
-        LIGHT east = fetch(ivec3(min(q.x + 1, TILE_W - 1), q.yz));
-        value = vec4(centre.yzw, east.x);
-        value[LAST_LANE] = q.x == TILE_W - 1 ? OUTSIDE(sky.x, centre[LAST_LANE]) : value[LAST_LANE];
-    }
-#if defined(BOUNDARY_CLAMP)
-    return value;
-#else
-    bool inside = all(greaterThanEqual(row.yz, ivec2(0))) && all(lessThan(row.yz, GRID.yz));
-    return inside ? value : sky;
+#ifdef BOUNDARY_SKY
+        value.x = row.x == 0 ? sky.x : value.x;
 #endif
+    } else if (o.x > 0) {
+        LIGHT east = FETCH(c, ivec3(1, o.y, o.z));
+        value = vec4(centre.yzw, east.x);
+#ifdef BOUNDARY_SKY
+        value[LAST_LANE] = row.x == TILE_W - 1 ? sky.x : value[LAST_LANE];
+#endif
+    }
+#ifdef BOUNDARY_SKY
+    bool inside = all(greaterThanEqual(row.yz, ivec2(0))) && all(lessThan(row.yz, GRID.yz));
+    value = inside ? value : sky;
+#endif
+    return value;
 }
 #endif
 
@@ -130,7 +129,10 @@ LIGHT to_half(LIGHT x) {
 #endif
 
 void main() {
-    ivec3 c = cell_of(ivec2(gl_FragCoord.xy));
+    // p: the cell this texel holds, outside the grid for a gutter texel, which
+    // computes its nearest cell c (the clamp boundary keeps that, dark a 0)
+    ivec3 p = cell_of(ivec2(gl_FragCoord.xy));
+    ivec3 c = clamp(p, ivec3(0), GRID - 1);
 
 #ifdef AXIS
     // a_o: the product of A[c, k] over the axes o moves along, in increasing numpy
@@ -160,7 +162,7 @@ void main() {
 
     precise LIGHT g = s * wn;
 #ifdef CENTRE_WEIGHT
-    g = g + fetch(c) * wc;
+    g = g + FETCH(c, ivec3(0)) * wc;
 #endif
     precise LIGHT next = FETCH_SCALAR(transmittance, c) * g;
 #ifdef DENSE_EMISSION
@@ -168,6 +170,16 @@ void main() {
 #endif
 #ifdef HALF_STORAGE
     next = to_half(next);
+#endif
+
+#ifndef BOUNDARY_CLAMP
+    next = all(equal(p, c)) ? next : LIGHT(0.0);
+#elif defined(PACKED)
+    // the lanes a neighbour reads past a row's end repeat the row's last cell: every
+    // lane of the east gutter texel and the padding lanes, and the west gutter's cell 0
+    const bvec4 padding = bvec4(0 > LAST_LANE, 1 > LAST_LANE, 2 > LAST_LANE, 3 > LAST_LANE);
+    LIGHT last = LIGHT(next[LAST_LANE]);
+    next = p.x < 0 ? LIGHT(next.x) : p.x >= TILE_W ? last : c.x == TILE_W - 1 ? mix(next, last, padding) : next;
 #endif
 
 #if defined(PACKED) || CHANNELS == 3

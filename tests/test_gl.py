@@ -18,7 +18,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from flowlight import FlowConfig, Scene
-from flowlight.atlas import atlas_columns, to_atlas
+from flowlight.atlas import atlas_shape, to_atlas
 from flowlight.backends import get_backend
 from flowlight.backends.gl import GLBackend, GLOptions, create_context
 from flowlight.backends.numpy_backend import NumpyBackend
@@ -311,11 +311,11 @@ def test_uneven_slice_counts(make, nz, pack):
     backend.step(30)
     expected = reference(scene, config, 30).read_light()
     assert_same_light(backend.read_light(), expected, atol=SUBNORMAL_SLACK)
-    assert backend.atlas_columns == atlas_columns(nz)
+    assert backend.read_atlas().shape[:2] == atlas_shape((nz, 3, 9))[:2]
 
 
 @pytest.mark.parametrize("pack", ["on", "off"], ids=["packed", "unpacked"])
-def test_atlas_read_back(make, gl_context, pack):
+def test_atlas_read_back(make, pack):
     rng = np.random.default_rng(9)
     scene = random_scene(rng, (7, 5, 6), emitters=6)
     config = config_for(scene, 18, "sky")
@@ -325,12 +325,9 @@ def test_atlas_read_back(make, gl_context, pack):
     atlas = backend.read_atlas()
     assert atlas.shape == (3 * 5, 3 * 6, 1)
     assert_same_light(atlas, expected, atol=SUBNORMAL_SLACK)
-    assert not atlas[2 * 5 :, 6:].any(), "the tiles past the last slice stay 0"
-    if pack == "off":
-        # unpacked, the texture is DESIGN.md's plain atlas as it lies
-        with gl_context:
-            raw = np.frombuffer(backend._light.source.read(), np.float32).reshape(atlas.shape)
-        assert raw.tobytes() == atlas.tobytes()
+    assert not atlas[2 * 5 :, 6:].any(), "the tiles past the last slice are 0"
+    assert atlas[:5, :6].tobytes() == backend.read_light()[0].tobytes()  # slice 0 top left
+    assert atlas[10:, :6].tobytes() == backend.read_light()[6].tobytes()  # slice 6, tile row 2
 
 
 def test_atlas_beyond_max_texture_size_is_refused(gl_context):

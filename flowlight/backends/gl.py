@@ -7,8 +7,10 @@ scene with ``#define``s; it addresses cells with ``texelFetch`` from ``gl_FragCo
 and writes the boundary rule out, and all its arithmetic is ``precise``, so that in
 float32 it agrees with the numpy reference bit for bit.
 
-- 3D volumes lie on DESIGN.md's sliced 2D atlas, without gutters: the shader turns a
-  texel into (x, y, z) and back to find the z neighbours in other tiles.
+- 3D volumes lie on DESIGN.md's sliced 2D atlas, each tile framed by a one-texel
+  gutter that holds the boundary value (and a gutter tile before the first slice and
+  after the last): the shader turns a texel into (x, y, z) and back to find the z
+  neighbours in other tiles, and no neighbour address needs clamping.
 - A 1-channel scene may pack four cells along x into one RGBA texel
   (:attr:`GLOptions.pack`), so that a pass draws a quarter of the fragments.
 - Dense emission is read from a texture in the pass; a sparse emitter list is drawn
@@ -28,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import resources
-from ..atlas import atlas_columns
+from ..atlas import atlas_columns, to_atlas
 from ..config import FlowConfig
 from ..errors import BackendUnavailableError, FlowlightError, ResourceLimitError
 from ..scene import Scene
@@ -131,9 +133,11 @@ def _null_framebuffer(ctx):
 
 @dataclass(frozen=True)
 class Layout:
-    """Where the cells of a grid lie on a texture: DESIGN.md's atlas (tiles of
-    ``(ny, tile_w)`` texels, ``cols`` per row; a 2D grid is one tile), and, when
-    ``packed``, four cells along x per RGBA texel (x padded to ``4 * tile_w``)."""
+    """Where the cells of a grid lie on a texture: DESIGN.md's sliced atlas with a
+    one-texel gutter around every tile, and in 3D a gutter tile before slice 0 and
+    after the last (tile t holds slice t - 1; ``cols`` tile columns, ``rows`` rows).
+    A tile is ``(ny + 2, tile_w + 2)`` texels; a 2D grid is one tile. When ``packed``,
+    four cells along x share an RGBA texel, x padded to ``4 * tile_w`` cells."""
 
     grid: tuple[int, ...]
     packed: bool
@@ -144,71 +148,83 @@ class Layout:
     @classmethod
     def of(cls, grid: tuple[int, ...], packed: bool) -> "Layout":
         nz, ny, nx = (1,) + grid if len(grid) == 2 else grid
-        cols = 1 if len(grid) == 2 else atlas_columns(nz)
-        return cls(tuple(grid), packed, cols, -(-nz // cols), -(-nx // 4) if packed else nx)
+        tiles = 1 if len(grid) == 2 else nz + 2
+        cols = atlas_columns(tiles)
+        return cls(tuple(grid), packed, cols, -(-tiles // cols), -(-nx // 4) if packed else nx)
 
     @property
     def volume(self) -> tuple[int, int, int]:
         return (1,) + self.grid if len(self.grid) == 2 else self.grid
 
     @property
+    def tiles(self) -> int:
+        """Tiles in use: the slices, and in 3D the two gutter tiles."""
+        return 1 if len(self.grid) == 2 else self.volume[0] + 2
+
+    @property
+    def tile_size(self) -> tuple[int, int]:
+        """(width, height) of a tile with its gutter, in texels."""
+        return self.tile_w + 2, self.volume[1] + 2
+
+    @property
     def size(self) -> tuple[int, int]:
-        """(width, height) in texels."""
-        return self.cols * self.tile_w, self.rows * self.volume[1]
+        """(width, height) of the texture, in texels."""
+        tw, th = self.tile_size
+        return self.cols * tw, self.rows * th
 
     def components(self, channels: int) -> int:
         """Texture components for a field of ``channels`` values per cell."""
         return 4 if self.packed or channels == 3 else 1
 
-    def to_texels(self, field: np.ndarray) -> np.ndarray:
-        """``grid + (C,)`` -> the texture image ``(height, width, components)``."""
+    def to_texels(self, field: np.ndarray, gutter: str = "zero") -> np.ndarray:
+        """``grid + (C,)`` -> the texture image ``(height, width, components)``.
+
+        ``gutter``: ``zero``, or ``edge`` (the nearest cell, for the clamp boundary;
+        also the padding lanes of a packed row)."""
         nz, ny, nx = self.volume
         channels = field.shape[-1]
         vol = field.reshape((nz, ny, nx, channels))
-        if self.packed:
-            pad = np.zeros((nz, ny, 4 * self.tile_w), field.dtype)
-            pad[..., :nx] = vol[..., 0]
-            vol = pad.reshape((nz, ny, self.tile_w, 4))
-        elif channels == 3:
+        if not self.packed and channels == 3:
             vol = np.concatenate([vol, np.zeros((nz, ny, nx, 1), field.dtype)], axis=-1)
+        mode = dict(mode="edge") if gutter == "edge" else dict(mode="constant", constant_values=0)
+        x_pad = (4, 4 * self.tile_w - nx + 4) if self.packed else (1, 1)
+        z_pad = (1, 1) if len(self.grid) == 3 else (0, 0)
+        vol = np.pad(vol, (z_pad, (1, 1), x_pad, (0, 0)), **mode)
+        tiles_z, th = vol.shape[0], vol.shape[1]
+        tw = self.tile_w + 2
+        vol = vol.reshape((tiles_z, th, tw, -1))
         comps = vol.shape[-1]
-        tiles = np.zeros((self.rows * self.cols, ny, self.tile_w, comps), field.dtype)
-        tiles[:nz] = vol
-        tiles = tiles.reshape((self.rows, self.cols, ny, self.tile_w, comps)).swapaxes(1, 2)
-        return np.ascontiguousarray(tiles.reshape((self.rows * ny, self.cols * self.tile_w, comps)))
+        tiles = np.zeros((self.rows * self.cols, th, tw, comps), field.dtype)
+        tiles[:tiles_z] = vol
+        tiles = tiles.reshape((self.rows, self.cols, th, tw, comps)).swapaxes(1, 2)
+        return np.ascontiguousarray(tiles.reshape((self.rows * th, self.cols * tw, comps)))
 
     def from_texels(self, image: np.ndarray, channels: int) -> np.ndarray:
         """The texture image ``(height, width, components)`` -> ``grid + (C,)``."""
         nz, ny, nx = self.volume
+        tw, th = self.tile_size
         comps = image.shape[-1]
-        tiles = image.reshape((self.rows, ny, self.cols, self.tile_w, comps)).swapaxes(1, 2)
-        vol = tiles.reshape((self.rows * self.cols, ny, self.tile_w, comps))[:nz]
+        tiles = image.reshape((self.rows, th, self.cols, tw, comps)).swapaxes(1, 2)
+        tiles = tiles.reshape((self.rows * self.cols, th, tw, comps))
+        first = 0 if len(self.grid) == 2 else 1
+        vol = tiles[first : first + nz, 1:-1, 1:-1]
         if self.packed:
             vol = vol.reshape((nz, ny, 4 * self.tile_w, 1))[:, :, :nx]
         else:
             vol = vol[..., :channels]
         return np.ascontiguousarray(vol.reshape(self.grid + (channels,)))
 
-    def texel_cells(self, cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Cell indices ``(n, d)`` (numpy order) -> (x in texels, y, z) and the lane."""
-        cells = np.asarray(cells, np.int64).reshape(-1, len(self.grid))
-        z = cells[:, 0] if len(self.grid) == 3 else np.zeros(len(cells), np.int64)
-        y, x = cells[:, -2], cells[:, -1]
-        if self.packed:
-            return np.stack([x // 4, y, z], axis=1), x % 4
-        return np.stack([x, y, z], axis=1), np.zeros(len(cells), np.int64)
-
     def cover(self) -> np.ndarray:
-        """Two triangles per rectangle covering every cell's texel once, in clip
-        coordinates: the whole texture in 2D, the filled tiles of the atlas in 3D."""
-        nz, ny, _ = self.volume
+        """Two triangles per rectangle, in clip coordinates, covering every texel of
+        the tiles in use once: the full tile rows, then the rest of the last row."""
+        tw, th = self.tile_size
         width, height = self.size
-        full_rows, rest = divmod(nz, self.cols)
+        full_rows, rest = divmod(self.tiles, self.cols)
         rects = []
         if full_rows:
-            rects.append((0, 0, width, full_rows * ny))
+            rects.append((0, 0, width, full_rows * th))
         if rest:
-            rects.append((0, full_rows * ny, rest * self.tile_w, (full_rows + 1) * ny))
+            rects.append((0, full_rows * th, rest * tw, (full_rows + 1) * th))
         verts = []
         for x0, y0, x1, y1 in rects:
             a, b = 2 * x0 / width - 1, 2 * y0 / height - 1
@@ -306,6 +322,8 @@ class GLBackend(Backend):
                 f"grid: {what} would be {width}x{height} texels, beyond this renderer's GL_MAX_TEXTURE_SIZE {limit}"
             )
         self._half = config.precision == "float16"
+        # what the gutter texels hold: the edge cells for clamp, else 0 (every pass redraws them)
+        self._gutter = "edge" if config.boundary == "clamp" else "zero"
         if options.read == "auto":
             self._image_load = ctx.version_code >= IMAGE_LOAD_GL
         else:
@@ -449,23 +467,17 @@ class GLBackend(Backend):
         if not self._points_mode:
             self._field_texture("emission", layout.to_texels(scene.dense_emission()))
             return
-        cells, colours = scene.sparse_emitters()
-        if len(cells):
-            texels, lanes = layout.texel_cells(cells)
-            # one point per texel: its lanes (packed) or channels, zero elsewhere
-            keys, where = np.unique(texels, axis=0, return_inverse=True)
-            where = where.reshape(-1)
-            values = np.zeros((len(keys), 4), np.float32)
-            if layout.packed:
-                values[where, lanes] = colours[:, 0]
-            else:
-                values[where, : scene.channels] = colours
-            data = np.zeros(len(keys), dtype=[("cell", "i4", 3), ("colour", "f4", 4)])
-            data["cell"] = keys
-            data["colour"] = values
+        # one point per texel with emission: its lanes (packed) or channels, 0 elsewhere,
+        # and with clamp the gutter texels that repeat an emitting edge cell
+        image = layout.to_texels(scene.dense_emission(), self._gutter)
+        rows, cols = np.nonzero(image.any(axis=-1))
+        if len(rows):
+            data = np.zeros(len(rows), dtype=[("texel", "i4", 2), ("colour", "f4", 4)])
+            data["texel"] = np.stack([cols, rows], axis=1)
+            data["colour"][:, : image.shape[-1]] = image[rows, cols]
             self._points = self.ctx.buffer(data.tobytes())
             self._points_vao = self.ctx.vertex_array(
-                self._point_program, [(self._points, "3i 4f", "in_cell", "in_colour")]
+                self._point_program, [(self._points, "2i 4f", "in_texel", "in_colour")]
             )
         if self._half:
             texture = self._field_texture("emission", np.zeros(layout.size[::-1] + (self._components,), np.float32))
@@ -486,7 +498,7 @@ class GLBackend(Backend):
         ctx.disable(moderngl.BLEND)
 
     def _write_image(self, light: np.ndarray) -> None:
-        image = self.layout.to_texels(light.astype(self.config.storage_dtype))
+        image = self.layout.to_texels(light.astype(self.config.storage_dtype), self._gutter)
         for texture in self._light.textures:
             texture.write(image.tobytes())
 
@@ -557,23 +569,10 @@ class GLBackend(Backend):
 
     def read_atlas(self) -> np.ndarray:
         """The light of a 3D volume as DESIGN.md's plain atlas image ``(rows * ny,
-        cols * nx, C)`` (unused tiles 0), read from the texture as it lies there; in
-        2D the light itself. Equals ``flowlight.atlas.to_atlas(read_light(), cols)``."""
-        with self.ctx:
-            width, height = self.layout.size
-            image = np.frombuffer(self._light.source.read(), self.config.storage_dtype)
-            image = image.reshape((height, width, self._components))
-        if self.layout.packed:
-            cells = image.reshape((height, width * 4, 1))
-            nx = self.scene.shape[-1]
-            tiles = cells.reshape((height, self.layout.cols, 4 * self.layout.tile_w, 1))[:, :, :nx]
-            return np.ascontiguousarray(tiles.reshape((height, self.layout.cols * nx, 1)))
-        return np.ascontiguousarray(image[..., : self.scene.channels])
-
-    @property
-    def atlas_columns(self) -> int:
-        """Tile columns of the atlas (1 in 2D)."""
-        return self.layout.cols
+        cols * nx, C)``, ``cols = flowlight.atlas.atlas_columns(nz)``, unused tiles 0:
+        the texture's tiles without their gutters and gutter tiles, laid out again."""
+        light = self.read_light()
+        return to_atlas(light) if self.scene.dims == 3 else light
 
     def write_light(self, light: np.ndarray) -> None:
         light = self._check_light(light)
