@@ -3,14 +3,17 @@
 The light lives in a pair of float textures; each iteration is one pass that draws
 the cells of the target texture while reading the source (:class:`PingPong`), then the
 two swap. The shader (``shaders/iterate_fs.glsl``) is the rule once, specialised per
-scene with ``#define``s; it addresses cells with ``texelFetch`` from ``gl_FragCoord``
-and writes the boundary rule out, and all its arithmetic is ``precise``, so that in
-float32 it agrees with the numpy reference bit for bit.
+scene with ``#define``s; it addresses cells exactly with integer coordinates from
+``gl_FragCoord`` (``imageLoad`` or ``texelFetch``, :attr:`GLOptions.read`), writes the
+boundary rule out, and all its arithmetic is ``precise``, so that in float32 it
+agrees with the numpy reference bit for bit.
 
-- 3D volumes lie on DESIGN.md's sliced 2D atlas, each tile framed by a one-texel
-  gutter that holds the boundary value (and a gutter tile before the first slice and
-  after the last): the shader turns a texel into (x, y, z) and back to find the z
-  neighbours in other tiles, and no neighbour address needs clamping.
+- Every tile is framed by a one-texel gutter that each pass redraws with the boundary
+  value (0 for dark, the nearest edge cell for clamp; with a sky the shader selects
+  the sky colour), so that no neighbour address is clamped.
+- 3D volumes lie on DESIGN.md's sliced 2D atlas, with a gutter tile before the first
+  slice and after the last: the shader turns a texel into (x, y, z) and back to find
+  the z neighbours in other tiles. :meth:`GLBackend.read_atlas` gives the plain atlas.
 - A 1-channel scene may pack four cells along x into one RGBA texel
   (:attr:`GLOptions.pack`), so that a pass draws a quarter of the fragments.
 - Dense emission is read from a texture in the pass; a sparse emitter list is drawn
