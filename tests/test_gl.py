@@ -375,6 +375,16 @@ def test_no_context_is_a_clear_error(monkeypatch):
         create_context()
 
 
+@pytest.mark.parametrize("case", [c for c in TRIPLES if c[-1] == "texel_fetch"][:6], ids=_case_id)
+def test_glsl_400_shaders(make, monkeypatch, case):
+    """The backend takes GL 4.0 contexts: with texelFetch the shaders compile and agree
+    as #version 400 (llvmpipe offers 4.5, so the prelude is forced here)."""
+    import flowlight.backends.gl as gl
+
+    monkeypatch.setattr(gl, "glsl_prelude", lambda version_code: "#version 400")
+    _run_case(make, case, 20, seed=4)
+
+
 def test_describe_names_the_renderer(make, gl_context):
     scene = random_scene(np.random.default_rng(3), (4, 5, 6))
     backend = make(scene, config_for(scene, 6, "dark"))

@@ -46,11 +46,18 @@ except ModuleNotFoundError as exc:  # the registry turns this into a FlowlightEr
     raise ModuleNotFoundError(exc.msg, name="moderngl") from None
 
 REQUIRED_GL = 400  # `precise` needs GLSL 4.00
-GLSL_PRELUDE = "#version 430"
+
+
+def glsl_prelude(version_code: int) -> str:
+    """The ``#version`` line for a context: 4.30 where it has it, else 4.00 (the
+    shaders need only 4.00 unless they read with imageLoad, which needs 4.20)."""
+    return "#version 430" if version_code >= 430 else "#version 400"
+
+
 PACK_CHOICES = ("auto", "on", "off")
 EMISSION_CHOICES = ("auto", "texture", "points")
 READ_CHOICES = ("auto", "texel_fetch", "image_load")
-IMAGE_LOAD_GL = 420  # image load/store
+IMAGE_LOAD_GL = 430  # imageLoad with layout(binding = ...) under #version 430
 # ``pack="auto"`` packs a 1-channel scene at least this many cells wide (docs/gl.md:
 # packing pays everywhere it was measured; very narrow rows gain nothing).
 AUTO_PACK_MIN_NX = 8
@@ -82,7 +89,7 @@ class GLOptions:
     the fields, both exact integer addressing from ``gl_FragCoord``. ``image_load``
     (the textures bound as read-only images) measured about twice as fast as
     ``texelFetch`` on llvmpipe (docs/gl.md); ``auto`` uses it where the context has
-    GL >= 4.2, else ``texel_fetch``."""
+    GL >= 4.3, else ``texel_fetch``."""
 
     def __post_init__(self):
         if self.read not in READ_CHOICES:
@@ -114,7 +121,8 @@ _PROGRAMS: "weakref.WeakKeyDictionary[moderngl.Context, dict]" = weakref.WeakKey
 def _program(ctx, vertex: str, fragment: str, defines: dict):
     def stage(name):
         # flow_common.glsl, then the stage, each counted from line 1 (string 0, 1)
-        head = resources.specialised_source("shaders", "flow_common.glsl", defines, prelude=GLSL_PRELUDE)
+        prelude = glsl_prelude(ctx.version_code)
+        head = resources.specialised_source("shaders", "flow_common.glsl", defines, prelude=prelude)
         return head + "\n#line 1 1\n" + resources.source("shaders", name)
 
     vs, fs = stage(vertex), stage(fragment)
@@ -270,7 +278,7 @@ class PingPong:
         self.framebuffers, self.textures = [], []
 
 
-# Texture units of the iteration pass.
+# Texture (texelFetch) or image (imageLoad) units of the iteration pass.
 _UNITS = {"light": 0, "transmittance": 1, "axis_z": 2, "axis_y": 3, "axis_x": 4, "emission": 5}
 
 
@@ -333,7 +341,7 @@ class GLBackend(Backend):
             self._image_load = options.read == "image_load"
             if self._image_load and ctx.version_code < IMAGE_LOAD_GL:
                 raise BackendUnavailableError(
-                    f"read: image_load needs OpenGL 4.2, this context has {ctx.version_code / 100:.1f}"
+                    f"read: image_load needs OpenGL 4.3 here, this context has {ctx.version_code / 100:.1f}"
                 )
         self._components = layout.components(scene.channels)
         self._light = PingPong(ctx, layout.size, self._components, "f2" if self._half else "f4")
