@@ -4,6 +4,7 @@
 //   DIMS              2 or 3
 //   TILE_W, NY, NZ    a slice's width in texels, its height, the slice count (1 in 2D)
 //   COLS              tile columns of the atlas (1 in 2D)
+//   TILE_PAD          0 or 1 unused texel columns that make a tile's width even
 //   PACKED            four cells along x share one RGBA texel (lane = x % 4)
 //   LAST_LANE         with PACKED: the lane of the last cell of a row, (nx - 1) % 4
 //   CHANNELS          1 or 3 (3 rides in RGBA, alpha unused)
@@ -14,8 +15,14 @@
 // is a tile of (TILE_W + 2) x (NY + 2) texels, the cells inside a frame of gutter
 // texels, and a 3D volume has a gutter tile before slice 0 and after slice NZ - 1.
 // Tile t = z + 1 sits at tile column t % COLS, tile row t / COLS. The gutters are
-// what a cell next to the boundary reads: every pass redraws them with 0 (dark) or
-// the nearest edge cell (clamp); with a sky the shader selects the sky instead.
+// what a cell next to the boundary reads: every pass redraws them with 0 (dark) or,
+// across y and z, the nearest edge cell (clamp); iterate_fs.glsl has the details.
+//
+// Two texels per fragment: every field lies on two textures, _0 holding the even
+// texel columns and _1 the odd ones (texel x at column x / 2 of texture x % 2), and a
+// fragment computes the pair of texels (2i, y) and (2i + 1, y) into two render
+// targets. Tiles have even widths, so a pair never straddles two tiles and a texel's
+// parity is known where the shader is compiled.
 
 #ifdef PACKED
 #define LIGHT vec4      // four cells' light (one channel)
@@ -29,7 +36,7 @@
 #endif
 
 const ivec3 GRID = ivec3(TILE_W, NY, NZ);
-const int TILE_WG = TILE_W + 2;  // a tile's size with its gutter
+const int TILE_WG = TILE_W + 2 + TILE_PAD;  // a tile's size with its gutter (width even)
 const int TILE_HG = NY + 2;
 
 // Integer division of a texel coordinate (>= 0, < 2^14) by a constant, in float:

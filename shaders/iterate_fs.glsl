@@ -25,77 +25,102 @@
 #define READ(field, texel) texelFetch(field, texel, 0)
 #endif
 
-TEXTURE(LIGHT_FORMAT, 0) light;
-TEXTURE(FIELD_FORMAT, 1) transmittance;
+// each field as its even (_0) and odd (_1) texel columns
+TEXTURE(LIGHT_FORMAT, 0) light_0;
+TEXTURE(LIGHT_FORMAT, 1) light_1;
+TEXTURE(FIELD_FORMAT, 2) transmittance_0;
+TEXTURE(FIELD_FORMAT, 3) transmittance_1;
 #ifdef AXIS
 #if DIMS == 3
-TEXTURE(FIELD_FORMAT, 2) axis_z;
+TEXTURE(FIELD_FORMAT, 4) axis_z_0;
+TEXTURE(FIELD_FORMAT, 5) axis_z_1;
 #endif
-TEXTURE(FIELD_FORMAT, 3) axis_y;
-TEXTURE(FIELD_FORMAT, 4) axis_x;
+TEXTURE(FIELD_FORMAT, 6) axis_y_0;
+TEXTURE(FIELD_FORMAT, 7) axis_y_1;
+TEXTURE(FIELD_FORMAT, 8) axis_x_0;
+TEXTURE(FIELD_FORMAT, 9) axis_x_1;
 #endif
 #ifdef DENSE_EMISSION
-TEXTURE(EMISSION_FORMAT, 5) emission;
+TEXTURE(EMISSION_FORMAT, 10) emission_0;
+TEXTURE(EMISSION_FORMAT, 11) emission_1;
 #endif
 uniform float wn;               // (1 - sw) / |K|, rounded once to float32
 uniform float wc;               // sw
 uniform LIGHT sky;              // the boundary value (0 for dark; unused for clamp)
 
-out vec4 result;
+layout(location = 0) out vec4 result_0;  // the even texel of the fragment's pair
+layout(location = 1) out vec4 result_1;  // the odd one
 
-// the texel of cell c + o
-#define TEXEL_AT(c, o) texel_of((c) + (o))
+// Reading a texel: `parity` (0 even, 1 odd) is a constant once the pair's two calls
+// of next_light() are inlined, so only one of the two reads is compiled in.
+#define READ_AT(even, odd, texel, parity) \
+    (((parity) & 1) == 0 ? READ(even, ivec2((texel).x >> 1, (texel).y)) : READ(odd, ivec2((texel).x >> 1, (texel).y)))
 
 // The light of cell c + o, and a cell's value of a per-cell field (FETCH_SCALAR) or of
-// the emission (FETCH_EMISSION).
+// the emission (FETCH_EMISSION); S is the parity of c's own texel.
 #ifdef PACKED
-#define FETCH(c, o) READ(light, TEXEL_AT(c, o))
-#define FETCH_SCALAR(field, c) READ(field, TEXEL_AT(c, ivec3(0)))
-#define FETCH_EMISSION(c) READ(emission, TEXEL_AT(c, ivec3(0)))
+#define FETCH(c, o) READ_AT(light_0, light_1, texel_of((c) + (o)), S + (o).x)
+#define FETCH_SCALAR(field, c) READ_AT(field##_0, field##_1, texel_of(c), S)
+#define FETCH_EMISSION(c) READ_AT(emission_0, emission_1, texel_of(c), S)
 #elif CHANNELS == 1
-#define FETCH(c, o) READ(light, TEXEL_AT(c, o)).r
-#define FETCH_SCALAR(field, c) READ(field, TEXEL_AT(c, ivec3(0))).r
-#define FETCH_EMISSION(c) READ(emission, TEXEL_AT(c, ivec3(0))).r
+#define FETCH(c, o) READ_AT(light_0, light_1, texel_of((c) + (o)), S + (o).x).r
+#define FETCH_SCALAR(field, c) READ_AT(field##_0, field##_1, texel_of(c), S).r
+#define FETCH_EMISSION(c) READ_AT(emission_0, emission_1, texel_of(c), S).r
 #else
-#define FETCH(c, o) READ(light, TEXEL_AT(c, o))
-#define FETCH_SCALAR(field, c) READ(field, TEXEL_AT(c, ivec3(0))).r
-#define FETCH_EMISSION(c) READ(emission, TEXEL_AT(c, ivec3(0)))
+#define FETCH(c, o) READ_AT(light_0, light_1, texel_of((c) + (o)), S + (o).x)
+#define FETCH_SCALAR(field, c) READ_AT(field##_0, field##_1, texel_of(c), S).r
+#define FETCH_EMISSION(c) READ_AT(emission_0, emission_1, texel_of(c), S)
 #endif
 
 // The boundary rule: outside the grid, L is 0 (dark), the nearest edge cell (clamp)
-// or the sky colour. A neighbour outside the grid is a gutter texel (flow_common.glsl),
-// which holds 0 or the edge cell; with a sky the shader selects the sky colour there
-// (a half texture could not hold it unrounded). No address is clamped per neighbour.
+// or the sky colour. A neighbour outside the grid is a gutter texel (flow_common.glsl)
+// that holds 0 (dark) or, across y and z, the edge cell (clamp). Across x a clamp
+// neighbour is read from the edge cell itself: a gutter texel west or east of a row
+// has the other parity than its edge cell, so it cannot compute the edge cell's L'
+// with reads whose texture is fixed where the shader is compiled. With a sky the
+// shader selects the sky colour (a half texture could not hold it unrounded). No
+// address is clamped per neighbour.
+#if defined(BOUNDARY_SKY)
+#define EDGE(value, centre) (value)
+#else
+#define EDGE(value, centre) (centre)
+#endif
+
 #ifndef PACKED
-LIGHT neighbour(ivec3 c, ivec3 o) {
+LIGHT neighbour(ivec3 c, ivec3 o, int S) {
     LIGHT value = FETCH(c, o);
 #ifdef BOUNDARY_SKY
     ivec3 q = c + o;
     bool inside = all(greaterThanEqual(q, ivec3(0))) && all(lessThan(q, GRID));
     value = inside ? value : sky;
+#elif defined(BOUNDARY_CLAMP)
+    if (o.x != 0) {
+        int x = c.x + o.x;
+        value = x < 0 || x >= TILE_W ? FETCH(c, ivec3(0, o.y, o.z)) : value;
+    }
 #endif
     return value;
 }
 #else
 // Four cells along x per texel: the x neighbours of lanes 0..3 are the lanes shifted
 // by one, the end lanes taken from the texels west and east (a gutter texel at the
-// ends of a row; past LAST_LANE in a row's last texel, padding lanes that hold the
-// boundary value as the gutters do).
-LIGHT neighbour(ivec3 c, ivec3 o) {
+// ends of a row; past LAST_LANE in a row's last texel, padding lanes that hold 0 as
+// the gutters do for dark; clamp and sky select the edge or sky value there).
+LIGHT neighbour(ivec3 c, ivec3 o, int S) {
     ivec3 row = c + ivec3(0, o.y, o.z);
     LIGHT centre = FETCH(c, ivec3(0, o.y, o.z));
     LIGHT value = centre;
     if (o.x < 0) {
         LIGHT west = FETCH(c, ivec3(-1, o.y, o.z));
         value = vec4(west.w, centre.xyz);
-#ifdef BOUNDARY_SKY
-        value.x = row.x == 0 ? sky.x : value.x;
+#ifndef BOUNDARY_DARK
+        value.x = row.x == 0 ? EDGE(sky.x, centre.x) : value.x;
 #endif
     } else if (o.x > 0) {
         LIGHT east = FETCH(c, ivec3(1, o.y, o.z));
         value = vec4(centre.yzw, east.x);
-#ifdef BOUNDARY_SKY
-        value[LAST_LANE] = row.x == TILE_W - 1 ? sky.x : value[LAST_LANE];
+#ifndef BOUNDARY_DARK
+        value[LAST_LANE] = row.x == TILE_W - 1 ? EDGE(sky.x, centre[LAST_LANE]) : value[LAST_LANE];
 #endif
     }
 #ifdef BOUNDARY_SKY
@@ -128,11 +153,8 @@ LIGHT to_half(LIGHT x) {
 }
 #endif
 
-void main() {
-    // p: the cell this texel holds, outside the grid for a gutter texel, which
-    // computes its nearest cell c (the clamp boundary keeps that, dark a 0)
-    ivec3 p = cell_of(ivec2(gl_FragCoord.xy));
-    ivec3 c = clamp(p, ivec3(0), GRID - 1);
+// L' of the texel of parity S that holds cell p and computes cell c (see main()).
+vec4 next_light(ivec3 p, ivec3 c, int S) {
 
 #ifdef AXIS
     // a_o: the product of A[c, k] over the axes o moves along, in increasing numpy
@@ -150,9 +172,9 @@ void main() {
 #else
 #define FACTOR(o) ((o).y != 0 ? ((o).x != 0 ? a_yx : a_y) : a_x)
 #endif
-#define TERM(o) (FACTOR(o) * neighbour(c, o))
+#define TERM(o) (FACTOR(o) * neighbour(c, o, S))
 #else
-#define TERM(o) neighbour(c, o)
+#define TERM(o) neighbour(c, o, S)
 #endif
 
     precise LIGHT s = LIGHT(0.0);
@@ -173,18 +195,30 @@ void main() {
 #endif
 
 #ifndef BOUNDARY_CLAMP
-    next = all(equal(p, c)) ? next : LIGHT(0.0);
-#elif defined(PACKED)
-    // the lanes a neighbour reads past a row's end repeat the row's last cell: every
-    // lane of the east gutter texel and the padding lanes, and the west gutter's cell 0
-    const bvec4 padding = bvec4(0 > LAST_LANE, 1 > LAST_LANE, 2 > LAST_LANE, 3 > LAST_LANE);
-    LIGHT last = LIGHT(next[LAST_LANE]);
-    next = p.x < 0 ? LIGHT(next.x) : p.x >= TILE_W ? last : c.x == TILE_W - 1 ? mix(next, last, padding) : next;
+    bool cell = all(greaterThanEqual(p, ivec3(0))) && all(lessThan(p, GRID));
+    next = cell ? next : LIGHT(0.0);
 #endif
 
 #if defined(PACKED) || CHANNELS == 3
-    result = next;
+    return next;
 #else
-    result = vec4(next, 0.0, 0.0, 0.0);
+    return vec4(next, 0.0, 0.0, 0.0);
 #endif
+}
+
+void main() {
+    // p: the cell of the pair's even texel, outside the grid for a gutter texel, which
+    // computes cell c: with clamp the nearest cell across y and z (the values of the
+    // west and east gutters are not read, see neighbour()), else p itself, its result
+    // replaced by 0. The odd texel is one cell east in the same tile (even widths), so
+    // the two share most of their reads.
+    ivec3 p = cell_of(ivec2(gl_FragCoord.xy) * ivec2(2, 1));
+#ifdef BOUNDARY_CLAMP
+    ivec3 c = ivec3(p.x, clamp(p.yz, ivec2(0), GRID.yz - 1));
+#else
+    ivec3 c = p;
+#endif
+    ivec3 east = ivec3(1, 0, 0);
+    result_0 = next_light(p, c, 0);
+    result_1 = next_light(p + east, c + east, 1);
 }

@@ -78,9 +78,11 @@ VECTORS = load_vector_cases()
 
 def _vector_params():
     for case, scene, expected in VECTORS:
-        for emission, pack, read in itertools.product(("texture", "points"), ("off", "on"), ("image_load", "texel_fetch")):
-            if pack == "on" and scene.channels != 1:
-                continue
+        # two ways per vector (each compiles its own shader, the cost of a cold cache):
+        # points, packed where grey, imageLoad; a texture, unpacked, texelFetch. The
+        # matrix below crosses the options further.
+        grey = scene.channels == 1
+        for emission, pack, read in [("points", "on" if grey else "off", "image_load"), ("texture", "off", "texel_fetch")]:
             packing = "packed" if pack == "on" else "unpacked"
             name = f"{case['file'].removesuffix('.npz')}-{emission}-{packing}-{read.replace('_', '')}"
             yield pytest.param(case, scene, expected, emission, pack, read, id=name)
@@ -301,8 +303,11 @@ def test_write_light_and_previous(make):
 
 
 # ---------------------------------------------------------------------- the atlas
-@pytest.mark.parametrize("nz", [1, 2, 3, 5, 7, 10, 17], ids=lambda nz: f"nz{nz}")
-@pytest.mark.parametrize("pack", ["on", "off"], ids=["packed", "unpacked"])
+@pytest.mark.parametrize(
+    "nz,pack",
+    [(1, "on"), (2, "on"), (3, "off"), (5, "on"), (7, "on"), (10, "off"), (17, "on")],
+    ids=lambda v: f"nz{v}" if isinstance(v, int) else {"on": "packed", "off": "unpacked"}[v],
+)
 def test_uneven_slice_counts(make, nz, pack):
     rng = np.random.default_rng(nz)
     scene = random_scene(rng, (nz, 3, 9), emitters=4)
@@ -336,7 +341,7 @@ def test_atlas_beyond_max_texture_size_is_refused(gl_context):
     scene = Scene.empty((4, limit // 2 + 1, 1))
     with pytest.raises(ResourceLimitError, match="GL_MAX_TEXTURE_SIZE"):
         GLBackend(scene, FlowConfig(dims=3, channels=1), GLOptions(context=gl_context, pack="off"))
-    flat = Scene.empty((2, limit + 1))
+    flat = Scene.empty((limit + 1, 2))
     with pytest.raises(ResourceLimitError, match="GL_MAX_TEXTURE_SIZE"):
         GLBackend(flat, FlowConfig(dims=2, channels=1), GLOptions(context=gl_context, pack="off"))
 

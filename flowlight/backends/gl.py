@@ -173,9 +173,22 @@ class Layout:
         return 1 if len(self.grid) == 2 else self.volume[0] + 2
 
     @property
+    def tile_pad(self) -> int:
+        """0 or 1 unused texel columns after a tile's east gutter: tiles have even
+        widths, so that a fragment's pair of texels never straddles two tiles."""
+        return (self.tile_w + 2) % 2
+
+    @property
     def tile_size(self) -> tuple[int, int]:
         """(width, height) of a tile with its gutter, in texels."""
-        return self.tile_w + 2, self.volume[1] + 2
+        return self.tile_w + 2 + self.tile_pad, self.volume[1] + 2
+
+    @property
+    def half_size(self) -> tuple[int, int]:
+        """(width, height) of each of the two textures of a field, which hold the
+        even and the odd texel columns."""
+        width, height = self.size
+        return width // 2, height
 
     @property
     def size(self) -> tuple[int, int]:
@@ -198,11 +211,12 @@ class Layout:
         if not self.packed and channels == 3:
             vol = np.concatenate([vol, np.zeros((nz, ny, nx, 1), field.dtype)], axis=-1)
         mode = dict(mode="edge") if gutter == "edge" else dict(mode="constant", constant_values=0)
-        x_pad = (4, 4 * self.tile_w - nx + 4) if self.packed else (1, 1)
+        pad = self.tile_pad
+        x_pad = (4, 4 * self.tile_w - nx + 4 + 4 * pad) if self.packed else (1, 1 + pad)
         z_pad = (1, 1) if len(self.grid) == 3 else (0, 0)
         vol = np.pad(vol, (z_pad, (1, 1), x_pad, (0, 0)), **mode)
         tiles_z, th = vol.shape[0], vol.shape[1]
-        tw = self.tile_w + 2
+        tw = self.tile_size[0]
         vol = vol.reshape((tiles_z, th, tw, -1))
         comps = vol.shape[-1]
         tiles = np.zeros((self.rows * self.cols, th, tw, comps), field.dtype)
@@ -218,7 +232,7 @@ class Layout:
         tiles = image.reshape((self.rows, th, self.cols, tw, comps)).swapaxes(1, 2)
         tiles = tiles.reshape((self.rows * self.cols, th, tw, comps))
         first = 0 if len(self.grid) == 2 else 1
-        vol = tiles[first : first + nz, 1:-1, 1:-1]
+        vol = tiles[first : first + nz, 1:-1, 1 : 1 + self.tile_w]
         if self.packed:
             vol = vol.reshape((nz, ny, 4 * self.tile_w, 1))[:, :, :nx]
         else:
@@ -244,42 +258,80 @@ class Layout:
         return np.array(verts, np.float32)
 
 
+def split_columns(image: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A texture image -> its even and its odd texel columns (the two textures)."""
+    return np.ascontiguousarray(image[:, 0::2]), np.ascontiguousarray(image[:, 1::2])
+
+
+def join_columns(even: np.ndarray, odd: np.ndarray) -> np.ndarray:
+    """The inverse of :func:`split_columns`."""
+    image = np.empty((even.shape[0], 2 * even.shape[1]) + even.shape[2:], even.dtype)
+    image[:, 0::2], image[:, 1::2] = even, odd
+    return image
+
+
+def _texture_pair(ctx, size, components, dtype, data=None):
+    pair = []
+    for part in (None, None) if data is None else split_columns(data):
+        texture = ctx.texture(size, components, None if part is None else part.tobytes(), dtype=dtype)
+        texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        pair.append(texture)
+    return tuple(pair)
+
+
 class PingPong:
-    """The two light textures: each pass reads ``source`` and renders ``target``."""
+    """The light, twice: each pass reads ``source`` and renders ``target``. Each of
+    the two is a pair of textures (the even and the odd texel columns) that a pass
+    renders as two targets."""
 
     def __init__(self, ctx, size: tuple[int, int], components: int, dtype: str):
-        self.textures = [ctx.texture(size, components, dtype=dtype) for _ in range(2)]
-        for texture in self.textures:
-            texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
-        self.framebuffers = [ctx.framebuffer(color_attachments=[t]) for t in self.textures]
+        self.textures = [_texture_pair(ctx, size, components, dtype) for _ in range(2)]
+        self.framebuffers = [ctx.framebuffer(color_attachments=list(pair)) for pair in self.textures]
+        # one framebuffer per texture, for the point pass
+        self.parts = [tuple(ctx.framebuffer(color_attachments=[t]) for t in pair) for pair in self.textures]
         self.current = 0
 
     @property
     def source(self):
-        """The texture that holds the light now."""
+        """The textures that hold the light now."""
         return self.textures[self.current]
 
     @property
     def previous(self):
-        """The texture that holds the light one iteration before."""
+        """The textures that hold the light one iteration before."""
         return self.textures[1 - self.current]
 
     @property
     def target(self):
-        """The framebuffer the next pass renders into (the previous light's texture)."""
+        """The framebuffer the next pass renders into (the previous light's textures)."""
         return self.framebuffers[1 - self.current]
+
+    @property
+    def target_parts(self):
+        """The target's textures one framebuffer each (even, odd)."""
+        return self.parts[1 - self.current]
 
     def swap(self) -> None:
         self.current = 1 - self.current
 
+    def owns(self, framebuffer) -> bool:
+        """Whether ``framebuffer`` is one of the pair's."""
+        return any(framebuffer is f for f in self.framebuffers) or any(framebuffer is f for p in self.parts for f in p)
+
+    def write(self, image: np.ndarray) -> None:
+        for pair in self.textures:
+            for texture, part in zip(pair, split_columns(image)):
+                texture.write(part.tobytes())
+
     def release(self) -> None:
-        for obj in self.framebuffers + self.textures:
+        for obj in self.framebuffers + [f for p in self.parts for f in p] + [t for p in self.textures for t in p]:
             obj.release()
-        self.framebuffers, self.textures = [], []
+        self.framebuffers, self.parts, self.textures = [], [], []
 
 
-# Texture (texelFetch) or image (imageLoad) units of the iteration pass.
-_UNITS = {"light": 0, "transmittance": 1, "axis_z": 2, "axis_y": 3, "axis_x": 4, "emission": 5}
+# Texture (texelFetch) or image (imageLoad) units of the iteration pass: a field's
+# even texel columns at the unit, its odd ones at the next.
+_UNITS = {"light": 0, "transmittance": 2, "axis_z": 4, "axis_y": 6, "axis_x": 8, "emission": 10}
 
 
 @register
@@ -301,9 +353,9 @@ class GLBackend(Backend):
             raise FlowlightError(f"pack: 'on' packs 1-channel scenes only, this one has {scene.channels} channels")
         self._owns_context = options.context is None
         self._objects: list = []  # GL objects this backend made and releases
-        self._fields: dict[str, object] = {}  # field textures by uniform name
+        self._fields: dict[str, tuple] = {}  # field texture pairs by name
         self._light = self._program = self._vao = None
-        self._points = self._points_vao = self._emission_fbo = None
+        self._points, self._points_vaos, self._emission_fbos = [], [], []
         self.ctx = create_context() if self._owns_context else options.context
         try:
             with self.ctx:
@@ -326,7 +378,7 @@ class GLBackend(Backend):
             packed = options.pack == "on"
         self.layout = layout = Layout.of(scene.shape, packed)
         limit = int(ctx.info["GL_MAX_TEXTURE_SIZE"])
-        width, height = layout.size
+        width, height = layout.half_size
         if max(width, height) > limit:
             what = f"the atlas of a {'x'.join(map(str, scene.shape))} volume" if scene.dims == 3 else "the texture"
             raise ResourceLimitError(
@@ -344,7 +396,7 @@ class GLBackend(Backend):
                     f"read: image_load needs OpenGL 4.3 here, this context has {ctx.version_code / 100:.1f}"
                 )
         self._components = layout.components(scene.channels)
-        self._light = PingPong(ctx, layout.size, self._components, "f2" if self._half else "f4")
+        self._light = PingPong(ctx, layout.half_size, self._components, "f2" if self._half else "f4")
         cover = ctx.buffer(layout.cover())
         self._objects.append(cover)
         self._cover = cover
@@ -361,6 +413,7 @@ class GLBackend(Backend):
             "NY": ny,
             "NZ": nz,
             "COLS": layout.cols,
+            "TILE_PAD": layout.tile_pad,
             "CHANNELS": scene.channels,
             f"BOUNDARY_{config.boundary_name.upper()}": True,
         }
@@ -418,8 +471,9 @@ class GLBackend(Backend):
         program = self._program
         if not self._image_load:
             for name, unit in _UNITS.items():
-                if name in program:
-                    program[name].value = unit
+                for k in (0, 1):
+                    if f"{name}_{k}" in program:
+                        program[f"{name}_{k}"].value = unit + k
         program["wn"].value = float(self.config.neighbour_weight)
         if "wc" in program:
             program["wc"].value = float(self.config.centre_weight)
@@ -431,18 +485,20 @@ class GLBackend(Backend):
                 program["sky"].value = tuple(sky) + (0.0,)
             else:
                 program["sky"].value = sky[0]
-        self._point_program["texture_size"].value = tuple(float(v) for v in self.layout.size)
+        self._point_program["texture_size"].value = tuple(float(v) for v in self.layout.half_size)
 
     # ------------------------------------------------------------------ transfer
     def _field_texture(self, name: str, image: np.ndarray):
-        """Upload one float32 field image (height, width, components) under ``name``."""
-        old = self._fields.pop(name, None)
-        if old is not None:
-            old.release()
-        texture = self.ctx.texture(self.layout.size, image.shape[-1], np.ascontiguousarray(image, np.float32).tobytes(), dtype="f4")
-        texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
-        self._fields[name] = texture
-        return texture
+        """Upload one float32 field image (height, width, components) under ``name``,
+        as its pair of textures (even and odd texel columns)."""
+        self._release_field(name)
+        pair = _texture_pair(self.ctx, self.layout.half_size, image.shape[-1], "f4", np.ascontiguousarray(image, np.float32))
+        self._fields[name] = pair
+        return pair
+
+    def _release_field(self, name: str) -> None:
+        for texture in self._fields.pop(name, ()):
+            texture.release()
 
     def _upload(self, scene: Scene, fields: set[str]) -> None:
         """Host to device: the changed fields of ``scene``, and the programs it needs."""
@@ -452,9 +508,7 @@ class GLBackend(Backend):
             self._field_texture("transmittance", layout.to_texels(scene.transmittance[..., None]))
         if "axis_transmittance" in fields:
             for name in ("axis_z", "axis_y", "axis_x"):
-                old = self._fields.pop(name, None)
-                if old is not None:
-                    old.release()
+                self._release_field(name)
             a = scene.axis_transmittance
             if a is not None:
                 names = ("axis_z", "axis_y", "axis_x")[-scene.dims :]
@@ -467,61 +521,64 @@ class GLBackend(Backend):
             self._upload_emission(scene)
 
     def _upload_emission(self, scene: Scene) -> None:
-        for obj in (self._points_vao, self._points, self._emission_fbo):
+        for obj in self._points_vaos + self._points + self._emission_fbos:
             if obj is not None:
                 obj.release()
-        self._points = self._points_vao = self._emission_fbo = None
-        old = self._fields.pop("emission", None)
-        if old is not None:
-            old.release()
+        self._points, self._points_vaos, self._emission_fbos = [], [], []
+        self._release_field("emission")
         layout = self.layout
         if not self._points_mode:
             self._field_texture("emission", layout.to_texels(scene.dense_emission()))
             return
         # one point per texel with emission: its lanes (packed) or channels, 0 elsewhere,
-        # and with clamp the gutter texels that repeat an emitting edge cell
+        # and with clamp the gutter texels that repeat an emitting edge cell; one list
+        # per texture of the pair (even and odd texel columns)
         image = layout.to_texels(scene.dense_emission(), self._gutter)
-        rows, cols = np.nonzero(image.any(axis=-1))
-        if len(rows):
+        for part in split_columns(image):
+            rows, cols = np.nonzero(part.any(axis=-1))
             data = np.zeros(len(rows), dtype=[("texel", "i4", 2), ("colour", "f4", 4)])
             data["texel"] = np.stack([cols, rows], axis=1)
-            data["colour"][:, : image.shape[-1]] = image[rows, cols]
-            self._points = self.ctx.buffer(data.tobytes())
-            self._points_vao = self.ctx.vertex_array(
-                self._point_program, [(self._points, "2i 4f", "in_texel", "in_colour")]
-            )
+            data["colour"][:, : part.shape[-1]] = part[rows, cols]
+            if len(rows):
+                buffer = self.ctx.buffer(data.tobytes())
+                vao = self.ctx.vertex_array(self._point_program, [(buffer, "2i 4f", "in_texel", "in_colour")])
+            else:
+                buffer = vao = None
+            self._points.append(buffer)
+            self._points_vaos.append(vao)
+        self._points = [b for b in self._points if b is not None]
         if self._half:
-            texture = self._field_texture("emission", np.zeros(layout.size[::-1] + (self._components,), np.float32))
-            self._emission_fbo = self.ctx.framebuffer(color_attachments=[texture])
-            if self._points_vao is not None:
-                self._set_uniforms()
-                outer = self.ctx.fbo
-                self._emission_fbo.use()
-                self._draw_points()
-                self._restore_framebuffer(outer)
+            textures = self._field_texture("emission", np.zeros(layout.size[::-1] + (self._components,), np.float32))
+            self._emission_fbos = [self.ctx.framebuffer(color_attachments=[t]) for t in textures]
+            self._set_uniforms()
+            outer = self.ctx.fbo
+            self._draw_points(self._emission_fbos)
+            self._restore_framebuffer(outer)
 
-    def _draw_points(self) -> None:
+    def _draw_points(self, framebuffers) -> None:
+        """Add the emitters' points into the pair of framebuffers (even, odd)."""
         ctx = self.ctx
         ctx.enable(moderngl.BLEND)
         ctx.blend_func = moderngl.ONE, moderngl.ONE
         ctx.blend_equation = moderngl.FUNC_ADD
-        self._points_vao.render(moderngl.POINTS)
+        for framebuffer, vao in zip(framebuffers, self._points_vaos):
+            if vao is not None:
+                framebuffer.use()
+                vao.render(moderngl.POINTS)
         ctx.disable(moderngl.BLEND)
 
     def _write_image(self, light: np.ndarray) -> None:
-        image = self.layout.to_texels(light.astype(self.config.storage_dtype), self._gutter)
-        for texture in self._light.textures:
-            texture.write(image.tobytes())
+        self._light.write(self.layout.to_texels(light.astype(self.config.storage_dtype), self._gutter))
 
     def _clear_light(self) -> None:
         shape = self.scene.shape + (self.scene.channels,)
         self._write_image(np.zeros(shape, np.float32))
 
-    def _read(self, texture) -> np.ndarray:
+    def _read(self, pair) -> np.ndarray:
         dtype = self.config.storage_dtype
-        width, height = self.layout.size
-        image = np.frombuffer(texture.read(), dtype).reshape((height, width, self._components))
-        return self.layout.from_texels(image, self.scene.channels)
+        width, height = self.layout.half_size
+        even, odd = (np.frombuffer(t.read(), dtype).reshape((height, width, self._components)) for t in pair)
+        return self.layout.from_texels(join_columns(even, odd), self.scene.channels)
 
     # ------------------------------------------------------------------ iteration
     def step(self, n: int = 1) -> None:
@@ -535,24 +592,25 @@ class GLBackend(Backend):
             ctx.disable(moderngl.BLEND | moderngl.DEPTH_TEST | moderngl.CULL_FACE)
             self._set_uniforms()
             image_load = self._image_load
-            for name, texture in self._fields.items():
-                if name in _UNITS:
+            for name, pair in self._fields.items():
+                for k, texture in enumerate(pair):
                     if image_load:
-                        texture.bind_to_image(_UNITS[name], read=True, write=False)
+                        texture.bind_to_image(_UNITS[name] + k, read=True, write=False)
                     else:
-                        texture.use(location=_UNITS[name])
-            sparse_pass = self._points_vao is not None and not self._half
+                        texture.use(location=_UNITS[name] + k)
+            sparse_pass = bool(self._points) and not self._half
             light = self._light
             outer = ctx.fbo
             for _ in range(n):
                 light.target.use()
-                if image_load:
-                    light.source.bind_to_image(0, read=True, write=False)
-                else:
-                    light.source.use(location=0)
+                for k, texture in enumerate(light.source):
+                    if image_load:
+                        texture.bind_to_image(k, read=True, write=False)
+                    else:
+                        texture.use(location=k)
                 self._vao.render(moderngl.TRIANGLES)
                 if sparse_pass:
-                    self._draw_points()
+                    self._draw_points(light.target_parts)
                 light.swap()
             self._restore_framebuffer(outer)
         self.iterations += n
@@ -561,7 +619,7 @@ class GLBackend(Backend):
         # Leave the framebuffer the caller had bound (a demo's window), or the default
         # one: moderngl rebinds the last framebuffer used when a context is entered,
         # which must not be one of ours after release().
-        if outer is None or outer in self._light.framebuffers or outer is self._emission_fbo:
+        if outer is None or self._light.owns(outer) or any(outer is f for f in self._emission_fbos):
             outer = _null_framebuffer(self.ctx)
         outer.use()
 
@@ -600,16 +658,18 @@ class GLBackend(Backend):
         if ctx is None:
             return
         with ctx:
-            for obj in (self._vao, self._points_vao, self._points, self._emission_fbo):
+            for obj in [self._vao] + self._points_vaos + self._points + self._emission_fbos:
                 if obj is not None:
                     obj.release()
-            for texture in self._fields.values():
-                texture.release()
+            for pair in self._fields.values():
+                for texture in pair:
+                    texture.release()
             if self._light is not None:
                 self._light.release()
             for obj in self._objects:
                 obj.release()
-        self._vao = self._points_vao = self._points = self._emission_fbo = self._light = None
+        self._vao = self._light = None
+        self._points, self._points_vaos, self._emission_fbos = [], [], []
         self._objects, self._fields = [], {}
         if self._owns_context:
             ctx.release()
@@ -619,8 +679,9 @@ class GLBackend(Backend):
         layout = self.layout
         storage = "half" if self._half else "float32"
         packing = "4 cells/texel" if layout.packed else "1 cell/texel"
+        packing += ", 2 texels/fragment"
         packing += ", emitters as points" if self._points_mode else ", emission texture"
         packing += ", imageLoad" if self._image_load else ", texelFetch"
         where = f", atlas {layout.cols}x{layout.rows} tiles" if self.scene.dims == 3 else ""
-        width, height = layout.size
-        return f"gl: {self._renderer}, {width}x{height} {storage} textures, {packing}{where}"
+        width, height = layout.half_size
+        return f"gl: {self._renderer}, 2x {width}x{height} {storage} textures, {packing}{where}"
