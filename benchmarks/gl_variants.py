@@ -8,6 +8,8 @@ reference and the GL variants: packed or unpacked, emission from a dense texture
 as points, float32 or half storage, imageLoad or texelFetch reads. Repetitions are
 interleaved (every variant once per round) and the best round is kept, since the CPU
 is usually shared with other work; compare the ratios within one run, not across runs.
+Beside wall-clock throughput it reports cells per CPU second of the process (llvmpipe's
+threads included), which other work on the machine disturbs much less.
 Prints a table of cells per second and writes JSON. Ends by checking that every
 variant still gives the reference's bits (float16 variants: the reference that stores
 half) on a small scene.
@@ -63,15 +65,16 @@ def room(shape, lamps=16, seed=0) -> Scene:
     return Scene(transmittance=t, emitter_cells=cells, emitter_colours=colours, name="room")
 
 
-def timed(backend, iterations: int) -> float:
-    """Seconds for ``iterations`` steps, after a warm-up, waiting for the GPU."""
+def timed(backend, iterations: int) -> tuple[float, float]:
+    """Wall-clock and CPU seconds (this process, all its threads: llvmpipe's too) for
+    ``iterations`` steps, after a warm-up, waiting for the GPU."""
     backend.step(2)
     backend.read_light()
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     backend.step(iterations)
     if hasattr(backend, "finish"):
         backend.finish()
-    return time.perf_counter() - start
+    return time.perf_counter() - start, time.process_time() - cpu
 
 
 def measure(scenes, repeats: int, ctx) -> list[dict]:
@@ -81,6 +84,7 @@ def measure(scenes, repeats: int, ctx) -> list[dict]:
     for label, (shape, kernel, iterations) in scenes.items():
         scene = room(shape)
         best: dict[str, float] = {}
+        best_cpu: dict[str, float] = {}
         for _ in range(repeats):
             runs = [("numpy reference", None, "float32")] + VARIANTS
             for name, options, precision in runs:
@@ -93,14 +97,23 @@ def measure(scenes, repeats: int, ctx) -> list[dict]:
                     backend = gl_backend(form, config, GLOptions(context=ctx, **options))
                     n = iterations
                 try:
-                    rate = scene.cells * n / timed(backend, n)
+                    wall, cpu = timed(backend, n)
                 finally:
                     backend.release()
-                best[name] = max(best.get(name, 0.0), rate)
+                best[name] = max(best.get(name, 0.0), scene.cells * n / wall)
+                best_cpu[name] = max(best_cpu.get(name, 0.0), scene.cells * n / max(cpu, 1e-9))
         reference = best["numpy reference"]
         for name, rate in best.items():
             results.append(
-                dict(scene=label, variant=name, cells=scene.cells, cells_per_s=rate, ratio_to_numpy=rate / reference)
+                dict(
+                    scene=label,
+                    variant=name,
+                    cells=scene.cells,
+                    cells_per_s=rate,
+                    ratio_to_numpy=rate / reference,
+                    cells_per_cpu_s=best_cpu[name],
+                    cpu_ratio_to_numpy=best_cpu[name] / best_cpu["numpy reference"],
+                )
             )
     return results
 
@@ -139,11 +152,15 @@ def main(argv=None) -> int:
     check_bits(ctx)
 
     width = max(len(r["variant"]) for r in results)
-    print(f"renderer: {renderer}; best of {repeats} interleaved rounds; G cells/s (x numpy)")
+    print(f"renderer: {renderer}; best of {repeats} interleaved rounds")
+    print("G cells per wall-clock second (x numpy), and per CPU second of this process (x numpy)")
     for label in scenes:
         print(f"\n{label}")
         for r in (r for r in results if r["scene"] == label):
-            print(f"  {r['variant']:<{width}}  {r['cells_per_s'] / 1e9:6.3f}  ({r['ratio_to_numpy']:.2f}x)")
+            print(
+                f"  {r['variant']:<{width}}  {r['cells_per_s'] / 1e9:6.3f} ({r['ratio_to_numpy']:.2f}x)"
+                f"   cpu {r['cells_per_cpu_s'] / 1e9:6.3f} ({r['cpu_ratio_to_numpy']:.2f}x)"
+            )
     with open(args.json, "w") as out:
         json.dump(
             dict(

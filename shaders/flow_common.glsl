@@ -12,7 +12,7 @@
 //
 // Cells are addressed as ivec3(x, y, z), x in texels (so in groups of four when
 // PACKED), z = 0 in 2D. DESIGN.md's sliced atlas with a one-texel gutter: each slice
-// is a tile of (TILE_W + 2) x (NY + 2) texels, the cells inside a frame of gutter
+// is a tile of (TILE_W + 2 + TILE_PAD) x (NY + 2) texels, the cells inside a frame of gutter
 // texels, and a 3D volume has a gutter tile before slice 0 and after slice NZ - 1.
 // Tile t = z + 1 sits at tile column t % COLS, tile row t / COLS. The gutters are
 // what a cell next to the boundary reads: every pass redraws them with 0 (dark) or,

@@ -1,4 +1,5 @@
-// flowlight: one iteration of DESIGN.md's rule, V (texture `light`) to V' (the target).
+// flowlight: one iteration of DESIGN.md's rule, V (textures light_0 and light_1, the
+// even and odd texel columns) to V' (the two render targets).
 //
 //     s  = a_0 * L(c + o_0);  s = s + a_k * L(c + o_k)   in the order of K
 //     G  = s * wn  (+ L(c) * wc when the scene has a centre weight)
@@ -210,8 +211,9 @@ void main() {
     // p: the cell of the pair's even texel, outside the grid for a gutter texel, which
     // computes cell c: with clamp the nearest cell across y and z (the values of the
     // west and east gutters are not read, see neighbour()), else p itself, its result
-    // replaced by 0. The odd texel is one cell east in the same tile (even widths), so
-    // the two share most of their reads.
+    // replaced by 0 (its reads may fall outside the texture; they are discarded). The
+    // odd texel is one cell east in the same tile (even widths), so the two share most
+    // of their reads.
     ivec3 p = cell_of(ivec2(gl_FragCoord.xy) * ivec2(2, 1));
 #ifdef BOUNDARY_CLAMP
     ivec3 c = ivec3(p.x, clamp(p.yz, ivec2(0), GRID.yz - 1));
