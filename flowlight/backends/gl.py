@@ -1,8 +1,10 @@
 """The GL backend: DESIGN.md's iteration as fragment-shader ping-pong (moderngl).
 
-The light lives in a pair of float textures; each iteration is one pass that draws
-the cells of the target texture while reading the source (:class:`PingPong`), then the
-two swap. The shader (``shaders/iterate_fs.glsl``) is the rule once, specialised per
+The light lives twice, source and target; each iteration is one pass that draws the
+cells of the target while reading the source (:class:`PingPong`), then the two swap.
+Each of the two, like every field, is a pair of float textures holding the even and
+the odd texel columns, and a fragment computes two neighbouring texels into two
+render targets (llvmpipe's cost per fragment is paid once for both). The shader (``shaders/iterate_fs.glsl``) is the rule once, specialised per
 scene with ``#define``s; it addresses cells exactly with integer coordinates from
 ``gl_FragCoord`` (``imageLoad`` or ``texelFetch``, :attr:`GLOptions.read`), writes the
 boundary rule out, and all its arithmetic is ``precise``, so that in float32 it
