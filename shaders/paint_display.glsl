@@ -1,0 +1,47 @@
+// The classroom paint demo's display: one cell of the grid = one texel, drawn with
+// nearest filtering so cells stay large squares. Light is tone-mapped as
+// flowlight.images.tone_map does (x = L * 2^exposure, d = 1 - exp(-x), sRGB).
+// Compiled twice: with VERTEX_SHADER and with FRAGMENT_SHADER defined.
+#ifdef VERTEX_SHADER
+out vec2 uv;
+void main() {
+    // a full-viewport triangle strip from gl_VertexID, no buffers needed
+    vec2 corner = vec2(float(gl_VertexID & 1), float((gl_VertexID >> 1) & 1));
+    uv = vec2(corner.x, 1.0 - corner.y);  // row 0 of the grid at the top
+    gl_Position = vec4(corner * 2.0 - 1.0, 0.0, 1.0);
+}
+#endif
+#ifdef FRAGMENT_SHADER
+in vec2 uv;
+out vec4 colour;
+uniform sampler2D light;      // RGB32F, the light per cell (linear, HDR)
+uniform sampler2D painting;   // RGB8, the painted legend image (as stored)
+uniform float exposure_scale; // 2^exposure
+uniform vec3 wall_colour;     // display space
+uniform bool grid_lines;
+
+vec3 srgb(vec3 x) {
+    return mix(12.92 * x, 1.055 * pow(x, vec3(1.0 / 2.4)) - 0.055, step(vec3(0.0031308), x));
+}
+
+void main() {
+    ivec2 size = textureSize(light, 0);
+    ivec2 cell = clamp(ivec2(uv * vec2(size)), ivec2(0), size - 1);
+    vec3 L = texelFetch(light, cell, 0).rgb;
+    vec3 p = texelFetch(painting, cell, 0).rgb;
+    vec3 shown = srgb(1.0 - exp(-L * exposure_scale));
+    bool grey = max(p.r, max(p.g, p.b)) - min(p.r, min(p.g, p.b)) <= 2.0 / 255.0 + 1e-4;
+    if (grey) {
+        // walls and grey occluders: blend the wall colour in by their occlusion
+        shown = mix(wall_colour, shown, p.r);
+    } else {
+        shown = max(shown, p);  // a lamp shows its painted colour at least
+    }
+    if (grid_lines) {
+        vec2 f = fract(uv * vec2(size));
+        vec2 w = fwidth(uv * vec2(size));
+        if (f.x < w.x || f.y < w.y) shown *= 0.85;
+    }
+    colour = vec4(shown, 1.0);
+}
+#endif
