@@ -567,6 +567,7 @@ class PaintWindow:
         self._saved_geometry = None
         self.path_text = ""
         self.painting_mouse = False
+        self.screenshots: dict[str, list] = {}  # path -> the canvas rectangles it shows
 
     # ------------------------------------------------------------------ GL
     def post_init(self) -> None:
@@ -653,6 +654,7 @@ class PaintWindow:
         pixels = np.frombuffer(data, np.uint8).reshape(h, w, 3)[::-1]
         try:
             write_image(Path(path), pixels)
+            self.screenshots[str(path)] = [list(r) for r in self.canvas_rects]
             self.session.status = f"screenshot {path}"
         except (OSError, FlowlightError) as exc:
             self.session.status = f"screenshot failed: {exc}"
@@ -792,8 +794,11 @@ class PaintWindow:
             for rect, label in zip(self.canvas_rects, ("live", "steady state")):
                 draw.add_text((rect[0] + 6, rect[1] + 4), 0xFFFFFFFF, label)
         self.frame += 1
-        if self.args.frames and self.frame >= self.args.frames and not self.script_busy():
-            self.finish()
+        if self.frame == 1 and self.args.report:
+            print(json.dumps(self.report("ready")), flush=True)
+        if not self.script_busy():
+            if (self.args.frames and self.frame >= self.args.frames) or (self.args.script and not self.args.stay and not self.args.frames):
+                self.finish()
         if self.quit:
             from imgui_bundle import hello_imgui
 
@@ -941,10 +946,28 @@ class PaintWindow:
             self.session.autosave()
             if self.session.sim is not None:
                 self.session.sim.release()
-        if self.args.report_fps and self.all_frame_times:
-            times = np.array(self.all_frame_times[min(5, len(self.all_frame_times) - 1):])
-            print(json.dumps({"frames": len(times), "fps": float(len(times) / times.sum()),
-                              "ms_per_frame": float(times.mean() * 1e3), "backend": self.backend_label}))
+        if self.args.report:
+            print(json.dumps(self.report("exit")), flush=True)
+
+    def report(self, event: str) -> dict:
+        """What ``--report`` prints: the frame rate by this window's own frame timer
+        (the first frames, which compile shaders, left out), the canvas rectangles in
+        window pixels (x, y from the top left, width, height), the message shown."""
+        times = np.array(self.all_frame_times[min(5, max(0, len(self.all_frame_times) - 1)):])
+        session = self.session
+        return {
+            "event": event,
+            "frames": self.frame,
+            "fps": float(len(times) / times.sum()) if times.size and times.sum() > 0 else 0.0,
+            "ms_per_frame": float(times.mean() * 1e3) if times.size else 0.0,
+            "backend": self.backend_label,
+            "cells": list(session.painting.shape) if session else [],
+            "iterations": session.sim.iterations if session and session.sim is not None else 0,
+            "canvas": [list(r) for r in self.canvas_rects],
+            "screenshots": self.screenshots,
+            "message": session.message if session else "",
+            "status": session.status if session else "",
+        }
 
 
 def run_window(args) -> int:
@@ -1024,9 +1047,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--fullscreen", action="store_true", help="start full screen (F11 toggles)")
     p.add_argument("--fresh", action="store_true", help="ignore the autosave and start from room")
     p.add_argument("--script", help="play a JSON script of strokes, keys and waits (docs/paint.md)")
-    p.add_argument("--frames", type=int, default=0, help="quit after N frames (after the script has finished)")
+    p.add_argument("--frames", type=int, default=0, help="quit after N frames (or when the script ends, if later)")
+    p.add_argument("--stay", action="store_true", help="keep the window open when the script ends")
     p.add_argument("--screenshot", help="write the window as PNG when quitting")
-    p.add_argument("--report-fps", action="store_true", help="print the frame rate by the demo's own frame timer as JSON at exit")
+    p.add_argument("--report", action="store_true", help="print JSON lines: at the first frame and at exit (frame rate by "
+                   "the demo's own frame timer, canvas rectangles, the message shown)")
 
 
 def run(args) -> int:
