@@ -257,7 +257,9 @@ def test_real_mouse_and_keys(display, tmp_path):
         window = xdo("search", "--sync", "--name", "flowlight paint").split()[0]
         xdo("windowfocus", "--sync", window)
         row = y + (32 + 0.5) * h / BLANK[0]
-        xdo("mousemove", "--window", window, int(x + 0.1 * w), int(row), "mousedown", "1")
+        xdo("mousemove", "--window", window, int(x + 0.1 * w), int(row))
+        time.sleep(0.3)  # let a frame see the pointer over the canvas, not over the controls
+        xdo("mousedown", "1")
         for f in (0.3, 0.5, 0.7, 0.9):  # few samples: the stroke is joined between them
             time.sleep(0.15)
             xdo("mousemove", "--window", window, int(x + f * w), int(row))
