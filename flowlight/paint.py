@@ -46,6 +46,8 @@ STARTERS = ("room", "maze", "empty")
 BOUNDARIES = ("dark", "clamp", "sky")
 SKY = "sky:0.2,0.3,0.5"
 MAX_UNDO = 200
+RESIDUAL_EVERY = 4
+"""Frames between residual measurements (and auto exposure updates)."""
 EMPTY_SHAPE = (64, 96)
 
 
@@ -280,6 +282,8 @@ class PaintSession:
         self.save_path: Path | None = None
         self.stroke_last = None
         self._scene_version = -1
+        self._frames = 0
+        self._exposure = (-1, 0.0)
         self._last_light = np.zeros(painting.shape + (3,), np.float32)
         self.rebuild()
 
@@ -334,8 +338,11 @@ class PaintSession:
     def _step(self, n: int) -> None:
         try:
             self.sim.step(n)
-            r = self.sim.residual
-            self.residuals.append(math.log10(r) if r > 0 else -8.0)
+            self._frames += 1
+            if self._frames % RESIDUAL_EVERY == 0 or n == 1:
+                # reading both light fields back costs on a GPU backend: not every frame
+                r = self.sim.residual
+                self.residuals.append(math.log10(r) if r > 0 else -8.0)
         except FlowlightError as exc:
             self.message = _explain(exc)
             self.settings.paused = True
@@ -367,7 +374,14 @@ class PaintSession:
         return self.steady
 
     def exposure(self, light: np.ndarray) -> float:
-        return auto_exposure(light) if self.settings.auto_exposure else self.settings.exposure
+        """The display exposure: the slider's, or auto (re-measured every few frames)."""
+        if not self.settings.auto_exposure:
+            return self.settings.exposure
+        frame, value = self._exposure
+        if frame < 0 or self._frames - frame >= RESIDUAL_EVERY or self._frames < frame:
+            value = auto_exposure(light)
+            self._exposure = (self._frames, value)
+        return value
 
     # ------------------------------------------------------------------ painting
     def brush_colour(self) -> np.ndarray:
@@ -477,23 +491,23 @@ class PaintSession:
 
 
 SHORTCUTS = (
-    ("W / E / L", "wall, eraser, light"),
-    ("[ / ]", "brush smaller / larger"),
-    ("Ctrl+Z or U", "undo stroke"),
+    ("W E L", "wall, eraser, light"),
+    ("[ ]", "brush size"),
+    ("Ctrl+Z, U", "undo stroke"),
     ("Ctrl+Y", "redo stroke"),
     ("Space", "pause / run"),
     ("N", "single step"),
-    ("R", "reset light to dark"),
+    ("R", "reset to dark"),
     ("K", "kernel 4 / 8"),
-    ("B", "boundary dark / clamp / sky"),
-    ("C", "compare with steady state"),
-    ("+ / - / A", "exposure up / down / auto"),
-    ("Up / Down", "iterations per frame x2 / /2"),
-    ("1 / 2 / 3", "room / maze / empty canvas"),
+    ("B", "boundary"),
+    ("C", "steady state"),
+    ("+ - A", "exposure, auto"),
+    ("Up Down", "iterations/frame"),
+    ("1 2 3", "room maze empty"),
     ("Ctrl+S", "save painting"),
-    ("F12", "screenshot PNG"),
+    ("F12", "screenshot"),
     ("F11", "full screen"),
-    ("Esc", "quit (painting is kept)"),
+    ("Esc", "quit (kept)"),
 )
 
 
@@ -567,6 +581,7 @@ class PaintWindow:
         self._saved_geometry = None
         self.path_text = ""
         self.painting_mouse = False
+        self.keys_height = 0.0  # the shortcut strip's height, measured as it is drawn
         self.screenshots: dict[str, list] = {}  # path -> the canvas rectangles it shows
 
     # ------------------------------------------------------------------ GL
@@ -690,7 +705,7 @@ class PaintWindow:
         io = imgui.get_io()
         width, height = io.display_size.x, io.display_size.y
         panel = min(max(width * 0.34, 360.0), width * 0.6)
-        self.layout(width, height, panel)
+        self.layout(width, height - self.keys_height, panel)
         self.run_script()
         self.keyboard(imgui, io)
         self.mouse(imgui, io)
@@ -699,6 +714,7 @@ class PaintWindow:
         imgui.set_next_window_size((panel, height))
         flags = imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize | imgui.WindowFlags_.no_collapse
         imgui.begin("flowlight paint", None, flags)
+        imgui.push_item_width(panel * 0.5)  # room for the labels at a large font
         fps = len(self.frame_times) / sum(self.frame_times) if self.frame_times and sum(self.frame_times) > 0 else 0.0
         ms = 1e3 / fps if fps else 0.0
         iters = session.sim.iterations if session.sim is not None else 0
@@ -778,15 +794,28 @@ class PaintWindow:
         if session.status:
             imgui.text_wrapped(session.status)
         imgui.text_wrapped(f"autosave: {autosave_path()}")
-        imgui.separator()
-        if imgui.begin_table("keys", 2):
-            for key, what in SHORTCUTS:
+        imgui.pop_item_width()
+        imgui.end()
+
+        # every shortcut, always on screen, in a strip under the grid
+        imgui.set_next_window_pos((panel, height - self.keys_height))
+        imgui.set_next_window_size((width - panel, self.keys_height))
+        imgui.begin("shortcuts", None, flags | imgui.WindowFlags_.no_title_bar | imgui.WindowFlags_.no_scrollbar)
+        columns = 3
+        if imgui.begin_table("keys", 2 * columns, imgui.TableFlags_.sizing_fixed_fit):
+            rows = -(-len(SHORTCUTS) // columns)
+            for r in range(rows):
                 imgui.table_next_row()
-                imgui.table_next_column()
-                imgui.text(key)
-                imgui.table_next_column()
-                imgui.text(what)
+                for c in range(columns):
+                    i = c * rows + r
+                    imgui.table_next_column()
+                    if i < len(SHORTCUTS):
+                        imgui.text_colored((1.0, 0.85, 0.4, 1.0), SHORTCUTS[i][0])
+                    imgui.table_next_column()
+                    if i < len(SHORTCUTS):
+                        imgui.text(SHORTCUTS[i][1])
             imgui.end_table()
+        self.keys_height = imgui.get_cursor_pos_y() + imgui.get_style().window_padding.y
         imgui.end()
 
         if s.compare and len(self.canvas_rects) > 1:
@@ -794,7 +823,7 @@ class PaintWindow:
             for rect, label in zip(self.canvas_rects, ("live", "steady state")):
                 draw.add_text((rect[0] + 6, rect[1] + 4), 0xFFFFFFFF, label)
         self.frame += 1
-        if self.frame == 1 and self.args.report:
+        if self.frame == 3 and self.args.report:  # the layout has settled (the shortcut strip is measured)
             print(json.dumps(self.report("ready")), flush=True)
         if not self.script_busy():
             if (self.args.frames and self.frame >= self.args.frames) or (self.args.script and not self.args.stay and not self.args.frames):
