@@ -287,3 +287,36 @@ def test_real_mouse_and_keys(display, tmp_path):
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+
+
+def _gl_built() -> bool:
+    from flowlight.backends import get_backend
+
+    try:
+        get_backend("gl")
+        return True
+    except FlowlightError:
+        return False
+
+
+@pytest.mark.skipif(not _gl_built(), reason="the GL backend is not in this version of flowlight (branch gl)")
+def test_gl_backend_on_the_window_context(display, tmp_path):
+    """The same single code path with the light computed on the window's own context."""
+    script = [
+        {"set": {"iterations_per_frame": 128}},
+        {"stroke": [[48, -2], [48, 66]], "tool": "wall", "size": 1.5},
+        {"stroke": [[20, 30]], "tool": "light", "size": 1.5},
+        {"wait": 10},
+        {"screenshot": str(tmp_path / "gl.png")},
+    ]
+    path = tmp_path / "gl.json"
+    path.write_text(json.dumps(script))
+    cmd = [a if a != "numpy" else "gl" for a in _command("empty", "--script", path)]
+    done = subprocess.run(cmd, env=_env(display, tmp_path / "state"), capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr[-3000:]
+    report = json.loads(done.stdout.splitlines()[-1])
+    assert report["backend"] == "gl" and report["message"] == ""
+    shot = read_image(tmp_path / "gl.png")
+    rect = report["screenshots"][str(tmp_path / "gl.png")][0]
+    assert pixel_of(shot, rect, BLANK, 30, 31).max() > 0.2
+    assert pixel_of(shot, rect, BLANK, 60, 31).max() == 0.0
