@@ -35,7 +35,7 @@ import numpy as np
 
 from .builtins import builtin_scene
 from .errors import FlowlightError, NotConvergentError
-from .images import WALL_COLOUR, auto_exposure, read_image, srgb_decode, srgb_encode, write_image
+from .images import WALL_COLOUR, auto_exposure, read_image, srgb_encode, write_image
 from .scene import Scene
 from .sceneio import GREY_TOLERANCE, scene_from_pixels
 
@@ -1002,19 +1002,25 @@ class PaintWindow:
 def run_window(args) -> int:
     from imgui_bundle import hello_imgui, immapp
 
-    restored = False
+    restored, note = False, ""
+    painting = None
     if args.scene:
         painting = starting_painting(args.scene, args.intensity)
     elif autosave_path().is_file() and not args.fresh:
-        painting = Painting.from_image(autosave_path())
-        restored = True
-    else:
+        try:
+            painting = Painting.from_image(autosave_path())
+            restored = True
+        except FlowlightError as exc:  # never refuse to start over an unreadable autosave
+            note = f"the autosave could not be read ({exc}); it is left as it was until the first stroke"
+    if painting is None:
         painting = starting_painting("room", args.intensity)
 
     def make_session(backend, options):
         session = PaintSession(painting, backend, options, Settings(iterations_per_frame=args.iterations, boundary=args.boundary, kernel=args.kernel))
         if restored:
             session.status = f"restored the autosaved painting {autosave_path()}"
+        elif note:
+            session.status = note
         return session
 
     window = PaintWindow(make_session, args)
