@@ -96,10 +96,11 @@ def _parser() -> argparse.ArgumentParser:
     st = sub.add_parser("study", help="measure the trade: speed against accuracy, written as a report")
     study.add_arguments(st)
 
-    from . import bench
+    from . import bench, paint
 
     b = sub.add_parser("bench", help="measure cells per second against the bandwidth floor")
     bench.add_arguments(b)
+    paint.add_arguments(sub.add_parser("paint", help="the classroom demo: paint walls and lights, watch the light flow (docs/paint.md)"))
     return parser
 
 
@@ -179,9 +180,9 @@ def _cmd_demo(args) -> int:
 def main(argv=None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
-    from . import bench, study
+    from . import bench, paint, study
 
-    commands = {"run": _cmd_run, "scenes": _cmd_scenes, "demo": _cmd_demo, "study": study.run, "bench": bench.run}
+    commands = {"run": _cmd_run, "scenes": _cmd_scenes, "demo": _cmd_demo, "study": study.run, "bench": bench.run, "paint": paint.run}
     try:
         return commands[args.command](args)
     except FlowlightError as exc:
