@@ -1,0 +1,97 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 10 · The fixed-function mode: eight lights and vertex colours
+#
+# *About 25 minutes.* The talk's target (a Wii) had no programmable shading. Static
+# geometry can get one colour per vertex, sampled from the volume on the CPU and
+# interpolated across each triangle. Dynamic objects are harder: "reconstruct the
+# lighting environment around the object, and represent it somehow that the fixed
+# function hardware likes: fixed function lights!" At most **eight directional lights**
+# and one ambient colour, with the fixed-function equation per vertex:
+#
+#     colour = albedo * (ambient + sum_i max(0, n . d_i) * colour_i)
+#
+# How well can eight lights stand in for the volume's normal rule? We measure it.
+
+# %%
+import altair as alt
+import numpy as np
+
+import flowlight as fl
+from flowlight.fixedfunction import evaluate, reconstruct, reconstruction_error, sphere_normals
+from flowlight.teach import QUICK, chart
+
+n = 12 if QUICK else 20
+scene = fl.builtins.cornell(n)
+volume = fl.steady_state(scene)  # the converged volume (kernel 6)
+
+# %% [markdown]
+# ## Two ways to pick the lights
+#
+# - **corners**: the eight cube-corner directions, each light carrying what the volume
+#   adds in its direction above the darkest one (the ambient);
+# - **nnls**: a non-negative least-squares fit of the ambient and up to eight lights,
+#   chosen greedily among the 26 directions to neighbouring cells, to the normal rule
+#   over many normals.
+
+# %%
+probe = np.array([n * 0.3, n * 0.5, n * 0.5])  # an object near the red wall (x, y, z)
+normals = sphere_normals(3, 200)
+truth = fl.sample(volume, np.broadcast_to(probe, normals.shape), normals, fudge=1.0)
+for strategy in ("corners", "nnls"):
+    lights = reconstruct(volume, probe, strategy)
+    approx = evaluate(lights, normals)
+    print(f"{strategy:8s}: {len(lights.directions)} lights, worst error {np.abs(approx - truth).max() / truth.max():.1%}")
+
+# %% [markdown]
+# ## The error, cell by cell, and the number of lights
+#
+# For a sample of open cells we place a probe object there and compare its eight-light
+# reconstruction with the normal rule over many normals.
+
+# %%
+rng = np.random.default_rng(1)
+open_cells = np.argwhere(scene.transmittance > 0)
+pick = open_cells[rng.choice(len(open_cells), 12 if QUICK else 40, replace=False)]
+positions = pick[:, ::-1] + 0.5  # numpy (z, y, x) -> (x, y, z) centres
+table = []
+for strategy in ("corners", "nnls"):
+    for count in (1, 2, 4, 8):
+        worst, mean = reconstruction_error(volume, positions, strategy, count)
+        table.append({"strategy": strategy, "lights": count, "mean error": float(mean.mean()), "worst error": float(worst.max())})
+        print(f"{strategy:8s} {count} lights: mean {mean.mean():.3f}, worst {worst.max():.3f}")
+chart("10_lights", alt.Chart(alt.Data(values=table)).mark_line(point=True).encode(
+    x="lights:Q", y=alt.Y("mean error:Q", title="mean error (relative)"), color="strategy:N"
+).properties(title="Fixed-function lights against the normal rule", width=400, height=260))
+
+# %% [markdown]
+# ## No ninth light
+#
+# The hardware has eight; so does the emulation.
+
+# %%
+try:
+    reconstruct(volume, probe, "nnls", count=9)
+    refused = False
+except fl.FlowlightError as err:
+    refused = True
+    print(err)
+
+# %% [markdown]
+# ## What this lesson claimed, checked
+
+# %%
+errors = {(row["strategy"], row["lights"]): row["mean error"] for row in table}
+assert errors["nnls", 8] <= errors["nnls", 1], "more lights, less error"
+assert errors["nnls", 8] <= errors["corners", 8] + 1e-9, "the fit beats the fixed corners"
+assert refused
+print("lesson 10: all claims hold")

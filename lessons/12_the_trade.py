@@ -1,0 +1,103 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 12 · The trade: a frame budget, and faster convergence
+#
+# *About 30 minutes.* "Spread the work across many frames." A game gives the volume a
+# few milliseconds a frame. Every knob trades time for accuracy: resolution (cells),
+# iterations per frame, kernel, precision, backend. This lesson measures them on *your*
+# machine and picks a set-up for a budget, then shows a method that converges far
+# faster than plain iteration and still lands on the same fixed point.
+# (`flowlight study` does all of this at scale and writes a report.)
+
+# %%
+import time
+
+import numpy as np
+
+import flowlight as fl
+from flowlight.accelerate import multigrid_run_to
+from flowlight.builtins import room
+from flowlight.measures import convergence_error
+from flowlight.teach import QUICK
+
+budget_ms = 4.0  # the volume's share of a 60 Hz frame
+sizes = (16, 32) if QUICK else (32, 64, 128)
+backends = ("numpy", "opencl")
+
+# %% [markdown]
+# ## What a frame buys
+#
+# For each resolution and backend: the time per iteration, the iterations that fit in
+# the budget, and how many frames until the light is within 1% of its steady state.
+
+# %%
+rows = []
+for n in sizes:
+    scene = room(n, n, channels=1)
+    exact = fl.steady_state(scene, kernel=4)
+    iterations_needed = None
+    sim = fl.Simulation(scene)
+    while convergence_error(sim.light, exact).max > 1e-2:
+        sim.step(max(4, n // 4))
+    iterations_needed = sim.iterations
+    for backend in backends:
+        s = fl.Simulation(scene, backend=backend)
+        s.step(5)
+        s.light
+        count = 200 if QUICK else 1000
+        start = time.perf_counter()
+        s.step(count)
+        s.light
+        per_iteration = (time.perf_counter() - start) / count
+        per_frame = max(1, int(budget_ms / 1e3 / per_iteration))
+        frames = -(-iterations_needed // per_frame)
+        rows.append(dict(n=n, backend=backend, ms=per_iteration * 1e3, per_frame=per_frame, frames=frames))
+        print(f"{n:4d}^2 {backend:7s} {per_iteration * 1e3:7.4f} ms/iteration, {per_frame:6d} iterations a frame, "
+              f"{iterations_needed:6d} to 1% = {frames:5d} frames ({frames / 60:.1f} s at 60 Hz)")
+        s.release()
+
+# %% [markdown]
+# Doubling the resolution costs 4x per iteration *and* 4x the iterations: 16x the
+# frames to settle. That is why the talk keeps volumes small and lets the world "change
+# slowly".
+#
+# ## Faster convergence: multigrid around the same iteration
+#
+# Plain iteration removes smooth errors slowly. Multigrid removes them on coarser
+# grids: a few steps of the backend's own iteration, then a correction computed from
+# the residual on coarse grids, repeated. The fixed point is unchanged: it is still the
+# contract's steady state.
+
+# %%
+n = sizes[-1] * 2
+scene = room(n, n, channels=1)
+exact = fl.steady_state(scene, kernel=4)
+plain = fl.Simulation(scene, backend="opencl")
+start = time.perf_counter()
+plain_result = plain.run_to(1e-3)
+plain_seconds = time.perf_counter() - start
+plain_error = convergence_error(plain.light, exact).max
+fast = fl.Simulation(scene, backend="opencl")
+mg = multigrid_run_to(fast, 1e-3)
+mg_error = convergence_error(fast.light, exact).max
+print(f"plain:     {plain_result.iterations} iterations, {plain_seconds:.3f} s, true error {plain_error:.1e}")
+print(f"multigrid: {mg.cycles} cycles ({mg.iterations} iterations), {mg.seconds:.3f} s, true error {mg_error:.1e}")
+
+# %% [markdown]
+# ## What this lesson claimed, checked
+
+# %%
+by = {(r["n"], r["backend"]): r for r in rows}
+assert by[sizes[-1], "numpy"]["frames"] > by[sizes[0], "numpy"]["frames"], "bigger volumes take more frames to settle"
+assert plain_error <= 1e-3 and mg_error <= 1e-3, "both reach the same fixed point to the tolerance"
+assert mg.iterations * 10 < plain_result.iterations, "multigrid needs far fewer iterations"
+print("lesson 12: all claims hold")
