@@ -1,6 +1,6 @@
 """Measure the GL backend's variants beside the numpy reference, in one run.
 
-    PYTHONPATH=$PWD python benchmarks/gl_variants.py --json benchmarks/gl_variants.json
+    .venv/bin/python benchmarks/gl_variants.py --json benchmarks/gl_variants.json
 
 For each scene (2D 1024^2 with k4 and k8, 3D 128^3 with k6 on the sliced atlas; 1
 channel, dark boundary, a walled room with fog and 16 lamps) it times the numpy

@@ -1,6 +1,6 @@
 """Which work-group size is fastest for the OpenCL backend's flow kernel (PoCL CPU).
 
-    PYTHONPATH=. python benchmarks/local_size_sweep.py
+    .venv/bin/python benchmarks/local_size_sweep.py
 
 Each case runs every candidate in turn, several rounds interleaved, and keeps each
 candidate's best time, so that a noisy shared machine affects them alike.

@@ -1,6 +1,6 @@
 """Frames per second of the classroom paint demo, by the demo's own frame timer.
 
-    PYTHONPATH=. python benchmarks/paint_fps.py [--backend auto|gl|numpy] [--cells 256]
+    .venv/bin/python benchmarks/paint_fps.py [--backend auto|gl|numpy] [--cells 256]
         [--iterations 16] [--frames 120] [--size 1280x800]
 
 A benchmark, not a test: it paints a 256 x 256 scene (two rooms, a door, three lamps),

@@ -1,7 +1,7 @@
 """Standalone benchmark: the same as ``flowlight bench``.
 
-    PYTHONPATH=. python benchmarks/run_bench.py --quick
-    PYTHONPATH=. python benchmarks/run_bench.py --json benchmarks/results.json
+    .venv/bin/python benchmarks/run_bench.py --quick
+    .venv/bin/python benchmarks/run_bench.py --json benchmarks/results.json
 
 (``PYTHONPATH=.`` only where flowlight is not installed.) Options: ``--help``.
 """
