@@ -153,3 +153,15 @@ def test_progress_bar_on_a_terminal_only():
     assert proc.returncode == 0
     assert b"maze:" in seen and b"/30000" in seen  # the bar, on the terminal
     assert stdout.startswith("maze: 30000 iterations")  # the summary, on stdout
+
+
+@pytest.mark.parametrize("backend", ["opencl", "gl"])
+@pytest.mark.parametrize("scene", ["builtin:room", "builtin:cornell"], ids=["2d", "3d"])
+def test_run_gives_the_same_array_on_every_backend(tmp_path, backend, scene):
+    arrays = {}
+    for name in ("numpy", backend):
+        out = tmp_path / f"{name}.npy"
+        done = flowlight("run", scene, "--backend", name, "--iterations", 60, "--boundary", "clamp", "--self-weight", "0.2", "--out", out)
+        assert done.returncode == 0, done.stderr
+        arrays[name] = np.load(out)
+    assert_same_light(arrays[backend], arrays["numpy"])

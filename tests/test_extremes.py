@@ -165,3 +165,26 @@ def test_an_interrupted_write_leaves_no_half_written_file(tmp_path):
     proc.send_signal(signal.SIGKILL)
     proc.wait(timeout=10)
     assert target.read_bytes() == b"old contents"
+
+
+@pytest.mark.parametrize("backend", [b for b in BACKENDS if b != "numpy"])
+def test_subnormals_far_down_a_dim_corridor(backend):
+    """A light at one end of a long corridor of low transmittance: far cells fall into
+    float32's subnormals. A backend that flushes them may differ there by at most
+    DESIGN.md's 2^-120; everywhere else it is bit-identical."""
+    from flowlight.compare import SUBNORMAL_SLACK, compare
+
+    t = np.full((3, 96), 0.25, np.float32)
+    t[0] = t[2] = 0.0
+    e = np.zeros((3, 96, 1), np.float32)
+    e[1, 1] = 1.0
+    scene = Scene(transmittance=t, emission=e)
+    reference = Simulation(scene)
+    reference.step(200)
+    ref = reference.light
+    tiny = np.finfo(np.float32).tiny
+    assert ((ref > 0) & (ref < tiny)).any(), "the scene produces subnormals"
+    other = Simulation(scene, backend=backend)
+    other.step(200)
+    result = compare(other.light, ref, atol=SUBNORMAL_SLACK)
+    assert result.ok, str(result)
