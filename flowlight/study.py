@@ -551,34 +551,45 @@ def section_representation(profile: Profile, report: dict) -> str:
     )
 
 
+def _fastest_backend(report: dict) -> str:
+    """The backend with the lowest time per iteration in the backends section."""
+    timed = {k: v["seconds"] for k, v in report.get("backends", {}).items() if "seconds" in v}
+    return min(timed, key=timed.get) if timed else "numpy"
+
+
 def section_methods(profile: Profile, report: dict) -> str:
     rows, data = [], {}
-    for n in profile.methods:
-        scene = room(n, n, channels=1)
-        start = time.perf_counter()
-        exact = steady_state(scene, kernel=4)
-        direct = time.perf_counter() - start
-        sim = Simulation(scene)
-        start = time.perf_counter()
-        plain = sim.run_to(1e-3, 8 * n * n)
-        plain_s = time.perf_counter() - start
-        plain_err = convergence_error(sim.light, exact).max
-        sim = Simulation(scene)
-        mg = multigrid_run_to(sim, 1e-3)
-        mg_err = convergence_error(sim.light, exact).max
-        data[n] = dict(direct=direct, plain=plain_s, plain_iterations=plain.iterations, plain_error=plain_err, multigrid=mg.seconds, multigrid_setup=mg.setup_seconds, multigrid_cycles=mg.cycles, multigrid_iterations=mg.iterations, multigrid_error=mg_err)
-        rows.append([f"{n}^2", _g(direct), f"{_g(plain_s)} ({plain.iterations} it.)", _g(plain_err), f"{_g(mg.seconds)} ({mg.cycles} cycles, {mg.iterations} it.)", _g(mg_err), _g(plain_s / mg.seconds, 3)])
+    backends = ["numpy"] + [b for b in (_fastest_backend(report),) if b != "numpy"]
+    for backend in backends:
+        for n in profile.methods:
+            scene = room(n, n, channels=1)
+            start = time.perf_counter()
+            exact = steady_state(scene, kernel=4)
+            direct = time.perf_counter() - start
+            sim = Simulation(scene, backend=backend)
+            start = time.perf_counter()
+            plain = sim.run_to(1e-3, 8 * n * n)
+            plain_s = time.perf_counter() - start
+            plain_err = convergence_error(sim.light, exact).max
+            sim.release()
+            sim = Simulation(scene, backend=backend)
+            mg = multigrid_run_to(sim, 1e-3)
+            mg_err = convergence_error(sim.light, exact).max
+            sim.release()
+            data[f"{backend}-{n}"] = dict(backend=backend, n=n, direct=direct, plain=plain_s, plain_iterations=plain.iterations, plain_error=plain_err, multigrid=mg.seconds, multigrid_setup=mg.setup_seconds, multigrid_cycles=mg.cycles, multigrid_iterations=mg.iterations, multigrid_error=mg_err)
+            rows.append([backend, f"{n}^2", _g(direct), f"{_g(plain_s)} ({plain.iterations} it.)", _g(plain_err), f"{_g(mg.seconds)} ({mg.cycles} cycles, {mg.iterations} it.)", _g(mg_err), _g(plain_s / mg.seconds, 3)])
     report["methods"] = data
     return "\n".join(
         [
             "## Faster convergence",
             "",
-            "Time to an estimated 1e-3 on the room, numpy backend: plain iteration, "
-            "multigrid cycles around the same backend's iteration (`flowlight.accelerate`; "
-            "setup included), and the sparse direct solve (exact). The true error reached "
-            "is measured against the direct solve.",
+            "Time to an estimated 1e-3 on the room: plain iteration, multigrid cycles around "
+            "the same backend's iteration (`flowlight.accelerate`; the coarse grids on the "
+            "host, setup included), and the sparse direct solve (exact), on the numpy "
+            "reference and on the fastest backend of the run. The true error reached is "
+            "measured against the direct solve.",
             "",
-            _md_table(["room", "direct solve s", "plain s", "plain true error", "multigrid s", "multigrid true error", "speed-up"], rows),
+            _md_table(["backend", "room", "direct solve s", "plain s", "plain true error", "multigrid s", "multigrid true error", "speed-up"], rows),
             "",
         ]
     )

@@ -20,7 +20,8 @@ def test_quick_study_writes_the_report_and_its_figures(tmp_path, capsys):
     assert figures["precision"]["float32"]["stopped_by"] == "tolerance"
     assert figures["precision"]["float16"]["error"] > figures["precision"]["float32"]["error"]
     assert figures["kernels"]["gap-k4"]["behind"] == 0.0 < figures["kernels"]["gap-k8"]["behind"]
-    for n, row in figures["methods"].items():
+    assert {row["backend"] for row in figures["methods"].values()} >= {"numpy"}
+    for row in figures["methods"].values():
         assert row["multigrid_error"] <= 1e-3 and row["plain_error"] <= 1e-3
     assert -1.2 < figures["falloff"]["2d-physical"]["power"] < -0.9
     sw = figures["self_weight"]
