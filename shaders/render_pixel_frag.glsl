@@ -1,0 +1,17 @@
+// Per-pixel mode: every fragment samples the volume with the normal rule at its own
+// surface point: colour = albedo * (Ss + F (Sn - Ss)) + emission.
+#include "sample_volume.glsl"
+#include "render_tonemap.glsl"
+#include "render_outputs.glsl"
+
+uniform float u_fudge;
+in vec3 v_position;
+in vec3 v_normal;
+flat in vec3 v_albedo;
+flat in vec3 v_emission;
+
+void main() {
+    vec3 n = normalize(v_normal);
+    vec3 linear = v_albedo * sample_normal_rule(v_position, n, u_fudge) + v_emission;
+    write_outputs(linear, tone_map(linear), v_position, n);
+}
