@@ -39,10 +39,16 @@ void volume_axis(float p, int n, out int lo, out int hi, out float f) {
     f = u - float(lo);
 }
 
+// The weights as flowlight.sampling forms them, (1 - f) and f: exact at f = 0 and at
+// f = 1 (the last centre), which mix's a + f (b - a) is not.
+vec3 volume_blend(vec3 a, vec3 b, float f) {
+    return a * (1.0 - f) + b * f;
+}
+
 vec3 volume_bilinear(int x0, int x1, float fx, int y0, int y1, float fy, int z) {
-    vec3 a = mix(volume_cell(x0, y0, z).rgb, volume_cell(x1, y0, z).rgb, fx);
-    vec3 b = mix(volume_cell(x0, y1, z).rgb, volume_cell(x1, y1, z).rgb, fx);
-    return mix(a, b, fy);
+    vec3 a = volume_blend(volume_cell(x0, y0, z).rgb, volume_cell(x1, y0, z).rgb, fx);
+    vec3 b = volume_blend(volume_cell(x0, y1, z).rgb, volume_cell(x1, y1, z).rgb, fx);
+    return volume_blend(a, b, fy);
 }
 
 // Bilinear (2D) or trilinear (3D) light at p: in 3D two bilinear fetches in the
@@ -56,7 +62,7 @@ vec3 sample_volume(VOLUME_POS p) {
     int z0, z1;
     float fz;
     volume_axis(p.z, u_grid.z, z0, z1, fz);
-    return mix(volume_bilinear(x0, x1, fx, y0, y1, fy, z0), volume_bilinear(x0, x1, fx, y0, y1, fy, z1), fz);
+    return volume_blend(volume_bilinear(x0, x1, fx, y0, y1, fy, z0), volume_bilinear(x0, x1, fx, y0, y1, fy, z1), fz);
 #else
     return volume_bilinear(x0, x1, fx, y0, y1, fy, 0);
 #endif

@@ -1,0 +1,405 @@
+"""The renderer (flowlight.render) on Mesa llvmpipe through EGL: the GLSL sampler against
+flowlight.sampling, rendered pixels against the numpy evaluation of the same surface
+point, the fixed-function mode's limits, the command line.
+
+Tolerances, float32 GPU against float64 numpy:
+
+- sampler: |gpu - numpy| <= 1e-5 * max|V| + 1e-5 * |numpy|. The GPU forms the
+  position, the fractions and the blends in float32 (relative rounding 6e-8 per
+  operation on coordinates up to ~30 cells, so a fraction is off by up to ~2e-6 and a
+  blend by that times the difference of neighbouring cells, never more than max|V|).
+- rendered pixels: the same rule, evaluated on the host at the surface point the
+  fragment wrote (float32), so only the sampler's rounding remains: 1e-5.
+- Gouraud pixels (fixed-function): 2e-4 * max|colour|: the rasteriser's perspective-correct
+  barycentrics are float32 and are recomputed on the host from the interpolated
+  position, itself rounded; both carry ~1e-6-relative errors times the colour's change
+  across a triangle.
+- the fixed-function vertex shader against numpy's equation: 1e-5 relative (a sum of at
+  most nine float32 products).
+"""
+
+from __future__ import annotations
+
+import types
+
+import numpy as np
+import pytest
+
+from flowlight import fixedfunction
+from flowlight import render as R
+from flowlight.builtins import builtin_scene
+from flowlight.errors import FlowlightError
+from flowlight.geometry import Box, Sphere
+from flowlight.images import read_image, tone_map
+from flowlight.sampling import interpolate, sample
+from flowlight.scene import Scene
+
+SAMPLER_RTOL = 1e-5
+SAMPLER_ATOL_SCALE = 1e-5
+GOURAUD_ATOL_SCALE = 2e-4
+EQUATION_RTOL = 1e-5
+
+
+# ------------------------------------------------------------------------ fixtures
+@pytest.fixture(scope="session")
+def gl_context():
+    """One headless GL 4.3 context for the session (Mesa llvmpipe on CI)."""
+    ctx = R.create_context()
+    yield ctx
+    ctx.release()
+
+
+@pytest.fixture(scope="session")
+def renderer(gl_context):
+    r = R.Renderer(gl_context)
+    yield r
+    r.release()
+
+
+@pytest.fixture(autouse=True)
+def gl_errors(gl_context):
+    """Each test starts and ends with no GL error pending."""
+    assert gl_context.error == "GL_NO_ERROR"
+    yield
+    assert gl_context.error == "GL_NO_ERROR"
+
+
+@pytest.fixture(scope="module")
+def cornell():
+    scene = builtin_scene("cornell")
+    return scene, R.simulate(scene, tolerance=1e-3)
+
+
+OBJECTS = [Sphere((8.0, 17.0, 10.0), 3.0), Box((13.0, 18.0, 6.0), (16.0, 22.5, 9.0))]
+CAMERA = R.Camera(20.0, 15.0, 40.0)
+
+
+def assert_close(actual, expected, *, atol: float, rtol: float, what: str, where=None):
+    """Compare (n, C) arrays; on failure say how many differ, the worst and where."""
+    actual = np.asarray(actual, np.float64)
+    expected = np.asarray(expected, np.float64)
+    assert actual.shape == expected.shape, f"{what}: shapes {actual.shape} and {expected.shape}"
+    excess = np.abs(actual - expected) - (atol + rtol * np.abs(expected))
+    bad = excess > 0
+    if bad.any():
+        worst = np.unravel_index(np.argmax(excess), excess.shape)
+        at = "" if where is None else f" at {np.asarray(where)[worst[0]]}"
+        raise AssertionError(
+            f"{what}: {int(bad.any(axis=-1).sum())} of {len(actual)} differ beyond atol {atol:.3g} + rtol {rtol:.3g}; "
+            f"worst {worst}{at}: {actual[worst]!r} vs {expected[worst]!r} (diff {abs(actual[worst] - expected[worst]):.3g})"
+        )
+
+
+# ------------------------------------------------------------------------- sampler
+SAMPLER_GRIDS = {
+    "2d-5x7": (5, 7),
+    "2d-1x9": (1, 9),
+    "2d-13x4": (13, 4),
+    "3d-5x7x9": (5, 7, 9),  # 5 slices in 3 columns: the atlas's last row half empty
+    "3d-7x3x4": (7, 3, 4),
+    "3d-11x6x5": (11, 6, 5),
+    "3d-1x4x6": (1, 4, 6),
+    "3d-2x1x3": (2, 1, 3),
+}
+
+
+def _random_case(grid, seed, channels=3, points=1500):
+    rng = np.random.default_rng(seed)
+    light = (rng.random(grid + (channels,)) * 50.0).astype(np.float32)
+    dims = len(grid)
+    upper = np.array(grid[::-1], np.float64)  # (x, y[, z]) extents
+    p = rng.uniform(-1.5, upper + 1.5, size=(points, dims))  # beyond the edges too: the clamp
+    n = rng.normal(size=(points, dims))
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    return light, p, n
+
+
+@pytest.mark.parametrize("grid", list(SAMPLER_GRIDS.values()), ids=list(SAMPLER_GRIDS))
+def test_glsl_sampler_matches_numpy(renderer, grid):
+    light, points, _ = _random_case(grid, seed=len(grid) * 100 + sum(grid))
+    gpu = renderer.sample_points(light, points)
+    expected = interpolate(light, points)
+    assert_close(gpu, expected, atol=SAMPLER_ATOL_SCALE * light.max(), rtol=SAMPLER_RTOL, what="sample_volume", where=points)
+
+
+@pytest.mark.parametrize("grid", [SAMPLER_GRIDS["2d-5x7"], SAMPLER_GRIDS["3d-5x7x9"], SAMPLER_GRIDS["3d-11x6x5"]], ids=["2d-5x7", "3d-5x7x9", "3d-11x6x5"])
+@pytest.mark.parametrize("fudge", [1.0, 0.6, 2.5])
+def test_glsl_normal_rule_matches_numpy(renderer, grid, fudge):
+    light, points, normals = _random_case(grid, seed=7 + len(grid))
+    gpu = renderer.sample_points(light, points, normals, fudge)
+    expected = sample(light, points, normals, fudge)
+    scale = SAMPLER_ATOL_SCALE * light.max() * (1 + 2 * abs(fudge))
+    assert_close(gpu, expected, atol=scale, rtol=SAMPLER_RTOL, what="sample_normal_rule", where=points)
+
+
+def test_glsl_sampler_is_exact_at_cell_centres(renderer):
+    """At a centre every fraction is 0: the cell's own value, bit for bit (grey: one
+    channel drawn as three)."""
+    light = np.random.default_rng(3).random((5, 7, 9, 1)).astype(np.float32)
+    from flowlight.sampling import cell_centres
+
+    centres = cell_centres(light.shape[:3]).reshape(-1, 3)
+    gpu = renderer.sample_points(light, centres)
+    assert np.array_equal(gpu, np.repeat(light.reshape(-1, 1), 3, axis=1))
+
+
+# ---------------------------------------------------------------- rendered pixels
+def _expected_pixel_colours(result, light, fudge):
+    """albedo * normal rule + emission at each drawn pixel's own surface point."""
+    ids = result.position[..., 3].round().astype(int)
+    mask = ids > 0
+    p = result.position[mask][:, :3].astype(np.float64)
+    n = result.normal[mask][:, :3].astype(np.float64)
+    prim = result.normal[mask][:, 3].round().astype(int)
+    surfaces = [result.walls] + result.objects
+    albedo = np.empty((mask.sum(), 3))
+    emission = np.empty((mask.sum(), 3))
+    for object_id, surf in enumerate(surfaces, start=1):
+        sel = ids[mask] == object_id
+        first_vertex = surf.triangles[prim[sel], 0]
+        albedo[sel] = surf.albedo[first_vertex]
+        emission[sel] = surf.emission[first_vertex]
+    expected = albedo * sample(light, p, n, fudge) + emission
+    return mask, expected, p
+
+
+def _barycentric_colours(result, vertex_colours):
+    """Gouraud on the host: each drawn pixel's colour from its triangle's vertex colours
+    and the barycentric coordinates of its surface point."""
+    ids = result.position[..., 3].round().astype(int)
+    mask = ids > 0
+    p = result.position[mask][:, :3].astype(np.float64)
+    prim = result.normal[mask][:, 3].round().astype(int)
+    out = np.empty((mask.sum(), 3))
+    for object_id, (surf, colours) in enumerate(zip([result.walls] + result.objects, vertex_colours), start=1):
+        sel = ids[mask] == object_id
+        tri = surf.triangles[prim[sel]]
+        a, b, c = (surf.positions[tri[:, k]].astype(np.float64) for k in range(3))
+        e1, e2, d = b - a, c - a, p[sel] - a
+        d00, d01, d11 = (e1 * e1).sum(1), (e1 * e2).sum(1), (e2 * e2).sum(1)
+        d20, d21 = (d * e1).sum(1), (d * e2).sum(1)
+        den = d00 * d11 - d01 * d01
+        v = (d11 * d20 - d01 * d21) / den
+        w = (d00 * d21 - d01 * d20) / den
+        u = 1.0 - v - w
+        out[sel] = u[:, None] * colours[tri[:, 0]] + v[:, None] * colours[tri[:, 1]] + w[:, None] * colours[tri[:, 2]]
+    return mask, out, p
+
+
+@pytest.mark.parametrize("fudge", [1.0, 0.5])
+def test_pixel_mode_pixels_match_numpy(renderer, cornell, fudge):
+    scene, light = cornell
+    result = R.render(scene, light, mode="pixel", camera=CAMERA, fudge=fudge, size=(96, 80), objects=OBJECTS, renderer=renderer)
+    mask, expected, points = _expected_pixel_colours(result, light, fudge)
+    ids = result.position[..., 3].round().astype(int)
+    assert mask.mean() > 0.5 and {1, 2, 3} <= set(np.unique(ids[mask]))  # walls and both objects in view
+    assert_close(result.linear[mask], expected, atol=SAMPLER_ATOL_SCALE * light.max(), rtol=SAMPLER_RTOL, what="per-pixel colour", where=points)
+
+
+def test_fixed_function_pixels_are_gouraud_of_host_vertex_colours(renderer, cornell):
+    scene, light = cornell
+    result = R.render(scene, light, mode="fixed-function", camera=CAMERA, size=(96, 80), objects=OBJECTS, strategy="nnls", renderer=renderer)
+    colours = [R.static_vertex_colours(light, result.walls, 1.0)]
+    colours += [R.object_vertex_colours(lights, surf) for lights, surf in zip(result.light_sets, result.objects)]
+    mask, expected, points = _barycentric_colours(result, colours)
+    assert_close(result.linear[mask], expected, atol=GOURAUD_ATOL_SCALE * expected.max(), rtol=GOURAUD_ATOL_SCALE, what="Gouraud colour", where=points)
+
+
+def test_known_surface_point_in_the_middle_of_the_view(renderer, cornell):
+    """Looking straight at the back wall's inner face (z = 23), the centre pixel sees
+    (12, 12, 23) with the normal (0, 0, -1), to within a pixel's footprint."""
+    scene, light = cornell
+    camera = R.Camera(0.0, 0.0, 30.0, (12.0, 12.0, 12.0))
+    result = R.render(scene, light, camera=camera, size=(33, 33), renderer=renderer)
+    x, y, z, object_id = result.position[16, 16]
+    assert object_id == 1
+    footprint = 2 * np.tan(np.radians(camera.fov / 2)) * (30.0 + 11.0) / 33
+    assert abs(x - 12) < footprint and abs(y - 12) < footprint and z == pytest.approx(23.0, abs=1e-4)
+    assert tuple(result.normal[16, 16, :3]) == (0.0, 0.0, -1.0)
+    wall = 0.73 * sample(light, np.array([[x, y, z]]), np.array([[0.0, 0.0, -1.0]]), 1.0)[0]
+    assert np.allclose(result.linear[16, 16], wall, rtol=1e-5, atol=1e-5 * light.max())
+    # the red wall on the left of the view, the green on the right
+    row = result.linear[16]
+    assert row[2, 0] > row[2, 1] and row[-3, 1] > row[-3, 0]
+
+
+def test_tone_map_in_the_shader_is_the_documented_one(renderer, cornell):
+    scene, light = cornell
+    result = R.render(scene, light, camera=CAMERA, size=(64, 64), exposure=-3.5, renderer=renderer)
+    drawn = result.position[..., 3] > 0
+    expected = np.round(tone_map(result.linear[drawn], -3.5) * 255.0)
+    # 8-bit rounding of float32 against float64: at most one step, rarely
+    diff = np.abs(result.display[drawn].astype(int) - expected)
+    assert diff.max() <= 1 and (diff > 0).mean() < 0.01
+
+
+def test_pixel_and_fixed_function_agree_at_every_vertex(renderer, cornell):
+    """DESIGN: at every vertex the two modes agree. The per-pixel fragment shader is run
+    at each wall vertex (a one-pixel point each) and compared with the host-sampled
+    vertex colour the fixed-function mode interpolates."""
+    scene, light = cornell
+    walls = R.wall_surfaces(scene)
+    for fudge in (1.0, 0.7):
+        gpu = renderer.pixel_colours_at_vertices(light, walls, fudge)
+        host = R.static_vertex_colours(light, walls, fudge)
+        assert_close(gpu, host, atol=SAMPLER_ATOL_SCALE * light.max(), rtol=SAMPLER_RTOL, what=f"vertex colours (fudge {fudge})", where=walls.positions)
+
+
+@pytest.mark.parametrize("strategy", fixedfunction.STRATEGIES)
+@pytest.mark.parametrize("count", [1, 3, 8])
+def test_fixed_function_vertex_shader_matches_numpy_equation(renderer, cornell, strategy, count):
+    scene, light = cornell
+    for obj in OBJECTS:
+        surf = R.object_surfaces(obj, albedo=(0.9, 0.5, 0.3))
+        lights = R.object_lights(light, obj, strategy, count)
+        assert len(lights.directions) <= count
+        gpu = renderer.ff_object_colours(lights, surf)
+        host = R.object_vertex_colours(lights, surf)
+        assert_close(gpu, host, atol=EQUATION_RTOL * max(host.max(), 1e-30), rtol=EQUATION_RTOL, what=f"fixed-function equation {strategy}/{count}", where=surf.positions)
+
+
+def test_fixed_function_vertex_shader_random_lights(renderer):
+    rng = np.random.default_rng(11)
+    surf = R.object_surfaces(Sphere((0.0, 0.0, 0.0), 1.0), albedo=(0.5, 1.0, 0.25))
+    for k in range(0, 9):
+        d = rng.normal(size=(k, 3))
+        d /= np.linalg.norm(d, axis=1, keepdims=True)
+        lights = fixedfunction.LightSet(d, rng.random((k, 3)) * 5, rng.random(3))
+        host = R.object_vertex_colours(lights, surf)
+        assert_close(renderer.ff_object_colours(lights, surf), host, atol=EQUATION_RTOL * host.max(), rtol=EQUATION_RTOL, what=f"{k} random lights")
+
+
+# ----------------------------------------------------------- fixed-function limits
+def _samplers(program):
+    return [name for name in program if hasattr(program[name], "gl_type") and type(program[name]).__name__ == "Uniform" and program[name].gl_type in R.SAMPLER_TYPES]
+
+
+def test_fixed_function_fragment_shader_reads_no_volume(renderer):
+    """The fixed-function programs have no sampler among their active uniforms and no
+    texture access in their sources; the per-pixel program (the control) samples u_volume."""
+    static = renderer.program("ff_static_vert.glsl", "ff_frag.glsl")
+    dynamic = renderer.program("ff_object_vert.glsl", "ff_frag.glsl", defines={"MAX_LIGHTS": 8})
+    pixel = renderer.program("render_pixel_vert.glsl", "render_pixel_frag.glsl", defines={"DIMS": 3})
+    assert _samplers(static) == [] and _samplers(dynamic) == []
+    assert _samplers(pixel) == ["u_volume"]
+    for name in ("ff_frag.glsl", "ff_static_vert.glsl", "ff_object_vert.glsl"):
+        text = R.shader_source(name, {"MAX_LIGHTS": 8})
+        code = "\n".join(line.split("//")[0] for line in text.splitlines())
+        for word in ("sampler", "texture", "texelFetch", "u_volume", "sample_volume"):
+            assert word not in code, f"{name} uses {word}"
+
+
+def test_at_most_eight_lights_a_ninth_refused(renderer, cornell):
+    scene, light = cornell
+    nine = np.tile(np.array([[0.0, 0.0, 1.0]]), (9, 1))
+    with pytest.raises(FlowlightError, match="at most 8"):
+        fixedfunction.LightSet(nine, np.ones((9, 3)), np.zeros(3))
+    with pytest.raises(FlowlightError, match="at most 8"):  # the GL upload checks too
+        renderer.ff_object_colours(types.SimpleNamespace(directions=nine, colours=np.ones((9, 3)), ambient=np.zeros(3)), R.object_surfaces(OBJECTS[0]))
+    with pytest.raises(FlowlightError, match="1 to 8"):
+        R.render(scene, light, mode="fixed-function", objects=OBJECTS[:1], lights_per_object=9, size=(8, 8), renderer=renderer)
+    result = R.render(scene, light, mode="fixed-function", objects=OBJECTS, lights_per_object=8, size=(16, 16), renderer=renderer)
+    assert all(len(ls.directions) <= 8 for ls in result.light_sets) and len(result.light_sets) == 2
+
+
+def test_vectorised_corner_errors_match_the_library(cornell):
+    scene, light = cornell
+    _, centres = R.open_cell_centres(scene.transmittance, stride=5)
+    for count in (8, 3):
+        fast = R.corner_errors(light, centres, count)
+        slow = fixedfunction.reconstruction_error(light, centres, "corners", count)
+        assert np.allclose(fast[0], slow[0], rtol=1e-9, atol=1e-12) and np.allclose(fast[1], slow[1], rtol=1e-9, atol=1e-12)
+
+
+# ------------------------------------------------------------------------------- 2D
+def test_2d_view_draws_the_field_walls_and_objects(renderer):
+    scene = builtin_scene("room")
+    light = R.simulate(scene, iterations=300)
+    ball = Sphere((30.0, 20.0), 4.0)
+    result = R.render(scene, light, size=(192, 96), objects=[ball], exposure=-4.0, renderer=renderer)
+    ids = result.position[..., 3].round().astype(int)
+    assert (ids == 2).any() and (ids == 3).any()  # wall outlines and the object's outline
+    field = ids == 1
+    p = result.position[field][:, :2].astype(np.float64)
+    cell = np.floor(p).astype(int)
+    open_ = scene.transmittance[cell[:, 1], cell[:, 0]] > 0
+    expected = np.repeat(interpolate(light, p), 3, axis=1) if light.shape[-1] == 1 else interpolate(light, p)
+    assert_close(result.linear[field][open_], expected[open_], atol=SAMPLER_ATOL_SCALE * light.max(), rtol=SAMPLER_RTOL, what="2D field", where=p[open_])
+    # pixel centres: x = (column + 0.5) / 192 * 96 cells
+    assert np.allclose(result.position[0, :, 0], (np.arange(192) + 0.5) / 2, atol=1e-5) or (ids[0] != 1).any()
+
+
+# ----------------------------------------------------------------- command line
+@pytest.mark.parametrize("mode", R.MODES)
+def test_render_cornell_writes_images(tmp_path, mode, capsys):
+    png, exr = tmp_path / f"{mode}.png", tmp_path / f"{mode}.exr"
+    args = ["builtin:cornell", "--mode", mode, "--size", "64x48", "--sphere", "8,17,10,3", "--camera", "20,15,40", "--exposure", "-3"]
+    assert R.main(args + ["--out", str(png)]) == 0
+    assert R.main(args + ["--out", str(exr)]) == 0
+    assert "builtin:cornell" in capsys.readouterr().out
+    shown, linear = read_image(png), read_image(exr)
+    assert shown.shape == (48, 64, 3) and linear.shape == (48, 64, 3)
+    assert shown.max() > 0.2
+    assert np.abs(tone_map(linear, -3.0) - shown).max() <= 1.0 / 255 + 1e-6  # the PNG is the EXR tone mapped
+
+
+def test_cli_wiring_through_a_subparser(tmp_path):
+    import argparse
+
+    parser = argparse.ArgumentParser()
+    sub = parser.add_subparsers(dest="command")
+    R.add_arguments(sub.add_parser("render"))
+    args = parser.parse_args(["render", "builtin:cornell", "--iterations", "50", "--size", "16x16", "--out", str(tmp_path / "x.png")])
+    assert R.run(args) == 0 and (tmp_path / "x.png").is_file()
+
+
+BAD = {
+    "mode": (dict(mode="gouraud"), "mode"),
+    "camera-parts": (dict(camera="1,2"), "camera"),
+    "camera-text": (dict(camera="a,b,c"), "camera"),
+    "camera-pitch": (dict(camera="0,95,10"), "pitch"),
+    "camera-distance": (dict(camera="0,10,-3"), "distance"),
+    "out-suffix": (dict(out="picture.jpg"), "png or .exr"),
+    "out-folder": (dict(out="/no/such/folder/x.png"), "does not exist"),
+    "size": (dict(size=(0, 10)), "size"),
+    "lights": (dict(lights_per_object=0), "1 to 8"),
+    "strategy": (dict(strategy="best"), "strategy"),
+    "fudge": (dict(fudge=float("nan")), "fudge"),
+    "light-shape": (dict(light=np.zeros((4, 4, 4, 3), np.float32)), "does not fit"),
+    "light-nan": (dict(light=np.full((24, 24, 24, 3), np.nan, np.float32)), "Inf or NaN"),
+    "sphere-2d": (dict(objects=[Sphere((1.0, 2.0), 1.0)]), "sphere"),
+    "box-empty": (dict(objects=[Box((3.0, 3.0, 3.0), (3.0, 5.0, 5.0))]), "box"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD.values()), ids=list(BAD))
+def test_bad_input_is_one_clear_error(renderer, cornell, case):
+    kwargs, words = case
+    scene, light = cornell
+    kwargs = dict(kwargs)
+    kwargs.setdefault("light", light)
+    with pytest.raises(FlowlightError, match=words) as info:
+        R.render(scene, size=kwargs.pop("size", (8, 8)), renderer=renderer, **kwargs)
+    assert "\n" not in str(info.value)
+
+
+def test_bad_scene_and_cli_errors(capsys):
+    with pytest.raises(FlowlightError, match="no built-in scene"):
+        R.render("builtin:nowhere")
+    assert R.main(["builtin:cornell", "--camera", "1,2", "--out", "x.png"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("flowlight: error: camera") and "\n" not in err
+    with pytest.raises(FlowlightError, match="not a Sphere or a Box"):
+        R.object_surfaces("ball")
+    with pytest.raises(FlowlightError, match="light"):
+        R.render(Scene.empty((4, 4, 4), channels=1), np.zeros((4, 4, 4, 2), np.float32), size=(8, 8))
+
+
+def test_camera_syntax():
+    c = R.Camera.parse("30, -10, 50")
+    assert (c.yaw, c.pitch, c.distance, c.target) == (30.0, -10.0, 50.0, None)
+    c = R.Camera.parse("0,0,10,1,2,3")
+    eye, target = c.eye_and_target((8, 8, 8))
+    assert tuple(target) == (1.0, 2.0, 3.0) and np.allclose(eye, (1.0, 2.0, -7.0))
+    eye, _ = R.Camera(0.0, 30.0, 10.0, (0.0, 0.0, 0.0)).eye_and_target((8, 8, 8))
+    assert eye[1] < 0  # pitch up: towards y = 0, the ceiling
