@@ -871,15 +871,42 @@ def error_table(results, cells: dict) -> str:
     return "\n".join(lines)
 
 
-def ff_errors_command(source_name: str, atlas_dir: Path | None, doc: Path | None, fudge: float = 1.0, nnls_stride: int = 2, tolerance: float = 1e-3) -> str:
+def error_preview(scene, results, strategies=fixedfunction.STRATEGIES, full_scale: float = 0.5) -> np.ndarray:
+    """An 8-bit picture of the eight-light max error per cell, one atlas per strategy side
+    by side: grey from 0 (black) to ``full_scale`` (white, and above), walls in the wall
+    colour, unmeasured open cells dark blue. Each cell 4 x 4 pixels."""
+    panels = []
+    for strategy in strategies:
+        index, worst, mean = results[(strategy, fixedfunction.MAX_LIGHTS)]
+        vol = error_volume(scene.shape, index, worst, mean)[..., 0]
+        grey = np.clip(vol / full_scale, 0.0, 1.0)
+        rgb = np.repeat(grey[..., None], 3, axis=-1)
+        measured = np.zeros(scene.shape, bool)
+        measured[tuple(index.T)] = True
+        rgb[(np.asarray(scene.transmittance) > 0) & ~measured] = (0.05, 0.05, 0.2)
+        rgb[np.asarray(scene.transmittance) == 0] = WALL_COLOUR
+        image = to_atlas(rgb) if scene.dims == 3 else rgb
+        panels.append(np.pad(image, ((0, 0), (0, 2), (0, 0)), constant_values=1.0))
+    image = np.concatenate(panels, axis=1)
+    image = np.repeat(np.repeat(image, 4, axis=0), 4, axis=1)
+    return np.round(image * 255).astype(np.uint8)
+
+
+def ff_errors_command(source_name: str, atlas_dir: Path | None, doc: Path | None, fudge: float = 1.0, nnls_stride: int = 2, tolerance: float = 1e-3, png: Path | None = None) -> str:
     """Measure and report; the atlases go to ``atlas_dir`` as
-    ``ff-errors-<strategy>.exr`` (the 8-light max and mean, laid out as the DESIGN atlas),
-    the tables replace the part of ``doc`` between the ff-errors markers."""
+    ``<scene>-ff-errors-<strategy>.exr`` (the 8-light max and mean per cell, channels
+    ``max`` and ``mean``, laid out as the DESIGN atlas), a picture of the max errors to
+    ``png``, the tables replace the part of ``doc`` between the ff-errors markers."""
     import time
 
     from .sceneio import load_scene
 
+    if atlas_dir is not None and not Path(atlas_dir).is_dir():
+        raise FlowlightError(f"{atlas_dir}: no such folder")
+    if png is not None:
+        _check_out(Path(png))
     scene = load_scene(source_name)
+    label = scene.name or "scene"
     start = time.perf_counter()
     light = simulate(scene, tolerance=tolerance)
     results = eight_light_errors(light, scene.transmittance, fudge=fudge, nnls_stride=nnls_stride)
@@ -887,18 +914,18 @@ def ff_errors_command(source_name: str, atlas_dir: Path | None, doc: Path | None
     cells = {s: len(results[(s, 8)][0]) for s in fixedfunction.STRATEGIES}
     if atlas_dir is not None:
         atlas_dir = Path(atlas_dir)
-        if not atlas_dir.is_dir():
-            raise FlowlightError(f"{atlas_dir}: no such folder")
         for strategy in fixedfunction.STRATEGIES:
             index, worst, mean = results[(strategy, 8)]
             vol = error_volume(scene.shape, index, worst, mean)
             pixels = to_atlas(vol, atlas_columns(scene.shape[0])) if scene.dims == 3 else vol
             write_image(
-                atlas_dir / f"ff-errors-{strategy}.exr",
+                atlas_dir / f"{label}-ff-errors-{strategy}.exr",
                 pixels,
                 attributes={"flowlight:shape": ",".join(map(str, scene.shape)), "flowlight:cols": str(atlas_columns(scene.shape[0])) if scene.dims == 3 else "1"},
                 channel_names=("max", "mean"),
             )
+    if png is not None:
+        write_image(png, error_preview(scene, results))
     text = (
         f"Scene `{source_name}` {'x'.join(map(str, scene.shape))}, light from `Simulation(scene).run_to({tolerance})`, "
         f"fudge {fudge}, errors relative to the largest L(n) at each cell over 96 Fibonacci normals; "
@@ -912,7 +939,10 @@ def ff_errors_command(source_name: str, atlas_dir: Path | None, doc: Path | None
             body = body[: body.index(begin) + len(begin)] + "\n" + text + "\n" + body[body.index(end) :]
         else:
             body += f"\n{begin}\n{text}\n{end}\n"
-        doc.write_text(body, encoding="utf-8")
+        from .files import atomic_path
+
+        with atomic_path(doc) as tmp:
+            Path(tmp).write_text(body, encoding="utf-8")
     return text
 
 
@@ -1009,14 +1039,15 @@ def main(argv=None) -> int:
         if "--ff-errors" in argv:
             parser = argparse.ArgumentParser(prog="python -m flowlight.render --ff-errors")
             parser.add_argument("--ff-errors", dest="scene", required=True, help="builtin:NAME or a scene file")
-            parser.add_argument("--atlas-dir", type=Path, help="folder for ff-errors-<strategy>.exr")
+            parser.add_argument("--atlas-dir", type=Path, help="folder for SCENE-ff-errors-<strategy>.exr")
+            parser.add_argument("--png", type=Path, help="a picture of the eight-light max error per cell, per strategy")
             parser.add_argument("--doc", type=Path, help="Markdown file whose ff-errors section is replaced")
             parser.add_argument("--fudge", type=_float, default=1.0)
             parser.add_argument("--nnls-stride", type=int, default=2, help="measure nnls at every Nth cell along each axis (default 2)")
             args = parser.parse_args(argv)
             if args.nnls_stride < 1:
                 raise FlowlightError(f"nnls-stride: {args.nnls_stride} must be >= 1")
-            print(ff_errors_command(args.scene, args.atlas_dir, args.doc, args.fudge, args.nnls_stride))
+            print(ff_errors_command(args.scene, args.atlas_dir, args.doc, args.fudge, args.nnls_stride, png=args.png))
             return 0
         parser = argparse.ArgumentParser(prog="python -m flowlight.render")
         add_arguments(parser)

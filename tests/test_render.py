@@ -311,6 +311,23 @@ def test_vectorised_corner_errors_match_the_library(cornell):
         assert np.allclose(fast[0], slow[0], rtol=1e-9, atol=1e-12) and np.allclose(fast[1], slow[1], rtol=1e-9, atol=1e-12)
 
 
+def test_ff_errors_command_writes_atlases_picture_and_tables(tmp_path):
+    from flowlight.builtins import cornell as small_cornell
+    from flowlight.sceneio import save_scene
+
+    save_scene(tmp_path / "small.npz", small_cornell(12))
+    doc = tmp_path / "render.md"
+    doc.write_text("before\n<!-- ff-errors:begin -->\nold\n<!-- ff-errors:end -->\nafter\n")
+    text = R.ff_errors_command(str(tmp_path / "small.npz"), tmp_path, doc, nnls_stride=4, png=tmp_path / "errors.png")
+    body = doc.read_text()
+    assert "old" not in body and body.startswith("before") and body.rstrip().endswith("after") and text in body
+    assert "**corners**" in text and "**nnls**" in text and text.count("| 8 |") == 2
+    for strategy in fixedfunction.STRATEGIES:
+        atlas = read_image(tmp_path / f"cornell-ff-errors-{strategy}.exr")
+        assert atlas.shape == (36, 48, 2) and atlas.max() > 0 and np.isfinite(atlas).all()  # 12 slices in 4 columns
+    assert read_image(tmp_path / "errors.png").shape == (36 * 4, 2 * (48 + 2) * 4, 3)
+
+
 # ------------------------------------------------------------------------------- 2D
 def test_2d_view_draws_the_field_walls_and_objects(renderer):
     scene = builtin_scene("room")
