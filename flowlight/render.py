@@ -313,7 +313,9 @@ def create_context():
 class Renderer:
     """Programs and uploads on one GL context (its own headless one, or the one passed
     in, such as the classroom demo's window). Programs are compiled once per
-    specialisation."""
+    specialisation. The context must be current when a method is called (moderngl's
+    ``with ctx:`` leaves none current on exit, so it is not used here); a draw binds the
+    previously bound framebuffer again when it ends."""
 
     def __init__(self, ctx=None):
         self.ctx = ctx if ctx is not None else create_context()
@@ -391,6 +393,11 @@ class Renderer:
         depth = self.ctx.depth_renderbuffer(size)
         return self.ctx.framebuffer(color_attachments=textures, depth_attachment=depth), textures + [depth]
 
+    def _restore(self, previous):
+        """Bind back what was bound before a draw (the window's screen when a context is
+        passed in), so the caller's state survives and our framebuffer is unbound."""
+        (previous if previous is not None else self._scratch).use()
+
     @staticmethod
     def _read(fbo, size):
         out = []
@@ -458,6 +465,7 @@ class Renderer:
             program,
             {"in_position": surfaces.positions, "in_normal": surfaces.normals, "in_albedo": surfaces.albedo, "in_emission": surfaces.emission},
         )
+        previous = self.ctx.fbo
         fbo, attachments = self._framebuffer(size)
         try:
             fbo.use()
@@ -475,7 +483,7 @@ class Renderer:
             linear = np.frombuffer(fbo.read(attachment=1, components=4, dtype="f4"), np.float32).reshape(size[1], size[0], 4)
             return linear.reshape(-1, 4)[:n, :3].copy()
         finally:
-            self._scratch.use()  # never release the bound framebuffer
+            self._restore(previous)  # never release the bound framebuffer
             for obj in buffers + attachments + [vao, fbo, texture]:
                 obj.release()
 
@@ -503,6 +511,7 @@ class Renderer:
         moderngl = _gl()
         grid = light.shape[:3]
         matrix = camera.view_projection(grid, size[0] / size[1]).T.astype(np.float32).tobytes()  # column-major
+        previous = self.ctx.fbo
         fbo, attachments = self._framebuffer(size)
         released = list(attachments)
         texture = None
@@ -524,6 +533,8 @@ class Renderer:
                 self._set(program, "u_exposure", float(exposure))
                 program["u_view_projection"].write(matrix)
                 for object_id, surf in enumerate([walls] + objects):
+                    if len(surf.triangles) == 0:
+                        continue
                     vao, buffers = self._vao(
                         program,
                         {"in_position": surf.positions, "in_normal": surf.normals, "in_albedo": surf.albedo, "in_emission": surf.emission},
@@ -537,10 +548,11 @@ class Renderer:
                 static["u_view_projection"].write(matrix)
                 self._set(static, "u_exposure", float(exposure))
                 self._set(static, "u_object_id", 0.0)
-                colours = static_vertex_colours(light, walls, fudge)
-                vao, buffers = self._vao(static, {"in_position": walls.positions, "in_normal": walls.normals, "in_colour": colours}, walls.triangles)
-                released += buffers + [vao]
-                vao.render(moderngl.TRIANGLES)
+                if len(walls.triangles):
+                    colours = static_vertex_colours(light, walls, fudge)
+                    vao, buffers = self._vao(static, {"in_position": walls.positions, "in_normal": walls.normals, "in_colour": colours}, walls.triangles)
+                    released += buffers + [vao]
+                    vao.render(moderngl.TRIANGLES)
                 dynamic = self.program("ff_object_vert.glsl", "ff_frag.glsl", defines={"MAX_LIGHTS": fixedfunction.MAX_LIGHTS})
                 dynamic["u_view_projection"].write(matrix)
                 self._set(dynamic, "u_exposure", float(exposure))
@@ -553,13 +565,14 @@ class Renderer:
             return self._read(fbo, size)
         finally:
             self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
-            self._scratch.use()  # never release the bound framebuffer
+            self._restore(previous)  # never release the bound framebuffer
             for obj in released + [fbo]:
                 obj.release()
 
     def draw_2d(self, light, scene, objects: list, size, exposure: float):
         """The 2D view: the field, the walls' outlines, the objects' outlines."""
         moderngl = _gl()
+        previous = self.ctx.fbo
         fbo, attachments = self._framebuffer(size)
         released = list(attachments)
         try:
@@ -595,7 +608,7 @@ class Renderer:
                 vao.render(moderngl.LINES)
             return self._read(fbo, size)
         finally:
-            self._scratch.use()  # never release the bound framebuffer
+            self._restore(previous)  # never release the bound framebuffer
             for obj in released + [fbo]:
                 obj.release()
 
@@ -871,18 +884,26 @@ def error_table(results, cells: dict) -> str:
     return "\n".join(lines)
 
 
-def error_preview(scene, results, strategies=fixedfunction.STRATEGIES, full_scale: float = 0.5) -> np.ndarray:
+def error_preview(scene, results, strategies=fixedfunction.STRATEGIES, full_scale: float = 0.5, strides=None) -> np.ndarray:
     """An 8-bit picture of the eight-light max error per cell, one atlas per strategy side
     by side: grey from 0 (black) to ``full_scale`` (white, and above), walls in the wall
-    colour, unmeasured open cells dark blue. Each cell 4 x 4 pixels."""
+    colour. A strategy measured at every ``strides[strategy]``-th cell shows each
+    unmeasured open cell with the value of the measured cell at the corner of its
+    stride block (nearest below), dark blue where that one is not open. Each cell 4 x 4
+    pixels."""
     panels = []
     for strategy in strategies:
         index, worst, mean = results[(strategy, fixedfunction.MAX_LIGHTS)]
         vol = error_volume(scene.shape, index, worst, mean)[..., 0]
-        grey = np.clip(vol / full_scale, 0.0, 1.0)
-        rgb = np.repeat(grey[..., None], 3, axis=-1)
         measured = np.zeros(scene.shape, bool)
         measured[tuple(index.T)] = True
+        stride = (strides or {}).get(strategy, 1)
+        if stride > 1:
+            source = tuple((np.indices(scene.shape) // stride) * stride)
+            vol = np.where(measured[source], vol[source], 0.0)
+            measured = measured[source]
+        grey = np.clip(vol / full_scale, 0.0, 1.0)
+        rgb = np.repeat(grey[..., None], 3, axis=-1)
         rgb[(np.asarray(scene.transmittance) > 0) & ~measured] = (0.05, 0.05, 0.2)
         rgb[np.asarray(scene.transmittance) == 0] = WALL_COLOUR
         image = to_atlas(rgb) if scene.dims == 3 else rgb
@@ -925,11 +946,11 @@ def ff_errors_command(source_name: str, atlas_dir: Path | None, doc: Path | None
                 channel_names=("max", "mean"),
             )
     if png is not None:
-        write_image(png, error_preview(scene, results))
+        write_image(png, error_preview(scene, results, strides={"nnls": nnls_stride}))
     text = (
         f"Scene `{source_name}` {'x'.join(map(str, scene.shape))}, light from `Simulation(scene).run_to({tolerance})`, "
         f"fudge {fudge}, errors relative to the largest L(n) at each cell over 96 Fibonacci normals; "
-        f"nnls at every {nnls_stride}th cell along each axis; {seconds:.0f} s.\n\n" + error_table(results, cells)
+        f"nnls at one cell in {nnls_stride} along each axis; {seconds:.0f} s (2 CPU cores).\n\n" + error_table(results, cells)
     )
     if doc is not None:
         doc = Path(doc)

@@ -64,6 +64,13 @@ def gl_errors(gl_context):
     assert gl_context.error == "GL_NO_ERROR"
 
 
+@pytest.fixture
+def session_default(renderer, monkeypatch):
+    """Calls without a renderer (the CLI) draw on the session's context too."""
+    monkeypatch.setattr(R, "_DEFAULT", renderer)
+    return renderer
+
+
 @pytest.fixture(scope="module")
 def cornell():
     scene = builtin_scene("cornell")
@@ -210,7 +217,7 @@ def test_known_surface_point_in_the_middle_of_the_view(renderer, cornell):
     (12, 12, 23) with the normal (0, 0, -1), to within a pixel's footprint."""
     scene, light = cornell
     camera = R.Camera(0.0, 0.0, 30.0, (12.0, 12.0, 12.0))
-    result = R.render(scene, light, camera=camera, size=(33, 33), renderer=renderer)
+    result = R.render(scene, light, camera=camera, size=(33, 33), ctx=renderer.ctx)  # a context passed in
     x, y, z, object_id = result.position[16, 16]
     assert object_id == 1
     footprint = 2 * np.tan(np.radians(camera.fov / 2)) * (30.0 + 11.0) / 33
@@ -348,7 +355,7 @@ def test_2d_view_draws_the_field_walls_and_objects(renderer):
 
 # ----------------------------------------------------------------- command line
 @pytest.mark.parametrize("mode", R.MODES)
-def test_render_cornell_writes_images(tmp_path, mode, capsys):
+def test_render_cornell_writes_images(tmp_path, mode, capsys, session_default):
     png, exr = tmp_path / f"{mode}.png", tmp_path / f"{mode}.exr"
     args = ["builtin:cornell", "--mode", mode, "--size", "64x48", "--sphere", "8,17,10,3", "--camera", "20,15,40", "--exposure", "-3"]
     assert R.main(args + ["--out", str(png)]) == 0
@@ -360,7 +367,7 @@ def test_render_cornell_writes_images(tmp_path, mode, capsys):
     assert np.abs(tone_map(linear, -3.0) - shown).max() <= 1.0 / 255 + 1e-6  # the PNG is the EXR tone mapped
 
 
-def test_cli_wiring_through_a_subparser(tmp_path):
+def test_cli_wiring_through_a_subparser(tmp_path, session_default):
     import argparse
 
     parser = argparse.ArgumentParser()
@@ -400,7 +407,7 @@ def test_bad_input_is_one_clear_error(renderer, cornell, case):
     assert "\n" not in str(info.value)
 
 
-def test_bad_scene_and_cli_errors(capsys):
+def test_bad_scene_and_cli_errors(capsys, session_default):
     with pytest.raises(FlowlightError, match="no built-in scene"):
         R.render("builtin:nowhere")
     assert R.main(["builtin:cornell", "--camera", "1,2", "--out", "x.png"]) == 2
@@ -410,6 +417,18 @@ def test_bad_scene_and_cli_errors(capsys):
         R.object_surfaces("ball")
     with pytest.raises(FlowlightError, match="light"):
         R.render(Scene.empty((4, 4, 4), channels=1), np.zeros((4, 4, 4, 2), np.float32), size=(8, 8))
+    assert R._DEFAULT is session_default
+
+
+def test_grey_scene_and_one_without_walls(renderer):
+    corridor = builtin_scene("corridor")
+    light = R.simulate(corridor, iterations=100)
+    for mode in R.MODES:
+        result = R.render(corridor, light, mode=mode, size=(32, 24), renderer=renderer)
+        assert (result.position[..., 3] > 0).any() and np.isfinite(result.linear).all()
+    empty = Scene.empty((4, 4, 4), channels=3)
+    result = R.render(empty, np.ones((4, 4, 4, 3), np.float32), size=(8, 8), renderer=renderer)
+    assert (result.position[..., 3] == 0).all()
 
 
 def test_camera_syntax():
