@@ -318,6 +318,7 @@ class Renderer:
     previously bound framebuffer again when it ends."""
 
     def __init__(self, ctx=None):
+        self._owns_context = ctx is None
         self.ctx = ctx if ctx is not None else create_context()
         self._programs = {}
         # a headless EGL context has no complete default framebuffer, and a draw, even
@@ -418,9 +419,9 @@ class Renderer:
         light = np.asarray(light)
         dims = light.ndim - 1
         points = np.asarray(points, np.float32).reshape(-1, dims)
-        normals = np.zeros_like(points) if normals is None else np.asarray(normals, np.float32).reshape(-1, dims)
-        if normals is None or not np.any(normals):
-            fudge = 0.0
+        if normals is None:  # fudge 0: Ss + 0 (Sn - Ss) is Ss exactly
+            normals, fudge = np.zeros_like(points), 0.0
+        normals = np.asarray(normals, np.float32).reshape(-1, dims)
         program = self.program("sample_probe_vert.glsl", defines={"DIMS": dims}, varyings=("out_value",))
         texture, grid, columns = self.upload_volume(light)
         vao, buffers = self._vao(program, {"in_point": points, "in_normal": normals})
@@ -617,6 +618,8 @@ class Renderer:
             program.release()
         self._programs.clear()
         self._scratch.release()
+        if self._owns_context:
+            self.ctx.release()
 
 
 def _outline_2d(obj, segments: int = 48) -> np.ndarray:
@@ -723,7 +726,7 @@ def render(
         raise FlowlightError(f"fudge: {fudge} is not finite")
     if strategy not in fixedfunction.STRATEGIES:
         raise FlowlightError(f"strategy: {strategy!r} is not one of {', '.join(fixedfunction.STRATEGIES)}")
-    if not 1 <= int(lights_per_object) <= fixedfunction.MAX_LIGHTS or int(lights_per_object) != lights_per_object:
+    if not isinstance(lights_per_object, (int, np.integer)) or not 1 <= lights_per_object <= fixedfunction.MAX_LIGHTS:
         raise FlowlightError(f"lights: {lights_per_object} per object; fixed-function hardware has 1 to {fixedfunction.MAX_LIGHTS}")
     try:
         width, height = (int(v) for v in size)
@@ -739,6 +742,11 @@ def render(
     if isinstance(camera, str):
         camera = Camera.parse(camera)
     objects = list(objects)
+    if scene.dims == 3:  # bad objects are refused before any simulation
+        surfaces = [object_surfaces(obj, object_albedo) for obj in objects]
+    else:
+        for obj in objects:
+            _outline_2d(obj)
     if light is None:
         light = simulate(scene, iterations, tolerance, objects)
         if objects and mode == "fixed-function" and object_light is None:
@@ -756,7 +764,10 @@ def render(
         lit = walls is not None and (~walls.emission.any(axis=1)).any()
         seen = static_vertex_colours(light, walls, fudge)[~walls.emission.any(axis=1)] if lit else light[np.asarray(scene.transmittance) > 0]
         exposure = auto_exposure(seen)
-    exposure = float(exposure)
+    try:
+        exposure = float(exposure)
+    except (TypeError, ValueError):
+        raise FlowlightError(f"exposure: {exposure!r} is not a number of stops or 'auto'") from None
     if not math.isfinite(exposure):
         raise FlowlightError(f"exposure: {exposure} is not finite")
     if renderer is None:
@@ -766,7 +777,6 @@ def render(
         result = Rendering(_quantise(display), linear[..., :3], position, normal, exposure, mode, None)
     else:
         camera = camera or Camera()
-        surfaces = [object_surfaces(obj, object_albedo) for obj in objects]
         light_sets = []
         if mode == "fixed-function":
             light_sets = [object_lights(object_light, obj, strategy, int(lights_per_object), fudge) for obj in objects]
