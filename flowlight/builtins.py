@@ -127,6 +127,8 @@ BUILTINS = {
     "maze": (maze, "2D: a maze with a light at its entrance (long light paths)"),
     "cornell": (cornell, "3D: a closed box, red and green lights in opposite walls, a white light, a divider"),
     "corridor": (corridor, "3D: a long corridor with pillars, a glass window and a light at one end"),
+    "cornell-bounce": (lambda: cornell(lamps=False).replace(name="cornell-bounce"),
+                       "3D: the Cornell box without lamps, red and green walls, for direct lights and bounce"),
 }
 
 

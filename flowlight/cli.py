@@ -96,8 +96,9 @@ def _parser() -> argparse.ArgumentParser:
     st = sub.add_parser("study", help="measure the trade: speed against accuracy, written as a report")
     study.add_arguments(st)
 
-    from . import bench, paint
+    from . import bench, paint, render
 
+    render.add_arguments(sub.add_parser("render", help="draw a scene lit by its light volume, per pixel or fixed-function"))
     b = sub.add_parser("bench", help="measure cells per second against the bandwidth floor")
     bench.add_arguments(b)
     paint.add_arguments(sub.add_parser("paint", help="the classroom demo: paint walls and lights, watch the light flow (docs/paint.md)"))
@@ -172,6 +173,8 @@ def _cmd_demo(args) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     args.max_iterations = 200_000
     for name in BUILTINS:
+        if name == "cornell-bounce":
+            continue  # no emitters of its own: it is lit by direct lights (flowlight render --point-light)
         line = _run_one(f"builtin:{name}", args, args.out / f"{name}.exr", args.out / f"{name}.png")
         print(f"{line} -> {args.out / name}.exr, .png")
     return 0
@@ -180,9 +183,9 @@ def _cmd_demo(args) -> int:
 def main(argv=None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
-    from . import bench, paint, study
+    from . import bench, paint, render, study
 
-    commands = {"run": _cmd_run, "scenes": _cmd_scenes, "demo": _cmd_demo, "study": study.run, "bench": bench.run, "paint": paint.run}
+    commands = {"run": _cmd_run, "scenes": _cmd_scenes, "demo": _cmd_demo, "study": study.run, "bench": bench.run, "paint": paint.run, "render": render.run}
     try:
         return commands[args.command](args)
     except FlowlightError as exc:

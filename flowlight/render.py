@@ -34,6 +34,8 @@ SCENE`` measures the eight-light reconstruction's error at every open cell.
 
 from __future__ import annotations
 
+import functools
+
 import argparse
 import math
 import re
@@ -303,28 +305,50 @@ def _gl():
 
 def create_context():
     """A headless OpenGL 4.3+ context through EGL (Mesa llvmpipe on a machine without a GPU)."""
-    moderngl = _gl()
-    try:
-        return moderngl.create_standalone_context(backend="egl", require=430)
-    except Exception as exc:
-        raise FlowlightError(f"render: no headless OpenGL 4.3 context through EGL ({' '.join(str(exc).split())})") from None
+    from .backends.gl import create_context as create_headless
+
+    return create_headless(require=430)
+
+
+def _current(method):
+    """Run a Renderer method with its context current (only the outermost call enters)."""
+
+    @functools.wraps(method)
+    def run(self, *args, **kwargs):
+        if self._depth:
+            return method(self, *args, **kwargs)
+        self._depth += 1
+        try:
+            with self.ctx:
+                return method(self, *args, **kwargs)
+        finally:
+            self._depth -= 1
+
+    return run
 
 
 class Renderer:
     """Programs and uploads on one GL context (its own headless one, or the one passed
     in, such as the classroom demo's window). Programs are compiled once per
-    specialisation. The context must be current when a method is called (moderngl's
-    ``with ctx:`` leaves none current on exit, so it is not used here); a draw binds the
-    previously bound framebuffer again when it ends."""
+    specialisation. Each public method makes the context current for its duration
+    (``with ctx:``, once at the outermost call: moderngl's ``with`` leaves no context
+    current on exit, as the GL backend's calls do too); a draw binds the previously
+    bound framebuffer again when it ends."""
 
     def __init__(self, ctx=None):
         self._owns_context = ctx is None
         self.ctx = ctx if ctx is not None else create_context()
         self._programs = {}
+        self._depth = 0
+        with self.ctx:
+            self._init_gl()
+
+    def _init_gl(self):
         # a headless EGL context has no complete default framebuffer, and a draw, even
         # a transform feedback one with rasterisation off, needs one bound
         self._scratch = self.ctx.simple_framebuffer((1, 1))
 
+    @_current
     def program(self, vertex: str, fragment: str | None = None, defines: dict | None = None, varyings=()):
         key = (vertex, fragment, tuple(sorted((defines or {}).items())), tuple(varyings))
         if key not in self._programs:
@@ -339,6 +363,7 @@ class Renderer:
         return self._programs[key]
 
     # -- uploads: one place where arrays go to the device
+    @_current
     def upload_volume(self, light, transmittance=None, emission=None):
         """The light as one RGBA32F texture: a 2D field as is, a 3D volume as the DESIGN
         atlas (no gutters); alpha is the wall mask (solid and not emitting). Returns
@@ -413,6 +438,7 @@ class Renderer:
             program[name].value = value
 
     # -- sampling points (tests, cross-checks)
+    @_current
     def sample_points(self, light, points, normals=None, fudge: float = 1.0) -> np.ndarray:
         """The GLSL sampler (``sample_volume.glsl``) at ``points`` (n, d), with the normal
         rule when ``normals`` are given; read back by transform feedback: (n, 3) float32."""
@@ -439,6 +465,7 @@ class Renderer:
             for obj in buffers + [vao, result, texture]:
                 obj.release()
 
+    @_current
     def ff_object_colours(self, lights, surfaces: Surfaces) -> np.ndarray:
         """The fixed-function vertex shader's colours at the object's vertices, read back
         by transform feedback: (n, 3) float32."""
@@ -454,6 +481,7 @@ class Renderer:
             for obj in buffers + [vao, result]:
                 obj.release()
 
+    @_current
     def pixel_colours_at_vertices(self, light, surfaces: Surfaces, fudge: float = 1.0) -> np.ndarray:
         """The per-pixel fragment shader evaluated exactly at each vertex (each vertex
         drawn as a one-pixel point, ``render_probe_vert.glsl``): (n, 3) float32 linear."""
@@ -506,6 +534,7 @@ class Renderer:
         self._set(program, "u_albedo", tuple(float(v) for v in albedo))
 
     # -- whole images
+    @_current
     def draw_3d(self, light, walls: Surfaces, objects: list, mode: str, camera: Camera, size, fudge: float, exposure: float, light_sets=None):
         """Render walls and objects; returns the four attachments (h, w, 4) float32, row 0
         at the top: display, linear, position + id, normal + primitive id."""
@@ -570,6 +599,7 @@ class Renderer:
             for obj in released + [fbo]:
                 obj.release()
 
+    @_current
     def draw_2d(self, light, scene, objects: list, size, exposure: float):
         """The 2D view: the field, the walls' outlines, the objects' outlines."""
         moderngl = _gl()
@@ -613,6 +643,7 @@ class Renderer:
             for obj in released + [fbo]:
                 obj.release()
 
+    @_current
     def release(self):
         for program in self._programs.values():
             program.release()
@@ -687,6 +718,28 @@ def simulate(scene, iterations: int | None = None, tolerance: float | None = 1e-
         else:
             sim.run_to(1e-3 if tolerance is None else tolerance)
         return sim.light
+
+
+def lit_volume(scene, lights, tolerance: float = 1e-3, further_bounces: bool = False):
+    """The volume lit by direct lights (:mod:`flowlight.lighting`): the flow of the
+    scene's own emission plus the bounce of the lights off its walls (albedo), run to
+    ``tolerance``, plus the direct light at every open cell: direct plus indirect."""
+    from .lighting import LitSimulation
+    from .simulation import Simulation
+
+    lit = LitSimulation(Simulation(scene), lights, further_bounces=further_bounces)
+    if further_bounces:
+        for _ in range(200):
+            before = lit.sim.light
+            lit.frame(max(scene.shape) * 4)
+            if np.abs(lit.sim.light - before).max() <= tolerance * max(float(np.abs(before).max()), 1e-30):
+                break
+    else:
+        lit.sim.set_scene(scene.replace(emission=lit.frame_emission()))
+        lit.sim.run_to(tolerance)
+    total = lit.total_light().astype(np.float32)
+    lit.sim.release()
+    return total
 
 
 def render(
@@ -1027,6 +1080,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--box", type=_numbers((4, 6), "a box is x0,y0,x1,y1 (2D) or x0,y0,z0,x1,y1,z1 (3D)"), action="append", default=[], help="a dynamic box x0,y0[,z0],x1,y1[,z1] (repeatable)")
     parser.add_argument("--strategy", choices=fixedfunction.STRATEGIES, default="nnls", help="fixed-function light reconstruction (default nnls)")
     parser.add_argument("--lights", type=int, default=fixedfunction.MAX_LIGHTS, help="directional lights per object, 1..8 (default 8)")
+    parser.add_argument("--point-light", type=_numbers((4,), "a point light is x,y,z,intensity (cells)"), action="append", default=[],
+                        help="light the scene with a white point light x,y,z,intensity (repeatable): its bounce off the walls' albedo flows through the volume, and the image shows direct plus indirect light")
+    parser.add_argument("--bounces", action="store_true", help="with --point-light: further bounces (the volume's light cast again by the walls)")
     parser.add_argument("--out", type=Path, required=True, help="image.png (tone mapped) or image.exr (linear)")
 
 
@@ -1044,8 +1100,20 @@ def run(args) -> int:
         raise FlowlightError(f"iterations: {args.iterations} is negative")
     if args.tolerance is not None and not args.tolerance > 0:
         raise FlowlightError(f"tolerance: {args.tolerance} must be positive")
+    light = None
+    scene = args.scene
+    if args.point_light:
+        from .lighting import PointLight
+        from .sceneio import load_scene
+
+        scene = load_scene(args.scene)
+        if scene.dims != 3:
+            raise FlowlightError("point-light: direct lights light 3D scenes here")
+        lights = [PointLight(position=tuple(v[:3]), intensity=float(v[3])) for v in args.point_light]
+        light = lit_volume(scene, lights, args.tolerance or 1e-3, further_bounces=args.bounces)
     result = render(
-        args.scene,
+        scene,
+        light,
         mode=args.mode,
         camera=args.camera,
         fudge=args.fudge,

@@ -25,11 +25,12 @@
 # %%
 import time
 
+import altair as alt
 import numpy as np
 
 import flowlight as fl
 from flowlight.compare import compare
-from flowlight.teach import QUICK
+from flowlight.teach import QUICK, chart
 
 backends = ["numpy", "opencl", "gl"]
 scenes = {"room": fl.builtin_scene("room"), "cornell": fl.builtins.cornell(12 if QUICK else 24)}
@@ -71,6 +72,10 @@ for backend in backends:
     speeds[backend] = room.cells * n / (time.perf_counter() - start)
     print(f"{backend:7s} {speeds[backend] / 1e6:8.1f} M cells/s   ({sim.backend.describe()})")
     sim.release()
+
+# %%
+chart("07_speeds", alt.Chart(alt.Data(values=[{"backend": b, "M cells/s": v / 1e6} for b, v in speeds.items()]))
+      .mark_bar().encode(x="backend:N", y="M cells/s:Q").properties(title=f"{size}^2 room, measured now", width=300, height=220))
 
 # %% [markdown]
 # ## What this lesson claimed, checked

@@ -23,11 +23,13 @@ import time
 
 import numpy as np
 
+import altair as alt
+
 import flowlight as fl
 from flowlight.accelerate import multigrid_run_to
 from flowlight.builtins import room
 from flowlight.measures import convergence_error
-from flowlight.teach import QUICK
+from flowlight.teach import QUICK, chart
 
 budget_ms = 4.0  # the volume's share of a 60 Hz frame
 sizes = (16, 32) if QUICK else (32, 64, 128)
@@ -60,10 +62,15 @@ for n in sizes:
         per_iteration = (time.perf_counter() - start) / count
         per_frame = max(1, int(budget_ms / 1e3 / per_iteration))
         frames = -(-iterations_needed // per_frame)
-        rows.append(dict(n=n, backend=backend, ms=per_iteration * 1e3, per_frame=per_frame, frames=frames))
+        rows.append(dict(n=n, backend=backend, ms=per_iteration * 1e3, per_frame=per_frame, frames=frames, needed=iterations_needed))
         print(f"{n:4d}^2 {backend:7s} {per_iteration * 1e3:7.4f} ms/iteration, {per_frame:6d} iterations a frame, "
               f"{iterations_needed:6d} to 1% = {frames:5d} frames ({frames / 60:.1f} s at 60 Hz)")
         s.release()
+
+# %%
+chart("12_frames", alt.Chart(alt.Data(values=rows)).mark_bar().encode(
+    x=alt.X("backend:N"), y=alt.Y("frames:Q", title=f"frames to 1% at {budget_ms:g} ms a frame"), column="n:O"
+).properties(width=120, height=220))
 
 # %% [markdown]
 # Doubling the resolution costs 4x per iteration *and* 4x the iterations: 16x the
@@ -97,7 +104,8 @@ print(f"multigrid: {mg.cycles} cycles ({mg.iterations} iterations), {mg.seconds:
 
 # %%
 by = {(r["n"], r["backend"]): r for r in rows}
-assert by[sizes[-1], "numpy"]["frames"] > by[sizes[0], "numpy"]["frames"], "bigger volumes take more frames to settle"
+# (times are this machine's and vary; the claims checked here are the counts)
+assert by[sizes[-1], "numpy"]["needed"] > 3 * by[sizes[0], "numpy"]["needed"], "twice the size, about four times the iterations"
 assert plain_error <= 1e-3 and mg_error <= 1e-3, "both reach the same fixed point to the tolerance"
 assert mg.iterations * 10 < plain_result.iterations, "multigrid needs far fewer iterations"
 print("lesson 12: all claims hold")

@@ -35,3 +35,14 @@ def assert_same_light(actual, expected, *, atol=0.0):
     reporting how many cells differ and the worst one."""
     result = compare(actual, expected, atol=atol)
     assert result.ok, str(result)
+
+
+@pytest.fixture(scope="session")
+def gl_context():
+    """The one GL context of the test session (headless EGL; Mesa llvmpipe without a
+    GPU), GL 4.3 so that the renderer and the GL backend both run on it."""
+    from flowlight.backends.gl import create_context
+
+    ctx = create_context(require=430)
+    yield ctx
+    ctx.release()

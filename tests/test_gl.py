@@ -32,14 +32,6 @@ SHAPES = {2: (9, 14), 3: (5, 4, 7)}  # nx % 4 != 0, and 5 slices on a 3x2 atlas
 
 
 # ---------------------------------------------------------------------- fixtures
-@pytest.fixture(scope="session")
-def gl_context():
-    """The one GL context of the session (headless EGL, llvmpipe)."""
-    ctx = create_context()
-    yield ctx
-    ctx.release()
-
-
 @pytest.fixture(autouse=True)
 def no_gl_errors(gl_context):
     """Every test starts and ends with no pending GL error on the session context."""

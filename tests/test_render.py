@@ -42,14 +42,6 @@ EQUATION_RTOL = 1e-5
 
 # ------------------------------------------------------------------------ fixtures
 @pytest.fixture(scope="session")
-def gl_context():
-    """One headless GL 4.3 context for the session (Mesa llvmpipe on CI)."""
-    ctx = R.create_context()
-    yield ctx
-    ctx.release()
-
-
-@pytest.fixture(scope="session")
 def renderer(gl_context):
     r = R.Renderer(gl_context)
     yield r
@@ -441,3 +433,19 @@ def test_camera_syntax():
     assert tuple(target) == (1.0, 2.0, 3.0) and np.allclose(eye, (1.0, 2.0, -7.0))
     eye, _ = R.Camera(0.0, 30.0, 10.0, (0.0, 0.0, 0.0)).eye_and_target((8, 8, 8))
     assert eye[1] < 0  # pitch up: towards y = 0, the ceiling
+
+
+def test_cli_renders_direct_light_and_bounce(tmp_path, session_default):
+    """flowlight render builtin:cornell-bounce --point-light ...: a white light, red and
+    green walls; the floor beside the red wall comes out redder than beside the green."""
+    from flowlight.cli import main
+
+    out = tmp_path / "bounce.exr"
+    assert main(["render", "builtin:cornell-bounce", "--point-light", "12,3,12,3000", "--tolerance", "1e-2", "--size", "96x96", "--out", str(out)]) == 0
+    from flowlight.images import read_image
+
+    hdr = read_image(out)
+    floor = hdr[int(96 * 0.85) : int(96 * 0.9)]
+    left, right = floor[:, 20:35].reshape(-1, hdr.shape[2]).mean(axis=0), floor[:, 60:75].reshape(-1, hdr.shape[2]).mean(axis=0)
+    assert left[0] / left[1] > right[0] / right[1]
+    assert right[1] / right[0] > left[1] / left[0]

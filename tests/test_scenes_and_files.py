@@ -80,7 +80,8 @@ def test_scene_arrays_are_read_only_copies():
 @pytest.mark.parametrize("name", list(BUILTINS))
 def test_builtins(name):
     scene = builtin_scene(name)
-    assert scene.name == name and scene.emitter_count > 0
+    assert scene.name == name
+    assert (scene.emitter_count > 0) == (name != "cornell-bounce")  # that one is lit by direct lights
     assert scene.dims == (2 if name in ("room", "maze") else 3)
 
 

@@ -104,14 +104,15 @@ class GLOptions:
             raise FlowlightError(f"context: {type(self.context).__name__} is not a moderngl.Context")
 
 
-def create_context():
-    """A headless EGL context with GL >= 4.0, or :class:`BackendUnavailableError`."""
+def create_context(require: int = REQUIRED_GL):
+    """A headless EGL context with GL >= ``require`` (400: 4.0), or
+    :class:`BackendUnavailableError`. The one place flowlight makes a headless context."""
     try:
-        return moderngl.create_standalone_context(backend="egl", require=REQUIRED_GL)
+        return moderngl.create_standalone_context(backend="egl", require=require)
     except Exception as exc:  # glcontext raises plain Exceptions with the EGL reason
         raise BackendUnavailableError(
-            f"gl: cannot create a headless EGL context with OpenGL >= {REQUIRED_GL // 100}.{REQUIRED_GL % 100 // 10} "
-            f"({exc}); install Mesa's EGL and llvmpipe, or pass GLOptions(context=...)"
+            f"gl: cannot create a headless EGL context with OpenGL >= {require // 100}.{require % 100 // 10} "
+            f"({' '.join(str(exc).split())}); install Mesa's EGL and llvmpipe, or pass a context in"
         ) from None
 
 
