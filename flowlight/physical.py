@@ -116,3 +116,48 @@ def convergence_check(scene: Scene, *, source_samples: int = 4) -> float:
     if not mask.any():
         return 0.0
     return float(np.abs(fine[mask] - coarse[mask]).max() / np.abs(fine[mask]).max())
+
+
+def bounce_fluence(scene: Scene, lights, faces=None) -> np.ndarray:
+    """The physical fluence of one diffuse bounce at every cell centre (grid + (C,)).
+
+    Each exposed face of a solid cell, lit by the direct lights (the rule of
+    :mod:`flowlight.lighting`: the light received on the face, cosine included), re-emits
+    ``P = albedo * received`` (per unit face area; a face is one cell across) as a
+    Lambertian surface: a point source at the face's centre of intensity
+    ``P cos(theta) / pi`` in 3D (``P cos(theta) / 2`` in 2D), theta from the face's
+    normal, giving fluence ``I / r^2`` (3D) or ``I / r`` (2D), times the transmittance of
+    the path (the face's own wall cell not counted). Add the direct light of the cells
+    (``lighting.direct_light``) for direct plus one bounce.
+    """
+    from .lighting import direct_light, exposed_faces
+
+    faces = exposed_faces(scene.transmittance) if faces is None else faces
+    out = np.zeros((scene.cells, scene.channels))
+    if scene.albedo is None or not len(faces.solid):
+        return out.reshape(scene.shape + (scene.channels,))
+    _, received = direct_light(scene, lights, faces, cells=False)
+    albedo = scene.albedo.reshape(scene.cells, scene.channels).astype(np.float64)
+    power = albedo[faces.solid] * received  # (faces, C)
+    dims = scene.dims
+    shape = np.array(scene.shape)
+    tau = optical_depth(scene.transmittance).astype(np.float64).ravel()
+    targets = (np.indices(scene.shape).reshape(dims, -1).T + 0.5).astype(np.float64)  # numpy order
+    open_ = scene.transmittance.ravel() > 0
+    targets_open = targets[open_]
+    lambert = np.pi if dims == 3 else 2.0
+    for f in np.nonzero(power.any(axis=1))[0]:
+        centre = faces.centres[f][::-1]  # (x, y[, z]) -> numpy order
+        normal = faces.normals[f][::-1]
+        delta = targets_open - centre
+        r = np.sqrt((delta**2).sum(axis=1))
+        cos = np.maximum(0.0, (delta @ normal) / np.maximum(r, 1e-12))
+        lit = cos > 0
+        if not lit.any():
+            continue
+        depth = _optical_depths(tau, shape, centre, targets_open[lit], np.full(int(lit.sum()), faces.solid[f]))
+        spread = 1.0 / (r[lit] ** 2) if dims == 3 else 1.0 / r[lit]
+        weight = cos[lit] / lambert * spread * np.exp(-depth)
+        rows = np.nonzero(open_)[0][lit]
+        out[rows] += weight[:, None] * power[f][None, :]
+    return out.reshape(scene.shape + (scene.channels,))

@@ -447,18 +447,24 @@ def section_precision(profile: Profile, report: dict) -> str:
     rows = []
     data = {}
     budget = 6 * n * n
+    timing_scene = room(profile.timing, profile.timing, channels=1)
     for precision in ("float64", "float32", "float16"):
         sim = Simulation(scene, precision=precision)
         result = sim.run_to(1e-6, budget)
         err = convergence_error(sim.light, exact)
-        seconds = _time_per_iteration(scene, precision=precision)
+        seconds = {}
+        for backend in ("numpy", "opencl", "gl"):
+            try:
+                seconds[backend] = _time_per_iteration(timing_scene, backend=backend, precision=precision)
+            except FlowlightError:
+                seconds[backend] = None  # float64 on GL: not offered
         data[precision] = dict(iterations=result.iterations, stopped_by=result.stopped_by, error=err.max, seconds=seconds)
-        rows.append([precision, result.iterations, result.stopped_by, _g(err.max), _g(seconds * 1e3)])
+        rows.append([precision, result.iterations, result.stopped_by, _g(err.max)] + [_g(None if v is None else v * 1e3) for v in seconds.values()])
     stall = data["float16"]["iterations"]
     stochastic = _stochastic_float16(scene, min(budget, max(stall * 2, 4 * n)))
     err = convergence_error(stochastic, exact)
     data["float16-stochastic"] = dict(iterations=min(budget, max(stall * 2, 4 * n)), error=err.max)
-    rows.append(["float16, stochastic rounding", data["float16-stochastic"]["iterations"], "iterations", _g(err.max), "(host loop)"])
+    rows.append(["float16, stochastic rounding", data["float16-stochastic"]["iterations"], "iterations", _g(err.max), "(host loop)", "-", "-"])
     # where float16 stalls: the cells whose error is largest
     sim = Simulation(scene, precision="float16")
     sim.run_to(1e-6, budget)
@@ -476,7 +482,7 @@ def section_precision(profile: Profile, report: dict) -> str:
             "the last place: the simulator reports `stalled`, never `tolerance`. Stochastic "
             "rounding (a study remedy) keeps small updates alive on average.",
             "",
-            _md_table(["storage", "iterations", "stopped by", "error left (rel. max)", "ms / iteration (numpy)"], rows),
+            _md_table(["storage", "iterations", "stopped by", "error left (rel. max)"] + [f"ms / iteration {b} ({profile.timing}^2)" for b in ("numpy", "opencl", "gl")], rows),
             "",
             f"Where float16 stalls: the worst relative error is {_g(near)} in the lit left room "
             f"and {_g(far)} in the dim right room, behind the door.",
@@ -659,6 +665,59 @@ def section_pareto(profile: Profile, report: dict, out: Path) -> str:
     )
 
 
+def section_bleeding(profile: Profile, report: dict) -> str:
+    from .builtins import cornell
+    from .lighting import LitSimulation, PointLight, direct_light
+    from .physical import bounce_fluence
+
+    n = 12 if profile is QUICK else 16
+    scene = cornell(n, lamps=False)
+    lights = [PointLight(position=(n / 2, 2.5, n / 2), intensity=1000.0 * (n / 16) ** 2)]
+    direct, _ = direct_light(scene, lights)
+    start = time.perf_counter()
+    bounce = bounce_fluence(scene, lights)
+    physical_seconds = time.perf_counter() - start
+    lit = LitSimulation(Simulation(scene), lights)
+    start = time.perf_counter()
+    lit.sim.set_scene(scene.replace(emission=lit.frame_emission()))
+    result = lit.sim.run_to(1e-4)
+    flow_seconds = time.perf_counter() - start
+    flow_total = lit.total_light()
+    mask = model_mask(scene)
+    total_err, _ = model_error(flow_total, direct + bounce, mask)
+    indirect_err, _ = model_error(lit.sim.light, bounce, mask)
+    q = max(1, n // 3)
+    near = (slice(q, n - q), slice(q, n - q), slice(1, 3))
+    ratios = {}
+    for name, field in (("flow (indirect)", lit.sim.light), ("physical (one bounce)", bounce)):
+        v = np.asarray(field, np.float64)[near].reshape(-1, 3).mean(axis=0)
+        ratios[name] = float(v[0] / v[1])
+    report["bleeding"] = dict(n=n, total_l2=total_err.l2, total_max=total_err.max, indirect_l2=indirect_err.l2, indirect_max=indirect_err.max, red_over_green=ratios, flow_seconds=flow_seconds, flow_iterations=result.iterations, physical_seconds=physical_seconds)
+    return "\n".join(
+        [
+            "## Colour bleeding: bounce against physically based light",
+            "",
+            f"The Cornell box at {n}^3 without lamps (red left wall, green right wall, white "
+            "elsewhere), one white point light under the ceiling. The flow: the lit faces' "
+            "bounce injected in front of them (`flowlight.lighting`, one bounce), run to an "
+            "estimated 1e-4, plus the direct light. The physical reference: the direct light "
+            "plus one diffuse bounce, every lit face a Lambertian emitter seen through the "
+            "transmittance (`flowlight.physical.bounce_fluence`). Errors up to the best "
+            "global scale over open cells.",
+            "",
+            _md_table(
+                ["compared", "error L2", "error max"],
+                [["direct + bounce", _g(total_err.l2), _g(total_err.max)], ["bounce (indirect) alone", _g(indirect_err.l2), _g(indirect_err.max)]],
+            ),
+            "",
+            "Red over green in the cells just in front of the red wall (1 would be no bleeding): "
+            + ", ".join(f"{k} {_g(v)}" for k, v in ratios.items())
+            + f". The flow took {_g(flow_seconds)} s ({result.iterations} iterations), the physical bounce {_g(physical_seconds)} s.",
+            "",
+        ]
+    )
+
+
 def section_reference(profile: Profile, report: dict) -> str:
     scenes = [shadow_scene(profile.shadow2d, 2), room(profile.sizes[0], profile.sizes[0], channels=1)]
     rows, data = [], {}
@@ -704,6 +763,7 @@ def run_study(out: Path, quick: bool = False, log=print) -> dict:
         ("representation", lambda: section_representation(profile, report)),
         ("methods", lambda: section_methods(profile, report)),
         ("pareto", lambda: section_pareto(profile, report, charts)),
+        ("colour bleeding", lambda: section_bleeding(profile, report)),
         ("physical reference", lambda: section_reference(profile, report)),
     ]
     for name, step in steps:

@@ -34,3 +34,9 @@ def test_lesson_runs_as_a_plain_script(path, tmp_path):
     done = subprocess.run([sys.executable, str(path)], capture_output=True, text=True, env=env, cwd=path.parent.parent, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
     assert "all claims hold" in done.stdout
+
+
+def test_jupyterlab_opens_the_lessons_as_notebooks():
+    """make lessons opens lessons/*.py in JupyterLab: jupytext's server extension is on."""
+    done = subprocess.run([str(Path(sys.executable).with_name("jupyter")), "server", "extension", "list"], capture_output=True, text=True)
+    assert "jupytext" in (done.stdout + done.stderr) and "enabled" in (done.stdout + done.stderr)

@@ -121,3 +121,14 @@ def test_albedo_is_validated_and_saved(tmp_path):
     save_scene(tmp_path / "c.npz", scene)
     back = load_scene(tmp_path / "c.npz")
     assert back.same_as(scene) and np.array_equal(back.albedo, scene.albedo)
+
+
+def test_physical_bounce_reference():
+    from flowlight.physical import bounce_fluence
+
+    scene = slab_scene(0.5)
+    light = [LIGHT]
+    bounce = bounce_fluence(scene, light)
+    assert bounce[:, :, :7].max() > 0 and bounce[:, :, 8:].max() == 0  # only the lit side
+    assert bounce_fluence(slab_scene(0.0), light).max() == 0
+    np.testing.assert_allclose(bounce_fluence(slab_scene(0.25), light) * 2, bounce, rtol=1e-12)

@@ -24,6 +24,9 @@ def test_quick_study_writes_the_report_and_its_figures(tmp_path, capsys):
     for row in figures["methods"].values():
         assert row["multigrid_error"] <= 1e-3 and row["plain_error"] <= 1e-3
     assert -1.2 < figures["falloff"]["2d-physical"]["power"] < -0.9
+    bleeding = figures["bleeding"]["red_over_green"]
+    assert min(bleeding.values()) > 1.0  # red in front of the red wall, in the flow and in physical light
+    assert figures["bleeding"]["total_l2"] < 1.0
     sw = figures["self_weight"]
     assert abs(sw["0.0"]["smallest"] + sw["0.0"]["largest"]) < 1e-6  # bipartite: symmetric spectrum
     assert sw["0.5"]["smallest"] > sw["0.0"]["smallest"]
