@@ -30,6 +30,20 @@ def load_vector_cases():
     return out
 
 
+def vector_config(case, scene):
+    """The FlowConfig a conformance vector case was computed with."""
+    from flowlight import FlowConfig
+
+    return FlowConfig(
+        dims=scene.dims,
+        channels=scene.channels,
+        kernel=case["kernel"],
+        boundary=case["boundary"],
+        self_weight=case["self_weight"],
+        precision=case["storage"],
+    )
+
+
 def assert_same_light(actual, expected, *, atol=0.0):
     """Assert two light fields agree (bit for bit unless ``atol`` says otherwise),
     reporting how many cells differ and the worst one."""

@@ -25,7 +25,7 @@ from flowlight.backends.numpy_backend import NumpyBackend
 from flowlight.compare import SUBNORMAL_SLACK, compare
 from flowlight.errors import BackendUnavailableError, FlowlightError, ResourceLimitError
 
-from conftest import assert_same_light, load_vector_cases
+from conftest import assert_same_light, load_vector_cases, vector_config
 from scenes_for_tests import config_for, random_scene, scene_strategy
 
 SHAPES = {2: (9, 14), 3: (5, 4, 7)}  # nx % 4 != 0, and 5 slices on a 3x2 atlas
@@ -82,14 +82,7 @@ def _vector_params():
 
 @pytest.mark.parametrize("case,scene,expected,emission,pack,read", list(_vector_params()))
 def test_reproduces_vector(make, case, scene, expected, emission, pack, read):
-    config = FlowConfig(
-        dims=scene.dims,
-        channels=scene.channels,
-        kernel=case["kernel"],
-        boundary=case["boundary"],
-        self_weight=case["self_weight"],
-        precision=case["storage"],
-    )
+    config = vector_config(case, scene)
     backend = make(scene.as_sparse() if emission == "points" else scene, config, pack=pack, emission=emission, read=read)
     backend.step(case["iterations"])
     # the vectors are bit-exact on llvmpipe (no subnormals arise in them)

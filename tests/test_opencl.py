@@ -21,7 +21,7 @@ from flowlight.backends.opencl import OpenCLBackend, OpenCLOptions
 from flowlight.compare import SUBNORMAL_SLACK, compare
 from flowlight.errors import BackendUnavailableError, FlowlightError
 
-from conftest import assert_same_light, load_vector_cases
+from conftest import assert_same_light, load_vector_cases, vector_config
 from scenes_for_tests import config_for, random_scene, scene_strategy
 
 cl = pytest.importorskip("pyopencl")
@@ -64,14 +64,7 @@ VECTORS = load_vector_cases()
 def test_reproduces_vector(case, scene, expected, sparse, options, float_atol):
     if sparse:
         scene = scene.as_sparse()
-    config = FlowConfig(
-        dims=scene.dims,
-        channels=scene.channels,
-        kernel=case["kernel"],
-        boundary=case["boundary"],
-        self_weight=case["self_weight"],
-        precision=case["storage"],
-    )
+    config = vector_config(case, scene)
     backend = OpenCLBackend(scene, config, options)
     backend.step(case["iterations"])
     assert_same_light(backend.read_light(), expected, atol=float_atol)

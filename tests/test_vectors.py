@@ -2,10 +2,9 @@
 
 import pytest
 
-from flowlight import FlowConfig
 from flowlight.backends import get_backend
 
-from conftest import assert_same_light, load_vector_cases
+from conftest import assert_same_light, load_vector_cases, vector_config
 
 CASES = load_vector_cases()
 
@@ -15,14 +14,7 @@ CASES = load_vector_cases()
 def test_reference_reproduces_vector(case, scene, expected, sparse):
     if sparse:
         scene = scene.as_sparse()
-    config = FlowConfig(
-        dims=scene.dims,
-        channels=scene.channels,
-        kernel=case["kernel"],
-        boundary=case["boundary"],
-        self_weight=case["self_weight"],
-        precision=case["storage"],
-    )
+    config = vector_config(case, scene)
     backend = get_backend("numpy")(scene, config)
     backend.step(case["iterations"])
     assert_same_light(backend.read_light(), expected)
