@@ -289,17 +289,6 @@ def test_real_mouse_and_keys(display, tmp_path):
             proc.wait()
 
 
-def _gl_built() -> bool:
-    from flowlight.backends import get_backend
-
-    try:
-        get_backend("gl")
-        return True
-    except FlowlightError:
-        return False
-
-
-@pytest.mark.skipif(not _gl_built(), reason="the GL backend is not in this version of flowlight (branch gl)")
 def test_gl_backend_on_the_window_context(display, tmp_path):
     """The same single code path with the light computed on the window's own context."""
     script = [
