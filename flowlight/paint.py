@@ -1053,7 +1053,10 @@ def run_window(args) -> int:
         style.scale_all_sizes(args.font_scale)
 
     params.callbacks.setup_imgui_style = setup_style
-    immapp.run(params)
+    try:
+        immapp.run(params)
+    except RuntimeError as exc:  # GLFW or the GL context could not start
+        raise FlowlightError(f"paint: the window could not open ({' '.join(str(exc).split())[:200]})") from None
     return 0
 
 
@@ -1097,6 +1100,8 @@ def run(args) -> int:
         raise FlowlightError(f"iterations: {args.iterations} is not positive")
     if args.script:
         load_script(args.script)  # a bad script fails before a window opens
+    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise FlowlightError("paint: no display (DISPLAY is not set); run it on a desktop, or under Xvfb: xvfb-run flowlight paint")
     return run_window(args)
 
 

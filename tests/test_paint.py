@@ -309,3 +309,15 @@ def test_gl_backend_on_the_window_context(display, tmp_path):
     rect = report["screenshots"][str(tmp_path / "gl.png")][0]
     assert pixel_of(shot, rect, BLANK, 30, 31).max() > 0.2
     assert pixel_of(shot, rect, BLANK, 60, 31).max() == 0.0
+
+
+def test_no_display_is_one_clear_line(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    env["FLOWLIGHT_STATE_DIR"] = str(tmp_path)
+    done = subprocess.run([sys.executable, "-m", "flowlight", "paint", "room", "--frames", "1"], capture_output=True, text=True, env=env)
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines() == ["flowlight: error: paint: no display (DISPLAY is not set); run it on a desktop, or under Xvfb: xvfb-run flowlight paint"]
