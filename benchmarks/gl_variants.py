@@ -5,9 +5,10 @@
 For each scene (2D 1024^2 with k4 and k8, 3D 128^3 with k6 on the sliced atlas; 1
 channel, dark boundary, a walled room with fog and 16 lamps) it times the numpy
 reference and the GL variants: packed or unpacked, emission from a dense texture or
-as points, float32 or half storage, imageLoad or texelFetch reads. Repetitions are
-interleaved (every variant once per round) and the best round is kept, since the CPU
-is usually shared with other work; compare the ratios within one run, not across runs.
+as points, float32 or half storage, imageLoad or texelFetch reads, 2 texels per
+fragment unless a label says 4, and the default options. Repetitions are interleaved
+(every variant once per round) and the best round is kept, since the CPU is usually
+shared with other work; compare the ratios within one run, not across runs.
 Beside wall-clock throughput it reports cells per CPU second of the process (llvmpipe's
 threads included), which other work on the machine disturbs much less.
 Prints a table of cells per second and writes JSON. Ends by checking that every
@@ -31,16 +32,20 @@ from flowlight.backends.gl import GLOptions, create_context
 
 # (label, options, precision)
 VARIANTS = [
-    ("packed points f32 imageLoad", dict(pack="on", emission="points", read="image_load"), "float32"),
-    ("packed texture f32 imageLoad", dict(pack="on", emission="texture", read="image_load"), "float32"),
-    ("packed points half imageLoad", dict(pack="on", emission="points", read="image_load"), "float16"),
-    ("packed texture half imageLoad", dict(pack="on", emission="texture", read="image_load"), "float16"),
-    ("unpacked points f32 imageLoad", dict(pack="off", emission="points", read="image_load"), "float32"),
-    ("unpacked texture f32 imageLoad", dict(pack="off", emission="texture", read="image_load"), "float32"),
-    ("unpacked points half imageLoad", dict(pack="off", emission="points", read="image_load"), "float16"),
-    ("packed points f32 texelFetch", dict(pack="on", emission="points", read="texel_fetch"), "float32"),
-    ("unpacked points f32 texelFetch", dict(pack="off", emission="points", read="texel_fetch"), "float32"),
-    ("unpacked texture f32 texelFetch", dict(pack="off", emission="texture", read="texel_fetch"), "float32"),
+    ("packed points f32 imageLoad", dict(pack="on", emission="points", read="image_load", texels=2), "float32"),
+    ("packed texture f32 imageLoad", dict(pack="on", emission="texture", read="image_load", texels=2), "float32"),
+    ("packed points half imageLoad", dict(pack="on", emission="points", read="image_load", texels=2), "float16"),
+    ("packed texture half imageLoad", dict(pack="on", emission="texture", read="image_load", texels=2), "float16"),
+    ("unpacked points f32 imageLoad", dict(pack="off", emission="points", read="image_load", texels=2), "float32"),
+    ("unpacked texture f32 imageLoad", dict(pack="off", emission="texture", read="image_load", texels=2), "float32"),
+    ("unpacked points half imageLoad", dict(pack="off", emission="points", read="image_load", texels=2), "float16"),
+    ("packed points f32 texelFetch", dict(pack="on", emission="points", read="texel_fetch", texels=2), "float32"),
+    ("unpacked points f32 texelFetch", dict(pack="off", emission="points", read="texel_fetch", texels=2), "float32"),
+    ("unpacked texture f32 texelFetch", dict(pack="off", emission="texture", read="texel_fetch", texels=2), "float32"),
+    ("packed points f32 imageLoad 4 texels", dict(pack="on", emission="points", read="image_load", texels=4), "float32"),
+    ("packed points half imageLoad 4 texels", dict(pack="on", emission="points", read="image_load", texels=4), "float16"),
+    ("default, 2 texels/fragment", dict(texels=2), "float32"),
+    ("default, 4 texels/fragment", dict(texels=4), "float32"),
     ("default (auto options)", dict(), "float32"),
 ]
 

@@ -4,7 +4,8 @@
 //   DIMS              2 or 3
 //   TILE_W, NY, NZ    a slice's width in texels, its height, the slice count (1 in 2D)
 //   COLS              tile columns of the atlas (1 in 2D)
-//   TILE_PAD          0 or 1 unused texel columns that make a tile's width even
+//   TILE_PAD          unused texel columns that make a tile's width a multiple of PHASES
+//   PHASES            2 or 4: texels a fragment computes (texture per column phase)
 //   PACKED            four cells along x share one RGBA texel (lane = x % 4)
 //   LAST_LANE         with PACKED: the lane of the last cell of a row, (nx - 1) % 4
 //   CHANNELS          1 or 3 (3 rides in RGBA, alpha unused)
@@ -18,11 +19,12 @@
 // what a cell next to the boundary reads: every pass redraws them with 0 (dark) or,
 // across y and z, the nearest edge cell (clamp); iterate_fs.glsl has the details.
 //
-// Two texels per fragment: every field lies on two textures, _0 holding the even
-// texel columns and _1 the odd ones (texel x at column x / 2 of texture x % 2), and a
-// fragment computes the pair of texels (2i, y) and (2i + 1, y) into two render
-// targets. Tiles have even widths, so a pair never straddles two tiles and a texel's
-// parity is known where the shader is compiled.
+// PHASES texels per fragment: every field lies on PHASES textures, _k holding the
+// texel columns x with x % PHASES == k (texel x at column x / PHASES of texture
+// x % PHASES), and a fragment computes texels (PHASES * i + k, y), k = 0 .. PHASES - 1,
+// into PHASES render targets. Tile widths are multiples of PHASES, so a fragment's
+// texels never straddle two tiles and a texel's phase is known where the shader is
+// compiled.
 
 #ifdef PACKED
 #define LIGHT vec4      // four cells' light (one channel)
@@ -36,7 +38,7 @@
 #endif
 
 const ivec3 GRID = ivec3(TILE_W, NY, NZ);
-const int TILE_WG = TILE_W + 2 + TILE_PAD;  // a tile's size with its gutter (width even)
+const int TILE_WG = TILE_W + 2 + TILE_PAD;  // a tile's size with its gutter (width: PHASES * n)
 const int TILE_HG = NY + 2;
 
 // Integer division of a texel coordinate (>= 0, < 2^14) by a constant, in float:

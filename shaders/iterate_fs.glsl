@@ -1,5 +1,5 @@
-// flowlight: one iteration of DESIGN.md's rule, V (textures light_0 and light_1, the
-// even and odd texel columns) to V' (the two render targets).
+// flowlight: one iteration of DESIGN.md's rule, V (textures light_0 .. light_<PHASES-1>,
+// the texel columns of each phase) to V' (the PHASES render targets).
 //
 //     s  = a_0 * L(c + o_0);  s = s + a_k * L(c + o_k)   in the order of K
 //     G  = s * wn  (+ L(c) * wc when the scene has a centre weight)
@@ -26,58 +26,113 @@
 #define READ(field, texel) texelFetch(field, texel, 0)
 #endif
 
-// each field as its even (_0) and odd (_1) texel columns
-TEXTURE(LIGHT_FORMAT, 0) light_0;
-TEXTURE(LIGHT_FORMAT, 1) light_1;
-TEXTURE(FIELD_FORMAT, 2) transmittance_0;
-TEXTURE(FIELD_FORMAT, 3) transmittance_1;
+// each field as its texel columns of phase 0 .. PHASES - 1 (_0 .. _3), field f's
+// phase k at unit f * PHASES + k (gl.py's _unit)
+#if PHASES == 2
+#define FIELD(format, name, f) TEXTURE(format, f##0) name##_0; TEXTURE(format, f##1) name##_1;
+#else
+#define FIELD(format, name, f) TEXTURE(format, f##0) name##_0; TEXTURE(format, f##1) name##_1; \
+                               TEXTURE(format, f##2) name##_2; TEXTURE(format, f##3) name##_3;
+#endif
+// the unit of phase k of field f is U<f>k, written out (binding takes a literal)
+#if PHASES == 2
+#define U00 0
+#define U01 1
+#define U10 2
+#define U11 3
+#define U20 4
+#define U21 5
+#define U30 6
+#define U31 7
+#define U40 8
+#define U41 9
+#define U50 10
+#define U51 11
+#else
+#define U00 0
+#define U01 1
+#define U02 2
+#define U03 3
+#define U10 4
+#define U11 5
+#define U12 6
+#define U13 7
+#define U20 8
+#define U21 9
+#define U22 10
+#define U23 11
+#define U30 12
+#define U31 13
+#define U32 14
+#define U33 15
+#define U40 16
+#define U41 17
+#define U42 18
+#define U43 19
+#define U50 20
+#define U51 21
+#define U52 22
+#define U53 23
+#endif
+FIELD(LIGHT_FORMAT, light, U0)
+FIELD(FIELD_FORMAT, transmittance, U1)
 #ifdef AXIS
 #if DIMS == 3
-TEXTURE(FIELD_FORMAT, 4) axis_z_0;
-TEXTURE(FIELD_FORMAT, 5) axis_z_1;
+FIELD(FIELD_FORMAT, axis_z, U2)
 #endif
-TEXTURE(FIELD_FORMAT, 6) axis_y_0;
-TEXTURE(FIELD_FORMAT, 7) axis_y_1;
-TEXTURE(FIELD_FORMAT, 8) axis_x_0;
-TEXTURE(FIELD_FORMAT, 9) axis_x_1;
+FIELD(FIELD_FORMAT, axis_y, U3)
+FIELD(FIELD_FORMAT, axis_x, U4)
 #endif
 #ifdef DENSE_EMISSION
-TEXTURE(EMISSION_FORMAT, 10) emission_0;
-TEXTURE(EMISSION_FORMAT, 11) emission_1;
+FIELD(EMISSION_FORMAT, emission, U5)
 #endif
 uniform float wn;               // (1 - sw) / |K|, rounded once to float32
 uniform float wc;               // sw
 uniform LIGHT sky;              // the boundary value (0 for dark; unused for clamp)
 
-layout(location = 0) out vec4 result_0;  // the even texel of the fragment's pair
-layout(location = 1) out vec4 result_1;  // the odd one
+layout(location = 0) out vec4 result_0;  // the fragment's texel of phase 0
+layout(location = 1) out vec4 result_1;  // phase 1
+#if PHASES == 4
+layout(location = 2) out vec4 result_2;
+layout(location = 3) out vec4 result_3;
+#define PHASE_SHIFT 2
+#else
+#define PHASE_SHIFT 1
+#endif
 
-// Reading a texel: `parity` (0 even, 1 odd) is a constant once the pair's two calls
-// of next_light() are inlined, so only one of the two reads is compiled in.
-#define READ_AT(even, odd, texel, parity) \
-    (((parity) & 1) == 0 ? READ(even, ivec2((texel).x >> 1, (texel).y)) : READ(odd, ivec2((texel).x >> 1, (texel).y)))
+// Reading a texel: `phase` (x % PHASES) is a constant once the fragment's calls of
+// next_light() are inlined, so only one of the reads is compiled in.
+#define READ_PART(name, texel, k) READ(name##_##k, ivec2((texel).x >> PHASE_SHIFT, (texel).y))
+#if PHASES == 2
+#define READ_AT(name, texel, phase) \
+    (((phase) & 1) == 0 ? READ_PART(name, texel, 0) : READ_PART(name, texel, 1))
+#else
+#define READ_AT(name, texel, phase) \
+    (((phase) & 3) == 0 ? READ_PART(name, texel, 0) : ((phase) & 3) == 1 ? READ_PART(name, texel, 1) \
+     : ((phase) & 3) == 2 ? READ_PART(name, texel, 2) : READ_PART(name, texel, 3))
+#endif
 
 // The light of cell c + o, and a cell's value of a per-cell field (FETCH_SCALAR) or of
-// the emission (FETCH_EMISSION); S is the parity of c's own texel.
+// the emission (FETCH_EMISSION); S is the phase of c's own texel.
 #ifdef PACKED
-#define FETCH(c, o) READ_AT(light_0, light_1, texel_of((c) + (o)), S + (o).x)
-#define FETCH_SCALAR(field, c) READ_AT(field##_0, field##_1, texel_of(c), S)
-#define FETCH_EMISSION(c) READ_AT(emission_0, emission_1, texel_of(c), S)
+#define FETCH(c, o) READ_AT(light, texel_of((c) + (o)), S + (o).x)
+#define FETCH_SCALAR(field, c) READ_AT(field, texel_of(c), S)
+#define FETCH_EMISSION(c) READ_AT(emission, texel_of(c), S)
 #elif CHANNELS == 1
-#define FETCH(c, o) READ_AT(light_0, light_1, texel_of((c) + (o)), S + (o).x).r
-#define FETCH_SCALAR(field, c) READ_AT(field##_0, field##_1, texel_of(c), S).r
-#define FETCH_EMISSION(c) READ_AT(emission_0, emission_1, texel_of(c), S).r
+#define FETCH(c, o) READ_AT(light, texel_of((c) + (o)), S + (o).x).r
+#define FETCH_SCALAR(field, c) READ_AT(field, texel_of(c), S).r
+#define FETCH_EMISSION(c) READ_AT(emission, texel_of(c), S).r
 #else
-#define FETCH(c, o) READ_AT(light_0, light_1, texel_of((c) + (o)), S + (o).x)
-#define FETCH_SCALAR(field, c) READ_AT(field##_0, field##_1, texel_of(c), S).r
-#define FETCH_EMISSION(c) READ_AT(emission_0, emission_1, texel_of(c), S)
+#define FETCH(c, o) READ_AT(light, texel_of((c) + (o)), S + (o).x)
+#define FETCH_SCALAR(field, c) READ_AT(field, texel_of(c), S).r
+#define FETCH_EMISSION(c) READ_AT(emission, texel_of(c), S)
 #endif
 
 // The boundary rule: outside the grid, L is 0 (dark), the nearest edge cell (clamp)
 // or the sky colour. A neighbour outside the grid is a gutter texel (flow_common.glsl)
 // that holds 0 (dark) or, across y and z, the edge cell (clamp). Across x a clamp
 // neighbour is read from the edge cell itself: a gutter texel west or east of a row
-// has the other parity than its edge cell, so it cannot compute the edge cell's L'
+// has another phase than its edge cell, so it cannot compute the edge cell's L'
 // with reads whose texture is fixed where the shader is compiled. With a sky the
 // shader selects the sky colour (a half texture could not hold it unrounded). No
 // address is clamped per neighbour.
@@ -154,7 +209,7 @@ LIGHT to_half(LIGHT x) {
 }
 #endif
 
-// L' of the texel of parity S that holds cell p and computes cell c (see main()).
+// L' of the texel of phase S that holds cell p and computes cell c (see main()).
 vec4 next_light(ivec3 p, ivec3 c, int S) {
 
 #ifdef AXIS
@@ -208,13 +263,13 @@ vec4 next_light(ivec3 p, ivec3 c, int S) {
 }
 
 void main() {
-    // p: the cell of the pair's even texel, outside the grid for a gutter texel, which
+    // p: the cell of the fragment's phase-0 texel, outside the grid for a gutter texel, which
     // computes cell c: with clamp the nearest cell across y and z (the values of the
     // west and east gutters are not read, see neighbour()), else p itself, its result
     // replaced by 0 (its reads may fall outside the texture; they are discarded). The
-    // odd texel is one cell east in the same tile (even widths), so the two share most
-    // of their reads.
-    ivec3 p = cell_of(ivec2(gl_FragCoord.xy) * ivec2(2, 1));
+    // texel of phase k is k cells east in the same tile (widths are multiples of
+    // PHASES), so the texels share most of their reads.
+    ivec3 p = cell_of(ivec2(gl_FragCoord.xy) * ivec2(PHASES, 1));
 #ifdef BOUNDARY_CLAMP
     ivec3 c = ivec3(p.x, clamp(p.yz, ivec2(0), GRID.yz - 1));
 #else
@@ -223,4 +278,8 @@ void main() {
     ivec3 east = ivec3(1, 0, 0);
     result_0 = next_light(p, c, 0);
     result_1 = next_light(p + east, c + east, 1);
+#if PHASES == 4
+    result_2 = next_light(p + 2 * east, c + 2 * east, 2);
+    result_3 = next_light(p + 3 * east, c + 3 * east, 3);
+#endif
 }

@@ -173,9 +173,11 @@ def test_random_scenes_match_reference(gl_context, scene, data):
     self_weight = data.draw(st.sampled_from((0.0, 0.3)), label="self_weight")
     pack = data.draw(st.sampled_from(("off", "on") if scene.channels == 1 else ("off",)), label="pack")
     read = data.draw(st.sampled_from(("image_load", "texel_fetch")), label="read")
+    texels = data.draw(st.sampled_from((2, 4)), label="texels")
     iterations = data.draw(st.integers(1, 40), label="iterations")
     config = config_for(scene, kernel, boundary, self_weight=self_weight)
-    with GLBackend(scene, config, GLOptions(context=gl_context, pack=pack, read=read)) as backend:
+    options = GLOptions(context=gl_context, pack=pack, read=read, texels=texels)
+    with GLBackend(scene, config, options) as backend:
         backend.step(iterations)
         assert_same_light(backend.read_light(), reference(scene, config, iterations).read_light(), atol=SUBNORMAL_SLACK)
 
@@ -384,12 +386,37 @@ def test_describe_names_the_renderer(make, gl_context):
 
 @pytest.mark.parametrize(
     "options,field",
-    [({"pack": "sideways"}, "pack"), ({"emission": "smoke"}, "emission"), ({"read": "sample"}, "read"), ({"context": "window"}, "context")],
-    ids=["pack", "emission", "read", "context"],
+    [
+        ({"pack": "sideways"}, "pack"),
+        ({"emission": "smoke"}, "emission"),
+        ({"read": "sample"}, "read"),
+        ({"context": "window"}, "context"),
+        ({"texels": 3}, "texels"),
+    ],
+    ids=["pack", "emission", "read", "context", "texels"],
 )
 def test_options_are_validated(options, field):
     with pytest.raises(FlowlightError, match=field):
         GLOptions(**options)
+
+
+@pytest.mark.parametrize("dims", [2, 3])
+@pytest.mark.parametrize("texels", [2, 4])
+def test_texels_per_fragment_give_the_same_bits(make, dims, texels):
+    rng = np.random.default_rng(11)
+    scene = random_scene(rng, SHAPES[dims], emitters=5)
+    config = config_for(scene, 8 if dims == 2 else 26, "clamp", self_weight=0.3)
+    backend = make(scene, config, texels=texels)
+    assert backend.layout.phases == texels and f"{texels} texels/fragment" in backend.describe()
+    backend.step(30)
+    assert backend.read_light().tobytes() == reference(scene, config, 30).read_light().tobytes()
+
+
+def test_texels_choice(make):
+    flat = random_scene(np.random.default_rng(4), (6, 16))
+    volume = random_scene(np.random.default_rng(4), (3, 6, 16))
+    assert make(flat, config_for(flat, 4, "dark")).layout.phases == 4
+    assert make(volume, config_for(volume, 6, "dark")).layout.phases == 2
 
 
 def test_packing_choice(make):

@@ -2,10 +2,11 @@
 
 The light lives twice, source and target; each iteration is one pass that draws the
 cells of the target while reading the source (:class:`PingPong`), then the two swap.
-Each of the two, like every field, is a pair of float textures holding the even and
-the odd texel columns, and a fragment computes two neighbouring texels into two
-render targets (llvmpipe's cost per fragment is paid once for both). The shader (``shaders/iterate_fs.glsl``) is the rule once, specialised per
-scene with ``#define``s; it addresses cells exactly with integer coordinates from
+Each of the two, like every field, is a set of 2 (or 4, :attr:`GLOptions.texels`) float
+textures holding the texel columns of each phase x % 2 (or x % 4), and a fragment
+computes that many neighbouring texels into as many render targets (llvmpipe's cost
+per fragment is paid once for them all). The shader (``shaders/iterate_fs.glsl``) is
+the rule once, specialised per scene with ``#define``s; it addresses cells exactly with integer coordinates from
 ``gl_FragCoord`` (``imageLoad`` or ``texelFetch``, :attr:`GLOptions.read`), writes the
 boundary rule out, and all its arithmetic is ``precise``, so that in float32 it
 agrees with the numpy reference bit for bit.
@@ -59,10 +60,14 @@ def glsl_prelude(version_code: int) -> str:
 PACK_CHOICES = ("auto", "on", "off")
 EMISSION_CHOICES = ("auto", "texture", "points")
 READ_CHOICES = ("auto", "texel_fetch", "image_load")
+TEXELS_CHOICES = (None, 2, 4)
 IMAGE_LOAD_GL = 430  # imageLoad with layout(binding = ...) under #version 430
 # ``pack="auto"`` packs a 1-channel scene at least this many cells wide (docs/gl.md:
 # packing pays everywhere it was measured; very narrow rows gain nothing).
 AUTO_PACK_MIN_NX = 8
+# ``texels=None`` computes this many texels per fragment, by dimensions (docs/gl.md:
+# four paid in 2D, 1.0-1.3x; in 3D they measured the same as two).
+AUTO_TEXELS = {2: 4, 3: 2}
 
 
 @dataclass(frozen=True)
@@ -93,7 +98,14 @@ class GLOptions:
     ``texelFetch`` on llvmpipe (docs/gl.md); ``auto`` uses it where the context has
     GL >= 4.3, else ``texel_fetch``."""
 
+    texels: int | None = None
+    """Texels a fragment computes, 2 or 4 (each field split into as many column
+    phases, one render target each); None: the measured choice (docs/gl.md),
+    ``AUTO_TEXELS``: four in 2D, two in 3D."""
+
     def __post_init__(self):
+        if self.texels not in TEXELS_CHOICES:
+            raise FlowlightError(f"texels: {self.texels!r} is not one of None, 2, 4")
         if self.read not in READ_CHOICES:
             raise FlowlightError(f"read: {self.read!r} is not one of {', '.join(READ_CHOICES)}")
         if self.emission not in EMISSION_CHOICES:
@@ -158,13 +170,14 @@ class Layout:
     cols: int
     rows: int
     tile_w: int
+    phases: int = 2
 
     @classmethod
-    def of(cls, grid: tuple[int, ...], packed: bool) -> "Layout":
+    def of(cls, grid: tuple[int, ...], packed: bool, phases: int = 2) -> "Layout":
         nz, ny, nx = (1,) + grid if len(grid) == 2 else grid
         tiles = 1 if len(grid) == 2 else nz + 2
         cols = atlas_columns(tiles)
-        return cls(tuple(grid), packed, cols, -(-tiles // cols), -(-nx // 4) if packed else nx)
+        return cls(tuple(grid), packed, cols, -(-tiles // cols), -(-nx // 4) if packed else nx, phases)
 
     @property
     def volume(self) -> tuple[int, int, int]:
@@ -177,9 +190,9 @@ class Layout:
 
     @property
     def tile_pad(self) -> int:
-        """0 or 1 unused texel columns after a tile's east gutter: tiles have even
-        widths, so that a fragment's pair of texels never straddles two tiles."""
-        return (self.tile_w + 2) % 2
+        """Unused texel columns after a tile's east gutter: tile widths are multiples
+        of ``phases``, so that a fragment's texels never straddle two tiles."""
+        return -(self.tile_w + 2) % self.phases
 
     @property
     def tile_size(self) -> tuple[int, int]:
@@ -188,10 +201,10 @@ class Layout:
 
     @property
     def half_size(self) -> tuple[int, int]:
-        """(width, height) of each of the two textures of a field, which hold the
-        even and the odd texel columns."""
+        """(width, height) of each of the ``phases`` textures of a field, texture k
+        holding the texel columns x with x % phases == k."""
         width, height = self.size
-        return width // 2, height
+        return width // self.phases, height
 
     @property
     def size(self) -> tuple[int, int]:
@@ -261,21 +274,23 @@ class Layout:
         return np.array(verts, np.float32)
 
 
-def split_columns(image: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """A texture image -> its even and its odd texel columns (the two textures)."""
-    return np.ascontiguousarray(image[:, 0::2]), np.ascontiguousarray(image[:, 1::2])
+def split_columns(image: np.ndarray, phases: int = 2) -> tuple[np.ndarray, ...]:
+    """A texture image -> its texel columns of each phase x % phases (the textures)."""
+    return tuple(np.ascontiguousarray(image[:, k::phases]) for k in range(phases))
 
 
-def join_columns(even: np.ndarray, odd: np.ndarray) -> np.ndarray:
+def join_columns(*parts: np.ndarray) -> np.ndarray:
     """The inverse of :func:`split_columns`."""
-    image = np.empty((even.shape[0], 2 * even.shape[1]) + even.shape[2:], even.dtype)
-    image[:, 0::2], image[:, 1::2] = even, odd
+    n, first = len(parts), parts[0]
+    image = np.empty((first.shape[0], n * first.shape[1]) + first.shape[2:], first.dtype)
+    for k, part in enumerate(parts):
+        image[:, k::n] = part
     return image
 
 
-def _texture_pair(ctx, size, components, dtype, data=None):
+def _texture_pair(ctx, size, components, dtype, data=None, phases=2):
     pair = []
-    for part in (None, None) if data is None else split_columns(data):
+    for part in (None,) * phases if data is None else split_columns(data, phases):
         texture = ctx.texture(size, components, None if part is None else part.tobytes(), dtype=dtype)
         texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
         pair.append(texture)
@@ -284,11 +299,12 @@ def _texture_pair(ctx, size, components, dtype, data=None):
 
 class PingPong:
     """The light, twice: each pass reads ``source`` and renders ``target``. Each of
-    the two is a pair of textures (the even and the odd texel columns) that a pass
-    renders as two targets."""
+    the two is a set of textures (the texel columns of each phase, ``phases`` of them)
+    that a pass renders as as many targets."""
 
-    def __init__(self, ctx, size: tuple[int, int], components: int, dtype: str):
-        self.textures = [_texture_pair(ctx, size, components, dtype) for _ in range(2)]
+    def __init__(self, ctx, size: tuple[int, int], components: int, dtype: str, phases: int = 2):
+        self.phases = phases
+        self.textures = [_texture_pair(ctx, size, components, dtype, phases=phases) for _ in range(2)]
         self.framebuffers = [ctx.framebuffer(color_attachments=list(pair)) for pair in self.textures]
         # one framebuffer per texture, for the point pass
         self.parts = [tuple(ctx.framebuffer(color_attachments=[t]) for t in pair) for pair in self.textures]
@@ -311,7 +327,7 @@ class PingPong:
 
     @property
     def target_parts(self):
-        """The target's textures one framebuffer each (even, odd)."""
+        """The target's textures one framebuffer each (phase 0, 1, ...)."""
         return self.parts[1 - self.current]
 
     def swap(self) -> None:
@@ -323,7 +339,7 @@ class PingPong:
 
     def write(self, image: np.ndarray) -> None:
         for pair in self.textures:
-            for texture, part in zip(pair, split_columns(image)):
+            for texture, part in zip(pair, split_columns(image, self.phases)):
                 texture.write(part.tobytes())
 
     def release(self) -> None:
@@ -332,9 +348,13 @@ class PingPong:
         self.framebuffers, self.parts, self.textures = [], [], []
 
 
-# Texture (texelFetch) or image (imageLoad) units of the iteration pass: a field's
-# even texel columns at the unit, its odd ones at the next.
-_UNITS = {"light": 0, "transmittance": 2, "axis_z": 4, "axis_y": 6, "axis_x": 8, "emission": 10}
+# Texture (texelFetch) or image (imageLoad) units of the iteration pass: field f's
+# texel columns of phase k at unit f * phases + k (iterate_fs.glsl).
+_FIELDS = ("light", "transmittance", "axis_z", "axis_y", "axis_x", "emission")
+
+
+def _unit(name: str, phase: int, phases: int) -> int:
+    return _FIELDS.index(name) * phases + phase
 
 
 @register
@@ -379,7 +399,11 @@ class GLBackend(Backend):
             packed = scene.channels == 1 and nx >= AUTO_PACK_MIN_NX
         else:
             packed = options.pack == "on"
-        self.layout = layout = Layout.of(scene.shape, packed)
+        if options.texels is None:
+            phases = AUTO_TEXELS[scene.dims]
+        else:
+            phases = options.texels
+        self.layout = layout = Layout.of(scene.shape, packed, phases)
         limit = int(ctx.info["GL_MAX_TEXTURE_SIZE"])
         width, height = layout.half_size
         if max(width, height) > limit:
@@ -399,7 +423,7 @@ class GLBackend(Backend):
                     f"read: image_load needs OpenGL 4.3 here, this context has {ctx.version_code / 100:.1f}"
                 )
         self._components = layout.components(scene.channels)
-        self._light = PingPong(ctx, layout.half_size, self._components, "f2" if self._half else "f4")
+        self._light = PingPong(ctx, layout.half_size, self._components, "f2" if self._half else "f4", layout.phases)
         cover = ctx.buffer(layout.cover())
         self._objects.append(cover)
         self._cover = cover
@@ -417,6 +441,7 @@ class GLBackend(Backend):
             "NZ": nz,
             "COLS": layout.cols,
             "TILE_PAD": layout.tile_pad,
+            "PHASES": layout.phases,
             "CHANNELS": scene.channels,
             f"BOUNDARY_{config.boundary_name.upper()}": True,
         }
@@ -473,10 +498,11 @@ class GLBackend(Backend):
         # uniforms are set again before every step.
         program = self._program
         if not self._image_load:
-            for name, unit in _UNITS.items():
-                for k in (0, 1):
+            phases = self.layout.phases
+            for name in _FIELDS:
+                for k in range(phases):
                     if f"{name}_{k}" in program:
-                        program[f"{name}_{k}"].value = unit + k
+                        program[f"{name}_{k}"].value = _unit(name, k, phases)
         program["wn"].value = float(self.config.neighbour_weight)
         if "wc" in program:
             program["wc"].value = float(self.config.centre_weight)
@@ -493,9 +519,10 @@ class GLBackend(Backend):
     # ------------------------------------------------------------------ transfer
     def _field_texture(self, name: str, image: np.ndarray):
         """Upload one float32 field image (height, width, components) under ``name``,
-        as its pair of textures (even and odd texel columns)."""
+        as its textures (the texel columns of each phase)."""
         self._release_field(name)
-        pair = _texture_pair(self.ctx, self.layout.half_size, image.shape[-1], "f4", np.ascontiguousarray(image, np.float32))
+        image = np.ascontiguousarray(image, np.float32)
+        pair = _texture_pair(self.ctx, self.layout.half_size, image.shape[-1], "f4", image, self.layout.phases)
         self._fields[name] = pair
         return pair
 
@@ -535,9 +562,9 @@ class GLBackend(Backend):
             return
         # one point per texel with emission: its lanes (packed) or channels, 0 elsewhere,
         # and with clamp the gutter texels that repeat an emitting edge cell; one list
-        # per texture of the pair (even and odd texel columns)
+        # per texture of the set (the texel columns of each phase)
         image = layout.to_texels(scene.dense_emission(), self._gutter)
-        for part in split_columns(image):
+        for part in split_columns(image, layout.phases):
             rows, cols = np.nonzero(part.any(axis=-1))
             data = np.zeros(len(rows), dtype=[("texel", "i4", 2), ("colour", "f4", 4)])
             data["texel"] = np.stack([cols, rows], axis=1)
@@ -559,7 +586,7 @@ class GLBackend(Backend):
             self._restore_framebuffer(outer)
 
     def _draw_points(self, framebuffers) -> None:
-        """Add the emitters' points into the pair of framebuffers (even, odd)."""
+        """Add the emitters' points into the framebuffers of the phases (0, 1, ...)."""
         ctx = self.ctx
         ctx.enable(moderngl.BLEND)
         ctx.blend_func = moderngl.ONE, moderngl.ONE
@@ -580,8 +607,8 @@ class GLBackend(Backend):
     def _read(self, pair) -> np.ndarray:
         dtype = self.config.storage_dtype
         width, height = self.layout.half_size
-        even, odd = (np.frombuffer(t.read(), dtype).reshape((height, width, self._components)) for t in pair)
-        return self.layout.from_texels(join_columns(even, odd), self.scene.channels)
+        parts = (np.frombuffer(t.read(), dtype).reshape((height, width, self._components)) for t in pair)
+        return self.layout.from_texels(join_columns(*parts), self.scene.channels)
 
     # ------------------------------------------------------------------ iteration
     def step(self, n: int = 1) -> None:
@@ -595,12 +622,13 @@ class GLBackend(Backend):
             ctx.disable(moderngl.BLEND | moderngl.DEPTH_TEST | moderngl.CULL_FACE)
             self._set_uniforms()
             image_load = self._image_load
+            phases = self.layout.phases
             for name, pair in self._fields.items():
                 for k, texture in enumerate(pair):
                     if image_load:
-                        texture.bind_to_image(_UNITS[name] + k, read=True, write=False)
+                        texture.bind_to_image(_unit(name, k, phases), read=True, write=False)
                     else:
-                        texture.use(location=_UNITS[name] + k)
+                        texture.use(location=_unit(name, k, phases))
             sparse_pass = bool(self._points) and not self._half
             light = self._light
             outer = ctx.fbo
@@ -682,9 +710,9 @@ class GLBackend(Backend):
         layout = self.layout
         storage = "half" if self._half else "float32"
         packing = "4 cells/texel" if layout.packed else "1 cell/texel"
-        packing += ", 2 texels/fragment"
+        packing += f", {layout.phases} texels/fragment"
         packing += ", emitters as points" if self._points_mode else ", emission texture"
         packing += ", imageLoad" if self._image_load else ", texelFetch"
         where = f", atlas {layout.cols}x{layout.rows} tiles" if self.scene.dims == 3 else ""
         width, height = layout.half_size
-        return f"gl: {self._renderer}, 2x {width}x{height} {storage} textures, {packing}{where}"
+        return f"gl: {self._renderer}, {layout.phases}x {width}x{height} {storage} textures, {packing}{where}"
