@@ -111,6 +111,13 @@ def wall_mesh(transmittance: np.ndarray, merge: bool = True) -> Mesh:
     )
 
 
+def _runs(flags: np.ndarray):
+    """(start, end) of each run of True in a 1D boolean array, end exclusive."""
+    padded = np.concatenate([[False], flags, [False]]).astype(np.int8)
+    change = np.flatnonzero(np.diff(padded))
+    return [(int(a), int(b)) for a, b in zip(change[::2], change[1::2])]
+
+
 def wall_outlines(transmittance: np.ndarray) -> np.ndarray:
     """Line segments (n, 2, 2) of (x, y) points between solid and open cells of a 2D grid,
     merged along straight runs."""
@@ -124,27 +131,11 @@ def wall_outlines(transmittance: np.ndarray) -> np.ndarray:
     edge = solid[:-1, 1:-1] != solid[1:, 1:-1]  # (ny + 1, nx)
     edge[0] = edge[-1] = False  # the grid's own border is not a wall outline
     for j in range(ny + 1):
-        i = 0
-        while i < nx:
-            if edge[j, i]:
-                start = i
-                while i < nx and edge[j, i]:
-                    i += 1
-                segments.append(((start, j), (i, j)))
-            else:
-                i += 1
+        segments.extend(((start, j), (end, j)) for start, end in _runs(edge[j]))
     edge = solid[1:-1, :-1] != solid[1:-1, 1:]  # (ny, nx + 1)
     edge[:, 0] = edge[:, -1] = False
     for i in range(nx + 1):
-        j = 0
-        while j < ny:
-            if edge[j, i]:
-                start = j
-                while j < ny and edge[j, i]:
-                    j += 1
-                segments.append(((i, start), (i, j)))
-            else:
-                j += 1
+        segments.extend(((i, start), (i, end)) for start, end in _runs(edge[:, i]))
     return np.array(segments, np.float32).reshape(-1, 2, 2)
 
 

@@ -63,16 +63,21 @@ def _error_text(source=None) -> str:
     return _one_line(text)
 
 
+def _open_input(path: Path, what: str = "cannot read as an image"):
+    """An OpenImageIO ImageInput for ``path`` (call inside :func:`_captured_stderr`)."""
+    inp = _oiio().ImageInput.open(str(path))
+    if inp is None:
+        raise FlowlightError(f"{path}: {what} ({_error_text() or 'unknown format'})")
+    return inp
+
+
 def image_spec(path):
     """(width, height, channels, subimages, channel names) of an image, without reading pixels."""
-    oiio = _oiio()
     path = Path(path)
     if not path.exists():
         raise FlowlightError(f"{path}: no such file")
     with _captured_stderr():
-        inp = oiio.ImageInput.open(str(path))
-        if inp is None:
-            raise FlowlightError(f"{path}: cannot read as an image ({_error_text() or 'unknown format'})")
+        inp = _open_input(path)
         try:
             spec = inp.spec()
             subimages = 1
@@ -87,9 +92,19 @@ def image_spec(path):
             inp.close()
 
 
+def image_attribute(path, name: str):
+    """One metadata attribute of an image's first subimage (None where it has none)."""
+    path = Path(path)
+    with _captured_stderr():
+        inp = _open_input(path)
+        try:
+            return inp.spec().getattribute(name)
+        finally:
+            inp.close()
+
+
 def read_image(path, subimage: int = 0) -> np.ndarray:
     """Pixels as float32 ``(h, w, c)``, values as stored (integers scaled to [0, 1])."""
-    oiio = _oiio()
     path = Path(path)
     width, height, channels, subimages, _ = image_spec(path)
     if width < 1 or height < 1:
@@ -102,9 +117,7 @@ def read_image(path, subimage: int = 0) -> np.ndarray:
     if width * height > 2**31 - 1 or needed > available_memory():
         raise FlowlightError(f"{path}: a {width}x{height} image with {channels} channels is too large for this machine's memory")
     with _captured_stderr():
-        inp = oiio.ImageInput.open(str(path))
-        if inp is None:
-            raise FlowlightError(f"{path}: cannot read as an image ({_error_text()})")
+        inp = _open_input(path)
         try:
             if subimage and not inp.seek_subimage(subimage, 0):
                 raise FlowlightError(f"{path}: cannot seek to subimage {subimage}")

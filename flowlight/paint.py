@@ -210,15 +210,12 @@ class Painting:
 
 
 def _read_intensity(path: Path) -> float | None:
-    import OpenImageIO as oiio
+    from .images import image_attribute
 
-    inp = oiio.ImageInput.open(str(path))
-    if inp is None:
-        return None
     try:
-        value = inp.spec().getattribute(INTENSITY_ATTRIBUTE)
-    finally:
-        inp.close()
+        value = image_attribute(path, INTENSITY_ATTRIBUTE)
+    except FlowlightError:
+        return None
     try:
         value = float(value)
     except (TypeError, ValueError):

@@ -28,7 +28,7 @@ from .builtins import builtin_scene
 from .errors import FlowlightError
 from .files import atomic_path
 from .limits import available_memory
-from .images import _error_text, image_spec, read_image, srgb_decode, write_image
+from .images import image_attribute, image_spec, read_image, srgb_decode, write_image
 from .scene import Scene
 
 FORMAT_NAME = "flowlight-scene"
@@ -286,15 +286,8 @@ def load_light(path) -> np.ndarray:
             return np.load(path, allow_pickle=False)
         except Exception as exc:
             raise FlowlightError(f"{path}: not a readable .npy array ({_short(exc)})") from None
-    import OpenImageIO as oiio
-
-    inp = oiio.ImageInput.open(str(path))
-    if inp is None:
-        raise FlowlightError(f"{path}: cannot read ({_error_text()})")
-    spec = inp.spec()
-    shape = spec.getattribute("flowlight:shape")
-    cols = spec.getattribute("flowlight:cols")
-    inp.close()
+    shape = image_attribute(path, "flowlight:shape")
+    cols = image_attribute(path, "flowlight:cols")
     pixels = read_image(path)
     if shape:
         dims = tuple(int(v) for v in str(shape).split(","))
