@@ -31,7 +31,7 @@ lessons: $(STAMP)
 
 # Executed HTML copies of the lessons for students who install nothing: docs/lessons/*.html
 lessons-html: $(STAMP)
-	$(PY) -m flowlight.lessons --html docs/lessons
+	$(PY) -m flowlight.apps.lessons --html docs/lessons
 
 clean:
 	rm -rf $(VENV) out build dist .pytest_cache

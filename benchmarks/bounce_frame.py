@@ -21,8 +21,9 @@ import numpy as np
 
 from flowlight import FlowlightError, Simulation
 from flowlight.backends import get_backend
-from flowlight.builtins import cornell
-from flowlight.lighting import PointLight, bounce_emission, direct_light, exposed_faces
+from flowlight.io.builtins import cornell
+from flowlight.light.direct import PointLight, bounce_emission, direct_light
+from flowlight.light.traversal import exposed_faces
 
 
 def frame_parts(n: int, backend: str, iterations: int, repeats: int = 3) -> dict:

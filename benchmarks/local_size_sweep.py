@@ -12,7 +12,7 @@ import numpy as np
 
 from flowlight import FlowConfig
 from flowlight.backends.opencl import OpenCLBackend, OpenCLOptions
-from flowlight.bench import bench_scene
+from flowlight.apps.bench import bench_scene
 
 CASES = [((1024, 1024), 4, 1), ((1024, 1024), 8, 1), ((128, 128, 128), 6, 1), ((128, 128, 128), 26, 1), ((128, 128, 128), 6, 3)]
 CANDIDATES = {2: [(16, 1), (32, 1), (64, 1), (128, 1), (256, 1), (1024, 1), (32, 4)],

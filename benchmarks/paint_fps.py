@@ -21,7 +21,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from flowlight.paint import Painting
+from flowlight.apps.paint import Painting
 
 def scene_image(folder: Path, n: int) -> Path:
     painting = Painting.blank((n, n))
@@ -59,7 +59,7 @@ def main(argv=None) -> int:
         try:
             image = scene_image(tmp, args.cells)
             done = subprocess.run(
-                [sys.executable, "-m", "flowlight.paint", str(image), "--backend", args.backend, "--iterations",
+                [sys.executable, "-m", "flowlight.apps.paint", str(image), "--backend", args.backend, "--iterations",
                  str(args.iterations), "--frames", str(args.frames), "--size", args.size, "--report"],
                 env=env, capture_output=True, text=True, cwd=tmp,
             )

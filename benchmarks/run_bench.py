@@ -9,8 +9,8 @@
 import argparse
 import sys
 
-from flowlight import bench
-from flowlight.errors import FlowlightError
+from flowlight.apps import bench
+from flowlight.model.errors import FlowlightError
 
 
 def main(argv=None) -> int:

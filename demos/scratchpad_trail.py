@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 
 import flowlight as fl
-from flowlight.images import preview, write_image
-from flowlight.lighting import LitSimulation
+from flowlight.io.images import preview, write_image
+from flowlight.light.frame import LitSimulation
 
 
 def main(argv=None) -> int:

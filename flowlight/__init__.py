@@ -5,12 +5,12 @@ A teaching simulator of Rune Vendler's iterative light flow, with one model cont
 and moderngl fragment shaders.
 """
 
-from .config import FlowConfig, neighbourhood
-from .errors import FlowlightError, NotConvergentError
-from .scene import Scene
-from .backends import get_backend, backend_names
+from flowlight.model.config import FlowConfig, neighbourhood
+from flowlight.model.errors import FlowlightError, NotConvergentError
+from flowlight.model.scene import Scene
+from flowlight.backends import get_backend, backend_names
 
-__version__ = "0.1.0"
+from flowlight.version import __version__
 
 __all__ = [
     "FlowConfig",
@@ -22,10 +22,10 @@ __all__ = [
     "neighbourhood",
 ]
 
-from .simulation import RunResult, Simulation  # noqa: E402
-from .steady import check_convergent, steady_state  # noqa: E402
-from .sceneio import load_scene, save_scene, save_light, load_light  # noqa: E402
-from .builtins import builtin_scene  # noqa: E402
+from flowlight.solve.simulation import RunResult, Simulation  # noqa: E402
+from flowlight.model.steady import check_convergent, steady_state  # noqa: E402
+from flowlight.io.scenefiles import load_scene, save_scene, save_light, load_light  # noqa: E402
+from flowlight.io.builtins import builtin_scene  # noqa: E402
 
 __all__ += [
     "Simulation",
@@ -39,6 +39,6 @@ __all__ += [
     "builtin_scene",
 ]
 
-from .sampling import sample  # noqa: E402
+from flowlight.light.sampling import sample  # noqa: E402
 
 __all__ += ["sample"]

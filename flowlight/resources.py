@@ -12,7 +12,7 @@ from __future__ import annotations
 from functools import lru_cache
 from importlib import resources
 
-from .errors import FlowlightError
+from flowlight.model.errors import FlowlightError
 
 _FOLDERS = ("kernels", "shaders")
 

@@ -28,8 +28,8 @@
 import numpy as np
 
 import flowlight as fl
-from flowlight.fixedfunction import sphere_normals
-from flowlight.teach import QUICK, chart, show
+from flowlight.light.fixedfunction import sphere_normals
+from flowlight.apps.teach import QUICK, chart, show
 
 # %% [markdown]
 # ## One sample, three representations

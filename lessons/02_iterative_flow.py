@@ -28,8 +28,8 @@
 import numpy as np
 
 import flowlight as fl
-from flowlight.teach import QUICK, animate, show
-from flowlight.images import preview
+from flowlight.apps.teach import QUICK, animate, show
+from flowlight.io.images import preview
 
 # %% [markdown]
 # ## The rule by hand
@@ -115,7 +115,7 @@ assert np.array_equal(double.light, 2 * single.light)
 # In a notebook, move the slider to see the light after n iterations.
 
 # %%
-from flowlight.teach import slider  # noqa: E402
+from flowlight.apps.teach import slider  # noqa: E402
 
 
 def after(iterations=50):

@@ -25,9 +25,9 @@ import altair as alt
 import numpy as np
 
 import flowlight as fl
-from flowlight.builtins import room
-from flowlight.measures import convergence_error, fit_power
-from flowlight.teach import QUICK, chart
+from flowlight.io.builtins import room
+from flowlight.study.measures import convergence_error, fit_power
+from flowlight.apps.teach import QUICK, chart
 
 sizes = (12, 16, 24, 32) if QUICK else (16, 32, 48, 64, 96)
 

@@ -21,10 +21,10 @@
 import numpy as np
 
 import flowlight as fl
-from flowlight.builtins import room
-from flowlight.errors import LightOverflowError
-from flowlight.measures import convergence_error
-from flowlight.teach import QUICK, show
+from flowlight.io.builtins import room
+from flowlight.model.errors import LightOverflowError
+from flowlight.study.measures import convergence_error
+from flowlight.apps.teach import QUICK, show
 
 n = 24 if QUICK else 48
 scene = room(n, 2 * n, channels=1)

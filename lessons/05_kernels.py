@@ -26,9 +26,9 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 import flowlight as fl
-from flowlight.config import FlowConfig
-from flowlight.steady import flow_matrix
-from flowlight.teach import QUICK, show
+from flowlight.model.config import FlowConfig
+from flowlight.model.steady import flow_matrix
+from flowlight.apps.teach import QUICK, show
 
 n = 24 if QUICK else 48
 

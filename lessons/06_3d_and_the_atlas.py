@@ -28,8 +28,8 @@
 import numpy as np
 
 import flowlight as fl
-from flowlight.atlas import atlas_columns, from_atlas, to_atlas
-from flowlight.teach import QUICK, show
+from flowlight.model.atlas import atlas_columns, from_atlas, to_atlas
+from flowlight.apps.teach import QUICK, show
 
 n = 12 if QUICK else 24
 scene = fl.builtins.cornell(n)

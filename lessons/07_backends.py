@@ -29,8 +29,8 @@ import altair as alt
 import numpy as np
 
 import flowlight as fl
-from flowlight.compare import compare
-from flowlight.teach import QUICK, chart
+from flowlight.model.compare import compare
+from flowlight.apps.teach import QUICK, chart
 
 backends = ["numpy", "opencl", "gl"]
 scenes = {"room": fl.builtin_scene("room"), "cornell": fl.builtins.cornell(12 if QUICK else 24)}

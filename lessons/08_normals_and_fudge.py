@@ -23,8 +23,8 @@
 import numpy as np
 
 import flowlight as fl
-from flowlight.sampling import sample
-from flowlight.teach import QUICK, show
+from flowlight.light.sampling import sample
+from flowlight.apps.teach import QUICK, show
 
 # %% [markdown]
 # ## A light beside a pillar

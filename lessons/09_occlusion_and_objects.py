@@ -21,8 +21,8 @@
 import numpy as np
 
 import flowlight as fl
-from flowlight.geometry import Box, Sphere, with_objects
-from flowlight.teach import QUICK, show
+from flowlight.model.objects import Box, Sphere, with_objects
+from flowlight.apps.teach import QUICK, show
 
 n = 24 if QUICK else 48
 

@@ -27,8 +27,8 @@ import altair as alt
 import numpy as np
 
 import flowlight as fl
-from flowlight.fixedfunction import evaluate, reconstruct, reconstruction_error, sphere_normals
-from flowlight.teach import QUICK, chart
+from flowlight.light.fixedfunction import evaluate, reconstruct, reconstruction_error, sphere_normals
+from flowlight.apps.teach import QUICK, chart
 
 n = 12 if QUICK else 20
 scene = fl.builtins.cornell(n)

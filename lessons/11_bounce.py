@@ -27,9 +27,11 @@
 import numpy as np
 
 import flowlight as fl
-from flowlight.builtins import cornell
-from flowlight.lighting import LitSimulation, PointLight, bounce_emission, direct_light, exposed_faces
-from flowlight.teach import QUICK, show
+from flowlight.io.builtins import cornell
+from flowlight.light.direct import PointLight, bounce_emission, direct_light
+from flowlight.light.frame import LitSimulation
+from flowlight.light.traversal import exposed_faces
+from flowlight.apps.teach import QUICK, show
 
 n = 16 if QUICK else 24
 frames = 10 if QUICK else 20

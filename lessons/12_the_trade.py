@@ -26,10 +26,10 @@ import numpy as np
 import altair as alt
 
 import flowlight as fl
-from flowlight.accelerate import multigrid_run_to
-from flowlight.builtins import room
-from flowlight.measures import convergence_error
-from flowlight.teach import QUICK, chart
+from flowlight.solve.multigrid import multigrid_run_to
+from flowlight.io.builtins import room
+from flowlight.study.measures import convergence_error
+from flowlight.apps.teach import QUICK, chart
 
 budget_ms = 4.0  # the volume's share of a 60 Hz frame
 sizes = (16, 32) if QUICK else (32, 64, 128)

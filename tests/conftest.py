@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from flowlight import Scene
-from flowlight.compare import compare
+from flowlight.model.compare import compare
 
 VECTORS = Path(__file__).parent / "vectors"
 

@@ -13,7 +13,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from flowlight import FlowlightError, Scene, load_scene, save_scene
-from flowlight.images import write_image
+from flowlight.io.images import write_image
 
 work = Path(tempfile.mkdtemp(prefix="flowlight-fuzz-"))
 examples = int(sys.argv[1]) if len(sys.argv) > 1 else 200

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from flowlight import Simulation, builtin_scene, steady_state
-from flowlight.accelerate import multigrid_run_to
-from flowlight.builtins import room
-from flowlight.measures import convergence_error
+from flowlight.solve.multigrid import multigrid_run_to
+from flowlight.io.builtins import room
+from flowlight.study.measures import convergence_error
 from scenes_for_tests import random_scene
 
 CASES = {

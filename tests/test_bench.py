@@ -7,8 +7,8 @@ import json
 
 import pytest
 
-from flowlight import bench
-from flowlight.errors import FlowlightError
+from flowlight.apps import bench
+from flowlight.model.errors import FlowlightError
 
 
 def parse(*argv):

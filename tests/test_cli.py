@@ -12,7 +12,7 @@ import pytest
 
 import naive
 from conftest import assert_same_light
-from flowlight.images import write_image
+from flowlight.io.images import write_image
 
 
 def flowlight(*args, cwd=None, env=None):
@@ -67,7 +67,7 @@ def test_run_writes_exr_and_png(tmp_path):
     assert done.returncode == 0, done.stderr
     assert "stopped by tolerance" in done.stdout
     from flowlight import load_light
-    from flowlight.images import read_image
+    from flowlight.io.images import read_image
 
     assert load_light(tmp_path / "c.exr").shape == (12, 10, 64, 1)
     assert read_image(tmp_path / "c.png").shape[2] == 3

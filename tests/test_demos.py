@@ -13,7 +13,7 @@ def test_scratchpad_trail(tmp_path):
     out = tmp_path / "trail.gif"
     done = subprocess.run([sys.executable, str(ROOT / "demos" / "scratchpad_trail.py"), "--out", str(out), "--frames", "30"], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
-    from flowlight.images import image_spec
+    from flowlight.io.images import image_spec
 
     width, height, channels, frames, _ = image_spec(out)
     assert frames == 30 and channels in (3, 4) and width == 96 * 4  # GIFs read back as RGBA

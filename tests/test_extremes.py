@@ -15,7 +15,7 @@ import pytest
 import naive
 from conftest import assert_same_light
 from flowlight import FlowlightError, Scene, Simulation, steady_state
-from flowlight.errors import LightOverflowError, NotConvergentError
+from flowlight.model.errors import LightOverflowError, NotConvergentError
 
 BACKENDS = ["numpy", "opencl", "gl"]
 SLOW = os.environ.get("FLOWLIGHT_SLOW") == "1"
@@ -150,7 +150,7 @@ def test_an_interrupted_write_leaves_no_half_written_file(tmp_path):
     script = textwrap.dedent(
         f"""
         import sys, time, numpy as np
-        import flowlight.sceneio as io
+        import flowlight.io.scenefiles as io
         real_save = np.save
         def slow_save(f, arr, **kw):
             f.write(b"partial" * 1000); f.flush()
@@ -172,7 +172,7 @@ def test_subnormals_far_down_a_dim_corridor(backend):
     """A light at one end of a long corridor of low transmittance: far cells fall into
     float32's subnormals. A backend that flushes them may differ there by at most
     DESIGN.md's 2^-120; everywhere else it is bit-identical."""
-    from flowlight.compare import SUBNORMAL_SLACK, compare
+    from flowlight.model.compare import SUBNORMAL_SLACK, compare
 
     t = np.full((3, 96), 0.25, np.float32)
     t[0] = t[2] = 0.0

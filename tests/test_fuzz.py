@@ -45,7 +45,7 @@ def test_many_channels_are_refused(tmp_path):
 
 
 def test_huge_metadata_is_harmless(tmp_path):
-    from flowlight.images import write_image
+    from flowlight.io.images import write_image
 
     path = tmp_path / "meta.png"
     write_image(path, np.full((3, 3, 3), 255, np.uint8), attributes={"ImageDescription": "x" * 2_000_000})

@@ -18,12 +18,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from flowlight import FlowConfig, Scene
-from flowlight.atlas import atlas_shape, to_atlas
+from flowlight.model.atlas import atlas_shape, to_atlas
 from flowlight.backends import get_backend
 from flowlight.backends.gl import GLBackend, GLOptions, create_context
-from flowlight.backends.numpy_backend import NumpyBackend
-from flowlight.compare import SUBNORMAL_SLACK, compare
-from flowlight.errors import BackendUnavailableError, FlowlightError, ResourceLimitError
+from flowlight.backends.reference import NumpyBackend
+from flowlight.model.compare import SUBNORMAL_SLACK, compare
+from flowlight.model.errors import BackendUnavailableError, FlowlightError, ResourceLimitError
 
 from conftest import assert_same_light, load_vector_cases, vector_config
 from scenes_for_tests import config_for, random_scene, scene_strategy

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from flowlight.lessons import execute, lesson_files
+from flowlight.apps.lessons import execute, lesson_files
 
 LESSONS = lesson_files(Path(__file__).resolve().parents[1] / "lessons")
 

@@ -6,16 +6,10 @@ import numpy as np
 import pytest
 
 from flowlight import FlowlightError, Scene, Simulation, builtin_scene, load_scene, save_scene
-from flowlight.builtins import cornell
-from flowlight.lighting import (
-    DirectionalLight,
-    LitSimulation,
-    PointLight,
-    SpotLight,
-    bounce_emission,
-    direct_light,
-    exposed_faces,
-)
+from flowlight.io.builtins import cornell
+from flowlight.light.direct import DirectionalLight, PointLight, SpotLight, bounce_emission, direct_light
+from flowlight.light.frame import LitSimulation
+from flowlight.light.traversal import exposed_faces
 
 
 def slab_scene(albedo_value=0.5, shape=(9, 9, 15)):
@@ -124,7 +118,7 @@ def test_albedo_is_validated_and_saved(tmp_path):
 
 
 def test_physical_bounce_reference():
-    from flowlight.physical import bounce_fluence
+    from flowlight.light.physical import bounce_fluence
 
     scene = slab_scene(0.5)
     light = [LIGHT]

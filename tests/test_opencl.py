@@ -16,10 +16,10 @@ from hypothesis import strategies as st
 from flowlight import FlowConfig, Scene
 from flowlight.backends import get_backend
 from flowlight.backends import opencl
-from flowlight.backends.numpy_backend import NumpyBackend
+from flowlight.backends.reference import NumpyBackend
 from flowlight.backends.opencl import OpenCLBackend, OpenCLOptions
-from flowlight.compare import SUBNORMAL_SLACK, compare
-from flowlight.errors import BackendUnavailableError, FlowlightError
+from flowlight.model.compare import SUBNORMAL_SLACK, compare
+from flowlight.model.errors import BackendUnavailableError, FlowlightError
 
 from conftest import assert_same_light, load_vector_cases, vector_config
 from scenes_for_tests import config_for, random_scene, scene_strategy

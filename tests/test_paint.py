@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from flowlight.images import read_image
-from flowlight.paint import Painting, PaintSession, _read_intensity, lamp_colour, load_script
-from flowlight.errors import FlowlightError
+from flowlight.io.images import read_image
+from flowlight.apps.paint.window import Painting, PaintSession, _read_intensity, lamp_colour, load_script
+from flowlight.model.errors import FlowlightError
 
 WINDOW = "960x600"
 BLANK = (64, 96)  # the empty canvas, (ny, nx)
@@ -55,7 +55,7 @@ def _env(display, state: Path) -> dict:
 
 
 def _command(*args) -> list[str]:
-    return [sys.executable, "-m", "flowlight.paint", "--size", WINDOW, "--backend", "numpy", "--report", *map(str, args)]
+    return [sys.executable, "-m", "flowlight.apps.paint.window", "--size", WINDOW, "--backend", "numpy", "--report", *map(str, args)]
 
 
 def run_paint(display, tmp_path, *args, script=None, timeout=60):
@@ -103,7 +103,7 @@ def test_lamp_colour_is_never_read_as_grey():
 
 
 def test_clamp_on_an_open_canvas_says_why(tmp_path):
-    from flowlight.paint import Settings
+    from flowlight.apps.paint.window import Settings
 
     session = PaintSession(Painting.blank((16, 16)), settings=Settings(boundary="clamp"))
     assert session.sim is None and "cannot converge" in session.message

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from flowlight import Scene
-from flowlight.measures import best_scale, convergence_error, fit_power, model_error, radial_profile
-from flowlight.physical import convergence_check, fluence
+from flowlight.study.measures import best_scale, convergence_error, fit_power, model_error, radial_profile
+from flowlight.light.physical import convergence_check, fluence
 
 
 def open_scene(shape, light_cell, transmittance=None):

@@ -1,5 +1,5 @@
-"""The renderer (flowlight.render) on Mesa llvmpipe through EGL: the GLSL sampler against
-flowlight.sampling, rendered pixels against the numpy evaluation of the same surface
+"""The renderer (flowlight.render.renderer) on Mesa llvmpipe through EGL: the GLSL sampler against
+flowlight.light.sampling, rendered pixels against the numpy evaluation of the same surface
 point, the fixed-function mode's limits, the command line.
 
 Tolerances, float32 GPU against float64 numpy:
@@ -25,14 +25,14 @@ import types
 import numpy as np
 import pytest
 
-from flowlight import fixedfunction
-from flowlight import render as R
-from flowlight.builtins import builtin_scene
-from flowlight.errors import FlowlightError
-from flowlight.geometry import Box, Sphere
-from flowlight.images import read_image, tone_map
-from flowlight.sampling import interpolate, sample
-from flowlight.scene import Scene
+from flowlight.light import fixedfunction
+from flowlight.render import renderer as R
+from flowlight.io.builtins import builtin_scene
+from flowlight.model.errors import FlowlightError
+from flowlight.model.objects import Box, Sphere
+from flowlight.io.images import read_image, tone_map
+from flowlight.light.sampling import interpolate, sample
+from flowlight.model.scene import Scene
 
 SAMPLER_RTOL = 1e-5
 SAMPLER_ATOL_SCALE = 1e-5
@@ -135,7 +135,7 @@ def test_glsl_sampler_is_exact_at_cell_centres(renderer):
     """At a centre every fraction is 0: the cell's own value, bit for bit (grey: one
     channel drawn as three)."""
     light = np.random.default_rng(3).random((5, 7, 9, 1)).astype(np.float32)
-    from flowlight.sampling import cell_centres
+    from flowlight.light.sampling import cell_centres
 
     centres = cell_centres(light.shape[:3]).reshape(-1, 3)
     gpu = renderer.sample_points(light, centres)
@@ -311,8 +311,8 @@ def test_vectorised_corner_errors_match_the_library(cornell):
 
 
 def test_ff_errors_command_writes_atlases_picture_and_tables(tmp_path):
-    from flowlight.builtins import cornell as small_cornell
-    from flowlight.sceneio import save_scene
+    from flowlight.io.builtins import cornell as small_cornell
+    from flowlight.io.scenefiles import save_scene
 
     save_scene(tmp_path / "small.npz", small_cornell(12))
     doc = tmp_path / "render.md"
@@ -442,7 +442,7 @@ def test_cli_renders_direct_light_and_bounce(tmp_path, session_default):
 
     out = tmp_path / "bounce.exr"
     assert main(["render", "builtin:cornell-bounce", "--point-light", "12,3,12,3000", "--tolerance", "1e-2", "--size", "96x96", "--out", str(out)]) == 0
-    from flowlight.images import read_image
+    from flowlight.io.images import read_image
 
     hdr = read_image(out)
     floor = hdr[int(96 * 0.85) : int(96 * 0.9)]

@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 
 from flowlight import FlowlightError, Scene
-from flowlight.fixedfunction import LightSet, evaluate, reconstruct, reconstruction_error, sphere_normals
-from flowlight.geometry import Box, Sphere, coverage, wall_mesh, wall_outlines, with_objects
-from flowlight.sampling import cell_centres, interpolate, sample
+from flowlight.light.fixedfunction import LightSet, evaluate, reconstruct, reconstruction_error, sphere_normals
+from flowlight.model.objects import Box, Sphere, coverage, with_objects
+from flowlight.render.meshes import wall_mesh, wall_outlines
+from flowlight.light.sampling import cell_centres, interpolate, sample
 
 
 def grid2():

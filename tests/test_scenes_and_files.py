@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from flowlight import FlowlightError, Scene, builtin_scene, load_light, load_scene, save_light, save_scene
-from flowlight.atlas import from_atlas, to_atlas
-from flowlight.builtins import BUILTINS
-from flowlight.images import read_image, srgb_decode, write_image
-from flowlight.sceneio import read_scene_file
+from flowlight.model.atlas import from_atlas, to_atlas
+from flowlight.io.builtins import BUILTINS
+from flowlight.io.images import read_image, srgb_decode, write_image
+from flowlight.io.scenefiles import read_scene_file
 from scenes_for_tests import random_scene
 
 
@@ -218,10 +218,10 @@ def png_header_only(path, width, height):
 
 
 def test_absurd_image_size_is_refused_before_reading(tmp_path, monkeypatch):
-    import flowlight.images
+    import flowlight.io.images
 
     paint(tmp_path / "big.png", np.full((600, 600, 3), 255, np.uint8))
-    monkeypatch.setattr(flowlight.images, "available_memory", lambda: 2**20)  # a 1 MiB machine
+    monkeypatch.setattr(flowlight.io.images, "available_memory", lambda: 2**20)  # a 1 MiB machine
     with pytest.raises(FlowlightError, match="600x600 image with 3 channels is too large for this machine's memory"):
         load_scene(tmp_path / "big.png")
     monkeypatch.undo()

@@ -9,8 +9,8 @@ from hypothesis import strategies as st
 
 from flowlight import FlowConfig, NotConvergentError, Scene, Simulation, builtin_scene, steady_state
 from flowlight.backends import get_backend
-from flowlight.errors import FlowlightError
-from flowlight.steady import check_convergent, flow_matrix, lossless_regions
+from flowlight.model.errors import FlowlightError
+from flowlight.model.steady import check_convergent, flow_matrix, lossless_regions
 from scenes_for_tests import config_for, random_scene
 
 

@@ -3,18 +3,22 @@
 ``get_backend(name)`` returns the class registered under a name; the modules of the
 optional engines (``opencl``, ``gl``) are imported only when asked for, so that a
 machine without them can still use the numpy reference.
+
+May import: :mod:`flowlight.model`, :mod:`flowlight.resources`. The engines live here:
+``base`` (the interface every backend implements), ``reference`` (numpy, the oracle),
+``opencl/`` and ``gl/``.
 """
 
 from __future__ import annotations
 
 import importlib
 
-from ..errors import FlowlightError
-from .base import Backend
+from flowlight.model.errors import FlowlightError
+from flowlight.backends.base import Backend
 
 # name -> module that defines and registers it
 _MODULES = {
-    "numpy": "flowlight.backends.numpy_backend",
+    "numpy": "flowlight.backends.reference",
     "opencl": "flowlight.backends.opencl",
     "gl": "flowlight.backends.gl",
 }

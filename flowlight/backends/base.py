@@ -22,9 +22,9 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..config import FlowConfig
-from ..errors import FlowlightError
-from ..scene import Scene
+from flowlight.model.config import FlowConfig
+from flowlight.model.errors import FlowlightError
+from flowlight.model.scene import Scene
 
 
 def changed_fields(old: Scene, new: Scene) -> set[str]:

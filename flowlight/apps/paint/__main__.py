@@ -1,0 +1,5 @@
+import sys
+
+from flowlight.apps.paint import main
+
+sys.exit(main())

@@ -1,0 +1,87 @@
+"""The commands that run a scene: ``flowlight run``, ``flowlight demo`` (``make run``) and
+``flowlight scenes``. The command line (:mod:`flowlight.cli`) parses; this runs.
+
+May import: the layers below the apps.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from flowlight.io.builtins import BUILTINS
+from flowlight.io.images import preview, write_image
+from flowlight.io.scenefiles import describe_source, load_scene, save_light
+from flowlight.model.errors import FlowlightError
+from flowlight.solve.simulation import Simulation
+
+
+def _progress_bar(total: int, label: str):
+    """A tqdm bar on a terminal, nothing otherwise. Returns (callback, close)."""
+    if not sys.stderr.isatty():
+        return None, lambda: None
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, desc=label, unit="it", leave=False, dynamic_ncols=True)
+
+    def update(done, _total):
+        bar.update(done - bar.n)
+
+    return update, bar.close
+
+
+def run_one(source, args, out: Path | None, png: Path | None) -> str:
+    for path, allowed in ((out, (".exr", ".npy")), (png, (".png",))):
+        if path is not None and path.suffix.lower() not in allowed:
+            raise FlowlightError(f"{path}: expected a file ending in {' or '.join(allowed)}")
+        if path is not None and not (path.parent if str(path.parent) else Path(".")).is_dir():
+            raise FlowlightError(f"{path}: folder {path.parent} does not exist")
+    scene = load_scene(source, intensity=getattr(args, "intensity", 1.0), channels=getattr(args, "channels", None))
+    label = describe_source(source)
+    with Simulation(
+        scene,
+        backend=args.backend,
+        kernel=getattr(args, "kernel", None),
+        precision=getattr(args, "precision", "float32"),
+        boundary=getattr(args, "boundary", "dark"),
+        self_weight=getattr(args, "self_weight", 0.0),
+    ) as sim:
+        iterations = getattr(args, "iterations", None)
+        total = iterations if iterations is not None else args.max_iterations
+        update, close = _progress_bar(total, label)
+        try:
+            if iterations is not None:
+                result = sim.run(iterations, progress=update)
+            else:
+                result = sim.run_to(args.tolerance or 1e-3, args.max_iterations, progress=update)
+        finally:
+            close()
+        light = sim.light
+    if out is not None:
+        save_light(out, light)
+    if png is not None:
+        write_image(png, preview(light, scene.transmittance, scene.dense_emission(), exposure=getattr(args, "exposure", "auto")))
+    return result.summary(label)
+
+
+def run(args) -> int:
+    print(run_one(args.scene, args, args.out, args.png))
+    return 0
+
+
+def scenes(args) -> int:
+    width = max(map(len, BUILTINS))
+    for name, (_, text) in BUILTINS.items():
+        print(f"builtin:{name:<{width}}  {text}")
+    return 0
+
+
+def demo(args) -> int:
+    args.out.mkdir(parents=True, exist_ok=True)
+    args.max_iterations = 200_000
+    for name in BUILTINS:
+        if name == "cornell-bounce":
+            continue  # no emitters of its own: it is lit by direct lights (flowlight render --point-light)
+        line = run_one(f"builtin:{name}", args, args.out / f"{name}.exr", args.out / f"{name}.png")
+        print(f"{line} -> {args.out / name}.exr, .png")
+    return 0

@@ -1,0 +1,439 @@
+"""The OpenCL backend: DESIGN.md's iteration in ``kernels/flow.cl``, through PyOpenCL.
+
+It runs on any OpenCL device; CI and this project's tests use PoCL's CPU device
+(``pip install pocl-binary-distribution``). In float32 it matches the numpy reference
+bit for bit (the kernel keeps the contract's order of operations, with
+``FP_CONTRACT OFF``); float16 storage rounds with ``vstore_half_rte`` like the
+reference's round to nearest even; float64 runs where the device has ``cl_khr_fp64``.
+
+How it works (docs/opencl.md has the measurements):
+
+- the light lives in two planar, padded device buffers (one plane per channel, a
+  one-cell halo that holds the ``dark`` or sky value); ``step(n)`` queues n launches
+  of the ``flow`` kernel, swapping the pair, and reads nothing back;
+- each scene's program is specialised with ``#define``s (dimension, kernel, channels,
+  boundary kind, axis transmittance, centre weight, dense or sparse emission, storage)
+  and compiled once per context and specialisation for the process;
+- sparse emitters are handled by a second tiny kernel after ``flow``: ``emit_add``
+  adds E at the listed cells (the same single rounding as the dense ``T * G + E``),
+  and with half storage, where ``T * G`` is already rounded to half, ``emit``
+  recomputes the listed cells with E added.
+
+Device selection: :class:`OpenCLOptions` ``device``, else the environment variable
+``FLOWLIGHT_OPENCL_DEVICE`` (syntax in :func:`select_device`), else the first PoCL CPU
+device found.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from flowlight import resources
+from flowlight.model.config import FlowConfig
+from flowlight.model.errors import BackendUnavailableError, FlowlightError, ResourceLimitError
+from flowlight.model.scene import Scene
+from flowlight.backends import register
+from flowlight.backends.base import Backend
+
+try:
+    import pyopencl as cl
+except ImportError:  # pragma: no cover - the package depends on pyopencl
+    cl = None
+
+DEVICE_ENV = "FLOWLIGHT_OPENCL_DEVICE"
+_HOW_TO_GET_ONE = "install an OpenCL driver, e.g. `pip install pocl-binary-distribution` for PoCL on the CPU"
+
+# Dense emission is uploaded (and read every iteration) only where at least this share
+# of the cells emit; fewer emitters go to the emit kernel (same result, less traffic).
+DENSE_EMISSION_SHARE = 1 / 8
+
+
+@dataclass(frozen=True)
+class OpenCLOptions:
+    """Options of the OpenCL backend, validated on creation."""
+
+    device: str | None = None
+    """Which device, in :func:`select_device`'s syntax (``"0:0"``, ``"pocl"``, ``"cpu"``);
+    None reads ``FLOWLIGHT_OPENCL_DEVICE``, and where that is unset too, takes the first
+    PoCL CPU device (else the first CPU device, else the first device)."""
+    local_size: tuple[int, ...] | None = None
+    """Work-group size of the flow kernel, one entry per grid axis in (x, y[, z]) order,
+    each dividing the grid along that axis; None picks up to 128 along x and up to 256
+    work-items in all (e.g. (128, 2, 1)), which measured fastest on PoCL (docs/opencl.md)."""
+    context: Any = None
+    """An existing ``pyopencl.Context`` to run in (its first device), shared between
+    backends (the tests' session fixture); None creates one for the selected device."""
+
+    def __post_init__(self):
+        if self.device is not None and (not isinstance(self.device, str) or not self.device.strip()):
+            raise FlowlightError(f"device: {self.device!r} is not a device text such as '0:0', 'pocl' or 'cpu'")
+        if self.local_size is not None:
+            try:
+                size = tuple(int(n) for n in self.local_size)
+            except (TypeError, ValueError):
+                raise FlowlightError(f"local_size: {self.local_size!r} is not a tuple of integers") from None
+            if not 2 <= len(size) <= 3 or min(size) < 1:
+                raise FlowlightError(f"local_size: {self.local_size!r} needs 2 or 3 positive sizes, (x, y[, z])")
+            object.__setattr__(self, "local_size", size)
+        if self.context is not None and (cl is None or not isinstance(self.context, cl.Context)):
+            raise FlowlightError(f"context: {self.context!r} is not a pyopencl.Context")
+
+
+# --------------------------------------------------------------------------- devices
+def _all_devices() -> list[tuple[int, int, Any, Any]]:
+    """(platform index, device index, platform, device) for every device found."""
+    if cl is None:
+        raise BackendUnavailableError(f"opencl: the Python package pyopencl is missing; {_HOW_TO_GET_ONE}")
+    try:
+        platforms = cl.get_platforms()
+    except cl.Error:  # "platform not found": no ICD at all
+        platforms = []
+    out = []
+    for p, platform in enumerate(platforms):
+        try:
+            devices = platform.get_devices()
+        except cl.Error:
+            devices = []
+        out.extend((p, d, platform, device) for d, device in enumerate(devices))
+    return out
+
+
+def _platform_text(platform) -> str:
+    """Name, vendor and version: PoCL calls itself "Portable Computing Language" by
+    name and "The pocl project" by vendor."""
+    return f"{platform.name} {platform.vendor} {platform.version}".lower()
+
+
+def _label(p: int, d: int, platform, device) -> str:
+    return f"{p}:{d} {platform.name.strip()} / {device.name.strip()}"
+
+
+def select_device(spec: str | None = None):
+    """The OpenCL device to use.
+
+    ``spec`` (else ``FLOWLIGHT_OPENCL_DEVICE``) is either ``P:D`` (platform index P,
+    device index D, as ``PYOPENCL_CTX`` writes them), ``P`` (that platform's first
+    device), or a text matched case-insensitively against ``"<platform> / <device>"``
+    and the device type (``cpu``, ``gpu``), the first match winning: ``pocl``,
+    ``nvidia``, ``gpu``. Unset or empty: the first PoCL CPU device, else the first CPU
+    device, else the first device. The platform text includes its vendor and version
+    (PoCL: "Portable Computing Language", "The pocl project"). Raises
+    :class:`BackendUnavailableError` when nothing matches or no device exists, with a
+    one-line message saying what to do.
+    """
+    found = _all_devices()
+    if not found:
+        raise BackendUnavailableError(f"opencl: no OpenCL device found; {_HOW_TO_GET_ONE}")
+    if spec is None:
+        spec = os.environ.get(DEVICE_ENV, "")
+    spec = spec.strip()
+    choices = "; ".join(_label(*f) for f in found)
+    if not spec:
+        for wanted in (
+            lambda pl, dv: "pocl" in _platform_text(pl) and dv.type & cl.device_type.CPU,
+            lambda pl, dv: dv.type & cl.device_type.CPU,
+            lambda pl, dv: True,
+        ):
+            for _, _, platform, device in found:
+                if wanted(platform, device):
+                    return device
+    parts = spec.split(":")
+    if all(part.strip().isdigit() for part in parts) and len(parts) in (1, 2):
+        p = int(parts[0])
+        d = int(parts[1]) if len(parts) == 2 else 0
+        for fp, fd, _, device in found:
+            if (fp, fd) == (p, d):
+                return device
+        raise BackendUnavailableError(f"opencl: {DEVICE_ENV}={spec!r} names no device (found: {choices})")
+    text = spec.lower()
+    for _, _, platform, device in found:
+        kind = cl.device_type.to_string(device.type).lower()
+        if text in f"{_platform_text(platform)} / {device.name.lower()}" or text in kind:
+            return device
+    raise BackendUnavailableError(
+        f"opencl: {DEVICE_ENV}={spec!r} matches no device (use P:D or a name; found: {choices})"
+    )
+
+
+def check_precision(device, precision: str) -> None:
+    """Raise :class:`BackendUnavailableError` where ``device`` cannot run ``precision``
+    (float64 needs ``cl_khr_fp64``; float32 and float16 storage run everywhere)."""
+    if precision == "float64" and not device.double_fp_config:
+        raise BackendUnavailableError(
+            f"opencl: {device.name.strip()} has no double precision (cl_khr_fp64); use float32 or another device"
+        )
+
+
+# --------------------------------------------------------------------------- programs
+_PROGRAMS: dict[tuple, Any] = {}
+_PROGRAMS_LOCK = threading.Lock()
+
+
+def build_program(context, defines: dict[str, object]):
+    """``kernels/flow.cl`` specialised by ``defines``, compiled once per context and
+    specialisation for the life of the process."""
+    key = (context.int_ptr, tuple(sorted(defines.items())))
+    with _PROGRAMS_LOCK:
+        program = _PROGRAMS.get(key)
+        if program is None:
+            text = resources.specialised_source("kernels", "flow.cl", defines)
+            try:
+                program = cl.Program(context, text).build(options=["-cl-std=CL1.2"])
+            except cl.RuntimeError as exc:
+                raise BackendUnavailableError(f"opencl: flow.cl failed to build for {defines}: {exc}") from None
+            _PROGRAMS[key] = program
+    return program
+
+
+def _largest_divisor(n: int, limit: int) -> int:
+    return max(d for d in range(1, max(1, min(n, limit)) + 1) if n % d == 0)
+
+
+def _default_local_size(grid_xyz: tuple[int, ...], items: int = 256, along_x: int = 128) -> tuple[int, ...]:
+    """Up to ``along_x`` work-items along x, then along y up to ``items`` in all, each a
+    divisor of the grid (OpenCL 1.2 needs the global size to be a multiple of the local
+    size). On PoCL CPU, wide groups along x let the work-item loop vectorise over long
+    rows: (128, 2, 1) measured best at 128^3, (64, 1, 1) about 10-30% slower,
+    (16, 1, 1) 2x slower (benchmarks/local_size_sweep.py, docs/opencl.md)."""
+    lx = _largest_divisor(grid_xyz[0], along_x)
+    ly = _largest_divisor(grid_xyz[1], items // lx)
+    return (lx, ly) + (1,) * (len(grid_xyz) - 2)
+
+
+@register
+class OpenCLBackend(Backend):
+    """DESIGN.md's iteration on an OpenCL device (PoCL's CPU device by default)."""
+
+    name = "opencl"
+
+    def __init__(self, scene: Scene, config: FlowConfig, options: OpenCLOptions | None = None):
+        options = OpenCLOptions() if options is None else options
+        if not isinstance(options, OpenCLOptions):
+            raise FlowlightError(f"options: expected OpenCLOptions, got {type(options).__name__}")
+        super().__init__(scene, config, options)
+        if options.context is not None:
+            self._context = options.context
+            self._device = options.context.devices[0]
+        else:
+            self._device = select_device(options.device)
+            self._context = cl.Context([self._device])
+        device = self._device
+        check_precision(device, config.precision)
+        self._queue = cl.CommandQueue(self._context, device)
+        self._real = config.compute_dtype
+        self._store = config.storage_dtype
+        grid = scene.shape
+        self._grid_xyz = tuple(reversed(grid))  # OpenCL's (x, y[, z])
+        self._padded = (scene.channels,) + tuple(n + 2 for n in grid)
+        plane = int(np.prod(self._padded[1:]))
+        if plane > 2**31 - 1:
+            raise ResourceLimitError(f"scene: {grid} with its halo is beyond the kernel's int32 addressing")
+        nbytes = int(np.prod(self._padded)) * self._store.itemsize
+        if nbytes > device.max_mem_alloc_size:
+            raise ResourceLimitError(
+                f"scene: a light buffer of {nbytes / 2**20:.0f} MiB is more than {device.name.strip()} "
+                f"allocates at once ({device.max_mem_alloc_size / 2**20:.0f} MiB)"
+            )
+        if options.local_size is not None:
+            local = options.local_size
+            if len(local) != config.dims or any(n % l for n, l in zip(self._grid_xyz, local)):
+                raise FlowlightError(
+                    f"local_size: {local} must have {config.dims} sizes dividing the grid {self._grid_xyz} (x, y[, z])"
+                )
+            if int(np.prod(local)) > device.max_work_group_size:
+                raise FlowlightError(
+                    f"local_size: {local} is {int(np.prod(local))} work-items, more than "
+                    f"{device.name.strip()} allows in a group ({device.max_work_group_size})"
+                )
+            self._local = local
+        else:
+            self._local = _default_local_size(self._grid_xyz)
+        self._interior = (slice(None),) + tuple(slice(1, n + 1) for n in grid)
+        self._halo_value = self._halo()
+        mf = cl.mem_flags
+        empty = self._padded_light(np.zeros(grid + (scene.channels,), self._store))
+        self._buffers = [cl.Buffer(self._context, mf.READ_WRITE | mf.COPY_HOST_PTR, hostbuf=empty) for _ in range(2)]
+        self._current = 0
+        self._dummy = cl.Buffer(self._context, mf.READ_ONLY, size=16)
+        self._transmittance = self._axis = self._emission = None
+        self._emit_cells = self._emit_colours = None
+        self._emit_count = 0
+        self._defines_now: dict | None = None
+        self._bound: tuple | None = None
+        self._upload(scene, {"transmittance", "axis_transmittance", "emission"})
+
+    # ------------------------------------------------------------------ specialisation
+    def _halo(self):
+        """What the padded light buffers' halo holds: the sky for BOUNDARY_HALO, else 0."""
+        sky = self.config.sky
+        if sky is not None and self.config.precision != "float16":
+            return np.asarray(sky, self._real)
+        return None
+
+    def _dense(self, scene: Scene) -> bool:
+        if scene.is_sparse:
+            return False
+        return scene.emitter_count >= scene.cells * DENSE_EMISSION_SHARE
+
+    def _defines(self, scene: Scene) -> dict[str, object]:
+        config = self.config
+        defines: dict[str, object] = {"DIMS": config.dims, "KERNEL": config.kernel, "CHANNELS": config.channels}
+        if config.boundary == "clamp":
+            defines["BOUNDARY_CLAMP"] = True
+        elif config.sky is not None and config.precision == "float16":
+            defines["BOUNDARY_SKY"] = True
+        else:
+            defines["BOUNDARY_HALO"] = True
+        if scene.axis_transmittance is not None:
+            defines["AXIS"] = True
+        if config.self_weight > 0:
+            defines["CENTRE_WEIGHT"] = True
+        if self._dense(scene):
+            defines["DENSE_EMISSION"] = True
+        if config.precision == "float16":
+            defines["STORAGE_HALF"] = True
+        if config.precision == "float64":
+            defines["USE_DOUBLE"] = True
+        return defines
+
+    def _bind(self, defines: dict[str, object]) -> None:
+        """(Re)build the kernels for a specialisation and set their arguments once: one
+        flow kernel per direction of the ping-pong pair."""
+        program = build_program(self._context, defines)
+        real = self._real.type
+        nx, ny, nz = (self._grid_xyz + (1,))[:3]
+        sky = self.config.sky or ()
+        sky = [real(v) for v in sky] + [real(0)] * (3 - len(sky))
+        wc = self.config.centre_weight if self.config.self_weight > 0 else real(0)
+        axis = self._axis if self._axis is not None else self._dummy
+        emission = self._emission if self._emission is not None else self._dummy
+        common = [self._transmittance, axis, np.int32(nx), np.int32(ny), np.int32(nz),
+                  real(self.config.neighbour_weight), real(wc), *sky]
+        self._flow = []
+        self._emit = []
+        for k in range(2):
+            src, dst = self._buffers[k], self._buffers[1 - k]
+            flow = cl.Kernel(program, "flow")
+            flow.set_args(src, dst, *common, emission)
+            self._flow.append(flow)
+            if self._emit_count and self.config.precision == "float16":
+                emit = cl.Kernel(program, "emit")
+                emit.set_args(src, dst, *common, self._emit_cells, self._emit_colours, np.int32(self._emit_count))
+                self._emit.append(emit)
+            elif self._emit_count:
+                emit = cl.Kernel(program, "emit_add")
+                emit.set_args(dst, self._emit_cells, self._emit_colours, np.int32(nx), np.int32(ny), np.int32(nz),
+                              np.int32(self._emit_count))
+                self._emit.append(emit)
+        self._defines_now = defines
+
+    # ------------------------------------------------------------------ transfer
+    def _to_device(self, array: np.ndarray, old=None):
+        """Host to device, the one place where scene fields are uploaded: reuses ``old``
+        when the size matches."""
+        array = np.ascontiguousarray(array)
+        if old is not None and old.size == array.nbytes:
+            cl.enqueue_copy(self._queue, old, array)
+            return old
+        return cl.Buffer(self._context, cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR, hostbuf=array)
+
+    def _upload(self, scene: Scene, fields: set[str]) -> None:
+        real = self._real
+        if "transmittance" in fields:
+            self._transmittance = self._to_device(scene.transmittance.astype(real), self._transmittance)
+        if "axis_transmittance" in fields:
+            a = scene.axis_transmittance
+            self._axis = None if a is None else self._to_device(np.moveaxis(a, -1, 0).astype(real), self._axis)
+        if "emission" in fields:
+            if self._dense(scene):
+                self._emission = self._to_device(np.moveaxis(scene.emission, -1, 0).astype(real), self._emission)
+                self._emit_count = 0
+                self._emit_cells = self._emit_colours = None
+            else:
+                self._emission = None
+                cells, colours = scene.sparse_emitters()
+                self._emit_count = len(cells)
+                if self._emit_count:
+                    flat = np.ravel_multi_index(tuple(cells.T), scene.shape).astype(np.int32)
+                    self._emit_cells = self._to_device(flat, self._emit_cells)
+                    self._emit_colours = self._to_device(colours.astype(real), self._emit_colours)
+        self.scene = scene
+        # Rebind the kernels only when the specialisation or a buffer changed; the
+        # program itself is compiled once per specialisation (build_program).
+        defines = self._defines(scene)
+        bound = (self._transmittance, self._axis, self._emission, self._emit_cells, self._emit_colours, self._emit_count)
+        if defines != self._defines_now or bound != self._bound:
+            self._bind(defines)
+            self._bound = bound
+
+    def _padded_light(self, light: np.ndarray) -> np.ndarray:
+        """grid + (C,) light to the padded planar layout of the device buffers."""
+        out = np.zeros(self._padded, self._store)
+        if self._halo_value is not None:
+            out[...] = self._halo_value.astype(self._store).reshape((-1,) + (1,) * self.config.dims)
+        out[self._interior] = np.moveaxis(light, -1, 0).astype(self._store)
+        return out
+
+    def _read(self, buf) -> np.ndarray:
+        host = np.empty(self._padded, self._store)
+        cl.enqueue_copy(self._queue, host, buf)  # blocking: waits for the queued steps
+        return np.ascontiguousarray(np.moveaxis(host[self._interior], 0, -1))
+
+    # ------------------------------------------------------------------ the interface
+    def step(self, n: int = 1) -> None:
+        queue, global_size, local = self._queue, self._grid_xyz, self._local
+        emit_size = (-(-self._emit_count // 64) * 64,)
+        for _ in range(int(n)):
+            cl.enqueue_nd_range_kernel(queue, self._flow[self._current], global_size, local)
+            if self._emit:
+                cl.enqueue_nd_range_kernel(queue, self._emit[self._current], emit_size, (64,))
+            self._current = 1 - self._current
+        self.iterations += int(n)
+
+    def finish(self) -> None:
+        """Wait until every queued iteration has run (for timing)."""
+        self._queue.finish()
+
+    def read_light(self) -> np.ndarray:
+        return self._read(self._buffers[self._current])
+
+    def read_previous(self) -> np.ndarray:
+        return self._read(self._buffers[1 - self._current])
+
+    def write_light(self, light: np.ndarray) -> None:
+        light = self._check_light(light)
+        padded = self._padded_light(light)
+        for buf in self._buffers:
+            cl.enqueue_copy(self._queue, buf, padded)
+        self._queue.finish()
+
+    def update_scene(self, scene: Scene) -> None:
+        changed = self._check_edit(scene)
+        if self._dense(scene) != self._dense(self.scene):
+            changed.add("emission")
+        if changed:
+            self._upload(scene, changed)
+        else:
+            self.scene = scene
+
+    def release(self) -> None:
+        if self._queue is not None:
+            self._queue.finish()
+        for buf in [*self._buffers, self._transmittance, self._axis, self._emission,
+                    self._emit_cells, self._emit_colours, self._dummy]:
+            if buf is not None:
+                buf.release()
+        self._buffers = []
+        self._transmittance = self._axis = self._emission = self._emit_cells = self._emit_colours = None
+        self._dummy = None
+        self._flow = self._emit = []
+        self._queue = None
+
+    def describe(self) -> str:
+        platform = self._device.platform.name.strip()
+        return f"opencl: {platform} / {self._device.name.strip()} (local size {self._local})"

@@ -1,0 +1,220 @@
+"""All image input and output, through OpenImageIO.
+
+- :func:`read_image` reads any format OpenImageIO reads, as float32 ``(h, w, c)`` with
+  values as stored (8-bit 200 reads 200/255), refusing absurd sizes before reading;
+- :func:`write_image` writes PNG (8-bit), EXR (float or half) and the rest atomically;
+- :func:`tone_map` and :func:`preview` turn HDR light into a display image:
+
+  the tone map: ``x = L * 2**exposure``, ``d = 1 - exp(-x)`` (never clips, keeps order),
+  then the sRGB transfer function, then 8 bits. ``exposure="auto"`` picks the exposure
+  that maps the 99th percentile of the nonzero light to x = 2. Solid cells without
+  emission are drawn in a slate wall colour so the walls stay visible.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from flowlight.model.atlas import to_atlas
+from flowlight.model.errors import FlowlightError
+from flowlight.io.files import atomic_path
+from flowlight.model.limits import available_memory
+
+WALL_COLOUR = np.array([0.16, 0.18, 0.24], np.float32)  # display space
+MAX_IMAGE_CHANNELS = 16
+
+
+@contextlib.contextmanager
+def _captured_stderr():
+    """Collect what C libraries (libpng, libtiff) print to fd 2 while OpenImageIO
+    works, so a bad file gives one clean error line instead of library chatter."""
+    saved = os.dup(2)
+    with tempfile.TemporaryFile(mode="w+b") as sink:
+        os.dup2(sink.fileno(), 2)
+        try:
+            yield
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+
+
+def _oiio():
+    import OpenImageIO as oiio
+
+    return oiio
+
+
+def _one_line(text: str) -> str:
+    return " ".join(text.split())
+
+
+def _error_text(source=None) -> str:
+    """OpenImageIO's last error (of ``source``, or global) as one line; a corrupt file
+    can make even the error text undecodable."""
+    try:
+        text = source.geterror() if source is not None else _oiio().geterror()
+    except UnicodeDecodeError:
+        return "corrupt file"
+    return _one_line(text)
+
+
+def _open_input(path: Path, what: str = "cannot read as an image"):
+    """An OpenImageIO ImageInput for ``path`` (call inside :func:`_captured_stderr`)."""
+    inp = _oiio().ImageInput.open(str(path))
+    if inp is None:
+        raise FlowlightError(f"{path}: {what} ({_error_text() or 'unknown format'})")
+    return inp
+
+
+def image_spec(path):
+    """(width, height, channels, subimages, channel names) of an image, without reading pixels."""
+    path = Path(path)
+    if not path.exists():
+        raise FlowlightError(f"{path}: no such file")
+    with _captured_stderr():
+        inp = _open_input(path)
+        try:
+            spec = inp.spec()
+            subimages = 1
+            while inp.seek_subimage(subimages, 0):
+                subimages += 1
+                if subimages > 4096:
+                    break
+            return spec.width, spec.height, spec.nchannels, subimages, tuple(spec.channelnames)
+        except (UnicodeDecodeError, RuntimeError, ValueError) as exc:
+            raise FlowlightError(f"{path}: corrupt image header ({type(exc).__name__})") from None
+        finally:
+            inp.close()
+
+
+def image_attribute(path, name: str):
+    """One metadata attribute of an image's first subimage (None where it has none)."""
+    path = Path(path)
+    with _captured_stderr():
+        inp = _open_input(path)
+        try:
+            return inp.spec().getattribute(name)
+        finally:
+            inp.close()
+
+
+def read_image(path, subimage: int = 0) -> np.ndarray:
+    """Pixels as float32 ``(h, w, c)``, values as stored (integers scaled to [0, 1])."""
+    path = Path(path)
+    width, height, channels, subimages, _ = image_spec(path)
+    if width < 1 or height < 1:
+        raise FlowlightError(f"{path}: image has no pixels ({width}x{height})")
+    if channels < 1 or channels > MAX_IMAGE_CHANNELS:
+        raise FlowlightError(f"{path}: image has {channels} channels (flowlight reads 1 to {MAX_IMAGE_CHANNELS})")
+    if subimage >= subimages:
+        raise FlowlightError(f"{path}: has {subimages} subimage(s), not {subimage + 1}")
+    needed = width * height * channels * 4 * 3
+    if width * height > 2**31 - 1 or needed > available_memory():
+        raise FlowlightError(f"{path}: a {width}x{height} image with {channels} channels is too large for this machine's memory")
+    with _captured_stderr():
+        inp = _open_input(path)
+        try:
+            if subimage and not inp.seek_subimage(subimage, 0):
+                raise FlowlightError(f"{path}: cannot seek to subimage {subimage}")
+            try:
+                pixels = inp.read_image(subimage, 0, 0, channels, "float")
+            except (UnicodeDecodeError, RuntimeError, ValueError) as exc:
+                raise FlowlightError(f"{path}: cannot read the pixels ({type(exc).__name__})") from None
+            error = _error_text(inp)
+        finally:
+            inp.close()
+    if pixels is None or error:
+        raise FlowlightError(f"{path}: cannot read the pixels ({error or _error_text() or 'truncated or corrupt'})")
+    pixels = np.asarray(pixels, dtype=np.float32)
+    if pixels.ndim == 2:
+        pixels = pixels[:, :, None]
+    if pixels.ndim == 4:  # deep or volume images are not paintings
+        raise FlowlightError(f"{path}: a volume or deep image cannot be read as a painting")
+    return pixels
+
+
+def write_image(path, pixels: np.ndarray, *, attributes: dict | None = None, channel_names=None) -> None:
+    """Write ``(h, w, c)`` pixels atomically; uint8 pixels write 8-bit, float16 half,
+    other floats float32 (for formats that hold them)."""
+    oiio = _oiio()
+    path = Path(path)
+    pixels = np.ascontiguousarray(pixels)
+    if pixels.ndim == 2:
+        pixels = pixels[:, :, None]
+    h, w, c = pixels.shape
+    fmt = {np.dtype(np.uint8): "uint8", np.dtype(np.float16): "half"}.get(pixels.dtype, "float")
+    if fmt == "float":
+        pixels = pixels.astype(np.float32)
+    with atomic_path(path) as tmp:
+        out = oiio.ImageOutput.create(str(tmp))
+        if out is None:
+            raise FlowlightError(f"{path}: OpenImageIO cannot write this format ({_error_text()})")
+        spec = oiio.ImageSpec(w, h, c, fmt)
+        if channel_names:
+            spec.channelnames = tuple(channel_names)
+        for key, value in (attributes or {}).items():
+            spec.attribute(key, value)
+        ok = out.open(str(tmp), spec) and out.write_image(pixels)
+        error = _error_text(out)
+        out.close()
+        if not ok:
+            raise FlowlightError(f"{path}: cannot write ({error})")
+
+
+# --------------------------------------------------------------------------- tone map
+def srgb_encode(linear: np.ndarray) -> np.ndarray:
+    """The sRGB transfer function, linear [0, 1] to encoded [0, 1]."""
+    x = np.clip(linear, 0.0, 1.0)
+    return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
+
+
+def srgb_decode(encoded: np.ndarray) -> np.ndarray:
+    """The inverse of :func:`srgb_encode`."""
+    x = np.clip(encoded, 0.0, 1.0)
+    return np.where(x <= 0.04045, x / 12.92, np.power((x + 0.055) / 1.055, 2.4))
+
+
+def auto_exposure(light: np.ndarray) -> float:
+    """The exposure that maps the 99th percentile of the nonzero light to x = 2."""
+    values = np.asarray(light, np.float64).max(axis=-1)
+    values = values[np.isfinite(values) & (values > 0)]
+    if values.size == 0:
+        return 0.0
+    return float(np.log2(2.0 / np.percentile(values, 99)))
+
+
+def tone_map(light: np.ndarray, exposure="auto") -> np.ndarray:
+    """HDR light ``(..., C)`` to display values in [0, 1] (see the module docstring)."""
+    light = np.asarray(light, np.float64)
+    if exposure == "auto":
+        exposure = auto_exposure(light)
+    x = light * 2.0 ** float(exposure)
+    return srgb_encode(1.0 - np.exp(-x)).astype(np.float32)
+
+
+def preview(light: np.ndarray, transmittance: np.ndarray | None = None, emission=None, exposure="auto", scale=None):
+    """An 8-bit RGB display image of a 2D field or a 3D volume (laid out as the atlas),
+    walls drawn in :data:`WALL_COLOUR`, enlarged by whole pixels to about 512 wide."""
+    light = np.asarray(light)
+    if light.ndim == 4:
+        light = to_atlas(light)
+        transmittance = None if transmittance is None else to_atlas(transmittance)
+        emission = None if emission is None else to_atlas(emission)
+    if light.shape[-1] == 1:
+        light = np.repeat(light, 3, axis=-1)
+    display = tone_map(light, exposure)
+    if transmittance is not None:
+        wall = np.asarray(transmittance) == 0
+        if emission is not None:
+            wall &= ~np.asarray(emission).any(axis=-1)
+        display[wall] = WALL_COLOUR
+    if scale is None:
+        scale = int(max(1, min(16, -(-512 // display.shape[1]))))
+    if scale > 1:
+        display = np.repeat(np.repeat(display, scale, axis=0), scale, axis=1)
+    return np.round(display * 255.0).astype(np.uint8)

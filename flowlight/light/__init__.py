@@ -1,0 +1,8 @@
+"""Light beyond the flow: the grid traversal (optical depth along a segment), direct
+light and bounce, the frame loop that feeds them to a simulation, the physically based
+reference, sampling the volume (the normal rule), and the fixed-function eight-light
+reconstruction.
+
+May import: :mod:`flowlight.model`, :mod:`flowlight.solve` (the frame loop drives a
+``Simulation``).
+"""

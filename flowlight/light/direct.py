@@ -1,0 +1,173 @@
+"""Direct light, bounce and the light scratchpad (the talk's "combining with direct lighting").
+
+The exact rules (also in ``docs/bounce.md``):
+
+**Direct light.** Point, spot and directional lights, each with a colour and an
+intensity. The light reaching a point q from a light is its intensity times colour,
+times the transmittance of the straight path (every cell crossed passes ``T**l`` of the
+light for a length l inside it: :mod:`flowlight.light.physical`'s rule, so fractional
+occlusion casts partial shadows), times the spread ``1/r`` (2D) or ``1/r^2`` (3D) for
+point and spot lights, times the spot's cone factor. At an open cell, q is the cell's
+centre and that is the *direct light of the cell*. On a face of a solid cell, q is the
+face's centre, and the received light is also multiplied by ``max(0, n . l)``, n the
+face's normal (into the open cell), l the unit vector towards the light. The wall's
+own cell is not counted on its faces' paths.
+
+**Bounce.** Every exposed face of a solid cell s, in front of the open cell o = s + n,
+casts ``albedo(s) * received(face)`` into o: that is added to o's emission for the
+frame's iterations, and never to the wall itself (which would leak to its far side).
+
+**Further bounces.** Optionally, each face also casts back the light the volume brings
+to it: ``albedo(s) * wn * L(o)``, the share of o's light that the iteration would move
+into the wall (wn the neighbour weight), evaluated on the host from the light at the
+start of each frame. With albedo < 1 (checked by the scene) the combined iteration loses
+light at every wall and converges.
+
+**Scratchpad.** A map cleared at the start of every frame; anything written into it is
+added to that frame's emission only.
+
+Everything is computed on the host, once per frame, into the emission that the backend
+then iterates with, so every backend computes bounce identically, bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from flowlight.light.traversal import Faces, exposed_faces, optical_depth, optical_depths
+from flowlight.model.config import FlowConfig
+from flowlight.model.errors import FlowlightError
+from flowlight.model.scene import Scene
+
+
+@dataclass
+class PointLight:
+    """A light at ``position`` ((x, y[, z]) cell units) shining in every direction."""
+
+    position: tuple
+    colour: tuple = (1.0, 1.0, 1.0)
+    intensity: float = 1.0
+
+
+@dataclass
+class SpotLight:
+    """A point light limited to a cone around ``direction`` (half-angle ``angle`` degrees,
+    with a smooth edge of ``softness`` degrees)."""
+
+    position: tuple
+    direction: tuple
+    angle: float = 30.0
+    softness: float = 5.0
+    colour: tuple = (1.0, 1.0, 1.0)
+    intensity: float = 1.0
+
+
+@dataclass
+class DirectionalLight:
+    """A sun: parallel light travelling along ``direction``, no fall-off."""
+
+    direction: tuple
+    colour: tuple = (1.0, 1.0, 1.0)
+    intensity: float = 1.0
+
+
+def _colour(light, channels: int) -> np.ndarray:
+    c = np.atleast_1d(np.asarray(light.colour, np.float64))
+    if channels == 1:
+        c = np.array([c.mean()])
+    elif c.size == 1:
+        c = np.repeat(c, 3)
+    if c.size != channels or (c < 0).any() or not np.isfinite(c).all():
+        raise FlowlightError(f"colour: {light.colour} is not {channels} finite values >= 0")
+    if not (np.isfinite(light.intensity) and light.intensity >= 0):
+        raise FlowlightError(f"intensity: {light.intensity} is not a finite number >= 0")
+    return c * float(light.intensity)
+
+
+def _reaching(light, scene: Scene, tau: np.ndarray, points: np.ndarray, normals: np.ndarray | None = None, skip: np.ndarray | None = None):
+    """(n, C): the light from one light arriving at ``points`` (x, y[, z]); with
+    ``normals``, as received by faces (the cosine factor); ``skip``: each path's own
+    wall cell."""
+    dims = scene.dims
+    shape = np.array(scene.shape)
+    colour = _colour(light, scene.channels)
+    if isinstance(light, DirectionalLight):
+        d = np.asarray(light.direction, np.float64)
+        if d.shape != (dims,) or not np.linalg.norm(d) > 0:
+            raise FlowlightError(f"direction: {light.direction} is not a nonzero {dims}D vector")
+        towards = -d / np.linalg.norm(d)
+        # each path starts where the ray towards the light leaves the grid
+        extent = np.asarray(scene.shape[::-1], np.float64)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            exits = np.where(towards > 0, (extent - points) / towards, np.where(towards < 0, -points / towards, np.inf))
+        sources = points + towards * exits.min(axis=1)[:, None]
+        depth = optical_depths(tau, shape, sources[:, ::-1], points[:, ::-1], skip)  # numpy axis order
+        spread = np.ones(len(points))
+        lvec = np.broadcast_to(towards, points.shape)
+    else:
+        p = np.asarray(light.position, np.float64)
+        if p.shape != (dims,) or not np.isfinite(p).all():
+            raise FlowlightError(f"position: {light.position} is not a {dims}D position")
+        depth = optical_depths(tau, shape, p[::-1], points[:, ::-1], skip)  # numpy axis order
+        delta = points - p
+        r = np.sqrt((delta**2).sum(axis=1))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            spread = np.where(r > 0, 1.0 / (2 * math.pi * r) if dims == 2 else 1.0 / (4 * math.pi * r * r), 0.0)
+            lvec = np.where(r[:, None] > 0, -delta / r[:, None], 0.0)
+        if isinstance(light, SpotLight):
+            axis = np.asarray(light.direction, np.float64)
+            axis = axis / np.linalg.norm(axis)
+            angle = np.degrees(np.arccos(np.clip((-lvec) @ axis, -1, 1)))
+            edge = max(light.softness, 1e-9)
+            spread = spread * np.clip((light.angle + edge / 2 - angle) / edge, 0.0, 1.0)
+    out = (spread * np.exp(-depth))[:, None] * colour[None, :]
+    if normals is not None:
+        out *= np.maximum(0.0, (normals * lvec).sum(axis=1))[:, None]
+    return out
+
+
+def direct_light(scene: Scene, lights, faces: Faces | None = None, cells: bool = True):
+    """(cells, received): the direct light at every open cell (grid + (C,); None when
+    ``cells`` is False, which the bounce alone does not need) and the light received by
+    every exposed face ((n, C), :func:`exposed_faces` order)."""
+    faces = exposed_faces(scene.transmittance) if faces is None else faces
+    tau = optical_depth(scene.transmittance).astype(np.float64).ravel()
+    dims = scene.dims
+    received = np.zeros((len(faces.solid), scene.channels))
+    out = None
+    if cells:
+        centres = (np.indices(scene.shape).reshape(dims, -1).T[:, ::-1] + 0.5).astype(np.float64)
+        out = np.zeros((scene.cells, scene.channels))
+        open_ = scene.transmittance.ravel() > 0
+    for light in lights:
+        if cells:
+            out[open_] += _reaching(light, scene, tau, centres[open_], None, None)
+        if len(faces.solid):
+            received += _reaching(light, scene, tau, faces.centres, faces.normals, faces.solid)
+    return (None if out is None else out.reshape(scene.shape + (scene.channels,))), received
+
+
+def bounce_emission(scene: Scene, faces: Faces, received: np.ndarray) -> np.ndarray:
+    """The emission the lit faces cast into the open cells in front of them:
+    ``albedo(s) * received(face)`` summed per open cell (grid + (C,), float64)."""
+    out = np.zeros((scene.cells, scene.channels))
+    if scene.albedo is None or not len(faces.solid):
+        return out.reshape(scene.shape + (scene.channels,))
+    albedo = scene.albedo.reshape(scene.cells, scene.channels).astype(np.float64)
+    np.add.at(out, faces.open, albedo[faces.solid] * received)
+    return out.reshape(scene.shape + (scene.channels,))
+
+
+def feedback_emission(scene: Scene, faces: Faces, light: np.ndarray, config: FlowConfig) -> np.ndarray:
+    """Further bounces: each face casts back ``albedo(s) * wn * L(o)`` into o."""
+    out = np.zeros((scene.cells, scene.channels))
+    if scene.albedo is None or not len(faces.solid):
+        return out.reshape(scene.shape + (scene.channels,))
+    albedo = scene.albedo.reshape(scene.cells, scene.channels).astype(np.float64)
+    wn = (1.0 - config.self_weight) / len(config.offsets)
+    lit = np.asarray(light, np.float64).reshape(scene.cells, scene.channels)
+    np.add.at(out, faces.open, albedo[faces.solid] * wn * lit[faces.open])
+    return out.reshape(scene.shape + (scene.channels,))

@@ -1,0 +1,154 @@
+"""The fixed-function emulation: what the talk's console could do, and no more.
+
+A dynamic object is lit by at most eight directional lights and one ambient colour,
+reconstructed from the volume around it, with the fixed-function equation per vertex
+(DESIGN.md):
+
+    colour = albedo * (ambient + sum_i max(0, n . d_i) * colour_i)
+
+Two reconstruction strategies, both aiming to reproduce the normal rule
+``L(n) = Ss + F * (S(p + n) - Ss)`` at the object's centre p for every normal n:
+
+- ``corners``: the eight cube-corner directions d_i = (+-1, +-1, +-1)/sqrt(3) (in 2D the
+  eight compass directions); the ambient is the darkest L(d_i), and each light carries
+  what its corner adds above the ambient, divided by the sum of its positive overlaps
+  with the others (so that at n = d_i neighbouring lights are not counted twice);
+- ``nnls``: a non-negative least-squares fit of the ambient and the lights' colours to
+  L(n) over many normals (a Fibonacci sphere, or a circle in 2D), the directions chosen
+  greedily from the 26 (3D) or 8 (2D) lattice directions, at most ``count`` of them.
+
+Positions and directions are (x, y[, z]) in cell units, like :mod:`flowlight.light.sampling`.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import nnls
+
+from flowlight.model.errors import FlowlightError
+from flowlight.light.sampling import sample
+
+MAX_LIGHTS = 8
+STRATEGIES = ("corners", "nnls")
+
+
+@dataclass(frozen=True)
+class LightSet:
+    """Directional lights and an ambient colour: what fixed-function hardware takes."""
+
+    directions: np.ndarray
+    """(k, d) unit vectors pointing from the object towards the light, k <= 8."""
+    colours: np.ndarray
+    """(k, C) non-negative colours."""
+    ambient: np.ndarray
+    """(C,) the ambient colour."""
+
+    def __post_init__(self):
+        if len(self.directions) > MAX_LIGHTS:
+            raise FlowlightError(f"lights: {len(self.directions)} directional lights; fixed-function hardware has at most {MAX_LIGHTS}")
+        if len(self.colours) != len(self.directions):
+            raise FlowlightError("lights: one colour per direction")
+
+
+def evaluate(lights: LightSet, normals, albedo=1.0) -> np.ndarray:
+    """The fixed-function equation at ``normals`` (..., d): (..., C) float64."""
+    normals = np.asarray(normals, np.float64)
+    if len(lights.directions) > MAX_LIGHTS:
+        raise FlowlightError(f"lights: {len(lights.directions)} directional lights; fixed-function hardware has at most {MAX_LIGHTS}")
+    lambert = np.maximum(0.0, normals @ np.asarray(lights.directions, np.float64).T)  # (..., k)
+    total = lights.ambient + lambert @ np.asarray(lights.colours, np.float64)
+    return np.asarray(albedo, np.float64) * total
+
+
+def corner_directions(dims: int) -> np.ndarray:
+    """The eight cube corners (3D) or compass directions (2D), unit length, (x, y[, z])."""
+    if dims == 3:
+        return np.array(list(itertools.product((-1.0, 1.0), repeat=3))) / np.sqrt(3.0)
+    angles = np.arange(8) * (np.pi / 4)
+    return np.stack([np.cos(angles), np.sin(angles)], axis=1)
+
+
+def lattice_directions(dims: int) -> np.ndarray:
+    """The 26 (3D) or 8 (2D) directions to the neighbouring cells, unit length."""
+    dirs = np.array([o for o in itertools.product((-1.0, 0.0, 1.0), repeat=dims) if any(o)])
+    return dirs / np.linalg.norm(dirs, axis=1, keepdims=True)
+
+
+def sphere_normals(dims: int, count: int = 64) -> np.ndarray:
+    """Evenly spread unit normals: a Fibonacci sphere (3D) or a circle (2D)."""
+    if dims == 2:
+        a = (np.arange(count) + 0.5) * (2 * np.pi / count)
+        return np.stack([np.cos(a), np.sin(a)], axis=1)
+    i = np.arange(count) + 0.5
+    z = 1 - 2 * i / count
+    r = np.sqrt(1 - z * z)
+    phi = i * np.pi * (3 - np.sqrt(5))
+    return np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
+
+
+def normal_rule(light: np.ndarray, position, normals, fudge: float) -> np.ndarray:
+    """L(n) at one position for many normals: (m, C)."""
+    normals = np.asarray(normals, np.float64)
+    points = np.broadcast_to(np.asarray(position, np.float64), normals.shape)
+    return sample(light, points, normals, fudge)
+
+
+def reconstruct(light: np.ndarray, position, strategy: str = "nnls", count: int = MAX_LIGHTS, fudge: float = 1.0, normals=None) -> LightSet:
+    """The ambient and at most ``count`` directional lights for an object at ``position``."""
+    if strategy not in STRATEGIES:
+        raise FlowlightError(f"strategy: {strategy!r} is not one of {', '.join(STRATEGIES)}")
+    if not 1 <= count <= MAX_LIGHTS:
+        raise FlowlightError(f"count: {count} lights; fixed-function hardware has 1 to {MAX_LIGHTS}")
+    dims = np.asarray(light).ndim - 1
+    if strategy == "corners":
+        dirs = corner_directions(dims)
+        values = normal_rule(light, position, dirs, fudge)  # (8, C)
+        ambient = values.min(axis=0)
+        overlap = np.maximum(0.0, dirs @ dirs.T).sum(axis=1)  # (8,)
+        colours = (values - ambient) / overlap[:, None]
+        if count < len(dirs):  # keep the brightest
+            keep = np.argsort(-colours.sum(axis=1))[:count]
+            dirs, colours = dirs[keep], colours[keep]
+        return LightSet(dirs, colours, ambient)
+    fit_normals = sphere_normals(dims) if normals is None else np.asarray(normals, np.float64)
+    target = normal_rule(light, position, fit_normals, fudge)  # (m, C)
+    candidates = lattice_directions(dims)
+    basis = np.concatenate([np.ones((len(fit_normals), 1)), np.maximum(0.0, fit_normals @ candidates.T)], axis=1)
+    chosen: list[int] = []
+    for _ in range(count):  # greedy: add the candidate that lowers the fit error most
+        best, best_err = None, np.inf
+        for j in range(len(candidates)):
+            if j in chosen:
+                continue
+            cols = [0] + [1 + c for c in chosen + [j]]
+            err = sum(nnls(basis[:, cols], target[:, c])[1] ** 2 for c in range(target.shape[1]))
+            if err < best_err - 1e-15:
+                best, best_err = j, err
+        if best is None:
+            break
+        chosen.append(best)
+    cols = [0] + [1 + c for c in chosen]
+    coef = np.stack([nnls(basis[:, cols], target[:, c])[0] for c in range(target.shape[1])], axis=1)
+    return LightSet(candidates[chosen], coef[1:], coef[0])
+
+
+def reconstruction_error(light: np.ndarray, positions, strategy: str = "nnls", count: int = MAX_LIGHTS, fudge: float = 1.0, normals=None):
+    """For each position, the max and mean absolute difference between the eight-light
+    equation (albedo 1) and the normal rule over ``normals`` (a sphere by default),
+    relative to the largest L(n) there. Returns (max, mean), each of shape (n,)."""
+    positions = np.asarray(positions, np.float64)
+    dims = positions.shape[-1]
+    test = sphere_normals(dims, 96) if normals is None else np.asarray(normals, np.float64)
+    worst = np.zeros(len(positions))
+    mean = np.zeros(len(positions))
+    for i, p in enumerate(positions):
+        lights = reconstruct(light, p, strategy, count, fudge)
+        truth = normal_rule(light, p, test, fudge)
+        diff = np.abs(evaluate(lights, test) - truth)
+        scale = np.abs(truth).max()
+        worst[i] = diff.max() / scale if scale > 0 else 0.0
+        mean[i] = diff.mean() / scale if scale > 0 else 0.0
+    return worst, mean

@@ -1,0 +1,111 @@
+"""Optical depth and the exact grid traversal: what the direct light, the bounce and the
+physical reference all share.
+
+- :func:`optical_depth`: ``-ln T`` per cell (solid cells effectively infinite);
+- :func:`optical_depths`: the optical depth along segments, by an exact grid traversal
+  (Amanatides and Woo): every cell a segment crosses adds ``tau * length inside it``, so
+  a path passes ``T**l`` of the light for each length l it spends in a cell;
+- :func:`exposed_faces`: the faces between solid cells and their open neighbours, which
+  receive direct light and cast bounce.
+
+Layer: :mod:`flowlight.light`; imports only :mod:`flowlight.model`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+_BLOCKED = np.float32(1e30)  # optical depth of a solid cell
+
+
+def optical_depth(transmittance: np.ndarray) -> np.ndarray:
+    """-ln T per cell, float32, with solid cells effectively infinite."""
+    t = transmittance.astype(np.float64)
+    with np.errstate(divide="ignore"):
+        tau = np.where(t > 0, -np.log(np.maximum(t, 1e-300)), _BLOCKED)
+    return tau.astype(np.float32)
+
+
+def optical_depths(tau: np.ndarray, shape: np.ndarray, p: np.ndarray, targets: np.ndarray, skip: np.ndarray | None = None) -> np.ndarray:
+    """The optical depth from p to each target point, by an exact grid traversal
+    (Amanatides and Woo): every cell a segment crosses adds tau * (length inside it).
+    ``p`` is one point (d,) or one per target (n, d); the cell that holds a segment's
+    start adds nothing, nor does ``skip[i]`` (a flat cell index) for segment i."""
+    dims = len(shape)
+    strides = np.array([int(np.prod(shape[k + 1 :])) for k in range(dims)])
+    n = len(targets)
+    p = np.broadcast_to(np.asarray(p, np.float64), targets.shape)
+    d = targets - p
+    length = np.sqrt((d**2).sum(axis=1))
+    cell = np.floor(p).astype(np.int64)
+    start_flat = (np.clip(cell, 0, shape - 1) * strides).sum(axis=1)
+    skip = np.full(n, -1, np.int64) if skip is None else np.asarray(skip, np.int64)
+    step = np.sign(d).astype(np.int64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = np.where(d != 0, 1.0 / np.abs(d), np.inf)
+        boundary = np.where(step > 0, cell + 1.0, cell.astype(np.float64))
+        t_max = np.where(d != 0, (boundary - p) / np.where(d != 0, d, 1.0), np.inf)
+    depth = np.zeros(n)
+    t_now = np.zeros(n)
+    active = length > 0
+    rows = np.arange(n)
+    while active.any():
+        idx = rows[active]
+        t_next = np.minimum(t_max[idx].min(axis=1), 1.0)
+        flat = (np.clip(cell[idx], 0, shape - 1) * strides).sum(axis=1)
+        seg = (t_next - t_now[idx]) * length[idx]
+        counted = (flat != start_flat[idx]) & (flat != skip[idx])
+        depth[idx] += np.where(counted, tau[flat] * seg, 0.0)
+        t_now[idx] = t_next
+        done = t_next >= 1.0
+        move = idx[~done]
+        axis = np.argmin(t_max[move], axis=1)
+        cell[move, axis] += step[move, axis]
+        t_max[move, axis] += inv[move, axis]
+        active[idx[done]] = False
+    return depth
+
+
+
+@dataclass
+class Faces:
+    """The exposed faces of the solid cells: ``solid`` and ``open`` flat cell indices,
+    ``centres`` (n, d) and ``normals`` (n, d) in (x, y[, z]) cell units."""
+
+    solid: np.ndarray
+    open: np.ndarray
+    centres: np.ndarray
+    normals: np.ndarray
+
+
+def exposed_faces(transmittance: np.ndarray) -> Faces:
+    """Every face between a solid cell (T = 0) and an open neighbour along an axis."""
+    t = np.asarray(transmittance)
+    shape = t.shape
+    dims = t.ndim
+    solid_cells, open_cells, centres, normals = [], [], [], []
+    for axis in range(dims):
+        for side in (-1, 1):
+            idx = np.argwhere(t == 0)
+            nb = idx.copy()
+            nb[:, axis] += side
+            inside = (nb[:, axis] >= 0) & (nb[:, axis] < shape[axis])
+            idx, nb = idx[inside], nb[inside]
+            keep = t[tuple(nb.T)] > 0
+            idx, nb = idx[keep], nb[keep]
+            centre = idx.astype(np.float64) + 0.5
+            centre[:, axis] += 0.5 * side
+            normal = np.zeros((len(idx), dims))
+            normal[:, axis] = side
+            solid_cells.append(np.ravel_multi_index(idx.T, shape))
+            open_cells.append(np.ravel_multi_index(nb.T, shape))
+            centres.append(centre[:, ::-1])  # numpy order -> (x, y[, z])
+            normals.append(normal[:, ::-1])
+    return Faces(
+        np.concatenate(solid_cells).astype(np.int64),
+        np.concatenate(open_cells).astype(np.int64),
+        np.concatenate(centres).reshape(-1, dims),
+        np.concatenate(normals).reshape(-1, dims),
+    )

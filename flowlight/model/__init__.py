@@ -1,0 +1,10 @@
+"""The model: what DESIGN.md defines, independent of any engine.
+
+Owns the flow's configuration (kernels, boundaries, precision), the ``Scene`` and its
+validation, the dynamic objects that write into a scene's transmittance, the sliced
+atlas layout, the exact steady state and the convergence check, the volume comparison
+that the cross-backend tests report with, the errors and the memory limits.
+
+May import: numpy and scipy only; nothing else of flowlight. Every other layer builds
+on this one.
+"""

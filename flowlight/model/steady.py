@@ -1,0 +1,193 @@
+"""The steady state L* = (I - M)^-1 E, and the check that it exists.
+
+The iteration L' = M L + E + b (b: the light a sky boundary adds) is linear with M >= 0.
+It converges where M's spectral radius is below 1, that is where every closed set of
+open cells loses light somewhere (DESIGN.md). :func:`check_convergent` finds a region
+that loses none before anything runs; :func:`steady_state` solves for the fixed point
+with a sparse direct solve in float64.
+
+The rows of M: for a cell c with T(c) > 0 ("dynamic"),
+``M[c, c+o] += T(c) * wn * a_o(c)`` for each offset o (``c+o`` mapped to the nearest edge
+cell under ``clamp``; outside the grid under ``sky`` the term goes into b instead,
+under ``dark`` it is dropped), and ``M[c, c] += T(c) * wc``. Cells with T = 0 keep
+L = E: their rows are zero.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.csgraph as csgraph
+import scipy.sparse.linalg as spla
+from scipy import ndimage
+
+from flowlight.model.config import FlowConfig
+from flowlight.model.errors import NotConvergentError
+from flowlight.model.scene import Scene
+
+
+def _targets(shape, offset, clamp: bool):
+    """For every cell, the flat index of c + offset (mapped under clamp), and a mask of
+    the cells whose c + offset lies inside the grid (always all under clamp)."""
+    idx = np.indices(shape)
+    inside = np.ones(shape, bool)
+    coords = []
+    for k, (n, d) in enumerate(zip(shape, offset)):
+        q = idx[k] + d
+        if clamp:
+            q = np.clip(q, 0, n - 1)
+        else:
+            inside &= (q >= 0) & (q < n)
+            q = np.clip(q, 0, n - 1)
+        coords.append(q)
+    return np.ravel_multi_index(coords, shape), inside
+
+
+def _axis_factor(scene: Scene, offset) -> np.ndarray | None:
+    if scene.axis_transmittance is None:
+        return None
+    a = scene.axis_transmittance.astype(np.float64)
+    factor = np.ones(scene.shape)
+    for k, step in enumerate(offset):
+        if step:
+            factor = factor * a[..., k]
+    return factor
+
+
+def _region_text(scene: Scene, cells: np.ndarray, config: FlowConfig) -> str:
+    coords = np.unravel_index(cells, scene.shape)
+    names = ("z", "y", "x")[-scene.dims :]
+    box = ", ".join(f"{n} {int(c.min())}..{int(c.max())}" for n, c in zip(names, coords))
+    return (
+        f"a region of {len(cells)} open cell(s) ({box}) loses no light "
+        f"(transmittance 1 and no wall, {'axis transmittance 1, ' if scene.axis_transmittance is not None else ''}"
+        f"boundary {config.boundary_name}): the light there grows without bound and never converges; "
+        "use boundary dark or sky, add a wall, or lower its transmittance"
+    )
+
+
+def lossless_regions(scene: Scene, config: FlowConfig) -> list[np.ndarray]:
+    """The closed regions of open cells that lose no light, each as flat cell indices.
+
+    A cell is lossless when T = 1 and every term of its sum reads an open cell with
+    full axis factor (no dark or sky boundary, no wall, no A < 1). A set of lossless
+    cells that receives light only from itself keeps all its light: the iteration's
+    spectral radius is then 1. Without axis transmittance the coupling is symmetric and
+    such sets are whole connected components of the open cells; with it, strongly
+    connected components of the lossless cells that no other cell feeds.
+    """
+    shape = scene.shape
+    t = scene.transmittance
+    dynamic = t > 0
+    clamp = config.boundary == "clamp"
+    lossless = (t == 1.0).ravel()
+    flat_dynamic = dynamic.ravel()
+    targets = []
+    for o in config.offsets:
+        tgt, inside = _targets(shape, o, clamp)
+        ok = inside.ravel() & flat_dynamic[tgt.ravel()]
+        factor = _axis_factor(scene, o)
+        if factor is not None:
+            ok &= (factor == 1.0).ravel()
+        lossless &= ok
+        targets.append(tgt.ravel())
+    if not lossless.any():
+        return []
+    if scene.axis_transmittance is None:
+        structure = np.zeros((3,) * scene.dims, bool)
+        structure[(1,) * scene.dims] = True
+        for o in config.offsets:
+            structure[tuple(1 + d for d in o)] = True
+        labels, count = ndimage.label(dynamic, structure=structure)
+        labels = labels.ravel()
+        leaky = np.bincount(labels[flat_dynamic & ~lossless], minlength=count + 1)
+        regions = []
+        for label in np.nonzero(leaky[1:] == 0)[0] + 1:
+            regions.append(np.nonzero(labels == label)[0])
+        return regions
+    # Directed case: strongly connected components of the lossless cells.
+    nodes = np.nonzero(lossless)[0]
+    position = np.full(t.size, -1, np.int64)
+    position[nodes] = np.arange(len(nodes))
+    rows, cols = [], []
+    for tgt in targets:
+        src_pos = position[nodes]
+        dst_pos = position[tgt[nodes]]
+        keep = dst_pos >= 0
+        rows.append(src_pos[keep])
+        cols.append(dst_pos[keep])
+    rows = np.concatenate(rows)
+    cols = np.concatenate(cols)
+    graph = sp.coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(len(nodes), len(nodes))).tocsr()
+    count, labels = csgraph.connected_components(graph, directed=True, connection="strong")
+    # An SCC is open when one of its cells reads a cell outside it.
+    open_ = np.zeros(count, bool)
+    for tgt in targets:
+        dst_pos = position[tgt[nodes]]
+        outside = (dst_pos < 0) | (labels[np.maximum(dst_pos, 0)] != labels)
+        open_[labels[outside]] = True
+    return [nodes[labels == label] for label in np.nonzero(~open_)[0]]
+
+
+def check_convergent(scene: Scene, config: FlowConfig) -> None:
+    """Raise :class:`NotConvergentError`, naming the region, where the iteration
+    cannot converge."""
+    regions = lossless_regions(scene, config)
+    if regions:
+        biggest = max(regions, key=len)
+        more = f" ({len(regions) - 1} more such region(s))" if len(regions) > 1 else ""
+        raise NotConvergentError(_region_text(scene, biggest, config) + more)
+
+
+def flow_matrix(scene: Scene, config: FlowConfig) -> tuple[sp.csr_matrix, np.ndarray]:
+    """M (float64, cells x cells) and b (cells x C, the sky's contribution)."""
+    shape = scene.shape
+    n = scene.cells
+    t = scene.transmittance.astype(np.float64).ravel()
+    wn = (1.0 - config.self_weight) / len(config.offsets)
+    clamp = config.boundary == "clamp"
+    rows, cols, vals = [], [], []
+    b = np.zeros((n, config.channels))
+    cell = np.arange(n)
+    for o in config.offsets:
+        tgt, inside = _targets(shape, o, clamp)
+        weight = t * wn
+        factor = _axis_factor(scene, o)
+        if factor is not None:
+            weight = weight * factor.ravel()
+        inside = inside.ravel()
+        keep = inside & (weight != 0)
+        rows.append(cell[keep])
+        cols.append(tgt.ravel()[keep])
+        vals.append(weight[keep])
+        if config.sky is not None:
+            out = ~inside
+            b[out] += weight[out, None] * np.asarray(config.sky)[None, :]
+    if config.self_weight > 0:
+        rows.append(cell)
+        cols.append(cell)
+        vals.append(t * config.self_weight)
+    m = sp.coo_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
+    ).tocsr()
+    return m, b
+
+
+def steady_state(scene: Scene, config: FlowConfig | None = None, **settings) -> np.ndarray:
+    """The exact fixed point of the iteration, float64, shape ``grid + (C,)``.
+
+    ``config`` (or ``kernel=``, ``boundary=``, ``self_weight=`` as keywords) gives the
+    rule; precision does not matter here: the solve is float64 on the scene's values.
+    Raises :class:`NotConvergentError` where the fixed point does not exist.
+    """
+    if config is None:
+        settings.setdefault("precision", "float64")
+        config = FlowConfig(dims=scene.dims, channels=scene.channels, **settings)
+    check_convergent(scene, config)
+    m, b = flow_matrix(scene, config)
+    e = scene.dense_emission().astype(np.float64).reshape(scene.cells, scene.channels)
+    rhs = e + b
+    a = (sp.identity(scene.cells, format="csc") - m.tocsc())
+    solve = spla.splu(a)
+    x = solve.solve(np.ascontiguousarray(rhs))
+    return x.reshape(scene.shape + (scene.channels,))

@@ -1,0 +1,5 @@
+import sys
+
+from flowlight.render import main
+
+sys.exit(main())

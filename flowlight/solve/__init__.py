@@ -1,0 +1,9 @@
+"""Driving an engine towards the steady state: ``Simulation`` (run, run_to, edits, the
+stopping rule) and multigrid cycles around any backend's own iteration.
+
+May import: :mod:`flowlight.model`, :mod:`flowlight.backends`.
+"""
+
+from flowlight.solve.simulation import RunResult, Simulation
+
+__all__ = ["RunResult", "Simulation"]

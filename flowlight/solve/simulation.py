@@ -1,0 +1,381 @@
+"""The simulation: a scene, a rule and a backend, stepped toward the steady state.
+
+::
+
+    sim = Simulation(scene, backend="numpy", kernel=4, boundary="dark")
+    sim.step(100)
+    result = sim.run_to(tolerance=1e-3, max_iterations=50_000)
+    light = sim.light            # numpy, grid + (C,)
+
+The residual and the error estimate follow DESIGN.md: the residual r of a step is
+max |L' - L| / max |L'|; the contraction rho per iteration is estimated from how the
+mean residual sum |L' - L| / sum |L'| shrinks between checks (the max residual is too
+coarsely quantised late in a float32 run), and the estimated distance to the steady state,
+relative to max |L|, is r * rho / (1 - rho). :meth:`Simulation.run_to` stops on that
+estimate, never on the raw residual.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from flowlight.backends import Backend, get_backend
+from flowlight.backends.base import changed_fields, relative_residual
+from flowlight.model.config import FlowConfig
+from flowlight.model.errors import FlowlightError, LightOverflowError
+from flowlight.model.limits import check_fits, simulation_bytes
+from flowlight.model.scene import Scene
+from flowlight.model.steady import check_convergent
+
+# How many successive checks whose residual did not shrink make a stall.
+_STALL_CHECKS = 3
+
+
+@dataclass
+class RunResult:
+    """What :meth:`Simulation.run_to` (or a fixed number of steps) did."""
+
+    iterations: int
+    """Iterations run in this call."""
+    total_iterations: int
+    """Iterations since the simulation started (or was reset)."""
+    residual: float
+    """The residual of the last step (DESIGN.md)."""
+    estimated_error: float
+    """The estimated relative max distance to the steady state (inf when unknown)."""
+    contraction: float
+    """The estimated contraction per iteration, rho (nan when unknown)."""
+    stopped_by: str
+    """``tolerance``, ``max_iterations``, ``iterations`` (a fixed count) or ``stalled``."""
+    seconds: float
+    """Wall time of this call."""
+    cells: int
+    """Cells in the grid."""
+    note: str = ""
+    """A warning worth showing, such as a float16 stall."""
+
+    @property
+    def seconds_per_iteration(self) -> float:
+        return self.seconds / self.iterations if self.iterations else 0.0
+
+    @property
+    def cells_per_second(self) -> float:
+        return self.cells * self.iterations / self.seconds if self.seconds > 0 else 0.0
+
+    def summary(self, label: str = "") -> str:
+        """The one-line summary the CLI prints."""
+        err = "unknown" if not math.isfinite(self.estimated_error) else f"{self.estimated_error:.2e}"
+        head = f"{label}: " if label else ""
+        stop = "stalled" if self.stopped_by == "stalled" else f"stopped by {self.stopped_by}"
+        line = (
+            f"{head}{self.iterations} iterations, residual {self.residual:.2e}, est. error {err} "
+            f"({stop}), {self.seconds_per_iteration * 1e3:.3f} ms/iteration, "
+            f"{self.cells_per_second / 1e6:.1f} M cells/s"
+        )
+        return line + (f"; {self.note}" if self.note else "")
+
+
+class Simulation:
+    """Light flowing through one scene on one backend."""
+
+    def __init__(
+        self,
+        scene: Scene,
+        backend: str | type[Backend] = "numpy",
+        *,
+        kernel: int | None = None,
+        precision: str = "float32",
+        boundary="dark",
+        self_weight: float = 0.0,
+        options=None,
+    ):
+        if not isinstance(scene, Scene):
+            raise FlowlightError(f"scene: expected a flowlight.Scene, got {type(scene).__name__}")
+        self.config = FlowConfig(
+            dims=scene.dims,
+            channels=scene.channels,
+            kernel=kernel,
+            boundary=boundary,
+            self_weight=self_weight,
+            precision=precision,
+        )
+        check_convergent(scene, self.config)
+        check_fits(
+            simulation_bytes(
+                scene.shape, scene.channels, self.config.kernel, self.config.compute_dtype.itemsize,
+                scene.axis_transmittance is not None,
+            ),
+            f"a {'x'.join(map(str, scene.shape))} grid with {scene.channels} channel(s)",
+        )
+        cls = get_backend(backend) if isinstance(backend, str) else backend
+        self.backend = cls(scene, self.config, options)
+        self.scene = scene
+        self._history: list[tuple[int, float]] = []
+        self._checkpoint = (0, np.zeros(scene.shape + (scene.channels,), self.config.storage_dtype))
+
+    # ------------------------------------------------------------------ state
+    @property
+    def iterations(self) -> int:
+        """Iterations since the start or the last reset."""
+        return self.backend.iterations
+
+    @property
+    def light(self) -> np.ndarray:
+        """The current light, shape ``grid + (C,)``, in the storage dtype. Never Inf or
+        NaN: light that overflowed raises :class:`LightOverflowError` instead."""
+        light = self.backend.read_light()
+        self._verify(light)
+        return light
+
+    @property
+    def residual(self) -> float:
+        """The residual of the last step (0 before the first)."""
+        if not self.iterations:
+            return 0.0
+        light = self.backend.read_light()
+        self._verify(light)
+        return relative_residual(light, self.backend.read_previous())
+
+    # ------------------------------------------------------------------ overflow
+    def _verify(self, light: np.ndarray) -> None:
+        """Keep the last finite light as a checkpoint; on Inf or NaN, find the first
+        iteration that made them, report it, and go back to the iteration before."""
+        if np.isfinite(light).all():
+            self._checkpoint = (self.iterations, light)
+            return
+        target = self.iterations
+        iteration, good = self._checkpoint
+        backend = self.backend
+        backend.write_light(good)
+        backend.iterations = iteration
+        while backend.iterations < target:
+            backend.step(1)
+            light = backend.read_light()
+            if not np.isfinite(light).all():
+                break
+            good = light
+        bad = ~np.isfinite(light)
+        if not bad.any():  # the light was written from outside the iteration: no replay
+            raise LightOverflowError(
+                f"light became non-finite between iterations {iteration} and {target}", iteration=target
+            )
+        first = tuple(int(i) for i in np.argwhere(bad)[0])
+        kind = "NaN" if np.isnan(light[first]) else "Inf"
+        count = int(np.count_nonzero(bad.any(axis=-1)))
+        at = backend.iterations
+        backend.write_light(good)
+        backend.iterations = at - 1
+        self._checkpoint = (at - 1, good)
+        self._history.clear()
+        names = ("z", "y", "x")[-self.scene.dims :]
+        cell = ", ".join(f"{n}={i}" for n, i in zip(names, first[:-1]))
+        raise LightOverflowError(
+            f"light overflowed {self.config.precision} storage at iteration {at}: {count} cell(s) became {kind}, "
+            f"the first at cell ({cell}) channel {first[-1]}; the simulation is kept at iteration {at - 1} "
+            f"(lower the emission, or use {'float32' if self.config.precision == 'float16' else 'float64'})",
+            iteration=at,
+            cells=np.argwhere(bad.any(axis=-1)),
+        )
+
+    @property
+    def contraction(self) -> float:
+        """The estimated contraction per iteration rho, from the residual history
+        (the largest of the last few estimates, to stay on the safe side), or nan."""
+        rhos = []
+        # From the mean residual (sum |L' - L| / sum |L'|): the max residual is a few
+        # units in the last place late in a run, too coarse to show how it shrinks.
+        last = [(i, mean) for i, _, mean in self._history[-4:]]
+        for (i0, r0), (i1, r1) in zip(last[:-1], last[1:]):
+            if r0 > 0 and r1 > 0 and i1 > i0:
+                rhos.append((r1 / r0) ** (1.0 / (i1 - i0)))
+            elif r1 == 0:
+                rhos.append(0.0)
+        return max(rhos) if rhos else float("nan")
+
+    @property
+    def estimated_error(self) -> float:
+        """The estimated relative distance to the steady state, r * rho / (1 - rho)."""
+        if not self._history or self._history[-1][0] != self.iterations:
+            self._record()
+        r = self._history[-1][1]
+        if r == 0.0:
+            return 0.0
+        rho = self.contraction
+        if not (rho < 1.0):  # nan or >= 1
+            return float("inf")
+        return r * rho / (1.0 - rho)
+
+    def _record(self) -> float:
+        """Measure and keep the residual (max, DESIGN.md's) and the mean residual."""
+        if self.iterations:
+            light = self.backend.read_light()
+            self._verify(light)
+            previous = self.backend.read_previous()
+            r = relative_residual(light, previous)
+            total = float(np.abs(light).sum(dtype=np.float64))
+            mean = float(np.abs(light.astype(np.float64) - previous).sum()) / total if total > 0 else 0.0
+        else:
+            r = mean = 0.0
+        entry = (self.iterations, r, mean)
+        if self._history and self._history[-1][0] == self.iterations:
+            self._history[-1] = entry
+        else:
+            self._history.append(entry)
+        return r
+
+    # ------------------------------------------------------------------ running
+    def step(self, n: int = 1) -> "Simulation":
+        """Run n iterations."""
+        n = int(n)
+        if n < 0:
+            raise FlowlightError(f"iterations: {n} is negative")
+        self.backend.step(n)
+        return self
+
+    def run(self, iterations: int, progress=None) -> RunResult:
+        """Run a fixed number of iterations; ``progress(done, total)`` is called now and then."""
+        iterations = int(iterations)
+        if iterations < 0:
+            raise FlowlightError(f"iterations: {iterations} is negative")
+        start = time.perf_counter()
+        chunk = self._chunk()
+        done = 0
+        while done < iterations:
+            n = min(chunk, iterations - done)
+            self.step(n)
+            done += n
+            self._record()
+            if progress:
+                progress(done, iterations)
+        seconds = time.perf_counter() - start
+        return self._result(iterations, "iterations", seconds)
+
+    def run_to(self, tolerance: float, max_iterations: int = 1_000_000, progress=None) -> RunResult:
+        """Step until the estimated error to the steady state is at most ``tolerance``
+        (relative, max norm), or ``max_iterations`` have run, or the light stalls
+        (the working precision's rounding floor). With float16 storage the estimate
+        cannot be trusted below half a unit in the last place (a stalled light looks
+        converged), so a float16 run goes on until it stalls and says so."""
+        tolerance = float(tolerance)
+        if not (tolerance > 0 and math.isfinite(tolerance)):
+            raise FlowlightError(f"tolerance: {tolerance} is not a positive number")
+        max_iterations = int(max_iterations)
+        if max_iterations < 1:
+            raise FlowlightError(f"max_iterations: {max_iterations} is not positive")
+        start = time.perf_counter()
+        chunk = self._chunk()
+        done = 0
+        stopped_by = "max_iterations"
+        flat = 0
+        eps = float(np.finfo(self.config.storage_dtype).eps)
+        while done < max_iterations:
+            n = min(chunk, max_iterations - done)
+            self.step(n)
+            done += n
+            previous = self._history[-1][1] if self._history else None  # the max residual
+            r = self._record()
+            if progress:
+                progress(done, max_iterations)
+            if r == 0.0 and self.config.precision == "float16":
+                stopped_by = "stalled"
+                break
+            flat = flat + 1 if previous is not None and r >= previous and r < 64 * eps else 0
+            if flat >= _STALL_CHECKS:
+                stopped_by = "stalled"
+                break
+            # float16 storage: below its resolution the estimate cannot be trusted (a
+            # stalled light looks converged), so such a run goes on until it stalls.
+            if self.config.precision != "float16" and len(self._history) >= 3 and self.estimated_error <= tolerance:
+                stopped_by = "tolerance"
+                break
+        seconds = time.perf_counter() - start
+        return self._result(done, stopped_by, seconds)
+
+    def _chunk(self) -> int:
+        # Check the residual a few hundred times over an N^2-iteration run at most.
+        return int(min(512, max(16, 2 * max(self.scene.shape))))
+
+    def _result(self, iterations: int, stopped_by: str, seconds: float) -> RunResult:
+        note = ""
+        if stopped_by == "stalled":
+            if self.config.precision == "float16":
+                note = (
+                    "float16 storage stalled: updates fell below half a unit in the last place, "
+                    "so the light stopped short of the steady state (the error left is unknown; use float32)"
+                )
+            else:
+                note = f"the residual reached {self.config.precision}'s rounding floor"
+        elif self._history and self._history[-1][1] == 0.0 and iterations:
+            note = (
+                f"the light reached a fixed point of {self.config.precision} arithmetic; "
+                "rounding keeps it a little way (about 1e-6 relative in float32) from the exact steady state"
+            )
+        residual = self._history[-1][1] if self._history else 0.0
+        error = self.estimated_error if self._history else float("inf")
+        if stopped_by == "stalled":
+            error = float("inf") if self.config.precision == "float16" else error
+        return RunResult(
+            iterations=iterations,
+            total_iterations=self.iterations,
+            residual=residual,
+            estimated_error=error,
+            contraction=self.contraction,
+            stopped_by=stopped_by,
+            seconds=seconds,
+            cells=self.scene.cells,
+            note=note,
+        )
+
+    # ------------------------------------------------------------------ edits
+    def edit(self, **changes) -> None:
+        """Change walls, transmittance or lights while the light keeps flowing
+        (``transmittance=``, ``emission=``, ``axis_transmittance=``,
+        ``emitter_cells=`` with ``emitter_colours=``). A refused edit (bad values, a
+        scene that cannot converge) leaves the simulation exactly as it was."""
+        self.set_scene(self.scene.replace(**changes))
+
+    def set_scene(self, scene: Scene) -> None:
+        """Swap in an edited scene of the same grid and channels, keeping the light."""
+        if scene.shape != self.scene.shape or scene.channels != self.scene.channels:
+            raise FlowlightError(
+                f"scene: an edit keeps the grid {self.scene.shape} and {self.scene.channels} channel(s), "
+                f"got {scene.shape} with {scene.channels}"
+            )
+        if changed_fields(self.scene, scene) & {"transmittance", "axis_transmittance"}:
+            check_convergent(scene, self.config)  # emission alone never changes convergence
+        current = self.light  # verified against the scene that made it
+        self.backend.update_scene(scene)
+        self.scene = scene
+        self._checkpoint = (self.iterations, current)
+        self._history.clear()
+
+    def set_light(self, light) -> None:
+        """Replace the light (a saved state, an initial guess); the iteration count stays."""
+        light = np.asarray(light)
+        if not np.isfinite(light).all():
+            raise FlowlightError("light: values must be finite")
+        self.backend.write_light(light)
+        self._checkpoint = (self.iterations, self.backend.read_light())
+        self._history.clear()
+
+    def reset(self) -> None:
+        """Back to dark (all light zero), iteration count zero."""
+        dark = np.zeros(self.scene.shape + (self.scene.channels,), self.config.storage_dtype)
+        self.backend.write_light(dark)
+        self.backend.iterations = 0
+        self._checkpoint = (0, dark)
+        self._history.clear()
+
+    def release(self) -> None:
+        """Free the backend's memory."""
+        self.backend.release()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.release()

@@ -1,0 +1,187 @@
+"""The layers of the package (docs/architecture.md): a lower layer never imports a higher
+one, and no two modules import each other, directly or round a longer cycle.
+
+Every import counts, at the top of a module or inside a function: an import deferred
+into a function still makes the two modules depend on each other.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parents[1] / "flowlight"
+
+# layer -> the layers it may import (besides itself). A layer is a subpackage of
+# flowlight or one of its top-level modules; "flowlight" is the package's own
+# __init__, the public facade over all of them.
+ALLOWED = {
+    "version": set(),
+    "arguments": set(),
+    "model": set(),
+    "resources": {"model"},
+    "io": {"model"},
+    "backends": {"model", "resources"},
+    "solve": {"model", "backends"},
+    "light": {"model", "solve"},
+    "render": {"model", "io", "backends", "solve", "light", "resources", "arguments"},
+    "study": {"model", "io", "backends", "solve", "light", "version", "arguments"},
+    "apps": {"model", "io", "backends", "solve", "light", "render", "study", "resources", "version", "arguments"},
+    "cli": {"model", "io", "backends", "solve", "light", "render", "study", "apps", "version", "arguments"},
+    "__main__": {"cli"},
+}
+ALLOWED["flowlight"] = set(ALLOWED) - {"flowlight", "__main__", "cli"}
+
+
+def module_files(root: Path) -> dict[str, Path]:
+    """Dotted module name -> file, for every module of the package at ``root``."""
+    out = {}
+    for path in sorted(root.rglob("*.py")):
+        parts = list(path.relative_to(root.parent).with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        out[".".join(parts)] = path
+    return out
+
+
+def imports_of(name: str, path: Path, modules: dict[str, Path]) -> set[str]:
+    """The package's own modules that module ``name`` imports, anywhere in its body."""
+    is_package = path.name == "__init__.py"
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), filename=str(path))):
+        if isinstance(node, ast.Import):
+            targets = [alias.name for alias in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = name.split(".") if is_package else name.split(".")[:-1]
+                base = base[: len(base) - (node.level - 1)]
+                module = ".".join(base + ([node.module] if node.module else []))
+            else:
+                module = node.module or ""
+            # `from package import module` depends on that module; `from module import name` on the module
+            targets = [f"{module}.{alias.name}" if f"{module}.{alias.name}" in modules else module for alias in node.names]
+        else:
+            continue
+        for target in targets:
+            # `import a.b.c` runs a, a.b and a.b.c: the deepest one that is ours counts
+            while target and target not in modules:
+                target = target.rpartition(".")[0]
+            if target and target != name:
+                found.add(target)
+    return found
+
+
+def layer_of(module: str) -> str:
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else parts[0]
+
+
+def import_graph(root: Path) -> dict[str, set[str]]:
+    modules = module_files(root)
+    return {name: imports_of(name, path, modules) for name, path in modules.items()}
+
+
+def layer_violations(graph: dict[str, set[str]], allowed: dict[str, set[str]]) -> list[str]:
+    bad = []
+    for module, targets in sorted(graph.items()):
+        here = layer_of(module)
+        if here not in allowed:
+            bad.append(f"{module}: layer {here!r} is not in the layer table")
+            continue
+        for target in sorted(targets):
+            there = layer_of(target)
+            if there != here and there not in allowed[here]:
+                bad.append(f"{module} imports {target}: layer {here!r} may not import {there!r}")
+    return bad
+
+
+def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Every strongly connected set of more than one module (Tarjan), sorted."""
+    index, low, stack, on_stack, out = {}, {}, [], set(), []
+    counter = [0]
+
+    def visit(v):
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on_stack.add(v)
+        for w in graph.get(v, ()):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                out.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return sorted(out)
+
+
+@pytest.fixture(scope="module")
+def graph():
+    return import_graph(PACKAGE)
+
+
+def test_no_lower_layer_imports_a_higher_one(graph):
+    bad = layer_violations(graph, ALLOWED)
+    assert not bad, "\n".join(bad)
+
+
+def test_no_import_cycles(graph):
+    found = cycles(graph)
+    assert not found, "import cycles:\n" + "\n".join(" <-> ".join(c) for c in found)
+
+
+def test_every_subpackage_says_what_it_owns_and_may_import():
+    for init in sorted(PACKAGE.rglob("__init__.py")):
+        doc = ast.get_docstring(ast.parse(init.read_text(encoding="utf-8")))
+        assert doc, f"{init.relative_to(PACKAGE.parent)} has no docstring"
+        if init.parent != PACKAGE:
+            assert "May import" in doc, f"{init.relative_to(PACKAGE.parent)}: the docstring does not say what it may import"
+
+
+def test_no_module_past_the_size_a_reader_holds():
+    # 500 lines is the house limit (docs/architecture.md); the slack is for docstrings
+    big = {str(p.relative_to(PACKAGE.parent)): n for p in PACKAGE.rglob("*.py") if (n := len(p.read_text(encoding="utf-8").splitlines())) > 550}
+    assert not big, f"modules over 550 lines: {big}"
+
+
+def _write(root: Path, files: dict[str, str]) -> Path:
+    for rel, text in files.items():
+        path = root / rel
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
+    return root / "flowlight"
+
+
+def test_the_checker_sees_a_cycle_and_an_upward_import(tmp_path):
+    # the checker itself, on a small package made to break both rules: it must not pass
+    # whatever it is given
+    pkg = _write(
+        tmp_path,
+        {
+            "flowlight/__init__.py": '"""x"""\n',
+            "flowlight/model/__init__.py": '"""x"""\n',
+            "flowlight/model/scene.py": "def f():\n    from flowlight.light import direct\n",
+            "flowlight/light/__init__.py": '"""x"""\n',
+            "flowlight/light/direct.py": "from ..model.scene import f\n",
+        },
+    )
+    graph = import_graph(pkg)
+    assert graph["flowlight.model.scene"] == {"flowlight.light.direct"}
+    assert graph["flowlight.light.direct"] == {"flowlight.model.scene"}
+    assert cycles(graph) == [["flowlight.light.direct", "flowlight.model.scene"]]
+    assert layer_violations(graph, ALLOWED) == ["flowlight.model.scene imports flowlight.light.direct: layer 'model' may not import 'light'"]
