@@ -38,7 +38,7 @@ from flowlight.io.images import preview
 # and compare it with flowlight's reference backend. Outside the grid is dark.
 
 # %%
-scene = fl.builtin_scene("room") if not QUICK else fl.builtins.room(16, 32)
+scene = fl.builtin_scene("room") if not QUICK else fl.io.builtins.room(16, 32)
 t = scene.transmittance
 e = scene.dense_emission()
 

@@ -89,7 +89,7 @@ for kernel in (4, 8):
 # flips sign every step. A centre weight sw moves the negative end towards 0.
 
 # %%
-scene = fl.builtins.room(16 if QUICK else 32, 16 if QUICK else 32, channels=1)
+scene = fl.io.builtins.room(16 if QUICK else 32, 16 if QUICK else 32, channels=1)
 spectrum = {}
 for sw in (0.0, 0.25, 0.5):
     m_matrix, _ = flow_matrix(scene, FlowConfig(dims=2, channels=1, kernel=4, self_weight=sw))

@@ -32,7 +32,7 @@ from flowlight.model.atlas import atlas_columns, from_atlas, to_atlas
 from flowlight.apps.teach import QUICK, show
 
 n = 12 if QUICK else 24
-scene = fl.builtins.cornell(n)
+scene = fl.io.builtins.cornell(n)
 sim = fl.Simulation(scene, kernel=6)
 result = sim.run_to(1e-3)
 print(result.summary("cornell"))

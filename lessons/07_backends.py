@@ -33,7 +33,7 @@ from flowlight.model.compare import compare
 from flowlight.apps.teach import QUICK, chart
 
 backends = ["numpy", "opencl", "gl"]
-scenes = {"room": fl.builtin_scene("room"), "cornell": fl.builtins.cornell(12 if QUICK else 24)}
+scenes = {"room": fl.builtin_scene("room"), "cornell": fl.io.builtins.cornell(12 if QUICK else 24)}
 iterations = 50 if QUICK else 300
 
 # %% [markdown]
@@ -59,7 +59,7 @@ for name, scene in scenes.items():
 
 # %%
 size = 64 if QUICK else 256
-room = fl.builtins.room(size, size, channels=1)
+room = fl.io.builtins.room(size, size, channels=1)
 speeds = {}
 for backend in backends:
     sim = fl.Simulation(room, backend=backend)

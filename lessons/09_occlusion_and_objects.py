@@ -80,7 +80,7 @@ show("09_louvre", light_louvre, t, e, exposure=0)
 # the light keeps flowing (no reset) and the shadow follows the sphere.
 
 # %%
-room = fl.builtins.cornell(12 if QUICK else 20, lamps=True)
+room = fl.io.builtins.cornell(12 if QUICK else 20, lamps=True)
 nz, ny, nx = room.shape
 floor_y = ny - 2  # the open cells just above the floor
 positions = [int(x) for x in np.linspace(4, nx // 2 - 1, 3)]  # left of the divider

@@ -31,7 +31,7 @@ from flowlight.light.fixedfunction import evaluate, reconstruct, reconstruction_
 from flowlight.apps.teach import QUICK, chart
 
 n = 12 if QUICK else 20
-scene = fl.builtins.cornell(n)
+scene = fl.io.builtins.cornell(n)
 volume = fl.steady_state(scene)  # the converged volume (kernel 6)
 
 # %% [markdown]

@@ -371,7 +371,7 @@ def test_no_context_is_a_clear_error(monkeypatch):
 def test_glsl_400_shaders(make, monkeypatch, case):
     """The backend takes GL 4.0 contexts: with texelFetch the shaders compile and agree
     as #version 400 (llvmpipe offers 4.5, so the prelude is forced here)."""
-    import flowlight.backends.gl as gl
+    import flowlight.backends.gl.backend as gl
 
     monkeypatch.setattr(gl, "glsl_prelude", lambda version_code: "#version 400")
     _run_case(make, case, 20, seed=4)

@@ -13,6 +13,7 @@ import zipfile
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 import flowlight
 from flowlight import resources
@@ -22,10 +23,50 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def test_sources_load_through_importlib_resources():
     for folder in ("kernels", "shaders"):
-        on_disk = sorted(p.name for p in (ROOT / folder).iterdir() if p.is_file())
-        assert resources.listing(folder) == on_disk
+        on_disk = sorted(str(p.relative_to(ROOT / folder)) for p in (ROOT / folder).rglob("*") if p.is_file())
+        assert resources.listing(folder) == on_disk and on_disk
         for name in on_disk:
             assert resources.source(folder, name) == (ROOT / folder / name).read_text()
+
+
+def test_shaders_are_in_folders_per_user_and_named_by_stage():
+    names = resources.listing("shaders")
+    assert {name.split("/")[0] for name in names} == {"flow", "render", "paint"}
+    for name in names:
+        assert name.count("/") == 1 and name.rsplit(".", 1)[1] in ("vert", "frag", "glsl"), name
+        included = any(name in resources.glsl_strings(other)[1:] for other in names if not other.endswith(".glsl"))
+        # an include file is included by a stage; a stage is never included
+        assert included == name.endswith(".glsl"), name
+
+
+def test_glsl_puts_version_defines_includes_and_line_markers():
+    text = resources.glsl("render/pixel.frag", version="#version 430", defines={"DIMS": 3, "FLAG": True})
+    lines = text.splitlines()
+    assert lines[:4] == ["#version 430", "#define DIMS 3", "#define FLAG", "#line 1 0"]
+    strings = resources.glsl_strings("render/pixel.frag")
+    assert strings == ["render/pixel.frag", "render/sample_volume.glsl", "render/tonemap.glsl", "render/outputs.glsl"]
+    assert not any('#include' in line for line in lines)
+    # each included file starts at line 1 of its own string, and the shader resumes at the
+    # line after the #include, in string 0
+    source = resources.source("shaders", "render/pixel.frag").splitlines()
+    for number, name in enumerate(strings[1:], start=1):
+        at = lines.index(f"#line 1 {number}")
+        assert lines[at + 1] == resources.source("shaders", name).splitlines()[0]
+        include = next(i for i, line in enumerate(source, start=1) if f'"{name}"' in line)
+        assert f"#line {include + 1} 0" in lines
+
+
+def test_glsl_refuses_a_cycle_and_a_missing_file(monkeypatch):
+    files = {"a.frag": '#include "b.glsl"\n', "b.glsl": '#include "a.frag"\n'}
+    real = resources.source
+    monkeypatch.setattr(resources, "source", lambda folder, name: files[name] if name in files else real(folder, name))
+    with pytest.raises(flowlight.FlowlightError, match="includes itself"):
+        resources.glsl("a.frag", version="#version 430")
+    monkeypatch.undo()
+    with pytest.raises(flowlight.FlowlightError, match="missing"):
+        resources.glsl("render/none.frag", version="#version 430")
+    with pytest.raises(flowlight.FlowlightError, match="for kernels"):
+        resources.specialised_source("shaders", "render/pixel.frag", {})
 
 
 def test_specialised_source_puts_defines_then_a_line_marker():
@@ -43,8 +84,9 @@ def test_wheel_installs_and_runs_outside_the_checkout(tmp_path):
     (wheel,) = dist.glob("flowlight-*.whl")
     names = zipfile.ZipFile(wheel).namelist()
     for folder in ("kernels", "shaders"):
-        for path in (ROOT / folder).iterdir():
-            assert f"flowlight/{folder}/{path.name}" in names
+        for path in (ROOT / folder).rglob("*"):
+            if path.is_file():
+                assert f"flowlight/{folder}/{path.relative_to(ROOT / folder)}" in names
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", "--without-pip", venv], check=True)
     python = venv / "bin" / "python"

@@ -26,6 +26,7 @@ import numpy as np
 import pytest
 
 from flowlight.light import fixedfunction
+from flowlight import resources
 from flowlight.render import renderer as R
 from flowlight.io.builtins import builtin_scene
 from flowlight.model.errors import FlowlightError
@@ -276,13 +277,13 @@ def _samplers(program):
 def test_fixed_function_fragment_shader_reads_no_volume(renderer):
     """The fixed-function programs have no sampler among their active uniforms and no
     texture access in their sources; the per-pixel program (the control) samples u_volume."""
-    static = renderer.program("ff_static_vert.glsl", "ff_frag.glsl")
-    dynamic = renderer.program("ff_object_vert.glsl", "ff_frag.glsl", defines={"MAX_LIGHTS": 8})
-    pixel = renderer.program("render_pixel_vert.glsl", "render_pixel_frag.glsl", defines={"DIMS": 3})
+    static = renderer.program("render/ff_static.vert", "render/ff.frag")
+    dynamic = renderer.program("render/ff_object.vert", "render/ff.frag", defines={"MAX_LIGHTS": 8})
+    pixel = renderer.program("render/pixel.vert", "render/pixel.frag", defines={"DIMS": 3})
     assert _samplers(static) == [] and _samplers(dynamic) == []
     assert _samplers(pixel) == ["u_volume"]
-    for name in ("ff_frag.glsl", "ff_static_vert.glsl", "ff_object_vert.glsl"):
-        text = R.shader_source(name, {"MAX_LIGHTS": 8})
+    for name in ("render/ff.frag", "render/ff_static.vert", "render/ff_object.vert"):
+        text = resources.glsl(name, version=R.GLSL_VERSION, defines={"MAX_LIGHTS": 8})
         code = "\n".join(line.split("//")[0] for line in text.splitlines())
         for word in ("sampler", "texture", "texelFetch", "u_volume", "sample_volume"):
             assert word not in code, f"{name} uses {word}"

@@ -3,13 +3,13 @@ talk's fixed-function console would (DESIGN.md "Sampling the volume", "Fixed-fun
 emulation"); docs/render.md tells the whole story.
 
 - ``mode="pixel"``: every fragment samples the volume with the normal rule at its own
-  surface point (``shaders/render_pixel_frag.glsl`` with ``shaders/sample_volume.glsl``):
+  surface point (``shaders/render/pixel.frag`` with ``shaders/render/sample_volume.glsl``):
   ``colour = albedo * (Ss + F (Sn - Ss)) + emission``.
 - ``mode="fixed-function"``: the walls get one colour per vertex, sampled on the host
   with :func:`flowlight.light.sampling.sample` and interpolated across each triangle
   (Gouraud); a dynamic object is lit by at most eight directional lights and an ambient
   colour from :func:`flowlight.light.fixedfunction.reconstruct`, evaluated per vertex in
-  ``shaders/ff_object_vert.glsl``. The fragment shader (``shaders/ff_frag.glsl``) reads
+  ``shaders/render/ff_object.vert``. The fragment shader (``shaders/render/ff.frag``) reads
   no volume texture.
 - A 2D scene is drawn as its light field, sampled bilinearly per pixel, with the walls'
   outlines and the objects' outlines on top.
@@ -51,7 +51,7 @@ from flowlight.model.errors import FlowlightError
 from flowlight.model.objects import Box, Sphere
 from flowlight.render.meshes import wall_mesh, wall_outlines
 from flowlight.io.images import WALL_COLOUR, auto_exposure, write_image
-from flowlight.resources import source, specialised_source
+from flowlight import resources
 from flowlight.light.sampling import sample
 
 MODES = ("pixel", "fixed-function")
@@ -59,6 +59,7 @@ OBJECT_ALBEDO = (0.8, 0.8, 0.8)
 WALL_LINE_COLOUR = (0.92, 0.92, 0.88)  # display space, 2D outlines
 OBJECT_LINE_COLOUR = (1.0, 0.8, 0.2)
 BACKGROUND = (0.0, 0.0, 0.0)
+GLSL_VERSION = "#version 430"
 SAMPLER_TYPES = {0x8B5D, 0x8B5E, 0x8B5F, 0x8B60, 0x8B62, 0x8DC1, 0x9108}  # GL_SAMPLER_1D.. 2D_ARRAY, 2D_MULTISAMPLE
 
 
@@ -271,31 +272,6 @@ def object_vertex_colours(lights, surfaces: Surfaces) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------- GL: the renderer
-def _include(text: str, names_seen=()) -> str:
-    """Expand ``#include "name"`` lines with the named shader's source, with ``#line``
-    markers (source-string numbers: 0 the main file, 1, 2, ... the included files in
-    order) so compiler errors point into the right file."""
-    out = []
-    for number, line in enumerate(text.split("\n"), start=1):
-        match = re.match(r'\s*#include\s+"([^"]+)"\s*$', line)
-        if not match:
-            out.append(line)
-            continue
-        name = match.group(1)
-        if name in names_seen:
-            raise FlowlightError(f"shaders: {name} includes itself")
-        out.append(f"#line 1 {len(names_seen) + 1}")
-        out.append(_include(source("shaders", name), names_seen + (name,)))
-        out.append(f"#line {number + 1} 0")
-    return "\n".join(out)
-
-
-def shader_source(name: str, defines: dict | None = None) -> str:
-    """A shader from ``shaders/``, specialised with ``defines`` under ``#version 430``,
-    its includes expanded."""
-    return _include(specialised_source("shaders", name, dict(defines or {}), prelude="#version 430"))
-
-
 def _gl():
     try:
         import moderngl
@@ -353,14 +329,7 @@ class Renderer:
     def program(self, vertex: str, fragment: str | None = None, defines: dict | None = None, varyings=()):
         key = (vertex, fragment, tuple(sorted((defines or {}).items())), tuple(varyings))
         if key not in self._programs:
-            try:
-                self._programs[key] = self.ctx.program(
-                    vertex_shader=shader_source(vertex, defines),
-                    fragment_shader=shader_source(fragment, defines) if fragment else None,
-                    varyings=tuple(varyings),
-                )
-            except Exception as exc:
-                raise FlowlightError(f"shaders: {vertex} + {fragment} do not build: {' '.join(str(exc).split())[:400]}") from None
+            self._programs[key] = resources.glsl_program(self.ctx, vertex, fragment, version=GLSL_VERSION, defines=defines, varyings=varyings)
         return self._programs[key]
 
     # -- uploads: one place where arrays go to the device
@@ -441,7 +410,7 @@ class Renderer:
     # -- sampling points (tests, cross-checks)
     @_current
     def sample_points(self, light, points, normals=None, fudge: float = 1.0) -> np.ndarray:
-        """The GLSL sampler (``sample_volume.glsl``) at ``points`` (n, d), with the normal
+        """The GLSL sampler (``render/sample_volume.glsl``) at ``points`` (n, d), with the normal
         rule when ``normals`` are given; read back by transform feedback: (n, 3) float32."""
         light = np.asarray(light)
         dims = light.ndim - 1
@@ -449,7 +418,7 @@ class Renderer:
         if normals is None:  # fudge 0: Ss + 0 (Sn - Ss) is Ss exactly
             normals, fudge = np.zeros_like(points), 0.0
         normals = np.asarray(normals, np.float32).reshape(-1, dims)
-        program = self.program("sample_probe_vert.glsl", defines={"DIMS": dims}, varyings=("out_value",))
+        program = self.program("render/sample_probe.vert", defines={"DIMS": dims}, varyings=("out_value",))
         texture, grid, columns = self.upload_volume(light)
         vao, buffers = self._vao(program, {"in_point": points, "in_normal": normals})
         result = self.ctx.buffer(reserve=max(1, len(points)) * 12)
@@ -470,7 +439,7 @@ class Renderer:
     def ff_object_colours(self, lights, surfaces: Surfaces) -> np.ndarray:
         """The fixed-function vertex shader's colours at the object's vertices, read back
         by transform feedback: (n, 3) float32."""
-        program = self.program("ff_object_vert.glsl", defines={"MAX_LIGHTS": fixedfunction.MAX_LIGHTS}, varyings=("v_colour",))
+        program = self.program("render/ff_object.vert", defines={"MAX_LIGHTS": fixedfunction.MAX_LIGHTS}, varyings=("v_colour",))
         vao, buffers = self._vao(program, {"in_position": surfaces.positions, "in_normal": surfaces.normals})
         result = self.ctx.buffer(reserve=len(surfaces.positions) * 12)
         try:
@@ -485,11 +454,11 @@ class Renderer:
     @_current
     def pixel_colours_at_vertices(self, light, surfaces: Surfaces, fudge: float = 1.0) -> np.ndarray:
         """The per-pixel fragment shader evaluated exactly at each vertex (each vertex
-        drawn as a one-pixel point, ``render_probe_vert.glsl``): (n, 3) float32 linear."""
+        drawn as a one-pixel point, ``render/probe.vert``): (n, 3) float32 linear."""
         n = len(surfaces.positions)
         width = min(n, 1024)
         size = (width, -(-n // width))
-        program = self.program("render_probe_vert.glsl", "render_pixel_frag.glsl", defines={"DIMS": 3})
+        program = self.program("render/probe.vert", "render/pixel.frag", defines={"DIMS": 3})
         texture, grid, columns = self.upload_volume(light)
         vao, buffers = self._vao(
             program,
@@ -553,7 +522,7 @@ class Renderer:
             self.ctx.front_face = "ccw"
             self.ctx.cull_face = "back"
             if mode == "pixel":
-                program = self.program("render_pixel_vert.glsl", "render_pixel_frag.glsl", defines={"DIMS": 3})
+                program = self.program("render/pixel.vert", "render/pixel.frag", defines={"DIMS": 3})
                 texture, grid_uniform, columns = self.upload_volume(light)
                 released.append(texture)
                 texture.use(0)
@@ -575,7 +544,7 @@ class Renderer:
                     self._set(program, "u_object_id", float(object_id))
                     vao.render(moderngl.TRIANGLES)
             else:
-                static = self.program("ff_static_vert.glsl", "ff_frag.glsl")
+                static = self.program("render/ff_static.vert", "render/ff.frag")
                 static["u_view_projection"].write(matrix)
                 self._set(static, "u_exposure", float(exposure))
                 self._set(static, "u_object_id", 0.0)
@@ -584,7 +553,7 @@ class Renderer:
                     vao, buffers = self._vao(static, {"in_position": walls.positions, "in_normal": walls.normals, "in_colour": colours}, walls.triangles)
                     released += buffers + [vao]
                     vao.render(moderngl.TRIANGLES)
-                dynamic = self.program("ff_object_vert.glsl", "ff_frag.glsl", defines={"MAX_LIGHTS": fixedfunction.MAX_LIGHTS})
+                dynamic = self.program("render/ff_object.vert", "render/ff.frag", defines={"MAX_LIGHTS": fixedfunction.MAX_LIGHTS})
                 dynamic["u_view_projection"].write(matrix)
                 self._set(dynamic, "u_exposure", float(exposure))
                 for object_id, (surf, lights) in enumerate(zip(objects, light_sets), start=1):
@@ -611,7 +580,7 @@ class Renderer:
             fbo.use()
             fbo.clear(*BACKGROUND, 0.0, depth=1.0)
             self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
-            field_program = self.program("render_field2d_vert.glsl", "render_field2d_frag.glsl", defines={"DIMS": 2})
+            field_program = self.program("render/field2d.vert", "render/field2d.frag", defines={"DIMS": 2})
             texture, grid, columns = self.upload_volume(light, scene.transmittance, scene.dense_emission())
             released.append(texture)
             texture.use(0)
@@ -625,7 +594,7 @@ class Renderer:
             vao = self.ctx.vertex_array(field_program, [])
             released.append(vao)
             vao.render(moderngl.TRIANGLES, vertices=3)
-            lines = self.program("render_lines_vert.glsl", "render_lines_frag.glsl")
+            lines = self.program("render/lines.vert", "render/lines.frag")
             self._set(lines, "u_grid_size", (float(grid[0]), float(grid[1])))
             outlines = [(wall_outlines(scene.transmittance).reshape(-1, 2), WALL_LINE_COLOUR, 1.0)]
             for object_id, obj in enumerate(objects, start=2):

@@ -585,14 +585,10 @@ class PaintWindow:
     def post_init(self) -> None:
         import moderngl
 
-        from flowlight.resources import specialised_source
+        from flowlight import resources
 
         self.ctx = moderngl.create_context()
-        prelude = "#version 330 core"
-        self.program = self.ctx.program(
-            vertex_shader=specialised_source("shaders", "paint_display.glsl", {"VERTEX_SHADER": None}, prelude),
-            fragment_shader=specialised_source("shaders", "paint_display.glsl", {"FRAGMENT_SHADER": None}, prelude),
-        )
+        self.program = resources.glsl_program(self.ctx, "paint/display.vert", "paint/display.frag", version="#version 330 core")
         self.vao = self.ctx.vertex_array(self.program, [])
         self.textures = {}
         backend, options = self.args.backend, None

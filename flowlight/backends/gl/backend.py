@@ -5,7 +5,7 @@ cells of the target while reading the source (:class:`PingPong`), then the two s
 Each of the two, like every field, is a set of 2 (or 4, :attr:`GLOptions.texels`) float
 textures holding the texel columns of each phase x % 2 (or x % 4), and a fragment
 computes that many neighbouring texels into as many render targets (llvmpipe's cost
-per fragment is paid once for them all). The shader (``shaders/iterate_fs.glsl``) is
+per fragment is paid once for them all). The shader (``shaders/flow/iterate.frag``) is
 the rule once, specialised per scene with ``#define``s; it addresses cells exactly with integer coordinates from
 ``gl_FragCoord`` (``imageLoad`` or ``texelFetch``, :attr:`GLOptions.read`), writes the
 boundary rule out, and all its arithmetic is ``precise``, so that in float32 it
@@ -134,17 +134,12 @@ _PROGRAMS: "weakref.WeakKeyDictionary[moderngl.Context, dict]" = weakref.WeakKey
 
 
 def _program(ctx, vertex: str, fragment: str, defines: dict):
-    def stage(name):
-        # flow_common.glsl, then the stage, each counted from line 1 (string 0, 1)
-        prelude = glsl_prelude(ctx.version_code)
-        head = resources.specialised_source("shaders", "flow_common.glsl", defines, prelude=prelude)
-        return head + "\n#line 1 1\n" + resources.source("shaders", name)
-
-    vs, fs = stage(vertex), stage(fragment)
+    """The program of two ``shaders/flow/`` stages for ``defines``, cached per context."""
+    key = (vertex, fragment, tuple(defines.items()))
     cache = _PROGRAMS.setdefault(ctx, {})
-    if (vs, fs) not in cache:
-        cache[vs, fs] = ctx.program(vertex_shader=vs, fragment_shader=fs)
-    return cache[vs, fs]
+    if key not in cache:
+        cache[key] = resources.glsl_program(ctx, vertex, fragment, version=glsl_prelude(ctx.version_code), defines=defines)
+    return cache[key]
 
 
 _NULL_FRAMEBUFFERS: "weakref.WeakKeyDictionary[moderngl.Context, object]" = weakref.WeakKeyDictionary()
@@ -349,7 +344,8 @@ class PingPong:
 
 
 # Texture (texelFetch) or image (imageLoad) units of the iteration pass: field f's
-# texel columns of phase k at unit f * phases + k (iterate_fs.glsl).
+# texel columns of phase k at unit f * phases + k. The one table: the shader's binding
+# points (U<f><k> in flow/iterate.frag) are #defined from it.
 _FIELDS = ("light", "transmittance", "axis_z", "axis_y", "axis_x", "emission")
 
 
@@ -467,6 +463,10 @@ class GLBackend(Backend):
         defines["EMISSION_FORMAT"] = "rgba32f" if self._components == 4 else "r32f"
         if self._image_load:
             defines["IMAGE_LOAD"] = True
+        # the unit table, as the shader's literal binding points U<field><phase>
+        for f, name in enumerate(_FIELDS):
+            for k in range(layout.phases):
+                defines[f"U{f}{k}"] = _unit(name, k, layout.phases)
         return defines
 
     def _use_points(self, scene: Scene) -> bool:
@@ -485,13 +485,13 @@ class GLBackend(Backend):
     def _specialise(self, scene: Scene) -> None:
         """(Re)build the iteration and point programs for what ``scene`` uses."""
         defines = self._defines(scene)
-        program = _program(self.ctx, "cover_vs.glsl", "iterate_fs.glsl", defines)
+        program = _program(self.ctx, "flow/cover.vert", "flow/iterate.frag", defines)
         if program is not self._program:
             if self._vao is not None:
                 self._vao.release()
             self._program = program
             self._vao = self.ctx.vertex_array(program, [(self._cover, "2f", "in_position")])
-        self._point_program = _program(self.ctx, "emitters_vs.glsl", "emitters_fs.glsl", defines)
+        self._point_program = _program(self.ctx, "flow/emitters.vert", "flow/emitters.frag", defines)
 
     def _set_uniforms(self) -> None:
         # Programs are shared between backends of the same specialisation: their

@@ -1,5 +1,6 @@
 // flowlight: the rectangles that cover every texel of the tiles in use (the one tile
 // in 2D; in 3D the slices' tiles and the two gutter tiles), gutters included.
+#include "flow/common.glsl"
 in vec2 in_position;
 
 void main() {

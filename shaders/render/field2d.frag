@@ -1,9 +1,9 @@
 // The 2D view: the light field sampled bilinearly at each pixel's centre (y = 0 at the
 // top of the image, as in the grid), walls (solid cells without emission) in the wall
 // colour.
-#include "sample_volume.glsl"
-#include "render_tonemap.glsl"
-#include "render_outputs.glsl"
+#include "render/sample_volume.glsl"
+#include "render/tonemap.glsl"
+#include "render/outputs.glsl"
 
 uniform vec2 u_viewport;
 uniform vec3 u_wall_colour;  // display space

@@ -5,18 +5,19 @@
 //     G  = s * wn  (+ L(c) * wc when the scene has a centre weight)
 //     L' = T * G + E
 //
-// Specialised by gl.py with #defines, so that what a scene does not use is compiled
+// Specialised by flowlight.backends.gl with #defines, so that what a scene does not use is compiled
 // out rather than tested per cell:
 //   NEIGHBOURHOOD(X)  X(k, ivec3(dx, dy, dz)) for each offset, in config.offsets order
 //   AXIS              the scene has axis transmittance (textures axis_z, axis_y, axis_x)
 //   CENTRE_WEIGHT     self_weight > 0
 //   DENSE_EMISSION    E is read from a texture; otherwise the sparse emitters are
-//                     added afterwards by the point pass (emitters_*.glsl)
+//                     added afterwards by the point pass (flow/emitters.vert and .frag)
 //   HALF_STORAGE      the target is a half-float texture: round to nearest even here
 //   IMAGE_LOAD        read the textures with imageLoad (bound as read-only images of
 //                     formats LIGHT_FORMAT, FIELD_FORMAT), not texelFetch: the same
 //                     exact integer addressing, about twice as fast on llvmpipe
 // Every arithmetic result is `precise`: rounded once, no fused multiply-add.
+#include "flow/common.glsl"
 
 #ifdef IMAGE_LOAD
 #define TEXTURE(format, unit) layout(format, binding = unit) readonly uniform image2D
@@ -27,53 +28,15 @@
 #endif
 
 // each field as its texel columns of phase 0 .. PHASES - 1 (_0 .. _3), field f's
-// phase k at unit f * PHASES + k (gl.py's _unit)
+// phase k at unit f * PHASES + k (flowlight.backends.gl's unit table)
 #if PHASES == 2
 #define FIELD(format, name, f) TEXTURE(format, f##0) name##_0; TEXTURE(format, f##1) name##_1;
 #else
 #define FIELD(format, name, f) TEXTURE(format, f##0) name##_0; TEXTURE(format, f##1) name##_1; \
                                TEXTURE(format, f##2) name##_2; TEXTURE(format, f##3) name##_3;
 #endif
-// the unit of phase k of field f is U<f>k, written out (binding takes a literal)
-#if PHASES == 2
-#define U00 0
-#define U01 1
-#define U10 2
-#define U11 3
-#define U20 4
-#define U21 5
-#define U30 6
-#define U31 7
-#define U40 8
-#define U41 9
-#define U50 10
-#define U51 11
-#else
-#define U00 0
-#define U01 1
-#define U02 2
-#define U03 3
-#define U10 4
-#define U11 5
-#define U12 6
-#define U13 7
-#define U20 8
-#define U21 9
-#define U22 10
-#define U23 11
-#define U30 12
-#define U31 13
-#define U32 14
-#define U33 15
-#define U40 16
-#define U41 17
-#define U42 18
-#define U43 19
-#define U50 20
-#define U51 21
-#define U52 22
-#define U53 23
-#endif
+// the unit of phase k of field f is U<f>k (a literal, as binding needs), #defined by
+// flowlight.backends.gl from the table that binds the textures (texture_units)
 FIELD(LIGHT_FORMAT, light, U0)
 FIELD(FIELD_FORMAT, transmittance, U1)
 #ifdef AXIS
@@ -129,7 +92,7 @@ layout(location = 3) out vec4 result_3;
 #endif
 
 // The boundary rule: outside the grid, L is 0 (dark), the nearest edge cell (clamp)
-// or the sky colour. A neighbour outside the grid is a gutter texel (flow_common.glsl)
+// or the sky colour. A neighbour outside the grid is a gutter texel (flow/common.glsl)
 // that holds 0 (dark) or, across y and z, the edge cell (clamp). Across x a clamp
 // neighbour is read from the edge cell itself: a gutter texel west or east of a row
 // has another phase than its edge cell, so it cannot compute the edge cell's L'

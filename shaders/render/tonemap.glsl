@@ -1,4 +1,4 @@
-// The documented tone map (flowlight.images.tone_map): x = L * 2^exposure,
+// The documented tone map (flowlight.io.images.tone_map): x = L * 2^exposure,
 // d = 1 - exp(-x), then the sRGB transfer function. Quantised to 8 bits on the host.
 uniform float u_exposure;
 

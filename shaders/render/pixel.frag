@@ -1,8 +1,8 @@
 // Per-pixel mode: every fragment samples the volume with the normal rule at its own
 // surface point: colour = albedo * (Ss + F (Sn - Ss)) + emission.
-#include "sample_volume.glsl"
-#include "render_tonemap.glsl"
-#include "render_outputs.glsl"
+#include "render/sample_volume.glsl"
+#include "render/tonemap.glsl"
+#include "render/outputs.glsl"
 
 uniform float u_fudge;
 in vec3 v_position;

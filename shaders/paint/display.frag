@@ -1,17 +1,6 @@
-// The classroom paint demo's display: one cell of the grid = one texel, drawn with
+// The classroom paint demo's display, fragment stage: one cell of the grid = one texel, drawn with
 // nearest filtering so cells stay large squares. Light is tone-mapped as
-// flowlight.images.tone_map does (x = L * 2^exposure, d = 1 - exp(-x), sRGB).
-// Compiled twice: with VERTEX_SHADER and with FRAGMENT_SHADER defined.
-#ifdef VERTEX_SHADER
-out vec2 uv;
-void main() {
-    // a full-viewport triangle strip from gl_VertexID, no buffers needed
-    vec2 corner = vec2(float(gl_VertexID & 1), float((gl_VertexID >> 1) & 1));
-    uv = vec2(corner.x, 1.0 - corner.y);  // row 0 of the grid at the top
-    gl_Position = vec4(corner * 2.0 - 1.0, 0.0, 1.0);
-}
-#endif
-#ifdef FRAGMENT_SHADER
+// flowlight.io.images.tone_map does (x = L * 2^exposure, d = 1 - exp(-x), sRGB).
 in vec2 uv;
 out vec4 colour;
 uniform sampler2D light;      // RGB32F, the light per cell (linear, HDR)
@@ -44,4 +33,3 @@ void main() {
     }
     colour = vec4(shown, 1.0);
 }
-#endif

@@ -1,7 +1,8 @@
 // flowlight: sparse emitters as point primitives, one point per texel that holds an
 // emitter (the talk's "added in another pass as point primitives"). With the clamp
 // boundary the gutter texels that repeat an emitting edge cell get a point too.
-in ivec2 in_texel;      // the texel (flow_common.glsl's layout, from Layout.to_texels)
+#include "flow/common.glsl"
+in ivec2 in_texel;      // the texel (flow/common.glsl's layout, from Layout.to_texels)
 in vec4 in_colour;      // the emission of the texel's cells or channels, 0 elsewhere
 flat out vec4 colour;
 

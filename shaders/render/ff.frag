@@ -1,7 +1,7 @@
 // Fixed-function mode, fragment stage: the interpolated vertex colour and nothing else
 // (no volume texture, no per-pixel lighting); the tone map is the display's.
-#include "render_tonemap.glsl"
-#include "render_outputs.glsl"
+#include "render/tonemap.glsl"
+#include "render/outputs.glsl"
 
 in vec3 v_colour;
 in vec3 v_position;

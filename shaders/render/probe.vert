@@ -1,5 +1,5 @@
 // Draw each vertex as one point on its own pixel (vertex i at pixel (i % width,
-// i / width)) with the same varyings as render_pixel_vert.glsl, so that the per-pixel
+// i / width)) with the same varyings as render/pixel.vert, so that the per-pixel
 // fragment shader can be evaluated exactly at the mesh's vertices.
 in vec3 in_position;
 in vec3 in_normal;

@@ -1,4 +1,4 @@
-#include "render_outputs.glsl"
+#include "render/outputs.glsl"
 
 uniform vec3 u_colour;  // display space, also written as the linear colour
 in vec2 v_point;

@@ -1,6 +1,7 @@
 // flowlight: where a cell lives on the light texture.
 //
-// Prepended to every stage by flowlight/backends/gl.py, which defines:
+// Included first by every stage of the flow (flow/*.vert, flow/*.frag); flowlight.backends.gl
+// defines:
 //   DIMS              2 or 3
 //   TILE_W, NY, NZ    a slice's width in texels, its height, the slice count (1 in 2D)
 //   COLS              tile columns of the atlas (1 in 2D)
@@ -17,7 +18,7 @@
 // texels, and a 3D volume has a gutter tile before slice 0 and after slice NZ - 1.
 // Tile t = z + 1 sits at tile column t % COLS, tile row t / COLS. The gutters are
 // what a cell next to the boundary reads: every pass redraws them with 0 (dark) or,
-// across y and z, the nearest edge cell (clamp); iterate_fs.glsl has the details.
+// across y and z, the nearest edge cell (clamp); flow/iterate.frag has the details.
 //
 // PHASES texels per fragment: every field lies on PHASES textures, _k holding the
 // texel columns x with x % PHASES == k (texel x at column x / PHASES of texture

@@ -1,6 +1,6 @@
 // Evaluate the volume sampler at points (captured by transform feedback), to check the
 // GLSL against flowlight.sampling. fudge 0 gives the plain interpolation Ss.
-#include "sample_volume.glsl"
+#include "render/sample_volume.glsl"
 
 in VOLUME_POS in_point;
 in VOLUME_POS in_normal;
