@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 
 from flowlight import FlowConfig, Scene
 from flowlight.backends import get_backend
-from flowlight.backends import opencl
+from flowlight.backends.opencl import backend as opencl
 from flowlight.backends.reference import NumpyBackend
 from flowlight.backends.opencl import OpenCLBackend, OpenCLOptions
 from flowlight.model.compare import SUBNORMAL_SLACK, compare
