@@ -39,7 +39,7 @@ void volume_axis(float p, int n, out int lo, out int hi, out float f) {
     f = u - float(lo);
 }
 
-// The weights as flowlight.sampling forms them, (1 - f) and f: exact at f = 0 and at
+// The weights as flowlight.light.sampling forms them, (1 - f) and f: exact at f = 0 and at
 // f = 1 (the last centre), which mix's a + f (b - a) is not.
 vec3 volume_blend(vec3 a, vec3 b, float f) {
     return a * (1.0 - f) + b * f;
