@@ -14,8 +14,10 @@ setup: $(STAMP)
 $(STAMP): pyproject.toml scripts/system-deps.sh
 	bash scripts/system-deps.sh
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	@echo "make: installing flowlight and its Python dependencies into $(VENV) with pip (a few minutes the first time)"
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -e '.[test,lessons]'
+	@echo "make: $(VENV) is ready"
 	touch $@
 
 # The main job: every built-in scene on the default CPU backend, images in out/.

@@ -3,8 +3,12 @@
 # EGL with Mesa's llvmpipe (the GL backend's headless context on a machine without a GPU),
 # and Xvfb with xdotool and the X libraries GLFW needs (the classroom demo's window in tests).
 # Does nothing when they are all installed already, or where there is no apt.
+# When another apt process holds apt's lock (a shared machine's unattended upgrade), it
+# waits for it, saying so, up to FLOWLIGHT_APT_WAIT seconds (default 300).
 set -eu
 packages="libegl1 libegl-mesa0 libgl1-mesa-dri libgles2 libopengl0 libgl1 libglx-mesa0 xvfb xauth xdotool libxrandr2 libxinerama1 libxcursor1 libxi6"
+wait_limit=${FLOWLIGHT_APT_WAIT:-300}
+poll=${FLOWLIGHT_APT_POLL:-10}
 command -v dpkg-query >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1 || {
     echo "system-deps: no apt here; install EGL and Mesa (llvmpipe) by hand for the GL backend"; exit 0; }
 missing=""
@@ -14,7 +18,30 @@ done
 [ -z "$missing" ] && exit 0
 if [ "$(id -u)" = 0 ]; then sudo=""; elif command -v sudo >/dev/null 2>&1; then sudo="sudo -n"; else
     echo "system-deps: missing Debian packages:$missing (run as root to install them)" >&2; exit 1; fi
-echo "system-deps: installing$missing"
+
+# apt-get "$@", waiting while another apt or dpkg process holds the lock
+apt() {
+    local start=$SECONDS waited out
+    while :; do
+        if out=$($sudo apt-get "$@" 2>&1); then
+            return 0
+        fi
+        if ! printf '%s' "$out" | grep -qiE "could not get lock|unable to lock|unable to acquire"; then
+            printf '%s\n' "$out" >&2
+            return 1
+        fi
+        waited=$((SECONDS - start))
+        if [ "$waited" -ge "$wait_limit" ]; then
+            echo "system-deps: gave up after ${waited} s: another apt process still holds the lock ($(printf '%s' "$out" | grep -iE 'lock' | head -n 1))" >&2
+            return 1
+        fi
+        echo "system-deps: another apt process holds the lock; waiting for it (${waited} s of ${wait_limit} s)"
+        sleep "$poll"
+    done
+}
+
+echo "system-deps: installing the Debian packages$missing"
 export DEBIAN_FRONTEND=noninteractive
-$sudo apt-get update -qq
-$sudo apt-get install -y -qq --no-install-recommends $missing
+apt update -qq
+apt install -y -qq --no-install-recommends $missing
+echo "system-deps: done"
