@@ -3,8 +3,15 @@
 from __future__ import annotations
 
 import json
+import shutil
 
+import pytest
+
+from flowlight import backends
+from flowlight.backends.base import Backend
 from flowlight.cli import main
+from flowlight.model.errors import BackendUnavailableError, FlowlightError
+from flowlight.study import run_study
 
 
 def test_quick_study_writes_the_report_and_its_figures(tmp_path, capsys):
@@ -30,3 +37,42 @@ def test_quick_study_writes_the_report_and_its_figures(tmp_path, capsys):
     sw = figures["self_weight"]
     assert abs(sw["0.0"]["smallest"] + sw["0.0"]["largest"]) < 1e-6  # bipartite: symmetric spectrum
     assert sw["0.5"]["smallest"] > sw["0.0"]["smallest"]
+
+
+class _Unavailable(Backend):
+    """A backend that cannot run here, as opencl is on a machine without a device."""
+
+    name = "opencl"
+
+    def __init__(self, scene, config, options=None):
+        raise BackendUnavailableError("opencl: no OpenCL device found (simulated by the test)")
+
+
+@pytest.fixture(scope="module")
+def study_without_opencl(tmp_path_factory):
+    """The quick study, run once, on a machine where opencl cannot run: (folder, log lines)."""
+    out = tmp_path_factory.mktemp("study")
+    log = []
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setitem(backends._REGISTRY, "opencl", _Unavailable)  # get_backend("opencl") finds it
+        run_study(out, quick=True, log=log.append)
+    return out, log
+
+
+def test_the_report_is_written_from_results_json_alone(study_without_opencl, tmp_path):
+    from flowlight.study import markdown_report, rebuild_report
+
+    out, _ = study_without_opencl
+    results = json.loads((out / "study" / "results.json").read_text())
+    assert markdown_report(results) == (out / "study.md").read_text()
+    # a copy of results.json alone, elsewhere, rebuilds the same report and charts
+    (tmp_path / "study").mkdir()
+    shutil.copy(out / "study" / "results.json", tmp_path / "study" / "results.json")
+    assert main(["study", "--rebuild", "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "study.md").read_text() == (out / "study.md").read_text()
+    for chart in ("convergence.png", "falloff.png", "pareto.png"):
+        assert (tmp_path / "study" / chart).read_bytes() == (out / "study" / chart).read_bytes(), chart
+    with pytest.raises(FlowlightError, match="meta.profile"):
+        markdown_report({**results, "meta": {k: v for k, v in results["meta"].items() if k != "profile"}})
+    with pytest.raises(FlowlightError, match="no results"):
+        rebuild_report(tmp_path / "elsewhere")

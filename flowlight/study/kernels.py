@@ -1,0 +1,112 @@
+"""The kernels section: how far each neighbourhood kernel's steady state is from physical
+light beside a free-standing wall (model error, light that bends into the shadow, cost
+per cell update), how anisotropic each is in open space (diagonal against axis), and
+how much light each leaks through a wall whose cells meet only at corners.
+"""
+
+from __future__ import annotations
+
+import math
+
+from flowlight.light.physical import fluence
+from flowlight.model.steady import steady_state
+from flowlight.study.formatting import md_table, num
+from flowlight.study.measures import model_error, model_mask
+from flowlight.study.scenes import Profile, diagonal_gap_scene, open_field, shadow_scene
+from flowlight.study.timing import time_per_iteration
+
+SHADOW_KERNELS = ((2, (4, 8)), (3, (6, 18, 26)))  # (dims, kernels) beside the wall and in the open
+GAP_KERNELS = (4, 8)
+
+
+def _shadow_edge(profile: Profile, dims: int) -> int:
+    return profile.shadow2d if dims == 2 else profile.shadow3d
+
+
+def _open_edge(profile: Profile, dims: int) -> int:
+    return profile.open2d if dims == 2 else profile.open3d
+
+
+def measure_kernels(profile: Profile) -> dict:
+    """``{dims}d-k{k}``: model error (l2, max), ``shadow_light`` (mean scaled flow light
+    where physical light is zero, over the mean physical light) and ``seconds`` per
+    iteration; ``aniso-{dims}d-k{k}``: the light at about the same ``distance`` (axis,
+    diagonal) along an ``axis`` and a ``diagonal``; ``gap-k{k}``: mean light in ``front``
+    of and ``behind`` the zigzag wall."""
+    data = {}
+    for dims, kernels in SHADOW_KERNELS:
+        scene = shadow_scene(_shadow_edge(profile, dims), dims)
+        physical = fluence(scene, source_samples=4 if dims == 2 else 2)
+        mask = model_mask(scene)
+        shadow = mask & (physical[..., 0] <= 1e-12 * physical.max())
+        for k in kernels:
+            flow = steady_state(scene, kernel=k)
+            err, scale = model_error(flow, physical, mask)
+            leak = float((scale * flow[shadow]).mean() / (physical[mask].mean())) if shadow.any() else 0.0
+            seconds = time_per_iteration(scene, kernel=k)
+            data[f"{dims}d-k{k}"] = dict(l2=err.l2, max=err.max, shadow_light=leak, seconds=seconds)
+    # anisotropy in open space, and leaks through diagonal gaps
+    for dims, kernels in SHADOW_KERNELS:
+        n = _open_edge(profile, dims)
+        scene = open_field(n, dims)
+        c = n // 2
+        r = max(2, n // 4)
+        for k in kernels:
+            flow = steady_state(scene, kernel=k)[..., 0]
+            axis = flow[(c,) * (dims - 1) + (c + r,)]
+            d = round(r / math.sqrt(dims))
+            diagonal = flow[(c + d,) * dims]
+            data[f"aniso-{dims}d-k{k}"] = dict(axis=float(axis), diagonal=float(diagonal), distance=(r, d * math.sqrt(dims)))
+    gap = diagonal_gap_scene(profile.shadow2d)
+    n = profile.shadow2d
+    for k in GAP_KERNELS:
+        flow = steady_state(gap, kernel=k)[..., 0]
+        front = flow[:, : n // 2].mean()
+        behind = flow[:, n // 2 + 2 :].mean()
+        data[f"gap-k{k}"] = dict(front=float(front), behind=float(behind))
+    return data
+
+
+def markdown_kernels(data: dict, profile: Profile) -> str:
+    """The section's Markdown from :func:`measure_kernels`'s figures."""
+    rows, aniso_rows, leak_rows = [], [], []
+    for dims, kernels in SHADOW_KERNELS:
+        cells = _shadow_edge(profile, dims) ** dims
+        for k in kernels:
+            case = data[f"{dims}d-k{k}"]
+            rows.append([f"{dims}D", k, num(case["l2"]), num(case["max"]), num(case["shadow_light"]), num(case["seconds"] * 1e6 / cells * 1e3, 3)])
+    for dims, kernels in SHADOW_KERNELS:
+        for k in kernels:
+            case = data[f"aniso-{dims}d-k{k}"]
+            r, diagonal_distance = case["distance"]
+            aniso_rows.append([f"{dims}D", k, f"{r}", num(diagonal_distance), num(case["diagonal"] / case["axis"])])
+    for k in GAP_KERNELS:
+        case = data[f"gap-k{k}"]
+        leak_rows.append([k, num(case["behind"] / case["front"])])
+    return "\n".join(
+        [
+            "## Kernels: how far the flow is from physical light, and where",
+            "",
+            "A light in open space (dark boundary) beside a free-standing wall. Model error: "
+            "the steady state against the physical fluence up to the best global scale, over "
+            "open non-emitter cells. *Light in the shadow*: the mean scaled flow light in the "
+            "cells that physical light does not reach at all, relative to the mean physical "
+            "light: the flow bends around walls, real light does not. Cost: nanoseconds per "
+            "cell update (numpy backend).",
+            "",
+            md_table(["dims", "kernel", "model error L2", "model error max", "light in the shadow", "ns / cell update"], rows),
+            "",
+            "**Anisotropy** (open field, one light at the centre): the steady-state light at "
+            "about the same distance along a diagonal, relative to along an axis (1 would be "
+            "isotropic; the diagonal distance is the nearest lattice point, so compare the "
+            "kernels with each other rather than with 1).",
+            "",
+            md_table(["dims", "kernel", "axis distance", "diagonal distance", "diagonal / axis"], aniso_rows),
+            "",
+            "**Leaks through diagonal gaps**: a zigzag wall whose cells meet only at corners "
+            "splits a room; the mean light behind it relative to in front.",
+            "",
+            md_table(["kernel", "behind / in front"], leak_rows),
+            "",
+        ]
+    )
