@@ -10,6 +10,7 @@ import pytest
 from flowlight import backends
 from flowlight.backends.base import Backend
 from flowlight.cli import main
+from flowlight.io.builtins import room
 from flowlight.model.errors import BackendUnavailableError, FlowlightError
 from flowlight.study import run_study
 
@@ -59,6 +60,27 @@ def study_without_opencl(tmp_path_factory):
     return out, log
 
 
+def _section(text: str, heading: str) -> str:
+    """The Markdown of the section whose heading starts with ``heading``."""
+    (section,) = [part for part in text.split("\n## ") if part.startswith(heading)]
+    return section
+
+
+def test_the_report_names_a_backend_it_could_not_time_and_why(study_without_opencl):
+    out, log = study_without_opencl
+    text = (out / "study.md").read_text()
+    why = "opencl: no OpenCL device found (simulated by the test)"
+    # the precision table shows "-" for opencl: the text under it must say why
+    precision = _section(text, "Precision")
+    assert f"opencl at float64, float32, float16 ({why})" in precision, precision
+    assert why in _section(text, "Backends")
+    assert any("opencl" in line and why in line for line in log), log
+    figures = json.loads((out / "study" / "results.json").read_text())
+    assert figures["precision"]["float32"]["seconds"]["opencl"] is None
+    assert figures["precision"]["float32"]["not_timed"]["opencl"] == why
+    assert figures["backends"]["opencl"] == {"error": why}
+
+
 def test_the_report_is_written_from_results_json_alone(study_without_opencl, tmp_path):
     from flowlight.study import markdown_report, rebuild_report
 
@@ -76,3 +98,30 @@ def test_the_report_is_written_from_results_json_alone(study_without_opencl, tmp
         markdown_report({**results, "meta": {k: v for k, v in results["meta"].items() if k != "profile"}})
     with pytest.raises(FlowlightError, match="no results"):
         rebuild_report(tmp_path / "elsewhere")
+
+
+class _Faulty(Backend):
+    """A backend that fails for a reason other than not being available here."""
+
+    name = "opencl"
+
+    def __init__(self, scene, config, options=None):
+        raise FlowlightError("light: values must be finite and >= 0")
+
+
+def _missing_package(name):
+    raise FlowlightError(f"backend: {name!r} needs the Python package 'pyopencl', which is not installed")
+
+
+def test_only_a_backend_that_cannot_run_here_is_skipped(monkeypatch):
+    from flowlight.study import timing
+
+    scene = room(8, 8, channels=1)
+    monkeypatch.setitem(backends._REGISTRY, "opencl", _Unavailable)
+    assert timing.time_where_available(scene, "opencl") == (None, "opencl: no OpenCL device found (simulated by the test)")
+    monkeypatch.setitem(backends._REGISTRY, "opencl", _Faulty)
+    with pytest.raises(FlowlightError, match="finite"):  # a fault is not a skip: it propagates
+        timing.time_where_available(scene, "opencl")
+    monkeypatch.setattr(timing, "get_backend", _missing_package)
+    seconds, why = timing.time_where_available(scene, "opencl")
+    assert seconds is None and "pyopencl" in why

@@ -1,32 +1,30 @@
 """The backends section: the time per iteration of every backend flowlight knows, on the
 same room (they compute the same bits). A backend that cannot run here is not timed; the
-table says why.
+figures, the table and the log say why.
 """
 
 from __future__ import annotations
 
-from flowlight.backends import backend_names, get_backend
+from flowlight.backends import backend_names
 from flowlight.io.builtins import room
-from flowlight.model.errors import FlowlightError
 from flowlight.study.formatting import md_table, num
 from flowlight.study.scenes import Profile
-from flowlight.study.timing import time_per_iteration
+from flowlight.study.timing import time_where_available
 
 
-def measure_backends(profile: Profile) -> dict:
+def measure_backends(profile: Profile, log=print) -> dict:
     """Backend name -> ``seconds`` per iteration on the room of edge ``profile.timing``,
-    or ``error``: why it cannot run here."""
+    or ``error``: why it cannot run here (also sent to ``log``)."""
     n = profile.timing
     scene = room(n, n, channels=1)
     data = {}
     for name in backend_names():
-        try:
-            get_backend(name)
-            seconds = time_per_iteration(scene, backend=name)
-        except FlowlightError as exc:
-            data[name] = dict(error=str(exc))
-            continue
-        data[name] = dict(seconds=seconds)
+        seconds, why = time_where_available(scene, name)
+        if why is not None:
+            data[name] = dict(error=why)
+            log(f"study: backends: {name} not timed: {why}")
+        else:
+            data[name] = dict(seconds=seconds)
     return data
 
 
@@ -40,10 +38,11 @@ def markdown_backends(data: dict, profile: Profile) -> str:
     """The section's Markdown from :func:`measure_backends`'s figures."""
     n = profile.timing
     cells = n * n
-    rows = []
+    rows, unavailable = [], []
     for name, case in data.items():
         if "error" in case:
             rows.append([name, "unavailable: " + case["error"][:80], "-"])
+            unavailable.append(f"{name} ({case['error']})")
         else:
             rows.append([name, num(case["seconds"] * 1e3), num(cells / case["seconds"] / 1e6)])
     return "\n".join(
@@ -56,4 +55,5 @@ def markdown_backends(data: dict, profile: Profile) -> str:
             md_table(["backend", "ms / iteration", "M cells / s"], rows),
             "",
         ]
+        + (["Not timed here: " + "; ".join(unavailable) + ".", ""] if unavailable else [])
     )

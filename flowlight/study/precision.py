@@ -2,6 +2,9 @@
 float16 storage (iterations, how it stopped, the true error left), the time per
 iteration of each storage on each backend, float16 with stochastic rounding as a remedy,
 and where float16 stalls.
+
+A backend that cannot run a precision here (not installed, no device, float64 on GL) is
+not timed; the figures and the Markdown say which and why.
 """
 
 from __future__ import annotations
@@ -9,14 +12,13 @@ from __future__ import annotations
 import numpy as np
 
 from flowlight.io.builtins import room
-from flowlight.model.errors import FlowlightError
 from flowlight.model.scene import Scene
 from flowlight.model.steady import steady_state
 from flowlight.solve.simulation import Simulation
 from flowlight.study.formatting import md_table, num
 from flowlight.study.measures import convergence_error
 from flowlight.study.scenes import Profile
-from flowlight.study.timing import time_per_iteration
+from flowlight.study.timing import time_where_available
 
 PRECISIONS = ("float64", "float32", "float16")
 TIMED_BACKENDS = ("numpy", "opencl", "gl")
@@ -41,10 +43,11 @@ def _stochastic_float16(scene: Scene, iterations: int, seed: int = 1):
     return sim.light
 
 
-def measure_precision(profile: Profile) -> dict:
+def measure_precision(profile: Profile, log=print) -> dict:
     """Per storage precision: ``iterations``, ``stopped_by``, the true ``error`` left (rel.
     max), ``seconds`` per iteration per backend on the room of edge ``profile.timing``
-    (None where not timed). ``float16-stochastic``: ``iterations`` and ``error`` with stochastic
+    (None where not timed) and ``not_timed``: backend -> why it could not run here (also
+    sent to ``log``). ``float16-stochastic``: ``iterations`` and ``error`` with stochastic
     rounding; ``float16-where``: float16's worst error in the ``left_room`` and
     ``right_room``."""
     n = profile.sizes[1]
@@ -57,13 +60,13 @@ def measure_precision(profile: Profile) -> dict:
         sim = Simulation(scene, precision=precision)
         result = sim.run_to(1e-6, budget)
         err = convergence_error(sim.light, exact)
-        seconds = {}
+        seconds, not_timed = {}, {}
         for backend in TIMED_BACKENDS:
-            try:
-                seconds[backend] = time_per_iteration(timing_scene, backend=backend, precision=precision)
-            except FlowlightError:
-                seconds[backend] = None  # float64 on GL: not offered
-        data[precision] = dict(iterations=result.iterations, stopped_by=result.stopped_by, error=err.max, seconds=seconds)
+            seconds[backend], why = time_where_available(timing_scene, backend, precision=precision)
+            if why is not None:
+                not_timed[backend] = why
+                log(f"study: precision: {backend} not timed at {precision}: {why}")
+        data[precision] = dict(iterations=result.iterations, stopped_by=result.stopped_by, error=err.max, seconds=seconds, not_timed=not_timed)
     stall = data["float16"]["iterations"]
     stochastic = _stochastic_float16(scene, min(budget, max(stall * 2, 4 * n)))
     err = convergence_error(stochastic, exact)
@@ -78,6 +81,18 @@ def measure_precision(profile: Profile) -> dict:
     return data
 
 
+def _not_timed_text(data: dict) -> str:
+    """One sentence naming each backend that was not timed, at which precisions, and why;
+    empty where every backend was timed."""
+    missed: dict[tuple[str, str], list[str]] = {}  # (backend, why) -> precisions
+    for precision in PRECISIONS:
+        for backend, why in data[precision].get("not_timed", {}).items():
+            missed.setdefault((backend, why), []).append(precision)
+    if not missed:
+        return ""
+    return "Not timed here (`-` in the table): " + "; ".join(f"{backend} at {', '.join(precisions)} ({why})" for (backend, why), precisions in missed.items()) + "."
+
+
 def markdown_precision(data: dict, profile: Profile) -> str:
     """The section's Markdown from :func:`measure_precision`'s figures."""
     n = profile.sizes[1]
@@ -89,6 +104,7 @@ def markdown_precision(data: dict, profile: Profile) -> str:
     stochastic = data["float16-stochastic"]
     rows.append(["float16, stochastic rounding", stochastic["iterations"], "iterations", num(stochastic["error"]), "(host loop)", "-", "-"])
     where = data["float16-where"]
+    not_timed = _not_timed_text(data)
     return "\n".join(
         [
             "## Precision",
@@ -100,6 +116,9 @@ def markdown_precision(data: dict, profile: Profile) -> str:
             "",
             md_table(["storage", "iterations", "stopped by", "error left (rel. max)"] + [f"ms / iteration {b} ({profile.timing}^2)" for b in TIMED_BACKENDS], rows),
             "",
+        ]
+        + ([not_timed, ""] if not_timed else [])
+        + [
             f"Where float16 stalls: the worst relative error is {num(where['left_room'])} in the lit left room "
             f"and {num(where['right_room'])} in the dim right room, behind the door.",
             "",

@@ -65,7 +65,8 @@ META_KEYS = ("quick", "seconds", "version", "out", "python", "machine", "cpu_cor
 
 def run_study(out: Path, quick: bool = False, log=print) -> dict:
     """Run every section and write ``out/study.md``, ``out/study/*.png`` and
-    ``out/study/results.json``. Returns the figures. ``log`` gets one line per section."""
+    ``out/study/results.json``. Returns the figures. ``log`` gets one line per section,
+    and one per backend that could not be timed, with the reason."""
     profile = QUICK if quick else FULL
     out = Path(out)
     charts = out / "study"
@@ -78,8 +79,8 @@ def run_study(out: Path, quick: bool = False, log=print) -> dict:
         ("fall-off", "falloff", lambda: measure_falloff(profile)),
         ("self weight", "self_weight", lambda: measure_self_weight(profile)),
         ("resolution", "resolution", lambda: measure_resolution(profile, report["iterations"])),
-        ("precision", "precision", lambda: measure_precision(profile)),
-        ("backends", "backends", lambda: measure_backends(profile)),
+        ("precision", "precision", lambda: measure_precision(profile, log=log)),
+        ("backends", "backends", lambda: measure_backends(profile, log=log)),
         ("representation", "representation", lambda: measure_representation(profile)),
         ("methods", "methods", lambda: measure_methods(profile, report["backends"])),
         ("pareto", "pareto", lambda: measure_pareto(profile)),

@@ -1,5 +1,6 @@
-"""How long and how many: seconds per iteration on a backend (best of a few batches), and
-the iterations the plain iteration needs to reach a true error.
+"""How long and how many: seconds per iteration on a backend (best of a few batches), the
+same where the backend may not run here (with the reason it cannot), and the iterations
+the plain iteration needs to reach a true error.
 
 The errors are :mod:`flowlight.study.measures`'s.
 """
@@ -11,6 +12,8 @@ import time
 
 import numpy as np
 
+from flowlight.backends import get_backend
+from flowlight.model.errors import BackendUnavailableError, FlowlightError
 from flowlight.model.scene import Scene
 from flowlight.solve.simulation import Simulation
 from flowlight.study.measures import convergence_error
@@ -32,6 +35,21 @@ def time_per_iteration(scene: Scene, backend="numpy", options=None, repeats: int
         return best
     finally:
         sim.release()
+
+
+def time_where_available(scene: Scene, backend: str, **settings) -> tuple[float | None, str | None]:
+    """``(seconds per iteration, None)``, or ``(None, why)`` where ``backend`` cannot run
+    ``settings`` here: its Python package is missing, or it raises
+    :class:`BackendUnavailableError` (no device or context, a precision it does not offer).
+    Any other error is a fault, and propagates."""
+    try:
+        get_backend(backend)
+    except FlowlightError as exc:  # for a known name, get_backend's only error: a package is missing
+        return None, str(exc)
+    try:
+        return time_per_iteration(scene, backend=backend, **settings), None
+    except BackendUnavailableError as exc:
+        return None, str(exc)
 
 
 def iterations_to(scene: Scene, exact: np.ndarray, targets, max_iterations: int, chunk: int, **settings):
