@@ -371,10 +371,19 @@ def test_no_context_is_a_clear_error(monkeypatch):
 def test_glsl_400_shaders(make, monkeypatch, case):
     """The backend takes GL 4.0 contexts: with texelFetch the shaders compile and agree
     as #version 400 (llvmpipe offers 4.5, so the prelude is forced here)."""
-    import flowlight.backends.gl.backend as gl
+    import weakref
 
+    import flowlight.backends.gl.context as gl
+    from flowlight import resources
+
+    # the prelude is looked up by the program cache (gl.context); a cache of its own
+    # for this test, so that every program is built here, and every source recorded
     monkeypatch.setattr(gl, "glsl_prelude", lambda version_code: "#version 400")
+    monkeypatch.setattr(gl, "_PROGRAMS", weakref.WeakKeyDictionary())
+    sources, glsl = [], resources.glsl
+    monkeypatch.setattr(resources, "glsl", lambda *a, **k: sources.append(glsl(*a, **k)) or sources[-1])
     _run_case(make, case, 20, seed=4)
+    assert len(sources) == 4 and all(s.startswith("#version 400\n") for s in sources)
 
 
 def test_describe_names_the_renderer(make, gl_context):

@@ -1,346 +1,35 @@
-"""The GL backend: DESIGN.md's iteration as fragment-shader ping-pong (moderngl).
+"""The GL backend itself, :class:`GLBackend`: DESIGN.md's iteration as fragment-shader
+ping-pong through moderngl (the package docstring says how it works).
 
-The light lives twice, source and target; each iteration is one pass that draws the
-cells of the target while reading the source (:class:`PingPong`), then the two swap.
-Each of the two, like every field, is a set of 2 (or 4, :attr:`GLOptions.texels`) float
-textures holding the texel columns of each phase x % 2 (or x % 4), and a fragment
-computes that many neighbouring texels into as many render targets (llvmpipe's cost
-per fragment is paid once for them all). The shader (``shaders/flow/iterate.frag``) is
-the rule once, specialised per scene with ``#define``s; it addresses cells exactly with integer coordinates from
-``gl_FragCoord`` (``imageLoad`` or ``texelFetch``, :attr:`GLOptions.read`), writes the
-boundary rule out, and all its arithmetic is ``precise``, so that in float32 it
-agrees with the numpy reference bit for bit.
-
-- Every tile is framed by a one-texel gutter that each pass redraws with the boundary
-  value (0 for dark, the nearest edge cell for clamp; with a sky the shader selects
-  the sky colour), so that no neighbour address is clamped.
-- 3D volumes lie on DESIGN.md's sliced 2D atlas, with a gutter tile before the first
-  slice and after the last: the shader turns a texel into (x, y, z) and back to find
-  the z neighbours in other tiles. :meth:`GLBackend.read_atlas` gives the plain atlas.
-- A 1-channel scene may pack four cells along x into one RGBA texel
-  (:attr:`GLOptions.pack`), so that a pass draws a quarter of the fragments.
-- Dense emission is read from a texture in the pass; a sparse emitter list is drawn
-  as point primitives in a second, additive pass (blend ONE, ONE).
-- float16 storage: half-float textures, the shader rounding to nearest even before
-  the store (llvmpipe truncates). float64 is not offered.
-
-The default context is a headless EGL context (GL >= 4.0, for ``precise``); pass
-``GLOptions(context=...)`` to compute in an existing one, such as a demo's window.
+It owns the set-up (layout, read mode and the texture limit), the shader's
+specialisation and the iteration's texture-unit table (the one source of the shader's
+binding points), the one host-to-device function (:meth:`GLBackend._to_device`), the
+step, the read back and the release. The context, the program cache and the
+``#version`` line are :mod:`~flowlight.backends.gl.context`'s; where cells lie on the
+textures is :mod:`~flowlight.backends.gl.layout`'s; the two light texture sets are
+:mod:`~flowlight.backends.gl.pingpong`'s.
 """
 
 from __future__ import annotations
 
-import weakref
-from dataclasses import dataclass
-
 import numpy as np
 
-from flowlight import resources
-from flowlight.model.atlas import atlas_columns, to_atlas
+from flowlight.model.atlas import to_atlas
 from flowlight.model.config import FlowConfig
 from flowlight.model.errors import BackendUnavailableError, FlowlightError, ResourceLimitError
 from flowlight.model.scene import Scene
 from flowlight.backends import register
 from flowlight.backends.base import Backend
+from flowlight.backends.gl import context
+from flowlight.backends.gl.context import IMAGE_LOAD_GL, REQUIRED_GL, create_context
+from flowlight.backends.gl.layout import Layout, join_columns, split_columns
+from flowlight.backends.gl.options import AUTO_PACK_MIN_NX, AUTO_TEXELS, GLOptions
+from flowlight.backends.gl.pingpong import PingPong, texture_set
 
 try:
     import moderngl
 except ModuleNotFoundError as exc:  # the registry turns this into a FlowlightError
     raise ModuleNotFoundError(exc.msg, name="moderngl") from None
-
-REQUIRED_GL = 400  # `precise` needs GLSL 4.00
-
-
-def glsl_prelude(version_code: int) -> str:
-    """The ``#version`` line for a context: 4.30 where it has it, else 4.00 (the
-    shaders need only 4.00 unless they read with imageLoad, which needs 4.20)."""
-    return "#version 430" if version_code >= 430 else "#version 400"
-
-
-PACK_CHOICES = ("auto", "on", "off")
-EMISSION_CHOICES = ("auto", "texture", "points")
-READ_CHOICES = ("auto", "texel_fetch", "image_load")
-TEXELS_CHOICES = (None, 2, 4)
-IMAGE_LOAD_GL = 430  # imageLoad with layout(binding = ...) under #version 430
-# ``pack="auto"`` packs a 1-channel scene at least this many cells wide (docs/gl.md:
-# packing pays everywhere it was measured; very narrow rows gain nothing).
-AUTO_PACK_MIN_NX = 8
-# ``texels=None`` computes this many texels per fragment, by dimensions (docs/gl.md:
-# four paid in 2D, 1.0-1.3x; in 3D they measured the same as two).
-AUTO_TEXELS = {2: 4, 3: 2}
-
-
-@dataclass(frozen=True)
-class GLOptions:
-    """Options of the GL backend, checked when made."""
-
-    context: object | None = None
-    """An existing moderngl context (GL >= 4.0) to compute in, such as the classroom
-    demo's window; the backend leaves it open. None: the backend creates a headless
-    EGL context of its own and releases it in :meth:`GLBackend.release`."""
-    pack: str = "auto"
-    """``auto``, ``on`` or ``off``: pack four cells along x into one RGBA texel
-    (1-channel scenes only). ``auto`` packs a 1-channel scene at least
-    ``AUTO_PACK_MIN_NX`` cells wide, where packing was measured to pay (docs/gl.md)."""
-
-    emission: str = "auto"
-    """``auto``, ``texture`` or ``points``: read E from a dense texture in the pass, or
-    draw the emitters as points in a second, additive pass (same bits). ``auto``
-    draws points where emitters are few (fewer than one texel in eight, as the numpy
-    reference adds them sparsely), whichever way the scene holds them. With float16
-    storage the points are drawn once into a float32 emission texture instead (adding
-    after the half store would round twice)."""
-
-    read: str = "auto"
-    """``auto``, ``texel_fetch`` or ``image_load``: how the shader reads the light and
-    the fields, both exact integer addressing from ``gl_FragCoord``. ``image_load``
-    (the textures bound as read-only images) measured about twice as fast as
-    ``texelFetch`` on llvmpipe (docs/gl.md); ``auto`` uses it where the context has
-    GL >= 4.3, else ``texel_fetch``."""
-
-    texels: int | None = None
-    """Texels a fragment computes, 2 or 4 (each field split into as many column
-    phases, one render target each); None: the measured choice (docs/gl.md),
-    ``AUTO_TEXELS``: four in 2D, two in 3D."""
-
-    def __post_init__(self):
-        if self.texels not in TEXELS_CHOICES:
-            raise FlowlightError(f"texels: {self.texels!r} is not one of None, 2, 4")
-        if self.read not in READ_CHOICES:
-            raise FlowlightError(f"read: {self.read!r} is not one of {', '.join(READ_CHOICES)}")
-        if self.emission not in EMISSION_CHOICES:
-            raise FlowlightError(f"emission: {self.emission!r} is not one of {', '.join(EMISSION_CHOICES)}")
-        if self.pack not in PACK_CHOICES:
-            raise FlowlightError(f"pack: {self.pack!r} is not one of {', '.join(PACK_CHOICES)}")
-        if self.context is not None and not isinstance(self.context, moderngl.Context):
-            raise FlowlightError(f"context: {type(self.context).__name__} is not a moderngl.Context")
-
-
-def create_context(require: int = REQUIRED_GL):
-    """A headless EGL context with GL >= ``require`` (400: 4.0), or
-    :class:`BackendUnavailableError`. The one place flowlight makes a headless context."""
-    try:
-        return moderngl.create_standalone_context(backend="egl", require=require)
-    except Exception as exc:  # glcontext raises plain Exceptions with the EGL reason
-        raise BackendUnavailableError(
-            f"gl: cannot create a headless EGL context with OpenGL >= {require // 100}.{require % 100 // 10} "
-            f"({' '.join(str(exc).split())}); install Mesa's EGL and llvmpipe, or pass a context in"
-        ) from None
-
-
-# Compiled programs, per context and source text: a test session builds hundreds of
-# backends on one context from a few dozen distinct specialisations.
-_PROGRAMS: "weakref.WeakKeyDictionary[moderngl.Context, dict]" = weakref.WeakKeyDictionary()
-
-
-def _program(ctx, vertex: str, fragment: str, defines: dict):
-    """The program of two ``shaders/flow/`` stages for ``defines``, cached per context."""
-    key = (vertex, fragment, tuple(defines.items()))
-    cache = _PROGRAMS.setdefault(ctx, {})
-    if key not in cache:
-        cache[key] = resources.glsl_program(ctx, vertex, fragment, version=glsl_prelude(ctx.version_code), defines=defines)
-    return cache[key]
-
-
-_NULL_FRAMEBUFFERS: "weakref.WeakKeyDictionary[moderngl.Context, object]" = weakref.WeakKeyDictionary()
-
-
-def _null_framebuffer(ctx):
-    """Framebuffer 0 of ``ctx`` (the window's, or none on a headless context)."""
-    if ctx not in _NULL_FRAMEBUFFERS:
-        _NULL_FRAMEBUFFERS[ctx] = ctx.detect_framebuffer(0)
-    return _NULL_FRAMEBUFFERS[ctx]
-
-
-@dataclass(frozen=True)
-class Layout:
-    """Where the cells of a grid lie on a texture: DESIGN.md's sliced atlas with a
-    one-texel gutter around every tile, and in 3D a gutter tile before slice 0 and
-    after the last (tile t holds slice t - 1; ``cols`` tile columns, ``rows`` rows).
-    A tile is ``(ny + 2, tile_w + 2)`` texels; a 2D grid is one tile. When ``packed``,
-    four cells along x share an RGBA texel, x padded to ``4 * tile_w`` cells."""
-
-    grid: tuple[int, ...]
-    packed: bool
-    cols: int
-    rows: int
-    tile_w: int
-    phases: int = 2
-
-    @classmethod
-    def of(cls, grid: tuple[int, ...], packed: bool, phases: int = 2) -> "Layout":
-        nz, ny, nx = (1,) + grid if len(grid) == 2 else grid
-        tiles = 1 if len(grid) == 2 else nz + 2
-        cols = atlas_columns(tiles)
-        return cls(tuple(grid), packed, cols, -(-tiles // cols), -(-nx // 4) if packed else nx, phases)
-
-    @property
-    def volume(self) -> tuple[int, int, int]:
-        return (1,) + self.grid if len(self.grid) == 2 else self.grid
-
-    @property
-    def tiles(self) -> int:
-        """Tiles in use: the slices, and in 3D the two gutter tiles."""
-        return 1 if len(self.grid) == 2 else self.volume[0] + 2
-
-    @property
-    def tile_pad(self) -> int:
-        """Unused texel columns after a tile's east gutter: tile widths are multiples
-        of ``phases``, so that a fragment's texels never straddle two tiles."""
-        return -(self.tile_w + 2) % self.phases
-
-    @property
-    def tile_size(self) -> tuple[int, int]:
-        """(width, height) of a tile with its gutter, in texels."""
-        return self.tile_w + 2 + self.tile_pad, self.volume[1] + 2
-
-    @property
-    def half_size(self) -> tuple[int, int]:
-        """(width, height) of each of the ``phases`` textures of a field, texture k
-        holding the texel columns x with x % phases == k."""
-        width, height = self.size
-        return width // self.phases, height
-
-    @property
-    def size(self) -> tuple[int, int]:
-        """(width, height) of the texture, in texels."""
-        tw, th = self.tile_size
-        return self.cols * tw, self.rows * th
-
-    def components(self, channels: int) -> int:
-        """Texture components for a field of ``channels`` values per cell."""
-        return 4 if self.packed or channels == 3 else 1
-
-    def to_texels(self, field: np.ndarray, gutter: str = "zero") -> np.ndarray:
-        """``grid + (C,)`` -> the texture image ``(height, width, components)``.
-
-        ``gutter``: ``zero``, or ``edge`` (the nearest cell, for the clamp boundary;
-        also the padding lanes of a packed row)."""
-        nz, ny, nx = self.volume
-        channels = field.shape[-1]
-        vol = field.reshape((nz, ny, nx, channels))
-        if not self.packed and channels == 3:
-            vol = np.concatenate([vol, np.zeros((nz, ny, nx, 1), field.dtype)], axis=-1)
-        mode = dict(mode="edge") if gutter == "edge" else dict(mode="constant", constant_values=0)
-        pad = self.tile_pad
-        x_pad = (4, 4 * self.tile_w - nx + 4 + 4 * pad) if self.packed else (1, 1 + pad)
-        z_pad = (1, 1) if len(self.grid) == 3 else (0, 0)
-        vol = np.pad(vol, (z_pad, (1, 1), x_pad, (0, 0)), **mode)
-        tiles_z, th = vol.shape[0], vol.shape[1]
-        tw = self.tile_size[0]
-        vol = vol.reshape((tiles_z, th, tw, -1))
-        comps = vol.shape[-1]
-        tiles = np.zeros((self.rows * self.cols, th, tw, comps), field.dtype)
-        tiles[:tiles_z] = vol
-        tiles = tiles.reshape((self.rows, self.cols, th, tw, comps)).swapaxes(1, 2)
-        return np.ascontiguousarray(tiles.reshape((self.rows * th, self.cols * tw, comps)))
-
-    def from_texels(self, image: np.ndarray, channels: int) -> np.ndarray:
-        """The texture image ``(height, width, components)`` -> ``grid + (C,)``."""
-        nz, ny, nx = self.volume
-        tw, th = self.tile_size
-        comps = image.shape[-1]
-        tiles = image.reshape((self.rows, th, self.cols, tw, comps)).swapaxes(1, 2)
-        tiles = tiles.reshape((self.rows * self.cols, th, tw, comps))
-        first = 0 if len(self.grid) == 2 else 1
-        vol = tiles[first : first + nz, 1:-1, 1 : 1 + self.tile_w]
-        if self.packed:
-            vol = vol.reshape((nz, ny, 4 * self.tile_w, 1))[:, :, :nx]
-        else:
-            vol = vol[..., :channels]
-        return np.ascontiguousarray(vol.reshape(self.grid + (channels,)))
-
-    def cover(self) -> np.ndarray:
-        """Two triangles per rectangle, in clip coordinates, covering every texel of
-        the tiles in use once: the full tile rows, then the rest of the last row."""
-        tw, th = self.tile_size
-        width, height = self.size
-        full_rows, rest = divmod(self.tiles, self.cols)
-        rects = []
-        if full_rows:
-            rects.append((0, 0, width, full_rows * th))
-        if rest:
-            rects.append((0, full_rows * th, rest * tw, (full_rows + 1) * th))
-        verts = []
-        for x0, y0, x1, y1 in rects:
-            a, b = 2 * x0 / width - 1, 2 * y0 / height - 1
-            c, d = 2 * x1 / width - 1, 2 * y1 / height - 1
-            verts += [a, b, c, b, a, d, a, d, c, b, c, d]
-        return np.array(verts, np.float32)
-
-
-def split_columns(image: np.ndarray, phases: int = 2) -> tuple[np.ndarray, ...]:
-    """A texture image -> its texel columns of each phase x % phases (the textures)."""
-    return tuple(np.ascontiguousarray(image[:, k::phases]) for k in range(phases))
-
-
-def join_columns(*parts: np.ndarray) -> np.ndarray:
-    """The inverse of :func:`split_columns`."""
-    n, first = len(parts), parts[0]
-    image = np.empty((first.shape[0], n * first.shape[1]) + first.shape[2:], first.dtype)
-    for k, part in enumerate(parts):
-        image[:, k::n] = part
-    return image
-
-
-def _texture_pair(ctx, size, components, dtype, data=None, phases=2):
-    pair = []
-    for part in (None,) * phases if data is None else split_columns(data, phases):
-        texture = ctx.texture(size, components, None if part is None else part.tobytes(), dtype=dtype)
-        texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
-        pair.append(texture)
-    return tuple(pair)
-
-
-class PingPong:
-    """The light, twice: each pass reads ``source`` and renders ``target``. Each of
-    the two is a set of textures (the texel columns of each phase, ``phases`` of them)
-    that a pass renders as as many targets."""
-
-    def __init__(self, ctx, size: tuple[int, int], components: int, dtype: str, phases: int = 2):
-        self.phases = phases
-        self.textures = [_texture_pair(ctx, size, components, dtype, phases=phases) for _ in range(2)]
-        self.framebuffers = [ctx.framebuffer(color_attachments=list(pair)) for pair in self.textures]
-        # one framebuffer per texture, for the point pass
-        self.parts = [tuple(ctx.framebuffer(color_attachments=[t]) for t in pair) for pair in self.textures]
-        self.current = 0
-
-    @property
-    def source(self):
-        """The textures that hold the light now."""
-        return self.textures[self.current]
-
-    @property
-    def previous(self):
-        """The textures that hold the light one iteration before."""
-        return self.textures[1 - self.current]
-
-    @property
-    def target(self):
-        """The framebuffer the next pass renders into (the previous light's textures)."""
-        return self.framebuffers[1 - self.current]
-
-    @property
-    def target_parts(self):
-        """The target's textures one framebuffer each (phase 0, 1, ...)."""
-        return self.parts[1 - self.current]
-
-    def swap(self) -> None:
-        self.current = 1 - self.current
-
-    def owns(self, framebuffer) -> bool:
-        """Whether ``framebuffer`` is one of the pair's."""
-        return any(framebuffer is f for f in self.framebuffers) or any(framebuffer is f for p in self.parts for f in p)
-
-    def write(self, image: np.ndarray) -> None:
-        for pair in self.textures:
-            for texture, part in zip(pair, split_columns(image, self.phases)):
-                texture.write(part.tobytes())
-
-    def release(self) -> None:
-        for obj in self.framebuffers + [f for p in self.parts for f in p] + [t for p in self.textures for t in p]:
-            obj.release()
-        self.framebuffers, self.parts, self.textures = [], [], []
 
 
 # Texture (texelFetch) or image (imageLoad) units of the iteration pass: field f's
@@ -420,12 +109,11 @@ class GLBackend(Backend):
                 )
         self._components = layout.components(scene.channels)
         self._light = PingPong(ctx, layout.half_size, self._components, "f2" if self._half else "f4", layout.phases)
-        cover = ctx.buffer(layout.cover())
-        self._objects.append(cover)
-        self._cover = cover
+        self._cover = self._to_device(layout.cover())
+        self._objects.append(self._cover)
         self._renderer = ctx.info["GL_RENDERER"]
         self._upload(scene, {"transmittance", "axis_transmittance", "emission"})
-        self._clear_light()
+        self._write_light(np.zeros(scene.shape + (scene.channels,), np.float32))
 
     def _defines(self, scene: Scene) -> dict:
         config, layout = self.config, self.layout
@@ -485,13 +173,13 @@ class GLBackend(Backend):
     def _specialise(self, scene: Scene) -> None:
         """(Re)build the iteration and point programs for what ``scene`` uses."""
         defines = self._defines(scene)
-        program = _program(self.ctx, "flow/cover.vert", "flow/iterate.frag", defines)
+        program = context.program(self.ctx, "flow/cover.vert", "flow/iterate.frag", defines)
         if program is not self._program:
             if self._vao is not None:
                 self._vao.release()
             self._program = program
             self._vao = self.ctx.vertex_array(program, [(self._cover, "2f", "in_position")])
-        self._point_program = _program(self.ctx, "flow/emitters.vert", "flow/emitters.frag", defines)
+        self._point_program = context.program(self.ctx, "flow/emitters.vert", "flow/emitters.frag", defines)
 
     def _set_uniforms(self) -> None:
         # Programs are shared between backends of the same specialisation: their
@@ -517,25 +205,30 @@ class GLBackend(Backend):
         self._point_program["texture_size"].value = tuple(float(v) for v in self.layout.half_size)
 
     # ------------------------------------------------------------------ transfer
-    def _field_texture(self, name: str, image: np.ndarray):
-        """Upload one float32 field image (height, width, components) under ``name``,
-        as its textures (the texel columns of each phase)."""
-        self._release_field(name)
-        image = np.ascontiguousarray(image, np.float32)
-        pair = _texture_pair(self.ctx, self.layout.half_size, image.shape[-1], "f4", image, self.layout.phases)
-        self._fields[name] = pair
-        return pair
-
-    def _release_field(self, name: str) -> None:
-        for texture in self._fields.pop(name, ()):
-            texture.release()
+    def _to_device(self, data: np.ndarray, into: tuple | None = None):
+        """Host to device, the one place the GL backend transfers anything. A texture
+        image ``(height, width, components)`` goes, as its texel columns of each phase,
+        into the texture set ``into`` (of the image's dtype), or into a new float32 set;
+        any other array (vertices, the emitters' points) into a new vertex buffer.
+        Returns what holds it now."""
+        data = np.ascontiguousarray(data)
+        if data.ndim != 3:
+            return self.ctx.buffer(data.tobytes())
+        layout = self.layout
+        if into is None:
+            data = data.astype(np.float32, copy=False)
+            into = texture_set(self.ctx, layout.half_size, data.shape[-1], "f4", layout.phases)
+        for texture, part in zip(into, split_columns(data, layout.phases)):
+            texture.write(part.tobytes())
+        return into
 
     def _upload(self, scene: Scene, fields: set[str]) -> None:
-        """Host to device: the changed fields of ``scene``, and the programs it needs."""
+        """The changed ``fields`` of ``scene`` to the device, and the programs it needs:
+        the one place a scene is uploaded (at set-up and by :meth:`update_scene`)."""
         layout = self.layout
         self.scene = scene
         if "transmittance" in fields:
-            self._field_texture("transmittance", layout.to_texels(scene.transmittance[..., None]))
+            self._set_field("transmittance", layout.to_texels(scene.transmittance[..., None]))
         if "axis_transmittance" in fields:
             for name in ("axis_z", "axis_y", "axis_x"):
                 self._release_field(name)
@@ -543,47 +236,62 @@ class GLBackend(Backend):
             if a is not None:
                 names = ("axis_z", "axis_y", "axis_x")[-scene.dims :]
                 for k, name in enumerate(names):
-                    self._field_texture(name, layout.to_texels(a[..., k : k + 1]))
+                    self._set_field(name, layout.to_texels(a[..., k : k + 1]))
         if "emission" in fields:
             self._points_mode = self._use_points(scene)
         self._specialise(scene)
-        if "emission" in fields:
-            self._upload_emission(scene)
-
-    def _upload_emission(self, scene: Scene) -> None:
+        if "emission" not in fields:
+            return
         for obj in self._points_vaos + self._points + self._emission_fbos:
             if obj is not None:
                 obj.release()
         self._points, self._points_vaos, self._emission_fbos = [], [], []
         self._release_field("emission")
-        layout = self.layout
         if not self._points_mode:
-            self._field_texture("emission", layout.to_texels(scene.dense_emission()))
+            self._set_field("emission", layout.to_texels(scene.dense_emission()))
             return
-        # one point per texel with emission: its lanes (packed) or channels, 0 elsewhere,
-        # and with clamp the gutter texels that repeat an emitting edge cell; one list
-        # per texture of the set (the texel columns of each phase)
-        image = layout.to_texels(scene.dense_emission(), self._gutter)
-        for part in split_columns(image, layout.phases):
-            rows, cols = np.nonzero(part.any(axis=-1))
-            data = np.zeros(len(rows), dtype=[("texel", "i4", 2), ("colour", "f4", 4)])
-            data["texel"] = np.stack([cols, rows], axis=1)
-            data["colour"][:, : part.shape[-1]] = part[rows, cols]
-            if len(rows):
-                buffer = self.ctx.buffer(data.tobytes())
-                vao = self.ctx.vertex_array(self._point_program, [(buffer, "2i 4f", "in_texel", "in_colour")])
+        for points in self._emitter_points(scene):
+            if len(points):
+                buffer = self._to_device(points)
+                self._points.append(buffer)
+                self._points_vaos.append(
+                    self.ctx.vertex_array(self._point_program, [(buffer, "2i 4f", "in_texel", "in_colour")])
+                )
             else:
-                buffer = vao = None
-            self._points.append(buffer)
-            self._points_vaos.append(vao)
-        self._points = [b for b in self._points if b is not None]
+                self._points_vaos.append(None)
         if self._half:
-            textures = self._field_texture("emission", np.zeros(layout.size[::-1] + (self._components,), np.float32))
+            # float16: the points drawn once into a float32 emission texture, which the
+            # pass reads (adding them after the half store would round twice)
+            textures = self._set_field("emission", np.zeros(layout.size[::-1] + (self._components,), np.float32))
             self._emission_fbos = [self.ctx.framebuffer(color_attachments=[t]) for t in textures]
             self._set_uniforms()
             outer = self.ctx.fbo
             self._draw_points(self._emission_fbos)
             self._restore_framebuffer(outer)
+
+    def _emitter_points(self, scene: Scene) -> list[np.ndarray]:
+        """One point per texel with emission: its lanes (packed) or channels, 0
+        elsewhere, and with clamp the gutter texels that repeat an emitting edge cell;
+        one list per texture of the set (the texel columns of each phase)."""
+        image = self.layout.to_texels(scene.dense_emission(), self._gutter)
+        out = []
+        for part in split_columns(image, self.layout.phases):
+            rows, cols = np.nonzero(part.any(axis=-1))
+            data = np.zeros(len(rows), dtype=[("texel", "i4", 2), ("colour", "f4", 4)])
+            data["texel"] = np.stack([cols, rows], axis=1)
+            data["colour"][:, : part.shape[-1]] = part[rows, cols]
+            out.append(data)
+        return out
+
+    def _set_field(self, name: str, image: np.ndarray) -> tuple:
+        """Field ``name`` from a texture image, in new float32 textures."""
+        self._release_field(name)
+        self._fields[name] = textures = self._to_device(image)
+        return textures
+
+    def _release_field(self, name: str) -> None:
+        for texture in self._fields.pop(name, ()):
+            texture.release()
 
     def _draw_points(self, framebuffers) -> None:
         """Add the emitters' points into the framebuffers of the phases (0, 1, ...)."""
@@ -597,20 +305,18 @@ class GLBackend(Backend):
                 vao.render(moderngl.POINTS)
         ctx.disable(moderngl.BLEND)
 
-    def _write_image(self, light: np.ndarray) -> None:
-        self._light.write(self.layout.to_texels(light.astype(self.config.storage_dtype), self._gutter))
+    def _write_light(self, light: np.ndarray) -> None:
+        """Both textures sets of the pair hold ``light`` (so the residual is 0)."""
+        image = self.layout.to_texels(light.astype(self.config.storage_dtype), self._gutter)
+        for textures in self._light.textures:
+            self._to_device(image, textures)
 
-    def _clear_light(self) -> None:
-        shape = self.scene.shape + (self.scene.channels,)
-        self._write_image(np.zeros(shape, np.float32))
-
-    def _read(self, pair) -> np.ndarray:
+    def _read(self, textures) -> np.ndarray:
         dtype = self.config.storage_dtype
         width, height = self.layout.half_size
-        parts = (np.frombuffer(t.read(), dtype).reshape((height, width, self._components)) for t in pair)
+        parts = (np.frombuffer(t.read(), dtype).reshape((height, width, self._components)) for t in textures)
         return self.layout.from_texels(join_columns(*parts), self.scene.channels)
 
-    # ------------------------------------------------------------------ iteration
     def step(self, n: int = 1) -> None:
         """Queue n iterations (the GPU may still be working when this returns;
         :meth:`read_light` and :meth:`finish` wait for it)."""
@@ -651,7 +357,7 @@ class GLBackend(Backend):
         # one: moderngl rebinds the last framebuffer used when a context is entered,
         # which must not be one of ours after release().
         if outer is None or self._light.owns(outer) or any(outer is f for f in self._emission_fbos):
-            outer = _null_framebuffer(self.ctx)
+            outer = context.null_framebuffer(self.ctx)
         outer.use()
 
     def finish(self) -> None:
@@ -677,7 +383,7 @@ class GLBackend(Backend):
     def write_light(self, light: np.ndarray) -> None:
         light = self._check_light(light)
         with self.ctx:
-            self._write_image(light)
+            self._write_light(light)
 
     def update_scene(self, scene: Scene) -> None:
         changed = self._check_edit(scene)

@@ -1,0 +1,72 @@
+"""The GL context side of the GL backend: what it needs of a context, and what it keeps
+per context.
+
+- :func:`create_context`, the one place flowlight makes a headless (EGL) context;
+- :func:`glsl_prelude`, the ``#version`` line the flow shaders are built with;
+- :func:`program`, the compiled flow programs, cached per context, ``#version`` and
+  specialisation (a test session builds hundreds of backends on one context from a
+  few dozen distinct specialisations);
+- :func:`null_framebuffer`, framebuffer 0 of a context, which a backend leaves bound.
+
+This module imports moderngl; where it is missing, importing it raises the
+``ModuleNotFoundError`` that the registry turns into a :class:`FlowlightError`.
+"""
+
+from __future__ import annotations
+
+import weakref
+
+from flowlight import resources
+from flowlight.model.errors import BackendUnavailableError
+
+try:
+    import moderngl
+except ModuleNotFoundError as exc:  # the registry turns this into a FlowlightError
+    raise ModuleNotFoundError(exc.msg, name="moderngl") from None
+
+REQUIRED_GL = 400  # `precise` needs GLSL 4.00
+IMAGE_LOAD_GL = 430  # imageLoad with layout(binding = ...) under #version 430
+
+
+def glsl_prelude(version_code: int) -> str:
+    """The ``#version`` line for a context: 4.30 where it has it, else 4.00 (the
+    shaders need only 4.00 unless they read with imageLoad, which needs 4.20)."""
+    return "#version 430" if version_code >= IMAGE_LOAD_GL else "#version 400"
+
+
+def create_context(require: int = REQUIRED_GL):
+    """A headless EGL context with GL >= ``require`` (400: 4.0), or
+    :class:`BackendUnavailableError`. The one place flowlight makes a headless context."""
+    try:
+        return moderngl.create_standalone_context(backend="egl", require=require)
+    except Exception as exc:  # glcontext raises plain Exceptions with the EGL reason
+        raise BackendUnavailableError(
+            f"gl: cannot create a headless EGL context with OpenGL >= {require // 100}.{require % 100 // 10} "
+            f"({' '.join(str(exc).split())}); install Mesa's EGL and llvmpipe, or pass a context in"
+        ) from None
+
+
+# context -> {(#version line, vertex, fragment, defines): program}. The #version line is
+# part of the key: a program built under another prelude is another program.
+_PROGRAMS: "weakref.WeakKeyDictionary[moderngl.Context, dict]" = weakref.WeakKeyDictionary()
+
+
+def program(ctx, vertex: str, fragment: str, defines: dict):
+    """The program of two ``shaders/`` stages for ``defines``, built with
+    :func:`glsl_prelude`'s ``#version`` for ``ctx``, once per context."""
+    version = glsl_prelude(ctx.version_code)
+    key = (version, vertex, fragment, tuple(defines.items()))
+    cache = _PROGRAMS.setdefault(ctx, {})
+    if key not in cache:
+        cache[key] = resources.glsl_program(ctx, vertex, fragment, version=version, defines=defines)
+    return cache[key]
+
+
+_NULL_FRAMEBUFFERS: "weakref.WeakKeyDictionary[moderngl.Context, object]" = weakref.WeakKeyDictionary()
+
+
+def null_framebuffer(ctx):
+    """Framebuffer 0 of ``ctx`` (the window's, or none on a headless context)."""
+    if ctx not in _NULL_FRAMEBUFFERS:
+        _NULL_FRAMEBUFFERS[ctx] = ctx.detect_framebuffer(0)
+    return _NULL_FRAMEBUFFERS[ctx]
