@@ -1,10 +1,4 @@
-"""The OpenCL backend: DESIGN.md's iteration in ``kernels/flow.cl``, through PyOpenCL.
-
-It runs on any OpenCL device; CI and this project's tests use PoCL's CPU device
-(``pip install pocl-binary-distribution``). In float32 it matches the numpy reference
-bit for bit (the kernel keeps the contract's order of operations, with
-``FP_CONTRACT OFF``); float16 storage rounds with ``vstore_half_rte`` like the
-reference's round to nearest even; float64 runs where the device has ``cl_khr_fp64``.
+"""The OpenCL backend itself, :class:`OpenCLBackend`, and its options.
 
 How it works (docs/opencl.md has the measurements):
 
@@ -13,40 +7,37 @@ How it works (docs/opencl.md has the measurements):
   of the ``flow`` kernel, swapping the pair, and reads nothing back;
 - each scene's program is specialised with ``#define``s (dimension, kernel, channels,
   boundary kind, axis transmittance, centre weight, dense or sparse emission, storage)
-  and compiled once per context and specialisation for the process;
+  and compiled once per context and specialisation for the process
+  (:func:`~flowlight.backends.opencl.program.build_program`);
 - sparse emitters are handled by a second tiny kernel after ``flow``: ``emit_add``
   adds E at the listed cells (the same single rounding as the dense ``T * G + E``),
   and with half storage, where ``T * G`` is already rounded to half, ``emit``
-  recomputes the listed cells with E added.
+  recomputes the listed cells with E added;
+- every host-to-device transfer goes through one function,
+  :meth:`OpenCLBackend._to_device`.
 
-Device selection: :class:`OpenCLOptions` ``device``, else the environment variable
-``FLOWLIGHT_OPENCL_DEVICE`` (syntax in :func:`select_device`), else the first PoCL CPU
-device found.
+The device is chosen in :mod:`~flowlight.backends.opencl.device`.
 """
 
 from __future__ import annotations
 
-import os
-import threading
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from flowlight import resources
 from flowlight.model.config import FlowConfig
-from flowlight.model.errors import BackendUnavailableError, FlowlightError, ResourceLimitError
+from flowlight.model.errors import FlowlightError, ResourceLimitError
 from flowlight.model.scene import Scene
 from flowlight.backends import register
 from flowlight.backends.base import Backend
+from flowlight.backends.opencl.device import check_precision, select_device
+from flowlight.backends.opencl.program import build_program
 
 try:
     import pyopencl as cl
 except ImportError:  # pragma: no cover - the package depends on pyopencl
     cl = None
-
-DEVICE_ENV = "FLOWLIGHT_OPENCL_DEVICE"
-_HOW_TO_GET_ONE = "install an OpenCL driver, e.g. `pip install pocl-binary-distribution` for PoCL on the CPU"
 
 # Dense emission is uploaded (and read every iteration) only where at least this share
 # of the cells emit; fewer emitters go to the emit kernel (same result, less traffic).
@@ -58,8 +49,8 @@ class OpenCLOptions:
     """Options of the OpenCL backend, validated on creation."""
 
     device: str | None = None
-    """Which device, in :func:`select_device`'s syntax (``"0:0"``, ``"pocl"``, ``"cpu"``);
-    None reads ``FLOWLIGHT_OPENCL_DEVICE``, and where that is unset too, takes the first
+    """Which device, in :func:`~flowlight.backends.opencl.device.select_device`'s syntax
+    (``"0:0"``, ``"pocl"``, ``"cpu"``); None reads ``FLOWLIGHT_OPENCL_DEVICE``, and where that is unset too, takes the first
     PoCL CPU device (else the first CPU device, else the first device)."""
     local_size: tuple[int, ...] | None = None
     """Work-group size of the flow kernel, one entry per grid axis in (x, y[, z]) order,
@@ -82,112 +73,6 @@ class OpenCLOptions:
             object.__setattr__(self, "local_size", size)
         if self.context is not None and (cl is None or not isinstance(self.context, cl.Context)):
             raise FlowlightError(f"context: {self.context!r} is not a pyopencl.Context")
-
-
-# --------------------------------------------------------------------------- devices
-def _all_devices() -> list[tuple[int, int, Any, Any]]:
-    """(platform index, device index, platform, device) for every device found."""
-    if cl is None:
-        raise BackendUnavailableError(f"opencl: the Python package pyopencl is missing; {_HOW_TO_GET_ONE}")
-    try:
-        platforms = cl.get_platforms()
-    except cl.Error:  # "platform not found": no ICD at all
-        platforms = []
-    out = []
-    for p, platform in enumerate(platforms):
-        try:
-            devices = platform.get_devices()
-        except cl.Error:
-            devices = []
-        out.extend((p, d, platform, device) for d, device in enumerate(devices))
-    return out
-
-
-def _platform_text(platform) -> str:
-    """Name, vendor and version: PoCL calls itself "Portable Computing Language" by
-    name and "The pocl project" by vendor."""
-    return f"{platform.name} {platform.vendor} {platform.version}".lower()
-
-
-def _label(p: int, d: int, platform, device) -> str:
-    return f"{p}:{d} {platform.name.strip()} / {device.name.strip()}"
-
-
-def select_device(spec: str | None = None):
-    """The OpenCL device to use.
-
-    ``spec`` (else ``FLOWLIGHT_OPENCL_DEVICE``) is either ``P:D`` (platform index P,
-    device index D, as ``PYOPENCL_CTX`` writes them), ``P`` (that platform's first
-    device), or a text matched case-insensitively against ``"<platform> / <device>"``
-    and the device type (``cpu``, ``gpu``), the first match winning: ``pocl``,
-    ``nvidia``, ``gpu``. Unset or empty: the first PoCL CPU device, else the first CPU
-    device, else the first device. The platform text includes its vendor and version
-    (PoCL: "Portable Computing Language", "The pocl project"). Raises
-    :class:`BackendUnavailableError` when nothing matches or no device exists, with a
-    one-line message saying what to do.
-    """
-    found = _all_devices()
-    if not found:
-        raise BackendUnavailableError(f"opencl: no OpenCL device found; {_HOW_TO_GET_ONE}")
-    if spec is None:
-        spec = os.environ.get(DEVICE_ENV, "")
-    spec = spec.strip()
-    choices = "; ".join(_label(*f) for f in found)
-    if not spec:
-        for wanted in (
-            lambda pl, dv: "pocl" in _platform_text(pl) and dv.type & cl.device_type.CPU,
-            lambda pl, dv: dv.type & cl.device_type.CPU,
-            lambda pl, dv: True,
-        ):
-            for _, _, platform, device in found:
-                if wanted(platform, device):
-                    return device
-    parts = spec.split(":")
-    if all(part.strip().isdigit() for part in parts) and len(parts) in (1, 2):
-        p = int(parts[0])
-        d = int(parts[1]) if len(parts) == 2 else 0
-        for fp, fd, _, device in found:
-            if (fp, fd) == (p, d):
-                return device
-        raise BackendUnavailableError(f"opencl: {DEVICE_ENV}={spec!r} names no device (found: {choices})")
-    text = spec.lower()
-    for _, _, platform, device in found:
-        kind = cl.device_type.to_string(device.type).lower()
-        if text in f"{_platform_text(platform)} / {device.name.lower()}" or text in kind:
-            return device
-    raise BackendUnavailableError(
-        f"opencl: {DEVICE_ENV}={spec!r} matches no device (use P:D or a name; found: {choices})"
-    )
-
-
-def check_precision(device, precision: str) -> None:
-    """Raise :class:`BackendUnavailableError` where ``device`` cannot run ``precision``
-    (float64 needs ``cl_khr_fp64``; float32 and float16 storage run everywhere)."""
-    if precision == "float64" and not device.double_fp_config:
-        raise BackendUnavailableError(
-            f"opencl: {device.name.strip()} has no double precision (cl_khr_fp64); use float32 or another device"
-        )
-
-
-# --------------------------------------------------------------------------- programs
-_PROGRAMS: dict[tuple, Any] = {}
-_PROGRAMS_LOCK = threading.Lock()
-
-
-def build_program(context, defines: dict[str, object]):
-    """``kernels/flow.cl`` specialised by ``defines``, compiled once per context and
-    specialisation for the life of the process."""
-    key = (context.int_ptr, tuple(sorted(defines.items())))
-    with _PROGRAMS_LOCK:
-        program = _PROGRAMS.get(key)
-        if program is None:
-            text = resources.specialised_source("kernels", "flow.cl", defines)
-            try:
-                program = cl.Program(context, text).build(options=["-cl-std=CL1.2"])
-            except cl.RuntimeError as exc:
-                raise BackendUnavailableError(f"opencl: flow.cl failed to build for {defines}: {exc}") from None
-            _PROGRAMS[key] = program
-    return program
 
 
 def _largest_divisor(n: int, limit: int) -> int:
@@ -255,11 +140,10 @@ class OpenCLBackend(Backend):
             self._local = _default_local_size(self._grid_xyz)
         self._interior = (slice(None),) + tuple(slice(1, n + 1) for n in grid)
         self._halo_value = self._halo()
-        mf = cl.mem_flags
         empty = self._padded_light(np.zeros(grid + (scene.channels,), self._store))
-        self._buffers = [cl.Buffer(self._context, mf.READ_WRITE | mf.COPY_HOST_PTR, hostbuf=empty) for _ in range(2)]
+        self._buffers = [self._to_device(empty, writable=True) for _ in range(2)]
         self._current = 0
-        self._dummy = cl.Buffer(self._context, mf.READ_ONLY, size=16)
+        self._dummy = cl.Buffer(self._context, cl.mem_flags.READ_ONLY, size=16)  # stands in for absent fields
         self._transmittance = self._axis = self._emission = None
         self._emit_cells = self._emit_colours = None
         self._emit_count = 0
@@ -333,16 +217,21 @@ class OpenCLBackend(Backend):
         self._defines_now = defines
 
     # ------------------------------------------------------------------ transfer
-    def _to_device(self, array: np.ndarray, old=None):
-        """Host to device, the one place where scene fields are uploaded: reuses ``old``
-        when the size matches."""
+    def _to_device(self, array: np.ndarray, old=None, writable: bool = False):
+        """Host to device, the one place the OpenCL backend transfers anything (scene
+        fields, emitter lists, the light): copies into ``old`` when the size matches,
+        else into a new buffer, read-only to the kernels unless ``writable``. Returns
+        the buffer."""
         array = np.ascontiguousarray(array)
         if old is not None and old.size == array.nbytes:
             cl.enqueue_copy(self._queue, old, array)
             return old
-        return cl.Buffer(self._context, cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR, hostbuf=array)
+        access = cl.mem_flags.READ_WRITE if writable else cl.mem_flags.READ_ONLY
+        return cl.Buffer(self._context, access | cl.mem_flags.COPY_HOST_PTR, hostbuf=array)
 
     def _upload(self, scene: Scene, fields: set[str]) -> None:
+        """The changed ``fields`` of ``scene`` to the device, and the kernels they need:
+        the one place a scene is uploaded (at set-up and by :meth:`update_scene`)."""
         real = self._real
         if "transmittance" in fields:
             self._transmittance = self._to_device(scene.transmittance.astype(real), self._transmittance)
@@ -409,7 +298,7 @@ class OpenCLBackend(Backend):
         light = self._check_light(light)
         padded = self._padded_light(light)
         for buf in self._buffers:
-            cl.enqueue_copy(self._queue, buf, padded)
+            self._to_device(padded, buf)
         self._queue.finish()
 
     def update_scene(self, scene: Scene) -> None:
