@@ -1,19 +1,14 @@
-"""The narrow interface every backend implements.
+"""The narrow interface every backend implements, :class:`Backend`.
 
 A backend owns the light of one scene on one device. It is created with a validated
-scene and config (the upload), then stepped, read and released:
+scene and config (the upload), then stepped, read and released; the methods are listed
+once, with what they promise, on :class:`Backend`: ``update_scene``, ``step``,
+``read_light``, ``read_previous``, ``write_light``, ``finish``, ``release`` and
+``describe`` (``residual`` is shared, from the two reads).
 
-- ``step(n)`` queues n iterations of DESIGN.md's rule, without reading anything back;
-- ``read_light()`` returns the current light, shape ``grid + (C,)``, in the storage
-  dtype (float16 for float16 storage);
-- ``read_previous()`` returns the light one iteration before (the other buffer of the
-  ping-pong pair), which gives the residual without extra work per step;
-- ``write_light(light)`` replaces the light (a reset to dark, or a restored state);
-- ``update_scene(scene)`` swaps in an edited scene of the same shape and channels,
-  keeping the light, and uploads only the fields that changed;
-- ``release()`` frees device memory.
-
-Host-to-device transfer happens inside each backend's ``_upload`` methods, nowhere else.
+Host-to-device transfer happens in one function per backend (``_to_device`` in the
+OpenCL and GL backends; the numpy reference keeps its arrays on the host and sets them
+in ``_upload``), called by that backend's own methods only, never by a caller.
 """
 
 from __future__ import annotations
@@ -58,9 +53,15 @@ def relative_residual(light: np.ndarray, previous: np.ndarray) -> float:
 
 
 class Backend:
-    """Base class: the registry's entries derive from it."""
+    """Base class: the registry's entries derive from it.
+
+    ``Backend(scene, config, options)`` uploads ``scene`` for ``config`` (whose
+    dimensions and channels must match it) with the backend's own options dataclass
+    (None: its defaults), the light dark. ``iterations`` counts the steps taken.
+    """
 
     name: ClassVar[str] = ""
+    """The registry name: ``get_backend(name)`` returns the class."""
 
     def __init__(self, scene: Scene, config: FlowConfig, options=None):
         if config.dims != scene.dims or config.channels != scene.channels:
@@ -74,35 +75,46 @@ class Backend:
         self.iterations = 0
 
     # The interface -----------------------------------------------------------------
+    def update_scene(self, scene: Scene) -> None:
+        """Swap in an edited ``scene`` of the same shape and channels, keeping the light;
+        only the fields that changed (:func:`changed_fields`) are uploaded again."""
+        raise NotImplementedError
+
     def step(self, n: int = 1) -> None:
+        """Queue ``n`` iterations of DESIGN.md's rule and add them to ``iterations``,
+        reading nothing back (a device may still be working when this returns)."""
         raise NotImplementedError
 
     def read_light(self) -> np.ndarray:
+        """The current light, shape ``grid + (C,)``, in the storage dtype (float16 for
+        float16 storage); waits for the queued iterations."""
         raise NotImplementedError
 
     def read_previous(self) -> np.ndarray:
+        """The light one iteration before (the other buffer of the ping-pong pair),
+        as :meth:`read_light` gives it: the residual without extra work per step."""
         raise NotImplementedError
 
     def write_light(self, light: np.ndarray) -> None:
+        """Replace the light (a reset to dark, a restored state) in both buffers of the
+        pair, so that the residual right after is 0; ``light`` is ``grid + (C,)``,
+        finite and >= 0, rounded to the storage dtype."""
         raise NotImplementedError
-
-    def update_scene(self, scene: Scene) -> None:
-        raise NotImplementedError
-
-    def release(self) -> None:
-        pass
 
     def finish(self) -> None:
         """Wait until every queued iteration has run (for timing); a no-op on the host."""
+
+    def release(self) -> None:
+        """Free the device memory (and a context the backend made); safe to call twice."""
+
+    def describe(self) -> str:
+        """Which device or renderer computes the light, in one line."""
+        return self.name
 
     # Shared helpers ---------------------------------------------------------------
     def residual(self) -> float:
         """The residual of the last step (0 before the first)."""
         return relative_residual(self.read_light(), self.read_previous())
-
-    def describe(self) -> str:
-        """Which device or renderer computes the light."""
-        return self.name
 
     def _check_edit(self, scene: Scene) -> set[str]:
         if scene.shape != self.scene.shape or scene.channels != self.scene.channels:
