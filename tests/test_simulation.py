@@ -98,3 +98,16 @@ def test_unknown_backend_and_wrong_scene_type():
         Simulation(builtin_scene("room"), backend="cuda")
     with pytest.raises(FlowlightError, match="expected a flowlight.Scene"):
         Simulation(np.ones((3, 3)))
+
+
+def test_registry_says_a_backend_is_unavailable_when_its_package_is_missing(monkeypatch):
+    from flowlight import backends
+    from flowlight.model.errors import BackendUnavailableError
+
+    def missing(name):
+        raise ModuleNotFoundError("No module named 'pyopencl'", name="pyopencl")
+
+    monkeypatch.delitem(backends._REGISTRY, "opencl", raising=False)
+    monkeypatch.setattr(backends.importlib, "import_module", missing)
+    with pytest.raises(BackendUnavailableError, match="needs the Python package 'pyopencl'"):
+        backends.get_backend("opencl")

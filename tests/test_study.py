@@ -110,7 +110,8 @@ class _Faulty(Backend):
 
 
 def _missing_package(name):
-    raise FlowlightError(f"backend: {name!r} needs the Python package 'pyopencl', which is not installed")
+    # what the registry raises when a backend's package is missing (see test_registry_...)
+    raise BackendUnavailableError(f"backend: {name!r} needs the Python package 'pyopencl', which is not installed")
 
 
 def test_only_a_backend_that_cannot_run_here_is_skipped(monkeypatch):

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import importlib
 
-from flowlight.model.errors import FlowlightError
+from flowlight.model.errors import BackendUnavailableError, FlowlightError
 from flowlight.backends.base import Backend
 
 # name -> module that defines and registers it
@@ -46,7 +46,7 @@ def get_backend(name: str) -> type[Backend]:
         except ModuleNotFoundError as exc:
             if exc.name and exc.name.startswith("flowlight"):
                 raise FlowlightError(f"backend: {name!r} is not built yet in this version of flowlight") from None
-            raise FlowlightError(f"backend: {name!r} needs the Python package {exc.name!r}, which is not installed") from None
+            raise BackendUnavailableError(f"backend: {name!r} needs the Python package {exc.name!r}, which is not installed") from None
     return _REGISTRY[name]
 
 

@@ -13,7 +13,7 @@ import time
 import numpy as np
 
 from flowlight.backends import get_backend
-from flowlight.model.errors import BackendUnavailableError, FlowlightError
+from flowlight.model.errors import BackendUnavailableError
 from flowlight.model.scene import Scene
 from flowlight.solve.simulation import Simulation
 from flowlight.study.measures import convergence_error
@@ -44,9 +44,6 @@ def time_where_available(scene: Scene, backend: str, **settings) -> tuple[float 
     Any other error is a fault, and propagates."""
     try:
         get_backend(backend)
-    except FlowlightError as exc:  # for a known name, get_backend's only error: a package is missing
-        return None, str(exc)
-    try:
         return time_per_iteration(scene, backend=backend, **settings), None
     except BackendUnavailableError as exc:
         return None, str(exc)
