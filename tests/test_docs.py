@@ -23,3 +23,17 @@ def test_design_copy_is_the_shared_contract():
     for line in extra.splitlines():
         if line.startswith("#"):
             assert "(added by the project)" in line, f"an unmarked section in docs/DESIGN.md: {line}"
+
+
+def test_readme_python_snippet_runs_as_pasted(tmp_path):
+    import re
+    import subprocess
+    import sys
+
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    snippets = re.findall(r"```python\n(.*?)```", readme, flags=re.S)
+    assert snippets, "the README has no Python snippet"
+    for code in snippets:
+        done = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, f"the README snippet fails as pasted:\n{done.stderr[-2000:]}"
+    assert (tmp_path / "room.exr").is_file()
