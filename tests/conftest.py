@@ -44,11 +44,12 @@ def vector_config(case, scene):
     )
 
 
-def assert_same_light(actual, expected, *, atol=0.0):
+def assert_same_light(actual, expected, *, atol=0.0, context=""):
     """Assert two light fields agree (bit for bit unless ``atol`` says otherwise),
-    reporting how many cells differ and the worst one."""
+    reporting how many cells differ and the worst one; ``context`` (such as the seed
+    of a random scene) leads the failure message, so that the case can be replayed."""
     result = compare(actual, expected, atol=atol)
-    assert result.ok, str(result)
+    assert result.ok, f"{context}: {result}" if context else str(result)
 
 
 @pytest.fixture(scope="session")

@@ -3,6 +3,8 @@ cell-by-cell implementation, and the laws the iteration obeys."""
 
 from __future__ import annotations
 
+import zlib
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -94,10 +96,17 @@ def case_id(case):
     return f"{dims}d-k{kernel}-{boundary}-{'axis-sw' if axis else 'plain'}-{'rgb' if channels == 3 else 'grey'}"
 
 
-@pytest.mark.parametrize("case", CASES, ids=[case_id(c) for c in CASES])
+def case_seed(case) -> int:
+    """The random scene's seed: a stable hash of the case id (``hash(str)`` changes
+    from process to process with PYTHONHASHSEED, so a failure could not be replayed)."""
+    return zlib.crc32(case_id(case).encode())
+
+
+@pytest.mark.parametrize("case", CASES, ids=[f"{case_id(c)}-seed{case_seed(c)}" for c in CASES])
 def test_matches_independent_implementation(case):
     dims, kernel, boundary, sw, axis, channels = case
-    rng = np.random.default_rng(abs(hash(case_id(case))) % 2**32)
+    seed = case_seed(case)
+    rng = np.random.default_rng(seed)
     shape = (5, 6) if dims == 2 else (3, 4, 5)
     scene = random_scene(rng, shape, channels=channels, axis=axis)
     cfg = config_for(scene, kernel, boundary, self_weight=sw)
@@ -105,7 +114,7 @@ def test_matches_independent_implementation(case):
         scene.transmittance, scene.dense_emission(), 7, kernel, cfg.boundary if boundary != "sky" else cfg.sky,
         self_weight=sw, a=scene.axis_transmittance,
     )
-    assert_same_light(run_reference(scene, cfg, 7), expected)
+    assert_same_light(run_reference(scene, cfg, 7), expected, context=f"random_scene(np.random.default_rng({seed}), {shape})")
 
 
 @pytest.mark.parametrize("precision", ["float64", "float16"])
