@@ -9,6 +9,7 @@ device flushes subnormals to zero, is applied only where the device says it does
 from __future__ import annotations
 
 import numpy as np
+import pyopencl as cl  # a hard dependency (pyproject.toml): a broken install fails here, never skips
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -23,8 +24,6 @@ from flowlight.model.errors import BackendUnavailableError, FlowlightError
 
 from conftest import assert_same_light, load_vector_cases, vector_config
 from scenes_for_tests import config_for, random_scene, scene_strategy
-
-cl = pytest.importorskip("pyopencl")
 
 
 # ------------------------------------------------------------------ fixtures
