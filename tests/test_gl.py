@@ -341,8 +341,11 @@ def test_existing_context_is_used_and_left_open(gl_context):
     assert backend.ctx is gl_context
     backend.step(5)
     backend.release()
-    with gl_context:
-        assert gl_context.texture((2, 2), 1, dtype="f4") is not None  # still usable
+    with gl_context:  # still usable: a texture round trip (a texture() call never returns None)
+        values = np.arange(4, dtype=np.float32) + 0.5
+        texture = gl_context.texture((2, 2), 1, values.tobytes(), dtype="f4")
+        assert np.frombuffer(texture.read(), np.float32).tolist() == values.tolist()
+        texture.release()
 
 
 def test_default_context_is_headless_egl(gl_context):
@@ -350,7 +353,11 @@ def test_default_context_is_headless_egl(gl_context):
     config = config_for(scene, 8, "sky")
     with get_backend("gl")(scene, config) as backend:
         assert backend.ctx is not gl_context
-        assert "llvmpipe" in backend.describe() or "gl:" in backend.describe()
+        # made the way the session's context is (headless EGL), so on the same renderer,
+        # and describe() names the renderer of the context it computes in
+        renderer = backend.ctx.info["GL_RENDERER"]
+        assert renderer == gl_context.info["GL_RENDERER"]
+        assert backend.describe().startswith(f"gl: {renderer}, ")
         backend.step(9)
         backend.finish()
         assert_same_light(backend.read_light(), reference(scene, config, 9).read_light(), atol=SUBNORMAL_SLACK)
@@ -371,17 +378,84 @@ def test_no_context_is_a_clear_error(monkeypatch):
 def test_glsl_400_shaders(make, monkeypatch, case):
     """The backend takes GL 4.0 contexts: with texelFetch the shaders compile and agree
     as #version 400 (llvmpipe offers 4.5, so the prelude is forced here)."""
-    import flowlight.backends.gl as gl
+    # patched where _program looks it up (the backend's module; the package does not
+    # re-export it), and recorded, so that the test cannot pass on the context's version
+    import flowlight.backends.gl.backend as gl
 
-    monkeypatch.setattr(gl, "glsl_prelude", lambda version_code: "#version 400")
+    forced = []
+
+    def prelude(version_code):
+        forced.append(version_code)
+        return "#version 400"
+
+    monkeypatch.setattr(gl, "glsl_prelude", prelude)
     _run_case(make, case, 20, seed=4)
+    assert forced, "the #version 400 prelude was never used: the shaders compiled as the context's version"
 
 
-def test_describe_names_the_renderer(make, gl_context):
-    scene = random_scene(np.random.default_rng(3), (4, 5, 6))
-    backend = make(scene, config_for(scene, 6, "dark"))
-    assert gl_context.info["GL_RENDERER"] in backend.describe()
-    assert "atlas" in backend.describe()
+GL_IMAGE_2D, GL_SAMPLER_2D = 0x904D, 0x8B5E
+
+# (shape, channels, storage, dense emitters, options) and what the backend must choose,
+# derived by hand from the documented rules (GLOptions): pack "auto" packs a grey
+# scene >= 8 cells wide; texels None is 4 in 2D, 2 in 3D; emission "auto" draws points
+# where emitters are fewer than one texel in eight; read "auto" is imageLoad on GL >= 4.3
+# (the session context has 4.5). Texture sizes: a tile is tile_w + 2 texels wide
+# (tile_w = ceil(nx / 4) packed, else nx), padded to a multiple of the texels per
+# fragment, ny + 2 high; 3D has nz + 2 tiles on ceil(sqrt(nz + 2)) columns; each of the
+# `texels` textures holds every texels-th column.
+DESCRIBE_CASES = [
+    pytest.param(
+        (9, 14), 1, "float32", False, {},
+        # tile 4 + 2 = 6 -> 8 wide, 11 high; 4 textures of 2 columns
+        dict(packed=True, texels=4, points=True, image_load=True, size=(2, 11)),
+        "gl: {renderer}, 4x 2x11 float32 textures, 4 cells/texel, 4 texels/fragment, emitters as points, imageLoad",
+        id="2d-grey-auto",
+    ),
+    pytest.param(
+        (9, 14), 3, "float16", False, dict(texels=2, emission="texture", read="texel_fetch"),
+        # rgb is never packed: tile 14 + 2 = 16 wide, 2 textures of 8 columns
+        dict(packed=False, texels=2, points=False, image_load=False, size=(8, 11)),
+        "gl: {renderer}, 2x 8x11 half textures, 1 cell/texel, 2 texels/fragment, emission texture, texelFetch",
+        id="2d-rgb-half-explicit",
+    ),
+    pytest.param(
+        (5, 4, 7), 1, "float32", False, {},
+        # nx 7 < 8: unpacked; tile 7 + 2 = 9 -> 10 wide, 6 high; 7 tiles on 3 x 3
+        dict(packed=False, texels=2, points=True, image_load=True, size=(15, 18)),
+        "gl: {renderer}, 2x 15x18 float32 textures, 1 cell/texel, 2 texels/fragment, emitters as points, imageLoad, atlas 3x3 tiles",
+        id="3d-grey-auto",
+    ),
+    pytest.param(
+        (5, 4, 9), 1, "float16", True, dict(pack="on", texels=4),
+        # tile 3 + 2 = 5 -> 8 wide; 3 x 3 tiles: 24 x 18 texels, 4 textures of 6 columns;
+        # 180 emitters >= 432 / 8: the emission texture
+        dict(packed=True, texels=4, points=False, image_load=True, size=(6, 18)),
+        "gl: {renderer}, 4x 6x18 half textures, 4 cells/texel, 4 texels/fragment, emission texture, imageLoad, atlas 3x3 tiles",
+        id="3d-grey-half-packed-dense",
+    ),
+]
+
+
+@pytest.mark.parametrize("shape,channels,storage,dense,options,chosen,text", DESCRIBE_CASES)
+def test_describe_names_what_is_in_force(make, gl_context, shape, channels, storage, dense, options, chosen, text):
+    """describe() names the context's renderer and the choices really in force: checked
+    against the rules above and against the GL objects the backend made (textures,
+    their size and format, the shader's uniform type, the emitters' point lists)."""
+    rng = np.random.default_rng(3)
+    if dense:
+        scene = Scene(transmittance=np.ones(shape, np.float32), emission=rng.uniform(0.5, 2, shape + (channels,)).astype(np.float32))
+    else:
+        scene = random_scene(rng, shape, channels=channels, emitters=3)
+    backend = make(scene, config_for(scene, 4 if len(shape) == 2 else 6, "dark", precision=storage), **options)
+    with gl_context:
+        light = backend._light.textures[backend._light.current]
+        assert len(light) == chosen["texels"]
+        assert {(t.size, t.components, t.dtype) for t in light} == {
+            (chosen["size"], 4 if chosen["packed"] or channels == 3 else 1, "f2" if storage == "float16" else "f4")
+        }
+        assert backend._program["light_0"].gl_type == (GL_IMAGE_2D if chosen["image_load"] else GL_SAMPLER_2D)
+        assert bool(backend._points_vaos) == chosen["points"]
+    assert backend.describe() == text.format(renderer=gl_context.info["GL_RENDERER"])
 
 
 @pytest.mark.parametrize(

@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 from flowlight import FlowConfig, Scene
 from flowlight.backends import get_backend
 from flowlight.backends import opencl
+from flowlight.backends.opencl import backend as opencl_backend
 from flowlight.backends.reference import NumpyBackend
 from flowlight.backends.opencl import OpenCLBackend, OpenCLOptions
 from flowlight.model.compare import SUBNORMAL_SLACK, compare
@@ -223,8 +224,10 @@ def test_update_uploads_only_changed_fields_and_keeps_the_program(options, monke
     uploads, builds = [], []
     to_device = backend._to_device
     monkeypatch.setattr(backend, "_to_device", lambda array, old=None: uploads.append(array.shape) or to_device(array, old))
-    build = opencl.build_program
-    monkeypatch.setattr(opencl, "build_program", lambda *a: builds.append(a) or build(*a))
+    # patched where the backend looks it up (its own module), not on the package that
+    # re-exports it: a patch there is never called, and "builds == []" would always hold
+    build = opencl_backend.build_program
+    monkeypatch.setattr(opencl_backend, "build_program", lambda *a: builds.append(a) or build(*a))
     t = scene.transmittance.copy()
     t[2, 2, 2] = 0.5
     backend.update_scene(scene.replace(transmittance=t))

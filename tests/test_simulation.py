@@ -87,10 +87,19 @@ def test_moving_a_light():
 
 
 def test_reset_goes_back_to_dark():
-    sim = Simulation(builtin_scene("cornell"))
+    scene = builtin_scene("cornell")
+    sim = Simulation(scene)
     sim.step(10)
     sim.reset()
-    assert sim.iterations == 0 and sim.light.max() == 0 and sim.residual == 0
+    # Simulation.residual is 0 whenever iterations == 0, whatever the buffers hold: the
+    # contract's "a reset sets both buffers" is checked on the buffers themselves
+    assert sim.iterations == 0 and sim.light.max() == 0
+    assert sim.backend.read_previous().max() == 0 and sim.backend.residual() == 0
+    sim.step(1)  # and the next step is the first step from dark
+    fresh = get_backend("numpy")(scene, sim.config)
+    fresh.step(1)
+    assert_same_light(sim.backend.read_previous(), fresh.read_previous())
+    assert_same_light(sim.light, fresh.read_light())
 
 
 def test_unknown_backend_and_wrong_scene_type():
