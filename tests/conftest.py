@@ -53,6 +53,28 @@ def assert_same_light(actual, expected, *, atol=0.0, context=""):
 
 
 @pytest.fixture(scope="session")
+def cl_context():
+    """The one OpenCL context of the test session (the default device: PoCL's CPU)."""
+    import pyopencl as cl
+
+    from flowlight.backends.opencl import select_device
+
+    return cl.Context([select_device()])
+
+
+@pytest.fixture(scope="session")
+def float_atol(cl_context):
+    """DESIGN.md's tolerance for float32 on the session's OpenCL device: bit-identical,
+    except 2^-120 where the device flushes subnormals."""
+    import pyopencl as cl
+
+    from flowlight.model.compare import SUBNORMAL_SLACK
+
+    device = cl_context.devices[0]
+    return 0.0 if device.single_fp_config & cl.device_fp_config.DENORM else SUBNORMAL_SLACK
+
+
+@pytest.fixture(scope="session")
 def gl_context():
     """The one GL context of the test session (headless EGL; Mesa llvmpipe without a
     GPU), GL 4.3 so that the renderer and the GL backend both run on it."""

@@ -153,3 +153,72 @@ def test_physical_bounce_reference():
     assert bounce[:, :, :7].max() > 0 and bounce[:, :, 8:].max() == 0  # only the lit side
     assert bounce_fluence(slab_scene(0.0), light).max() == 0
     np.testing.assert_allclose(bounce_fluence(slab_scene(0.25), light) * 2, bounce, rtol=1e-12)
+
+
+# ------------------------------------------------------------------ bounce on every backend
+# docs/bounce.md: the bounce is computed on the host into each frame's emission, so every
+# backend computes it identically, bit for bit. Each backend's lit frames are held to a
+# numpy reference that follows the doc's frame rule directly, step by step.
+BOUNCE_FRAMES, BOUNCE_ITERATIONS = 4, 8
+
+
+def bounce_lights(frame):
+    """One point light under the ceiling, moved every frame ((x, y, z) cell units)."""
+    return [PointLight(position=(3.5 + frame, 2.5, 6.0), colour=(1.0, 0.9, 0.8), intensity=300.0)]
+
+
+def reference_bounce_frames(scene, config, further_bounces):
+    """docs/bounce.md's frames on the numpy reference: E_frame = E_scene +
+    bounce(direct light) [+ further bounce(L at the frame's start)], summed in float64
+    and rounded to float32 once, then the frame's iterations."""
+    from flowlight.backends.reference import NumpyBackend
+    from flowlight.light.direct import feedback_emission
+
+    reference = NumpyBackend(scene, config)
+    faces = exposed_faces(scene.transmittance)
+    for frame in range(BOUNCE_FRAMES):
+        _, received = direct_light(scene, bounce_lights(frame), faces, cells=False)
+        emission = scene.dense_emission().astype(np.float64) + bounce_emission(scene, faces, received)
+        if further_bounces:
+            emission = emission + feedback_emission(scene, faces, reference.read_light(), config)
+        reference.update_scene(scene.replace(emission=emission.astype(np.float32)))
+        reference.step(BOUNCE_ITERATIONS)
+    return reference.read_light()
+
+
+@pytest.mark.parametrize("further_bounces", [False, True], ids=["one-bounce", "further-bounces"])
+@pytest.mark.parametrize("backend", ["numpy", "opencl", "gl"])
+def test_bounce_is_identical_on_every_backend(request, backend, further_bounces):
+    from flowlight.model.compare import SUBNORMAL_SLACK, compare
+
+    scene = cornell(12, lamps=False)
+    # the session's contexts (tests/conftest.py), and DESIGN.md's tolerance: bit for
+    # bit, except 2^-120 where a device flushes subnormals (llvmpipe may; the OpenCL
+    # device where it says so)
+    if backend == "gl":
+        from flowlight.backends.gl import GLOptions
+
+        gl_context = request.getfixturevalue("gl_context")
+        options, atol = GLOptions(context=gl_context), SUBNORMAL_SLACK
+    elif backend == "opencl":
+        from flowlight.backends.opencl import OpenCLOptions
+
+        options, atol = OpenCLOptions(context=request.getfixturevalue("cl_context")), request.getfixturevalue("float_atol")
+    else:
+        options, atol = None, 0.0
+    sim = Simulation(scene, backend=backend, options=options)
+    try:
+        lit = LitSimulation(sim, bounce_lights(0), further_bounces=further_bounces)
+        for frame in range(BOUNCE_FRAMES):
+            lit.move_lights(bounce_lights(frame))
+            lit.frame(BOUNCE_ITERATIONS)
+        light = sim.light
+    finally:
+        sim.release()
+    if backend == "gl":
+        with gl_context:
+            assert gl_context.error == "GL_NO_ERROR"
+    expected = reference_bounce_frames(scene, sim.config, further_bounces)
+    assert expected.max() > 0 and np.count_nonzero(expected) > 0.9 * expected.size * (scene.transmittance > 0).mean()
+    result = compare(light, expected, atol=atol)
+    assert result.ok, f"{backend}, after {BOUNCE_FRAMES} frames of {BOUNCE_ITERATIONS} iterations: {result}"

@@ -20,7 +20,7 @@ from flowlight.backends import opencl
 from flowlight.backends.opencl import backend as opencl_backend
 from flowlight.backends.reference import NumpyBackend
 from flowlight.backends.opencl import OpenCLBackend, OpenCLOptions
-from flowlight.model.compare import SUBNORMAL_SLACK, compare
+from flowlight.model.compare import compare
 from flowlight.model.errors import BackendUnavailableError, FlowlightError
 
 from conftest import assert_same_light, load_vector_cases, vector_config
@@ -28,22 +28,11 @@ from scenes_for_tests import config_for, random_scene, scene_strategy
 
 
 # ------------------------------------------------------------------ fixtures
-@pytest.fixture(scope="session")
-def cl_context():
-    """One OpenCL context for the whole session (the default device: PoCL's CPU)."""
-    return cl.Context([opencl.select_device()])
-
-
+# cl_context and float_atol (the session's OpenCL context and DESIGN.md's tolerance
+# on its device) are in conftest.py, shared with the cross-backend tests.
 @pytest.fixture(scope="session")
 def options(cl_context):
     return OpenCLOptions(context=cl_context)
-
-
-@pytest.fixture(scope="session")
-def float_atol(cl_context):
-    """DESIGN.md: bit-identical, except 2^-120 where the device flushes subnormals."""
-    device = cl_context.devices[0]
-    return 0.0 if device.single_fp_config & cl.device_fp_config.DENORM else SUBNORMAL_SLACK
 
 
 def run_both(scene, config, options, iterations):
