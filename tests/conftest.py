@@ -44,11 +44,34 @@ def vector_config(case, scene):
     )
 
 
-def assert_same_light(actual, expected, *, atol=0.0):
+def assert_same_light(actual, expected, *, atol=0.0, context=""):
     """Assert two light fields agree (bit for bit unless ``atol`` says otherwise),
-    reporting how many cells differ and the worst one."""
+    reporting how many cells differ and the worst one; ``context`` (such as the seed
+    of a random scene) leads the failure message, so that the case can be replayed."""
     result = compare(actual, expected, atol=atol)
-    assert result.ok, str(result)
+    assert result.ok, f"{context}: {result}" if context else str(result)
+
+
+@pytest.fixture(scope="session")
+def cl_context():
+    """The one OpenCL context of the test session (the default device: PoCL's CPU)."""
+    import pyopencl as cl
+
+    from flowlight.backends.opencl import select_device
+
+    return cl.Context([select_device()])
+
+
+@pytest.fixture(scope="session")
+def float_atol(cl_context):
+    """DESIGN.md's tolerance for float32 on the session's OpenCL device: bit-identical,
+    except 2^-120 where the device flushes subnormals."""
+    import pyopencl as cl
+
+    from flowlight.model.compare import SUBNORMAL_SLACK
+
+    device = cl_context.devices[0]
+    return 0.0 if device.single_fp_config & cl.device_fp_config.DENORM else SUBNORMAL_SLACK
 
 
 @pytest.fixture(scope="session")

@@ -61,6 +61,33 @@ def test_fractional_occlusion_casts_a_partial_shadow():
     assert cells[1, 1, 15, 0] == pytest.approx(1.0)  # half behind the half-transmitting slab
 
 
+SUN_ENTRY_BUG = pytest.mark.xfail(
+    strict=True,
+    reason="bug: a sun's path starts where its ray enters the grid, and optical_depths never counts the "
+    "cell that holds a segment's start, so the first grid cell a sun crosses passes all its light, "
+    "even when it is solid (docs/bounce.md: every cell the segment crosses passes T**l)",
+)
+
+
+@SUN_ENTRY_BUG
+def test_a_sun_in_a_uniform_medium_follows_beer_lambert():
+    """Every cell T = 0.5, a sun along +x entering at x = 0: the path to the centre of
+    cell x is x + 0.5 cells long, all of it in the medium: 0.5 ** (x + 0.5)."""
+    t = np.full((3, 3, 8), 0.5, np.float32)
+    scene = Scene(transmittance=t, emission=np.zeros((3, 3, 8, 1), np.float32))
+    cells, _ = direct_light(scene, [DirectionalLight(direction=(1.0, 0.0, 0.0), intensity=1.0)])
+    # optical depths are held in float32 (-ln 0.5 rounded): relative error < 1e-6 here
+    np.testing.assert_allclose(cells[1, 1, :, 0], 0.5 ** (np.arange(8) + 0.5), rtol=1e-6, atol=0)
+
+
+@SUN_ENTRY_BUG
+def test_a_sun_does_not_shine_into_a_closed_box():
+    scene = cornell(12, lamps=False)  # walls one cell thick all round
+    cells, received = direct_light(scene, [DirectionalLight(direction=(0.3, 1.0, 0.2), intensity=1.0)])
+    lit_cells = int(np.count_nonzero(cells.any(axis=-1)))
+    assert lit_cells == 0 and received.max() == 0, f"{lit_cells} open cells of the closed box are lit by the sun"
+
+
 def test_spot_light_cone():
     scene = Scene.empty((1, 21, 21))
     spot = SpotLight(position=(10.5, 10.5, 0.5), direction=(1.0, 0.0, 0.0), angle=20.0, softness=2.0, intensity=10.0)
@@ -126,3 +153,72 @@ def test_physical_bounce_reference():
     assert bounce[:, :, :7].max() > 0 and bounce[:, :, 8:].max() == 0  # only the lit side
     assert bounce_fluence(slab_scene(0.0), light).max() == 0
     np.testing.assert_allclose(bounce_fluence(slab_scene(0.25), light) * 2, bounce, rtol=1e-12)
+
+
+# ------------------------------------------------------------------ bounce on every backend
+# docs/bounce.md: the bounce is computed on the host into each frame's emission, so every
+# backend computes it identically, bit for bit. Each backend's lit frames are held to a
+# numpy reference that follows the doc's frame rule directly, step by step.
+BOUNCE_FRAMES, BOUNCE_ITERATIONS = 4, 8
+
+
+def bounce_lights(frame):
+    """One point light under the ceiling, moved every frame ((x, y, z) cell units)."""
+    return [PointLight(position=(3.5 + frame, 2.5, 6.0), colour=(1.0, 0.9, 0.8), intensity=300.0)]
+
+
+def reference_bounce_frames(scene, config, further_bounces):
+    """docs/bounce.md's frames on the numpy reference: E_frame = E_scene +
+    bounce(direct light) [+ further bounce(L at the frame's start)], summed in float64
+    and rounded to float32 once, then the frame's iterations."""
+    from flowlight.backends.reference import NumpyBackend
+    from flowlight.light.direct import feedback_emission
+
+    reference = NumpyBackend(scene, config)
+    faces = exposed_faces(scene.transmittance)
+    for frame in range(BOUNCE_FRAMES):
+        _, received = direct_light(scene, bounce_lights(frame), faces, cells=False)
+        emission = scene.dense_emission().astype(np.float64) + bounce_emission(scene, faces, received)
+        if further_bounces:
+            emission = emission + feedback_emission(scene, faces, reference.read_light(), config)
+        reference.update_scene(scene.replace(emission=emission.astype(np.float32)))
+        reference.step(BOUNCE_ITERATIONS)
+    return reference.read_light()
+
+
+@pytest.mark.parametrize("further_bounces", [False, True], ids=["one-bounce", "further-bounces"])
+@pytest.mark.parametrize("backend", ["numpy", "opencl", "gl"])
+def test_bounce_is_identical_on_every_backend(request, backend, further_bounces):
+    from flowlight.model.compare import SUBNORMAL_SLACK, compare
+
+    scene = cornell(12, lamps=False)
+    # the session's contexts (tests/conftest.py), and DESIGN.md's tolerance: bit for
+    # bit, except 2^-120 where a device flushes subnormals (llvmpipe may; the OpenCL
+    # device where it says so)
+    if backend == "gl":
+        from flowlight.backends.gl import GLOptions
+
+        gl_context = request.getfixturevalue("gl_context")
+        options, atol = GLOptions(context=gl_context), SUBNORMAL_SLACK
+    elif backend == "opencl":
+        from flowlight.backends.opencl import OpenCLOptions
+
+        options, atol = OpenCLOptions(context=request.getfixturevalue("cl_context")), request.getfixturevalue("float_atol")
+    else:
+        options, atol = None, 0.0
+    sim = Simulation(scene, backend=backend, options=options)
+    try:
+        lit = LitSimulation(sim, bounce_lights(0), further_bounces=further_bounces)
+        for frame in range(BOUNCE_FRAMES):
+            lit.move_lights(bounce_lights(frame))
+            lit.frame(BOUNCE_ITERATIONS)
+        light = sim.light
+    finally:
+        sim.release()
+    if backend == "gl":
+        with gl_context:
+            assert gl_context.error == "GL_NO_ERROR"
+    expected = reference_bounce_frames(scene, sim.config, further_bounces)
+    assert expected.max() > 0 and np.count_nonzero(expected) > 0.9 * expected.size * (scene.transmittance > 0).mean()
+    result = compare(light, expected, atol=atol)
+    assert result.ok, f"{backend}, after {BOUNCE_FRAMES} frames of {BOUNCE_ITERATIONS} iterations: {result}"

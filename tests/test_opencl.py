@@ -9,6 +9,7 @@ device flushes subnormals to zero, is applied only where the device says it does
 from __future__ import annotations
 
 import numpy as np
+import pyopencl as cl  # a hard dependency (pyproject.toml): a broken install fails here, never skips
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -19,32 +20,19 @@ from flowlight.backends import opencl
 from flowlight.backends.opencl import backend as opencl_backend
 from flowlight.backends.reference import NumpyBackend
 from flowlight.backends.opencl import OpenCLBackend, OpenCLOptions
-from flowlight.model.compare import SUBNORMAL_SLACK, compare
+from flowlight.model.compare import compare
 from flowlight.model.errors import BackendUnavailableError, FlowlightError
 
 from conftest import assert_same_light, load_vector_cases, vector_config
 from scenes_for_tests import config_for, random_scene, scene_strategy
 
-cl = pytest.importorskip("pyopencl")
-
 
 # ------------------------------------------------------------------ fixtures
-@pytest.fixture(scope="session")
-def cl_context():
-    """One OpenCL context for the whole session (the default device: PoCL's CPU)."""
-    return cl.Context([opencl.select_device()])
-
-
+# cl_context and float_atol (the session's OpenCL context and DESIGN.md's tolerance
+# on its device) are in conftest.py, shared with the cross-backend tests.
 @pytest.fixture(scope="session")
 def options(cl_context):
     return OpenCLOptions(context=cl_context)
-
-
-@pytest.fixture(scope="session")
-def float_atol(cl_context):
-    """DESIGN.md: bit-identical, except 2^-120 where the device flushes subnormals."""
-    device = cl_context.devices[0]
-    return 0.0 if device.single_fp_config & cl.device_fp_config.DENORM else SUBNORMAL_SLACK
 
 
 def run_both(scene, config, options, iterations):
@@ -225,7 +213,8 @@ def test_update_uploads_only_changed_fields_and_keeps_the_program(options, monke
     uploads, builds = [], []
     to_device = backend._to_device
     monkeypatch.setattr(backend, "_to_device", lambda array, old=None: uploads.append(array.shape) or to_device(array, old))
-    # patched where the backend looks it up (it imports the name from opencl.program)
+    # patched where the backend looks it up (its own module), not on the package that
+    # re-exports it: a patch there is never called, and "builds == []" would always hold
     build = opencl_backend.build_program
     monkeypatch.setattr(opencl_backend, "build_program", lambda *a: builds.append(a) or build(*a))
     t = scene.transmittance.copy()
