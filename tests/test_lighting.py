@@ -61,15 +61,6 @@ def test_fractional_occlusion_casts_a_partial_shadow():
     assert cells[1, 1, 15, 0] == pytest.approx(1.0)  # half behind the half-transmitting slab
 
 
-SUN_ENTRY_BUG = pytest.mark.xfail(
-    strict=True,
-    reason="bug: a sun's path starts where its ray enters the grid, and optical_depths never counts the "
-    "cell that holds a segment's start, so the first grid cell a sun crosses passes all its light, "
-    "even when it is solid (docs/bounce.md: every cell the segment crosses passes T**l)",
-)
-
-
-@SUN_ENTRY_BUG
 def test_a_sun_in_a_uniform_medium_follows_beer_lambert():
     """Every cell T = 0.5, a sun along +x entering at x = 0: the path to the centre of
     cell x is x + 0.5 cells long, all of it in the medium: 0.5 ** (x + 0.5)."""
@@ -80,7 +71,6 @@ def test_a_sun_in_a_uniform_medium_follows_beer_lambert():
     np.testing.assert_allclose(cells[1, 1, :, 0], 0.5 ** (np.arange(8) + 0.5), rtol=1e-6, atol=0)
 
 
-@SUN_ENTRY_BUG
 def test_a_sun_does_not_shine_into_a_closed_box():
     scene = cornell(12, lamps=False)  # walls one cell thick all round
     cells, received = direct_light(scene, [DirectionalLight(direction=(0.3, 1.0, 0.2), intensity=1.0)])

@@ -182,15 +182,7 @@ def test_one_lit_face_is_a_lambertian_point_source(dims):
 @pytest.mark.parametrize(
     "side",
     [
-        pytest.param(
-            "plus-x",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="bug: bounce_fluence does not attenuate the path inside the open cell in front of a face "
-                "whose normal points along +axis (optical_depths skips the cell that holds a segment's start, "
-                "which for such a face is that open cell, not the wall)",
-            ),
-        ),
+        "plus-x",  # the face's centre lies in the open cell: its start cell must count
         "minus-x",
     ],
 )

@@ -1,13 +1,16 @@
-"""Direct light, bounce and the light scratchpad (the talk's "combining with direct lighting").
+"""Direct light and bounce (the talk's "combining with direct lighting"); the frame loop
+that feeds them, with the scratchpad, to a simulation is :mod:`flowlight.light.frame`.
 
 The exact rules (also in ``docs/bounce.md``):
 
 **Direct light.** Point, spot and directional lights, each with a colour and an
 intensity. The light reaching a point q from a light is its intensity times colour,
 times the transmittance of the straight path (every cell crossed passes ``T**l`` of the
-light for a length l inside it: :mod:`flowlight.light.physical`'s rule, so fractional
-occlusion casts partial shadows), times the spread ``1/r`` (2D) or ``1/r^2`` (3D) for
-point and spot lights, times the spot's cone factor. At an open cell, q is the cell's
+light for a length l inside it, by :mod:`flowlight.light.traversal`, the physical
+reference's rule, so fractional occlusion casts partial shadows; a sun's path starts
+where its ray enters the grid, first cell included; a point light's own cell is not
+counted), times the spread ``1/(2 pi r)`` (2D) or ``1/(4 pi r^2)`` (3D) for point and
+spot lights, times the spot's cone factor. At an open cell, q is the cell's
 centre and that is the *direct light of the cell*. On a face of a solid cell, q is the
 face's centre, and the received light is also multiplied by ``max(0, n . l)``, n the
 face's normal (into the open cell), l the unit vector towards the light. The wall's
@@ -104,7 +107,7 @@ def _reaching(light, scene: Scene, tau: np.ndarray, points: np.ndarray, normals:
         with np.errstate(divide="ignore", invalid="ignore"):
             exits = np.where(towards > 0, (extent - points) / towards, np.where(towards < 0, -points / towards, np.inf))
         sources = points + towards * exits.min(axis=1)[:, None]
-        depth = optical_depths(tau, shape, sources[:, ::-1], points[:, ::-1], skip)  # numpy axis order
+        depth = optical_depths(tau, shape, sources[:, ::-1], points[:, ::-1], skip, count_start=True)  # numpy axis order
         spread = np.ones(len(points))
         lvec = np.broadcast_to(towards, points.shape)
     else:

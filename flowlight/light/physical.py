@@ -79,7 +79,7 @@ def bounce_fluence(scene: Scene, lights, faces=None) -> np.ndarray:
     ``P cos(theta) / pi`` in 3D (``P cos(theta) / 2`` in 2D), theta from the face's
     normal, giving fluence ``I / r^2`` (3D) or ``I / r`` (2D), times the transmittance of
     the path (the face's own wall cell not counted). Add the direct light of the cells
-    (``lighting.direct_light``) for direct plus one bounce.
+    (:func:`flowlight.light.direct.direct_light`) for direct plus one bounce.
     """
     faces = exposed_faces(scene.transmittance) if faces is None else faces
     out = np.zeros((scene.cells, scene.channels))
@@ -104,7 +104,7 @@ def bounce_fluence(scene: Scene, lights, faces=None) -> np.ndarray:
         lit = cos > 0
         if not lit.any():
             continue
-        depth = optical_depths(tau, shape, centre, targets_open[lit], np.full(int(lit.sum()), faces.solid[f]))
+        depth = optical_depths(tau, shape, centre, targets_open[lit], np.full(int(lit.sum()), faces.solid[f]), count_start=True)
         spread = 1.0 / (r[lit] ** 2) if dims == 3 else 1.0 / r[lit]
         weight = cos[lit] / lambert * spread * np.exp(-depth)
         rows = np.nonzero(open_)[0][lit]

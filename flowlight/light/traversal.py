@@ -28,11 +28,14 @@ def optical_depth(transmittance: np.ndarray) -> np.ndarray:
     return tau.astype(np.float32)
 
 
-def optical_depths(tau: np.ndarray, shape: np.ndarray, p: np.ndarray, targets: np.ndarray, skip: np.ndarray | None = None) -> np.ndarray:
+def optical_depths(tau: np.ndarray, shape: np.ndarray, p: np.ndarray, targets: np.ndarray, skip: np.ndarray | None = None, *, count_start: bool = False) -> np.ndarray:
     """The optical depth from p to each target point, by an exact grid traversal
     (Amanatides and Woo): every cell a segment crosses adds tau * (length inside it).
-    ``p`` is one point (d,) or one per target (n, d); the cell that holds a segment's
-    start adds nothing, nor does ``skip[i]`` (a flat cell index) for segment i."""
+    ``p`` is one point (d,) or one per target (n, d). ``skip[i]`` (a flat cell index)
+    adds nothing to segment i. The cell that holds a segment's start adds nothing
+    unless ``count_start``: a light source sits inside its own cell (a lamp may be set in
+    a wall), while a path that starts on a cell boundary (a sun's ray where it enters
+    the grid, a wall face's centre) crosses the first cell like any other."""
     dims = len(shape)
     strides = np.array([int(np.prod(shape[k + 1 :])) for k in range(dims)])
     n = len(targets)
@@ -56,7 +59,9 @@ def optical_depths(tau: np.ndarray, shape: np.ndarray, p: np.ndarray, targets: n
         t_next = np.minimum(t_max[idx].min(axis=1), 1.0)
         flat = (np.clip(cell[idx], 0, shape - 1) * strides).sum(axis=1)
         seg = (t_next - t_now[idx]) * length[idx]
-        counted = (flat != start_flat[idx]) & (flat != skip[idx])
+        counted = flat != skip[idx]
+        if not count_start:
+            counted &= flat != start_flat[idx]
         depth[idx] += np.where(counted, tau[flat] * seg, 0.0)
         t_now[idx] = t_next
         done = t_next >= 1.0
