@@ -19,11 +19,12 @@ from pathlib import Path
 
 import numpy as np
 
-from flowlight import FlowlightError, Simulation
-from flowlight.backends import get_backend
+from flowlight import Simulation
+from flowlight.backends import backend_names, get_backend
 from flowlight.io.builtins import cornell
 from flowlight.light.direct import PointLight, bounce_emission, direct_light
 from flowlight.light.traversal import exposed_faces
+from flowlight.model.errors import BackendUnavailableError, ResourceLimitError
 
 
 def frame_parts(n: int, backend: str, iterations: int, repeats: int = 3) -> dict:
@@ -53,7 +54,7 @@ def frame_parts(n: int, backend: str, iterations: int, repeats: int = 3) -> dict
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[32, 64, 128])
-    parser.add_argument("--backends", nargs="+", default=["numpy", "opencl", "gl"])
+    parser.add_argument("--backends", nargs="+", default=["numpy", "opencl", "gl"], choices=backend_names())
     parser.add_argument("--iterations", type=int, default=16)
     parser.add_argument("--json", type=Path)
     args = parser.parse_args(argv)
@@ -63,11 +64,15 @@ def main(argv=None) -> int:
     for name in args.backends:
         try:
             get_backend(name)
-        except FlowlightError as exc:
-            print(f"| {name} | unavailable: {exc} | | | | | | |")
+        except BackendUnavailableError as exc:  # known, but its package is missing here
+            print(f"| {name} | skipped: {exc} | | | | | | |")
             continue
         for n in args.sizes:
-            p = frame_parts(n, name, args.iterations)
+            try:
+                p = frame_parts(n, name, args.iterations)
+            except (BackendUnavailableError, ResourceLimitError) as exc:  # no device or context, a grid too large
+                print(f"| {name} | {n}^3 skipped: {exc} | | | | | | |", flush=True)
+                continue
             rows.append(dict(backend=name, n=n, **p))
             print(f"| {name} | {n}^3 | {p['faces']} | {p['direct'] * 1e3:.1f} | {p['inject'] * 1e3:.1f} | {p['upload'] * 1e3:.1f} | {p['iterate'] * 1e3:.1f} | {p['total'] * 1e3:.1f} |", flush=True)
     if args.json:

@@ -1,7 +1,8 @@
 """Standalone benchmark: the same as ``flowlight bench``.
 
     .venv/bin/python benchmarks/run_bench.py --quick
-    .venv/bin/python benchmarks/run_bench.py --json benchmarks/results.json
+    .venv/bin/python benchmarks/run_bench.py --json benchmarks/results.json --doc docs/benchmarks.md
+    .venv/bin/python benchmarks/run_bench.py --from-json benchmarks/results.json --doc docs/benchmarks.md
 
 (``PYTHONPATH=.`` only where flowlight is not installed.) Options: ``--help``.
 """

@@ -11,6 +11,15 @@ bytes divided by a copy bandwidth measured in the same run give the shortest pos
 time per iteration, and each result is also given as a percentage of it (above 100%
 means the working set stayed in cache).
 
+A backend or case that cannot run here (no device, no package, a precision or size the
+backend refuses) is skipped with a line saying which and why, and listed in the JSON.
+
+The command writes the JSON and, with ``--doc``, renders its tables into the doc's
+section named after the JSON file (``benchmarks/results.json`` goes between
+``<!-- begin: results ...-->`` and ``<!-- end: results -->``); ``--from-json FILE``
+renders a committed JSON again without measuring, so that anyone can check that a doc
+is its JSON's.
+
 ``flowlight bench`` calls :func:`add_arguments` and :func:`run`;
 ``benchmarks/run_bench.py`` calls them standalone.
 """
@@ -18,19 +27,31 @@ means the working set stayed in cache).
 from __future__ import annotations
 
 import argparse
-import json
 import os
-import platform
 import sys
 import time
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from flowlight.apps.benchdoc import (
+    add_output_arguments,
+    check_doc,
+    from_json,
+    full_command,
+    load_line,
+    machine_state,
+    measurement_words,
+    write_json,
+    write_section,
+)
 from flowlight.backends import backend_names, get_backend
 from flowlight.model.config import KERNELS, FlowConfig
-from flowlight.model.errors import FlowlightError
+from flowlight.model.errors import BackendUnavailableError, FlowlightError, ResourceLimitError
 from flowlight.model.scene import Scene
+
+# How the docs name this command: from a checkout, the project's virtualenv.
+PROGRAM = ".venv/bin/flowlight bench"
 
 FULL_SIZES = ("2d-256", "2d-1024", "2d-4096", "3d-64", "3d-128", "3d-256")
 QUICK_SIZES = ("2d-32", "3d-12")
@@ -58,9 +79,10 @@ class Result:
 
 
 # ------------------------------------------------------------------ the machine
-def copy_bandwidth(megabytes: int = 256, repeat: int = 5) -> dict[str, float]:
+def copy_bandwidth(megabytes: int = 256, repeat: int = 5, log=print) -> tuple[dict[str, float], dict[str, str]]:
     """Bytes per second (read plus write) of the fastest copy seen, by numpy (one core)
-    and, where PyOpenCL and a device exist, by an OpenCL copy kernel (every core)."""
+    and, where PyOpenCL and a device exist, by an OpenCL copy kernel (every core); and,
+    for a copy that could not run here, why (also logged)."""
     n = megabytes * 2**20 // 4
     src = np.ones(n, np.float32)
     dst = np.empty_like(src)
@@ -70,19 +92,22 @@ def copy_bandwidth(megabytes: int = 256, repeat: int = 5) -> dict[str, float]:
         np.copyto(dst, src)
         best = min(best, time.perf_counter() - t)
     out = {"numpy": 2 * src.nbytes / best}
+    skipped = {}
     try:
         out["opencl"] = _opencl_copy_bandwidth(src, repeat)
-    except Exception:  # no OpenCL here: the numpy copy is the floor
-        pass
-    return out
+    except BackendUnavailableError as exc:  # no pyopencl or no device: the numpy copy is the floor
+        skipped["opencl"] = str(exc)
+        log(f"copy bandwidth: opencl not measured: {exc}")
+    return out, skipped
 
 
 def _opencl_copy_bandwidth(src: np.ndarray, repeat: int) -> float:
-    import pyopencl as cl
-
     from flowlight.backends.opencl import select_device
 
-    ctx = cl.Context([select_device()])
+    device = select_device()  # BackendUnavailableError without pyopencl or a device
+    import pyopencl as cl
+
+    ctx = cl.Context([device])
     queue = cl.CommandQueue(ctx)
     prg = cl.Program(
         ctx, "kernel void copy(global const float4* a, global float4* b) { size_t i = get_global_id(0); b[i] = a[i]; }"
@@ -93,7 +118,9 @@ def _opencl_copy_bandwidth(src: np.ndarray, repeat: int) -> float:
     copy = prg.copy
     copy.set_args(a, b)
     size = (src.size // 4,)
-    local = (1024,)  # large groups: PoCL's per-group overhead hides the bandwidth with small ones
+    # large groups: PoCL's per-group overhead hides the bandwidth with small ones; a
+    # power of two within the device's limit divides the power-of-two size
+    local = (min(1024, 1 << (device.max_work_group_size.bit_length() - 1)),)
     cl.enqueue_nd_range_kernel(queue, copy, size, local)
     queue.finish()
     best = float("inf")
@@ -175,12 +202,30 @@ def time_backend(name: str, scene: Scene, config: FlowConfig, seconds: float, re
 
 
 def run_cases(args, log=print) -> dict:
-    """Every selected case on every selected backend; the JSON document."""
+    """Every selected case on every selected backend; the JSON document. A backend or
+    case that cannot run here is skipped with a line (``skipped ...: why``) and listed
+    under ``skipped``."""
+    machine = machine_state()
+    machine["load_average_at_start"] = machine.pop("load_average")
     sizes = args.sizes or (QUICK_SIZES if args.quick else FULL_SIZES)
-    bandwidth = copy_bandwidth(megabytes=32 if args.quick else 256)
+    bandwidth, bandwidth_skipped = copy_bandwidth(megabytes=32 if args.quick else 256, log=log)
     floor_bandwidth = max(bandwidth.values())
     log(f"copy bandwidth: " + ", ".join(f"{k} {v / 1e9:.1f} GB/s" for k, v in bandwidth.items())
         + f"; floor uses {floor_bandwidth / 1e9:.1f} GB/s")
+    skipped: list[dict] = []
+
+    def skip(backend: str, case: str, reason: str) -> None:
+        skipped.append(dict(backend=backend, case=case, reason=reason))
+        log(f"skipped {backend}, {case}: {reason}")
+
+    backends = []
+    for name in args.backends:
+        try:
+            get_backend(name)
+        except BackendUnavailableError as exc:  # known, but its package is missing here
+            skip(name, "every case", str(exc))
+        else:
+            backends.append(name)
     log(HEADER)
     seconds = args.seconds if args.seconds is not None else (0.02 if args.quick else 0.5)
     repeat = args.repeat if args.repeat is not None else (1 if args.quick else 3)
@@ -209,11 +254,21 @@ def run_cases(args, log=print) -> dict:
             config = FlowConfig(dims=dims, channels=channels, kernel=kernel, precision=storage)
             nbytes = bytes_per_iteration(scene, config)
             floor = nbytes / floor_bandwidth
-            for name in args.backends:
-                if name == "numpy" and args.numpy_max_cells and scene.cells > args.numpy_max_cells:
-                    continue
+            case = f"{size} k{kernel} C{channels} {storage}"
+            for name in backends:
                 key = (size, kernel, channels, storage, name)
-                iterations, per_it, device = time_backend(name, scene, config, seconds, repeat, args.max_iterations)
+                if name == "numpy" and args.numpy_max_cells and scene.cells > args.numpy_max_cells:
+                    if round_ == 0:
+                        skip(name, case, f"{scene.cells} cells, more than --numpy-max-cells {args.numpy_max_cells}")
+                    continue
+                if round_ > 0 and key not in best:
+                    continue  # skipped in the first round, and said so there
+                try:
+                    iterations, per_it, device = time_backend(name, scene, config, seconds, repeat, args.max_iterations)
+                except (BackendUnavailableError, ResourceLimitError) as exc:
+                    # no device or context, a precision or a grid this backend refuses here
+                    skip(name, case, str(exc))
+                    continue
                 if key not in best or per_it < best[key][0]:
                     best[key] = (per_it, iterations, device)
                 per_it, iterations, device = best[key]
@@ -237,18 +292,18 @@ def run_cases(args, log=print) -> dict:
                 )
                 results.append(result)
                 log(_row(result))
+    machine["load_average_at_end"] = machine_state()["load_average"]
+    machine["copy_bandwidth_bytes_per_second"] = bandwidth
+    machine["floor_bandwidth_bytes_per_second"] = floor_bandwidth
+    if bandwidth_skipped:
+        machine["copy_bandwidth_skipped"] = bandwidth_skipped
     return {
-        "command": " ".join(sys.argv),
+        "command": full_command(PROGRAM, measurement_words(_parser(), args), args.json or None, args.doc),
         "date_utc": time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()),
         "rounds": rounds,
-        "machine": {
-            "platform": platform.platform(),
-            "processor": platform.processor() or platform.machine(),
-            "cpu_count": os.cpu_count(),
-            "copy_bandwidth_bytes_per_second": bandwidth,
-            "floor_bandwidth_bytes_per_second": floor_bandwidth,
-        },
+        "machine": machine,
         "results": [asdict(r) for r in results],
+        "skipped": skipped,
         "targets": targets(results),
     }
 
@@ -296,6 +351,60 @@ def _case(r: Result) -> str:
     return f"{r.backend} {r.size} k{r.kernel} C{r.channels} {r.storage}"
 
 
+def render_machine(document: dict) -> list[str]:
+    """The lines that say when, where and under what load a JSON was measured."""
+    machine = document["machine"]
+    rounds = document.get("rounds", 1)
+    return [
+        f"Run {document['date_utc']} UTC on {machine['platform']}, {machine['cpu_count']} CPUs; "
+        + (f"{rounds} rounds, each case keeping its best." if rounds > 1 else "one round."),
+        load_line(machine),
+    ]
+
+
+def render(document: dict) -> str:
+    """The Markdown of a results JSON: machine and load, every case, the targets and the
+    verdict per storage type. Everything here is the JSON's; nothing is measured."""
+    machine = document["machine"]
+    bw = machine["copy_bandwidth_bytes_per_second"]
+    lines = render_machine(document) + [
+        "Copy bandwidth measured in the run: " + ", ".join(f"{k} {v / 1e9:.1f} GB/s" for k, v in bw.items())
+        + f"; the floor uses the fastest, {machine['floor_bandwidth_bytes_per_second'] / 1e9:.1f} GB/s."
+    ]
+    for name, reason in machine.get("copy_bandwidth_skipped", {}).items():
+        lines.append(f"The {name} copy was not measured: {reason}")
+    skipped = document.get("skipped", [])
+    if skipped:
+        lines += ["", "Skipped:", ""] + [f"- {s['backend']}, {s['case']}: {s['reason']}" for s in skipped]
+    lines += [
+        "",
+        "| size | kernel | C | storage | backend | iterations | ms / iteration | G cells/s | % of floor | x numpy |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in document["results"]:
+        speed = "" if r["backend"] == "numpy" or r["speedup_over_numpy"] is None else f"{r['speedup_over_numpy']:.1f}"
+        lines.append(
+            f"| {r['size']} | {r['kernel']} | {r['channels']} | {r['storage']} | {r['backend']} | {r['iterations']} "
+            f"| {r['seconds_per_iteration'] * 1e3:.3f} | {r['cells_per_second'] / 1e9:.3f} | {r['percent_of_floor']:.0f}% | {speed} |"
+        )
+    checks = document["targets"]
+    if checks:
+        lines += ["", "| target | case | value | met |", "|---|---|---|---|"]
+        for t in checks:
+            lines.append(f"| {t['target']} | {t['case']} | {t['value']:.2f} | {'yes' if t['met'] else '**no**'} |")
+        lines += ["", "Against the targets, this run:", ""]
+        for storage in dict.fromkeys(t["case"].split()[-1] for t in checks):
+            mine = [t for t in checks if t["case"].split()[-1] == storage]
+            missed = [t for t in mine if not t["met"]]
+            line = f"- {storage} storage: {len(mine) - len(missed)} of {len(mine)} checks met"
+            if missed:
+                line += "; missed: " + "; ".join(f"{t['target']}, {t['case']} ({t['value']:.2f})" for t in missed)
+            lines.append(line + ".")
+    else:
+        lines += ["", "No case of this run is one the targets name (2d-1024, 3d-128, a backend besides numpy)."]
+    return "\n".join(lines) + "\n"
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``flowlight bench``."""
     csv_ints = lambda text: [int(v) for v in text.split(",") if v]  # noqa: E731
@@ -317,33 +426,45 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--max-iterations", type=int, default=1000, help="at most this many iterations per batch")
     parser.add_argument("--numpy-max-cells", type=int, default=0,
                         help="skip the numpy reference on grids with more cells than this (0: never skip)")
-    parser.add_argument("--json", default="flowlight-bench.json",
-                        help="where to write the JSON results (default flowlight-bench.json here; empty: do not write)")
+    add_output_arguments(parser, "flowlight-bench.json",
+                         "where to write the JSON results (default flowlight-bench.json here; empty: do not write)")
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="flowlight bench", description=__doc__.splitlines()[0])
+    add_arguments(parser)
+    return parser
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the benchmark, print the table, write the JSON; 0 on success."""
+    """Run the benchmark, print the table, write the JSON and render it into ``--doc``;
+    or, with ``--from-json``, only render a JSON. 0 on success."""
+    parser = _parser()
+    if args.from_json:
+        return from_json(parser, args, PROGRAM, render)
+    words = measurement_words(parser, args)
     for name in args.backends:
-        get_backend(name)  # a clear error before any timing starts
+        if name not in backend_names():
+            get_backend(name)  # the error that lists the known names, before any timing
     for storage in args.storage:
         if storage not in ("float32", "float16", "float64"):
             raise FlowlightError(f"storage: {storage!r} is not one of float32, float16, float64")
+    check_doc(args)  # a clear error before any timing
     document = run_cases(args)
     for t in document["targets"]:
         print(f"{'met ' if t['met'] else 'MISS'}  {t['target']:<36} {t['case']:<36} {t['value']:.2f}")
+    if document["skipped"]:
+        print(f"skipped {len(document['skipped'])}: " + "; ".join(f"{s['backend']}, {s['case']}" for s in document["skipped"]))
     if args.json:
-        folder = os.path.dirname(args.json)
-        if folder:
-            os.makedirs(folder, exist_ok=True)
-        with open(args.json, "w", encoding="utf-8") as f:
-            json.dump(document, f, indent=1)
+        write_json(args.json, document)
         print(f"wrote {args.json}")
+        if args.doc:
+            write_section(args.doc, args.json, PROGRAM, words, render(document))
     return 0
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="flowlight bench", description=__doc__.splitlines()[0])
-    add_arguments(parser)
+    parser = _parser()
     try:
         return run(parser.parse_args(argv))
     except FlowlightError as exc:

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import importlib
 
-from flowlight.model.errors import FlowlightError
+from flowlight.model.errors import BackendUnavailableError, FlowlightError
 from flowlight.backends.base import Backend
 
 # name -> module that defines and registers it
@@ -37,7 +37,9 @@ def backend_names() -> list[str]:
 
 
 def get_backend(name: str) -> type[Backend]:
-    """The backend class called ``name``."""
+    """The backend class called ``name``. A name flowlight does not know is a
+    :class:`FlowlightError`; a known one whose Python package is missing here a
+    :class:`BackendUnavailableError` (a subclass), so that callers can skip it."""
     if name not in _MODULES:
         raise FlowlightError(f"backend: {name!r} is not one of {', '.join(_MODULES)}")
     if name not in _REGISTRY:
@@ -45,8 +47,8 @@ def get_backend(name: str) -> type[Backend]:
             importlib.import_module(_MODULES[name])
         except ModuleNotFoundError as exc:
             if exc.name and exc.name.startswith("flowlight"):
-                raise FlowlightError(f"backend: {name!r} is not built yet in this version of flowlight") from None
-            raise FlowlightError(f"backend: {name!r} needs the Python package {exc.name!r}, which is not installed") from None
+                raise BackendUnavailableError(f"backend: {name!r} is not built yet in this version of flowlight") from None
+            raise BackendUnavailableError(f"backend: {name!r} needs the Python package {exc.name!r}, which is not installed") from None
     return _REGISTRY[name]
 
 
