@@ -60,6 +60,8 @@ def load_line(machine: dict) -> str:
     if start is not None and end is not None:
         show = lambda values: ", ".join(f"{v:.2f}" for v in values)  # noqa: E731
         return f"Load average (1, 5 and 15 minutes): {show(start)} at the start, {show(end)} at the end."
+    if "load_average_at_start" in machine:
+        return "The load average was not recorded (this OS reports none)."
     return "The load average was not recorded (this JSON predates it), nor what else ran on the machine."
 
 
