@@ -37,7 +37,9 @@ def backend_names() -> list[str]:
 
 
 def get_backend(name: str) -> type[Backend]:
-    """The backend class called ``name``."""
+    """The backend class called ``name``. A name flowlight does not know is a
+    :class:`FlowlightError`; a known one whose Python package is missing here a
+    :class:`BackendUnavailableError` (a subclass), so that callers can skip it."""
     if name not in _MODULES:
         raise FlowlightError(f"backend: {name!r} is not one of {', '.join(_MODULES)}")
     if name not in _REGISTRY:
