@@ -17,6 +17,10 @@ Two reconstruction strategies, both aiming to reproduce the normal rule
   L(n) over many normals (a Fibonacci sphere, or a circle in 2D), the directions chosen
   greedily from the 26 (3D) or 8 (2D) lattice directions, at most ``count`` of them.
 
+``corners`` is computed once, for many positions at a time (:func:`corner_lights`):
+:func:`reconstruct` takes it at one position, :func:`reconstruction_error` (the
+eight-light error study) at every probed cell.
+
 Positions and directions are (x, y[, z]) in cell units, like :mod:`flowlight.light.sampling`.
 """
 
@@ -58,9 +62,18 @@ def evaluate(lights: LightSet, normals, albedo=1.0) -> np.ndarray:
     normals = np.asarray(normals, np.float64)
     if len(lights.directions) > MAX_LIGHTS:
         raise FlowlightError(f"lights: {len(lights.directions)} directional lights; fixed-function hardware has at most {MAX_LIGHTS}")
-    lambert = np.maximum(0.0, normals @ np.asarray(lights.directions, np.float64).T)  # (..., k)
-    total = lights.ambient + lambert @ np.asarray(lights.colours, np.float64)
+    total = _equation(np.asarray(lights.directions, np.float64), np.asarray(lights.colours, np.float64), np.asarray(lights.ambient, np.float64), normals)
     return np.asarray(albedo, np.float64) * total
+
+
+def _equation(directions, colours, ambient, normals) -> np.ndarray:
+    """ambient + sum_i max(0, n . d_i) colour_i. One light set: colours (k, C), ambient
+    (C,), normals (..., d) -> (..., C). Light sets that share their directions (k, d):
+    colours (n, k, C), ambient (n, C), normals (m, d) -> (n, m, C)."""
+    lambert = np.maximum(0.0, normals @ directions.T)  # (..., k)
+    if colours.ndim == 2:
+        return ambient + lambert @ colours
+    return ambient[:, None, :] + np.einsum("mk,nkc->nmc", lambert, colours)
 
 
 def corner_directions(dims: int) -> np.ndarray:
@@ -104,15 +117,8 @@ def reconstruct(light: np.ndarray, position, strategy: str = "nnls", count: int 
         raise FlowlightError(f"count: {count} lights; fixed-function hardware has 1 to {MAX_LIGHTS}")
     dims = np.asarray(light).ndim - 1
     if strategy == "corners":
-        dirs = corner_directions(dims)
-        values = normal_rule(light, position, dirs, fudge)  # (8, C)
-        ambient = values.min(axis=0)
-        overlap = np.maximum(0.0, dirs @ dirs.T).sum(axis=1)  # (8,)
-        colours = (values - ambient) / overlap[:, None]
-        if count < len(dirs):  # keep the brightest
-            keep = np.argsort(-colours.sum(axis=1))[:count]
-            dirs, colours = dirs[keep], colours[keep]
-        return LightSet(dirs, colours, ambient)
+        dirs, colours, ambient, kept = corner_lights(light, np.asarray(position, np.float64)[None], count, fudge)
+        return LightSet(dirs[kept[0]], colours[0, kept[0]], ambient[0])
     fit_normals = sphere_normals(dims) if normals is None else np.asarray(normals, np.float64)
     target = normal_rule(light, position, fit_normals, fudge)  # (m, C)
     candidates = lattice_directions(dims)
@@ -135,20 +141,62 @@ def reconstruct(light: np.ndarray, position, strategy: str = "nnls", count: int 
     return LightSet(candidates[chosen], coef[1:], coef[0])
 
 
-def reconstruction_error(light: np.ndarray, positions, strategy: str = "nnls", count: int = MAX_LIGHTS, fudge: float = 1.0, normals=None):
+def corner_lights(light: np.ndarray, positions, count: int = MAX_LIGHTS, fudge: float = 1.0):
+    """The ``corners`` strategy at many positions (n, d) at once. Returns the directions
+    (8, d), the colours (n, 8, C), the ambient (n, C) and the lights kept, (n, count)
+    indices: all eight in the corners' order, or the ``count`` brightest, brightest
+    first (ties in the corners' order)."""
+    if not 1 <= count <= MAX_LIGHTS:
+        raise FlowlightError(f"count: {count} lights; fixed-function hardware has 1 to {MAX_LIGHTS}")
+    positions = np.asarray(positions, np.float64)
+    dirs = corner_directions(positions.shape[-1])  # (8, d)
+    shape = (len(positions), len(dirs), positions.shape[-1])
+    values = sample(light, np.broadcast_to(positions[:, None, :], shape), np.broadcast_to(dirs, shape), fudge)  # (n, 8, C)
+    ambient = values.min(axis=1)
+    overlap = np.maximum(0.0, dirs @ dirs.T).sum(axis=1)  # (8,)
+    colours = (values - ambient[:, None, :]) / overlap[:, None]
+    if count < len(dirs):
+        kept = np.argsort(-colours.sum(axis=2), axis=1, kind="stable")[:, :count]
+    else:
+        kept = np.broadcast_to(np.arange(len(dirs)), (len(positions), len(dirs)))
+    return dirs, colours, ambient, kept
+
+
+def reconstruction_error(light: np.ndarray, positions, strategy: str = "nnls", count: int = MAX_LIGHTS, fudge: float = 1.0, normals=None, chunk: int = 2048):
     """For each position, the max and mean absolute difference between the eight-light
     equation (albedo 1) and the normal rule over ``normals`` (a sphere by default),
-    relative to the largest L(n) there. Returns (max, mean), each of shape (n,)."""
+    relative to the largest L(n) there. Returns (max, mean), each of shape (n,).
+    ``corners`` is computed for ``chunk`` positions at a time; ``nnls`` fits one
+    position at a time."""
     positions = np.asarray(positions, np.float64)
     dims = positions.shape[-1]
     test = sphere_normals(dims, 96) if normals is None else np.asarray(normals, np.float64)
+    if strategy == "corners":
+        parts = [_corner_error(light, positions[i : i + chunk], count, fudge, test) for i in range(0, len(positions), chunk)]
+        return tuple(np.concatenate([p[k] for p in parts]) if parts else np.zeros(0) for k in range(2))
     worst = np.zeros(len(positions))
     mean = np.zeros(len(positions))
     for i, p in enumerate(positions):
         lights = reconstruct(light, p, strategy, count, fudge)
-        truth = normal_rule(light, p, test, fudge)
-        diff = np.abs(evaluate(lights, test) - truth)
-        scale = np.abs(truth).max()
-        worst[i] = diff.max() / scale if scale > 0 else 0.0
-        mean[i] = diff.mean() / scale if scale > 0 else 0.0
+        (worst[i],), (mean[i],) = _relative_error(evaluate(lights, test)[None], normal_rule(light, p, test, fudge)[None])
     return worst, mean
+
+
+def _corner_error(light, positions, count, fudge, test):
+    dirs, colours, ambient, kept = corner_lights(light, positions, count, fudge)
+    on = np.zeros(colours.shape[:2], bool)  # the lights not kept carry nothing
+    np.put_along_axis(on, kept, True, axis=1)
+    colours = colours * on[:, :, None]
+    shape = (len(positions), len(test), positions.shape[-1])
+    truth = sample(light, np.broadcast_to(positions[:, None, :], shape), np.broadcast_to(test, shape), fudge)  # (n, m, C)
+    return _relative_error(_equation(dirs, colours, ambient, test), truth)
+
+
+def _relative_error(fitted, truth):
+    """(max, mean) of |fitted - truth| per position over (n, m, C), relative to the
+    largest |truth| there (0 where the light is 0)."""
+    n = len(truth)
+    diff = np.abs(fitted - truth).reshape(n, -1)
+    scale = np.abs(truth).reshape(n, -1).max(axis=1)
+    safe = np.where(scale > 0, scale, 1.0)
+    return np.where(scale > 0, diff.max(axis=1) / safe, 0.0), np.where(scale > 0, diff.mean(axis=1) / safe, 0.0)
