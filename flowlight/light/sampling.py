@@ -29,38 +29,42 @@ def _check(light: np.ndarray, points: np.ndarray, name: str = "points"):
     return light, points, dims
 
 
-def interpolate(light: np.ndarray, points) -> np.ndarray:
+def interpolate(light: np.ndarray, points, dtype=np.float64) -> np.ndarray:
     """Bi/trilinear samples of ``light`` (grid + (C,)) at ``points`` (..., d) in (x, y[, z])
-    cell units; returns (..., C) float64."""
+    cell units; returns (..., C) in ``dtype``.
+
+    The blends are written out as ``a (1 - f) + b f``, along x first, then y, then z, in
+    the order of ``shaders/render/sample_volume.glsl``. ``dtype`` float64 is the reference;
+    float32 rounds every operation to float32 as a float32 GPU does, so the shader (its
+    blends ``precise``) gives the same bits."""
     light, points, dims = _check(light, points)
+    dtype = _working(dtype)
     grid = light.shape[:-1]
-    flat = points.reshape(-1, dims)
+    flat = points.reshape(-1, dims).astype(dtype)
     # (x, y, z) -> numpy axis order (z, y, x), then to index space of cell centres
-    u = flat[:, ::-1] - 0.5
-    lo = np.empty(u.shape, np.int64)
-    frac = np.empty(u.shape)
+    u = flat[:, ::-1] - dtype.type(0.5)
+    ends, fractions = [], []
     for k, n in enumerate(grid):
-        uk = np.clip(u[:, k], 0.0, n - 1.0)
-        i0 = np.minimum(np.floor(uk).astype(np.int64), max(n - 2, 0))
-        lo[:, k] = i0
-        frac[:, k] = uk - i0
-    values = np.asarray(light, np.float64)
-    out = np.zeros((len(flat), light.shape[-1]))
-    for corner in np.ndindex(*(2,) * dims):
-        weight = np.ones(len(flat))
-        index = []
-        for k, (c, n) in enumerate(zip(corner, grid)):
-            weight *= frac[:, k] if c else 1.0 - frac[:, k]
-            index.append(np.minimum(lo[:, k] + c, n - 1))
-        out += weight[:, None] * values[tuple(index)]
-    return out.reshape(points.shape[:-1] + (light.shape[-1],))
+        uk = np.clip(u[:, k], dtype.type(0), dtype.type(n - 1))
+        lower = np.minimum(np.floor(uk).astype(np.int64), max(n - 2, 0))
+        ends.append(np.stack([lower, np.minimum(lower + 1, n - 1)]))  # (2, n)
+        fractions.append((uk - lower.astype(dtype))[:, None])
+    # the 2^d neighbouring cells, shape (2,) * d + (n, C): corner axes in numpy order
+    index = tuple(e.reshape((1,) * k + (2,) + (1,) * (dims - 1 - k) + (-1,)) for k, e in enumerate(ends))
+    values = np.asarray(light)[index].astype(dtype)
+    one = dtype.type(1)
+    for k in reversed(range(dims)):  # x (the last numpy axis) first
+        values = values[..., 0, :, :] * (one - fractions[k]) + values[..., 1, :, :] * fractions[k]
+    return values.reshape(points.shape[:-1] + (light.shape[-1],))
 
 
-def sample(light: np.ndarray, points, normals=None, fudge: float = 1.0) -> np.ndarray:
+def sample(light: np.ndarray, points, normals=None, fudge: float = 1.0, dtype=np.float64) -> np.ndarray:
     """Samples at ``points``; with ``normals`` (same shape, unit length by convention,
     in cell units), the normal rule ``Ss + fudge * (Sn - Ss)`` with Sn one normal
-    length along the normal. Returns (..., C) float64."""
-    ss = interpolate(light, points)
+    length along the normal. Returns (..., C) in ``dtype`` (see :func:`interpolate`:
+    float32 is the shader's arithmetic, operation by operation)."""
+    dtype = _working(dtype)
+    ss = interpolate(light, points, dtype)
     if normals is None:
         return ss
     light, normals, _ = _check(light, normals, "normals")
@@ -69,8 +73,15 @@ def sample(light: np.ndarray, points, normals=None, fudge: float = 1.0) -> np.nd
         raise FlowlightError(f"normals: shape {normals.shape} differs from the points' {points.shape}")
     if not np.isfinite(fudge):
         raise FlowlightError(f"fudge: {fudge} is not finite")
-    sn = interpolate(light, points + normals)
-    return ss + float(fudge) * (sn - ss)
+    sn = interpolate(light, points.astype(dtype) + normals.astype(dtype), dtype)
+    return ss + dtype.type(fudge) * (sn - ss)
+
+
+def _working(dtype) -> np.dtype:
+    dtype = np.dtype(dtype)
+    if dtype not in (np.float32, np.float64):
+        raise FlowlightError(f"dtype: sampling computes in float32 or float64, not {dtype}")
+    return dtype
 
 
 def cell_centres(shape) -> np.ndarray:

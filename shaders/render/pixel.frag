@@ -12,6 +12,7 @@ flat in vec3 v_emission;
 
 void main() {
     vec3 n = normalize(v_normal);
-    vec3 linear = v_albedo * sample_normal_rule(v_position, n, u_fudge) + v_emission;
+    // precise: rounded as flowlight.render.surfaces.static_vertex_colours rounds it
+    precise vec3 linear = v_albedo * sample_normal_rule(v_position, n, u_fudge) + v_emission;
     write_outputs(linear, tone_map(linear), v_position, n);
 }

@@ -9,6 +9,12 @@
 // 2D view uses (1: a solid cell without emission).
 //
 // Positions are (x, y[, z]) in cell units; cell centres at integer + 0.5.
+//
+// The blends and the normal rule are `precise`: each operation rounds once, in the order
+// written, with no fused multiply-add and no rewriting of a (1 - f) + b f into a lerp
+// (Mesa does both otherwise). flowlight.light.sampling.sample(..., dtype=float32) does
+// the same float32 operations in the same order, so the host's fixed-function vertex
+// colours and this code agree bit for bit (tests/test_render.py).
 
 #if DIMS == 3
 #define VOLUME_POS vec3
@@ -42,7 +48,8 @@ void volume_axis(float p, int n, out int lo, out int hi, out float f) {
 // The weights as flowlight.sampling forms them, (1 - f) and f: exact at f = 0 and at
 // f = 1 (the last centre), which mix's a + f (b - a) is not.
 vec3 volume_blend(vec3 a, vec3 b, float f) {
-    return a * (1.0 - f) + b * f;
+    precise vec3 r = a * (1.0 - f) + b * f;
+    return r;
 }
 
 vec3 volume_bilinear(int x0, int x1, float fx, int y0, int y1, float fy, int z) {
@@ -72,5 +79,6 @@ vec3 sample_volume(VOLUME_POS p) {
 vec3 sample_normal_rule(VOLUME_POS p, VOLUME_POS n, float fudge) {
     vec3 ss = sample_volume(p);
     vec3 sn = sample_volume(p + n);
-    return ss + fudge * (sn - ss);
+    precise vec3 r = ss + fudge * (sn - ss);
+    return r;
 }
