@@ -1,4 +1,4 @@
-"""The renderer (flowlight.render.renderer) on Mesa llvmpipe through EGL: the GLSL sampler against
+"""The renderer (flowlight.render) on Mesa llvmpipe through EGL: the GLSL sampler against
 flowlight.light.sampling, rendered pixels against the numpy evaluation of the same surface
 point, the fixed-function mode's limits, the command line.
 
@@ -16,18 +16,28 @@ Tolerances, float32 GPU against float64 numpy:
   across a triangle.
 - the fixed-function vertex shader against numpy's equation: 1e-5 relative (a sum of at
   most nine float32 products).
+- the per-pixel fragment shader at the wall vertices against the host's fixed-function
+  vertex colours: none, bit for bit (both float32, the same operations in the same order;
+  the shader's blends are ``precise``).
 """
 
 from __future__ import annotations
 
+import re
 import types
 
+import moderngl
 import numpy as np
 import pytest
 
-from flowlight.light import fixedfunction
 from flowlight import resources
-from flowlight.render import renderer as R
+from flowlight.light import fixedfunction
+from flowlight.light.direct import PointLight
+from flowlight.model.compare import compare
+import flowlight.render as R
+from flowlight.render import renderer as gl_renderer
+from flowlight.render.eightlights import open_cell_centres
+from flowlight.render.renderer import FIXED_FUNCTION, GLSL_VERSION
 from flowlight.io.builtins import builtin_scene
 from flowlight.model.errors import FlowlightError
 from flowlight.model.objects import Box, Sphere
@@ -60,7 +70,7 @@ def gl_errors(gl_context):
 @pytest.fixture
 def session_default(renderer, monkeypatch):
     """Calls without a renderer (the CLI) draw on the session's context too."""
-    monkeypatch.setattr(R, "_DEFAULT", renderer)
+    monkeypatch.setattr(gl_renderer, "_DEFAULT", renderer)
     return renderer
 
 
@@ -234,15 +244,20 @@ def test_tone_map_in_the_shader_is_the_documented_one(renderer, cornell):
 
 
 def test_pixel_and_fixed_function_agree_at_every_vertex(renderer, cornell):
-    """DESIGN: at every vertex the two modes agree. The per-pixel fragment shader is run
-    at each wall vertex (a one-pixel point each) and compared with the host-sampled
-    vertex colour the fixed-function mode interpolates."""
+    """DESIGN: at every vertex the two modes agree exactly. The per-pixel fragment shader
+    is run at each wall vertex (a one-pixel point each) and compared, bit for bit, with
+    the host's float32 vertex colour that the fixed-function mode interpolates: both do
+    the normal rule's float32 operations in the same order (the shader's ``precise``
+    forbids fused multiply-adds and rewriting the blends into a lerp). The wall normals
+    are axis-aligned, so ``normalize`` in the shader returns them unchanged."""
     scene, light = cornell
     walls = R.wall_surfaces(scene)
     for fudge in (1.0, 0.7):
         gpu = renderer.pixel_colours_at_vertices(light, walls, fudge)
         host = R.static_vertex_colours(light, walls, fudge)
-        assert_close(gpu, host, atol=SAMPLER_ATOL_SCALE * light.max(), rtol=SAMPLER_RTOL, what=f"vertex colours (fudge {fudge})", where=walls.positions)
+        found = compare(gpu, host)
+        where = "" if found.worst_index is None else f", vertex at {walls.positions[found.worst_index[0]]}"
+        assert found.differing == 0, f"vertex colours (fudge {fudge}): {found}{where}"
 
 
 @pytest.mark.parametrize("strategy", fixedfunction.STRATEGIES)
@@ -270,23 +285,105 @@ def test_fixed_function_vertex_shader_random_lights(renderer):
 
 
 # ----------------------------------------------------------- fixed-function limits
-def _samplers(program):
-    return [name for name in program if hasattr(program[name], "gl_type") and type(program[name]).__name__ == "Uniform" and program[name].gl_type in R.SAMPLER_TYPES]
+# Every GL type through which a shader reads memory other than its attributes and plain
+# uniforms (the GL type tokens of glcorearb.h, GL 4.6 core table 7.3): the samplers
+# (float, int, unsigned: 1D to cube-map arrays, shadow, rectangle, buffer, multisample),
+# the images (image*, iimage*, uimage*) and the atomic counter.
+SAMPLER_TYPES = {*range(0x8B5D, 0x8B65), *range(0x8DC0, 0x8DC6), *range(0x8DC9, 0x8DD9), *range(0x900C, 0x9010), *range(0x9108, 0x910E)}
+IMAGE_TYPES = set(range(0x904C, 0x906D))
+OPAQUE_TYPES = SAMPLER_TYPES | IMAGE_TYPES | {0x92DB}  # GL_UNSIGNED_INT_ATOMIC_COUNTER
+# ... and the GLSL words for them: every sampler type (sampler*, isampler*, usampler*),
+# image type and function (image*, iimage*, uimage*, imageLoad, imageSize...), texture
+# function (texture*, texelFetch*), buffer block and atomic counter; the volume's names.
+READ_WORDS = ("sampler", "image", "texture", "texel", "buffer", "atomic", "u_volume", "sample_volume", "volume_cell")
+UNIFORM_BLOCK = re.compile(r"\buniform\s+\w+\s*\{")
 
 
-def test_fixed_function_fragment_shader_reads_no_volume(renderer):
-    """The fixed-function programs have no sampler among their active uniforms and no
-    texture access in their sources; the per-pixel program (the control) samples u_volume."""
-    static = renderer.program("render/ff_static.vert", "render/ff.frag")
-    dynamic = renderer.program("render/ff_object.vert", "render/ff.frag", defines={"MAX_LIGHTS": 8})
-    pixel = renderer.program("render/pixel.vert", "render/pixel.frag", defines={"DIMS": 3})
-    assert _samplers(static) == [] and _samplers(dynamic) == []
-    assert _samplers(pixel) == ["u_volume"]
-    for name in ("render/ff.frag", "render/ff_static.vert", "render/ff_object.vert"):
-        text = resources.glsl(name, version=R.GLSL_VERSION, defines={"MAX_LIGHTS": 8})
-        code = "\n".join(line.split("//")[0] for line in text.splitlines())
-        for word in ("sampler", "texture", "texelFetch", "u_volume", "sample_volume"):
-            assert word not in code, f"{name} uses {word}"
+def driver_reads(program) -> list[str]:
+    """What the driver reports ``program`` could read the volume through: an opaque
+    uniform (sampler, image, atomic counter), a uniform or storage block, or a plain
+    uniform array longer than the eight lights'."""
+    found = []
+    for name in program:
+        member = program[name]
+        if isinstance(member, (moderngl.UniformBlock, moderngl.StorageBlock)):
+            found.append(f"{type(member).__name__} {name}")
+        elif isinstance(member, moderngl.Uniform) and member.gl_type in OPAQUE_TYPES:
+            found.append(f"{name} (GL type {member.gl_type:#x})")
+        elif isinstance(member, moderngl.Uniform) and member.array_length > fixedfunction.MAX_LIGHTS:
+            found.append(f"{name}[{member.array_length}]")
+    return found
+
+
+def source_reads(source: str) -> list[str]:
+    """The words above, and uniform blocks, in GLSL ``source`` (comments left out)."""
+    code = re.sub(r"/\*.*?\*/", " ", source, flags=re.S)
+    code = "\n".join(line.split("//")[0] for line in code.splitlines())
+    return [word for word in READ_WORDS if word in code] + (["uniform block"] if UNIFORM_BLOCK.search(code) else [])
+
+
+def program_source(vertex: str, fragment: str, defines: dict) -> str:
+    return "\n".join(resources.glsl(name, version=GLSL_VERSION, defines=defines) for name in (vertex, fragment))
+
+
+@pytest.mark.parametrize("kind", list(FIXED_FUNCTION))
+def test_fixed_function_programs_read_no_volume(renderer, kind):
+    """The programs the fixed-function mode draws with: no way to the volume among their
+    active resources, none in their sources."""
+    assert driver_reads(renderer.fixed_function_program(kind)) == []
+    assert source_reads(program_source(*FIXED_FUNCTION[kind])) == []
+
+
+def test_the_per_pixel_program_reads_the_volume(renderer):
+    """The control: the check sees the per-pixel program's sampler."""
+    defines = {"DIMS": 3}
+    pixel = renderer.program("render/pixel.vert", "render/pixel.frag", defines=defines)
+    assert driver_reads(pixel) == [f"u_volume (GL type {0x8B5E:#x})"]  # GL_SAMPLER_2D
+    assert {"sampler", "texel", "u_volume", "sample_volume"} <= set(source_reads(program_source("render/pixel.vert", "render/pixel.frag", defines)))
+
+
+# Fragment shaders that read a volume in ways the fixed-function check must catch:
+# (declaration, an expression that reads it, whether GLSL words give it away).
+OFFENDERS = {
+    "imageLoad": ("layout(rgba32f, binding = 0) uniform readonly image2D u_cells;", "imageLoad(u_cells, ivec2(v_position.xy)).rgb", True),
+    "isampler2D": ("uniform isampler2D u_cells;", "vec3(texelFetch(u_cells, ivec2(v_position.xy), 0).rgb)", True),
+    "usamplerBuffer": ("uniform usamplerBuffer u_cells;", "vec3(texelFetch(u_cells, int(v_position.x)).rgb)", True),
+    "storage-buffer": ("layout(std430, binding = 0) buffer Cells { vec4 cells[]; };", "cells[int(v_position.x)].rgb", True),
+    "uniform-block": ("layout(std140) uniform Cells { vec4 cells[256]; };", "cells[int(v_position.x)].rgb", True),
+    "uniform-array": ("uniform vec3 u_cells[64];", "u_cells[int(v_position.x)]", False),
+}
+
+
+@pytest.mark.parametrize("case", list(OFFENDERS.values()), ids=list(OFFENDERS))
+def test_the_fixed_function_check_catches_a_volume_read(renderer, case):
+    declaration, read, has_words = case
+    fragment = f"""{GLSL_VERSION}
+in vec3 v_colour;
+in vec3 v_position;
+in vec3 v_normal;
+layout(location = 0) out vec4 out_display;
+{declaration}
+void main() {{
+    out_display = vec4(v_colour + {read}, 1.0);
+}}
+"""
+    vertex = resources.glsl(FIXED_FUNCTION["static"][0], version=GLSL_VERSION)
+    with renderer.ctx:  # the renderer leaves no context current between its calls
+        program = renderer.ctx.program(vertex_shader=vertex, fragment_shader=fragment)
+        try:
+            assert driver_reads(program), "the driver check missed it"
+        finally:
+            program.release()
+    assert bool(source_reads(fragment)) == has_words
+
+
+def test_the_object_program_holds_eight_lights(renderer):
+    """The limit as the GL driver reports it for the renderer's own fixed-function object
+    program (drawn, and its vertex stage read back by transform feedback): light arrays of
+    eight."""
+    for program in (renderer.fixed_function_program("object"), renderer.fixed_function_program("object", varyings=("v_colour",))):
+        lengths = {name: program[name].array_length for name in ("u_light_directions", "u_light_colours")}
+        assert lengths == {"u_light_directions": 8, "u_light_colours": 8}, lengths
 
 
 def test_at_most_eight_lights_a_ninth_refused(renderer, cornell):
@@ -302,13 +399,21 @@ def test_at_most_eight_lights_a_ninth_refused(renderer, cornell):
     assert all(len(ls.directions) <= 8 for ls in result.light_sets) and len(result.light_sets) == 2
 
 
-def test_vectorised_corner_errors_match_the_library(cornell):
+def test_corner_errors_in_bulk_are_those_of_each_reconstruction(cornell):
+    """reconstruction_error's corners, many cells at a time, against reconstruct and
+    evaluate at one cell at a time: the same lights, so the same error up to the order
+    in which the equation's sums are taken (einsum against matmul: 1e-16 relative)."""
     scene, light = cornell
-    _, centres = R.open_cell_centres(scene.transmittance, stride=5)
+    _, centres = open_cell_centres(scene.transmittance, stride=5)
+    normals = fixedfunction.sphere_normals(3, 96)
     for count in (8, 3):
-        fast = R.corner_errors(light, centres, count)
-        slow = fixedfunction.reconstruction_error(light, centres, "corners", count)
-        assert np.allclose(fast[0], slow[0], rtol=1e-9, atol=1e-12) and np.allclose(fast[1], slow[1], rtol=1e-9, atol=1e-12)
+        worst, mean = fixedfunction.reconstruction_error(light, centres, "corners", count)
+        expected = []
+        for p in centres:
+            truth = fixedfunction.normal_rule(light, p, normals, 1.0)
+            diff = np.abs(fixedfunction.evaluate(fixedfunction.reconstruct(light, p, "corners", count), normals) - truth)
+            expected.append((diff.max() / np.abs(truth).max(), diff.mean() / np.abs(truth).max()))
+        assert_close(np.stack([worst, mean], axis=1), np.array(expected), atol=1e-15, rtol=1e-12, what=f"corner errors, {count} lights", where=centres)
 
 
 def test_ff_errors_command_writes_atlases_picture_and_tables(tmp_path):
@@ -342,8 +447,12 @@ def test_2d_view_draws_the_field_walls_and_objects(renderer):
     open_ = scene.transmittance[cell[:, 1], cell[:, 0]] > 0
     expected = np.repeat(interpolate(light, p), 3, axis=1) if light.shape[-1] == 1 else interpolate(light, p)
     assert_close(result.linear[field][open_], expected[open_], atol=SAMPLER_ATOL_SCALE * light.max(), rtol=SAMPLER_RTOL, what="2D field", where=p[open_])
-    # pixel centres: x = (column + 0.5) / 192 * 96 cells
-    assert np.allclose(result.position[0, :, 0], (np.arange(192) + 0.5) / 2, atol=1e-5) or (ids[0] != 1).any()
+    # every field pixel samples at its centre: (column + 0.5, row + 0.5) pixels, 2 pixels a cell
+    rows, columns = np.nonzero(field)
+    centres = np.stack([columns + 0.5, rows + 0.5], axis=1) * (np.array(scene.shape[::-1]) / (192, 96))
+    uncovered = ~np.isin(ids, (1, 2, 3))  # the field fills the image, the outlines over it
+    assert not uncovered.any(), f"{uncovered.sum()} pixels show neither the field nor an outline, the first at {np.argwhere(uncovered)[0]}"
+    assert_close(p, centres, atol=1e-5, rtol=0.0, what="2D sample points", where=centres)
 
 
 # ----------------------------------------------------------------- command line
@@ -412,7 +521,7 @@ def test_bad_scene_and_cli_errors(capsys, session_default):
         R.object_surfaces("ball")
     with pytest.raises(FlowlightError, match="light"):
         R.render(Scene.empty((4, 4, 4), channels=1), np.zeros((4, 4, 4, 2), np.float32), size=(8, 8))
-    assert R._DEFAULT is session_default
+    assert gl_renderer._DEFAULT is session_default
 
 
 def test_grey_scene_and_one_without_walls(renderer):
@@ -450,3 +559,19 @@ def test_cli_renders_direct_light_and_bounce(tmp_path, session_default):
     left, right = floor[:, 20:35].reshape(-1, hdr.shape[2]).mean(axis=0), floor[:, 60:75].reshape(-1, hdr.shape[2]).mean(axis=0)
     assert left[0] / left[1] > right[0] / right[1]
     assert right[1] / right[0] > left[1] / left[0]
+
+
+def test_lit_volume_with_bounces_reaches_its_tolerance_or_says_not():
+    """With further bounces the light runs frame by frame to the estimated distance to the
+    steady state (DESIGN.md); a frame budget that ends first is an error that gives the
+    estimate, not a light."""
+    from flowlight.io.builtins import cornell
+
+    scene = cornell(12, lamps=False)
+    lights = [PointLight((6.0, 2.0, 6.0), intensity=500.0)]
+    with pytest.raises(FlowlightError, match=r"did not settle to tolerance 0\.001 in 3 frames .*estimated error \d"):
+        R.lit_volume(scene, lights, 1e-3, further_bounces=True, max_frames=3)
+    light = R.lit_volume(scene, lights, 1e-3, further_bounces=True)
+    settled = R.lit_volume(scene, lights, 1e-6, further_bounces=True, max_frames=5000)
+    error = np.abs(light - settled).max() / np.abs(settled).max()
+    assert error <= 1e-3, f"{error:.2e} from the light run to 1e-6"

@@ -1,26 +1,46 @@
 """Drawing a scene lit by its light volume (``flowlight render``): per pixel on the GL
 renderer, or the fixed-function emulation; and the eight-light error study.
 
+- :mod:`~flowlight.render.compose`: :func:`render` and :class:`Rendering`, the light
+  computed here when none is given (:func:`simulate`, :func:`lit_volume`);
+- :mod:`~flowlight.render.renderer`: the GL :class:`Renderer` (programs, uploads, draws);
+- :mod:`~flowlight.render.camera`: the orbit :class:`Camera`;
+- :mod:`~flowlight.render.surfaces`: what is drawn, per vertex, and the fixed-function
+  mode's host-side colours; :mod:`~flowlight.render.meshes`: meshes from the grid;
+- :mod:`~flowlight.render.eightlights`: the eight-light error study;
+- :mod:`~flowlight.render.cli`: ``flowlight render`` and ``python -m flowlight.render``.
+
 May import: :mod:`flowlight.model`, :mod:`flowlight.io`, :mod:`flowlight.backends`
 (the headless GL context), :mod:`flowlight.solve`, :mod:`flowlight.light`,
-:mod:`flowlight.resources`.
+:mod:`flowlight.resources`, :mod:`flowlight.arguments` (the command line's value types).
 """
 
-from flowlight.render.renderer import (
-    MODES,
-    Camera,
-    Renderer,
-    Rendering,
-    Surfaces,
-    add_arguments,
-    default_renderer,
-    eight_light_errors,
-    lit_volume,
-    main,
-    render,
-    run,
-    simulate,
-    write_rendering,
-)
+from flowlight.render.camera import Camera
+from flowlight.render.cli import add_arguments, main, run
+from flowlight.render.compose import MODES, Rendering, lit_volume, render, simulate, write_rendering
+from flowlight.render.eightlights import eight_light_errors, ff_errors_command
+from flowlight.render.renderer import Renderer, default_renderer
+from flowlight.render.surfaces import Surfaces, object_lights, object_surfaces, object_vertex_colours, static_vertex_colours, wall_surfaces
 
-__all__ = ["MODES", "Camera", "Renderer", "Rendering", "Surfaces", "add_arguments", "default_renderer", "eight_light_errors", "lit_volume", "main", "render", "run", "simulate", "write_rendering"]
+__all__ = [
+    "MODES",
+    "Camera",
+    "Renderer",
+    "Rendering",
+    "Surfaces",
+    "add_arguments",
+    "default_renderer",
+    "eight_light_errors",
+    "ff_errors_command",
+    "lit_volume",
+    "main",
+    "object_lights",
+    "object_surfaces",
+    "object_vertex_colours",
+    "render",
+    "run",
+    "simulate",
+    "static_vertex_colours",
+    "wall_surfaces",
+    "write_rendering",
+]

@@ -1,5 +1,7 @@
+"""``python -m flowlight.render``: :func:`flowlight.render.cli.main`."""
+
 import sys
 
-from flowlight.render import main
+from flowlight.render.cli import main
 
 sys.exit(main())

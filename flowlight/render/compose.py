@@ -1,0 +1,233 @@
+"""The high-level API: :func:`render` a scene lit by its light volume into a
+:class:`Rendering` (and a PNG or EXR file), with the light computed here when none is
+given (:func:`simulate`, or :func:`lit_volume` for direct lights and their bounce).
+
+The tone map is :func:`flowlight.io.images.tone_map`'s, done in the fragment shader:
+``x = L * 2**exposure``, ``d = 1 - exp(-x)``, sRGB encoded; ``exposure="auto"`` picks it
+from what the walls show (or, in 2D, from the light at the open cells). EXR output is
+the linear colour before the tone map.
+"""
+
+from __future__ import annotations
+
+import math
+import operator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from flowlight.io.images import auto_exposure, write_image
+from flowlight.io.scenefiles import load_scene
+from flowlight.light import fixedfunction
+from flowlight.light.frame import LitSimulation
+from flowlight.model.errors import FlowlightError
+from flowlight.model.objects import with_objects
+from flowlight.model.scene import Scene
+from flowlight.render.camera import Camera
+from flowlight.render.renderer import Renderer, default_renderer
+from flowlight.render.surfaces import OBJECT_ALBEDO, Surfaces, as_rgb, object_lights, object_surfaces, outline_2d, static_vertex_colours, wall_surfaces
+from flowlight.solve.simulation import Simulation
+
+MODES = ("pixel", "fixed-function")
+
+
+@dataclass
+class Rendering:
+
+    display: np.ndarray
+    """(h, w, 3) uint8, tone mapped (what the PNG holds)."""
+    linear: np.ndarray
+    """(h, w, 3) float32, linear HDR before the tone map (what the EXR holds)."""
+    position: np.ndarray
+    """(h, w, 4) float32: the surface point (x, y, z) and the object id + 1 (0: background;
+    1: walls or the 2D field; 2...: objects in 3D; in 2D 2 the outlines, 3... objects)."""
+    normal: np.ndarray
+    """(h, w, 4) float32: the normal used and the primitive (triangle) index."""
+    exposure: float
+    mode: str
+    camera: Camera | None
+    walls: Surfaces | None = None
+    objects: list = field(default_factory=list)
+    light_sets: list = field(default_factory=list)
+    """The fixed-function mode's light set per object."""
+
+
+def simulate(scene, iterations: int | None = None, tolerance: float | None = 1e-3, objects=()):
+    """The scene's light (with the objects' occlusion written in, the talk's dynamic
+    objects): ``iterations`` steps, or run to ``tolerance`` (a FlowlightError if the
+    run stops at its iteration limit first)."""
+    if objects:
+        scene = with_objects(scene, objects)
+    with Simulation(scene) as sim:
+        if iterations is not None:
+            if iterations < 0:
+                raise FlowlightError(f"iterations: {iterations} is negative")
+            sim.run(int(iterations))
+        else:
+            _check_settled(sim.run_to(1e-3 if tolerance is None else tolerance), "light")
+        return sim.light
+
+
+def lit_volume(scene, lights, tolerance: float = 1e-3, further_bounces: bool = False, max_frames: int = 200):
+    """The volume lit by direct lights (:mod:`flowlight.light.direct`): the flow of the
+    scene's own emission plus the bounce of the lights off its walls (albedo), run to
+    ``tolerance``, plus the direct light at every open cell: direct plus indirect.
+
+    With ``further_bounces`` the walls cast the volume's light again each frame, so the
+    light is run frame by frame (4 x the grid's largest side iterations each) until the
+    estimated distance to the steady state is at most ``tolerance``: ``d rho / (1 - rho)``,
+    d the frame's change relative to the largest light, rho how much d shrank over the
+    frame (DESIGN.md "Steady state and convergence"). A FlowlightError says, with the
+    estimate, when ``max_frames`` frames do not get there."""
+    sim = Simulation(scene)
+    try:
+        lit = LitSimulation(sim, lights, further_bounces=further_bounces)
+        if further_bounces:
+            iterations = max(scene.shape) * 4
+            change = estimate = math.inf
+            for _ in range(max_frames):
+                before = sim.light
+                lit.frame(iterations)
+                after = sim.light
+                previous, change = change, float(np.abs(after - before).max()) / max(float(np.abs(after).max()), 1e-30)
+                rho = change / previous if 0 < previous < math.inf else math.nan
+                estimate = 0.0 if change == 0 else change * rho / (1 - rho) if rho < 1 else math.inf
+                if estimate <= tolerance:
+                    break
+            else:
+                raise FlowlightError(
+                    f"point-light: the further bounces did not settle to tolerance {tolerance:g} in {max_frames} frames of {iterations} iterations: "
+                    f"estimated error {estimate:.2e}, the last frame changed the light by {change:.2e} (relative)"
+                )
+        else:
+            sim.set_scene(scene.replace(emission=lit.frame_emission()))
+            _check_settled(sim.run_to(tolerance), "point-light")
+        return lit.total_light().astype(np.float32)
+    finally:
+        sim.release()
+
+
+def _check_settled(result, what: str) -> None:
+    """A run to a tolerance that ran out of iterations first is an error, not a light."""
+    if result.stopped_by == "max_iterations":
+        raise FlowlightError(f"{what}: {result.iterations} iterations did not reach the tolerance (estimated error {result.estimated_error:.2e})")
+
+
+def render(
+    scene,
+    light=None,
+    *,
+    object_light=None,
+    mode: str = "pixel",
+    camera: Camera | str | None = None,
+    fudge: float = 1.0,
+    exposure="auto",
+    size=(512, 512),
+    objects=(),
+    object_albedo=OBJECT_ALBEDO,
+    strategy: str = "nnls",
+    lights_per_object: int = fixedfunction.MAX_LIGHTS,
+    iterations: int | None = None,
+    tolerance: float | None = 1e-3,
+    out=None,
+    ctx=None,
+    renderer: Renderer | None = None,
+) -> Rendering:
+    """Render ``scene`` (a :class:`~flowlight.model.scene.Scene` or a source such as
+    ``"builtin:cornell"``) lit by ``light`` (grid + (C,); None: simulated here with the
+    objects' occlusion, see :func:`simulate`). In fixed-function mode each object's
+    eight lights are reconstructed at its centre from ``object_light`` (None: ``light``,
+    or, when the light is simulated here, the light without the objects: an object's own
+    occlusion would black out its centre). ``size`` is (width, height) in pixels. ``out`` (``.png`` or
+    ``.exr``) is written with :func:`flowlight.io.images.write_image`. ``ctx``: a moderngl
+    context to draw on (the default is a headless EGL one)."""
+    if mode not in MODES:
+        raise FlowlightError(f"mode: {mode!r} is not one of {', '.join(MODES)}")
+    if not math.isfinite(fudge):
+        raise FlowlightError(f"fudge: {fudge} is not finite")
+    if strategy not in fixedfunction.STRATEGIES:
+        raise FlowlightError(f"strategy: {strategy!r} is not one of {', '.join(fixedfunction.STRATEGIES)}")
+    if not isinstance(lights_per_object, (int, np.integer)) or not 1 <= lights_per_object <= fixedfunction.MAX_LIGHTS:
+        raise FlowlightError(f"lights: {lights_per_object} per object; fixed-function hardware has 1 to {fixedfunction.MAX_LIGHTS}")
+    try:
+        # TypeError: not a sequence, or a part that is not a whole number; ValueError: not two parts
+        width, height = (operator.index(v) for v in size)
+    except (TypeError, ValueError):
+        raise FlowlightError(f"size: {size!r} is not (width, height) in whole pixels") from None
+    if not (1 <= width <= 8192 and 1 <= height <= 8192):
+        raise FlowlightError(f"size: {width}x{height} is outside 1..8192 pixels a side")
+    out = Path(out) if out is not None else None
+    if out is not None:
+        check_image_path(out)
+    if not isinstance(scene, Scene):
+        scene = load_scene(scene)
+    if isinstance(camera, str):
+        camera = Camera.parse(camera)
+    objects = list(objects)
+    if scene.dims == 3:  # bad objects are refused before any simulation
+        surfaces = [object_surfaces(obj, object_albedo) for obj in objects]
+    else:
+        for obj in objects:
+            outline_2d(obj)
+    if light is None:
+        light = simulate(scene, iterations, tolerance, objects)
+        if objects and mode == "fixed-function" and object_light is None:
+            object_light = simulate(scene, iterations, tolerance)
+    light = np.asarray(light)
+    object_light = light if object_light is None else np.asarray(object_light)
+    for name, value in (("light", light), ("object_light", object_light)):
+        if value.shape[:-1] != scene.shape or value.ndim != scene.dims + 1:
+            raise FlowlightError(f"{name}: shape {value.shape} does not fit the scene's grid {scene.shape} + (channels,)")
+        as_rgb(value[(0,) * (value.ndim - 1)])  # 1 or 3 channels
+    walls = wall_surfaces(scene) if scene.dims == 3 else None
+    if exposure == "auto":
+        # from what the walls show (the same in both modes), else from the open cells
+        # (lamps left out: they would set the exposure for themselves)
+        lit = walls is not None and (~walls.emission.any(axis=1)).any()
+        seen = static_vertex_colours(light, walls, fudge)[~walls.emission.any(axis=1)] if lit else light[np.asarray(scene.transmittance) > 0]
+        exposure = auto_exposure(seen)
+    try:
+        exposure = float(exposure)
+    except (TypeError, ValueError):  # None or a list; a word other than auto
+        raise FlowlightError(f"exposure: {exposure!r} is not a number of stops or 'auto'") from None
+    if not math.isfinite(exposure):
+        raise FlowlightError(f"exposure: {exposure} is not finite")
+    if renderer is None:
+        renderer = Renderer(ctx) if ctx is not None else default_renderer()
+    if scene.dims == 2:
+        display, linear, position, normal = renderer.draw_2d(light, scene, objects, (width, height), exposure)
+        result = Rendering(_quantise(display), linear[..., :3], position, normal, exposure, mode, None)
+    else:
+        camera = camera or Camera()
+        light_sets = []
+        if mode == "fixed-function":
+            light_sets = [object_lights(object_light, obj, strategy, int(lights_per_object), fudge) for obj in objects]
+        display, linear, position, normal = renderer.draw_3d(light, walls, surfaces, mode, camera, (width, height), fudge, exposure, light_sets)
+        result = Rendering(_quantise(display), linear[..., :3], position, normal, exposure, mode, camera, walls, surfaces, light_sets)
+    if out is not None:
+        write_rendering(out, result)
+    return result
+
+
+def _quantise(display: np.ndarray) -> np.ndarray:
+    return np.round(np.clip(display[..., :3], 0.0, 1.0) * 255.0).astype(np.uint8)
+
+
+def check_image_path(out: Path) -> None:
+    """Refuse, before any work, an output that is neither PNG nor EXR or whose folder is missing."""
+    if out.suffix.lower() not in (".png", ".exr"):
+        raise FlowlightError(f"{out}: expected a file ending in .png or .exr")
+    folder = out.parent if str(out.parent) else Path(".")
+    if not folder.is_dir():
+        raise FlowlightError(f"{out}: folder {folder} does not exist")
+
+
+def write_rendering(out, result: Rendering) -> None:
+    """PNG: the tone-mapped display image; EXR: the linear colour (float)."""
+    out = Path(out)
+    check_image_path(out)
+    if out.suffix.lower() == ".png":
+        write_image(out, result.display)
+    else:
+        write_image(out, result.linear.astype(np.float32), attributes={"flowlight:mode": result.mode, "flowlight:exposure": str(result.exposure)})
