@@ -155,7 +155,7 @@ def test_every_subpackage_says_what_it_owns_and_may_import():
 
 # Modules still being split (each one a to-do; the test fails when one is done and
 # still listed, so the list only shrinks).
-STILL_TOO_LONG = {"flowlight/render/renderer.py", "flowlight/apps/paint/window.py"}
+STILL_TOO_LONG = {"flowlight/apps/paint/window.py"}
 LONGEST = 550  # lines: the house's 500 (docs/architecture.md) with slack for docstrings
 
 
