@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from flowlight.io.files import atomic_path
 from flowlight.io.images import WALL_COLOUR, write_image
+from flowlight.io.markdown import replace_section
 from flowlight.io.scenefiles import load_scene
 from flowlight.light import fixedfunction
 from flowlight.model.atlas import atlas_columns, to_atlas
@@ -106,7 +106,7 @@ def ff_errors_command(source_name: str, atlas_dir: Path | None, doc: Path | None
     """Measure and report; the atlases go to ``atlas_dir`` as
     ``<scene>-ff-errors-<strategy>.exr`` (the 8-light max and mean per cell, channels
     ``max`` and ``mean``, laid out as the DESIGN atlas), a picture of the max errors to
-    ``png``, the tables replace the part of ``doc`` between the ff-errors markers."""
+    ``png``, the tables replace section ``ff-errors`` of ``doc`` (:mod:`flowlight.io.markdown`)."""
     if atlas_dir is not None and not Path(atlas_dir).is_dir():
         raise FlowlightError(f"{atlas_dir}: no such folder")
     if png is not None:
@@ -138,13 +138,6 @@ def ff_errors_command(source_name: str, atlas_dir: Path | None, doc: Path | None
         f"nnls at one cell in {nnls_stride} along each axis; {seconds:.0f} s (2 CPU cores).\n\n" + error_table(results, cells)
     )
     if doc is not None:
-        doc = Path(doc)
-        body = doc.read_text(encoding="utf-8") if doc.exists() else ""
-        begin, end = "<!-- ff-errors:begin -->", "<!-- ff-errors:end -->"
-        if begin in body and end in body:
-            body = body[: body.index(begin) + len(begin)] + "\n" + text + "\n" + body[body.index(end) :]
-        else:
-            body += f"\n{begin}\n{text}\n{end}\n"
-        with atomic_path(doc) as tmp:
-            Path(tmp).write_text(body, encoding="utf-8")
+        command = f"python -m flowlight.render --ff-errors {source_name} --nnls-stride {nnls_stride}"
+        replace_section(doc, "ff-errors", text + "\n", command, source_name)
     return text
