@@ -575,3 +575,12 @@ def test_lit_volume_with_bounces_reaches_its_tolerance_or_says_not():
     settled = R.lit_volume(scene, lights, 1e-6, further_bounces=True, max_frames=5000)
     error = np.abs(light - settled).max() / np.abs(settled).max()
     assert error <= 1e-3, f"{error:.2e} from the light run to 1e-6"
+
+
+def test_render_without_out_writes_render_png_here_and_says_so(tmp_path, monkeypatch, capsys):
+    from flowlight.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    assert main(["render", "builtin:cornell", "--iterations", "20", "--size", "16x16"]) == 0
+    assert read_image(tmp_path / "render.png").shape == (16, 16, 3)
+    assert capsys.readouterr().out.rstrip().endswith("-> render.png")

@@ -56,7 +56,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--point-light", type=_numbers((4,), "a point light is x,y,z,intensity (cells)"), action="append", default=[],
                         help="light the scene with a white point light x,y,z,intensity (repeatable): its bounce off the walls' albedo flows through the volume, and the image shows direct plus indirect light")
     parser.add_argument("--bounces", action="store_true", help="with --point-light: further bounces (the volume's light cast again by the walls)")
-    parser.add_argument("--out", type=Path, required=True, help="image.png (tone mapped) or image.exr (linear)")
+    parser.add_argument("--out", type=Path, default=Path("render.png"), help="image.png (tone mapped) or image.exr (linear); default render.png in the current folder")
 
 
 def objects_from_args(args) -> list:
