@@ -1,0 +1,307 @@
+"""Light propagation volumes: DESIGN.md's second model, its constants and its host parts.
+
+The rule is fixed in DESIGN.md ("Light propagation volumes"), its weights derived in
+``docs/lpv.md``. Here: the constants from their closed forms (:func:`constants`), the
+validated settings of a run (:class:`LpvConfig`), the injection every backend adds
+(:func:`injection`, with :func:`directional_from_faces` for lit wall faces), the light a
+backend reports (:func:`readout`), and the exact operator and steady state in float64
+(:func:`lpv_matrix`, :func:`lpv_steady_state`) for tests and the study.
+
+Coefficients are planar, shape ``(C, d + 1) + grid`` on the devices and in the
+reference, ordered (v0, vx, vy[, vz]) by world axis; numpy axis k is world axis d-1-k.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from flowlight.model.config import FlowConfig, neighbourhood, parse_boundary
+from flowlight.model.errors import FlowlightError
+from flowlight.model.scene import Scene
+from flowlight.model.steady import check_convergent
+
+PRECISIONS = ("float32", "float64")
+FACE_KERNEL = {2: 4, 3: 6}
+
+
+@lru_cache(maxsize=None)
+def constants(dims: int) -> dict[str, float]:
+    """The rule's constants in float64 from their closed forms (docs/lpv.md):
+
+    ``wF``, ``wS`` the solid angles (2D: plane angles) of the front and each side face of
+    the destination seen from the source centre; ``c00``, ``c0a``, ``ca0``, ``caa``,
+    ``ctt`` the five propagation weights; ``Y0``, ``Y1`` the basis' constants; ``K0`` =
+    1 / Y0 (isotropic injection) and ``K1`` (a lit face's directional injection)."""
+    pi = math.pi
+    if dims == 3:
+        front = 4.0 * math.atan(1.0 / (3.0 * math.sqrt(11.0)))
+        side = pi / 6.0 - math.atan(1.0 / (3.0 * math.sqrt(11.0)))
+        return {
+            "wF": front,
+            "wS": side,
+            "c00": 1.0 / 6.0,
+            "c0a": math.sqrt(3.0) / (4.0 * pi) * (front + 8.0 * side / math.sqrt(5.0)),
+            "ca0": front / (2.0 * pi * math.sqrt(3.0)),
+            "caa": front / (2.0 * pi),
+            "ctt": side / (pi * math.sqrt(5.0)),
+            "Y0": 1.0 / (2.0 * math.sqrt(pi)),
+            "Y1": math.sqrt(3.0) / (2.0 * math.sqrt(pi)),
+            "K0": 2.0 * math.sqrt(pi),
+            "K1": 4.0 * math.sqrt(pi / 3.0),
+        }
+    if dims == 2:
+        front = 2.0 * math.atan(1.0 / 3.0)
+        side = math.atan(0.5)
+        return {
+            "wF": front,
+            "wS": side,
+            "c00": 0.25,
+            "c0a": (front + 4.0 * side / math.sqrt(5.0)) / (pi * math.sqrt(2.0)),
+            "ca0": front / (4.0 * math.sqrt(2.0)),
+            "caa": front / 4.0,
+            "ctt": side / (2.0 * math.sqrt(5.0)),
+            "Y0": 1.0 / math.sqrt(2.0 * pi),
+            "Y1": 1.0 / math.sqrt(pi),
+            "K0": math.sqrt(2.0 * pi),
+            "K1": pi**1.5 / 2.0,
+        }
+    raise FlowlightError(f"dims: {dims} is not 2 or 3")
+
+
+@dataclass(frozen=True)
+class LpvConfig:
+    """How a scene's light propagates under the LPV rule: its free parameters."""
+
+    dims: int
+    """2 or 3: the dimension of the scene's grid."""
+    channels: int
+    """1 (grey) or 3 (linear RGB)."""
+    boundary: str | tuple[float, ...] = "dark"
+    """``dark`` (0 outside), ``clamp`` (the nearest edge cell's coefficients) or sky values
+    (isotropic light of that mean intensity), one per channel."""
+    precision: str = "float32"
+    """``float32`` (default) or ``float64``; float16 storage is not offered for the LPV."""
+    offsets: tuple = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        if self.dims not in FACE_KERNEL:
+            raise FlowlightError(f"dims: {self.dims} is not 2 or 3")
+        if self.channels not in (1, 3):
+            raise FlowlightError(f"channels: {self.channels} is not 1 or 3")
+        if self.precision not in PRECISIONS:
+            raise FlowlightError(
+                f"precision: {self.precision!r} is not one of {', '.join(PRECISIONS)} for the lpv model "
+                "(its coefficients are signed, and float16 storage would lose the direction first)"
+            )
+        # The flow's validation of the boundary, shared.
+        flow = FlowConfig(self.dims, self.channels, kernel=FACE_KERNEL[self.dims], boundary=self.boundary)
+        object.__setattr__(self, "boundary", flow.boundary)
+        object.__setattr__(self, "offsets", neighbourhood(self.dims, FACE_KERNEL[self.dims]))
+
+    # What the rule derives from the settings --------------------------------------
+    @property
+    def coefficients(self) -> int:
+        """d + 1: coefficients per channel (4 in 3D, 3 in 2D)."""
+        return self.dims + 1
+
+    @property
+    def compute_dtype(self) -> np.dtype:
+        return np.dtype(self.precision)
+
+    @property
+    def storage_dtype(self) -> np.dtype:
+        return np.dtype(self.precision)
+
+    @property
+    def self_weight(self) -> float:
+        """0: the LPV has no centre weight (for code that reads the flow's field)."""
+        return 0.0
+
+    @property
+    def kernel(self) -> int:
+        """The face neighbourhood it reads: 4 (2D) or 6 (3D)."""
+        return FACE_KERNEL[self.dims]
+
+    def weight(self, name: str):
+        """A constant of :func:`constants` rounded once to the working precision."""
+        return self.compute_dtype.type(constants(self.dims)[name])
+
+    @property
+    def sky(self) -> tuple[float, ...] | None:
+        return self.boundary if isinstance(self.boundary, tuple) else None
+
+    @property
+    def boundary_name(self) -> str:
+        return "sky" if self.sky is not None else self.boundary
+
+    def sky_coefficient(self) -> np.ndarray | None:
+        """u0 = K0 * sky per channel, each product rounded once (None without a sky)."""
+        if self.sky is None:
+            return None
+        dtype = self.compute_dtype
+        return np.array([dtype.type(v) * self.weight("K0") for v in self.sky], dtype)
+
+    def flow_config(self) -> FlowConfig:
+        """The flow's config with the same neighbours and boundary: the convergence check
+        and the memory estimate are shared with it (DESIGN.md)."""
+        return FlowConfig(self.dims, self.channels, kernel=self.kernel, boundary=self.boundary, precision=self.precision)
+
+    def describe(self) -> str:
+        boundary = "sky:" + ",".join(f"{v:g}" for v in self.sky) if self.sky else self.boundary
+        return f"lpv {boundary} {self.precision}"
+
+
+def lpv_bytes(shape, channels: int, itemsize: int, axis: bool) -> int:
+    """What a simulation of this size holds: two padded coefficient buffers, the
+    injection, the transmittance and (optionally) the axis transmittance."""
+    dims = len(shape)
+    cells = int(np.prod(shape))
+    padded = int(np.prod([n + 2 for n in shape]))
+    coefficients = channels * (dims + 1)
+    return itemsize * (2 * coefficients * padded + coefficients * cells + cells + (dims * cells if axis else 0))
+
+
+# ---------------------------------------------------------------------- injection
+def directional_from_faces(shape, channels: int, open_cells, normals, values) -> np.ndarray:
+    """D of DESIGN.md: for each open cell and numpy axis k, the sum of +-b over its lit
+    faces along k (the sign of the face's normal), float64 in list order.
+
+    ``open_cells`` flat cell indices (n,), ``normals`` (n, d) unit axis vectors in
+    (x, y[, z]) order pointing into the open cell, ``values`` (n, C) the faces' b.
+    Returns grid + (C, d), numpy axis order."""
+    shape = tuple(shape)
+    dims = len(shape)
+    cells = int(np.prod(shape))
+    open_cells = np.asarray(open_cells, np.int64)
+    normals = np.asarray(normals, np.float64).reshape(-1, dims)
+    values = np.asarray(values, np.float64).reshape(-1, channels)
+    out = np.zeros((cells, channels, dims))
+    for k in range(dims):
+        sign = normals[:, dims - 1 - k]  # numpy axis k is world axis d-1-k
+        along = sign != 0
+        np.add.at(out[:, :, k], open_cells[along], values[along] * sign[along, None])
+    return out.reshape(shape + (channels, dims))
+
+
+def injection(scene: Scene, config: LpvConfig, directional: np.ndarray | None = None) -> np.ndarray:
+    """J, planar ``(C, d + 1) + grid`` in the working precision: ``J0 = K0 * E`` and,
+    with ``directional`` D (grid + (C, d)), ``J[1 + a] = K1 * D_k`` for numpy axis k,
+    world axis a = d-1-k; each a product rounded once (DESIGN.md)."""
+    dtype = config.compute_dtype
+    dims = scene.dims
+    out = np.zeros((scene.channels, dims + 1) + scene.shape, dtype)
+    emission = np.moveaxis(scene.dense_emission(), -1, 0).astype(dtype)
+    np.multiply(config.weight("K0"), emission, out=out[:, 0])
+    if directional is not None:
+        d = np.asarray(directional)
+        if d.shape != scene.shape + (scene.channels, dims):
+            raise FlowlightError(f"directional: shape {d.shape}, expected {scene.shape + (scene.channels, dims)}")
+        if not np.isfinite(d).all():
+            raise FlowlightError("directional: values must be finite")
+        d = np.moveaxis(d.astype(dtype), (-2, -1), (0, 1))  # (C, d) + grid
+        for k in range(dims):
+            np.multiply(config.weight("K1"), d[:, k], out=out[:, dims - k])
+    return out
+
+
+def readout(coefficients: np.ndarray, config: LpvConfig) -> np.ndarray:
+    """The light DESIGN.md's LPV reports, L = Y0 * v0, from planar coefficients
+    ``(C, d + 1) + grid``; returns grid + (C,) in the storage dtype."""
+    dtype = config.compute_dtype
+    v0 = np.asarray(coefficients)[:, 0].astype(dtype)
+    return np.moveaxis(config.weight("Y0") * v0, 0, -1).astype(config.storage_dtype)
+
+
+def isotropic(light: np.ndarray, config: LpvConfig) -> np.ndarray:
+    """Planar coefficients of isotropic light whose mean intensity is ``light``
+    (grid + (C,)): v0 = K0 * L, the rest 0."""
+    dtype = config.compute_dtype
+    light = np.moveaxis(np.asarray(light).astype(dtype), -1, 0)
+    out = np.zeros((light.shape[0], config.coefficients) + light.shape[1:], dtype)
+    np.multiply(config.weight("K0"), light, out=out[:, 0])
+    return out
+
+
+# ---------------------------------------------------------------------- exact operator
+def propagation_blocks(dims: int) -> dict[tuple[int, ...], np.ndarray]:
+    """For each face offset o (the source at c + o), the (d+1) x (d+1) float64 matrix
+    that takes the source's coefficients to the destination's (before occlusion)."""
+    c = constants(dims)
+    out = {}
+    for o in neighbourhood(dims, FACE_KERNEL[dims]):
+        k = next(i for i, step in enumerate(o) if step)
+        sg = -o[k]
+        a = 1 + (dims - 1 - k)
+        m = np.zeros((dims + 1, dims + 1))
+        m[0, 0] = c["c00"]
+        m[0, a] = sg * c["c0a"]
+        m[a, 0] = sg * c["ca0"]
+        m[a, a] = c["caa"]
+        for t in range(1, dims + 1):
+            if t != a:
+                m[t, t] = c["ctt"]
+        out[o] = m
+    return out
+
+
+def lpv_matrix(scene: Scene, config: LpvConfig) -> tuple[sp.csr_matrix, np.ndarray]:
+    """P (float64) on one channel's state, ordered (coefficient, cell), and the boundary's
+    constant contribution b (C, (d+1) * cells): V' = P V + b + J."""
+    shape = scene.shape
+    dims = scene.dims
+    n = scene.cells
+    m = dims + 1
+    t = scene.transmittance.astype(np.float64).ravel()
+    idx = np.arange(n).reshape(shape)
+    rows, cols, vals = [], [], []
+    b = np.zeros((scene.channels, m * n))
+    sky = config.sky
+    for o, block in propagation_blocks(dims).items():
+        k = next(i for i, step in enumerate(o) if step)
+        coords = list(np.indices(shape))
+        coords[k] = coords[k] + o[k]
+        inside = (coords[k] >= 0) & (coords[k] < shape[k])
+        factor = t.reshape(shape).copy()
+        if scene.axis_transmittance is not None:
+            factor = factor * scene.axis_transmittance[..., k].astype(np.float64)
+        coords[k] = np.clip(coords[k], 0, shape[k] - 1)
+        source = idx[tuple(coords)]
+        live = np.ones(shape, bool) if config.boundary == "clamp" else inside
+        dest = idx[live]
+        src = source[live]
+        f = factor[live]
+        for i in range(m):
+            for j in range(m):
+                if block[i, j]:
+                    rows.append(i * n + dest)
+                    cols.append(j * n + src)
+                    vals.append(block[i, j] * f)
+        if sky is not None:
+            outside = ~inside
+            for ch, value in enumerate(sky):
+                u0 = constants(dims)["K0"] * value
+                for i in range(m):
+                    b[ch, i * n + idx[outside]] += block[i, 0] * u0 * factor[outside]
+    matrix = sp.csr_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(m * n, m * n)
+    )
+    return matrix, b
+
+
+def lpv_steady_state(scene: Scene, config: LpvConfig, directional: np.ndarray | None = None) -> np.ndarray:
+    """The exact fixed point of the LPV iteration in float64: planar coefficients
+    ``(C, d + 1) + grid``. Raises where the flow's convergence check refuses the scene."""
+    check_convergent(scene, config.flow_config())
+    exact = LpvConfig(config.dims, config.channels, config.boundary, "float64")
+    matrix, b = lpv_matrix(scene, exact)
+    j = injection(scene, exact, directional).reshape(scene.channels, -1)
+    system = (sp.identity(matrix.shape[0], format="csc") - matrix).tocsc()
+    solve = spla.factorized(system)
+    out = np.stack([solve(j[ch] + b[ch]) for ch in range(scene.channels)])
+    return out.reshape((scene.channels, scene.dims + 1) + scene.shape)
