@@ -18,6 +18,7 @@ from flowlight.arguments import exposure, number, positive_number, whole_number
 from flowlight.backends import backend_names
 from flowlight.model.config import PRECISIONS
 from flowlight.model.errors import FlowlightError
+from flowlight.solve.simulation import MODELS
 from flowlight.version import __version__
 
 DEFAULT_BACKEND = "numpy"
@@ -47,6 +48,7 @@ def _parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run a scene and write its light", description="Run the iteration on a scene.")
     run.add_argument("scene", help="an image path, a scene file (.npz), a folder of slices, or builtin:NAME")
     add_flow_arguments(run)
+    run.add_argument("--model", default="flow", choices=MODELS, help="flow (default) or lpv: light propagation volumes (docs/lpv.md)")
     stop = run.add_mutually_exclusive_group()
     stop.add_argument("--iterations", type=whole_number, help="run exactly N iterations")
     stop.add_argument("--tolerance", type=positive_number, help="run until the estimated error is below TOL (default 1e-3)")

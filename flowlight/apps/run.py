@@ -45,6 +45,7 @@ def run_one(source, args, out: Path | None, png: Path | None) -> str:
         precision=getattr(args, "precision", "float32"),
         boundary=getattr(args, "boundary", "dark"),
         self_weight=getattr(args, "self_weight", 0.0),
+        model=getattr(args, "model", "flow"),
     ) as sim:
         iterations = getattr(args, "iterations", None)
         total = iterations if iterations is not None else args.max_iterations

@@ -25,11 +25,16 @@ import numpy as np
 
 from flowlight.backends import Backend, get_backend
 from flowlight.backends.base import changed_fields, relative_residual
+from flowlight.backends.lpv import get_lpv_backend
 from flowlight.model.config import FlowConfig
 from flowlight.model.errors import FlowlightError, LightOverflowError
 from flowlight.model.limits import check_fits, simulation_bytes
+from flowlight.model.lpv import LpvConfig, lpv_bytes
 from flowlight.model.scene import Scene
 from flowlight.model.steady import check_convergent
+
+# The models a Simulation computes (DESIGN.md): the flow, and light propagation volumes.
+MODELS = ("flow", "lpv")
 
 # How many successive checks whose residual did not shrink make a stall.
 _STALL_CHECKS = 3
@@ -92,9 +97,16 @@ class Simulation:
         boundary="dark",
         self_weight: float = 0.0,
         options=None,
+        model: str = "flow",
     ):
         if not isinstance(scene, Scene):
             raise FlowlightError(f"scene: expected a flowlight.Scene, got {type(scene).__name__}")
+        if model not in MODELS:
+            raise FlowlightError(f"model: {model!r} is not one of {', '.join(MODELS)}")
+        self.model = model
+        if model == "lpv":
+            self._init_lpv(scene, backend, kernel, precision, boundary, self_weight, options)
+            return
         self.config = FlowConfig(
             dims=scene.dims,
             channels=scene.channels,
@@ -117,6 +129,26 @@ class Simulation:
         self._history: list[tuple[int, float]] = []
         self._checkpoint = (0, np.zeros(scene.shape + (scene.channels,), self.config.storage_dtype))
 
+    def _init_lpv(self, scene, backend, kernel, precision, boundary, self_weight, options):
+        """The second model (DESIGN.md, "Light propagation volumes"): face neighbours,
+        no centre weight; its convergence check and backends beside the flow's."""
+        config = LpvConfig(dims=scene.dims, channels=scene.channels, boundary=boundary, precision=precision)
+        if kernel is not None and kernel != config.kernel:
+            raise FlowlightError(f"kernel: the lpv model reads the {config.kernel} face neighbours only, not {kernel}")
+        if self_weight:
+            raise FlowlightError("self_weight: the lpv model has no centre weight (leave it 0)")
+        self.config = config
+        check_convergent(scene, config.flow_config())
+        check_fits(
+            lpv_bytes(scene.shape, scene.channels, config.compute_dtype.itemsize, scene.axis_transmittance is not None),
+            f"an lpv volume of {'x'.join(map(str, scene.shape))} cells with {scene.channels} channel(s)",
+        )
+        cls = get_lpv_backend(backend) if isinstance(backend, str) else backend
+        self.backend = cls(scene, config, options)
+        self.scene = scene
+        self._history = []
+        self._checkpoint = (0, np.zeros(scene.shape + (scene.channels,), config.storage_dtype))
+
     # ------------------------------------------------------------------ state
     @property
     def iterations(self) -> int:
@@ -130,6 +162,22 @@ class Simulation:
         light = self.backend.read_light()
         self._verify(light)
         return light
+
+    @property
+    def coefficients(self) -> np.ndarray:
+        """The lpv model's coefficients, grid + (C, d + 1) (DESIGN.md); the flow has none."""
+        if self.model != "lpv":
+            raise FlowlightError("coefficients: only the lpv model has them (this simulation is the flow)")
+        self.light  # verified finite
+        return self.backend.read_coefficients()
+
+    def set_directional(self, directional) -> None:
+        """The lpv model's directional injection D of lit wall faces (grid + (C, d); None:
+        none), from :func:`flowlight.model.lpv.directional_from_faces`."""
+        if self.model != "lpv":
+            raise FlowlightError("directional: only the lpv model takes a directional injection")
+        self.backend.set_directional(directional)
+        self._history.clear()
 
     @property
     def residual(self) -> float:
@@ -346,7 +394,7 @@ class Simulation:
                 f"got {scene.shape} with {scene.channels}"
             )
         if changed_fields(self.scene, scene) & {"transmittance", "axis_transmittance"}:
-            check_convergent(scene, self.config)  # emission alone never changes convergence
+            check_convergent(scene, self.config.flow_config() if self.model == "lpv" else self.config)  # emission alone never changes convergence
         current = self.light  # verified against the scene that made it
         self.backend.update_scene(scene)
         self.scene = scene

@@ -1,0 +1,123 @@
+"""The LPV's numpy reference: DESIGN.md's rule, one ufunc call per operation.
+
+The oracle of the LPV backends. Per face offset o, in the order of K, the five weights'
+products and sums of DESIGN.md, each a numpy ufunc that rounds once; the coefficients
+live in two padded planar buffers ``(C, d + 1) + (n + 2 for n in grid)`` whose halo
+holds the boundary value, so every neighbour is a slice.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from flowlight.backends.lpv import register_lpv
+from flowlight.backends.lpv.base import LpvBackend
+from flowlight.model.errors import FlowlightError
+from flowlight.model.lpv import LpvConfig
+from flowlight.model.scene import Scene
+
+
+@register_lpv
+class NumpyLpvBackend(LpvBackend):
+    """The LPV reference backend, on the CPU with numpy."""
+
+    name = "numpy"
+
+    def __init__(self, scene: Scene, config: LpvConfig, options=None):
+        if options is not None:
+            raise FlowlightError("options: the numpy lpv backend takes none")
+        super().__init__(scene, config, options)
+        dtype = config.compute_dtype
+        grid = scene.shape
+        dims = scene.dims
+        m = config.coefficients
+        padded = (scene.channels, m) + tuple(n + 2 for n in grid)
+        self._buffers = [np.zeros(padded, dtype), np.zeros(padded, dtype)]
+        self._current = 0
+        self._interior = (slice(None), slice(None)) + tuple(slice(1, n + 1) for n in grid)
+        # per face offset: its neighbour slice, numpy axis k, coefficient index a, sign
+        self._terms = []
+        for o in config.offsets:
+            k = next(i for i, step in enumerate(o) if step)
+            nb = tuple(slice(1 + d, n + 1 + d) for d, n in zip(o, grid))
+            self._terms.append((nb, k, 1 + (dims - 1 - k), -o[k]))
+        w = {name: config.weight(name) for name in ("c00", "c0a", "ca0", "caa", "ctt")}
+        self._w = w
+        self._signed = {sg: (dtype.type(sg) * w["c0a"], dtype.type(sg) * w["ca0"]) for sg in (-1, 1)}
+        shape = (scene.channels,) + grid
+        self._sum = np.empty((scene.channels, m) + grid, dtype)
+        self._p = np.empty((scene.channels, m) + grid, dtype)
+        self._tmp = np.empty(shape, dtype)
+        sky = config.sky_coefficient()
+        if sky is not None:
+            for buf in self._buffers:
+                for c, value in enumerate(sky):
+                    buf[c, 0][...] = value
+                buf[self._interior] = 0
+        self._upload({"transmittance", "axis_transmittance", "emission"})
+
+    def _upload(self, fields: set[str]) -> None:
+        dtype = self.config.compute_dtype
+        if "transmittance" in fields:
+            self._transmittance = self.scene.transmittance.astype(dtype)
+        if "axis_transmittance" in fields:
+            a = self.scene.axis_transmittance
+            self._axis = None if a is None else [a[..., k].astype(dtype) for k in range(self.scene.dims)]
+        if "emission" in fields:
+            self._injection = self.injection()
+
+    def _fill_clamp_halo(self, buf: np.ndarray) -> None:
+        for k in range(2, buf.ndim):
+            lo = [slice(None)] * buf.ndim
+            src = list(lo)
+            lo[k], src[k] = 0, 1
+            buf[tuple(lo)] = buf[tuple(src)]
+            lo[k], src[k] = -1, -2
+            buf[tuple(lo)] = buf[tuple(src)]
+
+    def _iterate(self) -> None:
+        src = self._buffers[self._current]
+        dst = self._buffers[1 - self._current]
+        if self.config.boundary == "clamp":
+            self._fill_clamp_halo(src)
+        w = self._w
+        s, p, tmp = self._sum, self._p, self._tmp
+        m = self.config.coefficients
+        for index, (nb, k, a, sg) in enumerate(self._terms):
+            u = src[(slice(None), slice(None)) + nb]
+            c0a, ca0 = self._signed[sg]
+            # p0 = c00 * u0 + (sg c0a) * u_a ; p_a = (sg ca0) * u0 + caa * u_a ; p_t = ctt * u_t
+            np.multiply(w["c00"], u[:, 0], out=p[:, 0])
+            np.multiply(c0a, u[:, a], out=tmp)
+            np.add(p[:, 0], tmp, out=p[:, 0])
+            np.multiply(ca0, u[:, 0], out=p[:, a])
+            np.multiply(w["caa"], u[:, a], out=tmp)
+            np.add(p[:, a], tmp, out=p[:, a])
+            for t in range(1, m):
+                if t != a:
+                    np.multiply(w["ctt"], u[:, t], out=p[:, t])
+            if self._axis is not None:
+                np.multiply(self._axis[k], p, out=p)
+            if index == 0:
+                np.copyto(s, p)
+            else:
+                np.add(s, p, out=s)
+        out = dst[self._interior]
+        np.multiply(self._transmittance, s, out=out)
+        np.add(out, self._injection, out=out)
+        self._current = 1 - self._current
+
+    def _step(self, n: int) -> None:
+        for _ in range(n):
+            self._iterate()
+
+    def _read_planar(self, previous: bool) -> np.ndarray:
+        buf = self._buffers[1 - self._current if previous else self._current]
+        return buf[self._interior].copy()
+
+    def _write_planar(self, planar: np.ndarray) -> None:
+        for buf in self._buffers:
+            buf[self._interior] = planar
+
+    def release(self) -> None:
+        self._buffers = []

@@ -1,0 +1,72 @@
+"""Write the LPV conformance vectors with the independent implementation tests/naive_lpv.py.
+
+    PYTHONPATH=tests python tests/vectors/lpv/make_vectors.py
+
+Each case: a small scene (fractional transmittance, a wall, a lamp set in a wall where
+noted), its boundary, optionally axis transmittance and a directional injection D, and
+the coefficients after a number of iterations from zero. Seeds are fixed: rerunning
+writes the same files.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parents[1]))
+
+import naive_lpv  # noqa: E402
+
+CASES = [
+    dict(file="2d_dark.npz", shape=(6, 7), channels=1, boundary="dark", axis=False, directional=False, iterations=9, seed=1),
+    dict(file="2d_sky_axis_rgb.npz", shape=(5, 6), channels=3, boundary=[0.25, 0.5, 1.0], axis=True, directional=False, iterations=7, seed=2),
+    dict(file="2d_clamp_faces.npz", shape=(6, 5), channels=1, boundary="clamp", axis=False, directional=True, iterations=8, seed=3),
+    dict(file="3d_dark_lamp_in_wall.npz", shape=(4, 5, 6), channels=1, boundary="dark", axis=False, directional=False, iterations=6, seed=4),
+    dict(file="3d_clamp_axis_rgb.npz", shape=(3, 4, 5), channels=3, boundary="clamp", axis=True, directional=False, iterations=5, seed=5),
+    dict(file="3d_sky_faces.npz", shape=(4, 4, 5), channels=1, boundary=[0.5], axis=False, directional=True, iterations=6, seed=6),
+]
+
+
+def scene(case):
+    rng = np.random.default_rng(case["seed"])
+    shape = tuple(case["shape"])
+    dims = len(shape)
+    t = rng.choice(np.array([0.0, 0.5, 0.9, 1.0], np.float32), size=shape, p=[0.15, 0.15, 0.2, 0.5]).astype(np.float32)
+    t.flat[0] = 0.999  # keep a lossy cell even in a clamp box
+    e = np.zeros(shape + (case["channels"],), np.float32)
+    for _ in range(2):
+        cell = tuple(int(rng.integers(n)) for n in shape)
+        e[cell] = rng.uniform(0.5, 2.0, case["channels"]).astype(np.float32)
+        if case["file"].startswith("3d_dark_lamp"):
+            t[cell] = 0.0  # a lamp set in a wall
+    data = dict(transmittance=t, emission=e)
+    if case["axis"]:
+        data["axis_transmittance"] = rng.uniform(0.3, 1.0, shape + (dims,)).astype(np.float32)
+    if case["directional"]:
+        d = np.zeros(shape + (case["channels"], dims))
+        mask = rng.random(shape) < 0.3
+        d[mask] = rng.uniform(-1.0, 1.0, (int(mask.sum()), case["channels"], dims))
+        data["directional"] = d
+    return data
+
+
+def main():
+    out = []
+    for case in CASES:
+        data = scene(case)
+        boundary = case["boundary"]
+        v = naive_lpv.run(data["transmittance"], data["emission"], case["iterations"], boundary,
+                          a=data.get("axis_transmittance"), d=data.get("directional"))
+        data["coefficients"] = v
+        data["light"] = naive_lpv.light(v)
+        np.savez_compressed(HERE / case["file"], **data)
+        out.append({k: case[k] for k in ("file", "boundary", "iterations", "axis", "directional")})
+    (HERE / "cases.json").write_text(json.dumps(out, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main()
