@@ -1,0 +1,164 @@
+"""The LPV on OpenCL: ``kernels/lpv.cl`` through PyOpenCL (PoCL's CPU device by default),
+with the flow backend's options and device choice (:class:`OpenCLOptions`).
+
+Two planar padded coefficient buffers (one plane per channel and coefficient, a halo
+holding the dark or sky value), ``step(n)`` queues n launches swapping the pair; the
+transmittance, axis transmittance and the injection J (computed on the host,
+:func:`flowlight.model.lpv.injection`) are uploaded through :meth:`_to_device` only.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+
+from flowlight import resources
+from flowlight.backends.lpv import register_lpv
+from flowlight.backends.lpv.base import LpvBackend
+from flowlight.backends.opencl.backend import OpenCLOptions, _default_local_size
+from flowlight.backends.opencl.device import check_precision, select_device
+from flowlight.model.errors import BackendUnavailableError, FlowlightError
+from flowlight.model.lpv import LpvConfig
+from flowlight.model.scene import Scene
+
+import pyopencl as cl
+
+_PROGRAMS: dict[tuple, object] = {}
+_LOCK = threading.Lock()
+
+
+def build_lpv_program(context, defines: dict[str, object]):
+    """``kernels/lpv.cl`` specialised by ``defines``, built once per context and
+    specialisation for the life of the process."""
+    key = (context.int_ptr, tuple(sorted(defines.items())))
+    with _LOCK:
+        program = _PROGRAMS.get(key)
+        if program is None:
+            text = resources.specialised_source("kernels", "lpv.cl", defines)
+            try:
+                program = cl.Program(context, text).build(options=["-cl-std=CL1.2"])
+            except cl.RuntimeError as exc:
+                raise BackendUnavailableError(f"opencl: lpv.cl failed to build for {defines}: {exc}") from None
+            _PROGRAMS[key] = program
+    return program
+
+
+@register_lpv
+class OpenCLLpvBackend(LpvBackend):
+    """DESIGN.md's LPV rule on an OpenCL device."""
+
+    name = "opencl"
+
+    def __init__(self, scene: Scene, config: LpvConfig, options: OpenCLOptions | None = None):
+        options = OpenCLOptions() if options is None else options
+        if not isinstance(options, OpenCLOptions):
+            raise FlowlightError(f"options: expected OpenCLOptions, got {type(options).__name__}")
+        super().__init__(scene, config, options)
+        if options.context is not None:
+            self._context = options.context
+            self._device = options.context.devices[0]
+        else:
+            self._device = select_device(options.device)
+            self._context = cl.Context([self._device])
+        check_precision(self._device, config.precision)
+        self._queue = cl.CommandQueue(self._context, self._device)
+        self._real = config.compute_dtype
+        grid = scene.shape
+        self._grid_xyz = tuple(reversed(grid))
+        self._planes = scene.channels * config.coefficients
+        self._padded = (self._planes,) + tuple(n + 2 for n in grid)
+        self._interior = (slice(None),) + tuple(slice(1, n + 1) for n in grid)
+        if options.local_size is not None:
+            local = options.local_size
+            if len(local) != config.dims or any(n % l for n, l in zip(self._grid_xyz, local)):
+                raise FlowlightError(f"local_size: {local} must have {config.dims} sizes dividing the grid {self._grid_xyz} (x, y[, z])")
+            self._local = local
+        else:
+            self._local = _default_local_size(self._grid_xyz)
+        self._buffers = [self._to_device(self._padded_planar(None), writable=True) for _ in range(2)]
+        self._current = 0
+        self._dummy = cl.Buffer(self._context, cl.mem_flags.READ_ONLY, size=16)
+        self._transmittance = self._axis = self._injection = None
+        self._kernel_defines = None
+        self._upload({"transmittance", "axis_transmittance", "emission"})
+
+    # ------------------------------------------------------------------ transfer
+    def _to_device(self, array: np.ndarray, writable: bool = False):
+        """Every host-to-device copy of this backend goes through here."""
+        flags = (cl.mem_flags.READ_WRITE if writable else cl.mem_flags.READ_ONLY) | cl.mem_flags.COPY_HOST_PTR
+        return cl.Buffer(self._context, flags, hostbuf=np.ascontiguousarray(array, self._real))
+
+    def _padded_planar(self, planar: np.ndarray | None) -> np.ndarray:
+        """Planar coefficients (C, d + 1) + grid (None: zero) with the halo's boundary value."""
+        out = np.zeros(self._padded, self._real)
+        sky = self.config.sky_coefficient()
+        if sky is not None:
+            m = self.config.coefficients
+            for ch, value in enumerate(sky):
+                out[ch * m] = value
+            out[self._interior] = 0
+        if planar is not None:
+            out[self._interior] = planar.reshape((self._planes,) + self.scene.shape)
+        return out
+
+    def _upload(self, fields: set[str]) -> None:
+        scene = self.scene
+        if "transmittance" in fields:
+            self._transmittance = self._to_device(scene.transmittance)
+        if "axis_transmittance" in fields:
+            a = scene.axis_transmittance
+            self._axis = None if a is None else self._to_device(np.moveaxis(a, -1, 0))
+        if "emission" in fields:
+            self._injection = self._to_device(self.injection())
+        self._bind()
+
+    def _bind(self) -> None:
+        config = self.config
+        defines: dict[str, object] = {"DIMS": config.dims, "CHANNELS": config.channels}
+        if config.boundary == "clamp":
+            defines["BOUNDARY_CLAMP"] = True
+        if self.scene.axis_transmittance is not None:
+            defines["AXIS"] = True
+        if config.precision == "float64":
+            defines["USE_DOUBLE"] = True
+        program = build_lpv_program(self._context, defines)
+        nx, ny, nz = (self._grid_xyz + (1,))[:3]
+        weights = [config.weight(n) for n in ("c00", "c0a", "ca0", "caa", "ctt")]
+        axis = self._axis if self._axis is not None else self._dummy
+        self._kernels = []
+        for i in range(2):
+            kernel = cl.Kernel(program, "lpv")
+            kernel.set_args(self._buffers[i], self._buffers[1 - i], self._transmittance, axis, self._injection,
+                            np.int32(nx), np.int32(ny), np.int32(nz), *weights)
+            self._kernels.append(kernel)
+
+    # ------------------------------------------------------------------ iteration
+    def _step(self, n: int) -> None:
+        for _ in range(n):
+            cl.enqueue_nd_range_kernel(self._queue, self._kernels[self._current], self._grid_xyz, self._local)
+            self._current = 1 - self._current
+
+    def finish(self) -> None:
+        self._queue.finish()
+
+    def _read_planar(self, previous: bool) -> np.ndarray:
+        buf = self._buffers[1 - self._current if previous else self._current]
+        host = np.empty(self._padded, self._real)
+        cl.enqueue_copy(self._queue, host, buf)
+        m = self.config.coefficients
+        return host[self._interior].reshape((self.scene.channels, m) + self.scene.shape)
+
+    def _write_planar(self, planar: np.ndarray) -> None:
+        host = self._padded_planar(planar)
+        for buf in self._buffers:
+            cl.enqueue_copy(self._queue, buf, host)
+        self._queue.finish()
+
+    def describe(self) -> str:
+        return f"opencl lpv: {self._device.name.strip()}"
+
+    def release(self) -> None:
+        for buf in getattr(self, "_buffers", []):
+            buf.release()
+        self._buffers = []

@@ -1,0 +1,58 @@
+"""The LPV on OpenCL (PoCL's CPU device in CI) against the conformance vectors and the
+numpy reference, bit for bit in float32 (DESIGN.md's tolerance: 2^-120 where the device
+flushes subnormals)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pyopencl")
+
+import flowlight as fl
+from flowlight.backends.lpv import get_lpv_backend
+from flowlight.backends.opencl import OpenCLOptions
+
+from conftest import assert_same_light
+from lpv_vectors import case_id, load_lpv_cases, lpv_config
+from test_lpv_reference import shadow_scene
+
+CASES = load_lpv_cases()
+
+
+@pytest.mark.parametrize("case,scene,directional,expected", CASES, ids=[case_id(c[0]) for c in CASES])
+def test_opencl_reproduces_lpv_vector(case, scene, directional, expected, cl_context, float_atol):
+    backend = get_lpv_backend("opencl")(scene, lpv_config(case, scene), OpenCLOptions(context=cl_context))
+    if directional is not None:
+        backend.set_directional(directional)
+    backend.step(case["iterations"])
+    assert_same_light(backend.read_coefficients(), expected, atol=float_atol, context=case_id(case))
+    backend.release()
+
+
+@pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
+def test_opencl_matches_the_reference_on_a_run(dims, cl_context, float_atol):
+    scene = shadow_scene(dims, 16 if dims == 2 else 8)
+    ref = fl.Simulation(scene, model="lpv").step(37)
+    sim = fl.Simulation(scene, model="lpv", backend="opencl", options=OpenCLOptions(context=cl_context)).step(37)
+    assert_same_light(sim.coefficients, ref.coefficients, atol=float_atol)
+    assert_same_light(sim.light, ref.light, atol=float_atol)
+    # an edit keeps the light and uploads what changed
+    edited = scene.replace(emission=scene.dense_emission() * 2)
+    ref.set_scene(edited)
+    sim.set_scene(edited)
+    ref.step(5)
+    sim.step(5)
+    assert_same_light(sim.coefficients, ref.coefficients, atol=float_atol)
+    sim.release()
+
+
+def test_opencl_float64_agrees_with_the_reference(cl_context):
+    import pyopencl as cl
+
+    if not cl_context.devices[0].double_fp_config:
+        pytest.skip("the OpenCL device has no float64")
+    scene = shadow_scene(2, 12)
+    ref = fl.Simulation(scene, model="lpv", precision="float64").step(20)
+    sim = fl.Simulation(scene, model="lpv", precision="float64", backend="opencl", options=OpenCLOptions(context=cl_context)).step(20)
+    assert_same_light(sim.coefficients, ref.coefficients)
