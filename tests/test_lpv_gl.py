@@ -1,0 +1,51 @@
+"""The LPV in GLSL (Mesa llvmpipe through EGL in CI) against the conformance vectors and
+the numpy reference, bit for bit in float32 (2^-120 where subnormals flush)."""
+
+from __future__ import annotations
+
+import pytest
+
+pytest.importorskip("moderngl")
+
+import flowlight as fl
+from flowlight.backends.lpv import get_lpv_backend
+from flowlight.backends.lpv.gl import GLLpvOptions
+from flowlight.model.compare import SUBNORMAL_SLACK
+
+from conftest import assert_same_light
+from lpv_vectors import case_id, load_lpv_cases, lpv_config
+from test_lpv_reference import shadow_scene
+
+CASES = load_lpv_cases()
+
+
+@pytest.fixture
+def gl(gl_context):
+    assert gl_context.error == "GL_NO_ERROR"
+    yield gl_context
+    assert gl_context.error == "GL_NO_ERROR"
+
+
+@pytest.mark.parametrize("case,scene,directional,expected", CASES, ids=[case_id(c[0]) for c in CASES])
+def test_gl_reproduces_lpv_vector(case, scene, directional, expected, gl):
+    backend = get_lpv_backend("gl")(scene, lpv_config(case, scene), GLLpvOptions(context=gl))
+    if directional is not None:
+        backend.set_directional(directional)
+    backend.step(case["iterations"])
+    assert_same_light(backend.read_coefficients(), expected, atol=SUBNORMAL_SLACK, context=case_id(case))
+    backend.release()
+
+
+@pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
+def test_gl_matches_the_reference_on_a_run(dims, gl):
+    scene = shadow_scene(dims, 16 if dims == 2 else 8)
+    ref = fl.Simulation(scene, model="lpv").step(37)
+    sim = fl.Simulation(scene, model="lpv", backend="gl", options=GLLpvOptions(context=gl)).step(37)
+    assert_same_light(sim.coefficients, ref.coefficients, atol=SUBNORMAL_SLACK)
+    edited = scene.replace(emission=scene.dense_emission() * 2)
+    ref.set_scene(edited)
+    sim.set_scene(edited)
+    ref.step(5)
+    sim.step(5)
+    assert_same_light(sim.coefficients, ref.coefficients, atol=SUBNORMAL_SLACK)
+    sim.release()
