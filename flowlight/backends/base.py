@@ -111,6 +111,13 @@ class Backend:
         """Which device or renderer computes the light, in one line."""
         return self.name
 
+    def resident_frame(self, scene: Scene, *, further_bounces: bool = False, record_faces: bool = False):
+        """A :class:`ResidentFrame` that computes docs/bounce.md's frame of ``scene``
+        (the static scene: walls, albedo, its own emission; no objects) in this
+        backend's memory, or None where the backend has none (the numpy reference:
+        there the host computes the frame, :mod:`flowlight.light.dynamic`)."""
+        return None
+
     # Shared helpers ---------------------------------------------------------------
     def residual(self) -> float:
         """The residual of the last step (0 before the first)."""
@@ -138,3 +145,66 @@ class Backend:
 
     def __exit__(self, *exc):
         self.release()
+
+
+class ResidentFrame:
+    """docs/bounce.md's frame kept in a backend's memory: the static scene uploaded once,
+    then per frame only :mod:`flowlight.model.frame`'s records (lights, objects, the
+    scratchpad's cells) go to the device, through the backend's one transfer function.
+
+    Made by :meth:`Backend.resident_frame`; while it lives, the backend's flow reads the
+    transmittance and the dense emission that this object writes. A frame is
+    :meth:`set_objects`, :meth:`set_lights`, :meth:`set_scratch` (each only when it
+    changed), :meth:`assemble`, then the backend's ``step``. :meth:`release` gives the
+    backend back its own scene.
+    """
+
+    def __init__(self, backend: Backend, scene: Scene, *, further_bounces: bool = False, record_faces: bool = False):
+        self.backend = backend
+        self.scene = scene
+        self.further_bounces = further_bounces
+        self.record_faces = record_faces
+
+    def set_lights(self, records: np.ndarray) -> None:
+        """The lights, ``(n, LIGHT_WIDTH)`` float32 rows."""
+        raise NotImplementedError
+
+    def set_objects(self, records: np.ndarray, objects) -> None:
+        """The dynamic objects, ``(n, OBJECT_WIDTH)`` float32 rows (``objects`` the
+        same as :mod:`flowlight.model.objects` values, for their bounds): the device
+        writes them into the transmittance (T0 where they left)."""
+        raise NotImplementedError
+
+    def set_scratch(self, cells: np.ndarray, colours: np.ndarray) -> None:
+        """This frame's scratchpad: unique flat cells (int32) and colours ``(n, C)``."""
+        raise NotImplementedError
+
+    def assemble(self) -> None:
+        """Queue this frame's emission (direct light, bounce, further bounces with the
+        light now, scratchpad) into the buffer the flow reads."""
+        raise NotImplementedError
+
+    def finish(self) -> None:
+        """Wait for the queued work (for timing)."""
+
+    def read_emission(self) -> np.ndarray:
+        """The emission the next iterations use, ``grid + (C,)`` float32 (tests)."""
+        raise NotImplementedError
+
+    def read_transmittance(self) -> np.ndarray:
+        """The transmittance with the objects written in, ``grid`` float32 (tests)."""
+        raise NotImplementedError
+
+    def read_faces(self) -> np.ndarray:
+        """With ``record_faces``: the light received at each open cell's faces,
+        ``(2 d, C) + grid``; face f of cell o is the face of the solid cell
+        ``o - side e_k`` with numpy axis ``k = f // 2`` and ``side = -1, +1`` for f even, odd."""
+        raise NotImplementedError
+
+    def direct_cells(self) -> np.ndarray:
+        """The direct light at every open cell's centre, ``grid + (C,)`` float32 (what
+        the renderer adds to the volume's light): one pass, read back."""
+        raise NotImplementedError
+
+    def release(self) -> None:
+        """Free the device memory; the backend gets its own scene back."""

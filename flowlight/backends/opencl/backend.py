@@ -149,6 +149,7 @@ class OpenCLBackend(Backend):
         self._emit_count = 0
         self._defines_now: dict | None = None
         self._bound: tuple | None = None
+        self._resident_frame = None  # a ResidentFrame that owns T and E, or None
         self._upload(scene, {"transmittance", "axis_transmittance", "emission"})
 
     # ------------------------------------------------------------------ specialisation
@@ -160,6 +161,8 @@ class OpenCLBackend(Backend):
         return None
 
     def _dense(self, scene: Scene) -> bool:
+        if self._resident_frame is not None:
+            return True  # the resident frame writes a dense emission on the device
         if scene.is_sparse:
             return False
         return scene.emitter_count >= scene.cells * DENSE_EMISSION_SHARE
@@ -302,6 +305,11 @@ class OpenCLBackend(Backend):
         self._queue.finish()
 
     def update_scene(self, scene: Scene) -> None:
+        if self._resident_frame is not None:
+            raise FlowlightError(
+                "scene: a resident frame owns this backend's transmittance and emission; "
+                "move lights and objects through it, or release it first"
+            )
         changed = self._check_edit(scene)
         if self._dense(scene) != self._dense(self.scene):
             changed.add("emission")
@@ -309,6 +317,39 @@ class OpenCLBackend(Backend):
             self._upload(scene, changed)
         else:
             self.scene = scene
+
+    # ------------------------------------------------------------------ resident frame
+    def resident_frame(self, scene: Scene, *, further_bounces: bool = False, record_faces: bool = False):
+        """An :class:`~flowlight.backends.opencl.frame.OpenCLFrame` for ``scene``."""
+        from flowlight.backends.opencl.frame import OpenCLFrame
+
+        if self._resident_frame is not None:
+            raise FlowlightError("resident_frame: this backend has one already; release it first")
+        if "axis_transmittance" in self._check_edit(scene):
+            self._upload(scene, {"axis_transmittance"})
+        return OpenCLFrame(self, scene, further_bounces=further_bounces, record_faces=record_faces)
+
+    def _adopt(self, frame, scene: Scene, transmittance, emission) -> None:
+        """The resident ``frame``'s device buffers become the flow's T and dense E (the
+        backend owns and releases them from now on)."""
+        for buf in (self._transmittance, self._emission, self._emit_cells, self._emit_colours):
+            if buf is not None:
+                buf.release()
+        self._resident_frame = frame
+        self._transmittance, self._emission = transmittance, emission
+        self._emit_cells = self._emit_colours = None
+        self._emit_count = 0
+        self.scene = scene
+        self._bind(self._defines(scene))
+        self._bound = (self._transmittance, self._axis, self._emission, None, None, 0)
+
+    def _detach(self) -> None:
+        """Back to the backend's own scene after a resident frame: uploaded again."""
+        for buf in (self._transmittance, self._emission):
+            buf.release()
+        self._resident_frame = None
+        self._transmittance = self._emission = None
+        self._upload(self.scene, {"transmittance", "emission"})
 
     def release(self) -> None:
         if self._queue is not None:

@@ -1,4 +1,4 @@
-"""The OpenCL backend's program: ``kernels/flow.cl`` specialised with ``#define``s
+"""The OpenCL backend's programs: ``kernels/flow.cl`` (and ``kernels/frame.cl``) specialised with ``#define``s
 (through :func:`flowlight.resources.specialised_source`, which adds the ``#line``
 marker), built once per context and specialisation for the life of the process, by
 any thread.
@@ -21,17 +21,18 @@ _PROGRAMS: dict[tuple, Any] = {}
 _PROGRAMS_LOCK = threading.Lock()
 
 
-def build_program(context, defines: dict[str, object]):
-    """``kernels/flow.cl`` specialised by ``defines``, compiled once per context and
-    specialisation for the life of the process."""
-    key = (context.int_ptr, tuple(sorted(defines.items())))
+def build_program(context, defines: dict[str, object], name: str = "flow.cl"):
+    """``kernels/<name>`` (the flow, or ``frame.cl``, the resident frame) specialised
+    by ``defines``, compiled once per context and specialisation for the life of the
+    process."""
+    key = (context.int_ptr, name, tuple(sorted(defines.items())))
     with _PROGRAMS_LOCK:
         program = _PROGRAMS.get(key)
         if program is None:
-            text = resources.specialised_source("kernels", "flow.cl", defines)
+            text = resources.specialised_source("kernels", name, defines)
             try:
                 program = cl.Program(context, text).build(options=["-cl-std=CL1.2"])
             except cl.RuntimeError as exc:
-                raise BackendUnavailableError(f"opencl: flow.cl failed to build for {defines}: {exc}") from None
+                raise BackendUnavailableError(f"opencl: {name} failed to build for {defines}: {exc}") from None
             _PROGRAMS[key] = program
     return program

@@ -1,0 +1,188 @@
+"""The resident frame of the OpenCL backend, :class:`OpenCLFrame`: docs/bounce.md's
+frame computed in device memory (``kernels/frame.cl``).
+
+Made by :meth:`OpenCLBackend.resident_frame`. At set-up it uploads the static scene
+once (the transmittance without objects T0, the scene's own emission, the albedo) and
+hands the backend two buffers of its own making: the transmittance the flow reads,
+which the ``objects`` kernel rewrites each frame from T0 and the objects, and the
+dense emission, which the ``emission`` kernel assembles each frame (the direct light of
+every exposed face by the exact traversal, its bounce gathered into the open cell in
+front, the further bounces) and ``scratch_add`` completes. Per frame the host sends only
+:mod:`flowlight.model.frame`'s records: a few dozen bytes per light and object and per
+scratchpad cell, through the backend's one transfer function, ``_to_device``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from flowlight.model.errors import FlowlightError
+from flowlight.model.frame import LIGHT_WIDTH, OBJECT_WIDTH, object_bounds
+from flowlight.model.scene import Scene
+from flowlight.backends.base import ResidentFrame
+from flowlight.backends.opencl.program import build_program
+
+try:
+    import pyopencl as cl
+except ImportError:  # pragma: no cover - the package depends on pyopencl
+    cl = None
+
+
+class OpenCLFrame(ResidentFrame):
+    """docs/bounce.md's frame on the OpenCL backend's device (see the module)."""
+
+    def __init__(self, backend, scene: Scene, *, further_bounces: bool = False, record_faces: bool = False):
+        super().__init__(backend, scene, further_bounces=further_bounces, record_faces=record_faces)
+        b = self.backend
+        if b.config.precision != "float32":
+            raise FlowlightError(
+                f"precision: the resident frame computes in float32, this simulation is {b.config.precision}"
+            )
+        self._queue = b._queue
+        self._grid_xyz = b._grid_xyz
+        shape, channels = scene.shape, scene.channels
+        self._n = scene.cells
+        planar = lambda a: np.ascontiguousarray(np.moveaxis(np.asarray(a, np.float32), -1, 0))  # noqa: E731
+        self._base = b._to_device(scene.transmittance.astype(np.float32))
+        self._scene_emission = b._to_device(planar(scene.dense_emission()))
+        self._albedo = None if scene.albedo is None else b._to_device(planar(scene.albedo))
+        mf = cl.mem_flags
+        ctx = b._context
+        cells = self._n * 4
+        self._tau = cl.Buffer(ctx, mf.READ_WRITE, size=cells)
+        transmittance = cl.Buffer(ctx, mf.READ_WRITE, size=cells)
+        emission = cl.Buffer(ctx, mf.READ_WRITE, size=cells * channels)
+        self._faces = cl.Buffer(ctx, mf.READ_WRITE, size=cells * channels * 2 * scene.dims) if record_faces else None
+        self._cells = None
+        self._lights = self._objects = self._scratch_cells = self._scratch_colours = None
+        self._nlights = self._nobjects = self._nscratch = 0
+        self._object_rows = np.zeros((0, OBJECT_WIDTH), np.float32)
+        self._object_bounds = None
+        defines = {"DIMS": scene.dims, "CHANNELS": channels}
+        if scene.albedo is not None:
+            defines["ALBEDO"] = True
+        if further_bounces:
+            defines["FURTHER"] = True
+        if record_faces:
+            defines["RECORD_FACES"] = True
+        program = build_program(ctx, defines, "frame.cl")
+        self._k_objects = cl.Kernel(program, "objects")
+        self._k_emission = cl.Kernel(program, "emission")
+        self._k_scratch = cl.Kernel(program, "scratch_add")
+        self._k_cells = cl.Kernel(program, "direct_cells")
+        nx, ny, nz = (self._grid_xyz + (1,))[:3]
+        self._dims = np.int32(nx), np.int32(ny), np.int32(nz)
+        b._adopt(self, scene, transmittance, emission)
+        self._transmittance, self._emission = transmittance, emission
+        self._run_objects(((0, n) for n in shape))  # T = T0 and tau, once
+        self._queue.finish()
+
+    # ------------------------------------------------------------------ records in
+    def _put(self, array: np.ndarray, old):
+        """A record array to the device through the backend's one transfer function
+        (None for no rows); the old buffer is reused when the size matches."""
+        if not len(array):
+            if old is not None:
+                old.release()
+            return None
+        new = self.backend._to_device(np.ascontiguousarray(array), old)
+        if old is not None and new is not old:
+            old.release()
+        return new
+
+    def set_lights(self, records: np.ndarray) -> None:
+        records = np.asarray(records, np.float32).reshape(-1, LIGHT_WIDTH)
+        self._lights = self._put(records, self._lights)
+        self._nlights = len(records)
+
+    def set_objects(self, records: np.ndarray, objects) -> None:
+        records = np.asarray(records, np.float32).reshape(-1, OBJECT_WIDTH)
+        if np.array_equal(records, self._object_rows):
+            return
+        bounds = object_bounds(list(objects), self.scene.shape)
+        region = _union(self._object_bounds, bounds)
+        self._objects = self._put(records, self._objects)
+        self._nobjects = len(records)
+        self._object_rows, self._object_bounds = records.copy(), bounds
+        if region is not None:
+            self._run_objects(region)
+
+    def set_scratch(self, cells: np.ndarray, colours: np.ndarray) -> None:
+        self._scratch_cells = self._put(np.asarray(cells, np.int32), self._scratch_cells)
+        self._scratch_colours = self._put(np.asarray(colours, np.float32), self._scratch_colours)
+        self._nscratch = len(cells)
+
+    # ------------------------------------------------------------------ kernels
+    def _run_objects(self, region) -> None:
+        region = list(region)[::-1]  # numpy axis order -> (x, y[, z])
+        offset = tuple(first for first, _ in region)
+        size = tuple(stop - first for first, stop in region)
+        dummy = self.backend._dummy
+        self._k_objects.set_args(self._base, self._transmittance, self._tau, self._objects or dummy,
+                                 np.int32(self._nobjects), *self._dims)
+        cl.enqueue_nd_range_kernel(self._queue, self._k_objects, size, None, global_work_offset=offset)
+
+    def assemble(self) -> None:
+        b = self.backend
+        dummy = b._dummy
+        light = b._buffers[b._current] if self.further_bounces else dummy
+        self._k_emission.set_args(
+            self._transmittance, self._tau, self._scene_emission, self._albedo or dummy,
+            self._lights or dummy, np.int32(self._nlights), light, np.float32(b.config.neighbour_weight),
+            self._emission, self._faces or dummy, *self._dims,
+        )
+        cl.enqueue_nd_range_kernel(self._queue, self._k_emission, self._grid_xyz, None)
+        if self._nscratch:
+            self._k_scratch.set_args(self._emission, self._scratch_cells, self._scratch_colours,
+                                     np.int32(self._nscratch), np.int32(self._n))
+            cl.enqueue_nd_range_kernel(self._queue, self._k_scratch, (-(-self._nscratch // 64) * 64,), (64,))
+
+    def finish(self) -> None:
+        self._queue.finish()
+
+    # ------------------------------------------------------------------ reads
+    def _read_planes(self, buf, planes: int) -> np.ndarray:
+        host = np.empty((planes, self._n), np.float32)
+        cl.enqueue_copy(self._queue, host, buf)
+        return host
+
+    def read_emission(self) -> np.ndarray:
+        c = self.scene.channels
+        return np.ascontiguousarray(np.moveaxis(self._read_planes(self._emission, c), 0, -1)).reshape(self.scene.shape + (c,))
+
+    def read_transmittance(self) -> np.ndarray:
+        return self._read_planes(self._transmittance, 1).reshape(self.scene.shape)
+
+    def read_faces(self) -> np.ndarray:
+        if self._faces is None:
+            raise FlowlightError("record_faces: this resident frame was made without record_faces=True")
+        c, d = self.scene.channels, self.scene.dims
+        return self._read_planes(self._faces, 2 * d * c).reshape((2 * d, c) + self.scene.shape)
+
+    def direct_cells(self) -> np.ndarray:
+        c = self.scene.channels
+        if self._cells is None:
+            self._cells = cl.Buffer(self.backend._context, cl.mem_flags.READ_WRITE, size=self._n * c * 4)
+        self._k_cells.set_args(self._transmittance, self._tau, self._lights or self.backend._dummy,
+                               np.int32(self._nlights), self._cells, *self._dims)
+        cl.enqueue_nd_range_kernel(self._queue, self._k_cells, self._grid_xyz, None)
+        return np.ascontiguousarray(np.moveaxis(self._read_planes(self._cells, c), 0, -1)).reshape(self.scene.shape + (c,))
+
+    def release(self) -> None:
+        b = self.backend
+        if b._queue is not None and b._resident_frame is self:
+            b._detach()
+        for buf in (self._base, self._scene_emission, self._albedo, self._tau, self._faces, self._cells,
+                    self._lights, self._objects, self._scratch_cells, self._scratch_colours):
+            if buf is not None:
+                buf.release()
+        self._base = self._scene_emission = self._albedo = self._tau = self._faces = self._cells = None
+        self._lights = self._objects = self._scratch_cells = self._scratch_colours = None
+
+
+def _union(a, b):
+    if a is None:
+        return b
+    if b is None:
+        return a
+    return tuple((min(x[0], y[0]), max(x[1], y[1])) for x, y in zip(a, b))

@@ -1,0 +1,234 @@
+"""The frame of a dynamic scene with everything resident on the backend:
+:class:`DynamicSimulation`, the successor of :class:`~flowlight.light.frame.LitSimulation`.
+
+Each frame takes only what moves: the lights, the dynamic objects (spheres and boxes)
+and the scratchpad's few cells. On a backend with a resident frame (OpenCL, GL:
+:meth:`flowlight.backends.base.Backend.resident_frame`) they go to the device as a few
+float32 records (:mod:`flowlight.model.frame`), and the device writes the objects into
+the transmittance, computes the direct light of every exposed face by the exact grid
+traversal, gathers the bounce into the open cells, adds the further bounces and the
+scratchpad, and iterates: the host's work per frame does not grow with the grid. On
+the numpy reference, or with ``path="host"``, the same frame is computed on the host
+by today's path (``with_objects``, :func:`~flowlight.light.direct.direct_light`,
+:class:`~flowlight.light.frame.LitSimulation`'s emission, an upload): the reference
+the device path is tested against and the baseline of ``benchmarks/frame.py``.
+
+    sim = Simulation(scene, backend="opencl")
+    dyn = DynamicSimulation(sim, lights=[PointLight((16, 28, 16), intensity=1e4)])
+    for t in range(200):
+        dyn.frame(4, lights=[PointLight((16 + 8 * sin(t / 20), 28, 16), intensity=1e4)],
+                  objects=[Sphere((16, 10 + t / 20, 16), 3.0)])
+
+Layer: :mod:`flowlight.light`; drives a :class:`flowlight.solve.Simulation`.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from flowlight.light.direct import DirectionalLight, PointLight, SpotLight, _colour, direct_light
+from flowlight.light.frame import LitSimulation
+from flowlight.model.errors import FlowlightError
+from flowlight.model.frame import (
+    LIGHT_FIELDS,
+    LIGHT_POINT,
+    LIGHT_SPOT,
+    LIGHT_SUN,
+    LIGHT_WIDTH,
+    object_records,
+    scratch_records,
+)
+from flowlight.model.objects import with_objects
+
+PATHS = ("auto", "device", "host")
+PARTS = ("objects", "direct", "emission", "upload", "iterations")
+"""The parts of a frame that :meth:`DynamicSimulation.frame` times with ``timed=True``
+(the device path fuses the direct light into its emission pass: "direct" stays 0)."""
+
+
+def light_records(lights, dims: int, channels: int) -> np.ndarray:
+    """(n, LIGHT_WIDTH) float32: each light as :mod:`flowlight.model.frame`'s row,
+    checked as :func:`~flowlight.light.direct.direct_light` checks it."""
+    rows = np.zeros((len(lights), LIGHT_WIDTH), np.float32)
+    f = LIGHT_FIELDS
+    for row, light in zip(rows, lights):
+        colour = _colour(light, channels)
+        row[f["colour"] : f["colour"] + channels] = colour
+        if isinstance(light, DirectionalLight):
+            d = np.asarray(light.direction, np.float64)
+            if d.shape != (dims,) or not np.linalg.norm(d) > 0:
+                raise FlowlightError(f"direction: {light.direction} is not a nonzero {dims}D vector")
+            row[f["kind"]] = LIGHT_SUN
+            row[f["direction"] : f["direction"] + dims] = -d / np.linalg.norm(d)
+            continue
+        if not isinstance(light, (PointLight, SpotLight)):
+            raise FlowlightError(f"lights: {type(light).__name__} is not a PointLight, SpotLight or DirectionalLight")
+        p = np.asarray(light.position, np.float64)
+        if p.shape != (dims,) or not np.isfinite(p).all():
+            raise FlowlightError(f"position: {light.position} is not a {dims}D position")
+        row[f["kind"]] = LIGHT_POINT
+        row[f["position"] : f["position"] + dims] = p
+        if isinstance(light, SpotLight):
+            axis = np.asarray(light.direction, np.float64)
+            if axis.shape != (dims,) or not np.linalg.norm(axis) > 0:
+                raise FlowlightError(f"direction: {light.direction} is not a nonzero {dims}D vector")
+            edge = max(light.softness, 1e-9)
+            row[f["kind"]] = LIGHT_SPOT
+            row[f["direction"] : f["direction"] + dims] = axis / np.linalg.norm(axis)
+            row[f["cone"] : f["cone"] + 2] = light.angle + edge / 2, edge
+    return rows
+
+
+class SparseScratchpad:
+    """Light for one frame only, held as its few cells (no grid on the host): cleared
+    after every frame. The same additions as :class:`~flowlight.light.frame.Scratchpad`."""
+
+    def __init__(self, shape, channels: int):
+        self.shape = tuple(shape)
+        self.channels = channels
+        self.values: dict[tuple, np.ndarray] = {}
+
+    def add(self, cell, colour) -> None:
+        """Add light at a cell (numpy index order) for this frame."""
+        colour = np.broadcast_to(np.asarray(colour, np.float32), (self.channels,))
+        if (colour < 0).any() or not np.isfinite(colour).all():
+            raise FlowlightError(f"scratchpad: light {colour} must be finite and >= 0")
+        cell = tuple(int(i) for i in cell)
+        if len(cell) != len(self.shape) or not all(0 <= i < n for i, n in zip(cell, self.shape)):
+            raise FlowlightError(f"scratchpad: cell {cell} is outside the grid {self.shape}")
+        self.values[cell] = self.values.get(cell, np.zeros(self.channels, np.float32)) + colour
+
+    def clear(self) -> None:
+        self.values = {}
+
+
+class DynamicSimulation:
+    """A simulation whose frames take lights and objects and keep everything else on
+    the backend (see the module). ``path``: ``auto`` (the device where the backend
+    has a resident frame, else the host), ``device`` (refused where it has none) or
+    ``host`` (today's path, the reference)."""
+
+    def __init__(self, sim, lights=(), objects=(), *, further_bounces: bool = False, path: str = "auto",
+                 record_faces: bool = False):
+        if path not in PATHS:
+            raise FlowlightError(f"path: {path!r} is not one of {', '.join(PATHS)}")
+        self.sim = sim
+        self.base = sim.scene
+        self.further_bounces = further_bounces
+        self.scratchpad = SparseScratchpad(self.base.shape, self.base.channels)
+        self.engine = None
+        if path != "host":
+            if sim.config.precision == "float32":
+                self.engine = sim.backend.resident_frame(self.base, further_bounces=further_bounces,
+                                                         record_faces=record_faces)
+            if self.engine is None and path == "device":
+                raise FlowlightError(
+                    f"path: the {sim.backend.name} backend has no resident frame for {sim.config.precision}; "
+                    "use path='host' (or 'auto')"
+                )
+        self.path = "host" if self.engine is None else "device"
+        self._lit = LitSimulation(sim, (), further_bounces) if self.engine is None else None
+        self.lights: list = []
+        self.objects: list = []
+        self.timings: dict[str, float] = {}
+        self._emission = None
+        self.move(lights=lights, objects=objects)
+
+    # ------------------------------------------------------------------ per frame
+    def move(self, lights=None, objects=None) -> None:
+        """New lights and/or objects (None: unchanged) for the next frame."""
+        dims, channels = self.base.dims, self.base.channels
+        if objects is not None:
+            objects = list(objects)
+            if self.engine is not None:
+                self.engine.set_objects(object_records(objects, dims), objects)
+            elif objects != self.objects:
+                self._lit.set_scene(with_objects(self.base, objects) if objects else self.base)
+            self.objects = objects
+        if lights is not None:
+            lights = list(lights)
+            if self.engine is not None:
+                self.engine.set_lights(light_records(lights, dims, channels))
+            else:
+                self._lit.move_lights(lights)
+            self.lights = lights
+
+    def frame(self, iterations: int, *, lights=None, objects=None, timed: bool = False) -> None:
+        """One frame: move what moved, assemble the emission, run ``iterations``
+        iterations, clear the scratchpad. ``timed``: wait after each part and keep
+        its seconds in :attr:`timings` (:data:`PARTS`)."""
+        times = dict.fromkeys(PARTS, 0.0)
+        mark = time.perf_counter()
+
+        def lap(part):
+            nonlocal mark
+            if timed:
+                if self.engine is not None:
+                    self.engine.finish()
+                else:
+                    self.sim.backend.finish()
+            now = time.perf_counter()
+            times[part] += now - mark
+            mark = now
+
+        self.move(lights=lights, objects=objects)
+        if self.engine is not None:
+            self.engine.set_scratch(*scratch_records(self.scratchpad.values, self.base.shape, self.base.channels))
+            lap("objects")
+            self.engine.assemble()
+            lap("emission")
+        else:
+            lit = self._lit
+            lap("objects")
+            if lit.received is None:
+                _, lit.received = direct_light(lit.base, lit.lights, lit.faces, cells=False)
+            lap("direct")
+            for cell, colour in self.scratchpad.values.items():
+                lit.scratchpad.add(cell, colour)
+            self._emission = lit.frame_emission()
+            lit.scratchpad.clear()
+            lap("emission")
+            self.sim.set_scene(lit.base.replace(emission=self._emission))
+            lap("upload")
+        self.sim.step(iterations)
+        lap("iterations")
+        self.scratchpad.clear()
+        if timed:
+            self.timings = times
+
+    # ------------------------------------------------------------------ reads
+    def emission(self) -> np.ndarray:
+        """The emission of the last frame (before its first: the next one's on the
+        device), ``grid + (C,)`` float32."""
+        if self.engine is not None:
+            return self.engine.read_emission()
+        if self._emission is None:
+            self._emission = self._lit.frame_emission()
+        return self._emission
+
+    def transmittance(self) -> np.ndarray:
+        """The transmittance with the objects written in, ``grid`` float32."""
+        if self.engine is not None:
+            return self.engine.read_transmittance()
+        return self._lit.base.transmittance
+
+    def total_light(self) -> np.ndarray:
+        """Direct plus indirect light at the open cells (what the renderer shows),
+        float64."""
+        if self.engine is not None:
+            return self.sim.light.astype(np.float64) + self.engine.direct_cells()
+        return self._lit.total_light()
+
+    def release(self) -> None:
+        """Give the backend its own scene back (the simulation stays usable)."""
+        if self.engine is not None:
+            self.engine.release()
+            self.engine = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.release()

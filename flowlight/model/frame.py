@@ -1,0 +1,108 @@
+"""The per-frame parameters of a dynamic scene as the device sees them: a few float32
+records, never a grid.
+
+A resident frame (:mod:`flowlight.light.dynamic`) hands a backend each frame only its
+lights, its dynamic objects and the scratchpad's few cells; the backend keeps the
+scene, the transmittance, the emission and the light in its own memory. These records
+are the whole of that hand-over, one row per light or object, so that the bytes sent
+per frame do not grow with the grid:
+
+- :data:`LIGHT_FIELDS`: a light's row (point, spot or sun), written by
+  :func:`flowlight.light.dynamic.light_records` from the light dataclasses;
+- :data:`OBJECT_FIELDS`: a sphere's or box's row, :func:`object_records`;
+- the scratchpad: flat cell indices and their colours, :func:`scratch_records`.
+
+Positions and directions are in (x, y, z) cell units (z = 0 in 2D), as
+:mod:`flowlight.model.objects` and :mod:`flowlight.light.direct` take them. The kernels
+(``kernels/frame.cl``) and shaders (``shaders/flow/frame*.frag``) read the fields at
+these offsets; change both together.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from flowlight.model.errors import FlowlightError
+from flowlight.model.objects import Box, Sphere
+
+LIGHT_POINT, LIGHT_SPOT, LIGHT_SUN = 0, 1, 2
+LIGHT_FIELDS = {
+    "kind": 0,  # LIGHT_POINT, LIGHT_SPOT or LIGHT_SUN
+    "position": 1,  # x, y, z (point and spot)
+    "direction": 4,  # spot: its unit axis; sun: the unit vector towards the sun
+    "colour": 7,  # colour times intensity, per channel (grey: channel 0)
+    "cone": 10,  # spot: half-angle + softness / 2, softness (degrees, softness >= 1e-9)
+}
+LIGHT_WIDTH = 16  # floats per light (the rest unused: 64-byte rows)
+
+OBJECT_SPHERE, OBJECT_BOX = 0, 1
+OBJECT_FIELDS = {
+    "kind": 0,  # OBJECT_SPHERE or OBJECT_BOX
+    "opacity": 1,
+    "a": 2,  # sphere: centre x, y, z; box: low x, y, z
+    "b": 5,  # sphere: radius, radius^2, unused; box: high x, y, z
+}
+OBJECT_WIDTH = 8
+COVERAGE_SAMPLES = 4  # per axis, as flowlight.model.objects.with_objects by default
+
+
+def _xyz(values, dims: int, what: str) -> np.ndarray:
+    v = np.asarray(values, np.float64).ravel()
+    if v.shape != (dims,) or not np.isfinite(v).all():
+        raise FlowlightError(f"{what}: {values} is not a finite {dims}D vector")
+    return np.concatenate([v, np.zeros(3 - dims)])
+
+
+def object_records(objects, dims: int) -> np.ndarray:
+    """(n, OBJECT_WIDTH) float32: each :class:`Sphere` or :class:`Box` as its row."""
+    rows = np.zeros((len(objects), OBJECT_WIDTH), np.float32)
+    for row, obj in zip(rows, objects):
+        if not 0.0 <= obj.opacity <= 1.0:
+            raise FlowlightError(f"opacity: {obj.opacity} is outside [0, 1]")
+        row[OBJECT_FIELDS["opacity"]] = obj.opacity
+        a, b = OBJECT_FIELDS["a"], OBJECT_FIELDS["b"]
+        if isinstance(obj, Sphere):
+            radius = float(obj.radius)
+            if not (np.isfinite(radius) and radius >= 0):
+                raise FlowlightError(f"radius: {obj.radius} is not a finite number >= 0")
+            row[OBJECT_FIELDS["kind"]] = OBJECT_SPHERE
+            row[a : a + 3] = _xyz(obj.centre, dims, "centre")
+            row[b : b + 2] = radius, radius * radius
+        elif isinstance(obj, Box):
+            row[OBJECT_FIELDS["kind"]] = OBJECT_BOX
+            row[a : a + 3] = _xyz(obj.low, dims, "low")
+            row[b : b + 3] = _xyz(obj.high, dims, "high")
+        else:
+            raise FlowlightError(f"objects: {type(obj).__name__} is not a Sphere or a Box")
+    return rows
+
+
+def object_bounds(objects, shape) -> tuple[tuple[int, int], ...] | None:
+    """The cells, per numpy axis as (first, stop), that the objects can touch: the
+    device rewrites only these (None: no object touches the grid)."""
+    dims = len(shape)
+    low = np.full(dims, np.inf)
+    high = np.full(dims, -np.inf)
+    for obj in objects:
+        if isinstance(obj, Sphere):
+            c = np.asarray(obj.centre, np.float64)[::-1]
+            lo, hi = c - obj.radius, c + obj.radius
+        else:
+            lo, hi = np.asarray(obj.low, np.float64)[::-1], np.asarray(obj.high, np.float64)[::-1]
+        low, high = np.minimum(low, lo), np.maximum(high, hi)
+    if not objects:
+        return None
+    first = np.clip(np.floor(low) - 1, 0, np.array(shape)).astype(int)
+    stop = np.clip(np.floor(high) + 2, 0, np.array(shape)).astype(int)
+    if (stop <= first).any():
+        return None
+    return tuple((int(f), int(s)) for f, s in zip(first, stop))
+
+
+def scratch_records(values: dict, shape, channels: int) -> tuple[np.ndarray, np.ndarray]:
+    """(cells int32 flat indices, colours float32 (n, C)) from a {cell: colour} map."""
+    if not values:
+        return np.zeros(0, np.int32), np.zeros((0, channels), np.float32)
+    cells = np.array([np.ravel_multi_index(tuple(c), shape) for c in values], np.int32)
+    colours = np.array(list(values.values()), np.float32).reshape(len(values), channels)
+    return cells, colours

@@ -1,0 +1,294 @@
+/* flowlight: one frame of a dynamic scene on the device (docs/bounce.md's rules, the
+   host reference is flowlight.light.direct and flowlight.model.objects).
+
+     objects        T = T0 * prod (1 - coverage * opacity), tau = -ln T (1e30 if solid),
+                    over the cells the objects can touch (a global offset)
+     emission       E = E_scene + the bounce of every exposed face around each open
+                    cell (a gather: each open cell adds its own faces, no atomics)
+                    [+ further bounce albedo * wn * L] ; the direct light of each face
+                    by the exact grid traversal (traverse(), optical_depths' rule)
+     scratch_add    E += the scratchpad's few cells (unique cells: no atomics)
+     direct_cells   the direct light at every open cell's centre (for the renderer)
+
+   Defines: DIMS (2, 3), CHANNELS (1, 3), ALBEDO (the scene has an albedo: bounce),
+   FURTHER (further bounces: reads the light),
+   RECORD_FACES (tests: each face's received light into a buffer (2 DIMS, C, N)).
+   Records: flowlight.model.frame (LIGHT_WIDTH floats a light, OBJECT_WIDTH an object).
+   Everything is float32 (the host reference computes in float64: the tests' tolerance
+   says why they still agree). Cells are (x, y, z), z = 0 in 2D; flat j = (z ny + y) nx + x. */
+
+#pragma OPENCL FP_CONTRACT OFF
+
+#define LIGHT_WIDTH 16
+#define OBJECT_WIDTH 8
+#define BLOCKED 1e30f
+#define PI_F 3.14159265358979323846f
+
+#if CHANNELS == 1
+#define FOR_CH(X) X(0)
+#else
+#define FOR_CH(X) X(0) X(1) X(2)
+#endif
+
+/* per-channel light sums r0 .. r2 */
+#define RECEIVED(ch) float r##ch = 0.0f;
+#define ADD(ch) r##ch = r##ch + g * L[7 + ch];
+
+inline int flat_of(const int3 c, const int nx, const int ny)
+{
+    return (c.z * ny + c.y) * nx + c.x;
+}
+
+/* The optical depth from p to q (cell units, x y z), optical_depths' exact traversal
+   (Amanatides and Woo): each cell crossed adds tau * (length inside it); the cell
+   `skip` adds nothing, nor does the start cell unless count_start. Ties between axes
+   go to z, then y, then x (numpy's argmin over (z, y, x)). */
+float traverse(global const float* restrict tau, const int nx, const int ny, const int nz,
+               const float3 p, const float3 q, const int skip, const bool count_start)
+{
+    const float3 d = q - p;
+    const float length = sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
+    if (!(length > 0.0f))
+        return 0.0f;
+    int3 cell = convert_int3(floor(p));
+    const int3 hi = (int3)(nx - 1, ny - 1, nz - 1);
+    const int start = flat_of(clamp(cell, (int3)(0), hi), nx, ny);
+    const int3 step = (int3)(d.x > 0 ? 1 : d.x < 0 ? -1 : 0, d.y > 0 ? 1 : d.y < 0 ? -1 : 0,
+                             d.z > 0 ? 1 : d.z < 0 ? -1 : 0);
+    const float3 inv = (float3)(d.x != 0 ? 1.0f / fabs(d.x) : INFINITY, d.y != 0 ? 1.0f / fabs(d.y) : INFINITY,
+                                d.z != 0 ? 1.0f / fabs(d.z) : INFINITY);
+    const float3 cf = convert_float3(cell);
+    const float3 boundary = (float3)(step.x > 0 ? cf.x + 1.0f : cf.x, step.y > 0 ? cf.y + 1.0f : cf.y,
+                                     step.z > 0 ? cf.z + 1.0f : cf.z);
+    float3 t_max = (float3)(d.x != 0 ? (boundary.x - p.x) / d.x : INFINITY,
+                            d.y != 0 ? (boundary.y - p.y) / d.y : INFINITY,
+                            d.z != 0 ? (boundary.z - p.z) / d.z : INFINITY);
+    float depth = 0.0f, t_now = 0.0f;
+    const int limit = nx + ny + nz + 8;
+    for (int n = 0; n < limit; ++n) {
+        const float t_next = fmin(fmin(fmin(t_max.x, t_max.y), t_max.z), 1.0f);
+        const int f = flat_of(clamp(cell, (int3)(0), hi), nx, ny);
+        const float seg = (t_next - t_now) * length;
+        if (f != skip && (count_start || f != start))
+            depth = depth + tau[f] * seg;
+        t_now = t_next;
+        if (t_next >= 1.0f)
+            break;
+        if (t_max.z <= t_max.y && t_max.z <= t_max.x) {
+            cell.z += step.z; t_max.z = t_max.z + inv.z;
+        } else if (t_max.y <= t_max.x) {
+            cell.y += step.y; t_max.y = t_max.y + inv.y;
+        } else {
+            cell.x += step.x; t_max.x = t_max.x + inv.x;
+        }
+    }
+    return depth;
+}
+
+/* The light of light record L arriving at q, as a factor of its colour: transmittance
+   of the path, spread and cone; *towards gets the unit vector to the light. */
+float reaching(global const float* restrict tau, const int nx, const int ny, const int nz,
+               global const float* restrict L, const float3 q, const int skip, float3* towards)
+{
+    const int kind = (int)L[0];
+    if (kind == 2) { /* sun: from where the ray towards it leaves the grid, first cell counted */
+        const float3 t = (float3)(L[4], L[5], L[6]);
+        const float3 extent = (float3)(nx, ny, nz);
+        const float ex = t.x > 0 ? (extent.x - q.x) / t.x : t.x < 0 ? -q.x / t.x : INFINITY;
+        const float ey = t.y > 0 ? (extent.y - q.y) / t.y : t.y < 0 ? -q.y / t.y : INFINITY;
+#if DIMS == 3
+        const float ez = t.z > 0 ? (extent.z - q.z) / t.z : t.z < 0 ? -q.z / t.z : INFINITY;
+#else
+        const float ez = INFINITY;
+#endif
+        const float exit = fmin(fmin(ex, ey), ez);
+        const float3 source = q + t * exit;
+        *towards = t;
+        return exp(-traverse(tau, nx, ny, nz, source, q, skip, true));
+    }
+    const float3 p = (float3)(L[1], L[2], L[3]);
+    const float3 delta = q - p;
+    const float r = sqrt(delta.x * delta.x + delta.y * delta.y + delta.z * delta.z);
+    if (!(r > 0.0f)) {
+        *towards = (float3)(0.0f);
+        return 0.0f;
+    }
+#if DIMS == 3
+    float spread = 1.0f / (4.0f * PI_F * r * r);
+#else
+    float spread = 1.0f / (2.0f * PI_F * r);
+#endif
+    *towards = -delta / r;
+    if (kind == 1) {
+        const float3 axis = (float3)(L[4], L[5], L[6]);
+        const float3 out = delta / r;
+        const float c = clamp(out.x * axis.x + out.y * axis.y + out.z * axis.z, -1.0f, 1.0f);
+        const float angle = degrees(acos(c));
+        spread = spread * clamp((L[10] - angle) / L[11], 0.0f, 1.0f);
+    }
+    if (spread == 0.0f)
+        return 0.0f;
+    return spread * exp(-traverse(tau, nx, ny, nz, p, q, skip, false));
+}
+
+/* The cells [offset, offset + size) that objects can touch: T and tau again. */
+kernel void objects(global const float* restrict base, global float* restrict transmittance,
+                    global float* restrict tau, global const float* restrict records, const int count,
+                    const int nx, const int ny, const int nz)
+{
+    const int3 c = (int3)(get_global_id(0), get_global_id(1), DIMS == 3 ? get_global_id(2) : 0);
+    const int j = flat_of(c, nx, ny);
+    float t = base[j];
+    const float3 corner = convert_float3(c);
+    for (int k = 0; k < count; ++k) {
+        global const float* o = records + k * OBJECT_WIDTH;
+        const float3 a = (float3)(o[2], o[3], o[4]);
+        const float3 b = (float3)(o[5], o[6], o[7]);
+        int inside = 0;
+        for (int sz = 0; sz < (DIMS == 3 ? 4 : 1); ++sz)
+            for (int sy = 0; sy < 4; ++sy)
+                for (int sx = 0; sx < 4; ++sx) {
+                    const float3 q = corner + (float3)((sx + 0.5f) / 4.0f, (sy + 0.5f) / 4.0f,
+                                                       DIMS == 3 ? (sz + 0.5f) / 4.0f : 0.0f);
+                    if (o[0] == 0.0f) {
+                        const float3 e = q - a;
+#if DIMS == 3
+                        inside += e.x * e.x + e.y * e.y + e.z * e.z <= b.y;
+#else
+                        inside += e.x * e.x + e.y * e.y <= b.y;
+#endif
+                    } else {
+#if DIMS == 3
+                        inside += all(q >= a) && all(q <= b);
+#else
+                        inside += q.x >= a.x && q.y >= a.y && q.x <= b.x && q.y <= b.y;
+#endif
+                    }
+                }
+        const float cover = (float)inside / (DIMS == 3 ? 64.0f : 16.0f);
+        t = t * (1.0f - cover * o[1]);
+    }
+    transmittance[j] = t;
+    tau[j] = t > 0.0f ? -log(t) : BLOCKED;
+}
+
+/* The frame's emission at every cell: E_scene, then at an open cell the bounce of
+   each exposed face in front of it (axes z, y, x; from below, then from above: the
+   solid cell s = o - side e_k, the face's normal side e_k), then further bounces. */
+kernel void emission(global const float* restrict transmittance, global const float* restrict tau,
+                     global const float* restrict scene_emission, global const float* restrict albedo,
+                     global const float* restrict lights, const int nlights,
+                     global const float* restrict light, const float wn,
+                     global float* restrict out, global float* restrict faces,
+                     const int nx, const int ny, const int nz)
+{
+    const int3 c = (int3)(get_global_id(0), get_global_id(1), DIMS == 3 ? get_global_id(2) : 0);
+    const int N = nx * ny * nz;
+    const int j = flat_of(c, nx, ny);
+#define DECLARE(ch) float e##ch = scene_emission[ch * N + j]; float fb##ch = 0.0f;
+    FOR_CH(DECLARE)
+#ifdef RECORD_FACES
+    for (int face = 0; face < 2 * DIMS; ++face)
+        for (int ch = 0; ch < CHANNELS; ++ch)
+            faces[(face * CHANNELS + ch) * N + j] = 0.0f;
+#endif
+#ifdef ALBEDO
+    if (transmittance[j] > 0.0f) {
+        for (int face = 0; face < 2 * DIMS; ++face) {
+            const int axis = (DIMS - 1) - face / 2; /* numpy axis order: z (3D), y, x */
+            const int side = face % 2 ? 1 : -1;
+            int3 s = c;
+            if (axis == 0) s.x -= side; else if (axis == 1) s.y -= side; else s.z -= side;
+            const int n_axis = axis == 0 ? nx : axis == 1 ? ny : nz;
+            const int along = axis == 0 ? s.x : axis == 1 ? s.y : s.z;
+            if (along < 0 || along >= n_axis)
+                continue;
+            const int js = flat_of(s, nx, ny);
+            if (transmittance[js] != 0.0f)
+                continue;
+            float3 normal = (float3)(0.0f);
+            if (axis == 0) normal.x = side; else if (axis == 1) normal.y = side; else normal.z = side;
+            const float3 centre = convert_float3(s) + 0.5f + 0.5f * normal;
+#if DIMS == 2
+            const float3 q = (float3)(centre.x, centre.y, 0.0f);
+#else
+            const float3 q = centre;
+#endif
+            FOR_CH(RECEIVED)
+            for (int k = 0; k < nlights; ++k) {
+                global const float* L = lights + k * LIGHT_WIDTH;
+                float3 towards;
+                const float f = reaching(tau, nx, ny, nz, L, q, js, &towards);
+                const float cosine = fmax(0.0f, normal.x * towards.x + normal.y * towards.y + normal.z * towards.z);
+                const float g = f * cosine;
+                FOR_CH(ADD)
+            }
+#ifdef RECORD_FACES
+#define RECORD(ch) faces[(face * CHANNELS + ch) * N + j] = r##ch;
+            FOR_CH(RECORD)
+#endif
+#ifdef FURTHER
+#define BOUNCE(ch) e##ch = e##ch + albedo[ch * N + js] * r##ch; fb##ch = fb##ch + albedo[ch * N + js] * wn;
+#else
+#define BOUNCE(ch) e##ch = e##ch + albedo[ch * N + js] * r##ch;
+#endif
+            FOR_CH(BOUNCE)
+        }
+    }
+#endif
+#ifdef FURTHER
+    {
+        /* the light at the start of the frame, from the padded planar light buffer */
+        const int SY = nx + 2;
+#if DIMS == 3
+        const int SZ = SY * (ny + 2);
+        const int P = SZ * (nz + 2);
+        const int ip = (c.z + 1) * SZ + (c.y + 1) * SY + (c.x + 1);
+#else
+        const int P = SY * (ny + 2);
+        const int ip = (c.y + 1) * SY + (c.x + 1);
+#endif
+#define FEEDBACK(ch) e##ch = e##ch + fb##ch * light[ch * P + ip];
+        FOR_CH(FEEDBACK)
+    }
+#endif
+#define STORE(ch) out[ch * N + j] = e##ch;
+    FOR_CH(STORE)
+}
+
+/* E += the scratchpad (each cell listed once). */
+kernel void scratch_add(global float* restrict out, global const int* restrict cells,
+                        global const float* restrict colours, const int count, const int N)
+{
+    const int k = get_global_id(0);
+    if (k >= count)
+        return;
+    for (int ch = 0; ch < CHANNELS; ++ch)
+        out[ch * N + cells[k]] += colours[k * CHANNELS + ch];
+}
+
+/* The direct light at every open cell's centre (0 in solid cells): no skip, no cosine. */
+kernel void direct_cells(global const float* restrict transmittance, global const float* restrict tau,
+                         global const float* restrict lights, const int nlights, global float* restrict out,
+                         const int nx, const int ny, const int nz)
+{
+    const int3 c = (int3)(get_global_id(0), get_global_id(1), DIMS == 3 ? get_global_id(2) : 0);
+    const int N = nx * ny * nz;
+    const int j = flat_of(c, nx, ny);
+    FOR_CH(RECEIVED)
+    if (transmittance[j] > 0.0f) {
+#if DIMS == 3
+        const float3 q = convert_float3(c) + 0.5f;
+#else
+        const float3 q = (float3)(c.x + 0.5f, c.y + 0.5f, 0.0f);
+#endif
+        for (int k = 0; k < nlights; ++k) {
+            global const float* L = lights + k * LIGHT_WIDTH;
+            float3 towards;
+            const float g = reaching(tau, nx, ny, nz, L, q, -1, &towards);
+            FOR_CH(ADD)
+        }
+    }
+#define STORE_R(ch) out[ch * N + j] = r##ch;
+    FOR_CH(STORE_R)
+}

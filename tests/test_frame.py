@@ -1,0 +1,254 @@
+"""The resident frame (flowlight.light.dynamic, the backends' resident_frame): the
+device's objects, direct light, bounce, further bounces and scratchpad against the host
+reference (flowlight.model.objects, flowlight.light.direct), the flow bit for bit given
+the device's emission, and what crosses to the device per frame.
+
+Tolerances (float32 device against the float64 host, both from the same float32 scene):
+
+- transmittance with objects: the coverage counts are exact (the objects' parameters
+  are dyadic, so every sample's distance test is exact in float32 too); what differs
+  is rounding: the host multiplies in float64 and rounds once, the device rounds after
+  each object's factor, so |dT| <= (objects + 1) ulp of 1, ``TRANSMITTANCE_ATOL``.
+- direct light, received light, emission: a value is a product of a handful of float32
+  operations (spread, cone, cosine, colour: a few ulp, ~1e-6 relative) and of
+  exp(-depth), depth summed along the path in float32 over at most nx + ny + nz cells;
+  the absolute error of depth, which is the relative error of exp(-depth), stays below
+  ~1e-5 for the optical depths of these scenes (< 30 behind the slabs, each step's
+  segment rounded relative to 2^-24). ``LIGHT_RTOL = 1e-4`` of each value, plus
+  ``LIGHT_ATOL = 1e-6`` of the largest value for light that thick occlusion makes tiny.
+  Measured: worst 2.4e-6 relative on faces, 7.4e-6 on cells (values above 1e-3 of the largest).
+- the flow: bit for bit (DESIGN.md's contract) given the device's emission and
+  transmittance, read back and handed to the numpy reference.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from flowlight import Scene, Simulation
+from flowlight.light.direct import DirectionalLight, PointLight, SpotLight, direct_light
+from flowlight.light.dynamic import DynamicSimulation
+from flowlight.light.traversal import exposed_faces
+from flowlight.model.objects import Box, Sphere, with_objects
+
+from conftest import assert_same_light
+
+TRANSMITTANCE_ULPS = 2**-24
+LIGHT_RTOL = 1e-4
+LIGHT_ATOL = 1e-6
+
+
+def assert_close(actual, expected, *, rtol, atol, what):
+    """Every value within atol + rtol * |expected|; else say how many, the worst
+    index, both values and the relative error."""
+    actual = np.asarray(actual, np.float64)
+    expected = np.asarray(expected, np.float64)
+    assert actual.shape == expected.shape, f"{what}: shape {actual.shape} != {expected.shape}"
+    err = np.abs(actual - expected)
+    bad = err > atol + rtol * np.abs(expected)
+    if bad.any():
+        worst = np.unravel_index(np.argmax(np.where(bad, err, 0)), err.shape)
+        raise AssertionError(
+            f"{what}: {int(bad.sum())} of {bad.size} values differ beyond atol={atol:g} rtol={rtol:g}; worst at "
+            f"{tuple(int(i) for i in worst)}: {actual[worst]!r} vs {expected[worst]!r} "
+            f"(relative {err[worst] / max(abs(expected[worst]), 1e-300):.3g})"
+        )
+
+
+def room(dims: int, n: int = 14, channels: int = 3) -> Scene:
+    """A closed room with a fractional slab (T = 0.5, a partial shadow), a fog corner
+    (T = 0.8) and a solid pillar (penumbrae from the lights' positions), albedo on the
+    walls, a little emission of its own."""
+    shape = (n,) * dims
+    t = np.zeros(shape, np.float32)
+    inner = (slice(1, -1),) * dims
+    t[inner] = 1.0
+    t[(slice(3, n - 3),) * (dims - 1) + (slice(5, 6),)] = 0.5  # the half-transmitting slab
+    t[(slice(1, 5),) * dims] = np.minimum(t[(slice(1, 5),) * dims], 0.8)  # fog
+    t[(slice(n // 2, n - 1),) + (slice(n - 5, n - 4),) * (dims - 1)] = 0.0  # the pillar
+    rng = np.random.default_rng(7)
+    albedo = np.where((t == 0)[..., None], rng.uniform(0.2, 0.9, shape + (channels,)), 0).astype(np.float32)
+    e = np.zeros(shape + (channels,), np.float32)
+    e[(2,) * dims] = 3.0
+    return Scene(transmittance=t, emission=e, albedo=albedo)
+
+
+def lights_for(dims: int, n: int = 14):
+    c = n / 2
+    if dims == 2:
+        return [
+            PointLight((c + 0.3, n - 2.6), colour=(1.0, 0.8, 0.6), intensity=40.0),
+            SpotLight((2.4, 2.7), direction=(1.0, 0.6), angle=25.0, softness=10.0, intensity=30.0),
+            DirectionalLight((0.3, 1.0), colour=(0.5, 0.6, 1.0), intensity=0.7),
+        ]
+    return [
+        PointLight((c + 0.3, n - 2.6, c - 0.2), colour=(1.0, 0.8, 0.6), intensity=400.0),
+        SpotLight((2.4, 2.7, 3.1), direction=(1.0, 0.6, 0.8), angle=25.0, softness=10.0, intensity=300.0),
+        DirectionalLight((0.3, 1.0, 0.2), colour=(0.5, 0.6, 1.0), intensity=0.7),
+    ]
+
+
+def objects_for(dims: int):
+    if dims == 2:
+        return [Sphere((6.25, 8.5), 2.5, opacity=0.75), Box((8.0, 2.5), (10.5, 4.75), opacity=0.5)]
+    return [Sphere((6.25, 8.5, 7.0), 2.5, opacity=0.75), Box((8.0, 2.5, 3.0), (10.5, 4.75, 6.5), opacity=0.5)]
+
+
+@pytest.fixture(params=["opencl"])
+def backend(request, cl_context):
+    """(name, options) of each device backend with a resident frame."""
+    from flowlight.backends.opencl import OpenCLOptions
+
+    return "opencl", OpenCLOptions(context=cl_context)
+
+
+def make(backend, scene, **kw):
+    name, options = backend
+    sim = Simulation(scene, backend=name, options=options)
+    return sim, DynamicSimulation(sim, path="device", **kw)
+
+
+@pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
+def test_objects_match_with_objects(backend, dims):
+    scene = room(dims)
+    sim, dyn = make(backend, scene)
+    objects = objects_for(dims)
+    dyn.move(objects=objects)
+    expected = with_objects(scene, objects).transmittance
+    assert_close(dyn.transmittance(), expected, rtol=0.0, atol=(len(objects) + 1) * TRANSMITTANCE_ULPS,
+                 what="transmittance with objects")
+    # moved away: the cells they left are the scene's own again, exactly
+    dyn.move(objects=[])
+    assert np.array_equal(dyn.transmittance(), scene.transmittance)
+    dyn.release()
+    sim.release()
+
+
+def _host_faces_by_slot(scene, received):
+    """The host's received light per face, in the device's (2 d, C) + grid layout."""
+    faces = exposed_faces(scene.transmittance)
+    out = np.zeros((2 * scene.dims, scene.channels) + scene.shape)
+    nrm = faces.normals[:, ::-1]  # numpy axis order
+    axis = np.argmax(np.abs(nrm), axis=1)
+    side = nrm[np.arange(len(axis)), axis]
+    slot = 2 * axis + (side > 0)
+    cells = np.unravel_index(faces.open, scene.shape)
+    for ch in range(scene.channels):
+        out[(slot, np.full(len(slot), ch)) + cells] = received[:, ch]
+    return out
+
+
+@pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
+def test_received_light_matches_reference(backend, dims):
+    scene = room(dims)
+    lights, objects = lights_for(dims), objects_for(dims)
+    sim, dyn = make(backend, scene, record_faces=True)
+    dyn.frame(1, lights=lights, objects=objects)
+    lit = with_objects(scene, objects)
+    _, received = direct_light(lit, lights, cells=False)
+    expected = _host_faces_by_slot(lit, received)
+    assert (expected > 0).sum() > 20  # lit faces, some in partial shadow
+    assert_close(dyn.engine.read_faces(), expected, rtol=LIGHT_RTOL, atol=LIGHT_ATOL * expected.max(),
+                 what="received light of the faces")
+    cells, _ = direct_light(lit, lights)
+    actual = dyn.engine.direct_cells()
+    assert_close(actual, cells, rtol=LIGHT_RTOL, atol=LIGHT_ATOL * cells.max(), what="direct light of the cells")
+    dyn.release()
+    sim.release()
+
+
+@pytest.mark.parametrize("further", [False, True], ids=["bounce", "further"])
+@pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
+def test_emission_matches_host_path(backend, dims, further):
+    """Two frames (the second with the light the first left, for further bounces), with
+    a scratchpad, the device's emission against the host path's."""
+    scene = room(dims)
+    lights, objects = lights_for(dims), objects_for(dims)
+    host_sim = Simulation(scene)
+    host = DynamicSimulation(host_sim, lights, objects, further_bounces=further, path="host")
+    sim, dyn = make(backend, scene, further_bounces=further)
+    dyn.move(lights=lights, objects=objects)
+    for step in range(2):
+        for d in (host, dyn):
+            d.scratchpad.add((3,) * dims, (1.0, 2.0, 0.5))
+            d.scratchpad.add((3,) * dims, (0.5, 0.0, 0.5))
+            d.scratchpad.add((4,) * dims, 2.0)
+        dyn.frame(3)
+        host.frame(3)
+        # the frames iterate the same emission on both, so the light that feeds the
+        # further bounces agrees within the same tolerance
+        e = host.emission()
+        assert_close(dyn.emission(), e, rtol=LIGHT_RTOL, atol=LIGHT_ATOL * e.max(), what=f"emission, frame {step}")
+        host_sim.set_light(sim.light)  # the next frame starts from the same light
+    dyn.release()
+    sim.release()
+
+
+@pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
+def test_flow_bit_for_bit_given_the_emission(backend, dims, float_atol):
+    scene = room(dims)
+    sim, dyn = make(backend, scene, further_bounces=True)
+    dyn.frame(5, lights=lights_for(dims), objects=objects_for(dims))
+    start = sim.light
+    dyn.frame(4)
+    device_scene = scene.replace(transmittance=dyn.transmittance(), emission=dyn.emission())
+    ref = Simulation(device_scene)
+    ref.set_light(start)
+    ref.step(4)
+    assert_same_light(sim.light, ref.light, atol=float_atol, context=f"{dims}D resident frame")
+    dyn.release()
+    sim.release()
+
+
+def test_per_frame_upload_does_not_grow_with_the_grid(backend):
+    """Count every byte that crosses to the device through the backend's one transfer
+    function: after set-up, a frame that moves a light and an object sends records
+    only, never a grid-sized array."""
+    scene = room(3, n=16)
+    sim, dyn = make(backend, scene)
+    sent = []
+    upload = sim.backend._to_device
+
+    def counting(array, *args, **kw):
+        sent.append(np.asarray(array).nbytes)
+        return upload(array, *args, **kw)
+
+    sim.backend._to_device = counting
+    for k in range(3):
+        light = PointLight((8.0 + 0.4 * k, 12.5, 8.2), intensity=100.0)
+        dyn.scratchpad.add((4, 4, 4), 1.0)
+        dyn.frame(2, lights=[light], objects=[Sphere((6.0 + 0.5 * k, 7.0, 8.0), 2.0)])
+    grid_bytes = scene.cells * 4
+    assert sent, "nothing was uploaded: the frame did not go through _to_device"
+    assert max(sent) < grid_bytes / 16, f"a frame sent {max(sent)} bytes at once; the grid is {grid_bytes}"
+    assert sum(sent) / 3 < 512, f"{sum(sent) / 3:.0f} bytes per frame"
+    dyn.release()
+    sim.release()
+
+
+def test_release_gives_the_backend_its_scene_back(backend):
+    scene = room(2)
+    sim, dyn = make(backend, scene)
+    dyn.frame(2, lights=lights_for(2), objects=objects_for(2))
+    dyn.release()
+    ref = Simulation(scene)
+    ref.set_light(sim.light)
+    sim.step(3)
+    ref.step(3)
+    assert_same_light(sim.light, ref.light, context="after release")
+    sim.release()
+
+
+def test_host_path_is_lit_simulation():
+    """path='host' is today's frame: LitSimulation's emission on with_objects' scene."""
+    from flowlight.light.frame import LitSimulation
+
+    scene = room(2)
+    lights, objects = lights_for(2), objects_for(2)
+    dyn = DynamicSimulation(Simulation(scene), lights, objects, path="host")
+    dyn.frame(2)
+    lit = LitSimulation(Simulation(with_objects(scene, objects)), lights)
+    lit.frame(2)
+    assert np.array_equal(dyn.sim.light, lit.sim.light)
+    assert dyn.path == "host"
