@@ -26,8 +26,10 @@
 
 #if CHANNELS == 1
 #define FOR_CH(X) X(0)
+#define FOR_CH_ARG(X, a) X(0, a)
 #else
 #define FOR_CH(X) X(0) X(1) X(2)
+#define FOR_CH_ARG(X, a) X(0, a) X(1, a) X(2, a)
 #endif
 
 /* per-channel light sums r0 .. r2 */
@@ -172,6 +174,37 @@ kernel void objects(global const float* restrict base, global float* restrict tr
     tau[j] = t > 0.0f ? -log(t) : BLOCKED;
 }
 
+/* The light that face (its solid cell s, its normal into the open cell) receives from
+   every light, cosine included: (r0, r1, r2, unused). */
+float4 face_light(global const float* restrict tau, const int nx, const int ny, const int nz,
+                  global const float* restrict lights, const int nlights, const int3 s, const float3 normal,
+                  const int js)
+{
+    const float3 centre = convert_float3(s) + 0.5f + 0.5f * normal;
+#if DIMS == 2
+    const float3 q = (float3)(centre.x, centre.y, 0.0f);
+#else
+    const float3 q = centre;
+#endif
+    FOR_CH(RECEIVED)
+    for (int k = 0; k < nlights; ++k) {
+        global const float* L = lights + k * LIGHT_WIDTH;
+        float3 towards;
+        const float f = reaching(tau, nx, ny, nz, L, q, js, &towards);
+        const float cosine = fmax(0.0f, normal.x * towards.x + normal.y * towards.y + normal.z * towards.z);
+        const float g = f * cosine;
+        FOR_CH(ADD)
+    }
+#if CHANNELS == 1
+    return (float4)(r0, 0.0f, 0.0f, 0.0f);
+#else
+    return (float4)(r0, r1, r2, 0.0f);
+#endif
+}
+
+#define R(ch) (ch == 0 ? r.x : ch == 1 ? r.y : r.z)
+#define RECORD_CH(ch, slot) faces[((slot) * CHANNELS + ch) * N + j] = R(ch);
+
 /* The frame's emission at every cell: E_scene, then at an open cell the bounce of
    each exposed face in front of it (axes z, y, x; from below, then from above: the
    solid cell s = o - side e_k, the face's normal side e_k), then further bounces. */
@@ -194,46 +227,42 @@ kernel void emission(global const float* restrict transmittance, global const fl
 #endif
 #ifdef ALBEDO
     if (transmittance[j] > 0.0f) {
-        for (int face = 0; face < 2 * DIMS; ++face) {
-            const int axis = (DIMS - 1) - face / 2; /* numpy axis order: z (3D), y, x */
-            const int side = face % 2 ? 1 : -1;
-            int3 s = c;
-            if (axis == 0) s.x -= side; else if (axis == 1) s.y -= side; else s.z -= side;
-            const int n_axis = axis == 0 ? nx : axis == 1 ? ny : nz;
-            const int along = axis == 0 ? s.x : axis == 1 ? s.y : s.z;
-            if (along < 0 || along >= n_axis)
-                continue;
-            const int js = flat_of(s, nx, ny);
-            if (transmittance[js] != 0.0f)
-                continue;
-            float3 normal = (float3)(0.0f);
-            if (axis == 0) normal.x = side; else if (axis == 1) normal.y = side; else normal.z = side;
-            const float3 centre = convert_float3(s) + 0.5f + 0.5f * normal;
-#if DIMS == 2
-            const float3 q = (float3)(centre.x, centre.y, 0.0f);
-#else
-            const float3 q = centre;
-#endif
-            FOR_CH(RECEIVED)
-            for (int k = 0; k < nlights; ++k) {
-                global const float* L = lights + k * LIGHT_WIDTH;
-                float3 towards;
-                const float f = reaching(tau, nx, ny, nz, L, q, js, &towards);
-                const float cosine = fmax(0.0f, normal.x * towards.x + normal.y * towards.y + normal.z * towards.z);
-                const float g = f * cosine;
-                FOR_CH(ADD)
-            }
+        const int SZ = nx * ny;
+        /* FACE(slot, normal, inside): the face of the solid cell s = c - normal, the
+           slots in numpy axis order, side -1 then +1 (tests read them in that order) */
+#define FACE(slot, dx, dy, dz, inside) \
+        if (inside) { \
+            const int js = j - (dx) - (dy) * nx - (dz) * SZ; \
+            if (transmittance[js] == 0.0f) { \
+                const float4 r = face_light(tau, nx, ny, nz, lights, nlights, \
+                                            c - (int3)(dx, dy, dz), (float3)(dx, dy, dz), js); \
+                RECORD(slot) \
+                FOR_CH(BOUNCE) \
+            } \
+        }
 #ifdef RECORD_FACES
-#define RECORD(ch) faces[(face * CHANNELS + ch) * N + j] = r##ch;
-            FOR_CH(RECORD)
+#define RECORD(slot) FOR_CH_ARG(RECORD_CH, slot)
+#else
+#define RECORD(slot)
 #endif
 #ifdef FURTHER
-#define BOUNCE(ch) e##ch = e##ch + albedo[ch * N + js] * r##ch; fb##ch = fb##ch + albedo[ch * N + js] * wn;
+#define BOUNCE(ch) e##ch = e##ch + albedo[ch * N + js] * R(ch); fb##ch = fb##ch + albedo[ch * N + js] * wn;
 #else
-#define BOUNCE(ch) e##ch = e##ch + albedo[ch * N + js] * r##ch;
+#define BOUNCE(ch) e##ch = e##ch + albedo[ch * N + js] * R(ch);
 #endif
-            FOR_CH(BOUNCE)
-        }
+#if DIMS == 3
+        FACE(0, 0, 0, -1, c.z + 1 < nz)
+        FACE(1, 0, 0, 1, c.z >= 1)
+        FACE(2, 0, -1, 0, c.y + 1 < ny)
+        FACE(3, 0, 1, 0, c.y >= 1)
+        FACE(4, -1, 0, 0, c.x + 1 < nx)
+        FACE(5, 1, 0, 0, c.x >= 1)
+#else
+        FACE(0, 0, -1, 0, c.y + 1 < ny)
+        FACE(1, 0, 1, 0, c.y >= 1)
+        FACE(2, -1, 0, 0, c.x + 1 < nx)
+        FACE(3, 1, 0, 0, c.x >= 1)
+#endif
     }
 #endif
 #ifdef FURTHER

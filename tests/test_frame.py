@@ -57,7 +57,7 @@ def assert_close(actual, expected, *, rtol, atol, what):
 
 
 def room(dims: int, n: int = 14, channels: int = 3) -> Scene:
-    """A closed room with a fractional slab (T = 0.5, a partial shadow), a fog corner
+    """A room with a fractional slab (T = 0.5, a partial shadow), a fog corner
     (T = 0.8) and a solid pillar (penumbrae from the lights' positions), albedo on the
     walls, a little emission of its own."""
     shape = (n,) * dims
@@ -67,6 +67,8 @@ def room(dims: int, n: int = 14, channels: int = 3) -> Scene:
     t[(slice(3, n - 3),) * (dims - 1) + (slice(5, 6),)] = 0.5  # the half-transmitting slab
     t[(slice(1, 5),) * dims] = np.minimum(t[(slice(1, 5),) * dims], 0.8)  # fog
     t[(slice(n // 2, n - 1),) + (slice(n - 5, n - 4),) * (dims - 1)] = 0.0  # the pillar
+    window = (slice(3, n - 4),) * (dims - 2) + (0, slice(3, n - 4))
+    t[window] = 0.6  # a window of fog in the y = 0 wall: the sun comes in there
     rng = np.random.default_rng(7)
     albedo = np.where((t == 0)[..., None], rng.uniform(0.2, 0.9, shape + (channels,)), 0).astype(np.float32)
     e = np.zeros(shape + (channels,), np.float32)
@@ -95,12 +97,18 @@ def objects_for(dims: int):
     return [Sphere((6.25, 8.5, 7.0), 2.5, opacity=0.75), Box((8.0, 2.5, 3.0), (10.5, 4.75, 6.5), opacity=0.5)]
 
 
-@pytest.fixture(params=["opencl"])
-def backend(request, cl_context):
-    """(name, options) of each device backend with a resident frame."""
-    from flowlight.backends.opencl import OpenCLOptions
+@pytest.fixture(params=["opencl", "gl"])
+def backend(request):
+    """(name, options) of each device backend with a resident frame, on the session's
+    context (GL: unpacked, the layout that has a resident frame)."""
+    if request.param == "opencl":
+        from flowlight.backends.opencl import OpenCLOptions
 
-    return "opencl", OpenCLOptions(context=cl_context)
+        return "opencl", OpenCLOptions(context=request.getfixturevalue("cl_context"))
+    from flowlight.backends.gl import GLOptions
+
+    ctx = request.getfixturevalue("gl_context")
+    return "gl", GLOptions(context=ctx, pack="off")
 
 
 def make(backend, scene, **kw):
@@ -143,14 +151,16 @@ def _host_faces_by_slot(scene, received):
 def test_received_light_matches_reference(backend, dims):
     scene = room(dims)
     lights, objects = lights_for(dims), objects_for(dims)
-    sim, dyn = make(backend, scene, record_faces=True)
+    record = backend[0] == "opencl"  # the GL frame's faces are checked through the emission
+    sim, dyn = make(backend, scene, record_faces=record)
     dyn.frame(1, lights=lights, objects=objects)
     lit = with_objects(scene, objects)
-    _, received = direct_light(lit, lights, cells=False)
-    expected = _host_faces_by_slot(lit, received)
-    assert (expected > 0).sum() > 20  # lit faces, some in partial shadow
-    assert_close(dyn.engine.read_faces(), expected, rtol=LIGHT_RTOL, atol=LIGHT_ATOL * expected.max(),
-                 what="received light of the faces")
+    if record:
+        _, received = direct_light(lit, lights, cells=False)
+        expected = _host_faces_by_slot(lit, received)
+        assert (expected > 0).sum() > 20  # lit faces, some in partial shadow
+        assert_close(dyn.engine.read_faces(), expected, rtol=LIGHT_RTOL, atol=LIGHT_ATOL * expected.max(),
+                     what="received light of the faces")
     cells, _ = direct_light(lit, lights)
     actual = dyn.engine.direct_cells()
     assert_close(actual, cells, rtol=LIGHT_RTOL, atol=LIGHT_ATOL * cells.max(), what="direct light of the cells")
@@ -201,11 +211,10 @@ def test_flow_bit_for_bit_given_the_emission(backend, dims, float_atol):
     sim.release()
 
 
-def test_per_frame_upload_does_not_grow_with_the_grid(backend):
-    """Count every byte that crosses to the device through the backend's one transfer
-    function: after set-up, a frame that moves a light and an object sends records
-    only, never a grid-sized array."""
-    scene = room(3, n=16)
+def _bytes_per_frame(backend, n: int) -> list[int]:
+    """Every array's bytes sent through the backend's one transfer function during
+    three frames that move a light and an object and use the scratchpad."""
+    scene = room(3, n=n)
     sim, dyn = make(backend, scene)
     sent = []
     upload = sim.backend._to_device
@@ -216,15 +225,23 @@ def test_per_frame_upload_does_not_grow_with_the_grid(backend):
 
     sim.backend._to_device = counting
     for k in range(3):
-        light = PointLight((8.0 + 0.4 * k, 12.5, 8.2), intensity=100.0)
+        light = PointLight((n / 2 + 0.4 * k, n - 3.5, n / 2 + 0.2), intensity=100.0)
         dyn.scratchpad.add((4, 4, 4), 1.0)
-        dyn.frame(2, lights=[light], objects=[Sphere((6.0 + 0.5 * k, 7.0, 8.0), 2.0)])
-    grid_bytes = scene.cells * 4
-    assert sent, "nothing was uploaded: the frame did not go through _to_device"
-    assert max(sent) < grid_bytes / 16, f"a frame sent {max(sent)} bytes at once; the grid is {grid_bytes}"
-    assert sum(sent) / 3 < 512, f"{sum(sent) / 3:.0f} bytes per frame"
-    dyn.release()
+        dyn.frame(2, lights=[light], objects=[Sphere((n / 2 - 2 + 0.5 * k, 7.0, n / 2), 2.0)])
+    frames = list(sent)
+    dyn.release()  # gives the backend its scene back: that upload is not a frame's
     sim.release()
+    return frames
+
+
+def test_per_frame_upload_does_not_grow_with_the_grid(backend):
+    """After set-up a frame that moves a light and an object sends records only: the
+    same bytes on a 12^3 and a 20^3 grid, a few KiB at most, never a grid."""
+    small, large = _bytes_per_frame(backend, 12), _bytes_per_frame(backend, 20)
+    assert large, "nothing was uploaded: the frame did not go through _to_device"
+    assert small == large, f"bytes sent grow with the grid: {sum(small)} at 12^3, {sum(large)} at 20^3"
+    assert max(large) < 12**3 * 4, f"a frame sent {max(large)} bytes at once"
+    assert sum(large) / 3 < 4096, f"{sum(large) / 3:.0f} bytes per frame"
 
 
 def test_release_gives_the_backend_its_scene_back(backend):
@@ -252,3 +269,46 @@ def test_host_path_is_lit_simulation():
     lit.frame(2)
     assert np.array_equal(dyn.sim.light, lit.sim.light)
     assert dyn.path == "host"
+
+
+@pytest.mark.parametrize("pack", ["off", "on"])
+@pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
+def test_gl_light_view_draws_without_read_back(gl_context, dims, pack):
+    """A display in the backend's context draws the light straight from its textures
+    (GLBackend.light_view, shaders/flow/display_slice.frag): the same values as
+    read_light, bit for bit, slice by slice."""
+    import moderngl
+
+    from flowlight import resources
+    from flowlight.backends.gl import GLOptions
+    from flowlight.backends.gl.context import glsl_prelude, null_framebuffer
+
+    scene = room(dims, channels=1 if pack == "on" else 3)
+    sim = Simulation(scene, backend="gl", options=GLOptions(context=gl_context, pack=pack))
+    sim.step(6)
+    view = sim.backend.light_view()
+    assert view.layout.packed == (pack == "on")
+    expected = sim.light  # the read back, to compare with (outside the drawing)
+    with gl_context:
+        ctx = gl_context
+        program = resources.glsl_program(ctx, "flow/cover.vert", "flow/display_slice.frag",
+                                          version=glsl_prelude(ctx.version_code), defines=view.defines)
+        quad = ctx.buffer(np.array([-1, -1, 1, -1, -1, 1, -1, 1, 1, -1, 1, 1], np.float32).tobytes())
+        vao = ctx.vertex_array(program, [(quad, "2f", "in_position")])
+        ny, nx = scene.shape[-2:]
+        target = ctx.texture((nx, ny), 4, dtype="f4")
+        fbo = ctx.framebuffer(color_attachments=[target])
+        for k, texture in enumerate(view.textures):
+            program[f"light_{k}"].value = k
+            texture.use(location=k)
+        for z in range(scene.shape[0] if dims == 3 else 1):
+            if "z" in program:
+                program["z"].value = z
+            fbo.use()
+            vao.render(moderngl.TRIANGLES)
+            drawn = np.frombuffer(target.read(), np.float32).reshape(ny, nx, 4)[..., : scene.channels]
+            assert np.array_equal(drawn, expected[z] if dims == 3 else expected), f"slice {z}"
+        null_framebuffer(ctx).use()  # leave no released framebuffer bound
+        for obj in (fbo, target, vao, quad):
+            obj.release()
+    sim.release()

@@ -12,6 +12,8 @@ textures is :mod:`~flowlight.backends.gl.layout`'s; the two light texture sets a
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from flowlight.model.atlas import to_atlas
@@ -42,6 +44,19 @@ def _unit(name: str, phase: int, phases: int) -> int:
     return _FIELDS.index(name) * phases + phase
 
 
+@dataclass(frozen=True)
+class LightView:
+    """The GL backend's current light for a display in the same context
+    (:meth:`GLBackend.light_view`): its ``textures`` (one per column phase), where cells
+    lie on them (``layout``), the ``channels`` and the ``defines`` that
+    ``shaders/flow/display.glsl`` needs."""
+
+    textures: tuple
+    layout: Layout
+    channels: int
+    defines: dict
+
+
 @register
 class GLBackend(Backend):
     """DESIGN.md's iteration in GLSL fragment shaders, through moderngl."""
@@ -64,6 +79,7 @@ class GLBackend(Backend):
         self._fields: dict[str, tuple] = {}  # field texture pairs by name
         self._light = self._program = self._vao = None
         self._points, self._points_vaos, self._emission_fbos = [], [], []
+        self._resident_frame = None  # a ResidentFrame that owns T and E, or None
         self.ctx = create_context() if self._owns_context else options.context
         try:
             with self.ctx:
@@ -209,10 +225,14 @@ class GLBackend(Backend):
         """Host to device, the one place the GL backend transfers anything. A texture
         image ``(height, width, components)`` goes, as its texel columns of each phase,
         into the texture set ``into`` (of the image's dtype), or into a new float32 set;
-        any other array (vertices, the emitters' points) into a new vertex buffer.
+        any other array (vertices, the emitters' points, records) into the buffer
+        ``into`` or a new one.
         Returns what holds it now."""
         data = np.ascontiguousarray(data)
         if data.ndim != 3:
+            if into is not None:  # a buffer of the same size (the resident frame's records)
+                into.write(data.tobytes())
+                return into
             return self.ctx.buffer(data.tobytes())
         layout = self.layout
         if into is None:
@@ -386,9 +406,59 @@ class GLBackend(Backend):
             self._write_light(light)
 
     def update_scene(self, scene: Scene) -> None:
+        if self._resident_frame is not None:
+            raise FlowlightError(
+                "scene: a resident frame owns this backend's transmittance and emission; "
+                "move lights and objects through it, or release it first"
+            )
         changed = self._check_edit(scene)
         with self.ctx:
             self._upload(scene, changed)
+
+    # ------------------------------------------------------------------ resident frame
+    def resident_frame(self, scene: Scene, *, further_bounces: bool = False, record_faces: bool = False):
+        """A :class:`~flowlight.backends.gl.frame.GLFrame` for ``scene``; None for a
+        packed layout (four grey cells a texel: ``GLOptions(pack="off")`` has one)."""
+        from flowlight.backends.gl.frame import GLFrame
+
+        if self.layout.packed or self._half:
+            return None
+        if self._resident_frame is not None:
+            raise FlowlightError("resident_frame: this backend has one already; release it first")
+        changed = self._check_edit(scene)
+        if "axis_transmittance" in changed:
+            with self.ctx:
+                self._upload(scene, {"axis_transmittance"})
+        return GLFrame(self, scene, further_bounces=further_bounces, record_faces=record_faces)
+
+    def _adopt(self, frame, scene: Scene, emission: tuple) -> None:
+        """The resident ``frame`` renders this backend's transmittance set and the dense
+        emission set ``emission`` (which the backend owns and releases from now on)."""
+        for obj in self._points_vaos + self._points + self._emission_fbos:
+            if obj is not None:
+                obj.release()
+        self._points, self._points_vaos, self._emission_fbos = [], [], []
+        self._release_field("emission")
+        self._fields["emission"] = emission
+        self._points_mode = False
+        self._resident_frame = frame
+        self.scene = scene
+        self._specialise(scene)
+
+    def _detach(self) -> None:
+        """Back to the backend's own scene after a resident frame: uploaded again."""
+        self._resident_frame = None
+        self._upload(self.scene, {"transmittance", "emission"})
+
+    def light_view(self) -> "LightView":
+        """The light as it is now, for a display that shares this backend's context
+        (the paint demo's window, the renderer): the current texture set, no read back.
+        A display's shader includes ``flow/display.glsl`` built with
+        ``LightView.defines`` and calls ``light_at(ivec3 cell)``, with ``textures[k]``
+        bound to the sampler ``light_k`` (``shaders/flow/display_slice.frag`` draws one
+        slice so). Valid until the next :meth:`step` (the pair swaps)."""
+        defines = {k: v for k, v in self._defines(self.scene).items() if not k.startswith("U")}
+        return LightView(self._light.source, self.layout, self.scene.channels, defines)
 
     def release(self) -> None:
         ctx = self.ctx

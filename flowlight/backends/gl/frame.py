@@ -1,0 +1,230 @@
+"""The resident frame of the GL backend, :class:`GLFrame`: docs/bounce.md's frame in
+fragment shaders on the atlas (``shaders/flow/frame*.frag``, the same rules as
+``kernels/frame.cl``).
+
+Made by :meth:`GLBackend.resident_frame` (unpacked layouts only: a packed scene, four
+grey cells a texel, has none, and the frame falls back to the host). At set-up the
+static scene goes up once (T0, the scene's emission, the albedo, as texture sets of
+the backend's layout); the backend's own transmittance set becomes the target of the
+objects pass and a new dense emission set the target of the emission pass, which the
+flow then reads. Per frame only :mod:`flowlight.model.frame`'s records cross, as two
+small uniform buffers and the scratchpad's points, through ``GLBackend._to_device``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from flowlight.model.errors import FlowlightError
+from flowlight.model.frame import LIGHT_WIDTH, OBJECT_WIDTH
+from flowlight.model.scene import Scene
+from flowlight.backends.base import ResidentFrame
+from flowlight.backends.gl import context
+from flowlight.backends.gl.layout import join_columns
+from flowlight.backends.gl.pingpong import texture_set
+
+try:
+    import moderngl
+except ModuleNotFoundError as exc:  # the registry turns this into a FlowlightError
+    raise ModuleNotFoundError(exc.msg, name="moderngl") from None
+
+MAX_LIGHTS = 16
+MAX_OBJECTS = 16
+
+
+class GLFrame(ResidentFrame):
+    """docs/bounce.md's frame on the GL backend (see the module)."""
+
+    def __init__(self, backend, scene: Scene, *, further_bounces: bool = False, record_faces: bool = False):
+        super().__init__(backend, scene, further_bounces=further_bounces, record_faces=record_faces)
+        b = self.backend
+        if record_faces:
+            raise FlowlightError("record_faces: the GL resident frame does not record faces (the OpenCL one does)")
+        self.ctx = ctx = b.ctx
+        layout = b.layout
+        self._made: list = []
+        with ctx:
+            to = lambda field: b._to_device(layout.to_texels(np.asarray(field, np.float32)))  # noqa: E731
+            self._base = to(scene.transmittance[..., None])
+            self._scene_emission = to(scene.dense_emission())
+            self._albedo = None if scene.albedo is None else to(scene.albedo)
+            comps = b._components
+            self._emission = texture_set(ctx, layout.half_size, comps, "f4", layout.phases)
+            self._cells = None
+            b._adopt(self, scene, self._emission)
+            self._transmittance = b._fields["transmittance"]
+            self._t_fbo = ctx.framebuffer(color_attachments=list(self._transmittance))
+            self._e_fbo = ctx.framebuffer(color_attachments=list(self._emission))
+            self._e_parts = [ctx.framebuffer(color_attachments=[t]) for t in self._emission]
+            self._made += [self._t_fbo, self._e_fbo, *self._e_parts]
+            defines = dict(b._defines(scene), MAX_LIGHTS=MAX_LIGHTS, MAX_OBJECTS=MAX_OBJECTS)
+            if scene.albedo is not None:
+                defines["ALBEDO"] = True
+            if further_bounces:
+                defines["FURTHER"] = True
+            self._defines = defines
+            prog = lambda frag: context.program(ctx, "flow/cover.vert", frag, defines)  # noqa: E731
+            self._p_objects = prog("flow/frame_objects.frag")
+            self._p_emission = prog("flow/frame_emission.frag")
+            self._p_cells = prog("flow/frame_cells.frag")
+            self._vaos = {p: ctx.vertex_array(p, [(b._cover, "2f", "in_position")])
+                          for p in (self._p_objects, self._p_emission, self._p_cells)}
+            self._made += list(self._vaos.values())
+            self._lights = b._to_device(np.zeros((MAX_LIGHTS, LIGHT_WIDTH), np.float32))
+            self._objects = b._to_device(np.zeros((MAX_OBJECTS, OBJECT_WIDTH), np.float32))
+            self._made += [self._lights, self._objects]
+            self._nlights = self._nobjects = 0
+            self._object_rows = None
+            self._points: list = []
+            self._run_objects()
+
+    # ------------------------------------------------------------------ records in
+    def set_lights(self, records: np.ndarray) -> None:
+        records = np.asarray(records, np.float32).reshape(-1, LIGHT_WIDTH)
+        if len(records) > MAX_LIGHTS:
+            raise FlowlightError(f"lights: {len(records)} is more than the GL resident frame takes ({MAX_LIGHTS})")
+        rows = np.zeros((MAX_LIGHTS, LIGHT_WIDTH), np.float32)
+        rows[: len(records)] = records
+        with self.ctx:
+            self.backend._to_device(rows, self._lights)
+        self._nlights = len(records)
+
+    def set_objects(self, records: np.ndarray, objects) -> None:
+        records = np.asarray(records, np.float32).reshape(-1, OBJECT_WIDTH)
+        if len(records) > MAX_OBJECTS:
+            raise FlowlightError(f"objects: {len(records)} is more than the GL resident frame takes ({MAX_OBJECTS})")
+        if self._object_rows is not None and np.array_equal(records, self._object_rows):
+            return
+        rows = np.zeros((MAX_OBJECTS, OBJECT_WIDTH), np.float32)
+        rows[: len(records)] = records
+        with self.ctx:
+            self.backend._to_device(rows, self._objects)
+            self._nobjects = len(records)
+            self._object_rows = records.copy()
+            self._run_objects()
+
+    def set_scratch(self, cells: np.ndarray, colours: np.ndarray) -> None:
+        """The scratchpad's cells as points on their texels (drawn after the emission)."""
+        for _, vao, buffer in self._points:
+            vao.release()
+            buffer.release()
+        self._points = []
+        if not len(cells):
+            return
+        b, layout = self.backend, self.backend.layout
+        nz, ny, nx = layout.volume
+        cells = np.asarray(cells, np.int64)
+        x, y, z = cells % nx, (cells // nx) % ny, cells // (nx * ny)
+        if len(layout.grid) == 3:
+            t = z + 1
+            tw, th = layout.tile_size
+            tx, ty = (t % layout.cols) * tw + 1 + x, (t // layout.cols) * th + 1 + y
+        else:
+            tx, ty = x + 1, y + 1
+        with self.ctx:
+            for k in range(layout.phases):
+                pick = tx % layout.phases == k
+                data = np.zeros(int(pick.sum()), dtype=[("texel", "i4", 2), ("colour", "f4", 4)])
+                data["texel"] = np.stack([tx[pick] // layout.phases, ty[pick]], axis=1)
+                data["colour"][:, : colours.shape[1]] = colours[pick]
+                if len(data):
+                    buffer = b._to_device(data)
+                    vao = self.ctx.vertex_array(b._point_program, [(buffer, "2i 4f", "in_texel", "in_colour")])
+                    self._points.append((k, vao, buffer))
+
+    # ------------------------------------------------------------------ passes
+    def _bind_fields(self, program, fields: dict) -> None:
+        unit = 0
+        for name, textures in fields.items():
+            for k, texture in enumerate(textures):
+                key = f"{name}_{k}"
+                if key in program:
+                    program[key].value = unit
+                    texture.use(location=unit)
+                unit += 1
+        if "Lights" in program:
+            program["Lights"].binding = 0
+            self._lights.bind_to_uniform_block(0)
+        if "nlights" in program:
+            program["nlights"].value = self._nlights
+
+    def _draw(self, program, framebuffer, fields: dict) -> None:
+        ctx = self.ctx
+        outer = ctx.fbo
+        ctx.disable(moderngl.BLEND | moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+        self._bind_fields(program, fields)
+        framebuffer.use()
+        self._vaos[program].render(moderngl.TRIANGLES)
+        self.backend._restore_framebuffer(outer)
+
+    def _run_objects(self) -> None:
+        p = self._p_objects
+        p["Objects"].binding = 1
+        self._objects.bind_to_uniform_block(1)
+        p["nobjects"].value = self._nobjects
+        self._draw(p, self._t_fbo, {"base": self._base})
+
+    def assemble(self) -> None:
+        b = self.backend
+        with self.ctx:
+            p = self._p_emission
+            fields = {"transmittance": self._transmittance, "scene_emission": self._scene_emission}
+            if self._albedo is not None:
+                fields["albedo"] = self._albedo
+            if self.further_bounces:
+                fields["light"] = b._light.source
+                p["wn"].value = float(b.config.neighbour_weight)
+            self._draw(p, self._e_fbo, fields)
+            if self._points:
+                outer = self.ctx.fbo
+                b._point_program["texture_size"].value = tuple(float(v) for v in b.layout.half_size)
+                self.ctx.enable(moderngl.BLEND)
+                self.ctx.blend_func = moderngl.ONE, moderngl.ONE
+                self.ctx.blend_equation = moderngl.FUNC_ADD
+                for k, vao, _ in self._points:
+                    self._e_parts[k].use()
+                    vao.render(moderngl.POINTS)
+                self.ctx.disable(moderngl.BLEND)
+                b._restore_framebuffer(outer)
+
+    def finish(self) -> None:
+        with self.ctx:
+            self.ctx.finish()
+
+    # ------------------------------------------------------------------ reads
+    def _read_set(self, textures, components: int, channels: int) -> np.ndarray:
+        layout = self.backend.layout
+        width, height = layout.half_size
+        parts = [np.frombuffer(t.read(), np.float32).reshape((height, width, components)) for t in textures]
+        return layout.from_texels(join_columns(*parts), channels)
+
+    def read_emission(self) -> np.ndarray:
+        with self.ctx:
+            return self._read_set(self._emission, self.backend._components, self.scene.channels)
+
+    def read_transmittance(self) -> np.ndarray:
+        with self.ctx:
+            return self._read_set(self._transmittance, 1, 1)[..., 0]
+
+    def direct_cells(self) -> np.ndarray:
+        b = self.backend
+        with self.ctx:
+            if self._cells is None:
+                self._cells = texture_set(self.ctx, b.layout.half_size, 4, "f4", b.layout.phases)
+                self._cells_fbo = self.ctx.framebuffer(color_attachments=list(self._cells))
+                self._made += [self._cells_fbo, *self._cells]
+            self._draw(self._p_cells, self._cells_fbo, {"transmittance": self._transmittance})
+            return self._read_set(self._cells, 4, 4)[..., : self.scene.channels]
+
+    def release(self) -> None:
+        b = self.backend
+        if b.ctx is None:
+            return
+        with self.ctx:
+            if b._resident_frame is self:
+                b._detach()
+            for obj in self._made + [o for _, vao, buffer in self._points for o in (vao, buffer)]:
+                obj.release()
+            for tex in [*self._base, *self._scene_emission, *(self._albedo or ())]:
+                tex.release()
+        self._made, self._points = [], []

@@ -1,0 +1,151 @@
+// flowlight: the resident frame's shared part (flow/frame_*.frag): reading a field at
+// any cell of the unpacked atlas, and direct light by the exact grid traversal. The
+// same rules as kernels/frame.cl and the host reference (flowlight.light.traversal,
+// flowlight.light.direct); records as flowlight.model.frame lays them out.
+//
+// Defines (besides flow/common.glsl's, from the GL backend): MAX_LIGHTS, MAX_OBJECTS.
+// A fragment computes the PHASES texels (PHASES * i + k, y) of its row, as the flow does.
+#include "flow/common.glsl"
+
+#define BLOCKED 1e30
+#define PI_F 3.14159265358979323846
+
+layout(std140) uniform Lights { vec4 light_rows[4 * MAX_LIGHTS]; };
+uniform int nlights;
+
+#if PHASES == 2
+#define FIELD_SAMPLERS(name) uniform sampler2D name##_0; uniform sampler2D name##_1;
+#define FETCH_PHASE(name, k, p) ((k) == 0 ? texelFetch(name##_0, p, 0) : texelFetch(name##_1, p, 0))
+#else
+#define FIELD_SAMPLERS(name) uniform sampler2D name##_0; uniform sampler2D name##_1; \
+                             uniform sampler2D name##_2; uniform sampler2D name##_3;
+#define FETCH_PHASE(name, k, p) ((k) == 0 ? texelFetch(name##_0, p, 0) : (k) == 1 ? texelFetch(name##_1, p, 0) \
+                                 : (k) == 2 ? texelFetch(name##_2, p, 0) : texelFetch(name##_3, p, 0))
+#endif
+// a field's texel (atlas coordinates) and a cell's value
+#define FETCH_TEXEL(name, texel) FETCH_PHASE(name, (texel).x % PHASES, ivec2((texel).x / PHASES, (texel).y))
+#define FETCH_CELL(name, cell) FETCH_TEXEL(name, texel_of(cell))
+
+FIELD_SAMPLERS(transmittance)
+
+float tau_at(ivec3 cell) {
+    float t = FETCH_CELL(transmittance, cell).r;
+    return t > 0.0 ? -log(t) : BLOCKED;
+}
+
+int flat_of(ivec3 c) { return (c.z * NY + c.y) * TILE_W + c.x; }
+
+// optical_depths' traversal from p to q; ties to z, then y, then x
+float traverse(vec3 p, vec3 q, int skip, bool count_start) {
+    vec3 d = q - p;
+    float len = sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
+    if (!(len > 0.0)) return 0.0;
+    const float INF = 1.0 / 0.0;
+    ivec3 cell = ivec3(floor(p));
+    ivec3 hi = GRID - 1;
+    int start = flat_of(clamp(cell, ivec3(0), hi));
+    ivec3 st = ivec3(sign(d));
+    vec3 inv = vec3(d.x != 0.0 ? 1.0 / abs(d.x) : INF, d.y != 0.0 ? 1.0 / abs(d.y) : INF, d.z != 0.0 ? 1.0 / abs(d.z) : INF);
+    vec3 cf = vec3(cell);
+    vec3 boundary = vec3(st.x > 0 ? cf.x + 1.0 : cf.x, st.y > 0 ? cf.y + 1.0 : cf.y, st.z > 0 ? cf.z + 1.0 : cf.z);
+    vec3 t_max = vec3(d.x != 0.0 ? (boundary.x - p.x) / d.x : INF, d.y != 0.0 ? (boundary.y - p.y) / d.y : INF,
+                      d.z != 0.0 ? (boundary.z - p.z) / d.z : INF);
+    float depth = 0.0, t_now = 0.0;
+    for (int n = 0; n < TILE_W + NY + NZ + 8; ++n) {
+        float t_next = min(min(min(t_max.x, t_max.y), t_max.z), 1.0);
+        ivec3 c = clamp(cell, ivec3(0), hi);
+        int f = flat_of(c);
+        float seg = (t_next - t_now) * len;
+        if (f != skip && (count_start || f != start)) depth += tau_at(c) * seg;
+        t_now = t_next;
+        if (t_next >= 1.0) break;
+        if (t_max.z <= t_max.y && t_max.z <= t_max.x) { cell.z += st.z; t_max.z += inv.z; }
+        else if (t_max.y <= t_max.x) { cell.y += st.y; t_max.y += inv.y; }
+        else { cell.x += st.x; t_max.x += inv.x; }
+    }
+    return depth;
+}
+
+// acos to about 2e-8 rad (Abramowitz and Stegun 4.4.46): GLSL's own acos has no
+// precision requirement worth the name (llvmpipe's measured 1e-4 rad off, 5e-4 of a
+// spot's cone factor at its soft edge)
+float exact_acos(float x) {
+    float a = abs(x);
+    float p = -0.0012624911;
+    p = p * a + 0.0066700901;
+    p = p * a - 0.0170881256;
+    p = p * a + 0.0308918810;
+    p = p * a - 0.0501743046;
+    p = p * a + 0.0889789874;
+    p = p * a - 0.2145988016;
+    p = p * a + 1.5707963050;
+    float r = sqrt(1.0 - a) * p;
+    return x < 0.0 ? PI_F - r : r;
+}
+
+// light k arriving at q, as a factor of its colour; towards: the unit vector to it
+float reaching(int k, vec3 q, int skip, out vec3 towards) {
+    vec4 r0 = light_rows[4 * k], r1 = light_rows[4 * k + 1], r2 = light_rows[4 * k + 2];
+    int kind = int(r0.x);
+    if (kind == 2) {
+        vec3 t = vec3(r1.x, r1.y, r1.z);  // fields 4..6
+        const float INF = 1.0 / 0.0;
+        vec3 extent = vec3(GRID);
+        float ex = t.x > 0.0 ? (extent.x - q.x) / t.x : t.x < 0.0 ? -q.x / t.x : INF;
+        float ey = t.y > 0.0 ? (extent.y - q.y) / t.y : t.y < 0.0 ? -q.y / t.y : INF;
+#if DIMS == 3
+        float ez = t.z > 0.0 ? (extent.z - q.z) / t.z : t.z < 0.0 ? -q.z / t.z : INF;
+#else
+        float ez = INF;
+#endif
+        vec3 source = q + t * min(min(ex, ey), ez);
+        towards = t;
+        return exp(-traverse(source, q, skip, true));
+    }
+    vec3 p = r0.yzw;  // fields 1..3
+    vec3 delta = q - p;
+    float r = sqrt(delta.x * delta.x + delta.y * delta.y + delta.z * delta.z);
+    towards = vec3(0.0);
+    if (!(r > 0.0)) return 0.0;
+#if DIMS == 3
+    float spread = 1.0 / (4.0 * PI_F * r * r);
+#else
+    float spread = 1.0 / (2.0 * PI_F * r);
+#endif
+    towards = -delta / r;
+    if (kind == 1) {
+        vec3 axis = vec3(r1.x, r1.y, r1.z);
+        vec3 o = delta / r;
+        float c = clamp(o.x * axis.x + o.y * axis.y + o.z * axis.z, -1.0, 1.0);
+        float angle = degrees(exact_acos(c));
+        spread *= clamp((r2.z - angle) / r2.w, 0.0, 1.0);  // fields 10, 11
+    }
+    if (spread == 0.0) return 0.0;
+    return spread * exp(-traverse(p, q, skip, false));
+}
+
+vec3 light_colour(int k) {
+    vec4 r1 = light_rows[4 * k + 1], r2 = light_rows[4 * k + 2];
+    return vec3(r1.w, r2.x, r2.y);  // fields 7..9
+}
+
+bool is_cell(ivec3 c) { return all(greaterThanEqual(c, ivec3(0))) && all(lessThan(c, GRID)); }
+
+// the cell of texel (PHASES * column + k, row) of this fragment
+ivec3 fragment_cell(int k) {
+    ivec2 texel = ivec2(PHASES * int(gl_FragCoord.x) + k, int(gl_FragCoord.y));
+    return cell_of(texel);
+}
+ivec2 fragment_texel(int k) { return ivec2(PHASES * int(gl_FragCoord.x) + k, int(gl_FragCoord.y)); }
+
+layout(location = 0) out vec4 result_0;
+layout(location = 1) out vec4 result_1;
+#if PHASES == 4
+layout(location = 2) out vec4 result_2;
+layout(location = 3) out vec4 result_3;
+#endif
+#if PHASES == 2
+#define FOR_PHASES(F) result_0 = F(0); result_1 = F(1);
+#else
+#define FOR_PHASES(F) result_0 = F(0); result_1 = F(1); result_2 = F(2); result_3 = F(3);
+#endif
