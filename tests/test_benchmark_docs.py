@@ -34,6 +34,7 @@ EXPECTED = {
     ("docs/benchmarks.md", "results"),
     ("docs/gl.md", "gl_variants"),
     ("docs/opencl.md", "local_size_sweep"),
+    ("docs/benchmarks.md", "frame"),
 }
 
 
@@ -48,7 +49,9 @@ def _script(name: str):
 def _programs():
     """The program a begin line names -> its main(argv)."""
     gl_variants, local_size_sweep = _script("gl_variants"), _script("local_size_sweep")
+    frame = _script("frame")
     return {
+        frame.PROGRAM: frame.main,
         bench.PROGRAM: lambda argv: cli.main(["bench", *argv]),
         gl_variants.PROGRAM: gl_variants.main,
         local_size_sweep.PROGRAM: local_size_sweep.main,

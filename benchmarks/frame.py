@@ -1,0 +1,211 @@
+"""The frame of a dynamic scene, per part, today's host path beside the resident
+device path (flowlight.light.dynamic), every backend, in one run.
+
+    .venv/bin/python benchmarks/frame.py [--sizes 2d-256 2d-1024 3d-32 3d-64 3d-128]
+        [--backends numpy opencl gl] [--iterations 16] [--frames 3] [--quick]
+        [--json benchmarks/frame.json --doc docs/benchmarks.md] | --from-json FILE
+
+The scene: the Cornell box (3D, ``cornell(n, lamps=False)``) or its 2D slice, lit by
+one point light moved every frame and a sphere moved every frame, 16 iterations a
+frame. Each part is timed with a wait after it (best of ``--frames`` frames after one
+warm-up frame): objects (written into T), direct light, emission (the device fuses the
+direct light into it), upload (the host path's scene upload), iterations, and display
+(the read back of the light: numpy and OpenCL; GL hands its texture to a display in
+its own context instead, ``GLBackend.light_view``, so its display is 0 here). GL runs
+unpacked (``pack="off"``), the layout with a resident frame.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+import numpy as np
+
+from flowlight import Scene, Simulation
+from flowlight.apps.benchdoc import (
+    add_output_arguments,
+    check_doc,
+    from_json,
+    full_command,
+    load_line,
+    machine_state,
+    measurement_words,
+    write_json,
+    write_section,
+)
+from flowlight.backends import get_backend
+from flowlight.io.builtins import cornell
+from flowlight.light.direct import PointLight
+from flowlight.light.dynamic import PARTS, DynamicSimulation
+from flowlight.model.errors import BackendUnavailableError, FlowlightError, ResourceLimitError
+from flowlight.model.objects import Sphere
+
+PROGRAM = ".venv/bin/python benchmarks/frame.py"
+SIZES = ["2d-256", "2d-1024", "3d-32", "3d-64", "3d-128"]
+COLUMNS = PARTS + ("display",)
+
+
+def frame_scene(size: str) -> Scene:
+    dims, n = size.split("-")
+    n = int(n)
+    box = cornell(n, lamps=False) if dims == "3d" else cornell(max(n // 16, 12), lamps=False)
+    if dims == "3d":
+        return box
+    # 2D: the middle z slice of a small box, scaled up to n x n by repeating cells
+    k = -(-n // box.shape[1])
+    mid = box.shape[0] // 2
+    t = np.kron(box.transmittance[mid], np.ones((k, k), np.float32))[:n, :n]
+    t[[0, -1], :] = 0.0
+    t[:, [0, -1]] = 0.0
+    albedo = np.kron(box.albedo[mid], np.ones((k, k, 1), np.float32))[:n, :n]
+    albedo[t > 0] = 0.0
+    return Scene(transmittance=t, emission=np.zeros((n, n, 3), np.float32), albedo=albedo)
+
+
+def _moving(scene: Scene, r: int):
+    n = scene.shape[-1]
+    c = [n / 2 + 0.37 * r, n * 0.15 + 0.21 * r] + ([n / 2] if scene.dims == 3 else [])
+    s = [n / 3 + 0.29 * r, n * 0.6] + ([n / 2] if scene.dims == 3 else [])
+    power = 50.0 * n * n if scene.dims == 3 else 20.0 * n
+    return [PointLight(tuple(c), intensity=power)], [Sphere(tuple(s), n / 10, opacity=0.8)]
+
+
+def measure(size: str, backend: str, path: str, iterations: int, frames: int) -> dict:
+    scene = frame_scene(size)
+    options = None
+    if backend == "gl":
+        from flowlight.backends.gl import GLOptions
+
+        options = GLOptions(pack="off")
+    sim = Simulation(scene, backend=backend, options=options)
+    try:
+        lights, objects = _moving(scene, 0)
+        dyn = DynamicSimulation(sim, lights, objects, path=path)
+        best = None
+        for r in range(frames + 1):
+            lights, objects = _moving(scene, r + 1)
+            dyn.frame(iterations, lights=lights, objects=objects, timed=True)
+            parts = dict(dyn.timings)
+            start = time.perf_counter()
+            if backend != "gl":
+                sim.backend.read_light()
+            parts["display"] = time.perf_counter() - start
+            parts["frame"] = sum(parts.values())
+            if r and (best is None or parts["frame"] < best["frame"]):
+                best = parts
+        dyn.release()
+    finally:
+        sim.release()
+    return dict(size=size, backend=backend, path=dyn.path, cells=scene.cells, **best)
+
+
+def run_all(sizes, backends, iterations: int, frames: int, log=print) -> list[dict]:
+    rows = []
+    for size in sizes:
+        for backend in backends:
+            try:
+                get_backend(backend)
+            except BackendUnavailableError as exc:
+                log(f"{backend}: skipped ({exc})")
+                continue
+            for path in (("host",) if backend == "numpy" else ("host", "device")):
+                try:
+                    row = measure(size, backend, path, iterations, frames)
+                except (BackendUnavailableError, ResourceLimitError) as exc:
+                    log(f"{size} {backend} {path}: skipped ({exc})")
+                    continue
+                rows.append(row)
+                log(f"{size} {backend} {path}: frame {row['frame'] * 1e3:.1f} ms", flush=True)
+    return rows
+
+
+def _verdicts(rows) -> list[str]:
+    by = {(r["size"], r["backend"], r["path"]): r for r in rows}
+    out = []
+    d = by.get(("3d-64", "opencl", "device"))
+    if d:
+        ratio = d["frame"] / d["iterations"]
+        out.append(f"- OpenCL 64^3, whole frame against its iterations alone: {ratio:.2f}x "
+                   f"(target at most 3x), {d['frame'] * 1e3:.1f} ms (target at most 33 ms): "
+                   f"{'met' if ratio <= 3 and d['frame'] <= 0.033 else 'not met'}")
+    for size, backend, target in (("3d-128", "opencl", 10), ("3d-64", "gl", 5), ("3d-64", "opencl", None)):
+        h, d = by.get((size, backend, "host")), by.get((size, backend, "device"))
+        if h and d:
+            gain = h["frame"] / d["frame"]
+            verdict = f" (target at least {target}x: {'met' if gain >= target else 'not met'})" if target else ""
+            out.append(f"- {backend} {size.replace('3d-', '')}^3: the device frame is {gain:.1f}x faster than today's{verdict}")
+    return out
+
+
+def render(document: dict) -> str:
+    machine = document["machine"]
+    lines = [
+        f"Run {document['date_utc']} UTC, {machine['platform']}, {machine['cpu_count']} CPUs; "
+        f"{document['iterations']} iterations a frame, one point light and one sphere moved every frame, "
+        f"best of {document['frames']} frames after a warm-up; each part timed with a wait after it.",
+        load_line(machine),
+        "",
+        "| grid | backend | path | " + " | ".join(f"{c} ms" for c in COLUMNS) + " | frame ms |",
+        "|---|---|---|" + "---|" * (len(COLUMNS) + 1),
+    ]
+    for r in document["rows"]:
+        cells = " | ".join(f"{r[c] * 1e3:.1f}" for c in COLUMNS)
+        lines.append(f"| {r['size']} | {r['backend']} | {r['path']} | {cells} | {r['frame'] * 1e3:.1f} |")
+    verdicts = _verdicts(document["rows"])
+    return "\n".join(lines + ([""] + ["Against the issue's targets, in this run:", ""] + verdicts if verdicts else [])) + "\n"
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="frame.py", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--sizes", nargs="+", default=SIZES, help=f"of {', '.join(SIZES)} (spaces or commas)")
+    parser.add_argument("--backends", nargs="+", default=["numpy", "opencl", "gl"])
+    parser.add_argument("--iterations", type=int, default=16)
+    parser.add_argument("--frames", type=int, default=3)
+    parser.add_argument("--quick", action="store_true", help="2d-256 and 3d-32 only, one frame (a smoke test)")
+    add_output_arguments(parser, "frame.json")
+    return parser
+
+
+def run(args: argparse.Namespace) -> int:
+    parser = _parser()
+    if args.from_json:
+        return from_json(parser, args, PROGRAM, render)
+    words = measurement_words(parser, args)
+    check_doc(args)
+    machine = machine_state()
+    sizes = [s for word in args.sizes for s in word.split(",") if s]
+    backends = [b for word in args.backends for b in word.split(",") if b]
+    if set(sizes) - set(SIZES):
+        raise FlowlightError(f"--sizes: {', '.join(sorted(set(sizes) - set(SIZES)))} not among {', '.join(SIZES)}")
+    sizes, frames = (["2d-256", "3d-32"], 1) if args.quick else (sizes, args.frames)
+    rows = run_all(sizes, backends, args.iterations, frames)
+    document = dict(
+        command=full_command(PROGRAM, words, args.json, args.doc),
+        date_utc=time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()),
+        machine=machine,
+        iterations=args.iterations,
+        frames=frames,
+        rows=rows,
+    )
+    if args.json:
+        write_json(args.json, document)
+        print(f"wrote {args.json}")
+    if args.doc:
+        write_section(args.doc, args.json, PROGRAM, words, render(document))
+    if not args.json:
+        print(render(document), end="")
+    return 0
+
+
+def main(argv=None) -> int:
+    try:
+        return run(_parser().parse_args(argv))
+    except FlowlightError as exc:
+        print(f"frame.py: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
