@@ -175,12 +175,14 @@ def run(args: argparse.Namespace) -> int:
     words = measurement_words(parser, args)
     check_doc(args)
     machine = machine_state()
+    machine["load_average_at_start"] = machine.pop("load_average")
     sizes = [s for word in args.sizes for s in word.split(",") if s]
     backends = [b for word in args.backends for b in word.split(",") if b]
     if set(sizes) - set(SIZES):
         raise FlowlightError(f"--sizes: {', '.join(sorted(set(sizes) - set(SIZES)))} not among {', '.join(SIZES)}")
     sizes, frames = (["2d-256", "3d-32"], 1) if args.quick else (sizes, args.frames)
     rows = run_all(sizes, backends, args.iterations, frames)
+    machine["load_average_at_end"] = machine_state()["load_average"]
     document = dict(
         command=full_command(PROGRAM, words, args.json, args.doc),
         date_utc=time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()),
