@@ -8,6 +8,7 @@ no output file is left half-written (every file is written atomically).
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from pathlib import Path
 
@@ -16,6 +17,7 @@ from flowlight.apps import bench, paint
 from flowlight.apps import run as run_commands
 from flowlight.arguments import exposure, number, positive_number, whole_number
 from flowlight.backends import backend_names
+from flowlight.io.files import Terminated, forget_written, one_line, raise_terminated, written_files
 from flowlight.model.config import PRECISIONS
 from flowlight.model.errors import FlowlightError
 from flowlight.version import __version__
@@ -74,24 +76,43 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _interrupted(what: str) -> str:
+    """The truth about the outputs after an interrupt: which files were replaced."""
+    written = written_files()
+    if not written:
+        return f"flowlight: {what}; no output file was written"
+    return one_line(f"flowlight: {what} after writing {', '.join(map(str, written))} (complete)")
+
+
+def _error(message: str) -> int:
+    print(f"flowlight: error: {one_line(message)}", file=sys.stderr)
+    return 2
+
+
 def main(argv=None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
     commands = {"run": run_commands.run, "scenes": run_commands.scenes, "demo": run_commands.demo, "study": study.run, "bench": bench.run, "paint": paint.run, "render": render.run}
+    forget_written()
+    # SIGTERM and SIGHUP unwind like Ctrl-C, so temporary files are removed
+    saved = {s: signal.signal(s, raise_terminated) for s in (signal.SIGTERM, getattr(signal, "SIGHUP", None)) if s is not None}
     try:
         return commands[args.command](args)
     except FlowlightError as exc:
-        print(f"flowlight: error: {exc}", file=sys.stderr)
-        return 2
+        return _error(str(exc))
     except MemoryError:
-        print("flowlight: error: out of memory (the grid is too large for this machine)", file=sys.stderr)
-        return 2
+        return _error("out of memory (the grid is too large for this machine)")
     except OSError as exc:
-        print(f"flowlight: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
-        return 2
+        return _error(f"{exc.filename or '(no file name)'}: {exc.strerror or exc}")
     except KeyboardInterrupt:
-        print("flowlight: interrupted; no output file was written", file=sys.stderr)
-        return 130
+        print(_interrupted("interrupted"), file=sys.stderr)
+        return 128 + signal.SIGINT
+    except Terminated as exc:
+        print(_interrupted(f"stopped by {signal.Signals(exc.signum).name}"), file=sys.stderr)
+        return 128 + exc.signum
+    finally:
+        for s, handler in saved.items():
+            signal.signal(s, handler)
 
 
 if __name__ == "__main__":

@@ -246,7 +246,7 @@ def test_failed_write_leaves_the_old_file(tmp_path, monkeypatch):
         raise OSError("disk full")
 
     monkeypatch.setattr(np, "save", broken_save)
-    with pytest.raises(OSError):
+    with pytest.raises(FlowlightError, match="light.npy: disk full"):
         save_light(target, np.zeros((2, 2, 1), np.float32))
     assert target.read_bytes() == b"old"
     assert [p.name for p in tmp_path.iterdir()] == ["light.npy"]

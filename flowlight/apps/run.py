@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 from flowlight.io.builtins import BUILTINS
+from flowlight.io.files import all_or_nothing
 from flowlight.io.images import preview, write_image
 from flowlight.io.scenefiles import describe_source, load_scene, save_light
 from flowlight.model.errors import FlowlightError
@@ -57,10 +58,16 @@ def run_one(source, args, out: Path | None, png: Path | None) -> str:
         finally:
             close()
         light = sim.light
-    if out is not None:
-        save_light(out, light)
+    # Everything that can fail is computed first; then the outputs are written as one
+    # set: both replaced, or neither (flowlight.io.files.all_or_nothing).
+    display = None
     if png is not None:
-        write_image(png, preview(light, scene.transmittance, scene.dense_emission(), exposure=getattr(args, "exposure", "auto")))
+        display = preview(light, scene.transmittance, scene.dense_emission(), exposure=getattr(args, "exposure", "auto"))
+    with all_or_nothing():
+        if out is not None:
+            save_light(out, light)
+        if display is not None:
+            write_image(png, display)
     return result.summary(label)
 
 

@@ -138,32 +138,117 @@ def read_image(path, subimage: int = 0) -> np.ndarray:
     return pixels
 
 
-def write_image(path, pixels: np.ndarray, *, attributes: dict | None = None, channel_names=None) -> None:
-    """Write ``(h, w, c)`` pixels atomically; uint8 pixels write 8-bit, float16 half,
-    other floats float32 (for formats that hold them)."""
-    oiio = _oiio()
-    path = Path(path)
-    pixels = np.ascontiguousarray(pixels)
+# Formats that hold what write_image gives them exactly: what is read back must equal it.
+# The others (GIF's palette, JPEG) are checked for their size and a clean read only.
+LOSSLESS_SUFFIXES = {".png", ".exr", ".tif", ".tiff", ".bmp", ".tga", ".pnm", ".ppm", ".pgm", ".npy"}
+
+
+def _as_pixels(path: Path, pixels) -> np.ndarray:
+    try:
+        pixels = np.ascontiguousarray(pixels)
+    except (TypeError, ValueError) as exc:
+        raise FlowlightError(f"{path}: pixels are not an array ({_one_line(str(exc))[:120]})") from None
     if pixels.ndim == 2:
         pixels = pixels[:, :, None]
+    if pixels.ndim != 3:
+        raise FlowlightError(f"{path}: pixels of shape {pixels.shape} are not (height, width, channels)")
+    h, w, c = pixels.shape
+    if h < 1 or w < 1 or not 1 <= c <= MAX_IMAGE_CHANNELS:
+        raise FlowlightError(f"{path}: pixels of shape {pixels.shape} are not an image (1 to {MAX_IMAGE_CHANNELS} channels, at least 1x1)")
+    if pixels.dtype == bool or not (np.issubdtype(pixels.dtype, np.floating) or np.issubdtype(pixels.dtype, np.integer)):
+        raise FlowlightError(f"{path}: pixels of dtype {pixels.dtype} are not numbers")
+    if pixels.dtype not in (np.uint8, np.float16):
+        pixels = pixels.astype(np.float32)
+    return pixels
+
+
+def _write_pixels(tmp: Path, path: Path, pixels: np.ndarray, attributes, channel_names) -> None:
+    """Write ``pixels`` to ``tmp`` through OpenImageIO, checking every error it
+    records (its ``write_image`` returns True even when the disk is full)."""
+    oiio = _oiio()
+    oiio.geterror()  # clear what an earlier call left, so only this write's errors count
     h, w, c = pixels.shape
     fmt = {np.dtype(np.uint8): "uint8", np.dtype(np.float16): "half"}.get(pixels.dtype, "float")
-    if fmt == "float":
-        pixels = pixels.astype(np.float32)
+    out = oiio.ImageOutput.create(str(tmp))
+    if out is None:
+        raise FlowlightError(f"{path}: OpenImageIO cannot write this format ({_error_text() or 'unknown suffix'})")
+    spec = oiio.ImageSpec(w, h, c, fmt)
+    if channel_names:
+        spec.channelnames = tuple(channel_names)
+    suffix = path.suffix.lower()
+    if c in (2, 4) and suffix in (".png", ".tga"):
+        spec.attribute("oiio:UnassociatedAlpha", 1)  # store colours as given, not divided by alpha
+    if suffix in (".tif", ".tiff") and not any(str(k).lower().startswith("exif:") for k in (attributes or {})):
+        spec.attribute("tiff:write_exif", 0)  # none to write; libtiff reports a failure for the empty directory
+    for key, value in (attributes or {}).items():
+        spec.attribute(key, value)
+    with _captured_stderr():
+        if not out.open(str(tmp), spec):
+            error = _error_text(out) or _error_text()
+            raise FlowlightError(f"{path}: cannot write ({error or 'cannot open'})")  # never write after a failed open
+        ok = out.write_image(pixels)
+        error = _error_text(out) if out.has_error else ""
+        closed = out.close()
+        error = error or (_error_text(out) if out.has_error else "") or _error_text()
+    if not ok or not closed or error:
+        raise FlowlightError(f"{path}: cannot write ({error or 'the writer failed'})")
+
+
+def _verify_written(tmp: Path, path: Path, pixels: np.ndarray) -> None:
+    """Read the file back: its size, and for lossless formats every value, must be what
+    was written. A short or damaged file is refused before it replaces anything."""
+    h, w, c = pixels.shape
+    config = _oiio().ImageSpec()
+    config.attribute("oiio:UnassociatedAlpha", 1)  # the values as stored
+    with _captured_stderr():
+        inp = _oiio().ImageInput.open(str(tmp), config)
+        if inp is None:
+            raise FlowlightError(f"{path}: the written file does not verify (cannot be read back: {_error_text() or 'unknown'})")
+        try:
+            spec = inp.spec()
+            fmt = "uint8" if pixels.dtype == np.uint8 else "float"
+            back = inp.read_image(0, 0, 0, spec.nchannels, fmt)
+            error = _error_text(inp) if inp.has_error else ""
+        except (UnicodeDecodeError, RuntimeError, ValueError) as exc:
+            back, error = None, type(exc).__name__
+        finally:
+            inp.close()
+    if back is None or error:
+        raise FlowlightError(f"{path}: the written file does not verify (reading it back failed: {error or 'truncated'})")
+    back = np.asarray(back)
+    if back.ndim == 2:
+        back = back[:, :, None]
+    if (spec.width, spec.height) != (w, h) or (path.suffix.lower() in LOSSLESS_SUFFIXES and spec.nchannels != c):
+        raise FlowlightError(f"{path}: the written file does not verify (it reads back as {spec.width}x{spec.height}x{spec.nchannels}, not {w}x{h}x{c})")
+    if path.suffix.lower() in LOSSLESS_SUFFIXES:
+        expected = pixels if pixels.dtype == np.uint8 else pixels.astype(np.float32)
+        if not np.array_equal(back.reshape(expected.shape), expected, equal_nan=expected.dtype != np.uint8):
+            raise FlowlightError(f"{path}: the written file does not verify (its pixels read back differently)")
+
+
+def write_image(path, pixels: np.ndarray, *, attributes: dict | None = None, channel_names=None) -> None:
+    """Write ``(h, w, c)`` pixels atomically; uint8 pixels write 8-bit, float16 half,
+    other numbers float32 (for formats that hold them). The file is read back and
+    checked before it replaces ``path``; on any failure ``path`` is left as it was and
+    :class:`FlowlightError` names it. Inside :func:`flowlight.io.files.all_or_nothing`
+    the rename waits for the rest of the set."""
+    path = Path(path)
+    pixels = _as_pixels(path, pixels)
     with atomic_path(path) as tmp:
-        out = oiio.ImageOutput.create(str(tmp))
-        if out is None:
-            raise FlowlightError(f"{path}: OpenImageIO cannot write this format ({_error_text()})")
-        spec = oiio.ImageSpec(w, h, c, fmt)
-        if channel_names:
-            spec.channelnames = tuple(channel_names)
-        for key, value in (attributes or {}).items():
-            spec.attribute(key, value)
-        ok = out.open(str(tmp), spec) and out.write_image(pixels)
-        error = _error_text(out)
-        out.close()
-        if not ok:
-            raise FlowlightError(f"{path}: cannot write ({error})")
+        _write_pixels(tmp, path, pixels, attributes, channel_names)
+        _verify_written(tmp, path, pixels)
+
+
+def verify_image(path, shape=None) -> tuple[int, int, int]:
+    """Check that ``path`` is an image that reads back whole (every pixel decodes);
+    return (height, width, channels). Raises :class:`FlowlightError` naming the file
+    otherwise. ``shape`` (h, w) or (h, w, c), where given, must match. For a program that
+    must not overwrite a file it cannot read (an autosave), and to check one it wrote."""
+    path = Path(path)
+    pixels = read_image(path)
+    if shape is not None and tuple(pixels.shape[: len(shape)]) != tuple(shape):
+        raise FlowlightError(f"{path}: image is {'x'.join(map(str, pixels.shape))}, expected {'x'.join(map(str, shape))}")
+    return pixels.shape
 
 
 # --------------------------------------------------------------------------- tone map

@@ -129,8 +129,11 @@ def load_slices(sources, intensity: float = 1.0, channels: int | None = None, na
 
 # --------------------------------------------------------------------------- scene files
 def save_scene(path, scene: Scene) -> None:
-    """Write a scene file (``.npz``), atomically. Every field round-trips exactly."""
+    """Write a scene file (``.npz``), atomically, read back and compared before it
+    replaces ``path``. Every field round-trips exactly."""
     path = Path(path)
+    if not isinstance(scene, Scene):
+        raise FlowlightError(f"scene: expected a flowlight.Scene, got {type(scene).__name__}")
     if path.suffix != ".npz":
         raise FlowlightError(f"{path}: scene files end in .npz")
     fields = {
@@ -151,6 +154,25 @@ def save_scene(path, scene: Scene) -> None:
     with atomic_path(path) as tmp:
         with open(tmp, "wb") as f:
             np.savez_compressed(f, **fields)
+        _verify_arrays(tmp, path, fields)
+
+
+def _verify_arrays(tmp: Path, path: Path, fields: dict) -> None:
+    """Read a written ``.npy`` (one array, ``fields[None]``) or ``.npz`` back and compare
+    every array with what was meant: a short or damaged file never replaces the old."""
+    try:
+        loaded = np.load(tmp, allow_pickle=False)
+        if isinstance(loaded, np.lib.npyio.NpzFile):
+            with loaded:
+                if sorted(loaded.files) != sorted(fields):
+                    raise ValueError("entries differ")
+                same = all(np.array_equal(loaded[k], v) for k, v in fields.items())
+        else:
+            same = np.array_equal(loaded, fields[None], equal_nan=True)
+    except Exception as exc:  # a short file fails in many ways (EOFError, BadZipFile, ValueError)
+        raise FlowlightError(f"{path}: the written file does not verify ({_short(exc)})") from None
+    if not same:
+        raise FlowlightError(f"{path}: the written file does not verify (its values read back differently)")
 
 
 def _check_npz_members(path: Path) -> None:
@@ -256,19 +278,35 @@ def light_channel_names(channels: int) -> tuple[str, ...]:
     return ("Y",) if channels == 1 else ("R", "G", "B")
 
 
+def _as_light(path: Path, light) -> np.ndarray:
+    try:
+        light = np.asarray(light)
+    except (TypeError, ValueError) as exc:
+        raise FlowlightError(f"light: not an array ({_short(exc)})") from None
+    if light.dtype == bool or not (np.issubdtype(light.dtype, np.floating) or np.issubdtype(light.dtype, np.integer)):
+        raise FlowlightError(f"light: dtype {light.dtype} is not a real number type")
+    if light.ndim not in (3, 4) or light.shape[-1] not in (1, 3) or min(light.shape) < 1:
+        raise FlowlightError(
+            f"light: shape {light.shape} is not a light field, grid + (C,) with a 2D or 3D grid and C = 1 or 3"
+        )
+    return light
+
+
 def save_light(path, light: np.ndarray) -> None:
-    """Write a light field: ``.npy`` exactly; ``.exr`` as float (half for float16), a 3D
-    volume as the atlas with ``flowlight:shape`` and ``flowlight:cols`` in the metadata."""
+    """Write a light field ``grid + (C,)``: ``.npy`` exactly; ``.exr`` as float (half for
+    float16), a 3D volume as the atlas with ``flowlight:shape`` and ``flowlight:cols`` in
+    the metadata. Written atomically and read back before it replaces ``path``."""
     path = Path(path)
-    light = np.asarray(light)
     suffix = path.suffix.lower()
+    if suffix not in (".npy", ".exr"):
+        raise FlowlightError(f"{path}: light fields are written as .exr or .npy")
+    light = _as_light(path, light)
     if suffix == ".npy":
         with atomic_path(path) as tmp:
             with open(tmp, "wb") as f:
                 np.save(f, light, allow_pickle=False)
+            _verify_arrays(tmp, path, {None: light})
         return
-    if suffix != ".exr":
-        raise FlowlightError(f"{path}: light fields are written as .exr or .npy")
     attributes = {"flowlight:shape": ",".join(map(str, light.shape[:-1]))}
     pixels = light
     if light.ndim == 4:
