@@ -46,14 +46,24 @@ def finite_number(text: str) -> float:
     return value
 
 
+MAX_EXPOSURE = 200.0
+"""Stops either way: float32 light spans about 2^-149 to 2^128, so past 200 stops every
+preview is all black or all white (and 2^2000 overflows)."""
+
+
 def exposure(text: str):
-    """``auto`` or a number of stops."""
-    return "auto" if text == "auto" else number(text)
+    """``auto`` or a finite number of stops within +-:data:`MAX_EXPOSURE`."""
+    if text == "auto":
+        return "auto"
+    value = finite_number(text)
+    if abs(value) > MAX_EXPOSURE:
+        raise argparse.ArgumentTypeError(f"{text!r} is beyond +-{MAX_EXPOSURE:g} stops")
+    return value
 
 
 def finite_exposure(text: str):
-    """``auto`` or a finite number of stops."""
-    return "auto" if text == "auto" else finite_number(text)
+    """``auto`` or a finite number of stops (within +-:data:`MAX_EXPOSURE`)."""
+    return exposure(text)
 
 
 def window_size(text: str, smallest: int = 1) -> tuple[int, int]:

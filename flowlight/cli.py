@@ -29,7 +29,8 @@ class _Parser(argparse.ArgumentParser):
     """argparse, but a usage error is one line and exit status 2."""
 
     def error(self, message):
-        self.exit(2, f"{self.prog}: error: {message}\n")
+        command = self.prog.partition(" ")[2]  # "flowlight run" -> "run"
+        self.exit(2, f"flowlight: error: {command + ': ' if command else ''}{one_line(message)}\n")
 
 
 def add_flow_arguments(p: argparse.ArgumentParser) -> None:

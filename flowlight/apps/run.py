@@ -9,11 +9,15 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from flowlight.io.builtins import BUILTINS
 from flowlight.io.files import all_or_nothing
 from flowlight.io.images import preview, write_image
-from flowlight.io.scenefiles import describe_source, load_scene, save_light
+from flowlight.io.scenefiles import LOAD_BYTES_PER_CELL, check_intensity, describe_source, load_scene, save_light, scene_header
+from flowlight.model.config import FlowConfig
 from flowlight.model.errors import FlowlightError
+from flowlight.model.limits import check_fits, simulation_bytes
 from flowlight.solve.simulation import Simulation
 
 
@@ -37,7 +41,10 @@ def run_one(source, args, out: Path | None, png: Path | None) -> str:
             raise FlowlightError(f"{path}: expected a file ending in {' or '.join(allowed)}")
         if path is not None and not (path.parent if str(path.parent) else Path(".")).is_dir():
             raise FlowlightError(f"{path}: folder {path.parent} does not exist")
-    scene = load_scene(source, intensity=getattr(args, "intensity", 1.0), channels=getattr(args, "channels", None))
+    intensity = check_intensity(getattr(args, "intensity", 1.0))
+    channels = getattr(args, "channels", None)
+    check_grid_fits(source, args, channels)
+    scene = load_scene(source, intensity=intensity, channels=channels)
     label = describe_source(source)
     with Simulation(
         scene,
@@ -49,6 +56,10 @@ def run_one(source, args, out: Path | None, png: Path | None) -> str:
     ) as sim:
         iterations = getattr(args, "iterations", None)
         total = iterations if iterations is not None else args.max_iterations
+        if iterations is None:
+            warning = sim.budget_warning(args.tolerance or 1e-3, args.max_iterations)
+            if warning:
+                print(f"flowlight: warning: {warning}", file=sys.stderr, flush=True)
         update, close = _progress_bar(total, label)
         try:
             if iterations is not None:
@@ -69,6 +80,20 @@ def run_one(source, args, out: Path | None, png: Path | None) -> str:
         if display is not None:
             write_image(png, display)
     return result.summary(label)
+
+
+def check_grid_fits(source, args, channels=None) -> None:
+    """Refuse, from the scene's headers alone, a grid whose loading and simulation would
+    not fit in memory: before any pixel is decoded or any grid-sized array is made."""
+    shape, most_channels = scene_header(source, channels)
+    config = FlowConfig(
+        dims=len(shape), channels=most_channels, kernel=getattr(args, "kernel", None),
+        precision=getattr(args, "precision", "float32"),
+    )
+    needed = simulation_bytes(shape, most_channels, config.kernel, config.compute_dtype.itemsize, False)
+    if not str(source).startswith("builtin:"):
+        needed += int(np.prod(shape, dtype=np.float64)) * (4 * most_channels + LOAD_BYTES_PER_CELL)
+    check_fits(needed, f"{describe_source(source)}: a {'x'.join(map(str, shape))} grid with {most_channels} channel(s)")
 
 
 def run(args) -> int:

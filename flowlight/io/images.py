@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import stat
 import tempfile
 from pathlib import Path
 
@@ -25,6 +26,7 @@ from flowlight.model.errors import FlowlightError
 from flowlight.io.files import atomic_path
 from flowlight.model.limits import available_memory
 
+MAX_EXPOSURE = 200.0  # stops either way (flowlight.arguments.MAX_EXPOSURE, the same reason)
 WALL_COLOUR = np.array([0.16, 0.18, 0.24], np.float32)  # display space
 MAX_IMAGE_CHANNELS = 16
 
@@ -71,30 +73,76 @@ def _open_input(path: Path, what: str = "cannot read as an image"):
     return inp
 
 
-def image_spec(path):
-    """(width, height, channels, subimages, channel names) of an image, without reading pixels."""
+MAX_PAGES = 4096
+"""The most pages (slices) a multi-page image may have: a 3D scene of more slices is
+refused from the headers, before any page is decoded."""
+
+
+def check_regular_file(path) -> Path:
+    """``path``, if it is a regular file (after symbolic links); a FIFO, a device, a
+    socket or a folder would block or mislead a reader, so each is refused by name."""
     path = Path(path)
-    if not path.exists():
-        raise FlowlightError(f"{path}: no such file")
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        if os.path.islink(path):
+            raise FlowlightError(f"{path}: a symbolic link to {os.readlink(path)}, which does not exist") from None
+        raise FlowlightError(f"{path}: no such file") from None
+    except OSError as exc:
+        raise FlowlightError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    if not stat.S_ISREG(mode):
+        kind = {stat.S_IFIFO: "a FIFO", stat.S_IFSOCK: "a socket", stat.S_IFCHR: "a device", stat.S_IFBLK: "a device", stat.S_IFDIR: "a folder"}.get(stat.S_IFMT(mode), "not a file")
+        raise FlowlightError(f"{path}: not a regular file ({kind})")
+    return path
+
+
+def _check_size(path: Path, width: int, height: int, channels: int, where: str = "") -> None:
+    if width < 1 or height < 1:
+        raise FlowlightError(f"{path}{where}: image has no pixels ({width}x{height})")
+    if channels < 1 or channels > MAX_IMAGE_CHANNELS:
+        raise FlowlightError(f"{path}{where}: image has {channels} channels (flowlight reads 1 to {MAX_IMAGE_CHANNELS})")
+
+
+def page_specs(path) -> list[tuple[int, int, int]]:
+    """(width, height, channels) of every page (subimage), from the headers, in one
+    pass over the file; more than :data:`MAX_PAGES` pages are refused."""
+    path = check_regular_file(path)
     with _captured_stderr():
         inp = _open_input(path)
         try:
             spec = inp.spec()
-            subimages = 1
-            while inp.seek_subimage(subimages, 0):
-                subimages += 1
-                if subimages > 4096:
-                    break
-            return spec.width, spec.height, spec.nchannels, subimages, tuple(spec.channelnames)
+            specs = [(spec.width, spec.height, spec.nchannels)]
+            while inp.seek_subimage(len(specs), 0):
+                if len(specs) == MAX_PAGES:
+                    raise FlowlightError(f"{path}: has more than {MAX_PAGES} pages (flowlight reads at most {MAX_PAGES} slices)")
+                spec = inp.spec()
+                specs.append((spec.width, spec.height, spec.nchannels))
+            return specs
+        except FlowlightError:
+            raise
         except (UnicodeDecodeError, RuntimeError, ValueError) as exc:
             raise FlowlightError(f"{path}: corrupt image header ({type(exc).__name__})") from None
         finally:
             inp.close()
 
 
+def image_spec(path):
+    """(width, height, channels, subimages, channel names) of an image, without reading pixels."""
+    path = check_regular_file(path)
+    specs = page_specs(path)
+    with _captured_stderr():
+        inp = _open_input(path)
+        try:
+            names = tuple(inp.spec().channelnames)
+        finally:
+            inp.close()
+    width, height, channels = specs[0]
+    return width, height, channels, len(specs), names
+
+
 def image_attribute(path, name: str):
     """One metadata attribute of an image's first subimage (None where it has none)."""
-    path = Path(path)
+    path = check_regular_file(path)
     with _captured_stderr():
         inp = _open_input(path)
         try:
@@ -103,39 +151,69 @@ def image_attribute(path, name: str):
             inp.close()
 
 
-def read_image(path, subimage: int = 0) -> np.ndarray:
-    """Pixels as float32 ``(h, w, c)``, values as stored (integers scaled to [0, 1])."""
-    path = Path(path)
-    width, height, channels, subimages, _ = image_spec(path)
-    if width < 1 or height < 1:
-        raise FlowlightError(f"{path}: image has no pixels ({width}x{height})")
-    if channels < 1 or channels > MAX_IMAGE_CHANNELS:
-        raise FlowlightError(f"{path}: image has {channels} channels (flowlight reads 1 to {MAX_IMAGE_CHANNELS})")
-    if subimage >= subimages:
-        raise FlowlightError(f"{path}: has {subimages} subimage(s), not {subimage + 1}")
-    needed = width * height * channels * 4 * 3
-    if width * height > 2**31 - 1 or needed > available_memory():
-        raise FlowlightError(f"{path}: a {width}x{height} image with {channels} channels is too large for this machine's memory")
-    with _captured_stderr():
-        inp = _open_input(path)
-        try:
-            if subimage and not inp.seek_subimage(subimage, 0):
-                raise FlowlightError(f"{path}: cannot seek to subimage {subimage}")
-            try:
-                pixels = inp.read_image(subimage, 0, 0, channels, "float")
-            except (UnicodeDecodeError, RuntimeError, ValueError) as exc:
-                raise FlowlightError(f"{path}: cannot read the pixels ({type(exc).__name__})") from None
-            error = _error_text(inp)
-        finally:
-            inp.close()
+def _decode(inp, path: Path, page: int, where: str) -> np.ndarray:
+    spec = inp.spec()
+    try:
+        pixels = inp.read_image(page, 0, 0, spec.nchannels, "float")
+    except (UnicodeDecodeError, RuntimeError, ValueError) as exc:
+        raise FlowlightError(f"{path}{where}: cannot read the pixels ({type(exc).__name__})") from None
+    error = _error_text(inp)
     if pixels is None or error:
-        raise FlowlightError(f"{path}: cannot read the pixels ({error or _error_text() or 'truncated or corrupt'})")
+        raise FlowlightError(f"{path}{where}: cannot read the pixels ({error or _error_text() or 'truncated or corrupt'})")
     pixels = np.asarray(pixels, dtype=np.float32)
     if pixels.ndim == 2:
         pixels = pixels[:, :, None]
     if pixels.ndim == 4:  # deep or volume images are not paintings
-        raise FlowlightError(f"{path}: a volume or deep image cannot be read as a painting")
+        raise FlowlightError(f"{path}{where}: a volume or deep image cannot be read as a painting")
     return pixels
+
+
+def _check_memory(path: Path, pixels: int, channels: int, what: str) -> None:
+    needed = pixels * channels * 4 * 3
+    if pixels > 2**31 - 1 or needed > available_memory():
+        raise FlowlightError(f"{path}: {what} with {channels} channels is too large for this machine's memory")
+
+
+def read_image(path, subimage: int = 0) -> np.ndarray:
+    """Pixels as float32 ``(h, w, c)``, values as stored (integers scaled to [0, 1]);
+    the size is checked from the header before anything is decoded."""
+    path = check_regular_file(path)
+    with _captured_stderr():
+        inp = _open_input(path)
+        try:
+            if subimage and not inp.seek_subimage(subimage, 0):
+                raise FlowlightError(f"{path}: has no subimage {subimage + 1}")
+            spec = inp.spec()
+            _check_size(path, spec.width, spec.height, spec.nchannels)
+            _check_memory(path, spec.width * spec.height, spec.nchannels, f"a {spec.width}x{spec.height} image")
+            return _decode(inp, path, subimage, "")
+        except (UnicodeDecodeError, RuntimeError) as exc:
+            raise FlowlightError(f"{path}: corrupt image header ({type(exc).__name__})") from None
+        finally:
+            inp.close()
+
+
+def read_pages(path) -> list[np.ndarray]:
+    """Every page of a multi-page image, each as :func:`read_image` gives it, decoded in
+    one pass (linear in the page count); all sizes checked from the headers first."""
+    path = check_regular_file(path)
+    specs = page_specs(path)
+    for page, (w, h, c) in enumerate(specs):
+        _check_size(path, w, h, c, f" page {page}")
+    _check_memory(path, sum(w * h for w, h, _ in specs), max(c for _, _, c in specs), f"{len(specs)} pages of {specs[0][0]}x{specs[0][1]}")
+    pages = []
+    with _captured_stderr():
+        inp = _open_input(path)
+        try:
+            for page in range(len(specs)):
+                if page and not inp.seek_subimage(page, 0):
+                    raise FlowlightError(f"{path}: cannot seek to page {page}")
+                pages.append(_decode(inp, path, page, f" page {page}" if page else ""))
+        except (UnicodeDecodeError, RuntimeError) as exc:
+            raise FlowlightError(f"{path}: corrupt image header ({type(exc).__name__})") from None
+        finally:
+            inp.close()
+    return pages
 
 
 # Formats that hold what write_image gives them exactly: what is read back must equal it.
@@ -276,9 +354,16 @@ def auto_exposure(light: np.ndarray) -> float:
 def tone_map(light: np.ndarray, exposure="auto") -> np.ndarray:
     """HDR light ``(..., C)`` to display values in [0, 1] (see the module docstring)."""
     light = np.asarray(light, np.float64)
-    if exposure == "auto":
+    if isinstance(exposure, str) and exposure == "auto":
         exposure = auto_exposure(light)
-    x = light * 2.0 ** float(exposure)
+    try:
+        stops = float(exposure)
+    except (TypeError, ValueError):
+        raise FlowlightError(f"exposure: {exposure!r} is not a number of stops or 'auto'") from None
+    if not (np.isfinite(stops) and abs(stops) <= MAX_EXPOSURE):
+        raise FlowlightError(f"exposure: {exposure!r} is not a finite number of stops within +-{MAX_EXPOSURE:g}")
+    with np.errstate(over="ignore"):  # inf light of a bright cell at a high exposure maps to white
+        x = light * 2.0**stops
     return srgb_encode(1.0 - np.exp(-x)).astype(np.float32)
 
 

@@ -18,6 +18,8 @@ HDR; a 3D volume laid out as DESIGN.md's atlas with its shape in the metadata).
 
 from __future__ import annotations
 
+import os
+import stat
 import zipfile
 from pathlib import Path
 
@@ -27,8 +29,17 @@ from flowlight.model.atlas import atlas_columns, from_atlas, to_atlas
 from flowlight.io.builtins import builtin_scene
 from flowlight.model.errors import FlowlightError
 from flowlight.io.files import atomic_path
-from flowlight.model.limits import available_memory
-from flowlight.io.images import image_attribute, image_spec, read_image, srgb_decode, write_image
+from flowlight.model.limits import available_memory, check_fits
+from flowlight.io.images import (
+    MAX_PAGES,
+    check_regular_file,
+    image_attribute,
+    page_specs,
+    read_image,
+    read_pages,
+    srgb_decode,
+    write_image,
+)
 from flowlight.model.scene import Scene
 
 FORMAT_NAME = "flowlight-scene"
@@ -66,6 +77,15 @@ def scene_from_pixels(pixels: np.ndarray, intensity: float = 1.0, channels: int 
         y, x = np.unravel_index(int(np.argmax(bad)), bad.shape)
         raise FlowlightError(f"{where}: grey pixel (x={x}, y={y}) has value {float(t[y, x]):g}, outside [0, 1]")
     emitter = ~grey & ~transparent
+    bright = emitter & (colour.max(axis=-1) > 1.0)
+    if bright.any():
+        y, x = np.unravel_index(int(np.argmax(bright)), bright.shape)
+        rgb = ", ".join(f"{float(v):g}" for v in colour[y, x])
+        raise FlowlightError(
+            f"{where}: pixel (x={x}, y={y}) has colour ({rgb}), above 1: a painting's colours are read in [0, 1] "
+            "(decoded from sRGB) and scaled by --intensity; divide the image by its brightest value and give that as "
+            "--intensity, or write the emission into a scene file (.npz)"
+        )
     if channels is None:
         channels = 3 if emitter.any() else 1
     e = np.zeros((h, w, channels), np.float32)
@@ -76,14 +96,32 @@ def scene_from_pixels(pixels: np.ndarray, intensity: float = 1.0, channels: int 
     return t.astype(np.float32), e
 
 
-def _check_intensity(intensity) -> float:
+def check_intensity(intensity) -> float:
+    """The one check of a painted lights' intensity, for every command and the API
+    (``flowlight run --intensity``, ``flowlight paint --intensity``, :func:`load_scene`):
+    a finite number >= 0 within float32's range (emission is float32). Returns it as a
+    float; raises :class:`FlowlightError` starting ``intensity: `` otherwise."""
     try:
         value = float(intensity)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise FlowlightError(f"intensity: {intensity!r} is not a number") from None
     if not (np.isfinite(value) and value >= 0):
         raise FlowlightError(f"intensity: {intensity!r} is not a finite number >= 0")
+    if value > float(np.finfo(np.float32).max):
+        raise FlowlightError(f"intensity: {value:g} is beyond float32's range (painted lights are held in float32)")
     return value
+
+
+_check_intensity = check_intensity
+
+# What loading a painting holds per pixel, beyond the decoded pixels (4 bytes a channel):
+# the legend's masks and planes and the scene's own float32 fields (measured about 70).
+LOAD_BYTES_PER_CELL = 96
+
+
+def _check_load_fits(where, shape, channels: int) -> None:
+    cells = int(np.prod(shape, dtype=np.float64))
+    check_fits(cells * (4 * channels + LOAD_BYTES_PER_CELL), f"{where}: loading a {'x'.join(map(str, shape))} painting")
 
 
 def _sparse_if_few(scene: Scene) -> Scene:
@@ -92,39 +130,98 @@ def _sparse_if_few(scene: Scene) -> Scene:
 
 def load_painting(path, intensity: float = 1.0, channels: int | None = None) -> Scene:
     """A 2D scene from an image, or a 3D one from a multi-page image (one page a slice)."""
-    path = Path(path)
-    intensity = _check_intensity(intensity)
-    _, _, _, pages, _ = image_spec(path)
-    if pages > 1:
-        return load_slices([(path, page) for page in range(pages)], intensity, channels, name=path.stem)
+    path = check_regular_file(path)
+    intensity = check_intensity(intensity)
+    specs = page_specs(path)
+    if len(specs) > 1:
+        return load_slices(path, intensity, channels, name=path.stem)
+    w, h, c = specs[0]
+    _check_load_fits(path, (h, w), c)
     t, e = scene_from_pixels(read_image(path), intensity, channels, where=str(path))
     return _sparse_if_few(Scene(transmittance=t, emission=e, name=path.stem))
 
 
+def slice_files(folder) -> list[Path]:
+    """The slice images of a folder, in name order: every entry not hidden (a name that
+    starts with a dot). An entry that is not a regular file (a dangling link, a FIFO, a
+    subfolder) is refused by name, never skipped; more than :data:`MAX_PAGES` too."""
+    folder = Path(folder)
+    try:
+        names = sorted(name for name in os.listdir(folder) if not name.startswith("."))
+    except OSError as exc:
+        raise FlowlightError(f"{folder}: cannot list the folder ({exc.strerror or exc})") from None
+    if not names:
+        raise FlowlightError(f"{folder}: folder has no slice images")
+    if len(names) > MAX_PAGES:
+        raise FlowlightError(f"{folder}: has {len(names)} entries, more than the {MAX_PAGES} slices flowlight reads")
+    return [check_regular_file(folder / name) for name in names]
+
+
+def _slice_specs(sources) -> list[tuple[str, int, int, int]]:
+    """(label, width, height, channels) of every slice, from the headers alone."""
+    out = []
+    for path in sources:
+        specs = page_specs(path)
+        if len(specs) > 1:
+            raise FlowlightError(f"{path}: a slice in a folder has {len(specs)} pages, not 1")
+        out.append((str(path), *specs[0]))
+    return out
+
+
 def load_slices(sources, intensity: float = 1.0, channels: int | None = None, name: str = "") -> Scene:
-    """A 3D scene from painted slices: a folder of images, or (path, page) pairs."""
-    intensity = _check_intensity(intensity)
-    if isinstance(sources, (str, Path)):
-        folder = Path(sources)
-        files = sorted(p for p in folder.iterdir() if p.is_file() and not p.name.startswith("."))
-        if not files:
-            raise FlowlightError(f"{folder}: folder has no slice images")
-        sources = [(p, 0) for p in files]
-        name = name or folder.name
-    slices = []
-    for path, page in sources:
-        pixels = read_image(path, page)
-        slices.append((f"{path}" + (f" page {page}" if page else ""), pixels))
-    shape = slices[0][1].shape[:2]
-    for where, pixels in slices:
-        if pixels.shape[:2] != shape:
-            raise FlowlightError(f"{where}: slice is {pixels.shape[1]}x{pixels.shape[0]}, the first is {shape[1]}x{shape[0]}")
+    """A 3D scene from painted slices: a folder of images (slice z = the z-th file in
+    name order), or one multi-page image (slice z = page z). Every slice's header is
+    read, and the whole volume's size checked, before any slice is decoded."""
+    intensity = check_intensity(intensity)
+    source = Path(sources)
+    if source.is_dir():
+        files = slice_files(source)
+        specs = _slice_specs(files)
+        name = name or source.name
+    else:
+        files = None
+        specs = [(f"{source}" + (f" page {z}" if z else ""), *spec) for z, spec in enumerate(page_specs(source))]
+        name = name or source.stem
+    where0, w0, h0, _ = specs[0]
+    for where, w, h, _ in specs:
+        if (w, h) != (w0, h0):
+            raise FlowlightError(f"{where}: slice is {w}x{h}, the first is {w0}x{h0}")
+    _check_load_fits(source, (len(specs), h0, w0), max(c for *_, c in specs))
+    pixels = [read_image(p) for p in files] if files is not None else read_pages(source)
+    slices = [(where, p) for (where, *_), p in zip(specs, pixels)]
     has_colour = channels
     if has_colour is None:
         probe = [scene_from_pixels(p, intensity, None, where)[1].shape[-1] for where, p in slices]
         has_colour = max(probe)
     ts, es = zip(*(scene_from_pixels(p, intensity, has_colour, where) for where, p in slices))
+    del slices, pixels
     return _sparse_if_few(Scene(transmittance=np.stack(ts), emission=np.stack(es), name=name))
+
+
+def scene_header(source, channels: int | None = None) -> tuple[tuple[int, ...], int]:
+    """(grid shape, channels at most) of a scene source from its headers alone, without
+    decoding: what :func:`load_scene` would make, for a size check before loading."""
+    text = _source_text(source)
+    if text.startswith("builtin:"):
+        scene = builtin_scene(text[len("builtin:") :])
+        return scene.shape, max(scene.channels, channels or 1)
+    path = _source_path(text)
+    if path.is_dir():
+        specs = _slice_specs(slice_files(path))
+        shape = (len(specs), specs[0][2], specs[0][1])
+        colour = max(c for *_, c in specs) >= 3
+    elif path.suffix.lower() == ".npz":
+        members = _check_npz_members(path)
+        if "transmittance" not in members:
+            raise FlowlightError(f"{path}: not a flowlight scene file (no 'transmittance' entry)")
+        shape = members["transmittance"][0]
+        colour = any(k in members and members[k][0][-1:] == (3,) for k in ("emission", "emitter_colours"))
+    else:
+        specs = page_specs(path)
+        w, h, c = specs[0]
+        shape = (h, w) if len(specs) == 1 else (len(specs), h, w)
+        colour = c >= 3
+    return tuple(int(n) for n in shape), max(3 if colour else 1, channels or 1)
 
 
 # --------------------------------------------------------------------------- scene files
@@ -175,10 +272,14 @@ def _verify_arrays(tmp: Path, path: Path, fields: dict) -> None:
         raise FlowlightError(f"{path}: the written file does not verify (its values read back differently)")
 
 
-def _check_npz_members(path: Path) -> None:
+def _check_npz_members(path: Path) -> dict[str, tuple[tuple[int, ...], np.dtype]]:
     """Refuse, from the headers alone, members that would need pickle or more memory
-    than there is (a hostile or corrupt file must not allocate without bound)."""
+    than there is, each or all together (a hostile or corrupt file must not allocate
+    without bound). Returns {entry: (shape, dtype)}."""
+    path = check_regular_file(path)
     free = available_memory()
+    headers = {}
+    total = 0
     try:
         with zipfile.ZipFile(path) as archive:
             members = archive.infolist()
@@ -194,14 +295,15 @@ def _check_npz_members(path: Path) -> None:
                 if dtype.hasobject:
                     raise FlowlightError(f"{path}: entry {info.filename} holds Python objects (refused: loading would run pickle)")
                 size = dtype.itemsize * int(np.prod(shape, dtype=np.float64))
-                if size > free // 4:
+                total += size
+                if size > free // 4 or total > free // 2:
                     raise FlowlightError(f"{path}: entry {info.filename} of shape {shape} is too large for this machine's memory")
+                headers[info.filename.removesuffix(".npy")] = (tuple(shape), dtype)
     except FlowlightError:
         raise
-    except FileNotFoundError:
-        raise FlowlightError(f"{path}: no such file") from None
     except Exception as exc:
         raise FlowlightError(f"{path}: not a readable scene file ({_short(exc)})") from None
+    return headers
 
 
 def read_scene_file(path) -> Scene:
@@ -227,11 +329,12 @@ def read_scene_file(path) -> Scene:
             fields = {k: archive[k] for k in keys}
         except Exception as exc:
             raise FlowlightError(f"{path}: corrupt scene file ({_short(exc)})") from None
-    if str(fields["format"]) != FORMAT_NAME:
+    if fields["format"].shape != () or str(fields["format"]) != FORMAT_NAME:
         raise FlowlightError(f"{path}: format is {str(fields['format'])[:40]!r}, not {FORMAT_NAME!r}")
     version = fields.get("version")
-    if version is None or version.shape != () or int(version) != FORMAT_VERSION:
-        raise FlowlightError(f"{path}: scene format version {version!r} is not {FORMAT_VERSION}")
+    if version is None or version.shape != () or version.dtype.kind not in "iu" or int(version) != FORMAT_VERSION:
+        shown = "missing" if version is None else f"{_short(repr(version.tolist()))[:40]} ({version.dtype})"
+        raise FlowlightError(f"{path}: scene format version {shown} is not {FORMAT_VERSION}")
     name = str(fields.get("name", np.array(path.stem)))
     try:
         return Scene(
@@ -251,21 +354,46 @@ def _short(exc: Exception) -> str:
     return " ".join(str(exc).split())[:200] or type(exc).__name__
 
 
+def _source_text(source) -> str:
+    if not isinstance(source, (str, os.PathLike)):
+        raise FlowlightError(f"scene: {source!r} is not a path or builtin:NAME")
+    text = os.fspath(source)
+    if isinstance(text, bytes):
+        text = os.fsdecode(text)
+    if not text.strip():
+        raise FlowlightError("scene: the path is empty (give an image, a .npz scene file, a folder of slices or builtin:NAME)")
+    return text
+
+
+def _source_path(text: str) -> Path:
+    """The path of a scene source, if it is a folder or a regular file."""
+    path = Path(text)
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return check_regular_file(path)  # names the problem: no such file, a dangling link
+    if stat.S_ISDIR(mode):
+        return path
+    return check_regular_file(path)
+
+
 def load_scene(source, intensity: float = 1.0, channels: int | None = None) -> Scene:
     """Any scene source: ``builtin:NAME``, a ``.npz`` scene file, a painted image,
     a multi-page image or a folder of painted slices. ``intensity`` scales painted
-    lights; ``channels`` forces 1 or 3 (grey scenes become RGB)."""
-    text = str(source)
+    lights; ``channels`` forces 1 or 3 (grey scenes become RGB). Anything that is not a
+    regular file or a folder (a FIFO, a device) is refused, never waited on."""
+    text = _source_text(source)
+    intensity = check_intensity(intensity)
+    if channels is not None and channels not in (1, 3):
+        raise FlowlightError(f"channels: {channels!r} is not 1 or 3")
     if text.startswith("builtin:"):
         scene = builtin_scene(text[len("builtin:") :])
     else:
-        path = Path(text)
+        path = _source_path(text)
         if path.is_dir():
             scene = load_slices(path, intensity, channels)
         elif path.suffix.lower() == ".npz":
             scene = read_scene_file(path)
-        elif not path.exists():
-            raise FlowlightError(f"{path}: no such file")
         else:
             scene = load_painting(path, intensity, channels)
     if channels is not None and channels != scene.channels:

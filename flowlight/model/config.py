@@ -50,6 +50,8 @@ def parse_boundary(value) -> str | tuple[float, ...]:
             except ValueError:
                 raise FlowlightError(f"boundary: cannot read sky colour {value[4:]!r} (write sky:R,G,B)") from None
         raise FlowlightError(f"boundary: {value!r} is not one of dark, clamp, sky:R,G,B")
+    if value is None or isinstance(value, (bool, dict, set)):
+        raise FlowlightError(f"boundary: {value!r} is not one of dark, clamp, sky:R,G,B")
     try:
         return tuple(float(v) for v in np.atleast_1d(np.asarray(value, dtype=np.float64)))
     except (TypeError, ValueError):
@@ -94,6 +96,9 @@ class FlowConfig:
                 )
             if not all(np.isfinite(boundary)) or min(boundary) < 0:
                 raise FlowlightError(f"boundary: sky values must be finite and >= 0, not {boundary}")
+            too_big = [v for v in boundary if v > float(np.finfo(np.float32).max)]
+            if too_big:
+                raise FlowlightError(f"boundary: sky value {too_big[0]:g} is beyond float32's range (the sky is held in float32)")
         object.__setattr__(self, "boundary", boundary)
         try:
             sw = float(self.self_weight)

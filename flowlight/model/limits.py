@@ -45,7 +45,8 @@ def _system_available() -> int:
 
 def simulation_bytes(shape, channels: int, kernel: int, itemsize: int, axis: bool) -> int:
     """What a simulation of this size holds on the host: the scene (T, E, A), the
-    reference's two padded light buffers and two scratch planes, and the readback."""
+    reference's two padded light buffers and two scratch planes, the readback, and the
+    convergence checks made before the first step."""
     cells = 1
     padded = 1
     for n in shape:
@@ -54,7 +55,8 @@ def simulation_bytes(shape, channels: int, kernel: int, itemsize: int, axis: boo
     scene = cells * 4 * (1 + channels + (len(shape) if axis else 0))
     light = channels * (2 * padded + 2 * cells) * itemsize + cells * channels * 8
     axis_products = cells * itemsize * (2 ** len(shape) - 1) if axis else 0
-    return scene + light + axis_products
+    checks = cells * 16  # the convergence checks before it runs: masks, int32 labels, a float64 row sum
+    return scene + light + axis_products + checks
 
 
 def check_fits(needed: int, what: str) -> None:

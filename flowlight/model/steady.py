@@ -26,7 +26,7 @@ from flowlight.model.errors import NotConvergentError
 from flowlight.model.scene import Scene
 
 
-def _targets(shape, offset, clamp: bool):
+def _targets(shape, offset, clamp: bool):  # for flow_matrix (the exact solve, sized like its matrix)
     """For every cell, the flat index of c + offset (mapped under clamp), and a mask of
     the cells whose c + offset lies inside the grid (always all under clamp)."""
     idx = np.indices(shape)
@@ -66,6 +66,47 @@ def _region_text(scene: Scene, cells: np.ndarray, config: FlowConfig) -> str:
     )
 
 
+def _neighbour(field: np.ndarray, offset, clamp: bool, outside=False) -> np.ndarray:
+    """``field[c + offset]`` for every cell c, as a view of a padded copy: the nearest
+    edge cell's value under clamp, ``outside`` beyond the grid otherwise. No index
+    arrays: one padded copy of ``field`` per call (1 byte a cell for a mask)."""
+    padded = np.pad(field, 1, mode="edge") if clamp else np.pad(field, 1, mode="constant", constant_values=outside)
+    return padded[tuple(slice(1 + d, 1 + d + n) for d, n in zip(offset, field.shape))]
+
+
+def _full_axis_factor(scene: Scene, offset) -> np.ndarray | None:
+    """Where a_o(c) == 1 (True), as a mask; None where the scene has no axis transmittance."""
+    if scene.axis_transmittance is None:
+        return None
+    moved = [k for k, step in enumerate(offset) if step]
+    return np.logical_and.reduce([scene.axis_transmittance[..., k] == 1.0 for k in moved])
+
+
+def _lossless_cells(scene: Scene, config: FlowConfig) -> np.ndarray:
+    """Mask of the cells with T = 1 whose every term reads an open cell with full axis
+    factor (no dark or sky boundary, no wall, no A < 1)."""
+    dynamic = scene.transmittance > 0
+    clamp = config.boundary == "clamp"
+    lossless = scene.transmittance == 1.0
+    for o in config.offsets:
+        if not lossless.any():
+            break
+        lossless &= _neighbour(dynamic, o, clamp)
+        factor = _full_axis_factor(scene, o)
+        if factor is not None:
+            lossless &= factor
+    return lossless
+
+
+def _open_components(scene: Scene, config: FlowConfig) -> tuple[np.ndarray, int]:
+    """Labels (int32) of the connected sets of open cells under the kernel's offsets."""
+    structure = np.zeros((3,) * scene.dims, bool)
+    structure[(1,) * scene.dims] = True
+    for o in config.offsets:
+        structure[tuple(1 + d for d in o)] = True
+    return ndimage.label(scene.transmittance > 0, structure=structure)
+
+
 def lossless_regions(scene: Scene, config: FlowConfig) -> list[np.ndarray]:
     """The closed regions of open cells that lose no light, each as flat cell indices.
 
@@ -75,46 +116,35 @@ def lossless_regions(scene: Scene, config: FlowConfig) -> list[np.ndarray]:
     spectral radius is then 1. Without axis transmittance the coupling is symmetric and
     such sets are whole connected components of the open cells; with it, strongly
     connected components of the lossless cells that no other cell feeds.
+
+    Memory: a few bytes a cell (masks and int32 labels), never index arrays of the
+    whole grid, so that it is cheap beside the simulation it guards.
     """
     shape = scene.shape
-    t = scene.transmittance
-    dynamic = t > 0
-    clamp = config.boundary == "clamp"
-    lossless = (t == 1.0).ravel()
-    flat_dynamic = dynamic.ravel()
-    targets = []
-    for o in config.offsets:
-        tgt, inside = _targets(shape, o, clamp)
-        ok = inside.ravel() & flat_dynamic[tgt.ravel()]
-        factor = _axis_factor(scene, o)
-        if factor is not None:
-            ok &= (factor == 1.0).ravel()
-        lossless &= ok
-        targets.append(tgt.ravel())
+    lossless = _lossless_cells(scene, config).ravel()
     if not lossless.any():
         return []
     if scene.axis_transmittance is None:
-        structure = np.zeros((3,) * scene.dims, bool)
-        structure[(1,) * scene.dims] = True
-        for o in config.offsets:
-            structure[tuple(1 + d for d in o)] = True
-        labels, count = ndimage.label(dynamic, structure=structure)
+        labels, count = _open_components(scene, config)
         labels = labels.ravel()
-        leaky = np.bincount(labels[flat_dynamic & ~lossless], minlength=count + 1)
-        regions = []
-        for label in np.nonzero(leaky[1:] == 0)[0] + 1:
-            regions.append(np.nonzero(labels == label)[0])
-        return regions
-    # Directed case: strongly connected components of the lossless cells.
-    nodes = np.nonzero(lossless)[0]
-    position = np.full(t.size, -1, np.int64)
+        leaky = np.bincount(labels[(labels > 0) & ~lossless], minlength=count + 1)
+        return [np.flatnonzero(labels == label) for label in np.flatnonzero(leaky[1:] == 0) + 1]
+    # Directed case: strongly connected components of the lossless cells (index arrays
+    # of those cells only).
+    nodes = np.flatnonzero(lossless)
+    coords = np.unravel_index(nodes, shape)
+    position = np.full(scene.cells, -1, np.int64)
     position[nodes] = np.arange(len(nodes))
+    targets = []
+    for o in config.offsets:
+        # every lossless cell reads inside the grid (or clamps to it)
+        moved = [np.clip(c + d, 0, n - 1) for c, d, n in zip(coords, o, shape)]
+        targets.append(np.ravel_multi_index(moved, shape))
     rows, cols = [], []
     for tgt in targets:
-        src_pos = position[nodes]
-        dst_pos = position[tgt[nodes]]
+        dst_pos = position[tgt]
         keep = dst_pos >= 0
-        rows.append(src_pos[keep])
+        rows.append(np.arange(len(nodes))[keep])
         cols.append(dst_pos[keep])
     rows = np.concatenate(rows)
     cols = np.concatenate(cols)
@@ -123,10 +153,46 @@ def lossless_regions(scene: Scene, config: FlowConfig) -> list[np.ndarray]:
     # An SCC is open when one of its cells reads a cell outside it.
     open_ = np.zeros(count, bool)
     for tgt in targets:
-        dst_pos = position[tgt[nodes]]
+        dst_pos = position[tgt]
         outside = (dst_pos < 0) | (labels[np.maximum(dst_pos, 0)] != labels)
         open_[labels[outside]] = True
-    return [nodes[labels == label] for label in np.nonzero(~open_)[0]]
+    return [nodes[labels == label] for label in np.flatnonzero(~open_)]
+
+
+def slowest_contraction(scene: Scene, config: FlowConfig) -> float:
+    """A lower bound on the iteration's spectral radius rho: for any set S of cells,
+    rho >= the smallest row sum of M restricted to S (Collatz-Wielandt, M >= 0). Taken
+    over each connected set of open cells and maximised. Near 1 it means that the
+    slowest region keeps almost all its light each iteration, and converges slowly."""
+    t = scene.transmittance
+    dynamic = t > 0
+    if not dynamic.any():
+        return 0.0
+    clamp = config.boundary == "clamp"
+    wn = (1.0 - config.self_weight) / len(config.offsets)
+    reach = np.zeros(scene.shape, np.float64)
+    for o in config.offsets:
+        term = _neighbour(dynamic, o, clamp).astype(np.float64)
+        if scene.axis_transmittance is not None:
+            for k, step in enumerate(o):
+                if step:
+                    term *= scene.axis_transmittance[..., k]
+        reach += term
+    rows = t * (wn * reach + config.self_weight)
+    del reach
+    labels, count = _open_components(scene, config)
+    lowest = ndimage.minimum(rows, labels, index=np.arange(1, count + 1))
+    return float(np.max(lowest)) if count else 0.0
+
+
+def iterations_needed(rho: float, tolerance: float) -> float:
+    """About how many iterations take the estimated error r * rho / (1 - rho) below
+    ``tolerance`` when the residual shrinks by rho per iteration from 1 (inf at rho >= 1)."""
+    if rho <= 0.0:
+        return 1.0
+    if rho >= 1.0:
+        return float("inf")
+    return max(1.0, (np.log(tolerance) + np.log1p(-rho) - np.log(rho)) / np.log(rho))
 
 
 def check_convergent(scene: Scene, config: FlowConfig) -> None:

@@ -29,7 +29,7 @@ from flowlight.model.config import FlowConfig
 from flowlight.model.errors import FlowlightError, LightOverflowError
 from flowlight.model.limits import check_fits, simulation_bytes
 from flowlight.model.scene import Scene
-from flowlight.model.steady import check_convergent
+from flowlight.model.steady import check_convergent, iterations_needed, slowest_contraction
 
 # How many successive checks whose residual did not shrink make a stall.
 _STALL_CHECKS = 3
@@ -103,7 +103,7 @@ class Simulation:
             self_weight=self_weight,
             precision=precision,
         )
-        check_convergent(scene, self.config)
+        # the size first: nothing grid-sized (not even the convergence check) before it
         check_fits(
             simulation_bytes(
                 scene.shape, scene.channels, self.config.kernel, self.config.compute_dtype.itemsize,
@@ -111,6 +111,7 @@ class Simulation:
             ),
             f"a {'x'.join(map(str, scene.shape))} grid with {scene.channels} channel(s)",
         )
+        check_convergent(scene, self.config)
         cls = get_backend(backend) if isinstance(backend, str) else backend
         self.backend = cls(scene, self.config, options)
         self.scene = scene
@@ -295,6 +296,22 @@ class Simulation:
         seconds = time.perf_counter() - start
         return self._result(done, stopped_by, seconds)
 
+    def budget_warning(self, tolerance: float, max_iterations: int) -> str:
+        """A warning, made before running, where ``run_to(tolerance, max_iterations)``
+        cannot reach its tolerance: the slowest region's contraction (a lower bound,
+        :func:`flowlight.model.steady.slowest_contraction`) needs more iterations than
+        the budget. Empty where the budget may do."""
+        rho = slowest_contraction(self.scene, self.config)
+        need = iterations_needed(rho, float(tolerance))
+        if need <= max_iterations:
+            return ""
+        about = f"about {need:,.0f}" if math.isfinite(need) else "more than any budget of"
+        return (
+            f"this run will not reach an estimated error of {float(tolerance):g} within {int(max_iterations):,} iterations: "
+            f"the slowest region keeps at least {rho:.7g} of its light per iteration, so it needs {about} iterations "
+            "(lower its transmittance, use boundary dark or sky, or raise the iteration budget)"
+        )
+
     def _chunk(self) -> int:
         # Check the residual a few hundred times over an N^2-iteration run at most.
         return int(min(512, max(16, 2 * max(self.scene.shape))))
@@ -336,6 +353,26 @@ class Simulation:
         (``transmittance=``, ``emission=``, ``axis_transmittance=``,
         ``emitter_cells=`` with ``emitter_colours=``). A refused edit (bad values, a
         scene that cannot converge) leaves the simulation exactly as it was."""
+        grid, channels = self.scene.shape, self.scene.channels
+        expected = {
+            "transmittance": grid,
+            "emission": grid + (channels,),
+            "axis_transmittance": grid + (len(grid),),
+            "albedo": grid + (channels,),
+        }
+        unknown = sorted(set(changes) - set(expected) - {"emitter_cells", "emitter_colours", "name"})
+        if unknown:
+            raise FlowlightError(
+                f"edit: no field {', '.join(unknown)} (edit transmittance, emission, axis_transmittance, albedo, emitter_cells with emitter_colours, or name)"
+            )
+        for name, shape in expected.items():
+            if changes.get(name) is not None:
+                try:
+                    given = np.shape(changes[name])
+                except ValueError:
+                    raise FlowlightError(f"{name}: not an array (a ragged list?)") from None
+                if given != shape:
+                    raise FlowlightError(f"{name}: shape {given} does not match the grid {grid}, expected {shape}")
         self.set_scene(self.scene.replace(**changes))
 
     def set_scene(self, scene: Scene) -> None:
