@@ -28,6 +28,8 @@ def neighbourhood(dims: int, kernel: int) -> tuple[tuple[int, ...], ...]:
     kernel keeps the offsets that move along at most 1 (faces), 2 (faces and edges or
     diagonals in 2D) or all axes.
     """
+    if dims not in KERNELS:
+        raise FlowlightError(f"dims: {dims!r} is not 2 or 3")
     if kernel not in KERNELS.get(dims, ()):
         raise FlowlightError(
             f"kernel: {kernel} is not a {dims}D kernel (choose from {', '.join(map(str, KERNELS[dims]))})"

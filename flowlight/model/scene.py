@@ -15,6 +15,8 @@ in spirit: edits make a new scene with :meth:`Scene.replace`.
 
 from __future__ import annotations
 
+import math
+import operator
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,12 +38,17 @@ def _cell(index: tuple[int, ...], dims: int) -> str:
     return f"cell ({grid})" + (f" component {extra[0]}" if extra else "")
 
 
+def _array(name: str, value) -> np.ndarray:
+    """``np.asarray(value)``, or a FlowlightError naming the field (ragged lists)."""
+    try:
+        return np.asarray(value)
+    except Exception as exc:  # ragged lists and other non-arrays
+        raise FlowlightError(f"{name}: not an array ({' '.join(str(exc).split())[:120]})") from None
+
+
 def _as_float_array(name: str, value, shape: tuple[int, ...] | None, dims: int) -> np.ndarray:
     """Checks dtype, shape and finiteness, returns a float32 array."""
-    try:
-        arr = np.asarray(value)
-    except Exception as exc:  # ragged lists and other non-arrays
-        raise FlowlightError(f"{name}: not an array ({exc})") from None
+    arr = _array(name, value)
     if arr.dtype == bool or not (np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)):
         raise FlowlightError(f"{name}: dtype {arr.dtype} is not a real number type")
     if shape is not None and arr.shape != shape:
@@ -94,7 +101,9 @@ class Scene:
 
     def __post_init__(self):
         set_ = object.__setattr__
-        t = np.asarray(self.transmittance) if self.transmittance is not None else None
+        if not isinstance(self.name, str):
+            raise FlowlightError(f"name: {self.name!r} is not text")
+        t = _array("transmittance", self.transmittance) if self.transmittance is not None else None
         if t is None or t.ndim not in (2, 3):
             raise FlowlightError(
                 f"transmittance: a scene's grid is 2D (ny, nx) or 3D (nz, ny, nx), not shape {None if t is None else t.shape}"
@@ -122,7 +131,7 @@ class Scene:
         elif self.emission is None:
             raise FlowlightError("emission: missing (give emission=, or emitter_cells= and emitter_colours=)")
         else:
-            e = np.asarray(self.emission)
+            e = _array("emission", self.emission)
             if e.ndim != dims + 1 or e.shape[:dims] != grid or e.shape[-1] not in (1, 3):
                 raise FlowlightError(
                     f"emission: shape {e.shape} does not match the grid, expected {grid + (1,)} or {grid + (3,)}"
@@ -131,7 +140,7 @@ class Scene:
             _check_range("emission", e, dims, 0.0, None)
             set_(self, "emission", e)
         if self.albedo is not None:
-            al = np.asarray(self.albedo)
+            al = _array("albedo", self.albedo)
             if al.shape != grid + (self.channels,):
                 raise FlowlightError(f"albedo: shape {al.shape} does not match the grid, expected {grid + (self.channels,)}")
             al = _as_float_array("albedo", al, None, dims)
@@ -151,7 +160,7 @@ class Scene:
         dims = len(grid)
         if self.emitter_cells is None or self.emitter_colours is None:
             raise FlowlightError("emitter_cells: sparse emitters need both emitter_cells and emitter_colours")
-        cells = np.asarray(self.emitter_cells)
+        cells = _array("emitter_cells", self.emitter_cells)
         if cells.size == 0:
             cells = cells.reshape(0, dims)
         if cells.ndim != 2 or cells.shape[1] != dims or not (
@@ -159,7 +168,7 @@ class Scene:
         ):
             raise FlowlightError(f"emitter_cells: expected integer indices of shape (n, {dims}), got {cells.dtype} {cells.shape}")
         cells = cells.astype(np.int64)
-        colours = np.asarray(self.emitter_colours)
+        colours = _array("emitter_colours", self.emitter_colours)
         if colours.ndim != 2 or colours.shape[0] != cells.shape[0] or colours.shape[1] not in (1, 3):
             raise FlowlightError(
                 f"emitter_colours: expected shape ({cells.shape[0]}, 1 or 3), got {colours.shape}"
@@ -185,10 +194,22 @@ class Scene:
     # ----------------------------------------------------------------- construction
     @classmethod
     def empty(cls, shape, channels: int = 1, name: str = "") -> "Scene":
-        """An open scene (T = 1 everywhere) with no emitters, for painting into."""
-        shape = tuple(int(n) for n in shape)
+        """An open scene (T = 1 everywhere) with no emitters, for painting into. The
+        shape is checked, and the memory it needs, before anything is allocated."""
+        from flowlight.model.limits import check_fits
+
+        try:
+            shape = tuple(operator.index(n) for n in shape)
+        except TypeError:
+            raise FlowlightError(f"shape: {shape!r} is not a tuple of whole numbers") from None
+        if len(shape) not in (2, 3) or min(shape) < 1:
+            raise FlowlightError(f"shape: {shape} is not a 2D (ny, nx) or 3D (nz, ny, nx) grid of at least one cell")
+        cells = math.prod(shape)
+        if cells > MAX_CELLS:
+            raise FlowlightError(f"shape: {cells} cells is more than flowlight addresses ({MAX_CELLS})")
         if channels not in (1, 3):
             raise FlowlightError(f"channels: {channels} is not 1 or 3")
+        check_fits(cells * 4 * 2, f"an empty {'x'.join(map(str, shape))} scene")
         return cls(
             transmittance=np.ones(shape, np.float32),
             emitter_cells=np.zeros((0, len(shape)), np.int64),
@@ -211,6 +232,9 @@ class Scene:
             name=self.name,
             albedo=self.albedo,
         )
+        unknown = sorted(set(changes) - set(fields))
+        if unknown:
+            raise FlowlightError(f"replace: no field {', '.join(unknown)} (choose from {', '.join(fields)})")
         if "emission" in changes:
             fields["emitter_cells"] = fields["emitter_colours"] = None
         if "emitter_cells" in changes or "emitter_colours" in changes:

@@ -22,7 +22,7 @@ import scipy.sparse.linalg as spla
 from scipy import ndimage
 
 from flowlight.model.config import FlowConfig
-from flowlight.model.errors import NotConvergentError
+from flowlight.model.errors import FlowlightError, NotConvergentError
 from flowlight.model.scene import Scene
 
 
@@ -195,9 +195,17 @@ def iterations_needed(rho: float, tolerance: float) -> float:
     return max(1.0, (np.log(tolerance) + np.log1p(-rho) - np.log(rho)) / np.log(rho))
 
 
+def _check_arguments(scene, config) -> None:
+    if not isinstance(scene, Scene):
+        raise FlowlightError(f"scene: expected a flowlight.Scene, got {type(scene).__name__}")
+    if not isinstance(config, FlowConfig):
+        raise FlowlightError(f"config: expected a flowlight.FlowConfig, got {type(config).__name__}")
+
+
 def check_convergent(scene: Scene, config: FlowConfig) -> None:
     """Raise :class:`NotConvergentError`, naming the region, where the iteration
     cannot converge."""
+    _check_arguments(scene, config)
     regions = lossless_regions(scene, config)
     if regions:
         biggest = max(regions, key=len)
@@ -246,7 +254,13 @@ def steady_state(scene: Scene, config: FlowConfig | None = None, **settings) -> 
     rule; precision does not matter here: the solve is float64 on the scene's values.
     Raises :class:`NotConvergentError` where the fixed point does not exist.
     """
+    if not isinstance(scene, Scene):
+        raise FlowlightError(f"scene: expected a flowlight.Scene, got {type(scene).__name__}")
     if config is None:
+        allowed = {"kernel", "boundary", "self_weight", "precision"}
+        unknown = sorted(set(settings) - allowed)
+        if unknown:
+            raise FlowlightError(f"steady_state: no setting {', '.join(unknown)} (choose from {', '.join(sorted(allowed))})")
         settings.setdefault("precision", "float64")
         config = FlowConfig(dims=scene.dims, channels=scene.channels, **settings)
     check_convergent(scene, config)

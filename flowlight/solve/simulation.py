@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flowlight.backends import Backend, get_backend
+from flowlight.backends import Backend, backend_names, get_backend
 from flowlight.backends.base import changed_fields, relative_residual
 from flowlight.model.config import FlowConfig
 from flowlight.model.errors import FlowlightError, LightOverflowError
@@ -79,6 +79,21 @@ class RunResult:
         return line + (f"; {self.note}" if self.note else "")
 
 
+def _count(name: str, value) -> int:
+    """A whole number >= 0 (an int, or a float with no fraction), else FlowlightError."""
+    if isinstance(value, (bool, np.bool_)):
+        raise FlowlightError(f"{name}: {value!r} is not a whole number")
+    if isinstance(value, (int, np.integer)):
+        n = int(value)
+    elif isinstance(value, (float, np.floating)) and math.isfinite(value) and float(value).is_integer():
+        n = int(value)
+    else:
+        raise FlowlightError(f"{name}: {value!r} is not a whole number")
+    if n < 0:
+        raise FlowlightError(f"{name}: {n} is negative")
+    return n
+
+
 class Simulation:
     """Light flowing through one scene on one backend."""
 
@@ -112,7 +127,12 @@ class Simulation:
             f"a {'x'.join(map(str, scene.shape))} grid with {scene.channels} channel(s)",
         )
         check_convergent(scene, self.config)
-        cls = get_backend(backend) if isinstance(backend, str) else backend
+        if isinstance(backend, str):
+            cls = get_backend(backend)
+        elif isinstance(backend, type) and issubclass(backend, Backend):
+            cls = backend
+        else:
+            raise FlowlightError(f"backend: {backend!r} is not a backend name ({', '.join(backend_names())}) or a Backend class")
         self.backend = cls(scene, self.config, options)
         self.scene = scene
         self._history: list[tuple[int, float]] = []
@@ -231,17 +251,12 @@ class Simulation:
     # ------------------------------------------------------------------ running
     def step(self, n: int = 1) -> "Simulation":
         """Run n iterations."""
-        n = int(n)
-        if n < 0:
-            raise FlowlightError(f"iterations: {n} is negative")
-        self.backend.step(n)
+        self.backend.step(_count("iterations", n))
         return self
 
     def run(self, iterations: int, progress=None) -> RunResult:
         """Run a fixed number of iterations; ``progress(done, total)`` is called now and then."""
-        iterations = int(iterations)
-        if iterations < 0:
-            raise FlowlightError(f"iterations: {iterations} is negative")
+        iterations = _count("iterations", iterations)
         start = time.perf_counter()
         chunk = self._chunk()
         done = 0
@@ -261,10 +276,13 @@ class Simulation:
         (the working precision's rounding floor). With float16 storage the estimate
         cannot be trusted below half a unit in the last place (a stalled light looks
         converged), so a float16 run goes on until it stalls and says so."""
-        tolerance = float(tolerance)
+        try:
+            tolerance = float(tolerance)
+        except (TypeError, ValueError):
+            raise FlowlightError(f"tolerance: {tolerance!r} is not a number") from None
         if not (tolerance > 0 and math.isfinite(tolerance)):
             raise FlowlightError(f"tolerance: {tolerance} is not a positive number")
-        max_iterations = int(max_iterations)
+        max_iterations = _count("max_iterations", max_iterations)
         if max_iterations < 1:
             raise FlowlightError(f"max_iterations: {max_iterations} is not positive")
         start = time.perf_counter()
@@ -377,6 +395,8 @@ class Simulation:
 
     def set_scene(self, scene: Scene) -> None:
         """Swap in an edited scene of the same grid and channels, keeping the light."""
+        if not isinstance(scene, Scene):
+            raise FlowlightError(f"scene: expected a flowlight.Scene, got {type(scene).__name__}")
         if scene.shape != self.scene.shape or scene.channels != self.scene.channels:
             raise FlowlightError(
                 f"scene: an edit keeps the grid {self.scene.shape} and {self.scene.channels} channel(s), "
@@ -392,7 +412,12 @@ class Simulation:
 
     def set_light(self, light) -> None:
         """Replace the light (a saved state, an initial guess); the iteration count stays."""
-        light = np.asarray(light)
+        try:
+            light = np.asarray(light)
+        except (TypeError, ValueError):
+            raise FlowlightError("light: not an array (a ragged list?)") from None
+        if light.dtype == bool or not (np.issubdtype(light.dtype, np.floating) or np.issubdtype(light.dtype, np.integer)):
+            raise FlowlightError(f"light: dtype {light.dtype} is not a real number type")
         if not np.isfinite(light).all():
             raise FlowlightError("light: values must be finite")
         self.backend.write_light(light)
