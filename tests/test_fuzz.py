@@ -3,6 +3,7 @@ error; none crashes the process or allocates without bound."""
 
 from __future__ import annotations
 
+import os
 import resource
 import subprocess
 import sys
@@ -25,6 +26,24 @@ def test_fuzzed_files_are_refused_cleanly():
     done = subprocess.run(
         [sys.executable, str(HERE / "fuzz_child.py"), "250"],
         capture_output=True, text=True, timeout=240, preexec_fn=limit_memory, cwd=HERE,
+    )
+    last = done.stdout.strip().splitlines()[-1:] or ["(nothing)"]
+    assert done.returncode == 0, f"exit {done.returncode} after: {last[0]}\n{done.stderr[-3000:]}"
+    assert last[0] == "fuzz: done"
+
+
+SLOW = os.environ.get("FLOWLIGHT_SLOW") == "1"
+
+
+def test_hostile_files_through_the_command_line():
+    """tests/fuzz_cli_child.py: hostile files through ``flowlight run``, in a child with
+    a memory cap and FLOWLIGHT_MEMORY_LIMIT; bounded in count (120, 1500 with
+    FLOWLIGHT_SLOW=1) and in time (30 s a case, and the whole run)."""
+    count = 1500 if SLOW else 120
+    env = dict(os.environ, FLOWLIGHT_MEMORY_LIMIT="512M")
+    done = subprocess.run(
+        [sys.executable, str(HERE / "fuzz_cli_child.py"), str(count)],
+        capture_output=True, text=True, timeout=3000 if SLOW else 300, preexec_fn=limit_memory, cwd=HERE, env=env,
     )
     last = done.stdout.strip().splitlines()[-1:] or ["(nothing)"]
     assert done.returncode == 0, f"exit {done.returncode} after: {last[0]}\n{done.stderr[-3000:]}"
