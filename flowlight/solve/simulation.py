@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flowlight.backends import Backend, get_backend
+from flowlight.backends import Backend, backend_names, get_backend
 from flowlight.backends.base import changed_fields, relative_residual
 from flowlight.backends.lpv import get_lpv_backend
 from flowlight.model.config import FlowConfig
@@ -31,7 +31,7 @@ from flowlight.model.errors import FlowlightError, LightOverflowError
 from flowlight.model.limits import check_fits, simulation_bytes
 from flowlight.model.lpv import LpvConfig, lpv_bytes
 from flowlight.model.scene import Scene
-from flowlight.model.steady import check_convergent
+from flowlight.model.steady import check_convergent, iterations_needed, slowest_contraction
 
 # The models a Simulation computes (DESIGN.md): the flow, and light propagation volumes.
 MODELS = ("flow", "lpv")
@@ -84,6 +84,21 @@ class RunResult:
         return line + (f"; {self.note}" if self.note else "")
 
 
+def _count(name: str, value) -> int:
+    """A whole number >= 0 (an int, or a float with no fraction), else FlowlightError."""
+    if isinstance(value, (bool, np.bool_)):
+        raise FlowlightError(f"{name}: {value!r} is not a whole number")
+    if isinstance(value, (int, np.integer)):
+        n = int(value)
+    elif isinstance(value, (float, np.floating)) and math.isfinite(value) and float(value).is_integer():
+        n = int(value)
+    else:
+        raise FlowlightError(f"{name}: {value!r} is not a whole number")
+    if n < 0:
+        raise FlowlightError(f"{name}: {n} is negative")
+    return n
+
+
 class Simulation:
     """Light flowing through one scene on one backend."""
 
@@ -115,7 +130,7 @@ class Simulation:
             self_weight=self_weight,
             precision=precision,
         )
-        check_convergent(scene, self.config)
+        # the size first: nothing grid-sized (not even the convergence check) before it
         check_fits(
             simulation_bytes(
                 scene.shape, scene.channels, self.config.kernel, self.config.compute_dtype.itemsize,
@@ -123,7 +138,13 @@ class Simulation:
             ),
             f"a {'x'.join(map(str, scene.shape))} grid with {scene.channels} channel(s)",
         )
-        cls = get_backend(backend) if isinstance(backend, str) else backend
+        check_convergent(scene, self.config)
+        if isinstance(backend, str):
+            cls = get_backend(backend)
+        elif isinstance(backend, type) and issubclass(backend, Backend):
+            cls = backend
+        else:
+            raise FlowlightError(f"backend: {backend!r} is not a backend name ({', '.join(backend_names())}) or a Backend class")
         self.backend = cls(scene, self.config, options)
         self.scene = scene
         self._history: list[tuple[int, float]] = []
@@ -278,17 +299,12 @@ class Simulation:
     # ------------------------------------------------------------------ running
     def step(self, n: int = 1) -> "Simulation":
         """Run n iterations."""
-        n = int(n)
-        if n < 0:
-            raise FlowlightError(f"iterations: {n} is negative")
-        self.backend.step(n)
+        self.backend.step(_count("iterations", n))
         return self
 
     def run(self, iterations: int, progress=None) -> RunResult:
         """Run a fixed number of iterations; ``progress(done, total)`` is called now and then."""
-        iterations = int(iterations)
-        if iterations < 0:
-            raise FlowlightError(f"iterations: {iterations} is negative")
+        iterations = _count("iterations", iterations)
         start = time.perf_counter()
         chunk = self._chunk()
         done = 0
@@ -308,10 +324,13 @@ class Simulation:
         (the working precision's rounding floor). With float16 storage the estimate
         cannot be trusted below half a unit in the last place (a stalled light looks
         converged), so a float16 run goes on until it stalls and says so."""
-        tolerance = float(tolerance)
+        try:
+            tolerance = float(tolerance)
+        except (TypeError, ValueError):
+            raise FlowlightError(f"tolerance: {tolerance!r} is not a number") from None
         if not (tolerance > 0 and math.isfinite(tolerance)):
             raise FlowlightError(f"tolerance: {tolerance} is not a positive number")
-        max_iterations = int(max_iterations)
+        max_iterations = _count("max_iterations", max_iterations)
         if max_iterations < 1:
             raise FlowlightError(f"max_iterations: {max_iterations} is not positive")
         start = time.perf_counter()
@@ -342,6 +361,22 @@ class Simulation:
                 break
         seconds = time.perf_counter() - start
         return self._result(done, stopped_by, seconds)
+
+    def budget_warning(self, tolerance: float, max_iterations: int) -> str:
+        """A warning, made before running, where ``run_to(tolerance, max_iterations)``
+        cannot reach its tolerance: the slowest region's contraction (a lower bound,
+        :func:`flowlight.model.steady.slowest_contraction`) needs more iterations than
+        the budget. Empty where the budget may do."""
+        rho = slowest_contraction(self.scene, self.config)
+        need = iterations_needed(rho, float(tolerance))
+        if need <= max_iterations:
+            return ""
+        about = f"about {need:,.0f}" if math.isfinite(need) else "more than any budget of"
+        return (
+            f"this run will not reach an estimated error of {float(tolerance):g} within {int(max_iterations):,} iterations: "
+            f"the slowest region keeps at least {rho:.7g} of its light per iteration, so it needs {about} iterations "
+            "(lower its transmittance, use boundary dark or sky, or raise the iteration budget)"
+        )
 
     def _chunk(self) -> int:
         # Check the residual a few hundred times over an N^2-iteration run at most.
@@ -384,10 +419,32 @@ class Simulation:
         (``transmittance=``, ``emission=``, ``axis_transmittance=``,
         ``emitter_cells=`` with ``emitter_colours=``). A refused edit (bad values, a
         scene that cannot converge) leaves the simulation exactly as it was."""
+        grid, channels = self.scene.shape, self.scene.channels
+        expected = {
+            "transmittance": grid,
+            "emission": grid + (channels,),
+            "axis_transmittance": grid + (len(grid),),
+            "albedo": grid + (channels,),
+        }
+        unknown = sorted(set(changes) - set(expected) - {"emitter_cells", "emitter_colours", "name"})
+        if unknown:
+            raise FlowlightError(
+                f"edit: no field {', '.join(unknown)} (edit transmittance, emission, axis_transmittance, albedo, emitter_cells with emitter_colours, or name)"
+            )
+        for name, shape in expected.items():
+            if changes.get(name) is not None:
+                try:
+                    given = np.shape(changes[name])
+                except ValueError:
+                    raise FlowlightError(f"{name}: not an array (a ragged list?)") from None
+                if given != shape:
+                    raise FlowlightError(f"{name}: shape {given} does not match the grid {grid}, expected {shape}")
         self.set_scene(self.scene.replace(**changes))
 
     def set_scene(self, scene: Scene) -> None:
         """Swap in an edited scene of the same grid and channels, keeping the light."""
+        if not isinstance(scene, Scene):
+            raise FlowlightError(f"scene: expected a flowlight.Scene, got {type(scene).__name__}")
         if scene.shape != self.scene.shape or scene.channels != self.scene.channels:
             raise FlowlightError(
                 f"scene: an edit keeps the grid {self.scene.shape} and {self.scene.channels} channel(s), "
@@ -403,7 +460,12 @@ class Simulation:
 
     def set_light(self, light) -> None:
         """Replace the light (a saved state, an initial guess); the iteration count stays."""
-        light = np.asarray(light)
+        try:
+            light = np.asarray(light)
+        except (TypeError, ValueError):
+            raise FlowlightError("light: not an array (a ragged list?)") from None
+        if light.dtype == bool or not (np.issubdtype(light.dtype, np.floating) or np.issubdtype(light.dtype, np.integer)):
+            raise FlowlightError(f"light: dtype {light.dtype} is not a real number type")
         if not np.isfinite(light).all():
             raise FlowlightError("light: values must be finite")
         self.backend.write_light(light)
