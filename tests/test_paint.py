@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from flowlight.io.images import read_image
-from flowlight.apps.paint.window import Painting, PaintSession, _read_intensity, lamp_colour, load_script
+from flowlight.apps.paint import Painting, PaintSession, lamp_colour, load_script, read_intensity
 from flowlight.model.errors import FlowlightError
 
 WINDOW = "960x600"
@@ -55,7 +55,7 @@ def _env(display, state: Path) -> dict:
 
 
 def _command(*args) -> list[str]:
-    return [sys.executable, "-m", "flowlight.apps.paint.window", "--size", WINDOW, "--backend", "numpy", "--report", *map(str, args)]
+    return [sys.executable, "-m", "flowlight.apps.paint", "--size", WINDOW, "--backend", "numpy", "--report", *map(str, args)]
 
 
 def run_paint(display, tmp_path, *args, script=None, timeout=60):
@@ -103,7 +103,7 @@ def test_lamp_colour_is_never_read_as_grey():
 
 
 def test_clamp_on_an_open_canvas_says_why(tmp_path):
-    from flowlight.apps.paint.window import Settings
+    from flowlight.apps.paint import Settings
 
     session = PaintSession(Painting.blank((16, 16)), settings=Settings(boundary="clamp"))
     assert session.sim is None and "cannot converge" in session.message
@@ -206,7 +206,7 @@ def test_save_and_load_round_trip_exactly(display, tmp_path):
     a, b = legend(first), legend(second)
     assert a.shape == BLANK + (3,) and np.array_equal(a, b)
     assert len(np.unique(a.reshape(-1, 3), axis=0)) == 4  # white, black, 40% grey, the lamp
-    assert _read_intensity(first) == _read_intensity(second) == 37.5
+    assert read_intensity(first) == read_intensity(second) == 37.5
     # the saved file is the painted-image legend: it loads as the same scene anywhere
     from flowlight import load_scene
 

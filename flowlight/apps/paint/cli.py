@@ -1,0 +1,121 @@
+"""The classroom paint demo's command line: ``flowlight paint`` and ``python -m flowlight.apps.paint``.
+
+This module owns the ``paint`` subcommand's options (:func:`add_arguments`, with the
+shared value types of :mod:`flowlight.arguments`), their checks before a window opens
+(:func:`run`), opening the window with hello_imgui's runner (:func:`run_window`) and the
+stand-alone entry point (:func:`main`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import os
+import sys
+
+from flowlight.apps.paint.model import DEFAULT_INTENSITY
+from flowlight.apps.paint.script import SCRIPT_FORMAT, load_script
+from flowlight.apps.paint.session import BOUNDARIES, PaintSession, Settings, opening_painting
+from flowlight.apps.paint.window import PaintWindow
+from flowlight.arguments import number, positive_number, whole_number, window_size
+from flowlight.model.errors import FlowlightError
+
+
+def run_window(args) -> int:
+    """Open the window on the painting ``args`` name (else the autosave, else room) and
+    run it until it quits."""
+    from imgui_bundle import hello_imgui, immapp
+
+    painting, restored_from, note = opening_painting(args.scene, args.intensity, args.fresh)
+
+    def make_session(backend, options):
+        session = PaintSession(painting, backend, options, Settings(iterations_per_frame=args.iterations, boundary=args.boundary, kernel=args.kernel))
+        if restored_from is not None:
+            session.status = f"restored the autosaved painting {restored_from}"
+        elif note:
+            session.status = note
+        return session
+
+    window = PaintWindow(make_session, args)
+    params = hello_imgui.RunnerParams()
+    params.app_window_params.window_title = "flowlight paint"
+    w, h = args.size
+    params.app_window_params.window_geometry.size = (w, h)
+    params.app_window_params.restore_previous_geometry = False
+    if args.fullscreen:
+        params.app_window_params.window_geometry.full_screen_mode = hello_imgui.FullScreenMode.full_monitor_work_area
+    # no full-window imgui background over the grid: the canvas is drawn behind the gui
+    params.imgui_window_params.default_imgui_window_type = hello_imgui.DefaultImGuiWindowType.no_default_window
+    params.ini_folder_type = hello_imgui.IniFolderType.temp_folder
+    params.ini_filename = "flowlight-paint-imgui.ini"
+    params.fps_idling.enable_idling = False
+    params.fps_idling.vsync_to_monitor = False
+    gl = params.renderer_backend_options.open_gl_options
+    gl.major_version, gl.minor_version, gl.use_core_profile, gl.glsl_version = 4, 3, True, "330"
+    params.callbacks.post_init = window.post_init
+    params.callbacks.custom_background = window.background
+    params.callbacks.show_gui = window.gui
+    params.callbacks.before_swap = window.before_swap
+    params.callbacks.before_exit = window.before_exit
+
+    def setup_style():
+        from imgui_bundle import imgui
+
+        style = imgui.get_style()
+        style.font_scale_main = args.font_scale
+        style.scale_all_sizes(args.font_scale)
+
+    params.callbacks.setup_imgui_style = setup_style
+    try:
+        immapp.run(params)
+    except RuntimeError as exc:  # GLFW or the GL context could not start
+        raise FlowlightError(f"paint: the window could not open ({' '.join(str(exc).split())[:200]})") from None
+    return 0
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The ``paint`` subcommand's options."""
+    p.add_argument("scene", nargs="?", help="room, maze, empty, builtin:NAME or a painted image "
+                   "(default: the autosaved painting, else room)")
+    p.add_argument("--backend", default="auto", help="auto (gl on the window's context when built, else numpy), gl or numpy")
+    p.add_argument("--intensity", type=number, default=None, help=f"lamp intensity (default: the image's, else {DEFAULT_INTENSITY:g})")
+    p.add_argument("--iterations", type=whole_number, default=16, help="iterations per frame (default 16)")
+    p.add_argument("--kernel", type=int, choices=(4, 8), default=4)
+    p.add_argument("--boundary", choices=BOUNDARIES, default="dark")
+    p.add_argument("--size", type=functools.partial(window_size, smallest=200), default=(1280, 800),
+                   help="window size WIDTHxHEIGHT, at least 200x200 (default 1280x800)")
+    p.add_argument("--font-scale", type=positive_number, default=1.6, help="UI scale for the back of the room (default 1.6)")
+    p.add_argument("--fullscreen", action="store_true", help="start full screen (F11 toggles)")
+    p.add_argument("--fresh", action="store_true", help="ignore the autosave and start from room")
+    p.add_argument("--script", help="play a JSON script of strokes, keys and waits (docs/paint.md)")
+    p.add_argument("--frames", type=whole_number, default=0, help="quit after N frames (or when the script ends, if later)")
+    p.add_argument("--stay", action="store_true", help="keep the window open when the script ends")
+    p.add_argument("--screenshot", help="write the window as PNG when quitting")
+    p.add_argument("--report", action="store_true", help="print JSON lines: at the third frame and at exit (frame rate by "
+                   "the demo's own frame timer, canvas rectangles, the message shown)")
+
+
+def run(args) -> int:
+    """Run the ``paint`` subcommand."""
+    if args.backend not in ("auto", "gl", "numpy"):
+        raise FlowlightError(f"backend: {args.backend!r} is not auto, gl or numpy")
+    if args.iterations < 1:
+        raise FlowlightError(f"iterations: {args.iterations} is not positive")
+    if args.script:
+        load_script(args.script)  # a bad script fails before a window opens
+    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise FlowlightError("paint: no display (DISPLAY is not set); run it on a desktop, or under Xvfb: xvfb-run flowlight paint")
+    return run_window(args)
+
+
+def main(argv=None) -> int:
+    """``python -m flowlight.apps.paint``: the ``paint`` subcommand on its own."""
+    parser = argparse.ArgumentParser(prog="flowlight paint", description="The classroom paint demo: paint walls and lights, watch the light flow.",
+                                     epilog=SCRIPT_FORMAT, formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        return run(args)
+    except FlowlightError as exc:
+        print(f"flowlight paint: error: {exc}", file=sys.stderr)
+        return 2

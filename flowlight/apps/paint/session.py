@@ -1,0 +1,338 @@
+"""The paint demo's session: a painting, its simulation and every action on them.
+
+This module owns :class:`PaintSession`: the :class:`~flowlight.Simulation` of the
+painting (any backend, by name; rebuilt, with its light kept, when the rule changes;
+handed each edit with ``set_scene`` so the light keeps flowing), the :class:`Settings`
+the controls set, the steady state shown beside, the residual plot, the exposure, every
+action a key or a button triggers (:meth:`PaintSession.press`), and the autosave: where
+it lives (:func:`autosave_path`), writing it after every change, and restoring it at the
+next start (:func:`opening_painting`). Window-free, so tests and the script player run
+exactly what the keys and buttons run.
+"""
+
+from __future__ import annotations
+
+import collections
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from flowlight.apps.paint.model import STARTERS, Painting, lamp_colour, starting_painting
+from flowlight.io.images import auto_exposure
+from flowlight.model.errors import FlowlightError, NotConvergentError
+from flowlight.model.steady import steady_state
+from flowlight.solve.simulation import Simulation
+
+STATE_ENV = "FLOWLIGHT_STATE_DIR"
+TOOLS = ("wall", "eraser", "light")
+BOUNDARIES = ("dark", "clamp", "sky")
+SKY = "sky:0.2,0.3,0.5"
+RESIDUAL_EVERY = 4
+"""Frames between residual measurements (and auto exposure updates)."""
+
+
+# --------------------------------------------------------------------------- the autosave
+def state_dir() -> Path:
+    """Where the autosave lives: ``$FLOWLIGHT_STATE_DIR``, else
+    ``$XDG_STATE_HOME/flowlight``, else ``~/.local/state/flowlight``."""
+    if os.environ.get(STATE_ENV):
+        return Path(os.environ[STATE_ENV])
+    base = os.environ.get("XDG_STATE_HOME") or str(Path.home() / ".local" / "state")
+    return Path(base) / "flowlight"
+
+
+def autosave_path() -> Path:
+    """The autosaved painting (a painted PNG by the legend)."""
+    return state_dir() / "autosave.png"
+
+
+def opening_painting(scene: str | None = None, intensity: float | None = None, fresh: bool = False):
+    """The painting a start opens, as ``(painting, restored_from, note)``: the named
+    ``scene`` if there is one; else the autosave (unless ``fresh``), and then
+    ``restored_from`` is its path; else ``room``. ``note`` says why an autosave that is
+    there was not restored ("" otherwise)."""
+    if scene:
+        return starting_painting(scene, intensity), None, ""
+    path, note = autosave_path(), ""
+    if path.is_file() and not fresh:
+        try:
+            return Painting.from_image(path), path, ""
+        except FlowlightError as exc:  # never refuse to start over an unreadable autosave
+            note = f"the autosave could not be read ({exc}); it is left as it was until the first stroke"
+    return starting_painting("room", intensity), None, note
+
+
+# --------------------------------------------------------------------------- session
+@dataclass
+class Settings:
+    """What the controls set; every field is shown in the window."""
+
+    tool: str = "wall"
+    brush: float = 2.0
+    """Brush radius, cells."""
+    occlusion: float = 1.0
+    """The wall brush's occlusion: 1 solid, 0.5 lets half through (grey level 1 - o)."""
+    light_colour: tuple = (1.0, 0.8, 0.4)
+    iterations_per_frame: int = 16
+    kernel: int = 4
+    self_weight: float = 0.0
+    boundary: str = "dark"
+    exposure: float = 0.0
+    auto_exposure: bool = True
+    paused: bool = False
+    compare: bool = False
+
+
+class PaintSession:
+    """The painting, its simulation and every action (window-free, so tests and the
+    script player use exactly what the keys and buttons use)."""
+
+    def __init__(self, painting: Painting, backend: str = "numpy", options_factory=None, settings: Settings | None = None):
+        self.painting = painting
+        self.backend = backend
+        self.options_factory = options_factory or (lambda: None)
+        self.settings = settings or Settings()
+        self.sim = None
+        self.message = ""
+        self.status = ""
+        self.residuals: collections.deque = collections.deque(maxlen=240)
+        self.steady: np.ndarray | None = None
+        self.steady_version = -1
+        self.saved_version = painting.version
+        self.save_path: Path | None = None
+        self.stroke_last = None
+        self._scene_version = -1
+        self._frames = 0
+        self._exposure = (-1, 0.0)
+        self._last_light = np.zeros(painting.shape + (3,), np.float32)
+        self.rebuild()
+
+    # ------------------------------------------------------------------ simulation
+    def _boundary(self) -> str:
+        return SKY if self.settings.boundary == "sky" else self.settings.boundary
+
+    def rebuild(self) -> None:
+        """A new simulation for new rule settings; the light so far keeps flowing."""
+        light = self.sim.light if self.sim is not None else None
+        if self.sim is not None:
+            self.sim.release()
+            self.sim = None
+        s = self.settings
+        try:
+            self.sim = Simulation(
+                self.painting.scene(), self.backend, kernel=s.kernel, boundary=self._boundary(),
+                self_weight=s.self_weight, options=self.options_factory(),
+            )
+            if light is not None and light.shape == self.sim.light.shape:
+                self.sim.set_light(light)
+            self.message = ""
+        except FlowlightError as exc:
+            self.sim = None
+            self.message = _explain(exc)
+        self._scene_version = self.painting.version
+        self.residuals.clear()
+        self.steady_version = -1
+
+    def sync_scene(self) -> None:
+        """Give the simulation the painting's scene (no reset: the light keeps flowing)."""
+        if self._scene_version == self.painting.version:
+            return
+        if self.sim is None or self.sim.scene.shape != self.painting.shape:
+            self.rebuild()
+            return
+        try:
+            self.sim.set_scene(self.painting.scene())
+            self.message = ""
+        except FlowlightError as exc:
+            self.message = _explain(exc)
+        self._scene_version = self.painting.version
+
+    def advance(self) -> None:
+        """One frame's iterations (none while paused)."""
+        self.sync_scene()
+        if self.sim is not None and not self.settings.paused and not self.message:
+            self._step(self.settings.iterations_per_frame)
+
+    def _step(self, n: int) -> None:
+        try:
+            self.sim.step(n)
+            self._frames += 1
+            if self._frames % RESIDUAL_EVERY == 0 or n == 1:
+                # reading both light fields back costs on a GPU backend: not every frame
+                r = self.sim.residual
+                self.residuals.append(math.log10(r) if r > 0 else -8.0)
+        except FlowlightError as exc:
+            self.message = _explain(exc)
+            self.settings.paused = True
+
+    def light(self) -> np.ndarray:
+        """The light now, ``(h, w, 3)`` float32 (dark when there is no simulation)."""
+        if self.sim is None:
+            return np.zeros(self.painting.shape + (3,), np.float32)
+        try:
+            self._last_light = np.ascontiguousarray(self.sim.light, np.float32)
+        except FlowlightError as exc:
+            self.message = _explain(exc)
+        return self._last_light
+
+    def steady_light(self) -> np.ndarray | None:
+        """The converged steady state of the current painting (solved when it changed)."""
+        if self.steady_version != self.painting.version:
+            self.steady_version = self.painting.version
+            try:
+                self.steady = steady_state(
+                    self.painting.scene(), kernel=self.settings.kernel, boundary=self._boundary(),
+                    self_weight=self.settings.self_weight,
+                ).astype(np.float32)
+            except FlowlightError as exc:
+                self.steady = None
+                self.status = "steady state: " + _explain(exc)
+        return self.steady
+
+    def exposure(self, light: np.ndarray) -> float:
+        """The display exposure: the slider's, or auto (re-measured every few frames)."""
+        if not self.settings.auto_exposure:
+            return self.settings.exposure
+        frame, value = self._exposure
+        if frame < 0 or self._frames - frame >= RESIDUAL_EVERY or self._frames < frame:
+            value = auto_exposure(light)
+            self._exposure = (self._frames, value)
+        return value
+
+    # ------------------------------------------------------------------ painting
+    def brush_colour(self) -> np.ndarray:
+        s = self.settings
+        if s.tool == "eraser":
+            return np.array([255, 255, 255], np.uint8)
+        if s.tool == "light":
+            return lamp_colour(s.light_colour)
+        v = int(round((1.0 - s.occlusion) * 255))
+        return np.array([v, v, v], np.uint8)
+
+    def stroke_to(self, x: float, y: float) -> None:
+        """Extend the stroke to (x, y), cell units (a new stroke when none is open)."""
+        start = self.stroke_last if self.stroke_last is not None else (x, y)
+        self.painting.paint_segment(start, (x, y), self.settings.brush, self.brush_colour())
+        self.stroke_last = (x, y)
+        self.sync_scene()
+
+    def end_stroke(self) -> None:
+        self.stroke_last = None
+        if self.painting.end_stroke():
+            self.autosave()
+
+    def stroke(self, points) -> None:
+        for x, y in points:
+            self.stroke_to(x, y)
+        self.end_stroke()
+
+    def autosave(self) -> None:
+        try:
+            path = autosave_path()
+            path.parent.mkdir(parents=True, exist_ok=True)
+            self.painting.save(path)
+        except (OSError, FlowlightError) as exc:
+            self.status = f"autosave failed: {exc}"
+
+    def save(self, path=None) -> None:
+        path = Path(path or self.save_path or f"{self.painting.name or 'painting'}.png")
+        try:
+            self.painting.save(path)
+            self.save_path = path
+            self.saved_version = self.painting.version
+            self.status = f"saved {path}"
+        except (OSError, FlowlightError) as exc:
+            self.status = f"save failed: {exc}"
+
+    def load(self, source) -> None:
+        try:
+            new = starting_painting(source)
+        except (OSError, FlowlightError) as exc:
+            self.status = f"load failed: {_explain(exc)}"
+            return
+        self.painting.replace_pixels(new.pixels, new.intensity, new.name)
+        self.autosave()
+        self.status = f"loaded {source}"
+        self.rebuild()
+
+    # ------------------------------------------------------------------ keys
+    def press(self, key: str) -> str:
+        """Run a shortcut's action (names as in :data:`SHORTCUTS`); returns what it did."""
+        s = self.settings
+        if key in ("w", "e", "l"):
+            s.tool = {"w": "wall", "e": "eraser", "l": "light"}[key]
+        elif key == "[":
+            s.brush = max(0.5, s.brush - 0.5)
+        elif key == "]":
+            s.brush = min(32.0, s.brush + 0.5)
+        elif key in ("ctrl+z", "u"):
+            self.painting.undo() and self.autosave()
+        elif key in ("ctrl+y", "ctrl+shift+z"):
+            self.painting.redo() and self.autosave()
+        elif key == "space":
+            s.paused = not s.paused
+        elif key == "n":
+            self.sync_scene()
+            if self.sim is not None and not self.message:
+                self._step(1)
+        elif key == "r":
+            if self.sim is not None:
+                self.sim.reset()
+                self.residuals.clear()
+        elif key == "k":
+            s.kernel = 8 if s.kernel == 4 else 4
+            self.rebuild()
+        elif key == "b":
+            s.boundary = BOUNDARIES[(BOUNDARIES.index(s.boundary) + 1) % len(BOUNDARIES)]
+            self.rebuild()
+        elif key == "c":
+            s.compare = not s.compare
+        elif key in ("=", "+"):
+            s.auto_exposure, s.exposure = False, s.exposure + 0.5
+        elif key == "-":
+            s.auto_exposure, s.exposure = False, s.exposure - 0.5
+        elif key == "a":
+            s.auto_exposure = not s.auto_exposure
+        elif key == "up":
+            s.iterations_per_frame = min(512, s.iterations_per_frame * 2)
+        elif key == "down":
+            s.iterations_per_frame = max(1, s.iterations_per_frame // 2)
+        elif key == "ctrl+s":
+            self.save()
+        elif key in ("1", "2", "3"):
+            self.load(STARTERS[int(key) - 1])
+        else:
+            return ""
+        return key
+
+
+SHORTCUTS = (
+    ("W E L", "wall, eraser, light"),
+    ("[ ]", "brush size"),
+    ("Ctrl+Z, U", "undo stroke"),
+    ("Ctrl+Y", "redo stroke"),
+    ("Space", "pause / run"),
+    ("N", "single step"),
+    ("R", "reset to dark"),
+    ("K", "kernel 4 / 8"),
+    ("B", "boundary"),
+    ("C", "steady state"),
+    ("+ - A", "exposure, auto"),
+    ("Up Down", "iterations/frame"),
+    ("1 2 3", "room maze empty"),
+    ("Ctrl+S", "save painting"),
+    ("F12", "screenshot"),
+    ("F11", "full screen"),
+    ("Esc", "quit (kept)"),
+)
+
+
+def _explain(exc: Exception) -> str:
+    text = str(exc)
+    if isinstance(exc, NotConvergentError):
+        return "cannot converge: " + text
+    return text
+
