@@ -1,10 +1,16 @@
 """The classroom paint demo: the real window under Xvfb, driven by its scripted mode
-and by real X input (xdotool), checked from its screenshots and saved paintings."""
+and by real X input (xdotool), checked from its screenshots and saved paintings.
+
+Nothing here waits a guessed time: a test that must know what the window has done reads
+the state the window writes at every frame (``--state``) and waits, with a generous
+deadline, until the window reports it. So a slow machine makes these tests slower,
+never red."""
 
 from __future__ import annotations
 
 import json
 import os
+import select
 import signal
 import subprocess
 import sys
@@ -14,38 +20,34 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from flowlight.apps.paint import Painting, PaintSession, Settings, lamp_colour, load_script, read_intensity
 from flowlight.io.images import read_image
-from flowlight.apps.paint import Painting, PaintSession, lamp_colour, load_script, read_intensity
 from flowlight.model.errors import FlowlightError
 
 WINDOW = "960x600"
 BLANK = (64, 96)  # the empty canvas, (ny, nx)
+DEADLINE = 120.0
+"""Seconds to wait for the window to report something: generous, so that a loaded
+machine is slow, not red; a window that never reports it fails at the deadline."""
 
 
 # --------------------------------------------------------------------------- fixtures
-def _free_display() -> int:
-    for n in range(90, 200):
-        if not Path(f"/tmp/.X{n}-lock").exists() and not Path(f"/tmp/.X11-unix/X{n}").exists():
-            return n
-    raise RuntimeError("no free X display number between :90 and :199")
-
-
 @pytest.fixture(scope="module")
 def display():
-    """A private Xvfb server for this module's windows."""
-    n = _free_display()
-    server = subprocess.Popen(["Xvfb", f":{n}", "-screen", "0", "1280x800x24", "-nolisten", "tcp"],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    socket = Path(f"/tmp/.X11-unix/X{n}")
-    deadline = time.monotonic() + 10
-    while not socket.exists():
-        if server.poll() is not None or time.monotonic() > deadline:
-            server.kill()
-            raise RuntimeError(f"Xvfb :{n} did not start")
-        time.sleep(0.05)
-    yield f":{n}"
+    """A private Xvfb server for this module's windows; Xvfb picks a free display
+    number itself (-displayfd), so parallel runs on one machine never collide."""
+    read, write = os.pipe()
+    server = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-screen", "0", "1280x800x24", "-nolisten", "tcp"],
+                              pass_fds=(write,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    os.close(write)
+    with os.fdopen(read) as pipe:  # Xvfb writes its number once it accepts connections
+        number = pipe.readline().strip() if select.select([pipe], [], [], DEADLINE)[0] else ""
+    if not number:
+        server.kill()
+        raise RuntimeError("Xvfb did not start")
+    yield f":{number}"
     server.terminate()
-    server.wait(timeout=10)
+    server.wait(timeout=DEADLINE)
 
 
 def _env(display, state: Path) -> dict:
@@ -58,8 +60,8 @@ def _command(*args) -> list[str]:
     return [sys.executable, "-m", "flowlight.apps.paint", "--size", WINDOW, "--backend", "numpy", "--report", *map(str, args)]
 
 
-def run_paint(display, tmp_path, *args, script=None, timeout=60):
-    """Run the window to its end; (exit report, stdout lines)."""
+def run_paint(display, tmp_path, *args, script=None, timeout=DEADLINE):
+    """Run the window to its end; its exit report (the last --report line)."""
     if script is not None:
         path = tmp_path / f"script-{time.monotonic_ns()}.json"
         path.write_text(json.dumps(script))
@@ -83,6 +85,22 @@ def legend(path) -> np.ndarray:
     return np.round(read_image(path)[..., :3] * 255).astype(np.uint8)
 
 
+def wait_for(proc, state_file: Path, what: str, holds) -> dict:
+    """The window's ``--state`` once ``holds(state)`` is true; fails, saying what was
+    awaited and the last state seen, if the window exits first or :data:`DEADLINE` passes."""
+    deadline, state = time.monotonic() + DEADLINE, None
+    while True:
+        try:
+            state = json.loads(state_file.read_text(encoding="utf-8"))  # replaced atomically, never half written
+        except FileNotFoundError:
+            pass
+        if state is not None and holds(state):
+            return state
+        assert proc.poll() is None, f"the window exited ({proc.returncode}) before {what}; last state {state}"
+        assert time.monotonic() < deadline, f"no {what} within {DEADLINE:g} s; last state {state}"
+        time.sleep(0.02)  # the polling interval, not a guess at how long the window takes
+
+
 # --------------------------------------------------------------------------- window-free
 def test_stroke_has_no_gaps_and_undo_redo():
     painting = Painting.blank((20, 40))
@@ -96,15 +114,14 @@ def test_stroke_has_no_gaps_and_undo_redo():
     assert painting.redo() and painting.pixels[5, 4, 0] == 128
 
 
-def test_lamp_colour_is_never_read_as_grey():
-    for pick in ((1, 1, 1), (0, 0, 0), (0.5, 0.5, 0.5), (1, 0.8, 0.4)):
-        c = lamp_colour(pick).astype(int)
-        assert c.max() - c.min() > 2
+@pytest.mark.parametrize("pick", [(1, 1, 1), (0, 0, 0), (0.5, 0.5, 0.5), (1, 0.8, 0.4)], ids=["white", "black", "grey", "warm"])
+def test_lamp_colour_is_read_as_a_lamp(pick):
+    # the legend itself decides: the picked colour, painted, must be an emitter
+    painting = Painting(np.full((1, 1, 3), lamp_colour(pick), np.uint8), intensity=1.0)
+    assert painting.scene().dense_emission().max() > 0, f"{pick} -> {lamp_colour(pick)} reads as open space"
 
 
-def test_clamp_on_an_open_canvas_says_why(tmp_path):
-    from flowlight.apps.paint import Settings
-
+def test_clamp_on_an_open_canvas_says_why():
     session = PaintSession(Painting.blank((16, 16)), settings=Settings(boundary="clamp"))
     assert session.sim is None and "cannot converge" in session.message
     session.advance()  # no crash, nothing to step
@@ -202,7 +219,8 @@ def test_save_and_load_round_trip_exactly(display, tmp_path):
     ]
     run_paint(display, tmp_path, "empty", script=script)
     second = tmp_path / "second.png"
-    run_paint(display, tmp_path, first, script=[{"save": str(second)}])
+    report = run_paint(display, tmp_path, first, script=[{"save": str(second)}])
+    assert report["restored"] is None  # a scene was named: the first run's autosave is not restored
     a, b = legend(first), legend(second)
     assert a.shape == BLANK + (3,) and np.array_equal(a, b)
     assert len(np.unique(a.reshape(-1, 3), axis=0)) == 4  # white, black, 40% grey, the lamp
@@ -215,74 +233,88 @@ def test_save_and_load_round_trip_exactly(display, tmp_path):
 
 
 def test_killed_session_restores_the_autosave(display, tmp_path):
-    state = tmp_path / "state"
+    state, state_file = tmp_path / "state", tmp_path / "window.json"
     script = [{"stroke": [[5, 20], [90, 20]], "tool": "wall", "size": 1.5}, {"wait": 100000}]
     path = tmp_path / "long.json"
     path.write_text(json.dumps(script))
-    proc = subprocess.Popen(_command("empty", "--script", path), env=_env(display, state), cwd=tmp_path,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    autosave = state / "autosave.png"
+    proc = subprocess.Popen(_command("empty", "--script", path, "--state", state_file), env=_env(display, state),
+                            cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
-        deadline = time.monotonic() + 30
-        while not autosave.exists():
-            assert proc.poll() is None and time.monotonic() < deadline, "no autosave appeared"
-            time.sleep(0.1)
-        time.sleep(0.5)  # mid-run: the window keeps stepping the light
-        assert proc.poll() is None
+        stroked = wait_for(proc, state_file, "closed stroke", lambda s: s["undo"] == 1 and not s["stroke_open"])
+        # killed mid-run: frames go on after the stroke (the light keeps stepping)
+        wait_for(proc, state_file, "frame after the stroke", lambda s: s["frame"] >= stroked["frame"] + 2)
     finally:
         proc.send_signal(signal.SIGKILL)
         proc.wait()
+    autosave = state / "autosave.png"
     saved = legend(autosave)
+    assert Painting(saved).checksum() == stroked["checksum"], "the autosave is not the painting the window held"
     assert (saved[20, 6:90] == 0).all()
     restored = tmp_path / "restored.png"
     report = run_paint(display, tmp_path, script=[{"save": str(restored)}])  # no scene: the autosave
-    assert np.array_equal(legend(restored), saved)
-    assert "restored" in report["status"] or report["status"].startswith("saved")
+    assert report["restored"] == str(autosave), f"the window did not restore the autosave: {report}"
+    differ = (legend(restored) != saved).any(axis=-1)
+    assert not differ.any(), f"{differ.sum()} cells differ from the autosave, the first at (y, x) {np.argwhere(differ)[0]}"
 
 
 def test_real_mouse_and_keys(display, tmp_path):
     """A drag with the real X mouse paints a wall; the real Ctrl+Z takes it away again,
-    and Escape quits, keeping the painting."""
-    state = tmp_path / "state"
-    proc = subprocess.Popen(_command("empty"), env=_env(display, state), cwd=tmp_path,
-                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    and Escape quits, keeping the painting. Every step waits until the window reports
+    that a frame has seen it."""
+    state, state_file = tmp_path / "state", tmp_path / "window.json"
     env = _env(display, state)
+    proc = subprocess.Popen(_command("empty", "--state", state_file), env=env, cwd=tmp_path,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
     def xdo(*args):
-        return subprocess.run(["xdotool", *map(str, args)], env=env, capture_output=True, text=True, timeout=20).stdout
+        done = subprocess.run(["xdotool", *map(str, args)], env=env, capture_output=True, text=True, timeout=DEADLINE)
+        assert done.returncode == 0, f"xdotool {' '.join(map(str, args))}: {done.stderr}"
+        return done.stdout
+
+    def report(what, holds):
+        return wait_for(proc, state_file, what, holds)
 
     try:
-        ready = json.loads(proc.stdout.readline())
-        x, y, w, h = ready["canvas"][0]
-        window = xdo("search", "--sync", "--name", "flowlight paint").split()[0]
+        # frame 3: the layout has settled (the shortcut strip under the grid is measured)
+        x, y, w, h = report("laid-out frame", lambda s: s["frame"] >= 3)["canvas"][0]
+        window = xdo("search", "--sync", "--onlyvisible", "--name", "flowlight paint").split()[0]
         xdo("windowfocus", "--sync", window)
-        row = y + (32 + 0.5) * h / BLANK[0]
-        xdo("mousemove", "--window", window, int(x + 0.1 * w), int(row))
-        time.sleep(0.3)  # let a frame see the pointer over the canvas, not over the controls
+        row = int(y + (32 + 0.5) * h / BLANK[0])
+
+        def move(f):  # the pointer to fraction f of the canvas width, seen by a frame
+            px = int(x + f * w)
+            xdo("mousemove", "--window", window, px, row)
+            return report(f"frame with the pointer at {px},{row}", lambda s: s["pointer"] == [px, row])
+
+        move(0.1)
         xdo("mousedown", "1")
+        report("stroke opened by the button", lambda s: s["button"] and s["stroke_open"])
         for f in (0.3, 0.5, 0.7, 0.9):  # few samples: the stroke is joined between them
-            time.sleep(0.15)
-            xdo("mousemove", "--window", window, int(x + f * w), int(row))
-        time.sleep(0.2)
+            move(f)
         xdo("mouseup", "1")
+        drawn = report("stroke closed by the button", lambda s: not s["button"] and not s["stroke_open"])
+        assert (drawn["undo"], drawn["redo"]) == (1, 0), f"the drag did not make one stroke: {drawn}"
         autosave = state / "autosave.png"
-        deadline = time.monotonic() + 20
-        while not autosave.exists():
-            assert time.monotonic() < deadline, "the drag did not paint"
-            time.sleep(0.1)
         painted = legend(autosave)
+        assert Painting(painted).checksum() == drawn["checksum"], "the autosave is not the painting the window holds"
         walls = painted[32] == 0
         assert walls[:, 0][int(0.12 * BLANK[1]):int(0.88 * BLANK[1])].all(), "gaps in the dragged wall"
-        stamp = autosave.stat().st_mtime_ns
-        xdo("key", "--window", window, "ctrl+z")
-        deadline = time.monotonic() + 20
-        while autosave.stat().st_mtime_ns == stamp:
-            assert time.monotonic() < deadline, "Ctrl+Z did nothing"
-            time.sleep(0.1)
+
+        # Ctrl+Z as a hand types it: Ctrl held until the window has acted on the Z (a 12 ms
+        # xdotool chord often reaches imgui as Z after Ctrl's release: a plain Z)
+        xdo("keydown", "ctrl")
+        report("frame with Ctrl held", lambda s: s["ctrl"])
+        keys = drawn["keys_pressed"]
+        xdo("key", "z")
+        undone = report("frame that saw a shortcut", lambda s: s["keys_pressed"] > keys)
+        xdo("keyup", "ctrl")
+        assert undone["last_key"] == "ctrl+z", undone
+        assert (undone["undo"], undone["redo"]) == (0, 1), f"Ctrl+Z did nothing: {undone}"
+        assert undone["checksum"] == Painting.blank(BLANK).checksum()
         assert (legend(autosave) == 255).all()
-        xdo("key", "--window", window, "Escape")
-        proc.wait(timeout=20)
-        assert proc.returncode == 0
+        xdo("key", "Escape")
+        assert proc.wait(timeout=DEADLINE) == 0
+        assert (legend(autosave) == 255).all()  # the exit's autosave keeps the painting as shown
     finally:
         if proc.poll() is None:
             proc.kill()
@@ -301,7 +333,7 @@ def test_gl_backend_on_the_window_context(display, tmp_path):
     path = tmp_path / "gl.json"
     path.write_text(json.dumps(script))
     cmd = [a if a != "numpy" else "gl" for a in _command("empty", "--script", path)]
-    done = subprocess.run(cmd, env=_env(display, tmp_path / "state"), capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    done = subprocess.run(cmd, env=_env(display, tmp_path / "state"), capture_output=True, text=True, timeout=DEADLINE, cwd=tmp_path)
     assert done.returncode == 0, done.stderr[-3000:]
     report = json.loads(done.stdout.splitlines()[-1])
     assert report["backend"] == "gl" and report["message"] == ""
@@ -312,10 +344,6 @@ def test_gl_backend_on_the_window_context(display, tmp_path):
 
 
 def test_no_display_is_one_clear_line(tmp_path):
-    import os
-    import subprocess
-    import sys
-
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     env["FLOWLIGHT_STATE_DIR"] = str(tmp_path)
     done = subprocess.run([sys.executable, "-m", "flowlight", "paint", "room", "--frames", "1"], capture_output=True, text=True, env=env)

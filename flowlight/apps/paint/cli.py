@@ -30,6 +30,7 @@ def run_window(args) -> int:
 
     def make_session(backend, options):
         session = PaintSession(painting, backend, options, Settings(iterations_per_frame=args.iterations, boundary=args.boundary, kernel=args.kernel))
+        session.restored_from = restored_from
         if restored_from is not None:
             session.status = f"restored the autosaved painting {restored_from}"
         elif note:
@@ -92,7 +93,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--stay", action="store_true", help="keep the window open when the script ends")
     p.add_argument("--screenshot", help="write the window as PNG when quitting")
     p.add_argument("--report", action="store_true", help="print JSON lines: at the third frame and at exit (frame rate by "
-                   "the demo's own frame timer, canvas rectangles, the message shown)")
+                   "the demo's own frame timer, canvas rectangles, the message shown, the autosave restored)")
+    p.add_argument("--state", metavar="FILE", help="write the window's state as JSON to FILE at every frame (frame counter, "
+                   "pointer, undo depth, painting checksum, last key), for programs that drive the window")
 
 
 def run(args) -> int:

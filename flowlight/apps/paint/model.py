@@ -10,6 +10,7 @@ per stroke; the lamp colours the legend reads as lamps; and the starting paintin
 
 from __future__ import annotations
 
+import hashlib
 import math
 from pathlib import Path
 
@@ -105,6 +106,13 @@ class Painting:
         t, e = scene_from_pixels(self.pixels.astype(np.float32) / np.float32(255.0), self.intensity, 3, "painting")
         return Scene(transmittance=t, emission=e, name=self.name).as_sparse()
 
+    def checksum(self) -> str:
+        """A short digest of the cells (shape and pixels, not the intensity): two
+        paintings with the same checksum show the same picture."""
+        digest = hashlib.sha1(repr(self.pixels.shape).encode())
+        digest.update(self.pixels.tobytes())
+        return digest.hexdigest()[:16]
+
     # ------------------------------------------------------------------ strokes
     def begin_stroke(self) -> None:
         if self._before is None:
@@ -142,6 +150,11 @@ class Painting:
         self._redo.clear()
         return True
 
+    @property
+    def stroke_open(self) -> bool:
+        """A stroke has begun and not yet ended."""
+        return self._before is not None
+
     def replace_pixels(self, pixels: np.ndarray, intensity: float | None = None, name: str | None = None) -> None:
         """A whole new picture (a load or a starter scene), undoable like a stroke."""
         self._undo.append(self.pixels.copy())
@@ -152,6 +165,16 @@ class Painting:
         if name is not None:
             self.name = name
         self.version += 1
+
+    @property
+    def undo_depth(self) -> int:
+        """How many steps :meth:`undo` can take back."""
+        return len(self._undo)
+
+    @property
+    def redo_depth(self) -> int:
+        """How many undone steps :meth:`redo` can bring back."""
+        return len(self._redo)
 
     def undo(self) -> bool:
         if not self._undo:

@@ -103,6 +103,8 @@ class PaintSession:
         self.steady_version = -1
         self.saved_version = painting.version
         self.save_path: Path | None = None
+        self.restored_from: Path | None = None
+        """The autosave this session's painting was restored from, if it was."""
         self.stroke_last = None
         self._scene_version = -1
         self._frames = 0

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import collections
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -58,6 +59,12 @@ class PaintWindow:
         self.painting_mouse = False
         self.keys_height = 0.0  # the shortcut strip's height, measured as it is drawn
         self.screenshots: dict[str, list] = {}  # path -> the canvas rectangles it shows
+        # what the --state file reports of the input this window has seen
+        self.pointer = (0.0, 0.0, False)  # window pixels, and the left button
+        self.ctrl_down = False
+        self.keys_pressed = 0
+        self.last_key = ""
+        self._checksum = (-1, "")
 
     # ------------------------------------------------------------------ GL
     def post_init(self) -> None:
@@ -294,6 +301,8 @@ class PaintWindow:
         self.frame += 1
         if self.frame == 3 and self.args.report:  # the layout has settled (the shortcut strip is measured)
             print(json.dumps(self.report("ready")), flush=True)
+        if self.args.state:
+            self.write_state(Path(self.args.state))
         if not self.script.busy():
             if (self.args.frames and self.frame >= self.args.frames) or (self.args.script and not self.args.stay and not self.args.frames):
                 self.finish()
@@ -304,10 +313,10 @@ class PaintWindow:
 
     # ------------------------------------------------------------------ input
     def keyboard(self, imgui, io) -> None:
+        ctrl = self.ctrl_down = bool(io.key_ctrl)
         if io.want_text_input:
             return
         K = imgui.Key
-        ctrl = io.key_ctrl
         shift = io.key_shift
         if imgui.is_key_pressed(K.escape, False):
             self.finish()
@@ -327,9 +336,12 @@ class PaintWindow:
                     continue
                 if name:
                     self.session.press(name)
+                    self.keys_pressed += 1
+                    self.last_key = name
 
     def mouse(self, imgui, io) -> None:
         down = imgui.is_mouse_down(imgui.MouseButton_.left)
+        self.pointer = (float(io.mouse_pos.x), float(io.mouse_pos.y), bool(down))
         if down and (self.painting_mouse or not io.want_capture_mouse):
             cell = self.cell_at(io.mouse_pos.x, io.mouse_pos.y)
             if cell is not None:
@@ -391,7 +403,8 @@ class PaintWindow:
     def report(self, event: str) -> dict:
         """What ``--report`` prints: the frame rate by this window's own frame timer
         (the first frames, which compile shaders, left out), the canvas rectangles in
-        window pixels (x, y from the top left, width, height), the message shown."""
+        window pixels (x, y from the top left, width, height), the message and the
+        status line shown, and the autosave restored at the start (None when none was)."""
         times = np.array(self.all_frame_times[min(5, max(0, len(self.all_frame_times) - 1)):])
         session = self.session
         return {
@@ -406,4 +419,42 @@ class PaintWindow:
             "screenshots": self.screenshots,
             "message": session.message if session else "",
             "status": session.status if session else "",
+            "restored": str(session.restored_from) if session and session.restored_from else None,
         }
+
+    def state(self) -> dict:
+        """What ``--state`` writes at the end of every frame, after this frame's input
+        has been handled: the frame counter; the pointer as this frame saw it (window
+        pixels from the top left) and whether the left button was down; whether a
+        stroke is open; the undo and redo depths; the painting's checksum
+        (:meth:`Painting.checksum`); whether Ctrl is held, how many shortcuts the
+        keyboard gave and the last one; the canvas rectangles; the autosave restored at
+        the start, if any."""
+        painting = self.session.painting
+        if self._checksum[0] != painting.version:
+            self._checksum = (painting.version, painting.checksum())
+        x, y, down = self.pointer
+        return {
+            "frame": self.frame,
+            "pointer": [x, y],
+            "button": down,
+            "stroke_open": painting.stroke_open,
+            "undo": painting.undo_depth,
+            "redo": painting.redo_depth,
+            "checksum": self._checksum[1],
+            "ctrl": self.ctrl_down,
+            "keys_pressed": self.keys_pressed,
+            "last_key": self.last_key,
+            "canvas": [list(r) for r in self.canvas_rects],
+            "restored": str(self.session.restored_from) if self.session.restored_from else None,
+        }
+
+    def write_state(self, path: Path) -> None:
+        """Replace ``path`` by :meth:`state` as JSON, atomically: a reader sees the
+        last frame's state or the one before, never half of one."""
+        part = path.with_name(path.name + ".part")
+        try:
+            part.write_text(json.dumps(self.state()), encoding="utf-8")
+            os.replace(part, path)
+        except OSError as exc:
+            self.session.status = f"state file failed: {exc}"
