@@ -153,18 +153,13 @@ def test_every_subpackage_says_what_it_owns_and_may_import():
             assert "May import" in doc, f"{init.relative_to(PACKAGE.parent)}: the docstring does not say what it may import"
 
 
-# Modules still being split (each one a to-do; the test fails when one is done and
-# still listed, so the list only shrinks).
-STILL_TOO_LONG = {"flowlight/apps/paint/window.py"}
 LONGEST = 550  # lines: the house's 500 (docs/architecture.md) with slack for docstrings
 
 
 def test_no_module_past_the_size_a_reader_holds():
     lengths = {str(p.relative_to(PACKAGE.parent)): len(p.read_text(encoding="utf-8").splitlines()) for p in PACKAGE.rglob("*.py")}
-    big = {name: n for name, n in lengths.items() if n > LONGEST and name not in STILL_TOO_LONG}
+    big = {name: n for name, n in lengths.items() if n > LONGEST}
     assert not big, f"modules over {LONGEST} lines: {big}"
-    done = sorted(name for name in STILL_TOO_LONG if lengths.get(name, 0) <= LONGEST)
-    assert not done, f"no longer too long (or gone), take them off STILL_TOO_LONG: {done}"
 
 
 def _write(root: Path, files: dict[str, str]) -> Path:
