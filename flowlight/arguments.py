@@ -61,11 +61,6 @@ def exposure(text: str):
     return value
 
 
-def finite_exposure(text: str):
-    """``auto`` or a finite number of stops (within +-:data:`MAX_EXPOSURE`)."""
-    return exposure(text)
-
-
 def window_size(text: str, smallest: int = 1) -> tuple[int, int]:
     """``WIDTHxHEIGHT`` in pixels, each at least ``smallest``."""
     match = re.fullmatch(r"(\d+)x(\d+)", text.strip().lower())

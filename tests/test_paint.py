@@ -129,6 +129,63 @@ def test_clamp_on_an_open_canvas_says_why():
     assert session.message == "" and session.sim is not None
 
 
+def test_paint_intensity_is_checked_as_run_checks_it(tmp_path):
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    env["FLOWLIGHT_STATE_DIR"] = str(tmp_path)
+    for bad in ("nan", "inf", "-1", "1e39"):
+        paint = subprocess.run([sys.executable, "-m", "flowlight", "paint", "room", "--intensity", bad], capture_output=True, text=True, env=env, timeout=DEADLINE)
+        run = subprocess.run([sys.executable, "-m", "flowlight", "run", "builtin:room", "--intensity", bad, "--iterations", "1"], capture_output=True, text=True, env=env, timeout=DEADLINE)
+        assert paint.returncode == run.returncode == 2, (bad, paint.stderr, run.stderr)
+        message = paint.stderr.strip().splitlines()
+        assert len(message) == 1 and message[0].startswith("flowlight: error: intensity: "), message
+        assert message == run.stderr.strip().splitlines(), (message, run.stderr)
+
+
+def _garbage(path: Path) -> bytes:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    data = b"\x89PNG\r\n\x1a\n not really a png"
+    path.write_bytes(data)
+    return data
+
+
+def test_an_unreadable_autosave_is_kept_until_the_first_stroke(tmp_path, monkeypatch):
+    from flowlight.apps.paint.session import autosave_path, opening_painting
+
+    monkeypatch.setenv("FLOWLIGHT_STATE_DIR", str(tmp_path))
+    data = _garbage(autosave_path())
+    painting, restored, note = opening_painting()
+    assert restored is None and "could not be read" in note
+    session = PaintSession(painting)
+    for _ in range(3):
+        session.advance()
+    session.press("ctrl+z")  # nothing to undo: no write
+    assert autosave_path().read_bytes() == data, "the unreadable autosave was overwritten without a stroke"
+    session.stroke([(2, 2), (20, 2)])
+    assert (Painting.from_image(autosave_path()).pixels[2, 5:15] == 0).all()  # the first stroke saves a good one
+
+
+def test_a_full_disk_keeps_the_previous_good_autosave(tmp_path, monkeypatch):
+    from smallfs import SmallFS
+
+    from flowlight.apps.paint.session import autosave_path
+
+    fs = SmallFS(tmp_path / "fs", 2 * 2**20)
+    try:
+        monkeypatch.setenv("FLOWLIGHT_STATE_DIR", str(fs.root))
+        session = PaintSession(Painting.blank((24, 48)))
+        session.stroke([(2, 2), (40, 2)])
+        good = autosave_path().read_bytes()
+        fs.fill(leave=0)
+        with fs.limited():
+            session.stroke([(2, 10), (40, 10)])
+        assert session.status.startswith("autosave failed"), session.status
+        assert autosave_path().read_bytes() == good
+        assert (Painting.from_image(autosave_path()).pixels[2, 5:35] == 0).all() and (Painting.from_image(autosave_path()).pixels[10, 5:35] == 255).all()
+        assert fs.names() == ["autosave.png"], fs.names()  # no temporary file left behind
+    finally:
+        fs.close()
+
+
 def test_bad_script_is_one_clear_error(tmp_path):
     bad = tmp_path / "bad.json"
     bad.write_text('[{"strok": [[1, 2]]}]')

@@ -13,7 +13,7 @@ import math
 import sys
 from pathlib import Path
 
-from flowlight.arguments import finite_exposure, finite_number, window_size
+from flowlight.arguments import exposure, finite_number, window_size
 from flowlight.io.scenefiles import load_scene
 from flowlight.light import fixedfunction
 from flowlight.light.direct import PointLight
@@ -44,7 +44,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--camera", help="orbit camera yaw,pitch,distance[,tx,ty,tz] (degrees, degrees, cells; default 0,12,1.75 x the grid's side)")
     parser.add_argument("--mode", choices=MODES, default="pixel", help="per-pixel lookups, or the fixed-function emulation")
     parser.add_argument("--fudge", type=finite_number, default=1.0, help="the normal rule's fudge factor F (default 1)")
-    parser.add_argument("--exposure", type=finite_exposure, default="auto", help="stops, or auto (default)")
+    parser.add_argument("--exposure", type=exposure, default="auto", help="stops, or auto (default)")
     how = parser.add_mutually_exclusive_group()
     how.add_argument("--iterations", type=int, help="run this many iterations")
     how.add_argument("--tolerance", type=finite_number, help="run to this estimated error (default 1e-3)")

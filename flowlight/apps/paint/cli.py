@@ -18,6 +18,7 @@ from flowlight.apps.paint.script import SCRIPT_FORMAT, load_script
 from flowlight.apps.paint.session import BOUNDARIES, PaintSession, Settings, opening_painting
 from flowlight.apps.paint.window import PaintWindow
 from flowlight.arguments import number, positive_number, whole_number, window_size
+from flowlight.io.scenefiles import check_intensity
 from flowlight.model.errors import FlowlightError
 
 
@@ -104,6 +105,8 @@ def run(args) -> int:
         raise FlowlightError(f"backend: {args.backend!r} is not auto, gl or numpy")
     if args.iterations < 1:
         raise FlowlightError(f"iterations: {args.iterations} is not positive")
+    if args.intensity is not None:
+        args.intensity = check_intensity(args.intensity)  # the one check, as flowlight run's
     if args.script:
         load_script(args.script)  # a bad script fails before a window opens
     if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):

@@ -18,6 +18,7 @@ import numpy as np
 
 from flowlight.io.builtins import builtin_scene
 from flowlight.io.images import image_attribute, read_image, srgb_encode, write_image
+from flowlight.io.scenefiles import check_intensity
 from flowlight.io.scenefiles import GREY_TOLERANCE, scene_from_pixels
 from flowlight.model.errors import FlowlightError
 from flowlight.model.scene import Scene
@@ -195,16 +196,11 @@ class Painting:
 
 def read_intensity(path) -> float | None:
     """The ``flowlight:intensity`` attribute of a painted image, or None when it has
-    none (or none that is a finite number >= 0)."""
+    none, or none that passes the one intensity check (:func:`check_intensity`)."""
     try:
-        value = image_attribute(Path(path), INTENSITY_ATTRIBUTE)
-    except FlowlightError:
+        return check_intensity(image_attribute(Path(path), INTENSITY_ATTRIBUTE))
+    except FlowlightError:  # no attribute, an unreadable one, or one out of range
         return None
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        return None
-    return value if math.isfinite(value) and value >= 0 else None
 
 
 def starting_painting(source: str | None, intensity: float | None = None) -> Painting:
