@@ -35,16 +35,19 @@ def run_child(args, env=None, timeout=60, cwd=None):
 
 
 def peak_of(args, env=None, timeout=120):
-    """Run flowlight in a child and return (status, stderr, peak resident bytes)."""
+    """Run flowlight in a child and return (status, stderr, its peak resident bytes).
+
+    The peak is the child's own high-water mark since its exec (tests/peak_child.py
+    reads VmHWM), not the rusage of the fork, which would count this test process's
+    memory too."""
+    import tempfile
+
     full_env = dict(os.environ, **(env or {}))
-    proc = subprocess.Popen([sys.executable, "-m", "flowlight", *map(str, args)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=full_env)
-    try:
-        stderr = proc.stderr.read().decode()
-        _, status, usage = os.wait4(proc.pid, 0)
-    finally:
-        proc.kill()
-    proc.returncode = os.waitstatus_to_exitcode(status)
-    return proc.returncode, stderr, usage.ru_maxrss * 1024
+    with tempfile.TemporaryDirectory() as folder:
+        peak_file = Path(folder) / "peak"
+        done = subprocess.run([sys.executable, str(Path(__file__).with_name("peak_child.py")), str(peak_file), *map(str, args)],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=full_env, timeout=timeout)
+        return done.returncode, done.stderr.decode(), int(peak_file.read_text())
 
 
 def one_line_error(code, stderr, *expected):
