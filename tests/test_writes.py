@@ -110,6 +110,18 @@ def test_run_on_a_full_disk_fails_and_keeps_the_old_file(small_fs, option, name)
     assert small_fs.names() == [name]
 
 
+@pytest.mark.parametrize("name", ["render.png", "render.exr"])
+def test_render_on_a_full_disk_fails_and_keeps_the_old_file(small_fs, name):
+    target = small_fs.root / name
+    target.write_bytes(OLD)
+    small_fs.fill(0)
+    done = flowlight("render", "builtin:cornell", "--iterations", 5, "--size", "48x48", "--out", target, preexec=small_fs.preexec)
+    line = one_error_line(done, str(target))
+    assert "/." not in line
+    assert target.read_bytes() == OLD
+    assert small_fs.names() == [name]
+
+
 def test_run_into_a_read_only_folder_names_the_users_file(small_fs):
     target = small_fs.root / "light.npy"
     small_fs.read_only()
