@@ -72,6 +72,15 @@ def _moving(scene: Scene, r: int):
     return [PointLight(tuple(c), intensity=power)], [Sphere(tuple(s), n / 10, opacity=0.8)]
 
 
+def _device_of(backend) -> str | None:
+    """The OpenCL device or the GL renderer a backend runs on (None: numpy)."""
+    if backend.name == "gl":
+        return f"gl: {backend.ctx.info['GL_RENDERER']}"
+    if backend.name == "opencl":
+        return backend.describe().split(" (local size")[0]
+    return None
+
+
 def measure(size: str, backend: str, path: str, iterations: int, frames: int) -> dict:
     scene = frame_scene(size)
     options = None
@@ -95,10 +104,14 @@ def measure(size: str, backend: str, path: str, iterations: int, frames: int) ->
             parts["frame"] = sum(parts.values())
             if r and (best is None or parts["frame"] < best["frame"]):
                 best = parts
+        device = _device_of(sim.backend)
         dyn.release()
     finally:
         sim.release()
-    return dict(size=size, backend=backend, path=dyn.path, cells=scene.cells, **best)
+    row = dict(size=size, backend=backend, path=dyn.path, cells=scene.cells, **best)
+    if device:
+        row["device"] = device  # which OpenCL device or GL renderer: a GPU run says so
+    return row
 
 
 def run_all(sizes, backends, iterations: int, frames: int, log=print) -> list[dict]:
@@ -139,6 +152,12 @@ def _verdicts(rows) -> list[str]:
     return out
 
 
+def _device_line(rows) -> list[str]:
+    """The devices the rows ran on, once each (JSONs before the field have none)."""
+    seen = list(dict.fromkeys(r["device"] for r in rows if r.get("device")))
+    return [f"Devices: {'; '.join(seen)}."] if seen else []
+
+
 def render(document: dict) -> str:
     machine = document["machine"]
     lines = [
@@ -146,6 +165,7 @@ def render(document: dict) -> str:
         f"{document['iterations']} iterations a frame, one point light and one sphere moved every frame, "
         f"best of {document['frames']} frames after a warm-up; each part timed with a wait after it.",
         load_line(machine),
+        *_device_line(document["rows"]),
         "",
         "| grid | backend | path | " + " | ".join(f"{c} ms" for c in COLUMNS) + " | frame ms |",
         "|---|---|---|" + "---|" * (len(COLUMNS) + 1),
