@@ -44,7 +44,17 @@ inline int flat_of(const int3 c, const int nx, const int ny)
 /* The optical depth from p to q (cell units, x y z), optical_depths' exact traversal
    (Amanatides and Woo): each cell crossed adds tau * (length inside it); the cell
    `skip` adds nothing, nor does the start cell unless count_start. Ties between axes
-   go to z, then y, then x (numpy's argmin over (z, y, x)). */
+   go to z, then y, then x (numpy's argmin over (z, y, x)).
+
+   Two loops, the same sums in the same order: where both ends lie inside the grid
+   (every point light and face; the path then never leaves the cells between them,
+   the last step at most onto the face's own boundary) the flat index moves by a
+   stride per step; else (a sun's ray starts on the grid's far boundary) each step's
+   cell is clamped into the grid, as the host clips it. A path stops early once its
+   depth passes DEPTH_OPAQUE: exp(-depth) is already 0 in float32 (below 2^-149 from
+   a depth of 103.3), and more depth cannot change that. */
+#define DEPTH_OPAQUE 110.0f
+
 float traverse(global const float* restrict tau, const int nx, const int ny, const int nz,
                const float3 p, const float3 q, const int skip, const bool count_start)
 {
@@ -53,6 +63,7 @@ float traverse(global const float* restrict tau, const int nx, const int ny, con
     if (!(length > 0.0f))
         return 0.0f;
     int3 cell = convert_int3(floor(p));
+    const int3 last = convert_int3(floor(q));
     const int3 hi = (int3)(nx - 1, ny - 1, nz - 1);
     const int start = flat_of(clamp(cell, (int3)(0), hi), nx, ny);
     const int3 step = (int3)(d.x > 0 ? 1 : d.x < 0 ? -1 : 0, d.y > 0 ? 1 : d.y < 0 ? -1 : 0,
@@ -67,6 +78,27 @@ float traverse(global const float* restrict tau, const int nx, const int ny, con
                             d.z != 0 ? (boundary.z - p.z) / d.z : INFINITY);
     float depth = 0.0f, t_now = 0.0f;
     const int limit = nx + ny + nz + 8;
+    if (all(cell >= (int3)(0)) && all(cell <= hi) && all(last >= (int3)(0)) && all(last <= hi)) {
+        const int sx = step.x, sy = step.y * nx, sz = step.z * nx * ny;
+        int f = start;
+        for (int n = 0; n < limit; ++n) {
+            const float t_next = fmin(fmin(fmin(t_max.x, t_max.y), t_max.z), 1.0f);
+            const float seg = (t_next - t_now) * length;
+            if (f != skip && (count_start || f != start))
+                depth = depth + tau[f] * seg;
+            t_now = t_next;
+            if (t_next >= 1.0f || depth > DEPTH_OPAQUE)
+                break;
+            if (t_max.z <= t_max.y && t_max.z <= t_max.x) {
+                f += sz; t_max.z = t_max.z + inv.z;
+            } else if (t_max.y <= t_max.x) {
+                f += sy; t_max.y = t_max.y + inv.y;
+            } else {
+                f += sx; t_max.x = t_max.x + inv.x;
+            }
+        }
+        return depth;
+    }
     for (int n = 0; n < limit; ++n) {
         const float t_next = fmin(fmin(fmin(t_max.x, t_max.y), t_max.z), 1.0f);
         const int f = flat_of(clamp(cell, (int3)(0), hi), nx, ny);
@@ -74,7 +106,7 @@ float traverse(global const float* restrict tau, const int nx, const int ny, con
         if (f != skip && (count_start || f != start))
             depth = depth + tau[f] * seg;
         t_now = t_next;
-        if (t_next >= 1.0f)
+        if (t_next >= 1.0f || depth > DEPTH_OPAQUE)
             break;
         if (t_max.z <= t_max.y && t_max.z <= t_max.x) {
             cell.z += step.z; t_max.z = t_max.z + inv.z;
