@@ -35,7 +35,9 @@ float tau_at(ivec3 cell) {
 
 int flat_of(ivec3 c) { return (c.z * NY + c.y) * TILE_W + c.x; }
 
-// optical_depths' traversal from p to q; ties to z, then y, then x
+// optical_depths' traversal from p to q; ties to z, then y, then x. It stops once the
+// depth passes DEPTH_OPAQUE, where exp(-depth) is already 0 in float32 (kernels/frame.cl).
+#define DEPTH_OPAQUE 110.0
 float traverse(vec3 p, vec3 q, int skip, bool count_start) {
     vec3 d = q - p;
     float len = sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
@@ -58,7 +60,7 @@ float traverse(vec3 p, vec3 q, int skip, bool count_start) {
         float seg = (t_next - t_now) * len;
         if (f != skip && (count_start || f != start)) depth += tau_at(c) * seg;
         t_now = t_next;
-        if (t_next >= 1.0) break;
+        if (t_next >= 1.0 || depth > DEPTH_OPAQUE) break;
         if (t_max.z <= t_max.y && t_max.z <= t_max.x) { cell.z += st.z; t_max.z += inv.z; }
         else if (t_max.y <= t_max.x) { cell.y += st.y; t_max.y += inv.y; }
         else { cell.x += st.x; t_max.x += inv.x; }
