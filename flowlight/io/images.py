@@ -317,6 +317,20 @@ def write_image(path, pixels: np.ndarray, *, attributes: dict | None = None, cha
         _verify_written(tmp, path, pixels)
 
 
+def read_picture(path) -> np.ndarray:
+    """The picture of an annotated PNG (:mod:`flowlight.io.annotate`) without its title,
+    colour bar and legend: the box its ``flowlight:picture`` attribute names, as
+    :func:`read_image` reads it; the whole image where it has no such attribute."""
+    from flowlight.io.annotate import PICTURE_ATTRIBUTE
+
+    pixels = read_image(path)
+    box = image_attribute(path, PICTURE_ATTRIBUTE)
+    if not box:
+        return pixels
+    x, y, w, h = (int(v) for v in str(box).split())
+    return pixels[y : y + h, x : x + w]
+
+
 def verify_image(path, shape=None) -> tuple[int, int, int]:
     """Check that ``path`` is an image that reads back whole (every pixel decodes);
     return (height, width, channels). Raises :class:`FlowlightError` naming the file
@@ -342,13 +356,14 @@ def srgb_decode(encoded: np.ndarray) -> np.ndarray:
     return np.where(x <= 0.04045, x / 12.92, np.power((x + 0.055) / 1.055, 2.4))
 
 
-def auto_exposure(light: np.ndarray) -> float:
-    """The exposure that maps the 99th percentile of the nonzero light to x = 2."""
+def auto_exposure(light: np.ndarray, percentile: float = 99.0, level: float = 2.0) -> float:
+    """The exposure that maps the ``percentile`` of the nonzero light (the largest
+    channel of each value) to x = ``level``: by default the 99th percentile to x = 2."""
     values = np.asarray(light, np.float64).max(axis=-1)
     values = values[np.isfinite(values) & (values > 0)]
     if values.size == 0:
         return 0.0
-    return float(np.log2(2.0 / np.percentile(values, 99)))
+    return float(np.log2(level / np.percentile(values, percentile)))
 
 
 def tone_map(light: np.ndarray, exposure="auto") -> np.ndarray:
@@ -367,24 +382,66 @@ def tone_map(light: np.ndarray, exposure="auto") -> np.ndarray:
     return srgb_encode(1.0 - np.exp(-x)).astype(np.float32)
 
 
-def preview(light: np.ndarray, transmittance: np.ndarray | None = None, emission=None, exposure="auto", scale=None):
+def preview(light: np.ndarray, transmittance: np.ndarray | None = None, emission=None, exposure="auto", scale=None, *, title: str | None = None, annotate: bool = True):
     """An 8-bit RGB display image of a 2D field or a 3D volume (laid out as the atlas),
-    walls drawn in :data:`WALL_COLOUR`, enlarged by whole pixels to about 512 wide."""
+    enlarged by whole pixels to about 512 wide (the grid's aspect kept). Cells without
+    emission are blended towards :data:`WALL_COLOUR` by their occlusion (solid walls in
+    the wall colour, a grey partial wall of transmittance T mixed T of its light, as the
+    paint demo shows them); atlas tiles past the last slice are hatched.
+
+    With ``annotate`` (the default: a picture for people) the image gets ``title``
+    above it (None: one that says what the grid is), the colour bar of the exposure and
+    a legend below it, and on an atlas the z index of every tile
+    (:func:`flowlight.io.annotate.annotate`); the picture itself sits at
+    :func:`flowlight.io.annotate.picture_box`. ``annotate=False`` gives the picture
+    alone, one block of ``scale`` x ``scale`` pixels per cell."""
+    from flowlight.io import annotate as labels
+
     light = np.asarray(light)
-    if light.ndim == 4:
+    volume_shape = light.shape[:3] if light.ndim == 4 else None
+    empty = None
+    if volume_shape is not None:
         light = to_atlas(light)
         transmittance = None if transmittance is None else to_atlas(transmittance)
         emission = None if emission is None else to_atlas(emission)
+        empty = ~to_atlas(np.ones(volume_shape, bool))
     if light.shape[-1] == 1:
         light = np.repeat(light, 3, axis=-1)
+    if isinstance(exposure, str) and exposure == "auto":
+        exposure = auto_exposure(light)
     display = tone_map(light, exposure)
     if transmittance is not None:
-        wall = np.asarray(transmittance) == 0
-        if emission is not None:
-            wall &= ~np.asarray(emission).any(axis=-1)
-        display[wall] = WALL_COLOUR
+        openness = np.clip(np.asarray(transmittance, np.float32), 0.0, 1.0)
+        dark = np.ones(openness.shape, bool) if emission is None else ~np.asarray(emission).any(axis=-1)
+        blend = np.where(dark, openness, 1.0)[..., None]
+        display = WALL_COLOUR + (display - WALL_COLOUR) * blend
     if scale is None:
         scale = int(max(1, min(16, -(-512 // display.shape[1]))))
+    if empty is not None and empty.any():
+        big = np.repeat(np.repeat(empty, scale, axis=0), scale, axis=1)
+        pattern = labels.hatch(*big.shape)
     if scale > 1:
         display = np.repeat(np.repeat(display, scale, axis=0), scale, axis=1)
-    return np.round(display * 255.0).astype(np.uint8)
+    if empty is not None and empty.any():
+        display[big] = pattern[big]
+    picture = np.round(np.clip(display, 0.0, 1.0) * 255.0).astype(np.uint8)
+    if not annotate:
+        return picture
+    legend = []
+    if transmittance is not None:
+        shown = dark & (empty is None or ~empty)
+        if (shown & (openness == 0)).any():
+            legend.append(("wall", WALL_COLOUR))
+        if (shown & (openness > 0) & (openness < 1)).any():
+            legend.append(("partial wall: the wall colour mixed in by 1 - T", (WALL_COLOUR + 0.7) / 2))
+    tiles = None
+    if volume_shape is not None:
+        nz, ny, nx = volume_shape
+        columns = display.shape[1] // (nx * scale)
+        tiles = labels.Tiles(columns, nx * scale, ny * scale, nz)
+        if empty.any():
+            legend.append(("no slice", "hatch"))
+    if title is None:
+        grid = "x".join(str(n) for n in (light.shape[1::-1] if volume_shape is None else volume_shape[::-1]))
+        title = f"light, {grid} cells" + (", one tile per z slice" if volume_shape is not None else "")
+    return labels.annotate(picture, title, float(exposure), legend=legend, tiles=tiles)
