@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from flowlight.io.annotate import annotate
 from flowlight.io.images import preview, write_image
 
 QUICK = os.environ.get("FLOWLIGHT_LESSON_QUICK") == "1"
@@ -44,12 +45,25 @@ def _display_file(path: Path) -> None:
         display(Image(data=path.read_bytes(), format=path.suffix.lstrip(".")))
 
 
+def figure_title(name: str) -> str:
+    """A figure's title from its file name: ``"02_room_after_2000"`` is
+    ``"lesson 02: room after 2000"``."""
+    number, _, rest = name.partition("_")
+    if number.isdigit() and rest:
+        return f"lesson {number}: {rest.replace('_', ' ')}"
+    return name.replace("_", " ")
+
+
 def show(name: str, image, transmittance=None, emission=None, exposure="auto", scale=None) -> Path:
     """Show a light field (grid + (C,), HDR, tone-mapped with walls drawn) or an 8-bit
-    RGB image, and write it to ``<out>/<name>.png``."""
+    RGB image, and write it to ``<out>/<name>.png``, titled from ``name``
+    (:func:`figure_title`); a light field gets its colour bar and, in 3D, its tiles' z
+    indices (:func:`flowlight.io.images.preview`)."""
     pixels = np.asarray(image)
     if pixels.dtype != np.uint8:
-        pixels = preview(pixels, transmittance, emission, exposure=exposure, scale=scale)
+        pixels = preview(pixels, transmittance, emission, exposure=exposure, scale=scale, title=figure_title(name))
+    else:
+        pixels = annotate(pixels if pixels.ndim == 3 else pixels[..., None].repeat(3, axis=-1), figure_title(name))
     path = out_dir() / f"{name}.png"
     write_image(path, pixels)
     _display_file(path)
