@@ -41,7 +41,7 @@ from flowlight.render.renderer import FIXED_FUNCTION, GLSL_VERSION
 from flowlight.io.builtins import builtin_scene
 from flowlight.model.errors import FlowlightError
 from flowlight.model.objects import Box, Sphere
-from flowlight.io.images import read_image, tone_map
+from flowlight.io.images import read_image, read_picture, tone_map
 from flowlight.light.sampling import interpolate, sample
 from flowlight.model.scene import Scene
 
@@ -463,7 +463,7 @@ def test_render_cornell_writes_images(tmp_path, mode, capsys, session_default):
     assert R.main(args + ["--out", str(png)]) == 0
     assert R.main(args + ["--out", str(exr)]) == 0
     assert "builtin:cornell" in capsys.readouterr().out
-    shown, linear = read_image(png), read_image(exr)
+    shown, linear = read_picture(png), read_image(exr)  # the PNG's picture, without its title and colour bar
     assert shown.shape == (48, 64, 3) and linear.shape == (48, 64, 3)
     assert shown.max() > 0.2
     assert np.abs(tone_map(linear, -3.0) - shown).max() <= 1.0 / 255 + 1e-6  # the PNG is the EXR tone mapped
@@ -582,5 +582,5 @@ def test_render_without_out_writes_render_png_here_and_says_so(tmp_path, monkeyp
 
     monkeypatch.chdir(tmp_path)
     assert main(["render", "builtin:cornell", "--iterations", "20", "--size", "16x16"]) == 0
-    assert read_image(tmp_path / "render.png").shape == (16, 16, 3)
+    assert read_picture(tmp_path / "render.png").shape == (16, 16, 3)
     assert capsys.readouterr().out.rstrip().endswith("-> render.png")

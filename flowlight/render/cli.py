@@ -48,7 +48,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     how = parser.add_mutually_exclusive_group()
     how.add_argument("--iterations", type=int, help="run this many iterations")
     how.add_argument("--tolerance", type=finite_number, help="run to this estimated error (default 1e-3)")
-    parser.add_argument("--size", type=window_size, default=(512, 512), help="WIDTHxHEIGHT pixels (default 512x512)")
+    parser.add_argument("--size", type=window_size, default=None, help="WIDTHxHEIGHT pixels (default 512x512; a 2D scene fits inside it, keeping the grid's aspect)")
     parser.add_argument("--sphere", type=_numbers((3, 4), "a sphere is x,y,r (2D) or x,y,z,r (3D)"), action="append", default=[], help="a dynamic sphere x,y[,z],r (repeatable)")
     parser.add_argument("--box", type=_numbers((4, 6), "a box is x0,y0,x1,y1 (2D) or x0,y0,z0,x1,y1,z1 (3D)"), action="append", default=[], help="a dynamic box x0,y0[,z0],x1,y1[,z1] (repeatable)")
     parser.add_argument("--strategy", choices=fixedfunction.STRATEGIES, default="nnls", help="fixed-function light reconstruction (default nnls)")

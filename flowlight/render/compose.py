@@ -4,8 +4,9 @@ given (:func:`simulate`, or :func:`lit_volume` for direct lights and their bounc
 
 The tone map is :func:`flowlight.io.images.tone_map`'s, done in the fragment shader:
 ``x = L * 2**exposure``, ``d = 1 - exp(-x)``, sRGB encoded; ``exposure="auto"`` picks it
-from what the walls show (or, in 2D, from the light at the open cells). EXR output is
-the linear colour before the tone map.
+from what the walls show (the median wall at mid-grey, :data:`AUTO_LEVEL`) or, in 2D,
+from the light at the open cells. EXR output is the linear colour before the tone map;
+PNG output is annotated for people (a title, the colour bar, :mod:`flowlight.io.annotate`).
 """
 
 from __future__ import annotations
@@ -17,7 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from flowlight.io.images import auto_exposure, write_image
+from flowlight.io.annotate import PICTURE_ATTRIBUTE, annotate, picture_box
+from flowlight.io.images import WALL_COLOUR, auto_exposure, write_image
 from flowlight.io.scenefiles import load_scene
 from flowlight.light import fixedfunction
 from flowlight.light.frame import LitSimulation
@@ -30,6 +32,13 @@ from flowlight.render.surfaces import OBJECT_ALBEDO, Surfaces, as_rgb, object_li
 from flowlight.solve.simulation import Simulation
 
 MODES = ("pixel", "fixed-function")
+DEFAULT_SIZE = (512, 512)
+"""Pixels (width, height) of a 3D image; a 2D one fits inside it with the grid's aspect."""
+AUTO_PERCENTILE, AUTO_LEVEL = 50.0, 0.25
+"""``exposure="auto"`` in 3D maps the median of the walls' vertex colours (lamps left out)
+to x = 0.25: a mid-grey display (0.51 after sRGB). The 99th percentile the rule used
+before left builtin:cornell dark (its bright ceiling under the lamp is 100 times the
+median wall: the median wall came out at 36 of 255)."""
 
 
 @dataclass
@@ -51,6 +60,8 @@ class Rendering:
     objects: list = field(default_factory=list)
     light_sets: list = field(default_factory=list)
     """The fixed-function mode's light set per object."""
+    title: str = ""
+    """The PNG's title (see :func:`write_rendering`)."""
 
 
 def simulate(scene, iterations: int | None = None, tolerance: float | None = 1e-3, objects=()):
@@ -123,7 +134,7 @@ def render(
     camera: Camera | str | None = None,
     fudge: float = 1.0,
     exposure="auto",
-    size=(512, 512),
+    size=None,
     objects=(),
     object_albedo=OBJECT_ALBEDO,
     strategy: str = "nnls",
@@ -133,15 +144,19 @@ def render(
     out=None,
     ctx=None,
     renderer: Renderer | None = None,
+    title: str | None = None,
 ) -> Rendering:
     """Render ``scene`` (a :class:`~flowlight.model.scene.Scene` or a source such as
     ``"builtin:cornell"``) lit by ``light`` (grid + (C,); None: simulated here with the
     objects' occlusion, see :func:`simulate`). In fixed-function mode each object's
     eight lights are reconstructed at its centre from ``object_light`` (None: ``light``,
     or, when the light is simulated here, the light without the objects: an object's own
-    occlusion would black out its centre). ``size`` is (width, height) in pixels. ``out`` (``.png`` or
-    ``.exr``) is written with :func:`flowlight.io.images.write_image`. ``ctx``: a moderngl
-    context to draw on (the default is a headless EGL one)."""
+    occlusion would black out its centre). ``size`` is (width, height) in pixels (None:
+    :data:`DEFAULT_SIZE`); a 2D scene is drawn at the largest size inside it that keeps
+    the grid's aspect (an 80x48 painting in 512x512 is 512x307). ``out`` (``.png`` or
+    ``.exr``) is written with :func:`write_rendering`, the PNG titled ``title`` (None:
+    the scene, mode and camera). ``ctx``: a moderngl context to draw on (the default is a
+    headless EGL one)."""
     if mode not in MODES:
         raise FlowlightError(f"mode: {mode!r} is not one of {', '.join(MODES)}")
     if not math.isfinite(fudge):
@@ -152,7 +167,7 @@ def render(
         raise FlowlightError(f"lights: {lights_per_object} per object; fixed-function hardware has 1 to {fixedfunction.MAX_LIGHTS}")
     try:
         # TypeError: not a sequence, or a part that is not a whole number; ValueError: not two parts
-        width, height = (operator.index(v) for v in size)
+        width, height = (operator.index(v) for v in (DEFAULT_SIZE if size is None else size))
     except (TypeError, ValueError):
         raise FlowlightError(f"size: {size!r} is not (width, height) in whole pixels") from None
     if not (1 <= width <= 8192 and 1 <= height <= 8192):
@@ -160,8 +175,11 @@ def render(
     out = Path(out) if out is not None else None
     if out is not None:
         check_image_path(out)
+    source = scene if isinstance(scene, (str, Path)) else None
     if not isinstance(scene, Scene):
         scene = load_scene(scene)
+    if scene.dims == 2:
+        width, height = fit_aspect(scene.shape, (width, height))
     if isinstance(camera, str):
         camera = Camera.parse(camera)
     objects = list(objects)
@@ -185,8 +203,10 @@ def render(
         # from what the walls show (the same in both modes), else from the open cells
         # (lamps left out: they would set the exposure for themselves)
         lit = walls is not None and (~walls.emission.any(axis=1)).any()
-        seen = static_vertex_colours(light, walls, fudge)[~walls.emission.any(axis=1)] if lit else light[np.asarray(scene.transmittance) > 0]
-        exposure = auto_exposure(seen)
+        if lit:
+            exposure = auto_exposure(static_vertex_colours(light, walls, fudge)[~walls.emission.any(axis=1)], AUTO_PERCENTILE, AUTO_LEVEL)
+        else:
+            exposure = auto_exposure(light[np.asarray(scene.transmittance) > 0])
     try:
         exposure = float(exposure)
     except (TypeError, ValueError):  # None or a list; a word other than auto
@@ -197,17 +217,36 @@ def render(
         renderer = Renderer(ctx) if ctx is not None else default_renderer()
     if scene.dims == 2:
         display, linear, position, normal = renderer.draw_2d(light, scene, objects, (width, height), exposure)
-        result = Rendering(_quantise(display), linear[..., :3], position, normal, exposure, mode, None)
+        result = Rendering(_quantise(display), linear[..., :3], position, normal, exposure, mode, None, title=title or _title(source, scene, mode, None, fudge))
     else:
         camera = camera or Camera()
         light_sets = []
         if mode == "fixed-function":
             light_sets = [object_lights(object_light, obj, strategy, int(lights_per_object), fudge) for obj in objects]
         display, linear, position, normal = renderer.draw_3d(light, walls, surfaces, mode, camera, (width, height), fudge, exposure, light_sets)
-        result = Rendering(_quantise(display), linear[..., :3], position, normal, exposure, mode, camera, walls, surfaces, light_sets)
+        result = Rendering(_quantise(display), linear[..., :3], position, normal, exposure, mode, camera, walls, surfaces, light_sets, title or _title(source, scene, mode, camera, fudge))
     if out is not None:
         write_rendering(out, result)
     return result
+
+
+def fit_aspect(grid_shape, size) -> tuple[int, int]:
+    """The largest (width, height) inside ``size`` with the aspect of a 2D grid
+    ``(ny, nx)``, at least 1 pixel a side."""
+    ny, nx = grid_shape
+    width, height = size
+    if width * ny > height * nx:  # the box is wider than the grid
+        return max(1, round(height * nx / ny)), height
+    return width, max(1, round(width * ny / nx))
+
+
+def _title(source, scene: Scene, mode: str, camera: Camera | None, fudge: float) -> str:
+    name = str(source) if source is not None else scene.name or "scene"
+    grid = "x".join(str(n) for n in scene.shape[::-1])
+    if camera is None:
+        return f"{name} ({grid}): the light field"
+    view = f"yaw {camera.yaw:g}, pitch {camera.pitch:g}" + (f", distance {camera.distance:g}" if camera.distance is not None else "")
+    return f"{name} ({grid}): {mode}, fudge {fudge:g}, {view}"
 
 
 def _quantise(display: np.ndarray) -> np.ndarray:
@@ -223,11 +262,26 @@ def check_image_path(out: Path) -> None:
         raise FlowlightError(f"{out}: folder {folder} does not exist")
 
 
-def write_rendering(out, result: Rendering) -> None:
-    """PNG: the tone-mapped display image; EXR: the linear colour (float)."""
+def annotated(result: Rendering) -> np.ndarray:
+    """The display image with its title above and its colour bar below
+    (:func:`flowlight.io.annotate.annotate`); the picture at ``picture_box``."""
+    legend = [("wall", WALL_COLOUR)] if result.camera is None else []
+    units = "colour = albedo x light + emission, in the scene's emission units" if result.camera is not None else None
+    return annotate(result.display, result.title, result.exposure, legend=legend, **({"units": units} if units else {}))
+
+
+def write_rendering(out, result: Rendering, annotate: bool = True) -> None:
+    """PNG: the tone-mapped display image, annotated for people (:func:`annotated`; its
+    ``flowlight:picture`` attribute gives the picture's box, which
+    :func:`flowlight.io.images.read_picture` reads back), or alone with
+    ``annotate=False``; EXR: the linear colour (float), never annotated."""
     out = Path(out)
     check_image_path(out)
     if out.suffix.lower() == ".png":
-        write_image(out, result.display)
+        if annotate:
+            box = picture_box(result.display.shape[1], result.display.shape[0])
+            write_image(out, annotated(result), attributes={PICTURE_ATTRIBUTE: " ".join(map(str, box))})
+        else:
+            write_image(out, result.display)
     else:
         write_image(out, result.linear.astype(np.float32), attributes={"flowlight:mode": result.mode, "flowlight:exposure": str(result.exposure)})
