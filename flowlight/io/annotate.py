@@ -103,10 +103,11 @@ def _legend_width(legend) -> int:
     return sum(14 + 4 + text_width(label) + 12 for label, _ in legend)
 
 
-def annotate(picture: np.ndarray, title: str, exposure: float | None = None, *, units: str = LIGHT_UNITS, legend=(), tiles: Tiles | None = None) -> np.ndarray:
+def annotate(picture: np.ndarray, title: str, exposure: float | None = None, *, tone_map=None, units: str = LIGHT_UNITS, legend=(), tiles: Tiles | None = None) -> np.ndarray:
     """``picture`` (h, w, 3) uint8 on a canvas with ``title`` above it and, below it, the
     colour bar of ``exposure`` (stops; None: no bar, for a picture that is not tone-mapped
-    light) labelled with ``units``, and a ``legend`` of (label, colour) pairs (colour an
+    light) drawn by ``tone_map(light, exposure)`` (:func:`flowlight.io.images.tone_map`,
+    passed in: this module sits below :mod:`flowlight.io.images`) and labelled with ``units``, and a ``legend`` of (label, colour) pairs (colour an
     RGB triple in display space, or ``"hatch"`` for the empty-tile hatch). With ``tiles``
     each slice's tile is labelled with its z index. Returns the canvas, uint8 RGB; the
     picture is at :func:`picture_box`, unchanged except for the tile labels."""
@@ -138,8 +139,8 @@ def annotate(picture: np.ndarray, title: str, exposure: float | None = None, *, 
         _label_tiles(buf, x0, y0, tiles)
     y = y0 + h + PAD
     if exposure is not None:
-        from flowlight.io.images import tone_map
-
+        if tone_map is None:
+            raise ValueError("annotate: a colour bar needs the tone map")
         top = 4.0 / 2.0**exposure
         left, right = PAD, width - PAD
         values = np.linspace(0.0, top, right - left)

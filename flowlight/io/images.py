@@ -444,4 +444,4 @@ def preview(light: np.ndarray, transmittance: np.ndarray | None = None, emission
     if title is None:
         grid = "x".join(str(n) for n in (light.shape[1::-1] if volume_shape is None else volume_shape[::-1]))
         title = f"light, {grid} cells" + (", one tile per z slice" if volume_shape is not None else "")
-    return labels.annotate(picture, title, float(exposure), legend=legend, tiles=tiles)
+    return labels.annotate(picture, title, float(exposure), tone_map=tone_map, legend=legend, tiles=tiles)

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from flowlight.io.annotate import PICTURE_ATTRIBUTE, annotate, picture_box
-from flowlight.io.images import WALL_COLOUR, auto_exposure, write_image
+from flowlight.io.images import WALL_COLOUR, auto_exposure, tone_map, write_image
 from flowlight.io.scenefiles import load_scene
 from flowlight.light import fixedfunction
 from flowlight.light.frame import LitSimulation
@@ -267,7 +267,7 @@ def annotated(result: Rendering) -> np.ndarray:
     (:func:`flowlight.io.annotate.annotate`); the picture at ``picture_box``."""
     legend = [("wall", WALL_COLOUR)] if result.camera is None else []
     units = "colour = albedo x light + emission, in the scene's emission units" if result.camera is not None else None
-    return annotate(result.display, result.title, result.exposure, legend=legend, **({"units": units} if units else {}))
+    return annotate(result.display, result.title, result.exposure, tone_map=tone_map, legend=legend, **({"units": units} if units else {}))
 
 
 def write_rendering(out, result: Rendering, annotate: bool = True) -> None:
