@@ -152,7 +152,7 @@ def main(argv=None) -> int:
             total = dyn.total_light()[mid]  # the middle z slice, (y, x, 3)
             indirect = sim.light[mid]
             exposure = auto_exposure(total) if exposure is None else exposure  # fixed: frames compare
-            drawn.append(preview(total, dyn.transmittance()[mid], exposure=exposure, scale=max(1, 256 // n)))
+            drawn.append(preview(total, dyn.transmittance()[mid], exposure=exposure, scale=max(1, 256 // n), title=f"moving light: slice z={mid}, frame {k}"))
             shown.append((total, indirect))
     fps = args.frames / spent
     print(f"moving light: {args.frames} frames of {n}^3, {args.iterations} iterations each, on {dyn.path} "

@@ -31,4 +31,5 @@ def test_moving_light(tmp_path):
     from flowlight.io.images import image_spec
 
     width, height, channels, frames, _ = image_spec(out)
-    assert frames == 4 and channels in (3, 4) and width == height == 16 * 16  # frames 0, 2, 4 and the last
+    # frames 0, 2, 4 and the last; each the 256x256 slice with its title and colour bar around it
+    assert frames == 4 and channels in (3, 4) and width >= 256 and height > 256
