@@ -124,6 +124,56 @@ def _check_load_fits(where, shape, channels: int) -> None:
     check_fits(cells * (4 * channels + LOAD_BYTES_PER_CELL), f"{where}: loading a {'x'.join(map(str, shape))} painting")
 
 
+# Compressions that change pixel values (OpenImageIO's names): a painting stored with
+# one of them no longer has the legend's exact colours.
+_LOSSY_COMPRESSIONS = {"jpeg": "JPEG", "ojpeg": "JPEG", "dwaa": "DWAA", "dwab": "DWAB", "b44": "B44", "b44a": "B44A", "pxr24": "PXR24"}
+
+
+def lossy_format(path) -> str:
+    """What makes an image file lossy (``"a JPEG"``, ``"a lossy WebP"``, ``"a TIFF with
+    JPEG compression"``), or ``""`` where it keeps its values exactly. Read from the
+    file's first bytes (whatever its name) and, for TIFF and OpenEXR, its header."""
+    path = Path(path)
+    try:
+        with open(path, "rb") as f:
+            head = f.read(4096)
+    except OSError as exc:
+        raise FlowlightError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    if head[:3] == b"\xff\xd8\xff":
+        return "a JPEG"
+    if head[:4] == b"RIFF" and head[8:12] == b"WEBP":
+        # chunks: "VP8 " is lossy, "VP8L" lossless; "VP8X" (extended) holds one of them later
+        at = 12
+        while at + 8 <= len(head):
+            kind, size = head[at : at + 4], int.from_bytes(head[at + 4 : at + 8], "little")
+            if kind == b"VP8 ":
+                return "a lossy WebP"
+            if kind == b"VP8L":
+                return ""
+            at += 8 + size + (size & 1)
+        return ""
+    if head[:4] in (b"II*\x00", b"MM\x00*", b"\x76\x2f\x31\x01"):
+        compression = str(image_attribute(path, "compression") or "").lower()
+        if compression in _LOSSY_COMPRESSIONS:
+            kind = "an OpenEXR file" if head[:4] == b"\x76\x2f\x31\x01" else "a TIFF"
+            return f"{kind} with {_LOSSY_COMPRESSIONS[compression]} compression"
+    return ""
+
+
+def check_lossless(path) -> None:
+    """Refuse a painting stored lossily (a JPEG): its compression moves colours, so by
+    DESIGN.md's legend it would load as a different scene (in a measured case 13
+    emitters instead of 2, walls with holes, lamps turned into open cells)."""
+    what = lossy_format(path)
+    if what:
+        raise FlowlightError(
+            f"{path}: {what} is lossy: its compression changes pixel colours, and a painting needs exact colours "
+            "(DESIGN.md's legend: black is a wall, grey a transmittance, any other colour a lamp), so it would load "
+            "as a different scene; save the painting as PNG (or lossless TIFF or EXR) from your paint program "
+            "(converting this file keeps its changed colours)"
+        )
+
+
 def _sparse_if_few(scene: Scene) -> Scene:
     return scene.as_sparse() if scene.emitter_count * 8 < scene.cells else scene
 
@@ -133,6 +183,7 @@ def load_painting(path, intensity: float = 1.0, channels: int | None = None) -> 
     path = check_regular_file(path)
     intensity = check_intensity(intensity)
     specs = page_specs(path)
+    check_lossless(path)
     if len(specs) > 1:
         return load_slices(path, intensity, channels, name=path.stem)
     w, h, c = specs[0]
@@ -162,6 +213,7 @@ def _slice_specs(sources) -> list[tuple[str, int, int, int]]:
     out = []
     for path in sources:
         specs = page_specs(path)
+        check_lossless(path)
         if len(specs) > 1:
             raise FlowlightError(f"{path}: a slice in a folder has {len(specs)} pages, not 1")
         out.append((str(path), *specs[0]))
@@ -218,6 +270,7 @@ def scene_header(source, channels: int | None = None) -> tuple[tuple[int, ...], 
         colour = any(k in members and members[k][0][-1:] == (3,) for k in ("emission", "emitter_colours"))
     else:
         specs = page_specs(path)
+        check_lossless(path)
         w, h, c = specs[0]
         shape = (h, w) if len(specs) == 1 else (len(specs), h, w)
         colour = c >= 3

@@ -1,0 +1,124 @@
+"""What a teacher and a newcomer meet in the first hour (issue 15): a lossy painting is
+refused with the reason, the progress of a run to a tolerance tells the truth, one
+default intensity for paintings and a word where an option does nothing, and
+``flowlight demo`` (``make run``) runs every built-in into a page a browser shows."""
+
+from __future__ import annotations
+
+import os
+import re
+import select
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from flowlight.io.builtins import BUILTINS
+from flowlight.io.images import read_image, write_image
+from flowlight.model.errors import FlowlightError
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def flowlight(*args, cwd=None, env=None):
+    return subprocess.run(
+        [sys.executable, "-m", "flowlight", *map(str, args)], capture_output=True, text=True, cwd=cwd,
+        env=dict(os.environ, **(env or {})),
+    )
+
+
+def one_line(done) -> str:
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1, done.stderr
+    assert "Traceback" not in done.stderr
+    return lines[0]
+
+
+def painted_room() -> np.ndarray:
+    """Two rooms, a door, a warm and a cool lamp: 2 emitters, 142 wall cells."""
+    px = np.full((24, 40, 3), 255, np.uint8)
+    px[0] = px[-1] = 0
+    px[:, 0] = px[:, -1] = 0
+    px[:, 20] = 0
+    px[10:14, 20] = 255
+    px[5, 5] = (255, 200, 120)
+    px[18, 30] = (120, 160, 255)
+    return px
+
+
+# --------------------------------------------------------------------------- 1. lossy input
+@pytest.fixture
+def jpeg_painting(tmp_path):
+    path = tmp_path / "room.jpg"
+    write_image(path, painted_room())  # a real JPEG, through OpenImageIO
+    assert not np.array_equal(np.round(read_image(path) * 255).astype(np.uint8), painted_room())  # it is lossy
+    return path
+
+
+def test_a_jpeg_painting_is_refused_with_the_reason_and_the_way_out(jpeg_painting, tmp_path):
+    done = flowlight("run", jpeg_painting, "--iterations", 5, "--out", tmp_path / "light.npy")
+    assert done.returncode == 2, done.stdout
+    line = one_line(done)
+    assert line.startswith(f"flowlight: error: {jpeg_painting}: ")
+    assert "JPEG" in line and "lossy" in line  # what it is
+    assert "exact colours" in line  # why: the legend
+    assert "PNG" in line  # what to do
+    assert not (tmp_path / "light.npy").exists()
+    from flowlight import load_scene
+
+    with pytest.raises(FlowlightError, match="lossy"):
+        load_scene(jpeg_painting)
+
+
+def test_a_jpeg_refused_whatever_its_name_and_as_a_slice(jpeg_painting, tmp_path):
+    from flowlight import load_scene
+
+    disguised = tmp_path / "disguised.png"
+    shutil.copy(jpeg_painting, disguised)
+    with pytest.raises(FlowlightError, match="lossy"):
+        load_scene(disguised)
+    slices = tmp_path / "slices"
+    slices.mkdir()
+    write_image(slices / "0.png", painted_room())
+    shutil.copy(jpeg_painting, slices / "1.jpg")
+    done = flowlight("run", slices, "--iterations", 5)
+    assert done.returncode == 2
+    assert "1.jpg" in one_line(done) and "lossy" in done.stderr
+
+
+def test_lossless_paintings_still_load(tmp_path):
+    from flowlight import load_scene
+
+    for name in ("room.png", "room.tif"):
+        write_image(tmp_path / name, painted_room())
+        assert load_scene(tmp_path / name).emitter_count == 2
+
+
+def test_the_scenes_page_does_not_offer_jpeg_as_a_painting():
+    paragraphs = (ROOT / "docs" / "scenes.md").read_text().split("\n\n")
+    inputs = [p for p in paragraphs if "is a 2D scene" in p]
+    assert inputs and not any("JPEG" in p for p in inputs), inputs
+    assert any("JPEG" in p and "refused" in p for p in paragraphs)
+
+
+@pytest.mark.parametrize("kind", ["webp", "exr-dwaa"])
+def test_other_lossy_files_are_named(tmp_path, kind):
+    import OpenImageIO as oiio
+
+    from flowlight.io.scenefiles import lossy_format
+
+    pixels = painted_room().astype(np.float32) / 255
+    buf = oiio.ImageBuf(pixels)
+    path = tmp_path / ("room.webp" if kind == "webp" else "room.exr")
+    if kind == "exr-dwaa":
+        buf.specmod().attribute("compression", "dwaa")
+    assert buf.write(str(path))
+    assert lossy_format(path) == ("a lossy WebP" if kind == "webp" else "an OpenEXR file with DWAA compression")
+    lossless = tmp_path / "lossless.exr"
+    assert oiio.ImageBuf(pixels).write(str(lossless))
+    assert lossy_format(lossless) == ""
+
+
