@@ -17,6 +17,7 @@ from flowlight.apps import bench, paint
 from flowlight.apps import run as run_commands
 from flowlight.arguments import exposure, number, positive_number, whole_number
 from flowlight.backends import backend_names
+from flowlight.io.scenefiles import DEFAULT_INTENSITY
 from flowlight.io.files import Terminated, forget_written, one_line, raise_terminated, written_files
 from flowlight.model.config import PRECISIONS
 from flowlight.model.errors import FlowlightError
@@ -56,7 +57,7 @@ def _parser() -> argparse.ArgumentParser:
     stop.add_argument("--iterations", type=whole_number, help="run exactly N iterations")
     stop.add_argument("--tolerance", type=positive_number, help="run until the estimated error is below TOL (default 1e-3)")
     run.add_argument("--max-iterations", type=whole_number, default=200_000, help="cap for --tolerance (default %(default)s)")
-    run.add_argument("--intensity", type=number, default=1.0, help="scale of painted lights (default 1)")
+    run.add_argument("--intensity", type=number, default=None, help=f"scale of painted lights (default {DEFAULT_INTENSITY:g}, as flowlight paint's; no effect on built-in scenes and scene files)")
     run.add_argument("--channels", type=int, choices=(1, 3), help="force grey (1) or RGB (3)")
     run.add_argument("--out", type=Path, help="write the light: FILE.exr or FILE.npy")
     run.add_argument("--png", type=Path, help="write a tone-mapped preview: FILE.png")

@@ -122,3 +122,57 @@ def test_other_lossy_files_are_named(tmp_path, kind):
     assert lossy_format(lossless) == ""
 
 
+# --------------------------------------------------------------------------- 5. defaults and warnings
+@pytest.fixture
+def png_painting(tmp_path):
+    path = tmp_path / "room.png"
+    write_image(path, painted_room())
+    return path
+
+
+def test_run_and_paint_share_one_default_intensity(png_painting, tmp_path):
+    from flowlight import load_scene
+    from flowlight.apps.paint.model import DEFAULT_INTENSITY as PAINT_DEFAULT
+    from flowlight.io.scenefiles import DEFAULT_INTENSITY
+
+    assert DEFAULT_INTENSITY == PAINT_DEFAULT == 100.0
+    done = flowlight("run", png_painting, "--iterations", 1, "--out", tmp_path / "light.npy")
+    assert done.returncode == 0 and done.stderr == "", done.stderr
+    light = np.load(tmp_path / "light.npy")  # one iteration from dark: the emission itself
+    assert np.array_equal(light, load_scene(png_painting, intensity=100).dense_emission())
+    assert np.array_equal(light, load_scene(png_painting).dense_emission())  # the API's default too
+    helped = flowlight("run", "--help").stdout
+    assert "default 100" in " ".join(helped.split())
+
+
+@pytest.mark.parametrize("kind", ["builtin", "scene-file"])
+def test_intensity_where_it_does_nothing_is_warned(tmp_path, kind):
+    import flowlight as fl
+
+    source = "builtin:maze"
+    if kind == "scene-file":
+        source = tmp_path / "maze.npz"
+        fl.save_scene(source, fl.builtin_scene("maze"))
+    done = flowlight("run", source, "--iterations", 3, "--intensity", 5)
+    assert done.returncode == 0
+    line = one_line(done)
+    assert line.startswith("flowlight: warning: --intensity has no effect on ")
+    assert "painted" in line
+    quiet = flowlight("run", source, "--iterations", 3)
+    assert quiet.stderr == ""
+
+
+@pytest.mark.parametrize("how", ["intensity-0", "no-lamps"])
+def test_a_scene_with_no_light_says_so(tmp_path, png_painting, how):
+    source, extra = png_painting, ["--intensity", 0]
+    if how == "no-lamps":
+        px = painted_room()
+        px[5, 5] = px[18, 30] = 255
+        source, extra = tmp_path / "dark.png", []
+        write_image(source, px)
+    done = flowlight("run", source, "--tolerance", "1e-3", *extra)
+    assert done.returncode == 0, done.stderr
+    assert "this scene has no light" in done.stdout
+    assert "fixed point" not in done.stdout
+
+

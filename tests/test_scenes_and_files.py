@@ -121,7 +121,8 @@ def test_painted_legend(tmp_path):
     assert e[0].max() == 0 and e[1, 1:].max() == 0
     orange = np.array([255, 128, 0]) / 255.0
     paint(tmp_path / "o.png", np.array([[[255, 128, 0]]], np.uint8))
-    np.testing.assert_allclose(load_scene(tmp_path / "o.png").dense_emission()[0, 0], srgb_decode(orange), rtol=1e-6)
+    # without an intensity, the one default (flowlight run's and flowlight paint's)
+    np.testing.assert_allclose(load_scene(tmp_path / "o.png").dense_emission()[0, 0], srgb_decode(orange) * 100, rtol=1e-6)
 
 
 def test_grey_painting_has_one_channel(tmp_path):

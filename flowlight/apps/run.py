@@ -6,6 +6,7 @@ May import: the layers below the apps.
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 from pathlib import Path
 
@@ -14,7 +15,15 @@ import numpy as np
 from flowlight.io.builtins import BUILTINS
 from flowlight.io.files import all_or_nothing
 from flowlight.io.images import preview, write_image
-from flowlight.io.scenefiles import LOAD_BYTES_PER_CELL, check_intensity, describe_source, load_scene, save_light, scene_header
+from flowlight.io.scenefiles import (
+    DEFAULT_INTENSITY,
+    LOAD_BYTES_PER_CELL,
+    check_intensity,
+    describe_source,
+    load_scene,
+    save_light,
+    scene_header,
+)
 from flowlight.model.config import FlowConfig
 from flowlight.model.errors import FlowlightError
 from flowlight.model.limits import check_fits, simulation_bytes
@@ -35,13 +44,30 @@ def _progress_bar(total: int, label: str):
     return update, bar.close
 
 
+NO_LIGHT = "this scene has no light (no emitter, or intensity 0): its light is 0 everywhere"
+
+
+def warn(message: str) -> None:
+    """One line on stderr: ``flowlight: warning: ...``."""
+    print(f"flowlight: warning: {message}", file=sys.stderr, flush=True)
+
+
+def _painted(source) -> bool:
+    """Whether a scene source is painted (an image or slices), where --intensity applies."""
+    text = str(source)
+    return not text.startswith("builtin:") and Path(text).suffix.lower() != ".npz"
+
+
 def run_one(source, args, out: Path | None, png: Path | None) -> str:
     for path, allowed in ((out, (".exr", ".npy")), (png, (".png",))):
         if path is not None and path.suffix.lower() not in allowed:
             raise FlowlightError(f"{path}: expected a file ending in {' or '.join(allowed)}")
         if path is not None and not (path.parent if str(path.parent) else Path(".")).is_dir():
             raise FlowlightError(f"{path}: folder {path.parent} does not exist")
-    intensity = check_intensity(getattr(args, "intensity", 1.0))
+    given = getattr(args, "intensity", None)
+    intensity = check_intensity(DEFAULT_INTENSITY if given is None else given)
+    if given is not None and not _painted(source):
+        warn(f"--intensity has no effect on {source}: it scales painted lights only (a scene file or a built-in scene holds its own emission)")
     channels = getattr(args, "channels", None)
     check_grid_fits(source, args, channels)
     scene = load_scene(source, intensity=intensity, channels=channels)
@@ -60,7 +86,7 @@ def run_one(source, args, out: Path | None, png: Path | None) -> str:
         if iterations is None:
             warning = sim.budget_warning(args.tolerance or 1e-3, args.max_iterations)
             if warning:
-                print(f"flowlight: warning: {warning}", file=sys.stderr, flush=True)
+                warn(warning)
         update, close = _progress_bar(total, label)
         try:
             if iterations is not None:
@@ -70,6 +96,8 @@ def run_one(source, args, out: Path | None, png: Path | None) -> str:
         finally:
             close()
         light = sim.light
+    if scene.emitter_count == 0:
+        result = dataclasses.replace(result, note=NO_LIGHT)  # not "a fixed point of float32"
     # Everything that can fail is computed first; then the outputs are written as one
     # set: both replaced, or neither (flowlight.io.files.all_or_nothing).
     display = None

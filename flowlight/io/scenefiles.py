@@ -46,11 +46,15 @@ FORMAT_NAME = "flowlight-scene"
 FORMAT_VERSION = 1
 GREY_TOLERANCE = 2.0 / 255.0
 """A pixel whose channels differ by at most this (as stored, in [0, 1]) is grey."""
+DEFAULT_INTENSITY = 100.0
+"""The one default scale of painted lights, for every command and the API (``flowlight
+run``, ``flowlight paint``, :func:`load_scene`): a lamp painted in full white emits 100,
+as the built-in scenes' lights do."""
 _SCENE_KEYS = {"format", "version", "name", "transmittance", "emission", "axis_transmittance", "emitter_cells", "emitter_colours", "albedo"}
 
 
 # --------------------------------------------------------------------------- painted
-def scene_from_pixels(pixels: np.ndarray, intensity: float = 1.0, channels: int | None = None, where: str = "image") -> tuple[np.ndarray, np.ndarray]:
+def scene_from_pixels(pixels: np.ndarray, intensity: float = DEFAULT_INTENSITY, channels: int | None = None, where: str = "image") -> tuple[np.ndarray, np.ndarray]:
     """(transmittance, emission) of a painted ``(h, w, c)`` float image, by the legend."""
     h, w, c = pixels.shape
     if c == 1:
@@ -178,7 +182,7 @@ def _sparse_if_few(scene: Scene) -> Scene:
     return scene.as_sparse() if scene.emitter_count * 8 < scene.cells else scene
 
 
-def load_painting(path, intensity: float = 1.0, channels: int | None = None) -> Scene:
+def load_painting(path, intensity: float = DEFAULT_INTENSITY, channels: int | None = None) -> Scene:
     """A 2D scene from an image, or a 3D one from a multi-page image (one page a slice)."""
     path = check_regular_file(path)
     intensity = check_intensity(intensity)
@@ -220,7 +224,7 @@ def _slice_specs(sources) -> list[tuple[str, int, int, int]]:
     return out
 
 
-def load_slices(sources, intensity: float = 1.0, channels: int | None = None, name: str = "") -> Scene:
+def load_slices(sources, intensity: float = DEFAULT_INTENSITY, channels: int | None = None, name: str = "") -> Scene:
     """A 3D scene from painted slices: a folder of images (slice z = the z-th file in
     name order), or one multi-page image (slice z = page z). Every slice's header is
     read, and the whole volume's size checked, before any slice is decoded."""
@@ -430,7 +434,7 @@ def _source_path(text: str) -> Path:
     return check_regular_file(path)
 
 
-def load_scene(source, intensity: float = 1.0, channels: int | None = None) -> Scene:
+def load_scene(source, intensity: float = DEFAULT_INTENSITY, channels: int | None = None) -> Scene:
     """Any scene source: ``builtin:NAME``, a ``.npz`` scene file, a painted image,
     a multi-page image or a folder of painted slices. ``intensity`` scales painted
     lights; ``channels`` forces 1 or 3 (grey scenes become RGB). Anything that is not a
