@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from flowlight.apps.progress import IterationProgress, ToleranceProgress
 from flowlight.io.builtins import BUILTINS
 from flowlight.io.files import all_or_nothing
 from flowlight.io.images import preview, write_image
@@ -30,20 +31,6 @@ from flowlight.model.limits import check_fits, simulation_bytes
 from flowlight.solve.simulation import Simulation
 
 
-def _progress_bar(total: int, label: str):
-    """A tqdm bar on a terminal, nothing otherwise. Returns (callback, close)."""
-    if not sys.stderr.isatty():
-        return None, lambda: None
-    from tqdm import tqdm
-
-    bar = tqdm(total=total, desc=label, unit="it", leave=False, dynamic_ncols=True)
-
-    def update(done, _total):
-        bar.update(done - bar.n)
-
-    return update, bar.close
-
-
 NO_LIGHT = "this scene has no light (no emitter, or intensity 0): its light is 0 everywhere"
 
 
@@ -56,6 +43,32 @@ def _painted(source) -> bool:
     """Whether a scene source is painted (an image or slices), where --intensity applies."""
     text = str(source)
     return not text.startswith("builtin:") and Path(text).suffix.lower() != ".npz"
+
+
+def _run_with_progress(sim: Simulation, label: str, iterations: int | None, tolerance: float | None, total: int):
+    """``sim.run(iterations)`` or ``sim.run_to(tolerance, total)``, with its progress on
+    stderr where that is a terminal (:mod:`flowlight.apps.progress`)."""
+    if not sys.stderr.isatty():
+        if iterations is not None:
+            return sim.run(iterations)
+        return sim.run_to(tolerance, total)
+    if iterations is not None:
+        shown = IterationProgress(label, iterations)
+        update = shown.update
+    else:
+        shown = ToleranceProgress(label, tolerance)
+
+        def update(done, _total):
+            # run_to has just measured the residual at ``done``: reading the estimate
+            # here reads nothing back from the backend again
+            shown.update(done, sim.estimated_error, sim.contraction)
+
+    try:
+        if iterations is not None:
+            return sim.run(iterations, progress=update)
+        return sim.run_to(tolerance, total, progress=update)
+    finally:
+        shown.close()
 
 
 def run_one(source, args, out: Path | None, png: Path | None) -> str:
@@ -87,14 +100,8 @@ def run_one(source, args, out: Path | None, png: Path | None) -> str:
             warning = sim.budget_warning(args.tolerance or 1e-3, args.max_iterations)
             if warning:
                 warn(warning)
-        update, close = _progress_bar(total, label)
-        try:
-            if iterations is not None:
-                result = sim.run(iterations, progress=update)
-            else:
-                result = sim.run_to(args.tolerance or 1e-3, args.max_iterations, progress=update)
-        finally:
-            close()
+        tolerance = None if iterations is not None else (args.tolerance or 1e-3)
+        result = _run_with_progress(sim, label, iterations, tolerance, total)
         light = sim.light
     if scene.emitter_count == 0:
         result = dataclasses.replace(result, note=NO_LIGHT)  # not "a fixed point of float32"
