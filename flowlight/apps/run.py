@@ -8,13 +8,14 @@ from __future__ import annotations
 
 import dataclasses
 import sys
+from html import escape
 from pathlib import Path
 
 import numpy as np
 
 from flowlight.apps.progress import IterationProgress, ToleranceProgress
 from flowlight.io.builtins import BUILTINS
-from flowlight.io.files import all_or_nothing
+from flowlight.io.files import all_or_nothing, atomic_path
 from flowlight.io.images import preview, write_image
 from flowlight.io.scenefiles import (
     DEFAULT_INTENSITY,
@@ -25,6 +26,8 @@ from flowlight.io.scenefiles import (
     save_light,
     scene_header,
 )
+from flowlight.light.direct import PointLight
+from flowlight.light.frame import LitSimulation
 from flowlight.model.config import FlowConfig
 from flowlight.model.errors import FlowlightError
 from flowlight.model.limits import check_fits, simulation_bytes
@@ -71,7 +74,11 @@ def _run_with_progress(sim: Simulation, label: str, iterations: int | None, tole
         shown.close()
 
 
-def run_one(source, args, out: Path | None, png: Path | None) -> str:
+def run_one(source, args, out: Path | None, png: Path | None, lights=()) -> str:
+    """Run one scene as ``flowlight run`` does and write its outputs; returns the summary
+    line. ``lights`` (direct lights, :mod:`flowlight.light.direct`) add their bounce off
+    the walls to the emission and their direct light to the light written, as
+    ``flowlight render --point-light`` does."""
     for path, allowed in ((out, (".exr", ".npy")), (png, (".png",))):
         if path is not None and path.suffix.lower() not in allowed:
             raise FlowlightError(f"{path}: expected a file ending in {' or '.join(allowed)}")
@@ -101,9 +108,13 @@ def run_one(source, args, out: Path | None, png: Path | None) -> str:
             if warning:
                 warn(warning)
         tolerance = None if iterations is not None else (args.tolerance or 1e-3)
+        lit = None
+        if lights:
+            lit = LitSimulation(sim, lights)
+            sim.set_scene(scene.replace(emission=lit.frame_emission()))
         result = _run_with_progress(sim, label, iterations, tolerance, total)
-        light = sim.light
-    if scene.emitter_count == 0:
+        light = sim.light if lit is None else lit.total_light().astype(np.float32)
+    if scene.emitter_count == 0 and not lights:
         result = dataclasses.replace(result, note=NO_LIGHT)  # not "a fixed point of float32"
     # Everything that can fail is computed first; then the outputs are written as one
     # set: both replaced, or neither (flowlight.io.files.all_or_nothing).
@@ -144,12 +155,64 @@ def scenes(args) -> int:
     return 0
 
 
+# The demo's lights for scenes without emitters of their own: the README's picture of
+# builtin:cornell-bounce, `flowlight render builtin:cornell-bounce --point-light 12,3,12,3000`.
+DEMO_LIGHTS = {"cornell-bounce": (PointLight(position=(12.0, 3.0, 12.0), intensity=3000.0),)}
+
+
 def demo(args) -> int:
+    """Every built-in scene to its steady state, an EXR and a PNG each, and
+    ``index.html`` beside them that shows every picture with its summary line."""
     args.out.mkdir(parents=True, exist_ok=True)
     args.max_iterations = 200_000
-    for name in BUILTINS:
-        if name == "cornell-bounce":
-            continue  # no emitters of its own: it is lit by direct lights (flowlight render --point-light)
-        line = run_one(f"builtin:{name}", args, args.out / f"{name}.exr", args.out / f"{name}.png")
-        print(f"{line} -> {args.out / name}.exr, .png")
+    shown = []
+    for name, (_, text) in BUILTINS.items():
+        lights = DEMO_LIGHTS.get(name, ())
+        line = run_one(f"builtin:{name}", args, args.out / f"{name}.exr", args.out / f"{name}.png", lights=lights)
+        if lights:
+            line += "; lit by " + ", ".join(
+                f"a point light at {','.join(f'{v:g}' for v in light.position)} of {light.intensity:g} (direct light and its bounce)"
+                for light in lights
+            )
+        print(f"{line} -> {args.out / name}.exr, .png", flush=True)
+        shown.append((name, text, line))
+    index = args.out / "index.html"
+    with atomic_path(index) as tmp:
+        tmp.write_text(index_page(shown), encoding="utf-8")
+    print(f"demo: every picture with its summary line: {index}")
     return 0
+
+
+def index_page(shown) -> str:
+    """The demo's page: each scene's picture (a relative link, so the folder can move),
+    what it is, and its summary line."""
+    figures = "\n".join(
+        f"""<figure id="{escape(name)}">
+  <figcaption><h2>builtin:{escape(name)}</h2><p>{escape(text)}</p></figcaption>
+  <a href="{escape(name)}.png"><img src="{escape(name)}.png" alt="the steady-state light of builtin:{escape(name)}"></a>
+  <pre>{escape(line, quote=False)}</pre>
+  <p>The light itself: <a href="{escape(name)}.exr">{escape(name)}.exr</a> (float EXR; 3D volumes as the sliced atlas).</p>
+</figure>"""
+        for name, text, line in shown
+    )
+    return f"""<!DOCTYPE html>
+<html lang="en">
+<head>
+<meta charset="utf-8">
+<title>flowlight demo: every built-in scene</title>
+<style>
+body {{ font-family: sans-serif; max-width: 60em; margin: 2em auto; padding: 0 1em; }}
+img {{ max-width: 100%; image-rendering: pixelated; }}
+pre {{ white-space: pre-wrap; background: #f4f4f4; padding: 0.5em; }}
+figure {{ margin: 0 0 3em 0; }}
+</style>
+</head>
+<body>
+<h1>flowlight demo: every built-in scene</h1>
+<p>Written by <code>flowlight demo</code> (<code>make run</code>): each scene run to its steady state on the CPU,
+its light tone mapped (docs/usage.md, "Outputs"), and the run's summary line. Walls are slate grey-blue;
+a 3D scene is shown as its sliced atlas (slice z at column z % cols, row z // cols).</p>
+{figures}
+</body>
+</html>
+"""
