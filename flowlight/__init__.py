@@ -40,5 +40,6 @@ __all__ += [
 ]
 
 from flowlight.light.sampling import sample  # noqa: E402
+from flowlight.light.readout import sample_simulation  # noqa: E402
 
-__all__ += ["sample"]
+__all__ += ["sample", "sample_simulation"]

@@ -584,3 +584,176 @@ def test_render_without_out_writes_render_png_here_and_says_so(tmp_path, monkeyp
     assert main(["render", "builtin:cornell", "--iterations", "20", "--size", "16x16"]) == 0
     assert read_image(tmp_path / "render.png").shape == (16, 16, 3)
     assert capsys.readouterr().out.rstrip().endswith("-> render.png")
+
+
+# ------------------------------------------------------------ the lpv model drawn
+# Light propagation volumes (DESIGN.md, docs/lpv.md): each surface shows
+# albedo * E(n) / pi + emission from the coefficients, no fudge factor. The tolerances are
+# the sampler's: the coefficients are interpolated by the same float32 code, and the
+# shading r0 v0 - r1 (v . n) adds at most four float32 products and sums of interpolated
+# values, each no larger than max|v| (r0, r1 < 1): so 2e-5 * max|v| absolute.
+LPV_ATOL_SCALE = 2e-5
+
+
+@pytest.fixture(scope="module")
+def cornell_lpv():
+    scene = builtin_scene("cornell")
+    return scene, R.simulate(scene, tolerance=1e-3, model="lpv")
+
+
+def _lpv_expected(result, coefficients):
+    """albedo * lpv shading (float64) + emission at each drawn pixel's surface point."""
+    from flowlight.light.lpv_sampling import lpv_shading
+
+    ids = result.position[..., 3].round().astype(int)
+    mask = ids > 0
+    p = result.position[mask][:, :3].astype(np.float64)
+    n = result.normal[mask][:, :3].astype(np.float64)
+    prim = result.normal[mask][:, 3].round().astype(int)
+    albedo = np.empty((mask.sum(), 3))
+    emission = np.empty((mask.sum(), 3))
+    for object_id, surf in enumerate([result.walls] + result.objects, start=1):
+        sel = ids[mask] == object_id
+        first_vertex = surf.triangles[prim[sel], 0]
+        albedo[sel] = surf.albedo[first_vertex]
+        emission[sel] = surf.emission[first_vertex]
+    return mask, albedo * lpv_shading(coefficients, p, n) + emission, p
+
+
+def test_lpv_shading_is_the_irradiance_over_pi_and_isotropic_light_shows_its_mean():
+    from flowlight.light.lpv_sampling import lpv_irradiance, lpv_shading
+
+    rng = np.random.default_rng(3)
+    for dims, lambert in ((2, 2.0), (3, np.pi)):
+        grid = (5,) * dims
+        v = rng.normal(size=grid + (3, dims + 1))
+        p = rng.uniform(0, 5, size=(40, dims))
+        n = rng.normal(size=(40, dims))
+        n /= np.linalg.norm(n, axis=1, keepdims=True)
+        exact = lpv_shading(v, p, n)
+        assert np.allclose(exact, lpv_irradiance(v, p, n) / lambert, rtol=1e-13, atol=1e-13)
+        single = lpv_shading(v.astype(np.float32), p, n, np.float32)
+        assert single.dtype == np.float32
+        assert_close(single, exact, atol=1e-5 * np.abs(v).max(), rtol=0.0, what=f"{dims}D float32 shading")
+    sim = fl_simulation_lpv_isotropic()
+    from flowlight import sample_simulation
+
+    got = sample_simulation(sim, np.array([[1.5, 2.5, 2.0]]), np.array([[0.0, 0.0, 1.0]]))
+    assert got[0, 0] == pytest.approx(2.0, rel=1e-6)
+
+
+def fl_simulation_lpv_isotropic():
+    import flowlight as fl
+
+    scene = Scene(transmittance=np.full((4, 4, 4), 0.5, np.float32), emission=np.ones((4, 4, 4, 1), np.float32))
+    sim = fl.Simulation(scene, model="lpv")
+    sim.set_light(np.full((4, 4, 4, 1), 2.0, np.float32))
+    return sim
+
+
+def test_sample_simulation_dispatches_on_the_model():
+    import flowlight as fl
+    from flowlight.light.lpv_sampling import lpv_irradiance
+
+    scene = builtin_scene("cornell")
+    p = np.array([[12.0, 12.0, 22.5], [3.0, 20.0, 9.0]])
+    n = np.array([[0.0, 0.0, -1.0], [0.6, -0.8, 0.0]])
+    with fl.Simulation(scene) as flow:
+        flow.run(40)
+        assert np.array_equal(fl.sample_simulation(flow, p, n, fudge=0.5), sample(flow.light, p, n, 0.5))
+        assert np.array_equal(fl.sample_simulation(flow, p), sample(flow.light, p))
+    with fl.Simulation(scene, model="lpv") as lpv:
+        lpv.run(40)
+        assert np.allclose(fl.sample_simulation(lpv, p, n), lpv_irradiance(lpv.coefficients, p, n) / np.pi, rtol=1e-12, atol=0)
+        assert np.array_equal(fl.sample_simulation(lpv, p), sample(lpv.light, p))
+        with pytest.raises(FlowlightError, match="no fudge factor"):
+            fl.sample_simulation(lpv, p, n, fudge=1.0)
+
+
+def test_lpv_pixel_mode_pixels_match_numpy(renderer, cornell_lpv):
+    scene, coefficients = cornell_lpv
+    result = R.render(scene, coefficients, model="lpv", mode="pixel", camera=CAMERA, size=(96, 80), objects=OBJECTS, renderer=renderer)
+    assert result.model == "lpv"
+    mask, expected, points = _lpv_expected(result, coefficients)
+    ids = result.position[..., 3].round().astype(int)
+    assert mask.mean() > 0.5 and {1, 2, 3} <= set(np.unique(ids[mask]))
+    assert_close(result.linear[mask], expected, atol=LPV_ATOL_SCALE * np.abs(coefficients).max(), rtol=SAMPLER_RTOL, what="lpv per-pixel colour", where=points)
+
+
+def test_lpv_pixel_and_fixed_function_agree_at_every_vertex(renderer, cornell_lpv):
+    """As for the flow: the lpv fragment shader at each wall vertex and the host's float32
+    vertex colour (:func:`lpv_vertex_colours`) agree bit for bit."""
+    from flowlight.light.lpv_sampling import lpv_vertex_colours
+
+    scene, coefficients = cornell_lpv
+    walls = R.wall_surfaces(scene)
+    gpu = renderer.pixel_colours_at_vertices(None, walls, coefficients=coefficients)
+    found = compare(gpu, lpv_vertex_colours(coefficients, walls))
+    assert found.differing == 0, f"lpv vertex colours: {found}"
+
+
+@pytest.mark.parametrize("count", [1, 8])
+def test_lpv_fixed_function_is_gouraud_and_eight_fitted_lights(renderer, cornell_lpv, count):
+    from flowlight.light.lpv_sampling import lpv_lights, lpv_shading, lpv_vertex_colours
+    from flowlight.render.surfaces import object_centre
+
+    scene, coefficients = cornell_lpv
+    result = R.render(scene, coefficients, model="lpv", mode="fixed-function", camera=CAMERA, size=(96, 80), objects=OBJECTS, lights_per_object=count, renderer=renderer)
+    colours = [lpv_vertex_colours(coefficients, result.walls)]
+    colours += [R.object_vertex_colours(lights, surf) for lights, surf in zip(result.light_sets, result.objects)]
+    mask, expected, points = _barycentric_colours(result, colours)
+    assert_close(result.linear[mask], expected, atol=GOURAUD_ATOL_SCALE * expected.max(), rtol=GOURAUD_ATOL_SCALE, what="lpv Gouraud colour", where=points)
+    for obj, lights in zip(OBJECTS, result.light_sets):
+        assert len(lights.directions) <= count
+        surf = R.object_surfaces(obj, albedo=(0.9, 0.5, 0.3))
+        host = R.object_vertex_colours(lights, surf)
+        assert_close(renderer.ff_object_colours(lights, surf), host, atol=EQUATION_RTOL * host.max(), rtol=EQUATION_RTOL, what="lpv object lights")
+        # the fit beats the best ambient alone on the shading it was fitted to
+        normals = fixedfunction.sphere_normals(3, 96)
+        truth = lpv_shading(coefficients, np.broadcast_to(object_centre(obj), normals.shape), normals)
+        fitted = fixedfunction.evaluate(lights, normals)
+        assert np.abs(fitted - truth).mean() <= np.abs(truth.mean(axis=0) - truth).mean() + 1e-12
+        assert lpv_lights(coefficients, object_centre(obj), count).directions.shape == lights.directions.shape
+
+
+def test_lpv_2d_view_draws_its_mean_intensity(renderer):
+    from flowlight.model.lpv import constants
+
+    scene = builtin_scene("room")
+    coefficients = R.simulate(scene, iterations=200, model="lpv")
+    result = R.render(scene, coefficients, model="lpv", size=(192, 96), exposure=-4.0, renderer=renderer)
+    field = result.position[..., 3].round().astype(int) == 1
+    p = result.position[field][:, :2].astype(np.float64)
+    cell = np.floor(p).astype(int)
+    open_ = scene.transmittance[cell[:, 1], cell[:, 0]] > 0
+    light = np.float32(constants(2)["Y0"]) * coefficients[..., 0]
+    expected = R.surfaces.as_rgb(interpolate(light, p))
+    assert_close(result.linear[field][open_], expected[open_], atol=SAMPLER_ATOL_SCALE * light.max(), rtol=SAMPLER_RTOL, what="2D lpv field", where=p[open_])
+
+
+LPV_BAD = {
+    "fudge": (dict(fudge=0.5), "no fudge factor"),
+    "strategy": (dict(strategy="corners"), "fitted"),
+    "model": (dict(model="radiosity"), "model"),
+    "flow-light": (dict(light=np.zeros((24, 24, 24, 3), np.float32)), "coefficients"),
+}
+
+
+@pytest.mark.parametrize("case", list(LPV_BAD.values()), ids=list(LPV_BAD))
+def test_lpv_bad_input_is_one_clear_error(renderer, cornell_lpv, case):
+    kwargs, words = dict(case[0]), case[1]
+    scene, coefficients = cornell_lpv
+    kwargs.setdefault("light", coefficients)
+    kwargs.setdefault("model", "lpv")
+    with pytest.raises(FlowlightError, match=words):
+        R.render(scene, size=(8, 8), renderer=renderer, **kwargs)
+
+
+def test_cli_renders_the_lpv_model_and_refuses_what_it_lacks(tmp_path, capsys, session_default):
+    out = tmp_path / "lpv.png"
+    assert R.main(["builtin:cornell", "--model", "lpv", "--iterations", "60", "--size", "32x24", "--out", str(out)]) == 0
+    assert "lpv pixel 32x24" in capsys.readouterr().out and read_image(out).shape == (24, 32, 3)
+    for extra, words in ((["--fudge", "0.5"], "fudge"), (["--point-light", "12,3,12,3000"], "point-light")):
+        assert R.main(["builtin:cornell", "--model", "lpv", "--size", "8x8", "--out", str(out)] + extra) == 2
+        err = capsys.readouterr().err.strip()
+        assert err.startswith(f"flowlight: error: {words}") and "\n" not in err

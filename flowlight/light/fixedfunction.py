@@ -120,7 +120,18 @@ def reconstruct(light: np.ndarray, position, strategy: str = "nnls", count: int 
         dirs, colours, ambient, kept = corner_lights(light, np.asarray(position, np.float64)[None], count, fudge)
         return LightSet(dirs[kept[0]], colours[0, kept[0]], ambient[0])
     fit_normals = sphere_normals(dims) if normals is None else np.asarray(normals, np.float64)
-    target = normal_rule(light, position, fit_normals, fudge)  # (m, C)
+    return fit_lights(normal_rule(light, position, fit_normals, fudge), fit_normals, count)
+
+
+def fit_lights(target, normals, count: int = MAX_LIGHTS) -> LightSet:
+    """The ``nnls`` strategy on any shading: the ambient and at most ``count`` lights
+    whose fixed-function equation best fits ``target`` (m, C), the light to reproduce at
+    the unit ``normals`` (m, d); the directions chosen greedily from the lattice's."""
+    if not 1 <= count <= MAX_LIGHTS:
+        raise FlowlightError(f"count: {count} lights; fixed-function hardware has 1 to {MAX_LIGHTS}")
+    fit_normals = np.asarray(normals, np.float64)
+    target = np.asarray(target, np.float64)
+    dims = fit_normals.shape[-1]
     candidates = lattice_directions(dims)
     basis = np.concatenate([np.ones((len(fit_normals), 1)), np.maximum(0.0, fit_normals @ candidates.T)], axis=1)
     chosen: list[int] = []

@@ -21,6 +21,7 @@ from flowlight.model.errors import FlowlightError
 from flowlight.model.objects import Box, Sphere
 from flowlight.render.compose import MODES, lit_volume, render
 from flowlight.render.eightlights import ff_errors_command
+from flowlight.solve.simulation import MODELS
 
 
 def _numbers(count: tuple, what: str):
@@ -43,7 +44,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scene", help="builtin:NAME or a scene file")
     parser.add_argument("--camera", help="orbit camera yaw,pitch,distance[,tx,ty,tz] (degrees, degrees, cells; default 0,12,1.75 x the grid's side)")
     parser.add_argument("--mode", choices=MODES, default="pixel", help="per-pixel lookups, or the fixed-function emulation")
-    parser.add_argument("--fudge", type=finite_number, default=1.0, help="the normal rule's fudge factor F (default 1)")
+    parser.add_argument("--model", choices=MODELS, default="flow", help="the flow (default) or light propagation volumes (lpv: the irradiance straight from its coefficients)")
+    parser.add_argument("--fudge", type=finite_number, default=None, help="the flow's normal-rule fudge factor F (default 1; the lpv model takes none)")
     parser.add_argument("--exposure", type=finite_exposure, default="auto", help="stops, or auto (default)")
     how = parser.add_mutually_exclusive_group()
     how.add_argument("--iterations", type=int, help="run this many iterations")
@@ -51,7 +53,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--size", type=window_size, default=(512, 512), help="WIDTHxHEIGHT pixels (default 512x512)")
     parser.add_argument("--sphere", type=_numbers((3, 4), "a sphere is x,y,r (2D) or x,y,z,r (3D)"), action="append", default=[], help="a dynamic sphere x,y[,z],r (repeatable)")
     parser.add_argument("--box", type=_numbers((4, 6), "a box is x0,y0,x1,y1 (2D) or x0,y0,z0,x1,y1,z1 (3D)"), action="append", default=[], help="a dynamic box x0,y0[,z0],x1,y1[,z1] (repeatable)")
-    parser.add_argument("--strategy", choices=fixedfunction.STRATEGIES, default="nnls", help="fixed-function light reconstruction (default nnls)")
+    parser.add_argument("--strategy", choices=fixedfunction.STRATEGIES, default="nnls", help="fixed-function light reconstruction (default nnls; the lpv model's lights are always fitted, nnls)")
     parser.add_argument("--lights", type=int, default=fixedfunction.MAX_LIGHTS, help="directional lights per object, 1..8 (default 8)")
     parser.add_argument("--point-light", type=_numbers((4,), "a point light is x,y,z,intensity (cells)"), action="append", default=[],
                         help="light the scene with a white point light x,y,z,intensity (repeatable): its bounce off the walls' albedo flows through the volume, and the image shows direct plus indirect light")
@@ -75,6 +77,11 @@ def run(args) -> int:
         raise FlowlightError(f"iterations: {args.iterations} is negative")
     if args.tolerance is not None and not args.tolerance > 0:
         raise FlowlightError(f"tolerance: {args.tolerance} must be positive")
+    model = getattr(args, "model", "flow")
+    if model == "lpv" and args.fudge is not None:
+        raise FlowlightError("fudge: the lpv model reads the irradiance straight from its coefficients; it takes no fudge factor")
+    if model == "lpv" and args.point_light:
+        raise FlowlightError("point-light: direct lights and their bounce are drawn with the flow only so far (--model flow)")
     light = None
     scene = args.scene
     if args.point_light:
@@ -88,7 +95,7 @@ def run(args) -> int:
         light,
         mode=args.mode,
         camera=args.camera,
-        fudge=args.fudge,
+        fudge=1.0 if args.fudge is None else args.fudge,
         exposure=args.exposure,
         size=args.size,
         objects=objects_from_args(args),
@@ -97,8 +104,9 @@ def run(args) -> int:
         iterations=args.iterations,
         tolerance=args.tolerance if args.tolerance is not None else 1e-3,
         out=args.out,
+        model=model,
     )
-    print(f"{args.scene}: {result.mode} {result.display.shape[1]}x{result.display.shape[0]}, exposure {result.exposure:+.2f} -> {args.out}")
+    print(f"{args.scene}: {model + ' ' if model != 'flow' else ''}{result.mode} {result.display.shape[1]}x{result.display.shape[0]}, exposure {result.exposure:+.2f} -> {args.out}")
     return 0
 
 

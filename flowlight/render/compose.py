@@ -6,6 +6,12 @@ The tone map is :func:`flowlight.io.images.tone_map`'s, done in the fragment sha
 ``x = L * 2**exposure``, ``d = 1 - exp(-x)``, sRGB encoded; ``exposure="auto"`` picks it
 from what the walls show (or, in 2D, from the light at the open cells). EXR output is
 the linear colour before the tone map.
+
+``model="lpv"`` draws the second model (DESIGN.md "Light propagation volumes") from its
+coefficients: each surface shows ``albedo * E(n) / pi + emission``, the irradiance
+straight from the coefficients (no fudge factor); fixed-function objects get eight
+lights fitted to that shading (:mod:`flowlight.light.lpv_sampling`). A 2D lpv scene is
+drawn as its light, the mean intensity.
 """
 
 from __future__ import annotations
@@ -21,13 +27,15 @@ from flowlight.io.images import auto_exposure, write_image
 from flowlight.io.scenefiles import load_scene
 from flowlight.light import fixedfunction
 from flowlight.light.frame import LitSimulation
+from flowlight.light.lpv_sampling import lpv_lights, lpv_vertex_colours
 from flowlight.model.errors import FlowlightError
+from flowlight.model.lpv import constants
 from flowlight.model.objects import with_objects
 from flowlight.model.scene import Scene
 from flowlight.render.camera import Camera
 from flowlight.render.renderer import Renderer, default_renderer
-from flowlight.render.surfaces import OBJECT_ALBEDO, Surfaces, as_rgb, object_lights, object_surfaces, outline_2d, static_vertex_colours, wall_surfaces
-from flowlight.solve.simulation import Simulation
+from flowlight.render.surfaces import OBJECT_ALBEDO, Surfaces, as_rgb, object_centre, object_lights, object_surfaces, outline_2d, static_vertex_colours, wall_surfaces
+from flowlight.solve.simulation import MODELS, Simulation
 
 MODES = ("pixel", "fixed-function")
 
@@ -51,22 +59,25 @@ class Rendering:
     objects: list = field(default_factory=list)
     light_sets: list = field(default_factory=list)
     """The fixed-function mode's light set per object."""
+    model: str = "flow"
+    """The model drawn: ``flow`` or ``lpv``."""
 
 
-def simulate(scene, iterations: int | None = None, tolerance: float | None = 1e-3, objects=()):
+def simulate(scene, iterations: int | None = None, tolerance: float | None = 1e-3, objects=(), model: str = "flow"):
     """The scene's light (with the objects' occlusion written in, the talk's dynamic
     objects): ``iterations`` steps, or run to ``tolerance`` (a FlowlightError if the
-    run stops at its iteration limit first)."""
+    run stops at its iteration limit first). With ``model="lpv"``, the coefficients of
+    light propagation volumes instead, grid + (C, d + 1)."""
     if objects:
         scene = with_objects(scene, objects)
-    with Simulation(scene) as sim:
+    with Simulation(scene, model=model) as sim:
         if iterations is not None:
             if iterations < 0:
                 raise FlowlightError(f"iterations: {iterations} is negative")
             sim.run(int(iterations))
         else:
             _check_settled(sim.run_to(1e-3 if tolerance is None else tolerance), "light")
-        return sim.light
+        return sim.coefficients if model == "lpv" else sim.light
 
 
 def lit_volume(scene, lights, tolerance: float = 1e-3, further_bounces: bool = False, max_frames: int = 200):
@@ -133,6 +144,7 @@ def render(
     out=None,
     ctx=None,
     renderer: Renderer | None = None,
+    model: str = "flow",
 ) -> Rendering:
     """Render ``scene`` (a :class:`~flowlight.model.scene.Scene` or a source such as
     ``"builtin:cornell"``) lit by ``light`` (grid + (C,); None: simulated here with the
@@ -141,9 +153,21 @@ def render(
     or, when the light is simulated here, the light without the objects: an object's own
     occlusion would black out its centre). ``size`` is (width, height) in pixels. ``out`` (``.png`` or
     ``.exr``) is written with :func:`flowlight.io.images.write_image`. ``ctx``: a moderngl
-    context to draw on (the default is a headless EGL one)."""
+    context to draw on (the default is a headless EGL one).
+
+    ``model="lpv"``: ``light`` and ``object_light`` are the coefficients of light
+    propagation volumes (grid + (C, d + 1), a ``Simulation(model="lpv")``'s
+    ``coefficients``; None: simulated here); there is no fudge factor, and the
+    fixed-function lights are fitted (``nnls``) to the lpv shading."""
     if mode not in MODES:
         raise FlowlightError(f"mode: {mode!r} is not one of {', '.join(MODES)}")
+    if model not in MODELS:
+        raise FlowlightError(f"model: {model!r} is not one of {', '.join(MODELS)}")
+    lpv = model == "lpv"
+    if lpv and fudge != 1.0:
+        raise FlowlightError(f"fudge: the lpv model reads the irradiance straight from its coefficients; it takes no fudge factor (got {fudge})")
+    if lpv and strategy != "nnls":
+        raise FlowlightError(f"strategy: the lpv model's eight lights are fitted to its shading (nnls), not {strategy!r}")
     if not math.isfinite(fudge):
         raise FlowlightError(f"fudge: {fudge} is not finite")
     if strategy not in fixedfunction.STRATEGIES:
@@ -171,21 +195,35 @@ def render(
         for obj in objects:
             outline_2d(obj)
     if light is None:
-        light = simulate(scene, iterations, tolerance, objects)
+        light = simulate(scene, iterations, tolerance, objects, model)
         if objects and mode == "fixed-function" and object_light is None:
-            object_light = simulate(scene, iterations, tolerance)
+            object_light = simulate(scene, iterations, tolerance, model=model)
     light = np.asarray(light)
     object_light = light if object_light is None else np.asarray(object_light)
     for name, value in (("light", light), ("object_light", object_light)):
-        if value.shape[:-1] != scene.shape or value.ndim != scene.dims + 1:
-            raise FlowlightError(f"{name}: shape {value.shape} does not fit the scene's grid {scene.shape} + (channels,)")
-        as_rgb(value[(0,) * (value.ndim - 1)])  # 1 or 3 channels
+        if lpv:
+            if value.shape[: scene.dims] != scene.shape or value.ndim != scene.dims + 2 or value.shape[-1] != scene.dims + 1:
+                raise FlowlightError(f"{name}: shape {value.shape} does not fit the scene's grid {scene.shape} + (channels, {scene.dims + 1}) (the lpv model's coefficients)")
+            as_rgb(value[(0,) * scene.dims][:, 0])  # 1 or 3 channels
+        else:
+            if value.shape[:-1] != scene.shape or value.ndim != scene.dims + 1:
+                raise FlowlightError(f"{name}: shape {value.shape} does not fit the scene's grid {scene.shape} + (channels,)")
+            as_rgb(value[(0,) * (value.ndim - 1)])  # 1 or 3 channels
+    coefficients = light if lpv else None
+    if lpv:
+        # what the 2D view shows and the grid the 3D one reads: the mean intensity Y0 v0,
+        # which is the shading of isotropic light (r0 = Y0)
+        light = np.float32(constants(scene.dims)["Y0"]) * light[..., 0].astype(np.float32)
     walls = wall_surfaces(scene) if scene.dims == 3 else None
     if exposure == "auto":
         # from what the walls show (the same in both modes), else from the open cells
         # (lamps left out: they would set the exposure for themselves)
         lit = walls is not None and (~walls.emission.any(axis=1)).any()
-        seen = static_vertex_colours(light, walls, fudge)[~walls.emission.any(axis=1)] if lit else light[np.asarray(scene.transmittance) > 0]
+        if lit:
+            shown = lpv_vertex_colours(coefficients, walls) if lpv else static_vertex_colours(light, walls, fudge)
+            seen = shown[~walls.emission.any(axis=1)]
+        else:
+            seen = light[np.asarray(scene.transmittance) > 0]
         exposure = auto_exposure(seen)
     try:
         exposure = float(exposure)
@@ -201,10 +239,13 @@ def render(
     else:
         camera = camera or Camera()
         light_sets = []
-        if mode == "fixed-function":
+        if mode == "fixed-function" and lpv:
+            light_sets = [lpv_lights(object_light, object_centre(obj), int(lights_per_object)) for obj in objects]
+        elif mode == "fixed-function":
             light_sets = [object_lights(object_light, obj, strategy, int(lights_per_object), fudge) for obj in objects]
-        display, linear, position, normal = renderer.draw_3d(light, walls, surfaces, mode, camera, (width, height), fudge, exposure, light_sets)
+        display, linear, position, normal = renderer.draw_3d(light, walls, surfaces, mode, camera, (width, height), fudge, exposure, light_sets, coefficients=coefficients)
         result = Rendering(_quantise(display), linear[..., :3], position, normal, exposure, mode, camera, walls, surfaces, light_sets)
+    result.model = model
     if out is not None:
         write_rendering(out, result)
     return result

@@ -10,6 +10,13 @@
   triangle (Gouraud); a dynamic object is lit by at most eight directional lights and an
   ambient colour, evaluated per vertex in ``shaders/render/ff_object.vert``. The fragment
   shader (``shaders/render/ff.frag``) reads no volume.
+- the lpv model (``coefficients`` given): per pixel, ``shaders/render/lpv_pixel.frag``
+  reads the coefficients (``shaders/render/sample_lpv.glsl``) and shades with
+  ``albedo * E(n) / pi + emission``, no fudge factor; in fixed-function mode the walls'
+  vertex colours are that shading on the host
+  (:func:`flowlight.light.lpv_sampling.lpv_vertex_colours`) and the objects' lights are
+  fitted to it (:func:`flowlight.light.lpv_sampling.lpv_lights`), drawn by the same
+  fixed-function programs.
 - A 2D scene is drawn as its light field, sampled bilinearly per pixel, with the walls'
   outlines and the objects' outlines on top.
 
@@ -27,6 +34,7 @@ import numpy as np
 from flowlight import resources
 from flowlight.io.images import WALL_COLOUR
 from flowlight.light import fixedfunction
+from flowlight.light.lpv_sampling import lpv_vertex_colours, shading_weights
 from flowlight.model.atlas import atlas_columns, to_atlas
 from flowlight.model.errors import FlowlightError
 from flowlight.render.camera import Camera
@@ -131,12 +139,36 @@ class Renderer:
             if emission is not None:
                 wall &= ~np.asarray(emission).any(axis=-1)
             rgba[..., 3] = wall
-        if light.ndim == 4:
-            nz, ny, nx = light.shape[:3]
+        return self._texture(rgba)
+
+    @_current
+    def upload_coefficients(self, coefficients):
+        """The lpv model's coefficients (grid + (C, d + 1), C 1 or 3) as one RGBA32F
+        texture per channel, texel (v0, vx, vy[, vz]), laid out as :meth:`upload_volume`
+        lays out the light. Returns (textures, grid (nx, ny, nz), columns)."""
+        coefficients = np.asarray(coefficients)
+        dims = coefficients.ndim - 2
+        if dims not in (2, 3) or coefficients.shape[-1] != dims + 1 or coefficients.shape[-2] not in (1, 3):
+            raise FlowlightError(f"coefficients: expected grid + (1 or 3, d + 1) of a 2D or 3D volume, got shape {coefficients.shape}")
+        if not np.isfinite(coefficients).all():
+            raise FlowlightError("coefficients: have Inf or NaN values")
+        textures = []
+        for channel in range(coefficients.shape[-2]):
+            rgba = np.zeros(coefficients.shape[:-2] + (4,), np.float32)
+            rgba[..., : dims + 1] = coefficients[..., channel, :]
+            texture, grid, columns = self._texture(rgba)
+            textures.append(texture)
+        return textures, grid, columns
+
+    def _texture(self, rgba):
+        """One RGBA32F texture of ``rgba`` (grid + (4,)): a 2D field as is, a 3D volume as
+        the DESIGN atlas; nearest filtering (cells are read with texelFetch)."""
+        if rgba.ndim == 4:
+            nz, ny, nx = rgba.shape[:3]
             columns = atlas_columns(nz)
             image = to_atlas(rgba, columns)
         else:
-            (ny, nx), nz, columns = light.shape[:2], 1, 1
+            (ny, nx), nz, columns = rgba.shape[:2], 1, 1
             image = rgba
         limit = self.ctx.info.get("GL_MAX_TEXTURE_SIZE", 16384)
         if max(image.shape[:2]) > limit:
@@ -145,6 +177,23 @@ class Renderer:
         moderngl = _gl()
         texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
         return texture, (nx, ny, nz), columns
+
+    def _lpv_program(self, vertex: str, coefficients, textures, grid, columns):
+        """The lpv per-pixel fragment program with ``vertex``, its coefficient textures
+        bound (units 1, 2, 3) and its uniforms set."""
+        coefficients = np.asarray(coefficients)
+        dims = coefficients.ndim - 2
+        channels = coefficients.shape[-2]
+        program = self.program(vertex, "render/lpv_pixel.frag", defines={"DIMS": dims, "CHANNELS": channels})
+        for unit, (name, texture) in enumerate(zip(("u_lpv_red", "u_lpv_green", "u_lpv_blue"), textures), start=1):
+            texture.use(unit)
+            program[name].value = unit
+        r0, r1 = shading_weights(dims)
+        self._set(program, "u_lpv_r0", float(np.float32(r0)))
+        self._set(program, "u_lpv_r1", float(np.float32(r1)))
+        self._set(program, "u_grid", grid)
+        self._set(program, "u_columns", columns)
+        return program
 
     def _buffer(self, array, dtype="f4"):
         return self.ctx.buffer(np.ascontiguousarray(array, dtype=dtype).tobytes())
@@ -233,14 +282,21 @@ class Renderer:
                 obj.release()
 
     @_current
-    def pixel_colours_at_vertices(self, light, surfaces: Surfaces, fudge: float = 1.0) -> np.ndarray:
+    def pixel_colours_at_vertices(self, light, surfaces: Surfaces, fudge: float = 1.0, coefficients=None) -> np.ndarray:
         """The per-pixel fragment shader evaluated exactly at each vertex (each vertex
-        drawn as a one-pixel point, ``render/probe.vert``): (n, 3) float32 linear."""
+        drawn as a one-pixel point, ``render/probe.vert``): (n, 3) float32 linear. With
+        ``coefficients`` (the lpv model; ``light`` and ``fudge`` unused), the lpv one."""
         n = len(surfaces.positions)
         width = min(n, 1024)
         size = (width, -(-n // width))
-        program = self.program("render/probe.vert", "render/pixel.frag", defines={"DIMS": 3})
-        texture, grid, columns = self.upload_volume(light)
+        lpv_textures = []
+        if coefficients is not None:
+            lpv_textures, grid, columns = self.upload_coefficients(coefficients)
+            program = self._lpv_program("render/probe.vert", coefficients, lpv_textures, grid, columns)
+            texture = None
+        else:
+            program = self.program("render/probe.vert", "render/pixel.frag", defines={"DIMS": 3})
+            texture, grid, columns = self.upload_volume(light)
         vao, buffers = self._vao(
             program,
             {"in_position": surfaces.positions, "in_normal": surfaces.normals, "in_albedo": surfaces.albedo, "in_emission": surfaces.emission},
@@ -251,20 +307,21 @@ class Renderer:
             fbo.use()
             fbo.clear(0.0, 0.0, 0.0, 0.0)
             self.ctx.disable(_gl().DEPTH_TEST | _gl().CULL_FACE)
-            program["u_volume"].value = 0
+            if texture is not None:
+                program["u_volume"].value = 0
+                texture.use(0)
             self._set(program, "u_grid", grid)
             self._set(program, "u_columns", columns)
             self._set(program, "u_fudge", float(fudge))
             self._set(program, "u_exposure", 0.0)
             self._set(program, "u_object_id", 0.0)
             self._set(program, "u_probe_size", size)
-            texture.use(0)
             vao.render(mode=_gl().POINTS, vertices=n)  # no index buffer use: one point per vertex
             linear = np.frombuffer(fbo.read(attachment=1, components=4, dtype="f4"), np.float32).reshape(size[1], size[0], 4)
             return linear.reshape(-1, 4)[:n, :3].copy()
         finally:
             self._restore(previous)  # never release the bound framebuffer
-            for obj in buffers + attachments + [vao, fbo, texture]:
+            for obj in buffers + attachments + [vao, fbo] + ([texture] if texture is not None else []) + lpv_textures:
                 obj.release()
 
     def _set_lights(self, program, lights, albedo):
@@ -286,11 +343,13 @@ class Renderer:
 
     # -- whole images
     @_current
-    def draw_3d(self, light, walls: Surfaces, objects: list, mode: str, camera: Camera, size, fudge: float, exposure: float, light_sets=None):
+    def draw_3d(self, light, walls: Surfaces, objects: list, mode: str, camera: Camera, size, fudge: float, exposure: float, light_sets=None, coefficients=None):
         """Render walls and objects; returns the four attachments (h, w, 4) float32, row 0
-        at the top: display, linear, position + id, normal + primitive id."""
+        at the top: display, linear, position + id, normal + primitive id. With
+        ``coefficients`` (grid + (C, 4)) the lpv model is drawn (``light`` and ``fudge``
+        unused; ``light_sets`` fitted to its shading)."""
         moderngl = _gl()
-        grid = light.shape[:3]
+        grid = (light if coefficients is None else np.asarray(coefficients)).shape[:3]
         matrix = camera.view_projection(grid, size[0] / size[1]).T.astype(np.float32).tobytes()  # column-major
         previous = self.ctx.fbo
         fbo, attachments = self._framebuffer(size)
@@ -302,7 +361,14 @@ class Renderer:
             self.ctx.enable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
             self.ctx.front_face = "ccw"
             self.ctx.cull_face = "back"
-            if mode == "pixel":
+            if mode == "pixel" and coefficients is not None:
+                textures, grid_uniform, columns = self.upload_coefficients(coefficients)
+                released += textures
+                program = self._lpv_program("render/pixel.vert", coefficients, textures, grid_uniform, columns)
+                self._set(program, "u_exposure", float(exposure))
+                program["u_view_projection"].write(matrix)
+                self._draw_surfaces(program, [walls] + objects, released)
+            elif mode == "pixel":
                 program = self.program("render/pixel.vert", "render/pixel.frag", defines={"DIMS": 3})
                 texture, grid_uniform, columns = self.upload_volume(light)
                 released.append(texture)
@@ -313,24 +379,14 @@ class Renderer:
                 self._set(program, "u_fudge", float(fudge))
                 self._set(program, "u_exposure", float(exposure))
                 program["u_view_projection"].write(matrix)
-                for object_id, surf in enumerate([walls] + objects):
-                    if len(surf.triangles) == 0:
-                        continue
-                    vao, buffers = self._vao(
-                        program,
-                        {"in_position": surf.positions, "in_normal": surf.normals, "in_albedo": surf.albedo, "in_emission": surf.emission},
-                        surf.triangles,
-                    )
-                    released += buffers + [vao]
-                    self._set(program, "u_object_id", float(object_id))
-                    vao.render(moderngl.TRIANGLES)
+                self._draw_surfaces(program, [walls] + objects, released)
             else:
                 static = self.fixed_function_program("static")
                 static["u_view_projection"].write(matrix)
                 self._set(static, "u_exposure", float(exposure))
                 self._set(static, "u_object_id", 0.0)
                 if len(walls.triangles):
-                    colours = static_vertex_colours(light, walls, fudge)
+                    colours = static_vertex_colours(light, walls, fudge) if coefficients is None else lpv_vertex_colours(coefficients, walls)
                     vao, buffers = self._vao(static, {"in_position": walls.positions, "in_normal": walls.normals, "in_colour": colours}, walls.triangles)
                     released += buffers + [vao]
                     vao.render(moderngl.TRIANGLES)
@@ -349,6 +405,20 @@ class Renderer:
             self._restore(previous)  # never release the bound framebuffer
             for obj in released + [fbo]:
                 obj.release()
+
+    def _draw_surfaces(self, program, surfaces: list, released: list) -> None:
+        """Draw each of ``surfaces`` with ``program`` (object id: its place in the list)."""
+        for object_id, surf in enumerate(surfaces):
+            if len(surf.triangles) == 0:
+                continue
+            vao, buffers = self._vao(
+                program,
+                {"in_position": surf.positions, "in_normal": surf.normals, "in_albedo": surf.albedo, "in_emission": surf.emission},
+                surf.triangles,
+            )
+            released += buffers + [vao]
+            self._set(program, "u_object_id", float(object_id))
+            vao.render(_gl().TRIANGLES)
 
     @_current
     def draw_2d(self, light, scene, objects: list, size, exposure: float):
