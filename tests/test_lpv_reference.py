@@ -142,3 +142,20 @@ def test_cli_runs_the_lpv_model(tmp_path, capsys):
     flow = tmp_path / "flow.npy"
     assert main(["run", "builtin:room", "--iterations", "20", "--out", str(flow)]) == 0
     assert not np.array_equal(np.load(flow), expected)  # the flow stays the default
+
+
+def test_the_iterative_steady_state_of_large_3d_systems_is_the_direct_one(monkeypatch):
+    """3D systems above DIRECT_3D_UNKNOWNS are solved by BiCGSTAB (a sparse LU fills in
+    badly there); forced onto a small scene, it agrees with the direct solve."""
+    import flowlight.model.lpv as lpv
+
+    rng = np.random.default_rng(5)
+    t = np.where(rng.random((7, 6, 8)) < 0.15, 0.0, 0.9).astype(np.float32)
+    e = np.zeros((7, 6, 8, 3), np.float32)
+    e[3, 2, 4] = (1.0, 0.5, 0.25)
+    scene = Scene(transmittance=t, emission=e)
+    config = LpvConfig(3, 3)
+    direct = lpv_steady_state(scene, config)
+    monkeypatch.setattr(lpv, "DIRECT_3D_UNKNOWNS", 100)
+    iterative = lpv_steady_state(scene, config)
+    assert np.abs(iterative - direct).max() <= 1e-9 * np.abs(direct).max()

@@ -35,6 +35,23 @@ def test_quick_study_writes_the_report_and_its_figures(tmp_path, capsys):
     bleeding = figures["bleeding"]["red_over_green"]
     assert min(bleeding.values()) > 1.0  # red in front of the red wall, in the flow and in physical light
     assert figures["bleeding"]["total_l2"] < 1.0
+    lpv = figures["lpv_models"]
+    for dims in (2, 3):
+        for model in ("flow", "lpv"):
+            assert 0 < lpv[f"shadow-{dims}d-{model}"]["l2"] < 1
+    assert lpv["leak-thin-wall-lpv"]["behind"] == 0.0 == lpv["leak-diagonal-gap-lpv"]["behind"]  # face neighbours only
+    assert lpv["leak-diagonal-gap-flow k8"]["behind"] > 0
+    assert lpv["bounce"]["lpv"]["red_over_green"] > 1.0
+    cost = figures["lpv_cost"]
+    assert {"flow", "lpv"} <= {p["method"].split()[0] for p in cost["pareto"]["points"]}
+    for per_model in cost["seconds"].values():
+        assert "seconds" in per_model["lpv"]["numpy"] and "seconds" in per_model["flow"]["numpy"]
+    for v in cost["bytes_per_cell"].values():
+        assert v["lpv"] > v["flow"]  # d + 1 coefficients a channel against one value
+    for heading in ("## Two models: the flow and light propagation volumes", "## Two models: what the direction costs"):
+        assert heading in text
+    assert "**Where each model wins**" in text
+    assert (tmp_path / "study" / "lpv-pareto.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     sw = figures["self_weight"]
     assert abs(sw["0.0"]["smallest"] + sw["0.0"]["largest"]) < 1e-6  # bipartite: symmetric spectrum
     assert sw["0.5"]["smallest"] > sw["0.0"]["smallest"]

@@ -294,14 +294,37 @@ def lpv_matrix(scene: Scene, config: LpvConfig) -> tuple[sp.csr_matrix, np.ndarr
     return matrix, b
 
 
+# Above this many unknowns a 3D system is solved iteratively: a sparse LU of (I - P) fills
+# in badly in 3D (measured: 12^3 1.4 s, 16^3 11 s, 24^3 200 s), BiCGSTAB takes about a
+# second at 33^3 to a residual of 1e-12.
+DIRECT_3D_UNKNOWNS = 8192
+ITERATIVE_RTOL = 1e-12
+
+
 def lpv_steady_state(scene: Scene, config: LpvConfig, directional: np.ndarray | None = None) -> np.ndarray:
     """The exact fixed point of the LPV iteration in float64: planar coefficients
-    ``(C, d + 1) + grid``. Raises where the flow's convergence check refuses the scene."""
+    ``(C, d + 1) + grid``. Raises where the flow's convergence check refuses the scene.
+
+    2D systems and small 3D ones (up to :data:`DIRECT_3D_UNKNOWNS` unknowns) are solved
+    directly; larger 3D ones by BiCGSTAB to a relative residual of
+    :data:`ITERATIVE_RTOL` (a FlowlightError if it does not get there)."""
     check_convergent(scene, config.flow_config())
     exact = LpvConfig(config.dims, config.channels, config.boundary, "float64")
     matrix, b = lpv_matrix(scene, exact)
     j = injection(scene, exact, directional).reshape(scene.channels, -1)
     system = (sp.identity(matrix.shape[0], format="csc") - matrix).tocsc()
-    solve = spla.factorized(system)
-    out = np.stack([solve(j[ch] + b[ch]) for ch in range(scene.channels)])
+    rhs = [j[ch] + b[ch] for ch in range(scene.channels)]
+    if scene.dims == 3 and matrix.shape[0] > DIRECT_3D_UNKNOWNS:
+        system = system.tocsr()
+        out = []
+        for r in rhs:
+            x, info = spla.bicgstab(system, r, rtol=ITERATIVE_RTOL, atol=0.0, maxiter=100 * max(scene.shape) ** 2)
+            residual = float(np.abs(system @ x - r).max() / max(np.abs(r).max(), 1e-300))
+            if info != 0 or not residual <= 1e3 * ITERATIVE_RTOL:
+                raise FlowlightError(f"lpv steady state: BiCGSTAB stopped at a relative residual of {residual:.2e} (info {info})")
+            out.append(x)
+        out = np.stack(out)
+    else:
+        solve = spla.factorized(system)
+        out = np.stack([solve(r) for r in rhs])
     return out.reshape((scene.channels, scene.dims + 1) + scene.shape)

@@ -32,6 +32,8 @@ from flowlight.study.bleeding import markdown_bleeding, measure_bleeding
 from flowlight.study.falloff import chart_falloff, markdown_falloff, measure_falloff
 from flowlight.study.iterations import chart_convergence, markdown_iterations, measure_iterations
 from flowlight.study.kernels import markdown_kernels, measure_kernels
+from flowlight.study.lpv_cost import chart_lpv_cost, markdown_lpv_cost, measure_lpv_cost
+from flowlight.study.lpv_models import markdown_lpv_models, measure_lpv_models
 from flowlight.study.methods import markdown_methods, measure_methods
 from flowlight.study.pareto import chart_pareto, markdown_pareto, measure_pareto
 from flowlight.study.precision import markdown_precision, measure_precision
@@ -56,9 +58,11 @@ MARKDOWN = {
     "pareto": markdown_pareto,
     "bleeding": markdown_bleeding,
     "physical_reference": markdown_reference,
+    "lpv_models": markdown_lpv_models,
+    "lpv_cost": markdown_lpv_cost,
 }
 # key in results.json -> the function that draws its chart into study/
-CHARTS = {"iterations": chart_convergence, "falloff": chart_falloff, "pareto": chart_pareto}
+CHARTS = {"iterations": chart_convergence, "falloff": chart_falloff, "pareto": chart_pareto, "lpv_cost": chart_lpv_cost}
 # what results.json's meta records of the run, for the report's first paragraph
 META_KEYS = ("quick", "seconds", "version", "out", "python", "machine", "cpu_cores", "profile")
 
@@ -86,6 +90,8 @@ def run_study(out: Path, quick: bool = False, log=print) -> dict:
         ("pareto", "pareto", lambda: measure_pareto(profile)),
         ("colour bleeding", "bleeding", lambda: measure_bleeding(profile)),
         ("physical reference", "physical_reference", lambda: measure_reference(profile)),
+        ("two models: where the light goes", "lpv_models", lambda: measure_lpv_models(profile)),
+        ("two models: what the direction costs", "lpv_cost", lambda: measure_lpv_cost(profile, log=log)),
     ]
     for name, key, measure in steps:
         t0 = time.perf_counter()

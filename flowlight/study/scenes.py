@@ -60,6 +60,16 @@ def shadow_scene(n: int, dims: int) -> Scene:
     return Scene(transmittance=t, emission=e, name=f"shadow{dims}d")
 
 
+def thin_wall_scene(n: int) -> Scene:
+    """Two rooms split by a straight wall one cell thick, wall to wall, the light in the
+    left one (the wall of the diagonal-gap scene, straightened)."""
+    t = np.ones((n, n), np.float32)
+    t[:, n // 2] = 0.0
+    e = np.zeros((n, n, 1), np.float32)
+    e[n // 2, n // 6] = 1.0
+    return Scene(transmittance=t, emission=e, name="thin-wall")
+
+
 def diagonal_gap_scene(n: int) -> Scene:
     """Two rooms split by a staircase wall whose cells touch only at corners."""
     t = np.ones((n, n), np.float32)
