@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 from flowlight import render, study
-from flowlight.apps import bench, paint
+from flowlight.apps import bench, paint, view
 from flowlight.apps import run as run_commands
 from flowlight.arguments import exposure, number, positive_number, whole_number
 from flowlight.backends import backend_names
@@ -76,6 +76,7 @@ def _parser() -> argparse.ArgumentParser:
     b = sub.add_parser("bench", help="measure cells per second against the bandwidth floor")
     bench.add_arguments(b)
     paint.add_arguments(sub.add_parser("paint", help="the classroom demo: paint walls and lights, watch the light flow (docs/paint.md)"))
+    view.add_arguments(sub.add_parser("view", help="a live 3D window: a light and a sphere move, the light flows (docs/view.md)"))
     return parser
 
 
@@ -95,7 +96,7 @@ def _error(message: str) -> int:
 def main(argv=None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
-    commands = {"run": run_commands.run, "scenes": run_commands.scenes, "demo": run_commands.demo, "study": study.run, "bench": bench.run, "paint": paint.run, "render": render.run}
+    commands = {"run": run_commands.run, "scenes": run_commands.scenes, "demo": run_commands.demo, "study": study.run, "bench": bench.run, "paint": paint.run, "render": render.run, "view": view.run}
     forget_written()
     # SIGTERM and SIGHUP unwind like Ctrl-C, so temporary files are removed
     saved = {s: signal.signal(s, raise_terminated) for s in (signal.SIGTERM, getattr(signal, "SIGHUP", None)) if s is not None}

@@ -1,0 +1,5 @@
+import sys
+
+from flowlight.apps.view import main
+
+sys.exit(main())

@@ -1,0 +1,122 @@
+"""The 3D view's command line: ``flowlight view`` and ``python -m flowlight.apps.view``.
+
+This module owns the ``view`` subcommand's options (:func:`add_arguments`, with the
+shared value types of :mod:`flowlight.arguments`), their checks before a window opens
+(:func:`run`: the scene is loaded and the script read first), opening the window with
+hello_imgui's runner (:func:`run_window`) and the stand-alone entry point (:func:`main`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import os
+import sys
+
+from flowlight.apps.view.script import SCRIPT_FORMAT, load_script
+from flowlight.apps.view.session import MODES, Settings, ViewSession
+from flowlight.apps.view.window import ViewWindow
+from flowlight.arguments import positive_number, whole_number, window_size
+from flowlight.io.builtins import BUILTINS
+from flowlight.io.scenefiles import load_scene
+from flowlight.model.errors import FlowlightError
+
+DEFAULT_SCENE = "builtin:cornell-bounce"
+
+
+def opening_scene(source: str | None):
+    """The scene ``source`` names (a built-in's bare name is taken as ``builtin:NAME``),
+    checked to be 3D before any window opens."""
+    source = source or DEFAULT_SCENE
+    if source in BUILTINS and not os.path.exists(source):
+        source = f"builtin:{source}"
+    scene = load_scene(source)
+    if scene.dims != 3:
+        raise FlowlightError(f"scene: {source} is {scene.dims}D; flowlight view draws 3D scenes (2D ones: flowlight paint)")
+    return scene
+
+
+def run_window(args, scene) -> int:
+    """Open the window on ``scene`` and run it until it quits."""
+    from imgui_bundle import hello_imgui, immapp
+
+    def make_session(backend, options):
+        return ViewSession(scene, backend, options, Settings(mode=args.mode, iterations_per_frame=args.iterations))
+
+    window = ViewWindow(make_session, args)
+    params = hello_imgui.RunnerParams()
+    params.app_window_params.window_title = "flowlight view"
+    params.app_window_params.window_geometry.size = tuple(args.size)
+    params.app_window_params.restore_previous_geometry = False
+    params.imgui_window_params.default_imgui_window_type = hello_imgui.DefaultImGuiWindowType.no_default_window
+    params.ini_folder_type = hello_imgui.IniFolderType.temp_folder
+    params.ini_filename = "flowlight-view-imgui.ini"
+    params.fps_idling.enable_idling = False
+    params.fps_idling.vsync_to_monitor = False
+    gl = params.renderer_backend_options.open_gl_options
+    gl.major_version, gl.minor_version, gl.use_core_profile, gl.glsl_version = 4, 3, True, "330"
+    params.callbacks.post_init = window.post_init
+    params.callbacks.custom_background = window.background
+    params.callbacks.show_gui = window.gui
+    params.callbacks.before_swap = window.before_swap
+    params.callbacks.before_exit = window.before_exit
+
+    def setup_style():
+        from imgui_bundle import imgui
+
+        style = imgui.get_style()
+        style.font_scale_main = args.font_scale
+        style.scale_all_sizes(args.font_scale)
+
+    params.callbacks.setup_imgui_style = setup_style
+    try:
+        immapp.run(params)
+    except RuntimeError as exc:  # GLFW or the GL context could not start
+        raise FlowlightError(f"view: the window could not open ({' '.join(str(exc).split())[:200]})") from None
+    return 0
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The ``view`` subcommand's options."""
+    p.add_argument("scene", nargs="?", help=f"a 3D scene: builtin:NAME (or the bare name), a scene file or a folder of slices (default {DEFAULT_SCENE})")
+    p.add_argument("--backend", default="auto", help="auto (gl on the window's context when built, else numpy), gl or numpy")
+    p.add_argument("--mode", choices=MODES, default="pixel", help="starting mode (M toggles)")
+    p.add_argument("--iterations", type=whole_number, default=8, help="iterations per frame (default 8)")
+    p.add_argument("--size", type=functools.partial(window_size, smallest=200), default=(1280, 800),
+                   help="window size WIDTHxHEIGHT, at least 200x200 (default 1280x800)")
+    p.add_argument("--font-scale", type=positive_number, default=1.6, help="UI scale for the back of the room (default 1.6)")
+    p.add_argument("--script", help="play a JSON script of keys, moves and waits (docs/view.md)")
+    p.add_argument("--frames", type=whole_number, default=0, help="quit after N frames (or when the script ends, if later)")
+    p.add_argument("--stay", action="store_true", help="keep the window open when the script ends")
+    p.add_argument("--screenshot", help="write the window as PNG when quitting")
+    p.add_argument("--report", action="store_true", help="print JSON lines at the third frame and at exit: frame rate by "
+                   "the demo's own frame timer, the light's and the draw's times, the view rectangle, the state")
+    p.add_argument("--state", metavar="FILE", help="write the window's state as JSON to FILE at every frame (frame counter, "
+                   "mode, light, sphere, camera, last key), for programs that drive the window")
+
+
+def run(args) -> int:
+    """Run the ``view`` subcommand."""
+    if args.backend not in ("auto", "gl", "numpy"):
+        raise FlowlightError(f"backend: {args.backend!r} is not auto, gl or numpy")
+    if args.iterations < 1:
+        raise FlowlightError(f"iterations: {args.iterations} is not positive")
+    if args.script:
+        load_script(args.script)  # a bad script fails before a window opens
+    scene = opening_scene(args.scene)
+    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise FlowlightError("view: no display (DISPLAY is not set); run it on a desktop, or under Xvfb: xvfb-run flowlight view")
+    return run_window(args, scene)
+
+
+def main(argv=None) -> int:
+    """``python -m flowlight.apps.view``: the ``view`` subcommand on its own."""
+    parser = argparse.ArgumentParser(prog="flowlight view", description="A live window onto a dynamic 3D scene lit by its light volume.",
+                                     epilog=SCRIPT_FORMAT, formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        return run(args)
+    except FlowlightError as exc:
+        print(f"flowlight view: error: {exc}", file=sys.stderr)
+        return 2

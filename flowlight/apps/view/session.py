@@ -1,0 +1,286 @@
+"""The 3D view's session: a scene, its dynamic simulation and every action on them.
+
+This module owns :class:`ViewSession`: the :class:`~flowlight.light.dynamic.DynamicSimulation`
+of the scene (any backend, by name; on GL its resident frame, on the window's own
+context), the moving point light and sphere, the orbit camera, the :class:`Settings`
+the controls set, the exposure, and every action a key triggers (:meth:`ViewSession.press`).
+Window-free, so that tests and the script player run exactly what the keys run; the
+drawing is :mod:`flowlight.apps.view.draw`'s.
+
+Positions are (x, y, z) in cell units (DESIGN.md "Sampling the volume"); y points
+down (y = 0 is the ceiling).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from flowlight.io.images import auto_exposure
+from flowlight.light import fixedfunction
+from flowlight.light.direct import PointLight
+from flowlight.light.dynamic import DynamicSimulation
+from flowlight.light.sampling import sample
+from flowlight.model.errors import FlowlightError
+from flowlight.model.objects import Sphere
+from flowlight.model.scene import Scene
+from flowlight.render.camera import Camera
+from flowlight.render.compose import MODES
+from flowlight.render.surfaces import Surfaces, static_vertex_colours, wall_surfaces
+from flowlight.solve.simulation import Simulation
+
+ORBIT_FRAMES = 240
+"""Frames for one turn of the light's orbit (O)."""
+EXPOSURE_SAMPLE = 4
+"""Auto exposure looks at every this many wall vertices (the lamps left out)."""
+
+# Every shortcut, as shown on screen (and as a script's "key" names them).
+SHORTCUTS = [
+    ("Left, Right", "light along x"),
+    ("Up, Down", "light along z"),
+    ("PgUp, PgDn", "light up, down"),
+    ("Shift + those", "move the sphere"),
+    ("Ctrl + drag", "move the light"),
+    ("drag, right drag", "orbit, pan"),
+    ("wheel", "zoom"),
+    ("C", "camera back home"),
+    ("O", "light orbits"),
+    ("M", "per pixel / fixed-function"),
+    ("[ and ]", "fudge -, +"),
+    (", and .", "iterations /2, x2"),
+    ("Space", "pause or run"),
+    ("N", "one frame"),
+    ("R", "reset light to dark"),
+    ("+ (=), -, A", "exposure, auto"),
+    ("F12", "screenshot"),
+    ("Esc", "quit"),
+]
+
+MOVES = {"left": (0, -1.0), "right": (0, 1.0), "up": (2, 1.0), "down": (2, -1.0), "pageup": (1, -1.0), "pagedown": (1, 1.0)}
+"""A movement key: (axis of (x, y, z), direction). Up moves away from the home camera (+z);
+PgUp towards the ceiling (-y)."""
+
+
+@dataclass
+class Settings:
+    """What the controls set; every field is shown in the window."""
+
+    mode: str = "pixel"
+    """``pixel`` or ``fixed-function`` (docs/render.md)."""
+    fudge: float = 1.0
+    """The normal rule's F: light = Ss + F (Sn - Ss)."""
+    iterations_per_frame: int = 8
+    paused: bool = False
+    auto_exposure: bool = True
+    exposure: float = 0.0
+    """Stops; set by the auto exposure while that is on."""
+    orbit: bool = False
+    """The light circles the grid's vertical axis, one turn in ORBIT_FRAMES frames."""
+    step: float = 1.0
+    """Cells a movement key moves the light or the sphere."""
+
+
+def default_light(scene: Scene) -> PointLight:
+    """A white point light under the ceiling, its intensity growing with the grid's
+    area (3000 at 24 cells, as docs/bounce.md lights the Cornell box)."""
+    nz, ny, nx = scene.shape
+    return PointLight((nx / 2, max(1.5, ny * 0.18), nz / 2), intensity=3000.0 * (max(scene.shape) / 24) ** 2)
+
+
+def default_sphere(scene: Scene) -> Sphere:
+    nz, ny, nx = scene.shape
+    return Sphere((nx / 3, ny * 0.72, nz * 0.42), max(1.5, 0.145 * min(scene.shape)))
+
+
+def shell_lights(light: np.ndarray, sphere: Sphere, fudge: float, count: int = fixedfunction.MAX_LIGHTS):
+    """The sphere's ambient and at most eight directional lights, picked from the volume
+    around it: the ``corners`` strategy (:func:`flowlight.light.fixedfunction.corner_lights`)
+    with the normal rule taken at the eight surface points ``centre + radius * d_i``
+    instead of at the centre. The live volume holds the sphere's own occlusion, which
+    blacks out its centre (``flowlight render`` has the light without the object; a live
+    view has only this one), so the lights come from where the light reaches it."""
+    dirs = fixedfunction.corner_directions(3)
+    points = np.asarray(sphere.centre, np.float64) + sphere.radius * dirs
+    values = sample(light, points, dirs, fudge)  # (8, C)
+    ambient = values.min(axis=0)
+    overlap = np.maximum(0.0, dirs @ dirs.T).sum(axis=1)
+    colours = (values - ambient) / overlap[:, None]
+    kept = np.argsort(-colours.sum(axis=1), kind="stable")[:count]
+    return fixedfunction.LightSet(dirs[kept], colours[kept], ambient)
+
+
+class ViewSession:
+    """The scene, its dynamic simulation, the light, the sphere and the camera."""
+
+    def __init__(self, scene: Scene, backend: str = "numpy", options=None, settings: Settings | None = None):
+        if scene.dims != 3:
+            raise FlowlightError(f"scene: {scene.name or 'this scene'} is {scene.dims}D; flowlight view draws 3D scenes (2D: flowlight paint)")
+        self.scene = scene
+        self.settings = settings or Settings()
+        self.sim = Simulation(scene, backend=backend, options=options)
+        self.home_light = default_light(scene)
+        self.light = self.home_light
+        self.sphere = default_sphere(scene)
+        self.dyn = DynamicSimulation(self.sim, lights=[self.light], objects=[self.sphere])
+        self.walls = wall_surfaces(scene)
+        self._exposure_walls = _exposure_sample(self.walls)
+        self.camera = Camera()
+        self.orbit_angle = 0.0
+        self.frames = 0  # frames the light was computed in
+        self.sim_seconds = 0.0  # the last computed frame's, waited for
+        self.status = ""
+        self._volume = None
+        self._step_once = False
+
+    # ------------------------------------------------------------------ per frame
+    def advance(self) -> bool:
+        """One frame of light when running (or a single step was asked for): move
+        what moved, iterate. True when the light changed."""
+        s = self.settings
+        if s.paused and not self._step_once:
+            return False
+        self._step_once = False
+        if s.orbit:
+            self.orbit_angle += 2 * math.pi / ORBIT_FRAMES
+            nz, ny, nx = self.scene.shape
+            radius = 0.3 * min(nx, nz)
+            x, y, _ = self.light.position
+            self._set_light((nx / 2 + radius * math.sin(self.orbit_angle), y, nz / 2 - radius * math.cos(self.orbit_angle)))
+        start = time.perf_counter()
+        self.dyn.frame(int(s.iterations_per_frame), lights=[self.light], objects=[self.sphere])
+        self.sim.backend.finish()
+        self.sim_seconds = time.perf_counter() - start
+        self.frames += 1
+        self._volume = None
+        return True
+
+    def volume(self) -> np.ndarray:
+        """Direct plus indirect light at the cells, grid + (C,) float32: what is drawn
+        (read back once after each change)."""
+        if self._volume is None:
+            self._volume = self.dyn.total_light().astype(np.float32)
+            if self.settings.auto_exposure:
+                colours = static_vertex_colours(self._volume, self._exposure_walls, self.settings.fudge)
+                self.settings.exposure = auto_exposure(colours)
+        return self._volume
+
+    def refresh(self) -> None:
+        """Read the light again before the next draw (a setting changed what is shown)."""
+        self._volume = None
+
+    def light_set(self, volume: np.ndarray):
+        """The sphere's eight lights for the fixed-function mode."""
+        return shell_lights(volume, self.sphere, self.settings.fudge)
+
+    # ------------------------------------------------------------------ moving things
+    def _inside(self, position, margin: float) -> tuple:
+        nz, ny, nx = self.scene.shape
+        return tuple(float(min(max(v, margin), n - margin)) for v, n in zip(position, (nx, ny, nz)))
+
+    def _set_light(self, position) -> None:
+        self.light = PointLight(self._inside(position, 1.5), self.light.colour, self.light.intensity)
+        self.dyn.move(lights=[self.light])
+        self._volume = None  # the direct light moved with it
+
+    def move_light(self, delta) -> None:
+        self._set_light(np.asarray(self.light.position, np.float64) + np.asarray(delta, np.float64))
+
+    def move_sphere(self, delta) -> None:
+        centre = self._inside(np.asarray(self.sphere.centre, np.float64) + np.asarray(delta, np.float64), 1.0 + self.sphere.radius)
+        self.sphere = Sphere(centre, self.sphere.radius, self.sphere.opacity)
+        self.dyn.move(objects=[self.sphere])
+        self._volume = None
+
+    def orbit_camera(self, yaw: float = 0.0, pitch: float = 0.0, zoom: float = 1.0, pan=(0.0, 0.0, 0.0)) -> None:
+        """Turn (degrees), zoom (a factor on the distance) and pan (cells) the camera."""
+        c = self.camera
+        grid = self.scene.shape
+        distance = (c.distance or 1.75 * max(grid)) * zoom
+        distance = min(max(distance, 0.2 * max(grid)), 8.0 * max(grid))
+        target = np.array(c.target if c.target is not None else (grid[2] / 2, grid[1] / 2, grid[0] / 2)) + np.asarray(pan)
+        self.camera = Camera((c.yaw + yaw + 180.0) % 360.0 - 180.0, min(max(c.pitch + pitch, -89.0), 89.0), distance,
+                             tuple(float(v) for v in target))
+
+    # ------------------------------------------------------------------ keys
+    def press(self, key: str) -> bool:
+        """Do what the shortcut ``key`` does (names as :data:`SHORTCUTS` shows them, lower
+        case: ``left``, ``shift+pageup``, ``m``, ``[``, ``space``...). False for a key
+        that is no shortcut."""
+        s = self.settings
+        shift = key.startswith("shift+")
+        name = key[len("shift+"):] if shift else key
+        if name in MOVES:
+            axis, sign = MOVES[name]
+            delta = [0.0, 0.0, 0.0]
+            delta[axis] = sign * s.step
+            (self.move_sphere if shift else self.move_light)(delta)
+        elif key == "m":
+            s.mode = MODES[(MODES.index(s.mode) + 1) % len(MODES)]
+        elif key in ("[", "]"):
+            s.fudge = round(min(max(s.fudge + (0.1 if key == "]" else -0.1), 0.0), 4.0), 2)
+            self._volume = None  # the auto exposure samples with the fudge
+        elif key in (",", "."):
+            s.iterations_per_frame = min(max(s.iterations_per_frame * 2 if key == "." else s.iterations_per_frame // 2, 1), 512)
+        elif key == "space":
+            s.paused = not s.paused
+        elif key == "n":
+            s.paused = True
+            self._step_once = True
+        elif key == "r":
+            self.sim.reset()
+            self._volume = None
+        elif key == "o":
+            s.orbit = not s.orbit
+            if s.orbit:
+                x, _, z = self.light.position
+                nz, _, nx = self.scene.shape
+                self.orbit_angle = math.atan2(x - nx / 2, -(z - nz / 2))
+        elif key == "c":
+            self.camera = Camera()
+        elif key in ("+", "="):
+            s.auto_exposure, s.exposure = False, s.exposure + 0.5
+        elif key == "-":
+            s.auto_exposure, s.exposure = False, s.exposure - 0.5
+        elif key == "a":
+            s.auto_exposure = True
+            self._volume = None
+        else:
+            return False
+        return True
+
+    def state(self) -> dict:
+        """Plain data: what the window reports of the session."""
+        s = self.settings
+        c = self.camera
+        return {
+            "mode": s.mode,
+            "fudge": s.fudge,
+            "iterations_per_frame": s.iterations_per_frame,
+            "paused": s.paused,
+            "orbit": s.orbit,
+            "auto_exposure": s.auto_exposure,
+            "exposure": s.exposure,
+            "iterations": self.sim.iterations,
+            "light_frames": self.frames,
+            "light": list(self.light.position),
+            "sphere": {"centre": list(self.sphere.centre), "radius": self.sphere.radius},
+            "camera": {"yaw": c.yaw, "pitch": c.pitch, "distance": c.distance, "target": list(c.target) if c.target else None, "fov": c.fov},
+            "path": self.dyn.path,
+        }
+
+    def release(self) -> None:
+        self.dyn.release()
+        self.sim.release()
+
+
+def _exposure_sample(walls: Surfaces) -> Surfaces:
+    """Every EXPOSURE_SAMPLE-th wall vertex that is not a lamp's: what the auto exposure
+    looks at, the same in both modes (as ``flowlight render``'s, thinned)."""
+    keep = np.flatnonzero(~walls.emission.any(axis=1))[::EXPOSURE_SAMPLE]
+    return Surfaces(walls.positions[keep], walls.normals[keep], np.zeros((0, 3), np.int32), walls.albedo[keep], walls.emission[keep])
+
+
+__all__ = ["MODES", "SHORTCUTS", "Settings", "ViewSession", "default_light", "default_sphere", "shell_lights"]
