@@ -214,6 +214,10 @@ class ViewWindow:
         draw = imgui.get_foreground_draw_list()
         draw.add_text((self.view_rect[0] + 10, self.view_rect[1] + 8), 0xFFFFFFFF,
                       f"{s.mode}   fudge {s.fudge:.2f}   {s.iterations_per_frame} it/frame   {fps:.0f} fps")
+        marker = self.light_on_screen()
+        if marker is not None:  # where the point light is: it has no mesh of its own
+            draw.add_circle_filled(marker, 7.0, 0xFF40D8FF)
+            draw.add_circle(marker, 9.0, 0xFF000000, 0, 2.0)
         self.frame += 1
         if self.frame == 3 and self.args.report:  # the layout has settled (the shortcut strip is measured)
             print(json.dumps(self.report("ready")), flush=True)
@@ -267,6 +271,17 @@ class ViewWindow:
         up = np.cross(side, forward)
         per_pixel = 2 * np.linalg.norm(target - eye) * math.tan(math.radians(c.fov) / 2) / self.view_rect[3]
         return side, up, per_pixel
+
+    def light_on_screen(self):
+        """The point light's position in window pixels (top-left origin), or None when
+        it is behind the camera or outside the view."""
+        x, y, w, h = self.view_rect
+        matrix = self.session.camera.view_projection(self.session.scene.shape, w / h)
+        clip = matrix @ np.append(np.asarray(self.session.light.position, np.float64), 1.0)
+        if clip[3] <= 0:
+            return None
+        px, py = x + (clip[0] / clip[3] + 1) / 2 * w, y + (1 - clip[1] / clip[3]) / 2 * h
+        return (float(px), float(py)) if x <= px < x + w and y <= py < y + h else None
 
     def mouse(self, imgui, io) -> None:
         mx, my = float(io.mouse_pos.x), float(io.mouse_pos.y)
