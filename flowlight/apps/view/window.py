@@ -189,12 +189,14 @@ class ViewWindow:
         imgui.set_next_window_pos((panel, height - self.keys_height))
         imgui.set_next_window_size((width - panel, self.keys_height))
         imgui.begin("shortcuts", None, flags | imgui.WindowFlags_.no_title_bar | imgui.WindowFlags_.no_scrollbar)
-        # as many columns as fit the strip, so that no shortcut is cut off
+        # as many columns as fit the strip; where not even two fit (a narrow window at a
+        # large font), the shortcuts flow as lines of "key action" pairs instead
         style = imgui.get_style()
+        avail = width - panel - 2 * style.window_padding.x
         pair = (max(imgui.calc_text_size(k).x for k, _ in SHORTCUTS) + max(imgui.calc_text_size(d).x for _, d in SHORTCUTS)
                 + 4 * style.cell_padding.x + style.item_spacing.x)
-        columns = max(1, min(4, int((width - panel - 2 * style.window_padding.x) // pair)))
-        if imgui.begin_table("keys", 2 * columns, imgui.TableFlags_.sizing_fixed_fit):
+        columns = min(4, int(avail // pair))
+        if columns >= 2 and imgui.begin_table("keys", 2 * columns, imgui.TableFlags_.sizing_fixed_fit):
             rows = -(-len(SHORTCUTS) // columns)
             for r in range(rows):
                 imgui.table_next_row()
@@ -207,6 +209,19 @@ class ViewWindow:
                     if i < len(SHORTCUTS):
                         imgui.text(SHORTCUTS[i][1])
             imgui.end_table()
+        elif columns < 2:
+            gap = imgui.calc_text_size("   ").x
+            used = 0.0
+            for key, action in SHORTCUTS:
+                size = imgui.calc_text_size(f"{key} {action}").x + gap
+                if used and used + size <= avail:
+                    imgui.same_line(0.0, gap)
+                else:
+                    used = 0.0
+                imgui.text_colored((1.0, 0.85, 0.4, 1.0), key)
+                imgui.same_line()
+                imgui.text(action)
+                used += size
         self.keys_height = imgui.get_cursor_pos_y() + imgui.get_style().window_padding.y
         imgui.end()
 
