@@ -246,3 +246,14 @@ def test_a_write_is_verified_before_it_replaces(tmp_path, monkeypatch):
         write_image(target, noise(40, 40))
     assert target.read_bytes() == OLD
     assert [p.name for p in tmp_path.iterdir()] == ["a.png"]
+
+
+def test_floats_into_an_8_bit_file_verify_as_what_the_file_holds(tmp_path):
+    # the verification compares with the levels the file can hold, not the floats given
+    from flowlight.io.images import read_image, write_image
+
+    pixels = np.random.default_rng(5).random((9, 11, 3)).astype(np.float32) * 1.2 - 0.1  # some out of [0, 1]
+    write_image(tmp_path / "x.png", pixels)
+    assert np.abs(read_image(tmp_path / "x.png") - np.clip(pixels, 0, 1)).max() <= 0.5 / 255 + 1e-6
+    write_image(tmp_path / "x.tif", pixels)  # a float TIFF holds them as they are
+    assert np.array_equal(read_image(tmp_path / "x.tif"), pixels)

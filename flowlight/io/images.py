@@ -272,6 +272,21 @@ def _write_pixels(tmp: Path, path: Path, pixels: np.ndarray, attributes, channel
         raise FlowlightError(f"{path}: cannot write ({error or 'the writer failed'})")
 
 
+_INTEGER_LEVELS = {"uint8": (np.uint8, 255), "uint16": (np.uint16, 65535)}
+
+
+def _as_stored(pixels: np.ndarray, fmt: str) -> np.ndarray:
+    """The values a file of format ``fmt`` holds for ``pixels``: floats written into an
+    8- or 16-bit file are clamped to [0, 1] and rounded to the nearest level, as
+    OpenImageIO converts them."""
+    if fmt in _INTEGER_LEVELS and pixels.dtype != _INTEGER_LEVELS[fmt][0]:
+        dtype, top = _INTEGER_LEVELS[fmt]
+        if pixels.dtype == np.uint8:
+            return (pixels.astype(np.uint32) * (top // 255)).astype(dtype)
+        return np.floor(np.clip(pixels.astype(np.float64), 0.0, 1.0) * top + 0.5).astype(dtype)
+    return pixels if pixels.dtype == np.uint8 else pixels.astype(np.float32)
+
+
 def _verify_written(tmp: Path, path: Path, pixels: np.ndarray) -> None:
     """Read the file back: its size, and for lossless formats every value, must be what
     was written. A short or damaged file is refused before it replaces anything."""
@@ -284,7 +299,8 @@ def _verify_written(tmp: Path, path: Path, pixels: np.ndarray) -> None:
             raise FlowlightError(f"{path}: the written file does not verify (cannot be read back: {_error_text() or 'unknown'})")
         try:
             spec = inp.spec()
-            fmt = "uint8" if pixels.dtype == np.uint8 else "float"
+            stored = str(spec.format)  # what the file holds: uint8, uint16, half, float ...
+            fmt = stored if stored in _INTEGER_LEVELS else ("uint8" if pixels.dtype == np.uint8 else "float")
             back = inp.read_image(0, 0, 0, spec.nchannels, fmt)
             error = _error_text(inp) if inp.has_error else ""
         except (UnicodeDecodeError, RuntimeError, ValueError) as exc:
@@ -299,7 +315,7 @@ def _verify_written(tmp: Path, path: Path, pixels: np.ndarray) -> None:
     if (spec.width, spec.height) != (w, h) or (path.suffix.lower() in LOSSLESS_SUFFIXES and spec.nchannels != c):
         raise FlowlightError(f"{path}: the written file does not verify (it reads back as {spec.width}x{spec.height}x{spec.nchannels}, not {w}x{h}x{c})")
     if path.suffix.lower() in LOSSLESS_SUFFIXES:
-        expected = pixels if pixels.dtype == np.uint8 else pixels.astype(np.float32)
+        expected = _as_stored(pixels, fmt)
         if not np.array_equal(back.reshape(expected.shape), expected, equal_nan=expected.dtype != np.uint8):
             raise FlowlightError(f"{path}: the written file does not verify (its pixels read back differently)")
 
