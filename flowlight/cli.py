@@ -102,9 +102,9 @@ or a window still exercises its real code path in seconds. Not for users."""
 
 
 def _quick(args) -> None:
-    if args.command in ("study", "bench"):
+    if args.command == "study" or (args.command == "bench" and not args.from_json):
         args.quick = True
-    if args.command == "bench":
+    if args.command == "bench" and not args.from_json:
         args.sizes, args.rounds = None, 1
     if args.command in ("paint", "view") and not args.frames:
         args.frames = 3
