@@ -37,7 +37,7 @@ def display():
     """A private Xvfb server for this module's windows; Xvfb picks a free display
     number itself (-displayfd), so parallel runs on one machine never collide."""
     read, write = os.pipe()
-    server = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-screen", "0", "1280x800x24", "-nolisten", "tcp"],
+    server = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-screen", "0", "1920x1080x24", "-nolisten", "tcp"],
                               pass_fds=(write,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     os.close(write)
     with os.fdopen(read) as pipe:  # Xvfb writes its number once it accepts connections
@@ -60,18 +60,24 @@ def _command(*args) -> list[str]:
     return [sys.executable, "-m", "flowlight.apps.paint", "--size", WINDOW, "--backend", "numpy", "--report", *map(str, args)]
 
 
-def run_paint(display, tmp_path, *args, script=None, timeout=DEADLINE):
-    """Run the window to its end; its exit report (the last --report line)."""
+def run_paint(display, tmp_path, *args, script=None, timeout=DEADLINE, every=False):
+    """Run the window to its end; its exit report (the last --report line), or with
+    ``every`` all its reports (the ready line at the third frame, then the exit)."""
     if script is not None:
         path = tmp_path / f"script-{time.monotonic_ns()}.json"
         path.write_text(json.dumps(script))
         args = (*args, "--script", path)
-    done = subprocess.run(_command(*args), env=_env(display, tmp_path / "state"), capture_output=True, text=True,
+    command = _command(*args)
+    for option in ("--size", "--backend"):  # a later one given in args wins
+        if args.count(option) and command.count(option) > 1:
+            i = command.index(option)
+            del command[i:i + 2]
+    done = subprocess.run(command, env=_env(display, tmp_path / "state"), capture_output=True, text=True,
                           timeout=timeout, cwd=tmp_path)
     assert done.returncode == 0, done.stderr[-3000:]
     reports = [json.loads(line) for line in done.stdout.splitlines() if line.startswith("{")]
     assert reports and reports[-1]["event"] == "exit", done.stdout
-    return reports[-1]
+    return reports if every else reports[-1]
 
 
 def pixel_of(shot: np.ndarray, rect, shape, x: float, y: float) -> np.ndarray:
@@ -406,3 +412,129 @@ def test_no_display_is_one_clear_line(tmp_path):
     done = subprocess.run([sys.executable, "-m", "flowlight", "paint", "room", "--frames", "1"], capture_output=True, text=True, env=env)
     assert done.returncode == 2
     assert done.stderr.strip().splitlines() == ["flowlight: error: paint: no display (DISPLAY is not set); run it on a desktop, or under Xvfb: xvfb-run flowlight paint"]
+
+
+# --------------------------------------------------------------------------- on a projector
+ROOM = (48, 96)  # the room scene, (ny, nx)
+CLEAR = np.array([0.08, 0.08, 0.1])  # the window's background behind the canvases
+
+
+def coverage(report) -> float:
+    """The share of the free area (the window less the panel and the shortcut strip)
+    that the canvases cover."""
+    fx, fy, fw, fh = report["free"]
+    return sum(w * h for _, _, w, h in report["canvas"]) / (fw * fh)
+
+
+@pytest.mark.parametrize("views", [1, 2], ids=["live", "beside-steady"])
+@pytest.mark.parametrize("free", [(420, 0, 860, 590), (567, 0, 1353, 860), (300, 0, 500, 900)], ids=["1280x800", "1920x1080", "tall"])
+def test_canvas_layout_fills_the_free_area(free, views):
+    from flowlight.apps.paint.window import canvas_layout
+
+    rects = canvas_layout(free, ROOM, views)
+    fx, fy, fw, fh = free
+    for x, y, w, h in rects:
+        assert fx <= x and x + w <= fx + fw and fy <= y and y + h <= fy + fh, (rects, free)
+        assert abs(w / h - ROOM[1] / ROOM[0]) <= 2 / h, f"cells are not square: {w}x{h}"
+    # no two views overlap, and they share the free area's larger side
+    (a, b) = rects if views == 2 else (rects[0], None)
+    if b is not None:
+        assert a[0] + a[2] <= b[0] or a[1] + a[3] <= b[1], rects
+    # as large as fits: the block of views reaches across the free area one way (less
+    # the gaps and part of a cell)
+    gap, cell = 12, rects[0][2] / ROOM[1]
+    left, top = min(r[0] for r in rects), min(r[1] for r in rects)
+    block_w, block_h = max(r[0] + r[2] for r in rects) - left, max(r[1] + r[3] for r in rects) - top
+    assert block_w >= fw - 2 * gap - 2 * cell or block_h >= fh - 2 * gap - 2 * cell, (rects, free)
+    if fw > fh:  # a landscape free area, as a projector's: most of it is canvas
+        share = sum(w * h for _, _, w, h in rects) / (fw * fh)
+        assert share > 0.55, f"the canvases cover {share:.0%} of the free area {free}: {rects}"
+
+
+@pytest.fixture(scope="module", params=["1280x800", "1920x1080"])
+def projector(request, display, tmp_path_factory):
+    """The room at a projector's window size, once alone and once with the steady
+    state beside it, each with a screenshot."""
+    size = request.param
+    tmp = tmp_path_factory.mktemp(f"projector-{size}")
+    runs = {}
+    for name, script in (("live", [{"set": {"iterations_per_frame": 64}}, {"wait": 6}]),
+                         ("beside", [{"set": {"iterations_per_frame": 64}}, {"key": "c"}, {"wait": 6}])):
+        runs[name] = run_paint(display, tmp, "room", "--size", size, "--screenshot", tmp / f"{name}.png", script=script)
+    return size, tmp, runs
+
+
+def test_canvas_fills_the_space_it_has(projector):
+    size, tmp, runs = projector
+    for name, report in runs.items():
+        assert report["window"] == [int(v) for v in size.split("x")], report["window"]
+        share = coverage(report)
+        assert share > 0.55, f"{size} {name}: the canvases cover {share:.0%} of the free area {report['free']}: {report['canvas']}"
+        shot = read_image(tmp / f"{name}.png")[..., :3]
+        assert shot.shape[:2] == tuple(report["window"][::-1])
+        fx, fy, fw, fh = (int(v) for v in report["free"])
+        # where the report puts the canvases is where they are: cells inside, the bare
+        # background around them in the free area
+        background = (np.abs(shot - CLEAR) < 1.5 / 255).all(axis=-1)
+        inside = np.zeros(shot.shape[:2], bool)
+        for x, y, w, h in report["canvas"]:
+            inside[y:y + h, x:x + w] = True
+            assert background[y:y + h, x:x + w].mean() < 0.01, f"{name}: canvas {x, y, w, h} shows the background"
+        around = ~inside[fy:fy + fh, fx:fx + fw]
+        assert background[fy:fy + fh, fx:fx + fw][around].mean() > 0.97, f"{name}: something else drawn in the free area"
+
+
+def test_panel_fits_and_text_is_readable(projector):
+    size, tmp, runs = projector
+    for name, report in runs.items():
+        panel = report["panel"]
+        assert panel["scroll_max_y"] == 0 and panel["content_height"] <= panel["window_height"], (
+            f"{size} {name}: the control panel needs {panel['content_height']:.0f} px of {panel['window_height']:.0f}: {panel}")
+        assert panel["open_sections"] == ["paint", "light flow"], panel
+        # readable from the back of a room: text at least 1/36 of the window's height
+        height = report["window"][1]
+        assert report["font_px"] >= height / 36, f"{size}: {report['font_px']} px text on a {height} px window"
+
+
+# --------------------------------------------------------------------------- the GL display
+def _gl_light_run(display, tmp_path, mode):
+    script = [
+        {"set": {"iterations_per_frame": 32, "auto_exposure": False, "exposure": -1.0}},
+        {"stroke": [[48, -2], [48, 66]], "tool": "wall", "size": 1.5, "occlusion": 0.7},
+        {"stroke": [[20, 30]], "tool": "light", "size": 1.5},
+        {"wait": 40},
+        {"screenshot": str(tmp_path / f"{mode}.png")},
+    ]
+    ready, done = run_paint(display, tmp_path, "empty", "--backend", "gl", "--display", mode, script=script, every=True)
+    assert done["backend"] == "gl" and done["message"] == "", done
+    return ready, done
+
+
+def test_gl_display_reads_nothing_back_per_frame(display, tmp_path):
+    """With the GL backend on the window's context, every frame draws the light straight
+    from the backend's textures: after the edits, the light is read back only for the
+    residual plot (every RESIDUAL_EVERY frames), never to draw it; the picture is the one
+    the read-back path draws, pixel for pixel."""
+    from flowlight.apps.paint.session import RESIDUAL_EVERY
+
+    ready, done = _gl_light_run(display, tmp_path, "auto")
+    assert done["display"] == "backend" and done["direct_frames"] >= done["frames"], done
+    frames = done["frames"] - ready["frames"]
+    for name in ("read_light", "read_previous"):
+        reads = done["reads"].get(name, 0) - ready["reads"].get(name, 0)
+        assert reads <= frames / RESIDUAL_EVERY + 1, f"{reads} {name} calls in {frames} frames: {done['reads']}"
+    # the read-back path, as a control that the count sees reads, and its picture
+    ready_rb, done_rb = _gl_light_run(display, tmp_path, "readback")
+    assert done_rb["display"] == "readback", done_rb
+    reads = done_rb["reads"]["read_light"] - ready_rb["reads"]["read_light"]
+    assert reads >= done_rb["frames"] - ready_rb["frames"] - 1, done_rb["reads"]
+    direct, read_back = (read_image(tmp_path / f"{m}.png")[..., :3] for m in ("auto", "readback"))
+    rect = done["screenshots"][str(tmp_path / "auto.png")][0]
+    assert rect == done_rb["screenshots"][str(tmp_path / "readback.png")][0]
+    x, y, w, h = rect
+    a, b = direct[y:y + h, x:x + w], read_back[y:y + h, x:x + w]
+    differ = (a != b).any(axis=-1)
+    assert not differ.any(), (f"{differ.sum()} of {differ.size} canvas pixels differ, the first at (y, x) "
+                              f"{np.argwhere(differ)[0]}: {a[differ][0]} drawn direct, {b[differ][0]} read back")
+    lit = pixel_of(direct, rect, BLANK, 30, 31)
+    assert lit.max() > 0.2 and pixel_of(direct, rect, BLANK, 60, 31).max() > 0, "the light did not reach the picture"

@@ -1,35 +1,12 @@
-// The classroom paint demo's display, fragment stage: one cell of the grid = one texel, drawn with
-// nearest filtering so cells stay large squares. Light is tone-mapped as
-// flowlight.io.images.tone_map does (x = L * 2^exposure, d = 1 - exp(-x), sRGB).
+// The classroom paint demo's display from a light texture the window uploaded (the numpy
+// backend's light, read back each frame, and the steady state shown beside).
+#include "paint/shade.glsl"
 in vec2 uv;
 out vec4 colour;
 uniform sampler2D light;      // RGB32F, the light per cell (linear, HDR)
-uniform sampler2D painting;   // RGB8, the painted legend image (as stored)
-uniform float exposure_scale; // 2^exposure
-uniform vec3 wall_colour;     // display space
-uniform bool grid_lines;
-
-vec3 srgb(vec3 x) {
-    return mix(12.92 * x, 1.055 * pow(x, vec3(1.0 / 2.4)) - 0.055, step(vec3(0.0031308), x));
-}
 
 void main() {
-    ivec2 size = textureSize(light, 0);
-    ivec2 cell = clamp(ivec2(uv * vec2(size)), ivec2(0), size - 1);
-    vec3 L = texelFetch(light, cell, 0).rgb;
-    vec3 p = texelFetch(painting, cell, 0).rgb;
-    vec3 shown = srgb(1.0 - exp(-L * exposure_scale));
-    bool grey = max(p.r, max(p.g, p.b)) - min(p.r, min(p.g, p.b)) <= 2.0 / 255.0 + 1e-4;
-    if (grey) {
-        // walls and grey occluders: blend the wall colour in by their occlusion
-        shown = mix(wall_colour, shown, p.r);
-    } else {
-        shown = max(shown, p);  // a lamp shows its painted colour at least
-    }
-    if (grid_lines) {
-        vec2 f = fract(uv * vec2(size));
-        vec2 w = fwidth(uv * vec2(size));
-        if (f.x < w.x || f.y < w.y) shown *= 0.85;
-    }
-    colour = vec4(shown, 1.0);
+    ivec2 size = textureSize(painting, 0);
+    ivec2 cell = cell_under(uv, size);
+    colour = shade(uv, size, cell, texelFetch(light, cell, 0).rgb);
 }

@@ -86,8 +86,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--boundary", choices=BOUNDARIES, default="dark")
     p.add_argument("--size", type=functools.partial(window_size, smallest=200), default=(1280, 800),
                    help="window size WIDTHxHEIGHT, at least 200x200 (default 1280x800)")
-    p.add_argument("--font-scale", type=positive_number, default=1.6, help="UI scale for the back of the room (default 1.6)")
+    p.add_argument("--font-scale", type=positive_number, default=1.6, help="UI scale for the back of the room at 1280x800; "
+                   "the text grows and shrinks with the window from there (default 1.6)")
     p.add_argument("--fullscreen", action="store_true", help="start full screen (F11 toggles)")
+    p.add_argument("--display", choices=("auto", "readback"), default="auto",
+                   help="auto: with the GL backend on the window's context, draw its light textures directly (no read back); "
+                   "readback: read the light back every frame and draw that, as the numpy path does")
+    p.add_argument("--timing", action="store_true", help="wait for the GPU after each part of a frame, so that --report's "
+                   "parts_ms (iterations, display) include their GPU work (a little slower)")
     p.add_argument("--fresh", action="store_true", help="ignore the autosave and start from room")
     p.add_argument("--script", help="play a JSON script of strokes, keys and waits (docs/paint.md)")
     p.add_argument("--frames", type=whole_number, default=0, help="quit after N frames (or when the script ends, if later)")

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from flowlight.apps.paint.model import STARTERS, Painting, lamp_colour, starting_painting
+from flowlight.backends.base import relative_residual
 from flowlight.io.images import auto_exposure
 from flowlight.model.errors import FlowlightError, NotConvergentError
 from flowlight.model.steady import steady_state
@@ -31,7 +32,8 @@ TOOLS = ("wall", "eraser", "light")
 BOUNDARIES = ("dark", "clamp", "sky")
 SKY = "sky:0.2,0.3,0.5"
 RESIDUAL_EVERY = 4
-"""Frames between residual measurements (and auto exposure updates)."""
+"""Frames between residual measurements (and auto exposure updates): the one read back
+of a display that draws the GL backend's light straight from its textures."""
 
 
 # --------------------------------------------------------------------------- the autosave
@@ -110,6 +112,10 @@ class PaintSession:
         self._frames = 0
         self._exposure = (-1, 0.0)
         self._last_light = np.zeros(painting.shape + (3,), np.float32)
+        self._sampled: np.ndarray | None = None  # the light read with the last residual
+        self.reads = collections.Counter()
+        """How often the light was read back from the backend (``read_light``,
+        ``read_previous``), over every simulation this session made."""
         self.rebuild()
 
     # ------------------------------------------------------------------ simulation
@@ -128,8 +134,9 @@ class PaintSession:
                 self.painting.scene(), self.backend, kernel=s.kernel, boundary=self._boundary(),
                 self_weight=s.self_weight, options=self.options_factory(),
             )
-            if light is not None and light.shape == self.sim.light.shape:
+            if light is not None and light.shape == self.sim.scene.shape + (self.sim.scene.channels,):
                 self.sim.set_light(light)
+            self._count_reads(self.sim.backend)
             self.message = ""
         except FlowlightError as exc:
             self.sim = None
@@ -137,6 +144,17 @@ class PaintSession:
         self._scene_version = self.painting.version
         self.residuals.clear()
         self.steady_version = -1
+
+    def _count_reads(self, backend) -> None:
+        """Count ``backend``'s read backs in :attr:`reads` (its own internal ones too)."""
+        for name in ("read_light", "read_previous"):
+            method = getattr(backend, name)
+
+            def counted(*args, _method=method, _name=name, **kwargs):
+                self.reads[_name] += 1
+                return _method(*args, **kwargs)
+
+            setattr(backend, name, counted)
 
     def sync_scene(self) -> None:
         """Give the simulation the painting's scene (no reset: the light keeps flowing)."""
@@ -163,8 +181,10 @@ class PaintSession:
             self.sim.step(n)
             self._frames += 1
             if self._frames % RESIDUAL_EVERY == 0 or n == 1:
-                # reading both light fields back costs on a GPU backend: not every frame
-                r = self.sim.residual
+                # reading both light fields back costs on a GPU backend: not every frame;
+                # the light read is kept for the auto exposure of a display that reads none
+                self._sampled = light = self.sim.light
+                r = relative_residual(light, self.sim.backend.read_previous())
                 self.residuals.append(math.log10(r) if r > 0 else -8.0)
         except FlowlightError as exc:
             self.message = _explain(exc)
@@ -194,11 +214,17 @@ class PaintSession:
                 self.status = "steady state: " + _explain(exc)
         return self.steady
 
-    def exposure(self, light: np.ndarray) -> float:
-        """The display exposure: the slider's, or auto (re-measured every few frames)."""
+    def exposure(self, light: np.ndarray | None = None) -> float:
+        """The display exposure: the slider's, or auto (re-measured every few frames)
+        from ``light``, or, without it, from the light last read with the residual
+        (a display that draws the backend's textures reads nothing else)."""
         if not self.settings.auto_exposure:
             return self.settings.exposure
         frame, value = self._exposure
+        if light is None:
+            light = self._sampled
+            if light is None:
+                return value
         if frame < 0 or self._frames - frame >= RESIDUAL_EVERY or self._frames < frame:
             value = auto_exposure(light)
             self._exposure = (self._frames, value)

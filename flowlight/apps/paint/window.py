@@ -1,12 +1,15 @@
 """The paint demo's window: imgui-bundle controls and moderngl drawing on the window's
 own GL context, mouse and keyboard.
 
-This module owns :class:`PaintWindow`: the layout (controls on the left, the grid
-scaled to the rest with square cells, the shortcut strip under it), drawing the
-painting and its light (``shaders/paint/display.vert|frag``), turning the mouse and
-keys into the session's strokes and shortcuts, screenshots, full screen, and what the
-window reports about itself (``--report`` lines and the ``--state`` file). Everything
-it does to the painting goes through :class:`~flowlight.apps.paint.session.PaintSession`.
+This module owns :class:`PaintWindow`: the layout (controls on the left in folding
+sections, the grid scaled to fill the rest with square cells, the shortcut strip under
+it, text scaled with the window: :func:`canvas_layout`, :func:`text_scale`), drawing the
+painting and its light (``shaders/paint/``: from a light texture the window uploads, or,
+when the GL backend runs on the window's own context, straight from the backend's light
+textures with nothing read back), turning the mouse and keys into the session's strokes
+and shortcuts, screenshots, full screen, and what the window reports about itself
+(``--report`` lines and the ``--state`` file). Everything it does to the painting goes
+through :class:`~flowlight.apps.paint.session.PaintSession`.
 """
 
 from __future__ import annotations
@@ -27,6 +30,46 @@ from flowlight.apps.paint.session import BOUNDARIES, SHORTCUTS, TOOLS, PaintSess
 from flowlight.backends import get_backend
 from flowlight.io.images import WALL_COLOUR, write_image
 from flowlight.model.errors import FlowlightError
+
+
+REFERENCE_SIZE = (1280, 800)
+"""The window size at which ``--font-scale`` is the text scale (1.6: readable from the
+back of a classroom); text grows and shrinks with the window from there."""
+GAP = 12.0
+"""Pixels between and around the canvases."""
+SECTIONS = (("paint", True), ("light flow", True), ("scenes and files", False))
+"""The control panel's folding sections and whether each starts open: the open ones fit
+a 1280 x 800 window at the default font scale without scrolling."""
+
+
+def text_scale(width: float, height: float, font_scale: float) -> float:
+    """imgui's main font scale for a window of ``width`` x ``height`` pixels:
+    ``font_scale`` at :data:`REFERENCE_SIZE`, in proportion to the window's smaller
+    ratio to it (so a 1920 x 1080 projector gets 1.35 times the text of 1280 x 800),
+    within 0.6 and 3 times."""
+    factor = min(width / REFERENCE_SIZE[0], height / REFERENCE_SIZE[1])
+    return font_scale * min(3.0, max(0.6, factor))
+
+
+def canvas_layout(free, shape, views: int, gap: float = GAP) -> list[tuple[int, int, int, int]]:
+    """The canvas rectangles ``(x, y, width, height)`` in whole window pixels (top-left
+    origin) of ``views`` views of a grid of ``shape = (ny, nx)`` cells in the free area
+    ``free = (x, y, width, height)``: square cells as large as fit, the views side by
+    side or stacked, whichever gives larger cells, the block centred."""
+    x0, y0, fw, fh = free
+    ny, nx = shape
+    best = None
+    for columns in range(1, views + 1):
+        rows = -(-views // columns)
+        scale = min((fw - gap * (columns + 1)) / columns / nx, (fh - gap * (rows + 1)) / rows / ny)
+        if best is None or scale > best[0]:
+            best = (max(scale, 0.1), columns, rows)
+    scale, columns, rows = best
+    cw, ch = int(nx * scale), int(ny * scale)
+    left = x0 + (fw - (columns * cw + (columns - 1) * gap)) / 2
+    top = y0 + (fh - (rows * ch + (rows - 1) * gap)) / 2
+    return [(int(round(left + (i % columns) * (cw + gap))), int(round(top + (i // columns) * (ch + gap))), cw, ch)
+            for i in range(views)]
 
 
 def _gl_backend_available() -> bool:
@@ -65,13 +108,26 @@ class PaintWindow:
         self.keys_pressed = 0
         self.last_key = ""
         self._checksum = (-1, "")
+        self.free_rect = (0.0, 0.0, 0.0, 0.0)  # the window less the panel and the shortcut strip
+        self.panel_fit: dict = {}  # the control panel's content height against its window's, as drawn
+        self.font_px = 0.0
+        self.open_sections: list[str] = []
+        # the demo's own timer, per part of a frame (ms): the iterations (advance), the
+        # canvases (display), the frame; with --timing each part waits for the GPU
+        self.part_times: dict[str, list] = {"iterations": [], "display": []}
+        self._uploaded: dict[str, object] = {}  # texture name -> what it holds (skip same uploads)
+        self._backend_programs: dict = {}  # display programs by the backend's light defines
+        self.direct_frames = 0  # frames drawn straight from the backend's light textures
 
     # ------------------------------------------------------------------ GL
     def post_init(self) -> None:
         import moderngl
 
+        from flowlight.backends.gl.context import glsl_prelude
+
         self.ctx = moderngl.create_context()
-        self.program = resources.glsl_program(self.ctx, "paint/display.vert", "paint/display.frag", version="#version 330 core")
+        self.glsl_version = glsl_prelude(self.ctx.version_code)
+        self.program = resources.glsl_program(self.ctx, "paint/display.vert", "paint/display.frag", version=self.glsl_version)
         self.vao = self.ctx.vertex_array(self.program, [])
         self.textures = {}
         backend, options = self.args.backend, None
@@ -86,17 +142,49 @@ class PaintWindow:
         self.backend_label = backend
         self.session = self.session_factory(backend, options)
 
-    def _texture(self, name, data: np.ndarray, dtype: str):
+    def _texture(self, name, data: np.ndarray, dtype: str, holds=None):
+        """Texture ``name`` with ``data`` on it; written only when ``holds`` (what the
+        data is, e.g. a painting version) differs from the last write, or is None."""
         h, w, c = data.shape
         tex = self.textures.get(name)
-        if tex is None or tex.size != (w, h) or tex.dtype != dtype:
+        if tex is None or tex.size != (w, h) or tex.dtype != dtype or tex.components != c:
             if tex is not None:
                 tex.release()
             tex = self.ctx.texture((w, h), c, dtype=dtype)
             tex.filter = (self.ctx.NEAREST, self.ctx.NEAREST)
             self.textures[name] = tex
-        tex.write(np.ascontiguousarray(data).tobytes())
+            self._uploaded.pop(name, None)
+        if holds is None or self._uploaded.get(name) != holds:
+            tex.write(np.ascontiguousarray(data).tobytes())
+            self._uploaded[name] = holds
         return tex
+
+    def _light_view(self):
+        """The GL backend's light as it is now (``GLBackend.light_view``), when this window
+        draws it straight from the backend's textures; else None (the light is read back)."""
+        sim = self.session.sim
+        if self.args.display == "readback" or sim is None or not hasattr(sim.backend, "light_view"):
+            return None
+        if getattr(sim.backend, "ctx", None) is not self.ctx:
+            return None
+        return sim.backend.light_view()
+
+    def _backend_program(self, view):
+        """The display program that reads the backend's light textures (built once per
+        layout of them: a new kernel or grid size may need another)."""
+        key = tuple(sorted(view.defines.items()))
+        program = self._backend_programs.get(key)
+        if program is None:
+            program = resources.glsl_program(self.ctx, "paint/display.vert", "paint/display_backend.frag",
+                                             version=self.glsl_version, defines=view.defines)
+            self._backend_programs[key] = (program, self.ctx.vertex_array(program, []))
+        return self._backend_programs[key]
+
+    def _sync(self) -> None:
+        """With ``--timing``: wait until the GPU has done what was asked so far, so that
+        the part just timed holds its GPU work (the frame is a little slower so)."""
+        if self.args.timing:
+            self.ctx.finish()
 
     def background(self) -> None:
         """Step the light and draw the grid (behind the imgui controls)."""
@@ -108,30 +196,58 @@ class PaintWindow:
             self.all_frame_times.append(dt)
         self._last = now
         session.advance()
-        light = session.light()
+        self._sync()
+        start = time.perf_counter()
+        self.part_times["iterations"].append(start - now)
+        self.draw_canvases()
+        self._sync()
+        self.part_times["display"].append(time.perf_counter() - start)
+
+    def draw_canvases(self) -> None:
+        """Draw the live light (and the steady state beside it) into the canvas
+        rectangles: straight from the GL backend's textures when it shares this context
+        (nothing read back), else from a texture of the light read back this frame."""
+        session = self.session
         ctx = self.ctx
         ctx.screen.use()  # a GL backend may have left its own framebuffer bound
         w, h = ctx.screen.size
         ctx.viewport = (0, 0, w, h)
         ctx.clear(0.08, 0.08, 0.1)
-        views = [light]
+        live = self._light_view()
+        if live is not None:
+            self.direct_frames += 1
+            light = None
+            exposure = session.exposure()  # from the light sampled with the residual
+        else:
+            light = session.light()
+            exposure = session.exposure(light)
+        views = [live if live is not None else light]
         if session.settings.compare:
             steady = session.steady_light()
-            views.append(steady if steady is not None else np.zeros_like(light))
-        paint_tex = self._texture("painting", session.painting.pixels, "f1")
-        exposure = session.exposure(light)
+            views.append(steady if steady is not None else np.zeros(session.painting.shape + (3,), np.float32))
+        painting = session.painting
+        paint_tex = self._texture("painting", painting.pixels, "f1", holds=(painting.version, painting.shape))
         for i, (rect, view) in enumerate(zip(self.canvas_rects, views)):
             x, y, rw, rh = rect
-            tex = self._texture(f"light{i}", view.astype(np.float32), "f4")
-            tex.use(0)
-            paint_tex.use(1)
-            self.program["light"] = 0
-            self.program["painting"] = 1
-            self.program["exposure_scale"] = float(2.0 ** exposure)
-            self.program["wall_colour"] = tuple(float(v) for v in WALL_COLOUR)
-            self.program["grid_lines"] = bool(rw / session.painting.shape[1] >= 8)
+            if isinstance(view, np.ndarray):
+                program, vao = self.program, self.vao
+                holds = None if i == 0 else (session.steady_version, id(view))  # the steady state: once per solve
+                self._texture(f"light{i}", view.astype(np.float32, copy=False), "f4", holds=holds).use(0)
+                program["light"] = 0
+                unit = 1
+            else:
+                program, vao = self._backend_program(view)
+                for k, texture in enumerate(view.textures):
+                    texture.use(location=k)
+                    program[f"light_{k}"] = k
+                unit = len(view.textures)
+            paint_tex.use(unit)
+            program["painting"] = unit
+            program["exposure_scale"] = float(2.0 ** exposure)
+            program["wall_colour"] = tuple(float(v) for v in WALL_COLOUR)
+            program["grid_lines"] = bool(rw / painting.shape[1] >= 8)
             ctx.viewport = (int(x), int(h - y - rh), int(rw), int(rh))
-            self.vao.render(mode=ctx.TRIANGLE_STRIP, vertices=4)
+            vao.render(mode=ctx.TRIANGLE_STRIP, vertices=4)
         ctx.viewport = (0, 0, w, h)
 
     def before_swap(self) -> None:
@@ -152,16 +268,11 @@ class PaintWindow:
 
     # ------------------------------------------------------------------ layout
     def layout(self, width: float, height: float, panel: float) -> None:
-        """The canvas rectangles (window pixels, top-left origin), aspect kept."""
-        ny, nx = self.session.painting.shape
+        """The canvas rectangles (window pixels, top-left origin) filling the free area
+        right of the panel and above ``height``, cell aspect kept (:func:`canvas_layout`)."""
+        self.free_rect = (float(panel), 0.0, float(width - panel), float(max(height, 1.0)))
         views = 2 if self.session.settings.compare else 1
-        gap = 12.0
-        area_w = (width - panel - gap * (views + 1)) / views
-        area_h = height - 2 * gap
-        scale = max(0.1, min(area_w / nx, area_h / ny))
-        cw, ch = nx * scale, ny * scale
-        top = gap + (area_h - ch) / 2
-        self.canvas_rects = [(panel + gap + i * (area_w + gap) + (area_w - cw) / 2, top, cw, ch) for i in range(views)]
+        self.canvas_rects = canvas_layout(self.free_rect, self.session.painting.shape, views)
 
     def cell_at(self, mx: float, my: float):
         """Cell position (x, y) under window pixel (mx, my) on the live canvas, or None."""
@@ -179,8 +290,12 @@ class PaintWindow:
         session = self.session
         s = session.settings
         io = imgui.get_io()
+        style = imgui.get_style()
         width, height = io.display_size.x, io.display_size.y
-        panel = min(max(width * 0.34, 360.0), width * 0.6)
+        # text in proportion to the window (set before any window begins: it applies to all)
+        style.font_scale_main = text_scale(width, height, self.args.font_scale)
+        em = style.font_size_base * style.font_scale_main * style.font_scale_dpi
+        panel = float(int(min(max(17.5 * em, 300.0), width * 0.5)))  # the widest row: a slider and its label
         self.layout(width, height - self.keys_height, panel)
         self.script.step(session, self)
         self.keyboard(imgui, io)
@@ -189,95 +304,126 @@ class PaintWindow:
         imgui.set_next_window_pos((0, 0))
         imgui.set_next_window_size((panel, height))
         flags = imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize | imgui.WindowFlags_.no_collapse
-        imgui.begin("flowlight paint", None, flags)
+        # no title bar: the window's own title says "flowlight paint", and the line is worth more to the controls
+        imgui.begin("flowlight paint", None, flags | imgui.WindowFlags_.no_title_bar)
+        self.font_px = float(imgui.get_font_size())
         imgui.push_item_width(panel * 0.5)  # room for the labels at a large font
         fps = len(self.frame_times) / sum(self.frame_times) if self.frame_times and sum(self.frame_times) > 0 else 0.0
         ms = 1e3 / fps if fps else 0.0
         iters = session.sim.iterations if session.sim is not None else 0
         imgui.text(f"{session.painting.shape[1]}x{session.painting.shape[0]} cells, backend {self.backend_label}")
-        imgui.text(f"iteration {iters}   frame {ms:.1f} ms ({fps:.0f} fps)")
+        imgui.text(f"iteration {iters}   {ms:.0f} ms ({fps:.0f} fps)")
         if session.message:
             imgui.text_colored((1.0, 0.45, 0.35, 1.0), session.message)
         if session.residuals:
             values = np.array(session.residuals, np.float32)
             imgui.plot_lines("##residual", values, overlay_text=f"log10 residual {values[-1]:.2f}",
-                             scale_min=-8.0, scale_max=0.0, graph_size=(panel - 30, 80))
-        imgui.separator()
-        for tool in TOOLS:
-            if imgui.radio_button(tool, s.tool == tool):
-                s.tool = tool
+                             scale_min=-8.0, scale_max=0.0, graph_size=(-1.0, 2.5 * self.font_px))
+        self.open_sections = []
+
+        def section(index: int) -> bool:
+            name, default_open = SECTIONS[index]
+            shown = imgui.collapsing_header(name, imgui.TreeNodeFlags_.default_open if default_open else 0)
+            if shown:
+                self.open_sections.append(name)
+            return shown
+
+        if section(0):
+            for tool in TOOLS:
+                if imgui.radio_button(tool, s.tool == tool):
+                    s.tool = tool
+                imgui.same_line()
+            imgui.new_line()
+            _, s.brush = imgui.slider_float("brush", s.brush, 0.5, 32.0, "%.1f cells")
+            _, s.occlusion = imgui.slider_float("occlusion", s.occlusion, 0.0, 1.0, "%.2f")
+            changed, colour = imgui.color_edit3("light colour", list(s.light_colour))
+            if changed:
+                s.light_colour = tuple(colour)
+            changed, intensity = imgui.slider_float("intensity", session.painting.intensity, 0.1, 10000.0, "%.1f",
+                                                    imgui.SliderFlags_.logarithmic)
+            if changed:
+                session.painting.intensity = intensity
+                session.painting.version += 1
+            if imgui.button("undo"):
+                session.press("ctrl+z")
             imgui.same_line()
-        imgui.new_line()
-        _, s.brush = imgui.slider_float("brush", s.brush, 0.5, 32.0, "%.1f cells")
-        _, s.occlusion = imgui.slider_float("occlusion", s.occlusion, 0.0, 1.0, "%.2f")
-        changed, colour = imgui.color_edit3("light colour", list(s.light_colour))
-        if changed:
-            s.light_colour = tuple(colour)
-        changed, intensity = imgui.slider_float("intensity", session.painting.intensity, 0.1, 10000.0, "%.1f",
-                                                imgui.SliderFlags_.logarithmic)
-        if changed:
-            session.painting.intensity = intensity
-            session.painting.version += 1
-        if imgui.button("undo"):
-            session.press("ctrl+z")
-        imgui.same_line()
-        if imgui.button("redo"):
-            session.press("ctrl+y")
-        imgui.separator()
-        _, s.iterations_per_frame = imgui.slider_int("iterations/frame", s.iterations_per_frame, 1, 512)
-        for k in (4, 8):
-            if imgui.radio_button(f"kernel {k}", s.kernel == k) and s.kernel != k:
-                s.kernel = k
+            if imgui.button("redo"):
+                session.press("ctrl+y")
+        if section(1):
+            _, s.iterations_per_frame = imgui.slider_int("iterations/frame", s.iterations_per_frame, 1, 512)
+            for k in (4, 8):
+                if imgui.radio_button(f"kernel {k}", s.kernel == k) and s.kernel != k:
+                    s.kernel = k
+                    session.rebuild()
+                imgui.same_line()
+            imgui.new_line()
+            changed, sw = imgui.slider_float("self_weight", s.self_weight, 0.0, 0.95, "%.2f")
+            if imgui.is_item_deactivated_after_edit() or (changed and not imgui.is_item_active()):
+                s.self_weight = sw
                 session.rebuild()
+            elif changed:
+                s.self_weight = sw
+            for b in BOUNDARIES:
+                if imgui.radio_button(b, s.boundary == b) and s.boundary != b:
+                    s.boundary = b
+                    session.rebuild()
+                imgui.same_line()
+            imgui.new_line()
+            _, s.auto_exposure = imgui.checkbox("auto exposure", s.auto_exposure)
             imgui.same_line()
-        imgui.new_line()
-        changed, sw = imgui.slider_float("self_weight", s.self_weight, 0.0, 0.95, "%.2f")
-        if imgui.is_item_deactivated_after_edit() or (changed and not imgui.is_item_active()):
-            s.self_weight = sw
-            session.rebuild()
-        elif changed:
-            s.self_weight = sw
-        for b in BOUNDARIES:
-            if imgui.radio_button(b, s.boundary == b) and s.boundary != b:
-                s.boundary = b
-                session.rebuild()
+            imgui.set_next_item_width(-1.0)  # the rest of the line, not past the panel's edge
+            _, s.exposure = imgui.slider_float("##exposure", s.exposure, -12.0, 8.0, "exposure %.1f")
+            if imgui.button("run" if s.paused else "pause"):
+                session.press("space")
+            for label, key in (("step", "n"), ("reset", "r"), ("steady" if not s.compare else "hide steady", "c")):
+                imgui.same_line()
+                if imgui.button(label):
+                    session.press(key)
+        if section(2):
+            for i, name in enumerate(STARTERS):
+                if imgui.button(name):
+                    session.press(str(i + 1))
+                imgui.same_line()
+            imgui.new_line()
+            _, self.path_text = imgui.input_text("image", self.path_text)
+            if imgui.button("load image") and self.path_text:
+                session.load(self.path_text)
             imgui.same_line()
-        imgui.new_line()
-        _, s.auto_exposure = imgui.checkbox("auto exposure", s.auto_exposure)
-        imgui.same_line()
-        _, s.exposure = imgui.slider_float("exposure", s.exposure, -12.0, 8.0, "%.1f")
-        if imgui.button("run" if s.paused else "pause"):
-            session.press("space")
-        for label, key in (("step", "n"), ("reset", "r"), ("steady" if not s.compare else "hide steady", "c")):
+            if imgui.button("save"):
+                session.save(self.path_text or None)
             imgui.same_line()
-            if imgui.button(label):
-                session.press(key)
-        imgui.separator()
-        for i, name in enumerate(STARTERS):
-            if imgui.button(name):
-                session.press(str(i + 1))
-            imgui.same_line()
-        imgui.new_line()
-        _, self.path_text = imgui.input_text("image", self.path_text)
-        if imgui.button("load image") and self.path_text:
-            session.load(self.path_text)
-        imgui.same_line()
-        if imgui.button("save"):
-            session.save(self.path_text or None)
-        imgui.same_line()
-        if imgui.button("screenshot"):
-            self.request_screenshot(Path(f"paint-screenshot-{time.strftime('%Y%m%d-%H%M%S')}.png"))
+            if imgui.button("screenshot"):
+                self.request_screenshot(Path(f"paint-screenshot-{time.strftime('%Y%m%d-%H%M%S')}.png"))
+            imgui.text_wrapped(f"autosave: {autosave_path()}")
         if session.status:
+            imgui.separator()
             imgui.text_wrapped(session.status)
-        imgui.text_wrapped(f"autosave: {autosave_path()}")
         imgui.pop_item_width()
+        # what the panel needs against what it has (the report's "panel"): the content's
+        # bottom (the cursor sits one item spacing below the last item) plus the padding
+        self.panel_fit = {
+            "content_height": float(imgui.get_cursor_pos_y() - style.item_spacing.y + style.window_padding.y),
+            "window_height": float(imgui.get_window_height()),
+            "scroll_max_y": float(imgui.get_scroll_max_y()),
+            "width": panel,
+            "open_sections": list(self.open_sections),
+        }
         imgui.end()
 
         # every shortcut, always on screen, in a strip under the grid
         imgui.set_next_window_pos((panel, height - self.keys_height))
         imgui.set_next_window_size((width - panel, self.keys_height))
         imgui.begin("shortcuts", None, flags | imgui.WindowFlags_.no_title_bar | imgui.WindowFlags_.no_scrollbar)
-        columns = 3
+        # as many columns as fit the strip's width at this font, so it stays few rows high
+        # (each column pair as wide as its own widest key and text, as the table sizes it)
+        keys = [(imgui.calc_text_size(k).x, imgui.calc_text_size(t).x) for k, t in SHORTCUTS]
+        avail, pad = width - panel - 2 * style.window_padding.x, style.cell_padding.x
+        columns = 1
+        for c in range(2, 7):
+            rows = -(-len(keys) // c)
+            groups = [keys[i:i + rows] for i in range(0, len(keys), rows)]
+            if sum(max(k for k, _ in g) + max(t for _, t in g) + 4 * pad for g in groups) <= avail:
+                columns = c
         if imgui.begin_table("keys", 2 * columns, imgui.TableFlags_.sizing_fixed_fit):
             rows = -(-len(SHORTCUTS) // columns)
             for r in range(rows):
@@ -404,9 +550,24 @@ class PaintWindow:
         """What ``--report`` prints: the frame rate by this window's own frame timer
         (the first frames, which compile shaders, left out), the canvas rectangles in
         window pixels (x, y from the top left, width, height), the message and the
-        status line shown, and the autosave restored at the start (None when none was)."""
-        times = np.array(self.all_frame_times[min(5, max(0, len(self.all_frame_times) - 1)):])
+        status line shown, and the autosave restored at the start (None when none was).
+        Also: the window's size, the free area the canvases share (``free``: the window
+        less the panel and the shortcut strip), the panel's fit (``panel``: its content
+        height against its window height, imgui's scroll range, the open sections), the
+        font's pixel size; the mean ms of a frame's parts (``parts_ms``: the iterations,
+        the canvases, the rest is the window's own work; with ``--timing`` each part
+        waits for the GPU), how the light reached the screen (``display``: ``backend``
+        when every frame was drawn from the GL backend's textures) and how often the
+        light was read back (``reads``: the backend's ``read_light`` and
+        ``read_previous`` calls over the run)."""
+        skip = min(5, max(0, len(self.all_frame_times) - 1))
+        times = np.array(self.all_frame_times[skip:])
         session = self.session
+        parts = {name: float(np.mean(values[skip:]) * 1e3) if values[skip:] else 0.0 for name, values in self.part_times.items()}
+        if self.ctx is not None:
+            size = list(self.ctx.screen.size)
+        else:
+            size = []
         return {
             "event": event,
             "frames": self.frame,
@@ -420,6 +581,15 @@ class PaintWindow:
             "message": session.message if session else "",
             "status": session.status if session else "",
             "restored": str(session.restored_from) if session and session.restored_from else None,
+            "window": size,
+            "free": list(self.free_rect),
+            "panel": dict(self.panel_fit),
+            "font_px": self.font_px,
+            "parts_ms": parts,
+            "timing": bool(self.args.timing),
+            "display": "backend" if self.frame and self.direct_frames >= self.frame else ("readback" if not self.direct_frames else "mixed"),
+            "direct_frames": self.direct_frames,
+            "reads": dict(session.reads) if session else {},
         }
 
     def state(self) -> dict:
