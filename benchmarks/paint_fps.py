@@ -1,13 +1,21 @@
-"""Frames per second of the classroom paint demo, by the demo's own frame timer.
+"""The classroom paint demo's frame time and its parts, by the demo's own frame timer.
 
-    .venv/bin/python benchmarks/paint_fps.py [--backend auto|gl|numpy] [--cells 256]
-        [--iterations 16] [--frames 120] [--size 1280x800]
+    .venv/bin/python benchmarks/paint_fps.py [--backend auto|gl|numpy] [--sizes 640x400,1280x800]
+        [--cells 256] [--iterations 16] [--frames 120] [--repeat 1] [--json FILE]
 
-A benchmark, not a test: it paints a 256 x 256 scene (two rooms, a door, three lamps),
-runs the real window for ``--frames`` frames at ``--iterations`` per frame, and prints the
-demo's ``--report`` line (the frame rate leaves out the first frames, which compile
-shaders). Without a ``DISPLAY`` it starts a private Xvfb. The target is 30 fps on
-llvmpipe with the GL backend; see docs/paint.md for measured figures.
+A benchmark, not a test. It paints a 256 x 256 scene (two rooms, a door, three lamps)
+and, for each window size, runs the real window three times for ``--frames`` frames:
+
+- ``paused``: the simulation paused: the window alone, drawing the still light;
+- ``running``: ``--iterations`` iterations per frame: the frame as a class sees it;
+- ``timed``: the same with ``--timing``, which waits for the GPU after each part so
+  that the report's parts (iterations, display) hold their GPU work; the rest of that
+  frame is the window's own (imgui, the swap).
+
+The runs are interleaved (``--repeat`` rounds) and the medians are printed, one JSON
+line per run and a Markdown table with the target of issue 16: the running frame at
+most 1.3 times the paused frame. The load average is printed with it, since the machine
+is shared. Without a ``DISPLAY`` it starts a private Xvfb. docs/paint.md has the figures.
 """
 
 from __future__ import annotations
@@ -15,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -22,6 +31,10 @@ import time
 from pathlib import Path
 
 from flowlight.apps.paint import Painting
+
+TARGET = 1.3
+"""Issue 16's target: the frame with the GL backend at most 1.3 x the paused window's, at 1280 x 800."""
+
 
 def scene_image(folder: Path, n: int) -> Path:
     painting = Painting.blank((n, n))
@@ -36,16 +49,38 @@ def scene_image(folder: Path, n: int) -> Path:
     painting.save(path)
     return path
 
+
+def run_window(env, cwd: Path, image: Path, args, size: str, kind: str) -> dict:
+    """One window run; its exit report."""
+    command = [sys.executable, "-m", "flowlight.apps.paint", str(image), "--backend", args.backend, "--iterations",
+               str(args.iterations), "--frames", str(args.frames), "--size", size, "--report"]
+    if kind == "paused":
+        script = cwd / "paused.json"
+        script.write_text(json.dumps([{"set": {"paused": True}}]))
+        command += ["--script", str(script)]
+    if kind == "timed":
+        command.append("--timing")
+    done = subprocess.run(command, env=env, capture_output=True, text=True, cwd=cwd)
+    if done.returncode:
+        raise SystemExit(f"paint_fps: the window failed ({kind} {size}): {done.stderr[-2000:]}")
+    return json.loads([line for line in done.stdout.splitlines() if line.startswith("{")][-1])
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--backend", default="auto")
     p.add_argument("--cells", type=int, default=256)
     p.add_argument("--iterations", type=int, default=16)
     p.add_argument("--frames", type=int, default=120)
-    p.add_argument("--size", default="1280x800")
+    p.add_argument("--sizes", default="640x400,1280x800")
+    p.add_argument("--repeat", type=int, default=1)
+    p.add_argument("--json", help="also write the runs and the medians to this file")
     args = p.parse_args(argv)
+    sizes = args.sizes.split(",")
     server = None
     env = dict(os.environ)
+    runs = []
+    load = [os.getloadavg()]
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         env["FLOWLIGHT_STATE_DIR"] = str(tmp / "state")  # leave the user's autosave alone
@@ -58,22 +93,47 @@ def main(argv=None) -> int:
             env["DISPLAY"] = f":{n}"
         try:
             image = scene_image(tmp, args.cells)
-            done = subprocess.run(
-                [sys.executable, "-m", "flowlight.apps.paint", str(image), "--backend", args.backend, "--iterations",
-                 str(args.iterations), "--frames", str(args.frames), "--size", args.size, "--report"],
-                env=env, capture_output=True, text=True, cwd=tmp,
-            )
+            for _ in range(args.repeat):
+                for size in sizes:
+                    for kind in ("paused", "running", "timed"):
+                        report = run_window(env, tmp, image, args, size, kind)
+                        row = {"size": size, "run": kind, "backend": report["backend"], "display": report["display"],
+                               "ms_per_frame": report["ms_per_frame"], "parts_ms": report["parts_ms"],
+                               "reads": report["reads"], "frames": report["frames"]}
+                        runs.append(row)
+                        print(json.dumps(row), flush=True)
         finally:
             if server is not None:
                 server.terminate()
                 server.wait()
-    if done.returncode:
-        print(done.stderr, file=sys.stderr)
-        return done.returncode
-    report = json.loads([line for line in done.stdout.splitlines() if line.startswith("{")][-1])
-    print(json.dumps({k: report[k] for k in ("backend", "cells", "iterations", "frames", "fps", "ms_per_frame")}
-                     | {"window": args.size, "iterations_per_frame": args.iterations}))
+    load.append(os.getloadavg())
+
+    def median(size, kind, pick):
+        return statistics.median(pick(r) for r in runs if r["size"] == size and r["run"] == kind)
+
+    table = []
+    for size in sizes:
+        paused = median(size, "paused", lambda r: r["ms_per_frame"])
+        running = median(size, "running", lambda r: r["ms_per_frame"])
+        timed = median(size, "timed", lambda r: r["ms_per_frame"])
+        iterations = median(size, "timed", lambda r: r["parts_ms"]["iterations"])
+        display = median(size, "timed", lambda r: r["parts_ms"]["display"])
+        backend = next(r["backend"] + (" (direct)" if r["display"] == "backend" else "") for r in runs if r["size"] == size)
+        table.append({"size": size, "backend": backend, "paused_ms": paused, "running_ms": running, "ratio": running / paused,
+                      "timed_ms": timed, "iterations_ms": iterations, "display_ms": display,
+                      "window_ms": timed - iterations - display})
+    print(f"\n{args.cells} x {args.cells} cells, {args.iterations} iterations per frame, {args.frames} frames a run, "
+          f"median of {args.repeat}; load average {load[0][0]:.1f} before, {load[1][0]:.1f} after (1 min)\n")
+    print("| window | backend | paused ms | running ms | running / paused | timed: iterations ms | display ms | window ms |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    for t in table:
+        print(f"| {t['size'].replace('x', ' x ')} | {t['backend']} | {t['paused_ms']:.1f} | {t['running_ms']:.1f} | "
+              f"{t['ratio']:.2f} | {t['iterations_ms']:.1f} | {t['display_ms']:.1f} | {t['window_ms']:.1f} |")
+    print(f"\ntarget (issue 16): running / paused <= {TARGET} at 1280 x 800 with the GL backend")
+    if args.json:
+        Path(args.json).write_text(json.dumps({"runs": runs, "table": table, "load": load}, indent=1))
     return 0
+
 
 if __name__ == "__main__":
     sys.exit(main())
