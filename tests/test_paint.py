@@ -429,7 +429,7 @@ def coverage(report) -> float:
 @pytest.mark.parametrize("views", [1, 2], ids=["live", "beside-steady"])
 @pytest.mark.parametrize("free", [(420, 0, 860, 590), (567, 0, 1353, 860), (300, 0, 500, 900)], ids=["1280x800", "1920x1080", "tall"])
 def test_canvas_layout_fills_the_free_area(free, views):
-    from flowlight.apps.paint.window import canvas_layout
+    from flowlight.apps.paint.layout import canvas_layout
 
     rects = canvas_layout(free, ROOM, views)
     fx, fy, fw, fh = free

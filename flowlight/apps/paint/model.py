@@ -18,13 +18,11 @@ import numpy as np
 
 from flowlight.io.builtins import builtin_scene
 from flowlight.io.images import image_attribute, read_image, srgb_encode, write_image
-from flowlight.io.scenefiles import check_intensity
-from flowlight.io.scenefiles import GREY_TOLERANCE, scene_from_pixels
+from flowlight.io.scenefiles import DEFAULT_INTENSITY, GREY_TOLERANCE, check_intensity, scene_from_pixels
 from flowlight.model.errors import FlowlightError
 from flowlight.model.scene import Scene
 
 INTENSITY_ATTRIBUTE = "flowlight:intensity"
-DEFAULT_INTENSITY = 100.0
 STARTERS = ("room", "maze", "empty")
 MAX_UNDO = 200
 EMPTY_SHAPE = (64, 96)

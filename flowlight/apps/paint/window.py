@@ -3,12 +3,12 @@ own GL context, mouse and keyboard.
 
 This module owns :class:`PaintWindow`: the layout (controls on the left in folding
 sections, the grid scaled to fill the rest with square cells, the shortcut strip under
-it, text scaled with the window: :func:`canvas_layout`, :func:`text_scale`), drawing the
+it, text scaled with the window: :mod:`flowlight.apps.paint.layout`), drawing the
 painting and its light (``shaders/paint/``: from a light texture the window uploads, or,
 when the GL backend runs on the window's own context, straight from the backend's light
 textures with nothing read back), turning the mouse and keys into the session's strokes
-and shortcuts, screenshots, full screen, and what the window reports about itself
-(``--report`` lines and the ``--state`` file). Everything it does to the painting goes
+and shortcuts, screenshots, full screen; what the window reports about itself
+(``--report`` lines and the ``--state`` file) is :mod:`flowlight.apps.paint.reporting`. Everything it does to the painting goes
 through :class:`~flowlight.apps.paint.session.PaintSession`.
 """
 
@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import collections
 import json
-import os
 import sys
 import time
 from pathlib import Path
@@ -25,51 +24,13 @@ import numpy as np
 
 from flowlight import resources
 from flowlight.apps.paint.script import ScriptPlayer, load_script
+from flowlight.apps.paint.layout import SECTIONS, canvas_layout, text_scale
 from flowlight.apps.paint.model import STARTERS
+from flowlight.apps.paint.reporting import WindowReports
 from flowlight.apps.paint.session import BOUNDARIES, SHORTCUTS, TOOLS, PaintSession, autosave_path
 from flowlight.backends import get_backend
 from flowlight.io.images import WALL_COLOUR, write_image
 from flowlight.model.errors import FlowlightError
-
-
-REFERENCE_SIZE = (1280, 800)
-"""The window size at which ``--font-scale`` is the text scale (1.6: readable from the
-back of a classroom); text grows and shrinks with the window from there."""
-GAP = 12.0
-"""Pixels between and around the canvases."""
-SECTIONS = (("paint", True), ("light flow", True), ("scenes and files", False))
-"""The control panel's folding sections and whether each starts open: the open ones fit
-a 1280 x 800 window at the default font scale without scrolling."""
-
-
-def text_scale(width: float, height: float, font_scale: float) -> float:
-    """imgui's main font scale for a window of ``width`` x ``height`` pixels:
-    ``font_scale`` at :data:`REFERENCE_SIZE`, in proportion to the window's smaller
-    ratio to it (so a 1920 x 1080 projector gets 1.35 times the text of 1280 x 800),
-    within 0.6 and 3 times."""
-    factor = min(width / REFERENCE_SIZE[0], height / REFERENCE_SIZE[1])
-    return font_scale * min(3.0, max(0.6, factor))
-
-
-def canvas_layout(free, shape, views: int, gap: float = GAP) -> list[tuple[int, int, int, int]]:
-    """The canvas rectangles ``(x, y, width, height)`` in whole window pixels (top-left
-    origin) of ``views`` views of a grid of ``shape = (ny, nx)`` cells in the free area
-    ``free = (x, y, width, height)``: square cells as large as fit, the views side by
-    side or stacked, whichever gives larger cells, the block centred."""
-    x0, y0, fw, fh = free
-    ny, nx = shape
-    best = None
-    for columns in range(1, views + 1):
-        rows = -(-views // columns)
-        scale = min((fw - gap * (columns + 1)) / columns / nx, (fh - gap * (rows + 1)) / rows / ny)
-        if best is None or scale > best[0]:
-            best = (max(scale, 0.1), columns, rows)
-    scale, columns, rows = best
-    cw, ch = int(nx * scale), int(ny * scale)
-    left = x0 + (fw - (columns * cw + (columns - 1) * gap)) / 2
-    top = y0 + (fh - (rows * ch + (rows - 1) * gap)) / 2
-    return [(int(round(left + (i % columns) * (cw + gap))), int(round(top + (i // columns) * (ch + gap))), cw, ch)
-            for i in range(views)]
 
 
 def _gl_backend_available() -> bool:
@@ -80,7 +41,7 @@ def _gl_backend_available() -> bool:
         return False
 
 
-class PaintWindow:
+class PaintWindow(WindowReports):
     """The imgui-bundle window: controls on the left, the grid scaled to the rest."""
 
     def __init__(self, session_factory, args):
@@ -545,86 +506,3 @@ class PaintWindow:
                 self.session.sim.release()
         if self.args.report:
             print(json.dumps(self.report("exit")), flush=True)
-
-    def report(self, event: str) -> dict:
-        """What ``--report`` prints: the frame rate by this window's own frame timer
-        (the first frames, which compile shaders, left out), the canvas rectangles in
-        window pixels (x, y from the top left, width, height), the message and the
-        status line shown, and the autosave restored at the start (None when none was).
-        Also: the window's size, the free area the canvases share (``free``: the window
-        less the panel and the shortcut strip), the panel's fit (``panel``: its content
-        height against its window height, imgui's scroll range, the open sections), the
-        font's pixel size; the mean ms of a frame's parts (``parts_ms``: the iterations,
-        the canvases, the rest is the window's own work; with ``--timing`` each part
-        waits for the GPU), how the light reached the screen (``display``: ``backend``
-        when every frame was drawn from the GL backend's textures) and how often the
-        light was read back (``reads``: the backend's ``read_light`` and
-        ``read_previous`` calls over the run)."""
-        skip = min(5, max(0, len(self.all_frame_times) - 1))
-        times = np.array(self.all_frame_times[skip:])
-        session = self.session
-        parts = {name: float(np.mean(values[skip:]) * 1e3) if values[skip:] else 0.0 for name, values in self.part_times.items()}
-        if self.ctx is not None:
-            size = list(self.ctx.screen.size)
-        else:
-            size = []
-        return {
-            "event": event,
-            "frames": self.frame,
-            "fps": float(len(times) / times.sum()) if times.size and times.sum() > 0 else 0.0,
-            "ms_per_frame": float(times.mean() * 1e3) if times.size else 0.0,
-            "backend": self.backend_label,
-            "cells": list(session.painting.shape) if session else [],
-            "iterations": session.sim.iterations if session and session.sim is not None else 0,
-            "canvas": [list(r) for r in self.canvas_rects],
-            "screenshots": self.screenshots,
-            "message": session.message if session else "",
-            "status": session.status if session else "",
-            "restored": str(session.restored_from) if session and session.restored_from else None,
-            "window": size,
-            "free": list(self.free_rect),
-            "panel": dict(self.panel_fit),
-            "font_px": self.font_px,
-            "parts_ms": parts,
-            "timing": bool(self.args.timing),
-            "display": "backend" if self.frame and self.direct_frames >= self.frame else ("readback" if not self.direct_frames else "mixed"),
-            "direct_frames": self.direct_frames,
-            "reads": dict(session.reads) if session else {},
-        }
-
-    def state(self) -> dict:
-        """What ``--state`` writes at the end of every frame, after this frame's input
-        has been handled: the frame counter; the pointer as this frame saw it (window
-        pixels from the top left) and whether the left button was down; whether a
-        stroke is open; the undo and redo depths; the painting's checksum
-        (:meth:`Painting.checksum`); whether Ctrl is held, how many shortcuts the
-        keyboard gave and the last one; the canvas rectangles; the autosave restored at
-        the start, if any."""
-        painting = self.session.painting
-        if self._checksum[0] != painting.version:
-            self._checksum = (painting.version, painting.checksum())
-        x, y, down = self.pointer
-        return {
-            "frame": self.frame,
-            "pointer": [x, y],
-            "button": down,
-            "stroke_open": painting.stroke_open,
-            "undo": painting.undo_depth,
-            "redo": painting.redo_depth,
-            "checksum": self._checksum[1],
-            "ctrl": self.ctrl_down,
-            "keys_pressed": self.keys_pressed,
-            "last_key": self.last_key,
-            "canvas": [list(r) for r in self.canvas_rects],
-            "restored": str(self.session.restored_from) if self.session.restored_from else None,
-        }
-
-    def write_state(self, path: Path) -> None:
-        """Replace ``path`` by :meth:`state` as JSON, atomically: a reader sees the
-        last frame's state or the one before, never half of one."""
-        part = path.with_name(path.name + ".part")
-        try:
-            part.write_text(json.dumps(self.state()), encoding="utf-8")
-            os.replace(part, path)
-        except OSError as exc:
-            self.session.status = f"state file failed: {exc}"
