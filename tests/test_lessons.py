@@ -1,34 +1,113 @@
 """Every lesson runs top to bottom through a real Jupyter kernel (quick setting), and
-as a plain script; each ends with assertions of what it teaches."""
+as a plain script; each ends with assertions of what it teaches, then exercises whose
+answers (lessons/answers/, for the teacher) run too.
+
+The executed notebook is what a class sees (in JupyterLab, or as the HTML copy in
+docs/lessons/), so it is checked as a student would read it: no warnings, at least
+three figures, each of which shows in the HTML, no stray reprs, no dead widgets."""
 
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
+import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
+import jupytext
 import pytest
 
-from flowlight.apps.lessons import execute, lesson_files
+from flowlight.apps.lessons import execute, lesson_files, to_html
 
-LESSONS = lesson_files(Path(__file__).resolve().parents[1] / "lessons")
+ROOT = Path(__file__).resolve().parents[1]
+LESSONS = lesson_files(ROOT / "lessons")
+IDS = [p.stem for p in LESSONS]
+ANSWERS = ROOT / "lessons" / "answers"
+
+# What a cell shows when its last expression returns a value nobody meant to show
+STRAY_REPR = re.compile(r"PosixPath\(|WindowsPath\(|<function |<[\w.]+ object at 0x|<IPython\.core\.display\.\w+ object>|&lt;IPython\.core\.display")
+IMAGE_TYPES = ("image/png", "image/jpeg", "image/gif", "image/svg+xml")
+# MIME types the HTML copy renders as something other than text (nbconvert's HTML priority)
+HTML_VISIBLE = ("text/html", "image/svg+xml", "image/png", "image/jpeg")
+HTML_IMAGE = re.compile(r'<img\b[^>]*\bsrc="data:image/')
+
+
+@dataclass
+class Executed:
+    notebook: object
+    kernel_stderr: str
+    html: str
+    out: Path
+
+
+@pytest.fixture(scope="module")
+def executed(tmp_path_factory):
+    """Each lesson executed once (quick) in a Jupyter kernel and exported to HTML; the
+    checks below share it."""
+    done: dict[Path, Executed] = {}
+
+    def run(path: Path) -> Executed:
+        if path not in done:
+            out = tmp_path_factory.mktemp(path.stem)
+            with tempfile.TemporaryFile(mode="w+") as stderr:
+                notebook = execute(path, quick=True, timeout=300, env={"FLOWLIGHT_LESSON_OUT": str(out)}, stderr=stderr)
+                stderr.seek(0)
+                kernel_stderr = stderr.read()
+            html = to_html(notebook, out / f"{path.stem}.html").read_text(encoding="utf-8")
+            done[path] = Executed(notebook, kernel_stderr, html, out)
+        return done[path]
+
+    return run
+
+
+def outputs(notebook, kind=None):
+    """(cell index, output) of every code cell's outputs, of one output_type if given."""
+    for index, cell in enumerate(notebook.cells):
+        if cell.cell_type == "code":
+            for output in cell.get("outputs", []):
+                if kind is None or output.output_type == kind:
+                    yield index, output
+
+
+def is_figure(output) -> bool:
+    data = output.get("data", {})
+    return any(t in data for t in IMAGE_TYPES) or "<img" in data.get("text/html", "")
 
 
 def test_there_are_lessons():
     assert len(LESSONS) >= 5
 
 
-@pytest.mark.parametrize("path", LESSONS, ids=[p.stem for p in LESSONS])
-def test_lesson_runs_in_a_jupyter_kernel(path, tmp_path, monkeypatch):
-    monkeypatch.setenv("FLOWLIGHT_LESSON_OUT", str(tmp_path))
-    notebook = execute(path, quick=True, timeout=300)
-    outputs = "".join(o.get("text", "") for cell in notebook.cells if cell.cell_type == "code" for o in cell.get("outputs", []))
-    assert "all claims hold" in outputs
-    assert any(p.suffix in (".png", ".gif") for p in tmp_path.iterdir())  # it made its figures
+@pytest.mark.parametrize("path", LESSONS, ids=IDS)
+def test_lesson_runs_in_a_jupyter_kernel(path, executed):
+    run = executed(path)
+    text = "".join(o.get("text", "") for _, o in outputs(run.notebook, "stream"))
+    assert "all claims hold" in text
+    assert any(p.suffix in (".png", ".gif") for p in run.out.iterdir())  # it wrote its figures
 
 
-@pytest.mark.parametrize("path", LESSONS, ids=[p.stem for p in LESSONS])
+@pytest.mark.parametrize("path", LESSONS, ids=IDS)
+def test_lesson_has_no_warnings(path, executed):
+    """Nothing on stderr: neither in a cell's output nor from the kernel process."""
+    run = executed(path)
+    in_cells = [(i, o.text) for i, o in outputs(run.notebook, "stream") if o.name == "stderr"]
+    assert not in_cells, f"cells wrote to stderr: {in_cells}"
+    assert not run.kernel_stderr.strip(), f"the kernel wrote to stderr:\n{run.kernel_stderr[-2000:]}"
+
+
+def exercise_numbers(text: str, pattern: str) -> list[int]:
+    return [int(n) for n in re.findall(pattern, text)]
+
+
+def last_markdown(path: Path):
+    notebook = jupytext.read(path)
+    markdown = [i for i, c in enumerate(notebook.cells) if c.cell_type == "markdown"]
+    return notebook, markdown[-1]
+
+
+@pytest.mark.parametrize("path", LESSONS, ids=IDS)
 def test_lesson_runs_as_a_plain_script(path, tmp_path):
     env = dict(os.environ, FLOWLIGHT_LESSON_QUICK="1", FLOWLIGHT_LESSON_OUT=str(tmp_path))
     done = subprocess.run([sys.executable, str(path)], capture_output=True, text=True, env=env, cwd=path.parent.parent, timeout=300)

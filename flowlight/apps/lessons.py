@@ -6,6 +6,9 @@ Each ``lessons/NN_title.py`` (jupytext percent format) is read as a notebook, ex
 top to bottom with nbclient on this environment's ipykernel (an error in any cell fails
 the run: no ``allow_errors``), and with ``--html`` written as ``DIR/NN_title.html``
 (nbconvert, images inline). ``--quick`` sets ``FLOWLIGHT_LESSON_QUICK=1`` (small grids).
+
+The kernel talks to this process over TCP on localhost, encrypted with CurveZMQ keys
+that the kernel manager provisions (:func:`transport_options`).
 """
 
 from __future__ import annotations
@@ -24,29 +27,44 @@ def lesson_files(folder: Path, names=()) -> list[Path]:
     return files
 
 
-def execute(path: Path, quick: bool = False, timeout: int = 600):
-    """Execute one lesson in a fresh kernel; returns the executed notebook."""
+def transport_options() -> dict:
+    """How the kernel manager should start the kernel: with CurveZMQ keys where it can.
+
+    nbclient's kernel manager starts the kernel over TCP with ``transport_encryption``
+    "disabled" (jupyter_client's default), so it hands the kernel no keys, and an
+    ipykernel that supports encryption warns on its stderr that it runs "over TCP
+    without encryption". ``auto`` makes the manager provision keys whenever the
+    kernelspec declares CurveZMQ support (``metadata.supported_encryption``), which is
+    exactly the kernels that warn. Older jupyter_client (no such setting) or a libzmq
+    built without CurveZMQ: nothing is asked for."""
+    import zmq
+    from jupyter_client.manager import KernelManager
+
+    if KernelManager.class_traits().get("transport_encryption") is not None and zmq.has("curve"):
+        return {"transport_encryption": "auto"}
+    return {}
+
+
+def execute(path: Path, quick: bool = False, timeout: int = 600, env: dict | None = None, stderr=None):
+    """Execute one lesson in a fresh kernel; returns the executed notebook.
+
+    ``env``: variables added to the kernel's environment; ``stderr``: a file (with a
+    ``fileno``) for the kernel process's own stderr (default: this process's)."""
     import jupytext
     from nbclient import NotebookClient
 
     notebook = jupytext.read(path)
     notebook.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
-    env_before = os.environ.get("FLOWLIGHT_LESSON_QUICK")
+    kernel_env = dict(os.environ, **(env or {}))
     if quick:
-        os.environ["FLOWLIGHT_LESSON_QUICK"] = "1"
-    try:
-        client = NotebookClient(notebook, timeout=timeout, kernel_name="python3", resources={"metadata": {"path": str(path.parent.parent)}})
-        client.execute()
-    finally:
-        if quick:
-            if env_before is None:
-                os.environ.pop("FLOWLIGHT_LESSON_QUICK", None)
-            else:
-                os.environ["FLOWLIGHT_LESSON_QUICK"] = env_before
+        kernel_env["FLOWLIGHT_LESSON_QUICK"] = "1"
+    client = NotebookClient(notebook, timeout=timeout, kernel_name="python3", resources={"metadata": {"path": str(path.parent.parent)}})
+    client.execute(env=kernel_env, **transport_options(), **({"stderr": stderr} if stderr is not None else {}))
     return notebook
 
 
-def to_html(notebook, target: Path) -> None:
+def to_html(notebook, target: Path) -> Path:
+    """Write the executed notebook as one self-contained HTML file (images inline)."""
     from nbconvert import HTMLExporter
 
     from flowlight.io.files import atomic_path
@@ -55,6 +73,7 @@ def to_html(notebook, target: Path) -> None:
     target.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(target) as tmp:
         tmp.write_text(body, encoding="utf-8")
+    return target
 
 
 def main(argv=None) -> int:
