@@ -112,7 +112,8 @@ assert np.array_equal(double.light, 2 * single.light)
 # %% [markdown]
 # ## Try it
 #
-# In a notebook, move the slider to see the light after n iterations.
+# In JupyterLab, move the slider to see the light after n iterations (in the HTML copy,
+# the same pictures for eight values, one after another).
 
 # %%
 from flowlight.apps.teach import slider  # noqa: E402
@@ -121,10 +122,10 @@ from flowlight.apps.teach import slider  # noqa: E402
 def after(iterations=50):
     s = fl.Simulation(scene, kernel=4)
     s.step(iterations)
-    show("02_slider", s.light, t, e, exposure=-3)
+    return preview(s.light, t, e, exposure=-3)
 
 
-slider(after, iterations=(1, 2000, 10))
+slider("02_slider", after, iterations=(1, 2000, 10))
 
 # %% [markdown]
 # ## What this lesson claimed, checked

@@ -97,6 +97,28 @@ def test_lesson_has_no_warnings(path, executed):
     assert not run.kernel_stderr.strip(), f"the kernel wrote to stderr:\n{run.kernel_stderr[-2000:]}"
 
 
+@pytest.mark.parametrize("path", LESSONS, ids=IDS)
+def test_every_figure_shows_in_the_html_copy(path, executed):
+    """Each displayed output has a form the HTML copy renders (an animated GIF as an
+    <img> in text/html: nbconvert has no image/gif), and no live widget is left in the
+    executed copy: a slider there has become its precomputed frames."""
+    run = executed(path)
+    for index, output in outputs(run.notebook, "display_data"):
+        data = output.get("data", {})
+        assert "application/vnd.jupyter.widget-view+json" not in data, f"cell {index}: a live widget in the executed copy"
+        assert any(t in data for t in HTML_VISIBLE), f"cell {index}: {sorted(data)} shows only as text in the HTML copy"
+
+
+@pytest.mark.parametrize("path", LESSONS, ids=IDS)
+def test_lesson_shows_no_stray_reprs(path, executed):
+    run = executed(path)
+    for index, output in outputs(run.notebook, "execute_result"):
+        text = output.get("data", {}).get("text/plain", "")
+        assert not STRAY_REPR.search(text), f"cell {index} shows {text!r}"
+    found = STRAY_REPR.search(run.html)
+    assert not found, f"the HTML copy shows {run.html[found.start() - 80 : found.end() + 80]!r}"
+
+
 def exercise_numbers(text: str, pattern: str) -> list[int]:
     return [int(n) for n in re.findall(pattern, text)]
 
@@ -113,6 +135,38 @@ def test_lesson_runs_as_a_plain_script(path, tmp_path):
     done = subprocess.run([sys.executable, str(path)], capture_output=True, text=True, env=env, cwd=path.parent.parent, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
     assert "all claims hold" in done.stdout
+
+
+def test_a_slider_is_live_in_a_notebook_and_frames_elsewhere(tmp_path, monkeypatch):
+    """In JupyterLab the slider is an ipywidgets one; in the executed copy (the lesson
+    runner sets FLOWLIGHT_LESSON_STATIC=1) and in a plain script it is its precomputed
+    frames, an animated GIF."""
+    import numpy as np
+
+    from flowlight.apps import teach
+
+    monkeypatch.setenv("FLOWLIGHT_LESSON_OUT", str(tmp_path))
+    calls = []
+
+    def frame(iterations=5):
+        calls.append(iterations)
+        return np.full((4, 6, 3), iterations, np.uint8)
+
+    shown = []
+    monkeypatch.setattr(teach, "in_notebook", lambda: True)
+    monkeypatch.setattr("IPython.display.display", lambda *objects, **kw: shown.extend(objects))
+    monkeypatch.delenv("FLOWLIGHT_LESSON_STATIC", raising=False)
+    import ipywidgets
+
+    assert teach.slider("t_slider", frame, iterations=(0, 100, 5)) is None
+    assert isinstance(shown[-1], ipywidgets.interactive) and not (tmp_path / "t_slider.gif").exists()
+    assert shown[-1].children[0].value == 5 and calls == [5]  # drawn once (into the widget's output), at the function's default
+    monkeypatch.setenv("FLOWLIGHT_LESSON_STATIC", "1")
+    calls.clear()
+    shown.clear()
+    assert teach.slider("t_slider", frame, frames=5, iterations=(0, 100, 5)) is None
+    assert calls == [0, 25, 50, 75, 100] and (tmp_path / "t_slider.gif").exists()
+    assert "iterations = 0, 25, 50, 75, 100" in shown[0]["text/html"]  # the caption under the animation
 
 
 def test_jupyterlab_opens_the_lessons_as_notebooks():

@@ -7,8 +7,10 @@ top to bottom with nbclient on this environment's ipykernel (an error in any cel
 the run: no ``allow_errors``), and with ``--html`` written as ``DIR/NN_title.html``
 (nbconvert, images inline). ``--quick`` sets ``FLOWLIGHT_LESSON_QUICK=1`` (small grids).
 
-The kernel talks to this process over TCP on localhost, encrypted with CurveZMQ keys
-that the kernel manager provisions (:func:`transport_options`).
+The kernel is told ``FLOWLIGHT_LESSON_STATIC=1``: nobody is there to move a slider, so
+:func:`flowlight.apps.teach.slider` shows its precomputed frames instead. The kernel
+talks to this process over TCP on localhost, encrypted with CurveZMQ keys that the
+kernel manager provisions (:func:`transport_options`).
 """
 
 from __future__ import annotations
@@ -58,6 +60,7 @@ def execute(path: Path, quick: bool = False, timeout: int = 600, env: dict | Non
     kernel_env = dict(os.environ, **(env or {}))
     if quick:
         kernel_env["FLOWLIGHT_LESSON_QUICK"] = "1"
+    kernel_env.setdefault("FLOWLIGHT_LESSON_STATIC", "1")  # no one to move a slider: show its frames
     client = NotebookClient(notebook, timeout=timeout, kernel_name="python3", resources={"metadata": {"path": str(path.parent.parent)}})
     client.execute(env=kernel_env, **transport_options(), **({"stderr": stderr} if stderr is not None else {}))
     return notebook
