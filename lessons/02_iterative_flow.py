@@ -63,9 +63,9 @@ assert np.array_equal(light, sim.light)  # bit for bit: the same rule, the same 
 # %% [markdown]
 # ## One cell per iteration
 #
-# From a dark start, after k iterations the light has reached exactly the cells within
-# k steps (up, down, left, right) of a light: nothing travels faster than one cell per
-# iteration.
+# From a dark start the emitters shine from the first iteration on, and after k
+# iterations no cell more than k - 1 steps (up, down, left, right) from a light is lit:
+# nothing travels faster than one cell per iteration.
 
 # %%
 lights = np.argwhere(e.any(axis=-1))
@@ -136,3 +136,18 @@ slider("02_slider", after, iterations=(1, 2000, 10))
 
 # %%
 print("lesson 02: all claims hold")
+
+# %% [markdown]
+# ## Exercises
+#
+# **Exercise 1.** Close the door: set the door's cells to T = 0 and run the room for
+# as many iterations as above. Before you run it, predict the brightest cell in the
+# right room. Then check.
+#
+# **Exercise 2.** Light travels at most one cell per iteration, and in open space exactly
+# one. Find the shortest path of open cells from the light to the right room (a
+# breadth-first search from the emitter cells, through cells with T > 0). Predict the
+# iteration at which the right room's first cell lights up, and measure it.
+
+# %%
+# your answers here
