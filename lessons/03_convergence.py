@@ -26,8 +26,9 @@ import numpy as np
 
 import flowlight as fl
 from flowlight.io.builtins import room
+from flowlight.io.images import auto_exposure, preview
 from flowlight.study.measures import convergence_error, fit_power
-from flowlight.apps.teach import QUICK, chart
+from flowlight.apps.teach import QUICK, chart, panels
 
 sizes = (12, 16, 24, 32) if QUICK else (16, 32, 48, 64, 96)
 
@@ -68,11 +69,26 @@ scene = room(n, n, channels=1)
 exact = fl.steady_state(scene, kernel=4)
 sim = fl.Simulation(scene)
 sim.step(1)
+history = []
 while sim.residual >= 1e-3:
+    history.append({"iteration": sim.iterations, "value": sim.residual, "what": "residual"})
+    history.append({"iteration": sim.iterations, "value": convergence_error(sim.light, exact).max, "what": "true error"})
     sim.step(1)
 residual_stop = sim.iterations
 residual_error = convergence_error(sim.light, exact).max
+stopped_light = sim.light
 print(f"residual < 1e-3 after {residual_stop} iterations, but the true error is {residual_error:.1%}")
+
+# %%
+left, right = (slice(None), slice(0, n // 2)), (slice(None), slice(n // 2 + 1, None))
+share = {side: float(stopped_light[cells].sum() / exact[cells].sum()) for side, cells in (("left", left), ("right", right))}
+print(f"when the residual says stop, the left room has {share['left']:.0%} of its final light, the right room {share['right']:.0%}")
+exposure = auto_exposure(exact[right])  # exposed for the far room: the near one saturates
+panels("03_residual_stop", {
+    f"after {residual_stop} iterations (residual < 1e-3)": preview(stopped_light, scene.transmittance, exposure=exposure, scale=1),
+    "the steady state": preview(exact, scene.transmittance, exposure=exposure, scale=1),
+    "still missing": preview(exact - stopped_light, scene.transmittance, exposure=exposure, scale=1),
+}, width=200, title="Exposed for the right room")
 
 # %% [markdown]
 # ## A stop rule that tells the truth
@@ -89,12 +105,42 @@ true_error = convergence_error(sim.light, exact).max
 print(result.summary("room"))
 print(f"estimated {result.estimated_error:.2e}, true {true_error:.2e}")
 
+# %%
+follow = fl.Simulation(scene)
+follow.step(residual_stop)
+while follow.iterations < result.iterations:  # on from where the residual stopped, to where run_to stops
+    follow.step(max(1, result.iterations // 200))
+    history.append({"iteration": follow.iterations, "value": follow.residual, "what": "residual"})
+    history.append({"iteration": follow.iterations, "value": convergence_error(follow.light, exact).max, "what": "true error"})
+marks = [{"iteration": residual_stop, "label": "residual < 1e-3"}, {"iteration": result.iterations, "label": "run_to(1e-3)"}]
+lines = alt.Chart(alt.Data(values=history)).mark_line().encode(
+    x="iteration:Q", y=alt.Y("value:Q", scale=alt.Scale(type="log"), title="residual, true error"), color=alt.Color("what:N", title=None, legend=alt.Legend(orient="bottom")))
+rules = alt.Chart(alt.Data(values=marks)).mark_rule(strokeDash=[4, 3], color="grey").encode(x="iteration:Q")
+labels = rules.mark_text(align="left", dx=4, dy=-110, color="grey").encode(text="label:N")
+chart("03_residual_and_error", (lines + rules + labels).properties(title=f"{n} x {n} room: the residual against the true error", width=420, height=250))
+
 # %% [markdown]
 # ## What this lesson claimed, checked
 
 # %%
 assert 1.6 < power < 2.4, "iterations grow about as N^2"
 assert residual_error > 1e-2, "the raw residual stops with far more error than it suggests"
+assert share["right"] < 0.2 and share["right"] < 0.5 * share["left"], "when it stops, the far room is still dark"
 assert result.stopped_by == "tolerance" and true_error <= 1e-3 < residual_error
 assert true_error > 0.2 * result.estimated_error, "the estimate is close to the truth, not wildly pessimistic"
 print("lesson 03: all claims hold")
+
+# %% [markdown]
+# ## Exercises
+#
+# **Exercise 1.** For each room size of this lesson, stop when the residual falls below
+# 1e-3 and measure the true error then. How does it change with N, and why (think of
+# how far the light still has to go, and of rho)?
+#
+# **Exercise 2.** rho is the largest eigenvalue of the iteration matrix M in L' = M L + E.
+# Build M for the largest room (`flowlight.model.steady.flow_matrix`) and find its
+# largest eigenvalue with `scipy.sparse.linalg.eigs`. Compare it with the rate at which
+# the residual shrinks late in a run: (r after k + 100 iterations / r after k) ** (1 / 100).
+
+# %%
+# your answers here
