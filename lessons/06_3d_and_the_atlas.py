@@ -25,11 +25,16 @@
 # In numpy terms (DESIGN.md): `atlas[(z // cols) * ny + y, (z % cols) * nx + x] = V[z, y, x]`.
 
 # %%
+import base64
+
+import altair as alt
 import numpy as np
 
 import flowlight as fl
+from flowlight.io.images import auto_exposure, preview, write_image
 from flowlight.model.atlas import atlas_columns, from_atlas, to_atlas
-from flowlight.apps.teach import QUICK, show
+from flowlight.model.config import neighbourhood
+from flowlight.apps.teach import QUICK, chart, out_dir, panels
 
 n = 12 if QUICK else 24
 scene = fl.io.builtins.cornell(n)
@@ -40,7 +45,32 @@ volume = sim.light
 atlas = to_atlas(volume)
 cols = atlas_columns(n)
 print(f"{n} slices of {n} x {n} cells in {cols} columns: atlas {atlas.shape[1]} x {atlas.shape[0]} texels")
-show("06_atlas", volume, scene.transmittance, scene.dense_emission())
+print("3D kernels:", {kernel: len(neighbourhood(3, kernel)) for kernel in (6, 18, 26)}, "neighbours")
+
+# %% [markdown]
+# Four of its slices, from just inside the front wall of the box to just inside the back
+# one (slices 0 and n - 1 are those walls): the red wall on the left, the green on the
+# right, the white light under the ceiling.
+
+# %%
+exposure = auto_exposure(volume)
+e = scene.dense_emission()
+panels("06_slices", {f"z = {z}": preview(volume[z], scene.transmittance[z], e[z], exposure=exposure, scale=1)
+                     for z in np.linspace(1, n - 2, 4).astype(int)}, width=160)
+
+# %% [markdown]
+# And all of them as the atlas, each tile labelled with its slice:
+
+# %%
+picture = preview(volume, scene.transmittance, e, exposure=exposure, scale=4)
+write_image(out_dir() / "06_atlas_plain.png", picture)
+height, width = picture.shape[:2]
+image = alt.Chart(alt.Data(values=[{"url": "data:image/png;base64," + base64.b64encode((out_dir() / "06_atlas_plain.png").read_bytes()).decode()}])).mark_image(
+    width=width, height=height, align="left", baseline="top").encode(x=alt.value(0), y=alt.value(0), url="url:N")
+tiles = [{"z": z, "u": (z % cols + 0.5) * width / cols, "v": (z // cols + 0.5) * height / -(-n // cols)} for z in range(n)]
+labels = alt.Chart(alt.Data(values=tiles)).mark_text(fontSize=18, fontWeight="bold", color="yellow").encode(
+    x=alt.X("u:Q", scale=alt.Scale(domain=[0, width]), axis=None), y=alt.Y("v:Q", scale=alt.Scale(domain=[0, height], reverse=True), axis=None), text="z:Q")
+chart("06_atlas", alt.layer(image, labels).properties(width=width, height=height, title=f"{n} slices in {cols} columns").configure_view(strokeWidth=0))
 
 # %% [markdown]
 # ## Finding z neighbours by hand
@@ -86,6 +116,11 @@ print("GL renderer:", gl.backend.describe())
 gl_atlas = gl.backend.read_atlas()
 same = np.array_equal(gl_atlas, atlas)
 print("GL atlas equals the reference atlas bit for bit:", same)
+panels("06_gl_and_reference", {
+    "the reference (numpy)": preview(atlas, exposure=exposure, scale=1),
+    "read back from GL": preview(gl_atlas, exposure=exposure, scale=1),
+    "the difference (black: none)": preview(np.abs(gl_atlas - atlas), exposure=exposure, scale=1),
+}, width=200)
 
 # %% [markdown]
 # ## What this lesson claimed, checked
@@ -93,4 +128,19 @@ print("GL atlas equals the reference atlas bit for bit:", same)
 # %%
 assert same
 assert atlas.shape == (-(-n // cols) * n, cols * n, 3)
+assert [len(neighbourhood(3, kernel)) for kernel in (6, 18, 26)] == [6, 18, 26]
 print("lesson 06: all claims hold")
+
+# %% [markdown]
+# ## Exercises
+#
+# **Exercise 1.** A volume of 10 slices, laid out in 4 columns: in which row and column
+# of tiles is slice 9, and how many tiles stay empty? Check your answer with `to_atlas`
+# on a volume whose every cell holds its own z.
+#
+# **Exercise 2.** Take a texel on the right edge of a tile (x = nx - 1). What does the
+# texel to its right in the atlas (u + 1) hold? What would a shader that read u + 1 for
+# "x + 1" get wrong?
+
+# %%
+# your answers here
