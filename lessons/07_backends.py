@@ -15,7 +15,7 @@
 # the same iteration three ways:
 #
 # - `numpy`: the reference, each operation of DESIGN.md's rule one numpy call;
-# - `opencl`: kernels in OpenCL C (PoCL runs them on any CPU);
+# - `opencl`: kernels in OpenCL C (PoCL runs them on a CPU);
 # - `gl`: fragment shaders ping-ponging between two textures (Mesa's llvmpipe without a GPU).
 #
 # Every operation rounds once, in the contract's order, with no fused multiply-add; done
@@ -29,8 +29,9 @@ import altair as alt
 import numpy as np
 
 import flowlight as fl
+from flowlight.io.images import auto_exposure, preview
 from flowlight.model.compare import compare
-from flowlight.apps.teach import QUICK, chart
+from flowlight.apps.teach import QUICK, chart, panels
 
 backends = ["numpy", "opencl", "gl"]
 scenes = {"room": fl.builtin_scene("room"), "cornell": fl.io.builtins.cornell(12 if QUICK else 24)}
@@ -51,31 +52,42 @@ for name, scene in scenes.items():
         result = compare(lights[name, backend], lights[name, "numpy"])
         print(f"{name:8s} {backend:7s} against numpy: {result}")
 
+# %%
+for name, scene in scenes.items():
+    exposure = auto_exposure(lights[name, "numpy"])
+    pictures = {backend: preview(lights[name, backend], scene.transmittance, exposure=exposure, scale=1) for backend in backends}
+    pictures["|gl - numpy| (black: none)"] = preview(np.abs(lights[name, "gl"] - lights[name, "numpy"]), exposure=exposure, scale=1)
+    panels(f"07_{name}_per_backend", pictures, columns=4, width=190, title=f"{name}, {iterations} iterations")
+
 # %% [markdown]
-# ## A live speed table on your machine
+# ## A live speed chart on your machine
 #
-# Cells per second of each backend on a 256 x 256 room (1 channel, kernel 4), measured
-# now. On a laptop CPU, OpenCL (PoCL) is usually the fastest; on a real GPU, GL would be.
+# Cells per second of each backend on square rooms of growing size (1 channel, kernel
+# 4), measured now. Which is fastest depends on the machine and on the grid: OpenCL and
+# GL pay a fixed cost per call that a large grid hides and a small one does not.
 
 # %%
-size = 64 if QUICK else 256
-room = fl.io.builtins.room(size, size, channels=1)
-speeds = {}
-for backend in backends:
-    sim = fl.Simulation(room, backend=backend)
-    sim.step(5)
-    sim.light
-    n = 50 if QUICK else 400
-    start = time.perf_counter()
-    sim.step(n)
-    sim.light  # waits until the device is done
-    speeds[backend] = room.cells * n / (time.perf_counter() - start)
-    print(f"{backend:7s} {speeds[backend] / 1e6:8.1f} M cells/s   ({sim.backend.describe()})")
-    sim.release()
+sizes = (32, 64) if QUICK else (64, 128, 256, 512)
+speeds = []
+for size in sizes:
+    room = fl.io.builtins.room(size, size, channels=1)
+    for backend in backends:
+        sim = fl.Simulation(room, backend=backend)
+        sim.step(5)
+        sim.light
+        n = 50 if QUICK else max(50, 400 * 256 * 256 // room.cells)
+        start = time.perf_counter()
+        sim.step(n)
+        sim.light  # waits until the device is done
+        speeds.append({"size": size, "backend": backend, "M cells/s": room.cells * n / (time.perf_counter() - start) / 1e6})
+        print(f"{size:4d}^2 {backend:7s} {speeds[-1]['M cells/s']:8.1f} M cells/s   ({sim.backend.describe()})")
+        sim.release()
 
 # %%
-chart("07_speeds", alt.Chart(alt.Data(values=[{"backend": b, "M cells/s": v / 1e6} for b, v in speeds.items()]))
-      .mark_bar().encode(x="backend:N", y="M cells/s:Q").properties(title=f"{size}^2 room, measured now", width=300, height=220))
+chart("07_speeds", alt.Chart(alt.Data(values=speeds)).mark_line(point=True).encode(
+    x=alt.X("size:Q", scale=alt.Scale(type="log", base=2), title="room size N (N x N cells)"),
+    y=alt.Y("M cells/s:Q", scale=alt.Scale(type="log")), color="backend:N"
+).properties(title="Speed on this machine, measured now", width=380, height=240))
 
 # %% [markdown]
 # ## What this lesson claimed, checked
@@ -84,5 +96,19 @@ chart("07_speeds", alt.Chart(alt.Data(values=[{"backend": b, "M cells/s": v / 1e
 for name in scenes:
     for backend in backends[1:]:
         assert np.array_equal(lights[name, backend], lights[name, "numpy"]), (name, backend)
-assert all(v > 0 for v in speeds.values())
+assert all(row["M cells/s"] > 0 for row in speeds)
 print("lesson 07: all claims hold")
+
+# %% [markdown]
+# ## Exercises
+#
+# **Exercise 1.** Run the room and the Cornell box on all three backends with
+# `precision="float16"` (half floats in storage). Still bit for bit?
+#
+# **Exercise 2.** The contract fixes the order of the sum: ((up + left) + right) + down.
+# Write the iteration by hand as in lesson 02, but sum (up + down) + (left + right), run
+# 300 iterations of the room, and `compare` it with the reference. How many cells differ,
+# and by how much at worst? Why does the contract fix the order?
+
+# %%
+# your answers here
