@@ -20,11 +20,13 @@
 #     Light = Ss + F * Grad        (F: the fudge factor)
 
 # %%
+import altair as alt
 import numpy as np
 
 import flowlight as fl
 from flowlight.light.sampling import sample
-from flowlight.apps.teach import QUICK, show
+from flowlight.render import render
+from flowlight.apps.teach import QUICK, chart, show, slider
 
 # %% [markdown]
 # ## A light beside a pillar
@@ -52,16 +54,50 @@ faces = {  # point just outside the face (x, y) and its normal
     "right (facing away)": ((p1 + 0.01, mid), (1.0, 0.0)),
 }
 values = {}
-for fudge in (0.0, 1.0, 2.0):
+for fudge in (0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0):
     for name, (point, normal) in faces.items():
         values[fudge, name] = float(sample(light, np.array([point]), np.array([normal]), fudge=fudge)[0, 0])
     print(f"F = {fudge}: " + ", ".join(f"{name} {values[fudge, name]:.3f}" for name in faces))
+in_front = float(light[n // 2, p0 - 1, 0])  # the open cell in front of the left face
+
+# %%
+chart("08_faces", alt.Chart(alt.Data(values=[{"F": f, "face": name, "light": v} for (f, name), v in values.items()])).mark_line(point=True).encode(
+    x=alt.X("F:Q", title="fudge factor F"), y=alt.Y("light:Q", scale=alt.Scale(type="log"), title="light on the face"), color=alt.Color("face:N", sort=list(faces))
+).properties(title="The pillar's faces as F grows", width=380, height=240))
 
 # %% [markdown]
 # With F = 0 each face shows the light at its surface. With F > 0 the gradient adds
 # direction: where the light outside grows away from the face (light flowing towards
-# the face) the face brightens more. F is a fudge: too large and faces turn negative or
-# glow; the study and the renderer let you pick it.
+# the face) the face brightens more, in proportion to F. F is a fudge: too large and the
+# face towards the light glows, brighter than the light in front of it; and a surface
+# where the light falls away along its normal (one facing away from a light right
+# beside it) turns negative. The study and the renderer let you pick it.
+
+# %%
+beside = (np.array([[n // 6 + 2.5, n // 2 + 0.5]]), np.array([[1.0, 0.0]]))  # just right of the light, facing away
+facing_away = {fudge: float(sample(light, *beside, fudge=fudge)[0, 0]) for fudge in (1.0, 4.0)}
+print(f"the face towards the light at F = 2: {values[2.0, 'left (facing the light)']:.1f}; the light in front of it {in_front:.1f}")
+print(f"a surface facing away beside the light: F = 1 {facing_away[1.0]:.1f}, F = 4 {facing_away[4.0]:.1f}")
+
+# %% [markdown]
+# The same rule in 3D, on the walls of the Cornell box (`flowlight render builtin:cornell
+# --fudge F`). In JupyterLab, move the slider; in the HTML copy, F = 0, 1, 2 and 3.
+
+# %%
+box = fl.io.builtins.cornell(12 if QUICK else 24)
+box_light = fl.steady_state(box)
+size = (160, 160) if QUICK else (320, 320)
+
+
+exposure = render(box, box_light, fudge=1.0, size=size).exposure  # one exposure for every F: brighter is brighter
+
+
+def rendered(fudge=1.0):
+    return render(box, box_light, fudge=fudge, size=size, exposure=exposure).display
+
+
+slider("08_cornell_fudge", rendered, frames=4, fps=1, fudge=(0.0, 3.0, 0.5))
+
 #
 # ## The limit: a cell knows no direction
 #
@@ -86,5 +122,21 @@ assert values[2.0, "left (facing the light)"] > values[2.0, "right (facing away)
 assert values[0.0, "left (facing the light)"] > values[0.0, "right (facing away)"]
 gain = {name: values[2.0, name] - values[0.0, name] for name in faces}
 assert gain["left (facing the light)"] > gain["right (facing away)"], "the gradient favours the face the light flows towards"
+assert values[2.0, "left (facing the light)"] > 2 * in_front, "too large an F: the face glows"
+assert facing_away[1.0] > 0 > facing_away[4.0], "too large an F: a surface facing away turns negative"
 assert abs(towards_left - towards_right) < 1e-9 * max(towards_left, 1e-30), "a symmetric field gives no direction"
 print("lesson 08: all claims hold")
+
+# %% [markdown]
+# ## Exercises
+#
+# **Exercise 1.** Sample the left face for F = 0, 1, 2, 3 and 4. How does its light
+# change with F? Explain it from the formula, and find F such that the face shows
+# exactly the light one cell in front of it.
+#
+# **Exercise 2.** Move the surface between the two equal lights off the midpoint, to
+# x = 10.5 (closer to the left light). Which way must it face to be brighter at F = 2?
+# Predict from the sign of the gradient, then check.
+
+# %%
+# your answers here
