@@ -27,8 +27,11 @@ import altair as alt
 import numpy as np
 
 import flowlight as fl
+from flowlight.io.images import auto_exposure, preview
 from flowlight.light.fixedfunction import evaluate, reconstruct, reconstruction_error, sphere_normals
-from flowlight.apps.teach import QUICK, chart
+from flowlight.model.objects import Sphere
+from flowlight.render import render
+from flowlight.apps.teach import QUICK, chart, panels
 
 n = 12 if QUICK else 20
 scene = fl.io.builtins.cornell(n)
@@ -47,10 +50,29 @@ volume = fl.steady_state(scene)  # the converged volume (kernel 6)
 probe = np.array([n * 0.3, n * 0.5, n * 0.5])  # an object near the red wall (x, y, z)
 normals = sphere_normals(3, 200)
 truth = fl.sample(volume, np.broadcast_to(probe, normals.shape), normals, fudge=1.0)
+light_sets = {}
 for strategy in ("corners", "nnls"):
-    lights = reconstruct(volume, probe, strategy)
+    lights = light_sets[strategy] = reconstruct(volume, probe, strategy)
     approx = evaluate(lights, normals)
     print(f"{strategy:8s}: {len(lights.directions)} lights, worst error {np.abs(approx - truth).max() / truth.max():.1%}")
+
+# %% [markdown]
+# What the object at the probe looks like for every normal, unrolled like a map of the
+# world (up: the normal pointing to the ceiling, -y; across: turning once round the
+# vertical; the middle of the map faces -x, the red wall: the red patch). The nnls fit
+# keeps the patch's shape; the corners blur it.
+
+# %%
+height = 24 if QUICK else 48
+theta = (np.arange(height) + 0.5) * np.pi / height
+phi = (np.arange(2 * height) + 0.5) * np.pi / height
+t, p = np.meshgrid(theta, phi, indexing="ij")
+world = np.stack([np.sin(t) * np.cos(p), -np.cos(t), np.sin(t) * np.sin(p)], axis=-1).reshape(-1, 3)  # (x, y, z), y down
+exact_map = fl.sample(volume, np.broadcast_to(probe, world.shape), world, fudge=1.0)
+exposure = auto_exposure(exact_map) - 1.5  # darker than auto: the differences are in the mid-tones
+maps = {"the normal rule (the volume)": exact_map}
+maps.update({f"{strategy}: 8 lights": evaluate(light_sets[strategy], world) for strategy in ("corners", "nnls")})
+panels("10_maps", {name: preview(values.reshape(height, 2 * height, 3), exposure=exposure, scale=1) for name, values in maps.items()}, width=220)
 
 # %% [markdown]
 # ## The error, cell by cell, and the number of lights
@@ -74,6 +96,19 @@ chart("10_lights", alt.Chart(alt.Data(values=table)).mark_line(point=True).encod
 ).properties(title="Fixed-function lights against the normal rule", width=400, height=260))
 
 # %% [markdown]
+# ## In a picture
+#
+# A sphere in the box, rendered per pixel (every pixel looks the volume up with the
+# normal rule) and in the fixed-function mode (its vertices lit by its eight nnls
+# lights), as `flowlight render builtin:cornell --sphere ... --mode fixed-function` does.
+
+# %%
+ball = Sphere(centre=tuple(probe), radius=n * 0.12)
+size = (200, 200) if QUICK else (400, 400)
+renders = {mode: render(scene, volume, mode=mode, objects=[ball], size=size) for mode in ("pixel", "fixed-function")}
+panels("10_renders", {f"{mode} mode": r.display for mode, r in renders.items()}, width=260)
+
+# %% [markdown]
 # ## No ninth light
 #
 # The hardware has eight; so does the emulation.
@@ -95,3 +130,17 @@ assert errors["nnls", 8] <= errors["nnls", 1], "more lights, less error"
 assert errors["nnls", 8] <= errors["corners", 8] + 1e-9, "the fit beats the fixed corners"
 assert refused
 print("lesson 10: all claims hold")
+
+# %% [markdown]
+# ## Exercises
+#
+# **Exercise 1.** Check the fixed-function equation by hand: take the nnls lights at the
+# probe, compute ambient + sum_i max(0, n . d_i) colour_i yourself for the 200 normals,
+# and compare with `evaluate`.
+#
+# **Exercise 2.** The eight corner lights point to the corners of a cube. For a random
+# normal, how many of them shine on it (n . d > 0)? Check with 1000 random normals, and
+# say what that means for the corners strategy.
+
+# %%
+# your answers here
