@@ -98,6 +98,14 @@ def test_lesson_has_no_warnings(path, executed):
 
 
 @pytest.mark.parametrize("path", LESSONS, ids=IDS)
+def test_lesson_shows_at_least_three_figures(path, executed):
+    run = executed(path)
+    figures = [i for i, o in outputs(run.notebook) if is_figure(o)]
+    assert len(figures) >= 3, f"{len(figures)} figures (in cells {figures})"
+    assert len(HTML_IMAGE.findall(run.html)) >= 3, "the HTML copy shows fewer than three figures"
+
+
+@pytest.mark.parametrize("path", LESSONS, ids=IDS)
 def test_every_figure_shows_in_the_html_copy(path, executed):
     """Each displayed output has a form the HTML copy renders (an animated GIF as an
     <img> in text/html: nbconvert has no image/gif), and no live widget is left in the
@@ -127,6 +135,39 @@ def last_markdown(path: Path):
     notebook = jupytext.read(path)
     markdown = [i for i, c in enumerate(notebook.cells) if c.cell_type == "markdown"]
     return notebook, markdown[-1]
+
+
+@pytest.mark.parametrize("path", LESSONS, ids=IDS)
+def test_lesson_ends_with_exercises(path):
+    """The last Markdown cell is '## Exercises' with one or two numbered exercises,
+    after the checked claims; only empty or comment-only code cells follow it (room
+    for the students' answers)."""
+    notebook, last = last_markdown(path)
+    source = notebook.cells[last].source
+    assert source.lstrip().startswith("## Exercises"), f"the last Markdown cell starts {source[:40]!r}"
+    numbers = exercise_numbers(source, r"\*\*Exercise (\d+)\.\*\*")
+    assert numbers in ([1], [1, 2]), f"exercises numbered {numbers}"
+    claims = [i for i, c in enumerate(notebook.cells) if "all claims hold" in c.source]
+    assert claims and claims[-1] < last, "the exercises come after the checked claims"
+    for cell in notebook.cells[last + 1 :]:
+        code = [line for line in cell.source.splitlines() if line.strip() and not line.lstrip().startswith("#")]
+        assert not code, f"code after the exercises: {cell.source[:80]!r}"
+
+
+@pytest.mark.parametrize("path", LESSONS, ids=IDS)
+def test_answers_run(path, tmp_path):
+    """lessons/answers/NN_title.py answers each exercise in a '# %% Exercise N' cell,
+    checks its answer with assertions, and runs as a plain script (quick)."""
+    answers = ANSWERS / path.name
+    assert answers.is_file(), f"no answers file {answers.relative_to(ROOT)}"
+    notebook, last = last_markdown(path)
+    asked = exercise_numbers(notebook.cells[last].source, r"\*\*Exercise (\d+)\.\*\*")
+    answered = exercise_numbers(answers.read_text(encoding="utf-8"), r"(?m)^# %% Exercise (\d+)")
+    assert answered == asked, f"lesson asks exercises {asked}, the answers file answers {answered}"
+    env = dict(os.environ, FLOWLIGHT_LESSON_QUICK="1", FLOWLIGHT_LESSON_OUT=str(tmp_path))
+    done = subprocess.run([sys.executable, str(answers)], capture_output=True, text=True, env=env, cwd=ROOT, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert f"answers {path.name[:2]}: all hold" in done.stdout
 
 
 @pytest.mark.parametrize("path", LESSONS, ids=IDS)
