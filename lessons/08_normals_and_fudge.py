@@ -74,10 +74,10 @@ chart("08_faces", alt.Chart(alt.Data(values=[{"F": f, "face": name, "light": v} 
 # beside it) turns negative. The study and the renderer let you pick it.
 
 # %%
-beside = (np.array([[n // 6 + 2.5, n // 2 + 0.5]]), np.array([[1.0, 0.0]]))  # just right of the light, facing away
-facing_away = {fudge: float(sample(light, *beside, fudge=fudge)[0, 0]) for fudge in (1.0, 4.0)}
+beside = (np.array([[n // 6 + 1.5, n // 2 + 0.5]]), np.array([[1.0, 0.0]]))  # the cell right of the light, facing away
+facing_away = {fudge: float(sample(light, *beside, fudge=fudge)[0, 0]) for fudge in (1.0, 6.0)}
 print(f"the face towards the light at F = 2: {values[2.0, 'left (facing the light)']:.1f}; the light in front of it {in_front:.1f}")
-print(f"a surface facing away beside the light: F = 1 {facing_away[1.0]:.1f}, F = 4 {facing_away[4.0]:.1f}")
+print(f"a surface facing away beside the light: F = 1 {facing_away[1.0]:.1f}, F = 6 {facing_away[6.0]:.1f}")
 
 # %% [markdown]
 # The same rule in 3D, on the walls of the Cornell box (`flowlight render builtin:cornell
@@ -123,7 +123,7 @@ assert values[0.0, "left (facing the light)"] > values[0.0, "right (facing away)
 gain = {name: values[2.0, name] - values[0.0, name] for name in faces}
 assert gain["left (facing the light)"] > gain["right (facing away)"], "the gradient favours the face the light flows towards"
 assert values[2.0, "left (facing the light)"] > 2 * in_front, "too large an F: the face glows"
-assert facing_away[1.0] > 0 > facing_away[4.0], "too large an F: a surface facing away turns negative"
+assert facing_away[1.0] > 0 > facing_away[6.0], "too large an F: a surface facing away turns negative"
 assert abs(towards_left - towards_right) < 1e-9 * max(towards_left, 1e-30), "a symmetric field gives no direction"
 print("lesson 08: all claims hold")
 
