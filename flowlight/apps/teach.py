@@ -28,6 +28,7 @@ import numpy as np
 from flowlight.io.images import preview, write_image
 
 QUICK = os.environ.get("FLOWLIGHT_LESSON_QUICK") == "1"
+CHART_SCALE = 1.5  # output pixels per chart pixel (vl-convert)
 
 
 def out_dir() -> Path:
@@ -134,8 +135,10 @@ def panels(name: str, images: dict, columns: int | None = None, width: int = 220
     h, w = pictures[0][1].shape[:2]
     if any(p.shape[:2] != (h, w) for _, p in pictures):
         raise ValueError(f"panels: every image must be {w}x{h} like the first")
-    zoom = max(1, round(width / w))  # enlarge by whole cells: the chart's smoothing cannot blur them
-    height = round(width * h / w)
+    # enlarge by whole pixels to exactly the size the chart draws at: one image pixel per
+    # output pixel, so nothing is resampled (sharp cells, flat areas that compress well)
+    zoom = max(1, round(width * CHART_SCALE / w))
+    width, height = zoom * w / CHART_SCALE, zoom * h / CHART_SCALE
     values = [
         {"panel": t, "order": i, "url": "data:image/png;base64," + base64.b64encode(_png_bytes(np.repeat(np.repeat(p, zoom, 0), zoom, 1))).decode("ascii")}
         for i, (t, p) in enumerate(pictures)
@@ -157,7 +160,7 @@ def chart(name: str, chart_object) -> None:
     import vl_convert as vlc
 
     path = out_dir() / f"{name}.png"
-    path.write_bytes(vlc.vegalite_to_png(chart_object.to_json(), scale=1.5))
+    path.write_bytes(vlc.vegalite_to_png(chart_object.to_json(), scale=CHART_SCALE))
     _display_file(path)
     _announce("chart", path)
 
