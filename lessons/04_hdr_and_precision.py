@@ -12,9 +12,9 @@
 # # 04 · High dynamic range and precision
 #
 # *About 20 minutes.* The talk: "needs high dynamic range to carry light any real
-# distance". Light falls off quickly away from a source and drops again at every door;
-# a volume that clamps its values to [0, 1], or stores them in 8 bits, loses the far
-# room. Then: what float16 storage costs (it stalls short of the steady state), and what
+# distance". Light falls off quickly away from a source (here the far room's brightest
+# cell has under 1% of the brightest light); a volume that clamps its values to [0, 1],
+# or stores them in 8 bits, loses the far room. Then: what float16 storage costs (it stalls short of the steady state), and what
 # flowlight does at the numerical extremes (it reports overflow instead of spreading Inf).
 
 # %%
@@ -127,6 +127,7 @@ except LightOverflowError as err:
 # ## What this lesson claimed, checked
 
 # %%
+assert exact[far].max() < 0.01 * exact.max(), "light falls off quickly away from the source"
 assert exact[far].max() > 0 and ldr[far].max() == 0, "8-bit storage loses the far room; HDR keeps it"
 assert results["float16"][0].stopped_by == "stalled", "float16 storage stalls and says so"
 assert results["float32"][0].stopped_by == "tolerance"

@@ -97,7 +97,7 @@ panels("05_isotropy", {f"{kernel} neighbours": bands(spread[kernel]) for kernel 
 # %% [markdown]
 # Near the light each kernel shows its footprint: the 4-cell kernel's diamond (the
 # diagonal darker), the 8-cell kernel's square (the diagonal brighter). A few cells away
-# both are round to within about a percent. The talk's advice stands: pick the kernel
+# both are round to within 2%. The talk's advice stands: pick the kernel
 # the scene's walls allow.
 #
 # ## Odd/even decoupling and the centre weight

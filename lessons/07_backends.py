@@ -63,8 +63,9 @@ for name, scene in scenes.items():
 # ## A live speed chart on your machine
 #
 # Cells per second of each backend on square rooms of growing size (1 channel, kernel
-# 4), measured now. Which is fastest depends on the machine and on the grid: OpenCL and
-# GL pay a fixed cost per call that a large grid hides and a small one does not.
+# 4), measured now. Which is fastest depends on the machine and on the grid size: look
+# for where the lines cross on yours (OpenCL and GL pay for every call to the device,
+# a kernel launch or a draw; numpy does not).
 
 # %%
 sizes = (32, 64) if QUICK else (64, 128, 256, 512)

@@ -50,11 +50,12 @@ volume = fl.steady_state(scene)  # the converged volume (kernel 6)
 probe = np.array([n * 0.3, n * 0.5, n * 0.5])  # an object near the red wall (x, y, z)
 normals = sphere_normals(3, 200)
 truth = fl.sample(volume, np.broadcast_to(probe, normals.shape), normals, fudge=1.0)
-light_sets = {}
+light_sets, at_probe = {}, {}
 for strategy in ("corners", "nnls"):
     lights = light_sets[strategy] = reconstruct(volume, probe, strategy)
     approx = evaluate(lights, normals)
-    print(f"{strategy:8s}: {len(lights.directions)} lights, worst error {np.abs(approx - truth).max() / truth.max():.1%}")
+    at_probe[strategy] = float(np.abs(approx - truth).max() / truth.max())
+    print(f"{strategy:8s}: {len(lights.directions)} lights, worst error {at_probe[strategy]:.1%}")
 
 # %% [markdown]
 # What the object at the probe looks like for every normal, unrolled like a map of the
@@ -128,6 +129,7 @@ except fl.FlowlightError as err:
 errors = {(row["strategy"], row["lights"]): row["mean error"] for row in table}
 assert errors["nnls", 8] <= errors["nnls", 1], "more lights, less error"
 assert errors["nnls", 8] <= errors["corners", 8] + 1e-9, "the fit beats the fixed corners"
+assert at_probe["nnls"] < at_probe["corners"], "at the probe too: the fit keeps the red patch, the corners blur it"
 assert refused
 print("lesson 10: all claims hold")
 

@@ -74,8 +74,8 @@ chart("12_frames", alt.Chart(alt.Data(values=rows)).mark_bar().encode(
 ).properties(width=120, height=220))
 
 # %% [markdown]
-# Doubling the resolution gives 4x the cells, so 4x the work per iteration (the time
-# follows once the grid is large enough to keep the machine busy: compare the ms per
+# Doubling the resolution gives 4x the cells, so 4x the work per iteration (whether the
+# time follows depends on how busy a small grid keeps the machine: compare the ms per
 # iteration above), *and* about 4x the iterations to settle. That is why the talk keeps
 # volumes small and lets the world "change slowly".
 #
