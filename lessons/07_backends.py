@@ -86,7 +86,7 @@ for size in sizes:
 
 # %%
 chart("07_speeds", alt.Chart(alt.Data(values=speeds)).mark_line(point=True).encode(
-    x=alt.X("size:Q", scale=alt.Scale(type="log", base=2), title="room size N (N x N cells)"),
+    x=alt.X("size:Q", scale=alt.Scale(type="log", base=2), axis=alt.Axis(values=list(sizes)), title="room size N (N x N cells)"),
     y=alt.Y("M cells/s:Q", scale=alt.Scale(type="log")), color="backend:N"
 ).properties(title="Speed on this machine, measured now", width=380, height=240))
 
