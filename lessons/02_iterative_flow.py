@@ -63,9 +63,9 @@ assert np.array_equal(light, sim.light)  # bit for bit: the same rule, the same 
 # %% [markdown]
 # ## One cell per iteration
 #
-# From a dark start, after k iterations the light has reached exactly the cells within
-# k steps (up, down, left, right) of a light: nothing travels faster than one cell per
-# iteration.
+# From a dark start the emitters shine from the first iteration on, and after k
+# iterations no cell more than k - 1 steps (up, down, left, right) from a light is lit:
+# nothing travels faster than one cell per iteration.
 
 # %%
 lights = np.argwhere(e.any(axis=-1))
@@ -112,7 +112,8 @@ assert np.array_equal(double.light, 2 * single.light)
 # %% [markdown]
 # ## Try it
 #
-# In a notebook, move the slider to see the light after n iterations.
+# In JupyterLab, move the slider to see the light after n iterations (in the HTML copy,
+# the same pictures for eight values, one after another).
 
 # %%
 from flowlight.apps.teach import slider  # noqa: E402
@@ -121,10 +122,10 @@ from flowlight.apps.teach import slider  # noqa: E402
 def after(iterations=50):
     s = fl.Simulation(scene, kernel=4)
     s.step(iterations)
-    show("02_slider", s.light, t, e, exposure=-3)
+    return preview(s.light, t, e, exposure=-3)
 
 
-slider(after, iterations=(1, 2000, 10))
+slider("02_slider", after, iterations=(1, 2000, 10))
 
 # %% [markdown]
 # ## What this lesson claimed, checked
@@ -135,3 +136,18 @@ slider(after, iterations=(1, 2000, 10))
 
 # %%
 print("lesson 02: all claims hold")
+
+# %% [markdown]
+# ## Exercises
+#
+# **Exercise 1.** Close the door: set the door's cells to T = 0 and run the room for
+# as many iterations as above. Before you run it, predict the brightest cell in the
+# right room. Then check.
+#
+# **Exercise 2.** Light travels at most one cell per iteration, and in open space exactly
+# one. Find the shortest path of open cells from the light to the right room (a
+# breadth-first search from the emitter cells, through cells with T > 0). Predict the
+# iteration at which the right room's first cell lights up, and measure it.
+
+# %%
+# your answers here

@@ -1,39 +1,213 @@
 """Every lesson runs top to bottom through a real Jupyter kernel (quick setting), and
-as a plain script; each ends with assertions of what it teaches."""
+as a plain script; each ends with assertions of what it teaches, then exercises whose
+answers (lessons/answers/, for the teacher) run too.
+
+The executed notebook is what a class sees (in JupyterLab, or as the HTML copy in
+docs/lessons/), so it is checked as a student would read it: no warnings, at least
+three figures, each of which shows in the HTML, no stray reprs, no dead widgets."""
 
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
+import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
+import jupytext
 import pytest
 
-from flowlight.apps.lessons import execute, lesson_files
+from flowlight.apps.lessons import execute, lesson_files, to_html
 
-LESSONS = lesson_files(Path(__file__).resolve().parents[1] / "lessons")
+ROOT = Path(__file__).resolve().parents[1]
+LESSONS = lesson_files(ROOT / "lessons")
+IDS = [p.stem for p in LESSONS]
+ANSWERS = ROOT / "lessons" / "answers"
+
+# What a cell shows when its last expression returns a value nobody meant to show
+STRAY_REPR = re.compile(r"PosixPath\(|WindowsPath\(|<function |<[\w.]+ object at 0x|<IPython\.core\.display\.\w+ object>|&lt;IPython\.core\.display")
+IMAGE_TYPES = ("image/png", "image/jpeg", "image/gif", "image/svg+xml")
+# MIME types the HTML copy renders as something other than text (nbconvert's HTML priority)
+HTML_VISIBLE = ("text/html", "image/svg+xml", "image/png", "image/jpeg")
+HTML_IMAGE = re.compile(r'<img\b[^>]*\bsrc="data:image/')
+
+
+@dataclass
+class Executed:
+    notebook: object
+    kernel_stderr: str
+    html: str
+    out: Path
+
+
+@pytest.fixture(scope="module")
+def executed(tmp_path_factory):
+    """Each lesson executed once (quick) in a Jupyter kernel and exported to HTML; the
+    checks below share it."""
+    done: dict[Path, Executed] = {}
+
+    def run(path: Path) -> Executed:
+        if path not in done:
+            out = tmp_path_factory.mktemp(path.stem)
+            with tempfile.TemporaryFile(mode="w+") as stderr:
+                notebook = execute(path, quick=True, timeout=300, env={"FLOWLIGHT_LESSON_OUT": str(out)}, stderr=stderr)
+                stderr.seek(0)
+                kernel_stderr = stderr.read()
+            html = to_html(notebook, out / f"{path.stem}.html").read_text(encoding="utf-8")
+            done[path] = Executed(notebook, kernel_stderr, html, out)
+        return done[path]
+
+    return run
+
+
+def outputs(notebook, kind=None):
+    """(cell index, output) of every code cell's outputs, of one output_type if given."""
+    for index, cell in enumerate(notebook.cells):
+        if cell.cell_type == "code":
+            for output in cell.get("outputs", []):
+                if kind is None or output.output_type == kind:
+                    yield index, output
+
+
+def is_figure(output) -> bool:
+    data = output.get("data", {})
+    return any(t in data for t in IMAGE_TYPES) or "<img" in data.get("text/html", "")
 
 
 def test_there_are_lessons():
     assert len(LESSONS) >= 5
 
 
-@pytest.mark.parametrize("path", LESSONS, ids=[p.stem for p in LESSONS])
-def test_lesson_runs_in_a_jupyter_kernel(path, tmp_path, monkeypatch):
-    monkeypatch.setenv("FLOWLIGHT_LESSON_OUT", str(tmp_path))
-    notebook = execute(path, quick=True, timeout=300)
-    outputs = "".join(o.get("text", "") for cell in notebook.cells if cell.cell_type == "code" for o in cell.get("outputs", []))
-    assert "all claims hold" in outputs
-    assert any(p.suffix in (".png", ".gif") for p in tmp_path.iterdir())  # it made its figures
+@pytest.mark.parametrize("path", LESSONS, ids=IDS)
+def test_lesson_runs_in_a_jupyter_kernel(path, executed):
+    run = executed(path)
+    text = "".join(o.get("text", "") for _, o in outputs(run.notebook, "stream"))
+    assert "all claims hold" in text
+    assert any(p.suffix in (".png", ".gif") for p in run.out.iterdir())  # it wrote its figures
 
 
-@pytest.mark.parametrize("path", LESSONS, ids=[p.stem for p in LESSONS])
+@pytest.mark.parametrize("path", LESSONS, ids=IDS)
+def test_lesson_has_no_warnings(path, executed):
+    """Nothing on stderr: neither in a cell's output nor from the kernel process."""
+    run = executed(path)
+    in_cells = [(i, o.text) for i, o in outputs(run.notebook, "stream") if o.name == "stderr"]
+    assert not in_cells, f"cells wrote to stderr: {in_cells}"
+    assert not run.kernel_stderr.strip(), f"the kernel wrote to stderr:\n{run.kernel_stderr[-2000:]}"
+
+
+@pytest.mark.parametrize("path", LESSONS, ids=IDS)
+def test_lesson_shows_at_least_three_figures(path, executed):
+    run = executed(path)
+    figures = [i for i, o in outputs(run.notebook) if is_figure(o)]
+    assert len(figures) >= 3, f"{len(figures)} figures (in cells {figures})"
+    assert len(HTML_IMAGE.findall(run.html)) >= 3, "the HTML copy shows fewer than three figures"
+
+
+@pytest.mark.parametrize("path", LESSONS, ids=IDS)
+def test_every_figure_shows_in_the_html_copy(path, executed):
+    """Each displayed output has a form the HTML copy renders (an animated GIF as an
+    <img> in text/html: nbconvert has no image/gif), and no live widget is left in the
+    executed copy: a slider there has become its precomputed frames."""
+    run = executed(path)
+    for index, output in outputs(run.notebook, "display_data"):
+        data = output.get("data", {})
+        assert "application/vnd.jupyter.widget-view+json" not in data, f"cell {index}: a live widget in the executed copy"
+        assert any(t in data for t in HTML_VISIBLE), f"cell {index}: {sorted(data)} shows only as text in the HTML copy"
+
+
+@pytest.mark.parametrize("path", LESSONS, ids=IDS)
+def test_lesson_shows_no_stray_reprs(path, executed):
+    run = executed(path)
+    for index, output in outputs(run.notebook, "execute_result"):
+        text = output.get("data", {}).get("text/plain", "")
+        assert not STRAY_REPR.search(text), f"cell {index} shows {text!r}"
+    found = STRAY_REPR.search(run.html)
+    assert not found, f"the HTML copy shows {run.html[found.start() - 80 : found.end() + 80]!r}"
+
+
+def exercise_numbers(text: str, pattern: str) -> list[int]:
+    return [int(n) for n in re.findall(pattern, text)]
+
+
+def last_markdown(path: Path):
+    notebook = jupytext.read(path)
+    markdown = [i for i, c in enumerate(notebook.cells) if c.cell_type == "markdown"]
+    return notebook, markdown[-1]
+
+
+@pytest.mark.parametrize("path", LESSONS, ids=IDS)
+def test_lesson_ends_with_exercises(path):
+    """The last Markdown cell is '## Exercises' with one or two numbered exercises,
+    after the checked claims; only empty or comment-only code cells follow it (room
+    for the students' answers)."""
+    notebook, last = last_markdown(path)
+    source = notebook.cells[last].source
+    assert source.lstrip().startswith("## Exercises"), f"the last Markdown cell starts {source[:40]!r}"
+    numbers = exercise_numbers(source, r"\*\*Exercise (\d+)\.\*\*")
+    assert numbers in ([1], [1, 2]), f"exercises numbered {numbers}"
+    claims = [i for i, c in enumerate(notebook.cells) if "all claims hold" in c.source]
+    assert claims and claims[-1] < last, "the exercises come after the checked claims"
+    for cell in notebook.cells[last + 1 :]:
+        code = [line for line in cell.source.splitlines() if line.strip() and not line.lstrip().startswith("#")]
+        assert not code, f"code after the exercises: {cell.source[:80]!r}"
+
+
+@pytest.mark.parametrize("path", LESSONS, ids=IDS)
+def test_answers_run(path, tmp_path):
+    """lessons/answers/NN_title.py answers each exercise in a '# %% Exercise N' cell,
+    checks its answer with assertions, and runs as a plain script (quick)."""
+    answers = ANSWERS / path.name
+    assert answers.is_file(), f"no answers file {answers.relative_to(ROOT)}"
+    notebook, last = last_markdown(path)
+    asked = exercise_numbers(notebook.cells[last].source, r"\*\*Exercise (\d+)\.\*\*")
+    answered = exercise_numbers(answers.read_text(encoding="utf-8"), r"(?m)^# %% Exercise (\d+)")
+    assert answered == asked, f"lesson asks exercises {asked}, the answers file answers {answered}"
+    env = dict(os.environ, FLOWLIGHT_LESSON_QUICK="1", FLOWLIGHT_LESSON_OUT=str(tmp_path))
+    done = subprocess.run([sys.executable, str(answers)], capture_output=True, text=True, env=env, cwd=ROOT, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert f"answers {path.name[:2]}: all hold" in done.stdout
+
+
+@pytest.mark.parametrize("path", LESSONS, ids=IDS)
 def test_lesson_runs_as_a_plain_script(path, tmp_path):
     env = dict(os.environ, FLOWLIGHT_LESSON_QUICK="1", FLOWLIGHT_LESSON_OUT=str(tmp_path))
     done = subprocess.run([sys.executable, str(path)], capture_output=True, text=True, env=env, cwd=path.parent.parent, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
     assert "all claims hold" in done.stdout
+
+
+def test_a_slider_is_live_in_a_notebook_and_frames_elsewhere(tmp_path, monkeypatch):
+    """In JupyterLab the slider is an ipywidgets one; in the executed copy (the lesson
+    runner sets FLOWLIGHT_LESSON_STATIC=1) and in a plain script it is its precomputed
+    frames, an animated GIF."""
+    import numpy as np
+
+    from flowlight.apps import teach
+
+    monkeypatch.setenv("FLOWLIGHT_LESSON_OUT", str(tmp_path))
+    calls = []
+
+    def frame(iterations=5):
+        calls.append(iterations)
+        return np.full((4, 6, 3), iterations, np.uint8)
+
+    shown = []
+    monkeypatch.setattr(teach, "in_notebook", lambda: True)
+    monkeypatch.setattr("IPython.display.display", lambda *objects, **kw: shown.extend(objects))
+    monkeypatch.delenv("FLOWLIGHT_LESSON_STATIC", raising=False)
+    import ipywidgets
+
+    assert teach.slider("t_slider", frame, iterations=(0, 100, 5)) is None
+    assert isinstance(shown[-1], ipywidgets.interactive) and not (tmp_path / "t_slider.gif").exists()
+    assert shown[-1].children[0].value == 5 and calls == [5]  # drawn once (into the widget's output), at the function's default
+    monkeypatch.setenv("FLOWLIGHT_LESSON_STATIC", "1")
+    calls.clear()
+    shown.clear()
+    assert teach.slider("t_slider", frame, frames=5, iterations=(0, 100, 5)) is None
+    assert calls == [0, 25, 50, 75, 100] and (tmp_path / "t_slider.gif").exists()
+    assert "iterations = 0, 25, 50, 75, 100" in shown[0]["text/html"]  # the caption under the animation
 
 
 def test_jupyterlab_opens_the_lessons_as_notebooks():
