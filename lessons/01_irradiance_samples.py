@@ -156,7 +156,7 @@ for room in ("window between the axes", "two windows"):
     exposure = auto_exposure(exact)
     for name in ("exact",) + NAMES:
         values = fitted[name](grid_normals.reshape(-1, 3)).reshape(grid_normals.shape)
-        maps[f"{room.removeprefix('window ')}: {name.split(' (')[0]}"] = preview(values, exposure=exposure, scale=1)
+        maps[f"{room.removeprefix('window ')}: {name.split(' (')[0]}"] = preview(values, exposure=exposure, scale=1, annotate=False)
 panels("01_maps", maps, columns=4, width=180)
 
 # %% [markdown]
@@ -175,7 +175,7 @@ def turned(angle=45):
     fitted = representations(room_light([np.cos(a), np.sin(a), 0.2]))
     flat = grid_normals.reshape(-1, 3)
     exposure = auto_exposure(fitted["exact"](flat))
-    strip = [preview(fitted[name](flat).reshape(grid_normals.shape), exposure=exposure, scale=3) for name in ("exact",) + NAMES[1:]]
+    strip = [preview(fitted[name](flat).reshape(grid_normals.shape), exposure=exposure, scale=3, annotate=False) for name in ("exact",) + NAMES[1:]]
     gap = np.full((strip[0].shape[0], 6, 3), 255, np.uint8)
     return np.concatenate([strip[0], gap, strip[1], gap, strip[2]], axis=1)
 

@@ -77,7 +77,7 @@ for k in range(1, 31):
     sim.step(1)
     lit = sim.light.any(axis=-1)
     assert not lit[steps >= k].any(), f"light beyond {k} cells after {k} iterations"
-    frames.append(preview(sim.light, t, exposure=-3, scale=4))
+    frames.append(preview(sim.light, t, exposure=-3, scale=4, annotate=False))
 animate("02_spreading", frames, fps=8)
 
 # %% [markdown]
@@ -122,7 +122,7 @@ from flowlight.apps.teach import slider  # noqa: E402
 def after(iterations=50):
     s = fl.Simulation(scene, kernel=4)
     s.step(iterations)
-    return preview(s.light, t, e, exposure=-3)
+    return preview(s.light, t, e, exposure=-3, annotate=False)
 
 
 slider("02_slider", after, iterations=(1, 2000, 10))

@@ -85,9 +85,9 @@ share = {side: float(stopped_light[cells].sum() / exact[cells].sum()) for side, 
 print(f"when the residual says stop, the left room has {share['left']:.0%} of its final light, the right room {share['right']:.0%}")
 exposure = auto_exposure(exact[right])  # exposed for the far room: the near one saturates
 panels("03_residual_stop", {
-    f"after {residual_stop} iterations (residual < 1e-3)": preview(stopped_light, scene.transmittance, exposure=exposure, scale=1),
-    "the steady state": preview(exact, scene.transmittance, exposure=exposure, scale=1),
-    "still missing": preview(exact - stopped_light, scene.transmittance, exposure=exposure, scale=1),
+    f"after {residual_stop} iterations (residual < 1e-3)": preview(stopped_light, scene.transmittance, exposure=exposure, scale=1, annotate=False),
+    "the steady state": preview(exact, scene.transmittance, exposure=exposure, scale=1, annotate=False),
+    "still missing": preview(exact - stopped_light, scene.transmittance, exposure=exposure, scale=1, annotate=False),
 }, width=200, title="Exposed for the right room")
 
 # %% [markdown]

@@ -49,8 +49,8 @@ for _ in range(4 * n * n if not QUICK else 2 * n * n):
     sim.set_light(stored.astype(np.float32))
 ldr = sim.light
 panels("04_ldr_and_hdr", {
-    "8-bit, clamped to 1": preview(ldr, scene.transmittance, exposure=0, scale=1),
-    "HDR (float32)": preview(exact, scene.transmittance, exposure=0, scale=1),
+    "8-bit, clamped to 1": preview(ldr, scene.transmittance, exposure=0, scale=1, annotate=False),
+    "HDR (float32)": preview(exact, scene.transmittance, exposure=0, scale=1, annotate=False),
 }, width=320)
 print("far room, HDR:", float(exact[far].max()), " 8-bit:", float(ldr[far].max()))
 

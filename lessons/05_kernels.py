@@ -51,7 +51,7 @@ behind, pictures = {}, {}
 for kernel in (4, 8):
     light = fl.steady_state(zigzag, kernel=kernel)
     behind[kernel] = float(light[:, n // 2 + 2 :].max())
-    pictures[f"{kernel} neighbours"] = preview(light, t, e, exposure=-1, scale=1)
+    pictures[f"{kernel} neighbours"] = preview(light, t, e, exposure=-1, scale=1, annotate=False)
 panels("05_zigzag", pictures, width=260)
 print("brightest cell behind the zigzag wall:", behind)
 
@@ -126,13 +126,13 @@ checker = ((np.indices(scene.shape).sum(axis=0) % 2) * 2.0).astype(np.float32)[.
 checker[scene.transmittance == 0] = 0
 dark = scene.replace(emission=np.zeros(scene.shape + (1,), np.float32))
 flips = {}
-steps = {"the start": preview(checker, scene.transmittance, exposure=-1, scale=1)}
+steps = {"the start": preview(checker, scene.transmittance, exposure=-1, scale=1, annotate=False)}
 for sw in (0.0, 0.5):
     sim = fl.Simulation(dark, self_weight=sw)
     sim.set_light(checker)
     sim.step(1)
     flips[sw] = float(np.corrcoef(sim.light.ravel(), checker.ravel())[0, 1])
-    steps[f"one step, self_weight {sw}: " + ("flipped" if sw == 0 else "smoothed")] = preview(sim.light, scene.transmittance, exposure=-1, scale=1)
+    steps[f"one step, self_weight {sw}: " + ("flipped" if sw == 0 else "smoothed")] = preview(sim.light, scene.transmittance, exposure=-1, scale=1, annotate=False)
     print(f"self_weight {sw}: correlation with the starting checkerboard after one step {flips[sw]:+.3f}")
 panels("05_checkerboard", steps, width=200)
 

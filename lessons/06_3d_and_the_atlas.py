@@ -55,14 +55,14 @@ print("3D kernels:", {kernel: len(neighbourhood(3, kernel)) for kernel in (6, 18
 # %%
 exposure = auto_exposure(volume)
 e = scene.dense_emission()
-panels("06_slices", {f"z = {z}": preview(volume[z], scene.transmittance[z], e[z], exposure=exposure, scale=1)
+panels("06_slices", {f"z = {z}": preview(volume[z], scene.transmittance[z], e[z], exposure=exposure, scale=1, annotate=False)
                      for z in np.linspace(1, n - 2, 4).astype(int)}, width=160)
 
 # %% [markdown]
 # And all of them as the atlas, each tile labelled with its slice:
 
 # %%
-picture = preview(volume, scene.transmittance, e, exposure=exposure, scale=4)
+picture = preview(volume, scene.transmittance, e, exposure=exposure, scale=4, annotate=False)
 write_image(out_dir() / "06_atlas_plain.png", picture)
 height, width = picture.shape[:2]
 image = alt.Chart(alt.Data(values=[{"url": "data:image/png;base64," + base64.b64encode((out_dir() / "06_atlas_plain.png").read_bytes()).decode()}])).mark_image(
@@ -117,9 +117,9 @@ gl_atlas = gl.backend.read_atlas()
 same = np.array_equal(gl_atlas, atlas)
 print("GL atlas equals the reference atlas bit for bit:", same)
 panels("06_gl_and_reference", {
-    "the reference (numpy)": preview(atlas, exposure=exposure, scale=1),
-    "read back from GL": preview(gl_atlas, exposure=exposure, scale=1),
-    "the difference (black: none)": preview(np.abs(gl_atlas - atlas), exposure=exposure, scale=1),
+    "the reference (numpy)": preview(atlas, exposure=exposure, scale=1, annotate=False),
+    "read back from GL": preview(gl_atlas, exposure=exposure, scale=1, annotate=False),
+    "the difference (black: none)": preview(np.abs(gl_atlas - atlas), exposure=exposure, scale=1, annotate=False),
 }, width=200)
 
 # %% [markdown]

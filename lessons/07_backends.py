@@ -55,8 +55,8 @@ for name, scene in scenes.items():
 # %%
 for name, scene in scenes.items():
     exposure = auto_exposure(lights[name, "numpy"])
-    pictures = {backend: preview(lights[name, backend], scene.transmittance, exposure=exposure, scale=1) for backend in backends}
-    pictures["|gl - numpy| (black: none)"] = preview(np.abs(lights[name, "gl"] - lights[name, "numpy"]), exposure=exposure, scale=1)
+    pictures = {backend: preview(lights[name, backend], scene.transmittance, exposure=exposure, scale=1, annotate=False) for backend in backends}
+    pictures["|gl - numpy| (black: none)"] = preview(np.abs(lights[name, "gl"] - lights[name, "numpy"]), exposure=exposure, scale=1, annotate=False)
     panels(f"07_{name}_per_backend", pictures, columns=4, width=190, title=f"{name}, {iterations} iterations")
 
 # %% [markdown]

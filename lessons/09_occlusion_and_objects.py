@@ -47,7 +47,7 @@ behind, pictures = {}, {}
 for t_wall in (1.0, 0.5, 0.0):
     light = fl.steady_state(corridor(t_wall), kernel=4)
     behind[t_wall] = float(light[:, n // 2 + 2 :].mean())
-    pictures[f"T = {t_wall} in the middle column"] = preview(light, corridor(t_wall).transmittance, exposure=0, scale=1)
+    pictures[f"T = {t_wall} in the middle column"] = preview(light, corridor(t_wall).transmittance, exposure=0, scale=1, annotate=False)
     if t_wall == 0.5:
         padded = np.pad(light, ((1, 1), (1, 1), (0, 0)))
         average = (padded[:-2, 1:-1] + padded[2:, 1:-1] + padded[1:-1, :-2] + padded[1:-1, 2:]) / 4
@@ -105,7 +105,7 @@ for x in positions:
     sim.step(200 if QUICK else 400)
     shadows.append(float(sim.light[nz // 2, floor_y, x].sum()))
     unshadowed.append(float(free.light[nz // 2, floor_y, x].sum()))
-    frames.append(preview(sim.light[nz // 2], moved.transmittance[nz // 2], exposure=exposure, scale=12))
+    frames.append(preview(sim.light[nz // 2], moved.transmittance[nz // 2], exposure=exposure, scale=12, annotate=False))
 print("floor light under the moving ball:", [f"{s:.3g}" for s in shadows])
 print("the same floor cells without it:  ", [f"{s:.3g}" for s in unshadowed])
 animate("09_moving_ball", frames, fps=2, caption=f"the middle slice (z = {nz // 2}) as the ball moves to x = " + ", ".join(map(str, positions)))

@@ -73,7 +73,7 @@ exact_map = fl.sample(volume, np.broadcast_to(probe, world.shape), world, fudge=
 exposure = auto_exposure(exact_map) - 1.5  # darker than auto: the differences are in the mid-tones
 maps = {"the normal rule (the volume)": exact_map}
 maps.update({f"{strategy}: 8 lights": evaluate(light_sets[strategy], world) for strategy in ("corners", "nnls")})
-panels("10_maps", {name: preview(values.reshape(height, 2 * height, 3), exposure=exposure, scale=1) for name, values in maps.items()}, width=220)
+panels("10_maps", {name: preview(values.reshape(height, 2 * height, 3), exposure=exposure, scale=1, annotate=False) for name, values in maps.items()}, width=220)
 
 # %% [markdown]
 # ## The error, cell by cell, and the number of lights

@@ -69,8 +69,8 @@ indirect = lit.sim.light
 total = lit.total_light()
 exposure = auto_exposure(indirect)
 panels("11_cornell_atlases", {
-    "the bounce (the volume's light)": preview(indirect, scene.transmittance, exposure=exposure, scale=1),
-    "direct + bounce": preview(total, scene.transmittance, exposure=exposure, scale=1),
+    "the bounce (the volume's light)": preview(indirect, scene.transmittance, exposure=exposure, scale=1, annotate=False),
+    "direct + bounce": preview(total, scene.transmittance, exposure=exposure, scale=1, annotate=False),
 }, width=300)
 near_red = indirect[n // 3 : -n // 3, n // 3 : -n // 3, 1:3].reshape(-1, 3).mean(axis=0)
 near_green = indirect[n // 3 : -n // 3, n // 3 : -n // 3, -3:-1].reshape(-1, 3).mean(axis=0)

@@ -125,9 +125,9 @@ early = fl.Simulation(scene, backend="opencl")
 early.step(mg.iterations)
 exposure = auto_exposure(exact)
 panels("12_same_work", {
-    f"plain, {mg.iterations} iterations": preview(early.light, scene.transmittance, exposure=exposure, scale=1),
-    f"multigrid, {mg.cycles} cycles ({mg.iterations} iterations)": preview(fast.light, scene.transmittance, exposure=exposure, scale=1),
-    "the steady state": preview(exact, scene.transmittance, exposure=exposure, scale=1),
+    f"plain, {mg.iterations} iterations": preview(early.light, scene.transmittance, exposure=exposure, scale=1, annotate=False),
+    f"multigrid, {mg.cycles} cycles ({mg.iterations} iterations)": preview(fast.light, scene.transmittance, exposure=exposure, scale=1, annotate=False),
+    "the steady state": preview(exact, scene.transmittance, exposure=exposure, scale=1, annotate=False),
 }, width=200)
 
 # %% [markdown]

@@ -59,12 +59,12 @@ fields = {"flow": fl.steady_state(scene, kernel=4), "lpv": lpv_light(scene)}
 shadow = mask & (physical[..., 0] <= 1e-12 * physical.max())
 errors, in_shadow = {}, {}
 exposure = auto_exposure(physical[mask])  # one exposure for all three, from the physical light
-pictures = [preview(physical, scene.transmittance, exposure=exposure, scale=4)]
+pictures = [preview(physical, scene.transmittance, exposure=exposure, scale=4, annotate=False)]
 for name, light in fields.items():
     err, s = model_error(light, physical, mask)
     errors[name] = err
     in_shadow[name] = float((s * light[shadow]).mean() / physical[mask].mean())
-    pictures.append(preview(s * light, scene.transmittance, exposure=exposure, scale=4))
+    pictures.append(preview(s * light, scene.transmittance, exposure=exposure, scale=4, annotate=False))
     print(f"{name}: model error {err}, light in the shadow {in_shadow[name]:.3f} of the mean")
 gap = np.zeros((pictures[0].shape[0], 6, 3), np.uint8)
 show("13_physical_flow_lpv", np.concatenate([pictures[0], gap, pictures[1], gap, pictures[2]], axis=1))
@@ -168,18 +168,6 @@ leak = float(gap_light[:, n // 2 + 2 :].mean() / gap_light[:, : n // 2].mean())
 print(f"lpv behind / in front of the zigzag wall: {leak}")
 
 # %% [markdown]
-# ## Exercises
-#
-# 1. Move the light in `shadow_scene` closer to the wall (edit the emission) and watch
-#    the light in the shadow for both models. Which bends more light around the edge,
-#    and does that change with the distance?
-# 2. Run the facing/away comparison with the flow's fudge factor F = 2 and 0.5
-#    (`fl.sample_simulation(sim, p, normals, fudge=F)`). Which F makes the flow agree
-#    with the lpv at 4 cells? Is there one F that agrees at every distance?
-#
-# `flowlight study` measures all of this at scale (the sections "Two models").
-
-# %% [markdown]
 # ## What this lesson claimed, checked
 
 # %%
@@ -192,3 +180,20 @@ assert reached["lpv"] < reached["flow"], "the lpv converges in fewer iterations"
 assert lpv_cell_bytes > flow_bytes, "the direction costs memory: d + 1 coefficients where the flow keeps one value"
 assert leak == 0.0, "face neighbours only: no light through diagonal gaps"
 print("lesson 13: all claims hold")
+
+# %% [markdown]
+# ## Exercises
+#
+# **Exercise 1.** Move the light in `shadow_scene` closer to the wall (edit the
+# emission: put the lamp at n // 3 instead of n // 6) and measure the light in the
+# shadow for both models again. Which bends more light around the edge, and does that
+# change with the distance?
+#
+# **Exercise 2.** Run the facing/away comparison with the flow's fudge factor F = 2 and
+# F = 0.5 (`fl.sample_simulation(sim, p, normals, fudge=F)`). Which F makes the flow agree
+# with the lpv at 4 cells? Is there one F that agrees at every distance?
+#
+# `flowlight study` measures all of this at scale (the sections "Two models").
+
+# %%
+# your answers here
