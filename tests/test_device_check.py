@@ -77,9 +77,8 @@ def test_list_prints_the_devices_only(tmp_path):
     assert not _planned(done.stdout)
 
 
-@pytest.mark.slow
-@pytest.mark.skipif(os.environ.get("FLOWLIGHT_SLOW") != "1", reason="runs pytest and the benchmark: FLOWLIGHT_SLOW=1")
 def test_quick_mode_runs_and_summarises(tmp_path):
+    # the whole check in its reduced form, on this machine's CPU devices (about 25 s)
     done = check("--quick", tmp_path=tmp_path)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr
     summary = (tmp_path / "summary.md").read_text()

@@ -186,11 +186,13 @@ def test_lesson_figures_are_titled(tmp_path, monkeypatch):
 
     monkeypatch.setenv("FLOWLIGHT_LESSON_OUT", str(tmp_path))
     scene, light = room_light()
-    path = teach.show("02_room", light, scene.transmittance, scene.dense_emission())
+    teach.show("02_room", light, scene.transmittance, scene.dense_emission())
+    path = tmp_path / "02_room.png"
     shown = np.round(read_image(path) * 255).astype(np.uint8)
     assert margin_text_rows(shown, 0, 26) >= 8
     assert teach.figure_title("02_room_after_2000") == "lesson 02: room after 2000"
-    eight_bit = teach.show("11_render", np.zeros((64, 64, 3), np.uint8))
+    teach.show("11_render", np.zeros((64, 64, 3), np.uint8))
+    eight_bit = tmp_path / "11_render.png"
     assert margin_text_rows(np.round(read_image(eight_bit) * 255).astype(np.uint8), 0, 26) >= 8
 
 
