@@ -17,6 +17,7 @@ from flowlight.apps.paint.model import DEFAULT_INTENSITY
 from flowlight.apps.paint.script import SCRIPT_FORMAT, load_script
 from flowlight.apps.paint.session import BOUNDARIES, PaintSession, Settings, opening_painting
 from flowlight.apps.paint.window import PaintWindow
+from flowlight.apps.desktop import run_window as open_window
 from flowlight.arguments import number, positive_number, whole_number, window_size
 from flowlight.io.scenefiles import check_intensity
 from flowlight.model.errors import FlowlightError
@@ -25,8 +26,6 @@ from flowlight.model.errors import FlowlightError
 def run_window(args) -> int:
     """Open the window on the painting ``args`` name (else the autosave, else room) and
     run it until it quits."""
-    from imgui_bundle import hello_imgui, immapp
-
     painting, restored_from, note = opening_painting(args.scene, args.intensity, args.fresh)
 
     def make_session(backend, options):
@@ -39,40 +38,7 @@ def run_window(args) -> int:
         return session
 
     window = PaintWindow(make_session, args)
-    params = hello_imgui.RunnerParams()
-    params.app_window_params.window_title = "flowlight paint"
-    w, h = args.size
-    params.app_window_params.window_geometry.size = (w, h)
-    params.app_window_params.restore_previous_geometry = False
-    if args.fullscreen:
-        params.app_window_params.window_geometry.full_screen_mode = hello_imgui.FullScreenMode.full_monitor_work_area
-    # no full-window imgui background over the grid: the canvas is drawn behind the gui
-    params.imgui_window_params.default_imgui_window_type = hello_imgui.DefaultImGuiWindowType.no_default_window
-    params.ini_folder_type = hello_imgui.IniFolderType.temp_folder
-    params.ini_filename = "flowlight-paint-imgui.ini"
-    params.fps_idling.enable_idling = False
-    params.fps_idling.vsync_to_monitor = False
-    gl = params.renderer_backend_options.open_gl_options
-    gl.major_version, gl.minor_version, gl.use_core_profile, gl.glsl_version = 4, 3, True, "330"
-    params.callbacks.post_init = window.post_init
-    params.callbacks.custom_background = window.background
-    params.callbacks.show_gui = window.gui
-    params.callbacks.before_swap = window.before_swap
-    params.callbacks.before_exit = window.before_exit
-
-    def setup_style():
-        from imgui_bundle import imgui
-
-        style = imgui.get_style()
-        style.font_scale_main = args.font_scale
-        style.scale_all_sizes(args.font_scale)
-
-    params.callbacks.setup_imgui_style = setup_style
-    try:
-        immapp.run(params)
-    except RuntimeError as exc:  # GLFW or the GL context could not start
-        raise FlowlightError(f"paint: the window could not open ({' '.join(str(exc).split())[:200]})") from None
-    return 0
+    return open_window(window, title="paint", size=args.size, font_scale=args.font_scale, fullscreen=args.fullscreen)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

@@ -16,6 +16,7 @@ import sys
 from flowlight.apps.view.script import SCRIPT_FORMAT, load_script
 from flowlight.apps.view.session import MODES, Settings, ViewSession
 from flowlight.apps.view.window import ViewWindow
+from flowlight.apps.desktop import run_window as open_window
 from flowlight.arguments import positive_number, whole_number, window_size
 from flowlight.io.builtins import BUILTINS
 from flowlight.io.scenefiles import load_scene
@@ -38,42 +39,12 @@ def opening_scene(source: str | None):
 
 def run_window(args, scene) -> int:
     """Open the window on ``scene`` and run it until it quits."""
-    from imgui_bundle import hello_imgui, immapp
 
     def make_session(backend, options):
         return ViewSession(scene, backend, options, Settings(mode=args.mode, iterations_per_frame=args.iterations))
 
     window = ViewWindow(make_session, args)
-    params = hello_imgui.RunnerParams()
-    params.app_window_params.window_title = "flowlight view"
-    params.app_window_params.window_geometry.size = tuple(args.size)
-    params.app_window_params.restore_previous_geometry = False
-    params.imgui_window_params.default_imgui_window_type = hello_imgui.DefaultImGuiWindowType.no_default_window
-    params.ini_folder_type = hello_imgui.IniFolderType.temp_folder
-    params.ini_filename = "flowlight-view-imgui.ini"
-    params.fps_idling.enable_idling = False
-    params.fps_idling.vsync_to_monitor = False
-    gl = params.renderer_backend_options.open_gl_options
-    gl.major_version, gl.minor_version, gl.use_core_profile, gl.glsl_version = 4, 3, True, "330"
-    params.callbacks.post_init = window.post_init
-    params.callbacks.custom_background = window.background
-    params.callbacks.show_gui = window.gui
-    params.callbacks.before_swap = window.before_swap
-    params.callbacks.before_exit = window.before_exit
-
-    def setup_style():
-        from imgui_bundle import imgui
-
-        style = imgui.get_style()
-        style.font_scale_main = args.font_scale
-        style.scale_all_sizes(args.font_scale)
-
-    params.callbacks.setup_imgui_style = setup_style
-    try:
-        immapp.run(params)
-    except RuntimeError as exc:  # GLFW or the GL context could not start
-        raise FlowlightError(f"view: the window could not open ({' '.join(str(exc).split())[:200]})") from None
-    return 0
+    return open_window(window, title="view", size=tuple(args.size), font_scale=args.font_scale)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
