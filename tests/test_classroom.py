@@ -318,3 +318,17 @@ def test_the_index_page_shows_every_image_in_a_real_browser(demo):
     for src, size in sizes.items():
         h, w, _ = read_image(out / src).shape
         assert size == f"{w}x{h}", (src, size)
+
+
+def test_run_takes_the_intensity_a_painting_keeps(tmp_path):
+    # the paint demo saves its intensity in the PNG; run uses it unless --intensity is given
+    from flowlight.apps.paint.model import Painting
+    from flowlight.cli import main
+
+    painting = Painting.blank((12, 16), intensity=7.0)
+    painting.paint_segment((4, 6), (4, 6), 0.5, (255, 200, 120))
+    painting.end_stroke()
+    painting.save(tmp_path / "kept.png")
+    for extra, scale in (([], 7.0), (["--intensity", "2"], 2.0)):
+        assert main(["run", str(tmp_path / "kept.png"), "--iterations", "1", "--out", str(tmp_path / "l.npy"), *extra]) == 0
+        assert np.load(tmp_path / "l.npy").max() == pytest.approx(scale * float(np.max(painting.scene().dense_emission() / painting.intensity)), rel=1e-6)

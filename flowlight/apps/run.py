@@ -21,6 +21,7 @@ from flowlight.io.scenefiles import (
     DEFAULT_INTENSITY,
     LOAD_BYTES_PER_CELL,
     check_intensity,
+    painted_intensity,
     describe_source,
     load_scene,
     save_light,
@@ -85,7 +86,8 @@ def run_one(source, args, out: Path | None, png: Path | None, lights=()) -> str:
         if path is not None and not (path.parent if str(path.parent) else Path(".")).is_dir():
             raise FlowlightError(f"{path}: folder {path.parent} does not exist")
     given = getattr(args, "intensity", None)
-    intensity = check_intensity(DEFAULT_INTENSITY if given is None else given)
+    kept = painted_intensity(source) if given is None and _painted(source) and Path(str(source)).is_file() else None
+    intensity = check_intensity(given if given is not None else kept if kept is not None else DEFAULT_INTENSITY)
     if given is not None and not _painted(source):
         warn(f"--intensity has no effect on {source}: it scales painted lights only (a scene file or a built-in scene holds its own emission)")
     channels = getattr(args, "channels", None)

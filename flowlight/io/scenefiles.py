@@ -50,6 +50,8 @@ DEFAULT_INTENSITY = 100.0
 """The one default scale of painted lights, for every command and the API (``flowlight
 run``, ``flowlight paint``, :func:`load_scene`): a lamp painted in full white emits 100,
 as the built-in scenes' lights do."""
+INTENSITY_ATTRIBUTE = "flowlight:intensity"
+"""The image attribute in which a painting saved by the paint demo keeps its intensity."""
 _SCENE_KEYS = {"format", "version", "name", "transmittance", "emission", "axis_transmittance", "emitter_cells", "emitter_colours", "albedo"}
 
 
@@ -117,6 +119,16 @@ def check_intensity(intensity) -> float:
 
 
 _check_intensity = check_intensity
+
+
+def painted_intensity(path) -> float | None:
+    """The intensity a painted image keeps in its :data:`INTENSITY_ATTRIBUTE` (the paint
+    demo saves it), or None where it keeps none, or none that passes
+    :func:`check_intensity`."""
+    try:
+        return check_intensity(image_attribute(Path(path), INTENSITY_ATTRIBUTE))
+    except FlowlightError:  # no attribute, not an image, or a value out of range
+        return None
 
 # What loading a painting holds per pixel, beyond the decoded pixels (4 bytes a channel):
 # the legend's masks and planes and the scene's own float32 fields (measured about 70).

@@ -17,12 +17,11 @@ from pathlib import Path
 import numpy as np
 
 from flowlight.io.builtins import builtin_scene
-from flowlight.io.images import image_attribute, read_image, srgb_encode, write_image
-from flowlight.io.scenefiles import DEFAULT_INTENSITY, GREY_TOLERANCE, check_intensity, scene_from_pixels
+from flowlight.io.images import read_image, srgb_encode, write_image
+from flowlight.io.scenefiles import DEFAULT_INTENSITY, GREY_TOLERANCE, INTENSITY_ATTRIBUTE, painted_intensity, scene_from_pixels
 from flowlight.model.errors import FlowlightError
 from flowlight.model.scene import Scene
 
-INTENSITY_ATTRIBUTE = "flowlight:intensity"
 STARTERS = ("room", "maze", "empty")
 MAX_UNDO = 200
 EMPTY_SHAPE = (64, 96)
@@ -193,12 +192,8 @@ class Painting:
 
 
 def read_intensity(path) -> float | None:
-    """The ``flowlight:intensity`` attribute of a painted image, or None when it has
-    none, or none that passes the one intensity check (:func:`check_intensity`)."""
-    try:
-        return check_intensity(image_attribute(Path(path), INTENSITY_ATTRIBUTE))
-    except FlowlightError:  # no attribute, an unreadable one, or one out of range
-        return None
+    """The intensity a painted image keeps (:func:`flowlight.io.scenefiles.painted_intensity`)."""
+    return painted_intensity(path)
 
 
 def starting_painting(source: str | None, intensity: float | None = None) -> Painting:
