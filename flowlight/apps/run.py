@@ -122,7 +122,7 @@ def run_one(source, args, out: Path | None, png: Path | None, lights=()) -> str:
     # set: both replaced, or neither (flowlight.io.files.all_or_nothing).
     display = None
     if png is not None:
-        display = preview(light, scene.transmittance, scene.dense_emission(), exposure=getattr(args, "exposure", "auto"))
+        display = preview(light, scene.transmittance, scene.dense_emission(), exposure=getattr(args, "exposure", "auto"), source=label)
     with all_or_nothing():
         if out is not None:
             save_light(out, light)

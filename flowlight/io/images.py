@@ -398,7 +398,7 @@ def tone_map(light: np.ndarray, exposure="auto") -> np.ndarray:
     return srgb_encode(1.0 - np.exp(-x)).astype(np.float32)
 
 
-def preview(light: np.ndarray, transmittance: np.ndarray | None = None, emission=None, exposure="auto", scale=None, *, title: str | None = None, annotate: bool = True):
+def preview(light: np.ndarray, transmittance: np.ndarray | None = None, emission=None, exposure="auto", scale=None, *, title: str | None = None, source: str | None = None, annotate: bool = True):
     """An 8-bit RGB display image of a 2D field or a 3D volume (laid out as the atlas),
     enlarged by whole pixels to about 512 wide (the grid's aspect kept). Cells without
     emission are blended towards :data:`WALL_COLOUR` by their occlusion (solid walls in
@@ -406,7 +406,8 @@ def preview(light: np.ndarray, transmittance: np.ndarray | None = None, emission
     paint demo shows them); atlas tiles past the last slice are hatched.
 
     With ``annotate`` (the default: a picture for people) the image gets ``title``
-    above it (None: one that says what the grid is), the colour bar of the exposure and
+    above it (None: one that says what the grid is, after ``source``, the scene's name,
+    where given), the colour bar of the exposure and
     a legend below it, and on an atlas the z index of every tile
     (:func:`flowlight.io.annotate.annotate`); the picture itself sits at
     :func:`flowlight.io.annotate.picture_box`. ``annotate=False`` gives the picture
@@ -459,5 +460,5 @@ def preview(light: np.ndarray, transmittance: np.ndarray | None = None, emission
             legend.append(("no slice", "hatch"))
     if title is None:
         grid = "x".join(str(n) for n in (light.shape[1::-1] if volume_shape is None else volume_shape[::-1]))
-        title = f"light, {grid} cells" + (", one tile per z slice" if volume_shape is not None else "")
+        title = (f"{source}: " if source else "") + f"light, {grid} cells" + (", one tile per z slice" if volume_shape is not None else "")
     return labels.annotate(picture, title, float(exposure), tone_map=tone_map, legend=legend, tiles=tiles)
