@@ -36,20 +36,28 @@ def backend_names() -> list[str]:
     return list(_MODULES)
 
 
-def get_backend(name: str) -> type[Backend]:
-    """The backend class called ``name``. A name flowlight does not know is a
-    :class:`FlowlightError`; a known one whose Python package is missing here a
-    :class:`BackendUnavailableError` (a subclass), so that callers can skip it."""
-    if name not in _MODULES:
-        raise FlowlightError(f"backend: {name!r} is not one of {', '.join(_MODULES)}")
-    if name not in _REGISTRY:
+def lookup(name: str, modules: dict[str, str], registry: dict, model: str = "") -> type:
+    """The class registered as ``name`` in ``registry``, importing its module from
+    ``modules`` when asked for the first time; the one lookup of the flow's registry and
+    the lpv model's. An unknown name is a :class:`FlowlightError`; a known one whose
+    Python package is missing here a :class:`BackendUnavailableError` (a subclass), so
+    that callers can skip it."""
+    if name not in modules:
+        raise FlowlightError(f"backend: {name!r} is not one of {', '.join(modules)}")
+    if name not in registry:
         try:
-            importlib.import_module(_MODULES[name])
+            importlib.import_module(modules[name])
         except ModuleNotFoundError as exc:
             if exc.name and exc.name.startswith("flowlight"):
-                raise FlowlightError(f"backend: {name!r} is not built yet in this version of flowlight") from None
+                what = f"has no {model} solver" if model else "is not built"
+                raise FlowlightError(f"backend: {name!r} {what} yet in this version of flowlight") from None
             raise BackendUnavailableError(f"backend: {name!r} needs the Python package {exc.name!r}, which is not installed") from None
-    return _REGISTRY[name]
+    return registry[name]
+
+
+def get_backend(name: str) -> type[Backend]:
+    """The backend class called ``name`` (:func:`lookup`'s errors)."""
+    return lookup(name, _MODULES, _REGISTRY)
 
 
 __all__ = ["Backend", "register", "get_backend", "backend_names"]

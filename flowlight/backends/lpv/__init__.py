@@ -10,9 +10,7 @@ May import: :mod:`flowlight.model`, :mod:`flowlight.resources` and the flow's ba
 
 from __future__ import annotations
 
-import importlib
-
-from flowlight.model.errors import BackendUnavailableError, FlowlightError
+from flowlight.backends import lookup
 from flowlight.backends.lpv.base import LpvBackend
 
 _MODULES = {
@@ -35,16 +33,7 @@ def lpv_backend_names() -> list[str]:
 
 def get_lpv_backend(name: str) -> type[LpvBackend]:
     """The LPV backend class called ``name`` (errors as :func:`flowlight.backends.get_backend`)."""
-    if name not in _MODULES:
-        raise FlowlightError(f"backend: {name!r} is not one of {', '.join(_MODULES)}")
-    if name not in _REGISTRY:
-        try:
-            importlib.import_module(_MODULES[name])
-        except ModuleNotFoundError as exc:
-            if exc.name and exc.name.startswith("flowlight"):
-                raise FlowlightError(f"backend: {name!r} has no lpv solver yet in this version of flowlight") from None
-            raise BackendUnavailableError(f"backend: {name!r} needs the Python package {exc.name!r}, which is not installed") from None
-    return _REGISTRY[name]
+    return lookup(name, _MODULES, _REGISTRY, model="lpv")
 
 
 __all__ = ["LpvBackend", "register_lpv", "get_lpv_backend", "lpv_backend_names"]
