@@ -10,12 +10,12 @@ May import: the layers below the apps (model, io, backends, solve, resources, ar
 
 from flowlight.apps.paint.cli import add_arguments, main, run, run_window
 from flowlight.apps.paint.model import Painting, lamp_colour, read_intensity, starting_painting
-from flowlight.apps.paint.script import SCRIPT_FORMAT, ScriptPlayer, load_script
+from flowlight.apps.paint.script import SCRIPT_FORMAT, PaintScriptPlayer, load_script
 from flowlight.apps.paint.session import PaintSession, Settings, autosave_path, opening_painting
 from flowlight.apps.paint.window import PaintWindow
 
 __all__ = [
-    "Painting", "PaintSession", "PaintWindow", "SCRIPT_FORMAT", "ScriptPlayer", "Settings", "add_arguments",
+    "Painting", "PaintSession", "PaintWindow", "SCRIPT_FORMAT", "PaintScriptPlayer", "Settings", "add_arguments",
     "autosave_path", "lamp_colour", "load_script", "main", "opening_painting", "read_intensity", "run",
     "run_window", "starting_painting",
 ]

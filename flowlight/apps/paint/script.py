@@ -2,16 +2,14 @@
 
 This module owns :data:`SCRIPT_FORMAT` (a JSON list of actions, one per frame),
 :func:`load_script`, which reads and checks a script before any window opens, and
-:class:`ScriptPlayer`, which plays it one action per frame through the same calls as
+:class:`PaintScriptPlayer`, which plays it one action per frame through the same calls as
 the mouse and keys: the session's strokes and :meth:`~PaintSession.press`, and the
 window's own ``cell_at``, ``request_screenshot`` and ``finish``.
 """
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
-
+from flowlight.apps.scripts import ScriptPlayer, read_actions
 from flowlight.apps.paint.session import TOOLS
 from flowlight.model.errors import FlowlightError
 
@@ -32,40 +30,18 @@ FIELDS = {"stroke", "drag", "key", "wait", "set", "save", "load", "screenshot", 
 
 def load_script(path) -> list[dict]:
     """Read and check a script (see :data:`SCRIPT_FORMAT`)."""
-    path = Path(path)
-    try:
-        actions = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
-        raise FlowlightError(f"{path}: not a readable JSON script ({exc})") from None
-    if not isinstance(actions, list) or not all(isinstance(a, dict) for a in actions):
-        raise FlowlightError(f"{path}: a script is a JSON list of objects")
-    for i, action in enumerate(actions):
-        unknown = set(action) - FIELDS
-        if unknown:
-            raise FlowlightError(f"{path}: action {i} has unknown field(s) {', '.join(sorted(unknown))}")
-    return actions
+    return read_actions(path, FIELDS)
 
 
-class ScriptPlayer:
-    """Plays a script's actions, one per frame (a ``wait`` holds it for that many frames)."""
+class PaintScriptPlayer(ScriptPlayer):
+    """Plays a paint script: the shared actions (:class:`flowlight.apps.scripts.ScriptPlayer`)
+    and the painting's own (tools, strokes, drags, settings, save and load)."""
 
-    def __init__(self, actions: list[dict]):
-        self.actions = list(actions)
-        self.wait = 0
+    screenshot_name = "paint-screenshot.png"
 
-    def busy(self) -> bool:
-        """Actions or waiting frames are left."""
-        return bool(self.actions) or self.wait > 0
-
-    def step(self, session, window) -> None:
-        """This frame's action: through ``session`` (a :class:`PaintSession`) and
-        ``window`` (what has ``cell_at``, ``request_screenshot`` and ``finish``)."""
-        if self.wait > 0:
-            self.wait -= 1
-            return
-        if not self.actions:
-            return
-        action = self.actions.pop(0)
+    def apply(self, action: dict, session, window) -> None:
+        """Through ``session`` (a :class:`PaintSession`) and ``window`` (what also has
+        ``cell_at``)."""
         s = session.settings
         for field_name in ("tool", "size", "occlusion", "colour"):
             if field_name in action:
@@ -88,16 +64,7 @@ class ScriptPlayer:
                 if cell is not None:
                     session.stroke_to(*cell)
             session.end_stroke()
-        if "key" in action:
-            key = str(action["key"]).lower()
-            if key == "f12":
-                window.request_screenshot(Path("paint-screenshot.png"))
-            elif key == "esc":
-                window.finish()
-            elif not session.press(key):
-                raise FlowlightError(f"script: key {key!r} is not a shortcut")
-        if "wait" in action:
-            self.wait = int(action["wait"])
+        self.press(action, session, window)
         if "set" in action:
             for name, value in action["set"].items():
                 if name == "intensity":
@@ -113,7 +80,3 @@ class ScriptPlayer:
             session.save(action["save"])
         if "load" in action:
             session.load(action["load"])
-        if "screenshot" in action:
-            window.request_screenshot(Path(action["screenshot"]))
-        if action.get("quit"):
-            window.finish()

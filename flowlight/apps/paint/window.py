@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from flowlight import resources
-from flowlight.apps.paint.script import ScriptPlayer, load_script
+from flowlight.apps.paint.script import PaintScriptPlayer, load_script
 from flowlight.apps.paint.layout import SECTIONS, canvas_layout, text_scale
 from flowlight.apps.paint.model import STARTERS
 from flowlight.apps.paint.reporting import WindowReports
@@ -49,7 +49,7 @@ class PaintWindow(WindowReports):
         self.args = args
         self.session: PaintSession | None = None
         self.ctx = None
-        self.script = ScriptPlayer(load_script(args.script) if args.script else [])
+        self.script = PaintScriptPlayer(load_script(args.script) if args.script else [])
         self.frame = 0
         self.frame_times: collections.deque = collections.deque(maxlen=120)
         self.all_frame_times: list[float] = []

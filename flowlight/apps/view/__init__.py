@@ -12,10 +12,10 @@ resources, arguments).
 """
 
 from flowlight.apps.view.cli import add_arguments, main, opening_scene, run, run_window
-from flowlight.apps.view.script import SCRIPT_FORMAT, ScriptPlayer, load_script
+from flowlight.apps.view.script import SCRIPT_FORMAT, ViewScriptPlayer, load_script
 from flowlight.apps.view.session import SHORTCUTS, Settings, ViewSession, shell_lights
 
 __all__ = [
-    "SCRIPT_FORMAT", "SHORTCUTS", "ScriptPlayer", "Settings", "ViewSession", "add_arguments", "load_script", "main",
+    "SCRIPT_FORMAT", "SHORTCUTS", "ViewScriptPlayer", "Settings", "ViewSession", "add_arguments", "load_script", "main",
     "opening_scene", "run", "run_window", "shell_lights",
 ]

@@ -2,16 +2,16 @@
 
 This module owns :data:`SCRIPT_FORMAT` (a JSON list of actions, one per frame, as the
 paint demo's), :func:`load_script`, which reads and checks a script before any window
-opens, and :class:`ScriptPlayer`, which plays it one action per frame through the same
+opens, and :class:`ViewScriptPlayer`, which plays it one action per frame through the same
 calls as the keys and the mouse: :meth:`ViewSession.press`, the session's moves and the
 window's ``request_screenshot`` and ``finish``.
 """
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
+from flowlight.apps.scripts import ScriptPlayer, read_actions
 from flowlight.apps.view.session import MODES, Settings
 from flowlight.model.errors import FlowlightError
 from flowlight.render.camera import Camera
@@ -37,16 +37,8 @@ SETTABLE = {"mode", "fudge", "iterations_per_frame", "paused", "exposure", "auto
 def load_script(path) -> list[dict]:
     """Read and check a script (see :data:`SCRIPT_FORMAT`)."""
     path = Path(path)
-    try:
-        actions = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
-        raise FlowlightError(f"{path}: not a readable JSON script ({exc})") from None
-    if not isinstance(actions, list) or not all(isinstance(a, dict) for a in actions):
-        raise FlowlightError(f"{path}: a script is a JSON list of objects")
+    actions = read_actions(path, FIELDS)
     for i, action in enumerate(actions):
-        unknown = set(action) - FIELDS
-        if unknown:
-            raise FlowlightError(f"{path}: action {i} has unknown field(s) {', '.join(sorted(unknown))}")
         unknown = set(action.get("set", {})) - SETTABLE
         if unknown:
             raise FlowlightError(f"{path}: action {i} sets no such control(s) {', '.join(sorted(unknown))} (controls: {', '.join(sorted(SETTABLE))})")
@@ -60,34 +52,15 @@ def load_script(path) -> list[dict]:
     return actions
 
 
-class ScriptPlayer:
-    """Plays a script's actions, one per frame (a ``wait`` holds it for that many frames)."""
+class ViewScriptPlayer(ScriptPlayer):
+    """Plays a view script: the shared actions (:class:`flowlight.apps.scripts.ScriptPlayer`)
+    and the view's own (controls, the light, the sphere, the camera)."""
 
-    def __init__(self, actions: list[dict]):
-        self.actions = list(actions)
-        self.wait = 0
+    screenshot_name = "view-screenshot.png"
 
-    def busy(self) -> bool:
-        """Actions or waiting frames are left."""
-        return bool(self.actions) or self.wait > 0
-
-    def step(self, session, window) -> None:
-        """This frame's action, through ``session`` (a :class:`ViewSession`) and
-        ``window`` (what has ``request_screenshot`` and ``finish``)."""
-        if self.wait > 0:
-            self.wait -= 1
-            return
-        if not self.actions:
-            return
-        action = self.actions.pop(0)
-        if "key" in action:
-            key = str(action["key"]).lower()
-            if key == "f12":
-                window.request_screenshot(Path("view-screenshot.png"))
-            elif key == "esc":
-                window.finish()
-            elif not session.press(key):
-                raise FlowlightError(f"script: key {key!r} is not a shortcut")
+    def apply(self, action: dict, session, window) -> None:
+        """Through ``session`` (a :class:`ViewSession`)."""
+        self.press(action, session, window)
         if "set" in action:
             defaults = Settings()
             for name, value in action["set"].items():
@@ -102,9 +75,4 @@ class ScriptPlayer:
         if "orbit" in action:
             dyaw, dpitch = (float(v) for v in action["orbit"])
             session.orbit_camera(yaw=dyaw, pitch=dpitch)
-        if "wait" in action:
-            self.wait = int(action["wait"])
-        if "screenshot" in action:
-            window.request_screenshot(Path(action["screenshot"]))
-        if action.get("quit"):
-            window.finish()
+

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from flowlight.apps.view.draw import SceneDrawer
-from flowlight.apps.view.script import ScriptPlayer, load_script
+from flowlight.apps.view.script import ViewScriptPlayer, load_script
 from flowlight.apps.view.session import MODES, SHORTCUTS, ViewSession
 from flowlight.backends import get_backend
 from flowlight.io.images import write_image
@@ -49,7 +49,7 @@ class ViewWindow:
         self.session: ViewSession | None = None
         self.drawer: SceneDrawer | None = None
         self.ctx = None
-        self.script = ScriptPlayer(load_script(args.script) if args.script else [])
+        self.script = ViewScriptPlayer(load_script(args.script) if args.script else [])
         self.frame = 0
         self.frame_times: collections.deque = collections.deque(maxlen=60)
         self.all_frame_times: list[float] = []
