@@ -10,7 +10,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _fake_apt(tmp_path: Path, locked_calls: int) -> dict:
+def _fake_apt(tmp_path: Path, locked_calls: int, wait_limit: int) -> dict:
     """A PATH where dpkg-query reports every package missing and apt-get fails with
     apt's lock message for its first ``locked_calls`` calls, then succeeds."""
     bin_ = tmp_path / "bin"
@@ -26,7 +26,7 @@ def _fake_apt(tmp_path: Path, locked_calls: int) -> dict:
     )
     for tool in bin_.iterdir():
         tool.chmod(0o755)
-    env = dict(os.environ, PATH=f"{bin_}:{os.environ['PATH']}", FLOWLIGHT_APT_POLL="0.2", FLOWLIGHT_APT_WAIT="1")
+    env = dict(os.environ, PATH=f"{bin_}:{os.environ['PATH']}", FLOWLIGHT_APT_POLL="0.2", FLOWLIGHT_APT_WAIT=str(wait_limit))
     return env
 
 
@@ -35,7 +35,9 @@ def _run(env) -> subprocess.CompletedProcess:
 
 
 def test_waits_for_the_apt_lock_and_says_so(tmp_path):
-    done = _run(_fake_apt(tmp_path, locked_calls=2))
+    # a limit far above the two short polls: bash's $SECONDS counts whole seconds, so
+    # on a loaded machine a 1 s limit can be reached after two 0.2 s polls
+    done = _run(_fake_apt(tmp_path, locked_calls=2, wait_limit=50))
     assert done.returncode == 0, done.stderr
     assert done.stdout.count("another apt process holds the lock; waiting") == 2
     calls = (tmp_path / "log").read_text().splitlines()
@@ -43,6 +45,6 @@ def test_waits_for_the_apt_lock_and_says_so(tmp_path):
 
 
 def test_gives_up_after_the_limit_and_names_the_lock(tmp_path):
-    done = _run(_fake_apt(tmp_path, locked_calls=1000))
+    done = _run(_fake_apt(tmp_path, locked_calls=1000, wait_limit=1))
     assert done.returncode != 0
     assert "gave up" in done.stderr and "lock" in done.stderr and "apt-get" in done.stderr
