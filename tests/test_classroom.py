@@ -186,21 +186,51 @@ def test_the_bar_text_from_a_fake_terminal(monkeypatch):
             return True
 
     monkeypatch.setenv("COLUMNS", "72")
-    clock = iter(np.arange(0.0, 100.0, 1.0))
+    now = [0.0]
     stream = Terminal()
-    bar = ToleranceProgress("room", 1e-3, stream=stream, clock=lambda: float(next(clock)))
-    bar.update(100, float("inf"), float("nan"))  # no estimate yet
-    assert "estimating" in stream.getvalue()
-    bar.update(200, 1e-1, 0.99)  # the first estimate: 0% of the way in log scale
-    bar.update(300, 1e-2, 0.99)  # half way from 1e-1 to 1e-3 on a log scale
+    bar = ToleranceProgress("room", 1e-3, stream=stream, clock=lambda: now[0])
+    now[0] = 1.0
+    bar.progress(100, float("inf"), float("nan"))  # no estimate yet
+    assert stream.getvalue().split("\r")[-1].startswith("room: 100 iterations, estimating the error (tolerance 1e-03)")
+    now[0] = 2.0
+    bar.progress(200, 1e-1, 0.99)  # the first estimate: 0% of the way in log scale
+    assert "  0%|" in stream.getvalue().split("\r")[-1]
+    now[0] = 3.0
+    bar.progress(300, 1e-2, 0.99)  # half way from 1e-1 to 1e-3 on a log scale
     frame = stream.getvalue().split("\r")[-1]
     assert frame.startswith("room: est. error 1.0e-02 -> 1e-03") and " 50%|" in frame, frame
     # left: log(1e-3 / 1e-2) / log(0.99) = 229 iterations at (3 s / 300 iterations) = 2.3 s
     assert "2.3 s left" in frame, frame
-    assert len(frame) <= 72
+    assert len(frame) <= 71  # the last column is left free: it would wrap on some terminals
+    now[0] = 3.05
+    bar.progress(310, 5e-3, 0.99)  # within tqdm's interval of the last frame: not drawn
+    assert stream.getvalue().split("\r")[-1] == frame
     bar.close()
     assert stream.getvalue().endswith("\r" + " " * 71 + "\r")  # the bar leaves no trace
 
+
+
+def test_plain_lines_from_a_fake_terminal_of_unknown_width(monkeypatch):
+    import io
+
+    from flowlight.apps.progress import LINE_INTERVAL, IterationProgress
+
+    class Terminal(io.StringIO):  # no fileno: its size is unknown
+        def isatty(self):
+            return True
+
+    monkeypatch.delenv("COLUMNS", raising=False)
+    now = [0.0]
+    stream = Terminal()
+    shown = IterationProgress("maze", 1000, stream=stream, clock=lambda: now[0])
+    for done in (100, 200, 300):
+        now[0] += LINE_INTERVAL / 2  # every other call is due
+        shown.progress(done, 1000)
+    shown.close()
+    assert "\r" not in stream.getvalue()
+    lines = stream.getvalue().splitlines()
+    # the first line as tqdm starts, then one an interval; closing adds nothing
+    assert lines == ["maze: 0 of 1000 iterations (0%), ? left", "maze: 200 of 1000 iterations (20%), 8.0 s left"], lines
 
 # --------------------------------------------------------------------------- 5. defaults and warnings
 @pytest.fixture

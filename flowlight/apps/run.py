@@ -51,28 +51,18 @@ def _painted(source) -> bool:
 
 def _run_with_progress(sim: Simulation, label: str, iterations: int | None, tolerance: float | None, total: int):
     """``sim.run(iterations)`` or ``sim.run_to(tolerance, total)``, with its progress on
-    stderr where that is a terminal (:mod:`flowlight.apps.progress`)."""
-    if not sys.stderr.isatty():
-        if iterations is not None:
-            return sim.run(iterations)
-        return sim.run_to(tolerance, total)
+    stderr where that is a terminal (:mod:`flowlight.apps.progress`; nothing elsewhere)."""
     if iterations is not None:
-        shown = IterationProgress(label, iterations)
-        update = shown.update
-    else:
-        shown = ToleranceProgress(label, tolerance)
+        with IterationProgress(label, iterations) as shown:
+            return sim.run(iterations, progress=None if shown.disable else shown.progress)
+    with ToleranceProgress(label, tolerance) as shown:
 
         def update(done, _total):
             # run_to has just measured the residual at ``done``: reading the estimate
             # here reads nothing back from the backend again
-            shown.update(done, sim.estimated_error, sim.contraction)
+            shown.progress(done, sim.estimated_error, sim.contraction)
 
-    try:
-        if iterations is not None:
-            return sim.run(iterations, progress=update)
-        return sim.run_to(tolerance, total, progress=update)
-    finally:
-        shown.close()
+        return sim.run_to(tolerance, total, progress=None if shown.disable else update)
 
 
 def run_one(source, args, out: Path | None, png: Path | None, lights=()) -> str:
