@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from conftest import assert_same_light
-from flowlight import FlowlightError, NotConvergentError, Simulation, builtin_scene, get_backend
+from flowlight import FlowlightError, NotConvergentError, Scene, Simulation, builtin_scene, get_backend
 from flowlight.backends.base import changed_fields
 
 
@@ -120,3 +120,70 @@ def test_registry_says_a_backend_is_unavailable_when_its_package_is_missing(monk
     monkeypatch.setattr(backends.importlib, "import_module", missing)
     with pytest.raises(BackendUnavailableError, match="needs the Python package 'pyopencl'"):
         backends.get_backend("opencl")
+
+
+def _count_reads(backend, monkeypatch) -> list:
+    """The reads of ``backend``'s light (either buffer) from now on, one entry each."""
+    reads = []
+    for name in ("read_light", "read_previous"):
+        method = getattr(backend, name)
+
+        def counted(method=method, name=name):
+            reads.append(name)
+            return method()
+
+        monkeypatch.setattr(backend, name, counted)
+    return reads
+
+
+@pytest.mark.parametrize("backend", ["numpy", "opencl", "gl"])
+def test_an_edit_reads_no_light_back(backend, monkeypatch):
+    from flowlight.solve.simulation import _EDITS_KEPT
+
+    scene = builtin_scene("room")
+    sim = Simulation(scene, backend=backend)
+    ref = get_backend("numpy")(scene, sim.config)
+    reads = _count_reads(sim.backend, monkeypatch)
+    t = scene.transmittance.copy()
+    for k in range(_EDITS_KEPT):  # each edit after some steps: each one kept for a replay
+        sim.step(20)
+        ref.step(20)
+        t[28 + k % 7, 48] = 0.0 if k % 2 == 0 else 1.0  # the door, shut and opened a bit at a time
+        sim.edit(transmittance=t)
+        ref.update_scene(sim.scene)
+    assert reads == []  # the light stayed on the backend, across every scene change
+    sim.step(20)
+    ref.step(20)
+    t[30, 48] = 0.5
+    sim.edit(transmittance=t)  # one edit too many to keep: it reads the light for a checkpoint
+    ref.update_scene(sim.scene)
+    assert reads == ["read_light"]
+    sim.step(7)
+    ref.step(7)
+    assert_same_light(sim.light, ref.read_light())  # bit for bit, as if each edit had read it
+
+
+@pytest.mark.parametrize("backend", ["numpy", "opencl", "gl"])
+def test_an_overflow_after_an_edit_is_replayed_under_each_scene(backend):
+    from flowlight.model.errors import LightOverflowError
+
+    t = np.ones((9, 17), np.float32)
+    t[:, 8] = 0.0
+    faint = np.zeros((9, 17, 1), np.float32)
+    faint[4, 2] = faint[4, 14] = 1.0
+    scene = Scene(transmittance=t, emission=faint)
+    sim = Simulation(scene, backend=backend)
+    sim.step(5)
+    bright = faint.copy()
+    bright[4, 2] = 3e38  # E, then E + T * (E / 4) ... overflows float32 at the third step
+    sim.edit(emission=bright)  # no light read back: the overflow comes later
+    sim.step(10)
+    with pytest.raises(LightOverflowError, match=r"at iteration 8: 1 cell\(s\) became Inf, the first at cell \(y=4, x=2\)") as info:
+        sim.light
+    assert info.value.iteration == 8  # 5 steps of the faint scene and 3 of the bright one, not 3 of the bright
+    assert sim.iterations == 7 and sim.backend.scene is sim.scene and sim.scene.emission[4, 2, 0] == np.float32(3e38)
+    ref = get_backend("numpy")(scene, sim.config)
+    ref.step(5)
+    ref.update_scene(sim.scene)
+    ref.step(2)
+    assert_same_light(sim.light, ref.read_light())

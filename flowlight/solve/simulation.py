@@ -39,6 +39,23 @@ MODELS = ("flow", "lpv")
 # How many successive checks whose residual did not shrink make a stall.
 _STALL_CHECKS = 3
 
+# The scene edits kept since the last checkpoint for an overflow's replay (at most this
+# many, holding at most this many bytes of scenes): past them an edit reads the light
+# back for a new checkpoint, as every edit did before the edits were kept.
+_EDITS_KEPT = 8
+_EDIT_BYTES = 256 << 20
+
+
+def _held_bytes(edits) -> int:
+    """The bytes of the distinct arrays the scenes of ``edits`` hold."""
+    arrays = {}
+    for _, scene in edits:
+        for arr in (scene.transmittance, scene.emission, scene.axis_transmittance,
+                    scene.emitter_cells, scene.emitter_colours, scene.albedo):
+            if arr is not None:
+                arrays[id(arr)] = arr.nbytes
+    return sum(arrays.values())
+
 
 @dataclass
 class RunResult:
@@ -148,7 +165,7 @@ class Simulation:
         self.backend = cls(scene, self.config, options)
         self.scene = scene
         self._history: list[tuple[int, float]] = []
-        self._checkpoint = (0, np.zeros(scene.shape + (scene.channels,), self.config.storage_dtype))
+        self._keep(0, np.zeros(scene.shape + (scene.channels,), self.config.storage_dtype))
 
     def _init_lpv(self, scene, backend, kernel, precision, boundary, self_weight, options):
         """The second model (DESIGN.md, "Light propagation volumes"): face neighbours,
@@ -168,7 +185,7 @@ class Simulation:
         self.backend = cls(scene, config, options)
         self.scene = scene
         self._history = []
-        self._checkpoint = (0, np.zeros(scene.shape + (scene.channels,), config.storage_dtype))
+        self._keep(0, np.zeros(scene.shape + (scene.channels,), config.storage_dtype))
 
     # ------------------------------------------------------------------ state
     @property
@@ -210,24 +227,39 @@ class Simulation:
         return relative_residual(light, self.backend.read_previous())
 
     # ------------------------------------------------------------------ overflow
+    def _keep(self, iteration: int, light: np.ndarray) -> None:
+        """A checkpoint: ``light`` at ``iteration``, under the scene now, the edits after
+        it kept as ``_edits``, ``(iteration, scene)``, the first the scene at the checkpoint."""
+        self._checkpoint = (iteration, light)
+        self._edits = [(iteration, self.scene)]
+
     def _verify(self, light: np.ndarray) -> None:
         """Keep the last finite light as a checkpoint; on Inf or NaN, find the first
-        iteration that made them, report it, and go back to the iteration before."""
+        iteration that made them (replayed from the checkpoint, each edit since at the
+        iteration it came), report it, and go back to the iteration before, under the
+        scene now."""
         if np.isfinite(light).all():
-            self._checkpoint = (self.iterations, light)
+            self._keep(self.iterations, light)
             return
         target = self.iterations
         iteration, good = self._checkpoint
+        edits = list(self._edits)
         backend = self.backend
         backend.write_light(good)
         backend.iterations = iteration
         while backend.iterations < target:
+            while edits and edits[0][0] <= backend.iterations:
+                scene = edits.pop(0)[1]
+                if scene is not backend.scene:
+                    backend.update_scene(scene)
             backend.step(1)
             light = backend.read_light()
             if not np.isfinite(light).all():
                 break
             good = light
         bad = ~np.isfinite(light)
+        if backend.scene is not self.scene:
+            backend.update_scene(self.scene)
         if not bad.any():  # the light was written from outside the iteration: no replay
             raise LightOverflowError(
                 f"light became non-finite between iterations {iteration} and {target}", iteration=target
@@ -238,7 +270,7 @@ class Simulation:
         at = backend.iterations
         backend.write_light(good)
         backend.iterations = at - 1
-        self._checkpoint = (at - 1, good)
+        self._keep(at - 1, good)
         self._history.clear()
         names = ("z", "y", "x")[-self.scene.dims :]
         cell = ", ".join(f"{n}={i}" for n, i in zip(names, first[:-1]))
@@ -442,7 +474,13 @@ class Simulation:
         self.set_scene(self.scene.replace(**changes))
 
     def set_scene(self, scene: Scene) -> None:
-        """Swap in an edited scene of the same grid and channels, keeping the light."""
+        """Swap in an edited scene of the same grid and channels, keeping the light.
+
+        The light stays on the backend (``Backend.update_scene`` keeps it) and is not
+        read back: the edit is kept with the iteration it came at, so that an overflow
+        found later is replayed from the last checkpoint under the scene of each
+        iteration (:meth:`_verify`). Past ``_EDITS_KEPT`` edits or ``_EDIT_BYTES`` of
+        scenes since the checkpoint, the edit reads the light first for a new one."""
         if not isinstance(scene, Scene):
             raise FlowlightError(f"scene: expected a flowlight.Scene, got {type(scene).__name__}")
         if scene.shape != self.scene.shape or scene.channels != self.scene.channels:
@@ -452,10 +490,14 @@ class Simulation:
             )
         if changed_fields(self.scene, scene) & {"transmittance", "axis_transmittance"}:
             check_convergent(scene, self.config.flow_config() if self.model == "lpv" else self.config)  # emission alone never changes convergence
-        current = self.light  # verified against the scene that made it
+        if len(self._edits) > _EDITS_KEPT or _held_bytes(self._edits) > _EDIT_BYTES:
+            self.light  # a checkpoint, verified against the scene that made the light
         self.backend.update_scene(scene)
         self.scene = scene
-        self._checkpoint = (self.iterations, current)
+        if self._edits[-1][0] == self.iterations:  # no step since: the scene before made nothing
+            self._edits[-1] = (self.iterations, scene)
+        else:
+            self._edits.append((self.iterations, scene))
         self._history.clear()
 
     def set_light(self, light) -> None:
@@ -469,7 +511,7 @@ class Simulation:
         if not np.isfinite(light).all():
             raise FlowlightError("light: values must be finite")
         self.backend.write_light(light)
-        self._checkpoint = (self.iterations, self.backend.read_light())
+        self._keep(self.iterations, self.backend.read_light())
         self._history.clear()
 
     def reset(self) -> None:
@@ -477,7 +519,7 @@ class Simulation:
         dark = np.zeros(self.scene.shape + (self.scene.channels,), self.config.storage_dtype)
         self.backend.write_light(dark)
         self.backend.iterations = 0
-        self._checkpoint = (0, dark)
+        self._keep(0, dark)
         self._history.clear()
 
     def release(self) -> None:
