@@ -8,13 +8,14 @@ the bar moves at a steady pace), and the time left from the measured contraction
 ``log(tolerance / error) / log(rho)`` iterations at the measured time per iteration. A
 fixed number of iterations shows the count.
 
-What is ours, and why tqdm does not do it: the log-scale fraction and the time left
-from rho (fed to tqdm as ``n`` of ``total=1`` and a ``{left}`` field of its
-``bar_format``, through ``format_dict``, as tqdm's documentation shows for extra
-fields), the time left in words (2.3 s, 4 min 05 s: tqdm's is 00:02); the width, read from ``COLUMNS`` or the terminal and None where neither says
-(tqdm takes the width of an unsized pty, 0, as -1 columns); and the plain lines, one a
-``LINE_INTERVAL``, where the width is unknown (tqdm only redraws one line with ``\\r``;
-``display`` is the method its documentation says to override for another output).
+What is ours, and why tqdm does not do it: the log-scale fraction and the time left from
+rho (fed to tqdm as ``n`` of ``total=1`` and a ``{left}`` field of its ``bar_format``,
+through ``format_dict``, as tqdm's documentation shows for extra fields), the time left
+in words (2.3 s, 4 min 05 s: tqdm's is 00:02); the width, read from ``COLUMNS`` or the
+terminal and None where neither says (tqdm takes the width of an unsized pty, 0, as -1
+columns); and the plain lines, one a ``LINE_INTERVAL``, where the width is unknown (tqdm
+only redraws one line with ``\\r``; ``display`` is the method its documentation says to
+override for another output).
 
 May import: nothing of flowlight's.
 """
