@@ -19,10 +19,12 @@ import numpy as np
 import pytest
 
 from flowlight.apps.view import Settings, ViewSession, load_script, shell_lights
+from flowlight.apps.view import objects as view_objects
+from flowlight.apps.view import saved
 from flowlight.io.builtins import builtin_scene
 from flowlight.io.images import read_image
 from flowlight.model.errors import FlowlightError
-from flowlight.model.objects import Sphere
+from flowlight.model.objects import Box, Sphere
 from flowlight.render.camera import Camera
 
 WINDOW = "960x600"
@@ -30,6 +32,10 @@ DEADLINE = 180.0
 """Seconds to wait for the window: generous, so that a loaded machine is slow, not red."""
 LEFT, RIGHT = [4.0, 8.0, 10.0], [20.0, 8.0, 10.0]
 """The point light left and right of the sphere (which starts at x = 8), above it."""
+SHADOW_LIGHT, SHADOW_SPHERE = [5.0, 10.0, 4.0], [10.0, 12.0, 12.0]
+"""The light in front of the sphere, on the camera's side: the sphere's shadow falls on
+the back wall (z = 23) beside it, where the home camera sees it clear of the sphere."""
+BACK_WALL = 23.0
 
 
 # --------------------------------------------------------------------------- fixtures
@@ -51,8 +57,10 @@ def display():
     server.wait(timeout=DEADLINE)
 
 
-def _env(display) -> dict:
-    env = dict(os.environ, DISPLAY=display)
+def _env(display, state_dir) -> dict:
+    """The window's environment: the private display, and a folder of its own for the
+    saved view states (never the user's)."""
+    env = dict(os.environ, DISPLAY=display, FLOWLIGHT_STATE_DIR=str(state_dir))
     env["PYTHONPATH"] = str(Path(__file__).resolve().parents[1]) + os.pathsep + env.get("PYTHONPATH", "")
     return env
 
@@ -61,11 +69,32 @@ def _command(*args) -> list[str]:
     return [sys.executable, "-m", "flowlight.apps.view", "--size", WINDOW, "--font-scale", "1.0", "--report", *map(str, args)]
 
 
+def _run_script(display, tmp, name, script, *extra):
+    """Run the window on the GL backend with ``script`` (saved as ``name``.json in
+    ``tmp``; the view states in ``tmp``/state); its exit report and its stderr."""
+    path = tmp / f"{name}.json"
+    path.write_text(json.dumps(script))
+    done = subprocess.run(_command("--backend", "gl", "--script", path, *extra), env=_env(display, tmp / "state"),
+                          capture_output=True, text=True, timeout=DEADLINE, cwd=tmp)
+    assert done.returncode == 0, done.stderr[-3000:]
+    reports = [json.loads(line) for line in done.stdout.splitlines() if line.startswith("{")]
+    assert reports and reports[-1]["event"] == "exit", done.stdout
+    (tmp / f"{name}-report.json").write_text(json.dumps(reports[-1]))  # kept beside the screenshots, for a look after a failure
+    return reports[-1], done.stderr
+
+
+def _settle(name: str) -> list:
+    """Run 25 frames of 32 iterations, hold the light, and take the screenshot ``name``."""
+    return [{"set": {"paused": False}}, {"wait": 25}, {"set": {"paused": True}}, {"wait": 1}, {"screenshot": name}]
+
+
 @pytest.fixture(scope="module")
 def shots(display, tmp_path_factory):
     """One scripted run on the GL backend (the window's own context): the light left of
     the sphere, per pixel then fixed-function with the light held (paused), then the
-    light moved to the right. Returns the folder and the exit report."""
+    light moved to the right; then, the exposure held, the light in front of the sphere
+    with it and without it (Del); then a box and a sphere added (B, S) and the selection
+    moved (Tab). Quitting saves the view state. Returns the folder and the exit report."""
     tmp = tmp_path_factory.mktemp("view")
     script = [
         {"set": {"iterations_per_frame": 32}},
@@ -84,38 +113,52 @@ def shots(display, tmp_path_factory):
         {"set": {"paused": True}},
         {"wait": 1},
         {"screenshot": str(tmp / "right.png")},
+        {"set": {"auto_exposure": False}},  # the exposure the auto exposure found, held for the next two shots
+        {"light": SHADOW_LIGHT},
+        {"object": SHADOW_SPHERE},
+        *_settle(str(tmp / "shadow.png")),
+        {"key": "delete"},
+        *_settle(str(tmp / "bare.png")),
+        {"key": "b"},
+        {"key": "s"},
+        {"key": "tab"},
+        {"orbit": [20, 5]},
+        {"wait": 1},
     ]
-    path = tmp / "script.json"
-    path.write_text(json.dumps(script))
-    done = subprocess.run(_command("--backend", "gl", "--script", path), env=_env(display), capture_output=True, text=True,
-                          timeout=DEADLINE, cwd=tmp)
-    assert done.returncode == 0, done.stderr[-3000:]
-    reports = [json.loads(line) for line in done.stdout.splitlines() if line.startswith("{")]
-    assert reports and reports[-1]["event"] == "exit", done.stdout
-    (tmp / "report.json").write_text(json.dumps(reports[-1]))  # kept beside the screenshots, for a look after a failure
-    return tmp, reports[-1]
+    report, _ = _run_script(display, tmp, "script", script)
+    return tmp, report
+
+
+def _camera(info: dict) -> Camera:
+    cam = info["camera"]
+    return Camera(cam["yaw"], cam["pitch"], cam["distance"], tuple(cam["target"]) if cam["target"] else None, cam["fov"])
+
+
+def project(info: dict, point) -> np.ndarray:
+    """``point`` (x, y, z cells) in window pixels (x, y from the top left), by the camera
+    and view rectangle a report gives."""
+    x, y, w, h = info["view"]
+    clip = _camera(info).view_projection(tuple(info["cells"]), w / h) @ np.append(np.asarray(point, np.float64), 1.0)
+    ndc = clip[:3] / clip[3]
+    return np.array([x + (ndc[0] + 1) / 2 * w, y + (1 - ndc[1]) / 2 * h])
 
 
 def sphere_on_screen(info: dict):
-    """The sphere's centre (x, y window pixels from the top left) and radius in pixels,
-    from the camera, view rectangle and sphere a screenshot's report gives."""
-    x, y, w, h = info["view"]
-    cam = info["camera"]
-    camera = Camera(cam["yaw"], cam["pitch"], cam["distance"], tuple(cam["target"]) if cam["target"] else None, cam["fov"])
-    grid = tuple(info["cells"])
-    matrix = camera.view_projection(grid, w / h)
-
-    def project(point):
-        clip = matrix @ np.append(point, 1.0)
-        ndc = clip[:3] / clip[3]
-        return np.array([x + (ndc[0] + 1) / 2 * w, y + (1 - ndc[1]) / 2 * h])
-
-    centre = np.asarray(info["sphere"]["centre"], np.float64)
+    """The (first) sphere's centre (x, y window pixels from the top left) and radius in
+    pixels, from the camera, view rectangle and objects a screenshot's report gives."""
+    sphere = next(o for o in info["objects"] if o["kind"] == "sphere")
+    camera, grid = _camera(info), tuple(info["cells"])
+    centre = np.asarray(sphere["centre"], np.float64)
     eye, target = camera.eye_and_target(grid)
     side = np.cross(target - eye, (0.0, -1.0, 0.0))
     side /= np.linalg.norm(side)
-    middle = project(centre)
-    return middle, float(np.linalg.norm(project(centre + info["sphere"]["radius"] * side) - middle))
+    middle = project(info, centre)
+    return middle, float(np.linalg.norm(project(info, centre + sphere["radius"] * side) - middle))
+
+
+def disk(shape, centre, radius: float) -> np.ndarray:
+    yy, xx = np.mgrid[: shape[0], : shape[1]]
+    return np.hypot(xx + 0.5 - centre[0], yy + 0.5 - centre[1]) < radius
 
 
 def regions(shape, info, label: float = 40.0):
@@ -148,19 +191,125 @@ def test_shell_lights_of_an_even_light_are_ambient():
     assert np.abs(lights.colours).max() < 1e-7 and len(lights.directions) == 8
 
 
-def test_keys_move_the_light_and_the_sphere_apart():
+def test_shell_lights_of_a_box_in_an_even_light_are_ambient():
+    light = np.full((12, 12, 12, 3), 0.5, np.float32)
+    lights = shell_lights(light, Box((3.0, 4.0, 5.0), (7.0, 8.0, 6.0)), fudge=1.0)
+    assert np.allclose(lights.ambient, 0.5, rtol=0.0, atol=1e-7), lights.ambient
+    assert np.abs(lights.colours).max() < 1e-7
+
+
+def test_keys_move_the_light_and_the_selected_object_apart():
     session = ViewSession(builtin_scene("cornell-bounce"), "numpy")
     try:
-        light, sphere = tuple(session.light.position), tuple(session.sphere.centre)
+        light, sphere = tuple(session.light.position), tuple(session.objects[0].centre)
         assert session.press("right") and session.light.position[0] == light[0] + 1
-        assert tuple(session.sphere.centre) == sphere
-        assert session.press("shift+pageup") and session.sphere.centre[1] == sphere[1] - 1
+        assert tuple(session.objects[0].centre) == sphere
+        assert session.press("shift+pageup") and session.objects[0].centre[1] == sphere[1] - 1
+        assert session.dyn.objects == session.objects  # what the simulation occludes with
         assert session.press("m") and session.settings.mode == "fixed-function"
         assert session.press("]") and session.settings.fudge == pytest.approx(1.1, abs=0.0)
         assert not session.press("q")
         assert session.advance() and session.sim.iterations == Settings().iterations_per_frame
     finally:
         session.release()
+
+
+def test_objects_are_added_selected_removed_and_picked():
+    """S and B add a sphere and a box (each selected as it comes), Tab selects the next,
+    Del removes the selected one; a ray from the camera through an object's centre on
+    screen selects it, one through empty space keeps the selection; the simulation
+    always has the session's objects."""
+    session = ViewSession(builtin_scene("cornell-bounce"), "numpy")
+    try:
+        assert session.press("b") and isinstance(session.objects[1], Box) and session.selected == 1
+        assert session.press("s") and isinstance(session.objects[2], Sphere) and session.selected == 2
+        centres = [view_objects.centre(o) for o in session.objects]
+        assert min(np.linalg.norm(a - b) for i, a in enumerate(centres) for b in centres[i + 1:]) > 1.0  # none inside another
+        assert session.press("tab") and session.selected == 0
+        box = session.objects[1]
+        assert session.press("tab") and session.move_object([0.0, 0.0, 1.0])
+        assert session.objects[1].low[2] == box.low[2] + 1 and session.objects[1].high[2] == box.high[2] + 1
+        assert session.dyn.objects == session.objects
+        # picking: the box's centre on screen, from the home camera and a turned one
+        for yaw in (0.0, 35.0):
+            session.camera = Camera(yaw=yaw)
+            matrix = session.camera.view_projection(session.scene.shape, 1.5)
+            clip = matrix @ np.append(view_objects.centre(session.objects[1]), 1.0)
+            session.select(0)
+            assert session.pick(clip[:2] / clip[3], 1.5) == 1 and session.selected == 1
+        assert session.pick((0.99, 0.99), 1.5) is None and session.selected == 1  # empty space: kept
+        assert session.press("delete") and len(session.objects) == 2 and session.selected == 1
+        assert isinstance(session.objects[1], Sphere) and session.dyn.objects == session.objects
+        while session.objects:
+            session.press("delete")
+        assert session.selected is None and session.dyn.objects == []
+        assert session.press("tab") and session.selected is None
+        assert not session.move_object([1.0, 0.0, 0.0])
+        for _ in range(view_objects.MAX_OBJECTS + 2):
+            session.press("s")
+        assert len(session.objects) == view_objects.MAX_OBJECTS and "at most" in session.status
+        assert session.advance()  # the frame takes them all
+    finally:
+        session.release()
+
+
+def test_a_ray_meets_a_sphere_and_a_box_where_it_enters():
+    origin, direction = np.array([0.0, 5.0, 5.0]), np.array([1.0, 0.0, 0.0])
+    assert view_objects.hit(Sphere((10.0, 5.0, 5.0), 2.0), origin, direction) == pytest.approx(8.0, abs=1e-12)
+    assert view_objects.hit(Box((4.0, 4.0, 4.0), (6.0, 6.0, 6.0)), origin, direction) == pytest.approx(4.0, abs=1e-12)
+    assert view_objects.hit(Box((4.0, 6.5, 4.0), (6.0, 7.0, 6.0)), origin, direction) is None
+    assert view_objects.hit(Sphere((-10.0, 5.0, 5.0), 2.0), origin, direction) is None  # behind the eye
+    objects = [Sphere((10.0, 5.0, 5.0), 2.0), Box((4.0, 4.0, 4.0), (6.0, 6.0, 6.0))]
+    assert view_objects.pick(objects, origin, direction) == 1
+
+
+def test_the_view_state_restores_and_a_bad_one_is_ignored(tmp_path):
+    """What a session saves (camera, light, objects, selection, settings) another
+    session of the same scene restores exactly; a file that is not JSON, has a bad
+    field or another grid's state is one line and changes nothing."""
+    scene = builtin_scene("cornell-bounce")
+    first, second = ViewSession(scene, "numpy"), ViewSession(scene, "numpy")
+    path = tmp_path / "view" / "state.json"
+    try:
+        fresh = saved.view_state(second)
+        assert saved.restore_saved(second, path) == ""  # no file: nothing to say
+        for key in ("b", "left", "pageup", "shift+right", "m", "]", ".", "+"):
+            first.press(key)
+        first.orbit_camera(yaw=30.0, pitch=10.0, zoom=0.8)
+        saved.save(first, path)
+        assert not [p.name for p in path.parent.iterdir() if p.name != path.name]  # no temporary left
+        note = saved.restore_saved(second, path)
+        assert note.startswith("view state restored from") and "\n" not in note
+        assert saved.view_state(second) == saved.view_state(first) != fresh
+        assert second.dyn.objects == second.objects and len(second.objects) == 2
+        third = ViewSession(scene, "numpy")
+        try:
+            before = saved.view_state(third)
+            state = json.loads(path.read_text())
+            bad = {
+                "not json": "{not json",
+                "bad mode": json.dumps(dict(state, settings=dict(state["settings"], mode="cartoon"))),
+                "bad object": json.dumps(dict(state, objects=[{"kind": "cone"}])),
+                "another grid": json.dumps(dict(state, cells=[32, 32, 32])),
+            }
+            for why, text in bad.items():
+                path.write_text(text)
+                note = saved.restore_saved(third, path)
+                assert note.startswith(f"view state {path} ignored: ") and "\n" not in note, (why, note)
+                assert saved.view_state(third) == before, why
+        finally:
+            third.release()
+    finally:
+        first.release()
+        second.release()
+
+
+def test_the_state_file_of_a_scene(monkeypatch, tmp_path):
+    monkeypatch.delenv(saved.STATE_ENV, raising=False)
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path))
+    assert saved.state_path("builtin:cornell") == tmp_path / "flowlight" / "view" / "builtin-cornell.json"
+    a, b = saved.scene_key(str(tmp_path / "a" / "s.npz")), saved.scene_key(str(tmp_path / "b" / "s.npz"))
+    assert a.startswith("s.npz-") and b.startswith("s.npz-") and a != b
 
 
 def test_bad_script_and_2d_scene_are_one_clear_line(tmp_path):
@@ -207,11 +356,68 @@ def test_toggling_the_mode_changes_the_object_not_the_walls(shots):
     assert sphere.mean() > 4 * max(walls.mean(), 0.5), f"the sphere did not change: mean {sphere.mean():.2f} (walls {walls.mean():.2f})"
 
 
+def test_an_object_between_the_light_and_a_wall_darkens_the_wall(shots):
+    """The light in front of the sphere: where the line from the light through the
+    sphere's centre meets the back wall, the wall is darker with the sphere than after
+    Del removed it (the same exposure, the light run 800 iterations each time); a patch
+    of the back wall the sphere does not hide from the light changes little."""
+    tmp, report = shots
+    with_sphere = dict(report["screenshots"][str(tmp / "shadow.png")], cells=report["cells"])
+    without = dict(report["screenshots"][str(tmp / "bare.png")], cells=report["cells"])
+    assert with_sphere["light"] == SHADOW_LIGHT and with_sphere["objects"][0]["centre"] == SHADOW_SPHERE
+    assert without["objects"] == [] and without["exposure"] == with_sphere["exposure"] and not without["auto_exposure"]
+    light, centre = np.array(SHADOW_LIGHT), np.array(SHADOW_SPHERE)
+    behind = light + (BACK_WALL - light[2]) / (centre[2] - light[2]) * (centre - light)  # on the back wall
+    clear = np.array([3.0, 5.0, BACK_WALL])  # nothing between it and the light
+    a, b = (brightness(read_image(tmp / f)) for f in ("shadow.png", "bare.png"))
+    (cx, cy), r = sphere_on_screen(with_sphere)
+    shadow, lit = (disk(a.shape, project(with_sphere, p), 4.0) for p in (behind, clear))
+    assert not (shadow & disk(a.shape, (cx, cy), 1.1 * r)).any(), "the sphere hides the wall behind it from the camera"
+    dark, bright = a[shadow].mean(), b[shadow].mean()
+    assert dark < 0.75 * bright, f"the wall behind the sphere is not darker with it: {dark:.1f} with, {bright:.1f} without"
+    assert abs(a[lit].mean() - b[lit].mean()) < 0.15 * b[lit].mean(), (a[lit].mean(), b[lit].mean())
+
+
+def test_keys_add_select_and_remove_objects_in_the_window(shots):
+    """Del removed the only sphere; then B and S added a box and a sphere (the sphere
+    selected as it came), and Tab selected the box, which the window marks."""
+    tmp, report = shots
+    assert [o["kind"] for o in report["objects"]] == ["box", "sphere"] and report["selected"] == 0, report["objects"]
+
+
+@pytest.fixture(scope="module")
+def restored(display, shots):
+    """A second window on the same scene (and state folder) after the first one quit,
+    with no script of its own but a click on the sphere: what it restored, and the
+    first window's exit report."""
+    tmp, first = shots
+    sphere = next(o for o in first["objects"] if o["kind"] == "sphere")
+    where = [float(v) for v in project(first, sphere["centre"])]
+    report, stderr = _run_script(display, tmp, "restore", [{"wait": 2}, {"click": where}, {"wait": 1}])
+    return first, report, stderr
+
+
+def test_the_saved_view_state_restores(restored):
+    """The camera (turned), the light, the objects, the settings and the exposure the
+    first window quit with are where the second starts; it says so in one line."""
+    first, second, stderr = restored
+    for key in ("camera", "light", "objects", "mode", "fudge", "iterations_per_frame", "exposure", "auto_exposure"):
+        assert second[key] == first[key], (key, first[key], second[key])
+    assert first["camera"]["yaw"] == 20.0, first["camera"]
+    notes = [line for line in stderr.splitlines() if "view state" in line]
+    assert len(notes) == 1 and notes[0].startswith("flowlight: view state restored from"), stderr[-2000:]
+
+
+def test_a_click_selects_the_object_under_it(restored):
+    first, second, _ = restored
+    assert first["selected"] == 0 and second["selected"] == 1, (first["selected"], second["selected"])
+
+
 def test_real_keys_change_what_the_window_reports(display, tmp_path):
     """A real M and a real Right arrow (xdotool) reach the window's session: the mode
     it reports toggles and the light moves one cell along x; Escape quits."""
     state_file = tmp_path / "window.json"
-    env = _env(display)
+    env = _env(display, tmp_path / "state")
     proc = subprocess.Popen(_command("--backend", "gl", "--state", state_file), env=env, cwd=tmp_path,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
@@ -244,7 +450,7 @@ def test_real_keys_change_what_the_window_reports(display, tmp_path):
         xdo("key", "Right")
         moved = report("the light moved", lambda s: s["keys_pressed"] >= 2)
         assert moved["last_key"] == "right" and moved["light"][0] == first["light"][0] + 1, moved
-        assert moved["light"][1:] == first["light"][1:] and moved["sphere"] == first["sphere"]
+        assert moved["light"][1:] == first["light"][1:] and moved["objects"] == first["objects"]
         xdo("key", "Escape")
         assert proc.wait(timeout=DEADLINE) == 0
     finally:

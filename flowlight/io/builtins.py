@@ -5,6 +5,8 @@
 - ``cornell``: a closed 3D box with a red light and a green light set in opposite
   walls, a white one under the ceiling, and a divider.
 - ``corridor``: a long 3D corridor with pillars and a light at one end.
+- ``rooms-3d``: the talk's two rooms in 3D, joined by a door, a warm lamp under the
+  ceiling of the left one.
 
 Axis order is numpy's: 2D ``(y, x)``, 3D ``(z, y, x)``, with y = 0 at the top (the
 ceiling in 3D).
@@ -122,6 +124,26 @@ def corridor(length: int = 64, width: int = 12, height: int = 10) -> Scene:
     return Scene(transmittance=t, emission=e, name="corridor").as_sparse()
 
 
+def rooms_3d(nz: int = 24, ny: int = 20, nx: int = 40) -> Scene:
+    """The talk's two rooms in 3D: a box, walls one cell thick, split across x by a wall
+    with a door standing on the floor; a warm lamp of 2 x 2 cells hangs under the
+    ceiling of the left room; white walls (albedo, for bounce; RGB)."""
+    if nz < 12 or ny < 10 or nx < 16:
+        raise FlowlightError(f"rooms-3d: {nz}x{ny}x{nx} is below 12x10x16")
+    t = np.zeros((nz, ny, nx), np.float32)
+    t[1:-1, 1:-1, 1:-1] = 1.0
+    wall = nx // 2
+    t[:, :, wall] = 0.0
+    door_z = slice(nz // 2 - max(1, nz // 8), nz // 2 + max(1, nz // 8))
+    t[door_z, ny // 3 : ny - 1, wall] = 1.0  # the door, from the floor to a third below the ceiling
+    e = np.zeros((nz, ny, nx, 3), np.float32)
+    lamp_z, lamp_x = nz // 2 - 1, wall // 3
+    e[lamp_z : lamp_z + 2, 1, lamp_x : lamp_x + 2] = (60.0, 51.0, 36.0)  # warm, as the 2D room's
+    albedo = np.zeros((nz, ny, nx, 3), np.float32)
+    albedo[t == 0] = CORNELL_WHITE
+    return Scene(transmittance=t, emission=e, albedo=albedo, name="rooms-3d").as_sparse()
+
+
 BUILTINS = {
     "room": (room, "2D: two rooms joined by a door, a warm light in one (the talk's demo)"),
     "maze": (maze, "2D: a maze with a light at its entrance (long light paths)"),
@@ -129,6 +151,7 @@ BUILTINS = {
     "corridor": (corridor, "3D: a long corridor with pillars, a glass window and a light at one end"),
     "cornell-bounce": (lambda: cornell(lamps=False).replace(name="cornell-bounce"),
                        "3D: the Cornell box without lamps, red and green walls, for direct lights and bounce"),
+    "rooms-3d": (rooms_3d, "3D: the talk's two rooms in 3D, joined by a door, a warm lamp in the left one"),
 }
 
 

@@ -82,3 +82,27 @@ class Camera:
         proj[2, 2], proj[2, 3] = (far + near) / (near - far), 2 * far * near / (near - far)
         proj[3, 2] = -1.0
         return proj @ view
+
+    def ray(self, grid, aspect: float, ndc) -> tuple[np.ndarray, np.ndarray]:
+        """The ray through the point ``ndc`` (x, y in [-1, 1], y up) of the picture:
+        its origin (the eye) and unit direction, (x, y, z) cells, float64."""
+        inverse = np.linalg.inv(self.view_projection(grid, aspect))
+        ends = []
+        for depth in (-1.0, 1.0):
+            point = inverse @ np.array([float(ndc[0]), float(ndc[1]), depth, 1.0])
+            ends.append(point[:3] / point[3])
+        direction = ends[1] - ends[0]
+        eye, _ = self.eye_and_target(grid)
+        return eye, direction / np.linalg.norm(direction)
+
+    def screen_axes(self, grid, height_pixels: float) -> tuple[np.ndarray, np.ndarray, float]:
+        """The picture's right and up directions in cells (unit, float64) and the cells
+        one pixel spans at the target's depth, for a picture ``height_pixels`` high: what
+        turns a mouse drag into a move in the plane facing the camera."""
+        eye, target = self.eye_and_target(grid)
+        forward = (target - eye) / np.linalg.norm(target - eye)
+        side = np.cross(forward, (0.0, -1.0, 0.0))
+        side /= np.linalg.norm(side)
+        up = np.cross(side, forward)
+        per_pixel = 2 * np.linalg.norm(target - eye) * math.tan(math.radians(self.fov) / 2) / float(height_pixels)
+        return side, up, per_pixel

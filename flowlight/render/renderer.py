@@ -273,7 +273,7 @@ class Renderer:
         vao, buffers = self._vao(program, {"in_position": surfaces.positions, "in_normal": surfaces.normals})
         result = self.ctx.buffer(reserve=len(surfaces.positions) * 12)
         try:
-            self._set_lights(program, lights, surfaces.albedo[0])
+            self.set_lights(program, lights, surfaces.albedo[0])
             self._scratch.use()
             vao.transform(result, mode=_gl().POINTS, vertices=len(surfaces.positions))
             return np.frombuffer(result.read(), np.float32).reshape(-1, 3).copy()
@@ -324,7 +324,12 @@ class Renderer:
             for obj in buffers + attachments + [vao, fbo] + ([texture] if texture is not None else []) + lpv_textures:
                 obj.release()
 
-    def _set_lights(self, program, lights, albedo):
+    def set_lights(self, program, lights, albedo) -> None:
+        """Set a fixed-function object program's uniforms (``fixed_function_program("object")``)
+        to ``lights`` (a :class:`~flowlight.light.fixedfunction.LightSet`: at most
+        eight directional lights and an ambient colour, grey or RGB) and the object's
+        ``albedo`` (RGB); more than eight lights, or directions not (k, 3), are a
+        :class:`FlowlightError`."""
         directions = np.asarray(lights.directions, np.float64)
         if len(directions) > fixedfunction.MAX_LIGHTS:
             raise FlowlightError(f"lights: {len(directions)} directional lights; fixed-function hardware has at most {fixedfunction.MAX_LIGHTS}")
@@ -394,7 +399,7 @@ class Renderer:
                 dynamic["u_view_projection"].write(matrix)
                 self._set(dynamic, "u_exposure", float(exposure))
                 for object_id, (surf, lights) in enumerate(zip(objects, light_sets), start=1):
-                    self._set_lights(dynamic, lights, surf.albedo[0])
+                    self.set_lights(dynamic, lights, surf.albedo[0])
                     self._set(dynamic, "u_object_id", float(object_id))
                     vao, buffers = self._vao(dynamic, {"in_position": surf.positions, "in_normal": surf.normals}, surf.triangles)
                     released += buffers + [vao]

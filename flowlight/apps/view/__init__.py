@@ -1,8 +1,11 @@
 """The 3D view (``flowlight view``): a live window onto a dynamic 3D scene, its light
-flowing while a point light and a sphere move, drawn per pixel or fixed-function.
+flowing while a point light and the objects (spheres, boxes) move, drawn per pixel or
+fixed-function.
 
-The modules, bottom up: ``session`` (the scene's dynamic simulation, the light, the
-sphere, the camera, the settings and every key's action), ``draw`` (the renderer's
+The modules, bottom up: ``objects`` (a sphere or box as the view adds, moves, picks and
+saves it), ``session`` (the scene's dynamic simulation, the light, the objects, the
+camera, the settings and every key's action), ``saved`` (the view state saved on quit
+and restored at the next start), ``draw`` (the renderer's
 programs on the window's context), ``script`` (the scripted mode's format, loader and
 player), ``window`` (the imgui + moderngl window: drawing and input), ``cli`` (the
 command line and the runner). docs/view.md says what is there and what is not yet.

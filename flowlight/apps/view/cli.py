@@ -3,7 +3,8 @@
 This module owns the ``view`` subcommand's options (:func:`add_arguments`, with the
 shared value types of :mod:`flowlight.arguments`), their checks before a window opens
 (:func:`run`: the scene is loaded and the script read first), opening the window with
-hello_imgui's runner (:func:`run_window`) and the stand-alone entry point (:func:`main`).
+hello_imgui's runner (:func:`run_window`, the scene's saved view state restored unless
+``--fresh``) and the stand-alone entry point (:func:`main`).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import functools
 import os
 import sys
 
+from flowlight.apps.view import saved
 from flowlight.apps.view.script import SCRIPT_FORMAT, load_script
 from flowlight.apps.view.session import MODES, Settings, ViewSession
 from flowlight.apps.view.window import ViewWindow
@@ -25,12 +27,19 @@ from flowlight.model.errors import FlowlightError
 DEFAULT_SCENE = "builtin:cornell-bounce"
 
 
-def opening_scene(source: str | None):
-    """The scene ``source`` names (a built-in's bare name is taken as ``builtin:NAME``),
-    checked to be 3D before any window opens."""
+def scene_source(source: str | None) -> str:
+    """``source`` as the view loads it: the default scene where there is none, a
+    built-in's bare name as ``builtin:NAME``."""
     source = source or DEFAULT_SCENE
     if source in BUILTINS and not os.path.exists(source):
         source = f"builtin:{source}"
+    return source
+
+
+def opening_scene(source: str | None):
+    """The scene ``source`` names (:func:`scene_source`), checked to be 3D before any
+    window opens."""
+    source = scene_source(source)
     scene = load_scene(source)
     if scene.dims != 3:
         raise FlowlightError(f"scene: {source} is {scene.dims}D; flowlight view draws 3D scenes (2D ones: flowlight paint)")
@@ -40,11 +49,19 @@ def opening_scene(source: str | None):
 def run_window(args, scene) -> int:
     """Open the window on ``scene`` and run it until it quits."""
 
+    args.view_state = saved.state_path(scene_source(args.scene))
+
     def make_session(backend, options):
-        return ViewSession(scene, backend, options, Settings(mode=args.mode, iterations_per_frame=args.iterations))
+        session = ViewSession(scene, backend, options, Settings(mode=args.mode, iterations_per_frame=args.iterations))
+        if not args.fresh:
+            note = saved.restore_saved(session, args.view_state)
+            if note:
+                print(f"flowlight: {note}", file=sys.stderr, flush=True)
+                session.status = note
+        return session
 
     window = ViewWindow(make_session, args)
-    return open_window(window, title="view", size=tuple(args.size), font_scale=args.font_scale)
+    return open_window(window, title="view", size=tuple(args.size), font_scale=args.font_scale, fullscreen=args.fullscreen)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -56,6 +73,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--size", type=functools.partial(window_size, smallest=200), default=(1280, 800),
                    help="window size WIDTHxHEIGHT, at least 200x200 (default 1280x800)")
     p.add_argument("--font-scale", type=positive_number, default=1.6, help="UI scale for the back of the room (default 1.6)")
+    p.add_argument("--fullscreen", action="store_true", help="start full screen (F11 toggles)")
+    p.add_argument("--fresh", action="store_true", help="start from the scene's defaults, not from the view state saved when "
+                   "the view last quit on this scene (it is saved again on quit)")
     p.add_argument("--script", help="play a JSON script of keys, moves and waits (docs/view.md)")
     p.add_argument("--frames", type=whole_number, default=0, help="quit after N frames (or when the script ends, if later)")
     p.add_argument("--stay", action="store_true", help="keep the window open when the script ends")
@@ -63,7 +83,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--report", action="store_true", help="print JSON lines at the third frame and at exit: frame rate by "
                    "the demo's own frame timer, the light's and the draw's times, the view rectangle, the state")
     p.add_argument("--state", metavar="FILE", help="write the window's state as JSON to FILE at every frame (frame counter, "
-                   "mode, light, sphere, camera, last key), for programs that drive the window")
+                   "mode, light, objects, camera, last key), for programs that drive the window")
 
 
 def run(args) -> int:

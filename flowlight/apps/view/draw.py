@@ -2,9 +2,9 @@
 context, with the renderer's programs (:class:`flowlight.render.Renderer`: the same
 shaders, uniforms and volume upload as ``flowlight render``; docs/render.md).
 
-This module owns :class:`SceneDrawer`: the wall meshes uploaded once, the sphere's mesh
-again when it moves, the light volume uploaded once after each change, and one draw per
-frame in either mode straight into the window's framebuffer (``flowlight render`` draws
+This module owns :class:`SceneDrawer`: the wall meshes uploaded once, each object's mesh
+(sphere or box) again when it moves, the light volume uploaded once after each change,
+and one draw per frame in either mode straight into the window's framebuffer (``flowlight render`` draws
 into its own framebuffer and reads it back; a window cannot afford that each frame).
 """
 
@@ -38,8 +38,8 @@ class SceneDrawer:
         index = self._buffer(walls.triangles, "i4")
         self.pixel_walls = self._vao(self.pixel, [(pos, "in_position"), (nor, "in_normal"), (alb, "in_albedo"), (emi, "in_emission")], index)
         self.ff_walls = self._vao(self.static, [(pos, "in_position"), (nor, "in_normal"), (self._wall_colours, "in_colour")], index)
-        self._sphere_key = None
-        self._sphere_made: list = []
+        self._meshes: dict = {}  # an object's (kind, sizes) -> (surfaces, pixel vao, fixed-function vao, GL objects)
+        self._drawn: list = []  # this frame's objects' keys, in the session's order
         self.texture = None
         self.grid = self.columns = None
 
@@ -61,28 +61,33 @@ class SceneDrawer:
             self.texture.release()
         self.texture, self.grid, self.columns = self.renderer.upload_volume(light)
 
-    def set_sphere(self, sphere, albedo) -> None:
-        key = (tuple(sphere.centre), sphere.radius)
-        if key == self._sphere_key:
-            return
-        for obj in self._sphere_made:
-            obj.release()
-        self._sphere_made = []
-        surf = object_surfaces(sphere, albedo)
-        parts = {}
-        for name, array in (("in_position", surf.positions), ("in_normal", surf.normals), ("in_albedo", surf.albedo), ("in_emission", surf.emission)):
-            parts[name] = self.ctx.buffer(np.ascontiguousarray(array, np.float32).tobytes())
-        index = self.ctx.buffer(np.ascontiguousarray(surf.triangles, np.int32).tobytes())
-        self._sphere_made += list(parts.values()) + [index]
-        self.sphere_surfaces = surf
-        self.pixel_sphere = self._vao(self.pixel, [(b, n) for n, b in parts.items()], index, self._sphere_made)
-        self.ff_sphere = self._vao(self.dynamic, [(b, n) for n, b in parts.items()], index, self._sphere_made)
-        self._sphere_key = key
+    def set_objects(self, objects, albedo) -> None:
+        """The objects (spheres and boxes) to draw, in order: a mesh is made for each
+        one that moved or is new, and released for each one that is gone."""
+        keys = [(type(obj).__name__, repr(obj)) for obj in objects]
+        for key in set(self._meshes) - set(keys):
+            for made in self._meshes.pop(key)[3]:
+                made.release()
+        for key, obj in zip(keys, objects):
+            if key in self._meshes:
+                continue
+            surf = object_surfaces(obj, albedo)
+            parts, made = {}, []
+            for name, array in (("in_position", surf.positions), ("in_normal", surf.normals), ("in_albedo", surf.albedo), ("in_emission", surf.emission)):
+                parts[name] = self.ctx.buffer(np.ascontiguousarray(array, np.float32).tobytes())
+            index = self.ctx.buffer(np.ascontiguousarray(surf.triangles, np.int32).tobytes())
+            made += list(parts.values()) + [index]
+            pixel = self._vao(self.pixel, [(b, n) for n, b in parts.items()], index, made)
+            ff = self._vao(self.dynamic, [(b, n) for n, b in parts.items()], index, made)
+            self._meshes[key] = (surf, pixel, ff, made)
+        self._drawn = keys
 
     # ------------------------------------------------------------------ the draw
-    def draw(self, viewport, camera, mode: str, fudge: float, exposure: float, light, light_set=None) -> None:
-        """Draw walls and sphere into ``viewport`` (x, y, w, h; GL pixels, y from the
-        bottom) of the bound framebuffer, with ``light`` (the volume last set) in ``mode``."""
+    def draw(self, viewport, camera, mode: str, fudge: float, exposure: float, light, light_sets=None) -> None:
+        """Draw walls and objects into ``viewport`` (x, y, w, h; GL pixels, y from the
+        bottom) of the bound framebuffer, with ``light`` (the volume last set) in ``mode``;
+        fixed-function, ``light_sets`` holds each object's lights (in the order given
+        to :meth:`set_objects`)."""
         mgl, ctx = self.moderngl, self.ctx
         x, y, w, h = (int(v) for v in viewport)
         if w < 1 or h < 1:
@@ -105,8 +110,9 @@ class SceneDrawer:
                 p["u_view_projection"].write(matrix)
                 self._set(p, "u_object_id", 0.0)
                 self.pixel_walls.render(mgl.TRIANGLES)
-                self._set(p, "u_object_id", 1.0)
-                self.pixel_sphere.render(mgl.TRIANGLES)
+                for object_id, key in enumerate(self._drawn, start=1):
+                    self._set(p, "u_object_id", float(object_id))
+                    self._meshes[key][1].render(mgl.TRIANGLES)
             else:
                 self._wall_colours.write(np.ascontiguousarray(static_vertex_colours(light, self.walls, fudge), np.float32).tobytes())
                 s = self.static
@@ -117,10 +123,12 @@ class SceneDrawer:
                 d = self.dynamic
                 d["u_view_projection"].write(matrix)
                 self._set(d, "u_exposure", float(exposure))
-                self._set(d, "u_object_id", 1.0)
-                # the renderer's own upload of a light set (its checks: at most eight lights)
-                self.renderer._set_lights(d, light_set, self.sphere_surfaces.albedo[0])
-                self.ff_sphere.render(mgl.TRIANGLES)
+                for object_id, (key, lights) in enumerate(zip(self._drawn, light_sets or []), start=1):
+                    surf, _, vao, _ = self._meshes[key]
+                    self._set(d, "u_object_id", float(object_id))
+                    # the renderer's own upload of a light set (its checks: at most eight lights)
+                    self.renderer.set_lights(d, lights, surf.albedo[0])
+                    vao.render(mgl.TRIANGLES)
         finally:
             ctx.disable(mgl.DEPTH_TEST | mgl.CULL_FACE)
             ctx.scissor = None
@@ -131,7 +139,8 @@ class SceneDrawer:
             program[name].value = value
 
     def release(self) -> None:
-        for obj in self._made + self._sphere_made + ([self.texture] if self.texture is not None else []):
+        meshes = [made for mesh in self._meshes.values() for made in mesh[3]]
+        for obj in self._made + meshes + ([self.texture] if self.texture is not None else []):
             obj.release()
-        self._made, self._sphere_made, self.texture = [], [], None
+        self._made, self._meshes, self._drawn, self.texture = [], {}, [], None
         self.renderer.release()

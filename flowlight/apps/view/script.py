@@ -24,13 +24,16 @@ A script is a JSON list of actions, run one per frame, in order:
   {"set": {"mode": "fixed-function", "fudge": 0.8, "iterations_per_frame": 32,
            "paused": true, "exposure": -3, "auto_exposure": false, "orbit": false}}
   {"light": [x, y, z]}              put the point light there (cells)
-  {"sphere": [x, y, z]}             put the sphere's centre there
+  {"object": [x, y, z]}             put the selected object's centre there
+  {"select": N}                     select object N (0 the first; null: none)
+  {"click": [x, y]}                 a left click at window pixel (x, y from the top
+                                    left): selects the object under it, as the mouse does
   {"camera": "yaw,pitch,distance[,tx,ty,tz]"}   as flowlight render's --camera
   {"orbit": [dyaw, dpitch]}         turn the camera (degrees), as a mouse drag does
   {"screenshot": "file.png"}  {"quit": true}
 """
 
-FIELDS = {"key", "wait", "set", "light", "sphere", "camera", "orbit", "screenshot", "quit"}
+FIELDS = {"key", "wait", "set", "light", "object", "select", "click", "camera", "orbit", "screenshot", "quit"}
 SETTABLE = {"mode", "fudge", "iterations_per_frame", "paused", "exposure", "auto_exposure", "orbit"}
 
 
@@ -44,9 +47,13 @@ def load_script(path) -> list[dict]:
             raise FlowlightError(f"{path}: action {i} sets no such control(s) {', '.join(sorted(unknown))} (controls: {', '.join(sorted(SETTABLE))})")
         if action.get("set", {}).get("mode", MODES[0]) not in MODES:
             raise FlowlightError(f"{path}: action {i}: mode {action['set']['mode']!r} is not one of {', '.join(MODES)}")
-        for name in ("light", "sphere"):
+        for name in ("light", "object"):
             if name in action and not (isinstance(action[name], list) and len(action[name]) == 3):
                 raise FlowlightError(f"{path}: action {i}: {name} is not [x, y, z]")
+        if "click" in action and not (isinstance(action["click"], list) and len(action["click"]) == 2):
+            raise FlowlightError(f"{path}: action {i}: click is not [x, y]")
+        if "select" in action and not (action["select"] is None or (isinstance(action["select"], int) and action["select"] >= 0)):
+            raise FlowlightError(f"{path}: action {i}: select is not an object's index (0, 1, ...) or null")
         if "camera" in action:
             Camera.parse(action["camera"])
     return actions
@@ -54,7 +61,7 @@ def load_script(path) -> list[dict]:
 
 class ViewScriptPlayer(ScriptPlayer):
     """Plays a view script: the shared actions (:class:`flowlight.apps.scripts.ScriptPlayer`)
-    and the view's own (controls, the light, the sphere, the camera)."""
+    and the view's own (controls, the light, the objects, the camera)."""
 
     screenshot_name = "view-screenshot.png"
 
@@ -68,8 +75,13 @@ class ViewScriptPlayer(ScriptPlayer):
             session.refresh()
         if "light" in action:
             session.move_light([float(v) - p for v, p in zip(action["light"], session.light.position)])
-        if "sphere" in action:
-            session.move_sphere([float(v) - p for v, p in zip(action["sphere"], session.sphere.centre)])
+        if "select" in action:
+            session.select(action["select"])
+        if "object" in action:
+            if not session.place_object([float(v) for v in action["object"]]):
+                raise FlowlightError("script: object: no object is selected")
+        if "click" in action:
+            window.click([float(v) for v in action["click"]])
         if "camera" in action:
             session.camera = Camera.parse(action["camera"])
         if "orbit" in action:

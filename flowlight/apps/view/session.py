@@ -2,10 +2,11 @@
 
 This module owns :class:`ViewSession`: the :class:`~flowlight.light.dynamic.DynamicSimulation`
 of the scene (any backend, by name; on GL its resident frame, on the window's own
-context), the moving point light and sphere, the orbit camera, the :class:`Settings`
-the controls set, the exposure, and every action a key triggers (:meth:`ViewSession.press`).
-Window-free, so that tests and the script player run exactly what the keys run; the
-drawing is :mod:`flowlight.apps.view.draw`'s.
+context), the moving point light, the dynamic objects (spheres and boxes, one of them selected:
+what Shift and the keys move, :mod:`flowlight.apps.view.objects`), the orbit camera,
+the :class:`Settings` the controls set, the exposure, and every action a key triggers
+(:meth:`ViewSession.press`). Window-free, so that tests and the script player run
+exactly what the keys run; the drawing is :mod:`flowlight.apps.view.draw`'s.
 
 Positions are (x, y, z) in cell units (DESIGN.md "Sampling the volume"); y points
 down (y = 0 is the ceiling).
@@ -19,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flowlight.apps.view import objects as view_objects
 from flowlight.io.images import auto_exposure
 from flowlight.light import fixedfunction
 from flowlight.light.direct import PointLight
@@ -42,8 +44,11 @@ SHORTCUTS = [
     ("Left, Right", "light along x"),
     ("Up, Down", "light along z"),
     ("PgUp, PgDn", "light up, down"),
-    ("Shift + those", "move the sphere"),
-    ("Ctrl + drag", "move the light"),
+    ("Shift + those", "move the selected object"),
+    ("Ctrl, Shift + drag", "move the light, the object"),
+    ("click", "select an object"),
+    ("S, B", "add a sphere, a box"),
+    ("Tab, Del", "select next, remove"),
     ("drag, right drag", "orbit, pan"),
     ("wheel", "zoom"),
     ("C", "camera back home"),
@@ -55,6 +60,7 @@ SHORTCUTS = [
     ("N", "one frame"),
     ("R", "reset light to dark"),
     ("+ (=), -, A", "exposure, auto"),
+    ("F11", "full screen or window"),
     ("F12", "screenshot"),
     ("Esc", "quit"),
 ]
@@ -80,30 +86,51 @@ class Settings:
     orbit: bool = False
     """The light circles the grid's vertical axis, one turn in ORBIT_FRAMES frames."""
     step: float = 1.0
-    """Cells a movement key moves the light or the sphere."""
+    """Cells a movement key moves the light or the selected object."""
+
+
+def open_position(scene: Scene, position) -> tuple:
+    """``position`` (x, y, z cells) where its cell is open; else the centre of the
+    nearest open cell (a light set inside a wall would light nothing)."""
+    nz, ny, nx = scene.shape
+    cell = tuple(min(max(int(v), 0), n - 1) for v, n in zip(position[::-1], (nz, ny, nx)))
+    if scene.transmittance[cell] > 0:
+        return tuple(float(v) for v in position)
+    open_cells = np.argwhere(scene.transmittance > 0)
+    if not len(open_cells):
+        return tuple(float(v) for v in position)
+    centres = open_cells[:, ::-1] + 0.5
+    best = centres[np.argmin(((centres - np.asarray(position, np.float64)) ** 2).sum(axis=1))]
+    return tuple(float(v) for v in best)
 
 
 def default_light(scene: Scene) -> PointLight:
-    """A white point light under the ceiling, its intensity growing with the grid's
-    area (3000 at 24 cells, as docs/bounce.md lights the Cornell box)."""
+    """A white point light under the ceiling (in the nearest open cell), its intensity
+    growing with the grid's area (3000 at 24 cells, as docs/bounce.md lights the Cornell
+    box)."""
     nz, ny, nx = scene.shape
-    return PointLight((nx / 2, max(1.5, ny * 0.18), nz / 2), intensity=3000.0 * (max(scene.shape) / 24) ** 2)
+    position = open_position(scene, (nx / 2, max(1.5, ny * 0.18), nz / 2))
+    return PointLight(position, intensity=3000.0 * (max(scene.shape) / 24) ** 2)
 
 
 def default_sphere(scene: Scene) -> Sphere:
-    nz, ny, nx = scene.shape
-    return Sphere((nx / 3, ny * 0.72, nz * 0.42), max(1.5, 0.145 * min(scene.shape)))
+    """The sphere a view starts with (:func:`flowlight.apps.view.objects.new_sphere`)."""
+    return view_objects.new_sphere(scene.shape)
 
 
-def shell_lights(light: np.ndarray, sphere: Sphere, fudge: float, count: int = fixedfunction.MAX_LIGHTS):
-    """The sphere's ambient and at most eight directional lights, picked from the volume
+def shell_lights(light: np.ndarray, obj, fudge: float, count: int = fixedfunction.MAX_LIGHTS):
+    """An object's ambient and at most eight directional lights, picked from the volume
     around it: the ``corners`` strategy (:func:`flowlight.light.fixedfunction.corner_lights`)
-    with the normal rule taken at the eight surface points ``centre + radius * d_i``
-    instead of at the centre. The live volume holds the sphere's own occlusion, which
+    with the normal rule taken at eight points on the object's surface instead of at
+    its centre: ``centre + radius * d_i`` on a sphere, the box's corners on a box (``d_i``
+    the cube corner directions). The live volume holds the object's own occlusion, which
     blacks out its centre (``flowlight render`` has the light without the object; a live
     view has only this one), so the lights come from where the light reaches it."""
     dirs = fixedfunction.corner_directions(3)
-    points = np.asarray(sphere.centre, np.float64) + sphere.radius * dirs
+    if isinstance(obj, Sphere):
+        points = np.asarray(obj.centre, np.float64) + obj.radius * dirs
+    else:
+        points = view_objects.centre(obj) + view_objects.half_size(obj) * np.sign(dirs)
     values = sample(light, points, dirs, fudge)  # (8, C)
     ambient = values.min(axis=0)
     overlap = np.maximum(0.0, dirs @ dirs.T).sum(axis=1)
@@ -113,7 +140,11 @@ def shell_lights(light: np.ndarray, sphere: Sphere, fudge: float, count: int = f
 
 
 class ViewSession:
-    """The scene, its dynamic simulation, the light, the sphere and the camera."""
+    """The scene, its dynamic simulation, the light, the objects and the camera.
+
+    ``objects`` is the list of spheres and boxes (at most
+    :data:`~flowlight.apps.view.objects.MAX_OBJECTS`), ``selected`` the index of the one
+    the keys and Shift + drag move (None when there is none)."""
 
     def __init__(self, scene: Scene, backend: str = "numpy", options=None, settings: Settings | None = None):
         if scene.dims != 3:
@@ -123,8 +154,9 @@ class ViewSession:
         self.sim = Simulation(scene, backend=backend, options=options)
         self.home_light = default_light(scene)
         self.light = self.home_light
-        self.sphere = default_sphere(scene)
-        self.dyn = DynamicSimulation(self.sim, lights=[self.light], objects=[self.sphere])
+        self.objects: list = [default_sphere(scene)]
+        self.selected: int | None = 0
+        self.dyn = DynamicSimulation(self.sim, lights=[self.light], objects=self.objects)
         self.walls = wall_surfaces(scene)
         self._exposure_walls = _exposure_sample(self.walls)
         self.camera = Camera()
@@ -150,7 +182,7 @@ class ViewSession:
             x, y, _ = self.light.position
             self._set_light((nx / 2 + radius * math.sin(self.orbit_angle), y, nz / 2 - radius * math.cos(self.orbit_angle)))
         start = time.perf_counter()
-        self.dyn.frame(int(s.iterations_per_frame), lights=[self.light], objects=[self.sphere])
+        self.dyn.frame(int(s.iterations_per_frame), lights=[self.light], objects=list(self.objects))
         self.sim.backend.finish()
         self.sim_seconds = time.perf_counter() - start
         self.frames += 1
@@ -171,9 +203,10 @@ class ViewSession:
         """Read the light again before the next draw (a setting changed what is shown)."""
         self._volume = None
 
-    def light_set(self, volume: np.ndarray):
-        """The sphere's eight lights for the fixed-function mode."""
-        return shell_lights(volume, self.sphere, self.settings.fudge)
+    def light_sets(self, volume: np.ndarray) -> list:
+        """Each object's eight lights for the fixed-function mode, in the order of
+        :attr:`objects`."""
+        return [shell_lights(volume, obj, self.settings.fudge) for obj in self.objects]
 
     # ------------------------------------------------------------------ moving things
     def _inside(self, position, margin: float) -> tuple:
@@ -188,11 +221,73 @@ class ViewSession:
     def move_light(self, delta) -> None:
         self._set_light(np.asarray(self.light.position, np.float64) + np.asarray(delta, np.float64))
 
-    def move_sphere(self, delta) -> None:
-        centre = self._inside(np.asarray(self.sphere.centre, np.float64) + np.asarray(delta, np.float64), 1.0 + self.sphere.radius)
-        self.sphere = Sphere(centre, self.sphere.radius, self.sphere.opacity)
-        self.dyn.move(objects=[self.sphere])
+    @property
+    def selected_object(self):
+        """The selected sphere or box, or None."""
+        return None if self.selected is None else self.objects[self.selected]
+
+    def set_objects(self, objects, selected: int | None) -> None:
+        """Replace the objects (spheres and boxes) and the selection."""
+        self.objects = list(objects)
+        self.selected = selected if self.objects else None
+        self.dyn.move(objects=list(self.objects))
         self._volume = None
+
+    def place_object(self, new_centre) -> bool:
+        """Put the selected object's centre at ``new_centre`` (kept inside the grid).
+        False when nothing is selected."""
+        if self.selected is None:
+            return False
+        objects = list(self.objects)
+        objects[self.selected] = view_objects.moved(objects[self.selected], new_centre, self.scene.shape)
+        self.set_objects(objects, self.selected)
+        return True
+
+    def move_object(self, delta) -> bool:
+        """Move the selected object by ``delta`` (x, y, z cells); False when nothing is
+        selected."""
+        obj = self.selected_object
+        return obj is not None and self.place_object(view_objects.centre(obj) + np.asarray(delta, np.float64))
+
+    def add_object(self, kind: str) -> bool:
+        """Add a ``sphere`` or a ``box`` (sized to the grid, placed by
+        :mod:`flowlight.apps.view.objects`) and select it; False (and a status line)
+        when the view holds its most objects already."""
+        if len(self.objects) >= view_objects.MAX_OBJECTS:
+            self.status = f"at most {view_objects.MAX_OBJECTS} objects"
+            return False
+        shape = self.scene.shape
+        made = {"sphere": view_objects.new_sphere, "box": view_objects.new_box}[kind]
+        obj = made(shape)
+        # a new object stands beside the selected one rather than inside it
+        if any(np.allclose(view_objects.centre(o), view_objects.centre(obj)) for o in self.objects):
+            obj = made(shape, view_objects.centre(obj) + np.array([0.0, 0.0, -2.0 * view_objects.half_size(obj)[2]]))
+        self.set_objects(self.objects + [obj], len(self.objects))
+        return True
+
+    def remove_object(self) -> bool:
+        """Remove the selected object; the next one (or the last) is selected."""
+        if self.selected is None:
+            return False
+        objects = [o for i, o in enumerate(self.objects) if i != self.selected]
+        self.set_objects(objects, min(self.selected, len(objects) - 1) if objects else None)
+        return True
+
+    def select(self, index: int | None) -> None:
+        """Select the object at ``index`` (None: none)."""
+        if index is not None and not 0 <= index < len(self.objects):
+            raise FlowlightError(f"select: object {index} does not exist (the view holds {len(self.objects)})")
+        self.selected = index
+
+    def pick(self, ndc, aspect: float) -> int | None:
+        """Select the nearest object under the point ``ndc`` (x, y in [-1, 1], y up)
+        of the view, whose width over height is ``aspect``; the index, or None (and
+        the selection kept) where the ray from the camera meets no object."""
+        origin, direction = self.camera.ray(self.scene.shape, aspect, ndc)
+        index = view_objects.pick(self.objects, origin, direction)
+        if index is not None:
+            self.selected = index
+        return index
 
     def orbit_camera(self, yaw: float = 0.0, pitch: float = 0.0, zoom: float = 1.0, pan=(0.0, 0.0, 0.0)) -> None:
         """Turn (degrees), zoom (a factor on the distance) and pan (cells) the camera."""
@@ -216,7 +311,17 @@ class ViewSession:
             axis, sign = MOVES[name]
             delta = [0.0, 0.0, 0.0]
             delta[axis] = sign * s.step
-            (self.move_sphere if shift else self.move_light)(delta)
+            if shift:
+                self.move_object(delta)
+            else:
+                self.move_light(delta)
+        elif key in ("s", "b"):
+            self.add_object("sphere" if key == "s" else "box")
+        elif key == "delete":
+            self.remove_object()
+        elif key == "tab":
+            if self.objects:
+                self.selected = 0 if self.selected is None else (self.selected + 1) % len(self.objects)
         elif key == "m":
             s.mode = MODES[(MODES.index(s.mode) + 1) % len(MODES)]
         elif key in ("[", "]"):
@@ -266,7 +371,8 @@ class ViewSession:
             "iterations": self.sim.iterations,
             "light_frames": self.frames,
             "light": list(self.light.position),
-            "sphere": {"centre": list(self.sphere.centre), "radius": self.sphere.radius},
+            "objects": [view_objects.as_data(o) for o in self.objects],
+            "selected": self.selected,
             "camera": {"yaw": c.yaw, "pitch": c.pitch, "distance": c.distance, "target": list(c.target) if c.target else None, "fov": c.fov},
             "path": self.dyn.path,
         }
@@ -283,4 +389,4 @@ def _exposure_sample(walls: Surfaces) -> Surfaces:
     return Surfaces(walls.positions[keep], walls.normals[keep], np.zeros((0, 3), np.int32), walls.albedo[keep], walls.emission[keep])
 
 
-__all__ = ["MODES", "SHORTCUTS", "Settings", "ViewSession", "default_light", "default_sphere", "shell_lights"]
+__all__ = ["MODES", "SHORTCUTS", "Settings", "ViewSession", "default_light", "default_sphere", "open_position", "shell_lights"]

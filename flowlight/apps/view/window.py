@@ -5,7 +5,8 @@ This module owns :class:`ViewWindow`: the layout (controls on the left, the 3D v
 the rest, the shortcut strip under it), stepping the light and drawing it each frame
 (:class:`~flowlight.apps.view.draw.SceneDrawer`), turning the mouse and keys into the
 session's moves and shortcuts, screenshots, and what the window reports about itself
-(``--report`` lines and the ``--state`` file). Everything it does to the scene goes
+(``--report`` lines and the ``--state`` file), full screen (F11), and the view state
+saved on quit (:mod:`flowlight.apps.view.saved`). Everything it does to the scene goes
 through :class:`~flowlight.apps.view.session.ViewSession`.
 """
 
@@ -15,13 +16,16 @@ import collections
 import json
 import math
 import os
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
+from flowlight.apps.view import saved
 from flowlight.apps.view.draw import SceneDrawer
 from flowlight.apps.view.script import ViewScriptPlayer, load_script
+from flowlight.apps.view import objects as view_objects
 from flowlight.apps.view.session import MODES, SHORTCUTS, ViewSession
 from flowlight.backends import get_backend
 from flowlight.io.images import write_image
@@ -30,6 +34,9 @@ from flowlight.render.surfaces import OBJECT_ALBEDO
 
 ORBIT_DEGREES_PER_PIXEL = 0.3
 ZOOM_PER_NOTCH = 0.9
+CLICK_PIXELS = 4.0
+"""A press and release of the left button closer than this is a click (it selects the
+object under the pointer), not an orbit."""
 
 
 def _gl_backend_available() -> bool:
@@ -62,7 +69,9 @@ class ViewWindow:
         self.screenshots: dict[str, dict] = {}
         self.quit = False
         self.pointer = (0.0, 0.0)
-        self.dragging = None  # "orbit", "pan", "light" while a button is held in the view
+        self.dragging = None  # "orbit", "pan", "light", "object" while a button is held in the view
+        self.pressed_at = None  # where the left button went down, for telling a click from a drag
+        self.fullscreen = bool(getattr(args, "fullscreen", False))
         self.keys_pressed = 0
         self.last_key = ""
 
@@ -96,7 +105,7 @@ class ViewWindow:
         if volume is not self._drawn_volume:
             self.drawer.set_volume(volume)
             self._drawn_volume = volume
-        self.drawer.set_sphere(session.sphere, OBJECT_ALBEDO)
+        self.drawer.set_objects(session.objects, OBJECT_ALBEDO)
         ctx = self.ctx
         ctx.screen.use()  # a GL backend may have left its own framebuffer bound
         w, h = ctx.screen.size
@@ -104,8 +113,8 @@ class ViewWindow:
         ctx.clear(0.08, 0.08, 0.1)
         x, y, rw, rh = self.view_rect
         s = session.settings
-        light_set = session.light_set(volume) if s.mode == "fixed-function" else None
-        self.drawer.draw((x, h - y - rh, rw, rh), session.camera, s.mode, s.fudge, s.exposure, volume, light_set)
+        light_sets = session.light_sets(volume) if s.mode == "fixed-function" else None
+        self.drawer.draw((x, h - y - rh, rw, rh), session.camera, s.mode, s.fudge, s.exposure, volume, light_sets)
         ctx.viewport = (0, 0, w, h)
         self.draw_seconds = time.perf_counter() - start
 
@@ -177,7 +186,15 @@ class ViewWindow:
         _, s.orbit = imgui.checkbox("light orbits", s.orbit)
         imgui.separator()
         imgui.text("light  ({:.1f}, {:.1f}, {:.1f})".format(*session.light.position))
-        imgui.text("sphere ({:.1f}, {:.1f}, {:.1f}) r {:.1f}".format(*session.sphere.centre, session.sphere.radius))
+        for i, obj in enumerate(session.objects):
+            label = "{} {} ({:.1f}, {:.1f}, {:.1f})".format(i + 1, type(obj).__name__.lower(), *view_objects.centre(obj))
+            if imgui.selectable(label, i == session.selected)[0]:
+                session.select(i)
+        for label, key in (("+ sphere", "s"), ("+ box", "b"), ("remove", "delete"), ("next", "tab")):
+            if imgui.button(label):
+                session.press(key)
+            imgui.same_line()
+        imgui.new_line()
         c = session.camera
         imgui.text(f"camera yaw {c.yaw:.0f} pitch {c.pitch:.0f}")
         if session.status:
@@ -229,10 +246,14 @@ class ViewWindow:
         draw = imgui.get_foreground_draw_list()
         draw.add_text((self.view_rect[0] + 10, self.view_rect[1] + 8), 0xFFFFFFFF,
                       f"{s.mode}   fudge {s.fudge:.2f}   {s.iterations_per_frame} it/frame   {fps:.0f} fps")
-        marker = self.light_on_screen()
+        marker = self.on_screen(session.light.position)
         if marker is not None:  # where the point light is: it has no mesh of its own
             draw.add_circle_filled(marker, 7.0, 0xFF40D8FF)
             draw.add_circle(marker, 9.0, 0xFF000000, 0, 2.0)
+        chosen = session.selected_object
+        marker = None if chosen is None else self.on_screen(view_objects.centre(chosen))
+        if marker is not None:  # the selected object: what Shift + drag and Shift + keys move
+            draw.add_circle(marker, 6.0, 0xFFFFC040, 0, 2.0)
         self.frame += 1
         if self.frame == 3 and self.args.report:  # the layout has settled (the shortcut strip is measured)
             print(json.dumps(self.report("ready")), flush=True)
@@ -260,10 +281,13 @@ class ViewWindow:
             self.finish()
         if imgui.is_key_pressed(K.f12, False):
             self.request_screenshot(Path(f"view-screenshot-{time.strftime('%Y%m%d-%H%M%S')}.png"))
+        if imgui.is_key_pressed(K.f11, False):
+            self.toggle_fullscreen()
         names = {K.left_arrow: "left", K.right_arrow: "right", K.up_arrow: "up", K.down_arrow: "down",
                  K.page_up: "pageup", K.page_down: "pagedown", K.m: "m", K.left_bracket: "[", K.right_bracket: "]",
                  K.comma: ",", K.period: ".", K.space: "space", K.n: "n", K.r: "r", K.o: "o", K.c: "c",
-                 K.equal: "=", K.minus: "-", K.keypad_add: "+", K.keypad_subtract: "-", K.a: "a"}
+                 K.equal: "=", K.minus: "-", K.keypad_add: "+", K.keypad_subtract: "-", K.a: "a",
+                 K.s: "s", K.b: "b", K.delete: "delete", K.tab: "tab"}
         repeat = {"left", "right", "up", "down", "pageup", "pagedown", "[", "]", "n"}
         for key, name in names.items():
             if imgui.is_key_pressed(key, name in repeat):
@@ -275,24 +299,23 @@ class ViewWindow:
                     self.keys_pressed += 1
                     self.last_key = name
 
-    def _screen_axes(self):
-        """The camera's right and up directions in cells, and cells per pixel at the target."""
-        c = self.session.camera
-        grid = self.session.scene.shape
-        eye, target = c.eye_and_target(grid)
-        forward = (target - eye) / np.linalg.norm(target - eye)
-        side = np.cross(forward, (0.0, -1.0, 0.0))
-        side /= np.linalg.norm(side)
-        up = np.cross(side, forward)
-        per_pixel = 2 * np.linalg.norm(target - eye) * math.tan(math.radians(c.fov) / 2) / self.view_rect[3]
-        return side, up, per_pixel
+    def toggle_fullscreen(self) -> None:
+        """Full screen (the monitor's work area, hello_imgui's) or back to the window's
+        starting size."""
+        from imgui_bundle import hello_imgui
 
-    def light_on_screen(self):
-        """The point light's position in window pixels (top-left origin), or None when
+        self.fullscreen = not self.fullscreen
+        if self.fullscreen:
+            hello_imgui.use_window_full_monitor_work_area()
+        else:
+            hello_imgui.change_window_size(tuple(int(v) for v in self.args.size))
+
+    def on_screen(self, point):
+        """``point`` (x, y, z cells) in window pixels (top-left origin), or None when
         it is behind the camera or outside the view."""
         x, y, w, h = self.view_rect
         matrix = self.session.camera.view_projection(self.session.scene.shape, w / h)
-        clip = matrix @ np.append(np.asarray(self.session.light.position, np.float64), 1.0)
+        clip = matrix @ np.append(np.asarray(point, np.float64), 1.0)
         if clip[3] <= 0:
             return None
         px, py = x + (clip[0] / clip[3] + 1) / 2 * w, y + (1 - clip[1] / clip[3]) / 2 * h
@@ -306,7 +329,10 @@ class ViewWindow:
         left, right = imgui.MouseButton_.left, imgui.MouseButton_.right
         if self.dragging is None and inside:
             if imgui.is_mouse_clicked(left):
-                self.dragging = "light" if io.key_ctrl else "orbit"
+                self.pressed_at = (mx, my)
+                if io.key_shift:  # grab the object under the pointer, else the selected one
+                    self.click((mx, my))
+                self.dragging = "light" if io.key_ctrl else "object" if io.key_shift else "orbit"
             elif imgui.is_mouse_clicked(right):
                 self.dragging = "pan"
             if io.mouse_wheel:
@@ -315,17 +341,29 @@ class ViewWindow:
             held = imgui.is_mouse_down(right if self.dragging == "pan" else left)
             dx, dy = float(io.mouse_delta.x), float(io.mouse_delta.y)
             if not held:
+                start, self.pressed_at = self.pressed_at, None
+                if self.dragging == "orbit" and start is not None and math.dist(start, (mx, my)) < CLICK_PIXELS:
+                    self.click((mx, my))
                 self.dragging = None
             elif dx or dy:
                 if self.dragging == "orbit":
                     self.session.orbit_camera(yaw=-dx * ORBIT_DEGREES_PER_PIXEL, pitch=dy * ORBIT_DEGREES_PER_PIXEL)
                 else:
-                    side, up, per_pixel = self._screen_axes()
+                    side, up, per_pixel = self.session.camera.screen_axes(self.session.scene.shape, self.view_rect[3])
                     delta = (side * dx - up * dy) * per_pixel
                     if self.dragging == "pan":
                         self.session.orbit_camera(pan=-delta)
+                    elif self.dragging == "object":
+                        self.session.move_object(delta)
                     else:
                         self.session.move_light(delta)
+
+    def click(self, pointer) -> int | None:
+        """Select the object under ``pointer`` (window pixels, top-left origin): the
+        index picked, or None where no object is under it (the selection kept)."""
+        x, y, w, h = self.view_rect
+        ndc = (2 * (pointer[0] - x) / w - 1, 1 - 2 * (pointer[1] - y) / h)
+        return self.session.pick(ndc, w / h)
 
     # ------------------------------------------------------------------ ending
     def request_screenshot(self, path: Path) -> None:
@@ -340,6 +378,12 @@ class ViewWindow:
     def before_exit(self) -> None:
         if self.args.report:
             print(json.dumps(self.report("exit")), flush=True)
+        path = getattr(self.args, "view_state", None)
+        if path and self.session is not None:
+            try:
+                saved.save(self.session, path)
+            except FlowlightError as exc:
+                print(f"flowlight: warning: the view state was not saved: {' '.join(str(exc).split())}", file=sys.stderr)
         if self.drawer is not None:
             self.drawer.release()
         if self.session is not None:
@@ -364,6 +408,7 @@ class ViewWindow:
             "view": list(self.view_rect),
             "screenshots": self.screenshots,
             "status": self.session.status,
+            "fullscreen": self.fullscreen,
             **self.session.state(),
         }
 
@@ -371,7 +416,7 @@ class ViewWindow:
         """What ``--state`` writes at the end of every frame, after this frame's input
         has been handled: the frame counter, the pointer (window pixels from the top
         left) and the drag under way, how many shortcuts the keyboard gave and the
-        last one, the view rectangle, and the session's state (mode, light, sphere,
+        last one, the view rectangle, and the session's state (mode, light, objects,
         camera, settings)."""
         return {
             "frame": self.frame,

@@ -1,0 +1,169 @@
+"""The 3D view's saved state: what a class left on screen, back at the next start.
+
+This module owns the view state file of a scene (:func:`state_path`: one JSON file per
+scene under the user's config folder), what it holds (:func:`view_state`: the camera,
+the light, the objects and the selection, and the settings mode, fudge, iterations per
+frame and exposure), writing it atomically on quit (:func:`save`, through
+:mod:`flowlight.io.files`) and putting it back into a session at the start
+(:func:`restore`, :func:`restore_saved`). A file that cannot be read, is not the
+format, or was saved for another grid is reported in one line and ignored: never fatal.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import re
+from pathlib import Path
+
+from flowlight.apps.view import objects as view_objects
+from flowlight.io.files import atomic_path
+from flowlight.model.errors import FlowlightError
+from flowlight.render.camera import Camera
+from flowlight.render.compose import MODES
+
+STATE_ENV = "FLOWLIGHT_STATE_DIR"
+"""Where set, the view states live in its ``view/`` folder (as the paint demo's
+autosave lives there): for tests and for a class's own machine."""
+FORMAT = "flowlight-view-state"
+VERSION = 1
+
+
+def state_folder() -> Path:
+    """``$FLOWLIGHT_STATE_DIR/view``, else ``$XDG_CONFIG_HOME/flowlight/view``, else
+    ``~/.config/flowlight/view``."""
+    if os.environ.get(STATE_ENV):
+        return Path(os.environ[STATE_ENV]) / "view"
+    base = os.environ.get("XDG_CONFIG_HOME") or str(Path.home() / ".config")
+    return Path(base) / "flowlight" / "view"
+
+
+def scene_key(source: str) -> str:
+    """The file name (without ``.json``) of a scene's view state: ``builtin-NAME`` for a
+    built-in; for a file or folder its name and a hash of its absolute path, so that two
+    scenes called alike in different folders keep their own states."""
+    if source.startswith("builtin:"):
+        return "builtin-" + re.sub(r"[^A-Za-z0-9_.-]", "_", source[len("builtin:"):])
+    path = Path(source).expanduser().resolve()
+    stem = re.sub(r"[^A-Za-z0-9_.-]", "_", path.name)[:60] or "scene"
+    return f"{stem}-{hashlib.sha1(str(path).encode('utf-8')).hexdigest()[:10]}"
+
+
+def state_path(source: str) -> Path:
+    """Where the view state of the scene ``source`` is kept."""
+    return state_folder() / f"{scene_key(source)}.json"
+
+
+def view_state(session) -> dict:
+    """What is saved of ``session`` (a :class:`~flowlight.apps.view.session.ViewSession`),
+    as plain data."""
+    s, c = session.settings, session.camera
+    return {
+        "format": FORMAT,
+        "version": VERSION,
+        "cells": list(session.scene.shape),
+        "camera": {"yaw": c.yaw, "pitch": c.pitch, "distance": c.distance, "target": list(c.target) if c.target else None, "fov": c.fov},
+        "light": [float(v) for v in session.light.position],
+        "objects": [view_objects.as_data(o) for o in session.objects],
+        "selected": session.selected,
+        "settings": {"mode": s.mode, "fudge": s.fudge, "iterations_per_frame": s.iterations_per_frame,
+                     "exposure": s.exposure, "auto_exposure": s.auto_exposure},
+    }
+
+
+def save(session, path) -> None:
+    """Write ``session``'s :func:`view_state` to ``path`` atomically (the folder made
+    if need be); a failure is a :class:`FlowlightError` naming ``path``."""
+    path = Path(path)
+    text = json.dumps(view_state(session), indent=1)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise FlowlightError(f"{path.parent}: {exc.strerror or exc}") from None
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+        if tmp.read_text(encoding="utf-8") != text:
+            raise FlowlightError(f"{path}: what was written does not read back")
+
+
+def _number(value, name: str, low: float = -math.inf, high: float = math.inf) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or not low <= value <= high:
+        raise FlowlightError(f"{name} {value!r} is not a number in [{low:g}, {high:g}]")
+    return float(value)
+
+
+def restore(session, data) -> None:
+    """Put the saved ``data`` (:func:`view_state`'s) into ``session``: everything is
+    checked first, so a bad file changes nothing; a :class:`FlowlightError` says what
+    is wrong."""
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        raise FlowlightError("not a flowlight view state")
+    if data.get("version") != VERSION:
+        raise FlowlightError(f"version {data.get('version')!r} is not {VERSION}")
+    if data.get("cells") != list(session.scene.shape):
+        raise FlowlightError(f"saved for a grid of {data.get('cells')} cells, the scene has {list(session.scene.shape)}")
+    cam = data.get("camera")
+    if not isinstance(cam, dict):
+        raise FlowlightError("camera is not a JSON object")
+    target = cam.get("target")
+    if target is not None and not (isinstance(target, list) and len(target) == 3):
+        raise FlowlightError("camera target is not [x, y, z]")
+    camera = Camera(_number(cam.get("yaw"), "camera yaw"), _number(cam.get("pitch"), "camera pitch", -89, 89),
+                    None if cam.get("distance") is None else _number(cam.get("distance"), "camera distance", 1e-6),
+                    None if target is None else tuple(_number(v, "camera target") for v in target),
+                    _number(cam.get("fov", 45.0), "camera fov", 1, 170))
+    light = data.get("light")
+    if not (isinstance(light, list) and len(light) == 3):
+        raise FlowlightError("light is not [x, y, z]")
+    light = [_number(v, "light position") for v in light]
+    saved_objects = data.get("objects")
+    if not isinstance(saved_objects, list) or len(saved_objects) > view_objects.MAX_OBJECTS:
+        raise FlowlightError(f"objects is not a list of at most {view_objects.MAX_OBJECTS}")
+    objects = [view_objects.from_data(o) for o in saved_objects]
+    objects = [view_objects.moved(o, view_objects.centre(o), session.scene.shape) for o in objects]
+    selected = data.get("selected")
+    if selected is not None and not (isinstance(selected, int) and not isinstance(selected, bool) and 0 <= selected < len(objects)):
+        raise FlowlightError(f"selected {selected!r} is no object's index")
+    settings = data.get("settings")
+    if not isinstance(settings, dict):
+        raise FlowlightError("settings is not a JSON object")
+    if settings.get("mode") not in MODES:
+        raise FlowlightError(f"mode {settings.get('mode')!r} is not one of {', '.join(MODES)}")
+    fudge = _number(settings.get("fudge"), "fudge", 0, 4)
+    iterations = settings.get("iterations_per_frame")
+    if not (isinstance(iterations, int) and not isinstance(iterations, bool) and 1 <= iterations <= 512):
+        raise FlowlightError(f"iterations_per_frame {iterations!r} is not a whole number in [1, 512]")
+    exposure = _number(settings.get("exposure"), "exposure", -64, 64)
+    auto = settings.get("auto_exposure")
+    if not isinstance(auto, bool):
+        raise FlowlightError(f"auto_exposure {auto!r} is not true or false")
+    # all checked: apply
+    s = session.settings
+    s.mode, s.fudge, s.iterations_per_frame, s.exposure, s.auto_exposure = settings["mode"], fudge, iterations, exposure, auto
+    session.camera = camera
+    session.move_light([v - p for v, p in zip(light, session.light.position)])
+    session.set_objects(objects, selected if objects else None)
+    session.refresh()
+
+
+def restore_saved(session, path) -> str:
+    """Restore ``session`` from the view state at ``path`` when there is one; returns
+    the one line to tell the user ("" when there was no file): that it was restored,
+    or why it was ignored."""
+    path = Path(path)
+    if not path.exists():
+        return ""
+    try:
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as exc:
+            raise FlowlightError(f"unreadable ({' '.join(str(exc).split())[:120]})") from None
+        restore(session, data)
+    except FlowlightError as exc:
+        return f"view state {path} ignored: {' '.join(str(exc).split())}"
+    return f"view state restored from {path} (--fresh starts without it)"
+
+
+__all__ = ["STATE_ENV", "restore", "restore_saved", "save", "scene_key", "state_folder", "state_path", "view_state"]
