@@ -388,12 +388,12 @@ def test_keys_add_select_and_remove_objects_in_the_window(shots):
 @pytest.fixture(scope="module")
 def restored(display, shots):
     """A second window on the same scene (and state folder) after the first one quit,
-    with no script of its own but a click on the sphere: what it restored, and the
-    first window's exit report."""
+    its script a click on the sphere and F11: its exit report and stderr, and the first
+    window's exit report."""
     tmp, first = shots
     sphere = next(o for o in first["objects"] if o["kind"] == "sphere")
     where = [float(v) for v in project(first, sphere["centre"])]
-    report, stderr = _run_script(display, tmp, "restore", [{"wait": 2}, {"click": where}, {"wait": 1}])
+    report, stderr = _run_script(display, tmp, "restore", [{"wait": 2}, {"click": where}, {"key": "f11"}, {"wait": 3}])
     return first, report, stderr
 
 
@@ -408,14 +408,19 @@ def test_the_saved_view_state_restores(restored):
     assert len(notes) == 1 and notes[0].startswith("flowlight: view state restored from"), stderr[-2000:]
 
 
-def test_a_click_selects_the_object_under_it(restored):
+def test_a_click_selects_the_object_under_it_and_f11_fills_the_screen(restored):
     first, second, _ = restored
     assert first["selected"] == 0 and second["selected"] == 1, (first["selected"], second["selected"])
+    x, y, w, h = second["view"]
+    assert not first["fullscreen"] and second["fullscreen"]
+    assert x + w == 1280.0 and first["view"][0] + first["view"][2] == float(WINDOW.split("x")[0]), (first["view"], second["view"])
 
 
-def test_real_keys_change_what_the_window_reports(display, tmp_path):
+def test_real_keys_and_mouse_change_what_the_window_reports(display, tmp_path):
     """A real M and a real Right arrow (xdotool) reach the window's session: the mode
-    it reports toggles and the light moves one cell along x; Escape quits."""
+    it reports toggles and the light moves one cell along x; a real B adds a box (and
+    selects it); Shift + a drag from the sphere rightwards selects the sphere and moves
+    it along +x (the home camera's right), the box left where it was; Escape quits."""
     state_file = tmp_path / "window.json"
     env = _env(display, tmp_path / "state")
     proc = subprocess.Popen(_command("--backend", "gl", "--state", state_file), env=env, cwd=tmp_path,
@@ -451,6 +456,26 @@ def test_real_keys_change_what_the_window_reports(display, tmp_path):
         moved = report("the light moved", lambda s: s["keys_pressed"] >= 2)
         assert moved["last_key"] == "right" and moved["light"][0] == first["light"][0] + 1, moved
         assert moved["light"][1:] == first["light"][1:] and moved["objects"] == first["objects"]
+        xdo("key", "b")
+        boxed = report("a box", lambda s: s["keys_pressed"] >= 3)
+        assert [o["kind"] for o in boxed["objects"]] == ["sphere", "box"] and boxed["selected"] == 1, boxed
+        info = dict(boxed, cells=list(builtin_scene("cornell-bounce").shape))
+        start = [int(round(v)) for v in project(info, boxed["objects"][0]["centre"])]
+        xdo("mousemove", "--window", window, *start)
+        report("the pointer on the sphere", lambda s: [round(v) for v in s["pointer"]] == start)
+        xdo("keydown", "shift")
+        xdo("mousedown", "1")
+        report("a Shift drag", lambda s: s["dragging"] == "object")
+        for step in range(1, 5):
+            xdo("mousemove", "--window", window, start[0] + 10 * step, start[1])
+        report("the pointer at the drag's end", lambda s: round(s["pointer"][0]) == start[0] + 40)
+        xdo("mouseup", "1")
+        xdo("keyup", "shift")
+        dragged = report("the drag's end", lambda s: s["dragging"] is None)
+        sphere, box = dragged["objects"]
+        assert dragged["selected"] == 0 and box == boxed["objects"][1], dragged
+        was = boxed["objects"][0]["centre"]
+        assert sphere["centre"][0] > was[0] + 1.0 and sphere["centre"][1:] == pytest.approx(was[1:], abs=1e-9), (was, sphere)
         xdo("key", "Escape")
         assert proc.wait(timeout=DEADLINE) == 0
     finally:

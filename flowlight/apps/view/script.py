@@ -19,7 +19,8 @@ from flowlight.render.camera import Camera
 SCRIPT_FORMAT = """\
 A script is a JSON list of actions, run one per frame, in order:
   {"key": "m"}                      a shortcut, as named on screen (lower case: "left",
-                                    "shift+pageup", "space", "[", ...)
+                                    "shift+pageup", "space", "[", "tab", "delete",
+                                    "f11", ...)
   {"wait": N}                       let N frames run
   {"set": {"mode": "fixed-function", "fudge": 0.8, "iterations_per_frame": 32,
            "paused": true, "exposure": -3, "auto_exposure": false, "orbit": false}}
@@ -64,6 +65,13 @@ class ViewScriptPlayer(ScriptPlayer):
     and the view's own (controls, the light, the objects, the camera)."""
 
     screenshot_name = "view-screenshot.png"
+
+    def press(self, action: dict, session, window) -> None:
+        """The shared keys, and F11: full screen or back, as the key does."""
+        if str(action.get("key", "")).lower() == "f11":
+            window.toggle_fullscreen()
+        else:
+            super().press(action, session, window)
 
     def apply(self, action: dict, session, window) -> None:
         """Through ``session`` (a :class:`ViewSession`)."""
