@@ -420,10 +420,12 @@ def test_real_keys_and_mouse_change_what_the_window_reports(display, tmp_path):
     """A real M and a real Right arrow (xdotool) reach the window's session: the mode
     it reports toggles and the light moves one cell along x; a real B adds a box (and
     selects it); Shift + a drag from the sphere rightwards selects the sphere and moves
-    it along +x (the home camera's right), the box left where it was; Escape quits."""
+    it along +x (the home camera's right), the box left where it was; Tab selects the
+    box and Del removes it; Escape quits. The window starts with --fullscreen: it fills
+    the 1280 x 800 screen."""
     state_file = tmp_path / "window.json"
     env = _env(display, tmp_path / "state")
-    proc = subprocess.Popen(_command("--backend", "gl", "--state", state_file), env=env, cwd=tmp_path,
+    proc = subprocess.Popen(_command("--backend", "gl", "--fullscreen", "--state", state_file), env=env, cwd=tmp_path,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
     def xdo(*args):
@@ -447,6 +449,7 @@ def test_real_keys_and_mouse_change_what_the_window_reports(display, tmp_path):
     try:
         first = report("laid-out frame", lambda s: s["frame"] >= 3)
         assert first["mode"] == "pixel"
+        assert first["view"][0] + first["view"][2] == 1280.0, first["view"]
         window = xdo("search", "--sync", "--onlyvisible", "--name", "flowlight view").split()[0]
         xdo("windowfocus", "--sync", window)
         xdo("key", "m")
@@ -476,6 +479,11 @@ def test_real_keys_and_mouse_change_what_the_window_reports(display, tmp_path):
         assert dragged["selected"] == 0 and box == boxed["objects"][1], dragged
         was = boxed["objects"][0]["centre"]
         assert sphere["centre"][0] > was[0] + 1.0 and sphere["centre"][1:] == pytest.approx(was[1:], abs=1e-9), (was, sphere)
+        xdo("key", "Tab")
+        assert report("Tab", lambda s: s["keys_pressed"] >= 4)["selected"] == 1
+        xdo("key", "Delete")
+        removed = report("Del", lambda s: s["keys_pressed"] >= 5)
+        assert removed["objects"] == [sphere] and removed["selected"] == 0, removed
         xdo("key", "Escape")
         assert proc.wait(timeout=DEADLINE) == 0
     finally:
