@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 from flowlight.apps.view import Settings, ViewSession, load_script, shell_lights
+from flowlight.apps.view.session import default_light, default_sphere
 from flowlight.apps.view import objects as view_objects
 from flowlight.apps.view import saved
 from flowlight.io.builtins import builtin_scene
@@ -422,11 +423,17 @@ def test_real_keys_and_mouse_change_what_the_window_reports(display, tmp_path):
     selects it); Shift + a drag from the sphere rightwards selects the sphere and moves
     it along +x (the home camera's right), the box left where it was; Tab selects the
     box and Del removes it; Escape quits. The window starts with --fullscreen: it fills
-    the 1280 x 800 screen."""
+    the 1280 x 800 screen; and with a corrupt saved view state, which it reports in one
+    line and ignores (the defaults shown), and replaces by a good one on quit."""
     state_file = tmp_path / "window.json"
     env = _env(display, tmp_path / "state")
-    proc = subprocess.Popen(_command("--backend", "gl", "--fullscreen", "--state", state_file), env=env, cwd=tmp_path,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    corrupt = tmp_path / "state" / "view" / "builtin-cornell-bounce.json"
+    corrupt.parent.mkdir(parents=True)
+    corrupt.write_text('{"format": "flowlight-view-state", "version": 1, "cells": [24, 2')
+    errors = tmp_path / "stderr.txt"
+    with errors.open("w") as err:
+        proc = subprocess.Popen(_command("--backend", "gl", "--fullscreen", "--state", state_file), env=env, cwd=tmp_path,
+                                stdout=subprocess.DEVNULL, stderr=err)
 
     def xdo(*args):
         done = subprocess.run(["xdotool", *map(str, args)], env=env, capture_output=True, text=True, timeout=DEADLINE)
@@ -450,6 +457,9 @@ def test_real_keys_and_mouse_change_what_the_window_reports(display, tmp_path):
         first = report("laid-out frame", lambda s: s["frame"] >= 3)
         assert first["mode"] == "pixel"
         assert first["view"][0] + first["view"][2] == 1280.0, first["view"]
+        scene = builtin_scene("cornell-bounce")  # the corrupt state ignored: the scene's defaults
+        assert first["objects"] == [view_objects.as_data(default_sphere(scene))], first["objects"]
+        assert first["light"] == list(default_light(scene).position) and first["camera"]["yaw"] == 0.0
         window = xdo("search", "--sync", "--onlyvisible", "--name", "flowlight view").split()[0]
         xdo("windowfocus", "--sync", window)
         xdo("key", "m")
@@ -486,6 +496,9 @@ def test_real_keys_and_mouse_change_what_the_window_reports(display, tmp_path):
         assert removed["objects"] == [sphere] and removed["selected"] == 0, removed
         xdo("key", "Escape")
         assert proc.wait(timeout=DEADLINE) == 0
+        notes = [line for line in errors.read_text().splitlines() if "view state" in line]
+        assert len(notes) == 1 and notes[0].startswith(f"flowlight: view state {corrupt} ignored: unreadable"), notes
+        assert json.loads(corrupt.read_text())["objects"] == removed["objects"]  # saved on quit
     finally:
         if proc.poll() is None:
             proc.kill()
