@@ -58,7 +58,7 @@ def test_scenes_lists_the_builtins():
     done = flowlight("scenes")
     assert done.returncode == 0
     assert [line.split()[0] for line in done.stdout.splitlines()] == [
-        "builtin:room", "builtin:maze", "builtin:cornell", "builtin:corridor", "builtin:cornell-bounce",
+        "builtin:room", "builtin:maze", "builtin:cornell", "builtin:corridor", "builtin:cornell-bounce", "builtin:rooms-3d",
     ]
 
 

@@ -258,7 +258,7 @@ class ViewSession:
         shape = self.scene.shape
         made = {"sphere": view_objects.new_sphere, "box": view_objects.new_box}[kind]
         obj = made(shape)
-        # a new object stands beside the selected one rather than inside it
+        # where an object stands at the new one's place already, the new one goes beside it (towards -z)
         if any(np.allclose(view_objects.centre(o), view_objects.centre(obj)) for o in self.objects):
             obj = made(shape, view_objects.centre(obj) + np.array([0.0, 0.0, -2.0 * view_objects.half_size(obj)[2]]))
         self.set_objects(self.objects + [obj], len(self.objects))

@@ -22,10 +22,10 @@ from pathlib import Path
 
 import numpy as np
 
+from flowlight.apps.view import objects as view_objects
 from flowlight.apps.view import saved
 from flowlight.apps.view.draw import SceneDrawer
 from flowlight.apps.view.script import ViewScriptPlayer, load_script
-from flowlight.apps.view import objects as view_objects
 from flowlight.apps.view.session import MODES, SHORTCUTS, ViewSession
 from flowlight.backends import get_backend
 from flowlight.io.images import write_image
