@@ -312,3 +312,33 @@ def test_gl_light_view_draws_without_read_back(gl_context, dims, pack):
         for obj in (fbo, target, vao, quad):
             obj.release()
     sim.release()
+
+
+@pytest.mark.parametrize("channels", [3, 1], ids=["rgb", "grey"])
+@pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
+def test_gl_total_atlas_is_the_read_back_volume_on_the_device(gl_context, dims, channels):
+    """GLFrame.total_atlas (shaders/flow/display_total.frag) draws, on the device, the
+    texture that the renderer uploads of DynamicSimulation.total_light(): the same
+    texels (DESIGN.md's tolerance: bit for bit, 2^-120 where subnormals flush)."""
+    from flowlight.backends.gl import GLOptions
+    from flowlight.model.compare import SUBNORMAL_SLACK
+    from flowlight.render import Renderer
+
+    scene = room(dims, channels=channels)
+    sim = Simulation(scene, backend="gl", options=GLOptions(context=gl_context, pack="off"))
+    objects = [Sphere((7.0, 7.5, 6.5)[:dims], 2.0)]
+    with DynamicSimulation(sim, lights=lights_for(dims), objects=objects) as dyn:
+        dyn.frame(5)
+        texture, grid, columns = dyn.total_light_texture()
+        renderer = Renderer(gl_context)
+        expected, expected_grid, expected_columns = renderer.upload_volume(dyn.total_light().astype(np.float32))
+        try:
+            assert (grid, columns) == (expected_grid, expected_columns)
+            assert texture.size == expected.size
+            with gl_context:
+                drawn, wanted = (np.frombuffer(t.read(), np.float32).reshape(t.size[1], t.size[0], 4) for t in (texture, expected))
+            assert wanted[..., :3].max() > 0, "the room is lit"
+            assert_same_light(drawn, wanted, atol=SUBNORMAL_SLACK)
+        finally:
+            expected.release()
+            renderer.release()

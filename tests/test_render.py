@@ -260,6 +260,38 @@ def test_pixel_and_fixed_function_agree_at_every_vertex(renderer, cornell):
         assert found.differing == 0, f"vertex colours (fudge {fudge}): {found}{where}"
 
 
+def test_probes_on_a_device_volume_are_the_host_colours(renderer, cornell):
+    """VolumeProbes (render/sample_colour.vert, render/sample_probe.vert by transform
+    feedback) on a volume texture already on the device: the wall vertices' colours
+    bit for bit the host's static_vertex_colours, written into a given vertex buffer
+    the same; a few points' normal rule the host's float32 sample, bit for bit."""
+    from flowlight.render.probes import VolumeProbes
+
+    scene, light = cornell
+    walls = R.wall_surfaces(scene)
+    probes = VolumeProbes(renderer)
+    volume = renderer.upload_volume(light)
+    with renderer.current():
+        into = renderer.ctx.buffer(reserve=len(walls.positions) * 12)
+    try:
+        for fudge in (1.0, 0.7):
+            found = compare(probes.colours(volume, walls, fudge), R.static_vertex_colours(light, walls, fudge))
+            assert found.differing == 0, f"vertex colours (fudge {fudge}): {found}"
+        probes.write_colours(volume, walls, 0.7, into)
+        with renderer.current():
+            written = np.frombuffer(into.read(), np.float32).reshape(-1, 3)
+        assert np.array_equal(written, R.static_vertex_colours(light, walls, 0.7))
+        points = np.array([[4.2, 7.9, 10.1], [12.5, 3.3, 20.0], [0.1, 23.9, 5.5]])
+        normals = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.6, 0.0, 0.8]])
+        found = compare(probes.sample(volume, points, normals, 1.3), sample(light, points, normals, 1.3, dtype=np.float32))
+        assert found.differing == 0, str(found)
+    finally:
+        probes.release()
+        with renderer.current():
+            into.release()
+            volume[0].release()
+
+
 @pytest.mark.parametrize("strategy", fixedfunction.STRATEGIES)
 @pytest.mark.parametrize("count", [1, 3, 8])
 def test_fixed_function_vertex_shader_matches_numpy_equation(renderer, cornell, strategy, count):

@@ -174,6 +174,88 @@ def test_bad_script_and_2d_scene_are_one_clear_line(tmp_path):
     assert done.stderr.strip().splitlines() == ["flowlight: error: scene: builtin:room is 2D; flowlight view draws 3D scenes (2D ones: flowlight paint)"]
 
 
+def _draw_both_ways(gl_context, mode: str, size=(320, 200)):
+    """One frame of the view's session on the GL backend, drawn by its SceneDrawer into
+    a framebuffer like the renderer's (display, linear, position, normal) twice: from
+    the read-back volume and from the resident one (ResidentDisplay). Returns the two
+    sets of attachments, the two exposures and the two sphere light sets."""
+    import moderngl
+
+    from flowlight.apps.view.draw import ResidentDisplay, SceneDrawer
+    from flowlight.backends.gl import GLOptions
+    from flowlight.render.surfaces import OBJECT_ALBEDO
+
+    session = ViewSession(builtin_scene("cornell-bounce"), "gl", GLOptions(context=gl_context, pack="off"),
+                          Settings(mode=mode, iterations_per_frame=24))
+    drawer = SceneDrawer(gl_context, session.walls)
+    display = ResidentDisplay(drawer, session.dyn)
+    out = []
+    try:
+        assert session.dyn.path == "device"
+        session.advance()
+        drawer.set_sphere(session.sphere, OBJECT_ALBEDO)
+        with drawer.renderer.current():
+            textures = [gl_context.texture(size, 4, dtype="f4") for _ in range(4)]
+            depth = gl_context.depth_renderbuffer(size)
+            fbo = gl_context.framebuffer(color_attachments=textures, depth_attachment=depth)
+        for way in (None, display):
+            session.refresh()
+            volume = session.volume(way)
+            drawer.set_volume(volume)
+            light_set = session.light_set(volume) if mode == "fixed-function" else None
+            with drawer.renderer.current():
+                previous = gl_context.fbo
+                fbo.use()
+                fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+                drawer.draw((0, 0) + size, session.camera, mode, session.settings.fudge, session.settings.exposure, volume, light_set)
+                pictures = [np.frombuffer(fbo.read(attachment=k, components=4, dtype="f4"), np.float32).reshape(size[1], size[0], 4)
+                            for k in range(4)]
+                previous.use()  # never leave a framebuffer bound that is released
+                assert gl_context.error == "GL_NO_ERROR"
+            out.append((pictures, session.settings.exposure, light_set))
+        with drawer.renderer.current():
+            for obj in [fbo, depth, *textures]:
+                obj.release()
+        return out
+    finally:
+        display.release()
+        drawer.release()
+        session.release()
+
+
+@pytest.mark.parametrize("mode", ["pixel", "fixed-function"])
+def test_resident_display_draws_what_the_read_back_draws(gl_context, mode):
+    """The view drawn straight from the GL backend's textures (the total light's atlas
+    made on the device, the exposure's and the fixed-function walls' vertex colours and
+    the sphere's shell points sampled there) is the picture of the read-back path: the
+    linear colour of every pixel bit for bit (2^-120 where subnormals flush), the
+    exposure the same, the eight lights within float32 rounding (sampled in float32
+    on the device, float64 on the host)."""
+    from flowlight.model.compare import SUBNORMAL_SLACK
+
+    from conftest import assert_same_light
+
+    (read, read_exposure, read_lights), (resident, resident_exposure, resident_lights) = _draw_both_ways(gl_context, mode)
+    drawn = read[2][..., 3] > 0  # object id + 1: where something was drawn
+    assert drawn.mean() > 0.3 and read[1][drawn][:, :3].max() > 0, "the room is in the picture, lit"
+    assert resident_exposure == read_exposure
+    # per pixel everything is exact; fixed-function the walls are (their vertex colours
+    # are the same rule), the sphere's eight lights come from float32 samples instead
+    exact = drawn if mode == "pixel" else read[2][..., 3] == 1  # id 0 + 1: the walls
+    for k in range(4):
+        assert_same_light(resident[k][exact], read[k][exact], atol=SUBNORMAL_SLACK, context=f"attachment {k}")
+    assert np.array_equal(read[2][..., 3], resident[2][..., 3]), "the same pixels drawn"
+    if mode == "fixed-function":
+        sphere = read[2][..., 3] == 2
+        assert sphere.sum() > 100
+        linear = read[1][sphere][:, :3]
+        assert np.abs(resident[1][sphere][:, :3] - linear).max() <= 1e-5 * linear.max(), "float32 shell samples"
+        assert np.array_equal(resident_lights.directions, read_lights.directions)
+        scale = np.abs(read_lights.colours).max()
+        assert np.allclose(resident_lights.colours, read_lights.colours, rtol=0.0, atol=scale * 1e-5), "float32 sampling"
+        assert np.allclose(resident_lights.ambient, read_lights.ambient, rtol=1e-5, atol=0.0)
+
+
 # --------------------------------------------------------------------------- the window
 def test_moving_the_light_moves_the_lit_side(shots):
     tmp, report = shots

@@ -206,5 +206,12 @@ class ResidentFrame:
         the renderer adds to the volume's light): one pass, read back."""
         raise NotImplementedError
 
+    def total_atlas(self):
+        """:meth:`direct_cells` plus the backend's light, kept on the device for a
+        renderer that shares its GL context: ``(texture, grid (nx, ny, nz), columns)``,
+        the texture ``flowlight.render.Renderer.upload_volume`` would make of the sum.
+        None where the backend has no such texture (OpenCL: the sum is read back)."""
+        return None
+
     def release(self) -> None:
         """Free the device memory; the backend gets its own scene back."""

@@ -221,6 +221,14 @@ class DynamicSimulation:
             return self.sim.light.astype(np.float64) + self.engine.direct_cells()
         return self._lit.total_light()
 
+    def total_light_texture(self):
+        """:meth:`total_light` without the read back, for a renderer in the GL backend's
+        own context: ``(texture, grid (nx, ny, nz), columns)``, the renderer's volume
+        texture of it made on the device (:meth:`~flowlight.backends.base.ResidentFrame.total_atlas`),
+        owned by the frame and valid until the next frame. None on the host path and on
+        backends without one (then read :meth:`total_light`)."""
+        return None if self.engine is None else self.engine.total_atlas()
+
     def release(self) -> None:
         """Give the backend its own scene back (the simulation stays usable)."""
         if self.engine is not None:

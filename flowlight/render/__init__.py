@@ -4,6 +4,9 @@ renderer, or the fixed-function emulation; and the eight-light error study.
 - :mod:`~flowlight.render.compose`: :func:`render` and :class:`Rendering`, the light
   computed here when none is given (:func:`simulate`, :func:`lit_volume`);
 - :mod:`~flowlight.render.renderer`: the GL :class:`Renderer` (programs, uploads, draws);
+- :mod:`~flowlight.render.probes`: the renderer's sampler at a few points of a volume
+  already on the device (transform feedback: the live view's exposure and fixed-function
+  colours without reading the volume back);
 - :mod:`~flowlight.render.camera`: the orbit :class:`Camera`;
 - :mod:`~flowlight.render.surfaces`: what is drawn, per vertex, and the fixed-function
   mode's host-side colours; :mod:`~flowlight.render.meshes`: meshes from the grid;

@@ -27,6 +27,7 @@ Every fragment shader also writes its surface point, object id, normal and primi
 
 from __future__ import annotations
 
+import contextlib
 import functools
 
 import numpy as np
@@ -74,14 +75,8 @@ def _current(method):
 
     @functools.wraps(method)
     def run(self, *args, **kwargs):
-        if self._depth:
+        with self.current():
             return method(self, *args, **kwargs)
-        self._depth += 1
-        try:
-            with self.ctx:
-                return method(self, *args, **kwargs)
-        finally:
-            self._depth -= 1
 
     return run
 
@@ -101,6 +96,21 @@ class Renderer:
         self._depth = 0
         with self.ctx:
             self._init_gl()
+
+    @contextlib.contextmanager
+    def current(self):
+        """The context current for a block, entered at the outermost block or method
+        only (a nested ``with ctx`` would leave none current when it ends): for code
+        that draws with this renderer's programs (flowlight.render.probes, the view)."""
+        if self._depth:
+            yield
+            return
+        self._depth += 1
+        try:
+            with self.ctx:
+                yield
+        finally:
+            self._depth -= 1
 
     def _init_gl(self):
         # a headless EGL context has no complete default framebuffer, and a draw, even

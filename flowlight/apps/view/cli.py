@@ -13,6 +13,7 @@ import functools
 import os
 import sys
 
+from flowlight.apps.view.draw import DISPLAYS
 from flowlight.apps.view.script import SCRIPT_FORMAT, load_script
 from flowlight.apps.view.session import MODES, Settings, ViewSession
 from flowlight.apps.view.window import ViewWindow
@@ -51,6 +52,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """The ``view`` subcommand's options."""
     p.add_argument("scene", nargs="?", help=f"a 3D scene: builtin:NAME (or the bare name), a scene file or a folder of slices (default {DEFAULT_SCENE})")
     p.add_argument("--backend", default="auto", help="auto (gl on the window's context when built, else numpy), gl or numpy")
+    p.add_argument("--display", choices=DISPLAYS, default="auto",
+                   help="auto: draw straight from the GL backend's textures when it runs on the window's context "
+                   "(no read back); readback: read the light back and upload it each changed frame (the baseline)")
     p.add_argument("--mode", choices=MODES, default="pixel", help="starting mode (M toggles)")
     p.add_argument("--iterations", type=whole_number, default=8, help="iterations per frame (default 8)")
     p.add_argument("--size", type=functools.partial(window_size, smallest=200), default=(1280, 800),

@@ -3,19 +3,85 @@ context, with the renderer's programs (:class:`flowlight.render.Renderer`: the s
 shaders, uniforms and volume upload as ``flowlight render``; docs/render.md).
 
 This module owns :class:`SceneDrawer`: the wall meshes uploaded once, the sphere's mesh
-again when it moves, the light volume uploaded once after each change, and one draw per
-frame in either mode straight into the window's framebuffer (``flowlight render`` draws
-into its own framebuffer and reads it back; a window cannot afford that each frame).
+again when it moves, the light volume, and one draw per frame in either mode straight
+into the window's framebuffer (``flowlight render`` draws into its own framebuffer and
+reads it back; a window cannot afford that each frame).
+
+The volume comes one of two ways. Read back (``--display readback``, and always on
+numpy): ``total_light()`` as an array, uploaded as the renderer's atlas after each
+change, the fixed-function walls' colours and the exposure sampled on the host. Resident
+(:class:`ResidentDisplay`, the GL backend on the window's context): the backend draws
+the same atlas texture on the device each changed frame
+(:meth:`~flowlight.light.dynamic.DynamicSimulation.total_light_texture`), and a
+:class:`DeviceVolume` stands for it: the few values the host needs (the exposure's wall
+vertices, the sphere's eight shell points) are sampled there and read back
+(:class:`~flowlight.render.probes.VolumeProbes`), the walls' vertex colours go straight
+into their vertex buffer; no grid crosses.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from flowlight.render import Renderer
+from flowlight.render.probes import VolumeProbes
 from flowlight.render.surfaces import object_surfaces, static_vertex_colours
 
 BACKGROUND = (0.0, 0.0, 0.0)
+DISPLAYS = ("auto", "readback")
+"""``--display``: ``auto`` draws from the GL backend's textures where the frame is
+resident on the window's context; ``readback`` reads the light back each changed frame
+(the baseline)."""
+
+
+@dataclass(frozen=True)
+class DeviceVolume:
+    """The light volume of one frame on the device, in the renderer's atlas layout
+    (valid until the next frame draws it again): what the session and the drawer take
+    in place of the read-back array."""
+
+    texture: object
+    grid: tuple
+    """(nx, ny, nz)."""
+    columns: int
+    probes: VolumeProbes
+
+    @property
+    def volume(self) -> tuple:
+        return self.texture, self.grid, self.columns
+
+    def vertex_colours(self, surfaces, fudge: float) -> np.ndarray:
+        """``static_vertex_colours`` on the device, read back: (n, 3) float32."""
+        return self.probes.colours(self.volume, surfaces, fudge)
+
+    def write_vertex_colours(self, surfaces, fudge: float, into) -> None:
+        """The same into the buffer ``into``, nothing read back."""
+        self.probes.write_colours(self.volume, surfaces, fudge, into)
+
+    def sample(self, points, normals, fudge: float) -> np.ndarray:
+        """The normal rule at a few points, read back: (n, 3) float32."""
+        return self.probes.sample(self.volume, points, normals, fudge)
+
+
+class ResidentDisplay:
+    """The view's light drawn from the GL backend's textures (see the module): made
+    with the drawer and the session's :class:`~flowlight.light.dynamic.DynamicSimulation`."""
+
+    name = "resident"
+
+    def __init__(self, drawer: "SceneDrawer", dyn):
+        self.dyn = dyn
+        self.probes = VolumeProbes(drawer.renderer)
+
+    def update(self) -> DeviceVolume:
+        """Draw this frame's total light into the atlas texture, on the device."""
+        texture, grid, columns = self.dyn.total_light_texture()
+        return DeviceVolume(texture, tuple(grid), int(columns), self.probes)
+
+    def release(self) -> None:
+        self.probes.release()
 
 
 class SceneDrawer:
@@ -28,6 +94,10 @@ class SceneDrawer:
         self.ctx = ctx
         self.renderer = Renderer(ctx)
         self.walls = walls
+        with self.renderer.current():  # the window's context is current; a headless one is entered once
+            self._init_gl(walls)
+
+    def _init_gl(self, walls) -> None:
         self.pixel = self.renderer.program("render/pixel.vert", "render/pixel.frag", defines={"DIMS": 3})
         self.static = self.renderer.fixed_function_program("static")
         self.dynamic = self.renderer.fixed_function_program("object")
@@ -41,6 +111,7 @@ class SceneDrawer:
         self._sphere_key = None
         self._sphere_made: list = []
         self.texture = None
+        self._owns_texture = False
         self.grid = self.columns = None
 
     # ------------------------------------------------------------------ uploads
@@ -55,16 +126,25 @@ class SceneDrawer:
         (self._made if made is None else made).append(vao)
         return vao
 
-    def set_volume(self, light: np.ndarray) -> None:
-        """Upload the light volume (grid + (C,)) as the renderer's atlas texture."""
-        if self.texture is not None:
-            self.texture.release()
-        self.texture, self.grid, self.columns = self.renderer.upload_volume(light)
+    def set_volume(self, light) -> None:
+        """Upload the light volume (grid + (C,)) as the renderer's atlas texture, or
+        take a :class:`DeviceVolume`'s texture (not ours: the backend's frame owns it)."""
+        if self.texture is not None and self._owns_texture:
+            with self.renderer.current():
+                self.texture.release()
+        if isinstance(light, DeviceVolume):
+            (self.texture, self.grid, self.columns), self._owns_texture = light.volume, False
+        else:
+            (self.texture, self.grid, self.columns), self._owns_texture = self.renderer.upload_volume(light), True
 
     def set_sphere(self, sphere, albedo) -> None:
+        """The sphere's meshes, made again when it moved."""
+        if (tuple(sphere.centre), sphere.radius) != self._sphere_key:
+            with self.renderer.current():
+                self._set_sphere(sphere, albedo)
+
+    def _set_sphere(self, sphere, albedo) -> None:
         key = (tuple(sphere.centre), sphere.radius)
-        if key == self._sphere_key:
-            return
         for obj in self._sphere_made:
             obj.release()
         self._sphere_made = []
@@ -82,12 +162,23 @@ class SceneDrawer:
     # ------------------------------------------------------------------ the draw
     def draw(self, viewport, camera, mode: str, fudge: float, exposure: float, light, light_set=None) -> None:
         """Draw walls and sphere into ``viewport`` (x, y, w, h; GL pixels, y from the
-        bottom) of the bound framebuffer, with ``light`` (the volume last set) in ``mode``."""
+        bottom) of the bound framebuffer, with ``light`` (the volume last set: an array
+        or a :class:`DeviceVolume`) in ``mode``. The context is made current once, here
+        (the window's always is; a headless one is entered)."""
+        with self.renderer.current():
+            self._draw(viewport, camera, mode, fudge, exposure, light, light_set)
+
+    def _draw(self, viewport, camera, mode, fudge, exposure, light, light_set) -> None:
         mgl, ctx = self.moderngl, self.ctx
         x, y, w, h = (int(v) for v in viewport)
         if w < 1 or h < 1:
             return
-        matrix = camera.view_projection(light.shape[:3], w / h).T.astype(np.float32).tobytes()  # column-major
+        matrix = camera.view_projection(tuple(self.grid[::-1]), w / h).T.astype(np.float32).tobytes()  # column-major
+        if mode != "pixel":  # the walls' vertex colours, before the viewport is set (a transform binds its own target)
+            if isinstance(light, DeviceVolume):
+                light.write_vertex_colours(self.walls, fudge, self._wall_colours)
+            else:
+                self._wall_colours.write(np.ascontiguousarray(static_vertex_colours(light, self.walls, fudge), np.float32).tobytes())
         ctx.viewport = (x, y, w, h)
         ctx.scissor = (x, y, w, h)
         ctx.clear(*BACKGROUND, 1.0, depth=1.0)
@@ -108,7 +199,6 @@ class SceneDrawer:
                 self._set(p, "u_object_id", 1.0)
                 self.pixel_sphere.render(mgl.TRIANGLES)
             else:
-                self._wall_colours.write(np.ascontiguousarray(static_vertex_colours(light, self.walls, fudge), np.float32).tobytes())
                 s = self.static
                 s["u_view_projection"].write(matrix)
                 self._set(s, "u_exposure", float(exposure))
@@ -131,7 +221,8 @@ class SceneDrawer:
             program[name].value = value
 
     def release(self) -> None:
-        for obj in self._made + self._sphere_made + ([self.texture] if self.texture is not None else []):
-            obj.release()
+        with self.renderer.current():
+            for obj in self._made + self._sphere_made + ([self.texture] if self.texture is not None and self._owns_texture else []):
+                obj.release()
         self._made, self._sphere_made, self.texture = [], [], None
         self.renderer.release()

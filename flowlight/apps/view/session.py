@@ -101,10 +101,13 @@ def shell_lights(light: np.ndarray, sphere: Sphere, fudge: float, count: int = f
     with the normal rule taken at the eight surface points ``centre + radius * d_i``
     instead of at the centre. The live volume holds the sphere's own occlusion, which
     blacks out its centre (``flowlight render`` has the light without the object; a live
-    view has only this one), so the lights come from where the light reaches it."""
+    view has only this one), so the lights come from where the light reaches it.
+    ``light``: the volume, or a volume on the device (``light.sample(points, normals,
+    fudge)``, float32 RGB)."""
     dirs = fixedfunction.corner_directions(3)
     points = np.asarray(sphere.centre, np.float64) + sphere.radius * dirs
-    values = sample(light, points, dirs, fudge)  # (8, C)
+    # (8, C); a volume on the device (apps.view.draw.DeviceVolume) samples them there
+    values = light.sample(points, dirs, fudge).astype(np.float64) if hasattr(light, "sample") else sample(light, points, dirs, fudge)
     ambient = values.min(axis=0)
     overlap = np.maximum(0.0, dirs @ dirs.T).sum(axis=1)
     colours = (values - ambient) / overlap[:, None]
@@ -157,13 +160,17 @@ class ViewSession:
         self._volume = None
         return True
 
-    def volume(self) -> np.ndarray:
+    def volume(self, display=None):
         """Direct plus indirect light at the cells, grid + (C,) float32: what is drawn
-        (read back once after each change)."""
+        (read back once after each change). With ``display`` (a
+        :class:`~flowlight.apps.view.draw.ResidentDisplay`) it stays on the device: the
+        :class:`~flowlight.apps.view.draw.DeviceVolume` that ``display.update()`` draws,
+        of which the auto exposure reads back only its wall vertices' colours."""
         if self._volume is None:
-            self._volume = self.dyn.total_light().astype(np.float32)
+            self._volume = self.dyn.total_light().astype(np.float32) if display is None else display.update()
             if self.settings.auto_exposure:
-                colours = static_vertex_colours(self._volume, self._exposure_walls, self.settings.fudge)
+                walls, fudge = self._exposure_walls, self.settings.fudge
+                colours = static_vertex_colours(self._volume, walls, fudge) if display is None else self._volume.vertex_colours(walls, fudge)
                 self.settings.exposure = auto_exposure(colours)
         return self._volume
 

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from flowlight.apps.view.draw import SceneDrawer
+from flowlight.apps.view.draw import ResidentDisplay, SceneDrawer
 from flowlight.apps.view.script import ViewScriptPlayer, load_script
 from flowlight.apps.view.session import MODES, SHORTCUTS, ViewSession
 from flowlight.backends import get_backend
@@ -48,6 +48,7 @@ class ViewWindow:
         self.args = args
         self.session: ViewSession | None = None
         self.drawer: SceneDrawer | None = None
+        self.resident: ResidentDisplay | None = None  # the light drawn from the backend's textures
         self.ctx = None
         self.script = ViewScriptPlayer(load_script(args.script) if args.script else [])
         self.frame = 0
@@ -81,6 +82,8 @@ class ViewWindow:
         self.backend_label = backend
         self.session = self.session_factory(backend, options)
         self.drawer = SceneDrawer(self.ctx, self.session.walls)
+        if self.args.display == "auto" and backend == "gl" and self.session.dyn.path == "device":
+            self.resident = ResidentDisplay(self.drawer, self.session.dyn)
 
     def background(self) -> None:
         """Step the light and draw the scene (behind the imgui controls)."""
@@ -92,7 +95,7 @@ class ViewWindow:
         self._last = now
         session.advance()
         start = time.perf_counter()
-        volume = session.volume()
+        volume = session.volume(self.resident)
         if volume is not self._drawn_volume:
             self.drawer.set_volume(volume)
             self._drawn_volume = volume
@@ -147,7 +150,7 @@ class ViewWindow:
         fps, ms = self._rate()
         nz, ny, nx = session.scene.shape
         imgui.text(f"{session.scene.name or 'scene'}: {nx}x{ny}x{nz} cells")
-        imgui.text(f"backend {self.backend_label} ({session.dyn.path} frame)")
+        imgui.text(f"backend {self.backend_label} ({session.dyn.path} frame, {self.display_label} display)")
         imgui.text(f"frame {ms:.1f} ms ({fps:.0f} fps)")
         imgui.text(f"light {session.sim_seconds * 1e3:.1f} ms, draw {self.draw_seconds * 1e3:.1f} ms")
         imgui.text(f"iteration {session.sim.iterations}" + ("   PAUSED" if s.paused else ""))
@@ -246,6 +249,11 @@ class ViewWindow:
 
             hello_imgui.get_runner_params().app_shall_exit = True
 
+    @property
+    def display_label(self) -> str:
+        """``resident`` (drawn from the backend's textures) or ``readback``."""
+        return "readback" if self.resident is None else self.resident.name
+
     def _rate(self) -> tuple[float, float]:
         total = sum(self.frame_times)
         fps = len(self.frame_times) / total if total > 0 else 0.0
@@ -340,6 +348,8 @@ class ViewWindow:
     def before_exit(self) -> None:
         if self.args.report:
             print(json.dumps(self.report("exit")), flush=True)
+        if self.resident is not None:
+            self.resident.release()
         if self.drawer is not None:
             self.drawer.release()
         if self.session is not None:
@@ -360,6 +370,7 @@ class ViewWindow:
             "light_ms": self.session.sim_seconds * 1e3,
             "draw_ms": self.draw_seconds * 1e3,
             "backend": self.backend_label,
+            "display": self.display_label,
             "cells": list(self.session.scene.shape),
             "view": list(self.view_rect),
             "screenshots": self.screenshots,

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from flowlight.model.atlas import atlas_columns
 from flowlight.model.errors import FlowlightError
 from flowlight.model.frame import LIGHT_WIDTH, OBJECT_WIDTH
 from flowlight.model.scene import Scene
@@ -51,6 +52,7 @@ class GLFrame(ResidentFrame):
             comps = b._components
             self._emission = texture_set(ctx, layout.half_size, comps, "f4", layout.phases)
             self._cells = None
+            self._atlas = None  # total_atlas's texture, framebuffer, program, vertex array
             b._adopt(self, scene, self._emission)
             self._transmittance = b._fields["transmittance"]
             self._t_fbo = ctx.framebuffer(color_attachments=list(self._transmittance))
@@ -206,15 +208,49 @@ class GLFrame(ResidentFrame):
         with self.ctx:
             return self._read_set(self._transmittance, 1, 1)[..., 0]
 
-    def direct_cells(self) -> np.ndarray:
+    def _run_cells(self) -> None:
+        """The direct light at the open cells into the cells texture set (no read back)."""
         b = self.backend
+        if self._cells is None:
+            self._cells = texture_set(self.ctx, b.layout.half_size, 4, "f4", b.layout.phases)
+            self._cells_fbo = self.ctx.framebuffer(color_attachments=list(self._cells))
+            self._made += [self._cells_fbo, *self._cells]
+        self._draw(self._p_cells, self._cells_fbo, {"transmittance": self._transmittance})
+
+    def direct_cells(self) -> np.ndarray:
         with self.ctx:
-            if self._cells is None:
-                self._cells = texture_set(self.ctx, b.layout.half_size, 4, "f4", b.layout.phases)
-                self._cells_fbo = self.ctx.framebuffer(color_attachments=list(self._cells))
-                self._made += [self._cells_fbo, *self._cells]
-            self._draw(self._p_cells, self._cells_fbo, {"transmittance": self._transmittance})
+            self._run_cells()
             return self._read_set(self._cells, 4, 4)[..., : self.scene.channels]
+
+    def total_atlas(self):
+        """The light as it is now plus the direct light at the open cells, on the device:
+        one RGBA32F texture in DESIGN.md's plain atlas (``atlas_columns(nz)`` tile
+        columns, no gutters, grey in r, g and b, alpha 0), the texture that
+        ``Renderer.upload_volume(dyn.total_light())`` would make, made by two passes
+        (``flow/frame_cells.frag``, ``flow/display_total.frag``) and no transfer.
+        Returns (texture, grid (nx, ny, nz), columns); the frame owns the texture
+        (one, drawn again at each call) and releases it."""
+        b = self.backend
+        nz, ny, nx = b.layout.volume
+        columns = atlas_columns(nz)
+        with self.ctx:
+            self._run_cells()
+            if self._atlas is None:
+                size = (columns * nx, -(-nz // columns) * ny)
+                texture = self.ctx.texture(size, 4, dtype="f4")
+                texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
+                view = b.light_view()
+                program = context.program(self.ctx, "flow/cover.vert", "flow/display_total.frag", view.defines)
+                quad = b._to_device(np.array([-1, -1, 1, -1, -1, 1, -1, 1, 1, -1, 1, 1], np.float32))
+                vao = self.ctx.vertex_array(program, [(quad, "2f", "in_position")])
+                fbo = self.ctx.framebuffer(color_attachments=[texture])
+                self._atlas = (texture, fbo, program, vao)
+                self._made += [vao, quad, fbo, texture]
+            texture, fbo, program, vao = self._atlas
+            program["columns"].value = columns
+            self._vaos[program] = vao
+            self._draw(program, fbo, {"light": b.light_view().textures, "direct": self._cells})
+        return texture, (nx, ny, nz), columns
 
     def release(self) -> None:
         b = self.backend
