@@ -319,26 +319,35 @@ def test_gl_light_view_draws_without_read_back(gl_context, dims, pack):
 def test_gl_total_atlas_is_the_read_back_volume_on_the_device(gl_context, dims, channels):
     """GLFrame.total_atlas (shaders/flow/display_total.frag) draws, on the device, the
     texture that the renderer uploads of DynamicSimulation.total_light(): the same
-    texels (DESIGN.md's tolerance: bit for bit, 2^-120 where subnormals flush)."""
+    texels (DESIGN.md's tolerance: bit for bit, 2^-120 where subnormals flush); and
+    again after the light and the object moved (the direct light's pass runs again
+    only then) and after a frame in which nothing moved."""
     from flowlight.backends.gl import GLOptions
     from flowlight.model.compare import SUBNORMAL_SLACK
     from flowlight.render import Renderer
 
     scene = room(dims, channels=channels)
     sim = Simulation(scene, backend="gl", options=GLOptions(context=gl_context, pack="off"))
-    objects = [Sphere((7.0, 7.5, 6.5)[:dims], 2.0)]
+    objects = objects_for(dims)
+    moved_lights = [PointLight((3.5, 9.2, 4.1)[:dims], intensity=300.0)]
+    moved_objects = [Sphere((5.25, 7.5, 8.0)[:dims], 2.5, opacity=0.75)]
+    renderer = Renderer(gl_context)
     with DynamicSimulation(sim, lights=lights_for(dims), objects=objects) as dyn:
-        dyn.frame(5)
-        texture, grid, columns = dyn.total_light_texture()
-        renderer = Renderer(gl_context)
-        expected, expected_grid, expected_columns = renderer.upload_volume(dyn.total_light().astype(np.float32))
         try:
-            assert (grid, columns) == (expected_grid, expected_columns)
-            assert texture.size == expected.size
-            with gl_context:
-                drawn, wanted = (np.frombuffer(t.read(), np.float32).reshape(t.size[1], t.size[0], 4) for t in (texture, expected))
-            assert wanted[..., :3].max() > 0, "the room is lit"
-            assert_same_light(drawn, wanted, atol=SUBNORMAL_SLACK)
+            for step, moves in enumerate([{}, {"lights": moved_lights, "objects": moved_objects}, {}]):
+                dyn.frame(5, **moves)
+                texture, grid, columns = dyn.total_light_texture()
+                expected, expected_grid, expected_columns = renderer.upload_volume(dyn.total_light().astype(np.float32))
+                assert (grid, columns) == (expected_grid, expected_columns)
+                assert texture.size == expected.size
+                with gl_context:
+                    drawn, wanted = (np.frombuffer(t.read(), np.float32).reshape(t.size[1], t.size[0], 4) for t in (texture, expected))
+                    expected.release()
+                assert wanted[..., :3].max() > 0, "the room is lit"
+                assert_same_light(drawn, wanted, atol=SUBNORMAL_SLACK, context=f"frame {step}")
+                # and the direct light in it is the host's for where things are now
+                cells, _ = direct_light(with_objects(scene, dyn.objects), dyn.lights)
+                assert_close(dyn.engine.direct_cells(), cells, rtol=LIGHT_RTOL, atol=LIGHT_ATOL * cells.max(),
+                             what=f"direct light of the cells, frame {step}")
         finally:
-            expected.release()
             renderer.release()

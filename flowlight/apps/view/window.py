@@ -55,6 +55,7 @@ class ViewWindow:
         self.frame_times: collections.deque = collections.deque(maxlen=60)
         self.all_frame_times: list[float] = []
         self.draw_seconds = 0.0
+        self.all_draw_times: list[float] = []  # each frame's read-out and draw, for --report's mean
         self._last = None
         self._drawn_volume = None
         self.view_rect = (0.0, 0.0, 1.0, 1.0)  # window pixels, top-left origin
@@ -111,6 +112,7 @@ class ViewWindow:
         self.drawer.draw((x, h - y - rh, rw, rh), session.camera, s.mode, s.fudge, s.exposure, volume, light_set)
         ctx.viewport = (0, 0, w, h)
         self.draw_seconds = time.perf_counter() - start
+        self.all_draw_times.append(self.draw_seconds)
 
     def before_swap(self) -> None:
         if self.pending_screenshot is not None:
@@ -358,7 +360,7 @@ class ViewWindow:
     def report(self, event: str) -> dict:
         """What ``--report`` prints: the frame rate by this window's own frame timer
         (the first five frames, which compile shaders, left out), the last frame's light
-        and draw times, the view rectangle in window pixels (x, y from the top left,
+        and draw times, the mean draw time (read-out included; the first five left out), the view rectangle in window pixels (x, y from the top left,
         width, height), the screenshots written (each with the state it showed), and
         the session's state."""
         times = np.array(self.all_frame_times[min(5, max(0, len(self.all_frame_times) - 1)):])
@@ -369,6 +371,7 @@ class ViewWindow:
             "ms_per_frame": float(times.mean() * 1e3) if times.size else 0.0,
             "light_ms": self.session.sim_seconds * 1e3,
             "draw_ms": self.draw_seconds * 1e3,
+            "draw_ms_mean": float(np.mean(self.all_draw_times[5:]) * 1e3) if len(self.all_draw_times) > 5 else 0.0,
             "backend": self.backend_label,
             "display": self.display_label,
             "cells": list(self.session.scene.shape),

@@ -52,6 +52,7 @@ class GLFrame(ResidentFrame):
             comps = b._components
             self._emission = texture_set(ctx, layout.half_size, comps, "f4", layout.phases)
             self._cells = None
+            self._cells_stale = True  # the lights or the objects moved since the cells pass last ran
             self._atlas = None  # total_atlas's texture, framebuffer, program, vertex array
             b._adopt(self, scene, self._emission)
             self._transmittance = b._fields["transmittance"]
@@ -76,6 +77,7 @@ class GLFrame(ResidentFrame):
             self._objects = b._to_device(np.zeros((MAX_OBJECTS, OBJECT_WIDTH), np.float32))
             self._made += [self._lights, self._objects]
             self._nlights = self._nobjects = 0
+            self._light_rows = None
             self._object_rows = None
             self._points: list = []
             self._run_objects()
@@ -87,9 +89,13 @@ class GLFrame(ResidentFrame):
             raise FlowlightError(f"lights: {len(records)} is more than the GL resident frame takes ({MAX_LIGHTS})")
         rows = np.zeros((MAX_LIGHTS, LIGHT_WIDTH), np.float32)
         rows[: len(records)] = records
+        if self._nlights == len(records) and np.array_equal(rows, self._light_rows):
+            return  # the same lights (the view passes them every frame)
         with self.ctx:
             self.backend._to_device(rows, self._lights)
         self._nlights = len(records)
+        self._light_rows = rows
+        self._cells_stale = True
 
     def set_objects(self, records: np.ndarray, objects) -> None:
         records = np.asarray(records, np.float32).reshape(-1, OBJECT_WIDTH)
@@ -104,6 +110,7 @@ class GLFrame(ResidentFrame):
             self._nobjects = len(records)
             self._object_rows = records.copy()
             self._run_objects()
+        self._cells_stale = True
 
     def set_scratch(self, cells: np.ndarray, colours: np.ndarray) -> None:
         """The scratchpad's cells as points on their texels (drawn after the emission)."""
@@ -209,13 +216,18 @@ class GLFrame(ResidentFrame):
             return self._read_set(self._transmittance, 1, 1)[..., 0]
 
     def _run_cells(self) -> None:
-        """The direct light at the open cells into the cells texture set (no read back)."""
+        """The direct light at the open cells into the cells texture set (no read back),
+        drawn again only after the lights or the objects moved: it depends on nothing
+        else (the exact traversal through the transmittance), and it is the dearest
+        pass of a displayed frame (one traversal per cell and light)."""
         b = self.backend
         if self._cells is None:
             self._cells = texture_set(self.ctx, b.layout.half_size, 4, "f4", b.layout.phases)
             self._cells_fbo = self.ctx.framebuffer(color_attachments=list(self._cells))
             self._made += [self._cells_fbo, *self._cells]
-        self._draw(self._p_cells, self._cells_fbo, {"transmittance": self._transmittance})
+        if self._cells_stale:
+            self._draw(self._p_cells, self._cells_fbo, {"transmittance": self._transmittance})
+            self._cells_stale = False
 
     def direct_cells(self) -> np.ndarray:
         with self.ctx:
