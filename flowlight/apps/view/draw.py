@@ -3,19 +3,85 @@ context, with the renderer's programs (:class:`flowlight.render.Renderer`: the s
 shaders, uniforms and volume upload as ``flowlight render``; docs/render.md).
 
 This module owns :class:`SceneDrawer`: the wall meshes uploaded once, each object's mesh
-(sphere or box) again when it moves, the light volume uploaded once after each change,
-and one draw per frame in either mode straight into the window's framebuffer (``flowlight render`` draws
-into its own framebuffer and reads it back; a window cannot afford that each frame).
+(sphere or box) again when it moves, the light volume, and one draw per frame in either
+mode straight into the window's framebuffer (``flowlight render`` draws into its own
+framebuffer and reads it back; a window cannot afford that each frame).
+
+The volume comes one of two ways. Read back (``--display readback``, and always on
+numpy): ``total_light()`` as an array, uploaded as the renderer's atlas after each
+change, the fixed-function walls' colours and the exposure sampled on the host. Resident
+(:class:`ResidentDisplay`, the GL backend on the window's context): the backend draws
+the same atlas texture on the device each changed frame
+(:meth:`~flowlight.light.dynamic.DynamicSimulation.total_light_texture`), and a
+:class:`DeviceVolume` stands for it: the few values the host needs (the exposure's wall
+vertices, the sphere's eight shell points) are sampled there and read back
+(:class:`~flowlight.render.probes.VolumeProbes`), the walls' vertex colours go straight
+into their vertex buffer; no grid crosses.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from flowlight.render import Renderer
+from flowlight.render.probes import VolumeProbes
 from flowlight.render.surfaces import object_surfaces, static_vertex_colours
 
 BACKGROUND = (0.0, 0.0, 0.0)
+DISPLAYS = ("auto", "readback")
+"""``--display``: ``auto`` draws from the GL backend's textures where the frame is
+resident on the window's context; ``readback`` reads the light back each changed frame
+(the baseline)."""
+
+
+@dataclass(frozen=True)
+class DeviceVolume:
+    """The light volume of one frame on the device, in the renderer's atlas layout
+    (valid until the next frame draws it again): what the session and the drawer take
+    in place of the read-back array."""
+
+    texture: object
+    grid: tuple
+    """(nx, ny, nz)."""
+    columns: int
+    probes: VolumeProbes
+
+    @property
+    def volume(self) -> tuple:
+        return self.texture, self.grid, self.columns
+
+    def vertex_colours(self, surfaces, fudge: float) -> np.ndarray:
+        """``static_vertex_colours`` on the device, read back: (n, 3) float32."""
+        return self.probes.colours(self.volume, surfaces, fudge)
+
+    def write_vertex_colours(self, surfaces, fudge: float, into) -> None:
+        """The same into the buffer ``into``, nothing read back."""
+        self.probes.write_colours(self.volume, surfaces, fudge, into)
+
+    def sample(self, points, normals, fudge: float) -> np.ndarray:
+        """The normal rule at a few points, read back: (n, 3) float32."""
+        return self.probes.sample(self.volume, points, normals, fudge)
+
+
+class ResidentDisplay:
+    """The view's light drawn from the GL backend's textures (see the module): made
+    with the drawer and the session's :class:`~flowlight.light.dynamic.DynamicSimulation`."""
+
+    name = "resident"
+
+    def __init__(self, drawer: "SceneDrawer", dyn):
+        self.dyn = dyn
+        self.probes = VolumeProbes(drawer.renderer)
+
+    def update(self) -> DeviceVolume:
+        """Draw this frame's total light into the atlas texture, on the device."""
+        texture, grid, columns = self.dyn.total_light_texture()
+        return DeviceVolume(texture, tuple(grid), int(columns), self.probes)
+
+    def release(self) -> None:
+        self.probes.release()
 
 
 class SceneDrawer:
@@ -28,6 +94,10 @@ class SceneDrawer:
         self.ctx = ctx
         self.renderer = Renderer(ctx)
         self.walls = walls
+        with self.renderer.current():  # the window's context is current; a headless one is entered once
+            self._init_gl(walls)
+
+    def _init_gl(self, walls) -> None:
         self.pixel = self.renderer.program("render/pixel.vert", "render/pixel.frag", defines={"DIMS": 3})
         self.static = self.renderer.fixed_function_program("static")
         self.dynamic = self.renderer.fixed_function_program("object")
@@ -41,6 +111,7 @@ class SceneDrawer:
         self._meshes: dict = {}  # an object's (kind, sizes) -> (surfaces, pixel vao, fixed-function vao, GL objects)
         self._drawn: list = []  # this frame's objects' keys, in the session's order
         self.texture = None
+        self._owns_texture = False
         self.grid = self.columns = None
 
     # ------------------------------------------------------------------ uploads
@@ -55,15 +126,24 @@ class SceneDrawer:
         (self._made if made is None else made).append(vao)
         return vao
 
-    def set_volume(self, light: np.ndarray) -> None:
-        """Upload the light volume (grid + (C,)) as the renderer's atlas texture."""
-        if self.texture is not None:
-            self.texture.release()
-        self.texture, self.grid, self.columns = self.renderer.upload_volume(light)
+    def set_volume(self, light) -> None:
+        """Upload the light volume (grid + (C,)) as the renderer's atlas texture, or
+        take a :class:`DeviceVolume`'s texture (not ours: the backend's frame owns it)."""
+        if self.texture is not None and self._owns_texture:
+            with self.renderer.current():
+                self.texture.release()
+        if isinstance(light, DeviceVolume):
+            (self.texture, self.grid, self.columns), self._owns_texture = light.volume, False
+        else:
+            (self.texture, self.grid, self.columns), self._owns_texture = self.renderer.upload_volume(light), True
 
     def set_objects(self, objects, albedo) -> None:
         """The objects (spheres and boxes) to draw, in order: a mesh is made for each
         one that moved or is new, and released for each one that is gone."""
+        with self.renderer.current():
+            self._set_objects(objects, albedo)
+
+    def _set_objects(self, objects, albedo) -> None:
         keys = [(type(obj).__name__, repr(obj)) for obj in objects]
         for key in set(self._meshes) - set(keys):
             for made in self._meshes.pop(key)[3]:
@@ -87,12 +167,23 @@ class SceneDrawer:
         """Draw walls and objects into ``viewport`` (x, y, w, h; GL pixels, y from the
         bottom) of the bound framebuffer, with ``light`` (the volume last set) in ``mode``;
         fixed-function, ``light_sets`` holds each object's lights (in the order given
-        to :meth:`set_objects`)."""
+        to :meth:`set_objects`). ``light`` is an array or a :class:`DeviceVolume`. The
+        context is made current once, here (the window's always is; a headless one is
+        entered)."""
+        with self.renderer.current():
+            self._draw(viewport, camera, mode, fudge, exposure, light, light_sets)
+
+    def _draw(self, viewport, camera, mode, fudge, exposure, light, light_sets) -> None:
         mgl, ctx = self.moderngl, self.ctx
         x, y, w, h = (int(v) for v in viewport)
         if w < 1 or h < 1:
             return
-        matrix = camera.view_projection(light.shape[:3], w / h).T.astype(np.float32).tobytes()  # column-major
+        matrix = camera.view_projection(tuple(self.grid[::-1]), w / h).T.astype(np.float32).tobytes()  # column-major
+        if mode != "pixel":  # the walls' vertex colours, before the viewport is set (a transform binds its own target)
+            if isinstance(light, DeviceVolume):
+                light.write_vertex_colours(self.walls, fudge, self._wall_colours)
+            else:
+                self._wall_colours.write(np.ascontiguousarray(static_vertex_colours(light, self.walls, fudge), np.float32).tobytes())
         ctx.viewport = (x, y, w, h)
         ctx.scissor = (x, y, w, h)
         ctx.clear(*BACKGROUND, 1.0, depth=1.0)
@@ -114,7 +205,6 @@ class SceneDrawer:
                     self._set(p, "u_object_id", float(object_id))
                     self._meshes[key][1].render(mgl.TRIANGLES)
             else:
-                self._wall_colours.write(np.ascontiguousarray(static_vertex_colours(light, self.walls, fudge), np.float32).tobytes())
                 s = self.static
                 s["u_view_projection"].write(matrix)
                 self._set(s, "u_exposure", float(exposure))
@@ -140,7 +230,8 @@ class SceneDrawer:
 
     def release(self) -> None:
         meshes = [made for mesh in self._meshes.values() for made in mesh[3]]
-        for obj in self._made + meshes + ([self.texture] if self.texture is not None else []):
-            obj.release()
+        with self.renderer.current():
+            for obj in self._made + meshes + ([self.texture] if self.texture is not None and self._owns_texture else []):
+                obj.release()
         self._made, self._meshes, self._drawn, self.texture = [], {}, [], None
         self.renderer.release()

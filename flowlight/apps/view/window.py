@@ -24,7 +24,7 @@ import numpy as np
 
 from flowlight.apps.view import objects as view_objects
 from flowlight.apps.view import saved
-from flowlight.apps.view.draw import SceneDrawer
+from flowlight.apps.view.draw import ResidentDisplay, SceneDrawer
 from flowlight.apps.view.script import ViewScriptPlayer, load_script
 from flowlight.apps.view.session import MODES, SHORTCUTS, ViewSession
 from flowlight.backends import get_backend
@@ -55,12 +55,14 @@ class ViewWindow:
         self.args = args
         self.session: ViewSession | None = None
         self.drawer: SceneDrawer | None = None
+        self.resident: ResidentDisplay | None = None  # the light drawn from the backend's textures
         self.ctx = None
         self.script = ViewScriptPlayer(load_script(args.script) if args.script else [])
         self.frame = 0
         self.frame_times: collections.deque = collections.deque(maxlen=60)
         self.all_frame_times: list[float] = []
         self.draw_seconds = 0.0
+        self.all_draw_times: list[float] = []  # each frame's read-out and draw, for --report's mean
         self._last = None
         self._drawn_volume = None
         self.view_rect = (0.0, 0.0, 1.0, 1.0)  # window pixels, top-left origin
@@ -90,6 +92,8 @@ class ViewWindow:
         self.backend_label = backend
         self.session = self.session_factory(backend, options)
         self.drawer = SceneDrawer(self.ctx, self.session.walls)
+        if self.args.display == "auto" and backend == "gl" and self.session.dyn.path == "device":
+            self.resident = ResidentDisplay(self.drawer, self.session.dyn)
 
     def background(self) -> None:
         """Step the light and draw the scene (behind the imgui controls)."""
@@ -101,7 +105,7 @@ class ViewWindow:
         self._last = now
         session.advance()
         start = time.perf_counter()
-        volume = session.volume()
+        volume = session.volume(self.resident)
         if volume is not self._drawn_volume:
             self.drawer.set_volume(volume)
             self._drawn_volume = volume
@@ -117,6 +121,7 @@ class ViewWindow:
         self.drawer.draw((x, h - y - rh, rw, rh), session.camera, s.mode, s.fudge, s.exposure, volume, light_sets)
         ctx.viewport = (0, 0, w, h)
         self.draw_seconds = time.perf_counter() - start
+        self.all_draw_times.append(self.draw_seconds)
 
     def before_swap(self) -> None:
         if self.pending_screenshot is not None:
@@ -156,7 +161,7 @@ class ViewWindow:
         fps, ms = self._rate()
         nz, ny, nx = session.scene.shape
         imgui.text(f"{session.scene.name or 'scene'}: {nx}x{ny}x{nz} cells")
-        imgui.text(f"backend {self.backend_label} ({session.dyn.path} frame)")
+        imgui.text(f"backend {self.backend_label} ({session.dyn.path} frame, {self.display_label} display)")
         imgui.text(f"frame {ms:.1f} ms ({fps:.0f} fps)")
         imgui.text(f"light {session.sim_seconds * 1e3:.1f} ms, draw {self.draw_seconds * 1e3:.1f} ms")
         imgui.text(f"iteration {session.sim.iterations}" + ("   PAUSED" if s.paused else ""))
@@ -266,6 +271,11 @@ class ViewWindow:
             from imgui_bundle import hello_imgui
 
             hello_imgui.get_runner_params().app_shall_exit = True
+
+    @property
+    def display_label(self) -> str:
+        """``resident`` (drawn from the backend's textures) or ``readback``."""
+        return "readback" if self.resident is None else self.resident.name
 
     def _rate(self) -> tuple[float, float]:
         total = sum(self.frame_times)
@@ -384,6 +394,8 @@ class ViewWindow:
                 saved.save(self.session, path)
             except FlowlightError as exc:
                 print(f"flowlight: warning: the view state was not saved: {' '.join(str(exc).split())}", file=sys.stderr)
+        if self.resident is not None:
+            self.resident.release()
         if self.drawer is not None:
             self.drawer.release()
         if self.session is not None:
@@ -392,7 +404,7 @@ class ViewWindow:
     def report(self, event: str) -> dict:
         """What ``--report`` prints: the frame rate by this window's own frame timer
         (the first five frames, which compile shaders, left out), the last frame's light
-        and draw times, the view rectangle in window pixels (x, y from the top left,
+        and draw times, the mean draw time (read-out included; the first five left out), the view rectangle in window pixels (x, y from the top left,
         width, height), the screenshots written (each with the state it showed), and
         the session's state."""
         times = np.array(self.all_frame_times[min(5, max(0, len(self.all_frame_times) - 1)):])
@@ -403,7 +415,9 @@ class ViewWindow:
             "ms_per_frame": float(times.mean() * 1e3) if times.size else 0.0,
             "light_ms": self.session.sim_seconds * 1e3,
             "draw_ms": self.draw_seconds * 1e3,
+            "draw_ms_mean": float(np.mean(self.all_draw_times[5:]) * 1e3) if len(self.all_draw_times) > 5 else 0.0,
             "backend": self.backend_label,
+            "display": self.display_label,
             "cells": list(self.session.scene.shape),
             "view": list(self.view_rect),
             "screenshots": self.screenshots,
