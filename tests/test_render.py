@@ -545,16 +545,19 @@ def test_camera_syntax():
     assert eye[1] < 0  # pitch up: towards y = 0, the ceiling
 
 
-def test_cli_renders_direct_light_and_bounce(tmp_path, session_default):
+@pytest.mark.parametrize("model", ["flow", "lpv"])
+def test_cli_renders_direct_light_and_bounce(tmp_path, session_default, model):
     """flowlight render builtin:cornell-bounce --point-light ...: a white light, red and
-    green walls; the floor beside the red wall comes out redder than beside the green."""
+    green walls; the floor beside the red wall comes out redder than beside the green
+    (either model: the lpv's lit faces inject their lobes, flowlight.light.lpv_frame)."""
     from flowlight.cli import main
 
     out = tmp_path / "bounce.exr"
-    assert main(["render", "builtin:cornell-bounce", "--point-light", "12,3,12,3000", "--tolerance", "1e-2", "--size", "96x96", "--out", str(out)]) == 0
+    assert main(["render", "builtin:cornell-bounce", "--model", model, "--point-light", "12,3,12,3000", "--tolerance", "1e-2", "--size", "96x96", "--out", str(out)]) == 0
     from flowlight.io.images import read_image
 
     hdr = read_image(out)
+    assert np.isfinite(hdr).all() and hdr.max() > 0
     floor = hdr[int(96 * 0.85) : int(96 * 0.9)]
     left, right = floor[:, 20:35].reshape(-1, hdr.shape[2]).mean(axis=0), floor[:, 60:75].reshape(-1, hdr.shape[2]).mean(axis=0)
     assert left[0] / left[1] > right[0] / right[1]
@@ -753,7 +756,7 @@ def test_cli_renders_the_lpv_model_and_refuses_what_it_lacks(tmp_path, capsys, s
     out = tmp_path / "lpv.png"
     assert R.main(["builtin:cornell", "--model", "lpv", "--iterations", "60", "--size", "32x24", "--out", str(out)]) == 0
     assert "lpv pixel 32x24" in capsys.readouterr().out and read_picture(out).shape == (24, 32, 3)
-    for extra, words in ((["--fudge", "0.5"], "fudge"), (["--point-light", "12,3,12,3000"], "point-light")):
+    for extra, words in ((["--fudge", "0.5"], "fudge"), (["--fudge", "0.5", "--point-light", "12,3,12,3000"], "fudge")):
         assert R.main(["builtin:cornell", "--model", "lpv", "--size", "8x8", "--out", str(out)] + extra) == 2
         err = capsys.readouterr().err.strip()
         assert err.startswith(f"flowlight: error: {words}") and "\n" not in err

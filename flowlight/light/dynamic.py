@@ -13,6 +13,11 @@ by today's path (``with_objects``, :func:`~flowlight.light.direct.direct_light`,
 :class:`~flowlight.light.frame.LitSimulation`'s emission, an upload): the reference
 the device path is tested against and the baseline of ``benchmarks/frame.py``.
 
+An lpv simulation (``Simulation(model="lpv")``) always takes the host path: the resident
+frames compute the flow's isotropic emission only, and the lpv's lit faces also inject
+a directional part (:mod:`flowlight.light.lpv_frame`); ``path="device"`` is refused
+for it, and ``auto`` falls back to the host.
+
     sim = Simulation(scene, backend="opencl")
     dyn = DynamicSimulation(sim, lights=[PointLight((16, 28, 16), intensity=1e4)])
     for t in range(200):
@@ -119,7 +124,9 @@ class DynamicSimulation:
         self.further_bounces = further_bounces
         self.scratchpad = SparseScratchpad(self.base.shape, self.base.channels)
         self.engine = None
-        if path != "host":
+        if path == "device" and getattr(sim, "model", "flow") == "lpv":
+            raise FlowlightError("path: the lpv model's frame is computed on the host (its lit faces inject a directional part); use path='host' (or 'auto')")
+        if path != "host" and getattr(sim, "model", "flow") != "lpv":
             if sim.config.precision == "float32":
                 self.engine = sim.backend.resident_frame(self.base, further_bounces=further_bounces,
                                                          record_faces=record_faces)
@@ -187,10 +194,10 @@ class DynamicSimulation:
             lap("direct")
             for cell, colour in self.scratchpad.values.items():
                 lit.scratchpad.add(cell, colour)
-            self._emission = lit.frame_emission()
+            self._emission, directional = lit.frame_injection()
             lit.scratchpad.clear()
             lap("emission")
-            self.sim.set_scene(lit.base.replace(emission=self._emission))
+            lit.upload(self._emission, directional)
             lap("upload")
         self.sim.step(iterations)
         lap("iterations")
@@ -220,6 +227,13 @@ class DynamicSimulation:
         if self.engine is not None:
             return self.sim.light.astype(np.float64) + self.engine.direct_cells()
         return self._lit.total_light()
+
+    def total_coefficients(self) -> np.ndarray:
+        """The lpv model's direct plus indirect light as coefficients, grid + (C, d + 1)
+        float64 (:meth:`~flowlight.light.frame.LitSimulation.total_coefficients`)."""
+        if self.engine is not None:
+            raise FlowlightError("coefficients: only the lpv model has them (this simulation is the flow)")
+        return self._lit.total_coefficients()
 
     def release(self) -> None:
         """Give the backend its own scene back (the simulation stays usable)."""

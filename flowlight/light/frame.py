@@ -2,6 +2,12 @@
 the bounce of the direct lights, the optional further bounces and the scratchpad (the
 rules in :mod:`flowlight.light.direct` and ``docs/bounce.md``); then a few iterations.
 
+An lpv simulation (``Simulation(model="lpv")``) gets the second model's injection
+instead (:mod:`flowlight.light.lpv_frame`, DESIGN.md "The lit frame"): the lit faces
+cast clamped-cosine lobes (their b in the emission plus the directional part D), the
+further bounces are what its iteration carries into the walls, and
+:meth:`LitSimulation.total_coefficients` adds the direct light as beams.
+
 Layer: :mod:`flowlight.light`; imports :mod:`flowlight.model` and drives a
 :class:`flowlight.solve.Simulation`.
 """
@@ -12,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from flowlight.light import lpv_frame
 from flowlight.light.direct import bounce_emission, direct_light, feedback_emission
 from flowlight.light.traversal import exposed_faces
 from flowlight.model.errors import FlowlightError
@@ -42,49 +49,81 @@ class Scratchpad:
 
 class LitSimulation:
     """A simulation whose emission, each frame, is the scene's own emission plus the
-    bounce of direct lights, the optional further bounces, and the scratchpad."""
+    bounce of direct lights, the optional further bounces, and the scratchpad (for an
+    lpv simulation, with the lit faces' directional injection: see the module)."""
 
     def __init__(self, sim, lights=(), further_bounces: bool = False):
         self.sim = sim
+        self.lpv = getattr(sim, "model", "flow") == "lpv"
         self.base = sim.scene
         self.lights = list(lights)
         self.further_bounces = further_bounces
         self.faces = exposed_faces(self.base.transmittance)
         self.scratchpad = Scratchpad(self.base.shape, self.base.channels)
         self.direct_cells = None
+        self.direct_coefficients = None
         self.received = None
 
     def set_scene(self, scene: Scene) -> None:
         """New walls or objects: the faces are found again, the light keeps flowing."""
         self.base = scene
         self.faces = exposed_faces(scene.transmittance)
-        self.direct_cells = self.received = None
+        self.direct_cells = self.direct_coefficients = self.received = None
 
-    def frame_emission(self) -> np.ndarray:
-        """This frame's emission (grid + (C,), float32)."""
+    def frame_injection(self) -> tuple[np.ndarray, np.ndarray | None]:
+        """This frame's emission (grid + (C,), float32) and, for an lpv simulation, the
+        lit faces' directional injection D (grid + (C, d), float64; None for the flow)."""
         if self.received is None:
             _, self.received = direct_light(self.base, self.lights, self.faces, cells=False)
         e = self.base.dense_emission().astype(np.float64)
-        e = e + bounce_emission(self.base, self.faces, self.received)
-        if self.further_bounces:
-            e = e + feedback_emission(self.base, self.faces, self.sim.light, self.sim.config)
+        directional = None
+        if self.lpv:
+            coefficients = self.sim.coefficients if self.further_bounces else None
+            b = lpv_frame.face_values(self.base, self.faces, self.received, coefficients)
+            bounce, directional = lpv_frame.frame_injection(self.base, self.faces, b)
+            e = e + bounce
+        else:
+            e = e + bounce_emission(self.base, self.faces, self.received)
+            if self.further_bounces:
+                e = e + feedback_emission(self.base, self.faces, self.sim.light, self.sim.config)
         e = e + self.scratchpad.values
-        return e.astype(np.float32)
+        return e.astype(np.float32), directional
+
+    def frame_emission(self) -> np.ndarray:
+        """This frame's emission (grid + (C,), float32)."""
+        return self.frame_injection()[0]
+
+    def upload(self, emission: np.ndarray, directional: np.ndarray | None = None) -> None:
+        """Hand a frame's injection to the simulation: the emission as the scene's and,
+        for an lpv simulation, the directional part."""
+        self.sim.set_scene(self.base.replace(emission=emission))
+        if self.lpv:
+            self.sim.set_directional(directional)
 
     def frame(self, iterations: int) -> None:
         """One frame: build the emission, run the iterations, clear the scratchpad."""
-        emission = self.frame_emission()
-        self.sim.set_scene(self.base.replace(emission=emission))
+        self.upload(*self.frame_injection())
         self.sim.step(iterations)
         self.scratchpad.clear()
 
     def move_lights(self, lights) -> None:
         """Lights moved: the direct light is computed again next frame."""
         self.lights = list(lights)
-        self.direct_cells = self.received = None
+        self.direct_cells = self.direct_coefficients = self.received = None
 
     def total_light(self) -> np.ndarray:
         """Direct plus indirect light at the open cells (what the renderer shows)."""
         if self.direct_cells is None:
             self.direct_cells, self.received = direct_light(self.base, self.lights, self.faces)
         return self.sim.light.astype(np.float64) + self.direct_cells
+
+    def total_coefficients(self) -> np.ndarray:
+        """The lpv model's direct plus indirect light as coefficients, grid + (C, d + 1)
+        float64: the volume's own plus every light's beam through the open cells
+        (:func:`flowlight.light.lpv_frame.direct_coefficients`); what the renderer draws.
+        Its mean intensity ``Y0 v0`` is :meth:`total_light`, up to rounding."""
+        if not self.lpv:
+            raise FlowlightError("coefficients: only the lpv model has them (this simulation is the flow)")
+        if self.direct_coefficients is None:
+            self.direct_coefficients, self.direct_cells, self.received = lpv_frame.direct_coefficients(self.base, self.lights, self.faces)
+        return self.sim.coefficients.astype(np.float64) + self.direct_coefficients

@@ -80,8 +80,6 @@ def run(args) -> int:
     model = getattr(args, "model", "flow")
     if model == "lpv" and args.fudge is not None:
         raise FlowlightError("fudge: the lpv model reads the irradiance straight from its coefficients; it takes no fudge factor")
-    if model == "lpv" and args.point_light:
-        raise FlowlightError("point-light: direct lights and their bounce are drawn with the flow only so far (--model flow)")
     light = None
     scene = args.scene
     if args.point_light:
@@ -89,7 +87,7 @@ def run(args) -> int:
         if scene.dims != 3:
             raise FlowlightError("point-light: direct lights light 3D scenes here")
         lights = [PointLight(position=tuple(v[:3]), intensity=float(v[3])) for v in args.point_light]
-        light = lit_volume(scene, lights, args.tolerance or 1e-3, further_bounces=args.bounces)
+        light = lit_volume(scene, lights, args.tolerance or 1e-3, further_bounces=args.bounces, model=model)
     result = render(
         scene,
         light,

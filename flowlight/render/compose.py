@@ -91,10 +91,13 @@ def simulate(scene, iterations: int | None = None, tolerance: float | None = 1e-
         return sim.coefficients if model == "lpv" else sim.light
 
 
-def lit_volume(scene, lights, tolerance: float = 1e-3, further_bounces: bool = False, max_frames: int = 200):
+def lit_volume(scene, lights, tolerance: float = 1e-3, further_bounces: bool = False, max_frames: int = 200, model: str = "flow"):
     """The volume lit by direct lights (:mod:`flowlight.light.direct`): the flow of the
     scene's own emission plus the bounce of the lights off its walls (albedo), run to
     ``tolerance``, plus the direct light at every open cell: direct plus indirect.
+    ``model="lpv"``: light propagation volumes lit the same way
+    (:mod:`flowlight.light.lpv_frame`), returned as coefficients, grid + (C, d + 1), the
+    direct light added as beams.
 
     With ``further_bounces`` the walls cast the volume's light again each frame, so the
     light is run frame by frame (4 x the grid's largest side iterations each) until the
@@ -102,7 +105,7 @@ def lit_volume(scene, lights, tolerance: float = 1e-3, further_bounces: bool = F
     d the frame's change relative to the largest light, rho how much d shrank over the
     frame (DESIGN.md "Steady state and convergence"). A FlowlightError says, with the
     estimate, when ``max_frames`` frames do not get there."""
-    sim = Simulation(scene)
+    sim = Simulation(scene, model=model)
     try:
         lit = LitSimulation(sim, lights, further_bounces=further_bounces)
         if further_bounces:
@@ -123,9 +126,10 @@ def lit_volume(scene, lights, tolerance: float = 1e-3, further_bounces: bool = F
                     f"estimated error {estimate:.2e}, the last frame changed the light by {change:.2e} (relative)"
                 )
         else:
-            sim.set_scene(scene.replace(emission=lit.frame_emission()))
+            lit.upload(*lit.frame_injection())
             _check_settled(sim.run_to(tolerance), "point-light")
-        return lit.total_light().astype(np.float32)
+        total = lit.total_coefficients() if model == "lpv" else lit.total_light()
+        return total.astype(np.float32)
     finally:
         sim.release()
 
