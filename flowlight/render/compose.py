@@ -256,7 +256,7 @@ def render(
         renderer = Renderer(ctx) if ctx is not None else default_renderer()
     if scene.dims == 2:
         display, linear, position, normal = renderer.draw_2d(light, scene, objects, (width, height), exposure)
-        result = Rendering(_quantise(display), linear[..., :3], position, normal, exposure, mode, None, title=title or _title(source, scene, mode, None, fudge))
+        result = Rendering(_quantise(display), linear[..., :3], position, normal, exposure, mode, None, title=title or _title(source, scene, mode, None, None if lpv else fudge))
     else:
         camera = camera or Camera()
         light_sets = []
@@ -265,7 +265,7 @@ def render(
         elif mode == "fixed-function":
             light_sets = [object_lights(object_light, obj, strategy, int(lights_per_object), fudge) for obj in objects]
         display, linear, position, normal = renderer.draw_3d(light, walls, surfaces, mode, camera, (width, height), fudge, exposure, light_sets, coefficients=coefficients)
-        result = Rendering(_quantise(display), linear[..., :3], position, normal, exposure, mode, camera, walls, surfaces, light_sets, title or _title(source, scene, mode, camera, fudge))
+        result = Rendering(_quantise(display), linear[..., :3], position, normal, exposure, mode, camera, walls, surfaces, light_sets, title or _title(source, scene, mode, camera, None if lpv else fudge))
     result.model = model
     if out is not None:
         write_rendering(out, result)
@@ -282,13 +282,15 @@ def fit_aspect(grid_shape, size) -> tuple[int, int]:
     return width, max(1, round(width * ny / nx))
 
 
-def _title(source, scene: Scene, mode: str, camera: Camera | None, fudge: float) -> str:
+def _title(source, scene: Scene, mode: str, camera: Camera | None, fudge: float | None) -> str:
+    """The PNG's title; ``fudge`` None: the lpv model, which takes none (its model named instead)."""
     name = str(source) if source is not None else scene.name or "scene"
     grid = "x".join(str(n) for n in scene.shape[::-1])
     if camera is None:
         return f"{name} ({grid}): the light field"
     view = f"yaw {camera.yaw:g}, pitch {camera.pitch:g}" + (f", distance {camera.distance:g}" if camera.distance is not None else "")
-    return f"{name} ({grid}): {mode}, fudge {fudge:g}, {view}"
+    how = "lpv" if fudge is None else f"fudge {fudge:g}"
+    return f"{name} ({grid}): {mode}, {how}, {view}"
 
 
 def _quantise(display: np.ndarray) -> np.ndarray:
