@@ -42,6 +42,13 @@ def test_quick_study_writes_the_report_and_its_figures(tmp_path, capsys):
     assert lpv["leak-thin-wall-lpv"]["behind"] == 0.0 == lpv["leak-diagonal-gap-lpv"]["behind"]  # face neighbours only
     assert lpv["leak-diagonal-gap-flow k8"]["behind"] > 0
     assert lpv["bounce"]["lpv"]["red_over_green"] > 1.0
+    for dims in (2, 3):
+        aniso = lpv[f"aniso-{dims}d"]
+        for model in ("flow", "lpv"):
+            steady, spreading = aniso[model], aniso[f"{model} after N"]
+            assert [ring["radius"] for ring in steady] == aniso["radii"]
+            # a light still spreading is less round than its steady state, at every radius
+            assert all(late["cv"] > settled["cv"] > 0 for late, settled in zip(spreading, steady)), (dims, model)
     cost = figures["lpv_cost"]
     assert {"flow", "lpv"} <= {p["method"].split()[0] for p in cost["pareto"]["points"]}
     for per_model in cost["seconds"].values():
@@ -55,6 +62,49 @@ def test_quick_study_writes_the_report_and_its_figures(tmp_path, capsys):
     sw = figures["self_weight"]
     assert abs(sw["0.0"]["smallest"] + sw["0.0"]["largest"]) < 1e-6  # bipartite: symmetric spectrum
     assert sw["0.5"]["smallest"] > sw["0.0"]["smallest"]
+
+
+def test_ring_anisotropy_is_zero_for_round_light_and_exact_for_a_diamond():
+    """A field that depends on the distance alone is round (CV and the ratio at the
+    sampling's precision); exp(-(|dx| + |dy|) / s), the flow's diamond in a transient,
+    gives diagonal / axis = exp(-(sqrt 2 - 1) r / s) and a spread of 1 - that ratio."""
+    import math
+
+    import numpy as np
+
+    from flowlight.study.measures import ring_anisotropy
+
+    n, s, r = 161, 20.0, 24.0
+    y, x = np.indices((n, n)) + 0.5
+    c = n / 2
+    dist = np.hypot(x - c, y - c)
+    round_light = np.exp(-((dist / s) ** 2))[..., None]
+    ring = ring_anisotropy(round_light, (c, c), r)
+    assert ring["cv"] < 1e-3 and abs(ring["diagonal_over_axis"] - 1) < 1e-3, ring
+    diamond = np.exp(-(np.abs(x - c) + np.abs(y - c)) / s)[..., None]
+    ring = ring_anisotropy(diamond, (c, c), r)
+    expected = math.exp(-(math.sqrt(2) - 1) * r / s)
+    assert abs(ring["diagonal_over_axis"] - expected) < 1e-3 * expected, (ring, expected)
+    angle = 2 * np.pi * np.arange(256) / 256
+    exact = np.exp(-r * (np.abs(np.cos(angle)) + np.abs(np.sin(angle))) / s)
+    assert abs(ring["spread"] / ((exact.max() - exact.min()) / exact.mean()) - 1) < 1e-2, ring
+    shell = ring_anisotropy(np.exp(-((np.linalg.norm(np.indices((41, 41, 41)) + 0.5 - 20.5, axis=0) / 16.0) ** 2))[..., None], (20.5,) * 3, 6.0)
+    assert shell["cv"] < 5e-3 and abs(shell["diagonal_over_axis"] - 1) < 5e-3, shell
+
+
+def test_a_section_is_measured_again_alone(study_without_opencl, tmp_path):
+    """flowlight study --section KEY: that section's figures are measured again with the
+    saved profile, the others kept, and the report says which and when."""
+    out, _ = study_without_opencl
+    before = json.loads((out / "study" / "results.json").read_text())
+    (tmp_path / "study").mkdir()
+    shutil.copy(out / "study" / "results.json", tmp_path / "study" / "results.json")
+    assert main(["study", "--out", str(tmp_path), "--section", "physical_reference"]) == 0
+    after = json.loads((tmp_path / "study" / "results.json").read_text())
+    assert set(after["meta"]["remeasured"]) == {"physical_reference"}
+    assert {k: v for k, v in after.items() if k not in ("meta", "physical_reference")} == {k: v for k, v in before.items() if k not in ("meta", "physical_reference")}
+    assert "Measured again later, alone" in (tmp_path / "study.md").read_text()
+    assert main(["study", "--out", str(tmp_path / "none"), "--section", "physical_reference"]) == 2
 
 
 class _Unavailable(Backend):

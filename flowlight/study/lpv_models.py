@@ -13,7 +13,6 @@ Every field compared is a steady state in float64 (:func:`flowlight.steady_state
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
@@ -26,7 +25,7 @@ from flowlight.model.lpv import LpvConfig, constants, directional_from_faces, lp
 from flowlight.model.steady import steady_state
 from flowlight.solve.simulation import Simulation
 from flowlight.study.formatting import md_table, num
-from flowlight.study.measures import fit_power, model_error, model_mask, radial_profile
+from flowlight.study.measures import RING_SAMPLES, fit_power, model_error, model_mask, radial_profile, ring_anisotropy
 from flowlight.study.scenes import Profile, diagonal_gap_scene, open_field, shadow_scene, thin_wall_scene
 
 FACE_KERNEL = {2: 4, 3: 6}
@@ -76,10 +75,37 @@ def bounce_light(case: dict, model: str, tolerance: float = 1e-4) -> tuple[np.nd
         return sim.light.astype(np.float64), result.iterations, time.perf_counter() - start
 
 
+def ring_radii(n: int) -> list[int]:
+    """The radii the anisotropy is measured at in an open field of edge n: 2, 4, n/8,
+    3n/16, n/4 (whole cells, each once), up to n/4, so that a ring stays well inside the
+    dark boundary (whose square shape makes the far light square in every model)."""
+    return sorted({r for r in (2, 4, n // 8, 3 * n // 16, n // 4) if 2 <= r <= max(2, n // 4)})
+
+
+def anisotropy(scene, fields: dict, centre) -> dict:
+    """``radii``, ``transient`` (the iterations N = n/2 of the transient fields), and per
+    field a list of :func:`~flowlight.study.measures.ring_anisotropy` figures, one per
+    radius: the steady states of ``fields`` and each model after N iterations from dark
+    (``{model} after N``: the light a frame shows while it still spreads)."""
+    n = scene.shape[0]
+    radii = ring_radii(n)
+    transient = n // 2
+    fields = dict(fields)
+    for model in MODELS:
+        with Simulation(scene, model=model) as sim:
+            sim.run(transient)
+            fields[f"{model} after N"] = sim.light.astype(np.float64)
+    out: dict = dict(radii=radii, transient=transient)
+    for name, light in fields.items():
+        out[name] = [ring_anisotropy(light, centre, r) for r in radii]
+    return out
+
+
 def measure_lpv_models(profile: Profile) -> dict:
     """``shadow-{d}d-{model}``: model error ``l2``, ``max`` and ``shadow_light`` (as the
-    kernels section); ``aniso-{d}d``: the light at an axis cell and a diagonal cell at about
-    the same distance, per model and physical; ``leak-{scene}-{field}``: mean light
+    kernels section); ``aniso-{d}d``: the ring anisotropy around a point light in open
+    space at several radii (:func:`anisotropy`), per model, physical, and each model
+    after N iterations; ``leak-{scene}-{field}``: mean light
     ``behind`` a wall over ``front``; ``falloff-{d}d``: the fitted power per field;
     ``bounce``: the one-bounce Cornell box per model (errors, red over green, iterations,
     seconds) and the physical one."""
@@ -97,21 +123,17 @@ def measure_lpv_models(profile: Profile) -> dict:
         # anisotropy and fall-off in open space
         n = profile.open2d if dims == 2 else profile.open3d
         scene = open_field(n, dims)
-        c, r = n // 2, max(2, n // 4)
-        d = round(r / math.sqrt(dims))
-        axis_cell, diagonal_cell = (c,) * (dims - 1) + (c + r,), (c + d,) * dims
+        c = n // 2
         fields = {"physical": fluence(scene, source_samples=1)}
         fields.update({model: steady(scene, model) for model in MODELS})
         centre = (c + 0.5,) * dims
         rmax = n // 2 - 2
-        aniso = dict(distance=(r, d * math.sqrt(dims)))
         falloff = {}
         for name, light in fields.items():
-            aniso[name] = float(light[diagonal_cell][0] / light[axis_cell][0])
             radii, values = radial_profile(light, centre, max_radius=rmax)
             keep = radii >= 2
             falloff[name] = fit_power(radii[keep], values[keep])[0] if keep.sum() >= 3 else None
-        data[f"aniso-{dims}d"] = aniso
+        data[f"aniso-{dims}d"] = anisotropy(scene, fields, centre)
         data[f"falloff-{dims}d"] = falloff
     n = profile.shadow2d
     for scene in (thin_wall_scene(n), diagonal_gap_scene(n)):
@@ -145,13 +167,12 @@ def markdown_lpv_models(data: dict, profile: Profile) -> str:
             case = data[f"shadow-{dims}d-{model}"]
             label = f"flow k{FACE_KERNEL[dims]}" if model == "flow" else "lpv"
             rows.append([f"{dims}D", label, num(case["l2"]), num(case["max"]), num(case["shadow_light"])])
-    aniso_rows, falloff_rows = [], []
+    aniso_tables, falloff_rows = [], []
     for dims in (2, 3):
         case = data[f"aniso-{dims}d"]
-        r, diagonal = case["distance"]
-        physical = case["physical"]
-        for name in ("physical",) + MODELS:
-            aniso_rows.append([f"{dims}D", name, f"{r}", num(diagonal), num(case[name]), num(case[name] / physical)])
+        names = ("physical",) + MODELS + tuple(f"{model} after N" for model in MODELS)
+        rows = [[name.replace("after N", f"after {case['transient']}")] + [f"{num(ring['cv'])}, {num(ring['diagonal_over_axis'])}" for ring in case[name]] for name in names]
+        aniso_tables += [f"{dims}D, {'a ring' if dims == 2 else 'a shell'} of radius r (CV, diagonal / axis):", "", md_table(["field"] + [f"r = {r}" for r in case["radii"]], rows), ""]
         f = data[f"falloff-{dims}d"]
         falloff_rows.append([f"{dims}D"] + [num(f[name]) for name in ("physical",) + MODELS])
     leak_rows = []
@@ -178,12 +199,16 @@ def markdown_lpv_models(data: dict, profile: Profile) -> str:
             "",
             md_table(["dims", "model", "model error L2", "model error max", "light in the shadow"], rows),
             "",
-            "**Anisotropy**, the \"square light\" of a point source in open space: the light at a "
-            "diagonal cell over the light at an axis cell at about the same distance, and that "
-            "ratio over the physical one at the same cells (1: as round as real light).",
+            "**Anisotropy**, the \"square light\" of a point source in open space "
+            f"({profile.open2d}^2, {profile.open3d}^3, dark boundary): the light sampled (bi/trilinear) "
+            f"on a ring (2D, {RING_SAMPLES[2]} angles) or shell (3D, {RING_SAMPLES[3]} directions) of radius r "
+            "around it; each cell gives the coefficient of variation over the ring (std / mean: 0 is "
+            "round) and the mean light along the diagonals (3D: the body diagonals) over the mean "
+            "along the axes (1 is round). The steady states, then each model after N = n/2 iterations "
+            "from dark, the light a frame shows while it still spreads. The physical field's own "
+            "figures at r = 2 are the interpolation's error near a 1/r (1/r^2) peak.",
             "",
-            md_table(["dims", "field", "axis distance", "diagonal distance", "diagonal / axis", "over physical"], aniso_rows),
-            "",
+            *aniso_tables,
             "**Fall-off**: the power fitted to the mean light in rings (shells) at 2 <= r <= R - 2 "
             f"around that light (R = {profile.open2d // 2} in 2D, {profile.open3d // 2} in 3D).",
             "",

@@ -9,13 +9,26 @@
   relative L2 ``||s F - P||_2 / ||P||_2`` and relative max ``max |s F - P| / max |P|``.
 - **Radial fall-off**: the mean light in rings (2D) or shells (3D) of unit width around
   a point, to compare with log r / 1/r (flow) and 1/r / 1/r^2 (light).
+- **Ring anisotropy** (:func:`ring_anisotropy`): the light sampled (bilinear / trilinear,
+  :func:`flowlight.light.sampling.interpolate`) on a circle (2D) or sphere (3D) of radius
+  r around a point, at many directions: its spread ``(max - min) / mean``, its
+  coefficient of variation ``std / mean``, and the mean light along the diagonals
+  (2D: the four at 45 degrees; 3D: the eight body diagonals) over the mean along the
+  axes at the same radius (the "square light" of a point source: 1 is round).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from flowlight.light.sampling import interpolate
+
+RING_SAMPLES = {2: 256, 3: 1024}
+"""Directions a ring (2D, every 360/256 degrees: the axes and diagonals among them) or a
+shell (3D, a Fibonacci lattice) is sampled at."""
 
 
 @dataclass(frozen=True)
@@ -92,3 +105,46 @@ def fit_power(x, y) -> tuple[float, float]:
     y = np.log(np.asarray(y, np.float64))
     p, log_a = np.polyfit(x, y, 1)
     return float(p), float(np.exp(log_a))
+
+
+def ring_directions(dims: int, count: int | None = None) -> np.ndarray:
+    """(count, d) unit vectors in (x, y[, z]) order: 2D evenly spaced angles from 0;
+    3D the Fibonacci lattice on the sphere (even in area). ``count`` defaults to
+    :data:`RING_SAMPLES`."""
+    count = RING_SAMPLES[dims] if count is None else int(count)
+    if dims == 2:
+        angle = 2.0 * math.pi * np.arange(count) / count
+        return np.stack([np.cos(angle), np.sin(angle)], axis=1)
+    i = np.arange(count) + 0.5
+    z = 1.0 - 2.0 * i / count
+    rho = np.sqrt(1.0 - z * z)
+    phi = math.pi * (1.0 + math.sqrt(5.0)) * i
+    return np.stack([rho * np.cos(phi), rho * np.sin(phi), z], axis=1)
+
+
+def ring_anisotropy(light: np.ndarray, centre, radius: float, count: int | None = None) -> dict:
+    """The light (grid + (C,), channels averaged) on the ring or shell of ``radius``
+    cells around ``centre`` ((x, y[, z]) cell units, DESIGN.md's positions): ``spread``
+    (max - min) / mean, ``cv`` std / mean over :func:`ring_directions`, and
+    ``diagonal_over_axis`` (see the module). A ring that leaves the grid is sampled
+    clamped to the edge, as the volume is."""
+    light = np.asarray(light, np.float64)
+    dims = light.ndim - 1
+    centre = np.asarray(centre, np.float64)
+
+    def on(directions):
+        return interpolate(light, centre + radius * directions).mean(axis=-1)
+
+    values = on(ring_directions(dims, count))
+    axes = np.concatenate([np.eye(dims), -np.eye(dims)])
+    diagonals = np.array(np.meshgrid(*[[-1.0, 1.0]] * dims)).reshape(dims, -1).T / math.sqrt(dims)
+    mean = float(values.mean())
+    if not mean > 0:
+        return dict(radius=float(radius), spread=math.nan, cv=math.nan, diagonal_over_axis=math.nan)
+    axis = float(on(axes).mean())
+    return dict(
+        radius=float(radius),
+        spread=float((values.max() - values.min()) / mean),
+        cv=float(values.std() / mean),
+        diagonal_over_axis=float(on(diagonals).mean() / axis) if axis > 0 else math.nan,
+    )

@@ -67,17 +67,10 @@ CHARTS = {"iterations": chart_convergence, "falloff": chart_falloff, "pareto": c
 META_KEYS = ("quick", "seconds", "version", "out", "python", "machine", "cpu_cores", "profile")
 
 
-def run_study(out: Path, quick: bool = False, log=print) -> dict:
-    """Run every section and write ``out/study.md``, ``out/study/*.png`` and
-    ``out/study/results.json``. Returns the figures. ``log`` gets one line per section,
-    and one per backend that could not be timed, with the reason."""
-    profile = QUICK if quick else FULL
-    out = Path(out)
-    charts = out / "study"
-    charts.mkdir(parents=True, exist_ok=True)
-    report: dict = {}
-    started = time.perf_counter()
-    steps = [
+def _steps(profile: Profile, report: dict, log) -> list:
+    """(name, key in results.json, measure) of every section, in the report's order; a
+    section that builds on another's figures reads them from ``report``."""
+    return [
         ("iterations", "iterations", lambda: measure_iterations(profile)),
         ("kernels", "kernels", lambda: measure_kernels(profile)),
         ("fall-off", "falloff", lambda: measure_falloff(profile)),
@@ -93,7 +86,19 @@ def run_study(out: Path, quick: bool = False, log=print) -> dict:
         ("two models: where the light goes", "lpv_models", lambda: measure_lpv_models(profile)),
         ("two models: what the direction costs", "lpv_cost", lambda: measure_lpv_cost(profile, log=log)),
     ]
-    for name, key, measure in steps:
+
+
+def run_study(out: Path, quick: bool = False, log=print) -> dict:
+    """Run every section and write ``out/study.md``, ``out/study/*.png`` and
+    ``out/study/results.json``. Returns the figures. ``log`` gets one line per section,
+    and one per backend that could not be timed, with the reason."""
+    profile = QUICK if quick else FULL
+    out = Path(out)
+    charts = out / "study"
+    charts.mkdir(parents=True, exist_ok=True)
+    report: dict = {}
+    started = time.perf_counter()
+    for name, key, measure in _steps(profile, report, log):
         t0 = time.perf_counter()
         report[key] = measure()
         log(f"study: {name} ({time.perf_counter() - t0:.1f} s)")
@@ -115,6 +120,35 @@ def run_study(out: Path, quick: bool = False, log=print) -> dict:
     write_report(results, out)
     log(f"study: charts and study.md ({time.perf_counter() - t0:.1f} s)")
     return report
+
+
+def remeasure_sections(out: Path, sections, log=print) -> dict:
+    """Measure only ``sections`` (keys of :data:`MARKDOWN`) again, with the profile of
+    the run saved in ``out/study/results.json``, and write their figures into it (the
+    other sections' figures stay as they were); then write ``study.md`` and the charts.
+    ``meta.remeasured`` records each section's seconds, the load average and the time,
+    and the report's first paragraph says so. Returns the figures."""
+    unknown = [key for key in sections if key not in MARKDOWN]
+    if unknown:
+        raise FlowlightError(f"section: {', '.join(unknown)} is not one of {', '.join(MARKDOWN)}")
+    results = _load_results(Path(out))
+    profile = _profile_of(results)
+    remeasured = results["meta"].setdefault("remeasured", {})
+    for name, key, measure in _steps(profile, results, log):
+        if key not in sections:
+            continue
+        load = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
+        t0 = time.perf_counter()
+        results[key] = measure()
+        seconds = time.perf_counter() - t0
+        remeasured[key] = dict(seconds=seconds, load=load, when=time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()))
+        log(f"study: {name} ({seconds:.1f} s)")
+    figures = _to_json(results)
+    with atomic_path(Path(out) / "study" / "results.json") as tmp:
+        tmp.write_text(figures)
+    results = json.loads(figures)
+    write_report(results, Path(out))
+    return results
 
 
 def _profile_of(results: dict) -> Profile:
@@ -141,8 +175,18 @@ def markdown_report(results: dict) -> str:
         "marked L2 (`flowlight.study.measures`).",
         "",
     ]
+    again = meta.get("remeasured") or {}
+    if again:
+        parts = ", ".join(_remeasured(key, v) for key, v in again.items())
+        head[-1:] = [f"Measured again later, alone, by `flowlight study --out {meta['out']} --section KEY`: {parts}.", ""]
     parts = [text for key, markdown in MARKDOWN.items() if (text := markdown(results[key], profile))]
     return "\n".join(head + parts) + "\n"
+
+
+def _remeasured(key: str, record: dict) -> str:
+    """One section measured again: its key, when, how long, and the load average then."""
+    load = f", load {record['load']:.1f}" if record.get("load") is not None else ""
+    return f"{key} ({record['when']}, {record['seconds']:.0f} s{load})"
 
 
 def write_report(results: dict, out: Path) -> None:
@@ -159,14 +203,18 @@ def write_report(results: dict, out: Path) -> None:
 def rebuild_report(out: Path) -> None:
     """Write ``out/study.md`` and the charts again from ``out/study/results.json``,
     measuring nothing."""
-    path = Path(out) / "study" / "results.json"
+    write_report(_load_results(Path(out)), out)
+
+
+def _load_results(out: Path) -> dict:
+    """``out/study/results.json``'s figures (a FlowlightError if it is missing or not JSON)."""
+    path = out / "study" / "results.json"
     try:
-        results = json.loads(path.read_text())
+        return json.loads(path.read_text())
     except FileNotFoundError:
         raise FlowlightError(f"{path}: no results to rebuild the report from; run flowlight study --out {out} first") from None
     except json.JSONDecodeError as exc:
         raise FlowlightError(f"{path}: not JSON ({exc})") from None
-    write_report(results, out)
 
 
 def _cpu_count() -> int:
@@ -189,9 +237,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, default=Path("study-report"), help="folder for study.md and study/ (default %(default)s)")
     parser.add_argument("--quick", action="store_true", help="tiny grids: the same code paths in seconds")
     parser.add_argument("--rebuild", action="store_true", help="measure nothing: write study.md and the charts again from OUT/study/results.json")
+    parser.add_argument("--section", action="append", default=[], choices=list(MARKDOWN), metavar="KEY",
+                        help=f"measure only this section again (repeatable; one of {', '.join(MARKDOWN)}) with the profile saved in OUT/study/results.json, keep the other sections' figures, and write the report")
 
 
 def run(args) -> int:
+    if args.section:
+        if args.rebuild or args.quick:
+            raise FlowlightError("section: measures with the profile saved in OUT/study/results.json; leave out --rebuild and --quick")
+        remeasure_sections(args.out, args.section)
+        print(f"study: measured {', '.join(args.section)} again; rewrote {args.out / 'study.md'} and the charts")
+        return 0
     if args.rebuild:
         rebuild_report(args.out)
         print(f"study: rewrote {args.out / 'study.md'} and the charts from {args.out / 'study' / 'results.json'}")
