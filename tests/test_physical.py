@@ -12,6 +12,7 @@ from flowlight.study.measures import best_scale, convergence_error, fit_power, m
 from flowlight.light.direct import DirectionalLight, direct_light
 from flowlight.light.physical import bounce_fluence, convergence_check, fluence
 from flowlight.light.traversal import exposed_faces
+from flowlight.model.errors import FlowlightError
 
 
 def open_scene(shape, light_cell, transmittance=None):
@@ -149,6 +150,32 @@ def one_face_fluence(shape, centre, normal, power, transmittance=1.0):
     cos = np.maximum(0.0, delta @ np.asarray(normal, np.float64)) / r
     spread = cos / (math.pi * r**2) if dims == 3 else cos / (2 * r)
     return (spread * transmittance**r)[..., None] * np.asarray(power)
+
+
+@pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
+def test_a_face_split_into_samples_is_their_sum(dims):
+    """face_samples=3: the face is 3^(d-1) Lambertian points at its parts' centres, each
+    with P / 3^(d-1): the closed form summed over them (float64 rounding only)."""
+    shape, cell = ((7, 9), (3, 2)) if dims == 2 else ((7, 7, 9), (3, 3, 2))
+    solid = np.zeros(shape, bool)
+    solid[cell] = True
+    scene = walled_scene(shape, solid)
+    sun = sun_towards_minus_x(dims)
+    faces, received = lit_faces(scene, sun)
+    lit = received.any(axis=1)
+    power = np.array(ALBEDO) * received[lit][0]
+    centre = faces.centres[lit][0][::-1]
+    offsets = (np.arange(3) + 0.5) / 3 - 0.5
+    expected = 0.0
+    for shift in np.array(np.meshgrid(*[offsets] * (dims - 1), indexing="ij")).reshape(dims - 1, -1).T:
+        point = centre.astype(np.float64).copy()
+        point[:-1] += shift  # the tangent axes: every numpy axis but x
+        expected = expected + one_face_fluence(shape, point, (0.0,) * (dims - 1) + (1.0,), power / 3 ** (dims - 1))
+    expected[solid] = 0.0
+    np.testing.assert_allclose(bounce_fluence(scene, [sun], face_samples=3), expected, rtol=1e-12, atol=0)
+    np.testing.assert_array_equal(bounce_fluence(scene, [sun], face_samples=1), bounce_fluence(scene, [sun]))
+    with pytest.raises(FlowlightError, match="face_samples"):
+        bounce_fluence(scene, [sun], face_samples=0)
 
 
 @pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])

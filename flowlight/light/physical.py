@@ -69,7 +69,7 @@ def convergence_check(scene: Scene, *, source_samples: int = 4) -> float:
     return float(np.abs(fine[mask] - coarse[mask]).max() / np.abs(fine[mask]).max())
 
 
-def bounce_fluence(scene: Scene, lights, faces=None) -> np.ndarray:
+def bounce_fluence(scene: Scene, lights, faces=None, face_samples: int = 1) -> np.ndarray:
     """The physical fluence of one diffuse bounce at every cell centre (grid + (C,)).
 
     Each exposed face of a solid cell, lit by the direct lights (the rule of
@@ -80,7 +80,16 @@ def bounce_fluence(scene: Scene, lights, faces=None) -> np.ndarray:
     normal, giving fluence ``I / r^2`` (3D) or ``I / r`` (2D), times the transmittance of
     the path (the face's own wall cell not counted). Add the direct light of the cells
     (:func:`flowlight.light.direct.direct_light`) for direct plus one bounce.
+
+    ``face_samples`` s > 1 splits each face into s^(d-1) equal parts, each such a source
+    of ``P / s^(d-1)`` at its centre (the face's P unchanged: received at the face's
+    centre): one point a face is far from converged in the cells right in front of a
+    wall (measured on the 16^3 Cornell box: splitting into 3 x 3 changes the fluence by
+    39% max, 17% L2; docs/study.md, "Two models").
     """
+    if int(face_samples) != face_samples or face_samples < 1:
+        raise FlowlightError(f"face_samples: {face_samples} is not a whole number >= 1")
+    face_samples = int(face_samples)
     faces = exposed_faces(scene.transmittance) if faces is None else faces
     out = np.zeros((scene.cells, scene.channels))
     if scene.albedo is None or not len(faces.solid):
@@ -95,18 +104,25 @@ def bounce_fluence(scene: Scene, lights, faces=None) -> np.ndarray:
     open_ = scene.transmittance.ravel() > 0
     targets_open = targets[open_]
     lambert = np.pi if dims == 3 else 2.0
+    offsets = (np.arange(face_samples) + 0.5) / face_samples - 0.5  # along each tangent axis
+    share = 1.0 / face_samples ** (dims - 1)
+    rows_open = np.nonzero(open_)[0]
     for f in np.nonzero(power.any(axis=1))[0]:
-        centre = faces.centres[f][::-1]  # (x, y[, z]) -> numpy order
-        normal = faces.normals[f][::-1]
-        delta = targets_open - centre
-        r = np.sqrt((delta**2).sum(axis=1))
-        cos = np.maximum(0.0, (delta @ normal) / np.maximum(r, 1e-12))
-        lit = cos > 0
-        if not lit.any():
-            continue
-        depth = optical_depths(tau, shape, centre, targets_open[lit], np.full(int(lit.sum()), faces.solid[f]), count_start=True)
-        spread = 1.0 / (r[lit] ** 2) if dims == 3 else 1.0 / r[lit]
-        weight = cos[lit] / lambert * spread * np.exp(-depth)
-        rows = np.nonzero(open_)[0][lit]
-        out[rows] += weight[:, None] * power[f][None, :]
+        normal = faces.normals[f][::-1]  # (x, y[, z]) -> numpy order
+        tangents = [k for k in range(dims) if normal[k] == 0]
+        for shift in np.array(np.meshgrid(*[offsets] * (dims - 1), indexing="ij")).reshape(dims - 1, -1).T:
+            centre = faces.centres[f][::-1].astype(np.float64).copy()
+            centre[tangents] += shift
+            delta = targets_open - centre
+            r = np.sqrt((delta**2).sum(axis=1))
+            cos = np.maximum(0.0, (delta @ normal) / np.maximum(r, 1e-12))
+            lit = cos > 0
+            if not lit.any():
+                continue
+            depth = optical_depths(tau, shape, centre, targets_open[lit], np.full(int(lit.sum()), faces.solid[f]), count_start=True)
+            spread = 1.0 / (r[lit] ** 2) if dims == 3 else 1.0 / r[lit]
+            weight = cos[lit] / lambert * spread * np.exp(-depth)
+            if face_samples > 1:
+                weight = weight * share
+            out[rows_open[lit]] += weight[:, None] * power[f][None, :]
     return out.reshape(scene.shape + (scene.channels,))

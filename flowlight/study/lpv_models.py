@@ -25,11 +25,14 @@ from flowlight.model.lpv import LpvConfig, constants, directional_from_faces, lp
 from flowlight.model.steady import steady_state
 from flowlight.solve.simulation import Simulation
 from flowlight.study.formatting import md_table, num
-from flowlight.study.measures import RING_SAMPLES, fit_power, model_error, model_mask, radial_profile, ring_anisotropy
+from flowlight.study.measures import RING_SAMPLES, convergence_error, fit_power, model_error, model_mask, radial_profile, ring_anisotropy
 from flowlight.study.scenes import Profile, diagonal_gap_scene, open_field, shadow_scene, thin_wall_scene
 
 FACE_KERNEL = {2: 4, 3: 6}
 MODELS = ("flow", "lpv")
+BOUNCE_ROWS = MODELS + ("lpv isotropic faces",)
+"""The one-bounce table's rows: each model, and the lpv with its lit faces isotropic (no
+directional part D): what the clamped-cosine lobes change."""
 
 
 def lpv_light(scene, directional=None) -> np.ndarray:
@@ -45,29 +48,36 @@ def steady(scene, model: str, kernel: int | None = None) -> np.ndarray:
     return steady_state(scene, kernel=kernel or FACE_KERNEL[scene.dims])
 
 
-def cornell_one_bounce(n: int) -> dict:
+def cornell_one_bounce(n: int, face_samples: int = 1) -> dict:
     """The Cornell box of edge ``n`` without lamps, one point light under the ceiling:
     the scene, its direct light, the lit faces and what they receive, and the physical
-    one-bounce fluence (with the seconds it took)."""
+    one-bounce fluence with ``face_samples`` per face edge (with the seconds it took),
+    and how much it moved from one point a face (``reference_change``: relative max and
+    L2 over the compared cells)."""
     scene = cornell(n, lamps=False)
     lights = [PointLight(position=(n / 2, 2.5, n / 2), intensity=1000.0 * (n / 16) ** 2)]
     faces = exposed_faces(scene.transmittance)
     direct, received = direct_light(scene, lights, faces)
     start = time.perf_counter()
-    physical = bounce_fluence(scene, lights, faces)
-    return dict(scene=scene, lights=lights, faces=faces, direct=direct, received=received, physical=physical, physical_seconds=time.perf_counter() - start)
+    physical = bounce_fluence(scene, lights, faces, face_samples=face_samples)
+    seconds = time.perf_counter() - start
+    coarse = bounce_fluence(scene, lights, faces) if face_samples > 1 else physical
+    change = convergence_error(coarse[model_mask(scene)], physical[model_mask(scene)])
+    return dict(scene=scene, lights=lights, faces=faces, direct=direct, received=received, physical=physical, physical_seconds=seconds,
+                face_samples=face_samples, reference_change=dict(max=change.max, l2=change.l2))
 
 
-def bounce_light(case: dict, model: str, tolerance: float = 1e-4) -> tuple[np.ndarray, int, float]:
+def bounce_light(case: dict, model: str, tolerance: float = 1e-4, lobes: bool = True) -> tuple[np.ndarray, int, float]:
     """The model's one-bounce light run to an estimated ``tolerance``: (light, iterations,
     seconds). Both inject the lit faces' ``b = albedo * received`` in front of them
     (docs/bounce.md); the lpv adds its directional part, a clamped-cosine lobe about each
-    face's normal (DESIGN.md, :func:`flowlight.model.lpv.directional_from_faces`)."""
+    face's normal (DESIGN.md, :func:`flowlight.model.lpv.directional_from_faces`), unless
+    ``lobes`` is False (the ablation: the lpv with isotropic faces, as the flow's)."""
     scene, faces = case["scene"], case["faces"]
     start = time.perf_counter()
     emission = bounce_emission(scene, faces, case["received"])
     with Simulation(scene.replace(emission=emission.astype(np.float32)), model=model) as sim:
-        if model == "lpv":
+        if model == "lpv" and lobes:
             albedo = scene.albedo.reshape(scene.cells, scene.channels).astype(np.float64)
             b = albedo[faces.solid] * case["received"]
             sim.set_directional(directional_from_faces(scene.shape, scene.channels, faces.open, faces.normals, b))
@@ -140,7 +150,10 @@ def measure_lpv_models(profile: Profile) -> dict:
         for name, light in (("flow k4", steady_state(scene, kernel=4)), ("flow k8", steady_state(scene, kernel=8)), ("lpv", lpv_light(scene))):
             v = light[..., 0]
             data[f"leak-{scene.name}-{name}"] = dict(front=float(v[:, : n // 2].mean()), behind=float(v[:, n // 2 + 2 :].mean()))
-    case = cornell_one_bounce(profile.cornell)
+    # each lit face as s x s Lambertian points (Profile.bounce_face_samples): one point a
+    # face is 39% (max) off in front of the walls on the 16^3 box, where it favoured the
+    # isotropic injection
+    case = cornell_one_bounce(profile.cornell, profile.bounce_face_samples)
     mask = model_mask(case["scene"])
     q = max(1, profile.cornell // 3)
     near = (slice(q, profile.cornell - q), slice(q, profile.cornell - q), slice(1, 3))
@@ -149,9 +162,10 @@ def measure_lpv_models(profile: Profile) -> dict:
         v = np.asarray(field, np.float64)[near].reshape(-1, 3).mean(axis=0)
         return float(v[0] / v[1])
 
-    bounce = dict(n=profile.cornell, physical_seconds=case["physical_seconds"], physical_red_over_green=red_over_green(case["physical"]))
-    for model in MODELS:
-        light, iterations, seconds = bounce_light(case, model)
+    bounce = dict(n=profile.cornell, physical_seconds=case["physical_seconds"], physical_red_over_green=red_over_green(case["physical"]),
+                  face_samples=case["face_samples"], reference_change=case["reference_change"])
+    for model, lobes in (("flow", True), ("lpv", True), ("lpv isotropic faces", False)):
+        light, iterations, seconds = bounce_light(case, model.split()[0], lobes=lobes)
         total, _ = model_error(light + case["direct"], case["direct"] + case["physical"], mask)
         indirect, _ = model_error(light, case["physical"], mask)
         bounce[model] = dict(total_l2=total.l2, total_max=total.max, indirect_l2=indirect.l2, indirect_max=indirect.max, red_over_green=red_over_green(light), iterations=iterations, seconds=seconds)
@@ -181,8 +195,13 @@ def markdown_lpv_models(data: dict, profile: Profile) -> str:
     b = data["bounce"]
     bounce_rows = [
         [model, num(b[model]["total_l2"]), num(b[model]["total_max"]), num(b[model]["indirect_l2"]), num(b[model]["indirect_max"]), num(b[model]["red_over_green"]), f"{b[model]['iterations']}", num(b[model]["seconds"])]
-        for model in MODELS
+        for model in BOUNCE_ROWS if model in b
     ]
+    reference = ""
+    if b.get("face_samples", 1) > 1:
+        change = b["reference_change"]
+        reference = (f" (each lit face {b['face_samples']} x {b['face_samples']} Lambertian points; one point a face, "
+                     f"the colour-bleeding section's, differs from it by {num(change['max'])} max, {num(change['l2'])} L2)")
     bounce_rows.append(["physical one bounce", "0", "0", "0", "0", num(b["physical_red_over_green"]), "-", num(b["physical_seconds"])])
     return "\n".join(
         [
@@ -227,8 +246,9 @@ def markdown_lpv_models(data: dict, profile: Profile) -> str:
             "",
             f"**One bounce** (the colour-bleeding section's Cornell box, {b['n']}^3, one point "
             "light): each model's bounce run to an estimated 1e-4 (the lpv's lit faces inject a "
-            "clamped-cosine lobe, the flow's an isotropic emission of the same power), against "
-            "the physical one-bounce reference; red over green in the cells in front of the red "
+            "clamped-cosine lobe, the flow's an isotropic emission of the same power; the row "
+            "\"lpv isotropic faces\" leaves the lobes' directional part out), against "
+            f"the physical one-bounce reference{reference}; red over green in the cells in front of the red "
             "wall (1: no bleeding).",
             "",
             md_table(["field", "direct + bounce L2", "direct + bounce max", "bounce L2", "bounce max", "red / green", "iterations", "seconds"], bounce_rows),
