@@ -10,6 +10,11 @@
        V'  = T * S + J
    Each operation rounds once (FP_CONTRACT OFF); sg * c is exact.
 
+   Written on scalars, the face terms and the channels unrolled by macros (FACE,
+   CHANNEL): a loop over the channels or private coefficient arrays kept PoCL from
+   vectorising the work-item loop (measured on a loaded 2-core machine: 20 to 70 times
+   slower, the same bits).
+
      DIMS            2 or 3;  CHANNELS  1 or 3
      BOUNDARY_CLAMP  neighbour coordinates clamped to the grid; otherwise the padded
                      buffers' one-cell halo holds the boundary value (dark: 0; sky:
@@ -39,25 +44,77 @@ typedef float real;
 #define NB_INDEX(dz, dy, dx) (ip + (dz) * SZ + (dy) * SY + (dx))
 #endif
 
-/* One face offset's contribution: coefficient index a of the axis it moves along, its
-   sign sg, the axis factor af (1 and unused without AXIS). */
-inline __attribute__((always_inline)) void face_term(real S[M], global const real* restrict s,
-    const int P, const int nb, const int a, const real sg, const real af, const bool first,
-    const real c00, const real c0a, const real ca0, const real caa, const real ctt)
-{
-    const real u0 = s[nb];
-    const real ua = s[a * P + nb];
-    real p[M];
-    p[0] = c00 * u0 + (sg * c0a) * ua;
-    for (int t = 1; t < M; ++t)
-        p[t] = t == a ? (sg * ca0) * u0 + caa * ua : ctt * s[t * P + nb];
+/* One face offset's contribution, written out per coefficient on scalars (no private
+   arrays, no loops over coefficients: PoCL's work-item loop then vectorises the kernel
+   as it does the flow's). A is the coefficient index of the axis the offset moves along
+   (a literal, so the choice of each coefficient's rule folds at compile time), SG its
+   sign, AF the axis factor (unused without AXIS), FIRST whether S starts here. */
+#define TERM(t, A, SG, u0, ua, ut) ((t) == (A) ? ((SG) * ca0) * (u0) + caa * (ua) : ctt * (ut))
 #ifdef AXIS
-    for (int t = 0; t < M; ++t)
-        p[t] = af * p[t];
+#define FACTOR(AF, p) ((AF) * (p))
+#else
+#define FACTOR(AF, p) (p)
 #endif
-    for (int t = 0; t < M; ++t)
-        S[t] = first ? p[t] : S[t] + p[t];
-}
+#define ACC(FIRST, S, p) S = (FIRST) ? (p) : S + (p)
+#if DIMS == 3
+#define FACE(NB, A, SG, AF, FIRST) do { \
+        const int nb_ = (NB); \
+        const real u0_ = s[nb_], u1_ = s[P + nb_], u2_ = s[2 * P + nb_], u3_ = s[3 * P + nb_]; \
+        const real ua_ = (A) == 1 ? u1_ : (A) == 2 ? u2_ : u3_; \
+        const real q0_ = FACTOR(AF, c00 * u0_ + ((SG) * c0a) * ua_); \
+        const real q1_ = FACTOR(AF, TERM(1, A, SG, u0_, ua_, u1_)); \
+        const real q2_ = FACTOR(AF, TERM(2, A, SG, u0_, ua_, u2_)); \
+        const real q3_ = FACTOR(AF, TERM(3, A, SG, u0_, ua_, u3_)); \
+        ACC(FIRST, S0, q0_); ACC(FIRST, S1, q1_); ACC(FIRST, S2, q2_); ACC(FIRST, S3, q3_); \
+    } while (0)
+#else
+#define FACE(NB, A, SG, AF, FIRST) do { \
+        const int nb_ = (NB); \
+        const real u0_ = s[nb_], u1_ = s[P + nb_], u2_ = s[2 * P + nb_]; \
+        const real ua_ = (A) == 1 ? u1_ : u2_; \
+        const real q0_ = FACTOR(AF, c00 * u0_ + ((SG) * c0a) * ua_); \
+        const real q1_ = FACTOR(AF, TERM(1, A, SG, u0_, ua_, u1_)); \
+        const real q2_ = FACTOR(AF, TERM(2, A, SG, u0_, ua_, u2_)); \
+        ACC(FIRST, S0, q0_); ACC(FIRST, S1, q1_); ACC(FIRST, S2, q2_); \
+    } while (0)
+#endif
+
+/* One channel of one cell: the face terms in the order of K, then V' = T * S + J. */
+#if DIMS == 3
+/* K = (-1,0,0) (0,-1,0) (0,0,-1) (0,0,1) (0,1,0) (1,0,0); numpy axes z, y, x are
+   coefficients 3, 2, 1 */
+#define CHANNEL(CH) do { \
+        global const real* restrict s = src + (size_t)((CH) * M) * P; \
+        global real* restrict out = dst + (size_t)((CH) * M) * P + ip; \
+        global const real* restrict inj = injection + (size_t)((CH) * M) * N + j; \
+        real S0, S1, S2, S3; \
+        FACE(NB_INDEX(-1, 0, 0), 3, (real)1, a0, true); \
+        FACE(NB_INDEX(0, -1, 0), 2, (real)1, a1, false); \
+        FACE(NB_INDEX(0, 0, -1), 1, (real)1, a2, false); \
+        FACE(NB_INDEX(0, 0, 1), 1, (real)-1, a2, false); \
+        FACE(NB_INDEX(0, 1, 0), 2, (real)-1, a1, false); \
+        FACE(NB_INDEX(1, 0, 0), 3, (real)-1, a0, false); \
+        out[0] = t * S0 + inj[0]; \
+        out[P] = t * S1 + inj[N]; \
+        out[2 * P] = t * S2 + inj[2 * N]; \
+        out[3 * P] = t * S3 + inj[3 * N]; \
+    } while (0)
+#else
+/* K = (-1,0) (0,-1) (0,1) (1,0); numpy axes y, x are coefficients 2, 1 */
+#define CHANNEL(CH) do { \
+        global const real* restrict s = src + (size_t)((CH) * M) * P; \
+        global real* restrict out = dst + (size_t)((CH) * M) * P + ip; \
+        global const real* restrict inj = injection + (size_t)((CH) * M) * N + j; \
+        real S0, S1, S2; \
+        FACE(NB_INDEX(0, -1, 0), 2, (real)1, a0, true); \
+        FACE(NB_INDEX(0, 0, -1), 1, (real)1, a1, false); \
+        FACE(NB_INDEX(0, 0, 1), 1, (real)-1, a1, false); \
+        FACE(NB_INDEX(0, 1, 0), 2, (real)-1, a0, false); \
+        out[0] = t * S0 + inj[0]; \
+        out[P] = t * S1 + inj[N]; \
+        out[2 * P] = t * S2 + inj[2 * N]; \
+    } while (0)
+#endif
 
 /* One iteration over the whole grid: global size (nx, ny[, nz]). */
 kernel void lpv(global const real* restrict src, global real* restrict dst,
@@ -101,26 +158,11 @@ kernel void lpv(global const real* restrict src, global real* restrict dst,
     const real a0 = 1, a1 = 1, a2 = 1;
 #endif
     const real t = transmittance[j];
-    for (int ch = 0; ch < CHANNELS; ++ch) {
-        global const real* restrict s = src + (size_t)(ch * M) * P;
-        real S[M];
-#if DIMS == 3
-        /* K = (-1,0,0) (0,-1,0) (0,0,-1) (0,0,1) (0,1,0) (1,0,0); numpy axes z, y, x are
-           coefficients 3, 2, 1 */
-        face_term(S, s, P, NB_INDEX(-1, 0, 0), 3, (real)1, a0, true, c00, c0a, ca0, caa, ctt);
-        face_term(S, s, P, NB_INDEX(0, -1, 0), 2, (real)1, a1, false, c00, c0a, ca0, caa, ctt);
-        face_term(S, s, P, NB_INDEX(0, 0, -1), 1, (real)1, a2, false, c00, c0a, ca0, caa, ctt);
-        face_term(S, s, P, NB_INDEX(0, 0, 1), 1, (real)-1, a2, false, c00, c0a, ca0, caa, ctt);
-        face_term(S, s, P, NB_INDEX(0, 1, 0), 2, (real)-1, a1, false, c00, c0a, ca0, caa, ctt);
-        face_term(S, s, P, NB_INDEX(1, 0, 0), 3, (real)-1, a0, false, c00, c0a, ca0, caa, ctt);
-#else
-        /* K = (-1,0) (0,-1) (0,1) (1,0); numpy axes y, x are coefficients 2, 1 */
-        face_term(S, s, P, NB_INDEX(0, -1, 0), 2, (real)1, a0, true, c00, c0a, ca0, caa, ctt);
-        face_term(S, s, P, NB_INDEX(0, 0, -1), 1, (real)1, a1, false, c00, c0a, ca0, caa, ctt);
-        face_term(S, s, P, NB_INDEX(0, 0, 1), 1, (real)-1, a1, false, c00, c0a, ca0, caa, ctt);
-        face_term(S, s, P, NB_INDEX(0, 1, 0), 2, (real)-1, a0, false, c00, c0a, ca0, caa, ctt);
+    /* the channels written out, not looped: a loop over them keeps PoCL from
+       vectorising the work-item loop (measured: 3 channels 20x slower than 1) */
+    CHANNEL(0);
+#if CHANNELS == 3
+    CHANNEL(1);
+    CHANNEL(2);
 #endif
-        for (int i = 0; i < M; ++i)
-            dst[(size_t)(ch * M + i) * P + ip] = t * S[i] + injection[(size_t)(ch * M + i) * N + j];
-    }
 }
