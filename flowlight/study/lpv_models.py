@@ -185,8 +185,8 @@ def markdown_lpv_models(data: dict, profile: Profile) -> str:
     for dims in (2, 3):
         case = data[f"aniso-{dims}d"]
         names = ("physical",) + MODELS + tuple(f"{model} after N" for model in MODELS)
-        rows = [[name.replace("after N", f"after {case['transient']}")] + [f"{num(ring['cv'])}, {num(ring['diagonal_over_axis'])}" for ring in case[name]] for name in names]
-        aniso_tables += [f"{dims}D, {'a ring' if dims == 2 else 'a shell'} of radius r (CV, diagonal / axis):", "", md_table(["field"] + [f"r = {r}" for r in case["radii"]], rows), ""]
+        ring_rows = [[name.replace("after N", f"after {case['transient']}")] + [f"{num(ring['cv'])}, {num(ring['diagonal_over_axis'])}" for ring in case[name]] for name in names]
+        aniso_tables += [f"{dims}D, {'a ring' if dims == 2 else 'a shell'} of radius r (CV, diagonal / axis):", "", md_table(["field"] + [f"r = {r}" for r in case["radii"]], ring_rows), ""]
         f = data[f"falloff-{dims}d"]
         falloff_rows.append([f"{dims}D"] + [num(f[name]) for name in ("physical",) + MODELS])
     leak_rows = []
