@@ -28,6 +28,9 @@ def test_quick_study_writes_the_report_and_its_figures(tmp_path, capsys):
     assert figures["precision"]["float32"]["stopped_by"] == "tolerance"
     assert figures["precision"]["float16"]["error"] > figures["precision"]["float32"]["error"]
     assert figures["kernels"]["gap-k4"]["behind"] == 0.0 < figures["kernels"]["gap-k8"]["behind"]
+    # spreading, kernel 4 reaches the diagonals late (a diamond), kernel 8 early (a square)
+    k4, k8 = (figures["kernels"][f"ring-2d-k{k}"]["spreading"][-1]["diagonal_over_axis"] for k in (4, 8))
+    assert k4 < 1 < k8, (k4, k8)
     assert {row["backend"] for row in figures["methods"].values()} >= {"numpy"}
     for row in figures["methods"].values():
         assert row["multigrid_error"] <= 1e-3 and row["plain_error"] <= 1e-3

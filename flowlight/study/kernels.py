@@ -1,17 +1,19 @@
 """The kernels section: how far each neighbourhood kernel's steady state is from physical
 light beside a free-standing wall (model error, light that bends into the shadow, cost
-per cell update), how anisotropic each is in open space (diagonal against axis), and
+per cell update), how anisotropic each is in open space (a ring measure:
+:func:`flowlight.study.measures.ring_anisotropy`), and
 how much light each leaks through a wall whose cells meet only at corners.
 """
 
 from __future__ import annotations
 
-import math
+import numpy as np
 
 from flowlight.light.physical import fluence
 from flowlight.model.steady import steady_state
+from flowlight.solve.simulation import Simulation
 from flowlight.study.formatting import md_table, num
-from flowlight.study.measures import model_error, model_mask
+from flowlight.study.measures import RING_SAMPLES, model_error, model_mask, ring_anisotropy, ring_radii
 from flowlight.study.scenes import Profile, diagonal_gap_scene, open_field, shadow_scene
 from flowlight.study.timing import time_per_iteration
 
@@ -30,8 +32,9 @@ def _open_edge(profile: Profile, dims: int) -> int:
 def measure_kernels(profile: Profile) -> dict:
     """``{dims}d-k{k}``: model error (l2, max), ``shadow_light`` (mean scaled flow light
     where physical light is zero, over the mean physical light) and ``seconds`` per
-    iteration; ``aniso-{dims}d-k{k}``: the light at about the same ``distance`` (axis,
-    diagonal) along an ``axis`` and a ``diagonal``; ``gap-k{k}``: mean light in ``front``
+    iteration; ``ring-{dims}d-k{k}``: the ring anisotropy around a light in open space at
+    ``radii``, of the ``steady`` state and of the light ``spreading`` after ``transient``
+    = n/2 iterations from dark; ``gap-k{k}``: mean light in ``front``
     of and ``behind`` the zigzag wall."""
     data = {}
     for dims, kernels in SHADOW_KERNELS:
@@ -49,14 +52,18 @@ def measure_kernels(profile: Profile) -> dict:
     for dims, kernels in SHADOW_KERNELS:
         n = _open_edge(profile, dims)
         scene = open_field(n, dims)
-        c = n // 2
-        r = max(2, n // 4)
+        centre = (n // 2 + 0.5,) * dims
+        radii = ring_radii(n)
         for k in kernels:
-            flow = steady_state(scene, kernel=k)[..., 0]
-            axis = flow[(c,) * (dims - 1) + (c + r,)]
-            d = round(r / math.sqrt(dims))
-            diagonal = flow[(c + d,) * dims]
-            data[f"aniso-{dims}d-k{k}"] = dict(axis=float(axis), diagonal=float(diagonal), distance=(r, d * math.sqrt(dims)))
+            steady = steady_state(scene, kernel=k)
+            with Simulation(scene, kernel=k) as sim:
+                sim.run(n // 2)
+                spreading = sim.light.astype(np.float64)
+            data[f"ring-{dims}d-k{k}"] = dict(
+                radii=radii, transient=n // 2,
+                steady=[ring_anisotropy(steady, centre, r) for r in radii],
+                spreading=[ring_anisotropy(spreading, centre, r) for r in radii],
+            )
     gap = diagonal_gap_scene(profile.shadow2d)
     n = profile.shadow2d
     for k in GAP_KERNELS:
@@ -69,17 +76,22 @@ def measure_kernels(profile: Profile) -> dict:
 
 def markdown_kernels(data: dict, profile: Profile) -> str:
     """The section's Markdown from :func:`measure_kernels`'s figures."""
-    rows, aniso_rows, leak_rows = [], [], []
+    rows, leak_rows = [], []
     for dims, kernels in SHADOW_KERNELS:
         cells = _shadow_edge(profile, dims) ** dims
         for k in kernels:
             case = data[f"{dims}d-k{k}"]
             rows.append([f"{dims}D", k, num(case["l2"]), num(case["max"]), num(case["shadow_light"]), num(case["seconds"] * 1e6 / cells * 1e3, 3)])
+    aniso_tables = []
     for dims, kernels in SHADOW_KERNELS:
-        for k in kernels:
-            case = data[f"aniso-{dims}d-k{k}"]
-            r, diagonal_distance = case["distance"]
-            aniso_rows.append([f"{dims}D", k, f"{r}", num(diagonal_distance), num(case["diagonal"] / case["axis"])])
+        cases = [(k, data[f"ring-{dims}d-k{k}"]) for k in kernels if f"ring-{dims}d-k{k}" in data]
+        if not cases:
+            continue
+        aniso_rows = [[f"k{k}"] + [f"{num(g['cv'])}, {num(g['diagonal_over_axis'])}" for g in case["steady"]] for k, case in cases]
+        aniso_rows += [[f"k{k} after {case['transient']}"] + [f"{num(g['cv'])}, {num(g['diagonal_over_axis'])}" for g in case["spreading"]] for k, case in cases]
+        edge = _open_edge(profile, dims)
+        aniso_tables += [f"{dims}D, {edge}^{dims}, {'a ring' if dims == 2 else 'a shell'} of radius r (CV, diagonal / axis):", "",
+                         md_table(["kernel"] + [f"r = {r}" for r in cases[0][1]["radii"]], aniso_rows), ""]
     for k in GAP_KERNELS:
         case = data[f"gap-k{k}"]
         leak_rows.append([k, num(case["behind"] / case["front"])])
@@ -96,13 +108,15 @@ def markdown_kernels(data: dict, profile: Profile) -> str:
             "",
             md_table(["dims", "kernel", "model error L2", "model error max", "light in the shadow", "ns / cell update"], rows),
             "",
-            "**Anisotropy** (open field, one light at the centre): the steady-state light at "
-            "about the same distance along a diagonal, relative to along an axis (1 would be "
-            "isotropic; the diagonal distance is the nearest lattice point, so compare the "
-            "kernels with each other rather than with 1).",
+            "**Anisotropy** (open field, dark boundary, one light at the centre): the light "
+            f"sampled (bi/trilinear) on a ring (2D, {RING_SAMPLES[2]} angles) or shell (3D, "
+            f"{RING_SAMPLES[3]} directions) of radius r around it; each cell gives the coefficient "
+            "of variation over the ring (std / mean: 0 is round) and the mean light along the "
+            "diagonals (3D: the body diagonals) over the mean along the axes (1 is round): the "
+            "steady state, then the light after n/2 iterations from dark, still spreading (the "
+            "\"square light\"). The physical light's own figures are in the two-models section.",
             "",
-            md_table(["dims", "kernel", "axis distance", "diagonal distance", "diagonal / axis"], aniso_rows),
-            "",
+            *aniso_tables,
             "**Leaks through diagonal gaps**: a zigzag wall whose cells meet only at corners "
             "splits a room; the mean light behind it relative to in front.",
             "",

@@ -25,7 +25,7 @@ from flowlight.model.lpv import LpvConfig, constants, directional_from_faces, lp
 from flowlight.model.steady import steady_state
 from flowlight.solve.simulation import Simulation
 from flowlight.study.formatting import md_table, num
-from flowlight.study.measures import RING_SAMPLES, convergence_error, fit_power, model_error, model_mask, radial_profile, ring_anisotropy
+from flowlight.study.measures import RING_SAMPLES, convergence_error, fit_power, model_error, model_mask, radial_profile, ring_anisotropy, ring_radii
 from flowlight.study.scenes import Profile, diagonal_gap_scene, open_field, shadow_scene, thin_wall_scene
 
 FACE_KERNEL = {2: 4, 3: 6}
@@ -83,13 +83,6 @@ def bounce_light(case: dict, model: str, tolerance: float = 1e-4, lobes: bool = 
             sim.set_directional(directional_from_faces(scene.shape, scene.channels, faces.open, faces.normals, b))
         result = sim.run_to(tolerance)
         return sim.light.astype(np.float64), result.iterations, time.perf_counter() - start
-
-
-def ring_radii(n: int) -> list[int]:
-    """The radii the anisotropy is measured at in an open field of edge n: 2, 4, n/8,
-    3n/16, n/4 (whole cells, each once), up to n/4, so that a ring stays well inside the
-    dark boundary (whose square shape makes the far light square in every model)."""
-    return sorted({r for r in (2, 4, n // 8, 3 * n // 16, n // 4) if 2 <= r <= max(2, n // 4)})
 
 
 def anisotropy(scene, fields: dict, centre) -> dict:

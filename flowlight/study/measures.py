@@ -122,6 +122,13 @@ def ring_directions(dims: int, count: int | None = None) -> np.ndarray:
     return np.stack([rho * np.cos(phi), rho * np.sin(phi), z], axis=1)
 
 
+def ring_radii(n: int) -> list[int]:
+    """The radii the anisotropy is measured at in an open field of edge n: 2, 4, n/8,
+    3n/16, n/4 (whole cells, each once), up to n/4, so that a ring stays well inside the
+    dark boundary (whose square shape makes the far light square in every model)."""
+    return sorted({r for r in (2, 4, n // 8, 3 * n // 16, n // 4) if 2 <= r <= max(2, n // 4)})
+
+
 def ring_anisotropy(light: np.ndarray, centre, radius: float, count: int | None = None) -> dict:
     """The light (grid + (C,), channels averaged) on the ring or shell of ``radius``
     cells around ``centre`` ((x, y[, z]) cell units, DESIGN.md's positions): ``spread``
