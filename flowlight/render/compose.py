@@ -91,10 +91,13 @@ def simulate(scene, iterations: int | None = None, tolerance: float | None = 1e-
         return sim.coefficients if model == "lpv" else sim.light
 
 
-def lit_volume(scene, lights, tolerance: float = 1e-3, further_bounces: bool = False, max_frames: int = 200):
+def lit_volume(scene, lights, tolerance: float = 1e-3, further_bounces: bool = False, max_frames: int = 200, model: str = "flow"):
     """The volume lit by direct lights (:mod:`flowlight.light.direct`): the flow of the
     scene's own emission plus the bounce of the lights off its walls (albedo), run to
     ``tolerance``, plus the direct light at every open cell: direct plus indirect.
+    ``model="lpv"``: light propagation volumes lit the same way
+    (:mod:`flowlight.light.lpv_frame`), returned as coefficients, grid + (C, d + 1), the
+    direct light added as beams.
 
     With ``further_bounces`` the walls cast the volume's light again each frame, so the
     light is run frame by frame (4 x the grid's largest side iterations each) until the
@@ -102,7 +105,7 @@ def lit_volume(scene, lights, tolerance: float = 1e-3, further_bounces: bool = F
     d the frame's change relative to the largest light, rho how much d shrank over the
     frame (DESIGN.md "Steady state and convergence"). A FlowlightError says, with the
     estimate, when ``max_frames`` frames do not get there."""
-    sim = Simulation(scene)
+    sim = Simulation(scene, model=model)
     try:
         lit = LitSimulation(sim, lights, further_bounces=further_bounces)
         if further_bounces:
@@ -123,9 +126,10 @@ def lit_volume(scene, lights, tolerance: float = 1e-3, further_bounces: bool = F
                     f"estimated error {estimate:.2e}, the last frame changed the light by {change:.2e} (relative)"
                 )
         else:
-            sim.set_scene(scene.replace(emission=lit.frame_emission()))
+            lit.upload(*lit.frame_injection())
             _check_settled(sim.run_to(tolerance), "point-light")
-        return lit.total_light().astype(np.float32)
+        total = lit.total_coefficients() if model == "lpv" else lit.total_light()
+        return total.astype(np.float32)
     finally:
         sim.release()
 
@@ -252,7 +256,7 @@ def render(
         renderer = Renderer(ctx) if ctx is not None else default_renderer()
     if scene.dims == 2:
         display, linear, position, normal = renderer.draw_2d(light, scene, objects, (width, height), exposure)
-        result = Rendering(_quantise(display), linear[..., :3], position, normal, exposure, mode, None, title=title or _title(source, scene, mode, None, fudge))
+        result = Rendering(_quantise(display), linear[..., :3], position, normal, exposure, mode, None, title=title or _title(source, scene, mode, None, None if lpv else fudge))
     else:
         camera = camera or Camera()
         light_sets = []
@@ -261,7 +265,7 @@ def render(
         elif mode == "fixed-function":
             light_sets = [object_lights(object_light, obj, strategy, int(lights_per_object), fudge) for obj in objects]
         display, linear, position, normal = renderer.draw_3d(light, walls, surfaces, mode, camera, (width, height), fudge, exposure, light_sets, coefficients=coefficients)
-        result = Rendering(_quantise(display), linear[..., :3], position, normal, exposure, mode, camera, walls, surfaces, light_sets, title or _title(source, scene, mode, camera, fudge))
+        result = Rendering(_quantise(display), linear[..., :3], position, normal, exposure, mode, camera, walls, surfaces, light_sets, title or _title(source, scene, mode, camera, None if lpv else fudge))
     result.model = model
     if out is not None:
         write_rendering(out, result)
@@ -278,13 +282,15 @@ def fit_aspect(grid_shape, size) -> tuple[int, int]:
     return width, max(1, round(width * ny / nx))
 
 
-def _title(source, scene: Scene, mode: str, camera: Camera | None, fudge: float) -> str:
+def _title(source, scene: Scene, mode: str, camera: Camera | None, fudge: float | None) -> str:
+    """The PNG's title; ``fudge`` None: the lpv model, which takes none (its model named instead)."""
     name = str(source) if source is not None else scene.name or "scene"
     grid = "x".join(str(n) for n in scene.shape[::-1])
     if camera is None:
         return f"{name} ({grid}): the light field"
     view = f"yaw {camera.yaw:g}, pitch {camera.pitch:g}" + (f", distance {camera.distance:g}" if camera.distance is not None else "")
-    return f"{name} ({grid}): {mode}, fudge {fudge:g}, {view}"
+    how = "lpv" if fudge is None else f"fudge {fudge:g}"
+    return f"{name} ({grid}): {mode}, {how}, {view}"
 
 
 def _quantise(display: np.ndarray) -> np.ndarray:
