@@ -111,9 +111,42 @@ def backend(request):
     return "gl", GLOptions(context=ctx, pack="off")
 
 
+# The resident frame beyond the fixture's two: float16 storage on both backends (the
+# light stored as half, the frame's fields float32), and on GL the column phases the
+# fixture does not use (four texels a fragment in 3D, two in 2D) and the emitters as
+# points (which the backend itself would draw into the half storage's emission texture).
+VARIANTS = {
+    "opencl-float16": ("opencl", "float16", {}),
+    "gl-float16-points": ("gl", "float16", {"emission": "points"}),
+    "gl-other-phases": ("gl", "float32", {"texels": {2: 2, 3: 4}}),
+}
+
+
+@pytest.fixture(params=list(VARIANTS))
+def variant(request):
+    """(name, options of the dimensions, precision) of a configuration with a resident
+    frame besides the ``backend`` fixture's float32 defaults."""
+    name, precision, extra = VARIANTS[request.param]
+    if name == "opencl":
+        from flowlight.backends.opencl import OpenCLOptions
+
+        options = OpenCLOptions(context=request.getfixturevalue("cl_context"))
+        return name, lambda dims: options, precision
+    from flowlight.backends.gl import GLOptions
+
+    ctx = request.getfixturevalue("gl_context")
+    chosen = lambda dims: {k: v[dims] if isinstance(v, dict) else v for k, v in extra.items()}  # noqa: E731
+    return name, lambda dims: GLOptions(context=ctx, pack="off", **chosen(dims)), precision
+
+
 def make(backend, scene, **kw):
-    name, options = backend
-    sim = Simulation(scene, backend=name, options=options)
+    """A simulation on ``backend`` (the fixture's, or a variant's) and its device frame."""
+    if len(backend) == 3:
+        name, options_of, precision = backend
+        sim = Simulation(scene, backend=name, options=options_of(scene.dims), precision=precision)
+    else:
+        name, options = backend
+        sim = Simulation(scene, backend=name, options=options)
     return sim, DynamicSimulation(sim, path="device", **kw)
 
 
@@ -209,6 +242,64 @@ def test_flow_bit_for_bit_given_the_emission(backend, dims, float_atol):
     assert_same_light(sim.light, ref.light, atol=float_atol, context=f"{dims}D resident frame")
     dyn.release()
     sim.release()
+
+
+@pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
+def test_variant_frame_matches_host_and_flows_bit_for_bit(variant, dims, float_atol):
+    """float16 storage and the other GL layouts: ``auto`` takes the device; two frames
+    with further bounces and a scratchpad give the host path's emission and direct
+    light (the tolerances above: the frame computes in float32 whatever the storage);
+    and the flow is bit for bit with the reference in the same precision given the
+    device's emission and transmittance (float16: both round to half, nearest even)."""
+    scene = room(dims)
+    lights, objects = lights_for(dims), objects_for(dims)
+    name, options_of, precision = variant
+    sim = Simulation(scene, backend=name, options=options_of(dims), precision=precision)
+    dyn = DynamicSimulation(sim, lights, objects, further_bounces=True, path="auto")
+    assert dyn.path == "device", sim.backend.describe()
+    host_sim = Simulation(scene, precision=precision)
+    host = DynamicSimulation(host_sim, lights, objects, further_bounces=True, path="host")
+    for step in range(2):
+        for d in (host, dyn):
+            d.scratchpad.add((3,) * dims, (1.0, 2.0, 0.5))
+        start = sim.light
+        dyn.frame(3)
+        host.frame(3)
+        e = host.emission()
+        assert_close(dyn.emission(), e, rtol=LIGHT_RTOL, atol=LIGHT_ATOL * e.max(), what=f"emission, frame {step}")
+        host_sim.set_light(sim.light)
+    cells, _ = direct_light(with_objects(scene, objects), lights)
+    assert_close(dyn.engine.direct_cells(), cells, rtol=LIGHT_RTOL, atol=LIGHT_ATOL * cells.max(),
+                 what="direct light of the cells")
+    ref = Simulation(scene.replace(transmittance=dyn.transmittance(), emission=dyn.emission()), precision=precision)
+    ref.set_light(start)
+    ref.step(3)
+    assert sim.light.dtype == ref.light.dtype == np.dtype(precision)
+    assert_same_light(sim.light, ref.light, atol=float_atol, context=f"{dims}D {sim.backend.describe()}")
+    dyn.release()
+    sim.release()
+
+
+def test_no_resident_frame_says_which_configuration_and_why(cl_context, gl_context):
+    """OpenCL float64 and GL's packed layout keep the host frame: ``device`` refuses
+    in one line that names the configuration, ``auto`` takes the host."""
+    from flowlight.backends.gl import GLOptions
+    from flowlight.backends.opencl import OpenCLOptions
+    from flowlight.model.errors import FlowlightError
+
+    cases = [
+        (room(2), "opencl", OpenCLOptions(context=cl_context), "float64", "float64: the resident frame computes"),
+        (room(2, channels=1), "gl", GLOptions(context=gl_context, pack="on"), "float32", "the packed GL layout"),
+        (room(2), "numpy", None, "float32", "any configuration"),
+    ]
+    for scene, name, options, precision, why in cases:
+        sim = Simulation(scene, backend=name, options=options, precision=precision)
+        with pytest.raises(FlowlightError) as info:
+            DynamicSimulation(sim, lights_for(2), path="device")
+        message = str(info.value)
+        assert why in message and "\n" not in message, message
+        assert DynamicSimulation(sim, lights_for(2), path="auto").path == "host"
+        sim.release()
 
 
 def _bytes_per_frame(backend, n: int) -> list[int]:

@@ -115,8 +115,14 @@ class Backend:
         """A :class:`ResidentFrame` that computes docs/bounce.md's frame of ``scene``
         (the static scene: walls, albedo, its own emission; no objects) in this
         backend's memory, or None where the backend has none (the numpy reference:
-        there the host computes the frame, :mod:`flowlight.light.dynamic`)."""
+        there the host computes the frame, :mod:`flowlight.light.dynamic`; and where
+        :meth:`no_resident_frame` gives a reason)."""
         return None
+
+    def no_resident_frame(self) -> str | None:
+        """Why this backend, in its configuration, has no resident frame: one line that
+        names the configuration and the reason; None where it has one."""
+        return "any configuration: it computes the frame on the host"
 
     # Shared helpers ---------------------------------------------------------------
     def residual(self) -> float:

@@ -127,13 +127,12 @@ class DynamicSimulation:
         if path == "device" and getattr(sim, "model", "flow") == "lpv":
             raise FlowlightError("path: the lpv model's frame is computed on the host (its lit faces inject a directional part); use path='host' (or 'auto')")
         if path != "host" and getattr(sim, "model", "flow") != "lpv":
-            if sim.config.precision == "float32":
-                self.engine = sim.backend.resident_frame(self.base, further_bounces=further_bounces,
-                                                         record_faces=record_faces)
+            self.engine = sim.backend.resident_frame(self.base, further_bounces=further_bounces,
+                                                     record_faces=record_faces)
             if self.engine is None and path == "device":
                 raise FlowlightError(
-                    f"path: the {sim.backend.name} backend has no resident frame for {sim.config.precision}; "
-                    "use path='host' (or 'auto')"
+                    f"path: the {sim.backend.name} backend has no resident frame for "
+                    f"{sim.backend.no_resident_frame()}; use path='host' (or 'auto')"
                 )
         self.path = "host" if self.engine is None else "device"
         self._lit = LitSimulation(sim, (), further_bounces) if self.engine is None else None

@@ -417,11 +417,18 @@ class GLBackend(Backend):
 
     # ------------------------------------------------------------------ resident frame
     def resident_frame(self, scene: Scene, *, further_bounces: bool = False, record_faces: bool = False):
-        """A :class:`~flowlight.backends.gl.frame.GLFrame` for ``scene``; None for a
-        packed layout (four grey cells a texel: ``GLOptions(pack="off")`` has one)."""
+        """A :class:`~flowlight.backends.gl.frame.GLFrame` for ``scene``, on every
+        unpacked layout: two or four texels a fragment, float32 or half storage (the
+        frame's fields are float32 textures either way, and the flow reads its float32
+        emission texture as it reads the half storage's own), emitters as points or a
+        texture (the frame draws a dense emission). None for a packed layout, four grey
+        cells a texel (:meth:`no_resident_frame`): every frame pass computes one cell a
+        texel, and packing them would mean four lanes in the objects, faces and cells
+        passes, the traversal addressing lanes, and the scratchpad's points per lane;
+        ``GLOptions(pack="off")`` has a resident frame."""
         from flowlight.backends.gl.frame import GLFrame
 
-        if self.layout.packed or self._half:
+        if self.no_resident_frame() is not None:
             return None
         if self._resident_frame is not None:
             raise FlowlightError("resident_frame: this backend has one already; release it first")
@@ -430,6 +437,12 @@ class GLBackend(Backend):
             with self.ctx:
                 self._upload(scene, {"axis_transmittance"})
         return GLFrame(self, scene, further_bounces=further_bounces, record_faces=record_faces)
+
+    def no_resident_frame(self) -> str | None:
+        if self.layout.packed:
+            return ("the packed GL layout (4 grey cells a texel): the frame's passes compute one cell "
+                    "a texel; GLOptions(pack='off') has a resident frame")
+        return None
 
     def _adopt(self, frame, scene: Scene, emission: tuple) -> None:
         """The resident ``frame`` renders this backend's transmittance set and the dense

@@ -320,14 +320,26 @@ class OpenCLBackend(Backend):
 
     # ------------------------------------------------------------------ resident frame
     def resident_frame(self, scene: Scene, *, further_bounces: bool = False, record_faces: bool = False):
-        """An :class:`~flowlight.backends.opencl.frame.OpenCLFrame` for ``scene``."""
+        """An :class:`~flowlight.backends.opencl.frame.OpenCLFrame` for ``scene``, in
+        float32 and float16 storage (the frame computes in float32 either way and the
+        flow reads its float32 emission); None in float64 (:meth:`no_resident_frame`)."""
         from flowlight.backends.opencl.frame import OpenCLFrame
 
+        if self.no_resident_frame() is not None:
+            return None
         if self._resident_frame is not None:
             raise FlowlightError("resident_frame: this backend has one already; release it first")
         if "axis_transmittance" in self._check_edit(scene):
             self._upload(scene, {"axis_transmittance"})
         return OpenCLFrame(self, scene, further_bounces=further_bounces, record_faces=record_faces)
+
+    def no_resident_frame(self) -> str | None:
+        if self.config.precision == "float64":
+            # A float32 frame would feed a float64 run light good to ~1e-5 (tests/test_frame.py's
+            # tolerance), undoing what float64 is for (references, studies): the host's is float64.
+            return ("float64: the resident frame computes the direct light in float32, a float64 run "
+                    "keeps the host's float64 frame")
+        return None
 
     def _adopt(self, frame, scene: Scene, transmittance, emission) -> None:
         """The resident ``frame``'s device buffers become the flow's T and dense E (the

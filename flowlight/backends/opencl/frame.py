@@ -34,9 +34,10 @@ class OpenCLFrame(ResidentFrame):
     def __init__(self, backend, scene: Scene, *, further_bounces: bool = False, record_faces: bool = False):
         super().__init__(backend, scene, further_bounces=further_bounces, record_faces=record_faces)
         b = self.backend
-        if b.config.precision != "float32":
+        if b.config.precision not in ("float32", "float16"):
             raise FlowlightError(
-                f"precision: the resident frame computes in float32, this simulation is {b.config.precision}"
+                f"precision: the resident frame computes in float32 (float32 or float16 storage), "
+                f"this simulation is {b.config.precision}"
             )
         self._queue = b._queue
         self._grid_xyz = b._grid_xyz
@@ -72,6 +73,14 @@ class OpenCLFrame(ResidentFrame):
         self._k_cells = cl.Kernel(program, "direct_cells")
         nx, ny, nz = (self._grid_xyz + (1,))[:3]
         self._dims = np.int32(nx), np.int32(ny), np.int32(nz)
+        # float16 storage: the further bounces read the light widened to float32 first
+        # (kernels/frame_half.cl, exact), so that frame.cl reads float32 either way
+        self._widened = self._k_widen = None
+        if further_bounces and b.config.precision == "float16":
+            values = int(np.prod(b._padded))
+            self._widened = cl.Buffer(ctx, mf.READ_WRITE, size=values * 4)
+            self._k_widen = cl.Kernel(build_program(ctx, {}, "frame_half.cl"), "widen")
+            self._widen_count = np.int32(values)
         b._adopt(self, scene, transmittance, emission)
         self._transmittance, self._emission = transmittance, emission
         self._run_objects(((0, n) for n in shape))  # T = T0 and tau, once
@@ -126,6 +135,10 @@ class OpenCLFrame(ResidentFrame):
         b = self.backend
         dummy = b._dummy
         light = b._buffers[b._current] if self.further_bounces else dummy
+        if self._k_widen is not None:
+            self._k_widen.set_args(light, self._widened, self._widen_count)
+            cl.enqueue_nd_range_kernel(self._queue, self._k_widen, (-(-int(self._widen_count) // 64) * 64,), (64,))
+            light = self._widened
         self._k_emission.set_args(
             self._transmittance, self._tau, self._scene_emission, self._albedo or dummy,
             self._lights or dummy, np.int32(self._nlights), light, np.float32(b.config.neighbour_weight),
@@ -173,11 +186,11 @@ class OpenCLFrame(ResidentFrame):
         if b._queue is not None and b._resident_frame is self:
             b._detach()
         for buf in (self._base, self._scene_emission, self._albedo, self._tau, self._faces, self._cells,
-                    self._lights, self._objects, self._scratch_cells, self._scratch_colours):
+                    self._lights, self._objects, self._scratch_cells, self._scratch_colours, self._widened):
             if buf is not None:
                 buf.release()
         self._base = self._scene_emission = self._albedo = self._tau = self._faces = self._cells = None
-        self._lights = self._objects = self._scratch_cells = self._scratch_colours = None
+        self._lights = self._objects = self._scratch_cells = self._scratch_colours = self._widened = None
 
 
 def _union(a, b):
