@@ -8,7 +8,9 @@ float32 records (:mod:`flowlight.model.frame`), and the device writes the object
 the transmittance, computes the direct light of every exposed face by the exact grid
 traversal, gathers the bounce into the open cells, adds the further bounces and the
 scratchpad, and iterates: the host's work per frame does not grow with the grid. On
-the numpy reference, or with ``path="host"``, the same frame is computed on the host
+the numpy reference, in OpenCL float64, on GL's packed layout
+(:meth:`~flowlight.backends.base.Backend.no_resident_frame` says why), or with
+``path="host"``, the same frame is computed on the host
 by today's path (``with_objects``, :func:`~flowlight.light.direct.direct_light`,
 :class:`~flowlight.light.frame.LitSimulation`'s emission, an upload): the reference
 the device path is tested against and the baseline of ``benchmarks/frame.py``.

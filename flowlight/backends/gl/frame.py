@@ -2,8 +2,9 @@
 fragment shaders on the atlas (``shaders/flow/frame*.frag``, the same rules as
 ``kernels/frame.cl``).
 
-Made by :meth:`GLBackend.resident_frame` (unpacked layouts only: a packed scene, four
-grey cells a texel, has none, and the frame falls back to the host). At set-up the
+Made by :meth:`GLBackend.resident_frame` (unpacked layouts only, float32 or half
+storage, any column phases: a packed scene, four grey cells a texel, has none, and the
+frame falls back to the host). At set-up the
 static scene goes up once (T0, the scene's emission, the albedo, as texture sets of
 the backend's layout); the backend's own transmittance set becomes the target of the
 objects pass and a new dense emission set the target of the emission pass, which the
