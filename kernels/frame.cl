@@ -82,16 +82,20 @@ float traverse(global const float* restrict tau, const int nx, const int ny, con
         const int sx = step.x, sy = step.y * nx, sz = step.z * nx * ny;
         int f = start;
         for (int n = 0; n < limit; ++n) {
-            const float t_next = fmin(fmin(fmin(t_max.x, t_max.y), t_max.z), 1.0f);
+            /* the axis the next step crosses, ties to z, then y; its t_max is the
+               smallest of the three (the same value as their fmin) */
+            const bool along_z = t_max.z <= t_max.y && t_max.z <= t_max.x;
+            const bool along_y = !along_z && t_max.y <= t_max.x;
+            const float t_next = fmin(along_z ? t_max.z : along_y ? t_max.y : t_max.x, 1.0f);
             const float seg = (t_next - t_now) * length;
             if (f != skip && (count_start || f != start))
                 depth = depth + tau[f] * seg;
             t_now = t_next;
             if (t_next >= 1.0f || depth > DEPTH_OPAQUE)
                 break;
-            if (t_max.z <= t_max.y && t_max.z <= t_max.x) {
+            if (along_z) {
                 f += sz; t_max.z = t_max.z + inv.z;
-            } else if (t_max.y <= t_max.x) {
+            } else if (along_y) {
                 f += sy; t_max.y = t_max.y + inv.y;
             } else {
                 f += sx; t_max.x = t_max.x + inv.x;
@@ -120,9 +124,12 @@ float traverse(global const float* restrict tau, const int nx, const int ny, con
 }
 
 /* The light of light record L arriving at q, as a factor of its colour: transmittance
-   of the path, spread and cone; *towards gets the unit vector to the light. */
+   of the path, spread and cone; *towards gets the unit vector to the light. With
+   `facing` (a face), a light behind the face (normal . towards <= 0) returns 0 before
+   any traversal: the face's cosine would make it 0 anyway (f * 0, f finite). */
 float reaching(global const float* restrict tau, const int nx, const int ny, const int nz,
-               global const float* restrict L, const float3 q, const int skip, float3* towards)
+               global const float* restrict L, const float3 q, const int skip, float3* towards,
+               const bool facing, const float3 normal)
 {
     const int kind = (int)L[0];
     if (kind == 2) { /* sun: from where the ray towards it leaves the grid, first cell counted */
@@ -138,6 +145,8 @@ float reaching(global const float* restrict tau, const int nx, const int ny, con
         const float exit = fmin(fmin(ex, ey), ez);
         const float3 source = q + t * exit;
         *towards = t;
+        if (facing && !(normal.x * t.x + normal.y * t.y + normal.z * t.z > 0.0f))
+            return 0.0f;
         return exp(-traverse(tau, nx, ny, nz, source, q, skip, true));
     }
     const float3 p = (float3)(L[1], L[2], L[3]);
@@ -153,6 +162,8 @@ float reaching(global const float* restrict tau, const int nx, const int ny, con
     float spread = 1.0f / (2.0f * PI_F * r);
 #endif
     *towards = -delta / r;
+    if (facing && !(normal.x * towards->x + normal.y * towards->y + normal.z * towards->z > 0.0f))
+        return 0.0f;
     if (kind == 1) {
         const float3 axis = (float3)(L[4], L[5], L[6]);
         const float3 out = delta / r;
@@ -222,7 +233,7 @@ float4 face_light(global const float* restrict tau, const int nx, const int ny, 
     for (int k = 0; k < nlights; ++k) {
         global const float* L = lights + k * LIGHT_WIDTH;
         float3 towards;
-        const float f = reaching(tau, nx, ny, nz, L, q, js, &towards);
+        const float f = reaching(tau, nx, ny, nz, L, q, js, &towards, true, normal);
         const float cosine = fmax(0.0f, normal.x * towards.x + normal.y * towards.y + normal.z * towards.z);
         const float g = f * cosine;
         FOR_CH(ADD)
@@ -235,19 +246,19 @@ float4 face_light(global const float* restrict tau, const int nx, const int ny, 
 }
 
 #define R(ch) (ch == 0 ? r.x : ch == 1 ? r.y : r.z)
-#define RECORD_CH(ch, slot) faces[((slot) * CHANNELS + ch) * N + j] = R(ch);
 
-/* The frame's emission at every cell: E_scene, then at an open cell the bounce of
-   each exposed face in front of it (axes z, y, x; from below, then from above: the
-   solid cell s = o - side e_k, the face's normal side e_k), then further bounces. */
-kernel void emission(global const float* restrict transmittance, global const float* restrict tau,
-                     global const float* restrict scene_emission, global const float* restrict albedo,
-                     global const float* restrict lights, const int nlights,
-                     global const float* restrict light, const float wn,
-                     global float* restrict out, global float* restrict faces,
-                     const int nx, const int ny, const int nz)
+/* The frame's emission at cell c: E_scene, then at an open cell (when `faces`) the
+   bounce of each exposed face in front of it (axes z, y, x; from below, then from
+   above: the solid cell s = o - side e_k, the face's normal side e_k), then further
+   bounces. */
+inline void emission_at(const int3 c, const bool faces_here,
+                        global const float* restrict transmittance, global const float* restrict tau,
+                        global const float* restrict scene_emission, global const float* restrict albedo,
+                        global const float* restrict lights, const int nlights,
+                        global const float* restrict light, const float wn,
+                        global float* restrict out, global float* restrict faces,
+                        const int nx, const int ny, const int nz)
 {
-    const int3 c = (int3)(get_global_id(0), get_global_id(1), DIMS == 3 ? get_global_id(2) : 0);
     const int N = nx * ny * nz;
     const int j = flat_of(c, nx, ny);
 #define DECLARE(ch) float e##ch = scene_emission[ch * N + j]; float fb##ch = 0.0f;
@@ -258,43 +269,43 @@ kernel void emission(global const float* restrict transmittance, global const fl
             faces[(face * CHANNELS + ch) * N + j] = 0.0f;
 #endif
 #ifdef ALBEDO
-    if (transmittance[j] > 0.0f) {
+    if (faces_here && transmittance[j] > 0.0f) {
+        /* the exposed faces first, then one loop traces them (one copy of the
+           traversal in the program: six inlined copies ran slower), in slot order:
+           numpy axis order, side -1 then +1 (tests read them in that order); slot's
+           face belongs to the solid cell s = c - normal */
         const int SZ = nx * ny;
-        /* FACE(slot, normal, inside): the face of the solid cell s = c - normal, the
-           slots in numpy axis order, side -1 then +1 (tests read them in that order) */
-#define FACE(slot, dx, dy, dz, inside) \
-        if (inside) { \
-            const int js = j - (dx) - (dy) * nx - (dz) * SZ; \
-            if (transmittance[js] == 0.0f) { \
-                const float4 r = face_light(tau, nx, ny, nz, lights, nlights, \
-                                            c - (int3)(dx, dy, dz), (float3)(dx, dy, dz), js); \
-                RECORD(slot) \
-                FOR_CH(BOUNCE) \
-            } \
-        }
-#ifdef RECORD_FACES
-#define RECORD(slot) FOR_CH_ARG(RECORD_CH, slot)
+        int exposed = 0;
+#if DIMS == 3
+        const int3 normals[6] = {(int3)(0, 0, -1), (int3)(0, 0, 1), (int3)(0, -1, 0), (int3)(0, 1, 0),
+                                 (int3)(-1, 0, 0), (int3)(1, 0, 0)};
+        const bool inside[6] = {c.z + 1 < nz, c.z >= 1, c.y + 1 < ny, c.y >= 1, c.x + 1 < nx, c.x >= 1};
 #else
-#define RECORD(slot)
+        const int3 normals[4] = {(int3)(0, -1, 0), (int3)(0, 1, 0), (int3)(-1, 0, 0), (int3)(1, 0, 0)};
+        const bool inside[4] = {c.y + 1 < ny, c.y >= 1, c.x + 1 < nx, c.x >= 1};
+#endif
+        for (int slot = 0; slot < 2 * DIMS; ++slot) {
+            const int3 n = normals[slot];
+            if (inside[slot] && transmittance[j - n.x - n.y * nx - n.z * SZ] == 0.0f)
+                exposed |= 1 << slot;
+        }
+        for (int slot = 0; slot < 2 * DIMS; ++slot) {
+            if (!(exposed & (1 << slot)))
+                continue;
+            const int3 n = normals[slot];
+            const int js = j - n.x - n.y * nx - n.z * SZ;
+            const float4 r = face_light(tau, nx, ny, nz, lights, nlights, c - n, convert_float3(n), js);
+#ifdef RECORD_FACES
+            for (int ch = 0; ch < CHANNELS; ++ch)
+                faces[(slot * CHANNELS + ch) * N + j] = ch == 0 ? r.x : ch == 1 ? r.y : r.z;
 #endif
 #ifdef FURTHER
 #define BOUNCE(ch) e##ch = e##ch + albedo[ch * N + js] * R(ch); fb##ch = fb##ch + albedo[ch * N + js] * wn;
 #else
 #define BOUNCE(ch) e##ch = e##ch + albedo[ch * N + js] * R(ch);
 #endif
-#if DIMS == 3
-        FACE(0, 0, 0, -1, c.z + 1 < nz)
-        FACE(1, 0, 0, 1, c.z >= 1)
-        FACE(2, 0, -1, 0, c.y + 1 < ny)
-        FACE(3, 0, 1, 0, c.y >= 1)
-        FACE(4, -1, 0, 0, c.x + 1 < nx)
-        FACE(5, 1, 0, 0, c.x >= 1)
-#else
-        FACE(0, 0, -1, 0, c.y + 1 < ny)
-        FACE(1, 0, 1, 0, c.y >= 1)
-        FACE(2, -1, 0, 0, c.x + 1 < nx)
-        FACE(3, 1, 0, 0, c.x >= 1)
-#endif
+            FOR_CH(BOUNCE)
+        }
     }
 #endif
 #ifdef FURTHER
@@ -315,6 +326,42 @@ kernel void emission(global const float* restrict transmittance, global const fl
 #endif
 #define STORE(ch) out[ch * N + j] = e##ch;
     FOR_CH(STORE)
+}
+
+#define EMISSION_ARGS global const float* restrict transmittance, global const float* restrict tau, \
+    global const float* restrict scene_emission, global const float* restrict albedo, \
+    global const float* restrict lights, const int nlights, global const float* restrict light, const float wn, \
+    global float* restrict out, global float* restrict faces, const int nx, const int ny, const int nz
+#define EMISSION_PASS transmittance, tau, scene_emission, albedo, lights, nlights, light, wn, out, faces, nx, ny, nz
+
+/* A cell can have an exposed face only where the static scene gave it one (the list
+   `exposed`, made once at set-up) or where the objects can have changed T: the box
+   [lo, hi) (x y z), the cells the objects touch now grown by one cell. */
+inline bool in_box(const int3 c, const int4 lo, const int4 hi)
+{
+    return all(c >= lo.xyz) && all(c < hi.xyz);
+}
+
+/* Every cell: its emission, with its faces' bounce only inside the objects' box (the
+   cells of `exposed` outside it get theirs from emission_exposed). */
+kernel void emission(EMISSION_ARGS, const int4 lo, const int4 hi)
+{
+    const int3 c = (int3)(get_global_id(0), get_global_id(1), DIMS == 3 ? get_global_id(2) : 0);
+    emission_at(c, in_box(c, lo, hi), EMISSION_PASS);
+}
+
+/* The cells of `exposed` (flat indices) outside the objects' box: their emission,
+   faces included, written over emission's. */
+kernel void emission_exposed(EMISSION_ARGS, const int4 lo, const int4 hi,
+                             global const int* restrict exposed, const int count)
+{
+    const int k = get_global_id(0);
+    if (k >= count)
+        return;
+    const int j = exposed[k];
+    const int3 c = (int3)(j % nx, (j / nx) % ny, j / (nx * ny));
+    if (!in_box(c, lo, hi))
+        emission_at(c, true, EMISSION_PASS);
 }
 
 /* E += the scratchpad (each cell listed once). */
@@ -346,7 +393,7 @@ kernel void direct_cells(global const float* restrict transmittance, global cons
         for (int k = 0; k < nlights; ++k) {
             global const float* L = lights + k * LIGHT_WIDTH;
             float3 towards;
-            const float g = reaching(tau, nx, ny, nz, L, q, -1, &towards);
+            const float g = reaching(tau, nx, ny, nz, L, q, -1, &towards, false, (float3)(0.0f));
             FOR_CH(ADD)
         }
     }

@@ -195,6 +195,55 @@ def test_emission_matches_host_path(backend, dims, further):
     sim.release()
 
 
+def opaque_objects(dims: int, k: int):
+    """Two solid boxes (opacity 1), moved by k: one in open space (new exposed faces
+    around it), one against the y = 0 wall (covering cells in front of the wall's
+    exposed faces, exposing its own)."""
+    lows = [(6.0 + k, 5.0), (2.0 + k, 1.0)]
+    highs = [(9.0 + k, 8.0), (4.0 + k, 2.0)]
+    z = [(6.0, 9.0), (2.0, 4.0)]
+    return [Box(lo + ((zl,) if dims == 3 else ()), hi + ((zh,) if dims == 3 else ()), opacity=1.0)
+            for lo, hi, (zl, zh) in zip(lows, highs, z)]
+
+
+@pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
+def test_opaque_objects_change_the_exposed_faces(backend, dims):
+    """Solid objects make faces where the static scene had none and cover some it had:
+    the device traces the static scene's exposed cells from a list made once, plus the
+    cells around the objects. Albedo everywhere, so that the objects' own faces
+    bounce; two frames, the objects moved between them (the cells they left are the
+    list's again). The emission against the host path's, and on OpenCL each face's
+    received light against the reference. The boxes stand where no ray grazes one of
+    their edges exactly: there (a box at z 6..9 did, from the point light to a face at
+    x = 13) the float32 traversal may step through the solid corner cell for a rounding's
+    length, which blocks the light, where the float64 reference crosses it for none."""
+    base = room(dims)
+    albedo = np.random.default_rng(3).uniform(0.2, 0.9, base.shape + (base.channels,)).astype(np.float32)
+    scene = base.replace(albedo=albedo)
+    lights = lights_for(dims)
+    record = backend[0] == "opencl"
+    host_sim = Simulation(scene)
+    host = DynamicSimulation(host_sim, lights, path="host")
+    sim, dyn = make(backend, scene, record_faces=record)
+    dyn.move(lights=lights)
+    for k in range(2):
+        objects = opaque_objects(dims, k)
+        dyn.frame(2, objects=objects)
+        host.frame(2, objects=objects)
+        lit = with_objects(scene, objects)
+        assert (lit.transmittance == 0).sum() > (scene.transmittance == 0).sum()  # the objects are solid
+        e = host.emission()
+        assert_close(dyn.emission(), e, rtol=LIGHT_RTOL, atol=LIGHT_ATOL * e.max(), what=f"emission, frame {k}")
+        if record:
+            _, received = direct_light(lit, lights, cells=False)
+            expected = _host_faces_by_slot(lit, received)
+            assert_close(dyn.engine.read_faces(), expected, rtol=LIGHT_RTOL, atol=LIGHT_ATOL * expected.max(),
+                         what=f"received light of the faces, frame {k}")
+        host_sim.set_light(sim.light)
+    dyn.release()
+    sim.release()
+
+
 @pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
 def test_flow_bit_for_bit_given_the_emission(backend, dims, float_atol):
     scene = room(dims)

@@ -106,3 +106,20 @@ def scratch_records(values: dict, shape, channels: int) -> tuple[np.ndarray, np.
     cells = np.array([np.ravel_multi_index(tuple(c), shape) for c in values], np.int32)
     colours = np.array(list(values.values()), np.float32).reshape(len(values), channels)
     return cells, colours
+
+
+def exposed_cells(transmittance: np.ndarray) -> np.ndarray:
+    """int32 flat indices, increasing, of the open cells (T > 0) with a solid face
+    neighbour (T == 0) inside the grid: the cells in front of an exposed face. A
+    resident frame gathers the bounce only at these (and where objects can have
+    changed T), since objects only ever lower T."""
+    t = np.asarray(transmittance)
+    solid = t == 0
+    near = np.zeros(t.shape, bool)
+    for axis in range(t.ndim):
+        lo = [slice(None)] * t.ndim
+        hi = [slice(None)] * t.ndim
+        lo[axis], hi[axis] = slice(None, -1), slice(1, None)
+        near[tuple(lo)] |= solid[tuple(hi)]
+        near[tuple(hi)] |= solid[tuple(lo)]
+    return np.flatnonzero(near & ~solid).astype(np.int32)

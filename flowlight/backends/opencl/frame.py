@@ -17,13 +17,14 @@ from __future__ import annotations
 import numpy as np
 
 from flowlight.model.errors import FlowlightError
-from flowlight.model.frame import LIGHT_WIDTH, OBJECT_WIDTH, object_bounds
+from flowlight.model.frame import LIGHT_WIDTH, OBJECT_WIDTH, exposed_cells, object_bounds
 from flowlight.model.scene import Scene
 from flowlight.backends.base import ResidentFrame
 from flowlight.backends.opencl.program import build_program
 
 try:
     import pyopencl as cl
+    import pyopencl.cltypes  # noqa: F401 - cl.cltypes, the int4 of the objects' box
 except ImportError:  # pragma: no cover - the package depends on pyopencl
     cl = None
 
@@ -46,6 +47,11 @@ class OpenCLFrame(ResidentFrame):
         self._base = b._to_device(scene.transmittance.astype(np.float32))
         self._scene_emission = b._to_device(planar(scene.dense_emission()))
         self._albedo = None if scene.albedo is None else b._to_device(planar(scene.albedo))
+        # the cells in front of the static scene's exposed faces, once: the only ones
+        # that trace direct light, besides the box around the objects (assemble)
+        exposed = exposed_cells(scene.transmittance) if scene.albedo is not None else np.zeros(0, np.int32)
+        self._exposed = b._to_device(exposed) if len(exposed) else None
+        self._nexposed = len(exposed)
         mf = cl.mem_flags
         ctx = b._context
         cells = self._n * 4
@@ -68,6 +74,7 @@ class OpenCLFrame(ResidentFrame):
         program = build_program(ctx, defines, "frame.cl")
         self._k_objects = cl.Kernel(program, "objects")
         self._k_emission = cl.Kernel(program, "emission")
+        self._k_exposed = cl.Kernel(program, "emission_exposed")
         self._k_scratch = cl.Kernel(program, "scratch_add")
         self._k_cells = cl.Kernel(program, "direct_cells")
         nx, ny, nz = (self._grid_xyz + (1,))[:3]
@@ -126,16 +133,30 @@ class OpenCLFrame(ResidentFrame):
         b = self.backend
         dummy = b._dummy
         light = b._buffers[b._current] if self.further_bounces else dummy
-        self._k_emission.set_args(
-            self._transmittance, self._tau, self._scene_emission, self._albedo or dummy,
-            self._lights or dummy, np.int32(self._nlights), light, np.float32(b.config.neighbour_weight),
-            self._emission, self._faces or dummy, *self._dims,
-        )
+        args = (self._transmittance, self._tau, self._scene_emission, self._albedo or dummy,
+                self._lights or dummy, np.int32(self._nlights), light, np.float32(b.config.neighbour_weight),
+                self._emission, self._faces or dummy, *self._dims, *self._box())
+        self._k_emission.set_args(*args)
         cl.enqueue_nd_range_kernel(self._queue, self._k_emission, self._grid_xyz, None)
+        if self._nexposed:
+            self._k_exposed.set_args(*args, self._exposed, np.int32(self._nexposed))
+            cl.enqueue_nd_range_kernel(self._queue, self._k_exposed, (-(-self._nexposed // 64) * 64,), (64,))
         if self._nscratch:
             self._k_scratch.set_args(self._emission, self._scratch_cells, self._scratch_colours,
                                      np.int32(self._nscratch), np.int32(self._n))
             cl.enqueue_nd_range_kernel(self._queue, self._k_scratch, (-(-self._nscratch // 64) * 64,), (64,))
+
+    def _box(self):
+        """(lo, hi) int4 (x y z): the cells whose exposure the objects can have
+        changed, the cells they touch now grown by one (a face needs both its cells);
+        empty without objects."""
+        lo, hi = [0] * 4, [0] * 4
+        if self._object_bounds is not None:
+            for k, ((first, stop), n) in enumerate(zip(self._object_bounds[::-1], self.scene.shape[::-1])):
+                lo[k], hi[k] = max(first - 1, 0), min(stop + 1, n)
+            if self.scene.dims == 2:
+                lo[2], hi[2] = 0, 1
+        return cl.cltypes.make_int4(*lo), cl.cltypes.make_int4(*hi)
 
     def finish(self) -> None:
         self._queue.finish()
@@ -172,11 +193,12 @@ class OpenCLFrame(ResidentFrame):
         b = self.backend
         if b._queue is not None and b._resident_frame is self:
             b._detach()
-        for buf in (self._base, self._scene_emission, self._albedo, self._tau, self._faces, self._cells,
+        for buf in (self._base, self._scene_emission, self._albedo, self._exposed, self._tau, self._faces, self._cells,
                     self._lights, self._objects, self._scratch_cells, self._scratch_colours):
             if buf is not None:
                 buf.release()
-        self._base = self._scene_emission = self._albedo = self._tau = self._faces = self._cells = None
+        self._base = self._scene_emission = self._albedo = self._exposed = None
+        self._tau = self._faces = self._cells = None
         self._lights = self._objects = self._scratch_cells = self._scratch_colours = None
 
 
