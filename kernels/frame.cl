@@ -375,6 +375,18 @@ kernel void scratch_add(global float* restrict out, global const int* restrict c
         out[ch * N + cells[k]] += colours[k * CHANNELS + ch];
 }
 
+/* E = E_scene again at last frame's scratchpad cells (without further bounces, the
+   emission of a cell with no exposed face is written only when something changed). */
+kernel void scratch_restore(global float* restrict out, global const float* restrict scene_emission,
+                            global const int* restrict cells, const int count, const int N)
+{
+    const int k = get_global_id(0);
+    if (k >= count)
+        return;
+    for (int ch = 0; ch < CHANNELS; ++ch)
+        out[ch * N + cells[k]] = scene_emission[ch * N + cells[k]];
+}
+
 /* The direct light at every open cell's centre (0 in solid cells): no skip, no cosine. */
 kernel void direct_cells(global const float* restrict transmittance, global const float* restrict tau,
                          global const float* restrict lights, const int nlights, global float* restrict out,

@@ -195,6 +195,30 @@ def test_emission_matches_host_path(backend, dims, further):
     sim.release()
 
 
+@pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
+def test_scratchpad_lasts_one_frame(backend, dims):
+    """A scratchpad cell far from walls and objects adds light to its frame's emission
+    only: the next frame's emission there is the scene's own again (the device writes
+    such cells only when something changed there), against the host path's."""
+    scene = room(dims)
+    lights = lights_for(dims)
+    host = DynamicSimulation(Simulation(scene), lights, path="host")
+    sim, dyn = make(backend, scene)
+    dyn.move(lights=lights)
+    cell = (6,) * dims
+    for k in range(3):
+        for d in (host, dyn):
+            if k < 2:
+                d.scratchpad.add(tuple(i + k for i in cell), 2.0)
+        dyn.frame(1)
+        host.frame(1)
+        e = host.emission()
+        assert_close(dyn.emission(), e, rtol=LIGHT_RTOL, atol=LIGHT_ATOL * e.max(), what=f"emission, frame {k}")
+    assert np.array_equal(dyn.emission()[cell], scene.dense_emission()[cell])
+    dyn.release()
+    sim.release()
+
+
 def opaque_objects(dims: int, k: int):
     """Two solid boxes (opacity 1), moved by k: one in open space (new exposed faces
     around it), one against the y = 0 wall (covering cells in front of the wall's

@@ -76,12 +76,15 @@ class OpenCLFrame(ResidentFrame):
         self._k_emission = cl.Kernel(program, "emission")
         self._k_exposed = cl.Kernel(program, "emission_exposed")
         self._k_scratch = cl.Kernel(program, "scratch_add")
+        self._k_restore = cl.Kernel(program, "scratch_restore")
         self._k_cells = cl.Kernel(program, "direct_cells")
         nx, ny, nz = (self._grid_xyz + (1,))[:3]
         self._dims = np.int32(nx), np.int32(ny), np.int32(nz)
         b._adopt(self, scene, transmittance, emission)
         self._transmittance, self._emission = transmittance, emission
-        self._run_objects(((0, n) for n in shape))  # T = T0 and tau, once
+        self._whole = tuple((0, n) for n in shape)
+        self._stale = self._whole  # the emission cells that the next assemble must write
+        self._run_objects(self._whole)  # T = T0 and tau, once
         self._queue.finish()
 
     # ------------------------------------------------------------------ records in
@@ -115,29 +118,45 @@ class OpenCLFrame(ResidentFrame):
             self._run_objects(region)
 
     def set_scratch(self, cells: np.ndarray, colours: np.ndarray) -> None:
+        if self._nscratch and not self.further_bounces:  # last frame's cells: E_scene again (assemble)
+            self._k_restore.set_args(self._emission, self._scene_emission, self._scratch_cells,
+                                     np.int32(self._nscratch), np.int32(self._n))
+            cl.enqueue_nd_range_kernel(self._queue, self._k_restore, (-(-self._nscratch // 64) * 64,), (64,))
         self._scratch_cells = self._put(np.asarray(cells, np.int32), self._scratch_cells)
         self._scratch_colours = self._put(np.asarray(colours, np.float32), self._scratch_colours)
         self._nscratch = len(cells)
 
     # ------------------------------------------------------------------ kernels
-    def _run_objects(self, region) -> None:
+    def _run(self, kernel, region) -> None:
+        """``kernel`` over the cells ``region`` (per numpy axis (first, stop))."""
         region = list(region)[::-1]  # numpy axis order -> (x, y[, z])
         offset = tuple(first for first, _ in region)
         size = tuple(stop - first for first, stop in region)
+        cl.enqueue_nd_range_kernel(self._queue, kernel, size, None, global_work_offset=offset)
+
+    def _run_objects(self, region) -> None:
         dummy = self.backend._dummy
         self._k_objects.set_args(self._base, self._transmittance, self._tau, self._objects or dummy,
                                  np.int32(self._nobjects), *self._dims)
-        cl.enqueue_nd_range_kernel(self._queue, self._k_objects, size, None, global_work_offset=offset)
+        self._run(self._k_objects, region)
 
     def assemble(self) -> None:
         b = self.backend
         dummy = b._dummy
         light = b._buffers[b._current] if self.further_bounces else dummy
+        box = self._box()
         args = (self._transmittance, self._tau, self._scene_emission, self._albedo or dummy,
                 self._lights or dummy, np.int32(self._nlights), light, np.float32(b.config.neighbour_weight),
-                self._emission, self._faces or dummy, *self._dims, *self._box())
-        self._k_emission.set_args(*args)
-        cl.enqueue_nd_range_kernel(self._queue, self._k_emission, self._grid_xyz, None)
+                self._emission, self._faces or dummy, *self._dims, *_int4(box, self.scene.dims))
+        # Without further bounces a cell with no exposed face holds E_scene, frame
+        # after frame: only the box (now and last frame) is written again, besides the
+        # exposed cells and last frame's scratchpad (set_scratch). Further bounces
+        # read the light everywhere: every cell, every frame.
+        region = self._whole if self.further_bounces else _union(self._stale, box)
+        self._stale = box
+        if region is not None:
+            self._k_emission.set_args(*args)
+            self._run(self._k_emission, region)
         if self._nexposed:
             self._k_exposed.set_args(*args, self._exposed, np.int32(self._nexposed))
             cl.enqueue_nd_range_kernel(self._queue, self._k_exposed, (-(-self._nexposed // 64) * 64,), (64,))
@@ -147,16 +166,12 @@ class OpenCLFrame(ResidentFrame):
             cl.enqueue_nd_range_kernel(self._queue, self._k_scratch, (-(-self._nscratch // 64) * 64,), (64,))
 
     def _box(self):
-        """(lo, hi) int4 (x y z): the cells whose exposure the objects can have
-        changed, the cells they touch now grown by one (a face needs both its cells);
-        empty without objects."""
-        lo, hi = [0] * 4, [0] * 4
-        if self._object_bounds is not None:
-            for k, ((first, stop), n) in enumerate(zip(self._object_bounds[::-1], self.scene.shape[::-1])):
-                lo[k], hi[k] = max(first - 1, 0), min(stop + 1, n)
-            if self.scene.dims == 2:
-                lo[2], hi[2] = 0, 1
-        return cl.cltypes.make_int4(*lo), cl.cltypes.make_int4(*hi)
+        """The cells, per numpy axis as (first, stop), whose exposure the objects can
+        have changed: the cells they touch now grown by one (a face needs both its
+        cells); None without objects."""
+        if self._object_bounds is None:
+            return None
+        return tuple((max(first - 1, 0), min(stop + 1, n)) for (first, stop), n in zip(self._object_bounds, self.scene.shape))
 
     def finish(self) -> None:
         self._queue.finish()
@@ -208,3 +223,14 @@ def _union(a, b):
     if b is None:
         return a
     return tuple((min(x[0], y[0]), max(x[1], y[1])) for x, y in zip(a, b))
+
+
+def _int4(box, dims: int):
+    """A box (per numpy axis (first, stop), or None: empty) as two int4 (x y z)."""
+    lo, hi = [0] * 4, [0] * 4
+    if box is not None:
+        for k, (first, stop) in enumerate(box[::-1]):
+            lo[k], hi[k] = first, stop
+        if dims == 2:
+            lo[2], hi[2] = 0, 1
+    return cl.cltypes.make_int4(*lo), cl.cltypes.make_int4(*hi)
