@@ -55,12 +55,7 @@ inline int flat_of(const int3 c, const int nx, const int ny)
    a depth of 103.3), and more depth cannot change that. */
 #define DEPTH_OPAQUE 110.0f
 
-/* Empty bricks: BRICK^DIMS cells, empty[brick] = 1 where every cell's tau is 0 (T = 1),
-   so a ray crosses it adding nothing and may leap to where it leaves it (bricks). */
-#define BRICK 8
-
-float traverse(global const float* restrict tau, global const uchar* restrict empty,
-               const int nx, const int ny, const int nz,
+float traverse(global const float* restrict tau, const int nx, const int ny, const int nz,
                const float3 p, const float3 q, const int skip, const bool count_start)
 {
     const float3 d = q - p;
@@ -85,42 +80,8 @@ float traverse(global const float* restrict tau, global const uchar* restrict em
     const int limit = nx + ny + nz + 8;
     if (all(cell >= (int3)(0)) && all(cell <= hi) && all(last >= (int3)(0)) && all(last <= hi)) {
         const int sx = step.x, sy = step.y * nx, sz = step.z * nx * ny;
-        const int bnx = (nx + BRICK - 1) / BRICK, bny = (ny + BRICK - 1) / BRICK;
         int f = start;
         for (int n = 0; n < limit; ++n) {
-            if (empty[((cell.z / BRICK) * bny + cell.y / BRICK) * bnx + cell.x / BRICK]) {
-                /* every cell of this brick has tau 0 and adds nothing: go on from the
-                   cell where the ray leaves it (t from p, as t_max's first value) */
-                const int3 low = (cell / BRICK) * BRICK;
-                const int3 top = min(low + BRICK, hi + 1);
-                const float3 plane = convert_float3(select(low, top, step > 0));
-                const float3 t_b = (float3)(d.x != 0 ? (plane.x - p.x) / d.x : INFINITY,
-                                            d.y != 0 ? (plane.y - p.y) / d.y : INFINITY,
-                                            d.z != 0 ? (plane.z - p.z) / d.z : INFINITY);
-                const bool out_z = t_b.z <= t_b.y && t_b.z <= t_b.x;
-                const bool out_y = !out_z && t_b.y <= t_b.x;
-                const float t_exit = fmax(out_z ? t_b.z : out_y ? t_b.y : t_b.x, t_now);
-                if (t_exit >= 1.0f)
-                    break;
-                /* the cell beyond the exit plane; along the other axes the one the
-                   exit point lies in, kept inside the brick (a tie: the next steps
-                   cross there with a zero segment, as the stepping would) */
-                const float3 at = p + d * t_exit;
-                cell = clamp(convert_int3(floor(at)), low, top - 1);
-                if (out_z) cell.z = step.z > 0 ? top.z : low.z - 1;
-                else if (out_y) cell.y = step.y > 0 ? top.y : low.y - 1;
-                else cell.x = step.x > 0 ? top.x : low.x - 1;
-                cell = clamp(cell, (int3)(0), hi);
-                f = flat_of(cell, nx, ny);
-                const float3 c2 = convert_float3(cell);
-                const float3 b2 = (float3)(step.x > 0 ? c2.x + 1.0f : c2.x, step.y > 0 ? c2.y + 1.0f : c2.y,
-                                           step.z > 0 ? c2.z + 1.0f : c2.z);
-                t_max = fmax((float3)(d.x != 0 ? (b2.x - p.x) / d.x : INFINITY,
-                                      d.y != 0 ? (b2.y - p.y) / d.y : INFINITY,
-                                      d.z != 0 ? (b2.z - p.z) / d.z : INFINITY), (float3)(t_exit));
-                t_now = t_exit;
-                continue;
-            }
             /* the axis the next step crosses, ties to z, then y; its t_max is the
                smallest of the three (the same value as their fmin) */
             const bool along_z = t_max.z <= t_max.y && t_max.z <= t_max.x;
@@ -133,11 +94,11 @@ float traverse(global const float* restrict tau, global const uchar* restrict em
             if (t_next >= 1.0f || depth > DEPTH_OPAQUE)
                 break;
             if (along_z) {
-                f += sz; t_max.z = t_max.z + inv.z; cell.z += step.z;
+                f += sz; t_max.z = t_max.z + inv.z;
             } else if (along_y) {
-                f += sy; t_max.y = t_max.y + inv.y; cell.y += step.y;
+                f += sy; t_max.y = t_max.y + inv.y;
             } else {
-                f += sx; t_max.x = t_max.x + inv.x; cell.x += step.x;
+                f += sx; t_max.x = t_max.x + inv.x;
             }
         }
         return depth;
@@ -166,7 +127,7 @@ float traverse(global const float* restrict tau, global const uchar* restrict em
    of the path, spread and cone; *towards gets the unit vector to the light. With
    `facing` (a face), a light behind the face (normal . towards <= 0) returns 0 before
    any traversal: the face's cosine would make it 0 anyway (f * 0, f finite). */
-float reaching(global const float* restrict tau, global const uchar* restrict empty, const int nx, const int ny, const int nz,
+float reaching(global const float* restrict tau, const int nx, const int ny, const int nz,
                global const float* restrict L, const float3 q, const int skip, float3* towards,
                const bool facing, const float3 normal)
 {
@@ -186,7 +147,7 @@ float reaching(global const float* restrict tau, global const uchar* restrict em
         *towards = t;
         if (facing && !(normal.x * t.x + normal.y * t.y + normal.z * t.z > 0.0f))
             return 0.0f;
-        return exp(-traverse(tau, empty, nx, ny, nz, source, q, skip, true));
+        return exp(-traverse(tau, nx, ny, nz, source, q, skip, true));
     }
     const float3 p = (float3)(L[1], L[2], L[3]);
     const float3 delta = q - p;
@@ -212,7 +173,7 @@ float reaching(global const float* restrict tau, global const uchar* restrict em
     }
     if (spread == 0.0f)
         return 0.0f;
-    return spread * exp(-traverse(tau, empty, nx, ny, nz, p, q, skip, false));
+    return spread * exp(-traverse(tau, nx, ny, nz, p, q, skip, false));
 }
 
 /* The cells [offset, offset + size) that objects can touch: T and tau again. */
@@ -258,7 +219,7 @@ kernel void objects(global const float* restrict base, global float* restrict tr
 
 /* The light that face (its solid cell s, its normal into the open cell) receives from
    every light, cosine included: (r0, r1, r2, unused). */
-float4 face_light(global const float* restrict tau, global const uchar* restrict empty, const int nx, const int ny, const int nz,
+float4 face_light(global const float* restrict tau, const int nx, const int ny, const int nz,
                   global const float* restrict lights, const int nlights, const int3 s, const float3 normal,
                   const int js)
 {
@@ -272,7 +233,7 @@ float4 face_light(global const float* restrict tau, global const uchar* restrict
     for (int k = 0; k < nlights; ++k) {
         global const float* L = lights + k * LIGHT_WIDTH;
         float3 towards;
-        const float f = reaching(tau, empty, nx, ny, nz, L, q, js, &towards, true, normal);
+        const float f = reaching(tau, nx, ny, nz, L, q, js, &towards, true, normal);
         const float cosine = fmax(0.0f, normal.x * towards.x + normal.y * towards.y + normal.z * towards.z);
         const float g = f * cosine;
         FOR_CH(ADD)
@@ -286,29 +247,12 @@ float4 face_light(global const float* restrict tau, global const uchar* restrict
 
 #define R(ch) (ch == 0 ? r.x : ch == 1 ? r.y : r.z)
 
-/* empty[] of the bricks [offset, offset + size) (brick units, x y z). */
-kernel void bricks(global const float* restrict tau, global uchar* restrict empty,
-                   const int nx, const int ny, const int nz)
-{
-    const int3 b = (int3)(get_global_id(0), get_global_id(1), DIMS == 3 ? get_global_id(2) : 0);
-    const int bnx = (nx + BRICK - 1) / BRICK, bny = (ny + BRICK - 1) / BRICK;
-    const int3 low = b * BRICK;
-    const int3 top = min(low + BRICK, (int3)(nx, ny, nz));
-    uchar clear = 1;
-    for (int z = low.z; z < top.z; ++z)
-        for (int y = low.y; y < top.y; ++y)
-            for (int x = low.x; x < top.x; ++x)
-                clear = clear && tau[(z * ny + y) * nx + x] == 0.0f;
-    empty[(b.z * bny + b.y) * bnx + b.x] = clear;
-}
-
 /* The frame's emission at cell c: E_scene, then at an open cell (when `faces`) the
    bounce of each exposed face in front of it (axes z, y, x; from below, then from
    above: the solid cell s = o - side e_k, the face's normal side e_k), then further
    bounces. */
 inline void emission_at(const int3 c, const bool faces_here,
                         global const float* restrict transmittance, global const float* restrict tau,
-                        global const uchar* restrict empty,
                         global const float* restrict scene_emission, global const float* restrict albedo,
                         global const float* restrict lights, const int nlights,
                         global const float* restrict light, const float wn,
@@ -350,7 +294,7 @@ inline void emission_at(const int3 c, const bool faces_here,
                 continue;
             const int3 n = normals[slot];
             const int js = j - n.x - n.y * nx - n.z * SZ;
-            const float4 r = face_light(tau, empty, nx, ny, nz, lights, nlights, c - n, convert_float3(n), js);
+            const float4 r = face_light(tau, nx, ny, nz, lights, nlights, c - n, convert_float3(n), js);
 #ifdef RECORD_FACES
             for (int ch = 0; ch < CHANNELS; ++ch)
                 faces[(slot * CHANNELS + ch) * N + j] = ch == 0 ? r.x : ch == 1 ? r.y : r.z;
@@ -385,11 +329,10 @@ inline void emission_at(const int3 c, const bool faces_here,
 }
 
 #define EMISSION_ARGS global const float* restrict transmittance, global const float* restrict tau, \
-    global const uchar* restrict empty, \
     global const float* restrict scene_emission, global const float* restrict albedo, \
     global const float* restrict lights, const int nlights, global const float* restrict light, const float wn, \
     global float* restrict out, global float* restrict faces, const int nx, const int ny, const int nz
-#define EMISSION_PASS transmittance, tau, empty, scene_emission, albedo, lights, nlights, light, wn, out, faces, nx, ny, nz
+#define EMISSION_PASS transmittance, tau, scene_emission, albedo, lights, nlights, light, wn, out, faces, nx, ny, nz
 
 /* A cell can have an exposed face only where the static scene gave it one (the list
    `exposed`, made once at set-up) or where the objects can have changed T: the box
@@ -446,7 +389,6 @@ kernel void scratch_restore(global float* restrict out, global const float* rest
 
 /* The direct light at every open cell's centre (0 in solid cells): no skip, no cosine. */
 kernel void direct_cells(global const float* restrict transmittance, global const float* restrict tau,
-                         global const uchar* restrict empty,
                          global const float* restrict lights, const int nlights, global float* restrict out,
                          const int nx, const int ny, const int nz)
 {
@@ -463,7 +405,7 @@ kernel void direct_cells(global const float* restrict transmittance, global cons
         for (int k = 0; k < nlights; ++k) {
             global const float* L = lights + k * LIGHT_WIDTH;
             float3 towards;
-            const float g = reaching(tau, empty, nx, ny, nz, L, q, -1, &towards, false, (float3)(0.0f));
+            const float g = reaching(tau, nx, ny, nz, L, q, -1, &towards, false, (float3)(0.0f));
             FOR_CH(ADD)
         }
     }

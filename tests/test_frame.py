@@ -168,46 +168,6 @@ def test_received_light_matches_reference(backend, dims):
     sim.release()
 
 
-@pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
-def test_opencl_traversal_leaps_empty_bricks(cl_context, dims):
-    """A room large enough for bricks of tau 0 (8 cells a side: kernels/frame.cl
-    leaps them), with objects in the middle moved between two frames (the bricks they
-    cover are not empty, and are again once they leave): each face's received light
-    and each cell's direct light against the reference, as on the small room."""
-    from flowlight.backends.opencl import OpenCLOptions
-
-    n = 48 if dims == 2 else 32
-    scene = room(dims, n=n)
-    # the sun of lights_for grazes a solid edge on its way to one face of this room,
-    # where the float64 reference counts a rounding's length of it (blocked) and the
-    # float32 traversal none, with or without leaps: a sun a little to the side
-    sun = DirectionalLight((0.37, 1.0, 0.13)[:dims], colour=(0.5, 0.6, 1.0), intensity=0.7)
-    lights = lights_for(dims, n)[:2] + [sun]
-    sim = Simulation(scene, backend="opencl", options=OpenCLOptions(context=cl_context))
-    dyn = DynamicSimulation(sim, path="device", record_faces=True)
-    empty = np.empty(int(np.prod(dyn.engine._brick_shape)), np.uint8)
-    for k in range(2):
-        c = n / 2 + 4.0 + 3.0 * k
-        objects = [Sphere((c, c) + ((n / 2,) if dims == 3 else ()), 3.5, opacity=0.75),
-                   Box((c - 7.0, 10.0) + ((12.0,) if dims == 3 else ()),
-                       (c - 4.0, 13.0) + ((15.0,) if dims == 3 else ()), opacity=1.0)]
-        dyn.frame(1, lights=lights, objects=objects)
-        import pyopencl as cl
-
-        cl.enqueue_copy(dyn.engine._queue, empty, dyn.engine._empty)
-        assert 0 < empty.sum() < empty.size, f"{empty.sum()} of {empty.size} bricks empty"
-        lit = with_objects(scene, objects)
-        _, received = direct_light(lit, lights, cells=False)
-        expected = _host_faces_by_slot(lit, received)
-        assert_close(dyn.engine.read_faces(), expected, rtol=LIGHT_RTOL, atol=LIGHT_ATOL * expected.max(),
-                     what=f"received light of the faces, frame {k}")
-        cells, _ = direct_light(lit, lights)
-        assert_close(dyn.engine.direct_cells(), cells, rtol=LIGHT_RTOL, atol=LIGHT_ATOL * cells.max(),
-                     what=f"direct light of the cells, frame {k}")
-    dyn.release()
-    sim.release()
-
-
 @pytest.mark.parametrize("further", [False, True], ids=["bounce", "further"])
 @pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
 def test_emission_matches_host_path(backend, dims, further):

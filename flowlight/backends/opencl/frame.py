@@ -29,9 +29,6 @@ except ImportError:  # pragma: no cover - the package depends on pyopencl
     cl = None
 
 
-BRICK = 8  # kernels/frame.cl's bricks, cells per axis
-
-
 class OpenCLFrame(ResidentFrame):
     """docs/bounce.md's frame on the OpenCL backend's device (see the module)."""
 
@@ -59,8 +56,6 @@ class OpenCLFrame(ResidentFrame):
         ctx = b._context
         cells = self._n * 4
         self._tau = cl.Buffer(ctx, mf.READ_WRITE, size=cells)
-        self._brick_shape = tuple(-(-n // BRICK) for n in shape)
-        self._empty = cl.Buffer(ctx, mf.READ_WRITE, size=int(np.prod(self._brick_shape)))
         transmittance = cl.Buffer(ctx, mf.READ_WRITE, size=cells)
         emission = cl.Buffer(ctx, mf.READ_WRITE, size=cells * channels)
         self._faces = cl.Buffer(ctx, mf.READ_WRITE, size=cells * channels * 2 * scene.dims) if record_faces else None
@@ -83,7 +78,6 @@ class OpenCLFrame(ResidentFrame):
         self._k_scratch = cl.Kernel(program, "scratch_add")
         self._k_restore = cl.Kernel(program, "scratch_restore")
         self._k_cells = cl.Kernel(program, "direct_cells")
-        self._k_bricks = cl.Kernel(program, "bricks")
         nx, ny, nz = (self._grid_xyz + (1,))[:3]
         self._dims = np.int32(nx), np.int32(ny), np.int32(nz)
         b._adopt(self, scene, transmittance, emission)
@@ -145,17 +139,13 @@ class OpenCLFrame(ResidentFrame):
         self._k_objects.set_args(self._base, self._transmittance, self._tau, self._objects or dummy,
                                  np.int32(self._nobjects), *self._dims)
         self._run(self._k_objects, region)
-        # the bricks that overlap the region: which hold only tau 0 (the traversal leaps those)
-        bricks = tuple((first // BRICK, -(-stop // BRICK)) for first, stop in region)
-        self._k_bricks.set_args(self._tau, self._empty, *self._dims)
-        self._run(self._k_bricks, bricks)
 
     def assemble(self) -> None:
         b = self.backend
         dummy = b._dummy
         light = b._buffers[b._current] if self.further_bounces else dummy
         box = self._box()
-        args = (self._transmittance, self._tau, self._empty, self._scene_emission, self._albedo or dummy,
+        args = (self._transmittance, self._tau, self._scene_emission, self._albedo or dummy,
                 self._lights or dummy, np.int32(self._nlights), light, np.float32(b.config.neighbour_weight),
                 self._emission, self._faces or dummy, *self._dims, *_int4(box, self.scene.dims))
         # Without further bounces a cell with no exposed face holds E_scene, frame
@@ -209,7 +199,7 @@ class OpenCLFrame(ResidentFrame):
         c = self.scene.channels
         if self._cells is None:
             self._cells = cl.Buffer(self.backend._context, cl.mem_flags.READ_WRITE, size=self._n * c * 4)
-        self._k_cells.set_args(self._transmittance, self._tau, self._empty, self._lights or self.backend._dummy,
+        self._k_cells.set_args(self._transmittance, self._tau, self._lights or self.backend._dummy,
                                np.int32(self._nlights), self._cells, *self._dims)
         cl.enqueue_nd_range_kernel(self._queue, self._k_cells, self._grid_xyz, None)
         return np.ascontiguousarray(np.moveaxis(self._read_planes(self._cells, c), 0, -1)).reshape(self.scene.shape + (c,))
@@ -218,12 +208,12 @@ class OpenCLFrame(ResidentFrame):
         b = self.backend
         if b._queue is not None and b._resident_frame is self:
             b._detach()
-        for buf in (self._base, self._scene_emission, self._albedo, self._exposed, self._tau, self._empty, self._faces, self._cells,
+        for buf in (self._base, self._scene_emission, self._albedo, self._exposed, self._tau, self._faces, self._cells,
                     self._lights, self._objects, self._scratch_cells, self._scratch_colours):
             if buf is not None:
                 buf.release()
         self._base = self._scene_emission = self._albedo = self._exposed = None
-        self._tau = self._empty = self._faces = self._cells = None
+        self._tau = self._faces = self._cells = None
         self._lights = self._objects = self._scratch_cells = self._scratch_colours = None
 
 
