@@ -189,7 +189,41 @@ kernel void objects(global const float* restrict base, global float* restrict tr
         global const float* o = records + k * OBJECT_WIDTH;
         const float3 a = (float3)(o[2], o[3], o[4]);
         const float3 b = (float3)(o[5], o[6], o[7]);
-        int inside = 0;
+        /* the cell's samples span [corner + 1/8, corner + 7/8] per axis: where that
+           box lies wholly outside or inside the object, every sample's test has the
+           same answer and the count is known without them (for a sphere with a
+           relative margin of 1e-4, far above float32's rounding of the distances) */
+        const float3 slo = corner + 0.125f, shi = corner + 0.875f;
+        int inside = -1;
+        if (o[0] == 0.0f) {
+            const float3 near = clamp(a, slo, shi) - a;
+            const float3 far = fmax(fabs(slo - a), fabs(shi - a));
+#if DIMS == 3
+            const float dn = near.x * near.x + near.y * near.y + near.z * near.z;
+            const float df = far.x * far.x + far.y * far.y + far.z * far.z;
+#else
+            const float dn = near.x * near.x + near.y * near.y;
+            const float df = far.x * far.x + far.y * far.y;
+#endif
+            if (dn > b.y * 1.0001f + 1e-6f)
+                inside = 0;
+            else if (df < b.y * 0.9999f - 1e-6f)
+                inside = DIMS == 3 ? 64 : 16;
+        } else {
+#if DIMS == 3
+            if (any(shi < a) || any(slo > b))
+                inside = 0;
+            else if (all(slo >= a) && all(shi <= b))
+                inside = 64;
+#else
+            if (shi.x < a.x || shi.y < a.y || slo.x > b.x || slo.y > b.y)
+                inside = 0;
+            else if (slo.x >= a.x && slo.y >= a.y && shi.x <= b.x && shi.y <= b.y)
+                inside = 16;
+#endif
+        }
+        if (inside < 0) {
+        inside = 0;
         for (int sz = 0; sz < (DIMS == 3 ? 4 : 1); ++sz)
             for (int sy = 0; sy < 4; ++sy)
                 for (int sx = 0; sx < 4; ++sx) {
@@ -210,6 +244,7 @@ kernel void objects(global const float* restrict base, global float* restrict tr
 #endif
                     }
                 }
+        }
         const float cover = (float)inside / (DIMS == 3 ? 64.0f : 16.0f);
         t = t * (1.0f - cover * o[1]);
     }
