@@ -6,8 +6,14 @@
      emission       E = E_scene + the bounce of every exposed face around each open
                     cell (a gather: each open cell adds its own faces, no atomics)
                     [+ further bounce albedo * wn * L] ; the direct light of each face
-                    by the exact grid traversal (traverse(), optical_depths' rule)
+                    by the exact grid traversal (traverse(), optical_depths' rule);
+                    faces only inside the objects' box (a global offset: the cells
+                    whose exposure objects can change)
+     emission_exposed   the same at the listed cells in front of the static scene's
+                    exposed faces, outside that box (one work-item a cell, all busy)
      scratch_add    E += the scratchpad's few cells (unique cells: no atomics)
+     scratch_restore    E = E_scene at last frame's scratchpad cells (without FURTHER
+                    the host writes the emission again only where something changed)
      direct_cells   the direct light at every open cell's centre (for the renderer)
 
    Defines: DIMS (2, 3), CHANNELS (1, 3), ALBEDO (the scene has an albedo: bounce),

@@ -5,9 +5,17 @@ Made by :meth:`OpenCLBackend.resident_frame`. At set-up it uploads the static sc
 once (the transmittance without objects T0, the scene's own emission, the albedo) and
 hands the backend two buffers of its own making: the transmittance the flow reads,
 which the ``objects`` kernel rewrites each frame from T0 and the objects, and the
-dense emission, which the ``emission`` kernel assembles each frame (the direct light of
+dense emission, which the ``emission`` kernels assemble each frame (the direct light of
 every exposed face by the exact traversal, its bounce gathered into the open cell in
-front, the further bounces) and ``scratch_add`` completes. Per frame the host sends only
+front, the further bounces) and ``scratch_add`` completes.
+
+Only the cells that can have an exposed face trace light: the cells in front of the
+static scene's exposed faces, listed once at set-up (``emission_exposed``, one busy
+work-item each), and the box around the objects, the only cells whose exposure objects
+(which only lower T) can change (``emission`` with a box). Without further bounces any
+other cell's emission is E_scene, frame after frame, so ``emission`` rewrites only the
+box of this frame and the last, and ``scratch_restore`` last frame's scratchpad cells.
+Per frame the host sends only
 :mod:`flowlight.model.frame`'s records: a few dozen bytes per light and object and per
 scratchpad cell, through the backend's one transfer function, ``_to_device``.
 """
