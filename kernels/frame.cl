@@ -10,7 +10,7 @@
                     faces only inside the objects' box (a global offset: the cells
                     whose exposure objects can change)
      emission_exposed   the same at the listed cells in front of the static scene's
-                    exposed faces, outside that box (one work-item a cell, all busy)
+                    exposed faces, outside that box (one work-item a listed cell)
      scratch_add    E += the scratchpad's few cells (unique cells: no atomics)
      scratch_restore    E = E_scene at last frame's scratchpad cells (without FURTHER
                     the host writes the emission again only where something changed)
@@ -288,7 +288,7 @@ float4 face_light(global const float* restrict tau, const int nx, const int ny, 
 
 #define R(ch) (ch == 0 ? r.x : ch == 1 ? r.y : r.z)
 
-/* The frame's emission at cell c: E_scene, then at an open cell (when `faces`) the
+/* The frame's emission at cell c: E_scene, then at an open cell (if `faces_here`) the
    bounce of each exposed face in front of it (axes z, y, x; from below, then from
    above: the solid cell s = o - side e_k, the face's normal side e_k), then further
    bounces. */
@@ -311,8 +311,8 @@ inline void emission_at(const int3 c, const bool faces_here,
 #endif
 #ifdef ALBEDO
     if (faces_here && transmittance[j] > 0.0f) {
-        /* the exposed faces first, then one loop traces them (one copy of the
-           traversal in the program: six inlined copies ran slower), in slot order:
+        /* the exposed faces first, then one loop traces them (the traversal
+           compiled once, as GL's frame does), in slot order:
            numpy axis order, side -1 then +1 (tests read them in that order); slot's
            face belongs to the solid cell s = c - normal */
         const int SZ = nx * ny;

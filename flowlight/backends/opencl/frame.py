@@ -10,7 +10,7 @@ every exposed face by the exact traversal, its bounce gathered into the open cel
 front, the further bounces) and ``scratch_add`` completes.
 
 Only the cells that can have an exposed face trace light: the cells in front of the
-static scene's exposed faces, listed once at set-up (``emission_exposed``, one busy
+static scene's exposed faces, listed once at set-up (``emission_exposed``, one
 work-item each), and the box around the objects, the only cells whose exposure objects
 (which only lower T) can change (``emission`` with a box). Without further bounces any
 other cell's emission is E_scene, frame after frame, so ``emission`` rewrites only the
