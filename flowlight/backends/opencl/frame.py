@@ -5,9 +5,17 @@ Made by :meth:`OpenCLBackend.resident_frame`. At set-up it uploads the static sc
 once (the transmittance without objects T0, the scene's own emission, the albedo) and
 hands the backend two buffers of its own making: the transmittance the flow reads,
 which the ``objects`` kernel rewrites each frame from T0 and the objects, and the
-dense emission, which the ``emission`` kernel assembles each frame (the direct light of
+dense emission, which the ``emission`` kernels assemble each frame (the direct light of
 every exposed face by the exact traversal, its bounce gathered into the open cell in
-front, the further bounces) and ``scratch_add`` completes. Per frame the host sends only
+front, the further bounces) and ``scratch_add`` completes.
+
+Only the cells that can have an exposed face trace light: the cells in front of the
+static scene's exposed faces, listed once at set-up (``emission_exposed``, one
+work-item each), and the box around the objects, the only cells whose exposure objects
+(which only lower T) can change (``emission`` with a box). Without further bounces any
+other cell's emission is E_scene, frame after frame, so ``emission`` rewrites only the
+box of this frame and the last, and ``scratch_restore`` last frame's scratchpad cells.
+Per frame the host sends only
 :mod:`flowlight.model.frame`'s records: a few dozen bytes per light and object and per
 scratchpad cell, through the backend's one transfer function, ``_to_device``.
 """
@@ -17,13 +25,14 @@ from __future__ import annotations
 import numpy as np
 
 from flowlight.model.errors import FlowlightError
-from flowlight.model.frame import LIGHT_WIDTH, OBJECT_WIDTH, object_bounds
+from flowlight.model.frame import LIGHT_WIDTH, OBJECT_WIDTH, exposed_cells, object_bounds
 from flowlight.model.scene import Scene
 from flowlight.backends.base import ResidentFrame
 from flowlight.backends.opencl.program import build_program
 
 try:
     import pyopencl as cl
+    import pyopencl.cltypes  # noqa: F401 - cl.cltypes, the int4 of the objects' box
 except ImportError:  # pragma: no cover - the package depends on pyopencl
     cl = None
 
@@ -46,6 +55,11 @@ class OpenCLFrame(ResidentFrame):
         self._base = b._to_device(scene.transmittance.astype(np.float32))
         self._scene_emission = b._to_device(planar(scene.dense_emission()))
         self._albedo = None if scene.albedo is None else b._to_device(planar(scene.albedo))
+        # the cells in front of the static scene's exposed faces, once: the only ones
+        # that trace direct light, besides the box around the objects (assemble)
+        exposed = exposed_cells(scene.transmittance) if scene.albedo is not None else np.zeros(0, np.int32)
+        self._exposed = b._to_device(exposed) if len(exposed) else None
+        self._nexposed = len(exposed)
         mf = cl.mem_flags
         ctx = b._context
         cells = self._n * 4
@@ -68,13 +82,17 @@ class OpenCLFrame(ResidentFrame):
         program = build_program(ctx, defines, "frame.cl")
         self._k_objects = cl.Kernel(program, "objects")
         self._k_emission = cl.Kernel(program, "emission")
+        self._k_exposed = cl.Kernel(program, "emission_exposed")
         self._k_scratch = cl.Kernel(program, "scratch_add")
+        self._k_restore = cl.Kernel(program, "scratch_restore")
         self._k_cells = cl.Kernel(program, "direct_cells")
         nx, ny, nz = (self._grid_xyz + (1,))[:3]
         self._dims = np.int32(nx), np.int32(ny), np.int32(nz)
         b._adopt(self, scene, transmittance, emission)
         self._transmittance, self._emission = transmittance, emission
-        self._run_objects(((0, n) for n in shape))  # T = T0 and tau, once
+        self._whole = tuple((0, n) for n in shape)
+        self._stale = self._whole  # the emission cells that the next assemble must write
+        self._run_objects(self._whole)  # T = T0 and tau, once
         self._queue.finish()
 
     # ------------------------------------------------------------------ records in
@@ -108,34 +126,60 @@ class OpenCLFrame(ResidentFrame):
             self._run_objects(region)
 
     def set_scratch(self, cells: np.ndarray, colours: np.ndarray) -> None:
+        if self._nscratch and not self.further_bounces:  # last frame's cells: E_scene again (assemble)
+            self._k_restore.set_args(self._emission, self._scene_emission, self._scratch_cells,
+                                     np.int32(self._nscratch), np.int32(self._n))
+            cl.enqueue_nd_range_kernel(self._queue, self._k_restore, (-(-self._nscratch // 64) * 64,), (64,))
         self._scratch_cells = self._put(np.asarray(cells, np.int32), self._scratch_cells)
         self._scratch_colours = self._put(np.asarray(colours, np.float32), self._scratch_colours)
         self._nscratch = len(cells)
 
     # ------------------------------------------------------------------ kernels
-    def _run_objects(self, region) -> None:
+    def _run(self, kernel, region) -> None:
+        """``kernel`` over the cells ``region`` (per numpy axis (first, stop))."""
         region = list(region)[::-1]  # numpy axis order -> (x, y[, z])
         offset = tuple(first for first, _ in region)
         size = tuple(stop - first for first, stop in region)
+        cl.enqueue_nd_range_kernel(self._queue, kernel, size, None, global_work_offset=offset)
+
+    def _run_objects(self, region) -> None:
         dummy = self.backend._dummy
         self._k_objects.set_args(self._base, self._transmittance, self._tau, self._objects or dummy,
                                  np.int32(self._nobjects), *self._dims)
-        cl.enqueue_nd_range_kernel(self._queue, self._k_objects, size, None, global_work_offset=offset)
+        self._run(self._k_objects, region)
 
     def assemble(self) -> None:
         b = self.backend
         dummy = b._dummy
         light = b._buffers[b._current] if self.further_bounces else dummy
-        self._k_emission.set_args(
-            self._transmittance, self._tau, self._scene_emission, self._albedo or dummy,
-            self._lights or dummy, np.int32(self._nlights), light, np.float32(b.config.neighbour_weight),
-            self._emission, self._faces or dummy, *self._dims,
-        )
-        cl.enqueue_nd_range_kernel(self._queue, self._k_emission, self._grid_xyz, None)
+        box = self._box()
+        args = (self._transmittance, self._tau, self._scene_emission, self._albedo or dummy,
+                self._lights or dummy, np.int32(self._nlights), light, np.float32(b.config.neighbour_weight),
+                self._emission, self._faces or dummy, *self._dims, *_int4(box, self.scene.dims))
+        # Without further bounces a cell with no exposed face holds E_scene, frame
+        # after frame: only the box (now and last frame) is written again, besides the
+        # exposed cells and last frame's scratchpad (set_scratch). Further bounces
+        # read the light everywhere: every cell, every frame.
+        region = self._whole if self.further_bounces else _union(self._stale, box)
+        self._stale = box
+        if region is not None:
+            self._k_emission.set_args(*args)
+            self._run(self._k_emission, region)
+        if self._nexposed:
+            self._k_exposed.set_args(*args, self._exposed, np.int32(self._nexposed))
+            cl.enqueue_nd_range_kernel(self._queue, self._k_exposed, (-(-self._nexposed // 64) * 64,), (64,))
         if self._nscratch:
             self._k_scratch.set_args(self._emission, self._scratch_cells, self._scratch_colours,
                                      np.int32(self._nscratch), np.int32(self._n))
             cl.enqueue_nd_range_kernel(self._queue, self._k_scratch, (-(-self._nscratch // 64) * 64,), (64,))
+
+    def _box(self):
+        """The cells, per numpy axis as (first, stop), whose exposure the objects can
+        have changed: the cells they touch now grown by one (a face needs both its
+        cells); None without objects."""
+        if self._object_bounds is None:
+            return None
+        return tuple((max(first - 1, 0), min(stop + 1, n)) for (first, stop), n in zip(self._object_bounds, self.scene.shape))
 
     def finish(self) -> None:
         self._queue.finish()
@@ -172,11 +216,12 @@ class OpenCLFrame(ResidentFrame):
         b = self.backend
         if b._queue is not None and b._resident_frame is self:
             b._detach()
-        for buf in (self._base, self._scene_emission, self._albedo, self._tau, self._faces, self._cells,
+        for buf in (self._base, self._scene_emission, self._albedo, self._exposed, self._tau, self._faces, self._cells,
                     self._lights, self._objects, self._scratch_cells, self._scratch_colours):
             if buf is not None:
                 buf.release()
-        self._base = self._scene_emission = self._albedo = self._tau = self._faces = self._cells = None
+        self._base = self._scene_emission = self._albedo = self._exposed = None
+        self._tau = self._faces = self._cells = None
         self._lights = self._objects = self._scratch_cells = self._scratch_colours = None
 
 
@@ -186,3 +231,14 @@ def _union(a, b):
     if b is None:
         return a
     return tuple((min(x[0], y[0]), max(x[1], y[1])) for x, y in zip(a, b))
+
+
+def _int4(box, dims: int):
+    """A box (per numpy axis (first, stop), or None: empty) as two int4 (x y z)."""
+    lo, hi = [0] * 4, [0] * 4
+    if box is not None:
+        for k, (first, stop) in enumerate(box[::-1]):
+            lo[k], hi[k] = first, stop
+        if dims == 2:
+            lo[2], hi[2] = 0, 1
+    return cl.cltypes.make_int4(*lo), cl.cltypes.make_int4(*hi)
