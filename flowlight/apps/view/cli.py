@@ -14,7 +14,7 @@ import os
 import sys
 
 from flowlight.apps.view.script import SCRIPT_FORMAT, load_script
-from flowlight.apps.view.session import MODES, Settings, ViewSession
+from flowlight.apps.view.session import MODES, WALLS, Settings, ViewSession
 from flowlight.apps.view.window import ViewWindow
 from flowlight.apps.desktop import run_window as open_window
 from flowlight.arguments import positive_number, whole_number, window_size
@@ -37,11 +37,18 @@ def opening_scene(source: str | None):
     return scene
 
 
+def starting_settings(args) -> Settings:
+    """The settings the command line starts with: ``--mode fixed-function`` lights the
+    walls with vertex colours too (the console's way), unless ``--walls`` is given."""
+    walls = args.walls or ("vertex" if args.mode == "fixed-function" else "pixel")
+    return Settings(mode=args.mode, walls=walls, iterations_per_frame=args.iterations)
+
+
 def run_window(args, scene) -> int:
     """Open the window on ``scene`` and run it until it quits."""
 
     def make_session(backend, options):
-        return ViewSession(scene, backend, options, Settings(mode=args.mode, iterations_per_frame=args.iterations))
+        return ViewSession(scene, backend, options, starting_settings(args))
 
     window = ViewWindow(make_session, args)
     return open_window(window, title="view", size=tuple(args.size), font_scale=args.font_scale)
@@ -51,7 +58,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """The ``view`` subcommand's options."""
     p.add_argument("scene", nargs="?", help=f"a 3D scene: builtin:NAME (or the bare name), a scene file or a folder of slices (default {DEFAULT_SCENE})")
     p.add_argument("--backend", default="auto", help="auto (gl on the window's context when built, else numpy), gl or numpy")
-    p.add_argument("--mode", choices=MODES, default="pixel", help="starting mode (M toggles)")
+    p.add_argument("--mode", choices=MODES, default="pixel", help="the objects' lighting to start with (M toggles); "
+                   "fixed-function also gives the walls vertex colours unless --walls says otherwise")
+    p.add_argument("--walls", choices=WALLS, default=None, help="the walls' lighting to start with (V toggles): pixel, or "
+                   "vertex colours (default: vertex with --mode fixed-function, else pixel)")
     p.add_argument("--iterations", type=whole_number, default=8, help="iterations per frame (default 8)")
     p.add_argument("--size", type=functools.partial(window_size, smallest=200), default=(1280, 800),
                    help="window size WIDTHxHEIGHT, at least 200x200 (default 1280x800)")

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from flowlight.render import Renderer
+from flowlight.render.renderer import FIXED_FUNCTION
 from flowlight.render.surfaces import object_surfaces, static_vertex_colours
 
 BACKGROUND = (0.0, 0.0, 0.0)
@@ -30,7 +31,9 @@ class SceneDrawer:
         self.walls = walls
         self.pixel = self.renderer.program("render/pixel.vert", "render/pixel.frag", defines={"DIMS": 3})
         self.static = self.renderer.fixed_function_program("static")
-        self.dynamic = self.renderer.fixed_function_program("object")
+        vertex, fragment, defines = FIXED_FUNCTION["object"]
+        # drawable and read back (overlays.drawn_object_colours: what the window drew)
+        self.dynamic = self.renderer.program(vertex, fragment, defines, varyings=("v_colour",))
         self._made = []
         pos, nor = self._buffer(walls.positions), self._buffer(walls.normals)
         alb, emi = self._buffer(walls.albedo), self._buffer(walls.emission)
@@ -74,15 +77,24 @@ class SceneDrawer:
             parts[name] = self.ctx.buffer(np.ascontiguousarray(array, np.float32).tobytes())
         index = self.ctx.buffer(np.ascontiguousarray(surf.triangles, np.int32).tobytes())
         self._sphere_made += list(parts.values()) + [index]
-        self.sphere_surfaces = surf
+        self.sphere_surfaces, self.sphere_parts = surf, parts
+        self._sphere_colours = self.ctx.buffer(reserve=len(surf.positions) * 12)
+        self._sphere_made.append(self._sphere_colours)
+        self.colour_sphere = self._vao(self.static, [(parts["in_position"], "in_position"), (parts["in_normal"], "in_normal"),
+                                                     (self._sphere_colours, "in_colour")], index, self._sphere_made)
         self.pixel_sphere = self._vao(self.pixel, [(b, n) for n, b in parts.items()], index, self._sphere_made)
         self.ff_sphere = self._vao(self.dynamic, [(b, n) for n, b in parts.items()], index, self._sphere_made)
         self._sphere_key = key
 
     # ------------------------------------------------------------------ the draw
-    def draw(self, viewport, camera, mode: str, fudge: float, exposure: float, light, light_set=None) -> None:
+    def draw(self, viewport, camera, mode: str, fudge: float, exposure: float, light, light_set=None, walls: str | None = None,
+             object_colours=None) -> None:
         """Draw walls and sphere into ``viewport`` (x, y, w, h; GL pixels, y from the
-        bottom) of the bound framebuffer, with ``light`` (the volume last set) in ``mode``."""
+        bottom) of the bound framebuffer, with ``light`` (the volume last set): the
+        sphere in ``mode``, the walls per pixel or with vertex colours (``walls``:
+        ``pixel`` or ``vertex``; None: as ``mode``). ``object_colours`` (n, 3) linear,
+        one per sphere vertex, replace the sphere's lighting (an overlay)."""
+        walls = walls or ("pixel" if mode == "pixel" else "vertex")
         mgl, ctx = self.moderngl, self.ctx
         x, y, w, h = (int(v) for v in viewport)
         if w < 1 or h < 1:
@@ -94,7 +106,7 @@ class SceneDrawer:
         ctx.enable(mgl.DEPTH_TEST | mgl.CULL_FACE)
         ctx.front_face, ctx.cull_face = "ccw", "back"
         try:
-            if mode == "pixel":
+            if walls == "pixel" or mode == "pixel":
                 p = self.pixel
                 self.texture.use(0)
                 p["u_volume"].value = 0
@@ -103,17 +115,24 @@ class SceneDrawer:
                 self._set(p, "u_fudge", float(fudge))
                 self._set(p, "u_exposure", float(exposure))
                 p["u_view_projection"].write(matrix)
+            if walls == "pixel":
                 self._set(p, "u_object_id", 0.0)
                 self.pixel_walls.render(mgl.TRIANGLES)
+            s = self.static
+            s["u_view_projection"].write(matrix)
+            self._set(s, "u_exposure", float(exposure))
+            if walls != "pixel":
+                self._wall_colours.write(np.ascontiguousarray(static_vertex_colours(light, self.walls, fudge), np.float32).tobytes())
+                self._set(s, "u_object_id", 0.0)
+                self.ff_walls.render(mgl.TRIANGLES)
+            if object_colours is not None:
+                self._sphere_colours.write(np.ascontiguousarray(object_colours, np.float32).tobytes())
+                self._set(s, "u_object_id", 1.0)
+                self.colour_sphere.render(mgl.TRIANGLES)
+            elif mode == "pixel":
                 self._set(p, "u_object_id", 1.0)
                 self.pixel_sphere.render(mgl.TRIANGLES)
             else:
-                self._wall_colours.write(np.ascontiguousarray(static_vertex_colours(light, self.walls, fudge), np.float32).tobytes())
-                s = self.static
-                s["u_view_projection"].write(matrix)
-                self._set(s, "u_exposure", float(exposure))
-                self._set(s, "u_object_id", 0.0)
-                self.ff_walls.render(mgl.TRIANGLES)
                 d = self.dynamic
                 d["u_view_projection"].write(matrix)
                 self._set(d, "u_exposure", float(exposure))

@@ -12,7 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from flowlight.apps.scripts import ScriptPlayer, read_actions
-from flowlight.apps.view.session import MODES, Settings
+from flowlight.apps.view.session import MODES, WALLS, Settings
 from flowlight.model.errors import FlowlightError
 from flowlight.render.camera import Camera
 
@@ -27,11 +27,14 @@ A script is a JSON list of actions, run one per frame, in order:
   {"sphere": [x, y, z]}             put the sphere's centre there
   {"camera": "yaw,pitch,distance[,tx,ty,tz]"}   as flowlight render's --camera
   {"orbit": [dyaw, dpitch]}         turn the camera (degrees), as a mouse drag does
+  {"probe": "file.npz"}             what the sphere was last drawn with, fixed-function:
+                                    its vertex colours read back, the light set, the volume
   {"screenshot": "file.png"}  {"quit": true}
 """
 
-FIELDS = {"key", "wait", "set", "light", "sphere", "camera", "orbit", "screenshot", "quit"}
-SETTABLE = {"mode", "fudge", "iterations_per_frame", "paused", "exposure", "auto_exposure", "orbit"}
+FIELDS = {"key", "wait", "set", "light", "sphere", "camera", "orbit", "probe", "screenshot", "quit"}
+SETTABLE = {"mode", "fudge", "iterations_per_frame", "paused", "exposure", "auto_exposure", "orbit",
+            "walls", "slices", "slice", "arrows", "errors"}  # the last five: the overlays
 
 
 def load_script(path) -> list[dict]:
@@ -44,6 +47,8 @@ def load_script(path) -> list[dict]:
             raise FlowlightError(f"{path}: action {i} sets no such control(s) {', '.join(sorted(unknown))} (controls: {', '.join(sorted(SETTABLE))})")
         if action.get("set", {}).get("mode", MODES[0]) not in MODES:
             raise FlowlightError(f"{path}: action {i}: mode {action['set']['mode']!r} is not one of {', '.join(MODES)}")
+        if action.get("set", {}).get("walls", WALLS[0]) not in WALLS:
+            raise FlowlightError(f"{path}: action {i}: walls {action['set']['walls']!r} is not one of {', '.join(WALLS)}")
         for name in ("light", "sphere"):
             if name in action and not (isinstance(action[name], list) and len(action[name]) == 3):
                 raise FlowlightError(f"{path}: action {i}: {name} is not [x, y, z]")
@@ -75,4 +80,6 @@ class ViewScriptPlayer(ScriptPlayer):
         if "orbit" in action:
             dyaw, dpitch = (float(v) for v in action["orbit"])
             session.orbit_camera(yaw=dyaw, pitch=dpitch)
+        if "probe" in action:
+            window.write_probe(Path(action["probe"]))
 

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flowlight.apps.view import overlays
 from flowlight.io.images import auto_exposure
 from flowlight.light import fixedfunction
 from flowlight.light.direct import PointLight
@@ -48,16 +49,25 @@ SHORTCUTS = [
     ("wheel", "zoom"),
     ("C", "camera back home"),
     ("O", "light orbits"),
-    ("M", "per pixel / fixed-function"),
+    ("M", "object: per pixel / eight lights"),
     ("[ and ]", "fudge -, +"),
     (", and .", "iterations /2, x2"),
     ("Space", "pause or run"),
     ("N", "one frame"),
     ("R", "reset light to dark"),
     ("+ (=), -, A", "exposure, auto"),
+    # the overlays (flowlight.apps.view.overlays)
+    ("V", "walls: per pixel / vertex colours"),
+    ("L", "slice view"),
+    ("; and '", "slice -, +"),
+    ("8", "eight-light arrows"),
+    ("E", "eight-light error"),
     ("F12", "screenshot"),
     ("Esc", "quit"),
 ]
+
+WALLS = ("pixel", "vertex")
+"""The walls' lighting (V): per pixel, or vertex colours (the fixed-function way)."""
 
 MOVES = {"left": (0, -1.0), "right": (0, 1.0), "up": (2, 1.0), "down": (2, -1.0), "pageup": (1, -1.0), "pagedown": (1, 1.0)}
 """A movement key: (axis of (x, y, z), direction). Up moves away from the home camera (+z);
@@ -69,7 +79,10 @@ class Settings:
     """What the controls set; every field is shown in the window."""
 
     mode: str = "pixel"
-    """``pixel`` or ``fixed-function`` (docs/render.md)."""
+    """The objects' lighting: ``pixel`` or ``fixed-function`` (eight lights; docs/render.md)."""
+    walls: str = "pixel"
+    """The walls' lighting: ``pixel`` or ``vertex`` (the fixed-function way: vertex
+    colours, Gouraud). Apart from ``mode``, so that M changes only the objects."""
     fudge: float = 1.0
     """The normal rule's F: light = Ss + F (Sn - Ss)."""
     iterations_per_frame: int = 8
@@ -81,6 +94,15 @@ class Settings:
     """The light circles the grid's vertical axis, one turn in ORBIT_FRAMES frames."""
     step: float = 1.0
     """Cells a movement key moves the light or the sphere."""
+    # the overlays (flowlight.apps.view.overlays)
+    slices: bool = False
+    """The slice view: the volume as its atlas, the current slice framed."""
+    slice: int = -1
+    """The slice framed; -1: the one through the selected object."""
+    arrows: bool = False
+    """The selected object's eight lights drawn as arrows."""
+    errors: bool = False
+    """The eight-light error at the selected object's vertices, in false colour."""
 
 
 def default_light(scene: Scene) -> PointLight:
@@ -248,7 +270,7 @@ class ViewSession:
             s.auto_exposure = True
             self._volume = None
         else:
-            return False
+            return overlays.press(self, key)
         return True
 
     def state(self) -> dict:
@@ -257,6 +279,7 @@ class ViewSession:
         c = self.camera
         return {
             "mode": s.mode,
+            "walls": s.walls,
             "fudge": s.fudge,
             "iterations_per_frame": s.iterations_per_frame,
             "paused": s.paused,
@@ -283,4 +306,4 @@ def _exposure_sample(walls: Surfaces) -> Surfaces:
     return Surfaces(walls.positions[keep], walls.normals[keep], np.zeros((0, 3), np.int32), walls.albedo[keep], walls.emission[keep])
 
 
-__all__ = ["MODES", "SHORTCUTS", "Settings", "ViewSession", "default_light", "default_sphere", "shell_lights"]
+__all__ = ["MODES", "SHORTCUTS", "WALLS", "Settings", "ViewSession", "default_light", "default_sphere", "shell_lights"]

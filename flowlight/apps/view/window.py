@@ -21,9 +21,11 @@ from pathlib import Path
 import numpy as np
 
 from flowlight.apps.view.draw import SceneDrawer
+from flowlight.apps.view.overlays import Overlays, drawn_object_colours
 from flowlight.apps.view.script import ViewScriptPlayer, load_script
 from flowlight.apps.view.session import MODES, SHORTCUTS, ViewSession
 from flowlight.backends import get_backend
+from flowlight.io.files import atomic_path
 from flowlight.io.images import write_image
 from flowlight.model.errors import FlowlightError
 from flowlight.render.surfaces import OBJECT_ALBEDO
@@ -65,6 +67,7 @@ class ViewWindow:
         self.dragging = None  # "orbit", "pan", "light" while a button is held in the view
         self.keys_pressed = 0
         self.last_key = ""
+        self.drawn_lights = None  # the light set the sphere was last drawn with, fixed-function
 
     # ------------------------------------------------------------------ GL
     def post_init(self) -> None:
@@ -81,6 +84,7 @@ class ViewWindow:
         self.backend_label = backend
         self.session = self.session_factory(backend, options)
         self.drawer = SceneDrawer(self.ctx, self.session.walls)
+        self.overlays = Overlays(self.ctx)
 
     def background(self) -> None:
         """Step the light and draw the scene (behind the imgui controls)."""
@@ -104,8 +108,10 @@ class ViewWindow:
         ctx.clear(0.08, 0.08, 0.1)
         x, y, rw, rh = self.view_rect
         s = session.settings
-        light_set = session.light_set(volume) if s.mode == "fixed-function" else None
-        self.drawer.draw((x, h - y - rh, rw, rh), session.camera, s.mode, s.fudge, s.exposure, volume, light_set)
+        shown = self.overlays.measure(session, volume, self.drawer.sphere_surfaces)
+        self.drawer.draw((x, h - y - rh, rw, rh), session.camera, s.mode, s.fudge, s.exposure, volume, walls=s.walls, **shown)
+        if s.mode == "fixed-function" and shown["object_colours"] is None:
+            self.drawn_lights = shown["light_set"]  # what the sphere's program holds (probe)
         ctx.viewport = (0, 0, w, h)
         self.draw_seconds = time.perf_counter() - start
 
@@ -120,7 +126,7 @@ class ViewWindow:
         pixels = np.frombuffer(data, np.uint8).reshape(h, w, 3)[::-1]
         try:
             write_image(Path(path), pixels)
-            self.screenshots[str(path)] = {"view": list(self.view_rect), **self.session.state()}
+            self.screenshots[str(path)] = {"view": list(self.view_rect), **self.session.state(), **self.overlays.state(self.session)}
             self.session.status = f"screenshot {path}"
         except (OSError, FlowlightError) as exc:
             self.session.status = f"screenshot failed: {exc}"
@@ -180,10 +186,14 @@ class ViewWindow:
         imgui.text("sphere ({:.1f}, {:.1f}, {:.1f}) r {:.1f}".format(*session.sphere.centre, session.sphere.radius))
         c = session.camera
         imgui.text(f"camera yaw {c.yaw:.0f} pitch {c.pitch:.0f}")
+        imgui.separator()
+        self.overlays.panel(imgui, session)
         if session.status:
             imgui.text_wrapped(session.status)
         imgui.pop_item_width()
         imgui.end()
+        if s.slices and self._drawn_volume is not None:
+            self.overlays.slice_window(imgui, session, self._drawn_volume, self.view_rect, flags)
 
         # every shortcut, always on screen, in a strip under the view
         imgui.set_next_window_pos((panel, height - self.keys_height))
@@ -229,6 +239,7 @@ class ViewWindow:
         draw = imgui.get_foreground_draw_list()
         draw.add_text((self.view_rect[0] + 10, self.view_rect[1] + 8), 0xFFFFFFFF,
                       f"{s.mode}   fudge {s.fudge:.2f}   {s.iterations_per_frame} it/frame   {fps:.0f} fps")
+        self.overlays.foreground(imgui, session, self.view_rect)
         marker = self.light_on_screen()
         if marker is not None:  # where the point light is: it has no mesh of its own
             draw.add_circle_filled(marker, 7.0, 0xFF40D8FF)
@@ -263,7 +274,8 @@ class ViewWindow:
         names = {K.left_arrow: "left", K.right_arrow: "right", K.up_arrow: "up", K.down_arrow: "down",
                  K.page_up: "pageup", K.page_down: "pagedown", K.m: "m", K.left_bracket: "[", K.right_bracket: "]",
                  K.comma: ",", K.period: ".", K.space: "space", K.n: "n", K.r: "r", K.o: "o", K.c: "c",
-                 K.equal: "=", K.minus: "-", K.keypad_add: "+", K.keypad_subtract: "-", K.a: "a"}
+                 K.equal: "=", K.minus: "-", K.keypad_add: "+", K.keypad_subtract: "-", K.a: "a",
+                 K.v: "v", K.l: "l", K.semicolon: ";", K.apostrophe: "'", K._8: "8", K.e: "e"}  # the overlays
         repeat = {"left", "right", "up", "down", "pageup", "pagedown", "[", "]", "n"}
         for key, name in names.items():
             if imgui.is_key_pressed(key, name in repeat):
@@ -341,6 +353,7 @@ class ViewWindow:
         if self.args.report:
             print(json.dumps(self.report("exit")), flush=True)
         if self.drawer is not None:
+            self.overlays.release()
             self.drawer.release()
         if self.session is not None:
             self.session.release()
@@ -365,6 +378,7 @@ class ViewWindow:
             "screenshots": self.screenshots,
             "status": self.session.status,
             **self.session.state(),
+            **self.overlays.state(self.session),
         }
 
     def state(self) -> dict:
@@ -381,7 +395,26 @@ class ViewWindow:
             "last_key": self.last_key,
             "view": list(self.view_rect),
             **self.session.state(),
+            **self.overlays.state(self.session),
         }
+
+    def write_probe(self, path: Path) -> None:
+        """Write what the window drew the sphere with, fixed-function (a script's
+        ``probe``): the colours at its vertices read back from the drawing program, the
+        light set in that program, the sphere's vertices and the volume, as ``.npz``."""
+        if self.drawn_lights is None:
+            self.session.status = "probe: the sphere has not been drawn fixed-function yet"
+            return
+        surf, lights = self.drawer.sphere_surfaces, self.drawn_lights
+        try:
+            with atomic_path(path) as tmp, open(tmp, "wb") as f:
+                np.savez(f, colours=drawn_object_colours(self.drawer), positions=surf.positions, normals=surf.normals,
+                         albedo=surf.albedo, directions=lights.directions, light_colours=lights.colours, ambient=lights.ambient,
+                         volume=self._drawn_volume, fudge=self.session.settings.fudge,
+                         sphere=np.r_[self.session.sphere.centre, self.session.sphere.radius])
+            self.session.status = f"probe {path}"
+        except FlowlightError as exc:
+            self.session.status = f"probe failed: {exc}"
 
     def write_state(self, path: Path) -> None:
         """Replace ``path`` by :meth:`state` as JSON, atomically: a reader sees the

@@ -1,0 +1,279 @@
+"""The 3D view's overlays: the slice view of the volume, the selected object's eight
+lights as arrows, and the eight-light reconstruction's error as a false colour on it.
+
+This module owns the overlay keys (:func:`press`: V, L, ; and ', 8, E; the session
+passes on the keys it does not know), the measures and pictures behind them, window
+free (:func:`object_errors`, :func:`false_colour`, :func:`light_arrows`,
+:func:`slice_picture`), and their drawing in the window (:class:`Overlays`: the atlas
+as an imgui image from a moderngl texture with the current slice framed, the arrows
+on imgui's foreground draw list projected with the camera, the error's scale in the
+panel, and :func:`drawn_object_colours`, the fixed-function colours read back from the
+very program the window draws the object with).
+
+The error is the eight-light study's measure (:mod:`flowlight.render.eightlights`,
+:func:`flowlight.light.fixedfunction.reconstruction_error`): the absolute difference
+between the fixed-function equation and the normal rule, relative to the largest
+normal-rule light; here at each vertex of the object, its own normal the one tested,
+the scale the largest light on the object (the per-pixel evaluation at its vertices).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from flowlight.io.images import preview, srgb_decode
+from flowlight.light import fixedfunction
+from flowlight.model.atlas import atlas_columns
+from flowlight.render.camera import Camera
+from flowlight.render.surfaces import Surfaces, object_vertex_colours, static_vertex_colours
+
+ERROR_FULL_SCALE = 0.5
+"""The false colour's top: an error of half the object's largest light (and above) is
+red, as the eight-light study's picture (``error_preview``) is white at 0.5."""
+ARROW_LENGTH = 1.5
+"""The brightest light's arrow, in object radii beyond the surface."""
+SLICE_FRAME = 0xFF40D8FF  # imgui ABGR: the highlighted slice's frame, the light marker's yellow
+
+# the overlay keys (session.SHORTCUTS shows them): key -> Settings field toggled
+TOGGLES = {"l": "slices", "8": "arrows", "e": "errors"}
+
+
+def press(session, key: str) -> bool:
+    """The overlay keys on ``session`` (a ViewSession): V walls per pixel / vertex
+    colours, L the slice view, ; and ' the slice down, up (from the selected object's
+    slice), 8 the eight-light arrows, E the error overlay. False for another key."""
+    s = session.settings
+    if key == "v":
+        s.walls = "vertex" if s.walls == "pixel" else "pixel"
+    elif key in TOGGLES:
+        setattr(s, TOGGLES[key], not getattr(s, TOGGLES[key]))
+    elif key in (";", "'"):
+        nz = session.scene.shape[0]
+        s.slice = min(max(shown_slice(session) + (1 if key == "'" else -1), 0), nz - 1)
+    else:
+        return False
+    return True
+
+
+def shown_slice(session) -> int:
+    """The slice the slice view highlights: the one chosen, or (-1, none chosen yet)
+    the one through the selected object's centre."""
+    if session.settings.slice >= 0:
+        return min(session.settings.slice, session.scene.shape[0] - 1)
+    return int(min(max(np.floor(selected(session).centre[2]), 0), session.scene.shape[0] - 1))
+
+
+def selected(session):
+    """The object the overlays show (today the one sphere)."""
+    return session.sphere
+
+
+# ------------------------------------------------------------------ measures
+def object_errors(light: np.ndarray, lights: fixedfunction.LightSet, surfaces: Surfaces, fudge: float):
+    """The eight-light error at each vertex of an object: the fixed-function equation's
+    colour against the per-pixel evaluation there (the normal rule at the vertex, along
+    its normal, times the albedo; :func:`static_vertex_colours`), the largest channel's
+    absolute difference relative to the largest per-pixel colour on the object.
+    Returns (per vertex (n,), max, mean); all 0 on an unlit object."""
+    fitted = object_vertex_colours(lights, surfaces)
+    truth = static_vertex_colours(light, surfaces, fudge).astype(np.float64)
+    (worst,), (mean,) = fixedfunction._relative_error(fitted[None], truth[None])
+    scale = np.abs(truth).max()
+    per_vertex = np.abs(fitted - truth).max(axis=1) / scale if scale > 0 else np.zeros(len(truth))
+    return per_vertex, float(worst), float(mean)
+
+
+def false_colour(values, full_scale: float = ERROR_FULL_SCALE) -> np.ndarray:
+    """Display colours (..., 3) in [0, 1] for ``values`` from 0 (blue) through green and
+    yellow to ``full_scale`` and above (red)."""
+    t = np.clip(np.asarray(values, np.float64) / full_scale, 0.0, 1.0)[..., None]
+    stops = np.array([[0.1, 0.2, 0.9], [0.1, 0.8, 0.3], [0.95, 0.9, 0.1], [0.95, 0.15, 0.1]])
+    position = t * (len(stops) - 1)
+    low = np.minimum(np.floor(position).astype(int), len(stops) - 2)[..., 0]
+    frac = position - low[..., None]
+    return stops[low] * (1 - frac) + stops[low + 1] * frac
+
+
+def linear_for_display(display, exposure: float) -> np.ndarray:
+    """The linear colours that the renderer's tone map (``render/tonemap.glsl``) at
+    ``exposure`` shows as ``display`` (in [0, 1), sRGB): so that an overlay goes
+    through the fixed-function programs unchanged. (n, 3) float32."""
+    d = np.clip(srgb_decode(np.asarray(display, np.float64)), 0.0, 0.996)
+    return (-np.log1p(-d) / 2.0**exposure).astype(np.float32)
+
+
+def light_arrows(lights: fixedfunction.LightSet, obj) -> list:
+    """One arrow per directional light: (tail, head) in cells and the display colour.
+    The head touches the object's surface on the light's side, the tail lies along the
+    light's direction, its length beyond the surface in proportion to the light's
+    brightness (the brightest ARROW_LENGTH radii); the colour is the light's, scaled to
+    its largest channel."""
+    colours = np.asarray(lights.colours, np.float64).reshape(len(lights.directions), -1)
+    colours = np.repeat(colours, 3, axis=1) if colours.shape[1] == 1 else colours
+    brightness = colours.max(axis=1)
+    top = brightness.max() if len(brightness) and brightness.max() > 0 else 1.0
+    centre, radius = np.asarray(obj.centre, np.float64), float(obj.radius)
+    arrows = []
+    for d, colour, b in zip(np.asarray(lights.directions, np.float64), colours, brightness):
+        head = centre + radius * d
+        tail = head + ARROW_LENGTH * radius * (b / top) * d
+        arrows.append((tail, head, colour / b if b > 0 else colour))
+    return arrows
+
+
+def project(camera: Camera, grid, rect, points) -> np.ndarray:
+    """Points (n, 3) in cells to window pixels (n, 2) (x, y from the top left) in the
+    view rectangle ``rect`` (x, y, w, h); NaN behind the camera."""
+    x, y, w, h = rect
+    clip = np.c_[np.asarray(points, np.float64), np.ones(len(points))] @ camera.view_projection(grid, w / h).T
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ndc = clip[:, :2] / clip[:, 3:4]
+    ndc[clip[:, 3] <= 0] = np.nan
+    return np.c_[x + (ndc[:, 0] + 1) / 2 * w, y + (1 - ndc[:, 1]) / 2 * h]
+
+
+def slice_picture(light, scene, exposure: float):
+    """The volume as ``flowlight run``'s preview lays it out (the sliced atlas, the walls
+    in the wall colour; :func:`flowlight.io.images.preview` without its labels): 8-bit
+    RGB, and the pixel rectangle (x, y, w, h) of each slice's tile."""
+    picture = preview(light, scene.transmittance, scene.dense_emission(), exposure=exposure, annotate=False)
+    nz, ny, nx = scene.shape
+    columns = atlas_columns(nz)
+    scale = picture.shape[1] // (columns * nx)
+    tiles = [((z % columns) * nx * scale, (z // columns) * ny * scale, nx * scale, ny * scale) for z in range(nz)]
+    return picture, tiles
+
+
+def drawn_object_colours(drawer) -> np.ndarray:
+    """The fixed-function colours at the object's vertices from the program the window
+    last drew it with, its uniforms (the light set) as drawn, read back by transform
+    feedback: (n, 3) float32, linear."""
+    import moderngl
+
+    parts = drawer.sphere_parts
+    n = len(drawer.sphere_surfaces.positions)
+    vao = drawer.ctx.vertex_array(drawer.dynamic, [(parts["in_position"], "3f", "in_position"), (parts["in_normal"], "3f", "in_normal")])
+    result = drawer.ctx.buffer(reserve=n * 12)
+    try:
+        vao.transform(result, mode=moderngl.POINTS, vertices=n)
+        return np.frombuffer(result.read(), np.float32).reshape(n, 3).copy()
+    finally:
+        vao.release()
+        result.release()
+
+
+# ------------------------------------------------------------------ in the window
+class Overlays:
+    """The overlays' state in a window: what was measured for the frame shown, the
+    slice view's texture."""
+
+    def __init__(self, ctx):
+        self.ctx = ctx
+        self.texture = None
+        self._picture_key = None
+        self.tiles: list = []
+        self.lights = None  # the light set of the frame shown (fixed-function, arrows or errors)
+        self.errors = None  # (per vertex, max, mean) when the error overlay is on
+
+    def measure(self, session, volume, surfaces) -> dict:
+        """What this frame's draw needs: the light set (when the mode, the arrows or the
+        errors need it) and, with E, the per-vertex colours of the error overlay."""
+        s = session.settings
+        need = s.mode == "fixed-function" or s.arrows or s.errors
+        self.lights = session.light_set(volume) if need else None
+        self.errors = object_errors(volume, self.lights, surfaces, s.fudge) if s.errors else None
+        colours = None
+        if self.errors is not None:
+            colours = linear_for_display(false_colour(self.errors[0]), s.exposure)
+        return {"light_set": self.lights, "object_colours": colours}
+
+    def state(self, session) -> dict:
+        """Plain data for the window's report and state."""
+        s = session.settings
+        out = {"walls": s.walls, "slices": s.slices, "slice": shown_slice(session), "arrows": s.arrows, "errors": s.errors}
+        if self.errors is not None:
+            out["error_max"], out["error_mean"] = self.errors[1], self.errors[2]
+        if self.lights is not None:
+            out["lights"] = {"directions": np.asarray(self.lights.directions).tolist(), "colours": np.asarray(self.lights.colours).tolist(),
+                             "ambient": np.asarray(self.lights.ambient).tolist()}
+        return out
+
+    def panel(self, imgui, session) -> None:
+        """The overlay lines of the controls panel: the walls' lighting, the toggles,
+        the error's figures and its colour scale."""
+        s = session.settings
+        imgui.text(f"walls: {'per pixel' if s.walls == 'pixel' else 'vertex colours'} (V)")
+        imgui.text(f"slice view {'on' if s.slices else 'off'} (L), slice {shown_slice(session)}")
+        imgui.text(f"arrows {'on' if s.arrows else 'off'} (8), error {'on' if s.errors else 'off'} (E)")
+        if self.errors is not None:
+            imgui.text(f"eight-light error: max {self.errors[1]:.3f}, mean {self.errors[2]:.3f}")
+            draw = imgui.get_window_draw_list()
+            x0, y0 = imgui.get_cursor_screen_pos()
+            width, height = imgui.get_content_region_avail().x * 0.8, imgui.get_text_line_height()
+            steps = 32
+            for i, colour in enumerate(false_colour(np.linspace(0, ERROR_FULL_SCALE, steps))):
+                draw.add_rect_filled((x0 + width * i / steps, y0), (x0 + width * (i + 1) / steps + 1, y0 + height), _u32(colour))
+            imgui.dummy((width, height))
+            imgui.text(f"0 {'':>8} {ERROR_FULL_SCALE / 2:g} {'':>8} {ERROR_FULL_SCALE:g}+ of the largest light")
+
+    def slice_window(self, imgui, session, volume, rect, flags) -> None:
+        """The slice view: the atlas, fitted into the top right of the 3D view, the shown
+        slice framed."""
+        s = session.settings
+        key = (id(volume), s.exposure)
+        if key != self._picture_key:
+            picture, self.tiles = slice_picture(volume, session.scene, s.exposure)
+            if self.texture is not None:
+                self.texture.release()
+            self.texture = self.ctx.texture((picture.shape[1], picture.shape[0]), 3, np.ascontiguousarray(picture).tobytes())
+            self.texture.filter = (self.ctx.NEAREST, self.ctx.NEAREST)
+            self._picture_key = key
+        x, y, w, h = rect
+        tw, th = self.texture.size
+        fit = min(0.4 * w / tw, 0.6 * h / th)
+        size = (tw * fit, th * fit)
+        pad = imgui.get_style().window_padding
+        imgui.set_next_window_pos((x + w - size[0] - 2 * pad.x - 8, y + 40))
+        imgui.set_next_window_size((size[0] + 2 * pad.x, size[1] + 2 * pad.y + imgui.get_frame_height()))
+        imgui.begin("slices (L)", None, flags)
+        origin = imgui.get_cursor_screen_pos()
+        imgui.image(imgui.ImTextureRef(self.texture.glo), size)
+        tx, ty, tw_, th_ = self.tiles[shown_slice(session)]
+        draw = imgui.get_window_draw_list()
+        draw.add_rect((origin.x + tx * fit, origin.y + ty * fit), (origin.x + (tx + tw_) * fit, origin.y + (ty + th_) * fit), SLICE_FRAME, 0.0, 3.0)
+        imgui.end()
+
+    def foreground(self, imgui, session, rect) -> None:
+        """The eight lights as arrows over the 3D view (when on)."""
+        if not session.settings.arrows or self.lights is None:
+            return
+        draw = imgui.get_foreground_draw_list()
+        arrows = light_arrows(self.lights, selected(session))
+        ends = project(session.camera, session.scene.shape, rect, np.array([p for tail, head, _ in arrows for p in (tail, head)]))
+        for i, (_, _, colour) in enumerate(arrows):
+            tail, head = ends[2 * i], ends[2 * i + 1]
+            if not np.isfinite(ends[2 * i : 2 * i + 2]).all():
+                continue
+            colour = _u32(colour)
+            draw.add_line(tuple(tail), tuple(head), 0xFF000000, 5.0)
+            draw.add_line(tuple(tail), tuple(head), colour, 3.0)
+            along = head - tail
+            length = np.linalg.norm(along)
+            if length > 1:
+                back, side = along / length * min(12.0, length / 2), np.array([-along[1], along[0]]) / length * 6.0
+                draw.add_triangle_filled(tuple(head), tuple(head - back + side), tuple(head - back - side), colour)
+
+    def release(self) -> None:
+        if self.texture is not None:
+            self.texture.release()
+            self.texture = None
+
+
+def _u32(colour) -> int:
+    """An imgui colour (ABGR, opaque) from display RGB in [0, 1]."""
+    r, g, b = (int(round(float(np.clip(c, 0.0, 1.0)) * 255)) for c in colour[:3])
+    return 0xFF000000 | (b << 16) | (g << 8) | r
+
+
+__all__ = ["ERROR_FULL_SCALE", "Overlays", "drawn_object_colours", "false_colour", "light_arrows", "linear_for_display",
+           "object_errors", "press", "project", "selected", "shown_slice", "slice_picture"]
