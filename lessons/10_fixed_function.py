@@ -110,6 +110,66 @@ renders = {mode: render(scene, volume, mode=mode, objects=[ball], size=size) for
 panels("10_renders", {f"{mode} mode": r.display for mode, r in renders.items()}, width=260)
 
 # %% [markdown]
+# ## In the live view
+#
+# `flowlight view` shows all of this live, with the light flowing while the light and
+# the sphere move. Start it on a desktop with
+#
+#     flowlight view builtin:cornell --mode fixed-function
+#
+# and press **M** to switch the sphere between per pixel and its eight lights (the walls
+# stay as they are: **V** switches them between per pixel and vertex colours), **8** to
+# draw the eight lights as arrows at the sphere (coloured and as long as they are
+# bright), **E** to paint the sphere with the error of its eight lights against the
+# per-pixel lighting at each vertex (blue none, red half the sphere's brightest light),
+# **L** for the volume's slices. docs/view.md lists every key.
+#
+# A notebook cannot open a window everywhere (not in CI), so the picture below is made
+# in one of two ways. With a display, the view's own scripted mode draws it in its
+# real window and saves a screenshot: arrows and error overlay included. Without one
+# (and in the quick setting), the same drawing code runs on a headless GL context: the
+# window's scene drawing and its error overlay, but not the arrows, which the window
+# draws with its GUI; the lights are printed instead.
+
+# %%
+import json
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+from flowlight.apps.view import Settings, ViewSession
+from flowlight.apps.view.offscreen import offscreen_view
+from flowlight.apps.view.overlays import object_errors
+from flowlight.io.builtins import builtin_scene
+from flowlight.io.images import read_image
+from flowlight.render.surfaces import object_surfaces
+
+live = ViewSession(builtin_scene("cornell"), "numpy", settings=Settings(mode="fixed-function", walls="vertex", errors=True, iterations_per_frame=32))
+for _ in range(4 if QUICK else 20):
+    live.advance()  # the light flows 32 iterations a frame, as in the window
+lit = live.volume()
+eight = live.light_set(lit)
+per_vertex, view_worst, view_mean = object_errors(lit, eight, object_surfaces(live.sphere), live.settings.fudge)
+for d, c in zip(eight.directions, eight.colours):
+    print(f"light from ({d[0]:+.2f}, {d[1]:+.2f}, {d[2]:+.2f}): colour ({c[0]:.3f}, {c[1]:.3f}, {c[2]:.3f})")
+print(f"eight-light error on the sphere: max {view_worst:.3f}, mean {view_mean:.3f} of its brightest light")
+
+if os.environ.get("DISPLAY") and not QUICK:
+    with tempfile.TemporaryDirectory() as folder:
+        script, shot = Path(folder) / "lesson.json", Path(folder) / "view.png"
+        script.write_text(json.dumps([{"set": {"iterations_per_frame": 32}}, {"wait": 20}, {"set": {"paused": True}},
+                                      {"key": "8"}, {"key": "e"}, {"wait": 2}]))
+        subprocess.run([sys.executable, "-m", "flowlight.apps.view", "builtin:cornell", "--mode", "fixed-function",
+                        "--script", str(script), "--screenshot", str(shot)], check=True, timeout=600)
+        view_picture = np.round(read_image(shot)[..., :3] * 255).astype(np.uint8)
+        how = "the view's scripted mode (its window)"
+else:
+    view_picture, how = offscreen_view(live, size=(480, 300) if QUICK else (800, 500)), "the view's drawing, offscreen"
+panels("10_view", {f"flowlight view, fixed-function, error overlay: {how}": view_picture}, width=480)
+
+# %% [markdown]
 # ## No ninth light
 #
 # The hardware has eight; so does the emulation.
@@ -131,6 +191,8 @@ assert errors["nnls", 8] <= errors["nnls", 1], "more lights, less error"
 assert errors["nnls", 8] <= errors["corners", 8] + 1e-9, "the fit beats the fixed corners"
 assert at_probe["nnls"] < at_probe["corners"], "at the probe too: the fit keeps the red patch, the corners blur it"
 assert refused
+assert 0.0 < view_mean < view_worst, "in the live view too, eight lights are close on average and off in places"
+assert view_picture.shape[0] > 100, "the view drew a picture"
 print("lesson 10: all claims hold")
 
 # %% [markdown]

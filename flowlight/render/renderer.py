@@ -27,6 +27,7 @@ Every fragment shader also writes its surface point, object id, normal and primi
 
 from __future__ import annotations
 
+import contextlib
 import functools
 
 import numpy as np
@@ -101,6 +102,21 @@ class Renderer:
         self._depth = 0
         with self.ctx:
             self._init_gl()
+
+    @contextlib.contextmanager
+    def held(self):
+        """The context current for a whole block, this renderer's calls inside it
+        included: for a caller that also uses ``ctx`` directly between them (the 3D
+        view's drawing on a headless context)."""
+        if self._depth:
+            yield self
+            return
+        self._depth += 1
+        try:
+            with self.ctx:
+                yield self
+        finally:
+            self._depth -= 1
 
     def _init_gl(self):
         # a headless EGL context has no complete default framebuffer, and a draw, even

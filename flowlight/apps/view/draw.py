@@ -22,12 +22,12 @@ BACKGROUND = (0.0, 0.0, 0.0)
 class SceneDrawer:
     """The renderer's programs on the window's context, with the meshes kept."""
 
-    def __init__(self, ctx, walls):
+    def __init__(self, ctx, walls, renderer: Renderer | None = None):
         import moderngl
 
         self.moderngl = moderngl
         self.ctx = ctx
-        self.renderer = Renderer(ctx)
+        self.renderer = renderer or Renderer(ctx)  # given: a headless one, held current (apps.view.offscreen)
         self.walls = walls
         self.pixel = self.renderer.program("render/pixel.vert", "render/pixel.frag", defines={"DIMS": 3})
         self.static = self.renderer.fixed_function_program("static")
