@@ -206,7 +206,7 @@ class Overlays:
         imgui.text(f"slice view {'on' if s.slices else 'off'} (L), slice {shown_slice(session)}")
         imgui.text(f"arrows {'on' if s.arrows else 'off'} (8), error {'on' if s.errors else 'off'} (E)")
         if self.errors is not None:
-            imgui.text(f"eight-light error: max {self.errors[1]:.3f}, mean {self.errors[2]:.3f}")
+            imgui.text(f"error max {self.errors[1]:.3f}, mean {self.errors[2]:.3f}")
             draw = imgui.get_window_draw_list()
             x0, y0 = imgui.get_cursor_screen_pos()
             width, height = imgui.get_content_region_avail().x * 0.8, imgui.get_text_line_height()
