@@ -24,6 +24,8 @@ from flowlight.model.errors import FlowlightError
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ("docs/benchmarks.md", "docs/gl.md", "docs/opencl.md")
+# Docs whose generated sections are checked too, beside their reference tables (keys, options).
+SECTION_DOCS = DOCS + ("docs/view.md",)
 
 # Tables of these docs that are reference, not measurement: their header lines.
 REFERENCE_TABLES = {"docs/opencl.md": ("| value | meaning |", "| define | when |")}
@@ -35,6 +37,7 @@ EXPECTED = {
     ("docs/gl.md", "gl_variants"),
     ("docs/opencl.md", "local_size_sweep"),
     ("docs/benchmarks.md", "frame"),
+    ("docs/view.md", "view_fps"),
 }
 
 
@@ -49,9 +52,10 @@ def _script(name: str):
 def _programs():
     """The program a begin line names -> its main(argv)."""
     gl_variants, local_size_sweep = _script("gl_variants"), _script("local_size_sweep")
-    frame = _script("frame")
+    frame, view_fps = _script("frame"), _script("view_fps")
     return {
         frame.PROGRAM: frame.main,
+        view_fps.PROGRAM: view_fps.main,
         bench.PROGRAM: lambda argv: cli.main(["bench", *argv]),
         gl_variants.PROGRAM: gl_variants.main,
         local_size_sweep.PROGRAM: local_size_sweep.main,
@@ -65,7 +69,7 @@ def _outside_sections(text: str) -> str:
     return text
 
 
-GENERATED = [(doc, s) for doc in DOCS for s in markdown.sections((ROOT / doc).read_text(encoding="utf-8"))]
+GENERATED = [(doc, s) for doc in SECTION_DOCS for s in markdown.sections((ROOT / doc).read_text(encoding="utf-8"))]
 
 
 def test_the_docs_have_their_sections():

@@ -1,11 +1,13 @@
 """The 3D view (``flowlight view``): a live window onto a dynamic 3D scene, its light
 flowing while a point light and a sphere move, drawn per pixel or fixed-function.
 
-The modules, bottom up: ``session`` (the scene's dynamic simulation, the light, the
-sphere, the camera, the settings and every key's action), ``draw`` (the renderer's
-programs on the window's context), ``script`` (the scripted mode's format, loader and
-player), ``window`` (the imgui + moderngl window: drawing and input), ``cli`` (the
-command line and the runner). docs/view.md says what is there and what is not yet.
+The modules, bottom up: ``overlays`` (the slice view, the eight-light arrows and the
+error overlay: their keys, measures and drawing), ``session`` (the scene's dynamic
+simulation, the light, the sphere, the camera, the settings and every key's action),
+``draw`` (the renderer's programs on the window's context), ``offscreen`` (that drawing
+on a headless context, without a window), ``script`` (the scripted mode's format,
+loader and player), ``window`` (the imgui + moderngl window: drawing and input), ``cli``
+(the command line and the runner). docs/view.md says what is there and what is not yet.
 
 May import: the layers below the apps (model, io, backends, solve, light, render,
 resources, arguments).
