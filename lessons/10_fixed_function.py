@@ -167,6 +167,7 @@ if os.environ.get("DISPLAY") and not QUICK:
         how = "the view's scripted mode (its window)"
 else:
     view_picture, how = offscreen_view(live, size=(480, 300) if QUICK else (800, 500)), "the view's drawing, offscreen"
+live.release()
 panels("10_view", {f"flowlight view, fixed-function, error overlay: {how}": view_picture}, width=480)
 
 # %% [markdown]
