@@ -150,8 +150,8 @@ live = ViewSession(builtin_scene("cornell"), "numpy", settings=Settings(mode="fi
 for _ in range(4 if QUICK else 20):
     live.advance()  # the light flows 32 iterations a frame, as in the window
 lit = live.volume()
-eight = live.light_set(lit)
-per_vertex, view_worst, view_mean = object_errors(lit, eight, object_surfaces(live.sphere), live.settings.fudge)
+eight = live.light_sets(lit)[live.selected]  # the selected object's: the view starts with one sphere, selected
+per_vertex, view_worst, view_mean = object_errors(lit, eight, object_surfaces(live.selected_object), live.settings.fudge)
 for d, c in zip(eight.directions, eight.colours):
     print(f"light from ({d[0]:+.2f}, {d[1]:+.2f}, {d[2]:+.2f}): colour ({c[0]:.3f}, {c[1]:.3f}, {c[2]:.3f})")
 print(f"eight-light error on the sphere: max {view_worst:.3f}, mean {view_mean:.3f} of its brightest light")
@@ -161,8 +161,10 @@ if os.environ.get("DISPLAY") and not QUICK:
         script, shot = Path(folder) / "lesson.json", Path(folder) / "view.png"
         script.write_text(json.dumps([{"set": {"iterations_per_frame": 32}}, {"wait": 20}, {"set": {"paused": True}},
                                       {"key": "8"}, {"key": "e"}, {"wait": 2}]))
-        subprocess.run([sys.executable, "-m", "flowlight.apps.view", "builtin:cornell", "--mode", "fixed-function",
-                        "--script", str(script), "--screenshot", str(shot)], check=True, timeout=600)
+        # --fresh and a state folder of its own: the class's saved view of the scene is neither used nor replaced
+        subprocess.run([sys.executable, "-m", "flowlight.apps.view", "builtin:cornell", "--mode", "fixed-function", "--fresh",
+                        "--script", str(script), "--screenshot", str(shot)], check=True, timeout=600,
+                       env=dict(os.environ, FLOWLIGHT_STATE_DIR=folder))
         view_picture = np.round(read_image(shot)[..., :3] * 255).astype(np.uint8)
         how = "the view's scripted mode (its window)"
 else:

@@ -19,21 +19,22 @@ from flowlight.render.surfaces import OBJECT_ALBEDO
 
 
 def offscreen_view(session, size=(640, 400)) -> np.ndarray:
-    """``session``'s scene as its window draws it now (its mode, walls, exposure, camera
-    and, with ``settings.errors``, the error overlay), ``size`` (width, height) pixels:
+    """``session``'s scene as its window draws it now (its objects, mode, walls,
+    exposure, camera and, with ``settings.errors``, the error overlay on the selected
+    object; the volume read back), ``size`` (width, height) pixels:
     8-bit RGB (height, width, 3), top row first."""
     ctx = create_context()
     renderer = Renderer(ctx)
     try:
-        with renderer.held():
+        with renderer.current():  # entered once: the drawing below also uses ctx directly
             drawer = SceneDrawer(ctx, session.walls, renderer)
             overlays = Overlays(ctx)
             fbo = ctx.simple_framebuffer(tuple(size), components=4)
             try:
                 volume = session.volume()
                 drawer.set_volume(volume)
-                drawer.set_sphere(session.sphere, OBJECT_ALBEDO)
-                shown = overlays.measure(session, volume, drawer.sphere_surfaces)
+                drawer.set_objects(session.objects, OBJECT_ALBEDO)
+                shown = overlays.measure(session, volume, drawer)
                 s = session.settings
                 fbo.use()
                 drawer.draw((0, 0, *size), session.camera, s.mode, s.fudge, s.exposure, volume, walls=s.walls, **shown)

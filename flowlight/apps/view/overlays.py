@@ -10,6 +10,14 @@ on imgui's foreground draw list projected with the camera, the error's scale in 
 panel, and :func:`drawn_object_colours`, the fixed-function colours read back from the
 very program the window draws the object with).
 
+The overlays show the selected object (:attr:`ViewSession.selected_object`; none
+selected: no arrows, no error). They cost nothing while off. The volume may stay on the
+device (a :class:`~flowlight.apps.view.draw.DeviceVolume`, the resident display): then
+the arrows sample its eight shell points there, the error overlay evaluates the normal
+rule at the object's vertices there and reads back only those colours, and the slice
+view reads the whole volume back once per changed frame while it is shown
+(:func:`host_volume`).
+
 The error is the eight-light study's measure (:mod:`flowlight.render.eightlights`,
 :func:`flowlight.light.fixedfunction.reconstruction_error`): the absolute difference
 between the fixed-function equation and the normal rule, relative to the largest
@@ -21,9 +29,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from flowlight.apps.view import objects as view_objects
 from flowlight.io.images import preview, srgb_decode
 from flowlight.light import fixedfunction
 from flowlight.model.atlas import atlas_columns
+from flowlight.model.objects import Sphere
 from flowlight.render.camera import Camera
 from flowlight.render.surfaces import Surfaces, object_vertex_colours, static_vertex_colours
 
@@ -57,15 +67,20 @@ def press(session, key: str) -> bool:
 
 def shown_slice(session) -> int:
     """The slice the slice view highlights: the one chosen, or (-1, none chosen yet)
-    the one through the selected object's centre."""
+    the one through the selected object's centre (the middle one, none selected)."""
+    nz = session.scene.shape[0]
     if session.settings.slice >= 0:
-        return min(session.settings.slice, session.scene.shape[0] - 1)
-    return int(min(max(np.floor(selected(session).centre[2]), 0), session.scene.shape[0] - 1))
+        return min(session.settings.slice, nz - 1)
+    obj = session.selected_object
+    z = nz / 2 if obj is None else view_objects.centre(obj)[2]
+    return int(min(max(np.floor(z), 0), nz - 1))
 
 
-def selected(session):
-    """The object the overlays show (today the one sphere)."""
-    return session.sphere
+def host_volume(session, volume) -> np.ndarray:
+    """``volume`` as an array, grid + (C,) float32: itself when read back already; a
+    :class:`~flowlight.apps.view.draw.DeviceVolume` read back (the session's total
+    light: the same frame)."""
+    return volume if isinstance(volume, np.ndarray) else session.dyn.total_light().astype(np.float32)
 
 
 # ------------------------------------------------------------------ measures
@@ -74,9 +89,14 @@ def object_errors(light: np.ndarray, lights: fixedfunction.LightSet, surfaces: S
     colour against the per-pixel evaluation there (the normal rule at the vertex, along
     its normal, times the albedo; :func:`static_vertex_colours`), the largest channel's
     absolute difference relative to the largest per-pixel colour on the object.
-    Returns (per vertex (n,), max, mean); all 0 on an unlit object."""
+    Returns (per vertex (n,), max, mean); all 0 on an unlit object. ``light``: the
+    volume, or a volume on the device (``light.vertex_colours(surfaces, fudge)``: the
+    per-pixel evaluation there, only the vertices' colours read back)."""
     fitted = object_vertex_colours(lights, surfaces)
-    truth = static_vertex_colours(light, surfaces, fudge).astype(np.float64)
+    if isinstance(light, np.ndarray):
+        truth = static_vertex_colours(light, surfaces, fudge).astype(np.float64)
+    else:
+        truth = light.vertex_colours(surfaces, fudge).astype(np.float64)
     (worst,), (mean,) = fixedfunction._relative_error(fitted[None], truth[None])
     scale = np.abs(truth).max()
     per_vertex = np.abs(fitted - truth).max(axis=1) / scale if scale > 0 else np.zeros(len(truth))
@@ -104,18 +124,23 @@ def linear_for_display(display, exposure: float) -> np.ndarray:
 
 def light_arrows(lights: fixedfunction.LightSet, obj) -> list:
     """One arrow per directional light: (tail, head) in cells and the display colour.
-    The head touches the object's surface on the light's side, the tail lies along the
-    light's direction, its length beyond the surface in proportion to the light's
-    brightness (the brightest ARROW_LENGTH radii); the colour is the light's, scaled to
-    its largest channel."""
+    The head touches the object's surface on the light's side (a sphere's or a box's),
+    the tail lies along the light's direction, its length beyond the surface in
+    proportion to the light's brightness (the brightest ARROW_LENGTH radii, a box's
+    largest half side); the colour is the light's, scaled to its largest channel."""
     colours = np.asarray(lights.colours, np.float64).reshape(len(lights.directions), -1)
     colours = np.repeat(colours, 3, axis=1) if colours.shape[1] == 1 else colours
     brightness = colours.max(axis=1)
     top = brightness.max() if len(brightness) and brightness.max() > 0 else 1.0
-    centre, radius = np.asarray(obj.centre, np.float64), float(obj.radius)
+    centre, half = view_objects.centre(obj), view_objects.half_size(obj)
+    radius = float(half.max())
     arrows = []
     for d, colour, b in zip(np.asarray(lights.directions, np.float64), colours, brightness):
-        head = centre + radius * d
+        if isinstance(obj, Sphere):
+            head = centre + radius * d
+        else:  # where the ray from the box's centre along d leaves it
+            with np.errstate(divide="ignore"):
+                head = centre + d * np.min(np.where(np.abs(d) > 0, half / np.abs(d), np.inf))
         tail = head + ARROW_LENGTH * radius * (b / top) * d
         arrows.append((tail, head, colour / b if b > 0 else colour))
     return arrows
@@ -144,22 +169,25 @@ def slice_picture(light, scene, exposure: float):
     return picture, tiles
 
 
-def drawn_object_colours(drawer) -> np.ndarray:
-    """The fixed-function colours at the object's vertices from the program the window
-    last drew it with, its uniforms (the light set) as drawn, read back by transform
-    feedback: (n, 3) float32, linear."""
+def drawn_object_colours(drawer, index: int, lights: fixedfunction.LightSet) -> np.ndarray:
+    """The fixed-function colours at the ``index``-th object's vertices from the very
+    program the window draws it with, its uniforms set as its draw sets them (the
+    renderer's upload of ``lights``, the light set it was drawn with), read back by
+    transform feedback: (n, 3) float32, linear."""
     import moderngl
 
-    parts = drawer.sphere_parts
-    n = len(drawer.sphere_surfaces.positions)
-    vao = drawer.ctx.vertex_array(drawer.dynamic, [(parts["in_position"], "3f", "in_position"), (parts["in_normal"], "3f", "in_normal")])
-    result = drawer.ctx.buffer(reserve=n * 12)
-    try:
-        vao.transform(result, mode=moderngl.POINTS, vertices=n)
-        return np.frombuffer(result.read(), np.float32).reshape(n, 3).copy()
-    finally:
-        vao.release()
-        result.release()
+    mesh = drawer.object_mesh(index)
+    parts, n = mesh.parts, len(mesh.surfaces.positions)
+    with drawer.renderer.current():
+        drawer.renderer.set_lights(drawer.dynamic, lights, mesh.surfaces.albedo[0])
+        vao = drawer.ctx.vertex_array(drawer.dynamic, [(parts["in_position"], "3f", "in_position"), (parts["in_normal"], "3f", "in_normal")])
+        result = drawer.ctx.buffer(reserve=n * 12)
+        try:
+            vao.transform(result, mode=moderngl.POINTS, vertices=n)
+            return np.frombuffer(result.read(), np.float32).reshape(n, 3).copy()
+        finally:
+            vao.release()
+            result.release()
 
 
 # ------------------------------------------------------------------ in the window
@@ -170,22 +198,27 @@ class Overlays:
     def __init__(self, ctx):
         self.ctx = ctx
         self.texture = None
-        self._picture_key = None
+        self._picture_key = (None, None)
         self.tiles: list = []
-        self.lights = None  # the light set of the frame shown (fixed-function, arrows or errors)
-        self.errors = None  # (per vertex, max, mean) when the error overlay is on
+        self.lights = None  # the selected object's light set in the frame shown (fixed-function, arrows or errors)
+        self.errors = None  # (per vertex, max, mean) when the error overlay is on and an object is selected
 
-    def measure(self, session, volume, surfaces) -> dict:
-        """What this frame's draw needs: the light set (when the mode, the arrows or the
-        errors need it) and, with E, the per-vertex colours of the error overlay."""
+    def measure(self, session, volume, drawer) -> dict:
+        """What this frame's draw needs (``drawer``: its objects set for this frame):
+        each object's light set in the fixed-function mode, the selected object's when
+        the arrows or the errors need it, and, with E, the per-vertex colours of the
+        error overlay on the selected object. Nothing measured while all is off."""
         s = session.settings
-        need = s.mode == "fixed-function" or s.arrows or s.errors
-        self.lights = session.light_set(volume) if need else None
-        self.errors = object_errors(volume, self.lights, surfaces, s.fudge) if s.errors else None
+        light_sets = session.light_sets(volume) if s.mode == "fixed-function" else None
+        index, obj = session.selected, session.selected_object
+        self.lights = self.errors = None
+        if obj is not None and (light_sets is not None or s.arrows or s.errors):
+            self.lights = light_sets[index] if light_sets is not None else session.object_lights(volume, index)
         colours = None
-        if self.errors is not None:
-            colours = linear_for_display(false_colour(self.errors[0]), s.exposure)
-        return {"light_set": self.lights, "object_colours": colours}
+        if s.errors and self.lights is not None and drawer.object_mesh(index) is not None:
+            self.errors = object_errors(volume, self.lights, drawer.object_mesh(index).surfaces, s.fudge)
+            colours = {index: linear_for_display(false_colour(self.errors[0]), s.exposure)}
+        return {"light_sets": light_sets, "object_colours": colours}
 
     def state(self, session) -> dict:
         """Plain data for the window's report and state."""
@@ -220,14 +253,13 @@ class Overlays:
         """The slice view: the atlas, fitted into the top right of the 3D view, the shown
         slice framed."""
         s = session.settings
-        key = (id(volume), s.exposure)
-        if key != self._picture_key:
-            picture, self.tiles = slice_picture(volume, session.scene, s.exposure)
+        if self._picture_key[0] is not volume or self._picture_key[1] != s.exposure:  # the volume itself held: no id reused
+            picture, self.tiles = slice_picture(host_volume(session, volume), session.scene, s.exposure)
             if self.texture is not None:
                 self.texture.release()
             self.texture = self.ctx.texture((picture.shape[1], picture.shape[0]), 3, np.ascontiguousarray(picture).tobytes())
             self.texture.filter = (self.ctx.NEAREST, self.ctx.NEAREST)
-            self._picture_key = key
+            self._picture_key = (volume, s.exposure)
         x, y, w, h = rect
         tw, th = self.texture.size
         fit = min(0.4 * w / tw, 0.6 * h / th)
@@ -245,10 +277,11 @@ class Overlays:
 
     def foreground(self, imgui, session, rect) -> None:
         """The eight lights as arrows over the 3D view (when on)."""
-        if not session.settings.arrows or self.lights is None:
+        obj = session.selected_object
+        if not session.settings.arrows or self.lights is None or obj is None:
             return
         draw = imgui.get_foreground_draw_list()
-        arrows = light_arrows(self.lights, selected(session))
+        arrows = light_arrows(self.lights, obj)
         ends = project(session.camera, session.scene.shape, rect, np.array([p for tail, head, _ in arrows for p in (tail, head)]))
         for i, (_, _, colour) in enumerate(arrows):
             tail, head = ends[2 * i], ends[2 * i + 1]
@@ -267,6 +300,7 @@ class Overlays:
         if self.texture is not None:
             self.texture.release()
             self.texture = None
+        self._picture_key = (None, None)
 
 
 def _u32(colour) -> int:
@@ -276,4 +310,4 @@ def _u32(colour) -> int:
 
 
 __all__ = ["ERROR_FULL_SCALE", "Overlays", "drawn_object_colours", "false_colour", "light_arrows", "linear_for_display",
-           "object_errors", "press", "project", "selected", "shown_slice", "slice_picture"]
+           "host_volume", "object_errors", "press", "project", "shown_slice", "slice_picture"]

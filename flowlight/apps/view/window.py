@@ -5,7 +5,8 @@ This module owns :class:`ViewWindow`: the layout (controls on the left, the 3D v
 the rest, the shortcut strip under it), stepping the light and drawing it each frame
 (:class:`~flowlight.apps.view.draw.SceneDrawer`), turning the mouse and keys into the
 session's moves and shortcuts, screenshots, and what the window reports about itself
-(``--report`` lines and the ``--state`` file). Everything it does to the scene goes
+(``--report`` lines and the ``--state`` file), full screen (F11), and the view state
+saved on quit (:mod:`flowlight.apps.view.saved`). Everything it does to the scene goes
 through :class:`~flowlight.apps.view.session.ViewSession`.
 """
 
@@ -15,13 +16,16 @@ import collections
 import json
 import math
 import os
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-from flowlight.apps.view.draw import SceneDrawer
-from flowlight.apps.view.overlays import Overlays, drawn_object_colours
+from flowlight.apps.view import objects as view_objects
+from flowlight.apps.view import saved
+from flowlight.apps.view.draw import ResidentDisplay, SceneDrawer
+from flowlight.apps.view.overlays import Overlays, drawn_object_colours, host_volume
 from flowlight.apps.view.script import ViewScriptPlayer, load_script
 from flowlight.apps.view.session import MODES, SHORTCUTS, ViewSession
 from flowlight.backends import get_backend
@@ -32,6 +36,9 @@ from flowlight.render.surfaces import OBJECT_ALBEDO
 
 ORBIT_DEGREES_PER_PIXEL = 0.3
 ZOOM_PER_NOTCH = 0.9
+CLICK_PIXELS = 4.0
+"""A press and release of the left button closer than this is a click (it selects the
+object under the pointer), not an orbit."""
 
 
 def _gl_backend_available() -> bool:
@@ -50,12 +57,14 @@ class ViewWindow:
         self.args = args
         self.session: ViewSession | None = None
         self.drawer: SceneDrawer | None = None
+        self.resident: ResidentDisplay | None = None  # the light drawn from the backend's textures
         self.ctx = None
         self.script = ViewScriptPlayer(load_script(args.script) if args.script else [])
         self.frame = 0
         self.frame_times: collections.deque = collections.deque(maxlen=60)
         self.all_frame_times: list[float] = []
         self.draw_seconds = 0.0
+        self.all_draw_times: list[float] = []  # each frame's read-out and draw, for --report's mean
         self._last = None
         self._drawn_volume = None
         self.view_rect = (0.0, 0.0, 1.0, 1.0)  # window pixels, top-left origin
@@ -64,10 +73,12 @@ class ViewWindow:
         self.screenshots: dict[str, dict] = {}
         self.quit = False
         self.pointer = (0.0, 0.0)
-        self.dragging = None  # "orbit", "pan", "light" while a button is held in the view
+        self.dragging = None  # "orbit", "pan", "light", "object" while a button is held in the view
+        self.pressed_at = None  # where the left button went down, for telling a click from a drag
+        self.fullscreen = bool(getattr(args, "fullscreen", False))
         self.keys_pressed = 0
         self.last_key = ""
-        self.drawn_lights = None  # the light set the sphere was last drawn with, fixed-function
+        self.drawn_lights = None  # (index, object, light set) the selected object was last drawn with, fixed-function
 
     # ------------------------------------------------------------------ GL
     def post_init(self) -> None:
@@ -85,6 +96,8 @@ class ViewWindow:
         self.session = self.session_factory(backend, options)
         self.drawer = SceneDrawer(self.ctx, self.session.walls)
         self.overlays = Overlays(self.ctx)
+        if self.args.display == "auto" and backend == "gl" and self.session.dyn.path == "device":
+            self.resident = ResidentDisplay(self.drawer, self.session.dyn)
 
     def background(self) -> None:
         """Step the light and draw the scene (behind the imgui controls)."""
@@ -96,11 +109,11 @@ class ViewWindow:
         self._last = now
         session.advance()
         start = time.perf_counter()
-        volume = session.volume()
+        volume = session.volume(self.resident)
         if volume is not self._drawn_volume:
             self.drawer.set_volume(volume)
             self._drawn_volume = volume
-        self.drawer.set_sphere(session.sphere, OBJECT_ALBEDO)
+        self.drawer.set_objects(session.objects, OBJECT_ALBEDO)
         ctx = self.ctx
         ctx.screen.use()  # a GL backend may have left its own framebuffer bound
         w, h = ctx.screen.size
@@ -108,12 +121,15 @@ class ViewWindow:
         ctx.clear(0.08, 0.08, 0.1)
         x, y, rw, rh = self.view_rect
         s = session.settings
-        shown = self.overlays.measure(session, volume, self.drawer.sphere_surfaces)
+        shown = self.overlays.measure(session, volume, self.drawer)
         self.drawer.draw((x, h - y - rh, rw, rh), session.camera, s.mode, s.fudge, s.exposure, volume, walls=s.walls, **shown)
-        if s.mode == "fixed-function" and shown["object_colours"] is None:
-            self.drawn_lights = shown["light_set"]  # what the sphere's program holds (probe)
+        chosen = session.selected
+        if s.mode == "fixed-function" and chosen is not None and chosen not in (shown["object_colours"] or {}):
+            # what the selected object's program was given (probe)
+            self.drawn_lights = (chosen, session.objects[chosen], shown["light_sets"][chosen])
         ctx.viewport = (0, 0, w, h)
         self.draw_seconds = time.perf_counter() - start
+        self.all_draw_times.append(self.draw_seconds)
 
     def before_swap(self) -> None:
         if self.pending_screenshot is not None:
@@ -153,7 +169,7 @@ class ViewWindow:
         fps, ms = self._rate()
         nz, ny, nx = session.scene.shape
         imgui.text(f"{session.scene.name or 'scene'}: {nx}x{ny}x{nz} cells")
-        imgui.text(f"backend {self.backend_label} ({session.dyn.path} frame)")
+        imgui.text(f"backend {self.backend_label} ({session.dyn.path} frame, {self.display_label} display)")
         imgui.text(f"frame {ms:.1f} ms ({fps:.0f} fps)")
         imgui.text(f"light {session.sim_seconds * 1e3:.1f} ms, draw {self.draw_seconds * 1e3:.1f} ms")
         imgui.text(f"iteration {session.sim.iterations}" + ("   PAUSED" if s.paused else ""))
@@ -183,7 +199,15 @@ class ViewWindow:
         _, s.orbit = imgui.checkbox("light orbits", s.orbit)
         imgui.separator()
         imgui.text("light  ({:.1f}, {:.1f}, {:.1f})".format(*session.light.position))
-        imgui.text("sphere ({:.1f}, {:.1f}, {:.1f}) r {:.1f}".format(*session.sphere.centre, session.sphere.radius))
+        for i, obj in enumerate(session.objects):
+            label = "{} {} ({:.1f}, {:.1f}, {:.1f})".format(i + 1, type(obj).__name__.lower(), *view_objects.centre(obj))
+            if imgui.selectable(label, i == session.selected)[0]:
+                session.select(i)
+        for label, key in (("+ sphere", "s"), ("+ box", "b"), ("remove", "delete"), ("next", "tab")):
+            if imgui.button(label):
+                session.press(key)
+            imgui.same_line()
+        imgui.new_line()
         c = session.camera
         imgui.text(f"camera yaw {c.yaw:.0f} pitch {c.pitch:.0f}")
         imgui.separator()
@@ -240,10 +264,14 @@ class ViewWindow:
         draw.add_text((self.view_rect[0] + 10, self.view_rect[1] + 8), 0xFFFFFFFF,
                       f"{s.mode}   fudge {s.fudge:.2f}   {s.iterations_per_frame} it/frame   {fps:.0f} fps")
         self.overlays.foreground(imgui, session, self.view_rect)
-        marker = self.light_on_screen()
+        marker = self.on_screen(session.light.position)
         if marker is not None:  # where the point light is: it has no mesh of its own
             draw.add_circle_filled(marker, 7.0, 0xFF40D8FF)
             draw.add_circle(marker, 9.0, 0xFF000000, 0, 2.0)
+        chosen = session.selected_object
+        marker = None if chosen is None else self.on_screen(view_objects.centre(chosen))
+        if marker is not None:  # the selected object: what Shift + drag and Shift + keys move
+            draw.add_circle(marker, 6.0, 0xFFFFC040, 0, 2.0)
         self.frame += 1
         if self.frame == 3 and self.args.report:  # the layout has settled (the shortcut strip is measured)
             print(json.dumps(self.report("ready")), flush=True)
@@ -256,6 +284,11 @@ class ViewWindow:
             from imgui_bundle import hello_imgui
 
             hello_imgui.get_runner_params().app_shall_exit = True
+
+    @property
+    def display_label(self) -> str:
+        """``resident`` (drawn from the backend's textures) or ``readback``."""
+        return "readback" if self.resident is None else self.resident.name
 
     def _rate(self) -> tuple[float, float]:
         total = sum(self.frame_times)
@@ -271,11 +304,14 @@ class ViewWindow:
             self.finish()
         if imgui.is_key_pressed(K.f12, False):
             self.request_screenshot(Path(f"view-screenshot-{time.strftime('%Y%m%d-%H%M%S')}.png"))
+        if imgui.is_key_pressed(K.f11, False):
+            self.toggle_fullscreen()
         names = {K.left_arrow: "left", K.right_arrow: "right", K.up_arrow: "up", K.down_arrow: "down",
                  K.page_up: "pageup", K.page_down: "pagedown", K.m: "m", K.left_bracket: "[", K.right_bracket: "]",
                  K.comma: ",", K.period: ".", K.space: "space", K.n: "n", K.r: "r", K.o: "o", K.c: "c",
                  K.equal: "=", K.minus: "-", K.keypad_add: "+", K.keypad_subtract: "-", K.a: "a",
-                 K.v: "v", K.l: "l", K.semicolon: ";", K.apostrophe: "'", K._8: "8", K.e: "e"}  # the overlays
+                 K.s: "s", K.b: "b", K.delete: "delete", K.tab: "tab",
+                 K.v: "v", K.l: "l", K.semicolon: ";", K.apostrophe: "'", K._8: "8", K.e: "e"}  # the last six: the overlays
         repeat = {"left", "right", "up", "down", "pageup", "pagedown", "[", "]", "n"}
         for key, name in names.items():
             if imgui.is_key_pressed(key, name in repeat):
@@ -287,24 +323,23 @@ class ViewWindow:
                     self.keys_pressed += 1
                     self.last_key = name
 
-    def _screen_axes(self):
-        """The camera's right and up directions in cells, and cells per pixel at the target."""
-        c = self.session.camera
-        grid = self.session.scene.shape
-        eye, target = c.eye_and_target(grid)
-        forward = (target - eye) / np.linalg.norm(target - eye)
-        side = np.cross(forward, (0.0, -1.0, 0.0))
-        side /= np.linalg.norm(side)
-        up = np.cross(side, forward)
-        per_pixel = 2 * np.linalg.norm(target - eye) * math.tan(math.radians(c.fov) / 2) / self.view_rect[3]
-        return side, up, per_pixel
+    def toggle_fullscreen(self) -> None:
+        """Full screen (the monitor's work area, hello_imgui's) or back to the window's
+        starting size."""
+        from imgui_bundle import hello_imgui
 
-    def light_on_screen(self):
-        """The point light's position in window pixels (top-left origin), or None when
+        self.fullscreen = not self.fullscreen
+        if self.fullscreen:
+            hello_imgui.use_window_full_monitor_work_area()
+        else:
+            hello_imgui.change_window_size(tuple(int(v) for v in self.args.size))
+
+    def on_screen(self, point):
+        """``point`` (x, y, z cells) in window pixels (top-left origin), or None when
         it is behind the camera or outside the view."""
         x, y, w, h = self.view_rect
         matrix = self.session.camera.view_projection(self.session.scene.shape, w / h)
-        clip = matrix @ np.append(np.asarray(self.session.light.position, np.float64), 1.0)
+        clip = matrix @ np.append(np.asarray(point, np.float64), 1.0)
         if clip[3] <= 0:
             return None
         px, py = x + (clip[0] / clip[3] + 1) / 2 * w, y + (1 - clip[1] / clip[3]) / 2 * h
@@ -318,7 +353,10 @@ class ViewWindow:
         left, right = imgui.MouseButton_.left, imgui.MouseButton_.right
         if self.dragging is None and inside:
             if imgui.is_mouse_clicked(left):
-                self.dragging = "light" if io.key_ctrl else "orbit"
+                self.pressed_at = (mx, my)
+                if io.key_shift:  # grab the object under the pointer, else the selected one
+                    self.click((mx, my))
+                self.dragging = "light" if io.key_ctrl else "object" if io.key_shift else "orbit"
             elif imgui.is_mouse_clicked(right):
                 self.dragging = "pan"
             if io.mouse_wheel:
@@ -327,17 +365,29 @@ class ViewWindow:
             held = imgui.is_mouse_down(right if self.dragging == "pan" else left)
             dx, dy = float(io.mouse_delta.x), float(io.mouse_delta.y)
             if not held:
+                start, self.pressed_at = self.pressed_at, None
+                if self.dragging == "orbit" and start is not None and math.dist(start, (mx, my)) < CLICK_PIXELS:
+                    self.click((mx, my))
                 self.dragging = None
             elif dx or dy:
                 if self.dragging == "orbit":
                     self.session.orbit_camera(yaw=-dx * ORBIT_DEGREES_PER_PIXEL, pitch=dy * ORBIT_DEGREES_PER_PIXEL)
                 else:
-                    side, up, per_pixel = self._screen_axes()
+                    side, up, per_pixel = self.session.camera.screen_axes(self.session.scene.shape, self.view_rect[3])
                     delta = (side * dx - up * dy) * per_pixel
                     if self.dragging == "pan":
                         self.session.orbit_camera(pan=-delta)
+                    elif self.dragging == "object":
+                        self.session.move_object(delta)
                     else:
                         self.session.move_light(delta)
+
+    def click(self, pointer) -> int | None:
+        """Select the object under ``pointer`` (window pixels, top-left origin): the
+        index picked, or None where no object is under it (the selection kept)."""
+        x, y, w, h = self.view_rect
+        ndc = (2 * (pointer[0] - x) / w - 1, 1 - 2 * (pointer[1] - y) / h)
+        return self.session.pick(ndc, w / h)
 
     # ------------------------------------------------------------------ ending
     def request_screenshot(self, path: Path) -> None:
@@ -352,6 +402,14 @@ class ViewWindow:
     def before_exit(self) -> None:
         if self.args.report:
             print(json.dumps(self.report("exit")), flush=True)
+        path = getattr(self.args, "view_state", None)
+        if path and self.session is not None:
+            try:
+                saved.save(self.session, path)
+            except FlowlightError as exc:
+                print(f"flowlight: warning: the view state was not saved: {' '.join(str(exc).split())}", file=sys.stderr)
+        if self.resident is not None:
+            self.resident.release()
         if self.drawer is not None:
             self.overlays.release()
             self.drawer.release()
@@ -361,7 +419,7 @@ class ViewWindow:
     def report(self, event: str) -> dict:
         """What ``--report`` prints: the frame rate by this window's own frame timer
         (the first five frames, which compile shaders, left out), the last frame's light
-        and draw times, the view rectangle in window pixels (x, y from the top left,
+        and draw times, the mean draw time (read-out included; the first five left out), the view rectangle in window pixels (x, y from the top left,
         width, height), the screenshots written (each with the state it showed), and
         the session's state."""
         times = np.array(self.all_frame_times[min(5, max(0, len(self.all_frame_times) - 1)):])
@@ -372,11 +430,14 @@ class ViewWindow:
             "ms_per_frame": float(times.mean() * 1e3) if times.size else 0.0,
             "light_ms": self.session.sim_seconds * 1e3,
             "draw_ms": self.draw_seconds * 1e3,
+            "draw_ms_mean": float(np.mean(self.all_draw_times[5:]) * 1e3) if len(self.all_draw_times) > 5 else 0.0,
             "backend": self.backend_label,
+            "display": self.display_label,
             "cells": list(self.session.scene.shape),
             "view": list(self.view_rect),
             "screenshots": self.screenshots,
             "status": self.session.status,
+            "fullscreen": self.fullscreen,
             **self.session.state(),
             **self.overlays.state(self.session),
         }
@@ -385,7 +446,7 @@ class ViewWindow:
         """What ``--state`` writes at the end of every frame, after this frame's input
         has been handled: the frame counter, the pointer (window pixels from the top
         left) and the drag under way, how many shortcuts the keyboard gave and the
-        last one, the view rectangle, and the session's state (mode, light, sphere,
+        last one, the view rectangle, and the session's state (mode, light, objects,
         camera, settings)."""
         return {
             "frame": self.frame,
@@ -399,19 +460,27 @@ class ViewWindow:
         }
 
     def write_probe(self, path: Path) -> None:
-        """Write what the window drew the sphere with, fixed-function (a script's
-        ``probe``): the colours at its vertices read back from the drawing program, the
-        light set in that program, the sphere's vertices and the volume, as ``.npz``."""
+        """Write what the window drew the selected object with, fixed-function (a
+        script's ``probe``): the colours at its vertices read back from the drawing
+        program, the light set in that program, its vertices, the object (``kind``,
+        ``centre``, ``half_size``) and the volume (read back where it is resident), as
+        ``.npz``."""
         if self.drawn_lights is None:
-            self.session.status = "probe: the sphere has not been drawn fixed-function yet"
+            self.session.status = "probe: no object has been drawn fixed-function yet"
             return
-        surf, lights = self.drawer.sphere_surfaces, self.drawn_lights
+        index, obj, lights = self.drawn_lights
+        mesh = self.drawer.object_mesh(index)
+        if mesh is None or index >= len(self.session.objects) or self.session.objects[index] is not obj:
+            self.session.status = "probe: the object drawn fixed-function has changed since"
+            return
+        surf = mesh.surfaces
         try:
             with atomic_path(path) as tmp, open(tmp, "wb") as f:
-                np.savez(f, colours=drawn_object_colours(self.drawer), positions=surf.positions, normals=surf.normals,
+                np.savez(f, colours=drawn_object_colours(self.drawer, index, lights), positions=surf.positions, normals=surf.normals,
                          albedo=surf.albedo, directions=lights.directions, light_colours=lights.colours, ambient=lights.ambient,
-                         volume=self._drawn_volume, fudge=self.session.settings.fudge,
-                         sphere=np.r_[self.session.sphere.centre, self.session.sphere.radius])
+                         volume=host_volume(self.session, self._drawn_volume), fudge=self.session.settings.fudge,
+                         kind=type(obj).__name__.lower(), centre=view_objects.centre(obj), half_size=view_objects.half_size(obj),
+                         display=self.display_label)
             self.session.status = f"probe {path}"
         except FlowlightError as exc:
             self.session.status = f"probe failed: {exc}"
