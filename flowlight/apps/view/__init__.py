@@ -3,12 +3,15 @@ flowing while a point light and the objects (spheres, boxes) move, drawn per pix
 fixed-function.
 
 The modules, bottom up: ``objects`` (a sphere or box as the view adds, moves, picks and
-saves it), ``session`` (the scene's dynamic simulation, the light, the objects, the
-camera, the settings and every key's action), ``saved`` (the view state saved on quit
-and restored at the next start), ``draw`` (the renderer's
-programs on the window's context), ``script`` (the scripted mode's format, loader and
-player), ``window`` (the imgui + moderngl window: drawing and input), ``cli`` (the
-command line and the runner). docs/view.md says what is there and what is not yet.
+saves it), ``overlays`` (the slice view, the eight-light arrows and the error overlay on
+the selected object: their keys, measures and drawing), ``session`` (the scene's dynamic
+simulation, the light, the objects, the camera, the settings and every key's action),
+``saved`` (the view state saved on quit and restored at the next start), ``draw`` (the
+renderer's programs on the window's context, the resident display), ``offscreen`` (that
+drawing on a headless context, without a window), ``script`` (the scripted mode's
+format, loader and player), ``window`` (the imgui + moderngl window: drawing and
+input), ``cli`` (the command line and the runner). docs/view.md says what is there and
+what is not yet.
 
 May import: the layers below the apps (model, io, backends, solve, light, render,
 resources, arguments).

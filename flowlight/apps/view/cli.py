@@ -17,7 +17,7 @@ import sys
 from flowlight.apps.view import saved
 from flowlight.apps.view.draw import DISPLAYS
 from flowlight.apps.view.script import SCRIPT_FORMAT, load_script
-from flowlight.apps.view.session import MODES, Settings, ViewSession
+from flowlight.apps.view.session import MODES, WALLS, Settings, ViewSession
 from flowlight.apps.view.window import ViewWindow
 from flowlight.apps.desktop import run_window as open_window
 from flowlight.arguments import positive_number, whole_number, window_size
@@ -47,13 +47,20 @@ def opening_scene(source: str | None):
     return scene
 
 
+def starting_settings(args) -> Settings:
+    """The settings the command line starts with: ``--mode fixed-function`` lights the
+    walls with vertex colours too (the console's way), unless ``--walls`` is given."""
+    walls = args.walls or ("vertex" if args.mode == "fixed-function" else "pixel")
+    return Settings(mode=args.mode, walls=walls, iterations_per_frame=args.iterations)
+
+
 def run_window(args, scene) -> int:
     """Open the window on ``scene`` and run it until it quits."""
 
     args.view_state = saved.state_path(scene_source(args.scene))
 
     def make_session(backend, options):
-        session = ViewSession(scene, backend, options, Settings(mode=args.mode, iterations_per_frame=args.iterations))
+        session = ViewSession(scene, backend, options, starting_settings(args))
         if not args.fresh:
             note = saved.restore_saved(session, args.view_state)
             if note:
@@ -72,7 +79,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--display", choices=DISPLAYS, default="auto",
                    help="auto: draw straight from the GL backend's textures when it runs on the window's context "
                    "(no read back); readback: read the light back and upload it each changed frame (the baseline)")
-    p.add_argument("--mode", choices=MODES, default="pixel", help="starting mode (M toggles)")
+    p.add_argument("--mode", choices=MODES, default="pixel", help="the objects' lighting to start with (M toggles); "
+                   "fixed-function also gives the walls vertex colours unless --walls says otherwise")
+    p.add_argument("--walls", choices=WALLS, default=None, help="the walls' lighting to start with (V toggles): pixel, or "
+                   "vertex colours (default: vertex with --mode fixed-function, else pixel)")
     p.add_argument("--iterations", type=whole_number, default=8, help="iterations per frame (default 8)")
     p.add_argument("--size", type=functools.partial(window_size, smallest=200), default=(1280, 800),
                    help="window size WIDTHxHEIGHT, at least 200x200 (default 1280x800)")

@@ -5,7 +5,9 @@ shaders, uniforms and volume upload as ``flowlight render``; docs/render.md).
 This module owns :class:`SceneDrawer`: the wall meshes uploaded once, each object's mesh
 (sphere or box) again when it moves, the light volume, and one draw per frame in either
 mode straight into the window's framebuffer (``flowlight render`` draws into its own
-framebuffer and reads it back; a window cannot afford that each frame).
+framebuffer and reads it back; a window cannot afford that each frame): the objects per
+pixel or with their eight lights, the walls per pixel or with vertex colours, apart, and
+an object in an overlay's colours per vertex (:mod:`flowlight.apps.view.overlays`).
 
 The volume comes one of two ways. Read back (``--display readback``, and always on
 numpy): ``total_light()`` as an array, uploaded as the renderer's atlas after each
@@ -22,11 +24,13 @@ into their vertex buffer; no grid crosses.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from flowlight.render import Renderer
 from flowlight.render.probes import VolumeProbes
+from flowlight.render.renderer import FIXED_FUNCTION
 from flowlight.render.surfaces import object_surfaces, static_vertex_colours
 
 BACKGROUND = (0.0, 0.0, 0.0)
@@ -84,15 +88,28 @@ class ResidentDisplay:
         self.probes.release()
 
 
+class _Mesh(NamedTuple):
+    """One object's mesh on the context: its surfaces, vertex buffers and vertex arrays
+    (per pixel, fixed-function, and coloured per vertex for an overlay)."""
+
+    surfaces: object
+    parts: dict
+    pixel: object
+    ff: object
+    colours: object
+    coloured: object
+    made: list
+
+
 class SceneDrawer:
     """The renderer's programs on the window's context, with the meshes kept."""
 
-    def __init__(self, ctx, walls):
+    def __init__(self, ctx, walls, renderer: Renderer | None = None):
         import moderngl
 
         self.moderngl = moderngl
         self.ctx = ctx
-        self.renderer = Renderer(ctx)
+        self.renderer = renderer or Renderer(ctx)  # given: a headless context's (apps.view.offscreen)
         self.walls = walls
         with self.renderer.current():  # the window's context is current; a headless one is entered once
             self._init_gl(walls)
@@ -100,7 +117,9 @@ class SceneDrawer:
     def _init_gl(self, walls) -> None:
         self.pixel = self.renderer.program("render/pixel.vert", "render/pixel.frag", defines={"DIMS": 3})
         self.static = self.renderer.fixed_function_program("static")
-        self.dynamic = self.renderer.fixed_function_program("object")
+        vertex, fragment, defines = FIXED_FUNCTION["object"]
+        # drawable and read back (overlays.drawn_object_colours: what the window drew)
+        self.dynamic = self.renderer.program(vertex, fragment, defines, varyings=("v_colour",))
         self._made = []
         pos, nor = self._buffer(walls.positions), self._buffer(walls.normals)
         alb, emi = self._buffer(walls.albedo), self._buffer(walls.emission)
@@ -108,7 +127,7 @@ class SceneDrawer:
         index = self._buffer(walls.triangles, "i4")
         self.pixel_walls = self._vao(self.pixel, [(pos, "in_position"), (nor, "in_normal"), (alb, "in_albedo"), (emi, "in_emission")], index)
         self.ff_walls = self._vao(self.static, [(pos, "in_position"), (nor, "in_normal"), (self._wall_colours, "in_colour")], index)
-        self._meshes: dict = {}  # an object's (kind, sizes) -> (surfaces, pixel vao, fixed-function vao, GL objects)
+        self._meshes: dict = {}  # an object's (kind, sizes) -> its _Mesh
         self._drawn: list = []  # this frame's objects' keys, in the session's order
         self.texture = None
         self._owns_texture = False
@@ -146,7 +165,7 @@ class SceneDrawer:
     def _set_objects(self, objects, albedo) -> None:
         keys = [(type(obj).__name__, repr(obj)) for obj in objects]
         for key in set(self._meshes) - set(keys):
-            for made in self._meshes.pop(key)[3]:
+            for made in self._meshes.pop(key).made:
                 made.release()
         for key, obj in zip(keys, objects):
             if key in self._meshes:
@@ -156,30 +175,43 @@ class SceneDrawer:
             for name, array in (("in_position", surf.positions), ("in_normal", surf.normals), ("in_albedo", surf.albedo), ("in_emission", surf.emission)):
                 parts[name] = self.ctx.buffer(np.ascontiguousarray(array, np.float32).tobytes())
             index = self.ctx.buffer(np.ascontiguousarray(surf.triangles, np.int32).tobytes())
-            made += list(parts.values()) + [index]
+            colours = self.ctx.buffer(reserve=len(surf.positions) * 12)  # an overlay's colours, one per vertex
+            made += list(parts.values()) + [index, colours]
             pixel = self._vao(self.pixel, [(b, n) for n, b in parts.items()], index, made)
             ff = self._vao(self.dynamic, [(b, n) for n, b in parts.items()], index, made)
-            self._meshes[key] = (surf, pixel, ff, made)
+            coloured = self._vao(self.static, [(parts["in_position"], "in_position"), (parts["in_normal"], "in_normal"), (colours, "in_colour")],
+                                 index, made)
+            self._meshes[key] = _Mesh(surf, parts, pixel, ff, colours, coloured, made)
         self._drawn = keys
 
-    # ------------------------------------------------------------------ the draw
-    def draw(self, viewport, camera, mode: str, fudge: float, exposure: float, light, light_sets=None) -> None:
-        """Draw walls and objects into ``viewport`` (x, y, w, h; GL pixels, y from the
-        bottom) of the bound framebuffer, with ``light`` (the volume last set) in ``mode``;
-        fixed-function, ``light_sets`` holds each object's lights (in the order given
-        to :meth:`set_objects`). ``light`` is an array or a :class:`DeviceVolume`. The
-        context is made current once, here (the window's always is; a headless one is
-        entered)."""
-        with self.renderer.current():
-            self._draw(viewport, camera, mode, fudge, exposure, light, light_sets)
+    def object_mesh(self, index: int):
+        """The mesh of the ``index``-th object last set (its ``surfaces``, vertex
+        buffers ``parts``...); None where there is no such object."""
+        return self._meshes[self._drawn[index]] if index is not None and 0 <= index < len(self._drawn) else None
 
-    def _draw(self, viewport, camera, mode, fudge, exposure, light, light_sets) -> None:
+    # ------------------------------------------------------------------ the draw
+    def draw(self, viewport, camera, mode: str, fudge: float, exposure: float, light, light_sets=None, walls: str | None = None,
+             object_colours=None) -> None:
+        """Draw walls and objects into ``viewport`` (x, y, w, h; GL pixels, y from the
+        bottom) of the bound framebuffer, with ``light`` (the volume last set): the
+        objects in ``mode`` (fixed-function, ``light_sets`` holds each object's lights,
+        in the order given to :meth:`set_objects`), the walls per pixel or with vertex
+        colours (``walls``: ``pixel`` or ``vertex``; None: as ``mode``).
+        ``object_colours`` ({object index: (n, 3) linear, one per vertex}) replace those
+        objects' lighting (an overlay). ``light`` is an array or a :class:`DeviceVolume`.
+        The context is made current once, here (the window's always is; a headless one
+        is entered)."""
+        with self.renderer.current():
+            self._draw(viewport, camera, mode, fudge, exposure, light, light_sets, walls or ("pixel" if mode == "pixel" else "vertex"),
+                       object_colours or {})
+
+    def _draw(self, viewport, camera, mode, fudge, exposure, light, light_sets, walls, object_colours) -> None:
         mgl, ctx = self.moderngl, self.ctx
         x, y, w, h = (int(v) for v in viewport)
         if w < 1 or h < 1:
             return
         matrix = camera.view_projection(tuple(self.grid[::-1]), w / h).T.astype(np.float32).tobytes()  # column-major
-        if mode != "pixel":  # the walls' vertex colours, before the viewport is set (a transform binds its own target)
+        if walls != "pixel":  # the walls' vertex colours, before the viewport is set (a transform binds its own target)
             if isinstance(light, DeviceVolume):
                 light.write_vertex_colours(self.walls, fudge, self._wall_colours)
             else:
@@ -190,7 +222,7 @@ class SceneDrawer:
         ctx.enable(mgl.DEPTH_TEST | mgl.CULL_FACE)
         ctx.front_face, ctx.cull_face = "ccw", "back"
         try:
-            if mode == "pixel":
+            if walls == "pixel" or mode == "pixel":
                 p = self.pixel
                 self.texture.use(0)
                 p["u_volume"].value = 0
@@ -199,26 +231,34 @@ class SceneDrawer:
                 self._set(p, "u_fudge", float(fudge))
                 self._set(p, "u_exposure", float(exposure))
                 p["u_view_projection"].write(matrix)
+            if walls == "pixel":
                 self._set(p, "u_object_id", 0.0)
                 self.pixel_walls.render(mgl.TRIANGLES)
-                for object_id, key in enumerate(self._drawn, start=1):
-                    self._set(p, "u_object_id", float(object_id))
-                    self._meshes[key][1].render(mgl.TRIANGLES)
-            else:
-                s = self.static
-                s["u_view_projection"].write(matrix)
-                self._set(s, "u_exposure", float(exposure))
+            s = self.static
+            s["u_view_projection"].write(matrix)
+            self._set(s, "u_exposure", float(exposure))
+            if walls != "pixel":
                 self._set(s, "u_object_id", 0.0)
                 self.ff_walls.render(mgl.TRIANGLES)
-                d = self.dynamic
+            d = self.dynamic
+            if mode != "pixel":
                 d["u_view_projection"].write(matrix)
                 self._set(d, "u_exposure", float(exposure))
-                for object_id, (key, lights) in enumerate(zip(self._drawn, light_sets or []), start=1):
-                    surf, _, vao, _ = self._meshes[key]
-                    self._set(d, "u_object_id", float(object_id))
+            lights = list(light_sets or [])
+            for i, key in enumerate(self._drawn):
+                mesh, object_id = self._meshes[key], float(i + 1)
+                if i in object_colours:
+                    mesh.colours.write(np.ascontiguousarray(object_colours[i], np.float32).tobytes())
+                    self._set(s, "u_object_id", object_id)
+                    mesh.coloured.render(mgl.TRIANGLES)
+                elif mode == "pixel":
+                    self._set(p, "u_object_id", object_id)
+                    mesh.pixel.render(mgl.TRIANGLES)
+                elif i < len(lights):
+                    self._set(d, "u_object_id", object_id)
                     # the renderer's own upload of a light set (its checks: at most eight lights)
-                    self.renderer.set_lights(d, lights, surf.albedo[0])
-                    vao.render(mgl.TRIANGLES)
+                    self.renderer.set_lights(d, lights[i], mesh.surfaces.albedo[0])
+                    mesh.ff.render(mgl.TRIANGLES)
         finally:
             ctx.disable(mgl.DEPTH_TEST | mgl.CULL_FACE)
             ctx.scissor = None
@@ -229,7 +269,7 @@ class SceneDrawer:
             program[name].value = value
 
     def release(self) -> None:
-        meshes = [made for mesh in self._meshes.values() for made in mesh[3]]
+        meshes = [made for mesh in self._meshes.values() for made in mesh.made]
         with self.renderer.current():
             for obj in self._made + meshes + ([self.texture] if self.texture is not None and self._owns_texture else []):
                 obj.release()

@@ -2,8 +2,8 @@
 
 This module owns the view state file of a scene (:func:`state_path`: one JSON file per
 scene under the user's config folder), what it holds (:func:`view_state`: the camera,
-the light, the objects and the selection, and the settings mode, fudge, iterations per
-frame and exposure), writing it atomically on quit (:func:`save`, through
+the light, the objects and the selection, and the settings mode, walls, fudge, iterations
+per frame and exposure), writing it atomically on quit (:func:`save`, through
 :mod:`flowlight.io.files`) and putting it back into a session at the start
 (:func:`restore`, :func:`restore_saved`). A file that cannot be read, is not the
 format, or was saved for another grid is reported in one line and ignored: never fatal.
@@ -19,6 +19,7 @@ import re
 from pathlib import Path
 
 from flowlight.apps.view import objects as view_objects
+from flowlight.apps.view.session import WALLS
 from flowlight.io.files import atomic_path
 from flowlight.model.errors import FlowlightError
 from flowlight.render.camera import Camera
@@ -68,7 +69,7 @@ def view_state(session) -> dict:
         "light": [float(v) for v in session.light.position],
         "objects": [view_objects.as_data(o) for o in session.objects],
         "selected": session.selected,
-        "settings": {"mode": s.mode, "fudge": s.fudge, "iterations_per_frame": s.iterations_per_frame,
+        "settings": {"mode": s.mode, "walls": s.walls, "fudge": s.fudge, "iterations_per_frame": s.iterations_per_frame,
                      "exposure": s.exposure, "auto_exposure": s.auto_exposure},
     }
 
@@ -131,6 +132,10 @@ def restore(session, data) -> None:
         raise FlowlightError("settings is not a JSON object")
     if settings.get("mode") not in MODES:
         raise FlowlightError(f"mode {settings.get('mode')!r} is not one of {', '.join(MODES)}")
+    # walls: saved since the overlays; an older file's fixed-function mode lit the walls with vertex colours too
+    walls = settings.get("walls", "vertex" if settings["mode"] == "fixed-function" else "pixel")
+    if walls not in WALLS:
+        raise FlowlightError(f"walls {walls!r} is not one of {', '.join(WALLS)}")
     fudge = _number(settings.get("fudge"), "fudge", 0, 4)
     iterations = settings.get("iterations_per_frame")
     if not (isinstance(iterations, int) and not isinstance(iterations, bool) and 1 <= iterations <= 512):
@@ -141,7 +146,7 @@ def restore(session, data) -> None:
         raise FlowlightError(f"auto_exposure {auto!r} is not true or false")
     # all checked: apply
     s = session.settings
-    s.mode, s.fudge, s.iterations_per_frame, s.exposure, s.auto_exposure = settings["mode"], fudge, iterations, exposure, auto
+    s.mode, s.walls, s.fudge, s.iterations_per_frame, s.exposure, s.auto_exposure = settings["mode"], walls, fudge, iterations, exposure, auto
     session.camera = camera
     session.move_light([v - p for v, p in zip(light, session.light.position)])
     session.set_objects(objects, selected if objects else None)

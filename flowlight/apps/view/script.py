@@ -12,7 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from flowlight.apps.scripts import ScriptPlayer, read_actions
-from flowlight.apps.view.session import MODES, Settings
+from flowlight.apps.view.session import MODES, WALLS, Settings
 from flowlight.model.errors import FlowlightError
 from flowlight.render.camera import Camera
 
@@ -23,7 +23,8 @@ A script is a JSON list of actions, run one per frame, in order:
                                     "f11", ...)
   {"wait": N}                       let N frames run
   {"set": {"mode": "fixed-function", "fudge": 0.8, "iterations_per_frame": 32,
-           "paused": true, "exposure": -3, "auto_exposure": false, "orbit": false}}
+           "paused": true, "exposure": -3, "auto_exposure": false, "orbit": false,
+           "walls": "vertex", "slices": true, "slice": 3, "arrows": true, "errors": true}}
   {"light": [x, y, z]}              put the point light there (cells)
   {"object": [x, y, z]}             put the selected object's centre there
   {"select": N}                     select object N (0 the first; null: none)
@@ -31,11 +32,15 @@ A script is a JSON list of actions, run one per frame, in order:
                                     left): selects the object under it, as the mouse does
   {"camera": "yaw,pitch,distance[,tx,ty,tz]"}   as flowlight render's --camera
   {"orbit": [dyaw, dpitch]}         turn the camera (degrees), as a mouse drag does
+  {"probe": "file.npz"}             what the selected object was last drawn with,
+                                    fixed-function: its vertex colours read back, the
+                                    light set, the volume
   {"screenshot": "file.png"}  {"quit": true}
 """
 
-FIELDS = {"key", "wait", "set", "light", "object", "select", "click", "camera", "orbit", "screenshot", "quit"}
-SETTABLE = {"mode", "fudge", "iterations_per_frame", "paused", "exposure", "auto_exposure", "orbit"}
+FIELDS = {"key", "wait", "set", "light", "object", "select", "click", "camera", "orbit", "probe", "screenshot", "quit"}
+SETTABLE = {"mode", "fudge", "iterations_per_frame", "paused", "exposure", "auto_exposure", "orbit",
+            "walls", "slices", "slice", "arrows", "errors"}  # the last five: the overlays
 
 
 def load_script(path) -> list[dict]:
@@ -48,6 +53,8 @@ def load_script(path) -> list[dict]:
             raise FlowlightError(f"{path}: action {i} sets no such control(s) {', '.join(sorted(unknown))} (controls: {', '.join(sorted(SETTABLE))})")
         if action.get("set", {}).get("mode", MODES[0]) not in MODES:
             raise FlowlightError(f"{path}: action {i}: mode {action['set']['mode']!r} is not one of {', '.join(MODES)}")
+        if action.get("set", {}).get("walls", WALLS[0]) not in WALLS:
+            raise FlowlightError(f"{path}: action {i}: walls {action['set']['walls']!r} is not one of {', '.join(WALLS)}")
         for name in ("light", "object"):
             if name in action and not (isinstance(action[name], list) and len(action[name]) == 3):
                 raise FlowlightError(f"{path}: action {i}: {name} is not [x, y, z]")
@@ -95,4 +102,6 @@ class ViewScriptPlayer(ScriptPlayer):
         if "orbit" in action:
             dyaw, dpitch = (float(v) for v in action["orbit"])
             session.orbit_camera(yaw=dyaw, pitch=dpitch)
+        if "probe" in action:
+            window.write_probe(Path(action["probe"]))
 

@@ -25,9 +25,11 @@ import numpy as np
 from flowlight.apps.view import objects as view_objects
 from flowlight.apps.view import saved
 from flowlight.apps.view.draw import ResidentDisplay, SceneDrawer
+from flowlight.apps.view.overlays import Overlays, drawn_object_colours, host_volume
 from flowlight.apps.view.script import ViewScriptPlayer, load_script
 from flowlight.apps.view.session import MODES, SHORTCUTS, ViewSession
 from flowlight.backends import get_backend
+from flowlight.io.files import atomic_path
 from flowlight.io.images import write_image
 from flowlight.model.errors import FlowlightError
 from flowlight.render.surfaces import OBJECT_ALBEDO
@@ -76,6 +78,7 @@ class ViewWindow:
         self.fullscreen = bool(getattr(args, "fullscreen", False))
         self.keys_pressed = 0
         self.last_key = ""
+        self.drawn_lights = None  # (index, object, light set) the selected object was last drawn with, fixed-function
 
     # ------------------------------------------------------------------ GL
     def post_init(self) -> None:
@@ -92,6 +95,7 @@ class ViewWindow:
         self.backend_label = backend
         self.session = self.session_factory(backend, options)
         self.drawer = SceneDrawer(self.ctx, self.session.walls)
+        self.overlays = Overlays(self.ctx)
         if self.args.display == "auto" and backend == "gl" and self.session.dyn.path == "device":
             self.resident = ResidentDisplay(self.drawer, self.session.dyn)
 
@@ -117,8 +121,12 @@ class ViewWindow:
         ctx.clear(0.08, 0.08, 0.1)
         x, y, rw, rh = self.view_rect
         s = session.settings
-        light_sets = session.light_sets(volume) if s.mode == "fixed-function" else None
-        self.drawer.draw((x, h - y - rh, rw, rh), session.camera, s.mode, s.fudge, s.exposure, volume, light_sets)
+        shown = self.overlays.measure(session, volume, self.drawer)
+        self.drawer.draw((x, h - y - rh, rw, rh), session.camera, s.mode, s.fudge, s.exposure, volume, walls=s.walls, **shown)
+        chosen = session.selected
+        if s.mode == "fixed-function" and chosen is not None and chosen not in (shown["object_colours"] or {}):
+            # what the selected object's program was given (probe)
+            self.drawn_lights = (chosen, session.objects[chosen], shown["light_sets"][chosen])
         ctx.viewport = (0, 0, w, h)
         self.draw_seconds = time.perf_counter() - start
         self.all_draw_times.append(self.draw_seconds)
@@ -134,7 +142,7 @@ class ViewWindow:
         pixels = np.frombuffer(data, np.uint8).reshape(h, w, 3)[::-1]
         try:
             write_image(Path(path), pixels)
-            self.screenshots[str(path)] = {"view": list(self.view_rect), **self.session.state()}
+            self.screenshots[str(path)] = {"view": list(self.view_rect), **self.session.state(), **self.overlays.state(self.session)}
             self.session.status = f"screenshot {path}"
         except (OSError, FlowlightError) as exc:
             self.session.status = f"screenshot failed: {exc}"
@@ -202,10 +210,14 @@ class ViewWindow:
         imgui.new_line()
         c = session.camera
         imgui.text(f"camera yaw {c.yaw:.0f} pitch {c.pitch:.0f}")
+        imgui.separator()
+        self.overlays.panel(imgui, session)
         if session.status:
             imgui.text_wrapped(session.status)
         imgui.pop_item_width()
         imgui.end()
+        if s.slices and self._drawn_volume is not None:
+            self.overlays.slice_window(imgui, session, self._drawn_volume, self.view_rect, flags)
 
         # every shortcut, always on screen, in a strip under the view
         imgui.set_next_window_pos((panel, height - self.keys_height))
@@ -251,6 +263,7 @@ class ViewWindow:
         draw = imgui.get_foreground_draw_list()
         draw.add_text((self.view_rect[0] + 10, self.view_rect[1] + 8), 0xFFFFFFFF,
                       f"{s.mode}   fudge {s.fudge:.2f}   {s.iterations_per_frame} it/frame   {fps:.0f} fps")
+        self.overlays.foreground(imgui, session, self.view_rect)
         marker = self.on_screen(session.light.position)
         if marker is not None:  # where the point light is: it has no mesh of its own
             draw.add_circle_filled(marker, 7.0, 0xFF40D8FF)
@@ -297,7 +310,8 @@ class ViewWindow:
                  K.page_up: "pageup", K.page_down: "pagedown", K.m: "m", K.left_bracket: "[", K.right_bracket: "]",
                  K.comma: ",", K.period: ".", K.space: "space", K.n: "n", K.r: "r", K.o: "o", K.c: "c",
                  K.equal: "=", K.minus: "-", K.keypad_add: "+", K.keypad_subtract: "-", K.a: "a",
-                 K.s: "s", K.b: "b", K.delete: "delete", K.tab: "tab"}
+                 K.s: "s", K.b: "b", K.delete: "delete", K.tab: "tab",
+                 K.v: "v", K.l: "l", K.semicolon: ";", K.apostrophe: "'", K._8: "8", K.e: "e"}  # the last six: the overlays
         repeat = {"left", "right", "up", "down", "pageup", "pagedown", "[", "]", "n"}
         for key, name in names.items():
             if imgui.is_key_pressed(key, name in repeat):
@@ -397,6 +411,7 @@ class ViewWindow:
         if self.resident is not None:
             self.resident.release()
         if self.drawer is not None:
+            self.overlays.release()
             self.drawer.release()
         if self.session is not None:
             self.session.release()
@@ -424,6 +439,7 @@ class ViewWindow:
             "status": self.session.status,
             "fullscreen": self.fullscreen,
             **self.session.state(),
+            **self.overlays.state(self.session),
         }
 
     def state(self) -> dict:
@@ -440,7 +456,34 @@ class ViewWindow:
             "last_key": self.last_key,
             "view": list(self.view_rect),
             **self.session.state(),
+            **self.overlays.state(self.session),
         }
+
+    def write_probe(self, path: Path) -> None:
+        """Write what the window drew the selected object with, fixed-function (a
+        script's ``probe``): the colours at its vertices read back from the drawing
+        program, the light set in that program, its vertices, the object (``kind``,
+        ``centre``, ``half_size``) and the volume (read back where it is resident), as
+        ``.npz``."""
+        if self.drawn_lights is None:
+            self.session.status = "probe: no object has been drawn fixed-function yet"
+            return
+        index, obj, lights = self.drawn_lights
+        mesh = self.drawer.object_mesh(index)
+        if mesh is None or index >= len(self.session.objects) or self.session.objects[index] is not obj:
+            self.session.status = "probe: the object drawn fixed-function has changed since"
+            return
+        surf = mesh.surfaces
+        try:
+            with atomic_path(path) as tmp, open(tmp, "wb") as f:
+                np.savez(f, colours=drawn_object_colours(self.drawer, index, lights), positions=surf.positions, normals=surf.normals,
+                         albedo=surf.albedo, directions=lights.directions, light_colours=lights.colours, ambient=lights.ambient,
+                         volume=host_volume(self.session, self._drawn_volume), fudge=self.session.settings.fudge,
+                         kind=type(obj).__name__.lower(), centre=view_objects.centre(obj), half_size=view_objects.half_size(obj),
+                         display=self.display_label)
+            self.session.status = f"probe {path}"
+        except FlowlightError as exc:
+            self.session.status = f"probe failed: {exc}"
 
     def write_state(self, path: Path) -> None:
         """Replace ``path`` by :meth:`state` as JSON, atomically: a reader sees the
