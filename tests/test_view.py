@@ -25,10 +25,11 @@ from flowlight.apps.view.session import default_light, default_sphere
 from flowlight.apps.view import objects as view_objects
 from flowlight.apps.view import saved
 from flowlight.io.builtins import builtin_scene
-from flowlight.io.images import read_image, tone_map
+from flowlight.io.images import WALL_COLOUR, read_image, tone_map
 from flowlight.light.fixedfunction import LightSet
 from flowlight.model.errors import FlowlightError
 from flowlight.model.objects import Box, Sphere
+from flowlight.render.eightlights import eight_light_errors
 from flowlight.render.camera import Camera
 from flowlight.render.surfaces import Surfaces, object_surfaces, object_vertex_colours
 
@@ -145,6 +146,8 @@ def shots(display, tmp_path_factory):
         {"key": "s"},
         {"key": "tab"},
         {"orbit": [20, 5]},
+        {"key": "k"},  # kernel 18: a new simulation on the window's context, its resident display made again
+        {"key": "n"},
         {"wait": 1},
     ]
     report, _ = _run_script(display, tmp, "script", script)
@@ -291,6 +294,72 @@ def test_eight_light_error_overlay_measures():
     assert on_face.any(axis=1).all() and inside.all(), heads
 
 
+def test_k_rebuilds_the_simulation_with_the_next_kernel_from_dark():
+    """K cycles 6, 18, 26: each a new Simulation and DynamicSimulation (the old ones
+    released), the light from dark (the status says so), the light's position, the
+    objects, the camera and the settings kept; a kernel that is not 3D is refused."""
+    session = ViewSession(builtin_scene("cornell-bounce"), "numpy", settings=Settings(kernel=18))
+    try:
+        assert session.sim.config.kernel == 18 and session.state()["kernel"] == 18
+        for key in ("right", "b", "]", "m"):
+            session.press(key)
+        session.orbit_camera(yaw=25.0)
+        assert session.advance() and session.volume().max() > 0
+        kept = {k: v for k, v in session.state().items() if k not in ("kernel", "iterations")}
+        old_sim, old_dyn = session.sim, session.dyn
+        released = []
+        for old in (old_sim, old_dyn):
+            old.release = lambda old=old, release=old.release: (released.append(old), release())[1]
+        assert session.press("k")
+        assert session.settings.kernel == session.sim.config.kernel == 26 and session.state()["kernel"] == 26
+        assert session.sim is not old_sim and session.dyn is not old_dyn and session.dyn.sim is session.sim
+        assert released == [old_dyn, old_sim]  # the frame first, then the simulation it ran on
+        assert session.sim.iterations == 0 and "from dark" in session.status and session.sim.light.max() == 0.0  # the flowed light: dark
+        assert {k: v for k, v in session.state().items() if k not in ("kernel", "iterations")} == kept
+        assert session.dyn.lights == [session.light] and session.dyn.objects == session.objects
+        assert session.advance() and session.sim.light.max() > 0  # the new kernel's light flows
+        assert session.press("k") and session.settings.kernel == 6 and session.press("k") and session.settings.kernel == 18
+        with pytest.raises(FlowlightError, match="kernel: 8 is not a 3D kernel"):
+            session.set_kernel(8)
+        assert session.sim.config.kernel == 18  # refused: the simulation left running
+    finally:
+        session.release()
+
+
+def test_the_slice_views_per_cell_error_is_the_eight_light_studys():
+    """With E and L: an even light has no error at any cell of the slice; a ramp has
+    some; the view's live light (a point light, the sphere) has some, and at every cell
+    measured it is the eight-light study's measure of the whole volume there, the walls
+    left out and drawn in the wall colour."""
+    open_box = np.ones((12, 12, 12), np.float32)
+    even = np.full((12, 12, 12, 3), 0.25, np.float32)
+    index, worst, mean = overlays.slice_errors(even, open_box, 5, 1.0)
+    assert len(index) == 144 and (index[:, 0] == 5).all() and worst.max() < 1e-6
+    ramp = np.broadcast_to(np.linspace(0.0, 1.0, 12, dtype=np.float32)[None, None, :, None] ** 3, (12, 12, 12, 3)).copy()
+    assert overlays.slice_errors(ramp, open_box, 5, 1.0)[1].max() > 0.01
+    session = ViewSession(builtin_scene("cornell-bounce"), "numpy")
+    try:
+        session.advance()
+        light, scene = session.volume(), session.scene
+        z = overlays.shown_slice(session)
+        index, worst, mean = overlays.slice_errors(light, scene.transmittance, z, 1.2)
+        assert len(index) == int((scene.transmittance[z] > 0).sum()) and worst.max() > 0.01 and (mean <= worst).all()
+        study_index, study_worst, study_mean = eight_light_errors(light, scene.transmittance, strategies=("corners",), counts=(8,), fudge=1.2)[("corners", 8)]
+        where = {tuple(c): i for i, c in enumerate(study_index.tolist())}
+        cells = [int(np.argmax(worst)), 0, len(index) // 2, len(index) - 1]
+        for i in cells:
+            j = where[tuple(index[i].tolist())]
+            assert worst[i] == pytest.approx(study_worst[j], rel=1e-12, abs=0.0) and mean[i] == pytest.approx(study_mean[j], rel=1e-12, abs=0.0)
+        picture = overlays.slice_error_picture(scene.shape, z, index, worst)
+        assert picture.shape == scene.shape[1:] + (3,) and picture.dtype == np.uint8
+        walls = scene.transmittance[z] == 0
+        assert (picture[walls] == np.round(np.asarray(WALL_COLOUR) * 255)).all() and walls.any()
+        hottest = tuple(index[int(np.argmax(worst))][1:])
+        assert (picture[hottest] == np.round(overlays.false_colour(worst.max()) * 255)).all()
+    finally:
+        session.release()
+
+
 def test_objects_are_added_selected_removed_and_picked():
     """S and B add a sphere and a box (each selected as it comes), Tab selects the next,
     Del removes the selected one; a ray from the camera through an object's centre on
@@ -350,7 +419,7 @@ def test_the_view_state_restores_and_a_bad_one_is_ignored(tmp_path):
     try:
         fresh = saved.view_state(second)
         assert saved.restore_saved(second, path) == ""  # no file: nothing to say
-        for key in ("b", "left", "pageup", "shift+right", "m", "v", "]", ".", "+"):
+        for key in ("b", "left", "pageup", "shift+right", "m", "v", "]", ".", "+", "k"):
             first.press(key)
         first.orbit_camera(yaw=30.0, pitch=10.0, zoom=0.8)
         saved.save(first, path)
@@ -359,11 +428,15 @@ def test_the_view_state_restores_and_a_bad_one_is_ignored(tmp_path):
         assert note.startswith("view state restored from") and "\n" not in note
         assert saved.view_state(second) == saved.view_state(first) != fresh
         assert second.dyn.objects == second.objects and len(second.objects) == 2
+        assert second.settings.kernel == second.sim.config.kernel == 18  # restored by a new simulation
         older = json.loads(path.read_text())
         del older["settings"]["walls"]  # a state saved before the walls had their own lighting
+        del older["settings"]["kernel"]  # and before the kernel was a control: the one the view runs is kept
         path.write_text(json.dumps(older))
         second.settings.walls = "pixel"
+        second.set_kernel(26)
         assert saved.restore_saved(second, path).startswith("view state restored") and second.settings.walls == "vertex"
+        assert second.settings.kernel == second.sim.config.kernel == 26
         saved.save(first, path)
         third = ViewSession(scene, "numpy")
         try:
@@ -372,6 +445,7 @@ def test_the_view_state_restores_and_a_bad_one_is_ignored(tmp_path):
             bad = {
                 "not json": "{not json",
                 "bad mode": json.dumps(dict(state, settings=dict(state["settings"], mode="cartoon"))),
+                "bad kernel": json.dumps(dict(state, settings=dict(state["settings"], kernel=8))),
                 "bad object": json.dumps(dict(state, objects=[{"kind": "cone"}])),
                 "another grid": json.dumps(dict(state, cells=[32, 32, 32])),
             }
@@ -570,6 +644,8 @@ def test_overlays_show_the_slices_arrows_and_error(shots):
     assert (info["arrows"], info["errors"], info["slices"]) == (True, True, True)
     assert 0.0 < info["error_mean"] <= info["error_max"], info
     assert info["slice"] == int(np.floor(info["objects"][info["selected"]]["centre"][2]))
+    cells = info["slice_error"]  # E and L both on: the framed slice's per-cell error measured
+    assert cells["slice"] == info["slice"] and 0.0 < cells["mean"] <= cells["max"], cells
     before, after = (read_image(tmp / f)[..., :3] * 255.0 for f in ("right.png", "overlays.png"))
     mask = regions(before.shape[:2], info)
     chroma = lambda img: (img.max(axis=-1) - img.min(axis=-1))[mask["sphere"]].mean()  # noqa: E731
@@ -602,9 +678,13 @@ def test_an_object_between_the_light_and_a_wall_darkens_the_wall(shots):
 
 def test_keys_add_select_and_remove_objects_in_the_window(shots):
     """Del removed the only sphere; then B and S added a box and a sphere (the sphere
-    selected as it came), and Tab selected the box, which the window marks."""
+    selected as it came), and Tab selected the box, which the window marks; K switched
+    to kernel 18 from dark, which N ran a frame of."""
     tmp, report = shots
     assert [o["kind"] for o in report["objects"]] == ["box", "sphere"] and report["selected"] == 0, report["objects"]
+    # then K: kernel 18 from dark, and N: one frame of it, drawn from the new simulation's textures
+    assert (report["kernel"], report["iterations"], report["display"]) == (18, 32, "resident"), report
+    assert report["status"] == "kernel 18: the light starts from dark", report["status"]
 
 
 @pytest.fixture(scope="module")
@@ -623,7 +703,7 @@ def test_the_saved_view_state_restores(restored):
     """The camera (turned), the light, the objects, the settings and the exposure the
     first window quit with are where the second starts; it says so in one line."""
     first, second, stderr = restored
-    for key in ("camera", "light", "objects", "mode", "fudge", "iterations_per_frame", "exposure", "auto_exposure"):
+    for key in ("camera", "light", "objects", "mode", "fudge", "iterations_per_frame", "kernel", "exposure", "auto_exposure"):
         assert second[key] == first[key], (key, first[key], second[key])
     assert first["camera"]["yaw"] == 20.0, first["camera"]
     notes = [line for line in stderr.splitlines() if "view state" in line]

@@ -23,6 +23,7 @@ from flowlight.apps.desktop import run_window as open_window
 from flowlight.arguments import positive_number, whole_number, window_size
 from flowlight.io.builtins import BUILTINS
 from flowlight.io.scenefiles import load_scene
+from flowlight.model.config import KERNELS
 from flowlight.model.errors import FlowlightError
 
 DEFAULT_SCENE = "builtin:cornell-bounce"
@@ -51,7 +52,7 @@ def starting_settings(args) -> Settings:
     """The settings the command line starts with: ``--mode fixed-function`` lights the
     walls with vertex colours too (the console's way), unless ``--walls`` is given."""
     walls = args.walls or ("vertex" if args.mode == "fixed-function" else "pixel")
-    return Settings(mode=args.mode, walls=walls, iterations_per_frame=args.iterations)
+    return Settings(mode=args.mode, walls=walls, iterations_per_frame=args.iterations, kernel=args.kernel)
 
 
 def run_window(args, scene) -> int:
@@ -83,6 +84,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "fixed-function also gives the walls vertex colours unless --walls says otherwise")
     p.add_argument("--walls", choices=WALLS, default=None, help="the walls' lighting to start with (V toggles): pixel, or "
                    "vertex colours (default: vertex with --mode fixed-function, else pixel)")
+    p.add_argument("--kernel", type=int, choices=KERNELS[3], default=6, help="the 3D kernel to start with: 6, 18 or 26 "
+                   "neighbours (K cycles them; default 6)")
     p.add_argument("--iterations", type=whole_number, default=8, help="iterations per frame (default 8)")
     p.add_argument("--size", type=functools.partial(window_size, smallest=200), default=(1280, 800),
                    help="window size WIDTHxHEIGHT, at least 200x200 (default 1280x800)")

@@ -1,10 +1,11 @@
 """The 3D view's overlays: the slice view of the volume, the selected object's eight
-lights as arrows, and the eight-light reconstruction's error as a false colour on it.
+lights as arrows, and the eight-light reconstruction's error as a false colour on it
+and, with the slice view, per cell on the framed slice.
 
 This module owns the overlay keys (:func:`press`: V, L, ; and ', 8, E; the session
 passes on the keys it does not know), the measures and pictures behind them, window
-free (:func:`object_errors`, :func:`false_colour`, :func:`light_arrows`,
-:func:`slice_picture`), and their drawing in the window (:class:`Overlays`: the atlas
+free (:func:`object_errors`, :func:`slice_errors`, :func:`false_colour`,
+:func:`light_arrows`, :func:`slice_picture`, :func:`slice_error_picture`), and their drawing in the window (:class:`Overlays`: the atlas
 as an imgui image from a moderngl texture with the current slice framed, the arrows
 on imgui's foreground draw list projected with the camera, the error's scale in the
 panel, and :func:`drawn_object_colours`, the fixed-function colours read back from the
@@ -23,6 +24,7 @@ The error is the eight-light study's measure (:mod:`flowlight.render.eightlights
 between the fixed-function equation and the normal rule, relative to the largest
 normal-rule light; here at each vertex of the object, its own normal the one tested,
 the scale the largest light on the object (the per-pixel evaluation at its vertices).
+Per cell (E with L), it is the study's own function at the framed slice's open cells.
 """
 
 from __future__ import annotations
@@ -30,10 +32,11 @@ from __future__ import annotations
 import numpy as np
 
 from flowlight.apps.view import objects as view_objects
-from flowlight.io.images import preview, srgb_decode
+from flowlight.io.images import WALL_COLOUR, preview, srgb_decode
 from flowlight.light import fixedfunction
 from flowlight.model.atlas import atlas_columns
 from flowlight.model.objects import Sphere
+from flowlight.render import eightlights
 from flowlight.render.camera import Camera
 from flowlight.render.surfaces import Surfaces, object_vertex_colours, static_vertex_colours
 
@@ -112,6 +115,33 @@ def false_colour(values, full_scale: float = ERROR_FULL_SCALE) -> np.ndarray:
     low = np.minimum(np.floor(position).astype(int), len(stops) - 2)[..., 0]
     frac = position - low[..., None]
     return stops[low] * (1 - frac) + stops[low + 1] * frac
+
+
+def slice_errors(light: np.ndarray, transmittance, z: int, fudge: float):
+    """The eight-light error per open cell of slice ``z``: the eight-light study's
+    measure (:func:`flowlight.render.eightlights.eight_light_errors`, the ``corners``
+    strategy with all eight lights: the reconstruction at the cell's centre against the
+    normal rule there over 96 directions, relative to the largest L(n) at the cell), at
+    the open cells of that slice alone. ``light``: the volume on the host, grid + (C,);
+    ``transmittance``: the scene's. Returns the numpy indices (n, 3) of the cells and
+    their max and mean errors, (n,) each."""
+    transmittance = np.asarray(transmittance)
+    only = np.zeros_like(transmittance)
+    only[z] = transmittance[z]
+    results = eightlights.eight_light_errors(light, only, strategies=("corners",), counts=(fixedfunction.MAX_LIGHTS,), fudge=fudge)
+    return results[("corners", fixedfunction.MAX_LIGHTS)]
+
+
+def slice_error_picture(shape, z: int, index, worst, full_scale: float = ERROR_FULL_SCALE) -> np.ndarray:
+    """Slice ``z``'s per-cell errors (:func:`slice_errors`) in :func:`false_colour`,
+    a pixel a cell (ny, nx, 3) 8-bit, as its tile in the slice view lies (y down); the
+    cells not measured (walls) in the wall colour."""
+    errors = eightlights.error_volume(shape, index, worst, worst)[z, ..., 0]
+    measured = np.zeros(shape, bool)
+    measured[tuple(np.asarray(index).T)] = True
+    rgb = false_colour(errors, full_scale)
+    rgb[~measured[z]] = WALL_COLOUR
+    return np.round(rgb * 255).astype(np.uint8)
 
 
 def linear_for_display(display, exposure: float) -> np.ndarray:
@@ -202,6 +232,10 @@ class Overlays:
         self.tiles: list = []
         self.lights = None  # the selected object's light set in the frame shown (fixed-function, arrows or errors)
         self.errors = None  # (per vertex, max, mean) when the error overlay is on and an object is selected
+        self.error_texture = None  # the shown slice's per-cell error, with E and L both on
+        self._error_key = (None, None, None)
+        self.slice_error = None  # (slice, max, mean of the per-cell max) of that picture
+        self._host = (None, None)  # (volume, its host array): read back once per volume shown
 
     def measure(self, session, volume, drawer) -> dict:
         """What this frame's draw needs (``drawer``: its objects set for this frame):
@@ -209,6 +243,8 @@ class Overlays:
         the arrows or the errors need it, and, with E, the per-vertex colours of the
         error overlay on the selected object. Nothing measured while all is off."""
         s = session.settings
+        if not (s.slices and s.errors):
+            self.slice_error = None
         light_sets = session.light_sets(volume) if s.mode == "fixed-function" else None
         index, obj = session.selected, session.selected_object
         self.lights = self.errors = None
@@ -226,6 +262,8 @@ class Overlays:
         out = {"walls": s.walls, "slices": s.slices, "slice": shown_slice(session), "arrows": s.arrows, "errors": s.errors}
         if self.errors is not None:
             out["error_max"], out["error_mean"] = self.errors[1], self.errors[2]
+        if self.slice_error is not None:
+            out["slice_error"] = {"slice": self.slice_error[0], "max": self.slice_error[1], "mean": self.slice_error[2]}
         if self.lights is not None:
             out["lights"] = {"directions": np.asarray(self.lights.directions).tolist(), "colours": np.asarray(self.lights.colours).tolist(),
                              "ambient": np.asarray(self.lights.ambient).tolist()}
@@ -240,13 +278,7 @@ class Overlays:
         imgui.text(f"arrows {'on' if s.arrows else 'off'} (8), error {'on' if s.errors else 'off'} (E)")
         if self.errors is not None:
             imgui.text(f"error max {self.errors[1]:.3f}, mean {self.errors[2]:.3f}")
-            draw = imgui.get_window_draw_list()
-            x0, y0 = imgui.get_cursor_screen_pos()
-            width, height = imgui.get_content_region_avail().x * 0.8, imgui.get_text_line_height()
-            steps = 32
-            for i, colour in enumerate(false_colour(np.linspace(0, ERROR_FULL_SCALE, steps))):
-                draw.add_rect_filled((x0 + width * i / steps, y0), (x0 + width * (i + 1) / steps + 1, y0 + height), _u32(colour))
-            imgui.dummy((width, height))
+            _colour_scale(imgui, imgui.get_content_region_avail().x * 0.8)
             imgui.text(f"0 {'':>8} {ERROR_FULL_SCALE / 2:g} {'':>8} {ERROR_FULL_SCALE:g}+ of the largest light")
 
     def slice_window(self, imgui, session, volume, rect, flags) -> None:
@@ -254,7 +286,7 @@ class Overlays:
         slice framed."""
         s = session.settings
         if self._picture_key[0] is not volume or self._picture_key[1] != s.exposure:  # the volume itself held: no id reused
-            picture, self.tiles = slice_picture(host_volume(session, volume), session.scene, s.exposure)
+            picture, self.tiles = slice_picture(self._host_volume(session, volume), session.scene, s.exposure)
             if self.texture is not None:
                 self.texture.release()
             self.texture = self.ctx.texture((picture.shape[1], picture.shape[0]), 3, np.ascontiguousarray(picture).tobytes())
@@ -264,16 +296,51 @@ class Overlays:
         tw, th = self.texture.size
         fit = min(0.4 * w / tw, 0.6 * h / th)
         size = (tw * fit, th * fit)
-        pad = imgui.get_style().window_padding
+        pad, z = imgui.get_style().window_padding, shown_slice(session)
+        nz, ny, nx = session.scene.shape
+        error_size = (size[0] / 2, size[0] / 2 * ny / nx) if s.errors else (0.0, 0.0)
+        extra = error_size[1] + 3 * imgui.get_text_line_height_with_spacing() if s.errors else 0.0
         imgui.set_next_window_pos((x + w - size[0] - 2 * pad.x - 8, y + 40))
-        imgui.set_next_window_size((size[0] + 2 * pad.x, size[1] + 2 * pad.y + imgui.get_frame_height()))
+        imgui.set_next_window_size((size[0] + 2 * pad.x, size[1] + extra + 2 * pad.y + imgui.get_frame_height()))
         imgui.begin("slices (L)", None, flags)
         origin = imgui.get_cursor_screen_pos()
         imgui.image(imgui.ImTextureRef(self.texture.glo), size)
-        tx, ty, tw_, th_ = self.tiles[shown_slice(session)]
+        tx, ty, tw_, th_ = self.tiles[z]
         draw = imgui.get_window_draw_list()
         draw.add_rect((origin.x + tx * fit, origin.y + ty * fit), (origin.x + (tx + tw_) * fit, origin.y + (ty + th_) * fit), SLICE_FRAME, 0.0, 3.0)
+        if s.errors:  # with E: the framed slice's per-cell eight-light error beside its light
+            self._slice_error_texture(session, volume, z)
+            imgui.text(f"slice {z} eight-light error: max {self.slice_error[1]:.3f}, mean {self.slice_error[2]:.3f}")
+            imgui.image(imgui.ImTextureRef(self.error_texture.glo), error_size)
+            imgui.same_line()
+            imgui.begin_group()
+            _colour_scale(imgui, error_size[0] * 0.9)
+            imgui.text(f"0 {'':>4} {ERROR_FULL_SCALE / 2:g} {'':>4} {ERROR_FULL_SCALE:g}+")
+            imgui.text("of the cell's largest light")
+            imgui.end_group()
         imgui.end()
+
+    def _host_volume(self, session, volume) -> np.ndarray:
+        """:func:`host_volume`, read back once per volume shown (the slice picture and
+        the per-cell error share it)."""
+        if self._host[0] is not volume:
+            self._host = (volume, host_volume(session, volume))
+        return self._host[1]
+
+    def _slice_error_texture(self, session, volume, z: int) -> None:
+        """The per-cell error of slice ``z`` (:func:`slice_errors`) as a texture, made
+        again when the volume, the slice or the fudge changed."""
+        fudge = session.settings.fudge
+        if self._error_key[0] is volume and self._error_key[1:] == (z, fudge) and self.error_texture is not None:
+            return
+        index, worst, _ = slice_errors(self._host_volume(session, volume), session.scene.transmittance, z, fudge)
+        picture = slice_error_picture(session.scene.shape, z, index, worst)
+        if self.error_texture is not None:
+            self.error_texture.release()
+        self.error_texture = self.ctx.texture((picture.shape[1], picture.shape[0]), 3, np.ascontiguousarray(picture).tobytes())
+        self.error_texture.filter = (self.ctx.NEAREST, self.ctx.NEAREST)
+        self._error_key = (volume, z, fudge)
+        self.slice_error = (z, float(worst.max()) if len(worst) else 0.0, float(worst.mean()) if len(worst) else 0.0)
 
     def foreground(self, imgui, session, rect) -> None:
         """The eight lights as arrows over the 3D view (when on)."""
@@ -297,10 +364,22 @@ class Overlays:
                 draw.add_triangle_filled(tuple(head), tuple(head - back + side), tuple(head - back - side), colour)
 
     def release(self) -> None:
-        if self.texture is not None:
-            self.texture.release()
-            self.texture = None
-        self._picture_key = (None, None)
+        for texture in (self.texture, self.error_texture):
+            if texture is not None:
+                texture.release()
+        self.texture = self.error_texture = None
+        self._picture_key, self._error_key, self._host = (None, None), (None, None, None), (None, None)
+
+
+def _colour_scale(imgui, width: float) -> None:
+    """The false colour's scale, 0 to ERROR_FULL_SCALE, a text line high and ``width``
+    wide, at the cursor."""
+    draw = imgui.get_window_draw_list()
+    x0, y0 = imgui.get_cursor_screen_pos()
+    height, steps = imgui.get_text_line_height(), 32
+    for i, colour in enumerate(false_colour(np.linspace(0, ERROR_FULL_SCALE, steps))):
+        draw.add_rect_filled((x0 + width * i / steps, y0), (x0 + width * (i + 1) / steps + 1, y0 + height), _u32(colour))
+    imgui.dummy((width, height))
 
 
 def _u32(colour) -> int:
@@ -310,4 +389,4 @@ def _u32(colour) -> int:
 
 
 __all__ = ["ERROR_FULL_SCALE", "Overlays", "drawn_object_colours", "false_colour", "light_arrows", "linear_for_display",
-           "host_volume", "object_errors", "press", "project", "shown_slice", "slice_picture"]
+           "host_volume", "object_errors", "press", "project", "shown_slice", "slice_error_picture", "slice_errors", "slice_picture"]

@@ -3,7 +3,7 @@
 This module owns the view state file of a scene (:func:`state_path`: one JSON file per
 scene under the user's config folder), what it holds (:func:`view_state`: the camera,
 the light, the objects and the selection, and the settings mode, walls, fudge, iterations
-per frame and exposure), writing it atomically on quit (:func:`save`, through
+per frame, kernel and exposure), writing it atomically on quit (:func:`save`, through
 :mod:`flowlight.io.files`) and putting it back into a session at the start
 (:func:`restore`, :func:`restore_saved`). A file that cannot be read, is not the
 format, or was saved for another grid is reported in one line and ignored: never fatal.
@@ -21,6 +21,7 @@ from pathlib import Path
 from flowlight.apps.view import objects as view_objects
 from flowlight.apps.view.session import WALLS
 from flowlight.io.files import atomic_path
+from flowlight.model.config import KERNELS
 from flowlight.model.errors import FlowlightError
 from flowlight.render.camera import Camera
 from flowlight.render.compose import MODES
@@ -70,7 +71,7 @@ def view_state(session) -> dict:
         "objects": [view_objects.as_data(o) for o in session.objects],
         "selected": session.selected,
         "settings": {"mode": s.mode, "walls": s.walls, "fudge": s.fudge, "iterations_per_frame": s.iterations_per_frame,
-                     "exposure": s.exposure, "auto_exposure": s.auto_exposure},
+                     "kernel": s.kernel, "exposure": s.exposure, "auto_exposure": s.auto_exposure},
     }
 
 
@@ -140,11 +141,17 @@ def restore(session, data) -> None:
     iterations = settings.get("iterations_per_frame")
     if not (isinstance(iterations, int) and not isinstance(iterations, bool) and 1 <= iterations <= 512):
         raise FlowlightError(f"iterations_per_frame {iterations!r} is not a whole number in [1, 512]")
+    # kernel: saved since K; an older file keeps the kernel the view started with
+    kernel = settings.get("kernel", session.settings.kernel)
+    if isinstance(kernel, bool) or not isinstance(kernel, int) or kernel not in KERNELS[3]:
+        raise FlowlightError(f"kernel {kernel!r} is not one of {', '.join(map(str, KERNELS[3]))}")
     exposure = _number(settings.get("exposure"), "exposure", -64, 64)
     auto = settings.get("auto_exposure")
     if not isinstance(auto, bool):
         raise FlowlightError(f"auto_exposure {auto!r} is not true or false")
-    # all checked: apply
+    # all checked: apply (a new kernel first: it rebuilds the simulation, with the old light and objects)
+    if kernel != session.settings.kernel:
+        session.set_kernel(kernel)
     s = session.settings
     s.mode, s.walls, s.fudge, s.iterations_per_frame, s.exposure, s.auto_exposure = settings["mode"], walls, fudge, iterations, exposure, auto
     session.camera = camera

@@ -13,6 +13,7 @@ from pathlib import Path
 
 from flowlight.apps.scripts import ScriptPlayer, read_actions
 from flowlight.apps.view.session import MODES, WALLS, Settings
+from flowlight.model.config import KERNELS
 from flowlight.model.errors import FlowlightError
 from flowlight.render.camera import Camera
 
@@ -24,7 +25,8 @@ A script is a JSON list of actions, run one per frame, in order:
   {"wait": N}                       let N frames run
   {"set": {"mode": "fixed-function", "fudge": 0.8, "iterations_per_frame": 32,
            "paused": true, "exposure": -3, "auto_exposure": false, "orbit": false,
-           "walls": "vertex", "slices": true, "slice": 3, "arrows": true, "errors": true}}
+           "walls": "vertex", "slices": true, "slice": 3, "arrows": true, "errors": true,
+           "kernel": 18}}
   {"light": [x, y, z]}              put the point light there (cells)
   {"object": [x, y, z]}             put the selected object's centre there
   {"select": N}                     select object N (0 the first; null: none)
@@ -40,7 +42,7 @@ A script is a JSON list of actions, run one per frame, in order:
 
 FIELDS = {"key", "wait", "set", "light", "object", "select", "click", "camera", "orbit", "probe", "screenshot", "quit"}
 SETTABLE = {"mode", "fudge", "iterations_per_frame", "paused", "exposure", "auto_exposure", "orbit",
-            "walls", "slices", "slice", "arrows", "errors"}  # the last five: the overlays
+            "walls", "slices", "slice", "arrows", "errors", "kernel"}  # walls to errors: the overlays
 
 
 def load_script(path) -> list[dict]:
@@ -55,6 +57,8 @@ def load_script(path) -> list[dict]:
             raise FlowlightError(f"{path}: action {i}: mode {action['set']['mode']!r} is not one of {', '.join(MODES)}")
         if action.get("set", {}).get("walls", WALLS[0]) not in WALLS:
             raise FlowlightError(f"{path}: action {i}: walls {action['set']['walls']!r} is not one of {', '.join(WALLS)}")
+        if action.get("set", {}).get("kernel", KERNELS[3][0]) not in KERNELS[3]:
+            raise FlowlightError(f"{path}: action {i}: kernel {action['set']['kernel']!r} is not one of {', '.join(map(str, KERNELS[3]))}")
         for name in ("light", "object"):
             if name in action and not (isinstance(action[name], list) and len(action[name]) == 3):
                 raise FlowlightError(f"{path}: action {i}: {name} is not [x, y, z]")
@@ -86,6 +90,10 @@ class ViewScriptPlayer(ScriptPlayer):
         if "set" in action:
             defaults = Settings()
             for name, value in action["set"].items():
+                if name == "kernel":  # a new simulation, as K makes
+                    if value != session.settings.kernel:
+                        session.set_kernel(int(value))
+                    continue
                 setattr(session.settings, name, type(getattr(defaults, name))(value))
             session.refresh()
         if "light" in action:

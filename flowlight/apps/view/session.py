@@ -27,6 +27,7 @@ from flowlight.light import fixedfunction
 from flowlight.light.direct import PointLight
 from flowlight.light.dynamic import DynamicSimulation
 from flowlight.light.sampling import sample
+from flowlight.model.config import KERNELS
 from flowlight.model.errors import FlowlightError
 from flowlight.model.objects import Sphere
 from flowlight.model.scene import Scene
@@ -54,6 +55,7 @@ SHORTCUTS = [
     ("C", "camera back home"),
     ("O", "light orbits"),
     ("M", "object: per pixel / eight lights"),
+    ("K", "kernel 6 / 18 / 26 (from dark)"),
     ("[ and ]", "fudge -, +"),
     (", and .", "iterations /2, x2"),
     ("Space", "pause or run"),
@@ -91,6 +93,9 @@ class Settings:
     fudge: float = 1.0
     """The normal rule's F: light = Ss + F (Sn - Ss)."""
     iterations_per_frame: int = 8
+    kernel: int = 6
+    """The 3D kernel the light flows with: 6, 18 or 26 neighbours (DESIGN.md). Set
+    through :meth:`ViewSession.set_kernel`, which rebuilds the simulation."""
     paused: bool = False
     auto_exposure: bool = True
     exposure: float = 0.0
@@ -175,7 +180,8 @@ class ViewSession:
             raise FlowlightError(f"scene: {scene.name or 'this scene'} is {scene.dims}D; flowlight view draws 3D scenes (2D: flowlight paint)")
         self.scene = scene
         self.settings = settings or Settings()
-        self.sim = Simulation(scene, backend=backend, options=options)
+        self._backend, self._options = backend, options  # kept: a new kernel's simulation is made with them (set_kernel)
+        self.sim = Simulation(scene, backend=backend, options=options, kernel=self.settings.kernel)
         self.home_light = default_light(scene)
         self.light = self.home_light
         self.objects: list = [default_sphere(scene)]
@@ -240,6 +246,27 @@ class ViewSession:
         """The eight lights of the object at ``index`` alone (the overlays' arrows and
         error on the selected object)."""
         return shell_lights(volume, self.objects[index], self.settings.fudge)
+
+    def set_kernel(self, kernel: int) -> None:
+        """Flow with ``kernel`` (6, 18 or 26) from now on: a new Simulation and
+        DynamicSimulation on the same backend (and context), the old ones released;
+        the light, the objects, the camera and the settings kept, the light from dark
+        (the status line says so). A kernel the scene cannot converge with is refused
+        (FlowlightError) with the old simulation left running."""
+        if kernel not in KERNELS[3]:
+            raise FlowlightError(f"kernel: {kernel!r} is not a 3D kernel (choose from {', '.join(map(str, KERNELS[3]))})")
+        sim = Simulation(self.scene, backend=self._backend, options=self._options, kernel=kernel)
+        try:
+            dyn = DynamicSimulation(sim, lights=[self.light], objects=list(self.objects))
+        except BaseException:
+            sim.release()
+            raise
+        self.dyn.release()
+        self.sim.release()
+        self.sim, self.dyn = sim, dyn
+        self.settings.kernel = kernel
+        self._volume = None
+        self.status = f"kernel {kernel}: the light starts from dark"
 
     # ------------------------------------------------------------------ moving things
     def _inside(self, position, margin: float) -> tuple:
@@ -357,6 +384,12 @@ class ViewSession:
                 self.selected = 0 if self.selected is None else (self.selected + 1) % len(self.objects)
         elif key == "m":
             s.mode = MODES[(MODES.index(s.mode) + 1) % len(MODES)]
+        elif key == "k":
+            kernels = KERNELS[3]
+            try:
+                self.set_kernel(kernels[(kernels.index(s.kernel) + 1) % len(kernels)])
+            except FlowlightError as exc:
+                self.status = f"kernel not changed: {exc}"
         elif key in ("[", "]"):
             s.fudge = round(min(max(s.fudge + (0.1 if key == "]" else -0.1), 0.0), 4.0), 2)
             self._volume = None  # the auto exposure samples with the fudge
@@ -398,6 +431,7 @@ class ViewSession:
             "walls": s.walls,
             "fudge": s.fudge,
             "iterations_per_frame": s.iterations_per_frame,
+            "kernel": s.kernel,
             "paused": s.paused,
             "orbit": s.orbit,
             "auto_exposure": s.auto_exposure,

@@ -31,6 +31,7 @@ from flowlight.apps.view.session import MODES, SHORTCUTS, ViewSession
 from flowlight.backends import get_backend
 from flowlight.io.files import atomic_path
 from flowlight.io.images import write_image
+from flowlight.model.config import KERNELS
 from flowlight.model.errors import FlowlightError
 from flowlight.render.surfaces import OBJECT_ALBEDO
 
@@ -107,6 +108,9 @@ class ViewWindow:
             self.frame_times.append(now - self._last)
             self.all_frame_times.append(now - self._last)
         self._last = now
+        if self.resident is not None and self.resident.dyn is not session.dyn:  # a new kernel rebuilt the simulation (K)
+            self.resident.release()
+            self.resident = ResidentDisplay(self.drawer, session.dyn) if session.dyn.path == "device" else None
         session.advance()
         start = time.perf_counter()
         volume = session.volume(self.resident)
@@ -184,6 +188,14 @@ class ViewWindow:
             s.fudge = fudge
             session.refresh()
         _, s.iterations_per_frame = imgui.slider_int("iterations/frame", s.iterations_per_frame, 1, 512)
+        imgui.text("kernel (K)")
+        for kernel in KERNELS[3]:
+            imgui.same_line()
+            if imgui.radio_button(str(kernel), s.kernel == kernel) and kernel != s.kernel:
+                try:
+                    session.set_kernel(kernel)
+                except FlowlightError as exc:
+                    session.status = f"kernel not changed: {exc}"
         if imgui.button("run" if s.paused else "pause"):
             session.press("space")
         for label, key in (("step", "n"), ("reset", "r")):
@@ -262,7 +274,7 @@ class ViewWindow:
         # the mode, large, over the view: what a class must see when it toggles
         draw = imgui.get_foreground_draw_list()
         draw.add_text((self.view_rect[0] + 10, self.view_rect[1] + 8), 0xFFFFFFFF,
-                      f"{s.mode}   fudge {s.fudge:.2f}   {s.iterations_per_frame} it/frame   {fps:.0f} fps")
+                      f"{s.mode}   kernel {s.kernel}   fudge {s.fudge:.2f}   {s.iterations_per_frame} it/frame   {fps:.0f} fps")
         self.overlays.foreground(imgui, session, self.view_rect)
         marker = self.on_screen(session.light.position)
         if marker is not None:  # where the point light is: it has no mesh of its own
@@ -311,7 +323,7 @@ class ViewWindow:
                  K.comma: ",", K.period: ".", K.space: "space", K.n: "n", K.r: "r", K.o: "o", K.c: "c",
                  K.equal: "=", K.minus: "-", K.keypad_add: "+", K.keypad_subtract: "-", K.a: "a",
                  K.s: "s", K.b: "b", K.delete: "delete", K.tab: "tab",
-                 K.v: "v", K.l: "l", K.semicolon: ";", K.apostrophe: "'", K._8: "8", K.e: "e"}  # the last six: the overlays
+                 K.v: "v", K.l: "l", K.semicolon: ";", K.apostrophe: "'", K._8: "8", K.e: "e", K.k: "k"}  # v to e: the overlays
         repeat = {"left", "right", "up", "down", "pageup", "pagedown", "[", "]", "n"}
         for key, name in names.items():
             if imgui.is_key_pressed(key, name in repeat):
