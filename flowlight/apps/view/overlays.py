@@ -43,6 +43,8 @@ from flowlight.render.surfaces import Surfaces, object_vertex_colours, static_ve
 ERROR_FULL_SCALE = 0.5
 """The false colour's top: an error of half the object's largest light (and above) is
 red, as the eight-light study's picture (``error_preview``) is white at 0.5."""
+ERROR_CELL_PIXELS = 8
+"""Texels a cell of the per-cell error picture (imgui samples it linearly)."""
 ARROW_LENGTH = 1.5
 """The brightest light's arrow, in object radii beyond the surface."""
 SLICE_FRAME = 0xFF40D8FF  # imgui ABGR: the highlighted slice's frame, the light marker's yellow
@@ -298,8 +300,9 @@ class Overlays:
         size = (tw * fit, th * fit)
         pad, z = imgui.get_style().window_padding, shown_slice(session)
         nz, ny, nx = session.scene.shape
-        error_size = (size[0] / 2, size[0] / 2 * ny / nx) if s.errors else (0.0, 0.0)
-        extra = error_size[1] + 3 * imgui.get_text_line_height_with_spacing() if s.errors else 0.0
+        error_size = (size[0] * 0.45, size[0] * 0.45 * ny / nx) if s.errors else (0.0, 0.0)
+        line = imgui.get_text_line_height_with_spacing()
+        extra = line + max(error_size[1], 4 * line) + line if s.errors else 0.0
         imgui.set_next_window_pos((x + w - size[0] - 2 * pad.x - 8, y + 40))
         imgui.set_next_window_size((size[0] + 2 * pad.x, size[1] + extra + 2 * pad.y + imgui.get_frame_height()))
         imgui.begin("slices (L)", None, flags)
@@ -310,13 +313,14 @@ class Overlays:
         draw.add_rect((origin.x + tx * fit, origin.y + ty * fit), (origin.x + (tx + tw_) * fit, origin.y + (ty + th_) * fit), SLICE_FRAME, 0.0, 3.0)
         if s.errors:  # with E: the framed slice's per-cell eight-light error beside its light
             self._slice_error_texture(session, volume, z)
-            imgui.text(f"slice {z} eight-light error: max {self.slice_error[1]:.3f}, mean {self.slice_error[2]:.3f}")
+            imgui.text(f"slice {z}: eight-light error per cell")
             imgui.image(imgui.ImTextureRef(self.error_texture.glo), error_size)
             imgui.same_line()
             imgui.begin_group()
-            _colour_scale(imgui, error_size[0] * 0.9)
-            imgui.text(f"0 {'':>4} {ERROR_FULL_SCALE / 2:g} {'':>4} {ERROR_FULL_SCALE:g}+")
-            imgui.text("of the cell's largest light")
+            _colour_scale(imgui, size[0] * 0.5)
+            imgui.text(f"0 {'':>3} {ERROR_FULL_SCALE / 2:g} {'':>3} {ERROR_FULL_SCALE:g}+")
+            imgui.text(f"max {self.slice_error[1]:.3f}")
+            imgui.text(f"mean {self.slice_error[2]:.3f}")
             imgui.end_group()
         imgui.end()
 
@@ -335,6 +339,7 @@ class Overlays:
             return
         index, worst, _ = slice_errors(self._host_volume(session, volume), session.scene.transmittance, z, fudge)
         picture = slice_error_picture(session.scene.shape, z, index, worst)
+        picture = np.repeat(np.repeat(picture, ERROR_CELL_PIXELS, axis=0), ERROR_CELL_PIXELS, axis=1)  # sharp cells under imgui's linear filter
         if self.error_texture is not None:
             self.error_texture.release()
         self.error_texture = self.ctx.texture((picture.shape[1], picture.shape[0]), 3, np.ascontiguousarray(picture).tobytes())
