@@ -21,6 +21,7 @@ import pytest
 
 from flowlight.apps.view import Settings, ViewSession, load_script, overlays, shell_lights
 from flowlight.apps.view.cli import add_arguments, starting_settings
+from flowlight.apps.view.script import ViewScriptPlayer
 from flowlight.apps.view.session import default_light, default_sphere
 from flowlight.apps.view import objects as view_objects
 from flowlight.apps.view import saved
@@ -322,6 +323,8 @@ def test_k_rebuilds_the_simulation_with_the_next_kernel_from_dark():
         with pytest.raises(FlowlightError, match="kernel: 8 is not a 3D kernel"):
             session.set_kernel(8)
         assert session.sim.config.kernel == 18  # refused: the simulation left running
+        ViewScriptPlayer([]).apply({"set": {"kernel": 26}}, session, None)  # a script's set, as K
+        assert session.settings.kernel == session.sim.config.kernel == 26 and session.sim.iterations == 0
     finally:
         session.release()
 
@@ -473,6 +476,9 @@ def test_bad_script_and_2d_scene_are_one_clear_line(tmp_path):
     bad = tmp_path / "bad.json"
     bad.write_text('[{"set": {"modee": "pixel"}}]')
     with pytest.raises(FlowlightError, match="no such control"):
+        load_script(bad)
+    bad.write_text('[{"set": {"kernel": 8}}]')
+    with pytest.raises(FlowlightError, match="action 0: kernel 8 is not one of 6, 18, 26"):
         load_script(bad)
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     done = subprocess.run([sys.executable, "-m", "flowlight", "view", "builtin:room"], capture_output=True, text=True, env=env, timeout=DEADLINE)
