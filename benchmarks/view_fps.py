@@ -124,8 +124,8 @@ def render(document: dict) -> str:
     rows = document["runs"]
     kinds = [kind for kind in RUNS if any(r["run"] == kind for r in rows)]
     lines = [
-        f"Run {document['date_utc']} UTC, {machine['platform']}, {machine['cpu_count']} CPUs, a shared machine "
-        f"(other sessions running); {load_line(machine)}",
+        f"Run {document['date_utc']} UTC, {machine['platform']}, {machine['cpu_count']} CPUs; "
+        f"{load_line(machine)}",
         f"The Cornell box at {document['cells']}^3 cells, window {document['size']}, backend {rows[0]['backend']} "
         f"({rows[0]['path']} frame), {document['iterations']} iterations a frame, the light orbiting and the sphere moved "
         f"every frame, {document['frames']} frames a run, median of {document['repeat']}.",
