@@ -18,13 +18,14 @@ unpacked (``pack="off"``), the layout with a resident frame.
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 
 import numpy as np
 
 from flowlight import Scene, Simulation
 from flowlight.apps.benchdoc import (
+    publish,
+    script_main,
     add_output_arguments,
     check_doc,
     from_json,
@@ -32,8 +33,6 @@ from flowlight.apps.benchdoc import (
     load_line,
     machine_state,
     measurement_words,
-    write_json,
-    write_section,
 )
 from flowlight.backends import get_backend
 from flowlight.io.builtins import cornell
@@ -211,22 +210,13 @@ def run(args: argparse.Namespace) -> int:
         frames=frames,
         rows=rows,
     )
-    if args.json:
-        write_json(args.json, document)
-        print(f"wrote {args.json}")
-    if args.doc:
-        write_section(args.doc, args.json, PROGRAM, words, render(document))
+    publish(args, document, PROGRAM, words, render(document))
     if not args.json:
         print(render(document), end="")
     return 0
 
 
-def main(argv=None) -> int:
-    try:
-        return run(_parser().parse_args(argv))
-    except FlowlightError as exc:
-        print(f"frame.py: {exc}", file=sys.stderr)
-        return 2
+main = script_main(run, _parser, "frame.py")
 
 
 if __name__ == "__main__":

@@ -33,6 +33,8 @@ import numpy as np
 
 from flowlight import FlowConfig, Scene
 from flowlight.apps.benchdoc import (
+    publish,
+    script_main,
     add_output_arguments,
     check_doc,
     from_json,
@@ -40,12 +42,10 @@ from flowlight.apps.benchdoc import (
     load_line,
     machine_state,
     measurement_words,
-    write_json,
-    write_section,
 )
 from flowlight.backends import get_backend
 from flowlight.model.compare import compare
-from flowlight.model.errors import BackendUnavailableError, FlowlightError, ResourceLimitError
+from flowlight.model.errors import BackendUnavailableError, ResourceLimitError
 
 PROGRAM = ".venv/bin/python benchmarks/gl_variants.py"
 
@@ -392,10 +392,7 @@ def run(args: argparse.Namespace) -> int:
     )
     text = render(document)
     print(text, end="")
-    write_json(args.json, document)
-    print(f"wrote {args.json}")
-    if args.doc:
-        write_section(args.doc, args.json, PROGRAM, words, text)
+    publish(args, document, PROGRAM, words, text)
     differing = [r for r in results if r["bits"].startswith("differs")]
     if differing:
         print(f"{len(differing)} timed configurations did not give the reference's bits", file=sys.stderr)
@@ -403,12 +400,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def main(argv=None) -> int:
-    try:
-        return run(_parser().parse_args(argv))
-    except FlowlightError as exc:
-        print(f"gl_variants.py: {exc}", file=sys.stderr)
-        return 2
+main = script_main(run, _parser, "gl_variants.py")
 
 
 if __name__ == "__main__":

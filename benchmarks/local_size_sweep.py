@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import re
-import sys
 import time
 
 import numpy as np
@@ -22,6 +21,8 @@ import numpy as np
 from flowlight import FlowConfig
 from flowlight.apps.bench import bench_scene
 from flowlight.apps.benchdoc import (
+    publish,
+    script_main,
     add_output_arguments,
     check_doc,
     from_json,
@@ -29,10 +30,7 @@ from flowlight.apps.benchdoc import (
     load_line,
     machine_state,
     measurement_words,
-    write_json,
-    write_section,
 )
-from flowlight.model.errors import FlowlightError
 
 PROGRAM = ".venv/bin/python benchmarks/local_size_sweep.py"
 
@@ -149,19 +147,11 @@ def run(args: argparse.Namespace) -> int:
         iterations=args.iterations,
         cases=cases,
     )
-    write_json(args.json, document)
-    print(f"wrote {args.json}")
-    if args.doc:
-        write_section(args.doc, args.json, PROGRAM, words, render(document))
+    publish(args, document, PROGRAM, words, render(document))
     return 0
 
 
-def main(argv=None) -> int:
-    try:
-        return run(_parser().parse_args(argv))
-    except FlowlightError as exc:
-        print(f"local_size_sweep.py: {exc}", file=sys.stderr)
-        return 2
+main = script_main(run, _parser, "local_size_sweep.py")
 
 
 if __name__ == "__main__":

@@ -47,6 +47,8 @@ import time
 from pathlib import Path
 
 from flowlight.apps.benchdoc import (
+    publish,
+    script_main,
     add_output_arguments,
     check_doc,
     from_json,
@@ -54,8 +56,6 @@ from flowlight.apps.benchdoc import (
     load_line,
     machine_state,
     measurement_words,
-    write_json,
-    write_section,
 )
 from flowlight.io.builtins import cornell
 from flowlight.io.scenefiles import save_scene
@@ -209,21 +209,12 @@ def run(args: argparse.Namespace) -> int:
     document = dict(command=full_command(PROGRAM, words, args.json, args.doc), date_utc=time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()),
                     machine=machine, cells=args.cells, size=args.size, iterations=args.iterations, frames=args.frames,
                     repeat=args.repeat, runs=runs)
-    if args.json:
-        write_json(args.json, document)
-        print(f"wrote {args.json}")
-    if args.doc:
-        write_section(args.doc, args.json, PROGRAM, words, render(document))
+    publish(args, document, PROGRAM, words, render(document))
     print(render(document), end="")
     return 0
 
 
-def main(argv=None) -> int:
-    try:
-        return run(_parser().parse_args(argv))
-    except FlowlightError as exc:
-        print(f"view_fps.py: {exc}", file=sys.stderr)
-        return 2
+main = script_main(run, _parser, "view_fps.py")
 
 
 if __name__ == "__main__":

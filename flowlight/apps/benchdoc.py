@@ -17,6 +17,7 @@ import json
 import os
 import platform
 import shlex
+import sys
 from pathlib import Path
 
 from flowlight.io import markdown
@@ -157,6 +158,30 @@ def write_section(doc, json_path, program: str, words: list[str], body: str, log
     name = section_name(json_path)
     changed = markdown.replace_section(doc, name, body, full_command(program, words, json_path, doc), shown_path(json_path))
     log(f"{'rendered' if changed else 'unchanged:'} {shown_path(doc)} section {name} from {shown_path(json_path)}")
+
+
+def publish(args: argparse.Namespace, document: dict, program: str, words: list[str], body: str) -> None:
+    """Write a run's ``document`` to ``--json`` (where given) and ``body``, its rendering,
+    into ``--doc``'s section for that JSON (where given), saying what was written."""
+    if args.json:
+        write_json(args.json, document)
+        print(f"wrote {args.json}")
+    if args.doc:
+        write_section(args.doc, args.json, program, words, body)
+
+
+def script_main(run, make_parser, name: str):
+    """A benchmark script's ``main(argv=None)``: parse, ``run(args)``, and a
+    :class:`FlowlightError` as one line ``NAME: ...`` on stderr with status 2."""
+
+    def main(argv=None) -> int:
+        try:
+            return run(make_parser().parse_args(argv))
+        except FlowlightError as exc:
+            print(f"{name}: {exc}", file=sys.stderr)
+            return 2
+
+    return main
 
 
 def from_json(parser: argparse.ArgumentParser, args: argparse.Namespace, program: str, render) -> int:
