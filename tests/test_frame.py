@@ -247,7 +247,9 @@ def test_scratchpad_lasts_one_frame(backend, dims):
         host.frame(1)
         e = host.emission()
         assert_close(dyn.emission(), e, rtol=LIGHT_RTOL, atol=LIGHT_ATOL * e.max(), what=f"emission, frame {k}")
-    assert np.array_equal(dyn.emission()[cell], scene.dense_emission()[cell])
+    for k in range(2):  # each restored after its frame: frame 1 restored the first, frame 2 the second
+        at = tuple(i + k for i in cell)
+        assert np.array_equal(dyn.emission()[at], scene.dense_emission()[at])
     dyn.release()
     sim.release()
 

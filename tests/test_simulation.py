@@ -187,3 +187,42 @@ def test_an_overflow_after_an_edit_is_replayed_under_each_scene(backend):
     ref.update_scene(sim.scene)
     ref.step(2)
     assert_same_light(sim.light, ref.read_light())
+
+
+def test_an_lpv_overflow_is_replayed_under_each_directional_injection():
+    """The lpv model's directional injection is an edit too: an overflow found after
+    set_directional is replayed with the injection each iteration had (its first
+    iteration found, not the first after the checkpoint; the coefficients' overflow, which
+    comes before their mean's), and the simulation is kept at the iteration before it
+    with its coefficients, not only their mean."""
+    from flowlight.model.errors import LightOverflowError
+
+    t = np.ones((9, 17), np.float32)
+    t[:, 8] = 0.0
+    faint = np.zeros((9, 17, 1), np.float32)
+    faint[4, 2] = 1.0
+    scene = Scene(transmittance=t, emission=faint)
+    sim = Simulation(scene, model="lpv")
+    sim.step(5)
+    directional = np.zeros((9, 17, 1, 2))
+    directional[4, 2, 0, 1] = 3e38
+    sim.set_directional(directional)  # no light read back: the overflow comes later
+    sim.step(10)
+    with pytest.raises(LightOverflowError) as info:
+        sim.light
+    ref = Simulation(scene, model="lpv")
+    ref.step(5)
+    ref.set_directional(directional)
+    found = None
+    for _ in range(10):
+        ref.backend.step(1)
+        if not np.isfinite(ref.backend.read_coefficients()).all():  # the lpv's state, not only its mean
+            found = ref.backend.iterations
+            break
+    assert found is not None and found > 5, "the injection overflows after it came, not before"
+    assert info.value.iteration == found and sim.iterations == found - 1
+    keep = Simulation(scene, model="lpv")
+    keep.step(5)
+    keep.set_directional(directional)
+    keep.backend.step(found - 1 - 5)
+    assert np.array_equal(sim.coefficients, keep.backend.read_coefficients()), "the coefficients, not an isotropic guess"

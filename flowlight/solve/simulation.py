@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -32,6 +31,7 @@ from flowlight.model.limits import check_fits, simulation_bytes
 from flowlight.model.lpv import LpvConfig, lpv_bytes
 from flowlight.model.scene import Scene
 from flowlight.model.steady import check_convergent, iterations_needed, slowest_contraction
+from flowlight.solve.result import RunResult
 
 # The models a Simulation computes (DESIGN.md): the flow, and light propagation volumes.
 MODELS = ("flow", "lpv")
@@ -49,56 +49,12 @@ _EDIT_BYTES = 256 << 20
 def _held_bytes(edits) -> int:
     """The bytes of the distinct arrays the scenes of ``edits`` hold."""
     arrays = {}
-    for _, scene in edits:
+    for _, scene, directional in edits:
         for arr in (scene.transmittance, scene.emission, scene.axis_transmittance,
-                    scene.emitter_cells, scene.emitter_colours, scene.albedo):
+                    scene.emitter_cells, scene.emitter_colours, scene.albedo, directional):
             if arr is not None:
                 arrays[id(arr)] = arr.nbytes
     return sum(arrays.values())
-
-
-@dataclass
-class RunResult:
-    """What :meth:`Simulation.run_to` (or a fixed number of steps) did."""
-
-    iterations: int
-    """Iterations run in this call."""
-    total_iterations: int
-    """Iterations since the simulation started (or was reset)."""
-    residual: float
-    """The residual of the last step (DESIGN.md)."""
-    estimated_error: float
-    """The estimated relative max distance to the steady state (inf when unknown)."""
-    contraction: float
-    """The estimated contraction per iteration, rho (nan when unknown)."""
-    stopped_by: str
-    """``tolerance``, ``max_iterations``, ``iterations`` (a fixed count) or ``stalled``."""
-    seconds: float
-    """Wall time of this call."""
-    cells: int
-    """Cells in the grid."""
-    note: str = ""
-    """A warning worth showing, such as a float16 stall."""
-
-    @property
-    def seconds_per_iteration(self) -> float:
-        return self.seconds / self.iterations if self.iterations else 0.0
-
-    @property
-    def cells_per_second(self) -> float:
-        return self.cells * self.iterations / self.seconds if self.seconds > 0 else 0.0
-
-    def summary(self, label: str = "") -> str:
-        """The one-line summary the CLI prints."""
-        err = "unknown" if not math.isfinite(self.estimated_error) else f"{self.estimated_error:.2e}"
-        head = f"{label}: " if label else ""
-        stop = "stalled" if self.stopped_by == "stalled" else f"stopped by {self.stopped_by}"
-        line = (
-            f"{head}{self.iterations} iterations, residual {self.residual:.2e}, est. error {err} "
-            f"({stop}), {self.seconds_per_iteration * 1e3:.3f} ms/iteration, "
-            f"{self.cells_per_second / 1e6:.1f} M cells/s"
-        )
-        return line + (f"; {self.note}" if self.note else "")
 
 
 def _count(name: str, value) -> int:
@@ -214,7 +170,9 @@ class Simulation:
         none), from :func:`flowlight.model.lpv.directional_from_faces`."""
         if self.model != "lpv":
             raise FlowlightError("directional: only the lpv model takes a directional injection")
+        self._make_room()
         self.backend.set_directional(directional)
+        self._edit()
         self._history.clear()
 
     @property
@@ -227,50 +185,98 @@ class Simulation:
         return relative_residual(light, self.backend.read_previous())
 
     # ------------------------------------------------------------------ overflow
-    def _keep(self, iteration: int, light: np.ndarray) -> None:
-        """A checkpoint: ``light`` at ``iteration``, under the scene now, the edits after
-        it kept as ``_edits``, ``(iteration, scene)``, the first the scene at the checkpoint."""
-        self._checkpoint = (iteration, light)
-        self._edits = [(iteration, self.scene)]
+    def _directional(self):
+        """The lpv model's directional injection on the backend now (None for the flow)."""
+        return getattr(self.backend, "directional", None) if self.model == "lpv" else None
+
+    def _state(self, light: np.ndarray) -> np.ndarray:
+        """What a checkpoint holds of the state whose light is ``light``: the light for
+        the flow; for the lpv model its coefficients (its light is only their mean)."""
+        return self.backend.read_coefficients() if self.model == "lpv" else light
+
+    def _put_state(self, state: np.ndarray) -> None:
+        if self.model == "lpv":
+            self.backend.write_coefficients(state)
+        else:
+            self.backend.write_light(state)
+
+    def _keep(self, iteration: int, light: np.ndarray, state: np.ndarray | None = None) -> None:
+        """A checkpoint: the state whose light is ``light`` (or ``state`` itself) at
+        ``iteration``, under the scene (and the lpv's directional injection) now; the edits
+        after it kept as ``_edits``, ``(iteration, scene, directional)``, the first the one
+        at the checkpoint."""
+        self._checkpoint = (iteration, self._state(light) if state is None else state)
+        self._edits = [(iteration, self.scene, self._directional())]
+
+    def _bad(self, light: np.ndarray) -> tuple:
+        """(state, bad): the checkpoint state of the light just read and where it is not
+        finite, grid + (C,) (for the lpv, any of a cell's coefficients)."""
+        state = self._state(light)
+        bad = ~np.isfinite(state)
+        return state, bad.any(axis=-1) if self.model == "lpv" else bad
+
+    def _make_room(self) -> None:
+        """Before an edit: past ``_EDITS_KEPT`` edits or ``_EDIT_BYTES`` of them since the
+        checkpoint, a new one (the light read and verified under what made it)."""
+        if len(self._edits) > _EDITS_KEPT or _held_bytes(self._edits) > _EDIT_BYTES:
+            self.light
+
+    def _edit(self) -> None:
+        """Keep the scene and directional injection just set as an edit at this iteration
+        (replacing the last one when no step came between: that one made nothing)."""
+        edit = (self.iterations, self.scene, self._directional())
+        if self._edits[-1][0] == self.iterations:
+            self._edits[-1] = edit
+        else:
+            self._edits.append(edit)
+
+    def _apply(self, scene, directional) -> None:
+        """Put a kept edit's scene and directional injection on the backend (a replay)."""
+        if scene is not self.backend.scene:
+            self.backend.update_scene(scene)
+        if self.model == "lpv" and directional is not self.backend.directional:
+            self.backend.set_directional(directional)
 
     def _verify(self, light: np.ndarray) -> None:
         """Keep the last finite light as a checkpoint; on Inf or NaN, find the first
-        iteration that made them (replayed from the checkpoint, each edit since at the
-        iteration it came), report it, and go back to the iteration before, under the
-        scene now."""
-        if np.isfinite(light).all():
-            self._keep(self.iterations, light)
+        iteration that made them (replayed from the checkpoint, each edit of the scene or
+        the lpv's directional injection since at the iteration it came), report it, and go
+        back to the iteration before, under the scene now. A resident frame
+        (:class:`~flowlight.light.dynamic.DynamicSimulation` on the device) writes the
+        emission on the device each frame without an edit: a replay across its frames
+        runs under the last frame's emission."""
+        state, bad = self._bad(light)
+        if not bad.any():
+            self._keep(self.iterations, light, state)
             return
         target = self.iterations
         iteration, good = self._checkpoint
         edits = list(self._edits)
+        now = (self.scene, self._directional())
         backend = self.backend
-        backend.write_light(good)
+        self._put_state(good)
         backend.iterations = iteration
         while backend.iterations < target:
             while edits and edits[0][0] <= backend.iterations:
-                scene = edits.pop(0)[1]
-                if scene is not backend.scene:
-                    backend.update_scene(scene)
+                self._apply(*edits.pop(0)[1:])
             backend.step(1)
-            light = backend.read_light()
-            if not np.isfinite(light).all():
+            state, bad = self._bad(backend.read_light())
+            if bad.any():
                 break
-            good = light
-        bad = ~np.isfinite(light)
-        if backend.scene is not self.scene:
-            backend.update_scene(self.scene)
+            good = state
+        self._apply(*now)
         if not bad.any():  # the light was written from outside the iteration: no replay
             raise LightOverflowError(
                 f"light became non-finite between iterations {iteration} and {target}", iteration=target
             )
         first = tuple(int(i) for i in np.argwhere(bad)[0])
-        kind = "NaN" if np.isnan(light[first]) else "Inf"
+        kind = "NaN" if np.isnan(state[first]).any() else "Inf"
         count = int(np.count_nonzero(bad.any(axis=-1)))
         at = backend.iterations
-        backend.write_light(good)
+        self._put_state(good)
         backend.iterations = at - 1
-        self._keep(at - 1, good)
+        self._checkpoint = (at - 1, good)
+        self._edits = [(at - 1, self.scene, self._directional())]
         self._history.clear()
         names = ("z", "y", "x")[-self.scene.dims :]
         cell = ", ".join(f"{n}={i}" for n, i in zip(names, first[:-1]))
@@ -490,14 +496,10 @@ class Simulation:
             )
         if changed_fields(self.scene, scene) & {"transmittance", "axis_transmittance"}:
             check_convergent(scene, self.config.flow_config() if self.model == "lpv" else self.config)  # emission alone never changes convergence
-        if len(self._edits) > _EDITS_KEPT or _held_bytes(self._edits) > _EDIT_BYTES:
-            self.light  # a checkpoint, verified against the scene that made the light
+        self._make_room()
         self.backend.update_scene(scene)
         self.scene = scene
-        if self._edits[-1][0] == self.iterations:  # no step since: the scene before made nothing
-            self._edits[-1] = (self.iterations, scene)
-        else:
-            self._edits.append((self.iterations, scene))
+        self._edit()
         self._history.clear()
 
     def set_light(self, light) -> None:
