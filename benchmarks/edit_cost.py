@@ -21,6 +21,7 @@ import os
 import statistics
 import time
 
+from flowlight.apps.benchdoc import script_main
 from flowlight.apps.paint import Painting
 from flowlight.solve.simulation import Simulation
 
@@ -36,7 +37,7 @@ def painting(n: int) -> Painting:
     return p
 
 
-def edits(n: int):
+def edited_scenes(n: int):
     """Two scenes, the painting and the painting with a wall dab: edits alternate them."""
     p = painting(n)
     plain = p.scene()
@@ -61,15 +62,18 @@ def time_edits(backend: str, kind: str, scenes, count: int, iterations: int) -> 
         sim.release()
 
 
-def main(argv=None) -> int:
+def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--backends", default="numpy,opencl,gl")
     p.add_argument("--cells", type=int, default=256)
     p.add_argument("--edits", type=int, default=60)
     p.add_argument("--iterations", type=int, default=16)
     p.add_argument("--repeat", type=int, default=3)
-    args = p.parse_args(argv)
-    scenes = edits(args.cells)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    scenes = edited_scenes(args.cells)
     print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     print(f"| backend | {args.cells}^2 edit, light kept (ms) | with the read-back before (ms) | ratio |")
     print("| --- | --- | --- | --- |")
@@ -83,6 +87,8 @@ def main(argv=None) -> int:
         print(f"| {backend} | {kept:.3f} | {readback:.3f} | {readback / kept:.2f} |")
     return 0
 
+
+main = script_main(run, _parser, "edit_cost.py")
 
 if __name__ == "__main__":
     raise SystemExit(main())
