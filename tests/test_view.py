@@ -363,6 +363,47 @@ def test_the_slice_views_per_cell_error_is_the_eight_light_studys():
         session.release()
 
 
+class _Texture:
+    """A stand-in for a moderngl texture: what the overlays set and release."""
+
+    def __init__(self, size):
+        self.size, self.filter, self.released = size, None, False
+
+    def release(self):
+        self.released = True
+
+
+class _Context:
+    NEAREST = "nearest"
+
+    def texture(self, size, components, data):
+        return _Texture(size)
+
+
+def test_e_off_and_on_while_paused_measures_the_slice_again():
+    """With L and E on, E off and on again (or L) while the light is held: the framed
+    slice's error is measured again, not left unset behind a picture kept."""
+    session = ViewSession(builtin_scene("cornell-bounce"), "numpy")
+    try:
+        session.advance()
+        session.settings.paused = True
+        volume, z = session.volume(), overlays.shown_slice(session)
+        drawer = argparse.Namespace(object_mesh=lambda i: argparse.Namespace(surfaces=object_surfaces(session.objects[i])))
+        shown = overlays.Overlays(_Context())
+        for key in ("l", "e", "e", "e", "l", "l"):
+            session.press(key)
+            assert not session.advance() and session.volume() is volume  # paused: the same volume
+            shown.measure(session, volume, drawer)
+            if session.settings.slices and session.settings.errors:
+                shown._slice_error_texture(session, volume, z)
+                assert shown.slice_error is not None and shown.slice_error[0] == z, key
+                assert shown.state(session)["slice_error"]["max"] > 0
+            else:
+                assert shown.slice_error is None, key
+    finally:
+        session.release()
+
+
 def test_objects_are_added_selected_removed_and_picked():
     """S and B add a sphere and a box (each selected as it comes), Tab selects the next,
     Del removes the selected one; a ray from the camera through an object's centre on

@@ -245,8 +245,8 @@ class Overlays:
         the arrows or the errors need it, and, with E, the per-vertex colours of the
         error overlay on the selected object. Nothing measured while all is off."""
         s = session.settings
-        if not (s.slices and s.errors):
-            self.slice_error = None
+        if not (s.slices and s.errors):  # the picture is made again when both are on again
+            self.slice_error, self._error_key = None, (None, None, None)
         light_sets = session.light_sets(volume) if s.mode == "fixed-function" else None
         index, obj = session.selected, session.selected_object
         self.lights = self.errors = None
@@ -335,7 +335,7 @@ class Overlays:
         """The per-cell error of slice ``z`` (:func:`slice_errors`) as a texture, made
         again when the volume, the slice or the fudge changed."""
         fudge = session.settings.fudge
-        if self._error_key[0] is volume and self._error_key[1:] == (z, fudge) and self.error_texture is not None:
+        if self._error_key[0] is volume and self._error_key[1:] == (z, fudge) and self.error_texture is not None and self.slice_error is not None:
             return
         index, worst, _ = slice_errors(self._host_volume(session, volume), session.scene.transmittance, z, fudge)
         picture = slice_error_picture(session.scene.shape, z, index, worst)
