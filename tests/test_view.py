@@ -580,6 +580,35 @@ def _draw_both_ways(gl_context, mode: str, size=(320, 200)):
         session.release()
 
 
+def test_an_object_moved_with_e_on_leaves_no_mesh_on_the_device(gl_context):
+    """The error overlay on the resident volume evaluates each new mesh of a moving
+    object on the device and releases it: the probes keep the long-lived surfaces
+    only (the exposure's sample), however often the object moves."""
+    from flowlight.apps.view.draw import ResidentDisplay, SceneDrawer
+    from flowlight.backends.gl import GLOptions
+    from flowlight.render.surfaces import OBJECT_ALBEDO
+
+    session = ViewSession(builtin_scene("cornell-bounce"), "gl", GLOptions(context=gl_context, pack="off"), Settings(errors=True))
+    drawer = SceneDrawer(gl_context, session.walls)
+    display = ResidentDisplay(drawer, session.dyn)
+    try:
+        session.advance()
+        kept = []
+        for _ in range(4):
+            assert session.move_object([1.0, 0.0, 0.0])
+            drawer.set_objects(session.objects, OBJECT_ALBEDO)
+            volume = session.volume(display)
+            measured = overlays.Overlays(gl_context).measure(session, volume, drawer)
+            assert measured["object_colours"] is not None
+            kept.append(display.probes.kept)
+        assert kept == [1] * 4, kept  # the exposure's sample alone
+        assert gl_context.error == "GL_NO_ERROR"
+    finally:
+        display.release()
+        drawer.release()
+        session.release()
+
+
 @pytest.mark.parametrize("mode", ["pixel", "fixed-function"])
 def test_resident_display_draws_what_the_read_back_draws(gl_context, mode):
     """The view drawn straight from the GL backend's textures (the total light's atlas

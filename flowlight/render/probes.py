@@ -21,8 +21,9 @@ from flowlight.render.surfaces import Surfaces
 
 class VolumeProbes:
     """Sampling a volume texture on a :class:`~flowlight.render.renderer.Renderer`'s
-    context. The surfaces whose colours are asked for are uploaded once and kept (by
-    identity: pass the same :class:`Surfaces` object again)."""
+    context. The surfaces whose colours are written are uploaded once and kept (by
+    identity: pass the same :class:`Surfaces` object again), :attr:`kept`; an
+    object's mesh, made again at each move, is read with ``colours(..., keep=False)``."""
 
     def __init__(self, renderer):
         self.renderer = renderer
@@ -47,20 +48,29 @@ class VolumeProbes:
         finally:
             self.renderer._restore(previous)  # the caller's framebuffer (the window's screen) bound again
 
+    def _upload(self, program, surfaces: Surfaces) -> tuple:
+        """A vertex array of ``surfaces``' attributes that ``program`` reads, and its buffers."""
+        arrays = {"in_position": surfaces.positions, "in_normal": surfaces.normals,
+                  "in_albedo": surfaces.albedo, "in_emission": surfaces.emission}
+        names = [name for name in arrays if name in program]
+        buffers = [self.ctx.buffer(np.ascontiguousarray(arrays[name], np.float32).tobytes()) for name in names]
+        return self.ctx.vertex_array(program, [(b, "3f", name) for b, name in zip(buffers, names)]), buffers
+
+    def _program(self):
+        return self.renderer.program("render/sample_colour.vert", defines={"DIMS": 3}, varyings=("out_colour",))
+
     def write_colours(self, volume, surfaces: Surfaces, fudge: float, into=None):
         """The per-pixel colour (linear, float32 RGB) at every vertex of ``surfaces``
         into the buffer ``into`` (n * 12 bytes, e.g. the fixed-function walls'
-        ``in_colour``) or into the probes' own; returns that buffer. Nothing is read back."""
+        ``in_colour``) or into the probes' own; returns that buffer. Nothing is read
+        back. ``surfaces`` is uploaded once and kept until :meth:`release`: pass only
+        long-lived ones (the walls, the exposure's sample); :meth:`colours` with
+        ``keep=False`` for a mesh that changes (an object that moves)."""
         with self.renderer.current():
-            program = self.renderer.program("render/sample_colour.vert", defines={"DIMS": 3}, varyings=("out_colour",))
+            program = self._program()
             entry = self._surfaces.get(id(surfaces))
-            if entry is None or entry[0] is not surfaces:
-                arrays = {"in_position": surfaces.positions, "in_normal": surfaces.normals,
-                          "in_albedo": surfaces.albedo, "in_emission": surfaces.emission}
-                buffers = [self.ctx.buffer(np.ascontiguousarray(arrays[name], np.float32).tobytes())
-                           for name in arrays if name in program]
-                content = [(b, "3f", name) for b, name in zip(buffers, [n for n in arrays if n in program])]
-                vao = self.ctx.vertex_array(program, content)
+            if entry is None:  # the entry holds the surfaces: their id is not reused while it is kept
+                vao, buffers = self._upload(program, surfaces)
                 result = self.ctx.buffer(reserve=max(1, len(surfaces.positions)) * 12)
                 entry = (surfaces, vao, buffers, result)
                 self._surfaces[id(surfaces)] = entry
@@ -70,11 +80,26 @@ class VolumeProbes:
             self._transform(vao, target, len(surfaces.positions))
             return target
 
-    def colours(self, volume, surfaces: Surfaces, fudge: float) -> np.ndarray:
-        """The per-pixel colour at every vertex of ``surfaces``, read back: (n, 3) float32."""
-        buffer = self.write_colours(volume, surfaces, fudge)
+    def colours(self, volume, surfaces: Surfaces, fudge: float, keep: bool = True) -> np.ndarray:
+        """The per-pixel colour at every vertex of ``surfaces``, read back: (n, 3)
+        float32. ``keep``: the surfaces stay uploaded (:meth:`write_colours`); else they
+        are uploaded for this call alone and released."""
+        if keep:
+            buffer = self.write_colours(volume, surfaces, fudge)
+            with self.renderer.current():
+                return np.frombuffer(buffer.read(), np.float32).reshape(-1, 3)[: len(surfaces.positions)].copy()
+        n = len(surfaces.positions)
         with self.renderer.current():
-            return np.frombuffer(buffer.read(), np.float32).reshape(-1, 3)[: len(surfaces.positions)].copy()
+            program = self._program()
+            vao, made = self._upload(program, surfaces)
+            made = [vao, *made, self.ctx.buffer(reserve=max(1, n) * 12)]
+            try:
+                self._bind(program, volume, fudge)
+                self._transform(vao, made[-1], n)
+                return np.frombuffer(made[-1].read(), np.float32).reshape(-1, 3)[:n].copy()
+            finally:
+                for obj in made:
+                    obj.release()
 
     def sample(self, volume, points, normals, fudge: float) -> np.ndarray:
         """The normal rule at ``points`` (n, 3) along ``normals`` (n, 3), cell units:
@@ -94,6 +119,11 @@ class VolumeProbes:
             finally:
                 for obj in made:
                     obj.release()
+
+    @property
+    def kept(self) -> int:
+        """How many surfaces are uploaded and kept."""
+        return len(self._surfaces)
 
     def release(self) -> None:
         with self.renderer.current():

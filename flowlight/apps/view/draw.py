@@ -56,9 +56,10 @@ class DeviceVolume:
     def volume(self) -> tuple:
         return self.texture, self.grid, self.columns
 
-    def vertex_colours(self, surfaces, fudge: float) -> np.ndarray:
-        """``static_vertex_colours`` on the device, read back: (n, 3) float32."""
-        return self.probes.colours(self.volume, surfaces, fudge)
+    def vertex_colours(self, surfaces, fudge: float, keep: bool = True) -> np.ndarray:
+        """``static_vertex_colours`` on the device, read back: (n, 3) float32;
+        ``keep``: ``surfaces`` stay uploaded (long-lived ones; an object's mesh is not)."""
+        return self.probes.colours(self.volume, surfaces, fudge, keep)
 
     def write_vertex_colours(self, surfaces, fudge: float, into) -> None:
         """The same into the buffer ``into``, nothing read back."""

@@ -95,13 +95,14 @@ def object_errors(light: np.ndarray, lights: fixedfunction.LightSet, surfaces: S
     its normal, times the albedo; :func:`static_vertex_colours`), the largest channel's
     absolute difference relative to the largest per-pixel colour on the object.
     Returns (per vertex (n,), max, mean); all 0 on an unlit object. ``light``: the
-    volume, or a volume on the device (``light.vertex_colours(surfaces, fudge)``: the
-    per-pixel evaluation there, only the vertices' colours read back)."""
+    volume, or a volume on the device (``light.vertex_colours(surfaces, fudge, keep=False)``:
+    the per-pixel evaluation there, only the vertices' colours read back, the mesh not
+    kept on the device)."""
     fitted = object_vertex_colours(lights, surfaces)
     if isinstance(light, np.ndarray):
         truth = static_vertex_colours(light, surfaces, fudge).astype(np.float64)
     else:
-        truth = light.vertex_colours(surfaces, fudge).astype(np.float64)
+        truth = light.vertex_colours(surfaces, fudge, keep=False).astype(np.float64)  # a new mesh at each move
     (worst,), (mean,) = fixedfunction._relative_error(fitted[None], truth[None])
     scale = np.abs(truth).max()
     per_vertex = np.abs(fitted - truth).max(axis=1) / scale if scale > 0 else np.zeros(len(truth))
