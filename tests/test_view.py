@@ -413,8 +413,16 @@ def test_objects_are_added_selected_removed_and_picked():
     try:
         assert session.press("b") and isinstance(session.objects[1], Box) and session.selected == 1
         assert session.press("s") and isinstance(session.objects[2], Sphere) and session.selected == 2
+        assert session.press("s") and session.press("s")  # S three times: each sphere beside the others, none stacked
+        assert [type(o) for o in session.objects] == [Sphere, Box, Sphere, Sphere, Sphere]
         centres = [view_objects.centre(o) for o in session.objects]
-        assert min(np.linalg.norm(a - b) for i, a in enumerate(centres) for b in centres[i + 1:]) > 1.0  # none inside another
+        assert len({tuple(c) for c in centres}) == 5
+        assert not any(view_objects.overlaps(a, b) for i, a in enumerate(session.objects) for b in session.objects[i + 1:])
+        grid = np.array(session.scene.shape[::-1], np.float64)
+        assert all((c - view_objects.half_size(o) >= 1.0).all() and (c + view_objects.half_size(o) <= grid - 1.0).all()
+                   for c, o in zip(centres, session.objects))  # inside the grid
+        session.press("delete")
+        session.press("delete")
         assert session.press("tab") and session.selected == 0
         box = session.objects[1]
         assert session.press("tab") and session.move_object([0.0, 0.0, 1.0])

@@ -78,6 +78,31 @@ def new_box(shape, where=None) -> Box:
     return moved(box, position, shape)
 
 
+def overlaps(a, b) -> bool:
+    """Whether the boxes around the objects ``a`` and ``b`` overlap (touching does not)."""
+    return bool((np.abs(centre(a) - centre(b)) < half_size(a) + half_size(b)).all())
+
+
+def clear_spot(obj, objects, shape, spacing: float = 0.5):
+    """``obj`` where it overlaps none of ``objects``: where it is when clear, else at
+    the nearest clear centre on a lattice of ``spacing`` cells that keeps it inside the
+    grid (:func:`moved`'s margin), the nearer the camera (-z), then the lower x, the
+    first of equally near ones; where it is when no spot is clear (a full grid)."""
+    if not any(overlaps(obj, o) for o in objects):
+        return obj
+    half, grid, here = half_size(obj), _grid_xyz(shape), centre(obj)
+    axes = [np.arange(lo, hi + 1e-9, spacing) if lo <= hi else np.array([g / 2]) for lo, hi, g in zip(1.0 + half, grid - 1.0 - half, grid)]
+    points = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    clear = np.ones(len(points), bool)
+    for o in objects:
+        clear &= ~(np.abs(points - centre(o)) < half + half_size(o)).all(axis=1)
+    if not clear.any():
+        return obj
+    points = points[clear]
+    distance = np.round(np.linalg.norm(points - here, axis=1), 9)
+    return moved(obj, points[np.lexsort((points[:, 0], points[:, 2], distance))[0]], shape)
+
+
 def hit(obj, origin, direction) -> float | None:
     """The distance along the ray (``origin`` + t ``direction``, t >= 0, ``direction``
     a unit vector) to where it enters ``obj``, or None when it misses (a ray starting
@@ -154,4 +179,4 @@ def from_data(data) -> Sphere | Box:
     raise FlowlightError(f"object kind {data.get('kind')!r} is not sphere or box")
 
 
-__all__ = ["MAX_OBJECTS", "as_data", "centre", "from_data", "half_size", "hit", "moved", "new_box", "new_sphere", "pick"]
+__all__ = ["MAX_OBJECTS", "as_data", "centre", "clear_spot", "from_data", "half_size", "hit", "moved", "overlaps", "new_box", "new_sphere", "pick"]

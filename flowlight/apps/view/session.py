@@ -311,17 +311,15 @@ class ViewSession:
 
     def add_object(self, kind: str) -> bool:
         """Add a ``sphere`` or a ``box`` (sized to the grid, placed by
-        :mod:`flowlight.apps.view.objects`) and select it; False (and a status line)
+        :mod:`flowlight.apps.view.objects`, beside the objects there already:
+        :func:`~flowlight.apps.view.objects.clear_spot`) and select it; False (and a status line)
         when the view holds its most objects already."""
         if len(self.objects) >= view_objects.MAX_OBJECTS:
             self.status = f"at most {view_objects.MAX_OBJECTS} objects"
             return False
-        shape = self.scene.shape
-        made = {"sphere": view_objects.new_sphere, "box": view_objects.new_box}[kind]
-        obj = made(shape)
-        # where an object stands at the new one's place already, the new one goes beside it (towards -z)
-        if any(np.allclose(view_objects.centre(o), view_objects.centre(obj)) for o in self.objects):
-            obj = made(shape, view_objects.centre(obj) + np.array([0.0, 0.0, -2.0 * view_objects.half_size(obj)[2]]))
+        obj = {"sphere": view_objects.new_sphere, "box": view_objects.new_box}[kind](self.scene.shape)
+        # where an object stands at the new one's place already, the new one goes to the nearest clear spot
+        obj = view_objects.clear_spot(obj, self.objects, self.scene.shape)
         self.set_objects(self.objects + [obj], len(self.objects))
         return True
 
