@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import select
 import subprocess
 import sys
@@ -498,6 +499,7 @@ def test_the_view_state_restores_and_a_bad_one_is_ignored(tmp_path):
                 "not json": "{not json",
                 "bad mode": json.dumps(dict(state, settings=dict(state["settings"], mode="cartoon"))),
                 "bad kernel": json.dumps(dict(state, settings=dict(state["settings"], kernel=8))),
+                "iterations past the bounds": json.dumps(dict(state, settings=dict(state["settings"], iterations_per_frame=1000))),
                 "bad object": json.dumps(dict(state, objects=[{"kind": "cone"}])),
                 "another grid": json.dumps(dict(state, cells=[32, 32, 32])),
             }
@@ -526,13 +528,39 @@ def test_bad_script_and_2d_scene_are_one_clear_line(tmp_path):
     bad.write_text('[{"set": {"modee": "pixel"}}]')
     with pytest.raises(FlowlightError, match="no such control"):
         load_script(bad)
-    bad.write_text('[{"set": {"kernel": 8}}]')
-    with pytest.raises(FlowlightError, match="action 0: kernel 8 is not one of 6, 18, 26"):
-        load_script(bad)
+    refused = {  # each bad value: one line naming the action and what is wrong, before any window opens
+        '{"set": {"kernel": 8}}': "action 1: kernel 8 is not one of 6, 18, 26",
+        '{"orbit": [1]}': "action 1: orbit [1] is not [dyaw, dpitch] (numbers)",
+        '{"light": ["a", 1, 2]}': 'action 1: light ["a", 1, 2] is not [x, y, z] (numbers)',
+        '{"set": {"fudge": "x"}}': "action 1: fudge 'x' is not a number in [0, 4]",
+        '{"set": {"fudge": 5}}': "action 1: fudge 5 is not a number in [0, 4]",
+        '{"probe": 3}': "action 1: probe 3 is not a file name",
+        '{"set": {"paused": "false"}}': "action 1: paused 'false' is not true or false",
+        '{"set": {"iterations_per_frame": 0}}': "action 1: iterations_per_frame 0 is not a whole number in [1, 512]",
+        '{"set": {"mode": "cartoon"}}': "action 1: mode 'cartoon' is not one of pixel, fixed-function",
+        '{"select": true}': "action 1: select true is not an object's index (0, 1, ...) or null",
+        '{"wait": -1}': "action 1: wait -1 is not a whole number of frames",
+        '{"camera": "1,2"}': "action 1: camera: '1,2' is not yaw,pitch,distance",
+    }
+    for action, why in refused.items():
+        bad.write_text(f'[{{"wait": 1}}, {action}]')
+        with pytest.raises(FlowlightError, match=re.escape(why)) as caught:
+            load_script(bad)
+        assert "\n" not in str(caught.value), action
+    good = tmp_path / "good.json"
+    good.write_text('[{"set": {"paused": false, "fudge": 2, "iterations_per_frame": 512, "kernel": 18}}, {"select": null}, {"orbit": [1, -2.5]}]')
+    assert len(load_script(good)) == 3
+    assert isinstance(Settings.checked("fudge", 2), float) and Settings.checked("iterations_per_frame", 512) == 512
+    with pytest.raises(FlowlightError, match=r"iterations_per_frame 1000 is not a whole number in \[1, 512\]"):
+        Settings(iterations_per_frame=1000)
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     done = subprocess.run([sys.executable, "-m", "flowlight", "view", "builtin:room"], capture_output=True, text=True, env=env, timeout=DEADLINE)
     assert done.returncode == 2
     assert done.stderr.strip().splitlines() == ["flowlight: error: scene: builtin:room is 2D; flowlight view draws 3D scenes (2D ones: flowlight paint)"]
+    # --iterations keeps to the bounds the keys, the slider and the saved state keep to
+    done = subprocess.run([sys.executable, "-m", "flowlight", "view", "--iterations", "1000"], capture_output=True, text=True, env=env, timeout=DEADLINE)
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines() == ["flowlight: error: iterations_per_frame 1000 is not a whole number in [1, 512]"]
 
 
 def _draw_both_ways(gl_context, mode: str, size=(320, 200)):

@@ -107,8 +107,8 @@ def run(args) -> int:
     """Run the ``view`` subcommand."""
     if args.backend not in ("auto", "gl", "numpy"):
         raise FlowlightError(f"backend: {args.backend!r} is not auto, gl or numpy")
-    if args.iterations < 1:
-        raise FlowlightError(f"iterations: {args.iterations} is not positive")
+    if args.iterations is not None:
+        Settings.checked("iterations_per_frame", args.iterations)  # the bounds of the keys, the slider and the saved state
     if args.script:
         load_script(args.script)  # a bad script fails before a window opens
     scene = opening_scene(args.scene)

@@ -19,12 +19,10 @@ import re
 from pathlib import Path
 
 from flowlight.apps.view import objects as view_objects
-from flowlight.apps.view.session import WALLS
+from flowlight.apps.view.session import Settings
 from flowlight.io.files import atomic_path
-from flowlight.model.config import KERNELS
 from flowlight.model.errors import FlowlightError
 from flowlight.render.camera import Camera
-from flowlight.render.compose import MODES
 
 STATE_ENV = "FLOWLIGHT_STATE_DIR"
 """Where set, the view states live in its ``view/`` folder (as the paint demo's
@@ -131,29 +129,21 @@ def restore(session, data) -> None:
     settings = data.get("settings")
     if not isinstance(settings, dict):
         raise FlowlightError("settings is not a JSON object")
-    if settings.get("mode") not in MODES:
-        raise FlowlightError(f"mode {settings.get('mode')!r} is not one of {', '.join(MODES)}")
+    # each setting as the controls take it (Settings.checked: the same bounds as the command line, keys and scripts)
+    mode = Settings.checked("mode", settings.get("mode"))
     # walls: saved since the overlays; an older file's fixed-function mode lit the walls with vertex colours too
-    walls = settings.get("walls", "vertex" if settings["mode"] == "fixed-function" else "pixel")
-    if walls not in WALLS:
-        raise FlowlightError(f"walls {walls!r} is not one of {', '.join(WALLS)}")
-    fudge = _number(settings.get("fudge"), "fudge", 0, 4)
-    iterations = settings.get("iterations_per_frame")
-    if not (isinstance(iterations, int) and not isinstance(iterations, bool) and 1 <= iterations <= 512):
-        raise FlowlightError(f"iterations_per_frame {iterations!r} is not a whole number in [1, 512]")
+    walls = Settings.checked("walls", settings.get("walls", "vertex" if mode == "fixed-function" else "pixel"))
+    fudge = Settings.checked("fudge", settings.get("fudge"))
+    iterations = Settings.checked("iterations_per_frame", settings.get("iterations_per_frame"))
     # kernel: saved since K; an older file keeps the kernel the view started with
-    kernel = settings.get("kernel", session.settings.kernel)
-    if isinstance(kernel, bool) or not isinstance(kernel, int) or kernel not in KERNELS[3]:
-        raise FlowlightError(f"kernel {kernel!r} is not one of {', '.join(map(str, KERNELS[3]))}")
-    exposure = _number(settings.get("exposure"), "exposure", -64, 64)
-    auto = settings.get("auto_exposure")
-    if not isinstance(auto, bool):
-        raise FlowlightError(f"auto_exposure {auto!r} is not true or false")
+    kernel = Settings.checked("kernel", settings.get("kernel", session.settings.kernel))
+    exposure = Settings.checked("exposure", settings.get("exposure"))
+    auto = Settings.checked("auto_exposure", settings.get("auto_exposure"))
     # all checked: apply (a new kernel first: it rebuilds the simulation, with the old light and objects)
     if kernel != session.settings.kernel:
         session.set_kernel(kernel)
     s = session.settings
-    s.mode, s.walls, s.fudge, s.iterations_per_frame, s.exposure, s.auto_exposure = settings["mode"], walls, fudge, iterations, exposure, auto
+    s.mode, s.walls, s.fudge, s.iterations_per_frame, s.exposure, s.auto_exposure = mode, walls, fudge, iterations, exposure, auto
     session.camera = camera
     session.move_light([v - p for v, p in zip(light, session.light.position)])
     session.set_objects(objects, selected if objects else None)

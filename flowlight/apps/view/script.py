@@ -9,11 +9,12 @@ window's ``request_screenshot`` and ``finish``.
 
 from __future__ import annotations
 
+import json
+import math
 from pathlib import Path
 
 from flowlight.apps.scripts import ScriptPlayer, read_actions
-from flowlight.apps.view.session import MODES, WALLS, Settings
-from flowlight.model.config import KERNELS
+from flowlight.apps.view.session import Settings
 from flowlight.model.errors import FlowlightError
 from flowlight.render.camera import Camera
 
@@ -45,29 +46,56 @@ SETTABLE = {"mode", "fudge", "iterations_per_frame", "paused", "exposure", "auto
             "walls", "slices", "slice", "arrows", "errors", "kernel"}  # walls to errors: the overlays
 
 
+def _numbers(value, count: int) -> bool:
+    return isinstance(value, list) and len(value) == count and all(
+        isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
+
+
+def _whole(value, low: int = 0) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and value >= low
+
+
+# what each action's value must be: (check, what it is), as the error names it
+CHECKS = {
+    "key": (lambda v: isinstance(v, str) and v != "", "a shortcut's name (a string)"),
+    "wait": (_whole, "a whole number of frames (0, 1, ...)"),
+    "set": (lambda v: isinstance(v, dict), "an object of controls"),
+    "light": (lambda v: _numbers(v, 3), "[x, y, z] (numbers)"),
+    "object": (lambda v: _numbers(v, 3), "[x, y, z] (numbers)"),
+    "select": (lambda v: v is None or _whole(v), "an object's index (0, 1, ...) or null"),
+    "click": (lambda v: _numbers(v, 2), "[x, y] (numbers)"),
+    "camera": (lambda v: isinstance(v, str), '"yaw,pitch,distance[,tx,ty,tz]" (a string)'),
+    "orbit": (lambda v: _numbers(v, 2), "[dyaw, dpitch] (numbers)"),
+    "probe": (lambda v: isinstance(v, str) and v != "", "a file name"),
+    "screenshot": (lambda v: isinstance(v, str) and v != "", "a file name"),
+    "quit": (lambda v: isinstance(v, bool), "true or false"),
+}
+
+
 def load_script(path) -> list[dict]:
-    """Read and check a script (see :data:`SCRIPT_FORMAT`)."""
+    """Read and check a script (see :data:`SCRIPT_FORMAT`): every action's values, the
+    controls a ``set`` sets as :meth:`Settings.checked` takes them; the first problem
+    is a :class:`FlowlightError` in one line naming the file, the action and the value."""
     path = Path(path)
     actions = read_actions(path, FIELDS)
     for i, action in enumerate(actions):
+        for name, value in action.items():
+            check, what = CHECKS[name]
+            if not check(value):
+                raise FlowlightError(f"{path}: action {i}: {name} {json.dumps(value)} is not {what}")
         unknown = set(action.get("set", {})) - SETTABLE
         if unknown:
             raise FlowlightError(f"{path}: action {i} sets no such control(s) {', '.join(sorted(unknown))} (controls: {', '.join(sorted(SETTABLE))})")
-        if action.get("set", {}).get("mode", MODES[0]) not in MODES:
-            raise FlowlightError(f"{path}: action {i}: mode {action['set']['mode']!r} is not one of {', '.join(MODES)}")
-        if action.get("set", {}).get("walls", WALLS[0]) not in WALLS:
-            raise FlowlightError(f"{path}: action {i}: walls {action['set']['walls']!r} is not one of {', '.join(WALLS)}")
-        if action.get("set", {}).get("kernel", KERNELS[3][0]) not in KERNELS[3]:
-            raise FlowlightError(f"{path}: action {i}: kernel {action['set']['kernel']!r} is not one of {', '.join(map(str, KERNELS[3]))}")
-        for name in ("light", "object"):
-            if name in action and not (isinstance(action[name], list) and len(action[name]) == 3):
-                raise FlowlightError(f"{path}: action {i}: {name} is not [x, y, z]")
-        if "click" in action and not (isinstance(action["click"], list) and len(action["click"]) == 2):
-            raise FlowlightError(f"{path}: action {i}: click is not [x, y]")
-        if "select" in action and not (action["select"] is None or (isinstance(action["select"], int) and action["select"] >= 0)):
-            raise FlowlightError(f"{path}: action {i}: select is not an object's index (0, 1, ...) or null")
+        for name, value in action.get("set", {}).items():
+            try:
+                Settings.checked(name, value)
+            except FlowlightError as exc:
+                raise FlowlightError(f"{path}: action {i}: {exc}") from None
         if "camera" in action:
-            Camera.parse(action["camera"])
+            try:
+                Camera.parse(action["camera"])
+            except FlowlightError as exc:
+                raise FlowlightError(f"{path}: action {i}: {exc}") from None
     return actions
 
 
@@ -88,13 +116,13 @@ class ViewScriptPlayer(ScriptPlayer):
         """Through ``session`` (a :class:`ViewSession`)."""
         self.press(action, session, window)
         if "set" in action:
-            defaults = Settings()
             for name, value in action["set"].items():
+                value = Settings.checked(name, value)  # load_script checked it already
                 if name == "kernel":  # a new simulation, as K makes
                     if value != session.settings.kernel:
-                        session.set_kernel(int(value))
+                        session.set_kernel(value)
                     continue
-                setattr(session.settings, name, type(getattr(defaults, name))(value))
+                setattr(session.settings, name, value)
             session.refresh()
         if "light" in action:
             session.move_light([float(v) - p for v, p in zip(action["light"], session.light.position)])

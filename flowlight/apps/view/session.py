@@ -81,9 +81,16 @@ MOVES = {"left": (0, -1.0), "right": (0, 1.0), "up": (2, 1.0), "down": (2, -1.0)
 PgUp towards the ceiling (-y)."""
 
 
+LIMITS = {"fudge": (0.0, 4.0), "iterations_per_frame": (1, 512), "exposure": (-64.0, 64.0), "step": (0.01, 64.0), "slice": (-1, 4096)}
+"""The bounds of each numeric setting, inclusive: the command line, the keys, the
+sliders, the scripts and the saved state all keep to these (:meth:`Settings.checked`)."""
+
+
 @dataclass
 class Settings:
-    """What the controls set; every field is shown in the window."""
+    """What the controls set; every field is shown in the window. Each value is
+    checked (:meth:`checked`) when the settings are made; whatever sets one later (a
+    script, the saved state, the command line) checks it the same way first."""
 
     mode: str = "pixel"
     """The objects' lighting: ``pixel`` or ``fixed-function`` (eight lights; docs/render.md)."""
@@ -113,6 +120,35 @@ class Settings:
     """The selected object's eight lights drawn as arrows."""
     errors: bool = False
     """The eight-light error at the selected object's vertices, in false colour."""
+
+    def __post_init__(self):
+        for name in self.__dataclass_fields__:
+            setattr(self, name, self.checked(name, getattr(self, name)))
+
+    @classmethod
+    def checked(cls, name: str, value):
+        """``value`` for the field ``name`` (a float field's whole number as a float),
+        or a :class:`FlowlightError` in one line naming the field and what it takes:
+        the choices of ``mode``, ``walls`` and ``kernel``, true or false for a switch,
+        a number within :data:`LIMITS` for the others."""
+        field = cls.__dataclass_fields__.get(name)
+        if field is None:
+            raise FlowlightError(f"{name!r} is no setting (settings: {', '.join(cls.__dataclass_fields__)})")
+        choices = {"mode": MODES, "walls": WALLS, "kernel": KERNELS[3]}.get(name)
+        kind = type(field.default)
+        if choices is not None:
+            if isinstance(value, bool) or value not in choices or type(value) is not kind:
+                raise FlowlightError(f"{name} {value!r} is not one of {', '.join(map(str, choices))}")
+            return value
+        if kind is bool:
+            if not isinstance(value, bool):
+                raise FlowlightError(f"{name} {value!r} is not true or false")
+            return value
+        low, high = LIMITS[name]
+        whole = kind is int
+        if isinstance(value, bool) or not isinstance(value, int if whole else (int, float)) or not math.isfinite(value) or not low <= value <= high:
+            raise FlowlightError(f"{name} {value!r} is not a {'whole number' if whole else 'number'} in [{low:g}, {high:g}]")
+        return kind(value)
 
 
 def open_position(scene: Scene, position) -> tuple:
@@ -389,10 +425,12 @@ class ViewSession:
             except FlowlightError as exc:
                 self.status = f"kernel not changed: {exc}"
         elif key in ("[", "]"):
-            s.fudge = round(min(max(s.fudge + (0.1 if key == "]" else -0.1), 0.0), 4.0), 2)
+            low, high = LIMITS["fudge"]
+            s.fudge = round(min(max(s.fudge + (0.1 if key == "]" else -0.1), low), high), 2)
             self._volume = None  # the auto exposure samples with the fudge
         elif key in (",", "."):
-            s.iterations_per_frame = min(max(s.iterations_per_frame * 2 if key == "." else s.iterations_per_frame // 2, 1), 512)
+            low, high = LIMITS["iterations_per_frame"]
+            s.iterations_per_frame = min(max(s.iterations_per_frame * 2 if key == "." else s.iterations_per_frame // 2, low), high)
         elif key == "space":
             s.paused = not s.paused
         elif key == "n":
@@ -455,4 +493,4 @@ def _exposure_sample(walls: Surfaces) -> Surfaces:
     return Surfaces(walls.positions[keep], walls.normals[keep], np.zeros((0, 3), np.int32), walls.albedo[keep], walls.emission[keep])
 
 
-__all__ = ["MODES", "SHORTCUTS", "WALLS", "Settings", "ViewSession", "default_light", "default_sphere", "open_position", "shell_lights"]
+__all__ = ["LIMITS", "MODES", "SHORTCUTS", "WALLS", "Settings", "ViewSession", "default_light", "default_sphere", "open_position", "shell_lights"]

@@ -27,7 +27,7 @@ from flowlight.apps.view import saved
 from flowlight.apps.view.draw import ResidentDisplay, SceneDrawer
 from flowlight.apps.view.overlays import Overlays, drawn_object_colours, host_volume
 from flowlight.apps.view.script import ViewScriptPlayer, load_script
-from flowlight.apps.view.session import MODES, SHORTCUTS, ViewSession
+from flowlight.apps.view.session import LIMITS, MODES, SHORTCUTS, ViewSession
 from flowlight.backends import get_backend
 from flowlight.io.files import atomic_path
 from flowlight.io.images import write_image
@@ -183,11 +183,11 @@ class ViewWindow:
                 s.mode = mode
             imgui.same_line()
         imgui.new_line()
-        changed, fudge = imgui.slider_float("fudge", s.fudge, 0.0, 4.0, "%.2f")
+        changed, fudge = imgui.slider_float("fudge", s.fudge, *LIMITS["fudge"], "%.2f")
         if changed:
             s.fudge = fudge
             session.refresh()
-        _, s.iterations_per_frame = imgui.slider_int("iterations/frame", s.iterations_per_frame, 1, 512)
+        _, s.iterations_per_frame = imgui.slider_int("iterations/frame", s.iterations_per_frame, *LIMITS["iterations_per_frame"])
         imgui.text("kernel (K)")
         for kernel in KERNELS[3]:
             imgui.same_line()
