@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 from flowlight.apps.view import Settings, ViewSession, load_script, overlays, shell_lights
-from flowlight.apps.view.cli import add_arguments, starting_settings
+from flowlight.apps.view.cli import add_arguments, start_session, starting_settings
 from flowlight.apps.view.script import ViewScriptPlayer
 from flowlight.apps.view.session import default_light, default_sphere
 from flowlight.apps.view import objects as view_objects
@@ -513,6 +513,38 @@ def test_the_view_state_restores_and_a_bad_one_is_ignored(tmp_path):
     finally:
         first.release()
         second.release()
+
+
+def test_options_given_win_over_the_saved_state(tmp_path, capsys):
+    """--mode, --walls, --kernel and --iterations, where given, stay as given over the
+    saved view state; what they do not give comes from it; --fresh neither restores
+    nor saves."""
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    scene = builtin_scene("cornell-bounce")
+    path = tmp_path / "view" / "state.json"
+    first = ViewSession(scene, "numpy", settings=Settings(mode="fixed-function", walls="vertex", iterations_per_frame=64, kernel=18, fudge=1.5))
+    try:
+        saved.save(first, path)
+    finally:
+        first.release()
+    cases = {
+        (): ("fixed-function", "vertex", 64, 18),
+        ("--iterations", "16", "--mode", "pixel"): ("pixel", "pixel", 16, 18),
+        ("--kernel", "6", "--walls", "pixel"): ("fixed-function", "pixel", 64, 6),
+        ("--fresh",): ("pixel", "pixel", 8, 6),
+    }
+    for argv, expected in cases.items():
+        args = parser.parse_args(list(argv))
+        args.view_state = None if args.fresh else path  # as run_window sets it: --fresh saves nothing on quit
+        session = start_session(args, scene, "numpy", None)
+        try:
+            s = session.settings
+            assert (s.mode, s.walls, s.iterations_per_frame, s.kernel) == expected, argv
+            assert session.sim.config.kernel == s.kernel and s.fudge == (1.0 if args.fresh else 1.5), argv
+        finally:
+            session.release()
+    assert capsys.readouterr().err.count("flowlight: view state restored from") == 3
 
 
 def test_the_state_file_of_a_scene(monkeypatch, tmp_path):

@@ -3,8 +3,8 @@
 This module owns the ``view`` subcommand's options (:func:`add_arguments`, with the
 shared value types of :mod:`flowlight.arguments`), their checks before a window opens
 (:func:`run`: the scene is loaded and the script read first), opening the window with
-hello_imgui's runner (:func:`run_window`, the scene's saved view state restored unless
-``--fresh``) and the stand-alone entry point (:func:`main`).
+hello_imgui's runner (:func:`run_window`; :func:`start_session`: the scene's saved view
+state restored under the options given, unless ``--fresh``) and the stand-alone entry point (:func:`main`).
 """
 
 from __future__ import annotations
@@ -48,28 +48,45 @@ def opening_scene(source: str | None):
     return scene
 
 
+OPTIONS = {"mode": "mode", "walls": "walls", "kernel": "kernel", "iterations": "iterations_per_frame"}
+"""The options that start a setting: option -> Settings field."""
+
+
 def starting_settings(args) -> Settings:
-    """The settings the command line starts with: ``--mode fixed-function`` lights the
-    walls with vertex colours too (the console's way), unless ``--walls`` is given."""
-    walls = args.walls or ("vertex" if args.mode == "fixed-function" else "pixel")
-    return Settings(mode=args.mode, walls=walls, iterations_per_frame=args.iterations, kernel=args.kernel)
+    """The settings the command line starts with (the defaults where an option is not
+    given): ``--mode fixed-function`` lights the walls with vertex colours too (the
+    console's way), unless ``--walls`` is given."""
+    given = {field: getattr(args, option) for option, field in OPTIONS.items() if getattr(args, option) is not None}
+    if "walls" not in given and given.get("mode") == "fixed-function":
+        given["walls"] = "vertex"
+    return Settings(**given)
+
+
+def given_settings(args) -> tuple:
+    """The settings the command line gives explicitly: the saved view state leaves
+    them as they are (``--mode`` gives the walls too)."""
+    given = {field for option, field in OPTIONS.items() if getattr(args, option) is not None}
+    return tuple(sorted(given | ({"walls"} if "mode" in given else set())))
+
+
+def start_session(args, scene, backend, options) -> ViewSession:
+    """The window's session on ``scene``: the command line's settings, then (unless
+    ``--fresh``) the view state saved at ``args.view_state`` over the settings the
+    command line did not give; the one line that says so printed and shown."""
+    session = ViewSession(scene, backend, options, starting_settings(args))
+    if not args.fresh and args.view_state:
+        note = saved.restore_saved(session, args.view_state, keep=given_settings(args))
+        if note:
+            print(f"flowlight: {note}", file=sys.stderr, flush=True)
+            session.status = note
+    return session
 
 
 def run_window(args, scene) -> int:
-    """Open the window on ``scene`` and run it until it quits."""
-
-    args.view_state = saved.state_path(scene_source(args.scene))
-
-    def make_session(backend, options):
-        session = ViewSession(scene, backend, options, starting_settings(args))
-        if not args.fresh:
-            note = saved.restore_saved(session, args.view_state)
-            if note:
-                print(f"flowlight: {note}", file=sys.stderr, flush=True)
-                session.status = note
-        return session
-
-    window = ViewWindow(make_session, args)
+    """Open the window on ``scene`` and run it until it quits. The view state is saved
+    on quit unless ``--fresh``."""
+    args.view_state = None if args.fresh else saved.state_path(scene_source(args.scene))
+    window = ViewWindow(functools.partial(start_session, args, scene), args)
     return open_window(window, title="view", size=tuple(args.size), font_scale=args.font_scale, fullscreen=args.fullscreen)
 
 
@@ -79,20 +96,21 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--backend", default="auto", help="auto (gl on the window's context when built, else numpy), gl or numpy")
     p.add_argument("--display", choices=DISPLAYS, default="auto",
                    help="auto: draw straight from the GL backend's textures when it runs on the window's context "
-                   "(no read back); readback: read the light back and upload it each changed frame (the baseline)")
-    p.add_argument("--mode", choices=MODES, default="pixel", help="the objects' lighting to start with (M toggles); "
-                   "fixed-function also gives the walls vertex colours unless --walls says otherwise")
+                   "(only sample points read back: the exposure's, the objects' lights); readback: read the light back and upload it each changed frame (the baseline)")
+    p.add_argument("--mode", choices=MODES, default=None, help="the objects' lighting to start with (M toggles; default pixel); "
+                   "fixed-function also gives the walls vertex colours unless --walls says otherwise. "
+                   "--mode, --walls, --kernel and --iterations, where given, win over the saved view state")
     p.add_argument("--walls", choices=WALLS, default=None, help="the walls' lighting to start with (V toggles): pixel, or "
                    "vertex colours (default: vertex with --mode fixed-function, else pixel)")
-    p.add_argument("--kernel", type=int, choices=KERNELS[3], default=6, help="the 3D kernel to start with: 6, 18 or 26 "
+    p.add_argument("--kernel", type=int, choices=KERNELS[3], default=None, help="the 3D kernel to start with: 6, 18 or 26 "
                    "neighbours (K cycles them; default 6)")
-    p.add_argument("--iterations", type=whole_number, default=8, help="iterations per frame (default 8)")
+    p.add_argument("--iterations", type=whole_number, default=None, help="iterations per frame to start with (1 to 512; default 8)")
     p.add_argument("--size", type=functools.partial(window_size, smallest=200), default=(1280, 800),
                    help="window size WIDTHxHEIGHT, at least 200x200 (default 1280x800)")
     p.add_argument("--font-scale", type=positive_number, default=1.6, help="UI scale for the back of the room (default 1.6)")
     p.add_argument("--fullscreen", action="store_true", help="start full screen (F11 toggles)")
     p.add_argument("--fresh", action="store_true", help="start from the scene's defaults, not from the view state saved when "
-                   "the view last quit on this scene (it is saved again on quit)")
+                   "the view last quit on this scene, and do not save it on quit (without --fresh it is saved on quit)")
     p.add_argument("--script", help="play a JSON script of keys, moves and waits (docs/view.md)")
     p.add_argument("--frames", type=whole_number, default=0, help="quit after N frames (or when the script ends, if later)")
     p.add_argument("--stay", action="store_true", help="keep the window open when the script ends")

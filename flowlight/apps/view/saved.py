@@ -94,10 +94,10 @@ def _number(value, name: str, low: float = -math.inf, high: float = math.inf) ->
     return float(value)
 
 
-def restore(session, data) -> None:
+def restore(session, data, keep=()) -> None:
     """Put the saved ``data`` (:func:`view_state`'s) into ``session``: everything is
     checked first, so a bad file changes nothing; a :class:`FlowlightError` says what
-    is wrong."""
+    is wrong. The settings named in ``keep`` (the command line's) stay as they are."""
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise FlowlightError("not a flowlight view state")
     if data.get("version") != VERSION:
@@ -140,18 +140,22 @@ def restore(session, data) -> None:
     exposure = Settings.checked("exposure", settings.get("exposure"))
     auto = Settings.checked("auto_exposure", settings.get("auto_exposure"))
     # all checked: apply (a new kernel first: it rebuilds the simulation, with the old light and objects)
-    if kernel != session.settings.kernel:
+    if kernel != session.settings.kernel and "kernel" not in keep:
         session.set_kernel(kernel)
     s = session.settings
-    s.mode, s.walls, s.fudge, s.iterations_per_frame, s.exposure, s.auto_exposure = mode, walls, fudge, iterations, exposure, auto
+    for name, value in (("mode", mode), ("walls", walls), ("fudge", fudge), ("iterations_per_frame", iterations),
+                        ("exposure", exposure), ("auto_exposure", auto)):
+        if name not in keep:
+            setattr(s, name, value)
     session.camera = camera
     session.move_light([v - p for v, p in zip(light, session.light.position)])
     session.set_objects(objects, selected if objects else None)
     session.refresh()
 
 
-def restore_saved(session, path) -> str:
-    """Restore ``session`` from the view state at ``path`` when there is one; returns
+def restore_saved(session, path, keep=()) -> str:
+    """Restore ``session`` from the view state at ``path`` when there is one (the
+    settings named in ``keep`` left as they are: :func:`restore`); returns
     the one line to tell the user ("" when there was no file): that it was restored,
     or why it was ignored."""
     path = Path(path)
@@ -162,7 +166,7 @@ def restore_saved(session, path) -> str:
             data = json.loads(path.read_text(encoding="utf-8"))
         except (OSError, ValueError) as exc:
             raise FlowlightError(f"unreadable ({' '.join(str(exc).split())[:120]})") from None
-        restore(session, data)
+        restore(session, data, keep)
     except FlowlightError as exc:
         return f"view state {path} ignored: {' '.join(str(exc).split())}"
     return f"view state restored from {path} (--fresh starts without it)"
