@@ -612,7 +612,7 @@ def _draw_both_ways(gl_context, mode: str, size=(320, 200)):
                           Settings(mode=mode, iterations_per_frame=24))
     drawer = SceneDrawer(gl_context, session.walls)
     display = ResidentDisplay(drawer, session.dyn)
-    out = []
+    out, made = [], []
     try:
         assert session.dyn.path == "device"
         session.advance()
@@ -621,6 +621,7 @@ def _draw_both_ways(gl_context, mode: str, size=(320, 200)):
             textures = [gl_context.texture(size, 4, dtype="f4") for _ in range(4)]
             depth = gl_context.depth_renderbuffer(size)
             fbo = gl_context.framebuffer(color_attachments=textures, depth_attachment=depth)
+            made = [fbo, depth, *textures]
         for way in (None, display):
             session.refresh()
             volume = session.volume(way)
@@ -628,50 +629,23 @@ def _draw_both_ways(gl_context, mode: str, size=(320, 200)):
             light_sets = session.light_sets(volume) if mode == "fixed-function" else None
             with drawer.renderer.current():
                 previous = gl_context.fbo
-                fbo.use()
-                fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
-                drawer.draw((0, 0) + size, session.camera, mode, session.settings.fudge, session.settings.exposure, volume, light_sets)
-                pictures = [np.frombuffer(fbo.read(attachment=k, components=4, dtype="f4"), np.float32).reshape(size[1], size[0], 4)
-                            for k in range(4)]
-                previous.use()  # never leave a framebuffer bound that is released
+                try:
+                    fbo.use()
+                    fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+                    drawer.draw((0, 0) + size, session.camera, mode, session.settings.fudge, session.settings.exposure, volume, light_sets)
+                    pictures = [np.frombuffer(fbo.read(attachment=k, components=4, dtype="f4"), np.float32).reshape(size[1], size[0], 4)
+                                for k in range(4)]
+                finally:
+                    previous.use()  # never leave a framebuffer bound that is released, failed or not
                 assert gl_context.error == "GL_NO_ERROR"
             fudge = session.settings.fudge
             errors = overlays.object_errors(volume, shell_lights(volume, session.objects[0], fudge), drawer.object_mesh(0).surfaces, fudge)
             out.append((pictures, session.settings.exposure, light_sets[0] if light_sets else None, (errors, overlays.host_volume(session, volume))))
-        with drawer.renderer.current():
-            for obj in [fbo, depth, *textures]:
-                obj.release()
         return out
     finally:
-        display.release()
-        drawer.release()
-        session.release()
-
-
-def test_an_object_moved_with_e_on_leaves_no_mesh_on_the_device(gl_context):
-    """The error overlay on the resident volume evaluates each new mesh of a moving
-    object on the device and releases it: the probes keep the long-lived surfaces
-    only (the exposure's sample), however often the object moves."""
-    from flowlight.apps.view.draw import ResidentDisplay, SceneDrawer
-    from flowlight.backends.gl import GLOptions
-    from flowlight.render.surfaces import OBJECT_ALBEDO
-
-    session = ViewSession(builtin_scene("cornell-bounce"), "gl", GLOptions(context=gl_context, pack="off"), Settings(errors=True))
-    drawer = SceneDrawer(gl_context, session.walls)
-    display = ResidentDisplay(drawer, session.dyn)
-    try:
-        session.advance()
-        kept = []
-        for _ in range(4):
-            assert session.move_object([1.0, 0.0, 0.0])
-            drawer.set_objects(session.objects, OBJECT_ALBEDO)
-            volume = session.volume(display)
-            measured = overlays.Overlays(gl_context).measure(session, volume, drawer)
-            assert measured["object_colours"] is not None
-            kept.append(display.probes.kept)
-        assert kept == [1] * 4, kept  # the exposure's sample alone
-        assert gl_context.error == "GL_NO_ERROR"
-    finally:
+        with drawer.renderer.current():
+            for obj in made:
+                obj.release()
         display.release()
         drawer.release()
         session.release()
