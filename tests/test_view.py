@@ -93,6 +93,28 @@ def _run_script(display, tmp, name, script, *extra):
     return reports[-1], done.stderr
 
 
+def _wait_for_state(proc, state_file: Path, what: str, holds) -> dict:
+    """The window's --state file once ``holds`` is true of it (polled; the window
+    replaces it atomically each frame); a failure names ``what`` and the last state."""
+    deadline, state = time.monotonic() + DEADLINE, None
+    while True:
+        try:
+            state = json.loads(state_file.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            pass
+        if state is not None and holds(state):
+            return state
+        assert proc.poll() is None, f"the window exited ({proc.returncode}) before {what}; last state {state}"
+        assert time.monotonic() < deadline, f"no {what} within {DEADLINE:g} s; last state {state}"
+        time.sleep(0.02)  # the polling interval, not a guess at how long the window takes
+
+
+def _xdo(env, *args) -> str:
+    done = subprocess.run(["xdotool", *map(str, args)], env=env, capture_output=True, text=True, timeout=DEADLINE)
+    assert done.returncode == 0, f"xdotool {' '.join(map(str, args))}: {done.stderr}"
+    return done.stdout
+
+
 def _settle(name: str) -> list:
     """Run 25 frames of 32 iterations, hold the light, and take the screenshot ``name``."""
     return [{"set": {"paused": False}}, {"wait": 25}, {"set": {"paused": True}}, {"wait": 1}, {"screenshot": name}]
@@ -808,13 +830,31 @@ def test_keys_add_select_and_remove_objects_in_the_window(shots):
 @pytest.fixture(scope="module")
 def restored(display, shots):
     """A second window on the same scene (and state folder) after the first one quit,
-    its script a click on the sphere and F11: its exit report and stderr, and the first
-    window's exit report."""
+    its script a click on the sphere and F11, kept open (--stay) until its --state file
+    reports the screen filled (the X server resizes it when it will), then quit with a
+    real Escape: its state then, its exit report and stderr, and the first window's exit
+    report."""
     tmp, first = shots
     sphere = next(o for o in first["objects"] if o["kind"] == "sphere")
     where = [float(v) for v in project(first, sphere["centre"])]
-    report, stderr = _run_script(display, tmp, "restore", [{"wait": 2}, {"click": where}, {"key": "f11"}, {"wait": 3}])
-    return first, report, stderr
+    script, state_file, env = tmp / "restore.json", tmp / "restore-state.json", _env(display, tmp / "state")
+    script.write_text(json.dumps([{"wait": 2}, {"click": where}, {"key": "f11"}]))
+    proc = subprocess.Popen(_command("--backend", "gl", "--script", script, "--stay", "--state", state_file), env=env, cwd=tmp,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        filled = _wait_for_state(proc, state_file, "the screen filled", lambda s: s["fullscreen"] and s["view"][0] + s["view"][2] == 1280.0)
+        window = _xdo(env, "search", "--sync", "--onlyvisible", "--name", "flowlight view").split()[0]
+        _xdo(env, "windowfocus", "--sync", window)
+        _xdo(env, "key", "Escape")
+        out, err = proc.communicate(timeout=DEADLINE)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 0, err[-3000:]
+    reports = [json.loads(line) for line in out.splitlines() if line.startswith("{")]
+    assert reports and reports[-1]["event"] == "exit", out
+    return first, dict(reports[-1], filled=filled), err
 
 
 def test_the_saved_view_state_restores(restored):
@@ -831,8 +871,8 @@ def test_the_saved_view_state_restores(restored):
 def test_a_click_selects_the_object_under_it_and_f11_fills_the_screen(restored):
     first, second, _ = restored
     assert first["selected"] == 0 and second["selected"] == 1, (first["selected"], second["selected"])
+    assert not first["fullscreen"] and second["fullscreen"] and second["filled"]["selected"] == 1
     x, y, w, h = second["view"]
-    assert not first["fullscreen"] and second["fullscreen"]
     assert x + w == 1280.0 and first["view"][0] + first["view"][2] == float(WINDOW.split("x")[0]), (first["view"], second["view"])
 
 
@@ -855,22 +895,10 @@ def test_real_keys_and_mouse_change_what_the_window_reports(display, tmp_path):
                                 stdout=subprocess.DEVNULL, stderr=err)
 
     def xdo(*args):
-        done = subprocess.run(["xdotool", *map(str, args)], env=env, capture_output=True, text=True, timeout=DEADLINE)
-        assert done.returncode == 0, f"xdotool {' '.join(map(str, args))}: {done.stderr}"
-        return done.stdout
+        return _xdo(env, *args)
 
     def report(what, holds):
-        deadline, state = time.monotonic() + DEADLINE, None
-        while True:
-            try:
-                state = json.loads(state_file.read_text(encoding="utf-8"))  # replaced atomically
-            except FileNotFoundError:
-                pass
-            if state is not None and holds(state):
-                return state
-            assert proc.poll() is None, f"the window exited ({proc.returncode}) before {what}; last state {state}"
-            assert time.monotonic() < deadline, f"no {what} within {DEADLINE:g} s; last state {state}"
-            time.sleep(0.02)  # the polling interval, not a guess at how long the window takes
+        return _wait_for_state(proc, state_file, what, holds)
 
     try:
         first = report("laid-out frame", lambda s: s["frame"] >= 3)

@@ -458,7 +458,7 @@ class ViewWindow:
         """What ``--state`` writes at the end of every frame, after this frame's input
         has been handled: the frame counter, the pointer (window pixels from the top
         left) and the drag under way, how many shortcuts the keyboard gave and the
-        last one, the view rectangle, and the session's state (mode, light, objects,
+        last one, the view rectangle, whether F11 asked for full screen, and the session's state (mode, light, objects,
         camera, settings)."""
         return {
             "frame": self.frame,
@@ -467,6 +467,7 @@ class ViewWindow:
             "keys_pressed": self.keys_pressed,
             "last_key": self.last_key,
             "view": list(self.view_rect),
+            "fullscreen": self.fullscreen,
             **self.session.state(),
             **self.overlays.state(self.session),
         }
