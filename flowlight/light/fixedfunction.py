@@ -189,7 +189,7 @@ def reconstruction_error(light: np.ndarray, positions, strategy: str = "nnls", c
     mean = np.zeros(len(positions))
     for i, p in enumerate(positions):
         lights = reconstruct(light, p, strategy, count, fudge)
-        (worst[i],), (mean[i],) = _relative_error(evaluate(lights, test)[None], normal_rule(light, p, test, fudge)[None])
+        (worst[i],), (mean[i],) = relative_error(evaluate(lights, test)[None], normal_rule(light, p, test, fudge)[None])
     return worst, mean
 
 
@@ -200,10 +200,10 @@ def _corner_error(light, positions, count, fudge, test):
     colours = colours * on[:, :, None]
     shape = (len(positions), len(test), positions.shape[-1])
     truth = sample(light, np.broadcast_to(positions[:, None, :], shape), np.broadcast_to(test, shape), fudge)  # (n, m, C)
-    return _relative_error(_equation(dirs, colours, ambient, test), truth)
+    return relative_error(_equation(dirs, colours, ambient, test), truth)
 
 
-def _relative_error(fitted, truth):
+def relative_error(fitted, truth):
     """(max, mean) of |fitted - truth| per position over (n, m, C), relative to the
     largest |truth| there (0 where the light is 0)."""
     n = len(truth)

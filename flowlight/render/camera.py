@@ -41,6 +41,33 @@ class Camera:
         if self.target is not None and (len(self.target) != 3 or not all(math.isfinite(v) for v in self.target)):
             raise FlowlightError(f"camera: target {self.target} is not three finite numbers")
 
+    def as_data(self) -> dict:
+        """Plain data (JSON): yaw, pitch, distance, target (a list or None), fov."""
+        return {"yaw": self.yaw, "pitch": self.pitch, "distance": self.distance,
+                "target": list(self.target) if self.target is not None else None, "fov": self.fov}
+
+    @classmethod
+    def from_data(cls, data) -> "Camera":
+        """The camera :meth:`as_data` wrote (fov optional); anything else is a
+        :class:`FlowlightError` in one line."""
+        if not isinstance(data, dict):
+            raise FlowlightError("camera: not a JSON object")
+
+        def number(name, default=None):
+            value = data.get(name, default)
+            if value is None and name == "distance":
+                return None
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise FlowlightError(f"camera: {name} {value!r} is not a number")
+            return float(value)
+
+        target = data.get("target")
+        if target is not None and not (isinstance(target, list) and len(target) == 3
+                                       and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in target)):
+            raise FlowlightError(f"camera: target {target!r} is not [x, y, z]")
+        return cls(number("yaw"), number("pitch"), number("distance"), None if target is None else tuple(float(v) for v in target),
+                   number("fov", 45.0))
+
     @classmethod
     def parse(cls, text: str) -> "Camera":
         """``yaw,pitch,distance`` or ``yaw,pitch,distance,tx,ty,tz``."""

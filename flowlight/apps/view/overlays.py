@@ -103,7 +103,7 @@ def object_errors(light: np.ndarray, lights: fixedfunction.LightSet, surfaces: S
         truth = static_vertex_colours(light, surfaces, fudge).astype(np.float64)
     else:
         truth = light.vertex_colours(surfaces, fudge, keep=False).astype(np.float64)  # a new mesh at each move
-    (worst,), (mean,) = fixedfunction._relative_error(fitted[None], truth[None])
+    (worst,), (mean,) = fixedfunction.relative_error(fitted[None], truth[None])
     scale = np.abs(truth).max()
     per_vertex = np.abs(fitted - truth).max(axis=1) / scale if scale > 0 else np.zeros(len(truth))
     return per_vertex, float(worst), float(mean)
@@ -290,10 +290,7 @@ class Overlays:
         s = session.settings
         if self._picture_key[0] is not volume or self._picture_key[1] != s.exposure:  # the volume itself held: no id reused
             picture, self.tiles = slice_picture(self._host_volume(session, volume), session.scene, s.exposure)
-            if self.texture is not None:
-                self.texture.release()
-            self.texture = self.ctx.texture((picture.shape[1], picture.shape[0]), 3, np.ascontiguousarray(picture).tobytes())
-            self.texture.filter = (self.ctx.NEAREST, self.ctx.NEAREST)
+            self.texture = _nearest_texture(self.ctx, picture, self.texture)
             self._picture_key = (volume, s.exposure)
         x, y, w, h = rect
         tw, th = self.texture.size
@@ -341,10 +338,7 @@ class Overlays:
         index, worst, _ = slice_errors(self._host_volume(session, volume), session.scene.transmittance, z, fudge)
         picture = slice_error_picture(session.scene.shape, z, index, worst)
         picture = np.repeat(np.repeat(picture, ERROR_CELL_PIXELS, axis=0), ERROR_CELL_PIXELS, axis=1)  # sharp cells under imgui's linear filter
-        if self.error_texture is not None:
-            self.error_texture.release()
-        self.error_texture = self.ctx.texture((picture.shape[1], picture.shape[0]), 3, np.ascontiguousarray(picture).tobytes())
-        self.error_texture.filter = (self.ctx.NEAREST, self.ctx.NEAREST)
+        self.error_texture = _nearest_texture(self.ctx, picture, self.error_texture)
         self._error_key = (volume, z, fudge)
         self.slice_error = (z, float(worst.max()) if len(worst) else 0.0, float(worst.mean()) if len(worst) else 0.0)
 
@@ -375,6 +369,16 @@ class Overlays:
                 texture.release()
         self.texture = self.error_texture = None
         self._picture_key, self._error_key, self._host = (None, None), (None, None, None), (None, None)
+
+
+def _nearest_texture(ctx, picture: np.ndarray, old=None):
+    """An 8-bit RGB picture (h, w, 3) as a texture sampled NEAREST, ``old`` (the one it
+    replaces, or None) released."""
+    if old is not None:
+        old.release()
+    texture = ctx.texture((picture.shape[1], picture.shape[0]), 3, np.ascontiguousarray(picture).tobytes())
+    texture.filter = (ctx.NEAREST, ctx.NEAREST)
+    return texture
 
 
 def _colour_scale(imgui, width: float) -> None:

@@ -64,7 +64,7 @@ def view_state(session) -> dict:
         "format": FORMAT,
         "version": VERSION,
         "cells": list(session.scene.shape),
-        "camera": {"yaw": c.yaw, "pitch": c.pitch, "distance": c.distance, "target": list(c.target) if c.target else None, "fov": c.fov},
+        "camera": c.as_data(),
         "light": [float(v) for v in session.light.position],
         "objects": [view_objects.as_data(o) for o in session.objects],
         "selected": session.selected,
@@ -104,16 +104,7 @@ def restore(session, data, keep=()) -> None:
         raise FlowlightError(f"version {data.get('version')!r} is not {VERSION}")
     if data.get("cells") != list(session.scene.shape):
         raise FlowlightError(f"saved for a grid of {data.get('cells')} cells, the scene has {list(session.scene.shape)}")
-    cam = data.get("camera")
-    if not isinstance(cam, dict):
-        raise FlowlightError("camera is not a JSON object")
-    target = cam.get("target")
-    if target is not None and not (isinstance(target, list) and len(target) == 3):
-        raise FlowlightError("camera target is not [x, y, z]")
-    camera = Camera(_number(cam.get("yaw"), "camera yaw"), _number(cam.get("pitch"), "camera pitch", -89, 89),
-                    None if cam.get("distance") is None else _number(cam.get("distance"), "camera distance", 1e-6),
-                    None if target is None else tuple(_number(v, "camera target") for v in target),
-                    _number(cam.get("fov", 45.0), "camera fov", 1, 170))
+    camera = Camera.from_data(data.get("camera"))
     light = data.get("light")
     if not (isinstance(light, list) and len(light) == 3):
         raise FlowlightError("light is not [x, y, z]")

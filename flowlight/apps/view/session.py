@@ -245,7 +245,7 @@ class ViewSession:
             self.orbit_angle += 2 * math.pi / ORBIT_FRAMES
             nz, ny, nx = self.scene.shape
             radius = 0.3 * min(nx, nz)
-            x, y, _ = self.light.position
+            _, y, _ = self.light.position
             self._set_light((nx / 2 + radius * math.sin(self.orbit_angle), y, nz / 2 - radius * math.cos(self.orbit_angle)))
         start = time.perf_counter()
         self.dyn.frame(int(s.iterations_per_frame), lights=[self.light], objects=list(self.objects))
@@ -477,7 +477,7 @@ class ViewSession:
             "light": list(self.light.position),
             "objects": [view_objects.as_data(o) for o in self.objects],
             "selected": self.selected,
-            "camera": {"yaw": c.yaw, "pitch": c.pitch, "distance": c.distance, "target": list(c.target) if c.target else None, "fov": c.fov},
+            "camera": c.as_data(),
             "path": self.dyn.path,
         }
 

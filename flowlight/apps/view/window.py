@@ -25,7 +25,7 @@ import numpy as np
 from flowlight.apps.view import objects as view_objects
 from flowlight.apps.view import saved
 from flowlight.apps.view.draw import ResidentDisplay, SceneDrawer
-from flowlight.apps.view.overlays import Overlays, drawn_object_colours, host_volume
+from flowlight.apps.view.overlays import Overlays, drawn_object_colours, host_volume, project
 from flowlight.apps.view.script import ViewScriptPlayer, load_script
 from flowlight.apps.view.session import LIMITS, MODES, SHORTCUTS, ViewSession
 from flowlight.backends import get_backend
@@ -350,12 +350,8 @@ class ViewWindow:
         """``point`` (x, y, z cells) in window pixels (top-left origin), or None when
         it is behind the camera or outside the view."""
         x, y, w, h = self.view_rect
-        matrix = self.session.camera.view_projection(self.session.scene.shape, w / h)
-        clip = matrix @ np.append(np.asarray(point, np.float64), 1.0)
-        if clip[3] <= 0:
-            return None
-        px, py = x + (clip[0] / clip[3] + 1) / 2 * w, y + (1 - clip[1] / clip[3]) / 2 * h
-        return (float(px), float(py)) if x <= px < x + w and y <= py < y + h else None
+        px, py = project(self.session.camera, self.session.scene.shape, self.view_rect, [point])[0]
+        return (float(px), float(py)) if x <= px < x + w and y <= py < y + h else None  # NaN (behind) compares false
 
     def mouse(self, imgui, io) -> None:
         mx, my = float(io.mouse_pos.x), float(io.mouse_pos.y)
