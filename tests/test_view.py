@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import select
 import subprocess
 import sys
@@ -20,7 +21,7 @@ import numpy as np
 import pytest
 
 from flowlight.apps.view import Settings, ViewSession, load_script, overlays, shell_lights
-from flowlight.apps.view.cli import add_arguments, starting_settings
+from flowlight.apps.view.cli import add_arguments, start_session, starting_settings
 from flowlight.apps.view.script import ViewScriptPlayer
 from flowlight.apps.view.session import default_light, default_sphere
 from flowlight.apps.view import objects as view_objects
@@ -90,6 +91,28 @@ def _run_script(display, tmp, name, script, *extra):
     assert reports and reports[-1]["event"] == "exit", done.stdout
     (tmp / f"{name}-report.json").write_text(json.dumps(reports[-1]))  # kept beside the screenshots, for a look after a failure
     return reports[-1], done.stderr
+
+
+def _wait_for_state(proc, state_file: Path, what: str, holds) -> dict:
+    """The window's --state file once ``holds`` is true of it (polled; the window
+    replaces it atomically each frame); a failure names ``what`` and the last state."""
+    deadline, state = time.monotonic() + DEADLINE, None
+    while True:
+        try:
+            state = json.loads(state_file.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            pass
+        if state is not None and holds(state):
+            return state
+        assert proc.poll() is None, f"the window exited ({proc.returncode}) before {what}; last state {state}"
+        assert time.monotonic() < deadline, f"no {what} within {DEADLINE:g} s; last state {state}"
+        time.sleep(0.02)  # the polling interval, not a guess at how long the window takes
+
+
+def _xdo(env, *args) -> str:
+    done = subprocess.run(["xdotool", *map(str, args)], env=env, capture_output=True, text=True, timeout=DEADLINE)
+    assert done.returncode == 0, f"xdotool {' '.join(map(str, args))}: {done.stderr}"
+    return done.stdout
 
 
 def _settle(name: str) -> list:
@@ -363,6 +386,47 @@ def test_the_slice_views_per_cell_error_is_the_eight_light_studys():
         session.release()
 
 
+class _Texture:
+    """A stand-in for a moderngl texture: what the overlays set and release."""
+
+    def __init__(self, size):
+        self.size, self.filter, self.released = size, None, False
+
+    def release(self):
+        self.released = True
+
+
+class _Context:
+    NEAREST = "nearest"
+
+    def texture(self, size, components, data):
+        return _Texture(size)
+
+
+def test_e_off_and_on_while_paused_measures_the_slice_again():
+    """With L and E on, E off and on again (or L) while the light is held: the framed
+    slice's error is measured again, not left unset behind a picture kept."""
+    session = ViewSession(builtin_scene("cornell-bounce"), "numpy")
+    try:
+        session.advance()
+        session.settings.paused = True
+        volume, z = session.volume(), overlays.shown_slice(session)
+        drawer = argparse.Namespace(object_mesh=lambda i: argparse.Namespace(surfaces=object_surfaces(session.objects[i])))
+        shown = overlays.Overlays(_Context())
+        for key in ("l", "e", "e", "e", "l", "l"):
+            session.press(key)
+            assert not session.advance() and session.volume() is volume  # paused: the same volume
+            shown.measure(session, volume, drawer)
+            if session.settings.slices and session.settings.errors:
+                shown._slice_error_texture(session, volume, z)
+                assert shown.slice_error is not None and shown.slice_error[0] == z, key
+                assert shown.state(session)["slice_error"]["max"] > 0
+            else:
+                assert shown.slice_error is None, key
+    finally:
+        session.release()
+
+
 def test_objects_are_added_selected_removed_and_picked():
     """S and B add a sphere and a box (each selected as it comes), Tab selects the next,
     Del removes the selected one; a ray from the camera through an object's centre on
@@ -372,8 +436,16 @@ def test_objects_are_added_selected_removed_and_picked():
     try:
         assert session.press("b") and isinstance(session.objects[1], Box) and session.selected == 1
         assert session.press("s") and isinstance(session.objects[2], Sphere) and session.selected == 2
+        assert session.press("s") and session.press("s")  # S three times: each sphere beside the others, none stacked
+        assert [type(o) for o in session.objects] == [Sphere, Box, Sphere, Sphere, Sphere]
         centres = [view_objects.centre(o) for o in session.objects]
-        assert min(np.linalg.norm(a - b) for i, a in enumerate(centres) for b in centres[i + 1:]) > 1.0  # none inside another
+        assert len({tuple(c) for c in centres}) == 5
+        assert not any(view_objects.overlaps(a, b) for i, a in enumerate(session.objects) for b in session.objects[i + 1:])
+        grid = np.array(session.scene.shape[::-1], np.float64)
+        assert all((c - view_objects.half_size(o) >= 1.0).all() and (c + view_objects.half_size(o) <= grid - 1.0).all()
+                   for c, o in zip(centres, session.objects))  # inside the grid
+        session.press("delete")
+        session.press("delete")
         assert session.press("tab") and session.selected == 0
         box = session.objects[1]
         assert session.press("tab") and session.move_object([0.0, 0.0, 1.0])
@@ -449,6 +521,7 @@ def test_the_view_state_restores_and_a_bad_one_is_ignored(tmp_path):
                 "not json": "{not json",
                 "bad mode": json.dumps(dict(state, settings=dict(state["settings"], mode="cartoon"))),
                 "bad kernel": json.dumps(dict(state, settings=dict(state["settings"], kernel=8))),
+                "iterations past the bounds": json.dumps(dict(state, settings=dict(state["settings"], iterations_per_frame=1000))),
                 "bad object": json.dumps(dict(state, objects=[{"kind": "cone"}])),
                 "another grid": json.dumps(dict(state, cells=[32, 32, 32])),
             }
@@ -464,6 +537,38 @@ def test_the_view_state_restores_and_a_bad_one_is_ignored(tmp_path):
         second.release()
 
 
+def test_options_given_win_over_the_saved_state(tmp_path, capsys):
+    """--mode, --walls, --kernel and --iterations, where given, stay as given over the
+    saved view state; what they do not give comes from it; --fresh neither restores
+    nor saves."""
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    scene = builtin_scene("cornell-bounce")
+    path = tmp_path / "view" / "state.json"
+    first = ViewSession(scene, "numpy", settings=Settings(mode="fixed-function", walls="vertex", iterations_per_frame=64, kernel=18, fudge=1.5))
+    try:
+        saved.save(first, path)
+    finally:
+        first.release()
+    cases = {
+        (): ("fixed-function", "vertex", 64, 18),
+        ("--iterations", "16", "--mode", "pixel"): ("pixel", "pixel", 16, 18),
+        ("--kernel", "6", "--walls", "pixel"): ("fixed-function", "pixel", 64, 6),
+        ("--fresh",): ("pixel", "pixel", 8, 6),
+    }
+    for argv, expected in cases.items():
+        args = parser.parse_args(list(argv))
+        args.view_state = None if args.fresh else path  # as run_window sets it: --fresh saves nothing on quit
+        session = start_session(args, scene, "numpy", None)
+        try:
+            s = session.settings
+            assert (s.mode, s.walls, s.iterations_per_frame, s.kernel) == expected, argv
+            assert session.sim.config.kernel == s.kernel and s.fudge == (1.0 if args.fresh else 1.5), argv
+        finally:
+            session.release()
+    assert capsys.readouterr().err.count("flowlight: view state restored from") == 3
+
+
 def test_the_state_file_of_a_scene(monkeypatch, tmp_path):
     monkeypatch.delenv(saved.STATE_ENV, raising=False)
     monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path))
@@ -477,13 +582,39 @@ def test_bad_script_and_2d_scene_are_one_clear_line(tmp_path):
     bad.write_text('[{"set": {"modee": "pixel"}}]')
     with pytest.raises(FlowlightError, match="no such control"):
         load_script(bad)
-    bad.write_text('[{"set": {"kernel": 8}}]')
-    with pytest.raises(FlowlightError, match="action 0: kernel 8 is not one of 6, 18, 26"):
-        load_script(bad)
+    refused = {  # each bad value: one line naming the action and what is wrong, before any window opens
+        '{"set": {"kernel": 8}}': "action 1: kernel 8 is not one of 6, 18, 26",
+        '{"orbit": [1]}': "action 1: orbit [1] is not [dyaw, dpitch] (numbers)",
+        '{"light": ["a", 1, 2]}': 'action 1: light ["a", 1, 2] is not [x, y, z] (numbers)',
+        '{"set": {"fudge": "x"}}': "action 1: fudge 'x' is not a number in [0, 4]",
+        '{"set": {"fudge": 5}}': "action 1: fudge 5 is not a number in [0, 4]",
+        '{"probe": 3}': "action 1: probe 3 is not a file name",
+        '{"set": {"paused": "false"}}': "action 1: paused 'false' is not true or false",
+        '{"set": {"iterations_per_frame": 0}}': "action 1: iterations_per_frame 0 is not a whole number in [1, 512]",
+        '{"set": {"mode": "cartoon"}}': "action 1: mode 'cartoon' is not one of pixel, fixed-function",
+        '{"select": true}': "action 1: select true is not an object's index (0, 1, ...) or null",
+        '{"wait": -1}': "action 1: wait -1 is not a whole number of frames",
+        '{"camera": "1,2"}': "action 1: camera: '1,2' is not yaw,pitch,distance",
+    }
+    for action, why in refused.items():
+        bad.write_text(f'[{{"wait": 1}}, {action}]')
+        with pytest.raises(FlowlightError, match=re.escape(why)) as caught:
+            load_script(bad)
+        assert "\n" not in str(caught.value), action
+    good = tmp_path / "good.json"
+    good.write_text('[{"set": {"paused": false, "fudge": 2, "iterations_per_frame": 512, "kernel": 18}}, {"select": null}, {"orbit": [1, -2.5]}]')
+    assert len(load_script(good)) == 3
+    assert isinstance(Settings.checked("fudge", 2), float) and Settings.checked("iterations_per_frame", 512) == 512
+    with pytest.raises(FlowlightError, match=r"iterations_per_frame 1000 is not a whole number in \[1, 512\]"):
+        Settings(iterations_per_frame=1000)
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     done = subprocess.run([sys.executable, "-m", "flowlight", "view", "builtin:room"], capture_output=True, text=True, env=env, timeout=DEADLINE)
     assert done.returncode == 2
     assert done.stderr.strip().splitlines() == ["flowlight: error: scene: builtin:room is 2D; flowlight view draws 3D scenes (2D ones: flowlight paint)"]
+    # --iterations keeps to the bounds the keys, the slider and the saved state keep to
+    done = subprocess.run([sys.executable, "-m", "flowlight", "view", "--iterations", "1000"], capture_output=True, text=True, env=env, timeout=DEADLINE)
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines() == ["flowlight: error: iterations_per_frame 1000 is not a whole number in [1, 512]"]
 
 
 def _draw_both_ways(gl_context, mode: str, size=(320, 200)):
@@ -503,7 +634,7 @@ def _draw_both_ways(gl_context, mode: str, size=(320, 200)):
                           Settings(mode=mode, iterations_per_frame=24))
     drawer = SceneDrawer(gl_context, session.walls)
     display = ResidentDisplay(drawer, session.dyn)
-    out = []
+    out, made = [], []
     try:
         assert session.dyn.path == "device"
         session.advance()
@@ -512,6 +643,7 @@ def _draw_both_ways(gl_context, mode: str, size=(320, 200)):
             textures = [gl_context.texture(size, 4, dtype="f4") for _ in range(4)]
             depth = gl_context.depth_renderbuffer(size)
             fbo = gl_context.framebuffer(color_attachments=textures, depth_attachment=depth)
+            made = [fbo, depth, *textures]
         for way in (None, display):
             session.refresh()
             volume = session.volume(way)
@@ -519,21 +651,23 @@ def _draw_both_ways(gl_context, mode: str, size=(320, 200)):
             light_sets = session.light_sets(volume) if mode == "fixed-function" else None
             with drawer.renderer.current():
                 previous = gl_context.fbo
-                fbo.use()
-                fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
-                drawer.draw((0, 0) + size, session.camera, mode, session.settings.fudge, session.settings.exposure, volume, light_sets)
-                pictures = [np.frombuffer(fbo.read(attachment=k, components=4, dtype="f4"), np.float32).reshape(size[1], size[0], 4)
-                            for k in range(4)]
-                previous.use()  # never leave a framebuffer bound that is released
+                try:
+                    fbo.use()
+                    fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+                    drawer.draw((0, 0) + size, session.camera, mode, session.settings.fudge, session.settings.exposure, volume, light_sets)
+                    pictures = [np.frombuffer(fbo.read(attachment=k, components=4, dtype="f4"), np.float32).reshape(size[1], size[0], 4)
+                                for k in range(4)]
+                finally:
+                    previous.use()  # never leave a framebuffer bound that is released, failed or not
                 assert gl_context.error == "GL_NO_ERROR"
             fudge = session.settings.fudge
             errors = overlays.object_errors(volume, shell_lights(volume, session.objects[0], fudge), drawer.object_mesh(0).surfaces, fudge)
             out.append((pictures, session.settings.exposure, light_sets[0] if light_sets else None, (errors, overlays.host_volume(session, volume))))
-        with drawer.renderer.current():
-            for obj in [fbo, depth, *textures]:
-                obj.release()
         return out
     finally:
+        with drawer.renderer.current():
+            for obj in made:
+                obj.release()
         display.release()
         drawer.release()
         session.release()
@@ -696,13 +830,31 @@ def test_keys_add_select_and_remove_objects_in_the_window(shots):
 @pytest.fixture(scope="module")
 def restored(display, shots):
     """A second window on the same scene (and state folder) after the first one quit,
-    its script a click on the sphere and F11: its exit report and stderr, and the first
-    window's exit report."""
+    its script a click on the sphere and F11, kept open (--stay) until its --state file
+    reports the screen filled (the X server resizes it when it will), then quit with a
+    real Escape: its state then, its exit report and stderr, and the first window's exit
+    report."""
     tmp, first = shots
     sphere = next(o for o in first["objects"] if o["kind"] == "sphere")
     where = [float(v) for v in project(first, sphere["centre"])]
-    report, stderr = _run_script(display, tmp, "restore", [{"wait": 2}, {"click": where}, {"key": "f11"}, {"wait": 3}])
-    return first, report, stderr
+    script, state_file, env = tmp / "restore.json", tmp / "restore-state.json", _env(display, tmp / "state")
+    script.write_text(json.dumps([{"wait": 2}, {"click": where}, {"key": "f11"}]))
+    proc = subprocess.Popen(_command("--backend", "gl", "--script", script, "--stay", "--state", state_file), env=env, cwd=tmp,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        filled = _wait_for_state(proc, state_file, "the screen filled", lambda s: s["fullscreen"] and s["view"][0] + s["view"][2] == 1280.0)
+        window = _xdo(env, "search", "--sync", "--onlyvisible", "--name", "flowlight view").split()[0]
+        _xdo(env, "windowfocus", "--sync", window)
+        _xdo(env, "key", "Escape")
+        out, err = proc.communicate(timeout=DEADLINE)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 0, err[-3000:]
+    reports = [json.loads(line) for line in out.splitlines() if line.startswith("{")]
+    assert reports and reports[-1]["event"] == "exit", out
+    return first, dict(reports[-1], filled=filled), err
 
 
 def test_the_saved_view_state_restores(restored):
@@ -719,8 +871,8 @@ def test_the_saved_view_state_restores(restored):
 def test_a_click_selects_the_object_under_it_and_f11_fills_the_screen(restored):
     first, second, _ = restored
     assert first["selected"] == 0 and second["selected"] == 1, (first["selected"], second["selected"])
+    assert not first["fullscreen"] and second["fullscreen"] and second["filled"]["selected"] == 1
     x, y, w, h = second["view"]
-    assert not first["fullscreen"] and second["fullscreen"]
     assert x + w == 1280.0 and first["view"][0] + first["view"][2] == float(WINDOW.split("x")[0]), (first["view"], second["view"])
 
 
@@ -743,22 +895,10 @@ def test_real_keys_and_mouse_change_what_the_window_reports(display, tmp_path):
                                 stdout=subprocess.DEVNULL, stderr=err)
 
     def xdo(*args):
-        done = subprocess.run(["xdotool", *map(str, args)], env=env, capture_output=True, text=True, timeout=DEADLINE)
-        assert done.returncode == 0, f"xdotool {' '.join(map(str, args))}: {done.stderr}"
-        return done.stdout
+        return _xdo(env, *args)
 
     def report(what, holds):
-        deadline, state = time.monotonic() + DEADLINE, None
-        while True:
-            try:
-                state = json.loads(state_file.read_text(encoding="utf-8"))  # replaced atomically
-            except FileNotFoundError:
-                pass
-            if state is not None and holds(state):
-                return state
-            assert proc.poll() is None, f"the window exited ({proc.returncode}) before {what}; last state {state}"
-            assert time.monotonic() < deadline, f"no {what} within {DEADLINE:g} s; last state {state}"
-            time.sleep(0.02)  # the polling interval, not a guess at how long the window takes
+        return _wait_for_state(proc, state_file, what, holds)
 
     try:
         first = report("laid-out frame", lambda s: s["frame"] >= 3)

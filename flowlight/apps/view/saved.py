@@ -19,12 +19,10 @@ import re
 from pathlib import Path
 
 from flowlight.apps.view import objects as view_objects
-from flowlight.apps.view.session import WALLS
+from flowlight.apps.view.session import Settings
 from flowlight.io.files import atomic_path
-from flowlight.model.config import KERNELS
 from flowlight.model.errors import FlowlightError
 from flowlight.render.camera import Camera
-from flowlight.render.compose import MODES
 
 STATE_ENV = "FLOWLIGHT_STATE_DIR"
 """Where set, the view states live in its ``view/`` folder (as the paint demo's
@@ -66,7 +64,7 @@ def view_state(session) -> dict:
         "format": FORMAT,
         "version": VERSION,
         "cells": list(session.scene.shape),
-        "camera": {"yaw": c.yaw, "pitch": c.pitch, "distance": c.distance, "target": list(c.target) if c.target else None, "fov": c.fov},
+        "camera": c.as_data(),
         "light": [float(v) for v in session.light.position],
         "objects": [view_objects.as_data(o) for o in session.objects],
         "selected": session.selected,
@@ -96,26 +94,17 @@ def _number(value, name: str, low: float = -math.inf, high: float = math.inf) ->
     return float(value)
 
 
-def restore(session, data) -> None:
+def restore(session, data, keep=()) -> None:
     """Put the saved ``data`` (:func:`view_state`'s) into ``session``: everything is
     checked first, so a bad file changes nothing; a :class:`FlowlightError` says what
-    is wrong."""
+    is wrong. The settings named in ``keep`` (the command line's) stay as they are."""
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise FlowlightError("not a flowlight view state")
     if data.get("version") != VERSION:
         raise FlowlightError(f"version {data.get('version')!r} is not {VERSION}")
     if data.get("cells") != list(session.scene.shape):
         raise FlowlightError(f"saved for a grid of {data.get('cells')} cells, the scene has {list(session.scene.shape)}")
-    cam = data.get("camera")
-    if not isinstance(cam, dict):
-        raise FlowlightError("camera is not a JSON object")
-    target = cam.get("target")
-    if target is not None and not (isinstance(target, list) and len(target) == 3):
-        raise FlowlightError("camera target is not [x, y, z]")
-    camera = Camera(_number(cam.get("yaw"), "camera yaw"), _number(cam.get("pitch"), "camera pitch", -89, 89),
-                    None if cam.get("distance") is None else _number(cam.get("distance"), "camera distance", 1e-6),
-                    None if target is None else tuple(_number(v, "camera target") for v in target),
-                    _number(cam.get("fov", 45.0), "camera fov", 1, 170))
+    camera = Camera.from_data(data.get("camera"))
     light = data.get("light")
     if not (isinstance(light, list) and len(light) == 3):
         raise FlowlightError("light is not [x, y, z]")
@@ -131,37 +120,33 @@ def restore(session, data) -> None:
     settings = data.get("settings")
     if not isinstance(settings, dict):
         raise FlowlightError("settings is not a JSON object")
-    if settings.get("mode") not in MODES:
-        raise FlowlightError(f"mode {settings.get('mode')!r} is not one of {', '.join(MODES)}")
+    # each setting as the controls take it (Settings.checked: the same bounds as the command line, keys and scripts)
+    mode = Settings.checked("mode", settings.get("mode"))
     # walls: saved since the overlays; an older file's fixed-function mode lit the walls with vertex colours too
-    walls = settings.get("walls", "vertex" if settings["mode"] == "fixed-function" else "pixel")
-    if walls not in WALLS:
-        raise FlowlightError(f"walls {walls!r} is not one of {', '.join(WALLS)}")
-    fudge = _number(settings.get("fudge"), "fudge", 0, 4)
-    iterations = settings.get("iterations_per_frame")
-    if not (isinstance(iterations, int) and not isinstance(iterations, bool) and 1 <= iterations <= 512):
-        raise FlowlightError(f"iterations_per_frame {iterations!r} is not a whole number in [1, 512]")
+    walls = Settings.checked("walls", settings.get("walls", "vertex" if mode == "fixed-function" else "pixel"))
+    fudge = Settings.checked("fudge", settings.get("fudge"))
+    iterations = Settings.checked("iterations_per_frame", settings.get("iterations_per_frame"))
     # kernel: saved since K; an older file keeps the kernel the view started with
-    kernel = settings.get("kernel", session.settings.kernel)
-    if isinstance(kernel, bool) or not isinstance(kernel, int) or kernel not in KERNELS[3]:
-        raise FlowlightError(f"kernel {kernel!r} is not one of {', '.join(map(str, KERNELS[3]))}")
-    exposure = _number(settings.get("exposure"), "exposure", -64, 64)
-    auto = settings.get("auto_exposure")
-    if not isinstance(auto, bool):
-        raise FlowlightError(f"auto_exposure {auto!r} is not true or false")
+    kernel = Settings.checked("kernel", settings.get("kernel", session.settings.kernel))
+    exposure = Settings.checked("exposure", settings.get("exposure"))
+    auto = Settings.checked("auto_exposure", settings.get("auto_exposure"))
     # all checked: apply (a new kernel first: it rebuilds the simulation, with the old light and objects)
-    if kernel != session.settings.kernel:
+    if kernel != session.settings.kernel and "kernel" not in keep:
         session.set_kernel(kernel)
     s = session.settings
-    s.mode, s.walls, s.fudge, s.iterations_per_frame, s.exposure, s.auto_exposure = settings["mode"], walls, fudge, iterations, exposure, auto
+    for name, value in (("mode", mode), ("walls", walls), ("fudge", fudge), ("iterations_per_frame", iterations),
+                        ("exposure", exposure), ("auto_exposure", auto)):
+        if name not in keep:
+            setattr(s, name, value)
     session.camera = camera
     session.move_light([v - p for v, p in zip(light, session.light.position)])
     session.set_objects(objects, selected if objects else None)
     session.refresh()
 
 
-def restore_saved(session, path) -> str:
-    """Restore ``session`` from the view state at ``path`` when there is one; returns
+def restore_saved(session, path, keep=()) -> str:
+    """Restore ``session`` from the view state at ``path`` when there is one (the
+    settings named in ``keep`` left as they are: :func:`restore`); returns
     the one line to tell the user ("" when there was no file): that it was restored,
     or why it was ignored."""
     path = Path(path)
@@ -172,7 +157,7 @@ def restore_saved(session, path) -> str:
             data = json.loads(path.read_text(encoding="utf-8"))
         except (OSError, ValueError) as exc:
             raise FlowlightError(f"unreadable ({' '.join(str(exc).split())[:120]})") from None
-        restore(session, data)
+        restore(session, data, keep)
     except FlowlightError as exc:
         return f"view state {path} ignored: {' '.join(str(exc).split())}"
     return f"view state restored from {path} (--fresh starts without it)"

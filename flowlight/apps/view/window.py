@@ -25,9 +25,9 @@ import numpy as np
 from flowlight.apps.view import objects as view_objects
 from flowlight.apps.view import saved
 from flowlight.apps.view.draw import ResidentDisplay, SceneDrawer
-from flowlight.apps.view.overlays import Overlays, drawn_object_colours, host_volume
+from flowlight.apps.view.overlays import Overlays, drawn_object_colours, host_volume, project
 from flowlight.apps.view.script import ViewScriptPlayer, load_script
-from flowlight.apps.view.session import MODES, SHORTCUTS, ViewSession
+from flowlight.apps.view.session import LIMITS, MODES, SHORTCUTS, ViewSession
 from flowlight.backends import get_backend
 from flowlight.io.files import atomic_path
 from flowlight.io.images import write_image
@@ -183,11 +183,11 @@ class ViewWindow:
                 s.mode = mode
             imgui.same_line()
         imgui.new_line()
-        changed, fudge = imgui.slider_float("fudge", s.fudge, 0.0, 4.0, "%.2f")
+        changed, fudge = imgui.slider_float("fudge", s.fudge, *LIMITS["fudge"], "%.2f")
         if changed:
             s.fudge = fudge
             session.refresh()
-        _, s.iterations_per_frame = imgui.slider_int("iterations/frame", s.iterations_per_frame, 1, 512)
+        _, s.iterations_per_frame = imgui.slider_int("iterations/frame", s.iterations_per_frame, *LIMITS["iterations_per_frame"])
         imgui.text("kernel (K)")
         for kernel in KERNELS[3]:
             imgui.same_line()
@@ -350,12 +350,8 @@ class ViewWindow:
         """``point`` (x, y, z cells) in window pixels (top-left origin), or None when
         it is behind the camera or outside the view."""
         x, y, w, h = self.view_rect
-        matrix = self.session.camera.view_projection(self.session.scene.shape, w / h)
-        clip = matrix @ np.append(np.asarray(point, np.float64), 1.0)
-        if clip[3] <= 0:
-            return None
-        px, py = x + (clip[0] / clip[3] + 1) / 2 * w, y + (1 - clip[1] / clip[3]) / 2 * h
-        return (float(px), float(py)) if x <= px < x + w and y <= py < y + h else None
+        px, py = project(self.session.camera, self.session.scene.shape, self.view_rect, [point])[0]
+        return (float(px), float(py)) if x <= px < x + w and y <= py < y + h else None  # NaN (behind) compares false
 
     def mouse(self, imgui, io) -> None:
         mx, my = float(io.mouse_pos.x), float(io.mouse_pos.y)
@@ -458,7 +454,7 @@ class ViewWindow:
         """What ``--state`` writes at the end of every frame, after this frame's input
         has been handled: the frame counter, the pointer (window pixels from the top
         left) and the drag under way, how many shortcuts the keyboard gave and the
-        last one, the view rectangle, and the session's state (mode, light, objects,
+        last one, the view rectangle, whether F11 asked for full screen, and the session's state (mode, light, objects,
         camera, settings)."""
         return {
             "frame": self.frame,
@@ -467,6 +463,7 @@ class ViewWindow:
             "keys_pressed": self.keys_pressed,
             "last_key": self.last_key,
             "view": list(self.view_rect),
+            "fullscreen": self.fullscreen,
             **self.session.state(),
             **self.overlays.state(self.session),
         }
