@@ -64,8 +64,21 @@ def doc_commands() -> list:
             command = re.split(r"\s{2,}#|\s#\s", text)[0].strip()  # a trailing comment
             if _is_synopsis(command):
                 continue
-            found.setdefault(command, f"{path.relative_to(ROOT)}:{number}")
-    return [pytest.param(command, id=where) for command, where in found.items()]
+            found.setdefault(_same_run(command), (command, f"{path.relative_to(ROOT)}:{number}"))
+    return [pytest.param(command, id=where) for command, where in found.values()]
+
+
+def _same_run(command: str) -> str:
+    """What makes two commands the same run: the words, with the program's path
+    (``flowlight`` or ``.venv/bin/flowlight``) and the folder ``--out`` names left out.
+    The README, the teachers' guide and study.md each give ``flowlight study --out DIR``
+    with their own DIR, the longest command here: it runs once."""
+    words = shlex.split(command)
+    words[0] = "flowlight"
+    for i, word in enumerate(words[:-1]):
+        if word == "--out" and not Path(words[i + 1]).suffix:  # a folder, not a file
+            words[i + 1] = "DIR"
+    return " ".join(words)
 
 
 COMMANDS = doc_commands()
