@@ -189,6 +189,7 @@ def test_an_overflow_after_an_edit_is_replayed_under_each_scene(backend):
     assert_same_light(sim.light, ref.read_light())
 
 
+@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")  # K1 * D overflows on purpose
 def test_an_lpv_overflow_is_replayed_under_each_directional_injection():
     """The lpv model's directional injection is an edit too: an overflow found after
     set_directional is replayed with the injection each iteration had (its first
