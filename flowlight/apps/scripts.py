@@ -10,9 +10,23 @@ May import: :mod:`flowlight.model` (its errors).
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 from flowlight.model.errors import FlowlightError
+
+
+def write_state(path: Path, state: dict) -> str | None:
+    """Replace ``path`` by ``state`` as JSON, atomically: a reader sees the last frame's
+    state or the one before, never half of one (a window's ``--state`` file). None, or
+    the OS error's words when the write failed."""
+    part = path.with_name(path.name + ".part")
+    try:
+        part.write_text(json.dumps(state), encoding="utf-8")
+        os.replace(part, path)
+    except OSError as exc:
+        return str(exc)
+    return None
 
 
 def read_actions(path, fields: set[str]) -> list[dict]:

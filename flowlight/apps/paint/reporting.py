@@ -5,11 +5,11 @@ every frame, which the tests wait on instead of guessing delays.
 
 from __future__ import annotations
 
-import json
-import os
 from pathlib import Path
 
 import numpy as np
+
+from flowlight.apps.scripts import write_state
 
 
 class WindowReports:
@@ -90,11 +90,7 @@ class WindowReports:
         }
 
     def write_state(self, path: Path) -> None:
-        """Replace ``path`` by :meth:`state` as JSON, atomically: a reader sees the
-        last frame's state or the one before, never half of one."""
-        part = path.with_name(path.name + ".part")
-        try:
-            part.write_text(json.dumps(self.state()), encoding="utf-8")
-            os.replace(part, path)
-        except OSError as exc:
-            self.session.status = f"state file failed: {exc}"
+        """Replace ``path`` by :meth:`state` as JSON, atomically (:func:`flowlight.apps.scripts.write_state`)."""
+        failed = write_state(path, self.state())
+        if failed:
+            self.session.status = f"state file failed: {failed}"

@@ -15,13 +15,13 @@ from __future__ import annotations
 import collections
 import json
 import math
-import os
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
+from flowlight.apps.scripts import write_state
 from flowlight.apps.view import objects as view_objects
 from flowlight.apps.view import saved
 from flowlight.apps.view.draw import ResidentDisplay, SceneDrawer
@@ -495,11 +495,7 @@ class ViewWindow:
             self.session.status = f"probe failed: {exc}"
 
     def write_state(self, path: Path) -> None:
-        """Replace ``path`` by :meth:`state` as JSON, atomically: a reader sees the
-        last frame's state or the one before, never half of one."""
-        part = path.with_name(path.name + ".part")
-        try:
-            part.write_text(json.dumps(self.state()), encoding="utf-8")
-            os.replace(part, path)
-        except OSError as exc:
-            self.session.status = f"state file failed: {exc}"
+        """Replace ``path`` by :meth:`state` as JSON, atomically (:func:`flowlight.apps.scripts.write_state`)."""
+        failed = write_state(path, self.state())
+        if failed:
+            self.session.status = f"state file failed: {failed}"
