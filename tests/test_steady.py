@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from flowlight import FlowConfig, NotConvergentError, Scene, Simulation, builtin_scene, steady_state
 from flowlight.backends import get_backend
 from flowlight.model.errors import FlowlightError
-from flowlight.model.steady import check_convergent, flow_matrix, lossless_regions
+from flowlight.model.steady import check_convergent, flow_matrix, lossless_regions, slowest_contraction
 from scenes_for_tests import config_for, random_scene
 
 
@@ -139,3 +139,31 @@ def test_fixed_iterations_and_summary():
     assert result.iterations == 40 and sim.iterations == 40 and result.stopped_by == "iterations"
     line = result.summary("cornell")
     assert line.startswith("cornell: 40 iterations, residual ") and "M cells/s" in line
+
+
+def _reaching_config(dims: int, channels: int, boundary: str) -> FlowConfig:
+    """A kernel no engine has: k8 and the four cells two away along an axis (a 12-cell
+    2D kernel reaching past the one-cell halo), for the host checks alone, which must
+    not assume a reach of one."""
+    config = FlowConfig(dims, channels, kernel=8, boundary=boundary)
+    far = ((-2, 0), (0, -2), (0, 2), (2, 0))
+    object.__setattr__(config, "offsets", tuple(sorted(config.offsets + far)))
+    return config
+
+
+def test_convergence_check_follows_a_kernel_reaching_two_cells():
+    """A room open everywhere is refused under clamp, and converges under dark, for a
+    kernel that reads two cells away too. With a 3-wide labelling structure this raised
+    a raw scipy/numpy error (a traceback through `flowlight run`), not the one line."""
+    scene = Scene(transmittance=np.ones((6, 9), np.float32), emission=np.zeros((6, 9, 1), np.float32))
+    far = _reaching_config(2, 1, "clamp")
+    assert [len(r) for r in lossless_regions(scene, far)] == [54]
+    with pytest.raises(NotConvergentError, match="54 open cell"):
+        check_convergent(scene, far)
+    t = scene.transmittance.copy()
+    t[:, 4] = 0.0  # a wall: k8 sees two rooms, the far kernel one (it reads across)
+    walled = scene.replace(transmittance=t)
+    dark = _reaching_config(2, 1, "dark")
+    check_convergent(walled, dark)
+    rho = slowest_contraction(walled, dark)
+    assert 0.0 < rho < 1.0

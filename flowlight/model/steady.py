@@ -70,8 +70,12 @@ def _neighbour(field: np.ndarray, offset, clamp: bool, outside=False) -> np.ndar
     """``field[c + offset]`` for every cell c, as a view of a padded copy: the nearest
     edge cell's value under clamp, ``outside`` beyond the grid otherwise. No index
     arrays: one padded copy of ``field`` per call (1 byte a cell for a mask)."""
-    padded = np.pad(field, 1, mode="edge") if clamp else np.pad(field, 1, mode="constant", constant_values=outside)
-    return padded[tuple(slice(1 + d, 1 + d + n) for d, n in zip(offset, field.shape))]
+    reach = max(1, max(abs(d) for d in offset))
+    if clamp:
+        padded = np.pad(field, reach, mode="edge")
+    else:
+        padded = np.pad(field, reach, mode="constant", constant_values=outside)
+    return padded[tuple(slice(reach + d, reach + d + n) for d, n in zip(offset, field.shape))]
 
 
 def _full_axis_factor(scene: Scene, offset) -> np.ndarray | None:
@@ -99,12 +103,37 @@ def _lossless_cells(scene: Scene, config: FlowConfig) -> np.ndarray:
 
 
 def _open_components(scene: Scene, config: FlowConfig) -> tuple[np.ndarray, int]:
-    """Labels (int32) of the connected sets of open cells under the kernel's offsets."""
-    structure = np.zeros((3,) * scene.dims, bool)
-    structure[(1,) * scene.dims] = True
+    """Labels (int32, 0 for walls, 1..count) of the connected sets of open cells under
+    the kernel's offsets.
+
+    ``ndimage.label`` takes only a 3-wide structure (offsets of one cell); a kernel
+    reaching further is labelled through a graph of its open cells instead (index
+    arrays of the open cells, one per offset)."""
+    open_ = scene.transmittance > 0
+    if max((abs(d) for o in config.offsets for d in o), default=1) <= 1:
+        structure = np.zeros((3,) * scene.dims, bool)
+        structure[(1,) * scene.dims] = True
+        for o in config.offsets:
+            structure[tuple(1 + d for d in o)] = True
+        return ndimage.label(open_, structure=structure)
+    nodes = np.flatnonzero(open_)
+    position = np.full(scene.cells, -1, np.int64)
+    position[nodes] = np.arange(len(nodes))
+    coords = np.unravel_index(nodes, scene.shape)
+    rows, cols = [], []
     for o in config.offsets:
-        structure[tuple(1 + d for d in o)] = True
-    return ndimage.label(scene.transmittance > 0, structure=structure)
+        moved = [c + d for c, d in zip(coords, o)]
+        inside = np.logical_and.reduce([(m >= 0) & (m < n) for m, n in zip(moved, scene.shape)])
+        target = position[np.ravel_multi_index([m[inside] for m in moved], scene.shape)]
+        keep = target >= 0
+        rows.append(np.flatnonzero(inside)[keep])
+        cols.append(target[keep])
+    rows, cols = np.concatenate(rows), np.concatenate(cols)
+    graph = sp.coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(len(nodes), len(nodes))).tocsr()
+    count, component = csgraph.connected_components(graph, directed=False)
+    labels = np.zeros(scene.shape, np.int32)
+    labels.flat[nodes] = component + 1
+    return labels, int(count)
 
 
 def lossless_regions(scene: Scene, config: FlowConfig) -> list[np.ndarray]:
