@@ -21,59 +21,31 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flowlight.model.arrays import as_array, cell_text, checked_array, first_bad
 from flowlight.model.errors import FlowlightError
 
 # Keep a scene small enough that its fields can be addressed with int32 on devices.
 MAX_CELLS = 2**31 - 1
 
 
-def _first_bad(mask: np.ndarray) -> tuple[int, ...]:
-    return tuple(int(i) for i in np.unravel_index(int(np.argmax(mask)), mask.shape))
-
-
-def _cell(index: tuple[int, ...], dims: int) -> str:
-    names = ("z", "y", "x")[-dims:]
-    grid = ", ".join(f"{n}={i}" for n, i in zip(names, index[:dims]))
-    extra = index[dims:]
-    return f"cell ({grid})" + (f" component {extra[0]}" if extra else "")
-
-
-def _array(name: str, value) -> np.ndarray:
-    """``np.asarray(value)``, or a FlowlightError naming the field (ragged lists)."""
-    try:
-        return np.asarray(value)
-    except Exception as exc:  # ragged lists and other non-arrays
-        raise FlowlightError(f"{name}: not an array ({' '.join(str(exc).split())[:120]})") from None
-
-
 def _as_float_array(name: str, value, shape: tuple[int, ...] | None, dims: int) -> np.ndarray:
-    """Checks dtype, shape and finiteness, returns a float32 array."""
-    arr = _array(name, value)
-    if arr.dtype == bool or not (np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)):
-        raise FlowlightError(f"{name}: dtype {arr.dtype} is not a real number type")
-    if shape is not None and arr.shape != shape:
-        raise FlowlightError(f"{name}: shape {arr.shape} does not match the grid, expected {shape}")
-    if np.issubdtype(arr.dtype, np.floating):
-        bad = ~np.isfinite(arr)
-        if bad.any():
-            index = _first_bad(bad)
-            what = "NaN" if np.isnan(arr[index]) else "Inf"
-            raise FlowlightError(f"{name}: {what} at {_cell(index, dims)}")
+    """Checks dtype, shape and finiteness (:func:`checked_array`), returns a float32 array."""
+    arr = checked_array(name, value, shape=shape, dims=dims)
     with np.errstate(over="ignore"):
         out = np.array(arr, dtype=np.float32, order="C", copy=True)  # a copy: the scene owns its fields
     bad = ~np.isfinite(out)  # finite float64 beyond float32's range
     if bad.any():
-        index = _first_bad(bad)
-        raise FlowlightError(f"{name}: {arr[index]!r} at {_cell(index, dims)} is beyond float32's range")
+        index = first_bad(bad)
+        raise FlowlightError(f"{name}: {arr[index]!r} at {cell_text(index, dims)} is beyond float32's range")
     return out
 
 
 def _check_range(name: str, arr: np.ndarray, dims: int, low: float, high: float | None):
     bad = arr < low if high is None else (arr < low) | (arr > high)
     if bad.any():
-        index = _first_bad(bad)
+        index = first_bad(bad)
         allowed = f">= {low:g}" if high is None else f"in [{low:g}, {high:g}]"
-        raise FlowlightError(f"{name}: {float(arr[index]):g} at {_cell(index, dims)} is not {allowed}")
+        raise FlowlightError(f"{name}: {float(arr[index]):g} at {cell_text(index, dims)} is not {allowed}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -103,7 +75,7 @@ class Scene:
         set_ = object.__setattr__
         if not isinstance(self.name, str):
             raise FlowlightError(f"name: {self.name!r} is not text")
-        t = _array("transmittance", self.transmittance) if self.transmittance is not None else None
+        t = as_array("transmittance", self.transmittance) if self.transmittance is not None else None
         if t is None or t.ndim not in (2, 3):
             raise FlowlightError(
                 f"transmittance: a scene's grid is 2D (ny, nx) or 3D (nz, ny, nx), not shape {None if t is None else t.shape}"
@@ -131,7 +103,7 @@ class Scene:
         elif self.emission is None:
             raise FlowlightError("emission: missing (give emission=, or emitter_cells= and emitter_colours=)")
         else:
-            e = _array("emission", self.emission)
+            e = as_array("emission", self.emission)
             if e.ndim != dims + 1 or e.shape[:dims] != grid or e.shape[-1] not in (1, 3):
                 raise FlowlightError(
                     f"emission: shape {e.shape} does not match the grid, expected {grid + (1,)} or {grid + (3,)}"
@@ -140,15 +112,15 @@ class Scene:
             _check_range("emission", e, dims, 0.0, None)
             set_(self, "emission", e)
         if self.albedo is not None:
-            al = _array("albedo", self.albedo)
+            al = as_array("albedo", self.albedo)
             if al.shape != grid + (self.channels,):
                 raise FlowlightError(f"albedo: shape {al.shape} does not match the grid, expected {grid + (self.channels,)}")
             al = _as_float_array("albedo", al, None, dims)
             bad = (al < 0) | (al >= 1)
             if bad.any():
-                index = _first_bad(bad)
+                index = first_bad(bad)
                 raise FlowlightError(
-                    f"albedo: {float(al[index]):g} at {_cell(index, dims)} is not in [0, 1) "
+                    f"albedo: {float(al[index]):g} at {cell_text(index, dims)} is not in [0, 1) "
                     "(at 1 a wall would give back all it receives and bounce light would never settle)"
                 )
             set_(self, "albedo", al)
@@ -160,7 +132,7 @@ class Scene:
         dims = len(grid)
         if self.emitter_cells is None or self.emitter_colours is None:
             raise FlowlightError("emitter_cells: sparse emitters need both emitter_cells and emitter_colours")
-        cells = _array("emitter_cells", self.emitter_cells)
+        cells = as_array("emitter_cells", self.emitter_cells)
         if cells.size == 0:
             cells = cells.reshape(0, dims)
         if cells.ndim != 2 or cells.shape[1] != dims or not (
@@ -168,7 +140,7 @@ class Scene:
         ):
             raise FlowlightError(f"emitter_cells: expected integer indices of shape (n, {dims}), got {cells.dtype} {cells.shape}")
         cells = cells.astype(np.int64)
-        colours = _array("emitter_colours", self.emitter_colours)
+        colours = as_array("emitter_colours", self.emitter_colours)
         if colours.ndim != 2 or colours.shape[0] != cells.shape[0] or colours.shape[1] not in (1, 3):
             raise FlowlightError(
                 f"emitter_colours: expected shape ({cells.shape[0]}, 1 or 3), got {colours.shape}"
@@ -180,11 +152,11 @@ class Scene:
         uniq, first, counts = np.unique(flat, return_index=True, return_counts=True)
         if (counts > 1).any():
             dup = int(uniq[np.argmax(counts > 1)])
-            raise FlowlightError(f"emitter_cells: {_cell(np.unravel_index(dup, grid), dims)} is listed twice")
+            raise FlowlightError(f"emitter_cells: {cell_text(np.unravel_index(dup, grid), dims)} is listed twice")
         colours = _as_float_array("emitter_colours", colours, None, 1)
         bad = colours < 0
         if bad.any():
-            i, c = _first_bad(bad)
+            i, c = first_bad(bad)
             raise FlowlightError(f"emitter_colours: emitter {i} channel {c} is {float(colours[i, c]):g}, not >= 0")
         # A canonical order (flat cell index) so that equal scenes compare equal.
         order = np.argsort(flat, kind="stable")
