@@ -20,7 +20,7 @@ from flowlight.arguments import exposure, number, positive_number, whole_number
 from flowlight.backends import backend_names
 from flowlight.io.scenefiles import DEFAULT_INTENSITY
 from flowlight.io.files import Terminated, forget_written, one_line, raise_terminated, written_files
-from flowlight.model.config import PRECISIONS
+from flowlight.model.config import ALL_KERNELS, PRECISIONS, kernel_choices
 from flowlight.model.errors import FlowlightError
 from flowlight.solve.simulation import MODELS
 from flowlight.version import __version__
@@ -39,7 +39,7 @@ class _Parser(argparse.ArgumentParser):
 def add_flow_arguments(p: argparse.ArgumentParser) -> None:
     """The options of the iteration, shared by the commands that run one."""
     p.add_argument("--backend", default=DEFAULT_BACKEND, choices=backend_names(), help="engine (default %(default)s)")
-    p.add_argument("--kernel", type=int, choices=(4, 8, 6, 18, 26), help="neighbourhood: 4 or 8 in 2D, 6, 18 or 26 in 3D (default 4 / 6)")
+    p.add_argument("--kernel", type=int, choices=ALL_KERNELS, help=f"neighbourhood: {kernel_choices()} (default 4 / 6)")
     p.add_argument("--precision", default="float32", choices=PRECISIONS, help="working precision and storage (default %(default)s)")
     p.add_argument("--boundary", default="dark", help="dark, clamp or sky:R,G,B (default %(default)s)")
     p.add_argument("--self-weight", type=number, default=0.0, help="centre weight sw in [0, 1) (default 0)")

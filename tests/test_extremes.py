@@ -15,6 +15,7 @@ import pytest
 import naive
 from conftest import assert_same_light
 from flowlight import FlowlightError, Scene, Simulation, steady_state
+from flowlight.model.config import KERNELS
 from flowlight.model.errors import LightOverflowError, NotConvergentError
 
 BACKENDS = ["numpy", "opencl", "gl"]
@@ -117,7 +118,7 @@ def test_degenerate_grids(backend, shape):
     t = rng.choice(np.array([0.4, 0.9, 1.0], np.float32), shape)
     e = rng.uniform(0, 2, shape + (3,)).astype(np.float32)
     scene = Scene(transmittance=t, emission=e)
-    kernel = 8 if len(shape) == 2 else 26
+    kernel = KERNELS[len(shape)][-1]  # the fullest kernel of the dimension
     for boundary in ("dark", "clamp", (0.5, 0.25, 1.0)):
         sim = Simulation(scene, backend=backend, kernel=kernel, boundary=boundary, self_weight=0.1)
         sim.step(9)

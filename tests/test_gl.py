@@ -22,6 +22,7 @@ from flowlight.model.atlas import atlas_shape, to_atlas
 from flowlight.backends import get_backend
 from flowlight.backends.gl import GLBackend, GLOptions, create_context
 from flowlight.backends.reference import NumpyBackend
+from flowlight.model.config import KERNELS
 from flowlight.model.compare import SUBNORMAL_SLACK, compare
 from flowlight.model.errors import BackendUnavailableError, FlowlightError, ResourceLimitError
 
@@ -93,7 +94,7 @@ def test_reproduces_vector(make, case, scene, expected, emission, pack, read):
 # dims x kernel x boundary x {axis, self_weight} x channels/packing x storage x emission
 # x how the shader reads (imageLoad or texelFetch)
 FACTORS = {
-    "kernel": [(2, 4), (2, 8), (3, 6), (3, 18), (3, 26)],
+    "kernel": [(dims, kernel) for dims, kernels in KERNELS.items() for kernel in kernels],
     "boundary": ["dark", "clamp", "sky"],
     "extra": ["axis", "sw"],
     "layout": [("grey", "packed"), ("grey", "unpacked"), ("rgb", "unpacked")],
@@ -168,7 +169,7 @@ def test_matches_reference_after_1000(make, case):
     data=st.data(),
 )
 def test_random_scenes_match_reference(gl_context, scene, data):
-    kernel = data.draw(st.sampled_from({2: (4, 8), 3: (6, 18, 26)}[scene.dims]), label="kernel")
+    kernel = data.draw(st.sampled_from(KERNELS[scene.dims]), label="kernel")
     boundary = data.draw(st.sampled_from(("dark", "clamp", "sky")), label="boundary")
     self_weight = data.draw(st.sampled_from((0.0, 0.3)), label="self_weight")
     pack = data.draw(st.sampled_from(("off", "on") if scene.channels == 1 else ("off",)), label="pack")

@@ -14,6 +14,7 @@ import naive
 from conftest import assert_same_light
 from flowlight import FlowConfig, Scene, neighbourhood
 from flowlight.backends import get_backend
+from flowlight.model.config import KERNELS
 from scenes_for_tests import config_for, random_scene, scene_strategy
 
 NumpyBackend = get_backend("numpy")
@@ -28,7 +29,7 @@ def run_reference(scene, config, iterations):
 def test_neighbourhood_order_is_lexicographic():
     assert neighbourhood(2, 4) == ((-1, 0), (0, -1), (0, 1), (1, 0))
     assert len(neighbourhood(2, 8)) == 8 and neighbourhood(2, 8)[0] == (-1, -1)
-    assert [len(neighbourhood(3, k)) for k in (6, 18, 26)] == [6, 18, 26]
+    assert all(len(neighbourhood(d, k)) == k for d, ks in KERNELS.items() for k in ks)
     assert neighbourhood(3, 26) == tuple(sorted(neighbourhood(3, 26)))
 
 
@@ -84,7 +85,7 @@ def test_axis_transmittance_blocks_one_axis():
 CASES = [
     (dims, kernel, boundary, sw, axis, channels)
     for dims in (2, 3)
-    for kernel in ((4, 8) if dims == 2 else (6, 18, 26))
+    for kernel in KERNELS[dims]
     for boundary in ("dark", "clamp", "sky")
     for sw, axis in ((0.0, False), (0.25, True))
     for channels in (1, 3)
@@ -132,7 +133,7 @@ def test_precisions_match_independent_implementation(precision):
 
 # ----------------------------------------------------------------------------- laws
 @settings(max_examples=25, deadline=None)
-@given(scene=scene_strategy(2), kernel=st.sampled_from([4, 8]), boundary=st.sampled_from(["dark", "clamp"]))
+@given(scene=scene_strategy(2), kernel=st.sampled_from(KERNELS[2]), boundary=st.sampled_from(["dark", "clamp"]))
 def test_linearity_powers_of_two_are_exact(scene, kernel, boundary):
     """Scaling the emission by 4 scales the light by 4, bit for bit (no rounding)."""
     cfg = config_for(scene, kernel, boundary)
@@ -161,7 +162,7 @@ def test_superposition(seed, dims):
     np.testing.assert_allclose(run_reference(both, cfg, 15), total, rtol=1e-12, atol=1e-12)
 
 
-MIRRORS = [(dims, kernel, axis) for dims, kernels in ((2, (4, 8)), (3, (6, 18, 26))) for kernel in kernels for axis in range(dims)]
+MIRRORS = [(dims, kernel, axis) for dims, kernels in KERNELS.items() for kernel in kernels for axis in range(dims)]
 
 
 @pytest.mark.parametrize("dims,kernel,axis", MIRRORS, ids=[f"{d}d-k{k}-axis{a}" for d, k, a in MIRRORS])
@@ -177,7 +178,7 @@ def test_mirror_symmetry(dims, kernel, axis):
 
 
 @settings(max_examples=25, deadline=None)
-@given(scene=scene_strategy(3), kernel=st.sampled_from([6, 18, 26]), boundary=st.sampled_from(["dark", "clamp", "sky"]))
+@given(scene=scene_strategy(3), kernel=st.sampled_from(KERNELS[3]), boundary=st.sampled_from(["dark", "clamp", "sky"]))
 def test_solid_cells_hold_only_their_emission(scene, kernel, boundary):
     light = run_reference(scene, config_for(scene, kernel, boundary), 6)
     solid = scene.transmittance == 0
@@ -185,7 +186,7 @@ def test_solid_cells_hold_only_their_emission(scene, kernel, boundary):
 
 
 @settings(max_examples=25, deadline=None)
-@given(scene=scene_strategy(2), kernel=st.sampled_from([4, 8]), boundary=st.sampled_from(["dark", "clamp", "sky"]))
+@given(scene=scene_strategy(2), kernel=st.sampled_from(KERNELS[2]), boundary=st.sampled_from(["dark", "clamp", "sky"]))
 def test_monotone_growth_from_dark(scene, kernel, boundary):
     """From a dark start, every cell's light never decreases (rounding is monotone too)."""
     backend = NumpyBackend(scene, config_for(scene, kernel, boundary, self_weight=0.2))

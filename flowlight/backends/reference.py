@@ -7,8 +7,8 @@ one numpy ufunc call that rounds once, in the contract's order:
     G  = s * wn  (+ L(c) * wc when wc > 0)
     L' = T * G + E
 
-The light lives in two padded planar buffers, shape ``(C,) + (n + 2 for n in grid)``,
-whose one-cell halo holds the boundary value, so every neighbour is a slice of the
+The light lives in two padded planar buffers, shape ``(C,) + config.padded_shape(grid)``,
+whose halo (``config.HALO`` cells) holds the boundary value, so every neighbour is a slice of the
 padded source (no ``np.roll``, no copy per offset, no Python loop over cells).
 """
 
@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flowlight.model.config import FlowConfig
+from flowlight.model.config import FlowConfig, fill_clamp_halo, interior, padded_shape
 from flowlight.model.errors import FlowlightError
 from flowlight.model.scene import Scene
 from flowlight.backends import register
@@ -69,14 +69,12 @@ class NumpyBackend(Backend):
         dtype = config.compute_dtype
         grid = scene.shape
         channels = scene.channels
-        padded = (channels,) + tuple(n + 2 for n in grid)
+        padded = (channels,) + padded_shape(grid)
         self._dtype = dtype
         self._buffers = [np.zeros(padded, dtype), np.zeros(padded, dtype)]
         self._current = 0
-        self._interior = (slice(None),) + tuple(slice(1, n + 1) for n in grid)
-        self._neighbours = [
-            (slice(None),) + tuple(slice(1 + d, n + 1 + d) for d, n in zip(o, grid)) for o in config.offsets
-        ]
+        self._interior = (slice(None),) + interior(grid)
+        self._neighbours = [(slice(None),) + interior(grid, o) for o in config.offsets]
         self._sum = np.empty((channels,) + grid, dtype)
         self._term = np.empty((channels,) + grid, dtype)
         self._half = np.empty((channels,) + grid, np.float16) if config.precision == "float16" else None
@@ -109,22 +107,11 @@ class NumpyBackend(Backend):
         self.scene = scene
 
     # ------------------------------------------------------------------ iteration
-    def _fill_clamp_halo(self, buf: np.ndarray) -> None:
-        # Axis by axis, each copy spanning the others' halo too, so corners get the
-        # nearest edge cell (np.pad's "edge" mode).
-        for k in range(1, buf.ndim):
-            lo = [slice(None)] * buf.ndim
-            src = list(lo)
-            lo[k], src[k] = 0, 1
-            buf[tuple(lo)] = buf[tuple(src)]
-            lo[k], src[k] = -1, -2
-            buf[tuple(lo)] = buf[tuple(src)]
-
     def _iterate(self) -> None:
         src = self._buffers[self._current]
         dst = self._buffers[1 - self._current]
         if self.config.boundary == "clamp":
-            self._fill_clamp_halo(src)
+            fill_clamp_halo(src, self.scene.dims)
         s, term, axis = self._sum, self._term, self._axis
         for k, nb in enumerate(self._neighbours):
             if axis is None:

@@ -15,29 +15,100 @@ import numpy as np
 
 from flowlight.model.errors import FlowlightError
 
-KERNELS = {2: (4, 8), 3: (6, 18, 26)}
+# Each kernel by dimension, as (reach, moves): its offsets are the cells at most `reach`
+# away along every axis and at most `moves` away in L1 distance (k4 and k6: the faces;
+# k8, k18: faces and edges, or the diagonals in 2D; k26: corners too). The one table of
+# kernels: the CLIs, the study, the tests and every engine take their choices from it.
+KERNEL_SHAPES = {2: {4: (1, 1), 8: (1, 2)}, 3: {6: (1, 1), 18: (1, 2), 26: (1, 3)}}
+KERNELS = {dims: tuple(kernels) for dims, kernels in KERNEL_SHAPES.items()}
+ALL_KERNELS = tuple(dict.fromkeys(k for kernels in KERNELS.values() for k in kernels))  # for --kernel
 DEFAULT_KERNEL = {2: 4, 3: 6}
 PRECISIONS = ("float32", "float64", "float16")
+
+HALO = 1
+"""The halo, in cells, around every engine's padded light (the reference's and
+OpenCL's buffers, GL's tile gutters, the resident frames' padded index): the boundary
+value a neighbour outside the grid reads. Every kernel's offsets move at most this far
+along each axis (:func:`neighbourhood` checks it); a kernel reaching further needs a
+wider halo in every engine, not only here."""
+
+
+def padded_shape(grid: tuple[int, ...]) -> tuple[int, ...]:
+    """The grid with its halo on every side: ``n + 2 * HALO`` along each axis."""
+    return tuple(n + 2 * HALO for n in grid)
+
+
+def interior(grid: tuple[int, ...], offset: tuple[int, ...] | None = None) -> tuple[slice, ...]:
+    """The slices of a padded array (:func:`padded_shape`) that hold the grid's cells,
+    or with ``offset`` each cell's neighbour ``c + offset`` (numpy axis order)."""
+    offset = (0,) * len(grid) if offset is None else offset
+    return tuple(slice(HALO + d, HALO + d + n) for d, n in zip(offset, grid))
+
+
+def fill_clamp_halo(buf: np.ndarray, grid_axes: int) -> None:
+    """Write the clamp boundary into the halo of a padded array whose last
+    ``grid_axes`` axes are the padded grid: each halo cell gets its nearest edge cell
+    (np.pad's "edge" mode). Axis by axis, each copy spanning the others' halo too, so
+    corners get the corner cell."""
+    for k in range(buf.ndim - grid_axes, buf.ndim):
+        lo = [slice(None)] * buf.ndim
+        src = list(lo)
+        n = buf.shape[k]
+        lo[k], src[k] = slice(0, HALO), slice(HALO, HALO + 1)
+        buf[tuple(lo)] = buf[tuple(src)]
+        lo[k], src[k] = slice(n - HALO, n), slice(n - HALO - 1, n - HALO)
+        buf[tuple(lo)] = buf[tuple(src)]
+
+
+def kernel_choices(dims: int | None = None) -> str:
+    """``4, 8`` (one dimension) or ``4 or 8 in 2D, 6, 18 or 26 in 3D`` (all), for
+    help texts and messages."""
+    if dims is not None:
+        return ", ".join(map(str, KERNELS[dims]))
+    return ", ".join(
+        f"{' or '.join(', '.join(map(str, ks)).rsplit(', ', 1))} in {d}D" for d, ks in KERNELS.items()
+    )
+
+
+def check_grid_kind(dims, channels) -> None:
+    """Raise :class:`FlowlightError` unless ``dims`` is 2 or 3 and ``channels`` 1 or 3
+    (the first check of every model's config)."""
+    if dims not in KERNELS:
+        raise FlowlightError(f"dims: {dims} is not 2 or 3")
+    if channels not in (1, 3):
+        raise FlowlightError(f"channels: {channels} is not 1 or 3")
 
 
 @lru_cache(maxsize=None)
 def neighbourhood(dims: int, kernel: int) -> tuple[tuple[int, ...], ...]:
     """The offsets of a kernel, in DESIGN.md's order.
 
-    Lexicographic over (-1, 0, 1)^dims in numpy axis order, the centre left out; a
-    kernel keeps the offsets that move along at most 1 (faces), 2 (faces and edges or
-    diagonals in 2D) or all axes.
+    Lexicographic over (-reach .. reach)^dims in numpy axis order, the centre left out,
+    the offsets within L1 distance ``moves`` (:data:`KERNEL_SHAPES`). A kernel reaching
+    beyond the engines' :data:`HALO` is refused here, by name.
     """
     if dims not in KERNELS:
         raise FlowlightError(f"dims: {dims!r} is not 2 or 3")
     if kernel not in KERNELS.get(dims, ()):
-        raise FlowlightError(
-            f"kernel: {kernel} is not a {dims}D kernel (choose from {', '.join(map(str, KERNELS[dims]))})"
-        )
-    moves = {4: 1, 8: 2, 6: 1, 18: 2, 26: 3}[kernel]
-    return tuple(
-        o for o in itertools.product((-1, 0, 1), repeat=dims) if 0 < sum(map(abs, o)) <= moves
-    )
+        raise FlowlightError(f"kernel: {kernel} is not a {dims}D kernel (choose from {kernel_choices(dims)})")
+    reach, moves = KERNEL_SHAPES[dims][kernel]
+    if reach > HALO:
+        raise FlowlightError(f"kernel: k{kernel} reaches {reach} cells, beyond the engines' {HALO}-cell halo (config.HALO)")
+    steps = range(-reach, reach + 1)
+    offsets = tuple(o for o in itertools.product(steps, repeat=dims) if 0 < sum(map(abs, o)) <= moves)
+    if len(offsets) != kernel:
+        raise FlowlightError(f"kernel: k{kernel}'s shape {KERNEL_SHAPES[dims][kernel]} gives {len(offsets)} offsets")
+    return offsets
+
+
+def neighbour_list(offsets) -> dict[str, str]:
+    """The offsets as the OpenCL kernels' list macro ``NEIGHBOURHOOD(FIRST, NEXT)``:
+    ``FIRST(dz, dy, dx)`` for the first offset, ``NEXT(dz, dy, dx)`` for each other, in
+    their order (2D: dz = 0), so that the neighbour sum is unrolled in DESIGN.md's order."""
+    terms = [
+        f"{'NEXT' if k else 'FIRST'}({', '.join(map(str, (0,) * (3 - len(o)) + tuple(o)))})" for k, o in enumerate(offsets)
+    ]
+    return {"NEIGHBOURHOOD(FIRST, NEXT)": " ".join(terms)}
 
 
 def parse_boundary(value) -> str | tuple[float, ...]:
@@ -60,8 +131,25 @@ def parse_boundary(value) -> str | tuple[float, ...]:
         raise FlowlightError(f"boundary: {value!r} is not one of dark, clamp, sky:R,G,B") from None
 
 
+class BoundaryNames:
+    """What a model's config says of its parsed ``boundary`` (``"dark"``, ``"clamp"``
+    or a tuple of sky values): shared by :class:`FlowConfig` and the lpv's config."""
+
+    boundary: str | tuple[float, ...]
+
+    @property
+    def sky(self) -> tuple[float, ...] | None:
+        """The sky values, or None for dark and clamp."""
+        return self.boundary if isinstance(self.boundary, tuple) else None
+
+    @property
+    def boundary_name(self) -> str:
+        """``dark``, ``clamp`` or ``sky``."""
+        return "sky" if self.sky is not None else self.boundary
+
+
 @dataclass(frozen=True)
-class FlowConfig:
+class FlowConfig(BoundaryNames):
     """How a scene's light flows: DESIGN.md's free parameters of one iteration."""
 
     dims: int
@@ -69,7 +157,7 @@ class FlowConfig:
     channels: int
     """1 (grey) or 3 (linear RGB): the scene's colour channels."""
     kernel: int | None = None
-    """Neighbourhood size: 4 or 8 in 2D, 6, 18 or 26 in 3D; None picks 4 or 6."""
+    """Neighbourhood size, one of :data:`KERNELS` (4 or 8 in 2D, 6, 18 or 26 in 3D); None picks 4 or 6."""
     boundary: str | tuple[float, ...] = "dark"
     """``dark`` (0 outside), ``clamp`` (the nearest edge cell) or sky values, one per channel."""
     self_weight: float = 0.0
@@ -79,10 +167,7 @@ class FlowConfig:
     offsets: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        if self.dims not in KERNELS:
-            raise FlowlightError(f"dims: {self.dims} is not 2 or 3")
-        if self.channels not in (1, 3):
-            raise FlowlightError(f"channels: {self.channels} is not 1 or 3")
+        check_grid_kind(self.dims, self.channels)
         kernel = DEFAULT_KERNEL[self.dims] if self.kernel is None else self.kernel
         if isinstance(kernel, bool) or not isinstance(kernel, (int, np.integer)):
             raise FlowlightError(f"kernel: {kernel!r} is not an integer")
@@ -133,16 +218,6 @@ class FlowConfig:
     def centre_weight(self):
         """wc = sw in the working precision (used only when sw > 0)."""
         return self.compute_dtype.type(self.self_weight)
-
-    @property
-    def sky(self) -> tuple[float, ...] | None:
-        """The sky values, or None for dark and clamp."""
-        return self.boundary if isinstance(self.boundary, tuple) else None
-
-    @property
-    def boundary_name(self) -> str:
-        """``dark``, ``clamp`` or ``sky``."""
-        return "sky" if self.sky is not None else self.boundary
 
     def describe(self) -> str:
         """A short text such as ``k4 dark sw=0 float32``."""

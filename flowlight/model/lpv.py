@@ -21,7 +21,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from flowlight.model.config import FlowConfig, neighbourhood, parse_boundary
+from flowlight.model.arrays import checked_array
+from flowlight.model.config import BoundaryNames, FlowConfig, check_grid_kind, neighbourhood, parse_boundary
 from flowlight.model.errors import FlowlightError
 from flowlight.model.scene import Scene
 from flowlight.model.steady import check_convergent
@@ -75,7 +76,7 @@ def constants(dims: int) -> dict[str, float]:
 
 
 @dataclass(frozen=True)
-class LpvConfig:
+class LpvConfig(BoundaryNames):
     """How a scene's light propagates under the LPV rule: its free parameters."""
 
     dims: int
@@ -90,10 +91,7 @@ class LpvConfig:
     offsets: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        if self.dims not in FACE_KERNEL:
-            raise FlowlightError(f"dims: {self.dims} is not 2 or 3")
-        if self.channels not in (1, 3):
-            raise FlowlightError(f"channels: {self.channels} is not 1 or 3")
+        check_grid_kind(self.dims, self.channels)
         if self.precision not in PRECISIONS:
             raise FlowlightError(
                 f"precision: {self.precision!r} is not one of {', '.join(PRECISIONS)} for the lpv model "
@@ -131,14 +129,6 @@ class LpvConfig:
     def weight(self, name: str):
         """A constant of :func:`constants` rounded once to the working precision."""
         return self.compute_dtype.type(constants(self.dims)[name])
-
-    @property
-    def sky(self) -> tuple[float, ...] | None:
-        return self.boundary if isinstance(self.boundary, tuple) else None
-
-    @property
-    def boundary_name(self) -> str:
-        return "sky" if self.sky is not None else self.boundary
 
     def sky_coefficient(self) -> np.ndarray | None:
         """u0 = K0 * sky per channel, each product rounded once (None without a sky)."""
@@ -203,11 +193,8 @@ def injection(scene: Scene, config: LpvConfig, directional: np.ndarray | None = 
     emission = np.moveaxis(scene.dense_emission(), -1, 0).astype(dtype)
     np.multiply(config.weight("K0"), emission, out=out[:, 0])
     if directional is not None:
-        d = np.asarray(directional)
-        if d.shape != scene.shape + (scene.channels, dims):
-            raise FlowlightError(f"directional: shape {d.shape}, expected {scene.shape + (scene.channels, dims)}")
-        if not np.isfinite(d).all():
-            raise FlowlightError("directional: values must be finite")
+        d = checked_array("directional", directional, shape=scene.shape + (scene.channels, dims), dims=dims,
+                          expected="the grid, channels and axes")
         d = np.moveaxis(d.astype(dtype), (-2, -1), (0, 1))  # (C, d) + grid
         for k in range(dims):
             np.multiply(config.weight("K1"), d[:, k], out=out[:, dims - k])

@@ -11,12 +11,15 @@ from pathlib import Path
 import numpy as np
 
 from flowlight.light.physical import fluence
+from flowlight.model.config import KERNELS
 from flowlight.model.steady import steady_state
 from flowlight.study.formatting import md_table, num, write_chart_png
 from flowlight.study.measures import fit_power, radial_profile
 from flowlight.study.scenes import Profile, open_field
 
-FALLOFF_KERNELS = ((2, (4, 8)), (3, (6, 26)))  # (dims, kernels)
+# (dims, kernels): per dimension the face kernel and the fullest, the first and the last
+# of config.KERNELS (4 and 8, 6 and 26), the two ends of the trade
+FALLOFF_KERNELS = tuple((dims, (kernels[0], kernels[-1])) for dims, kernels in KERNELS.items())
 
 
 def _relative_profile(radii: np.ndarray, light: np.ndarray) -> dict:

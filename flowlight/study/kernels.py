@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from flowlight.light.physical import fluence
+from flowlight.model.config import KERNELS
 from flowlight.model.steady import steady_state
 from flowlight.solve.simulation import Simulation
 from flowlight.study.formatting import md_table, num
@@ -17,8 +18,8 @@ from flowlight.study.measures import RING_SAMPLES, model_error, model_mask, ring
 from flowlight.study.scenes import Profile, diagonal_gap_scene, open_field, shadow_scene
 from flowlight.study.timing import time_per_iteration
 
-SHADOW_KERNELS = ((2, (4, 8)), (3, (6, 18, 26)))  # (dims, kernels) beside the wall and in the open
-GAP_KERNELS = (4, 8)
+SHADOW_KERNELS = tuple(KERNELS.items())  # (dims, kernels) beside the wall and in the open: every kernel
+GAP_KERNELS = KERNELS[2]  # the zigzag wall is 2D
 
 
 def _shadow_edge(profile: Profile, dims: int) -> int:

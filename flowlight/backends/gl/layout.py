@@ -13,6 +13,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from flowlight.model.atlas import atlas_columns
+from flowlight.model.config import HALO
+from flowlight.model.errors import FlowlightError
+
+GUTTER = 1
+"""Texels of gutter around every tile (and, packed, one texel of four cells along x):
+the shaders read a neighbour at most one texel away, so this layout holds the one-cell
+halo of :data:`flowlight.model.config.HALO` and no wider one (:meth:`Layout.of` checks)."""
 
 
 @dataclass(frozen=True)
@@ -32,6 +39,8 @@ class Layout:
 
     @classmethod
     def of(cls, grid: tuple[int, ...], packed: bool, phases: int = 2) -> "Layout":
+        if HALO != GUTTER:
+            raise FlowlightError(f"gl: the layout's {GUTTER}-texel gutter cannot hold a {HALO}-cell halo")
         nz, ny, nx = (1,) + grid if len(grid) == 2 else grid
         tiles = 1 if len(grid) == 2 else nz + 2
         cols = atlas_columns(tiles)

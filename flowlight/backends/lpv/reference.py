@@ -12,6 +12,7 @@ import numpy as np
 
 from flowlight.backends.lpv import register_lpv
 from flowlight.backends.lpv.base import LpvBackend
+from flowlight.model.config import fill_clamp_halo, interior, padded_shape
 from flowlight.model.errors import FlowlightError
 from flowlight.model.lpv import LpvConfig
 from flowlight.model.scene import Scene
@@ -31,15 +32,15 @@ class NumpyLpvBackend(LpvBackend):
         grid = scene.shape
         dims = scene.dims
         m = config.coefficients
-        padded = (scene.channels, m) + tuple(n + 2 for n in grid)
+        padded = (scene.channels, m) + padded_shape(grid)
         self._buffers = [np.zeros(padded, dtype), np.zeros(padded, dtype)]
         self._current = 0
-        self._interior = (slice(None), slice(None)) + tuple(slice(1, n + 1) for n in grid)
+        self._interior = (slice(None), slice(None)) + interior(grid)
         # per face offset: its neighbour slice, numpy axis k, coefficient index a, sign
         self._terms = []
         for o in config.offsets:
             k = next(i for i, step in enumerate(o) if step)
-            nb = tuple(slice(1 + d, n + 1 + d) for d, n in zip(o, grid))
+            nb = interior(grid, o)
             self._terms.append((nb, k, 1 + (dims - 1 - k), -o[k]))
         w = {name: config.weight(name) for name in ("c00", "c0a", "ca0", "caa", "ctt")}
         self._w = w
@@ -66,20 +67,11 @@ class NumpyLpvBackend(LpvBackend):
         if "emission" in fields:
             self._injection = self.injection()
 
-    def _fill_clamp_halo(self, buf: np.ndarray) -> None:
-        for k in range(2, buf.ndim):
-            lo = [slice(None)] * buf.ndim
-            src = list(lo)
-            lo[k], src[k] = 0, 1
-            buf[tuple(lo)] = buf[tuple(src)]
-            lo[k], src[k] = -1, -2
-            buf[tuple(lo)] = buf[tuple(src)]
-
     def _iterate(self) -> None:
         src = self._buffers[self._current]
         dst = self._buffers[1 - self._current]
         if self.config.boundary == "clamp":
-            self._fill_clamp_halo(src)
+            fill_clamp_halo(src, self.scene.dims)
         w = self._w
         s, p, tmp = self._sum, self._p, self._tmp
         m = self.config.coefficients
