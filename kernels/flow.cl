@@ -5,13 +5,14 @@
        L' = T * G             (+ E          with DENSE_EMISSION, or the emit kernel)
 
    The rule is written once, in flow_cell(); the host specialises it with #defines
-   (flowlight/backends/opencl.py, _defines) and everything a scene does not use is
+   (flowlight/backends/opencl/backend.py, _defines) and everything a scene does not use is
    compiled out, never tested per cell:
 
      DIMS            2 or 3
-     KERNEL          4, 8 (2D) or 6, 18, 26 (3D): the neighbour sum is unrolled below
+     KERNEL          the kernel's size (config.KERNELS), for the record
+     NEIGHBOURHOOD(FIRST, NEXT)  its offsets, the neighbour sum unrolled from them
      CHANNELS        1 or 3, one plane per channel
-     BOUNDARY_HALO   dark or sky: the padded light buffers' one-cell halo holds the value
+     BOUNDARY_HALO   dark or sky: the padded light buffers' halo (HALO cells) holds the value
      BOUNDARY_CLAMP  clamp: neighbour coordinates clamped to the grid
      BOUNDARY_SKY    sky with half storage: the halo cannot hold a float32 sky exactly,
                      so neighbours outside the grid are replaced by the sky constant
@@ -23,8 +24,10 @@
                      vstore_half_rte would; computed in float
      USE_DOUBLE      compute and store in double
 
-   Layout: light buffers are planar, shape (C, nz+2, ny+2, nx+2) (2D: (C, ny+2, nx+2)),
-   the interior at +1; transmittance, axis transmittance (d planes) and dense emission
+   Layout: light buffers are planar and padded (padded.h: shape (C, nz+2H, ny+2H, nx+2H),
+   2D (C, ny+2H, nx+2H), the interior at +H, H = HALO = 1); the clamp boundary's
+   neighbour coordinates assume offsets of at most one cell (config.neighbourhood checks
+   every kernel's against HALO); transmittance, axis transmittance (d planes) and dense emission
    (C planes) are planar and unpadded, shape (nz, ny, nx). */
 
 #pragma OPENCL FP_CONTRACT OFF
@@ -87,28 +90,14 @@ typedef real store_t;
 #error "CHANNELS must be 1 or 3"
 #endif
 
-/* The neighbourhood K as (dz, dy, dx), lexicographic over (-1, 0, 1)^d in numpy axis
-   order (config.neighbourhood); the first offset initialises the sum. */
-#if DIMS == 2 && KERNEL == 4
-#define NEIGHBOUR_SUM FIRST(0,-1,0) NEXT(0,0,-1) NEXT(0,0,1) NEXT(0,1,0)
-#elif DIMS == 2 && KERNEL == 8
-#define NEIGHBOUR_SUM FIRST(0,-1,-1) NEXT(0,-1,0) NEXT(0,-1,1) NEXT(0,0,-1) NEXT(0,0,1) \
-    NEXT(0,1,-1) NEXT(0,1,0) NEXT(0,1,1)
-#elif DIMS == 3 && KERNEL == 6
-#define NEIGHBOUR_SUM FIRST(-1,0,0) NEXT(0,-1,0) NEXT(0,0,-1) NEXT(0,0,1) NEXT(0,1,0) NEXT(1,0,0)
-#elif DIMS == 3 && KERNEL == 18
-#define NEIGHBOUR_SUM FIRST(-1,-1,0) NEXT(-1,0,-1) NEXT(-1,0,0) NEXT(-1,0,1) NEXT(-1,1,0) \
-    NEXT(0,-1,-1) NEXT(0,-1,0) NEXT(0,-1,1) NEXT(0,0,-1) NEXT(0,0,1) NEXT(0,1,-1) NEXT(0,1,0) \
-    NEXT(0,1,1) NEXT(1,-1,0) NEXT(1,0,-1) NEXT(1,0,0) NEXT(1,0,1) NEXT(1,1,0)
-#elif DIMS == 3 && KERNEL == 26
-#define NEIGHBOUR_SUM FIRST(-1,-1,-1) NEXT(-1,-1,0) NEXT(-1,-1,1) NEXT(-1,0,-1) NEXT(-1,0,0) \
-    NEXT(-1,0,1) NEXT(-1,1,-1) NEXT(-1,1,0) NEXT(-1,1,1) NEXT(0,-1,-1) NEXT(0,-1,0) \
-    NEXT(0,-1,1) NEXT(0,0,-1) NEXT(0,0,1) NEXT(0,1,-1) NEXT(0,1,0) NEXT(0,1,1) \
-    NEXT(1,-1,-1) NEXT(1,-1,0) NEXT(1,-1,1) NEXT(1,0,-1) NEXT(1,0,0) NEXT(1,0,1) \
-    NEXT(1,1,-1) NEXT(1,1,0) NEXT(1,1,1)
-#else
-#error "no such DIMS/KERNEL pair"
+/* The neighbourhood K, from the host's list macro NEIGHBOURHOOD(FIRST, NEXT) (config
+   .neighbour_list): FIRST(dz, dy, dx) for the first offset of config.offsets, then
+   NEXT(dz, dy, dx) for each other in their order (DESIGN.md's, lexicographic in numpy
+   axis order), so the sum rounds as the reference's s = t_0; s = s + t_k. */
+#ifndef NEIGHBOURHOOD
+#error "the host passes the kernel's offsets as NEIGHBOURHOOD(FIRST, NEXT)"
 #endif
+#define NEIGHBOUR_SUM NEIGHBOURHOOD(FIRST, NEXT)
 
 /* A compile-time choice by the sign of an offset component (folded by the compiler). */
 #define PICK(d, minus, zero, plus) ((d) < 0 ? (minus) : (d) > 0 ? (plus) : (zero))
@@ -169,25 +158,23 @@ typedef real store_t;
 inline __attribute__((always_inline)) void flow_cell(RULE_ARGS, const int x, const int y, const int z,
                       const bool emit, const real e0, const real e1, const real e2)
 {
-    const int SY = nx + 2;
+    const int SY = PADDED_SY(nx);
+    const int P = PADDED_PLANE(nx, ny, nz);
+    const int ip = PADDED_INDEX(x, y, z, nx, ny);
 #if DIMS == 3
-    const int SZ = SY * (ny + 2);
-    const int P = SZ * (nz + 2);
-    const int ip = (z + 1) * SZ + (y + 1) * SY + (x + 1);
+    const int SZ = PADDED_SZ(nx, ny);
     const int j = (z * ny + y) * nx + x;
     const int N = nx * ny * nz;
 #else
     const int SZ = 0;
-    const int P = SY * (ny + 2);
-    const int ip = (y + 1) * SY + (x + 1);
     const int j = y * nx + x;
     const int N = nx * ny;
 #endif
 #ifdef BOUNDARY_CLAMP
-    const int xm = max(x - 1, 0) + 1, xc = x + 1, xp = min(x + 1, nx - 1) + 1;
-    const int ym = (max(y - 1, 0) + 1) * SY, yc = (y + 1) * SY, yp = (min(y + 1, ny - 1) + 1) * SY;
+    const int xm = max(x - 1, 0) + HALO, xc = x + HALO, xp = min(x + 1, nx - 1) + HALO;
+    const int ym = (max(y - 1, 0) + HALO) * SY, yc = (y + HALO) * SY, yp = (min(y + 1, ny - 1) + HALO) * SY;
 #if DIMS == 3
-    const int zm = (max(z - 1, 0) + 1) * SZ, zc = (z + 1) * SZ, zp = (min(z + 1, nz - 1) + 1) * SZ;
+    const int zm = (max(z - 1, 0) + HALO) * SZ, zc = (z + HALO) * SZ, zp = (min(z + 1, nz - 1) + HALO) * SZ;
 #else
     const int zm = 0, zc = 0, zp = 0;
 #endif
@@ -253,14 +240,12 @@ kernel void emit_add(global store_t* restrict dst, global const int* restrict ce
 #if DIMS == 3
     const int y = (cell / nx) % ny;
     const int z = cell / (nx * ny);
-    const int SZ = (nx + 2) * (ny + 2);
-    const int P = SZ * (nz + 2);
-    const int ip = (z + 1) * SZ + (y + 1) * (nx + 2) + (x + 1);
 #else
     const int y = cell / nx;
-    const int P = (nx + 2) * (ny + 2);
-    const int ip = (y + 1) * (nx + 2) + (x + 1);
+    const int z = 0;
 #endif
+    const int P = PADDED_PLANE(nx, ny, nz);
+    const int ip = PADDED_INDEX(x, y, z, nx, ny);
     for (int ch = 0; ch < CHANNELS; ++ch)
         STORE(dst, (size_t)ch * P + ip, (real)LOAD(dst, (size_t)ch * P + ip) + colours[k * CHANNELS + ch]);
 }

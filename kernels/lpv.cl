@@ -17,13 +17,13 @@
 
      DIMS            2 or 3;  CHANNELS  1 or 3
      BOUNDARY_CLAMP  neighbour coordinates clamped to the grid; otherwise the padded
-                     buffers' one-cell halo holds the boundary value (dark: 0; sky:
+                     buffers' halo (HALO cells) holds the boundary value (dark: 0; sky:
                      K0 * sky in coefficient 0)
      AXIS            axis transmittance, one plane per numpy axis
      USE_DOUBLE      compute and store in double
 
    Layout: coefficients planar, plane (ch * (DIMS + 1) + i) of the padded grid
-   (nz+2, ny+2, nx+2), interior at +1; transmittance, axis and injection J planar and
+   (padded.h: (nz+2H, ny+2H, nx+2H), interior at +H, H = HALO); transmittance, axis and injection J planar and
    unpadded (J: plane ch * (DIMS + 1) + i). */
 
 #pragma OPENCL FP_CONTRACT OFF
@@ -124,27 +124,25 @@ kernel void lpv(global const real* restrict src, global real* restrict dst,
 {
     const int x = get_global_id(0);
     const int y = get_global_id(1);
-    const int SY = nx + 2;
+    const int SY = PADDED_SY(nx);
 #if DIMS == 3
     const int z = get_global_id(2);
-    const int SZ = SY * (ny + 2);
-    const int P = SZ * (nz + 2);
-    const int ip = (z + 1) * SZ + (y + 1) * SY + (x + 1);
+    const int SZ = PADDED_SZ(nx, ny);
     const int j = (z * ny + y) * nx + x;
     const int N = nx * ny * nz;
 #else
     const int z = 0;
     const int SZ = 0;
-    const int P = SY * (ny + 2);
-    const int ip = (y + 1) * SY + (x + 1);
     const int j = y * nx + x;
     const int N = nx * ny;
 #endif
+    const int P = PADDED_PLANE(nx, ny, nz);
+    const int ip = PADDED_INDEX(x, y, z, nx, ny);
 #ifdef BOUNDARY_CLAMP
-    const int xm = max(x - 1, 0) + 1, xc = x + 1, xp = min(x + 1, nx - 1) + 1;
-    const int ym = (max(y - 1, 0) + 1) * SY, yc = (y + 1) * SY, yp = (min(y + 1, ny - 1) + 1) * SY;
+    const int xm = max(x - 1, 0) + HALO, xc = x + HALO, xp = min(x + 1, nx - 1) + HALO;
+    const int ym = (max(y - 1, 0) + HALO) * SY, yc = (y + HALO) * SY, yp = (min(y + 1, ny - 1) + HALO) * SY;
 #if DIMS == 3
-    const int zm = (max(z - 1, 0) + 1) * SZ, zc = (z + 1) * SZ, zp = (min(z + 1, nz - 1) + 1) * SZ;
+    const int zm = (max(z - 1, 0) + HALO) * SZ, zc = (z + HALO) * SZ, zp = (min(z + 1, nz - 1) + HALO) * SZ;
 #else
     const int zm = 0, zc = 0, zp = 0;
 #endif

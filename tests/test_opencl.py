@@ -20,6 +20,7 @@ from flowlight.backends import opencl
 from flowlight.backends.opencl import backend as opencl_backend
 from flowlight.backends.reference import NumpyBackend
 from flowlight.backends.opencl import OpenCLBackend, OpenCLOptions
+from flowlight.model import config
 from flowlight.model.compare import compare
 from flowlight.model.errors import BackendUnavailableError, FlowlightError
 
@@ -61,7 +62,7 @@ def test_reproduces_vector(case, scene, expected, sparse, options, float_atol):
 
 # ------------------------------------------------------------------ the matrix
 SHAPES = {2: (10, 13), 3: (5, 6, 7)}
-KERNELS = [(2, 4), (2, 8), (3, 6), (3, 18), (3, 26)]
+KERNELS = [(dims, kernel) for dims, kernels in config.KERNELS.items() for kernel in kernels]
 BOUNDARIES = ("dark", "clamp", "sky")
 
 
@@ -335,13 +336,15 @@ def test_explicit_local_size_gives_the_same_light(cl_context, float_atol):
 
 
 def test_specialised_source_keeps_the_contract(options):
-    """The kernel is compiled without fused multiply-add, with a #line marker so that
-    compiler messages point into kernels/flow.cl, and a bad specialisation fails with a
-    clear error rather than a wrong kernel."""
-    from flowlight import resources
+    """The kernel is compiled without fused multiply-add, after the shared padded
+    index, with #line markers so that compiler messages point into kernels/padded.h
+    and kernels/flow.cl, and a bad specialisation fails with a clear error rather than
+    a wrong kernel."""
+    from flowlight.backends.opencl.program import program_source
 
-    text = resources.specialised_source("kernels", "flow.cl", {"DIMS": 3, "KERNEL": 26, "CHANNELS": 3})
-    assert '#line 1 "flow.cl"' in text
+    text = program_source({"DIMS": 3, "KERNEL": 26, "CHANNELS": 3})
+    assert text.index('#line 1 "padded.h"') < text.index("#define PADDED_INDEX") < text.index('#line 1 "flow.cl"')
+    assert "#define HALO 1" in text
     assert "#pragma OPENCL FP_CONTRACT OFF" in text
     with pytest.raises(BackendUnavailableError, match="flow.cl failed to build"):
         opencl.build_program(options.context, {"DIMS": 2, "KERNEL": 26, "CHANNELS": 1})

@@ -1,5 +1,6 @@
 """The LPV on OpenCL: ``kernels/lpv.cl`` through PyOpenCL (PoCL's CPU device by default),
-with the flow backend's options and device choice (:class:`OpenCLOptions`).
+with the flow backend's options, device set-up (:func:`~flowlight.backends.opencl.device.open_device`)
+and build path (:func:`~flowlight.backends.opencl.program.build_program`).
 
 Two planar padded coefficient buffers (one plane per channel and coefficient, a halo
 holding the dark or sky value), ``step(n)`` queues n launches swapping the pair; the
@@ -9,39 +10,19 @@ transmittance, axis transmittance and the injection J (computed on the host,
 
 from __future__ import annotations
 
-import threading
-
 import numpy as np
 
-from flowlight import resources
 from flowlight.backends.lpv import register_lpv
 from flowlight.backends.lpv.base import LpvBackend
-from flowlight.backends.opencl.backend import OpenCLOptions, _default_local_size
-from flowlight.backends.opencl.device import check_precision, select_device
-from flowlight.model.errors import BackendUnavailableError, FlowlightError
+from flowlight.backends.opencl.backend import OpenCLOptions
+from flowlight.backends.opencl.device import open_device, work_group
+from flowlight.backends.opencl.program import build_program
+from flowlight.model.config import interior, padded_shape
+from flowlight.model.errors import FlowlightError
 from flowlight.model.lpv import LpvConfig
 from flowlight.model.scene import Scene
 
 import pyopencl as cl
-
-_PROGRAMS: dict[tuple, object] = {}
-_LOCK = threading.Lock()
-
-
-def build_lpv_program(context, defines: dict[str, object]):
-    """``kernels/lpv.cl`` specialised by ``defines``, built once per context and
-    specialisation for the life of the process."""
-    key = (context.int_ptr, tuple(sorted(defines.items())))
-    with _LOCK:
-        program = _PROGRAMS.get(key)
-        if program is None:
-            text = resources.specialised_source("kernels", "lpv.cl", defines)
-            try:
-                program = cl.Program(context, text).build(options=["-cl-std=CL1.2"])
-            except cl.RuntimeError as exc:
-                raise BackendUnavailableError(f"opencl: lpv.cl failed to build for {defines}: {exc}") from None
-            _PROGRAMS[key] = program
-    return program
 
 
 @register_lpv
@@ -55,27 +36,14 @@ class OpenCLLpvBackend(LpvBackend):
         if not isinstance(options, OpenCLOptions):
             raise FlowlightError(f"options: expected OpenCLOptions, got {type(options).__name__}")
         super().__init__(scene, config, options)
-        if options.context is not None:
-            self._context = options.context
-            self._device = options.context.devices[0]
-        else:
-            self._device = select_device(options.device)
-            self._context = cl.Context([self._device])
-        check_precision(self._device, config.precision)
-        self._queue = cl.CommandQueue(self._context, self._device)
+        self._device, self._context, self._queue = open_device(options, config.precision)
         self._real = config.compute_dtype
         grid = scene.shape
         self._grid_xyz = tuple(reversed(grid))
         self._planes = scene.channels * config.coefficients
-        self._padded = (self._planes,) + tuple(n + 2 for n in grid)
-        self._interior = (slice(None),) + tuple(slice(1, n + 1) for n in grid)
-        if options.local_size is not None:
-            local = options.local_size
-            if len(local) != config.dims or any(n % l for n, l in zip(self._grid_xyz, local)):
-                raise FlowlightError(f"local_size: {local} must have {config.dims} sizes dividing the grid {self._grid_xyz} (x, y[, z])")
-            self._local = local
-        else:
-            self._local = _default_local_size(self._grid_xyz)
+        self._padded = (self._planes,) + padded_shape(grid)
+        self._interior = (slice(None),) + interior(grid)
+        self._local = work_group(options.local_size, self._grid_xyz, self._device)
         self._buffers = [self._to_device(self._padded_planar(None), writable=True) for _ in range(2)]
         self._current = 0
         self._dummy = cl.Buffer(self._context, cl.mem_flags.READ_ONLY, size=16)
@@ -122,7 +90,7 @@ class OpenCLLpvBackend(LpvBackend):
             defines["AXIS"] = True
         if config.precision == "float64":
             defines["USE_DOUBLE"] = True
-        program = build_lpv_program(self._context, defines)
+        program = build_program(self._context, defines, "lpv.cl")
         nx, ny, nz = (self._grid_xyz + (1,))[:3]
         weights = [config.weight(n) for n in ("c00", "c0a", "ca0", "caa", "ctt")]
         axis = self._axis if self._axis is not None else self._dummy

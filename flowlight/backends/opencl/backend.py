@@ -26,12 +26,12 @@ from typing import Any
 
 import numpy as np
 
-from flowlight.model.config import FlowConfig
+from flowlight.model.config import FlowConfig, interior, neighbour_list, padded_shape
 from flowlight.model.errors import FlowlightError, ResourceLimitError
 from flowlight.model.scene import Scene
 from flowlight.backends import register
 from flowlight.backends.base import Backend
-from flowlight.backends.opencl.device import check_precision, select_device
+from flowlight.backends.opencl.device import open_device, work_group
 from flowlight.backends.opencl.program import build_program
 
 try:
@@ -75,21 +75,6 @@ class OpenCLOptions:
             raise FlowlightError(f"context: {self.context!r} is not a pyopencl.Context")
 
 
-def _largest_divisor(n: int, limit: int) -> int:
-    return max(d for d in range(1, max(1, min(n, limit)) + 1) if n % d == 0)
-
-
-def _default_local_size(grid_xyz: tuple[int, ...], items: int = 256, along_x: int = 128) -> tuple[int, ...]:
-    """Up to ``along_x`` work-items along x, then along y up to ``items`` in all, each a
-    divisor of the grid (OpenCL 1.2 needs the global size to be a multiple of the local
-    size). On PoCL CPU, wide groups along x let the work-item loop vectorise over long
-    rows: (128, 2, 1) measured best at 128^3, (64, 1, 1) about 10-30% slower,
-    (16, 1, 1) 2x slower (benchmarks/local_size_sweep.py, docs/opencl.md)."""
-    lx = _largest_divisor(grid_xyz[0], along_x)
-    ly = _largest_divisor(grid_xyz[1], items // lx)
-    return (lx, ly) + (1,) * (len(grid_xyz) - 2)
-
-
 @register
 class OpenCLBackend(Backend):
     """DESIGN.md's iteration on an OpenCL device (PoCL's CPU device by default)."""
@@ -101,20 +86,13 @@ class OpenCLBackend(Backend):
         if not isinstance(options, OpenCLOptions):
             raise FlowlightError(f"options: expected OpenCLOptions, got {type(options).__name__}")
         super().__init__(scene, config, options)
-        if options.context is not None:
-            self._context = options.context
-            self._device = options.context.devices[0]
-        else:
-            self._device = select_device(options.device)
-            self._context = cl.Context([self._device])
+        self._device, self._context, self._queue = open_device(options, config.precision)
         device = self._device
-        check_precision(device, config.precision)
-        self._queue = cl.CommandQueue(self._context, device)
         self._real = config.compute_dtype
         self._store = config.storage_dtype
         grid = scene.shape
         self._grid_xyz = tuple(reversed(grid))  # OpenCL's (x, y[, z])
-        self._padded = (scene.channels,) + tuple(n + 2 for n in grid)
+        self._padded = (scene.channels,) + padded_shape(grid)
         plane = int(np.prod(self._padded[1:]))
         if plane > 2**31 - 1:
             raise ResourceLimitError(f"scene: {grid} with its halo is beyond the kernel's int32 addressing")
@@ -124,21 +102,8 @@ class OpenCLBackend(Backend):
                 f"scene: a light buffer of {nbytes / 2**20:.0f} MiB is more than {device.name.strip()} "
                 f"allocates at once ({device.max_mem_alloc_size / 2**20:.0f} MiB)"
             )
-        if options.local_size is not None:
-            local = options.local_size
-            if len(local) != config.dims or any(n % l for n, l in zip(self._grid_xyz, local)):
-                raise FlowlightError(
-                    f"local_size: {local} must have {config.dims} sizes dividing the grid {self._grid_xyz} (x, y[, z])"
-                )
-            if int(np.prod(local)) > device.max_work_group_size:
-                raise FlowlightError(
-                    f"local_size: {local} is {int(np.prod(local))} work-items, more than "
-                    f"{device.name.strip()} allows in a group ({device.max_work_group_size})"
-                )
-            self._local = local
-        else:
-            self._local = _default_local_size(self._grid_xyz)
-        self._interior = (slice(None),) + tuple(slice(1, n + 1) for n in grid)
+        self._local = work_group(options.local_size, self._grid_xyz, device)
+        self._interior = (slice(None),) + interior(grid)
         self._halo_value = self._halo()
         empty = self._padded_light(np.zeros(grid + (scene.channels,), self._store))
         self._buffers = [self._to_device(empty, writable=True) for _ in range(2)]
@@ -170,6 +135,7 @@ class OpenCLBackend(Backend):
     def _defines(self, scene: Scene) -> dict[str, object]:
         config = self.config
         defines: dict[str, object] = {"DIMS": config.dims, "KERNEL": config.kernel, "CHANNELS": config.channels}
+        defines.update(neighbour_list(config.offsets))
         if config.boundary == "clamp":
             defines["BOUNDARY_CLAMP"] = True
         elif config.sky is not None and config.precision == "float16":

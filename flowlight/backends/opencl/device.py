@@ -1,7 +1,9 @@
-"""Which OpenCL device the OpenCL backend runs on: discovery (every platform's
-devices), selection (:func:`select_device`: an explicit text, else the environment
-variable ``FLOWLIGHT_OPENCL_DEVICE``, else the first PoCL CPU device) and the check
-that a device can run a precision (:func:`check_precision`).
+"""Which OpenCL device the OpenCL backends (the flow's and the lpv's) run on:
+discovery (every platform's devices), selection (:func:`select_device`: an explicit
+text, else the environment variable ``FLOWLIGHT_OPENCL_DEVICE``, else the first PoCL
+CPU device), the check that a device can run a precision (:func:`check_precision`),
+and the one set-up both backends call (:func:`open_device`: device, context, queue;
+:func:`work_group`: the launch's local size).
 """
 
 from __future__ import annotations
@@ -9,7 +11,9 @@ from __future__ import annotations
 import os
 from typing import Any
 
-from flowlight.model.errors import BackendUnavailableError
+import numpy as np
+
+from flowlight.model.errors import BackendUnavailableError, FlowlightError
 
 try:
     import pyopencl as cl
@@ -102,3 +106,49 @@ def check_precision(device, precision: str) -> None:
         raise BackendUnavailableError(
             f"opencl: {device.name.strip()} has no double precision (cl_khr_fp64); use float32 or another device"
         )
+
+
+def open_device(options, precision: str):
+    """(device, context, queue) for a backend's options (an
+    :class:`~flowlight.backends.opencl.backend.OpenCLOptions`): the options' shared
+    context and its first device, else a new context on the selected device; checked
+    for ``precision`` (:func:`check_precision`)."""
+    if options.context is not None:
+        context = options.context
+        device = context.devices[0]
+    else:
+        device = select_device(options.device)
+        context = cl.Context([device])
+    check_precision(device, precision)
+    return device, context, cl.CommandQueue(context, device)
+
+
+def _largest_divisor(n: int, limit: int) -> int:
+    return max(d for d in range(1, max(1, min(n, limit)) + 1) if n % d == 0)
+
+
+def default_local_size(grid_xyz: tuple[int, ...], items: int = 256, along_x: int = 128) -> tuple[int, ...]:
+    """Up to ``along_x`` work-items along x, then along y up to ``items`` in all, each a
+    divisor of the grid (OpenCL 1.2 needs the global size to be a multiple of the local
+    size). On PoCL CPU, wide groups along x let the work-item loop vectorise over long
+    rows: (128, 2, 1) measured best at 128^3, (64, 1, 1) about 10-30% slower,
+    (16, 1, 1) 2x slower (benchmarks/local_size_sweep.py, docs/opencl.md)."""
+    lx = _largest_divisor(grid_xyz[0], along_x)
+    ly = _largest_divisor(grid_xyz[1], items // lx)
+    return (lx, ly) + (1,) * (len(grid_xyz) - 2)
+
+
+def work_group(local_size: tuple[int, ...] | None, grid_xyz: tuple[int, ...], device) -> tuple[int, ...]:
+    """The local size of a launch over ``grid_xyz`` ((x, y[, z])): ``local_size``
+    checked against the grid and the device, or None for :func:`default_local_size`."""
+    if local_size is None:
+        return default_local_size(grid_xyz)
+    dims = len(grid_xyz)
+    if len(local_size) != dims or any(n % l for n, l in zip(grid_xyz, local_size)):
+        raise FlowlightError(f"local_size: {local_size} must have {dims} sizes dividing the grid {grid_xyz} (x, y[, z])")
+    if int(np.prod(local_size)) > device.max_work_group_size:
+        raise FlowlightError(
+            f"local_size: {local_size} is {int(np.prod(local_size))} work-items, more than "
+            f"{device.name.strip()} allows in a group ({device.max_work_group_size})"
+        )
+    return tuple(local_size)
