@@ -19,14 +19,21 @@
    Defines: DIMS (2, 3), CHANNELS (1, 3), ALBEDO (the scene has an albedo: bounce),
    FURTHER (further bounces: reads the light),
    RECORD_FACES (tests: each face's received light into a buffer (2 DIMS, C, N)).
-   Records: flowlight.model.frame (LIGHT_WIDTH floats a light, OBJECT_WIDTH an object).
+   Records: flowlight.model.frame lays them out and passes the layout as #defines
+   (frame_defines: LIGHT_WIDTH floats a light, OBJECT_WIDTH an object, each field's
+   offset LIGHT_KIND .. OBJECT_B, the kinds LIGHT_POINT .. OBJECT_BOX, COVERAGE_SAMPLES);
+   no offset or kind is written here as a number.
    Everything is float32 (the host reference computes in float64: the tests' tolerance
    says why they still agree). Cells are (x, y, z), z = 0 in 2D; flat j = (z ny + y) nx + x. */
 
 #pragma OPENCL FP_CONTRACT OFF
 
-#define LIGHT_WIDTH 16
-#define OBJECT_WIDTH 8
+#ifndef LIGHT_WIDTH
+#error "the host passes the record layout (flowlight.model.frame.frame_defines)"
+#endif
+/* an object's coverage of a cell: COVERAGE_SAMPLES per axis */
+#define CELL_SAMPLES (DIMS == 3 ? COVERAGE_SAMPLES * COVERAGE_SAMPLES * COVERAGE_SAMPLES \
+                               : COVERAGE_SAMPLES * COVERAGE_SAMPLES)
 #define BLOCKED 1e30f
 #define PI_F 3.14159265358979323846f
 
@@ -40,7 +47,7 @@
 
 /* per-channel light sums r0 .. r2 */
 #define RECEIVED(ch) float r##ch = 0.0f;
-#define ADD(ch) r##ch = r##ch + g * L[7 + ch];
+#define ADD(ch) r##ch = r##ch + g * L[LIGHT_COLOUR + ch];
 
 inline int flat_of(const int3 c, const int nx, const int ny)
 {
@@ -137,9 +144,9 @@ float reaching(global const float* restrict tau, const int nx, const int ny, con
                global const float* restrict L, const float3 q, const int skip, float3* towards,
                const bool facing, const float3 normal)
 {
-    const int kind = (int)L[0];
-    if (kind == 2) { /* sun: from where the ray towards it leaves the grid, first cell counted */
-        const float3 t = (float3)(L[4], L[5], L[6]);
+    const int kind = (int)L[LIGHT_KIND];
+    if (kind == LIGHT_SUN) { /* from where the ray towards it leaves the grid, first cell counted */
+        const float3 t = (float3)(L[LIGHT_DIRECTION], L[LIGHT_DIRECTION + 1], L[LIGHT_DIRECTION + 2]);
         const float3 extent = (float3)(nx, ny, nz);
         const float ex = t.x > 0 ? (extent.x - q.x) / t.x : t.x < 0 ? -q.x / t.x : INFINITY;
         const float ey = t.y > 0 ? (extent.y - q.y) / t.y : t.y < 0 ? -q.y / t.y : INFINITY;
@@ -155,7 +162,7 @@ float reaching(global const float* restrict tau, const int nx, const int ny, con
             return 0.0f;
         return exp(-traverse(tau, nx, ny, nz, source, q, skip, true));
     }
-    const float3 p = (float3)(L[1], L[2], L[3]);
+    const float3 p = (float3)(L[LIGHT_POSITION], L[LIGHT_POSITION + 1], L[LIGHT_POSITION + 2]);
     const float3 delta = q - p;
     const float r = sqrt(delta.x * delta.x + delta.y * delta.y + delta.z * delta.z);
     if (!(r > 0.0f)) {
@@ -170,12 +177,12 @@ float reaching(global const float* restrict tau, const int nx, const int ny, con
     *towards = -delta / r;
     if (facing && !(normal.x * towards->x + normal.y * towards->y + normal.z * towards->z > 0.0f))
         return 0.0f;
-    if (kind == 1) {
-        const float3 axis = (float3)(L[4], L[5], L[6]);
+    if (kind == LIGHT_SPOT) {
+        const float3 axis = (float3)(L[LIGHT_DIRECTION], L[LIGHT_DIRECTION + 1], L[LIGHT_DIRECTION + 2]);
         const float3 out = delta / r;
         const float c = clamp(out.x * axis.x + out.y * axis.y + out.z * axis.z, -1.0f, 1.0f);
         const float angle = degrees(acos(c));
-        spread = spread * clamp((L[10] - angle) / L[11], 0.0f, 1.0f);
+        spread = spread * clamp((L[LIGHT_CONE] - angle) / L[LIGHT_CONE + 1], 0.0f, 1.0f);
     }
     if (spread == 0.0f)
         return 0.0f;
@@ -193,15 +200,17 @@ kernel void objects(global const float* restrict base, global float* restrict tr
     const float3 corner = convert_float3(c);
     for (int k = 0; k < count; ++k) {
         global const float* o = records + k * OBJECT_WIDTH;
-        const float3 a = (float3)(o[2], o[3], o[4]);
-        const float3 b = (float3)(o[5], o[6], o[7]);
-        /* the cell's samples span [corner + 1/8, corner + 7/8] per axis: where that
+        const float3 a = (float3)(o[OBJECT_A], o[OBJECT_A + 1], o[OBJECT_A + 2]);
+        const float3 b = (float3)(o[OBJECT_B], o[OBJECT_B + 1], o[OBJECT_B + 2]);
+        const bool sphere = o[OBJECT_KIND] == (float)OBJECT_SPHERE;
+        /* the cell's samples span [corner + 1/2S, corner + 1 - 1/2S] per axis (S =
+           COVERAGE_SAMPLES; 1/8 and 7/8 for 4): where that
            box lies wholly outside or inside the object, every sample's test has the
            same answer and the count is known without them (for a sphere with a
            relative margin of 1e-4, far above float32's rounding of the distances) */
-        const float3 slo = corner + 0.125f, shi = corner + 0.875f;
+        const float3 slo = corner + 0.5f / COVERAGE_SAMPLES, shi = corner + (1.0f - 0.5f / COVERAGE_SAMPLES);
         int inside = -1;
-        if (o[0] == 0.0f) {
+        if (sphere) {
             const float3 near = clamp(a, slo, shi) - a;
             const float3 far = fmax(fabs(slo - a), fabs(shi - a));
 #if DIMS == 3
@@ -214,28 +223,28 @@ kernel void objects(global const float* restrict base, global float* restrict tr
             if (dn > b.y * 1.0001f + 1e-6f)
                 inside = 0;
             else if (df < b.y * 0.9999f - 1e-6f)
-                inside = DIMS == 3 ? 64 : 16;
+                inside = CELL_SAMPLES;
         } else {
 #if DIMS == 3
             if (any(shi < a) || any(slo > b))
                 inside = 0;
             else if (all(slo >= a) && all(shi <= b))
-                inside = 64;
+                inside = CELL_SAMPLES;
 #else
             if (shi.x < a.x || shi.y < a.y || slo.x > b.x || slo.y > b.y)
                 inside = 0;
             else if (slo.x >= a.x && slo.y >= a.y && shi.x <= b.x && shi.y <= b.y)
-                inside = 16;
+                inside = CELL_SAMPLES;
 #endif
         }
         if (inside < 0) {
         inside = 0;
-        for (int sz = 0; sz < (DIMS == 3 ? 4 : 1); ++sz)
-            for (int sy = 0; sy < 4; ++sy)
-                for (int sx = 0; sx < 4; ++sx) {
-                    const float3 q = corner + (float3)((sx + 0.5f) / 4.0f, (sy + 0.5f) / 4.0f,
-                                                       DIMS == 3 ? (sz + 0.5f) / 4.0f : 0.0f);
-                    if (o[0] == 0.0f) {
+        for (int sz = 0; sz < (DIMS == 3 ? COVERAGE_SAMPLES : 1); ++sz)
+            for (int sy = 0; sy < COVERAGE_SAMPLES; ++sy)
+                for (int sx = 0; sx < COVERAGE_SAMPLES; ++sx) {
+                    const float3 q = corner + (float3)((sx + 0.5f) / COVERAGE_SAMPLES, (sy + 0.5f) / COVERAGE_SAMPLES,
+                                                       DIMS == 3 ? (sz + 0.5f) / COVERAGE_SAMPLES : 0.0f);
+                    if (sphere) {
                         const float3 e = q - a;
 #if DIMS == 3
                         inside += e.x * e.x + e.y * e.y + e.z * e.z <= b.y;
@@ -251,8 +260,8 @@ kernel void objects(global const float* restrict base, global float* restrict tr
                     }
                 }
         }
-        const float cover = (float)inside / (DIMS == 3 ? 64.0f : 16.0f);
-        t = t * (1.0f - cover * o[1]);
+        const float cover = (float)inside / (float)CELL_SAMPLES;
+        t = t * (1.0f - cover * o[OBJECT_OPACITY]);
     }
     transmittance[j] = t;
     tau[j] = t > 0.0f ? -log(t) : BLOCKED;
@@ -352,15 +361,8 @@ inline void emission_at(const int3 c, const bool faces_here,
 #ifdef FURTHER
     {
         /* the light at the start of the frame, from the padded planar light buffer */
-        const int SY = nx + 2;
-#if DIMS == 3
-        const int SZ = SY * (ny + 2);
-        const int P = SZ * (nz + 2);
-        const int ip = (c.z + 1) * SZ + (c.y + 1) * SY + (c.x + 1);
-#else
-        const int P = SY * (ny + 2);
-        const int ip = (c.y + 1) * SY + (c.x + 1);
-#endif
+        const int P = PADDED_PLANE(nx, ny, nz);
+        const int ip = PADDED_INDEX(c.x, c.y, c.z, nx, ny);
 #define FEEDBACK(ch) e##ch = e##ch + fb##ch * light[ch * P + ip];
         FOR_CH(FEEDBACK)
     }

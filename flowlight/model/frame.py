@@ -15,7 +15,8 @@ per frame do not grow with the grid:
 Positions and directions are in (x, y, z) cell units (z = 0 in 2D), as
 :mod:`flowlight.model.objects` and :mod:`flowlight.light.direct` take them. The kernels
 (``kernels/frame.cl``) and shaders (``shaders/flow/frame*.frag``) read the fields at
-these offsets; change both together.
+these offsets through the ``#define``s of :func:`frame_defines`, never as literals, so
+that a field moved or a light kind added here reaches both.
 """
 
 from __future__ import annotations
@@ -44,6 +45,21 @@ OBJECT_FIELDS = {
 }
 OBJECT_WIDTH = 8
 COVERAGE_SAMPLES = 4  # per axis, as flowlight.model.objects.with_objects by default
+
+
+def frame_defines() -> dict[str, int]:
+    """The records' layout as ``#define``s for ``kernels/frame.cl`` and
+    ``shaders/flow/frame*.frag``: ``LIGHT_WIDTH`` and ``OBJECT_WIDTH`` (floats a row),
+    each field's offset (``LIGHT_KIND``, ``LIGHT_POSITION``, ..., ``OBJECT_B``), the kind
+    codes (``LIGHT_POINT``, ``LIGHT_SPOT``, ``LIGHT_SUN``, ``OBJECT_SPHERE``,
+    ``OBJECT_BOX``) and ``COVERAGE_SAMPLES``. The GLSL reads a row as ``WIDTH / 4``
+    vec4s (std140), so both widths stay multiples of 4."""
+    defines = {"LIGHT_WIDTH": LIGHT_WIDTH, "OBJECT_WIDTH": OBJECT_WIDTH, "COVERAGE_SAMPLES": COVERAGE_SAMPLES}
+    for prefix, fields in (("LIGHT", LIGHT_FIELDS), ("OBJECT", OBJECT_FIELDS)):
+        defines.update({f"{prefix}_{name.upper()}": offset for name, offset in fields.items()})
+    defines.update(LIGHT_POINT=LIGHT_POINT, LIGHT_SPOT=LIGHT_SPOT, LIGHT_SUN=LIGHT_SUN)
+    defines.update(OBJECT_SPHERE=OBJECT_SPHERE, OBJECT_BOX=OBJECT_BOX)
+    return defines
 
 
 def _xyz(values, dims: int, what: str) -> np.ndarray:

@@ -1,16 +1,28 @@
 // flowlight: the resident frame's shared part (flow/frame_*.frag): reading a field at
 // any cell of the unpacked atlas, and direct light by the exact grid traversal. The
 // same rules as kernels/frame.cl and the host reference (flowlight.light.traversal,
-// flowlight.light.direct); records as flowlight.model.frame lays them out.
+// flowlight.light.direct); records as flowlight.model.frame lays them out, read through
+// its #defines (frame_defines: LIGHT_WIDTH, the field offsets LIGHT_KIND .. OBJECT_B,
+// the kinds LIGHT_POINT .. OBJECT_BOX, COVERAGE_SAMPLES), never as literal numbers.
 //
-// Defines (besides flow/common.glsl's, from the GL backend): MAX_LIGHTS, MAX_OBJECTS.
+// Defines (besides flow/common.glsl's, from the GL backend): MAX_LIGHTS, MAX_OBJECTS,
+// and model.frame's layout.
 // A fragment computes the PHASES texels (PHASES * i + k, y) of its row, as the flow does.
 #include "flow/common.glsl"
 
 #define BLOCKED 1e30
 #define PI_F 3.14159265358979323846
 
-layout(std140) uniform Lights { vec4 light_rows[4 * MAX_LIGHTS]; };
+#ifndef LIGHT_WIDTH
+#error "the host passes the record layout (flowlight.model.frame.frame_defines)"
+#endif
+
+// A record is WIDTH / 4 vec4s (std140); field f of row k, and three fields from f on.
+#define FIELD_OF(rows, width, k, f) rows[((width) / 4) * (k) + (f) / 4][(f) % 4]
+#define LIGHT_AT(k, f) FIELD_OF(light_rows, LIGHT_WIDTH, k, f)
+#define LIGHT_VEC3(k, f) vec3(LIGHT_AT(k, f), LIGHT_AT(k, (f) + 1), LIGHT_AT(k, (f) + 2))
+
+layout(std140) uniform Lights { vec4 light_rows[(LIGHT_WIDTH / 4) * MAX_LIGHTS]; };
 uniform int nlights;
 
 #if PHASES == 2
@@ -87,10 +99,9 @@ float exact_acos(float x) {
 
 // light k arriving at q, as a factor of its colour; towards: the unit vector to it
 float reaching(int k, vec3 q, int skip, out vec3 towards) {
-    vec4 r0 = light_rows[4 * k], r1 = light_rows[4 * k + 1], r2 = light_rows[4 * k + 2];
-    int kind = int(r0.x);
-    if (kind == 2) {
-        vec3 t = vec3(r1.x, r1.y, r1.z);  // fields 4..6
+    int kind = int(LIGHT_AT(k, LIGHT_KIND));
+    if (kind == LIGHT_SUN) {
+        vec3 t = LIGHT_VEC3(k, LIGHT_DIRECTION);
         const float INF = 1.0 / 0.0;
         vec3 extent = vec3(GRID);
         float ex = t.x > 0.0 ? (extent.x - q.x) / t.x : t.x < 0.0 ? -q.x / t.x : INF;
@@ -104,7 +115,7 @@ float reaching(int k, vec3 q, int skip, out vec3 towards) {
         towards = t;
         return exp(-traverse(source, q, skip, true));
     }
-    vec3 p = r0.yzw;  // fields 1..3
+    vec3 p = LIGHT_VEC3(k, LIGHT_POSITION);
     vec3 delta = q - p;
     float r = sqrt(delta.x * delta.x + delta.y * delta.y + delta.z * delta.z);
     towards = vec3(0.0);
@@ -115,20 +126,19 @@ float reaching(int k, vec3 q, int skip, out vec3 towards) {
     float spread = 1.0 / (2.0 * PI_F * r);
 #endif
     towards = -delta / r;
-    if (kind == 1) {
-        vec3 axis = vec3(r1.x, r1.y, r1.z);
+    if (kind == LIGHT_SPOT) {
+        vec3 axis = LIGHT_VEC3(k, LIGHT_DIRECTION);
         vec3 o = delta / r;
         float c = clamp(o.x * axis.x + o.y * axis.y + o.z * axis.z, -1.0, 1.0);
         float angle = degrees(exact_acos(c));
-        spread *= clamp((r2.z - angle) / r2.w, 0.0, 1.0);  // fields 10, 11
+        spread *= clamp((LIGHT_AT(k, LIGHT_CONE) - angle) / LIGHT_AT(k, LIGHT_CONE + 1), 0.0, 1.0);
     }
     if (spread == 0.0) return 0.0;
     return spread * exp(-traverse(p, q, skip, false));
 }
 
 vec3 light_colour(int k) {
-    vec4 r1 = light_rows[4 * k + 1], r2 = light_rows[4 * k + 2];
-    return vec3(r1.w, r2.x, r2.y);  // fields 7..9
+    return LIGHT_VEC3(k, LIGHT_COLOUR);
 }
 
 bool is_cell(ivec3 c) { return all(greaterThanEqual(c, ivec3(0))) && all(lessThan(c, GRID)); }

@@ -1,9 +1,14 @@
 // flowlight: T = T0 * prod (1 - coverage * opacity) for the dynamic objects (as
-// flowlight.model.objects.with_objects: 4 samples per axis), gutters copied from T0.
+// flowlight.model.objects.with_objects: COVERAGE_SAMPLES per axis), gutters copied from T0.
 #include "flow/frame.glsl"
 
 FIELD_SAMPLERS(base)
-layout(std140) uniform Objects { vec4 object_rows[2 * MAX_OBJECTS]; };
+#define OBJECT_AT(k, f) FIELD_OF(object_rows, OBJECT_WIDTH, k, f)
+#define OBJECT_VEC3(k, f) vec3(OBJECT_AT(k, f), OBJECT_AT(k, (f) + 1), OBJECT_AT(k, (f) + 2))
+#define CELL_SAMPLES (DIMS == 3 ? COVERAGE_SAMPLES * COVERAGE_SAMPLES * COVERAGE_SAMPLES \
+                            : COVERAGE_SAMPLES * COVERAGE_SAMPLES)
+
+layout(std140) uniform Objects { vec4 object_rows[(OBJECT_WIDTH / 4) * MAX_OBJECTS]; };
 uniform int nobjects;
 
 vec4 transmittance_of(int k) {
@@ -13,15 +18,15 @@ vec4 transmittance_of(int k) {
     if (!is_cell(c)) return vec4(t);
     vec3 corner = vec3(c);
     for (int o = 0; o < nobjects; ++o) {
-        vec4 r0 = object_rows[2 * o], r1 = object_rows[2 * o + 1];
-        vec3 a = vec3(r0.z, r0.w, r1.x), b = vec3(r1.y, r1.z, r1.w);  // fields 2..4, 5..7
+        vec3 a = OBJECT_VEC3(o, OBJECT_A), b = OBJECT_VEC3(o, OBJECT_B);
+        bool sphere = OBJECT_AT(o, OBJECT_KIND) == float(OBJECT_SPHERE);
         int inside = 0;
-        for (int sz = 0; sz < (DIMS == 3 ? 4 : 1); ++sz)
-            for (int sy = 0; sy < 4; ++sy)
-                for (int sx = 0; sx < 4; ++sx) {
-                    vec3 q = corner + vec3((float(sx) + 0.5) / 4.0, (float(sy) + 0.5) / 4.0,
-                                           DIMS == 3 ? (float(sz) + 0.5) / 4.0 : 0.0);
-                    if (r0.x == 0.0) {
+        for (int sz = 0; sz < (DIMS == 3 ? COVERAGE_SAMPLES : 1); ++sz)
+            for (int sy = 0; sy < COVERAGE_SAMPLES; ++sy)
+                for (int sx = 0; sx < COVERAGE_SAMPLES; ++sx) {
+                    vec3 q = corner + vec3((float(sx) + 0.5) / float(COVERAGE_SAMPLES), (float(sy) + 0.5) / float(COVERAGE_SAMPLES),
+                                           DIMS == 3 ? (float(sz) + 0.5) / float(COVERAGE_SAMPLES) : 0.0);
+                    if (sphere) {
                         vec3 e = q - a;
 #if DIMS == 3
                         precise float d2 = e.x * e.x + e.y * e.y + e.z * e.z;
@@ -37,8 +42,8 @@ vec4 transmittance_of(int k) {
 #endif
                     }
                 }
-        float cover = float(inside) / (DIMS == 3 ? 64.0 : 16.0);
-        t = t * (1.0 - cover * r0.y);
+        float cover = float(inside) / float(CELL_SAMPLES);
+        t = t * (1.0 - cover * OBJECT_AT(o, OBJECT_OPACITY));
     }
     return vec4(t);
 }

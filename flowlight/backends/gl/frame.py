@@ -18,7 +18,7 @@ import numpy as np
 
 from flowlight.model.atlas import atlas_columns
 from flowlight.model.errors import FlowlightError
-from flowlight.model.frame import LIGHT_WIDTH, OBJECT_WIDTH
+from flowlight.model.frame import LIGHT_WIDTH, OBJECT_WIDTH, frame_defines
 from flowlight.model.scene import Scene
 from flowlight.backends.base import ResidentFrame
 from flowlight.backends.gl import context
@@ -61,7 +61,7 @@ class GLFrame(ResidentFrame):
             self._e_fbo = ctx.framebuffer(color_attachments=list(self._emission))
             self._e_parts = [ctx.framebuffer(color_attachments=[t]) for t in self._emission]
             self._made += [self._t_fbo, self._e_fbo, *self._e_parts]
-            defines = dict(b._defines(scene), MAX_LIGHTS=MAX_LIGHTS, MAX_OBJECTS=MAX_OBJECTS)
+            defines = dict(b._defines(scene), MAX_LIGHTS=MAX_LIGHTS, MAX_OBJECTS=MAX_OBJECTS, **frame_defines())
             if scene.albedo is not None:
                 defines["ALBEDO"] = True
             if further_bounces:

@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from flowlight.model.errors import FlowlightError
-from flowlight.model.frame import LIGHT_WIDTH, OBJECT_WIDTH, exposed_cells, object_bounds
+from flowlight.model.frame import LIGHT_WIDTH, OBJECT_WIDTH, exposed_cells, frame_defines, object_bounds
 from flowlight.model.scene import Scene
 from flowlight.backends.base import ResidentFrame
 from flowlight.backends.opencl.program import build_program
@@ -73,7 +73,7 @@ class OpenCLFrame(ResidentFrame):
         self._nlights = self._nobjects = self._nscratch = 0
         self._object_rows = np.zeros((0, OBJECT_WIDTH), np.float32)
         self._object_bounds = None
-        defines = {"DIMS": scene.dims, "CHANNELS": channels}
+        defines = {"DIMS": scene.dims, "CHANNELS": channels, **frame_defines()}
         if scene.albedo is not None:
             defines["ALBEDO"] = True
         if further_bounces:
