@@ -53,17 +53,7 @@ def lpv_irradiance(coefficients: np.ndarray, points, normals) -> np.ndarray:
     """The irradiance at ``points`` (..., d) in (x, y[, z]) cell units on surfaces with
     unit ``normals`` (same shape, x first), from ``coefficients`` (grid + (C, d + 1), a
     Simulation's ``coefficients``). Returns (..., C) float64."""
-    coefficients = np.asarray(coefficients)
-    dims = coefficients.ndim - 2
-    if dims not in (2, 3) or coefficients.shape[-1] != dims + 1:
-        raise FlowlightError(f"coefficients: expected grid + (C, d + 1), got shape {coefficients.shape}")
-    channels = coefficients.shape[-2]
-    normals = np.asarray(normals, np.float64)
-    points = np.asarray(points, np.float64)
-    if normals.shape != points.shape:
-        raise FlowlightError(f"normals: shape {normals.shape} differs from the points' {points.shape}")
-    flat = coefficients.reshape(coefficients.shape[:-2] + (channels * (dims + 1),))
-    v = interpolate(flat, points).reshape(points.shape[:-1] + (channels, dims + 1))
+    v, normals, dims = _coefficient_samples(coefficients, points, normals, np.float64)
     w0, w1 = irradiance_weights(dims)
     along = np.einsum("...ci,...i->...c", v[..., 1:], normals)
     return w0 * v[..., 0] - w1 * along
@@ -77,6 +67,8 @@ def shading_weights(dims: int) -> tuple[float, float]:
 
 
 def _coefficient_samples(coefficients, points, normals, dtype):
+    """The coefficients interpolated at ``points`` in ``dtype`` (grid + (C, d + 1) ->
+    (..., C, d + 1)), the normals in ``dtype`` and d; bad shapes a FlowlightError."""
     coefficients = np.asarray(coefficients)
     dims = coefficients.ndim - 2
     if dims not in (2, 3) or coefficients.shape[-1] != dims + 1:

@@ -7,7 +7,6 @@ The flow is the face-neighbour kernel (4 in 2D, 6 in 3D), float32, as the lpv is
 
 from __future__ import annotations
 
-import math
 import time
 from pathlib import Path
 
@@ -23,6 +22,7 @@ from flowlight.solve.simulation import Simulation
 from flowlight.study.formatting import md_table, num, write_chart_png
 from flowlight.study.lpv_models import FACE_KERNEL, MODELS, lpv_light, steady
 from flowlight.study.measures import fit_power, model_error, model_mask
+from flowlight.study.pareto import front_chart, pareto_front
 from flowlight.study.scenes import QUICK, Profile, shadow_scene
 from flowlight.study.timing import iterations_to, time_per_iteration, time_where_available
 
@@ -103,13 +103,7 @@ def _pareto(profile: Profile) -> dict:
         exact = steady_state(scene, kernel=4) if model == "flow" else lpv_light(scene)
         err, _ = model_error(exact, physical, mask)
         points.append({"seconds": time.perf_counter() - start, "error": err.l2, "method": f"{model} direct solve (float64)", "iterations": None})
-    ordered = sorted(points, key=lambda p: (p["seconds"], p["error"]))
-    front, best = [], math.inf
-    for p in ordered:
-        if p["error"] < best:
-            front.append(p)
-            best = p["error"]
-    return dict(n=n, points=points, front=front)
+    return dict(n=n, points=points, front=pareto_front(points))
 
 
 def markdown_lpv_cost(data: dict, profile: Profile) -> str:
@@ -229,13 +223,6 @@ def _runs(points):
 def chart_lpv_cost(data: dict, profile: Profile, out: Path) -> None:
     """``out/lpv-pareto.png``: every point of both models, time against the error to the
     physical reference, the front dashed."""
-    import altair as alt  # a large import, only needed where charts are drawn
-
     pareto = data["pareto"]
-    base = alt.Chart(alt.Data(values=pareto["points"])).mark_point().encode(
-        x=alt.X("seconds:Q", scale=alt.Scale(type="log"), title="seconds (this machine)"),
-        y=alt.Y("error:Q", scale=alt.Scale(type="log"), title="model error L2 against physical light"),
-        color="method:N",
-    )
-    line = alt.Chart(alt.Data(values=pareto["front"])).mark_line(color="black", strokeDash=[4, 3]).encode(x="seconds:Q", y="error:Q")
-    write_chart_png((base + line).properties(width=520, height=320, title=f"Free-standing wall {pareto['n']}^2: flow and lpv, Pareto front dashed"), out / "lpv-pareto.png")
+    front_chart(pareto, "model error L2 against physical light", f"Free-standing wall {pareto['n']}^2: flow and lpv, Pareto front dashed",
+                out / "lpv-pareto.png")

@@ -51,13 +51,18 @@ def measure_pareto(profile: Profile) -> dict:
     steady_state(scene, kernel=4)
     points.append({"seconds": time.perf_counter() - start, "error": 1e-12, "method": "direct solve (float64)"})
     points = [p for p in points if p["error"] > 0]
-    ordered = sorted(points, key=lambda p: (p["seconds"], p["error"]))
+    return dict(points=points, front=pareto_front(points))
+
+
+def pareto_front(points: list) -> list:
+    """The points (dicts with ``seconds`` and ``error``) that no other point beats in
+    both, by time."""
     front, best = [], math.inf
-    for p in ordered:
+    for p in sorted(points, key=lambda p: (p["seconds"], p["error"])):
         if p["error"] < best:
             front.append(p)
             best = p["error"]
-    return dict(points=points, front=front)
+    return front
 
 
 def markdown_pareto(data: dict, profile: Profile) -> str:
@@ -84,12 +89,18 @@ def markdown_pareto(data: dict, profile: Profile) -> str:
 
 def chart_pareto(data: dict, profile: Profile, out: Path) -> None:
     """``out/pareto.png``: every point, time against error on log axes, the front dashed."""
+    front_chart(data, "convergence error (rel. max)", f"Room {profile.curve}^2: time against error, Pareto front dashed", out / "pareto.png")
+
+
+def front_chart(data: dict, error_title: str, title: str, path: Path) -> None:
+    """``path``: ``data["points"]`` (seconds, error, method), time against error on log
+    axes, ``data["front"]`` dashed."""
     import altair as alt  # a large import, only needed where charts are drawn
 
     base = alt.Chart(alt.Data(values=data["points"])).mark_point().encode(
         x=alt.X("seconds:Q", scale=alt.Scale(type="log"), title="seconds (this machine)"),
-        y=alt.Y("error:Q", scale=alt.Scale(type="log"), title="convergence error (rel. max)"),
+        y=alt.Y("error:Q", scale=alt.Scale(type="log"), title=error_title),
         color="method:N",
     )
     line = alt.Chart(alt.Data(values=data["front"])).mark_line(color="black", strokeDash=[4, 3]).encode(x="seconds:Q", y="error:Q")
-    write_chart_png((base + line).properties(width=520, height=320, title=f"Room {profile.curve}^2: time against error, Pareto front dashed"), out / "pareto.png")
+    write_chart_png((base + line).properties(width=520, height=320, title=title), path)
