@@ -19,6 +19,26 @@ import numpy as np
 from flowlight.render.surfaces import Surfaces
 
 
+def set_uniform(program, name: str, value) -> None:
+    """``program[name] = value`` where the program has that uniform (a specialisation
+    may have compiled it out)."""
+    if name in program:
+        program[name].value = value
+
+
+def bind_volume(program, volume, fudge: float | None = None) -> None:
+    """A volume texture ``(texture, grid (nx, ny, nz), columns)`` on unit 0 for a program
+    that reads it with ``render/sample_volume.glsl`` (``u_volume``, ``u_grid``,
+    ``u_columns``), and the normal rule's ``fudge`` where given."""
+    texture, grid, columns = volume
+    texture.use(0)
+    program["u_volume"].value = 0
+    set_uniform(program, "u_grid", tuple(grid))
+    set_uniform(program, "u_columns", int(columns))
+    if fudge is not None:
+        set_uniform(program, "u_fudge", float(fudge))
+
+
 class VolumeProbes:
     """Sampling a volume texture on a :class:`~flowlight.render.renderer.Renderer`'s
     context. The surfaces whose colours are written are uploaded once and kept (by
@@ -30,23 +50,15 @@ class VolumeProbes:
         self.ctx = renderer.ctx
         self._surfaces: dict[int, tuple] = {}  # id -> (surfaces, vertex array, buffers, result)
 
-    def _bind(self, program, volume, fudge: float) -> None:
-        texture, grid, columns = volume
-        texture.use(0)
-        program["u_volume"].value = 0
-        for name, value in (("u_grid", tuple(grid)), ("u_columns", int(columns)), ("u_fudge", float(fudge))):
-            if name in program:
-                program[name].value = value
-
     def _transform(self, vao, target, count: int) -> None:
         import moderngl
 
         previous = self.ctx.fbo
-        self.renderer._scratch.use()  # a draw needs a framebuffer bound, even with rasterisation off
+        self.renderer.scratch.use()  # a draw needs a framebuffer bound, even with rasterisation off
         try:
             vao.transform(target, mode=moderngl.POINTS, vertices=count)
         finally:
-            self.renderer._restore(previous)  # the caller's framebuffer (the window's screen) bound again
+            self.renderer.restore(previous)  # the caller's framebuffer (the window's screen) bound again
 
     def _upload(self, program, surfaces: Surfaces) -> tuple:
         """A vertex array of ``surfaces``' attributes that ``program`` reads, and its buffers."""
@@ -75,7 +87,7 @@ class VolumeProbes:
                 entry = (surfaces, vao, buffers, result)
                 self._surfaces[id(surfaces)] = entry
             _, vao, _, result = entry
-            self._bind(program, volume, fudge)
+            bind_volume(program, volume, fudge)
             target = result if into is None else into
             self._transform(vao, target, len(surfaces.positions))
             return target
@@ -94,7 +106,7 @@ class VolumeProbes:
             vao, made = self._upload(program, surfaces)
             made = [vao, *made, self.ctx.buffer(reserve=max(1, n) * 12)]
             try:
-                self._bind(program, volume, fudge)
+                bind_volume(program, volume, fudge)
                 self._transform(vao, made[-1], n)
                 return np.frombuffer(made[-1].read(), np.float32).reshape(-1, 3)[:n].copy()
             finally:
@@ -113,7 +125,7 @@ class VolumeProbes:
             result = self.ctx.buffer(reserve=max(1, len(points)) * 12)
             made.append(result)
             try:
-                self._bind(program, volume, fudge)
+                bind_volume(program, volume, fudge)
                 self._transform(made[2], result, len(points))
                 return np.frombuffer(result.read(), np.float32).reshape(-1, 3)[: len(points)].copy()
             finally:

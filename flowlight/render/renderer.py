@@ -32,27 +32,21 @@ import functools
 
 import numpy as np
 
-from flowlight import resources
+from flowlight.backends.gl import context as gl_context
 from flowlight.io.images import WALL_COLOUR
 from flowlight.light import fixedfunction
-from flowlight.light.lpv_sampling import lpv_vertex_colours, shading_weights
+from flowlight.light.lpv_sampling import shading_weights
 from flowlight.model.atlas import atlas_columns, to_atlas
 from flowlight.model.errors import FlowlightError
 from flowlight.render.camera import Camera
+from flowlight.render.drawer import BACKGROUND, FIXED_FUNCTION, MeshDrawer
 from flowlight.render.meshes import wall_outlines
-from flowlight.render.surfaces import Surfaces, as_rgb, outline_2d, static_vertex_colours
+from flowlight.render.probes import bind_volume, set_uniform
+from flowlight.render.surfaces import Surfaces, as_rgb, outline_2d
 
 WALL_LINE_COLOUR = (0.92, 0.92, 0.88)  # display space, 2D outlines
 OBJECT_LINE_COLOUR = (1.0, 0.8, 0.2)
-BACKGROUND = (0.0, 0.0, 0.0)
 GLSL_VERSION = "#version 430"
-
-# The fixed-function mode's programs, (vertex, fragment, defines): what draw_3d draws
-# with, and what the tests hold to the mode's limits (no volume read, eight lights).
-FIXED_FUNCTION = {
-    "static": ("render/ff_static.vert", "render/ff.frag", {}),
-    "object": ("render/ff_object.vert", "render/ff.frag", {"MAX_LIGHTS": fixedfunction.MAX_LIGHTS}),
-}
 
 
 def _gl():
@@ -92,7 +86,6 @@ class Renderer:
     def __init__(self, ctx=None):
         self._owns_context = ctx is None
         self.ctx = ctx if ctx is not None else create_context()
-        self._programs = {}
         self._depth = 0
         with self.ctx:
             self._init_gl()
@@ -115,14 +108,15 @@ class Renderer:
     def _init_gl(self):
         # a headless EGL context has no complete default framebuffer, and a draw, even
         # a transform feedback one with rasterisation off, needs one bound
-        self._scratch = self.ctx.simple_framebuffer((1, 1))
+        self.scratch = self.ctx.simple_framebuffer((1, 1))
+        """A 1x1 framebuffer to bind for a draw that rasterises nothing (transform feedback)."""
 
     @_current
     def program(self, vertex: str, fragment: str | None = None, defines: dict | None = None, varyings=()):
-        key = (vertex, fragment, tuple(sorted((defines or {}).items())), tuple(varyings))
-        if key not in self._programs:
-            self._programs[key] = resources.glsl_program(self.ctx, vertex, fragment, version=GLSL_VERSION, defines=defines, varyings=varyings)
-        return self._programs[key]
+        """The program of ``shaders/`` stages under ``#version 430``, from the context's
+        one program cache (:func:`flowlight.backends.gl.context.program`: shared with
+        everything else that draws on this context, released with it)."""
+        return gl_context.program(self.ctx, vertex, fragment, defines, varyings=varyings, version=GLSL_VERSION)
 
     def fixed_function_program(self, kind: str, varyings=()):
         """The fixed-function program ``kind`` (``static`` or ``object``, see
@@ -188,22 +182,25 @@ class Renderer:
         texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
         return texture, (nx, ny, nz), columns
 
-    def _lpv_program(self, vertex: str, coefficients, textures, grid, columns):
-        """The lpv per-pixel fragment program with ``vertex``, its coefficient textures
-        bound (units 1, 2, 3) and its uniforms set."""
+    def lpv_program(self, vertex: str, coefficients):
+        """The lpv per-pixel program (``render/lpv_pixel.frag``) with ``vertex`` for
+        ``coefficients`` (grid + (C, d + 1))."""
         coefficients = np.asarray(coefficients)
-        dims = coefficients.ndim - 2
-        channels = coefficients.shape[-2]
-        program = self.program(vertex, "render/lpv_pixel.frag", defines={"DIMS": dims, "CHANNELS": channels})
+        return self.program(vertex, "render/lpv_pixel.frag", defines={"DIMS": coefficients.ndim - 2, "CHANNELS": coefficients.shape[-2]})
+
+    @staticmethod
+    def bind_coefficients(program, textures, grid, columns, dims: int = 3) -> None:
+        """The lpv model's coefficient textures (:meth:`upload_coefficients`) bound for a
+        program with ``render/lpv_pixel.frag`` (units 1, 2, 3), its uniforms set for a
+        ``dims``-dimensional volume."""
         for unit, (name, texture) in enumerate(zip(("u_lpv_red", "u_lpv_green", "u_lpv_blue"), textures), start=1):
             texture.use(unit)
             program[name].value = unit
         r0, r1 = shading_weights(dims)
-        self._set(program, "u_lpv_r0", float(np.float32(r0)))
-        self._set(program, "u_lpv_r1", float(np.float32(r1)))
-        self._set(program, "u_grid", grid)
-        self._set(program, "u_columns", columns)
-        return program
+        set_uniform(program, "u_lpv_r0", float(np.float32(r0)))
+        set_uniform(program, "u_lpv_r1", float(np.float32(r1)))
+        set_uniform(program, "u_grid", grid)
+        set_uniform(program, "u_columns", columns)
 
     def _buffer(self, array, dtype="f4"):
         return self.ctx.buffer(np.ascontiguousarray(array, dtype=dtype).tobytes())
@@ -229,10 +226,10 @@ class Renderer:
         depth = self.ctx.depth_renderbuffer(size)
         return self.ctx.framebuffer(color_attachments=textures, depth_attachment=depth), textures + [depth]
 
-    def _restore(self, previous):
+    def restore(self, previous):
         """Bind back what was bound before a draw (the window's screen when a context is
         passed in), so the caller's state survives and our framebuffer is unbound."""
-        (previous if previous is not None else self._scratch).use()
+        (previous if previous is not None else self.scratch).use()
 
     @staticmethod
     def _read(fbo, size):
@@ -241,11 +238,6 @@ class Renderer:
             data = np.frombuffer(fbo.read(attachment=attachment, components=4, dtype="f4"), np.float32)
             out.append(np.flipud(data.reshape(size[1], size[0], 4)).copy())  # row 0 at the top
         return out
-
-    @staticmethod
-    def _set(program, name, value):
-        if name in program:
-            program[name].value = value
 
     # -- sampling points (tests, cross-checks)
     @_current
@@ -263,12 +255,8 @@ class Renderer:
         vao, buffers = self._vao(program, {"in_point": points, "in_normal": normals})
         result = self.ctx.buffer(reserve=max(1, len(points)) * 12)
         try:
-            program["u_volume"].value = 0
-            self._set(program, "u_grid", grid)
-            self._set(program, "u_columns", columns)
-            self._set(program, "u_fudge", float(fudge))
-            texture.use(0)
-            self._scratch.use()
+            bind_volume(program, (texture, grid, columns), fudge)
+            self.scratch.use()
             vao.transform(result, mode=_gl().POINTS, vertices=len(points))
             return np.frombuffer(result.read(), np.float32).reshape(-1, 3)[: len(points)].copy()
         finally:
@@ -284,7 +272,7 @@ class Renderer:
         result = self.ctx.buffer(reserve=len(surfaces.positions) * 12)
         try:
             self.set_lights(program, lights, surfaces.albedo[0])
-            self._scratch.use()
+            self.scratch.use()
             vao.transform(result, mode=_gl().POINTS, vertices=len(surfaces.positions))
             return np.frombuffer(result.read(), np.float32).reshape(-1, 3).copy()
         finally:
@@ -302,7 +290,8 @@ class Renderer:
         lpv_textures = []
         if coefficients is not None:
             lpv_textures, grid, columns = self.upload_coefficients(coefficients)
-            program = self._lpv_program("render/probe.vert", coefficients, lpv_textures, grid, columns)
+            program = self.lpv_program("render/probe.vert", coefficients)
+            self.bind_coefficients(program, lpv_textures, grid, columns, np.ndim(coefficients) - 2)
             texture = None
         else:
             program = self.program("render/probe.vert", "render/pixel.frag", defines={"DIMS": 3})
@@ -318,19 +307,15 @@ class Renderer:
             fbo.clear(0.0, 0.0, 0.0, 0.0)
             self.ctx.disable(_gl().DEPTH_TEST | _gl().CULL_FACE)
             if texture is not None:
-                program["u_volume"].value = 0
-                texture.use(0)
-            self._set(program, "u_grid", grid)
-            self._set(program, "u_columns", columns)
-            self._set(program, "u_fudge", float(fudge))
-            self._set(program, "u_exposure", 0.0)
-            self._set(program, "u_object_id", 0.0)
-            self._set(program, "u_probe_size", size)
+                bind_volume(program, (texture, grid, columns), fudge)
+            set_uniform(program, "u_exposure", 0.0)
+            set_uniform(program, "u_object_id", 0.0)
+            set_uniform(program, "u_probe_size", size)
             vao.render(mode=_gl().POINTS, vertices=n)  # no index buffer use: one point per vertex
             linear = np.frombuffer(fbo.read(attachment=1, components=4, dtype="f4"), np.float32).reshape(size[1], size[0], 4)
             return linear.reshape(-1, 4)[:n, :3].copy()
         finally:
-            self._restore(previous)  # never release the bound framebuffer
+            self.restore(previous)  # never release the bound framebuffer
             for obj in buffers + attachments + [vao, fbo] + ([texture] if texture is not None else []) + lpv_textures:
                 obj.release()
 
@@ -350,90 +335,35 @@ class Renderer:
         c = np.zeros((fixedfunction.MAX_LIGHTS, 3), np.float32)
         d[:k] = directions
         c[:k] = as_rgb(np.asarray(lights.colours, np.float64).reshape(k, -1)) if k else 0.0
-        self._set(program, "u_light_count", k)
+        set_uniform(program, "u_light_count", k)
         program["u_light_directions"].write(d.tobytes())
         program["u_light_colours"].write(c.tobytes())
-        self._set(program, "u_ambient", tuple(float(v) for v in as_rgb(np.asarray(lights.ambient, np.float64).reshape(1, -1))[0]))
-        self._set(program, "u_albedo", tuple(float(v) for v in albedo))
+        set_uniform(program, "u_ambient", tuple(float(v) for v in as_rgb(np.asarray(lights.ambient, np.float64).reshape(1, -1))[0]))
+        set_uniform(program, "u_albedo", tuple(float(v) for v in albedo))
 
     # -- whole images
     @_current
     def draw_3d(self, light, walls: Surfaces, objects: list, mode: str, camera: Camera, size, fudge: float, exposure: float, light_sets=None, coefficients=None):
-        """Render walls and objects; returns the four attachments (h, w, 4) float32, row 0
-        at the top: display, linear, position + id, normal + primitive id. With
-        ``coefficients`` (grid + (C, 4)) the lpv model is drawn (``light`` and ``fudge``
-        unused; ``light_sets`` fitted to its shading)."""
-        moderngl = _gl()
-        grid = (light if coefficients is None else np.asarray(coefficients)).shape[:3]
-        matrix = camera.view_projection(grid, size[0] / size[1]).T.astype(np.float32).tobytes()  # column-major
+        """Render walls and objects (their :class:`Surfaces`) through the one 3D draw
+        (:class:`~flowlight.render.drawer.MeshDrawer`) into a framebuffer of ``size``;
+        returns the four attachments (h, w, 4) float32, row 0 at the top: display,
+        linear, position + id, normal + primitive id (alpha 0 where nothing was drawn).
+        With ``coefficients`` (grid + (C, 4)) the lpv model is drawn (``light`` and
+        ``fudge`` unused; ``light_sets`` fitted to its shading)."""
         previous = self.ctx.fbo
         fbo, attachments = self._framebuffer(size)
-        released = list(attachments)
-        texture = None
+        drawer = MeshDrawer(self, walls)
         try:
+            drawer.set_volume(light if coefficients is None else None, coefficients=coefficients)
+            drawer.set_surfaces(objects)
             fbo.use()
-            fbo.clear(*BACKGROUND, 0.0, depth=1.0)
-            self.ctx.enable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
-            self.ctx.front_face = "ccw"
-            self.ctx.cull_face = "back"
-            if mode == "pixel" and coefficients is not None:
-                textures, grid_uniform, columns = self.upload_coefficients(coefficients)
-                released += textures
-                program = self._lpv_program("render/pixel.vert", coefficients, textures, grid_uniform, columns)
-                self._set(program, "u_exposure", float(exposure))
-                program["u_view_projection"].write(matrix)
-                self._draw_surfaces(program, [walls] + objects, released)
-            elif mode == "pixel":
-                program = self.program("render/pixel.vert", "render/pixel.frag", defines={"DIMS": 3})
-                texture, grid_uniform, columns = self.upload_volume(light)
-                released.append(texture)
-                texture.use(0)
-                program["u_volume"].value = 0
-                self._set(program, "u_grid", grid_uniform)
-                self._set(program, "u_columns", columns)
-                self._set(program, "u_fudge", float(fudge))
-                self._set(program, "u_exposure", float(exposure))
-                program["u_view_projection"].write(matrix)
-                self._draw_surfaces(program, [walls] + objects, released)
-            else:
-                static = self.fixed_function_program("static")
-                static["u_view_projection"].write(matrix)
-                self._set(static, "u_exposure", float(exposure))
-                self._set(static, "u_object_id", 0.0)
-                if len(walls.triangles):
-                    colours = static_vertex_colours(light, walls, fudge) if coefficients is None else lpv_vertex_colours(coefficients, walls)
-                    vao, buffers = self._vao(static, {"in_position": walls.positions, "in_normal": walls.normals, "in_colour": colours}, walls.triangles)
-                    released += buffers + [vao]
-                    vao.render(moderngl.TRIANGLES)
-                dynamic = self.fixed_function_program("object")
-                dynamic["u_view_projection"].write(matrix)
-                self._set(dynamic, "u_exposure", float(exposure))
-                for object_id, (surf, lights) in enumerate(zip(objects, light_sets), start=1):
-                    self.set_lights(dynamic, lights, surf.albedo[0])
-                    self._set(dynamic, "u_object_id", float(object_id))
-                    vao, buffers = self._vao(dynamic, {"in_position": surf.positions, "in_normal": surf.normals}, surf.triangles)
-                    released += buffers + [vao]
-                    vao.render(moderngl.TRIANGLES)
+            drawer.draw((0, 0, *size), camera, mode, fudge, exposure, light_sets=light_sets, alpha=0.0)
             return self._read(fbo, size)
         finally:
-            self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
-            self._restore(previous)  # never release the bound framebuffer
-            for obj in released + [fbo]:
+            self.restore(previous)  # never release the bound framebuffer
+            drawer.release()
+            for obj in attachments + [fbo]:
                 obj.release()
-
-    def _draw_surfaces(self, program, surfaces: list, released: list) -> None:
-        """Draw each of ``surfaces`` with ``program`` (object id: its place in the list)."""
-        for object_id, surf in enumerate(surfaces):
-            if len(surf.triangles) == 0:
-                continue
-            vao, buffers = self._vao(
-                program,
-                {"in_position": surf.positions, "in_normal": surf.normals, "in_albedo": surf.albedo, "in_emission": surf.emission},
-                surf.triangles,
-            )
-            released += buffers + [vao]
-            self._set(program, "u_object_id", float(object_id))
-            vao.render(_gl().TRIANGLES)
 
     @_current
     def draw_2d(self, light, scene, objects: list, size, exposure: float):
@@ -449,44 +379,41 @@ class Renderer:
             field_program = self.program("render/field2d.vert", "render/field2d.frag", defines={"DIMS": 2})
             texture, grid, columns = self.upload_volume(light, scene.transmittance, scene.dense_emission())
             released.append(texture)
-            texture.use(0)
-            field_program["u_volume"].value = 0
-            self._set(field_program, "u_grid", grid)
-            self._set(field_program, "u_columns", columns)
-            self._set(field_program, "u_exposure", float(exposure))
-            self._set(field_program, "u_viewport", (float(size[0]), float(size[1])))
-            self._set(field_program, "u_wall_colour", tuple(float(v) for v in WALL_COLOUR))
-            self._set(field_program, "u_object_id", 0.0)
+            bind_volume(field_program, (texture, grid, columns))
+            set_uniform(field_program, "u_exposure", float(exposure))
+            set_uniform(field_program, "u_viewport", (float(size[0]), float(size[1])))
+            set_uniform(field_program, "u_wall_colour", tuple(float(v) for v in WALL_COLOUR))
+            set_uniform(field_program, "u_object_id", 0.0)
             vao = self.ctx.vertex_array(field_program, [])
             released.append(vao)
             vao.render(moderngl.TRIANGLES, vertices=3)
             lines = self.program("render/lines.vert", "render/lines.frag")
-            self._set(lines, "u_grid_size", (float(grid[0]), float(grid[1])))
+            set_uniform(lines, "u_grid_size", (float(grid[0]), float(grid[1])))
             outlines = [(wall_outlines(scene.transmittance).reshape(-1, 2), WALL_LINE_COLOUR, 1.0)]
             for object_id, obj in enumerate(objects, start=2):
                 outlines.append((outline_2d(obj), OBJECT_LINE_COLOUR, float(object_id)))
             for points, colour, object_id in outlines:
                 if len(points) == 0:
                     continue
-                self._set(lines, "u_colour", colour)
-                self._set(lines, "u_object_id", object_id)
+                set_uniform(lines, "u_colour", colour)
+                set_uniform(lines, "u_object_id", object_id)
                 vao, buffers = self._vao(lines, {"in_point": points})
                 released += buffers + [vao]
                 vao.render(moderngl.LINES)
             return self._read(fbo, size)
         finally:
-            self._restore(previous)  # never release the bound framebuffer
+            self.restore(previous)  # never release the bound framebuffer
             for obj in released + [fbo]:
                 obj.release()
 
-    @_current
     def release(self):
-        for program in self._programs.values():
-            program.release()
-        self._programs.clear()
-        self._scratch.release()
+        """Release what this renderer made, and its context with the context's programs
+        if it made the context; a context passed in keeps its programs (others on it
+        share them) until it is released."""
+        with self.current():
+            self.scratch.release()
         if self._owns_context:
-            self.ctx.release()
+            gl_context.release(self.ctx)
 
 
 _DEFAULT: Renderer | None = None

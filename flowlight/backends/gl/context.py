@@ -3,9 +3,11 @@ per context.
 
 - :func:`create_context`, the one place flowlight makes a headless (EGL) context;
 - :func:`glsl_prelude`, the ``#version`` line the flow shaders are built with;
-- :func:`program`, the compiled flow programs, cached per context, ``#version`` and
-  specialisation (a test session builds hundreds of backends on one context from a
-  few dozen distinct specialisations);
+- :func:`program`, flowlight's one cache of compiled GL programs (the flow's, the
+  renderer's and the view's, the paint demo's), per context and keyed on all that changes
+  the program: the stages, ``#version``, the ``#define``s and the transform feedback
+  varyings (a test session builds hundreds of backends on one context from a few dozen
+  distinct specialisations); :func:`release` releases a context with its programs;
 - :func:`null_framebuffer`, framebuffer 0 of a context, which a backend leaves bound.
 
 This module imports moderngl; where it is missing, importing it raises the
@@ -46,20 +48,46 @@ def create_context(require: int = REQUIRED_GL):
         ) from None
 
 
-# context -> {(#version line, vertex, fragment, defines): program}. The #version line is
-# part of the key: a program built under another prelude is another program.
-_PROGRAMS: "weakref.WeakKeyDictionary[moderngl.Context, dict]" = weakref.WeakKeyDictionary()
+# context -> {(#version line, vertex, fragment, defines, varyings): program}: flowlight's one
+# GL program cache (the GL backends, the renderer, the view, the paint demo). Every part of
+# the key changes the compiled program; a program built under another prelude is another
+# program. A plain dict, not a weak one: each program holds its context, so a weak key
+# would never go; a released context's entry is dropped on the next call instead (its
+# programs went with it).
+_PROGRAMS: dict = {}
 
 
-def program(ctx, vertex: str, fragment: str, defines: dict):
-    """The program of two ``shaders/`` stages for ``defines``, built with
-    :func:`glsl_prelude`'s ``#version`` for ``ctx``, once per context."""
-    version = glsl_prelude(ctx.version_code)
-    key = (version, vertex, fragment, tuple(defines.items()))
+def program(ctx, vertex: str, fragment: str | None, defines: dict | None = None, *, varyings=(), version: str | None = None):
+    """The program of the ``shaders/`` stages ``vertex`` and ``fragment`` (None: the
+    vertex stage alone, for transform feedback of ``varyings``) for ``defines``, built
+    once per context with ``version`` (default :func:`glsl_prelude`'s for ``ctx``).
+    Shared by everything that draws on ``ctx``: never release it; it goes with its
+    context (:func:`release`)."""
+    version = version or glsl_prelude(ctx.version_code)
+    defines = defines or {}
+    key = (version, vertex, fragment, tuple(defines.items()), tuple(varyings))
+    for gone in [c for c in _PROGRAMS if _released(c)]:
+        del _PROGRAMS[gone]
     cache = _PROGRAMS.setdefault(ctx, {})
     if key not in cache:
-        cache[key] = resources.glsl_program(ctx, vertex, fragment, version=version, defines=defines)
+        cache[key] = resources.glsl_program(ctx, vertex, fragment, version=version, defines=defines, varyings=varyings)
     return cache[key]
+
+
+def cached_programs(ctx) -> int:
+    """How many programs :func:`program` holds for ``ctx``."""
+    return len(_PROGRAMS.get(ctx, {}))
+
+
+def _released(ctx) -> bool:
+    return isinstance(ctx.mglo, moderngl.InvalidObject)
+
+
+def release(ctx) -> None:
+    """Release ``ctx`` (for whoever made it) and forget its cached programs, which the
+    GL releases with their context."""
+    _PROGRAMS.pop(ctx, None)
+    ctx.release()
 
 
 _NULL_FRAMEBUFFERS: "weakref.WeakKeyDictionary[moderngl.Context, object]" = weakref.WeakKeyDictionary()
