@@ -792,3 +792,129 @@ def test_cli_renders_the_lpv_model_and_refuses_what_it_lacks(tmp_path, capsys, s
         assert R.main(["builtin:cornell", "--model", "lpv", "--size", "8x8", "--out", str(out)] + extra) == 2
         err = capsys.readouterr().err.strip()
         assert err.startswith(f"flowlight: error: {words}") and "\n" not in err
+
+
+# ------------------------------------------------- the one 3D draw and program cache
+def _drawn_by_the_views_drawer(drawer, size, camera, mode, exposure, light_sets):
+    """One frame of ``drawer`` (a MeshDrawer, the view's SceneDrawer) into a framebuffer
+    like the renderer's, read back as the renderer reads its own: four (h, w, 4) arrays,
+    row 0 at the top. Entered through the drawer's renderer (a nested ``with ctx`` would
+    leave no context current)."""
+    renderer = drawer.renderer
+    with renderer.current():
+        textures = [renderer.ctx.texture(size, 4, dtype="f4") for _ in range(4)]
+        depth = renderer.ctx.depth_renderbuffer(size)
+        fbo = renderer.ctx.framebuffer(color_attachments=textures, depth_attachment=depth)
+        previous = renderer.ctx.fbo
+        try:
+            fbo.use()
+            drawer.draw((0, 0) + size, camera, mode, 1.0, exposure, light_sets=light_sets, alpha=0.0)
+            return [np.flipud(np.frombuffer(fbo.read(attachment=k, components=4, dtype="f4"), np.float32).reshape(size[1], size[0], 4))
+                    for k in range(4)]
+        finally:
+            previous.use()
+            for obj in [fbo, depth, *textures]:
+                obj.release()
+
+
+@pytest.mark.parametrize("mode", ["pixel", "fixed-function"])
+def test_the_views_drawer_draws_the_lpv_volume(renderer, cornell_lpv, mode):
+    """The view's drawer (apps.view.draw.SceneDrawer, meshes made from the objects
+    themselves) given the lpv model's coefficients draws the lpv shading: per pixel the
+    host's float64 shading at each pixel's surface point, fixed-function the Gouraud of
+    the host's lpv vertex colours; and it is ``flowlight render``'s picture bit for bit
+    (one 3D draw: the linear colour, the surface points, the normals and the ids)."""
+    from flowlight.apps.view.draw import SceneDrawer
+    from flowlight.light.lpv_sampling import lpv_vertex_colours
+
+    scene, coefficients = cornell_lpv
+    size = (96, 80)
+    rendered = R.render(scene, coefficients, model="lpv", mode=mode, camera=CAMERA, size=size, objects=OBJECTS, exposure=-1.0, renderer=renderer)
+    drawer = SceneDrawer(renderer.ctx, R.wall_surfaces(scene), renderer=R.Renderer(renderer.ctx))
+    try:
+        drawer.set_volume(coefficients=coefficients)
+        drawer.set_objects(OBJECTS, R.surfaces.OBJECT_ALBEDO)
+        display, linear, position, normal = _drawn_by_the_views_drawer(drawer, size, CAMERA, mode, -1.0, rendered.light_sets)
+    finally:
+        drawer.release()
+    drawn = types.SimpleNamespace(position=position, normal=normal, walls=rendered.walls, objects=rendered.objects)
+    if mode == "pixel":
+        mask, expected, points = _lpv_expected(drawn, coefficients)
+        atol, rtol = LPV_ATOL_SCALE * np.abs(coefficients).max(), SAMPLER_RTOL
+    else:
+        colours = [lpv_vertex_colours(coefficients, rendered.walls)]
+        colours += [R.object_vertex_colours(lights, surf) for lights, surf in zip(rendered.light_sets, rendered.objects)]
+        mask, expected, points = _barycentric_colours(drawn, colours)
+        atol, rtol = GOURAUD_ATOL_SCALE * expected.max(), GOURAUD_ATOL_SCALE
+    ids = position[..., 3].round().astype(int)
+    assert mask.mean() > 0.5 and {1, 2, 3} <= set(np.unique(ids[mask])), "the walls and both objects in view"
+    assert_close(linear[mask][:, :3], expected, atol=atol, rtol=rtol, what=f"lpv {mode} colour through the view's drawer", where=points)
+    for name, mine, theirs in (("linear", linear[..., :3], rendered.linear), ("position", position, rendered.position), ("normal", normal, rendered.normal)):
+        found = compare(mine, theirs)
+        assert found.differing == 0, f"{name}: the view's drawer and flowlight render differ: {found}"
+
+
+def test_the_drawer_keeps_its_meshes_across_frames(renderer, cornell):
+    """An object that stays keeps its mesh (vertex buffers and vertex arrays) frame after
+    frame; one that moves gets a new one, one that goes has its mesh released; the
+    picture of the same frame drawn again is the same."""
+    from flowlight.render.drawer import MeshDrawer
+    from flowlight.render.surfaces import OBJECT_ALBEDO
+
+    scene, light = cornell
+    drawer = MeshDrawer(renderer, R.wall_surfaces(scene))
+    try:
+        drawer.set_volume(light)
+        drawer.set_objects(OBJECTS, OBJECT_ALBEDO)
+        meshes = [drawer.object_mesh(i) for i in range(2)]
+        first = _drawn_by_the_views_drawer(drawer, (48, 40), CAMERA, "pixel", 0.0, None)
+        vaos = [mesh.programs for mesh in meshes]
+        drawer.set_objects(OBJECTS, OBJECT_ALBEDO)
+        again = _drawn_by_the_views_drawer(drawer, (48, 40), CAMERA, "pixel", 0.0, None)
+        assert [drawer.object_mesh(i) for i in range(2)] == meshes and [mesh.programs for mesh in meshes] == vaos == [1, 1]
+        assert all(np.array_equal(a, b) for a, b in zip(first, again)), "the same frame, drawn again"
+        moved = Sphere((9.0, 17.0, 10.0), 3.0)
+        drawer.set_objects([moved, OBJECTS[1]], OBJECT_ALBEDO)
+        assert drawer.object_mesh(0) is not meshes[0] and drawer.object_mesh(1) is meshes[1]
+        assert meshes[0].index is None and not meshes[0].parts, "the moved sphere's old mesh is released"
+        drawer.set_objects([moved], OBJECT_ALBEDO)
+        assert meshes[1].index is None and drawer.object_mesh(1) is None
+    finally:
+        drawer.release()
+
+
+def test_one_program_cache_per_context(renderer):
+    """The renderer's programs are the context's one cache's (backends.gl.context
+    .program), keyed on the stages, the #version, the defines and the varyings; a
+    renderer on a context passed in leaves them to the context when released; a context
+    released takes its entry with it."""
+    from flowlight.backends.gl import context
+
+    ctx = renderer.ctx
+    vertex, fragment, defines = FIXED_FUNCTION["object"]
+    with renderer.current():
+        pixel = renderer.program("render/pixel.vert", "render/pixel.frag", defines={"DIMS": 3})
+        assert pixel is context.program(ctx, "render/pixel.vert", "render/pixel.frag", {"DIMS": 3}, version=GLSL_VERSION)
+        assert pixel is renderer.program("render/pixel.vert", "render/pixel.frag", defines={"DIMS": 3})
+        drawn = renderer.program(vertex, fragment, defines)
+        assert renderer.program(vertex, fragment, defines, varyings=("v_colour",)) is not drawn
+        assert context.program(ctx, vertex, fragment, defines, version="#version 450") is not drawn
+    held = context.cached_programs(ctx)
+    other = R.Renderer(ctx)
+    assert other.program(vertex, fragment, defines) is drawn
+    other.release()
+    assert context.cached_programs(ctx) == held and renderer.program(vertex, fragment, defines) is drawn
+    own = R.Renderer()  # its own headless context
+    try:
+        own.program("render/lines.vert", "render/lines.frag")
+        assert context.cached_programs(own.ctx) == 1
+    finally:
+        own.release()
+    assert context.cached_programs(own.ctx) == 0
+    bare = context.create_context()
+    with bare:
+        context.program(bare, "render/lines.vert", "render/lines.frag")
+    bare.release()  # released by hand: the entry goes at the next call
+    assert context.cached_programs(bare) == 1
+    assert renderer.program(vertex, fragment, defines) is drawn
+    assert context.cached_programs(bare) == 0

@@ -154,6 +154,11 @@ class Mesh:
             self._vaos[id(program)] = entry
         entry[1].render(mode)
 
+    @property
+    def programs(self) -> int:
+        """How many programs have drawn this mesh (each keeps its vertex array)."""
+        return len(self._vaos)
+
     def release(self) -> None:
         made = [vao for _, vao in self._vaos.values()] + list(self.parts.values()) + [self.index, self.colours]
         for obj in made:
