@@ -4,6 +4,9 @@ renderer, or the fixed-function emulation; and the eight-light error study.
 - :mod:`~flowlight.render.compose`: :func:`render` and :class:`Rendering`, the light
   computed here when none is given (:func:`simulate`, :func:`lit_volume`);
 - :mod:`~flowlight.render.renderer`: the GL :class:`Renderer` (programs, uploads, draws);
+- :mod:`~flowlight.render.drawer`: the one 3D draw with its meshes kept across frames
+  (:class:`~flowlight.render.drawer.MeshDrawer`: ``flowlight render``'s and the view's),
+  for the flow's light, a volume on the device or the lpv coefficients;
 - :mod:`~flowlight.render.probes`: the renderer's sampler at a few points of a volume
   already on the device (transform feedback: the live view's exposure and fixed-function
   colours without reading the volume back);

@@ -4,7 +4,8 @@
 - ``mode="pixel"``: every fragment samples the volume with the normal rule at its own
   surface point (``shaders/render/pixel.frag`` with ``shaders/render/sample_volume.glsl``):
   ``colour = albedo * (Ss + F (Sn - Ss)) + emission``.
-- ``mode="fixed-function"``: the programs of :data:`FIXED_FUNCTION`. The walls get one
+- ``mode="fixed-function"``: the programs of
+  :data:`~flowlight.render.drawer.FIXED_FUNCTION`. The walls get one
   colour per vertex, sampled on the host
   (:func:`flowlight.render.surfaces.static_vertex_colours`) and interpolated across each
   triangle (Gouraud); a dynamic object is lit by at most eight directional lights and an
@@ -20,7 +21,10 @@
 - A 2D scene is drawn as its light field, sampled bilinearly per pixel, with the walls'
   outlines and the objects' outlines on top.
 
-The tone map is :func:`flowlight.io.images.tone_map`'s, done in the fragment shader.
+A 3D picture is drawn by the one 3D draw, :class:`~flowlight.render.drawer.MeshDrawer`
+(the view's too), into a framebuffer of its own and read back. The programs come from the
+context's one cache (:func:`flowlight.backends.gl.context.program`). The tone map is
+:func:`flowlight.io.images.tone_map`'s, done in the fragment shader.
 Every fragment shader also writes its surface point, object id, normal and primitive id
 (``shaders/render/outputs.glsl``), so that tests can redo any pixel on the host.
 """
@@ -77,8 +81,8 @@ def _current(method):
 
 class Renderer:
     """Programs and uploads on one GL context (its own headless one, or the one passed
-    in, such as the classroom demo's window). Programs are compiled once per
-    specialisation. Each public method makes the context current for its duration
+    in, such as the classroom demo's window). Programs are compiled once per context and
+    specialisation, in the context's one cache. Each public method makes the context current for its duration
     (``with ctx:``, once at the outermost call: moderngl's ``with`` leaves no context
     current on exit, as the GL backend's calls do too); a draw binds the previously
     bound framebuffer again when it ends."""
