@@ -83,18 +83,18 @@ class _FlowVolume:
     """The flow's light as the renderer's atlas texture: an array uploaded (and owned
     here) or a :class:`DeviceVolume`'s (its frame owns it)."""
 
-    fragment = "render/pixel.frag"
-    defines = {"DIMS": 3}
-
     def __init__(self, renderer, light):
-        self.source = light
-        if not isinstance(light, DeviceVolume) and np.ndim(light) != 4:
-            raise FlowlightError(f"light: the 3D draw takes grid + (C,) of a 3D volume, got shape {np.shape(light)}")
+        self.source, self.renderer = light, renderer
         if isinstance(light, DeviceVolume):
             (self.texture, self.grid, self.columns), self.owned = light.volume, []
-        else:
-            self.texture, self.grid, self.columns = renderer.upload_volume(light)
-            self.owned = [self.texture]
+            return
+        if np.ndim(light) != 4:
+            raise FlowlightError(f"light: the 3D draw takes grid + (C,) of a 3D volume, got shape {np.shape(light)}")
+        self.texture, self.grid, self.columns = renderer.upload_volume(light)
+        self.owned = [self.texture]
+
+    def pixel_program(self, vertex: str):
+        return self.renderer.program(vertex, "render/pixel.frag", defines={"DIMS": 3})
 
     def bind(self, program, fudge: float) -> None:
         bind_volume(program, (self.texture, self.grid, self.columns), fudge)
@@ -109,15 +109,15 @@ class _FlowVolume:
 class _LpvVolume:
     """The lpv model's coefficients (grid + (C, 4)), one texture per channel, owned."""
 
-    fragment = "render/lpv_pixel.frag"
-
     def __init__(self, renderer, coefficients):
         coefficients = np.asarray(coefficients)
         if coefficients.ndim != 5:
             raise FlowlightError(f"coefficients: the 3D draw takes grid + (C, 4) of a 3D volume, got shape {coefficients.shape}")
         self.source, self.renderer = coefficients, renderer
         self.owned, self.grid, self.columns = renderer.upload_coefficients(coefficients)
-        self.defines = {"DIMS": 3, "CHANNELS": coefficients.shape[-2]}
+
+    def pixel_program(self, vertex: str):
+        return self.renderer.lpv_program(vertex, self.source)
 
     def bind(self, program, fudge: float) -> None:  # no fudge: the lpv reads its light straight
         self.renderer.bind_coefficients(program, self.owned, self.grid, self.columns)
@@ -259,7 +259,7 @@ class MeshDrawer:
         ctx.front_face, ctx.cull_face = "ccw", "back"
         try:
             if walls == "pixel" or mode == "pixel":
-                p = self.renderer.program("render/pixel.vert", volume.fragment, volume.defines)
+                p = volume.pixel_program("render/pixel.vert")
                 volume.bind(p, fudge)
                 set_uniform(p, "u_exposure", float(exposure))
                 p["u_view_projection"].write(matrix)

@@ -82,10 +82,10 @@ def _current(method):
 class Renderer:
     """Programs and uploads on one GL context (its own headless one, or the one passed
     in, such as the classroom demo's window). Programs are compiled once per context and
-    specialisation, in the context's one cache. Each public method makes the context current for its duration
-    (``with ctx:``, once at the outermost call: moderngl's ``with`` leaves no context
-    current on exit, as the GL backend's calls do too); a draw binds the previously
-    bound framebuffer again when it ends."""
+    specialisation, in the context's one cache. Each public method makes the context
+    current for its duration (``with ctx:``, once at the outermost call: moderngl's
+    ``with`` leaves no context current on exit, as the GL backend's calls do too); a draw
+    binds the previously bound framebuffer again when it ends."""
 
     def __init__(self, ctx=None):
         self._owns_context = ctx is None
