@@ -169,7 +169,7 @@ class Mesh:
 
 class MeshDrawer:
     """The walls and the objects of a 3D scene on ``renderer``'s context, kept as
-    :class:`Mesh` es across frames, drawn with the volume last set."""
+    meshes (:class:`Mesh`) across frames, drawn with the volume last set."""
 
     def __init__(self, renderer, walls: Surfaces):
         import moderngl
