@@ -46,7 +46,7 @@ from flowlight.apps.benchdoc import (
     write_section,
 )
 from flowlight.backends import backend_names, get_backend
-from flowlight.model.config import KERNELS, FlowConfig
+from flowlight.model.config import DEFAULT_KERNEL, KERNELS, FlowConfig
 from flowlight.model.errors import BackendUnavailableError, FlowlightError, ResourceLimitError
 from flowlight.model.scene import Scene
 
@@ -329,7 +329,8 @@ def targets(results: list[Result]) -> list[dict]:
     for r in results:
         if r.backend == "numpy" or r.size not in ("2d-1024", "3d-128"):
             continue
-        if r.kernel in (4, 6) and r.channels == 1:
+        face = DEFAULT_KERNEL[r.dims]  # k4 / k6: the face kernel the targets are set for
+        if r.kernel == face and r.channels == 1:
             out.append(dict(target="1 channel >= 60% of floor", case=_case(r), value=r.percent_of_floor,
                             met=r.percent_of_floor >= 60))
             if r.speedup_over_numpy is not None:
@@ -338,8 +339,8 @@ def targets(results: list[Result]) -> list[dict]:
         if r.channels == 3:
             out.append(dict(target="3 channels >= 60% of floor", case=_case(r), value=r.percent_of_floor,
                             met=r.percent_of_floor >= 60))
-        if r.kernel in (8, 18, 26):
-            base = index.get((r.backend, r.size, 4 if r.dims == 2 else 6, r.channels, r.storage))
+        if r.kernel != face:
+            base = index.get((r.backend, r.size, face, r.channels, r.storage))
             if base is not None:
                 ratio = r.cells_per_second / base.cells_per_second
                 out.append(dict(target="k8/k18/k26 >= 0.5 of k4/k6 cells/s", case=_case(r), value=ratio,
