@@ -25,9 +25,8 @@
      USE_DOUBLE      compute and store in double
 
    Layout: light buffers are planar and padded (padded.h: shape (C, nz+2H, ny+2H, nx+2H),
-   2D (C, ny+2H, nx+2H), the interior at +H, H = HALO = 1); the clamp boundary's
-   neighbour coordinates assume offsets of at most one cell (config.neighbourhood checks
-   every kernel's against HALO); transmittance, axis transmittance (d planes) and dense emission
+   2D (C, ny+2H, nx+2H), the interior at +H, H = HALO = 1); config.neighbourhood
+   checks every kernel's reach against HALO); transmittance, axis transmittance (d planes) and dense emission
    (C planes) are planar and unpadded, shape (nz, ny, nx). */
 
 #pragma OPENCL FP_CONTRACT OFF
@@ -99,20 +98,24 @@ typedef real store_t;
 #endif
 #define NEIGHBOUR_SUM NEIGHBOURHOOD(FIRST, NEXT)
 
-/* A compile-time choice by the sign of an offset component (folded by the compiler). */
-#define PICK(d, minus, zero, plus) ((d) < 0 ? (minus) : (d) > 0 ? (plus) : (zero))
-
 /* Padded index of the neighbour c + o. */
 #ifdef BOUNDARY_CLAMP
-#define NB_INDEX(dz, dy, dx) (PICK(dz, zm, zc, zp) + PICK(dy, ym, yc, yp) + PICK(dx, xm, xc, xp))
+/* c + d clamped into the grid, times the axis' stride: precomputed for |d| <= 1, so a
+   kernel of the faces, edges and corners compiles to what it always did; a kernel
+   reaching further (and a HALO to hold it) clamps its far offsets here. */
+#define CLAMP_AXIS(d, c, n, stride, minus, zero, plus) ((d) == 0 ? (zero) : (d) == -1 ? (minus) : (d) == 1 ? (plus) \
+    : (clamp((c) + (d), 0, (n) - 1) + HALO) * (stride))
+#define NB_INDEX(dz, dy, dx) (CLAMP_AXIS(dz, z, nz, SZ, zm, zc, zp) + CLAMP_AXIS(dy, y, ny, SY, ym, yc, yp) \
+    + CLAMP_AXIS(dx, x, nx, 1, xm, xc, xp))
 #else
 #define NB_INDEX(dz, dy, dx) (ip + (dz) * SZ + (dy) * SY + (dx))
 #endif
 
 /* L(c + o) in channel ch, the boundary value outside the grid. */
 #ifdef BOUNDARY_SKY
-#define INSIDE(dz, dy, dx) (PICK(dz, z > 0, 1, z < nz - 1) && PICK(dy, y > 0, 1, y < ny - 1) \
-                            && PICK(dx, x > 0, 1, x < nx - 1))
+#define INSIDE_AXIS(d, c, n) ((d) == 0 ? 1 : (d) == -1 ? (c) > 0 : (d) == 1 ? (c) < (n) - 1 \
+    : ((c) + (d) >= 0 && (c) + (d) < (n)))
+#define INSIDE(dz, dy, dx) (INSIDE_AXIS(dz, z, nz) && INSIDE_AXIS(dy, y, ny) && INSIDE_AXIS(dx, x, nx))
 #define NB_VALUE(ch, dz, dy, dx) \
     (INSIDE(dz, dy, dx) ? (real)LOAD(src##ch, NB_INDEX(dz, dy, dx)) : sky##ch)
 #else

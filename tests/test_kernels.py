@@ -208,3 +208,33 @@ def test_a_kernel_beyond_the_halo_is_refused_by_name(monkeypatch):
         assert len(config.neighbourhood(2, 12)) == 12 and (0, 2) in config.neighbourhood(2, 12)
     finally:
         config.neighbourhood.cache_clear()  # no k12 left behind for the other tests
+
+
+@pytest.mark.parametrize("boundary,precision", [("dark", "float32"), ("clamp", "float32"), ("sky:0.5,1,2", "float32"),
+                                                ("sky:0.5,1,2", "float16")], ids=["dark", "clamp", "sky", "sky-half"])
+def test_reference_and_opencl_follow_a_wider_halo(boundary, precision, cl_context, float_atol, monkeypatch):
+    """With config.HALO = 2 and a 12-cell 2D kernel (L1 distance <= 2), the reference
+    and OpenCL pad, clamp and read the sky two cells out and agree bit for bit: the halo
+    is the one constant they read, and flow.cl's clamp and sky follow any reach."""
+    from conftest import assert_same_light
+    from scenes_for_tests import random_scene
+
+    from flowlight.backends.opencl import OpenCLBackend
+    from flowlight.backends.reference import NumpyBackend
+    from flowlight.model import config
+
+    monkeypatch.setitem(config.KERNEL_SHAPES[2], 12, (2, 2))
+    monkeypatch.setitem(config.KERNELS, 2, (4, 8, 12))
+    monkeypatch.setattr(config, "HALO", 2)
+    try:
+        scene = random_scene(np.random.default_rng(12), (9, 11), channels=3, axis=True)
+        cfg = config.FlowConfig(2, 3, kernel=12, boundary=boundary, self_weight=0.25, precision=precision)
+        assert (0, -2) in cfg.offsets and (-1, -1) in cfg.offsets
+        reference = NumpyBackend(scene, cfg)
+        device = OpenCLBackend(scene, cfg, OpenCLOptions(context=cl_context))
+        reference.step(6)
+        device.step(6)
+        assert np.any(reference.read_light())
+        assert_same_light(device.read_light(), reference.read_light(), atol=float_atol, context=f"k12 {boundary} {precision}")
+    finally:
+        config.neighbourhood.cache_clear()  # no k12 left behind for the other tests

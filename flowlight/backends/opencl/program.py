@@ -12,7 +12,7 @@ import threading
 from typing import Any
 
 from flowlight import resources
-from flowlight.model.config import HALO
+from flowlight.model import config
 from flowlight.model.errors import BackendUnavailableError
 
 try:
@@ -28,7 +28,7 @@ _PROGRAMS_LOCK = threading.Lock()
 def program_source(defines: dict[str, object], name: str = "flow.cl") -> str:
     """The text compiled for ``kernels/<name>``: the ``#define``s (``HALO`` first),
     the shared include, then the file."""
-    prelude = resources.specialised_source("kernels", PRELUDE, {"HALO": HALO, **defines})
+    prelude = resources.specialised_source("kernels", PRELUDE, {"HALO": config.HALO, **defines})
     return f'{prelude}\n#line 1 "{name}"\n{resources.source("kernels", name)}'
 
 
@@ -36,7 +36,7 @@ def build_program(context, defines: dict[str, object], name: str = "flow.cl"):
     """``kernels/<name>`` specialised by ``defines`` (:func:`program_source`),
     compiled once per context and specialisation for the life of the process; a
     failed build is a :class:`BackendUnavailableError` naming the file and defines."""
-    key = (context.int_ptr, name, tuple(sorted(defines.items())))
+    key = (context.int_ptr, name, config.HALO, tuple(sorted(defines.items())))
     with _PROGRAMS_LOCK:
         program = _PROGRAMS.get(key)
         if program is None:
