@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 
+from flowlight.model.config import padded_shape
 from flowlight.model.errors import ResourceLimitError
 
 
@@ -49,9 +50,9 @@ def simulation_bytes(shape, channels: int, kernel: int, itemsize: int, axis: boo
     convergence checks made before the first step."""
     cells = 1
     padded = 1
-    for n in shape:
+    for n, p in zip(shape, padded_shape(tuple(shape))):
         cells *= n
-        padded *= n + 2
+        padded *= p
     scene = cells * 4 * (1 + channels + (len(shape) if axis else 0))
     light = channels * (2 * padded + 2 * cells) * itemsize + cells * channels * 8
     axis_products = cells * itemsize * (2 ** len(shape) - 1) if axis else 0

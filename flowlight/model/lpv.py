@@ -22,7 +22,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from flowlight.model.arrays import checked_array
-from flowlight.model.config import BoundaryNames, FlowConfig, check_grid_kind, neighbourhood, parse_boundary
+from flowlight.model.config import BoundaryNames, FlowConfig, check_grid_kind, neighbourhood, padded_shape, parse_boundary
 from flowlight.model.errors import FlowlightError
 from flowlight.model.scene import Scene
 from flowlight.model.steady import check_convergent
@@ -155,7 +155,7 @@ def lpv_bytes(shape, channels: int, itemsize: int, axis: bool) -> int:
     the first step (the flow's, 16 bytes a cell)."""
     dims = len(shape)
     cells = int(np.prod(shape))
-    padded = int(np.prod([n + 2 for n in shape]))
+    padded = int(np.prod(padded_shape(tuple(shape))))
     coefficients = channels * (dims + 1)
     held = itemsize * (2 * coefficients * padded + coefficients * cells + cells + (dims * cells if axis else 0))
     return held + cells * channels * 8 + cells * 16

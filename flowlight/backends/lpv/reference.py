@@ -2,7 +2,7 @@
 
 The oracle of the LPV backends. Per face offset o, in the order of K, the five weights'
 products and sums of DESIGN.md, each a numpy ufunc that rounds once; the coefficients
-live in two padded planar buffers ``(C, d + 1) + (n + 2 for n in grid)`` whose halo
+live in two padded planar buffers ``(C, d + 1) + config.padded_shape(grid)`` whose halo
 holds the boundary value, so every neighbour is a slice.
 """
 

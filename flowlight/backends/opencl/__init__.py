@@ -11,8 +11,10 @@ Device selection: :class:`OpenCLOptions` ``device``, else the environment variab
 device found.
 
 Modules: ``device`` (discovery, :func:`select_device`, :data:`DEVICE_ENV`,
-:func:`check_precision`), ``program`` (:func:`build_program`: the specialised
-``flow.cl``, built once per context and specialisation), ``backend``
+:func:`check_precision`, and the set-up every OpenCL backend calls, ``open_device`` and
+``work_group``), ``program`` (:func:`build_program`, the one build path: ``flow.cl``,
+``frame.cl``, the lpv's ``lpv.cl``, each after the shared ``padded.h``, built once per
+context and specialisation), ``backend``
 (:class:`OpenCLBackend` and :class:`OpenCLOptions`: upload, step, read back, release).
 
 May import: :mod:`flowlight.model`, :mod:`flowlight.backends` (base, registry),
