@@ -210,31 +210,54 @@ def test_a_kernel_beyond_the_halo_is_refused_by_name(monkeypatch):
         config.neighbourhood.cache_clear()  # no k12 left behind for the other tests
 
 
-@pytest.mark.parametrize("boundary,precision", [("dark", "float32"), ("clamp", "float32"), ("sky:0.5,1,2", "float32"),
-                                                ("sky:0.5,1,2", "float16")], ids=["dark", "clamp", "sky", "sky-half"])
-def test_reference_and_opencl_follow_a_wider_halo(boundary, precision, cl_context, float_atol, monkeypatch):
-    """With config.HALO = 2 and a 12-cell 2D kernel (L1 distance <= 2), the reference
-    and OpenCL pad, clamp and read the sky two cells out and agree bit for bit: the halo
-    is the one constant they read, and flow.cl's clamp and sky follow any reach."""
-    from conftest import assert_same_light
-    from scenes_for_tests import random_scene
-
-    from flowlight.backends.opencl import OpenCLBackend
-    from flowlight.backends.reference import NumpyBackend
+@pytest.fixture
+def wider_halo(monkeypatch):
+    """config with HALO = 2 and a 12-cell 2D kernel k12 (L1 distance <= 2), for one
+    test; the neighbourhood cache is cleared after it, so no k12 is left behind."""
     from flowlight.model import config
 
     monkeypatch.setitem(config.KERNEL_SHAPES[2], 12, (2, 2))
     monkeypatch.setitem(config.KERNELS, 2, (4, 8, 12))
     monkeypatch.setattr(config, "HALO", 2)
-    try:
-        scene = random_scene(np.random.default_rng(12), (9, 11), channels=3, axis=True)
-        cfg = config.FlowConfig(2, 3, kernel=12, boundary=boundary, self_weight=0.25, precision=precision)
-        assert (0, -2) in cfg.offsets and (-1, -1) in cfg.offsets
-        reference = NumpyBackend(scene, cfg)
-        device = OpenCLBackend(scene, cfg, OpenCLOptions(context=cl_context))
-        reference.step(6)
-        device.step(6)
-        assert np.any(reference.read_light())
-        assert_same_light(device.read_light(), reference.read_light(), atol=float_atol, context=f"k12 {boundary} {precision}")
-    finally:
-        config.neighbourhood.cache_clear()  # no k12 left behind for the other tests
+    yield config
+    config.neighbourhood.cache_clear()
+
+
+@pytest.mark.parametrize("boundary,precision", [("dark", "float32"), ("clamp", "float32"), ("sky:0.5,1,2", "float32"),
+                                                ("sky:0.5,1,2", "float16")], ids=["dark", "clamp", "sky", "sky-half"])
+def test_reference_and_opencl_follow_a_wider_halo(boundary, precision, cl_context, float_atol, wider_halo):
+    """With config.HALO = 2 and k12 the reference and OpenCL pad, clamp and read the
+    sky two cells out and agree bit for bit: the halo is the one constant they read,
+    and flow.cl's clamp and sky follow any reach."""
+    from conftest import assert_same_light
+    from scenes_for_tests import random_scene
+
+    from flowlight.backends.opencl import OpenCLBackend
+    from flowlight.backends.reference import NumpyBackend
+
+    scene = random_scene(np.random.default_rng(12), (9, 11), channels=3, axis=True)
+    cfg = wider_halo.FlowConfig(2, 3, kernel=12, boundary=boundary, self_weight=0.25, precision=precision)
+    assert (0, -2) in cfg.offsets and (-1, -1) in cfg.offsets
+    reference = NumpyBackend(scene, cfg)
+    device = OpenCLBackend(scene, cfg, OpenCLOptions(context=cl_context))
+    reference.step(6)
+    device.step(6)
+    assert np.any(reference.read_light())
+    assert_same_light(device.read_light(), reference.read_light(), atol=float_atol, context=f"k12 {boundary} {precision}")
+
+
+@pytest.mark.parametrize("engine", ["numpy", "opencl"])
+def test_simulation_runs_a_kernel_reaching_two_cells(engine, engine_options, wider_halo):
+    """The convergence check and the run to a tolerance with k12: before model.steady
+    followed a kernel's reach this was a raw numpy ValueError (a traceback through
+    `flowlight run`), and a lossless room is refused in one line as for every kernel."""
+    scene = small_room(2)
+    with Simulation(scene, backend=engine, kernel=12, options=engine_options(engine)) as sim:
+        result = sim.run_to(TOLERANCE, max_iterations=20_000)
+        light = sim.light
+    assert result.stopped_by == "tolerance", result.summary()
+    exact = steady_state(scene, kernel=12)
+    assert float(np.max(np.abs(light - exact)) / np.max(exact)) < 10 * TOLERANCE
+    closed = Scene(transmittance=np.ones(SHAPES[2], np.float32), emission=np.zeros(SHAPES[2] + (1,), np.float32))
+    with pytest.raises(NotConvergentError, match="loses no light"):
+        Simulation(closed, kernel=12, boundary="clamp")
