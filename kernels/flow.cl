@@ -11,6 +11,7 @@
      DIMS            2 or 3
      KERNEL          the kernel's size (config.KERNELS), for the record
      NEIGHBOURHOOD(FIRST, NEXT)  its offsets, the neighbour sum unrolled from them
+     HALO            the padded buffers' halo, the kernel's reach (padded.h)
      CHANNELS        1 or 3, one plane per channel
      BOUNDARY_HALO   dark or sky: the padded light buffers' halo (HALO cells) holds the value
      BOUNDARY_CLAMP  clamp: neighbour coordinates clamped to the grid
@@ -25,11 +26,13 @@
      USE_DOUBLE      compute and store in double
 
    Layout: light buffers are planar and padded (padded.h: shape (C, nz+2H, ny+2H, nx+2H),
-   2D (C, ny+2H, nx+2H), the interior at +H, H = HALO = 1); config.neighbourhood
-   checks every kernel's reach against HALO); transmittance, axis transmittance (d planes) and dense emission
+   2D (C, ny+2H, nx+2H), the interior at +H, H = HALO: the kernel's reach, 1 for
+   k4 .. k26); transmittance, axis transmittance (d planes) and dense emission
    (C planes) are planar and unpadded, shape (nz, ny, nx). */
 
 #pragma OPENCL FP_CONTRACT OFF
+
+#include "padded.h"
 
 #ifdef USE_DOUBLE
 #pragma OPENCL EXTENSION cl_khr_fp64 : enable

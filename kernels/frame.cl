@@ -28,6 +28,8 @@
 
 #pragma OPENCL FP_CONTRACT OFF
 
+#include "padded.h"
+
 #ifndef LIGHT_WIDTH
 #error "the host passes the record layout (flowlight.model.frame.frame_defines)"
 #endif

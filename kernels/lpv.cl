@@ -28,6 +28,8 @@
 
 #pragma OPENCL FP_CONTRACT OFF
 
+#include "padded.h"
+
 #ifdef USE_DOUBLE
 #pragma OPENCL EXTENSION cl_khr_fp64 : enable
 typedef double real;

@@ -1,13 +1,13 @@
 /* flowlight: the padded planar layout of the light, shared by flow.cl, lpv.cl and
-   frame.cl (the host puts this file before each, flowlight/backends/opencl/program.py).
+   frame.cl (each #includes it; flowlight/backends/opencl/program.py expands it).
 
    A light plane (one per channel, or per channel and coefficient) is the grid with a
-   HALO-cell border on every side (HALO from flowlight.model.config, a #define):
+   HALO-cell border on every side (HALO, a #define: the config's halo, the kernel's reach):
    shape (nz + 2 HALO, ny + 2 HALO, nx + 2 HALO), 2D (ny + 2 HALO, nx + 2 HALO), the
    interior at +HALO; x varies fastest. */
 
 #ifndef HALO
-#error "the host passes the halo width as HALO (flowlight.model.config.HALO)"
+#error "the host passes the halo width as HALO (FlowConfig.halo: the kernel's reach)"
 #endif
 
 /* Row and slice strides of a padded plane, its size, and the padded index of (x, y, z)

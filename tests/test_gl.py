@@ -22,7 +22,11 @@ from flowlight.model.atlas import atlas_shape, to_atlas
 from flowlight.backends import get_backend
 from flowlight.backends.gl import GLBackend, GLOptions, create_context
 from flowlight.backends.reference import NumpyBackend
-from flowlight.model.config import KERNELS
+from flowlight.backends.gl.layout import GUTTER
+from flowlight.model.config import KERNEL_SHAPES, KERNELS
+
+# the kernels GL runs: those its one-texel gutters hold (test_kernels checks it refuses the others)
+GL_KERNELS = {dims: tuple(k for k in kernels if KERNEL_SHAPES[dims][k][0] <= GUTTER) for dims, kernels in KERNELS.items()}
 from flowlight.model.compare import SUBNORMAL_SLACK, compare
 from flowlight.model.errors import BackendUnavailableError, FlowlightError, ResourceLimitError
 
@@ -94,7 +98,7 @@ def test_reproduces_vector(make, case, scene, expected, emission, pack, read):
 # dims x kernel x boundary x {axis, self_weight} x channels/packing x storage x emission
 # x how the shader reads (imageLoad or texelFetch)
 FACTORS = {
-    "kernel": [(dims, kernel) for dims, kernels in KERNELS.items() for kernel in kernels],
+    "kernel": [(dims, kernel) for dims, kernels in GL_KERNELS.items() for kernel in kernels],
     "boundary": ["dark", "clamp", "sky"],
     "extra": ["axis", "sw"],
     "layout": [("grey", "packed"), ("grey", "unpacked"), ("rgb", "unpacked")],
@@ -169,7 +173,7 @@ def test_matches_reference_after_1000(make, case):
     data=st.data(),
 )
 def test_random_scenes_match_reference(gl_context, scene, data):
-    kernel = data.draw(st.sampled_from(KERNELS[scene.dims]), label="kernel")
+    kernel = data.draw(st.sampled_from(GL_KERNELS[scene.dims]), label="kernel")
     boundary = data.draw(st.sampled_from(("dark", "clamp", "sky")), label="boundary")
     self_weight = data.draw(st.sampled_from((0.0, 0.3)), label="self_weight")
     pack = data.draw(st.sampled_from(("off", "on") if scene.channels == 1 else ("off",)), label="pack")

@@ -22,14 +22,21 @@ from flowlight.backends import backend_names
 from flowlight.backends.gl import GLOptions
 from flowlight.backends.opencl import OpenCLOptions
 from flowlight.io.scenefiles import save_scene
-from flowlight.model.config import KERNELS
-from flowlight.model.errors import NotConvergentError
+from flowlight.backends.gl.layout import GUTTER
+from flowlight.model.config import KERNEL_SHAPES, KERNELS
+from flowlight.model.errors import FlowlightError, NotConvergentError
 
 CASES = [(dims, kernel) for dims, kernels in KERNELS.items() for kernel in kernels]
 IDS = [f"{dims}d-k{kernel}" for dims, kernel in CASES]
 ENGINES = backend_names()
 SHAPES = {2: (10, 12), 3: (6, 6, 8)}
 TOLERANCE = 1e-3
+
+
+def refuses(engine: str, dims: int, kernel: int) -> bool:
+    """Whether ``engine`` refuses the kernel by name: GL's one-texel gutters hold a reach
+    of one (test_gl_refuses_a_kernel_beyond_its_gutter_by_name)."""
+    return engine == "gl" and KERNEL_SHAPES[dims][kernel][0] > GUTTER
 
 
 def small_room(dims: int) -> Scene:
@@ -63,6 +70,10 @@ def engine_options(request):
 @pytest.mark.parametrize("dims,kernel", CASES, ids=IDS)
 def test_simulation_runs_every_kernel_to_its_steady_state(engine, dims, kernel, engine_options):
     scene = small_room(dims)
+    if refuses(engine, dims, kernel):
+        with pytest.raises(FlowlightError, match=r"^kernel: it reaches"):
+            Simulation(scene, backend=engine, kernel=kernel, options=engine_options(engine))
+        return
     with Simulation(scene, backend=engine, kernel=kernel, options=engine_options(engine)) as sim:
         result = sim.run_to(TOLERANCE, max_iterations=20_000)
         light = sim.light
@@ -111,13 +122,14 @@ def test_flowlight_run_runs_every_kernel_on_every_engine(tmp_path):
     lines = [line for line in done.stdout.splitlines() if line.startswith("CASE ")]
     statuses = dict(line[5:].split(" ", 1) for line in lines)
     assert done.returncode == 0, done.stderr[-2000:]
-    failed = {name: status for name, status in statuses.items() if status != "0"}
-    assert not failed and len(statuses) == len(cases), (failed, done.stderr[-2000:])
+    expected = {f"{e}-{d}d-k{k}": "2" if refuses(e, d, k) else "0" for d, k in CASES for e in ENGINES}
+    assert statuses == expected, (done.stderr[-2000:])
     summaries = [line for line in done.stdout.splitlines() if "stopped by tolerance" in line]
-    assert len(summaries) == len(cases), done.stdout
+    assert len(summaries) == list(expected.values()).count("0"), done.stdout
     for engine in ENGINES:
         for dims, kernel in CASES:
-            assert np.isfinite(np.load(tmp_path / f"{engine}{kernel}.npy")).all()
+            if not refuses(engine, dims, kernel):
+                assert np.isfinite(np.load(tmp_path / f"{engine}{kernel}.npy")).all()
 
 
 # ------------------------------------------------------------------ generated layouts
@@ -192,33 +204,15 @@ def test_frame_kernels_follow_the_record_layout_of_model_frame(engine, engine_op
     assert np.array_equal(before, after), f"{engine}: {int((before != after).sum())} cells differ"
 
 
-def test_a_kernel_beyond_the_halo_is_refused_by_name(monkeypatch):
-    """config.HALO is the one statement of the engines' halo: a kernel in the table that
-    reaches further (here a 12-cell 2D kernel, L1 distance <= 2) is one FlowlightError
-    from the config, before any engine or check assumes it fits."""
-    from flowlight.model import config
-    from flowlight.model.errors import FlowlightError
-
-    monkeypatch.setitem(config.KERNEL_SHAPES[2], 12, (2, 2))
-    monkeypatch.setitem(config.KERNELS, 2, (4, 8, 12))
-    with pytest.raises(FlowlightError, match=r"^kernel: k12 reaches 2 cells, beyond the engines' 1-cell halo"):
-        config.FlowConfig(2, 1, kernel=12)
-    monkeypatch.setattr(config, "HALO", 2)
-    try:
-        assert len(config.neighbourhood(2, 12)) == 12 and (0, 2) in config.neighbourhood(2, 12)
-    finally:
-        config.neighbourhood.cache_clear()  # no k12 left behind for the other tests
-
-
 @pytest.fixture
 def wider_halo(monkeypatch):
-    """config with HALO = 2 and a 12-cell 2D kernel k12 (L1 distance <= 2), for one
-    test; the neighbourhood cache is cleared after it, so no k12 is left behind."""
+    """config with a 12-cell 2D kernel k12 (L1 distance <= 2: reach 2, a 2-cell halo)
+    in its table, for one test; the neighbourhood cache is cleared after it, so no k12
+    is left behind."""
     from flowlight.model import config
 
     monkeypatch.setitem(config.KERNEL_SHAPES[2], 12, (2, 2))
     monkeypatch.setitem(config.KERNELS, 2, (4, 8, 12))
-    monkeypatch.setattr(config, "HALO", 2)
     yield config
     config.neighbourhood.cache_clear()
 
@@ -226,9 +220,9 @@ def wider_halo(monkeypatch):
 @pytest.mark.parametrize("boundary,precision", [("dark", "float32"), ("clamp", "float32"), ("sky:0.5,1,2", "float32"),
                                                 ("sky:0.5,1,2", "float16")], ids=["dark", "clamp", "sky", "sky-half"])
 def test_reference_and_opencl_follow_a_wider_halo(boundary, precision, cl_context, float_atol, wider_halo):
-    """With config.HALO = 2 and k12 the reference and OpenCL pad, clamp and read the
-    sky two cells out and agree bit for bit: the halo is the one constant they read,
-    and flow.cl's clamp and sky follow any reach."""
+    """With k12 (FlowConfig.halo = 2) the reference and OpenCL pad, clamp and read the
+    sky two cells out and agree bit for bit: the halo follows the kernel's reach, and
+    flow.cl's clamp and sky follow any reach."""
     from conftest import assert_same_light
     from scenes_for_tests import random_scene
 
@@ -237,7 +231,7 @@ def test_reference_and_opencl_follow_a_wider_halo(boundary, precision, cl_contex
 
     scene = random_scene(np.random.default_rng(12), (9, 11), channels=3, axis=True)
     cfg = wider_halo.FlowConfig(2, 3, kernel=12, boundary=boundary, self_weight=0.25, precision=precision)
-    assert (0, -2) in cfg.offsets and (-1, -1) in cfg.offsets
+    assert (0, -2) in cfg.offsets and (-1, -1) in cfg.offsets and cfg.halo == 2
     reference = NumpyBackend(scene, cfg)
     device = OpenCLBackend(scene, cfg, OpenCLOptions(context=cl_context))
     reference.step(6)
@@ -261,3 +255,11 @@ def test_simulation_runs_a_kernel_reaching_two_cells(engine, engine_options, wid
     closed = Scene(transmittance=np.ones(SHAPES[2], np.float32), emission=np.zeros(SHAPES[2] + (1,), np.float32))
     with pytest.raises(NotConvergentError, match="loses no light"):
         Simulation(closed, kernel=12, boundary="clamp")
+
+
+def test_gl_refuses_a_kernel_beyond_its_gutter_by_name(engine_options, wider_halo):
+    """GL's layout has one-texel gutters: a kernel reaching two cells is one
+    FlowlightError that says so, while k4 .. k26 keep their one-cell halo everywhere."""
+    assert {wider_halo.FlowConfig(d, 1, kernel=k).halo for d, k in CASES} == {1}  # the table without k12
+    with pytest.raises(FlowlightError, match=r"^kernel: it reaches 2 cells, and the gl backend's 1-texel gutters"):
+        Simulation(small_room(2), backend="gl", kernel=12, options=engine_options("gl"))

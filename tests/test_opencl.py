@@ -342,9 +342,10 @@ def test_specialised_source_keeps_the_contract(options):
     a wrong kernel."""
     from flowlight.backends.opencl.program import program_source
 
-    text = program_source({"DIMS": 3, "KERNEL": 26, "CHANNELS": 3})
-    assert text.index('#line 1 "padded.h"') < text.index("#define PADDED_INDEX") < text.index('#line 1 "flow.cl"')
-    assert "#define HALO 1" in text
+    text = program_source({"DIMS": 3, "KERNEL": 26, "CHANNELS": 3, "HALO": 1})
+    assert text.index("#define HALO 1") < text.index('#line 1 "flow.cl"') < text.index('#line 1 "padded.h"')
+    assert text.index('#line 1 "padded.h"') < text.index("#define PADDED_INDEX") < text.index('"flow.cl"', text.index("PADDED_INDEX"))
+    assert '#include "padded.h"' not in text
     assert "#pragma OPENCL FP_CONTRACT OFF" in text
     with pytest.raises(BackendUnavailableError, match="flow.cl failed to build"):
         opencl.build_program(options.context, {"DIMS": 2, "KERNEL": 26, "CHANNELS": 1})

@@ -7,8 +7,8 @@ one numpy ufunc call that rounds once, in the contract's order:
     G  = s * wn  (+ L(c) * wc when wc > 0)
     L' = T * G + E
 
-The light lives in two padded planar buffers, shape ``(C,) + config.padded_shape(grid)``,
-whose halo (``config.HALO`` cells) holds the boundary value, so every neighbour is a slice of the
+The light lives in two padded planar buffers, shape ``(C,) + padded_shape(grid, halo)``,
+whose halo (``config.halo`` cells, the kernel's reach) holds the boundary value, so every neighbour is a slice of the
 padded source (no ``np.roll``, no copy per offset, no Python loop over cells).
 """
 
@@ -69,12 +69,13 @@ class NumpyBackend(Backend):
         dtype = config.compute_dtype
         grid = scene.shape
         channels = scene.channels
-        padded = (channels,) + padded_shape(grid)
+        halo = config.halo
+        padded = (channels,) + padded_shape(grid, halo)
         self._dtype = dtype
         self._buffers = [np.zeros(padded, dtype), np.zeros(padded, dtype)]
         self._current = 0
-        self._interior = (slice(None),) + interior(grid)
-        self._neighbours = [(slice(None),) + interior(grid, o) for o in config.offsets]
+        self._interior = (slice(None),) + interior(grid, halo)
+        self._neighbours = [(slice(None),) + interior(grid, halo, o) for o in config.offsets]
         self._sum = np.empty((channels,) + grid, dtype)
         self._term = np.empty((channels,) + grid, dtype)
         self._half = np.empty((channels,) + grid, np.float16) if config.precision == "float16" else None
@@ -111,7 +112,7 @@ class NumpyBackend(Backend):
         src = self._buffers[self._current]
         dst = self._buffers[1 - self._current]
         if self.config.boundary == "clamp":
-            fill_clamp_halo(src, self.scene.dims)
+            fill_clamp_halo(src, self.scene.dims, self.config.halo)
         s, term, axis = self._sum, self._term, self._axis
         for k, nb in enumerate(self._neighbours):
             if axis is None:

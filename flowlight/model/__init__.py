@@ -1,7 +1,7 @@
 """The model: what DESIGN.md defines, independent of any engine.
 
 Owns the flow's configuration (the one table of kernels ``config.KERNELS``, the halo
-width ``config.HALO``, boundaries, precision), the ``Scene`` and its validation (the
+``FlowConfig.halo``, the kernel's reach, boundaries, precision), the ``Scene`` and its validation (the
 one array check, ``arrays.checked_array``), the resident frame's record layout and its
 ``#define``s (``frame.frame_defines``), the dynamic objects that write into a scene's transmittance, the sliced
 atlas layout, the exact steady state and the convergence check, the volume comparison

@@ -25,38 +25,42 @@ ALL_KERNELS = tuple(dict.fromkeys(k for kernels in KERNELS.values() for k in ker
 DEFAULT_KERNEL = {2: 4, 3: 6}
 PRECISIONS = ("float32", "float64", "float16")
 
-HALO = 1
-"""The halo, in cells, around every engine's padded light (the reference's and
-OpenCL's buffers, GL's tile gutters, the resident frames' padded index): the boundary
-value a neighbour outside the grid reads. Every kernel's offsets move at most this far
-along each axis (:func:`neighbourhood` checks it); a kernel reaching further needs a
-wider halo in every engine, not only here."""
+# The halo. Every engine pads the light by the kernel's reach (``FlowConfig.halo``: 1
+# for every kernel of the faces, edges and corners) and reads that width wherever it
+# addresses a padded cell: the reference's and OpenCL's buffers (padded_shape, interior,
+# fill_clamp_halo here; kernels/padded.h's HALO), the resident frame's padded index. GL's
+# layout has one-texel gutters and refuses a kernel reaching further, by name.
 
 
-def padded_shape(grid: tuple[int, ...]) -> tuple[int, ...]:
-    """The grid with its halo on every side: ``n + 2 * HALO`` along each axis."""
-    return tuple(n + 2 * HALO for n in grid)
+def kernel_reach(offsets) -> int:
+    """How far a kernel's offsets reach along any axis: the halo it needs."""
+    return max(abs(d) for o in offsets for d in o)
 
 
-def interior(grid: tuple[int, ...], offset: tuple[int, ...] | None = None) -> tuple[slice, ...]:
+def padded_shape(grid: tuple[int, ...], halo: int) -> tuple[int, ...]:
+    """The grid with a halo of ``halo`` cells on every side: ``n + 2 * halo`` per axis."""
+    return tuple(n + 2 * halo for n in grid)
+
+
+def interior(grid: tuple[int, ...], halo: int, offset: tuple[int, ...] | None = None) -> tuple[slice, ...]:
     """The slices of a padded array (:func:`padded_shape`) that hold the grid's cells,
     or with ``offset`` each cell's neighbour ``c + offset`` (numpy axis order)."""
     offset = (0,) * len(grid) if offset is None else offset
-    return tuple(slice(HALO + d, HALO + d + n) for d, n in zip(offset, grid))
+    return tuple(slice(halo + d, halo + d + n) for d, n in zip(offset, grid))
 
 
-def fill_clamp_halo(buf: np.ndarray, grid_axes: int) -> None:
-    """Write the clamp boundary into the halo of a padded array whose last
-    ``grid_axes`` axes are the padded grid: each halo cell gets its nearest edge cell
-    (np.pad's "edge" mode). Axis by axis, each copy spanning the others' halo too, so
-    corners get the corner cell."""
+def fill_clamp_halo(buf: np.ndarray, grid_axes: int, halo: int) -> None:
+    """Write the clamp boundary into the halo (``halo`` cells) of a padded array whose
+    last ``grid_axes`` axes are the padded grid: each halo cell gets its nearest edge
+    cell (np.pad's "edge" mode). Axis by axis, each copy spanning the others' halo too,
+    so corners get the corner cell."""
     for k in range(buf.ndim - grid_axes, buf.ndim):
         lo = [slice(None)] * buf.ndim
         src = list(lo)
         n = buf.shape[k]
-        lo[k], src[k] = slice(0, HALO), slice(HALO, HALO + 1)
+        lo[k], src[k] = slice(0, halo), slice(halo, halo + 1)
         buf[tuple(lo)] = buf[tuple(src)]
-        lo[k], src[k] = slice(n - HALO, n), slice(n - HALO - 1, n - HALO)
+        lo[k], src[k] = slice(n - halo, n), slice(n - halo - 1, n - halo)
         buf[tuple(lo)] = buf[tuple(src)]
 
 
@@ -84,16 +88,13 @@ def neighbourhood(dims: int, kernel: int) -> tuple[tuple[int, ...], ...]:
     """The offsets of a kernel, in DESIGN.md's order.
 
     Lexicographic over (-reach .. reach)^dims in numpy axis order, the centre left out,
-    the offsets within L1 distance ``moves`` (:data:`KERNEL_SHAPES`). A kernel reaching
-    beyond the engines' :data:`HALO` is refused here, by name.
+    the offsets within L1 distance ``moves`` (:data:`KERNEL_SHAPES`).
     """
     if dims not in KERNELS:
         raise FlowlightError(f"dims: {dims!r} is not 2 or 3")
     if kernel not in KERNELS.get(dims, ()):
         raise FlowlightError(f"kernel: {kernel} is not a {dims}D kernel (choose from {kernel_choices(dims)})")
     reach, moves = KERNEL_SHAPES[dims][kernel]
-    if reach > HALO:
-        raise FlowlightError(f"kernel: k{kernel} reaches {reach} cells, beyond the engines' {HALO}-cell halo (config.HALO)")
     steps = range(-reach, reach + 1)
     offsets = tuple(o for o in itertools.product(steps, repeat=dims) if 0 < sum(map(abs, o)) <= moves)
     if len(offsets) != kernel:
@@ -198,6 +199,12 @@ class FlowConfig(BoundaryNames):
         object.__setattr__(self, "self_weight", sw)
         if self.precision not in PRECISIONS:
             raise FlowlightError(f"precision: {self.precision!r} is not one of {', '.join(PRECISIONS)}")
+
+    @property
+    def halo(self) -> int:
+        """Cells of halo the engines pad the light with: the kernel's reach (1 for k4,
+        k8, k6, k18, k26)."""
+        return kernel_reach(self.offsets)
 
     @property
     def compute_dtype(self) -> np.dtype:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 
-from flowlight.model.config import padded_shape
+from flowlight.model.config import KERNEL_SHAPES, padded_shape
 from flowlight.model.errors import ResourceLimitError
 
 
@@ -50,7 +50,8 @@ def simulation_bytes(shape, channels: int, kernel: int, itemsize: int, axis: boo
     convergence checks made before the first step."""
     cells = 1
     padded = 1
-    for n, p in zip(shape, padded_shape(tuple(shape))):
+    halo = KERNEL_SHAPES[len(shape)][kernel][0] if kernel in KERNEL_SHAPES.get(len(shape), {}) else 1
+    for n, p in zip(shape, padded_shape(tuple(shape), halo)):
         cells *= n
         padded *= p
     scene = cells * 4 * (1 + channels + (len(shape) if axis else 0))

@@ -22,7 +22,9 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from flowlight.model.arrays import checked_array
-from flowlight.model.config import BoundaryNames, FlowConfig, check_grid_kind, neighbourhood, padded_shape, parse_boundary
+from flowlight.model.config import (
+    BoundaryNames, FlowConfig, check_grid_kind, kernel_reach, neighbourhood, padded_shape, parse_boundary,
+)
 from flowlight.model.errors import FlowlightError
 from flowlight.model.scene import Scene
 from flowlight.model.steady import check_convergent
@@ -104,6 +106,11 @@ class LpvConfig(BoundaryNames):
 
     # What the rule derives from the settings --------------------------------------
     @property
+    def halo(self) -> int:
+        """Cells of halo the engines pad the coefficients with: 1 (the face kernel)."""
+        return kernel_reach(self.offsets)
+
+    @property
     def coefficients(self) -> int:
         """d + 1: coefficients per channel (4 in 3D, 3 in 2D)."""
         return self.dims + 1
@@ -155,7 +162,7 @@ def lpv_bytes(shape, channels: int, itemsize: int, axis: bool) -> int:
     the first step (the flow's, 16 bytes a cell)."""
     dims = len(shape)
     cells = int(np.prod(shape))
-    padded = int(np.prod(padded_shape(tuple(shape))))
+    padded = int(np.prod(padded_shape(tuple(shape), 1)))  # the face kernel's halo
     coefficients = channels * (dims + 1)
     held = itemsize * (2 * coefficients * padded + coefficients * cells + cells + (dims * cells if axis else 0))
     return held + cells * channels * 8 + cells * 16

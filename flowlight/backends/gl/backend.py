@@ -104,7 +104,7 @@ class GLBackend(Backend):
             phases = AUTO_TEXELS[scene.dims]
         else:
             phases = options.texels
-        self.layout = layout = Layout.of(scene.shape, packed, phases)
+        self.layout = layout = Layout.of(scene.shape, packed, phases, config.halo)
         limit = int(ctx.info["GL_MAX_TEXTURE_SIZE"])
         width, height = layout.half_size
         if max(width, height) > limit:

@@ -13,13 +13,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from flowlight.model.atlas import atlas_columns
-from flowlight.model.config import HALO
 from flowlight.model.errors import FlowlightError
 
 GUTTER = 1
 """Texels of gutter around every tile (and, packed, one texel of four cells along x):
-the shaders read a neighbour at most one texel away, so this layout holds the one-cell
-halo of :data:`flowlight.model.config.HALO` and no wider one (:meth:`Layout.of` checks)."""
+the shaders read a neighbour at most one texel away, so this layout holds a kernel of
+reach 1 (``FlowConfig.halo``: k4 .. k26) and refuses a wider one (:meth:`Layout.of`)."""
 
 
 @dataclass(frozen=True)
@@ -38,9 +37,13 @@ class Layout:
     phases: int = 2
 
     @classmethod
-    def of(cls, grid: tuple[int, ...], packed: bool, phases: int = 2) -> "Layout":
-        if HALO != GUTTER:
-            raise FlowlightError(f"gl: the layout's {GUTTER}-texel gutter cannot hold a {HALO}-cell halo")
+    def of(cls, grid: tuple[int, ...], packed: bool, phases: int = 2, halo: int = 1) -> "Layout":
+        """The layout of ``grid``; ``halo``: the kernel's reach, at most :data:`GUTTER`."""
+        if halo > GUTTER:
+            raise FlowlightError(
+                f"kernel: it reaches {halo} cells, and the gl backend's {GUTTER}-texel gutters hold a reach of "
+                f"{GUTTER} (use the numpy or opencl backend)"
+            )
         nz, ny, nx = (1,) + grid if len(grid) == 2 else grid
         tiles = 1 if len(grid) == 2 else nz + 2
         cols = atlas_columns(tiles)

@@ -41,8 +41,8 @@ class OpenCLLpvBackend(LpvBackend):
         grid = scene.shape
         self._grid_xyz = tuple(reversed(grid))
         self._planes = scene.channels * config.coefficients
-        self._padded = (self._planes,) + padded_shape(grid)
-        self._interior = (slice(None),) + interior(grid)
+        self._padded = (self._planes,) + padded_shape(grid, config.halo)
+        self._interior = (slice(None),) + interior(grid, config.halo)
         self._local = work_group(options.local_size, self._grid_xyz, self._device)
         self._buffers = [self._to_device(self._padded_planar(None), writable=True) for _ in range(2)]
         self._current = 0
@@ -83,7 +83,7 @@ class OpenCLLpvBackend(LpvBackend):
 
     def _bind(self) -> None:
         config = self.config
-        defines: dict[str, object] = {"DIMS": config.dims, "CHANNELS": config.channels}
+        defines: dict[str, object] = {"DIMS": config.dims, "CHANNELS": config.channels, "HALO": config.halo}
         if config.boundary == "clamp":
             defines["BOUNDARY_CLAMP"] = True
         if self.scene.axis_transmittance is not None:

@@ -2,7 +2,7 @@
 
 The oracle of the LPV backends. Per face offset o, in the order of K, the five weights'
 products and sums of DESIGN.md, each a numpy ufunc that rounds once; the coefficients
-live in two padded planar buffers ``(C, d + 1) + config.padded_shape(grid)`` whose halo
+live in two padded planar buffers ``(C, d + 1) + padded_shape(grid, 1)`` whose halo
 holds the boundary value, so every neighbour is a slice.
 """
 
@@ -32,15 +32,15 @@ class NumpyLpvBackend(LpvBackend):
         grid = scene.shape
         dims = scene.dims
         m = config.coefficients
-        padded = (scene.channels, m) + padded_shape(grid)
+        padded = (scene.channels, m) + padded_shape(grid, config.halo)
         self._buffers = [np.zeros(padded, dtype), np.zeros(padded, dtype)]
         self._current = 0
-        self._interior = (slice(None), slice(None)) + interior(grid)
+        self._interior = (slice(None), slice(None)) + interior(grid, config.halo)
         # per face offset: its neighbour slice, numpy axis k, coefficient index a, sign
         self._terms = []
         for o in config.offsets:
             k = next(i for i, step in enumerate(o) if step)
-            nb = interior(grid, o)
+            nb = interior(grid, config.halo, o)
             self._terms.append((nb, k, 1 + (dims - 1 - k), -o[k]))
         w = {name: config.weight(name) for name in ("c00", "c0a", "ca0", "caa", "ctt")}
         self._w = w
@@ -71,7 +71,7 @@ class NumpyLpvBackend(LpvBackend):
         src = self._buffers[self._current]
         dst = self._buffers[1 - self._current]
         if self.config.boundary == "clamp":
-            fill_clamp_halo(src, self.scene.dims)
+            fill_clamp_halo(src, self.scene.dims, self.config.halo)
         w = self._w
         s, p, tmp = self._sum, self._p, self._tmp
         m = self.config.coefficients

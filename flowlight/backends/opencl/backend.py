@@ -92,7 +92,7 @@ class OpenCLBackend(Backend):
         self._store = config.storage_dtype
         grid = scene.shape
         self._grid_xyz = tuple(reversed(grid))  # OpenCL's (x, y[, z])
-        self._padded = (scene.channels,) + padded_shape(grid)
+        self._padded = (scene.channels,) + padded_shape(grid, config.halo)
         plane = int(np.prod(self._padded[1:]))
         if plane > 2**31 - 1:
             raise ResourceLimitError(f"scene: {grid} with its halo is beyond the kernel's int32 addressing")
@@ -103,7 +103,7 @@ class OpenCLBackend(Backend):
                 f"allocates at once ({device.max_mem_alloc_size / 2**20:.0f} MiB)"
             )
         self._local = work_group(options.local_size, self._grid_xyz, device)
-        self._interior = (slice(None),) + interior(grid)
+        self._interior = (slice(None),) + interior(grid, config.halo)
         self._halo_value = self._halo()
         empty = self._padded_light(np.zeros(grid + (scene.channels,), self._store))
         self._buffers = [self._to_device(empty, writable=True) for _ in range(2)]
@@ -134,7 +134,8 @@ class OpenCLBackend(Backend):
 
     def _defines(self, scene: Scene) -> dict[str, object]:
         config = self.config
-        defines: dict[str, object] = {"DIMS": config.dims, "KERNEL": config.kernel, "CHANNELS": config.channels}
+        defines: dict[str, object] = {"DIMS": config.dims, "KERNEL": config.kernel, "CHANNELS": config.channels,
+                                      "HALO": config.halo}
         defines.update(neighbour_list(config.offsets))
         if config.boundary == "clamp":
             defines["BOUNDARY_CLAMP"] = True

@@ -73,7 +73,7 @@ class OpenCLFrame(ResidentFrame):
         self._nlights = self._nobjects = self._nscratch = 0
         self._object_rows = np.zeros((0, OBJECT_WIDTH), np.float32)
         self._object_bounds = None
-        defines = {"DIMS": scene.dims, "CHANNELS": channels, **frame_defines()}
+        defines = {"DIMS": scene.dims, "CHANNELS": channels, "HALO": b.config.halo, **frame_defines()}
         if scene.albedo is not None:
             defines["ALBEDO"] = True
         if further_bounces:
