@@ -259,7 +259,7 @@ def test_simulation_runs_a_kernel_reaching_two_cells(engine, engine_options, wid
 
 def test_gl_refuses_a_kernel_beyond_its_gutter_by_name(engine_options, wider_halo):
     """GL's layout has one-texel gutters: a kernel reaching two cells is one
-    FlowlightError that says so, while k4 .. k26 keep their one-cell halo everywhere."""
-    assert {wider_halo.FlowConfig(d, 1, kernel=k).halo for d, k in CASES} == {1}  # the table without k12
+    FlowlightError that says so; every kernel's halo is its reach (k4 .. k26: one)."""
+    assert all(wider_halo.FlowConfig(d, 1, kernel=k).halo == KERNEL_SHAPES[d][k][0] for d, k in CASES)
     with pytest.raises(FlowlightError, match=r"^kernel: it reaches 2 cells, and the gl backend's 1-texel gutters"):
         Simulation(small_room(2), backend="gl", kernel=12, options=engine_options("gl"))
