@@ -9,19 +9,18 @@ from __future__ import annotations
 
 import argparse
 import os
-import signal
 import sys
 from pathlib import Path
 
 from flowlight import render, study
 from flowlight.apps import bench, paint, view
 from flowlight.apps import run as run_commands
+from flowlight.apps.command import run_command
 from flowlight.arguments import exposure, number, positive_number, whole_number
 from flowlight.backends import backend_names
 from flowlight.io.scenefiles import DEFAULT_INTENSITY
-from flowlight.io.files import Terminated, forget_written, one_line, raise_terminated, written_files
+from flowlight.io.files import one_line
 from flowlight.model.config import PRECISIONS
-from flowlight.model.errors import FlowlightError
 from flowlight.solve.simulation import MODELS
 from flowlight.version import __version__
 
@@ -82,19 +81,6 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _interrupted(what: str) -> str:
-    """The truth about the outputs after an interrupt: which files were replaced."""
-    written = written_files()
-    if not written:
-        return f"flowlight: {what}; no output file was written"
-    return one_line(f"flowlight: {what} after writing {', '.join(map(str, written))} (complete)")
-
-
-def _error(message: str) -> int:
-    print(f"flowlight: error: {one_line(message)}", file=sys.stderr)
-    return 2
-
-
 QUICK_ENV = "FLOWLIGHT_QUICK"
 """Set to 1, every command runs its shortest form: what the test that runs each command
 of the docs as written (tests/test_doc_commands.py) needs, so that a long measurement
@@ -118,26 +104,7 @@ def main(argv=None) -> int:
     if os.environ.get(QUICK_ENV) == "1":
         _quick(args)
     commands = {"run": run_commands.run, "scenes": run_commands.scenes, "demo": run_commands.demo, "study": study.run, "bench": bench.run, "paint": paint.run, "render": render.run, "view": view.run}
-    forget_written()
-    # SIGTERM and SIGHUP unwind like Ctrl-C, so temporary files are removed
-    saved = {s: signal.signal(s, raise_terminated) for s in (signal.SIGTERM, getattr(signal, "SIGHUP", None)) if s is not None}
-    try:
-        return commands[args.command](args)
-    except FlowlightError as exc:
-        return _error(str(exc))
-    except MemoryError:
-        return _error("out of memory (the grid is too large for this machine)")
-    except OSError as exc:
-        return _error(f"{exc.filename or '(no file name)'}: {exc.strerror or exc}")
-    except KeyboardInterrupt:
-        print(_interrupted("interrupted"), file=sys.stderr)
-        return 128 + signal.SIGINT
-    except Terminated as exc:
-        print(_interrupted(f"stopped by {signal.Signals(exc.signum).name}"), file=sys.stderr)
-        return 128 + exc.signum
-    finally:
-        for s, handler in saved.items():
-            signal.signal(s, handler)
+    return run_command(commands[args.command], args)
 
 
 if __name__ == "__main__":

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from display import display, wait_for  # noqa: F401  (the window tests' Xvfb and wait: tests/display.py)
 from flowlight import Scene
 from flowlight.model.compare import compare
 

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import os
-import select
 import signal
 import subprocess
 import sys
@@ -20,36 +19,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from display import DEADLINE, wait_for
 from flowlight.apps.paint import Painting, PaintSession, Settings, lamp_colour, load_script, read_intensity
 from flowlight.io.images import read_image
 from flowlight.model.errors import FlowlightError
 
 WINDOW = "960x600"
 BLANK = (64, 96)  # the empty canvas, (ny, nx)
-DEADLINE = 120.0
-"""Seconds to wait for the window to report something: generous, so that a loaded
-machine is slow, not red; a window that never reports it fails at the deadline."""
+SCREEN = (1920, 1080)  # the private display's size (tests/display.py)
 
 
-# --------------------------------------------------------------------------- fixtures
-@pytest.fixture(scope="module")
-def display():
-    """A private Xvfb server for this module's windows; Xvfb picks a free display
-    number itself (-displayfd), so parallel runs on one machine never collide."""
-    read, write = os.pipe()
-    server = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-screen", "0", "1920x1080x24", "-nolisten", "tcp"],
-                              pass_fds=(write,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    os.close(write)
-    with os.fdopen(read) as pipe:  # Xvfb writes its number once it accepts connections
-        number = pipe.readline().strip() if select.select([pipe], [], [], DEADLINE)[0] else ""
-    if not number:
-        server.kill()
-        raise RuntimeError("Xvfb did not start")
-    yield f":{number}"
-    server.terminate()
-    server.wait(timeout=DEADLINE)
-
-
+# --------------------------------------------------------------------------- helpers (the display fixture and wait_for: tests/display.py)
 def _env(display, state: Path) -> dict:
     env = dict(os.environ, DISPLAY=display, FLOWLIGHT_STATE_DIR=str(state))
     env["PYTHONPATH"] = str(Path(__file__).resolve().parents[1]) + os.pathsep + env.get("PYTHONPATH", "")
@@ -89,22 +69,6 @@ def pixel_of(shot: np.ndarray, rect, shape, x: float, y: float) -> np.ndarray:
 
 def legend(path) -> np.ndarray:
     return np.round(read_image(path)[..., :3] * 255).astype(np.uint8)
-
-
-def wait_for(proc, state_file: Path, what: str, holds) -> dict:
-    """The window's ``--state`` once ``holds(state)`` is true; fails, saying what was
-    awaited and the last state seen, if the window exits first or :data:`DEADLINE` passes."""
-    deadline, state = time.monotonic() + DEADLINE, None
-    while True:
-        try:
-            state = json.loads(state_file.read_text(encoding="utf-8"))  # replaced atomically, never half written
-        except FileNotFoundError:
-            pass
-        if state is not None and holds(state):
-            return state
-        assert proc.poll() is None, f"the window exited ({proc.returncode}) before {what}; last state {state}"
-        assert time.monotonic() < deadline, f"no {what} within {DEADLINE:g} s; last state {state}"
-        time.sleep(0.02)  # the polling interval, not a guess at how long the window takes
 
 
 # --------------------------------------------------------------------------- window-free

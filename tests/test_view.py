@@ -11,15 +11,14 @@ import argparse
 import json
 import os
 import re
-import select
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from display import DEADLINE, wait_for
 from flowlight.apps.view import Settings, ViewSession, load_script, overlays, shell_lights
 from flowlight.apps.view.cli import add_arguments, start_session, starting_settings
 from flowlight.apps.view.script import ViewScriptPlayer
@@ -36,8 +35,7 @@ from flowlight.render.camera import Camera
 from flowlight.render.surfaces import Surfaces, object_surfaces, object_vertex_colours
 
 WINDOW = "960x600"
-DEADLINE = 180.0
-"""Seconds to wait for the window: generous, so that a loaded machine is slow, not red."""
+SCREEN = (1280, 800)  # the private display's size (tests/display.py): full screen fills it
 EQUATION_RTOL = 1e-5
 """The fixed-function vertex shader against numpy's equation (docs/render.md, tests/test_render.py)."""
 LEFT, RIGHT = [4.0, 8.0, 10.0], [20.0, 8.0, 10.0]
@@ -48,25 +46,7 @@ the back wall (z = 23) beside it, where the home camera sees it clear of the sph
 BACK_WALL = 23.0
 
 
-# --------------------------------------------------------------------------- fixtures
-@pytest.fixture(scope="module")
-def display():
-    """A private Xvfb server for this module's windows (-displayfd: Xvfb picks a free
-    display number itself and writes it once it accepts connections)."""
-    read, write = os.pipe()
-    server = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-screen", "0", "1280x800x24", "-nolisten", "tcp"],
-                              pass_fds=(write,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    os.close(write)
-    with os.fdopen(read) as pipe:
-        number = pipe.readline().strip() if select.select([pipe], [], [], DEADLINE)[0] else ""
-    if not number:
-        server.kill()
-        raise RuntimeError("Xvfb did not start")
-    yield f":{number}"
-    server.terminate()
-    server.wait(timeout=DEADLINE)
-
-
+# --------------------------------------------------------------------------- helpers (the display fixture and wait_for: tests/display.py)
 def _env(display, state_dir) -> dict:
     """The window's environment: the private display, and a folder of its own for the
     saved view states (never the user's)."""
@@ -91,22 +71,6 @@ def _run_script(display, tmp, name, script, *extra):
     assert reports and reports[-1]["event"] == "exit", done.stdout
     (tmp / f"{name}-report.json").write_text(json.dumps(reports[-1]))  # kept beside the screenshots, for a look after a failure
     return reports[-1], done.stderr
-
-
-def _wait_for_state(proc, state_file: Path, what: str, holds) -> dict:
-    """The window's --state file once ``holds`` is true of it (polled; the window
-    replaces it atomically each frame); a failure names ``what`` and the last state."""
-    deadline, state = time.monotonic() + DEADLINE, None
-    while True:
-        try:
-            state = json.loads(state_file.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            pass
-        if state is not None and holds(state):
-            return state
-        assert proc.poll() is None, f"the window exited ({proc.returncode}) before {what}; last state {state}"
-        assert time.monotonic() < deadline, f"no {what} within {DEADLINE:g} s; last state {state}"
-        time.sleep(0.02)  # the polling interval, not a guess at how long the window takes
 
 
 def _xdo(env, *args) -> str:
@@ -842,7 +806,7 @@ def restored(display, shots):
     proc = subprocess.Popen(_command("--backend", "gl", "--script", script, "--stay", "--state", state_file), env=env, cwd=tmp,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        filled = _wait_for_state(proc, state_file, "the screen filled", lambda s: s["fullscreen"] and s["view"][0] + s["view"][2] == 1280.0)
+        filled = wait_for(proc, state_file, "the screen filled", lambda s: s["fullscreen"] and s["view"][0] + s["view"][2] == 1280.0)
         window = _xdo(env, "search", "--sync", "--onlyvisible", "--name", "flowlight view").split()[0]
         _xdo(env, "windowfocus", "--sync", window)
         _xdo(env, "key", "Escape")
@@ -898,7 +862,7 @@ def test_real_keys_and_mouse_change_what_the_window_reports(display, tmp_path):
         return _xdo(env, *args)
 
     def report(what, holds):
-        return _wait_for_state(proc, state_file, what, holds)
+        return wait_for(proc, state_file, what, holds)
 
     try:
         first = report("laid-out frame", lambda s: s["frame"] >= 3)

@@ -1,15 +1,116 @@
-"""Opening a desktop window for a demo: hello_imgui's runner, set up once for the paint
-demo and the 3D view alike (GL 4.3 core on the window's own context, no idling or vsync
-so the demo's own frame timer measures the work, imgui's layout kept out of the user's
-home, the text scaled, the demo's callbacks wired in).
+"""Opening a desktop window for a demo, for the paint demo and the 3D view alike:
 
-May import: :mod:`flowlight.model` (its errors); imgui-bundle is imported when a window
-opens.
+- :func:`add_window_arguments`, the window options of both commands (``--backend``,
+  ``--display``, ``--size``, ``--font-scale``, ``--fullscreen``, the scripted mode's
+  ``--script``, ``--frames``, ``--stay``, ``--screenshot``, ``--report``, ``--state``);
+- :func:`run_window_command`, their checks before a window opens (the backend, the
+  script, a display), then the demo's own opening;
+- :func:`window_main`, a window command's stand-alone entry point
+  (``python -m flowlight.apps.paint``), with ``flowlight``'s own error handling
+  (:func:`flowlight.apps.command.run_command`);
+- :func:`run_window`, hello_imgui's runner, set up once (GL 4.3 core on the window's own
+  context, no idling or vsync so the demo's own frame timer measures the work, imgui's
+  layout kept out of the user's home, the text scaled, the demo's callbacks wired in);
+- :func:`private_display`, a private Xvfb server for the tests and the benchmarks.
+
+May import: :mod:`flowlight.model` (its errors), :mod:`flowlight.arguments`,
+:mod:`flowlight.io`; imgui-bundle is imported when a window opens.
 """
 
 from __future__ import annotations
 
+import argparse
+import contextlib
+import functools
+import os
+import select
+import subprocess
+import sys
+
+from flowlight.apps.command import run_command
+from flowlight.arguments import positive_number, whole_number, window_size
 from flowlight.model.errors import FlowlightError
+
+BACKENDS = ("auto", "gl", "numpy")
+"""A window's ``--backend``: ``auto`` is gl on the window's context where it is built."""
+DISPLAYS = ("auto", "readback")
+"""A window's ``--display``: ``auto`` draws straight from the GL backend's textures
+where it runs on the window's context; ``readback`` reads the light back to draw it."""
+
+
+def add_window_arguments(p: argparse.ArgumentParser, *, display: str, font_scale: str, script: str, report: str, state: str) -> None:
+    """The options every demo window takes; the words that differ per demo given:
+    what ``--display auto`` draws from, what the text scale does, what a script holds,
+    what ``--report`` and ``--state`` say."""
+    p.add_argument("--backend", default="auto", help="auto (gl on the window's context when built, else numpy), gl or numpy")
+    p.add_argument("--display", choices=DISPLAYS, default="auto", help=display)
+    p.add_argument("--size", type=functools.partial(window_size, smallest=200), default=(1280, 800),
+                   help="window size WIDTHxHEIGHT, at least 200x200 (default 1280x800)")
+    p.add_argument("--font-scale", type=positive_number, default=1.6, help=font_scale)
+    p.add_argument("--fullscreen", action="store_true", help="start full screen (F11 toggles)")
+    p.add_argument("--script", help=f"play a JSON script of {script}")
+    p.add_argument("--frames", type=whole_number, default=0, help="quit after N frames (or when the script ends, if later)")
+    p.add_argument("--stay", action="store_true", help="keep the window open when the script ends")
+    p.add_argument("--screenshot", help="write the window as PNG when quitting")
+    p.add_argument("--report", action="store_true", help=f"print JSON lines at the third frame and at exit: {report}")
+    p.add_argument("--state", metavar="FILE", help=f"write the window's state as JSON to FILE at every frame ({state}), "
+                   "for programs that drive the window")
+
+
+def run_window_command(args, name: str, load_script, open_window) -> int:
+    """Check a window command's options before its window opens (the backend, the
+    script read with ``load_script``, then ``open_window(args)``'s own checks, then
+    that a display is there), each problem one :class:`FlowlightError`; then run the
+    window ``open_window`` returns (a callable) until it quits."""
+    if args.backend not in BACKENDS:
+        raise FlowlightError(f"backend: {args.backend!r} is not auto, gl or numpy")
+    if args.script:
+        load_script(args.script)  # a bad script fails before a window opens
+    start = open_window(args)
+    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise FlowlightError(f"{name}: no display (DISPLAY is not set); run it on a desktop, or under Xvfb: xvfb-run flowlight {name}")
+    return start()
+
+
+def window_main(argv, *, name: str, description: str, epilog: str, add_arguments, run) -> int:
+    """A window command on its own (``python -m flowlight.apps.NAME``): its options,
+    then ``run`` under ``flowlight``'s error handling, errors named ``flowlight NAME``."""
+    parser = argparse.ArgumentParser(prog=f"flowlight {name}", description=description, epilog=epilog,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_arguments(parser)
+    return run_command(run, parser.parse_args(argv), prog=f"flowlight {name}")
+
+
+@contextlib.contextmanager
+def private_display(size=(1920, 1080), deadline: float = 120.0):
+    """A private Xvfb server of ``size`` pixels for the length of the block; its
+    display name (``:N``). Xvfb picks a free display number itself (``-displayfd``) and
+    writes it once it accepts connections, so parallel runs never collide; one that has
+    not within ``deadline`` seconds is a :class:`FlowlightError`."""
+    read, write = os.pipe()
+    try:
+        server = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-screen", "0", f"{size[0]}x{size[1]}x24", "-nolisten", "tcp"],
+                                  pass_fds=(write,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    except OSError as exc:
+        os.close(read)
+        raise FlowlightError(f"Xvfb: cannot start it ({exc.strerror or exc})") from None
+    finally:
+        os.close(write)
+    with os.fdopen(read) as pipe:
+        number = pipe.readline().strip() if select.select([pipe], [], [], deadline)[0] else ""
+    if not number:
+        server.kill()
+        server.wait()
+        raise FlowlightError(f"Xvfb did not start within {deadline:g} s")
+    try:
+        yield f":{number}"
+    finally:
+        server.terminate()
+        try:
+            server.wait(timeout=deadline)
+        except subprocess.TimeoutExpired:
+            server.kill()
+            server.wait()
 
 
 def run_window(window, *, title: str, size, font_scale: float, fullscreen: bool = False) -> int:

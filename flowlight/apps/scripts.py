@@ -79,13 +79,15 @@ class ScriptPlayer:
             window.finish()
 
     def press(self, action: dict, session, window) -> None:
-        """The ``key`` field: F12 a screenshot, Esc quits, anything else the session's
-        shortcut of that name."""
+        """The ``key`` field: F12 a screenshot, F11 full screen or back, as the key
+        does, Esc quits, anything else the session's shortcut of that name."""
         if "key" not in action:
             return
         key = str(action["key"]).lower()
         if key == "f12":
             window.request_screenshot(Path(self.screenshot_name))
+        elif key == "f11":
+            window.toggle_fullscreen()
         elif key == "esc":
             window.finish()
         elif not session.press(key):

@@ -175,18 +175,19 @@ class Painting:
         return len(self._redo)
 
     def undo(self) -> bool:
-        if not self._undo:
-            return False
-        self._redo.append(self.pixels)
-        self.pixels = self._undo.pop()
-        self.version += 1
-        return True
+        """Back one step; False where there is none."""
+        return self._step(self._undo, self._redo)
 
     def redo(self) -> bool:
-        if not self._redo:
+        """Forward one undone step; False where there is none."""
+        return self._step(self._redo, self._undo)
+
+    def _step(self, source: list, keep: list) -> bool:
+        """The pixels from ``source``'s top, the present kept on ``keep``."""
+        if not source:
             return False
-        self._undo.append(self.pixels)
-        self.pixels = self._redo.pop()
+        keep.append(self.pixels)
+        self.pixels = source.pop()
         self.version += 1
         return True
 

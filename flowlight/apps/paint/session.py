@@ -21,8 +21,10 @@ from pathlib import Path
 import numpy as np
 
 from flowlight.apps.paint.model import STARTERS, Painting, lamp_colour, starting_painting
+from flowlight.apps.shortcuts import Shortcut
 from flowlight.backends.base import relative_residual
 from flowlight.io.images import auto_exposure
+from flowlight.model.config import DEFAULT_KERNEL, KERNELS
 from flowlight.model.errors import FlowlightError, NotConvergentError
 from flowlight.model.steady import steady_state
 from flowlight.solve.simulation import Simulation
@@ -31,6 +33,8 @@ STATE_ENV = "FLOWLIGHT_STATE_DIR"
 TOOLS = ("wall", "eraser", "light")
 BOUNDARIES = ("dark", "clamp", "sky")
 SKY = "sky:0.2,0.3,0.5"
+KERNEL_CHOICES = KERNELS[2]
+"""The kernels the demo offers (K cycles them; the panel's buttons, ``--kernel``)."""
 RESIDUAL_EVERY = 4
 """Frames between residual measurements (and auto exposure updates): the one read back
 of a display that draws the GL backend's light straight from its textures."""
@@ -79,7 +83,7 @@ class Settings:
     """The wall brush's occlusion: 1 solid, 0.5 lets half through (grey level 1 - o)."""
     light_colour: tuple = (1.0, 0.8, 0.4)
     iterations_per_frame: int = 16
-    kernel: int = 4
+    kernel: int = DEFAULT_KERNEL[2]
     self_weight: float = 0.0
     boundary: str = "dark"
     exposure: float = 0.0
@@ -92,10 +96,11 @@ class PaintSession:
     """The painting, its simulation and every action (window-free, so tests and the
     script player use exactly what the keys and buttons use)."""
 
-    def __init__(self, painting: Painting, backend: str = "numpy", options_factory=None, settings: Settings | None = None):
+    def __init__(self, painting: Painting, backend: str = "numpy", options=None, settings: Settings | None = None):
         self.painting = painting
         self.backend = backend
-        self.options_factory = options_factory or (lambda: None)
+        self.options = options
+        """The backend's options (every simulation this session makes is made with them)."""
         self.settings = settings or Settings()
         self.sim = None
         self.message = ""
@@ -132,7 +137,7 @@ class PaintSession:
         try:
             self.sim = Simulation(
                 self.painting.scene(), self.backend, kernel=s.kernel, boundary=self._boundary(),
-                self_weight=s.self_weight, options=self.options_factory(),
+                self_weight=s.self_weight, options=self.options,
             )
             if light is not None and light.shape == self.sim.scene.shape + (self.sim.scene.channels,):
                 self.sim.set_light(light)
@@ -311,7 +316,7 @@ class PaintSession:
                 self.sim.reset()
                 self.residuals.clear()
         elif key == "k":
-            s.kernel = 8 if s.kernel == 4 else 4
+            s.kernel = KERNEL_CHOICES[(KERNEL_CHOICES.index(s.kernel) + 1) % len(KERNEL_CHOICES)]
             self.rebuild()
         elif key == "b":
             s.boundary = BOUNDARIES[(BOUNDARIES.index(s.boundary) + 1) % len(BOUNDARIES)]
@@ -338,24 +343,27 @@ class PaintSession:
 
 
 SHORTCUTS = (
-    ("W E L", "wall, eraser, light"),
-    ("[ ]", "brush size"),
-    ("Ctrl+Z, U", "undo stroke"),
-    ("Ctrl+Y", "redo stroke"),
-    ("Space", "pause / run"),
-    ("N", "single step"),
-    ("R", "reset to dark"),
-    ("K", "kernel 4 / 8"),
-    ("B", "boundary"),
-    ("C", "steady state"),
-    ("+ - A", "exposure, auto"),
-    ("Up Down", "iterations/frame"),
-    ("1 2 3", "room maze empty"),
-    ("Ctrl+S", "save painting"),
-    ("F12", "screenshot"),
-    ("F11", "full screen"),
-    ("Esc", "quit (kept)"),
+    Shortcut("W E L", "wall, eraser, light", ("w", "e", "l")),
+    Shortcut("[ ]", "brush size", ("[", "]"), repeat=True),
+    Shortcut("Ctrl+Z, U", "undo stroke", ("ctrl+z", "u")),
+    Shortcut("Ctrl+Y", "redo stroke", ("ctrl+y", "ctrl+shift+z")),
+    Shortcut("Space", "pause / run", ("space",)),
+    Shortcut("N", "single step", ("n",), repeat=True),
+    Shortcut("R", "reset to dark", ("r",)),
+    Shortcut("K", "kernel " + " / ".join(map(str, KERNEL_CHOICES)), ("k",)),
+    Shortcut("B", "boundary", ("b",)),
+    Shortcut("C", "steady state", ("c",)),
+    Shortcut("+ - A", "exposure, auto", ("=", "+", "-", "a")),
+    Shortcut("Up Down", "iterations/frame", ("up", "down")),
+    Shortcut("1 2 3", "room maze empty", ("1", "2", "3")),
+    Shortcut("Ctrl+S", "save painting", ("ctrl+s",)),
+    Shortcut("F12", "screenshot", ("f12",)),
+    Shortcut("F11", "full screen", ("f11",)),
+    Shortcut("Esc", "quit (kept)", ("esc",)),
 )
+"""The paint window's keys: the strip under the grid, the keyboard and a script's
+``key`` (:mod:`flowlight.apps.shortcuts`); :meth:`PaintSession.press` does each, but
+Esc, F11 and F12, which the window does."""
 
 
 def _explain(exc: Exception) -> str:

@@ -1,5 +1,7 @@
 """The paint demo's window: imgui-bundle controls and moderngl drawing on the window's
-own GL context, mouse and keyboard.
+own GL context, mouse and keyboard; a :class:`~flowlight.apps.window.DemoWindow`, which
+owns the frame timer, the keys (:data:`~flowlight.apps.paint.session.SHORTCUTS`), Esc,
+F11, F12, the shortcut strip, screenshots, the report and the state file.
 
 This module owns :class:`PaintWindow`: the layout (controls on the left in folding
 sections, the grid scaled to fill the rest with square cells, the shortcut strip under
@@ -7,68 +9,48 @@ it, text scaled with the window: :mod:`flowlight.apps.paint.layout`), drawing th
 painting and its light (``shaders/paint/``: from a light texture the window uploads, or,
 when the GL backend runs on the window's own context, straight from the backend's light
 textures with nothing read back), turning the mouse and keys into the session's strokes
-and shortcuts, screenshots, full screen; what the window reports about itself
-(``--report`` lines and the ``--state`` file) is :mod:`flowlight.apps.paint.reporting`. Everything it does to the painting goes
+and shortcuts; its own fields of the ``--report`` lines and the ``--state`` file are
+:mod:`flowlight.apps.paint.reporting`. Everything it does to the painting goes
 through :class:`~flowlight.apps.paint.session.PaintSession`.
 """
 
 from __future__ import annotations
 
-import collections
-import json
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-from flowlight import resources
-from flowlight.apps.paint.script import PaintScriptPlayer, load_script
 from flowlight.apps.paint.layout import SECTIONS, canvas_layout, text_scale
 from flowlight.apps.paint.model import STARTERS
 from flowlight.apps.paint.reporting import WindowReports
-from flowlight.apps.paint.session import BOUNDARIES, SHORTCUTS, TOOLS, PaintSession, autosave_path
-from flowlight.backends import get_backend
-from flowlight.io.images import WALL_COLOUR, write_image
-from flowlight.model.errors import FlowlightError
+from flowlight.apps.paint.script import PaintScriptPlayer
+from flowlight.apps.paint.session import BOUNDARIES, KERNEL_CHOICES, SHORTCUTS, TOOLS, PaintSession, autosave_path
+from flowlight.apps.window import DemoWindow
+from flowlight.io.images import WALL_COLOUR
+
+VERTEX, FRAGMENT, BACKEND_FRAGMENT = "paint/display.vert", "paint/display.frag", "paint/display_backend.frag"
+"""The display programs: the light from a texture the window uploads, or from the GL backend's own textures."""
 
 
-def _gl_backend_available() -> bool:
-    try:
-        get_backend("gl")
-        return True
-    except FlowlightError:
-        return False
-
-
-class PaintWindow(WindowReports):
+class PaintWindow(WindowReports, DemoWindow):
     """The imgui-bundle window: controls on the left, the grid scaled to the rest."""
 
-    def __init__(self, session_factory, args):
-        self.session_factory = session_factory
-        self.args = args
+    name = "paint"
+    shortcuts = SHORTCUTS
+    player = PaintScriptPlayer
+    rate_frames = 120
+
+    def __init__(self, session_factory, args, script=()):
+        super().__init__(session_factory, args, script)
         self.session: PaintSession | None = None
-        self.ctx = None
-        self.script = PaintScriptPlayer(load_script(args.script) if args.script else [])
-        self.frame = 0
-        self.frame_times: collections.deque = collections.deque(maxlen=120)
-        self.all_frame_times: list[float] = []
-        self._last = None
         self.canvas_rects: list[tuple[float, float, float, float]] = []
-        self.pending_screenshot: Path | None = None
-        self.quit = False
-        self.fullscreen = False
-        self._saved_geometry = None
         self.path_text = ""
         self.painting_mouse = False
-        self.keys_height = 0.0  # the shortcut strip's height, measured as it is drawn
-        self.screenshots: dict[str, list] = {}  # path -> the canvas rectangles it shows
         # what the --state file reports of the input this window has seen
         self.pointer = (0.0, 0.0, False)  # window pixels, and the left button
         self.ctrl_down = False
-        self.keys_pressed = 0
-        self.last_key = ""
         self._checksum = (-1, "")
+        self.window_size = (0.0, 0.0)
         self.free_rect = (0.0, 0.0, 0.0, 0.0)  # the window less the panel and the shortcut strip
         self.panel_fit: dict = {}  # the control panel's content height against its window's, as drawn
         self.font_px = 0.0
@@ -77,31 +59,24 @@ class PaintWindow(WindowReports):
         # canvases (display), the frame; with --timing each part waits for the GPU
         self.part_times: dict[str, list] = {"iterations": [], "display": []}
         self._uploaded: dict[str, object] = {}  # texture name -> what it holds (skip same uploads)
-        self._backend_programs: dict = {}  # display programs by the backend's light defines
+        self._arrays: dict = {}  # program -> its vertex array
         self.direct_frames = 0  # frames drawn straight from the backend's light textures
 
     # ------------------------------------------------------------------ GL
-    def post_init(self) -> None:
-        import moderngl
-
-        from flowlight.backends.gl.context import glsl_prelude
-
-        self.ctx = moderngl.create_context()
-        self.glsl_version = glsl_prelude(self.ctx.version_code)
-        self.program = resources.glsl_program(self.ctx, "paint/display.vert", "paint/display.frag", version=self.glsl_version)
-        self.vao = self.ctx.vertex_array(self.program, [])
+    def start(self) -> None:
         self.textures = {}
-        backend, options = self.args.backend, None
-        if backend == "auto":
-            backend = "gl" if _gl_backend_available() else "numpy"
-        if backend == "gl":
-            from flowlight.backends.gl import GLOptions
 
-            def options():
-                return GLOptions(context=self.ctx)
+    def _program(self, fragment: str, defines: dict):
+        """A display program and its vertex array, from the one GL program cache
+        (:func:`flowlight.backends.gl.context.program`: built once per context and
+        defines; the backend's light textures need one per layout of them)."""
+        from flowlight.backends.gl.context import program
 
-        self.backend_label = backend
-        self.session = self.session_factory(backend, options)
+        shader = program(self.ctx, VERTEX, fragment, defines)
+        vao = self._arrays.get(shader)
+        if vao is None:
+            vao = self._arrays[shader] = self.ctx.vertex_array(shader, [])
+        return shader, vao
 
     def _texture(self, name, data: np.ndarray, dtype: str, holds=None):
         """Texture ``name`` with ``data`` on it; written only when ``holds`` (what the
@@ -130,33 +105,15 @@ class PaintWindow(WindowReports):
             return None
         return sim.backend.light_view()
 
-    def _backend_program(self, view):
-        """The display program that reads the backend's light textures (built once per
-        layout of them: a new kernel or grid size may need another)."""
-        key = tuple(sorted(view.defines.items()))
-        program = self._backend_programs.get(key)
-        if program is None:
-            program = resources.glsl_program(self.ctx, "paint/display.vert", "paint/display_backend.frag",
-                                             version=self.glsl_version, defines=view.defines)
-            self._backend_programs[key] = (program, self.ctx.vertex_array(program, []))
-        return self._backend_programs[key]
-
     def _sync(self) -> None:
         """With ``--timing``: wait until the GPU has done what was asked so far, so that
         the part just timed holds its GPU work (the frame is a little slower so)."""
         if self.args.timing:
             self.ctx.finish()
 
-    def background(self) -> None:
-        """Step the light and draw the grid (behind the imgui controls)."""
-        session = self.session
-        now = time.perf_counter()
-        if self._last is not None:
-            dt = now - self._last
-            self.frame_times.append(dt)
-            self.all_frame_times.append(dt)
-        self._last = now
-        session.advance()
+    def draw(self, now: float) -> None:
+        """Step the light and draw the grid, each part timed."""
+        self.session.advance()
         self._sync()
         start = time.perf_counter()
         self.part_times["iterations"].append(start - now)
@@ -191,13 +148,13 @@ class PaintWindow(WindowReports):
         for i, (rect, view) in enumerate(zip(self.canvas_rects, views)):
             x, y, rw, rh = rect
             if isinstance(view, np.ndarray):
-                program, vao = self.program, self.vao
+                program, vao = self._program(FRAGMENT, {})
                 holds = None if i == 0 else (session.steady_version, id(view))  # the steady state: once per solve
                 self._texture(f"light{i}", view.astype(np.float32, copy=False), "f4", holds=holds).use(0)
                 program["light"] = 0
                 unit = 1
             else:
-                program, vao = self._backend_program(view)
+                program, vao = self._program(BACKEND_FRAGMENT, view.defines)
                 for k, texture in enumerate(view.textures):
                     texture.use(location=k)
                     program[f"light_{k}"] = k
@@ -211,24 +168,24 @@ class PaintWindow(WindowReports):
             vao.render(mode=ctx.TRIANGLE_STRIP, vertices=4)
         ctx.viewport = (0, 0, w, h)
 
-    def before_swap(self) -> None:
-        if self.pending_screenshot is not None:
-            path, self.pending_screenshot = self.pending_screenshot, None
-            self.write_screenshot(path)
-
-    def write_screenshot(self, path) -> None:
-        w, h = self.ctx.screen.size
-        data = self.ctx.screen.read(viewport=(0, 0, w, h), components=3, alignment=1)
-        pixels = np.frombuffer(data, np.uint8).reshape(h, w, 3)[::-1]
-        try:
-            write_image(Path(path), pixels)
-            self.screenshots[str(path)] = [list(r) for r in self.canvas_rects]
-            self.session.status = f"screenshot {path}"
-        except (OSError, FlowlightError) as exc:
-            self.session.status = f"screenshot failed: {exc}"
+    def screenshot_record(self):
+        """The canvas rectangles a screenshot shows."""
+        return [list(r) for r in self.canvas_rects]
 
     # ------------------------------------------------------------------ layout
-    def layout(self, width: float, height: float, panel: float) -> None:
+    def layout(self, imgui, width: float, height: float) -> float:
+        """The text in proportion to the window (set before any window begins: it
+        applies to all), the panel as wide as its widest row (a slider and its label),
+        the canvases in the rest (:meth:`place_canvases`)."""
+        style = imgui.get_style()
+        self.window_size = (float(width), float(height))
+        style.font_scale_main = text_scale(width, height, self.args.font_scale)
+        em = style.font_size_base * style.font_scale_main * style.font_scale_dpi
+        panel = float(int(min(max(17.5 * em, 300.0), width * 0.5)))
+        self.place_canvases(width, height - self.keys_height, panel)
+        return panel
+
+    def place_canvases(self, width: float, height: float, panel: float) -> None:
         """The canvas rectangles (window pixels, top-left origin) filling the free area
         right of the panel and above ``height``, cell aspect kept (:func:`canvas_layout`)."""
         self.free_rect = (float(panel), 0.0, float(width - panel), float(max(height, 1.0)))
@@ -245,32 +202,18 @@ class PaintWindow(WindowReports):
         return (cx, cy) if (-2 <= cx <= nx + 2 and -2 <= cy <= ny + 2) else None
 
     # ------------------------------------------------------------------ gui
-    def gui(self) -> None:
-        from imgui_bundle import imgui
-
+    def controls(self, imgui, panel: float, height: float, flags) -> None:
+        """The control panel, in folding sections (:data:`SECTIONS`)."""
         session = self.session
         s = session.settings
-        io = imgui.get_io()
         style = imgui.get_style()
-        width, height = io.display_size.x, io.display_size.y
-        # text in proportion to the window (set before any window begins: it applies to all)
-        style.font_scale_main = text_scale(width, height, self.args.font_scale)
-        em = style.font_size_base * style.font_scale_main * style.font_scale_dpi
-        panel = float(int(min(max(17.5 * em, 300.0), width * 0.5)))  # the widest row: a slider and its label
-        self.layout(width, height - self.keys_height, panel)
-        self.script.step(session, self)
-        self.keyboard(imgui, io)
-        self.mouse(imgui, io)
-
         imgui.set_next_window_pos((0, 0))
         imgui.set_next_window_size((panel, height))
-        flags = imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize | imgui.WindowFlags_.no_collapse
         # no title bar: the window's own title says "flowlight paint", and the line is worth more to the controls
         imgui.begin("flowlight paint", None, flags | imgui.WindowFlags_.no_title_bar)
         self.font_px = float(imgui.get_font_size())
         imgui.push_item_width(panel * 0.5)  # room for the labels at a large font
-        fps = len(self.frame_times) / sum(self.frame_times) if self.frame_times and sum(self.frame_times) > 0 else 0.0
-        ms = 1e3 / fps if fps else 0.0
+        fps, ms = self.rate()
         iters = session.sim.iterations if session.sim is not None else 0
         imgui.text(f"{session.painting.shape[1]}x{session.painting.shape[0]} cells, backend {self.backend_label}")
         imgui.text(f"iteration {iters}   {ms:.0f} ms ({fps:.0f} fps)")
@@ -312,7 +255,7 @@ class PaintWindow(WindowReports):
                 session.press("ctrl+y")
         if section(1):
             _, s.iterations_per_frame = imgui.slider_int("iterations/frame", s.iterations_per_frame, 1, 512)
-            for k in (4, 8):
+            for k in KERNEL_CHOICES:
                 if imgui.radio_button(f"kernel {k}", s.kernel == k) and s.kernel != k:
                     s.kernel = k
                     session.rebuild()
@@ -354,7 +297,7 @@ class PaintWindow(WindowReports):
                 session.save(self.path_text or None)
             imgui.same_line()
             if imgui.button("screenshot"):
-                self.request_screenshot(Path(f"paint-screenshot-{time.strftime('%Y%m%d-%H%M%S')}.png"))
+                self.press("f12")
             imgui.text_wrapped(f"autosave: {autosave_path()}")
         if session.status:
             imgui.separator()
@@ -371,80 +314,18 @@ class PaintWindow(WindowReports):
         }
         imgui.end()
 
-        # every shortcut, always on screen, in a strip under the grid
-        imgui.set_next_window_pos((panel, height - self.keys_height))
-        imgui.set_next_window_size((width - panel, self.keys_height))
-        imgui.begin("shortcuts", None, flags | imgui.WindowFlags_.no_title_bar | imgui.WindowFlags_.no_scrollbar)
-        # as many columns as fit the strip's width at this font, so it stays few rows high
-        # (each column pair as wide as its own widest key and text, as the table sizes it)
-        keys = [(imgui.calc_text_size(k).x, imgui.calc_text_size(t).x) for k, t in SHORTCUTS]
-        avail, pad = width - panel - 2 * style.window_padding.x, style.cell_padding.x
-        columns = 1
-        for c in range(2, 7):
-            rows = -(-len(keys) // c)
-            groups = [keys[i:i + rows] for i in range(0, len(keys), rows)]
-            if sum(max(k for k, _ in g) + max(t for _, t in g) + 4 * pad for g in groups) <= avail:
-                columns = c
-        if imgui.begin_table("keys", 2 * columns, imgui.TableFlags_.sizing_fixed_fit):
-            rows = -(-len(SHORTCUTS) // columns)
-            for r in range(rows):
-                imgui.table_next_row()
-                for c in range(columns):
-                    i = c * rows + r
-                    imgui.table_next_column()
-                    if i < len(SHORTCUTS):
-                        imgui.text_colored((1.0, 0.85, 0.4, 1.0), SHORTCUTS[i][0])
-                    imgui.table_next_column()
-                    if i < len(SHORTCUTS):
-                        imgui.text(SHORTCUTS[i][1])
-            imgui.end_table()
-        self.keys_height = imgui.get_cursor_pos_y() + imgui.get_style().window_padding.y
-        imgui.end()
-
-        if s.compare and len(self.canvas_rects) > 1:
+    def overlay(self, imgui) -> None:
+        """The canvases' names, when the steady state is shown beside the live light."""
+        if self.session.settings.compare and len(self.canvas_rects) > 1:
             draw = imgui.get_foreground_draw_list()
             for rect, label in zip(self.canvas_rects, ("live", "steady state")):
                 draw.add_text((rect[0] + 6, rect[1] + 4), 0xFFFFFFFF, label)
-        self.frame += 1
-        if self.frame == 3 and self.args.report:  # the layout has settled (the shortcut strip is measured)
-            print(json.dumps(self.report("ready")), flush=True)
-        if self.args.state:
-            self.write_state(Path(self.args.state))
-        if not self.script.busy():
-            if (self.args.frames and self.frame >= self.args.frames) or (self.args.script and not self.args.stay and not self.args.frames):
-                self.finish()
-        if self.quit:
-            from imgui_bundle import hello_imgui
-
-            hello_imgui.get_runner_params().app_shall_exit = True
 
     # ------------------------------------------------------------------ input
     def keyboard(self, imgui, io) -> None:
-        ctrl = self.ctrl_down = bool(io.key_ctrl)
-        if io.want_text_input:
-            return
-        K = imgui.Key
-        shift = io.key_shift
-        if imgui.is_key_pressed(K.escape, False):
-            self.finish()
-        if imgui.is_key_pressed(K.f11, False):
-            self.toggle_fullscreen()
-        if imgui.is_key_pressed(K.f12, False):
-            self.request_screenshot(Path(f"paint-screenshot-{time.strftime('%Y%m%d-%H%M%S')}.png"))
-        names = {K.w: "w", K.e: "e", K.l: "l", K.u: "u", K.n: "n", K.r: "r", K.k: "k", K.b: "b", K.c: "c", K.a: "a",
-                 K.left_bracket: "[", K.right_bracket: "]", K.space: "space", K.equal: "=", K.minus: "-",
-                 K.keypad_add: "+", K.keypad_subtract: "-", K.up_arrow: "up", K.down_arrow: "down",
-                 K._1: "1", K._2: "2", K._3: "3", K.z: "z", K.y: "y", K.s: "s"}
-        for key, name in names.items():
-            if imgui.is_key_pressed(key, name in ("[", "]", "n")):
-                if ctrl:
-                    name = {"z": "ctrl+shift+z" if shift else "ctrl+z", "y": "ctrl+y", "s": "ctrl+s"}.get(name, "")
-                elif name in ("z", "y", "s"):
-                    continue
-                if name:
-                    self.session.press(name)
-                    self.keys_pressed += 1
-                    self.last_key = name
+        """The shortcuts (the base's), Ctrl's state kept for ``--state``."""
+        self.ctrl_down = bool(io.key_ctrl)
+        super().keyboard(imgui, io)
 
     def mouse(self, imgui, io) -> None:
         down = imgui.is_mouse_down(imgui.MouseButton_.left)
@@ -458,51 +339,12 @@ class PaintWindow(WindowReports):
             self.painting_mouse = False
             self.session.end_stroke()
 
-    def toggle_fullscreen(self) -> None:
-        """Full screen through the GLFW library hello_imgui uses (its own copy)."""
-        import ctypes
-
-        from imgui_bundle import hello_imgui
-
-        try:
-            lib = ctypes.CDLL(str(Path(sys.modules["imgui_bundle"].__file__).parent / "libglfw.so.3"))
-            window = ctypes.c_void_p(hello_imgui.get_glfw_window_address())
-            lib.glfwGetPrimaryMonitor.restype = ctypes.c_void_p
-            lib.glfwGetVideoMode.restype = ctypes.POINTER(ctypes.c_int * 6)
-            lib.glfwGetVideoMode.argtypes = [ctypes.c_void_p]
-            lib.glfwSetWindowMonitor.argtypes = [ctypes.c_void_p, ctypes.c_void_p] + [ctypes.c_int] * 5
-            lib.glfwGetWindowPos.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_int), ctypes.POINTER(ctypes.c_int)]
-            lib.glfwGetWindowSize.argtypes = lib.glfwGetWindowPos.argtypes
-            if not self.fullscreen:
-                x, y, w, h = (ctypes.c_int() for _ in range(4))
-                lib.glfwGetWindowPos(window, ctypes.byref(x), ctypes.byref(y))
-                lib.glfwGetWindowSize(window, ctypes.byref(w), ctypes.byref(h))
-                self._saved_geometry = (x.value, y.value, w.value, h.value)
-                monitor = lib.glfwGetPrimaryMonitor()
-                mode = lib.glfwGetVideoMode(monitor).contents
-                lib.glfwSetWindowMonitor(window, monitor, 0, 0, mode[0], mode[1], mode[5])
-            else:
-                x, y, w, h = self._saved_geometry or (0, 0, 1280, 800)
-                lib.glfwSetWindowMonitor(window, None, x, y, w, h, 0)
-            self.fullscreen = not self.fullscreen
-        except (OSError, AttributeError, ValueError) as exc:
-            self.session.status = f"full screen is not available here ({exc})"
-
     # ------------------------------------------------------------------ ending
-    def request_screenshot(self, path: Path) -> None:
-        """Write the window to ``path`` (PNG) once this frame is drawn."""
-        self.pending_screenshot = Path(path)
+    def save_on_exit(self) -> None:
+        """The open stroke closed and the painting autosaved."""
+        self.session.end_stroke()
+        self.session.autosave()
 
-    def finish(self) -> None:
-        if self.args.screenshot:
-            self.request_screenshot(Path(self.args.screenshot))
-        self.quit = True
-
-    def before_exit(self) -> None:
-        if self.session is not None:
-            self.session.end_stroke()
-            self.session.autosave()
-            if self.session.sim is not None:
-                self.session.sim.release()
-        if self.args.report:
-            print(json.dumps(self.report("exit")), flush=True)
+    def release(self) -> None:
+        if self.session is not None and self.session.sim is not None:
+            self.session.sim.release()

@@ -1,8 +1,9 @@
 """The 3D view's command line: ``flowlight view`` and ``python -m flowlight.apps.view``.
 
-This module owns the ``view`` subcommand's options (:func:`add_arguments`, with the
-shared value types of :mod:`flowlight.arguments`), their checks before a window opens
-(:func:`run`: the scene is loaded and the script read first), opening the window with
+This module owns the ``view`` subcommand's own options (:func:`add_arguments`; the
+window options every demo takes are :func:`flowlight.apps.desktop.add_window_arguments`),
+their checks before a window opens (:func:`run`, through
+:func:`~flowlight.apps.desktop.run_window_command`: the script read and the scene loaded first), opening the window with
 hello_imgui's runner (:func:`run_window`; :func:`start_session`: the scene's saved view
 state restored under the options given, unless ``--fresh``) and the stand-alone entry point (:func:`main`).
 """
@@ -14,16 +15,16 @@ import functools
 import os
 import sys
 
+from flowlight.apps.desktop import add_window_arguments, run_window_command, window_main
+from flowlight.apps.desktop import run_window as open_window
 from flowlight.apps.view import saved
-from flowlight.apps.view.draw import DISPLAYS
 from flowlight.apps.view.script import SCRIPT_FORMAT, load_script
 from flowlight.apps.view.session import MODES, WALLS, Settings, ViewSession
 from flowlight.apps.view.window import ViewWindow
-from flowlight.apps.desktop import run_window as open_window
-from flowlight.arguments import positive_number, whole_number, window_size
+from flowlight.arguments import whole_number
 from flowlight.io.builtins import BUILTINS
 from flowlight.io.scenefiles import load_scene
-from flowlight.model.config import KERNELS
+from flowlight.model.config import DEFAULT_KERNEL, KERNELS
 from flowlight.model.errors import FlowlightError
 
 DEFAULT_SCENE = "builtin:cornell-bounce"
@@ -86,63 +87,48 @@ def run_window(args, scene) -> int:
     """Open the window on ``scene`` and run it until it quits. The view state is saved
     on quit unless ``--fresh``."""
     args.view_state = None if args.fresh else saved.state_path(scene_source(args.scene))
-    window = ViewWindow(functools.partial(start_session, args, scene), args)
+    window = ViewWindow(functools.partial(start_session, args, scene), args, load_script(args.script) if args.script else [])
     return open_window(window, title="view", size=tuple(args.size), font_scale=args.font_scale, fullscreen=args.fullscreen)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The ``view`` subcommand's options."""
     p.add_argument("scene", nargs="?", help=f"a 3D scene: builtin:NAME (or the bare name), a scene file or a folder of slices (default {DEFAULT_SCENE})")
-    p.add_argument("--backend", default="auto", help="auto (gl on the window's context when built, else numpy), gl or numpy")
-    p.add_argument("--display", choices=DISPLAYS, default="auto",
-                   help="auto: draw straight from the GL backend's textures when it runs on the window's context "
-                   "(only sample points read back: the exposure's, the objects' lights); readback: read the light back and upload it each changed frame (the baseline)")
     p.add_argument("--mode", choices=MODES, default=None, help="the objects' lighting to start with (M toggles; default pixel); "
                    "fixed-function also gives the walls vertex colours unless --walls says otherwise. "
                    "--mode, --walls, --kernel and --iterations, where given, win over the saved view state")
     p.add_argument("--walls", choices=WALLS, default=None, help="the walls' lighting to start with (V toggles): pixel, or "
                    "vertex colours (default: vertex with --mode fixed-function, else pixel)")
-    p.add_argument("--kernel", type=int, choices=KERNELS[3], default=None, help="the 3D kernel to start with: 6, 18 or 26 "
-                   "neighbours (K cycles them; default 6)")
+    p.add_argument("--kernel", type=int, choices=KERNELS[3], default=None, help="the 3D kernel to start with: "
+                   + ", ".join(map(str, KERNELS[3])) + f" neighbours (K cycles them; default {DEFAULT_KERNEL[3]})")
     p.add_argument("--iterations", type=whole_number, default=None, help="iterations per frame to start with (1 to 512; default 8)")
-    p.add_argument("--size", type=functools.partial(window_size, smallest=200), default=(1280, 800),
-                   help="window size WIDTHxHEIGHT, at least 200x200 (default 1280x800)")
-    p.add_argument("--font-scale", type=positive_number, default=1.6, help="UI scale for the back of the room (default 1.6)")
-    p.add_argument("--fullscreen", action="store_true", help="start full screen (F11 toggles)")
     p.add_argument("--fresh", action="store_true", help="start from the scene's defaults, not from the view state saved when "
                    "the view last quit on this scene, and do not save it on quit (without --fresh it is saved on quit)")
-    p.add_argument("--script", help="play a JSON script of keys, moves and waits (docs/view.md)")
-    p.add_argument("--frames", type=whole_number, default=0, help="quit after N frames (or when the script ends, if later)")
-    p.add_argument("--stay", action="store_true", help="keep the window open when the script ends")
-    p.add_argument("--screenshot", help="write the window as PNG when quitting")
-    p.add_argument("--report", action="store_true", help="print JSON lines at the third frame and at exit: frame rate by "
-                   "the demo's own frame timer, the light's and the draw's times, the view rectangle, the state")
-    p.add_argument("--state", metavar="FILE", help="write the window's state as JSON to FILE at every frame (frame counter, "
-                   "mode, light, objects, camera, last key), for programs that drive the window")
+    add_window_arguments(
+        p,
+        display="auto: draw straight from the GL backend's textures when it runs on the window's context "
+        "(only sample points read back: the exposure's, the objects' lights); readback: read the light back and upload it each changed frame (the baseline)",
+        font_scale="UI scale for the back of the room (default 1.6)",
+        script="keys, moves and waits (docs/view.md)",
+        report="frame rate by the demo's own frame timer, the light's and the draw's times, the view rectangle, the state",
+        state="frame counter, mode, light, objects, camera, last key",
+    )
+
+
+def _checked(args):
+    """The view's own checks (the iterations' bounds, the scene loaded and 3D); the window's opening."""
+    if args.iterations is not None:
+        Settings.checked("iterations_per_frame", args.iterations)  # the bounds of the keys, the slider and the saved state
+    scene = opening_scene(args.scene)
+    return lambda: run_window(args, scene)
 
 
 def run(args) -> int:
     """Run the ``view`` subcommand."""
-    if args.backend not in ("auto", "gl", "numpy"):
-        raise FlowlightError(f"backend: {args.backend!r} is not auto, gl or numpy")
-    if args.iterations is not None:
-        Settings.checked("iterations_per_frame", args.iterations)  # the bounds of the keys, the slider and the saved state
-    if args.script:
-        load_script(args.script)  # a bad script fails before a window opens
-    scene = opening_scene(args.scene)
-    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        raise FlowlightError("view: no display (DISPLAY is not set); run it on a desktop, or under Xvfb: xvfb-run flowlight view")
-    return run_window(args, scene)
+    return run_window_command(args, "view", load_script, _checked)
 
 
 def main(argv=None) -> int:
     """``python -m flowlight.apps.view``: the ``view`` subcommand on its own."""
-    parser = argparse.ArgumentParser(prog="flowlight view", description="A live window onto a dynamic 3D scene lit by its light volume.",
-                                     epilog=SCRIPT_FORMAT, formatter_class=argparse.RawDescriptionHelpFormatter)
-    add_arguments(parser)
-    args = parser.parse_args(argv)
-    try:
-        return run(args)
-    except FlowlightError as exc:
-        print(f"flowlight view: error: {exc}", file=sys.stderr)
-        return 2
+    return window_main(argv, name="view", description="A live window onto a dynamic 3D scene lit by its light volume.",
+                       epilog=SCRIPT_FORMAT, add_arguments=add_arguments, run=run)

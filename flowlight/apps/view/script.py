@@ -105,13 +105,6 @@ class ViewScriptPlayer(ScriptPlayer):
 
     screenshot_name = "view-screenshot.png"
 
-    def press(self, action: dict, session, window) -> None:
-        """The shared keys, and F11: full screen or back, as the key does."""
-        if str(action.get("key", "")).lower() == "f11":
-            window.toggle_fullscreen()
-        else:
-            super().press(action, session, window)
-
     def apply(self, action: dict, session, window) -> None:
         """Through ``session`` (a :class:`ViewSession`)."""
         self.press(action, session, window)

@@ -22,6 +22,7 @@ import numpy as np
 
 from flowlight.apps.view import objects as view_objects
 from flowlight.apps.view import overlays
+from flowlight.apps.shortcuts import Shortcut
 from flowlight.io.images import auto_exposure
 from flowlight.light import fixedfunction
 from flowlight.light.direct import PointLight
@@ -42,36 +43,39 @@ EXPOSURE_SAMPLE = 4
 """Auto exposure looks at every this many wall vertices (the lamps left out)."""
 
 # Every shortcut, as shown on screen (and as a script's "key" names them).
-SHORTCUTS = [
-    ("Left, Right", "light along x"),
-    ("Up, Down", "light along z"),
-    ("PgUp, PgDn", "light up, down"),
-    ("Shift + those", "move the selected object"),
-    ("Ctrl, Shift + drag", "move the light, the object"),
-    ("click, Tab", "select an object, the next"),
-    ("S, B, Del", "add a sphere, a box; remove"),
-    ("drag, right drag", "orbit, pan"),
-    ("wheel", "zoom"),
-    ("C", "camera back home"),
-    ("O", "light orbits"),
-    ("M", "object: per pixel / eight lights"),
-    ("K", "kernel 6 / 18 / 26 (from dark)"),
-    ("[ and ]", "fudge -, +"),
-    (", and .", "iterations /2, x2"),
-    ("Space", "pause or run"),
-    ("N", "one frame"),
-    ("R", "reset light to dark"),
-    ("+ (=), -, A", "exposure, auto"),
+SHORTCUTS = (
+    Shortcut("Left, Right", "light along x", ("left", "right"), repeat=True),
+    Shortcut("Up, Down", "light along z", ("up", "down"), repeat=True),
+    Shortcut("PgUp, PgDn", "light up, down", ("pageup", "pagedown"), repeat=True),
+    Shortcut("Shift + those", "move the selected object", tuple(f"shift+{k}" for k in ("left", "right", "up", "down", "pageup", "pagedown")), repeat=True),
+    Shortcut("Ctrl, Shift + drag", "move the light, the object"),
+    Shortcut("click, Tab", "select an object, the next", ("tab",)),
+    Shortcut("S, B, Del", "add a sphere, a box; remove", ("s", "b", "delete")),
+    Shortcut("drag, right drag", "orbit, pan"),
+    Shortcut("wheel", "zoom"),
+    Shortcut("C", "camera back home", ("c",)),
+    Shortcut("O", "light orbits", ("o",)),
+    Shortcut("M", "object: per pixel / eight lights", ("m",)),
+    Shortcut("K", "kernel " + " / ".join(map(str, KERNELS[3])) + " (from dark)", ("k",)),
+    Shortcut("[ and ]", "fudge -, +", ("[", "]"), repeat=True),
+    Shortcut(", and .", "iterations /2, x2", (",", ".")),
+    Shortcut("Space", "pause or run", ("space",)),
+    Shortcut("N", "one frame", ("n",), repeat=True),
+    Shortcut("R", "reset light to dark", ("r",)),
+    Shortcut("+ (=), -, A", "exposure, auto", ("+", "=", "-", "a")),
     # the overlays (flowlight.apps.view.overlays)
-    ("V", "walls: per pixel / vertex colours"),
-    ("L", "slice view"),
-    ("; and '", "slice -, +"),
-    ("8", "eight-light arrows"),
-    ("E", "eight-light error"),
-    ("F11", "full screen or window"),
-    ("F12", "screenshot"),
-    ("Esc", "quit"),
-]
+    Shortcut("V", "walls: per pixel / vertex colours", ("v",)),
+    Shortcut("L", "slice view", ("l",)),
+    Shortcut("; and '", "slice -, +", (";", "'")),
+    Shortcut("8", "eight-light arrows", ("8",)),
+    Shortcut("E", "eight-light error", ("e",)),
+    Shortcut("F11", "full screen or window", ("f11",)),
+    Shortcut("F12", "screenshot", ("f12",)),
+    Shortcut("Esc", "quit", ("esc",)),
+)
+"""The view's keys: the strip under the view, the keyboard and a script's ``key``
+(:mod:`flowlight.apps.shortcuts`); :meth:`ViewSession.press` does each, but Esc, F11
+and F12, which the window does."""
 
 WALLS = ("pixel", "vertex")
 """The walls' lighting (V): per pixel, or vertex colours (the fixed-function way)."""

@@ -1,19 +1,18 @@
 """The 3D view's window: imgui-bundle controls and the scene drawn with moderngl on the
-window's own GL context, mouse and keyboard.
+window's own GL context, mouse and keyboard; a :class:`~flowlight.apps.window.DemoWindow`,
+which owns the frame timer, the keys (:data:`~flowlight.apps.view.session.SHORTCUTS`),
+Esc, F11, F12, the shortcut strip, screenshots, the report and the state file.
 
 This module owns :class:`ViewWindow`: the layout (controls on the left, the 3D view on
-the rest, the shortcut strip under it), stepping the light and drawing it each frame
-(:class:`~flowlight.apps.view.draw.SceneDrawer`), turning the mouse and keys into the
-session's moves and shortcuts, screenshots, and what the window reports about itself
-(``--report`` lines and the ``--state`` file), full screen (F11), and the view state
-saved on quit (:mod:`flowlight.apps.view.saved`). Everything it does to the scene goes
+the rest), stepping the light and drawing it each frame
+(:class:`~flowlight.apps.view.draw.SceneDrawer`), turning the mouse into the session's
+moves, its own fields of the ``--report`` lines and the ``--state`` file, a script's
+probe, and the view state saved on quit (:mod:`flowlight.apps.view.saved`). Everything it does to the scene goes
 through :class:`~flowlight.apps.view.session.ViewSession`.
 """
 
 from __future__ import annotations
 
-import collections
-import json
 import math
 import sys
 import time
@@ -21,16 +20,14 @@ from pathlib import Path
 
 import numpy as np
 
-from flowlight.apps.scripts import write_state
 from flowlight.apps.view import objects as view_objects
 from flowlight.apps.view import saved
 from flowlight.apps.view.draw import ResidentDisplay, SceneDrawer
 from flowlight.apps.view.overlays import Overlays, drawn_object_colours, host_volume, project
-from flowlight.apps.view.script import ViewScriptPlayer, load_script
+from flowlight.apps.view.script import ViewScriptPlayer
 from flowlight.apps.view.session import LIMITS, MODES, SHORTCUTS, ViewSession
-from flowlight.backends import get_backend
+from flowlight.apps.window import DemoWindow
 from flowlight.io.files import atomic_path
-from flowlight.io.images import write_image
 from flowlight.model.config import KERNELS
 from flowlight.model.errors import FlowlightError
 from flowlight.render.surfaces import OBJECT_ALBEDO
@@ -42,72 +39,39 @@ CLICK_PIXELS = 4.0
 object under the pointer), not an orbit."""
 
 
-def _gl_backend_available() -> bool:
-    try:
-        get_backend("gl")
-        return True
-    except FlowlightError:
-        return False
-
-
-class ViewWindow:
+class ViewWindow(DemoWindow):
     """The imgui-bundle window: controls on the left, the 3D view on the rest."""
 
-    def __init__(self, session_factory, args):
-        self.session_factory = session_factory
-        self.args = args
+    name = "view"
+    shortcuts = SHORTCUTS
+    player = ViewScriptPlayer
+    gl_options = {"pack": "off"}  # unpacked: the layout with a resident frame
+
+    def __init__(self, session_factory, args, script=()):
+        super().__init__(session_factory, args, script)
         self.session: ViewSession | None = None
         self.drawer: SceneDrawer | None = None
         self.resident: ResidentDisplay | None = None  # the light drawn from the backend's textures
-        self.ctx = None
-        self.script = ViewScriptPlayer(load_script(args.script) if args.script else [])
-        self.frame = 0
-        self.frame_times: collections.deque = collections.deque(maxlen=60)
-        self.all_frame_times: list[float] = []
+        self.overlays: Overlays | None = None
         self.draw_seconds = 0.0
         self.all_draw_times: list[float] = []  # each frame's read-out and draw, for --report's mean
-        self._last = None
         self._drawn_volume = None
         self.view_rect = (0.0, 0.0, 1.0, 1.0)  # window pixels, top-left origin
-        self.keys_height = 0.0
-        self.pending_screenshot: Path | None = None
-        self.screenshots: dict[str, dict] = {}
-        self.quit = False
         self.pointer = (0.0, 0.0)
         self.dragging = None  # "orbit", "pan", "light", "object" while a button is held in the view
         self.pressed_at = None  # where the left button went down, for telling a click from a drag
-        self.fullscreen = bool(getattr(args, "fullscreen", False))
-        self.keys_pressed = 0
-        self.last_key = ""
         self.drawn_lights = None  # (index, object, light set) the selected object was last drawn with, fixed-function
 
     # ------------------------------------------------------------------ GL
-    def post_init(self) -> None:
-        import moderngl
-
-        self.ctx = moderngl.create_context()
-        backend, options = self.args.backend, None
-        if backend == "auto":
-            backend = "gl" if _gl_backend_available() else "numpy"
-        if backend == "gl":
-            from flowlight.backends.gl import GLOptions
-
-            options = GLOptions(context=self.ctx, pack="off")  # unpacked: the layout with a resident frame
-        self.backend_label = backend
-        self.session = self.session_factory(backend, options)
+    def start(self) -> None:
         self.drawer = SceneDrawer(self.ctx, self.session.walls)
         self.overlays = Overlays(self.ctx)
-        if self.args.display == "auto" and backend == "gl" and self.session.dyn.path == "device":
+        if self.args.display == "auto" and self.backend_label == "gl" and self.session.dyn.path == "device":
             self.resident = ResidentDisplay(self.drawer, self.session.dyn)
 
-    def background(self) -> None:
-        """Step the light and draw the scene (behind the imgui controls)."""
+    def draw(self, now: float) -> None:
+        """Step the light and draw the scene."""
         session = self.session
-        now = time.perf_counter()
-        if self._last is not None:
-            self.frame_times.append(now - self._last)
-            self.all_frame_times.append(now - self._last)
-        self._last = now
         if self.resident is not None and self.resident.dyn is not session.dyn:  # a new kernel rebuilt the simulation (K)
             self.resident.release()
             self.resident = ResidentDisplay(self.drawer, session.dyn) if session.dyn.path == "device" else None
@@ -135,42 +99,26 @@ class ViewWindow:
         self.draw_seconds = time.perf_counter() - start
         self.all_draw_times.append(self.draw_seconds)
 
-    def before_swap(self) -> None:
-        if self.pending_screenshot is not None:
-            path, self.pending_screenshot = self.pending_screenshot, None
-            self.write_screenshot(path)
-
-    def write_screenshot(self, path) -> None:
-        w, h = self.ctx.screen.size
-        data = self.ctx.screen.read(viewport=(0, 0, w, h), components=3, alignment=1)
-        pixels = np.frombuffer(data, np.uint8).reshape(h, w, 3)[::-1]
-        try:
-            write_image(Path(path), pixels)
-            self.screenshots[str(path)] = {"view": list(self.view_rect), **self.session.state(), **self.overlays.state(self.session)}
-            self.session.status = f"screenshot {path}"
-        except (OSError, FlowlightError) as exc:
-            self.session.status = f"screenshot failed: {exc}"
+    def screenshot_record(self):
+        """The view rectangle and the state a screenshot shows."""
+        return {"view": list(self.view_rect), **self.session.state(), **self.overlays.state(self.session)}
 
     # ------------------------------------------------------------------ gui
-    def gui(self) -> None:
-        from imgui_bundle import imgui
-
-        session = self.session
-        s = session.settings
-        io = imgui.get_io()
-        width, height = io.display_size.x, io.display_size.y
+    def layout(self, imgui, width: float, height: float) -> float:
+        """The panel (30% of the width, within 340 pixels and 60%), the view on the rest above the strip."""
         panel = min(max(width * 0.3, 340.0), width * 0.6)
         self.view_rect = (panel, 0.0, max(1.0, width - panel), max(1.0, height - self.keys_height))
-        self.script.step(session, self)
-        self.keyboard(imgui, io)
-        self.mouse(imgui, io)
+        return panel
 
+    def controls(self, imgui, panel: float, height: float, flags) -> None:
+        """The control panel, and the slice view's window where it is on."""
+        session = self.session
+        s = session.settings
         imgui.set_next_window_pos((0, 0))
         imgui.set_next_window_size((panel, height))
-        flags = imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize | imgui.WindowFlags_.no_collapse
         imgui.begin("flowlight view", None, flags)
         imgui.push_item_width(panel * 0.45)
-        fps, ms = self._rate()
+        fps, ms = self.rate()
         nz, ny, nx = session.scene.shape
         imgui.text(f"{session.scene.name or 'scene'}: {nx}x{ny}x{nz} cells")
         imgui.text(f"backend {self.backend_label} ({session.dyn.path} frame, {self.display_label} display)")
@@ -231,46 +179,11 @@ class ViewWindow:
         if s.slices and self._drawn_volume is not None:
             self.overlays.slice_window(imgui, session, self._drawn_volume, self.view_rect, flags)
 
-        # every shortcut, always on screen, in a strip under the view
-        imgui.set_next_window_pos((panel, height - self.keys_height))
-        imgui.set_next_window_size((width - panel, self.keys_height))
-        imgui.begin("shortcuts", None, flags | imgui.WindowFlags_.no_title_bar | imgui.WindowFlags_.no_scrollbar)
-        # as many columns as fit the strip; where not even two fit (a narrow window at a
-        # large font), the shortcuts flow as lines of "key action" pairs instead
-        style = imgui.get_style()
-        avail = width - panel - 2 * style.window_padding.x
-        pair = (max(imgui.calc_text_size(k).x for k, _ in SHORTCUTS) + max(imgui.calc_text_size(d).x for _, d in SHORTCUTS)
-                + 4 * style.cell_padding.x + style.item_spacing.x)
-        columns = min(4, int(avail // pair))
-        if columns >= 2 and imgui.begin_table("keys", 2 * columns, imgui.TableFlags_.sizing_fixed_fit):
-            rows = -(-len(SHORTCUTS) // columns)
-            for r in range(rows):
-                imgui.table_next_row()
-                for col in range(columns):
-                    i = col * rows + r
-                    imgui.table_next_column()
-                    if i < len(SHORTCUTS):
-                        imgui.text_colored((1.0, 0.85, 0.4, 1.0), SHORTCUTS[i][0])
-                    imgui.table_next_column()
-                    if i < len(SHORTCUTS):
-                        imgui.text(SHORTCUTS[i][1])
-            imgui.end_table()
-        elif columns < 2:
-            gap = imgui.calc_text_size("   ").x
-            used = 0.0
-            for key, action in SHORTCUTS:
-                size = imgui.calc_text_size(f"{key} {action}").x + gap
-                if used and used + size <= avail:
-                    imgui.same_line(0.0, gap)
-                else:
-                    used = 0.0
-                imgui.text_colored((1.0, 0.85, 0.4, 1.0), key)
-                imgui.same_line()
-                imgui.text(action)
-                used += size
-        self.keys_height = imgui.get_cursor_pos_y() + imgui.get_style().window_padding.y
-        imgui.end()
-
+    def overlay(self, imgui) -> None:
+        """The mode, the light's marker and the selected object's, over the view."""
+        session = self.session
+        s = session.settings
+        fps, _ = self.rate()
         # the mode, large, over the view: what a class must see when it toggles
         draw = imgui.get_foreground_draw_list()
         draw.add_text((self.view_rect[0] + 10, self.view_rect[1] + 8), 0xFFFFFFFF,
@@ -284,68 +197,13 @@ class ViewWindow:
         marker = None if chosen is None else self.on_screen(view_objects.centre(chosen))
         if marker is not None:  # the selected object: what Shift + drag and Shift + keys move
             draw.add_circle(marker, 6.0, 0xFFFFC040, 0, 2.0)
-        self.frame += 1
-        if self.frame == 3 and self.args.report:  # the layout has settled (the shortcut strip is measured)
-            print(json.dumps(self.report("ready")), flush=True)
-        if self.args.state:
-            self.write_state(Path(self.args.state))
-        if not self.script.busy():
-            if (self.args.frames and self.frame >= self.args.frames) or (self.args.script and not self.args.stay and not self.args.frames):
-                self.finish()
-        if self.quit:
-            from imgui_bundle import hello_imgui
-
-            hello_imgui.get_runner_params().app_shall_exit = True
 
     @property
     def display_label(self) -> str:
         """``resident`` (drawn from the backend's textures) or ``readback``."""
         return "readback" if self.resident is None else self.resident.name
 
-    def _rate(self) -> tuple[float, float]:
-        total = sum(self.frame_times)
-        fps = len(self.frame_times) / total if total > 0 else 0.0
-        return fps, (1e3 / fps if fps else 0.0)
-
     # ------------------------------------------------------------------ input
-    def keyboard(self, imgui, io) -> None:
-        if io.want_text_input:
-            return
-        K = imgui.Key
-        if imgui.is_key_pressed(K.escape, False):
-            self.finish()
-        if imgui.is_key_pressed(K.f12, False):
-            self.request_screenshot(Path(f"view-screenshot-{time.strftime('%Y%m%d-%H%M%S')}.png"))
-        if imgui.is_key_pressed(K.f11, False):
-            self.toggle_fullscreen()
-        names = {K.left_arrow: "left", K.right_arrow: "right", K.up_arrow: "up", K.down_arrow: "down",
-                 K.page_up: "pageup", K.page_down: "pagedown", K.m: "m", K.left_bracket: "[", K.right_bracket: "]",
-                 K.comma: ",", K.period: ".", K.space: "space", K.n: "n", K.r: "r", K.o: "o", K.c: "c",
-                 K.equal: "=", K.minus: "-", K.keypad_add: "+", K.keypad_subtract: "-", K.a: "a",
-                 K.s: "s", K.b: "b", K.delete: "delete", K.tab: "tab",
-                 K.v: "v", K.l: "l", K.semicolon: ";", K.apostrophe: "'", K._8: "8", K.e: "e", K.k: "k"}  # v to e: the overlays
-        repeat = {"left", "right", "up", "down", "pageup", "pagedown", "[", "]", "n"}
-        for key, name in names.items():
-            if imgui.is_key_pressed(key, name in repeat):
-                if io.key_ctrl:
-                    continue
-                if io.key_shift and name in ("left", "right", "up", "down", "pageup", "pagedown"):
-                    name = "shift+" + name
-                if self.session.press(name):
-                    self.keys_pressed += 1
-                    self.last_key = name
-
-    def toggle_fullscreen(self) -> None:
-        """Full screen (the monitor's work area, hello_imgui's) or back to the window's
-        starting size."""
-        from imgui_bundle import hello_imgui
-
-        self.fullscreen = not self.fullscreen
-        if self.fullscreen:
-            hello_imgui.use_window_full_monitor_work_area()
-        else:
-            hello_imgui.change_window_size(tuple(int(v) for v in self.args.size))
-
     def on_screen(self, point):
         """``point`` (x, y, z cells) in window pixels (top-left origin), or None when
         it is behind the camera or outside the view."""
@@ -398,24 +256,16 @@ class ViewWindow:
         return self.session.pick(ndc, w / h)
 
     # ------------------------------------------------------------------ ending
-    def request_screenshot(self, path: Path) -> None:
-        """Write the window to ``path`` (PNG) once this frame is drawn."""
-        self.pending_screenshot = Path(path)
-
-    def finish(self) -> None:
-        if self.args.screenshot:
-            self.request_screenshot(Path(self.args.screenshot))
-        self.quit = True
-
-    def before_exit(self) -> None:
-        if self.args.report:
-            print(json.dumps(self.report("exit")), flush=True)
+    def save_on_exit(self) -> None:
+        """The view state saved (unless ``--fresh``); a failure is a warning."""
         path = getattr(self.args, "view_state", None)
-        if path and self.session is not None:
+        if path:
             try:
                 saved.save(self.session, path)
             except FlowlightError as exc:
                 print(f"flowlight: warning: the view state was not saved: {' '.join(str(exc).split())}", file=sys.stderr)
+
+    def release(self) -> None:
         if self.resident is not None:
             self.resident.release()
         if self.drawer is not None:
@@ -424,46 +274,33 @@ class ViewWindow:
         if self.session is not None:
             self.session.release()
 
-    def report(self, event: str) -> dict:
-        """What ``--report`` prints: the frame rate by this window's own frame timer
-        (the first five frames, which compile shaders, left out), the last frame's light
-        and draw times, the mean draw time (read-out included; the first five left out), the view rectangle in window pixels (x, y from the top left,
-        width, height), the screenshots written (each with the state it showed), and
-        the session's state."""
-        times = np.array(self.all_frame_times[min(5, max(0, len(self.all_frame_times) - 1)):])
+    def report_fields(self) -> dict:
+        """The view's fields of a ``--report`` line (besides the frame rate by this
+        window's own frame timer, the screenshots, each with the state it showed, the
+        status line and full screen: the base's): the last frame's light and draw
+        times, the mean draw time (read-out included; the first five left out), how the
+        light reaches the screen, the cells, the view rectangle in window pixels (x, y
+        from the top left, width, height), and the session's state."""
         return {
-            "event": event,
-            "frames": self.frame,
-            "fps": float(len(times) / times.sum()) if times.size and times.sum() > 0 else 0.0,
-            "ms_per_frame": float(times.mean() * 1e3) if times.size else 0.0,
             "light_ms": self.session.sim_seconds * 1e3,
             "draw_ms": self.draw_seconds * 1e3,
             "draw_ms_mean": float(np.mean(self.all_draw_times[5:]) * 1e3) if len(self.all_draw_times) > 5 else 0.0,
-            "backend": self.backend_label,
             "display": self.display_label,
             "cells": list(self.session.scene.shape),
             "view": list(self.view_rect),
-            "screenshots": self.screenshots,
-            "status": self.session.status,
-            "fullscreen": self.fullscreen,
             **self.session.state(),
             **self.overlays.state(self.session),
         }
 
-    def state(self) -> dict:
-        """What ``--state`` writes at the end of every frame, after this frame's input
-        has been handled: the frame counter, the pointer (window pixels from the top
-        left) and the drag under way, how many shortcuts the keyboard gave and the
-        last one, the view rectangle, whether F11 asked for full screen, and the session's state (mode, light, objects,
-        camera, settings)."""
+    def state_fields(self) -> dict:
+        """The view's fields of the ``--state`` file (besides the frame counter, the
+        keys and full screen: the base's): the pointer (window pixels from the top
+        left) and the drag under way, the view rectangle, and the session's state
+        (mode, light, objects, camera, settings)."""
         return {
-            "frame": self.frame,
             "pointer": list(self.pointer),
             "dragging": self.dragging,
-            "keys_pressed": self.keys_pressed,
-            "last_key": self.last_key,
             "view": list(self.view_rect),
-            "fullscreen": self.fullscreen,
             **self.session.state(),
             **self.overlays.state(self.session),
         }
@@ -493,9 +330,3 @@ class ViewWindow:
             self.session.status = f"probe {path}"
         except FlowlightError as exc:
             self.session.status = f"probe failed: {exc}"
-
-    def write_state(self, path: Path) -> None:
-        """Replace ``path`` by :meth:`state` as JSON, atomically (:func:`flowlight.apps.scripts.write_state`)."""
-        failed = write_state(path, self.state())
-        if failed:
-            self.session.status = f"state file failed: {failed}"
