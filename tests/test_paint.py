@@ -8,6 +8,7 @@ never red."""
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import signal
@@ -20,7 +21,7 @@ import numpy as np
 import pytest
 
 from display import DEADLINE, wait_for
-from flowlight.apps.paint import Painting, PaintSession, Settings, lamp_colour, load_script, read_intensity
+from flowlight.apps.paint import Painting, PaintSession, PaintWindow, add_arguments, Settings, lamp_colour, load_script, read_intensity
 from flowlight.io.images import read_image
 from flowlight.model.errors import FlowlightError
 
@@ -156,6 +157,15 @@ def test_a_full_disk_keeps_the_previous_good_autosave(tmp_path, monkeypatch):
         fs.close()
 
 
+def test_fullscreen_option_is_the_windows_starting_state():
+    """``--fullscreen`` starts the window full screen, as it says (the window reports
+    it, and F11 goes back from there); without it the window starts as a window."""
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    for argv, full in ((["--fullscreen"], True), ([], False)):
+        assert PaintWindow(None, parser.parse_args(argv)).fullscreen is full, argv
+
+
 def test_bad_script_is_one_clear_error(tmp_path):
     bad = tmp_path / "bad.json"
     bad.write_text('[{"strok": [[1, 2]]}]')
@@ -285,12 +295,13 @@ def test_killed_session_restores_the_autosave(display, tmp_path):
 
 
 def test_real_mouse_and_keys(display, tmp_path):
-    """A drag with the real X mouse paints a wall; the real Ctrl+Z takes it away again,
+    """A drag with the real X mouse paints a wall; the real Ctrl+Z takes it away again;
+    the real F11 fills the screen, the canvas drawn where it is laid out at that size;
     and Escape quits, keeping the painting. Every step waits until the window reports
     that a frame has seen it."""
-    state, state_file = tmp_path / "state", tmp_path / "window.json"
+    state, state_file, shot = tmp_path / "state", tmp_path / "window.json", tmp_path / "full.png"
     env = _env(display, state)
-    proc = subprocess.Popen(_command("empty", "--state", state_file), env=env, cwd=tmp_path,
+    proc = subprocess.Popen(_command("empty", "--state", state_file, "--screenshot", shot), env=env, cwd=tmp_path,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
     def xdo(*args):
@@ -339,9 +350,17 @@ def test_real_mouse_and_keys(display, tmp_path):
         assert (undone["undo"], undone["redo"]) == (0, 1), f"Ctrl+Z did nothing: {undone}"
         assert undone["checksum"] == Painting.blank(BLANK).checksum()
         assert (legend(autosave) == 255).all()
+        assert not undone["fullscreen"] and undone["window"] == [960.0, 600.0], undone
+        xdo("key", "F11")
+        full = report("the screen filled", lambda s: s["fullscreen"] and s["window"] == [float(v) for v in SCREEN])
         xdo("key", "Escape")
         assert proc.wait(timeout=DEADLINE) == 0
         assert (legend(autosave) == 255).all()  # the exit's autosave keeps the painting as shown
+        picture = read_image(shot)
+        assert picture.shape[:2] == SCREEN[::-1], f"the screenshot is {picture.shape[1]}x{picture.shape[0]}, not the screen"
+        x, y, w, h = full["canvas"][0]
+        assert w > 1.5 * undone["canvas"][0][2] and (picture[int(y + h / 2), int(x + w / 2)] == 0).all()  # the dark canvas, at its place
+        assert np.abs(picture[int(y + h / 2), int(x + w) + 8] - CLEAR).max() < 2 / 255  # beside it, the background
     finally:
         if proc.poll() is None:
             proc.kill()

@@ -796,17 +796,17 @@ def restored(display, shots):
     """A second window on the same scene (and state folder) after the first one quit,
     its script a click on the sphere and F11, kept open (--stay) until its --state file
     reports the screen filled (the X server resizes it when it will), then quit with a
-    real Escape: its state then, its exit report and stderr, and the first window's exit
-    report."""
+    real Escape (its --screenshot written then): its state then, its exit report (with
+    the folder of the screenshot) and stderr, and the first window's exit report."""
     tmp, first = shots
     sphere = next(o for o in first["objects"] if o["kind"] == "sphere")
     where = [float(v) for v in project(first, sphere["centre"])]
     script, state_file, env = tmp / "restore.json", tmp / "restore-state.json", _env(display, tmp / "state")
     script.write_text(json.dumps([{"wait": 2}, {"click": where}, {"key": "f11"}]))
-    proc = subprocess.Popen(_command("--backend", "gl", "--script", script, "--stay", "--state", state_file), env=env, cwd=tmp,
+    proc = subprocess.Popen(_command("--backend", "gl", "--script", script, "--stay", "--state", state_file, "--screenshot", tmp / "full.png"), env=env, cwd=tmp,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        filled = wait_for(proc, state_file, "the screen filled", lambda s: s["fullscreen"] and s["view"][0] + s["view"][2] == 1280.0)
+        filled = wait_for(proc, state_file, "the screen filled", lambda s: s["fullscreen"] and s["view"][0] + s["view"][2] == SCREEN[0])
         window = _xdo(env, "search", "--sync", "--onlyvisible", "--name", "flowlight view").split()[0]
         _xdo(env, "windowfocus", "--sync", window)
         _xdo(env, "key", "Escape")
@@ -818,7 +818,7 @@ def restored(display, shots):
     assert proc.returncode == 0, err[-3000:]
     reports = [json.loads(line) for line in out.splitlines() if line.startswith("{")]
     assert reports and reports[-1]["event"] == "exit", out
-    return first, dict(reports[-1], filled=filled), err
+    return first, dict(reports[-1], filled=filled, folder=tmp), err
 
 
 def test_the_saved_view_state_restores(restored):
@@ -833,11 +833,16 @@ def test_the_saved_view_state_restores(restored):
 
 
 def test_a_click_selects_the_object_under_it_and_f11_fills_the_screen(restored):
+    """The click selects the sphere; F11 fills the screen: the view reaches its right
+    edge, and so does the picture the window draws (its screenshot on quit)."""
     first, second, _ = restored
     assert first["selected"] == 0 and second["selected"] == 1, (first["selected"], second["selected"])
     assert not first["fullscreen"] and second["fullscreen"] and second["filled"]["selected"] == 1
     x, y, w, h = second["view"]
-    assert x + w == 1280.0 and first["view"][0] + first["view"][2] == float(WINDOW.split("x")[0]), (first["view"], second["view"])
+    assert x + w == SCREEN[0] and first["view"][0] + first["view"][2] == float(WINDOW.split("x")[0]), (first["view"], second["view"])
+    shot = read_image(second["folder"] / "full.png")
+    assert shot.shape[:2] == SCREEN[::-1], f"the screenshot is {shot.shape[1]}x{shot.shape[0]}, not the screen"
+    assert (shot[20, SCREEN[0] - 10] == 0).all(), "the view's black background does not reach the screen's right edge"
 
 
 def test_real_keys_and_mouse_change_what_the_window_reports(display, tmp_path):
@@ -867,7 +872,7 @@ def test_real_keys_and_mouse_change_what_the_window_reports(display, tmp_path):
     try:
         first = report("laid-out frame", lambda s: s["frame"] >= 3)
         assert first["mode"] == "pixel"
-        assert first["view"][0] + first["view"][2] == 1280.0, first["view"]
+        assert first["view"][0] + first["view"][2] == SCREEN[0], first["view"]
         scene = builtin_scene("cornell-bounce")  # the corrupt state ignored: the scene's defaults
         assert first["objects"] == [view_objects.as_data(default_sphere(scene))], first["objects"]
         assert first["light"] == list(default_light(scene).position) and first["camera"]["yaw"] == 0.0

@@ -38,17 +38,19 @@ DISPLAYS = ("auto", "readback")
 where it runs on the window's context; ``readback`` reads the light back to draw it."""
 
 
-def add_window_arguments(p: argparse.ArgumentParser, *, display: str, font_scale: str, script: str, report: str, state: str) -> None:
-    """The options every demo window takes; the words that differ per demo given:
-    what ``--display auto`` draws from, what the text scale does, what a script holds,
-    what ``--report`` and ``--state`` say."""
+def add_window_arguments(p: argparse.ArgumentParser, name: str, *, script: str, report: str, state: str, text: str = "") -> None:
+    """The options every demo window takes; the words that differ per demo given: what
+    a script holds, what ``--report`` and ``--state`` say, and what more the text
+    scale does (``text``)."""
     p.add_argument("--backend", default="auto", help="auto (gl on the window's context when built, else numpy), gl or numpy")
-    p.add_argument("--display", choices=DISPLAYS, default="auto", help=display)
+    p.add_argument("--display", choices=DISPLAYS, default="auto", help="auto: with the GL backend on the window's context, draw "
+                   f"straight from its light textures (docs/{name}.md says what is still read back); readback: read the "
+                   "light back and draw that, as the numpy path does (the baseline)")
     p.add_argument("--size", type=functools.partial(window_size, smallest=200), default=(1280, 800),
                    help="window size WIDTHxHEIGHT, at least 200x200 (default 1280x800)")
-    p.add_argument("--font-scale", type=positive_number, default=1.6, help=font_scale)
+    p.add_argument("--font-scale", type=positive_number, default=1.6, help=f"UI scale for the back of the room{text} (default 1.6)")
     p.add_argument("--fullscreen", action="store_true", help="start full screen (F11 toggles)")
-    p.add_argument("--script", help=f"play a JSON script of {script}")
+    p.add_argument("--script", help=f"play a JSON script of {script} (docs/{name}.md)")
     p.add_argument("--frames", type=whole_number, default=0, help="quit after N frames (or when the script ends, if later)")
     p.add_argument("--stay", action="store_true", help="keep the window open when the script ends")
     p.add_argument("--screenshot", help="write the window as PNG when quitting")

@@ -30,6 +30,8 @@ from flowlight.model.errors import FlowlightError
 
 KEY_COLOUR = (1.0, 0.85, 0.4, 1.0)
 """The keys' colour in the shortcut strip."""
+BACKGROUND = (0.08, 0.08, 0.1)
+"""The window's colour behind the picture and the controls."""
 MAX_COLUMNS = 6
 """The most column pairs the shortcut strip is laid out in."""
 
@@ -237,6 +239,25 @@ class DemoWindow:
             hello_imgui.change_window_size(tuple(int(v) for v in self.args.size))
 
     # ------------------------------------------------------------------ drawing
+    def screen_size(self) -> tuple[int, int]:
+        """The window's framebuffer now, pixels (imgui's: moderngl's ``ctx.screen``
+        keeps the size the window opened with, also after full screen)."""
+        from imgui_bundle import imgui
+
+        io = imgui.get_io()
+        return (max(1, int(io.display_size.x * io.display_framebuffer_scale.x)),
+                max(1, int(io.display_size.y * io.display_framebuffer_scale.y)))
+
+    def begin_screen(self) -> tuple[int, int]:
+        """Draw into the window (a GL backend may have left its own framebuffer bound),
+        all of it, cleared to the background; its size."""
+        w, h = self.screen_size()
+        self.ctx.screen.use()
+        self.ctx.viewport = (0, 0, w, h)
+        self.ctx.scissor = None
+        self.ctx.clear(*BACKGROUND, viewport=(0, 0, w, h))
+        return w, h
+
     def rate(self) -> tuple[float, float]:
         """The frame rate over the last :attr:`rate_frames` frames, and its ms a frame."""
         total = sum(self.frame_times)
@@ -309,7 +330,8 @@ class DemoWindow:
 
     def write_screenshot(self, path) -> None:
         """The window as drawn, to ``path``; the status line says how it went."""
-        w, h = self.ctx.screen.size
+        w, h = self.screen_size()
+        self.ctx.screen.use()
         data = self.ctx.screen.read(viewport=(0, 0, w, h), components=3, alignment=1)
         pixels = np.frombuffer(data, np.uint8).reshape(h, w, 3)[::-1]
         try:

@@ -52,15 +52,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--timing", action="store_true", help="wait for the GPU after each part of a frame, so that --report's "
                    "parts_ms (iterations, display) include their GPU work (a little slower)")
     p.add_argument("--fresh", action="store_true", help="ignore the autosave and start from room")
-    add_window_arguments(
-        p,
-        display="auto: with the GL backend on the window's context, draw its light textures directly (no read back); "
-        "readback: read the light back every frame and draw that, as the numpy path does",
-        font_scale="UI scale for the back of the room at 1280x800; the text grows and shrinks with the window from there (default 1.6)",
-        script="strokes, keys and waits (docs/paint.md)",
-        report="frame rate by the demo's own frame timer, canvas rectangles, the message shown, the autosave restored",
-        state="frame counter, pointer, undo depth, painting checksum, last key",
-    )
+    add_window_arguments(p, "paint", script="strokes, keys and waits", text=" at 1280x800; the text grows and shrinks with the window from there",
+                         report="frame rate by the demo's own frame timer, canvas rectangles, the message shown, the autosave restored",
+                         state="frame counter, pointer, undo depth, painting checksum, last key")
 
 
 def _checked(args):

@@ -36,7 +36,7 @@ class WindowReports:
             "canvas": [list(r) for r in self.canvas_rects],
             "message": session.message if session else "",
             "restored": str(session.restored_from) if session and session.restored_from else None,
-            "window": list(self.ctx.screen.size) if self.ctx is not None else [],
+            "window": list(self.screen_size()) if self.ctx is not None else [],
             "free": list(self.free_rect),
             "panel": dict(self.panel_fit),
             "font_px": self.font_px,

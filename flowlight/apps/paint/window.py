@@ -127,10 +127,7 @@ class PaintWindow(WindowReports, DemoWindow):
         (nothing read back), else from a texture of the light read back this frame."""
         session = self.session
         ctx = self.ctx
-        ctx.screen.use()  # a GL backend may have left its own framebuffer bound
-        w, h = ctx.screen.size
-        ctx.viewport = (0, 0, w, h)
-        ctx.clear(0.08, 0.08, 0.1)
+        w, h = self.begin_screen()
         live = self._light_view()
         if live is not None:
             self.direct_frames += 1

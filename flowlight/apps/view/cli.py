@@ -104,15 +104,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--iterations", type=whole_number, default=None, help="iterations per frame to start with (1 to 512; default 8)")
     p.add_argument("--fresh", action="store_true", help="start from the scene's defaults, not from the view state saved when "
                    "the view last quit on this scene, and do not save it on quit (without --fresh it is saved on quit)")
-    add_window_arguments(
-        p,
-        display="auto: draw straight from the GL backend's textures when it runs on the window's context "
-        "(only sample points read back: the exposure's, the objects' lights); readback: read the light back and upload it each changed frame (the baseline)",
-        font_scale="UI scale for the back of the room (default 1.6)",
-        script="keys, moves and waits (docs/view.md)",
-        report="frame rate by the demo's own frame timer, the light's and the draw's times, the view rectangle, the state",
-        state="frame counter, mode, light, objects, camera, last key",
-    )
+    add_window_arguments(p, "view", script="keys, moves and waits", state="frame counter, mode, light, objects, camera, last key",
+                         report="frame rate by the demo's own frame timer, the light's and the draw's times, the view rectangle, the state")
 
 
 def _checked(args):

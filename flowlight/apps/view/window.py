@@ -83,10 +83,7 @@ class ViewWindow(DemoWindow):
             self._drawn_volume = volume
         self.drawer.set_objects(session.objects, OBJECT_ALBEDO)
         ctx = self.ctx
-        ctx.screen.use()  # a GL backend may have left its own framebuffer bound
-        w, h = ctx.screen.size
-        ctx.viewport = (0, 0, w, h)
-        ctx.clear(0.08, 0.08, 0.1)
+        w, h = self.begin_screen()
         x, y, rw, rh = self.view_rect
         s = session.settings
         shown = self.overlays.measure(session, volume, self.drawer)
