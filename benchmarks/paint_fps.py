@@ -27,9 +27,9 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
+from flowlight.apps.desktop import a_display
 from flowlight.apps.paint import Painting
 
 TARGET = 1.3
@@ -77,21 +77,13 @@ def main(argv=None) -> int:
     p.add_argument("--json", help="also write the runs and the medians to this file")
     args = p.parse_args(argv)
     sizes = args.sizes.split(",")
-    server = None
     env = dict(os.environ)
     runs = []
     load = [os.getloadavg()]
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         env["FLOWLIGHT_STATE_DIR"] = str(tmp / "state")  # leave the user's autosave alone
-        if not env.get("DISPLAY"):
-            n = next(i for i in range(90, 200) if not Path(f"/tmp/.X{i}-lock").exists())
-            server = subprocess.Popen(["Xvfb", f":{n}", "-screen", "0", "1920x1080x24", "-nolisten", "tcp"],
-                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-            while not Path(f"/tmp/.X11-unix/X{n}").exists():
-                time.sleep(0.05)
-            env["DISPLAY"] = f":{n}"
-        try:
+        with a_display(env):
             image = scene_image(tmp, args.cells)
             for _ in range(args.repeat):
                 for size in sizes:
@@ -102,10 +94,6 @@ def main(argv=None) -> int:
                                "reads": report["reads"], "frames": report["frames"]}
                         runs.append(row)
                         print(json.dumps(row), flush=True)
-        finally:
-            if server is not None:
-                server.terminate()
-                server.wait()
     load.append(os.getloadavg())
 
     def median(size, kind, pick):

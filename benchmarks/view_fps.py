@@ -38,7 +38,6 @@ import argparse
 import json
 import math
 import os
-import select
 import statistics
 import subprocess
 import sys
@@ -57,6 +56,7 @@ from flowlight.apps.benchdoc import (
     machine_state,
     measurement_words,
 )
+from flowlight.apps.desktop import a_display
 from flowlight.io.builtins import cornell
 from flowlight.io.scenefiles import save_scene
 from flowlight.model.errors import FlowlightError
@@ -85,21 +85,6 @@ def script(n: int, frames: int, paused: bool) -> list[dict]:
         angle = 2 * math.pi * i / 120
         actions.append({"object": [n / 3 + 0.1 * n * math.cos(angle), n * 0.72, n * 0.42 + 0.1 * n * math.sin(angle)]})
     return actions
-
-
-def start_display(env: dict):
-    """A private Xvfb (``-displayfd``: it picks a free display number itself)."""
-    read, write = os.pipe()
-    server = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-screen", "0", "1920x1080x24", "-nolisten", "tcp"],
-                              pass_fds=(write,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    os.close(write)
-    with os.fdopen(read) as pipe:
-        number = pipe.readline().strip() if select.select([pipe], [], [], 120)[0] else ""
-    if not number:
-        server.kill()
-        raise FlowlightError("Xvfb did not start")
-    env["DISPLAY"] = f":{number}"
-    return server
 
 
 def run_window(env, folder: Path, scene: Path, args, kind: str) -> dict:
@@ -192,8 +177,7 @@ def run(args: argparse.Namespace) -> int:
         folder = Path(tmp)
         scene = folder / f"cornell{args.cells}.npz"
         save_scene(scene, cornell(args.cells, lamps=False).replace(name=f"cornell-{args.cells}"))
-        server = None if env.get("DISPLAY") else start_display(env)
-        try:
+        with a_display(env):
             for _ in range(args.repeat):
                 for kind in [k for k in RUNS if k in args.runs]:
                     report = run_window(env, folder, scene, args, kind)
@@ -201,10 +185,6 @@ def run(args: argparse.Namespace) -> int:
                                                                  "draw_ms_mean", "frames", "backend", "path")}}
                     runs.append(row)
                     print(json.dumps(row), flush=True)
-        finally:
-            if server is not None:
-                server.terminate()
-                server.wait()
     machine["load_average_at_end"] = machine_state()["load_average"]
     document = dict(command=full_command(PROGRAM, words, args.json, args.doc), date_utc=time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()),
                     machine=machine, cells=args.cells, size=args.size, iterations=args.iterations, frames=args.frames,

@@ -11,7 +11,8 @@
 - :func:`run_window`, hello_imgui's runner, set up once (GL 4.3 core on the window's own
   context, no idling or vsync so the demo's own frame timer measures the work, imgui's
   layout kept out of the user's home, the text scaled, the demo's callbacks wired in);
-- :func:`private_display`, a private Xvfb server for the tests and the benchmarks.
+- :func:`private_display`, a private Xvfb server for the tests and the benchmarks
+  (:func:`a_display`: the one there is, else a private one).
 
 May import: :mod:`flowlight.model` (its errors), :mod:`flowlight.arguments`,
 :mod:`flowlight.io`; imgui-bundle is imported when a window opens.
@@ -155,3 +156,15 @@ def run_window(window, *, title: str, size, font_scale: float, fullscreen: bool 
     except RuntimeError as exc:  # GLFW or the GL context could not start
         raise FlowlightError(f"{title}: the window could not open ({' '.join(str(exc).split())[:200]})") from None
     return 0
+
+
+@contextlib.contextmanager
+def a_display(env: dict):
+    """For the length of the block, ``env``'s ``DISPLAY``, or where it has none a
+    private Xvfb's (:func:`private_display`), put into ``env``."""
+    if env.get("DISPLAY"):
+        yield env["DISPLAY"]
+        return
+    with private_display() as name:
+        env["DISPLAY"] = name
+        yield name
