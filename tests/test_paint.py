@@ -21,7 +21,8 @@ import numpy as np
 import pytest
 
 from display import DEADLINE, wait_for
-from flowlight.apps.paint import Painting, PaintSession, PaintWindow, add_arguments, Settings, lamp_colour, load_script, read_intensity
+from flowlight.apps.paint import Painting, PaintSession, PaintWindow, Settings, add_arguments, lamp_colour, load_script, read_intensity
+from flowlight.apps.paint.session import SHORTCUTS
 from flowlight.io.images import read_image
 from flowlight.model.errors import FlowlightError
 
@@ -164,6 +165,29 @@ def test_fullscreen_option_is_the_windows_starting_state():
     add_arguments(parser)
     for argv, full in ((["--fullscreen"], True), ([], False)):
         assert PaintWindow(None, parser.parse_args(argv)).fullscreen is full, argv
+
+
+def test_every_shortcut_is_one_row_a_key_and_an_action():
+    """Each window's shortcut table is all there is of a key: every name a row lists
+    has a physical key, and a session method or the window's own action (Esc, F11,
+    F12); the modifiers pick the name as the windows always did."""
+    from imgui_bundle import imgui
+
+    from flowlight.apps import shortcuts
+    from flowlight.apps.view.session import SHORTCUTS as VIEW_SHORTCUTS, ViewSession
+
+    for table, session in ((SHORTCUTS, PaintSession), (VIEW_SHORTCUTS, ViewSession)):
+        names = [name for row in table for name in row.names]
+        assert len(names) == len(set(names)), names
+        for row in table:
+            for name in row.names:
+                assert shortcuts.physical_key(imgui.Key, shortcuts.base_name(name)), name
+                assert callable(getattr(session, row.do, None)) if row.do else name in ("esc", "f11", "f12"), (row, name)
+    paint = {n for row in SHORTCUTS for n in row.names}
+    assert [shortcuts.resolve(paint, "z", ctrl, shift) for ctrl, shift in ((1, 1), (1, 0), (0, 0))] == ["ctrl+shift+z", "ctrl+z", ""]
+    assert (shortcuts.resolve(paint, "s", True, True), shortcuts.resolve(paint, "w", True, False), shortcuts.resolve(paint, "w", False, True)) == ("ctrl+s", "", "w")
+    session = PaintSession(Painting.blank((8, 8)))
+    assert session.press("k") == "k" and session.settings.kernel == 8 and session.press("z") == ""
 
 
 def test_bad_script_is_one_clear_error(tmp_path):

@@ -1,7 +1,7 @@
 """The keyboard shortcuts of a demo window, one table per window: each row is what the
-shortcut strip shows (the keys, what they do) and the names the window presses for it
+shortcut strip shows (the keys, what they do), the names the window presses for it
 (``"w"``, ``"ctrl+z"``, ``"shift+left"``, ``"f11"``...), which the window's keyboard and a
-script's ``key`` use alike. The physical key of a name is found here, once, for every
+script's ``key`` use alike, and the session's method that does it. The physical key of a name is found here, once, for every
 window (:func:`physical_key`), so that a key is written in one row of one table.
 
 May import: nothing of flowlight; imgui-bundle's key enum is passed in.
@@ -24,6 +24,24 @@ class Shortcut(NamedTuple):
     row that only explains the mouse."""
     repeat: bool = False
     """Held down, the key repeats."""
+    do: str = ""
+    """The session's method that does it, called with the name pressed; "" for the
+    window's own keys (Esc, F11, F12) and the mouse's rows."""
+
+
+def actions(table) -> dict[str, str]:
+    """Name -> the session method that does it, for every row of ``table`` that has one."""
+    return {name: row.do for row in table if row.do for name in row.names}
+
+
+def press(session, actions: dict[str, str], name: str) -> bool:
+    """Do the shortcut ``name`` on ``session`` (its row's method, with the name);
+    False where ``actions`` (:func:`actions`) has no such name."""
+    method = actions.get(name)
+    if method is None:
+        return False
+    getattr(session, method)(name)
+    return True
 
 
 # base name -> the imgui.Key members that give it (a letter or digit is its own member)

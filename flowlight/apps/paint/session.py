@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from flowlight.apps.paint.model import STARTERS, Painting, lamp_colour, starting_painting
-from flowlight.apps.shortcuts import Shortcut
+from flowlight.apps.shortcuts import Shortcut, actions, press
 from flowlight.backends.base import relative_residual
 from flowlight.io.images import auto_exposure
 from flowlight.model.config import DEFAULT_KERNEL, KERNELS
@@ -293,77 +293,104 @@ class PaintSession:
 
     # ------------------------------------------------------------------ keys
     def press(self, key: str) -> str:
-        """Run a shortcut's action (names as in :data:`SHORTCUTS`); returns what it did."""
+        """Run a shortcut's action (names as :data:`SHORTCUTS` lists them): its row's
+        method; returns the key, or "" for a key that is no shortcut of the session's."""
+        return key if press(self, ACTIONS, key) else ""
+
+    def tool_key(self, key: str) -> None:
+        """W, E, L: the wall, eraser, light tool."""
+        self.settings.tool = {"w": "wall", "e": "eraser", "l": "light"}[key]
+
+    def brush_key(self, key: str) -> None:
+        """[ and ]: the brush half a cell smaller, larger (0.5 to 32 cells)."""
         s = self.settings
-        if key in ("w", "e", "l"):
-            s.tool = {"w": "wall", "e": "eraser", "l": "light"}[key]
-        elif key == "[":
-            s.brush = max(0.5, s.brush - 0.5)
-        elif key == "]":
-            s.brush = min(32.0, s.brush + 0.5)
-        elif key in ("ctrl+z", "u"):
-            self.painting.undo() and self.autosave()
-        elif key in ("ctrl+y", "ctrl+shift+z"):
-            self.painting.redo() and self.autosave()
-        elif key == "space":
-            s.paused = not s.paused
-        elif key == "n":
-            self.sync_scene()
-            if self.sim is not None and not self.message:
-                self._step(1)
-        elif key == "r":
-            if self.sim is not None:
-                self.sim.reset()
-                self.residuals.clear()
-        elif key == "k":
-            s.kernel = KERNEL_CHOICES[(KERNEL_CHOICES.index(s.kernel) + 1) % len(KERNEL_CHOICES)]
-            self.rebuild()
-        elif key == "b":
-            s.boundary = BOUNDARIES[(BOUNDARIES.index(s.boundary) + 1) % len(BOUNDARIES)]
-            self.rebuild()
-        elif key == "c":
-            s.compare = not s.compare
-        elif key in ("=", "+"):
-            s.auto_exposure, s.exposure = False, s.exposure + 0.5
-        elif key == "-":
-            s.auto_exposure, s.exposure = False, s.exposure - 0.5
-        elif key == "a":
+        s.brush = max(0.5, s.brush - 0.5) if key == "[" else min(32.0, s.brush + 0.5)
+
+    def undo_key(self, key: str) -> None:
+        """Ctrl+Z, U: the last stroke undone (and autosaved so)."""
+        self.painting.undo() and self.autosave()
+
+    def redo_key(self, key: str) -> None:
+        """Ctrl+Y, Ctrl+Shift+Z: the undone stroke back (and autosaved so)."""
+        self.painting.redo() and self.autosave()
+
+    def pause_key(self, key: str) -> None:
+        """Space: pause or run."""
+        self.settings.paused = not self.settings.paused
+
+    def step_key(self, key: str) -> None:
+        """N: one iteration of the current painting."""
+        self.sync_scene()
+        if self.sim is not None and not self.message:
+            self._step(1)
+
+    def reset_key(self, key: str) -> None:
+        """R: the light back to dark."""
+        if self.sim is not None:
+            self.sim.reset()
+            self.residuals.clear()
+
+    def kernel_key(self, key: str) -> None:
+        """K: the next kernel (:data:`KERNEL_CHOICES`), the light kept flowing."""
+        s = self.settings
+        s.kernel = KERNEL_CHOICES[(KERNEL_CHOICES.index(s.kernel) + 1) % len(KERNEL_CHOICES)]
+        self.rebuild()
+
+    def boundary_key(self, key: str) -> None:
+        """B: the next boundary (:data:`BOUNDARIES`)."""
+        s = self.settings
+        s.boundary = BOUNDARIES[(BOUNDARIES.index(s.boundary) + 1) % len(BOUNDARIES)]
+        self.rebuild()
+
+    def compare_key(self, key: str) -> None:
+        """C: the steady state beside the live light, or not."""
+        self.settings.compare = not self.settings.compare
+
+    def exposure_key(self, key: str) -> None:
+        """+ (=) and -: half a stop up, down (the auto exposure off); A: the auto exposure on or off."""
+        s = self.settings
+        if key == "a":
             s.auto_exposure = not s.auto_exposure
-        elif key == "up":
-            s.iterations_per_frame = min(512, s.iterations_per_frame * 2)
-        elif key == "down":
-            s.iterations_per_frame = max(1, s.iterations_per_frame // 2)
-        elif key == "ctrl+s":
-            self.save()
-        elif key in ("1", "2", "3"):
-            self.load(STARTERS[int(key) - 1])
         else:
-            return ""
-        return key
+            s.auto_exposure, s.exposure = False, s.exposure + (-0.5 if key == "-" else 0.5)
+
+    def iterations_key(self, key: str) -> None:
+        """Up, Down: iterations per frame doubled, halved (1 to 512)."""
+        s = self.settings
+        s.iterations_per_frame = min(512, s.iterations_per_frame * 2) if key == "up" else max(1, s.iterations_per_frame // 2)
+
+    def save_key(self, key: str) -> None:
+        """Ctrl+S: the painting saved where it was last saved or loaded."""
+        self.save()
+
+    def starter_key(self, key: str) -> None:
+        """1, 2, 3: the room, the maze, the empty canvas."""
+        self.load(STARTERS[int(key) - 1])
 
 
 SHORTCUTS = (
-    Shortcut("W E L", "wall, eraser, light", ("w", "e", "l")),
-    Shortcut("[ ]", "brush size", ("[", "]"), repeat=True),
-    Shortcut("Ctrl+Z, U", "undo stroke", ("ctrl+z", "u")),
-    Shortcut("Ctrl+Y", "redo stroke", ("ctrl+y", "ctrl+shift+z")),
-    Shortcut("Space", "pause / run", ("space",)),
-    Shortcut("N", "single step", ("n",), repeat=True),
-    Shortcut("R", "reset to dark", ("r",)),
-    Shortcut("K", "kernel " + " / ".join(map(str, KERNEL_CHOICES)), ("k",)),
-    Shortcut("B", "boundary", ("b",)),
-    Shortcut("C", "steady state", ("c",)),
-    Shortcut("+ - A", "exposure, auto", ("=", "+", "-", "a")),
-    Shortcut("Up Down", "iterations/frame", ("up", "down")),
-    Shortcut("1 2 3", "room maze empty", ("1", "2", "3")),
-    Shortcut("Ctrl+S", "save painting", ("ctrl+s",)),
+    Shortcut("W E L", "wall, eraser, light", ("w", "e", "l"), do="tool_key"),
+    Shortcut("[ ]", "brush size", ("[", "]"), repeat=True, do="brush_key"),
+    Shortcut("Ctrl+Z, U", "undo stroke", ("ctrl+z", "u"), do="undo_key"),
+    Shortcut("Ctrl+Y", "redo stroke", ("ctrl+y", "ctrl+shift+z"), do="redo_key"),
+    Shortcut("Space", "pause / run", ("space",), do="pause_key"),
+    Shortcut("N", "single step", ("n",), repeat=True, do="step_key"),
+    Shortcut("R", "reset to dark", ("r",), do="reset_key"),
+    Shortcut("K", "kernel " + " / ".join(map(str, KERNEL_CHOICES)), ("k",), do="kernel_key"),
+    Shortcut("B", "boundary", ("b",), do="boundary_key"),
+    Shortcut("C", "steady state", ("c",), do="compare_key"),
+    Shortcut("+ - A", "exposure, auto", ("=", "+", "-", "a"), do="exposure_key"),
+    Shortcut("Up Down", "iterations/frame", ("up", "down"), do="iterations_key"),
+    Shortcut("1 2 3", "room maze empty", ("1", "2", "3"), do="starter_key"),
+    Shortcut("Ctrl+S", "save painting", ("ctrl+s",), do="save_key"),
     Shortcut("F12", "screenshot", ("f12",)),
     Shortcut("F11", "full screen", ("f11",)),
     Shortcut("Esc", "quit (kept)", ("esc",)),
 )
-"""The paint window's keys: the strip under the grid, the keyboard and a script's
-``key`` (:mod:`flowlight.apps.shortcuts`); :meth:`PaintSession.press` does each, but
-Esc, F11 and F12, which the window does."""
+"""The paint window's keys, each in one row: what the strip under the grid shows, the
+names the keyboard and a script's ``key`` press (:mod:`flowlight.apps.shortcuts`) and
+the :class:`PaintSession` method that does it (Esc, F11 and F12: the window's own)."""
+ACTIONS = actions(SHORTCUTS)
 
 
 def _explain(exc: Exception) -> str:

@@ -22,7 +22,7 @@ import numpy as np
 
 from flowlight.apps.view import objects as view_objects
 from flowlight.apps.view import overlays
-from flowlight.apps.shortcuts import Shortcut
+from flowlight.apps.shortcuts import Shortcut, actions, press
 from flowlight.io.images import auto_exposure
 from flowlight.light import fixedfunction
 from flowlight.light.direct import PointLight
@@ -44,38 +44,40 @@ EXPOSURE_SAMPLE = 4
 
 # Every shortcut, as shown on screen (and as a script's "key" names them).
 SHORTCUTS = (
-    Shortcut("Left, Right", "light along x", ("left", "right"), repeat=True),
-    Shortcut("Up, Down", "light along z", ("up", "down"), repeat=True),
-    Shortcut("PgUp, PgDn", "light up, down", ("pageup", "pagedown"), repeat=True),
-    Shortcut("Shift + those", "move the selected object", tuple(f"shift+{k}" for k in ("left", "right", "up", "down", "pageup", "pagedown")), repeat=True),
+    Shortcut("Left, Right", "light along x", ("left", "right"), repeat=True, do="move_key"),
+    Shortcut("Up, Down", "light along z", ("up", "down"), repeat=True, do="move_key"),
+    Shortcut("PgUp, PgDn", "light up, down", ("pageup", "pagedown"), repeat=True, do="move_key"),
+    Shortcut("Shift + those", "move the selected object", tuple(f"shift+{k}" for k in ("left", "right", "up", "down", "pageup", "pagedown")),
+             repeat=True, do="move_key"),
     Shortcut("Ctrl, Shift + drag", "move the light, the object"),
-    Shortcut("click, Tab", "select an object, the next", ("tab",)),
-    Shortcut("S, B, Del", "add a sphere, a box; remove", ("s", "b", "delete")),
+    Shortcut("click, Tab", "select an object, the next", ("tab",), do="next_key"),
+    Shortcut("S, B, Del", "add a sphere, a box; remove", ("s", "b", "delete"), do="objects_key"),
     Shortcut("drag, right drag", "orbit, pan"),
     Shortcut("wheel", "zoom"),
-    Shortcut("C", "camera back home", ("c",)),
-    Shortcut("O", "light orbits", ("o",)),
-    Shortcut("M", "object: per pixel / eight lights", ("m",)),
-    Shortcut("K", "kernel " + " / ".join(map(str, KERNELS[3])) + " (from dark)", ("k",)),
-    Shortcut("[ and ]", "fudge -, +", ("[", "]"), repeat=True),
-    Shortcut(", and .", "iterations /2, x2", (",", ".")),
-    Shortcut("Space", "pause or run", ("space",)),
-    Shortcut("N", "one frame", ("n",), repeat=True),
-    Shortcut("R", "reset light to dark", ("r",)),
-    Shortcut("+ (=), -, A", "exposure, auto", ("+", "=", "-", "a")),
+    Shortcut("C", "camera back home", ("c",), do="camera_key"),
+    Shortcut("O", "light orbits", ("o",), do="orbit_key"),
+    Shortcut("M", "object: per pixel / eight lights", ("m",), do="mode_key"),
+    Shortcut("K", "kernel " + " / ".join(map(str, KERNELS[3])) + " (from dark)", ("k",), do="kernel_key"),
+    Shortcut("[ and ]", "fudge -, +", ("[", "]"), repeat=True, do="fudge_key"),
+    Shortcut(", and .", "iterations /2, x2", (",", "."), do="iterations_key"),
+    Shortcut("Space", "pause or run", ("space",), do="pause_key"),
+    Shortcut("N", "one frame", ("n",), repeat=True, do="step_key"),
+    Shortcut("R", "reset light to dark", ("r",), do="reset_key"),
+    Shortcut("+ (=), -, A", "exposure, auto", ("+", "=", "-", "a"), do="exposure_key"),
     # the overlays (flowlight.apps.view.overlays)
-    Shortcut("V", "walls: per pixel / vertex colours", ("v",)),
-    Shortcut("L", "slice view", ("l",)),
-    Shortcut("; and '", "slice -, +", (";", "'")),
-    Shortcut("8", "eight-light arrows", ("8",)),
-    Shortcut("E", "eight-light error", ("e",)),
+    Shortcut("V", "walls: per pixel / vertex colours", ("v",), do="overlay_key"),
+    Shortcut("L", "slice view", ("l",), do="overlay_key"),
+    Shortcut("; and '", "slice -, +", (";", "'"), do="overlay_key"),
+    Shortcut("8", "eight-light arrows", ("8",), do="overlay_key"),
+    Shortcut("E", "eight-light error", ("e",), do="overlay_key"),
     Shortcut("F11", "full screen or window", ("f11",)),
     Shortcut("F12", "screenshot", ("f12",)),
     Shortcut("Esc", "quit", ("esc",)),
 )
-"""The view's keys: the strip under the view, the keyboard and a script's ``key``
-(:mod:`flowlight.apps.shortcuts`); :meth:`ViewSession.press` does each, but Esc, F11
-and F12, which the window does."""
+"""The view's keys, each in one row: what the strip under the view shows, the names the
+keyboard and a script's ``key`` press (:mod:`flowlight.apps.shortcuts`) and the
+:class:`ViewSession` method that does it (Esc, F11 and F12: the window's own)."""
+ACTIONS = actions(SHORTCUTS)
 
 WALLS = ("pixel", "vertex")
 """The walls' lighting (V): per pixel, or vertex colours (the fixed-function way)."""
@@ -399,68 +401,99 @@ class ViewSession:
 
     # ------------------------------------------------------------------ keys
     def press(self, key: str) -> bool:
-        """Do what the shortcut ``key`` does (names as :data:`SHORTCUTS` shows them, lower
-        case: ``left``, ``shift+pageup``, ``m``, ``[``, ``space``...). False for a key
-        that is no shortcut."""
-        s = self.settings
+        """Do what the shortcut ``key`` does (names as :data:`SHORTCUTS` lists them, lower
+        case: ``left``, ``shift+pageup``, ``m``, ``[``, ``space``...): its row's action.
+        False for a key that is no shortcut of the session's."""
+        return press(self, ACTIONS, key)
+
+    def move_key(self, key: str) -> None:
+        """An arrow or PgUp/PgDn moves the light a step (:data:`MOVES`); with Shift the selected object."""
         shift = key.startswith("shift+")
-        name = key[len("shift+"):] if shift else key
-        if name in MOVES:
-            axis, sign = MOVES[name]
-            delta = [0.0, 0.0, 0.0]
-            delta[axis] = sign * s.step
-            if shift:
-                self.move_object(delta)
-            else:
-                self.move_light(delta)
-        elif key in ("s", "b"):
-            self.add_object("sphere" if key == "s" else "box")
-        elif key == "delete":
+        axis, sign = MOVES[key[len("shift+"):] if shift else key]
+        delta = [0.0, 0.0, 0.0]
+        delta[axis] = sign * self.settings.step
+        if shift:
+            self.move_object(delta)
+        else:
+            self.move_light(delta)
+
+    def objects_key(self, key: str) -> None:
+        """S adds a sphere, B a box, Del removes the selected object."""
+        if key == "delete":
             self.remove_object()
-        elif key == "tab":
-            if self.objects:
-                self.selected = 0 if self.selected is None else (self.selected + 1) % len(self.objects)
-        elif key == "m":
-            s.mode = MODES[(MODES.index(s.mode) + 1) % len(MODES)]
-        elif key == "k":
-            kernels = KERNELS[3]
-            try:
-                self.set_kernel(kernels[(kernels.index(s.kernel) + 1) % len(kernels)])
-            except FlowlightError as exc:
-                self.status = f"kernel not changed: {exc}"
-        elif key in ("[", "]"):
-            low, high = LIMITS["fudge"]
-            s.fudge = round(min(max(s.fudge + (0.1 if key == "]" else -0.1), low), high), 2)
-            self._volume = None  # the auto exposure samples with the fudge
-        elif key in (",", "."):
-            low, high = LIMITS["iterations_per_frame"]
-            s.iterations_per_frame = min(max(s.iterations_per_frame * 2 if key == "." else s.iterations_per_frame // 2, low), high)
-        elif key == "space":
-            s.paused = not s.paused
-        elif key == "n":
-            s.paused = True
-            self._step_once = True
-        elif key == "r":
-            self.sim.reset()
-            self._volume = None
-        elif key == "o":
-            s.orbit = not s.orbit
-            if s.orbit:
-                x, _, z = self.light.position
-                nz, _, nx = self.scene.shape
-                self.orbit_angle = math.atan2(x - nx / 2, -(z - nz / 2))
-        elif key == "c":
-            self.camera = Camera()
-        elif key in ("+", "="):
-            s.auto_exposure, s.exposure = False, s.exposure + 0.5
-        elif key == "-":
-            s.auto_exposure, s.exposure = False, s.exposure - 0.5
-        elif key == "a":
+        else:
+            self.add_object("sphere" if key == "s" else "box")
+
+    def next_key(self, key: str) -> None:
+        """Tab selects the next object."""
+        if self.objects:
+            self.selected = 0 if self.selected is None else (self.selected + 1) % len(self.objects)
+
+    def mode_key(self, key: str) -> None:
+        """M: the objects' next lighting mode."""
+        s = self.settings
+        s.mode = MODES[(MODES.index(s.mode) + 1) % len(MODES)]
+
+    def kernel_key(self, key: str) -> None:
+        """K: the next kernel, from dark (the status line says why where it cannot)."""
+        kernels = KERNELS[3]
+        try:
+            self.set_kernel(kernels[(kernels.index(self.settings.kernel) + 1) % len(kernels)])
+        except FlowlightError as exc:
+            self.status = f"kernel not changed: {exc}"
+
+    def fudge_key(self, key: str) -> None:
+        """[ and ]: the fudge factor down, up by 0.1, within its limits."""
+        s = self.settings
+        low, high = LIMITS["fudge"]
+        s.fudge = round(min(max(s.fudge + (0.1 if key == "]" else -0.1), low), high), 2)
+        self._volume = None  # the auto exposure samples with the fudge
+
+    def iterations_key(self, key: str) -> None:
+        """, and .: iterations per frame halved, doubled, within their limits."""
+        s = self.settings
+        low, high = LIMITS["iterations_per_frame"]
+        s.iterations_per_frame = min(max(s.iterations_per_frame * 2 if key == "." else s.iterations_per_frame // 2, low), high)
+
+    def pause_key(self, key: str) -> None:
+        """Space: pause or run."""
+        self.settings.paused = not self.settings.paused
+
+    def step_key(self, key: str) -> None:
+        """N: held, one frame of light."""
+        self.settings.paused = True
+        self._step_once = True
+
+    def reset_key(self, key: str) -> None:
+        """R: the light back to dark."""
+        self.sim.reset()
+        self._volume = None
+
+    def orbit_key(self, key: str) -> None:
+        """O: the light orbits (from where it is) or stops."""
+        s = self.settings
+        s.orbit = not s.orbit
+        if s.orbit:
+            x, _, z = self.light.position
+            nz, _, nx = self.scene.shape
+            self.orbit_angle = math.atan2(x - nx / 2, -(z - nz / 2))
+
+    def camera_key(self, key: str) -> None:
+        """C: the camera back home."""
+        self.camera = Camera()
+
+    def exposure_key(self, key: str) -> None:
+        """+ (=) and -: half a stop up, down (the auto exposure off); A: the auto exposure on."""
+        s = self.settings
+        if key == "a":
             s.auto_exposure = True
             self._volume = None
         else:
-            return overlays.press(self, key)
-        return True
+            s.auto_exposure, s.exposure = False, s.exposure + (-0.5 if key == "-" else 0.5)
+
+    def overlay_key(self, key: str) -> None:
+        """V, L, ; and ', 8, E: the overlays' keys (:func:`overlays.press`)."""
+        overlays.press(self, key)
 
     def state(self) -> dict:
         """Plain data: what the window reports of the session."""
