@@ -42,8 +42,9 @@ def _command(*args) -> list[str]:
     return [sys.executable, "-m", "flowlight.apps.paint", "--size", WINDOW, "--backend", "numpy", "--report", *map(str, args)]
 
 
-def run_paint(display, tmp_path, *args, script=None, timeout=DEADLINE, every=False):
-    """Run the window to its end; its exit report (the last --report line), or with
+def run_paint(display, tmp_path, *args, script=None, timeout=DEADLINE, every=False, status=0, stderr=None):
+    """Run the window to its end (exit ``status``; its stderr's lines appended to the
+    list ``stderr`` where given); its exit report (the last --report line), or with
     ``every`` all its reports (the ready line at the third frame, then the exit)."""
     if script is not None:
         path = tmp_path / f"script-{time.monotonic_ns()}.json"
@@ -56,7 +57,9 @@ def run_paint(display, tmp_path, *args, script=None, timeout=DEADLINE, every=Fal
             del command[i:i + 2]
     done = subprocess.run(command, env=_env(display, tmp_path / "state"), capture_output=True, text=True,
                           timeout=timeout, cwd=tmp_path)
-    assert done.returncode == 0, done.stderr[-3000:]
+    assert done.returncode == status, done.stderr[-3000:]
+    if stderr is not None:
+        stderr.extend(done.stderr.splitlines())
     reports = [json.loads(line) for line in done.stdout.splitlines() if line.startswith("{")]
     assert reports and reports[-1]["event"] == "exit", done.stdout
     return reports if every else reports[-1]
@@ -190,6 +193,29 @@ def test_every_shortcut_is_one_row_a_key_and_an_action():
     assert session.press("k") == "k" and session.settings.kernel == 8 and session.press("z") == ""
 
 
+def test_the_state_file_never_follows_a_link_nor_leaves_a_part(tmp_path, monkeypatch):
+    """``--state``'s writer makes its temporary file exclusively under a name of its
+    own (a link at ``FILE.part``, in a shared folder, is never written through) and
+    removes it where the write fails (a full disk leaves nothing behind)."""
+    import errno
+
+    from flowlight.apps import scripts
+
+    victim, state = tmp_path / "victim.txt", tmp_path / "window.json"
+    victim.write_text("keep me")
+    (tmp_path / "window.json.part").symlink_to(victim)
+    assert scripts.write_state(state, {"frame": 1}) is None
+    assert victim.read_text() == "keep me" and json.loads(state.read_text()) == {"frame": 1}
+
+    def full(*_):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(scripts.os, "replace", full)
+    assert scripts.write_state(state, {"frame": 2}) == f"{state}: No space left on device"
+    assert json.loads(state.read_text()) == {"frame": 1}
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["victim.txt", "window.json", "window.json.part"]
+
+
 def test_bad_script_is_one_clear_error(tmp_path):
     bad = tmp_path / "bad.json"
     bad.write_text('[{"strok": [[1, 2]]}]')
@@ -279,8 +305,16 @@ def test_save_and_load_round_trip_exactly(display, tmp_path):
         {"save": str(first)},
     ]
     run_paint(display, tmp_path, "empty", script=script)
-    second = tmp_path / "second.png"
-    report = run_paint(display, tmp_path, first, script=[{"save": str(second)}])
+    second, missing = tmp_path / "second.png", tmp_path / "no-such-folder"
+    # the writes asked for that fail (a save, a screenshot, the state file into a missing
+    # folder): each says so on stderr, once, and the window ends with status 2
+    script = [{"save": str(second)}, {"save": str(missing / "a.png")}, {"screenshot": str(missing / "b.png")}, {"wait": 2}]
+    lines = []
+    report = run_paint(display, tmp_path, first, "--state", missing / "state.json", script=script, status=2, stderr=lines)
+    assert [line.split(":")[2].strip() for line in lines[:-1]] == ["state file failed", "save failed", "screenshot failed"], lines
+    assert all(line.startswith("flowlight: warning: ") for line in lines[:-1]), lines
+    assert lines[-1] == f"flowlight paint: error: paint: 3 writes failed, the first: state file failed: {missing / 'state.json'}: No such file or directory", lines
+    assert not list(tmp_path.glob("*.part")) and not list(tmp_path.glob(".*.part"))
     assert report["restored"] is None  # a scene was named: the first run's autosave is not restored
     a, b = legend(first), legend(second)
     assert a.shape == BLANK + (3,) and np.array_equal(a, b)

@@ -119,8 +119,8 @@ def private_display(size=(1920, 1080), deadline: float = 120.0):
 def run_window(window, *, title: str, size, font_scale: float, fullscreen: bool = False) -> int:
     """Run ``window`` (an object with ``post_init``, ``background``, ``gui``,
     ``before_swap`` and ``before_exit``) in a window titled ``flowlight TITLE`` of
-    ``size`` (width, height) pixels until it quits; a window that cannot open is one
-    :class:`FlowlightError` naming the demo."""
+    ``size`` (width, height) pixels until it quits; a window that cannot open, or whose
+    writes failed (its ``failed_writes``), is one :class:`FlowlightError` naming the demo."""
     from imgui_bundle import hello_imgui, immapp
 
     params = hello_imgui.RunnerParams()
@@ -155,6 +155,9 @@ def run_window(window, *, title: str, size, font_scale: float, fullscreen: bool 
         immapp.run(params)
     except RuntimeError as exc:  # GLFW or the GL context could not start
         raise FlowlightError(f"{title}: the window could not open ({' '.join(str(exc).split())[:200]})") from None
+    failed = getattr(window, "failed_writes", [])
+    if failed:  # each said so on stderr as it happened; the exit status says it too
+        raise FlowlightError(f"{title}: {len(failed)} write{'s' if len(failed) > 1 else ''} failed, the first: {failed[0]}")
     return 0
 
 

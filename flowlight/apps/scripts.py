@@ -9,8 +9,10 @@ May import: :mod:`flowlight.model` (its errors).
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import tempfile
 from pathlib import Path
 
 from flowlight.model.errors import FlowlightError
@@ -18,14 +20,25 @@ from flowlight.model.errors import FlowlightError
 
 def write_state(path: Path, state: dict) -> str | None:
     """Replace ``path`` by ``state`` as JSON, atomically: a reader sees the last frame's
-    state or the one before, never half of one (a window's ``--state`` file). None, or
-    the OS error's words when the write failed."""
-    part = path.with_name(path.name + ".part")
+    state or the one before, never half of one (a window's ``--state`` file). The
+    temporary file beside it has a name of its own, made exclusively (never an existing
+    file or a link followed), and is removed where the write fails: nothing is left
+    behind. Not flushed to the disk: it is a frame's state, written every frame. None,
+    or the OS error's words when the write failed."""
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
     try:
-        part.write_text(json.dumps(state), encoding="utf-8")
+        fd, part = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=".part")
+    except OSError as exc:
+        return f"{path}: {exc.strerror or exc}"
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(json.dumps(state))
         os.replace(part, path)
     except OSError as exc:
-        return str(exc)
+        with contextlib.suppress(OSError):
+            os.unlink(part)
+        return f"{path}: {exc.strerror or exc}"
     return None
 
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import collections
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -75,7 +76,7 @@ class DemoWindow:
     :attr:`player`, and overrides the hooks: :meth:`start`, :meth:`draw`,
     :meth:`layout`, :meth:`controls`, :meth:`overlay`, :meth:`mouse`,
     :meth:`screenshot_record`, :meth:`report_fields`, :meth:`state_fields`,
-    :meth:`save_on_exit` and :meth:`release`."""
+    :meth:`session_failures`, :meth:`save_on_exit` and :meth:`release`."""
 
     name = "demo"
     """The demo's name: the window's title is ``flowlight NAME``; F12 writes ``NAME-screenshot-TIME.png``."""
@@ -106,6 +107,7 @@ class DemoWindow:
         self.fullscreen = bool(args.fullscreen)
         self.keys_pressed = 0
         self.last_key = ""
+        self.failed_writes: list[str] = []  # what failed to be written, each message once
         self._names = {name for row in self.shortcuts for name in row.names}
         self._bindings = None
 
@@ -191,6 +193,10 @@ class DemoWindow:
     def state_fields(self) -> dict:
         """The demo's own fields of the ``--state`` file."""
         return {}
+
+    def session_failures(self) -> list[str]:
+        """The session's writes that failed since the last frame (each a message), taken."""
+        return []
 
     def save_on_exit(self) -> None:
         """What the demo keeps when it quits (before the exit report)."""
@@ -310,6 +316,8 @@ class DemoWindow:
         """The frame's end: the ready report at the third frame (the layout has
         settled: the strip is measured), the ``--state`` file, quitting where
         ``--frames`` or the script's end says so, or where asked."""
+        for message in self.session_failures():
+            self.write_failed(message)
         self.frame += 1
         if self.frame == 3 and self.args.report:
             print(json.dumps(self.report("ready")), flush=True)
@@ -339,7 +347,19 @@ class DemoWindow:
             self.screenshots[str(path)] = self.screenshot_record()
             self.session.status = f"screenshot {path}"
         except (OSError, FlowlightError) as exc:
-            self.session.status = f"screenshot failed: {exc}"
+            self.write_failed(f"screenshot failed: {exc}")
+
+    def write_failed(self, message: str) -> None:
+        """A write the window was asked for failed (a screenshot, the state file, a
+        script's save or probe): the status line says ``message``, and so does one line
+        on stderr (once for each message: a state file that fails every frame says so
+        once); the window then ends with exit status 2 (:func:`flowlight.apps.desktop.run_window`)."""
+        message = " ".join(str(message).split())
+        if self.session is not None:
+            self.session.status = message
+        if message not in self.failed_writes:
+            self.failed_writes.append(message)
+            print(f"flowlight: warning: {message}", file=sys.stderr, flush=True)
 
     def finish(self) -> None:
         """Quit at this frame's end (the ``--screenshot`` written first)."""
@@ -388,4 +408,4 @@ class DemoWindow:
         """Replace ``path`` by :meth:`state` as JSON, atomically (:func:`flowlight.apps.scripts.write_state`)."""
         failed = write_state(path, self.state())
         if failed:
-            self.session.status = f"state file failed: {failed}"
+            self.write_failed(f"state file failed: {failed}")

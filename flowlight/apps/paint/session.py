@@ -118,6 +118,8 @@ class PaintSession:
         self._exposure = (-1, 0.0)
         self._last_light = np.zeros(painting.shape + (3,), np.float32)
         self._sampled: np.ndarray | None = None  # the light read with the last residual
+        self.failed_writes: list[str] = []
+        """The saves that failed (each its status line), for the window to say so."""
         self.reads = collections.Counter()
         """How often the light was read back from the backend (``read_light``,
         ``read_previous``), over every simulation this session made."""
@@ -279,6 +281,7 @@ class PaintSession:
             self.status = f"saved {path}"
         except (OSError, FlowlightError) as exc:
             self.status = f"save failed: {exc}"
+            self.failed_writes.append(self.status)
 
     def load(self, source) -> None:
         try:

@@ -337,6 +337,11 @@ class PaintWindow(WindowReports, DemoWindow):
             self.session.end_stroke()
 
     # ------------------------------------------------------------------ ending
+    def session_failures(self) -> list[str]:
+        """The saves that failed (a script's, Ctrl+S, the button)."""
+        failed, self.session.failed_writes = self.session.failed_writes, []
+        return failed
+
     def save_on_exit(self) -> None:
         """The open stroke closed and the painting autosaved."""
         self.session.end_stroke()

@@ -326,4 +326,4 @@ class ViewWindow(DemoWindow):
                          display=self.display_label)
             self.session.status = f"probe {path}"
         except FlowlightError as exc:
-            self.session.status = f"probe failed: {exc}"
+            self.write_failed(f"probe failed: {exc}")
