@@ -58,14 +58,12 @@ class PaintWindow(WindowReports, DemoWindow):
         # the demo's own timer, per part of a frame (ms): the iterations (advance), the
         # canvases (display), the frame; with --timing each part waits for the GPU
         self.part_times: dict[str, list] = {"iterations": [], "display": []}
+        self.textures: dict = {}  # name -> the texture on the window's context
         self._uploaded: dict[str, object] = {}  # texture name -> what it holds (skip same uploads)
         self._arrays: dict = {}  # program -> its vertex array
         self.direct_frames = 0  # frames drawn straight from the backend's light textures
 
     # ------------------------------------------------------------------ GL
-    def start(self) -> None:
-        self.textures = {}
-
     def _program(self, fragment: str, defines: dict):
         """A display program and its vertex array, from the one GL program cache
         (:func:`flowlight.backends.gl.context.program`: built once per context and
