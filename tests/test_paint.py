@@ -425,28 +425,6 @@ def test_real_mouse_and_keys(display, tmp_path):
             proc.wait()
 
 
-def test_gl_backend_on_the_window_context(display, tmp_path):
-    """The same single code path with the light computed on the window's own context."""
-    script = [
-        {"set": {"iterations_per_frame": 128}},
-        {"stroke": [[48, -2], [48, 66]], "tool": "wall", "size": 1.5},
-        {"stroke": [[20, 30]], "tool": "light", "size": 1.5},
-        {"wait": 10},
-        {"screenshot": str(tmp_path / "gl.png")},
-    ]
-    path = tmp_path / "gl.json"
-    path.write_text(json.dumps(script))
-    cmd = [a if a != "numpy" else "gl" for a in _command("empty", "--script", path)]
-    done = subprocess.run(cmd, env=_env(display, tmp_path / "state"), capture_output=True, text=True, timeout=DEADLINE, cwd=tmp_path)
-    assert done.returncode == 0, done.stderr[-3000:]
-    report = json.loads(done.stdout.splitlines()[-1])
-    assert report["backend"] == "gl" and report["message"] == ""
-    shot = read_image(tmp_path / "gl.png")
-    rect = report["screenshots"][str(tmp_path / "gl.png")][0]
-    assert pixel_of(shot, rect, BLANK, 30, 31).max() > 0.2
-    assert pixel_of(shot, rect, BLANK, 60, 31).max() == 0.0
-
-
 def test_no_display_is_one_clear_line(tmp_path):
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     env["FLOWLIGHT_STATE_DIR"] = str(tmp_path)
@@ -538,11 +516,19 @@ def test_panel_fits_and_text_is_readable(projector):
 
 
 # --------------------------------------------------------------------------- the GL display
+CLOSED_BOX = ([[4, 4], [16, 4]], [[16, 4], [16, 16]], [[16, 16], [4, 16]], [[4, 16], [4, 4]])
+"""Solid walls round cells 6 to 14 by 6 to 14, in the lamp's room: no light gets in."""
+
+
 def _gl_light_run(display, tmp_path, mode):
+    """The GL backend on the window's own context, the light drawn ``mode`` (auto: from
+    its textures; readback): a lamp left of a wall that lets 30% through, and a closed
+    box of solid walls beside it."""
     script = [
         {"set": {"iterations_per_frame": 32, "auto_exposure": False, "exposure": -1.0}},
         {"stroke": [[48, -2], [48, 66]], "tool": "wall", "size": 1.5, "occlusion": 0.7},
         {"stroke": [[20, 30]], "tool": "light", "size": 1.5},
+        *({"stroke": side, "tool": "wall", "size": 1.5, "occlusion": 1.0} for side in CLOSED_BOX),
         {"wait": 40},
         {"screenshot": str(tmp_path / f"{mode}.png")},
     ]
@@ -555,7 +541,9 @@ def test_gl_display_reads_nothing_back_per_frame(display, tmp_path):
     """With the GL backend on the window's context, every frame draws the light straight
     from the backend's textures: after the edits, the light is read back only for the
     residual plot (every RESIDUAL_EVERY frames), never to draw it; the picture is the one
-    the read-back path draws, pixel for pixel."""
+    the read-back path draws, pixel for pixel: lit beside the lamp, through the wall
+    that lets light through, and dark in the closed box (the light computed on the
+    window's own context, as the numpy path computes it on the host)."""
     from flowlight.apps.paint.session import RESIDUAL_EVERY
 
     ready, done = _gl_light_run(display, tmp_path, "auto")
@@ -579,3 +567,4 @@ def test_gl_display_reads_nothing_back_per_frame(display, tmp_path):
                               f"{np.argwhere(differ)[0]}: {a[differ][0]} drawn direct, {b[differ][0]} read back")
     lit = pixel_of(direct, rect, BLANK, 30, 31)
     assert lit.max() > 0.2 and pixel_of(direct, rect, BLANK, 60, 31).max() > 0, "the light did not reach the picture"
+    assert pixel_of(direct, rect, BLANK, 10, 10).max() == 0.0, "light inside the closed box of solid walls"
