@@ -82,7 +82,7 @@ ONE_CASE = ("--quick", "--sizes", "2d-32", "--kernels", "4", "--channels", "1", 
 
 def test_a_backend_that_cannot_run_is_reported_not_dropped(tmp_path, capsys, monkeypatch):
     backends.get_backend("opencl")  # registered now, so that no later import registers it over the stand-in
-    monkeypatch.setitem(backends._REGISTRY, "opencl", _NoDevice)
+    monkeypatch.setitem(backends._REGISTRY, ("flow", "opencl"), _NoDevice)
     out = tmp_path / "bench.json"
     assert bench.run(parse(*ONE_CASE, "--backends", "numpy,opencl", "--json", str(out))) == 0
     printed = capsys.readouterr().out

@@ -517,3 +517,52 @@ def test_gl_total_atlas_is_the_read_back_volume_on_the_device(gl_context, dims, 
                              what=f"direct light of the cells, frame {step}")
         finally:
             renderer.release()
+
+
+def test_the_simulation_owns_its_resident_frame(backend):
+    """While a resident frame owns the device's transmittance and emission the
+    simulation knows it: an edit is refused in one line, and an overflow found after the
+    frame's frames (whose emission is not kept for a replay) is reported as such, the
+    simulation back at its last checkpoint; released, edits work again."""
+    from flowlight.model.errors import FlowlightError, LightOverflowError
+
+    scene = room(2)
+    sim, dyn = make(backend, scene)
+    assert sim.frame_resident and dyn.path == "device"
+    with pytest.raises(FlowlightError, match="scene: a resident frame owns this simulation's transmittance") as info:
+        sim.edit(emission=scene.dense_emission() * 2)
+    assert "\n" not in str(info.value) and sim.scene is scene
+    dyn.frame(3, lights=lights_for(2))
+    kept = sim.checkpoint()  # iteration 3, finite
+    dyn.scratchpad.add((7, 7), [3e38] * 3)  # E, then E + T * (E / 4) ... overflows float32 at the third step
+    dyn.frame(4)
+    with pytest.raises(LightOverflowError, match="between iterations 3 and 7 under a resident frame") as info:
+        sim.checkpoint()
+    assert info.value.iteration == 7 and sim.iterations == 3
+    assert_same_light(sim.light, kept)
+    dyn.release()
+    assert not sim.frame_resident
+    sim.edit(emission=scene.dense_emission() * 2)  # the backend has its own scene back
+    sim.release()
+
+
+def test_light_is_a_plain_read_and_checkpoint_keeps_the_state():
+    """``Simulation.light`` reads and never moves the checkpoint or rewinds; the named
+    method ``checkpoint`` does that work."""
+    from flowlight.model.errors import LightOverflowError
+
+    t = np.ones((9, 17), np.float32)
+    e = np.zeros((9, 17, 1), np.float32)
+    e[4, 2] = 3e38  # overflows float32 at the third step
+    sim = Simulation(Scene(transmittance=t, emission=e))
+    sim.step(1)
+    before = sim._checkpoint[0]
+    sim.light  # noqa: B018 - a read
+    assert sim._checkpoint[0] == before == 0
+    sim.step(9)
+    with pytest.raises(LightOverflowError, match="not finite at iteration 10"):
+        sim.light  # noqa: B018
+    assert sim.iterations == 10  # not rewound by a read
+    with pytest.raises(LightOverflowError, match="at iteration 3"):
+        sim.checkpoint()
+    assert sim.iterations == 2

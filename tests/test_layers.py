@@ -1,5 +1,6 @@
 """The layers of the package (docs/architecture.md): a lower layer never imports a higher
-one, and no two modules import each other, directly or round a longer cycle.
+one, and no two modules import each other, directly or round a longer cycle; and no
+object reaches into another module's private members (``obj._name``).
 
 Every import counts, at the top of a module or inside a function: an import deferred
 into a function still makes the two modules depend on each other.
@@ -153,6 +154,53 @@ def test_every_subpackage_says_what_it_owns_and_may_import():
             assert "May import" in doc, f"{init.relative_to(PACKAGE.parent)}: the docstring does not say what it may import"
 
 
+def _private(name: str) -> bool:
+    return name.startswith("_") and not name.startswith("__")
+
+
+def _own(node: ast.AST) -> bool:
+    """``self``, ``cls`` or ``super()``: an object reaching its own members."""
+    if isinstance(node, ast.Name):
+        return node.id in ("self", "cls")
+    return isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "super"
+
+
+def private_names(tree: ast.AST) -> set[str]:
+    """The single-underscore names a module defines: functions, classes, arguments,
+    variables and attributes it assigns (``self._x = ...``)."""
+    names = set()
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            names.add(node.name)
+        elif isinstance(node, ast.Attribute) and isinstance(node.ctx, ast.Store):
+            names.add(node.attr)
+        elif isinstance(node, ast.Name) and isinstance(node.ctx, ast.Store):
+            names.add(node.id)
+        elif isinstance(node, ast.arg):
+            names.add(node.arg)
+    return {name for name in names if _private(name)}
+
+
+def private_reaches(root: Path) -> list[str]:
+    """Every ``obj._name`` in the package at ``root`` whose object is not ``self``,
+    ``cls`` or ``super()`` and whose name another module of the package defines: a
+    class reaching into another's members instead of a declared interface."""
+    trees = {path: ast.parse(path.read_text(encoding="utf-8"), filename=str(path)) for path in sorted(root.rglob("*.py"))}
+    defined = {path: private_names(tree) for path, tree in trees.items()}
+    bad = []
+    for path, tree in trees.items():
+        elsewhere = set().union(*(names for other, names in defined.items() if other != path))
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Attribute) and _private(node.attr) and not _own(node.value) and node.attr in elsewhere:
+                bad.append(f"{path.relative_to(root.parent)}:{node.lineno}: {ast.unparse(node.value)}.{node.attr}")
+    return sorted(bad)
+
+
+def test_no_object_reaches_into_another_modules_private_members():
+    bad = private_reaches(PACKAGE)
+    assert not bad, "private members reached across modules (declare a public interface):\n" + "\n".join(bad)
+
+
 LONGEST = 550  # lines: the house's 500 (docs/architecture.md) with slack for docstrings
 
 
@@ -188,3 +236,15 @@ def test_the_checker_sees_a_cycle_and_an_upward_import(tmp_path):
     assert graph["flowlight.light.direct"] == {"flowlight.model.scene"}
     assert cycles(graph) == [["flowlight.light.direct", "flowlight.model.scene"]]
     assert layer_violations(graph, ALLOWED) == ["flowlight.model.scene imports flowlight.light.direct: layer 'model' may not import 'light'"]
+
+
+def test_the_checker_sees_a_private_member_reached_from_another_module(tmp_path):
+    pkg = _write(
+        tmp_path,
+        {
+            "flowlight/__init__.py": '"""x"""\n',
+            "flowlight/a.py": "class A:\n    def __init__(self):\n        self._buffer = 1\n        self._own = 2\n\n    def f(self, other: 'A'):\n        return self._own + super().__init__()\n",
+            "flowlight/b.py": "def g(a):\n    return a._buffer + a.public + a.__class__\n",
+        },
+    )
+    assert private_reaches(pkg) == ["flowlight/b.py:2: a._buffer"]

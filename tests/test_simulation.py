@@ -116,7 +116,7 @@ def test_registry_says_a_backend_is_unavailable_when_its_package_is_missing(monk
     def missing(name):
         raise ModuleNotFoundError("No module named 'pyopencl'", name="pyopencl")
 
-    monkeypatch.delitem(backends._REGISTRY, "opencl", raising=False)
+    monkeypatch.delitem(backends._REGISTRY, ("flow", "opencl"), raising=False)
     monkeypatch.setattr(backends.importlib, "import_module", missing)
     with pytest.raises(BackendUnavailableError, match="needs the Python package 'pyopencl'"):
         backends.get_backend("opencl")
@@ -179,7 +179,7 @@ def test_an_overflow_after_an_edit_is_replayed_under_each_scene(backend):
     sim.edit(emission=bright)  # no light read back: the overflow comes later
     sim.step(10)
     with pytest.raises(LightOverflowError, match=r"at iteration 8: 1 cell\(s\) became Inf, the first at cell \(y=4, x=2\)") as info:
-        sim.light
+        sim.checkpoint()
     assert info.value.iteration == 8  # 5 steps of the faint scene and 3 of the bright one, not 3 of the bright
     assert sim.iterations == 7 and sim.backend.scene is sim.scene and sim.scene.emission[4, 2, 0] == np.float32(3e38)
     ref = get_backend("numpy")(scene, sim.config)
@@ -210,7 +210,7 @@ def test_an_lpv_overflow_is_replayed_under_each_directional_injection():
     sim.set_directional(directional)  # no light read back: the overflow comes later
     sim.step(10)
     with pytest.raises(LightOverflowError) as info:
-        sim.light
+        sim.checkpoint()
     ref = Simulation(scene, model="lpv")
     ref.step(5)
     ref.set_directional(directional)

@@ -125,7 +125,7 @@ def study_without_opencl(tmp_path_factory):
     out = tmp_path_factory.mktemp("study")
     log = []
     with pytest.MonkeyPatch.context() as patch:
-        patch.setitem(backends._REGISTRY, "opencl", _Unavailable)  # get_backend("opencl") finds it
+        patch.setitem(backends._REGISTRY, ("flow", "opencl"), _Unavailable)  # get_backend("opencl") finds it
         run_study(out, quick=True, log=log.append)
     return out, log
 
@@ -188,9 +188,9 @@ def test_only_a_backend_that_cannot_run_here_is_skipped(monkeypatch):
     from flowlight.study import timing
 
     scene = room(8, 8, channels=1)
-    monkeypatch.setitem(backends._REGISTRY, "opencl", _Unavailable)
+    monkeypatch.setitem(backends._REGISTRY, ("flow", "opencl"), _Unavailable)
     assert timing.time_where_available(scene, "opencl") == (None, "opencl: no OpenCL device found (simulated by the test)")
-    monkeypatch.setitem(backends._REGISTRY, "opencl", _Faulty)
+    monkeypatch.setitem(backends._REGISTRY, ("flow", "opencl"), _Faulty)
     with pytest.raises(FlowlightError, match="finite"):  # a fault is not a skip: it propagates
         timing.time_where_available(scene, "opencl")
     monkeypatch.setattr(timing, "get_backend", _missing_package)

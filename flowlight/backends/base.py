@@ -62,6 +62,8 @@ class Backend:
 
     name: ClassVar[str] = ""
     """The registry name: ``get_backend(name)`` returns the class."""
+    model: ClassVar[str] = "flow"
+    """The model it computes (:mod:`flowlight.backends.models`): the registry's key is ``(model, name)``."""
 
     def __init__(self, scene: Scene, config: FlowConfig, options=None):
         if config.dims != scene.dims or config.channels != scene.channels:
@@ -73,6 +75,9 @@ class Backend:
         self.config = config
         self.options = options
         self.iterations = 0
+        self.resident: ResidentFrame | None = None
+        """The resident frame that owns this backend's transmittance and emission now
+        (:meth:`resident_frame`), or None: while one does, the scene is not edited here."""
 
     # The interface -----------------------------------------------------------------
     def update_scene(self, scene: Scene) -> None:
@@ -125,6 +130,16 @@ class Backend:
         return "any configuration: it computes the frame on the host"
 
     # Shared helpers ---------------------------------------------------------------
+    def _refuse_while_resident(self, what: str = "scene") -> None:
+        """A FlowlightError while a resident frame owns the transmittance and emission."""
+        if self.resident is not None:
+            if what == "resident_frame":
+                raise FlowlightError("resident_frame: this backend has one already; release it first")
+            raise FlowlightError(
+                f"{what}: a resident frame owns this backend's transmittance and emission; "
+                "move lights and objects through it, or release it first"
+            )
+
     def residual(self) -> float:
         """The residual of the last step (0 before the first)."""
         return relative_residual(self.read_light(), self.read_previous())

@@ -18,7 +18,8 @@ the device path is tested against and the baseline of ``benchmarks/frame.py``.
 An lpv simulation (``Simulation(model="lpv")``) always takes the host path: the resident
 frames compute the flow's isotropic emission only, and the lpv's lit faces also inject
 a directional part (:mod:`flowlight.light.lpv_frame`); ``path="device"`` is refused
-for it, and ``auto`` falls back to the host.
+for it, and ``auto`` falls back to the host. What this needs of the simulation is
+:class:`~flowlight.light.protocol.SimulationLike` (its resident frame included).
 
     sim = Simulation(scene, backend="opencl")
     dyn = DynamicSimulation(sim, lights=[PointLight((16, 28, 16), intensity=1e4)])
@@ -37,6 +38,7 @@ import numpy as np
 
 from flowlight.light.direct import DirectionalLight, PointLight, SpotLight, _colour, direct_light
 from flowlight.light.frame import LitSimulation
+from flowlight.light.protocol import SimulationLike
 from flowlight.model.errors import FlowlightError
 from flowlight.model.frame import (
     LIGHT_FIELDS,
@@ -117,7 +119,7 @@ class DynamicSimulation:
     has a resident frame, else the host), ``device`` (refused where it has none) or
     ``host`` (today's path, the reference)."""
 
-    def __init__(self, sim, lights=(), objects=(), *, further_bounces: bool = False, path: str = "auto",
+    def __init__(self, sim: SimulationLike, lights=(), objects=(), *, further_bounces: bool = False, path: str = "auto",
                  record_faces: bool = False):
         if path not in PATHS:
             raise FlowlightError(f"path: {path!r} is not one of {', '.join(PATHS)}")
@@ -126,16 +128,10 @@ class DynamicSimulation:
         self.further_bounces = further_bounces
         self.scratchpad = SparseScratchpad(self.base.shape, self.base.channels)
         self.engine = None
-        if path == "device" and getattr(sim, "model", "flow") == "lpv":
-            raise FlowlightError("path: the lpv model's frame is computed on the host (its lit faces inject a directional part); use path='host' (or 'auto')")
-        if path != "host" and getattr(sim, "model", "flow") != "lpv":
-            self.engine = sim.backend.resident_frame(self.base, further_bounces=further_bounces,
-                                                     record_faces=record_faces)
-            if self.engine is None and path == "device":
-                raise FlowlightError(
-                    f"path: the {sim.backend.name} backend has no resident frame for "
-                    f"{sim.backend.no_resident_frame()}; use path='host' (or 'auto')"
-                )
+        if path == "device" and sim.no_resident_frame() is not None:
+            raise FlowlightError(f"path: {sim.no_resident_frame()}; use path='host' (or 'auto')")
+        if path != "host":
+            self.engine = sim.resident_frame(further_bounces=further_bounces, record_faces=record_faces)
         self.path = "host" if self.engine is None else "device"
         self._lit = LitSimulation(sim, (), further_bounces) if self.engine is None else None
         self.lights: list = []
@@ -176,7 +172,7 @@ class DynamicSimulation:
                 if self.engine is not None:
                     self.engine.finish()
                 else:
-                    self.sim.backend.finish()
+                    self.sim.finish()
             now = time.perf_counter()
             times[part] += now - mark
             mark = now

@@ -20,7 +20,8 @@ import numpy as np
 
 from flowlight.light import lpv_frame
 from flowlight.light.direct import bounce_emission, direct_light, feedback_emission
-from flowlight.light.traversal import exposed_faces
+from flowlight.light.protocol import SimulationLike
+from flowlight.light.traversal import Faces, exposed_faces
 from flowlight.model.errors import FlowlightError
 from flowlight.model.scene import Scene
 
@@ -47,14 +48,35 @@ class Scratchpad:
         self.values[tuple(cell)] += colour
 
 
+def _flow_injection(sim: SimulationLike, e: np.ndarray, scene: Scene, faces: Faces, received: np.ndarray, further: bool):
+    """The flow's lit faces: their bounce (and further bounces) added to ``e`` as
+    isotropic emission, in that order; no directional part."""
+    e = e + bounce_emission(scene, faces, received)
+    if further:
+        e = e + feedback_emission(scene, faces, sim.light, sim.config)
+    return e, None
+
+
+def _lpv_injection(sim: SimulationLike, e: np.ndarray, scene: Scene, faces: Faces, received: np.ndarray, further: bool):
+    """The lpv's lit faces: clamped-cosine lobes, b added to ``e`` and the directional part D."""
+    b = lpv_frame.face_values(scene, faces, received, sim.coefficients if further else None)
+    bounce, directional = lpv_frame.frame_injection(scene, faces, b)
+    return e + bounce, directional
+
+
+INJECTIONS = {"flow": _flow_injection, "lpv": _lpv_injection}
+"""The light layer's part of each model (:mod:`flowlight.backends.models`), by its name:
+``(sim, emission, scene, faces, received, further_bounces) -> (emission with the faces'
+bounce added, directional or None)``."""
+
+
 class LitSimulation:
     """A simulation whose emission, each frame, is the scene's own emission plus the
     bounce of direct lights, the optional further bounces, and the scratchpad (for an
     lpv simulation, with the lit faces' directional injection: see the module)."""
 
-    def __init__(self, sim, lights=(), further_bounces: bool = False):
+    def __init__(self, sim: SimulationLike, lights=(), further_bounces: bool = False):
         self.sim = sim
-        self.lpv = getattr(sim, "model", "flow") == "lpv"
         self.base = sim.scene
         self.lights = list(lights)
         self.further_bounces = further_bounces
@@ -76,16 +98,7 @@ class LitSimulation:
         if self.received is None:
             _, self.received = direct_light(self.base, self.lights, self.faces, cells=False)
         e = self.base.dense_emission().astype(np.float64)
-        directional = None
-        if self.lpv:
-            coefficients = self.sim.coefficients if self.further_bounces else None
-            b = lpv_frame.face_values(self.base, self.faces, self.received, coefficients)
-            bounce, directional = lpv_frame.frame_injection(self.base, self.faces, b)
-            e = e + bounce
-        else:
-            e = e + bounce_emission(self.base, self.faces, self.received)
-            if self.further_bounces:
-                e = e + feedback_emission(self.base, self.faces, self.sim.light, self.sim.config)
+        e, directional = INJECTIONS[self.sim.model](self.sim, e, self.base, self.faces, self.received, self.further_bounces)
         e = e + self.scratchpad.values
         return e.astype(np.float32), directional
 
@@ -97,7 +110,7 @@ class LitSimulation:
         """Hand a frame's injection to the simulation: the emission as the scene's and,
         for an lpv simulation, the directional part."""
         self.sim.set_scene(self.base.replace(emission=emission))
-        if self.lpv:
+        if self.sim.variant.directional:
             self.sim.set_directional(directional)
 
     def frame(self, iterations: int) -> None:
@@ -122,8 +135,8 @@ class LitSimulation:
         float64: the volume's own plus every light's beam through the open cells
         (:func:`flowlight.light.lpv_frame.direct_coefficients`); what the renderer draws.
         Its mean intensity ``Y0 v0`` is :meth:`total_light`, up to rounding."""
-        if not self.lpv:
-            raise FlowlightError("coefficients: only the lpv model has them (this simulation is the flow)")
+        if not self.sim.variant.coefficients:
+            raise FlowlightError(f"coefficients: only the lpv model has them (this simulation is the {self.sim.model})")
         if self.direct_coefficients is None:
             self.direct_coefficients, self.direct_cells, self.received = lpv_frame.direct_coefficients(self.base, self.lights, self.faces)
         return self.sim.coefficients.astype(np.float64) + self.direct_coefficients

@@ -37,6 +37,7 @@ from flowlight.model.scene import Scene
 from flowlight.render.camera import Camera
 from flowlight.render.renderer import Renderer, default_renderer
 from flowlight.render.surfaces import OBJECT_ALBEDO, Surfaces, as_rgb, object_centre, object_lights, object_surfaces, outline_2d, static_vertex_colours, wall_surfaces
+from flowlight.solve.convergence import ConvergenceMonitor
 from flowlight.solve.simulation import MODELS, Simulation
 
 MODES = ("pixel", "fixed-function")
@@ -111,13 +112,14 @@ def lit_volume(scene, lights, tolerance: float = 1e-3, further_bounces: bool = F
         if further_bounces:
             iterations = max(scene.shape) * 4
             change = estimate = math.inf
-            for _ in range(max_frames):
+            monitor = ConvergenceMonitor(window=2)  # one entry a frame: the change it made
+            for frame in range(max_frames):
                 before = sim.light
                 lit.frame(iterations)
                 after = sim.light
-                previous, change = change, float(np.abs(after - before).max()) / max(float(np.abs(after).max()), 1e-30)
-                rho = change / previous if 0 < previous < math.inf else math.nan
-                estimate = 0.0 if change == 0 else change * rho / (1 - rho) if rho < 1 else math.inf
+                change = float(np.abs(after - before).max()) / max(float(np.abs(after).max()), 1e-30)
+                monitor.add(frame, change)
+                estimate = monitor.estimate()
                 if estimate <= tolerance:
                     break
             else:

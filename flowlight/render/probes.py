@@ -42,11 +42,11 @@ class VolumeProbes:
         import moderngl
 
         previous = self.ctx.fbo
-        self.renderer._scratch.use()  # a draw needs a framebuffer bound, even with rasterisation off
+        self.renderer.use_scratch()  # a draw needs a framebuffer bound, even with rasterisation off
         try:
             vao.transform(target, mode=moderngl.POINTS, vertices=count)
         finally:
-            self.renderer._restore(previous)  # the caller's framebuffer (the window's screen) bound again
+            self.renderer.restore(previous)  # the caller's framebuffer (the window's screen) bound again
 
     def _upload(self, program, surfaces: Surfaces) -> tuple:
         """A vertex array of ``surfaces``' attributes that ``program`` reads, and its buffers."""

@@ -234,6 +234,14 @@ class Renderer:
         passed in), so the caller's state survives and our framebuffer is unbound."""
         (previous if previous is not None else self._scratch).use()
 
+    def use_scratch(self) -> None:
+        """Bind the renderer's 1x1 framebuffer: a draw needs one bound, even with rasterisation off."""
+        self._scratch.use()
+
+    def restore(self, previous) -> None:
+        """Bind back ``previous`` (or the scratch framebuffer) after a helper's draw in this context."""
+        self._restore(previous)
+
     @staticmethod
     def _read(fbo, size):
         out = []

@@ -4,6 +4,6 @@ stopping rule) and multigrid cycles around any backend's own iteration.
 May import: :mod:`flowlight.model`, :mod:`flowlight.backends`.
 """
 
-from flowlight.solve.simulation import RunResult, Simulation
+from flowlight.solve.simulation import Model, RunResult, Simulation
 
-__all__ = ["RunResult", "Simulation"]
+__all__ = ["Model", "RunResult", "Simulation"]

@@ -34,6 +34,7 @@ import scipy.sparse.linalg as spla
 
 from flowlight.model.errors import FlowlightError
 from flowlight.model.steady import flow_matrix
+from flowlight.solve.convergence import ConvergenceMonitor
 
 
 def _interpolation_1d(n_fine: int) -> sp.csr_matrix:
@@ -138,7 +139,7 @@ def multigrid_run_to(sim, tolerance: float, max_cycles: int = 200, pre: int = 2,
     backend = sim.backend
     shape = sim.scene.shape + (sim.scene.channels,)
     floor = 64 * float(np.finfo(sim.config.storage_dtype).eps)  # changes below this are rounding
-    changes: list[float] = []
+    monitor = ConvergenceMonitor(window=4)  # one entry a cycle: the change it made
     previous = backend.read_light().astype(np.float64)
     stopped_by = "max_cycles"
     iterations = 0
@@ -157,15 +158,14 @@ def multigrid_run_to(sim, tolerance: float, max_cycles: int = 200, pre: int = 2,
         iterations += max(1, post)
         now = backend.read_light().astype(np.float64)
         top = np.abs(now).max()
-        changes.append(float(np.abs(now - previous).max() / top) if top > 0 else 0.0)
+        monitor.add(cycle, float(np.abs(now - previous).max() / top) if top > 0 else 0.0)
         previous = now
-        if changes[-1] <= floor:
-            stopped_by, error = "tolerance", changes[-1]
+        if monitor.change <= floor:
+            stopped_by, error = "tolerance", monitor.change
             break
-        if len(changes) >= 4:
+        if len(monitor) >= 4:
             # the largest of the last three cycle contractions, to stay on the safe side
-            q = max(b / a if a > 0 else 0.0 for a, b in zip(changes[-4:-1], changes[-3:]))
-            error = changes[-1] * q / (1.0 - q) if q < 1 else float("inf")
+            error = monitor.estimate()
             if error <= tolerance:
                 stopped_by = "tolerance"
                 break

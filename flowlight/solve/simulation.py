@@ -22,19 +22,19 @@ import time
 
 import numpy as np
 
-from flowlight.backends import Backend, backend_names, get_backend
-from flowlight.backends.base import changed_fields, relative_residual
-from flowlight.backends.lpv import get_lpv_backend
-from flowlight.model.config import FlowConfig
+from flowlight.backends import Backend
+from flowlight.backends.base import ResidentFrame, changed_fields, relative_residual
+from flowlight.backends.models import MODELS as _VARIANTS
+from flowlight.backends.models import Model, get_model
 from flowlight.model.errors import FlowlightError, LightOverflowError
-from flowlight.model.limits import check_fits, simulation_bytes
-from flowlight.model.lpv import LpvConfig, lpv_bytes
 from flowlight.model.scene import Scene
-from flowlight.model.steady import check_convergent, iterations_needed, slowest_contraction
+from flowlight.model.steady import check_convergent
+from flowlight.solve.convergence import ConvergenceMonitor, budget_warning
 from flowlight.solve.result import RunResult
 
-# The models a Simulation computes (DESIGN.md): the flow, and light propagation volumes.
-MODELS = ("flow", "lpv")
+# The models a Simulation computes (DESIGN.md): the flow, and light propagation volumes
+# (each one object, flowlight.backends.models).
+MODELS = tuple(_VARIANTS)
 
 # How many successive checks whose residual did not shrink make a stall.
 _STALL_CHECKS = 3
@@ -89,59 +89,54 @@ class Simulation:
     ):
         if not isinstance(scene, Scene):
             raise FlowlightError(f"scene: expected a flowlight.Scene, got {type(scene).__name__}")
-        if model not in MODELS:
-            raise FlowlightError(f"model: {model!r} is not one of {', '.join(MODELS)}")
-        self.model = model
-        if model == "lpv":
-            self._init_lpv(scene, backend, kernel, precision, boundary, self_weight, options)
-            return
-        self.config = FlowConfig(
-            dims=scene.dims,
-            channels=scene.channels,
-            kernel=kernel,
-            boundary=boundary,
-            self_weight=self_weight,
-            precision=precision,
-        )
-        # the size first: nothing grid-sized (not even the convergence check) before it
-        check_fits(
-            simulation_bytes(
-                scene.shape, scene.channels, self.config.kernel, self.config.compute_dtype.itemsize,
-                scene.axis_transmittance is not None,
-            ),
-            f"a {'x'.join(map(str, scene.shape))} grid with {scene.channels} channel(s)",
-        )
-        check_convergent(scene, self.config)
-        if isinstance(backend, str):
-            cls = get_backend(backend)
-        elif isinstance(backend, type) and issubclass(backend, Backend):
-            cls = backend
-        else:
-            raise FlowlightError(f"backend: {backend!r} is not a backend name ({', '.join(backend_names())}) or a Backend class")
+        self.variant: Model = get_model(model)
+        """The model computed, one object (:mod:`flowlight.backends.models`)."""
+        self.config = self.variant.config(scene, kernel=kernel, precision=precision, boundary=boundary, self_weight=self_weight)
+        self.variant.check(scene, self.config)
+        cls = self.variant.engine(backend)
         self.backend = cls(scene, self.config, options)
         self.scene = scene
-        self._history: list[tuple[int, float]] = []
+        self._monitor = ConvergenceMonitor(window=4)  # (iteration, max residual, mean residual)
+        self._frame_since_checkpoint = False
         self._keep(0, np.zeros(scene.shape + (scene.channels,), self.config.storage_dtype))
 
-    def _init_lpv(self, scene, backend, kernel, precision, boundary, self_weight, options):
-        """The second model (DESIGN.md, "Light propagation volumes"): face neighbours,
-        no centre weight; its convergence check and backends beside the flow's."""
-        config = LpvConfig(dims=scene.dims, channels=scene.channels, boundary=boundary, precision=precision)
-        if kernel is not None and kernel != config.kernel:
-            raise FlowlightError(f"kernel: the lpv model reads the {config.kernel} face neighbours only, not {kernel}")
-        if self_weight:
-            raise FlowlightError("self_weight: the lpv model has no centre weight (leave it 0)")
-        self.config = config
-        check_convergent(scene, config.flow_config())
-        check_fits(
-            lpv_bytes(scene.shape, scene.channels, config.compute_dtype.itemsize, scene.axis_transmittance is not None),
-            f"an lpv volume of {'x'.join(map(str, scene.shape))} cells with {scene.channels} channel(s)",
-        )
-        cls = get_lpv_backend(backend) if isinstance(backend, str) else backend
-        self.backend = cls(scene, config, options)
-        self.scene = scene
-        self._history = []
-        self._keep(0, np.zeros(scene.shape + (scene.channels,), config.storage_dtype))
+    @property
+    def model(self) -> str:
+        """The model's name: ``flow`` or ``lpv``."""
+        return self.variant.name
+
+    @property
+    def engine(self) -> str:
+        """The backend's registry name (``numpy``, ``opencl``, ``gl``)."""
+        return self.backend.name
+
+    def finish(self) -> None:
+        """Wait until every queued iteration (and a resident frame's work) has run."""
+        self.backend.finish()
+
+    # ------------------------------------------------------------------ resident frame
+    def no_resident_frame(self) -> str | None:
+        """Why this simulation computes a lit frame on the host, in one clause that names
+        the configuration; None where its backend keeps the frame resident."""
+        return self.variant.no_resident_frame(self.backend)
+
+    def resident_frame(self, *, further_bounces: bool = False, record_faces: bool = False) -> ResidentFrame | None:
+        """docs/bounce.md's frame of this simulation's scene kept on its backend
+        (:meth:`flowlight.backends.base.Backend.resident_frame`), or None where it has
+        none (:meth:`no_resident_frame`). While the frame lives it owns the device's
+        transmittance and emission: :meth:`set_scene` refuses, and an overflow found
+        after its frames is reported without a replay (its emission is not kept)."""
+        if self.no_resident_frame() is not None:
+            return None
+        frame = self.backend.resident_frame(self.scene, further_bounces=further_bounces, record_faces=record_faces)
+        if frame is not None:
+            self._frame_since_checkpoint = True
+        return frame
+
+    @property
+    def frame_resident(self) -> bool:
+        """Whether a resident frame owns the backend's transmittance and emission now."""
+        return self.backend.resident is not None
 
     # ------------------------------------------------------------------ state
     @property
@@ -151,8 +146,22 @@ class Simulation:
 
     @property
     def light(self) -> np.ndarray:
-        """The current light, shape ``grid + (C,)``, in the storage dtype. Never Inf or
-        NaN: light that overflowed raises :class:`LightOverflowError` instead."""
+        """The current light, shape ``grid + (C,)``, in the storage dtype: a plain read.
+        Never Inf or NaN: light that overflowed raises :class:`LightOverflowError`
+        (:meth:`checkpoint` finds the iteration that made it and goes back before it)."""
+        light = self.backend.read_light()
+        if not np.isfinite(light).all():
+            raise LightOverflowError(
+                f"light: not finite at iteration {self.iterations} (checkpoint() finds the iteration that "
+                "overflowed and keeps the simulation before it)",
+                iteration=self.iterations,
+            )
+        return light
+
+    def checkpoint(self) -> np.ndarray:
+        """Read the light, verify it and keep it as the checkpoint an overflow is replayed
+        from (:meth:`_verify`): on Inf or NaN, find the first iteration that made them,
+        go back to the one before and raise :class:`LightOverflowError`. Returns the light."""
         light = self.backend.read_light()
         self._verify(light)
         return light
@@ -160,20 +169,24 @@ class Simulation:
     @property
     def coefficients(self) -> np.ndarray:
         """The lpv model's coefficients, grid + (C, d + 1) (DESIGN.md); the flow has none."""
-        if self.model != "lpv":
-            raise FlowlightError("coefficients: only the lpv model has them (this simulation is the flow)")
-        self.light  # verified finite
-        return self.backend.read_coefficients()
+        coefficients = self.variant.read_coefficients(self.backend)
+        if not np.isfinite(coefficients).all():
+            raise LightOverflowError(
+                f"coefficients: not finite at iteration {self.iterations} (checkpoint() finds the iteration that "
+                "overflowed and keeps the simulation before it)",
+                iteration=self.iterations,
+            )
+        return coefficients
 
     def set_directional(self, directional) -> None:
         """The lpv model's directional injection D of lit wall faces (grid + (C, d); None:
         none), from :func:`flowlight.model.lpv.directional_from_faces`."""
-        if self.model != "lpv":
-            raise FlowlightError("directional: only the lpv model takes a directional injection")
+        if not self.variant.directional:
+            self.variant.set_directional(self.backend, directional)  # refuses
         self._make_room()
-        self.backend.set_directional(directional)
+        self.variant.set_directional(self.backend, directional)
         self._edit()
-        self._history.clear()
+        self._monitor.clear()
 
     @property
     def residual(self) -> float:
@@ -187,18 +200,15 @@ class Simulation:
     # ------------------------------------------------------------------ overflow
     def _directional(self):
         """The lpv model's directional injection on the backend now (None for the flow)."""
-        return getattr(self.backend, "directional", None) if self.model == "lpv" else None
+        return self.variant.directional_now(self.backend)
 
     def _state(self, light: np.ndarray) -> np.ndarray:
         """What a checkpoint holds of the state whose light is ``light``: the light for
         the flow; for the lpv model its coefficients (its light is only their mean)."""
-        return self.backend.read_coefficients() if self.model == "lpv" else light
+        return self.variant.read_state(self.backend, light)
 
     def _put_state(self, state: np.ndarray) -> None:
-        if self.model == "lpv":
-            self.backend.write_coefficients(state)
-        else:
-            self.backend.write_light(state)
+        self.variant.write_state(self.backend, state)
 
     def _keep(self, iteration: int, light: np.ndarray, state: np.ndarray | None = None) -> None:
         """A checkpoint: the state whose light is ``light`` (or ``state`` itself) at
@@ -207,19 +217,19 @@ class Simulation:
         at the checkpoint."""
         self._checkpoint = (iteration, self._state(light) if state is None else state)
         self._edits = [(iteration, self.scene, self._directional())]
+        self._frame_since_checkpoint = self.frame_resident
 
     def _bad(self, light: np.ndarray) -> tuple:
         """(state, bad): the checkpoint state of the light just read and where it is not
         finite, grid + (C,) (for the lpv, any of a cell's coefficients)."""
         state = self._state(light)
-        bad = ~np.isfinite(state)
-        return state, bad.any(axis=-1) if self.model == "lpv" else bad
+        return state, self.variant.bad_cells(state)
 
     def _make_room(self) -> None:
         """Before an edit: past ``_EDITS_KEPT`` edits or ``_EDIT_BYTES`` of them since the
         checkpoint, a new one (the light read and verified under what made it)."""
         if len(self._edits) > _EDITS_KEPT or _held_bytes(self._edits) > _EDIT_BYTES:
-            self.light
+            self.checkpoint()
 
     def _edit(self) -> None:
         """Keep the scene and directional injection just set as an edit at this iteration
@@ -234,23 +244,24 @@ class Simulation:
         """Put a kept edit's scene and directional injection on the backend (a replay)."""
         if scene is not self.backend.scene:
             self.backend.update_scene(scene)
-        if self.model == "lpv" and directional is not self.backend.directional:
-            self.backend.set_directional(directional)
+        self.variant.replay_directional(self.backend, directional)
 
     def _verify(self, light: np.ndarray) -> None:
         """Keep the last finite light as a checkpoint; on Inf or NaN, find the first
         iteration that made them (replayed from the checkpoint, each edit of the scene or
         the lpv's directional injection since at the iteration it came), report it, and go
         back to the iteration before, under the scene now. A resident frame
-        (:class:`~flowlight.light.dynamic.DynamicSimulation` on the device) writes the
-        emission on the device each frame without an edit: a replay across its frames
-        runs under the last frame's emission."""
+        (:meth:`resident_frame`) writes the emission on the device each frame without an
+        edit: an overflow found after its frames is reported without a replay and the
+        simulation goes back to the checkpoint (:meth:`_refuse_replay`)."""
         state, bad = self._bad(light)
         if not bad.any():
             self._keep(self.iterations, light, state)
             return
         target = self.iterations
         iteration, good = self._checkpoint
+        if self._frame_since_checkpoint:
+            self._refuse_replay(iteration, target, bad)
         edits = list(self._edits)
         now = (self.scene, self._directional())
         backend = self.backend
@@ -277,7 +288,7 @@ class Simulation:
         backend.iterations = at - 1
         self._checkpoint = (at - 1, good)
         self._edits = [(at - 1, self.scene, self._directional())]
-        self._history.clear()
+        self._monitor.clear()
         names = ("z", "y", "x")[-self.scene.dims :]
         cell = ", ".join(f"{n}={i}" for n, i in zip(names, first[:-1]))
         raise LightOverflowError(
@@ -288,50 +299,51 @@ class Simulation:
             cells=np.argwhere(bad.any(axis=-1)),
         )
 
+    def _refuse_replay(self, iteration: int, target: int, bad: np.ndarray) -> None:
+        """An overflow after a resident frame's frames: the emission it wrote on the device
+        each frame is not kept, so no replay can find the first iteration under the right
+        emission. Back to the checkpoint, and say so."""
+        cells = np.argwhere(bad.reshape(self.scene.shape + (-1,)).any(axis=-1))
+        self._put_state(self._checkpoint[1])
+        self.backend.iterations = iteration
+        self._monitor.clear()
+        self._keep(iteration, self.backend.read_light())
+        raise LightOverflowError(
+            f"light overflowed {self.config.precision} storage between iterations {iteration} and {target} under a "
+            f"resident frame ({len(cells)} cell(s)); its emission, written on the device each frame, is not kept for a "
+            f"replay: the simulation is kept at iteration {iteration}, its last finite light read (lower the lights)",
+            iteration=target, cells=cells,
+        )
+
     @property
     def contraction(self) -> float:
         """The estimated contraction per iteration rho, from the residual history
-        (the largest of the last few estimates, to stay on the safe side), or nan."""
-        rhos = []
-        # From the mean residual (sum |L' - L| / sum |L'|): the max residual is a few
-        # units in the last place late in a run, too coarse to show how it shrinks.
-        last = [(i, mean) for i, _, mean in self._history[-4:]]
-        for (i0, r0), (i1, r1) in zip(last[:-1], last[1:]):
-            if r0 > 0 and r1 > 0 and i1 > i0:
-                rhos.append((r1 / r0) ** (1.0 / (i1 - i0)))
-            elif r1 == 0:
-                rhos.append(0.0)
-        return max(rhos) if rhos else float("nan")
+        (the largest of the last few estimates, to stay on the safe side), or nan. From
+        the mean residual (sum |L' - L| / sum |L'|): the max residual is a few units in
+        the last place late in a run, too coarse to show how it shrinks."""
+        return self._monitor.contraction
 
     @property
     def estimated_error(self) -> float:
-        """The estimated relative distance to the steady state, r * rho / (1 - rho)."""
-        if not self._history or self._history[-1][0] != self.iterations:
-            self._record()
-        r = self._history[-1][1]
-        if r == 0.0:
-            return 0.0
-        rho = self.contraction
-        if not (rho < 1.0):  # nan or >= 1
-            return float("inf")
-        return r * rho / (1.0 - rho)
+        """The estimated relative distance to the steady state, r * rho / (1 - rho)
+        (:class:`~flowlight.solve.convergence.ConvergenceMonitor`)."""
+        if self._monitor.last_step != self.iterations:
+            self.measure()
+        return self._monitor.estimate()
 
-    def _record(self) -> float:
-        """Measure and keep the residual (max, DESIGN.md's) and the mean residual."""
+    def measure(self) -> float:
+        """Measure the residual now (DESIGN.md's max residual, and the mean residual that
+        gives the contraction), verify the light (:meth:`checkpoint`'s overflow rule) and
+        keep both for the stop rule; returns the max residual."""
         if self.iterations:
-            light = self.backend.read_light()
-            self._verify(light)
+            light = self.checkpoint()
             previous = self.backend.read_previous()
             r = relative_residual(light, previous)
             total = float(np.abs(light).sum(dtype=np.float64))
             mean = float(np.abs(light.astype(np.float64) - previous).sum()) / total if total > 0 else 0.0
         else:
             r = mean = 0.0
-        entry = (self.iterations, r, mean)
-        if self._history and self._history[-1][0] == self.iterations:
-            self._history[-1] = entry
-        else:
-            self._history.append(entry)
+        self._monitor.add(self.iterations, r, mean)
         return r
 
     # ------------------------------------------------------------------ running
@@ -350,7 +362,7 @@ class Simulation:
             n = min(chunk, iterations - done)
             self.step(n)
             done += n
-            self._record()
+            self.measure()
             if progress:
                 progress(done, iterations)
         seconds = time.perf_counter() - start
@@ -381,8 +393,8 @@ class Simulation:
             n = min(chunk, max_iterations - done)
             self.step(n)
             done += n
-            previous = self._history[-1][1] if self._history else None  # the max residual
-            r = self._record()
+            previous = self._monitor.change if len(self._monitor) else None  # the max residual
+            r = self.measure()
             if progress:
                 progress(done, max_iterations)
             if r == 0.0 and self.config.precision == "float16":
@@ -394,7 +406,7 @@ class Simulation:
                 break
             # float16 storage: below its resolution the estimate cannot be trusted (a
             # stalled light looks converged), so such a run goes on until it stalls.
-            if self.config.precision != "float16" and len(self._history) >= 3 and self.estimated_error <= tolerance:
+            if self.config.precision != "float16" and len(self._monitor) >= 3 and self.estimated_error <= tolerance:
                 stopped_by = "tolerance"
                 break
         seconds = time.perf_counter() - start
@@ -402,19 +414,8 @@ class Simulation:
 
     def budget_warning(self, tolerance: float, max_iterations: int) -> str:
         """A warning, made before running, where ``run_to(tolerance, max_iterations)``
-        cannot reach its tolerance: the slowest region's contraction (a lower bound,
-        :func:`flowlight.model.steady.slowest_contraction`) needs more iterations than
-        the budget. Empty where the budget may do."""
-        rho = slowest_contraction(self.scene, self.config)
-        need = iterations_needed(rho, float(tolerance))
-        if need <= max_iterations:
-            return ""
-        about = f"about {need:,.0f}" if math.isfinite(need) else "more than any budget of"
-        return (
-            f"this run will not reach an estimated error of {float(tolerance):g} within {int(max_iterations):,} iterations: "
-            f"the slowest region keeps at least {rho:.7g} of its light per iteration, so it needs {about} iterations "
-            "(lower its transmittance, use boundary dark or sky, or raise the iteration budget)"
-        )
+        cannot reach its tolerance (:func:`~flowlight.solve.convergence.budget_warning`)."""
+        return budget_warning(self.scene, self.config, tolerance, max_iterations)
 
     def _chunk(self) -> int:
         # Check the residual a few hundred times over an N^2-iteration run at most.
@@ -430,13 +431,13 @@ class Simulation:
                 )
             else:
                 note = f"the residual reached {self.config.precision}'s rounding floor"
-        elif self._history and self._history[-1][1] == 0.0 and iterations:
+        elif len(self._monitor) and self._monitor.change == 0.0 and iterations:
             note = (
                 f"the light reached a fixed point of {self.config.precision} arithmetic; "
                 "rounding keeps it a little way (about 1e-6 relative in float32) from the exact steady state"
             )
-        residual = self._history[-1][1] if self._history else 0.0
-        error = self.estimated_error if self._history else float("inf")
+        residual = self._monitor.change
+        error = self.estimated_error if len(self._monitor) else float("inf")
         if stopped_by == "stalled":
             error = float("inf") if self.config.precision == "float16" else error
         return RunResult(
@@ -494,13 +495,18 @@ class Simulation:
                 f"scene: an edit keeps the grid {self.scene.shape} and {self.scene.channels} channel(s), "
                 f"got {scene.shape} with {scene.channels}"
             )
+        if self.frame_resident:
+            raise FlowlightError(
+                "scene: a resident frame owns this simulation's transmittance and emission on the device; "
+                "move lights and objects through it, or release it first"
+            )
         if changed_fields(self.scene, scene) & {"transmittance", "axis_transmittance"}:
-            check_convergent(scene, self.config.flow_config() if self.model == "lpv" else self.config)  # emission alone never changes convergence
+            check_convergent(scene, self.variant.flow_config(self.config))  # emission alone never changes convergence
         self._make_room()
         self.backend.update_scene(scene)
         self.scene = scene
         self._edit()
-        self._history.clear()
+        self._monitor.clear()
 
     def set_light(self, light) -> None:
         """Replace the light (a saved state, an initial guess); the iteration count stays."""
@@ -514,7 +520,7 @@ class Simulation:
             raise FlowlightError("light: values must be finite")
         self.backend.write_light(light)
         self._keep(self.iterations, self.backend.read_light())
-        self._history.clear()
+        self._monitor.clear()
 
     def reset(self) -> None:
         """Back to dark (all light zero), iteration count zero."""
@@ -522,7 +528,7 @@ class Simulation:
         self.backend.write_light(dark)
         self.backend.iterations = 0
         self._keep(0, dark)
-        self._history.clear()
+        self._monitor.clear()
 
     def release(self) -> None:
         """Free the backend's memory."""

@@ -64,7 +64,7 @@ def iterations_to(scene: Scene, exact: np.ndarray, targets, max_iterations: int,
     pending = sorted(targets, reverse=True)
     while pending and sim.iterations < max_iterations:
         sim.step(chunk)
-        sim._record()
+        sim.measure()
         err = convergence_error(sim.light, exact).max
         residual = sim.residual
         estimate = sim.estimated_error

@@ -79,7 +79,6 @@ class GLBackend(Backend):
         self._fields: dict[str, tuple] = {}  # field texture pairs by name
         self._light = self._program = self._vao = None
         self._points, self._points_vaos, self._emission_fbos = [], [], []
-        self._resident_frame = None  # a ResidentFrame that owns T and E, or None
         self.ctx = create_context() if self._owns_context else options.context
         try:
             with self.ctx:
@@ -131,7 +130,8 @@ class GLBackend(Backend):
         self._upload(scene, {"transmittance", "axis_transmittance", "emission"})
         self._write_light(np.zeros(scene.shape + (scene.channels,), np.float32))
 
-    def _defines(self, scene: Scene) -> dict:
+    def defines(self, scene: Scene) -> dict:
+        """The ``#define``s of the flow's programs for ``scene`` (the frame's build on them)."""
         config, layout = self.config, self.layout
         nz, ny, nx = layout.volume
         defines = {
@@ -188,7 +188,7 @@ class GLBackend(Backend):
 
     def _specialise(self, scene: Scene) -> None:
         """(Re)build the iteration and point programs for what ``scene`` uses."""
-        defines = self._defines(scene)
+        defines = self.defines(scene)
         program = context.program(self.ctx, "flow/cover.vert", "flow/iterate.frag", defines)
         if program is not self._program:
             if self._vao is not None:
@@ -406,11 +406,7 @@ class GLBackend(Backend):
             self._write_light(light)
 
     def update_scene(self, scene: Scene) -> None:
-        if self._resident_frame is not None:
-            raise FlowlightError(
-                "scene: a resident frame owns this backend's transmittance and emission; "
-                "move lights and objects through it, or release it first"
-            )
+        self._refuse_while_resident()
         changed = self._check_edit(scene)
         with self.ctx:
             self._upload(scene, changed)
@@ -430,8 +426,7 @@ class GLBackend(Backend):
 
         if self.no_resident_frame() is not None:
             return None
-        if self._resident_frame is not None:
-            raise FlowlightError("resident_frame: this backend has one already; release it first")
+        self._refuse_while_resident("resident_frame")
         changed = self._check_edit(scene)
         if "axis_transmittance" in changed:
             with self.ctx:
@@ -444,7 +439,38 @@ class GLBackend(Backend):
                     "a texel; GLOptions(pack='off') has a resident frame")
         return None
 
-    def _adopt(self, frame, scene: Scene, emission: tuple) -> None:
+    # ------------------------------------------------------------------ for the resident frame
+    # What GLFrame (backends/gl/frame.py) uses of this backend, declared here: the one
+    # transfer function, the field texture sets, the programs' defines and the shared
+    # pieces of the pass (the cover quad, the point program, the framebuffer rule).
+    def to_device(self, data: np.ndarray, into: tuple | None = None):
+        """The backend's one host-to-device transfer (:meth:`_to_device`)."""
+        return self._to_device(data, into)
+
+    @property
+    def components(self) -> int:
+        """Texel components of the light and emission textures (1, or 4: RGB(A) or a packed texel)."""
+        return self._components
+
+    @property
+    def cover(self):
+        """The buffer of the two triangles that cover the target (``2f in_position``)."""
+        return self._cover
+
+    @property
+    def point_program(self):
+        """The emitters' point program (``2i in_texel, 4f in_colour``): adds colours at texels."""
+        return self._point_program
+
+    def field(self, name: str) -> tuple:
+        """The texture set (one per column phase) of field ``name`` (:data:`_FIELDS`)."""
+        return self._fields[name]
+
+    def restore_framebuffer(self, outer) -> None:
+        """Bind ``outer`` again after a pass (a caller's framebuffer, or the default one)."""
+        self._restore_framebuffer(outer)
+
+    def adopt(self, frame, scene: Scene, emission: tuple) -> None:
         """The resident ``frame`` renders this backend's transmittance set and the dense
         emission set ``emission`` (which the backend owns and releases from now on)."""
         for obj in self._points_vaos + self._points + self._emission_fbos:
@@ -454,13 +480,13 @@ class GLBackend(Backend):
         self._release_field("emission")
         self._fields["emission"] = emission
         self._points_mode = False
-        self._resident_frame = frame
+        self.resident = frame
         self.scene = scene
         self._specialise(scene)
 
-    def _detach(self) -> None:
+    def detach(self) -> None:
         """Back to the backend's own scene after a resident frame: uploaded again."""
-        self._resident_frame = None
+        self.resident = None
         self._upload(self.scene, {"transmittance", "emission"})
 
     def light_view(self) -> "LightView":
@@ -470,7 +496,7 @@ class GLBackend(Backend):
         ``LightView.defines`` and calls ``light_at(ivec3 cell)``, with ``textures[k]``
         bound to the sampler ``light_k`` (``shaders/flow/display_slice.frag`` draws one
         slice so). Valid until the next :meth:`step` (the pair swaps)."""
-        defines = {k: v for k, v in self._defines(self.scene).items() if not k.startswith("U")}
+        defines = {k: v for k, v in self.defines(self.scene).items() if not k.startswith("U")}
         return LightView(self._light.source, self.layout, self.scene.channels, defines)
 
     def release(self) -> None:

@@ -9,7 +9,7 @@ static scene goes up once (T0, the scene's emission, the albedo, as texture sets
 the backend's layout); the backend's own transmittance set becomes the target of the
 objects pass and a new dense emission set the target of the emission pass, which the
 flow then reads. Per frame only :mod:`flowlight.model.frame`'s records cross, as two
-small uniform buffers and the scratchpad's points, through ``GLBackend._to_device``.
+small uniform buffers and the scratchpad's points, through ``GLBackend.to_device``.
 """
 
 from __future__ import annotations
@@ -46,22 +46,22 @@ class GLFrame(ResidentFrame):
         layout = b.layout
         self._made: list = []
         with ctx:
-            to = lambda field: b._to_device(layout.to_texels(np.asarray(field, np.float32)))  # noqa: E731
+            to = lambda field: b.to_device(layout.to_texels(np.asarray(field, np.float32)))  # noqa: E731
             self._base = to(scene.transmittance[..., None])
             self._scene_emission = to(scene.dense_emission())
             self._albedo = None if scene.albedo is None else to(scene.albedo)
-            comps = b._components
+            comps = b.components
             self._emission = texture_set(ctx, layout.half_size, comps, "f4", layout.phases)
             self._cells = None
             self._cells_stale = True  # the lights or the objects moved since the cells pass last ran
             self._atlas = None  # total_atlas's texture, framebuffer, program, vertex array
-            b._adopt(self, scene, self._emission)
-            self._transmittance = b._fields["transmittance"]
+            b.adopt(self, scene, self._emission)
+            self._transmittance = b.field("transmittance")
             self._t_fbo = ctx.framebuffer(color_attachments=list(self._transmittance))
             self._e_fbo = ctx.framebuffer(color_attachments=list(self._emission))
             self._e_parts = [ctx.framebuffer(color_attachments=[t]) for t in self._emission]
             self._made += [self._t_fbo, self._e_fbo, *self._e_parts]
-            defines = dict(b._defines(scene), MAX_LIGHTS=MAX_LIGHTS, MAX_OBJECTS=MAX_OBJECTS)
+            defines = dict(b.defines(scene), MAX_LIGHTS=MAX_LIGHTS, MAX_OBJECTS=MAX_OBJECTS)
             if scene.albedo is not None:
                 defines["ALBEDO"] = True
             if further_bounces:
@@ -71,11 +71,11 @@ class GLFrame(ResidentFrame):
             self._p_objects = prog("flow/frame_objects.frag")
             self._p_emission = prog("flow/frame_emission.frag")
             self._p_cells = prog("flow/frame_cells.frag")
-            self._vaos = {p: ctx.vertex_array(p, [(b._cover, "2f", "in_position")])
+            self._vaos = {p: ctx.vertex_array(p, [(b.cover, "2f", "in_position")])
                           for p in (self._p_objects, self._p_emission, self._p_cells)}
             self._made += list(self._vaos.values())
-            self._lights = b._to_device(np.zeros((MAX_LIGHTS, LIGHT_WIDTH), np.float32))
-            self._objects = b._to_device(np.zeros((MAX_OBJECTS, OBJECT_WIDTH), np.float32))
+            self._lights = b.to_device(np.zeros((MAX_LIGHTS, LIGHT_WIDTH), np.float32))
+            self._objects = b.to_device(np.zeros((MAX_OBJECTS, OBJECT_WIDTH), np.float32))
             self._made += [self._lights, self._objects]
             self._nlights = self._nobjects = 0
             self._light_rows = None
@@ -93,7 +93,7 @@ class GLFrame(ResidentFrame):
         if self._nlights == len(records) and np.array_equal(rows, self._light_rows):
             return  # the same lights (the view passes them every frame)
         with self.ctx:
-            self.backend._to_device(rows, self._lights)
+            self.backend.to_device(rows, self._lights)
         self._nlights = len(records)
         self._light_rows = rows
         self._cells_stale = True
@@ -107,7 +107,7 @@ class GLFrame(ResidentFrame):
         rows = np.zeros((MAX_OBJECTS, OBJECT_WIDTH), np.float32)
         rows[: len(records)] = records
         with self.ctx:
-            self.backend._to_device(rows, self._objects)
+            self.backend.to_device(rows, self._objects)
             self._nobjects = len(records)
             self._object_rows = records.copy()
             self._run_objects()
@@ -138,8 +138,8 @@ class GLFrame(ResidentFrame):
                 data["texel"] = np.stack([tx[pick] // layout.phases, ty[pick]], axis=1)
                 data["colour"][:, : colours.shape[1]] = colours[pick]
                 if len(data):
-                    buffer = b._to_device(data)
-                    vao = self.ctx.vertex_array(b._point_program, [(buffer, "2i 4f", "in_texel", "in_colour")])
+                    buffer = b.to_device(data)
+                    vao = self.ctx.vertex_array(b.point_program, [(buffer, "2i 4f", "in_texel", "in_colour")])
                     self._points.append((k, vao, buffer))
 
     # ------------------------------------------------------------------ passes
@@ -165,7 +165,7 @@ class GLFrame(ResidentFrame):
         self._bind_fields(program, fields)
         framebuffer.use()
         self._vaos[program].render(moderngl.TRIANGLES)
-        self.backend._restore_framebuffer(outer)
+        self.backend.restore_framebuffer(outer)
 
     def _run_objects(self) -> None:
         p = self._p_objects
@@ -182,12 +182,12 @@ class GLFrame(ResidentFrame):
             if self._albedo is not None:
                 fields["albedo"] = self._albedo
             if self.further_bounces:
-                fields["light"] = b._light.source
+                fields["light"] = b.light_view().textures
                 p["wn"].value = float(b.config.neighbour_weight)
             self._draw(p, self._e_fbo, fields)
             if self._points:
                 outer = self.ctx.fbo
-                b._point_program["texture_size"].value = tuple(float(v) for v in b.layout.half_size)
+                b.point_program["texture_size"].value = tuple(float(v) for v in b.layout.half_size)
                 self.ctx.enable(moderngl.BLEND)
                 self.ctx.blend_func = moderngl.ONE, moderngl.ONE
                 self.ctx.blend_equation = moderngl.FUNC_ADD
@@ -195,7 +195,7 @@ class GLFrame(ResidentFrame):
                     self._e_parts[k].use()
                     vao.render(moderngl.POINTS)
                 self.ctx.disable(moderngl.BLEND)
-                b._restore_framebuffer(outer)
+                b.restore_framebuffer(outer)
 
     def finish(self) -> None:
         with self.ctx:
@@ -210,7 +210,7 @@ class GLFrame(ResidentFrame):
 
     def read_emission(self) -> np.ndarray:
         with self.ctx:
-            return self._read_set(self._emission, self.backend._components, self.scene.channels)
+            return self._read_set(self._emission, self.backend.components, self.scene.channels)
 
     def read_transmittance(self) -> np.ndarray:
         with self.ctx:
@@ -254,7 +254,7 @@ class GLFrame(ResidentFrame):
                 texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
                 view = b.light_view()
                 program = context.program(self.ctx, "flow/cover.vert", "flow/display_total.frag", view.defines)
-                quad = b._to_device(np.array([-1, -1, 1, -1, -1, 1, -1, 1, 1, -1, 1, 1], np.float32))
+                quad = b.to_device(np.array([-1, -1, 1, -1, -1, 1, -1, 1, 1, -1, 1, 1], np.float32))
                 vao = self.ctx.vertex_array(program, [(quad, "2f", "in_position")])
                 fbo = self.ctx.framebuffer(color_attachments=[texture])
                 self._atlas = (texture, fbo, program, vao)
@@ -270,8 +270,8 @@ class GLFrame(ResidentFrame):
         if b.ctx is None:
             return
         with self.ctx:
-            if b._resident_frame is self:
-                b._detach()
+            if b.resident is self:
+                b.detach()
             for obj in self._made + [o for _, vao, buffer in self._points for o in (vao, buffer)]:
                 obj.release()
             for tex in [*self._base, *self._scene_emission, *(self._albedo or ())]:

@@ -149,7 +149,6 @@ class OpenCLBackend(Backend):
         self._emit_count = 0
         self._defines_now: dict | None = None
         self._bound: tuple | None = None
-        self._resident_frame = None  # a ResidentFrame that owns T and E, or None
         self._upload(scene, {"transmittance", "axis_transmittance", "emission"})
 
     # ------------------------------------------------------------------ specialisation
@@ -161,7 +160,7 @@ class OpenCLBackend(Backend):
         return None
 
     def _dense(self, scene: Scene) -> bool:
-        if self._resident_frame is not None:
+        if self.resident is not None:
             return True  # the resident frame writes a dense emission on the device
         if scene.is_sparse:
             return False
@@ -305,11 +304,7 @@ class OpenCLBackend(Backend):
         self._queue.finish()
 
     def update_scene(self, scene: Scene) -> None:
-        if self._resident_frame is not None:
-            raise FlowlightError(
-                "scene: a resident frame owns this backend's transmittance and emission; "
-                "move lights and objects through it, or release it first"
-            )
+        self._refuse_while_resident()
         changed = self._check_edit(scene)
         if self._dense(scene) != self._dense(self.scene):
             changed.add("emission")
@@ -327,8 +322,7 @@ class OpenCLBackend(Backend):
 
         if self.no_resident_frame() is not None:
             return None
-        if self._resident_frame is not None:
-            raise FlowlightError("resident_frame: this backend has one already; release it first")
+        self._refuse_while_resident("resident_frame")
         if "axis_transmittance" in self._check_edit(scene):
             self._upload(scene, {"axis_transmittance"})
         return OpenCLFrame(self, scene, further_bounces=further_bounces, record_faces=record_faces)
@@ -341,13 +335,50 @@ class OpenCLBackend(Backend):
                     "keeps the host's float64 frame")
         return None
 
-    def _adopt(self, frame, scene: Scene, transmittance, emission) -> None:
+    # ------------------------------------------------------------------ for the resident frame
+    # What OpenCLFrame (backends/opencl/frame.py) uses of this backend, declared here:
+    # the one transfer function, the context and queue, the grid and light buffers.
+    def to_device(self, array: np.ndarray, old=None):
+        """The backend's one host-to-device transfer (:meth:`_to_device`), into ``old``
+        when its size matches, else a new read-only buffer."""
+        return self._to_device(array, old)
+
+    @property
+    def context(self):
+        """The ``pyopencl.Context`` the backend's buffers live in."""
+        return self._context
+
+    @property
+    def queue(self):
+        """The backend's one in-order command queue (a frame's kernels run on it)."""
+        return self._queue
+
+    @property
+    def grid_xyz(self) -> tuple[int, ...]:
+        """The grid in OpenCL's (x, y[, z]) order."""
+        return self._grid_xyz
+
+    @property
+    def padded_shape(self) -> tuple[int, ...]:
+        """``(C,) + (n + 2 for n in grid)``: the light buffers' planar layout with its halo."""
+        return self._padded
+
+    @property
+    def dummy(self):
+        """A 16-byte read-only buffer that stands in for an absent field."""
+        return self._dummy
+
+    def light_buffer(self):
+        """The device buffer that holds the current light (padded planar, storage dtype)."""
+        return self._buffers[self._current]
+
+    def adopt(self, frame, scene: Scene, transmittance, emission) -> None:
         """The resident ``frame``'s device buffers become the flow's T and dense E (the
         backend owns and releases them from now on)."""
         for buf in (self._transmittance, self._emission, self._emit_cells, self._emit_colours):
             if buf is not None:
                 buf.release()
-        self._resident_frame = frame
+        self.resident = frame
         self._transmittance, self._emission = transmittance, emission
         self._emit_cells = self._emit_colours = None
         self._emit_count = 0
@@ -355,15 +386,16 @@ class OpenCLBackend(Backend):
         self._bind(self._defines(scene))
         self._bound = (self._transmittance, self._axis, self._emission, None, None, 0)
 
-    def _detach(self) -> None:
+    def detach(self) -> None:
         """Back to the backend's own scene after a resident frame: uploaded again."""
         for buf in (self._transmittance, self._emission):
             buf.release()
-        self._resident_frame = None
+        self.resident = None
         self._transmittance = self._emission = None
         self._upload(self.scene, {"transmittance", "emission"})
 
     def release(self) -> None:
+        self.resident = None  # a frame released after this has nothing to give back
         if self._queue is not None:
             self._queue.finish()
         for buf in [*self._buffers, self._transmittance, self._axis, self._emission,

@@ -17,7 +17,7 @@ other cell's emission is E_scene, frame after frame, so ``emission`` rewrites on
 box of this frame and the last, and ``scratch_restore`` last frame's scratchpad cells.
 Per frame the host sends only
 :mod:`flowlight.model.frame`'s records: a few dozen bytes per light and object and per
-scratchpad cell, through the backend's one transfer function, ``_to_device``.
+scratchpad cell, through the backend's one transfer function, ``to_device``.
 """
 
 from __future__ import annotations
@@ -48,21 +48,21 @@ class OpenCLFrame(ResidentFrame):
                 f"precision: the resident frame computes in float32 (float32 or float16 storage), "
                 f"this simulation is {b.config.precision}"
             )
-        self._queue = b._queue
-        self._grid_xyz = b._grid_xyz
+        self._queue = b.queue
+        self._grid_xyz = b.grid_xyz
         shape, channels = scene.shape, scene.channels
         self._n = scene.cells
         planar = lambda a: np.ascontiguousarray(np.moveaxis(np.asarray(a, np.float32), -1, 0))  # noqa: E731
-        self._base = b._to_device(scene.transmittance.astype(np.float32))
-        self._scene_emission = b._to_device(planar(scene.dense_emission()))
-        self._albedo = None if scene.albedo is None else b._to_device(planar(scene.albedo))
+        self._base = b.to_device(scene.transmittance.astype(np.float32))
+        self._scene_emission = b.to_device(planar(scene.dense_emission()))
+        self._albedo = None if scene.albedo is None else b.to_device(planar(scene.albedo))
         # the cells in front of the static scene's exposed faces, once: the only ones
         # that trace direct light, besides the box around the objects (assemble)
         exposed = exposed_cells(scene.transmittance) if scene.albedo is not None else np.zeros(0, np.int32)
-        self._exposed = b._to_device(exposed) if len(exposed) else None
+        self._exposed = b.to_device(exposed) if len(exposed) else None
         self._nexposed = len(exposed)
         mf = cl.mem_flags
-        ctx = b._context
+        ctx = b.context
         cells = self._n * 4
         self._tau = cl.Buffer(ctx, mf.READ_WRITE, size=cells)
         transmittance = cl.Buffer(ctx, mf.READ_WRITE, size=cells)
@@ -93,11 +93,11 @@ class OpenCLFrame(ResidentFrame):
         # (kernels/frame_half.cl, exact), so that frame.cl reads float32 either way
         self._widened = self._k_widen = None
         if further_bounces and b.config.precision == "float16":
-            values = int(np.prod(b._padded))
+            values = int(np.prod(b.padded_shape))
             self._widened = cl.Buffer(ctx, mf.READ_WRITE, size=values * 4)
             self._k_widen = cl.Kernel(build_program(ctx, {}, "frame_half.cl"), "widen")
             self._widen_count = np.int32(values)
-        b._adopt(self, scene, transmittance, emission)
+        b.adopt(self, scene, transmittance, emission)
         self._transmittance, self._emission = transmittance, emission
         self._whole = tuple((0, n) for n in shape)
         self._stale = self._whole  # the emission cells that the next assemble must write
@@ -112,7 +112,7 @@ class OpenCLFrame(ResidentFrame):
             if old is not None:
                 old.release()
             return None
-        new = self.backend._to_device(np.ascontiguousarray(array), old)
+        new = self.backend.to_device(np.ascontiguousarray(array), old)
         if old is not None and new is not old:
             old.release()
         return new
@@ -152,15 +152,15 @@ class OpenCLFrame(ResidentFrame):
         cl.enqueue_nd_range_kernel(self._queue, kernel, size, None, global_work_offset=offset)
 
     def _run_objects(self, region) -> None:
-        dummy = self.backend._dummy
+        dummy = self.backend.dummy
         self._k_objects.set_args(self._base, self._transmittance, self._tau, self._objects or dummy,
                                  np.int32(self._nobjects), *self._dims)
         self._run(self._k_objects, region)
 
     def assemble(self) -> None:
         b = self.backend
-        dummy = b._dummy
-        light = b._buffers[b._current] if self.further_bounces else dummy
+        dummy = b.dummy
+        light = b.light_buffer() if self.further_bounces else dummy
         if self._k_widen is not None:
             self._k_widen.set_args(light, self._widened, self._widen_count)
             cl.enqueue_nd_range_kernel(self._queue, self._k_widen, (-(-int(self._widen_count) // 64) * 64,), (64,))
@@ -219,16 +219,16 @@ class OpenCLFrame(ResidentFrame):
     def direct_cells(self) -> np.ndarray:
         c = self.scene.channels
         if self._cells is None:
-            self._cells = cl.Buffer(self.backend._context, cl.mem_flags.READ_WRITE, size=self._n * c * 4)
-        self._k_cells.set_args(self._transmittance, self._tau, self._lights or self.backend._dummy,
+            self._cells = cl.Buffer(self.backend.context, cl.mem_flags.READ_WRITE, size=self._n * c * 4)
+        self._k_cells.set_args(self._transmittance, self._tau, self._lights or self.backend.dummy,
                                np.int32(self._nlights), self._cells, *self._dims)
         cl.enqueue_nd_range_kernel(self._queue, self._k_cells, self._grid_xyz, None)
         return np.ascontiguousarray(np.moveaxis(self._read_planes(self._cells, c), 0, -1)).reshape(self.scene.shape + (c,))
 
     def release(self) -> None:
         b = self.backend
-        if b._queue is not None and b._resident_frame is self:
-            b._detach()
+        if b.resident is self:
+            b.detach()
         for buf in (self._base, self._scene_emission, self._albedo, self._exposed, self._tau, self._faces, self._cells,
                     self._lights, self._objects, self._scratch_cells, self._scratch_colours, self._widened):
             if buf is not None:

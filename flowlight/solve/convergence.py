@@ -1,0 +1,93 @@
+"""DESIGN.md's stop rule, once: :class:`ConvergenceMonitor`.
+
+The distance to the steady state, relative to the largest light, is estimated from the
+change r of the last step and the contraction rho per step as ``r * rho / (1 - rho)``;
+rho is how much a measure of the change shrank between successive entries, per step (the
+largest of the last few estimates, to stay on the safe side). A change of 0 is converged;
+a contraction that is unknown (nan) or at least 1 gives an infinite estimate.
+
+Its users: :meth:`flowlight.solve.Simulation.run_to` (entries every chunk of iterations,
+rho from the mean residual), :func:`flowlight.solve.multigrid.multigrid_run_to` (entries
+every cycle) and :func:`flowlight.render.compose.lit_volume` with further bounces
+(entries every frame).
+"""
+
+from __future__ import annotations
+
+import math
+
+from flowlight.model.steady import iterations_needed, slowest_contraction
+
+
+class ConvergenceMonitor:
+    """Entries ``(step, change, rate)``: ``change`` the r of the estimate, ``rate`` the
+    measure whose shrinking gives rho (the change itself unless given); rho from the last
+    ``window`` entries."""
+
+    def __init__(self, window: int):
+        if window < 2:
+            raise ValueError("window: at least two entries make a contraction")
+        self.window = window
+        self.entries: list[tuple[int, float, float]] = []
+
+    def __len__(self) -> int:
+        return len(self.entries)
+
+    def clear(self) -> None:
+        self.entries.clear()
+
+    def add(self, step: int, change: float, rate: float | None = None) -> None:
+        """Keep the change at ``step`` (replacing an entry of the same step)."""
+        entry = (step, change, change if rate is None else rate)
+        if self.entries and self.entries[-1][0] == step:
+            self.entries[-1] = entry
+        else:
+            self.entries.append(entry)
+
+    @property
+    def last_step(self) -> int | None:
+        return self.entries[-1][0] if self.entries else None
+
+    @property
+    def change(self) -> float:
+        """The last change r (0 before the first entry)."""
+        return self.entries[-1][1] if self.entries else 0.0
+
+    @property
+    def contraction(self) -> float:
+        """rho per step: the largest of the last ``window - 1`` ratios, or nan."""
+        rhos = []
+        last = [(step, rate) for step, _, rate in self.entries[-self.window :]]
+        for (i0, r0), (i1, r1) in zip(last[:-1], last[1:]):
+            if r0 > 0 and r1 > 0 and i1 > i0:
+                rhos.append((r1 / r0) ** (1.0 / (i1 - i0)))
+            elif r1 == 0:
+                rhos.append(0.0)
+        return max(rhos) if rhos else math.nan
+
+    def estimate(self) -> float:
+        """``r * rho / (1 - rho)``: 0 where the last change is 0, inf where rho is not below 1."""
+        r = self.change
+        if r == 0.0:
+            return 0.0
+        rho = self.contraction
+        if not (rho < 1.0):  # nan or >= 1
+            return math.inf
+        return r * rho / (1.0 - rho)
+
+
+def budget_warning(scene, config, tolerance: float, max_iterations: int) -> str:
+    """A warning, made before running, where a run to ``tolerance`` within
+    ``max_iterations`` cannot reach it: the slowest region's contraction (a lower bound,
+    :func:`flowlight.model.steady.slowest_contraction`) needs more iterations than the
+    budget. Empty where the budget may do."""
+    rho = slowest_contraction(scene, config)
+    need = iterations_needed(rho, float(tolerance))
+    if need <= max_iterations:
+        return ""
+    about = f"about {need:,.0f}" if math.isfinite(need) else "more than any budget of"
+    return (
+        f"this run will not reach an estimated error of {float(tolerance):g} within {int(max_iterations):,} iterations: "
+        f"the slowest region keeps at least {rho:.7g} of its light per iteration, so it needs {about} iterations "
+        "(lower its transmittance, use boundary dark or sky, or raise the iteration budget)"
+    )
