@@ -212,3 +212,25 @@ def test_bounce_is_identical_on_every_backend(request, backend, further_bounces)
     assert expected.max() > 0 and np.count_nonzero(expected) > 0.9 * expected.size * (scene.transmittance > 0).mean()
     result = compare(light, expected, atol=atol)
     assert result.ok, f"{backend}, after {BOUNCE_FRAMES} frames of {BOUNCE_ITERATIONS} iterations: {result}"
+
+
+def test_a_lit_lpv_run_keeps_the_directional_part_of_its_lit_faces(tmp_path):
+    """``flowlight run``/``demo`` of a lit scene and ``flowlight render --point-light`` are
+    one lit run (:func:`flowlight.light.frame.lit_run`): for the lpv model both inject the
+    lit faces' directional part, so the light ``run_one`` writes is the mean intensity
+    of what ``lit_volume`` returns (it once uploaded the emission alone)."""
+    from argparse import Namespace
+
+    from flowlight.apps.run import run_one
+    from flowlight.model.lpv import constants
+    from flowlight.render.compose import lit_volume
+
+    scene = cornell(12, lamps=False)
+    save_scene(tmp_path / "box.npz", scene)
+    lights = (PointLight(position=(6.0, 2.0, 6.0), intensity=300.0),)
+    args = Namespace(backend="numpy", model="lpv", tolerance=1e-4, max_iterations=20_000)
+    run_one(str(tmp_path / "box.npz"), args, tmp_path / "light.npy", None, lights=lights)
+    written = np.load(tmp_path / "light.npy")
+    coefficients = lit_volume(scene, lights, tolerance=1e-4, model="lpv")
+    expected = constants(3)["Y0"] * coefficients[..., 0].astype(np.float64)
+    np.testing.assert_allclose(written, expected, rtol=1e-5, atol=1e-6 * float(expected.max()))

@@ -28,7 +28,7 @@ from flowlight.io.scenefiles import (
     scene_header,
 )
 from flowlight.light.direct import PointLight
-from flowlight.light.frame import LitSimulation
+from flowlight.light.frame import lit_run
 from flowlight.model.config import FlowConfig
 from flowlight.model.errors import FlowlightError
 from flowlight.model.limits import check_fits, simulation_bytes
@@ -100,12 +100,15 @@ def run_one(source, args, out: Path | None, png: Path | None, lights=()) -> str:
             if warning:
                 warn(warning)
         tolerance = None if iterations is not None else (args.tolerance or 1e-3)
-        lit = None
-        if lights:
-            lit = LitSimulation(sim, lights)
-            sim.set_scene(scene.replace(emission=lit.frame_emission()))
-        result = _run_with_progress(sim, label, iterations, tolerance, total)
-        light = sim.light if lit is None else lit.total_light().astype(np.float32)
+        def run(sim):
+            return _run_with_progress(sim, label, iterations, tolerance, total)
+
+        if lights:  # the one lit run (the lpv's lit faces with their directional part)
+            result, lit = lit_run(sim, lights, run)
+            light = lit.total_light().astype(np.float32)
+        else:
+            result = run(sim)
+            light = sim.light
     if scene.emitter_count == 0 and not lights:
         result = dataclasses.replace(result, note=NO_LIGHT)  # not "a fixed point of float32"
     # Everything that can fail is computed first; then the outputs are written as one

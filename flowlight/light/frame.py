@@ -140,3 +140,15 @@ class LitSimulation:
         if self.direct_coefficients is None:
             self.direct_coefficients, self.direct_cells, self.received = lpv_frame.direct_coefficients(self.base, self.lights, self.faces)
         return self.sim.coefficients.astype(np.float64) + self.direct_coefficients
+
+
+def lit_run(sim: SimulationLike, lights, run):
+    """The one lit run (``flowlight render --point-light``, ``flowlight run`` and ``demo``
+    of a lit scene): the lights' injection uploaded once (the emission and, for an lpv
+    simulation, its lit faces' directional part), then ``run(sim)`` (a run to a tolerance
+    or for a number of iterations). Returns ``(what run returned, the LitSimulation)``,
+    whose :meth:`~LitSimulation.total_light` (or, for the lpv,
+    :meth:`~LitSimulation.total_coefficients`) is the light to show."""
+    lit = LitSimulation(sim, lights)
+    lit.upload(*lit.frame_injection())
+    return run(sim), lit

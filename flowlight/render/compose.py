@@ -28,7 +28,7 @@ from flowlight.io.annotate import PICTURE_ATTRIBUTE, annotate, picture_box
 from flowlight.io.images import WALL_COLOUR, auto_exposure, tone_map, write_image
 from flowlight.io.scenefiles import load_scene
 from flowlight.light import fixedfunction
-from flowlight.light.frame import LitSimulation
+from flowlight.light.frame import LitSimulation, lit_run
 from flowlight.light.lpv_sampling import lpv_lights, lpv_vertex_colours
 from flowlight.model.errors import FlowlightError
 from flowlight.model.lpv import constants
@@ -108,8 +108,8 @@ def lit_volume(scene, lights, tolerance: float = 1e-3, further_bounces: bool = F
     estimate, when ``max_frames`` frames do not get there."""
     sim = Simulation(scene, model=model)
     try:
-        lit = LitSimulation(sim, lights, further_bounces=further_bounces)
         if further_bounces:
+            lit = LitSimulation(sim, lights, further_bounces=True)
             iterations = max(scene.shape) * 4
             change = estimate = math.inf
             monitor = ConvergenceMonitor(window=2)  # one entry a frame: the change it made
@@ -128,8 +128,8 @@ def lit_volume(scene, lights, tolerance: float = 1e-3, further_bounces: bool = F
                     f"estimated error {estimate:.2e}, the last frame changed the light by {change:.2e} (relative)"
                 )
         else:
-            lit.upload(*lit.frame_injection())
-            _check_settled(sim.run_to(tolerance), "point-light")
+            result, lit = lit_run(sim, lights, lambda sim: sim.run_to(tolerance))
+            _check_settled(result, "point-light")
         total = lit.total_coefficients() if model == "lpv" else lit.total_light()
         return total.astype(np.float32)
     finally:
