@@ -130,6 +130,11 @@ class LitSimulation:
             self.direct_cells, self.received = direct_light(self.base, self.lights, self.faces)
         return self.sim.light.astype(np.float64) + self.direct_cells
 
+    def total(self) -> np.ndarray:
+        """What the renderer draws: :meth:`total_coefficients` for a model with
+        coefficients (the lpv), else :meth:`total_light`."""
+        return self.total_coefficients() if self.sim.variant.coefficients else self.total_light()
+
     def total_coefficients(self) -> np.ndarray:
         """The lpv model's direct plus indirect light as coefficients, grid + (C, d + 1)
         float64: the volume's own plus every light's beam through the open cells

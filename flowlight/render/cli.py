@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 
 from flowlight.arguments import exposure, finite_number, window_size
+from flowlight.backends.models import get_model
 from flowlight.io.scenefiles import load_scene
 from flowlight.light import fixedfunction
 from flowlight.light.direct import PointLight
@@ -78,7 +79,7 @@ def run(args) -> int:
     if args.tolerance is not None and not args.tolerance > 0:
         raise FlowlightError(f"tolerance: {args.tolerance} must be positive")
     model = getattr(args, "model", "flow")
-    if model == "lpv" and args.fudge is not None:
+    if get_model(model).coefficients and args.fudge is not None:
         raise FlowlightError("fudge: the lpv model reads the irradiance straight from its coefficients; it takes no fudge factor")
     light = None
     scene = args.scene

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from flowlight.backends.models import get_model
 from flowlight.io.annotate import PICTURE_ATTRIBUTE, annotate, picture_box
 from flowlight.io.images import WALL_COLOUR, auto_exposure, tone_map, write_image
 from flowlight.io.scenefiles import load_scene
@@ -38,7 +39,7 @@ from flowlight.render.camera import Camera
 from flowlight.render.renderer import Renderer, default_renderer
 from flowlight.render.surfaces import OBJECT_ALBEDO, Surfaces, as_rgb, object_centre, object_lights, object_surfaces, outline_2d, static_vertex_colours, wall_surfaces
 from flowlight.solve.convergence import ConvergenceMonitor
-from flowlight.solve.simulation import MODELS, Simulation
+from flowlight.solve.simulation import Simulation
 
 MODES = ("pixel", "fixed-function")
 DEFAULT_SIZE = (512, 512)
@@ -89,7 +90,7 @@ def simulate(scene, iterations: int | None = None, tolerance: float | None = 1e-
             sim.run(int(iterations))
         else:
             _check_settled(sim.run_to(1e-3 if tolerance is None else tolerance), "light")
-        return sim.coefficients if model == "lpv" else sim.light
+        return sim.coefficients if sim.variant.coefficients else sim.light
 
 
 def lit_volume(scene, lights, tolerance: float = 1e-3, further_bounces: bool = False, max_frames: int = 200, model: str = "flow"):
@@ -130,7 +131,7 @@ def lit_volume(scene, lights, tolerance: float = 1e-3, further_bounces: bool = F
         else:
             result, lit = lit_run(sim, lights, lambda sim: sim.run_to(tolerance))
             _check_settled(result, "point-light")
-        total = lit.total_coefficients() if model == "lpv" else lit.total_light()
+        total = lit.total()
         return total.astype(np.float32)
     finally:
         sim.release()
@@ -182,9 +183,7 @@ def render(
     fixed-function lights are fitted (``nnls``) to the lpv shading."""
     if mode not in MODES:
         raise FlowlightError(f"mode: {mode!r} is not one of {', '.join(MODES)}")
-    if model not in MODELS:
-        raise FlowlightError(f"model: {model!r} is not one of {', '.join(MODELS)}")
-    lpv = model == "lpv"
+    lpv = get_model(model).coefficients  # a model drawn from its coefficients (the lpv)
     if lpv and fudge != 1.0:
         raise FlowlightError(f"fudge: the lpv model reads the irradiance straight from its coefficients; it takes no fudge factor (got {fudge})")
     if lpv and strategy != "nnls":

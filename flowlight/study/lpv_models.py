@@ -17,11 +17,12 @@ import time
 
 import numpy as np
 
+from flowlight.backends.models import get_model
 from flowlight.io.builtins import cornell
 from flowlight.light.direct import PointLight, bounce_emission, direct_light
 from flowlight.light.physical import bounce_fluence, fluence
 from flowlight.light.traversal import exposed_faces
-from flowlight.model.lpv import LpvConfig, constants, directional_from_faces, lpv_steady_state
+from flowlight.model.lpv import directional_from_faces
 from flowlight.model.steady import steady_state
 from flowlight.solve.simulation import Simulation
 from flowlight.study.formatting import md_table, num
@@ -37,15 +38,12 @@ directional part D): what the clamped-cosine lobes change."""
 
 def lpv_light(scene, directional=None) -> np.ndarray:
     """The lpv's exact steady-state light (mean intensity Y0 v0), grid + (C,), float64."""
-    v = lpv_steady_state(scene, LpvConfig(scene.dims, scene.channels), directional)
-    return np.moveaxis(constants(scene.dims)["Y0"] * v[:, 0], 0, -1)
+    return get_model("lpv").steady_light(scene, directional=directional)
 
 
 def steady(scene, model: str, kernel: int | None = None) -> np.ndarray:
     """The steady state of ``model`` (the flow with ``kernel``, face neighbours by default)."""
-    if model == "lpv":
-        return lpv_light(scene)
-    return steady_state(scene, kernel=kernel or FACE_KERNEL[scene.dims])
+    return get_model(model).steady_light(scene, kernel=kernel or FACE_KERNEL[scene.dims])
 
 
 def cornell_one_bounce(n: int, face_samples: int = 1) -> dict:
@@ -77,7 +75,7 @@ def bounce_light(case: dict, model: str, tolerance: float = 1e-4, lobes: bool = 
     start = time.perf_counter()
     emission = bounce_emission(scene, faces, case["received"])
     with Simulation(scene.replace(emission=emission.astype(np.float32)), model=model) as sim:
-        if model == "lpv" and lobes:
+        if sim.variant.directional and lobes:
             albedo = scene.albedo.reshape(scene.cells, scene.channels).astype(np.float64)
             b = albedo[faces.solid] * case["received"]
             sim.set_directional(directional_from_faces(scene.shape, scene.channels, faces.open, faces.normals, b))
