@@ -64,8 +64,13 @@ class Backend:
     """The registry name: ``get_backend(name)`` returns the class."""
     model: ClassVar[str] = "flow"
     """The model it computes (:mod:`flowlight.backends.models`): the registry's key is ``(model, name)``."""
+    options_type: ClassVar[type | None] = None
+    """Its options dataclass: ``options=None`` makes its defaults, anything else of
+    another type is refused (``type(None)``: it takes none). None: the subclass checks."""
 
     def __init__(self, scene: Scene, config: FlowConfig, options=None):
+        if self.options_type is not None:
+            options = self._checked_options(options)
         if config.dims != scene.dims or config.channels != scene.channels:
             raise FlowlightError(
                 f"config: made for a {config.dims}D {config.channels}-channel scene, "
@@ -130,6 +135,20 @@ class Backend:
         return "any configuration: it computes the frame on the host"
 
     # Shared helpers ---------------------------------------------------------------
+    @classmethod
+    def _checked_options(cls, options):
+        """``options``, or the defaults of :attr:`options_type` for None; another type refused."""
+        label = cls.name if cls.model == "flow" else f"{cls.name} {cls.model}"
+        if cls.options_type is type(None):
+            if options is not None:
+                raise FlowlightError(f"options: the {label} backend takes none")
+            return None
+        if options is None:
+            return cls.options_type()
+        if not isinstance(options, cls.options_type):
+            raise FlowlightError(f"options: the {label} backend takes {cls.options_type.__name__}, not {type(options).__name__}")
+        return options
+
     def _refuse_while_resident(self, what: str = "scene") -> None:
         """A FlowlightError while a resident frame owns the transmittance and emission."""
         if self.resident is not None:
@@ -236,3 +255,16 @@ class ResidentFrame:
 
     def release(self) -> None:
         """Free the device memory; the backend gets its own scene back."""
+
+
+def fill_clamp_halo(buf: np.ndarray, first: int) -> None:
+    """The ``clamp`` boundary in a padded buffer whose grid axes start at ``first``: axis
+    by axis, each copy spanning the others' halo too, so corners get the nearest edge cell
+    (np.pad's "edge" mode)."""
+    for k in range(first, buf.ndim):
+        lo = [slice(None)] * buf.ndim
+        src = list(lo)
+        lo[k], src[k] = 0, 1
+        buf[tuple(lo)] = buf[tuple(src)]
+        lo[k], src[k] = -1, -2
+        buf[tuple(lo)] = buf[tuple(src)]

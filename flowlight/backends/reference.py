@@ -22,7 +22,7 @@ from flowlight.model.config import FlowConfig
 from flowlight.model.errors import FlowlightError
 from flowlight.model.scene import Scene
 from flowlight.backends import register
-from flowlight.backends.base import Backend
+from flowlight.backends.base import Backend, fill_clamp_halo
 
 
 def axis_products(axis_transmittance: np.ndarray, offsets, dtype) -> list[np.ndarray]:
@@ -60,11 +60,9 @@ class NumpyBackend(Backend):
     """The reference backend, on the CPU with numpy."""
 
     name = "numpy"
+    options_type = NumpyOptions
 
     def __init__(self, scene: Scene, config: FlowConfig, options=None):
-        options = NumpyOptions() if options is None else options
-        if not isinstance(options, NumpyOptions):
-            raise FlowlightError(f"options: the numpy backend takes NumpyOptions, not {type(options).__name__}")
         super().__init__(scene, config, options)
         dtype = config.compute_dtype
         grid = scene.shape
@@ -109,22 +107,11 @@ class NumpyBackend(Backend):
         self.scene = scene
 
     # ------------------------------------------------------------------ iteration
-    def _fill_clamp_halo(self, buf: np.ndarray) -> None:
-        # Axis by axis, each copy spanning the others' halo too, so corners get the
-        # nearest edge cell (np.pad's "edge" mode).
-        for k in range(1, buf.ndim):
-            lo = [slice(None)] * buf.ndim
-            src = list(lo)
-            lo[k], src[k] = 0, 1
-            buf[tuple(lo)] = buf[tuple(src)]
-            lo[k], src[k] = -1, -2
-            buf[tuple(lo)] = buf[tuple(src)]
-
     def _iterate(self) -> None:
         src = self._buffers[self._current]
         dst = self._buffers[1 - self._current]
         if self.config.boundary == "clamp":
-            self._fill_clamp_halo(src)
+            fill_clamp_halo(src, 1)  # the grid axes after (C,)
         s, term, axis = self._sum, self._term, self._axis
         for k, nb in enumerate(self._neighbours):
             if axis is None:

@@ -149,14 +149,17 @@ class Simulation:
         """The current light, shape ``grid + (C,)``, in the storage dtype: a plain read.
         Never Inf or NaN: light that overflowed raises :class:`LightOverflowError`
         (:meth:`checkpoint` finds the iteration that made it and goes back before it)."""
-        light = self.backend.read_light()
-        if not np.isfinite(light).all():
+        return self._finite("light", self.backend.read_light())
+
+    def _finite(self, what: str, values: np.ndarray) -> np.ndarray:
+        """``values``, read now; a LightOverflowError where any is Inf or NaN."""
+        if not np.isfinite(values).all():
             raise LightOverflowError(
-                f"light: not finite at iteration {self.iterations} (checkpoint() finds the iteration that "
+                f"{what}: not finite at iteration {self.iterations} (checkpoint() finds the iteration that "
                 "overflowed and keeps the simulation before it)",
                 iteration=self.iterations,
             )
-        return light
+        return values
 
     def checkpoint(self) -> np.ndarray:
         """Read the light, verify it and keep it as the checkpoint an overflow is replayed
@@ -169,14 +172,7 @@ class Simulation:
     @property
     def coefficients(self) -> np.ndarray:
         """The lpv model's coefficients, grid + (C, d + 1) (DESIGN.md); the flow has none."""
-        coefficients = self.variant.read_coefficients(self.backend)
-        if not np.isfinite(coefficients).all():
-            raise LightOverflowError(
-                f"coefficients: not finite at iteration {self.iterations} (checkpoint() finds the iteration that "
-                "overflowed and keeps the simulation before it)",
-                iteration=self.iterations,
-            )
-        return coefficients
+        return self._finite("coefficients", self.variant.read_coefficients(self.backend))
 
     def set_directional(self, directional) -> None:
         """The lpv model's directional injection D of lit wall faces (grid + (C, d); None:

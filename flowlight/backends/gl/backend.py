@@ -62,12 +62,11 @@ class GLBackend(Backend):
     """DESIGN.md's iteration in GLSL fragment shaders, through moderngl."""
 
     name = "gl"
+    options_type = GLOptions
 
     def __init__(self, scene: Scene, config: FlowConfig, options: GLOptions | None = None):
-        options = GLOptions() if options is None else options
-        if not isinstance(options, GLOptions):
-            raise FlowlightError(f"options: the gl backend takes GLOptions, not {type(options).__name__}")
         super().__init__(scene, config, options)
+        options = self.options
         if config.precision == "float64":
             raise BackendUnavailableError(
                 "precision: the gl backend computes in float32 (float32 or float16 storage); use numpy for float64"

@@ -43,12 +43,11 @@ class GLLpvBackend(LpvBackend):
     """DESIGN.md's LPV rule in GLSL, one fragment per cell."""
 
     name = "gl"
+    options_type = GLLpvOptions
 
     def __init__(self, scene: Scene, config: LpvConfig, options: GLLpvOptions | None = None):
-        options = GLLpvOptions() if options is None else options
-        if not isinstance(options, GLLpvOptions):
-            raise FlowlightError(f"options: the gl lpv backend takes GLLpvOptions, not {type(options).__name__}")
         super().__init__(scene, config, options)
+        options = self.options
         if config.precision != "float32":
             raise BackendUnavailableError("precision: the gl backend computes in float32; use numpy or opencl for float64")
         self._owns_context = options.context is None

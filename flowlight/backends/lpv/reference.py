@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 from flowlight.backends.lpv import register_lpv
+from flowlight.backends.base import fill_clamp_halo
 from flowlight.backends.lpv.base import LpvBackend
-from flowlight.model.errors import FlowlightError
 from flowlight.model.lpv import LpvConfig
 from flowlight.model.scene import Scene
 
@@ -22,10 +22,9 @@ class NumpyLpvBackend(LpvBackend):
     """The LPV reference backend, on the CPU with numpy."""
 
     name = "numpy"
+    options_type = type(None)
 
     def __init__(self, scene: Scene, config: LpvConfig, options=None):
-        if options is not None:
-            raise FlowlightError("options: the numpy lpv backend takes none")
         super().__init__(scene, config, options)
         dtype = config.compute_dtype
         grid = scene.shape
@@ -66,20 +65,11 @@ class NumpyLpvBackend(LpvBackend):
         if "emission" in fields:
             self._injection = self.injection()
 
-    def _fill_clamp_halo(self, buf: np.ndarray) -> None:
-        for k in range(2, buf.ndim):
-            lo = [slice(None)] * buf.ndim
-            src = list(lo)
-            lo[k], src[k] = 0, 1
-            buf[tuple(lo)] = buf[tuple(src)]
-            lo[k], src[k] = -1, -2
-            buf[tuple(lo)] = buf[tuple(src)]
-
     def _iterate(self) -> None:
         src = self._buffers[self._current]
         dst = self._buffers[1 - self._current]
         if self.config.boundary == "clamp":
-            self._fill_clamp_halo(src)
+            fill_clamp_halo(src, 2)  # the grid axes after (C, d + 1)
         w = self._w
         s, p, tmp = self._sum, self._p, self._tmp
         m = self.config.coefficients

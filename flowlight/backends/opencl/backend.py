@@ -95,12 +95,11 @@ class OpenCLBackend(Backend):
     """DESIGN.md's iteration on an OpenCL device (PoCL's CPU device by default)."""
 
     name = "opencl"
+    options_type = OpenCLOptions
 
     def __init__(self, scene: Scene, config: FlowConfig, options: OpenCLOptions | None = None):
-        options = OpenCLOptions() if options is None else options
-        if not isinstance(options, OpenCLOptions):
-            raise FlowlightError(f"options: expected OpenCLOptions, got {type(options).__name__}")
         super().__init__(scene, config, options)
+        options = self.options
         if options.context is not None:
             self._context = options.context
             self._device = options.context.devices[0]
