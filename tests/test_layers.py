@@ -183,8 +183,9 @@ def private_names(tree: ast.AST) -> set[str]:
 
 def private_reaches(root: Path) -> list[str]:
     """Every ``obj._name`` in the package at ``root`` whose object is not ``self``,
-    ``cls`` or ``super()`` and whose name another module of the package defines: a
-    class reaching into another's members instead of a declared interface."""
+    ``cls`` or ``super()`` and whose name another module of the package defines (and
+    every ``from flowlight... import _name``): a class reaching into another's members
+    instead of a declared interface."""
     trees = {path: ast.parse(path.read_text(encoding="utf-8"), filename=str(path)) for path in sorted(root.rglob("*.py"))}
     defined = {path: private_names(tree) for path, tree in trees.items()}
     bad = []
@@ -193,6 +194,10 @@ def private_reaches(root: Path) -> list[str]:
         for node in ast.walk(tree):
             if isinstance(node, ast.Attribute) and _private(node.attr) and not _own(node.value) and node.attr in elsewhere:
                 bad.append(f"{path.relative_to(root.parent)}:{node.lineno}: {ast.unparse(node.value)}.{node.attr}")
+            elif isinstance(node, ast.ImportFrom) and (node.level or (node.module or "").startswith(root.name)):
+                for alias in node.names:  # `from flowlight.x import _name`: the same reach, by import
+                    if _private(alias.name) and alias.name in elsewhere:
+                        bad.append(f"{path.relative_to(root.parent)}:{node.lineno}: import {alias.name}")
     return sorted(bad)
 
 
@@ -245,6 +250,7 @@ def test_the_checker_sees_a_private_member_reached_from_another_module(tmp_path)
             "flowlight/__init__.py": '"""x"""\n',
             "flowlight/a.py": "class A:\n    def __init__(self):\n        self._buffer = 1\n        self._own = 2\n\n    def f(self, other: 'A'):\n        return self._own + super().__init__()\n",
             "flowlight/b.py": "def g(a):\n    return a._buffer + a.public + a.__class__\n",
+            "flowlight/c.py": "from flowlight.a import A, _own\nfrom os import _exit\n",
         },
     )
-    assert private_reaches(pkg) == ["flowlight/b.py:2: a._buffer"]
+    assert private_reaches(pkg) == ["flowlight/b.py:2: a._buffer", "flowlight/c.py:1: import _own"]

@@ -77,7 +77,7 @@ class DirectionalLight:
     intensity: float = 1.0
 
 
-def _colour(light, channels: int) -> np.ndarray:
+def light_colour(light, channels: int) -> np.ndarray:
     c = np.atleast_1d(np.asarray(light.colour, np.float64))
     if channels == 1:
         c = np.array([c.mean()])
@@ -96,7 +96,7 @@ def _reaching(light, scene: Scene, tau: np.ndarray, points: np.ndarray, normals:
     wall cell."""
     dims = scene.dims
     shape = np.array(scene.shape)
-    colour = _colour(light, scene.channels)
+    colour = light_colour(light, scene.channels)
     if isinstance(light, DirectionalLight):
         d = np.asarray(light.direction, np.float64)
         if d.shape != (dims,) or not np.linalg.norm(d) > 0:

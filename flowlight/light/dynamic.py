@@ -36,7 +36,7 @@ import time
 
 import numpy as np
 
-from flowlight.light.direct import DirectionalLight, PointLight, SpotLight, _colour, direct_light
+from flowlight.light.direct import DirectionalLight, PointLight, SpotLight, direct_light, light_colour
 from flowlight.light.frame import LitSimulation
 from flowlight.light.protocol import SimulationLike
 from flowlight.model.errors import FlowlightError
@@ -63,7 +63,7 @@ def light_records(lights, dims: int, channels: int) -> np.ndarray:
     rows = np.zeros((len(lights), LIGHT_WIDTH), np.float32)
     f = LIGHT_FIELDS
     for row, light in zip(rows, lights):
-        colour = _colour(light, channels)
+        colour = light_colour(light, channels)
         row[f["colour"] : f["colour"] + channels] = colour
         if isinstance(light, DirectionalLight):
             d = np.asarray(light.direction, np.float64)

@@ -16,7 +16,7 @@ import numpy as np
 from flowlight import resources
 from flowlight.backends.lpv import register_lpv
 from flowlight.backends.lpv.base import LpvBackend
-from flowlight.backends.opencl.backend import OpenCLOptions, _default_local_size
+from flowlight.backends.opencl.backend import OpenCLOptions, default_local_size
 from flowlight.backends.opencl.device import check_precision, select_device
 from flowlight.model.errors import BackendUnavailableError, FlowlightError
 from flowlight.model.lpv import LpvConfig
@@ -75,7 +75,7 @@ class OpenCLLpvBackend(LpvBackend):
                 raise FlowlightError(f"local_size: {local} must have {config.dims} sizes dividing the grid {self._grid_xyz} (x, y[, z])")
             self._local = local
         else:
-            self._local = _default_local_size(self._grid_xyz)
+            self._local = default_local_size(self._grid_xyz)
         self._buffers = [self._to_device(self._padded_planar(None), writable=True) for _ in range(2)]
         self._current = 0
         self._dummy = cl.Buffer(self._context, cl.mem_flags.READ_ONLY, size=16)

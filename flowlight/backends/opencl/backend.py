@@ -79,7 +79,7 @@ def _largest_divisor(n: int, limit: int) -> int:
     return max(d for d in range(1, max(1, min(n, limit)) + 1) if n % d == 0)
 
 
-def _default_local_size(grid_xyz: tuple[int, ...], items: int = 256, along_x: int = 128) -> tuple[int, ...]:
+def default_local_size(grid_xyz: tuple[int, ...], items: int = 256, along_x: int = 128) -> tuple[int, ...]:
     """Up to ``along_x`` work-items along x, then along y up to ``items`` in all, each a
     divisor of the grid (OpenCL 1.2 needs the global size to be a multiple of the local
     size). On PoCL CPU, wide groups along x let the work-item loop vectorise over long
@@ -136,7 +136,7 @@ class OpenCLBackend(Backend):
                 )
             self._local = local
         else:
-            self._local = _default_local_size(self._grid_xyz)
+            self._local = default_local_size(self._grid_xyz)
         self._interior = (slice(None),) + tuple(slice(1, n + 1) for n in grid)
         self._halo_value = self._halo()
         empty = self._padded_light(np.zeros(grid + (scene.channels,), self._store))
