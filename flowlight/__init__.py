@@ -8,7 +8,7 @@ and moderngl fragment shaders.
 from flowlight.model.config import FlowConfig, neighbourhood
 from flowlight.model.errors import FlowlightError, NotConvergentError
 from flowlight.model.scene import Scene
-from flowlight.backends import get_backend, backend_names
+from flowlight.backends import available, get_backend, backend_names
 
 from flowlight.version import __version__
 
@@ -19,6 +19,7 @@ __all__ = [
     "Scene",
     "get_backend",
     "backend_names",
+    "available",
     "neighbourhood",
 ]
 

@@ -19,9 +19,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flowlight.light import lpv_frame
-from flowlight.light.direct import bounce_emission, direct_light, feedback_emission
+from flowlight.light.direct import direct_light
+from flowlight.light.models import LIGHT_PARTS
 from flowlight.light.protocol import SimulationLike
-from flowlight.light.traversal import Faces, exposed_faces
+from flowlight.light.traversal import exposed_faces
 from flowlight.model.errors import FlowlightError
 from flowlight.model.scene import Scene
 
@@ -46,28 +47,6 @@ class Scratchpad:
         if (colour < 0).any() or not np.isfinite(colour).all():
             raise FlowlightError(f"scratchpad: light {colour} must be finite and >= 0")
         self.values[tuple(cell)] += colour
-
-
-def _flow_injection(sim: SimulationLike, e: np.ndarray, scene: Scene, faces: Faces, received: np.ndarray, further: bool):
-    """The flow's lit faces: their bounce (and further bounces) added to ``e`` as
-    isotropic emission, in that order; no directional part."""
-    e = e + bounce_emission(scene, faces, received)
-    if further:
-        e = e + feedback_emission(scene, faces, sim.light, sim.config)
-    return e, None
-
-
-def _lpv_injection(sim: SimulationLike, e: np.ndarray, scene: Scene, faces: Faces, received: np.ndarray, further: bool):
-    """The lpv's lit faces: clamped-cosine lobes, b added to ``e`` and the directional part D."""
-    b = lpv_frame.face_values(scene, faces, received, sim.coefficients if further else None)
-    bounce, directional = lpv_frame.frame_injection(scene, faces, b)
-    return e + bounce, directional
-
-
-INJECTIONS = {"flow": _flow_injection, "lpv": _lpv_injection}
-"""The light layer's part of each model (:mod:`flowlight.backends.models`), by its name:
-``(sim, emission, scene, faces, received, further_bounces) -> (emission with the faces'
-bounce added, directional or None)``."""
 
 
 class LitSimulation:
@@ -98,7 +77,7 @@ class LitSimulation:
         if self.received is None:
             _, self.received = direct_light(self.base, self.lights, self.faces, cells=False)
         e = self.base.dense_emission().astype(np.float64)
-        e, directional = INJECTIONS[self.sim.model](self.sim, e, self.base, self.faces, self.received, self.further_bounces)
+        e, directional = LIGHT_PARTS[self.sim.model].inject(self.sim, e, self.base, self.faces, self.received, self.further_bounces)
         e = e + self.scratchpad.values
         return e.astype(np.float32), directional
 
