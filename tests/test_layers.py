@@ -9,6 +9,7 @@ into a function still makes the two modules depend on each other.
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
@@ -206,6 +207,28 @@ def test_no_object_reaches_into_another_modules_private_members():
     assert not bad, "private members reached across modules (declare a public interface):\n" + "\n".join(bad)
 
 
+_NAME_TEST = re.compile(r"""\bmodel\s*[!=]=\s*["'](?:flow|lpv)["']|["'](?:flow|lpv)["']\s*[!=]=\s*\w*model\b""")
+
+
+def model_name_tests(root: Path) -> list[str]:
+    """Every ``model == "lpv"`` (or ``!=``, or ``"flow"``) outside the model registry
+    (``backends/__init__.py``, ``backends/models.py``): a variant is an object to ask,
+    not a string to test."""
+    bad = []
+    for path in sorted(root.rglob("*.py")):
+        if path.relative_to(root).as_posix() in ("backends/models.py", "backends/__init__.py"):
+            continue
+        for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+            if _NAME_TEST.search(line):
+                bad.append(f"{path.relative_to(root.parent)}:{number}: {line.strip()}")
+    return bad
+
+
+def test_no_model_is_tested_by_its_name_outside_the_registry():
+    bad = model_name_tests(PACKAGE)
+    assert not bad, "ask the model object (flowlight.backends.models), not its name:\n" + "\n".join(bad)
+
+
 LONGEST = 550  # lines: the house's 500 (docs/architecture.md) with slack for docstrings
 
 
@@ -254,3 +277,8 @@ def test_the_checker_sees_a_private_member_reached_from_another_module(tmp_path)
         },
     )
     assert private_reaches(pkg) == ["flowlight/b.py:2: a._buffer", "flowlight/c.py:1: import _own"]
+
+
+def test_the_checker_sees_a_model_tested_by_its_name(tmp_path):
+    pkg = _write(tmp_path, {"flowlight/x.py": 'def f(sim, model):\n    if model == "lpv":\n        return sim.model != \'flow\'\n'})
+    assert model_name_tests(pkg) == ['flowlight/x.py:2: if model == "lpv":', "flowlight/x.py:3: return sim.model != 'flow'"]

@@ -138,7 +138,7 @@ class Backend:
     @classmethod
     def _checked_options(cls, options):
         """``options``, or the defaults of :attr:`options_type` for None; another type refused."""
-        label = cls.name if cls.model == "flow" else f"{cls.name} {cls.model}"
+        label = f"{cls.model} {cls.name}"
         if cls.options_type is type(None):
             if options is not None:
                 raise FlowlightError(f"options: the {label} backend takes none")

@@ -192,6 +192,8 @@ class LpvModel(Model):
 
 FLOW, LPV = FlowModel(), LpvModel()
 MODELS: dict[str, Model] = {model.name: model for model in (FLOW, LPV)}
+DEFAULT_MODEL = FLOW
+"""What a simulation computes unless told (``Simulation(scene)``, ``--model`` left out)."""
 
 
 def get_model(name) -> Model:

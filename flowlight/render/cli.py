@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 from flowlight.arguments import exposure, finite_number, window_size
-from flowlight.backends.models import get_model
+from flowlight.backends.models import DEFAULT_MODEL, get_model
 from flowlight.io.scenefiles import load_scene
 from flowlight.light import fixedfunction
 from flowlight.light.direct import PointLight
@@ -105,7 +105,8 @@ def run(args) -> int:
         out=args.out,
         model=model,
     )
-    print(f"{args.scene}: {model + ' ' if model != 'flow' else ''}{result.mode} {result.display.shape[1]}x{result.display.shape[0]}, exposure {result.exposure:+.2f} -> {args.out}")
+    named = "" if get_model(model) is DEFAULT_MODEL else f"{model} "  # the default model goes unnamed
+    print(f"{args.scene}: {named}{result.mode} {result.display.shape[1]}x{result.display.shape[0]}, exposure {result.exposure:+.2f} -> {args.out}")
     return 0
 
 

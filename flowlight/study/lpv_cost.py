@@ -17,10 +17,9 @@ from flowlight.io.builtins import cornell, room
 from flowlight.light.physical import fluence
 from flowlight.model.limits import simulation_bytes
 from flowlight.model.lpv import lpv_bytes
-from flowlight.model.steady import steady_state
 from flowlight.solve.simulation import Simulation
 from flowlight.study.formatting import md_table, num, write_chart_png
-from flowlight.study.lpv_models import FACE_KERNEL, MODELS, lpv_light, steady
+from flowlight.study.lpv_models import FACE_KERNEL, MODELS, steady
 from flowlight.study.measures import fit_power, model_error, model_mask
 from flowlight.study.pareto import front_chart, pareto_front
 from flowlight.study.scenes import QUICK, Profile, shadow_scene
@@ -100,7 +99,7 @@ def _pareto(profile: Profile) -> dict:
                 err, _ = model_error(sim.light, physical, mask)
                 points.append({"seconds": seconds * sim.iterations, "error": err.l2, "method": f"{model} plain float32", "iterations": sim.iterations})
         start = time.perf_counter()
-        exact = steady_state(scene, kernel=4) if model == "flow" else lpv_light(scene)
+        exact = steady(scene, model, kernel=4)
         err, _ = model_error(exact, physical, mask)
         points.append({"seconds": time.perf_counter() - start, "error": err.l2, "method": f"{model} direct solve (float64)", "iterations": None})
     return dict(n=n, points=points, front=pareto_front(points))

@@ -170,7 +170,7 @@ def markdown_lpv_models(data: dict, profile: Profile) -> str:
     for dims in (2, 3):
         for model in MODELS:
             case = data[f"shadow-{dims}d-{model}"]
-            label = f"flow k{FACE_KERNEL[dims]}" if model == "flow" else "lpv"
+            label = {"flow": f"flow k{FACE_KERNEL[dims]}"}.get(model, model)  # the flow's kernel named
             rows.append([f"{dims}D", label, num(case["l2"]), num(case["max"]), num(case["shadow_light"])])
     aniso_tables, falloff_rows = [], []
     for dims in (2, 3):
