@@ -227,3 +227,24 @@ def test_an_lpv_overflow_is_replayed_under_each_directional_injection():
     keep.set_directional(directional)
     keep.backend.step(found - 1 - 5)
     assert np.array_equal(sim.coefficients, keep.backend.read_coefficients()), "the coefficients, not an isotropic guess"
+
+
+def test_one_registry_keyed_by_model_and_engine():
+    """The flow's and the lpv's engines live in one registry, ``(model, engine)``; each
+    model is one object that picks its own engines and refuses another model's."""
+    from flowlight import backends
+    from flowlight.backends.lpv.base import LpvBackend
+    from flowlight.backends.models import MODELS, get_model
+
+    assert set(MODELS) == {"flow", "lpv"}
+    pairs = backends.available()
+    assert ("flow", "numpy") in pairs and ("lpv", "numpy") in pairs
+    lpv_numpy = backends.get_backend("numpy", model="lpv")
+    assert issubclass(lpv_numpy, LpvBackend) and lpv_numpy is not backends.get_backend("numpy")
+    assert get_model("lpv").available() == [name for model, name in pairs if model == "lpv"]
+    scene = builtin_scene("room")
+    assert Simulation(scene, backend=lpv_numpy, model="lpv").variant is get_model("lpv")
+    with pytest.raises(FlowlightError, match="is not a backend name .* or a Backend class"):
+        Simulation(scene, backend=lpv_numpy)  # an lpv engine for the flow
+    with pytest.raises(FlowlightError, match="model: 'radiosity' is not one of flow, lpv"):
+        Simulation(scene, model="radiosity")
