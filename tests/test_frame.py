@@ -521,9 +521,10 @@ def test_gl_total_atlas_is_the_read_back_volume_on_the_device(gl_context, dims, 
 
 def test_the_simulation_owns_its_resident_frame(backend):
     """While a resident frame owns the device's transmittance and emission the
-    simulation knows it: an edit is refused in one line, and an overflow found after the
-    frame's frames (whose emission is not kept for a replay) is reported as such, the
-    simulation back at its last checkpoint; released, edits work again."""
+    simulation knows it: an edit is refused in one line; an overflow in the frame after
+    the last checkpoint is replayed exactly (the device holds that frame's emission),
+    one found later, after frames whose emission is not kept, is reported as such with
+    the simulation back at its checkpoint; released, edits work again."""
     from flowlight.model.errors import FlowlightError, LightOverflowError
 
     scene = room(2)
@@ -533,12 +534,19 @@ def test_the_simulation_owns_its_resident_frame(backend):
         sim.edit(emission=scene.dense_emission() * 2)
     assert "\n" not in str(info.value) and sim.scene is scene
     dyn.frame(3, lights=lights_for(2))
-    kept = sim.checkpoint()  # iteration 3, finite
+    sim.checkpoint()  # iteration 3, finite
     dyn.scratchpad.add((7, 7), [3e38] * 3)  # E, then E + T * (E / 4) ... overflows float32 at the third step
     dyn.frame(4)
-    with pytest.raises(LightOverflowError, match="between iterations 3 and 7 under a resident frame") as info:
+    with pytest.raises(LightOverflowError, match="at iteration 6: 1 cell.s. became Inf, the first at cell .y=7, x=7.") as info:
+        sim.checkpoint()  # one frame since the checkpoint: its emission is on the device, the replay is exact
+    assert info.value.iteration == 6 and sim.iterations == 5
+    kept = sim.checkpoint()  # iteration 5, finite
+    dyn.frame(1)  # the scratchpad's light is gone again: this frame is kept from overflowing...
+    dyn.scratchpad.add((7, 7), [3e38] * 3)
+    dyn.frame(4)  # ... not this one, the second since the checkpoint
+    with pytest.raises(LightOverflowError, match="between iterations 5 and 10 under a resident frame") as info:
         sim.checkpoint()
-    assert info.value.iteration == 7 and sim.iterations == 3
+    assert info.value.iteration == 10 and sim.iterations == 5
     assert_same_light(sim.light, kept)
     dyn.release()
     assert not sim.frame_resident

@@ -83,6 +83,11 @@ class Backend:
         self.resident: ResidentFrame | None = None
         """The resident frame that owns this backend's transmittance and emission now
         (:meth:`resident_frame`), or None: while one does, the scene is not edited here."""
+        self.frame_writes = 0
+        """How many times a resident frame wrote the transmittance or emission on the
+        device (made, objects, scratchpad, emission, released): what a replay cannot redo."""
+        self.frame_written_at = -1
+        """The iteration of the last of :attr:`frame_writes`."""
 
     # The interface -----------------------------------------------------------------
     def update_scene(self, scene: Scene) -> None:
@@ -133,6 +138,11 @@ class Backend:
         """Why this backend, in its configuration, has no resident frame: one line that
         names the configuration and the reason; None where it has one."""
         return "any configuration: it computes the frame on the host"
+
+    def note_frame_write(self) -> None:
+        """A resident frame wrote the transmittance or emission now (:attr:`frame_writes`)."""
+        self.frame_writes += 1
+        self.frame_written_at = self.iterations
 
     # Shared helpers ---------------------------------------------------------------
     @classmethod

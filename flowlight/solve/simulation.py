@@ -97,7 +97,6 @@ class Simulation:
         self.backend = cls(scene, self.config, options)
         self.scene = scene
         self._monitor = ConvergenceMonitor(window=4)  # (iteration, max residual, mean residual)
-        self._frame_since_checkpoint = False
         self._keep(0, np.zeros(scene.shape + (scene.channels,), self.config.storage_dtype))
 
     @property
@@ -124,14 +123,12 @@ class Simulation:
         """docs/bounce.md's frame of this simulation's scene kept on its backend
         (:meth:`flowlight.backends.base.Backend.resident_frame`), or None where it has
         none (:meth:`no_resident_frame`). While the frame lives it owns the device's
-        transmittance and emission: :meth:`set_scene` refuses, and an overflow found
-        after its frames is reported without a replay (its emission is not kept)."""
+        transmittance and emission: :meth:`set_scene` refuses, and an overflow is
+        replayed only where the frame wrote nothing after the checkpoint's iteration
+        (what it writes is not kept: :meth:`_refuse_replay`)."""
         if self.no_resident_frame() is not None:
             return None
-        frame = self.backend.resident_frame(self.scene, further_bounces=further_bounces, record_faces=record_faces)
-        if frame is not None:
-            self._frame_since_checkpoint = True
-        return frame
+        return self.backend.resident_frame(self.scene, further_bounces=further_bounces, record_faces=record_faces)
 
     @property
     def frame_resident(self) -> bool:
@@ -213,7 +210,7 @@ class Simulation:
         at the checkpoint."""
         self._checkpoint = (iteration, self._state(light) if state is None else state)
         self._edits = [(iteration, self.scene, self._directional())]
-        self._frame_since_checkpoint = self.frame_resident
+        self._frame_writes = self.backend.frame_writes  # a resident frame's writes until now
 
     def _bad(self, light: np.ndarray) -> tuple:
         """(state, bad): the checkpoint state of the light just read and where it is not
@@ -248,16 +245,16 @@ class Simulation:
         the lpv's directional injection since at the iteration it came), report it, and go
         back to the iteration before, under the scene now. A resident frame
         (:meth:`resident_frame`) writes the emission on the device each frame without an
-        edit: an overflow found after its frames is reported without a replay and the
-        simulation goes back to the checkpoint (:meth:`_refuse_replay`)."""
+        edit: where it wrote after the checkpoint's iteration the overflow is reported
+        without a replay, the simulation back at the checkpoint (:meth:`_refuse_replay`)."""
         state, bad = self._bad(light)
         if not bad.any():
             self._keep(self.iterations, light, state)
             return
         target = self.iterations
         iteration, good = self._checkpoint
-        if self._frame_since_checkpoint:
-            self._refuse_replay(iteration, target, bad)
+        if self.backend.frame_writes != self._frame_writes and self.backend.frame_written_at != iteration:
+            self._refuse_replay(iteration, target, bad)  # a frame wrote T or E after the checkpoint's iteration
         edits = list(self._edits)
         now = (self.scene, self._directional())
         backend = self.backend
@@ -296,9 +293,11 @@ class Simulation:
         )
 
     def _refuse_replay(self, iteration: int, target: int, bad: np.ndarray) -> None:
-        """An overflow after a resident frame's frames: the emission it wrote on the device
-        each frame is not kept, so no replay can find the first iteration under the right
-        emission. Back to the checkpoint, and say so."""
+        """An overflow after a resident frame wrote the transmittance or emission past the
+        checkpoint's iteration: what it wrote is not kept, so no replay can find the first
+        iteration under the right fields. Back to the checkpoint, and say so. (Writes at
+        the checkpoint's iteration itself, the next frame's, are what the device holds
+        now: a replay from there is exact.)"""
         cells = np.argwhere(bad.reshape(self.scene.shape + (-1,)).any(axis=-1))
         self._put_state(self._checkpoint[1])
         self.backend.iterations = iteration

@@ -480,12 +480,14 @@ class GLBackend(Backend):
         self._fields["emission"] = emission
         self._points_mode = False
         self.resident = frame
+        self.note_frame_write()
         self.scene = scene
         self._specialise(scene)
 
     def detach(self) -> None:
         """Back to the backend's own scene after a resident frame: uploaded again."""
         self.resident = None
+        self.note_frame_write()
         self._upload(self.scene, {"transmittance", "emission"})
 
     def light_view(self) -> "LightView":

@@ -168,6 +168,7 @@ class GLFrame(ResidentFrame):
         self.backend.restore_framebuffer(outer)
 
     def _run_objects(self) -> None:
+        self.backend.note_frame_write()
         p = self._p_objects
         p["Objects"].binding = 1
         self._objects.bind_to_uniform_block(1)
@@ -176,6 +177,7 @@ class GLFrame(ResidentFrame):
 
     def assemble(self) -> None:
         b = self.backend
+        b.note_frame_write()
         with self.ctx:
             p = self._p_emission
             fields = {"transmittance": self._transmittance, "scene_emission": self._scene_emission}

@@ -378,6 +378,7 @@ class OpenCLBackend(Backend):
             if buf is not None:
                 buf.release()
         self.resident = frame
+        self.note_frame_write()
         self._transmittance, self._emission = transmittance, emission
         self._emit_cells = self._emit_colours = None
         self._emit_count = 0

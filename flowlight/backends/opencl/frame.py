@@ -139,6 +139,7 @@ class OpenCLFrame(ResidentFrame):
             self._k_restore.set_args(self._emission, self._scene_emission, self._scratch_cells,
                                      np.int32(self._nscratch), np.int32(self._n))
             cl.enqueue_nd_range_kernel(self._queue, self._k_restore, (-(-self._nscratch // 64) * 64,), (64,))
+            self.backend.note_frame_write()
         self._scratch_cells = self._put(np.asarray(cells, np.int32), self._scratch_cells)
         self._scratch_colours = self._put(np.asarray(colours, np.float32), self._scratch_colours)
         self._nscratch = len(cells)
@@ -152,6 +153,7 @@ class OpenCLFrame(ResidentFrame):
         cl.enqueue_nd_range_kernel(self._queue, kernel, size, None, global_work_offset=offset)
 
     def _run_objects(self, region) -> None:
+        self.backend.note_frame_write()
         dummy = self.backend.dummy
         self._k_objects.set_args(self._base, self._transmittance, self._tau, self._objects or dummy,
                                  np.int32(self._nobjects), *self._dims)
@@ -159,6 +161,7 @@ class OpenCLFrame(ResidentFrame):
 
     def assemble(self) -> None:
         b = self.backend
+        b.note_frame_write()
         dummy = b.dummy
         light = b.light_buffer() if self.further_bounces else dummy
         if self._k_widen is not None:
