@@ -1,5 +1,6 @@
 """Driving an engine towards the steady state: ``Simulation`` (run, run_to, edits, the
-stopping rule) and multigrid cycles around any backend's own iteration.
+resident frame it owns), the stop rule once (``convergence.ConvergenceMonitor``) and
+multigrid cycles around any backend's own iteration.
 
 May import: :mod:`flowlight.model`, :mod:`flowlight.backends`.
 """
