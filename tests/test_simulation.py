@@ -248,3 +248,24 @@ def test_one_registry_keyed_by_model_and_engine():
         Simulation(scene, backend=lpv_numpy)  # an lpv engine for the flow
     with pytest.raises(FlowlightError, match="model: 'radiosity' is not one of flow, lpv"):
         Simulation(scene, model="radiosity")
+
+
+def test_a_simulation_is_what_the_light_layer_needs():
+    """:class:`flowlight.light.protocol.SimulationLike` lists what the light layer uses
+    of a simulation; a Simulation of either model has every member, and the light
+    layer's modules use no other (no ``sim.backend``)."""
+    import re
+    from pathlib import Path
+
+    from flowlight.light import protocol
+
+    needed = protocol.members()
+    assert {"scene", "config", "variant", "model", "light", "step", "resident_frame", "finish"} <= needed
+    scene = builtin_scene("room")
+    for model in ("flow", "lpv"):
+        with Simulation(scene, model=model) as sim:
+            assert all(hasattr(type(sim), name) or name in vars(sim) for name in needed), needed
+            assert sim.no_resident_frame() and sim.resident_frame() is None  # numpy: the host's frame
+    light = Path(protocol.__file__).parent
+    used = {m for path in light.glob("*.py") for m in re.findall(r"\bsim\.(\w+)", path.read_text(encoding="utf-8"))}
+    assert used <= needed, f"the light layer uses {sorted(used - needed)} of a simulation beyond its protocol"

@@ -9,7 +9,7 @@ are the simulation's own (:meth:`~flowlight.solve.Simulation.resident_frame`).
 
 from __future__ import annotations
 
-from typing import Protocol, runtime_checkable
+from typing import Protocol
 
 import numpy as np
 
@@ -17,7 +17,6 @@ from flowlight.model.scene import Scene
 from flowlight.solve.simulation import Model
 
 
-@runtime_checkable
 class SimulationLike(Protocol):
     """A scene's light on an engine, as the light layer drives and reads it."""
 
@@ -57,3 +56,8 @@ class SimulationLike(Protocol):
 
     def finish(self) -> None:
         """Wait for the queued work (for timing)."""
+
+
+def members(protocol=SimulationLike) -> set[str]:
+    """The names a protocol declares (its attributes, properties and methods)."""
+    return set(protocol.__annotations__) | {name for name in vars(protocol) if not name.startswith("_")}
