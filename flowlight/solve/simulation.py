@@ -183,12 +183,10 @@ class Simulation:
 
     @property
     def residual(self) -> float:
-        """The residual of the last step (0 before the first)."""
+        """The residual of the last step (0 before the first): a plain read, as :attr:`light`."""
         if not self.iterations:
             return 0.0
-        light = self.backend.read_light()
-        self._verify(light)
-        return relative_residual(light, self.backend.read_previous())
+        return relative_residual(self.light, self.backend.read_previous())
 
     # ------------------------------------------------------------------ overflow
     def _directional(self):
