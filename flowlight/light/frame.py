@@ -14,6 +14,7 @@ Layer: :mod:`flowlight.light`; imports :mod:`flowlight.model` and drives a
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -25,6 +26,7 @@ from flowlight.light.protocol import SimulationLike
 from flowlight.light.traversal import exposed_faces
 from flowlight.model.errors import FlowlightError
 from flowlight.model.scene import Scene
+from flowlight.solve.convergence import ConvergenceMonitor
 
 
 @dataclass
@@ -136,3 +138,29 @@ def lit_run(sim: SimulationLike, lights, run):
     lit = LitSimulation(sim, lights)
     lit.upload(*lit.frame_injection())
     return run(sim), lit
+
+
+def settle_further_bounces(sim: SimulationLike, lights, tolerance: float, max_frames: int = 200) -> LitSimulation:
+    """The lit run with further bounces: the walls cast the volume's light again each
+    frame, so the light is run frame by frame (4 x the grid's largest side iterations
+    each) until the estimated distance to the steady state is at most ``tolerance``
+    (:class:`~flowlight.solve.convergence.ConvergenceMonitor`, one entry a frame: its
+    change relative to the largest light). A FlowlightError says, with the estimate, when
+    ``max_frames`` frames do not get there. Returns the LitSimulation, as :func:`lit_run`."""
+    lit = LitSimulation(sim, lights, further_bounces=True)
+    iterations = max(sim.scene.shape) * 4
+    change = estimate = math.inf
+    monitor = ConvergenceMonitor(window=2)
+    for frame in range(max_frames):
+        before = sim.light
+        lit.frame(iterations)
+        after = sim.light
+        change = float(np.abs(after - before).max()) / max(float(np.abs(after).max()), 1e-30)
+        monitor.add(frame, change)
+        estimate = monitor.estimate()
+        if estimate <= tolerance:
+            return lit
+    raise FlowlightError(
+        f"point-light: the further bounces did not settle to tolerance {tolerance:g} in {max_frames} frames of {iterations} iterations: "
+        f"estimated error {estimate:.2e}, the last frame changed the light by {change:.2e} (relative)"
+    )

@@ -29,7 +29,7 @@ from flowlight.io.annotate import PICTURE_ATTRIBUTE, annotate, picture_box
 from flowlight.io.images import WALL_COLOUR, auto_exposure, tone_map, write_image
 from flowlight.io.scenefiles import load_scene
 from flowlight.light import fixedfunction
-from flowlight.light.frame import LitSimulation, lit_run
+from flowlight.light.frame import lit_run, settle_further_bounces
 from flowlight.light.lpv_sampling import lpv_lights, lpv_vertex_colours
 from flowlight.model.errors import FlowlightError
 from flowlight.model.lpv import constants
@@ -38,7 +38,6 @@ from flowlight.model.scene import Scene
 from flowlight.render.camera import Camera
 from flowlight.render.renderer import Renderer, default_renderer
 from flowlight.render.surfaces import OBJECT_ALBEDO, Surfaces, as_rgb, object_centre, object_lights, object_surfaces, outline_2d, static_vertex_colours, wall_surfaces
-from flowlight.solve.convergence import ConvergenceMonitor
 from flowlight.solve.simulation import Simulation
 
 MODES = ("pixel", "fixed-function")
@@ -110,24 +109,7 @@ def lit_volume(scene, lights, tolerance: float = 1e-3, further_bounces: bool = F
     sim = Simulation(scene, model=model)
     try:
         if further_bounces:
-            lit = LitSimulation(sim, lights, further_bounces=True)
-            iterations = max(scene.shape) * 4
-            change = estimate = math.inf
-            monitor = ConvergenceMonitor(window=2)  # one entry a frame: the change it made
-            for frame in range(max_frames):
-                before = sim.light
-                lit.frame(iterations)
-                after = sim.light
-                change = float(np.abs(after - before).max()) / max(float(np.abs(after).max()), 1e-30)
-                monitor.add(frame, change)
-                estimate = monitor.estimate()
-                if estimate <= tolerance:
-                    break
-            else:
-                raise FlowlightError(
-                    f"point-light: the further bounces did not settle to tolerance {tolerance:g} in {max_frames} frames of {iterations} iterations: "
-                    f"estimated error {estimate:.2e}, the last frame changed the light by {change:.2e} (relative)"
-                )
+            lit = settle_further_bounces(sim, lights, tolerance, max_frames)
         else:
             result, lit = lit_run(sim, lights, lambda sim: sim.run_to(tolerance))
             _check_settled(result, "point-light")

@@ -17,6 +17,7 @@ import time
 
 import numpy as np
 
+from flowlight.backends.models import MODELS as REGISTERED_MODELS
 from flowlight.backends.models import get_model
 from flowlight.io.builtins import cornell
 from flowlight.light.direct import PointLight, bounce_emission, direct_light
@@ -30,7 +31,7 @@ from flowlight.study.measures import RING_SAMPLES, convergence_error, fit_power,
 from flowlight.study.scenes import Profile, diagonal_gap_scene, open_field, shadow_scene, thin_wall_scene
 
 FACE_KERNEL = {2: 4, 3: 6}
-MODELS = ("flow", "lpv")
+MODELS = tuple(REGISTERED_MODELS)  # ("flow", "lpv"): the registry's
 BOUNCE_ROWS = MODELS + ("lpv isotropic faces",)
 """The one-bounce table's rows: each model, and the lpv with its lit faces isotropic (no
 directional part D): what the clamped-cosine lobes change."""
