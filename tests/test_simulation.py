@@ -116,7 +116,7 @@ def test_registry_says_a_backend_is_unavailable_when_its_package_is_missing(monk
     def missing(name):
         raise ModuleNotFoundError("No module named 'pyopencl'", name="pyopencl")
 
-    monkeypatch.delitem(backends._REGISTRY, "opencl", raising=False)
+    monkeypatch.delitem(backends._REGISTRY, ("flow", "opencl"), raising=False)
     monkeypatch.setattr(backends.importlib, "import_module", missing)
     with pytest.raises(BackendUnavailableError, match="needs the Python package 'pyopencl'"):
         backends.get_backend("opencl")
@@ -179,7 +179,7 @@ def test_an_overflow_after_an_edit_is_replayed_under_each_scene(backend):
     sim.edit(emission=bright)  # no light read back: the overflow comes later
     sim.step(10)
     with pytest.raises(LightOverflowError, match=r"at iteration 8: 1 cell\(s\) became Inf, the first at cell \(y=4, x=2\)") as info:
-        sim.light
+        sim.checkpoint()
     assert info.value.iteration == 8  # 5 steps of the faint scene and 3 of the bright one, not 3 of the bright
     assert sim.iterations == 7 and sim.backend.scene is sim.scene and sim.scene.emission[4, 2, 0] == np.float32(3e38)
     ref = get_backend("numpy")(scene, sim.config)
@@ -210,7 +210,7 @@ def test_an_lpv_overflow_is_replayed_under_each_directional_injection():
     sim.set_directional(directional)  # no light read back: the overflow comes later
     sim.step(10)
     with pytest.raises(LightOverflowError) as info:
-        sim.light
+        sim.checkpoint()
     ref = Simulation(scene, model="lpv")
     ref.step(5)
     ref.set_directional(directional)
@@ -227,3 +227,45 @@ def test_an_lpv_overflow_is_replayed_under_each_directional_injection():
     keep.set_directional(directional)
     keep.backend.step(found - 1 - 5)
     assert np.array_equal(sim.coefficients, keep.backend.read_coefficients()), "the coefficients, not an isotropic guess"
+
+
+def test_one_registry_keyed_by_model_and_engine():
+    """The flow's and the lpv's engines live in one registry, ``(model, engine)``; each
+    model is one object that picks its own engines and refuses another model's."""
+    from flowlight import backends
+    from flowlight.backends.lpv.base import LpvBackend
+    from flowlight.backends.models import MODELS, get_model
+
+    assert set(MODELS) == {"flow", "lpv"}
+    pairs = backends.available()
+    assert ("flow", "numpy") in pairs and ("lpv", "numpy") in pairs
+    lpv_numpy = backends.get_backend("numpy", model="lpv")
+    assert issubclass(lpv_numpy, LpvBackend) and lpv_numpy is not backends.get_backend("numpy")
+    assert get_model("lpv").available() == [name for model, name in pairs if model == "lpv"]
+    scene = builtin_scene("room")
+    assert Simulation(scene, backend=lpv_numpy, model="lpv").variant is get_model("lpv")
+    with pytest.raises(FlowlightError, match="is not a backend name .* or a Backend class"):
+        Simulation(scene, backend=lpv_numpy)  # an lpv engine for the flow
+    with pytest.raises(FlowlightError, match="model: 'radiosity' is not one of flow, lpv"):
+        Simulation(scene, model="radiosity")
+
+
+def test_a_simulation_is_what_the_light_layer_needs():
+    """:class:`flowlight.light.protocol.SimulationLike` lists what the light layer uses
+    of a simulation; a Simulation of either model has every member, and the light
+    layer's modules use no other (no ``sim.backend``)."""
+    import re
+    from pathlib import Path
+
+    from flowlight.light import protocol
+
+    needed = protocol.members()
+    assert {"scene", "config", "variant", "model", "light", "step", "resident_frame", "finish"} <= needed
+    scene = builtin_scene("room")
+    for model in ("flow", "lpv"):
+        with Simulation(scene, model=model) as sim:
+            assert all(hasattr(type(sim), name) or name in vars(sim) for name in needed), needed
+            assert sim.no_resident_frame() and sim.resident_frame() is None  # numpy: the host's frame
+    light = Path(protocol.__file__).parent
+    used = {m for path in light.glob("*.py") for m in re.findall(r"\bsim\.(\w+)", path.read_text(encoding="utf-8"))}
+    assert used <= needed, f"the light layer uses {sorted(used - needed)} of a simulation beyond its protocol"
