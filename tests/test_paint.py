@@ -8,9 +8,9 @@ never red."""
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
-import select
 import signal
 import subprocess
 import sys
@@ -20,36 +20,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from flowlight.apps.paint import Painting, PaintSession, Settings, lamp_colour, load_script, read_intensity
+from display import DEADLINE, wait_for
+from flowlight.apps.paint import Painting, PaintSession, PaintWindow, Settings, add_arguments, lamp_colour, load_script, read_intensity
+from flowlight.apps.paint.session import SHORTCUTS
 from flowlight.io.images import read_image
 from flowlight.model.errors import FlowlightError
 
 WINDOW = "960x600"
 BLANK = (64, 96)  # the empty canvas, (ny, nx)
-DEADLINE = 120.0
-"""Seconds to wait for the window to report something: generous, so that a loaded
-machine is slow, not red; a window that never reports it fails at the deadline."""
+SCREEN = (1920, 1080)  # the private display's size (tests/display.py)
 
 
-# --------------------------------------------------------------------------- fixtures
-@pytest.fixture(scope="module")
-def display():
-    """A private Xvfb server for this module's windows; Xvfb picks a free display
-    number itself (-displayfd), so parallel runs on one machine never collide."""
-    read, write = os.pipe()
-    server = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-screen", "0", "1920x1080x24", "-nolisten", "tcp"],
-                              pass_fds=(write,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    os.close(write)
-    with os.fdopen(read) as pipe:  # Xvfb writes its number once it accepts connections
-        number = pipe.readline().strip() if select.select([pipe], [], [], DEADLINE)[0] else ""
-    if not number:
-        server.kill()
-        raise RuntimeError("Xvfb did not start")
-    yield f":{number}"
-    server.terminate()
-    server.wait(timeout=DEADLINE)
-
-
+# --------------------------------------------------------------------------- helpers (the display fixture and wait_for: tests/display.py)
 def _env(display, state: Path) -> dict:
     env = dict(os.environ, DISPLAY=display, FLOWLIGHT_STATE_DIR=str(state))
     env["PYTHONPATH"] = str(Path(__file__).resolve().parents[1]) + os.pathsep + env.get("PYTHONPATH", "")
@@ -60,8 +42,9 @@ def _command(*args) -> list[str]:
     return [sys.executable, "-m", "flowlight.apps.paint", "--size", WINDOW, "--backend", "numpy", "--report", *map(str, args)]
 
 
-def run_paint(display, tmp_path, *args, script=None, timeout=DEADLINE, every=False):
-    """Run the window to its end; its exit report (the last --report line), or with
+def run_paint(display, tmp_path, *args, script=None, timeout=DEADLINE, every=False, status=0, stderr=None):
+    """Run the window to its end (exit ``status``; its stderr's lines appended to the
+    list ``stderr`` where given); its exit report (the last --report line), or with
     ``every`` all its reports (the ready line at the third frame, then the exit)."""
     if script is not None:
         path = tmp_path / f"script-{time.monotonic_ns()}.json"
@@ -74,7 +57,9 @@ def run_paint(display, tmp_path, *args, script=None, timeout=DEADLINE, every=Fal
             del command[i:i + 2]
     done = subprocess.run(command, env=_env(display, tmp_path / "state"), capture_output=True, text=True,
                           timeout=timeout, cwd=tmp_path)
-    assert done.returncode == 0, done.stderr[-3000:]
+    assert done.returncode == status, done.stderr[-3000:]
+    if stderr is not None:
+        stderr.extend(done.stderr.splitlines())
     reports = [json.loads(line) for line in done.stdout.splitlines() if line.startswith("{")]
     assert reports and reports[-1]["event"] == "exit", done.stdout
     return reports if every else reports[-1]
@@ -89,22 +74,6 @@ def pixel_of(shot: np.ndarray, rect, shape, x: float, y: float) -> np.ndarray:
 
 def legend(path) -> np.ndarray:
     return np.round(read_image(path)[..., :3] * 255).astype(np.uint8)
-
-
-def wait_for(proc, state_file: Path, what: str, holds) -> dict:
-    """The window's ``--state`` once ``holds(state)`` is true; fails, saying what was
-    awaited and the last state seen, if the window exits first or :data:`DEADLINE` passes."""
-    deadline, state = time.monotonic() + DEADLINE, None
-    while True:
-        try:
-            state = json.loads(state_file.read_text(encoding="utf-8"))  # replaced atomically, never half written
-        except FileNotFoundError:
-            pass
-        if state is not None and holds(state):
-            return state
-        assert proc.poll() is None, f"the window exited ({proc.returncode}) before {what}; last state {state}"
-        assert time.monotonic() < deadline, f"no {what} within {DEADLINE:g} s; last state {state}"
-        time.sleep(0.02)  # the polling interval, not a guess at how long the window takes
 
 
 # --------------------------------------------------------------------------- window-free
@@ -190,6 +159,61 @@ def test_a_full_disk_keeps_the_previous_good_autosave(tmp_path, monkeypatch):
         assert fs.names() == ["autosave.png"], fs.names()  # no temporary file left behind
     finally:
         fs.close()
+
+
+def test_fullscreen_option_is_the_windows_starting_state():
+    """``--fullscreen`` starts the window full screen, as it says (the window reports
+    it, and F11 goes back from there); without it the window starts as a window."""
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    for argv, full in ((["--fullscreen"], True), ([], False)):
+        assert PaintWindow(None, parser.parse_args(argv)).fullscreen is full, argv
+
+
+def test_every_shortcut_is_one_row_a_key_and_an_action():
+    """Each window's shortcut table is all there is of a key: every name a row lists
+    has a physical key, and a session method or the window's own action (Esc, F11,
+    F12); the modifiers pick the name as the windows always did."""
+    from imgui_bundle import imgui
+
+    from flowlight.apps import shortcuts
+    from flowlight.apps.view.session import SHORTCUTS as VIEW_SHORTCUTS, ViewSession
+
+    for table, session in ((SHORTCUTS, PaintSession), (VIEW_SHORTCUTS, ViewSession)):
+        names = [name for row in table for name in row.names]
+        assert len(names) == len(set(names)), names
+        for row in table:
+            for name in row.names:
+                assert shortcuts.physical_key(imgui.Key, shortcuts.base_name(name)), name
+                assert callable(getattr(session, row.do, None)) if row.do else name in ("esc", "f11", "f12"), (row, name)
+    paint = {n for row in SHORTCUTS for n in row.names}
+    assert [shortcuts.resolve(paint, "z", ctrl, shift) for ctrl, shift in ((1, 1), (1, 0), (0, 0))] == ["ctrl+shift+z", "ctrl+z", ""]
+    assert (shortcuts.resolve(paint, "s", True, True), shortcuts.resolve(paint, "w", True, False), shortcuts.resolve(paint, "w", False, True)) == ("ctrl+s", "", "w")
+    session = PaintSession(Painting.blank((8, 8)))
+    assert session.press("k") == "k" and session.settings.kernel == 8 and session.press("z") == ""
+
+
+def test_the_state_file_never_follows_a_link_nor_leaves_a_part(tmp_path, monkeypatch):
+    """``--state``'s writer makes its temporary file exclusively under a name of its
+    own (a link at ``FILE.part``, in a shared folder, is never written through) and
+    removes it where the write fails (a full disk leaves nothing behind)."""
+    import errno
+
+    from flowlight.apps import scripts
+
+    victim, state = tmp_path / "victim.txt", tmp_path / "window.json"
+    victim.write_text("keep me")
+    (tmp_path / "window.json.part").symlink_to(victim)
+    assert scripts.write_state(state, {"frame": 1}) is None
+    assert victim.read_text() == "keep me" and json.loads(state.read_text()) == {"frame": 1}
+
+    def full(*_):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(scripts.os, "replace", full)
+    assert scripts.write_state(state, {"frame": 2}) == f"{state}: No space left on device"
+    assert json.loads(state.read_text()) == {"frame": 1}
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["victim.txt", "window.json", "window.json.part"]
 
 
 def test_bad_script_is_one_clear_error(tmp_path):
@@ -281,8 +305,16 @@ def test_save_and_load_round_trip_exactly(display, tmp_path):
         {"save": str(first)},
     ]
     run_paint(display, tmp_path, "empty", script=script)
-    second = tmp_path / "second.png"
-    report = run_paint(display, tmp_path, first, script=[{"save": str(second)}])
+    second, missing = tmp_path / "second.png", tmp_path / "no-such-folder"
+    # the writes asked for that fail (a save, a screenshot, the state file into a missing
+    # folder): each says so on stderr, once, and the window ends with status 2
+    script = [{"save": str(second)}, {"save": str(missing / "a.png")}, {"screenshot": str(missing / "b.png")}, {"wait": 2}]
+    lines = []
+    report = run_paint(display, tmp_path, first, "--state", missing / "state.json", script=script, status=2, stderr=lines)
+    assert [line.split(":")[2].strip() for line in lines[:-1]] == ["state file failed", "save failed", "screenshot failed"], lines
+    assert all(line.startswith("flowlight: warning: ") for line in lines[:-1]), lines
+    assert lines[-1] == f"flowlight paint: error: paint: 3 writes failed, the first: state file failed: {missing / 'state.json'}: No such file or directory", lines
+    assert not list(tmp_path.glob("*.part")) and not list(tmp_path.glob(".*.part"))
     assert report["restored"] is None  # a scene was named: the first run's autosave is not restored
     a, b = legend(first), legend(second)
     assert a.shape == BLANK + (3,) and np.array_equal(a, b)
@@ -321,12 +353,13 @@ def test_killed_session_restores_the_autosave(display, tmp_path):
 
 
 def test_real_mouse_and_keys(display, tmp_path):
-    """A drag with the real X mouse paints a wall; the real Ctrl+Z takes it away again,
+    """A drag with the real X mouse paints a wall; the real Ctrl+Z takes it away again;
+    the real F11 fills the screen, the canvas drawn where it is laid out at that size;
     and Escape quits, keeping the painting. Every step waits until the window reports
     that a frame has seen it."""
-    state, state_file = tmp_path / "state", tmp_path / "window.json"
+    state, state_file, shot = tmp_path / "state", tmp_path / "window.json", tmp_path / "full.png"
     env = _env(display, state)
-    proc = subprocess.Popen(_command("empty", "--state", state_file), env=env, cwd=tmp_path,
+    proc = subprocess.Popen(_command("empty", "--state", state_file, "--screenshot", shot), env=env, cwd=tmp_path,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
     def xdo(*args):
@@ -375,35 +408,21 @@ def test_real_mouse_and_keys(display, tmp_path):
         assert (undone["undo"], undone["redo"]) == (0, 1), f"Ctrl+Z did nothing: {undone}"
         assert undone["checksum"] == Painting.blank(BLANK).checksum()
         assert (legend(autosave) == 255).all()
+        assert not undone["fullscreen"] and undone["window"] == [960.0, 600.0], undone
+        xdo("key", "F11")
+        full = report("the screen filled", lambda s: s["fullscreen"] and s["window"] == [float(v) for v in SCREEN])
         xdo("key", "Escape")
         assert proc.wait(timeout=DEADLINE) == 0
         assert (legend(autosave) == 255).all()  # the exit's autosave keeps the painting as shown
+        picture = read_image(shot)
+        assert picture.shape[:2] == SCREEN[::-1], f"the screenshot is {picture.shape[1]}x{picture.shape[0]}, not the screen"
+        x, y, w, h = full["canvas"][0]
+        assert w > 1.5 * undone["canvas"][0][2] and (picture[int(y + h / 2), int(x + w / 2)] == 0).all()  # the dark canvas, at its place
+        assert np.abs(picture[int(y + h / 2), int(x + w) + 8] - CLEAR).max() < 2 / 255  # beside it, the background
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
-
-
-def test_gl_backend_on_the_window_context(display, tmp_path):
-    """The same single code path with the light computed on the window's own context."""
-    script = [
-        {"set": {"iterations_per_frame": 128}},
-        {"stroke": [[48, -2], [48, 66]], "tool": "wall", "size": 1.5},
-        {"stroke": [[20, 30]], "tool": "light", "size": 1.5},
-        {"wait": 10},
-        {"screenshot": str(tmp_path / "gl.png")},
-    ]
-    path = tmp_path / "gl.json"
-    path.write_text(json.dumps(script))
-    cmd = [a if a != "numpy" else "gl" for a in _command("empty", "--script", path)]
-    done = subprocess.run(cmd, env=_env(display, tmp_path / "state"), capture_output=True, text=True, timeout=DEADLINE, cwd=tmp_path)
-    assert done.returncode == 0, done.stderr[-3000:]
-    report = json.loads(done.stdout.splitlines()[-1])
-    assert report["backend"] == "gl" and report["message"] == ""
-    shot = read_image(tmp_path / "gl.png")
-    rect = report["screenshots"][str(tmp_path / "gl.png")][0]
-    assert pixel_of(shot, rect, BLANK, 30, 31).max() > 0.2
-    assert pixel_of(shot, rect, BLANK, 60, 31).max() == 0.0
 
 
 def test_no_display_is_one_clear_line(tmp_path):
@@ -497,11 +516,19 @@ def test_panel_fits_and_text_is_readable(projector):
 
 
 # --------------------------------------------------------------------------- the GL display
+CLOSED_BOX = ([[4, 4], [16, 4]], [[16, 4], [16, 16]], [[16, 16], [4, 16]], [[4, 16], [4, 4]])
+"""Solid walls round cells 6 to 14 by 6 to 14, in the lamp's room: no light gets in."""
+
+
 def _gl_light_run(display, tmp_path, mode):
+    """The GL backend on the window's own context, the light drawn ``mode`` (auto: from
+    its textures; readback): a lamp left of a wall that lets 30% through, and a closed
+    box of solid walls beside it."""
     script = [
         {"set": {"iterations_per_frame": 32, "auto_exposure": False, "exposure": -1.0}},
         {"stroke": [[48, -2], [48, 66]], "tool": "wall", "size": 1.5, "occlusion": 0.7},
         {"stroke": [[20, 30]], "tool": "light", "size": 1.5},
+        *({"stroke": side, "tool": "wall", "size": 1.5, "occlusion": 1.0} for side in CLOSED_BOX),
         {"wait": 40},
         {"screenshot": str(tmp_path / f"{mode}.png")},
     ]
@@ -514,7 +541,9 @@ def test_gl_display_reads_nothing_back_per_frame(display, tmp_path):
     """With the GL backend on the window's context, every frame draws the light straight
     from the backend's textures: after the edits, the light is read back only for the
     residual plot (every RESIDUAL_EVERY frames), never to draw it; the picture is the one
-    the read-back path draws, pixel for pixel."""
+    the read-back path draws, pixel for pixel: lit beside the lamp, through the wall
+    that lets light through, and dark in the closed box (the light computed on the
+    window's own context, as the numpy path computes it on the host)."""
     from flowlight.apps.paint.session import RESIDUAL_EVERY
 
     ready, done = _gl_light_run(display, tmp_path, "auto")
@@ -538,3 +567,4 @@ def test_gl_display_reads_nothing_back_per_frame(display, tmp_path):
                               f"{np.argwhere(differ)[0]}: {a[differ][0]} drawn direct, {b[differ][0]} read back")
     lit = pixel_of(direct, rect, BLANK, 30, 31)
     assert lit.max() > 0.2 and pixel_of(direct, rect, BLANK, 60, 31).max() > 0, "the light did not reach the picture"
+    assert pixel_of(direct, rect, BLANK, 10, 10).max() == 0.0, "light inside the closed box of solid walls"

@@ -62,8 +62,15 @@ class Backend:
 
     name: ClassVar[str] = ""
     """The registry name: ``get_backend(name)`` returns the class."""
+    model: ClassVar[str] = "flow"
+    """The model it computes (:mod:`flowlight.backends.models`): the registry's key is ``(model, name)``."""
+    options_type: ClassVar[type | None] = None
+    """Its options dataclass: ``options=None`` makes its defaults, anything else of
+    another type is refused (``type(None)``: it takes none). None: the subclass checks."""
 
     def __init__(self, scene: Scene, config: FlowConfig, options=None):
+        if self.options_type is not None:
+            options = self._checked_options(options)
         if config.dims != scene.dims or config.channels != scene.channels:
             raise FlowlightError(
                 f"config: made for a {config.dims}D {config.channels}-channel scene, "
@@ -73,6 +80,14 @@ class Backend:
         self.config = config
         self.options = options
         self.iterations = 0
+        self.resident: ResidentFrame | None = None
+        """The resident frame that owns this backend's transmittance and emission now
+        (:meth:`resident_frame`), or None: while one does, the scene is not edited here."""
+        self.frame_writes = 0
+        """How many times a resident frame wrote the transmittance or emission on the
+        device (made, objects, scratchpad, emission, released): what a replay cannot redo."""
+        self.frame_written_at = -1
+        """The iteration of the last of :attr:`frame_writes`."""
 
     # The interface -----------------------------------------------------------------
     def update_scene(self, scene: Scene) -> None:
@@ -124,7 +139,36 @@ class Backend:
         names the configuration and the reason; None where it has one."""
         return "any configuration: it computes the frame on the host"
 
+    def note_frame_write(self) -> None:
+        """A resident frame wrote the transmittance or emission now (:attr:`frame_writes`)."""
+        self.frame_writes += 1
+        self.frame_written_at = self.iterations
+
     # Shared helpers ---------------------------------------------------------------
+    @classmethod
+    def _checked_options(cls, options):
+        """``options``, or the defaults of :attr:`options_type` for None; another type refused."""
+        label = f"{cls.model} {cls.name}"
+        if cls.options_type is type(None):
+            if options is not None:
+                raise FlowlightError(f"options: the {label} backend takes none")
+            return None
+        if options is None:
+            return cls.options_type()
+        if not isinstance(options, cls.options_type):
+            raise FlowlightError(f"options: the {label} backend takes {cls.options_type.__name__}, not {type(options).__name__}")
+        return options
+
+    def _refuse_while_resident(self, what: str = "scene") -> None:
+        """A FlowlightError while a resident frame owns the transmittance and emission."""
+        if self.resident is not None:
+            if what == "resident_frame":
+                raise FlowlightError("resident_frame: this backend has one already; release it first")
+            raise FlowlightError(
+                f"{what}: a resident frame owns this backend's transmittance and emission; "
+                "move lights and objects through it, or release it first"
+            )
+
     def residual(self) -> float:
         """The residual of the last step (0 before the first)."""
         return relative_residual(self.read_light(), self.read_previous())
@@ -221,3 +265,4 @@ class ResidentFrame:
 
     def release(self) -> None:
         """Free the device memory; the backend gets its own scene back."""
+

@@ -60,11 +60,9 @@ class NumpyBackend(Backend):
     """The reference backend, on the CPU with numpy."""
 
     name = "numpy"
+    options_type = NumpyOptions
 
     def __init__(self, scene: Scene, config: FlowConfig, options=None):
-        options = NumpyOptions() if options is None else options
-        if not isinstance(options, NumpyOptions):
-            raise FlowlightError(f"options: the numpy backend takes NumpyOptions, not {type(options).__name__}")
         super().__init__(scene, config, options)
         dtype = config.compute_dtype
         grid = scene.shape

@@ -17,11 +17,13 @@ import time
 
 import numpy as np
 
+from flowlight.backends.models import MODELS as REGISTERED_MODELS
+from flowlight.backends.models import get_model
 from flowlight.io.builtins import cornell
 from flowlight.light.direct import PointLight, bounce_emission, direct_light
 from flowlight.light.physical import bounce_fluence, fluence
 from flowlight.light.traversal import exposed_faces
-from flowlight.model.lpv import LpvConfig, constants, directional_from_faces, lpv_steady_state
+from flowlight.model.lpv import directional_from_faces
 from flowlight.model.steady import steady_state
 from flowlight.solve.simulation import Simulation
 from flowlight.study.formatting import md_table, num
@@ -29,7 +31,7 @@ from flowlight.study.measures import RING_SAMPLES, convergence_error, fit_power,
 from flowlight.study.scenes import Profile, diagonal_gap_scene, open_field, shadow_scene, thin_wall_scene
 
 FACE_KERNEL = {2: 4, 3: 6}
-MODELS = ("flow", "lpv")
+MODELS = tuple(REGISTERED_MODELS)  # ("flow", "lpv"): the registry's
 BOUNCE_ROWS = MODELS + ("lpv isotropic faces",)
 """The one-bounce table's rows: each model, and the lpv with its lit faces isotropic (no
 directional part D): what the clamped-cosine lobes change."""
@@ -37,15 +39,12 @@ directional part D): what the clamped-cosine lobes change."""
 
 def lpv_light(scene, directional=None) -> np.ndarray:
     """The lpv's exact steady-state light (mean intensity Y0 v0), grid + (C,), float64."""
-    v = lpv_steady_state(scene, LpvConfig(scene.dims, scene.channels), directional)
-    return np.moveaxis(constants(scene.dims)["Y0"] * v[:, 0], 0, -1)
+    return get_model("lpv").steady_light(scene, directional=directional)
 
 
 def steady(scene, model: str, kernel: int | None = None) -> np.ndarray:
     """The steady state of ``model`` (the flow with ``kernel``, face neighbours by default)."""
-    if model == "lpv":
-        return lpv_light(scene)
-    return steady_state(scene, kernel=kernel or FACE_KERNEL[scene.dims])
+    return get_model(model).steady_light(scene, kernel=kernel or FACE_KERNEL[scene.dims])
 
 
 def cornell_one_bounce(n: int, face_samples: int = 1) -> dict:
@@ -77,7 +76,7 @@ def bounce_light(case: dict, model: str, tolerance: float = 1e-4, lobes: bool = 
     start = time.perf_counter()
     emission = bounce_emission(scene, faces, case["received"])
     with Simulation(scene.replace(emission=emission.astype(np.float32)), model=model) as sim:
-        if model == "lpv" and lobes:
+        if sim.variant.directional and lobes:
             albedo = scene.albedo.reshape(scene.cells, scene.channels).astype(np.float64)
             b = albedo[faces.solid] * case["received"]
             sim.set_directional(directional_from_faces(scene.shape, scene.channels, faces.open, faces.normals, b))
@@ -172,7 +171,7 @@ def markdown_lpv_models(data: dict, profile: Profile) -> str:
     for dims in (2, 3):
         for model in MODELS:
             case = data[f"shadow-{dims}d-{model}"]
-            label = f"flow k{FACE_KERNEL[dims]}" if model == "flow" else "lpv"
+            label = {"flow": f"flow k{FACE_KERNEL[dims]}"}.get(model, model)  # the flow's kernel named
             rows.append([f"{dims}D", label, num(case["l2"]), num(case["max"]), num(case["shadow_light"])])
     aniso_tables, falloff_rows = [], []
     for dims in (2, 3):

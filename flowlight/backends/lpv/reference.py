@@ -23,10 +23,9 @@ class NumpyLpvBackend(LpvBackend):
     """The LPV reference backend, on the CPU with numpy."""
 
     name = "numpy"
+    options_type = type(None)
 
     def __init__(self, scene: Scene, config: LpvConfig, options=None):
-        if options is not None:
-            raise FlowlightError("options: the numpy lpv backend takes none")
         super().__init__(scene, config, options)
         dtype = config.compute_dtype
         grid = scene.shape
