@@ -19,15 +19,9 @@ import pytest
 from flowlight.io.builtins import BUILTINS
 from flowlight.io.images import read_image, write_image
 from flowlight.model.errors import FlowlightError
+from helpers import flowlight
 
 ROOT = Path(__file__).resolve().parent.parent
-
-
-def flowlight(*args, cwd=None, env=None):
-    return subprocess.run(
-        [sys.executable, "-m", "flowlight", *map(str, args)], capture_output=True, text=True, cwd=cwd,
-        env=dict(os.environ, **(env or {})),
-    )
 
 
 def one_line(done) -> str:

@@ -12,14 +12,8 @@ import pytest
 
 import naive
 from conftest import assert_same_light
+from helpers import flowlight
 from flowlight.io.images import write_image
-
-
-def flowlight(*args, cwd=None, env=None):
-    full_env = dict(os.environ, **(env or {}))
-    return subprocess.run(
-        [sys.executable, "-m", "flowlight", *map(str, args)], capture_output=True, text=True, cwd=cwd, env=full_env
-    )
 
 
 @pytest.fixture(scope="module")

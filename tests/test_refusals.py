@@ -16,22 +16,16 @@ import pytest
 
 from flowlight import FlowlightError, Scene, Simulation
 from flowlight.io.images import write_image
+from helpers import flowlight as run_flowlight
 
 MAX_PAGES = 4096  # the documented limit (flowlight.io.images.MAX_PAGES, docs/scenes.md)
 PEAK_BOUND = 400 * 2**20  # bytes of resident memory: the interpreter, numpy, OpenImageIO and a small margin
 
 
 def run_child(args, env=None, timeout=60, cwd=None):
-    """flowlight in a child process: (exit status, stdout, stderr, peak resident bytes)."""
-    full_env = dict(os.environ, **(env or {}))
-    proc = subprocess.Popen([sys.executable, "-m", "flowlight", *map(str, args)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=full_env, cwd=cwd)
-    try:
-        stdout, stderr = proc.communicate(timeout=timeout)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.communicate()
-        pytest.fail(f"flowlight {' '.join(map(str, args))} did not finish in {timeout} s (a hang)")
-    return proc.returncode, stdout, stderr
+    """flowlight in a child process: (exit status, stdout, stderr); a hang fails the test."""
+    done = run_flowlight(*args, env=env, timeout=timeout, cwd=cwd)
+    return done.returncode, done.stdout, done.stderr
 
 
 def peak_of(args, env=None, timeout=120):

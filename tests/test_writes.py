@@ -19,17 +19,10 @@ import pytest
 
 from flowlight import FlowlightError, Scene, save_light, save_scene
 from flowlight.io.images import read_image, write_image
+from helpers import flowlight
 from smallfs import SmallFS
 
 HERE = Path(__file__).parent
-
-
-def flowlight(*args, preexec=None, timeout=120):
-    env = dict(os.environ)
-    return subprocess.run(
-        [sys.executable, "-m", "flowlight", *map(str, args)], capture_output=True, text=True, env=env,
-        preexec_fn=preexec, timeout=timeout,
-    )
 
 
 def one_error_line(done, *expected):
