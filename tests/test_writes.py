@@ -188,13 +188,16 @@ def interrupted_run(tmp_path, fsync_call, signum):
     return proc.returncode, line + stdout, stderr, out, png
 
 
+FSYNC_CALLS = 3
+"""The fsync calls of ``flowlight run --out light.npy --png light.png``: each file's
+temporary before its rename, then the folder after both renames."""
+
+
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
-@pytest.mark.parametrize("fsync_call", [1, 2, 3, 4])
+@pytest.mark.parametrize("fsync_call", range(1, FSYNC_CALLS + 1))
 def test_an_interrupt_tells_the_truth_and_leaves_no_temporary(tmp_path, signum, fsync_call):
     code, stdout, stderr, out, png = interrupted_run(tmp_path, fsync_call, signum)
-    if not stdout.startswith("fsync"):  # fewer fsync calls than this: the run finished
-        assert code == 0, stderr
-        return
+    assert stdout.startswith("fsync"), f"the run made fewer than {fsync_call} fsync calls: nothing was interrupted (exit {code})"
     assert code == 128 + signum, (code, stderr)
     lines = stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in stderr, stderr
