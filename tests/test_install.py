@@ -125,3 +125,20 @@ def test_environment_is_pillow_free():
 
 def test_version_matches_metadata():
     assert importlib.metadata.version("flowlight") == flowlight.__version__
+
+
+HARD = ("pyopencl", "moderngl", "OpenImageIO", "numpy")
+"""Hard dependencies (pyproject.toml's ``dependencies``): a broken install of one must
+fail the tests that need it, never skip them."""
+SKIP_ON_IMPORT = re.compile(r"""importorskip\(\s*(?:modname\s*=\s*)?["'](\w+)""")
+
+
+def test_no_test_skips_on_a_hard_dependency():
+    found = [
+        f"{path.relative_to(ROOT)}:{number}: importorskip({match.group(1)!r})"
+        for path in sorted((ROOT / "tests").rglob("*.py"))
+        for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1)
+        for match in SKIP_ON_IMPORT.finditer(line)
+        if match.group(1) in HARD
+    ]
+    assert not found, "a hard dependency is imported, not skipped on:\n" + "\n".join(found)

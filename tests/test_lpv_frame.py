@@ -108,7 +108,6 @@ def test_dynamic_simulation_takes_the_host_path_for_lpv():
 def test_lit_frame_on_opencl_matches_numpy(further, cl_context, float_atol):
     """The lit lpv frame on OpenCL against the numpy reference, bit for bit (DESIGN.md's
     tolerance): the injection is the host's, the iterations the contract's."""
-    pytest.importorskip("pyopencl")
     from flowlight.backends.opencl import OpenCLOptions
 
     scene, lights = room(3, n=10), lights_for(3, n=10)

@@ -3,9 +3,8 @@ the numpy reference, bit for bit in float32 (2^-120 where subnormals flush)."""
 
 from __future__ import annotations
 
+import moderngl  # noqa: F401  a hard dependency: a broken install fails here, never skips
 import pytest
-
-pytest.importorskip("moderngl")
 
 import flowlight as fl
 from flowlight.backends.lpv import get_lpv_backend

@@ -5,9 +5,8 @@ flushes subnormals)."""
 from __future__ import annotations
 
 import numpy as np
+import pyopencl  # noqa: F401  a hard dependency: a broken install fails here, never skips
 import pytest
-
-pytest.importorskip("pyopencl")
 
 import flowlight as fl
 from flowlight.backends.lpv import get_lpv_backend
