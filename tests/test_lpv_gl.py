@@ -1,5 +1,6 @@
-"""The LPV in GLSL (Mesa llvmpipe through EGL in CI) against the conformance vectors and
-the numpy reference, bit for bit in float32 (2^-120 where subnormals flush)."""
+"""The LPV in GLSL (Mesa llvmpipe through EGL in CI) against the numpy reference, bit for
+bit in float32 (2^-120 where subnormals flush); its conformance vectors are
+tests/test_conformance.py's."""
 
 from __future__ import annotations
 
@@ -7,15 +8,11 @@ import moderngl  # noqa: F401  a hard dependency: a broken install fails here, n
 import pytest
 
 import flowlight as fl
-from flowlight.backends.lpv import get_lpv_backend
 from flowlight.backends.lpv.gl import GLLpvOptions
 from flowlight.model.compare import SUBNORMAL_SLACK
 
 from conftest import assert_same_light
-from lpv_vectors import case_id, load_lpv_cases, lpv_config
 from test_lpv_reference import shadow_scene
-
-CASES = load_lpv_cases()
 
 
 @pytest.fixture
@@ -23,16 +20,6 @@ def gl(gl_context):
     assert gl_context.error == "GL_NO_ERROR"
     yield gl_context
     assert gl_context.error == "GL_NO_ERROR"
-
-
-@pytest.mark.parametrize("case,scene,directional,expected", CASES, ids=[case_id(c[0]) for c in CASES])
-def test_gl_reproduces_lpv_vector(case, scene, directional, expected, gl):
-    backend = get_lpv_backend("gl")(scene, lpv_config(case, scene), GLLpvOptions(context=gl))
-    if directional is not None:
-        backend.set_directional(directional)
-    backend.step(case["iterations"])
-    assert_same_light(backend.read_coefficients(), expected, atol=SUBNORMAL_SLACK, context=case_id(case))
-    backend.release()
 
 
 @pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])

@@ -1,6 +1,6 @@
-"""The LPV on OpenCL (PoCL's CPU device in CI) against the conformance vectors and the
-numpy reference, bit for bit in float32 (DESIGN.md's tolerance: 2^-120 where the device
-flushes subnormals)."""
+"""The LPV on OpenCL (PoCL's CPU device in CI) against the numpy reference, bit for bit in
+float32 (DESIGN.md's tolerance: 2^-120 where the device flushes subnormals); its
+conformance vectors are tests/test_conformance.py's."""
 
 from __future__ import annotations
 
@@ -9,24 +9,10 @@ import pyopencl  # noqa: F401  a hard dependency: a broken install fails here, n
 import pytest
 
 import flowlight as fl
-from flowlight.backends.lpv import get_lpv_backend
 from flowlight.backends.opencl import OpenCLOptions
 
 from conftest import assert_same_light
-from lpv_vectors import case_id, load_lpv_cases, lpv_config
 from test_lpv_reference import shadow_scene
-
-CASES = load_lpv_cases()
-
-
-@pytest.mark.parametrize("case,scene,directional,expected", CASES, ids=[case_id(c[0]) for c in CASES])
-def test_opencl_reproduces_lpv_vector(case, scene, directional, expected, cl_context, float_atol):
-    backend = get_lpv_backend("opencl")(scene, lpv_config(case, scene), OpenCLOptions(context=cl_context))
-    if directional is not None:
-        backend.set_directional(directional)
-    backend.step(case["iterations"])
-    assert_same_light(backend.read_coefficients(), expected, atol=float_atol, context=case_id(case))
-    backend.release()
 
 
 @pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])

@@ -1,5 +1,5 @@
-"""The LPV model's numpy reference: the conformance vectors bit for bit, the exact steady
-state, the laws the rule obeys, and its selection by Simulation(model="lpv")."""
+"""The LPV model's numpy reference: the exact steady state, the laws the rule obeys, and
+its selection by Simulation(model="lpv") (its conformance vectors: tests/test_conformance.py)."""
 
 from __future__ import annotations
 
@@ -8,26 +8,10 @@ import pytest
 
 import flowlight as fl
 from flowlight import Scene
-from flowlight.backends.lpv import get_lpv_backend
 from flowlight.model.errors import FlowlightError, NotConvergentError
 from flowlight.model.lpv import LpvConfig, directional_from_faces, lpv_steady_state
 
-import naive_lpv
 from conftest import assert_same_light
-from lpv_vectors import case_id, load_lpv_cases, lpv_config
-
-CASES = load_lpv_cases()
-
-
-@pytest.mark.parametrize("case,scene,directional,expected", CASES, ids=[case_id(c[0]) for c in CASES])
-def test_reference_reproduces_lpv_vector(case, scene, directional, expected):
-    backend = get_lpv_backend("numpy")(scene, lpv_config(case, scene))
-    if directional is not None:
-        backend.set_directional(directional)
-    backend.step(case["iterations"])
-    assert_same_light(backend.read_coefficients(), expected, context=case_id(case))
-    assert_same_light(backend.read_light(), naive_lpv.light(expected), context=case_id(case))
-
 
 def shadow_scene(dims=2, n=12):
     t = np.ones((n,) * dims, np.float32)
