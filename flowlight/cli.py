@@ -8,7 +8,6 @@ no output file is left half-written (every file is written atomically).
 from __future__ import annotations
 
 import argparse
-import os
 import signal
 import sys
 from pathlib import Path
@@ -95,28 +94,9 @@ def _error(message: str) -> int:
     return 2
 
 
-QUICK_ENV = "FLOWLIGHT_QUICK"
-"""Set to 1, every command runs its shortest form: what the test that runs each command
-of the docs as written (tests/test_doc_commands.py) needs, so that a long measurement
-or a window still exercises its real code path in seconds. Not for users."""
-
-
-def _quick(args) -> None:
-    if args.command == "study" or (args.command == "bench" and not args.from_json):
-        args.quick = True
-    if args.command == "bench" and not args.from_json:
-        args.sizes, args.rounds = None, 1
-    if args.command in ("paint", "view") and not args.frames:
-        args.frames = 3
-    if args.command == "render":
-        args.size = (64, 64) if args.size is None else tuple(min(v, 64) for v in args.size)
-
-
 def main(argv=None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
-    if os.environ.get(QUICK_ENV) == "1":
-        _quick(args)
     commands = {"run": run_commands.run, "scenes": run_commands.scenes, "demo": run_commands.demo, "study": study.run, "bench": bench.run, "paint": paint.run, "render": render.run, "view": view.run}
     forget_written()
     # SIGTERM and SIGHUP unwind like Ctrl-C, so temporary files are removed

@@ -1,4 +1,4 @@
-"""Every command the README and docs/*.md give works as written.
+"""Every command the README and docs/*.md give works as written, and writes what it says.
 
 The commands are the lines (in code blocks, indented blocks or inline code) that start
 with ``flowlight`` or ``.venv/bin/flowlight`` (docs/reliability.md's, bad input on
@@ -6,13 +6,18 @@ purpose, are tests/test_refusals.py's); a synopsis (``[options]``, ``SCENE``,
 ``FILE.png|FILE.exr``, ``...``) is not a command and is left out. Each runs in a
 scratch folder holding copies of docs/ and benchmarks/ (so a command that rewrites a
 doc's section or reads a committed JSON finds them, and the real ones are never
-touched) and a small painting under the names the docs use, with FLOWLIGHT_QUICK=1
-(flowlight.cli: the shortest form of each command) and, for the windows, a private
-Xvfb. A command that fails, fails its test, named by file and line.
+touched) and a small painting under the names the docs use, in its quick form
+(:func:`quick_form`: the shortest form of each command, so that a long measurement or a
+window still runs its real code path in seconds) and, for the windows, a private Xvfb.
+A command that fails, fails its test, named by file and line; so does one that does not
+write each file it names (``--out``, ``--png``, ``--json``, ``--screenshot``, ``--doc``,
+and the defaults of those it leaves out) as an image, array, JSON or page of its kind,
+or that writes anything else in the folder.
 """
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import shlex
@@ -123,9 +128,134 @@ def scratch(tmp_path_factory):
     return folder
 
 
+def _option(words: list[str], name: str) -> str | None:
+    """The value of ``--name VALUE`` or ``--name=VALUE`` in a command's words."""
+    for i, word in enumerate(words):
+        if word == name and i + 1 < len(words):
+            return words[i + 1]
+        if word.startswith(name + "="):
+            return word.split("=", 1)[1]
+    return None
+
+
+def _without(words: list[str], name: str) -> list[str]:
+    """The words less ``--name VALUE`` (or ``--name=VALUE``)."""
+    out, skip = [], False
+    for i, word in enumerate(words):
+        if skip:
+            skip = False
+        elif word == name:
+            skip = True
+        elif not word.startswith(name + "="):
+            out.append(word)
+    return out
+
+
+def quick_form(words: list[str]) -> list[str]:
+    """The command's shortest form, which runs the same code path in seconds: a study on
+    its tiny grids; a benchmark (not one that renders a JSON already written) at its quick
+    sizes, once; a window for 3 frames (unless the command says how many); a render of at
+    most 64 pixels a side."""
+    command, words = words[1], list(words)
+    if command == "study" and "--quick" not in words:
+        words.append("--quick")
+    if command == "bench" and _option(words, "--from-json") is None:
+        words = _without(_without(words, "--sizes"), "--rounds")
+        words += [] if "--quick" in words else ["--quick"]
+    if command in ("paint", "view") and _option(words, "--frames") is None:
+        words += ["--frames", "3"]
+    if command == "render":
+        size = _option(words, "--size")
+        small = "64x64" if size is None else "x".join(str(min(int(v), 64)) for v in size.split("x"))
+        words = _without(words, "--size") + ["--size", small]
+    return words
+
+
+DEFAULT_OUTPUTS = {"render": "render.png", "study": "study-report", "bench": "flowlight-bench.json"}
+"""What a command writes where it names no file (its --help says so)."""
+
+
+def outputs(words: list[str]) -> list[str]:
+    """The files (or folders) a command says it writes: each output option's, else the
+    command's default; ``--doc`` rewrites a section of a page that is there already."""
+    command = words[1]
+    named = [v for v in map(lambda o: _option(words, o), ("--out", "--png", "--json", "--screenshot", "--doc")) if v]
+    if command == "bench" and _option(words, "--from-json") is not None:
+        return named  # renders the JSON it is given, writes no new one
+    if command in DEFAULT_OUTPUTS and not {"render": "--out", "study": "--out", "bench": "--json"}[command] in words:
+        named.append(DEFAULT_OUTPUTS[command])
+    return named
+
+
+def snapshot(folder: Path) -> dict[str, tuple[int, int]]:
+    """(size, modification time) of every file under ``folder``, by relative path."""
+    return {str(p.relative_to(folder)): (p.stat().st_size, p.stat().st_mtime_ns) for p in folder.rglob("*") if p.is_file()}
+
+
+def check_kind(path: Path) -> None:
+    """A written file holds what its name says: a readable image, a finite array, JSON,
+    a page of text; a folder holds such files."""
+    from flowlight.io.images import read_image
+
+    if path.is_dir():
+        files = [p for p in path.rglob("*") if p.is_file()]
+        assert files, f"{path.name}: an empty folder"
+        for file in files:
+            check_kind(file)
+        return
+    assert path.stat().st_size > 0, f"{path.name}: empty"
+    suffix = path.suffix.lower()
+    if suffix in (".png", ".exr", ".gif", ".jpg", ".tif"):
+        pixels = read_image(path)
+        assert pixels.ndim == 3 and pixels.shape[0] > 0 and pixels.shape[1] > 0 and pixels.shape[2] in (1, 3, 4), (path.name, pixels.shape)
+        assert np.isfinite(pixels).all(), f"{path.name}: non-finite pixels"
+    elif suffix == ".npy":
+        assert np.isfinite(np.load(path, allow_pickle=False)).all(), f"{path.name}: non-finite values"
+    elif suffix == ".json":
+        assert json.loads(path.read_text(encoding="utf-8")), f"{path.name}: empty JSON"
+    elif suffix in (".md", ".html", ".txt", ".csv", ".svg"):
+        assert path.read_text(encoding="utf-8").strip(), f"{path.name}: no text"
+
+
 @pytest.mark.parametrize("command", COMMANDS)
 def test_doc_command_runs_as_written(command, scratch, display, tmp_path):
-    words = shlex.split(command)
-    env = dict(os.environ, FLOWLIGHT_QUICK="1", FLOWLIGHT_STATE_DIR=str(tmp_path), DISPLAY=display)
+    words = quick_form(shlex.split(command))
+    said = outputs(words)
+    for name in said:  # a file left by an earlier command must not pass for this one's
+        target = scratch / name
+        if target.is_dir():
+            shutil.rmtree(target)
+        elif target.exists() and _option(words, "--doc") != name:
+            target.unlink()
+    before = snapshot(scratch)
+    env = dict(os.environ, FLOWLIGHT_STATE_DIR=str(tmp_path), DISPLAY=display)
     done = subprocess.run([sys.executable, "-m", "flowlight", *words[1:]], cwd=scratch, env=env, capture_output=True, text=True, timeout=DEADLINE)
-    assert done.returncode == 0, f"{command}\nexit {done.returncode}\n{done.stderr[-3000:]}"
+    assert done.returncode == 0, f"{shlex.join(words)}\nexit {done.returncode}\n{done.stderr[-3000:]}"
+    after = snapshot(scratch)
+    written = {name for name, stat in after.items() if before.get(name) != stat}
+    for name in said:
+        target = scratch / name
+        assert target.exists(), f"{command}: wrote no {name}"
+        if name == _option(words, "--doc"):  # a page's section, rewritten only where it changes, as the command says
+            assert (name in written and f"rendered {name} " in done.stdout) or (
+                name not in written and f"unchanged: {name} " in done.stdout), f"{command}: {name}\n{done.stdout[-2000:]}"
+        elif target.is_file():
+            assert name in written, f"{command}: left {name} as it was"
+        check_kind(target)
+    unasked = {name for name in written if not any(name == s or name.startswith(s.rstrip("/") + "/") for s in said)}
+    assert not unasked, f"{command}: wrote {sorted(unasked)} as well"
+
+
+def test_quick_forms():
+    quick = lambda line: shlex.join(quick_form(shlex.split(line)))  # noqa: E731
+    assert quick("flowlight study --out report") == "flowlight study --out report --quick"
+    assert quick("flowlight bench --sizes 2d-1024,3d-128 --rounds 3 --json b.json") == "flowlight bench --json b.json --quick"
+    assert quick("flowlight bench --from-json b.json --doc d.md") == "flowlight bench --from-json b.json --doc d.md"
+    assert quick("flowlight paint room") == "flowlight paint room --frames 3"
+    assert quick("flowlight view --frames 9") == "flowlight view --frames 9"
+    assert quick("flowlight render builtin:cornell --size 512x40") == "flowlight render builtin:cornell --size 64x40"
+    assert quick("flowlight render builtin:cornell") == "flowlight render builtin:cornell --size 64x64"
+    assert quick("flowlight run builtin:room --png r.png") == "flowlight run builtin:room --png r.png"
+    assert outputs(shlex.split("flowlight render builtin:cornell --mode pixel")) == ["render.png"]
+    assert outputs(shlex.split("flowlight run x.png --out l.exr --png l.png")) == ["l.exr", "l.png"]
+    assert outputs(shlex.split("flowlight bench --quick")) == ["flowlight-bench.json"]
