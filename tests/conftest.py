@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -12,6 +13,19 @@ from flowlight import Scene
 from flowlight.model.compare import compare
 
 VECTORS = Path(__file__).parent / "vectors"
+SLOW = os.environ.get("FLOWLIGHT_SLOW") == "1"
+"""FLOWLIGHT_SLOW=1: the longer variants run too (tests marked ``slow``)."""
+
+
+def pytest_collection_modifyitems(config, items):
+    """A test marked ``slow`` (a longer variant of what the default suite proves) runs
+    only with FLOWLIGHT_SLOW=1."""
+    if SLOW:
+        return
+    skip = pytest.mark.skip(reason="a longer variant: FLOWLIGHT_SLOW=1 runs it")
+    for item in items:
+        if item.get_closest_marker("slow"):
+            item.add_marker(skip)
 
 
 def load_vector_cases():

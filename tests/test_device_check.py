@@ -17,8 +17,8 @@ CROSS_BACKEND = ("tests/test_conformance.py", "tests/test_lpv_reference.py", "te
                  "tests/test_lpv_opencl.py", "tests/test_gl.py", "tests/test_lpv_gl.py", "tests/test_frame.py")
 
 
-def check(*args, tmp_path):
-    env = dict(os.environ, PY=sys.executable)
+def check(*args, tmp_path, env=None):
+    env = dict(os.environ, PY=sys.executable, **(env or {}))
     env.pop("FLOWLIGHT_DEVICE_CHECK_QUICK", None)
     return subprocess.run(["bash", str(SCRIPT), "--out", str(tmp_path), *args], capture_output=True, text=True,
                           env=env, timeout=120)
@@ -77,9 +77,18 @@ def test_list_prints_the_devices_only(tmp_path):
     assert not _planned(done.stdout)
 
 
-def test_quick_mode_runs_and_summarises(tmp_path):
-    # the whole check in its reduced form, on this machine's CPU devices (about 25 s)
-    done = check("--quick", tmp_path=tmp_path)
+SELECTION = "2d_k4_dark or release_gives"
+"""A test or two of each file the quick mode runs (tests/test_conformance.py,
+tests/test_frame.py), which the default suite runs whole anyway."""
+
+
+@pytest.mark.parametrize("selection", [pytest.param(SELECTION, id="a-selection"), pytest.param("", id="whole", marks=pytest.mark.slow)])
+def test_quick_mode_runs_and_summarises(tmp_path, selection):
+    # the whole check in its reduced form, on this machine's CPU devices (about 25 s
+    # whole), each of its test runs narrowed to a selection in the default suite
+    done = check("--quick", tmp_path=tmp_path, env={"PYTEST_ADDOPTS": f"-k '{selection}'"} if selection else None)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr
     summary = (tmp_path / "summary.md").read_text()
     assert "frame benchmark: pass" in summary and "32^3 frame" in summary
+    runs = [line for line in summary.splitlines() if ": pass" in line and "benchmark" not in line]
+    assert len(runs) >= 2 and all("passed" in line for line in runs), summary

@@ -1,10 +1,16 @@
-"""Every lesson runs top to bottom through a real Jupyter kernel (quick setting), and
-as a plain script; each ends with assertions of what it teaches, then exercises whose
-answers (lessons/answers/, for the teacher) run too.
+"""Every lesson runs top to bottom through a real Jupyter kernel (quick setting); each
+ends with assertions of what it teaches, then exercises whose answers (lessons/answers/,
+for the teacher) run too.
 
 The executed notebook is what a class sees (in JupyterLab, or as the HTML copy in
 docs/lessons/), so it is checked as a student would read it: no warnings, at least
-three figures, each of which shows in the HTML, no stray reprs, no dead widgets."""
+three figures, each of which shows in the HTML, no stray reprs, no dead widgets.
+
+A lesson also runs as a plain script (``python lessons/NN_title.py``). The lesson's code
+is the same there; what differs is :mod:`flowlight.apps.teach` outside a notebook (each
+figure written and announced, a slider as its frames), which the default suite checks
+for every figure kind and on one lesson run as a script; ``FLOWLIGHT_SLOW=1`` runs every
+lesson as a script."""
 
 from __future__ import annotations
 
@@ -170,12 +176,47 @@ def test_answers_run(path, tmp_path):
     assert f"answers {path.name[:2]}: all hold" in done.stdout
 
 
-@pytest.mark.parametrize("path", LESSONS, ids=IDS)
+SCRIPT_IN_DEFAULT = "02_iterative_flow"
+"""The lesson that also runs as a plain script in the default suite (the quickest)."""
+
+
+@pytest.mark.parametrize("path", [pytest.param(p, id=p.stem, marks=() if p.stem == SCRIPT_IN_DEFAULT else pytest.mark.slow) for p in LESSONS])
 def test_lesson_runs_as_a_plain_script(path, tmp_path):
     env = dict(os.environ, FLOWLIGHT_LESSON_QUICK="1", FLOWLIGHT_LESSON_OUT=str(tmp_path))
     done = subprocess.run([sys.executable, str(path)], capture_output=True, text=True, env=env, cwd=path.parent.parent, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
     assert "all claims hold" in done.stdout
+
+
+def test_outside_a_notebook_every_figure_is_written_and_announced(tmp_path, monkeypatch, capsys):
+    """What a plain script of a lesson does differently from the kernel: each teach
+    figure is a file, and the script says where it went; nothing is displayed."""
+    import altair as alt
+    import numpy as np
+
+    from flowlight.apps import teach
+
+    monkeypatch.setenv("FLOWLIGHT_LESSON_OUT", str(tmp_path))
+    monkeypatch.delenv("FLOWLIGHT_LESSON_STATIC", raising=False)
+    monkeypatch.setattr("IPython.display.display", lambda *a, **k: pytest.fail("displayed outside a notebook"))
+    assert not teach.in_notebook() and not teach.live()
+    picture = np.zeros((4, 6, 3), np.uint8)
+    light = np.ones((4, 6, 1), np.float32)
+    chart = alt.Chart(alt.Data(values=[{"x": 1, "y": 2}])).mark_point().encode(x="x:Q", y="y:Q")
+    assert teach.show("t_light", light) is None and teach.show("t_picture", picture) is None
+    assert teach.animate("t_frames", [picture, picture + 9], caption="two frames") is None
+    assert teach.chart("t_chart", chart) is None
+    assert teach.panels("t_panels", {"a": picture, "b": picture}) is None
+    assert teach.slider("t_slider", lambda iterations=1: picture + iterations, frames=3, iterations=(0, 10)) is None
+    printed = capsys.readouterr().out.splitlines()
+    assert printed == [
+        f"[figure] {tmp_path / 't_light.png'}", f"[figure] {tmp_path / 't_picture.png'}",
+        f"[animation] {tmp_path / 't_frames.gif'} (2 frames): two frames", f"[chart] {tmp_path / 't_chart.png'}",
+        f"[chart] {tmp_path / 't_panels.png'}",
+        f"[animation] {tmp_path / 't_slider.gif'} (3 frames): iterations = 0, 5, 10 (one frame each; in JupyterLab, a slider)",
+    ], printed
+    for name in ("t_light.png", "t_picture.png", "t_frames.gif", "t_chart.png", "t_panels.png", "t_slider.gif"):
+        assert (tmp_path / name).stat().st_size > 0, name
 
 
 def test_a_slider_is_live_in_a_notebook_and_frames_elsewhere(tmp_path, monkeypatch):
