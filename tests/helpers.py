@@ -6,9 +6,16 @@ display.py.)"""
 
 from __future__ import annotations
 
+import atexit
+import json
 import os
+import select
+import signal
 import subprocess
 import sys
+import tempfile
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,22 +24,77 @@ DEADLINE = 120
 """Seconds a flowlight command may take before the runner calls it a hang."""
 
 
+EXEC_ENV = "FLOWLIGHT_TEST_EXEC"
+"""Set to 1, :func:`flowlight` execs a fresh interpreter for every command instead of
+forking one from tests/cli_server.py (to tell the two apart when a test fails)."""
+
+_server = None
+
+
+def _fork_server() -> subprocess.Popen:
+    """The session's one tests/cli_server.py, started on first use, ended at exit."""
+    global _server
+    if _server is None or _server.poll() is not None:
+        _server = subprocess.Popen([sys.executable, str(Path(__file__).with_name("cli_server.py"))],
+                                   stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1)
+        atexit.register(_server.kill)
+    return _server
+
+
+def _reply(server: subprocess.Popen, deadline: float | None) -> dict:
+    wait = None if deadline is None else max(0.0, deadline - time.monotonic())
+    if not select.select([server.stdout], [], [], wait)[0]:
+        raise subprocess.TimeoutExpired("flowlight", wait)
+    line = server.stdout.readline()
+    assert line, "tests/cli_server.py ended"
+    return json.loads(line)
+
+
+def _forked(args, cwd, env, timeout) -> tuple[int, str, str]:
+    server = _fork_server()
+    with tempfile.TemporaryDirectory(prefix="flowlight-cli-") as folder:
+        out, err = Path(folder) / "stdout", Path(folder) / "stderr"
+        request = {"args": args, "cwd": str(cwd or os.getcwd()), "env": env, "stdout": str(out), "stderr": str(err)}
+        server.stdin.write(json.dumps(request) + "\n")
+        server.stdin.flush()
+        pid = _reply(server, None)["pid"]
+        try:
+            code = _reply(server, time.monotonic() + timeout)["returncode"]
+        except subprocess.TimeoutExpired:
+            os.kill(pid, signal.SIGKILL)
+            _reply(server, None)
+            raise
+        return code, out.read_text(errors="replace"), err.read_text(errors="replace")
+
+
 def flowlight(*args, cwd=None, env=None, timeout=DEADLINE, preexec=None) -> subprocess.CompletedProcess:
     """Run ``python -m flowlight ARGS`` in a child process, as a user would: its exit
     status, stdout and stderr (text). ``env`` adds to this process's environment;
     ``preexec`` runs in the child before the exec (tests/smallfs.py's mounts). A child
-    that outlives ``timeout`` is killed and the test fails, naming the command."""
+    that outlives ``timeout`` is killed and the test fails, naming the command.
+
+    The child is forked from tests/cli_server.py, which has imported flowlight's modules
+    once for the session (a CPU-second saved a command), and runs the command as
+    ``python -m flowlight`` does; with ``preexec`` (or FLOWLIGHT_TEST_EXEC=1) it is a
+    fresh interpreter."""
     full_env = dict(os.environ, **(env or {}))
-    command = [sys.executable, "-m", "flowlight", *map(str, args)]
-    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=cwd,
-                            env=full_env, preexec_fn=preexec)
+    words = [str(a) for a in args]
+    command = [sys.executable, "-m", "flowlight", *words]
     try:
-        stdout, stderr = proc.communicate(timeout=timeout)
+        if preexec is None and os.environ.get(EXEC_ENV) != "1":
+            code, stdout, stderr = _forked(words, cwd, full_env, timeout)
+        else:
+            proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=cwd,
+                                    env=full_env, preexec_fn=preexec)
+            try:
+                stdout, stderr = proc.communicate(timeout=timeout)
+            finally:
+                proc.kill()
+                proc.wait()
+            code = proc.returncode
     except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.communicate()
-        pytest.fail(f"flowlight {' '.join(map(str, args))} did not finish in {timeout} s (a hang)")
-    return subprocess.CompletedProcess(command, proc.returncode, stdout, stderr)
+        pytest.fail(f"flowlight {' '.join(words)} did not finish in {timeout} s (a hang)")
+    return subprocess.CompletedProcess(command, code, stdout, stderr)
 
 
 def assert_close(actual, expected, *, rtol: float, atol: float, what: str, where=None):
