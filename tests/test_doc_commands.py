@@ -18,16 +18,16 @@ or that writes anything else in the folder.
 from __future__ import annotations
 
 import json
-import os
 import re
 import shlex
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+
+from helpers import flowlight
 
 ROOT = Path(__file__).resolve().parents[1]
 # docs/reliability.md gives bad input on purpose (tests/test_refusals.py runs it)
@@ -228,8 +228,7 @@ def test_doc_command_runs_as_written(command, scratch, display, tmp_path):
         elif target.exists() and _option(words, "--doc") != name:
             target.unlink()
     before = snapshot(scratch)
-    env = dict(os.environ, FLOWLIGHT_STATE_DIR=str(tmp_path), DISPLAY=display)
-    done = subprocess.run([sys.executable, "-m", "flowlight", *words[1:]], cwd=scratch, env=env, capture_output=True, text=True, timeout=DEADLINE)
+    done = flowlight(*words[1:], cwd=scratch, env={"FLOWLIGHT_STATE_DIR": str(tmp_path), "DISPLAY": display}, timeout=DEADLINE)
     assert done.returncode == 0, f"{shlex.join(words)}\nexit {done.returncode}\n{done.stderr[-3000:]}"
     after = snapshot(scratch)
     written = {name for name, stat in after.items() if before.get(name) != stat}
