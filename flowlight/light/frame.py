@@ -14,15 +14,19 @@ Layer: :mod:`flowlight.light`; imports :mod:`flowlight.model` and drives a
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from flowlight.light import lpv_frame
-from flowlight.light.direct import bounce_emission, direct_light, feedback_emission
+from flowlight.light.direct import direct_light
+from flowlight.light.models import LIGHT_PARTS
+from flowlight.light.protocol import SimulationLike
 from flowlight.light.traversal import exposed_faces
 from flowlight.model.errors import FlowlightError
 from flowlight.model.scene import Scene
+from flowlight.solve.convergence import ConvergenceMonitor
 
 
 @dataclass
@@ -52,9 +56,8 @@ class LitSimulation:
     bounce of direct lights, the optional further bounces, and the scratchpad (for an
     lpv simulation, with the lit faces' directional injection: see the module)."""
 
-    def __init__(self, sim, lights=(), further_bounces: bool = False):
+    def __init__(self, sim: SimulationLike, lights=(), further_bounces: bool = False):
         self.sim = sim
-        self.lpv = getattr(sim, "model", "flow") == "lpv"
         self.base = sim.scene
         self.lights = list(lights)
         self.further_bounces = further_bounces
@@ -76,16 +79,7 @@ class LitSimulation:
         if self.received is None:
             _, self.received = direct_light(self.base, self.lights, self.faces, cells=False)
         e = self.base.dense_emission().astype(np.float64)
-        directional = None
-        if self.lpv:
-            coefficients = self.sim.coefficients if self.further_bounces else None
-            b = lpv_frame.face_values(self.base, self.faces, self.received, coefficients)
-            bounce, directional = lpv_frame.frame_injection(self.base, self.faces, b)
-            e = e + bounce
-        else:
-            e = e + bounce_emission(self.base, self.faces, self.received)
-            if self.further_bounces:
-                e = e + feedback_emission(self.base, self.faces, self.sim.light, self.sim.config)
+        e, directional = LIGHT_PARTS[self.sim.model].inject(self.sim, e, self.base, self.faces, self.received, self.further_bounces)
         e = e + self.scratchpad.values
         return e.astype(np.float32), directional
 
@@ -97,7 +91,7 @@ class LitSimulation:
         """Hand a frame's injection to the simulation: the emission as the scene's and,
         for an lpv simulation, the directional part."""
         self.sim.set_scene(self.base.replace(emission=emission))
-        if self.lpv:
+        if self.sim.variant.directional:
             self.sim.set_directional(directional)
 
     def frame(self, iterations: int) -> None:
@@ -117,13 +111,56 @@ class LitSimulation:
             self.direct_cells, self.received = direct_light(self.base, self.lights, self.faces)
         return self.sim.light.astype(np.float64) + self.direct_cells
 
+    def total(self) -> np.ndarray:
+        """What the renderer draws: :meth:`total_coefficients` for a model with
+        coefficients (the lpv), else :meth:`total_light`."""
+        return self.total_coefficients() if self.sim.variant.coefficients else self.total_light()
+
     def total_coefficients(self) -> np.ndarray:
         """The lpv model's direct plus indirect light as coefficients, grid + (C, d + 1)
         float64: the volume's own plus every light's beam through the open cells
         (:func:`flowlight.light.lpv_frame.direct_coefficients`); what the renderer draws.
         Its mean intensity ``Y0 v0`` is :meth:`total_light`, up to rounding."""
-        if not self.lpv:
-            raise FlowlightError("coefficients: only the lpv model has them (this simulation is the flow)")
+        if not self.sim.variant.coefficients:
+            raise FlowlightError(f"coefficients: only the lpv model has them (this simulation is the {self.sim.model})")
         if self.direct_coefficients is None:
             self.direct_coefficients, self.direct_cells, self.received = lpv_frame.direct_coefficients(self.base, self.lights, self.faces)
         return self.sim.coefficients.astype(np.float64) + self.direct_coefficients
+
+
+def lit_run(sim: SimulationLike, lights, run):
+    """The one lit run (``flowlight render --point-light``, ``flowlight run`` and ``demo``
+    of a lit scene): the lights' injection uploaded once (the emission and, for an lpv
+    simulation, its lit faces' directional part), then ``run(sim)`` (a run to a tolerance
+    or for a number of iterations). Returns ``(what run returned, the LitSimulation)``,
+    whose :meth:`~LitSimulation.total_light` (or, for the lpv,
+    :meth:`~LitSimulation.total_coefficients`) is the light to show."""
+    lit = LitSimulation(sim, lights)
+    lit.upload(*lit.frame_injection())
+    return run(sim), lit
+
+
+def settle_further_bounces(sim: SimulationLike, lights, tolerance: float, max_frames: int = 200) -> LitSimulation:
+    """The lit run with further bounces: the walls cast the volume's light again each
+    frame, so the light is run frame by frame (4 x the grid's largest side iterations
+    each) until the estimated distance to the steady state is at most ``tolerance``
+    (:class:`~flowlight.solve.convergence.ConvergenceMonitor`, one entry a frame: its
+    change relative to the largest light). A FlowlightError says, with the estimate, when
+    ``max_frames`` frames do not get there. Returns the LitSimulation, as :func:`lit_run`."""
+    lit = LitSimulation(sim, lights, further_bounces=True)
+    iterations = max(sim.scene.shape) * 4
+    change = estimate = math.inf
+    monitor = ConvergenceMonitor(window=2)
+    for frame in range(max_frames):
+        before = sim.light
+        lit.frame(iterations)
+        after = sim.light
+        change = float(np.abs(after - before).max()) / max(float(np.abs(after).max()), 1e-30)
+        monitor.add(frame, change)
+        estimate = monitor.estimate()
+        if estimate <= tolerance:
+            return lit
+    raise FlowlightError(
+        f"point-light: the further bounces did not settle to tolerance {tolerance:g} in {max_frames} frames of {iterations} iterations: "
+        f"estimated error {estimate:.2e}, the last frame changed the light by {change:.2e} (relative)"
+    )

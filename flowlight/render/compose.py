@@ -24,11 +24,12 @@ from pathlib import Path
 
 import numpy as np
 
+from flowlight.backends.models import get_model
 from flowlight.io.annotate import PICTURE_ATTRIBUTE, annotate, picture_box
 from flowlight.io.images import WALL_COLOUR, auto_exposure, tone_map, write_image
 from flowlight.io.scenefiles import load_scene
 from flowlight.light import fixedfunction
-from flowlight.light.frame import LitSimulation
+from flowlight.light.frame import lit_run, settle_further_bounces
 from flowlight.light.lpv_sampling import lpv_lights, lpv_vertex_colours
 from flowlight.model.errors import FlowlightError
 from flowlight.model.lpv import constants
@@ -37,7 +38,7 @@ from flowlight.model.scene import Scene
 from flowlight.render.camera import Camera
 from flowlight.render.renderer import Renderer, default_renderer
 from flowlight.render.surfaces import OBJECT_ALBEDO, Surfaces, as_rgb, object_centre, object_lights, object_surfaces, outline_2d, static_vertex_colours, wall_surfaces
-from flowlight.solve.simulation import MODELS, Simulation
+from flowlight.solve.simulation import Simulation
 
 MODES = ("pixel", "fixed-function")
 DEFAULT_SIZE = (512, 512)
@@ -88,7 +89,7 @@ def simulate(scene, iterations: int | None = None, tolerance: float | None = 1e-
             sim.run(int(iterations))
         else:
             _check_settled(sim.run_to(1e-3 if tolerance is None else tolerance), "light")
-        return sim.coefficients if model == "lpv" else sim.light
+        return sim.coefficients if sim.variant.coefficients else sim.light
 
 
 def lit_volume(scene, lights, tolerance: float = 1e-3, further_bounces: bool = False, max_frames: int = 200, model: str = "flow"):
@@ -107,28 +108,12 @@ def lit_volume(scene, lights, tolerance: float = 1e-3, further_bounces: bool = F
     estimate, when ``max_frames`` frames do not get there."""
     sim = Simulation(scene, model=model)
     try:
-        lit = LitSimulation(sim, lights, further_bounces=further_bounces)
         if further_bounces:
-            iterations = max(scene.shape) * 4
-            change = estimate = math.inf
-            for _ in range(max_frames):
-                before = sim.light
-                lit.frame(iterations)
-                after = sim.light
-                previous, change = change, float(np.abs(after - before).max()) / max(float(np.abs(after).max()), 1e-30)
-                rho = change / previous if 0 < previous < math.inf else math.nan
-                estimate = 0.0 if change == 0 else change * rho / (1 - rho) if rho < 1 else math.inf
-                if estimate <= tolerance:
-                    break
-            else:
-                raise FlowlightError(
-                    f"point-light: the further bounces did not settle to tolerance {tolerance:g} in {max_frames} frames of {iterations} iterations: "
-                    f"estimated error {estimate:.2e}, the last frame changed the light by {change:.2e} (relative)"
-                )
+            lit = settle_further_bounces(sim, lights, tolerance, max_frames)
         else:
-            lit.upload(*lit.frame_injection())
-            _check_settled(sim.run_to(tolerance), "point-light")
-        total = lit.total_coefficients() if model == "lpv" else lit.total_light()
+            result, lit = lit_run(sim, lights, lambda sim: sim.run_to(tolerance))
+            _check_settled(result, "point-light")
+        total = lit.total()
         return total.astype(np.float32)
     finally:
         sim.release()
@@ -180,9 +165,7 @@ def render(
     fixed-function lights are fitted (``nnls``) to the lpv shading."""
     if mode not in MODES:
         raise FlowlightError(f"mode: {mode!r} is not one of {', '.join(MODES)}")
-    if model not in MODELS:
-        raise FlowlightError(f"model: {model!r} is not one of {', '.join(MODELS)}")
-    lpv = model == "lpv"
+    lpv = get_model(model).coefficients  # a model drawn from its coefficients (the lpv)
     if lpv and fudge != 1.0:
         raise FlowlightError(f"fudge: the lpv model reads the irradiance straight from its coefficients; it takes no fudge factor (got {fudge})")
     if lpv and strategy != "nnls":

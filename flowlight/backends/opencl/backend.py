@@ -79,7 +79,7 @@ def _largest_divisor(n: int, limit: int) -> int:
     return max(d for d in range(1, max(1, min(n, limit)) + 1) if n % d == 0)
 
 
-def _default_local_size(grid_xyz: tuple[int, ...], items: int = 256, along_x: int = 128) -> tuple[int, ...]:
+def default_local_size(grid_xyz: tuple[int, ...], items: int = 256, along_x: int = 128) -> tuple[int, ...]:
     """Up to ``along_x`` work-items along x, then along y up to ``items`` in all, each a
     divisor of the grid (OpenCL 1.2 needs the global size to be a multiple of the local
     size). On PoCL CPU, wide groups along x let the work-item loop vectorise over long
@@ -95,12 +95,11 @@ class OpenCLBackend(Backend):
     """DESIGN.md's iteration on an OpenCL device (PoCL's CPU device by default)."""
 
     name = "opencl"
+    options_type = OpenCLOptions
 
     def __init__(self, scene: Scene, config: FlowConfig, options: OpenCLOptions | None = None):
-        options = OpenCLOptions() if options is None else options
-        if not isinstance(options, OpenCLOptions):
-            raise FlowlightError(f"options: expected OpenCLOptions, got {type(options).__name__}")
         super().__init__(scene, config, options)
+        options = self.options
         if options.context is not None:
             self._context = options.context
             self._device = options.context.devices[0]
@@ -137,7 +136,7 @@ class OpenCLBackend(Backend):
                 )
             self._local = local
         else:
-            self._local = _default_local_size(self._grid_xyz)
+            self._local = default_local_size(self._grid_xyz)
         self._interior = (slice(None),) + tuple(slice(1, n + 1) for n in grid)
         self._halo_value = self._halo()
         empty = self._padded_light(np.zeros(grid + (scene.channels,), self._store))
@@ -149,7 +148,6 @@ class OpenCLBackend(Backend):
         self._emit_count = 0
         self._defines_now: dict | None = None
         self._bound: tuple | None = None
-        self._resident_frame = None  # a ResidentFrame that owns T and E, or None
         self._upload(scene, {"transmittance", "axis_transmittance", "emission"})
 
     # ------------------------------------------------------------------ specialisation
@@ -161,7 +159,7 @@ class OpenCLBackend(Backend):
         return None
 
     def _dense(self, scene: Scene) -> bool:
-        if self._resident_frame is not None:
+        if self.resident is not None:
             return True  # the resident frame writes a dense emission on the device
         if scene.is_sparse:
             return False
@@ -305,11 +303,7 @@ class OpenCLBackend(Backend):
         self._queue.finish()
 
     def update_scene(self, scene: Scene) -> None:
-        if self._resident_frame is not None:
-            raise FlowlightError(
-                "scene: a resident frame owns this backend's transmittance and emission; "
-                "move lights and objects through it, or release it first"
-            )
+        self._refuse_while_resident()
         changed = self._check_edit(scene)
         if self._dense(scene) != self._dense(self.scene):
             changed.add("emission")
@@ -327,8 +321,7 @@ class OpenCLBackend(Backend):
 
         if self.no_resident_frame() is not None:
             return None
-        if self._resident_frame is not None:
-            raise FlowlightError("resident_frame: this backend has one already; release it first")
+        self._refuse_while_resident("resident_frame")
         if "axis_transmittance" in self._check_edit(scene):
             self._upload(scene, {"axis_transmittance"})
         return OpenCLFrame(self, scene, further_bounces=further_bounces, record_faces=record_faces)
@@ -341,13 +334,51 @@ class OpenCLBackend(Backend):
                     "keeps the host's float64 frame")
         return None
 
-    def _adopt(self, frame, scene: Scene, transmittance, emission) -> None:
+    # ------------------------------------------------------------------ for the resident frame
+    # What OpenCLFrame (backends/opencl/frame.py) uses of this backend, declared here:
+    # the one transfer function, the context and queue, the grid and light buffers.
+    def to_device(self, array: np.ndarray, old=None):
+        """The backend's one host-to-device transfer (:meth:`_to_device`), into ``old``
+        when its size matches, else a new read-only buffer."""
+        return self._to_device(array, old)
+
+    @property
+    def context(self):
+        """The ``pyopencl.Context`` the backend's buffers live in."""
+        return self._context
+
+    @property
+    def queue(self):
+        """The backend's one in-order command queue (a frame's kernels run on it)."""
+        return self._queue
+
+    @property
+    def grid_xyz(self) -> tuple[int, ...]:
+        """The grid in OpenCL's (x, y[, z]) order."""
+        return self._grid_xyz
+
+    @property
+    def padded_shape(self) -> tuple[int, ...]:
+        """``(C,) + (n + 2 for n in grid)``: the light buffers' planar layout with its halo."""
+        return self._padded
+
+    @property
+    def dummy(self):
+        """A 16-byte read-only buffer that stands in for an absent field."""
+        return self._dummy
+
+    def light_buffer(self):
+        """The device buffer that holds the current light (padded planar, storage dtype)."""
+        return self._buffers[self._current]
+
+    def adopt(self, frame, scene: Scene, transmittance, emission) -> None:
         """The resident ``frame``'s device buffers become the flow's T and dense E (the
         backend owns and releases them from now on)."""
         for buf in (self._transmittance, self._emission, self._emit_cells, self._emit_colours):
             if buf is not None:
                 buf.release()
-        self._resident_frame = frame
+        self.resident = frame
+        self.note_frame_write()
         self._transmittance, self._emission = transmittance, emission
         self._emit_cells = self._emit_colours = None
         self._emit_count = 0
@@ -355,15 +386,16 @@ class OpenCLBackend(Backend):
         self._bind(self._defines(scene))
         self._bound = (self._transmittance, self._axis, self._emission, None, None, 0)
 
-    def _detach(self) -> None:
+    def detach(self) -> None:
         """Back to the backend's own scene after a resident frame: uploaded again."""
         for buf in (self._transmittance, self._emission):
             buf.release()
-        self._resident_frame = None
+        self.resident = None
         self._transmittance = self._emission = None
         self._upload(self.scene, {"transmittance", "emission"})
 
     def release(self) -> None:
+        self.resident = None  # a frame released after this has nothing to give back
         if self._queue is not None:
             self._queue.finish()
         for buf in [*self._buffers, self._transmittance, self._axis, self._emission,
