@@ -9,8 +9,13 @@ files; an uncaught exception prints its traceback and exits 1, and the interpret
 finishes as a process does. The child is a fresh copy of a process that has only
 imported modules (no device, thread or file of a command's is open in it).
 
+A request may name a ``script`` instead: the child then runs that file as ``python
+SCRIPT ARGS`` would (its folder first on ``sys.path``), after the modules named on the
+server's command line (``python tests/cli_server.py altair``) were imported once.
+
 Protocol (one request at a time): a JSON line on stdin,
-``{"args": [...], "cwd": ..., "env": {...}, "stdout": PATH, "stderr": PATH}``; the
+``{"args": [...], "cwd": ..., "env": {...}, "stdout": PATH, "stderr": PATH}`` (and
+optionally ``"script": PATH``); the
 server answers ``{"pid": N}`` once the child runs and ``{"returncode": CODE}`` when it
 has ended (a negative CODE: killed by that signal, as subprocess reports it).
 """
@@ -37,9 +42,15 @@ def child(request: dict) -> None:
         os.dup2(fd, target)
         os.close(fd)
     sys.stdin, sys.stdout, sys.stderr = open(0, closefd=False), sys.__stdout__, sys.__stderr__
-    sys.path[0] = os.getcwd()  # as -m puts the current folder first
-    sys.argv = ["-m", *request["args"]]
-    runpy.run_module("flowlight", run_name="__main__", alter_sys=True)
+    script = request.get("script")
+    if script:
+        sys.path[0] = os.path.dirname(os.path.abspath(script))  # as python SCRIPT does
+        sys.argv = [script, *request["args"]]
+        runpy.run_path(script, run_name="__main__")
+    else:
+        sys.path[0] = os.getcwd()  # as -m puts the current folder first
+        sys.argv = ["-m", *request["args"]]
+        runpy.run_module("flowlight", run_name="__main__", alter_sys=True)
     sys.exit(0)
 
 
@@ -57,6 +68,8 @@ def serve(requests, replies: int) -> None:
 
 
 if __name__ == "__main__":
+    for name in sys.argv[1:]:
+        __import__(name)
     replies = os.dup(1)
     os.dup2(2, 1)  # anything else written to stdout goes to the server's stderr
     sys.stdout = sys.stderr

@@ -28,17 +28,30 @@ EXEC_ENV = "FLOWLIGHT_TEST_EXEC"
 """Set to 1, :func:`flowlight` execs a fresh interpreter for every command instead of
 forking one from tests/cli_server.py (to tell the two apart when a test fails)."""
 
-_server = None
+_servers: dict[tuple[str, ...], subprocess.Popen] = {}
 
 
-def _fork_server() -> subprocess.Popen:
-    """The session's one tests/cli_server.py, started on first use, ended at exit."""
-    global _server
-    if _server is None or _server.poll() is not None:
-        _server = subprocess.Popen([sys.executable, str(Path(__file__).with_name("cli_server.py"))],
-                                   stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1)
-        atexit.register(_server.kill)
-    return _server
+def _fork_server(preload: tuple[str, ...] = ()) -> subprocess.Popen:
+    """The session's tests/cli_server.py with these modules imported, started on first
+    use, ended at exit."""
+    server = _servers.get(preload)
+    if server is None or server.poll() is not None:
+        server = subprocess.Popen([sys.executable, str(Path(__file__).with_name("cli_server.py")), *preload],
+                                  stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1)
+        atexit.register(_stop, server)
+        _servers[preload] = server
+    return server
+
+
+def _stop(server: subprocess.Popen) -> None:
+    """End a server as it ends on its own (its input closed) and wait for it, so that
+    its CPU time and its children's count in this process's (``time make test``)."""
+    server.stdin.close()
+    try:
+        server.wait(timeout=30)
+    except subprocess.TimeoutExpired:
+        server.kill()
+        server.wait()
 
 
 def _reply(server: subprocess.Popen, deadline: float | None) -> dict:
@@ -50,11 +63,13 @@ def _reply(server: subprocess.Popen, deadline: float | None) -> dict:
     return json.loads(line)
 
 
-def _forked(args, cwd, env, timeout) -> tuple[int, str, str]:
-    server = _fork_server()
+def _forked(args, cwd, env, timeout, script=None, preload=()) -> tuple[int, str, str]:
+    server = _fork_server(tuple(preload))
     with tempfile.TemporaryDirectory(prefix="flowlight-cli-") as folder:
         out, err = Path(folder) / "stdout", Path(folder) / "stderr"
         request = {"args": args, "cwd": str(cwd or os.getcwd()), "env": env, "stdout": str(out), "stderr": str(err)}
+        if script is not None:
+            request["script"] = str(script)
         server.stdin.write(json.dumps(request) + "\n")
         server.stdin.flush()
         pid = _reply(server, None)["pid"]
@@ -94,6 +109,24 @@ def flowlight(*args, cwd=None, env=None, timeout=DEADLINE, preexec=None) -> subp
             code = proc.returncode
     except subprocess.TimeoutExpired:
         pytest.fail(f"flowlight {' '.join(words)} did not finish in {timeout} s (a hang)")
+    return subprocess.CompletedProcess(command, code, stdout, stderr)
+
+
+def python_script(script, *args, cwd=None, env=None, timeout=DEADLINE, preload=()) -> subprocess.CompletedProcess:
+    """Run ``python SCRIPT ARGS`` as :func:`flowlight` runs a command: forked from a
+    tests/cli_server.py that has imported flowlight and the ``preload`` modules once (a
+    fresh interpreter with FLOWLIGHT_TEST_EXEC=1); its exit status, stdout and stderr."""
+    full_env = dict(os.environ, **(env or {}))
+    words = [str(a) for a in args]
+    command = [sys.executable, str(script), *words]
+    try:
+        if os.environ.get(EXEC_ENV) != "1":
+            code, stdout, stderr = _forked(words, cwd, full_env, timeout, script=script, preload=preload)
+        else:
+            done = subprocess.run(command, capture_output=True, text=True, cwd=cwd, env=full_env, timeout=timeout)
+            code, stdout, stderr = done.returncode, done.stdout, done.stderr
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"python {script} {' '.join(words)} did not finish in {timeout} s (a hang)")
     return subprocess.CompletedProcess(command, code, stdout, stderr)
 
 

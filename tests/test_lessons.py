@@ -26,6 +26,7 @@ import jupytext
 import pytest
 
 from flowlight.apps.lessons import execute, lesson_files, to_html
+from helpers import python_script
 
 ROOT = Path(__file__).resolve().parents[1]
 LESSONS = lesson_files(ROOT / "lessons")
@@ -170,8 +171,9 @@ def test_answers_run(path, tmp_path):
     asked = exercise_numbers(notebook.cells[last].source, r"\*\*Exercise (\d+)\.\*\*")
     answered = exercise_numbers(answers.read_text(encoding="utf-8"), r"(?m)^# %% Exercise (\d+)")
     assert answered == asked, f"lesson asks exercises {asked}, the answers file answers {answered}"
-    env = dict(os.environ, FLOWLIGHT_LESSON_QUICK="1", FLOWLIGHT_LESSON_OUT=str(tmp_path))
-    done = subprocess.run([sys.executable, str(answers)], capture_output=True, text=True, env=env, cwd=ROOT, timeout=300)
+    # forked from one process that has imported flowlight and altair (tests/helpers.py)
+    env = {"FLOWLIGHT_LESSON_QUICK": "1", "FLOWLIGHT_LESSON_OUT": str(tmp_path)}
+    done = python_script(answers, env=env, cwd=ROOT, timeout=300, preload=("altair",))
     assert done.returncode == 0, done.stderr[-2000:]
     assert f"answers {path.name[:2]}: all hold" in done.stdout
 
