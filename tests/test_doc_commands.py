@@ -21,7 +21,6 @@ import json
 import re
 import shlex
 import shutil
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -35,6 +34,9 @@ DOCS = [ROOT / "README.md", *sorted(p for p in (ROOT / "docs").glob("*.md") if p
 PROGRAMS = ("flowlight", ".venv/bin/flowlight")
 PAINTINGS = ("my-painting.png", "painting.png")
 DEADLINE = 600
+SCREEN = (1280, 800)
+"""The private Xvfb's size for the windows among the commands (the ``display`` fixture,
+tests/display.py)."""
 
 
 def _candidates(path: Path):
@@ -100,16 +102,6 @@ def test_the_docs_give_commands():
 def test_the_teachers_guide_never_overwrites_the_projects_report():
     text = (ROOT / "docs" / "teachers.md").read_text(encoding="utf-8")
     assert not re.search(r"flowlight study[^`\n]*--out docs\b", text)
-
-
-@pytest.fixture(scope="module")
-def display():
-    proc = subprocess.Popen(["Xvfb", "-displayfd", "1", "-screen", "0", "1280x800x24", "-nolisten", "tcp"], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
-    number = proc.stdout.readline().decode().strip()
-    assert number.isdigit(), "Xvfb did not start"
-    yield f":{number}"
-    proc.terminate()
-    proc.wait(timeout=30)
 
 
 @pytest.fixture(scope="module")
