@@ -68,21 +68,16 @@ def test_unknown_backend_is_a_clear_error():
 
 
 # ------------------------------------------------------------------ skipped, and said so
-class _NoDevice:
-    """Stands in for a registered backend that cannot run here."""
-
-    name = "opencl"
-
-    def __init__(self, scene, config, options=None):
-        raise BackendUnavailableError("opencl: no OpenCL device found (monkeypatched)")
+def _no_device(self, scene, config, options=None):
+    """The OpenCL backend's constructor where no device can run it."""
+    raise BackendUnavailableError("opencl: no OpenCL device found (monkeypatched)")
 
 
 ONE_CASE = ("--quick", "--sizes", "2d-32", "--kernels", "4", "--channels", "1", "--storage", "float32")
 
 
 def test_a_backend_that_cannot_run_is_reported_not_dropped(tmp_path, capsys, monkeypatch):
-    backends.get_backend("opencl")  # registered now, so that no later import registers it over the stand-in
-    monkeypatch.setitem(backends._REGISTRY, ("flow", "opencl"), _NoDevice)
+    monkeypatch.setattr(backends.get_backend("opencl"), "__init__", _no_device)
     out = tmp_path / "bench.json"
     assert bench.run(parse(*ONE_CASE, "--backends", "numpy,opencl", "--json", str(out))) == 0
     printed = capsys.readouterr().out
