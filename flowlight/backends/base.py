@@ -266,15 +266,3 @@ class ResidentFrame:
     def release(self) -> None:
         """Free the device memory; the backend gets its own scene back."""
 
-
-def fill_clamp_halo(buf: np.ndarray, first: int) -> None:
-    """The ``clamp`` boundary in a padded buffer whose grid axes start at ``first``: axis
-    by axis, each copy spanning the others' halo too, so corners get the nearest edge cell
-    (np.pad's "edge" mode)."""
-    for k in range(first, buf.ndim):
-        lo = [slice(None)] * buf.ndim
-        src = list(lo)
-        lo[k], src[k] = 0, 1
-        buf[tuple(lo)] = buf[tuple(src)]
-        lo[k], src[k] = -1, -2
-        buf[tuple(lo)] = buf[tuple(src)]

@@ -7,8 +7,8 @@ one numpy ufunc call that rounds once, in the contract's order:
     G  = s * wn  (+ L(c) * wc when wc > 0)
     L' = T * G + E
 
-The light lives in two padded planar buffers, shape ``(C,) + (n + 2 for n in grid)``,
-whose one-cell halo holds the boundary value, so every neighbour is a slice of the
+The light lives in two padded planar buffers, shape ``(C,) + padded_shape(grid, halo)``,
+whose halo (``config.halo`` cells, the kernel's reach) holds the boundary value, so every neighbour is a slice of the
 padded source (no ``np.roll``, no copy per offset, no Python loop over cells).
 """
 
@@ -18,11 +18,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flowlight.model.config import FlowConfig
+from flowlight.model.config import FlowConfig, fill_clamp_halo, interior, padded_shape
 from flowlight.model.errors import FlowlightError
 from flowlight.model.scene import Scene
 from flowlight.backends import register
-from flowlight.backends.base import Backend, fill_clamp_halo
+from flowlight.backends.base import Backend
 
 
 def axis_products(axis_transmittance: np.ndarray, offsets, dtype) -> list[np.ndarray]:
@@ -67,14 +67,13 @@ class NumpyBackend(Backend):
         dtype = config.compute_dtype
         grid = scene.shape
         channels = scene.channels
-        padded = (channels,) + tuple(n + 2 for n in grid)
+        halo = config.halo
+        padded = (channels,) + padded_shape(grid, halo)
         self._dtype = dtype
         self._buffers = [np.zeros(padded, dtype), np.zeros(padded, dtype)]
         self._current = 0
-        self._interior = (slice(None),) + tuple(slice(1, n + 1) for n in grid)
-        self._neighbours = [
-            (slice(None),) + tuple(slice(1 + d, n + 1 + d) for d, n in zip(o, grid)) for o in config.offsets
-        ]
+        self._interior = (slice(None),) + interior(grid, halo)
+        self._neighbours = [(slice(None),) + interior(grid, halo, o) for o in config.offsets]
         self._sum = np.empty((channels,) + grid, dtype)
         self._term = np.empty((channels,) + grid, dtype)
         self._half = np.empty((channels,) + grid, np.float16) if config.precision == "float16" else None
@@ -111,7 +110,7 @@ class NumpyBackend(Backend):
         src = self._buffers[self._current]
         dst = self._buffers[1 - self._current]
         if self.config.boundary == "clamp":
-            fill_clamp_halo(src, 1)  # the grid axes after (C,)
+            fill_clamp_halo(src, self.scene.dims, self.config.halo)
         s, term, axis = self._sum, self._term, self._axis
         for k, nb in enumerate(self._neighbours):
             if axis is None:

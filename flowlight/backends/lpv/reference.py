@@ -2,7 +2,7 @@
 
 The oracle of the LPV backends. Per face offset o, in the order of K, the five weights'
 products and sums of DESIGN.md, each a numpy ufunc that rounds once; the coefficients
-live in two padded planar buffers ``(C, d + 1) + (n + 2 for n in grid)`` whose halo
+live in two padded planar buffers ``(C, d + 1) + padded_shape(grid, 1)`` whose halo
 holds the boundary value, so every neighbour is a slice.
 """
 
@@ -11,8 +11,9 @@ from __future__ import annotations
 import numpy as np
 
 from flowlight.backends.lpv import register_lpv
-from flowlight.backends.base import fill_clamp_halo
 from flowlight.backends.lpv.base import LpvBackend
+from flowlight.model.config import fill_clamp_halo, interior, padded_shape
+from flowlight.model.errors import FlowlightError
 from flowlight.model.lpv import LpvConfig
 from flowlight.model.scene import Scene
 
@@ -30,15 +31,15 @@ class NumpyLpvBackend(LpvBackend):
         grid = scene.shape
         dims = scene.dims
         m = config.coefficients
-        padded = (scene.channels, m) + tuple(n + 2 for n in grid)
+        padded = (scene.channels, m) + padded_shape(grid, config.halo)
         self._buffers = [np.zeros(padded, dtype), np.zeros(padded, dtype)]
         self._current = 0
-        self._interior = (slice(None), slice(None)) + tuple(slice(1, n + 1) for n in grid)
+        self._interior = (slice(None), slice(None)) + interior(grid, config.halo)
         # per face offset: its neighbour slice, numpy axis k, coefficient index a, sign
         self._terms = []
         for o in config.offsets:
             k = next(i for i, step in enumerate(o) if step)
-            nb = tuple(slice(1 + d, n + 1 + d) for d, n in zip(o, grid))
+            nb = interior(grid, config.halo, o)
             self._terms.append((nb, k, 1 + (dims - 1 - k), -o[k]))
         w = {name: config.weight(name) for name in ("c00", "c0a", "ca0", "caa", "ctt")}
         self._w = w
@@ -69,7 +70,7 @@ class NumpyLpvBackend(LpvBackend):
         src = self._buffers[self._current]
         dst = self._buffers[1 - self._current]
         if self.config.boundary == "clamp":
-            fill_clamp_halo(src, 2)  # the grid axes after (C, d + 1)
+            fill_clamp_halo(src, self.scene.dims, self.config.halo)
         w = self._w
         s, p, tmp = self._sum, self._p, self._tmp
         m = self.config.coefficients
