@@ -17,7 +17,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from flowlight.model.config import FlowConfig
+from flowlight.model.config import FlowConfig, interior, padded_shape
 from flowlight.model.errors import FlowlightError
 from flowlight.model.scene import Scene
 
@@ -50,6 +50,25 @@ def relative_residual(light: np.ndarray, previous: np.ndarray) -> float:
         return 0.0
     diff = np.abs(light.astype(np.float64) - previous.astype(np.float64))
     return float(np.max(diff, initial=0.0)) / top
+
+
+class PingPongReads:
+    """:meth:`Backend.read_light` and :meth:`Backend.read_previous` for a backend that keeps
+    its ping-pong pair as ``self._buffers`` (the current one at index ``self._current``)
+    and reads one buffer back with ``self._read(buffer)``."""
+
+    def read_light(self) -> np.ndarray:
+        return self._read(self._buffers[self._current])
+
+    def read_previous(self) -> np.ndarray:
+        return self._read(self._buffers[1 - self._current])
+
+
+def host_pair(leading: tuple, grid: tuple, halo: int, dtype) -> tuple[list, tuple]:
+    """A zeroed ping-pong pair on the host, ``leading + padded grid`` (the padding by
+    ``halo`` cells a side), and the index of its interior (the grid's own cells)."""
+    shape = tuple(leading) + padded_shape(grid, halo)
+    return [np.zeros(shape, dtype), np.zeros(shape, dtype)], (slice(None),) * len(leading) + interior(grid, halo)
 
 
 class Backend:

@@ -18,11 +18,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flowlight.model.config import FlowConfig, fill_clamp_halo, interior, padded_shape
+from flowlight.model.config import FlowConfig, fill_clamp_halo, interior
 from flowlight.model.errors import FlowlightError
 from flowlight.model.scene import Scene
 from flowlight.backends import register
-from flowlight.backends.base import Backend
+from flowlight.backends.base import Backend, PingPongReads, host_pair
 
 
 def axis_products(axis_transmittance: np.ndarray, offsets, dtype) -> list[np.ndarray]:
@@ -56,7 +56,7 @@ class NumpyOptions:
 
 
 @register
-class NumpyBackend(Backend):
+class NumpyBackend(PingPongReads, Backend):
     """The reference backend, on the CPU with numpy."""
 
     name = "numpy"
@@ -68,11 +68,9 @@ class NumpyBackend(Backend):
         grid = scene.shape
         channels = scene.channels
         halo = config.halo
-        padded = (channels,) + padded_shape(grid, halo)
         self._dtype = dtype
-        self._buffers = [np.zeros(padded, dtype), np.zeros(padded, dtype)]
+        self._buffers, self._interior = host_pair((channels,), grid, halo, dtype)
         self._current = 0
-        self._interior = (slice(None),) + interior(grid, halo)
         self._neighbours = [(slice(None),) + interior(grid, halo, o) for o in config.offsets]
         self._sum = np.empty((channels,) + grid, dtype)
         self._term = np.empty((channels,) + grid, dtype)
@@ -150,12 +148,6 @@ class NumpyBackend(Backend):
     # ------------------------------------------------------------------ transfer
     def _read(self, buf: np.ndarray) -> np.ndarray:
         return np.moveaxis(buf[self._interior], 0, -1).astype(self.config.storage_dtype)
-
-    def read_light(self) -> np.ndarray:
-        return self._read(self._buffers[self._current])
-
-    def read_previous(self) -> np.ndarray:
-        return self._read(self._buffers[1 - self._current])
 
     def write_light(self, light: np.ndarray) -> None:
         light = self._check_light(light)

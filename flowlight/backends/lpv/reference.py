@@ -11,8 +11,9 @@ from __future__ import annotations
 import numpy as np
 
 from flowlight.backends.lpv import register_lpv
+from flowlight.backends.base import host_pair
 from flowlight.backends.lpv.base import LpvBackend
-from flowlight.model.config import fill_clamp_halo, interior, padded_shape
+from flowlight.model.config import fill_clamp_halo, interior
 from flowlight.model.errors import FlowlightError
 from flowlight.model.lpv import LpvConfig
 from flowlight.model.scene import Scene
@@ -31,10 +32,8 @@ class NumpyLpvBackend(LpvBackend):
         grid = scene.shape
         dims = scene.dims
         m = config.coefficients
-        padded = (scene.channels, m) + padded_shape(grid, config.halo)
-        self._buffers = [np.zeros(padded, dtype), np.zeros(padded, dtype)]
+        self._buffers, self._interior = host_pair((scene.channels, m), grid, config.halo, dtype)
         self._current = 0
-        self._interior = (slice(None), slice(None)) + interior(grid, config.halo)
         # per face offset: its neighbour slice, numpy axis k, coefficient index a, sign
         self._terms = []
         for o in config.offsets:

@@ -30,7 +30,7 @@ from flowlight.model.config import FlowConfig, interior, neighbour_list, padded_
 from flowlight.model.errors import FlowlightError, ResourceLimitError
 from flowlight.model.scene import Scene
 from flowlight.backends import register
-from flowlight.backends.base import Backend
+from flowlight.backends.base import Backend, PingPongReads
 from flowlight.backends.opencl.device import open_device, work_group
 from flowlight.backends.opencl.program import build_program
 
@@ -76,7 +76,7 @@ class OpenCLOptions:
 
 
 @register
-class OpenCLBackend(Backend):
+class OpenCLBackend(PingPongReads, Backend):
     """DESIGN.md's iteration on an OpenCL device (PoCL's CPU device by default)."""
 
     name = "opencl"
@@ -255,12 +255,6 @@ class OpenCLBackend(Backend):
     def finish(self) -> None:
         """Wait until every queued iteration has run (for timing)."""
         self._queue.finish()
-
-    def read_light(self) -> np.ndarray:
-        return self._read(self._buffers[self._current])
-
-    def read_previous(self) -> np.ndarray:
-        return self._read(self._buffers[1 - self._current])
 
     def write_light(self, light: np.ndarray) -> None:
         light = self._check_light(light)
