@@ -17,6 +17,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from flowlight.model.arrays import cell_text, checked_array, first_bad
 from flowlight.model.config import FlowConfig, interior, padded_shape
 from flowlight.model.errors import FlowlightError
 from flowlight.model.scene import Scene
@@ -201,12 +202,11 @@ class Backend:
         return changed_fields(self.scene, scene)
 
     def _check_light(self, light: np.ndarray) -> np.ndarray:
-        light = np.asarray(light)
-        expected = self.scene.shape + (self.scene.channels,)
-        if light.shape != expected:
-            raise FlowlightError(f"light: shape {light.shape}, expected {expected}")
-        if not np.isfinite(light).all() or (light < 0).any():
-            raise FlowlightError("light: values must be finite and >= 0")
+        light = checked_array("light", light, shape=self.scene.shape + (self.scene.channels,), dims=self.scene.dims,
+                              expected="the scene's grid + (channels,)")
+        negative = light < 0
+        if negative.any():
+            raise FlowlightError(f"light: a negative value at {cell_text(first_bad(negative), self.scene.dims)} (light is >= 0)")
         return light
 
     def __enter__(self):

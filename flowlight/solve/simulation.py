@@ -26,6 +26,7 @@ from flowlight.backends import Backend
 from flowlight.backends.base import ResidentFrame, changed_fields, relative_residual
 from flowlight.backends.models import MODELS as _VARIANTS
 from flowlight.backends.models import Model, get_model
+from flowlight.model.arrays import checked_array
 from flowlight.model.errors import FlowlightError, LightOverflowError
 from flowlight.model.scene import Scene
 from flowlight.model.steady import check_convergent
@@ -503,14 +504,7 @@ class Simulation:
 
     def set_light(self, light) -> None:
         """Replace the light (a saved state, an initial guess); the iteration count stays."""
-        try:
-            light = np.asarray(light)
-        except (TypeError, ValueError):
-            raise FlowlightError("light: not an array (a ragged list?)") from None
-        if light.dtype == bool or not (np.issubdtype(light.dtype, np.floating) or np.issubdtype(light.dtype, np.integer)):
-            raise FlowlightError(f"light: dtype {light.dtype} is not a real number type")
-        if not np.isfinite(light).all():
-            raise FlowlightError("light: values must be finite")
+        light = checked_array("light", light, dims=self.scene.dims)
         self.backend.write_light(light)
         self._keep(self.iterations, self.backend.read_light())
         self._monitor.clear()

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from flowlight.backends.base import Backend
+from flowlight.model.arrays import checked_array
 from flowlight.model.errors import FlowlightError
 from flowlight.model.lpv import LpvConfig, injection, isotropic, readout
 from flowlight.model.scene import Scene
@@ -38,10 +39,9 @@ class LpvBackend(Backend):
         """Set D (grid + (C, d), numpy axis order; None: none), the lit faces'
         directional injection (:func:`flowlight.model.lpv.directional_from_faces`)."""
         if directional is not None:
-            directional = np.array(directional, dtype=np.float64)
             expected = self.scene.shape + (self.scene.channels, self.scene.dims)
-            if directional.shape != expected:
-                raise FlowlightError(f"directional: shape {directional.shape}, expected {expected}")
+            directional = np.array(checked_array("directional", directional, shape=expected, dims=self.scene.dims,
+                                                 expected="the scene's grid + (channels, dims)"), dtype=np.float64)
         self.directional = directional
         self._upload({"emission"})
 
@@ -52,12 +52,9 @@ class LpvBackend(Backend):
 
     def write_coefficients(self, coefficients: np.ndarray) -> None:
         """Replace the coefficients (grid + (C, d + 1), finite) in both buffers."""
-        coefficients = np.asarray(coefficients)
         expected = self.scene.shape + (self.scene.channels, self.config.coefficients)
-        if coefficients.shape != expected:
-            raise FlowlightError(f"coefficients: shape {coefficients.shape}, expected {expected}")
-        if not np.isfinite(coefficients).all():
-            raise FlowlightError("coefficients: values must be finite")
+        coefficients = checked_array("coefficients", coefficients, shape=expected, dims=self.scene.dims,
+                                     expected="the scene's grid + (channels, dims + 1)")
         self._write_planar(np.moveaxis(coefficients, (-2, -1), (0, 1)).astype(self.config.compute_dtype))
 
     def read_light(self) -> np.ndarray:
