@@ -35,6 +35,7 @@ from flowlight.study.kernels import markdown_kernels, measure_kernels
 from flowlight.study.lpv_cost import chart_lpv_cost, markdown_lpv_cost, measure_lpv_cost
 from flowlight.study.lpv_models import markdown_lpv_models, measure_lpv_models
 from flowlight.study.methods import markdown_methods, measure_methods
+from flowlight.study.motion import markdown_motion, measure_motion
 from flowlight.study.pareto import chart_pareto, markdown_pareto, measure_pareto
 from flowlight.study.precision import markdown_precision, measure_precision
 from flowlight.study.reference import markdown_reference, measure_reference
@@ -60,6 +61,7 @@ MARKDOWN = {
     "physical_reference": markdown_reference,
     "lpv_models": markdown_lpv_models,
     "lpv_cost": markdown_lpv_cost,
+    "motion": markdown_motion,
 }
 # key in results.json -> the function that draws its chart into study/
 CHARTS = {"iterations": chart_convergence, "falloff": chart_falloff, "pareto": chart_pareto, "lpv_cost": chart_lpv_cost}
@@ -85,6 +87,7 @@ def _steps(profile: Profile, report: dict, log) -> list:
         ("physical reference", "physical_reference", lambda: measure_reference(profile)),
         ("two models: where the light goes", "lpv_models", lambda: measure_lpv_models(profile)),
         ("two models: what the direction costs", "lpv_cost", lambda: measure_lpv_cost(profile, log=log)),
+        ("light in motion", "motion", lambda: measure_motion(profile)),
     ]
 
 
