@@ -45,7 +45,7 @@ from flowlight.study.formatting import md_table, num
 from flowlight.study.scenes import Profile
 
 ITERATIONS = (1, 2, 4, 8, 16, 32)
-"""Iterations a frame the section sweeps (the quick profile takes the first, a middle and the last)."""
+"""Iterations a frame the section sweeps (the quick profile takes the first and the last)."""
 SPEEDS = (0.5, 1.0, 2.0, 4.0)
 """v, cells a frame, of the moving-light sweep."""
 ENGINES = ("numpy", "opencl", "gl")
@@ -124,20 +124,29 @@ def _digest(array: np.ndarray) -> str:
 
 
 class SteadyStates:
-    """The exact steady state of a frame's emission and transmittance, for the flow with
-    one factorisation a transmittance (the matrix does not depend on the emission), for
-    the lpv by its model's solve (:meth:`flowlight.backends.models.Model.steady_light`)."""
+    """The exact steady state of a frame's emission and transmittance: for the flow with
+    one factorisation a transmittance and kernel (the matrix does not depend on the
+    emission), for the lpv by its model's solve
+    (:meth:`flowlight.backends.models.Model.steady_light`); each kept by the digest of
+    what it was solved from, since every run of a script meets the same frames."""
 
     def __init__(self):
         self.factors: dict = {}
+        self.solved: dict = {}
 
     def of(self, sim: Simulation, scene, directional=None) -> np.ndarray:
+        config = sim.config
+        key = (sim.model, _digest(scene.transmittance), config.kernel, str(config.boundary), config.self_weight)
+        solved = key + (_digest(scene.dense_emission()), None if directional is None else _digest(directional))
+        if solved not in self.solved:
+            self.solved[solved] = self._solve(sim, scene, directional, key)
+        return self.solved[solved]
+
+    def _solve(self, sim, scene, directional, key) -> np.ndarray:
         if sim.variant.directional:
             return sim.variant.steady_light(scene, directional=directional)
-        config = sim.config
-        key = (_digest(scene.transmittance), config.kernel, str(config.boundary), config.self_weight)
         if key not in self.factors:
-            m, b = flow_matrix(scene, config)
+            m, b = flow_matrix(scene, sim.config)
             self.factors[key] = (spla.splu(sp.identity(scene.cells, format="csc") - m.tocsc()), b)
         solve, b = self.factors[key]
         e = scene.dense_emission().astype(np.float64).reshape(scene.cells, scene.channels)
@@ -225,7 +234,7 @@ def _run(motion, engine, model, kernel, iterations, warm, steady, not_run) -> di
         not_run[engine] = why
         return None
     try:
-        return summary(run_frames(sim, motion, iterations, warm=warm, steady=steady.setdefault((engine, model, kernel), SteadyStates())))
+        return summary(run_frames(sim, motion, iterations, warm=warm, steady=steady))
     except BackendUnavailableError as exc:
         not_run[engine] = str(exc)
         return None
@@ -242,9 +251,10 @@ def measure_motion(profile: Profile) -> dict:
     ``profile.motion_frames``."""
     n, frames = profile.cornell, profile.motion_frames
     quick = frames < 12
-    iterations = (ITERATIONS[0], ITERATIONS[2], ITERATIONS[-1]) if quick else ITERATIONS
+    iterations = (ITERATIONS[0], ITERATIONS[-1]) if quick else ITERATIONS
     kernels = (6,) if quick else (6, 26)
-    steady: dict = {}
+    few = (4,) if quick else (1, 4, 32)  # iterations a frame of the other motions and the lpv
+    steady = SteadyStates()
     not_run: dict = {e: why for e, why in _engines("flow").items() if why}
     engines = [e for e in ENGINES if e not in not_run]
     lag = []
@@ -259,17 +269,18 @@ def measure_motion(profile: Profile) -> dict:
                     lag.append(dict(engine=engine, kernel=kernel, warm=warm, iterations=k, **row))
     speed = []
     for v in (SPEEDS[1], SPEEDS[-1]) if quick else SPEEDS:
-        row = _run(moving_light_cornell(n, frames, v), "numpy", "flow", 6, 4, True, {}, not_run)
+        row = _run(moving_light_cornell(n, frames, v), "numpy", "flow", 6, 4, True, steady, not_run)
         speed.append(dict(v=v, **row))
     scripts = []
     for name in ("rooms", "sphere", "switch"):
         motion = SCRIPTS[name](n if name != "rooms" else 2 * n, frames, 1.0)
-        for k in (iterations[0], iterations[len(iterations) // 2], iterations[-1]):
+        for k in few:
             row = _run(motion, "numpy", "flow", None, k, True, steady, not_run)
             scripts.append(dict(script=name, scene=motion.describe(), iterations=k, **row))
     lpv = []
-    for k in (iterations[0], iterations[len(iterations) // 2], iterations[-1]):
-        row = _run(moving, "numpy", "lpv", None, k, True, steady, not_run)
+    slow = Motion(moving.name, moving.scene, moving.frames[: 2 if quick else None])  # its exact solve is the cost
+    for k in few:
+        row = _run(slow, "numpy", "lpv", None, k, True, steady, not_run)
         lpv.append(dict(model="lpv", iterations=k, **row))
     return dict(scene=moving.describe(), frames=frames, lag=lag, speed=speed, scripts=scripts, lpv=lpv,
                 not_run={e: why for e, why in not_run.items() if why})
