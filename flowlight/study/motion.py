@@ -228,11 +228,13 @@ def _simulation(scene, engine: str, model: str, kernel):
         return None, str(exc)
 
 
-def _run(motion, engine, model, kernel, iterations, warm, steady, not_run) -> dict | None:
+def _run(motion, engine, model, kernel, iterations, warm, steady, not_run, devices=None) -> dict | None:
     sim, why = _simulation(motion.scene, engine, model, kernel)
     if sim is None:
         not_run[engine] = why
         return None
+    if devices is not None:
+        devices.setdefault(engine, sim.backend.describe())
     try:
         return summary(run_frames(sim, motion, iterations, warm=warm, steady=steady))
     except BackendUnavailableError as exc:
@@ -247,7 +249,7 @@ def measure_motion(profile: Profile) -> dict:
     v = 1, one row per (engine, kernel, warm or dark, iterations a frame); ``speed``: the
     lag at 4 iterations a frame, warm, against v; ``scripts``: every motion at a few
     iterations a frame; ``lpv``: the lpv on the same moving light (host path); ``not_run``:
-    engine -> why it did not run here. Sizes from ``profile.cornell`` and
+    engine -> why it did not run here; ``devices``: engine -> its ``describe()``. Sizes from ``profile.cornell`` and
     ``profile.motion_frames``."""
     n, frames = profile.cornell, profile.motion_frames
     quick = frames < 12
@@ -257,13 +259,13 @@ def measure_motion(profile: Profile) -> dict:
     steady = SteadyStates()
     not_run: dict = {e: why for e, why in _engines("flow").items() if why}
     engines = [e for e in ENGINES if e not in not_run]
-    lag = []
+    lag, devices = [], {}
     moving = moving_light_cornell(n, frames, 1.0)
     for engine in engines:
         for kernel in kernels:
             for warm in (True, False):
                 for k in iterations:
-                    row = _run(moving, engine, "flow", kernel, k, warm, steady, not_run)
+                    row = _run(moving, engine, "flow", kernel, k, warm, steady, not_run, devices)
                     if row is None:
                         break
                     lag.append(dict(engine=engine, kernel=kernel, warm=warm, iterations=k, **row))
@@ -282,8 +284,24 @@ def measure_motion(profile: Profile) -> dict:
     for k in few:
         row = _run(slow, "numpy", "lpv", None, k, True, steady, not_run)
         lpv.append(dict(model="lpv", iterations=k, **row))
-    return dict(scene=moving.describe(), frames=frames, lag=lag, speed=speed, scripts=scripts, lpv=lpv,
+    return dict(scene=moving.describe(), frames=frames, devices=devices, lag=lag, speed=speed, scripts=scripts, lpv=lpv,
                 not_run={e: why for e, why in not_run.items() if why})
+
+
+def _reading(lag: list) -> str:
+    """One sentence from the figures: the fewest iterations a frame that keep the mean
+    lag (max) under 1% and 10%, warm and from dark (numpy, the first kernel)."""
+    first = [r for r in lag if r["engine"] == lag[0]["engine"] and r["kernel"] == lag[0]["kernel"]] if lag else []
+    parts = []
+    for warm in (True, False):
+        for target in (0.1, 0.01):
+            ks = [r["iterations"] for r in first if r["warm"] == warm and r["max"] <= target]
+            parts.append(f"{'warm' if warm else 'from dark'} under {target:g}: {min(ks) if ks else 'more than ' + str(max((r['iterations'] for r in first), default=0))}")
+    if not first:
+        return ""
+    return (f"**Reading** ({first[0]['engine']}, kernel {first[0]['kernel']}): the fewest iterations a frame that keep the mean lag "
+            f"(max) under a target: {'; '.join(parts)}. The engines agree on the lag to the digits shown where they run the same frame; "
+            "what differs is the time.")
 
 
 def markdown_motion(data: dict, profile: Profile) -> str:
@@ -303,6 +321,8 @@ def markdown_motion(data: dict, profile: Profile) -> str:
     rows = [[r["engine"], r["path"], r["kernel"], "warm" if r["warm"] else "dark", r["iterations"], num(r["max"]), num(r["l2"]),
              num(r["worst"]), num(r["ms"])] for r in data["lag"]]
     out += [md_table(["engine", "frame", "kernel", "start", "iterations a frame", "lag max", "lag L2", "worst max", "ms a frame"], rows), ""]
+    out += [_reading(data["lag"]), ""]
+    out += ["The engines: " + "; ".join(f"`{text}`" for text in data.get("devices", {}).values()) + ".", ""]
     out += ["**Against the speed** (numpy, kernel 6, warm, 4 iterations a frame):", ""]
     rows = [[num(r["v"]), num(r["max"]), num(r["l2"]), num(r["worst"]), num(r["ms"])] for r in data["speed"]]
     out += [md_table(["v (cells a frame)", "lag max", "lag L2", "worst max", "ms a frame"], rows), ""]
