@@ -43,6 +43,7 @@ import numpy as np
 from flowlight.light.traversal import Faces, exposed_faces, optical_depth, optical_depths
 from flowlight.model.config import FlowConfig
 from flowlight.model.errors import FlowlightError
+from flowlight.model.frame import FLOAT32_MAX, listed, number, vector
 from flowlight.model.scene import Scene
 
 
@@ -77,31 +78,77 @@ class DirectionalLight:
     intensity: float = 1.0
 
 
+CONE_MARGIN = 1e-3
+"""Degrees by which a spot's cone reaches past its edge (docs/bounce.md, DESIGN.md "The
+lit frame"): a direction exactly on the edge is inside, on every engine, although each
+rounds the angle its own way (float32: within 1e-4 degrees)."""
+
+
+@dataclass(frozen=True)
+class CheckedLight:
+    """A light as every path computes with it, from :func:`check_light`: ``kind``
+    ("point", "spot" or "sun"), ``colour`` (C,) times the intensity, ``position``
+    (dims,) (point and spot), ``direction`` (dims,) unit (a spot's axis; a sun's: the
+    vector towards it) and, for a spot, ``cone`` = (outer, width) in degrees: the
+    factor is ``clip((outer - angle) / width, 0, 1)``."""
+
+    kind: str
+    colour: np.ndarray
+    position: np.ndarray | None = None
+    direction: np.ndarray | None = None
+    cone: tuple[float, float] | None = None
+
+
 def light_colour(light, channels: int) -> np.ndarray:
-    c = np.atleast_1d(np.asarray(light.colour, np.float64))
-    if channels == 1:
+    """The light's colour times its intensity, (channels,) float64, checked."""
+    try:
+        c = np.atleast_1d(np.asarray(light.colour, np.float64)).ravel()
+    except (TypeError, ValueError):
+        c = None
+    if c is not None and channels == 1 and c.size:
         c = np.array([c.mean()])
-    elif c.size == 1:
+    elif c is not None and c.size == 1:
         c = np.repeat(c, 3)
-    if c.size != channels or (c < 0).any() or not np.isfinite(c).all():
-        raise FlowlightError(f"colour: {light.colour} is not {channels} finite values >= 0")
-    if not (np.isfinite(light.intensity) and light.intensity >= 0):
-        raise FlowlightError(f"intensity: {light.intensity} is not a finite number >= 0")
-    return c * float(light.intensity)
+    if c is None or c.size != channels or (c < 0).any() or not np.isfinite(c).all():
+        raise FlowlightError(f"colour: {light.colour!r} is not {channels} finite values >= 0")
+    out = c * number(light.intensity, "intensity")
+    if not (out <= FLOAT32_MAX).all():
+        raise FlowlightError(f"intensity: {light.intensity!r} times the colour is beyond float32's range")
+    return out
 
 
-def _reaching(light, scene: Scene, tau: np.ndarray, points: np.ndarray, normals: np.ndarray | None = None, skip: np.ndarray | None = None):
-    """(n, C): the light from one light arriving at ``points`` (x, y[, z]); with
-    ``normals``, as received by faces (the cosine factor); ``skip``: each path's own
-    wall cell."""
-    dims = scene.dims
-    shape = np.array(scene.shape)
-    colour = light_colour(light, scene.channels)
+def check_light(light, dims: int, channels: int) -> CheckedLight:
+    """The one check of a light, for the host's direct light and the device's records
+    alike: a :class:`PointLight`, :class:`SpotLight` or :class:`DirectionalLight` of
+    this scene's dimensions, every number finite and within float32 (a spot's angle
+    and softness >= 0), as a :class:`CheckedLight`."""
+    if not isinstance(light, (PointLight, SpotLight, DirectionalLight)):
+        raise FlowlightError(f"lights: {type(light).__name__} is not a PointLight, SpotLight or DirectionalLight")
+    colour = light_colour(light, channels)
     if isinstance(light, DirectionalLight):
-        d = np.asarray(light.direction, np.float64)
-        if d.shape != (dims,) or not np.linalg.norm(d) > 0:
-            raise FlowlightError(f"direction: {light.direction} is not a nonzero {dims}D vector")
-        towards = -d / np.linalg.norm(d)
+        d = vector(light.direction, dims, "direction", nonzero=True)
+        return CheckedLight("sun", colour, direction=-d / np.linalg.norm(d))
+    p = vector(light.position, dims, "position")
+    if not isinstance(light, SpotLight):
+        return CheckedLight("point", colour, position=p)
+    axis = vector(light.direction, dims, "direction", nonzero=True)
+    angle = number(light.angle, "angle", high=180.0)
+    width = max(number(light.softness, "softness", high=360.0), 1e-9)
+    return CheckedLight("spot", colour, p, axis / np.linalg.norm(axis), (angle + width / 2 + CONE_MARGIN, width))
+
+
+def check_lights(lights, dims: int, channels: int) -> list[CheckedLight]:
+    """Each light of ``lights`` (any list of them) through :func:`check_light`."""
+    return [check_light(light, dims, channels) for light in listed(lights, "lights")]
+
+
+def _reaching(light: CheckedLight, scene: Scene, tau: np.ndarray, points: np.ndarray, normals: np.ndarray | None = None, skip: np.ndarray | None = None):
+    """(n, C): the light from one checked light arriving at ``points`` (x, y[, z]);
+    with ``normals``, as received by faces (the cosine factor); ``skip``: each path's
+    own wall cell."""
+    shape = np.array(scene.shape)
+    if light.kind == "sun":
+        towards = light.direction
         # each path starts where the ray towards the light leaves the grid
         extent = np.asarray(scene.shape[::-1], np.float64)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -111,22 +158,18 @@ def _reaching(light, scene: Scene, tau: np.ndarray, points: np.ndarray, normals:
         spread = np.ones(len(points))
         lvec = np.broadcast_to(towards, points.shape)
     else:
-        p = np.asarray(light.position, np.float64)
-        if p.shape != (dims,) or not np.isfinite(p).all():
-            raise FlowlightError(f"position: {light.position} is not a {dims}D position")
+        p = light.position
         depth = optical_depths(tau, shape, p[::-1], points[:, ::-1], skip)  # numpy axis order
         delta = points - p
         r = np.sqrt((delta**2).sum(axis=1))
         with np.errstate(divide="ignore", invalid="ignore"):
-            spread = np.where(r > 0, 1.0 / (2 * math.pi * r) if dims == 2 else 1.0 / (4 * math.pi * r * r), 0.0)
+            spread = np.where(r > 0, 1.0 / (2 * math.pi * r) if scene.dims == 2 else 1.0 / (4 * math.pi * r * r), 0.0)
             lvec = np.where(r[:, None] > 0, -delta / r[:, None], 0.0)
-        if isinstance(light, SpotLight):
-            axis = np.asarray(light.direction, np.float64)
-            axis = axis / np.linalg.norm(axis)
-            angle = np.degrees(np.arccos(np.clip((-lvec) @ axis, -1, 1)))
-            edge = max(light.softness, 1e-9)
-            spread = spread * np.clip((light.angle + edge / 2 - angle) / edge, 0.0, 1.0)
-    out = (spread * np.exp(-depth))[:, None] * colour[None, :]
+        if light.kind == "spot":
+            angle = np.degrees(np.arccos(np.clip((-lvec) @ light.direction, -1, 1)))
+            outer, width = light.cone
+            spread = spread * np.clip((outer - angle) / width, 0.0, 1.0)
+    out = (spread * np.exp(-depth))[:, None] * light.colour[None, :]
     if normals is not None:
         out *= np.maximum(0.0, (normals * lvec).sum(axis=1))[:, None]
     return out
@@ -139,13 +182,14 @@ def direct_light(scene: Scene, lights, faces: Faces | None = None, cells: bool =
     faces = exposed_faces(scene.transmittance) if faces is None else faces
     tau = optical_depth(scene.transmittance).astype(np.float64).ravel()
     dims = scene.dims
+    checked = check_lights(lights, dims, scene.channels)
     received = np.zeros((len(faces.solid), scene.channels))
     out = None
     if cells:
         centres = (np.indices(scene.shape).reshape(dims, -1).T[:, ::-1] + 0.5).astype(np.float64)
         out = np.zeros((scene.cells, scene.channels))
         open_ = scene.transmittance.ravel() > 0
-    for light in lights:
+    for light in checked:
         if cells:
             out[open_] += _reaching(light, scene, tau, centres[open_], None, None)
         if len(faces.solid):

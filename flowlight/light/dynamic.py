@@ -36,8 +36,8 @@ import time
 
 import numpy as np
 
-from flowlight.light.direct import DirectionalLight, PointLight, SpotLight, direct_light, light_colour
-from flowlight.light.frame import LitSimulation
+from flowlight.light.direct import check_lights, direct_light
+from flowlight.light.frame import LitSimulation, scratch_colour
 from flowlight.light.protocol import SimulationLike
 from flowlight.model.errors import FlowlightError
 from flowlight.model.frame import (
@@ -46,6 +46,8 @@ from flowlight.model.frame import (
     LIGHT_SPOT,
     LIGHT_SUN,
     LIGHT_WIDTH,
+    check_objects,
+    listed,
     object_records,
     scratch_records,
 )
@@ -59,34 +61,20 @@ PARTS = ("objects", "direct", "emission", "upload", "iterations")
 
 def light_records(lights, dims: int, channels: int) -> np.ndarray:
     """(n, LIGHT_WIDTH) float32: each light as :mod:`flowlight.model.frame`'s row,
-    checked as :func:`~flowlight.light.direct.direct_light` checks it."""
-    rows = np.zeros((len(lights), LIGHT_WIDTH), np.float32)
+    checked by :func:`~flowlight.light.direct.check_light`, the host path's one check."""
+    checked = check_lights(lights, dims, channels)
+    rows = np.zeros((len(checked), LIGHT_WIDTH), np.float32)
     f = LIGHT_FIELDS
-    for row, light in zip(rows, lights):
-        colour = light_colour(light, channels)
-        row[f["colour"] : f["colour"] + channels] = colour
-        if isinstance(light, DirectionalLight):
-            d = np.asarray(light.direction, np.float64)
-            if d.shape != (dims,) or not np.linalg.norm(d) > 0:
-                raise FlowlightError(f"direction: {light.direction} is not a nonzero {dims}D vector")
-            row[f["kind"]] = LIGHT_SUN
-            row[f["direction"] : f["direction"] + dims] = -d / np.linalg.norm(d)
-            continue
-        if not isinstance(light, (PointLight, SpotLight)):
-            raise FlowlightError(f"lights: {type(light).__name__} is not a PointLight, SpotLight or DirectionalLight")
-        p = np.asarray(light.position, np.float64)
-        if p.shape != (dims,) or not np.isfinite(p).all():
-            raise FlowlightError(f"position: {light.position} is not a {dims}D position")
-        row[f["kind"]] = LIGHT_POINT
-        row[f["position"] : f["position"] + dims] = p
-        if isinstance(light, SpotLight):
-            axis = np.asarray(light.direction, np.float64)
-            if axis.shape != (dims,) or not np.linalg.norm(axis) > 0:
-                raise FlowlightError(f"direction: {light.direction} is not a nonzero {dims}D vector")
-            edge = max(light.softness, 1e-9)
-            row[f["kind"]] = LIGHT_SPOT
-            row[f["direction"] : f["direction"] + dims] = axis / np.linalg.norm(axis)
-            row[f["cone"] : f["cone"] + 2] = light.angle + edge / 2, edge
+    kinds = {"point": LIGHT_POINT, "spot": LIGHT_SPOT, "sun": LIGHT_SUN}
+    for row, light in zip(rows, checked):
+        row[f["kind"]] = kinds[light.kind]
+        row[f["colour"] : f["colour"] + channels] = light.colour
+        if light.position is not None:
+            row[f["position"] : f["position"] + dims] = light.position
+        if light.direction is not None:
+            row[f["direction"] : f["direction"] + dims] = light.direction
+        if light.cone is not None:
+            row[f["cone"] : f["cone"] + 2] = light.cone
     return rows
 
 
@@ -101,10 +89,11 @@ class SparseScratchpad:
 
     def add(self, cell, colour) -> None:
         """Add light at a cell (numpy index order) for this frame."""
-        colour = np.broadcast_to(np.asarray(colour, np.float32), (self.channels,))
-        if (colour < 0).any() or not np.isfinite(colour).all():
-            raise FlowlightError(f"scratchpad: light {colour} must be finite and >= 0")
-        cell = tuple(int(i) for i in cell)
+        colour = scratch_colour(colour, self.channels)
+        try:
+            cell = tuple(int(i) for i in cell)
+        except (TypeError, ValueError):
+            raise FlowlightError(f"scratchpad: cell {cell!r} is not whole numbers") from None
         if len(cell) != len(self.shape) or not all(0 <= i < n for i, n in zip(cell, self.shape)):
             raise FlowlightError(f"scratchpad: cell {cell} is outside the grid {self.shape}")
         self.values[cell] = self.values.get(cell, np.zeros(self.channels, np.float32)) + colour
@@ -138,21 +127,29 @@ class DynamicSimulation:
         self.objects: list = []
         self.timings: dict[str, float] = {}
         self._emission = None
+        self.released = False
         self.move(lights=lights, objects=objects)
+
+    def _usable(self, what: str) -> None:
+        if self.released:
+            raise FlowlightError(f"{what}: this DynamicSimulation was released; make a new one from the simulation")
 
     # ------------------------------------------------------------------ per frame
     def move(self, lights=None, objects=None) -> None:
-        """New lights and/or objects (None: unchanged) for the next frame."""
+        """New lights and/or objects (None: unchanged) for the next frame; both paths
+        check them the same way (:func:`~flowlight.model.frame.check_objects`,
+        :func:`~flowlight.light.direct.check_light`)."""
+        self._usable("move")
         dims, channels = self.base.dims, self.base.channels
         if objects is not None:
-            objects = list(objects)
+            objects = check_objects(objects, dims)
             if self.engine is not None:
                 self.engine.set_objects(object_records(objects, dims), objects)
             elif objects != self.objects:
                 self._lit.set_scene(with_objects(self.base, objects) if objects else self.base)
             self.objects = objects
         if lights is not None:
-            lights = list(lights)
+            lights = listed(lights, "lights")
             if self.engine is not None:
                 self.engine.set_lights(light_records(lights, dims, channels))
             else:
@@ -163,6 +160,7 @@ class DynamicSimulation:
         """One frame: move what moved, assemble the emission, run ``iterations``
         iterations, clear the scratchpad. ``timed``: wait after each part and keep
         its seconds in :attr:`timings` (:data:`PARTS`)."""
+        self._usable("frame")
         times = dict.fromkeys(PARTS, 0.0)
         mark = time.perf_counter()
 
@@ -206,6 +204,7 @@ class DynamicSimulation:
     def emission(self) -> np.ndarray:
         """The emission of the last frame (before its first: the next one's on the
         device), ``grid + (C,)`` float32."""
+        self._usable("emission")
         if self.engine is not None:
             return self.engine.read_emission()
         if self._emission is None:
@@ -214,6 +213,7 @@ class DynamicSimulation:
 
     def transmittance(self) -> np.ndarray:
         """The transmittance with the objects written in, ``grid`` float32."""
+        self._usable("transmittance")
         if self.engine is not None:
             return self.engine.read_transmittance()
         return self._lit.base.transmittance
@@ -221,6 +221,7 @@ class DynamicSimulation:
     def total_light(self) -> np.ndarray:
         """Direct plus indirect light at the open cells (what the renderer shows),
         float64."""
+        self._usable("total_light")
         if self.engine is not None:
             return self.sim.light.astype(np.float64) + self.engine.direct_cells()
         return self._lit.total_light()
@@ -231,20 +232,24 @@ class DynamicSimulation:
         texture of it made on the device (:meth:`~flowlight.backends.base.ResidentFrame.total_atlas`),
         owned by the frame and valid until the next frame. None on the host path and on
         backends without one (then read :meth:`total_light`)."""
+        self._usable("total_light_texture")
         return None if self.engine is None else self.engine.total_atlas()
 
     def total_coefficients(self) -> np.ndarray:
         """The lpv model's direct plus indirect light as coefficients, grid + (C, d + 1)
         float64 (:meth:`~flowlight.light.frame.LitSimulation.total_coefficients`)."""
+        self._usable("total_coefficients")
         if self.engine is not None:
             raise FlowlightError("coefficients: only the lpv model has them (this simulation is the flow)")
         return self._lit.total_coefficients()
 
     def release(self) -> None:
-        """Give the backend its own scene back (the simulation stays usable)."""
+        """Give the backend its own scene back (the simulation stays usable; this frame
+        API does not: any later call is a FlowlightError)."""
         if self.engine is not None:
             self.engine.release()
             self.engine = None
+        self.released = True
 
     def __enter__(self):
         return self

@@ -20,13 +20,26 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flowlight.light import lpv_frame
-from flowlight.light.direct import direct_light
+from flowlight.light.direct import check_lights, direct_light
 from flowlight.light.models import LIGHT_PARTS
 from flowlight.light.protocol import SimulationLike
 from flowlight.light.traversal import exposed_faces
 from flowlight.model.errors import FlowlightError
+from flowlight.model.frame import FLOAT32_MAX
 from flowlight.model.scene import Scene
 from flowlight.solve.convergence import ConvergenceMonitor
+
+
+def scratch_colour(colour, channels: int) -> np.ndarray:
+    """A scratchpad colour as (channels,) float32: numbers, finite, >= 0 and within
+    float32; else a FlowlightError."""
+    try:
+        c = np.broadcast_to(np.asarray(colour, np.float64), (channels,))
+    except (TypeError, ValueError):
+        c = None
+    if c is None or (c < 0).any() or not (c <= FLOAT32_MAX).all():
+        raise FlowlightError(f"scratchpad: light {colour!r} must be {channels} finite numbers >= 0")
+    return c.astype(np.float32)
 
 
 @dataclass
@@ -45,10 +58,14 @@ class Scratchpad:
 
     def add(self, cell, colour) -> None:
         """Add light at a cell (numpy index order) for this frame."""
-        colour = np.asarray(colour, np.float32)
-        if (colour < 0).any() or not np.isfinite(colour).all():
-            raise FlowlightError(f"scratchpad: light {colour} must be finite and >= 0")
-        self.values[tuple(cell)] += colour
+        colour = scratch_colour(colour, self.channels)
+        try:
+            cell = tuple(int(i) for i in cell)
+        except (TypeError, ValueError):
+            raise FlowlightError(f"scratchpad: cell {cell!r} is not whole numbers") from None
+        if len(cell) != len(self.shape) or not all(0 <= i < n for i, n in zip(cell, self.shape)):
+            raise FlowlightError(f"scratchpad: cell {cell} is outside the grid {tuple(self.shape)}")
+        self.values[cell] += colour
 
 
 class LitSimulation:
@@ -59,6 +76,7 @@ class LitSimulation:
     def __init__(self, sim: SimulationLike, lights=(), further_bounces: bool = False):
         self.sim = sim
         self.base = sim.scene
+        check_lights(lights, self.base.dims, self.base.channels)
         self.lights = list(lights)
         self.further_bounces = further_bounces
         self.faces = exposed_faces(self.base.transmittance)
@@ -101,7 +119,9 @@ class LitSimulation:
         self.scratchpad.clear()
 
     def move_lights(self, lights) -> None:
-        """Lights moved: the direct light is computed again next frame."""
+        """Lights moved: the direct light is computed again next frame (each light
+        checked now, by :func:`~flowlight.light.direct.check_light`)."""
+        check_lights(lights, self.base.dims, self.base.channels)
         self.lights = list(lights)
         self.direct_cells = self.direct_coefficients = self.received = None
 

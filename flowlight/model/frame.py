@@ -46,35 +46,100 @@ OBJECT_WIDTH = 8
 COVERAGE_SAMPLES = 4  # per axis, as flowlight.model.objects.with_objects by default
 
 
-def _xyz(values, dims: int, what: str) -> np.ndarray:
-    v = np.asarray(values, np.float64).ravel()
-    if v.shape != (dims,) or not np.isfinite(v).all():
-        raise FlowlightError(f"{what}: {values} is not a finite {dims}D vector")
-    return np.concatenate([v, np.zeros(3 - dims)])
+FLOAT32_MAX = float(np.finfo(np.float32).max)
+
+
+def listed(values, what: str) -> list:
+    """``values`` as a list: any iterable but text; else a FlowlightError naming ``what``."""
+    if isinstance(values, (str, bytes)) or not hasattr(values, "__iter__"):
+        raise FlowlightError(f"{what}: {values!r} is not a list")
+    return list(values)
+
+
+def number(value, what: str, *, low: float = 0.0, high: float = FLOAT32_MAX) -> float:
+    """``value`` as a float: a real number (not text, not a bool) in [low, high],
+    finite (so within float32, as the device holds it); else a FlowlightError."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise FlowlightError(f"{what}: {value!r} is not a number")
+    v = float(value)
+    if not (np.isfinite(v) and low <= v <= high):
+        raise FlowlightError(f"{what}: {value!r} is not a finite number in [{low:g}, {high:g}]")
+    return v
+
+
+def vector(values, dims: int, what: str, *, nonzero: bool = False) -> np.ndarray:
+    """``values`` as a float64 (dims,) vector of finite numbers within float32's range
+    (``nonzero``: not all 0); else a FlowlightError naming ``what``."""
+    try:
+        v = np.asarray(values, np.float64).ravel()
+    except (TypeError, ValueError):
+        v = None
+    kind = f"a nonzero {dims}D vector" if nonzero else f"a finite {dims}D vector"
+    if v is None or v.shape != (dims,) or not (np.abs(v) <= FLOAT32_MAX).all() or (nonzero and not np.any(v)):
+        raise FlowlightError(f"{what}: {values!r} is not {kind} (finite numbers within float32's range)")
+    return v
+
+
+def check_object(obj, dims: int) -> None:
+    """The one check of a dynamic object, for the device's records and the host's
+    ``with_objects`` alike: a :class:`Sphere` or :class:`Box` of this scene's
+    dimensions, its opacity in [0, 1], a sphere's radius finite and >= 0 (its square
+    within float32), a box's corners finite."""
+    if isinstance(obj, Sphere):
+        vector(obj.centre, dims, "centre")
+        number(obj.radius, "radius", high=float(np.sqrt(FLOAT32_MAX)))
+    elif isinstance(obj, Box):
+        vector(obj.low, dims, "low")
+        vector(obj.high, dims, "high")
+    else:
+        raise FlowlightError(f"objects: {type(obj).__name__} is not a Sphere or a Box")
+    number(obj.opacity, "opacity", high=1.0)
+
+
+def check_objects(objects, dims: int) -> list:
+    """The objects as a list, each through :func:`check_object`."""
+    objects = listed(objects, "objects")
+    for obj in objects:
+        check_object(obj, dims)
+    return objects
 
 
 def object_records(objects, dims: int) -> np.ndarray:
-    """(n, OBJECT_WIDTH) float32: each :class:`Sphere` or :class:`Box` as its row."""
+    """(n, OBJECT_WIDTH) float32: each :class:`Sphere` or :class:`Box` as its row,
+    checked by :func:`check_object`."""
+    objects = check_objects(objects, dims)
     rows = np.zeros((len(objects), OBJECT_WIDTH), np.float32)
+    pad = np.zeros(3 - dims)
     for row, obj in zip(rows, objects):
-        if not 0.0 <= obj.opacity <= 1.0:
-            raise FlowlightError(f"opacity: {obj.opacity} is outside [0, 1]")
         row[OBJECT_FIELDS["opacity"]] = obj.opacity
         a, b = OBJECT_FIELDS["a"], OBJECT_FIELDS["b"]
         if isinstance(obj, Sphere):
             radius = float(obj.radius)
-            if not (np.isfinite(radius) and radius >= 0):
-                raise FlowlightError(f"radius: {obj.radius} is not a finite number >= 0")
             row[OBJECT_FIELDS["kind"]] = OBJECT_SPHERE
-            row[a : a + 3] = _xyz(obj.centre, dims, "centre")
+            row[a : a + 3] = np.concatenate([vector(obj.centre, dims, "centre"), pad])
             row[b : b + 2] = radius, radius * radius
-        elif isinstance(obj, Box):
-            row[OBJECT_FIELDS["kind"]] = OBJECT_BOX
-            row[a : a + 3] = _xyz(obj.low, dims, "low")
-            row[b : b + 3] = _xyz(obj.high, dims, "high")
         else:
-            raise FlowlightError(f"objects: {type(obj).__name__} is not a Sphere or a Box")
+            row[OBJECT_FIELDS["kind"]] = OBJECT_BOX
+            row[a : a + 3] = np.concatenate([vector(obj.low, dims, "low"), pad])
+            row[b : b + 3] = np.concatenate([vector(obj.high, dims, "high"), pad])
     return rows
+
+
+def check_directional(directional, shape, channels: int, dims: int):
+    """An lpv directional injection D (grid + (C, d), numpy axis order) as float64, or
+    None; anything else (text, the wrong shape, a value not finite) is a FlowlightError."""
+    if directional is None:
+        return None
+    expected = tuple(shape) + (channels, dims)
+    try:
+        d = np.array(directional, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise FlowlightError(f"directional: a {type(directional).__name__} that is not an array of numbers, expected shape {expected}") from None
+    if d.shape != expected:
+        raise FlowlightError(f"directional: shape {d.shape}, expected {expected}")
+    if not np.isfinite(d).all():
+        raise FlowlightError("directional: a value is not finite")
+    return d
 
 
 def object_bounds(objects, shape) -> tuple[tuple[int, int], ...] | None:

@@ -14,6 +14,7 @@ import numpy as np
 
 from flowlight.backends.base import Backend
 from flowlight.model.errors import FlowlightError
+from flowlight.model.frame import check_directional
 from flowlight.model.lpv import LpvConfig, injection, isotropic, readout
 from flowlight.model.scene import Scene
 
@@ -37,11 +38,7 @@ class LpvBackend(Backend):
     def set_directional(self, directional: np.ndarray | None) -> None:
         """Set D (grid + (C, d), numpy axis order; None: none), the lit faces'
         directional injection (:func:`flowlight.model.lpv.directional_from_faces`)."""
-        if directional is not None:
-            directional = np.array(directional, dtype=np.float64)
-            expected = self.scene.shape + (self.scene.channels, self.scene.dims)
-            if directional.shape != expected:
-                raise FlowlightError(f"directional: shape {directional.shape}, expected {expected}")
+        directional = check_directional(directional, self.scene.shape, self.scene.channels, self.scene.dims)
         self.directional = directional
         self._upload({"emission"})
 
