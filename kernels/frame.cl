@@ -175,6 +175,8 @@ float reaching(global const float* restrict tau, const int nx, const int ny, con
         const float3 out = delta / r;
         const float c = clamp(out.x * axis.x + out.y * axis.y + out.z * axis.z, -1.0f, 1.0f);
         const float angle = degrees(acos(c));
+        /* the cone's edge (DESIGN.md "The lit frame"): L[10] reaches CONE_MARGIN
+           (1e-3 degrees) past it, so a direction exactly on it is inside here too */
         spread = spread * clamp((L[10] - angle) / L[11], 0.0f, 1.0f);
     }
     if (spread == 0.0f)

@@ -31,7 +31,7 @@ LIGHT_FIELDS = {
     "position": 1,  # x, y, z (point and spot)
     "direction": 4,  # spot: its unit axis; sun: the unit vector towards the sun
     "colour": 7,  # colour times intensity, per channel (grey: channel 0)
-    "cone": 10,  # spot: half-angle + softness / 2, softness (degrees, softness >= 1e-9)
+    "cone": 10,  # spot: half-angle + softness / 2 + CONE_MARGIN (1e-3), softness (degrees, softness >= 1e-9)
 }
 LIGHT_WIDTH = 16  # floats per light (the rest unused: 64-byte rows)
 

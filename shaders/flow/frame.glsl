@@ -120,6 +120,8 @@ float reaching(int k, vec3 q, int skip, out vec3 towards) {
         vec3 o = delta / r;
         float c = clamp(o.x * axis.x + o.y * axis.y + o.z * axis.z, -1.0, 1.0);
         float angle = degrees(exact_acos(c));
+        // the cone's edge (DESIGN.md "The lit frame"): field 10 reaches CONE_MARGIN
+        // (1e-3 degrees) past it, so a direction exactly on it is inside here too
         spread *= clamp((r2.z - angle) / r2.w, 0.0, 1.0);  // fields 10, 11
     }
     if (spread == 0.0) return 0.0;

@@ -382,7 +382,10 @@ class ViewSession:
     def pick(self, ndc, aspect: float) -> int | None:
         """Select the nearest object under the point ``ndc`` (x, y in [-1, 1], y up)
         of the view, whose width over height is ``aspect``; the index, or None (and
-        the selection kept) where the ray from the camera meets no object."""
+        the selection kept) where the ray from the camera meets no object, or the point
+        lies outside the view (a script's click at 1e308: no ray, no numpy warning)."""
+        if not all(math.isfinite(v) and -1.0 <= v <= 1.0 for v in (float(ndc[0]), float(ndc[1]))):
+            return None
         origin, direction = self.camera.ray(self.scene.shape, aspect, ndc)
         index = view_objects.pick(self.objects, origin, direction)
         if index is not None:
