@@ -5,13 +5,15 @@
        L' = T * G             (+ E          with DENSE_EMISSION, or the emit kernel)
 
    The rule is written once, in flow_cell(); the host specialises it with #defines
-   (flowlight/backends/opencl.py, _defines) and everything a scene does not use is
+   (flowlight/backends/opencl/backend.py, _defines) and everything a scene does not use is
    compiled out, never tested per cell:
 
      DIMS            2 or 3
-     KERNEL          4, 8 (2D) or 6, 18, 26 (3D): the neighbour sum is unrolled below
+     KERNEL          the kernel's size (config.KERNELS), for the record
+     NEIGHBOURHOOD(FIRST, NEXT)  its offsets, the neighbour sum unrolled from them
+     HALO            the padded buffers' halo, the kernel's reach (padded.h)
      CHANNELS        1 or 3, one plane per channel
-     BOUNDARY_HALO   dark or sky: the padded light buffers' one-cell halo holds the value
+     BOUNDARY_HALO   dark or sky: the padded light buffers' halo (HALO cells) holds the value
      BOUNDARY_CLAMP  clamp: neighbour coordinates clamped to the grid
      BOUNDARY_SKY    sky with half storage: the halo cannot hold a float32 sky exactly,
                      so neighbours outside the grid are replaced by the sky constant
@@ -23,11 +25,14 @@
                      vstore_half_rte would; computed in float
      USE_DOUBLE      compute and store in double
 
-   Layout: light buffers are planar, shape (C, nz+2, ny+2, nx+2) (2D: (C, ny+2, nx+2)),
-   the interior at +1; transmittance, axis transmittance (d planes) and dense emission
+   Layout: light buffers are planar and padded (padded.h: shape (C, nz+2H, ny+2H, nx+2H),
+   2D (C, ny+2H, nx+2H), the interior at +H, H = HALO: the kernel's reach, 1 for
+   k4 .. k26); transmittance, axis transmittance (d planes) and dense emission
    (C planes) are planar and unpadded, shape (nz, ny, nx). */
 
 #pragma OPENCL FP_CONTRACT OFF
+
+#include "padded.h"
 
 #ifdef USE_DOUBLE
 #pragma OPENCL EXTENSION cl_khr_fp64 : enable
@@ -87,43 +92,33 @@ typedef real store_t;
 #error "CHANNELS must be 1 or 3"
 #endif
 
-/* The neighbourhood K as (dz, dy, dx), lexicographic over (-1, 0, 1)^d in numpy axis
-   order (config.neighbourhood); the first offset initialises the sum. */
-#if DIMS == 2 && KERNEL == 4
-#define NEIGHBOUR_SUM FIRST(0,-1,0) NEXT(0,0,-1) NEXT(0,0,1) NEXT(0,1,0)
-#elif DIMS == 2 && KERNEL == 8
-#define NEIGHBOUR_SUM FIRST(0,-1,-1) NEXT(0,-1,0) NEXT(0,-1,1) NEXT(0,0,-1) NEXT(0,0,1) \
-    NEXT(0,1,-1) NEXT(0,1,0) NEXT(0,1,1)
-#elif DIMS == 3 && KERNEL == 6
-#define NEIGHBOUR_SUM FIRST(-1,0,0) NEXT(0,-1,0) NEXT(0,0,-1) NEXT(0,0,1) NEXT(0,1,0) NEXT(1,0,0)
-#elif DIMS == 3 && KERNEL == 18
-#define NEIGHBOUR_SUM FIRST(-1,-1,0) NEXT(-1,0,-1) NEXT(-1,0,0) NEXT(-1,0,1) NEXT(-1,1,0) \
-    NEXT(0,-1,-1) NEXT(0,-1,0) NEXT(0,-1,1) NEXT(0,0,-1) NEXT(0,0,1) NEXT(0,1,-1) NEXT(0,1,0) \
-    NEXT(0,1,1) NEXT(1,-1,0) NEXT(1,0,-1) NEXT(1,0,0) NEXT(1,0,1) NEXT(1,1,0)
-#elif DIMS == 3 && KERNEL == 26
-#define NEIGHBOUR_SUM FIRST(-1,-1,-1) NEXT(-1,-1,0) NEXT(-1,-1,1) NEXT(-1,0,-1) NEXT(-1,0,0) \
-    NEXT(-1,0,1) NEXT(-1,1,-1) NEXT(-1,1,0) NEXT(-1,1,1) NEXT(0,-1,-1) NEXT(0,-1,0) \
-    NEXT(0,-1,1) NEXT(0,0,-1) NEXT(0,0,1) NEXT(0,1,-1) NEXT(0,1,0) NEXT(0,1,1) \
-    NEXT(1,-1,-1) NEXT(1,-1,0) NEXT(1,-1,1) NEXT(1,0,-1) NEXT(1,0,0) NEXT(1,0,1) \
-    NEXT(1,1,-1) NEXT(1,1,0) NEXT(1,1,1)
-#else
-#error "no such DIMS/KERNEL pair"
+/* The neighbourhood K, from the host's list macro NEIGHBOURHOOD(FIRST, NEXT) (config
+   .neighbour_list): FIRST(dz, dy, dx) for the first offset of config.offsets, then
+   NEXT(dz, dy, dx) for each other in their order (DESIGN.md's, lexicographic in numpy
+   axis order), so the sum rounds as the reference's s = t_0; s = s + t_k. */
+#ifndef NEIGHBOURHOOD
+#error "the host passes the kernel's offsets as NEIGHBOURHOOD(FIRST, NEXT)"
 #endif
-
-/* A compile-time choice by the sign of an offset component (folded by the compiler). */
-#define PICK(d, minus, zero, plus) ((d) < 0 ? (minus) : (d) > 0 ? (plus) : (zero))
+#define NEIGHBOUR_SUM NEIGHBOURHOOD(FIRST, NEXT)
 
 /* Padded index of the neighbour c + o. */
 #ifdef BOUNDARY_CLAMP
-#define NB_INDEX(dz, dy, dx) (PICK(dz, zm, zc, zp) + PICK(dy, ym, yc, yp) + PICK(dx, xm, xc, xp))
+/* c + d clamped into the grid, times the axis' stride: precomputed for |d| <= 1, so a
+   kernel of the faces, edges and corners compiles to what it always did; a kernel
+   reaching further (and a HALO to hold it) clamps its far offsets here. */
+#define CLAMP_AXIS(d, c, n, stride, minus, zero, plus) ((d) == 0 ? (zero) : (d) == -1 ? (minus) : (d) == 1 ? (plus) \
+    : (clamp((c) + (d), 0, (n) - 1) + HALO) * (stride))
+#define NB_INDEX(dz, dy, dx) (CLAMP_AXIS(dz, z, nz, SZ, zm, zc, zp) + CLAMP_AXIS(dy, y, ny, SY, ym, yc, yp) \
+    + CLAMP_AXIS(dx, x, nx, 1, xm, xc, xp))
 #else
 #define NB_INDEX(dz, dy, dx) (ip + (dz) * SZ + (dy) * SY + (dx))
 #endif
 
 /* L(c + o) in channel ch, the boundary value outside the grid. */
 #ifdef BOUNDARY_SKY
-#define INSIDE(dz, dy, dx) (PICK(dz, z > 0, 1, z < nz - 1) && PICK(dy, y > 0, 1, y < ny - 1) \
-                            && PICK(dx, x > 0, 1, x < nx - 1))
+#define INSIDE_AXIS(d, c, n) ((d) == 0 ? 1 : (d) == -1 ? (c) > 0 : (d) == 1 ? (c) < (n) - 1 \
+    : ((c) + (d) >= 0 && (c) + (d) < (n)))
+#define INSIDE(dz, dy, dx) (INSIDE_AXIS(dz, z, nz) && INSIDE_AXIS(dy, y, ny) && INSIDE_AXIS(dx, x, nx))
 #define NB_VALUE(ch, dz, dy, dx) \
     (INSIDE(dz, dy, dx) ? (real)LOAD(src##ch, NB_INDEX(dz, dy, dx)) : sky##ch)
 #else
@@ -169,25 +164,23 @@ typedef real store_t;
 inline __attribute__((always_inline)) void flow_cell(RULE_ARGS, const int x, const int y, const int z,
                       const bool emit, const real e0, const real e1, const real e2)
 {
-    const int SY = nx + 2;
+    const int SY = PADDED_SY(nx);
+    const int P = PADDED_PLANE(nx, ny, nz);
+    const int ip = PADDED_INDEX(x, y, z, nx, ny);
 #if DIMS == 3
-    const int SZ = SY * (ny + 2);
-    const int P = SZ * (nz + 2);
-    const int ip = (z + 1) * SZ + (y + 1) * SY + (x + 1);
+    const int SZ = PADDED_SZ(nx, ny);
     const int j = (z * ny + y) * nx + x;
     const int N = nx * ny * nz;
 #else
     const int SZ = 0;
-    const int P = SY * (ny + 2);
-    const int ip = (y + 1) * SY + (x + 1);
     const int j = y * nx + x;
     const int N = nx * ny;
 #endif
 #ifdef BOUNDARY_CLAMP
-    const int xm = max(x - 1, 0) + 1, xc = x + 1, xp = min(x + 1, nx - 1) + 1;
-    const int ym = (max(y - 1, 0) + 1) * SY, yc = (y + 1) * SY, yp = (min(y + 1, ny - 1) + 1) * SY;
+    const int xm = max(x - 1, 0) + HALO, xc = x + HALO, xp = min(x + 1, nx - 1) + HALO;
+    const int ym = (max(y - 1, 0) + HALO) * SY, yc = (y + HALO) * SY, yp = (min(y + 1, ny - 1) + HALO) * SY;
 #if DIMS == 3
-    const int zm = (max(z - 1, 0) + 1) * SZ, zc = (z + 1) * SZ, zp = (min(z + 1, nz - 1) + 1) * SZ;
+    const int zm = (max(z - 1, 0) + HALO) * SZ, zc = (z + HALO) * SZ, zp = (min(z + 1, nz - 1) + HALO) * SZ;
 #else
     const int zm = 0, zc = 0, zp = 0;
 #endif
@@ -253,14 +246,12 @@ kernel void emit_add(global store_t* restrict dst, global const int* restrict ce
 #if DIMS == 3
     const int y = (cell / nx) % ny;
     const int z = cell / (nx * ny);
-    const int SZ = (nx + 2) * (ny + 2);
-    const int P = SZ * (nz + 2);
-    const int ip = (z + 1) * SZ + (y + 1) * (nx + 2) + (x + 1);
 #else
     const int y = cell / nx;
-    const int P = (nx + 2) * (ny + 2);
-    const int ip = (y + 1) * (nx + 2) + (x + 1);
+    const int z = 0;
 #endif
+    const int P = PADDED_PLANE(nx, ny, nz);
+    const int ip = PADDED_INDEX(x, y, z, nx, ny);
     for (int ch = 0; ch < CHANNELS; ++ch)
         STORE(dst, (size_t)ch * P + ip, (real)LOAD(dst, (size_t)ch * P + ip) + colours[k * CHANNELS + ch]);
 }
