@@ -186,5 +186,8 @@ def test_a_view_click_far_outside_picks_nothing_without_a_warning():
             warnings.simplefilter("error")
             for ndc in ((1e308, 1e308), (-1e308, 1e308), (math.inf, -math.inf), (2 * 1e308 / 640 - 1, 0.0)):
                 assert session.pick(ndc, 4 / 3) is None
+            for far in (1e308, -1e308):  # a script's {"light": [far, far, far]}: clipped into the grid
+                session.move_light([far - p for p in session.light.position])
+                assert all(1.0 <= v <= 7.0 for v in session.light.position), session.light.position
     finally:
         session.release()

@@ -37,7 +37,7 @@ import time
 import numpy as np
 
 from flowlight.light.direct import check_lights, direct_light
-from flowlight.light.frame import LitSimulation, scratch_colour
+from flowlight.light.frame import LitSimulation, scratch_entry
 from flowlight.light.protocol import SimulationLike
 from flowlight.model.errors import FlowlightError
 from flowlight.model.frame import (
@@ -89,13 +89,7 @@ class SparseScratchpad:
 
     def add(self, cell, colour) -> None:
         """Add light at a cell (numpy index order) for this frame."""
-        colour = scratch_colour(colour, self.channels)
-        try:
-            cell = tuple(int(i) for i in cell)
-        except (TypeError, ValueError):
-            raise FlowlightError(f"scratchpad: cell {cell!r} is not whole numbers") from None
-        if len(cell) != len(self.shape) or not all(0 <= i < n for i, n in zip(cell, self.shape)):
-            raise FlowlightError(f"scratchpad: cell {cell} is outside the grid {self.shape}")
+        cell, colour = scratch_entry(cell, colour, self.shape, self.channels)
         self.values[cell] = self.values.get(cell, np.zeros(self.channels, np.float32)) + colour
 
     def clear(self) -> None:

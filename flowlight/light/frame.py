@@ -30,16 +30,23 @@ from flowlight.model.scene import Scene
 from flowlight.solve.convergence import ConvergenceMonitor
 
 
-def scratch_colour(colour, channels: int) -> np.ndarray:
-    """A scratchpad colour as (channels,) float32: numbers, finite, >= 0 and within
-    float32; else a FlowlightError."""
+def scratch_entry(cell, colour, shape, channels: int) -> tuple[tuple, np.ndarray]:
+    """A scratchpad addition checked: ``(cell, colour)``, the cell as whole numbers
+    inside the grid ``shape`` (numpy index order), the colour as (channels,) float32,
+    numbers, finite, >= 0 and within float32; else a FlowlightError."""
     try:
         c = np.broadcast_to(np.asarray(colour, np.float64), (channels,))
     except (TypeError, ValueError):
         c = None
     if c is None or (c < 0).any() or not (c <= FLOAT32_MAX).all():
         raise FlowlightError(f"scratchpad: light {colour!r} must be {channels} finite numbers >= 0")
-    return c.astype(np.float32)
+    try:
+        index = tuple(int(i) for i in cell)
+    except (TypeError, ValueError):
+        raise FlowlightError(f"scratchpad: cell {cell!r} is not whole numbers") from None
+    if len(index) != len(shape) or not all(0 <= i < n for i, n in zip(index, shape)):
+        raise FlowlightError(f"scratchpad: cell {index} is outside the grid {tuple(shape)}")
+    return index, c.astype(np.float32)
 
 
 @dataclass
@@ -58,13 +65,7 @@ class Scratchpad:
 
     def add(self, cell, colour) -> None:
         """Add light at a cell (numpy index order) for this frame."""
-        colour = scratch_colour(colour, self.channels)
-        try:
-            cell = tuple(int(i) for i in cell)
-        except (TypeError, ValueError):
-            raise FlowlightError(f"scratchpad: cell {cell!r} is not whole numbers") from None
-        if len(cell) != len(self.shape) or not all(0 <= i < n for i, n in zip(cell, self.shape)):
-            raise FlowlightError(f"scratchpad: cell {cell} is outside the grid {tuple(self.shape)}")
+        cell, colour = scratch_entry(cell, colour, self.shape, self.channels)
         self.values[cell] += colour
 
 
