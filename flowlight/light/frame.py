@@ -25,7 +25,7 @@ from flowlight.light.models import LIGHT_PARTS
 from flowlight.light.protocol import SimulationLike
 from flowlight.light.traversal import exposed_faces
 from flowlight.model.errors import FlowlightError
-from flowlight.model.frame import FLOAT32_MAX
+from flowlight.model.frame import FLOAT32_MAX, listed
 from flowlight.model.scene import Scene
 from flowlight.solve.convergence import ConvergenceMonitor
 
@@ -77,8 +77,8 @@ class LitSimulation:
     def __init__(self, sim: SimulationLike, lights=(), further_bounces: bool = False):
         self.sim = sim
         self.base = sim.scene
-        check_lights(lights, self.base.dims, self.base.channels)
-        self.lights = list(lights)
+        self.lights = listed(lights, "lights")
+        check_lights(self.lights, self.base.dims, self.base.channels)
         self.further_bounces = further_bounces
         self.faces = exposed_faces(self.base.transmittance)
         self.scratchpad = Scratchpad(self.base.shape, self.base.channels)
@@ -122,8 +122,9 @@ class LitSimulation:
     def move_lights(self, lights) -> None:
         """Lights moved: the direct light is computed again next frame (each light
         checked now, by :func:`~flowlight.light.direct.check_light`)."""
+        lights = listed(lights, "lights")
         check_lights(lights, self.base.dims, self.base.channels)
-        self.lights = list(lights)
+        self.lights = lights
         self.direct_cells = self.direct_coefficients = self.received = None
 
     def total_light(self) -> np.ndarray:
