@@ -90,6 +90,9 @@ def test_every_frame_api_misuse_is_one_flowlight_error_the_same_on_both_paths(pa
     one_error(lambda: dyn.scratchpad.add((1, 1, 1), "bright"))
     one_error(lambda: lit.scratchpad.add((1, 1, 1), "bright"))
     dyn.frame(1, lights=[PointLight((C, C, C), intensity=5.0)])  # still usable after the refusals
+    fresh = Simulation(scene, backend="opencl" if path == "device" else "numpy", options=options)
+    one_error(lambda: DynamicSimulation(fresh, lights=["lamp"], path=path))
+    DynamicSimulation(fresh, path=path).release()  # the refused one held nothing
     dyn.release()
     for call in (lambda: dyn.frame(1), lambda: dyn.move(lights=[]), dyn.total_light, dyn.emission, dyn.transmittance):
         assert "released" in one_error(call)

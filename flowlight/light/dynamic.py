@@ -122,7 +122,11 @@ class DynamicSimulation:
         self.timings: dict[str, float] = {}
         self._emission = None
         self.released = False
-        self.move(lights=lights, objects=objects)
+        try:
+            self.move(lights=lights, objects=objects)
+        except BaseException:
+            self.release()  # a refused light or object: the backend gets its scene back
+            raise
 
     def _usable(self, what: str) -> None:
         if self.released:
