@@ -27,11 +27,6 @@ from flowlight.render import Renderer
 from flowlight.render.drawer import DeviceVolume, MeshDrawer
 from flowlight.render.probes import VolumeProbes
 
-DISPLAYS = ("auto", "readback")
-"""``--display``: ``auto`` draws from the GL backend's textures where the frame is
-resident on the window's context; ``readback`` reads the light back each changed frame
-(the baseline)."""
-
 
 class ResidentDisplay:
     """The view's light drawn from the GL backend's textures (see the module): made
@@ -65,4 +60,4 @@ class SceneDrawer(MeshDrawer):
         self.renderer.release()
 
 
-__all__ = ["DISPLAYS", "DeviceVolume", "ResidentDisplay", "SceneDrawer"]
+__all__ = ["DeviceVolume", "ResidentDisplay", "SceneDrawer"]
