@@ -141,23 +141,6 @@ def object_records(objects, dims: int) -> np.ndarray:
     return rows
 
 
-def check_directional(directional, shape, channels: int, dims: int):
-    """An lpv directional injection D (grid + (C, d), numpy axis order) as float64, or
-    None; anything else (text, the wrong shape, a value not finite) is a FlowlightError."""
-    if directional is None:
-        return None
-    expected = tuple(shape) + (channels, dims)
-    try:
-        d = np.array(directional, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise FlowlightError(f"directional: a {type(directional).__name__} that is not an array of numbers, expected shape {expected}") from None
-    if d.shape != expected:
-        raise FlowlightError(f"directional: shape {d.shape}, expected {expected}")
-    if not np.isfinite(d).all():
-        raise FlowlightError("directional: a value is not finite")
-    return d
-
-
 def object_bounds(objects, shape) -> tuple[tuple[int, int], ...] | None:
     """The cells, per numpy axis as (first, stop), that the objects can touch: the
     device rewrites only these (None: no object touches the grid)."""

@@ -13,8 +13,8 @@ from __future__ import annotations
 import numpy as np
 
 from flowlight.backends.base import Backend
+from flowlight.model.arrays import checked_array
 from flowlight.model.errors import FlowlightError
-from flowlight.model.frame import check_directional
 from flowlight.model.lpv import LpvConfig, injection, isotropic, readout
 from flowlight.model.scene import Scene
 
@@ -38,7 +38,10 @@ class LpvBackend(Backend):
     def set_directional(self, directional: np.ndarray | None) -> None:
         """Set D (grid + (C, d), numpy axis order; None: none), the lit faces'
         directional injection (:func:`flowlight.model.lpv.directional_from_faces`)."""
-        directional = check_directional(directional, self.scene.shape, self.scene.channels, self.scene.dims)
+        if directional is not None:
+            expected = self.scene.shape + (self.scene.channels, self.scene.dims)
+            directional = np.array(checked_array("directional", directional, shape=expected, dims=self.scene.dims,
+                                                 expected="the scene's grid + (channels, dims)"), dtype=np.float64)
         self.directional = directional
         self._upload({"emission"})
 
@@ -49,12 +52,9 @@ class LpvBackend(Backend):
 
     def write_coefficients(self, coefficients: np.ndarray) -> None:
         """Replace the coefficients (grid + (C, d + 1), finite) in both buffers."""
-        coefficients = np.asarray(coefficients)
         expected = self.scene.shape + (self.scene.channels, self.config.coefficients)
-        if coefficients.shape != expected:
-            raise FlowlightError(f"coefficients: shape {coefficients.shape}, expected {expected}")
-        if not np.isfinite(coefficients).all():
-            raise FlowlightError("coefficients: values must be finite")
+        coefficients = checked_array("coefficients", coefficients, shape=expected, dims=self.scene.dims,
+                                     expected="the scene's grid + (channels, dims + 1)")
         self._write_planar(np.moveaxis(coefficients, (-2, -1), (0, 1)).astype(self.config.compute_dtype))
 
     def read_light(self) -> np.ndarray:
