@@ -75,6 +75,8 @@ def listed(values, what: str) -> list:
 def number(value, what: str, *, low: float = 0.0, high: float = FLOAT32_MAX) -> float:
     """``value`` as a float: a real number (not text, not a bool) in [low, high],
     finite (so within float32, as the device holds it); else a FlowlightError."""
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value.item()
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise FlowlightError(f"{what}: {value!r} is not a number")
     v = float(value)
