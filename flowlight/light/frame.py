@@ -20,13 +20,33 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flowlight.light import lpv_frame
-from flowlight.light.direct import direct_light
+from flowlight.light.direct import check_lights, direct_light
 from flowlight.light.models import LIGHT_PARTS
 from flowlight.light.protocol import SimulationLike
 from flowlight.light.traversal import exposed_faces
 from flowlight.model.errors import FlowlightError
+from flowlight.model.frame import FLOAT32_MAX, listed
 from flowlight.model.scene import Scene
 from flowlight.solve.convergence import ConvergenceMonitor
+
+
+def scratch_entry(cell, colour, shape, channels: int) -> tuple[tuple, np.ndarray]:
+    """A scratchpad addition checked: ``(cell, colour)``, the cell as whole numbers
+    inside the grid ``shape`` (numpy index order), the colour as (channels,) float32,
+    numbers, finite, >= 0 and within float32; else a FlowlightError."""
+    try:
+        c = np.broadcast_to(np.asarray(colour, np.float64), (channels,))
+    except (TypeError, ValueError):
+        c = None
+    if c is None or (c < 0).any() or not (c <= FLOAT32_MAX).all():
+        raise FlowlightError(f"scratchpad: light {colour!r} must be {channels} finite numbers >= 0")
+    try:
+        index = tuple(int(i) for i in cell)
+    except (TypeError, ValueError):
+        raise FlowlightError(f"scratchpad: cell {cell!r} is not whole numbers") from None
+    if len(index) != len(shape) or not all(0 <= i < n for i, n in zip(index, shape)):
+        raise FlowlightError(f"scratchpad: cell {index} is outside the grid {tuple(shape)}")
+    return index, c.astype(np.float32)
 
 
 @dataclass
@@ -45,10 +65,8 @@ class Scratchpad:
 
     def add(self, cell, colour) -> None:
         """Add light at a cell (numpy index order) for this frame."""
-        colour = np.asarray(colour, np.float32)
-        if (colour < 0).any() or not np.isfinite(colour).all():
-            raise FlowlightError(f"scratchpad: light {colour} must be finite and >= 0")
-        self.values[tuple(cell)] += colour
+        cell, colour = scratch_entry(cell, colour, self.shape, self.channels)
+        self.values[cell] += colour
 
 
 class LitSimulation:
@@ -59,7 +77,8 @@ class LitSimulation:
     def __init__(self, sim: SimulationLike, lights=(), further_bounces: bool = False):
         self.sim = sim
         self.base = sim.scene
-        self.lights = list(lights)
+        self.lights = listed(lights, "lights")
+        check_lights(self.lights, self.base.dims, self.base.channels)
         self.further_bounces = further_bounces
         self.faces = exposed_faces(self.base.transmittance)
         self.scratchpad = Scratchpad(self.base.shape, self.base.channels)
@@ -101,8 +120,11 @@ class LitSimulation:
         self.scratchpad.clear()
 
     def move_lights(self, lights) -> None:
-        """Lights moved: the direct light is computed again next frame."""
-        self.lights = list(lights)
+        """Lights moved: the direct light is computed again next frame (each light
+        checked now, by :func:`~flowlight.light.direct.check_light`)."""
+        lights = listed(lights, "lights")
+        check_lights(lights, self.base.dims, self.base.channels)
+        self.lights = lights
         self.direct_cells = self.direct_coefficients = self.received = None
 
     def total_light(self) -> np.ndarray:

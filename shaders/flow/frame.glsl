@@ -131,6 +131,8 @@ float reaching(int k, vec3 q, int skip, out vec3 towards) {
         vec3 o = delta / r;
         float c = clamp(o.x * axis.x + o.y * axis.y + o.z * axis.z, -1.0, 1.0);
         float angle = degrees(exact_acos(c));
+        // the cone's edge (DESIGN.md "The lit frame"): the cone field reaches
+        // CONE_MARGIN (1e-3 degrees) past it, so a direction exactly on it is inside
         spread *= clamp((LIGHT_AT(k, LIGHT_CONE) - angle) / LIGHT_AT(k, LIGHT_CONE + 1), 0.0, 1.0);
     }
     if (spread == 0.0) return 0.0;
