@@ -138,6 +138,31 @@ float traverse(global const float* restrict tau, const int nx, const int ny, con
     return depth;
 }
 
+/* How far from q (inside the grid) along the unit vector t the grid box [0, n] is left. */
+float box_exit(const float3 q, const float3 t, const int nx, const int ny, const int nz)
+{
+    const float3 extent = (float3)(nx, ny, nz);
+    const float ex = t.x > 0 ? (extent.x - q.x) / t.x : t.x < 0 ? -q.x / t.x : INFINITY;
+    const float ey = t.y > 0 ? (extent.y - q.y) / t.y : t.y < 0 ? -q.y / t.y : INFINITY;
+#if DIMS == 3
+    const float ez = t.z > 0 ? (extent.z - q.z) / t.z : t.z < 0 ? -q.z / t.z : INFINITY;
+#else
+    const float ez = INFINITY;
+#endif
+    return fmin(fmin(ex, ey), ez);
+}
+
+/* Whether p lies in the grid box [0, n] (its faces included), as the host's traversal asks. */
+bool in_grid_box(const float3 p, const int nx, const int ny, const int nz)
+{
+    const bool xy = p.x >= 0.0f && p.y >= 0.0f && p.x <= (float)nx && p.y <= (float)ny;
+#if DIMS == 3
+    return xy && p.z >= 0.0f && p.z <= (float)nz;
+#else
+    return xy;
+#endif
+}
+
 /* The light of light record L arriving at q, as a factor of its colour: transmittance
    of the path, spread and cone; *towards gets the unit vector to the light. With
    `facing` (a face), a light behind the face (normal . towards <= 0) returns 0 before
@@ -149,16 +174,7 @@ float reaching(global const float* restrict tau, const int nx, const int ny, con
     const int kind = (int)L[LIGHT_KIND];
     if (kind == LIGHT_SUN) { /* from where the ray towards it leaves the grid, first cell counted */
         const float3 t = (float3)(L[LIGHT_DIRECTION], L[LIGHT_DIRECTION + 1], L[LIGHT_DIRECTION + 2]);
-        const float3 extent = (float3)(nx, ny, nz);
-        const float ex = t.x > 0 ? (extent.x - q.x) / t.x : t.x < 0 ? -q.x / t.x : INFINITY;
-        const float ey = t.y > 0 ? (extent.y - q.y) / t.y : t.y < 0 ? -q.y / t.y : INFINITY;
-#if DIMS == 3
-        const float ez = t.z > 0 ? (extent.z - q.z) / t.z : t.z < 0 ? -q.z / t.z : INFINITY;
-#else
-        const float ez = INFINITY;
-#endif
-        const float exit = fmin(fmin(ex, ey), ez);
-        const float3 source = q + t * exit;
+        const float3 source = q + t * box_exit(q, t, nx, ny, nz);
         *towards = t;
         if (facing && !(normal.x * t.x + normal.y * t.y + normal.z * t.z > 0.0f))
             return 0.0f;
@@ -190,6 +206,9 @@ float reaching(global const float* restrict tau, const int nx, const int ny, con
     }
     if (spread == 0.0f)
         return 0.0f;
+    if (!in_grid_box(p, nx, ny, nz)) /* nothing outside the grid absorbs: the path from where it
+                                   enters the grid, first cell counted (the host's clip_to_grid) */
+        return spread * exp(-traverse(tau, nx, ny, nz, q + *towards * box_exit(q, *towards, nx, ny, nz), q, skip, true));
     return spread * exp(-traverse(tau, nx, ny, nz, p, q, skip, false));
 }
 

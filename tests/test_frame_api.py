@@ -161,6 +161,28 @@ def test_a_spot_cone_edge_falls_inside_on_every_engine(engine, request):
             f"{np.abs(lit - expected).max() / point.max():.3g} of the largest")
 
 
+@pytest.mark.parametrize("engine", ["opencl", "gl"])
+def test_a_light_far_outside_is_seen_through_the_grid_on_the_device(engine, request):
+    """Point lights outside the grid (x = 40 and 1e4 for a 7^3 room, one beside a
+    corner) behind a half-transparent slab: the device's direct light at the cells is
+    the host's within the frame's tolerance (tests/test_frame.py: 1e-4 of each value
+    plus 1e-6 of the largest). Before, the device's traversal started at the light and
+    gave up before it reached the grid, so a far light ignored the slab (twice the
+    host's light behind it)."""
+    from helpers import assert_close
+
+    scene = box_scene()
+    t = scene.transmittance.copy()
+    t[:, :, N - 2] = 0.5  # a slab across x, between the far lights and most cells
+    scene = Scene(transmittance=t, emission=scene.emission, albedo=scene.albedo)
+    for position in [(40.0, 3.2, 3.7), (1e4, 2.6, 4.1), (-3.0, 9.5, -2.0)]:
+        lights = [PointLight(position, intensity=1e6 if position[0] > 100 else 100.0)]
+        host = direct_cells("host", scene, lights, request)
+        device = direct_cells(engine, scene, lights, request)
+        assert host.max() > 0
+        assert_close(device, host, rtol=1e-4, atol=1e-6 * host.max(), what=f"{engine}, a light at {position}")
+
+
 @pytest.mark.parametrize("far", [1e4, 1e30])
 def test_a_far_light_costs_the_cells_inside_not_its_distance(far):
     """The traversal from a light far outside the grid takes as many steps as from one

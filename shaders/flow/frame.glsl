@@ -98,20 +98,36 @@ float exact_acos(float x) {
 }
 
 // light k arriving at q, as a factor of its colour; towards: the unit vector to it
+// How far from q (inside the grid) along the unit vector t the grid box [0, GRID] is left.
+float box_exit(vec3 q, vec3 t) {
+    const float INF = 1.0 / 0.0;
+    vec3 extent = vec3(GRID);
+    float ex = t.x > 0.0 ? (extent.x - q.x) / t.x : t.x < 0.0 ? -q.x / t.x : INF;
+    float ey = t.y > 0.0 ? (extent.y - q.y) / t.y : t.y < 0.0 ? -q.y / t.y : INF;
+#if DIMS == 3
+    float ez = t.z > 0.0 ? (extent.z - q.z) / t.z : t.z < 0.0 ? -q.z / t.z : INF;
+#else
+    float ez = INF;
+#endif
+    return min(min(ex, ey), ez);
+}
+
+// Whether p lies in the grid box [0, GRID] (its faces included), as the host's traversal asks.
+bool in_grid_box(vec3 p) {
+    vec3 extent = vec3(GRID);
+    bool xy = p.x >= 0.0 && p.y >= 0.0 && p.x <= extent.x && p.y <= extent.y;
+#if DIMS == 3
+    return xy && p.z >= 0.0 && p.z <= extent.z;
+#else
+    return xy;
+#endif
+}
+
 float reaching(int k, vec3 q, int skip, out vec3 towards) {
     int kind = int(LIGHT_AT(k, LIGHT_KIND));
     if (kind == LIGHT_SUN) {
         vec3 t = LIGHT_VEC3(k, LIGHT_DIRECTION);
-        const float INF = 1.0 / 0.0;
-        vec3 extent = vec3(GRID);
-        float ex = t.x > 0.0 ? (extent.x - q.x) / t.x : t.x < 0.0 ? -q.x / t.x : INF;
-        float ey = t.y > 0.0 ? (extent.y - q.y) / t.y : t.y < 0.0 ? -q.y / t.y : INF;
-#if DIMS == 3
-        float ez = t.z > 0.0 ? (extent.z - q.z) / t.z : t.z < 0.0 ? -q.z / t.z : INF;
-#else
-        float ez = INF;
-#endif
-        vec3 source = q + t * min(min(ex, ey), ez);
+        vec3 source = q + t * box_exit(q, t);
         towards = t;
         return exp(-traverse(source, q, skip, true));
     }
@@ -136,6 +152,9 @@ float reaching(int k, vec3 q, int skip, out vec3 towards) {
         spread *= clamp((LIGHT_AT(k, LIGHT_CONE) - angle) / LIGHT_AT(k, LIGHT_CONE + 1), 0.0, 1.0);
     }
     if (spread == 0.0) return 0.0;
+    // nothing outside the grid absorbs: the path from where it enters the grid, first
+    // cell counted (the host's clip_to_grid)
+    if (!in_grid_box(p)) return spread * exp(-traverse(q + towards * box_exit(q, towards), q, skip, true));
     return spread * exp(-traverse(p, q, skip, false));
 }
 
