@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from flowlight.model.arrays import checked_array
 from flowlight.model.errors import FlowlightError
 
 
@@ -21,11 +22,9 @@ def _check(light: np.ndarray, points: np.ndarray, name: str = "points"):
     if light.ndim not in (3, 4):
         raise FlowlightError(f"light: expected grid + (C,) of a 2D or 3D volume, got shape {light.shape}")
     dims = light.ndim - 1
-    points = np.asarray(points, dtype=np.float64)
+    points = np.asarray(checked_array(name, points), dtype=np.float64)  # real numbers, finite
     if points.shape[-1:] != (dims,):
         raise FlowlightError(f"{name}: expected (..., {dims}) positions (x, y{', z' if dims == 3 else ''}), got shape {points.shape}")
-    if not np.isfinite(points).all():
-        raise FlowlightError(f"{name}: positions must be finite")
     return light, points, dims
 
 
