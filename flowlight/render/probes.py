@@ -53,6 +53,8 @@ class VolumeProbes:
     def _transform(self, vao, target, count: int) -> None:
         import moderngl
 
+        if count == 0:  # no surfaces (a scene without wall faces): nothing to sample
+            return
         previous = self.ctx.fbo
         self.renderer.scratch.use()  # a draw needs a framebuffer bound, even with rasterisation off
         try:
@@ -61,7 +63,10 @@ class VolumeProbes:
             self.renderer.restore(previous)  # the caller's framebuffer (the window's screen) bound again
 
     def _upload(self, program, surfaces: Surfaces) -> tuple:
-        """A vertex array of ``surfaces``' attributes that ``program`` reads, and its buffers."""
+        """A vertex array of ``surfaces``' attributes that ``program`` reads, and its buffers;
+        none (None, []) for surfaces without vertices: GL has no empty buffer."""
+        if len(surfaces.positions) == 0:
+            return None, []
         arrays = {"in_position": surfaces.positions, "in_normal": surfaces.normals,
                   "in_albedo": surfaces.albedo, "in_emission": surfaces.emission}
         names = [name for name in arrays if name in program]
@@ -103,15 +108,16 @@ class VolumeProbes:
         n = len(surfaces.positions)
         with self.renderer.current():
             program = self._program()
-            vao, made = self._upload(program, surfaces)
-            made = [vao, *made, self.ctx.buffer(reserve=max(1, n) * 12)]
+            vao, buffers = self._upload(program, surfaces)
+            result = self.ctx.buffer(reserve=max(1, n) * 12)
             try:
                 bind_volume(program, volume, fudge)
-                self._transform(vao, made[-1], n)
-                return np.frombuffer(made[-1].read(), np.float32).reshape(-1, 3)[:n].copy()
+                self._transform(vao, result, n)
+                return np.frombuffer(result.read(), np.float32).reshape(-1, 3)[:n].copy()
             finally:
-                for obj in made:
-                    obj.release()
+                for obj in [vao, *buffers, result]:
+                    if obj is not None:
+                        obj.release()
 
     def sample(self, volume, points, normals, fudge: float) -> np.ndarray:
         """The normal rule at ``points`` (n, 3) along ``normals`` (n, 3), cell units:
@@ -141,5 +147,6 @@ class VolumeProbes:
         with self.renderer.current():
             for _, vao, buffers, result in self._surfaces.values():
                 for obj in [vao, *buffers, result]:
-                    obj.release()
+                    if obj is not None:
+                        obj.release()
         self._surfaces = {}

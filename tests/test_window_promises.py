@@ -1,0 +1,99 @@
+"""The windows' promises (issue 26, docs/reliability.md "The windows"): the view on 3D
+scenes without wall faces, the paint autosave that never loses work silently, the view's
+memory check from the headers, and the annotated pictures' attribute.
+
+In-process wherever a window is not needed: the view's drawer on the test session's
+headless GL context, the paint session, the command's own checks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from flowlight.apps.view import Settings, ViewSession
+from flowlight.model.scene import Scene
+
+WALLLESS = {
+    "open box": (np.ones((6, 6, 6), np.float32), True),
+    "solid box": (np.zeros((6, 6, 6), np.float32), False),
+    "1x1x1": (np.ones((1, 1, 1), np.float32), True),
+    "1x40x40": (np.ones((1, 40, 40), np.float32), True),
+}
+"""3D scenes whose walls have no faces between an open and a solid cell (their
+transmittance, and whether a lamp sits in a corner)."""
+
+
+def walless_scene(name: str) -> Scene:
+    transmittance, lamp = WALLLESS[name]
+    emission = np.zeros(transmittance.shape + (3,), np.float32)
+    if lamp:
+        emission[0, 0, 0] = 1.0
+    return Scene(transmittance=transmittance, emission=emission, name=name.replace(" ", "-"))
+
+
+# --------------------------------------------------------------------------- the view without wall faces
+@pytest.mark.parametrize("name", list(WALLLESS))
+def test_the_view_draws_a_scene_without_wall_faces(gl_context, name):
+    """Item 6: a 3D scene with no wall faces (no surfaces at all) is drawn both ways the
+    window draws it, from the GL backend's resident textures and from the read-back
+    volume, per pixel and with vertex colours, the exposure sampled on an empty set of
+    wall vertices: a picture of the background and the objects, no moderngl error."""
+    from flowlight.apps.view.draw import ResidentDisplay, SceneDrawer
+    from flowlight.backends.gl import GLOptions
+    from flowlight.render.surfaces import OBJECT_ALBEDO
+
+    session = ViewSession(walless_scene(name), "gl", GLOptions(context=gl_context, pack="off"), Settings(iterations_per_frame=2))
+    assert len(session.walls.triangles) == 0 and len(session.walls.positions) == 0
+    drawer = SceneDrawer(gl_context, session.walls)
+    display = ResidentDisplay(drawer, session.dyn)
+    size = (64, 40)
+    try:
+        with drawer.renderer.current():
+            fbo = gl_context.simple_framebuffer(size, components=4)
+        try:
+            session.advance()
+            drawer.set_objects(session.objects, OBJECT_ALBEDO)
+            for way in (display, None):
+                for mode, walls in (("pixel", "pixel"), ("fixed-function", "vertex")):
+                    session.refresh()
+                    volume = session.volume(way)
+                    assert np.isfinite(session.settings.exposure)
+                    light_sets = session.light_sets(volume) if mode == "fixed-function" else None
+                    with drawer.renderer.current():
+                        previous = gl_context.fbo
+                        try:
+                            fbo.use()
+                            drawer.draw((0, 0) + size, session.camera, mode, session.settings.fudge, session.settings.exposure,
+                                        volume, light_sets, walls=walls)
+                            picture = np.frombuffer(fbo.read(components=3), np.uint8)
+                        finally:
+                            previous.use()
+                        assert gl_context.error == "GL_NO_ERROR"
+                    assert picture.size == size[0] * size[1] * 3
+        finally:
+            with drawer.renderer.current():
+                fbo.release()
+    finally:
+        display.release()
+        drawer.release()
+        session.release()
+
+
+def test_the_view_window_opens_on_an_open_box(display, tmp_path):
+    """Item 6 in the window itself: the view on an open box (no wall faces) on the GL
+    backend, vertex-coloured walls, runs its frames and exits 0 with its exit report."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    from display import DEADLINE
+    from flowlight.io.scenefiles import save_scene
+
+    save_scene(tmp_path / "open.npz", walless_scene("open box"))
+    env = dict(os.environ, DISPLAY=display, FLOWLIGHT_STATE_DIR=str(tmp_path / "state"))
+    done = subprocess.run([sys.executable, "-m", "flowlight", "view", str(tmp_path / "open.npz"), "--backend", "gl", "--mode", "fixed-function",
+                           "--frames", "4", "--fresh", "--size", "320x200", "--report"], env=env, capture_output=True, text=True, timeout=DEADLINE)
+    assert done.returncode == 0, done.stderr[-2000:]
+    reports = [json.loads(line) for line in done.stdout.splitlines() if line.startswith("{")]
+    assert reports[-1]["event"] == "exit" and reports[-1]["frames"] >= 4 and reports[-1]["backend"] == "gl"
