@@ -97,3 +97,31 @@ def test_the_view_window_opens_on_an_open_box(display, tmp_path):
     assert done.returncode == 0, done.stderr[-2000:]
     reports = [json.loads(line) for line in done.stdout.splitlines() if line.startswith("{")]
     assert reports[-1]["event"] == "exit" and reports[-1]["frames"] >= 4 and reports[-1]["backend"] == "gl"
+
+
+# --------------------------------------------------------------------------- the view's memory check
+def test_the_view_refuses_a_grid_too_large_from_its_headers(monkeypatch, tmp_path):
+    """Item 13: the view refuses a grid over the memory limit from the scene's headers,
+    before loading it, by ``flowlight run``'s own check: the same refusal, with little
+    allocated (loading the 100^3 scene alone makes 4 MiB of transmittance)."""
+    import tracemalloc
+
+    from flowlight.apps.run import check_grid_fits
+    from flowlight.apps.view import opening_scene
+    from flowlight.io.scenefiles import save_scene
+    from flowlight.model.errors import FlowlightError
+
+    path = tmp_path / "big.npz"
+    save_scene(path, Scene(transmittance=np.ones((100, 100, 100), np.float32), emission=np.zeros((100, 100, 100, 1), np.float32)).as_sparse())
+    monkeypatch.setenv("FLOWLIGHT_MEMORY_LIMIT", "64M")
+    with pytest.raises(FlowlightError) as by_run:
+        check_grid_fits(str(path), None)
+    tracemalloc.start()
+    try:
+        with pytest.raises(FlowlightError) as by_view:
+            opening_scene(str(path))
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert str(by_view.value) == str(by_run.value) and "100x100x100" in str(by_view.value)
+    assert peak < 2 * 2**20, f"allocated {peak / 2**20:.1f} MiB before refusing"

@@ -17,6 +17,7 @@ import sys
 
 from flowlight.apps.desktop import add_window_arguments, run_window_command, window_main
 from flowlight.apps.desktop import run_window as open_window
+from flowlight.apps.run import check_grid_fits
 from flowlight.apps.view import saved
 from flowlight.apps.view.script import SCRIPT_FORMAT, load_script
 from flowlight.apps.view.session import MODES, WALLS, Settings, ViewSession
@@ -39,10 +40,13 @@ def scene_source(source: str | None) -> str:
     return source
 
 
-def opening_scene(source: str | None):
+def opening_scene(source: str | None, args=None):
     """The scene ``source`` names (:func:`scene_source`), checked to be 3D before any
-    window opens."""
+    window opens; a grid too large for memory (or ``FLOWLIGHT_MEMORY_LIMIT``) is refused
+    from its headers before it is loaded, by ``flowlight run``'s own check
+    (:func:`flowlight.apps.run.check_grid_fits`, with ``args``' kernel where given)."""
     source = scene_source(source)
+    check_grid_fits(source, args)
     scene = load_scene(source)
     if scene.dims != 3:
         raise FlowlightError(f"scene: {source} is {scene.dims}D; flowlight view draws 3D scenes (2D ones: flowlight paint)")
@@ -112,7 +116,7 @@ def _checked(args):
     """The view's own checks (the iterations' bounds, the scene loaded and 3D); the window's opening."""
     if args.iterations is not None:
         Settings.checked("iterations_per_frame", args.iterations)  # the bounds of the keys, the slider and the saved state
-    scene = opening_scene(args.scene)
+    scene = opening_scene(args.scene, args)
     return lambda: run_window(args, scene)
 
 
