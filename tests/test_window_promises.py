@@ -125,3 +125,69 @@ def test_the_view_refuses_a_grid_too_large_from_its_headers(monkeypatch, tmp_pat
         tracemalloc.stop()
     assert str(by_view.value) == str(by_run.value) and "100x100x100" in str(by_view.value)
     assert peak < 2 * 2**20, f"allocated {peak / 2**20:.1f} MiB before refusing"
+
+
+# --------------------------------------------------------------------------- annotated pictures
+@pytest.fixture(scope="module")
+def run_preview(tmp_path_factory):
+    """``flowlight run builtin:room --png`` (in-process, a few iterations): the preview's
+    path and its light."""
+    from flowlight.cli import main
+    from flowlight.io.scenefiles import load_light
+
+    folder = tmp_path_factory.mktemp("preview")
+    assert main(["run", "builtin:room", "--iterations", "30", "--png", str(folder / "room.png"), "--out", str(folder / "room.npy")]) == 0
+    return folder / "room.png", load_light(folder / "room.npy")
+
+
+def test_a_run_preview_names_its_picture(run_preview):
+    """Item 14: ``run --png`` stores the picture's box (``flowlight:picture``), so that
+    ``read_picture`` gives the picture alone, as ``preview(annotate=False)`` makes it."""
+    from flowlight.io.builtins import builtin_scene
+    from flowlight.io.images import preview, read_image, read_picture
+
+    path, light = run_preview
+    scene = builtin_scene("room")
+    plain = preview(light, scene.transmittance, scene.dense_emission(), annotate=False)
+    picture = np.round(read_picture(path) * 255).astype(np.uint8)
+    assert read_image(path).shape[:2] != plain.shape[:2], "the canvas is larger than the picture"
+    np.testing.assert_array_equal(picture, plain)
+
+
+BAD_BOXES = ["", "abc", "1 2 3", "0 0 4 4 5", "0 0 0 4", "-1 0 4 4", "0 0 4000 4", "1e3 0 4 4", "0.5 0 4 4", "\u0661 0 4 4"]
+"""``flowlight:picture`` values that name no box inside a 32x24 image."""
+
+
+@pytest.mark.parametrize("box", BAD_BOXES)
+def test_a_bad_picture_attribute_is_one_line(tmp_path, box):
+    """Item 14: a ``flowlight:picture`` value that is not four whole numbers naming a box
+    of at least 1x1 inside the image is refused with one line that names the attribute
+    (it was a ValueError, or a wrong or empty crop); a good one crops."""
+    from flowlight.io.images import read_picture, write_image
+    from flowlight.model.errors import FlowlightError
+
+    path = tmp_path / "p.png"
+    write_image(path, np.zeros((24, 32, 3), np.uint8), attributes={"flowlight:picture": box})
+    with pytest.raises(FlowlightError) as caught:
+        read_picture(path)
+    message = str(caught.value)
+    assert "\n" not in message and "flowlight:picture" in message and "32x24" in message, message
+    write_image(path, np.zeros((24, 32, 3), np.uint8), attributes={"flowlight:picture": "2 3 30 21"})
+    assert read_picture(path).shape == (21, 30, 3)
+
+
+def test_a_preview_is_refused_as_a_painting(run_preview, tmp_path):
+    """Item 14: a preview loaded as a scene (``load_scene``, ``run``'s header check, the
+    paint demo) is refused in one line that says it is a flowlight picture, not a
+    painting, and what to load instead (it ran as a painting of thousands of lamps)."""
+    from flowlight.apps.paint.model import starting_painting
+    from flowlight.io.scenefiles import load_scene, scene_header
+    from flowlight.model.errors import FlowlightError
+
+    path, _ = run_preview
+    for load in (load_scene, scene_header, starting_painting):
+        with pytest.raises(FlowlightError) as caught:
+            load(str(path))
+        message = str(caught.value)
+        assert "\n" not in message and "is a flowlight picture" in message and "not a painting" in message, message
+        assert "builtin:NAME it was made from instead" in message

@@ -16,7 +16,7 @@ import numpy as np
 from flowlight.apps.progress import IterationProgress, ToleranceProgress
 from flowlight.io.builtins import BUILTINS
 from flowlight.io.files import all_or_nothing, atomic_path
-from flowlight.io.images import preview, write_image
+from flowlight.io.images import preview_picture, write_image
 from flowlight.io.scenefiles import (
     DEFAULT_INTENSITY,
     LOAD_BYTES_PER_CELL,
@@ -113,14 +113,14 @@ def run_one(source, args, out: Path | None, png: Path | None, lights=()) -> str:
         result = dataclasses.replace(result, note=NO_LIGHT)  # not "a fixed point of float32"
     # Everything that can fail is computed first; then the outputs are written as one
     # set: both replaced, or neither (flowlight.io.files.all_or_nothing).
-    display = None
-    if png is not None:
-        display = preview(light, scene.transmittance, scene.dense_emission(), exposure=getattr(args, "exposure", "auto"), source=label)
+    display, attributes = None, {}
+    if png is not None:  # annotated: its attributes name the picture's box (io.images.read_picture)
+        display, attributes = preview_picture(light, scene.transmittance, scene.dense_emission(), exposure=getattr(args, "exposure", "auto"), source=label)
     with all_or_nothing():
         if out is not None:
             save_light(out, light)
         if display is not None:
-            write_image(png, display)
+            write_image(png, display, attributes=attributes)
     return result.summary(label)
 
 

@@ -333,17 +333,61 @@ def write_image(path, pixels: np.ndarray, *, attributes: dict | None = None, cha
         _verify_written(tmp, path, pixels)
 
 
-def read_picture(path) -> np.ndarray:
-    """The picture of an annotated PNG (:mod:`flowlight.io.annotate`) without its title,
-    colour bar and legend: the box its ``flowlight:picture`` attribute names, as
-    :func:`read_image` reads it; the whole image where it has no such attribute."""
+def picture_attributes(box) -> dict:
+    """The attributes :func:`write_image` stores for an annotated picture whose picture
+    sits at ``box`` (x, y, width, height) on its canvas."""
     from flowlight.io.annotate import PICTURE_ATTRIBUTE
 
-    pixels = read_image(path)
+    return {PICTURE_ATTRIBUTE: " ".join(str(int(v)) for v in box)}
+
+
+def picture_box_of(path, shape=None) -> tuple[int, int, int, int] | None:
+    """The picture's box (x, y, width, height) that an annotated image's
+    ``flowlight:picture`` attribute names, or None where it has none. A value that is
+    not four whole numbers naming a box of at least 1x1 inside the image (``shape``
+    (h, w, ...), else read from the header) is refused with one line."""
+    from flowlight.io.annotate import PICTURE_ATTRIBUTE
+
+    path = Path(path)
     box = image_attribute(path, PICTURE_ATTRIBUTE)
-    if not box:
+    if box is None:
+        return None
+    text = _one_line(str(box))
+    parts = text.split()
+    if shape is None:
+        width, height, _ = page_specs(path)[0]
+    else:
+        height, width = shape[:2]
+    if len(parts) == 4 and all(p.isascii() and p.isdigit() for p in parts):
+        x, y, w, h = (int(p) for p in parts)
+        if w >= 1 and h >= 1 and x + w <= width and y + h <= height:
+            return x, y, w, h
+    raise FlowlightError(f"{path}: its {PICTURE_ATTRIBUTE} attribute {text[:60]!r} is not a box 'x y width height' "
+                         f"of whole numbers inside the {width}x{height} image")
+
+
+def check_not_picture(path) -> None:
+    """Refuse a flowlight picture where a painting is wanted: an image whose
+    ``flowlight:picture`` attribute says it is a preview that ``flowlight run --png`` or
+    ``flowlight render`` wrote (the light, with a title, a colour bar and a legend: as a
+    painting, thousands of lamps)."""
+    from flowlight.io.annotate import PICTURE_ATTRIBUTE
+
+    if image_attribute(path, PICTURE_ATTRIBUTE) is not None:
+        raise FlowlightError(f"{path}: is a flowlight picture (the light that a run or a render wrote, with its title, colour bar "
+                             "and legend), not a painting; load the painting, scene file or builtin:NAME it was made from instead")
+
+
+def read_picture(path) -> np.ndarray:
+    """The picture of an annotated PNG (:mod:`flowlight.io.annotate`) without its title,
+    colour bar and legend: the box its ``flowlight:picture`` attribute names
+    (:func:`picture_box_of`: a bad one is refused), as :func:`read_image` reads it; the
+    whole image where it has no such attribute (an image flowlight did not annotate)."""
+    pixels = read_image(path)
+    box = picture_box_of(path, pixels.shape)
+    if box is None:
         return pixels
-    x, y, w, h = (int(v) for v in str(box).split())
+    x, y, w, h = box
     return pixels[y : y + h, x : x + w]
 
 
@@ -399,8 +443,13 @@ def tone_map(light: np.ndarray, exposure="auto") -> np.ndarray:
 
 
 def preview(light: np.ndarray, transmittance: np.ndarray | None = None, emission=None, exposure="auto", scale=None, *, title: str | None = None, source: str | None = None, annotate: bool = True):
-    """An 8-bit RGB display image of a 2D field or a 3D volume (laid out as the atlas),
-    enlarged by whole pixels to about 512 wide (the grid's aspect kept). Cells without
+    """:func:`preview_picture`'s image alone (for a picture shown, not written)."""
+    return preview_picture(light, transmittance, emission, exposure, scale, title=title, source=source, annotate=annotate)[0]
+
+
+def preview_picture(light: np.ndarray, transmittance: np.ndarray | None = None, emission=None, exposure="auto", scale=None, *, title: str | None = None, source: str | None = None, annotate: bool = True):
+    """``(image, attributes)``: an 8-bit RGB display image of a 2D field or a 3D volume
+    (laid out as the atlas), enlarged by whole pixels to about 512 wide (the grid's aspect kept). Cells without
     emission are blended towards :data:`WALL_COLOUR` by their occlusion (solid walls in
     the wall colour, a grey partial wall of transmittance T mixed T of its light, as the
     paint demo shows them); atlas tiles past the last slice are hatched.
@@ -410,8 +459,11 @@ def preview(light: np.ndarray, transmittance: np.ndarray | None = None, emission
     where given), the colour bar of the exposure and
     a legend below it, and on an atlas the z index of every tile
     (:func:`flowlight.io.annotate.annotate`); the picture itself sits at
-    :func:`flowlight.io.annotate.picture_box`. ``annotate=False`` gives the picture
-    alone, one block of ``scale`` x ``scale`` pixels per cell."""
+    :func:`flowlight.io.annotate.picture_box`, and ``attributes`` (for
+    :func:`write_image`) name that box (:func:`picture_attributes`), so that
+    :func:`read_picture` finds the picture and a scene load refuses the file.
+    ``annotate=False`` gives the picture alone, one block of ``scale`` x ``scale``
+    pixels per cell, and no attributes."""
     from flowlight.io import annotate as labels
 
     light = np.asarray(light)
@@ -443,7 +495,7 @@ def preview(light: np.ndarray, transmittance: np.ndarray | None = None, emission
         display[big] = pattern[big]
     picture = np.round(np.clip(display, 0.0, 1.0) * 255.0).astype(np.uint8)
     if not annotate:
-        return picture
+        return picture, {}
     legend = []
     if transmittance is not None:
         shown = dark & (empty is None or ~empty)
@@ -461,4 +513,5 @@ def preview(light: np.ndarray, transmittance: np.ndarray | None = None, emission
     if title is None:
         grid = "x".join(str(n) for n in (light.shape[1::-1] if volume_shape is None else volume_shape[::-1]))
         title = (f"{source}: " if source else "") + f"light, {grid} cells" + (", one tile per z slice" if volume_shape is not None else "")
-    return labels.annotate(picture, title, float(exposure), tone_map=tone_map, legend=legend, tiles=tiles)
+    canvas = labels.annotate(picture, title, float(exposure), tone_map=tone_map, legend=legend, tiles=tiles)
+    return canvas, picture_attributes(labels.picture_box(picture.shape[1], picture.shape[0]))

@@ -32,6 +32,7 @@ from flowlight.io.files import atomic_path
 from flowlight.model.limits import available_memory, check_fits
 from flowlight.io.images import (
     MAX_PAGES,
+    check_not_picture,
     check_regular_file,
     image_attribute,
     page_specs,
@@ -118,8 +119,6 @@ def check_intensity(intensity) -> float:
     return value
 
 
-_check_intensity = check_intensity
-
 
 def painted_intensity(path) -> float | None:
     """The intensity a painted image keeps in its :data:`INTENSITY_ATTRIBUTE` (the paint
@@ -176,10 +175,12 @@ def lossy_format(path) -> str:
     return ""
 
 
-def check_lossless(path) -> None:
-    """Refuse a painting stored lossily (a JPEG): its compression moves colours, so by
-    DESIGN.md's legend it would load as a different scene (in a measured case 13
-    emitters instead of 2, walls with holes, lamps turned into open cells)."""
+def check_painting(path) -> None:
+    """Refuse an image that is no painting: a flowlight picture (:func:`check_not_picture`),
+    or one stored lossily (a JPEG): its compression moves colours, so by DESIGN.md's
+    legend it would load as a different scene (in a measured case 13 emitters instead of
+    2, walls with holes, lamps turned into open cells)."""
+    check_not_picture(path)
     what = lossy_format(path)
     if what:
         raise FlowlightError(
@@ -199,7 +200,7 @@ def load_painting(path, intensity: float = DEFAULT_INTENSITY, channels: int | No
     path = check_regular_file(path)
     intensity = check_intensity(intensity)
     specs = page_specs(path)
-    check_lossless(path)
+    check_painting(path)
     if len(specs) > 1:
         return load_slices(path, intensity, channels, name=path.stem)
     w, h, c = specs[0]
@@ -229,7 +230,7 @@ def _slice_specs(sources) -> list[tuple[str, int, int, int]]:
     out = []
     for path in sources:
         specs = page_specs(path)
-        check_lossless(path)
+        check_painting(path)
         if len(specs) > 1:
             raise FlowlightError(f"{path}: a slice in a folder has {len(specs)} pages, not 1")
         out.append((str(path), *specs[0]))
@@ -286,7 +287,7 @@ def scene_header(source, channels: int | None = None) -> tuple[tuple[int, ...], 
         colour = any(k in members and members[k][0][-1:] == (3,) for k in ("emission", "emitter_colours"))
     else:
         specs = page_specs(path)
-        check_lossless(path)
+        check_painting(path)
         w, h, c = specs[0]
         shape = (h, w) if len(specs) == 1 else (len(specs), h, w)
         colour = c >= 3

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from flowlight.io.builtins import builtin_scene
-from flowlight.io.images import read_image, srgb_encode, write_image
+from flowlight.io.images import check_not_picture, read_image, srgb_encode, write_image
 from flowlight.io.scenefiles import DEFAULT_INTENSITY, GREY_TOLERANCE, INTENSITY_ATTRIBUTE, painted_intensity, scene_from_pixels
 from flowlight.model.errors import FlowlightError
 from flowlight.model.scene import Scene
@@ -78,8 +78,10 @@ class Painting:
     def from_image(cls, path, intensity: float | None = None) -> "Painting":
         """A painted image (any format OpenImageIO reads); the intensity comes from the
         file's ``flowlight:intensity`` attribute when it has one. Float images are
-        quantised to 8 bits; alpha 0 is open space."""
+        quantised to 8 bits; alpha 0 is open space. A flowlight picture (a preview) is
+        refused (:func:`flowlight.io.images.check_not_picture`)."""
         path = Path(path)
+        check_not_picture(path)
         pixels = read_image(path)
         c = pixels.shape[2]
         rgb = np.repeat(pixels[..., :1], 3, axis=-1) if c < 3 else pixels[..., :3].copy()
