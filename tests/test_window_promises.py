@@ -7,6 +7,8 @@ headless GL context, the paint session, the command's own checks."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -191,3 +193,118 @@ def test_a_preview_is_refused_as_a_painting(run_preview, tmp_path):
         message = str(caught.value)
         assert "\n" not in message and "is a flowlight picture" in message and "not a painting" in message, message
         assert "builtin:NAME it was made from instead" in message
+
+
+# --------------------------------------------------------------------------- the paint autosave
+def _paint_args(*argv):
+    import argparse
+
+    from flowlight.apps.paint.cli import add_arguments
+
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    return parser.parse_args(list(argv))
+
+
+def test_two_paint_sessions_on_one_autosave_keep_both(tmp_path, monkeypatch):
+    """Item 9: a second session on the same autosave (another window, here in the same
+    process: the lock is the same between processes) says so and autosaves to a file
+    of its own; the first keeps the autosave; neither painting is lost. Once the first
+    gives the lock back, a new session has the autosave again."""
+    from flowlight.apps.paint.model import Painting
+    from flowlight.apps.paint.session import PaintSession, autosave_path
+
+    monkeypatch.setenv("FLOWLIGHT_STATE_DIR", str(tmp_path / "state"))
+    first, second = PaintSession(Painting.blank((16, 24))), PaintSession(Painting.blank((16, 24)))
+    try:
+        first.stroke([(2, 2), (20, 2)])
+        second.stroke([(2, 10), (20, 10)])
+        assert "is in use by another paint window" in second.status and str(autosave_path()) in second.status, second.status
+        own = second.autosaves.path
+        assert own != autosave_path() and own.parent == autosave_path().parent and str(own) in second.status
+        assert (Painting.from_image(autosave_path()).pixels == first.painting.pixels).all(), "the first window's work was overwritten"
+        assert (Painting.from_image(own).pixels == second.painting.pixels).all(), "the second window's work was not kept"
+        assert second.failed_writes == [] and first.status == ""
+    finally:
+        first.release()
+        second.release()
+    third = PaintSession(Painting.blank((8, 8)))
+    try:
+        assert third.claim_autosave() == "" and third.autosaves.path == autosave_path()
+    finally:
+        third.release()
+
+
+@pytest.mark.parametrize("trouble", ["read-only", "full"])
+def test_a_failed_autosave_is_said_and_fails_the_window(tmp_path, monkeypatch, capsys, trouble):
+    """Item 9: an autosave into a read-only or full folder is a failed write of the
+    window (``write_failed``: the status line, one warning on stderr, exit status 2),
+    at a stroke and at the exit's autosave alike; a full disk says so (it was "does not
+    verify (Not a PNG file)"). The painting on disk is the one before."""
+    from smallfs import SmallFS
+
+    from flowlight.apps.paint.model import Painting
+    from flowlight.apps.paint.session import PaintSession, autosave_path
+    from flowlight.apps.paint.window import PaintWindow
+
+    fs, session = SmallFS(tmp_path / "fs", 2 * 2**20), None
+    try:
+        monkeypatch.setenv("FLOWLIGHT_STATE_DIR", str(fs.root))
+        window = PaintWindow(None, _paint_args())
+        window.session = session = PaintSession(Painting.blank((24, 48)))
+        session.stroke([(2, 2), (40, 2)])
+        good = autosave_path().read_bytes()
+        fs.read_only() if trouble == "read-only" else fs.fill(leave=0)
+        with fs.limited():
+            session.stroke([(2, 10), (40, 10)])
+            for message in window.session_failures():  # what the window's end of a frame does
+                window.write_failed(message)
+            session.stroke([(2, 14), (40, 14)])
+            window.save_on_exit()
+        lines = capsys.readouterr().err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith(f"flowlight: warning: autosave failed: {autosave_path()}: "), lines
+        assert window.failed_writes and session.status.startswith("autosave failed"), session.status
+        if trouble == "full":
+            assert "the file system is full" in lines[0], lines[0]
+        assert autosave_path().read_bytes() == good
+    finally:
+        if session is not None:
+            session.release()
+        fs.close()
+
+
+def test_a_second_paint_window_says_so_and_keeps_its_own_work(display, tmp_path, monkeypatch):
+    """Item 9 across processes: while this test holds the autosave (as a first window
+    would), a paint window says on stderr that the autosave is in use, paints, and
+    exits 0 with its work in a file of its own (its report names it); the held
+    autosave is left byte for byte."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    from display import DEADLINE
+    from flowlight.apps.paint.autosave import Autosave, autosave_path
+    from flowlight.apps.paint.model import Painting
+
+    state = tmp_path / "state"
+    monkeypatch.setenv("FLOWLIGHT_STATE_DIR", str(state))
+    held = Autosave()
+    assert held.claim() == "" and held.held
+    try:
+        Painting.blank((16, 24)).save(autosave_path())
+        before = autosave_path().read_bytes()
+        script = tmp_path / "script.json"
+        script.write_text(json.dumps([{"stroke": [[2, 2], [20, 2]], "tool": "wall"}]))
+        env = dict(os.environ, DISPLAY=display, FLOWLIGHT_STATE_DIR=str(state))
+        done = subprocess.run([sys.executable, "-m", "flowlight", "paint", "empty", "--size", "640x400", "--backend", "numpy", "--report",
+                               "--script", str(script)], env=env, capture_output=True, text=True, timeout=DEADLINE, cwd=tmp_path)
+        assert done.returncode == 0, done.stderr[-2000:]
+        assert autosave_path().read_bytes() == before, "the held autosave was overwritten"
+        report = [json.loads(line) for line in done.stdout.splitlines() if line.startswith("{")][-1]
+        own = Path(report["autosave"])
+        assert own != autosave_path() and own.parent == state
+        assert f"flowlight: warning: the autosave {autosave_path()} is in use by another paint window; this window autosaves to {own}" in done.stderr
+        assert (Painting.from_image(own).pixels[2, 4:18] == 0).all(), "the second window's stroke is not in its own autosave"
+    finally:
+        held.release()

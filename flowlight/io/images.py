@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import stat
 import tempfile
@@ -23,7 +24,7 @@ import numpy as np
 
 from flowlight.model.atlas import to_atlas
 from flowlight.model.errors import FlowlightError
-from flowlight.io.files import atomic_path
+from flowlight.io.files import atomic_path, failure
 from flowlight.model.limits import available_memory
 
 MAX_EXPOSURE = 200.0  # stops either way (flowlight.arguments.MAX_EXPOSURE, the same reason)
@@ -329,8 +330,37 @@ def write_image(path, pixels: np.ndarray, *, attributes: dict | None = None, cha
     path = Path(path)
     pixels = _as_pixels(path, pixels)
     with atomic_path(path) as tmp:
-        _write_pixels(tmp, path, pixels, attributes, channel_names)
-        _verify_written(tmp, path, pixels)
+        try:
+            _write_pixels(tmp, path, pixels, attributes, channel_names)
+            _verify_written(tmp, path, pixels)
+        except FlowlightError:
+            _check_room(tmp, path, pixels.nbytes)
+            raise
+
+
+_FULL_ERRORS = (errno.ENOSPC, errno.EFBIG, errno.EDQUOT)
+ROOM_PROBE = 256 * 2**20
+"""The most bytes :func:`_check_room` reserves to learn whether a failed write had room."""
+
+
+def _check_room(tmp: Path, path: Path, needed: int) -> None:
+    """After a write of ``needed`` bytes of pixels to ``tmp`` failed, whether it failed
+    for want of room: OpenImageIO's writers do not say (a PNG on a full disk is an
+    empty file that reads back as "Not a PNG file"), so the room is reserved for the
+    temporary (``posix_fallocate``, at most :data:`ROOM_PROBE` bytes); where the file
+    system refuses it (full, a quota, the process's file size limit) the error says
+    so, naming ``path`` (:func:`flowlight.io.files.failure`)."""
+    try:
+        fd = os.open(tmp, os.O_WRONLY)
+    except OSError:
+        return
+    try:
+        os.posix_fallocate(fd, 0, max(1, min(int(needed), ROOM_PROBE)))
+    except OSError as exc:
+        if exc.errno in _FULL_ERRORS:
+            raise failure(path, exc) from None
+    finally:
+        os.close(fd)
 
 
 def picture_attributes(box) -> dict:

@@ -17,8 +17,8 @@ class WindowReports:
         """The paint demo's fields of a ``--report`` line (besides the frame rate by
         the demo's own frame timer, the screenshots and the status line: the base's):
         the canvas rectangles in window pixels (x, y from the top left, width,
-        height), the message shown, and the autosave restored at the start (None when
-        none was). Also: the window's size, the free area the canvases share
+        height), the message shown, the autosave restored at the start (None when
+        none was) and the one this window writes (``autosave``). Also: the window's size, the free area the canvases share
         (``free``: the window less the panel and the shortcut strip), the panel's fit
         (``panel``: its content height against its window height, imgui's scroll
         range, the open sections), the font's pixel size; the mean ms of a frame's
@@ -36,6 +36,7 @@ class WindowReports:
             "canvas": [list(r) for r in self.canvas_rects],
             "message": session.message if session else "",
             "restored": str(session.restored_from) if session and session.restored_from else None,
+            "autosave": str(session.autosaves.path) if session and session.autosaves.path else None,
             "window": list(self.screen_size()) if self.ctx is not None else [],
             "free": list(self.free_rect),
             "panel": dict(self.panel_fit),

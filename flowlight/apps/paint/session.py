@@ -4,9 +4,10 @@ This module owns :class:`PaintSession`: the :class:`~flowlight.Simulation` of th
 painting (any backend, by name; rebuilt, with its light kept, when the rule changes;
 handed each edit with ``set_scene`` so the light keeps flowing), the :class:`Settings`
 the controls set, the steady state shown beside, the residual plot, the exposure, every
-action a key or a button triggers (:meth:`PaintSession.press`), and the autosave: where
-it lives (:func:`autosave_path`), writing it after every change, and restoring it at the
-next start (:func:`opening_painting`). Window-free, so tests and the script player run
+action a key or a button triggers (:meth:`PaintSession.press`), and the autosave: writing
+it after every change, to the file this session claimed (:mod:`flowlight.apps.paint.autosave`:
+:func:`autosave_path`, or a window's own where another window holds it), and restoring
+it at the next start (:func:`opening_painting`). Window-free, so tests and the script player run
 exactly what the keys and buttons run.
 """
 
@@ -14,12 +15,12 @@ from __future__ import annotations
 
 import collections
 import math
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from flowlight.apps.paint.autosave import Autosave, autosave_path
 from flowlight.apps.paint.model import STARTERS, Painting, lamp_colour, starting_painting
 from flowlight.apps.shortcuts import Shortcut, actions, press
 from flowlight.backends.base import relative_residual
@@ -29,7 +30,6 @@ from flowlight.model.errors import FlowlightError, NotConvergentError
 from flowlight.model.steady import steady_state
 from flowlight.solve.simulation import Simulation
 
-STATE_ENV = "FLOWLIGHT_STATE_DIR"
 TOOLS = ("wall", "eraser", "light")
 BOUNDARIES = ("dark", "clamp", "sky")
 SKY = "sky:0.2,0.3,0.5"
@@ -41,20 +41,6 @@ of a display that draws the GL backend's light straight from its textures."""
 
 
 # --------------------------------------------------------------------------- the autosave
-def state_dir() -> Path:
-    """Where the autosave lives: ``$FLOWLIGHT_STATE_DIR``, else
-    ``$XDG_STATE_HOME/flowlight``, else ``~/.local/state/flowlight``."""
-    if os.environ.get(STATE_ENV):
-        return Path(os.environ[STATE_ENV])
-    base = os.environ.get("XDG_STATE_HOME") or str(Path.home() / ".local" / "state")
-    return Path(base) / "flowlight"
-
-
-def autosave_path() -> Path:
-    """The autosaved painting (a painted PNG by the legend)."""
-    return state_dir() / "autosave.png"
-
-
 def opening_painting(scene: str | None = None, intensity: float | None = None, fresh: bool = False):
     """The painting a start opens, as ``(painting, restored_from, note)``: the named
     ``scene`` if there is one; else the autosave (unless ``fresh``), and then
@@ -119,7 +105,9 @@ class PaintSession:
         self._last_light = np.zeros(painting.shape + (3,), np.float32)
         self._sampled: np.ndarray | None = None  # the light read with the last residual
         self.failed_writes: list[str] = []
-        """The saves that failed (each its status line), for the window to say so."""
+        """The saves and autosaves that failed (each its status line), for the window to say so."""
+        self.autosaves = Autosave()
+        """Where this session autosaves (:meth:`claim_autosave`)."""
         self.reads = collections.Counter()
         """How often the light was read back from the backend (``read_light``,
         ``read_previous``), over every simulation this session made."""
@@ -264,13 +252,31 @@ class PaintSession:
             self.stroke_to(x, y)
         self.end_stroke()
 
+    def claim_autosave(self) -> str:
+        """Claim the autosave for this session (:class:`~flowlight.apps.paint.autosave.Autosave`:
+        a window opening claims it at once, else the first autosave does); the note,
+        also the status line, where another window holds it and this one autosaves to
+        a file of its own ("" otherwise)."""
+        note = self.autosaves.claim()
+        if note:
+            self.status = note
+        return note
+
     def autosave(self) -> None:
+        """The painting to this session's autosave; a failure is the status line and
+        one of :attr:`failed_writes` (the window says so on stderr and exits 2)."""
         try:
-            path = autosave_path()
-            path.parent.mkdir(parents=True, exist_ok=True)
-            self.painting.save(path)
+            self.claim_autosave()
+            self.painting.save(self.autosaves.path)
         except (OSError, FlowlightError) as exc:
             self.status = f"autosave failed: {exc}"
+            self.failed_writes.append(self.status)
+
+    def release(self) -> None:
+        """The simulation released and the autosave's lock given back."""
+        if self.sim is not None:
+            self.sim.release()
+        self.autosaves.release()
 
     def save(self, path=None) -> None:
         path = Path(path or self.save_path or f"{self.painting.name or 'painting'}.png")

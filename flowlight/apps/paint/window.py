@@ -16,6 +16,7 @@ through :class:`~flowlight.apps.paint.session.PaintSession`.
 
 from __future__ import annotations
 
+import sys
 import time
 
 import numpy as np
@@ -64,6 +65,13 @@ class PaintWindow(WindowReports, DemoWindow):
         self.direct_frames = 0  # frames drawn straight from the backend's light textures
 
     # ------------------------------------------------------------------ GL
+    def start(self) -> None:
+        """The autosave claimed as the window opens: where another window holds it, this
+        one says so (stderr and the status line) and autosaves to a file of its own."""
+        note = self.session.claim_autosave()
+        if note:
+            print(f"flowlight: warning: {note}", file=sys.stderr, flush=True)
+
     def _program(self, fragment: str, defines: dict):
         """A display program and its vertex array, from the one GL program cache
         (:func:`flowlight.backends.gl.context.program`: built once per context and
@@ -293,7 +301,7 @@ class PaintWindow(WindowReports, DemoWindow):
             imgui.same_line()
             if imgui.button("screenshot"):
                 self.press("f12")
-            imgui.text_wrapped(f"autosave: {autosave_path()}")
+            imgui.text_wrapped(f"autosave: {session.autosaves.path or autosave_path()}")
         if session.status:
             imgui.separator()
             imgui.text_wrapped(session.status)
@@ -336,15 +344,18 @@ class PaintWindow(WindowReports, DemoWindow):
 
     # ------------------------------------------------------------------ ending
     def session_failures(self) -> list[str]:
-        """The saves that failed (a script's, Ctrl+S, the button)."""
+        """The saves and autosaves that failed (a script's, Ctrl+S, the button, a stroke's)."""
         failed, self.session.failed_writes = self.session.failed_writes, []
         return failed
 
     def save_on_exit(self) -> None:
-        """The open stroke closed and the painting autosaved."""
+        """The open stroke closed and the painting autosaved; a failure said as every
+        failed write is (:meth:`~flowlight.apps.window.DemoWindow.write_failed`)."""
         self.session.end_stroke()
         self.session.autosave()
+        for message in self.session_failures():
+            self.write_failed(message)
 
     def release(self) -> None:
-        if self.session is not None and self.session.sim is not None:
-            self.session.sim.release()
+        if self.session is not None:
+            self.session.release()
