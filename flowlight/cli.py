@@ -8,7 +8,6 @@ no output file is left half-written (every file is written atomically).
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from pathlib import Path
 
@@ -20,7 +19,7 @@ from flowlight.arguments import exposure, number, positive_number, whole_number
 from flowlight.backends import backend_names
 from flowlight.io.scenefiles import DEFAULT_INTENSITY
 from flowlight.io.files import one_line
-from flowlight.model.config import PRECISIONS
+from flowlight.model.config import ALL_KERNELS, PRECISIONS, kernel_choices
 from flowlight.solve.simulation import MODELS
 from flowlight.version import __version__
 
@@ -38,7 +37,7 @@ class _Parser(argparse.ArgumentParser):
 def add_flow_arguments(p: argparse.ArgumentParser) -> None:
     """The options of the iteration, shared by the commands that run one."""
     p.add_argument("--backend", default=DEFAULT_BACKEND, choices=backend_names(), help="engine (default %(default)s)")
-    p.add_argument("--kernel", type=int, choices=(4, 8, 6, 18, 26), help="neighbourhood: 4 or 8 in 2D, 6, 18 or 26 in 3D (default 4 / 6)")
+    p.add_argument("--kernel", type=int, choices=ALL_KERNELS, help=f"neighbourhood: {kernel_choices()} (default 4 / 6)")
     p.add_argument("--precision", default="float32", choices=PRECISIONS, help="working precision and storage (default %(default)s)")
     p.add_argument("--boundary", default="dark", help="dark, clamp or sky:R,G,B (default %(default)s)")
     p.add_argument("--self-weight", type=number, default=0.0, help="centre weight sw in [0, 1) (default 0)")
@@ -81,28 +80,9 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-QUICK_ENV = "FLOWLIGHT_QUICK"
-"""Set to 1, every command runs its shortest form: what the test that runs each command
-of the docs as written (tests/test_doc_commands.py) needs, so that a long measurement
-or a window still exercises its real code path in seconds. Not for users."""
-
-
-def _quick(args) -> None:
-    if args.command == "study" or (args.command == "bench" and not args.from_json):
-        args.quick = True
-    if args.command == "bench" and not args.from_json:
-        args.sizes, args.rounds = None, 1
-    if args.command in ("paint", "view") and not args.frames:
-        args.frames = 3
-    if args.command == "render":
-        args.size = (64, 64) if args.size is None else tuple(min(v, 64) for v in args.size)
-
-
 def main(argv=None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
-    if os.environ.get(QUICK_ENV) == "1":
-        _quick(args)
     commands = {"run": run_commands.run, "scenes": run_commands.scenes, "demo": run_commands.demo, "study": study.run, "bench": bench.run, "paint": paint.run, "render": render.run, "view": view.run}
     return run_command(commands[args.command], args)
 

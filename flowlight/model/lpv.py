@@ -21,7 +21,10 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from flowlight.model.config import FlowConfig, neighbourhood, parse_boundary
+from flowlight.model.arrays import checked_array
+from flowlight.model.config import (
+    BoundaryNames, FlowConfig, check_grid_kind, kernel_reach, neighbourhood, padded_shape, parse_boundary,
+)
 from flowlight.model.errors import FlowlightError
 from flowlight.model.scene import Scene
 from flowlight.model.steady import check_convergent
@@ -75,7 +78,7 @@ def constants(dims: int) -> dict[str, float]:
 
 
 @dataclass(frozen=True)
-class LpvConfig:
+class LpvConfig(BoundaryNames):
     """How a scene's light propagates under the LPV rule: its free parameters."""
 
     dims: int
@@ -90,10 +93,7 @@ class LpvConfig:
     offsets: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        if self.dims not in FACE_KERNEL:
-            raise FlowlightError(f"dims: {self.dims} is not 2 or 3")
-        if self.channels not in (1, 3):
-            raise FlowlightError(f"channels: {self.channels} is not 1 or 3")
+        check_grid_kind(self.dims, self.channels)
         if self.precision not in PRECISIONS:
             raise FlowlightError(
                 f"precision: {self.precision!r} is not one of {', '.join(PRECISIONS)} for the lpv model "
@@ -105,6 +105,11 @@ class LpvConfig:
         object.__setattr__(self, "offsets", neighbourhood(self.dims, FACE_KERNEL[self.dims]))
 
     # What the rule derives from the settings --------------------------------------
+    @property
+    def halo(self) -> int:
+        """Cells of halo the engines pad the coefficients with: 1 (the face kernel)."""
+        return kernel_reach(self.offsets)
+
     @property
     def coefficients(self) -> int:
         """d + 1: coefficients per channel (4 in 3D, 3 in 2D)."""
@@ -132,14 +137,6 @@ class LpvConfig:
         """A constant of :func:`constants` rounded once to the working precision."""
         return self.compute_dtype.type(constants(self.dims)[name])
 
-    @property
-    def sky(self) -> tuple[float, ...] | None:
-        return self.boundary if isinstance(self.boundary, tuple) else None
-
-    @property
-    def boundary_name(self) -> str:
-        return "sky" if self.sky is not None else self.boundary
-
     def sky_coefficient(self) -> np.ndarray | None:
         """u0 = K0 * sky per channel, each product rounded once (None without a sky)."""
         if self.sky is None:
@@ -165,7 +162,7 @@ def lpv_bytes(shape, channels: int, itemsize: int, axis: bool) -> int:
     the first step (the flow's, 16 bytes a cell)."""
     dims = len(shape)
     cells = int(np.prod(shape))
-    padded = int(np.prod([n + 2 for n in shape]))
+    padded = int(np.prod(padded_shape(tuple(shape), 1)))  # the face kernel's halo
     coefficients = channels * (dims + 1)
     held = itemsize * (2 * coefficients * padded + coefficients * cells + cells + (dims * cells if axis else 0))
     return held + cells * channels * 8 + cells * 16
@@ -203,11 +200,8 @@ def injection(scene: Scene, config: LpvConfig, directional: np.ndarray | None = 
     emission = np.moveaxis(scene.dense_emission(), -1, 0).astype(dtype)
     np.multiply(config.weight("K0"), emission, out=out[:, 0])
     if directional is not None:
-        d = np.asarray(directional)
-        if d.shape != scene.shape + (scene.channels, dims):
-            raise FlowlightError(f"directional: shape {d.shape}, expected {scene.shape + (scene.channels, dims)}")
-        if not np.isfinite(d).all():
-            raise FlowlightError("directional: values must be finite")
+        d = checked_array("directional", directional, shape=scene.shape + (scene.channels, dims), dims=dims,
+                          expected="the grid, channels and axes")
         d = np.moveaxis(d.astype(dtype), (-2, -1), (0, 1))  # (C, d) + grid
         for k in range(dims):
             np.multiply(config.weight("K1"), d[:, k], out=out[:, dims - k])
