@@ -16,6 +16,7 @@ import fcntl
 import os
 import secrets
 import time
+import weakref
 from pathlib import Path
 
 STATE_ENV = "FLOWLIGHT_STATE_DIR"
@@ -40,7 +41,7 @@ class Autosave:
 
     def __init__(self):
         self.path: Path | None = None
-        self._lock: int | None = None  # the state folder's descriptor, locked
+        self._lock = None  # closes the state folder's locked descriptor: at release, or when collected
 
     def claim(self) -> str:
         """Choose where this session autosaves, once: :func:`autosave_path` where its
@@ -64,18 +65,19 @@ class Autosave:
             self.path = main.with_name(f"autosave-{time.strftime('%Y%m%d-%H%M%S')}-{secrets.token_hex(3)}.png")
             return (f"the autosave {main} is in use by another paint window; this window autosaves to {self.path} "
                     f"instead (open it again with: flowlight paint {self.path})")
-        self._lock = fd
+        self._lock = weakref.finalize(self, os.close, fd)  # closing the descriptor releases its flock
         return ""
 
     @property
     def held(self) -> bool:
         """This session holds the lock on :func:`autosave_path`."""
-        return self._lock is not None
+        return self._lock is not None and self._lock.alive
 
     def release(self) -> None:
-        """Give the lock back (another window may then claim the autosave)."""
+        """Give the lock back (another window may then claim the autosave); also done
+        when the claim is collected, and by the kernel when the process ends."""
         if self._lock is not None:
-            os.close(self._lock)  # closing the descriptor releases its flock
+            self._lock()
             self._lock = None
 
 
