@@ -404,7 +404,7 @@ def check_not_picture(path) -> None:
     from flowlight.io.annotate import PICTURE_ATTRIBUTE
 
     if image_attribute(path, PICTURE_ATTRIBUTE) is not None:
-        raise FlowlightError(f"{path}: is a flowlight picture (the light that a run or a render wrote, with its title, colour bar "
+        raise FlowlightError(f"{path}: this is a flowlight picture (the light that a run or a render wrote, with its title, colour bar "
                              "and legend), not a painting; load the painting, scene file or builtin:NAME it was made from instead")
 
 
@@ -479,10 +479,11 @@ def preview(light: np.ndarray, transmittance: np.ndarray | None = None, emission
 
 def preview_picture(light: np.ndarray, transmittance: np.ndarray | None = None, emission=None, exposure="auto", scale=None, *, title: str | None = None, source: str | None = None, annotate: bool = True):
     """``(image, attributes)``: an 8-bit RGB display image of a 2D field or a 3D volume
-    (laid out as the atlas), enlarged by whole pixels to about 512 wide (the grid's aspect kept). Cells without
-    emission are blended towards :data:`WALL_COLOUR` by their occlusion (solid walls in
-    the wall colour, a grey partial wall of transmittance T mixed T of its light, as the
-    paint demo shows them); atlas tiles past the last slice are hatched.
+    (laid out as the atlas), enlarged by whole pixels to about 512 wide (the grid's
+    aspect kept). Cells without emission are blended towards :data:`WALL_COLOUR` by
+    their occlusion (solid walls in the wall colour, a grey partial wall of
+    transmittance T mixed T of its light, as the paint demo shows them); atlas tiles
+    past the last slice are hatched.
 
     With ``annotate`` (the default: a picture for people) the image gets ``title``
     above it (None: one that says what the grid is, after ``source``, the scene's name,

@@ -4,11 +4,11 @@ This module owns :class:`PaintSession`: the :class:`~flowlight.Simulation` of th
 painting (any backend, by name; rebuilt, with its light kept, when the rule changes;
 handed each edit with ``set_scene`` so the light keeps flowing), the :class:`Settings`
 the controls set, the steady state shown beside, the residual plot, the exposure, every
-action a key or a button triggers (:meth:`PaintSession.press`), and the autosave: writing
-it after every change, to the file this session claimed (:mod:`flowlight.apps.paint.autosave`:
-:func:`autosave_path`, or a window's own where another window holds it), and restoring
-it at the next start (:func:`opening_painting`). Window-free, so tests and the script player run
-exactly what the keys and buttons run.
+action a key or a button triggers (:meth:`PaintSession.press`), and the autosave:
+writing it after every change, to the file this session claimed
+(:mod:`flowlight.apps.paint.autosave`: :func:`autosave_path`, or a window's own where
+another window holds it), and restoring it at the next start (:func:`opening_painting`).
+Window-free, so tests and the script player run exactly what the keys and buttons run.
 """
 
 from __future__ import annotations

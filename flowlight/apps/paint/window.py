@@ -64,7 +64,7 @@ class PaintWindow(WindowReports, DemoWindow):
         self._arrays: dict = {}  # program -> its vertex array
         self.direct_frames = 0  # frames drawn straight from the backend's light textures
 
-    # ------------------------------------------------------------------ GL
+    # ------------------------------------------------------------------ the start
     def start(self) -> None:
         """The autosave claimed as the window opens: where another window holds it, this
         one says so (stderr and the status line) and autosaves to a file of its own."""
@@ -72,6 +72,7 @@ class PaintWindow(WindowReports, DemoWindow):
         if note:
             print(f"flowlight: warning: {note}", file=sys.stderr, flush=True)
 
+    # ------------------------------------------------------------------ GL
     def _program(self, fragment: str, defines: dict):
         """A display program and its vertex array, from the one GL program cache
         (:func:`flowlight.backends.gl.context.program`: built once per context and
