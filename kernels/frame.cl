@@ -184,6 +184,8 @@ float reaching(global const float* restrict tau, const int nx, const int ny, con
         const float3 out = delta / r;
         const float c = clamp(out.x * axis.x + out.y * axis.y + out.z * axis.z, -1.0f, 1.0f);
         const float angle = degrees(acos(c));
+        /* the cone's edge (DESIGN.md "The lit frame"): the cone field reaches
+           CONE_MARGIN (1e-3 degrees) past it, so a direction exactly on it is inside */
         spread = spread * clamp((L[LIGHT_CONE] - angle) / L[LIGHT_CONE + 1], 0.0f, 1.0f);
     }
     if (spread == 0.0f)
