@@ -191,9 +191,16 @@ def test_lesson_figures_are_titled(tmp_path, monkeypatch):
     shown = np.round(read_image(path) * 255).astype(np.uint8)
     assert margin_text_rows(shown, 0, 26) >= 8
     assert teach.figure_title("02_room_after_2000") == "lesson 02: room after 2000"
-    teach.show("11_render", np.zeros((64, 64, 3), np.uint8))
+    rendered = np.zeros((64, 48, 3), np.uint8)
+    rendered[5:9, 7:30] = (200, 40, 90)
+    teach.show("11_render", rendered)
     eight_bit = tmp_path / "11_render.png"
     assert margin_text_rows(np.round(read_image(eight_bit) * 255).astype(np.uint8), 0, 26) >= 8
+    # both carry flowlight:picture, so read_picture crops the figure back to its picture
+    from flowlight.io.images import read_picture
+
+    assert np.array_equal(np.round(read_picture(eight_bit) * 255).astype(np.uint8), rendered)
+    assert read_picture(path).shape[:2] != shown.shape[:2]
 
 
 def test_raw_outputs_stay_unannotated(tmp_path):

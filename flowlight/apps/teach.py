@@ -25,8 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from flowlight.io.annotate import annotate
-from flowlight.io.images import preview, write_image
+from flowlight.io.annotate import annotate, picture_box
+from flowlight.io.images import picture_attributes, preview_picture, write_image
 
 QUICK = os.environ.get("FLOWLIGHT_LESSON_QUICK") == "1"
 CHART_SCALE = 1.5  # output pixels per chart pixel (vl-convert)
@@ -88,11 +88,13 @@ def show(name: str, image, transmittance=None, emission=None, exposure="auto", s
     indices (:func:`flowlight.io.images.preview`)."""
     pixels = np.asarray(image)
     if pixels.dtype != np.uint8:
-        pixels = preview(pixels, transmittance, emission, exposure=exposure, scale=scale, title=figure_title(name))
+        pixels, attributes = preview_picture(pixels, transmittance, emission, exposure=exposure, scale=scale, title=figure_title(name))
     else:
-        pixels = annotate(pixels if pixels.ndim == 3 else pixels[..., None].repeat(3, axis=-1), figure_title(name))
+        rgb = pixels if pixels.ndim == 3 else pixels[..., None].repeat(3, axis=-1)
+        attributes = picture_attributes(picture_box(rgb.shape[1], rgb.shape[0]))
+        pixels = annotate(rgb, figure_title(name))
     path = out_dir() / f"{name}.png"
-    write_image(path, pixels)
+    write_image(path, pixels, attributes=attributes)  # flowlight:picture: read_picture crops it back
     _display_file(path)
     _announce("figure", path)
 
