@@ -55,7 +55,8 @@ def test_a_light_that_does_not_move_gives_the_same_frames_through_the_motion_dri
 def test_the_motion_sections_figures_and_markdown():
     """The quick profile's section on two frames: warm lags less than dark at 32
     iterations a frame, more iterations lag less, every engine that runs here has rows,
-    and the Markdown has every table."""
+    the rooms' model error in motion is above its model error at rest, and the Markdown
+    has every table."""
     data = measure_motion(QUICK.__class__(**{**QUICK.__dict__, "motion_frames": 2}))
     rows = {(r["engine"], r["warm"], r["iterations"]): r for r in data["lag"]}
     assert {e for e, _, _ in rows} >= {"numpy"}
@@ -65,5 +66,7 @@ def test_the_motion_sections_figures_and_markdown():
         assert rows[engine, True, 1]["ms"] > 0
     assert {r["script"] for r in data["scripts"]} == {"rooms", "sphere", "switch"}
     assert data["lpv"] and all(np.isfinite(r["max"]) for r in data["lpv"])
+    (rooms,) = [r for r in data["scripts"] if r["script"] == "rooms"]
+    assert 0 < rooms["model_rest_l2"] < rooms["model_motion_l2"] < 1  # the lag adds to the model's own error
     text = markdown_motion(data, QUICK)
-    assert text.startswith("## Light in motion") and sum(line.startswith("| --- |") for line in text.splitlines()) == 4
+    assert text.startswith("## Light in motion") and sum(line.startswith("| --- |") for line in text.splitlines()) == 5

@@ -37,11 +37,13 @@ from flowlight.backends import get_backend
 from flowlight.io.builtins import cornell, room
 from flowlight.light.direct import PointLight
 from flowlight.light.dynamic import DynamicSimulation
+from flowlight.light.physical import bounce_fluence
 from flowlight.model.errors import BackendUnavailableError
 from flowlight.model.objects import Sphere
 from flowlight.model.steady import flow_matrix
 from flowlight.solve.simulation import Simulation
 from flowlight.study.formatting import md_table, num
+from flowlight.study.measures import best_scale, model_mask
 from flowlight.study.scenes import Profile
 
 ITERATIONS = (1, 2, 4, 8, 16, 32)
@@ -165,29 +167,64 @@ def lag_error(dyn: DynamicSimulation, steady: SteadyStates, total: np.ndarray | 
     directional = sim.variant.directional_now(sim.backend) if sim.variant.directional else None
     exact = steady.of(sim, scene, directional) + (total - indirect)  # the same direct light
     diff = total - exact
-    return float(np.abs(diff).max()), float(np.linalg.norm(diff)), float(np.abs(exact).max()), float(np.linalg.norm(exact)), total
+    return float(np.abs(diff).max()), float(np.linalg.norm(diff)), float(np.abs(exact).max()), float(np.linalg.norm(exact)), total, exact, scene
+
+
+class PhysicalReferences:
+    """The physical reference of chosen frames (direct plus one bounce,
+    :func:`flowlight.light.physical.bounce_fluence` plus the frame's direct light), kept by
+    the frame's transmittance and lights: every run of a script meets the same frames,
+    and the reference costs seconds a frame (3 CPU-s at 12^3, 17 at 16^3)."""
+
+    def __init__(self, frames, face_samples: int = 1):
+        self.frames = set(frames)
+        self.face_samples = face_samples
+        self.fluence: dict = {}
+
+    def of(self, scene, lights) -> np.ndarray:
+        key = (_digest(scene.transmittance), repr(lights))
+        if key not in self.fluence:
+            self.fluence[key] = bounce_fluence(scene, lights, face_samples=self.face_samples)
+        return self.fluence[key]
+
+
+def _model_error(light: np.ndarray, reference: np.ndarray, mask: np.ndarray) -> dict:
+    diff = (light - reference)[mask]
+    ref = reference[mask]
+    return dict(max=float(np.abs(diff).max() / np.abs(ref).max()), l2=float(np.linalg.norm(diff) / np.linalg.norm(ref)))
 
 
 def run_frames(sim: Simulation, motion: Motion, iterations: int, *, warm: bool = True, path: str = "auto",
-               steady: SteadyStates | None = None, keep: bool = False) -> dict:
+               steady: SteadyStates | None = None, keep: bool = False, physical: PhysicalReferences | None = None) -> dict:
     """Drive ``sim`` through ``motion``'s frames, ``iterations`` a frame, from dark each
     frame unless ``warm``. Per frame: its lag error (max, L2) and seconds; ``totals``
-    (each frame's total light) with ``keep``. ``path`` as DynamicSimulation's."""
+    (each frame's total light) with ``keep``. ``path`` as DynamicSimulation's. With
+    ``physical``, ``model``: for its frames, the model error in motion (the frame's total
+    light against the physical reference) and at rest (the frame's steady state against
+    it), both after the one scale that best fits the steady state to the reference
+    (the flow's units are arbitrary; fitting each frame's own light would hide its lag)."""
     steady = SteadyStates() if steady is None else steady
     first_lights, first_objects = motion.frames[0]
-    out = dict(max=[], l2=[], seconds=[], totals=[])
+    out = dict(max=[], l2=[], seconds=[], totals=[], model=[])
     raw = []
     with DynamicSimulation(sim, lights=first_lights, objects=first_objects, path=path) as dyn:
         out["path"] = dyn.path
-        for lights, objects in motion.frames:
+        for index, (lights, objects) in enumerate(motion.frames):
             if not warm:
                 sim.reset()
             start = time.perf_counter()
             dyn.frame(iterations, lights=lights, objects=objects)
             sim.finish()
             out["seconds"].append(time.perf_counter() - start)
-            worst, l2, top, norm, total = lag_error(dyn, steady)
+            worst, l2, top, norm, total, exact, scene = lag_error(dyn, steady)
             raw.append((worst, l2, top, norm))
+            if physical is not None and index in physical.frames:
+                direct = total - sim.light.astype(np.float64)
+                reference = physical.of(scene, dyn.lights) + direct
+                mask = model_mask(scene)
+                scale = best_scale(exact[mask], reference[mask])
+                out["model"].append(dict(frame=index, motion=_model_error(scale * total, reference, mask),
+                                         rest=_model_error(scale * exact, reference, mask)))
             if keep:
                 out["totals"].append(total)
     top = max(r[2] for r in raw) or 1.0
@@ -204,8 +241,13 @@ def summary(run: dict) -> dict:
     half = len(run["max"]) // 2
     late = slice(half, None)
     seconds = run["seconds"][1:] or run["seconds"]
-    return dict(max=statistics.fmean(run["max"][late]), l2=statistics.fmean(run["l2"][late]),
-                worst=max(run["max"]), ms=1e3 * statistics.median(seconds), path=run["path"])
+    out = dict(max=statistics.fmean(run["max"][late]), l2=statistics.fmean(run["l2"][late]),
+               worst=max(run["max"]), ms=1e3 * statistics.median(seconds), path=run["path"])
+    if run["model"]:  # the model error's mean over the frames it was measured on
+        for when in ("motion", "rest"):
+            for norm in ("max", "l2"):
+                out[f"model_{when}_{norm}"] = statistics.fmean(m[when][norm] for m in run["model"])
+    return out
 
 
 def _engines(model: str) -> dict:
@@ -228,7 +270,7 @@ def _simulation(scene, engine: str, model: str, kernel):
         return None, str(exc)
 
 
-def _run(motion, engine, model, kernel, iterations, warm, steady, not_run, devices=None) -> dict | None:
+def _run(motion, engine, model, kernel, iterations, warm, steady, not_run, devices=None, physical=None) -> dict | None:
     sim, why = _simulation(motion.scene, engine, model, kernel)
     if sim is None:
         not_run[engine] = why
@@ -236,7 +278,7 @@ def _run(motion, engine, model, kernel, iterations, warm, steady, not_run, devic
     if devices is not None:
         devices.setdefault(engine, sim.backend.describe())
     try:
-        return summary(run_frames(sim, motion, iterations, warm=warm, steady=steady))
+        return summary(run_frames(sim, motion, iterations, warm=warm, steady=steady, physical=physical))
     except BackendUnavailableError as exc:
         not_run[engine] = str(exc)
         return None
@@ -249,8 +291,10 @@ def measure_motion(profile: Profile) -> dict:
     v = 1, one row per (engine, kernel, warm or dark, iterations a frame); ``speed``: the
     lag at 4 iterations a frame, warm, against v; ``scripts``: every motion at a few
     iterations a frame; ``lpv``: the lpv on the same moving light (host path); ``not_run``:
-    engine -> why it did not run here; ``devices``: engine -> its ``describe()``. Sizes from ``profile.cornell`` and
-    ``profile.motion_frames``."""
+    engine -> why it did not run here; ``devices``: engine -> its ``describe()``.
+    ``model_*`` in a row: the model error in motion and at rest (:func:`run_frames`), on
+    numpy, for the rooms' second half and a few late frames of the Cornell box (none in
+    the quick profile). Sizes from ``profile.cornell`` and ``profile.motion_frames``."""
     n, frames = profile.cornell, profile.motion_frames
     quick = frames < 12
     iterations = (ITERATIONS[0], ITERATIONS[-1]) if quick else ITERATIONS
@@ -261,11 +305,15 @@ def measure_motion(profile: Profile) -> dict:
     engines = [e for e in ENGINES if e not in not_run]
     lag, devices = [], {}
     moving = moving_light_cornell(n, frames, 1.0)
+    # the physical reference costs seconds a frame in 3D: a few late frames, none in the quick profile
+    cornell_physical = PhysicalReferences(() if quick else range(frames // 2, frames, max(1, frames // 6)))
+    rooms_physical = PhysicalReferences(range(frames - 1 if quick else frames // 2, frames))
     for engine in engines:
         for kernel in kernels:
             for warm in (True, False):
                 for k in iterations:
-                    row = _run(moving, engine, "flow", kernel, k, warm, steady, not_run, devices)
+                    row = _run(moving, engine, "flow", kernel, k, warm, steady, not_run, devices,
+                               cornell_physical if engine == "numpy" else None)
                     if row is None:
                         break
                     lag.append(dict(engine=engine, kernel=kernel, warm=warm, iterations=k, **row))
@@ -277,7 +325,7 @@ def measure_motion(profile: Profile) -> dict:
     for name in ("rooms", "sphere", "switch"):
         motion = SCRIPTS[name](n if name != "rooms" else 2 * n, frames, 1.0)
         for k in few:
-            row = _run(motion, "numpy", "flow", None, k, True, steady, not_run)
+            row = _run(motion, "numpy", "flow", None, k, True, steady, not_run, physical=rooms_physical if name == "rooms" else None)
             scripts.append(dict(script=name, scene=motion.describe(), iterations=k, **row))
     lpv = []
     slow = Motion(moving.name, moving.scene, moving.frames[: 2 if quick else None])  # its exact solve is the cost
@@ -329,6 +377,15 @@ def markdown_motion(data: dict, profile: Profile) -> str:
     out += ["**Other motions** (numpy, each scene's default kernel, warm, v = 1):", ""]
     rows = [[r["scene"], r["iterations"], num(r["max"]), num(r["l2"]), num(r["worst"]), num(r["ms"])] for r in data["scripts"]]
     out += [md_table(["motion", "iterations a frame", "lag max", "lag L2", "worst max", "ms a frame"], rows), ""]
+    rows = [[r.get("scene", data["scene"]), r["kernel"] if "kernel" in r else "default", ("warm" if r.get("warm", True) else "dark"),
+             r["iterations"], num(r["model_motion_max"]), num(r["model_motion_l2"]), num(r["model_rest_max"]), num(r["model_rest_l2"])]
+            for r in data["lag"] + data["scripts"] if "model_motion_max" in r]
+    if rows:
+        out += ["**The model error in motion** (numpy): each measured frame's light against the physical reference "
+                "(direct plus one bounce, one point a face, `flowlight.light.physical.bounce_fluence`), after the one scale "
+                "that best fits the frame's steady state to it; \"at rest\": that steady state's own error. The mean over the "
+                "frames measured (the rooms' second half, the last frame in the quick profile; a few late frames of the Cornell box).", ""]
+        out += [md_table(["motion", "kernel", "start", "iterations a frame", "in motion max", "in motion L2", "at rest max", "at rest L2"], rows), ""]
     out += ["**The lpv on the same moving light** (numpy, host frame, warm; its lag to its own steady state):", ""]
     rows = [[r["iterations"], num(r["max"]), num(r["l2"]), num(r["worst"]), num(r["ms"])] for r in data["lpv"]]
     out += [md_table(["iterations a frame", "lag max", "lag L2", "worst max", "ms a frame"], rows), ""]
