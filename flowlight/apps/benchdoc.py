@@ -22,6 +22,7 @@ from pathlib import Path
 
 from flowlight.io import markdown
 from flowlight.io.files import atomic_path
+from flowlight.io.jsonfile import read_json
 from flowlight.model.errors import FlowlightError
 
 # Options that say where results go, not what is measured.
@@ -143,14 +144,12 @@ def write_json(path, document: dict) -> None:
 
 
 def load_json(path) -> dict:
-    """A results JSON, or a clear error."""
-    try:
-        with open(path, encoding="utf-8") as f:
-            return json.load(f)
-    except FileNotFoundError:
-        raise FlowlightError(f"{path}: no such file") from None
-    except json.JSONDecodeError as exc:
-        raise FlowlightError(f"{path}: not JSON ({exc})") from None
+    """A results JSON (an object), or a one-line error naming ``path``: read through
+    the one bounded reader, :func:`flowlight.io.jsonfile.read_json`."""
+    document = read_json(path)
+    if not isinstance(document, dict):
+        raise FlowlightError(f"{path}: not a benchmark's JSON (an object), but {type(document).__name__}")
+    return document
 
 
 def write_section(doc, json_path, program: str, words: list[str], body: str, log=print) -> None:
@@ -191,9 +190,15 @@ def from_json(parser: argparse.ArgumentParser, args: argparse.Namespace, program
     if words:
         raise FlowlightError(f"--from-json measures nothing: leave out {' '.join(words)}")
     document = load_json(args.from_json)
-    body = render(document)
+    try:
+        body = render(document)
+        command = document["command"]
+    except (KeyError, IndexError, TypeError, AttributeError) as exc:  # a JSON of another shape: one line
+        raise FlowlightError(f"{args.from_json}: not a JSON this command wrote ({type(exc).__name__}: {exc})") from None
+    if not isinstance(command, str):
+        raise FlowlightError(f"{args.from_json}: its command {command!r} is not text")
     if args.doc:
-        recorded = measurement_words(parser, recorded_args(parser, document["command"]))
+        recorded = measurement_words(parser, recorded_args(parser, command))
         write_section(args.doc, args.from_json, program, recorded, body)
     else:
         print(body, end="")

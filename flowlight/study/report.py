@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from flowlight.io.files import atomic_path
+from flowlight.io.jsonfile import read_json
 from flowlight.model.errors import FlowlightError
 from flowlight.study.backends import markdown_backends, measure_backends
 from flowlight.study.bleeding import markdown_bleeding, measure_bleeding
@@ -209,12 +210,12 @@ def rebuild_report(out: Path) -> None:
 def _load_results(out: Path) -> dict:
     """``out/study/results.json``'s figures (a FlowlightError if it is missing or not JSON)."""
     path = out / "study" / "results.json"
-    try:
-        return json.loads(path.read_text())
-    except FileNotFoundError:
-        raise FlowlightError(f"{path}: no results to rebuild the report from; run flowlight study --out {out} first") from None
-    except json.JSONDecodeError as exc:
-        raise FlowlightError(f"{path}: not JSON ({exc})") from None
+    if not os.path.lexists(path):
+        raise FlowlightError(f"{path}: no results to rebuild the report from; run flowlight study --out {out} first")
+    results = read_json(path)  # bounded: a FIFO, a device, a huge or deep file is one line
+    if not isinstance(results, dict):
+        raise FlowlightError(f"{path}: not the figures of a study (a JSON object), but {type(results).__name__}")
+    return results
 
 
 def _cpu_count() -> int:

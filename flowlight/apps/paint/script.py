@@ -9,8 +9,15 @@ window's own ``cell_at``, ``request_screenshot`` and ``finish``.
 
 from __future__ import annotations
 
-from flowlight.apps.scripts import ScriptPlayer, read_actions
-from flowlight.apps.paint.session import TOOLS
+import math
+
+import numpy as np
+
+from flowlight.apps.paint.session import BOUNDARIES, KERNEL_CHOICES, TOOLS
+from flowlight.apps.scripts import (CONTROLS, FILE, SHARED, SWITCH, TEXT, ScriptPlayer, Value, choice, number, numbers,
+                                    points, read_actions, whole)
+from flowlight.arguments import MAX_EXPOSURE
+from flowlight.io.scenefiles import check_intensity
 from flowlight.model.errors import FlowlightError
 
 SCRIPT_FORMAT = """\
@@ -25,12 +32,43 @@ A script is a JSON list of actions, run one per frame, in order:
   {"quit": true}
 """
 
-FIELDS = {"stroke", "drag", "key", "wait", "set", "save", "load", "screenshot", "quit", "tool", "size", "occlusion", "colour"}
+COLOUR = numbers(3, 0.0, 1.0, "[r, g, b]")
+OCCLUSION = number(0.0, 1.0)
+BRUSH = number(0.5, 32.0)  # the bounds of [ and ]
+INTENSITY = Value(f"a number in [0, {float(np.finfo(np.float32).max):g}] (painted lights are held in float32)",
+                  lambda v: isinstance(v, (int, float)) and not isinstance(v, bool) and check_intensity(v) is not None)
+CONTROLS_SCHEMA = {
+    "tool": choice(TOOLS), "brush": BRUSH, "occlusion": OCCLUSION, "light_colour": COLOUR,
+    "iterations_per_frame": whole(1, 512), "kernel": choice(KERNEL_CHOICES),  # the bounds of Up and Down, the choices of K
+    "self_weight": Value("a number in [0, 1)", lambda v: _fraction(v)), "boundary": choice(BOUNDARIES),
+    "exposure": number(-MAX_EXPOSURE, MAX_EXPOSURE), "auto_exposure": SWITCH, "paused": SWITCH, "compare": SWITCH,
+    "intensity": INTENSITY,
+}
+"""What a ``set`` may set, and what each control must be."""
+SCHEMA = {
+    **SHARED,
+    "stroke": points(), "drag": points("[[x, y], ...] window pixels"), "set": CONTROLS,
+    "save": FILE, "load": TEXT, "tool": choice(TOOLS), "size": BRUSH, "occlusion": OCCLUSION, "colour": COLOUR,
+}
+"""What each action's value must be (:class:`flowlight.apps.scripts.Value`)."""
+FIELDS = set(SCHEMA)
+
+
+def _fraction(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and 0.0 <= v < 1.0
+
+
+def _control(name: str, value) -> None:
+    if name not in CONTROLS_SCHEMA:
+        raise FlowlightError(f"no control called {name!r} (controls: {', '.join(sorted(CONTROLS_SCHEMA))})")
+    CONTROLS_SCHEMA[name].check(name, value)
 
 
 def load_script(path) -> list[dict]:
-    """Read and check a script (see :data:`SCRIPT_FORMAT`)."""
-    return read_actions(path, FIELDS)
+    """Read and check a script (see :data:`SCRIPT_FORMAT`): every value by
+    :data:`SCHEMA` and :data:`CONTROLS_SCHEMA`, before any window opens; the first
+    problem is one line naming the file, the action and the value."""
+    return read_actions(path, SCHEMA, _control)
 
 
 class PaintScriptPlayer(ScriptPlayer):
@@ -51,9 +89,7 @@ class PaintScriptPlayer(ScriptPlayer):
                 elif field_name == "colour":
                     s.light_colour = tuple(float(v) for v in value)
                 elif field_name == "tool":
-                    if value not in TOOLS:
-                        raise FlowlightError(f"script: tool {value!r} is not one of {', '.join(TOOLS)}")
-                    s.tool = value
+                    s.tool = value  # load_script checked every value
                 else:
                     s.occlusion = float(value)
         if "stroke" in action:
@@ -68,7 +104,7 @@ class PaintScriptPlayer(ScriptPlayer):
         if "set" in action:
             for name, value in action["set"].items():
                 if name == "intensity":
-                    session.painting.intensity = float(value)
+                    session.painting.intensity = check_intensity(value)
                     session.painting.version += 1
                 elif hasattr(s, name):
                     setattr(s, name, type(getattr(s, name))(value) if not isinstance(getattr(s, name), tuple) else tuple(value))

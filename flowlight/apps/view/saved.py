@@ -21,6 +21,7 @@ from pathlib import Path
 from flowlight.apps.view import objects as view_objects
 from flowlight.apps.view.session import Settings
 from flowlight.io.files import atomic_path
+from flowlight.io.jsonfile import JsonFileError, read_json
 from flowlight.model.errors import FlowlightError
 from flowlight.render.camera import Camera
 
@@ -29,6 +30,10 @@ STATE_ENV = "FLOWLIGHT_STATE_DIR"
 autosave lives there): for tests and for a class's own machine."""
 FORMAT = "flowlight-view-state"
 VERSION = 1
+CAMERA_REACH = 64.0
+"""The farthest a saved camera may be (distance, target), in grid sides; the view zooms to 8."""
+MAX_STATE_BYTES = 2**20
+"""The largest view state read (one camera, one light, eight objects: about 2 KB)."""
 
 
 def state_folder() -> Path:
@@ -94,6 +99,30 @@ def _number(value, name: str, low: float = -math.inf, high: float = math.inf) ->
     return float(value)
 
 
+def _inside(obj, grid):
+    """``obj`` where the view could have left it: its centre inside the grid, and no
+    larger than the grid (a sphere's radius of 1e300, a box of +-1e300 are refused)."""
+    centre, half = view_objects.centre(obj), view_objects.half_size(obj)
+    for axis, (c, h, n) in enumerate(zip(centre, half, grid)):
+        if not (0.0 <= c <= n and h <= max(grid)):
+            raise FlowlightError(f"object {view_objects.as_data(obj)} does not lie in the grid of {grid[0]:g} x {grid[1]:g} x {grid[2]:g} "
+                                 f"cells (x, y, z) on axis {'xyz'[axis]}")
+    return obj
+
+
+def _in_reach(camera: Camera, grid) -> Camera:
+    """``camera`` where the view's controls could have put it: a yaw of a turn or two,
+    a distance and a target within :data:`CAMERA_REACH` grid sides (so no matrix of the
+    draw overflows)."""
+    reach = CAMERA_REACH * max(grid)
+    _number(camera.yaw, "camera yaw", -720.0, 720.0)
+    if camera.distance is not None:
+        _number(camera.distance, "camera distance", 0.0, reach)
+    for v in camera.target or ():
+        _number(v, "camera target", -reach, reach)
+    return camera
+
+
 def restore(session, data, keep=()) -> None:
     """Put the saved ``data`` (:func:`view_state`'s) into ``session``: everything is
     checked first, so a bad file changes nothing; a :class:`FlowlightError` says what
@@ -104,15 +133,16 @@ def restore(session, data, keep=()) -> None:
         raise FlowlightError(f"version {data.get('version')!r} is not {VERSION}")
     if data.get("cells") != list(session.scene.shape):
         raise FlowlightError(f"saved for a grid of {data.get('cells')} cells, the scene has {list(session.scene.shape)}")
-    camera = Camera.from_data(data.get("camera"))
+    grid = [float(n) for n in session.scene.shape[::-1]]  # x, y, z
+    camera = _in_reach(Camera.from_data(data.get("camera")), grid)
     light = data.get("light")
     if not (isinstance(light, list) and len(light) == 3):
         raise FlowlightError("light is not [x, y, z]")
-    light = [_number(v, "light position") for v in light]
+    light = [_number(v, "light position", 0.0, n) for v, n in zip(light, grid)]  # the view keeps it inside the grid
     saved_objects = data.get("objects")
     if not isinstance(saved_objects, list) or len(saved_objects) > view_objects.MAX_OBJECTS:
         raise FlowlightError(f"objects is not a list of at most {view_objects.MAX_OBJECTS}")
-    objects = [view_objects.from_data(o) for o in saved_objects]
+    objects = [_inside(view_objects.from_data(o), grid) for o in saved_objects]
     objects = [view_objects.moved(o, view_objects.centre(o), session.scene.shape) for o in objects]
     selected = data.get("selected")
     if selected is not None and not (isinstance(selected, int) and not isinstance(selected, bool) and 0 <= selected < len(objects)):
@@ -150,13 +180,13 @@ def restore_saved(session, path, keep=()) -> str:
     the one line to tell the user ("" when there was no file): that it was restored,
     or why it was ignored."""
     path = Path(path)
-    if not path.exists():
+    if not os.path.lexists(path):
         return ""
     try:
         try:
-            data = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, ValueError) as exc:
-            raise FlowlightError(f"unreadable ({' '.join(str(exc).split())[:120]})") from None
+            data = read_json(path, limit=MAX_STATE_BYTES)
+        except JsonFileError as exc:  # a FIFO, a device, too large, too deep, not JSON: named without the path again
+            raise FlowlightError(exc.reason) from None
         restore(session, data, keep)
     except FlowlightError as exc:
         return f"view state {path} ignored: {' '.join(str(exc).split())}"

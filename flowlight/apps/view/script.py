@@ -9,11 +9,10 @@ window's ``request_screenshot`` and ``finish``.
 
 from __future__ import annotations
 
-import json
-import math
 from pathlib import Path
 
-from flowlight.apps.scripts import ScriptPlayer, read_actions
+from flowlight.apps.scripts import CONTROLS, FILE, SHARED, ScriptPlayer, Value, nullable, numbers, read_actions, whole
+from flowlight.apps.view.objects import MAX_OBJECTS
 from flowlight.apps.view.session import Settings
 from flowlight.model.errors import FlowlightError
 from flowlight.render.camera import Camera
@@ -41,62 +40,39 @@ A script is a JSON list of actions, run one per frame, in order:
   {"screenshot": "file.png"}  {"quit": true}
 """
 
-FIELDS = {"key", "wait", "set", "light", "object", "select", "click", "camera", "orbit", "probe", "screenshot", "quit"}
 SETTABLE = {"mode", "fudge", "iterations_per_frame", "paused", "exposure", "auto_exposure", "orbit",
             "walls", "slices", "slice", "arrows", "errors", "kernel"}  # walls to errors: the overlays
 
 
-def _numbers(value, count: int) -> bool:
-    return isinstance(value, list) and len(value) == count and all(
-        isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
-
-
-def _whole(value, low: int = 0) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool) and value >= low
-
-
-# what each action's value must be: (check, what it is), as the error names it
-CHECKS = {
-    "key": (lambda v: isinstance(v, str) and v != "", "a shortcut's name (a string)"),
-    "wait": (_whole, "a whole number of frames (0, 1, ...)"),
-    "set": (lambda v: isinstance(v, dict), "an object of controls"),
-    "light": (lambda v: _numbers(v, 3), "[x, y, z] (numbers)"),
-    "object": (lambda v: _numbers(v, 3), "[x, y, z] (numbers)"),
-    "select": (lambda v: v is None or _whole(v), "an object's index (0, 1, ...) or null"),
-    "click": (lambda v: _numbers(v, 2), "[x, y] (numbers)"),
-    "camera": (lambda v: isinstance(v, str), '"yaw,pitch,distance[,tx,ty,tz]" (a string)'),
-    "orbit": (lambda v: _numbers(v, 2), "[dyaw, dpitch] (numbers)"),
-    "probe": (lambda v: isinstance(v, str) and v != "", "a file name"),
-    "screenshot": (lambda v: isinstance(v, str) and v != "", "a file name"),
-    "quit": (lambda v: isinstance(v, bool), "true or false"),
+SCHEMA = {
+    **SHARED,
+    "set": CONTROLS,
+    "light": numbers(3, names="[x, y, z]"),
+    "object": numbers(3, names="[x, y, z]"),
+    "select": Value(f"an object's index (0, 1, ...) or null, at most {MAX_OBJECTS - 1}", nullable(whole(0, MAX_OBJECTS - 1)).test),
+    "click": numbers(2, names="[x, y]"),
+    "camera": Value('"yaw,pitch,distance[,tx,ty,tz]" (a string)',  # Camera.parse names what is wrong in one
+                    lambda v: isinstance(v, str) and Camera.parse(v) is not None),
+    "orbit": numbers(2, -3600.0, 3600.0, "[dyaw, dpitch]"),
+    "probe": FILE,
 }
+"""What each action's value must be (:class:`flowlight.apps.scripts.Value`); a ``set``
+action's controls as :meth:`Settings.checked` takes them."""
+FIELDS = set(SCHEMA)
+
+
+def _control(name: str, value) -> None:
+    if name not in SETTABLE:
+        raise FlowlightError(f"sets no such control {name!r} (controls: {', '.join(sorted(SETTABLE))})")
+    Settings.checked(name, value)
 
 
 def load_script(path) -> list[dict]:
-    """Read and check a script (see :data:`SCRIPT_FORMAT`): every action's values, the
-    controls a ``set`` sets as :meth:`Settings.checked` takes them; the first problem
-    is a :class:`FlowlightError` in one line naming the file, the action and the value."""
-    path = Path(path)
-    actions = read_actions(path, FIELDS)
-    for i, action in enumerate(actions):
-        for name, value in action.items():
-            check, what = CHECKS[name]
-            if not check(value):
-                raise FlowlightError(f"{path}: action {i}: {name} {json.dumps(value)} is not {what}")
-        unknown = set(action.get("set", {})) - SETTABLE
-        if unknown:
-            raise FlowlightError(f"{path}: action {i} sets no such control(s) {', '.join(sorted(unknown))} (controls: {', '.join(sorted(SETTABLE))})")
-        for name, value in action.get("set", {}).items():
-            try:
-                Settings.checked(name, value)
-            except FlowlightError as exc:
-                raise FlowlightError(f"{path}: action {i}: {exc}") from None
-        if "camera" in action:
-            try:
-                Camera.parse(action["camera"])
-            except FlowlightError as exc:
-                raise FlowlightError(f"{path}: action {i}: {exc}") from None
-    return actions
+    """Read and check a script (see :data:`SCRIPT_FORMAT`): every action's values by
+    :data:`SCHEMA`, the controls a ``set`` sets as :meth:`Settings.checked` takes them;
+    the first problem is a :class:`FlowlightError` in one line naming the file, the
+    action and the value."""
+    return read_actions(path, SCHEMA, _control)
 
 
 class ViewScriptPlayer(ScriptPlayer):
