@@ -16,7 +16,12 @@ from __future__ import annotations
 
 import math
 
-from flowlight.model.steady import iterations_needed, slowest_contraction
+import numpy as np
+import scipy.sparse as sp
+from scipy import ndimage
+from scipy.sparse.csgraph import connected_components
+
+from flowlight.model.steady import flow_matrix, iterations_needed, slowest_contraction
 
 
 class ConvergenceMonitor:
@@ -76,13 +81,62 @@ class ConvergenceMonitor:
         return r * rho / (1.0 - rho)
 
 
+POWER_STEPS = 64
+"""Power iterations that sharpen the up-front bound on rho (:func:`contraction_bound`)."""
+POWER_ENTRIES = 4_000_000
+"""The largest iteration matrix (its nonzero entries, about 12 bytes each) that
+:func:`contraction_bound` builds; a larger grid keeps the row-sum bound alone."""
+
+
+def contraction_bound(scene, config) -> float:
+    """A lower bound on the iteration's spectral radius rho, the sharpest of three:
+    :func:`flowlight.model.steady.slowest_contraction` (the smallest row sum, 1/2 in
+    any room whose walls are one cell away, so it misses ordinary slow runs), and, for
+    ``x`` after :data:`POWER_STEPS` power iterations of ``(M + I) / 2`` from all ones
+    (the shift keeps every ``x_i`` positive and damps a checkerboard's ``-rho``), the
+    Collatz-Wielandt bound ``min_i (M x)_i / x_i`` over the open cells of each connected
+    region, and, where ``M = T B`` with ``B`` symmetric (T the transmittances: no axis
+    transmittance, no clamped diagonal), the Rayleigh quotient
+    ``x' T^-1 M x / x' T^-1 x`` of the symmetric ``T^1/2 B T^1/2``, which is similar to
+    M. Each is a true lower bound for any positive ``x``; the power iterations make the
+    last close (0.9960 against 0.9978 for ``room``). Grids whose matrix would pass
+    :data:`POWER_ENTRIES` entries keep the first bound."""
+    rho = slowest_contraction(scene, config)
+    if scene.cells * len(config.offsets) > POWER_ENTRIES or rho == 0.0:
+        return rho
+    matrix, _ = flow_matrix(scene, config)
+    t = scene.transmittance.ravel().astype(np.float64)
+    open_cells = np.flatnonzero(t > 0)
+    matrix = matrix[open_cells][:, open_cells].tocsr()
+    x = np.ones(open_cells.size)
+    for _ in range(POWER_STEPS):
+        x = 0.5 * (matrix @ x + x)
+        x /= x.max()
+    mx = matrix @ x
+    count, labels = connected_components(matrix, directed=True, connection="weak")
+    rho = max(rho, float(np.max(ndimage.minimum(mx / x, labels, index=np.arange(count)))))
+    weight = 1.0 / t[open_cells]
+    b = sp.diags(weight) @ matrix
+    if abs(b - b.T).max() <= 1e-12 * abs(b).max():
+        rho = max(rho, float((weight * x * mx).sum() / (weight * x * x).sum()))
+    return min(rho, 1.0)
+
+
 def budget_warning(scene, config, tolerance: float, max_iterations: int) -> str:
     """A warning, made before running, where a run to ``tolerance`` within
     ``max_iterations`` cannot reach it: the slowest region's contraction (a lower bound,
-    :func:`flowlight.model.steady.slowest_contraction`) needs more iterations than the
-    budget. Empty where the budget may do."""
-    rho = slowest_contraction(scene, config)
-    need = iterations_needed(rho, float(tolerance))
+    :func:`contraction_bound`) needs more iterations than the budget. Empty where the
+    budget may do.
+
+    From dark, the change of step k relative to the largest light is about
+    ``(1 - rho) rho^k`` once the slowest mode leads (the light then is about its
+    amplitude over ``1 - rho``), so the estimate ``r rho / (1 - rho)`` falls to about
+    ``rho^(k+1)``: the iterations needed are those of
+    :func:`~flowlight.model.steady.iterations_needed` from a change of ``1 - rho``, about
+    ``log(tolerance) / log(rho)``. With rho a lower bound, that is an underestimate: the
+    warning comes only where the budget is short."""
+    rho = contraction_bound(scene, config)
+    need = iterations_needed(rho, float(tolerance) / (1.0 - rho)) if rho < 1.0 else math.inf
     if need <= max_iterations:
         return ""
     about = f"about {need:,.0f}" if math.isfinite(need) else "more than any budget of"
