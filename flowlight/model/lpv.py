@@ -103,6 +103,13 @@ class LpvConfig:
         flow = FlowConfig(self.dims, self.channels, kernel=FACE_KERNEL[self.dims], boundary=self.boundary)
         object.__setattr__(self, "boundary", flow.boundary)
         object.__setattr__(self, "offsets", neighbourhood(self.dims, FACE_KERNEL[self.dims]))
+        u0 = self.sky_coefficient()
+        if u0 is not None and not np.isfinite(u0).all():
+            worst = max(self.sky)
+            raise FlowlightError(
+                f"boundary: sky {worst:g} is beyond what the lpv model holds in {self.precision}: its coefficient "
+                f"u0 = K0 * sky (K0 = {float(self.weight('K0')):.6g}) overflows; lower the sky"
+            )
 
     # What the rule derives from the settings --------------------------------------
     @property
@@ -145,7 +152,8 @@ class LpvConfig:
         if self.sky is None:
             return None
         dtype = self.compute_dtype
-        return np.array([dtype.type(v) * self.weight("K0") for v in self.sky], dtype)
+        with np.errstate(over="ignore"):  # an overflow is inf, which the config refuses by name
+            return np.array([dtype.type(v) * self.weight("K0") for v in self.sky], dtype)
 
     def flow_config(self) -> FlowConfig:
         """The flow's config with the same neighbours and boundary: the convergence check

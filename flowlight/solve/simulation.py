@@ -285,7 +285,8 @@ class Simulation:
         raise LightOverflowError(
             f"light overflowed {self.config.precision} storage at iteration {at}: {count} cell(s) became {kind}, "
             f"the first at cell ({cell}) channel {first[-1]}; the simulation is kept at iteration {at - 1} "
-            f"(lower the emission, or use {'float32' if self.config.precision == 'float16' else 'float64'})",
+            f"(lower the emission{' or the sky' if self.config.sky is not None else ''}, "
+            f"or use {'float32' if self.config.precision == 'float16' else 'float64'})",
             iteration=at,
             cells=np.argwhere(bad.any(axis=-1)),
         )
