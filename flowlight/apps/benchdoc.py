@@ -193,8 +193,11 @@ def from_json(parser: argparse.ArgumentParser, args: argparse.Namespace, program
     try:
         body = render(document)
         command = document["command"]
-    except (KeyError, IndexError, TypeError, AttributeError) as exc:  # a JSON of another shape: one line
-        raise FlowlightError(f"{args.from_json}: not a JSON this command wrote ({type(exc).__name__}: {exc})") from None
+    except FlowlightError:
+        raise
+    except (LookupError, TypeError, AttributeError, ValueError, ArithmeticError) as exc:  # a JSON of another shape
+        reason = " ".join(f"{type(exc).__name__}: {exc}".split())[:160]
+        raise FlowlightError(f"{args.from_json}: not a JSON this command wrote ({reason})") from None
     if not isinstance(command, str):
         raise FlowlightError(f"{args.from_json}: its command {command!r} is not text")
     if args.doc:
