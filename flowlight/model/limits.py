@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 
+from flowlight.model.config import KERNEL_SHAPES, padded_shape
 from flowlight.model.errors import ResourceLimitError
 
 
@@ -49,9 +50,10 @@ def simulation_bytes(shape, channels: int, kernel: int, itemsize: int, axis: boo
     convergence checks made before the first step."""
     cells = 1
     padded = 1
-    for n in shape:
+    halo = KERNEL_SHAPES[len(shape)][kernel][0] if kernel in KERNEL_SHAPES.get(len(shape), {}) else 1
+    for n, p in zip(shape, padded_shape(tuple(shape), halo)):
         cells *= n
-        padded *= n + 2
+        padded *= p
     scene = cells * 4 * (1 + channels + (len(shape) if axis else 0))
     light = channels * (2 * padded + 2 * cells) * itemsize + cells * channels * 8
     axis_products = cells * itemsize * (2 ** len(shape) - 1) if axis else 0
