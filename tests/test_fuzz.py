@@ -50,6 +50,21 @@ def test_hostile_files_through_the_command_line():
     assert last[0] == "fuzz: done"
 
 
+def test_hostile_json_inputs_are_one_line():
+    """tests/fuzz_inputs_child.py: hostile view and paint scripts, saved view states and
+    benchmark JSON (hostile values, mutated bytes, deep brackets, NaN) through their
+    readers, numpy warnings as errors, in a child with a memory cap: 12 of each by
+    default, 300 with FLOWLIGHT_SLOW=1."""
+    count = 300 if SLOW else 12
+    done = subprocess.run(
+        [sys.executable, str(HERE / "fuzz_inputs_child.py"), str(count)],
+        capture_output=True, text=True, timeout=1800 if SLOW else 180, preexec_fn=limit_memory, cwd=HERE,
+    )
+    last = done.stdout.strip().splitlines()[-1:] or ["(nothing)"]
+    assert done.returncode == 0, f"exit {done.returncode} after: {last[0]}\n{done.stderr[-3000:]}"
+    assert last[0] == "fuzz: done"
+
+
 def test_many_channels_are_refused(tmp_path):
     import OpenImageIO as oiio
 
