@@ -80,10 +80,13 @@ def hostile(tmp_path: Path, kind: str) -> tuple[Path, str]:
     if kind == "deep-object":
         path.write_text('{"a": ' * 5000 + "1" + "}" * 5000)
         return path, "nested 5000 deep"
+    if kind == "huge-integer":  # past float64: math.isfinite and float() raise OverflowError on it
+        path.write_text('{"light": [0, 0, 1' + "0" * 400 + "]}")
+        return path, "an integer of 401 digits"
     raise AssertionError(kind)
 
 
-KINDS = ["fifo", "device", "folder", "endless", "deep", "deep-object"]
+KINDS = ["fifo", "device", "folder", "endless", "deep", "deep-object", "huge-integer"]
 
 
 @pytest.mark.parametrize("kind", KINDS)
@@ -104,7 +107,7 @@ def test_an_out_of_memory_in_a_json_names_the_file_not_the_grid(tmp_path, monkey
     path = tmp_path / "script.json"
     path.write_text("[]")
 
-    def no_memory(text):
+    def no_memory(*args, **kwargs):
         raise MemoryError
 
     monkeypatch.setattr(jsonfile.json, "loads", no_memory)
@@ -173,6 +176,7 @@ HUGE = {
     "a camera 1e300 away": lambda s: dict(s, camera=dict(s["camera"], distance=1e300)),
     "a camera target far away": lambda s: dict(s, camera=dict(s["camera"], target=[1e300, 0.0, 0.0])),
     "a yaw of 1e300": lambda s: dict(s, camera=dict(s["camera"], yaw=1e300)),
+    "a camera target of 10**400": lambda s: dict(s, camera=dict(s["camera"], target=[0, 0, 10**400])),
 }
 
 

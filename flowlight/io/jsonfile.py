@@ -98,10 +98,27 @@ def nesting_depth(data: bytes) -> int:
     return int(np.cumsum(step).max(initial=0))
 
 
+class _HugeInteger(ValueError):
+    pass
+
+
+def _integer(text: str) -> int:
+    """A JSON integer, refused past float64's range: every number flowlight reads is
+    one a float holds, and a check such as ``math.isfinite`` raises on a larger one."""
+    value = int(text)
+    try:
+        float(value)
+    except OverflowError:
+        raise _HugeInteger(f"an integer of {len(text.lstrip('-'))} digits, beyond any number a flowlight JSON holds") from None
+    return value
+
+
 def read_json(path, *, limit: int = MAX_BYTES, depth: int = MAX_DEPTH):
     """The JSON value in the file ``path``: read through :func:`read_bytes` (a regular
-    file of at most ``limit`` bytes), UTF-8, nested at most ``depth`` deep, and JSON;
-    anything else is a :class:`JsonFileError` in one line naming ``path``."""
+    file of at most ``limit`` bytes), UTF-8, nested at most ``depth`` deep, and JSON
+    whose integers a float holds (NaN and Infinity pass, as Python's ``json`` writes
+    them: each schema checks its own numbers); anything else is a
+    :class:`JsonFileError` in one line naming ``path``."""
     data = read_bytes(path, limit)
     try:
         text = data.decode("utf-8")
@@ -111,10 +128,12 @@ def read_json(path, *, limit: int = MAX_BYTES, depth: int = MAX_DEPTH):
         deepest = nesting_depth(data)
         if deepest > depth:
             raise JsonFileError(path, f"nested {deepest} deep, deeper than the {depth} levels a flowlight JSON may have")
-        return json.loads(text)
+        return json.loads(text, parse_int=_integer)
     except (ValueError, RecursionError) as exc:  # RecursionError: only where depth is set past the interpreter's limit
         if isinstance(exc, JsonFileError):
             raise
+        if isinstance(exc, _HugeInteger):
+            raise JsonFileError(path, str(exc)) from None
         raise JsonFileError(path, f"not JSON ({' '.join(str(exc).split())[:160]})") from None
     except MemoryError:
         raise JsonFileError(path, f"out of memory reading this JSON of {len(data):,} bytes") from None
