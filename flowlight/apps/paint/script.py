@@ -30,6 +30,8 @@ A script is a JSON list of actions, run one per frame, in order:
   {"set": {"iterations_per_frame": 64, "intensity": 50, ...}}  any control
   {"save": "file.png"}  {"load": "room"|"file.png"}  {"screenshot": "file.png"}
   {"quit": true}
+Every value is checked before the window opens: R 0.5 to 32, O and r, g, b 0 to 1,
+N at most 1,000,000 frames, points within +-1e6, each control as its keys keep it.
 """
 
 COLOUR = numbers(3, 0.0, 1.0, "[r, g, b]")

@@ -38,6 +38,8 @@ A script is a JSON list of actions, run one per frame, in order:
                                     fixed-function: its vertex colours read back, the
                                     light set, the volume
   {"screenshot": "file.png"}  {"quit": true}
+Every value is checked before the window opens: N at most 1,000,000 frames, positions
+within +-1e6, each control as Settings.checked takes it.
 """
 
 SETTABLE = {"mode", "fudge", "iterations_per_frame", "paused", "exposure", "auto_exposure", "orbit",
