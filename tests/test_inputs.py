@@ -313,3 +313,7 @@ def test_an_ordinary_slow_run_is_warned_and_a_run_that_fits_is_not():
     assert budget_warning(scene, config, 1e-3, 2700) == ""
     with Simulation(scene) as sim:
         assert sim.run_to(1e-3, max_iterations=2700).stopped_by == "tolerance"
+    # the lpv's iteration is not the flow's: the flow's sharp bound would warn it falsely
+    with Simulation(scene, model="lpv") as sim:
+        assert sim.budget_warning(1e-3, 1500) == ""
+        assert sim.run_to(1e-3, max_iterations=1500).stopped_by == "tolerance"

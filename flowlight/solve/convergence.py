@@ -21,6 +21,7 @@ import scipy.sparse as sp
 from scipy import ndimage
 from scipy.sparse.csgraph import connected_components
 
+from flowlight.model.config import FlowConfig
 from flowlight.model.steady import flow_matrix, iterations_needed, slowest_contraction
 
 
@@ -100,9 +101,11 @@ def contraction_bound(scene, config) -> float:
     ``x' T^-1 M x / x' T^-1 x`` of the symmetric ``T^1/2 B T^1/2``, which is similar to
     M. Each is a true lower bound for any positive ``x``; the power iterations make the
     last close (0.9960 against 0.9978 for ``room``). Grids whose matrix would pass
-    :data:`POWER_ENTRIES` entries keep the first bound."""
+    :data:`POWER_ENTRIES` entries keep the first bound, and so does the LPV (its
+    iteration is not the flow's M: on ``room`` it converges in 1,152 iterations where
+    the flow's rho would ask 1,917)."""
     rho = slowest_contraction(scene, config)
-    if scene.cells * len(config.offsets) > POWER_ENTRIES or rho == 0.0:
+    if not isinstance(config, FlowConfig) or scene.cells * len(config.offsets) > POWER_ENTRIES or rho == 0.0:
         return rho
     matrix, _ = flow_matrix(scene, config)
     t = scene.transmittance.ravel().astype(np.float64)
@@ -135,8 +138,15 @@ def budget_warning(scene, config, tolerance: float, max_iterations: int) -> str:
     :func:`~flowlight.model.steady.iterations_needed` from a change of ``1 - rho``, about
     ``log(tolerance) / log(rho)``. With rho a lower bound, that is an underestimate: the
     warning comes only where the budget is short."""
+    def needed(rho: float) -> float:
+        return iterations_needed(rho, float(tolerance) / (1.0 - rho)) if rho < 1.0 else math.inf
+
+    # rho <= the largest transmittance (a row of M sums to at most its cell's): where even
+    # that fits the budget, no bound is worth its power iterations
+    if needed(float(scene.transmittance.max(initial=0.0))) <= max_iterations:
+        return ""
     rho = contraction_bound(scene, config)
-    need = iterations_needed(rho, float(tolerance) / (1.0 - rho)) if rho < 1.0 else math.inf
+    need = needed(rho)
     if need <= max_iterations:
         return ""
     about = f"about {need:,.0f}" if math.isfinite(need) else "more than any budget of"
