@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import shutil
+from contextlib import contextmanager
 
 import pytest
 
@@ -12,11 +13,31 @@ from flowlight.backends.base import Backend
 from flowlight.cli import main
 from flowlight.io.builtins import room
 from flowlight.model.errors import BackendUnavailableError, FlowlightError
-from flowlight.study import run_study
+from flowlight.study.report import remeasure_sections
 
 
-def test_quick_study_writes_the_report_and_its_figures(tmp_path, capsys):
-    assert main(["study", "--quick", "--out", str(tmp_path)]) == 0
+@pytest.fixture(scope="module")
+def quick_study(tmp_path_factory):
+    """``flowlight study --quick``, run once for the module: its folder."""
+    out = tmp_path_factory.mktemp("quick")
+    assert main(["study", "--quick", "--out", str(out)]) == 0
+    return out
+
+
+@contextmanager
+def engine(cls):
+    """``cls`` registered as its model's engine ``cls.name`` (``get_backend`` finds it),
+    the engine it replaced registered again afterwards."""
+    replaced = backends.get_backend(cls.name, cls.model)
+    backends.register(cls)
+    try:
+        yield
+    finally:
+        backends.register(replaced)
+
+
+def test_quick_study_writes_the_report_and_its_figures(quick_study):
+    tmp_path = quick_study
     text = (tmp_path / "study.md").read_text()
     for heading in ("## Iterations", "## Kernels", "## Fall-off", "## The centre weight", "## Resolution",
                     "## Precision", "## Backends", "## Representation", "## Faster convergence", "## Time against error"):
@@ -95,10 +116,10 @@ def test_ring_anisotropy_is_zero_for_round_light_and_exact_for_a_diamond():
     assert shell["cv"] < 5e-3 and abs(shell["diagonal_over_axis"] - 1) < 5e-3, shell
 
 
-def test_a_section_is_measured_again_alone(study_without_opencl, tmp_path):
+def test_a_section_is_measured_again_alone(quick_study, tmp_path):
     """flowlight study --section KEY: that section's figures are measured again with the
     saved profile, the others kept, and the report says which and when."""
-    out, _ = study_without_opencl
+    out = quick_study
     before = json.loads((out / "study" / "results.json").read_text())
     (tmp_path / "study").mkdir()
     shutil.copy(out / "study" / "results.json", tmp_path / "study" / "results.json")
@@ -120,13 +141,15 @@ class _Unavailable(Backend):
 
 
 @pytest.fixture(scope="module")
-def study_without_opencl(tmp_path_factory):
-    """The quick study, run once, on a machine where opencl cannot run: (folder, log lines)."""
+def study_without_opencl(quick_study, tmp_path_factory):
+    """The quick study with its sections that time opencl (precision, backends) measured
+    again, once, on a machine where opencl cannot run: (folder, log lines)."""
     out = tmp_path_factory.mktemp("study")
+    (out / "study").mkdir()
+    shutil.copy(quick_study / "study" / "results.json", out / "study" / "results.json")
     log = []
-    with pytest.MonkeyPatch.context() as patch:
-        patch.setitem(backends._REGISTRY, ("flow", "opencl"), _Unavailable)  # get_backend("opencl") finds it
-        run_study(out, quick=True, log=log.append)
+    with engine(_Unavailable):
+        remeasure_sections(out, ["precision", "backends"], log=log.append)
     return out, log
 
 
@@ -151,10 +174,10 @@ def test_the_report_names_a_backend_it_could_not_time_and_why(study_without_open
     assert figures["backends"]["opencl"] == {"error": why}
 
 
-def test_the_report_is_written_from_results_json_alone(study_without_opencl, tmp_path):
+def test_the_report_is_written_from_results_json_alone(quick_study, tmp_path):
     from flowlight.study import markdown_report, rebuild_report
 
-    out, _ = study_without_opencl
+    out = quick_study
     results = json.loads((out / "study" / "results.json").read_text())
     assert markdown_report(results) == (out / "study.md").read_text()
     # a copy of results.json alone, elsewhere, rebuilds the same report and charts
@@ -188,10 +211,9 @@ def test_only_a_backend_that_cannot_run_here_is_skipped(monkeypatch):
     from flowlight.study import timing
 
     scene = room(8, 8, channels=1)
-    monkeypatch.setitem(backends._REGISTRY, ("flow", "opencl"), _Unavailable)
-    assert timing.time_where_available(scene, "opencl") == (None, "opencl: no OpenCL device found (simulated by the test)")
-    monkeypatch.setitem(backends._REGISTRY, ("flow", "opencl"), _Faulty)
-    with pytest.raises(FlowlightError, match="finite"):  # a fault is not a skip: it propagates
+    with engine(_Unavailable):
+        assert timing.time_where_available(scene, "opencl") == (None, "opencl: no OpenCL device found (simulated by the test)")
+    with engine(_Faulty), pytest.raises(FlowlightError, match="finite"):  # a fault is not a skip: it propagates
         timing.time_where_available(scene, "opencl")
     monkeypatch.setattr(timing, "get_backend", _missing_package)
     seconds, why = timing.time_where_available(scene, "opencl")

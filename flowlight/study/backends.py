@@ -19,7 +19,7 @@ def measure_backends(profile: Profile, log=print) -> dict:
     scene = room(n, n, channels=1)
     data = {}
     for name in backend_names():
-        seconds, why = time_where_available(scene, name)
+        seconds, why = time_where_available(scene, name, **profile.timed)
         if why is not None:
             data[name] = dict(error=why)
             log(f"study: backends: {name} not timed: {why}")

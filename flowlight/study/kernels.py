@@ -47,7 +47,7 @@ def measure_kernels(profile: Profile) -> dict:
             flow = steady_state(scene, kernel=k)
             err, scale = model_error(flow, physical, mask)
             leak = float((scale * flow[shadow]).mean() / (physical[mask].mean())) if shadow.any() else 0.0
-            seconds = time_per_iteration(scene, kernel=k)
+            seconds = time_per_iteration(scene, kernel=k, **profile.timed)
             data[f"{dims}d-k{k}"] = dict(l2=err.l2, max=err.max, shadow_light=leak, seconds=seconds)
     # anisotropy in open space, and leaks through diagonal gaps
     for dims, kernels in SHADOW_KERNELS:

@@ -22,7 +22,7 @@ from flowlight.study.formatting import md_table, num, write_chart_png
 from flowlight.study.lpv_models import FACE_KERNEL, MODELS, steady
 from flowlight.study.measures import fit_power, model_error, model_mask
 from flowlight.study.pareto import front_chart, pareto_front
-from flowlight.study.scenes import QUICK, Profile, shadow_scene
+from flowlight.study.scenes import Profile, shadow_scene
 from flowlight.study.timing import iterations_to, time_per_iteration, time_where_available
 
 LARGEST_ITERATION_ROOM = 128  # the lpv's exact steady state is a direct solve of 3 N^2 unknowns
@@ -66,8 +66,7 @@ def measure_lpv_cost(profile: Profile, log=print) -> dict:
         for model in MODELS:
             row = {}
             for name in backend_names():
-                # --quick times one batch: the same code path, in a third of the time
-                seconds, why = time_where_available(scene, name, model=model, repeats=1 if profile == QUICK else 3)
+                seconds, why = time_where_available(scene, name, model=model, **profile.timed)
                 row[name] = dict(seconds=seconds) if why is None else dict(error=why)
                 if why is not None:
                     log(f"study: lpv cost: {model} on {name} not timed: {why}")
@@ -91,7 +90,7 @@ def _pareto(profile: Profile) -> dict:
     mask = model_mask(scene)
     points = []
     for model in MODELS:
-        seconds = time_per_iteration(scene, model=model)
+        seconds = time_per_iteration(scene, model=model, **profile.timed)
         with Simulation(scene, model=model) as sim:
             chunk = max(4, n * n // 96)
             for _ in range(48):

@@ -28,7 +28,7 @@ def measure_pareto(profile: Profile) -> dict:
     exact = steady_state(scene, kernel=4)
     points = []
     for precision in ("float32", "float16", "float64"):
-        seconds = time_per_iteration(scene, precision=precision)
+        seconds = time_per_iteration(scene, precision=precision, **profile.timed)
         sim = Simulation(scene, precision=precision)
         chunk = max(8, n * n // 64)
         for _ in range(48):
@@ -37,7 +37,7 @@ def measure_pareto(profile: Profile) -> dict:
             points.append({"seconds": seconds * sim.iterations, "error": err, "method": f"plain {precision}"})
     for kernel in (8,):
         exact8 = steady_state(scene, kernel=kernel)
-        seconds = time_per_iteration(scene, kernel=kernel)
+        seconds = time_per_iteration(scene, kernel=kernel, **profile.timed)
         sim = Simulation(scene, kernel=kernel)
         chunk = max(8, n * n // 64)
         for _ in range(48):

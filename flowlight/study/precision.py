@@ -62,7 +62,7 @@ def measure_precision(profile: Profile, log=print) -> dict:
         err = convergence_error(sim.light, exact)
         seconds, not_timed = {}, {}
         for backend in TIMED_BACKENDS:
-            seconds[backend], why = time_where_available(timing_scene, backend, precision=precision)
+            seconds[backend], why = time_where_available(timing_scene, backend, precision=precision, **profile.timed)
             if why is not None:
                 not_timed[backend] = why
                 log(f"study: precision: {backend} not timed at {precision}: {why}")

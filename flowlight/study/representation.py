@@ -34,7 +34,7 @@ def _cases(n: int):
 
 def measure_representation(profile: Profile) -> dict:
     """Case label -> seconds per iteration on the room of edge ``profile.timing``."""
-    return {label: time_per_iteration(scene, options=options) for label, scene, options in _cases(profile.timing)}
+    return {label: time_per_iteration(scene, options=options, **profile.timed) for label, scene, options in _cases(profile.timing)}
 
 
 def markdown_representation(data: dict, profile: Profile) -> str:

@@ -25,7 +25,7 @@ def measure_resolution(profile: Profile, iterations: dict) -> dict:
     for n in profile.sizes:
         scene = room(n, n, channels=1)
         exact = steady_state(scene, kernel=4)
-        seconds = time_per_iteration(scene)
+        seconds = time_per_iteration(scene, **profile.timed)
         its = iterations["per_size"][n]["found"].get("0.001", {}).get("iterations")
         model = None
         if n <= MODEL_ERROR_UP_TO:

@@ -30,6 +30,14 @@ class Profile:
     targets: tuple[float, ...] = (1e-2, 1e-3, 1e-4)  # true errors the iterations section aims at
     cornell: int = 16  # the Cornell box of the colour-bleeding section
     bounce_face_samples: int = 3  # per face edge, the two-models section's one-bounce reference
+    batch: int = 2_000_000  # cell updates in one timed batch of the per-iteration timings
+    repeats: int = 3  # timed batches (the best is kept)
+
+    @property
+    def timed(self) -> dict:
+        """The per-iteration timings' batch settings, as keywords of
+        :func:`flowlight.study.timing.time_per_iteration`."""
+        return dict(batch=self.batch, repeats=self.repeats)
 
     @classmethod
     def from_json(cls, fields: dict) -> Profile:
@@ -38,7 +46,8 @@ class Profile:
 
 
 FULL = Profile(sizes=(32, 64, 128, 256), curve=128, methods=(64, 128, 256), open2d=129, open3d=33, shadow2d=64, shadow3d=24, timing=256)
-QUICK = Profile(sizes=(12, 16, 24), curve=16, methods=(16, 24), open2d=21, open3d=11, shadow2d=16, shadow3d=10, timing=32, targets=(1e-2, 1e-3), cornell=12, bounce_face_samples=1)
+QUICK = Profile(sizes=(12, 16, 24), curve=16, methods=(16, 24), open2d=21, open3d=11, shadow2d=16, shadow3d=10, timing=32, targets=(1e-2, 1e-3), cornell=12, bounce_face_samples=1,
+                batch=200_000, repeats=1)  # one short batch: the same code path, not a figure
 
 
 def open_field(n: int, dims: int, channels: int = 1) -> Scene:

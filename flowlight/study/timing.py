@@ -19,13 +19,15 @@ from flowlight.solve.simulation import Simulation
 from flowlight.study.measures import convergence_error
 
 
-def time_per_iteration(scene: Scene, backend="numpy", options=None, repeats: int = 3, **settings) -> float:
-    """Seconds per iteration, the best of a few timed batches after a warm-up."""
+def time_per_iteration(scene: Scene, backend="numpy", options=None, repeats: int = 3, batch: int = 2_000_000,
+                       **settings) -> float:
+    """Seconds per iteration, the best of ``repeats`` timed batches of about ``batch``
+    cell updates each, after a warm-up."""
     sim = Simulation(scene, backend=backend, options=options, **settings)
     try:
         sim.step(2)
         sim.light
-        n = max(2, int(2e6 // max(1, scene.cells)))  # about 2 M cell updates a batch
+        n = max(2, int(batch // max(1, scene.cells)))
         best = math.inf
         for _ in range(repeats):
             start = time.perf_counter()
