@@ -101,11 +101,11 @@ def test_long_runs_reach_the_steady_state_and_stay(backend):
     assert np.abs(light - exact).max() / np.abs(exact).max() < 1e-6
     sim.step(1)
     assert_same_light(sim.light, light)  # the next iteration changes nothing: no drift, ever
-    # 10^6 iterations on OpenCL; llvmpipe's cost per pass makes 10^6 GL passes about a
-    # minute, so GL runs 2 x 10^5 and the numpy reference 10^4 by default (the bitwise
-    # fixed point above already proves every later iteration); FLOWLIGHT_SLOW=1 runs
-    # 10^6 on every backend.
-    iterations = 10**6 if SLOW else {"numpy": 10**4, "opencl": 10**6, "gl": 2 * 10**5}[backend]
+    # The bitwise fixed point above (reached after about 200 iterations) already proves
+    # every later iteration; the engines run past 2^16 by default (where a 16-bit count
+    # or parity would have wrapped), the numpy reference 10^4; FLOWLIGHT_SLOW=1 runs 10^6
+    # on every backend (llvmpipe's cost per pass makes that about a minute on GL).
+    iterations = 10**6 if SLOW else {"numpy": 10**4, "opencl": 2**16 + 1000, "gl": 2**16 + 1000}[backend]
     other = Simulation(scene, backend=backend)
     other.step(iterations)
     assert_same_light(other.light, light)

@@ -30,7 +30,7 @@ GL_KERNELS = {dims: tuple(k for k in kernels if KERNEL_SHAPES[dims][k][0] <= GUT
 from flowlight.model.compare import SUBNORMAL_SLACK, compare
 from flowlight.model.errors import BackendUnavailableError, FlowlightError, ResourceLimitError
 
-from conftest import assert_same_light, load_vector_cases, vector_config
+from conftest import assert_same_light
 from scenes_for_tests import config_for, random_scene, scene_strategy
 
 SHAPES = {2: (9, 14), 3: (5, 4, 7)}  # nx % 4 != 0, and 5 slices on a 3x2 atlas
@@ -69,29 +69,7 @@ def reference(scene, config, iterations):
     return ref
 
 
-# ---------------------------------------------------------------------- vectors
-VECTORS = load_vector_cases()
-
-
-def _vector_params():
-    for case, scene, expected in VECTORS:
-        # two ways per vector (each compiles its own shader, the cost of a cold cache):
-        # points, packed where grey, imageLoad; a texture, unpacked, texelFetch. The
-        # matrix below crosses the options further.
-        grey = scene.channels == 1
-        for emission, pack, read in [("points", "on" if grey else "off", "image_load"), ("texture", "off", "texel_fetch")]:
-            packing = "packed" if pack == "on" else "unpacked"
-            name = f"{case['file'].removesuffix('.npz')}-{emission}-{packing}-{read.replace('_', '')}"
-            yield pytest.param(case, scene, expected, emission, pack, read, id=name)
-
-
-@pytest.mark.parametrize("case,scene,expected,emission,pack,read", list(_vector_params()))
-def test_reproduces_vector(make, case, scene, expected, emission, pack, read):
-    config = vector_config(case, scene)
-    backend = make(scene.as_sparse() if emission == "points" else scene, config, pack=pack, emission=emission, read=read)
-    backend.step(case["iterations"])
-    # the vectors are bit-exact on llvmpipe (no subnormals arise in them)
-    assert_same_light(backend.read_light(), expected)
+# The conformance vectors, both ways GL holds a scene, are tests/test_conformance.py's.
 
 
 # ---------------------------------------------------------------------- the matrix
@@ -113,12 +91,12 @@ def _case_id(case):
     return f"{dims}d-k{kernel}-{boundary}-{extra}-{colour}-{storage}-{emission}-{packing}-{read.replace('_', '')}"
 
 
-def _covering(factors, strength):
-    """A small set of cases that covers every combination of ``strength`` factor
-    values (greedy), so that each case compiles its own shader variant and the file
-    stays within its time budget with a cold shader cache."""
+def _covering(factors, strength, among=None):
+    """A small set of cases (of ``among``, else of every combination) that covers every
+    combination of ``strength`` factor values (greedy), so that each case compiles its
+    own shader variant and the file stays within its time budget with a cold shader cache."""
     values = list(factors.values())
-    full = list(itertools.product(*values))
+    full = list(itertools.product(*values)) if among is None else list(among)
     groups = list(itertools.combinations(range(len(values)), strength))
 
     def tuples(case):
@@ -133,9 +111,12 @@ def _covering(factors, strength):
     return chosen
 
 
-# every combination of three factors' values (45 cases), after 1 and after 1000
-# iterations; the two runs of a case share one compiled shader variant
+# every combination of three factors' values (45 cases) after 1 iteration; after 1000,
+# every factor's values (a few of those cases, sharing their compiled shader variants),
+# and all 45 with FLOWLIGHT_SLOW=1
 TRIPLES = _covering(FACTORS, 3)
+SINGLES = _covering(FACTORS, 1, among=TRIPLES)
+LONG = [pytest.param(case, id=_case_id(case), marks=() if case in SINGLES else pytest.mark.slow) for case in TRIPLES]
 
 
 def _run_case(make, case, iterations, seed):
@@ -162,7 +143,7 @@ def test_matches_reference_after_one(make, case):
     _run_case(make, case, 1, seed=1)
 
 
-@pytest.mark.parametrize("case", TRIPLES, ids=[_case_id(c) for c in TRIPLES])
+@pytest.mark.parametrize("case", LONG)
 def test_matches_reference_after_1000(make, case):
     _run_case(make, case, 1000, seed=2)
 

@@ -24,7 +24,7 @@ from flowlight.model import config
 from flowlight.model.compare import compare
 from flowlight.model.errors import BackendUnavailableError, FlowlightError
 
-from conftest import assert_same_light, load_vector_cases, vector_config
+from conftest import SLOW, assert_same_light
 from scenes_for_tests import config_for, random_scene, scene_strategy
 
 
@@ -45,19 +45,7 @@ def run_both(scene, config, options, iterations):
     return backend, reference
 
 
-# ------------------------------------------------------------------ the vectors
-VECTORS = load_vector_cases()
-
-
-@pytest.mark.parametrize("case,scene,expected", VECTORS, ids=[c["file"].removesuffix(".npz") for c, _, _ in VECTORS])
-@pytest.mark.parametrize("sparse", [False, True], ids=["dense", "sparse"])
-def test_reproduces_vector(case, scene, expected, sparse, options, float_atol):
-    if sparse:
-        scene = scene.as_sparse()
-    config = vector_config(case, scene)
-    backend = OpenCLBackend(scene, config, options)
-    backend.step(case["iterations"])
-    assert_same_light(backend.read_light(), expected, atol=float_atol)
+# The conformance vectors (dense and sparse) are tests/test_conformance.py's.
 
 
 # ------------------------------------------------------------------ the matrix
@@ -93,8 +81,39 @@ def matrix_scene(dims, variant, channels, seed):
     return random_scene(rng, SHAPES[dims], channels=channels, axis="axis" in variant, emitters=4)
 
 
-@pytest.mark.parametrize("iterations", [1, 1000], ids=["1it", "1000it"])
-@pytest.mark.parametrize("dims,kernel,boundary,variant,channels,precision", MATRIX)
+def representative(cases):
+    """The cases, in order, that each take a kernel, boundary, variant, channel count or
+    precision not taken before: every one of them at least once, in a few cases."""
+    seen, chosen = set(), []
+    for case in cases:
+        dims, kernel, boundary, variant, channels, precision = case.values
+        new = {("kernel", dims, kernel), ("boundary", boundary), ("variant", variant), ("channels", channels),
+               ("precision", precision)} - seen
+        if new:
+            chosen.append(case.id)
+            seen |= new
+    return chosen
+
+
+REPRESENTATIVE = representative(MATRIX)
+# one iteration over the whole matrix; a thousand (the light near its steady state, the
+# halo and the ping-pong pair long used) on the representative cases, and over the whole
+# matrix with FLOWLIGHT_SLOW=1
+RUNS = [pytest.param(*case.values, 1, id=f"{case.id}-1it") for case in MATRIX] + [
+    pytest.param(*case.values, 1000, id=f"{case.id}-1000it", marks=() if case.id in REPRESENTATIVE else pytest.mark.slow)
+    for case in MATRIX
+]
+
+
+def test_the_representative_cases_take_every_factor():
+    chosen = [case.values for case in MATRIX if case.id in REPRESENTATIVE]
+    for index, factor in enumerate(("kernel", "boundary", "variant", "channels", "precision")):
+        everything = {case.values[:2] if index == 0 else case.values[index + 1] for case in MATRIX}
+        assert {values[:2] if index == 0 else values[index + 1] for values in chosen} == everything, factor
+    assert len(chosen) < len(MATRIX) / 4
+
+
+@pytest.mark.parametrize("dims,kernel,boundary,variant,channels,precision,iterations", RUNS)
 def test_matches_reference(dims, kernel, boundary, variant, channels, precision, iterations, options, float_atol):
     scene = matrix_scene(dims, variant, channels, seed=kernel * 7 + channels)
     config = config_for(scene, kernel, boundary, self_weight=0.25 if "sw" in variant else 0.0, precision=precision)
@@ -115,17 +134,17 @@ def test_dense_emission_matches_sparse_and_reference(dims, kernel, precision, op
     scene = random_scene(rng, SHAPES[dims], channels=3, emitters=60)
     config = config_for(scene, kernel, "sky", self_weight=0.1, precision=precision)
     dense, reference = run_both(scene, config, options, 40)
-    assert "DENSE_EMISSION" in dense._defines_now
+    assert "DENSE_EMISSION" in dense.specialisation
     sparse = OpenCLBackend(scene.as_sparse(), config, options)
     sparse.step(40)
-    assert "DENSE_EMISSION" not in sparse._defines_now
+    assert "DENSE_EMISSION" not in sparse.specialisation
     assert_same_light(dense.read_light(), reference.read_light(), atol=float_atol)
     assert_same_light(sparse.read_light(), reference.read_light(), atol=float_atol)
 
 
 # ------------------------------------------------------------------ random scenes
 @pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
-@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=20 if SLOW else 8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(data=st.data())
 def test_random_scenes_match_reference(dims, data, options, float_atol):
     scene = data.draw(scene_strategy(dims), label="scene")

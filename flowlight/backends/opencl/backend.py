@@ -375,6 +375,11 @@ class OpenCLBackend(Backend):
         self._flow = self._emit = []
         self._queue = None
 
+    @property
+    def specialisation(self) -> dict[str, object]:
+        """The #defines the running kernels were built with (a copy; empty before the first build)."""
+        return dict(self._defines_now or {})
+
     def describe(self) -> str:
         platform = self._device.platform.name.strip()
         return f"opencl: {platform} / {self._device.name.strip()} (local size {self._local})"
