@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 
 from display import DEADLINE, wait_for
+from helpers import flowlight
 from flowlight.apps.paint import Painting, PaintSession, PaintWindow, Settings, add_arguments, lamp_colour, load_script, read_intensity
 from flowlight.apps.paint.session import SHORTCUTS
 from flowlight.io.images import read_image
@@ -105,11 +106,10 @@ def test_clamp_on_an_open_canvas_says_why():
 
 
 def test_paint_intensity_is_checked_as_run_checks_it(tmp_path):
-    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
-    env["FLOWLIGHT_STATE_DIR"] = str(tmp_path)
+    env = {"DISPLAY": "", "WAYLAND_DISPLAY": "", "FLOWLIGHT_STATE_DIR": str(tmp_path)}  # no display (an empty name is none)
     for bad in ("nan", "inf", "-1", "1e39"):
-        paint = subprocess.run([sys.executable, "-m", "flowlight", "paint", "room", "--intensity", bad], capture_output=True, text=True, env=env, timeout=DEADLINE)
-        run = subprocess.run([sys.executable, "-m", "flowlight", "run", "builtin:room", "--intensity", bad, "--iterations", "1"], capture_output=True, text=True, env=env, timeout=DEADLINE)
+        paint = flowlight("paint", "room", "--intensity", bad, env=env)
+        run = flowlight("run", "builtin:room", "--intensity", bad, "--iterations", "1", env=env)
         assert paint.returncode == run.returncode == 2, (bad, paint.stderr, run.stderr)
         message = paint.stderr.strip().splitlines()
         assert len(message) == 1 and message[0].startswith("flowlight: error: intensity: "), message
@@ -426,9 +426,8 @@ def test_real_mouse_and_keys(display, tmp_path):
 
 
 def test_no_display_is_one_clear_line(tmp_path):
-    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
-    env["FLOWLIGHT_STATE_DIR"] = str(tmp_path)
-    done = subprocess.run([sys.executable, "-m", "flowlight", "paint", "room", "--frames", "1"], capture_output=True, text=True, env=env)
+    env = {"DISPLAY": "", "WAYLAND_DISPLAY": "", "FLOWLIGHT_STATE_DIR": str(tmp_path)}  # no display (an empty name is none)
+    done = flowlight("paint", "room", "--frames", "1", env=env)
     assert done.returncode == 2
     assert done.stderr.strip().splitlines() == ["flowlight: error: paint: no display (DISPLAY is not set); run it on a desktop, or under Xvfb: xvfb-run flowlight paint"]
 
@@ -472,15 +471,16 @@ def test_canvas_layout_fills_the_free_area(free, views):
 
 @pytest.fixture(scope="module", params=["1280x800", "1920x1080"])
 def projector(request, display, tmp_path_factory):
-    """The room at a projector's window size, once alone and once with the steady
-    state beside it, each with a screenshot."""
+    """The room at a projector's window size, in one window: alone (the ready report,
+    at the third frame, and a screenshot later) and then with the steady state beside it
+    (the exit report and its screenshot)."""
     size = request.param
     tmp = tmp_path_factory.mktemp(f"projector-{size}")
-    runs = {}
-    for name, script in (("live", [{"set": {"iterations_per_frame": 64}}, {"wait": 6}]),
-                         ("beside", [{"set": {"iterations_per_frame": 64}}, {"key": "c"}, {"wait": 6}])):
-        runs[name] = run_paint(display, tmp, "room", "--size", size, "--screenshot", tmp / f"{name}.png", script=script)
-    return size, tmp, runs
+    live = tmp / "live.png"
+    script = [{"set": {"iterations_per_frame": 64}}, {"wait": 6}, {"screenshot": str(live)}, {"key": "c"}, {"wait": 6}]
+    ready, beside = run_paint(display, tmp, "room", "--size", size, "--screenshot", tmp / "beside.png", script=script, every=True)
+    assert ready["event"] == "ready" and beside["screenshots"][str(live)] == ready["canvas"], (ready, beside["screenshots"])
+    return size, tmp, {"live": ready, "beside": beside}
 
 
 def test_canvas_fills_the_space_it_has(projector):
