@@ -80,8 +80,8 @@ def _xdo(env, *args) -> str:
 
 
 def _settle(name: str) -> list:
-    """Run 25 frames of 32 iterations, hold the light, and take the screenshot ``name``."""
-    return [{"set": {"paused": False}}, {"wait": 25}, {"set": {"paused": True}}, {"wait": 1}, {"screenshot": name}]
+    """Run 8 frames of 100 iterations, hold the light, and take the screenshot ``name``."""
+    return [{"set": {"paused": False}}, {"wait": 8}, {"set": {"paused": True}}, {"wait": 1}, {"screenshot": name}]
 
 
 @pytest.fixture(scope="module")
@@ -95,9 +95,9 @@ def shots(display, tmp_path_factory):
     state. Returns the folder and the exit report."""
     tmp = tmp_path_factory.mktemp("view")
     script = [
-        {"set": {"iterations_per_frame": 32}},
+        {"set": {"iterations_per_frame": 100}},  # 800 iterations in 8 frames: few frames drawn (llvmpipe's cost)
         {"light": LEFT},
-        {"wait": 25},
+        {"wait": 8},
         {"set": {"paused": True}},
         {"wait": 1},
         {"screenshot": str(tmp / "left.png")},
@@ -112,7 +112,7 @@ def shots(display, tmp_path_factory):
         {"key": "m"},
         {"light": RIGHT},
         {"set": {"paused": False}},
-        {"wait": 25},
+        {"wait": 8},
         {"set": {"paused": True}},
         {"wait": 1},
         {"screenshot": str(tmp / "right.png")},
@@ -787,7 +787,7 @@ def test_keys_add_select_and_remove_objects_in_the_window(shots):
     tmp, report = shots
     assert [o["kind"] for o in report["objects"]] == ["box", "sphere"] and report["selected"] == 0, report["objects"]
     # then K: kernel 18 from dark, and N: one frame of it, drawn from the new simulation's textures
-    assert (report["kernel"], report["iterations"], report["display"]) == (18, 32, "resident"), report
+    assert (report["kernel"], report["iterations"], report["display"]) == (18, 100, "resident"), report
     assert report["status"] == "kernel 18: the light starts from dark", report["status"]
 
 
