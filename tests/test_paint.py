@@ -525,11 +525,11 @@ def _gl_light_run(display, tmp_path, mode):
     its textures; readback): a lamp left of a wall that lets 30% through, and a closed
     box of solid walls beside it."""
     script = [
-        {"set": {"iterations_per_frame": 32, "auto_exposure": False, "exposure": -1.0}},
+        {"set": {"iterations_per_frame": 128, "auto_exposure": False, "exposure": -1.0}},
         {"stroke": [[48, -2], [48, 66]], "tool": "wall", "size": 1.5, "occlusion": 0.7},
         {"stroke": [[20, 30]], "tool": "light", "size": 1.5},
         *({"stroke": side, "tool": "wall", "size": 1.5, "occlusion": 1.0} for side in CLOSED_BOX),
-        {"wait": 40},
+        {"wait": 12},  # 1536 iterations in 12 frames (few frames drawn: llvmpipe's cost), 3 residual reads
         {"screenshot": str(tmp_path / f"{mode}.png")},
     ]
     ready, done = run_paint(display, tmp_path, "empty", "--backend", "gl", "--display", mode, script=script, every=True)
