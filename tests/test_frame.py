@@ -33,27 +33,11 @@ from flowlight.light.traversal import exposed_faces
 from flowlight.model.objects import Box, Sphere, with_objects
 
 from conftest import assert_same_light
+from helpers import assert_close
 
 TRANSMITTANCE_ULPS = 2**-24
 LIGHT_RTOL = 1e-4
 LIGHT_ATOL = 1e-6
-
-
-def assert_close(actual, expected, *, rtol, atol, what):
-    """Every value within atol + rtol * |expected|; else say how many, the worst
-    index, both values and the relative error."""
-    actual = np.asarray(actual, np.float64)
-    expected = np.asarray(expected, np.float64)
-    assert actual.shape == expected.shape, f"{what}: shape {actual.shape} != {expected.shape}"
-    err = np.abs(actual - expected)
-    bad = err > atol + rtol * np.abs(expected)
-    if bad.any():
-        worst = np.unravel_index(np.argmax(np.where(bad, err, 0)), err.shape)
-        raise AssertionError(
-            f"{what}: {int(bad.sum())} of {bad.size} values differ beyond atol={atol:g} rtol={rtol:g}; worst at "
-            f"{tuple(int(i) for i in worst)}: {actual[worst]!r} vs {expected[worst]!r} "
-            f"(relative {err[worst] / max(abs(expected[worst]), 1e-300):.3g})"
-        )
 
 
 def room(dims: int, n: int = 14, channels: int = 3) -> Scene:

@@ -45,6 +45,8 @@ from flowlight.io.images import read_image, read_picture, tone_map
 from flowlight.light.sampling import interpolate, sample
 from flowlight.model.scene import Scene
 
+from helpers import assert_close
+
 SAMPLER_RTOL = 1e-5
 SAMPLER_ATOL_SCALE = 1e-5
 GOURAUD_ATOL_SCALE = 2e-4
@@ -82,22 +84,6 @@ def cornell():
 
 OBJECTS = [Sphere((8.0, 17.0, 10.0), 3.0), Box((13.0, 18.0, 6.0), (16.0, 22.5, 9.0))]
 CAMERA = R.Camera(20.0, 15.0, 40.0)
-
-
-def assert_close(actual, expected, *, atol: float, rtol: float, what: str, where=None):
-    """Compare (n, C) arrays; on failure say how many differ, the worst and where."""
-    actual = np.asarray(actual, np.float64)
-    expected = np.asarray(expected, np.float64)
-    assert actual.shape == expected.shape, f"{what}: shapes {actual.shape} and {expected.shape}"
-    excess = np.abs(actual - expected) - (atol + rtol * np.abs(expected))
-    bad = excess > 0
-    if bad.any():
-        worst = np.unravel_index(np.argmax(excess), excess.shape)
-        at = "" if where is None else f" at {np.asarray(where)[worst[0]]}"
-        raise AssertionError(
-            f"{what}: {int(bad.any(axis=-1).sum())} of {len(actual)} differ beyond atol {atol:.3g} + rtol {rtol:.3g}; "
-            f"worst {worst}{at}: {actual[worst]!r} vs {expected[worst]!r} (diff {abs(actual[worst] - expected[worst]):.3g})"
-        )
 
 
 # ------------------------------------------------------------------------- sampler
