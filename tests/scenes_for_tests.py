@@ -7,7 +7,6 @@ from hypothesis import strategies as st
 
 from flowlight import FlowConfig, Scene
 
-KERNELS = {2: (4, 8), 3: (6, 18, 26)}
 BOUNDARIES = ("dark", "clamp", "sky")
 
 

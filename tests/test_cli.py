@@ -14,6 +14,7 @@ import naive
 from conftest import assert_same_light
 from helpers import flowlight
 from flowlight.io.images import write_image
+from flowlight.model.config import KERNELS
 
 
 @pytest.fixture(scope="module")
@@ -30,7 +31,7 @@ def painting(tmp_path_factory):
     return path
 
 
-CASES = [(k, b) for k in (4, 8) for b in ("dark", "clamp", "sky:0.25,0.5,1")]
+CASES = [(k, b) for k in KERNELS[2] for b in ("dark", "clamp", "sky:0.25,0.5,1")]
 
 
 @pytest.mark.parametrize("kernel,boundary", CASES, ids=[f"k{k}-{b.split(':')[0]}" for k, b in CASES])

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -109,17 +112,26 @@ def test_unknown_backend_and_wrong_scene_type():
         Simulation(np.ones((3, 3)))
 
 
-def test_registry_says_a_backend_is_unavailable_when_its_package_is_missing(monkeypatch):
-    from flowlight import backends
-    from flowlight.model.errors import BackendUnavailableError
+MISSING_PACKAGE = """
+import sys
+sys.modules["moderngl"] = None  # importing it fails as it does where it is not installed
+from flowlight import backends
+from flowlight.model.errors import BackendUnavailableError
+try:
+    backends.get_backend("gl")
+except BackendUnavailableError as exc:
+    print(exc)
+print(backends.available("flow"))
+"""
 
-    def missing(name):
-        raise ModuleNotFoundError("No module named 'pyopencl'", name="pyopencl")
 
-    monkeypatch.delitem(backends._REGISTRY, ("flow", "opencl"), raising=False)
-    monkeypatch.setattr(backends.importlib, "import_module", missing)
-    with pytest.raises(BackendUnavailableError, match="needs the Python package 'pyopencl'"):
-        backends.get_backend("opencl")
+def test_registry_says_a_backend_is_unavailable_when_its_package_is_missing():
+    """In a fresh interpreter where moderngl cannot be imported (the registry of this
+    one has gl in it already)."""
+    done = subprocess.run([sys.executable, "-c", MISSING_PACKAGE], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.splitlines() == ["backend: 'gl' needs the Python package 'moderngl', which is not installed",
+                                        "[('flow', 'numpy'), ('flow', 'opencl')]"], done.stdout
 
 
 def _count_reads(backend, monkeypatch) -> list:
