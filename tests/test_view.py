@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 from display import DEADLINE, wait_for
+from helpers import flowlight
 from flowlight.apps.view import Settings, ViewSession, load_script, overlays, shell_lights
 from flowlight.apps.view.cli import add_arguments, start_session, starting_settings
 from flowlight.apps.view.script import ViewScriptPlayer
@@ -571,12 +572,12 @@ def test_bad_script_and_2d_scene_are_one_clear_line(tmp_path):
     assert isinstance(Settings.checked("fudge", 2), float) and Settings.checked("iterations_per_frame", 512) == 512
     with pytest.raises(FlowlightError, match=r"iterations_per_frame 1000 is not a whole number in \[1, 512\]"):
         Settings(iterations_per_frame=1000)
-    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
-    done = subprocess.run([sys.executable, "-m", "flowlight", "view", "builtin:room"], capture_output=True, text=True, env=env, timeout=DEADLINE)
+    env = {"DISPLAY": "", "WAYLAND_DISPLAY": ""}  # no display (an empty name is none)
+    done = flowlight("view", "builtin:room", env=env)
     assert done.returncode == 2
     assert done.stderr.strip().splitlines() == ["flowlight: error: scene: builtin:room is 2D; flowlight view draws 3D scenes (2D ones: flowlight paint)"]
     # --iterations keeps to the bounds the keys, the slider and the saved state keep to
-    done = subprocess.run([sys.executable, "-m", "flowlight", "view", "--iterations", "1000"], capture_output=True, text=True, env=env, timeout=DEADLINE)
+    done = flowlight("view", "--iterations", "1000", env=env)
     assert done.returncode == 2
     assert done.stderr.strip().splitlines() == ["flowlight: error: iterations_per_frame 1000 is not a whole number in [1, 512]"]
 
