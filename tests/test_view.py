@@ -914,7 +914,7 @@ def test_real_keys_and_mouse_change_what_the_window_reports(display, tmp_path):
         xdo("key", "Escape")
         assert proc.wait(timeout=DEADLINE) == 0
         notes = [line for line in errors.read_text().splitlines() if "view state" in line]
-        assert len(notes) == 1 and notes[0].startswith(f"flowlight: view state {corrupt} ignored: unreadable"), notes
+        assert len(notes) == 1 and notes[0].startswith(f"flowlight: view state {corrupt} ignored: not JSON"), notes
         assert json.loads(corrupt.read_text())["objects"] == removed["objects"]  # saved on quit
     finally:
         if proc.poll() is None:
