@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 from display import DEADLINE, wait_for
+from helpers import flowlight
 from flowlight.apps.view import Settings, ViewSession, load_script, overlays, shell_lights
 from flowlight.apps.view.cli import add_arguments, start_session, starting_settings
 from flowlight.apps.view.script import ViewScriptPlayer
@@ -80,8 +81,8 @@ def _xdo(env, *args) -> str:
 
 
 def _settle(name: str) -> list:
-    """Run 25 frames of 32 iterations, hold the light, and take the screenshot ``name``."""
-    return [{"set": {"paused": False}}, {"wait": 25}, {"set": {"paused": True}}, {"wait": 1}, {"screenshot": name}]
+    """Run 8 frames of 100 iterations, hold the light, and take the screenshot ``name``."""
+    return [{"set": {"paused": False}}, {"wait": 8}, {"set": {"paused": True}}, {"wait": 1}, {"screenshot": name}]
 
 
 @pytest.fixture(scope="module")
@@ -95,9 +96,9 @@ def shots(display, tmp_path_factory):
     state. Returns the folder and the exit report."""
     tmp = tmp_path_factory.mktemp("view")
     script = [
-        {"set": {"iterations_per_frame": 32}},
+        {"set": {"iterations_per_frame": 100}},  # 800 iterations in 8 frames: few frames drawn (llvmpipe's cost)
         {"light": LEFT},
-        {"wait": 25},
+        {"wait": 8},
         {"set": {"paused": True}},
         {"wait": 1},
         {"screenshot": str(tmp / "left.png")},
@@ -112,7 +113,7 @@ def shots(display, tmp_path_factory):
         {"key": "m"},
         {"light": RIGHT},
         {"set": {"paused": False}},
-        {"wait": 25},
+        {"wait": 8},
         {"set": {"paused": True}},
         {"wait": 1},
         {"screenshot": str(tmp / "right.png")},
@@ -571,12 +572,12 @@ def test_bad_script_and_2d_scene_are_one_clear_line(tmp_path):
     assert isinstance(Settings.checked("fudge", 2), float) and Settings.checked("iterations_per_frame", 512) == 512
     with pytest.raises(FlowlightError, match=r"iterations_per_frame 1000 is not a whole number in \[1, 512\]"):
         Settings(iterations_per_frame=1000)
-    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
-    done = subprocess.run([sys.executable, "-m", "flowlight", "view", "builtin:room"], capture_output=True, text=True, env=env, timeout=DEADLINE)
+    env = {"DISPLAY": "", "WAYLAND_DISPLAY": ""}  # no display (an empty name is none)
+    done = flowlight("view", "builtin:room", env=env)
     assert done.returncode == 2
     assert done.stderr.strip().splitlines() == ["flowlight: error: scene: builtin:room is 2D; flowlight view draws 3D scenes (2D ones: flowlight paint)"]
     # --iterations keeps to the bounds the keys, the slider and the saved state keep to
-    done = subprocess.run([sys.executable, "-m", "flowlight", "view", "--iterations", "1000"], capture_output=True, text=True, env=env, timeout=DEADLINE)
+    done = flowlight("view", "--iterations", "1000", env=env)
     assert done.returncode == 2
     assert done.stderr.strip().splitlines() == ["flowlight: error: iterations_per_frame 1000 is not a whole number in [1, 512]"]
 
@@ -787,7 +788,7 @@ def test_keys_add_select_and_remove_objects_in_the_window(shots):
     tmp, report = shots
     assert [o["kind"] for o in report["objects"]] == ["box", "sphere"] and report["selected"] == 0, report["objects"]
     # then K: kernel 18 from dark, and N: one frame of it, drawn from the new simulation's textures
-    assert (report["kernel"], report["iterations"], report["display"]) == (18, 32, "resident"), report
+    assert (report["kernel"], report["iterations"], report["display"]) == (18, 100, "resident"), report
     assert report["status"] == "kernel 18: the light starts from dark", report["status"]
 
 
@@ -913,7 +914,7 @@ def test_real_keys_and_mouse_change_what_the_window_reports(display, tmp_path):
         xdo("key", "Escape")
         assert proc.wait(timeout=DEADLINE) == 0
         notes = [line for line in errors.read_text().splitlines() if "view state" in line]
-        assert len(notes) == 1 and notes[0].startswith(f"flowlight: view state {corrupt} ignored: unreadable"), notes
+        assert len(notes) == 1 and notes[0].startswith(f"flowlight: view state {corrupt} ignored: not JSON"), notes
         assert json.loads(corrupt.read_text())["objects"] == removed["objects"]  # saved on quit
     finally:
         if proc.poll() is None:
