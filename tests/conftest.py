@@ -20,13 +20,15 @@ SLOW = os.environ.get("FLOWLIGHT_SLOW") == "1"
 
 def pytest_collection_modifyitems(config, items):
     """A test marked ``slow`` (a longer variant of what the default suite proves) runs
-    only with FLOWLIGHT_SLOW=1."""
+    only with FLOWLIGHT_SLOW=1; otherwise it is deselected, as ``-m "not slow"`` would
+    (counted as deselected, never as a skip: a skip in this suite means something that
+    should have run did not)."""
     if SLOW:
         return
-    skip = pytest.mark.skip(reason="a longer variant: FLOWLIGHT_SLOW=1 runs it")
-    for item in items:
-        if item.get_closest_marker("slow"):
-            item.add_marker(skip)
+    slow = [item for item in items if item.get_closest_marker("slow")]
+    if slow:
+        config.hook.pytest_deselected(items=slow)
+        items[:] = [item for item in items if not item.get_closest_marker("slow")]
 
 
 def load_vector_cases():
