@@ -221,7 +221,13 @@ def markdown_lpv_models(data: dict, profile: Profile) -> str:
             "",
             *aniso_tables,
             "**Fall-off**: the power fitted to the mean light in rings (shells) at 2 <= r <= R - 2 "
-            f"around that light (R = {profile.open2d // 2} in 2D, {profile.open3d // 2} in 3D).",
+            f"around that light (R = {profile.open2d // 2} in 2D, {profile.open3d // 2} in 3D). "
+            "Only the physical field is a power law, so the fitted power of the others is an "
+            "average over that range and moves with it: the 2D lpv's near the physical -1 is not "
+            "1/r but a log(R/r) field whose local slope runs from about -0.3 near the light to "
+            "below -5 near the boundary (the fall-off section's local slopes; its fit, over "
+            "2 <= r < R - 2, leaves out the four cells at r = R - 2 on the axes and gives "
+            "another power).",
             "",
             md_table(["dims", "physical", "flow", "lpv"], falloff_rows),
             "",
