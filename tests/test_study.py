@@ -118,11 +118,15 @@ def test_ring_anisotropy_is_zero_for_round_light_and_exact_for_a_diamond():
 
 def test_a_section_is_measured_again_alone(quick_study, tmp_path):
     """flowlight study --section KEY: that section's figures are measured again with the
-    saved profile, the others kept, and the report says which and when."""
+    saved profile, the others kept, and the report says which and when; a section that
+    results.json does not hold yet (one added since) is measured into it, while a
+    results.json that lacks a section not asked for is refused in one line."""
     out = quick_study
     before = json.loads((out / "study" / "results.json").read_text())
     (tmp_path / "study").mkdir()
-    shutil.copy(out / "study" / "results.json", tmp_path / "study" / "results.json")
+    older = {k: v for k, v in before.items() if k != "physical_reference"}  # written before the section existed
+    (tmp_path / "study" / "results.json").write_text(json.dumps(older))
+    assert main(["study", "--out", str(tmp_path), "--section", "precision"]) == 2  # physical_reference still missing
     assert main(["study", "--out", str(tmp_path), "--section", "physical_reference"]) == 0
     after = json.loads((tmp_path / "study" / "results.json").read_text())
     assert set(after["meta"]["remeasured"]) == {"physical_reference"}

@@ -136,7 +136,7 @@ def remeasure_sections(out: Path, sections, log=print) -> dict:
     if unknown:
         raise FlowlightError(f"section: {', '.join(unknown)} is not one of {', '.join(MARKDOWN)}")
     results = _load_results(Path(out))
-    profile = _profile_of(results)
+    profile = _profile_of(results, measuring=sections)  # a section new to results.json is measured here
     remeasured = results["meta"].setdefault("remeasured", {})
     for name, key, measure in _steps(profile, results, log):
         if key not in sections:
@@ -155,11 +155,12 @@ def remeasure_sections(out: Path, sections, log=print) -> dict:
     return results
 
 
-def _profile_of(results: dict) -> Profile:
+def _profile_of(results: dict, measuring=()) -> Profile:
     """The run's profile, once ``results`` is seen to hold every section and meta field
-    the report is written from (a FlowlightError naming those it lacks otherwise)."""
+    the report is written from, but those ``measuring`` is about to measure (a
+    FlowlightError naming those it lacks otherwise)."""
     meta = results.get("meta", {})
-    missing = [key for key in MARKDOWN if key not in results] + [f"meta.{key}" for key in META_KEYS if key not in meta]
+    missing = [key for key in MARKDOWN if key not in results and key not in measuring] + [f"meta.{key}" for key in META_KEYS if key not in meta]
     if missing:
         raise FlowlightError(f"results.json: no {', '.join(missing)} (written by an older flowlight study?); run flowlight study again")
     return Profile.from_json(meta["profile"])
