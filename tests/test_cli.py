@@ -160,3 +160,20 @@ def test_run_gives_the_same_array_on_every_backend(tmp_path, backend, scene):
         assert done.returncode == 0, done.stderr
         arrays[name] = np.load(out)
     assert_same_light(arrays[backend], arrays["numpy"])
+
+
+@pytest.mark.parametrize("model", ["flow", "lpv"])
+def test_run_names_its_model_in_the_summary_line_and_the_png_title(model, tmp_path, monkeypatch, capsys):
+    """``run --model lpv`` says lpv (and the flow says flow): in its one summary line
+    and in its PNG's title (the title handed to the annotation, recorded on the way)."""
+    from flowlight import cli
+    from flowlight.io import annotate
+
+    titles = []
+    real = annotate.annotate
+    monkeypatch.setattr(annotate, "annotate", lambda picture, title, *a, **k: titles.append(title) or real(picture, title, *a, **k))
+    png = tmp_path / "room.png"
+    assert cli.main(["run", "builtin:room", "--model", model, "--iterations", "3", "--png", str(png)]) in (0, None)
+    line = capsys.readouterr().out.strip().splitlines()[-1]
+    assert line.startswith("room: 3 iterations, residual ") and line.endswith(f", model {model}"), line
+    assert titles == [f"room ({model} model): light, 96x48 cells"] and png.is_file()

@@ -109,19 +109,21 @@ def run_one(source, args, out: Path | None, png: Path | None, lights=()) -> str:
         else:
             result = run(sim)
             light = sim.light
+        model = sim.model
     if scene.emitter_count == 0 and not lights:
         result = dataclasses.replace(result, note=NO_LIGHT)  # not "a fixed point of float32"
     # Everything that can fail is computed first; then the outputs are written as one
     # set: both replaced, or neither (flowlight.io.files.all_or_nothing).
     display, attributes = None, {}
     if png is not None:  # annotated: its attributes name the picture's box (io.images.read_picture)
-        display, attributes = preview_picture(light, scene.transmittance, scene.dense_emission(), exposure=getattr(args, "exposure", "auto"), source=label)
+        # the title names the model: "builtin:room (lpv model): light, 64x32 cells"
+        display, attributes = preview_picture(light, scene.transmittance, scene.dense_emission(), exposure=getattr(args, "exposure", "auto"), source=f"{label} ({model} model)")
     with all_or_nothing():
         if out is not None:
             save_light(out, light)
         if display is not None:
             write_image(png, display, attributes=attributes)
-    return result.summary(label)
+    return result.summary(label, model)
 
 
 def check_grid_fits(source, args, channels=None) -> None:

@@ -41,8 +41,9 @@ class RunResult:
     def cells_per_second(self) -> float:
         return self.cells * self.iterations / self.seconds if self.seconds > 0 else 0.0
 
-    def summary(self, label: str = "") -> str:
-        """The one-line summary the CLI prints."""
+    def summary(self, label: str = "", model: str = "") -> str:
+        """The one-line summary the CLI prints; ``model`` (``flow`` or ``lpv``) is named
+        at its end, after the throughput."""
         err = "unknown" if not math.isfinite(self.estimated_error) else f"{self.estimated_error:.2e}"
         head = f"{label}: " if label else ""
         stop = "stalled" if self.stopped_by == "stalled" else f"stopped by {self.stopped_by}"
@@ -51,6 +52,7 @@ class RunResult:
             f"({stop}), {self.seconds_per_iteration * 1e3:.3f} ms/iteration, "
             f"{self.cells_per_second / 1e6:.1f} M cells/s"
         )
+        line += f", model {model}" if model else ""
         return line + (f"; {self.note}" if self.note else "")
 
 
