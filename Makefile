@@ -27,9 +27,16 @@ run: $(STAMP)
 test: $(STAMP)
 	$(PY) -m pytest -q
 
-# The lessons in JupyterLab, from this environment (jupytext opens lessons/*.py as notebooks).
+# The lessons in JupyterLab, from this environment. A double click opens lessons/*.py as
+# notebooks (jupytext's "Jupytext Notebook" viewer, set in jupyterlab/settings/overrides.json,
+# the project's own JupyterLab settings: nothing in the user's home); as root (a classroom
+# container) with --allow-root; with no display (DISPLAY unset) without a browser, the
+# address with its token printed instead. LAB_OPTIONS: more options (a port, a token).
+LAB_OPTIONS ?=
+LAB := $(VENV)/bin/jupyter lab --notebook-dir=lessons --LabApp.app_settings_dir="$(CURDIR)/jupyterlab/settings" \
+	$(if $(filter 0,$(shell id -u)),--allow-root) $(if $(DISPLAY),,--no-browser)
 lessons: $(STAMP)
-	$(VENV)/bin/jupyter lab --notebook-dir=lessons
+	$(LAB) $(LAB_OPTIONS)
 
 # Executed HTML copies of the lessons for students who install nothing: docs/lessons/*.html
 lessons-html: $(STAMP)
