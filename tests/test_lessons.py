@@ -25,7 +25,8 @@ from pathlib import Path
 import jupytext
 import pytest
 
-from flowlight.apps.lessons import execute, lesson_files, to_html
+from flowlight.apps import lessons as runner
+from flowlight.apps.lessons import claims_held, execute, lesson_files, to_html
 from helpers import python_script
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -93,6 +94,39 @@ def test_lesson_runs_in_a_jupyter_kernel(path, executed):
     text = "".join(o.get("text", "") for _, o in outputs(run.notebook, "stream"))
     assert "all claims hold" in text
     assert any(p.suffix in (".png", ".gif") for p in run.out.iterdir())  # it wrote its figures
+
+
+@pytest.mark.parametrize("path", LESSONS, ids=IDS)
+def test_the_claims_that_held_are_the_assertions_that_ran(path, executed):
+    """Every assertion on the way to "all claims hold" (none of the lessons asserts
+    inside a function), each as one line."""
+    notebook = executed(path).notebook
+    last = next(i for i, c in enumerate(notebook.cells) if c.cell_type == "code" and "all claims hold" in c.source)
+    asserts = sum(len(re.findall(r"^\s*assert\b", c.source, re.MULTILINE)) for c in notebook.cells[: last + 1] if c.cell_type == "code")
+    claims = claims_held(notebook)
+    assert len(claims) == asserts > 0, claims
+    assert all(claim and "\n" not in claim for claim in claims)
+
+
+def test_the_runner_finds_the_lessons_from_anywhere_and_prints_the_claims(executed, tmp_path, monkeypatch, capsys):
+    """From another working folder, ``python -m flowlight.apps.lessons 02`` runs the
+    repository's lesson 02 (its execution is the shared one) and lists its claims."""
+    ran = []
+    monkeypatch.setattr(runner, "execute", lambda path, quick=False: ran.append(path) or executed(path).notebook)
+    monkeypatch.chdir(tmp_path)
+    assert runner.main(["02"]) == 0
+    assert ran == [LESSONS[1]] and LESSONS[1].name.startswith("02_")
+    printed = capsys.readouterr().out.splitlines()
+    claims = claims_held(executed(LESSONS[1]).notebook)
+    assert printed[0].startswith(f"{LESSONS[1].name}: ran in ") and printed[0].endswith(f"; {len(claims)} claims held:")
+    assert printed[1:] == [f"  - {claim}" for claim in claims]
+
+
+def test_the_runner_refuses_in_one_line_naming_where_it_looked(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(runner, "REPOSITORY_LESSONS", tmp_path / "gone")
+    assert runner.main([]) == 2
+    said = capsys.readouterr().err
+    assert said.count("\n") == 1 and f"no lessons folder at {tmp_path / 'gone'}" in said, said
 
 
 @pytest.mark.parametrize("path", LESSONS, ids=IDS)

@@ -1,11 +1,15 @@
 """Run the lessons through a real Jupyter kernel, and export executed HTML copies.
 
-    python -m flowlight.apps.lessons [--quick] [--html DIR] [--dir lessons] [NAME ...]
+    python -m flowlight.apps.lessons [--quick] [--html DIR] [--dir FOLDER] [NAME ...]
 
-Each ``lessons/NN_title.py`` (jupytext percent format) is read as a notebook, executed
+The lessons are the repository's ``lessons/`` (found beside the package, from any
+working folder; :func:`lessons_folder`) unless ``--dir`` names another folder. Each
+``lessons/NN_title.py`` (jupytext percent format) is read as a notebook, executed
 top to bottom with nbclient on this environment's ipykernel (an error in any cell fails
 the run: no ``allow_errors``), and with ``--html`` written as ``DIR/NN_title.html``
 (nbconvert, images inline). ``--quick`` sets ``FLOWLIGHT_LESSON_QUICK=1`` (small grids).
+For each lesson it prints the claims that held (:func:`claims_held`: the assertions of
+the cell that ends by printing "all claims hold").
 
 The kernel is told ``FLOWLIGHT_LESSON_STATIC=1``: nobody is there to move a slider, so
 :func:`flowlight.apps.teach.slider` shows its precomputed frames instead. The kernel
@@ -16,10 +20,65 @@ kernel manager provisions (:func:`transport_options`).
 from __future__ import annotations
 
 import argparse
+import ast
 import os
 import sys
 import time
 from pathlib import Path
+
+from flowlight.model.errors import FlowlightError
+
+
+REPOSITORY_LESSONS = Path(__file__).resolve().parents[2] / "lessons"
+"""The repository's lessons: ``lessons/`` beside the ``flowlight`` package's folder."""
+ALL_HOLD = "all claims hold"
+"""What a lesson's last checking cell prints once its assertions have passed."""
+
+
+def lessons_folder(given: Path | None = None) -> Path:
+    """The folder to run lessons from: ``given`` (``--dir``) or the repository's
+    lessons; a FlowlightError naming where it looked when that is no folder."""
+    folder = given if given is not None else REPOSITORY_LESSONS
+    if not folder.is_dir():
+        where = "" if given is not None else " (the repository's, beside the flowlight package; give --dir where the lessons are)"
+        raise FlowlightError(f"no lessons folder at {folder.resolve()}{where}")
+    return folder.resolve()
+
+
+def claims_held(notebook) -> list[str]:
+    """The claims an executed lesson checked: every assertion that ran on the way to the
+    cell that printed "all claims hold", that cell's included (its message, or its
+    condition where it has no string for one), in order; one inside a function is left
+    out (it held only if called). A FlowlightError when no cell printed it (the claims
+    did not all hold, or the lesson checks none)."""
+    claims = []
+    for cell in notebook.cells:
+        if cell.cell_type != "code":
+            continue
+        claims += _assertions(cell.source)
+        printed = "".join(o.get("text", "") for o in cell.get("outputs", []) if o.get("output_type") == "stream")
+        if ALL_HOLD in printed:
+            return claims
+    raise FlowlightError(f'no cell printed "{ALL_HOLD}"')
+
+
+def _assertions(source: str) -> list[str]:
+    """The claims of one cell's assertions outside function and class bodies, in order
+    (IPython's ``%`` and ``!`` lines read as blank)."""
+    source = "\n".join("" if line.lstrip().startswith(("%", "!")) else line for line in source.splitlines())
+    found = []
+
+    def visit(node):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef, ast.Lambda)):
+            return
+        if isinstance(node, ast.Assert):
+            said = node.msg.value if isinstance(node.msg, ast.Constant) and isinstance(node.msg.value, str) else None
+            found.append(" ".join((said or ast.get_source_segment(source, node.test)).split()))
+        for child in ast.iter_child_nodes(node):
+            visit(child)
+
+    visit(ast.parse(source))
+    return found
 
 
 def lesson_files(folder: Path, names=()) -> list[Path]:
@@ -82,20 +141,27 @@ def to_html(notebook, target: Path) -> Path:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m flowlight.apps.lessons", description=__doc__.splitlines()[0])
     parser.add_argument("names", nargs="*", help="lessons to run (prefixes such as 01 or 03_convergence); default all")
-    parser.add_argument("--dir", type=Path, default=Path("lessons"))
+    parser.add_argument("--dir", type=Path, help="the folder of NN_title.py lessons (default: the repository's lessons/, from any working folder)")
     parser.add_argument("--quick", action="store_true", help="small grids (FLOWLIGHT_LESSON_QUICK=1)")
     parser.add_argument("--html", type=Path, help="write executed HTML copies into this folder")
     args = parser.parse_args(argv)
-    files = lesson_files(args.dir, args.names)
-    if not files:
-        print(f"flowlight lessons: error: no lessons matching {args.names or 'NN_*.py'} in {args.dir}", file=sys.stderr)
+    try:
+        folder = lessons_folder(args.dir)
+        files = lesson_files(folder, args.names)
+        if not files:
+            raise FlowlightError(f"no lessons matching {args.names or 'NN_*.py'} in {folder}")
+        for path in files:
+            start = time.perf_counter()
+            notebook = execute(path, quick=args.quick)
+            claims = claims_held(notebook)
+            if args.html:
+                to_html(notebook, args.html / f"{path.stem}.html")
+            print(f"{path.name}: ran in {time.perf_counter() - start:.1f} s" + (f" -> {args.html / (path.stem + '.html')}" if args.html else "") + f"; {len(claims)} claims held:")
+            for claim in claims:
+                print(f"  - {claim}")
+    except FlowlightError as error:
+        print(f"flowlight lessons: error: {error}", file=sys.stderr)
         return 2
-    for path in files:
-        start = time.perf_counter()
-        notebook = execute(path, quick=args.quick)
-        if args.html:
-            to_html(notebook, args.html / f"{path.stem}.html")
-        print(f"{path.name}: ran in {time.perf_counter() - start:.1f} s" + (f" -> {args.html / (path.stem + '.html')}" if args.html else ""))
     return 0
 
 
