@@ -19,7 +19,9 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
+import urllib.error
 import urllib.request
 from pathlib import Path
 
@@ -53,10 +55,24 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def _get(url: str, token: str) -> dict:
+def _get(url: str, token: str, server: subprocess.Popen, said) -> dict:
+    """The JSON at ``url``. A refused connection is asked again while the server still
+    runs (it may print its address a moment before it answers, on a loaded machine),
+    up to STARTUP seconds; a server that stopped fails the test with what it said."""
     request = urllib.request.Request(url, headers={"Authorization": f"token {token}"})
-    with urllib.request.urlopen(request, timeout=STARTUP) as response:
-        return json.load(response)
+    opener = urllib.request.build_opener(urllib.request.ProxyHandler({}))  # 127.0.0.1 directly, never a proxy
+    deadline = time.monotonic() + STARTUP
+    while True:
+        try:
+            with opener.open(request, timeout=STARTUP) as response:
+                return json.load(response)
+        except urllib.error.URLError as exc:
+            if not isinstance(exc.reason, ConnectionRefusedError):
+                raise
+            if server.poll() is not None:
+                pytest.fail(f"make lessons stopped (status {server.returncode}) after saying it ran:\n{said()}")
+            assert time.monotonic() < deadline, f"{url}: connection refused for {STARTUP} s:\n{said()}"
+            time.sleep(0.2)
 
 
 @pytest.mark.parametrize("display", [None, ":99"])
@@ -74,7 +90,7 @@ def test_make_lessons_serves_a_lesson_as_a_notebook(tmp_path):
     port, token = _free_port(), secrets.token_hex(16)
     env = _scratch_env(tmp_path, LAB_OPTIONS=f"--ServerApp.port={port} --ServerApp.port_retries=0 --ServerApp.ip=127.0.0.1 --IdentityProvider.token={token}")
     server = subprocess.Popen(_make("lessons", env=env), env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
-    said = ""
+    said, reader = "", None
     try:
         # wait on what the server reports: its address once it is listening
         deadline = time.monotonic() + STARTUP
@@ -87,11 +103,15 @@ def test_make_lessons_serves_a_lesson_as_a_notebook(tmp_path):
                 said += chunk
         base = f"http://127.0.0.1:{port}"
         lesson = lesson_files(ROOT / "lessons")[0].name
-        model = _get(f"{base}/api/contents/{lesson}?type=notebook", token)
+        heard = [said]
+        # keep reading what the server says, so that a full pipe never stalls it
+        reader = threading.Thread(target=lambda: [heard.append(line.decode(errors="replace")) for line in server.stderr], daemon=True)
+        reader.start()
+        model = _get(f"{base}/api/contents/{lesson}?type=notebook", token, server, lambda: "".join(heard))
         assert model["type"] == "notebook" and model["format"] == "json", {k: model[k] for k in ("type", "format")}
         cells = model["content"]["cells"]
         assert len(cells) > 3 and {c["cell_type"] for c in cells} >= {"code", "markdown"}
-        viewers = _get(f"{base}/lab/api/settings/@jupyterlab/docmanager-extension:plugin", token)
+        viewers = _get(f"{base}/lab/api/settings/@jupyterlab/docmanager-extension:plugin", token, server, lambda: "".join(heard))
         assert viewers["schema"]["properties"]["defaultViewers"]["default"].get("python") == "Jupytext Notebook"
     finally:
         os.killpg(server.pid, signal.SIGTERM)
@@ -100,4 +120,6 @@ def test_make_lessons_serves_a_lesson_as_a_notebook(tmp_path):
         except subprocess.TimeoutExpired:
             os.killpg(server.pid, signal.SIGKILL)
             server.wait()
+        if reader is not None:
+            reader.join(timeout=STARTUP)  # the pipe closes with the server
         server.stderr.close()
