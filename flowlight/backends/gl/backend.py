@@ -3,7 +3,7 @@ ping-pong through moderngl (the package docstring says how it works).
 
 It owns the set-up (layout, read mode and the texture limit), the shader's
 specialisation and the iteration's texture-unit table (the one source of the shader's
-binding points), the one host-to-device function (:meth:`GLBackend._to_device`), the
+binding points), the one host-to-device function (:meth:`GLBackend.to_device`, its frame's too), the
 step, the read back and the release. The context, the program cache and the
 ``#version`` line are :mod:`~flowlight.backends.gl.context`'s; where cells lie on the
 textures is :mod:`~flowlight.backends.gl.layout`'s; the two light texture sets are

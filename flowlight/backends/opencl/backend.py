@@ -14,7 +14,7 @@ How it works (docs/opencl.md has the measurements):
   and with half storage, where ``T * G`` is already rounded to half, ``emit``
   recomputes the listed cells with E added;
 - every host-to-device transfer goes through one function,
-  :meth:`OpenCLBackend._to_device`.
+  :meth:`OpenCLBackend.to_device` (the resident frame's transfers too).
 
 The device is chosen in :mod:`~flowlight.backends.opencl.device`.
 """
