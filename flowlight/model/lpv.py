@@ -23,7 +23,7 @@ import scipy.sparse.linalg as spla
 
 from flowlight.model.arrays import checked_array
 from flowlight.model.config import (
-    BoundaryNames, FlowConfig, check_grid_kind, kernel_reach, neighbourhood, padded_shape, parse_boundary,
+    BoundaryNames, FlowConfig, check_grid_kind, kernel_reach, neighbourhood, padded_shape,
 )
 from flowlight.model.errors import FlowlightError
 from flowlight.model.scene import Scene

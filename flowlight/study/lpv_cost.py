@@ -10,15 +10,13 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-import numpy as np
-
 from flowlight.backends import backend_names
 from flowlight.io.builtins import cornell, room
 from flowlight.light.physical import fluence
 from flowlight.model.limits import simulation_bytes
 from flowlight.model.lpv import lpv_bytes
 from flowlight.solve.simulation import Simulation
-from flowlight.study.formatting import md_table, num, write_chart_png
+from flowlight.study.formatting import md_table, num
 from flowlight.study.lpv_models import FACE_KERNEL, MODELS, steady
 from flowlight.study.measures import fit_power, model_error, model_mask
 from flowlight.study.pareto import front_chart, pareto_front

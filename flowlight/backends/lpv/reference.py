@@ -14,7 +14,6 @@ from flowlight.backends.lpv import register_lpv
 from flowlight.backends.base import host_pair
 from flowlight.backends.lpv.base import LpvBackend
 from flowlight.model.config import fill_clamp_halo, interior
-from flowlight.model.errors import FlowlightError
 from flowlight.model.lpv import LpvConfig
 from flowlight.model.scene import Scene
 
