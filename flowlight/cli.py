@@ -19,6 +19,7 @@ from flowlight.arguments import exposure, number, positive_number, whole_number
 from flowlight.backends import backend_names
 from flowlight.io.scenefiles import DEFAULT_INTENSITY
 from flowlight.io.files import one_line
+from flowlight.io.tone import DEFAULT_TONE, TONES
 from flowlight.model.config import ALL_KERNELS, PRECISIONS, kernel_choices
 from flowlight.solve.simulation import MODELS
 from flowlight.version import __version__
@@ -61,6 +62,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--out", type=Path, help="write the light: FILE.exr or FILE.npy")
     run.add_argument("--png", type=Path, help="write a tone-mapped preview: FILE.png")
     run.add_argument("--exposure", type=exposure, default="auto", help="preview exposure in stops, or auto (default)")
+    run.add_argument("--tone", choices=TONES, default=DEFAULT_TONE, help="the preview's tone curve: log (default: a dim room beside a bright one) or linear (1 - exp(-x)); docs/usage.md")
 
     sub.add_parser("scenes", help="list the built-in scenes")
 

@@ -76,13 +76,15 @@ def test_preview_draws_walls_and_grey_partial_walls():
     t[:, 1] = 0.5  # a grey partial wall
     from flowlight.io.images import preview, tone_map
 
-    shown = preview(light, t, exposure=0.0, scale=1, annotate=False).astype(int)
-    lit = np.round(tone_map(np.ones(3), 0.0) * 255).astype(int)
-    wall = np.round(WALL_COLOUR * 255).astype(int)
-    assert (np.abs(shown[:, 0] - wall) <= 1).all(), shown[:, 0]
-    assert (np.abs(shown[:, 5] - lit) <= 1).all()
-    half = np.round((WALL_COLOUR + tone_map(np.ones(3), 0.0)) / 2 * 255).astype(int)
-    assert (np.abs(shown[:, 1] - half) <= 1).all(), f"a T = 0.5 cell shows {shown[0, 1]}, not halfway between wall {wall} and light {lit}"
+    for tone in ("log", "linear"):  # the default curve, and the other
+        shown = preview(light, t, exposure=0.0, scale=1, annotate=False, tone=tone).astype(int)
+        lit = np.round(tone_map(np.ones(3), 0.0, tone) * 255).astype(int)
+        wall = np.round(WALL_COLOUR * 255).astype(int)
+        assert (np.abs(shown[:, 0] - wall) <= 1).all(), shown[:, 0]
+        assert (np.abs(shown[:, 5] - lit) <= 1).all()
+        half = np.round((WALL_COLOUR + tone_map(np.ones(3), 0.0, tone)) / 2 * 255).astype(int)
+        assert (np.abs(shown[:, 1] - half) <= 1).all(), f"a T = 0.5 cell shows {shown[0, 1]}, not halfway between wall {wall} and light {lit}"
+    assert (preview(light, t, exposure=0.0, scale=1, annotate=False) == preview(light, t, exposure=0.0, scale=1, annotate=False, tone="log")).all()
 
 
 def test_atlas_tiles_carry_their_z_and_empty_tiles_are_not_walls():

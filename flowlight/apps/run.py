@@ -17,6 +17,7 @@ from flowlight.apps.progress import IterationProgress, ToleranceProgress
 from flowlight.io.builtins import BUILTINS
 from flowlight.io.files import all_or_nothing, atomic_path
 from flowlight.io.images import preview_picture, write_image
+from flowlight.io.tone import DEFAULT_TONE
 from flowlight.io.scenefiles import (
     DEFAULT_INTENSITY,
     LOAD_BYTES_PER_CELL,
@@ -117,7 +118,8 @@ def run_one(source, args, out: Path | None, png: Path | None, lights=()) -> str:
     display, attributes = None, {}
     if png is not None:  # annotated: its attributes name the picture's box (io.images.read_picture)
         # the title names the model: "builtin:room (lpv model): light, 64x32 cells"
-        display, attributes = preview_picture(light, scene.transmittance, scene.dense_emission(), exposure=getattr(args, "exposure", "auto"), source=f"{label} ({model} model)")
+        display, attributes = preview_picture(light, scene.transmittance, scene.dense_emission(), exposure=getattr(args, "exposure", "auto"),
+                                              tone=getattr(args, "tone", DEFAULT_TONE), source=f"{label} ({model} model)")
     with all_or_nothing():
         if out is not None:
             save_light(out, light)

@@ -27,6 +27,7 @@ import numpy as np
 
 from flowlight.io.annotate import annotate, picture_box
 from flowlight.io.images import picture_attributes, preview_picture, write_image
+from flowlight.io.tone import DEFAULT_TONE
 
 QUICK = os.environ.get("FLOWLIGHT_LESSON_QUICK") == "1"
 CHART_SCALE = 1.5  # output pixels per chart pixel (vl-convert)
@@ -81,14 +82,15 @@ def _rgb8(image) -> np.ndarray:
     return pixels
 
 
-def show(name: str, image, transmittance=None, emission=None, exposure="auto", scale=None) -> None:
-    """Show a light field (grid + (C,), HDR, tone-mapped with walls drawn) or an 8-bit
+def show(name: str, image, transmittance=None, emission=None, exposure="auto", scale=None, tone: str = DEFAULT_TONE) -> None:
+    """Show a light field (grid + (C,), HDR, tone-mapped by the curve ``tone``, the log
+    one by default (:mod:`flowlight.io.tone`), with walls drawn) or an 8-bit
     RGB image, and write it to ``<out>/<name>.png``, titled from ``name``
     (:func:`figure_title`); a light field gets its colour bar and, in 3D, its tiles' z
     indices (:func:`flowlight.io.images.preview`)."""
     pixels = np.asarray(image)
     if pixels.dtype != np.uint8:
-        pixels, attributes = preview_picture(pixels, transmittance, emission, exposure=exposure, scale=scale, title=figure_title(name))
+        pixels, attributes = preview_picture(pixels, transmittance, emission, exposure=exposure, scale=scale, title=figure_title(name), tone=tone)
     else:
         rgb = pixels if pixels.ndim == 3 else pixels[..., None].repeat(3, axis=-1)
         attributes = picture_attributes(picture_box(rgb.shape[1], rgb.shape[0]))

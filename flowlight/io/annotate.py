@@ -9,8 +9,11 @@ PNG attribute ``flowlight:picture`` and :func:`flowlight.io.images.read_picture`
 the picture back out of an annotated file. Only the PNGs people look at are annotated;
 EXR and ``.npy`` outputs hold the data alone.
 
-The colour bar shows the tone map of :func:`flowlight.io.images.tone_map` from L = 0 to
-L = 4 / 2^exposure (where the display reaches 98%), linear in L, with round ticks.
+The colour bar shows the tone curve the picture was drawn with (:mod:`flowlight.io.tone`)
+from L = 0 to where it reaches white (L = 4 / 2^exposure), its ticks in the scene's
+units where the curve puts them (:func:`bar_ticks`): under the linear curve the bar is
+linear in L with round ticks; under the log curve it is linear in the display value
+(each stop 1/16 of the bar) with a tick at every power of ten.
 """
 
 from __future__ import annotations
@@ -19,6 +22,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from flowlight.io.tone import LOG_STOPS, WHITE, check_tone, describe, log_light_at, tone_map as _tone_map
 
 FONT = "DroidSans"
 BOLD_FONT = "DroidSans-Bold"
@@ -90,6 +95,24 @@ def nice_ticks(top: float, most: int = 5) -> list[float]:
     return [i * step for i in range(int(top / step + 1e-9) + 1)]
 
 
+def bar_ticks(exposure: float, tone: str, width: int) -> list[tuple[float, int]]:
+    """(light L, pixel offset along a bar ``width`` pixels wide) of each tick of the
+    colour bar of ``tone`` at ``exposure``: the display value the curve gives L is the
+    offset's fraction of the bar (linear: L itself is, the bar being linear in L)."""
+    top = WHITE / 2.0**exposure
+    if check_tone(tone) == "linear":
+        return [(value, round(value / top * (width - 1))) for value in nice_ticks(top)]
+    ticks = [(0.0, 0)]
+    floor = log_light_at(1.0 / LOG_STOPS, exposure)  # one stop above black: labels left of it would crowd "0"
+    decade = math.ceil(math.log10(floor)) if floor > 0 else 0
+    while 10.0**decade <= top * (1 + 1e-9):
+        value = 10.0**decade
+        fraction = math.log2(1.0 + value * 2.0**exposure * 2.0**LOG_STOPS / WHITE) / LOG_STOPS
+        ticks.append((value, round(min(1.0, fraction) * (width - 1))))
+        decade += 1
+    return ticks
+
+
 def _tick_label(value: float) -> str:
     return f"{value:.3g}" if value == 0 or 1e-3 <= abs(value) < 1e4 else f"{value:.0e}"
 
@@ -103,11 +126,12 @@ def _legend_width(legend) -> int:
     return sum(14 + 4 + text_width(label) + 12 for label, _ in legend)
 
 
-def annotate(picture: np.ndarray, title: str, exposure: float | None = None, *, tone_map=None, units: str = LIGHT_UNITS, legend=(), tiles: Tiles | None = None) -> np.ndarray:
+def annotate(picture: np.ndarray, title: str, exposure: float | None = None, *, tone_map=None, tone: str = "linear", units: str = LIGHT_UNITS, legend=(), tiles: Tiles | None = None) -> np.ndarray:
     """``picture`` (h, w, 3) uint8 on a canvas with ``title`` above it and, below it, the
     colour bar of ``exposure`` (stops; None: no bar, for a picture that is not tone-mapped
-    light) drawn by ``tone_map(light, exposure)`` (:func:`flowlight.io.images.tone_map`,
-    passed in: this module sits below :mod:`flowlight.io.images`) and labelled with ``units``, and a ``legend`` of (label, colour) pairs (colour an
+    light) under the curve ``tone`` (:mod:`flowlight.io.tone`; ``tone_map``, where given,
+    a ``tone_map(light, exposure)`` of the linear curve, is kept for older callers) with
+    its ticks (:func:`bar_ticks`) labelled with ``units``, and a ``legend`` of (label, colour) pairs (colour an
     RGB triple in display space, or ``"hatch"`` for the empty-tile hatch). With ``tiles``
     each slice's tile is labelled with its z index. Returns the canvas, uint8 RGB; the
     picture is at :func:`picture_box`, unchanged except for the tile labels."""
@@ -139,25 +163,27 @@ def annotate(picture: np.ndarray, title: str, exposure: float | None = None, *, 
         _label_tiles(buf, x0, y0, tiles)
     y = y0 + h + PAD
     if exposure is not None:
-        if tone_map is None:
-            raise ValueError("annotate: a colour bar needs the tone map")
-        top = 4.0 / 2.0**exposure
+        check_tone(tone)
         left, right = PAD, width - PAD
-        values = np.linspace(0.0, top, right - left)
-        ramp = tone_map(np.repeat(values[:, None], 3, axis=1), exposure)
+        if tone == "linear":
+            values = np.linspace(0.0, WHITE / 2.0**exposure, right - left)
+        else:
+            values = log_light_at(np.linspace(0.0, 1.0, right - left), exposure)
+        grey = np.repeat(values[:, None], 3, axis=1)
+        ramp = tone_map(grey, exposure) if tone_map is not None and tone == "linear" else _tone_map(grey, exposure, tone)
         canvas = np.asarray(buf.get_pixels(oiio.FLOAT)).reshape(height, width, 3)
         canvas[y : y + BAR_HEIGHT, left:right] = ramp[None]
-        for value in nice_ticks(top):
-            x = left + round(value / top * (right - left - 1))
-            canvas[y + BAR_HEIGHT : y + BAR_HEIGHT + 3, x] = TEXT_COLOUR
+        ticks = bar_ticks(exposure, tone, right - left)
+        for _, offset in ticks:
+            canvas[y + BAR_HEIGHT : y + BAR_HEIGHT + 3, left + offset] = TEXT_COLOUR
         buf.set_pixels(oiio.ROI(0, width, 0, height, 0, 1, 0, 3), canvas)
-        for value in nice_ticks(top):
-            x = left + round(value / top * (right - left - 1))
+        for value, offset in ticks:
+            x = left + offset
             label = _tick_label(value)
             align = "left" if x - left < 12 else "right" if right - x < 12 else "center"
             _draw_text(buf, x, y + BAR_HEIGHT + 4 + LABEL_SIZE, label, align=align)
         y += BAR_HEIGHT + 4 + LABEL_SIZE + 4
-        for line in (f"{units}; exposure {exposure:+.2f} stops", "shown as sRGB(1 - exp(-L \u00b7 2^exposure))"):
+        for line in (f"{units}; exposure {exposure:+.2f} stops, {tone} tone curve", describe(tone)):
             text, size = _fit(line, width - 2 * PAD, LABEL_SIZE, FONT)
             _draw_text(buf, PAD, y + LABEL_SIZE, text, size)
             y += LABEL_SIZE + 6

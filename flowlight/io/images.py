@@ -3,12 +3,11 @@
 - :func:`read_image` reads any format OpenImageIO reads, as float32 ``(h, w, c)`` with
   values as stored (8-bit 200 reads 200/255), refusing absurd sizes before reading;
 - :func:`write_image` writes PNG (8-bit), EXR (float or half) and the rest atomically;
-- :func:`tone_map` and :func:`preview` turn HDR light into a display image:
-
-  the tone map: ``x = L * 2**exposure``, ``d = 1 - exp(-x)`` (never clips, keeps order),
-  then the sRGB transfer function, then 8 bits. ``exposure="auto"`` picks the exposure
-  that maps the 99th percentile of the nonzero light to x = 2. Solid cells without
-  emission are drawn in a slate wall colour so the walls stay visible.
+- :func:`preview` turns HDR light into a display image by one of the tone curves of
+  :mod:`flowlight.io.tone` (:func:`tone_map`, :func:`auto_exposure`, re-exported here):
+  the log curve by default, the linear ``1 - exp(-x)`` one with ``tone="linear"``, then
+  8 bits. Solid cells without emission are drawn in a slate wall colour so the walls
+  stay visible.
 """
 
 from __future__ import annotations
@@ -26,8 +25,8 @@ from flowlight.model.atlas import to_atlas
 from flowlight.model.errors import FlowlightError
 from flowlight.io.files import atomic_path, failure
 from flowlight.model.limits import available_memory
+from flowlight.io.tone import DEFAULT_TONE, MAX_EXPOSURE, auto_exposure, check_tone, srgb_decode, srgb_encode, tone_map  # noqa: F401 (re-exported)
 
-MAX_EXPOSURE = 200.0  # stops either way (flowlight.arguments.MAX_EXPOSURE, the same reason)
 WALL_COLOUR = np.array([0.16, 0.18, 0.24], np.float32)  # display space
 MAX_IMAGE_CHANNELS = 16
 
@@ -433,53 +432,16 @@ def verify_image(path, shape=None) -> tuple[int, int, int]:
     return pixels.shape
 
 
-# --------------------------------------------------------------------------- tone map
-def srgb_encode(linear: np.ndarray) -> np.ndarray:
-    """The sRGB transfer function, linear [0, 1] to encoded [0, 1]."""
-    x = np.clip(linear, 0.0, 1.0)
-    return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
-
-
-def srgb_decode(encoded: np.ndarray) -> np.ndarray:
-    """The inverse of :func:`srgb_encode`."""
-    x = np.clip(encoded, 0.0, 1.0)
-    return np.where(x <= 0.04045, x / 12.92, np.power((x + 0.055) / 1.055, 2.4))
-
-
-def auto_exposure(light: np.ndarray, percentile: float = 99.0, level: float = 2.0) -> float:
-    """The exposure that maps the ``percentile`` of the nonzero light (the largest
-    channel of each value) to x = ``level``: by default the 99th percentile to x = 2."""
-    values = np.asarray(light, np.float64).max(axis=-1)
-    values = values[np.isfinite(values) & (values > 0)]
-    if values.size == 0:
-        return 0.0
-    return float(np.log2(level / np.percentile(values, percentile)))
-
-
-def tone_map(light: np.ndarray, exposure="auto") -> np.ndarray:
-    """HDR light ``(..., C)`` to display values in [0, 1] (see the module docstring)."""
-    light = np.asarray(light, np.float64)
-    if isinstance(exposure, str) and exposure == "auto":
-        exposure = auto_exposure(light)
-    try:
-        stops = float(exposure)
-    except (TypeError, ValueError):
-        raise FlowlightError(f"exposure: {exposure!r} is not a number of stops or 'auto'") from None
-    if not (np.isfinite(stops) and abs(stops) <= MAX_EXPOSURE):
-        raise FlowlightError(f"exposure: {exposure!r} is not a finite number of stops within +-{MAX_EXPOSURE:g}")
-    with np.errstate(over="ignore"):  # inf light of a bright cell at a high exposure maps to white
-        x = light * 2.0**stops
-    return srgb_encode(1.0 - np.exp(-x)).astype(np.float32)
-
-
-def preview(light: np.ndarray, transmittance: np.ndarray | None = None, emission=None, exposure="auto", scale=None, *, title: str | None = None, source: str | None = None, annotate: bool = True):
+# --------------------------------------------------------------------------- preview
+def preview(light: np.ndarray, transmittance: np.ndarray | None = None, emission=None, exposure="auto", scale=None, *, title: str | None = None, source: str | None = None, annotate: bool = True, tone: str = DEFAULT_TONE):
     """:func:`preview_picture`'s image alone (for a picture shown, not written)."""
-    return preview_picture(light, transmittance, emission, exposure, scale, title=title, source=source, annotate=annotate)[0]
+    return preview_picture(light, transmittance, emission, exposure, scale, title=title, source=source, annotate=annotate, tone=tone)[0]
 
 
-def preview_picture(light: np.ndarray, transmittance: np.ndarray | None = None, emission=None, exposure="auto", scale=None, *, title: str | None = None, source: str | None = None, annotate: bool = True):
+def preview_picture(light: np.ndarray, transmittance: np.ndarray | None = None, emission=None, exposure="auto", scale=None, *, title: str | None = None, source: str | None = None, annotate: bool = True, tone: str = DEFAULT_TONE):
     """``(image, attributes)``: an 8-bit RGB display image of a 2D field or a 3D volume
-    (laid out as the atlas), enlarged by whole pixels to about 512 wide (the grid's
+    (laid out as the atlas), tone-mapped by the curve ``tone`` (:mod:`flowlight.io.tone`:
+    ``log`` by default, ``linear``; ``exposure="auto"``: from the nonzero light), enlarged by whole pixels to about 512 wide (the grid's
     aspect kept). Cells without emission are blended towards :data:`WALL_COLOUR` by
     their occlusion (solid walls in the wall colour, a grey partial wall of
     transmittance T mixed T of its light, as the paint demo shows them); atlas tiles
@@ -507,9 +469,10 @@ def preview_picture(light: np.ndarray, transmittance: np.ndarray | None = None, 
         empty = ~to_atlas(np.ones(volume_shape, bool))
     if light.shape[-1] == 1:
         light = np.repeat(light, 3, axis=-1)
+    check_tone(tone)
     if isinstance(exposure, str) and exposure == "auto":
-        exposure = auto_exposure(light)
-    display = tone_map(light, exposure)
+        exposure = auto_exposure(light, tone=tone)
+    display = tone_map(light, exposure, tone)
     if transmittance is not None:
         openness = np.clip(np.asarray(transmittance, np.float32), 0.0, 1.0)
         dark = np.ones(openness.shape, bool) if emission is None else ~np.asarray(emission).any(axis=-1)
@@ -544,5 +507,5 @@ def preview_picture(light: np.ndarray, transmittance: np.ndarray | None = None, 
     if title is None:
         grid = "x".join(str(n) for n in (light.shape[1::-1] if volume_shape is None else volume_shape[::-1]))
         title = (f"{source}: " if source else "") + f"light, {grid} cells" + (", one tile per z slice" if volume_shape is not None else "")
-    canvas = labels.annotate(picture, title, float(exposure), tone_map=tone_map, legend=legend, tiles=tiles)
+    canvas = labels.annotate(picture, title, float(exposure), tone_map=tone_map, tone=tone, legend=legend, tiles=tiles)
     return canvas, picture_attributes(labels.picture_box(picture.shape[1], picture.shape[0]))

@@ -1,15 +1,14 @@
 // The classroom paint demo's cell colour, shared by both display stages: one cell of the
 // grid = one texel, so cells stay large squares. Light is tone-mapped as
-// flowlight.io.images.tone_map does (x = L * 2^exposure, d = 1 - exp(-x), sRGB), walls and
+// flowlight.io.tone.tone_map does (x = L * 2^exposure, then the curve `tone` names:
+// render/tone_curve.glsl, 1 the log curve, 0 the linear sRGB(1 - exp(-x))), walls and
 // grey occluders blended in by their occlusion, lamps shown in at least their colour.
+#include "render/tone_curve.glsl"
 uniform sampler2D painting;   // RGB8, the painted legend image (as stored)
 uniform float exposure_scale; // 2^exposure
+uniform int tone;             // TONE_LOG or TONE_LINEAR (flowlight.io.tone.TONE_CODES)
 uniform vec3 wall_colour;     // display space
 uniform bool grid_lines;
-
-vec3 srgb(vec3 x) {
-    return mix(12.92 * x, 1.055 * pow(x, vec3(1.0 / 2.4)) - 0.055, step(vec3(0.0031308), x));
-}
 
 // the cell under uv (0..1 over the canvas, row 0 at the top) of a grid of `size` cells
 ivec2 cell_under(vec2 uv, ivec2 size) {
@@ -18,7 +17,7 @@ ivec2 cell_under(vec2 uv, ivec2 size) {
 
 vec4 shade(vec2 uv, ivec2 size, ivec2 cell, vec3 L) {
     vec3 p = texelFetch(painting, cell, 0).rgb;
-    vec3 shown = srgb(1.0 - exp(-L * exposure_scale));
+    vec3 shown = tone_curve(L * exposure_scale, tone);
     bool grey = max(p.r, max(p.g, p.b)) - min(p.r, min(p.g, p.b)) <= 2.0 / 255.0 + 1e-4;
     if (grey) {
         shown = mix(wall_colour, shown, p.r);

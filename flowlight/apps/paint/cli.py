@@ -19,6 +19,7 @@ from flowlight.apps.paint.session import BOUNDARIES, KERNEL_CHOICES, PaintSessio
 from flowlight.apps.paint.window import PaintWindow
 from flowlight.arguments import number, whole_number
 from flowlight.io.scenefiles import check_intensity
+from flowlight.io.tone import DEFAULT_TONE, TONES
 from flowlight.model.config import DEFAULT_KERNEL
 from flowlight.model.errors import FlowlightError
 
@@ -29,7 +30,8 @@ def run_window(args) -> int:
     painting, restored_from, note = opening_painting(args.scene, args.intensity, args.fresh)
 
     def make_session(backend, options):
-        session = PaintSession(painting, backend, options, Settings(iterations_per_frame=args.iterations, boundary=args.boundary, kernel=args.kernel))
+        session = PaintSession(painting, backend, options, Settings(iterations_per_frame=args.iterations, boundary=args.boundary, kernel=args.kernel,
+                                                                   tone=args.tone))
         session.restored_from = restored_from
         if restored_from is not None:
             session.status = f"restored the autosaved painting {restored_from}"
@@ -49,6 +51,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--iterations", type=whole_number, default=16, help="iterations per frame (default 16)")
     p.add_argument("--kernel", type=int, choices=KERNEL_CHOICES, default=DEFAULT_KERNEL[2])
     p.add_argument("--boundary", choices=BOUNDARIES, default="dark")
+    p.add_argument("--tone", choices=TONES, default=DEFAULT_TONE, help="the tone curve: log (default: a dim room beside a bright one) "
+                   "or linear (1 - exp(-x)); T switches")
     p.add_argument("--timing", action="store_true", help="wait for the GPU after each part of a frame, so that --report's "
                    "parts_ms (iterations, display) include their GPU work (a little slower)")
     p.add_argument("--fresh", action="store_true", help="ignore the autosave and start from room")

@@ -26,7 +26,8 @@ class WindowReports:
         work; with ``--timing`` each part waits for the GPU), how the light reached the
         screen (``display``: ``backend`` when every frame was drawn from the GL
         backend's textures) and how often the light was read back (``reads``: the
-        backend's ``read_light`` and ``read_previous`` calls over the run)."""
+        backend's ``read_light`` and ``read_previous`` calls over the run); the tone
+        curve and the exposure shown (``tone``, ``exposure``: stops)."""
         skip = self.settled_frames()
         session = self.session
         parts = {name: float(np.mean(values[skip:]) * 1e3) if values[skip:] else 0.0 for name, values in self.part_times.items()}
@@ -46,6 +47,8 @@ class WindowReports:
             "display": "backend" if self.frame and self.direct_frames >= self.frame else ("readback" if not self.direct_frames else "mixed"),
             "direct_frames": self.direct_frames,
             "reads": dict(session.reads) if session else {},
+            "tone": session.settings.tone if session else None,
+            "exposure": session.exposure() if session else None,
         }
 
     def state_fields(self) -> dict:

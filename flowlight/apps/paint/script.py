@@ -18,6 +18,7 @@ from flowlight.apps.scripts import (CONTROLS, FILE, SHARED, SWITCH, TEXT, Script
                                     points, read_actions, whole)
 from flowlight.arguments import MAX_EXPOSURE
 from flowlight.io.scenefiles import check_intensity
+from flowlight.io.tone import TONES
 from flowlight.model.errors import FlowlightError
 
 SCRIPT_FORMAT = """\
@@ -43,7 +44,7 @@ CONTROLS_SCHEMA = {
     "tool": choice(TOOLS), "brush": BRUSH, "occlusion": OCCLUSION, "light_colour": COLOUR,
     "iterations_per_frame": whole(1, 512), "kernel": choice(KERNEL_CHOICES),  # the bounds of Up and Down, the choices of K
     "self_weight": Value("a number in [0, 1)", lambda v: _fraction(v)), "boundary": choice(BOUNDARIES),
-    "exposure": number(-MAX_EXPOSURE, MAX_EXPOSURE), "auto_exposure": SWITCH, "paused": SWITCH, "compare": SWITCH,
+    "exposure": number(-MAX_EXPOSURE, MAX_EXPOSURE), "auto_exposure": SWITCH, "tone": choice(TONES), "paused": SWITCH, "compare": SWITCH,
     "intensity": INTENSITY,
 }
 """What a ``set`` may set, and what each control must be."""

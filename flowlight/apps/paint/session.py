@@ -25,6 +25,7 @@ from flowlight.apps.paint.model import STARTERS, Painting, lamp_colour, starting
 from flowlight.apps.shortcuts import Shortcut, actions, press
 from flowlight.backends.base import relative_residual
 from flowlight.io.images import auto_exposure
+from flowlight.io.tone import DEFAULT_TONE, TONES
 from flowlight.model.config import DEFAULT_KERNEL, KERNELS
 from flowlight.model.errors import FlowlightError, NotConvergentError
 from flowlight.model.steady import steady_state
@@ -74,6 +75,8 @@ class Settings:
     boundary: str = "dark"
     exposure: float = 0.0
     auto_exposure: bool = True
+    tone: str = DEFAULT_TONE
+    """The display's tone curve (:mod:`flowlight.io.tone`): log, or linear (T switches)."""
     paused: bool = False
     compare: bool = False
 
@@ -101,7 +104,7 @@ class PaintSession:
         self.stroke_last = None
         self._scene_version = -1
         self._frames = 0
-        self._exposure = (-1, 0.0)
+        self._exposure = (-1, 0.0, DEFAULT_TONE)
         self._last_light = np.zeros(painting.shape + (3,), np.float32)
         self._sampled: np.ndarray | None = None  # the light read with the last residual
         self.failed_writes: list[str] = []
@@ -215,14 +218,14 @@ class PaintSession:
         (a display that draws the backend's textures reads nothing else)."""
         if not self.settings.auto_exposure:
             return self.settings.exposure
-        frame, value = self._exposure
+        frame, value, tone = self._exposure
         if light is None:
             light = self._sampled
             if light is None:
                 return value
-        if frame < 0 or self._frames - frame >= RESIDUAL_EVERY or self._frames < frame:
-            value = auto_exposure(light)
-            self._exposure = (self._frames, value)
+        if frame < 0 or self._frames - frame >= RESIDUAL_EVERY or self._frames < frame or tone != self.settings.tone:
+            value = auto_exposure(light, tone=self.settings.tone)  # each curve's own (flowlight.io.tone.AUTO)
+            self._exposure = (self._frames, value, self.settings.tone)
         return value
 
     # ------------------------------------------------------------------ painting
@@ -363,6 +366,12 @@ class PaintSession:
         else:
             s.auto_exposure, s.exposure = False, s.exposure + (-0.5 if key == "-" else 0.5)
 
+    def tone_key(self, key: str) -> None:
+        """T: the tone curve, log (a dim room beside a bright one) or linear (1 - exp(-x))."""
+        s = self.settings
+        s.tone = TONES[(TONES.index(s.tone) + 1) % len(TONES)]
+        self.status = f"tone: {s.tone} ({TONE_NOTES[s.tone]})"
+
     def iterations_key(self, key: str) -> None:
         """Up, Down: iterations per frame doubled, halved (1 to 512)."""
         s = self.settings
@@ -377,6 +386,9 @@ class PaintSession:
         self.load(STARTERS[int(key) - 1])
 
 
+TONE_NOTES = {"log": "each stop 1/16 of the display: the dim room shows", "linear": "1 - exp(-x): the bright room's detail, the dim room black"}
+"""What the status line says of each tone curve when T picks it."""
+
 SHORTCUTS = (
     Shortcut("W E L", "wall, eraser, light", ("w", "e", "l"), do="tool_key"),
     Shortcut("[ ]", "brush size", ("[", "]"), repeat=True, do="brush_key"),
@@ -389,6 +401,7 @@ SHORTCUTS = (
     Shortcut("B", "boundary", ("b",), do="boundary_key"),
     Shortcut("C", "steady state", ("c",), do="compare_key"),
     Shortcut("+ - A", "exposure, auto", ("=", "+", "-", "a"), do="exposure_key"),
+    Shortcut("T", "tone: log / linear", ("t",), do="tone_key"),
     Shortcut("Up Down", "iterations/frame", ("up", "down"), do="iterations_key"),
     Shortcut("1 2 3", "room maze empty", ("1", "2", "3"), do="starter_key"),
     Shortcut("Ctrl+S", "save painting", ("ctrl+s",), do="save_key"),

@@ -28,6 +28,7 @@ from flowlight.apps.paint.script import PaintScriptPlayer
 from flowlight.apps.paint.session import BOUNDARIES, KERNEL_CHOICES, SHORTCUTS, TOOLS, PaintSession, autosave_path
 from flowlight.apps.window import DemoWindow
 from flowlight.io.images import WALL_COLOUR
+from flowlight.io.tone import TONE_CODES
 
 VERTEX, FRAGMENT, BACKEND_FRAGMENT = "paint/display.vert", "paint/display.frag", "paint/display_backend.frag"
 """The display programs: the light from a texture the window uploads, or from the GL backend's own textures."""
@@ -166,6 +167,7 @@ class PaintWindow(WindowReports, DemoWindow):
             paint_tex.use(unit)
             program["painting"] = unit
             program["exposure_scale"] = float(2.0 ** exposure)
+            program["tone"] = TONE_CODES[session.settings.tone]
             program["wall_colour"] = tuple(float(v) for v in WALL_COLOUR)
             program["grid_lines"] = bool(rw / painting.shape[1] >= 8)
             ctx.viewport = (int(x), int(h - y - rh), int(rw), int(rh))
@@ -280,7 +282,7 @@ class PaintWindow(WindowReports, DemoWindow):
             _, s.auto_exposure = imgui.checkbox("auto exposure", s.auto_exposure)
             imgui.same_line()
             imgui.set_next_item_width(-1.0)  # the rest of the line, not past the panel's edge
-            _, s.exposure = imgui.slider_float("##exposure", s.exposure, -12.0, 8.0, "exposure %.1f")
+            _, s.exposure = imgui.slider_float("##exposure", s.exposure, -12.0, 8.0, f"exposure %.1f, {s.tone} (T)")
             if imgui.button("run" if s.paused else "pause"):
                 session.press("space")
             for label, key in (("step", "n"), ("reset", "r"), ("steady" if not s.compare else "hide steady", "c")):

@@ -25,6 +25,7 @@ from flowlight.apps.view.window import ViewWindow
 from flowlight.arguments import whole_number
 from flowlight.io.builtins import BUILTINS
 from flowlight.io.scenefiles import load_scene
+from flowlight.io.tone import TONES
 from flowlight.model.config import DEFAULT_KERNEL, KERNELS
 from flowlight.model.errors import FlowlightError
 
@@ -53,7 +54,7 @@ def opening_scene(source: str | None, args=None):
     return scene
 
 
-OPTIONS = {"mode": "mode", "walls": "walls", "kernel": "kernel", "iterations": "iterations_per_frame"}
+OPTIONS = {"mode": "mode", "walls": "walls", "kernel": "kernel", "iterations": "iterations_per_frame", "tone": "tone"}
 """The options that start a setting: option -> Settings field."""
 
 
@@ -106,6 +107,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--kernel", type=int, choices=KERNELS[3], default=None, help="the 3D kernel to start with: "
                    + ", ".join(map(str, KERNELS[3])) + f" neighbours (K cycles them; default {DEFAULT_KERNEL[3]})")
     p.add_argument("--iterations", type=whole_number, default=None, help="iterations per frame to start with (1 to 512; default 8)")
+    p.add_argument("--tone", choices=TONES, default=None, help="the tone curve: log (default: a dim room beside a bright one) "
+                   "or linear (1 - exp(-x)); T switches")
     p.add_argument("--fresh", action="store_true", help="start from the scene's defaults, not from the view state saved when "
                    "the view last quit on this scene, and do not save it on quit (without --fresh it is saved on quit)")
     add_window_arguments(p, "view", script="keys, moves and waits", state="frame counter, mode, light, objects, camera, last key",

@@ -24,6 +24,7 @@ from flowlight.apps.view import objects as view_objects
 from flowlight.apps.view import overlays
 from flowlight.apps.shortcuts import Shortcut, actions, press
 from flowlight.io.images import auto_exposure
+from flowlight.io.tone import DEFAULT_TONE, TONES
 from flowlight.light import fixedfunction
 from flowlight.light.direct import PointLight
 from flowlight.light.dynamic import DynamicSimulation
@@ -64,6 +65,7 @@ SHORTCUTS = (
     Shortcut("N", "one frame", ("n",), repeat=True, do="step_key"),
     Shortcut("R", "reset light to dark", ("r",), do="reset_key"),
     Shortcut("+ (=), -, A", "exposure, auto", ("+", "=", "-", "a"), do="exposure_key"),
+    Shortcut("T", "tone: log / linear", ("t",), do="tone_key"),
     # the overlays (flowlight.apps.view.overlays)
     Shortcut("V", "walls: per pixel / vertex colours", ("v",), do="overlay_key"),
     Shortcut("L", "slice view", ("l",), do="overlay_key"),
@@ -113,6 +115,8 @@ class Settings:
     auto_exposure: bool = True
     exposure: float = 0.0
     """Stops; set by the auto exposure while that is on."""
+    tone: str = DEFAULT_TONE
+    """The tone curve (:mod:`flowlight.io.tone`): log, or linear (T switches)."""
     orbit: bool = False
     """The light circles the grid's vertical axis, one turn in ORBIT_FRAMES frames."""
     step: float = 1.0
@@ -140,7 +144,7 @@ class Settings:
         field = cls.__dataclass_fields__.get(name)
         if field is None:
             raise FlowlightError(f"{name!r} is no setting (settings: {', '.join(cls.__dataclass_fields__)})")
-        choices = {"mode": MODES, "walls": WALLS, "kernel": KERNELS[3]}.get(name)
+        choices = {"mode": MODES, "walls": WALLS, "kernel": KERNELS[3], "tone": TONES}.get(name)
         kind = type(field.default)
         if choices is not None:
             if isinstance(value, bool) or value not in choices or type(value) is not kind:
@@ -272,7 +276,7 @@ class ViewSession:
             if self.settings.auto_exposure:
                 walls, fudge = self._exposure_walls, self.settings.fudge
                 colours = static_vertex_colours(self._volume, walls, fudge) if display is None else self._volume.vertex_colours(walls, fudge)
-                self.settings.exposure = auto_exposure(colours)
+                self.settings.exposure = auto_exposure(colours, tone=self.settings.tone)
         return self._volume
 
     def refresh(self) -> None:
@@ -494,6 +498,11 @@ class ViewSession:
         else:
             s.auto_exposure, s.exposure = False, s.exposure + (-0.5 if key == "-" else 0.5)
 
+    def tone_key(self, key: str) -> None:
+        """T: the tone curve, log or linear (flowlight.io.tone); the auto exposure measured again for it."""
+        s = self.settings
+        s.tone, self.status, self._volume = TONES[1 - TONES.index(s.tone)], f"tone: {TONES[1 - TONES.index(s.tone)]}", None
+
     def overlay_key(self, key: str) -> None:
         """V, L, ; and ', 8, E: the overlays' keys (:func:`overlays.press`)."""
         overlays.press(self, key)
@@ -512,6 +521,7 @@ class ViewSession:
             "orbit": s.orbit,
             "auto_exposure": s.auto_exposure,
             "exposure": s.exposure,
+            "tone": s.tone,
             "iterations": self.sim.iterations,
             "light_frames": self.frames,
             "light": list(self.light.position),
