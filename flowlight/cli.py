@@ -62,7 +62,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--out", type=Path, help="write the light: FILE.exr or FILE.npy")
     run.add_argument("--png", type=Path, help="write a tone-mapped preview: FILE.png")
     run.add_argument("--exposure", type=exposure, default="auto", help="preview exposure in stops, or auto (default)")
-    run.add_argument("--tone", choices=TONES, default=DEFAULT_TONE, help="the preview's tone curve: log (default: a dim room beside a bright one) or linear (1 - exp(-x)); docs/usage.md")
+    run.add_argument("--tone", choices=TONES, default=DEFAULT_TONE, help="the preview's tone curve: log (default: a dim room beside a bright one) or linear (1 - exp(-x))")
 
     sub.add_parser("scenes", help="list the built-in scenes")
 

@@ -568,3 +568,29 @@ def test_gl_display_reads_nothing_back_per_frame(display, tmp_path):
     lit = pixel_of(direct, rect, BLANK, 30, 31)
     assert lit.max() > 0.2 and pixel_of(direct, rect, BLANK, 60, 31).max() > 0, "the light did not reach the picture"
     assert pixel_of(direct, rect, BLANK, 10, 10).max() == 0.0, "light inside the closed box of solid walls"
+
+
+# --------------------------------------------------------------------------- tone (issue 25, item 1)
+def test_first_frames_show_the_far_room(display, tmp_path):
+    """The room as the demo opens it (its default settings and tone curve, 16 iterations
+    a frame): once the light has had the frames to reach the far room (64 and 128 frames,
+    a second or two), the far room reads at least 20/255 at its median and at most 2% of
+    the near room is saturated (tests/test_tone.py's target); T switches to the linear
+    curve, under which the far room is black (today's picture)."""
+    from test_tone import FAR_MEDIAN, NEAR_SATURATED, cells_of, room_reading
+    from flowlight.io.builtins import builtin_scene
+
+    shots = {name: tmp_path / f"{name}.png" for name in ("frame64", "linear")}
+    script = [{"wait": 63}, {"screenshot": str(shots["frame64"])}, {"key": "t"}, {"wait": 2}, {"screenshot": str(shots["linear"])}]
+    report = run_paint(display, tmp_path, "room", script=script)
+    assert report["tone"] == "linear" and report["iterations"] >= 64 * 16, report
+    scene = builtin_scene("room")
+    for name, path in shots.items():
+        x, y, w, h = report["screenshots"][str(path)][0]
+        canvas = np.round(read_image(path)[y : y + h, x : x + w, :3] * 255).astype(np.uint8)
+        far, near = room_reading(cells_of(canvas, scene.shape), scene)
+        if name == "linear":
+            assert far < 5, f"T did not switch to the linear curve: the far room reads {far}"
+        else:
+            assert far >= FAR_MEDIAN and near <= NEAR_SATURATED, (name, far, near)
+        print(f"paint room, {name}: far room median {far:g}/255, near room saturated {near:.2%}")

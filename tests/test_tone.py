@@ -108,13 +108,13 @@ def gl_context():
 
 
 @pytest.mark.parametrize("curve", tone.TONES)
-@pytest.mark.parametrize("exposure", [-6.5, 0.0, 3.25])
-def test_the_glsl_curve_is_numpys(gl_context, curve, exposure):
+@pytest.mark.parametrize("exposure, stops", [(-6.5, 16.0), (0.0, 6.0), (3.25, 9.5)])
+def test_the_glsl_curve_is_numpys(gl_context, curve, exposure, stops):
     """``render/tonemap.glsl`` (the view's and render's) against :func:`tone.tone_map`:
     within float32 rounding, and the same 8-bit level give or take one."""
     body = "uniform sampler2D u_light;\nout vec4 colour;\nvoid main() { colour = vec4(tone_map(texelFetch(u_light, ivec2(gl_FragCoord.xy), 0).rgb), 1.0); }\n"
-    shown = _glsl_outputs(gl_context, body, LIGHT, {"u_exposure": exposure, "u_tone": tone.TONE_CODES[curve]})
-    expected = tone.tone_map(LIGHT, exposure, curve)
+    shown = _glsl_outputs(gl_context, body, LIGHT, {"u_exposure": exposure, "u_tone": tone.TONE_CODES[curve], "u_tone_stops": stops})
+    expected = tone.tone_map(LIGHT, exposure, curve, stops)
     assert np.abs(shown - expected).max() <= 2e-5, (curve, exposure, np.abs(shown - expected).max())
     assert np.abs(np.round(shown * 255) - np.round(expected * 255)).max() <= 1
 
@@ -132,17 +132,17 @@ def test_the_paint_shader_shows_numpys_curve(gl_context):
     fbo = gl_context.framebuffer([target])
     vao = gl_context.vertex_array(shader, [])
     try:
-        for curve in tone.TONES:
+        for curve, stops in (("log", 16.0), ("log", 7.0), ("linear", 16.0)):
             light.use(0)
             painting.use(1)
             shader["light"], shader["painting"] = 0, 1
-            shader["exposure_scale"], shader["tone"] = 2.0**-3.0, tone.TONE_CODES[curve]
+            shader["exposure_scale"], shader["tone"], shader["tone_stops"] = 2.0**-3.0, tone.TONE_CODES[curve], stops
             shader["wall_colour"], shader["grid_lines"] = (0.16, 0.18, 0.24), False
             fbo.use()
             gl_context.viewport = (0, 0, n, 1)
             vao.render(mode=gl_context.TRIANGLE_STRIP, vertices=4)
             shown = np.frombuffer(fbo.read(components=4, dtype="f4"), np.float32).reshape(n, 4)[:, :3]
-            expected = tone.tone_map(LIGHT, -3.0, curve)
+            expected = tone.tone_map(LIGHT, -3.0, curve, stops)
             assert np.abs(shown - expected).max() <= 2e-5, (curve, np.abs(shown - expected).max())
     finally:
         for obj in (vao, fbo, target, painting, light):
@@ -150,23 +150,23 @@ def test_the_paint_shader_shows_numpys_curve(gl_context):
 
 
 # --------------------------------------------------------------------------- the colour bar
-@pytest.mark.parametrize("curve", tone.TONES)
-def test_the_colour_bar_ticks_sit_where_the_curve_puts_them(curve):
+@pytest.mark.parametrize("curve, stops", [("log", 16.0), ("log", 6.0), ("linear", 16.0)])
+def test_the_colour_bar_ticks_sit_where_the_curve_puts_them(curve, stops):
     """Each tick's light, through the curve, is the bar's grey level under it."""
     from flowlight.io.annotate import bar_ticks
 
     exposure, width = -6.9, 500
-    ticks = bar_ticks(exposure, curve, width)
+    ticks = bar_ticks(exposure, curve, width, stops)
     assert len(ticks) >= 4 and ticks[0] == (0.0, 0)
     if curve == "log":
-        assert [v for v, _ in ticks[1:]] == [10.0**k for k in range(-2, 3)]  # a power of ten each, 0.01 to 100
-        values = tone.log_light_at(np.linspace(0.0, 1.0, width), exposure)
-        ramp = tone.tone_map(values[:, None].repeat(3, axis=1), exposure, curve)[:, 0]
+        expected = [10.0**k for k in range(-2, 3)] if stops == 16 else [10, 20, 50, 100, 200]  # 0.01 to 100; 10 to 200
+        np.testing.assert_allclose([v for v, _ in ticks[1:]], expected)
+        values = tone.log_light_at(np.linspace(0.0, 1.0, width), exposure, stops)
     else:
         values = np.linspace(0.0, tone.WHITE / 2.0**exposure, width)
-        ramp = tone.tone_map(values[:, None].repeat(3, axis=1), exposure, curve)[:, 0]
+    ramp = tone.tone_map(values[:, None].repeat(3, axis=1), exposure, curve, stops)[:, 0]
     for value, offset in ticks:
-        level = tone.tone_map(np.full((1, 3), value), exposure, curve)[0, 0]
+        level = tone.tone_map(np.full((1, 3), value), exposure, curve, stops)[0, 0]
         assert abs(ramp[offset] - level) <= 1.5 / 255 + abs(np.diff(ramp)).max(), (value, offset, ramp[offset], level)
 
 

@@ -95,21 +95,24 @@ def nice_ticks(top: float, most: int = 5) -> list[float]:
     return [i * step for i in range(int(top / step + 1e-9) + 1)]
 
 
-def bar_ticks(exposure: float, tone: str, width: int) -> list[tuple[float, int]]:
+def bar_ticks(exposure: float, tone: str, width: int, stops: float = LOG_STOPS) -> list[tuple[float, int]]:
     """(light L, pixel offset along a bar ``width`` pixels wide) of each tick of the
-    colour bar of ``tone`` at ``exposure``: the display value the curve gives L is the
-    offset's fraction of the bar (linear: L itself is, the bar being linear in L)."""
+    colour bar of ``tone`` at ``exposure`` (the log curve over ``stops``): the display
+    value the curve gives L is the offset's fraction of the bar (linear: L itself is,
+    the bar being linear in L)."""
     top = WHITE / 2.0**exposure
     if check_tone(tone) == "linear":
         return [(value, round(value / top * (width - 1))) for value in nice_ticks(top)]
     ticks = [(0.0, 0)]
-    floor = log_light_at(1.0 / LOG_STOPS, exposure)  # one stop above black: labels left of it would crowd "0"
-    decade = math.ceil(math.log10(floor)) if floor > 0 else 0
-    while 10.0**decade <= top * (1 + 1e-9):
-        value = 10.0**decade
-        fraction = math.log2(1.0 + value * 2.0**exposure * 2.0**LOG_STOPS / WHITE) / LOG_STOPS
-        ticks.append((value, round(min(1.0, fraction) * (width - 1))))
-        decade += 1
+    floor = log_light_at(max(1.0 / stops, 0.06), exposure, stops)  # labels nearer black would crowd "0"
+    first, last = math.ceil(math.log10(floor)), math.floor(math.log10(top * (1 + 1e-9)))
+    steps = (1, 2, 5) if last - first < 2 else (1,)  # a short range: 1, 2 and 5 times each power of ten
+    for decade in range(first - 1, last + 1):
+        for step in steps:
+            value = step * 10.0**decade
+            if floor <= value <= top * (1 + 1e-9):
+                fraction = math.log2(1.0 + value * 2.0**exposure * 2.0**stops / WHITE) / stops
+                ticks.append((value, round(min(1.0, fraction) * (width - 1))))
     return ticks
 
 
@@ -126,10 +129,11 @@ def _legend_width(legend) -> int:
     return sum(14 + 4 + text_width(label) + 12 for label, _ in legend)
 
 
-def annotate(picture: np.ndarray, title: str, exposure: float | None = None, *, tone_map=None, tone: str = "linear", units: str = LIGHT_UNITS, legend=(), tiles: Tiles | None = None) -> np.ndarray:
+def annotate(picture: np.ndarray, title: str, exposure: float | None = None, *, tone_map=None, tone: str = "linear", stops: float = LOG_STOPS, units: str = LIGHT_UNITS, legend=(), tiles: Tiles | None = None) -> np.ndarray:
     """``picture`` (h, w, 3) uint8 on a canvas with ``title`` above it and, below it, the
     colour bar of ``exposure`` (stops; None: no bar, for a picture that is not tone-mapped
-    light) under the curve ``tone`` (:mod:`flowlight.io.tone`; ``tone_map``, where given,
+    light) under the curve ``tone`` (:mod:`flowlight.io.tone`; the log curve over
+    ``stops``; ``tone_map``, where given,
     a ``tone_map(light, exposure)`` of the linear curve, is kept for older callers) with
     its ticks (:func:`bar_ticks`) labelled with ``units``, and a ``legend`` of (label, colour) pairs (colour an
     RGB triple in display space, or ``"hatch"`` for the empty-tile hatch). With ``tiles``
@@ -168,12 +172,12 @@ def annotate(picture: np.ndarray, title: str, exposure: float | None = None, *, 
         if tone == "linear":
             values = np.linspace(0.0, WHITE / 2.0**exposure, right - left)
         else:
-            values = log_light_at(np.linspace(0.0, 1.0, right - left), exposure)
+            values = log_light_at(np.linspace(0.0, 1.0, right - left), exposure, stops)
         grey = np.repeat(values[:, None], 3, axis=1)
-        ramp = tone_map(grey, exposure) if tone_map is not None and tone == "linear" else _tone_map(grey, exposure, tone)
+        ramp = tone_map(grey, exposure) if tone_map is not None and tone == "linear" else _tone_map(grey, exposure, tone, stops)
         canvas = np.asarray(buf.get_pixels(oiio.FLOAT)).reshape(height, width, 3)
         canvas[y : y + BAR_HEIGHT, left:right] = ramp[None]
-        ticks = bar_ticks(exposure, tone, right - left)
+        ticks = bar_ticks(exposure, tone, right - left, stops)
         for _, offset in ticks:
             canvas[y + BAR_HEIGHT : y + BAR_HEIGHT + 3, left + offset] = TEXT_COLOUR
         buf.set_pixels(oiio.ROI(0, width, 0, height, 0, 1, 0, 3), canvas)
@@ -183,7 +187,7 @@ def annotate(picture: np.ndarray, title: str, exposure: float | None = None, *, 
             align = "left" if x - left < 12 else "right" if right - x < 12 else "center"
             _draw_text(buf, x, y + BAR_HEIGHT + 4 + LABEL_SIZE, label, align=align)
         y += BAR_HEIGHT + 4 + LABEL_SIZE + 4
-        for line in (f"{units}; exposure {exposure:+.2f} stops, {tone} tone curve", describe(tone)):
+        for line in (f"{units}; exposure {exposure:+.2f} stops, {tone} tone curve", describe(tone, stops)):
             text, size = _fit(line, width - 2 * PAD, LABEL_SIZE, FONT)
             _draw_text(buf, PAD, y + LABEL_SIZE, text, size)
             y += LABEL_SIZE + 6

@@ -25,7 +25,7 @@ from flowlight.model.atlas import to_atlas
 from flowlight.model.errors import FlowlightError
 from flowlight.io.files import atomic_path, failure
 from flowlight.model.limits import available_memory
-from flowlight.io.tone import DEFAULT_TONE, MAX_EXPOSURE, auto_exposure, check_tone, srgb_decode, srgb_encode, tone_map  # noqa: F401 (re-exported)
+from flowlight.io.tone import DEFAULT_TONE, MAX_EXPOSURE, auto_exposure, auto_stops, check_tone, srgb_decode, srgb_encode, tone_map  # noqa: F401 (re-exported)
 
 WALL_COLOUR = np.array([0.16, 0.18, 0.24], np.float32)  # display space
 MAX_IMAGE_CHANNELS = 16
@@ -441,7 +441,8 @@ def preview(light: np.ndarray, transmittance: np.ndarray | None = None, emission
 def preview_picture(light: np.ndarray, transmittance: np.ndarray | None = None, emission=None, exposure="auto", scale=None, *, title: str | None = None, source: str | None = None, annotate: bool = True, tone: str = DEFAULT_TONE):
     """``(image, attributes)``: an 8-bit RGB display image of a 2D field or a 3D volume
     (laid out as the atlas), tone-mapped by the curve ``tone`` (:mod:`flowlight.io.tone`:
-    ``log`` by default, ``linear``; ``exposure="auto"``: from the nonzero light), enlarged by whole pixels to about 512 wide (the grid's
+    ``log`` by default, its range from the light, ``linear``; ``exposure="auto"``: from
+    the nonzero light), enlarged by whole pixels to about 512 wide (the grid's
     aspect kept). Cells without emission are blended towards :data:`WALL_COLOUR` by
     their occlusion (solid walls in the wall colour, a grey partial wall of
     transmittance T mixed T of its light, as the paint demo shows them); atlas tiles
@@ -472,7 +473,8 @@ def preview_picture(light: np.ndarray, transmittance: np.ndarray | None = None, 
     check_tone(tone)
     if isinstance(exposure, str) and exposure == "auto":
         exposure = auto_exposure(light, tone=tone)
-    display = tone_map(light, exposure, tone)
+    stops = auto_stops(light)
+    display = tone_map(light, exposure, tone, stops)
     if transmittance is not None:
         openness = np.clip(np.asarray(transmittance, np.float32), 0.0, 1.0)
         dark = np.ones(openness.shape, bool) if emission is None else ~np.asarray(emission).any(axis=-1)
@@ -507,5 +509,5 @@ def preview_picture(light: np.ndarray, transmittance: np.ndarray | None = None, 
     if title is None:
         grid = "x".join(str(n) for n in (light.shape[1::-1] if volume_shape is None else volume_shape[::-1]))
         title = (f"{source}: " if source else "") + f"light, {grid} cells" + (", one tile per z slice" if volume_shape is not None else "")
-    canvas = labels.annotate(picture, title, float(exposure), tone_map=tone_map, tone=tone, legend=legend, tiles=tiles)
+    canvas = labels.annotate(picture, title, float(exposure), tone_map=tone_map, tone=tone, stops=stops, legend=legend, tiles=tiles)
     return canvas, picture_attributes(labels.picture_box(picture.shape[1], picture.shape[0]))

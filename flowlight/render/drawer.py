@@ -32,7 +32,7 @@ import numpy as np
 
 from flowlight.light import fixedfunction
 from flowlight.light.lpv_sampling import lpv_vertex_colours
-from flowlight.io.tone import TONE_CODES, check_tone
+from flowlight.io.tone import TONE_CODES, Tone
 from flowlight.model.errors import FlowlightError
 from flowlight.render.probes import VolumeProbes, bind_volume, set_uniform
 from flowlight.render.surfaces import Surfaces, object_surfaces, static_vertex_colours
@@ -48,6 +48,12 @@ FIXED_FUNCTION = {
 
 # the vertex attributes a mesh keeps, by the Surfaces field each comes from
 _ATTRIBUTES = {"in_position": "positions", "in_normal": "normals", "in_albedo": "albedo", "in_emission": "emission"}
+
+
+def set_tone(program, tone: Tone) -> None:
+    """The tone curve's uniforms (``render/tonemap.glsl``) of a program that has them."""
+    set_uniform(program, "u_tone", tone.code)
+    set_uniform(program, "u_tone_stops", float(tone.stops))
 
 
 @dataclass(frozen=True)
@@ -226,7 +232,7 @@ class MeshDrawer:
 
     # ------------------------------------------------------------------ the draw
     def draw(self, viewport, camera, mode: str, fudge: float, exposure: float, light=None, light_sets=None, walls: str | None = None,
-             object_colours=None, alpha: float = 1.0, tone: str = "linear") -> None:
+             object_colours=None, alpha: float = 1.0, tone: Tone | str = "linear") -> None:
         """Draw walls and objects into ``viewport`` (x, y, w, h; GL pixels, y from the
         bottom) of the bound framebuffer, cleared there to the background with
         ``alpha``, with the volume last set (``light``, where given and not that one's
@@ -236,9 +242,9 @@ class MeshDrawer:
         None: as ``mode``). ``object_colours`` ({object index: (n, 3) linear, one per
         vertex}) replace those objects' lighting (an overlay). The object id written is
         0 for the walls, 1 + the index for an object. The context is made current once,
-        here. ``tone`` is the tone curve (:mod:`flowlight.io.tone`; the ``u_tone`` of
-        ``render/tonemap.glsl``): ``linear`` as ``flowlight render`` draws, ``log`` for the
-        view; an overlay's colours are always shown through the linear curve, the one
+        here. ``tone`` is the tone curve (a :class:`flowlight.io.tone.Tone` or a curve's
+        name; the ``u_tone`` and ``u_tone_stops`` of ``render/tonemap.glsl``): ``linear``
+        as ``flowlight render`` draws, the log curve for the view; an overlay's colours are always shown through the linear curve, the one
         :func:`flowlight.apps.view.overlays.linear_for_display` inverts."""
         if light is not None and (self._volume is None or light is not self._volume.source):
             self.set_volume(light)
@@ -246,7 +252,7 @@ class MeshDrawer:
             raise FlowlightError("draw: no volume set (MeshDrawer.set_volume)")
         with self.renderer.current():
             self._draw(viewport, camera, mode, fudge, exposure, light_sets, walls or ("pixel" if mode == "pixel" else "vertex"),
-                       object_colours or {}, alpha, TONE_CODES[check_tone(tone)])
+                       object_colours or {}, alpha, tone if isinstance(tone, Tone) else Tone(tone))
 
     def _draw(self, viewport, camera, mode, fudge, exposure, light_sets, walls, object_colours, alpha, tone) -> None:
         mgl, ctx, volume = self.moderngl, self.ctx, self._volume
@@ -266,19 +272,19 @@ class MeshDrawer:
                 p = volume.pixel_program("render/pixel.vert")
                 volume.bind(p, fudge)
                 set_uniform(p, "u_exposure", float(exposure))
-                set_uniform(p, "u_tone", tone)
+                set_tone(p, tone)
                 p["u_view_projection"].write(matrix)
             s = self.static
             s["u_view_projection"].write(matrix)
             set_uniform(s, "u_exposure", float(exposure))
-            set_uniform(s, "u_tone", tone)
+            set_tone(s, tone)
             set_uniform(p if walls == "pixel" else s, "u_object_id", 0.0)
             self._walls.render(p if walls == "pixel" else s, mgl.TRIANGLES)
             d = self.dynamic
             if mode != "pixel":
                 d["u_view_projection"].write(matrix)
                 set_uniform(d, "u_exposure", float(exposure))
-                set_uniform(d, "u_tone", tone)
+                set_tone(d, tone)
             lights = list(light_sets or [])
             for i, key in enumerate(self._drawn):
                 mesh, object_id = self._meshes[key], float(i + 1)
@@ -287,7 +293,7 @@ class MeshDrawer:
                     set_uniform(s, "u_object_id", object_id)
                     set_uniform(s, "u_tone", TONE_CODES["linear"])  # the overlay's colours: linear_for_display's curve
                     mesh.render(s, mgl.TRIANGLES)
-                    set_uniform(s, "u_tone", tone)
+                    set_tone(s, tone)
                 elif mode == "pixel":
                     set_uniform(p, "u_object_id", object_id)
                     mesh.render(p, mgl.TRIANGLES)

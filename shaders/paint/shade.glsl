@@ -7,6 +7,7 @@
 uniform sampler2D painting;   // RGB8, the painted legend image (as stored)
 uniform float exposure_scale; // 2^exposure
 uniform int tone;             // TONE_LOG or TONE_LINEAR (flowlight.io.tone.TONE_CODES)
+uniform float tone_stops;     // the log curve's range, stops
 uniform vec3 wall_colour;     // display space
 uniform bool grid_lines;
 
@@ -17,7 +18,7 @@ ivec2 cell_under(vec2 uv, ivec2 size) {
 
 vec4 shade(vec2 uv, ivec2 size, ivec2 cell, vec3 L) {
     vec3 p = texelFetch(painting, cell, 0).rgb;
-    vec3 shown = tone_curve(L * exposure_scale, tone);
+    vec3 shown = tone_curve(L * exposure_scale, tone, tone_stops);
     bool grey = max(p.r, max(p.g, p.b)) - min(p.r, min(p.g, p.b)) <= 2.0 / 255.0 + 1e-4;
     if (grey) {
         shown = mix(wall_colour, shown, p.r);

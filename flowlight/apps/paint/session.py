@@ -25,7 +25,7 @@ from flowlight.apps.paint.model import STARTERS, Painting, lamp_colour, starting
 from flowlight.apps.shortcuts import Shortcut, actions, press
 from flowlight.backends.base import relative_residual
 from flowlight.io.images import auto_exposure
-from flowlight.io.tone import DEFAULT_TONE, TONES
+from flowlight.io.tone import DEFAULT_TONE, LOG_STOPS, TONES, auto_stops
 from flowlight.model.config import DEFAULT_KERNEL, KERNELS
 from flowlight.model.errors import FlowlightError, NotConvergentError
 from flowlight.model.steady import steady_state
@@ -105,6 +105,8 @@ class PaintSession:
         self._scene_version = -1
         self._frames = 0
         self._exposure = (-1, 0.0, DEFAULT_TONE)
+        self.tone_stops = LOG_STOPS
+        """The log curve's range, stops: chosen with the auto exposure (kept while it is off)."""
         self._last_light = np.zeros(painting.shape + (3,), np.float32)
         self._sampled: np.ndarray | None = None  # the light read with the last residual
         self.failed_writes: list[str] = []
@@ -226,6 +228,7 @@ class PaintSession:
         if frame < 0 or self._frames - frame >= RESIDUAL_EVERY or self._frames < frame or tone != self.settings.tone:
             value = auto_exposure(light, tone=self.settings.tone)  # each curve's own (flowlight.io.tone.AUTO)
             self._exposure = (self._frames, value, self.settings.tone)
+            self.tone_stops = auto_stops(light)
         return value
 
     # ------------------------------------------------------------------ painting

@@ -168,6 +168,7 @@ class PaintWindow(WindowReports, DemoWindow):
             program["painting"] = unit
             program["exposure_scale"] = float(2.0 ** exposure)
             program["tone"] = TONE_CODES[session.settings.tone]
+            program["tone_stops"] = float(session.tone_stops)
             program["wall_colour"] = tuple(float(v) for v in WALL_COLOUR)
             program["grid_lines"] = bool(rw / painting.shape[1] >= 8)
             ctx.viewport = (int(x), int(h - y - rh), int(rw), int(rh))

@@ -37,7 +37,7 @@ def offscreen_view(session, size=(640, 400)) -> np.ndarray:
                 shown = overlays.measure(session, volume, drawer)
                 s = session.settings
                 fbo.use()
-                drawer.draw((0, 0, *size), session.camera, s.mode, s.fudge, s.exposure, volume, walls=s.walls, tone=s.tone, **shown)
+                drawer.draw((0, 0, *size), session.camera, s.mode, s.fudge, s.exposure, volume, walls=s.walls, tone=session.tone, **shown)
                 data = fbo.read(components=3, alignment=1)
             finally:
                 fbo.release()

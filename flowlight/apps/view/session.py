@@ -24,7 +24,7 @@ from flowlight.apps.view import objects as view_objects
 from flowlight.apps.view import overlays
 from flowlight.apps.shortcuts import Shortcut, actions, press
 from flowlight.io.images import auto_exposure
-from flowlight.io.tone import DEFAULT_TONE, TONES
+from flowlight.io.tone import DEFAULT_TONE, TONES, Tone, auto_stops
 from flowlight.light import fixedfunction
 from flowlight.light.direct import PointLight
 from flowlight.light.dynamic import DynamicSimulation
@@ -226,6 +226,7 @@ class ViewSession:
             raise FlowlightError(f"scene: {scene.name or 'this scene'} is {scene.dims}D; flowlight view draws 3D scenes (2D: flowlight paint)")
         self.scene = scene
         self.settings = settings or Settings()
+        self.tone = Tone(self.settings.tone)  # the curve drawn: the setting's, its range chosen with the auto exposure
         self._backend, self._options = backend, options  # kept: a new kernel's simulation is made with them (set_kernel)
         self.sim = Simulation(scene, backend=backend, options=options, kernel=self.settings.kernel)
         self.home_light = default_light(scene)
@@ -277,6 +278,7 @@ class ViewSession:
                 walls, fudge = self._exposure_walls, self.settings.fudge
                 colours = static_vertex_colours(self._volume, walls, fudge) if display is None else self._volume.vertex_colours(walls, fudge)
                 self.settings.exposure = auto_exposure(colours, tone=self.settings.tone)
+                self.tone = Tone(self.settings.tone, auto_stops(colours))
         return self._volume
 
     def refresh(self) -> None:
@@ -502,6 +504,7 @@ class ViewSession:
         """T: the tone curve, log or linear (flowlight.io.tone); the auto exposure measured again for it."""
         s = self.settings
         s.tone, self.status, self._volume = TONES[1 - TONES.index(s.tone)], f"tone: {TONES[1 - TONES.index(s.tone)]}", None
+        self.tone = Tone(s.tone, self.tone.stops)
 
     def overlay_key(self, key: str) -> None:
         """V, L, ; and ', 8, E: the overlays' keys (:func:`overlays.press`)."""

@@ -87,7 +87,7 @@ class ViewWindow(DemoWindow):
         x, y, rw, rh = self.view_rect
         s = session.settings
         shown = self.overlays.measure(session, volume, self.drawer)
-        self.drawer.draw((x, h - y - rh, rw, rh), session.camera, s.mode, s.fudge, s.exposure, volume, walls=s.walls, tone=s.tone, **shown)
+        self.drawer.draw((x, h - y - rh, rw, rh), session.camera, s.mode, s.fudge, s.exposure, volume, walls=s.walls, tone=session.tone, **shown)
         chosen = session.selected
         if s.mode == "fixed-function" and chosen is not None and chosen not in (shown["object_colours"] or {}):
             # what the selected object's program was given (probe)
