@@ -4,7 +4,6 @@ gives (issue 25, item 2): the one way the committed images are made.
     .venv/bin/python scripts/pictures.py                  # every picture, into docs/images/
     .venv/bin/python scripts/pictures.py room.png view.png  # some of them
     .venv/bin/python scripts/pictures.py --list           # each picture and its command(s)
-    make pictures                                          # the same as the first
 
 A picture is an image a Markdown file of README.md and docs/*.md shows
 (``![...](path)``) from ``docs/images/``; its command is the command line in those

@@ -206,3 +206,37 @@ def test_lesson_figures_show_the_far_room(tmp_path, monkeypatch):
     picture = np.round(read_picture(tmp_path / "02_room_after_2000.png") * 255).astype(np.uint8)
     far, near = room_reading(cells_of(picture, scene.shape), scene)
     assert far >= FAR_MEDIAN and near <= NEAR_SATURATED, (far, near)
+
+
+def test_the_windows_switch_the_curve_by_key_and_option():
+    """T (a row of each window's shortcut table) and ``--tone`` pick the curve in paint
+    and the view; the paint session's auto exposure and range follow the curve."""
+    import argparse
+
+    from flowlight.apps.paint import Painting, PaintSession, add_arguments as paint_arguments
+    from flowlight.apps.paint.session import SHORTCUTS as PAINT_KEYS
+    from flowlight.apps.view.cli import add_arguments as view_arguments, starting_settings
+    from flowlight.apps.view.session import SHORTCUTS as VIEW_KEYS, Settings
+    from flowlight.model.errors import FlowlightError
+
+    for keys in (PAINT_KEYS, VIEW_KEYS):
+        row = next(s for s in keys if "t" in s.names)
+        assert row.do == "tone_key" and "log" in row.action and "linear" in row.action, row
+    session = PaintSession(Painting.from_scene(builtin_scene("room")))
+    assert session.settings.tone == "log"
+    light = np.zeros(session.painting.shape + (3,), np.float32)
+    light[:, :48], light[:, 48:] = 100.0, 0.01
+    log_exposure = session.exposure(light)
+    assert log_exposure == pytest.approx(tone.auto_exposure(light, tone="log")) and session.tone_stops == tone.auto_stops(light)
+    session.press("t")
+    assert session.settings.tone == "linear" and session.status.startswith("tone: linear")
+    assert session.exposure(light) == pytest.approx(tone.auto_exposure(light)) != log_exposure
+    for add, settings in ((paint_arguments, None), (view_arguments, starting_settings)):
+        parser = argparse.ArgumentParser()
+        add(parser)
+        args = parser.parse_args(["--tone", "linear"])
+        assert args.tone == "linear"
+        if settings is not None:
+            assert settings(args).tone == "linear" and settings(parser.parse_args([])).tone == "log"
+    with pytest.raises(FlowlightError, match="tone 'filmic' is not one of log, linear"):
+        Settings(tone="filmic")
