@@ -27,6 +27,11 @@ from flowlight.solve.simulation import RunResult, Simulation  # noqa: E402
 from flowlight.model.steady import check_convergent, steady_state  # noqa: E402
 from flowlight.io.scenefiles import load_scene, save_scene, save_light, load_light  # noqa: E402
 from flowlight.io.builtins import builtin_scene  # noqa: E402
+from flowlight.model.volume import LightVolume  # noqa: E402
+from flowlight.model.display import register_drawer  # noqa: E402
+from flowlight.io.notebook import draw_picture  # noqa: E402
+
+register_drawer(draw_picture)  # how Scene, Simulation and LightVolume draw in a notebook (model/display.py)
 
 __all__ += [
     "Simulation",
@@ -38,6 +43,7 @@ __all__ += [
     "save_light",
     "load_light",
     "builtin_scene",
+    "LightVolume",
 ]
 
 from flowlight.light.sampling import sample  # noqa: E402

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from flowlight.model.arrays import as_array, cell_text, checked_array, first_bad
+from flowlight.model.display import Picture, ShowsItself, grid_text
 from flowlight.model.errors import FlowlightError
 
 # Keep a scene small enough that its fields can be addressed with int32 on devices.
@@ -48,8 +49,8 @@ def _check_range(name: str, arr: np.ndarray, dims: int, low: float, high: float 
         raise FlowlightError(f"{name}: {float(arr[index]):g} at {cell_text(index, dims)} is not {allowed}")
 
 
-@dataclass(frozen=True, eq=False)
-class Scene:
+@dataclass(frozen=True, eq=False, repr=False)
+class Scene(ShowsItself):
     """A validated scene. Build it with ``Scene(transmittance=..., emission=...)``,
     ``Scene(transmittance=..., emitter_cells=..., emitter_colours=...)`` or
     :meth:`Scene.empty`."""
@@ -302,8 +303,19 @@ class Scene:
             and np.array_equal(self.dense_emission(), other.dense_emission())
         )
 
-    def __repr__(self):
-        emit = f"{len(self.emitter_cells)} sparse emitters" if self.is_sparse else "dense emission"
+    # ----------------------------------------------------------------- notebook display
+    def summary(self) -> str:
+        """One line (the text repr and a notebook's caption): the name, the grid, the
+        channels, the emitters and how much is wall."""
+        emit = f"{len(self.emitter_cells)} sparse emitters" if self.is_sparse else f"dense emission in {self.emitter_count} cells"
         axis = ", axis transmittance" if self.axis_transmittance is not None else ""
+        bounce = ", albedo" if self.albedo is not None else ""
         label = f"{self.name!r}, " if self.name else ""
-        return f"Scene({label}{'x'.join(map(str, self.shape))}, {self.channels} channel(s), {emit}{axis})"
+        solid = float(np.count_nonzero(self.transmittance == 0)) / self.cells
+        return (f"Scene({label}{grid_text(self.shape)}, {self.channels} channel{'s' if self.channels > 1 else ''}, "
+                f"{emit}, {solid:.0%} solid{axis}{bounce})")
+
+    def picture(self) -> Picture:
+        """The emission where it is, the walls in the wall colour (a 3D grid as the atlas)."""
+        emission = self.dense_emission()
+        return Picture(emission, self.transmittance, emission, f"{self.name or 'scene'}: emission and walls")

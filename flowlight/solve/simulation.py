@@ -27,9 +27,11 @@ from flowlight.backends.base import ResidentFrame, changed_fields, relative_resi
 from flowlight.backends.models import MODELS as _VARIANTS
 from flowlight.backends.models import Model, get_model
 from flowlight.model.arrays import checked_array
+from flowlight.model.display import ShowsItself, grid_text, rule_text
 from flowlight.model.errors import FlowlightError, LightOverflowError
 from flowlight.model.scene import Scene
 from flowlight.model.steady import check_convergent
+from flowlight.model.volume import LightVolume
 from flowlight.solve.convergence import ConvergenceMonitor, budget_warning
 from flowlight.solve.result import RunResult
 
@@ -73,8 +75,8 @@ def _count(name: str, value) -> int:
     return n
 
 
-class Simulation:
-    """Light flowing through one scene on one backend."""
+class Simulation(ShowsItself):
+    """Light flowing through one scene on one backend; a notebook shows its light now."""
 
     def __init__(
         self,
@@ -518,9 +520,26 @@ class Simulation:
         self._keep(0, dark)
         self._monitor.clear()
 
+    released = False  # True once release() has freed the backend, and its light with it
+
+    def summary(self) -> str:
+        """One line: the model, the engine, the grid, the rule and the iterations run."""
+        state = "released" if self.released else f"{self.iterations} iterations"
+        return f"Simulation({self.model} on {self.engine}, {grid_text(self.scene.shape)}, {rule_text(self.config)}, {state})"
+
+    def light_volume(self) -> LightVolume:
+        """The light now (:attr:`light`, a plain read) with the scene and how it was made."""
+        if self.released:
+            raise FlowlightError("light: this simulation was released (its backend's memory is freed)")
+        return LightVolume(self.light, self.scene, model=self.model, engine=self.engine, iterations=self.iterations)
+
+    def picture(self):  # for a notebook (flowlight.model.display): the light now, never a step
+        return self.light_volume().picture()
+
     def release(self) -> None:
         """Free the backend's memory."""
         self.backend.release()
+        self.released = True
 
     def __enter__(self):
         return self
