@@ -39,6 +39,9 @@ from flowlight.io.images import preview
 
 # %%
 scene = fl.builtin_scene("room") if not QUICK else fl.io.builtins.room(16, 32)
+scene  # a scene shows itself: its emitters, its walls and a line that says what it is
+
+# %%
 t = scene.transmittance
 e = scene.dense_emission()
 

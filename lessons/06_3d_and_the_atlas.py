@@ -25,16 +25,13 @@
 # In numpy terms (DESIGN.md): `atlas[(z // cols) * ny + y, (z % cols) * nx + x] = V[z, y, x]`.
 
 # %%
-import base64
-
-import altair as alt
 import numpy as np
 
 import flowlight as fl
-from flowlight.io.images import auto_exposure, preview, write_image
+from flowlight.io.images import auto_exposure, preview
 from flowlight.model.atlas import atlas_columns, from_atlas, to_atlas
 from flowlight.model.config import neighbourhood
-from flowlight.apps.teach import QUICK, chart, out_dir, panels
+from flowlight.apps.teach import QUICK, panels
 
 n = 12 if QUICK else 24
 scene = fl.io.builtins.cornell(n)
@@ -59,18 +56,12 @@ panels("06_slices", {f"z = {z}": preview(volume[z], scene.transmittance[z], e[z]
                      for z in np.linspace(1, n - 2, 4).astype(int)}, width=160)
 
 # %% [markdown]
-# And all of them as the atlas, each tile labelled with its slice:
+# And all of them as the atlas, each tile labelled with its slice. A simulation in a
+# notebook shows itself this way: its light now (a 3D one as the atlas) and one line
+# that says what it is. Drawing it reads the light; it runs no iteration.
 
 # %%
-picture = preview(volume, scene.transmittance, e, exposure=exposure, scale=4, annotate=False)
-write_image(out_dir() / "06_atlas_plain.png", picture)
-height, width = picture.shape[:2]
-image = alt.Chart(alt.Data(values=[{"url": "data:image/png;base64," + base64.b64encode((out_dir() / "06_atlas_plain.png").read_bytes()).decode()}])).mark_image(
-    width=width, height=height, align="left", baseline="top").encode(x=alt.value(0), y=alt.value(0), url="url:N")
-tiles = [{"z": z, "u": (z % cols + 0.5) * width / cols, "v": (z // cols + 0.5) * height / -(-n // cols)} for z in range(n)]
-labels = alt.Chart(alt.Data(values=tiles)).mark_text(fontSize=18, fontWeight="bold", color="yellow").encode(
-    x=alt.X("u:Q", scale=alt.Scale(domain=[0, width]), axis=None), y=alt.Y("v:Q", scale=alt.Scale(domain=[0, height], reverse=True), axis=None), text="z:Q")
-chart("06_atlas", alt.layer(image, labels).properties(width=width, height=height, title=f"{n} slices in {cols} columns").configure_view(strokeWidth=0))
+sim
 
 # %% [markdown]
 # ## Finding z neighbours by hand

@@ -26,7 +26,7 @@ import numpy as np
 import flowlight as fl
 from flowlight.light.sampling import sample
 from flowlight.render import render
-from flowlight.apps.teach import QUICK, chart, show, slider
+from flowlight.apps.teach import QUICK, chart, slider
 
 # %% [markdown]
 # ## A light beside a pillar
@@ -44,8 +44,9 @@ e = np.zeros((n, n, 1), np.float32)
 e[n // 2, n // 6] = 100.0
 scene = fl.Scene(transmittance=t, emission=e)
 light = fl.steady_state(scene, kernel=4)
-show("08_pillar", light, t, e)
+fl.LightVolume(light, scene, label="the steady state, kernel 4")  # an array with its scene shows itself
 
+# %%
 mid = (p0 + p1) / 2
 faces = {  # point just outside the face (x, y) and its normal
     "left (facing the light)": ((p0 - 0.01, mid), (-1.0, 0.0)),

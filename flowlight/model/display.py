@@ -67,6 +67,11 @@ def grid_text(shape) -> str:
     return f"{len(shape)}D, {'x'.join(str(n) for n in tuple(shape)[::-1])} cells ({axes})"
 
 
+def count_text(count: int, noun: str) -> str:
+    """``"1 channel"``, ``"3 channels"``."""
+    return f"{count} {noun}{'' if count == 1 else 's'}"
+
+
 def rule_text(config) -> str:
     """``"kernel 4, boundary dark, float32"``: a simulation's config (the flow's or the
     lpv's) in a few words."""

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from flowlight.model.arrays import as_array, cell_text, checked_array, first_bad
-from flowlight.model.display import Picture, ShowsItself, grid_text
+from flowlight.model.display import Picture, ShowsItself, count_text, grid_text
 from flowlight.model.errors import FlowlightError
 
 # Keep a scene small enough that its fields can be addressed with int32 on devices.
@@ -307,13 +307,12 @@ class Scene(ShowsItself):
     def summary(self) -> str:
         """One line (the text repr and a notebook's caption): the name, the grid, the
         channels, the emitters and how much is wall."""
-        emit = f"{len(self.emitter_cells)} sparse emitters" if self.is_sparse else f"dense emission in {self.emitter_count} cells"
+        emit = count_text(len(self.emitter_cells), "sparse emitter") if self.is_sparse else f"dense emission in {count_text(self.emitter_count, 'cell')}"
         axis = ", axis transmittance" if self.axis_transmittance is not None else ""
         bounce = ", albedo" if self.albedo is not None else ""
         label = f"{self.name!r}, " if self.name else ""
         solid = float(np.count_nonzero(self.transmittance == 0)) / self.cells
-        return (f"Scene({label}{grid_text(self.shape)}, {self.channels} channel{'s' if self.channels > 1 else ''}, "
-                f"{emit}, {solid:.0%} solid{axis}{bounce})")
+        return f"Scene({label}{grid_text(self.shape)}, {count_text(self.channels, 'channel')}, {emit}, {solid:.0%} solid{axis}{bounce})"
 
     def picture(self) -> Picture:
         """The emission where it is, the walls in the wall colour (a 3D grid as the atlas)."""

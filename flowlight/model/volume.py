@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flowlight.model.display import Picture, ShowsItself, grid_text
+from flowlight.model.display import Picture, ShowsItself, count_text, grid_text
 from flowlight.model.errors import FlowlightError
 from flowlight.model.scene import Scene
 
@@ -70,8 +70,7 @@ class LightVolume(ShowsItself):
             parts.append(f"{self.iterations} iterations")
         finite = np.isfinite(self.values)
         top = f"max {float(self.values.max()):.3g}" if self.values.size and finite.all() else "not finite"
-        channels = self.values.shape[-1]
-        parts += [grid_text(self.scene.shape), f"{channels} channel{'s' if channels > 1 else ''}", top]
+        parts += [grid_text(self.scene.shape), count_text(self.values.shape[-1], "channel"), top]
         return f"LightVolume({', '.join(parts)})"
 
     def picture(self) -> Picture:
