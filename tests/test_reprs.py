@@ -167,5 +167,10 @@ def test_a_light_volume_is_its_array_with_its_origin(room):
     sim.step(7)
     made = sim.light_volume()
     assert made.summary().startswith("LightVolume(flow on numpy, 7 iterations, 2D") and np.array_equal(made, sim.light)
+    broken = light.copy()
+    broken[3, 5, 1] = np.nan
+    bad = fl.LightVolume(broken, room)
+    assert bad.summary().endswith("3 channels, not finite)") and "image/png" not in bad._repr_mimebundle_()
+    assert "no picture (values: not finite" in bad._repr_html_()
     with pytest.raises(fl.FlowlightError, match=r"^values: shape \(48, 96\) is not the light of the scene's grid"):
         fl.LightVolume(light[..., 0], room)

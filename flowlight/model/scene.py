@@ -311,7 +311,7 @@ class Scene(ShowsItself):
         axis = ", axis transmittance" if self.axis_transmittance is not None else ""
         bounce = ", albedo" if self.albedo is not None else ""
         label = f"{self.name!r}, " if self.name else ""
-        solid = float(np.count_nonzero(self.transmittance == 0)) / self.cells
+        solid = 1.0 - np.count_nonzero(self.transmittance) / self.cells  # no grid-sized temporary
         return f"Scene({label}{grid_text(self.shape)}, {count_text(self.channels, 'channel')}, {emit}, {solid:.0%} solid{axis}{bounce})"
 
     def picture(self) -> Picture:

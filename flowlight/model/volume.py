@@ -60,6 +60,10 @@ class LightVolume(ShowsItself):
         """The values' shape, grid + (C,)."""
         return self.values.shape
 
+    def finite(self) -> bool:
+        """Whether every value is finite (its least and largest: no grid-sized temporary)."""
+        return bool(np.isfinite(self.values.min()) and np.isfinite(self.values.max()))
+
     def summary(self) -> str:
         """``LightVolume('steady state', flow on numpy, 1200 iterations, 2D, 128x64 cells
         (x by y), 1 channel, max 3.1e+01)``."""
@@ -68,14 +72,13 @@ class LightVolume(ShowsItself):
             parts.append(" on ".join(p for p in (self.model, self.engine) if p))
         if self.iterations is not None:
             parts.append(f"{self.iterations} iterations")
-        finite = np.isfinite(self.values)
-        top = f"max {float(self.values.max()):.3g}" if self.values.size and finite.all() else "not finite"
+        top = f"max {float(self.values.max()):.3g}" if self.finite() else "not finite"
         parts += [grid_text(self.scene.shape), count_text(self.values.shape[-1], "channel"), top]
         return f"LightVolume({', '.join(parts)})"
 
     def picture(self) -> Picture:
         """The light with the scene's walls (a 3D grid as the atlas, by the drawer)."""
-        if not np.isfinite(self.values).all():
+        if not self.finite():
             raise FlowlightError("values: not finite (no picture of Inf or NaN light)")
         made = " on ".join(p for p in (self.model, self.engine) if p)
         words = [self.label or "light", made, f"{self.iterations} iterations" if self.iterations is not None else ""]
