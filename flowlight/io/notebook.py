@@ -37,21 +37,23 @@ def _block_mean(values: np.ndarray, block: int, channels: bool) -> np.ndarray:
     blocks over the cells they have)."""
     grid = values.shape[:-1] if channels else values.shape
     ny, nx = grid[-2:]
-    sums = _reduce_blocks(values, block, np.add, channels, dtype=np.float64)
+    sums = _reduce_blocks(values, block, np.add, channels)
     rows = np.diff(np.append(np.arange(0, ny, block), ny))
     columns = np.diff(np.append(np.arange(0, nx, block), nx))
     counts = rows[:, None] * columns[None, :]
     return sums / (counts[..., None] if channels else counts)
 
 
-def _reduce_blocks(values: np.ndarray, block: int, reduce, channels: bool, dtype=None) -> np.ndarray:
+def _reduce_blocks(values: np.ndarray, block: int, reduce, channels: bool) -> np.ndarray:
     """``values`` (grid, or grid + (C,) with ``channels``) with each ``block`` x ``block``
     of cells in y and x (the grid's last two axes) reduced to one by the ufunc ``reduce``
-    (``np.add``: their sum, ``np.maximum``: the largest) in ``dtype`` (None: the values');
-    a last, short block reduces the cells it has. Nothing grid-sized is allocated."""
+    (``np.add``: their sum, ``np.maximum``: the largest); a last, short block reduces the
+    cells it has. In the values' own dtype (a float32 sum of a few dozen cells is exact
+    enough for 8 bits), so that nothing grid-sized is allocated: ``reduceat`` in another
+    dtype converts the whole grid first."""
     y = values.ndim - (3 if channels else 2)
     for axis in (y, y + 1):
-        values = reduce.reduceat(values, np.arange(0, values.shape[axis], block), axis=axis, dtype=dtype)
+        values = reduce.reduceat(values, np.arange(0, values.shape[axis], block), axis=axis)
     return values
 
 

@@ -94,10 +94,12 @@ def figure_html(summary: str, png: bytes | None, reason: str = "") -> str:
 class ShowsItself:
     """The rich display protocol from ``summary()`` and ``picture()`` (see the module)."""
 
-    def summary(self) -> str:  # pragma: no cover - every class that mixes this in has its own
+    def summary(self) -> str:
+        """One line that names what matters (each class that mixes this in says what)."""
         raise NotImplementedError
 
-    def picture(self) -> Picture:  # pragma: no cover
+    def picture(self) -> Picture:
+        """What to draw; a FlowlightError where there is nothing to draw (its reason shown)."""
         raise NotImplementedError
 
     def __repr__(self) -> str:
