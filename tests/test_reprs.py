@@ -157,12 +157,13 @@ def test_without_a_picture_the_summary_still_shows(room):
         display.register_drawer(real)
 
 
-def test_a_light_volume_is_its_array_with_its_origin(room):
+def test_a_light_volume_is_its_array_with_its_origin(room, tmp_path):
     light = fl.steady_state(room, kernel=4)
     volume = fl.LightVolume(light, room, label="steady state")
     assert np.asarray(volume) is light and volume.shape == light.shape
     assert volume.summary() == f"LightVolume('steady state', 2D, 96x48 cells (x by y), 3 channels, max {light.max():.3g})"
     assert volume.picture().title == "room: steady state"
+    assert picture_of(volume._repr_png_(), tmp_path).shape == (288, 576, 3)
     sim = fl.Simulation(room)
     sim.step(7)
     made = sim.light_volume()
