@@ -11,6 +11,7 @@ import pytest
 
 from display import display, wait_for  # noqa: F401  (the window tests' Xvfb and wait: tests/display.py)
 from flowlight import Scene
+from helpers import DEADLINE, flowlight
 from flowlight.model.compare import compare
 
 VECTORS = Path(__file__).parent / "vectors"
@@ -100,3 +101,19 @@ def gl_context():
     ctx = create_context(require=430)
     yield ctx
     ctx.release()
+
+
+QUICK_STUDY = ("flowlight", "study", "--out", "report", "--quick")
+"""The README's study command in its quick form (tests/test_doc_commands.py's
+``quick_form``): the one quick study of the session."""
+
+
+@pytest.fixture(scope="session")
+def quick_study_run(tmp_path_factory):
+    """``flowlight study --out report --quick`` run once for the session, by the forked
+    command runner, in an empty folder: (folder, completed process). test_study reads
+    its report; test_doc_commands checks, as for every command of the docs, that it
+    wrote what it says and nothing else (the quick study is the suite's costliest
+    command: it is not run twice)."""
+    folder = tmp_path_factory.mktemp("quick-study")
+    return folder, flowlight(*QUICK_STUDY[1:], cwd=folder, timeout=4 * DEADLINE)

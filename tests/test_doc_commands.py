@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from conftest import QUICK_STUDY
 from helpers import flowlight
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -210,17 +211,21 @@ def check_kind(path: Path) -> None:
 
 
 @pytest.mark.parametrize("command", COMMANDS)
-def test_doc_command_runs_as_written(command, scratch, display, tmp_path):
+def test_doc_command_runs_as_written(command, scratch, display, tmp_path, request):
     words = quick_form(shlex.split(command))
     said = outputs(words)
-    for name in said:  # a file left by an earlier command must not pass for this one's
-        target = scratch / name
-        if target.is_dir():
-            shutil.rmtree(target)
-        elif target.exists() and _option(words, "--doc") != name:
-            target.unlink()
-    before = snapshot(scratch)
-    done = flowlight(*words[1:], cwd=scratch, env={"FLOWLIGHT_STATE_DIR": str(tmp_path), "DISPLAY": display}, timeout=DEADLINE)
+    if tuple(words[1:]) == QUICK_STUDY[1:]:  # the session's quick study (conftest.py), run once
+        scratch, done = request.getfixturevalue("quick_study_run")
+        before = {}
+    else:
+        for name in said:  # a file left by an earlier command must not pass for this one's
+            target = scratch / name
+            if target.is_dir():
+                shutil.rmtree(target)
+            elif target.exists() and _option(words, "--doc") != name:
+                target.unlink()
+        before = snapshot(scratch)
+        done = flowlight(*words[1:], cwd=scratch, env={"FLOWLIGHT_STATE_DIR": str(tmp_path), "DISPLAY": display}, timeout=DEADLINE)
     assert done.returncode == 0, f"{shlex.join(words)}\nexit {done.returncode}\n{done.stderr[-3000:]}"
     after = snapshot(scratch)
     written = {name for name, stat in after.items() if before.get(name) != stat}
@@ -239,7 +244,7 @@ def test_doc_command_runs_as_written(command, scratch, display, tmp_path):
 
 def test_quick_forms():
     quick = lambda line: shlex.join(quick_form(shlex.split(line)))  # noqa: E731
-    assert quick("flowlight study --out report") == "flowlight study --out report --quick"
+    assert quick("flowlight study --out report") == "flowlight study --out report --quick" == shlex.join(QUICK_STUDY)
     assert quick("flowlight bench --sizes 2d-1024,3d-128 --rounds 3 --json b.json") == "flowlight bench --json b.json --quick"
     assert quick("flowlight bench --from-json b.json --doc d.md") == "flowlight bench --from-json b.json --doc d.md"
     assert quick("flowlight paint room") == "flowlight paint room --frames 3"

@@ -17,11 +17,11 @@ from flowlight.study.report import remeasure_sections
 
 
 @pytest.fixture(scope="module")
-def quick_study(tmp_path_factory):
-    """``flowlight study --quick``, run once for the module: its folder."""
-    out = tmp_path_factory.mktemp("quick")
-    assert main(["study", "--quick", "--out", str(out)]) == 0
-    return out
+def quick_study(quick_study_run):
+    """``flowlight study --quick``'s report folder (the session's one run, conftest.py)."""
+    folder, done = quick_study_run
+    assert done.returncode == 0, done.stderr[-3000:]
+    return folder / "report"
 
 
 @contextmanager
