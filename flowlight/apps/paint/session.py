@@ -389,7 +389,8 @@ class PaintSession:
         self.load(STARTERS[int(key) - 1])
 
 
-TONE_NOTES = {"log": "each stop 1/16 of the display: the dim room shows", "linear": "1 - exp(-x): the bright room's detail, the dim room black"}
+TONE_NOTES = {"log": "each stop an equal step of the display: a dim room shows beside a bright one",
+              "linear": "1 - exp(-x): the bright room's detail, a dim room black"}
 """What the status line says of each tone curve when T picks it."""
 
 SHORTCUTS = (
