@@ -26,7 +26,8 @@ import jupytext
 import pytest
 
 from flowlight.apps import lessons as runner
-from flowlight.apps.lessons import claims_held, execute, lesson_files, to_html
+from flowlight.apps.lessons import SharedKernel, claims_held, execute, lesson_files, to_html
+from conftest import SLOW
 from helpers import python_script
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -53,21 +54,30 @@ class Executed:
 @pytest.fixture(scope="module")
 def executed(tmp_path_factory):
     """Each lesson executed once (quick) in a Jupyter kernel and exported to HTML; the
-    checks below share it."""
+    checks below share it. By default the lessons share one kernel, reset between them
+    (:class:`~flowlight.apps.lessons.SharedKernel`: its start and the imports cost about
+    3 CPU-s a lesson); with FLOWLIGHT_SLOW=1 each has a fresh one, as a student's."""
     done: dict[Path, Executed] = {}
+    with tempfile.TemporaryFile(mode="w+") as stderr:
+        kernel = None if SLOW else SharedKernel(stderr=stderr)
 
-    def run(path: Path) -> Executed:
-        if path not in done:
-            out = tmp_path_factory.mktemp(path.stem)
-            with tempfile.TemporaryFile(mode="w+") as stderr:
-                notebook = execute(path, quick=True, timeout=300, env={"FLOWLIGHT_LESSON_OUT": str(out)}, stderr=stderr)
-                stderr.seek(0)
+        def run(path: Path) -> Executed:
+            if path not in done:
+                out = tmp_path_factory.mktemp(path.stem)
+                start = stderr.seek(0, os.SEEK_END)
+                notebook = execute(path, quick=True, timeout=300, env={"FLOWLIGHT_LESSON_OUT": str(out)}, stderr=stderr,
+                                   kernel=kernel)
+                stderr.seek(start)
                 kernel_stderr = stderr.read()
-            html = to_html(notebook, out / f"{path.stem}.html").read_text(encoding="utf-8")
-            done[path] = Executed(notebook, kernel_stderr, html, out)
-        return done[path]
+                html = to_html(notebook, out / f"{path.stem}.html").read_text(encoding="utf-8")
+                done[path] = Executed(notebook, kernel_stderr, html, out)
+            return done[path]
 
-    return run
+        try:
+            yield run
+        finally:
+            if kernel is not None:
+                kernel.close()
 
 
 def outputs(notebook, kind=None):
@@ -291,3 +301,22 @@ def test_jupyterlab_opens_the_lessons_as_notebooks():
     """make lessons opens lessons/*.py in JupyterLab: jupytext's server extension is on."""
     done = subprocess.run([str(Path(sys.executable).with_name("jupyter")), "server", "extension", "list"], capture_output=True, text=True)
     assert "jupytext" in (done.stdout + done.stderr) and "enabled" in (done.stdout + done.stderr)
+
+
+def test_the_shared_kernel_keeps_no_name_and_no_warning_from_a_lesson_before(tmp_path):
+    """The shared kernel (the default suite's) runs a lesson as a fresh one would: a
+    name defined by an earlier lesson is gone, and a warning an earlier lesson gave is
+    shown again."""
+    first, second = tmp_path / "01_first.py", tmp_path / "02_second.py"
+    (tmp_path / "warner.py").write_text('import warnings\n\ndef warn():\n    warnings.warn("the same warning", UserWarning)\n')
+    warn = f"import sys\nsys.path.insert(0, {str(tmp_path)!r})\nimport warner\nwarner.warn()\n"  # a module's warning, as a library's
+    first.write_text(f"# %%\nimport numpy as np\nbefore = 1\n\n# %%\n{warn}")
+    second.write_text(f"# %%\n{warn}\n# %%\nprint(sorted({{'np', 'before'}} & set(dir())))\n")
+    kernel = SharedKernel()
+    try:
+        ran = [execute(path, kernel=kernel, timeout=120) for path in (first, second)]
+    finally:
+        kernel.close()
+    assert "the same warning" in str(ran[0].cells[1].outputs)
+    assert "the same warning" in str(ran[1].cells[0].outputs), ran[1].cells[0].outputs
+    assert "[]" in str(ran[1].cells[1].outputs), ran[1].cells[1].outputs

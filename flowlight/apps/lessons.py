@@ -106,23 +106,91 @@ def transport_options() -> dict:
     return {}
 
 
-def execute(path: Path, quick: bool = False, timeout: int = 600, env: dict | None = None, stderr=None):
-    """Execute one lesson in a fresh kernel; returns the executed notebook.
+def lesson_environment(quick: bool = False, env: dict | None = None) -> dict:
+    """The variables a lesson's kernel is given: ``env``, ``FLOWLIGHT_LESSON_QUICK=1``
+    when ``quick``, and ``FLOWLIGHT_LESSON_STATIC=1`` unless ``env`` says otherwise."""
+    kernel_env = dict(env or {})
+    if quick:
+        kernel_env["FLOWLIGHT_LESSON_QUICK"] = "1"
+    kernel_env.setdefault("FLOWLIGHT_LESSON_STATIC", "1")  # no one to move a slider: show its frames
+    return kernel_env
+
+
+def execute(path: Path, quick: bool = False, timeout: int = 600, env: dict | None = None, stderr=None, kernel=None):
+    """Execute one lesson in a fresh kernel (or in ``kernel``, a :class:`SharedKernel`);
+    returns the executed notebook.
 
     ``env``: variables added to the kernel's environment; ``stderr``: a file (with a
-    ``fileno``) for the kernel process's own stderr (default: this process's)."""
+    ``fileno``) for the kernel process's own stderr (default: this process's; a shared
+    kernel's was given when it started)."""
     import jupytext
     from nbclient import NotebookClient
 
     notebook = jupytext.read(path)
     notebook.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
-    kernel_env = dict(os.environ, **(env or {}))
-    if quick:
-        kernel_env["FLOWLIGHT_LESSON_QUICK"] = "1"
-    kernel_env.setdefault("FLOWLIGHT_LESSON_STATIC", "1")  # no one to move a slider: show its frames
+    if kernel is not None:
+        kernel.prepare(lesson_environment(quick, env), path.parent.parent, timeout)
+        client = NotebookClient(notebook, km=kernel.manager, timeout=timeout)
+        try:
+            client.execute()
+        finally:
+            if client.kc is not None:
+                client.kc.stop_channels()  # the kernel is the caller's: only this client ends
+        return notebook
+    kernel_env = dict(os.environ, **lesson_environment(quick, env))
     client = NotebookClient(notebook, timeout=timeout, kernel_name="python3", resources={"metadata": {"path": str(path.parent.parent)}})
     client.execute(env=kernel_env, **transport_options(), **({"stderr": stderr} if stderr is not None else {}))
     return notebook
+
+
+_PREPARE = """\
+get_ipython().run_line_magic("reset", "-f")
+import os as _os, sys as _sys, warnings as _warnings
+_os.chdir({cwd!r})
+_os.environ.update({env!r})
+if not hasattr(_warnings, "_flowlight_filters"):
+    _warnings._flowlight_filters = list(_warnings.filters)
+_warnings.filters[:] = _warnings._flowlight_filters
+_warnings._filters_mutated()
+for _module in list(_sys.modules.values()):
+    getattr(_module, "__warningregistry__", {{}}).clear()
+del _os, _sys, _warnings, _module
+"""
+
+
+class SharedKernel:
+    """One kernel that runs lessons in turn, as the tests do: the kernel's start and the
+    imports (flowlight, altair) are paid once, not once a lesson. Before each lesson
+    (:meth:`prepare`) the user's namespace is emptied (``%reset -f``: a lesson that
+    lacks an import still fails), the warning filters and every module's record of the
+    warnings already shown are put back (a lesson's warning shows in that lesson even
+    if an earlier one gave it), and the lesson's folder and variables are set. What
+    stays is what the process loaded and cached. A student's kernel is always fresh:
+    :func:`execute` without ``kernel``, as ``python -m flowlight.apps.lessons`` runs."""
+
+    def __init__(self, env: dict | None = None, stderr=None):
+        from jupyter_client.manager import KernelManager
+
+        self.manager = KernelManager(kernel_name="python3")
+        self.manager.start_kernel(env=dict(os.environ, **(env or {})), **transport_options(),
+                                  **({"stderr": stderr} if stderr is not None else {}))
+
+    def prepare(self, env: dict, cwd: Path, timeout: int) -> None:
+        """Empty the namespace and set ``cwd`` and ``env`` for the next lesson."""
+        client = self.manager.client()
+        client.start_channels()
+        try:
+            client.wait_for_ready(timeout=timeout)
+            reply = client.execute_interactive(_PREPARE.format(cwd=str(cwd), env=env), silent=True, store_history=False,
+                                               timeout=timeout)
+        finally:
+            client.stop_channels()
+        if reply["content"]["status"] != "ok":
+            raise FlowlightError(f"lessons: the shared kernel could not be reset: {reply['content'].get('evalue', '?')}")
+
+    def close(self) -> None:
+        """Stop the kernel."""
+        self.manager.shutdown_kernel(now=True)
 
 
 def to_html(notebook, target: Path) -> Path:
