@@ -2,8 +2,8 @@
 lights as arrows, and the eight-light reconstruction's error as a false colour on it
 and, with the slice view, per cell on the framed slice.
 
-This module owns the overlay keys (:func:`press`: V, L, ; and ', 8, E; the session
-passes on the keys it does not know), the measures and pictures behind them, window
+This module owns the overlay keys (:func:`press`: V, L, ; and ', 8, E, D; the session
+passes on the keys it does not know; D's lag overlay is :mod:`flowlight.apps.view.lag`), the measures and pictures behind them, window
 free (:func:`object_errors`, :func:`slice_errors`, :func:`false_colour`,
 :func:`light_arrows`, :func:`slice_picture`, :func:`slice_error_picture`), and their drawing in the window (:class:`Overlays`: the atlas
 as an imgui image from a moderngl texture with the current slice framed, the arrows
@@ -31,6 +31,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from flowlight.apps.view import colours as palette
+from flowlight.apps.view import lag
 from flowlight.apps.view import objects as view_objects
 from flowlight.io.images import WALL_COLOUR, preview, srgb_decode
 from flowlight.light import fixedfunction
@@ -50,18 +52,22 @@ ARROW_LENGTH = 1.5
 SLICE_FRAME = 0xFF40D8FF  # imgui ABGR: the highlighted slice's frame, the light marker's yellow
 
 # the overlay keys (session.SHORTCUTS shows them): key -> Settings field toggled
-TOGGLES = {"l": "slices", "8": "arrows", "e": "errors"}
+TOGGLES = {"l": "slices", "8": "arrows", "e": "errors", "d": "lag"}
 
 
 def press(session, key: str) -> bool:
     """The overlay keys on ``session`` (a ViewSession): V walls per pixel / vertex
     colours, L the slice view, ; and ' the slice down, up (from the selected object's
-    slice), 8 the eight-light arrows, E the error overlay. False for another key."""
+    slice), 8 the eight-light arrows, E the error overlay, D the lag overlay
+    (:mod:`flowlight.apps.view.lag`; the status line says what it shows). False for
+    another key."""
     s = session.settings
     if key == "v":
         s.walls = "vertex" if s.walls == "pixel" else "pixel"
     elif key in TOGGLES:
         setattr(s, TOGGLES[key], not getattr(s, TOGGLES[key]))
+        if key == "d":
+            session.status = lag.STATUS_ON if s.lag else lag.STATUS_OFF
     elif key in (";", "'"):
         nz = session.scene.shape[0]
         s.slice = min(max(shown_slice(session) + (1 if key == "'" else -1), 0), nz - 1)
@@ -110,14 +116,8 @@ def object_errors(light: np.ndarray, lights: fixedfunction.LightSet, surfaces: S
 
 
 def false_colour(values, full_scale: float = ERROR_FULL_SCALE) -> np.ndarray:
-    """Display colours (..., 3) in [0, 1] for ``values`` from 0 (blue) through green and
-    yellow to ``full_scale`` and above (red)."""
-    t = np.clip(np.asarray(values, np.float64) / full_scale, 0.0, 1.0)[..., None]
-    stops = np.array([[0.1, 0.2, 0.9], [0.1, 0.8, 0.3], [0.95, 0.9, 0.1], [0.95, 0.15, 0.1]])
-    position = t * (len(stops) - 1)
-    low = np.minimum(np.floor(position).astype(int), len(stops) - 2)[..., 0]
-    frac = position - low[..., None]
-    return stops[low] * (1 - frac) + stops[low + 1] * frac
+    """:func:`flowlight.apps.view.colours.false_colour`, its top the eight-light error's."""
+    return palette.false_colour(values, full_scale)
 
 
 def slice_errors(light: np.ndarray, transmittance, z: int, fudge: float):
@@ -239,13 +239,16 @@ class Overlays:
         self._error_key = (None, None, None)
         self.slice_error = None  # (slice, max, mean of the per-cell max) of that picture
         self._host = (None, None)  # (volume, its host array): read back once per volume shown
+        self.lag = lag.LagOverlay(ctx)  # D: the frame's difference from the steady state
 
     def measure(self, session, volume, drawer) -> dict:
         """What this frame's draw needs (``drawer``: its objects set for this frame):
         each object's light set in the fixed-function mode, the selected object's when
         the arrows or the errors need it, and, with E, the per-vertex colours of the
-        error overlay on the selected object. Nothing measured while all is off."""
+        error overlay on the selected object, and with D the lag (measured again only
+        where the light changed). Nothing measured while all is off."""
         s = session.settings
+        self.lag.measure(session)
         if not (s.slices and s.errors):  # the picture is made again when both are on again
             self.slice_error, self._error_key = None, (None, None, None)
         light_sets = session.light_sets(volume) if s.mode == "fixed-function" else None
@@ -267,6 +270,7 @@ class Overlays:
             out["error_max"], out["error_mean"] = self.errors[1], self.errors[2]
         if self.slice_error is not None:
             out["slice_error"] = {"slice": self.slice_error[0], "max": self.slice_error[1], "mean": self.slice_error[2]}
+        out["lag"] = self.lag.state()
         if self.lights is not None:
             out["lights"] = {"directions": np.asarray(self.lights.directions).tolist(), "colours": np.asarray(self.lights.colours).tolist(),
                              "ambient": np.asarray(self.lights.ambient).tolist()}
@@ -278,10 +282,10 @@ class Overlays:
         s = session.settings
         imgui.text(f"walls: {'per pixel' if s.walls == 'pixel' else 'vertex colours'} (V)")
         imgui.text(f"slice view {'on' if s.slices else 'off'} (L), slice {shown_slice(session)}")
-        imgui.text(f"arrows {'on' if s.arrows else 'off'} (8), error {'on' if s.errors else 'off'} (E)")
+        imgui.text(f"arrows {'on' if s.arrows else 'off'} (8), error {'on' if s.errors else 'off'} (E), lag {'on' if s.lag else 'off'} (D)")
         if self.errors is not None:
             imgui.text(f"error max {self.errors[1]:.3f}, mean {self.errors[2]:.3f}")
-            _colour_scale(imgui, imgui.get_content_region_avail().x * 0.8)
+            palette.colour_scale(imgui, imgui.get_content_region_avail().x * 0.8, ERROR_FULL_SCALE)
             imgui.text(f"0 {'':>8} {ERROR_FULL_SCALE / 2:g} {'':>8} {ERROR_FULL_SCALE:g}+ of the largest light")
 
     def slice_window(self, imgui, session, volume, rect, flags) -> None:
@@ -290,7 +294,7 @@ class Overlays:
         s = session.settings
         if self._picture_key[0] is not volume or self._picture_key[1] != s.exposure:  # the volume itself held: no id reused
             picture, self.tiles = slice_picture(self._host_volume(session, volume), session.scene, s.exposure)
-            self.texture = _nearest_texture(self.ctx, picture, self.texture)
+            self.texture = palette.nearest_texture(self.ctx, picture, self.texture)
             self._picture_key = (volume, s.exposure)
         x, y, w, h = rect
         tw, th = self.texture.size
@@ -315,7 +319,7 @@ class Overlays:
             imgui.image(imgui.ImTextureRef(self.error_texture.glo), error_size)
             imgui.same_line()
             imgui.begin_group()
-            _colour_scale(imgui, size[0] * 0.5)
+            palette.colour_scale(imgui, size[0] * 0.5, ERROR_FULL_SCALE)
             imgui.text(f"0 {'':>3} {ERROR_FULL_SCALE / 2:g} {'':>3} {ERROR_FULL_SCALE:g}+")
             imgui.text(f"max {self.slice_error[1]:.3f}")
             imgui.text(f"mean {self.slice_error[2]:.3f}")
@@ -338,12 +342,14 @@ class Overlays:
         index, worst, _ = slice_errors(self._host_volume(session, volume), session.scene.transmittance, z, fudge)
         picture = slice_error_picture(session.scene.shape, z, index, worst)
         picture = np.repeat(np.repeat(picture, ERROR_CELL_PIXELS, axis=0), ERROR_CELL_PIXELS, axis=1)  # sharp cells under imgui's linear filter
-        self.error_texture = _nearest_texture(self.ctx, picture, self.error_texture)
+        self.error_texture = palette.nearest_texture(self.ctx, picture, self.error_texture)
         self._error_key = (volume, z, fudge)
         self.slice_error = (z, float(worst.max()) if len(worst) else 0.0, float(worst.mean()) if len(worst) else 0.0)
 
     def foreground(self, imgui, session, rect) -> None:
-        """The eight lights as arrows over the 3D view (when on)."""
+        """The lag overlay's window and the eight lights as arrows over the 3D view
+        (when on)."""
+        self.lag.window(imgui, rect)
         obj = session.selected_object
         if not session.settings.arrows or self.lights is None or obj is None:
             return
@@ -354,7 +360,7 @@ class Overlays:
             tail, head = ends[2 * i], ends[2 * i + 1]
             if not np.isfinite(ends[2 * i : 2 * i + 2]).all():
                 continue
-            colour = _u32(colour)
+            colour = palette.imgui_colour(colour)
             draw.add_line(tuple(tail), tuple(head), 0xFF000000, 5.0)
             draw.add_line(tuple(tail), tuple(head), colour, 3.0)
             along = head - tail
@@ -364,38 +370,12 @@ class Overlays:
                 draw.add_triangle_filled(tuple(head), tuple(head - back + side), tuple(head - back - side), colour)
 
     def release(self) -> None:
+        self.lag.release()
         for texture in (self.texture, self.error_texture):
             if texture is not None:
                 texture.release()
         self.texture = self.error_texture = None
         self._picture_key, self._error_key, self._host = (None, None), (None, None, None), (None, None)
-
-
-def _nearest_texture(ctx, picture: np.ndarray, old=None):
-    """An 8-bit RGB picture (h, w, 3) as a texture sampled NEAREST, ``old`` (the one it
-    replaces, or None) released."""
-    if old is not None:
-        old.release()
-    texture = ctx.texture((picture.shape[1], picture.shape[0]), 3, np.ascontiguousarray(picture).tobytes())
-    texture.filter = (ctx.NEAREST, ctx.NEAREST)
-    return texture
-
-
-def _colour_scale(imgui, width: float) -> None:
-    """The false colour's scale, 0 to ERROR_FULL_SCALE, a text line high and ``width``
-    wide, at the cursor."""
-    draw = imgui.get_window_draw_list()
-    x0, y0 = imgui.get_cursor_screen_pos()
-    height, steps = imgui.get_text_line_height(), 32
-    for i, colour in enumerate(false_colour(np.linspace(0, ERROR_FULL_SCALE, steps))):
-        draw.add_rect_filled((x0 + width * i / steps, y0), (x0 + width * (i + 1) / steps + 1, y0 + height), _u32(colour))
-    imgui.dummy((width, height))
-
-
-def _u32(colour) -> int:
-    """An imgui colour (ABGR, opaque) from display RGB in [0, 1]."""
-    r, g, b = (int(round(float(np.clip(c, 0.0, 1.0)) * 255)) for c in colour[:3])
-    return 0xFF000000 | (b << 16) | (g << 8) | r
 
 
 __all__ = ["ERROR_FULL_SCALE", "Overlays", "drawn_object_colours", "false_colour", "light_arrows", "linear_for_display",

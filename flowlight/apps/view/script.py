@@ -26,7 +26,7 @@ A script is a JSON list of actions, run one per frame, in order:
   {"set": {"mode": "fixed-function", "fudge": 0.8, "iterations_per_frame": 32,
            "paused": true, "exposure": -3, "auto_exposure": false, "orbit": false,
            "walls": "vertex", "slices": true, "slice": 3, "arrows": true, "errors": true,
-           "kernel": 18}}
+           "lag": true, "kernel": 18}}
   {"light": [x, y, z]}              put the point light there (cells)
   {"object": [x, y, z]}             put the selected object's centre there
   {"select": N}                     select object N (0 the first; null: none)
@@ -43,7 +43,7 @@ within +-1e6, each control as Settings.checked takes it.
 """
 
 SETTABLE = {"mode", "fudge", "iterations_per_frame", "paused", "exposure", "auto_exposure", "orbit",
-            "walls", "slices", "slice", "arrows", "errors", "kernel"}  # walls to errors: the overlays
+            "walls", "slices", "slice", "arrows", "errors", "lag", "kernel"}  # walls to lag: the overlays
 
 
 SCHEMA = {

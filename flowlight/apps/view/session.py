@@ -70,6 +70,7 @@ SHORTCUTS = (
     Shortcut("; and '", "slice -, +", (";", "'"), do="overlay_key"),
     Shortcut("8", "eight-light arrows", ("8",), do="overlay_key"),
     Shortcut("E", "eight-light error", ("e",), do="overlay_key"),
+    Shortcut("D", "lag: difference from the steady state", ("d",), do="overlay_key"),
     Shortcut("F11", "full screen or window", ("f11",)),
     Shortcut("F12", "screenshot", ("f12",)),
     Shortcut("Esc", "quit", ("esc",)),
@@ -126,6 +127,8 @@ class Settings:
     """The selected object's eight lights drawn as arrows."""
     errors: bool = False
     """The eight-light error at the selected object's vertices, in false colour."""
+    lag: bool = False
+    """The lag overlay: each cell's difference from the steady state (flowlight.apps.view.lag)."""
 
     def __post_init__(self):
         for name in self.__dataclass_fields__:
@@ -495,7 +498,7 @@ class ViewSession:
             s.auto_exposure, s.exposure = False, s.exposure + (-0.5 if key == "-" else 0.5)
 
     def overlay_key(self, key: str) -> None:
-        """V, L, ; and ', 8, E: the overlays' keys (:func:`overlays.press`)."""
+        """V, L, ; and ', 8, E, D: the overlays' keys (:func:`overlays.press`)."""
         overlays.press(self, key)
 
     def state(self) -> dict:
