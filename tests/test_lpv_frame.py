@@ -25,6 +25,8 @@ from flowlight.model.lpv import LpvConfig, constants, directional_from_faces, is
 from conftest import assert_same_light
 from test_frame import lights_for, room
 
+import naive_lpv
+
 
 @pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
 def test_lit_frame_injects_the_contracts_lobes(dims):
@@ -132,3 +134,65 @@ def test_lit_volume_lpv_with_further_bounces_settles_brighter():
     open_ = scene.transmittance > 0
     assert (again[open_][..., 0] >= once[open_][..., 0]).all() and again[open_][..., 0].sum() > 1.01 * once[open_][..., 0].sum()
 
+
+
+def lpv_engine_options(request, engine):
+    """(options, DESIGN.md's tolerance) of an lpv engine on the session's contexts."""
+    from flowlight.model.compare import SUBNORMAL_SLACK
+
+    if engine == "numpy":
+        return None, 0.0
+    if engine == "opencl":
+        from flowlight.backends.opencl import OpenCLOptions
+
+        return OpenCLOptions(context=request.getfixturevalue("cl_context")), request.getfixturevalue("float_atol")
+    from flowlight.backends.lpv.gl import GLLpvOptions
+
+    return GLLpvOptions(context=request.getfixturevalue("gl_context")), SUBNORMAL_SLACK
+
+
+def naive_accumulated(dyn, steps: int) -> np.ndarray:
+    """tests/naive_lpv.py's rule run ``steps`` times from the frame's own injection J
+    (naive_lpv's J of the frame's emission and directional part, checked against the
+    frame's): the paper's accumulation of N propagation steps, injection included."""
+    j = naive_lpv.injection(dyn.emission(), dyn.directional())
+    assert np.array_equal(j, dyn.injection()), "the frame's injection is not naive_lpv's"
+    v = j.copy()
+    for _ in range(steps):
+        v = naive_lpv.iterate(dyn.transmittance(), j, v, "dark")
+    return v
+
+
+@pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
+def test_accumulated_frame_is_n_reference_steps_from_its_injection(request, dims):
+    """scheme="accumulate" on the host path of every engine: after a frame of N steps the
+    volume is N steps of the independent rule (naive_lpv) from that frame's injection,
+    bit for bit (DESIGN.md's tolerance), the second frame (the light moved) from its own
+    injection; a carried frame is not; the flow refuses the scheme in one line."""
+    n, steps = (7, 3) if dims == 2 else (6, 2)
+    scene = room(dims, n=n, channels=3 if dims == 2 else 1)
+    colour = (1.0, 0.8, 0.6)[: scene.channels]
+    lights = [PointLight((3.3, 3.6, 2.8)[:dims], colour=colour, intensity=40.0 * n ** (dims - 2))]
+    moved = [PointLight((2.3, 2.6, 3.8)[:dims], colour=colour, intensity=40.0 * n ** (dims - 2))]
+    expected = None
+    for engine in ("numpy", "opencl", "gl"):
+        options, atol = lpv_engine_options(request, engine)
+        sim = Simulation(scene, model="lpv", backend=engine, options=options)
+        dyn = DynamicSimulation(sim, lights, scheme="accumulate")
+        assert dyn.path == "host"
+        dyn.frame(steps + 1)
+        dyn.frame(steps, lights=moved)
+        assert sim.iterations == steps + 2 + steps + 1  # each frame: dark, one iteration to J, then N
+        if expected is None:
+            expected = naive_accumulated(dyn, steps)
+        assert_same_light(sim.coefficients, expected, atol=atol, context=f"{dims}D {engine}: accumulated frame")
+        carried = DynamicSimulation(Simulation(scene, model="lpv", backend=engine, options=options), lights)
+        carried.frame(steps + 1)
+        carried.frame(steps, lights=moved)
+        assert not np.allclose(carried.sim.coefficients, expected), "a carried frame is the accumulated one"
+        carried.sim.release()
+        sim.release()
+    with pytest.raises(FlowlightError, match=r"^scheme: the flow model carries its volume across frames \(carry only\)"):
+        DynamicSimulation(Simulation(scene), lights, scheme="accumulate")
+    with pytest.raises(FlowlightError, match="scheme: 'paper' is not one of carry, accumulate"):
+        DynamicSimulation(Simulation(scene, model="lpv"), lights, scheme="paper")

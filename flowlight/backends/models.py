@@ -37,6 +37,11 @@ class Model:
     """Whether its state is per-cell coefficients (grid + (C, d + 1)) besides the light."""
     directional: ClassVar[bool] = False
     """Whether lit faces inject a directional part D besides their emission."""
+    frame_schemes: ClassVar[tuple[str, ...]] = ("carry",)
+    """How a dynamic scene's frames may use the volume (``DynamicSimulation(scheme=)``):
+    ``carry`` (the volume carried across frames, a few iterations on from the last) and,
+    for the lpv, ``accumulate`` (each frame from its own injection, DESIGN.md
+    "The accumulated frame")."""
 
     def __repr__(self) -> str:
         return f"<model {self.name}>"
@@ -141,6 +146,7 @@ class LpvModel(Model):
     name = "lpv"
     coefficients = True
     directional = True
+    frame_schemes = ("carry", "accumulate")
 
     def config(self, scene, *, kernel, precision, boundary, self_weight):
         config = LpvConfig(dims=scene.dims, channels=scene.channels, boundary=boundary, precision=precision)

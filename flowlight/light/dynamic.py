@@ -15,11 +15,20 @@ by today's path (``with_objects``, :func:`~flowlight.light.direct.direct_light`,
 :class:`~flowlight.light.frame.LitSimulation`'s emission, an upload): the reference
 the device path is tested against and the baseline of ``benchmarks/frame.py``.
 
-An lpv simulation (``Simulation(model="lpv")``) always takes the host path: the resident
+An lpv simulation (``Simulation(model="lpv")``) takes the host path: the resident
 frames compute the flow's isotropic emission only, and the lpv's lit faces also inject
 a directional part (:mod:`flowlight.light.lpv_frame`); ``path="device"`` is refused
 for it, and ``auto`` falls back to the host. What this needs of the simulation is
 :class:`~flowlight.light.protocol.SimulationLike` (its resident frame included).
+
+``scheme`` says what a frame does with the volume (:data:`SCHEMES`): ``carry`` (every
+model; the volume carried across frames, ``iterations`` more a frame) or, for the lpv
+only, ``accumulate`` (Kaplanyan and Dachsbacher's operating point, DESIGN.md "The
+accumulated frame"): each frame starts from that frame's injection J and runs
+``iterations`` propagation steps, the frame's volume the sum of the steps, J included,
+``sum over i <= N of P^i J``; nothing of the last frame is kept but what the further
+bounces read from it. On the host the volume is set dark and one iteration makes J
+(bit for bit J), so a frame counts ``iterations + 1`` iterations on either path.
 
     sim = Simulation(scene, backend="opencl")
     dyn = DynamicSimulation(sim, lights=[PointLight((16, 28, 16), intensity=1e4)])
@@ -51,12 +60,18 @@ from flowlight.model.frame import (
     object_records,
     scratch_records,
 )
+from flowlight.model.lpv import injection as lpv_injection
 from flowlight.model.objects import with_objects
 
 PATHS = ("auto", "device", "host")
+SCHEMES = ("carry", "accumulate")
+"""What a frame does with the volume: carry it on, or start it again from the frame's
+injection (the lpv only; :attr:`flowlight.backends.models.Model.frame_schemes`)."""
 PARTS = ("objects", "direct", "emission", "upload", "iterations")
 """The parts of a frame that :meth:`DynamicSimulation.frame` times with ``timed=True``
-(the device path fuses the direct light into its emission pass: "direct" stays 0)."""
+(the device path fuses the direct light into its emission pass: "direct" stays 0; the
+accumulated scheme's start from the injection is in "upload" on the host, "emission"
+on the device)."""
 
 
 def light_records(lights, dims: int, channels: int) -> np.ndarray:
@@ -100,12 +115,19 @@ class DynamicSimulation:
     """A simulation whose frames take lights and objects and keep everything else on
     the backend (see the module). ``path``: ``auto`` (the device where the backend
     has a resident frame, else the host), ``device`` (refused where it has none) or
-    ``host`` (today's path, the reference)."""
+    ``host`` (today's path, the reference). ``scheme``: ``carry`` or, for the lpv,
+    ``accumulate`` (:data:`SCHEMES`, the module)."""
 
     def __init__(self, sim: SimulationLike, lights=(), objects=(), *, further_bounces: bool = False, path: str = "auto",
-                 record_faces: bool = False):
+                 record_faces: bool = False, scheme: str = "carry"):
         if path not in PATHS:
             raise FlowlightError(f"path: {path!r} is not one of {', '.join(PATHS)}")
+        if scheme not in SCHEMES:
+            raise FlowlightError(f"scheme: {scheme!r} is not one of {', '.join(SCHEMES)}")
+        if scheme not in sim.variant.frame_schemes:
+            raise FlowlightError(f"scheme: the {sim.model} model carries its volume across frames "
+                                 f"({', '.join(sim.variant.frame_schemes)} only); {scheme!r} is the lpv's")
+        self.scheme = scheme
         self.sim = sim
         self.base = sim.scene
         self.further_bounces = further_bounces
@@ -120,7 +142,7 @@ class DynamicSimulation:
         self.lights: list = []
         self.objects: list = []
         self.timings: dict[str, float] = {}
-        self._emission = None
+        self._emission = self._directional = None
         self.released = False
         try:
             self.move(lights=lights, objects=objects)
@@ -187,10 +209,13 @@ class DynamicSimulation:
             lap("direct")
             for cell, colour in self.scratchpad.values.items():
                 lit.scratchpad.add(cell, colour)
-            self._emission, directional = lit.frame_injection()
+            self._emission, self._directional = lit.frame_injection()
             lit.scratchpad.clear()
             lap("emission")
-            lit.upload(self._emission, directional)
+            lit.upload(self._emission, self._directional)
+            if self.scheme == "accumulate":  # from dark, one iteration makes J: the frame starts there
+                self.sim.set_light(np.zeros(self.base.shape + (self.base.channels,), np.float32))
+                self.sim.step(1)
             lap("upload")
         self.sim.step(iterations)
         lap("iterations")
@@ -206,8 +231,28 @@ class DynamicSimulation:
         if self.engine is not None:
             return self.engine.read_emission()
         if self._emission is None:
-            self._emission = self._lit.frame_emission()
+            self._emission, self._directional = self._lit.frame_injection()
         return self._emission
+
+    def directional(self) -> np.ndarray:
+        """The lpv's directional injection D of the last frame's lit faces (before its
+        first: the next one's), ``grid + (C, d)``: float64 on the host path (DESIGN.md
+        "Injection"). A FlowlightError for the flow."""
+        self._usable("directional")
+        if not self.sim.variant.directional:
+            raise FlowlightError(f"directional: only the lpv model has a directional injection (this simulation is the {self.sim.model})")
+        if self._emission is None:
+            self._emission, self._directional = self._lit.frame_injection()
+        return self._directional
+
+    def injection(self) -> np.ndarray:
+        """The lpv's injection J of the last frame (before its first: the next one's),
+        ``grid + (C, d + 1)`` in the working precision: what every iteration adds
+        (:func:`flowlight.model.lpv.injection` of :meth:`emission` and :meth:`directional`)."""
+        self._usable("injection")
+        directional = self.directional()
+        planar = lpv_injection(self._lit.base.replace(emission=self.emission()), self.sim.config, directional)
+        return np.moveaxis(planar, (0, 1), (-2, -1))
 
     def transmittance(self) -> np.ndarray:
         """The transmittance with the objects written in, ``grid`` float32."""

@@ -45,6 +45,10 @@ class SimulationLike(Protocol):
     def set_scene(self, scene: Scene) -> None:
         """Swap in an edited scene of the same grid (the host frame's emission)."""
 
+    def set_light(self, light) -> None:
+        """Replace the state by isotropic light ``light`` (grid + (C,)): dark, for the
+        lpv's accumulated frame (:mod:`flowlight.light.dynamic`)."""
+
     def set_directional(self, directional) -> None:
         """The lpv model's directional injection of lit faces (grid + (C, d); None: none)."""
 
