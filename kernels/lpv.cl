@@ -166,3 +166,21 @@ kernel void lpv(global const real* restrict src, global real* restrict dst,
     CHANNEL(2);
 #endif
 }
+
+/* Dark in the grid's cells of one coefficient buffer, the halo keeping its boundary
+   value: the accumulated frame's start on the device (DESIGN.md "The accumulated
+   frame"; the host writes the dark state instead). Global size (nx, ny[, nz]). */
+kernel void lpv_clear(global real* restrict v, const int nx, const int ny, const int nz)
+{
+    const int x = get_global_id(0);
+    const int y = get_global_id(1);
+#if DIMS == 3
+    const int z = get_global_id(2);
+#else
+    const int z = 0;
+#endif
+    const int P = PADDED_PLANE(nx, ny, nz);
+    const int ip = PADDED_INDEX(x, y, z, nx, ny);
+    for (int plane = 0; plane < CHANNELS * M; ++plane)
+        v[plane * P + ip] = (real)0;
+}

@@ -91,11 +91,12 @@ def test_direct_light_as_beams(dims):
     assert total[..., n // 2 :].sum() > 2 * total[..., : n // 2].sum()
 
 
-def test_dynamic_simulation_takes_the_host_path_for_lpv():
-    """DynamicSimulation on an lpv simulation: ``auto`` falls back to the host path, which is
-    LitSimulation's frame bit for bit; ``device`` is refused."""
+def test_dynamic_simulation_host_path_for_lpv_is_lit_simulation():
+    """DynamicSimulation on an lpv simulation on numpy: ``auto`` takes the host path, which
+    is LitSimulation's frame bit for bit; ``device`` is refused (the device frames:
+    test_lpv_device_frame.py)."""
     scene, lights = room(3, n=10), lights_for(3, n=10)
-    with pytest.raises(FlowlightError, match="lpv model's frame is computed on the host"):
+    with pytest.raises(FlowlightError, match="the numpy backend has no resident frame for any configuration"):
         DynamicSimulation(Simulation(scene, model="lpv"), lights, path="device")
     dyn = DynamicSimulation(Simulation(scene, model="lpv"), lights)
     assert dyn.path == "host"
@@ -178,7 +179,7 @@ def test_accumulated_frame_is_n_reference_steps_from_its_injection(request, dims
     for engine in ("numpy", "opencl", "gl"):
         options, atol = lpv_engine_options(request, engine)
         sim = Simulation(scene, model="lpv", backend=engine, options=options)
-        dyn = DynamicSimulation(sim, lights, scheme="accumulate")
+        dyn = DynamicSimulation(sim, lights, scheme="accumulate", path="host")
         assert dyn.path == "host"
         dyn.frame(steps + 1)
         dyn.frame(steps, lights=moved)
@@ -186,7 +187,7 @@ def test_accumulated_frame_is_n_reference_steps_from_its_injection(request, dims
         if expected is None:
             expected = naive_accumulated(dyn, steps)
         assert_same_light(sim.coefficients, expected, atol=atol, context=f"{dims}D {engine}: accumulated frame")
-        carried = DynamicSimulation(Simulation(scene, model="lpv", backend=engine, options=options), lights)
+        carried = DynamicSimulation(Simulation(scene, model="lpv", backend=engine, options=options), lights, path="host")
         carried.frame(steps + 1)
         carried.frame(steps, lights=moved)
         assert not np.allclose(carried.sim.coefficients, expected), "a carried frame is the accumulated one"

@@ -188,9 +188,6 @@ class LpvModel(Model):
         if directional is not backend.directional:
             backend.set_directional(directional)
 
-    def no_resident_frame(self, backend):
-        return "the lpv model's frame is computed on the host (its lit faces inject a directional part)"
-
     def steady_light(self, scene, *, kernel=None, directional=None):
         v = lpv_steady_state(scene, LpvConfig(scene.dims, scene.channels), directional)
         return np.moveaxis(constants(scene.dims)["Y0"] * v[:, 0], 0, -1)

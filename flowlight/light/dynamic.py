@@ -15,10 +15,13 @@ by today's path (``with_objects``, :func:`~flowlight.light.direct.direct_light`,
 :class:`~flowlight.light.frame.LitSimulation`'s emission, an upload): the reference
 the device path is tested against and the baseline of ``benchmarks/frame.py``.
 
-An lpv simulation (``Simulation(model="lpv")``) takes the host path: the resident
-frames compute the flow's isotropic emission only, and the lpv's lit faces also inject
-a directional part (:mod:`flowlight.light.lpv_frame`); ``path="device"`` is refused
-for it, and ``auto`` falls back to the host. What this needs of the simulation is
+An lpv simulation (``Simulation(model="lpv")``) has its resident frame too, on OpenCL
+(float32) and GL (:mod:`flowlight.backends.lpv.opencl_frame`, ``gl_frame``): the flow's
+device frame (objects, direct light, the isotropic bounce E, the scratchpad), then the
+lpv's injection on the device, the lit faces' directional part and its further bounce
+included (DESIGN.md "The lit frame"); :meth:`DynamicSimulation.directional` and
+:meth:`~DynamicSimulation.injection` read what it made. Its host path is
+:mod:`flowlight.light.lpv_frame`'s. What this needs of the simulation is
 :class:`~flowlight.light.protocol.SimulationLike` (its resident frame included).
 
 ``scheme`` says what a frame does with the volume (:data:`SCHEMES`): ``carry`` (every
@@ -27,8 +30,9 @@ only, ``accumulate`` (Kaplanyan and Dachsbacher's operating point, DESIGN.md "Th
 accumulated frame"): each frame starts from that frame's injection J and runs
 ``iterations`` propagation steps, the frame's volume the sum of the steps, J included,
 ``sum over i <= N of P^i J``; nothing of the last frame is kept but what the further
-bounces read from it. On the host the volume is set dark and one iteration makes J
-(bit for bit J), so a frame counts ``iterations + 1`` iterations on either path.
+bounces read from it. The volume is set dark (on the device where the frame is
+resident) and one iteration makes J (with a sky, J and the sky's first step), so a
+frame counts ``iterations + 1`` iterations on either path.
 
     sim = Simulation(scene, backend="opencl")
     dyn = DynamicSimulation(sim, lights=[PointLight((16, 28, 16), intensity=1e4)])
@@ -45,9 +49,11 @@ import time
 
 import numpy as np
 
+from flowlight.light import lpv_frame
 from flowlight.light.direct import check_lights, direct_light
 from flowlight.light.frame import LitSimulation, scratch_entry
 from flowlight.light.protocol import SimulationLike
+from flowlight.light.traversal import exposed_faces
 from flowlight.model.errors import FlowlightError
 from flowlight.model.frame import (
     LIGHT_FIELDS,
@@ -142,7 +148,7 @@ class DynamicSimulation:
         self.lights: list = []
         self.objects: list = []
         self.timings: dict[str, float] = {}
-        self._emission = self._directional = None
+        self._emission = self._directional = self._beams = None
         self.released = False
         try:
             self.move(lights=lights, objects=objects)
@@ -161,6 +167,8 @@ class DynamicSimulation:
         :func:`~flowlight.light.direct.check_light`)."""
         self._usable("move")
         dims, channels = self.base.dims, self.base.channels
+        if lights is not None or objects is not None:
+            self._beams = None
         if objects is not None:
             objects = check_objects(objects, dims)
             if self.engine is not None:
@@ -200,6 +208,9 @@ class DynamicSimulation:
             self.engine.set_scratch(*scratch_records(self.scratchpad.values, self.base.shape, self.base.channels))
             lap("objects")
             self.engine.assemble()
+            if self.scheme == "accumulate":  # dark on the device: the first iteration makes J
+                self.engine.start()
+                self.sim.step(1)
             lap("emission")
         else:
             lit = self._lit
@@ -241,6 +252,8 @@ class DynamicSimulation:
         self._usable("directional")
         if not self.sim.variant.directional:
             raise FlowlightError(f"directional: only the lpv model has a directional injection (this simulation is the {self.sim.model})")
+        if self.engine is not None:
+            return self.engine.read_directional()
         if self._emission is None:
             self._emission, self._directional = self._lit.frame_injection()
         return self._directional
@@ -251,6 +264,8 @@ class DynamicSimulation:
         (:func:`flowlight.model.lpv.injection` of :meth:`emission` and :meth:`directional`)."""
         self._usable("injection")
         directional = self.directional()
+        if self.engine is not None:
+            return self.engine.read_injection()
         planar = lpv_injection(self._lit.base.replace(emission=self.emission()), self.sim.config, directional)
         return np.moveaxis(planar, (0, 1), (-2, -1))
 
@@ -273,18 +288,26 @@ class DynamicSimulation:
         """:meth:`total_light` without the read back, for a renderer in the GL backend's
         own context: ``(texture, grid (nx, ny, nz), columns)``, the renderer's volume
         texture of it made on the device (:meth:`~flowlight.backends.base.ResidentFrame.total_atlas`),
-        owned by the frame and valid until the next frame. None on the host path and on
-        backends without one (then read :meth:`total_light`)."""
+        owned by the frame and valid until the next frame. None on the host path, for the
+        lpv (whose display draws :meth:`total_coefficients`) and on backends without one
+        (then read :meth:`total_light`)."""
         self._usable("total_light_texture")
         return None if self.engine is None else self.engine.total_atlas()
 
     def total_coefficients(self) -> np.ndarray:
         """The lpv model's direct plus indirect light as coefficients, grid + (C, d + 1)
-        float64 (:meth:`~flowlight.light.frame.LitSimulation.total_coefficients`)."""
+        float64 (:meth:`~flowlight.light.frame.LitSimulation.total_coefficients`; on the
+        device path the volume read back plus the direct light as beams, traced on the
+        host once after the lights or objects moved)."""
         self._usable("total_coefficients")
-        if self.engine is not None:
-            raise FlowlightError("coefficients: only the lpv model has them (this simulation is the flow)")
-        return self._lit.total_coefficients()
+        if self.engine is None:
+            return self._lit.total_coefficients()
+        if not self.sim.variant.coefficients:
+            raise FlowlightError(f"coefficients: only the lpv model has them (this simulation is the {self.sim.model})")
+        if self._beams is None:  # the direct light as beams, traced on the host once the lights or objects moved
+            scene = with_objects(self.base, self.objects) if self.objects else self.base
+            self._beams = lpv_frame.direct_coefficients(scene, self.lights, exposed_faces(scene.transmittance))[0]
+        return self.sim.coefficients.astype(np.float64) + self._beams
 
     def release(self) -> None:
         """Give the backend its own scene back (the simulation stays usable; this frame

@@ -162,6 +162,22 @@ vec3 light_colour(int k) {
     return LIGHT_VEC3(k, LIGHT_COLOUR);
 }
 
+// the light that the face of solid cell s with this normal receives, cosine included
+vec3 face_light(ivec3 s, vec3 normal, int js) {
+    vec3 centre = vec3(s) + 0.5 + 0.5 * normal;
+#if DIMS == 2
+    centre.z = 0.0;
+#endif
+    vec3 r = vec3(0.0);
+    for (int k = 0; k < nlights; ++k) {
+        vec3 towards;
+        float f = reaching(k, centre, js, towards);
+        float g = f * max(0.0, dot(normal, towards));
+        r += g * light_colour(k);
+    }
+    return r;
+}
+
 bool is_cell(ivec3 c) { return all(greaterThanEqual(c, ivec3(0))) && all(lessThan(c, GRID)); }
 
 // the cell of texel (PHASES * column + k, row) of this fragment

@@ -13,22 +13,6 @@ FIELD_SAMPLERS(light)
 uniform float wn;
 #endif
 
-// the light that the face of solid cell s with this normal receives, cosine included
-vec3 face_light(ivec3 s, vec3 normal, int js) {
-    vec3 centre = vec3(s) + 0.5 + 0.5 * normal;
-#if DIMS == 2
-    centre.z = 0.0;
-#endif
-    vec3 r = vec3(0.0);
-    for (int k = 0; k < nlights; ++k) {
-        vec3 towards;
-        float f = reaching(k, centre, js, towards);
-        float g = f * max(0.0, dot(normal, towards));
-        r += g * light_colour(k);
-    }
-    return r;
-}
-
 // The neighbour s = c - n of this fragment's texel (phase k) across one face, and the
 // phase of its texel, known where the shader is compiled: tile widths are multiples of
 // PHASES, so a texel's phase is (1 + x) % PHASES whatever its slice and row; the y and

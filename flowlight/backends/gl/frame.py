@@ -34,6 +34,25 @@ MAX_LIGHTS = 16
 MAX_OBJECTS = 16
 
 
+def bind_fields(program, fields: dict, lights, nlights: int) -> None:
+    """Bind a frame pass's inputs: each field's texture set (name -> textures, sampler
+    ``name_k`` for texture k) to consecutive texture units, the lights' uniform buffer
+    to the block ``Lights`` and their count to ``nlights`` (where the program has them)."""
+    unit = 0
+    for name, textures in fields.items():
+        for k, texture in enumerate(textures):
+            key = f"{name}_{k}"
+            if key in program:
+                program[key].value = unit
+                texture.use(location=unit)
+            unit += 1
+    if "Lights" in program:
+        program["Lights"].binding = 0
+        lights.bind_to_uniform_block(0)
+    if "nlights" in program:
+        program["nlights"].value = nlights
+
+
 class GLFrame(ResidentFrame):
     """docs/bounce.md's frame on the GL backend (see the module)."""
 
@@ -144,19 +163,7 @@ class GLFrame(ResidentFrame):
 
     # ------------------------------------------------------------------ passes
     def _bind_fields(self, program, fields: dict) -> None:
-        unit = 0
-        for name, textures in fields.items():
-            for k, texture in enumerate(textures):
-                key = f"{name}_{k}"
-                if key in program:
-                    program[key].value = unit
-                    texture.use(location=unit)
-                unit += 1
-        if "Lights" in program:
-            program["Lights"].binding = 0
-            self._lights.bind_to_uniform_block(0)
-        if "nlights" in program:
-            program["nlights"].value = self._nlights
+        bind_fields(program, fields, self._lights, self._nlights)
 
     def _draw(self, program, framebuffer, fields: dict) -> None:
         ctx = self.ctx

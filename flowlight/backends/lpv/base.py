@@ -37,7 +37,9 @@ class LpvBackend(Backend):
 
     def set_directional(self, directional: np.ndarray | None) -> None:
         """Set D (grid + (C, d), numpy axis order; None: none), the lit faces'
-        directional injection (:func:`flowlight.model.lpv.directional_from_faces`)."""
+        directional injection (:func:`flowlight.model.lpv.directional_from_faces`);
+        refused while a resident frame computes it on the device."""
+        self._refuse_while_resident("directional")
         if directional is not None:
             expected = self.scene.shape + (self.scene.channels, self.scene.dims)
             directional = np.array(checked_array("directional", directional, shape=expected, dims=self.scene.dims,
@@ -66,6 +68,12 @@ class LpvBackend(Backend):
     def write_light(self, light: np.ndarray) -> None:
         """Isotropic light of mean intensity ``light`` (v0 = K0 * L) in both buffers."""
         self._write_planar(isotropic(self._check_light(light), self.config))
+
+    def clear(self) -> None:
+        """The coefficients dark in both buffers (the accumulated frame's start): on the
+        device where the engine has a resident frame, here through the host."""
+        self._write_planar(np.zeros((self.scene.channels, self.config.coefficients) + self.scene.shape,
+                                    self.config.compute_dtype))
 
     def update_scene(self, scene: Scene) -> None:
         changed = self._check_edit(scene)

@@ -5,6 +5,11 @@ One RGBA32F texture per channel holds a cell's coefficients (3D: v0, vx, vy, vz;
 v0, vx, vy and an unused 0); a 3D volume lies on the plain sliced atlas of DESIGN.md
 (:mod:`flowlight.model.atlas`). The transmittance, axis transmittance and injection J
 are textures too, written through :meth:`GLLpvBackend._to_device` only. Float32 only.
+
+It has a resident frame (:meth:`GLLpvBackend.resident_frame`,
+:class:`~flowlight.backends.lpv.gl_frame.GLLpvFrame`), which draws the transmittance and
+J textures this backend then reads; the members it uses are declared below ("for the
+resident frame").
 """
 
 from __future__ import annotations
@@ -185,7 +190,66 @@ class GLLpvBackend(LpvBackend):
     def describe(self) -> str:
         return f"gl lpv: {self.ctx.info.get('GL_RENDERER', 'unknown renderer')}"
 
+    # ------------------------------------------------------------------ the resident frame
+    def resident_frame(self, scene: Scene, *, further_bounces: bool = False, record_faces: bool = False):
+        """A :class:`~flowlight.backends.lpv.gl_frame.GLLpvFrame` for ``scene``."""
+        from flowlight.backends.lpv.gl_frame import GLLpvFrame
+
+        self._refuse_while_resident("resident_frame")
+        if record_faces:
+            raise FlowlightError("record_faces: the GL resident frame does not record faces (the OpenCL one does)")
+        return GLLpvFrame(self, scene, further_bounces=further_bounces)
+
+    def no_resident_frame(self) -> str | None:
+        return None
+
+    @property
+    def size(self) -> tuple[int, int]:
+        """(width, height) of the coefficient textures: the plain sliced atlas."""
+        return self._size
+
+    @property
+    def cols(self) -> int:
+        """Tile columns of the atlas (1 in 2D)."""
+        return self._cols
+
+    def light_textures(self) -> list:
+        """The current coefficient textures, one RGBA per channel (valid until the next step)."""
+        return list(self._pairs[self._current])
+
+    def clear(self) -> None:
+        """The coefficients dark in both texture sets, on the device (the accumulated
+        frame's start)."""
+        with self.ctx:
+            for fbo in self._fbos:
+                fbo.clear(0.0, 0.0, 0.0, 0.0)
+            null_framebuffer(self.ctx).use()
+
+    def adopt(self, frame, scene: Scene, transmittance, injection: list) -> None:
+        """The resident ``frame``'s textures become the lpv's T (read as ``.x``) and J
+        (one per channel); the backend owns and releases them from now on."""
+        for texture in [self._transmittance, *self._injection]:
+            self._objects.remove(texture)
+            texture.release()
+        self.resident = frame
+        self.note_frame_write()
+        self._transmittance, self._injection = transmittance, list(injection)
+        self._objects += [transmittance, *injection]
+        self.scene = scene
+
+    def detach(self) -> None:
+        """Back to the backend's own scene after a resident frame: uploaded again."""
+        self.resident = None
+        self.note_frame_write()
+        with self.ctx:
+            for texture in [self._transmittance, *self._injection]:
+                self._objects.remove(texture)
+                texture.release()
+            self._transmittance, self._injection = None, []
+            self._upload({"transmittance", "emission"})
+
     def release(self) -> None:
+        self.resident = None
         for obj in reversed(getattr(self, "_objects", [])):
             obj.release()
         self._objects = []

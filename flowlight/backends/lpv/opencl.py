@@ -6,6 +6,11 @@ Two planar padded coefficient buffers (one plane per channel and coefficient, a 
 holding the dark or sky value), ``step(n)`` queues n launches swapping the pair; the
 transmittance, axis transmittance and the injection J (computed on the host,
 :func:`flowlight.model.lpv.injection`) are uploaded through :meth:`_to_device` only.
+
+In float32 it has a resident frame (:meth:`OpenCLLpvBackend.resident_frame`,
+:class:`~flowlight.backends.lpv.opencl_frame.OpenCLLpvFrame`): the flow's frame kernels
+and the lpv's injection on the device, whose transmittance and J this backend then
+reads; the members it uses are declared below ("for the resident frame").
 """
 
 from __future__ import annotations
@@ -16,6 +21,7 @@ from flowlight.backends.lpv import register_lpv
 from flowlight.backends.lpv.base import LpvBackend
 from flowlight.backends.opencl.backend import OpenCLOptions
 from flowlight.backends.opencl.device import open_device, work_group
+from flowlight.backends.opencl.frame import FrameHost
 from flowlight.backends.opencl.program import build_program
 from flowlight.model.config import interior, padded_shape
 from flowlight.model.errors import FlowlightError
@@ -26,7 +32,7 @@ import pyopencl as cl
 
 
 @register_lpv
-class OpenCLLpvBackend(LpvBackend):
+class OpenCLLpvBackend(FrameHost, LpvBackend):
     """DESIGN.md's LPV rule on an OpenCL device."""
 
     name = "opencl"
@@ -47,15 +53,21 @@ class OpenCLLpvBackend(LpvBackend):
         self._buffers = [self._to_device(self._padded_planar(None), writable=True) for _ in range(2)]
         self._current = 0
         self._dummy = cl.Buffer(self._context, cl.mem_flags.READ_ONLY, size=16)
-        self._transmittance = self._axis = self._injection = None
+        self._transmittance = self._axis = self._injection = self._frame_emission = None
         self._kernel_defines = None
         self._upload({"transmittance", "axis_transmittance", "emission"})
 
     # ------------------------------------------------------------------ transfer
-    def _to_device(self, array: np.ndarray, writable: bool = False):
-        """Every host-to-device copy of this backend goes through here."""
+    def _to_device(self, array: np.ndarray, writable: bool = False, old=None):
+        """Every host-to-device copy of this backend goes through here: floating arrays in
+        the compute dtype (whole numbers as they are), into ``old`` when its size matches."""
+        array = np.asarray(array)
+        array = np.ascontiguousarray(array, self._real if array.dtype.kind == "f" else array.dtype)
+        if old is not None and old.size == array.nbytes:
+            cl.enqueue_copy(self._queue, old, array)
+            return old
         flags = (cl.mem_flags.READ_WRITE if writable else cl.mem_flags.READ_ONLY) | cl.mem_flags.COPY_HOST_PTR
-        return cl.Buffer(self._context, flags, hostbuf=np.ascontiguousarray(array, self._real))
+        return cl.Buffer(self._context, flags, hostbuf=array)
 
     def _padded_planar(self, planar: np.ndarray | None) -> np.ndarray:
         """Planar coefficients (C, d + 1) + grid (None: zero) with the halo's boundary value."""
@@ -92,6 +104,7 @@ class OpenCLLpvBackend(LpvBackend):
             defines["USE_DOUBLE"] = True
         program = build_program(self._context, defines, "lpv.cl")
         nx, ny, nz = (self._grid_xyz + (1,))[:3]
+        self._clear = cl.Kernel(program, "lpv_clear")
         weights = [config.weight(n) for n in ("c00", "c0a", "ca0", "caa", "ctt")]
         axis = self._axis if self._axis is not None else self._dummy
         self._kernels = []
@@ -127,6 +140,59 @@ class OpenCLLpvBackend(LpvBackend):
         return f"opencl lpv: {self._device.name.strip()}"
 
     def release(self) -> None:
-        for buf in getattr(self, "_buffers", []):
-            buf.release()
+        self.resident = None  # a frame released after this has nothing to give back
+        for buf in [*getattr(self, "_buffers", []), getattr(self, "_transmittance", None), getattr(self, "_axis", None),
+                    getattr(self, "_injection", None), getattr(self, "_frame_emission", None)]:
+            if buf is not None:
+                buf.release()
         self._buffers = []
+        self._transmittance = self._axis = self._injection = self._frame_emission = None
+
+    # ------------------------------------------------------------------ the resident frame
+    def clear(self) -> None:
+        """The coefficients dark in the grid's cells of both buffers, on the device (the
+        halo keeps its boundary value): the accumulated frame's start."""
+        nx, ny, nz = (self._grid_xyz + (1,))[:3]
+        for buf in self._buffers:
+            self._clear.set_args(buf, np.int32(nx), np.int32(ny), np.int32(nz))
+            cl.enqueue_nd_range_kernel(self._queue, self._clear, self._grid_xyz, None)
+
+    def resident_frame(self, scene: Scene, *, further_bounces: bool = False, record_faces: bool = False):
+        """An :class:`~flowlight.backends.lpv.opencl_frame.OpenCLLpvFrame` for ``scene``
+        (float32; None in float64, :meth:`no_resident_frame`)."""
+        from flowlight.backends.lpv.opencl_frame import OpenCLLpvFrame
+
+        if self.no_resident_frame() is not None:
+            return None
+        self._refuse_while_resident("resident_frame")
+        if "axis_transmittance" in self._check_edit(scene):
+            self.scene = scene
+            self._upload({"axis_transmittance"})
+        return OpenCLLpvFrame(self, scene, further_bounces=further_bounces)
+
+    def no_resident_frame(self) -> str | None:
+        if self.config.precision == "float64":
+            return ("float64: the resident frame computes the direct light in float32, a float64 run "
+                    "keeps the host's float64 frame")
+        return None
+
+    def adopt(self, frame, scene: Scene, transmittance, emission) -> None:
+        """The resident ``frame``'s device buffers become the lpv's T and J (its
+        ``injection_buffer``); the backend owns and releases them, and ``emission``
+        (the frame's isotropic E), from now on."""
+        for buf in (self._transmittance, self._injection):
+            if buf is not None:
+                buf.release()
+        self.resident = frame
+        self.note_frame_write()
+        self._transmittance, self._injection, self._frame_emission = transmittance, frame.injection_buffer, emission
+        self.scene = scene
+        self._bind()
+
+    def detach(self) -> None:
+        """Back to the backend's own scene after a resident frame: uploaded again."""
+        for buf in (self._transmittance, self._injection, self._frame_emission):
+            buf.release()
+        self.resident = None
+        self._transmittance = self._injection = self._frame_emission = None
+        self._upload({"transmittance", "emission"})

@@ -32,6 +32,7 @@ from flowlight.model.scene import Scene
 from flowlight.backends import register
 from flowlight.backends.base import Backend, PingPongReads
 from flowlight.backends.opencl.device import open_device, work_group
+from flowlight.backends.opencl.frame import FrameHost
 from flowlight.backends.opencl.program import build_program
 
 try:
@@ -76,7 +77,7 @@ class OpenCLOptions:
 
 
 @register
-class OpenCLBackend(PingPongReads, Backend):
+class OpenCLBackend(FrameHost, PingPongReads, Backend):
     """DESIGN.md's iteration on an OpenCL device (PoCL's CPU device by default)."""
 
     name = "opencl"
@@ -296,41 +297,13 @@ class OpenCLBackend(PingPongReads, Backend):
         return None
 
     # ------------------------------------------------------------------ for the resident frame
-    # What OpenCLFrame (backends/opencl/frame.py) uses of this backend, declared here:
-    # the one transfer function, the context and queue, the grid and light buffers.
-    def to_device(self, array: np.ndarray, old=None):
-        """The backend's one host-to-device transfer (:meth:`_to_device`), into ``old``
-        when its size matches, else a new read-only buffer."""
-        return self._to_device(array, old)
-
-    @property
-    def context(self):
-        """The ``pyopencl.Context`` the backend's buffers live in."""
-        return self._context
-
-    @property
-    def queue(self):
-        """The backend's one in-order command queue (a frame's kernels run on it)."""
-        return self._queue
-
-    @property
-    def grid_xyz(self) -> tuple[int, ...]:
-        """The grid in OpenCL's (x, y[, z]) order."""
-        return self._grid_xyz
-
+    # What OpenCLFrame (backends/opencl/frame.py) uses of this backend: FrameHost's
+    # members (the one transfer function, the context and queue, the grid, the light
+    # buffer), and these.
     @property
     def padded_shape(self) -> tuple[int, ...]:
         """``(C,) + (n + 2 for n in grid)``: the light buffers' planar layout with its halo."""
         return self._padded
-
-    @property
-    def dummy(self):
-        """A 16-byte read-only buffer that stands in for an absent field."""
-        return self._dummy
-
-    def light_buffer(self):
-        """The device buffer that holds the current light (padded planar, storage dtype)."""
-        return self._buffers[self._current]
 
     def adopt(self, frame, scene: Scene, transmittance, emission) -> None:
         """The resident ``frame``'s device buffers become the flow's T and dense E (the

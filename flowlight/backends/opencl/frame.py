@@ -37,6 +37,44 @@ except ImportError:  # pragma: no cover - the package depends on pyopencl
     cl = None
 
 
+class FrameHost:
+    """What :class:`OpenCLFrame` uses of the backend it runs on besides ``adopt`` and
+    ``detach`` (the flow's and the lpv's OpenCL backends): the one transfer function, the
+    context and queue, the grid, a stand-in buffer and the current light buffer. The
+    backend keeps ``_to_device(array, old=)``, ``_context``, ``_queue``, ``_grid_xyz``,
+    ``_dummy`` and its ping-pong pair ``_buffers`` / ``_current``."""
+
+    def to_device(self, array: np.ndarray, old=None):
+        """The backend's one host-to-device transfer (its ``_to_device``), into ``old``
+        when its size matches, else a new read-only buffer."""
+        return self._to_device(array, old=old)
+
+    @property
+    def context(self):
+        """The ``pyopencl.Context`` the backend's buffers live in."""
+        return self._context
+
+    @property
+    def queue(self):
+        """The backend's one in-order command queue (a frame's kernels run on it)."""
+        return self._queue
+
+    @property
+    def grid_xyz(self) -> tuple[int, ...]:
+        """The grid in OpenCL's (x, y[, z]) order."""
+        return self._grid_xyz
+
+    @property
+    def dummy(self):
+        """A 16-byte read-only buffer that stands in for an absent field."""
+        return self._dummy
+
+    def light_buffer(self):
+        """The device buffer that holds the current light (padded planar; the lpv's:
+        its coefficients)."""
+        return self._buffers[self._current]
+
+
 class OpenCLFrame(ResidentFrame):
     """docs/bounce.md's frame on the OpenCL backend's device (see the module)."""
 
@@ -170,7 +208,8 @@ class OpenCLFrame(ResidentFrame):
             light = self._widened
         box = self._box()
         args = (self._transmittance, self._tau, self._scene_emission, self._albedo or dummy,
-                self._lights or dummy, np.int32(self._nlights), light, np.float32(b.config.neighbour_weight),
+                self._lights or dummy, np.int32(self._nlights), light,
+                np.float32(b.config.neighbour_weight if self.further_bounces else 0.0),
                 self._emission, self._faces or dummy, *self._dims, *_int4(box, self.scene.dims))
         # Without further bounces a cell with no exposed face holds E_scene, frame
         # after frame: only the box (now and last frame) is written again, besides the

@@ -1,0 +1,128 @@
+"""The lpv's resident frame (flowlight.backends.lpv.opencl_frame, gl_frame;
+DynamicSimulation(path="device") on Simulation(model="lpv")): the device's
+transmittance, emission and injection J (the directional part of the lit faces
+included, the further bounces too) against the host path within the flow's device
+tolerances (tests/test_frame.py says why they hold), and the propagation bit for bit
+(DESIGN.md's tolerance) given the device's own injection, by tests/naive_lpv.py's rule,
+for both schemes (carry, accumulate)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from flowlight import Simulation
+from flowlight.light.direct import PointLight
+from flowlight.light.dynamic import DynamicSimulation
+from flowlight.model.errors import FlowlightError
+from flowlight.model.objects import Box, Sphere
+
+from conftest import assert_same_light
+from helpers import assert_close
+from test_frame import LIGHT_ATOL, LIGHT_RTOL, TRANSMITTANCE_ULPS, lights_for, room
+from test_lpv_frame import lpv_engine_options
+
+import naive_lpv
+
+SIZE = {2: 12, 3: 8}  # small rooms whose lights trace no exact corner ties (host and device agree there)
+
+
+def scene_for(dims: int, channels: int = 3):
+    n = SIZE[dims]
+    lights = lights_for(dims, n=n)
+    if channels == 1:
+        lights = [PointLight(light.position, colour=(1.0,), intensity=light.intensity) for light in lights[:1]]
+    return room(dims, n=n, channels=channels), lights
+
+
+def objects(dims: int, k: int):
+    """The objects of frame k: none, then a fog sphere moving a half cell a frame and an
+    opaque box (whole cells: new exposed faces, lit and cast)."""
+    if not k:
+        return []
+    sphere = Sphere((3.5 + 0.5 * k, 4.5, 4.0)[:dims], 1.5, opacity=0.75)
+    box = Box((5.0, 1.0, 5.0)[:dims], (7.0, 3.0, 7.0)[:dims], opacity=1.0)
+    return [sphere, box] if k > 1 else [sphere]
+
+
+@pytest.mark.parametrize("engine", ["opencl", "gl"])
+@pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
+@pytest.mark.parametrize("further", [False, True], ids=["bounce", "further"])
+def test_device_frame_matches_the_host_path(request, engine, dims, further):
+    """Frame by frame, objects moving and a scratchpad cell: T, E and J (J0 = K0 E and
+    the directional K1 D) of the device within the flow's device tolerances of the host
+    path's, and the light the device iterates from them as close as J."""
+    options, _ = lpv_engine_options(request, engine)
+    scene, lights = scene_for(dims)
+    dev = DynamicSimulation(Simulation(scene, model="lpv", backend=engine, options=options), lights, path="device",
+                            further_bounces=further)
+    host = DynamicSimulation(Simulation(scene, model="lpv"), lights, further_bounces=further)
+    assert dev.path == "device"
+    for k in range(3):
+        for dyn in (dev, host):
+            dyn.scratchpad.add((2,) * dims, (0.5,) * scene.channels)
+            dyn.frame(3, objects=objects(dims, k))
+        assert_close(dev.transmittance(), host.transmittance(), rtol=0.0, atol=2 * TRANSMITTANCE_ULPS, what=f"T, frame {k}")
+        for what, a, b in (("emission", dev.emission(), host.emission()), ("injection", dev.injection(), host.injection())):
+            assert_close(a, b, rtol=LIGHT_RTOL, atol=LIGHT_ATOL * np.abs(b).max(), what=f"{what}, frame {k}")
+        assert np.abs(host.directional()).max() > 0.1 * np.abs(host.emission()).max()  # the lobes are there
+    ref = host.sim.coefficients
+    assert_close(dev.sim.coefficients, ref, rtol=LIGHT_RTOL, atol=LIGHT_ATOL * np.abs(ref).max(), what="coefficients")
+    dev.release()
+
+
+@pytest.mark.parametrize("engine", ["opencl", "gl"])
+@pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
+def test_device_propagation_is_the_rule_given_its_injection(request, engine, dims):
+    """Both schemes on the device: after a frame of N steps the coefficients are N steps
+    of naive_lpv's rule from the frame's start (carry: the last frame's volume; accumulate:
+    the frame's own injection J) under the device's own J and T, bit for bit."""
+    options, atol = lpv_engine_options(request, engine)
+    scene, lights = scene_for(dims, channels=3 if dims == 2 else 1)
+    steps = 2
+    for scheme in ("carry", "accumulate"):
+        sim = Simulation(scene, model="lpv", backend=engine, options=options)
+        dyn = DynamicSimulation(sim, lights, path="device", scheme=scheme)
+        dyn.frame(steps)
+        before = sim.coefficients
+        dyn.frame(steps, objects=objects(dims, 1))
+        j, t = dyn.injection(), dyn.transmittance()
+        v = j.copy() if scheme == "accumulate" else before
+        for _ in range(steps):
+            v = naive_lpv.iterate(t, j, v, "dark")
+        assert_same_light(sim.coefficients, v, atol=atol, context=f"{dims}D {engine} {scheme}")
+        assert sim.iterations == (2 * (steps + 1) if scheme == "accumulate" else 2 * steps)
+        dyn.release()
+        sim.release()
+
+
+def test_which_lpv_configurations_have_a_resident_frame(request, cl_context):
+    """``auto`` picks the device on OpenCL and GL in float32; OpenCL float64 and numpy keep
+    the host's frame, ``device`` refusing in one line that says why; while the frame lives
+    the directional injection is the device's (set_directional refused), and released
+    the simulation runs its own scene again."""
+    from flowlight.backends.opencl import OpenCLOptions
+
+    scene, lights = scene_for(2)
+    for engine in ("opencl", "gl"):
+        options, _ = lpv_engine_options(request, engine)
+        sim = Simulation(scene, model="lpv", backend=engine, options=options)
+        with DynamicSimulation(sim, lights) as dyn:
+            assert dyn.path == "device"
+            dyn.frame(2)
+            with pytest.raises(FlowlightError, match="^directional: a resident frame owns"):
+                sim.set_directional(None)
+        sim.reset()
+        sim.step(3)
+        assert_same_light(sim.coefficients, Simulation(scene, model="lpv").step(3).coefficients,
+                          atol=LIGHT_ATOL, context=f"{engine} after the frame's release")
+        sim.release()
+    cases = [("opencl", OpenCLOptions(context=cl_context), "float64", "float64: the resident frame computes"),
+             ("numpy", None, "float32", "any configuration")]
+    for engine, options, precision, why in cases:
+        sim = Simulation(scene, model="lpv", backend=engine, options=options, precision=precision)
+        with pytest.raises(FlowlightError) as info:
+            DynamicSimulation(sim, lights, path="device")
+        assert why in str(info.value) and "\n" not in str(info.value), info.value
+        assert DynamicSimulation(sim, lights).path == "host"
+        sim.release()
