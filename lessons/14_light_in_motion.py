@@ -39,12 +39,15 @@ frames = [lights for lights, _ in motion.frames] + [motion.frames[-1][0]] * stil
 steady = SteadyStates()  # each frame's exact steady state, solved once per emission (study/motion.py)
 
 
-def run(iterations, *, warm=True, model="flow", scheme="carry", keep=None):
+def run(iterations, *, warm=True, model="flow", scheme="carry", keep=None, frames=frames):
     """Drive the light through ``frames``, ``iterations`` a frame; the lag of each frame:
     the largest |light shown - steady state for this frame| over the cells, relative to
-    the brightest cell of that steady state. A carried volume starts settled at the
-    first frame's light (as a game lets it settle while a level loads); ``warm=False``
-    starts every frame from dark instead. ``keep``: a frame whose pictures to keep."""
+    the brightest cell of that steady state. (The direct light is drawn exactly every
+    frame, the same in both: the lag is in the indirect light, the volume's, and is
+    measured against the brightest indirect light.) A carried
+    volume starts settled at the first frame's light (as a game lets it settle while a
+    level loads); ``warm=False`` starts every frame from dark instead. ``keep``: a frame
+    whose pictures (direct plus indirect) to keep."""
     sim = fl.Simulation(scene, model=model)
     lags, kept = [], None
     with DynamicSimulation(sim, lights=frames[0], scheme=scheme) as dyn:
@@ -55,10 +58,10 @@ def run(iterations, *, warm=True, model="flow", scheme="carry", keep=None):
             if not warm:
                 sim.reset()  # start every frame from dark
             dyn.frame(iterations, lights=lights)
-            worst, _, top, _, total, exact, _ = lag_error(dyn, steady)
+            worst, _, top, *_ = lag_error(dyn, steady, total=sim.light.astype(np.float64))  # the volume against its steady state
             lags.append(worst / top)
             if index == keep:
-                kept = (total, exact)
+                kept = lag_error(dyn, steady)[4:6]  # the light shown and the steady state, direct light included
     sim.release()
     return lags, kept
 
@@ -86,7 +89,7 @@ panels("14_frame_and_steady_state", {
     "the steady state for its light": preview(exact[z], scene.transmittance[z], exposure=exposure, scale=1, annotate=False),
     "the difference (the lag)": false,
 }, width=200)
-print(f"slice z = {z}, frame {snapshot}: the lag is {lags4[snapshot]:.3f} of the brightest light")
+print(f"slice z = {z}, frame {snapshot}: the lag is {lags4[snapshot]:.3f} of the brightest indirect light")
 
 # %% [markdown]
 # ## Iterations a frame, and what one more buys
@@ -100,7 +103,7 @@ warm = {k: (lags4 if k == 4 else run(k)[0]) for k in counts}
 rows = [{"frame": i, "lag": v, "iterations a frame": str(k)} for k in counts for i, v in enumerate(warm[k])]
 stop = alt.Chart(alt.Data(values=[{"frame": moving - 0.5}])).mark_rule(strokeDash=[4, 4]).encode(x="frame:Q")
 chart("14_lag_per_frame", (alt.Chart(alt.Data(values=rows)).mark_line(point=True).encode(
-    x="frame:Q", y=alt.Y("lag:Q", scale=alt.Scale(type="log"), title="lag (of the brightest light)"),
+    x="frame:Q", y=alt.Y("lag:Q", scale=alt.Scale(type="log"), title="lag (of the brightest indirect light)"),
     color=alt.Color("iterations a frame:N", sort=[str(k) for k in counts])) + stop
 ).properties(title=f"Cornell box {n}^3, the light moving a cell a frame, then still", width=420, height=260))
 
@@ -152,15 +155,17 @@ chart("14_iterations_a_frame", alt.Chart(alt.Data(values=rows)).mark_line(point=
 # Each against its own steady state:
 
 # %%
-lpv_carried, _ = run(8, model="lpv")
-lpv_summed, _ = run(8, model="lpv", scheme="accumulate")
-rows = [{"frame": i, "lag": v, "scheme": name} for name, lags in
-        (("flow, carried, 8 a frame", warm[8]), ("lpv, carried, 8 a frame", lpv_carried), ("lpv, 8 steps summed (the paper's)", lpv_summed))
+first = moving - 4  # the lpv's exact steady state is the costly part: its last moving frames
+lpv_carried, _ = run(8, model="lpv", frames=frames[first:])
+lpv_summed, _ = run(8, model="lpv", scheme="accumulate", frames=frames[first:])
+rows = [{"frame": i + start, "lag": v, "scheme": name} for name, lags, start in
+        (("flow, carried, 8 a frame", warm[8], 0), ("lpv, carried, 8 a frame", lpv_carried, first),
+         ("lpv, 8 steps summed (the paper's)", lpv_summed, first))
         for i, v in enumerate(lags)]
 chart("14_two_models", (alt.Chart(alt.Data(values=rows)).mark_line(point=True).encode(
     x="frame:Q", y=alt.Y("lag:Q", scale=alt.Scale(type="log"), title="difference from its own steady state"), color="scheme:N") + stop
 ).properties(title="Carried volumes settle; the summed one keeps its truncation", width=420, height=260))
-print(f"lpv summed: {lpv_summed[moving // 2]:.3f} in motion, {lpv_summed[-1]:.3f} still; carried: {lpv_carried[-1]:.5f} still")
+print(f"lpv summed: {lpv_summed[2]:.3f} in motion, {lpv_summed[-1]:.3f} still; carried: {lpv_carried[-1]:.5f} still")
 
 # %% [markdown]
 # The summed scheme has no lag in time: each frame is a function of that frame's
