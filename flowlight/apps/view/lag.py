@@ -41,7 +41,7 @@ from flowlight.model.steady import flow_matrix
 FULL_SCALE = 0.1
 """The colour bar's top, as a fraction of the steady state's largest light (indirect,
 at the open cells): a cell lagging by a tenth of the brightest light, or more, is red."""
-TOLERANCE = 1e-7
+TOLERANCE = 1e-6
 """The steady solve's relative residual: well under what the overlay tells apart (a
 thousandth of its scale)."""
 MAX_SOLVER_ITERATIONS = 5000
@@ -219,6 +219,7 @@ class LagOverlay:
         self.rect = None  # the picture's window pixels (x, y, w, h), top left origin, as last drawn
         self.seconds = 0.0  # the last measure's: read back, solve (when needed), picture, texture
         self.costs: list[float] = []  # each measure's seconds while on
+        self.solves: list[float] = []  # each steady solve's seconds
         self._key = None
 
     def measure(self, session) -> None:
@@ -238,18 +239,22 @@ class LagOverlay:
         self._key = key
         self.seconds = time.perf_counter() - start
         self.costs.append(self.seconds)
+        if self.lag.solved:
+            self.solves.append(self.lag.solve_seconds)
 
     def state(self) -> dict:
         """Plain data for the window's report and state: off, or the last measure's
         figures (``ms``: its whole cost, ``solve_ms``: the steady solve's part, 0 where
-        the last steady state held) and the picture's rectangle."""
+        the last steady state held; ``ms_mean``, ``solve_ms_mean``: their means, the
+        first measure left out: it makes the matrix) and the picture's rectangle."""
         if self.lag is None:
             return {"on": False}
         lag = self.lag
-        costs = self.costs[1:] or self.costs
+        costs, solves = self.costs[1:] or self.costs, self.solves[1:] or self.solves
         return {"on": True, "max": lag.max, "relative": lag.relative, "mean": lag.mean, "steady_max": lag.steady_max,
                 "scale": lag.scale, "ms": self.seconds * 1e3, "ms_mean": float(np.mean(costs) * 1e3) if costs else 0.0,
-                "solve_ms": lag.solve_seconds * 1e3, "solver_iterations": lag.solver_iterations, "converged": lag.converged,
+                "solve_ms": lag.solve_seconds * 1e3, "solve_ms_mean": float(np.mean(solves) * 1e3) if solves else 0.0,
+                "solves": len(self.solves), "solver_iterations": lag.solver_iterations, "converged": lag.converged,
                 "measures": len(self.costs), "rect": None if self.rect is None else list(self.rect)}
 
     def window(self, imgui, view_rect) -> None:
