@@ -36,6 +36,7 @@ import scipy.sparse as sp
 from flowlight.apps.view import colours as palette
 from flowlight.io.images import WALL_COLOUR
 from flowlight.model.atlas import atlas_columns
+from flowlight.model.errors import FlowlightError
 from flowlight.model.steady import flow_matrix
 
 FULL_SCALE = 0.1
@@ -163,7 +164,10 @@ class Lag:
 def measure_lag(session, solver: SteadySolver) -> Lag:
     """The lag of ``session``'s (a ViewSession) last frame: its light against the steady
     state of that frame's emission and transmittance (``solver``'s, solved again only
-    where they changed)."""
+    where they changed). The flow's only (the view's model): a FlowlightError for
+    another."""
+    if session.sim.variant.directional:
+        raise FlowlightError(f"lag: the overlay solves the flow's steady state; this simulation is the {session.sim.model}")
     dyn = session.dyn
     transmittance = dyn.transmittance()
     scene = dyn.base.replace(transmittance=transmittance, emission=dyn.emission())
