@@ -70,10 +70,11 @@ def run(iterations, *, warm=True, model="flow", scheme="carry", keep=None, frame
 # ## The lag
 #
 # The light moves a cell a frame and the volume gets 4 iterations a frame, carried over
-# from the frame before (it starts settled, at the light's first place). Its frame (left) against the steady state for the same light
-# (middle), in the slice through the light, and their difference (right; blue none, red
-# a tenth of the brightest light or more): the light the volume has not caught up with
-# trails behind the lamp, and the walls it has just left are still too bright.
+# from the frame before (it starts settled, at the light's first place). Its frame
+# (left) against the steady state for the same light (middle), in the slice through the
+# light, and their difference (right; blue none, red a tenth of the brightest light or
+# more): around the lamp's new place the volume has not yet built the light up, and
+# where the lamp was it still holds light that should have gone.
 
 # %%
 snapshot = moving - 1
@@ -100,7 +101,8 @@ print(f"slice z = {z}, frame {snapshot}: the lag is {lags4[snapshot]:.3f} of the
 # %%
 counts = (1, 2, 4, 8, 16)
 warm = {k: (lags4 if k == 4 else run(k)[0]) for k in counts}
-rows = [{"frame": i, "lag": v, "iterations a frame": str(k)} for k in counts for i, v in enumerate(warm[k])]
+# (frame 0, the settled start, left out of the charts)
+rows = [{"frame": i, "lag": v, "iterations a frame": str(k)} for k in counts for i, v in enumerate(warm[k]) if i > 0]
 stop = alt.Chart(alt.Data(values=[{"frame": moving - 0.5}])).mark_rule(strokeDash=[4, 4]).encode(x="frame:Q")
 chart("14_lag_per_frame", (alt.Chart(alt.Data(values=rows)).mark_line(point=True).encode(
     x="frame:Q", y=alt.Y("lag:Q", scale=alt.Scale(type="log"), title="lag (of the brightest indirect light)"),
@@ -161,7 +163,7 @@ lpv_summed, _ = run(8, model="lpv", scheme="accumulate", frames=frames[first:])
 rows = [{"frame": i + start, "lag": v, "scheme": name} for name, lags, start in
         (("flow, carried, 8 a frame", warm[8], 0), ("lpv, carried, 8 a frame", lpv_carried, first),
          ("lpv, 8 steps summed (the paper's)", lpv_summed, first))
-        for i, v in enumerate(lags)]
+        for i, v in enumerate(lags) if i > 0]
 chart("14_two_models", (alt.Chart(alt.Data(values=rows)).mark_line(point=True).encode(
     x="frame:Q", y=alt.Y("lag:Q", scale=alt.Scale(type="log"), title="difference from its own steady state"), color="scheme:N") + stop
 ).properties(title="Carried volumes settle; the summed one keeps its truncation", width=420, height=260))
