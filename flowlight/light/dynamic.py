@@ -15,11 +15,24 @@ by today's path (``with_objects``, :func:`~flowlight.light.direct.direct_light`,
 :class:`~flowlight.light.frame.LitSimulation`'s emission, an upload): the reference
 the device path is tested against and the baseline of ``benchmarks/frame.py``.
 
-An lpv simulation (``Simulation(model="lpv")``) always takes the host path: the resident
-frames compute the flow's isotropic emission only, and the lpv's lit faces also inject
-a directional part (:mod:`flowlight.light.lpv_frame`); ``path="device"`` is refused
-for it, and ``auto`` falls back to the host. What this needs of the simulation is
+An lpv simulation (``Simulation(model="lpv")``) has its resident frame too, on OpenCL
+(float32) and GL (:mod:`flowlight.backends.lpv.opencl_frame`, ``gl_frame``): the flow's
+device frame (objects, direct light, the isotropic bounce E, the scratchpad), then the
+lpv's injection on the device, the lit faces' directional part and its further bounce
+included (DESIGN.md "The lit frame"); :meth:`DynamicSimulation.directional` and
+:meth:`~DynamicSimulation.injection` read what it made. Its host path is
+:mod:`flowlight.light.lpv_frame`'s. What this needs of the simulation is
 :class:`~flowlight.light.protocol.SimulationLike` (its resident frame included).
+
+``scheme`` says what a frame does with the volume (:data:`SCHEMES`): ``carry`` (every
+model; the volume carried across frames, ``iterations`` more a frame) or, for the lpv
+only, ``accumulate`` (Kaplanyan and Dachsbacher's operating point, DESIGN.md "The
+accumulated frame"): each frame starts from that frame's injection J and runs
+``iterations`` propagation steps, the frame's volume the sum of the steps, J included,
+``sum over i <= N of P^i J``; nothing of the last frame is kept but what the further
+bounces read from it. The volume is set dark (on the device where the frame is
+resident) and one iteration makes J (with a sky, J and the sky's first step), so a
+frame counts ``iterations + 1`` iterations on either path.
 
     sim = Simulation(scene, backend="opencl")
     dyn = DynamicSimulation(sim, lights=[PointLight((16, 28, 16), intensity=1e4)])
@@ -36,9 +49,11 @@ import time
 
 import numpy as np
 
+from flowlight.light import lpv_frame
 from flowlight.light.direct import check_lights, direct_light
 from flowlight.light.frame import LitSimulation, scratch_entry
 from flowlight.light.protocol import SimulationLike
+from flowlight.light.traversal import exposed_faces
 from flowlight.model.errors import FlowlightError
 from flowlight.model.frame import (
     LIGHT_FIELDS,
@@ -51,12 +66,18 @@ from flowlight.model.frame import (
     object_records,
     scratch_records,
 )
+from flowlight.model.lpv import injection as lpv_injection
 from flowlight.model.objects import with_objects
 
 PATHS = ("auto", "device", "host")
+SCHEMES = ("carry", "accumulate")
+"""What a frame does with the volume: carry it on, or start it again from the frame's
+injection (the lpv only; :attr:`flowlight.backends.models.Model.frame_schemes`)."""
 PARTS = ("objects", "direct", "emission", "upload", "iterations")
 """The parts of a frame that :meth:`DynamicSimulation.frame` times with ``timed=True``
-(the device path fuses the direct light into its emission pass: "direct" stays 0)."""
+(the device path fuses the direct light into its emission pass: "direct" stays 0; the
+accumulated scheme's start from the injection is in "upload" on the host, "emission"
+on the device)."""
 
 
 def light_records(lights, dims: int, channels: int) -> np.ndarray:
@@ -100,12 +121,19 @@ class DynamicSimulation:
     """A simulation whose frames take lights and objects and keep everything else on
     the backend (see the module). ``path``: ``auto`` (the device where the backend
     has a resident frame, else the host), ``device`` (refused where it has none) or
-    ``host`` (today's path, the reference)."""
+    ``host`` (today's path, the reference). ``scheme``: ``carry`` or, for the lpv,
+    ``accumulate`` (:data:`SCHEMES`, the module)."""
 
     def __init__(self, sim: SimulationLike, lights=(), objects=(), *, further_bounces: bool = False, path: str = "auto",
-                 record_faces: bool = False):
+                 record_faces: bool = False, scheme: str = "carry"):
         if path not in PATHS:
             raise FlowlightError(f"path: {path!r} is not one of {', '.join(PATHS)}")
+        if scheme not in SCHEMES:
+            raise FlowlightError(f"scheme: {scheme!r} is not one of {', '.join(SCHEMES)}")
+        if scheme not in sim.variant.frame_schemes:
+            raise FlowlightError(f"scheme: the {sim.model} model carries its volume across frames "
+                                 f"({', '.join(sim.variant.frame_schemes)} only); {scheme!r} is the lpv's")
+        self.scheme = scheme
         self.sim = sim
         self.base = sim.scene
         self.further_bounces = further_bounces
@@ -120,7 +148,7 @@ class DynamicSimulation:
         self.lights: list = []
         self.objects: list = []
         self.timings: dict[str, float] = {}
-        self._emission = None
+        self._emission = self._directional = self._beams = None
         self.released = False
         try:
             self.move(lights=lights, objects=objects)
@@ -139,6 +167,8 @@ class DynamicSimulation:
         :func:`~flowlight.light.direct.check_light`)."""
         self._usable("move")
         dims, channels = self.base.dims, self.base.channels
+        if lights is not None or objects is not None:
+            self._beams = None
         if objects is not None:
             objects = check_objects(objects, dims)
             if self.engine is not None:
@@ -178,6 +208,9 @@ class DynamicSimulation:
             self.engine.set_scratch(*scratch_records(self.scratchpad.values, self.base.shape, self.base.channels))
             lap("objects")
             self.engine.assemble()
+            if self.scheme == "accumulate":  # dark on the device: the first iteration makes J
+                self.engine.start()
+                self.sim.step(1)
             lap("emission")
         else:
             lit = self._lit
@@ -187,10 +220,13 @@ class DynamicSimulation:
             lap("direct")
             for cell, colour in self.scratchpad.values.items():
                 lit.scratchpad.add(cell, colour)
-            self._emission, directional = lit.frame_injection()
+            self._emission, self._directional = lit.frame_injection()
             lit.scratchpad.clear()
             lap("emission")
-            lit.upload(self._emission, directional)
+            lit.upload(self._emission, self._directional)
+            if self.scheme == "accumulate":  # from dark, one iteration makes J: the frame starts there
+                self.sim.set_light(np.zeros(self.base.shape + (self.base.channels,), np.float32))
+                self.sim.step(1)
             lap("upload")
         self.sim.step(iterations)
         lap("iterations")
@@ -206,8 +242,32 @@ class DynamicSimulation:
         if self.engine is not None:
             return self.engine.read_emission()
         if self._emission is None:
-            self._emission = self._lit.frame_emission()
+            self._emission, self._directional = self._lit.frame_injection()
         return self._emission
+
+    def directional(self) -> np.ndarray:
+        """The lpv's directional injection D of the last frame's lit faces (before its
+        first: the next one's), ``grid + (C, d)``: float64 on the host path (DESIGN.md
+        "Injection"). A FlowlightError for the flow."""
+        self._usable("directional")
+        if not self.sim.variant.directional:
+            raise FlowlightError(f"directional: only the lpv model has a directional injection (this simulation is the {self.sim.model})")
+        if self.engine is not None:
+            return self.engine.read_directional()
+        if self._emission is None:
+            self._emission, self._directional = self._lit.frame_injection()
+        return self._directional
+
+    def injection(self) -> np.ndarray:
+        """The lpv's injection J of the last frame (before its first: the next one's),
+        ``grid + (C, d + 1)`` in the working precision: what every iteration adds
+        (:func:`flowlight.model.lpv.injection` of :meth:`emission` and :meth:`directional`)."""
+        self._usable("injection")
+        directional = self.directional()
+        if self.engine is not None:
+            return self.engine.read_injection()
+        planar = lpv_injection(self._lit.base.replace(emission=self.emission()), self.sim.config, directional)
+        return np.moveaxis(planar, (0, 1), (-2, -1))
 
     def transmittance(self) -> np.ndarray:
         """The transmittance with the objects written in, ``grid`` float32."""
@@ -228,18 +288,26 @@ class DynamicSimulation:
         """:meth:`total_light` without the read back, for a renderer in the GL backend's
         own context: ``(texture, grid (nx, ny, nz), columns)``, the renderer's volume
         texture of it made on the device (:meth:`~flowlight.backends.base.ResidentFrame.total_atlas`),
-        owned by the frame and valid until the next frame. None on the host path and on
-        backends without one (then read :meth:`total_light`)."""
+        owned by the frame and valid until the next frame. None on the host path, for the
+        lpv (whose display draws :meth:`total_coefficients`) and on backends without one
+        (then read :meth:`total_light`)."""
         self._usable("total_light_texture")
         return None if self.engine is None else self.engine.total_atlas()
 
     def total_coefficients(self) -> np.ndarray:
         """The lpv model's direct plus indirect light as coefficients, grid + (C, d + 1)
-        float64 (:meth:`~flowlight.light.frame.LitSimulation.total_coefficients`)."""
+        float64 (:meth:`~flowlight.light.frame.LitSimulation.total_coefficients`; on the
+        device path the volume read back plus the direct light as beams, traced on the
+        host once after the lights or objects moved)."""
         self._usable("total_coefficients")
-        if self.engine is not None:
-            raise FlowlightError("coefficients: only the lpv model has them (this simulation is the flow)")
-        return self._lit.total_coefficients()
+        if self.engine is None:
+            return self._lit.total_coefficients()
+        if not self.sim.variant.coefficients:
+            raise FlowlightError(f"coefficients: only the lpv model has them (this simulation is the {self.sim.model})")
+        if self._beams is None:  # the direct light as beams, traced on the host once the lights or objects moved
+            scene = with_objects(self.base, self.objects) if self.objects else self.base
+            self._beams = lpv_frame.direct_coefficients(scene, self.lights, exposed_faces(scene.transmittance))[0]
+        return self.sim.coefficients.astype(np.float64) + self._beams
 
     def release(self) -> None:
         """Give the backend its own scene back (the simulation stays usable; this frame
