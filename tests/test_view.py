@@ -23,7 +23,7 @@ from helpers import flowlight
 from flowlight.apps.view import Settings, ViewSession, load_script, overlays, shell_lights
 from flowlight.apps.view.cli import add_arguments, start_session, starting_settings
 from flowlight.apps.view.script import ViewScriptPlayer
-from flowlight.apps.view.session import default_light, default_sphere
+from flowlight.apps.view.placement import default_light, default_sphere
 from flowlight.apps.view import objects as view_objects
 from flowlight.apps.view import saved
 from flowlight.io.builtins import builtin_scene
