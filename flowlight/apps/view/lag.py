@@ -32,6 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from threadpoolctl import threadpool_limits
 
 from flowlight.apps.view import colours as palette
 from flowlight.io.images import WALL_COLOUR
@@ -54,40 +56,20 @@ def _digest(array: np.ndarray) -> str:
     return hashlib.sha1(np.ascontiguousarray(array).tobytes()).hexdigest()
 
 
-def _dot(a: np.ndarray, b: np.ndarray) -> float:
-    # numpy's own sum, not BLAS: a threaded BLAS dot spins on a loaded two-core machine
-    # (scipy's bicgstab took 2.2 s there for what this takes 0.13 s)
-    return float(np.multiply(a, b).sum())
-
-
 def bicgstab(a, b: np.ndarray, x0: np.ndarray | None, tolerance: float, max_iterations: int) -> tuple[np.ndarray, int, bool]:
-    """Solve ``a x = b`` by BiCGSTAB (van der Vorst 1992) from ``x0`` (None: zeros) to a
-    relative residual ``|b - a x| <= tolerance |b|``: (x, iterations, converged). A
-    breakdown restarts from the residual so far."""
-    x = np.zeros_like(b) if x0 is None else np.array(x0, np.float64)
-    r = b - a @ x
-    goal = tolerance * np.sqrt(_dot(b, b))
-    shadow, rho, alpha, omega = r.copy(), 1.0, 1.0, 1.0
-    v = p = np.zeros_like(b)
-    for iteration in range(1, max_iterations + 1):
-        if np.sqrt(_dot(r, r)) <= goal:
-            return x, iteration - 1, True
-        rho_next = _dot(shadow, r)
-        if rho_next == 0.0 or omega == 0.0:  # breakdown: start again from here
-            shadow, rho, alpha, omega = r.copy(), 1.0, 1.0, 1.0
-            v = p = np.zeros_like(b)
-            rho_next = _dot(shadow, r)
-        p = r + (rho_next / rho) * (alpha / omega) * (p - omega * v)
-        v = a @ p
-        alpha = rho_next / _dot(shadow, v)
-        s = r - alpha * v
-        t = a @ s
-        tt = _dot(t, t)
-        omega = _dot(t, s) / tt if tt > 0 else 0.0
-        x = x + alpha * p + omega * s
-        r = s - omega * t
-        rho = rho_next
-    return x, max_iterations, bool(np.sqrt(_dot(r, r)) <= goal)
+    """Solve ``a x = b`` by scipy's BiCGSTAB from ``x0`` (None: zeros) to a relative
+    residual ``|b - a x| <= tolerance |b|``: (x, iterations, converged). BLAS runs on
+    one thread meanwhile (threadpoolctl): a threaded BLAS dot spins on a loaded
+    two-core machine, 0.2 CPU-s a 24^3 solve against 0.05 on one thread."""
+    iterations = 0
+
+    def counted(_x):
+        nonlocal iterations
+        iterations += 1
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        x, info = spla.bicgstab(a, b, x0=x0, rtol=tolerance, atol=0.0, maxiter=max_iterations, callback=counted)
+    return x, iterations, info == 0
 
 
 class SteadySolver:
