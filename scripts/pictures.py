@@ -63,19 +63,6 @@ def markdown_files(root: Path = ROOT) -> list[Path]:
     return [root / "README.md", *sorted((root / "docs").glob("*.md"))]
 
 
-def _code_lines(path: Path):
-    """(line number, text) of every code line and inline code span of a Markdown file."""
-    fenced = False
-    for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1):
-        if line.lstrip().startswith("```"):
-            fenced = not fenced
-            continue
-        if fenced or line.startswith("    "):
-            yield number, line.strip()
-        for span in re.findall(r"`([^`]+)`", line):
-            yield number, span.strip()
-
-
 def program_words(words: list[str]) -> list[str] | None:
     """The interpreter's arguments for a doc's command (``flowlight ...``, ``python -m
     flowlight...``), None for a line that is no flowlight command."""
@@ -111,9 +98,11 @@ def shown_images(root: Path = ROOT) -> dict[str, str]:
 def pictures(root: Path = ROOT) -> list[Picture]:
     """Every picture with its commands, in the order the docs first show them; a
     picture without a command, or a file in docs/images that no doc shows, is refused."""
+    from flowlight.io.markdown import code_lines
+
     commands: dict[str, list] = {}
     for path in markdown_files(root):
-        for number, text in _code_lines(path):
+        for number, text in code_lines(path):
             try:
                 words = shlex.split(text.removeprefix("$ "))
             except ValueError:

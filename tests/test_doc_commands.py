@@ -27,6 +27,7 @@ import numpy as np
 import pytest
 
 from conftest import QUICK_STUDY
+from flowlight.io.markdown import code_lines
 from helpers import flowlight
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -40,22 +41,6 @@ SCREEN = (1280, 800)
 tests/display.py)."""
 
 
-def _candidates(path: Path):
-    """(line number, text) of every code line or inline code span in a Markdown file. An
-    inline span of two words (`flowlight render`) names a command in prose; it is not
-    one to run."""
-    fenced = False
-    for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1):
-        if line.lstrip().startswith("```"):
-            fenced = not fenced
-            continue
-        if fenced or line.startswith("    "):
-            yield number, line.strip()
-        for span in re.findall(r"`([^`]+)`", line):
-            if len(span.split()) > 2:
-                yield number, span.strip()
-
-
 def _is_synopsis(command: str) -> bool:
     if any(mark in command for mark in ("[", "|", "...", "…", "<", ">")):
         return True
@@ -65,7 +50,7 @@ def _is_synopsis(command: str) -> bool:
 def doc_commands() -> list:
     found = {}
     for path in DOCS:
-        for number, text in _candidates(path):
+        for number, text in code_lines(path, min_words=3):  # two words name a command in prose
             text = text.removeprefix("$ ")
             if not text.startswith(tuple(p + " " for p in PROGRAMS)):
                 continue

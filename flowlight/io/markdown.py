@@ -10,6 +10,8 @@ A section looks like::
 :func:`replace_section` rewrites the begin line and the text between the two lines
 (atomically, with :func:`flowlight.io.files.atomic_path`: the file is the old one or the
 whole new one); :func:`sections` lists the sections of a text, for checking them.
+:func:`code_lines` reads a page's code (its commands, for the tools that run them:
+``scripts/pictures.py``, ``tests/test_doc_commands.py``).
 """
 
 from __future__ import annotations
@@ -111,3 +113,20 @@ def read_section(path, name: str) -> Section:
     start, body, end = _span(text, name, path)
     m = _BEGIN.match(text, start)
     return Section(name, m.group("command"), m.group("source"), text[body:end])
+
+
+def code_lines(path, *, min_words: int = 1):
+    """(line number, text) of every line of a fenced or indented code block and every
+    inline code span of the Markdown file ``path``; an inline span of fewer than
+    ``min_words`` words is left out (two words, `flowlight render`, name a command in
+    prose)."""
+    fenced = False
+    for number, line in enumerate(Path(path).read_text(encoding="utf-8").splitlines(), start=1):
+        if line.lstrip().startswith("```"):
+            fenced = not fenced
+            continue
+        if fenced or line.startswith("    "):
+            yield number, line.strip()
+        for span in re.findall(r"`([^`]+)`", line):
+            if len(span.split()) >= min_words:
+                yield number, span.strip()
