@@ -3,6 +3,7 @@ device path (flowlight.light.dynamic), every backend, in one run.
 
     .venv/bin/python benchmarks/frame.py [--sizes 2d-256 2d-1024 3d-32 3d-64 3d-128]
         [--backends numpy opencl gl] [--iterations 16] [--frames 3] [--quick]
+        [--lpv-sizes 2d-256 3d-32 3d-64] [--lpv-steps 8] [--lpv-only]
         [--json benchmarks/frame.json --doc docs/benchmarks.md] | --from-json FILE
 
 The scene: the Cornell box (3D, ``cornell(n, lamps=False)``) or its 2D slice, lit by
@@ -13,6 +14,13 @@ direct light into it), upload (the host path's scene upload), iterations, and di
 (the read back of the light: numpy and OpenCL; GL hands its texture to a display in
 its own context instead, ``GLBackend.light_view``, so its display is 0 here). GL runs
 unpacked (``pack="off"``), the layout with a resident frame.
+
+The lpv section: the same scene and motion on ``Simulation(model="lpv")`` at its
+authors' operating point, ``scheme="accumulate"`` with ``--lpv-steps`` propagation steps
+a frame from each frame's own injection (8, Kaplanyan and Dachsbacher's for 32^3
+cascades), the device frame (``kernels/lpv_frame.cl``, ``shaders/lpv/frame_injection.frag``
+after the flow's frame) beside the host path, at ``--lpv-sizes`` (``--lpv-sizes none``:
+no lpv rows; ``--lpv-only``: no flow rows, docs/benchmarks.md's ``frame_lpv`` section).
 """
 
 from __future__ import annotations
@@ -43,6 +51,7 @@ from flowlight.model.objects import Sphere
 
 PROGRAM = ".venv/bin/python benchmarks/frame.py"
 SIZES = ["2d-256", "2d-1024", "3d-32", "3d-64", "3d-128"]
+LPV_SIZES = ["2d-256", "3d-32", "3d-64"]
 COLUMNS = PARTS + ("display",)
 
 
@@ -80,17 +89,18 @@ def _device_of(backend) -> str | None:
     return None
 
 
-def measure(size: str, backend: str, path: str, iterations: int, frames: int) -> dict:
+def measure(size: str, backend: str, path: str, iterations: int, frames: int, model: str = "flow",
+            scheme: str = "carry") -> dict:
     scene = frame_scene(size)
     options = None
-    if backend == "gl":
+    if backend == "gl" and model == "flow":
         from flowlight.backends.gl import GLOptions
 
         options = GLOptions(pack="off")
-    sim = Simulation(scene, backend=backend, options=options)
+    sim = Simulation(scene, backend=backend, options=options, model=model)
     try:
         lights, objects = _moving(scene, 0)
-        dyn = DynamicSimulation(sim, lights, objects, path=path)
+        dyn = DynamicSimulation(sim, lights, objects, path=path, scheme=scheme)
         best = None
         for r in range(frames + 1):
             lights, objects = _moving(scene, r + 1)
@@ -113,7 +123,8 @@ def measure(size: str, backend: str, path: str, iterations: int, frames: int) ->
     return row
 
 
-def run_all(sizes, backends, iterations: int, frames: int, log=print) -> list[dict]:
+def run_all(sizes, backends, iterations: int, frames: int, log=print, model: str = "flow",
+            scheme: str = "carry") -> list[dict]:
     rows = []
     for size in sizes:
         for backend in backends:
@@ -124,12 +135,12 @@ def run_all(sizes, backends, iterations: int, frames: int, log=print) -> list[di
                 continue
             for path in (("host",) if backend == "numpy" else ("host", "device")):
                 try:
-                    row = measure(size, backend, path, iterations, frames)
+                    row = measure(size, backend, path, iterations, frames, model, scheme)
                 except (BackendUnavailableError, ResourceLimitError) as exc:
-                    log(f"{size} {backend} {path}: skipped ({exc})")
+                    log(f"{size} {backend} {path} {model}: skipped ({exc})")
                     continue
                 rows.append(row)
-                log(f"{size} {backend} {path}: frame {row['frame'] * 1e3:.1f} ms", flush=True)
+                log(f"{size} {backend} {path} {model}: frame {row['frame'] * 1e3:.1f} ms", flush=True)
     return rows
 
 
@@ -157,23 +168,47 @@ def _device_line(rows) -> list[str]:
     return [f"Devices: {'; '.join(seen)}."] if seen else []
 
 
+def _table(rows) -> list[str]:
+    lines = ["| grid | backend | path | " + " | ".join(f"{c} ms" for c in COLUMNS) + " | frame ms |",
+             "|---|---|---|" + "---|" * (len(COLUMNS) + 1)]
+    for r in rows:
+        cells = " | ".join(f"{r[c] * 1e3:.1f}" for c in COLUMNS)
+        lines.append(f"| {r['size']} | {r['backend']} | {r['path']} | {cells} | {r['frame'] * 1e3:.1f} |")
+    return lines
+
+
+def _lpv_lines(lpv: dict | None) -> list[str]:
+    """The lpv section: its table and each device frame against the host path's."""
+    if not lpv or not lpv["rows"]:
+        return []
+    rows = lpv["rows"]
+    lines = ["", f"The lpv at its authors' operating point (`model=\"lpv\"`, `scheme=\"accumulate\"`: "
+                 f"{lpv['steps']} propagation steps a frame from the frame's own injection, {lpv['steps'] + 1} "
+                 "iterations), the same scene and motion:", "", *_table(rows), ""]
+    by = {(r["size"], r["backend"], r["path"]): r for r in rows}
+    for r in rows:
+        host = by.get((r["size"], r["backend"], "host"))
+        if r["path"] == "device" and host:
+            lines.append(f"- lpv {r['backend']} {r['size']}: the device frame {r['frame'] * 1e3:.1f} ms against the host "
+                         f"path's {host['frame'] * 1e3:.1f} ms, {host['frame'] / r['frame']:.1f}x faster")
+    return lines
+
+
 def render(document: dict) -> str:
     machine = document["machine"]
     lines = [
         f"Run {document['date_utc']} UTC, {machine['platform']}, {machine['cpu_count']} CPUs; "
-        f"{document['iterations']} iterations a frame, one point light and one sphere moved every frame, "
+        f"{str(document['iterations']) + ' iterations a frame, ' if document['rows'] else ''}"
+        "one point light and one sphere moved every frame, "
         f"best of {document['frames']} frames after a warm-up; each part timed with a wait after it.",
         load_line(machine),
-        *_device_line(document["rows"]),
-        "",
-        "| grid | backend | path | " + " | ".join(f"{c} ms" for c in COLUMNS) + " | frame ms |",
-        "|---|---|---|" + "---|" * (len(COLUMNS) + 1),
+        *_device_line(document["rows"] + (document.get("lpv") or {}).get("rows", [])),
     ]
-    for r in document["rows"]:
-        cells = " | ".join(f"{r[c] * 1e3:.1f}" for c in COLUMNS)
-        lines.append(f"| {r['size']} | {r['backend']} | {r['path']} | {cells} | {r['frame'] * 1e3:.1f} |")
+    if document["rows"]:
+        lines += ["", *_table(document["rows"])]
     verdicts = _verdicts(document["rows"])
-    return "\n".join(lines + ([""] + ["Against the issue's targets, in this run:", ""] + verdicts if verdicts else [])) + "\n"
+    lines += [""] + ["Against the issue's targets, in this run:", ""] + verdicts if verdicts else []
+    return "\n".join(lines + _lpv_lines(document.get("lpv"))) + "\n"
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -183,6 +218,10 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--iterations", type=int, default=16)
     parser.add_argument("--frames", type=int, default=3)
     parser.add_argument("--quick", action="store_true", help="2d-256 and 3d-32 only, one frame (a smoke test)")
+    parser.add_argument("--lpv-sizes", nargs="+", default=LPV_SIZES,
+                        help=f"the lpv section's grids, of {', '.join(SIZES)} ('none': no lpv rows)")
+    parser.add_argument("--lpv-steps", type=int, default=8, help="the lpv's propagation steps a frame (accumulated)")
+    parser.add_argument("--lpv-only", action="store_true", help="the lpv section alone (no flow rows)")
     add_output_arguments(parser, "frame.json")
     return parser
 
@@ -197,10 +236,17 @@ def run(args: argparse.Namespace) -> int:
     machine["load_average_at_start"] = machine.pop("load_average")
     sizes = [s for word in args.sizes for s in word.split(",") if s]
     backends = [b for word in args.backends for b in word.split(",") if b]
-    if set(sizes) - set(SIZES):
-        raise FlowlightError(f"--sizes: {', '.join(sorted(set(sizes) - set(SIZES)))} not among {', '.join(SIZES)}")
+    lpv_sizes = [s for word in args.lpv_sizes for s in word.split(",") if s and s != "none"]
+    for option, chosen in (("--sizes", sizes), ("--lpv-sizes", lpv_sizes)):
+        if set(chosen) - set(SIZES):
+            raise FlowlightError(f"{option}: {', '.join(sorted(set(chosen) - set(SIZES)))} not among {', '.join(SIZES)}")
+    if args.lpv_steps < 0:
+        raise FlowlightError(f"--lpv-steps: {args.lpv_steps} is negative")
     sizes, frames = (["2d-256", "3d-32"], 1) if args.quick else (sizes, args.frames)
-    rows = run_all(sizes, backends, args.iterations, frames)
+    lpv_sizes = [s for s in lpv_sizes if s in sizes] if args.quick else lpv_sizes
+    rows = [] if args.lpv_only else run_all(sizes, backends, args.iterations, frames)
+    lpv = dict(steps=args.lpv_steps, scheme="accumulate",
+               rows=run_all(lpv_sizes, backends, args.lpv_steps, frames, model="lpv", scheme="accumulate"))
     machine["load_average_at_end"] = machine_state()["load_average"]
     document = dict(
         command=full_command(PROGRAM, words, args.json, args.doc),
@@ -209,6 +255,7 @@ def run(args: argparse.Namespace) -> int:
         iterations=args.iterations,
         frames=frames,
         rows=rows,
+        lpv=lpv,
     )
     publish(args, document, PROGRAM, words, render(document))
     if not args.json:

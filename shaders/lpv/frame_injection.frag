@@ -1,15 +1,16 @@
 // flowlight: the lpv's injection of one frame on the device (DESIGN.md "Injection", "The
 // lit frame"; the host's flowlight.light.lpv_frame, kernels/lpv_frame.cl on OpenCL), after
-// the flow's frame passes (flow/frame_objects.frag, flow/frame_emission.frag and the
-// scratchpad's points) have drawn T and the isotropic emission E on the flow's layout.
-// One fragment a cell of the lpv's plain atlas (LPV_COLS tile columns, no gutters):
+// the flow's frame passes for the scene without its albedo (flow/frame_objects.frag, and
+// flow/frame_emission.frag with the scratchpad's points: E = E_scene + scratchpad, no
+// bounce) have drawn T and that E on the flow's layout. One fragment a cell of the lpv's
+// plain atlas (LPV_COLS tile columns, no gutters):
 //
 //   per channel, over the exposed faces in slot order (numpy axis order, side -1, +1;
 //   the face of the solid cell s = c - side e_k, normal side e_k into c):
 //       b   = albedo(s) * r(face)       (r by the exact traversal, flow/frame.glsl)
-//             [+ albedo(s) * Y0 * max(0, c00 u0 - side * c0a u_a), FURTHER, also added to E;
+//             [+ albedo(s) * Y0 * max(0, c00 u0 - side * c0a u_a), FURTHER;
 //              u = V(c) at the frame's start, a the face's world axis]
-//       D_k = D_k + side * b
+//       E   = E + b,  D_k = D_k + side * b
 //   J0 = K0 * E, J[1 + a] = K1 * D_k (a = DIMS - 1 - k): result_ch, one RGBA per channel;
 //   (T, E) into result_CHANNELS: the transmittance the lpv iteration reads (.x) and the
 //   frame's emission for reads.
@@ -62,28 +63,41 @@ void main() {
         vec4 e = FETCH_CELL(emission, c);
         vec3 d[3] = vec3[3](vec3(0.0), vec3(0.0), vec3(0.0));  // per channel, D by numpy axis
 #ifdef ALBEDO
+        // the exposed faces first, then one loop traces them: the traversal compiled
+        // once (flow/frame_emission.frag: one copy per face made llvmpipe's shader slow)
+        int slots[2 * DIMS];
+        int nfaces = 0;
         if (t > 0.0) {
             for (int slot = 0; slot < 2 * DIMS; ++slot) {
-                int k = slot / 2;
-                int side = (slot & 1) == 1 ? 1 : -1;
                 ivec3 n = ivec3(0);
-                n[(DIMS - 1) - k] = side;
-                ivec3 s = c - n;
-                if (!is_cell(s) || FETCH_CELL(transmittance, s).r != 0.0) continue;
-                vec4 a = FETCH_CELL(albedo, s);
-                vec3 r = face_light(s, vec3(n), flat_of(s));
-                for (int ch = 0; ch < CHANNELS; ++ch) {
-                    precise float b = a[ch] * r[ch];
-#ifdef FURTHER
-                    vec4 u = coefficients_at(ch, c);
-                    precise float lobe = c00 * u.x - (float(side) * c0a) * u[DIMS - k];
-                    precise float fb = a[ch] * (Y0 * max(0.0, lobe));
-                    b = b + fb;
-                    e[ch] = e[ch] + fb;
-#endif
-                    precise float along = d[ch][k] + float(side) * b;
-                    d[ch][k] = along;
+                n[(DIMS - 1) - slot / 2] = (slot & 1) == 1 ? 1 : -1;
+                if (is_cell(c - n) && FETCH_CELL(transmittance, c - n).r == 0.0) {
+                    slots[nfaces] = slot;
+                    nfaces += 1;
                 }
+            }
+        }
+        for (int i = 0; i < nfaces; ++i) {
+            int slot = slots[i];
+            int k = slot / 2;
+            int side = (slot & 1) == 1 ? 1 : -1;
+            ivec3 n = ivec3(0);
+            n[(DIMS - 1) - k] = side;
+            ivec3 s = c - n;
+            vec4 a = FETCH_CELL(albedo, s);
+            vec3 r = face_light(s, vec3(n), flat_of(s));
+            for (int ch = 0; ch < CHANNELS; ++ch) {
+                precise float b = a[ch] * r[ch];
+#ifdef FURTHER
+                vec4 u = coefficients_at(ch, c);
+                precise float lobe = c00 * u.x - (float(side) * c0a) * u[DIMS - k];
+                precise float fb = a[ch] * (Y0 * max(0.0, lobe));
+                b = b + fb;
+#endif
+                precise float bounced = e[ch] + b;
+                e[ch] = bounced;
+                precise float along = d[ch][k] + float(side) * b;
+                d[ch][k] = along;
             }
         }
 #endif

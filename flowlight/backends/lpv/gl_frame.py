@@ -1,15 +1,15 @@
 """The lpv's resident frame on GL, :class:`GLLpvFrame`: the flow's device frame
-(:class:`~flowlight.backends.gl.frame.GLFrame`: the objects into T, the direct light of
-every exposed face by the exact traversal, its bounce into the isotropic emission E,
-the scratchpad's points), drawn by a flow GL backend of its own on the lpv backend's
-context, then one pass onto the lpv's atlas (``shaders/lpv/frame_injection.frag``): each
-lit face's b = albedo * r again (its light traced a second time), its directional part
-D, the lpv's further bounce, and J = (K0 E, K1 D) with T beside E, which the lpv
-iteration then reads.
+(:class:`~flowlight.backends.gl.frame.GLFrame`) of the scene without its albedo, drawn
+by a flow GL backend of its own on the lpv backend's context (the objects into T, the
+scene's emission plus the scratchpad's points: no bounce), then one pass onto the lpv's
+atlas (``shaders/lpv/frame_injection.frag``): each exposed face's direct light by the
+exact traversal (``flow/frame.glsl``, the flow's rule), its b = albedo * r into E and
+into its directional part D, the lpv's further bounce, and J = (K0 E, K1 D) with T
+beside E, which the lpv iteration then reads.
 
-The flow backend holds the flow's layout (its T, E and albedo textures; its own light
-pair stays dark and is never stepped): the memory of a flow simulation of the grid
-besides the lpv's. Made by :meth:`GLLpvBackend.resident_frame` (float32, the lpv's only
+The flow backend holds the flow's layout (its T and E textures, and the albedo's; its
+own light pair stays dark and is never stepped): the memory of a flow simulation of the
+grid besides the lpv's. Made by :meth:`GLLpvBackend.resident_frame` (float32, the lpv's only
 precision on GL). Per frame the host sends only :mod:`flowlight.model.frame`'s records,
 through the flow backend's transfer function.
 """
@@ -38,8 +38,9 @@ class GLLpvFrame(ResidentFrame):
         lpv = self.backend
         self.ctx = ctx = lpv.ctx
         flow_config = FlowConfig(scene.dims, scene.channels, kernel=2 * scene.dims)
-        self._flow = GLBackend(scene, flow_config, GLOptions(context=ctx, pack="off"))
-        self._frame = self._flow.resident_frame(scene)
+        bare = scene if scene.albedo is None else scene.replace(albedo=None)  # its emission pass: no bounce
+        self._flow = GLBackend(bare, flow_config, GLOptions(context=ctx, pack="off"))
+        self._frame = self._flow.resident_frame(bare)
         self._made: list = []
         flow = self._flow
         with ctx:
@@ -145,7 +146,7 @@ class GLLpvFrame(ResidentFrame):
         lpv = self.backend
         if self.ctx is None:
             return
-        if lpv.ctx is not None:
+        if lpv.ctx is not None:  # else the context went with the backend, and every object with it
             with self.ctx:
                 if lpv.resident is self:
                     lpv.detach()
@@ -153,6 +154,6 @@ class GLLpvFrame(ResidentFrame):
                     obj.release()
                 for texture in self._albedo or ():
                     texture.release()
-        self._frame.release()
-        self._flow.release()
+            self._frame.release()
+            self._flow.release()
         self._made, self.ctx = [], None
