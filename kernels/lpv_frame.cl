@@ -25,6 +25,73 @@
 
 #define M (DIMS + 1)
 
+/* Written on scalars, the faces and channels unrolled by macros (FACE, CHANNEL), as
+   kernels/lpv.cl is: private arrays and loops over them kept PoCL from vectorising. */
+#if CHANNELS == 1
+#define FOR_CH(X) X(0)
+#else
+#define FOR_CH(X) X(0) X(1) X(2)
+#endif
+
+#ifdef FURTHER
+/* the lpv's further bounce of the face: what V(c) carries into the wall, albedo included */
+#define FURTHER_TERM(CH, A, SIDE) { \
+        const float fb_ = a_ * (Y0 * fmax(0.0f, c00 * u0_ - ((float)(SIDE) * c0a) * coefficients[((CH) * M + (A)) * P + ip])); \
+        b_ = b_ + fb_; \
+        e_ = e_ + fb_; \
+    }
+#define START_U0(CH) const float u0_ = coefficients[((CH) * M) * P + ip];
+#define STORE_E(CH) emission[(CH) * N + j] = e_;
+#else
+#define FURTHER_TERM(CH, A, SIDE)
+#define START_U0(CH)
+#define STORE_E(CH)
+#endif
+
+/* face SLOT of channel CH: the solid cell j - SIDE * STRIDE (INSIDE: it is in the grid),
+   A the coefficient of its normal's world axis, D the sum it adds to */
+#define FACE(CH, SLOT, A, SIDE, INSIDE, STRIDE, D) \
+    if ((INSIDE) && transmittance[j - (SIDE) * (STRIDE)] == 0.0f) { \
+        const float a_ = albedo[(CH) * N + j - (SIDE) * (STRIDE)]; \
+        float b_ = a_ * faces[((SLOT) * CHANNELS + (CH)) * N + j]; \
+        FURTHER_TERM(CH, A, SIDE) \
+        D = D + (float)(SIDE) * b_; \
+    }
+
+#if DIMS == 3
+#define FACES(CH) \
+    FACE(CH, 0, 3, -1, z + 1 < nz, SZ, dz_) FACE(CH, 1, 3, 1, z >= 1, SZ, dz_) \
+    FACE(CH, 2, 2, -1, y + 1 < ny, nx, dy_) FACE(CH, 3, 2, 1, y >= 1, nx, dy_) \
+    FACE(CH, 4, 1, -1, x + 1 < nx, 1, dx_) FACE(CH, 5, 1, 1, x >= 1, 1, dx_)
+#define STORE_D(CH) \
+    directional[((CH) * DIMS) * N + j] = dz_; directional[((CH) * DIMS + 1) * N + j] = dy_; \
+    directional[((CH) * DIMS + 2) * N + j] = dx_; \
+    injection[((CH) * M + 3) * N + j] = K1 * dz_; injection[((CH) * M + 2) * N + j] = K1 * dy_; \
+    injection[((CH) * M + 1) * N + j] = K1 * dx_;
+#else
+#define FACES(CH) \
+    FACE(CH, 0, 2, -1, y + 1 < ny, nx, dy_) FACE(CH, 1, 2, 1, y >= 1, nx, dy_) \
+    FACE(CH, 2, 1, -1, x + 1 < nx, 1, dx_) FACE(CH, 3, 1, 1, x >= 1, 1, dx_)
+#define STORE_D(CH) \
+    directional[((CH) * DIMS) * N + j] = dy_; directional[((CH) * DIMS + 1) * N + j] = dx_; \
+    injection[((CH) * M + 2) * N + j] = K1 * dy_; injection[((CH) * M + 1) * N + j] = K1 * dx_;
+#endif
+
+#ifdef ALBEDO
+#define LIT_FACES(CH) if (open) { START_U0(CH) FACES(CH) }
+#else
+#define LIT_FACES(CH)
+#endif
+
+#define CHANNEL(CH) { \
+        float e_ = emission[(CH) * N + j]; \
+        float dz_ = 0.0f, dy_ = 0.0f, dx_ = 0.0f; \
+        LIT_FACES(CH) \
+        STORE_E(CH) \
+        injection[((CH) * M) * N + j] = K0 * e_; \
+        STORE_D(CH) \
+    }
+
 kernel void inject(global const float* restrict transmittance, global float* restrict emission,
                    global const float* restrict faces, global const float* restrict albedo,
                    global const float* restrict coefficients, global float* restrict directional,
@@ -39,52 +106,12 @@ kernel void inject(global const float* restrict transmittance, global float* res
     const int z = 0;
 #endif
     const int N = nx * ny * nz;
+    const int SZ = nx * ny;
     const int j = (z * ny + y) * nx + x;
-    const int c[3] = {z, y, x};      /* numpy axis order (3D); 2D uses the last two */
-    const int n[3] = {nz, ny, nx};
-    const int stride[3] = {nx * ny, nx, 1};
-    const int first = 3 - DIMS;      /* numpy axis 0's index in c, n, stride */
-#ifdef ALBEDO
     const bool open = transmittance[j] > 0.0f;
-#endif
 #ifdef FURTHER
     const int P = PADDED_PLANE(nx, ny, nz);
     const int ip = PADDED_INDEX(x, y, z, nx, ny);
 #endif
-    for (int ch = 0; ch < CHANNELS; ++ch) {
-        float e = emission[ch * N + j];
-        float d[3] = {0.0f, 0.0f, 0.0f};
-#ifdef ALBEDO
-        for (int slot = 0; slot < 2 * DIMS && open; ++slot) {
-            const int k = slot / 2;
-            const int side = (slot & 1) ? 1 : -1;
-            const int q = c[first + k] - side;   /* the solid cell's coordinate along k */
-            if (q < 0 || q >= n[first + k])
-                continue;
-            const int js = j - side * stride[first + k];
-            if (transmittance[js] != 0.0f)
-                continue;
-            const float a = albedo[ch * N + js];
-            float b = a * faces[(slot * CHANNELS + ch) * N + j];
-#ifdef FURTHER
-            {
-                const float u0 = coefficients[(ch * M) * P + ip];
-                const float ua = coefficients[(ch * M + DIMS - k) * P + ip];
-                const float fb = a * (Y0 * fmax(0.0f, c00 * u0 - ((float)side * c0a) * ua));
-                b = b + fb;
-                e = e + fb;
-            }
-#endif
-            d[k] = d[k] + (float)side * b;
-        }
-#endif
-#ifdef FURTHER
-        emission[ch * N + j] = e;
-#endif
-        injection[(ch * M) * N + j] = K0 * e;
-        for (int k = 0; k < DIMS; ++k) {
-            directional[(ch * DIMS + k) * N + j] = d[k];
-            injection[(ch * M + DIMS - k) * N + j] = K1 * d[k];
-        }
-    }
+    FOR_CH(CHANNEL)
 }

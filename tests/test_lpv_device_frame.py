@@ -96,6 +96,28 @@ def test_device_propagation_is_the_rule_given_its_injection(request, engine, dim
         sim.release()
 
 
+@pytest.mark.parametrize("engine", ["opencl", "gl"])
+def test_accumulated_frame_under_a_sky_starts_dark(request, engine):
+    """With a sky the accumulated frame is N + 1 iterations of naive_lpv's rule from dark
+    (DESIGN.md "The accumulated frame": the first is J and the sky's first step), the
+    boundary's sky kept while the device clears the volume."""
+    options, atol = lpv_engine_options(request, engine)
+    scene, lights = scene_for(2)
+    sky = (0.5, 0.25, 1.0)
+    sim = Simulation(scene, model="lpv", backend=engine, options=options, boundary=sky)
+    dyn = DynamicSimulation(sim, lights, path="device", scheme="accumulate")
+    steps = 2
+    dyn.frame(steps)
+    dyn.frame(steps)
+    j, t = dyn.injection(), dyn.transmittance()
+    v = np.zeros_like(j)
+    for _ in range(steps + 1):
+        v = naive_lpv.iterate(t, j, v, sky)
+    assert_same_light(sim.coefficients, v, atol=atol, context=f"{engine} accumulated under a sky")
+    dyn.release()
+    sim.release()
+
+
 def test_which_lpv_configurations_have_a_resident_frame(request, cl_context):
     """``auto`` picks the device on OpenCL and GL in float32; OpenCL float64 and numpy keep
     the host's frame, ``device`` refusing in one line that says why; while the frame lives

@@ -154,6 +154,9 @@ class OpenCLLpvBackend(FrameHost, LpvBackend):
         halo keeps its boundary value): the accumulated frame's start."""
         nx, ny, nz = (self._grid_xyz + (1,))[:3]
         for buf in self._buffers:
+            if self.config.sky is None:  # the halo holds 0 (dark) or is never read (clamp): all of it
+                cl.enqueue_fill_buffer(self._queue, buf, self._real.type(0), 0, buf.size)
+                continue
             self._clear.set_args(buf, np.int32(nx), np.int32(ny), np.int32(nz))
             cl.enqueue_nd_range_kernel(self._queue, self._clear, self._grid_xyz, None)
 
