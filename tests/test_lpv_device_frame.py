@@ -68,6 +68,9 @@ def test_device_frame_matches_the_host_path(request, engine, dims, further):
         assert np.abs(host.directional()).max() > 0.1 * np.abs(host.emission()).max()  # the lobes are there
     ref = host.sim.coefficients
     assert_close(dev.sim.coefficients, ref, rtol=LIGHT_RTOL, atol=LIGHT_ATOL * np.abs(ref).max(), what="coefficients")
+    for what, a, b in (("total light", dev.total_light(), host.total_light()),
+                       ("total coefficients", dev.total_coefficients(), host.total_coefficients())):
+        assert_close(a, b, rtol=LIGHT_RTOL, atol=LIGHT_ATOL * np.abs(b).max(), what=what)  # the direct light at the cells too
     dev.release()
 
 
@@ -148,3 +151,31 @@ def test_which_lpv_configurations_have_a_resident_frame(request, cl_context):
         assert why in str(info.value) and "\n" not in str(info.value), info.value
         assert DynamicSimulation(sim, lights).path == "host"
         sim.release()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scheme", ["carry", "accumulate"])
+def test_longer_device_frames_propagate_as_the_reference(request, scheme):
+    """The long form, on OpenCL: a larger room, further bounces, objects moving, five
+    frames; each frame's coefficients are the numpy reference's N steps from the frame's
+    start under the device's own E and D (which give the device's J bit for bit)."""
+    options, atol = lpv_engine_options(request, "opencl")
+    scene, lights = room(3, n=16), lights_for(3, n=16)
+    sim = Simulation(scene, model="lpv", backend="opencl", options=options)
+    dyn = DynamicSimulation(sim, lights, path="device", further_bounces=True, scheme=scheme)
+    steps = 8
+    for k in range(5):
+        before = sim.coefficients
+        dyn.frame(steps, objects=objects(3, k))
+        ref = Simulation(scene.replace(transmittance=dyn.transmittance(), emission=dyn.emission(), albedo=None),
+                         model="lpv")
+        ref.set_directional(dyn.directional().astype(np.float64))
+        assert np.array_equal(np.moveaxis(ref.backend.injection(), (0, 1), (-2, -1)), dyn.injection())
+        if scheme == "accumulate":
+            ref.step(steps + 1)
+        else:
+            ref.backend.write_coefficients(before)
+            ref.step(steps)
+        assert_same_light(sim.coefficients, ref.coefficients, atol=atol, context=f"frame {k}, {scheme}")
+    dyn.release()
+    sim.release()
