@@ -2,7 +2,9 @@
 path of DynamicSimulation on ``Simulation(model="lpv")``; DESIGN.md "The lit frame"):
 the lit faces' injection as the contract writes it, bit for bit; the further bounce's
 share; the direct light as beams; the frame on OpenCL bit for bit against numpy (the
-injection is host work, the iteration the contract's). ``flowlight render --model lpv
+injection is host work, the iteration the contract's); the accumulated frame
+(``DynamicSimulation(scheme="accumulate")``) against tests/naive_lpv.py on every engine's
+host path (the device frames: test_lpv_device_frame.py). ``flowlight render --model lpv
 --point-light`` is tested in test_render.py beside the flow's."""
 
 from __future__ import annotations
