@@ -68,6 +68,9 @@ def test_device_frame_matches_the_host_path(request, engine, dims, further):
         assert np.abs(host.directional()).max() > 0.1 * np.abs(host.emission()).max()  # the lobes are there
     ref = host.sim.coefficients
     assert_close(dev.sim.coefficients, ref, rtol=LIGHT_RTOL, atol=LIGHT_ATOL * np.abs(ref).max(), what="coefficients")
+    for what, a, b in (("total light", dev.total_light(), host.total_light()),
+                       ("total coefficients", dev.total_coefficients(), host.total_coefficients())):
+        assert_close(a, b, rtol=LIGHT_RTOL, atol=LIGHT_ATOL * np.abs(b).max(), what=what)  # the direct light at the cells too
     dev.release()
 
 
@@ -94,6 +97,28 @@ def test_device_propagation_is_the_rule_given_its_injection(request, engine, dim
         assert sim.iterations == (2 * (steps + 1) if scheme == "accumulate" else 2 * steps)
         dyn.release()
         sim.release()
+
+
+@pytest.mark.parametrize("engine", ["opencl", "gl"])
+def test_accumulated_frame_under_a_sky_starts_dark(request, engine):
+    """With a sky the accumulated frame is N + 1 iterations of naive_lpv's rule from dark
+    (DESIGN.md "The accumulated frame": the first is J and the sky's first step), the
+    boundary's sky kept while the device clears the volume."""
+    options, atol = lpv_engine_options(request, engine)
+    scene, lights = scene_for(2)
+    sky = (0.5, 0.25, 1.0)
+    sim = Simulation(scene, model="lpv", backend=engine, options=options, boundary=sky)
+    dyn = DynamicSimulation(sim, lights, path="device", scheme="accumulate")
+    steps = 2
+    dyn.frame(steps)
+    dyn.frame(steps)
+    j, t = dyn.injection(), dyn.transmittance()
+    v = np.zeros_like(j)
+    for _ in range(steps + 1):
+        v = naive_lpv.iterate(t, j, v, sky)
+    assert_same_light(sim.coefficients, v, atol=atol, context=f"{engine} accumulated under a sky")
+    dyn.release()
+    sim.release()
 
 
 def test_which_lpv_configurations_have_a_resident_frame(request, cl_context):
@@ -126,3 +151,31 @@ def test_which_lpv_configurations_have_a_resident_frame(request, cl_context):
         assert why in str(info.value) and "\n" not in str(info.value), info.value
         assert DynamicSimulation(sim, lights).path == "host"
         sim.release()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scheme", ["carry", "accumulate"])
+def test_longer_device_frames_propagate_as_the_reference(request, scheme):
+    """The long form, on OpenCL: a larger room, further bounces, objects moving, five
+    frames; each frame's coefficients are the numpy reference's N steps from the frame's
+    start under the device's own E and D (which give the device's J bit for bit)."""
+    options, atol = lpv_engine_options(request, "opencl")
+    scene, lights = room(3, n=16), lights_for(3, n=16)
+    sim = Simulation(scene, model="lpv", backend="opencl", options=options)
+    dyn = DynamicSimulation(sim, lights, path="device", further_bounces=True, scheme=scheme)
+    steps = 8
+    for k in range(5):
+        before = sim.coefficients
+        dyn.frame(steps, objects=objects(3, k))
+        ref = Simulation(scene.replace(transmittance=dyn.transmittance(), emission=dyn.emission(), albedo=None),
+                         model="lpv")
+        ref.set_directional(dyn.directional().astype(np.float64))
+        assert np.array_equal(np.moveaxis(ref.backend.injection(), (0, 1), (-2, -1)), dyn.injection())
+        if scheme == "accumulate":
+            ref.step(steps + 1)
+        else:
+            ref.backend.write_coefficients(before)
+            ref.step(steps)
+        assert_same_light(sim.coefficients, ref.coefficients, atol=atol, context=f"frame {k}, {scheme}")
+    dyn.release()
+    sim.release()
