@@ -14,7 +14,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "scripts" / "device-check.sh"
 CROSS_BACKEND = ("tests/test_conformance.py", "tests/test_lpv_reference.py", "tests/test_opencl.py",
-                 "tests/test_lpv_opencl.py", "tests/test_gl.py", "tests/test_lpv_gl.py", "tests/test_frame.py")
+                 "tests/test_lpv_opencl.py", "tests/test_gl.py", "tests/test_lpv_gl.py", "tests/test_frame.py",
+                 "tests/test_lpv_device_frame.py")
 
 
 def check(*args, tmp_path, env=None):
