@@ -1,9 +1,12 @@
 """The 3D view's frame time by the window's own timer: running against paused (issue 17),
-drawn straight from the GL backend's textures (resident) against read back.
+drawn straight from the GL backend's textures (resident) against read back; where a
+frame's time goes (``--table parts``) and issue 24's targets (``--table targets``).
 
-    .venv/bin/python benchmarks/view_fps.py [--cells 64] [--size 1280x800] [--iterations 8]
-        [--frames 60] [--repeat 1] [--backend gl] [--runs paused,resident,readback,...]
+    .venv/bin/python benchmarks/view_fps.py [--table fps|parts|targets] [--cells 64] [--size 1280x800]
+        [--iterations 8] [--frames 60] [--repeat 1] [--backend gl] [--runs paused,resident,readback,...]
         [--json benchmarks/view_fps.json --doc docs/view.md] | --from-json FILE
+
+``--table parts`` and ``--table targets`` are :mod:`view_speed`'s (beside this file).
 
 A benchmark, not a test. The Cornell box without lamps at ``--cells``^3
 (``cornell(n, lamps=False)``, as ``builtin:cornell-bounce`` but ``--cells`` a side, saved

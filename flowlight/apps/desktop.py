@@ -3,6 +3,7 @@
 - :func:`add_window_arguments`, the window options of both commands (``--backend``,
   ``--display``, ``--size``, ``--font-scale``, ``--fullscreen``, the scripted mode's
   ``--script``, ``--frames``, ``--stay``, ``--screenshot``, ``--report``, ``--state``);
+- :func:`add_speed_arguments`, a 3D window's ``--render-scale`` and ``--timing``;
 - :func:`run_window_command`, their checks before a window opens (the backend, the
   script, a display), then the demo's own opening;
 - :func:`window_main`, a window command's stand-alone entry point
@@ -29,6 +30,7 @@ import subprocess
 import sys
 
 from flowlight.apps.command import run_command
+from flowlight.apps.pacing import SMALLEST, render_scale
 from flowlight.arguments import positive_number, whole_number, window_size
 from flowlight.model.errors import FlowlightError
 
@@ -58,6 +60,16 @@ def add_window_arguments(p: argparse.ArgumentParser, name: str, *, script: str, 
     p.add_argument("--report", action="store_true", help=f"print JSON lines at the third frame and at exit: {report}")
     p.add_argument("--state", metavar="FILE", help=f"write the window's state as JSON to FILE at every frame ({state}), "
                    "for programs that drive the window")
+
+
+def add_speed_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of a window that draws a 3D picture: ``--render-scale`` (the fraction
+    of the view's pixels it is drawn at, :mod:`flowlight.apps.pacing`) and ``--timing``."""
+    p.add_argument("--render-scale", type=render_scale, default="auto", help="auto (default: chosen to hold 30 frames "
+                   "a second, shown on screen) or a fixed fraction of the view's pixels the 3D picture is drawn at, "
+                   f"{SMALLEST:g} to 1 (1: every pixel, as drawn before render scales)")
+    p.add_argument("--timing", action="store_true", help="wait for the GPU after each part of a frame, so that "
+                   "--report's parts_ms (light, read-out, 3D view, imgui, swap) hold their GPU work (a little slower)")
 
 
 def run_window_command(args, name: str, load_script, open_window) -> int:
@@ -141,6 +153,9 @@ def run_window(window, *, title: str, size, font_scale: float, fullscreen: bool 
     params.callbacks.custom_background = window.background
     params.callbacks.show_gui = window.gui
     params.callbacks.before_swap = window.before_swap
+    for name in ("before_imgui_render", "after_swap"):  # a window's frame parts (flowlight.apps.pacing)
+        if hasattr(window, name):
+            setattr(params.callbacks, name, getattr(window, name))
     params.callbacks.before_exit = window.before_exit
 
     def setup_style():

@@ -193,7 +193,7 @@ class ScriptPlayer:
             window.toggle_fullscreen()
         elif key == "esc":
             window.finish()
-        elif not session.press(key):
+        elif not (window.window_key(key) or session.press(key)):
             raise FlowlightError(f"script: key {key!r} is not a shortcut")
 
     def apply(self, action: dict, session, window) -> None:

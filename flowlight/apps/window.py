@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from flowlight.apps.pacing import FrameParts
 from flowlight.apps.scripts import write_state
 from flowlight.apps.shortcuts import key_bindings, resolve
 from flowlight.backends import get_backend
@@ -110,6 +111,7 @@ class DemoWindow:
         self.failed_writes: list[str] = []  # what failed to be written, each message once
         self._names = {name for row in self.shortcuts for name in row.names}
         self._bindings = None
+        self.parts = FrameParts()  # where the frame goes (``--report``'s parts_ms); its context once the window opens
 
     # ------------------------------------------------------------------ the runner's callbacks
     def post_init(self) -> None:
@@ -117,6 +119,7 @@ class DemoWindow:
         import moderngl
 
         self.ctx = moderngl.create_context()
+        self.parts = FrameParts(self.ctx, sync=bool(getattr(self.args, "timing", False)))
         self.backend_label, options = window_backend(self.args.backend, self.ctx, **self.gl_options)
         self.session = self.session_factory(self.backend_label, options)
         self.start()
@@ -134,6 +137,7 @@ class DemoWindow:
         """The controls, the keys and the mouse, the shortcut strip, then the end of the frame."""
         from imgui_bundle import imgui
 
+        self.parts.mark("events")  # since the swap: the window's events, imgui's new frame
         io = imgui.get_io()
         width, height = io.display_size.x, io.display_size.y
         panel = self.layout(imgui, width, height)
@@ -145,11 +149,22 @@ class DemoWindow:
         self.shortcut_strip(imgui, panel, width, height, flags)
         self.overlay(imgui)
         self.end_frame()
+        self.parts.mark("controls")
+
+    def before_imgui_render(self) -> None:
+        self.parts.mark("imgui wait")
 
     def before_swap(self) -> None:
+        self.parts.mark("imgui draw")
         if self.pending_screenshot is not None:
             path, self.pending_screenshot = self.pending_screenshot, None
             self.write_screenshot(path)
+            self.parts.mark("screenshot")
+
+    def after_swap(self) -> None:
+        """The swap's end: the next frame's parts begin."""
+        self.parts.mark("swap")
+        self.parts.start()
 
     def before_exit(self) -> None:
         """:meth:`save_on_exit`, the exit report, then :meth:`release`."""
@@ -204,6 +219,11 @@ class DemoWindow:
     def release(self) -> None:
         """Release the session and the GL objects (after the exit report)."""
 
+    def window_key(self, name: str) -> bool:
+        """Do the window's own shortcut ``name`` (a row of :attr:`shortcuts` without a
+        session method, besides Esc, F11 and F12); False where it is none."""
+        return False
+
     # ------------------------------------------------------------------ keys
     def keyboard(self, imgui, io) -> None:
         """Every key of :attr:`shortcuts` pressed this frame, with its modifiers."""
@@ -226,7 +246,7 @@ class DemoWindow:
             self.toggle_fullscreen()
         elif name == "f12":
             self.request_screenshot(Path(f"{self.name}-screenshot-{time.strftime('%Y%m%d-%H%M%S')}.png"))
-        elif self.session.press(name):
+        elif self.window_key(name) or self.session.press(name):
             self.keys_pressed += 1
             self.last_key = name
         else:
@@ -384,6 +404,8 @@ class DemoWindow:
             "screenshots": self.screenshots,
             "status": session.status if session is not None else "",
             "fullscreen": self.fullscreen,
+            "parts_ms": self.parts.means(self.settled_frames()),
+            "timing": self.parts.sync,
             **self.report_fields(),
         }
 

@@ -93,8 +93,9 @@ class _FlowVolume:
         self.texture, self.grid, self.columns = renderer.upload_volume(light)
         self.owned = [self.texture]
 
-    def pixel_program(self, vertex: str):
-        return self.renderer.program(vertex, "render/pixel.frag", defines={"DIMS": 3})
+    def pixel_program(self, vertex: str, outputs: int = 4):
+        defines = {"DIMS": 3} if outputs == 4 else {"DIMS": 3, "OUTPUTS": outputs}
+        return self.renderer.program(vertex, "render/pixel.frag", defines=defines)
 
     def bind(self, program, fudge: float) -> None:
         bind_volume(program, (self.texture, self.grid, self.columns), fudge)
@@ -116,7 +117,7 @@ class _LpvVolume:
         self.source, self.renderer = coefficients, renderer
         self.owned, self.grid, self.columns = renderer.upload_coefficients(coefficients)
 
-    def pixel_program(self, vertex: str):
+    def pixel_program(self, vertex: str, outputs: int = 4):  # all four: the lpv's program is the renderer's
         return self.renderer.lpv_program(vertex, self.source)
 
     def bind(self, program, fudge: float) -> None:  # no fudge: the lpv reads its light straight
@@ -185,6 +186,9 @@ class MeshDrawer:
         self._meshes: dict = {}  # an object's key -> its Mesh
         self._drawn: list = []  # this frame's objects' keys, in order
         self._volume = None
+        self.pixel_override = None
+        """A program to draw per pixel with instead of the volume's (a benchmark's
+        variant of it, :mod:`flowlight.apps.view.speed`); None: the volume's."""
 
     # ------------------------------------------------------------------ what is drawn
     def set_volume(self, light=None, *, coefficients=None) -> None:
@@ -225,7 +229,7 @@ class MeshDrawer:
 
     # ------------------------------------------------------------------ the draw
     def draw(self, viewport, camera, mode: str, fudge: float, exposure: float, light=None, light_sets=None, walls: str | None = None,
-             object_colours=None, alpha: float = 1.0) -> None:
+             object_colours=None, alpha: float = 1.0, outputs: int = 4) -> None:
         """Draw walls and objects into ``viewport`` (x, y, w, h; GL pixels, y from the
         bottom) of the bound framebuffer, cleared there to the background with
         ``alpha``, with the volume last set (``light``, where given and not that one's
@@ -234,17 +238,19 @@ class MeshDrawer:
         the walls per pixel or with vertex colours (``walls``: ``pixel`` or ``vertex``;
         None: as ``mode``). ``object_colours`` ({object index: (n, 3) linear, one per
         vertex}) replace those objects' lighting (an overlay). The object id written is
-        0 for the walls, 1 + the index for an object. The context is made current once,
-        here."""
+        0 for the walls, 1 + the index for an object. ``outputs``: 4, the renderer's four
+        attachments (``render/outputs.glsl``), or 1, the display colour alone (a window's
+        picture: the per-pixel program then computes nothing else; each pixel's display
+        colour is the same). The context is made current once, here."""
         if light is not None and (self._volume is None or light is not self._volume.source):
             self.set_volume(light)
         if self._volume is None:
             raise FlowlightError("draw: no volume set (MeshDrawer.set_volume)")
         with self.renderer.current():
             self._draw(viewport, camera, mode, fudge, exposure, light_sets, walls or ("pixel" if mode == "pixel" else "vertex"),
-                       object_colours or {}, alpha)
+                       object_colours or {}, alpha, outputs)
 
-    def _draw(self, viewport, camera, mode, fudge, exposure, light_sets, walls, object_colours, alpha) -> None:
+    def _draw(self, viewport, camera, mode, fudge, exposure, light_sets, walls, object_colours, alpha, outputs) -> None:
         mgl, ctx, volume = self.moderngl, self.ctx, self._volume
         x, y, w, h = (int(v) for v in viewport)
         if w < 1 or h < 1:
@@ -259,7 +265,7 @@ class MeshDrawer:
         ctx.front_face, ctx.cull_face = "ccw", "back"
         try:
             if walls == "pixel" or mode == "pixel":
-                p = volume.pixel_program("render/pixel.vert")
+                p = self.pixel_override or volume.pixel_program("render/pixel.vert", outputs)
                 volume.bind(p, fudge)
                 set_uniform(p, "u_exposure", float(exposure))
                 p["u_view_projection"].write(matrix)

@@ -15,7 +15,7 @@ import functools
 import os
 import sys
 
-from flowlight.apps.desktop import add_window_arguments, run_window_command, window_main
+from flowlight.apps.desktop import add_speed_arguments, add_window_arguments, run_window_command, window_main
 from flowlight.apps.desktop import run_window as open_window
 from flowlight.apps.run import check_grid_fits
 from flowlight.apps.view import saved
@@ -108,6 +108,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--iterations", type=whole_number, default=None, help="iterations per frame to start with (1 to 512; default 8)")
     p.add_argument("--fresh", action="store_true", help="start from the scene's defaults, not from the view state saved when "
                    "the view last quit on this scene, and do not save it on quit (without --fresh it is saved on quit)")
+    add_speed_arguments(p)
     add_window_arguments(p, "view", script="keys, moves and waits", state="frame counter, mode, light, objects, camera, last key",
                          report="frame rate by the demo's own frame timer, the light's and the draw's times, the view rectangle, the state")
 

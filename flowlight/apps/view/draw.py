@@ -6,7 +6,11 @@ render``'s; docs/render.md).
 This module owns :class:`SceneDrawer`, the drawer on the window's context (the wall
 meshes uploaded once, each object's mesh again when it moves, one draw per frame straight
 into the window's framebuffer; ``flowlight render`` draws into its own framebuffer and
-reads it back, which a window cannot afford each frame), and :class:`ResidentDisplay`.
+reads it back, which a window cannot afford each frame), :class:`ResidentDisplay`, and
+:class:`ScaledView`: the 3D view drawn at a render scale (a fraction of the view's pixels,
+:class:`flowlight.apps.pacing.RenderScale`) into a framebuffer of its own and scaled up
+into the view's rectangle (``render/upscale.frag``; at scale 1 pixel for pixel, the
+picture the drawer draws straight into the window).
 
 The volume comes one of two ways. Read back (``--display readback``, and always on
 numpy): ``total_light()`` as an array, uploaded as the renderer's atlas after each
@@ -22,6 +26,8 @@ drawn the same way (``set_volume(coefficients=...)``).
 """
 
 from __future__ import annotations
+
+import math
 
 from flowlight.render import Renderer
 from flowlight.render.drawer import DeviceVolume, MeshDrawer
@@ -60,4 +66,76 @@ class SceneDrawer(MeshDrawer):
         self.renderer.release()
 
 
-__all__ = ["DeviceVolume", "ResidentDisplay", "SceneDrawer"]
+class ScaledView:
+    """The 3D view at a render scale: ``drawer``'s picture drawn into a framebuffer of
+    its own, the view's size times the scale (each side rounded up), then scaled up into
+    the view's rectangle of the framebuffer bound before (the window's)."""
+
+    def __init__(self, drawer: MeshDrawer):
+        self.drawer, self.ctx = drawer, drawer.ctx
+        self.size = (0, 0)
+        self._made: list = []
+        self.texture = self.framebuffer = None
+        with drawer.renderer.current():
+            self.program = drawer.renderer.program("render/field2d.vert", "render/upscale.frag")
+            self.triangle = self.ctx.vertex_array(self.program, [])
+
+    @staticmethod
+    def scaled(rect, scale: float) -> tuple[int, int]:
+        """The picture's size for a view ``rect`` (x, y, w, h) at ``scale``: each side
+        times the scale, rounded up, at least one pixel."""
+        return tuple(max(1, math.ceil(int(side) * float(scale) - 1e-9)) for side in rect[2:])
+
+    def _target(self, size) -> None:
+        if size == self.size:
+            return
+        self._release_target()
+        import moderngl
+
+        self.texture = self.ctx.texture(size, 4)
+        depth = self.ctx.depth_renderbuffer(size)
+        self.framebuffer = self.ctx.framebuffer(color_attachments=[self.texture], depth_attachment=depth)
+        self._made, self.size = [self.framebuffer, depth, self.texture], size
+        self.texture.filter = (moderngl.LINEAR, moderngl.LINEAR)
+        self.texture.repeat_x = self.texture.repeat_y = False
+
+    def draw(self, rect, scale: float, *args, **kwargs) -> None:
+        """Draw the 3D view (``drawer.draw``'s arguments after the viewport) for the
+        view rectangle ``rect`` (x, y, w, h: GL pixels, y from the bottom) at ``scale``.
+        At scale 1 the picture is drawn at the rectangle's own place in a framebuffer
+        reaching it (a triangle rasterised at another offset interpolates a hair
+        differently), and copied texel for pixel."""
+        import moderngl
+
+        x, y, w, h = (int(v) for v in rect)
+        size = self.scaled(rect, scale)
+        exact = size == (w, h)
+        with self.drawer.renderer.current():
+            previous = self.ctx.fbo
+            self._target((x + w, y + h) if exact else size)
+            self.framebuffer.use()
+            try:
+                self.drawer.draw((x, y, w, h) if exact else (0, 0, *size), *args, outputs=1, **kwargs)
+            finally:
+                self.drawer.renderer.restore(previous)  # the window's screen (a headless context: the renderer's scratch)
+            self.ctx.viewport = self.ctx.scissor = (x, y, w, h)
+            self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
+            self.texture.use(0)
+            self.program["u_picture"].value = 0
+            self.program["u_rect"].value = (float(x), float(y), float(w), float(h))
+            self.program["u_exact"].value = int(exact)
+            self.triangle.render(moderngl.TRIANGLES, vertices=3)
+            self.ctx.scissor = None
+
+    def _release_target(self) -> None:
+        for obj in self._made:
+            obj.release()
+        self._made, self.size, self.texture, self.framebuffer = [], (0, 0), None, None
+
+    def release(self) -> None:
+        with self.drawer.renderer.current():
+            self._release_target()
+            self.triangle.release()
+
+
+__all__ = ["DeviceVolume", "ResidentDisplay", "ScaledView", "SceneDrawer"]

@@ -22,7 +22,9 @@ import numpy as np
 
 from flowlight.apps.view import objects as view_objects
 from flowlight.apps.view import saved
-from flowlight.apps.view.draw import ResidentDisplay, SceneDrawer
+from flowlight.apps.pacing import RenderScale
+from flowlight.apps.shortcuts import Shortcut
+from flowlight.apps.view.draw import ResidentDisplay, ScaledView, SceneDrawer
 from flowlight.apps.view.overlays import Overlays, drawn_object_colours, host_volume, project
 from flowlight.apps.view.script import ViewScriptPlayer
 from flowlight.apps.view.session import LIMITS, MODES, SHORTCUTS, ViewSession
@@ -34,6 +36,9 @@ from flowlight.render.surfaces import OBJECT_ALBEDO
 
 ORBIT_DEGREES_PER_PIXEL = 0.3
 ZOOM_PER_NOTCH = 0.9
+SCALE_KEY = Shortcut("F9", "render scale: auto / 1 / 0.75 / 0.5 / 0.35", ("f9",))
+"""The window's own key for the render scale (:meth:`ViewWindow.window_key`), shown
+before F11 in the strip."""
 CLICK_PIXELS = 4.0
 """A press and release of the left button closer than this is a click (it selects the
 object under the pointer), not an orbit."""
@@ -43,7 +48,7 @@ class ViewWindow(DemoWindow):
     """The imgui-bundle window: controls on the left, the 3D view on the rest."""
 
     name = "view"
-    shortcuts = SHORTCUTS
+    shortcuts = tuple(row for row in SHORTCUTS if row.keys != "F11") + (SCALE_KEY,) + tuple(row for row in SHORTCUTS if row.keys == "F11")
     player = ViewScriptPlayer
     gl_options = {"pack": "off"}  # unpacked: the layout with a resident frame
 
@@ -61,10 +66,13 @@ class ViewWindow(DemoWindow):
         self.dragging = None  # "orbit", "pan", "light", "object" while a button is held in the view
         self.pressed_at = None  # where the left button went down, for telling a click from a drag
         self.drawn_lights = None  # (index, object, light set) the selected object was last drawn with, fixed-function
+        self.scale = RenderScale(getattr(args, "render_scale", 1.0))  # the 3D view's fraction of the view's pixels
+        self.scaled: ScaledView | None = None
 
     # ------------------------------------------------------------------ GL
     def start(self) -> None:
         self.drawer = SceneDrawer(self.ctx, self.session.walls)
+        self.scaled = ScaledView(self.drawer)
         self.overlays = Overlays(self.ctx)
         if self.args.display == "auto" and self.backend_label == "gl" and self.session.dyn.path == "device":
             self.resident = ResidentDisplay(self.drawer, self.session.dyn)
@@ -75,7 +83,10 @@ class ViewWindow(DemoWindow):
         if self.resident is not None and self.resident.dyn is not session.dyn:  # a new kernel rebuilt the simulation (K)
             self.resident.release()
             self.resident = ResidentDisplay(self.drawer, session.dyn) if session.dyn.path == "device" else None
+        if self.frame >= 5 and self.all_frame_times and not session.settings.paused:  # past the shaders compiling
+            self.scale.frame(self.all_frame_times[-1] * 1e3)  # auto: held while paused, so a paused picture stays as it is
         session.advance()
+        self.parts.mark("light")
         start = time.perf_counter()
         volume = session.volume(self.resident)
         if volume is not self._drawn_volume:
@@ -87,7 +98,9 @@ class ViewWindow(DemoWindow):
         x, y, rw, rh = self.view_rect
         s = session.settings
         shown = self.overlays.measure(session, volume, self.drawer)
-        self.drawer.draw((x, h - y - rh, rw, rh), session.camera, s.mode, s.fudge, s.exposure, volume, walls=s.walls, **shown)
+        self.parts.mark("read-out")
+        self.scaled.draw((x, h - y - rh, rw, rh), self.scale.value, session.camera, s.mode, s.fudge, s.exposure, volume, walls=s.walls, **shown)
+        self.parts.mark("3D view")
         chosen = session.selected
         if s.mode == "fixed-function" and chosen is not None and chosen not in (shown["object_colours"] or {}):
             # what the selected object's program was given (probe)
@@ -121,6 +134,7 @@ class ViewWindow(DemoWindow):
         imgui.text(f"backend {self.backend_label} ({session.dyn.path} frame, {self.display_label} display)")
         imgui.text(f"frame {ms:.1f} ms ({fps:.0f} fps)")
         imgui.text(f"light {session.sim_seconds * 1e3:.1f} ms, draw {self.draw_seconds * 1e3:.1f} ms")
+        imgui.text(f"render scale {self.scale.label} (F9)")
         imgui.text(f"iteration {session.sim.iterations}" + ("   PAUSED" if s.paused else ""))
         imgui.separator()
         for mode in MODES:
@@ -184,7 +198,8 @@ class ViewWindow(DemoWindow):
         # the mode, large, over the view: what a class must see when it toggles
         draw = imgui.get_foreground_draw_list()
         draw.add_text((self.view_rect[0] + 10, self.view_rect[1] + 8), 0xFFFFFFFF,
-                      f"{s.mode}   kernel {s.kernel}   fudge {s.fudge:.2f}   {s.iterations_per_frame} it/frame   {fps:.0f} fps")
+                      f"{s.mode}   kernel {s.kernel}   fudge {s.fudge:.2f}   {s.iterations_per_frame} it/frame   {fps:.0f} fps   "
+                      f"scale {self.scale.label}")
         self.overlays.foreground(imgui, session, self.view_rect)
         marker = self.on_screen(session.light.position)
         if marker is not None:  # where the point light is: it has no mesh of its own
@@ -194,6 +209,14 @@ class ViewWindow(DemoWindow):
         marker = None if chosen is None else self.on_screen(view_objects.centre(chosen))
         if marker is not None:  # the selected object: what Shift + drag and Shift + keys move
             draw.add_circle(marker, 6.0, 0xFFFFC040, 0, 2.0)
+
+    def window_key(self, name: str) -> bool:
+        """F9: the next render scale (:meth:`~flowlight.apps.pacing.RenderScale.cycle`)."""
+        if name != "f9":
+            return False
+        self.scale.cycle()
+        self.session.status = f"render scale {self.scale.label}"
+        return True
 
     @property
     def display_label(self) -> str:
@@ -265,6 +288,8 @@ class ViewWindow(DemoWindow):
     def release(self) -> None:
         if self.resident is not None:
             self.resident.release()
+        if self.scaled is not None:
+            self.scaled.release()
         if self.drawer is not None:
             self.overlays.release()
             self.drawer.release()
@@ -283,6 +308,9 @@ class ViewWindow(DemoWindow):
             "draw_ms": self.draw_seconds * 1e3,
             "draw_ms_mean": float(np.mean(self.all_draw_times[5:]) * 1e3) if len(self.all_draw_times) > 5 else 0.0,
             "display": self.display_label,
+            "render_scale": self.scale.value,
+            "render_scale_auto": self.scale.auto,
+            "view_pixels": list(ScaledView.scaled(self.view_rect, self.scale.value)),
             "cells": list(self.session.scene.shape),
             "view": list(self.view_rect),
             **self.session.state(),
