@@ -6,7 +6,22 @@ frame's time goes (``--table parts``) and issue 24's targets (``--table targets`
         [--iterations 8] [--frames 60] [--repeat 1] [--backend gl] [--runs paused,resident,readback,...]
         [--json benchmarks/view_fps.json --doc docs/view.md] | --from-json FILE
 
-``--table parts`` and ``--table targets`` are :mod:`view_speed`'s (beside this file).
+``--table parts`` (docs/view.md, ``benchmarks/view_parts.json``): where a frame goes on
+this machine. The view at ``--size`` with the light and the sphere moving, ``--timing``
+(each part waits for the GPU, so it holds its own GPU work), at render scale 1 and 0.5,
+on builtin:cornell-bounce (24^3) and the ``--cells`` Cornell box: the report's parts (the
+light, the read-out, the 3D view, imgui's controls and draw, the swap); the 3D view's
+draw on a headless context with parts of its per-pixel program taken away
+(:func:`flowlight.apps.view.speed.draw_costs`); and the simplest frame a window has
+here, cleared and swapped with nothing drawn (:func:`~flowlight.apps.view.speed.bare_window`),
+at ``--size`` and at half its sides.
+
+``--table targets`` (docs/benchmarks.md and docs/view.md, ``benchmarks/view_targets.json``):
+issue 24's window targets, each run against its baseline in the same run: the view at
+``--size`` on builtin:cornell-bounce and on the ``--cells`` Cornell box, the light and the
+sphere moving, at the automatic render scale (the default) and at scale 1; the paint demo
+at ``--size`` painting (builtin:room, a wall stroke every frame); and the bare window's
+rate, the limit.
 
 A benchmark, not a test. The Cornell box without lamps at ``--cells``^3
 (``cornell(n, lamps=False)``, as ``builtin:cornell-bounce`` but ``--cells`` a side, saved
@@ -60,6 +75,7 @@ from flowlight.apps.benchdoc import (
     measurement_words,
 )
 from flowlight.apps.desktop import a_display
+from flowlight.apps.view import speed
 from flowlight.io.builtins import cornell
 from flowlight.io.scenefiles import save_scene
 from flowlight.model.errors import FlowlightError
@@ -67,6 +83,10 @@ from flowlight.model.errors import FlowlightError
 PROGRAM = ".venv/bin/python benchmarks/view_fps.py"
 TARGET = 1.5
 """Issue 17: the simulation may add at most 50% to the frame."""
+TARGET_FPS = {"view 24": 30.0, "view 64": 15.0, "paint": 30.0}
+"""Issue 24: the frame rates to reach at 1280 x 800."""
+PARTS = ("light", "read-out", "3D view", "controls", "imgui draw", "swap", "events", "imgui wait", "screenshot")
+"""The window's parts of a frame (flowlight.apps.pacing.FrameParts), in the order of a frame."""
 RUNS = {
     "paused": ("auto", "pixel", True),
     "resident": ("auto", "pixel", False),
@@ -162,16 +182,26 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--repeat", type=int, default=1)
     parser.add_argument("--backend", default="gl")
     parser.add_argument("--runs", type=_runs, default=list(RUNS), help=f"which runs, comma separated (default all: {', '.join(RUNS)})")
+    parser.add_argument("--table", choices=("fps", "parts", "targets"), default="fps",
+                        help="fps: issue 17's runs (default); parts: where a frame goes; targets: issue 24's window targets")
     add_output_arguments(parser, "benchmarks/view_fps.json")
     return parser
+
+
+def render_any(document: dict) -> str:
+    """The table of a document of any ``--table``."""
+    table = document.get("table", "fps")
+    return render(document) if table == "fps" else render_parts(document) if table == "parts" else render_targets(document)
 
 
 def run(args: argparse.Namespace) -> int:
     parser = _parser()
     if args.from_json:
-        return from_json(parser, args, PROGRAM, render)
+        return from_json(parser, args, PROGRAM, render_any)
     words = measurement_words(parser, args)
     check_doc(args)
+    if args.table != "fps":
+        return measure_speed(args, words)
     machine = machine_state()
     machine["load_average_at_start"] = machine.pop("load_average")
     env = dict(os.environ)
@@ -195,6 +225,127 @@ def run(args: argparse.Namespace) -> int:
     publish(args, document, PROGRAM, words, render(document))
     print(render(document), end="")
     return 0
+
+
+# ------------------------------------------------------------------ issue 24: parts and targets
+def _scenes(folder: Path, cells: int) -> list[tuple[str, str, int]]:
+    """(label, scene argument, cells a side): builtin:cornell-bounce and the Cornell box at ``cells``."""
+    path = folder / f"cornell{cells}.npz"
+    save_scene(path, cornell(cells, lamps=False).replace(name=f"cornell-{cells}"))
+    return [("view 24", "builtin:cornell-bounce", 24), (f"view {cells}", str(path), cells)]
+
+
+def _view_row(report: dict, **fields) -> dict:
+    keep = ("ms_per_frame", "fps", "render_scale", "view_pixels", "view", "parts_ms", "backend", "path", "display", "frames")
+    return {**fields, **{k: report[k] for k in keep}}
+
+
+def measure_speed(args: argparse.Namespace, words: list[str]) -> int:
+    """``--table parts`` or ``--table targets`` (see the module), written and rendered."""
+    machine = machine_state()
+    machine["load_average_at_start"] = machine.pop("load_average")
+    env, rows = dict(os.environ), []
+    size = f"{args.size[0]}x{args.size[1]}" if isinstance(args.size, tuple) else args.size
+    w, h = (int(v) for v in size.split("x"))
+    common = ["--backend", args.backend, "--iterations", str(args.iterations), "--size", size]
+    with tempfile.TemporaryDirectory() as tmp, a_display(env):
+        folder = Path(tmp)
+        scenes = _scenes(folder, args.cells)
+        for _ in range(args.repeat):
+            for label, scene, n in scenes:
+                scales = ("1", "0.5") if args.table == "parts" else ("1", "auto")
+                for scale in scales:
+                    extra = [*common, "--render-scale", scale] + (["--timing"] if args.table == "parts" else [])
+                    rows.append(_view_row(speed.window_run(env, folder, scene, n, args.frames, extra), run=label, scale=scale))
+                    print(json.dumps(rows[-1]), flush=True)
+            if args.table == "targets":
+                report = speed.paint_run(env, folder, args.frames, ["--backend", "auto", "--size", size])
+                rows.append({"run": "paint", "scale": "", "ms_per_frame": report["ms_per_frame"], "fps": report["fps"],
+                             "backend": report["backend"], "display": report["display"]})
+                print(json.dumps(rows[-1]), flush=True)
+            for bare in ([size] if args.table == "targets" else [size, f"{w // 2}x{h // 2}"]):
+                ms = speed.bare_run(env, folder, bare, max(30, args.frames))
+                rows.append({"run": "bare window", "size": bare, "ms_per_frame": ms, "fps": 1e3 / ms})
+                print(json.dumps(rows[-1]), flush=True)
+    costs = []
+    if args.table == "parts":
+        from flowlight.io.builtins import builtin_scene
+
+        for label, _, n in scenes:
+            first = next(r for r in rows if r["run"] == label and r["scale"] == "1")
+            scene = builtin_scene("cornell-bounce") if n == 24 else cornell(n, lamps=False)
+            costs.append({"run": label, **speed.draw_costs(scene, (int(first["view"][2]), int(first["view"][3])))})
+    machine["load_average_at_end"] = machine_state()["load_average"]
+    document = dict(command=full_command(PROGRAM, words, args.json, args.doc), table=args.table,
+                    date_utc=time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()), machine=machine, cells=args.cells, size=size,
+                    iterations=args.iterations, frames=args.frames, repeat=args.repeat, runs=rows, draw_costs=costs)
+    body = render_any(document)
+    publish(args, document, PROGRAM, words, body)
+    print(body, end="")
+    return 0
+
+
+def _med(rows, key="ms_per_frame", **match):
+    picked = [r[key] for r in rows if all(r.get(k) == v for k, v in match.items())]
+    return statistics.median(picked) if picked else None
+
+
+def _header(document: dict) -> list[str]:
+    machine = document["machine"]
+    return [f"Run {document['date_utc']} UTC, {machine['platform']}, {machine['cpu_count']} CPUs; {load_line(machine)}",
+            f"Window {document['size']}, the light orbiting and the sphere moved every frame, {document['iterations']} iterations "
+            f"a frame, {document['frames']} frames a run, median of {document['repeat']}.", ""]
+
+
+def render_parts(document: dict) -> str:
+    """Where a frame goes: the parts by run, the draw's costs, the bare window."""
+    rows = document["runs"]
+    views = [(r["run"], r["scale"]) for r in rows if r["run"].startswith("view")]
+    views = list(dict.fromkeys(views))
+    names = [p for p in PARTS if any(p in r.get("parts_ms", {}) for r in rows)]
+    lines = _header(document) + [
+        "Each part waits for the GPU (`--timing`), so it holds its own GPU work (llvmpipe draws on the CPU's cores).", "",
+        "| part, ms | " + " | ".join(f"{run} ({next(r['view_pixels'] for r in rows if (r['run'], r['scale']) == (run, s))[0]} x "
+                                       f"{next(r['view_pixels'] for r in rows if (r['run'], r['scale']) == (run, s))[1]} px)"
+                                       for run, s in views) + " |",
+        "| --- |" + " ---: |" * len(views)]
+    for name in names:
+        parted = [{**r, "v": r["parts_ms"].get(name, 0.0)} for r in rows if "parts_ms" in r]
+        cells = [_med(parted, "v", run=run, scale=s) for run, s in views]
+        lines.append(f"| {name} | " + " | ".join(f"{c:.1f}" for c in cells) + " |")
+    frame = [_med(rows, run=run, scale=s) for run, s in views]
+    lines.append("| **frame** | " + " | ".join(f"**{c:.1f}**" for c in frame) + " |")
+    lines += ["", "The 3D view's draw alone, headless (the window's driver, llvmpipe), best of 5, ms:", ""]
+    costs = document.get("draw_costs", [])
+    if costs:
+        keys = [k for k in costs[0] if k not in ("run", "size", "wall_triangles")]
+        lines += ["| draw | " + " | ".join(f"{c['run']} ({c['size'][0]} x {c['size'][1]}, {c['wall_triangles']} wall triangles)" for c in costs) + " |",
+                  "| --- |" + " ---: |" * len(costs)]
+        for key in keys:
+            lines.append(f"| {key} | " + " | ".join(f"{c[key]:.1f}" for c in costs) + " |")
+    bare = [r for r in rows if r["run"] == "bare window"]
+    sizes = list(dict.fromkeys(r["size"] for r in bare))
+    lines += ["", "The simplest frame of a window here (hello_imgui's runner: the window cleared and swapped, nothing drawn): "
+              + "; ".join(f"{size}: {_med(bare, size=size):.1f} ms ({1e3 / _med(bare, size=size):.1f} fps)" for size in sizes) + "."]
+    return "\n".join(lines) + "\n"
+
+
+def render_targets(document: dict) -> str:
+    """Issue 24's window targets: each run's rate against its target and baseline."""
+    rows = document["runs"]
+    lines = _header(document) + ["| what | render scale | ms per frame | fps | target fps | met |", "| --- | --- | ---: | ---: | ---: | --- |"]
+    for run in dict.fromkeys(r["run"] for r in rows if r["run"] != "bare window"):
+        for scale in dict.fromkeys(r["scale"] for r in rows if r["run"] == run):
+            ms = _med(rows, run=run, scale=scale)
+            shown = _med(rows, "render_scale", run=run, scale=scale) if run.startswith("view") else None
+            label = "" if shown is None else (f"auto ({shown:.2f} at the end)" if scale == "auto" else scale)
+            target = TARGET_FPS.get(run, TARGET_FPS["view 64"] if run.startswith("view") else None)
+            what = {"paint": "flowlight paint, builtin:room, painting"}.get(run, f"flowlight view, Cornell box {run.split()[1]}^3")
+            lines.append(f"| {what} | {label} | {ms:.1f} | {1e3 / ms:.1f} | {target:g} | {'yes' if 1e3 / ms >= target else 'no'} |")
+    bare = _med(rows, run="bare window")
+    lines += ["", f"The limit: the simplest frame of a window at {document['size']} here (cleared and swapped, nothing drawn) "
+              f"takes {bare:.1f} ms ({1e3 / bare:.1f} fps)."]
+    return "\n".join(lines) + "\n"
 
 
 main = script_main(run, _parser, "view_fps.py")

@@ -29,8 +29,9 @@ odd sizes, off the origin, so that an offset or a rounding shows."""
 def _pictures(gl_context, scales, mode="pixel", walls="pixel"):
     """The cornell-bounce room with a sphere, a smooth random light, drawn into a
     window-like framebuffer (one RGBA8 colour attachment and depth, cleared grey
-    first): straight by the drawer (``None`` in ``scales``: the view before render
-    scales) and through a ScaledView at each scale. Returns {scale: (h, w, 4) uint8}."""
+    first): straight by the drawer with its four outputs (``None`` in ``scales``: the
+    view before render scales) and through a ScaledView at each scale (one output).
+    Returns {scale: (h, w, 4) uint8}."""
     from flowlight.apps.view.draw import ScaledView, SceneDrawer
     from flowlight.backends.gl.context import null_framebuffer
 
@@ -76,9 +77,10 @@ def _pictures(gl_context, scales, mode="pixel", walls="pixel"):
 
 @pytest.mark.parametrize("mode,walls", [("pixel", "pixel"), ("fixed-function", "vertex")])
 def test_scale_one_is_the_drawers_picture_bit_for_bit(gl_context, mode, walls):
-    """At render scale 1 every pixel of the window is the one the drawer draws straight
-    into it (its four-output program, the view before render scales): the view's
-    rectangle and the rest of the window, byte for byte, per pixel and fixed-function."""
+    """At render scale 1 every pixel of the window is the one the view drew before
+    render scales (the drawer's four-output program straight into the window), though
+    the program now computes the display colour alone: the view's rectangle and the
+    rest of the window, byte for byte, per pixel and fixed-function."""
     pictures = _pictures(gl_context, [None, 1.0], mode, walls)
     direct, scaled = pictures[None], pictures[1.0]
     x, y, w, h = RECT

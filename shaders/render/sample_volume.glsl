@@ -26,18 +26,13 @@ uniform sampler2D u_volume;
 uniform ivec3 u_grid;    // (nx, ny, nz); nz = 1 in 2D
 uniform int u_columns;   // atlas tile columns (3D)
 
-// Where slice z starts in the atlas (texel (0, 0) of the slice): worked out once per
-// slice a sample reads, not once per cell (integers: the same texels exactly).
-ivec2 volume_slice(int z) {
-#if DIMS == 3
-    return ivec2((z % u_columns) * u_grid.x, (z / u_columns) * u_grid.y);
-#else
-    return ivec2(0);
-#endif
-}
-
 vec4 volume_cell(int x, int y, int z) {
-    return texelFetch(u_volume, volume_slice(z) + ivec2(x, y), 0);
+#if DIMS == 3
+    ivec2 texel = ivec2((z % u_columns) * u_grid.x + x, (z / u_columns) * u_grid.y + y);
+#else
+    ivec2 texel = ivec2(x, y);
+#endif
+    return texelFetch(u_volume, texel, 0);
 }
 
 // One axis: the lower and upper centre indices around p and the weight of the upper,
@@ -58,9 +53,8 @@ vec3 volume_blend(vec3 a, vec3 b, float f) {
 }
 
 vec3 volume_bilinear(int x0, int x1, float fx, int y0, int y1, float fy, int z) {
-    ivec2 s = volume_slice(z);
-    vec3 a = volume_blend(texelFetch(u_volume, s + ivec2(x0, y0), 0).rgb, texelFetch(u_volume, s + ivec2(x1, y0), 0).rgb, fx);
-    vec3 b = volume_blend(texelFetch(u_volume, s + ivec2(x0, y1), 0).rgb, texelFetch(u_volume, s + ivec2(x1, y1), 0).rgb, fx);
+    vec3 a = volume_blend(volume_cell(x0, y0, z).rgb, volume_cell(x1, y0, z).rgb, fx);
+    vec3 b = volume_blend(volume_cell(x0, y1, z).rgb, volume_cell(x1, y1, z).rgb, fx);
     return volume_blend(a, b, fy);
 }
 

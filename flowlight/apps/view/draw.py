@@ -9,8 +9,8 @@ into the window's framebuffer; ``flowlight render`` draws into its own framebuff
 reads it back, which a window cannot afford each frame), :class:`ResidentDisplay`, and
 :class:`ScaledView`: the 3D view drawn at a render scale (a fraction of the view's pixels,
 :class:`flowlight.apps.pacing.RenderScale`) into a framebuffer of its own and scaled up
-into the view's rectangle (``render/upscale.frag``; at scale 1 pixel for pixel, the
-picture the drawer draws straight into the window).
+into the view's rectangle (``render/upscale.frag``; at scale 1 drawn straight into the
+window, each pixel the one the view drew before render scales).
 
 The volume comes one of two ways. Read back (``--display readback``, and always on
 numpy): ``total_light()`` as an array, uploaded as the renderer's atlas after each
@@ -69,7 +69,9 @@ class SceneDrawer(MeshDrawer):
 class ScaledView:
     """The 3D view at a render scale: ``drawer``'s picture drawn into a framebuffer of
     its own, the view's size times the scale (each side rounded up), then scaled up into
-    the view's rectangle of the framebuffer bound before (the window's)."""
+    the view's rectangle of the framebuffer bound before (the window's), bilinear; at
+    scale 1 straight into that rectangle. Either way with the display colour alone
+    (``outputs=1``: a window has one attachment)."""
 
     def __init__(self, drawer: MeshDrawer):
         self.drawer, self.ctx = drawer, drawer.ctx
@@ -102,20 +104,22 @@ class ScaledView:
     def draw(self, rect, scale: float, *args, **kwargs) -> None:
         """Draw the 3D view (``drawer.draw``'s arguments after the viewport) for the
         view rectangle ``rect`` (x, y, w, h: GL pixels, y from the bottom) at ``scale``.
-        At scale 1 the picture is drawn at the rectangle's own place in a framebuffer
-        reaching it (a triangle rasterised at another offset interpolates a hair
-        differently), and copied texel for pixel."""
+        At scale 1 (every side its own size) the drawer draws straight into the bound
+        framebuffer, as the view did before render scales: a copy costs llvmpipe
+        about a quarter of the picture's own draw (docs/view.md, "Speed")."""
         import moderngl
 
         x, y, w, h = (int(v) for v in rect)
         size = self.scaled(rect, scale)
-        exact = size == (w, h)
+        if size == (w, h):
+            self.drawer.draw((x, y, w, h), *args, outputs=1, **kwargs)
+            return
         with self.drawer.renderer.current():
             previous = self.ctx.fbo
-            self._target((x + w, y + h) if exact else size)
+            self._target(size)
             self.framebuffer.use()
             try:
-                self.drawer.draw((x, y, w, h) if exact else (0, 0, *size), *args, outputs=1, **kwargs)
+                self.drawer.draw((0, 0, *size), *args, outputs=1, **kwargs)
             finally:
                 self.drawer.renderer.restore(previous)  # the window's screen (a headless context: the renderer's scratch)
             self.ctx.viewport = self.ctx.scissor = (x, y, w, h)
@@ -123,7 +127,6 @@ class ScaledView:
             self.texture.use(0)
             self.program["u_picture"].value = 0
             self.program["u_rect"].value = (float(x), float(y), float(w), float(h))
-            self.program["u_exact"].value = int(exact)
             self.triangle.render(moderngl.TRIANGLES, vertices=3)
             self.ctx.scissor = None
 

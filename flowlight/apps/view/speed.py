@@ -129,3 +129,103 @@ def draw_costs(scene, size, repeat: int = 5) -> dict:
             drawer.release()
     renderer.release()
     return out
+
+
+class _BareWindow:
+    """The simplest window frame: the window cleared, nothing drawn, swapped."""
+
+    failed_writes: list = []
+
+    def __init__(self, frames: int):
+        self.frames, self.times, self.ctx = frames, [], None
+
+    def post_init(self) -> None:
+        import moderngl
+
+        self.ctx = moderngl.create_context()
+
+    def background(self) -> None:
+        self.times.append(time.perf_counter())
+        self.ctx.screen.use()
+        self.ctx.clear(0.08, 0.08, 0.1)
+
+    def gui(self) -> None:
+        if len(self.times) >= self.frames:
+            from imgui_bundle import hello_imgui
+
+            hello_imgui.get_runner_params().app_shall_exit = True
+
+    def before_swap(self) -> None:
+        pass
+
+    def before_exit(self) -> None:
+        pass
+
+
+def bare_window(size, frames: int) -> float:
+    """:class:`_BareWindow` for ``frames`` frames at ``size`` (w, h): its mean ms a
+    frame, the first five left out."""
+    from flowlight.apps.desktop import run_window
+
+    window = _BareWindow(frames)
+    run_window(window, title="bare", size=size, font_scale=1.0)
+    gaps = np.diff(window.times)[5:]
+    return float(gaps.mean() * 1e3)
+
+
+def _report(command, env, cwd, what: str) -> dict:
+    done = subprocess.run(command, env=env, capture_output=True, text=True, cwd=cwd)
+    if done.returncode:
+        raise FlowlightError(f"{what} failed: {done.stderr[-2000:]}")
+    return json.loads([line for line in done.stdout.splitlines() if line.startswith("{")][-1])
+
+
+def bare_run(env, cwd, size: str, frames: int) -> float:
+    """:func:`bare_window` in a process of its own (a window per process): ms a frame."""
+    return float(_report([sys.executable, "-m", "flowlight.apps.view.speed", "bare", size, str(frames)], env, cwd, "the bare window")["ms"])
+
+
+def moving_script(n: int, frames: int, paused: bool = False) -> list[dict]:
+    """The light orbits (O) and the sphere moves to a new place every frame, along a
+    small circle on the floor (``paused``: the light held, the sphere still moves)."""
+    actions = [{"set": {"orbit": True, "paused": paused}}]
+    for i in range(frames):
+        angle = 2 * math.pi * i / 120
+        actions.append({"object": [n / 3 + 0.1 * n * math.cos(angle), n * 0.72, n * 0.42 + 0.1 * n * math.sin(angle)]})
+    return actions
+
+
+def window_run(env, folder, scene: str, n: int, frames: int, extra=()) -> dict:
+    """One ``flowlight view`` run on ``scene`` (``n`` cells a side) with the light and the
+    sphere moving for ``frames`` frames, ``--fresh``, a state folder of its own; its
+    exit report."""
+    path = folder / "moving.json"
+    path.write_text(json.dumps(moving_script(n, frames)))
+    command = [sys.executable, "-m", "flowlight.apps.view", scene, "--script", str(path), "--report", "--fresh", *extra]
+    return _report(command, dict(env, FLOWLIGHT_STATE_DIR=str(folder)), folder, f"the view ({' '.join(extra)})")
+
+
+def paint_script(frames: int) -> list[dict]:
+    """A wall painted a little further every frame, along a circle (cells), then erased
+    along it again: the scene changes every frame, as when a class paints."""
+    actions = []
+    for i in range(frames):
+        a, b = 2 * math.pi * i / 60, 2 * math.pi * (i + 1) / 60
+        tool = "wall" if (i // 60) % 2 == 0 else "eraser"
+        actions.append({"stroke": [[40 + 20 * math.cos(a), 40 + 20 * math.sin(a)], [40 + 20 * math.cos(b), 40 + 20 * math.sin(b)]],
+                        "tool": tool, "size": 2})
+    return actions
+
+
+def paint_run(env, folder, frames: int, extra=()) -> dict:
+    """One ``flowlight paint`` run on ``room`` painting every frame (:func:`paint_script`),
+    its state kept apart; its exit report."""
+    path = folder / "painting.json"
+    path.write_text(json.dumps(paint_script(frames)))
+    command = [sys.executable, "-m", "flowlight.apps.paint", "room", "--fresh", "--script", str(path), "--report", *extra]
+    return _report(command, dict(env, FLOWLIGHT_STATE_DIR=str(folder / "paint-state")), folder, f"paint ({' '.join(extra)})")
+
+
+if __name__ == "__main__" and len(sys.argv) == 4 and sys.argv[1] == "bare":
+    w, h = (int(v) for v in sys.argv[2].split("x"))
+    print(json.dumps({"ms": bare_window((w, h), int(sys.argv[3]))}), flush=True)
