@@ -236,7 +236,7 @@ def _scenes(folder: Path, cells: int) -> list[tuple[str, str, int]]:
 
 
 def _view_row(report: dict, **fields) -> dict:
-    keep = ("ms_per_frame", "fps", "render_scale", "view_pixels", "view", "parts_ms", "backend", "path", "display", "frames")
+    keep = ("ms_per_frame", "fps", "fps_shown", "render_scale", "view_pixels", "view", "parts_ms", "backend", "path", "display", "frames")
     return {**fields, **{k: report[k] for k in keep}}
 
 
@@ -261,7 +261,7 @@ def measure_speed(args: argparse.Namespace, words: list[str]) -> int:
             if args.table == "targets":
                 report = speed.paint_run(env, folder, args.frames, ["--backend", "auto", "--size", size])
                 rows.append({"run": "paint", "scale": "", "ms_per_frame": report["ms_per_frame"], "fps": report["fps"],
-                             "backend": report["backend"], "display": report["display"]})
+                             "fps_shown": report["fps_shown"], "backend": report["backend"], "display": report["display"]})
                 print(json.dumps(rows[-1]), flush=True)
             for bare in ([size] if args.table == "targets" else [size, f"{w // 2}x{h // 2}"]):
                 ms = speed.bare_run(env, folder, bare, max(30, args.frames))
@@ -333,18 +333,29 @@ def render_parts(document: dict) -> str:
 def render_targets(document: dict) -> str:
     """Issue 24's window targets: each run's rate against its target and baseline."""
     rows = document["runs"]
-    lines = _header(document) + ["| what | render scale | ms per frame | fps | target fps | met |", "| --- | --- | ---: | ---: | ---: | --- |"]
+    lines = _header(document) + [
+        "The rate is the one on screen at the run's end (the window's timer over its last 60 frames: an automatic scale has "
+        "settled by then); the mean over the whole run (first five frames left out) beside it.", "",
+        "| what | render scale | fps (last 60 frames) | ms per frame | fps (whole run) | target fps | met |",
+        "| --- | --- | ---: | ---: | ---: | ---: | --- |"]
     for run in dict.fromkeys(r["run"] for r in rows if r["run"] != "bare window"):
         for scale in dict.fromkeys(r["scale"] for r in rows if r["run"] == run):
-            ms = _med(rows, run=run, scale=scale)
+            fps = _med(rows, "fps_shown", run=run, scale=scale)
+            whole = _med(rows, run=run, scale=scale)
             shown = _med(rows, "render_scale", run=run, scale=scale) if run.startswith("view") else None
             label = "" if shown is None else (f"auto ({shown:.2f} at the end)" if scale == "auto" else scale)
             target = TARGET_FPS.get(run, TARGET_FPS["view 64"] if run.startswith("view") else None)
             what = {"paint": "flowlight paint, builtin:room, painting"}.get(run, f"flowlight view, Cornell box {run.split()[1]}^3")
-            lines.append(f"| {what} | {label} | {ms:.1f} | {1e3 / ms:.1f} | {target:g} | {'yes' if 1e3 / ms >= target else 'no'} |")
+            lines.append(f"| {what} | {label} | {fps:.1f} | {1e3 / fps:.1f} | {1e3 / whole:.1f} | {target:g} | {'yes' if fps >= target else 'no'} |")
     bare = _med(rows, run="bare window")
     lines += ["", f"The limit: the simplest frame of a window at {document['size']} here (cleared and swapped, nothing drawn) "
-              f"takes {bare:.1f} ms ({1e3 / bare:.1f} fps)."]
+              f"takes {bare:.1f} ms ({1e3 / bare:.1f} fps): no window frame at this size is faster on this machine, whatever it draws."]
+    best = []
+    for run in dict.fromkeys(r["run"] for r in rows if r["run"] != "bare window"):
+        fps = max(_med(rows, "fps_shown", run=run, scale=scale) for scale in dict.fromkeys(r["scale"] for r in rows if r["run"] == run))
+        target = TARGET_FPS.get(run, TARGET_FPS["view 64"])
+        best.append(f"{run}: {fps:.1f} of {target:g} fps ({fps / target:.0%} of the target, {fps / (1e3 / bare):.0%} of the bare window's rate)")
+    lines.append("How close, the best run of each: " + "; ".join(best) + ".")
     return "\n".join(lines) + "\n"
 
 

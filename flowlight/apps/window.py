@@ -390,7 +390,9 @@ class DemoWindow:
     def report(self, event: str) -> dict:
         """What ``--report`` prints: the event (``ready`` or ``exit``), the frames, the
         frame rate by this window's own frame timer (the first five frames, which
-        compile shaders, left out), the backend, the screenshots written (each with
+        compile shaders, left out), the rate on screen (``fps_shown``: over the last
+        :attr:`rate_frames`), the frame's parts (``parts_ms``, :class:`FrameParts`),
+        the backend, the screenshots written (each with
         :meth:`screenshot_record`), the status line, whether it is full screen, and
         the demo's own fields (:meth:`report_fields`)."""
         times = np.array(self.all_frame_times[self.settled_frames():])
@@ -400,6 +402,7 @@ class DemoWindow:
             "frames": self.frame,
             "fps": float(len(times) / times.sum()) if times.size and times.sum() > 0 else 0.0,
             "ms_per_frame": float(times.mean() * 1e3) if times.size else 0.0,
+            "fps_shown": self.rate()[0],
             "backend": self.backend_label,
             "screenshots": self.screenshots,
             "status": session.status if session is not None else "",

@@ -111,7 +111,7 @@ class ViewWindow(DemoWindow):
 
     def screenshot_record(self):
         """The view rectangle and the state a screenshot shows."""
-        return {"view": list(self.view_rect), **self.session.state(), **self.overlays.state(self.session)}
+        return {"view": list(self.view_rect), "render_scale": self.scale.value, **self.session.state(), **self.overlays.state(self.session)}
 
     # ------------------------------------------------------------------ gui
     def layout(self, imgui, width: float, height: float) -> float:

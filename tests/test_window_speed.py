@@ -1,0 +1,82 @@
+"""The view's window at a render scale (issue 24): the scale and the frame's parts it
+reports, the render scale key, the option's refusals; and (slow) the view's scripted
+tests again at render scale 1 (tests/test_view.py runs them at the default, automatic
+scale). Nothing here times anything: the parts are checked for being there, not fast.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import pytest
+
+import test_view
+from helpers import flowlight
+from flowlight.io.images import read_image
+
+PARTS = {"light", "read-out", "3D view", "controls", "imgui draw", "swap"}
+"""The parts of a frame the view's report always has (flowlight.apps.pacing.FrameParts)."""
+
+
+def test_the_window_reports_its_render_scale_and_its_frames_parts(display, tmp_path):
+    """At ``--render-scale 0.5`` with ``--timing`` the exit report has the scale, the
+    picture's size (the view's sides at the scale, rounded up) and every part of a
+    frame; F9 (a script's key, as the keyboard's) steps to the next scale, 0.35, which
+    the screenshot's record and the status line say; the view is drawn, scaled up."""
+    shot = tmp_path / "scaled.png"
+    script = [{"wait": 6}, {"key": "f9"}, {"wait": 1}, {"screenshot": str(shot)}]
+    report, _ = test_view._run_script(display, tmp_path, "scale", script, "--render-scale", "0.5", "--timing")
+    assert (report["render_scale"], report["render_scale_auto"], report["timing"]) == (0.35, False, True), report
+    x, y, w, h = report["view"]
+    assert report["view_pixels"] == [math.ceil(w * 0.35 - 1e-9), math.ceil(h * 0.35 - 1e-9)], (report["view_pixels"], report["view"])
+    parts = report["parts_ms"]
+    assert PARTS <= set(parts) and all(v >= 0 for v in parts.values()), parts
+    assert report["screenshots"][str(shot)]["render_scale"] == 0.35
+    picture = read_image(shot)[int(y) + 40:int(y + h), int(x):int(x + w), :3]
+    assert picture.max() > 0.2 and picture.std() > 0.02, "the view is not drawn"
+
+
+@pytest.mark.parametrize("value", ["0", "1.5", "half"])
+def test_a_bad_render_scale_is_one_line(tmp_path, value):
+    done = flowlight("view", "--render-scale", value, env={"FLOWLIGHT_STATE_DIR": str(tmp_path)})
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines()[-1].endswith(f"argument --render-scale: {value!r} is not auto or a number from 0.1 to 1"), done.stderr
+
+
+# --------------------------------------------------------------------------- the scripted tests at scale 1 (slow)
+@pytest.fixture(scope="module")
+def shots(display, tmp_path_factory):
+    """tests/test_view.py's scripted run, at ``--render-scale 1``."""
+    original = test_view._command
+    test_view._command = lambda *args: original("--render-scale", "1", *args)
+    try:
+        return test_view.shots.__wrapped__(display, tmp_path_factory)
+    finally:
+        test_view._command = original
+
+
+def _at_scale_one(test):
+    """``test`` (one of tests/test_view.py's on its ``shots``) again on this module's run at scale 1, slow."""
+
+    @pytest.mark.slow
+    @functools.wraps(test)
+    def again(shots):
+        test(shots)
+
+    again.__name__ = again.__qualname__ = f"{test.__name__}_at_scale_1"
+    return again
+
+
+test_moving_the_light_moves_the_lit_side_at_scale_1 = _at_scale_one(test_view.test_moving_the_light_moves_the_lit_side)
+test_toggling_the_mode_changes_the_object_not_the_walls_at_scale_1 = _at_scale_one(test_view.test_toggling_the_mode_changes_the_object_not_the_walls)
+test_fixed_function_colours_are_the_host_evaluation_at_scale_1 = _at_scale_one(test_view.test_fixed_function_colours_are_the_host_evaluation)
+test_overlays_show_the_slices_arrows_and_error_at_scale_1 = _at_scale_one(test_view.test_overlays_show_the_slices_arrows_and_error)
+test_an_object_between_the_light_and_a_wall_darkens_the_wall_at_scale_1 = _at_scale_one(test_view.test_an_object_between_the_light_and_a_wall_darkens_the_wall)
+test_keys_add_select_and_remove_objects_in_the_window_at_scale_1 = _at_scale_one(test_view.test_keys_add_select_and_remove_objects_in_the_window)
+
+
+@pytest.mark.slow
+def test_the_screenshots_say_their_render_scale(shots):
+    """With the run above: every screenshot of the scale-1 run was drawn at 1."""
+    assert {info["render_scale"] for info in shots[1]["screenshots"].values()} == {1.0}
