@@ -6,13 +6,14 @@ scale). Nothing here times anything: the parts are checked for being there, not 
 
 from __future__ import annotations
 
+import argparse
 import functools
 import math
 
 import pytest
 
 import test_view
-from helpers import flowlight
+from flowlight.apps.view.cli import add_arguments
 from flowlight.io.images import read_image
 
 PARTS = {"light", "read-out", "3D view", "controls", "imgui draw", "swap"}
@@ -38,10 +39,18 @@ def test_the_window_reports_its_render_scale_and_its_frames_parts(display, tmp_p
 
 
 @pytest.mark.parametrize("value", ["0", "1.5", "half"])
-def test_a_bad_render_scale_is_one_line(tmp_path, value):
-    done = flowlight("view", "--render-scale", value, env={"FLOWLIGHT_STATE_DIR": str(tmp_path)})
-    assert done.returncode == 2
-    assert done.stderr.strip().splitlines()[-1].endswith(f"argument --render-scale: {value!r} is not auto or a number from 0.1 to 1"), done.stderr
+def test_a_bad_render_scale_is_one_line(capsys, value):
+    """``flowlight view``'s parser (its own options and the window's) refuses a render
+    scale that is not auto or in [0.1, 1], in argparse's one line."""
+    parser = argparse.ArgumentParser(prog="flowlight view")
+    add_arguments(parser)
+    assert parser.parse_args(["--render-scale", "0.5"]).render_scale == 0.5
+    assert parser.parse_args([]).render_scale == "auto"
+    with pytest.raises(SystemExit) as stop:
+        parser.parse_args(["--render-scale", value])
+    assert stop.value.code == 2
+    assert capsys.readouterr().err.strip().splitlines()[-1] == (
+        f"flowlight view: error: argument --render-scale: {value!r} is not auto or a number from 0.1 to 1")
 
 
 # --------------------------------------------------------------------------- the scripted tests at scale 1 (slow)
