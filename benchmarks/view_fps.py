@@ -345,7 +345,7 @@ def render_targets(document: dict) -> str:
             shown = _med(rows, "render_scale", run=run, scale=scale) if run.startswith("view") else None
             label = "" if shown is None else (f"auto ({shown:.2f} at the end)" if scale == "auto" else scale)
             target = TARGET_FPS.get(run, TARGET_FPS["view 64"] if run.startswith("view") else None)
-            what = {"paint": "flowlight paint, builtin:room, painting"}.get(run, f"flowlight view, Cornell box {run.split()[1]}^3")
+            what = "flowlight paint, builtin:room, painting" if run == "paint" else f"flowlight view, Cornell box {run.split()[1]}^3"
             lines.append(f"| {what} | {label} | {fps:.1f} | {1e3 / fps:.1f} | {1e3 / whole:.1f} | {target:g} | {'yes' if fps >= target else 'no'} |")
     bare = _med(rows, run="bare window")
     lines += ["", f"The limit: the simplest frame of a window at {document['size']} here (cleared and swapped, nothing drawn) "
