@@ -99,7 +99,8 @@ class ViewWindow(DemoWindow):
         s = session.settings
         shown = self.overlays.measure(session, volume, self.drawer)
         self.parts.mark("read-out")
-        self.scaled.draw((x, h - y - rh, rw, rh), self.scale.value, session.camera, s.mode, s.fudge, s.exposure, volume, walls=s.walls, **shown)
+        self.scaled.draw((x, h - y - rh, rw, rh), self.scale.value, session.camera, s.mode, s.fudge, s.exposure, volume, walls=s.walls,
+                         tone=session.tone, **shown)
         self.parts.mark("3D view")
         chosen = session.selected
         if s.mode == "fixed-function" and chosen is not None and chosen not in (shown["object_colours"] or {}):
