@@ -26,7 +26,7 @@ RECT = (90, 10, 197, 163)
 odd sizes, off the origin, so that an offset or a rounding shows."""
 
 
-def _pictures(gl_context, scales, mode="pixel", walls="pixel"):
+def _pictures(gl_context, scales, mode="pixel", walls="pixel", tone="linear"):
     """The cornell-bounce room with a sphere, a smooth random light, drawn into a
     window-like framebuffer (one RGBA8 colour attachment and depth, cleared grey
     first): straight by the drawer with its four outputs (``None`` in ``scales``: the
@@ -57,7 +57,7 @@ def _pictures(gl_context, scales, mode="pixel", walls="pixel"):
                     gl_context.viewport = (0, 0, *WINDOW)
                     fbo.clear(0.3, 0.3, 0.3, 1.0)
                     args = (Camera(yaw=15.0, pitch=10.0), mode, 1.0, -1.0)
-                    kwargs = dict(light_sets=lights if mode != "pixel" else None, walls=walls)
+                    kwargs = dict(light_sets=lights if mode != "pixel" else None, walls=walls, tone=tone)
                     if scale is None:
                         drawer.draw(RECT, *args, **kwargs)
                     else:
@@ -75,13 +75,14 @@ def _pictures(gl_context, scales, mode="pixel", walls="pixel"):
     return out
 
 
-@pytest.mark.parametrize("mode,walls", [("pixel", "pixel"), ("fixed-function", "vertex")])
-def test_scale_one_is_the_drawers_picture_bit_for_bit(gl_context, mode, walls):
+@pytest.mark.parametrize("mode,walls,tone", [("pixel", "pixel", "log"), ("pixel", "pixel", "linear"), ("fixed-function", "vertex", "log")])
+def test_scale_one_is_the_drawers_picture_bit_for_bit(gl_context, mode, walls, tone):
     """At render scale 1 every pixel of the window is the one the view drew before
     render scales (the drawer's four-output program straight into the window), though
     the program now computes the display colour alone: the view's rectangle and the
-    rest of the window, byte for byte, per pixel and fixed-function."""
-    pictures = _pictures(gl_context, [None, 1.0], mode, walls)
+    rest of the window, byte for byte, per pixel (the view's log tone curve and the
+    linear one) and fixed-function."""
+    pictures = _pictures(gl_context, [None, 1.0], mode, walls, tone)
     direct, scaled = pictures[None], pictures[1.0]
     x, y, w, h = RECT
     inside = direct[y:y + h, x:x + w]
