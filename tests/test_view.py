@@ -20,6 +20,7 @@ import pytest
 
 from display import DEADLINE, wait_for
 from helpers import flowlight
+from flowlight.apps import explain
 from flowlight.apps.view import Settings, ViewSession, load_script, overlays, shell_lights
 from flowlight.apps.view.cli import add_arguments, start_session, starting_settings
 from flowlight.apps.view.script import ViewScriptPlayer
@@ -789,7 +790,8 @@ def test_keys_add_select_and_remove_objects_in_the_window(shots):
     assert [o["kind"] for o in report["objects"]] == ["box", "sphere"] and report["selected"] == 0, report["objects"]
     # then K: kernel 18 from dark, and N: one frame of it, drawn from the new simulation's textures
     assert (report["kernel"], report["iterations"], report["display"]) == (18, 100, "resident"), report
-    assert report["status"] == "kernel 18: the light starts from dark", report["status"]
+    assert report["status"] == explain.kernel_line(18, light="the light from dark"), report["status"]
+    assert report["status"].startswith("kernel 18: edges too: light now passes diagonal gaps"), report["status"]
 
 
 @pytest.fixture(scope="module")

@@ -58,6 +58,22 @@ def window_backend(choice: str, ctx, **gl_options):
     return backend, GLOptions(context=ctx, **gl_options)
 
 
+def model_options(model: str, backend: str, options):
+    """A window's backend ``options`` (:func:`window_backend`'s: the GL backend's
+    context and layout) for ``model``'s engine: the lpv's GL engine takes the context
+    alone (``GLLpvOptions``); None stays None."""
+    from flowlight.backends.models import get_model
+
+    engine = get_model(model).engine(backend)
+    if options is None or isinstance(options, engine.options_type or object):
+        return options
+    from flowlight.backends.lpv.gl import GLLpvOptions
+
+    if engine.options_type is GLLpvOptions:
+        return GLLpvOptions(context=getattr(options, "context", None))
+    raise FlowlightError(f"options: the {model} {backend} backend takes {engine.options_type.__name__}, not {type(options).__name__}")
+
+
 def strip_columns(pairs, avail: float, pad: float) -> int:
     """How many column pairs a strip of ``pairs`` ((key width, text width) each) fits
     in ``avail`` pixels, each pair as wide as its own widest key and text plus four

@@ -15,7 +15,7 @@ from flowlight.apps.desktop import add_window_arguments, run_window_command, win
 from flowlight.apps.desktop import run_window as open_window
 from flowlight.apps.paint.model import DEFAULT_INTENSITY
 from flowlight.apps.paint.script import SCRIPT_FORMAT, load_script
-from flowlight.apps.paint.session import BOUNDARIES, KERNEL_CHOICES, PaintSession, Settings, opening_painting
+from flowlight.apps.paint.session import BOUNDARIES, KERNEL_CHOICES, PAINT_MODELS, PaintSession, Settings, opening_painting
 from flowlight.apps.paint.window import PaintWindow
 from flowlight.arguments import number, whole_number
 from flowlight.io.scenefiles import check_intensity
@@ -31,7 +31,7 @@ def run_window(args) -> int:
 
     def make_session(backend, options):
         session = PaintSession(painting, backend, options, Settings(iterations_per_frame=args.iterations, boundary=args.boundary, kernel=args.kernel,
-                                                                   tone=args.tone))
+                                                                   tone=args.tone, model=args.model))
         session.restored_from = restored_from
         if restored_from is not None:
             session.status = f"restored the autosaved painting {restored_from}"
@@ -53,6 +53,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--boundary", choices=BOUNDARIES, default="dark")
     p.add_argument("--tone", choices=TONES, default=DEFAULT_TONE, help="the tone curve: log (default: a dim room beside a bright one) "
                    "or linear (1 - exp(-x)); T switches")
+    p.add_argument("--model", choices=PAINT_MODELS, default="flow", help="the model: flow (default) or lpv (light propagation "
+                   "volumes, 2D: face neighbours, no kernel or self weight); P switches")
     p.add_argument("--timing", action="store_true", help="wait for the GPU after each part of a frame, so that --report's "
                    "parts_ms (iterations, display) include their GPU work (a little slower)")
     p.add_argument("--fresh", action="store_true", help="ignore the autosave and start from room")

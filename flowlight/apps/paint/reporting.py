@@ -27,7 +27,8 @@ class WindowReports:
         screen (``display``: ``backend`` when every frame was drawn from the GL
         backend's textures) and how often the light was read back (``reads``: the
         backend's ``read_light`` and ``read_previous`` calls over the run); the tone
-        curve and the exposure shown (``tone``, ``exposure``: stops)."""
+        curve and the exposure shown (``tone``, ``exposure``: stops); the model computed
+        and the mean of the light last read (``model``, ``light_mean``)."""
         skip = self.settled_frames()
         session = self.session
         parts = {name: float(np.mean(values[skip:]) * 1e3) if values[skip:] else 0.0 for name, values in self.part_times.items()}
@@ -48,6 +49,8 @@ class WindowReports:
             "direct_frames": self.direct_frames,
             "reads": dict(session.reads) if session else {},
             "tone": session.settings.tone if session else None,
+            "model": session.sim.model if session and session.sim is not None else None,
+            "light_mean": session.light_mean() if session else None,
             "exposure": session.exposure() if session else None,
         }
 
@@ -73,4 +76,5 @@ class WindowReports:
             "canvas": [list(r) for r in self.canvas_rects],
             "window": list(self.window_size),
             "restored": str(self.session.restored_from) if self.session.restored_from else None,
+            "model": self.session.sim.model if self.session.sim is not None else self.session.settings.model,
         }

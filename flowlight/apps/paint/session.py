@@ -20,20 +20,26 @@ from pathlib import Path
 
 import numpy as np
 
+from flowlight.apps import explain
 from flowlight.apps.paint.autosave import Autosave, autosave_path
 from flowlight.apps.paint.model import STARTERS, Painting, lamp_colour, starting_painting
 from flowlight.apps.shortcuts import Shortcut, actions, press
+from flowlight.apps.window import model_options
 from flowlight.backends.base import relative_residual
+from flowlight.backends.models import MODELS, get_model
 from flowlight.io.images import auto_exposure
 from flowlight.io.tone import DEFAULT_TONE, LOG_STOPS, TONES, auto_stops
 from flowlight.model.config import DEFAULT_KERNEL, KERNELS
 from flowlight.model.errors import FlowlightError, NotConvergentError
+from flowlight.model.lpv import LpvConfig, constants, lpv_steady_state
 from flowlight.model.steady import steady_state
 from flowlight.solve.simulation import Simulation
 
 TOOLS = ("wall", "eraser", "light")
 BOUNDARIES = ("dark", "clamp", "sky")
 SKY = "sky:0.2,0.3,0.5"
+PAINT_MODELS = tuple(MODELS)
+"""The models the demo offers (P switches, ``--model``): the flow and light propagation volumes."""
 KERNEL_CHOICES = KERNELS[2]
 """The kernels the demo offers (K cycles them; the panel's buttons, ``--kernel``)."""
 RESIDUAL_EVERY = 4
@@ -79,6 +85,8 @@ class Settings:
     """The display's tone curve (:mod:`flowlight.io.tone`): log, or linear (T switches)."""
     paused: bool = False
     compare: bool = False
+    model: str = "flow"
+    """The model computed: flow, or lpv (its 2D engine: face neighbours, no kernel or centre weight)."""
 
 
 class PaintSession:
@@ -129,10 +137,11 @@ class PaintSession:
             self.sim.release()
             self.sim = None
         s = self.settings
+        flow = not get_model(s.model).coefficients  # the lpv has its face neighbours and no centre weight
         try:
             self.sim = Simulation(
-                self.painting.scene(), self.backend, kernel=s.kernel, boundary=self._boundary(),
-                self_weight=s.self_weight, options=self.options,
+                self.painting.scene(), self.backend, kernel=s.kernel if flow else None, boundary=self._boundary(),
+                self_weight=s.self_weight if flow else 0.0, options=model_options(s.model, self.backend, self.options), model=s.model,
             )
             if light is not None and light.shape == self.sim.scene.shape + (self.sim.scene.channels,):
                 self.sim.set_light(light)
@@ -205,14 +214,25 @@ class PaintSession:
         if self.steady_version != self.painting.version:
             self.steady_version = self.painting.version
             try:
-                self.steady = steady_state(
-                    self.painting.scene(), kernel=self.settings.kernel, boundary=self._boundary(),
-                    self_weight=self.settings.self_weight,
-                ).astype(np.float32)
+                self.steady = self._steady(self.painting.scene()).astype(np.float32)
             except FlowlightError as exc:
                 self.steady = None
                 self.status = "steady state: " + _explain(exc)
         return self.steady
+
+    def _steady(self, scene) -> np.ndarray:
+        """The exact steady state of ``scene`` under the model and rule now: the lpv's
+        read out of its coefficients (L = Y0 v0), grid + (C,)."""
+        s = self.settings
+        if get_model(s.model).coefficients:
+            v = lpv_steady_state(scene, LpvConfig(scene.dims, scene.channels, self._boundary()))
+            return np.moveaxis(constants(scene.dims)["Y0"] * v[:, 0], 0, -1)
+        return steady_state(scene, kernel=s.kernel, boundary=self._boundary(), self_weight=s.self_weight)
+
+    def light_mean(self) -> float:
+        """The mean of the light last read to the host (0 before any)."""
+        light = self._sampled if self._sampled is not None else self._last_light
+        return float(light.mean())
 
     def exposure(self, light: np.ndarray | None = None) -> float:
         """The display exposure: the slider's, or auto (re-measured every few frames)
@@ -349,13 +369,33 @@ class PaintSession:
         """K: the next kernel (:data:`KERNEL_CHOICES`), the light kept flowing."""
         s = self.settings
         s.kernel = KERNEL_CHOICES[(KERNEL_CHOICES.index(s.kernel) + 1) % len(KERNEL_CHOICES)]
+        self.changed("kernel")
+
+    def changed(self, what: str) -> None:
+        """A control changed the rule (``kernel``, ``boundary``, ``model``): the new
+        simulation, the light kept flowing, and the status line saying what changed and
+        what to look for (:mod:`flowlight.apps.explain`)."""
+        s = self.settings
+        lpv = get_model(s.model).coefficients
+        if what == "kernel" and lpv:
+            self.status = explain.kernel_refused(s.kernel, s.model)
+            return
         self.rebuild()
+        line = {"kernel": lambda: explain.kernel_line(s.kernel), "boundary": lambda: explain.boundary_line(s.boundary),
+                "model": lambda: explain.model_line(s.model)}[what]()
+        self.status = self.message or line
+
+    def model_key(self, key: str) -> None:
+        """P: the next model (:data:`PAINT_MODELS`), the light kept flowing."""
+        s = self.settings
+        s.model = PAINT_MODELS[(PAINT_MODELS.index(s.model) + 1) % len(PAINT_MODELS)]
+        self.changed("model")
 
     def boundary_key(self, key: str) -> None:
         """B: the next boundary (:data:`BOUNDARIES`)."""
         s = self.settings
         s.boundary = BOUNDARIES[(BOUNDARIES.index(s.boundary) + 1) % len(BOUNDARIES)]
-        self.rebuild()
+        self.changed("boundary")
 
     def compare_key(self, key: str) -> None:
         """C: the steady state beside the live light, or not."""
@@ -403,6 +443,7 @@ SHORTCUTS = (
     Shortcut("R", "reset to dark", ("r",), do="reset_key"),
     Shortcut("K", "kernel " + " / ".join(map(str, KERNEL_CHOICES)), ("k",), do="kernel_key"),
     Shortcut("B", "boundary", ("b",), do="boundary_key"),
+    Shortcut("P", "model: " + " / ".join(PAINT_MODELS), ("p",), do="model_key"),
     Shortcut("C", "steady state", ("c",), do="compare_key"),
     Shortcut("+ - A", "exposure, auto", ("=", "+", "-", "a"), do="exposure_key"),
     Shortcut("T", "tone: log / linear", ("t",), do="tone_key"),

@@ -25,7 +25,7 @@ from flowlight.apps.paint.layout import SECTIONS, canvas_layout, text_scale
 from flowlight.apps.paint.model import STARTERS
 from flowlight.apps.paint.reporting import WindowReports
 from flowlight.apps.paint.script import PaintScriptPlayer
-from flowlight.apps.paint.session import BOUNDARIES, KERNEL_CHOICES, SHORTCUTS, TOOLS, PaintSession, autosave_path
+from flowlight.apps.paint.session import BOUNDARIES, KERNEL_CHOICES, PAINT_MODELS, SHORTCUTS, TOOLS, PaintSession, autosave_path
 from flowlight.apps.window import DemoWindow
 from flowlight.io.images import WALL_COLOUR
 from flowlight.io.tone import TONE_CODES
@@ -222,8 +222,10 @@ class PaintWindow(WindowReports, DemoWindow):
         imgui.push_item_width(panel * 0.5)  # room for the labels at a large font
         fps, ms = self.rate()
         iters = session.sim.iterations if session.sim is not None else 0
-        imgui.text(f"{session.painting.shape[1]}x{session.painting.shape[0]} cells, backend {self.backend_label}")
+        imgui.text(f"{session.painting.shape[1]}x{session.painting.shape[0]} cells, backend {self.backend_label}, model {s.model} (P)")
         imgui.text(f"iteration {iters}   {ms:.0f} ms ({fps:.0f} fps)")
+        if imgui.is_item_hovered():
+            imgui.set_tooltip("the iterations of the simulation now running: K, B, P and R start the count again")
         if session.message:
             imgui.text_colored((1.0, 0.45, 0.35, 1.0), session.message)
         if session.residuals:
@@ -262,12 +264,16 @@ class PaintWindow(WindowReports, DemoWindow):
                 session.press("ctrl+y")
         if section(1):
             _, s.iterations_per_frame = imgui.slider_int("iterations/frame", s.iterations_per_frame, 1, 512)
+            imgui.text("kernel")
             for k in KERNEL_CHOICES:
-                if imgui.radio_button(f"kernel {k}", s.kernel == k) and s.kernel != k:
-                    s.kernel = k
-                    session.rebuild()
                 imgui.same_line()
-            imgui.new_line()
+                if imgui.radio_button(f"{k}##kernel", s.kernel == k) and s.kernel != k:
+                    s.kernel = k
+                    session.changed("kernel")
+            for i, m in enumerate(PAINT_MODELS):  # the model beside the kernels (P)
+                imgui.same_line(0.0, 2.0 * self.font_px if i == 0 else -1.0)
+                if imgui.radio_button(f"{m}##model", s.model == m) and s.model != m:
+                    session.press("p")
             changed, sw = imgui.slider_float("self_weight", s.self_weight, 0.0, 0.95, "%.2f")
             if imgui.is_item_deactivated_after_edit() or (changed and not imgui.is_item_active()):
                 s.self_weight = sw
@@ -277,7 +283,7 @@ class PaintWindow(WindowReports, DemoWindow):
             for b in BOUNDARIES:
                 if imgui.radio_button(b, s.boundary == b) and s.boundary != b:
                     s.boundary = b
-                    session.rebuild()
+                    session.changed("boundary")
                 imgui.same_line()
             imgui.new_line()
             _, s.auto_exposure = imgui.checkbox("auto exposure", s.auto_exposure)

@@ -19,10 +19,12 @@ from flowlight.apps.desktop import add_speed_arguments, add_window_arguments, ru
 from flowlight.apps.desktop import run_window as open_window
 from flowlight.apps.run import check_grid_fits
 from flowlight.apps.view import saved
+from flowlight.apps.view.models import SCHEMES, VIEW_MODELS
 from flowlight.apps.view.script import SCRIPT_FORMAT, load_script
 from flowlight.apps.view.session import MODES, WALLS, Settings, ViewSession
 from flowlight.apps.view.window import ViewWindow
 from flowlight.arguments import whole_number
+from flowlight.backends.models import get_model
 from flowlight.io.builtins import BUILTINS
 from flowlight.io.scenefiles import load_scene
 from flowlight.io.tone import TONES
@@ -54,7 +56,8 @@ def opening_scene(source: str | None, args=None):
     return scene
 
 
-OPTIONS = {"mode": "mode", "walls": "walls", "kernel": "kernel", "iterations": "iterations_per_frame", "tone": "tone"}
+OPTIONS = {"mode": "mode", "walls": "walls", "kernel": "kernel", "iterations": "iterations_per_frame", "tone": "tone",
+           "model": "model", "scheme": "scheme"}
 """The options that start a setting: option -> Settings field."""
 
 
@@ -109,6 +112,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--iterations", type=whole_number, default=None, help="iterations per frame to start with (1 to 512; default 8)")
     p.add_argument("--tone", choices=TONES, default=None, help="the tone curve: log (default: a dim room beside a bright one) "
                    "or linear (1 - exp(-x)); T switches")
+    p.add_argument("--model", choices=VIEW_MODELS, default=None, help="the model to compute: flow (default) or lpv (light "
+                   "propagation volumes, drawn from its coefficients, no fudge factor); P switches, from dark")
+    p.add_argument("--scheme", choices=SCHEMES, default=None, help="the lpv's frames: carry (default: the volume carried "
+                   "across frames) or accumulate (each frame from its own injection, the lpv's operating point); the flow carries")
     p.add_argument("--fresh", action="store_true", help="start from the scene's defaults, not from the view state saved when "
                    "the view last quit on this scene, and do not save it on quit (without --fresh it is saved on quit)")
     add_speed_arguments(p)
@@ -118,6 +125,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def _checked(args):
     """The view's own checks (the iterations' bounds, the scene loaded and 3D); the window's opening."""
+    model = get_model(args.model or "flow")
+    if args.scheme is not None and args.scheme not in model.frame_schemes:
+        raise FlowlightError(f"scheme: the {model.name} model's frames take {', '.join(model.frame_schemes)}, not {args.scheme} (--model lpv takes it)")
     if args.iterations is not None:
         Settings.checked("iterations_per_frame", args.iterations)  # the bounds of the keys, the slider and the saved state
     scene = opening_scene(args.scene, args)

@@ -101,18 +101,23 @@ class ScaledView:
         self.texture.filter = (moderngl.LINEAR, moderngl.LINEAR)
         self.texture.repeat_x = self.texture.repeat_y = False
 
-    def draw(self, rect, scale: float, *args, **kwargs) -> None:
+    def draw(self, rect, scale: float, *args, after=None, **kwargs) -> None:
         """Draw the 3D view (``drawer.draw``'s arguments after the viewport) for the
         view rectangle ``rect`` (x, y, w, h: GL pixels, y from the bottom) at ``scale``.
         At scale 1 (every side its own size) the drawer draws straight into the bound
         framebuffer, as the view did before render scales: a copy costs llvmpipe
-        about a quarter of the picture's own draw (docs/view.md, "Speed")."""
+        about a quarter of the picture's own draw (docs/view.md, "Speed"). ``after``
+        (a callable taking the viewport drawn) draws over the picture before it is
+        scaled up, against its depth (the wall outlines, :mod:`flowlight.apps.view.outline`)."""
         import moderngl
 
         x, y, w, h = (int(v) for v in rect)
         size = self.scaled(rect, scale)
         if size == (w, h):
             self.drawer.draw((x, y, w, h), *args, outputs=1, **kwargs)
+            if after is not None:
+                with self.drawer.renderer.current():
+                    after((x, y, w, h))
             return
         with self.drawer.renderer.current():
             previous = self.ctx.fbo
@@ -120,6 +125,8 @@ class ScaledView:
             self.framebuffer.use()
             try:
                 self.drawer.draw((0, 0, *size), *args, outputs=1, **kwargs)
+                if after is not None:
+                    after((0, 0, *size))
             finally:
                 self.drawer.renderer.restore(previous)  # the window's screen (a headless context: the renderer's scratch)
             self.ctx.viewport = self.ctx.scissor = (x, y, w, h)

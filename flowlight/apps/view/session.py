@@ -20,7 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flowlight.apps.view import objects as view_objects
+from flowlight.apps import explain
+from flowlight.apps.view import models, objects as view_objects
 from flowlight.apps.view import overlays
 from flowlight.apps.view.placement import default_light, default_sphere, open_position
 from flowlight.apps.shortcuts import Shortcut, actions, press
@@ -28,7 +29,6 @@ from flowlight.io.images import auto_exposure
 from flowlight.io.tone import DEFAULT_TONE, TONES, Tone, auto_stops
 from flowlight.light import fixedfunction
 from flowlight.light.direct import PointLight
-from flowlight.light.dynamic import DynamicSimulation
 from flowlight.light.sampling import sample
 from flowlight.model.config import KERNELS
 from flowlight.model.errors import FlowlightError
@@ -37,7 +37,6 @@ from flowlight.model.scene import Scene
 from flowlight.render.camera import Camera
 from flowlight.render.compose import MODES
 from flowlight.render.surfaces import Surfaces, static_vertex_colours, wall_surfaces
-from flowlight.solve.simulation import Simulation
 
 ORBIT_FRAMES = 240
 """Frames for one turn of the light's orbit (O)."""
@@ -60,6 +59,7 @@ SHORTCUTS = (
     Shortcut("O", "light orbits", ("o",), do="orbit_key"),
     Shortcut("M", "object: per pixel / eight lights", ("m",), do="mode_key"),
     Shortcut("K", "kernel " + " / ".join(map(str, KERNELS[3])) + " (from dark)", ("k",), do="kernel_key"),
+    Shortcut("P", "model: " + " / ".join(models.VIEW_MODELS) + " (from dark)", ("p",), do="model_key"),
     Shortcut("[ and ]", "fudge -, +", ("[", "]"), repeat=True, do="fudge_key"),
     Shortcut(", and .", "iterations /2, x2", (",", "."), do="iterations_key"),
     Shortcut("Space", "pause or run", ("space",), do="pause_key"),
@@ -134,6 +134,10 @@ class Settings:
     """The eight-light error at the selected object's vertices, in false colour."""
     lag: bool = False
     """The lag overlay: each cell's difference from the steady state (flowlight.apps.view.lag)."""
+    model: str = "flow"
+    """The model computed (:mod:`flowlight.apps.view.models`): flow or lpv (P switches, from dark)."""
+    scheme: str = "carry"
+    """The lpv's frame scheme (:data:`flowlight.light.dynamic.SCHEMES`): carry, or accumulate (its operating point)."""
 
     def __post_init__(self):
         for name in self.__dataclass_fields__:
@@ -148,7 +152,8 @@ class Settings:
         field = cls.__dataclass_fields__.get(name)
         if field is None:
             raise FlowlightError(f"{name!r} is no setting (settings: {', '.join(cls.__dataclass_fields__)})")
-        choices = {"mode": MODES, "walls": WALLS, "kernel": KERNELS[3], "tone": TONES}.get(name)
+        choices = {"mode": MODES, "walls": WALLS, "kernel": KERNELS[3], "tone": TONES, "model": models.VIEW_MODELS,
+                   "scheme": models.SCHEMES}.get(name)
         kind = type(field.default)
         if choices is not None:
             if isinstance(value, bool) or value not in choices or type(value) is not kind:
@@ -202,13 +207,13 @@ class ViewSession:
         self.scene = scene
         self.settings = settings or Settings()
         self.tone = Tone(self.settings.tone)  # the curve drawn: the setting's, its range chosen with the auto exposure
-        self._backend, self._options = backend, options  # kept: a new kernel's simulation is made with them (set_kernel)
-        self.sim = Simulation(scene, backend=backend, options=options, kernel=self.settings.kernel)
+        self.backend_name, self.options = backend, options  # kept: a new kernel or model is made with them (apps.view.models)
         self.home_light = default_light(scene)
         self.light = self.home_light
         self.objects: list = [default_sphere(scene)]
         self.selected: int | None = 0
-        self.dyn = DynamicSimulation(self.sim, lights=[self.light], objects=self.objects)
+        # the model's simulation and frame (flowlight.apps.view.models: the lpv's options, kernel and scheme)
+        self.sim, self.dyn = models.simulate(scene, backend, options, self.settings, [self.light], self.objects)
         self.walls = wall_surfaces(scene)
         self._exposure_walls = _exposure_sample(self.walls)
         self.camera = Camera()
@@ -217,6 +222,8 @@ class ViewSession:
         self.sim_seconds = 0.0  # the last computed frame's, waited for
         self.status = ""
         self._volume = None
+        self.coefficients = None  # the lpv's volume as drawn (grid + (C, 4)); None for the flow
+        self.light_mean = None  # the mean of the volume last read to the host (None: drawn from the device)
         self._step_once = False
 
     # ------------------------------------------------------------------ per frame
@@ -248,10 +255,16 @@ class ViewSession:
         :class:`~flowlight.apps.view.draw.DeviceVolume` that ``display.update()`` draws,
         of which the auto exposure reads back only its wall vertices' colours."""
         if self._volume is None:
-            self._volume = self.dyn.total_light().astype(np.float32) if display is None else display.update()
+            walls, fudge = self._exposure_walls, self.settings.fudge
+            if self.sim.variant.coefficients:  # the lpv: drawn from its coefficients (apps.view.models)
+                self.coefficients, self._volume, colours = models.lpv_volume(self.dyn, walls)
+            else:
+                self.coefficients = None
+                self._volume = self.dyn.total_light().astype(np.float32) if display is None else display.update()
+            self.light_mean = float(self._volume.mean()) if isinstance(self._volume, np.ndarray) else None
             if self.settings.auto_exposure:
-                walls, fudge = self._exposure_walls, self.settings.fudge
-                colours = static_vertex_colours(self._volume, walls, fudge) if display is None else self._volume.vertex_colours(walls, fudge)
+                if self.coefficients is None:
+                    colours = static_vertex_colours(self._volume, walls, fudge) if display is None else self._volume.vertex_colours(walls, fudge)
                 self.settings.exposure = auto_exposure(colours, tone=self.settings.tone)
                 self.tone = Tone(self.settings.tone, auto_stops(colours))
         return self._volume
@@ -274,22 +287,13 @@ class ViewSession:
         """Flow with ``kernel`` (6, 18 or 26) from now on: a new Simulation and
         DynamicSimulation on the same backend (and context), the old ones released;
         the light, the objects, the camera and the settings kept, the light from dark
-        (the status line says so). A kernel the scene cannot converge with is refused
-        (FlowlightError) with the old simulation left running."""
+        (the status line says so and what to look for: :mod:`flowlight.apps.explain`).
+        A kernel the scene cannot converge with is refused (FlowlightError) with the old
+        simulation left running. With the lpv the kernel is kept for the flow
+        (:func:`flowlight.apps.view.models.set_kernel`)."""
         if kernel not in KERNELS[3]:
             raise FlowlightError(f"kernel: {kernel!r} is not a 3D kernel (choose from {', '.join(map(str, KERNELS[3]))})")
-        sim = Simulation(self.scene, backend=self._backend, options=self._options, kernel=kernel)
-        try:
-            dyn = DynamicSimulation(sim, lights=[self.light], objects=list(self.objects))
-        except BaseException:
-            sim.release()
-            raise
-        self.dyn.release()
-        self.sim.release()
-        self.sim, self.dyn = sim, dyn
-        self.settings.kernel = kernel
-        self._volume = None
-        self.status = f"kernel {kernel}: the light starts from dark"
+        models.set_kernel(self, kernel)
 
     # ------------------------------------------------------------------ moving things
     def _inside(self, position, margin: float) -> tuple:
@@ -417,6 +421,7 @@ class ViewSession:
         """M: the objects' next lighting mode."""
         s = self.settings
         s.mode = MODES[(MODES.index(s.mode) + 1) % len(MODES)]
+        self.status = explain.mode_line(s.mode)
 
     def kernel_key(self, key: str) -> None:
         """K: the next kernel, from dark (the status line says why where it cannot)."""
@@ -426,11 +431,16 @@ class ViewSession:
         except FlowlightError as exc:
             self.status = f"kernel not changed: {exc}"
 
+    def model_key(self, key: str) -> None:
+        """P: the next model (flow, lpv), from dark (:func:`flowlight.apps.view.models.next_model`)."""
+        models.next_model(self)
+
     def fudge_key(self, key: str) -> None:
         """[ and ]: the fudge factor down, up by 0.1, within its limits."""
         s = self.settings
         low, high = LIMITS["fudge"]
         s.fudge = round(min(max(s.fudge + (0.1 if key == "]" else -0.1), low), high), 2)
+        self.status = explain.fudge_line(s.fudge, s.model)
         self._volume = None  # the auto exposure samples with the fudge
 
     def iterations_key(self, key: str) -> None:
@@ -500,6 +510,9 @@ class ViewSession:
             "auto_exposure": s.auto_exposure,
             "exposure": s.exposure,
             "tone": s.tone,
+            "model": self.sim.model,
+            "scheme": self.dyn.scheme,
+            "light_mean": self.light_mean,
             "iterations": self.sim.iterations,
             "light_frames": self.frames,
             "light": list(self.light.position),

@@ -20,11 +20,14 @@ from pathlib import Path
 
 import numpy as np
 
+from flowlight.apps import explain
 from flowlight.apps.view import objects as view_objects
 from flowlight.apps.view import saved
 from flowlight.apps.pacing import RenderScale
 from flowlight.apps.shortcuts import Shortcut
 from flowlight.apps.view.draw import ResidentDisplay, ScaledView, SceneDrawer
+from flowlight.apps.view.models import VIEW_MODELS, next_model
+from flowlight.apps.view.outline import Outline
 from flowlight.apps.view.overlays import Overlays, drawn_object_colours, host_volume, project
 from flowlight.apps.view.script import ViewScriptPlayer
 from flowlight.apps.view.session import LIMITS, MODES, SHORTCUTS, ViewSession
@@ -39,6 +42,8 @@ ZOOM_PER_NOTCH = 0.9
 SCALE_KEY = Shortcut("F9", "render scale: auto / 1 / 0.75 / 0.5 / 0.35", ("f9",))
 """The window's own key for the render scale (:meth:`ViewWindow.window_key`), shown
 before F11 in the strip."""
+OUTLINE_KEY = Shortcut("W", "wall outlines on / off", ("w",))
+"""The window's own key for the wall outlines (:mod:`flowlight.apps.view.outline`)."""
 CLICK_PIXELS = 4.0
 """A press and release of the left button closer than this is a click (it selects the
 object under the pointer), not an orbit."""
@@ -48,7 +53,7 @@ class ViewWindow(DemoWindow):
     """The imgui-bundle window: controls on the left, the 3D view on the rest."""
 
     name = "view"
-    shortcuts = tuple(row for row in SHORTCUTS if row.keys != "F11") + (SCALE_KEY,) + tuple(row for row in SHORTCUTS if row.keys == "F11")
+    shortcuts = tuple(row for row in SHORTCUTS if row.keys != "F11") + (OUTLINE_KEY, SCALE_KEY) + tuple(row for row in SHORTCUTS if row.keys == "F11")
     player = ViewScriptPlayer
     gl_options = {"pack": "off"}  # unpacked: the layout with a resident frame
 
@@ -68,21 +73,37 @@ class ViewWindow(DemoWindow):
         self.drawn_lights = None  # (index, object, light set) the selected object was last drawn with, fixed-function
         self.scale = RenderScale(getattr(args, "render_scale", 1.0))  # the 3D view's fraction of the view's pixels
         self.scaled: ScaledView | None = None
+        self.outline: Outline | None = None
+        self.outlined = True  # the walls' crease edges drawn over the view (W)
 
     # ------------------------------------------------------------------ GL
     def start(self) -> None:
         self.drawer = SceneDrawer(self.ctx, self.session.walls)
         self.scaled = ScaledView(self.drawer)
+        self.outline = Outline(self.drawer.renderer, self.session.walls)
         self.overlays = Overlays(self.ctx)
-        if self.args.display == "auto" and self.backend_label == "gl" and self.session.dyn.path == "device":
-            self.resident = ResidentDisplay(self.drawer, self.session.dyn)
+        self._resident_for = None
+        self._follow_simulation()
+
+    def _follow_simulation(self) -> None:
+        """The resident display for the session's frame now (K and P make a new one):
+        the flow's on the GL backend's device frame (``--display auto``); the lpv's
+        coefficients are read back and drawn (``set_volume(coefficients=...)``)."""
+        dyn = self.session.dyn
+        if self._resident_for is dyn:
+            return
+        if self.resident is not None:
+            self.resident.release()
+            self.resident = None
+        if (self.args.display == "auto" and self.backend_label == "gl" and dyn.path == "device"
+                and not self.session.sim.variant.coefficients):
+            self.resident = ResidentDisplay(self.drawer, dyn)
+        self._resident_for = dyn
 
     def draw(self, now: float) -> None:
         """Step the light and draw the scene."""
         session = self.session
-        if self.resident is not None and self.resident.dyn is not session.dyn:  # a new kernel rebuilt the simulation (K)
-            self.resident.release()
-            self.resident = ResidentDisplay(self.drawer, session.dyn) if session.dyn.path == "device" else None
+        self._follow_simulation()  # a new kernel or model rebuilt the simulation (K, P)
         if self.frame >= 5 and self.all_frame_times and not session.settings.paused:  # past the shaders compiling
             self.scale.frame(self.all_frame_times[-1] * 1e3)  # auto: held while paused, so a paused picture stays as it is
         session.advance()
@@ -90,7 +111,10 @@ class ViewWindow(DemoWindow):
         start = time.perf_counter()
         volume = session.volume(self.resident)
         if volume is not self._drawn_volume:
-            self.drawer.set_volume(volume)
+            if session.coefficients is not None:  # the lpv: drawn from its coefficients
+                self.drawer.set_volume(coefficients=session.coefficients)
+            else:
+                self.drawer.set_volume(volume)
             self._drawn_volume = volume
         self.drawer.set_objects(session.objects, OBJECT_ALBEDO)
         ctx = self.ctx
@@ -99,8 +123,9 @@ class ViewWindow(DemoWindow):
         s = session.settings
         shown = self.overlays.measure(session, volume, self.drawer)
         self.parts.mark("read-out")
-        self.scaled.draw((x, h - y - rh, rw, rh), self.scale.value, session.camera, s.mode, s.fudge, s.exposure, volume, walls=s.walls,
-                         tone=session.tone, **shown)
+        drawn = None if session.coefficients is not None else volume  # the lpv's: set above
+        self.scaled.draw((x, h - y - rh, rw, rh), self.scale.value, session.camera, s.mode, s.fudge, s.exposure, drawn, walls=s.walls,
+                         tone=session.tone, after=self._outline if self.outlined else None, **shown)
         self.parts.mark("3D view")
         chosen = session.selected
         if s.mode == "fixed-function" and chosen is not None and chosen not in (shown["object_colours"] or {}):
@@ -109,6 +134,10 @@ class ViewWindow(DemoWindow):
         ctx.viewport = (0, 0, w, h)
         self.draw_seconds = time.perf_counter() - start
         self.all_draw_times.append(self.draw_seconds)
+
+    def _outline(self, viewport) -> None:
+        """The wall outlines over the 3D view just drawn (its depth), in ``viewport``."""
+        self.outline.draw(viewport, self.session.camera, self.session.scene.shape)
 
     def screenshot_record(self):
         """The view rectangle and the state a screenshot shows."""
@@ -132,20 +161,31 @@ class ViewWindow(DemoWindow):
         fps, ms = self.rate()
         nz, ny, nx = session.scene.shape
         imgui.text(f"{session.scene.name or 'scene'}: {nx}x{ny}x{nz} cells")
+        several = len(session.sim.variant.frame_schemes) > 1  # the lpv: its frame scheme named
+        imgui.text(f"model {session.sim.model}" + (f" ({session.dyn.scheme} frames)" if several else "") + " (P)")
         imgui.text(f"backend {self.backend_label} ({session.dyn.path} frame, {self.display_label} display)")
         imgui.text(f"frame {ms:.1f} ms ({fps:.0f} fps)")
         imgui.text(f"light {session.sim_seconds * 1e3:.1f} ms, draw {self.draw_seconds * 1e3:.1f} ms")
         imgui.text(f"render scale {self.scale.label} (F9)")
         imgui.text(f"iteration {session.sim.iterations}" + ("   PAUSED" if s.paused else ""))
+        if imgui.is_item_hovered():
+            imgui.set_tooltip(f"iterations of the simulation now running: K, P and R start it again ({explain.RESTARTS})")
         imgui.separator()
         for mode in MODES:
-            if imgui.radio_button(mode, s.mode == mode):
+            if imgui.radio_button(mode, s.mode == mode) and s.mode != mode:
                 s.mode = mode
+                session.status = explain.mode_line(mode)
             imgui.same_line()
         imgui.new_line()
+        imgui.text("model (P)")
+        for model in VIEW_MODELS:
+            imgui.same_line()
+            if imgui.radio_button(model, s.model == model) and model != s.model:
+                next_model(session)
         changed, fudge = imgui.slider_float("fudge", s.fudge, *LIMITS["fudge"], "%.2f")
         if changed:
             s.fudge = fudge
+            session.status = explain.fudge_line(fudge, s.model)
             session.refresh()
         _, s.iterations_per_frame = imgui.slider_int("iterations/frame", s.iterations_per_frame, *LIMITS["iterations_per_frame"])
         imgui.text("kernel (K)")
@@ -199,7 +239,7 @@ class ViewWindow(DemoWindow):
         # the mode, large, over the view: what a class must see when it toggles
         draw = imgui.get_foreground_draw_list()
         draw.add_text((self.view_rect[0] + 10, self.view_rect[1] + 8), 0xFFFFFFFF,
-                      f"{s.mode}   kernel {s.kernel}   fudge {s.fudge:.2f}   {s.iterations_per_frame} it/frame   {fps:.0f} fps   "
+                      f"{session.sim.model}   {s.mode}   kernel {'faces' if session.sim.variant.coefficients else s.kernel}   fudge {s.fudge:.2f}   {s.iterations_per_frame} it/frame   {fps:.0f} fps   "
                       f"scale {self.scale.label}")
         self.overlays.foreground(imgui, session, self.view_rect)
         marker = self.on_screen(session.light.position)
@@ -212,7 +252,13 @@ class ViewWindow(DemoWindow):
             draw.add_circle(marker, 6.0, 0xFFFFC040, 0, 2.0)
 
     def window_key(self, name: str) -> bool:
-        """F9: the next render scale (:meth:`~flowlight.apps.pacing.RenderScale.cycle`)."""
+        """F9: the next render scale (:meth:`~flowlight.apps.pacing.RenderScale.cycle`);
+        W: the wall outlines on or off."""
+        if name == "w":
+            self.outlined = not self.outlined
+            self.session.status = ("wall outlines: the walls' edges drawn, so an unlit room's shape shows" if self.outlined
+                                   else "wall outlines off: only the light shows the walls")
+            return True
         if name != "f9":
             return False
         self.scale.cycle()
@@ -291,6 +337,8 @@ class ViewWindow(DemoWindow):
             self.resident.release()
         if self.scaled is not None:
             self.scaled.release()
+        if self.outline is not None:
+            self.outline.release()
         if self.drawer is not None:
             self.overlays.release()
             self.drawer.release()
@@ -314,6 +362,7 @@ class ViewWindow(DemoWindow):
             "view_pixels": list(ScaledView.scaled(self.view_rect, self.scale.value)),
             "cells": list(self.session.scene.shape),
             "view": list(self.view_rect),
+            "outline": self.outlined,
             **self.session.state(),
             **self.overlays.state(self.session),
         }
