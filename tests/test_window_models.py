@@ -40,12 +40,12 @@ def _env(display, state: Path) -> dict:
     return env
 
 
-def _reports(display, tmp: Path, app: str, script, *args) -> list:
+def _reports(display, tmp: Path, app: str, script, *args, size="960x600") -> list:
     """Run ``app``'s window with ``script`` to its end on the GL backend; its reports
     (the ready line at the third frame, then the exit)."""
     path = tmp / f"{app}-script.json"
     path.write_text(json.dumps(script))
-    done = subprocess.run([sys.executable, "-m", f"flowlight.apps.{app}", "--size", "960x600", "--backend", "gl", "--report",
+    done = subprocess.run([sys.executable, "-m", f"flowlight.apps.{app}", "--size", size, "--backend", "gl", "--report",
                            "--script", path, *map(str, args)], env=_env(display, tmp / "state"), capture_output=True, text=True,
                           timeout=DEADLINE, cwd=tmp)
     assert done.returncode == 0, done.stderr[-3000:]
@@ -59,12 +59,33 @@ def test_the_view_runs_the_lpv_and_says_so(display, tmp_path):
     """``flowlight view --model lpv`` computes the lpv (its device frame on GL), draws
     it from its coefficients and reports the model with light in it; P goes back to
     the flow from dark, the status line saying so."""
-    script = [{"wait": 4}, {"key": "w"}, {"key": "p"}, {"wait": 1}]
-    ready, report = _reports(display, tmp_path, "view", script, "--fresh", "--model", "lpv", "--scheme", "accumulate")
+    script = [{"wait": 4}, {"key": "w"}, {"key": "p"}, {"key": "f1"}, {"wait": 1}]
+    ready, report = _reports(display, tmp_path, "view", script, "--fresh", "--model", "lpv", "--scheme", "accumulate", size="1280x800")
+    _fits(ready, report)
     assert ready["model"] == "lpv" and ready["scheme"] == "accumulate" and ready["path"] == "device", ready
     assert ready["outline"] is True and report["outline"] is False, (ready["outline"], report["outline"])  # W: the wall outlines
     assert ready["light_mean"] > 0 and ready["iterations"] > 0, ready
     assert report["model"] == "flow" and report["status"].startswith("model flow:"), report["status"]
+
+
+def _fits(folded: dict, unfolded: dict) -> None:
+    """The view's window at its size (issue 25, item 5): the strip folded to one line
+    (F1 first in it) until F1 unfolds it; the 3D view over 70% of the window folded."""
+    w, h = folded["window"]
+    x, y, vw, vh = folded["view"]
+    assert folded["keys_folded"] and not unfolded["keys_folded"], (folded["keys_folded"], unfolded["keys_folded"])
+    assert folded["strip_rows"][0] == "F1" and folded["keys_height"] < 0.07 * h < unfolded["keys_height"], (
+        folded["keys_height"], unfolded["keys_height"])
+    assert len(unfolded["strip_rows"]) > len(folded["strip_rows"]) and "Esc" in folded["strip_rows"], folded["strip_rows"]
+    assert vw * vh >= 0.70 * w * h and x + vw <= w and y + vh + folded["keys_height"] <= h + 1, (folded["view"], w, h)
+
+
+@pytest.mark.slow
+def test_the_view_fits_a_projector(display, tmp_path):
+    """At 1920 x 1080 (the screen of this module is 1280 x 800: full screen and
+    larger windows are clipped to it, so this runs as a window of its own size)."""
+    ready, report = _reports(display, tmp_path, "view", [{"wait": 4}, {"key": "f1"}, {"wait": 1}], "--fresh", size="1920x1080")
+    _fits(ready, report)
 
 
 def test_paint_runs_the_lpv_and_says_so(display, tmp_path):

@@ -193,6 +193,8 @@ class ScriptPlayer:
             window.toggle_fullscreen()
         elif key == "esc":
             window.finish()
+        elif key == "f1":
+            window.press(key)
         elif not (window.window_key(key) or session.press(key)):
             raise FlowlightError(f"script: key {key!r} is not a shortcut")
 

@@ -25,7 +25,7 @@ import numpy as np
 
 from flowlight.apps.pacing import FrameParts
 from flowlight.apps.scripts import write_state
-from flowlight.apps.shortcuts import key_bindings, resolve
+from flowlight.apps.shortcuts import Shortcut, key_bindings, resolve
 from flowlight.backends import get_backend
 from flowlight.io.images import write_image
 from flowlight.model.errors import FlowlightError
@@ -74,6 +74,14 @@ def model_options(model: str, backend: str, options):
     raise FlowlightError(f"options: the {model} {backend} backend takes {engine.options_type.__name__}, not {type(options).__name__}")
 
 
+HELP_KEY = Shortcut("F1", "all shortcuts / fold them", ("f1",))
+"""Every window's key for its shortcut strip: folded (the default: one line, a reminder
+that F1 shows the rest) or all of it."""
+REMINDER = ("f1", "esc", "space", "f12", "f11")
+"""The rows a folded strip shows first (by a name of theirs), then the others in order,
+as many as fit on its one line."""
+
+
 def strip_columns(pairs, avail: float, pad: float) -> int:
     """How many column pairs a strip of ``pairs`` ((key width, text width) each) fits
     in ``avail`` pixels, each pair as wide as its own widest key and text plus four
@@ -118,6 +126,7 @@ class DemoWindow:
         self.all_frame_times: list[float] = []
         self._last = None
         self.keys_height = 0.0  # the shortcut strip's height, measured as it is drawn
+        self.strip_rows: list[str] = []  # the keys the folded strip showed, as drawn
         self.pending_screenshot: Path | None = None
         self.screenshots: dict[str, object] = {}  # path -> what it shows (screenshot_record)
         self.quit = False
@@ -125,7 +134,10 @@ class DemoWindow:
         self.keys_pressed = 0
         self.last_key = ""
         self.failed_writes: list[str] = []  # what failed to be written, each message once
-        self._names = {name for row in self.shortcuts for name in row.names}
+        self.keys = (HELP_KEY,) + tuple(self.shortcuts)
+        """Every row of the shortcut strip: F1's, then the window's."""
+        self.keys_folded = True  # the strip as one line (F1 shows all of it)
+        self._names = {name for row in self.keys for name in row.names}
         self._bindings = None
         self.parts = FrameParts()  # where the frame goes (``--report``'s parts_ms); its context once the window opens
 
@@ -246,7 +258,7 @@ class DemoWindow:
         if io.want_text_input:
             return
         if self._bindings is None:
-            self._bindings = key_bindings(imgui.Key, self.shortcuts)
+            self._bindings = key_bindings(imgui.Key, self.keys)
         for key, base, repeat in self._bindings:
             if imgui.is_key_pressed(key, repeat):
                 name = resolve(self._names, base, bool(io.key_ctrl), bool(io.key_shift))
@@ -262,6 +274,10 @@ class DemoWindow:
             self.toggle_fullscreen()
         elif name == "f12":
             self.request_screenshot(Path(f"{self.name}-screenshot-{time.strftime('%Y%m%d-%H%M%S')}.png"))
+        elif name == "f1":
+            self.keys_folded = not self.keys_folded
+            self.keys_pressed += 1
+            self.last_key = name
         elif self.window_key(name) or self.session.press(name):
             self.keys_pressed += 1
             self.last_key = name
@@ -315,8 +331,13 @@ class DemoWindow:
         imgui.set_next_window_size((width - panel, self.keys_height))
         imgui.begin("shortcuts", None, flags | imgui.WindowFlags_.no_title_bar | imgui.WindowFlags_.no_scrollbar)
         style = imgui.get_style()
-        rows_shown = self.shortcuts
+        rows_shown = self.keys
         avail = width - panel - 2 * style.window_padding.x
+        if self.keys_folded:
+            self._folded_strip(imgui, avail)
+            self.keys_height = imgui.get_cursor_pos_y() + style.window_padding.y
+            imgui.end()
+            return
         pairs = [(imgui.calc_text_size(row.keys).x, imgui.calc_text_size(row.action).x) for row in rows_shown]
         columns = strip_columns(pairs, avail, style.cell_padding.x)
         if columns and imgui.begin_table("keys", 2 * columns, imgui.TableFlags_.sizing_fixed_fit):
@@ -347,6 +368,29 @@ class DemoWindow:
                 used += size
         self.keys_height = imgui.get_cursor_pos_y() + style.window_padding.y
         imgui.end()
+
+    def _folded_strip(self, imgui, avail: float) -> None:
+        """The folded strip: one line of "key action" pairs, :data:`REMINDER`'s rows
+        first, as many as fit ``avail`` pixels."""
+        first = [row for name in REMINDER for row in self.keys if name in row.names]
+        rows = first + [row for row in self.keys if all(row is not f for f in first)]
+        gap = imgui.calc_text_size("   ").x
+        used = 0.0
+        self.strip_rows = []
+        for row in rows:
+            size = (imgui.calc_text_size(row.keys).x + imgui.get_style().item_spacing.x + imgui.calc_text_size(row.action).x
+                    + (gap if used else 0.0))
+            if used + size > avail:
+                continue
+            if used:
+                imgui.same_line(0.0, gap)
+            imgui.text_colored(KEY_COLOUR, row.keys)
+            imgui.same_line()
+            imgui.text(row.action)
+            used += size
+            self.strip_rows.append(row.keys)
+        if not self.strip_rows:
+            imgui.new_line()
 
     def end_frame(self) -> None:
         """The frame's end: the ready report at the third frame (the layout has
@@ -423,6 +467,9 @@ class DemoWindow:
             "screenshots": self.screenshots,
             "status": session.status if session is not None else "",
             "fullscreen": self.fullscreen,
+            "keys_folded": self.keys_folded,
+            "keys_height": self.keys_height,
+            "strip_rows": list(self.strip_rows) if self.keys_folded else [row.keys for row in self.keys],
             "parts_ms": self.parts.means(self.settled_frames()),
             "timing": self.parts.sync,
             **self.report_fields(),

@@ -145,8 +145,10 @@ class ViewWindow(DemoWindow):
 
     # ------------------------------------------------------------------ gui
     def layout(self, imgui, width: float, height: float) -> float:
-        """The panel (30% of the width, within 340 pixels and 60%), the view on the rest above the strip."""
-        panel = min(max(width * 0.3, 340.0), width * 0.6)
+        """The panel (24% of the width, within 300 pixels and 60%), the view on the
+        rest above the strip: at 1280 x 800 and 1920 x 1080 the view takes over 70% of
+        the window with the strip folded (F1)."""
+        panel = min(max(width * 0.24, 300.0), width * 0.6)
         self.view_rect = (panel, 0.0, max(1.0, width - panel), max(1.0, height - self.keys_height))
         return panel
 
@@ -157,13 +159,14 @@ class ViewWindow(DemoWindow):
         imgui.set_next_window_pos((0, 0))
         imgui.set_next_window_size((panel, height))
         imgui.begin("flowlight view", None, flags)
-        imgui.push_item_width(panel * 0.45)
+        imgui.push_item_width(panel * 0.38)  # room for the labels beside in a narrow panel
         fps, ms = self.rate()
         nz, ny, nx = session.scene.shape
-        imgui.text(f"{session.scene.name or 'scene'}: {nx}x{ny}x{nz} cells")
+        imgui.text(f"{session.scene.name or 'scene'}: {nx}x{ny}x{nz}")
         several = len(session.sim.variant.frame_schemes) > 1  # the lpv: its frame scheme named
         imgui.text(f"model {session.sim.model}" + (f" ({session.dyn.scheme} frames)" if several else "") + " (P)")
-        imgui.text(f"backend {self.backend_label} ({session.dyn.path} frame, {self.display_label} display)")
+        imgui.text(f"backend {self.backend_label}, {session.dyn.path} frame")
+        imgui.text(f"display {self.display_label}")
         imgui.text(f"frame {ms:.1f} ms ({fps:.0f} fps)")
         imgui.text(f"light {session.sim_seconds * 1e3:.1f} ms, draw {self.draw_seconds * 1e3:.1f} ms")
         imgui.text(f"render scale {self.scale.label} (F9)")
@@ -188,7 +191,7 @@ class ViewWindow(DemoWindow):
             session.status = explain.fudge_line(fudge, s.model)
             session.refresh()
         _, s.iterations_per_frame = imgui.slider_int("iterations/frame", s.iterations_per_frame, *LIMITS["iterations_per_frame"])
-        imgui.text("kernel (K)")
+        imgui.text("kernel")
         for kernel in KERNELS[3]:
             imgui.same_line()
             if imgui.radio_button(str(kernel), s.kernel == kernel) and kernel != s.kernel:
@@ -215,11 +218,11 @@ class ViewWindow(DemoWindow):
             label = "{} {} ({:.1f}, {:.1f}, {:.1f})".format(i + 1, type(obj).__name__.lower(), *view_objects.centre(obj))
             if imgui.selectable(label, i == session.selected)[0]:
                 session.select(i)
-        for label, key in (("+ sphere", "s"), ("+ box", "b"), ("remove", "delete"), ("next", "tab")):
+        for i, (label, key) in enumerate((("+ sphere", "s"), ("+ box", "b"), ("remove", "delete"), ("next", "tab"))):
+            if i % 2:
+                imgui.same_line()
             if imgui.button(label):
                 session.press(key)
-            imgui.same_line()
-        imgui.new_line()
         c = session.camera
         imgui.text(f"camera yaw {c.yaw:.0f} pitch {c.pitch:.0f}")
         imgui.separator()
@@ -362,6 +365,7 @@ class ViewWindow(DemoWindow):
             "view_pixels": list(ScaledView.scaled(self.view_rect, self.scale.value)),
             "cells": list(self.session.scene.shape),
             "view": list(self.view_rect),
+            "window": list(self.screen_size()),
             "outline": self.outlined,
             **self.session.state(),
             **self.overlays.state(self.session),
