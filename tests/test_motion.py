@@ -1,5 +1,6 @@
 """The motion section's measure (flowlight.study.motion): a still light's lag follows the
-measured contraction, the driver changes nothing of a frame, and the section's figures."""
+measured contraction, the driver changes nothing of a frame, the model error in motion
+and the 60 fps answer. The section's figures from the quick study: tests/test_study.py."""
 
 from __future__ import annotations
 
@@ -8,8 +9,8 @@ import pytest
 
 from flowlight.light.dynamic import DynamicSimulation
 from flowlight.solve.simulation import Simulation
-from flowlight.study.motion import markdown_motion, measure_motion, moving_light_cornell, run_frames
-from flowlight.study.scenes import QUICK
+from flowlight.study.motion import compared_cells, model_errors, moving_light_cornell, run_frames
+from flowlight.study.motion_report import budget_answer
 
 
 def test_a_still_lights_lag_falls_as_the_stop_rules_contraction_predicts():
@@ -52,21 +53,47 @@ def test_a_light_that_does_not_move_gives_the_same_frames_through_the_motion_dri
     assert driven["max"][0] > driven["max"][-1] > 0  # the frames do differ: the light settles
 
 
-def test_the_motion_sections_figures_and_markdown():
-    """The quick profile's section on two frames: warm lags less than dark at 32
-    iterations a frame, more iterations lag less, every engine that runs here has rows,
-    the rooms' model error in motion is above its model error at rest, and the Markdown
-    has every table."""
-    data = measure_motion(QUICK.__class__(**{**QUICK.__dict__, "motion_frames": 2}))
-    rows = {(r["engine"], r["warm"], r["iterations"]): r for r in data["lag"]}
-    assert {e for e, _, _ in rows} >= {"numpy"}
-    for engine in {e for e, _, _ in rows}:
-        assert rows[engine, True, 32]["max"] < rows[engine, True, 1]["max"]
-        assert rows[engine, True, 32]["l2"] <= rows[engine, False, 32]["l2"]
-        assert rows[engine, True, 1]["ms"] > 0
-    assert {r["script"] for r in data["scripts"]} == {"rooms", "sphere", "switch"}
-    assert data["lpv"] and all(np.isfinite(r["max"]) for r in data["lpv"])
-    (rooms,) = [r for r in data["scripts"] if r["script"] == "rooms"]
-    assert 0 < rooms["model_rest_l2"] < rooms["model_motion_l2"] < 1  # the lag adds to the model's own error
-    text = markdown_motion(data, QUICK)
-    assert text.startswith("## Light in motion") and sum(line.startswith("| --- |") for line in text.splitlines()) == 5
+def test_the_model_error_fits_one_scale_to_the_steady_states_and_measures_each_frame_against_the_brightest():
+    """model_errors: the flow's arbitrary units go by the one scale fitted to the steady
+    states (here 2), so a frame at its steady state has no error at rest and its lag
+    alone in motion; a dark frame (a light switched off) is measured against the
+    brightest reference, not its own zero."""
+    reference = np.array([2.0, 4.0, 6.0])
+    exact = reference / 2
+    lit = (0, exact * 0.9, exact, reference)
+    dark = (1, np.full(3, 0.3), np.zeros(3), np.zeros(3))
+    lit_error, dark_error = model_errors([lit, dark])
+    assert lit_error["rest"] == dict(max=0.0, l2=0.0)
+    assert lit_error["motion"]["max"] == pytest.approx(0.1)  # |2 * 0.9 * 3 - 6| / 6
+    assert lit_error["motion"]["l2"] == pytest.approx(0.1)
+    assert dark_error["motion"]["max"] == pytest.approx(0.6 / 6) and dark_error["rest"]["max"] == 0.0
+    assert model_errors([]) == []
+
+
+def test_the_compared_cells_leave_out_walls_the_cells_beside_them_and_emitters():
+    still = moving_light_cornell(12, 1, 0.0)
+    t = still.scene.transmittance
+    cells = compared_cells(t, still.scene)
+    assert cells.any() and not (cells & (t <= 0)).any()
+    solid = np.argwhere(t <= 0)
+    for z, y, x in solid[:: max(1, len(solid) // 50)]:
+        for axis in range(3):
+            for step in (-1, 1):
+                near = [z, y, x]
+                near[axis] += step
+                if all(0 <= c < n for c, n in zip(near, t.shape)):
+                    assert not cells[tuple(near)]
+    emission = np.zeros(t.shape + (still.scene.channels,), np.float32)
+    first = tuple(np.argwhere(cells)[0])
+    emission[first] = 1.0
+    lit = compared_cells(t, still.scene.replace(emission=emission))
+    assert lit.sum() == cells.sum() - 1 and not lit[first]
+
+
+def test_the_60_fps_answer_is_each_engines_lowest_error_whose_frame_fits():
+    points = [dict(engine="a", ms=10.0, error=0.3, method="a1"), dict(engine="a", ms=16.0, error=0.1, method="a2"),
+              dict(engine="a", ms=30.0, error=0.01, method="a3"), dict(engine="b", ms=20.0, error=0.2, method="b1"),
+              dict(engine="b", ms=25.0, error=0.1, method="b2")]
+    answers = {engine: (best, fastest) for engine, best, fastest in budget_answer(points, 1e3 / 60)}
+    assert answers["a"][0]["method"] == "a2"
+    assert answers["b"][0] is None and answers["b"][1]["method"] == "b1"

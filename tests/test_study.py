@@ -88,6 +88,37 @@ def test_quick_study_writes_the_report_and_its_figures(quick_study):
     assert sw["0.5"]["smallest"] > sw["0.0"]["smallest"]
 
 
+def test_the_motion_section_from_the_quick_study(quick_study):
+    """The motion section's figures: on every engine that runs here, more iterations a
+    frame lag less and warm lags less than dark, the engines agree on the lag, both
+    models run at both starts (the lpv per frame: the paper's operating point), the
+    rooms' model error in motion is above its model error at rest, and the section has
+    its tables, its front in motion, its 60 fps answer and its charts."""
+    from flowlight.study.motion_report import engine_spread
+
+    figures = json.loads((quick_study / "study" / "results.json").read_text())["motion"]
+    cornell = {(r["engine"], r["model"], r["start"], r["iterations"]): r for r in figures["runs"] if r["motion"] == "cornell"}
+    engines = {key[0] for key in cornell}
+    assert engines >= {"numpy"} and engines | set(figures["not_run"]) == {"numpy", "opencl", "gl"}
+    for engine in engines:
+        assert cornell[engine, "flow", "warm", 32]["max"] < cornell[engine, "flow", "warm", 1]["max"]
+        assert cornell[engine, "flow", "warm", 32]["l2"] < cornell[engine, "flow", "dark", 32]["l2"]
+        assert cornell[engine, "lpv", "warm", 4]["max"] < cornell[engine, "lpv", "dark", 4]["max"]
+        assert cornell[engine, "flow", "warm", 1]["ms"] > 0
+    assert engine_spread(figures["runs"]) < 1e-6
+    assert {r["motion"] for r in figures["runs"]} == {"cornell", "rooms", "sphere", "switch"}
+    rooms = [r for r in figures["runs"] if r["motion"] == "rooms"]
+    assert {r["model"] for r in rooms} == {"flow", "lpv"}
+    for r in rooms:
+        assert 0 < r["model_rest_l2"] < r["model_motion_l2"] < 1, r  # the lag adds to the model's own error
+    assert figures["large"]["rows"] and all(r["ms"] > 0 for r in figures["large"]["rows"])
+    text = _section((quick_study / "study.md").read_text(), "Light in motion")
+    for part in ("**The moving light through the Cornell box**", "**The Pareto front in motion**", "At 60 fps (16.7 ms a frame)", "**Reading**"):
+        assert part in text, part
+    for chart in ("motion-lag.png", "motion-frames.png", "motion-pareto-rooms.png"):
+        assert (quick_study / "study" / chart).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
 def test_ring_anisotropy_is_zero_for_round_light_and_exact_for_a_diamond():
     """A field that depends on the distance alone is round (CV and the ratio at the
     sampling's precision); exp(-(|dx| + |dy|) / s), the flow's diamond in a transient,
@@ -189,7 +220,7 @@ def test_the_report_is_written_from_results_json_alone(quick_study, tmp_path):
     shutil.copy(out / "study" / "results.json", tmp_path / "study" / "results.json")
     assert main(["study", "--rebuild", "--out", str(tmp_path)]) == 0
     assert (tmp_path / "study.md").read_text() == (out / "study.md").read_text()
-    for chart in ("convergence.png", "falloff.png", "pareto.png"):
+    for chart in ("convergence.png", "falloff.png", "pareto.png", "motion-pareto-rooms.png"):
         assert (tmp_path / "study" / chart).read_bytes() == (out / "study" / chart).read_bytes(), chart
     with pytest.raises(FlowlightError, match="meta.profile"):
         markdown_report({**results, "meta": {k: v for k, v in results["meta"].items() if k != "profile"}})

@@ -1,25 +1,27 @@
-"""The motion section: what a frame shows while the light moves (issue 22, item 1).
+"""The motion section's scripts and driver: what a frame shows while the light moves
+(issue 22, item 1).
 
 Scripted motions (:data:`SCRIPTS`): a point light moving at v cells a frame through the
 Cornell box and through the two rooms and their door, a sphere crossing under a still
 light, a light switched on and off. Each is run through
 :class:`flowlight.light.dynamic.DynamicSimulation` a few iterations a frame, and each
 frame's light as the view shows it (direct plus indirect,
-:meth:`~flowlight.light.dynamic.DynamicSimulation.total_light`) is compared with the
-steady state for the frame's positions: the exact fixed point of the frame's own
-emission and transmittance (what the device or the host assembled for that frame, read
-back by ``emission()`` and ``transmittance()``) plus the same direct light. That
-distance is the **lag error**: the max and L2 of the difference, relative to the
-largest steady state of the run (its max and L2 norm: a light switched off has a dark
-steady state).
+:meth:`~flowlight.light.dynamic.DynamicSimulation.total_light`) is compared with:
 
-The knobs: iterations a frame, v, the kernel, the model, warm start (the volume carried
-across frames) against starting each frame from dark, and the engine (numpy; OpenCL and
-GL on their resident frame where the configuration has one, ``path="auto"``), with the
-seconds a frame (the frame and a wait for the device, not the read-back) in the same run.
+- the steady state for the frame's positions: the exact fixed point of the frame's own
+  emission and transmittance (what the device or the host assembled for that frame, read
+  back by ``emission()`` and ``transmittance()``) plus the same direct light. That
+  distance is the **lag error**: the max and L2 of the difference, relative to the
+  largest steady state of the run (its max and L2 norm: a light switched off has a dark
+  steady state);
+- the physical reference for them (direct plus one bounce,
+  :func:`flowlight.light.physical.bounce_fluence` plus the same direct light), on chosen
+  frames: the **model error in motion**, beside the frame's steady state's own error
+  (the model error at rest) (:func:`model_errors`).
 
-:func:`run_frames` is the driver (plain data per frame); :func:`measure_motion` the
-sweep; :func:`markdown_motion` writes the section from its figures alone.
+:func:`run_frames` is the driver (plain data per frame), :func:`frame_ms` the timing
+alone; the sweep is :mod:`flowlight.study.motion_sweep`, the section's Markdown and
+charts :mod:`flowlight.study.motion_report`.
 """
 
 from __future__ import annotations
@@ -33,24 +35,19 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from flowlight.backends import get_backend
 from flowlight.io.builtins import cornell, room
 from flowlight.light.direct import PointLight
 from flowlight.light.dynamic import DynamicSimulation
 from flowlight.light.physical import bounce_fluence
-from flowlight.model.errors import BackendUnavailableError
 from flowlight.model.objects import Sphere
 from flowlight.model.steady import flow_matrix
 from flowlight.solve.simulation import Simulation
-from flowlight.study.formatting import md_table, num
-from flowlight.study.measures import best_scale, model_mask
-from flowlight.study.scenes import Profile
+from flowlight.study.measures import best_scale
 
 ITERATIONS = (1, 2, 4, 8, 16, 32)
 """Iterations a frame the section sweeps (the quick profile takes the first and the last)."""
 SPEEDS = (0.5, 1.0, 2.0, 4.0)
 """v, cells a frame, of the moving-light sweep."""
-ENGINES = ("numpy", "opencl", "gl")
 INTENSITY = 1e3
 
 
@@ -155,19 +152,22 @@ class SteadyStates:
         return solve.solve(np.ascontiguousarray(e + b)).reshape(scene.shape + (scene.channels,))
 
 
-def lag_error(dyn: DynamicSimulation, steady: SteadyStates, total: np.ndarray | None = None):
+def lag_error(dyn: DynamicSimulation, steady: SteadyStates, total: np.ndarray | None = None) -> dict:
     """The frame's lag: its total light against the steady state of its own emission and
-    transmittance plus the same direct light. Returns (max |difference|, L2 of the
-    difference, max |steady|, L2 of steady, the total light): unnormalised, so that a run
-    can scale them by its brightest frame (a light switched off has a dark steady state)."""
+    transmittance plus the same direct light. Returns plain figures, unnormalised, so that
+    a run can scale them by its brightest frame (a light switched off has a dark steady
+    state): ``worst`` (max |difference|), ``l2`` (of the difference), ``top`` and ``norm``
+    (max and L2 of the steady state); and the arrays: ``total``, ``exact`` (the steady
+    state plus the direct light), ``direct`` and ``scene`` (the frame's)."""
     sim = dyn.sim
     total = dyn.total_light() if total is None else total
-    indirect = sim.light.astype(np.float64)
+    direct = total - sim.light.astype(np.float64)
     scene = dyn.base.replace(transmittance=dyn.transmittance(), emission=dyn.emission())
     directional = sim.variant.directional_now(sim.backend) if sim.variant.directional else None
-    exact = steady.of(sim, scene, directional) + (total - indirect)  # the same direct light
+    exact = steady.of(sim, scene, directional) + direct  # the same direct light
     diff = total - exact
-    return float(np.abs(diff).max()), float(np.linalg.norm(diff)), float(np.abs(exact).max()), float(np.linalg.norm(exact)), total, exact, scene
+    return dict(worst=float(np.abs(diff).max()), l2=float(np.linalg.norm(diff)), top=float(np.abs(exact).max()),
+                norm=float(np.linalg.norm(exact)), total=total, exact=exact, direct=direct, scene=scene)
 
 
 class PhysicalReferences:
@@ -188,10 +188,53 @@ class PhysicalReferences:
         return self.fluence[key]
 
 
-def _model_error(light: np.ndarray, reference: np.ndarray, mask: np.ndarray) -> dict:
-    diff = (light - reference)[mask]
-    ref = reference[mask]
-    return dict(max=float(np.abs(diff).max() / np.abs(ref).max()), l2=float(np.linalg.norm(diff) / np.linalg.norm(ref)))
+def compared_cells(transmittance: np.ndarray, base) -> np.ndarray:
+    """Where a frame's light is compared with the physical reference: open cells of the
+    frame's transmittance, not the base scene's emitters, and not beside a solid cell
+    (face neighbours; the grid's edge counts as open), where one point a face leaves the
+    reference far from converged (:func:`~flowlight.light.physical.bounce_fluence`)."""
+    solid = transmittance <= 0
+    beside = solid.copy()
+    for axis in range(solid.ndim):
+        for shift in (1, -1):
+            moved = np.roll(solid, shift, axis=axis)
+            edge = [slice(None)] * solid.ndim
+            edge[axis] = 0 if shift == 1 else -1
+            moved[tuple(edge)] = False
+            beside |= moved
+    return ~beside & ~base.dense_emission().any(axis=-1)
+
+
+def model_errors(measured: list) -> list:
+    """The model error in motion and at rest of a run's measured frames, ``measured``:
+    (frame, total, exact, reference), each the compared cells' values. One scale for the
+    run, the one that best fits the frames' steady states to their references (the
+    flow's units are arbitrary but the same every frame; fitting each frame's own light
+    would hide its lag), and each frame's difference relative to the largest reference
+    of the frames measured (max, and L2 against the largest L2): a light switched off has
+    a dark reference."""
+    if not measured:
+        return []
+    scale = best_scale(np.concatenate([m[2] for m in measured]), np.concatenate([m[3] for m in measured]))
+    top = max(float(np.abs(m[3]).max(initial=0.0)) for m in measured) or 1.0
+    norm = max(float(np.linalg.norm(m[3])) for m in measured) or 1.0
+
+    def error(light, reference):
+        diff = scale * light - reference
+        return dict(max=float(np.abs(diff).max(initial=0.0)) / top, l2=float(np.linalg.norm(diff)) / norm)
+
+    return [dict(frame=index, motion=error(total, ref), rest=error(exact, ref)) for index, total, exact, ref in measured]
+
+
+def frame_seconds(dyn: DynamicSimulation, lights, objects, iterations: int, warm: bool) -> float:
+    """One frame of ``dyn`` (``iterations``, from dark unless ``warm``) and a wait for the
+    device, timed: the seconds a frame of every run of the section."""
+    if not warm:
+        dyn.sim.reset()
+    start = time.perf_counter()
+    dyn.frame(iterations, lights=lights, objects=objects)
+    dyn.sim.finish()
+    return time.perf_counter() - start
 
 
 def run_frames(sim: Simulation, motion: Motion, iterations: int, *, warm: bool = True, path: str = "auto",
@@ -201,37 +244,40 @@ def run_frames(sim: Simulation, motion: Motion, iterations: int, *, warm: bool =
     (each frame's total light) with ``keep``. ``path`` as DynamicSimulation's. With
     ``physical``, ``model``: for its frames, the model error in motion (the frame's total
     light against the physical reference) and at rest (the frame's steady state against
-    it), both after the one scale that best fits the steady state to the reference
-    (the flow's units are arbitrary; fitting each frame's own light would hide its lag)."""
+    it), on :func:`compared_cells` (:func:`model_errors`)."""
     steady = SteadyStates() if steady is None else steady
     first_lights, first_objects = motion.frames[0]
     out = dict(max=[], l2=[], seconds=[], totals=[], model=[])
-    raw = []
+    raw, measured = [], []
     with DynamicSimulation(sim, lights=first_lights, objects=first_objects, path=path) as dyn:
         out["path"] = dyn.path
         for index, (lights, objects) in enumerate(motion.frames):
-            if not warm:
-                sim.reset()
-            start = time.perf_counter()
-            dyn.frame(iterations, lights=lights, objects=objects)
-            sim.finish()
-            out["seconds"].append(time.perf_counter() - start)
-            worst, l2, top, norm, total, exact, scene = lag_error(dyn, steady)
-            raw.append((worst, l2, top, norm))
+            out["seconds"].append(frame_seconds(dyn, lights, objects, iterations, warm))
+            lag = lag_error(dyn, steady)
+            raw.append(lag)
             if physical is not None and index in physical.frames:
-                direct = total - sim.light.astype(np.float64)
-                reference = physical.of(scene, dyn.lights) + direct
-                mask = model_mask(scene)
-                scale = best_scale(exact[mask], reference[mask])
-                out["model"].append(dict(frame=index, motion=_model_error(scale * total, reference, mask),
-                                         rest=_model_error(scale * exact, reference, mask)))
+                scene = lag["scene"]
+                reference = physical.of(scene, dyn.lights) + lag["direct"]
+                mask = compared_cells(scene.transmittance, motion.scene)
+                measured.append((index, lag["total"][mask], lag["exact"][mask], reference[mask]))
             if keep:
-                out["totals"].append(total)
-    top = max(r[2] for r in raw) or 1.0
-    norm = max(r[3] for r in raw) or 1.0
-    out["max"] = [r[0] / top for r in raw]
-    out["l2"] = [r[1] / norm for r in raw]
+                out["totals"].append(lag["total"])
+    top = max(r["top"] for r in raw) or 1.0
+    norm = max(r["norm"] for r in raw) or 1.0
+    out["max"] = [r["worst"] / top for r in raw]
+    out["l2"] = [r["l2"] / norm for r in raw]
+    out["model"] = model_errors(measured)
     return out
+
+
+def frame_ms(sim: Simulation, motion: Motion, iterations: int, *, warm: bool = True) -> tuple[float, str]:
+    """The median milliseconds a frame after the first (which builds the device's
+    programs) of ``sim`` through ``motion``, and the frame's path; no light is read (the
+    timing of grids whose steady state costs too much to solve)."""
+    first_lights, first_objects = motion.frames[0]
+    with DynamicSimulation(sim, lights=first_lights, objects=first_objects) as dyn:
+        seconds = [frame_seconds(dyn, lights, objects, iterations, warm) for lights, objects in motion.frames]
+        return 1e3 * statistics.median(seconds[1:] or seconds), dyn.path
 
 
 def summary(run: dict) -> dict:
@@ -248,147 +294,3 @@ def summary(run: dict) -> dict:
             for norm in ("max", "l2"):
                 out[f"model_{when}_{norm}"] = statistics.fmean(m[when][norm] for m in run["model"])
     return out
-
-
-def _engines(model: str) -> dict:
-    """engine -> None where it may run here, else why not."""
-    out = {}
-    for engine in ENGINES:
-        try:
-            get_backend(engine, model)
-            out[engine] = None
-        except BackendUnavailableError as exc:
-            out[engine] = str(exc)
-    return out
-
-
-def _simulation(scene, engine: str, model: str, kernel):
-    """A simulation, or the reason the engine cannot run here."""
-    try:
-        return Simulation(scene, backend=engine, kernel=kernel, model=model), None
-    except BackendUnavailableError as exc:
-        return None, str(exc)
-
-
-def _run(motion, engine, model, kernel, iterations, warm, steady, not_run, devices=None, physical=None) -> dict | None:
-    sim, why = _simulation(motion.scene, engine, model, kernel)
-    if sim is None:
-        not_run[engine] = why
-        return None
-    if devices is not None:
-        devices.setdefault(engine, sim.backend.describe())
-    try:
-        return summary(run_frames(sim, motion, iterations, warm=warm, steady=steady, physical=physical))
-    except BackendUnavailableError as exc:
-        not_run[engine] = str(exc)
-        return None
-    finally:
-        sim.release()
-
-
-def measure_motion(profile: Profile) -> dict:
-    """The section's figures (plain data). ``lag``: the moving light in the Cornell box at
-    v = 1, one row per (engine, kernel, warm or dark, iterations a frame); ``speed``: the
-    lag at 4 iterations a frame, warm, against v; ``scripts``: every motion at a few
-    iterations a frame; ``lpv``: the lpv on the same moving light (host path); ``not_run``:
-    engine -> why it did not run here; ``devices``: engine -> its ``describe()``.
-    ``model_*`` in a row: the model error in motion and at rest (:func:`run_frames`), on
-    numpy, for the rooms' second half and a few late frames of the Cornell box (none in
-    the quick profile). Sizes from ``profile.cornell`` and ``profile.motion_frames``."""
-    n, frames = profile.cornell, profile.motion_frames
-    quick = frames < 12
-    iterations = (ITERATIONS[0], ITERATIONS[-1]) if quick else ITERATIONS
-    kernels = (6,) if quick else (6, 26)
-    few = (4,) if quick else (1, 4, 32)  # iterations a frame of the other motions and the lpv
-    steady = SteadyStates()
-    not_run: dict = {e: why for e, why in _engines("flow").items() if why}
-    engines = [e for e in ENGINES if e not in not_run]
-    lag, devices = [], {}
-    moving = moving_light_cornell(n, frames, 1.0)
-    # the physical reference costs seconds a frame in 3D: a few late frames, none in the quick profile
-    cornell_physical = PhysicalReferences(() if quick else range(frames // 2, frames, max(1, frames // 6)))
-    rooms_physical = PhysicalReferences(range(frames - 1 if quick else frames // 2, frames))
-    for engine in engines:
-        for kernel in kernels:
-            for warm in (True, False):
-                for k in iterations:
-                    row = _run(moving, engine, "flow", kernel, k, warm, steady, not_run, devices,
-                               cornell_physical if engine == "numpy" else None)
-                    if row is None:
-                        break
-                    lag.append(dict(engine=engine, kernel=kernel, warm=warm, iterations=k, **row))
-    speed = []
-    for v in (SPEEDS[1], SPEEDS[-1]) if quick else SPEEDS:
-        row = _run(moving_light_cornell(n, frames, v), "numpy", "flow", 6, 4, True, steady, not_run)
-        speed.append(dict(v=v, **row))
-    scripts = []
-    for name in ("rooms", "sphere", "switch"):
-        motion = SCRIPTS[name](n if name != "rooms" else 2 * n, frames, 1.0)
-        for k in few:
-            row = _run(motion, "numpy", "flow", None, k, True, steady, not_run, physical=rooms_physical if name == "rooms" else None)
-            scripts.append(dict(script=name, scene=motion.describe(), iterations=k, **row))
-    lpv = []
-    slow = Motion(moving.name, moving.scene, moving.frames[: 2 if quick else None])  # its exact solve is the cost
-    for k in few:
-        row = _run(slow, "numpy", "lpv", None, k, True, steady, not_run)
-        lpv.append(dict(model="lpv", iterations=k, **row))
-    return dict(scene=moving.describe(), frames=frames, devices=devices, lag=lag, speed=speed, scripts=scripts, lpv=lpv,
-                not_run={e: why for e, why in not_run.items() if why})
-
-
-def _reading(lag: list) -> str:
-    """One sentence from the figures: the fewest iterations a frame that keep the mean
-    lag (max) under 1% and 10%, warm and from dark (numpy, the first kernel)."""
-    first = [r for r in lag if r["engine"] == lag[0]["engine"] and r["kernel"] == lag[0]["kernel"]] if lag else []
-    parts = []
-    for warm in (True, False):
-        for target in (0.1, 0.01):
-            ks = [r["iterations"] for r in first if r["warm"] == warm and r["max"] <= target]
-            parts.append(f"{'warm' if warm else 'from dark'} under {target:g}: {min(ks) if ks else 'more than ' + str(max((r['iterations'] for r in first), default=0))}")
-    if not first:
-        return ""
-    return (f"**Reading** ({first[0]['engine']}, kernel {first[0]['kernel']}): the fewest iterations a frame that keep the mean lag "
-            f"(max) under a target: {'; '.join(parts)}. The engines agree on the lag to the digits shown where they run the same frame; "
-            "what differs is the time.")
-
-
-def markdown_motion(data: dict, profile: Profile) -> str:
-    """The section's Markdown from :func:`measure_motion`'s figures."""
-    out = [
-        "## Light in motion: the lag",
-        "",
-        f"A point light moving at v cells a frame through {data['scene']}, a few iterations a frame "
-        "(`flowlight.study.motion`). The lag error is each frame's light as the view shows it (direct plus "
-        "indirect) against the steady state of that frame's own emission and transmittance plus the same "
-        "direct light: relative max (and L2), the mean over the second half of the frames (the light in steady "
-        "motion), with the worst frame's max. ms: the median milliseconds a frame (the frame and the wait for the "
-        "device, not the read-back) in the same run. Warm: the volume carried across frames; dark: each frame "
-        "starts from no light.",
-        "",
-    ]
-    rows = [[r["engine"], r["path"], r["kernel"], "warm" if r["warm"] else "dark", r["iterations"], num(r["max"]), num(r["l2"]),
-             num(r["worst"]), num(r["ms"])] for r in data["lag"]]
-    out += [md_table(["engine", "frame", "kernel", "start", "iterations a frame", "lag max", "lag L2", "worst max", "ms a frame"], rows), ""]
-    out += [_reading(data["lag"]), ""]
-    out += ["The engines: " + "; ".join(f"`{text}`" for text in data.get("devices", {}).values()) + ".", ""]
-    out += ["**Against the speed** (numpy, kernel 6, warm, 4 iterations a frame):", ""]
-    rows = [[num(r["v"]), num(r["max"]), num(r["l2"]), num(r["worst"]), num(r["ms"])] for r in data["speed"]]
-    out += [md_table(["v (cells a frame)", "lag max", "lag L2", "worst max", "ms a frame"], rows), ""]
-    out += ["**Other motions** (numpy, each scene's default kernel, warm, v = 1):", ""]
-    rows = [[r["scene"], r["iterations"], num(r["max"]), num(r["l2"]), num(r["worst"]), num(r["ms"])] for r in data["scripts"]]
-    out += [md_table(["motion", "iterations a frame", "lag max", "lag L2", "worst max", "ms a frame"], rows), ""]
-    rows = [[r.get("scene", data["scene"]), r["kernel"] if "kernel" in r else "default", ("warm" if r.get("warm", True) else "dark"),
-             r["iterations"], num(r["model_motion_max"]), num(r["model_motion_l2"]), num(r["model_rest_max"]), num(r["model_rest_l2"])]
-            for r in data["lag"] + data["scripts"] if "model_motion_max" in r]
-    if rows:
-        out += ["**The model error in motion** (numpy): each measured frame's light against the physical reference "
-                "(direct plus one bounce, one point a face, `flowlight.light.physical.bounce_fluence`), after the one scale "
-                "that best fits the frame's steady state to it; \"at rest\": that steady state's own error. The mean over the "
-                "frames measured (the rooms' second half, the last frame in the quick profile; a few late frames of the Cornell box).", ""]
-        out += [md_table(["motion", "kernel", "start", "iterations a frame", "in motion max", "in motion L2", "at rest max", "at rest L2"], rows), ""]
-    out += ["**The lpv on the same moving light** (numpy, host frame, warm; its lag to its own steady state):", ""]
-    rows = [[r["iterations"], num(r["max"]), num(r["l2"]), num(r["worst"]), num(r["ms"])] for r in data["lpv"]]
-    out += [md_table(["iterations a frame", "lag max", "lag L2", "worst max", "ms a frame"], rows), ""]
-    if data["not_run"]:
-        out += ["Not run here: " + "; ".join(f"{e} ({why})" for e, why in data["not_run"].items()) + ".", ""]
-    return "\n".join(out)

@@ -36,7 +36,8 @@ from flowlight.study.kernels import markdown_kernels, measure_kernels
 from flowlight.study.lpv_cost import chart_lpv_cost, markdown_lpv_cost, measure_lpv_cost
 from flowlight.study.lpv_models import markdown_lpv_models, measure_lpv_models
 from flowlight.study.methods import markdown_methods, measure_methods
-from flowlight.study.motion import markdown_motion, measure_motion
+from flowlight.study.motion_report import chart_motion, markdown_motion
+from flowlight.study.motion_sweep import measure_motion
 from flowlight.study.pareto import chart_pareto, markdown_pareto, measure_pareto
 from flowlight.study.precision import markdown_precision, measure_precision
 from flowlight.study.reference import markdown_reference, measure_reference
@@ -65,7 +66,7 @@ MARKDOWN = {
     "motion": markdown_motion,
 }
 # key in results.json -> the function that draws its chart into study/
-CHARTS = {"iterations": chart_convergence, "falloff": chart_falloff, "pareto": chart_pareto, "lpv_cost": chart_lpv_cost}
+CHARTS = {"iterations": chart_convergence, "falloff": chart_falloff, "pareto": chart_pareto, "lpv_cost": chart_lpv_cost, "motion": chart_motion}
 # what results.json's meta records of the run, for the report's first paragraph
 META_KEYS = ("quick", "seconds", "version", "out", "python", "machine", "cpu_cores", "profile")
 

@@ -31,6 +31,8 @@ class Profile:
     cornell: int = 16  # the Cornell box of the colour-bleeding section
     bounce_face_samples: int = 3  # per face edge, the two-models section's one-bounce reference
     motion_frames: int = 24  # frames of each scripted motion (the motion section)
+    motion_physical: int = 2  # frames of each 3D motion measured against the physical reference (seconds each)
+    motion_large: int = 64  # the Cornell box of the motion section's frame timings at a large grid (the 60 fps answer)
     batch: int = 2_000_000  # cell updates in one timed batch of the per-iteration timings
     repeats: int = 3  # timed batches (the best is kept)
 
@@ -48,7 +50,7 @@ class Profile:
 
 FULL = Profile(sizes=(32, 64, 128, 256), curve=128, methods=(64, 128, 256), open2d=129, open3d=33, shadow2d=64, shadow3d=24, timing=256)
 QUICK = Profile(sizes=(12, 16, 24), curve=16, methods=(16, 24), open2d=21, open3d=11, shadow2d=16, shadow3d=10, timing=32, targets=(1e-2, 1e-3), cornell=12, bounce_face_samples=1,
-                motion_frames=6, batch=200_000, repeats=1)  # one short batch: the same code path, not a figure
+                motion_frames=4, motion_physical=0, motion_large=12, batch=200_000, repeats=1)  # one short batch: the same code path, not a figure
 
 
 def open_field(n: int, dims: int, channels: int = 1) -> Scene:
