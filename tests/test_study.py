@@ -90,7 +90,7 @@ def test_quick_study_writes_the_report_and_its_figures(quick_study):
 
 def test_the_motion_section_from_the_quick_study(quick_study):
     """The motion section's figures: on every engine that runs here, more iterations a
-    frame lag less and warm lags less than dark, the engines agree on the lag, both
+    frame lag less and warm lags less than dark, the engines agree on the flow's lag, both
     models run at both starts (the lpv per frame: the paper's operating point), the
     rooms' model error in motion is above its model error at rest, and the section has
     its tables, its front in motion, its 60 fps answer and its charts."""
@@ -103,9 +103,9 @@ def test_the_motion_section_from_the_quick_study(quick_study):
     for engine in engines:
         assert cornell[engine, "flow", "warm", 32]["max"] < cornell[engine, "flow", "warm", 1]["max"]
         assert cornell[engine, "flow", "warm", 32]["l2"] < cornell[engine, "flow", "dark", 32]["l2"]
-        assert cornell[engine, "lpv", "warm", 4]["max"] < cornell[engine, "lpv", "dark", 4]["max"]
+        assert cornell[engine, "lpv", "warm", 4]["max"] < cornell[engine, "lpv", "accumulate", 4]["max"]
         assert cornell[engine, "flow", "warm", 1]["ms"] > 0
-    assert engine_spread(figures["runs"]) < 1e-6
+    assert engine_spread([r for r in figures["runs"] if r["model"] == "flow"]) < 1e-6  # the same frame: bit for bit given its emission
     assert {r["motion"] for r in figures["runs"]} == {"cornell", "rooms", "sphere", "switch"}
     rooms = [r for r in figures["runs"] if r["motion"] == "rooms"]
     assert {r["model"] for r in rooms} == {"flow", "lpv"}

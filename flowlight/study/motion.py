@@ -163,7 +163,7 @@ def lag_error(dyn: DynamicSimulation, steady: SteadyStates, total: np.ndarray | 
     total = dyn.total_light() if total is None else total
     direct = total - sim.light.astype(np.float64)
     scene = dyn.base.replace(transmittance=dyn.transmittance(), emission=dyn.emission())
-    directional = sim.variant.directional_now(sim.backend) if sim.variant.directional else None
+    directional = dyn.directional() if sim.variant.directional else None
     exact = steady.of(sim, scene, directional) + direct  # the same direct light
     diff = total - exact
     return dict(worst=float(np.abs(diff).max()), l2=float(np.linalg.norm(diff)), top=float(np.abs(exact).max()),
@@ -237,11 +237,12 @@ def frame_seconds(dyn: DynamicSimulation, lights, objects, iterations: int, warm
     return time.perf_counter() - start
 
 
-def run_frames(sim: Simulation, motion: Motion, iterations: int, *, warm: bool = True, path: str = "auto",
+def run_frames(sim: Simulation, motion: Motion, iterations: int, *, warm: bool = True, path: str = "auto", scheme: str = "carry",
                steady: SteadyStates | None = None, keep: bool = False, physical: PhysicalReferences | None = None) -> dict:
     """Drive ``sim`` through ``motion``'s frames, ``iterations`` a frame, from dark each
     frame unless ``warm``. Per frame: its lag error (max, L2) and seconds; ``totals``
-    (each frame's total light) with ``keep``. ``path`` as DynamicSimulation's. With
+    (each frame's total light) with ``keep``. ``path`` and ``scheme`` as
+    DynamicSimulation's (``accumulate``: the lpv's frame from its own injection). With
     ``physical``, ``model``: for its frames, the model error in motion (the frame's total
     light against the physical reference) and at rest (the frame's steady state against
     it), on :func:`compared_cells` (:func:`model_errors`)."""
@@ -249,7 +250,7 @@ def run_frames(sim: Simulation, motion: Motion, iterations: int, *, warm: bool =
     first_lights, first_objects = motion.frames[0]
     out = dict(max=[], l2=[], seconds=[], totals=[], model=[])
     raw, measured = [], []
-    with DynamicSimulation(sim, lights=first_lights, objects=first_objects, path=path) as dyn:
+    with DynamicSimulation(sim, lights=first_lights, objects=first_objects, path=path, scheme=scheme) as dyn:
         out["path"] = dyn.path
         for index, (lights, objects) in enumerate(motion.frames):
             out["seconds"].append(frame_seconds(dyn, lights, objects, iterations, warm))
@@ -270,12 +271,12 @@ def run_frames(sim: Simulation, motion: Motion, iterations: int, *, warm: bool =
     return out
 
 
-def frame_ms(sim: Simulation, motion: Motion, iterations: int, *, warm: bool = True) -> tuple[float, str]:
+def frame_ms(sim: Simulation, motion: Motion, iterations: int, *, warm: bool = True, scheme: str = "carry") -> tuple[float, str]:
     """The median milliseconds a frame after the first (which builds the device's
     programs) of ``sim`` through ``motion``, and the frame's path; no light is read (the
     timing of grids whose steady state costs too much to solve)."""
     first_lights, first_objects = motion.frames[0]
-    with DynamicSimulation(sim, lights=first_lights, objects=first_objects) as dyn:
+    with DynamicSimulation(sim, lights=first_lights, objects=first_objects, scheme=scheme) as dyn:
         seconds = [frame_seconds(dyn, lights, objects, iterations, warm) for lights, objects in motion.frames]
         return 1e3 * statistics.median(seconds[1:] or seconds), dyn.path
 

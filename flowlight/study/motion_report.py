@@ -16,9 +16,9 @@ from flowlight.study.scenes import Profile
 FRONT_MOTIONS = ("cornell", "rooms")
 """The motions whose runs span every model, kernel, iterations a frame and engine: a
 front each, where their model error was measured."""
-START = {("flow", "warm"): "warm", ("flow", "dark"): "dark", ("lpv", "warm"): "carried", ("lpv", "dark"): "per frame"}
-"""How a row's start reads: the lpv's dark start is the paper's operating point, N
-propagation steps from the frame's injection, accumulated."""
+START = {"warm": "warm", "dark": "dark", "accumulate": "per frame"}
+"""How a row's start reads (:data:`flowlight.study.motion_sweep.STARTS`): ``per frame``,
+the lpv's frame from its own injection, the paper's operating point."""
 
 
 def _kernel(row) -> str:
@@ -26,7 +26,7 @@ def _kernel(row) -> str:
 
 
 def _config(row) -> tuple:
-    return row["model"], _kernel(row), START[row["model"], row["start"]], row["iterations"]
+    return row["model"], _kernel(row), START[row["start"]], row["iterations"]
 
 
 def _label(row) -> str:
@@ -72,6 +72,17 @@ def engine_spread(rows) -> float:
         lags = [r["max"] for r in by_engine.values()]
         spread = max(spread, max(lags) - min(lags))
     return spread
+
+
+def _spreads(rows) -> str:
+    """Each model's :func:`engine_spread`, and the configuration where it is largest."""
+    parts = []
+    for model in dict.fromkeys(r["model"] for r in rows):
+        mine = [r for r in rows if r["model"] == model]
+        worst = max(_pivot(mine).items(), key=lambda item: engine_spread([r for r in item[1].values()]))
+        parts.append(f"the {model}'s to {num(engine_spread(mine))} (largest: {worst[0][1]}, {' '.join(map(str, worst[0][2:]))}, "
+                     + ", ".join(f"{e} {num(r['max'])}" for e, r in worst[1].items()) + ")")
+    return "; ".join(parts)
 
 
 def front_points(rows, motion: str) -> list:
@@ -136,15 +147,15 @@ def _reading(data: dict) -> str:
     if not cornell:
         return ""
     parts = []
-    for model, kernel, start in (("flow", "6", "warm"), ("flow", "6", "dark"), ("lpv", "faces", "carried"), ("lpv", "faces", "per frame")):
+    for model, kernel, start in (("flow", "6", "warm"), ("flow", "6", "dark"), ("lpv", "faces", "warm"), ("lpv", "faces", "per frame")):
         parts.append(f"{model} {start} {_fewest(cornell, model, kernel, start, 0.1)} and {_fewest(cornell, model, kernel, start, 0.01)}")
     text = [f"**Reading** (the Cornell box, {cornell[0]['engine']}): the fewest iterations a frame that keep the mean lag (max) under 0.1 "
-            f"and under 0.01: {'; '.join(parts)}. The engines agree on the lag to {num(engine_spread(data['runs']))} (the largest "
-            "difference of a mean lag between two engines on one configuration); what differs is the time."]
+            f"and under 0.01: {'; '.join(parts)}. The engines agree on the lag (the largest difference of a mean lag between two "
+            f"engines on one configuration, every motion): {_spreads(data['runs'])}; what differs is the time."]
     with_error = [r for r in cornell if "model_motion_max" in r]
     pick = {(_config(r)): r for r in with_error}
     pairs = []
-    for model, kernel, start in (("flow", "6", "warm"), ("flow", "26", "warm"), ("lpv", "faces", "carried"), ("lpv", "faces", "per frame")):
+    for model, kernel, start in (("flow", "6", "warm"), ("flow", "26", "warm"), ("lpv", "faces", "warm"), ("lpv", "faces", "per frame")):
         for k in (1, 4, 32):
             r = pick.get((model, kernel, start, k))
             if r:
@@ -178,9 +189,10 @@ def markdown_motion(data: dict, profile: Profile) -> str:
         "physical reference for the frame's positions (direct plus one bounce, one point a face, "
         "`flowlight.light.physical.bounce_fluence`) in the open cells not beside a wall, after the one scale that best fits "
         "the run's steady states to their references, relative to the largest reference (every frame of the second half in "
-        f"2D, {profile.motion_physical} of them in 3D); \"at rest\": the frames' steady states' own error. Start: the flow "
-        "warm (the volume carried across frames) or from dark each frame; the lpv carried, or per frame: the paper's "
-        "operating point, N propagation steps from the frame's injection, accumulated. ms: the median milliseconds a frame "
+        f"2D, {profile.motion_physical} of them in 3D); \"at rest\": the frames' steady states' own error. Start: warm (the volume "
+        "carried across frames), for the flow from dark each frame, for the lpv per frame: the paper's operating point, "
+        "N propagation steps from the frame's own injection, summed (`DynamicSimulation(scheme=\"accumulate\")`, N + 1 "
+        "iterations a frame, the first making the injection). ms: the median milliseconds a frame "
         "(the frame and the wait for the device, not the read-back) in the same run; the lag and errors are the first "
         "engine's.",
         "",

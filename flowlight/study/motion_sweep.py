@@ -7,10 +7,8 @@ answer. The driver is :mod:`flowlight.study.motion`; the Markdown and charts are
 
 A row (:meth:`Sweep.run`) is one run: ``motion`` (a key of
 :data:`~flowlight.study.motion.SCRIPTS`), ``scene``, ``model``, ``engine``, ``kernel``
-(None: the model's default), ``start`` (``warm``: the volume carried across frames;
-``dark``: each frame from no light, for the lpv the paper's operating point: N
-propagation steps from the frame's injection, accumulated, DESIGN.md "Accumulation"),
-``iterations`` a frame, then :func:`~flowlight.study.motion.summary`'s figures.
+(None: the model's default), ``start`` (:data:`STARTS`), ``iterations`` a frame, then
+:func:`~flowlight.study.motion.summary`'s figures.
 """
 
 from __future__ import annotations
@@ -26,6 +24,11 @@ ENGINES = ("numpy", "opencl", "gl")
 MODELS = ("flow", "lpv")
 BUDGET_MS = 1e3 / 60
 """A frame's budget at 60 fps, milliseconds."""
+STARTS = {"warm": (True, "carry"), "dark": (False, "carry"), "accumulate": (True, "accumulate")}
+"""A run's start -> (warm, the frame's scheme): ``warm``, the volume carried across
+frames; ``dark``, each frame from no light (the flow); ``accumulate``, the lpv's frame
+from its own injection, N propagation steps summed (the paper's operating point,
+``DynamicSimulation(scheme="accumulate")``)."""
 FEW = (1, 4, 32)
 """Iterations a frame of the sphere and the switched light (the quick profile: 4)."""
 
@@ -68,7 +71,7 @@ class Sweep:
         self.devices.setdefault(engine, sim.backend.describe())
         return sim
 
-    def run(self, motion: Motion, key: str, engine: str, model: str, kernel, iterations: int, warm: bool,
+    def run(self, motion: Motion, key: str, engine: str, model: str, kernel, iterations: int, start: str,
             physical: PhysicalReferences | None = None, trace: bool = False, keep: bool = True) -> dict | None:
         """One run through ``motion`` (its script ``key``) as a row, kept in ``rows``
         with ``keep``; ``trace``: the row keeps each frame's lag (max) as ``frames_max``."""
@@ -76,14 +79,15 @@ class Sweep:
         if sim is None:
             return None
         try:
-            frames = run_frames(sim, motion, iterations, warm=warm, steady=self.steady, physical=physical)
+            warm, scheme = STARTS[start]
+            frames = run_frames(sim, motion, iterations, warm=warm, scheme=scheme, steady=self.steady, physical=physical)
         except BackendUnavailableError as exc:
             self.not_run.setdefault(engine, str(exc))
             return None
         finally:
             sim.release()
         row = dict(motion=key, scene=motion.describe(), model=model, engine=engine, kernel=kernel,
-                   start="warm" if warm else "dark", iterations=iterations, **summary(frames))
+                   start=start, iterations=iterations, **summary(frames))
         if trace:
             row["frames_max"] = frames["max"]
         if keep:
@@ -94,17 +98,24 @@ class Sweep:
               lpv_iterations=None) -> None:
         """``motion`` on each of ``engines`` (those that run here) for both models: the
         flow at ``kernels``, warm, and from dark at ``dark_kernels``; the lpv carried
-        (warm) and from each frame's injection (dark); every count of ``iterations`` a
+        (warm) and accumulated from each frame's injection; every count of ``iterations`` a
         frame (the lpv's: ``lpv_iterations``, default the same). ``trace``: the
         iterations a frame whose numpy rows keep each frame's lag."""
         for model in MODELS:
             counts = iterations if model == MODELS[0] or lpv_iterations is None else lpv_iterations
             for engine in (e for e in self.engines[model] if e in engines):
-                plan = [(k, True) for k in kernels] + [(k, False) for k in dark_kernels] if model == MODELS[0] else [(None, True), (None, False)]
-                for kernel, warm in plan:
+                for kernel, start in _plan(model, kernels, dark_kernels):
                     for k in counts:
-                        if self.run(motion, key, engine, model, kernel, k, warm, physical, trace=engine == "numpy" and k in trace) is None:
+                        if self.run(motion, key, engine, model, kernel, k, start, physical, trace=engine == "numpy" and k in trace) is None:
                             break
+
+
+def _plan(model: str, kernels, dark_kernels=()) -> list:
+    """(kernel, start) of a model's runs: the flow warm at ``kernels`` and from dark at
+    ``dark_kernels``; the lpv carried and accumulated."""
+    if model == MODELS[0]:
+        return [(k, "warm") for k in kernels] + [(k, "dark") for k in dark_kernels]
+    return [(None, "warm"), (None, "accumulate")]
 
 
 def physical_frames(profile: Profile, frames: int, dims: int) -> PhysicalReferences:
@@ -129,18 +140,18 @@ def measure_large(profile: Profile, sweep: Sweep, iterations=ITERATIONS) -> dict
     motion = SCRIPTS["cornell"](n, 3, 1.0)
     rows = []
     for model in MODELS:
-        plan = [(6, True), (26, True)] if model == MODELS[0] else [(None, True), (None, False)]
         for engine in sweep.engines[model]:
-            for kernel, warm in plan:
+            for kernel, start in _plan(model, (6, 26)):
                 for k in iterations:
                     sim = sweep.simulation(motion.scene, engine, model, kernel)
                     if sim is None:
                         break
                     try:
-                        ms, path = frame_ms(sim, motion, k, warm=warm)
+                        warm, scheme = STARTS[start]
+                        ms, path = frame_ms(sim, motion, k, warm=warm, scheme=scheme)
                     finally:
                         sim.release()
-                    rows.append(dict(engine=engine, model=model, kernel=kernel, start="warm" if warm else "dark", iterations=k, ms=ms, path=path))
+                    rows.append(dict(engine=engine, model=model, kernel=kernel, start=start, iterations=k, ms=ms, path=path))
                     if ms > BUDGET_MS:
                         break
     return dict(grid=n, scene=motion.describe(), rows=rows)
@@ -174,7 +185,7 @@ def measure_motion(profile: Profile) -> dict:
         sweep.sweep(motion, key, kernels=three[:1], iterations=few, physical=physical_frames(profile, frames, 3), trace=(4,), engines=others)
     speed = []
     for v in (SPEEDS[1], SPEEDS[-1]) if quick else SPEEDS:
-        speed.append(dict(v=v, **sweep.run(SCRIPTS["cornell"](n, frames, v), "cornell", ENGINES[0], MODELS[0], 6, 4, True, keep=False)))
+        speed.append(dict(v=v, **sweep.run(SCRIPTS["cornell"](n, frames, v), "cornell", ENGINES[0], MODELS[0], 6, 4, "warm", keep=False)))
     large = measure_large(profile, sweep, iterations)
     return dict(scene=cornell.describe(), frames=frames, devices=sweep.devices, runs=sweep.rows, speed=speed, large=large,
                 budget_ms=BUDGET_MS, not_run=sweep.not_run)
