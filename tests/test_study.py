@@ -102,9 +102,9 @@ def test_the_motion_section_from_the_quick_study(quick_study):
     assert engines >= {"numpy"} and engines | set(figures["not_run"]) == {"numpy", "opencl", "gl"}
     for engine in engines:
         assert cornell[engine, "flow", "warm", 32]["max"] < cornell[engine, "flow", "warm", 1]["max"]
-        assert cornell[engine, "flow", "warm", 32]["l2"] < cornell[engine, "flow", "dark", 32]["l2"]
         assert cornell[engine, "lpv", "warm", 4]["max"] < cornell[engine, "lpv", "accumulate", 4]["max"]
         assert cornell[engine, "flow", "warm", 1]["ms"] > 0
+    assert cornell["numpy", "flow", "warm", 32]["l2"] < cornell["numpy", "flow", "dark", 32]["l2"]  # dark: numpy only
     assert engine_spread([r for r in figures["runs"] if r["model"] == "flow"]) < 1e-6  # the same frame: bit for bit given its emission
     assert {r["motion"] for r in figures["runs"]} == {"cornell", "rooms", "sphere", "switch"}
     rooms = [r for r in figures["runs"] if r["motion"] == "rooms"]

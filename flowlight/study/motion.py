@@ -118,6 +118,12 @@ def switched_light(n: int, frames: int, v: float) -> Motion:
 SCRIPTS = {"cornell": moving_light_cornell, "rooms": moving_light_rooms, "sphere": sphere_crossing, "switch": switched_light}
 
 
+def _l2(array: np.ndarray) -> float:
+    """The L2 norm, summed without BLAS (whose threads spin on a busy machine: 10 ms for
+    a 16^3 volume)."""
+    return float(np.sqrt(np.square(array).sum()))
+
+
 def _digest(array: np.ndarray) -> str:
     return hashlib.sha1(np.ascontiguousarray(array).tobytes()).hexdigest()
 
@@ -166,8 +172,8 @@ def lag_error(dyn: DynamicSimulation, steady: SteadyStates, total: np.ndarray | 
     directional = dyn.directional() if sim.variant.directional else None
     exact = steady.of(sim, scene, directional) + direct  # the same direct light
     diff = total - exact
-    return dict(worst=float(np.abs(diff).max()), l2=float(np.linalg.norm(diff)), top=float(np.abs(exact).max()),
-                norm=float(np.linalg.norm(exact)), total=total, exact=exact, direct=direct, scene=scene)
+    return dict(worst=float(np.abs(diff).max()), l2=_l2(diff), top=float(np.abs(exact).max()),
+                norm=_l2(exact), total=total, exact=exact, direct=direct, scene=scene)
 
 
 class PhysicalReferences:
@@ -217,11 +223,11 @@ def model_errors(measured: list) -> list:
         return []
     scale = best_scale(np.concatenate([m[2] for m in measured]), np.concatenate([m[3] for m in measured]))
     top = max(float(np.abs(m[3]).max(initial=0.0)) for m in measured) or 1.0
-    norm = max(float(np.linalg.norm(m[3])) for m in measured) or 1.0
+    norm = max(_l2(m[3]) for m in measured) or 1.0
 
     def error(light, reference):
         diff = scale * light - reference
-        return dict(max=float(np.abs(diff).max(initial=0.0)) / top, l2=float(np.linalg.norm(diff)) / norm)
+        return dict(max=float(np.abs(diff).max(initial=0.0)) / top, l2=_l2(diff) / norm)
 
     return [dict(frame=index, motion=error(total, ref), rest=error(exact, ref)) for index, total, exact, ref in measured]
 

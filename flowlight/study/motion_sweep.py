@@ -97,14 +97,15 @@ class Sweep:
     def sweep(self, motion: Motion, key: str, *, kernels, iterations, dark_kernels=(), physical=None, trace=(), engines=ENGINES,
               lpv_iterations=None) -> None:
         """``motion`` on each of ``engines`` (those that run here) for both models: the
-        flow at ``kernels``, warm, and from dark at ``dark_kernels``; the lpv carried
+        flow at ``kernels``, warm, and from dark at ``dark_kernels`` (numpy only: the
+        engines agree on the lag, and a frame from dark costs what a warm one does); the lpv carried
         (warm) and accumulated from each frame's injection; every count of ``iterations`` a
         frame (the lpv's: ``lpv_iterations``, default the same). ``trace``: the
         iterations a frame whose numpy rows keep each frame's lag."""
         for model in MODELS:
             counts = iterations if model == MODELS[0] or lpv_iterations is None else lpv_iterations
             for engine in (e for e in self.engines[model] if e in engines):
-                for kernel, start in _plan(model, kernels, dark_kernels):
+                for kernel, start in _plan(model, kernels, dark_kernels if engine == ENGINES[0] else ()):
                     for k in counts:
                         if self.run(motion, key, engine, model, kernel, k, start, physical, trace=engine == "numpy" and k in trace) is None:
                             break
