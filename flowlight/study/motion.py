@@ -158,22 +158,20 @@ class SteadyStates:
         return solve.solve(np.ascontiguousarray(e + b)).reshape(scene.shape + (scene.channels,))
 
 
-def lag_error(dyn: DynamicSimulation, steady: SteadyStates, total: np.ndarray | None = None) -> dict:
+def lag_error(dyn: DynamicSimulation, steady: SteadyStates, total: np.ndarray | None = None):
     """The frame's lag: its total light against the steady state of its own emission and
-    transmittance plus the same direct light. Returns plain figures, unnormalised, so that
-    a run can scale them by its brightest frame (a light switched off has a dark steady
-    state): ``worst`` (max |difference|), ``l2`` (of the difference), ``top`` and ``norm``
-    (max and L2 of the steady state); and the arrays: ``total``, ``exact`` (the steady
-    state plus the direct light), ``direct`` and ``scene`` (the frame's)."""
+    transmittance plus the same direct light. Returns (max |difference|, L2 of the
+    difference, max |steady|, L2 of steady, the total light, the steady state plus the
+    direct light, the frame's scene): unnormalised, so that a run can scale them by its
+    brightest frame (a light switched off has a dark steady state). Lesson 14 reads it."""
     sim = dyn.sim
     total = dyn.total_light() if total is None else total
-    direct = total - sim.light.astype(np.float64)
+    indirect = sim.light.astype(np.float64)
     scene = dyn.base.replace(transmittance=dyn.transmittance(), emission=dyn.emission())
     directional = dyn.directional() if sim.variant.directional else None
-    exact = steady.of(sim, scene, directional) + direct  # the same direct light
+    exact = steady.of(sim, scene, directional) + (total - indirect)  # the same direct light
     diff = total - exact
-    return dict(worst=float(np.abs(diff).max()), l2=_l2(diff), top=float(np.abs(exact).max()),
-                norm=_l2(exact), total=total, exact=exact, direct=direct, scene=scene)
+    return float(np.abs(diff).max()), _l2(diff), float(np.abs(exact).max()), _l2(exact), total, exact, scene
 
 
 class PhysicalReferences:
@@ -260,19 +258,19 @@ def run_frames(sim: Simulation, motion: Motion, iterations: int, *, warm: bool =
         out["path"] = dyn.path
         for index, (lights, objects) in enumerate(motion.frames):
             out["seconds"].append(frame_seconds(dyn, lights, objects, iterations, warm))
-            lag = lag_error(dyn, steady)
-            raw.append(lag)
+            worst, l2, top, norm, total, exact, scene = lag_error(dyn, steady)
+            raw.append((worst, l2, top, norm))
             if physical is not None and index in physical.frames:
-                scene = lag["scene"]
-                reference = physical.of(scene, dyn.lights) + lag["direct"]
+                direct = total - sim.light.astype(np.float64)
+                reference = physical.of(scene, dyn.lights) + direct
                 mask = compared_cells(scene.transmittance, motion.scene)
-                measured.append((index, lag["total"][mask], lag["exact"][mask], reference[mask]))
+                measured.append((index, total[mask], exact[mask], reference[mask]))
             if keep:
-                out["totals"].append(lag["total"])
-    top = max(r["top"] for r in raw) or 1.0
-    norm = max(r["norm"] for r in raw) or 1.0
-    out["max"] = [r["worst"] / top for r in raw]
-    out["l2"] = [r["l2"] / norm for r in raw]
+                out["totals"].append(total)
+    top = max(r[2] for r in raw) or 1.0
+    norm = max(r[3] for r in raw) or 1.0
+    out["max"] = [r[0] / top for r in raw]
+    out["l2"] = [r[1] / norm for r in raw]
     out["model"] = model_errors(measured)
     return out
 
