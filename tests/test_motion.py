@@ -8,9 +8,11 @@ import numpy as np
 import pytest
 
 from flowlight.light.dynamic import DynamicSimulation
+from flowlight.model.errors import FlowlightError
 from flowlight.solve.simulation import Simulation
 from flowlight.study.motion import compared_cells, model_errors, moving_light_cornell, run_frames
-from flowlight.study.motion_report import budget_answer
+from flowlight.study.motion_report import budget_answer, markdown_motion
+from flowlight.study.scenes import QUICK
 
 
 def test_a_still_lights_lag_falls_as_the_stop_rules_contraction_predicts():
@@ -97,3 +99,8 @@ def test_the_60_fps_answer_is_each_engines_lowest_error_whose_frame_fits():
     answers = {engine: (best, fastest) for engine, best, fastest in budget_answer(points, 1e3 / 60)}
     assert answers["a"][0]["method"] == "a2"
     assert answers["b"][0] is None and answers["b"][1]["method"] == "b1"
+
+
+def test_motion_figures_of_an_older_study_are_refused_in_one_line():
+    with pytest.raises(FlowlightError, match=r"^results.json: motion has no runs, large, budget_ms .*--section motion"):
+        markdown_motion(dict(scene="s", frames=2, lag=[], speed=[], scripts=[], lpv=[], not_run={}), QUICK)

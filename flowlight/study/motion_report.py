@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from flowlight.model.errors import FlowlightError
 from flowlight.study.formatting import md_table, num, write_chart_png
 from flowlight.study.pareto import pareto_front
 from flowlight.study.scenes import Profile
@@ -174,9 +175,19 @@ def _reading(data: dict) -> str:
     return " ".join(text)
 
 
+def _checked(data: dict) -> dict:
+    """``data`` once seen to hold this section's figures (a FlowlightError naming what it
+    lacks: figures written by an older flowlight study)."""
+    missing = [key for key in ("runs", "speed", "large", "budget_ms", "scene", "frames", "not_run") if key not in data]
+    if missing:
+        raise FlowlightError(f"results.json: motion has no {', '.join(missing)} (written by an older flowlight study?); "
+                             "run flowlight study --section motion again")
+    return data
+
+
 def markdown_motion(data: dict, profile: Profile) -> str:
     """The section's Markdown from :func:`~flowlight.study.motion_sweep.measure_motion`'s figures."""
-    runs = data["runs"]
+    runs = _checked(data)["runs"]
     out = [
         "## Light in motion: the lag and the model error",
         "",
@@ -236,7 +247,7 @@ def chart_motion(data: dict, profile: Profile, out: Path) -> None:
     marked) for each motion with model errors."""
     import altair as alt  # a large import, only needed where charts are drawn
 
-    runs = data["runs"]
+    runs = _checked(data)["runs"]
     first = runs[0]["engine"] if runs else None
     lag = [dict(iterations=r["iterations"], lag=r["max"], run=" ".join(_config(r)[:3])) for r in runs
            if r["motion"] == "cornell" and r["engine"] == first and r["max"] > 0]
