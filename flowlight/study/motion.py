@@ -83,7 +83,9 @@ def moving_light_cornell(n: int, frames: int, v: float) -> Motion:
 
 def moving_light_rooms(n: int, frames: int, v: float) -> Motion:
     """The two rooms (2D, n x 2n, one channel, white walls of albedo 0.7) and a point
-    light moving along the door's row at v cells a frame: through the door and back."""
+    light moving along the door's row at v cells a frame, from the first room through the
+    door half-way through the frames (from x = n - v frames / 2, within the walls), back
+    at the far wall."""
     base = room(n, 2 * n, channels=1)
     t = base.transmittance
     albedo = np.where(t == 0, 0.7, 0.0).astype(np.float32)[..., None]
@@ -91,7 +93,8 @@ def moving_light_rooms(n: int, frames: int, v: float) -> Motion:
     door = np.flatnonzero(t[:, n] > 0)  # the open rows of the dividing wall's column
     door = door[(door > 0) & (door < n - 1)]
     y = float(door.mean()) + 0.5
-    script = [([PointLight((_ping_pong(v * k, 2.0, 2 * n - 2.0), y), intensity=INTENSITY)], []) for k in range(frames)]
+    start = min(max(2.0, n - v * frames / 2), 2 * n - 2.0) - 2.0  # along the path: the door half-way through
+    script = [([PointLight((_ping_pong(start + v * k, 2.0, 2 * n - 2.0), y), intensity=INTENSITY)], []) for k in range(frames)]
     return Motion(f"rooms v={v:g}", scene, script)
 
 
