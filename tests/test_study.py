@@ -105,7 +105,8 @@ def test_the_motion_section_from_the_quick_study(quick_study):
         assert cornell[engine, "lpv", "warm", 4]["max"] < cornell[engine, "lpv", "accumulate", 4]["max"]
         assert cornell[engine, "flow", "warm", 1]["ms"] > 0
     assert cornell["numpy", "flow", "warm", 32]["l2"] < cornell["numpy", "flow", "dark", 32]["l2"]  # dark: numpy only
-    assert engine_spread([r for r in figures["runs"] if r["model"] == "flow"]) < 1e-6  # the same frame: bit for bit given its emission
+    # the flow's iterations are bit for bit given the emission; the device's direct light within 1e-4 (tests/test_frame.py)
+    assert engine_spread([r for r in figures["runs"] if r["model"] == "flow"]) < 1e-4
     assert {r["motion"] for r in figures["runs"]} == {"cornell", "rooms", "sphere", "switch"}
     rooms = [r for r in figures["runs"] if r["motion"] == "rooms"]
     assert {r["model"] for r in rooms} == {"flow", "lpv"}

@@ -163,6 +163,11 @@ def _reading(data: dict) -> str:
                 pairs.append(f"{_label(r).rsplit(' ', 2)[0]} at {k}: {num(r['model_motion_max'])} against {num(r['model_rest_max'])}")
     if pairs:
         text.append("The model error in motion (max) against at rest: " + "; ".join(pairs) + ".")
+    paper, carried = pick.get(("lpv", "faces", START["accumulate"], 8)), pick.get(("lpv", "faces", START["warm"], 8))
+    if paper and carried:
+        text.append(f"The lpv at its authors' operating point (8 propagation steps a frame from the frame's injection) against "
+                    f"the lpv carried across frames, 8 a frame: lag {num(paper['max'])} against {num(carried['max'])}, error in "
+                    f"motion {num(paper['model_motion_max'])} against {num(carried['model_motion_max'])} (at rest {num(paper['model_rest_max'])}).")
     points = front_points(data["runs"], "cornell")
     if points:
         front = pareto_front(points)
@@ -192,7 +197,7 @@ def markdown_motion(data: dict, profile: Profile) -> str:
         "## Light in motion: the lag and the model error",
         "",
         f"Scripted motions, {data['frames']} frames each, a few iterations a frame (`flowlight.study.motion`): a point light "
-        "moving at v = 1 cell a frame through the Cornell box and through the two rooms and their door, a sphere crossing "
+        "moving at v = 1 cell a frame through the Cornell box and through the two rooms (crossing their door half-way), a sphere crossing "
         "under a still light, a light switched on and off; every engine, both models. The **lag** is each frame's light as "
         "the view shows it (direct plus indirect) against the steady state of that frame's own emission and transmittance "
         "plus the same direct light: relative max (and L2), the mean over the second half of the frames (the light in steady "
