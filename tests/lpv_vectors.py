@@ -30,7 +30,7 @@ def load_lpv_cases():
 
 
 def lpv_config(case, scene) -> LpvConfig:
-    return LpvConfig(scene.dims, scene.channels, boundary=case["boundary"])
+    return LpvConfig(scene.dims, scene.channels, boundary=case["boundary"], faces=case.get("faces", "centre"))
 
 
 def case_id(case) -> str:

@@ -3,6 +3,7 @@
 Written from the contract's text with Python loops and numpy scalars (each operation
 rounds once in float32), with the constants taken from DESIGN.md's hex values, sharing
 no code with flowlight: the LPV conformance vectors (tests/vectors/lpv/) are its output.
+``faces="exact"`` takes c0a, caa and ctt from DESIGN.md's "Exact face integrals" instead.
 """
 
 from __future__ import annotations
@@ -19,9 +20,18 @@ HEX = {
     2: dict(c00="0x1p-2", c0a="0x1.5379aap-2", ca0="0x1.d1f1d0p-4", caa="0x1.4978fap-3",
             ctt="0x1.a8a6dcp-4", Y0="0x1.988454p-2", K0="0x1.40d932p+1", K1="0x1.645f7cp+1"),
 }
+# DESIGN.md "Exact face integrals": the three weights that change, float32 hex
+HEX_EXACT = {
+    3: dict(c0a="0x1.eb67a6p-3", caa="0x1.f91bdep-5", ctt="0x1.1e04a2p-4"),
+    2: dict(c0a="0x1.45f306p-2", caa="0x1.43d136p-3", ctt="0x1.eebfacp-4"),
+}
 
 
-def const(dims, name):
+def const(dims, name, faces="centre"):
+    if faces == "exact" and name in HEX_EXACT[dims]:
+        return f(float.fromhex(HEX_EXACT[dims][name]))
+    if faces not in ("centre", "exact"):
+        raise ValueError(faces)
     return f(float.fromhex(HEX[dims][name]))
 
 
@@ -44,13 +54,13 @@ def injection(e, d=None):
     return j
 
 
-def iterate(t, j, v, boundary, a=None):
+def iterate(t, j, v, boundary, a=None, faces="centre"):
     """One iteration of the coefficients v (grid + (C, d + 1)); returns the new ones."""
     shape = t.shape
     dims = len(shape)
     channels = v.shape[-2]
     m = dims + 1
-    c00, c0a, ca0, caa, ctt = (const(dims, n) for n in ("c00", "c0a", "ca0", "caa", "ctt"))
+    c00, c0a, ca0, caa, ctt = (const(dims, n, faces) for n in ("c00", "c0a", "ca0", "caa", "ctt"))
     out = np.zeros_like(v)
     for c in itertools.product(*(range(n) for n in shape)):
         for ch in range(channels):
@@ -82,13 +92,13 @@ def iterate(t, j, v, boundary, a=None):
     return out
 
 
-def run(t, e, iterations, boundary, a=None, d=None):
+def run(t, e, iterations, boundary, a=None, d=None, faces="centre"):
     """Coefficients after ``iterations`` from zero, grid + (C, d + 1), float32."""
     dims = t.ndim
     j = injection(e, d)
     v = np.zeros(t.shape + (e.shape[-1], dims + 1), f)
     for _ in range(iterations):
-        v = iterate(t, j, v, boundary, a)
+        v = iterate(t, j, v, boundary, a, faces)
     return v
 
 

@@ -133,7 +133,8 @@ def test_lpv_generator_reproduces_the_committed_vector(spec):
     maker = make_lpv_vectors()
     data = maker.scene(spec)
     data["coefficients"] = naive_lpv.run(data["transmittance"], data["emission"], spec["iterations"], spec["boundary"],
-                                         a=data.get("axis_transmittance"), d=data.get("directional"))
+                                         a=data.get("axis_transmittance"), d=data.get("directional"),
+                                         faces=spec.get("faces", "centre"))
     data["light"] = naive_lpv.light(data["coefficients"])
     with np.load(maker.HERE / spec["file"], allow_pickle=False) as z:
         committed = {k: z[k] for k in z.files}

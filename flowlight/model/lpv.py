@@ -31,16 +31,51 @@ from flowlight.model.steady import check_convergent
 
 PRECISIONS = ("float32", "float64")
 FACE_KERNEL = {2: 4, 3: 6}
+FACES = ("centre", "exact")
+"""How the flux onto a face is taken (DESIGN.md "Exact face integrals"): ``centre``, the
+paper's solid angle times the intensity towards the face centre; ``exact``, the integral
+of the two-band intensity over the face's solid angle."""
 
 
 @lru_cache(maxsize=None)
-def constants(dims: int) -> dict[str, float]:
+def constants(dims: int, faces: str = "centre") -> dict[str, float]:
     """The rule's constants in float64 from their closed forms (docs/lpv.md):
 
     ``wF``, ``wS`` the solid angles (2D: plane angles) of the front and each side face of
     the destination seen from the source centre; ``c00``, ``c0a``, ``ca0``, ``caa``,
     ``ctt`` the five propagation weights; ``Y0``, ``Y1`` the basis' constants; ``K0`` =
-    1 / Y0 (isotropic injection) and ``K1`` (a lit face's directional injection)."""
+    1 / Y0 (isotropic injection) and ``K1`` (a lit face's directional injection).
+
+    ``faces="exact"`` replaces c0a, caa and ctt by their exact face integrals and adds
+    the first moments ``GF`` (front face, along the travel), ``GSa`` and ``GSt`` (a side
+    face, along the travel and across it towards the face)."""
+    if faces not in FACES:
+        raise FlowlightError(f"faces: {faces!r} is not one of {', '.join(FACES)}")
+    out = _centre_constants(dims)
+    if faces == "exact":
+        out = {**out, **_exact_face_constants(dims)}
+    return out
+
+
+def _exact_face_constants(dims: int) -> dict[str, float]:
+    """The first moments of the far faces, the integrals of w over each face's solid
+    angle (docs/lpv.md, "Exact face integrals"), and the three weights made from them."""
+    pi, atan, sqrt = math.pi, math.atan, math.sqrt
+    if dims == 3:
+        front = 4.0 / sqrt(10.0) * atan(1.0 / sqrt(10.0))
+        near = 2.0 * sqrt(2.0) * atan(1.0 / sqrt(2.0))  # the near face's cone: front + 4 sides
+        along = (near - front) / 4.0
+        across = 3.0 / sqrt(10.0) * atan(1.0 / sqrt(10.0)) + atan(3.0 / sqrt(2.0)) / sqrt(2.0) - sqrt(2.0) * atan(1.0 / sqrt(2.0))
+        return {"GF": front, "GSa": along, "GSt": across, "c0a": sqrt(6.0) * atan(1.0 / sqrt(2.0)) / (2.0 * pi),
+                "caa": front / (2.0 * pi), "ctt": across / pi}
+    front = 2.0 / sqrt(10.0)
+    along = 1.0 / sqrt(2.0) - 1.0 / sqrt(10.0)
+    across = 3.0 / sqrt(10.0) - 1.0 / sqrt(2.0)
+    return {"GF": front, "GSa": along, "GSt": across, "c0a": 1.0 / pi, "caa": front / 4.0, "ctt": across / 2.0}
+
+
+@lru_cache(maxsize=None)
+def _centre_constants(dims: int) -> dict[str, float]:
     pi = math.pi
     if dims == 3:
         front = 4.0 * math.atan(1.0 / (3.0 * math.sqrt(11.0)))
@@ -90,10 +125,15 @@ class LpvConfig(BoundaryNames):
     (isotropic light of that mean intensity), one per channel."""
     precision: str = "float32"
     """``float32`` (default) or ``float64``; float16 storage is not offered for the LPV."""
+    faces: str = "centre"
+    """``centre`` (default, the paper's face-centre sampling) or ``exact`` (the exact face
+    integrals): which propagation weights the rule uses (DESIGN.md)."""
     offsets: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         check_grid_kind(self.dims, self.channels)
+        if self.faces not in FACES:
+            raise FlowlightError(f"faces: {self.faces!r} is not one of {', '.join(FACES)} for the lpv model")
         if self.precision not in PRECISIONS:
             raise FlowlightError(
                 f"precision: {self.precision!r} is not one of {', '.join(PRECISIONS)} for the lpv model "
@@ -142,7 +182,7 @@ class LpvConfig(BoundaryNames):
 
     def weight(self, name: str):
         """A constant of :func:`constants` rounded once to the working precision."""
-        return self.compute_dtype.type(constants(self.dims)[name])
+        return self.compute_dtype.type(constants(self.dims, self.faces)[name])
 
     def sky_coefficient(self) -> np.ndarray | None:
         """u0 = K0 * sky per channel, each product rounded once (None without a sky)."""
@@ -159,7 +199,7 @@ class LpvConfig(BoundaryNames):
 
     def describe(self) -> str:
         boundary = "sky:" + ",".join(f"{v:g}" for v in self.sky) if self.sky else self.boundary
-        return f"lpv {boundary} {self.precision}"
+        return f"lpv {boundary} {self.precision}" + (" exact faces" if self.faces == "exact" else "")
 
 
 def lpv_bytes(shape, channels: int, itemsize: int, axis: bool) -> int:
@@ -235,10 +275,10 @@ def isotropic(light: np.ndarray, config: LpvConfig) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------- exact operator
-def propagation_blocks(dims: int) -> dict[tuple[int, ...], np.ndarray]:
+def propagation_blocks(dims: int, faces: str = "centre") -> dict[tuple[int, ...], np.ndarray]:
     """For each face offset o (the source at c + o), the (d+1) x (d+1) float64 matrix
     that takes the source's coefficients to the destination's (before occlusion)."""
-    c = constants(dims)
+    c = constants(dims, faces)
     out = {}
     for o in neighbourhood(dims, FACE_KERNEL[dims]):
         k = next(i for i, step in enumerate(o) if step)
@@ -268,7 +308,7 @@ def lpv_matrix(scene: Scene, config: LpvConfig) -> tuple[sp.csr_matrix, np.ndarr
     rows, cols, vals = [], [], []
     b = np.zeros((scene.channels, m * n))
     sky = config.sky
-    for o, block in propagation_blocks(dims).items():
+    for o, block in propagation_blocks(dims, config.faces).items():
         k = next(i for i, step in enumerate(o) if step)
         coords = list(np.indices(shape))
         coords[k] = coords[k] + o[k]
@@ -315,7 +355,7 @@ def lpv_steady_state(scene: Scene, config: LpvConfig, directional: np.ndarray | 
     directly; larger 3D ones by BiCGSTAB to a relative residual of
     :data:`ITERATIVE_RTOL` (a FlowlightError if it does not get there)."""
     check_convergent(scene, config.flow_config())
-    exact = LpvConfig(config.dims, config.channels, config.boundary, "float64")
+    exact = LpvConfig(config.dims, config.channels, config.boundary, "float64", faces=config.faces)
     matrix, b = lpv_matrix(scene, exact)
     j = injection(scene, exact, directional).reshape(scene.channels, -1)
     system = (sp.identity(matrix.shape[0], format="csc") - matrix).tocsc()

@@ -79,13 +79,7 @@ class GLLpvBackend(LpvBackend):
             quad = np.array([-1, -1, 1, -1, -1, 1, 1, 1], np.float32)
             self._vbo = self._keep(self.ctx.buffer(quad.tobytes()))
             self._vao = self._keep(self.ctx.vertex_array(self._program, [(self._vbo, "2f", "in_position")]))
-            nx, ny, nz = (tuple(reversed(scene.shape)) + (1,))[:3]
-            self._set("grid", (nx, ny, nz))
-            sky = config.sky_coefficient()
-            sky = [float(v) for v in sky] if sky is not None else [0.0] * scene.channels
-            self._set("sky_u0", tuple((sky + [0.0, 0.0, 0.0])[:3]))
-            for name in ("c00", "c0a", "ca0", "caa", "ctt"):
-                self._set(name, float(config.weight(name)))
+            self._set_rule()
             self._current = 0
             self._transmittance = self._axis = None
             self._injection: list = []
@@ -101,6 +95,18 @@ class GLLpvBackend(LpvBackend):
     def _set(self, name: str, value) -> None:
         if name in self._program:
             self._program[name].value = value
+
+    def _set_rule(self) -> None:
+        """The grid, the sky and the five weights (the config's ``faces``): set before every
+        run of iterations, as the program is shared by every backend of its defines on a
+        context (a centre and an exact backend side by side must not read each other's)."""
+        nx, ny, nz = (tuple(reversed(self.scene.shape)) + (1,))[:3]
+        self._set("grid", (nx, ny, nz))
+        sky = self.config.sky_coefficient()
+        sky = [float(v) for v in sky] if sky is not None else [0.0] * self.scene.channels
+        self._set("sky_u0", tuple((sky + [0.0, 0.0, 0.0])[:3]))
+        for name in ("c00", "c0a", "ca0", "caa", "ctt"):
+            self._set(name, float(self.config.weight(name)))
 
     def _texture(self, components: int):
         texture = self._keep(self.ctx.texture(self._size, components, dtype="f4"))
@@ -146,6 +152,7 @@ class GLLpvBackend(LpvBackend):
     def _step(self, n: int) -> None:
         channels = self.scene.channels
         with self.ctx:
+            self._set_rule()
             self._set("transmittance", 2 * channels)
             self._transmittance.use(2 * channels)
             if self._axis is not None:

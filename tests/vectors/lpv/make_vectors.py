@@ -3,8 +3,9 @@
     PYTHONPATH=tests python tests/vectors/lpv/make_vectors.py
 
 Each case: a small scene (fractional transmittance, a wall, a lamp set in a wall where
-noted), its boundary, optionally axis transmittance and a directional injection D, and
-the coefficients after a number of iterations from zero. Seeds are fixed: rerunning
+noted), its boundary, optionally axis transmittance and a directional injection D, the
+propagation weights (``faces``: "centre" unless named, "exact" the exact face integrals of
+DESIGN.md) and the coefficients after a number of iterations from zero. Seeds are fixed: rerunning
 writes the same files.
 """
 
@@ -28,6 +29,12 @@ CASES = [
     dict(file="3d_dark_lamp_in_wall.npz", shape=(4, 5, 6), channels=1, boundary="dark", axis=False, directional=False, iterations=6, seed=4),
     dict(file="3d_clamp_axis_rgb.npz", shape=(3, 4, 5), channels=3, boundary="clamp", axis=True, directional=False, iterations=5, seed=5),
     dict(file="3d_sky_faces.npz", shape=(4, 4, 5), channels=1, boundary=[0.5], axis=False, directional=True, iterations=6, seed=6),
+    dict(file="2d_exact_sky_axis_faces.npz", shape=(6, 5), channels=1, boundary=[0.5], axis=True, directional=True, iterations=8,
+         seed=7, faces="exact"),
+    dict(file="3d_exact_clamp_faces_rgb.npz", shape=(3, 4, 5), channels=3, boundary="clamp", axis=False, directional=True,
+         iterations=5, seed=8, faces="exact"),
+    dict(file="3d_exact_dark_axis.npz", shape=(4, 4, 4), channels=1, boundary="dark", axis=True, directional=False,
+         iterations=6, seed=9, faces="exact"),
 ]
 
 
@@ -60,11 +67,11 @@ def main():
         data = scene(case)
         boundary = case["boundary"]
         v = naive_lpv.run(data["transmittance"], data["emission"], case["iterations"], boundary,
-                          a=data.get("axis_transmittance"), d=data.get("directional"))
+                          a=data.get("axis_transmittance"), d=data.get("directional"), faces=case.get("faces", "centre"))
         data["coefficients"] = v
         data["light"] = naive_lpv.light(v)
         np.savez_compressed(HERE / case["file"], **data)
-        out.append({k: case[k] for k in ("file", "boundary", "iterations", "axis", "directional")})
+        out.append({k: case[k] for k in ("file", "boundary", "iterations", "axis", "directional", "faces") if k in case})
     (HERE / "cases.json").write_text(json.dumps(out, indent=1) + "\n")
 
 
