@@ -35,3 +35,23 @@ def test_gl_matches_the_reference_on_a_run(dims, gl):
     sim.step(5)
     assert_same_light(sim.coefficients, ref.coefficients, atol=SUBNORMAL_SLACK)
     sim.release()
+
+
+def test_centre_and_exact_faces_side_by_side_on_one_context(gl):
+    """Two backends of the same defines share one program on a context: each sets its own
+    weights (and grid, sky) before it iterates, so interleaved steps keep each rule."""
+    from flowlight.backends.lpv import get_lpv_backend
+    from flowlight.model.lpv import LpvConfig
+
+    scene = shadow_scene(2, 12)
+    engines = {}
+    for faces in ("centre", "exact"):
+        config = LpvConfig(2, scene.channels, faces=faces)
+        engines[faces] = (get_lpv_backend("numpy")(scene, config), get_lpv_backend("gl")(scene, config, GLLpvOptions(context=gl)))
+    for _ in range(3):
+        for faces in ("centre", "exact"):
+            for backend in engines[faces]:
+                backend.step(4)
+    for faces, (ref, sim) in engines.items():
+        assert_same_light(sim.read_coefficients(), ref.read_coefficients(), atol=SUBNORMAL_SLACK, context=faces)
+        sim.release()
