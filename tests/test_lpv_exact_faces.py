@@ -157,3 +157,19 @@ def test_the_option_reaches_the_numpy_engine_and_the_exact_operator():
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-13)
     centre, _ = lpv_matrix(scene, LpvConfig(2, 1, precision="float64"))
     assert abs(centre - matrix).max() > 0.01
+
+
+@pytest.mark.parametrize("dims,n", [(2, 9), (3, 7)], ids=["2d", "3d"])
+def test_beam_first_step_measured_is_the_weights(dims, n):
+    """flowlight/study/lpv_faces.py's beam, one step in open space: power kept, and the
+    share ahead is ``c00 + c0a Y1 / Y0`` (its v0 sent on along the beam), per option."""
+    from flowlight.study.lpv_faces import beam, wall_first_step
+
+    for faces in ("centre", "exact"):
+        c = constants(dims, faces)
+        first = beam(dims, faces, n, steps=1)["step 1"]
+        assert first["kept"] == pytest.approx(1.0, abs=1e-13)
+        assert first["ahead"] == pytest.approx(c["c00"] + c["c0a"] * c["Y1"] / c["Y0"], abs=1e-13)
+        assert first["spread"] == pytest.approx(math.sqrt(2 * (dims - 1) * c["c00"]), abs=1e-13)
+    assert round(wall_first_step(dims, "centre")["room"], 3) == {2: 1.118, 3: 1.138}[dims]  # docs/lpv.md's table
+    assert round(wall_first_step(dims, "exact")["room"], 3) == {2: 1.104, 3: 1.110}[dims]
