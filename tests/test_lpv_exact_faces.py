@@ -173,3 +173,23 @@ def test_beam_first_step_measured_is_the_weights(dims, n):
         assert first["spread"] == pytest.approx(math.sqrt(2 * (dims - 1) * c["c00"]), abs=1e-13)
     assert round(wall_first_step(dims, "centre")["room"], 3) == {2: 1.118, 3: 1.138}[dims]  # docs/lpv.md's table
     assert round(wall_first_step(dims, "exact")["room"], 3) == {2: 1.104, 3: 1.110}[dims]
+
+
+def test_design_states_the_hex_values_naive_lpv_uses():
+    """DESIGN.md "Exact face integrals" is the contract: its float32 hex values are those
+    tests/naive_lpv.py (which wrote the vectors) and flowlight round to."""
+    import re
+    from pathlib import Path
+
+    import naive_lpv
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "DESIGN.md").read_text()
+    section = text.split("### Exact face integrals (added by the project)")[1].split("\n### ")[0]
+    section = " ".join(section.split())
+    for dims in (3, 2):
+        found = re.search(rf"{dims}D c0a `(\S+)`, caa `(\S+)`, ctt `(\S+)`", section)
+        assert found, f"DESIGN.md: no {dims}D hex values"
+        stated = dict(zip(("c0a", "caa", "ctt"), found.groups()))
+        assert stated == naive_lpv.HEX_EXACT[dims]
+        config = LpvConfig(dims, 1, faces="exact")
+        assert all(float(config.weight(n)) == float.fromhex(v) for n, v in stated.items())
