@@ -1,8 +1,9 @@
 """Light propagation volumes: DESIGN.md's second model, its constants and its host parts.
 
 The rule is fixed in DESIGN.md ("Light propagation volumes"), its weights derived in
-``docs/lpv.md``. Here: the constants from their closed forms (:func:`constants`), the
-validated settings of a run (:class:`LpvConfig`), the injection every backend adds
+``docs/lpv.md``. Here: the constants from their closed forms (:func:`constants`, with
+the exact face integrals of ``faces="exact"``), the validated settings of a run
+(:class:`LpvConfig`), the injection every backend adds
 (:func:`injection`, with :func:`directional_from_faces` for lit wall faces), the light a
 backend reports (:func:`readout`), and the exact operator and steady state in float64
 (:func:`lpv_matrix`, :func:`lpv_steady_state`) for tests and the study.
