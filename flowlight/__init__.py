@@ -28,6 +28,7 @@ from flowlight.model.steady import check_convergent, steady_state  # noqa: E402
 from flowlight.io.scenefiles import load_scene, save_scene, save_light, load_light  # noqa: E402
 from flowlight.io.builtins import builtin_scene  # noqa: E402
 from flowlight.model.volume import LightVolume  # noqa: E402
+from flowlight.backends.models import LpvModel  # noqa: E402
 from flowlight.model.display import register_drawer  # noqa: E402
 from flowlight.io.notebook import draw_picture  # noqa: E402
 
@@ -44,6 +45,7 @@ __all__ += [
     "load_light",
     "builtin_scene",
     "LightVolume",
+    "LpvModel",
 ]
 
 from flowlight.light.sampling import sample  # noqa: E402

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from flowlight import Simulation
+from flowlight import LpvModel, Simulation
 from flowlight.light.direct import PointLight
 from flowlight.light.dynamic import DynamicSimulation
 from flowlight.model.errors import FlowlightError
@@ -52,11 +52,22 @@ def test_device_frame_matches_the_host_path(request, engine, dims, further):
     """Frame by frame, objects moving and a scratchpad cell: T, E and J (J0 = K0 E and
     the directional K1 D) of the device within the flow's device tolerances of the host
     path's, and the light the device iterates from them as close as J."""
+    _device_against_host(request, engine, dims, further, "lpv")
+
+
+@pytest.mark.parametrize("engine", ["opencl", "gl"])
+def test_device_frame_matches_the_host_path_with_exact_faces(request, engine):
+    """The same with the exact face rule (``LpvModel(faces="exact")``): the further
+    bounce the host and the device carry into the walls takes that rule's weights."""
+    _device_against_host(request, engine, 3, True, LpvModel(faces="exact"))
+
+
+def _device_against_host(request, engine, dims, further, model):
     options, _ = lpv_engine_options(request, engine)
     scene, lights = scene_for(dims)
-    dev = DynamicSimulation(Simulation(scene, model="lpv", backend=engine, options=options), lights, path="device",
+    dev = DynamicSimulation(Simulation(scene, model=model, backend=engine, options=options), lights, path="device",
                             further_bounces=further)
-    host = DynamicSimulation(Simulation(scene, model="lpv"), lights, further_bounces=further)
+    host = DynamicSimulation(Simulation(scene, model=model), lights, further_bounces=further)
     assert dev.path == "device"
     for k in range(3):
         for dyn in (dev, host):

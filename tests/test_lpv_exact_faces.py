@@ -193,3 +193,30 @@ def test_design_states_the_hex_values_naive_lpv_uses():
         assert stated == naive_lpv.HEX_EXACT[dims]
         config = LpvConfig(dims, 1, faces="exact")
         assert all(float(config.weight(n)) == float.fromhex(v) for n, v in stated.items())
+
+
+def test_a_simulation_takes_the_face_rule_from_its_model():
+    """``Simulation(model=LpvModel(faces="exact"))`` runs the exact weights, its steady
+    state is the exact operator's, the host frame's further bounce takes them, and a
+    bad rule is refused in one line."""
+    from flowlight import LpvModel, Scene, Simulation
+    from flowlight.light.lpv_frame import feedback
+    from flowlight.light.traversal import exposed_faces
+
+    t = np.ones((6, 7))
+    t[:, 0] = 0.0
+    e = np.zeros((6, 7, 1))
+    e[3, 4] = 1.0
+    scene = Scene(transmittance=t, emission=e, albedo=np.full((6, 7, 1), 0.5))
+    exact = Simulation(scene, model=LpvModel(faces="exact"))
+    assert exact.config.faces == "exact" and Simulation(scene, model="lpv").config.faces == "centre"
+    assert repr(LpvModel(faces="exact")) == "LpvModel(faces='exact')"
+    exact.run(200)
+    centre = Simulation(scene, model="lpv")
+    centre.run(200)
+    assert not np.array_equal(exact.light, centre.light)
+    faces = exposed_faces(scene.transmittance)
+    ours = feedback(scene, faces, exact.coefficients, "exact")
+    assert not np.allclose(ours, feedback(scene, faces, exact.coefficients, "centre"))
+    with pytest.raises(FlowlightError, match="faces"):
+        LpvModel(faces="corner")

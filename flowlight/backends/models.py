@@ -148,8 +148,17 @@ class LpvModel(Model):
     directional = True
     frame_schemes = ("carry", "accumulate")
 
+    def __init__(self, faces: str = "centre"):
+        LpvConfig(2, 1, faces=faces)  # the face rule checked once, in one line
+        self.faces = faces
+        """The face rule, ``centre`` (the paper's) or ``exact`` (DESIGN.md "Exact face
+        integrals"): ``Simulation(scene, model=LpvModel(faces="exact"))``."""
+
+    def __repr__(self) -> str:
+        return "LpvModel()" if self.faces == "centre" else f"LpvModel(faces={self.faces!r})"
+
     def config(self, scene, *, kernel, precision, boundary, self_weight):
-        config = LpvConfig(dims=scene.dims, channels=scene.channels, boundary=boundary, precision=precision)
+        config = LpvConfig(dims=scene.dims, channels=scene.channels, boundary=boundary, precision=precision, faces=self.faces)
         if kernel is not None and kernel != config.kernel:
             raise FlowlightError(f"kernel: the lpv model reads the {config.kernel} face neighbours only, not {kernel}")
         if self_weight:
@@ -189,7 +198,7 @@ class LpvModel(Model):
             backend.set_directional(directional)
 
     def steady_light(self, scene, *, kernel=None, directional=None):
-        v = lpv_steady_state(scene, LpvConfig(scene.dims, scene.channels), directional)
+        v = lpv_steady_state(scene, LpvConfig(scene.dims, scene.channels, faces=self.faces), directional)
         return np.moveaxis(constants(scene.dims)["Y0"] * v[:, 0], 0, -1)
 
 

@@ -36,24 +36,27 @@ from flowlight.model.lpv import constants, directional_from_faces
 from flowlight.model.scene import Scene
 
 
-def face_values(scene: Scene, faces: Faces, received: np.ndarray, coefficients: np.ndarray | None = None) -> np.ndarray:
+def face_values(scene: Scene, faces: Faces, received: np.ndarray, coefficients: np.ndarray | None = None,
+                face_rule: str = "centre") -> np.ndarray:
     """b per exposed face, (n, C) float64: ``albedo(s) * received`` plus, with the
-    volume's ``coefficients`` (grid + (C, d + 1)), the further bounce of the module."""
+    volume's ``coefficients`` (grid + (C, d + 1)), the further bounce of the module
+    under the lpv's ``face_rule`` (its config's ``faces``)."""
     n = len(faces.solid)
     if scene.albedo is None or not n:
         return np.zeros((n, scene.channels))
     albedo = scene.albedo.reshape(scene.cells, scene.channels).astype(np.float64)[faces.solid]
     b = albedo * received
     if coefficients is not None:
-        b = b + albedo * feedback(scene, faces, coefficients)
+        b = b + albedo * feedback(scene, faces, coefficients, face_rule)
     return b
 
 
-def feedback(scene: Scene, faces: Faces, coefficients: np.ndarray) -> np.ndarray:
+def feedback(scene: Scene, faces: Faces, coefficients: np.ndarray, face_rule: str = "centre") -> np.ndarray:
     """(n, C): the mean intensity ``Y0 * max(0, c00 u0 - n_a c0a u_a)`` the iteration
-    carries from each face's open cell into its wall (before the albedo)."""
+    carries from each face's open cell into its wall (before the albedo), with the
+    weights of ``face_rule``."""
     dims = scene.dims
-    c = constants(dims)
+    c = constants(dims, face_rule)
     v = np.asarray(coefficients, np.float64).reshape(scene.cells, scene.channels, dims + 1)[faces.open]
     normals = np.asarray(faces.normals, np.float64).reshape(-1, dims)
     axis = np.argmax(np.abs(normals), axis=1)  # world axis of each face's normal

@@ -52,7 +52,7 @@ class LpvLight(LightPart):
     irradiance straight from the coefficients, no fudge factor."""
 
     def inject(self, sim, e, scene, faces, received, further):
-        b = lpv_frame.face_values(scene, faces, received, sim.coefficients if further else None)
+        b = lpv_frame.face_values(scene, faces, received, sim.coefficients if further else None, sim.config.faces)
         bounce, directional = lpv_frame.frame_injection(scene, faces, b)
         return e + bounce, directional
 
