@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from flowlight import LpvModel, Simulation
+from flowlight import LpvModel, Scene, Simulation
 from flowlight.light.direct import PointLight
 from flowlight.light.dynamic import DynamicSimulation
 from flowlight.model.errors import FlowlightError
@@ -82,6 +82,30 @@ def _device_against_host(request, engine, dims, further, model):
     for what, a, b in (("total light", dev.total_light(), host.total_light()),
                        ("total coefficients", dev.total_coefficients(), host.total_coefficients())):
         assert_close(a, b, rtol=LIGHT_RTOL, atol=LIGHT_ATOL * np.abs(b).max(), what=what)  # the direct light at the cells too
+    dev.release()
+
+
+@pytest.mark.parametrize("engine", ["opencl", "gl"])
+def test_device_frame_injects_every_slice_of_a_tall_grid(request, engine):
+    """12 slices of 5 x 5 cells: the flow's layout has 4 x 4 tiles with 14 in use, the
+    lpv's atlas 4 x 3, so the flow's cover of its tiles in use leaves out the corner of
+    the lpv's atlas where slices 10 and 11 lie (GL drew its injection with that cover,
+    and those cells stayed dark). Every cell's T, E, D and J are the host path's."""
+    options, _ = lpv_engine_options(request, engine)
+    t = np.zeros((12, 5, 5), np.float32)
+    t[1:-1, 1:-1, 1:-1] = 1.0
+    albedo = np.where((t == 0)[..., None], 0.6, 0.0).astype(np.float32)
+    scene = Scene(transmittance=t, emission=np.zeros(t.shape + (1,), np.float32), albedo=albedo)
+    lights = [PointLight((2.5, 2.5, 9.5), colour=(1.0,), intensity=50.0)]  # by the last slices
+    dev = DynamicSimulation(Simulation(scene, model="lpv", backend=engine, options=options), lights, path="device")
+    host = DynamicSimulation(Simulation(scene, model="lpv"), lights, path="host")
+    for dyn in (dev, host):
+        dyn.frame(1)
+    assert_close(dev.transmittance(), host.transmittance(), rtol=0.0, atol=2 * TRANSMITTANCE_ULPS, what="T")
+    for what in ("emission", "directional", "injection"):
+        a, b = getattr(dev, what)(), getattr(host, what)()
+        assert np.abs(b[10]).max() > 0.1 * np.abs(b).max()  # slice 10 is lit
+        assert_close(a, b, rtol=LIGHT_RTOL, atol=LIGHT_ATOL * np.abs(b).max(), what=what)
     dev.release()
 
 

@@ -58,14 +58,17 @@ class GLLpvFrame(ResidentFrame):
                 defines["ALBEDO"] = True
             if further_bounces:
                 defines["FURTHER"] = True
-            self._program = context.program(ctx, "flow/cover.vert", "lpv/frame_injection.frag", defines)
+            self._program = context.program(ctx, "lpv/cover.vert", "lpv/frame_injection.frag", defines)
             for name in ("K0", "K1", "Y0", "c00", "c0a"):
                 if name in self._program:
                     self._program[name].value = float(lpv.config.weight(name))
-            self._vao = ctx.vertex_array(self._program, [(flow.cover, "2f", "in_position")])
+            # the whole atlas of the lpv: the flow's cover covers its own tiles in use, which
+            # on the lpv's atlas (other tile columns, no gutter tiles) may leave slices out
+            quad = ctx.buffer(np.array([-1, -1, 1, -1, -1, 1, 1, 1], np.float32).tobytes())
+            self._vao = ctx.vertex_array(self._program, [(quad, "2f", "in_position")])
             self._lights = flow.to_device(np.zeros((MAX_LIGHTS, LIGHT_WIDTH), np.float32))
             self._nlights = 0
-            self._made += [self._fbo, self._vao, self._lights]
+            self._made += [self._fbo, self._vao, quad, self._lights]
             lpv.adopt(self, scene, self._et, self._injection)
 
     # ------------------------------------------------------------------ records in
@@ -100,7 +103,7 @@ class GLLpvFrame(ResidentFrame):
             outer = self.ctx.fbo
             self.ctx.disable(moderngl.BLEND | moderngl.DEPTH_TEST | moderngl.CULL_FACE)
             self._fbo.use()
-            self._vao.render(moderngl.TRIANGLES)
+            self._vao.render(moderngl.TRIANGLE_STRIP)
             flow.restore_framebuffer(outer)
 
     def start(self) -> None:
