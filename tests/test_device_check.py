@@ -63,6 +63,13 @@ def test_dry_run_plans_every_device_and_the_issues_sizes(tmp_path):
     assert not list(tmp_path.glob("run-*.log")), "a dry run ran something"
 
 
+def test_motion_plans_the_study_section_over_the_committed_figures(tmp_path):
+    done = check("--dry-run", "--no-bench", "--motion", tmp_path=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert f"-m flowlight study --out {tmp_path}/study --section motion" in _planned(done.stdout)["motion study"]
+    assert "motion study" not in _planned(check("--dry-run", "--no-bench", tmp_path=tmp_path).stdout)
+
+
 def test_quick_dry_run_is_the_reduced_mode(tmp_path):
     done = check("--quick", "--dry-run", "--no-bench", tmp_path=tmp_path)
     assert done.returncode == 0, done.stderr
