@@ -7,7 +7,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.flowlight-installed
 
-.PHONY: run test setup clean lessons lessons-html
+.PHONY: run test setup clean lessons lessons-html docs
 
 setup: $(STAMP)
 
@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml scripts/system-deps.sh
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	@echo "make: installing flowlight and its Python dependencies into $(VENV) with pip (a few minutes the first time)"
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e '.[test,lessons]'
+	$(PY) -m pip install -q -e '.[test,lessons,docs]'
 	@echo "make: $(VENV) is ready"
 	touch $@
 
@@ -38,9 +38,18 @@ LAB := $(VENV)/bin/jupyter lab --notebook-dir=lessons --LabApp.app_settings_dir=
 lessons: $(STAMP)
 	$(LAB) $(LAB_OPTIONS)
 
-# Executed HTML copies of the lessons for students who install nothing: docs/lessons/*.html
+# Executed HTML copies of the lessons for students who install nothing, one file each
+# (images inline): build/lessons/NN_title.html, every lesson in lessons/. Generated, so
+# not in git (build/ is ignored).
 lessons-html: $(STAMP)
-	$(PY) -m flowlight.apps.lessons --html docs/lessons
+	$(PY) -m flowlight.apps.lessons --html build/lessons
+
+# The documentation site: the README as its front page, docs/*.md, every lesson executed
+# (each in a fresh kernel), built by Sphinx with MyST-NB (docs/site/conf.py) into
+# build/site/ (open build/site/index.html); nothing fetched from the network.
+# tests/test_docs_site.py builds it and opens every page in headless Chromium.
+docs: $(STAMP)
+	$(PY) scripts/docs_site.py --out build/site
 
 clean:
 	rm -rf $(VENV) out build dist .pytest_cache

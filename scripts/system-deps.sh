@@ -2,12 +2,14 @@
 # Installs the Debian packages flowlight needs at run time, where apt is there:
 # EGL with Mesa's llvmpipe (the GL backend's headless context on a machine without a GPU),
 # and Xvfb with xdotool and the X libraries GLFW needs (the classroom demo's window in tests).
-# and Chromium (headless: a test opens make run's out/index.html and checks every image loads).
+# and Chromium (headless: a test opens make run's out/index.html and checks every image loads),
+# with its headless shell and chromedriver (tests/test_docs_site.py opens every page of the
+# documentation site through Selenium).
 # Does nothing when they are all installed already, or where there is no apt.
 # When another apt process holds apt's lock (a shared machine's unattended upgrade), it
 # waits for it, saying so, up to FLOWLIGHT_APT_WAIT seconds (default 300).
 set -eu
-packages="libegl1 libegl-mesa0 libgl1-mesa-dri libgles2 libopengl0 libgl1 libglx-mesa0 xvfb xauth xdotool libxrandr2 libxinerama1 libxcursor1 libxi6 chromium"
+packages="libegl1 libegl-mesa0 libgl1-mesa-dri libgles2 libopengl0 libgl1 libglx-mesa0 xvfb xauth xdotool libxrandr2 libxinerama1 libxcursor1 libxi6 chromium chromium-headless-shell chromium-driver"
 wait_limit=${FLOWLIGHT_APT_WAIT:-300}
 poll=${FLOWLIGHT_APT_POLL:-10}
 command -v dpkg-query >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1 || {

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import os
+import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -117,3 +119,47 @@ def quick_study_run(tmp_path_factory):
     command: it is not run twice)."""
     folder = tmp_path_factory.mktemp("quick-study")
     return folder, flowlight(*QUICK_STUDY[1:], cwd=folder, timeout=4 * DEADLINE)
+
+
+@dataclass
+class Executed:
+    """One lesson executed: the notebook, what the kernel process wrote on its stderr
+    meanwhile, the notebook as HTML (nbconvert) and the folder its figures went to."""
+
+    notebook: object
+    kernel_stderr: str
+    html: str
+    out: Path
+
+
+@pytest.fixture(scope="session")
+def executed(tmp_path_factory):
+    """``executed(path)``: the lesson at ``path`` executed once a session (quick) in a
+    Jupyter kernel and exported to HTML, an :class:`Executed`; tests/test_lessons.py
+    checks it and tests/test_docs_site.py builds the site from it. By default the
+    lessons share one kernel, reset between them
+    (:class:`~flowlight.apps.lessons.SharedKernel`: its start and the imports cost
+    about 3 CPU-s a lesson); with FLOWLIGHT_SLOW=1 each has a fresh one, as a student's."""
+    from flowlight.apps.lessons import SharedKernel, execute, to_html
+
+    done: dict[Path, Executed] = {}
+    with tempfile.TemporaryFile(mode="w+") as stderr:
+        kernel = None if SLOW else SharedKernel(stderr=stderr)
+
+        def run(path: Path) -> Executed:
+            if path not in done:
+                out = tmp_path_factory.mktemp(path.stem)
+                start = stderr.seek(0, os.SEEK_END)
+                notebook = execute(path, quick=True, timeout=300, env={"FLOWLIGHT_LESSON_OUT": str(out)}, stderr=stderr,
+                                   kernel=kernel)
+                stderr.seek(start)
+                kernel_stderr = stderr.read()
+                html = to_html(notebook, out / f"{path.stem}.html").read_text(encoding="utf-8")
+                done[path] = Executed(notebook, kernel_stderr, html, out)
+            return done[path]
+
+        try:
+            yield run
+        finally:
+            if kernel is not None:
+                kernel.close()

@@ -2,9 +2,11 @@
 ends with assertions of what it teaches, then exercises whose answers (lessons/answers/,
 for the teacher) run too.
 
-The executed notebook is what a class sees (in JupyterLab, or as the HTML copy in
-docs/lessons/), so it is checked as a student would read it: no warnings, at least
-three figures, each of which shows in the HTML, no stray reprs, no dead widgets.
+The executed notebook is what a class sees (in JupyterLab, as the HTML copy of
+``make lessons-html`` or as a page of the site of ``make docs``), so it is checked as a
+student would read it: no warnings, at least three figures, each of which shows in the
+HTML, no stray reprs, no dead widgets. Each lesson is executed once a session
+(tests/conftest.py's ``executed``, which tests/test_docs_site.py builds its site from).
 
 A lesson also runs as a plain script (``python lessons/NN_title.py``). The lesson's code
 is the same there; what differs is :mod:`flowlight.apps.teach` outside a notebook (each
@@ -18,15 +20,13 @@ import os
 import re
 import subprocess
 import sys
-import tempfile
-from dataclasses import dataclass
 from pathlib import Path
 
 import jupytext
 import pytest
 
 from flowlight.apps import lessons as runner
-from flowlight.apps.lessons import SharedKernel, claims_held, execute, lesson_files, to_html
+from flowlight.apps.lessons import SharedKernel, claims_held, execute, lesson_files
 from conftest import SLOW
 from helpers import python_script
 
@@ -41,43 +41,6 @@ IMAGE_TYPES = ("image/png", "image/jpeg", "image/gif", "image/svg+xml")
 # MIME types the HTML copy renders as something other than text (nbconvert's HTML priority)
 HTML_VISIBLE = ("text/html", "image/svg+xml", "image/png", "image/jpeg")
 HTML_IMAGE = re.compile(r'<img\b[^>]*\bsrc="data:image/')
-
-
-@dataclass
-class Executed:
-    notebook: object
-    kernel_stderr: str
-    html: str
-    out: Path
-
-
-@pytest.fixture(scope="module")
-def executed(tmp_path_factory):
-    """Each lesson executed once (quick) in a Jupyter kernel and exported to HTML; the
-    checks below share it. By default the lessons share one kernel, reset between them
-    (:class:`~flowlight.apps.lessons.SharedKernel`: its start and the imports cost about
-    3 CPU-s a lesson); with FLOWLIGHT_SLOW=1 each has a fresh one, as a student's."""
-    done: dict[Path, Executed] = {}
-    with tempfile.TemporaryFile(mode="w+") as stderr:
-        kernel = None if SLOW else SharedKernel(stderr=stderr)
-
-        def run(path: Path) -> Executed:
-            if path not in done:
-                out = tmp_path_factory.mktemp(path.stem)
-                start = stderr.seek(0, os.SEEK_END)
-                notebook = execute(path, quick=True, timeout=300, env={"FLOWLIGHT_LESSON_OUT": str(out)}, stderr=stderr,
-                                   kernel=kernel)
-                stderr.seek(start)
-                kernel_stderr = stderr.read()
-                html = to_html(notebook, out / f"{path.stem}.html").read_text(encoding="utf-8")
-                done[path] = Executed(notebook, kernel_stderr, html, out)
-            return done[path]
-
-        try:
-            yield run
-        finally:
-            if kernel is not None:
-                kernel.close()
 
 
 def outputs(notebook, kind=None):
