@@ -20,7 +20,7 @@ nb_execution_mode = "off"
 nb_merge_streams = True
 myst_heading_anchors = 3  # [text](page.md#a-heading) links, as on a Git forge
 
-html_theme = "alabaster"
+html_theme = "furo"
 html_title = "flowlight"
 html_copy_source = False
 html_show_sourcelink = False
@@ -30,22 +30,24 @@ html_show_sphinx = False
 # mermaid.js from a CDN); Pygments has no lexer for it.
 suppress_warnings = ["misc.highlighting_failure"]
 
-# The front page lists every page: the docs as they are, then the lessons.
+# The front page lists every page: the docs, a user's first (a page not named here comes
+# after those named, by name), then the lessons.
+FIRST = ["usage", "teachers", "scenes", "paint", "view", "render", "bounce", "lpv", "study", "benchmarks",
+         "opencl", "gl", "device", "extremes", "reliability", "architecture", "DESIGN"]
 _TOCTREES = """
 
-```{toctree}
+```{{toctree}}
 :hidden:
 :caption: Documentation
-:glob:
 
-docs/*
+{docs}
 ```
 
 ## The lessons, executed
 
 Each lesson run top to bottom, with every figure it draws.
 
-```{toctree}
+```{{toctree}}
 :caption: The lessons, executed
 :glob:
 :titlesonly:
@@ -57,7 +59,9 @@ lessons/*
 
 def _add_toctrees(app, docname, source):
     if docname == root_doc:
-        source[0] += _TOCTREES
+        there = {p.stem for p in (app.srcdir / "docs").glob("*.md")}
+        pages = [n for n in FIRST if n in there] + sorted(there - set(FIRST))
+        source[0] += _TOCTREES.format(docs="\n".join(f"docs/{n}" for n in pages))
 
 
 def setup(app):
