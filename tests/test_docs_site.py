@@ -39,9 +39,9 @@ images.forEach(i => { i.loading = "eager"; });
 Promise.all(images.map(i => i.decode().catch(() => null))).then(() => done({
     ids: [...document.querySelectorAll("[id]")].map(e => e.id)
         .concat([...document.querySelectorAll("a[name]")].map(e => e.name)),
-    links: [...document.querySelectorAll("a[href]")].map(a => a.href)
-        .concat([...document.querySelectorAll("link[href]")].map(l => l.href))
-        .concat([...document.querySelectorAll("script[src]")].map(s => s.src)),
+    links: [...document.querySelectorAll("a[href]")].map(a => a.href),
+    resources: [...document.querySelectorAll("link[href]")].map(l => l.href)
+        .concat([...document.querySelectorAll("script[src], iframe[src]")].map(s => s.src)),
     images: images.map(i => ({src: i.currentSrc || i.src, ok: i.complete, width: i.naturalWidth, height: i.naturalHeight})),
     text: document.body.innerText,
 }));
@@ -103,7 +103,8 @@ def check_site(chrome, site: Path) -> Checked:
     """Open every HTML page of ``site`` and check each link and image: a link inside the
     site goes to a file there (a page's anchor to an element with that id), a link to a
     file outside the site is a problem (it breaks when the site moves), an image loaded
-    with a nonzero size. Links to the web are collected, not followed (no network)."""
+    with a nonzero size. Links to the web are collected, not followed (no network); a
+    stylesheet, script or image from the web is a problem (the site reads offline)."""
     site = site.resolve()
     found = Checked()
     for page in sorted(p for p in site.rglob("*.html") if "_static" not in p.relative_to(site).parts):
@@ -113,10 +114,13 @@ def check_site(chrome, site: Path) -> Checked:
         for image in seen["images"]:
             if not (image["ok"] and image["width"] > 0 and image["height"] > 0):
                 found.problems.append(f"{name}: image {image['src'][:120]} did not load ({image['width']}x{image['height']})")
-        for link in seen["links"]:
+        for link in seen["links"] + seen["resources"] + [image["src"] for image in seen["images"]]:
             parts = urlsplit(link)
             if parts.scheme in ("http", "https", "mailto"):
-                found.external.add(link)
+                if link in seen["links"]:
+                    found.external.add(link)
+                else:
+                    found.problems.append(f"{name}: loads {link} from the network")
                 continue
             if parts.scheme in ("data", "javascript", "about"):
                 continue
@@ -176,12 +180,13 @@ def test_the_check_finds_a_broken_link_a_missing_anchor_and_an_image_that_does_n
     (tmp_path / "site" / "a.html").write_text(
         '<a href="b.html#here">fine</a> <a href="https://example.org/">web</a> <img src="dot.png">'
         '<a href="b.html#gone">anchor</a> <a href="c.html">page</a> <a href="../outside.html">out</a>'
-        '<img src="empty.png"> <img src="missing.png">')
+        '<img src="empty.png"> <img src="missing.png"> <script src="https://example.org/x.js"></script>')
     checked = check_site(browser, tmp_path / "site")
     assert set(checked.pages) == {"a.html", "b.html"}
     assert checked.external == {"https://example.org/"}
     problems = sorted(checked.problems)
-    assert len(problems) == 5, problems
+    assert len(problems) == 8, problems
     for expected in ("no anchor #gone", "c.html: no such file", "outside.html leaves the site", "empty.png did not load",
-                     "missing.png did not load"):
+                     "missing.png did not load", "empty.png: no such file", "missing.png: no such file",
+                     "loads https://example.org/x.js from the network"):
         assert sum(expected in p for p in problems) == 1, (expected, problems)
