@@ -35,6 +35,7 @@ def lay_out(source: Path, notebooks: Path | None, quick: bool) -> list[Path]:
     import nbformat
 
     from flowlight.apps.lessons import claims_held, execute, lesson_files, lessons_folder
+    from flowlight.model.errors import FlowlightError
 
     if source.exists():
         shutil.rmtree(source)
@@ -52,7 +53,10 @@ def lay_out(source: Path, notebooks: Path | None, quick: bool) -> list[Path]:
         else:
             start = time.perf_counter()
             notebook = execute(path, quick=quick)
-            claims = claims_held(notebook)
+            try:
+                claims = claims_held(notebook)
+            except FlowlightError as error:
+                raise FlowlightError(f"{path.name}: {error}") from None
             nbformat.write(notebook, target)
             print(f"docs_site: {path.name} ran in {time.perf_counter() - start:.1f} s; {len(claims)} claims held", flush=True)
         written.append(target)
@@ -86,7 +90,13 @@ def main(argv=None) -> int:
     parser.add_argument("--notebooks", type=Path, help="a folder of executed lessons (NN_title.ipynb) to use instead of running them")
     parser.add_argument("--quick", action="store_true", help="run the lessons with small grids (FLOWLIGHT_LESSON_QUICK=1)")
     args = parser.parse_args(argv)
-    index = build(args.out, args.notebooks, args.quick)
+    from flowlight.model.errors import FlowlightError
+
+    try:
+        index = build(args.out, args.notebooks, args.quick)
+    except FlowlightError as error:  # a lesson whose claims did not all hold, or no lessons folder
+        print(f"docs_site: error: {error}", file=sys.stderr)
+        return 2
     print(f"docs_site: the site is in {index.parent}: open {index}")
     return 0
 
