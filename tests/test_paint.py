@@ -488,7 +488,13 @@ def test_canvas_fills_the_space_it_has(projector):
     for name, report in runs.items():
         assert report["window"] == [int(v) for v in size.split("x")], report["window"]
         share = coverage(report)
-        assert share > 0.55, f"{size} {name}: the canvases cover {share:.0%} of the free area {report['free']}: {report['canvas']}"
+        # the cells as large as the free area allows: the canvases' block reaches across it along its limiting side
+        # (with the strip folded, F1, a 2:1 room is as wide as the free area and shorter than it)
+        fx, fy, fw, fh = report["free"]
+        left, top = min(r[0] for r in report["canvas"]), min(r[1] for r in report["canvas"])
+        reach = max((max(r[0] + r[2] for r in report["canvas"]) - left) / fw, (max(r[1] + r[3] for r in report["canvas"]) - top) / fh)
+        assert share > 0.5 and reach > 0.95, (f"{size} {name}: the canvases cover {share:.0%} of the free area {report['free']}, "
+                                              f"{reach:.0%} across: {report['canvas']}")
         shot = read_image(tmp / f"{name}.png")[..., :3]
         assert shot.shape[:2] == tuple(report["window"][::-1])
         fx, fy, fw, fh = (int(v) for v in report["free"])
