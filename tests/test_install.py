@@ -44,16 +44,18 @@ def test_glsl_puts_version_defines_includes_and_line_markers():
     lines = text.splitlines()
     assert lines[:4] == ["#version 430", "#define DIMS 3", "#define FLAG", "#line 1 0"]
     strings = resources.glsl_strings("render/pixel.frag")
-    assert strings == ["render/pixel.frag", "render/sample_volume.glsl", "render/tonemap.glsl", "render/outputs.glsl"]
+    assert strings == ["render/pixel.frag", "render/sample_volume.glsl", "render/tonemap.glsl", "render/tone_curve.glsl", "render/outputs.glsl"]
     assert not any('#include' in line for line in lines)
-    # each included file starts at line 1 of its own string, and the shader resumes at the
-    # line after the #include, in string 0
-    source = resources.source("shaders", "render/pixel.frag").splitlines()
+    # each included file starts at line 1 of its own string, and the file that included it
+    # (the shader, string 0, or an include file: tonemap.glsl includes tone_curve.glsl)
+    # resumes at the line after the #include, in its own string
     for number, name in enumerate(strings[1:], start=1):
         at = lines.index(f"#line 1 {number}")
         assert lines[at + 1] == resources.source("shaders", name).splitlines()[0]
-        include = next(i for i, line in enumerate(source, start=1) if f'"{name}"' in line)
-        assert f"#line {include + 1} 0" in lines
+        includer, include = next((k, i) for k, other in enumerate(strings[:number])
+                                 for i, line in enumerate(resources.source("shaders", other).splitlines(), start=1)
+                                 if f'"{name}"' in line)
+        assert f"#line {include + 1} {includer}" in lines
 
 
 def test_glsl_refuses_a_cycle_and_a_missing_file(monkeypatch):
