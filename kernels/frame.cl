@@ -70,7 +70,23 @@ inline int flat_of(const int3 c, const int nx, const int ny)
    a depth of 103.3), and more depth cannot change that. */
 #define DEPTH_OPAQUE 110.0f
 
-float traverse(global const float* restrict tau, const int nx, const int ny, const int nz,
+/* How far the cells around c are clear (tau 0) at least: k > 0 means every cell within
+   Chebyshev distance k - 1 of c adds nothing to a path. `clear` is the static scene's
+   (T0 == 1 cells, capped at CLEAR_MAX; made once at set-up by the host,
+   backends/opencl/frame.py `clear_distance`); the objects can change T only inside the box
+   [lo, hi) (x y z; empty when hi <= lo), so the distance is at most the one to that box. */
+inline int clear_at(global const uchar* restrict clear, const int j, const int3 c, const int4 lo, const int4 hi)
+{
+    int k = clear[j];
+    if (all(hi.xyz > lo.xyz)) {
+        const int3 gap = max(max(lo.xyz - c, c - (hi.xyz - 1)), (int3)(0));
+        k = min(k, max(max(gap.x, gap.y), gap.z));
+    }
+    return k;
+}
+
+float traverse(global const float* restrict tau, global const uchar* restrict clear, const int4 lo, const int4 hi,
+               const int nx, const int ny, const int nz,
                const float3 p, const float3 q, const int skip, const bool count_start)
 {
     const float3 d = q - p;
@@ -79,8 +95,8 @@ float traverse(global const float* restrict tau, const int nx, const int ny, con
         return 0.0f;
     int3 cell = convert_int3(floor(p));
     const int3 last = convert_int3(floor(q));
-    const int3 hi = (int3)(nx - 1, ny - 1, nz - 1);
-    const int start = flat_of(clamp(cell, (int3)(0), hi), nx, ny);
+    const int3 hi_cell = (int3)(nx - 1, ny - 1, nz - 1);
+    const int start = flat_of(clamp(cell, (int3)(0), hi_cell), nx, ny);
     const int3 step = (int3)(d.x > 0 ? 1 : d.x < 0 ? -1 : 0, d.y > 0 ? 1 : d.y < 0 ? -1 : 0,
                              d.z > 0 ? 1 : d.z < 0 ? -1 : 0);
     const float3 inv = (float3)(d.x != 0 ? 1.0f / fabs(d.x) : INFINITY, d.y != 0 ? 1.0f / fabs(d.y) : INFINITY,
@@ -93,10 +109,49 @@ float traverse(global const float* restrict tau, const int nx, const int ny, con
                             d.z != 0 ? (boundary.z - p.z) / d.z : INFINITY);
     float depth = 0.0f, t_now = 0.0f;
     const int limit = nx + ny + nz + 8;
-    if (all(cell >= (int3)(0)) && all(cell <= hi) && all(last >= (int3)(0)) && all(last <= hi)) {
+    if (all(cell >= (int3)(0)) && all(cell <= hi_cell) && all(last >= (int3)(0)) && all(last <= hi_cell)) {
+        /* Both ends in the grid: optical_depths' incremental traversal, the flat index
+           moving by a stride per step, with one shortcut that changes no value: where
+           the k cells ahead of the path (clear_at, the octant it moves in) are clear,
+           the crossings inside them add tau * seg = 0, so it goes straight to the first
+           crossing that leaves them, each axis's t_max summed up as the steps would
+           (the same float32 additions, no cell read). Ties go to z, then y, then x. */
         const int sx = step.x, sy = step.y * nx, sz = step.z * nx * ny;
+        global const uchar* restrict ahead = clear + ((step.x > 0) | (step.y > 0) << 1 | (step.z > 0) << 2) * (nx * ny * nz);
         int f = start;
         for (int n = 0; n < limit; ++n) {
+            const int k = clear_at(ahead, f, cell, lo, hi);
+            if (k > 0) {
+                /* the crossing that leaves the clear cells: the k-th from here on some axis */
+                float3 out = t_max;
+                for (int m = 1; m < k; ++m)
+                    out = out + inv;
+                const bool out_z = out.z <= out.y && out.z <= out.x;
+                const bool out_y = !out_z && out.y <= out.x;
+                const float t_out = out_z ? out.z : out_y ? out.y : out.x;
+                if (t_out >= 1.0f)
+                    break;  /* the path ends among clear cells */
+                /* every other axis crosses as often as it does before that crossing
+                   (ties: z, then y, then x; one that the exit wins stays below k) */
+                if (out_z) {
+                    cell.z += step.z * k; t_max.z = out.z + inv.z;
+                } else {
+                    while (t_max.z <= t_out) { cell.z += step.z; t_max.z = t_max.z + inv.z; }
+                }
+                if (out_y) {
+                    cell.y += step.y * k; t_max.y = out.y + inv.y;
+                } else {
+                    while (out_z ? t_max.y < t_out : t_max.y <= t_out) { cell.y += step.y; t_max.y = t_max.y + inv.y; }
+                }
+                if (!out_z && !out_y) {
+                    cell.x += step.x * k; t_max.x = out.x + inv.x;
+                } else {
+                    while (t_max.x < t_out) { cell.x += step.x; t_max.x = t_max.x + inv.x; }
+                }
+                t_now = t_out;
+                f = flat_of(cell, nx, ny);
+                continue;
+            }
             /* the axis the next step crosses, ties to z, then y; its t_max is the
                smallest of the three (the same value as their fmin) */
             const bool along_z = t_max.z <= t_max.y && t_max.z <= t_max.x;
@@ -109,18 +164,20 @@ float traverse(global const float* restrict tau, const int nx, const int ny, con
             if (t_next >= 1.0f || depth > DEPTH_OPAQUE)
                 break;
             if (along_z) {
-                f += sz; t_max.z = t_max.z + inv.z;
+                f += sz; cell.z += step.z; t_max.z = t_max.z + inv.z;
             } else if (along_y) {
-                f += sy; t_max.y = t_max.y + inv.y;
+                f += sy; cell.y += step.y; t_max.y = t_max.y + inv.y;
             } else {
-                f += sx; t_max.x = t_max.x + inv.x;
+                f += sx; cell.x += step.x; t_max.x = t_max.x + inv.x;
             }
         }
         return depth;
     }
+    /* a sun's ray from the grid's far boundary: each step's cell clamped into the grid,
+       as the host clips it */
     for (int n = 0; n < limit; ++n) {
         const float t_next = fmin(fmin(fmin(t_max.x, t_max.y), t_max.z), 1.0f);
-        const int f = flat_of(clamp(cell, (int3)(0), hi), nx, ny);
+        const int f = flat_of(clamp(cell, (int3)(0), hi_cell), nx, ny);
         const float seg = (t_next - t_now) * length;
         if (f != skip && (count_start || f != start))
             depth = depth + tau[f] * seg;
@@ -167,7 +224,8 @@ bool in_grid_box(const float3 p, const int nx, const int ny, const int nz)
    of the path, spread and cone; *towards gets the unit vector to the light. With
    `facing` (a face), a light behind the face (normal . towards <= 0) returns 0 before
    any traversal: the face's cosine would make it 0 anyway (f * 0, f finite). */
-float reaching(global const float* restrict tau, const int nx, const int ny, const int nz,
+float reaching(global const float* restrict tau, global const uchar* restrict clear, const int4 lo, const int4 hi,
+               const int nx, const int ny, const int nz,
                global const float* restrict L, const float3 q, const int skip, float3* towards,
                const bool facing, const float3 normal)
 {
@@ -178,7 +236,7 @@ float reaching(global const float* restrict tau, const int nx, const int ny, con
         *towards = t;
         if (facing && !(normal.x * t.x + normal.y * t.y + normal.z * t.z > 0.0f))
             return 0.0f;
-        return exp(-traverse(tau, nx, ny, nz, source, q, skip, true));
+        return exp(-traverse(tau, clear, lo, hi, nx, ny, nz, source, q, skip, true));
     }
     const float3 p = (float3)(L[LIGHT_POSITION], L[LIGHT_POSITION + 1], L[LIGHT_POSITION + 2]);
     const float3 delta = q - p;
@@ -208,8 +266,8 @@ float reaching(global const float* restrict tau, const int nx, const int ny, con
         return 0.0f;
     if (!in_grid_box(p, nx, ny, nz)) /* nothing outside the grid absorbs: the path from where it
                                    enters the grid, first cell counted (the host's clip_to_grid) */
-        return spread * exp(-traverse(tau, nx, ny, nz, q + *towards * box_exit(q, *towards, nx, ny, nz), q, skip, true));
-    return spread * exp(-traverse(tau, nx, ny, nz, p, q, skip, false));
+        return spread * exp(-traverse(tau, clear, lo, hi, nx, ny, nz, q + *towards * box_exit(q, *towards, nx, ny, nz), q, skip, true));
+    return spread * exp(-traverse(tau, clear, lo, hi, nx, ny, nz, p, q, skip, false));
 }
 
 /* The cells [offset, offset + size) that objects can touch: T and tau again. */
@@ -292,7 +350,8 @@ kernel void objects(global const float* restrict base, global float* restrict tr
 
 /* The light that face (its solid cell s, its normal into the open cell) receives from
    every light, cosine included: (r0, r1, r2, unused). */
-float4 face_light(global const float* restrict tau, const int nx, const int ny, const int nz,
+float4 face_light(global const float* restrict tau, global const uchar* restrict clear, const int4 lo,
+                  const int4 hi, const int nx, const int ny, const int nz,
                   global const float* restrict lights, const int nlights, const int3 s, const float3 normal,
                   const int js)
 {
@@ -306,7 +365,7 @@ float4 face_light(global const float* restrict tau, const int nx, const int ny, 
     for (int k = 0; k < nlights; ++k) {
         global const float* L = lights + k * LIGHT_WIDTH;
         float3 towards;
-        const float f = reaching(tau, nx, ny, nz, L, q, js, &towards, true, normal);
+        const float f = reaching(tau, clear, lo, hi, nx, ny, nz, L, q, js, &towards, true, normal);
         const float cosine = fmax(0.0f, normal.x * towards.x + normal.y * towards.y + normal.z * towards.z);
         const float g = f * cosine;
         FOR_CH(ADD)
@@ -330,7 +389,8 @@ inline void emission_at(const int3 c, const bool faces_here,
                         global const float* restrict lights, const int nlights,
                         global const float* restrict light, const float wn,
                         global float* restrict out, global float* restrict faces,
-                        const int nx, const int ny, const int nz)
+                        const int nx, const int ny, const int nz,
+                        global const uchar* restrict clear, const int4 lo, const int4 hi)
 {
     const int N = nx * ny * nz;
     const int j = flat_of(c, nx, ny);
@@ -367,7 +427,7 @@ inline void emission_at(const int3 c, const bool faces_here,
                 continue;
             const int3 n = normals[slot];
             const int js = j - n.x - n.y * nx - n.z * SZ;
-            const float4 r = face_light(tau, nx, ny, nz, lights, nlights, c - n, convert_float3(n), js);
+            const float4 r = face_light(tau, clear, lo, hi, nx, ny, nz, lights, nlights, c - n, convert_float3(n), js);
 #ifdef RECORD_FACES
             for (int ch = 0; ch < CHANNELS; ++ch)
                 faces[(slot * CHANNELS + ch) * N + j] = ch == 0 ? r.x : ch == 1 ? r.y : r.z;
@@ -397,8 +457,10 @@ inline void emission_at(const int3 c, const bool faces_here,
 #define EMISSION_ARGS global const float* restrict transmittance, global const float* restrict tau, \
     global const float* restrict scene_emission, global const float* restrict albedo, \
     global const float* restrict lights, const int nlights, global const float* restrict light, const float wn, \
-    global float* restrict out, global float* restrict faces, const int nx, const int ny, const int nz
-#define EMISSION_PASS transmittance, tau, scene_emission, albedo, lights, nlights, light, wn, out, faces, nx, ny, nz
+    global float* restrict out, global float* restrict faces, const int nx, const int ny, const int nz, \
+    global const uchar* restrict clear
+#define EMISSION_PASS transmittance, tau, scene_emission, albedo, lights, nlights, light, wn, out, faces, nx, ny, nz, \
+    clear, lo, hi
 
 /* A cell can have an exposed face only where the static scene gave it one (the list
    `exposed`, made once at set-up) or where the objects can have changed T: the box
@@ -456,7 +518,8 @@ kernel void scratch_restore(global float* restrict out, global const float* rest
 /* The direct light at every open cell's centre (0 in solid cells): no skip, no cosine. */
 kernel void direct_cells(global const float* restrict transmittance, global const float* restrict tau,
                          global const float* restrict lights, const int nlights, global float* restrict out,
-                         const int nx, const int ny, const int nz)
+                         const int nx, const int ny, const int nz,
+                         global const uchar* restrict clear, const int4 lo, const int4 hi)
 {
     const int3 c = (int3)(get_global_id(0), get_global_id(1), DIMS == 3 ? get_global_id(2) : 0);
     const int N = nx * ny * nz;
@@ -471,7 +534,7 @@ kernel void direct_cells(global const float* restrict transmittance, global cons
         for (int k = 0; k < nlights; ++k) {
             global const float* L = lights + k * LIGHT_WIDTH;
             float3 towards;
-            const float g = reaching(tau, nx, ny, nz, L, q, -1, &towards, false, (float3)(0.0f));
+            const float g = reaching(tau, clear, lo, hi, nx, ny, nz, L, q, -1, &towards, false, (float3)(0.0f));
             FOR_CH(ADD)
         }
     }

@@ -99,6 +99,9 @@ class OpenCLFrame(ResidentFrame):
         exposed = exposed_cells(scene.transmittance) if scene.albedo is not None else np.zeros(0, np.int32)
         self._exposed = b.to_device(exposed) if len(exposed) else None
         self._nexposed = len(exposed)
+        # how far each cell's surroundings are clear of the static scene's absorbing cells:
+        # the traversal jumps across clear cells (frame.cl's clear_at)
+        self._clear = b.to_device(clear_distance(scene.transmittance))
         mf = cl.mem_flags
         ctx = b.context
         cells = self._n * 4
@@ -210,7 +213,7 @@ class OpenCLFrame(ResidentFrame):
         args = (self._transmittance, self._tau, self._scene_emission, self._albedo or dummy,
                 self._lights or dummy, np.int32(self._nlights), light,
                 np.float32(b.config.neighbour_weight if self.further_bounces else 0.0),
-                self._emission, self._faces or dummy, *self._dims, *_int4(box, self.scene.dims))
+                self._emission, self._faces or dummy, *self._dims, self._clear, *_int4(box, self.scene.dims))
         # Without further bounces a cell with no exposed face holds E_scene, frame
         # after frame: only the box (now and last frame) is written again, besides the
         # exposed cells and last frame's scratchpad (set_scratch). Further bounces
@@ -263,7 +266,8 @@ class OpenCLFrame(ResidentFrame):
         if self._cells is None:
             self._cells = cl.Buffer(self.backend.context, cl.mem_flags.READ_WRITE, size=self._n * c * 4)
         self._k_cells.set_args(self._transmittance, self._tau, self._lights or self.backend.dummy,
-                               np.int32(self._nlights), self._cells, *self._dims)
+                               np.int32(self._nlights), self._cells, *self._dims, self._clear,
+                               *_int4(self._box(), self.scene.dims))
         cl.enqueue_nd_range_kernel(self._queue, self._k_cells, self._grid_xyz, None)
         return np.ascontiguousarray(np.moveaxis(self._read_planes(self._cells, c), 0, -1)).reshape(self.scene.shape + (c,))
 
@@ -271,13 +275,47 @@ class OpenCLFrame(ResidentFrame):
         b = self.backend
         if b.resident is self:
             b.detach()
-        for buf in (self._base, self._scene_emission, self._albedo, self._exposed, self._tau, self._faces, self._cells,
+        for buf in (self._base, self._scene_emission, self._albedo, self._exposed, self._clear, self._tau, self._faces, self._cells,
                     self._lights, self._objects, self._scratch_cells, self._scratch_colours, self._widened):
             if buf is not None:
                 buf.release()
-        self._base = self._scene_emission = self._albedo = self._exposed = None
+        self._base = self._scene_emission = self._albedo = self._exposed = self._clear = None
         self._tau = self._faces = self._cells = None
         self._lights = self._objects = self._scratch_cells = self._scratch_colours = self._widened = None
+
+
+CLEAR_MAX = 16  # the longest jump of the traversal, in cells (a uint8 per cell)
+
+
+def clear_distance(transmittance: np.ndarray, cap: int = CLEAR_MAX) -> np.ndarray:
+    """uint8 (2**dims, cells): for each octant a path can move in (bit 0 set: +x, bit 1:
+    +y, bit 2: +z) and each cell (numpy order, flattened), how many cells k from it on in
+    that octant are clear: every cell c' with ``0 <= (c' - c) * sign < k`` along each axis
+    has T == 1 (optical depth 0), capped at ``cap`` (0: the cell itself absorbs). Outside
+    the grid counts as clear (no path leaves it). Made once, for the static scene:
+    objects only change T in their box, which the kernels take as well."""
+    t = np.asarray(transmittance, np.float32)
+    dims = t.ndim
+    out = np.empty((2**dims, t.size), np.uint8)
+    for octant in range(2**dims):
+        reached = t != np.float32(1.0)
+        distance = np.full(t.shape, cap, np.uint8)
+        distance[reached] = 0
+        for k in range(1, cap):
+            grown = reached.copy()
+            for axis in range(dims):  # one cell further along each axis in turn: a cube
+                ahead, here = [slice(None)] * dims, [slice(None)] * dims
+                if octant >> (dims - 1 - axis) & 1:  # this axis goes up: c sees c + 1
+                    here[axis], ahead[axis] = slice(None, -1), slice(1, None)
+                else:
+                    here[axis], ahead[axis] = slice(1, None), slice(None, -1)
+                grown[tuple(here)] |= grown[tuple(ahead)].copy()
+            distance[grown & ~reached] = k
+            if (grown == reached).all():
+                break
+            reached = grown
+        out[octant] = distance.ravel()
+    return out
 
 
 def _union(a, b):
