@@ -70,11 +70,12 @@ inline int flat_of(const int3 c, const int nx, const int ny)
    a depth of 103.3), and more depth cannot change that. */
 #define DEPTH_OPAQUE 110.0f
 
-/* How far the cells around c are clear (tau 0) at least: k > 0 means every cell within
-   Chebyshev distance k - 1 of c adds nothing to a path. `clear` is the static scene's
-   (T0 == 1 cells, capped at CLEAR_MAX; made once at set-up by the host,
-   backends/opencl/frame.py `clear_distance`); the objects can change T only inside the box
-   [lo, hi) (x y z; empty when hi <= lo), so the distance is at most the one to that box. */
+/* How many cells from c on, in the octant a path moves in, are clear (tau 0): k > 0
+   means every cell c' with 0 <= (c' - c) * step < k along each axis adds nothing.
+   `clear` is the static scene's for that octant (T0 == 1 cells, capped at CLEAR_MAX;
+   made once at set-up by the host, backends/clear.py `clear_distance`); the objects can
+   change T only inside the box [lo, hi) (x y z; empty when hi <= lo), so k is at most
+   the Chebyshev distance to that box. */
 inline int clear_at(global const uchar* restrict clear, const int j, const int3 c, const int4 lo, const int4 hi)
 {
     int k = clear[j];

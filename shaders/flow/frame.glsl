@@ -49,7 +49,25 @@ int flat_of(ivec3 c) { return (c.z * NY + c.y) * TILE_W + c.x; }
 
 // optical_depths' traversal from p to q; ties to z, then y, then x. It stops once the
 // depth passes DEPTH_OPAQUE, where exp(-depth) is already 0 in float32 (kernels/frame.cl).
+// With CLEAR (the flow's own frame passes), it jumps across clear cells as
+// kernels/frame.cl does, the same float32 values: `clear` holds, per octant (bit 0: +x,
+// 1: +y, 2: +z, stacked along z) and cell, how many cells ahead of it are clear of the
+// static scene's absorbing ones (backends/clear.py clear_distance); the objects
+// change T only in the box [box_lo, box_hi) (empty when box_hi <= box_lo).
 #define DEPTH_OPAQUE 110.0
+#ifdef CLEAR
+uniform highp usampler3D clear;
+uniform ivec3 box_lo;
+uniform ivec3 box_hi;
+int clear_at(ivec3 c, int octant) {
+    int k = int(texelFetch(clear, ivec3(c.x, c.y, c.z + octant * NZ), 0).r);
+    if (all(greaterThan(box_hi, box_lo))) {
+        ivec3 gap = max(max(box_lo - c, c - (box_hi - 1)), ivec3(0));
+        k = min(k, max(max(gap.x, gap.y), gap.z));
+    }
+    return k;
+}
+#endif
 float traverse(vec3 p, vec3 q, int skip, bool count_start) {
     vec3 d = q - p;
     float len = sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
@@ -65,7 +83,30 @@ float traverse(vec3 p, vec3 q, int skip, bool count_start) {
     vec3 t_max = vec3(d.x != 0.0 ? (boundary.x - p.x) / d.x : INF, d.y != 0.0 ? (boundary.y - p.y) / d.y : INF,
                       d.z != 0.0 ? (boundary.z - p.z) / d.z : INF);
     float depth = 0.0, t_now = 0.0;
+#ifdef CLEAR
+    int octant = (st.x > 0 ? 1 : 0) + (st.y > 0 ? 2 : 0) + (st.z > 0 ? 4 : 0);
+#endif
     for (int n = 0; n < TILE_W + NY + NZ + 8; ++n) {
+#ifdef CLEAR
+        int k = all(greaterThanEqual(cell, ivec3(0))) && all(lessThanEqual(cell, hi)) ? clear_at(cell, octant) : 0;
+        if (k > 0) {  // the crossing that leaves the clear cells: the k-th from here on some axis
+            vec3 o = t_max;
+            for (int m = 1; m < k; ++m) o += inv;
+            bool out_z = o.z <= o.y && o.z <= o.x;
+            bool out_y = !out_z && o.y <= o.x;
+            float t_out = out_z ? o.z : out_y ? o.y : o.x;
+            if (t_out >= 1.0) break;  // the path ends among clear cells
+            // every other axis crosses as often as it does before it (ties: z, y, x)
+            if (out_z) { cell.z += st.z * k; t_max.z = o.z + inv.z; }
+            else while (t_max.z <= t_out) { cell.z += st.z; t_max.z += inv.z; }
+            if (out_y) { cell.y += st.y * k; t_max.y = o.y + inv.y; }
+            else while (out_z ? t_max.y < t_out : t_max.y <= t_out) { cell.y += st.y; t_max.y += inv.y; }
+            if (!out_z && !out_y) { cell.x += st.x * k; t_max.x = o.x + inv.x; }
+            else while (t_max.x < t_out) { cell.x += st.x; t_max.x += inv.x; }
+            t_now = t_out;
+            continue;
+        }
+#endif
         float t_next = min(min(min(t_max.x, t_max.y), t_max.z), 1.0);
         ivec3 c = clamp(cell, ivec3(0), hi);
         int f = flat_of(c);

@@ -18,9 +18,10 @@ import numpy as np
 
 from flowlight.model.atlas import atlas_columns
 from flowlight.model.errors import FlowlightError
-from flowlight.model.frame import LIGHT_WIDTH, OBJECT_WIDTH, frame_defines
+from flowlight.model.frame import LIGHT_WIDTH, OBJECT_WIDTH, frame_defines, object_bounds
 from flowlight.model.scene import Scene
 from flowlight.backends.base import ResidentFrame
+from flowlight.backends.clear import clear_distance
 from flowlight.backends.gl import context
 from flowlight.backends.gl.layout import join_columns
 from flowlight.backends.gl.pingpong import texture_set
@@ -86,7 +87,14 @@ class GLFrame(ResidentFrame):
             if further_bounces:
                 defines["FURTHER"] = True
             self._defines = defines
-            prog = lambda frag: context.program(ctx, "flow/cover.vert", frag, defines)  # noqa: E731
+            # the flow's own passes jump across clear cells (frame.glsl's CLEAR)
+            clear = clear_distance(scene.transmittance).reshape((-1,) + scene.shape[-2:])  # octants stacked along z
+            self._clear = ctx.texture3d(clear.shape[::-1], 1, clear.tobytes(), dtype="u1")
+            self._clear.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            self._made.append(self._clear)
+            self._box = None
+            traced = dict(defines, CLEAR=True)
+            prog = lambda frag: context.program(ctx, "flow/cover.vert", frag, traced)  # noqa: E731
             self._p_objects = prog("flow/frame_objects.frag")
             self._p_emission = prog("flow/frame_emission.frag")
             self._p_cells = prog("flow/frame_cells.frag")
@@ -125,6 +133,9 @@ class GLFrame(ResidentFrame):
             return
         rows = np.zeros((MAX_OBJECTS, OBJECT_WIDTH), np.float32)
         rows[: len(records)] = records
+        bounds = object_bounds(list(objects), self.scene.shape)
+        self._box = None if bounds is None else tuple(
+            (max(first - 1, 0), min(stop + 1, n)) for (first, stop), n in zip(bounds, self.scene.shape))
         with self.ctx:
             self.backend.to_device(rows, self._objects)
             self._nobjects = len(records)
@@ -164,6 +175,17 @@ class GLFrame(ResidentFrame):
     # ------------------------------------------------------------------ passes
     def _bind_fields(self, program, fields: dict) -> None:
         bind_fields(program, fields, self._lights, self._nlights)
+        if "clear" in program:  # the unit after the fields'; the objects' box (x y z)
+            unit = sum(len(textures) for textures in fields.values())
+            program["clear"].value = unit
+            self._clear.use(location=unit)
+            lo, hi = [0, 0, 0], [0, 0, 0]
+            if self._box is not None:
+                for k, (first, stop) in enumerate(self._box[::-1]):
+                    lo[k], hi[k] = first, stop
+                if self.scene.dims == 2:
+                    lo[2], hi[2] = 0, 1
+            program["box_lo"].value, program["box_hi"].value = tuple(lo), tuple(hi)
 
     def _draw(self, program, framebuffer, fields: dict) -> None:
         ctx = self.ctx

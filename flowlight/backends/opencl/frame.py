@@ -28,6 +28,7 @@ from flowlight.model.errors import FlowlightError
 from flowlight.model.frame import LIGHT_WIDTH, OBJECT_WIDTH, exposed_cells, frame_defines, object_bounds
 from flowlight.model.scene import Scene
 from flowlight.backends.base import ResidentFrame
+from flowlight.backends.clear import clear_distance
 from flowlight.backends.opencl.program import build_program
 
 try:
@@ -282,40 +283,6 @@ class OpenCLFrame(ResidentFrame):
         self._base = self._scene_emission = self._albedo = self._exposed = self._clear = None
         self._tau = self._faces = self._cells = None
         self._lights = self._objects = self._scratch_cells = self._scratch_colours = self._widened = None
-
-
-CLEAR_MAX = 16  # the longest jump of the traversal, in cells (a uint8 per cell)
-
-
-def clear_distance(transmittance: np.ndarray, cap: int = CLEAR_MAX) -> np.ndarray:
-    """uint8 (2**dims, cells): for each octant a path can move in (bit 0 set: +x, bit 1:
-    +y, bit 2: +z) and each cell (numpy order, flattened), how many cells k from it on in
-    that octant are clear: every cell c' with ``0 <= (c' - c) * sign < k`` along each axis
-    has T == 1 (optical depth 0), capped at ``cap`` (0: the cell itself absorbs). Outside
-    the grid counts as clear (no path leaves it). Made once, for the static scene:
-    objects only change T in their box, which the kernels take as well."""
-    t = np.asarray(transmittance, np.float32)
-    dims = t.ndim
-    out = np.empty((2**dims, t.size), np.uint8)
-    for octant in range(2**dims):
-        reached = t != np.float32(1.0)
-        distance = np.full(t.shape, cap, np.uint8)
-        distance[reached] = 0
-        for k in range(1, cap):
-            grown = reached.copy()
-            for axis in range(dims):  # one cell further along each axis in turn: a cube
-                ahead, here = [slice(None)] * dims, [slice(None)] * dims
-                if octant >> (dims - 1 - axis) & 1:  # this axis goes up: c sees c + 1
-                    here[axis], ahead[axis] = slice(None, -1), slice(1, None)
-                else:
-                    here[axis], ahead[axis] = slice(1, None), slice(None, -1)
-                grown[tuple(here)] |= grown[tuple(ahead)].copy()
-            distance[grown & ~reached] = k
-            if (grown == reached).all():
-                break
-            reached = grown
-        out[octant] = distance.ravel()
-    return out
 
 
 def _union(a, b):
