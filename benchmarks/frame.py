@@ -153,6 +153,12 @@ def _verdicts(rows) -> list[str]:
         out.append(f"- OpenCL 64^3, whole frame against its iterations alone: {ratio:.2f}x "
                    f"(target at most 3x), {d['frame'] * 1e3:.1f} ms (target at most 33 ms): "
                    f"{'met' if ratio <= 3 and d['frame'] <= 0.033 else 'not met'}")
+    for size, backend in (("3d-64", "opencl"), ("3d-128", "opencl"), ("3d-64", "gl"), ("3d-128", "gl")):
+        d = by.get((size, backend, "device"))
+        if d:  # issue 24: the whole frame within 1.5x of its iterations
+            ratio = d["frame"] / d["iterations"]
+            out.append(f"- {backend} {size.replace('3d-', '')}^3, whole frame against its iterations: {ratio:.2f}x "
+                       f"(issue 24's target at most 1.5x: {'met' if ratio <= 1.5 else 'not met'})")
     for size, backend, target in (("3d-128", "opencl", 10), ("3d-64", "gl", 5), ("3d-64", "opencl", None)):
         h, d = by.get((size, backend, "host")), by.get((size, backend, "device"))
         if h and d:
