@@ -14,7 +14,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "scripts" / "device-check.sh"
 CROSS_BACKEND = ("tests/test_conformance.py", "tests/test_lpv_reference.py", "tests/test_opencl.py",
-                 "tests/test_lpv_opencl.py", "tests/test_gl.py", "tests/test_lpv_gl.py", "tests/test_frame.py")
+                 "tests/test_lpv_opencl.py", "tests/test_gl.py", "tests/test_lpv_gl.py", "tests/test_frame.py",
+                 "tests/test_lpv_device_frame.py")
 
 
 def check(*args, tmp_path, env=None):
@@ -60,6 +61,13 @@ def test_dry_run_plans_every_device_and_the_issues_sizes(tmp_path):
     bench = runs["frame benchmark"]
     assert "benchmarks/frame.py --sizes 2d-256,2d-1024,3d-32,3d-64,3d-128" in bench
     assert not list(tmp_path.glob("run-*.log")), "a dry run ran something"
+
+
+def test_motion_plans_the_study_section_over_the_committed_figures(tmp_path):
+    done = check("--dry-run", "--no-bench", "--motion", tmp_path=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert f"-m flowlight study --out {tmp_path}/study --section motion" in _planned(done.stdout)["motion study"]
+    assert "motion study" not in _planned(check("--dry-run", "--no-bench", tmp_path=tmp_path).stdout)
 
 
 def test_quick_dry_run_is_the_reduced_mode(tmp_path):
