@@ -119,13 +119,13 @@ done
 # ------------------------------------------------------------------ the runs
 if [ $quick = 1 ]; then
     reference_tests="tests/test_conformance.py"
-    opencl_tests="tests/test_frame.py"
-    gl_tests="tests/test_frame.py"
+    opencl_tests="tests/test_frame.py tests/test_frame_clear.py"
+    gl_tests="tests/test_frame.py tests/test_frame_clear.py"
     bench_args="--quick"
 else
     reference_tests="tests/test_conformance.py tests/test_lpv_reference.py"
-    opencl_tests="tests/test_conformance.py tests/test_opencl.py tests/test_lpv_opencl.py tests/test_frame.py tests/test_lpv_device_frame.py"
-    gl_tests="tests/test_conformance.py tests/test_gl.py tests/test_lpv_gl.py tests/test_frame.py tests/test_lpv_device_frame.py"
+    opencl_tests="tests/test_conformance.py tests/test_opencl.py tests/test_lpv_opencl.py tests/test_frame.py tests/test_frame_clear.py tests/test_lpv_device_frame.py"
+    gl_tests="tests/test_conformance.py tests/test_gl.py tests/test_lpv_gl.py tests/test_frame.py tests/test_frame_clear.py tests/test_lpv_device_frame.py"
     bench_args="--sizes 2d-256,2d-1024,3d-32,3d-64,3d-128 --frames 2"
 fi
 bench_json="$out/frame.json"
