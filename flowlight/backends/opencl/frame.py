@@ -28,6 +28,7 @@ from flowlight.model.errors import FlowlightError
 from flowlight.model.frame import LIGHT_WIDTH, OBJECT_WIDTH, exposed_cells, frame_defines, object_bounds
 from flowlight.model.scene import Scene
 from flowlight.backends.base import ResidentFrame
+from flowlight.backends.clear import clear_distance
 from flowlight.backends.opencl.program import build_program
 
 try:
@@ -99,6 +100,9 @@ class OpenCLFrame(ResidentFrame):
         exposed = exposed_cells(scene.transmittance) if scene.albedo is not None else np.zeros(0, np.int32)
         self._exposed = b.to_device(exposed) if len(exposed) else None
         self._nexposed = len(exposed)
+        # how far each cell's surroundings are clear of the static scene's absorbing cells:
+        # the traversal jumps across clear cells (frame.cl's clear_at)
+        self._clear = b.to_device(clear_distance(scene.transmittance))
         mf = cl.mem_flags
         ctx = b.context
         cells = self._n * 4
@@ -210,7 +214,7 @@ class OpenCLFrame(ResidentFrame):
         args = (self._transmittance, self._tau, self._scene_emission, self._albedo or dummy,
                 self._lights or dummy, np.int32(self._nlights), light,
                 np.float32(b.config.neighbour_weight if self.further_bounces else 0.0),
-                self._emission, self._faces or dummy, *self._dims, *_int4(box, self.scene.dims))
+                self._emission, self._faces or dummy, *self._dims, self._clear, *_int4(box, self.scene.dims))
         # Without further bounces a cell with no exposed face holds E_scene, frame
         # after frame: only the box (now and last frame) is written again, besides the
         # exposed cells and last frame's scratchpad (set_scratch). Further bounces
@@ -263,7 +267,8 @@ class OpenCLFrame(ResidentFrame):
         if self._cells is None:
             self._cells = cl.Buffer(self.backend.context, cl.mem_flags.READ_WRITE, size=self._n * c * 4)
         self._k_cells.set_args(self._transmittance, self._tau, self._lights or self.backend.dummy,
-                               np.int32(self._nlights), self._cells, *self._dims)
+                               np.int32(self._nlights), self._cells, *self._dims, self._clear,
+                               *_int4(self._box(), self.scene.dims))
         cl.enqueue_nd_range_kernel(self._queue, self._k_cells, self._grid_xyz, None)
         return np.ascontiguousarray(np.moveaxis(self._read_planes(self._cells, c), 0, -1)).reshape(self.scene.shape + (c,))
 
@@ -271,11 +276,11 @@ class OpenCLFrame(ResidentFrame):
         b = self.backend
         if b.resident is self:
             b.detach()
-        for buf in (self._base, self._scene_emission, self._albedo, self._exposed, self._tau, self._faces, self._cells,
+        for buf in (self._base, self._scene_emission, self._albedo, self._exposed, self._clear, self._tau, self._faces, self._cells,
                     self._lights, self._objects, self._scratch_cells, self._scratch_colours, self._widened):
             if buf is not None:
                 buf.release()
-        self._base = self._scene_emission = self._albedo = self._exposed = None
+        self._base = self._scene_emission = self._albedo = self._exposed = self._clear = None
         self._tau = self._faces = self._cells = None
         self._lights = self._objects = self._scratch_cells = self._scratch_colours = self._widened = None
 
