@@ -54,8 +54,9 @@ def test_the_scenes_page_lists_every_builtin():
         assert f"| `builtin:{name}` |" in text, name
 
 
-@pytest.mark.skipif(shutil.which("chromium") is None, reason="Chromium is not installed (scripts/system-deps.sh installs it)")
 def test_the_index_page_shows_every_image_in_a_real_browser(demo):
+    # a hard dependency of the suite: a missing Chromium fails, never skips
+    assert shutil.which("chromium"), "Chromium is not installed: scripts/system-deps.sh (make test, as root) installs it"
     out, _ = demo
     probe = out / "probe.html"
     script = (
