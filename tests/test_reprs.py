@@ -175,3 +175,13 @@ def test_a_light_volume_is_its_array_with_its_origin(room, tmp_path):
     assert "no picture (values: not finite" in bad._repr_html_()
     with pytest.raises(fl.FlowlightError, match=r"^values: shape \(48, 96\) is not the light of the scene's grid"):
         fl.LightVolume(light[..., 0], room)
+
+
+@pytest.mark.parametrize("engine", ["numpy", "gl"])
+def test_a_released_simulation_refuses_its_light_in_one_line(engine):
+    from flowlight.io.builtins import room
+
+    sim = fl.Simulation(room(12, 24), backend=engine)
+    sim.release()
+    with pytest.raises(fl.FlowlightError, match="released"):
+        sim.light

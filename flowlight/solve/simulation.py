@@ -149,6 +149,8 @@ class Simulation(ShowsItself):
         """The current light, shape ``grid + (C,)``, in the storage dtype: a plain read.
         Never Inf or NaN: light that overflowed raises :class:`LightOverflowError`
         (:meth:`checkpoint` finds the iteration that made it and goes back before it)."""
+        if self.released:
+            raise FlowlightError("light: this simulation was released (its backend's memory is freed)")
         return self._finite("light", self.backend.read_light())
 
     def _finite(self, what: str, values: np.ndarray) -> np.ndarray:
@@ -529,8 +531,6 @@ class Simulation(ShowsItself):
 
     def light_volume(self) -> LightVolume:
         """The light now (:attr:`light`, a plain read) with the scene and how it was made."""
-        if self.released:
-            raise FlowlightError("light: this simulation was released (its backend's memory is freed)")
         return LightVolume(self.light, self.scene, model=self.model, engine=self.engine, iterations=self.iterations)
 
     def picture(self):  # for a notebook (flowlight.model.display): the light now, never a step
