@@ -27,6 +27,7 @@ import numpy as np
 
 from flowlight.io.annotate import annotate, picture_box
 from flowlight.io.images import picture_attributes, preview_picture, write_image
+from flowlight.io.notebook import png_bytes
 from flowlight.io.tone import DEFAULT_TONE
 
 QUICK = os.environ.get("FLOWLIGHT_LESSON_QUICK") == "1"
@@ -134,15 +135,6 @@ def animate(name: str, frames, fps: int = 10, caption: str | None = None) -> Non
     _announce("animation", path, f" ({len(frames)} frames)" + (f": {caption}" if caption else ""))
 
 
-def _png_bytes(pixels: np.ndarray) -> bytes:
-    import tempfile
-
-    with tempfile.TemporaryDirectory() as folder:
-        path = Path(folder) / "panel.png"
-        write_image(path, pixels)
-        return path.read_bytes()
-
-
 def panels(name: str, images: dict, columns: int | None = None, width: int = 220, title: str | None = None) -> None:
     """Titled small multiples: ``images`` maps each panel's title to an 8-bit RGB image
     (all the same size; see :func:`flowlight.io.images.preview` for light fields),
@@ -158,7 +150,7 @@ def panels(name: str, images: dict, columns: int | None = None, width: int = 220
     zoom = max(1, round(width * CHART_SCALE / w))
     width, height = zoom * w / CHART_SCALE, zoom * h / CHART_SCALE
     values = [
-        {"panel": t, "order": i, "url": "data:image/png;base64," + base64.b64encode(_png_bytes(np.repeat(np.repeat(p, zoom, 0), zoom, 1))).decode("ascii")}
+        {"panel": t, "order": i, "url": "data:image/png;base64," + base64.b64encode(png_bytes(np.repeat(np.repeat(p, zoom, 0), zoom, 1))).decode("ascii")}
         for i, (t, p) in enumerate(pictures)
     ]
     picture = (
@@ -222,7 +214,7 @@ def slider(name: str, frame, frames: int = 8, fps: int = 2, **ranges) -> None:
         widget = (ipywidgets.IntSlider if integer else ipywidgets.FloatSlider)(**options)
 
         def draw(**values):
-            display(Image(data=_png_bytes(_rgb8(frame(**values))), format="png"))
+            display(Image(data=png_bytes(_rgb8(frame(**values))), format="png"))
 
         display(ipywidgets.interactive(draw, **{argument: widget}))
         return
