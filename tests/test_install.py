@@ -31,7 +31,7 @@ def test_sources_load_through_importlib_resources():
 
 def test_shaders_are_in_folders_per_user_and_named_by_stage():
     names = resources.listing("shaders")
-    assert {name.split("/")[0] for name in names} == {"flow", "lpv", "render", "paint"}  # by user: the two models, the renderer, the demo
+    assert {name.split("/")[0] for name in names} == {"flow", "lpv", "render", "paint", "view"}  # by user: the two models, the renderer, the two windows
     for name in names:
         assert name.count("/") == 1 and name.rsplit(".", 1)[1] in ("vert", "frag", "glsl"), name
         included = any(name in resources.glsl_strings(other)[1:] for other in names if not other.endswith(".glsl"))
