@@ -223,7 +223,7 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--backends", nargs="+", default=["numpy", "opencl", "gl"])
     parser.add_argument("--iterations", type=int, default=16)
     parser.add_argument("--frames", type=int, default=3)
-    parser.add_argument("--quick", action="store_true", help="2d-256 and 3d-32 only, one frame (a smoke test)")
+    parser.add_argument("--quick", action="store_true", help="2d-256 and 3d-32 only (the lpv at the first of its sizes among them), one frame (a smoke test)")
     parser.add_argument("--lpv-sizes", nargs="+", default=LPV_SIZES,
                         help=f"the lpv section's grids, of {', '.join(SIZES)} ('none': no lpv rows)")
     parser.add_argument("--lpv-steps", type=int, default=8, help="the lpv's propagation steps a frame (accumulated)")
@@ -249,7 +249,7 @@ def run(args: argparse.Namespace) -> int:
     if args.lpv_steps < 0:
         raise FlowlightError(f"--lpv-steps: {args.lpv_steps} is negative")
     sizes, frames = (["2d-256", "3d-32"], 1) if args.quick else (sizes, args.frames)
-    lpv_sizes = [s for s in lpv_sizes if s in sizes] if args.quick else lpv_sizes
+    lpv_sizes = [s for s in lpv_sizes if s in sizes][:1] if args.quick else lpv_sizes  # a smoke test: the lpv at one size
     rows = [] if args.lpv_only else run_all(sizes, backends, args.iterations, frames)
     lpv = dict(steps=args.lpv_steps, scheme="accumulate",
                rows=run_all(lpv_sizes, backends, args.lpv_steps, frames, model="lpv", scheme="accumulate"))
