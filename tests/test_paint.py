@@ -185,7 +185,7 @@ def test_every_shortcut_is_one_row_a_key_and_an_action():
         for row in table:
             for name in row.names:
                 assert shortcuts.physical_key(imgui.Key, shortcuts.base_name(name)), name
-                assert callable(getattr(session, row.do, None)) if row.do else name in ("esc", "f11", "f12"), (row, name)
+                assert callable(getattr(session, row.do, None)) if row.do else name in ("esc", "f11", "f12", "tab"), (row, name)
     paint = {n for row in SHORTCUTS for n in row.names}
     assert [shortcuts.resolve(paint, "z", ctrl, shift) for ctrl, shift in ((1, 1), (1, 0), (0, 0))] == ["ctrl+shift+z", "ctrl+z", ""]
     assert (shortcuts.resolve(paint, "s", True, True), shortcuts.resolve(paint, "w", True, False), shortcuts.resolve(paint, "w", False, True)) == ("ctrl+s", "", "w")
@@ -471,13 +471,14 @@ def test_canvas_layout_fills_the_free_area(free, views):
 
 @pytest.fixture(scope="module", params=["1280x800", "1920x1080"])
 def projector(request, display, tmp_path_factory):
-    """The room at a projector's window size, in one window: alone (the ready report,
-    at the third frame, and a screenshot later) and then with the steady state beside it
-    (the exit report and its screenshot)."""
+    """The room at a projector's window size, in one window: alone with the controls
+    folded (the ready report, at the third frame, and a screenshot later) and then with
+    the steady state beside it and the controls open over the canvas (Tab: the exit
+    report and its screenshot)."""
     size = request.param
     tmp = tmp_path_factory.mktemp(f"projector-{size}")
     live = tmp / "live.png"
-    script = [{"set": {"iterations_per_frame": 64}}, {"wait": 6}, {"screenshot": str(live)}, {"key": "c"}, {"wait": 6}]
+    script = [{"set": {"iterations_per_frame": 64}}, {"wait": 6}, {"screenshot": str(live)}, {"key": "c"}, {"key": "tab"}, {"wait": 6}]
     ready, beside = run_paint(display, tmp, "room", "--size", size, "--screenshot", tmp / "beside.png", script=script, every=True)
     assert ready["event"] == "ready" and beside["screenshots"][str(live)] == ready["canvas"], (ready, beside["screenshots"])
     return size, tmp, {"live": ready, "beside": beside}
@@ -493,8 +494,12 @@ def test_canvas_fills_the_space_it_has(projector):
         fx, fy, fw, fh = report["free"]
         left, top = min(r[0] for r in report["canvas"]), min(r[1] for r in report["canvas"])
         reach = max((max(r[0] + r[2] for r in report["canvas"]) - left) / fw, (max(r[1] + r[3] for r in report["canvas"]) - top) / fh)
-        assert share > 0.5 and reach > 0.95, (f"{size} {name}: the canvases cover {share:.0%} of the free area {report['free']}, "
-                                              f"{reach:.0%} across: {report['canvas']}")
+        # of the whole window: the canvas alone at least 60% (issue 25); the 2:1 pair side by side
+        # (or stacked) cannot reach that on a 16:10 or 16:9 window, but is as large as fits
+        taken = sum(w * h for _, _, w, h in report["canvas"]) / (report["window"][0] * report["window"][1])
+        least = 0.60 if name == "live" else 0.40
+        assert taken >= least and reach > 0.95, (f"{size} {name}: the canvases take {taken:.1%} of the window "
+                                                 f"({share:.0%} of the free area {report['free']}), {reach:.0%} across: {report['canvas']}")
         shot = read_image(tmp / f"{name}.png")[..., :3]
         assert shot.shape[:2] == tuple(report["window"][::-1])
         fx, fy, fw, fh = (int(v) for v in report["free"])
@@ -505,6 +510,9 @@ def test_canvas_fills_the_space_it_has(projector):
         for x, y, w, h in report["canvas"]:
             inside[y:y + h, x:x + w] = True
             assert background[y:y + h, x:x + w].mean() < 0.01, f"{name}: canvas {x, y, w, h} shows the background"
+        if report["panel"]["open"]:  # the controls over the canvas: what is under them is not the canvas's
+            px, py, pw, ph = (int(round(v)) for v in report["panel"]["rect"])
+            inside[py:py + ph, px:px + pw] = True
         around = ~inside[fy:fy + fh, fx:fx + fw]
         assert background[fy:fy + fh, fx:fx + fw][around].mean() > 0.97, f"{name}: something else drawn in the free area"
 
@@ -513,12 +521,27 @@ def test_panel_fits_and_text_is_readable(projector):
     size, tmp, runs = projector
     for name, report in runs.items():
         panel = report["panel"]
-        assert panel["scroll_max_y"] == 0 and panel["content_height"] <= panel["window_height"], (
-            f"{size} {name}: the control panel needs {panel['content_height']:.0f} px of {panel['window_height']:.0f}: {panel}")
-        assert panel["open_sections"] == ["paint", "light flow"], panel
         # readable from the back of a room: text at least 1/36 of the window's height
         height = report["window"][1]
         assert report["font_px"] >= height / 36, f"{size}: {report['font_px']} px text on a {height} px window"
+        if name == "live":  # folded to its title bar, above the canvas
+            px, py, pw, ph = panel["rect"]
+            assert not panel["open"] and not panel["widgets"] and py + ph <= report["free"][1] + 1, panel
+            continue
+        assert panel["scroll_max_y"] == 0 and panel["content_height"] <= panel["window_height"], (
+            f"{size} {name}: the control panel needs {panel['content_height']:.0f} px of {panel['window_height']:.0f}: {panel}")
+        assert panel["open"] and panel["open_sections"] == ["paint", "light flow"], panel
+        # every control wholly inside the panel, no two overlapping (no text clipped or drawn over)
+        px, py, pw, ph = panel["rect"]
+        widgets = panel["widgets"]
+        assert len(widgets) >= 20, widgets
+        for label, x, y, w, h in widgets:
+            assert px <= x and x + w <= px + pw + 0.5 and py <= y and y + h <= py + ph + 0.5, (
+                f"{size}: {label!r} at {x, y, w, h} leaves the panel {panel['rect']}")
+        for i, (a, ax, ay, aw, ah) in enumerate(widgets):
+            for b, bx, by, bw, bh in widgets[i + 1:]:
+                overlap = min(ax + aw, bx + bw) - max(ax, bx), min(ay + ah, by + bh) - max(ay, by)
+                assert min(overlap) <= 0.5, f"{size}: {a!r} {ax, ay, aw, ah} overlaps {b!r} {bx, by, bw, bh}"
 
 
 # --------------------------------------------------------------------------- the GL display

@@ -113,6 +113,8 @@ class DemoWindow:
     """The GL backend's options besides the window's context."""
     rate_frames = 60
     """Frames the on-screen frame rate is measured over."""
+    display_keys: tuple = ()
+    """The window's own keys that only change what is shown: they keep the status line."""
 
     def __init__(self, session_factory, args, script=()):
         self.session_factory = session_factory
@@ -267,7 +269,12 @@ class DemoWindow:
 
     def press(self, name: str) -> bool:
         """Do what the shortcut ``name`` does: Esc, F11 and F12 here, the rest the
-        session's (counted for ``--state``). False where ``name`` is no shortcut."""
+        session's (counted for ``--state``). False where ``name`` is no shortcut. The
+        status line clears as the next action comes (the action may write a new one);
+        keys that only change what is shown (F1, F11, :attr:`display_keys`) keep it."""
+        kept = self.session.status if self.session is not None else ""
+        if self.session is not None and name not in ("esc", "f1", "f11", *self.display_keys):
+            self.session.status = ""
         if name == "esc":
             self.finish()
         elif name == "f11":
@@ -282,6 +289,8 @@ class DemoWindow:
             self.keys_pressed += 1
             self.last_key = name
         else:
+            if self.session is not None:
+                self.session.status = kept  # no shortcut: nothing came
             return False
         return True
 

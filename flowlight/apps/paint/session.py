@@ -329,7 +329,10 @@ class PaintSession:
     # ------------------------------------------------------------------ keys
     def press(self, key: str) -> str:
         """Run a shortcut's action (names as :data:`SHORTCUTS` lists them): its row's
-        method; returns the key, or "" for a key that is no shortcut of the session's."""
+        method; returns the key, or "" for a key that is no shortcut of the session's.
+        The status line clears as the action comes (the action may write a new one)."""
+        if key in ACTIONS:
+            self.status = ""
         return key if press(self, ACTIONS, key) else ""
 
     def tool_key(self, key: str) -> None:
@@ -450,13 +453,14 @@ SHORTCUTS = (
     Shortcut("Up Down", "iterations/frame", ("up", "down"), do="iterations_key"),
     Shortcut("1 2 3", "room maze empty", ("1", "2", "3"), do="starter_key"),
     Shortcut("Ctrl+S", "save painting", ("ctrl+s",), do="save_key"),
+    Shortcut("Tab", "controls: open / fold", ("tab",)),
     Shortcut("F12", "screenshot", ("f12",)),
     Shortcut("F11", "full screen", ("f11",)),
     Shortcut("Esc", "quit (kept)", ("esc",)),
 )
 """The paint window's keys, each in one row: what the strip under the grid shows, the
 names the keyboard and a script's ``key`` press (:mod:`flowlight.apps.shortcuts`) and
-the :class:`PaintSession` method that does it (Esc, F11 and F12: the window's own)."""
+the :class:`PaintSession` method that does it (Esc, F11, F12 and Tab: the window's own)."""
 ACTIONS = actions(SHORTCUTS)
 
 

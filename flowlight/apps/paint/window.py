@@ -34,6 +34,32 @@ VERTEX, FRAGMENT, BACKEND_FRAGMENT = "paint/display.vert", "paint/display.frag",
 """The display programs: the light from a texture the window uploads, or from the GL backend's own textures."""
 
 
+class MarkedControls:
+    """imgui, with each control it draws (:data:`MARKED`) recorded with its rectangle
+    (label included) as ``[name, x, y, width, height]`` in ``widgets``: the report's
+    ``panel.widgets``, which the tests check lie in the panel without overlapping."""
+
+    MARKED = frozenset("text text_colored plot_lines collapsing_header radio_button slider_float slider_int "
+                       "color_edit3 button checkbox input_text text_wrapped".split())
+
+    def __init__(self, imgui, widgets: list):
+        self._imgui, self._widgets = imgui, widgets
+
+    def __getattr__(self, name):
+        attr = getattr(self._imgui, name)
+        if name not in self.MARKED:
+            return attr
+
+        def marked(*args, **kwargs):
+            result = attr(*args, **kwargs)
+            lo, hi = self._imgui.get_item_rect_min(), self._imgui.get_item_rect_max()
+            label = str(args[1] if name == "text_colored" else args[0]) if args else name
+            self._widgets.append([label, float(lo.x), float(lo.y), float(hi.x - lo.x), float(hi.y - lo.y)])
+            return result
+
+        return marked
+
+
 class PaintWindow(WindowReports, DemoWindow):
     """The imgui-bundle window: controls on the left, the grid scaled to the rest."""
 
@@ -41,6 +67,7 @@ class PaintWindow(WindowReports, DemoWindow):
     shortcuts = SHORTCUTS
     player = PaintScriptPlayer
     rate_frames = 120
+    display_keys = ("tab",)  # the controls opened or folded: the status line stays
 
     def __init__(self, session_factory, args, script=()):
         super().__init__(session_factory, args, script)
@@ -55,6 +82,10 @@ class PaintWindow(WindowReports, DemoWindow):
         self.window_size = (0.0, 0.0)
         self.free_rect = (0.0, 0.0, 0.0, 0.0)  # the window less the panel and the shortcut strip
         self.panel_fit: dict = {}  # the control panel's content height against its window's, as drawn
+        self.panel_open = False  # the controls: an overlay over the canvas, folded to its title bar (Tab)
+        self.panel_width = 0.0
+        self.title_height = 0.0  # the folded panel's title bar: the canvases begin below it
+        self.widgets: list = []  # [name, x, y, w, h] of each control drawn this frame (the report's panel)
         self.font_px = 0.0
         self.open_sections: list[str] = []
         # the demo's own timer, per part of a frame (ms): the iterations (advance), the
@@ -183,19 +214,22 @@ class PaintWindow(WindowReports, DemoWindow):
     def layout(self, imgui, width: float, height: float) -> float:
         """The text in proportion to the window (set before any window begins: it
         applies to all), the panel as wide as its widest row (a slider and its label),
-        the canvases in the rest (:meth:`place_canvases`)."""
+        an overlay over the canvas folded to its title bar (Tab opens it); the canvases
+        in the window less that title bar and the shortcut strip (:meth:`place_canvases`).
+        The strip spans the window (the panel's width returned is 0)."""
         style = imgui.get_style()
         self.window_size = (float(width), float(height))
         style.font_scale_main = text_scale(width, height, self.args.font_scale)
         em = style.font_size_base * style.font_scale_main * style.font_scale_dpi
-        panel = float(int(min(max(17.5 * em, 300.0), width * 0.5)))
-        self.place_canvases(width, height - self.keys_height, panel)
-        return panel
+        self.panel_width = float(int(min(max(17.5 * em, 300.0), width * 0.5)))
+        self.title_height = float(int(em + 2.0 * style.frame_padding.y + 1.0))
+        self.place_canvases(width, height - self.keys_height, self.title_height)
+        return 0.0
 
-    def place_canvases(self, width: float, height: float, panel: float) -> None:
+    def place_canvases(self, width: float, height: float, top: float) -> None:
         """The canvas rectangles (window pixels, top-left origin) filling the free area
-        right of the panel and above ``height``, cell aspect kept (:func:`canvas_layout`)."""
-        self.free_rect = (float(panel), 0.0, float(width - panel), float(max(height, 1.0)))
+        below ``top`` and above ``height``, cell aspect kept (:func:`canvas_layout`)."""
+        self.free_rect = (0.0, float(top), float(width), float(max(height - top, 1.0)))
         views = 2 if self.session.settings.compare else 1
         self.canvas_rects = canvas_layout(self.free_rect, self.session.painting.shape, views)
 
@@ -215,106 +249,118 @@ class PaintWindow(WindowReports, DemoWindow):
         s = session.settings
         style = imgui.get_style()
         imgui.set_next_window_pos((0, 0))
-        imgui.set_next_window_size((panel, height))
-        # no title bar: the window's own title says "flowlight paint", and the line is worth more to the controls
-        imgui.begin("flowlight paint", None, flags | imgui.WindowFlags_.no_title_bar)
+        need = self.panel_fit.get("content_height", 0.0) if self.panel_fit.get("open") else 0.0
+        # open, as tall as its content (to the window's foot, over the strip's start, where it needs that)
+        imgui.set_next_window_size((self.panel_width, min(need, height) if need else height - self.keys_height))
+        imgui.set_next_window_collapsed(not self.panel_open, imgui.Cond_.always)
+        # an overlay over the canvas, folded to its title bar (its arrow, a double click or Tab opens it)
+        expanded, _ = imgui.begin("controls (Tab)###controls", None, flags & ~int(imgui.WindowFlags_.no_collapse))
+        self.panel_open = not imgui.is_window_collapsed()
         self.font_px = float(imgui.get_font_size())
-        imgui.push_item_width(panel * 0.5)  # room for the labels at a large font
+        self.widgets = []
+        ui = MarkedControls(imgui, self.widgets)
+        if not expanded:
+            self.panel_fit = {"open": False, "rect": self._window_rect(imgui), "widgets": [], "width": self.panel_width,
+                              "content_height": 0.0, "window_height": float(imgui.get_window_height()),
+                              "scroll_max_y": float(imgui.get_scroll_max_y()), "open_sections": []}
+            imgui.end()
+            return
+        imgui.push_item_width(self.panel_width * 0.5)  # room for the labels at a large font
         fps, ms = self.rate()
         iters = session.sim.iterations if session.sim is not None else 0
-        imgui.text(f"{session.painting.shape[1]}x{session.painting.shape[0]} cells, backend {self.backend_label}, model {s.model} (P)")
-        imgui.text(f"iteration {iters}   {ms:.0f} ms ({fps:.0f} fps)")
+        ui.text_wrapped(f"{session.painting.shape[1]}x{session.painting.shape[0]} cells, model {s.model} (P), backend {self.backend_label}")
+        ui.text(f"iteration {iters}   {ms:.0f} ms ({fps:.0f} fps)")
         if imgui.is_item_hovered():
             imgui.set_tooltip("the iterations of the simulation now running: K, B, P and R start the count again")
         if session.message:
-            imgui.text_colored((1.0, 0.45, 0.35, 1.0), session.message)
+            ui.text_colored((1.0, 0.45, 0.35, 1.0), session.message)
         if session.residuals:
             values = np.array(session.residuals, np.float32)
-            imgui.plot_lines("##residual", values, overlay_text=f"log10 residual {values[-1]:.2f}",
-                             scale_min=-8.0, scale_max=0.0, graph_size=(-1.0, 2.5 * self.font_px))
+            ui.plot_lines("##residual", values, overlay_text=f"log10 residual {values[-1]:.2f}",
+                             scale_min=-8.0, scale_max=0.0, graph_size=(-1.0, 2.0 * self.font_px))
         self.open_sections = []
 
         def section(index: int) -> bool:
             name, default_open = SECTIONS[index]
-            shown = imgui.collapsing_header(name, imgui.TreeNodeFlags_.default_open if default_open else 0)
+            shown = ui.collapsing_header(name, imgui.TreeNodeFlags_.default_open if default_open else 0)
             if shown:
                 self.open_sections.append(name)
             return shown
 
         if section(0):
             for tool in TOOLS:
-                if imgui.radio_button(tool, s.tool == tool):
+                if ui.radio_button(tool, s.tool == tool):
                     s.tool = tool
                 imgui.same_line()
             imgui.new_line()
-            _, s.brush = imgui.slider_float("brush", s.brush, 0.5, 32.0, "%.1f cells")
-            _, s.occlusion = imgui.slider_float("occlusion", s.occlusion, 0.0, 1.0, "%.2f")
-            changed, colour = imgui.color_edit3("light colour", list(s.light_colour))
+            _, s.brush = ui.slider_float("brush", s.brush, 0.5, 32.0, "%.1f cells")
+            _, s.occlusion = ui.slider_float("occlusion", s.occlusion, 0.0, 1.0, "%.2f")
+            changed, colour = ui.color_edit3("light colour", list(s.light_colour))
             if changed:
                 s.light_colour = tuple(colour)
-            changed, intensity = imgui.slider_float("intensity", session.painting.intensity, 0.1, 10000.0, "%.1f",
+            changed, intensity = ui.slider_float("intensity", session.painting.intensity, 0.1, 10000.0, "%.1f",
                                                     imgui.SliderFlags_.logarithmic)
             if changed:
                 session.painting.intensity = intensity
                 session.painting.version += 1
-            if imgui.button("undo"):
+            if ui.button("undo"):
                 session.press("ctrl+z")
             imgui.same_line()
-            if imgui.button("redo"):
+            if ui.button("redo"):
                 session.press("ctrl+y")
         if section(1):
-            _, s.iterations_per_frame = imgui.slider_int("iterations/frame", s.iterations_per_frame, 1, 512)
-            imgui.text("kernel")
+            _, s.iterations_per_frame = ui.slider_int("iterations/frame", s.iterations_per_frame, 1, 512)
+            ui.text("kernel")
             for k in KERNEL_CHOICES:
                 imgui.same_line()
-                if imgui.radio_button(f"{k}##kernel", s.kernel == k) and s.kernel != k:
+                if ui.radio_button(f"{k}##kernel", s.kernel == k) and s.kernel != k:
                     s.kernel = k
                     session.changed("kernel")
             for i, m in enumerate(PAINT_MODELS):  # the model beside the kernels (P)
                 imgui.same_line(0.0, 2.0 * self.font_px if i == 0 else -1.0)
-                if imgui.radio_button(f"{m}##model", s.model == m) and s.model != m:
+                if ui.radio_button(f"{m}##model", s.model == m) and s.model != m:
                     session.press("p")
-            changed, sw = imgui.slider_float("self_weight", s.self_weight, 0.0, 0.95, "%.2f")
+            changed, sw = ui.slider_float("self_weight", s.self_weight, 0.0, 0.95, "%.2f")
             if imgui.is_item_deactivated_after_edit() or (changed and not imgui.is_item_active()):
                 s.self_weight = sw
                 session.rebuild()
             elif changed:
                 s.self_weight = sw
             for b in BOUNDARIES:
-                if imgui.radio_button(b, s.boundary == b) and s.boundary != b:
+                if ui.radio_button(b, s.boundary == b) and s.boundary != b:
                     s.boundary = b
                     session.changed("boundary")
                 imgui.same_line()
             imgui.new_line()
-            _, s.auto_exposure = imgui.checkbox("auto exposure", s.auto_exposure)
+            _, s.auto_exposure = ui.checkbox("auto exposure", s.auto_exposure)
             imgui.same_line()
             imgui.set_next_item_width(-1.0)  # the rest of the line, not past the panel's edge
-            _, s.exposure = imgui.slider_float("##exposure", s.exposure, -12.0, 8.0, f"exposure %.1f, {s.tone} (T)")
-            if imgui.button("run" if s.paused else "pause"):
+            _, s.exposure = ui.slider_float("##exposure", s.exposure, -12.0, 8.0, f"exposure %.1f, {s.tone} (T)")
+            if ui.button("run" if s.paused else "pause"):
                 session.press("space")
             for label, key in (("step", "n"), ("reset", "r"), ("steady" if not s.compare else "hide steady", "c")):
                 imgui.same_line()
-                if imgui.button(label):
+                if ui.button(label):
                     session.press(key)
         if section(2):
             for i, name in enumerate(STARTERS):
-                if imgui.button(name):
+                if ui.button(name):
                     session.press(str(i + 1))
                 imgui.same_line()
             imgui.new_line()
-            _, self.path_text = imgui.input_text("image", self.path_text)
-            if imgui.button("load image") and self.path_text:
+            _, self.path_text = ui.input_text("image", self.path_text)
+            if ui.button("load image") and self.path_text:
                 session.load(self.path_text)
             imgui.same_line()
-            if imgui.button("save"):
+            if ui.button("save"):
                 session.save(self.path_text or None)
             imgui.same_line()
-            if imgui.button("screenshot"):
+            if ui.button("screenshot"):
                 self.press("f12")
-            imgui.text_wrapped(f"autosave: {session.autosaves.path or autosave_path()}")
+            ui.text_wrapped(f"autosave: {session.autosaves.path or autosave_path()}")
         if session.status:
             imgui.separator()
-            imgui.text_wrapped(session.status)
+            ui.text_wrapped(session.status)
         imgui.pop_item_width()
         # what the panel needs against what it has (the report's "panel"): the content's
         # bottom (the cursor sits one item spacing below the last item) plus the padding
@@ -322,10 +368,26 @@ class PaintWindow(WindowReports, DemoWindow):
             "content_height": float(imgui.get_cursor_pos_y() - style.item_spacing.y + style.window_padding.y),
             "window_height": float(imgui.get_window_height()),
             "scroll_max_y": float(imgui.get_scroll_max_y()),
-            "width": panel,
+            "width": self.panel_width,
             "open_sections": list(self.open_sections),
+            "open": True,
+            "rect": self._window_rect(imgui),
+            "widgets": list(self.widgets),
         }
         imgui.end()
+
+    @staticmethod
+    def _window_rect(imgui) -> list[float]:
+        """The current imgui window's rectangle (x, y, width, height), window pixels."""
+        pos, size = imgui.get_window_pos(), imgui.get_window_size()
+        return [float(pos.x), float(pos.y), float(size.x), float(size.y)]
+
+    def window_key(self, name: str) -> bool:
+        """Tab: the control panel opened over the canvas, or folded to its title bar."""
+        if name != "tab":
+            return False
+        self.panel_open = not self.panel_open
+        return True
 
     def overlay(self, imgui) -> None:
         """The canvases' names, when the steady state is shown beside the live light."""
@@ -346,6 +408,8 @@ class PaintWindow(WindowReports, DemoWindow):
         if down and (self.painting_mouse or not io.want_capture_mouse):
             cell = self.cell_at(io.mouse_pos.x, io.mouse_pos.y)
             if cell is not None:
+                if not self.painting_mouse:  # a stroke begins: the status line of what came before clears
+                    self.session.status = ""
                 self.painting_mouse = True
                 self.session.stroke_to(*cell)
         elif self.painting_mouse:
