@@ -473,12 +473,12 @@ def test_canvas_layout_fills_the_free_area(free, views):
 def projector(request, display, tmp_path_factory):
     """The room at a projector's window size, in one window: alone with the controls
     folded (the ready report, at the third frame, and a screenshot later) and then with
-    the steady state beside it and the controls open over the canvas (Tab: the exit
-    report and its screenshot)."""
+    the steady state beside it, the controls open over the canvas (Tab) and a status
+    line (T twice: the exit report and its screenshot)."""
     size = request.param
     tmp = tmp_path_factory.mktemp(f"projector-{size}")
     live = tmp / "live.png"
-    script = [{"set": {"iterations_per_frame": 64}}, {"wait": 6}, {"screenshot": str(live)}, {"key": "c"}, {"key": "tab"}, {"wait": 6}]
+    script = [{"set": {"iterations_per_frame": 64}}, {"wait": 6}, {"screenshot": str(live)}, {"key": "c"}, {"key": "tab"}, {"key": "t"}, {"key": "t"}, {"wait": 6}]
     ready, beside = run_paint(display, tmp, "room", "--size", size, "--screenshot", tmp / "beside.png", script=script, every=True)
     assert ready["event"] == "ready" and beside["screenshots"][str(live)] == ready["canvas"], (ready, beside["screenshots"])
     return size, tmp, {"live": ready, "beside": beside}
@@ -542,6 +542,12 @@ def test_panel_fits_and_text_is_readable(projector):
             for b, bx, by, bw, bh in widgets[i + 1:]:
                 overlap = min(ax + aw, bx + bw) - max(ax, bx), min(ay + ah, by + bh) - max(ay, by)
                 assert min(overlap) <= 0.5, f"{size}: {a!r} {ax, ay, aw, ah} overlaps {b!r} {bx, by, bw, bh}"
+        # the status line: wrapped inside its strip, right of the panel, above the canvases
+        line = report["status_line"]
+        assert report["status"] and line, (report["status"], line)  # T's line, or the exit screenshot's
+        (sx, sy, sw, sh), (tx, ty, tw, th) = line["rect"], line["text"]
+        assert sx <= tx and tx + tw <= sx + sw + 0.5 and sy <= ty and ty + th <= sy + sh + 0.5, line
+        assert sx >= px + pw and sy + sh <= report["free"][1] + 0.5 and sx + sw <= report["window"][0], (line, panel["rect"], report["free"])
 
 
 # --------------------------------------------------------------------------- the GL display

@@ -21,7 +21,9 @@ class WindowReports:
         none was) and the one this window writes (``autosave``). Also: the window's size, the free area the canvases share
         (``free``: the window less the panel and the shortcut strip), the panel's fit
         (``panel``: its content height against its window height, imgui's scroll
-        range, the open sections), the font's pixel size; the mean ms of a frame's
+        range, the open sections, whether it is open, its rectangle ``rect`` and each control's,
+        ``widgets``: ``[name, x, y, width, height]``), the status line's strip and its text's
+        rectangles (``status_line``: ``rect``, ``text``; empty with no status), the font's pixel size; the mean ms of a frame's
         parts (``parts_ms``: the iterations, the canvases, the rest is the window's own
         work; with ``--timing`` each part waits for the GPU), how the light reached the
         screen (``display``: ``backend`` when every frame was drawn from the GL
@@ -42,6 +44,7 @@ class WindowReports:
             "window": list(self.screen_size()) if self.ctx is not None else [],
             "free": list(self.free_rect),
             "panel": dict(self.panel_fit),
+            "status_line": dict(self.status_fit),
             "font_px": self.font_px,
             "parts_ms": parts,
             "timing": bool(self.args.timing),

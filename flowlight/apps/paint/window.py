@@ -85,6 +85,8 @@ class PaintWindow(WindowReports, DemoWindow):
         self.panel_open = False  # the controls: an overlay over the canvas, folded to its title bar (Tab)
         self.panel_width = 0.0
         self.title_height = 0.0  # the folded panel's title bar: the canvases begin below it
+        self.status_height = 0.0  # the status line's strip right of it, measured as drawn (0: no status)
+        self.status_fit: dict = {}  # the status strip's rectangle and its text's, as drawn (the report's)
         self.widgets: list = []  # [name, x, y, w, h] of each control drawn this frame (the report's panel)
         self.font_px = 0.0
         self.open_sections: list[str] = []
@@ -223,7 +225,7 @@ class PaintWindow(WindowReports, DemoWindow):
         em = style.font_size_base * style.font_scale_main * style.font_scale_dpi
         self.panel_width = float(int(min(max(17.5 * em, 300.0), width * 0.5)))
         self.title_height = float(int(em + 2.0 * style.frame_padding.y + 1.0))
-        self.place_canvases(width, height - self.keys_height, self.title_height)
+        self.place_canvases(width, height - self.keys_height, max(self.title_height, self.status_height))
         return 0.0
 
     def place_canvases(self, width: float, height: float, top: float) -> None:
@@ -264,6 +266,7 @@ class PaintWindow(WindowReports, DemoWindow):
                               "content_height": 0.0, "window_height": float(imgui.get_window_height()),
                               "scroll_max_y": float(imgui.get_scroll_max_y()), "open_sections": []}
             imgui.end()
+            self.status_line(imgui, flags)
             return
         imgui.push_item_width(self.panel_width * 0.5)  # room for the labels at a large font
         fps, ms = self.rate()
@@ -358,9 +361,6 @@ class PaintWindow(WindowReports, DemoWindow):
             if ui.button("screenshot"):
                 self.press("f12")
             ui.text_wrapped(f"autosave: {session.autosaves.path or autosave_path()}")
-        if session.status:
-            imgui.separator()
-            ui.text_wrapped(session.status)
         imgui.pop_item_width()
         # what the panel needs against what it has (the report's "panel"): the content's
         # bottom (the cursor sits one item spacing below the last item) plus the padding
@@ -374,6 +374,27 @@ class PaintWindow(WindowReports, DemoWindow):
             "rect": self._window_rect(imgui),
             "widgets": list(self.widgets),
         }
+        imgui.end()
+        self.status_line(imgui, flags)
+
+    def status_line(self, imgui, flags) -> None:
+        """The status line, wrapped, in a strip along the window's top right of the
+        panel's title bar, always shown (the panel folded or open); the canvases begin
+        under it (:attr:`status_height`, measured for the next frame's layout)."""
+        status = self.session.status
+        if not status:
+            self.status_height, self.status_fit = 0.0, {}
+            return
+        width = self.window_size[0]
+        style = imgui.get_style()
+        imgui.set_next_window_pos((self.panel_width, 0))
+        imgui.set_next_window_size((max(width - self.panel_width, 1.0), max(self.status_height, self.title_height)))
+        imgui.begin("status", None, flags | imgui.WindowFlags_.no_title_bar | imgui.WindowFlags_.no_scrollbar)
+        imgui.text_wrapped(status)
+        lo, hi = imgui.get_item_rect_min(), imgui.get_item_rect_max()
+        self.status_height = float(max(imgui.get_cursor_pos_y() - style.item_spacing.y + style.window_padding.y,
+                                       style.window_min_size.y))  # imgui keeps a window at least that tall
+        self.status_fit = {"rect": self._window_rect(imgui), "text": [float(lo.x), float(lo.y), float(hi.x - lo.x), float(hi.y - lo.y)]}
         imgui.end()
 
     @staticmethod
