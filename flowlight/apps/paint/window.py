@@ -3,9 +3,11 @@ own GL context, mouse and keyboard; a :class:`~flowlight.apps.window.DemoWindow`
 owns the frame timer, the keys (:data:`~flowlight.apps.paint.session.SHORTCUTS`), Esc,
 F11, F12, the shortcut strip, screenshots, the report and the state file.
 
-This module owns :class:`PaintWindow`: the layout (controls on the left in folding
-sections, the grid scaled to fill the rest with square cells, the shortcut strip under
-it, text scaled with the window: :mod:`flowlight.apps.paint.layout`), drawing the
+This module owns :class:`PaintWindow`: the layout (the controls an overlay in folding
+sections, folded to its title bar at the top left until Tab opens it over the canvas;
+the status line in a strip right of it; the grid scaled to fill the window below them
+with square cells, the shortcut strip under it, text scaled with the window:
+:mod:`flowlight.apps.paint.layout`), drawing the
 painting and its light (``shaders/paint/``: from a light texture the window uploads, or,
 when the GL backend runs on the window's own context, straight from the backend's light
 textures with nothing read back), turning the mouse and keys into the session's strokes
@@ -61,7 +63,7 @@ class MarkedControls:
 
 
 class PaintWindow(WindowReports, DemoWindow):
-    """The imgui-bundle window: controls on the left, the grid scaled to the rest."""
+    """The imgui-bundle window: the grid across the window, the controls an overlay (Tab)."""
 
     name = "paint"
     shortcuts = SHORTCUTS
