@@ -260,6 +260,7 @@ def test_a_slider_is_live_in_a_notebook_and_frames_elsewhere(tmp_path, monkeypat
     assert "iterations = 0, 25, 50, 75, 100" in shown[0]["text/html"]  # the caption under the animation
 
 
+@pytest.mark.slow  # the default suite proves it whole: test_classroom_start asks make lessons' server for a lesson as a notebook
 def test_jupyterlab_opens_the_lessons_as_notebooks():
     """make lessons opens lessons/*.py in JupyterLab: jupytext's server extension is on."""
     done = subprocess.run([str(Path(sys.executable).with_name("jupyter")), "server", "extension", "list"], capture_output=True, text=True)
