@@ -1,4 +1,5 @@
-"""The one check of an array handed to flowlight: :func:`checked_array`.
+"""The one check of an array handed to flowlight: :func:`checked_array`; and
+:func:`digest`, what a cache keyed by an array's contents compares.
 
 A scene's fields, the lpv's directional part, a light written back: each is a real
 number array of a known shape whose values must be finite, and a bad one is a
@@ -8,9 +9,17 @@ cell (``transmittance: NaN at cell (y=2, x=3)``).
 
 from __future__ import annotations
 
+import hashlib
+
 import numpy as np
 
 from flowlight.model.errors import FlowlightError
+
+
+def digest(array: np.ndarray) -> str:
+    """A digest of ``array``'s bytes (C order): equal for equal contents of one dtype
+    and shape, so a cache of results made from an array can tell when it changed."""
+    return hashlib.sha1(np.ascontiguousarray(array).tobytes()).hexdigest()
 
 
 def first_bad(mask: np.ndarray) -> tuple[int, ...]:

@@ -26,7 +26,6 @@ charts :mod:`flowlight.study.motion_report`.
 
 from __future__ import annotations
 
-import hashlib
 import statistics
 import time
 from dataclasses import dataclass, field
@@ -39,6 +38,7 @@ from flowlight.io.builtins import cornell, room
 from flowlight.light.direct import PointLight
 from flowlight.light.dynamic import DynamicSimulation
 from flowlight.light.physical import bounce_fluence
+from flowlight.model.arrays import digest
 from flowlight.model.objects import Sphere
 from flowlight.model.steady import flow_matrix
 from flowlight.solve.simulation import Simulation
@@ -127,10 +127,6 @@ def _l2(array: np.ndarray) -> float:
     return float(np.sqrt(np.square(array).sum()))
 
 
-def _digest(array: np.ndarray) -> str:
-    return hashlib.sha1(np.ascontiguousarray(array).tobytes()).hexdigest()
-
-
 class SteadyStates:
     """The exact steady state of a frame's emission and transmittance: for the flow with
     one factorisation a transmittance and kernel (the matrix does not depend on the
@@ -144,8 +140,8 @@ class SteadyStates:
 
     def of(self, sim: Simulation, scene, directional=None) -> np.ndarray:
         config = sim.config
-        key = (sim.model, _digest(scene.transmittance), config.kernel, str(config.boundary), config.self_weight)
-        solved = key + (_digest(scene.dense_emission()), None if directional is None else _digest(directional))
+        key = (sim.model, digest(scene.transmittance), config.kernel, str(config.boundary), config.self_weight)
+        solved = key + (digest(scene.dense_emission()), None if directional is None else digest(directional))
         if solved not in self.solved:
             self.solved[solved] = self._solve(sim, scene, directional, key)
         return self.solved[solved]
@@ -189,7 +185,7 @@ class PhysicalReferences:
         self.fluence: dict = {}
 
     def of(self, scene, lights) -> np.ndarray:
-        key = (_digest(scene.transmittance), repr(lights))
+        key = (digest(scene.transmittance), repr(lights))
         if key not in self.fluence:
             self.fluence[key] = bounce_fluence(scene, lights, face_samples=self.face_samples)
         return self.fluence[key]

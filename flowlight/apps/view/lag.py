@@ -26,7 +26,6 @@ in the 3D view's top left; :class:`flowlight.apps.view.overlays.Overlays` drives
 
 from __future__ import annotations
 
-import hashlib
 import time
 from dataclasses import dataclass
 
@@ -38,6 +37,7 @@ from threadpoolctl import threadpool_limits
 from flowlight.apps.view import colours as palette
 from flowlight.io.images import WALL_COLOUR
 from flowlight.model.atlas import atlas_columns
+from flowlight.model.arrays import digest
 from flowlight.model.errors import FlowlightError
 from flowlight.model.steady import flow_matrix
 
@@ -50,10 +50,6 @@ thousandth of its scale)."""
 MAX_SOLVER_ITERATIONS = 5000
 CELL_PIXELS = 4
 """Texels a cell of the lag picture (imgui samples it linearly)."""
-
-
-def _digest(array: np.ndarray) -> str:
-    return hashlib.sha1(np.ascontiguousarray(array).tobytes()).hexdigest()
 
 
 def bicgstab(a, b: np.ndarray, x0: np.ndarray | None, tolerance: float, max_iterations: int) -> tuple[np.ndarray, int, bool]:
@@ -91,8 +87,8 @@ class SteadySolver:
         """The steady state of ``scene`` (its emission and transmittance) under
         ``config``, grid + (C,) float64, and whether it was solved now (False: the
         last one, nothing having changed)."""
-        matrix_key = (_digest(scene.transmittance), repr(config))
-        solved_key = (matrix_key, _digest(scene.dense_emission()))
+        matrix_key = (digest(scene.transmittance), repr(config))
+        solved_key = (matrix_key, digest(scene.dense_emission()))
         if solved_key == self._solved_key:
             return self._solution, False
         start = time.perf_counter()
