@@ -151,7 +151,7 @@ _os.environ.update({env!r})
 if not hasattr(_warnings, "_flowlight_filters"):
     _warnings._flowlight_filters = list(_warnings.filters)
 _warnings.filters[:] = _warnings._flowlight_filters
-_warnings._filters_mutated()
+_warnings.onceregistry.clear()
 for _module in list(_sys.modules.values()):
     getattr(_module, "__warningregistry__", {{}}).clear()
 del _os, _sys, _warnings, _module
