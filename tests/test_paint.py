@@ -605,6 +605,50 @@ def test_gl_display_reads_nothing_back_per_frame(display, tmp_path):
     assert pixel_of(direct, rect, BLANK, 10, 10).max() == 0.0, "light inside the closed box of solid walls"
 
 
+# --------------------------------------------------------------------------- the engine (issue 24, item 4)
+def test_auto_runs_the_faster_engine_and_both_draw_one_picture(display, tmp_path):
+    """``--backend auto`` times a frame's light on the GL engine and on OpenCL as the
+    window opens (flowlight.apps.paint.engines) and runs the faster, and says why: the
+    status line at the start, the panel's first line and the report's ``engine`` (the
+    trial's times; the one running has the smaller). The other engine, asked for by
+    name, draws the same picture pixel for pixel, one drawn from the GL engine's
+    textures, the other from OpenCL's light read back and uploaded: the engines' light
+    is DESIGN.md's bit for bit (a flushed subnormal's 2^-120 is far below a pixel's 1/255)."""
+    script = [
+        {"set": {"iterations_per_frame": 32, "auto_exposure": False, "exposure": -1.0}},
+        {"stroke": [[48, -2], [48, 66]], "tool": "wall", "size": 1.5, "occlusion": 0.7},
+        {"stroke": [[20, 30]], "tool": "light", "size": 1.5},
+        {"wait": 4},
+        {"key": "w"}, {"wait": 1},  # a shortcut clears the status line: both canvases in one place
+    ]
+    runs = {}
+    for asked in ("auto", None):
+        if asked is None:  # the other engine, by name
+            asked = next(name for name in ("gl", "opencl") if name != runs["auto"][1]["backend"])
+        shot = tmp_path / f"{asked}.png"
+        ready, done = run_paint(display, tmp_path, "empty", "--backend", asked, every=True,
+                                script=[*script, {"screenshot": str(shot)}, {"key": "tab"}, {"wait": 1}])  # then the panel open: its lines in the report
+        runs[asked] = ready, done, read_image(shot)[..., :3]
+    ready, done, auto_shot = runs["auto"]
+    engine = done["engine"]
+    assert engine["asked"] == "auto" and set(engine["ms"]) == {"gl", "opencl"} and not engine["left_out"], engine
+    assert done["backend"] == engine["backend"] == min(engine["ms"], key=engine["ms"].get), engine
+    assert engine["line"].startswith(f"engine {done['backend']} (auto: a frame's light "), engine["line"]
+    assert engine["line"] in ready["status"], (ready["status"], engine["line"])
+    assert any(engine["line"] in widget[0] for widget in done["panel"]["widgets"]), done["panel"]["widgets"]
+    other = next(name for name in runs if name != "auto")
+    _, done_other, other_shot = runs[other]
+    assert done_other["backend"] == other and done_other["engine"]["ms"] == {}, done_other["engine"]
+    assert {done["display"], done_other["display"]} == {"backend", "readback"}, (done["display"], done_other["display"])
+    assert done["iterations"] == done_other["iterations"] > 0, (done["iterations"], done_other["iterations"])
+    x, y, w, h = done["screenshots"][str(tmp_path / "auto.png")][0]
+    assert [x, y, w, h] == done_other["screenshots"][str(tmp_path / f"{other}.png")][0]
+    a, b = auto_shot[y:y + h, x:x + w], other_shot[y:y + h, x:x + w]
+    differ = (a != b).any(axis=-1)
+    assert not differ.any(), f"{differ.sum()} of {differ.size} canvas pixels differ between {done['backend']} and {other}"
+    assert pixel_of(auto_shot, (x, y, w, h), BLANK, 30, 31).max() > 0.2, "the light did not reach the picture"
+
+
 # --------------------------------------------------------------------------- tone (issue 25, item 1)
 def test_first_frames_show_the_far_room(display, tmp_path):
     """The room as the demo opens it (its default settings and tone curve, 16 iterations

@@ -89,3 +89,29 @@ test_keys_add_select_and_remove_objects_in_the_window_at_scale_1 = _at_scale_one
 def test_the_screenshots_say_their_render_scale(shots):
     """With the run above: every screenshot of the scale-1 run was drawn at 1."""
     assert {info["render_scale"] for info in shots[1]["screenshots"].values()} == {1.0}
+
+
+# --------------------------------------------------------------------------- the engine trial (issue 24, item 4)
+def test_the_trial_times_each_way_alternated_and_keeps_the_fastest():
+    """``flowlight.apps.pacing.fastest`` (``--backend auto``'s trial): each way once
+    untimed, then the rounds alternated (A B A B), the medians compared, the smaller
+    kept, a tie to the first named. A clock that each way advances by its own cost
+    stands in for the time, so nothing here is timed."""
+    from flowlight.apps.pacing import fastest
+
+    now, order = [0.0], []
+
+    def way(name, costs):
+        costs = iter(costs)
+
+        def work():
+            order.append(name)
+            now[0] += next(costs)
+        return work
+
+    # b's median (2 ms) beats a's (3 ms) though a has the fastest single run and b the slowest
+    chosen, ms = fastest({"a": way("a", [9e-3, 1e-3, 3e-3, 4e-3]), "b": way("b", [9e-3, 2e-3, 9e-3, 1e-3])}, 3, clock=lambda: now[0])
+    assert chosen == "b" and ms == pytest.approx({"a": 3.0, "b": 2.0}), ms
+    assert order == ["a", "b"] * 4, order
+    tie, _ = fastest({"gl": way("gl", [0, 1e-3]), "opencl": way("opencl", [0, 1e-3])}, 1, clock=lambda: now[0])
+    assert tie == "gl"

@@ -34,7 +34,7 @@ from flowlight.apps.pacing import SMALLEST, render_scale
 from flowlight.arguments import positive_number, whole_number, window_size
 from flowlight.model.errors import FlowlightError
 
-BACKENDS = ("auto", "gl", "numpy")
+BACKENDS = ("auto", "gl", "opencl", "numpy")
 """A window's ``--backend``: ``auto`` is gl on the window's context where it is built."""
 DISPLAYS = ("auto", "readback")
 """A window's ``--display``: ``auto`` draws straight from the GL backend's textures
@@ -78,7 +78,7 @@ def run_window_command(args, name: str, load_script, open_window) -> int:
     that a display is there), each problem one :class:`FlowlightError`; then run the
     window ``open_window`` returns (a callable) until it quits."""
     if args.backend not in BACKENDS:
-        raise FlowlightError(f"backend: {args.backend!r} is not auto, gl or numpy")
+        raise FlowlightError(f"backend: {args.backend!r} is not auto, gl, opencl or numpy")
     if args.script:
         load_script(args.script)  # a bad script fails before a window opens
     start = open_window(args)

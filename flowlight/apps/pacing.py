@@ -5,6 +5,9 @@
   the swap); with ``sync`` (``--timing``) each mark first waits for the GPU
   (``ctx.finish()``), so that a part holds its own GPU work and not the one before it
   (a little slower so). The means over the settled frames go into ``--report``.
+- :func:`fastest`: the fastest of a few ways to do one frame's work (the light on one
+  engine or another, ``--backend auto``), by a short measured trial: each timed a few
+  times, alternated, the medians compared.
 - :class:`RenderScale`: the fraction of the view's pixels the 3D picture is drawn at
   (``--render-scale``): fixed, or ``auto``, chosen from the window's own frame times to
   hold :data:`BUDGET_MS`, a step down as soon as a few frames are over it, a step up
@@ -16,6 +19,7 @@ May import: nothing of flowlight.
 from __future__ import annotations
 
 import argparse
+import statistics
 import time
 
 BUDGET_MS = 1e3 / 30
@@ -31,6 +35,27 @@ UP_FRAMES = 30
 UP_MARGIN = 0.6
 SMALLEST = 0.1
 """The smallest fixed render scale ``--render-scale`` takes."""
+TRIAL_ROUNDS = 3
+"""How many times :func:`fastest` times each way, after one untimed run of each."""
+
+
+def fastest(trials: dict, rounds: int = TRIAL_ROUNDS, clock=time.perf_counter) -> tuple[str, dict[str, float]]:
+    """The fastest of ``trials`` (name -> a callable doing one frame's work and waiting
+    for it) and each one's median ms: each run once untimed (kernels built, first
+    uploads), then ``rounds`` times, alternated (A B A B ...) so that a machine's load
+    falls on all alike; a tie goes to the first named."""
+    if not trials:
+        raise ValueError("fastest: no trials")
+    for work in trials.values():
+        work()
+    times: dict[str, list[float]] = {name: [] for name in trials}
+    for _ in range(rounds):
+        for name, work in trials.items():
+            start = clock()
+            work()
+            times[name].append((clock() - start) * 1e3)
+    ms = {name: statistics.median(values) for name, values in times.items()}
+    return min(ms, key=lambda name: (ms[name], list(trials).index(name))), ms
 
 
 def render_scale(text: str):

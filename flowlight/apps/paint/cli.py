@@ -13,6 +13,7 @@ import argparse
 
 from flowlight.apps.desktop import add_window_arguments, run_window_command, window_main
 from flowlight.apps.desktop import run_window as open_window
+from flowlight.apps.paint.engines import choose_engine
 from flowlight.apps.paint.model import DEFAULT_INTENSITY
 from flowlight.apps.paint.script import SCRIPT_FORMAT, load_script
 from flowlight.apps.paint.session import BOUNDARIES, KERNEL_CHOICES, PAINT_MODELS, PaintSession, Settings, opening_painting
@@ -30,13 +31,13 @@ def run_window(args) -> int:
     painting, restored_from, note = opening_painting(args.scene, args.intensity, args.fresh)
 
     def make_session(backend, options):
-        session = PaintSession(painting, backend, options, Settings(iterations_per_frame=args.iterations, boundary=args.boundary, kernel=args.kernel,
-                                                                   tone=args.tone, model=args.model))
+        settings = Settings(iterations_per_frame=args.iterations, boundary=args.boundary, kernel=args.kernel, tone=args.tone, model=args.model)
+        engine = choose_engine(args.backend, backend, options, painting, settings, resident=args.display != "readback")
+        session = PaintSession(painting, engine.backend, engine.options, settings)
+        session.engine = engine
         session.restored_from = restored_from
-        if restored_from is not None:
-            session.status = f"restored the autosaved painting {restored_from}"
-        elif note:
-            session.status = note
+        said = f"restored the autosaved painting {restored_from}" if restored_from is not None else note
+        session.status = "; ".join(part for part in (said, engine.line if args.backend == "auto" else "") if part)
         return session
 
     window = PaintWindow(make_session, args, load_script(args.script) if args.script else [])

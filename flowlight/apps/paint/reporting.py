@@ -5,8 +5,6 @@ written every frame, which the tests wait on instead of guessing delays.
 
 from __future__ import annotations
 
-import numpy as np
-
 
 class WindowReports:
     """A mixin of :class:`~flowlight.apps.paint.window.PaintWindow`: its own fields of the
@@ -23,17 +21,17 @@ class WindowReports:
         (``panel``: its content height against its window height, imgui's scroll
         range, the open sections, whether it is open, its rectangle ``rect`` and each control's,
         ``widgets``: ``[name, x, y, width, height]``), the status line's strip and its text's
-        rectangles (``status_line``: ``rect``, ``text``; empty with no status), the font's pixel size; the mean ms of a frame's
-        parts (``parts_ms``: the iterations, the canvases, the rest is the window's own
-        work; with ``--timing`` each part waits for the GPU), how the light reached the
+        rectangles (``status_line``: ``rect``, ``text``; empty with no status), the font's pixel size (the
+        frame's parts, ``parts_ms``, are the base's: this window marks ``iterations``
+        and ``display``, the canvases; the rest are the window's own, imgui and the swap), how the light reached the
         screen (``display``: ``backend`` when every frame was drawn from the GL
         backend's textures) and how often the light was read back (``reads``: the
         backend's ``read_light`` and ``read_previous`` calls over the run); the tone
         curve and the exposure shown (``tone``, ``exposure``: stops); the model computed
-        and the mean of the light last read (``model``, ``light_mean``)."""
-        skip = self.settled_frames()
+        and the mean of the light last read (``model``, ``light_mean``); the engine the
+        light runs on and why (``engine``: :meth:`~flowlight.apps.paint.engines.EngineChoice.record`,
+        with ``--backend auto``'s trial times in ``ms``)."""
         session = self.session
-        parts = {name: float(np.mean(values[skip:]) * 1e3) if values[skip:] else 0.0 for name, values in self.part_times.items()}
         return {
             "cells": list(session.painting.shape) if session else [],
             "iterations": session.sim.iterations if session and session.sim is not None else 0,
@@ -46,8 +44,7 @@ class WindowReports:
             "panel": dict(self.panel_fit),
             "status_line": dict(self.status_fit),
             "font_px": self.font_px,
-            "parts_ms": parts,
-            "timing": bool(self.args.timing),
+            "engine": session.engine.record() if session and session.engine is not None else None,
             "display": "backend" if self.frame and self.direct_frames >= self.frame else ("readback" if not self.direct_frames else "mixed"),
             "direct_frames": self.direct_frames,
             "reads": dict(session.reads) if session else {},
@@ -63,7 +60,8 @@ class WindowReports:
         (window pixels from the top left) and whether the left button was down;
         whether a stroke is open; the undo and redo depths; the painting's checksum
         (:meth:`Painting.checksum`); whether Ctrl is held; the canvas rectangles; the
-        window's size; the autosave restored at the start, if any."""
+        window's size; the autosave restored at the start, if any; the model and the
+        engine the light runs on (``backend``)."""
         painting = self.session.painting
         if self._checksum[0] != painting.version:
             self._checksum = (painting.version, painting.checksum())
@@ -80,4 +78,5 @@ class WindowReports:
             "window": list(self.window_size),
             "restored": str(self.session.restored_from) if self.session.restored_from else None,
             "model": self.session.sim.model if self.session.sim is not None else self.session.settings.model,
+            "backend": self.session.backend,
         }

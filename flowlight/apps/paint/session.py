@@ -65,6 +65,21 @@ def opening_painting(scene: str | None = None, intensity: float | None = None, f
 
 
 # --------------------------------------------------------------------------- session
+def boundary_of(settings: "Settings") -> str:
+    """The boundary ``settings`` name, as the simulation takes it (sky: :data:`SKY`)."""
+    return SKY if settings.boundary == "sky" else settings.boundary
+
+
+def simulation(painting: Painting, settings: "Settings", backend: str, options=None) -> Simulation:
+    """A simulation of ``painting`` from dark under the rule ``settings`` set (model,
+    kernel, boundary, self weight) on ``backend`` with its ``options``: the session's,
+    and each one the engine trial times (:mod:`flowlight.apps.paint.engines`)."""
+    flow = not get_model(settings.model).coefficients  # the lpv has its face neighbours and no centre weight
+    return Simulation(painting.scene(), backend, kernel=settings.kernel if flow else None, boundary=boundary_of(settings),
+                      self_weight=settings.self_weight if flow else 0.0, options=model_options(settings.model, backend, options),
+                      model=settings.model)
+
+
 @dataclass
 class Settings:
     """What the controls set; every field is shown in the window."""
@@ -119,6 +134,9 @@ class PaintSession:
         self._sampled: np.ndarray | None = None  # the light read with the last residual
         self.failed_writes: list[str] = []
         """The saves and autosaves that failed (each its status line), for the window to say so."""
+        self.engine = None
+        """How the window chose the engine the light runs on (its
+        :class:`~flowlight.apps.paint.engines.EngineChoice`; None without a window)."""
         self.autosaves = Autosave()
         """Where this session autosaves (:meth:`claim_autosave`)."""
         self.reads = collections.Counter()
@@ -128,7 +146,7 @@ class PaintSession:
 
     # ------------------------------------------------------------------ simulation
     def _boundary(self) -> str:
-        return SKY if self.settings.boundary == "sky" else self.settings.boundary
+        return boundary_of(self.settings)
 
     def rebuild(self) -> None:
         """A new simulation for new rule settings; the light so far keeps flowing."""
@@ -136,13 +154,8 @@ class PaintSession:
         if self.sim is not None:
             self.sim.release()
             self.sim = None
-        s = self.settings
-        flow = not get_model(s.model).coefficients  # the lpv has its face neighbours and no centre weight
         try:
-            self.sim = Simulation(
-                self.painting.scene(), self.backend, kernel=s.kernel if flow else None, boundary=self._boundary(),
-                self_weight=s.self_weight if flow else 0.0, options=model_options(s.model, self.backend, self.options), model=s.model,
-            )
+            self.sim = simulation(self.painting, self.settings, self.backend, self.options)
             if light is not None and light.shape == self.sim.scene.shape + (self.sim.scene.channels,):
                 self.sim.set_light(light)
             self._count_reads(self.sim.backend)

@@ -19,7 +19,6 @@ through :class:`~flowlight.apps.paint.session.PaintSession`.
 from __future__ import annotations
 
 import sys
-import time
 
 import numpy as np
 
@@ -92,9 +91,6 @@ class PaintWindow(WindowReports, DemoWindow):
         self.widgets: list = []  # [name, x, y, w, h] of each control drawn this frame (the report's panel)
         self.font_px = 0.0
         self.open_sections: list[str] = []
-        # the demo's own timer, per part of a frame (ms): the iterations (advance), the
-        # canvases (display), the frame; with --timing each part waits for the GPU
-        self.part_times: dict[str, list] = {"iterations": [], "display": []}
         self.textures: dict = {}  # name -> the texture on the window's context
         self._uploaded: dict[str, object] = {}  # texture name -> what it holds (skip same uploads)
         self._arrays: dict = {}  # program -> its vertex array
@@ -102,8 +98,11 @@ class PaintWindow(WindowReports, DemoWindow):
 
     # ------------------------------------------------------------------ the start
     def start(self) -> None:
-        """The autosave claimed as the window opens: where another window holds it, this
-        one says so (stderr and the status line) and autosaves to a file of its own."""
+        """The engine the session's light runs on named (``--backend auto`` chose it:
+        :mod:`flowlight.apps.paint.engines`); the autosave claimed as the window opens:
+        where another window holds it, this one says so (stderr and the status line)
+        and autosaves to a file of its own."""
+        self.backend_label = self.session.backend
         note = self.session.claim_autosave()
         if note:
             print(f"flowlight: warning: {note}", file=sys.stderr, flush=True)
@@ -148,21 +147,14 @@ class PaintWindow(WindowReports, DemoWindow):
             return None
         return sim.backend.light_view()
 
-    def _sync(self) -> None:
-        """With ``--timing``: wait until the GPU has done what was asked so far, so that
-        the part just timed holds its GPU work (the frame is a little slower so)."""
-        if self.args.timing:
-            self.ctx.finish()
-
     def draw(self, now: float) -> None:
-        """Step the light and draw the grid, each part timed."""
+        """Step the light and draw the grid, each a part of the frame
+        (:class:`~flowlight.apps.pacing.FrameParts`: ``iterations``, ``display``; with
+        ``--timing`` each waits for the GPU)."""
         self.session.advance()
-        self._sync()
-        start = time.perf_counter()
-        self.part_times["iterations"].append(start - now)
+        self.parts.mark("iterations")
         self.draw_canvases()
-        self._sync()
-        self.part_times["display"].append(time.perf_counter() - start)
+        self.parts.mark("display")
 
     def draw_canvases(self) -> None:
         """Draw the live light (and the steady state beside it) into the canvas
@@ -273,7 +265,8 @@ class PaintWindow(WindowReports, DemoWindow):
         imgui.push_item_width(self.panel_width * 0.5)  # room for the labels at a large font
         fps, ms = self.rate()
         iters = session.sim.iterations if session.sim is not None else 0
-        ui.text_wrapped(f"{session.painting.shape[1]}x{session.painting.shape[0]} cells, model {s.model} (P), backend {self.backend_label}")
+        ui.text_wrapped(f"{session.painting.shape[1]}x{session.painting.shape[0]} cells, model {s.model} (P), "
+                        + (session.engine.line if session.engine is not None else f"engine {session.backend}"))
         ui.text(f"iteration {iters}   {ms:.0f} ms ({fps:.0f} fps)")
         if imgui.is_item_hovered():
             imgui.set_tooltip("the iterations of the simulation now running: K, B, P and R start the count again")
