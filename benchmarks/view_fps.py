@@ -2,7 +2,7 @@
 drawn straight from the GL backend's textures (resident) against read back; where a
 frame's time goes (``--table parts``) and issue 24's targets (``--table targets``).
 
-    .venv/bin/python benchmarks/view_fps.py [--table fps|parts|targets] [--cells 64] [--size 1280x800]
+    .venv/bin/python benchmarks/view_fps.py [--table fps|parts|targets|engines] [--cells 64] [--size 1280x800]
         [--iterations 8] [--frames 60] [--repeat 1] [--backend gl] [--runs paused,resident,readback,...]
         [--json benchmarks/view_fps.json --doc docs/view.md] | --from-json FILE
 
@@ -15,6 +15,13 @@ draw on a headless context with parts of its per-pixel program taken away
 (:func:`flowlight.apps.view.speed.draw_costs`); and the simplest frame a window has
 here, cleared and swapped with nothing drawn (:func:`~flowlight.apps.view.speed.bare_window`),
 at ``--size`` and at half its sides.
+
+``--table engines`` (docs/benchmarks.md, ``benchmarks/view_engines.json``): issue 24's item 4,
+the light on the GL engine (resident: drawn from its textures) against OpenCL (read back
+and uploaded), each round alternating them: the view on builtin:cornell-bounce with the
+light and the sphere moving at render scale 0.5, and the paint demo on builtin:room
+painting (its ``--backend auto`` too, which chooses by a trial at the start), all with
+``--timing``; the frame and its parts per engine.
 
 ``--table targets`` (docs/benchmarks.md and docs/view.md, ``benchmarks/view_targets.json``):
 issue 24's window targets, each run against its baseline in the same run: the view at
@@ -85,8 +92,11 @@ TARGET = 1.5
 """Issue 17: the simulation may add at most 50% to the frame."""
 TARGET_FPS = {"view 24": 30.0, "view 64": 15.0, "paint": 30.0}
 """Issue 24: the frame rates to reach at 1280 x 800."""
-PARTS = ("light", "read-out", "3D view", "controls", "imgui draw", "swap", "events", "imgui wait", "screenshot")
-"""The window's parts of a frame (flowlight.apps.pacing.FrameParts), in the order of a frame."""
+PARTS = ("light", "iterations", "read-out", "display", "3D view", "controls", "imgui draw", "swap", "events", "imgui wait", "screenshot")
+"""The windows' parts of a frame (flowlight.apps.pacing.FrameParts), in the order of a frame: the
+view's light, read-out and 3D view, the paint demo's iterations and display, then both windows' own."""
+ENGINES = ("gl", "opencl")
+"""``--table engines``: the engines of the light compared, alternated in each round."""
 RUNS = {
     "paused": ("auto", "pixel", True),
     "resident": ("auto", "pixel", False),
@@ -182,8 +192,9 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--repeat", type=int, default=1)
     parser.add_argument("--backend", default="gl")
     parser.add_argument("--runs", type=_runs, default=list(RUNS), help=f"which runs, comma separated (default all: {', '.join(RUNS)})")
-    parser.add_argument("--table", choices=("fps", "parts", "targets"), default="fps",
-                        help="fps: issue 17's runs (default); parts: where a frame goes; targets: issue 24's window targets")
+    parser.add_argument("--table", choices=("fps", "parts", "targets", "engines"), default="fps",
+                        help="fps: issue 17's runs (default); parts: where a frame goes; targets: issue 24's window targets; "
+                        "engines: the light on gl against opencl in both windows")
     add_output_arguments(parser, "benchmarks/view_fps.json")
     return parser
 
@@ -191,7 +202,8 @@ def _parser() -> argparse.ArgumentParser:
 def render_any(document: dict) -> str:
     """The table of a document of any ``--table``."""
     table = document.get("table", "fps")
-    return render(document) if table == "fps" else render_parts(document) if table == "parts" else render_targets(document)
+    renders = {"fps": render, "parts": render_parts, "targets": render_targets, "engines": render_engines}
+    return renders[table](document)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -200,6 +212,8 @@ def run(args: argparse.Namespace) -> int:
         return from_json(parser, args, PROGRAM, render_any)
     words = measurement_words(parser, args)
     check_doc(args)
+    if args.table == "engines":
+        return measure_engines(args, words)
     if args.table != "fps":
         return measure_speed(args, words)
     machine = machine_state()
@@ -283,6 +297,66 @@ def measure_speed(args: argparse.Namespace, words: list[str]) -> int:
     publish(args, document, PROGRAM, words, body)
     print(body, end="")
     return 0
+
+
+def measure_engines(args: argparse.Namespace, words: list[str]) -> int:
+    """``--table engines`` (see the module), written and rendered."""
+    machine = machine_state()
+    machine["load_average_at_start"] = machine.pop("load_average")
+    env, rows = dict(os.environ), []
+    size = f"{args.size[0]}x{args.size[1]}" if isinstance(args.size, tuple) else args.size
+    with tempfile.TemporaryDirectory() as tmp, a_display(env):
+        folder = Path(tmp)
+        for _ in range(args.repeat):
+            for engine in ENGINES:
+                extra = ["--backend", engine, "--iterations", str(args.iterations), "--size", size, "--render-scale", "0.5", "--timing"]
+                report = speed.window_run(env, folder, "builtin:cornell-bounce", 24, args.frames, extra)
+                rows.append(_view_row(report, run=f"view 24 {engine}", scale="0.5", load=os.getloadavg()[0]))
+                print(json.dumps(rows[-1]), flush=True)
+            for engine in (*ENGINES, "auto"):
+                report = speed.paint_run(env, folder, args.frames, ["--backend", engine, "--size", size, "--timing"])
+                rows.append({"run": f"paint {engine}", "ms_per_frame": report["ms_per_frame"], "fps": report["fps"],
+                             "parts_ms": report["parts_ms"], "backend": report["backend"], "display": report["display"],
+                             "engine": report["engine"], "load": os.getloadavg()[0]})
+                print(json.dumps(rows[-1]), flush=True)
+    machine["load_average_at_end"] = machine_state()["load_average"]
+    document = dict(command=full_command(PROGRAM, words, args.json, args.doc), table="engines",
+                    date_utc=time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()), machine=machine, size=size,
+                    iterations=args.iterations, frames=args.frames, repeat=args.repeat, runs=rows)
+    body = render_any(document)
+    publish(args, document, PROGRAM, words, body)
+    print(body, end="")
+    return 0
+
+
+def render_engines(document: dict) -> str:
+    """The light on each engine, both windows: the parts (ms, medians) by run."""
+    rows = document["runs"]
+    runs = list(dict.fromkeys(r["run"] for r in rows))
+    names = [p for p in PARTS if any(p in r.get("parts_ms", {}) for r in rows)]
+
+    def label(run):
+        first = next(r for r in rows if r["run"] == run)
+        how = "resident" if first["display"] in ("resident", "backend") else "read back"
+        return f"{run.replace(' auto', ' auto: ' + first['backend'])} ({how})"
+
+    header = [f"Run {document['date_utc']} UTC, {document['machine']['platform']}, {document['machine']['cpu_count']} CPUs; "
+              f"{load_line(document['machine'])}",
+              f"Window {document['size']}, {document['frames']} frames a run, median of {document['repeat']}, the engines alternated "
+              f"in each round; the view on builtin:cornell-bounce (24^3), the light orbiting and the sphere moved every frame, "
+              f"render scale 0.5, {document['iterations']} iterations a frame; the paint demo on builtin:room, a wall stroke every "
+              "frame, 16 iterations a frame. Each part waits for the GPU (`--timing`).", ""]
+    lines = header + ["| part, ms | " + " | ".join(label(run) for run in runs) + " |", "| --- |" + " ---: |" * len(runs)]
+    for name in names:
+        parted = [{**r, "v": r["parts_ms"][name]} for r in rows if name in r.get("parts_ms", {})]
+        cells = [_med(parted, "v", run=run) for run in runs]
+        lines.append(f"| {name} | " + " | ".join("" if c is None else f"{c:.1f}" for c in cells) + " |")
+    lines.append("| **frame** | " + " | ".join(f"**{_med(rows, run=run):.1f}**" for run in runs) + " |")
+    trials = [r["engine"] for r in rows if r["run"] == "paint auto" and r.get("engine")]
+    if trials:
+        lines += ["", "The paint demo's `--backend auto` trial at each start (a frame's light, median of three, ms): "
+                  + "; ".join(", ".join(f"{k} {v:.1f}" for k, v in t["ms"].items()) + f" (chose {t['backend']})" for t in trials) + "."]
+    return "\n".join(lines) + "\n"
 
 
 def _med(rows, key="ms_per_frame", **match):

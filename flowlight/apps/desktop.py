@@ -35,7 +35,8 @@ from flowlight.arguments import positive_number, whole_number, window_size
 from flowlight.model.errors import FlowlightError
 
 BACKENDS = ("auto", "gl", "opencl", "numpy")
-"""A window's ``--backend``: ``auto`` is gl on the window's context where it is built."""
+"""A window's ``--backend``: ``auto`` is the window's own choice (the view: gl on its context
+where it is built; the paint demo: the faster of gl and opencl by a trial, apps.paint.engines)."""
 DISPLAYS = ("auto", "readback")
 """A window's ``--display``: ``auto`` draws straight from the GL backend's textures
 where it runs on the window's context; ``readback`` reads the light back to draw it."""
@@ -45,7 +46,7 @@ def add_window_arguments(p: argparse.ArgumentParser, name: str, *, script: str, 
     """The options every demo window takes; the words that differ per demo given: what
     a script holds, what ``--report`` and ``--state`` say, and what more the text
     scale does (``text``)."""
-    p.add_argument("--backend", default="auto", help="auto (gl on the window's context when built, else numpy), gl or numpy")
+    p.add_argument("--backend", default="auto", help=f"auto, gl, opencl or numpy: the engine of the light (docs/{name}.md says what auto chooses)")
     p.add_argument("--display", choices=DISPLAYS, default="auto", help="auto: with the GL backend on the window's context, draw "
                    f"straight from its light textures (docs/{name}.md says what is still read back); readback: read the "
                    "light back and draw that, as the numpy path does (the baseline)")

@@ -68,10 +68,11 @@ class EngineChoice:
 
 def choose_engine(asked: str, backend: str, options, painting, settings, resident: bool = True) -> EngineChoice:
     """The engine to run ``painting`` under ``settings`` on: ``backend`` (the window's,
-    with ``options``) unless ``asked`` is ``auto``; then the faster of
-    :data:`TRIED` by a trial (see the module), ``backend`` where none of them builds
-    (numpy with no GL engine and no OpenCL). ``resident``: the GL engine on the window's
-    context is drawn from its textures (``--display auto``), else read back too."""
+    with ``options``) unless ``asked`` is ``auto``; then the fastest of it and
+    :data:`TRIED` by a trial (see the module; numpy against OpenCL where the GL engine
+    is not built), without one where only one of them builds. ``resident``: the GL
+    engine on the window's context is drawn from its textures (``--display auto``),
+    else its light is read back too."""
     n = settings.iterations_per_frame
     if asked != "auto":
         return EngineChoice(asked, backend, options, n)
