@@ -27,6 +27,7 @@ from flowlight.model.config import (
     BoundaryNames, FlowConfig, check_grid_kind, kernel_reach, neighbourhood, padded_shape,
 )
 from flowlight.model.errors import FlowlightError
+from flowlight.model.geometry import check_occlusion
 from flowlight.model.scene import Scene
 from flowlight.model.steady import check_convergent
 
@@ -129,12 +130,17 @@ class LpvConfig(BoundaryNames):
     faces: str = "centre"
     """``centre`` (default, the paper's face-centre sampling) or ``exact`` (the exact face
     integrals): which propagation weights the rule uses (DESIGN.md)."""
+    occlusion: str = "cell"
+    """``cell`` (default: the transmittance of the cell the light enters) or ``geometry``
+    (that and the directional geometry volume at the face it crosses, DESIGN.md
+    "Occlusion, the geometry volume"; :mod:`flowlight.model.geometry`)."""
     offsets: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         check_grid_kind(self.dims, self.channels)
         if self.faces not in FACES:
             raise FlowlightError(f"faces: {self.faces!r} is not one of {', '.join(FACES)} for the lpv model")
+        check_occlusion(self.occlusion)
         if self.precision not in PRECISIONS:
             raise FlowlightError(
                 f"precision: {self.precision!r} is not one of {', '.join(PRECISIONS)} for the lpv model "
@@ -200,7 +206,8 @@ class LpvConfig(BoundaryNames):
 
     def describe(self) -> str:
         boundary = "sky:" + ",".join(f"{v:g}" for v in self.sky) if self.sky else self.boundary
-        return f"lpv {boundary} {self.precision}" + (" exact faces" if self.faces == "exact" else "")
+        return (f"lpv {boundary} {self.precision}" + (" exact faces" if self.faces == "exact" else "")
+                + (" geometry occlusion" if self.occlusion == "geometry" else ""))
 
 
 def lpv_bytes(shape, channels: int, itemsize: int, axis: bool) -> int:

@@ -23,10 +23,17 @@ class LpvBackend(Backend):
     """Base class of the LPV backends; ``config`` is an :class:`LpvConfig`."""
 
     model = "lpv"
+    occlusions = ("cell",)
+    """The occlusion rules (``LpvConfig.occlusion``) this engine computes; others are refused."""
 
     def __init__(self, scene: Scene, config: LpvConfig, options=None):
         if not isinstance(config, LpvConfig):
             raise FlowlightError(f"config: an lpv backend takes an LpvConfig, not {type(config).__name__}")
+        if config.occlusion not in self.occlusions:
+            raise FlowlightError(
+                f"occlusion: the {self.name} lpv engine does not compute {config.occlusion!r} occlusion "
+                f"(it computes {', '.join(self.occlusions)})"
+            )
         super().__init__(scene, config, options)
         self.directional = None
 
