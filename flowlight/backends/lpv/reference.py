@@ -4,6 +4,11 @@ The oracle of the LPV backends. Per face offset o, in the order of K, the five w
 products and sums of DESIGN.md, each a numpy ufunc that rounds once; the coefficients
 live in two padded planar buffers ``(C, d + 1) + padded_shape(grid, 1)`` whose halo
 holds the boundary value, so every neighbour is a slice.
+
+With ``occlusion="geometry"`` the geometry volume's Phi (:func:`transmission_for`, one
+grid-shaped array per face offset) is rebuilt from T on every transmittance upload, and
+J is held padded with a zero halo too, so the source's ``J(s)`` is the same slice as its
+``V(s)``; with ``cell`` neither is held.
 """
 
 from __future__ import annotations
@@ -13,7 +18,8 @@ import numpy as np
 from flowlight.backends.lpv import register_lpv
 from flowlight.backends.base import host_pair
 from flowlight.backends.lpv.base import LpvBackend
-from flowlight.model.config import fill_clamp_halo, interior
+from flowlight.model.config import fill_clamp_halo, interior, padded_shape
+from flowlight.model.geometry import transmission_for
 from flowlight.model.lpv import LpvConfig
 from flowlight.model.scene import Scene
 
@@ -24,6 +30,7 @@ class NumpyLpvBackend(LpvBackend):
 
     name = "numpy"
     options_type = type(None)
+    occlusions = ("cell", "geometry")
 
     def __init__(self, scene: Scene, config: LpvConfig, options=None):
         super().__init__(scene, config, options)
@@ -46,6 +53,11 @@ class NumpyLpvBackend(LpvBackend):
         self._sum = np.empty((scene.channels, m) + grid, dtype)
         self._p = np.empty((scene.channels, m) + grid, dtype)
         self._tmp = np.empty(shape, dtype)
+        self._geometry = config.occlusion == "geometry"
+        if self._geometry:
+            # J with a zero halo (J(s) is 0 outside the grid) and the travelled light u - j
+            self._padded_injection = np.zeros((scene.channels, m) + padded_shape(grid, config.halo), dtype)
+            self._travelled = np.empty((scene.channels, m) + grid, dtype)
         sky = config.sky_coefficient()
         if sky is not None:
             for buf in self._buffers:
@@ -58,11 +70,15 @@ class NumpyLpvBackend(LpvBackend):
         dtype = self.config.compute_dtype
         if "transmittance" in fields:
             self._transmittance = self.scene.transmittance.astype(dtype)
+            if self._geometry:
+                self._phi = transmission_for(self.scene.transmittance, dtype)
         if "axis_transmittance" in fields:
             a = self.scene.axis_transmittance
             self._axis = None if a is None else [a[..., k].astype(dtype) for k in range(self.scene.dims)]
         if "emission" in fields:
             self._injection = self.injection()
+            if self._geometry:
+                self._padded_injection[self._interior] = self._injection
 
     def _iterate(self) -> None:
         src = self._buffers[self._current]
@@ -74,6 +90,8 @@ class NumpyLpvBackend(LpvBackend):
         m = self.config.coefficients
         for index, (nb, k, a, sg) in enumerate(self._terms):
             u = src[(slice(None), slice(None)) + nb]
+            if self._geometry:
+                u = self._occluded(u, self._padded_injection[(slice(None), slice(None)) + nb], self._phi[index])
             c0a, ca0 = self._signed[sg]
             # p0 = c00 * u0 + (sg c0a) * u_a ; p_a = (sg ca0) * u0 + caa * u_a ; p_t = ctt * u_t
             np.multiply(w["c00"], u[:, 0], out=p[:, 0])
@@ -95,6 +113,15 @@ class NumpyLpvBackend(LpvBackend):
         np.multiply(self._transmittance, s, out=out)
         np.add(out, self._injection, out=out)
         self._current = 1 - self._current
+
+    def _occluded(self, u: np.ndarray, j: np.ndarray, phi: np.ndarray) -> np.ndarray:
+        """``j + Phi_o * (u - j)``: the injection's free first step, the travelled light
+        attenuated by the geometry volume (each operation rounded once)."""
+        w = self._travelled
+        np.subtract(u, j, out=w)
+        np.multiply(phi, w, out=w)
+        np.add(j, w, out=w)
+        return w
 
     def _step(self, n: int) -> None:
         for _ in range(n):

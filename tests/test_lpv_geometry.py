@@ -1,0 +1,76 @@
+"""The lpv's geometry volume (DESIGN.md "Occlusion, the geometry volume"): the numpy
+engine's step, its Phi rebuilt when T changes, and the free first step of the injection."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from flowlight import Scene
+from flowlight.backends.lpv import get_lpv_backend
+from flowlight.model.errors import FlowlightError
+from flowlight.model.lpv import LpvConfig
+
+from conftest import assert_same_light
+
+
+def walled_scene(dims: int, seed: int = 0) -> Scene:
+    """A small scene with a one-cell wall of transmittance 0.5, fractional cells and two lamps."""
+    rng = np.random.default_rng(seed)
+    shape = (6, 7) if dims == 2 else (4, 5, 6)
+    t = rng.choice(np.array([0.25, 0.9, 1.0], np.float32), size=shape, p=[0.2, 0.3, 0.5])
+    t[..., 3] = 0.5
+    e = np.zeros(shape + (1,), np.float32)
+    e[(1,) * dims] = 1.0
+    e[(2,) * (dims - 1) + (5,)] = 0.5
+    return Scene(transmittance=t, emission=e)
+
+
+def numpy_engine(scene: Scene, occlusion: str, precision: str = "float32", boundary="dark"):
+    config = LpvConfig(scene.dims, scene.channels, boundary=boundary, precision=precision, occlusion=occlusion)
+    return get_lpv_backend("numpy")(scene, config)
+
+
+@pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
+def test_from_v_equal_j_the_first_step_is_free_of_the_geometry_volume(dims):
+    """From V = J with a dark boundary, u = j + Phi (J(s) - J(s)) = J(s): the first step is
+    the cell rule's; a second one is not (the walls' faces block)."""
+    scene = walled_scene(dims)
+    cell = numpy_engine(scene, "cell")
+    geometry = numpy_engine(scene, "geometry")
+    start = np.moveaxis(cell.injection(), (0, 1), (-2, -1))
+    for engine in (cell, geometry):
+        engine.write_coefficients(start)
+        engine.step(1)
+    assert_same_light(geometry.read_coefficients(), cell.read_coefficients())
+    cell.step(1)
+    geometry.step(1)
+    assert (geometry.read_light() < cell.read_light()).any()
+    assert (geometry.read_light() <= cell.read_light() * (1 + 1e-6)).all()
+
+
+@pytest.mark.parametrize("precision", ["float32", "float64"])
+def test_phi_is_rebuilt_when_the_transmittance_changes(precision):
+    """An edited T (an object moved in) gives the same bits as an engine made for it."""
+    scene = walled_scene(3)
+    moved = scene.transmittance.copy()
+    moved[1:3, 1:3, 1] = 0.0
+    edited = scene.replace(transmittance=moved)
+    engine = numpy_engine(scene, "geometry", precision)
+    engine.step(3)
+    engine.update_scene(edited)
+    engine.write_coefficients(np.zeros_like(engine.read_coefficients()))
+    engine.step(5)
+    fresh = numpy_engine(edited, "geometry", precision)
+    fresh.step(5)
+    assert_same_light(engine.read_coefficients(), fresh.read_coefficients())
+
+
+def test_engines_that_do_not_compute_it_refuse_in_one_line():
+    scene = walled_scene(2)
+    config = LpvConfig(2, 1, occlusion="geometry")
+    assert "geometry" in get_lpv_backend("numpy").occlusions
+    with pytest.raises(FlowlightError, match="occlusion"):
+        LpvConfig(2, 1, occlusion="voxels")
+    assert config.describe().endswith("geometry occlusion")
+    numpy_engine(scene, "geometry").step(1)
