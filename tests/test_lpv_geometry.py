@@ -9,8 +9,10 @@ import pytest
 from flowlight import Scene
 from flowlight.backends.lpv import get_lpv_backend
 from flowlight.model.errors import FlowlightError
+from flowlight.model.geometry import transmission_for
 from flowlight.model.lpv import LpvConfig
 
+import naive_lpv
 from conftest import assert_same_light
 
 
@@ -74,3 +76,34 @@ def test_engines_that_do_not_compute_it_refuse_in_one_line():
         LpvConfig(2, 1, occlusion="voxels")
     assert config.describe().endswith("geometry occlusion")
     numpy_engine(scene, "geometry").step(1)
+
+
+def random_scene(dims: int, seed: int) -> Scene:
+    """Walls, fractional cells (an object's coverage), lamps, some set in a wall."""
+    rng = np.random.default_rng(seed)
+    shape = (6, 7) if dims == 2 else (4, 5, 5)
+    t = rng.choice(np.array([0.0, 0.25, 0.5, 0.9, 1.0], np.float32), size=shape)
+    e = np.zeros(shape + (1,), np.float32)
+    for _ in range(3):
+        e[tuple(int(rng.integers(n)) for n in shape)] = rng.uniform(0.5, 2.0, 1)
+    return Scene(transmittance=t, emission=e)
+
+
+@pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
+@pytest.mark.parametrize("precision", ["float32", "float64"])
+def test_the_plain_loop_implementation_agrees_with_the_builder_and_the_engine(dims, precision):
+    """tests/naive_lpv.py (written from DESIGN.md's text) against flowlight.model.geometry's
+    Phi and the numpy engine's coefficients, bit for bit, under each boundary."""
+    dtype = np.dtype(precision).type
+    for seed, boundary in enumerate(["dark", "clamp", (0.5,)]):
+        scene = random_scene(dims, seed)
+        t, e = scene.transmittance, scene.dense_emission()
+        phi = naive_lpv.face_passes(t, dtype)
+        assert_same_light(transmission_for(t, dtype), phi, context=f"Phi, seed {seed}")
+        assert phi.min() < 0.5 and phi.max() == 1
+        steps = 4
+        engine = numpy_engine(scene, "geometry", precision, boundary)
+        engine.step(steps)
+        expected = naive_lpv.run(t, e, steps, boundary if isinstance(boundary, str) else list(boundary),
+                                 occlusion="geometry", dtype=dtype)
+        assert_same_light(engine.read_coefficients(), expected, context=f"seed {seed}, {boundary}")
