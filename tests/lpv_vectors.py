@@ -1,5 +1,7 @@
 """The LPV conformance vectors (tests/vectors/lpv/, written by tests/naive_lpv.py) as
-(case, scene, directional, expected coefficients) for the backend tests."""
+(case, scene, directional, expected coefficients) for the backend tests: those of
+``cases.json`` (the cell rule) and those of ``geometry_cases.json`` (the geometry volume,
+tests/test_lpv_geometry.py, whose files hold naive_lpv's Phi too: :func:`phi_of`)."""
 
 from __future__ import annotations
 
@@ -14,8 +16,8 @@ from flowlight.model.lpv import LpvConfig
 VECTORS = Path(__file__).parent / "vectors" / "lpv"
 
 
-def load_lpv_cases():
-    cases = json.loads((VECTORS / "cases.json").read_text())
+def load_lpv_cases(listing: str = "cases.json"):
+    cases = json.loads((VECTORS / listing).read_text())
     out = []
     for case in cases:
         with np.load(VECTORS / case["file"], allow_pickle=False) as z:
@@ -29,8 +31,22 @@ def load_lpv_cases():
     return out
 
 
+def load_geometry_cases():
+    """The geometry volume's vectors, as :func:`load_lpv_cases`."""
+    return load_lpv_cases("geometry_cases.json")
+
+
+def phi_of(case) -> np.ndarray:
+    """naive_lpv's Phi of a geometry case, (2d,) + grid in the case's precision."""
+    with np.load(VECTORS / case["file"], allow_pickle=False) as z:
+        return z["phi"]
+
+
 def lpv_config(case, scene) -> LpvConfig:
-    return LpvConfig(scene.dims, scene.channels, boundary=case["boundary"], faces=case.get("faces", "centre"))
+    boundary = case["boundary"]
+    return LpvConfig(scene.dims, scene.channels, boundary=boundary if isinstance(boundary, str) else tuple(boundary),
+                     precision=case.get("precision", "float32"), faces=case.get("faces", "centre"),
+                     occlusion=case.get("occlusion", "cell"))
 
 
 def case_id(case) -> str:

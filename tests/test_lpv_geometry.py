@@ -3,6 +3,9 @@ engine's step, its Phi rebuilt when T changes, and the free first step of the in
 
 from __future__ import annotations
 
+import importlib.util
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -14,6 +17,7 @@ from flowlight.model.lpv import LpvConfig
 
 import naive_lpv
 from conftest import assert_same_light
+from lpv_vectors import case_id, load_geometry_cases, lpv_config, phi_of
 
 
 def walled_scene(dims: int, seed: int = 0) -> Scene:
@@ -107,3 +111,85 @@ def test_the_plain_loop_implementation_agrees_with_the_builder_and_the_engine(di
         expected = naive_lpv.run(t, e, steps, boundary if isinstance(boundary, str) else list(boundary),
                                  occlusion="geometry", dtype=dtype)
         assert_same_light(engine.read_coefficients(), expected, context=f"seed {seed}, {boundary}")
+
+
+# ------------------------------------------------------------- conformance vectors
+ENGINES = ["numpy"]
+"""The engines that compute the geometry volume, each run on every vector below: an engine
+joins this list (one line) when its ``occlusions`` include "geometry"."""
+PRECISIONS = {"numpy": ("float32", "float64"), "opencl": ("float32", "float64"), "gl": ("float32",)}
+"""The precisions each engine offers (GL computes in float32 only)."""
+GEOMETRY = load_geometry_cases()
+
+
+def engine_options(request, engine: str):
+    """(options, tolerance) on the session's one context: bit for bit, except 2^-120 where
+    the device flushes subnormals to zero (DESIGN.md's tolerance)."""
+    if engine == "numpy":
+        return None, 0.0
+    if engine == "opencl":
+        from flowlight.backends.opencl import OpenCLOptions
+
+        return OpenCLOptions(context=request.getfixturevalue("cl_context")), request.getfixturevalue("float_atol")
+    from flowlight.backends.lpv.gl import GLLpvOptions
+    from flowlight.model.compare import SUBNORMAL_SLACK
+
+    return GLLpvOptions(context=request.getfixturevalue("gl_context")), SUBNORMAL_SLACK
+
+
+VECTOR_PARAMS = [pytest.param(engine, *c, id=f"{engine}-{case_id(c[0])}") for engine in ENGINES for c in GEOMETRY
+                 if c[0]["precision"] in PRECISIONS[engine]]
+
+
+@pytest.mark.parametrize("engine,case,scene,directional,expected", VECTOR_PARAMS)
+def test_engine_reproduces_the_geometry_vector(request, engine, case, scene, directional, expected):
+    assert "geometry" in get_lpv_backend(engine).occlusions
+    options, atol = engine_options(request, engine)
+    config = lpv_config(case, scene)
+    assert config.occlusion == "geometry"
+    backend = get_lpv_backend(engine)(scene, config, options)
+    try:
+        if directional is not None:
+            backend.set_directional(directional)
+        if case.get("start") == "injection":
+            backend.write_coefficients(np.moveaxis(backend.injection(), (0, 1), (-2, -1)))
+        backend.step(case["iterations"])
+        assert_same_light(backend.read_coefficients(), expected, atol=atol, context=f"{engine} {case_id(case)}")
+    finally:
+        backend.release()
+
+
+def make_vectors():
+    path = Path(__file__).parent / "vectors" / "lpv" / "make_vectors.py"
+    spec = importlib.util.spec_from_file_location("make_lpv_vectors", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_vectors_cover_what_they_say():
+    """Both dimensions and precisions, each boundary kind, a fractional one-cell wall, a free
+    wall, both starts; Phi blocks somewhere in each; the builder's Phi is naive_lpv's."""
+    cases = [c for c, *_ in GEOMETRY]
+    kinds = {(len(s.shape), c["precision"]) for c, s, *_ in GEOMETRY}
+    assert kinds == {(d, p) for d in (2, 3) for p in ("float32", "float64")}
+    assert {str(c["boundary"])[:4] for c in cases} >= {"dark", "clam", "[0.5"}
+    assert {c.get("start", "zero") for c in cases} == {"zero", "injection"}
+    maker = make_vectors()
+    assert {0.25, 0.5} <= {c["wall"] for c in maker.GEOMETRY_CASES} and any(c["free"] for c in maker.GEOMETRY_CASES)
+    for case, scene, _, _ in GEOMETRY:
+        phi = phi_of(case)
+        assert phi.min() < 0.7 and phi.dtype == np.dtype(case["precision"])
+        assert_same_light(transmission_for(scene.transmittance, phi.dtype), phi, context=case_id(case))
+
+
+@pytest.mark.parametrize("spec", make_vectors().GEOMETRY_CASES, ids=lambda c: c["file"].removesuffix(".npz"))
+def test_the_generator_reproduces_the_committed_geometry_vector(spec):
+    maker = make_vectors()
+    data = maker.geometry_vector(spec)
+    with np.load(maker.HERE / spec["file"], allow_pickle=False) as z:
+        committed = {k: z[k] for k in z.files}
+    assert sorted(data) == sorted(committed), spec["file"]
+    for name, array in committed.items():
+        assert data[name].dtype == array.dtype and np.array_equal(data[name].view(np.uint8), array.view(np.uint8)), (
+            f"{spec['file']}: the generator's {name} differs from the committed one")
