@@ -193,3 +193,46 @@ def test_the_generator_reproduces_the_committed_geometry_vector(spec):
     for name, array in committed.items():
         assert data[name].dtype == array.dtype and np.array_equal(data[name].view(np.uint8), array.view(np.uint8)), (
             f"{spec['file']}: the generator's {name} differs from the committed one")
+
+
+# ------------------------------------------------------------- a beam through a wall
+def corridor(dims: int, wall: float) -> Scene:
+    """A corridor along numpy's last axis, a one-cell wall of transmittance ``wall``
+    across it at x = 6, a lamp on its axis at x = 2."""
+    shape = (5,) * (dims - 1) + (12,)
+    t = np.ones(shape, np.float32)
+    t[..., 6] = wall
+    e = np.zeros(shape + (1,), np.float32)
+    e[(2,) * (dims - 1) + (2,)] = 1.0
+    return Scene(transmittance=t, emission=e)
+
+
+def arriving(dims: int, wall: float, occlusion: str, steps: int, start: str) -> tuple[float, float]:
+    """(the light on the lamp's axis just behind the wall, the light in all the cells
+    behind it) after ``steps`` from V = J (``start="injection"``) or from V = 0."""
+    engine = numpy_engine(corridor(dims, wall), occlusion)
+    if start == "injection":
+        engine.write_coefficients(np.moveaxis(engine.injection(), (0, 1), (-2, -1)))
+    engine.step(steps)
+    light = engine.read_light()[..., 0]
+    return float(light[(2,) * (dims - 1) + (7,)]), float(light[..., 7:].sum())
+
+
+@pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
+def test_the_geometry_volume_blocks_a_beam_that_the_cell_rule_lets_through(dims):
+    """A one-cell wall of transmittance t = 0.5 across a corridor. The light that first
+    reaches the cell behind it, 5 steps from the lamp (only the straight path, from V = J),
+    arrives as a fraction of the same light without the wall: t under the cell rule,
+    t (1 - (kappa0 + kappa1) (1 - t)) under the geometry volume (DESIGN.md: 3D 0.3125, 2D
+    0.2954). Near the steady state the light behind the wall falls by about half again."""
+    t = 0.5
+    k0, k1 = {2: (1 / np.pi, 0.5), 3: (0.25, 0.5)}[dims]
+    expected = {"cell": t, "geometry": t * (1 - (k0 + k1) * (1 - t))}
+    head_on, behind = {}, {}
+    for occlusion in ("cell", "geometry"):
+        head_on[occlusion] = arriving(dims, t, occlusion, 5, "injection")[0] / arriving(dims, 1.0, occlusion, 5, "injection")[0]
+        behind[occlusion] = arriving(dims, t, occlusion, 150, "zero")[1] / arriving(dims, 1.0, occlusion, 150, "zero")[1]
+        assert head_on[occlusion] == pytest.approx(expected[occlusion], rel=1e-5), occlusion
+    print(f"{dims}D one-cell wall t = {t}: head on cell {head_on['cell']:.4f} geometry {head_on['geometry']:.4f}; "
+          f"behind it after 150 steps cell {behind['cell']:.4f} geometry {behind['geometry']:.4f}")
+    assert behind["geometry"] < 0.6 * behind["cell"]
