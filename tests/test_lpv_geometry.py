@@ -9,15 +9,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from flowlight import Scene
+from flowlight import LpvModel, Scene, Simulation
 from flowlight.backends.lpv import get_lpv_backend
+from flowlight.light.dynamic import DynamicSimulation
 from flowlight.model.errors import FlowlightError
 from flowlight.model.geometry import transmission_for
-from flowlight.model.lpv import LpvConfig
+from flowlight.model.lpv import LpvConfig, lpv_steady_state
+from flowlight.model.objects import Box
 
 import naive_lpv
 from conftest import assert_same_light
 from lpv_vectors import case_id, load_geometry_cases, lpv_config, phi_of
+from test_frame import lights_for, room
 
 
 def walled_scene(dims: int, seed: int = 0) -> Scene:
@@ -95,22 +98,16 @@ def random_scene(dims: int, seed: int) -> Scene:
 
 @pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
 @pytest.mark.parametrize("precision", ["float32", "float64"])
-def test_the_plain_loop_implementation_agrees_with_the_builder_and_the_engine(dims, precision):
-    """tests/naive_lpv.py (written from DESIGN.md's text) against flowlight.model.geometry's
-    Phi and the numpy engine's coefficients, bit for bit, under each boundary."""
+def test_the_plain_loop_implementation_agrees_with_the_builder(dims, precision):
+    """tests/naive_lpv.py's Phi (written from DESIGN.md's text) is flowlight.model.geometry's,
+    bit for bit, on random walls and coverage; its step is the numpy engine's on the
+    conformance vectors below (their files are its output)."""
     dtype = np.dtype(precision).type
-    for seed, boundary in enumerate(["dark", "clamp", (0.5,)]):
-        scene = random_scene(dims, seed)
-        t, e = scene.transmittance, scene.dense_emission()
+    for seed in range(3):
+        t = random_scene(dims, seed).transmittance
         phi = naive_lpv.face_passes(t, dtype)
         assert_same_light(transmission_for(t, dtype), phi, context=f"Phi, seed {seed}")
         assert phi.min() < 0.5 and phi.max() == 1
-        steps = 4
-        engine = numpy_engine(scene, "geometry", precision, boundary)
-        engine.step(steps)
-        expected = naive_lpv.run(t, e, steps, boundary if isinstance(boundary, str) else list(boundary),
-                                 occlusion="geometry", dtype=dtype)
-        assert_same_light(engine.read_coefficients(), expected, context=f"seed {seed}, {boundary}")
 
 
 # ------------------------------------------------------------- conformance vectors
@@ -236,3 +233,78 @@ def test_the_geometry_volume_blocks_a_beam_that_the_cell_rule_lets_through(dims)
     print(f"{dims}D one-cell wall t = {t}: head on cell {head_on['cell']:.4f} geometry {head_on['geometry']:.4f}; "
           f"behind it after 150 steps cell {behind['cell']:.4f} geometry {behind['geometry']:.4f}")
     assert behind["geometry"] < 0.6 * behind["cell"]
+
+
+# ------------------------------------------------------------- plumbing
+@pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
+@pytest.mark.parametrize("boundary", ["dark", "clamp", (0.5,)], ids=["dark", "clamp", "sky"])
+def test_the_exact_steady_state_is_where_the_engine_converges(dims, boundary):
+    """lpv_steady_state with the geometry volume, ``(I - P)^-1 (b + (I + Q) J)``, against
+    the numpy engine iterated to convergence in float64 (from dark, lit faces' D included);
+    it is not the cell rule's."""
+    scene = random_scene(dims, 1)
+    t = scene.transmittance.copy()
+    t.flat[0] = 0.5  # a lossy cell even in a clamp box
+    scene = scene.replace(transmittance=t)
+    rng = np.random.default_rng(4)
+    d = np.where(rng.random(scene.shape + (1, dims)) < 0.2, rng.uniform(-1, 1, scene.shape + (1, dims)), 0.0)
+    engine = numpy_engine(scene, "geometry", "float64", boundary)
+    engine.set_directional(d)
+    engine.step(700)
+    exact = lpv_steady_state(scene, engine.config, d)
+    worst = np.abs(engine.read_coefficients() - np.moveaxis(exact, (0, 1), (-2, -1))).max() / np.abs(exact).max()
+    assert worst < 1e-13
+    cell = lpv_steady_state(scene, LpvConfig(dims, 1, boundary=boundary, precision="float64"), d)
+    assert np.abs(cell - exact).max() > 1e-3 * np.abs(exact).max()
+
+
+def test_a_simulation_takes_the_occlusion_from_its_model():
+    """``Simulation(model=LpvModel(occlusion="geometry"))``: its config, its summary and
+    describe(), its steady light (the model's exact one), a bad rule refused in one line."""
+    scene = walled_scene(2)
+    sim = Simulation(scene, model=LpvModel(occlusion="geometry"), precision="float64")
+    assert sim.config.occlusion == "geometry" and Simulation(scene, model="lpv").config.occlusion == "cell"
+    assert repr(LpvModel(occlusion="geometry")) == "LpvModel(occlusion='geometry')"
+    assert repr(LpvModel(faces="exact", occlusion="geometry")) == "LpvModel(faces='exact', occlusion='geometry')"
+    assert "geometry occlusion" in sim.summary() and "occlusion" not in Simulation(scene, model="lpv").summary()
+    assert sim.config.describe() == "lpv dark float64 geometry occlusion"
+    sim.run_to(1e-12, max_iterations=3000)
+    steady = sim.variant.steady_light(scene)
+    assert np.abs(sim.light - steady).max() < 1e-9 * steady.max()
+    assert np.abs(LpvModel().steady_light(scene) - steady).max() > 1e-3 * steady.max()
+    with pytest.raises(FlowlightError, match="^occlusion: 'voxels' is not one of cell, geometry") as info:
+        LpvModel(occlusion="voxels")
+    assert "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
+def test_the_host_frame_accumulates_from_j_and_rebuilds_phi_when_objects_move(dims):
+    """DynamicSimulation(scheme="accumulate") on the host path under the geometry volume:
+    each frame is J and its N propagation steps, V = J then N iterations (naive_lpv's, from
+    the frame's own J and T, bit for bit), the second frame with an object moved in (the
+    geometry volume rebuilt from the new T); ``frame(0)`` leaves V = J. A carried frame
+    is N more steps of the same rule from the last."""
+    n, steps = (8, 3) if dims == 2 else (6, 2)
+    scene = room(dims, n=n)
+    lights = lights_for(dims, n=n)
+    sim = Simulation(scene, model=LpvModel(occlusion="geometry"))
+    dyn = DynamicSimulation(sim, lights, scheme="accumulate", path="host")
+    moved = [Box((1.0, 1.0, 1.0)[:dims], (3.0, 2.0, 3.0)[:dims], opacity=0.5)]
+    for objects in ([], moved):
+        dyn.frame(steps, objects=objects)
+        t = dyn.transmittance()
+        expected = naive_lpv.run(t, dyn.emission(), steps, "dark", d=dyn.directional(), occlusion="geometry",
+                                 start="injection")
+        assert np.array_equal(naive_lpv.injection(dyn.emission(), dyn.directional()), dyn.injection())
+        assert_same_light(sim.coefficients, expected, context=f"{dims}D accumulated, objects {objects}")
+    assert not np.array_equal(t, scene.transmittance)
+    assert sim.iterations == 2 * steps
+    dyn.frame(0)
+    assert_same_light(sim.coefficients, dyn.injection())
+    carried = DynamicSimulation(Simulation(scene, model=LpvModel(occlusion="geometry")), lights, moved, path="host")
+    carried.frame(steps)
+    before = carried.sim.coefficients
+    carried.frame(1)
+    phi = naive_lpv.face_passes(carried.transmittance())
+    j = naive_lpv.injection(carried.emission(), carried.directional())
+    assert_same_light(carried.sim.coefficients, naive_lpv.iterate(carried.transmittance(), j, before, "dark", phi=phi))

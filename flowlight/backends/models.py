@@ -22,6 +22,7 @@ import numpy as np
 from flowlight.backends import available, backend_names, get_backend
 from flowlight.backends.base import Backend
 from flowlight.model.config import FlowConfig
+from flowlight.model.display import rule_text
 from flowlight.model.errors import FlowlightError
 from flowlight.model.limits import check_fits, simulation_bytes
 from flowlight.model.lpv import LpvConfig, constants, lpv_bytes, lpv_steady_state
@@ -59,6 +60,10 @@ class Model:
         """The flow config whose convergence check (:func:`check_convergent`) is this model's."""
         return config
 
+    def rule_text(self, config) -> str:
+        """Its config in a few words (a simulation's summary): ``kernel 4, boundary dark, float32``."""
+        return rule_text(config)
+
     # engines --------------------------------------------------------------------------
     def engine(self, backend) -> type[Backend]:
         """The engine class: ``backend`` a registry name or a class of this model."""
@@ -92,6 +97,9 @@ class Model:
 
     def read_coefficients(self, backend: Backend) -> np.ndarray:
         raise FlowlightError(f"coefficients: only the lpv model has them (this simulation is the {self.name})")
+
+    def write_coefficients(self, backend: Backend, coefficients) -> None:
+        self.read_coefficients(backend)  # refuses
 
     # injection ------------------------------------------------------------------------
     def directional_now(self, backend: Backend):
@@ -148,17 +156,24 @@ class LpvModel(Model):
     directional = True
     frame_schemes = ("carry", "accumulate")
 
-    def __init__(self, faces: str = "centre"):
-        LpvConfig(2, 1, faces=faces)  # the face rule checked once, in one line
+    def __init__(self, faces: str = "centre", occlusion: str = "cell"):
+        LpvConfig(2, 1, faces=faces, occlusion=occlusion)  # the face and occlusion rules checked once, in one line
         self.faces = faces
         """The face rule, ``centre`` (the paper's) or ``exact`` (DESIGN.md "Exact face
         integrals"): ``Simulation(scene, model=LpvModel(faces="exact"))``."""
+        self.occlusion = occlusion
+        """The occlusion, ``cell`` (the transmittance of the cell entered) or ``geometry``
+        (that and the directional geometry volume, DESIGN.md "Occlusion, the geometry
+        volume"): ``Simulation(scene, model=LpvModel(occlusion="geometry"))``."""
 
     def __repr__(self) -> str:
-        return "LpvModel()" if self.faces == "centre" else f"LpvModel(faces={self.faces!r})"
+        named = [f"faces={self.faces!r}"] if self.faces != "centre" else []
+        named += [f"occlusion={self.occlusion!r}"] if self.occlusion != "cell" else []
+        return f"LpvModel({', '.join(named)})"
 
     def config(self, scene, *, kernel, precision, boundary, self_weight):
-        config = LpvConfig(dims=scene.dims, channels=scene.channels, boundary=boundary, precision=precision, faces=self.faces)
+        config = LpvConfig(dims=scene.dims, channels=scene.channels, boundary=boundary, precision=precision, faces=self.faces,
+                           occlusion=self.occlusion)
         if kernel is not None and kernel != config.kernel:
             raise FlowlightError(f"kernel: the lpv model reads the {config.kernel} face neighbours only, not {kernel}")
         if self_weight:
@@ -175,6 +190,9 @@ class LpvModel(Model):
     def flow_config(self, config):
         return config.flow_config()
 
+    def rule_text(self, config):
+        return rule_text(config) + ("" if config.occlusion == "cell" else f", {config.occlusion} occlusion")
+
     def read_state(self, backend, light):
         return backend.read_coefficients()  # its light is only their mean
 
@@ -187,6 +205,9 @@ class LpvModel(Model):
     def read_coefficients(self, backend):
         return backend.read_coefficients()
 
+    def write_coefficients(self, backend, coefficients):
+        backend.write_coefficients(coefficients)
+
     def directional_now(self, backend):
         return backend.directional
 
@@ -198,7 +219,8 @@ class LpvModel(Model):
             backend.set_directional(directional)
 
     def steady_light(self, scene, *, kernel=None, directional=None):
-        v = lpv_steady_state(scene, LpvConfig(scene.dims, scene.channels, faces=self.faces), directional)
+        config = LpvConfig(scene.dims, scene.channels, faces=self.faces, occlusion=self.occlusion)
+        v = lpv_steady_state(scene, config, directional)
         return np.moveaxis(constants(scene.dims)["Y0"] * v[:, 0], 0, -1)
 
 

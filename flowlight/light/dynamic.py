@@ -32,7 +32,11 @@ accumulated frame"): each frame starts from that frame's injection J and runs
 ``sum over i <= N of P^i J``; nothing of the last frame is kept but what the further
 bounces read from it. The volume is set dark (on the device where the frame is
 resident) and one iteration makes J (with a sky, J and the sky's first step), so a
-frame counts ``iterations + 1`` iterations on either path.
+frame counts ``iterations + 1`` iterations on either path. Under the geometry volume
+(``LpvModel(occlusion="geometry")``) the volume is set to J instead and the frame runs
+``iterations`` (the first propagation of J free of the geometry volume): the host path
+writes J, a resident frame's ``start()`` sets it on the device. The geometry volume
+itself is the engine's, rebuilt from T whenever the objects move.
 
     sim = Simulation(scene, backend="opencl")
     dyn = DynamicSimulation(sim, lights=[PointLight((16, 28, 16), intensity=1e4)])
@@ -135,6 +139,8 @@ class DynamicSimulation:
                                  f"({', '.join(sim.variant.frame_schemes)} only); {scheme!r} is the lpv's")
         self.scheme = scheme
         self.sim = sim
+        self._from_injection = scheme == "accumulate" and getattr(sim.config, "occlusion", "cell") == "geometry"
+        """The accumulated frame starts from V = J (not from dark and one iteration)."""
         self.base = sim.scene
         self.further_bounces = further_bounces
         self.scratchpad = SparseScratchpad(self.base.shape, self.base.channels)
@@ -209,8 +215,9 @@ class DynamicSimulation:
             lap("objects")
             self.engine.assemble()
             if self.scheme == "accumulate":  # dark on the device: the first iteration makes J
-                self.engine.start()
-                self.sim.step(1)
+                self.engine.start()  # (V = J there under the geometry volume)
+                if not self._from_injection:
+                    self.sim.step(1)
             lap("emission")
         else:
             lit = self._lit
@@ -224,7 +231,9 @@ class DynamicSimulation:
             lit.scratchpad.clear()
             lap("emission")
             lit.upload(self._emission, self._directional)
-            if self.scheme == "accumulate":  # from dark, one iteration makes J: the frame starts there
+            if self._from_injection:  # the geometry volume's start: V = J itself
+                self.sim.set_coefficients(self.injection())
+            elif self.scheme == "accumulate":  # from dark, one iteration makes J: the frame starts there
                 self.sim.set_light(np.zeros(self.base.shape + (self.base.channels,), np.float32))
                 self.sim.step(1)
             lap("upload")

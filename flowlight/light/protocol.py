@@ -49,6 +49,10 @@ class SimulationLike(Protocol):
         """Replace the state by isotropic light ``light`` (grid + (C,)): dark, for the
         lpv's accumulated frame (:mod:`flowlight.light.dynamic`)."""
 
+    def set_coefficients(self, coefficients) -> None:
+        """Replace the lpv model's coefficients (grid + (C, d + 1)): J, where the accumulated
+        frame starts under the geometry volume."""
+
     def set_directional(self, directional) -> None:
         """The lpv model's directional injection of lit faces (grid + (C, d); None: none)."""
 

@@ -6,7 +6,8 @@ the exact face integrals of ``faces="exact"``), the validated settings of a run
 (:class:`LpvConfig`), the injection every backend adds
 (:func:`injection`, with :func:`directional_from_faces` for lit wall faces), the light a
 backend reports (:func:`readout`), and the exact operator and steady state in float64
-(:func:`lpv_matrix`, :func:`lpv_steady_state`) for tests and the study.
+(:func:`lpv_matrix`, :func:`injection_matrix`, :func:`lpv_steady_state`) for tests and
+the study, with the geometry volume's occlusion where the config asks for it.
 
 Coefficients are planar, shape ``(C, d + 1) + grid`` on the devices and in the
 reference, ordered (v0, vx, vy[, vz]) by world axis; numpy axis k is world axis d-1-k.
@@ -27,7 +28,7 @@ from flowlight.model.config import (
     BoundaryNames, FlowConfig, check_grid_kind, kernel_reach, neighbourhood, padded_shape,
 )
 from flowlight.model.errors import FlowlightError
-from flowlight.model.geometry import check_occlusion
+from flowlight.model.geometry import check_occlusion, transmission_for
 from flowlight.model.scene import Scene
 from flowlight.model.steady import check_convergent
 
@@ -306,7 +307,33 @@ def propagation_blocks(dims: int, faces: str = "centre") -> dict[tuple[int, ...]
 
 def lpv_matrix(scene: Scene, config: LpvConfig) -> tuple[sp.csr_matrix, np.ndarray]:
     """P (float64) on one channel's state, ordered (coefficient, cell), and the boundary's
-    constant contribution b (C, (d+1) * cells): V' = P V + b + J."""
+    constant contribution b (C, (d+1) * cells): V' = P V + b + J, or with the geometry
+    volume ``V' = P V + b + (I + Q) J`` (Q: :func:`injection_matrix`), P then taking each
+    face's Phi (in float64) on the light it reads, the boundary's included."""
+    phi = _face_transmission(scene, config)
+    return _propagation(scene, config, phi, inside_only=False)
+
+
+def injection_matrix(scene: Scene, config: LpvConfig) -> sp.csr_matrix | None:
+    """Q (float64): with ``occlusion="geometry"`` the injection's free first step, the part
+    of ``j + Phi (u - j)`` that J adds, ``(1 - Phi) P`` over the sources inside the grid (J
+    is 0 outside it); None under the cell rule (Q = 0)."""
+    phi = _face_transmission(scene, config)
+    if phi is None:
+        return None
+    return _propagation(scene, config, 1.0 - phi, inside_only=True)[0]
+
+
+def _face_transmission(scene: Scene, config: LpvConfig) -> np.ndarray | None:
+    if config.occlusion != "geometry":
+        return None
+    return transmission_for(scene.transmittance, np.float64)
+
+
+def _propagation(scene: Scene, config: LpvConfig, phi, inside_only: bool) -> tuple[sp.csr_matrix, np.ndarray]:
+    """The propagation with occlusion, each face offset's block scaled per destination by
+    T (and A) and, where ``phi`` is given ((2d,) + grid), by its Phi; ``inside_only``: the
+    sources inside the grid only (no clamp, no sky)."""
     shape = scene.shape
     dims = scene.dims
     n = scene.cells
@@ -315,8 +342,8 @@ def lpv_matrix(scene: Scene, config: LpvConfig) -> tuple[sp.csr_matrix, np.ndarr
     idx = np.arange(n).reshape(shape)
     rows, cols, vals = [], [], []
     b = np.zeros((scene.channels, m * n))
-    sky = config.sky
-    for o, block in propagation_blocks(dims, config.faces).items():
+    sky = None if inside_only else config.sky
+    for index, (o, block) in enumerate(propagation_blocks(dims, config.faces).items()):
         k = next(i for i, step in enumerate(o) if step)
         coords = list(np.indices(shape))
         coords[k] = coords[k] + o[k]
@@ -324,9 +351,11 @@ def lpv_matrix(scene: Scene, config: LpvConfig) -> tuple[sp.csr_matrix, np.ndarr
         factor = t.reshape(shape).copy()
         if scene.axis_transmittance is not None:
             factor = factor * scene.axis_transmittance[..., k].astype(np.float64)
+        if phi is not None:
+            factor = factor * phi[index]
         coords[k] = np.clip(coords[k], 0, shape[k] - 1)
         source = idx[tuple(coords)]
-        live = np.ones(shape, bool) if config.boundary == "clamp" else inside
+        live = np.ones(shape, bool) if config.boundary == "clamp" and not inside_only else inside
         dest = idx[live]
         src = source[live]
         f = factor[live]
@@ -357,15 +386,21 @@ ITERATIVE_RTOL = 1e-12
 
 def lpv_steady_state(scene: Scene, config: LpvConfig, directional: np.ndarray | None = None) -> np.ndarray:
     """The exact fixed point of the LPV iteration in float64: planar coefficients
-    ``(C, d + 1) + grid``. Raises where the flow's convergence check refuses the scene.
+    ``(C, d + 1) + grid``, with the geometry volume ``V = (I - P)^-1 (b + (I + Q) J)``
+    (:func:`lpv_matrix`, :func:`injection_matrix`). Raises where the flow's convergence
+    check refuses the scene.
 
     2D systems and small 3D ones (up to :data:`DIRECT_3D_UNKNOWNS` unknowns) are solved
     directly; larger 3D ones by BiCGSTAB to a relative residual of
     :data:`ITERATIVE_RTOL` (a FlowlightError if it does not get there)."""
     check_convergent(scene, config.flow_config())
-    exact = LpvConfig(config.dims, config.channels, config.boundary, "float64", faces=config.faces)
+    exact = LpvConfig(config.dims, config.channels, config.boundary, "float64", faces=config.faces,
+                      occlusion=config.occlusion)
     matrix, b = lpv_matrix(scene, exact)
     j = injection(scene, exact, directional).reshape(scene.channels, -1)
+    free = injection_matrix(scene, exact)
+    if free is not None:
+        j = j + np.stack([free @ j[ch] for ch in range(scene.channels)])
     system = (sp.identity(matrix.shape[0], format="csc") - matrix).tocsc()
     rhs = [j[ch] + b[ch] for ch in range(scene.channels)]
     if scene.dims == 3 and matrix.shape[0] > DIRECT_3D_UNKNOWNS:

@@ -27,7 +27,7 @@ from flowlight.backends.base import ResidentFrame, changed_fields, relative_resi
 from flowlight.backends.models import MODELS as _VARIANTS
 from flowlight.backends.models import Model, get_model
 from flowlight.model.arrays import checked_array
-from flowlight.model.display import ShowsItself, grid_text, rule_text
+from flowlight.model.display import ShowsItself, grid_text
 from flowlight.model.errors import FlowlightError, LightOverflowError
 from flowlight.model.scene import Scene
 from flowlight.model.steady import check_convergent
@@ -35,16 +35,14 @@ from flowlight.model.volume import LightVolume
 from flowlight.solve.convergence import ConvergenceMonitor, budget_warning
 from flowlight.solve.result import RunResult
 
-# The models a Simulation computes (DESIGN.md): the flow, and light propagation volumes
-# (each one object, flowlight.backends.models).
+# The models a Simulation computes (DESIGN.md; each one object, flowlight.backends.models).
 MODELS = tuple(_VARIANTS)
 
 # How many successive checks whose residual did not shrink make a stall.
 _STALL_CHECKS = 3
 
-# The scene edits kept since the last checkpoint for an overflow's replay (at most this
-# many, holding at most this many bytes of scenes): past them an edit reads the light
-# back for a new checkpoint, as every edit did before the edits were kept.
+# The scene edits kept since the last checkpoint for an overflow's replay (at most this many, holding
+# at most this many bytes of scenes): past them an edit reads the light back for a new checkpoint.
 _EDITS_KEPT = 8
 _EDIT_BYTES = 256 << 20
 
@@ -64,12 +62,10 @@ def _count(name: str, value) -> int:
     """A whole number >= 0 (an int, or a float with no fraction), else FlowlightError."""
     if isinstance(value, (bool, np.bool_)):
         raise FlowlightError(f"{name}: {value!r} is not a whole number")
-    if isinstance(value, (int, np.integer)):
-        n = int(value)
-    elif isinstance(value, (float, np.floating)) and math.isfinite(value) and float(value).is_integer():
-        n = int(value)
-    else:
+    floating = isinstance(value, (float, np.floating)) and math.isfinite(value) and float(value).is_integer()
+    if not (isinstance(value, (int, np.integer)) or floating):
         raise FlowlightError(f"{name}: {value!r} is not a whole number")
+    n = int(value)
     if n < 0:
         raise FlowlightError(f"{name}: {n} is negative")
     return n
@@ -514,6 +510,12 @@ class Simulation(ShowsItself):
         self._keep(self.iterations, self.backend.read_light())
         self._monitor.clear()
 
+    def set_coefficients(self, coefficients) -> None:
+        """The lpv's coefficients (grid + (C, d + 1)), the count kept (the geometry volume's frame starts at J)."""
+        self.variant.write_coefficients(self.backend, coefficients)
+        self._keep(self.iterations, self.backend.read_light())
+        self._monitor.clear()
+
     def reset(self) -> None:
         """Back to dark (all light zero), iteration count zero."""
         dark = np.zeros(self.scene.shape + (self.scene.channels,), self.config.storage_dtype)
@@ -527,7 +529,7 @@ class Simulation(ShowsItself):
     def summary(self) -> str:
         """One line: the model, the engine, the grid, the rule and the iterations run."""
         state = "released" if self.released else f"{self.iterations} iterations"
-        return f"Simulation({self.model} on {self.engine}, {grid_text(self.scene.shape)}, {rule_text(self.config)}, {state})"
+        return f"Simulation({self.model} on {self.engine}, {grid_text(self.scene.shape)}, {self.variant.rule_text(self.config)}, {state})"
 
     def light_volume(self) -> LightVolume:
         """The light now (:attr:`light`, a plain read) with the scene and how it was made."""
