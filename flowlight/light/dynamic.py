@@ -35,7 +35,8 @@ resident) and one iteration makes J (with a sky, J and the sky's first step), so
 frame counts ``iterations + 1`` iterations on either path. Under the geometry volume
 (``LpvModel(occlusion="geometry")``) the volume is set to J instead and the frame runs
 ``iterations`` (the first propagation of J free of the geometry volume): the host path
-writes J, a resident frame's ``start()`` sets it on the device. The geometry volume
+writes J; a resident frame's ``start()`` sets the frame's start on the device and returns
+the iterations it owes before the N (1 from dark, 0 from J). The geometry volume
 itself is the engine's, rebuilt from T whenever the objects move.
 
     sim = Simulation(scene, backend="opencl")
@@ -214,10 +215,9 @@ class DynamicSimulation:
             self.engine.set_scratch(*scratch_records(self.scratchpad.values, self.base.shape, self.base.channels))
             lap("objects")
             self.engine.assemble()
-            if self.scheme == "accumulate":  # dark on the device: the first iteration makes J
-                self.engine.start()  # (V = J there under the geometry volume)
-                if not self._from_injection:
-                    self.sim.step(1)
+            if self.scheme == "accumulate":  # the frame's start on the device: V = 0 (or J under geometry)
+                owed = self.engine.start()  # the iterations owed before the N: 1 from dark (it makes J), 0 from J
+                self.sim.step(1 if owed is None else owed)  # None: a frame from before start() returned it (dark)
             lap("emission")
         else:
             lit = self._lit
