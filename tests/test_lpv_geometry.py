@@ -308,3 +308,18 @@ def test_the_host_frame_accumulates_from_j_and_rebuilds_phi_when_objects_move(di
     phi = naive_lpv.face_passes(carried.transmittance())
     j = naive_lpv.injection(carried.emission(), carried.directional())
     assert_same_light(carried.sim.coefficients, naive_lpv.iterate(carried.transmittance(), j, before, "dark", phi=phi))
+
+
+def test_the_study_measures_the_leak_through_thin_walls():
+    """flowlight.study.lpv_geometry at a small size: a solid one-cell wall passes nothing
+    under either rule (nor physically); a fractional one leaks less under the geometry
+    volume than under the cell rule, and both less than the physical light."""
+    from flowlight.study.lpv_geometry import WALLS, thin_walls
+
+    rows = thin_walls(2, 12)
+    assert sorted(rows) == sorted(f"{t:g}" for t in WALLS)
+    assert all(row["leak"] == 0 for row in rows["0"].values())
+    for t in ("0.25", "0.5"):
+        leak = {name: row["leak"] for name, row in rows[t].items()}
+        assert 0 < leak["lpv geometry"] < 0.6 * leak["lpv cell"] < leak["physical"], (t, leak)
+        assert 0 < rows[t]["lpv geometry"]["l2"] < 1
