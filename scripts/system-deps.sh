@@ -5,7 +5,9 @@
 # and Chromium (headless: a test opens make run's out/index.html and checks every image loads),
 # with its headless shell and chromedriver (tests/test_docs_site.py opens every page of the
 # documentation site through Selenium).
-# Does nothing when they are all installed already, or where there is no apt.
+# Does nothing when they are all installed already (as a normal user it says so), or where
+# there is no apt. A normal user with some missing: through sudo where it needs no password,
+# else it stops, naming them and what to run as root.
 # When another apt process holds apt's lock (a shared machine's unattended upgrade), it
 # waits for it, saying so, up to FLOWLIGHT_APT_WAIT seconds (default 300).
 set -eu
@@ -18,9 +20,15 @@ missing=""
 for p in $packages; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
 done
-[ -z "$missing" ] && exit 0
-if [ "$(id -u)" = 0 ]; then sudo=""; elif command -v sudo >/dev/null 2>&1; then sudo="sudo -n"; else
-    echo "system-deps: missing Debian packages:$missing (run as root to install them)" >&2; exit 1; fi
+if [ -z "$missing" ]; then
+    [ "$(id -u)" = 0 ] || echo "system-deps: the Debian packages are all installed; apt is not needed (nor root)"
+    exit 0
+fi
+if [ "$(id -u)" = 0 ]; then sudo=""; elif command -v sudo >/dev/null 2>&1 && sudo -n true 2>/dev/null; then sudo="sudo -n"; else
+    echo "system-deps: missing Debian packages:$missing; installing them needs root: run \`bash scripts/system-deps.sh\` as root" \
+         "(or apt-get install --no-install-recommends$missing), then make again" >&2
+    exit 1
+fi
 
 # apt-get "$@", waiting while another apt or dpkg process holds the lock
 apt() {
