@@ -31,12 +31,15 @@ test: $(STAMP)
 # notebooks (jupytext's "Jupytext Notebook" viewer, set in jupyterlab/settings/overrides.json,
 # the project's own JupyterLab settings: nothing in the user's home); as root (a classroom
 # container) with --allow-root; with no display (DISPLAY unset) without a browser, the
-# address with its token printed instead. LAB_OPTIONS: more options (a port, a token).
+# address with its token printed instead. The lessons' figure files go to out/lessons/, as
+# from a plain script run (not lessons/out/, beside the lessons; FLOWLIGHT_LESSON_OUT wins).
+# No news feed or update check (no toast on the projector, nothing fetched). LAB_OPTIONS:
+# more options (a port, a token).
 LAB_OPTIONS ?=
 LAB := $(VENV)/bin/jupyter lab --notebook-dir=lessons --LabApp.app_settings_dir="$(CURDIR)/jupyterlab/settings" \
 	$(if $(filter 0,$(shell id -u)),--allow-root) $(if $(DISPLAY),,--no-browser)
 lessons: $(STAMP)
-	$(LAB) $(LAB_OPTIONS)
+	FLOWLIGHT_LESSON_OUT="$${FLOWLIGHT_LESSON_OUT:-$(CURDIR)/out/lessons}" $(LAB) $(LAB_OPTIONS)
 
 # Executed HTML copies of the lessons for students who install nothing, one file each
 # (images inline): build/lessons/NN_title.html, every lesson in lessons/. Generated, so

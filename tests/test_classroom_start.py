@@ -1,7 +1,8 @@
 """``make lessons`` starts for anyone: as root (``--allow-root``) and as a normal user,
 without a browser where there is no display, and with the lessons opening as notebooks
 (jupytext's "Jupytext Notebook" as the default viewer of ``.py`` files, from the
-project's own jupyterlab/settings/overrides.json).
+project's own jupyterlab/settings/overrides.json, which also turns off the news toast),
+their figures written to out/lessons/.
 
 The server is started exactly as ``make lessons`` starts it (the same make target, with
 ``LAB_OPTIONS`` adding only a free port and a known token), asked through its REST API
@@ -84,6 +85,8 @@ def test_make_lessons_options_follow_the_user_and_the_display(tmp_path, display)
     assert ("--allow-root" in command) == (os.geteuid() == 0), command
     assert ("--no-browser" in command) == (display is None), command
     assert f"--LabApp.app_settings_dir=\"{ROOT}/jupyterlab/settings\"" in command, command
+    # the figures of a lesson run in JupyterLab (whose kernels start in lessons/) go to out/lessons/, not lessons/out/
+    assert f'FLOWLIGHT_LESSON_OUT="${{FLOWLIGHT_LESSON_OUT:-{ROOT}/out/lessons}}"' in command, command
 
 
 def test_make_lessons_serves_a_lesson_as_a_notebook(tmp_path):
@@ -113,6 +116,9 @@ def test_make_lessons_serves_a_lesson_as_a_notebook(tmp_path):
         assert len(cells) > 3 and {c["cell_type"] for c in cells} >= {"code", "markdown"}
         viewers = _get(f"{base}/lab/api/settings/@jupyterlab/docmanager-extension:plugin", token, server, lambda: "".join(heard))
         assert viewers["schema"]["properties"]["defaultViewers"]["default"].get("python") == "Jupytext Notebook"
+        # no news toast over the lesson on the projector, nothing fetched from the network
+        news = _get(f"{base}/lab/api/settings/@jupyterlab/apputils-extension:notification", token, server, lambda: "".join(heard))
+        assert (news["schema"]["properties"]["fetchNews"]["default"], news["schema"]["properties"]["checkForUpdates"]["default"]) == ("false", False)
     finally:
         os.killpg(server.pid, signal.SIGTERM)
         try:
