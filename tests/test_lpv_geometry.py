@@ -323,3 +323,20 @@ def test_the_study_measures_the_leak_through_thin_walls():
         leak = {name: row["leak"] for name, row in rows[t].items()}
         assert 0 < leak["lpv geometry"] < 0.6 * leak["lpv cell"] < leak["physical"], (t, leak)
         assert 0 < rows[t]["lpv geometry"]["l2"] < 1
+
+
+def test_the_memory_check_counts_the_geometry_volume(monkeypatch):
+    """A grid that fits under the cell rule but not with Phi, J's halo and the scratch
+    (lpv_bytes(..., geometry=True)) is refused in one line before anything is allocated."""
+    import flowlight.model.limits as limits
+    from flowlight.model.errors import ResourceLimitError
+    from flowlight.model.lpv import lpv_bytes
+
+    scene = walled_scene(3)
+    cell, geometry = (lpv_bytes(scene.shape, 1, 4, False, g) for g in (False, True))
+    assert geometry > cell
+    monkeypatch.setattr(limits, "available_memory", lambda: (cell + geometry) // 2)
+    Simulation(scene, model="lpv").release()
+    with pytest.raises(ResourceLimitError, match="^an lpv volume of 4x5x6 cells") as info:
+        Simulation(scene, model=LpvModel(occlusion="geometry"))
+    assert "\n" not in str(info.value)

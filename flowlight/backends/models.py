@@ -183,7 +183,8 @@ class LpvModel(Model):
     def check(self, scene, config):
         check_convergent(scene, config.flow_config())
         check_fits(
-            lpv_bytes(scene.shape, scene.channels, config.compute_dtype.itemsize, scene.axis_transmittance is not None),
+            lpv_bytes(scene.shape, scene.channels, config.compute_dtype.itemsize, scene.axis_transmittance is not None,
+                      config.occlusion == "geometry"),
             f"an lpv volume of {'x'.join(map(str, scene.shape))} cells with {scene.channels} channel(s)",
         )
 

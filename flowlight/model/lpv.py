@@ -211,17 +211,20 @@ class LpvConfig(BoundaryNames):
                 + (" geometry occlusion" if self.occlusion == "geometry" else ""))
 
 
-def lpv_bytes(shape, channels: int, itemsize: int, axis: bool) -> int:
+def lpv_bytes(shape, channels: int, itemsize: int, axis: bool, geometry: bool = False) -> int:
     """What a simulation of this size holds on the host, counted as
     :func:`flowlight.model.limits.simulation_bytes` counts the flow's: two padded
     coefficient buffers, the injection, the transmittance and (optionally) the axis
     transmittance, the light read back (float64) and the convergence checks made before
-    the first step (the flow's, 16 bytes a cell)."""
+    the first step (the flow's, 16 bytes a cell); with ``geometry`` (the geometry volume)
+    its Phi (2d values a cell), the injection again with a halo and one state of scratch."""
     dims = len(shape)
     cells = int(np.prod(shape))
     padded = int(np.prod(padded_shape(tuple(shape), 1)))  # the face kernel's halo
     coefficients = channels * (dims + 1)
     held = itemsize * (2 * coefficients * padded + coefficients * cells + cells + (dims * cells if axis else 0))
+    if geometry:
+        held += itemsize * (2 * dims * cells + coefficients * padded + coefficients * cells)
     return held + cells * channels * 8 + cells * 16
 
 
