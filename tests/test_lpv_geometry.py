@@ -275,6 +275,8 @@ def test_a_simulation_takes_the_occlusion_from_its_model():
     with pytest.raises(FlowlightError, match="^occlusion: 'voxels' is not one of cell, geometry") as info:
         LpvModel(occlusion="voxels")
     assert "\n" not in str(info.value)
+    with pytest.raises(FlowlightError, match="^coefficients: only the lpv model has them"):
+        Simulation(scene).set_coefficients(sim.coefficients)
 
 
 @pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
