@@ -135,6 +135,16 @@ def corner_potentials(t, dtype=f):
     return {q: corner_potential(t, q, dtype) for q in cells(tuple(n + 1 for n in t.shape))}
 
 
+def potential_volume(t, dtype=f):
+    """The corner potentials as one array, (d + 1,) + (n + 1 per axis): (G0, Gx, ...) first."""
+    shape = tuple(n + 1 for n in t.shape)
+    corners = corner_potentials(t, dtype)
+    out = np.zeros((t.ndim + 1,) + shape, dtype)
+    for q in cells(shape):
+        out[(slice(None),) + q] = corners[q]
+    return out
+
+
 def face_pass(t, c, o, dtype=f, corners=None):
     """Phi_o(c): what the face between the source c + o and c passes of light crossing it
     (``corners``: :func:`corner_potentials`, computed here if not given)."""

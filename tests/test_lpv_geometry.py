@@ -13,7 +13,7 @@ from flowlight import LpvModel, Scene, Simulation
 from flowlight.backends.lpv import get_lpv_backend
 from flowlight.light.dynamic import DynamicSimulation
 from flowlight.model.errors import FlowlightError
-from flowlight.model.geometry import transmission_for
+from flowlight.model.geometry import geometry_volume, transmission_for
 from flowlight.model.lpv import LpvConfig, lpv_steady_state
 from flowlight.model.objects import Box
 
@@ -99,15 +99,40 @@ def random_scene(dims: int, seed: int) -> Scene:
 @pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
 @pytest.mark.parametrize("precision", ["float32", "float64"])
 def test_the_plain_loop_implementation_agrees_with_the_builder(dims, precision):
-    """tests/naive_lpv.py's Phi (written from DESIGN.md's text) is flowlight.model.geometry's,
-    bit for bit, on random walls and coverage; its step is the numpy engine's on the
+    """tests/naive_lpv.py's corner potentials and Phi (written from DESIGN.md's text) are
+    flowlight.model.geometry's, bit for bit, on random walls and coverage; its step is the numpy engine's on the
     conformance vectors below (their files are its output)."""
     dtype = np.dtype(precision).type
     for seed in range(3):
         t = random_scene(dims, seed).transmittance
+        assert_same_light(geometry_volume(t, dtype), naive_lpv.potential_volume(t, dtype), context=f"G, seed {seed}")
         phi = naive_lpv.face_passes(t, dtype)
         assert_same_light(transmission_for(t, dtype), phi, context=f"Phi, seed {seed}")
         assert phi.min() < 0.5 and phi.max() == 1
+
+
+@pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
+def test_what_a_flat_wall_passes_is_what_design_says(dims):
+    """A solid half-space beyond x = 3 (numpy's last axis): light crossing into it head on
+    passes 1 - (kappa0 + kappa1) (3D 1/4, 2D 0.1817), light travelling along it through a
+    face with half its corners on it 1 - kappa0 / 2 (3D 7/8, 2D 0.8408), light leaving it
+    and light away from it all (DESIGN.md "Occlusion, the geometry volume")."""
+    from flowlight.model.config import neighbourhood
+
+    k0, k1 = {2: (1 / np.pi, 0.5), 3: (0.25, 0.5)}[dims]
+    t = np.ones((6,) * dims, np.float32)
+    t[..., 3:] = 0.0
+    phi = transmission_for(t, np.float64)
+    row = (2,) * (dims - 1)
+    for i, o in enumerate(neighbourhood(dims, 2 * dims)):
+        wall, beside, away = (float(phi[(i,) + row + (x,)]) for x in (3, 2, 1))
+        if o[-1] == -1:  # from x = 2 into the wall, head on
+            assert wall == pytest.approx(1 - (k0 + k1), abs=1e-15) and beside == 1
+        elif o[-1] == 1:  # from x = 3 (the wall) into x = 2: leaving its surface
+            assert beside == 1 and wall == 1
+        else:  # along the wall's face: half the face's corners on it
+            assert wall == beside == pytest.approx(1 - k0 / 2, abs=1e-15)
+        assert away == 1
 
 
 # ------------------------------------------------------------- conformance vectors
