@@ -608,9 +608,9 @@ def test_gl_display_reads_nothing_back_per_frame(display, tmp_path):
 # --------------------------------------------------------------------------- the engine (issue 24, item 4)
 def test_auto_runs_the_faster_engine_and_both_draw_one_picture(display, tmp_path):
     """``--backend auto`` times a frame's light on the GL engine and on OpenCL as the
-    window opens (flowlight.apps.paint.engines) and runs the faster, and says why: the
-    status line at the start, the panel's first line and the report's ``engine`` (the
-    trial's times; the one running has the smaller). The other engine, asked for by
+    window opens (flowlight.apps.paint.engines) and runs the faster, and says so: the
+    status line at the start with why, the panel's first line (``gl (auto)``) and the
+    report's ``engine`` (the trial's times; the one running has the smaller). The other engine, asked for by
     name, draws the same picture pixel for pixel, one drawn from the GL engine's
     textures, the other from OpenCL's light read back and uploaded: the engines' light
     is DESIGN.md's bit for bit (a flushed subnormal's 2^-120 is far below a pixel's 1/255)."""
@@ -635,7 +635,7 @@ def test_auto_runs_the_faster_engine_and_both_draw_one_picture(display, tmp_path
     assert done["backend"] == engine["backend"] == min(engine["ms"], key=engine["ms"].get), engine
     assert engine["line"].startswith(f"engine {done['backend']} (auto: a frame's light "), engine["line"]
     assert engine["line"] in ready["status"], (ready["status"], engine["line"])
-    assert any(engine["line"] in widget[0] for widget in done["panel"]["widgets"]), done["panel"]["widgets"]
+    assert any(widget[0].endswith(f"(P), {done['backend']} (auto)") for widget in done["panel"]["widgets"]), done["panel"]["widgets"]
     other = next(name for name in runs if name != "auto")
     _, done_other, other_shot = runs[other]
     assert done_other["backend"] == other and done_other["engine"]["ms"] == {}, done_other["engine"]

@@ -265,8 +265,12 @@ class PaintWindow(WindowReports, DemoWindow):
         imgui.push_item_width(self.panel_width * 0.5)  # room for the labels at a large font
         fps, ms = self.rate()
         iters = session.sim.iterations if session.sim is not None else 0
+        engine = session.engine
+        auto = engine is not None and engine.asked == "auto"
         ui.text_wrapped(f"{session.painting.shape[1]}x{session.painting.shape[0]} cells, model {s.model} (P), "
-                        + (session.engine.line if session.engine is not None else f"engine {session.backend}"))
+                        f"{session.backend}{' (auto)' if auto else ''}")
+        if engine is not None and imgui.is_item_hovered():
+            imgui.set_tooltip(engine.line)  # the trial's times (the status line at the start says them too)
         ui.text(f"iteration {iters}   {ms:.0f} ms ({fps:.0f} fps)")
         if imgui.is_item_hovered():
             imgui.set_tooltip("the iterations of the simulation now running: K, B, P and R start the count again")
