@@ -140,7 +140,7 @@ def main(argv=None) -> int:
           f"{args.frames} frames a run, engines alternated, median of {args.repeat}; "
           f"load average {load[0][0]:.1f} before, {load[1][0]:.1f} after (1 min)\n")
     print("| window | engine | paused ms | running ms | fps | running / paused | timed: " + " ms | ".join(PARTS) + " ms |")
-    print("| --- | --- | ---: | ---: | ---: | ---: | " + "---: | " * len(PARTS))
+    print("| --- | --- |" + " ---: |" * (4 + len(PARTS)))
     for t in table:
         print(f"| {t['size'].replace('x', ' x ')} | {t['backend']} | {t['paused_ms']:.1f} | {t['running_ms']:.1f} | {t['fps']:.1f} | "
               f"{t['ratio']:.2f} | " + " | ".join(f"{t['parts_ms'][name]:.1f}" for name in PARTS) + " |")
