@@ -89,7 +89,7 @@ def choose_engine(asked: str, backend: str, options, painting, settings, residen
             name = next(iter(sims), backend)
             return EngineChoice(asked, name, tried.get(name, options), n, left_out=left_out)
         texture = ctx.texture(painting.shape[::-1], 3, dtype="f4") if ctx is not None else None
-        trials = {name: _frame_light(sim, n, ctx, texture, resident and name == "gl" and ctx is not None) for name, sim in sims.items()}
+        trials = {name: _frame_light(sim, n, ctx, texture, resident and _drawn_from_textures(sim, ctx)) for name, sim in sims.items()}
         try:
             chosen, ms = fastest(trials, TRIAL_ROUNDS)
         except FlowlightError as exc:  # an engine failed on the way (its light overflowed): the window's own
@@ -100,6 +100,13 @@ def choose_engine(asked: str, backend: str, options, painting, settings, residen
             texture.release()
         for sim in sims.values():
             sim.release()
+
+
+def _drawn_from_textures(sim, ctx) -> bool:
+    """The window draws ``sim``'s light straight from its engine's textures (as
+    ``PaintWindow._light_view`` decides: the GL engine of the flow on the window's
+    context ``ctx``; the lpv's GL engine is read back, its textures being coefficients)."""
+    return ctx is not None and hasattr(sim.backend, "light_view") and getattr(sim.backend, "ctx", None) is ctx
 
 
 def _frame_light(sim, n: int, ctx, texture, resident: bool):
