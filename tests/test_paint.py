@@ -649,6 +649,19 @@ def test_auto_runs_the_faster_engine_and_both_draw_one_picture(display, tmp_path
     assert pixel_of(auto_shot, (x, y, w, h), BLANK, 30, 31).max() > 0.2, "the light did not reach the picture"
 
 
+def test_a_window_backend_that_is_none_is_one_line():
+    """A window's ``--backend`` names auto, gl, opencl or numpy; another is refused in
+    one line before any window opens (no display needed)."""
+    from flowlight.apps.desktop import run_window_command
+
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    for name in ("cuda", "OpenCL"):
+        with pytest.raises(FlowlightError, match=f"^backend: '{name}' is not auto, gl, opencl or numpy$"):
+            run_window_command(parser.parse_args(["--backend", name]), "paint", load_script, lambda args: None)
+    assert parser.parse_args(["--backend", "opencl"]).backend == "opencl"
+
+
 # --------------------------------------------------------------------------- tone (issue 25, item 1)
 def test_first_frames_show_the_far_room(display, tmp_path):
     """The room as the demo opens it (its default settings and tone curve, 16 iterations
