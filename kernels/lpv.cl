@@ -21,10 +21,14 @@
                      K0 * sky in coefficient 0)
      AXIS            axis transmittance, one plane per numpy axis
      USE_DOUBLE      compute and store in double
+     GEOMETRY        occlusion="geometry" (DESIGN.md "Occlusion, the geometry volume"):
+                     before the weights, per face offset o, u = j + Phi_o(c) * (u - j)
+                     coefficient by coefficient, j = J(s) (0 outside the grid), Phi planar
+                     unpadded, plane o (the order of K); without it Phi is never read
 
    Layout: coefficients planar, plane (ch * (DIMS + 1) + i) of the padded grid
-   (padded.h: (nz+2H, ny+2H, nx+2H), interior at +H, H = HALO); transmittance, axis and injection J planar and
-   unpadded (J: plane ch * (DIMS + 1) + i). */
+   (padded.h: (nz+2H, ny+2H, nx+2H), interior at +H, H = HALO); transmittance, axis, injection J
+   and Phi planar and unpadded (J: plane ch * (DIMS + 1) + i; Phi: plane o). */
 
 #pragma OPENCL FP_CONTRACT OFF
 
@@ -58,10 +62,23 @@ typedef float real;
 #define FACTOR(AF, p) (p)
 #endif
 #define ACC(FIRST, S, p) S = (FIRST) ? (p) : S + (p)
+#ifdef GEOMETRY
+/* The light that has travelled, V(s) - J(s), passes Phi: u = j + F * (u - j), j = J(s)
+   read at JOFF (unpadded) from the cell's, 0 where IN (s in the grid) is false; the
+   index is the cell's own there, so the read stays in bounds and PoCL keeps a plain
+   load and a select. */
+#define SEEN(IN, JOFF, F, I, u) { \
+        const real j_ = (IN) ? inj[(I) * N + (JOFF)] : (real)0; \
+        u = j_ + (F) * (u - j_); \
+    }
+#else
+#define SEEN(IN, JOFF, F, I, u)
+#endif
 #if DIMS == 3
-#define FACE(NB, A, SG, AF, FIRST) do { \
+#define FACE(NB, A, SG, AF, FIRST, IN, JOFF, F) do { \
         const int nb_ = (NB); \
-        const real u0_ = s[nb_], u1_ = s[P + nb_], u2_ = s[2 * P + nb_], u3_ = s[3 * P + nb_]; \
+        real u0_ = s[nb_], u1_ = s[P + nb_], u2_ = s[2 * P + nb_], u3_ = s[3 * P + nb_]; \
+        SEEN(IN, JOFF, F, 0, u0_) SEEN(IN, JOFF, F, 1, u1_) SEEN(IN, JOFF, F, 2, u2_) SEEN(IN, JOFF, F, 3, u3_) \
         const real ua_ = (A) == 1 ? u1_ : (A) == 2 ? u2_ : u3_; \
         const real q0_ = FACTOR(AF, c00 * u0_ + ((SG) * c0a) * ua_); \
         const real q1_ = FACTOR(AF, TERM(1, A, SG, u0_, ua_, u1_)); \
@@ -70,9 +87,10 @@ typedef float real;
         ACC(FIRST, S0, q0_); ACC(FIRST, S1, q1_); ACC(FIRST, S2, q2_); ACC(FIRST, S3, q3_); \
     } while (0)
 #else
-#define FACE(NB, A, SG, AF, FIRST) do { \
+#define FACE(NB, A, SG, AF, FIRST, IN, JOFF, F) do { \
         const int nb_ = (NB); \
-        const real u0_ = s[nb_], u1_ = s[P + nb_], u2_ = s[2 * P + nb_]; \
+        real u0_ = s[nb_], u1_ = s[P + nb_], u2_ = s[2 * P + nb_]; \
+        SEEN(IN, JOFF, F, 0, u0_) SEEN(IN, JOFF, F, 1, u1_) SEEN(IN, JOFF, F, 2, u2_) \
         const real ua_ = (A) == 1 ? u1_ : u2_; \
         const real q0_ = FACTOR(AF, c00 * u0_ + ((SG) * c0a) * ua_); \
         const real q1_ = FACTOR(AF, TERM(1, A, SG, u0_, ua_, u1_)); \
@@ -90,12 +108,12 @@ typedef float real;
         global real* restrict out = dst + (size_t)((CH) * M) * P + ip; \
         global const real* restrict inj = injection + (size_t)((CH) * M) * N + j; \
         real S0, S1, S2, S3; \
-        FACE(NB_INDEX(-1, 0, 0), 3, (real)1, a0, true); \
-        FACE(NB_INDEX(0, -1, 0), 2, (real)1, a1, false); \
-        FACE(NB_INDEX(0, 0, -1), 1, (real)1, a2, false); \
-        FACE(NB_INDEX(0, 0, 1), 1, (real)-1, a2, false); \
-        FACE(NB_INDEX(0, 1, 0), 2, (real)-1, a1, false); \
-        FACE(NB_INDEX(1, 0, 0), 3, (real)-1, a0, false); \
+        FACE(NB_INDEX(-1, 0, 0), 3, (real)1, a0, true, z > 0, -nx * ny, f0); \
+        FACE(NB_INDEX(0, -1, 0), 2, (real)1, a1, false, y > 0, -nx, f1); \
+        FACE(NB_INDEX(0, 0, -1), 1, (real)1, a2, false, x > 0, -1, f2); \
+        FACE(NB_INDEX(0, 0, 1), 1, (real)-1, a2, false, x < nx - 1, 1, f3); \
+        FACE(NB_INDEX(0, 1, 0), 2, (real)-1, a1, false, y < ny - 1, nx, f4); \
+        FACE(NB_INDEX(1, 0, 0), 3, (real)-1, a0, false, z < nz - 1, nx * ny, f5); \
         out[0] = t * S0 + inj[0]; \
         out[P] = t * S1 + inj[N]; \
         out[2 * P] = t * S2 + inj[2 * N]; \
@@ -108,10 +126,10 @@ typedef float real;
         global real* restrict out = dst + (size_t)((CH) * M) * P + ip; \
         global const real* restrict inj = injection + (size_t)((CH) * M) * N + j; \
         real S0, S1, S2; \
-        FACE(NB_INDEX(0, -1, 0), 2, (real)1, a0, true); \
-        FACE(NB_INDEX(0, 0, -1), 1, (real)1, a1, false); \
-        FACE(NB_INDEX(0, 0, 1), 1, (real)-1, a1, false); \
-        FACE(NB_INDEX(0, 1, 0), 2, (real)-1, a0, false); \
+        FACE(NB_INDEX(0, -1, 0), 2, (real)1, a0, true, y > 0, -nx, f0); \
+        FACE(NB_INDEX(0, 0, -1), 1, (real)1, a1, false, x > 0, -1, f1); \
+        FACE(NB_INDEX(0, 0, 1), 1, (real)-1, a1, false, x < nx - 1, 1, f2); \
+        FACE(NB_INDEX(0, 1, 0), 2, (real)-1, a0, false, y < ny - 1, nx, f3); \
         out[0] = t * S0 + inj[0]; \
         out[P] = t * S1 + inj[N]; \
         out[2 * P] = t * S2 + inj[2 * N]; \
@@ -121,7 +139,8 @@ typedef float real;
 /* One iteration over the whole grid: global size (nx, ny[, nz]). */
 kernel void lpv(global const real* restrict src, global real* restrict dst,
                 global const real* restrict transmittance, global const real* restrict axis,
-                global const real* restrict injection, const int nx, const int ny, const int nz,
+                global const real* restrict injection, global const real* restrict phi,
+                const int nx, const int ny, const int nz,
                 const real c00, const real c0a, const real ca0, const real caa, const real ctt)
 {
     const int x = get_global_id(0);
@@ -158,6 +177,12 @@ kernel void lpv(global const real* restrict src, global real* restrict dst,
     const real a0 = 1, a1 = 1, a2 = 1;
 #endif
     const real t = transmittance[j];
+#ifdef GEOMETRY
+    const real f0 = phi[j], f1 = phi[N + j], f2 = phi[2 * N + j], f3 = phi[3 * N + j];
+#if DIMS == 3
+    const real f4 = phi[4 * N + j], f5 = phi[5 * N + j];
+#endif
+#endif
     /* the channels written out, not looped: a loop over them keeps PoCL from
        vectorising the work-item loop (measured: 3 channels 20x slower than 1) */
     CHANNEL(0);
@@ -167,20 +192,27 @@ kernel void lpv(global const real* restrict src, global real* restrict dst,
 #endif
 }
 
-/* Dark in the grid's cells of one coefficient buffer, the halo keeping its boundary
-   value: the accumulated frame's start on the device (DESIGN.md "The accumulated
-   frame"; the host writes the dark state instead). Global size (nx, ny[, nz]). */
-kernel void lpv_clear(global real* restrict v, const int nx, const int ny, const int nz)
+/* The accumulated frame's start on the device (DESIGN.md "The accumulated frame" step 3)
+   in the grid's cells of one coefficient buffer, the halo keeping its boundary value:
+   dark (load 0; the host writes the dark state instead) or, under GEOMETRY, V = J (load
+   1: the injection's first step is free of the geometry volume). Global size
+   (nx, ny[, nz]). */
+kernel void lpv_start(global real* restrict v, global const real* restrict injection, const int load,
+                      const int nx, const int ny, const int nz)
 {
     const int x = get_global_id(0);
     const int y = get_global_id(1);
 #if DIMS == 3
     const int z = get_global_id(2);
+    const int j = (z * ny + y) * nx + x;
+    const int N = nx * ny * nz;
 #else
     const int z = 0;
+    const int j = y * nx + x;
+    const int N = nx * ny;
 #endif
     const int P = PADDED_PLANE(nx, ny, nz);
     const int ip = PADDED_INDEX(x, y, z, nx, ny);
     for (int plane = 0; plane < CHANNELS * M; ++plane)
-        v[plane * P + ip] = (real)0;
+        v[plane * P + ip] = load ? injection[plane * N + j] : (real)0;
 }

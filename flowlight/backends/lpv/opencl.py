@@ -6,11 +6,16 @@ Two planar padded coefficient buffers (one plane per channel and coefficient, a 
 holding the dark or sky value), ``step(n)`` queues n launches swapping the pair; the
 transmittance, axis transmittance and the injection J (computed on the host,
 :func:`flowlight.model.lpv.injection`) are uploaded through :meth:`_to_device` only.
+With ``occlusion="geometry"`` the geometry volume's face transmission Phi
+(:func:`flowlight.model.geometry.transmission_for`, the host's builder) goes up with
+every transmittance, and ``lpv.cl`` is built with ``GEOMETRY``; under the cell rule
+nothing of it is held or computed.
 
 In float32 it has a resident frame (:meth:`OpenCLLpvBackend.resident_frame`,
 :class:`~flowlight.backends.lpv.opencl_frame.OpenCLLpvFrame`): the flow's frame kernels
-and the lpv's injection on the device, whose transmittance and J this backend then
-reads; the members it uses are declared below ("for the resident frame").
+and the lpv's injection on the device, whose transmittance, J (and Phi, which it rebuilds
+from its T, ``kernels/lpv_geometry.cl``) this backend then reads; the members it uses are
+declared below ("for the resident frame").
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ from flowlight.backends.opencl.frame import FrameHost
 from flowlight.backends.opencl.program import build_program
 from flowlight.model.config import interior, padded_shape
 from flowlight.model.errors import FlowlightError
+from flowlight.model.geometry import transmission_for
 from flowlight.model.lpv import LpvConfig
 from flowlight.model.scene import Scene
 
@@ -36,6 +42,7 @@ class OpenCLLpvBackend(FrameHost, LpvBackend):
     """DESIGN.md's LPV rule on an OpenCL device."""
 
     name = "opencl"
+    occlusions = ("cell", "geometry")
 
     def __init__(self, scene: Scene, config: LpvConfig, options: OpenCLOptions | None = None):
         options = OpenCLOptions() if options is None else options
@@ -54,7 +61,8 @@ class OpenCLLpvBackend(FrameHost, LpvBackend):
         self._current = 0
         self._dummy = cl.Buffer(self._context, cl.mem_flags.READ_ONLY, size=16)
         self._transmittance = self._axis = self._injection = self._frame_emission = None
-        self._kernel_defines = None
+        self._phi = None
+        """Phi, planar (2d,) + grid (occlusion="geometry" only): the host's, or the resident frame's."""
         self._upload({"transmittance", "axis_transmittance", "emission"})
 
     # ------------------------------------------------------------------ transfer
@@ -86,6 +94,8 @@ class OpenCLLpvBackend(FrameHost, LpvBackend):
         scene = self.scene
         if "transmittance" in fields:
             self._transmittance = self._to_device(scene.transmittance)
+            if self.geometry:
+                self._phi = self._to_device(transmission_for(scene.transmittance, self._real), old=self._phi)
         if "axis_transmittance" in fields:
             a = scene.axis_transmittance
             self._axis = None if a is None else self._to_device(np.moveaxis(a, -1, 0))
@@ -102,17 +112,24 @@ class OpenCLLpvBackend(FrameHost, LpvBackend):
             defines["AXIS"] = True
         if config.precision == "float64":
             defines["USE_DOUBLE"] = True
+        if self.geometry:
+            defines["GEOMETRY"] = True
         program = build_program(self._context, defines, "lpv.cl")
         nx, ny, nz = (self._grid_xyz + (1,))[:3]
-        self._clear = cl.Kernel(program, "lpv_clear")
+        self._start = cl.Kernel(program, "lpv_start")
         weights = [config.weight(n) for n in ("c00", "c0a", "ca0", "caa", "ctt")]
         axis = self._axis if self._axis is not None else self._dummy
         self._kernels = []
         for i in range(2):
             kernel = cl.Kernel(program, "lpv")
             kernel.set_args(self._buffers[i], self._buffers[1 - i], self._transmittance, axis, self._injection,
-                            np.int32(nx), np.int32(ny), np.int32(nz), *weights)
+                            self._phi if self.geometry else self._dummy, np.int32(nx), np.int32(ny), np.int32(nz), *weights)
             self._kernels.append(kernel)
+
+    @property
+    def geometry(self) -> bool:
+        """Whether the lpv runs the geometry volume (``occlusion="geometry"``)."""
+        return self.config.occlusion == "geometry"
 
     # ------------------------------------------------------------------ iteration
     def _step(self, n: int) -> None:
@@ -142,23 +159,32 @@ class OpenCLLpvBackend(FrameHost, LpvBackend):
     def release(self) -> None:
         self.resident = None  # a frame released after this has nothing to give back
         for buf in [*getattr(self, "_buffers", []), getattr(self, "_transmittance", None), getattr(self, "_axis", None),
-                    getattr(self, "_injection", None), getattr(self, "_frame_emission", None)]:
+                    getattr(self, "_injection", None), getattr(self, "_frame_emission", None), getattr(self, "_phi", None)]:
             if buf is not None:
                 buf.release()
         self._buffers = []
-        self._transmittance = self._axis = self._injection = self._frame_emission = None
+        self._transmittance = self._axis = self._injection = self._frame_emission = self._phi = None
 
     # ------------------------------------------------------------------ the resident frame
     def clear(self) -> None:
         """The coefficients dark in the grid's cells of both buffers, on the device (the
         halo keeps its boundary value): the accumulated frame's start."""
+        if self.config.sky is None:  # the halo holds 0 (dark) or is never read (clamp): all of it
+            for buf in self._buffers:
+                cl.enqueue_fill_buffer(self._queue, buf, self._real.type(0), 0, buf.size)
+        else:
+            self._run_start(load=False)
+
+    def load_injection(self) -> None:
+        """V = J in the grid's cells of both buffers, on the device (the halo keeps its
+        boundary value): the accumulated frame's start under the geometry volume."""
+        self._run_start(load=True)
+
+    def _run_start(self, load: bool) -> None:
         nx, ny, nz = (self._grid_xyz + (1,))[:3]
         for buf in self._buffers:
-            if self.config.sky is None:  # the halo holds 0 (dark) or is never read (clamp): all of it
-                cl.enqueue_fill_buffer(self._queue, buf, self._real.type(0), 0, buf.size)
-                continue
-            self._clear.set_args(buf, np.int32(nx), np.int32(ny), np.int32(nz))
-            cl.enqueue_nd_range_kernel(self._queue, self._clear, self._grid_xyz, None)
+            self._start.set_args(buf, self._injection, np.int32(load), np.int32(nx), np.int32(ny), np.int32(nz))
+            cl.enqueue_nd_range_kernel(self._queue, self._start, self._grid_xyz, None)
 
     def resident_frame(self, scene: Scene, *, further_bounces: bool = False, record_faces: bool = False):
         """An :class:`~flowlight.backends.lpv.opencl_frame.OpenCLLpvFrame` for ``scene``
@@ -177,25 +203,30 @@ class OpenCLLpvBackend(FrameHost, LpvBackend):
         if self.config.precision == "float64":
             return ("float64: the resident frame computes the direct light in float32, a float64 run "
                     "keeps the host's float64 frame")
+        if self.geometry:
+            return "occlusion: the resident frame does not build the geometry volume yet; the host's frame does"
         return None
 
     def adopt(self, frame, scene: Scene, transmittance, emission) -> None:
         """The resident ``frame``'s device buffers become the lpv's T and J (its
-        ``injection_buffer``); the backend owns and releases them, and ``emission``
-        (the frame's isotropic E), from now on."""
-        for buf in (self._transmittance, self._injection):
+        ``injection_buffer``) and, under the geometry volume, Phi (its ``geometry_buffer``,
+        rebuilt on the device from T); the backend owns and releases them, and
+        ``emission`` (the frame's isotropic E), from now on."""
+        for buf in (self._transmittance, self._injection, self._phi):
             if buf is not None:
                 buf.release()
         self.resident = frame
         self.note_frame_write()
         self._transmittance, self._injection, self._frame_emission = transmittance, frame.injection_buffer, emission
+        self._phi = frame.geometry_buffer
         self.scene = scene
         self._bind()
 
     def detach(self) -> None:
         """Back to the backend's own scene after a resident frame: uploaded again."""
-        for buf in (self._transmittance, self._injection, self._frame_emission):
-            buf.release()
+        for buf in (self._transmittance, self._injection, self._frame_emission, self._phi):
+            if buf is not None:
+                buf.release()
         self.resident = None
-        self._transmittance = self._injection = self._frame_emission = None
+        self._transmittance = self._injection = self._frame_emission = self._phi = None
         self._upload({"transmittance", "emission"})

@@ -33,6 +33,8 @@ class OpenCLLpvFrame(OpenCLFrame):
         self.injection_buffer = cl.Buffer(ctx, cl.mem_flags.READ_WRITE, size=cells * channels * (dims + 1) * 4)
         """J, planar (C, d + 1) x cells, float32: the lpv backend reads it (adopt)."""
         self._directional = cl.Buffer(ctx, cl.mem_flags.READ_WRITE, size=cells * channels * dims * 4)
+        self.geometry_buffer = None
+        """Phi, planar (2d) x cells, float32, under the geometry volume: the lpv backend reads it (adopt)."""
         super().__init__(backend, scene, further_bounces=False, record_faces=True)
         self.lpv_further = further_bounces
         """Whether the lit faces cast the lpv's further bounce (the flow's kernels never do here)."""
