@@ -203,8 +203,6 @@ class OpenCLLpvBackend(FrameHost, LpvBackend):
         if self.config.precision == "float64":
             return ("float64: the resident frame computes the direct light in float32, a float64 run "
                     "keeps the host's float64 frame")
-        if self.geometry:
-            return "occlusion: the resident frame does not build the geometry volume yet; the host's frame does"
         return None
 
     def adopt(self, frame, scene: Scene, transmittance, emission) -> None:
