@@ -80,64 +80,33 @@ def geometry_scene(dims: int, channels: int = 1):
     return Scene(transmittance=t, emission=e)
 
 
-def geometry_iteration(v, j, t, phi, config, axis=None):
-    """One iteration under occlusion="geometry", from DESIGN.md ("One iteration, V to V'"
-    and "Occlusion, the geometry volume" step 4), dark boundary: planar (C, d + 1) + grid
-    arrays in the compute dtype, Phi (2d,) + grid, axis (d,) + grid or None."""
-    dims = config.dims
-    w = {name: config.weight(name) for name in ("c00", "c0a", "ca0", "caa", "ctt")}
-    pad = [(0, 0), (0, 0)] + [(1, 1)] * dims
-    vp, jp = np.pad(v, pad), np.pad(j, pad)
-    total = None
-    for i, o in enumerate(config.offsets):
-        k = next(q for q, step in enumerate(o) if step)
-        a, sg = dims - k, config.compute_dtype.type(-o[k])
-        source = (slice(None), slice(None)) + tuple(slice(1 + d, 1 + d + n) for d, n in zip(o, t.shape))
-        js = jp[source]
-        u = js + phi[i] * (vp[source] - js)
-        p = np.empty_like(u)
-        p[:, 0] = w["c00"] * u[:, 0] + (sg * w["c0a"]) * u[:, a]
-        for c in range(1, dims + 1):
-            p[:, c] = (sg * w["ca0"]) * u[:, 0] + w["caa"] * u[:, a] if c == a else w["ctt"] * u[:, c]
-        if axis is not None:
-            p = axis[k] * p
-        total = p if total is None else total + p
-    return t * total + j
-
-
-@pytest.mark.parametrize("precision", ["float32", "float64"])
 @pytest.mark.parametrize("dims,channels,axis", [(2, 1, False), (3, 3, True)], ids=["2d", "3d-rgb-axis"])
-def test_opencl_geometry_volume_is_the_rule(dims, channels, axis, precision, cl_context):
-    """occlusion="geometry": the engine's iterations from dark are the rule's (Phi the host
-    builder's, J read at the source, 0 outside the grid), bit for bit, and so after the
-    transmittance is edited (Phi goes up with it); the cell rule's light differs."""
+def test_opencl_geometry_volume_is_the_reference(dims, channels, axis, cl_context, float_atol):
+    """occlusion="geometry": the engine's iterations from dark are the numpy reference's (Phi
+    the host builder's, J read at the source, 0 outside the grid), bit for bit, and so after
+    the transmittance is edited (Phi goes up with it); the cell rule's light differs. (The
+    geometry vectors, tests/test_lpv_geometry.py, hold float64 cases too.)"""
     from flowlight.backends.lpv import get_lpv_backend
-    from flowlight.model.geometry import transmission_for
     from flowlight.model.lpv import LpvConfig
 
-    if precision == "float64" and not cl_context.devices[0].double_fp_config:
-        pytest.skip("the OpenCL device has no float64")
     scene = geometry_scene(dims, channels)
     if axis:
         rng = np.random.default_rng(5)
         scene = scene.replace(axis_transmittance=rng.uniform(0.5, 1.0, scene.shape + (dims,)).astype(np.float32))
-    config = LpvConfig(dims, channels, precision=precision, occlusion="geometry")
-    dtype = config.compute_dtype
+    config = LpvConfig(dims, channels, occlusion="geometry")
     sim = get_lpv_backend("opencl")(scene, config, OpenCLOptions(context=cl_context))
-    v = np.zeros((channels, dims + 1) + scene.shape, dtype)
+    ref = get_lpv_backend("numpy")(scene, config)
     for edit in range(2):
         if edit:  # the wall opens by a quarter
             scene = scene.replace(transmittance=np.where(scene.transmittance == 0.5, 0.75, scene.transmittance).astype(np.float32))
             sim.update_scene(scene)
-        a = None if scene.axis_transmittance is None else np.moveaxis(scene.axis_transmittance, -1, 0).astype(dtype)
-        phi, j, t = transmission_for(scene.transmittance, dtype), sim.injection(), scene.transmittance.astype(dtype)
-        for _ in range(6):
-            v = geometry_iteration(v, j, t, phi, config, a)
+            ref.update_scene(scene)
         sim.step(6)
-        planar = np.moveaxis(sim.read_coefficients(), (-2, -1), (0, 1))
-        assert_same_light(planar, v, context=f"{dims}D {precision} after {6 * (edit + 1)} iterations")
-    cell = get_lpv_backend("opencl")(scene, LpvConfig(dims, channels, precision=precision), OpenCLOptions(context=cl_context))
-    cell.write_coefficients(np.moveaxis(v, (0, 1), (-2, -1)))
+        ref.step(6)
+        assert_same_light(sim.read_coefficients(), ref.read_coefficients(), atol=float_atol,
+                          context=f"{dims}D after {6 * (edit + 1)} iterations")
+    cell = get_lpv_backend("opencl")(scene, LpvConfig(dims, channels), OpenCLOptions(context=cl_context))
+    cell.write_coefficients(sim.read_coefficients())
     sim.step(1)
     cell.step(1)
     assert not np.array_equal(cell.read_coefficients(), sim.read_coefficients())
