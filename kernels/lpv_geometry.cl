@@ -4,18 +4,19 @@
    rule's order, every sum, difference and product rounded once (FP_CONTRACT OFF), so the
    bits are the host builder's given the same T:
 
-     face_differences  Delta_k = T(c) - T(c - e_k) on every face of numpy axis k, 0 on the
-                  grid's border planes;                  global size (nx+1, ny+1[, nz+1])
-     geometry_volume  at corner q, per numpy axis k over its N = 2^(DIMS-1) faces of axis k
-                  (the face plane q_k, cells q_j - 1 and q_j along each other axis j,
-                  lexicographic, the first varying slowest; a face outside the grid is 0):
-                  s_k and a_k the sums of Delta and |Delta|, left to right; then
-                  G0 = g0 * (a_0 + a_1 [+ a_2]), G_k = g1 * s_k;  global size as above
-     face_transmission  per cell c and face offset o (the order of K), the face of c towards
-                  s = c + o, crossed along -o (sign SG along numpy axis k): over its N
-                  corners (lexicographic) b0 and bk the sums of G0 and G_k, left to right;
-                  B = (b0 + SG * bk) * (1 / N), Phi = 1 - min(max(B, 0), 1);
-                                                          global size (nx, ny[, nz])
+     face_differences   Delta_k = T(c) - T(c - e_k) on every face of numpy axis k, 0 on
+                        the grid's border planes;        global size (nx+1, ny+1[, nz+1])
+     geometry_volume    at corner q, per numpy axis k over its N = 2^(DIMS-1) faces of
+                        axis k (the face plane q_k, cells q_j - 1 and q_j along each other
+                        axis j, lexicographic, the first varying slowest; a face outside
+                        the grid is 0): s_k and a_k the sums of Delta and |Delta|, left to
+                        right; then G0 = g0 * (a_0 + a_1 [+ a_2]), G_k = g1 * s_k;
+                                                         global size as above
+     face_transmission  per cell c and face offset o (the order of K), the face of c
+                        towards s = c + o, crossed along -o (sign SG along numpy axis k):
+                        over its N corners (lexicographic) b0 and bk the sums of G0 and
+                        G_k, left to right; B = (b0 + SG * bk) * (1 / N),
+                        Phi = 1 - min(max(B, 0), 1);    global size (nx, ny[, nz])
 
    Layouts, x varying fastest: T planar unpadded (the frame's); Delta one buffer, numpy
    axis 0's faces first, each block the grid with one more plane along its axis; G
@@ -25,6 +26,13 @@
    frame's precision). Defines: DIMS. */
 
 #pragma OPENCL FP_CONTRACT OFF
+
+/* The work-item's cell or corner (x, y, z), z = 0 in 2D. */
+#if DIMS == 3
+#define WORK_ITEM const int x = get_global_id(0), y = get_global_id(1), z = get_global_id(2)
+#else
+#define WORK_ITEM const int x = get_global_id(0), y = get_global_id(1), z = 0
+#endif
 
 /* Index of (x, y, z) in a block of shape (sx, sy[, sz]), x fastest (z ignored in 2D). */
 #if DIMS == 3
@@ -51,15 +59,9 @@
 #define FACE_Z(x, y, z) delta[BLOCK_Z + AT(x, y, z, nx, ny)]
 
 kernel void face_differences(global const float* restrict transmittance, global float* restrict delta,
-                        const int nx, const int ny, const int nz)
+                             const int nx, const int ny, const int nz)
 {
-    const int x = get_global_id(0);
-    const int y = get_global_id(1);
-#if DIMS == 3
-    const int z = get_global_id(2);
-#else
-    const int z = 0;
-#endif
+    WORK_ITEM;
     /* the faces of world axis x at plane x exist for cells y < ny (and z < nz), and so on */
     if (y < ny AND_Z(z < nz))
         FACE_X(x, y, z) = (x > 0 && x < nx) ? transmittance[AT(x, y, z, nx, ny)] - transmittance[AT(x - 1, y, z, nx, ny)] : 0.0f;
@@ -89,12 +91,10 @@ kernel void face_differences(global const float* restrict transmittance, global 
 #endif
 
 kernel void geometry_volume(global const float* restrict delta, global float* restrict volume,
-                    const int nx, const int ny, const int nz, const float g0, const float g1)
+                            const int nx, const int ny, const int nz, const float g0, const float g1)
 {
-    const int x = get_global_id(0);
-    const int y = get_global_id(1);
+    WORK_ITEM;
 #if DIMS == 3
-    const int z = get_global_id(2);
     const int NC = (nx + 1) * (ny + 1) * (nz + 1);
     /* numpy axis 0 (z): the other axes (y, x), lexicographic */
     const float z0 = FZ(x - 1, y - 1, z), z1 = FZ(x, y - 1, z), z2 = FZ(x - 1, y, z), z3 = FZ(x, y, z);
@@ -111,7 +111,6 @@ kernel void geometry_volume(global const float* restrict delta, global float* re
     volume[2 * NC + q] = g1 * sy;
     volume[3 * NC + q] = g1 * sz;
 #else
-    const int z = 0;
     const int NC = (nx + 1) * (ny + 1);
     /* numpy axis 0 (y): the other axis x; numpy axis 1 (x): the other axis y */
     const float y0 = FY(x - 1, y, z), y1 = FY(x, y, z);
@@ -131,12 +130,10 @@ kernel void geometry_volume(global const float* restrict delta, global float* re
 #define PHI(b0, bk, SG) (1.0f - fmin(fmax(((b0) + ((SG) > 0 ? (bk) : -(bk))) * INV_N, 0.0f), 1.0f))
 
 kernel void face_transmission(global const float* restrict volume, global float* restrict phi,
-                const int nx, const int ny, const int nz)
+                              const int nx, const int ny, const int nz)
 {
-    const int x = get_global_id(0);
-    const int y = get_global_id(1);
+    WORK_ITEM;
 #if DIMS == 3
-    const int z = get_global_id(2);
     const int NC = (nx + 1) * (ny + 1) * (nz + 1);
     const int N = nx * ny * nz;
     const float INV_N = 0.25f;
@@ -159,7 +156,6 @@ kernel void face_transmission(global const float* restrict volume, global float*
     phi[4 * N + j] = FACE_Y_PHI(y + 1, -1);
     phi[5 * N + j] = FACE_Z_PHI(z + 1, -1);
 #else
-    const int z = 0;
     const int NC = (nx + 1) * (ny + 1);
     const int N = nx * ny;
     const float INV_N = 0.5f;

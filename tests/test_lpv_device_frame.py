@@ -214,3 +214,73 @@ def test_longer_device_frames_propagate_as_the_reference(request, scheme):
         assert_same_light(sim.coefficients, ref.coefficients, atol=atol, context=f"frame {k}, {scheme}")
     dyn.release()
     sim.release()
+
+
+# ---------------------------------------------------------------- the geometry volume, OpenCL
+def opencl_geometry_frame(request, dims: int, occlusion: str = "geometry", boundary="dark"):
+    """An OpenCL lpv backend under ``occlusion`` and its resident frame, lit by scene_for's
+    lights (the frame driven as DynamicSimulation's device path drives it)."""
+    from flowlight.backends.lpv import get_lpv_backend
+    from flowlight.light.dynamic import light_records
+    from flowlight.model.lpv import LpvConfig
+
+    options, atol = lpv_engine_options(request, "opencl")
+    scene, lights = scene_for(dims, channels=3 if dims == 2 else 1)
+    config = LpvConfig(dims, scene.channels, boundary=boundary, occlusion=occlusion)
+    backend = get_lpv_backend("opencl")(scene, config, options)
+    frame = backend.resident_frame(scene)
+    frame.set_lights(light_records(lights, dims, scene.channels))
+    return backend, frame, atol
+
+
+@pytest.mark.parametrize("dims,boundary", [(2, (0.5, 0.25, 1.0)), (3, "dark")], ids=["2d-sky", "3d"])
+def test_opencl_frame_builds_the_geometry_volume_on_the_device(request, dims, boundary):
+    """Under occlusion="geometry" the OpenCL frame rebuilds Phi on the device from its own T
+    each time the objects move, bit for bit the host builder's given that T; a carried
+    frame propagates by naive_lpv's rule; the accumulated frame's start is V = J (start()
+    owes no iteration), then N iterations by the rule, the sky kept in the halo."""
+    from flowlight.model.frame import object_records
+    from flowlight.model.geometry import transmission_for
+
+    backend, frame, atol = opencl_geometry_frame(request, dims, boundary=boundary)
+    sky = boundary if isinstance(boundary, str) else list(boundary)
+    steps, previous = 2, None
+    for k in range(3):
+        found = objects(dims, k)
+        frame.set_objects(object_records(found, dims), found)
+        frame.assemble()
+        before = backend.read_coefficients()
+        backend.step(steps)
+        t, j = frame.read_transmittance(), frame.read_injection()
+        phi = transmission_for(t, np.float32)
+        assert_same_light(frame.read_geometry(), phi, context=f"{dims}D Phi, frame {k}")
+        assert previous is None or not np.array_equal(phi, previous), f"Phi did not move with the objects, frame {k}"
+        previous = phi
+    v = before  # the last frame, carried: its N steps from the frame before's volume
+    for _ in range(steps):
+        v = naive_lpv.iterate(t, j, v, sky, phi=phi)
+    assert_same_light(backend.read_coefficients(), v, atol=atol, context=f"{dims}D carried frame")
+    assert frame.start() == 0
+    assert_same_light(backend.read_coefficients(), j, context=f"{dims}D the accumulated start V = J")
+    backend.step(steps)
+    v = j
+    for _ in range(steps):
+        v = naive_lpv.iterate(t, j, v, sky, phi=phi)
+    assert_same_light(backend.read_coefficients(), v, atol=atol, context=f"{dims}D accumulated frame")
+    frame.release()
+    backend.release()
+
+
+def test_opencl_frame_under_the_cell_rule_holds_no_geometry_volume(request):
+    """The cell rule's frame builds no Phi (its read refused in one line) and its
+    accumulated start is dark, owing the one iteration that makes J."""
+    backend, frame, _ = opencl_geometry_frame(request, 2, occlusion="cell")
+    frame.assemble()
+    backend.step(2)
+    with pytest.raises(FlowlightError, match="^geometry: .*cell rule") as info:
+        frame.read_geometry()
+    assert "\n" not in str(info.value)
+    assert frame.start() == 1
+    assert not backend.read_coefficients().any()
+    frame.release()
+    backend.release()
