@@ -33,13 +33,7 @@
 #pragma OPENCL FP_CONTRACT OFF
 
 #include "padded.h"
-
-#ifdef USE_DOUBLE
-#pragma OPENCL EXTENSION cl_khr_fp64 : enable
-typedef double real;
-#else
-typedef float real;
-#endif
+#include "real.h"
 
 #define M (DIMS + 1)
 

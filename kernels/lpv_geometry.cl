@@ -22,10 +22,12 @@
    axis 0's faces first, each block the grid with one more plane along its axis; G
    (DIMS + 1) planes of the corner lattice (nx+1)(ny+1)[(nz+1)], by world axis as the
    coefficients (G0, Gx, Gy[, Gz]) (numpy axis k is plane 1 + DIMS-1-k); Phi 2 DIMS
-   planes of the grid, plane o, as kernels/lpv.cl reads it. Float32 (the resident
-   frame's precision). Defines: DIMS. */
+   planes of the grid, plane o, as kernels/lpv.cl reads it. Defines: DIMS, USE_DOUBLE
+   (compute and store in double, as lpv.cl). */
 
 #pragma OPENCL FP_CONTRACT OFF
+
+#include "real.h"
 
 /* The work-item's cell or corner (x, y, z), z = 0 in 2D. */
 #if DIMS == 3
@@ -58,50 +60,50 @@
 #define FACE_Y(x, y, z) delta[BLOCK_Y + AT(x, y, z, nx, ny + 1)]
 #define FACE_Z(x, y, z) delta[BLOCK_Z + AT(x, y, z, nx, ny)]
 
-kernel void face_differences(global const float* restrict transmittance, global float* restrict delta,
+kernel void face_differences(global const real* restrict transmittance, global real* restrict delta,
                              const int nx, const int ny, const int nz)
 {
     WORK_ITEM;
     /* the faces of world axis x at plane x exist for cells y < ny (and z < nz), and so on */
     if (y < ny AND_Z(z < nz))
-        FACE_X(x, y, z) = (x > 0 && x < nx) ? transmittance[AT(x, y, z, nx, ny)] - transmittance[AT(x - 1, y, z, nx, ny)] : 0.0f;
+        FACE_X(x, y, z) = (x > 0 && x < nx) ? transmittance[AT(x, y, z, nx, ny)] - transmittance[AT(x - 1, y, z, nx, ny)] : (real)0;
     if (x < nx AND_Z(z < nz))
-        FACE_Y(x, y, z) = (y > 0 && y < ny) ? transmittance[AT(x, y, z, nx, ny)] - transmittance[AT(x, y - 1, z, nx, ny)] : 0.0f;
+        FACE_Y(x, y, z) = (y > 0 && y < ny) ? transmittance[AT(x, y, z, nx, ny)] - transmittance[AT(x, y - 1, z, nx, ny)] : (real)0;
 #if DIMS == 3
     if (x < nx && y < ny)
-        FACE_Z(x, y, z) = (z > 0 && z < nz) ? transmittance[AT(x, y, z, nx, ny)] - transmittance[AT(x, y, z - 1, nx, ny)] : 0.0f;
+        FACE_Z(x, y, z) = (z > 0 && z < nz) ? transmittance[AT(x, y, z, nx, ny)] - transmittance[AT(x, y, z - 1, nx, ny)] : (real)0;
 #endif
 }
 
 /* A face of the block (0 where its cell coordinates leave the grid: the corner's faces
    beyond the border) */
-#define FX(x, y, z) (((y) >= 0 && (y) < ny AND_Z((z) >= 0 && (z) < nz)) ? FACE_X(x, y, z) : 0.0f)
-#define FY(x, y, z) (((x) >= 0 && (x) < nx AND_Z((z) >= 0 && (z) < nz)) ? FACE_Y(x, y, z) : 0.0f)
-#define FZ(x, y, z) (((x) >= 0 && (x) < nx && (y) >= 0 && (y) < ny) ? FACE_Z(x, y, z) : 0.0f)
+#define FX(x, y, z) (((y) >= 0 && (y) < ny AND_Z((z) >= 0 && (z) < nz)) ? FACE_X(x, y, z) : (real)0)
+#define FY(x, y, z) (((x) >= 0 && (x) < nx AND_Z((z) >= 0 && (z) < nz)) ? FACE_Y(x, y, z) : (real)0)
+#define FZ(x, y, z) (((x) >= 0 && (x) < nx && (y) >= 0 && (y) < ny) ? FACE_Z(x, y, z) : (real)0)
 
 /* s and a over the faces f0.. of one axis, left to right */
 #if DIMS == 3
 #define SUMS(s, a, q0, q1, q2, q3) \
-    const float s = ((q0 + q1) + q2) + q3; \
-    const float a = ((fabs(q0) + fabs(q1)) + fabs(q2)) + fabs(q3);
+    const real s = ((q0 + q1) + q2) + q3; \
+    const real a = ((fabs(q0) + fabs(q1)) + fabs(q2)) + fabs(q3);
 #else
 #define SUMS(s, a, q0, q1) \
-    const float s = q0 + q1; \
-    const float a = fabs(q0) + fabs(q1);
+    const real s = q0 + q1; \
+    const real a = fabs(q0) + fabs(q1);
 #endif
 
-kernel void geometry_volume(global const float* restrict delta, global float* restrict volume,
-                            const int nx, const int ny, const int nz, const float g0, const float g1)
+kernel void geometry_volume(global const real* restrict delta, global real* restrict volume,
+                            const int nx, const int ny, const int nz, const real g0, const real g1)
 {
     WORK_ITEM;
 #if DIMS == 3
     const int NC = (nx + 1) * (ny + 1) * (nz + 1);
     /* numpy axis 0 (z): the other axes (y, x), lexicographic */
-    const float z0 = FZ(x - 1, y - 1, z), z1 = FZ(x, y - 1, z), z2 = FZ(x - 1, y, z), z3 = FZ(x, y, z);
+    const real z0 = FZ(x - 1, y - 1, z), z1 = FZ(x, y - 1, z), z2 = FZ(x - 1, y, z), z3 = FZ(x, y, z);
     /* numpy axis 1 (y): the other axes (z, x) */
-    const float y0 = FY(x - 1, y, z - 1), y1 = FY(x, y, z - 1), y2 = FY(x - 1, y, z), y3 = FY(x, y, z);
+    const real y0 = FY(x - 1, y, z - 1), y1 = FY(x, y, z - 1), y2 = FY(x - 1, y, z), y3 = FY(x, y, z);
     /* numpy axis 2 (x): the other axes (z, y) */
-    const float x0 = FX(x, y - 1, z - 1), x1 = FX(x, y, z - 1), x2 = FX(x, y - 1, z), x3 = FX(x, y, z);
+    const real x0 = FX(x, y - 1, z - 1), x1 = FX(x, y, z - 1), x2 = FX(x, y - 1, z), x3 = FX(x, y, z);
     SUMS(sz, az, z0, z1, z2, z3)
     SUMS(sy, ay, y0, y1, y2, y3)
     SUMS(sx, ax, x0, x1, x2, x3)
@@ -113,8 +115,8 @@ kernel void geometry_volume(global const float* restrict delta, global float* re
 #else
     const int NC = (nx + 1) * (ny + 1);
     /* numpy axis 0 (y): the other axis x; numpy axis 1 (x): the other axis y */
-    const float y0 = FY(x - 1, y, z), y1 = FY(x, y, z);
-    const float x0 = FX(x, y - 1, z), x1 = FX(x, y, z);
+    const real y0 = FY(x - 1, y, z), y1 = FY(x, y, z);
+    const real x0 = FX(x, y - 1, z), x1 = FX(x, y, z);
     SUMS(sy, ay, y0, y1)
     SUMS(sx, ax, x0, x1)
     const int q = AT(x, y, z, nx + 1, ny + 1);
@@ -127,16 +129,16 @@ kernel void geometry_volume(global const float* restrict delta, global float* re
 /* G0 and G_W (plane W) at corner (x, y, z) */
 #define G(W, x, y, z) volume[(W) * NC + AT(x, y, z, nx + 1, ny + 1)]
 /* Phi of one face from its corners' sums: B = (b0 + SG * bk) * (1 / N) */
-#define PHI(b0, bk, SG) (1.0f - fmin(fmax(((b0) + ((SG) > 0 ? (bk) : -(bk))) * INV_N, 0.0f), 1.0f))
+#define PHI(b0, bk, SG) ((real)1 - fmin(fmax(((b0) + ((SG) > 0 ? (bk) : -(bk))) * INV_N, (real)0), (real)1))
 
-kernel void face_transmission(global const float* restrict volume, global float* restrict phi,
+kernel void face_transmission(global const real* restrict volume, global real* restrict phi,
                               const int nx, const int ny, const int nz)
 {
     WORK_ITEM;
 #if DIMS == 3
     const int NC = (nx + 1) * (ny + 1) * (nz + 1);
     const int N = nx * ny * nz;
-    const float INV_N = 0.25f;
+    const real INV_N = (real)0.25;
     /* a face of numpy axis 0 (z) at plane PZ: corners over (y, x) lexicographic */
 #define FACE_Z_PHI(PZ, SG) PHI(((G(0, x, y, PZ) + G(0, x + 1, y, PZ)) + G(0, x, y + 1, PZ)) + G(0, x + 1, y + 1, PZ), \
                                ((G(3, x, y, PZ) + G(3, x + 1, y, PZ)) + G(3, x, y + 1, PZ)) + G(3, x + 1, y + 1, PZ), SG)
@@ -158,7 +160,7 @@ kernel void face_transmission(global const float* restrict volume, global float*
 #else
     const int NC = (nx + 1) * (ny + 1);
     const int N = nx * ny;
-    const float INV_N = 0.5f;
+    const real INV_N = (real)0.5;
 #define FACE_Y_PHI(PY, SG) PHI(G(0, x, PY, z) + G(0, x + 1, PY, z), G(2, x, PY, z) + G(2, x + 1, PY, z), SG)
 #define FACE_X_PHI(PX, SG) PHI(G(0, PX, y, z) + G(0, PX, y + 1, z), G(1, PX, y, z) + G(1, PX, y + 1, z), SG)
     const int j = AT(x, y, z, nx, ny);

@@ -277,7 +277,7 @@ def test_opencl_frame_under_the_cell_rule_holds_no_geometry_volume(request):
     backend, frame, _ = opencl_geometry_frame(request, 2, occlusion="cell")
     frame.assemble()
     backend.step(2)
-    with pytest.raises(FlowlightError, match="^geometry: .*cell rule") as info:
+    with pytest.raises(FlowlightError, match="^read_face_transmission: .*cell rule") as info:
         frame.read_geometry()
     assert "\n" not in str(info.value)
     assert frame.start() == 1

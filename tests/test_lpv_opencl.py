@@ -112,3 +112,36 @@ def test_opencl_geometry_volume_is_the_reference(dims, channels, axis, cl_contex
     assert not np.array_equal(cell.read_coefficients(), sim.read_coefficients())
     sim.release()
     cell.release()
+
+
+@pytest.mark.parametrize("precision", ["float32", "float64"])
+@pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
+def test_opencl_geometry_builder_is_the_host_builder(dims, precision, cl_context):
+    """kernels/lpv_geometry.cl (the resident frame's Phi, built on the device from its T):
+    bit for bit flowlight.model.geometry's transmission_for, on a grid whose every axis has
+    its own length (an axis mixed up cannot pass) with walls, fractional cells and
+    transmittance on the border."""
+    import pyopencl as cl
+
+    from flowlight.backends.lpv.opencl_geometry import OpenCLGeometry
+    from flowlight.model.geometry import transmission_for
+
+    if precision == "float64" and not cl_context.devices[0].double_fp_config:
+        pytest.skip("the OpenCL device has no float64")
+    dtype = np.dtype(precision)
+    shape = (5, 7) if dims == 2 else (4, 5, 6)
+    t = np.random.default_rng(dims).choice(np.array([0.0, 0.25, 0.5, 0.9, 1.0], dtype), size=shape)
+    queue = cl.CommandQueue(cl_context)
+    builder = OpenCLGeometry(cl_context, queue, shape, dtype)
+    mf = cl.mem_flags
+    transmittance = cl.Buffer(cl_context, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=t)
+    phi = np.full((2 * dims,) + shape, np.nan, dtype)
+    device = cl.Buffer(cl_context, mf.READ_WRITE | mf.COPY_HOST_PTR, hostbuf=phi)
+    builder.build(transmittance, device)
+    cl.enqueue_copy(queue, phi, device)
+    expected = transmission_for(t, dtype)
+    assert (expected < 1).mean() > 0.3  # the walls are seen
+    assert_same_light(phi, expected, context=f"{dims}D {precision} Phi")
+    builder.release()
+    for buf in (transmittance, device):
+        buf.release()

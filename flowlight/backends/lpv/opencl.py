@@ -13,9 +13,10 @@ nothing of it is held or computed.
 
 In float32 it has a resident frame (:meth:`OpenCLLpvBackend.resident_frame`,
 :class:`~flowlight.backends.lpv.opencl_frame.OpenCLLpvFrame`): the flow's frame kernels
-and the lpv's injection on the device, whose transmittance, J (and Phi, which it rebuilds
-from its T, ``kernels/lpv_geometry.cl``) this backend then reads; the members it uses are
-declared below ("for the resident frame").
+and the lpv's injection on the device, whose transmittance and J this backend then reads
+(under the geometry volume the frame has Phi rebuilt on the device from its T,
+:meth:`OpenCLLpvBackend.build_geometry`); the members it uses are declared below ("for
+the resident frame").
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ import numpy as np
 
 from flowlight.backends.lpv import register_lpv
 from flowlight.backends.lpv.base import LpvBackend
+from flowlight.backends.lpv.opencl_geometry import OpenCLGeometry
 from flowlight.backends.opencl.backend import OpenCLOptions
 from flowlight.backends.opencl.device import open_device, work_group
 from flowlight.backends.opencl.frame import FrameHost
@@ -61,8 +63,9 @@ class OpenCLLpvBackend(FrameHost, LpvBackend):
         self._current = 0
         self._dummy = cl.Buffer(self._context, cl.mem_flags.READ_ONLY, size=16)
         self._transmittance = self._axis = self._injection = self._frame_emission = None
-        self._phi = None
-        """Phi, planar (2d,) + grid (occlusion="geometry" only): the host's, or the resident frame's."""
+        self._phi = self._builder = None
+        """Phi, planar (2d,) + grid (occlusion="geometry" only): the host's upload, or built
+        on the device (build_geometry, by its OpenCLGeometry builder)."""
         self._upload({"transmittance", "axis_transmittance", "emission"})
 
     # ------------------------------------------------------------------ transfer
@@ -164,6 +167,9 @@ class OpenCLLpvBackend(FrameHost, LpvBackend):
                 buf.release()
         self._buffers = []
         self._transmittance = self._axis = self._injection = self._frame_emission = self._phi = None
+        if getattr(self, "_builder", None) is not None:
+            self._builder.release()
+            self._builder = None
 
     # ------------------------------------------------------------------ the resident frame
     def clear(self) -> None:
@@ -175,7 +181,7 @@ class OpenCLLpvBackend(FrameHost, LpvBackend):
         else:
             self._run_start(load=False)
 
-    def load_injection(self) -> None:
+    def start_from_injection(self) -> None:
         """V = J in the grid's cells of both buffers, on the device (the halo keeps its
         boundary value): the accumulated frame's start under the geometry volume."""
         self._run_start(load=True)
@@ -185,6 +191,24 @@ class OpenCLLpvBackend(FrameHost, LpvBackend):
         for buf in self._buffers:
             self._start.set_args(buf, self._injection, np.int32(load), np.int32(nx), np.int32(ny), np.int32(nz))
             cl.enqueue_nd_range_kernel(self._queue, self._start, self._grid_xyz, None)
+
+    def build_geometry(self) -> None:
+        """Phi rebuilt on the device from the transmittance buffer the backend reads (the
+        resident frame's, when its objects moved): :class:`OpenCLGeometry`'s passes."""
+        if not self.geometry:
+            raise FlowlightError("build_geometry: this lpv computes the cell rule (occlusion='cell'): it has no geometry volume")
+        if self._builder is None:
+            self._builder = OpenCLGeometry(self._context, self._queue, self.scene.shape, self._real)
+        self._builder.build(self._transmittance, self._phi)
+
+    def read_face_transmission(self) -> np.ndarray:
+        """Phi as the kernel reads it, ``(2d,) + grid`` in the compute dtype (tests; a
+        FlowlightError under the cell rule)."""
+        if not self.geometry:
+            raise FlowlightError("read_face_transmission: this lpv computes the cell rule (occlusion='cell'): it has no Phi")
+        host = np.empty((2 * self.scene.dims,) + self.scene.shape, self._real)
+        cl.enqueue_copy(self._queue, host, self._phi)
+        return host
 
     def resident_frame(self, scene: Scene, *, further_bounces: bool = False, record_faces: bool = False):
         """An :class:`~flowlight.backends.lpv.opencl_frame.OpenCLLpvFrame` for ``scene``
@@ -207,24 +231,22 @@ class OpenCLLpvBackend(FrameHost, LpvBackend):
 
     def adopt(self, frame, scene: Scene, transmittance, emission) -> None:
         """The resident ``frame``'s device buffers become the lpv's T and J (its
-        ``injection_buffer``) and, under the geometry volume, Phi (its ``geometry_buffer``,
-        rebuilt on the device from T); the backend owns and releases them, and
-        ``emission`` (the frame's isotropic E), from now on."""
-        for buf in (self._transmittance, self._injection, self._phi):
+        ``injection_buffer``); the backend owns and releases them, and ``emission`` (the
+        frame's isotropic E), from now on. Phi stays the backend's, rebuilt from that T
+        by the frame (:meth:`build_geometry`)."""
+        for buf in (self._transmittance, self._injection):
             if buf is not None:
                 buf.release()
         self.resident = frame
         self.note_frame_write()
         self._transmittance, self._injection, self._frame_emission = transmittance, frame.injection_buffer, emission
-        self._phi = frame.geometry_buffer
         self.scene = scene
         self._bind()
 
     def detach(self) -> None:
         """Back to the backend's own scene after a resident frame: uploaded again."""
-        for buf in (self._transmittance, self._injection, self._frame_emission, self._phi):
-            if buf is not None:
-                buf.release()
+        for buf in (self._transmittance, self._injection, self._frame_emission):
+            buf.release()
         self.resident = None
-        self._transmittance = self._injection = self._frame_emission = self._phi = None
+        self._transmittance = self._injection = self._frame_emission = None
         self._upload({"transmittance", "emission"})

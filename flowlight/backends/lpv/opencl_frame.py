@@ -12,10 +12,11 @@ its iteration carries from the open cell into the wall) is added by ``inject``, 
 in place: every cell with an exposed face is written again each frame by the flow's
 kernels (the listed exposed cells, the objects' box), so E never takes it twice.
 
-Under the geometry volume (``occlusion="geometry"``) the frame also builds Phi on the
-device (``kernels/lpv_geometry.cl``: face differences, corners, Phi, in DESIGN.md's order)
-from the device's T each time the objects are written into it, and the accumulated
-frame starts from V = J (:meth:`OpenCLLpvFrame.start`).
+Under the geometry volume (``occlusion="geometry"``) Phi is rebuilt on the device from
+the device's T each time the objects are written into it
+(:meth:`OpenCLLpvBackend.build_geometry`, ``kernels/lpv_geometry.cl``: face differences,
+corners, Phi, in DESIGN.md's order), and the accumulated frame starts from V = J
+(:meth:`OpenCLLpvFrame.start`).
 """
 
 from __future__ import annotations
@@ -24,8 +25,6 @@ import numpy as np
 
 from flowlight.backends.opencl.frame import OpenCLFrame
 from flowlight.backends.opencl.program import build_program
-from flowlight.model.errors import FlowlightError
-from flowlight.model.geometry import weights as geometry_weights
 from flowlight.model.scene import Scene
 
 import pyopencl as cl
@@ -40,11 +39,6 @@ class OpenCLLpvFrame(OpenCLFrame):
         self.injection_buffer = cl.Buffer(ctx, cl.mem_flags.READ_WRITE, size=cells * channels * (dims + 1) * 4)
         """J, planar (C, d + 1) x cells, float32: the lpv backend reads it (adopt)."""
         self._directional = cl.Buffer(ctx, cl.mem_flags.READ_WRITE, size=cells * channels * dims * 4)
-        self.geometry_buffer = None
-        """Phi, planar (2d) x cells, float32, under the geometry volume: the lpv backend reads it (adopt)."""
-        self._delta = self._volume = None
-        if backend.geometry:
-            self._init_geometry(backend, scene)
         super().__init__(backend, scene, further_bounces=False, record_faces=True)
         self.lpv_further = further_bounces
         """Whether the lit faces cast the lpv's further bounce (the flow's kernels never do here)."""
@@ -56,34 +50,13 @@ class OpenCLLpvFrame(OpenCLFrame):
         self._k_inject = cl.Kernel(build_program(ctx, defines, "lpv_frame.cl"), "inject")
         self._weights = [np.float32(backend.config.weight(name)) for name in ("K0", "K1", "Y0", "c00", "c0a")]
 
-    def _init_geometry(self, backend, scene: Scene) -> None:
-        """The geometry volume's buffers and kernels (before the flow's frame adopts T and
-        writes the objects into it, which builds Phi the first time)."""
-        ctx, grid = backend.context, scene.shape
-        faces = sum(scene.cells // n * (n + 1) for n in grid)  # each axis: one more face plane than cells
-        corners = int(np.prod([n + 1 for n in grid]))
-        self._delta = cl.Buffer(ctx, cl.mem_flags.READ_WRITE, size=faces * 4)
-        self._volume = cl.Buffer(ctx, cl.mem_flags.READ_WRITE, size=(scene.dims + 1) * corners * 4)
-        self.geometry_buffer = cl.Buffer(ctx, cl.mem_flags.READ_WRITE, size=2 * scene.dims * scene.cells * 4)
-        program = build_program(ctx, {"DIMS": scene.dims}, "lpv_geometry.cl")
-        self._k_geometry = [cl.Kernel(program, name) for name in ("face_differences", "geometry_volume", "face_transmission")]
-        self._geometry_weights = geometry_weights(scene.dims, np.float32)
-
     def _run_objects(self, region) -> None:
         """The flow's frame writes the objects into T; under the geometry volume Phi is
-        then rebuilt from that T, over the whole grid (three passes, each a few
-        operations a cell)."""
+        then rebuilt from that T on the device, over the whole grid (three passes, each a
+        few operations a cell)."""
         super()._run_objects(region)
-        if self.geometry_buffer is None:
-            return
-        differences, volume, transmission = self._k_geometry
-        lattice = tuple(n + 1 for n in self._grid_xyz)
-        differences.set_args(self._transmittance, self._delta, *self._dims)
-        cl.enqueue_nd_range_kernel(self._queue, differences, lattice, None)
-        volume.set_args(self._delta, self._volume, *self._dims, *self._geometry_weights)
-        cl.enqueue_nd_range_kernel(self._queue, volume, lattice, None)
-        transmission.set_args(self._volume, self.geometry_buffer, *self._dims)
-        cl.enqueue_nd_range_kernel(self._queue, transmission, self._grid_xyz, None)
+        if self.backend.geometry:
+            self.backend.build_geometry()
 
     def assemble(self) -> None:
         """The flow's emission pass (E, each face's received light), then the lpv's
@@ -101,8 +74,8 @@ class OpenCLLpvFrame(OpenCLFrame):
         sets the coefficients dark, 1 (the first iteration makes J); the geometry volume
         sets V = J, 0."""
         self.backend.note_frame_write()
-        if self.geometry_buffer is not None:
-            self.backend.load_injection()
+        if self.backend.geometry:
+            self.backend.start_from_injection()
             return 0
         self.backend.clear()
         return 1
@@ -122,13 +95,10 @@ class OpenCLLpvFrame(OpenCLFrame):
     def read_geometry(self) -> np.ndarray:
         """Phi of the frame's T, ``(2d,) + grid`` float32, the face offsets in the rule's
         order (tests); a FlowlightError under the cell rule."""
-        if self.geometry_buffer is None:
-            raise FlowlightError("geometry: this lpv frame runs the cell rule (occlusion='cell'); it holds no Phi")
-        return self._read_planes(self.geometry_buffer, 2 * self.scene.dims).reshape((2 * self.scene.dims,) + self.scene.shape)
+        return self.backend.read_face_transmission()
 
     def release(self) -> None:
-        super().release()  # the backend releases T, J, E and Phi (detach)
-        for buf in (self._directional, self._delta, self._volume):
-            if buf is not None:
-                buf.release()
-        self._directional = self._delta = self._volume = None
+        super().release()  # the backend releases T, J and E (detach)
+        if self._directional is not None:
+            self._directional.release()
+            self._directional = None

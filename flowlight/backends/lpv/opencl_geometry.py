@@ -1,0 +1,58 @@
+"""The lpv's geometry volume built on an OpenCL device (``kernels/lpv_geometry.cl``):
+DESIGN.md's "Occlusion, the geometry volume" steps 1 to 3 from a transmittance buffer
+already on the device (the resident frame's, its objects written in), in the rule's
+order, so that Phi is the host builder's
+(:func:`flowlight.model.geometry.transmission_for`) bit for bit given the same T.
+
+:class:`OpenCLGeometry` holds the two intermediate buffers (the face differences, the
+corner potentials) and the three kernels; :meth:`OpenCLGeometry.build` queues them.
+In the engine's precision (float32 for the resident frame).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from flowlight.backends.opencl.program import build_program
+from flowlight.model.geometry import weights
+
+import pyopencl as cl
+
+
+class OpenCLGeometry:
+    """Phi from T on one device, for a grid of ``shape`` (numpy axis order)."""
+
+    def __init__(self, context, queue, shape: tuple[int, ...], dtype=np.float32):
+        dims = len(shape)
+        dtype = np.dtype(dtype)
+        cells = int(np.prod(shape))
+        faces = sum(cells // n * (n + 1) for n in shape)  # each axis: one more face plane than cells
+        corners = int(np.prod([n + 1 for n in shape]))
+        self._queue = queue
+        self._cells = tuple(reversed(shape))  # (x, y[, z])
+        self._corners = tuple(n + 1 for n in self._cells)
+        self._dims = tuple(np.int32(n) for n in (self._cells + (1,))[:3])
+        self._delta = cl.Buffer(context, cl.mem_flags.READ_WRITE, size=faces * dtype.itemsize)
+        self._volume = cl.Buffer(context, cl.mem_flags.READ_WRITE, size=(dims + 1) * corners * dtype.itemsize)
+        defines = {"DIMS": dims, "USE_DOUBLE": True} if dtype == np.float64 else {"DIMS": dims}
+        program = build_program(context, defines, "lpv_geometry.cl")
+        self._kernels = [cl.Kernel(program, name) for name in ("face_differences", "geometry_volume", "face_transmission")]
+        self._weights = weights(dims, dtype)
+
+    def build(self, transmittance, phi) -> None:
+        """Queue the three passes: Phi (planar ``(2d,) + grid``, the face offsets in the
+        rule's order) into ``phi`` from ``transmittance`` (planar, unpadded), both in the
+        builder's dtype."""
+        differences, volume, transmission = self._kernels
+        differences.set_args(transmittance, self._delta, *self._dims)
+        cl.enqueue_nd_range_kernel(self._queue, differences, self._corners, None)
+        volume.set_args(self._delta, self._volume, *self._dims, *self._weights)
+        cl.enqueue_nd_range_kernel(self._queue, volume, self._corners, None)
+        transmission.set_args(self._volume, phi, *self._dims)
+        cl.enqueue_nd_range_kernel(self._queue, transmission, self._cells, None)
+
+    def release(self) -> None:
+        for buf in (self._delta, self._volume):
+            if buf is not None:
+                buf.release()
+        self._delta = self._volume = None
