@@ -22,12 +22,12 @@
    axis 0's faces first, each block the grid with one more plane along its axis; G
    (DIMS + 1) planes of the corner lattice (nx+1)(ny+1)[(nz+1)], by world axis as the
    coefficients (G0, Gx, Gy[, Gz]) (numpy axis k is plane 1 + DIMS-1-k); Phi 2 DIMS
-   planes of the grid, plane o, as kernels/lpv.cl reads it. Defines: DIMS, USE_DOUBLE
-   (compute and store in double, as lpv.cl). */
+   planes of the grid, plane o, as kernels/lpv.cl reads it. Float32, the resident
+   frame's precision. Defines: DIMS. */
 
 #pragma OPENCL FP_CONTRACT OFF
 
-#include "real.h"
+typedef float real;
 
 /* The work-item's cell or corner (x, y, z), z = 0 in 2D. */
 #if DIMS == 3

@@ -11,6 +11,7 @@ import pytest
 import flowlight as fl
 from flowlight import Scene
 from flowlight.backends.opencl import OpenCLOptions
+from flowlight.model.errors import FlowlightError
 
 from conftest import assert_same_light
 from test_lpv_reference import shadow_scene
@@ -80,19 +81,16 @@ def geometry_scene(dims: int, channels: int = 1):
     return Scene(transmittance=t, emission=e)
 
 
-@pytest.mark.parametrize("dims,channels,axis", [(2, 1, False), (3, 3, True)], ids=["2d", "3d-rgb-axis"])
-def test_opencl_geometry_volume_is_the_reference(dims, channels, axis, cl_context, float_atol):
+@pytest.mark.parametrize("dims,channels", [(2, 1), (3, 3)], ids=["2d", "3d-rgb"])
+def test_opencl_geometry_volume_is_the_reference(dims, channels, cl_context, float_atol):
     """occlusion="geometry": the engine's iterations from dark are the numpy reference's (Phi
     the host builder's, J read at the source, 0 outside the grid), bit for bit, and so after
     the transmittance is edited (Phi goes up with it); the cell rule's light differs. (The
-    geometry vectors, tests/test_lpv_geometry.py, hold float64 cases too.)"""
+    geometry vectors, tests/test_lpv_geometry.py, hold float64 and axis cases too.)"""
     from flowlight.backends.lpv import get_lpv_backend
     from flowlight.model.lpv import LpvConfig
 
     scene = geometry_scene(dims, channels)
-    if axis:
-        rng = np.random.default_rng(5)
-        scene = scene.replace(axis_transmittance=rng.uniform(0.5, 1.0, scene.shape + (dims,)).astype(np.float32))
     config = LpvConfig(dims, channels, occlusion="geometry")
     sim = get_lpv_backend("opencl")(scene, config, OpenCLOptions(context=cl_context))
     ref = get_lpv_backend("numpy")(scene, config)
@@ -114,25 +112,22 @@ def test_opencl_geometry_volume_is_the_reference(dims, channels, axis, cl_contex
     cell.release()
 
 
-@pytest.mark.parametrize("precision", ["float32", "float64"])
 @pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
-def test_opencl_geometry_builder_is_the_host_builder(dims, precision, cl_context):
+def test_opencl_geometry_builder_is_the_host_builder(dims, cl_context):
     """kernels/lpv_geometry.cl (the resident frame's Phi, built on the device from its T):
     bit for bit flowlight.model.geometry's transmission_for, on a grid whose every axis has
     its own length (an axis mixed up cannot pass) with walls, fractional cells and
-    transmittance on the border."""
+    transmittance on the border; float32 only, refused in one line in float64."""
     import pyopencl as cl
 
     from flowlight.backends.lpv.opencl_geometry import OpenCLGeometry
     from flowlight.model.geometry import transmission_for
 
-    if precision == "float64" and not cl_context.devices[0].double_fp_config:
-        pytest.skip("the OpenCL device has no float64")
-    dtype = np.dtype(precision)
+    dtype = np.dtype(np.float32)
     shape = (5, 7) if dims == 2 else (4, 5, 6)
     t = np.random.default_rng(dims).choice(np.array([0.0, 0.25, 0.5, 0.9, 1.0], dtype), size=shape)
     queue = cl.CommandQueue(cl_context)
-    builder = OpenCLGeometry(cl_context, queue, shape, dtype)
+    builder = OpenCLGeometry(cl_context, queue, shape)
     mf = cl.mem_flags
     transmittance = cl.Buffer(cl_context, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=t)
     phi = np.full((2 * dims,) + shape, np.nan, dtype)
@@ -141,7 +136,18 @@ def test_opencl_geometry_builder_is_the_host_builder(dims, precision, cl_context
     cl.enqueue_copy(queue, phi, device)
     expected = transmission_for(t, dtype)
     assert (expected < 1).mean() > 0.3  # the walls are seen
-    assert_same_light(phi, expected, context=f"{dims}D {precision} Phi")
+    assert_same_light(phi, expected, context=f"{dims}D Phi")
     builder.release()
     for buf in (transmittance, device):
         buf.release()
+    if dims == 2 and cl_context.devices[0].double_fp_config:
+        from flowlight.backends.lpv import get_lpv_backend
+        from flowlight.model.lpv import LpvConfig
+
+        scene = Scene(transmittance=t, emission=np.ones(shape + (1,), np.float32))
+        engine = get_lpv_backend("opencl")(scene, LpvConfig(2, 1, precision="float64", occlusion="geometry"),
+                                           OpenCLOptions(context=cl_context))
+        with pytest.raises(FlowlightError, match="^build_geometry: the device builds Phi in float32") as info:
+            engine.build_geometry()
+        assert "\n" not in str(info.value)
+        engine.release()

@@ -197,8 +197,11 @@ class OpenCLLpvBackend(FrameHost, LpvBackend):
         resident frame's, when its objects moved): :class:`OpenCLGeometry`'s passes."""
         if not self.geometry:
             raise FlowlightError("build_geometry: this lpv computes the cell rule (occlusion='cell'): it has no geometry volume")
+        if self.config.precision != "float32":
+            raise FlowlightError(f"build_geometry: the device builds Phi in float32 (the resident frame's precision); "
+                                 f"this lpv is {self.config.precision} and takes the host's Phi")
         if self._builder is None:
-            self._builder = OpenCLGeometry(self._context, self._queue, self.scene.shape, self._real)
+            self._builder = OpenCLGeometry(self._context, self._queue, self.scene.shape)
         self._builder.build(self._transmittance, self._phi)
 
     def read_face_transmission(self) -> np.ndarray:

@@ -6,7 +6,8 @@ order, so that Phi is the host builder's
 
 :class:`OpenCLGeometry` holds the two intermediate buffers (the face differences, the
 corner potentials) and the three kernels; :meth:`OpenCLGeometry.build` queues them.
-In the engine's precision (float32 for the resident frame).
+float32, the resident frame's precision (a float64 lpv has no resident frame and takes
+the host's Phi).
 """
 
 from __future__ import annotations
@@ -22,9 +23,8 @@ import pyopencl as cl
 class OpenCLGeometry:
     """Phi from T on one device, for a grid of ``shape`` (numpy axis order)."""
 
-    def __init__(self, context, queue, shape: tuple[int, ...], dtype=np.float32):
+    def __init__(self, context, queue, shape: tuple[int, ...]):
         dims = len(shape)
-        dtype = np.dtype(dtype)
         cells = int(np.prod(shape))
         faces = sum(cells // n * (n + 1) for n in shape)  # each axis: one more face plane than cells
         corners = int(np.prod([n + 1 for n in shape]))
@@ -32,17 +32,15 @@ class OpenCLGeometry:
         self._cells = tuple(reversed(shape))  # (x, y[, z])
         self._corners = tuple(n + 1 for n in self._cells)
         self._dims = tuple(np.int32(n) for n in (self._cells + (1,))[:3])
-        self._delta = cl.Buffer(context, cl.mem_flags.READ_WRITE, size=faces * dtype.itemsize)
-        self._volume = cl.Buffer(context, cl.mem_flags.READ_WRITE, size=(dims + 1) * corners * dtype.itemsize)
-        defines = {"DIMS": dims, "USE_DOUBLE": True} if dtype == np.float64 else {"DIMS": dims}
-        program = build_program(context, defines, "lpv_geometry.cl")
+        self._delta = cl.Buffer(context, cl.mem_flags.READ_WRITE, size=faces * 4)
+        self._volume = cl.Buffer(context, cl.mem_flags.READ_WRITE, size=(dims + 1) * corners * 4)
+        program = build_program(context, {"DIMS": dims}, "lpv_geometry.cl")
         self._kernels = [cl.Kernel(program, name) for name in ("face_differences", "geometry_volume", "face_transmission")]
-        self._weights = weights(dims, dtype)
+        self._weights = weights(dims, np.float32)
 
     def build(self, transmittance, phi) -> None:
-        """Queue the three passes: Phi (planar ``(2d,) + grid``, the face offsets in the
-        rule's order) into ``phi`` from ``transmittance`` (planar, unpadded), both in the
-        builder's dtype."""
+        """Queue the three passes: Phi (planar ``(2d,) + grid`` float32, the face offsets
+        in the rule's order) into ``phi`` from ``transmittance`` (planar, unpadded, float32)."""
         differences, volume, transmission = self._kernels
         differences.set_args(transmittance, self._delta, *self._dims)
         cl.enqueue_nd_range_kernel(self._queue, differences, self._corners, None)
