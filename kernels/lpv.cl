@@ -33,7 +33,13 @@
 #pragma OPENCL FP_CONTRACT OFF
 
 #include "padded.h"
-#include "real.h"
+
+#ifdef USE_DOUBLE
+#pragma OPENCL EXTENSION cl_khr_fp64 : enable
+typedef double real;
+#else
+typedef float real;
+#endif
 
 #define M (DIMS + 1)
 
