@@ -64,9 +64,9 @@ typedef float real;
 #define ACC(FIRST, S, p) S = (FIRST) ? (p) : S + (p)
 #ifdef GEOMETRY
 /* The light that has travelled, V(s) - J(s), passes Phi: u = j + F * (u - j), j = J(s)
-   read at JOFF (unpadded) from the cell's, 0 where IN (s in the grid) is false; the
-   index is the cell's own there, so the read stays in bounds and PoCL keeps a plain
-   load and a select. */
+   read at JOFF (unpadded) from the cell's, 0 where IN (s in the grid) is false. A
+   conditional load: an unconditional one from the cell's own index and a select
+   measured twice as slow on PoCL (64^3, 10 to 14 ms an iteration against 4 to 6). */
 #define SEEN(IN, JOFF, F, I, u) { \
         const real j_ = (IN) ? inj[(I) * N + (JOFF)] : (real)0; \
         u = j_ + (F) * (u - j_); \
