@@ -25,14 +25,15 @@ class OpenCLGeometry:
 
     def __init__(self, context, queue, shape: tuple[int, ...]):
         dims = len(shape)
-        cells = int(np.prod(shape))
-        faces = sum(cells // n * (n + 1) for n in shape)  # each axis: one more face plane than cells
+                # each axis's faces: one more plane than cells along it, a zero face more each side along the others
+        faces = sum(int(np.prod([m + 1 if j == k else m + 2 for j, m in enumerate(shape)])) for k in range(dims))
         corners = int(np.prod([n + 1 for n in shape]))
         self._queue = queue
         self._cells = tuple(reversed(shape))  # (x, y[, z])
         self._corners = tuple(n + 1 for n in self._cells)
         self._dims = tuple(np.int32(n) for n in (self._cells + (1,))[:3])
         self._delta = cl.Buffer(context, cl.mem_flags.READ_WRITE, size=faces * 4)
+        cl.enqueue_fill_buffer(queue, self._delta, np.float32(0), 0, faces * 4)  # the padding faces, never written
         self._volume = cl.Buffer(context, cl.mem_flags.READ_WRITE, size=(dims + 1) * corners * 4)
         program = build_program(context, {"DIMS": dims}, "lpv_geometry.cl")
         self._kernels = [cl.Kernel(program, name) for name in ("face_differences", "geometry_volume", "face_transmission")]
