@@ -217,70 +217,60 @@ def test_longer_device_frames_propagate_as_the_reference(request, scheme):
 
 
 # ---------------------------------------------------------------- the geometry volume, OpenCL
-def opencl_geometry_frame(request, dims: int, occlusion: str = "geometry", boundary="dark"):
-    """An OpenCL lpv backend under ``occlusion`` and its resident frame, lit by scene_for's
-    lights (the frame driven as DynamicSimulation's device path drives it)."""
-    from flowlight.backends.lpv import get_lpv_backend
-    from flowlight.light.dynamic import light_records
-    from flowlight.model.lpv import LpvConfig
-
-    options, atol = lpv_engine_options(request, "opencl")
-    scene, lights = scene_for(dims, channels=3 if dims == 2 else 1)
-    config = LpvConfig(dims, scene.channels, boundary=boundary, occlusion=occlusion)
-    backend = get_lpv_backend("opencl")(scene, config, options)
-    frame = backend.resident_frame(scene)
-    frame.set_lights(light_records(lights, dims, scene.channels))
-    return backend, frame, atol
-
-
 @pytest.mark.parametrize("dims,boundary", [(2, (0.5, 0.25, 1.0)), (3, "dark")], ids=["2d-sky", "3d"])
 def test_opencl_frame_builds_the_geometry_volume_on_the_device(request, dims, boundary):
     """Under occlusion="geometry" the OpenCL frame rebuilds Phi on the device from its own T
     each time the objects move, bit for bit the host builder's given that T; a carried
-    frame propagates by naive_lpv's rule; the accumulated frame's start is V = J (start()
-    owes no iteration), then N iterations by the rule, the sky kept in the halo."""
-    from flowlight.model.frame import object_records
+    frame propagates by naive_lpv's rule; the accumulated frame starts from V = J and runs
+    N iterations (N a frame, not N + 1) by the rule, the sky kept in the halo."""
     from flowlight.model.geometry import transmission_for
 
-    backend, frame, atol = opencl_geometry_frame(request, dims, boundary=boundary)
+    options, atol = lpv_engine_options(request, "opencl")
+    scene, lights = scene_for(dims, channels=3 if dims == 2 else 1)
     sky = boundary if isinstance(boundary, str) else list(boundary)
-    steps, previous = 2, None
-    for k in range(3):
-        found = objects(dims, k)
-        frame.set_objects(object_records(found, dims), found)
-        frame.assemble()
-        before = backend.read_coefficients()
-        backend.step(steps)
-        t, j = frame.read_transmittance(), frame.read_injection()
-        phi = transmission_for(t, np.float32)
-        assert_same_light(frame.read_geometry(), phi, context=f"{dims}D Phi, frame {k}")
-        assert previous is None or not np.array_equal(phi, previous), f"Phi did not move with the objects, frame {k}"
-        previous = phi
-    v = before  # the last frame, carried: its N steps from the frame before's volume
-    for _ in range(steps):
-        v = naive_lpv.iterate(t, j, v, sky, phi=phi)
-    assert_same_light(backend.read_coefficients(), v, atol=atol, context=f"{dims}D carried frame")
-    assert frame.start() == 0
-    assert_same_light(backend.read_coefficients(), j, context=f"{dims}D the accumulated start V = J")
-    backend.step(steps)
-    v = j
-    for _ in range(steps):
-        v = naive_lpv.iterate(t, j, v, sky, phi=phi)
-    assert_same_light(backend.read_coefficients(), v, atol=atol, context=f"{dims}D accumulated frame")
-    frame.release()
-    backend.release()
+    model = LpvModel(occlusion="geometry")
+    steps = 2
+    for scheme in ("carry", "accumulate"):
+        sim = Simulation(scene, model=model, backend="opencl", options=options, boundary=boundary)
+        dyn = DynamicSimulation(sim, lights, path="device", scheme=scheme)
+        assert dyn.path == "device"
+        previous = None
+        for k in range(3):
+            before = sim.coefficients
+            dyn.frame(steps, objects=objects(dims, k))
+            t, j = dyn.transmittance(), dyn.injection()
+            phi = transmission_for(t, np.float32)
+            assert_same_light(dyn.engine.read_geometry(), phi, context=f"{dims}D {scheme} Phi, frame {k}")
+            assert previous is None or not np.array_equal(phi, previous), f"Phi did not move with the objects, frame {k}"
+            previous = phi
+        v = j if scheme == "accumulate" else before  # the last frame: its N steps from its start
+        for _ in range(steps):
+            v = naive_lpv.iterate(t, j, v, sky, phi=phi)
+        assert_same_light(sim.coefficients, v, atol=atol, context=f"{dims}D {scheme} frame")
+        assert sim.iterations == 3 * steps
+        dyn.release()
+        sim.release()
 
 
 def test_opencl_frame_under_the_cell_rule_holds_no_geometry_volume(request):
     """The cell rule's frame builds no Phi (its read refused in one line) and its
     accumulated start is dark, owing the one iteration that makes J."""
-    backend, frame, _ = opencl_geometry_frame(request, 2, occlusion="cell")
-    frame.assemble()
-    backend.step(2)
+    options, _ = lpv_engine_options(request, "opencl")
+    scene, lights = scene_for(2)
+    sim = Simulation(scene, model="lpv", backend="opencl", options=options)
+    dyn = DynamicSimulation(sim, lights, path="device")
     with pytest.raises(FlowlightError, match="^read_face_transmission: .*cell rule") as info:
-        frame.read_geometry()
+        dyn.engine.read_geometry()
     assert "\n" not in str(info.value)
-    assert frame.start() == 1
-    assert not backend.read_coefficients().any()
-    frame.release()
-    backend.release()
+    dyn.frame(1)
+    assert dyn.engine.start() == 1
+    assert not sim.coefficients.any()
+    dyn.release()
+    sim.release()
+
+
+def test_opencl_device_frame_matches_the_host_path_under_the_geometry_volume(request):
+    """The device's frame under occlusion="geometry" (its Phi from its own T) against the
+    host path's (Phi from the host's T by the host builder), objects moving, within the
+    flow's device tolerances: the two T differ by rounding only, and Phi with them."""
+    _device_against_host(request, "opencl", 3, True, LpvModel(occlusion="geometry"))
