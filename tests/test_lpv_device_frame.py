@@ -188,34 +188,6 @@ def test_which_lpv_configurations_have_a_resident_frame(request, cl_context):
         sim.release()
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("scheme", ["carry", "accumulate"])
-def test_longer_device_frames_propagate_as_the_reference(request, scheme):
-    """The long form, on OpenCL: a larger room, further bounces, objects moving, five
-    frames; each frame's coefficients are the numpy reference's N steps from the frame's
-    start under the device's own E and D (which give the device's J bit for bit)."""
-    options, atol = lpv_engine_options(request, "opencl")
-    scene, lights = room(3, n=16), lights_for(3, n=16)
-    sim = Simulation(scene, model="lpv", backend="opencl", options=options)
-    dyn = DynamicSimulation(sim, lights, path="device", further_bounces=True, scheme=scheme)
-    steps = 8
-    for k in range(5):
-        before = sim.coefficients
-        dyn.frame(steps, objects=objects(3, k))
-        ref = Simulation(scene.replace(transmittance=dyn.transmittance(), emission=dyn.emission(), albedo=None),
-                         model="lpv")
-        ref.set_directional(dyn.directional().astype(np.float64))
-        assert np.array_equal(np.moveaxis(ref.backend.injection(), (0, 1), (-2, -1)), dyn.injection())
-        if scheme == "accumulate":
-            ref.step(steps + 1)
-        else:
-            ref.backend.write_coefficients(before)
-            ref.step(steps)
-        assert_same_light(sim.coefficients, ref.coefficients, atol=atol, context=f"frame {k}, {scheme}")
-    dyn.release()
-    sim.release()
-
-
 # ---------------------------------------------------------------- the geometry volume, OpenCL
 @pytest.mark.parametrize("dims,boundary", [(2, (0.5, 0.25, 1.0)), (3, "dark")], ids=["2d-sky", "3d"])
 def test_opencl_frame_builds_the_geometry_volume_on_the_device(request, dims, boundary):
@@ -274,3 +246,32 @@ def test_opencl_device_frame_matches_the_host_path_under_the_geometry_volume(req
     host path's (Phi from the host's T by the host builder), objects moving, within the
     flow's device tolerances: the two T differ by rounding only, and Phi with them."""
     _device_against_host(request, "opencl", 3, True, LpvModel(occlusion="geometry"))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scheme", ["carry", "accumulate"])
+def test_longer_device_frames_propagate_as_the_reference(request, scheme):
+    """The long form, on OpenCL: a larger room, further bounces, objects moving, five
+    frames; each frame's coefficients are the numpy reference's N steps from the frame's
+    start under the device's own E and D (which give the device's J bit for bit)."""
+    options, atol = lpv_engine_options(request, "opencl")
+    scene, lights = room(3, n=16), lights_for(3, n=16)
+    sim = Simulation(scene, model="lpv", backend="opencl", options=options)
+    dyn = DynamicSimulation(sim, lights, path="device", further_bounces=True, scheme=scheme)
+    steps = 8
+    for k in range(5):
+        before = sim.coefficients
+        dyn.frame(steps, objects=objects(3, k))
+        ref = Simulation(scene.replace(transmittance=dyn.transmittance(), emission=dyn.emission(), albedo=None),
+                         model="lpv")
+        ref.set_directional(dyn.directional().astype(np.float64))
+        assert np.array_equal(np.moveaxis(ref.backend.injection(), (0, 1), (-2, -1)), dyn.injection())
+        if scheme == "accumulate":
+            ref.step(steps + 1)
+        else:
+            ref.backend.write_coefficients(before)
+            ref.step(steps)
+        assert_same_light(sim.coefficients, ref.coefficients, atol=atol, context=f"frame {k}, {scheme}")
+    dyn.release()
+    sim.release()
+
