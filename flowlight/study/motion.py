@@ -140,7 +140,7 @@ class SteadyStates:
 
     def of(self, sim: Simulation, scene, directional=None) -> np.ndarray:
         config = sim.config
-        key = (sim.model, digest(scene.transmittance), config.kernel, str(config.boundary), config.self_weight)
+        key = (repr(sim.variant), digest(scene.transmittance), config.kernel, str(config.boundary), config.self_weight)
         solved = key + (digest(scene.dense_emission()), None if directional is None else digest(directional))
         if solved not in self.solved:
             self.solved[solved] = self._solve(sim, scene, directional, key)
