@@ -11,6 +11,12 @@ light (``RECORD_FACES``); the lpv's further bounce (DESIGN.md "The lit frame": w
 its iteration carries from the open cell into the wall) is added by ``inject``, to E
 in place: every cell with an exposed face is written again each frame by the flow's
 kernels (the listed exposed cells, the objects' box), so E never takes it twice.
+
+Under the geometry volume (``occlusion="geometry"``) Phi is rebuilt on the device from
+the device's T each time the objects are written into it
+(:meth:`OpenCLLpvBackend.build_geometry`, ``kernels/lpv_geometry.cl``: face differences,
+corners, Phi, in DESIGN.md's order), and the accumulated frame starts from V = J
+(:meth:`OpenCLLpvFrame.start`).
 """
 
 from __future__ import annotations
@@ -44,6 +50,14 @@ class OpenCLLpvFrame(OpenCLFrame):
         self._k_inject = cl.Kernel(build_program(ctx, defines, "lpv_frame.cl"), "inject")
         self._weights = [np.float32(backend.config.weight(name)) for name in ("K0", "K1", "Y0", "c00", "c0a")]
 
+    def _run_objects(self, region) -> None:
+        """The flow's frame writes the objects into T; under the geometry volume Phi is
+        then rebuilt from that T on the device, over the whole grid (three passes, each a
+        few operations a cell)."""
+        super()._run_objects(region)
+        if self.backend.geometry:
+            self.backend.build_geometry()
+
     def assemble(self) -> None:
         """The flow's emission pass (E, each face's received light), then the lpv's
         injection J into the buffer the iteration reads."""
@@ -54,11 +68,17 @@ class OpenCLLpvFrame(OpenCLFrame):
                                 self._directional, self.injection_buffer, *self._dims, *self._weights)
         cl.enqueue_nd_range_kernel(self._queue, self._k_inject, self._grid_xyz, None)
 
-    def start(self) -> None:
-        """The accumulated frame's start: the coefficients dark on the device (then the
-        iterations: the first makes J)."""
+    def start(self) -> int:
+        """The accumulated frame's start on the device; returns the iterations that the
+        frame runs before its N (DESIGN.md "The accumulated frame" step 3): the cell rule
+        sets the coefficients dark, 1 (the first iteration makes J); the geometry volume
+        sets V = J, 0."""
         self.backend.note_frame_write()
+        if self.backend.geometry:
+            self.backend.start_from_injection()
+            return 0
         self.backend.clear()
+        return 1
 
     def read_injection(self) -> np.ndarray:
         """J of the frame, ``grid + (C, d + 1)`` float32 (tests)."""
@@ -71,6 +91,11 @@ class OpenCLLpvFrame(OpenCLFrame):
         c, d = self.scene.channels, self.scene.dims
         planes = self._read_planes(self._directional, c * d).reshape((c, d) + self.scene.shape)
         return np.ascontiguousarray(np.moveaxis(planes, (0, 1), (-2, -1)))
+
+    def read_geometry(self) -> np.ndarray:
+        """Phi of the frame's T, ``(2d,) + grid`` float32, the face offsets in the rule's
+        order (tests); a FlowlightError under the cell rule."""
+        return self.backend.read_face_transmission()
 
     def release(self) -> None:
         super().release()  # the backend releases T, J and E (detach)
