@@ -93,8 +93,9 @@ def shots(display, tmp_path_factory):
     (M; its drawn colours probed), then the walls with vertex colours too (V); then the
     light moved to the right, and the overlays on (8, E, L) and off again; then, the
     exposure held, the light in front of the sphere with it and without it (Del); then a
-    box and a sphere added (B, S) and the selection moved (Tab). Quitting saves the view
-    state. Returns the folder and the exit report."""
+    box and a sphere added (B, S) and the selection moved (Tab); then K (a screenshot of
+    its status line) and N. Quitting saves the view state. Returns the folder and the
+    exit report."""
     tmp = tmp_path_factory.mktemp("view")
     script = [
         {"set": {"iterations_per_frame": 100}},  # 800 iterations in 8 frames: few frames drawn (llvmpipe's cost)
@@ -136,8 +137,8 @@ def shots(display, tmp_path_factory):
         {"key": "s"},
         {"key": "tab"},
         {"orbit": [20, 5]},
-        {"key": "k"},  # kernel 18: a new simulation on the window's context, its resident display made again
-        {"key": "n"},
+        {"key": "k", "screenshot": str(tmp / "kernel.png")},  # kernel 18: a new simulation on the window's context, its resident display made again
+        {"key": "n"},  # a step: the status line (the screenshot's) cleared
         {"wait": 1},
     ]
     report, _ = _run_script(display, tmp, "script", script)
@@ -785,13 +786,16 @@ def test_an_object_between_the_light_and_a_wall_darkens_the_wall(shots):
 def test_keys_add_select_and_remove_objects_in_the_window(shots):
     """Del removed the only sphere; then B and S added a box and a sphere (the sphere
     selected as it came), and Tab selected the box, which the window marks; K switched
-    to kernel 18 from dark, which N ran a frame of."""
+    to kernel 18 from dark, saying so (the status line its screenshot shows), which N
+    ran a frame of, clearing the line (issue 25, item 5: status lines clear when the
+    next action comes)."""
     tmp, report = shots
     assert [o["kind"] for o in report["objects"]] == ["box", "sphere"] and report["selected"] == 0, report["objects"]
     # then K: kernel 18 from dark, and N: one frame of it, drawn from the new simulation's textures
     assert (report["kernel"], report["iterations"], report["display"]) == (18, 100, "resident"), report
-    assert report["status"] == explain.kernel_line(18, light="the light from dark"), report["status"]
-    assert report["status"].startswith("kernel 18: edges too: light now passes diagonal gaps"), report["status"]
+    said = report["screenshots"][str(tmp / "kernel.png")]["status"]
+    assert said == explain.kernel_line(18, light="the light from dark") and said.startswith("kernel 18: edges too: light now passes diagonal gaps"), said
+    assert report["status"] == "", report["status"]
 
 
 @pytest.fixture(scope="module")

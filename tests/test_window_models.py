@@ -31,7 +31,7 @@ from flowlight.model.errors import FlowlightError
 from flowlight.model.scene import Scene
 from flowlight.render.surfaces import wall_surfaces
 
-SCREEN = (1280, 800)
+SCREEN = (1920, 1080)  # the view at 1920 x 1080 fits on it
 
 
 def _env(display, state: Path) -> dict:
@@ -55,37 +55,116 @@ def _reports(display, tmp: Path, app: str, script, *args, size="960x600") -> lis
 
 
 # --------------------------------------------------------------------------- the windows, under Xvfb
-def test_the_view_runs_the_lpv_and_says_so(display, tmp_path):
+TILES = ("flowlight view", "shortcuts", "view")
+"""The view's parts side by side (its report's ``panels``): the controls, the shortcut
+strip and the 3D view; every other panel lies over the 3D view."""
+
+
+def _view_at(display, tmp_path_factory, size: str, args=(), keys: str = "") -> tuple:
+    """The view at a projector's window size, in one window (at the default font scale,
+    the render scale held at 0.35: the layout's, not the picture's, test): ] (the
+    fudge's status line) and F1 (the strip unfolded), then its ready report (the third
+    frame); then F1 again (the strip folded), W (the wall outlines off), the given keys,
+    held, the view full (eight objects, the last selected, its arrows and error, the
+    slice view and the lag overlay on, its status line) and N (a step: no line of its
+    own): its exit report. The size, the folder and the two reports."""
+    tmp = tmp_path_factory.mktemp(f"view-{size}")
+    script = [{"key": "]"}, {"key": "f1"}, {"wait": 1}, {"key": "f1"}, {"key": "w"}, *({"key": k} for k in keys), {"set": {"paused": True}},
+              *({"key": k} for k in "bsbsbsb8eld"), {"key": "n"}, {"wait": 2}]
+    return (size, tmp, _reports(display, tmp, "view", script, "--fresh", "--render-scale", "0.35", *args, size=size))
+
+
+@pytest.fixture(scope="module")
+def view_1280(display, tmp_path_factory):
+    """The view at 1280 x 800, starting with the lpv (accumulating frames); P switches to the flow."""
+    return _view_at(display, tmp_path_factory, "1280x800", ("--model", "lpv", "--scheme", "accumulate"), "p")
+
+
+@pytest.fixture(scope="module")
+def view_1920(display, tmp_path_factory):
+    """The view at 1920 x 1080, on the flow."""
+    return _view_at(display, tmp_path_factory, "1920x1080")
+
+
+def test_the_view_runs_the_lpv_and_says_so(view_1280):
     """``flowlight view --model lpv`` computes the lpv (its device frame on GL), draws
     it from its coefficients and reports the model with light in it; P goes back to
-    the flow from dark, the status line saying so."""
-    script = [{"wait": 4}, {"key": "w"}, {"key": "p"}, {"key": "f1"}, {"wait": 1}]
-    ready, report = _reports(display, tmp_path, "view", script, "--fresh", "--model", "lpv", "--scheme", "accumulate", size="1280x800")
-    _fits(ready, report)
+    the flow, W turned the wall outlines off."""
+    _, _, (ready, report) = view_1280
     assert ready["model"] == "lpv" and ready["scheme"] == "accumulate" and ready["path"] == "device", ready
     assert ready["outline"] is True and report["outline"] is False, (ready["outline"], report["outline"])  # W: the wall outlines
     assert ready["light_mean"] > 0 and ready["iterations"] > 0, ready
-    assert report["model"] == "flow" and report["status"].startswith("model flow:"), report["status"]
+    assert report["model"] == "flow", report["model"]
 
 
-def _fits(folded: dict, unfolded: dict) -> None:
-    """The view's window at its size (issue 25, item 5): the strip folded to one line
-    (F1 first in it) until F1 unfolds it; the 3D view over 70% of the window folded."""
-    w, h = folded["window"]
-    x, y, vw, vh = folded["view"]
-    assert folded["keys_folded"] and not unfolded["keys_folded"], (folded["keys_folded"], unfolded["keys_folded"])
-    assert folded["strip_rows"][0] == "F1" and folded["keys_height"] < 0.07 * h < unfolded["keys_height"], (
-        folded["keys_height"], unfolded["keys_height"])
-    assert len(unfolded["strip_rows"]) > len(folded["strip_rows"]) and "Esc" in folded["strip_rows"], folded["strip_rows"]
-    assert vw * vh >= 0.70 * w * h and x + vw <= w and y + vh + folded["keys_height"] <= h + 1, (folded["view"], w, h)
+def _overlap(a, b) -> float:
+    """How far two rectangles (x, y, w, h) overlap along the axis they overlap least on (<= 0: apart)."""
+    return min(min(a[0] + a[2], b[0] + b[2]) - max(a[0], b[0]), min(a[1] + a[3], b[1] + b[3]) - max(a[1], b[1]))
 
 
-@pytest.mark.slow
-def test_the_view_fits_a_projector(display, tmp_path):
-    """At 1920 x 1080 (the screen of this module is 1280 x 800: full screen and
-    larger windows are clipped to it, so this runs as a window of its own size)."""
-    ready, report = _reports(display, tmp_path, "view", [{"wait": 4}, {"key": "f1"}, {"wait": 1}], "--fresh", size="1920x1080")
-    _fits(ready, report)
+def _inside(inner, outer, slack: float = 0.5) -> bool:
+    return (outer[0] - slack <= inner[0] and inner[0] + inner[2] <= outer[0] + outer[2] + slack
+            and outer[1] - slack <= inner[1] and inner[1] + inner[3] <= outer[1] + outer[3] + slack)
+
+
+def assert_laid_out(report, size: str) -> None:
+    """Every panel the view drew (its report's ``panels``) inside the window, none
+    scrolling; every control wholly inside its panel, no two overlapping; the controls,
+    the strip and the 3D view side by side; every other panel (the slice view, the lag
+    overlay) over the 3D view, below its mode line, none over another."""
+    window = [int(v) for v in size.split("x")]
+    assert report["window"] == window, report["window"]
+    panels = report["panels"]
+    assert set(TILES) <= set(panels), sorted(panels)
+    for name, panel in panels.items():
+        rect, widgets = panel["rect"], panel["widgets"]
+        assert _inside(rect, (0, 0, *window)), f"{size}: the panel {name!r} {rect} leaves the window"
+        assert panel["scroll_max_y"] == 0 and panel["content_height"] <= rect[3] + 0.5, (
+            f"{size}: the panel {name!r} scrolls: its content needs {panel['content_height']:.0f} px of {rect[3]:.0f}")
+        assert widgets, name
+        for label, *where in widgets:
+            assert _inside(where, rect), f"{size}: {label!r} at {where} leaves the panel {name!r} {rect}"
+        for i, (a, *ra) in enumerate(widgets):
+            for b, *rb in widgets[i + 1:]:
+                assert _overlap(ra, rb) <= 0.5, f"{size}: in {name!r}, {a!r} {ra} overlaps {b!r} {rb}"
+    for i, a in enumerate(TILES):
+        for b in TILES[i + 1:]:
+            assert _overlap(panels[a]["rect"], panels[b]["rect"]) <= 0.5, (a, panels[a]["rect"], b, panels[b]["rect"])
+    view, mode_line = panels["view"]["rect"], panels["view"]["widgets"][0][1:]
+    over = [name for name in panels if name not in TILES]
+    for i, name in enumerate(over):
+        rect = panels[name]["rect"]
+        assert _inside(rect, view) and _overlap(rect, mode_line) <= 0.5, f"{size}: {name!r} {rect} is not in the 3D view {view} below its mode line"
+        for other in over[i + 1:]:
+            assert _overlap(rect, panels[other]["rect"]) <= 0.5, (name, rect, other, panels[other]["rect"])
+
+
+@pytest.mark.parametrize("at", ["view_1280", "view_1920"], ids=["1280x800", "1920x1080"])
+def test_the_view_fits_a_projector(at, request):
+    """Item 5, at 1280 x 800 and 1920 x 1080: the 3D view takes at least 70% of the
+    window with the strip folded to one line (F1 first in it, Esc in it), F1 unfolding
+    it; every control lies in its panel, none over another, no panel scrolls: with the
+    strip unfolded, and folded with the view full (eight objects, every overlay on)."""
+    size, _, (unfolded, full) = request.getfixturevalue(at)
+    w, h = full["window"]
+    x, y, vw, vh = full["view"]
+    assert vw * vh >= 0.70 * w * h, f"{size}: the 3D view takes {vw * vh / (w * h):.1%} of the window: {full['view']}"
+    assert full["keys_folded"] and not unfolded["keys_folded"] and full["keys_height"] < 0.07 * h < unfolded["keys_height"], (
+        full["keys_height"], unfolded["keys_height"])
+    assert full["strip_rows"][0] == "F1" and "Esc" in full["strip_rows"] and len(unfolded["strip_rows"]) > len(full["strip_rows"]), full["strip_rows"]
+    assert len(full["objects"]) == 8 and (full["arrows"], full["errors"], full["slices"], full["lag"]["on"]) == (True,) * 4, full
+    for report in (unfolded, full):
+        assert_laid_out(report, size)
+
+
+@pytest.mark.parametrize("at", ["view_1280", "view_1920"], ids=["1280x800", "1920x1080"])
+def test_a_scripted_key_clears_the_status_line(at, request):
+    """Item 5: a status line stays until the next action. ] says what the fudge does
+    (the ready report); at the end D's line (the lag overlay) is cleared by N, a step,
+    which has no line of its own."""
+    size, _, (ready, full) = request.getfixturevalue(at)
+    assert ready["status"] == explain.fudge_line(1.1, ready["model"]), ready["status"]
+    assert full["status"] == "", full["status"]
 
 
 def test_paint_runs_the_lpv_and_says_so(display, tmp_path):

@@ -182,20 +182,15 @@ class ScriptPlayer:
             window.finish()
 
     def press(self, action: dict, session, window) -> None:
-        """The ``key`` field: F12 a screenshot, F11 full screen or back, as the key
-        does, Esc quits, anything else the session's shortcut of that name."""
+        """The ``key`` field: F12 a screenshot (:attr:`screenshot_name`), anything else
+        as the keyboard's key does (``window.act``: the status line cleared as it comes,
+        unless the key only changes what is shown)."""
         if "key" not in action:
             return
         key = str(action["key"]).lower()
         if key == "f12":
             window.request_screenshot(Path(self.screenshot_name))
-        elif key == "f11":
-            window.toggle_fullscreen()
-        elif key == "esc":
-            window.finish()
-        elif key == "f1":
-            window.press(key)
-        elif not (window.window_key(key) or session.press(key)):
+        elif not window.act(key):
             raise FlowlightError(f"script: key {key!r} is not a shortcut")
 
     def apply(self, action: dict, session, window) -> None:

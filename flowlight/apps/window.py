@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from flowlight.apps.marked import MarkedControls
 from flowlight.apps.pacing import FrameParts
 from flowlight.apps.scripts import write_state
 from flowlight.apps.shortcuts import Shortcut, key_bindings, resolve
@@ -115,6 +116,9 @@ class DemoWindow:
     """Frames the on-screen frame rate is measured over."""
     display_keys: tuple = ()
     """The window's own keys that only change what is shown: they keep the status line."""
+    marks_panels = False
+    """Every window and control it draws recorded with its rectangle (:class:`MarkedControls`):
+    the report's ``panels``."""
 
     def __init__(self, session_factory, args, script=()):
         self.session_factory = session_factory
@@ -128,6 +132,8 @@ class DemoWindow:
         self.all_frame_times: list[float] = []
         self._last = None
         self.keys_height = 0.0  # the shortcut strip's height, measured as it is drawn
+        self.panels: dict = {}  # with marks_panels: each window drawn this frame, its rectangle and its controls'
+        self.drawn_panels: dict = {}  # the last frame's panels (a layout may give way to what was drawn then)
         self.strip_rows: list[str] = []  # the keys the folded strip showed, as drawn
         self.pending_screenshot: Path | None = None
         self.screenshots: dict[str, object] = {}  # path -> what it shows (screenshot_record)
@@ -175,9 +181,11 @@ class DemoWindow:
         self.keyboard(imgui, io)
         self.mouse(imgui, io)
         flags = imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize | imgui.WindowFlags_.no_collapse
-        self.controls(imgui, panel, height, flags)
-        self.shortcut_strip(imgui, panel, width, height, flags)
-        self.overlay(imgui)
+        self.drawn_panels, self.panels = self.panels, {}  # the last frame's, this frame's
+        ui = MarkedControls(imgui, windows=self.panels) if self.marks_panels else imgui  # where each control went (the report's panels)
+        self.controls(ui, panel, height, flags)
+        self.shortcut_strip(ui, panel, width, height, flags)
+        self.overlay(ui)
         self.end_frame()
         self.parts.mark("controls")
 
@@ -268,10 +276,21 @@ class DemoWindow:
                     self.press(name)
 
     def press(self, name: str) -> bool:
-        """Do what the shortcut ``name`` does: Esc, F11 and F12 here, the rest the
-        session's (counted for ``--state``). False where ``name`` is no shortcut. The
-        status line clears as the next action comes (the action may write a new one);
-        keys that only change what is shown (F1, F11, :attr:`display_keys`) keep it."""
+        """The keyboard's shortcut ``name``: :meth:`act`, counted for ``--state`` (but
+        Esc, F11 and F12). False where ``name`` is no shortcut."""
+        if not self.act(name):
+            return False
+        if name not in ("esc", "f11", "f12"):
+            self.keys_pressed += 1
+            self.last_key = name
+        return True
+
+    def act(self, name: str) -> bool:
+        """Do what the shortcut ``name`` does, from the keyboard or a script: Esc, F1,
+        F11 and F12 here, the window's own keys (:meth:`window_key`), the rest the
+        session's. False where ``name`` is no shortcut. The status line clears as the
+        next action comes (the action may write a new one); keys that only change what
+        is shown (F1, F11, :attr:`display_keys`) keep it."""
         kept = self.session.status if self.session is not None else ""
         if self.session is not None and name not in ("esc", "f1", "f11", *self.display_keys):
             self.session.status = ""
@@ -283,12 +302,7 @@ class DemoWindow:
             self.request_screenshot(Path(f"{self.name}-screenshot-{time.strftime('%Y%m%d-%H%M%S')}.png"))
         elif name == "f1":
             self.keys_folded = not self.keys_folded
-            self.keys_pressed += 1
-            self.last_key = name
-        elif self.window_key(name) or self.session.press(name):
-            self.keys_pressed += 1
-            self.last_key = name
-        else:
+        elif not (self.window_key(name) or self.session.press(name)):
             if self.session is not None:
                 self.session.status = kept  # no shortcut: nothing came
             return False
@@ -462,8 +476,11 @@ class DemoWindow:
         compile shaders, left out), the rate on screen (``fps_shown``: over the last
         :attr:`rate_frames`), the frame's parts (``parts_ms``, :class:`FrameParts`),
         the backend, the screenshots written (each with
-        :meth:`screenshot_record`), the status line, whether it is full screen, and
-        the demo's own fields (:meth:`report_fields`)."""
+        :meth:`screenshot_record`), the status line, whether it is full screen, the
+        strip's fold, with :attr:`marks_panels` every window drawn in the last frame
+        (``panels``: name -> its rectangle, scroll, content height and controls, as
+        :class:`MarkedControls` records them), and the demo's own fields
+        (:meth:`report_fields`)."""
         times = np.array(self.all_frame_times[self.settled_frames():])
         session = self.session
         return {
@@ -481,6 +498,7 @@ class DemoWindow:
             "strip_rows": list(self.strip_rows) if self.keys_folded else [row.keys for row in self.keys],
             "parts_ms": self.parts.means(self.settled_frames()),
             "timing": self.parts.sync,
+            **({"panels": self.panels} if self.marks_panels else {}),
             **self.report_fields(),
         }
 

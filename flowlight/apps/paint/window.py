@@ -23,6 +23,7 @@ import time
 
 import numpy as np
 
+from flowlight.apps.marked import MarkedControls
 from flowlight.apps.paint.layout import SECTIONS, canvas_layout, text_scale
 from flowlight.apps.paint.model import STARTERS
 from flowlight.apps.paint.reporting import WindowReports
@@ -34,32 +35,6 @@ from flowlight.io.tone import TONE_CODES
 
 VERTEX, FRAGMENT, BACKEND_FRAGMENT = "paint/display.vert", "paint/display.frag", "paint/display_backend.frag"
 """The display programs: the light from a texture the window uploads, or from the GL backend's own textures."""
-
-
-class MarkedControls:
-    """imgui, with each control it draws (:data:`MARKED`) recorded with its rectangle
-    (label included) as ``[name, x, y, width, height]`` in ``widgets``: the report's
-    ``panel.widgets``, which the tests check lie in the panel without overlapping."""
-
-    MARKED = frozenset("text text_colored plot_lines collapsing_header radio_button slider_float slider_int "
-                       "color_edit3 button checkbox input_text text_wrapped".split())
-
-    def __init__(self, imgui, widgets: list):
-        self._imgui, self._widgets = imgui, widgets
-
-    def __getattr__(self, name):
-        attr = getattr(self._imgui, name)
-        if name not in self.MARKED:
-            return attr
-
-        def marked(*args, **kwargs):
-            result = attr(*args, **kwargs)
-            lo, hi = self._imgui.get_item_rect_min(), self._imgui.get_item_rect_max()
-            label = str(args[1] if name == "text_colored" else args[0]) if args else name
-            self._widgets.append([label, float(lo.x), float(lo.y), float(hi.x - lo.x), float(hi.y - lo.y)])
-            return result
-
-        return marked
 
 
 class PaintWindow(WindowReports, DemoWindow):

@@ -277,52 +277,74 @@ class Overlays:
         return out
 
     def panel(self, imgui, session) -> None:
-        """The overlay lines of the controls panel: the walls' lighting, the toggles,
-        the error's figures and its colour scale."""
+        """The overlay lines of the controls panel, each short enough for a narrow
+        panel: the walls' lighting, the toggles, the error's figures and its colour
+        scale (0 to its top, the scale's meaning in its tooltip)."""
         s = session.settings
-        imgui.text(f"walls: {'per pixel' if s.walls == 'pixel' else 'vertex colours'} (V)")
-        imgui.text(f"slice view {'on' if s.slices else 'off'} (L), slice {shown_slice(session)}")
-        imgui.text(f"arrows {'on' if s.arrows else 'off'} (8), error {'on' if s.errors else 'off'} (E), lag {'on' if s.lag else 'off'} (D)")
+        on = {True: "on", False: "off"}
+        imgui.text(f"walls {'per pixel' if s.walls == 'pixel' else 'vertex colours'} (V)")
+        imgui.text(f"slices (L) {on[s.slices]}, lag (D) {on[s.lag]}")
+        imgui.text(f"arrows (8) {on[s.arrows]}, error (E) {on[s.errors]}")
         if self.errors is not None:
             imgui.text(f"error max {self.errors[1]:.3f}, mean {self.errors[2]:.3f}")
-            palette.colour_scale(imgui, imgui.get_content_region_avail().x * 0.8, ERROR_FULL_SCALE)
-            imgui.text(f"0 {'':>8} {ERROR_FULL_SCALE / 2:g} {'':>8} {ERROR_FULL_SCALE:g}+ of the largest light")
+            top = f"{ERROR_FULL_SCALE:g}+"
+            imgui.text("0")
+            imgui.same_line()
+            spacing = imgui.get_style().item_spacing.x
+            palette.colour_scale(imgui, imgui.get_content_region_avail().x - imgui.calc_text_size(top).x - spacing, ERROR_FULL_SCALE)
+            if imgui.is_item_hovered():
+                imgui.set_tooltip(f"the eight-light error, 0 to {ERROR_FULL_SCALE:g} (and above) of the object's largest light")
+            imgui.same_line()
+            imgui.text(top)
 
-    def slice_window(self, imgui, session, volume, rect, flags) -> None:
-        """The slice view: the atlas, fitted into the top right of the 3D view, the shown
-        slice framed."""
+    def slice_window(self, imgui, session, volume, rect, flags, left: float | None = None) -> None:
+        """The slice view: the atlas, fitted into the top right of the 3D view below its
+        mode line (at most 40% of its width, right of ``left`` where given, and as tall
+        as leaves room, with E, for the framed slice's per-cell error and its scale
+        under it), the shown slice framed."""
         s = session.settings
         if self._picture_key[0] is not volume or self._picture_key[1] != s.exposure:  # the volume itself held: no id reused
             picture, self.tiles = slice_picture(self._host_volume(session, volume), session.scene, s.exposure)
             self.texture = palette.nearest_texture(self.ctx, picture, self.texture)
             self._picture_key = (volume, s.exposure)
         x, y, w, h = rect
-        tw, th = self.texture.size
-        fit = min(0.4 * w / tw, 0.6 * h / th)
-        size = (tw * fit, th * fit)
-        pad, z = imgui.get_style().window_padding, shown_slice(session)
+        style, z = imgui.get_style(), shown_slice(session)
+        pad, gap = style.window_padding, style.item_spacing.x
         nz, ny, nx = session.scene.shape
-        error_size = (size[0] * 0.45, size[0] * 0.45 * ny / nx) if s.errors else (0.0, 0.0)
+        title = f"slices (L): slice {z}###slices (L)"
         line = imgui.get_text_line_height_with_spacing()
-        extra = line + max(error_size[1], 4 * line) + line if s.errors else 0.0
-        imgui.set_next_window_pos((x + w - size[0] - 2 * pad.x - 8, y + 40))
-        imgui.set_next_window_size((size[0] + 2 * pad.x, size[1] + extra + 2 * pad.y + imgui.get_frame_height()))
-        imgui.begin("slices (L)", None, flags)
+        if s.errors:
+            self._slice_error_texture(session, volume, z)
+            head = f"slice {z}: error per cell"
+            texts = (f"0 {'':>3} {ERROR_FULL_SCALE / 2:g} {'':>3} {ERROR_FULL_SCALE:g}+", f"max {self.slice_error[1]:.3f}", f"mean {self.slice_error[2]:.3f}")
+            group = max(imgui.calc_text_size(t).x for t in texts)
+            error_size = ((4 * line - style.item_spacing.y) * nx / ny, 4 * line - style.item_spacing.y)  # beside the scale and three lines
+            below, wide = 5 * line, max(imgui.calc_text_size(head).x, error_size[0] + gap + group)
+        else:
+            below, wide = 0.0, 0.0
+        wide = max(wide, imgui.calc_text_size(title.split("###")[0]).x + 2 * style.frame_padding.x)
+        tw, th = self.texture.size
+        chrome = imgui.get_frame_height() + 2 * pad.y  # the title bar and the padding
+        room = min(0.4 * w, x + w - 8 - (x if left is None else left) - 2 * pad.x)
+        fit = max(min(room / tw, (h - 48.0 - chrome - below) / th), 1e-3)
+        size = (tw * fit, th * fit)
+        width = max(size[0], wide) + 2 * pad.x
+        imgui.set_next_window_pos((x + w - width - 8, y + 40))
+        imgui.set_next_window_size((width, size[1] + below + chrome))
+        imgui.begin(title, None, flags)
         origin = imgui.get_cursor_screen_pos()
         imgui.image(imgui.ImTextureRef(self.texture.glo), size)
         tx, ty, tw_, th_ = self.tiles[z]
         draw = imgui.get_window_draw_list()
         draw.add_rect((origin.x + tx * fit, origin.y + ty * fit), (origin.x + (tx + tw_) * fit, origin.y + (ty + th_) * fit), SLICE_FRAME, 0.0, 3.0)
-        if s.errors:  # with E: the framed slice's per-cell eight-light error beside its light
-            self._slice_error_texture(session, volume, z)
-            imgui.text(f"slice {z}: eight-light error per cell")
+        if s.errors:  # with E: the framed slice's per-cell eight-light error beside its scale
+            imgui.text(head)
             imgui.image(imgui.ImTextureRef(self.error_texture.glo), error_size)
             imgui.same_line()
             imgui.begin_group()
-            palette.colour_scale(imgui, size[0] * 0.5, ERROR_FULL_SCALE)
-            imgui.text(f"0 {'':>3} {ERROR_FULL_SCALE / 2:g} {'':>3} {ERROR_FULL_SCALE:g}+")
-            imgui.text(f"max {self.slice_error[1]:.3f}")
-            imgui.text(f"mean {self.slice_error[2]:.3f}")
+            palette.colour_scale(imgui, group, ERROR_FULL_SCALE)
+            for text in texts:
+                imgui.text(text)
             imgui.end_group()
         imgui.end()
 

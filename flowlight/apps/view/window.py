@@ -44,6 +44,11 @@ SCALE_KEY = Shortcut("F9", "render scale: auto / 1 / 0.75 / 0.5 / 0.35", ("f9",)
 before F11 in the strip."""
 OUTLINE_KEY = Shortcut("W", "wall outlines on / off", ("w",))
 """The window's own key for the wall outlines (:mod:`flowlight.apps.view.outline`)."""
+OWN_PANELS = ("flowlight view", "shortcuts", "view", "slices (L)")
+"""The report's panels the view lays out itself (the rest lie over the view's top left)."""
+PACKED = 0.5
+"""The panel's rows packed closer than imgui's default: its item spacing and the
+frames' padding, up and down, scaled by this."""
 CLICK_PIXELS = 4.0
 """A press and release of the left button closer than this is a click (it selects the
 object under the pointer), not an orbit."""
@@ -56,6 +61,7 @@ class ViewWindow(DemoWindow):
     shortcuts = tuple(row for row in SHORTCUTS if row.keys != "F11") + (OUTLINE_KEY, SCALE_KEY) + tuple(row for row in SHORTCUTS if row.keys == "F11")
     player = ViewScriptPlayer
     gl_options = {"pack": "off"}  # unpacked: the layout with a resident frame
+    marks_panels = True  # the report's panels: every window's rectangle and its controls'
 
     def __init__(self, session_factory, args, script=()):
         super().__init__(session_factory, args, script)
@@ -140,8 +146,9 @@ class ViewWindow(DemoWindow):
         self.outline.draw(viewport, self.session.camera, self.session.scene.shape)
 
     def screenshot_record(self):
-        """The view rectangle and the state a screenshot shows."""
-        return {"view": list(self.view_rect), "render_scale": self.scale.value, **self.session.state(), **self.overlays.state(self.session)}
+        """The view rectangle and the state a screenshot shows, its status line included."""
+        return {"view": list(self.view_rect), "render_scale": self.scale.value, "status": self.session.status, **self.session.state(),
+                **self.overlays.state(self.session)}
 
     # ------------------------------------------------------------------ gui
     def layout(self, imgui, width: float, height: float) -> float:
@@ -153,27 +160,62 @@ class ViewWindow(DemoWindow):
         return panel
 
     def controls(self, imgui, panel: float, height: float, flags) -> None:
-        """The control panel, and the slice view's window where it is on."""
+        """The control panel, and the slice view's window where it is on. Laid out to
+        fit 1280 x 800 at the default font scale without scrolling (issue 25, item 5):
+        its rows packed closer than imgui's default, the figures a class need not read
+        (the frame's parts, the render scale, the camera, the backend's words) in
+        tooltips, the objects in one list box line, the status line last, wrapped."""
         session = self.session
         s = session.settings
         imgui.set_next_window_pos((0, 0))
         imgui.set_next_window_size((panel, height))
-        imgui.begin("flowlight view", None, flags)
+        style = imgui.get_style()
+        imgui.push_style_var(imgui.StyleVar_.item_spacing, (style.item_spacing.x, style.item_spacing.y * PACKED))
+        imgui.push_style_var(imgui.StyleVar_.frame_padding, (style.frame_padding.x, style.frame_padding.y * PACKED))
+        imgui.begin("flowlight view", None, flags | imgui.WindowFlags_.no_title_bar)
         imgui.push_item_width(panel * 0.38)  # room for the labels beside in a narrow panel
-        fps, ms = self.rate()
-        nz, ny, nx = session.scene.shape
-        imgui.text(f"{session.scene.name or 'scene'}: {nx}x{ny}x{nz}")
-        several = len(session.sim.variant.frame_schemes) > 1  # the lpv: its frame scheme named
-        imgui.text(f"model {session.sim.model}" + (f" ({session.dyn.scheme} frames)" if several else "") + " (P)")
-        imgui.text(f"backend {self.backend_label}, {session.dyn.path} frame")
-        imgui.text(f"display {self.display_label}")
-        imgui.text(f"frame {ms:.1f} ms ({fps:.0f} fps)")
-        imgui.text(f"light {session.sim_seconds * 1e3:.1f} ms, draw {self.draw_seconds * 1e3:.1f} ms")
-        imgui.text(f"render scale {self.scale.label} (F9)")
-        imgui.text(f"iteration {session.sim.iterations}" + ("   PAUSED" if s.paused else ""))
-        if imgui.is_item_hovered():
-            imgui.set_tooltip(f"iterations of the simulation now running: K, P and R start it again ({explain.RESTARTS})")
+        self._readouts(imgui)
         imgui.separator()
+        self._simulation_controls(imgui)
+        imgui.separator()
+        self._objects(imgui)
+        imgui.separator()
+        self.overlays.panel(imgui, session)
+        if session.status:
+            imgui.text_wrapped(session.status)
+        imgui.pop_item_width()
+        imgui.end()
+        imgui.pop_style_var(2)
+        if s.slices and self._drawn_volume is not None:
+            # right of the other windows over the view's top left (the lag overlay's) as last drawn
+            x, y, w, h = self.view_rect
+            left = max([x] + [r[0] + r[2] for name, p in self.drawn_panels.items() if name not in OWN_PANELS
+                              for r in [p["rect"]] if r[0] < x + w / 2 and r[1] < y + h / 2])
+            self.overlays.slice_window(imgui, session, self._drawn_volume, self.view_rect, flags, left=left + 8)
+
+    def _readouts(self, imgui) -> None:
+        """The scene, how the light is computed and shown, the iteration count; the
+        times of a frame's parts and the render scale in the last one's tooltip."""
+        session = self.session
+        nz, ny, nx = session.scene.shape
+        imgui.text_wrapped(f"{session.scene.name or 'scene'}: {nx}x{ny}x{nz}")
+        imgui.text(f"{self.backend_label}, {session.dyn.path} frame, {self.display_label}")
+        if imgui.is_item_hovered():
+            imgui.set_tooltip(f"backend {self.backend_label}; the light's frame on the {'device' if session.dyn.path == 'device' else 'host'}; "
+                              f"displayed {'from the backend textures (resident)' if self.resident is not None else 'from the light read back'}")
+        imgui.text(f"iteration {session.sim.iterations}" + ("   PAUSED" if session.settings.paused else ""))
+        if imgui.is_item_hovered():
+            fps, ms = self.rate()
+            imgui.set_tooltip(f"iterations of the simulation now running: K, P and R start it again ({explain.RESTARTS})\n"
+                              f"frame {ms:.1f} ms ({fps:.0f} fps): light {session.sim_seconds * 1e3:.1f} ms, draw {self.draw_seconds * 1e3:.1f} ms\n"
+                              f"render scale {self.scale.label} (F9)")
+
+    def _simulation_controls(self, imgui) -> None:
+        """The objects' mode, the model, the fudge, iterations per frame, the kernel,
+        run, step and reset, the exposure, the light's orbit. A control with no status
+        line of its own clears the one shown (the next action came)."""
+        session = self.session
+        s = session.settings
         for mode in MODES:
             if imgui.radio_button(mode, s.mode == mode) and s.mode != mode:
                 s.mode = mode
@@ -181,6 +223,8 @@ class ViewWindow(DemoWindow):
             imgui.same_line()
         imgui.new_line()
         imgui.text("model (P)")
+        if imgui.is_item_hovered():
+            imgui.set_tooltip(explain.model_line(session.sim.model, False, scheme=session.dyn.scheme))
         for model in VIEW_MODELS:
             imgui.same_line()
             if imgui.radio_button(model, s.model == model) and model != s.model:
@@ -190,7 +234,9 @@ class ViewWindow(DemoWindow):
             s.fudge = fudge
             session.status = explain.fudge_line(fudge, s.model)
             session.refresh()
-        _, s.iterations_per_frame = imgui.slider_int("iterations/frame", s.iterations_per_frame, *LIMITS["iterations_per_frame"])
+        changed, s.iterations_per_frame = imgui.slider_int("iterations/frame", s.iterations_per_frame, *LIMITS["iterations_per_frame"])
+        if changed:
+            session.status = ""
         imgui.text("kernel")
         for kernel in KERNELS[3]:
             imgui.same_line()
@@ -199,40 +245,52 @@ class ViewWindow(DemoWindow):
                     session.set_kernel(kernel)
                 except FlowlightError as exc:
                     session.status = f"kernel not changed: {exc}"
-        if imgui.button("run" if s.paused else "pause"):
-            session.press("space")
-        for label, key in (("step", "n"), ("reset", "r")):
-            imgui.same_line()
-            if imgui.button(label):
-                session.press(key)
-        changed, s.auto_exposure = imgui.checkbox("auto exposure", s.auto_exposure)
-        if changed:
-            session.refresh()
-        changed, exposure = imgui.slider_float("exposure", s.exposure, -16.0, 8.0, "%.1f stops")
-        if changed:
-            s.exposure, s.auto_exposure = exposure, False
-        _, s.orbit = imgui.checkbox("light orbits", s.orbit)
-        imgui.separator()
-        imgui.text("light  ({:.1f}, {:.1f}, {:.1f})".format(*session.light.position))
-        for i, obj in enumerate(session.objects):
-            label = "{} {} ({:.1f}, {:.1f}, {:.1f})".format(i + 1, type(obj).__name__.lower(), *view_objects.centre(obj))
-            if imgui.selectable(label, i == session.selected)[0]:
-                session.select(i)
-        for i, (label, key) in enumerate((("+ sphere", "s"), ("+ box", "b"), ("remove", "delete"), ("next", "tab"))):
-            if i % 2:
+        for i, (label, key) in enumerate((("run" if s.paused else "pause", "space"), ("step", "n"), ("reset", "r"))):
+            if i:
                 imgui.same_line()
             if imgui.button(label):
-                session.press(key)
-        c = session.camera
-        imgui.text(f"camera yaw {c.yaw:.0f} pitch {c.pitch:.0f}")
-        imgui.separator()
-        self.overlays.panel(imgui, session)
-        if session.status:
-            imgui.text_wrapped(session.status)
-        imgui.pop_item_width()
-        imgui.end()
-        if s.slices and self._drawn_volume is not None:
-            self.overlays.slice_window(imgui, session, self._drawn_volume, self.view_rect, flags)
+                self.act(key)
+        changed, s.auto_exposure = imgui.checkbox("auto", s.auto_exposure)
+        if changed:
+            session.status = ""
+            session.refresh()
+        imgui.same_line()
+        imgui.set_next_item_width(-1.0)  # the rest of the line
+        changed, exposure = imgui.slider_float("##exposure", s.exposure, -16.0, 8.0, "exposure %.1f")
+        if changed:
+            s.exposure, s.auto_exposure, session.status = exposure, False, ""
+        changed, s.orbit = imgui.checkbox("light orbits (O)", s.orbit)
+        if changed:
+            session.status = ""
+
+    def _objects(self, imgui) -> None:
+        """The light's position; the objects in one list box (the selected one shown,
+        every one a line when it opens); add, remove; the camera in a tooltip."""
+        session = self.session
+        imgui.text("light ({:.1f}, {:.1f}, {:.1f})".format(*session.light.position))
+        if imgui.is_item_hovered():
+            c = session.camera
+            imgui.set_tooltip(f"arrows, PgUp, PgDn and Ctrl + drag move the light, O orbits it\ncamera yaw {c.yaw:.0f} pitch {c.pitch:.0f} (C: home)")
+        labels = ["{} {} ({:.1f}, {:.1f}, {:.1f})".format(i + 1, type(obj).__name__.lower(), *view_objects.centre(obj))
+                  for i, obj in enumerate(session.objects)]
+        chosen = session.selected
+        shown = labels[chosen] if chosen is not None else f"{len(labels)} objects, none selected" if labels else "no objects (S, B)"
+        imgui.set_next_item_width(-1.0)
+        room = imgui.calc_item_width() - imgui.get_frame_height() - 2 * imgui.get_style().frame_padding.x
+        if imgui.calc_text_size(shown).x > room:  # shortened to fit its box; all of it in the tooltip
+            shown = shown.split(" (")[0]
+        if imgui.begin_combo("##objects", shown):
+            for i, label in enumerate(labels):
+                if imgui.selectable(label, i == chosen)[0]:
+                    session.select(i)
+            imgui.end_combo()
+        if imgui.is_item_hovered() and chosen is not None:
+            imgui.set_tooltip(f"{labels[chosen]}: click or Tab selects, Shift + drag moves it")
+        for i, (label, key) in enumerate((("+ sphere", "s"), ("+ box", "b"), ("remove", "delete"))):
+            if i:
+                imgui.same_line()
+            if imgui.button(label):
+                self.act(key)
 
     def overlay(self, imgui) -> None:
         """The mode, the light's marker and the selected object's, over the view."""
@@ -241,9 +299,13 @@ class ViewWindow(DemoWindow):
         fps, _ = self.rate()
         # the mode, large, over the view: what a class must see when it toggles
         draw = imgui.get_foreground_draw_list()
-        draw.add_text((self.view_rect[0] + 10, self.view_rect[1] + 8), 0xFFFFFFFF,
-                      f"{session.sim.model}   {s.mode}   kernel {'faces' if session.sim.variant.coefficients else s.kernel}   fudge {s.fudge:.2f}   {s.iterations_per_frame} it/frame   {fps:.0f} fps   "
-                      f"scale {self.scale.label}")
+        line = (f"{session.sim.model}   {s.mode}   kernel {'faces' if session.sim.variant.coefficients else s.kernel}   fudge {s.fudge:.2f}   "
+                f"{s.iterations_per_frame} it/frame   {fps:.0f} fps   scale {self.scale.label}")
+        corner = (self.view_rect[0] + 10, self.view_rect[1] + 8)
+        draw.add_text(corner, 0xFFFFFFFF, line)
+        size = imgui.calc_text_size(line)
+        self.panels["view"] = {"rect": list(self.view_rect), "scroll_max_y": 0.0, "content_height": 0.0,
+                               "widgets": [["the mode line", *corner, float(size.x), float(size.y)]]}
         self.overlays.foreground(imgui, session, self.view_rect)
         marker = self.on_screen(session.light.position)
         if marker is not None:  # where the point light is: it has no mesh of its own
