@@ -148,7 +148,8 @@ def test_the_view_fits_a_projector(at, request):
     size, _, (unfolded, full) = request.getfixturevalue(at)
     w, h = full["window"]
     x, y, vw, vh = full["view"]
-    assert vw * vh >= 0.70 * w * h, f"{size}: the 3D view takes {vw * vh / (w * h):.1%} of the window: {full['view']}"
+    assert full["view_share"] == pytest.approx(vw * vh / (w * h), rel=1e-9), full["view_share"]
+    assert full["view_share"] >= 0.70, f"{size}: the 3D view takes {full['view_share']:.1%} of the window: {full['view']}"
     assert full["keys_folded"] and not unfolded["keys_folded"] and full["keys_height"] < 0.07 * h < unfolded["keys_height"], (
         full["keys_height"], unfolded["keys_height"])
     assert full["strip_rows"][0] == "F1" and "Esc" in full["strip_rows"] and len(unfolded["strip_rows"]) > len(full["strip_rows"]), full["strip_rows"]

@@ -182,7 +182,7 @@ class ViewWindow(DemoWindow):
         imgui.separator()
         self.overlays.panel(imgui, session)
         if session.status:
-            imgui.text_wrapped(session.status)
+            self._status_line(imgui, height)
         imgui.pop_item_width()
         imgui.end()
         imgui.pop_style_var(2)
@@ -192,6 +192,21 @@ class ViewWindow(DemoWindow):
             left = max([x] + [r[0] + r[2] for name, p in self.drawn_panels.items() if name not in OWN_PANELS
                               for r in [p["rect"]] if r[0] < x + w / 2 and r[1] < y + h / 2])
             self.overlays.slice_window(imgui, session, self._drawn_volume, self.view_rect, flags, left=left + 8)
+
+    def _status_line(self, imgui, height: float) -> None:
+        """The status line, wrapped, in the room left at the panel's foot: a line too
+        long for it is cut at a word, ending in "...", whole in its tooltip."""
+        text = self.session.status
+        width = imgui.get_content_region_avail().x
+        room = height - imgui.get_cursor_pos_y() - imgui.get_style().window_padding.y
+        shown = text
+        words = text.split(" ")
+        while len(words) > 1 and imgui.calc_text_size(shown, wrap_width=width).y > room:
+            words.pop()
+            shown = " ".join(words) + " ..."
+        imgui.text_wrapped(shown)
+        if shown != text and imgui.is_item_hovered():
+            imgui.set_tooltip(text)
 
     def _readouts(self, imgui) -> None:
         """The scene, how the light is computed and shown, the iteration count; the
@@ -416,7 +431,8 @@ class ViewWindow(DemoWindow):
         status line and full screen: the base's): the last frame's light and draw
         times, the mean draw time (read-out included; the first five left out), how the
         light reaches the screen, the cells, the view rectangle in window pixels (x, y
-        from the top left, width, height), and the session's state."""
+        from the top left, width, height), the window's size and the share of it the
+        3D view takes (``view_share``), and the session's state."""
         return {
             "light_ms": self.session.sim_seconds * 1e3,
             "draw_ms": self.draw_seconds * 1e3,
@@ -428,6 +444,7 @@ class ViewWindow(DemoWindow):
             "cells": list(self.session.scene.shape),
             "view": list(self.view_rect),
             "window": list(self.screen_size()),
+            "view_share": self.view_rect[2] * self.view_rect[3] / float(np.prod(self.screen_size())),
             "outline": self.outlined,
             **self.session.state(),
             **self.overlays.state(self.session),
