@@ -314,8 +314,10 @@ class ViewWindow(DemoWindow):
         fps, _ = self.rate()
         # the mode, large, over the view: what a class must see when it toggles
         draw = imgui.get_foreground_draw_list()
-        line = (f"{session.sim.model}   {s.mode}   kernel {'faces' if session.sim.variant.coefficients else s.kernel}   fudge {s.fudge:.2f}   "
-                f"{s.iterations_per_frame} it/frame   {fps:.0f} fps   scale {self.scale.label}")
+        model = session.sim.model + (f" {session.dyn.scheme}" if len(session.sim.variant.frame_schemes) > 1 else "")  # the lpv's frames named
+        kernel = "faces" if session.sim.variant.coefficients else s.kernel
+        line = (f"{model}   {s.mode}   kernel {kernel}   fudge {s.fudge:.2f}   {s.iterations_per_frame} it/frame   {fps:.0f} fps   "
+                f"scale {self.scale.label}")
         corner = (self.view_rect[0] + 10, self.view_rect[1] + 8)
         draw.add_text(corner, 0xFFFFFFFF, line)
         size = imgui.calc_text_size(line)
