@@ -60,18 +60,31 @@ TILES = ("flowlight view", "shortcuts", "view")
 strip and the 3D view; every other panel lies over the 3D view."""
 
 
+FULL_ROOM = {
+    "format": "flowlight-view-state", "version": 1, "cells": [24, 24, 24], "light": [12.0, 4.32, 12.0], "selected": 7,
+    "camera": {"yaw": 0.0, "pitch": 12.0, "distance": None, "target": None, "fov": 45.0},
+    "objects": [{"kind": "sphere", "centre": [x, 17.3, z], "radius": 2.5, "opacity": 1.0} for x, z in ((5, 6), (12, 6), (19, 6), (5, 12))]
+    + [{"kind": "box", "low": [x - 2, 15.0, z - 2], "high": [x + 2, 19.5, z + 2], "opacity": 1.0} for x, z in ((12, 12), (19, 12), (5, 18), (12, 18))],
+    "settings": {"mode": "pixel", "walls": "pixel", "fudge": 1.0, "iterations_per_frame": 8, "kernel": 6, "exposure": 0.0, "auto_exposure": True},
+}
+"""A saved view state of the Cornell box with eight objects (the most a view holds), the last selected."""
+
+
 def _view_at(display, tmp_path_factory, size: str, args=(), keys: str = "") -> tuple:
     """The view at a projector's window size, in one window (at the default font scale,
-    the render scale held at 0.35: the layout's, not the picture's, test): ] (the
-    fudge's status line) and F1 (the strip unfolded), then its ready report (the third
-    frame); then F1 again (the strip folded), W (the wall outlines off), the given keys,
-    held, the view full (eight objects, the last selected, its arrows and error, the
-    slice view and the lag overlay on, its status line) and N (a step: no line of its
-    own): its exit report. The size, the folder and the two reports."""
+    the render scale held at 0.35: the layout's, not the picture's, test) restoring
+    :data:`FULL_ROOM`: ] (the fudge's status line) and F1 (the strip unfolded), then its
+    ready report (the third frame); then F1 again (the strip folded), W (the wall
+    outlines off), the given keys, held, the view full (the selected object's arrows and
+    error, the slice view, and D: the lag overlay and its status line) and N (a step: no
+    line of its own): its exit report. The size, the folder and the two reports."""
     tmp = tmp_path_factory.mktemp(f"view-{size}")
-    script = [{"key": "]"}, {"key": "f1"}, {"wait": 1}, {"key": "f1"}, {"key": "w"}, *({"key": k} for k in keys), {"set": {"paused": True}},
-              *({"key": k} for k in "bsbsbsb8eld"), {"key": "n"}, {"wait": 2}]
-    return (size, tmp, _reports(display, tmp, "view", script, "--fresh", "--render-scale", "0.35", *args, size=size))
+    saved = tmp / "state" / "view" / "builtin-cornell-bounce.json"
+    saved.parent.mkdir(parents=True)
+    saved.write_text(json.dumps(FULL_ROOM))
+    script = [{"key": "]"}, {"key": "f1"}, {"wait": 1}, {"key": "f1"}, {"key": "w"}, *({"key": k} for k in keys),
+              {"set": {"paused": True, "arrows": True, "errors": True, "slices": True}}, {"key": "d"}, {"key": "n"}, {"wait": 2}]
+    return (size, tmp, _reports(display, tmp, "view", script, "--render-scale", "0.35", *args, size=size))
 
 
 @pytest.fixture(scope="module")
@@ -153,7 +166,8 @@ def test_the_view_fits_a_projector(at, request):
     assert full["keys_folded"] and not unfolded["keys_folded"] and full["keys_height"] < 0.07 * h < unfolded["keys_height"], (
         full["keys_height"], unfolded["keys_height"])
     assert full["strip_rows"][0] == "F1" and "Esc" in full["strip_rows"] and len(unfolded["strip_rows"]) > len(full["strip_rows"]), full["strip_rows"]
-    assert len(full["objects"]) == 8 and (full["arrows"], full["errors"], full["slices"], full["lag"]["on"]) == (True,) * 4, full
+    assert len(full["objects"]) == 8 and full["selected"] == 7, full["objects"]  # FULL_ROOM restored
+    assert (full["arrows"], full["errors"], full["slices"], full["lag"]["on"]) == (True,) * 4, full
     for report in (unfolded, full):
         assert_laid_out(report, size)
 
