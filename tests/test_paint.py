@@ -25,6 +25,7 @@ from helpers import flowlight
 from flowlight.apps.paint import Painting, PaintSession, PaintWindow, Settings, add_arguments, lamp_colour, load_script, read_intensity
 from flowlight.apps.paint.session import SHORTCUTS
 from flowlight.io.images import read_image
+from flowlight.io.tone import TONE_CODES
 from flowlight.model.errors import FlowlightError
 
 WINDOW = "960x600"
@@ -603,6 +604,63 @@ def test_gl_display_reads_nothing_back_per_frame(display, tmp_path):
     lit = pixel_of(direct, rect, BLANK, 30, 31)
     assert lit.max() > 0.2 and pixel_of(direct, rect, BLANK, 60, 31).max() > 0, "the light did not reach the picture"
     assert pixel_of(direct, rect, BLANK, 10, 10).max() == 0.0, "light inside the closed box of solid walls"
+
+
+def test_the_canvas_drawn_once_per_cell_is_the_one_pass_picture(gl_context):
+    """The window's canvas, each cell's colour drawn once (``paint/cells.frag``) and
+    then each pixel its cell's with the grid lines (``paint/canvas.frag``), is pixel for
+    pixel the picture of the one-pass program that tone-maps every pixel
+    (``paint/display.frag``): the room with a light from dark to far past white, on a
+    canvas of 13 pixels a cell (grid lines) and of 3 (none), with either curve."""
+    from flowlight.apps.paint.model import starting_painting
+    from flowlight.backends.gl.context import program
+
+    painting = starting_painting("room")
+    ny, nx = painting.shape
+    rng = np.random.default_rng(24)
+    light = (10.0 ** rng.uniform(-4, 3, (ny, nx, 3))).astype(np.float32)
+    ctx = gl_context
+    one, cells, canvas = (program(ctx, "paint/display.vert", f"paint/{name}.frag") for name in ("display", "cells", "canvas"))
+    arrays = {p: ctx.vertex_array(p, []) for p in (one, cells, canvas)}
+    textures = [ctx.texture((nx, ny), 3, light.tobytes(), dtype="f4"), ctx.texture((nx, ny), 3, painting.pixels.tobytes()),
+                ctx.texture((nx, ny), 4, dtype="f4")]
+    for t in textures:
+        t.filter = (ctx.NEAREST, ctx.NEAREST)
+    cell_fbo = ctx.framebuffer([textures[2]])
+    try:
+        for size, curve in (((nx * 13, ny * 13), "log"), ((nx * 3, ny * 3), "linear")):
+            screens = [ctx.simple_framebuffer(size) for _ in range(2)]
+            textures[0].use(0)
+            textures[1].use(1)
+            for p in (one, cells):
+                p["light"], p["painting"], p["exposure_scale"], p["tone"], p["tone_stops"] = 0, 1, 2.0 ** -2.5, TONE_CODES[curve], 9.0
+                p["wall_colour"] = (0.16, 0.18, 0.24)
+            grid = size[0] / nx >= 8
+            one["grid_lines"] = canvas["grid_lines"] = grid
+            screens[0].use()
+            ctx.viewport = (0, 0, *size)
+            arrays[one].render(mode=ctx.TRIANGLE_STRIP, vertices=4)
+            cell_fbo.use()
+            ctx.viewport = (0, 0, nx, ny)
+            arrays[cells].render(mode=ctx.TRIANGLE_STRIP, vertices=4)
+            textures[2].use(2)
+            canvas["cells"] = 2
+            screens[1].use()
+            ctx.viewport = (0, 0, *size)
+            arrays[canvas].render(mode=ctx.TRIANGLE_STRIP, vertices=4)
+            a, b = (np.frombuffer(f.read(components=3), np.uint8).reshape(size[1], size[0], 3) for f in screens)
+            differ = (a != b).any(axis=-1)
+            assert not differ.any(), f"{differ.sum()} of {differ.size} pixels differ ({size}, {curve}), the first at {np.argwhere(differ)[0]}"
+            assert len(np.unique(a.reshape(-1, 3), axis=0)) > 50, "the light's range is not on the canvas"
+            k = size[0] // nx
+            blocks = a.reshape(ny, k, nx, k, 3)  # each cell's pixels: one colour, but for the grid lines
+            assert (blocks != blocks[:, k // 2:k // 2 + 1, :, k // 2:k // 2 + 1]).any() == grid, (size, grid)
+            for f in screens:
+                f.release()
+    finally:
+        cell_fbo.release()
+        for obj in (*arrays.values(), *textures):
+            obj.release()
 
 
 # --------------------------------------------------------------------------- the engine (issue 24, item 4)

@@ -32,8 +32,11 @@ from flowlight.apps.window import DemoWindow
 from flowlight.io.images import WALL_COLOUR
 from flowlight.io.tone import TONE_CODES
 
-VERTEX, FRAGMENT, BACKEND_FRAGMENT = "paint/display.vert", "paint/display.frag", "paint/display_backend.frag"
-"""The display programs: the light from a texture the window uploads, or from the GL backend's own textures."""
+VERTEX, CELLS, BACKEND_CELLS, CANVAS = "paint/display.vert", "paint/cells.frag", "paint/cells_backend.frag", "paint/canvas.frag"
+"""The display programs: each cell's colour (once per cell) from the light in a texture the
+window uploads, or from the GL backend's own textures; then the canvas, each pixel its
+cell's colour with the grid lines (the picture ``paint/display.frag`` draws in one pass,
+pixel for pixel, with the tone curve per pixel)."""
 
 
 class PaintWindow(WindowReports, DemoWindow):
@@ -69,6 +72,7 @@ class PaintWindow(WindowReports, DemoWindow):
         self.textures: dict = {}  # name -> the texture on the window's context
         self._uploaded: dict[str, object] = {}  # texture name -> what it holds (skip same uploads)
         self._arrays: dict = {}  # program -> its vertex array
+        self._cell_targets: dict = {}  # canvas -> the framebuffer of its cell colours
         self.direct_frames = 0  # frames drawn straight from the backend's light textures
 
     # ------------------------------------------------------------------ the start
@@ -133,11 +137,12 @@ class PaintWindow(WindowReports, DemoWindow):
 
     def draw_canvases(self) -> None:
         """Draw the live light (and the steady state beside it) into the canvas
-        rectangles: straight from the GL backend's textures when it shares this context
-        (nothing read back), else from a texture of the light read back this frame."""
+        rectangles: each cell's colour once (:meth:`_cell_colours`: straight from the GL
+        backend's textures when it shares this context, nothing read back; else from a
+        texture of the light read back this frame), then each pixel of the canvas its
+        cell's colour with the grid lines."""
         session = self.session
         ctx = self.ctx
-        w, h = self.begin_screen()
         live = self._light_view()
         if live is not None:
             self.direct_frames += 1
@@ -150,32 +155,53 @@ class PaintWindow(WindowReports, DemoWindow):
         if session.settings.compare:
             steady = session.steady_light()
             views.append(steady if steady is not None else np.zeros(session.painting.shape + (3,), np.float32))
-        painting = session.painting
-        paint_tex = self._texture("painting", painting.pixels, "f1", holds=(painting.version, painting.shape))
-        for i, (rect, view) in enumerate(zip(self.canvas_rects, views)):
-            x, y, rw, rh = rect
-            if isinstance(view, np.ndarray):
-                program, vao = self._program(FRAGMENT, {})
-                holds = None if i == 0 else (session.steady_version, id(view))  # the steady state: once per solve
-                self._texture(f"light{i}", view.astype(np.float32, copy=False), "f4", holds=holds).use(0)
-                program["light"] = 0
-                unit = 1
-            else:
-                program, vao = self._program(BACKEND_FRAGMENT, view.defines)
-                for k, texture in enumerate(view.textures):
-                    texture.use(location=k)
-                    program[f"light_{k}"] = k
-                unit = len(view.textures)
-            paint_tex.use(unit)
-            program["painting"] = unit
-            program["exposure_scale"] = float(2.0 ** exposure)
-            program["tone"] = TONE_CODES[session.settings.tone]
-            program["tone_stops"] = float(session.tone_stops)
-            program["wall_colour"] = tuple(float(v) for v in WALL_COLOUR)
-            program["grid_lines"] = bool(rw / painting.shape[1] >= 8)
+        colours = [self._cell_colours(i, view, exposure) for i, view in enumerate(views[:len(self.canvas_rects)])]
+        w, h = self.begin_screen()
+        program, vao = self._program(CANVAS, {})
+        for (x, y, rw, rh), cells in zip(self.canvas_rects, colours):
+            cells.use(0)
+            program["cells"] = 0
+            program["grid_lines"] = bool(rw / session.painting.shape[1] >= 8)
             ctx.viewport = (int(x), int(h - y - rh), int(rw), int(rh))
             vao.render(mode=ctx.TRIANGLE_STRIP, vertices=4)
         ctx.viewport = (0, 0, w, h)
+
+    def _cell_colours(self, i: int, view, exposure: float):
+        """Canvas ``i``'s cell colours (``paint/cells*.frag``: a texel a cell, RGBA32F)
+        from ``view``, the light read back (an array) or the GL backend's light view,
+        drawn into a framebuffer of the canvas's own; its texture."""
+        session, ctx = self.session, self.ctx
+        painting = session.painting
+        ny, nx = painting.shape
+        fbo = self._cell_targets.get(i)
+        if fbo is None or fbo.size != (nx, ny):
+            if fbo is not None:
+                fbo.color_attachments[0].release()
+                fbo.release()
+            fbo = self._cell_targets[i] = ctx.framebuffer([ctx.texture((nx, ny), 4, dtype="f4")])
+        paint_tex = self._texture("painting", painting.pixels, "f1", holds=(painting.version, painting.shape))
+        if isinstance(view, np.ndarray):
+            program, vao = self._program(CELLS, {})
+            holds = None if i == 0 else (session.steady_version, id(view))  # the steady state: once per solve
+            self._texture(f"light{i}", view.astype(np.float32, copy=False), "f4", holds=holds).use(0)
+            program["light"] = 0
+            unit = 1
+        else:
+            program, vao = self._program(BACKEND_CELLS, view.defines)
+            for k, texture in enumerate(view.textures):
+                texture.use(location=k)
+                program[f"light_{k}"] = k
+            unit = len(view.textures)
+        paint_tex.use(unit)
+        program["painting"] = unit
+        program["exposure_scale"] = float(2.0 ** exposure)
+        program["tone"] = TONE_CODES[session.settings.tone]
+        program["tone_stops"] = float(session.tone_stops)
+        program["wall_colour"] = tuple(float(v) for v in WALL_COLOUR)
+        fbo.use()
+        ctx.viewport = (0, 0, nx, ny)
+        vao.render(mode=ctx.TRIANGLE_STRIP, vertices=4)
+        return fbo.color_attachments[0]
 
     def screenshot_record(self):
         """The canvas rectangles a screenshot shows."""
