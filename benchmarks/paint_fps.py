@@ -2,6 +2,7 @@
 
     .venv/bin/python benchmarks/paint_fps.py [--backend gl,opencl,auto] [--scene bench|room] [--painting]
         [--sizes 640x400,1280x800] [--cells 256] [--iterations 16] [--frames 120] [--repeat 1] [--json FILE]
+        [--against DIR]
 
 A benchmark, not a test. On ``--scene bench`` (the default: a ``--cells`` square scene,
 two rooms, a door, three lamps) or ``room`` (the demo's builtin:room, 96 x 48), with
@@ -21,7 +22,10 @@ The medians of the ``--repeat`` rounds are printed, one JSON line per run and a 
 table with the target of issue 16 (the running frame at most 1.3 times the paused
 frame) and issue 24's 30 fps; ``auto``'s rows say what its trial chose and measured. The
 load average is printed with it, since the machine is shared. Without a ``DISPLAY`` it
-starts a private Xvfb. docs/paint.md has the figures.
+starts a private Xvfb. ``--against DIR`` runs every window a second time from another
+checkout of flowlight (``git worktree add DIR COMMIT``: its ``flowlight`` first on
+``PYTHONPATH``), right after this one's, so that a change and its baseline are measured in
+one run, alternated; its rows are marked ``(DIR)``. docs/paint.md has the figures.
 """
 
 from __future__ import annotations
@@ -68,7 +72,7 @@ def script(frames: int, painting: bool, paused: bool) -> list[dict]:
     return ([{"set": {"paused": True}}] if paused else []) + (paint_script(frames) if painting else [])
 
 
-def run_window(env, cwd: Path, scene: str, args, backend: str, size: str, kind: str) -> dict:
+def run_window(env, cwd: Path, scene: str, args, backend: str, size: str, kind: str, tree: str = "") -> dict:
     """One window run; its exit report."""
     command = [sys.executable, "-m", "flowlight.apps.paint", scene, "--fresh", "--backend", backend, "--iterations",
                str(args.iterations), "--frames", str(args.frames), "--size", size, "--report"]
@@ -79,6 +83,8 @@ def run_window(env, cwd: Path, scene: str, args, backend: str, size: str, kind: 
         command += ["--script", str(path)]
     if kind == "timed":
         command.append("--timing")
+    if tree:  # the other checkout's flowlight, first on the path
+        env = dict(env, PYTHONPATH=os.pathsep.join(filter(None, (tree, env.get("PYTHONPATH", "")))))
     done = subprocess.run(command, env=env, capture_output=True, text=True, cwd=cwd)
     if done.returncode:
         raise SystemExit(f"paint_fps: the window failed ({backend} {kind} {size}): {done.stderr[-2000:]}")
@@ -96,8 +102,11 @@ def main(argv=None) -> int:
     p.add_argument("--sizes", default="640x400,1280x800")
     p.add_argument("--repeat", type=int, default=1)
     p.add_argument("--json", help="also write the runs and the medians to this file")
+    p.add_argument("--against", help="another checkout of flowlight (a baseline), each window run from it too, alternated")
     args = p.parse_args(argv)
-    sizes, backends = args.sizes.split(","), args.backend.split(",")
+    sizes = args.sizes.split(",")
+    trees = ["", str(Path(args.against).resolve())] if args.against else [""]
+    backends = [f"{b}@{t}" if t else b for b in args.backend.split(",") for t in trees]
     env = dict(os.environ)
     runs = []
     load = [os.getloadavg()]
@@ -109,9 +118,10 @@ def main(argv=None) -> int:
             for _ in range(args.repeat):
                 for size in sizes:
                     for kind in ("paused", "running", "timed"):
-                        for backend in backends:
-                            report = run_window(env, tmp, scene, args, backend, size, kind)
-                            row = {"size": size, "asked": backend, "run": kind, "backend": report["backend"],
+                        for asked in backends:
+                            backend, _, tree = asked.partition("@")
+                            report = run_window(env, tmp, scene, args, backend, size, kind, tree)
+                            row = {"size": size, "asked": asked, "run": kind, "backend": report["backend"],
                                    "display": report["display"], "ms_per_frame": report["ms_per_frame"],
                                    "parts_ms": report["parts_ms"], "reads": report["reads"], "frames": report["frames"],
                                    "engine": report.get("engine"), "load": os.getloadavg()[0]}
@@ -131,8 +141,10 @@ def main(argv=None) -> int:
             parts = {name: median(size, asked, "timed", lambda r: r["parts_ms"].get(name, 0.0)) for name in PARTS}
             first = next(r for r in runs if r["size"] == size and r["asked"] == asked and r["run"] == "running")
             engine = first["backend"] + (" (direct)" if first["display"] == "backend" else " (read back)")
-            if asked == "auto" and first.get("engine") and first["engine"].get("ms"):
+            if asked.startswith("auto") and (first.get("engine") or {}).get("ms"):
                 engine = f"auto: {engine}, trial " + ", ".join(f"{k} {v:.1f} ms" for k, v in first["engine"]["ms"].items())
+            if "@" in asked:
+                engine += f" ({asked.partition('@')[2]})"
             table.append({"size": size, "backend": engine, "paused_ms": paused, "running_ms": running, "ratio": running / paused,
                           "fps": 1e3 / running, "timed_ms": timed, "parts_ms": parts})
     what = "builtin:room (96 x 48 cells)" if args.scene == "room" else f"{args.cells} x {args.cells} cells"

@@ -10,7 +10,8 @@ with square cells, the shortcut strip under it, text scaled with the window:
 :mod:`flowlight.apps.paint.layout`), drawing the
 painting and its light (``shaders/paint/``: from a light texture the window uploads, or,
 when the GL backend runs on the window's own context, straight from the backend's light
-textures with nothing read back), turning the mouse and keys into the session's strokes
+textures with nothing read back; each cell's colour once, then the canvas's pixels
+from it), turning the mouse and keys into the session's strokes
 and shortcuts; its own fields of the ``--report`` lines and the ``--state`` file are
 :mod:`flowlight.apps.paint.reporting`. Everything it does to the painting goes
 through :class:`~flowlight.apps.paint.session.PaintSession`.
