@@ -5,14 +5,21 @@ tests/test_conformance.py's."""
 from __future__ import annotations
 
 import moderngl  # noqa: F401  a hard dependency: a broken install fails here, never skips
+import numpy as np
 import pytest
 
 import flowlight as fl
+from flowlight.backends.lpv import get_lpv_backend
 from flowlight.backends.lpv.gl import GLLpvOptions
 from flowlight.model.compare import SUBNORMAL_SLACK
+from flowlight.model.config import neighbourhood
+from flowlight.model.geometry import transmission_for
+from flowlight.model.lpv import LpvConfig, injection
 
 from conftest import assert_same_light
 from test_lpv_reference import shadow_scene
+
+import naive_lpv
 
 
 @pytest.fixture
@@ -40,9 +47,6 @@ def test_gl_matches_the_reference_on_a_run(dims, gl):
 def test_centre_and_exact_faces_side_by_side_on_one_context(gl):
     """Two backends of the same defines share one program on a context: each sets its own
     weights (and grid, sky) before it iterates, so interleaved steps keep each rule."""
-    from flowlight.backends.lpv import get_lpv_backend
-    from flowlight.model.lpv import LpvConfig
-
     scene = shadow_scene(2, 12)
     engines = {}
     for faces in ("centre", "exact"):
@@ -55,3 +59,67 @@ def test_centre_and_exact_faces_side_by_side_on_one_context(gl):
     for faces, (ref, sim) in engines.items():
         assert_same_light(sim.read_coefficients(), ref.read_coefficients(), atol=SUBNORMAL_SLACK, context=faces)
         sim.release()
+
+
+def _geometry_steps(scene, config, steps: int, v=None) -> np.ndarray:
+    """``steps`` of DESIGN.md's geometry rule ("Occlusion, the geometry volume", step 4)
+    in a few numpy lines of this test's own (float32, each operation rounding once), from
+    dark or ``v``: Phi from the host's builder, the five weights as naive_lpv's; the
+    boundary dark or a sky. Planar (C, d + 1) + grid."""
+    dims, f = scene.dims, np.float32
+    c = {name: naive_lpv.const(dims, name) for name in ("c00", "c0a", "ca0", "caa", "ctt")}
+    phi = transmission_for(scene.transmittance, f)
+    t = scene.transmittance.astype(f)
+    j = injection(scene, config)
+    v = np.zeros_like(j) if v is None else v
+    pad = [(0, 0), (0, 0)] + [(1, 1)] * dims
+    halo = ~np.pad(np.ones(scene.shape, bool), 1)
+    jp = np.pad(j, pad)  # J is 0 outside the grid, whatever the boundary
+    for _ in range(steps):
+        vp = np.pad(v, pad)
+        for ch, value in enumerate(config.sky_coefficient() if config.sky is not None else ()):
+            vp[ch, 0][halo] = value
+        s = None
+        for i, o in enumerate(neighbourhood(dims, 2 * dims)):
+            k = next(n for n, step in enumerate(o) if step)
+            a, sg = dims - k, f(-o[k])
+            window = (slice(None), slice(None)) + tuple(slice(1 + step, 1 + step + n) for step, n in zip(o, scene.shape))
+            js = jp[window]
+            u = js + phi[i] * (vp[window] - js)
+            p = c["ctt"] * u
+            p[:, 0] = c["c00"] * u[:, 0] + (sg * c["c0a"]) * u[:, a]
+            p[:, a] = (sg * c["ca0"]) * u[:, 0] + c["caa"] * u[:, a]
+            s = p if s is None else s + p
+        v = t * s + j
+    return v
+
+
+def geometry_scene(dims: int):
+    """shadow_scene with a half-open cell in the wall and a sky-facing lamp near the border."""
+    scene = shadow_scene(dims, 12 if dims == 2 else 7)
+    t = scene.transmittance.copy()
+    t[(4,) * dims] = 0.25
+    e = scene.dense_emission().copy()
+    e[(1,) * dims] = 0.5
+    return scene.replace(transmittance=t, emission=e)
+
+
+@pytest.mark.parametrize("boundary", ["dark", (0.5,)], ids=["dark", "sky"])
+@pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
+def test_geometry_occlusion_is_the_rule(dims, boundary, gl):
+    """occlusion="geometry": Phi from the host's builder, uploaded with T, and the step
+    u = j + Phi (u - j) before the five weights, bit for bit; an edited T uploads its Phi."""
+    scene = geometry_scene(dims)
+    config = LpvConfig(dims, scene.channels, boundary=boundary, occlusion="geometry")
+    sim = get_lpv_backend("gl")(scene, config, GLLpvOptions(context=gl))
+    sim.step(9)
+    expected = _geometry_steps(scene, config, 9)
+    assert_same_light(sim.read_coefficients(), np.moveaxis(expected, (0, 1), (-2, -1)), atol=SUBNORMAL_SLACK)
+    t = scene.transmittance.copy()
+    t[(2,) * dims] = 0.0
+    edited = scene.replace(transmittance=t)
+    sim.update_scene(edited)
+    sim.step(3)
+    expected = _geometry_steps(edited, config, 3, expected)
+    assert_same_light(sim.read_coefficients(), np.moveaxis(expected, (0, 1), (-2, -1)), atol=SUBNORMAL_SLACK)
+    sim.release()

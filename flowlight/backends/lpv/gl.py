@@ -6,6 +6,13 @@ v0, vx, vy and an unused 0); a 3D volume lies on the plain sliced atlas of DESIG
 (:mod:`flowlight.model.atlas`). The transmittance, axis transmittance and injection J
 are textures too, written through :meth:`GLLpvBackend._to_device` only. Float32 only.
 
+With ``occlusion="geometry"`` (DESIGN.md "Occlusion, the geometry volume") the shader is
+built with ``GEOMETRY`` and reads the faces' ``Phi`` from one RGBA texture in 2D (the four
+faces in the rule's order) or two in 3D (faces 0..3, then 4 and 5 in r, g), on the same
+atlas as the cells: the host's :func:`flowlight.model.geometry.transmission_for` of the
+transmittance, uploaded with it; a resident frame draws them on the device instead
+(:mod:`flowlight.backends.lpv.gl_geometry`). Under the cell rule they do not exist.
+
 It has a resident frame (:meth:`GLLpvBackend.resident_frame`,
 :class:`~flowlight.backends.lpv.gl_frame.GLLpvFrame`), which draws the transmittance and
 J textures this backend then reads; the members it uses are declared below ("for the
@@ -24,6 +31,7 @@ from flowlight.backends.lpv import register_lpv
 from flowlight.backends.lpv.base import LpvBackend
 from flowlight.model.atlas import atlas_shape, from_atlas, to_atlas
 from flowlight.model.errors import BackendUnavailableError, FlowlightError, ResourceLimitError
+from flowlight.model.geometry import transmission_for
 from flowlight.model.lpv import LpvConfig
 from flowlight.model.scene import Scene
 
@@ -49,6 +57,7 @@ class GLLpvBackend(LpvBackend):
 
     name = "gl"
     options_type = GLLpvOptions
+    occlusions = ("cell", "geometry")
 
     def __init__(self, scene: Scene, config: LpvConfig, options: GLLpvOptions | None = None):
         super().__init__(scene, config, options)
@@ -75,6 +84,9 @@ class GLLpvBackend(LpvBackend):
                 defines["BOUNDARY_CLAMP"] = 1
             if scene.axis_transmittance is not None:
                 defines["AXIS"] = 1
+            self._geometry = config.occlusion == "geometry"
+            if self._geometry:
+                defines["GEOMETRY"] = 1
             self._program = program(self.ctx, "lpv/cover.vert", "lpv/iterate.frag", defines)
             quad = np.array([-1, -1, 1, -1, -1, 1, 1, 1], np.float32)
             self._vbo = self._keep(self.ctx.buffer(quad.tobytes()))
@@ -83,6 +95,7 @@ class GLLpvBackend(LpvBackend):
             self._current = 0
             self._transmittance = self._axis = None
             self._injection: list = []
+            self._phi = [self._texture(4) for _ in range(scene.dims - 1)] if self._geometry else []
             self._upload({"transmittance", "axis_transmittance", "emission"})
             self._write_planar(np.zeros((scene.channels, config.coefficients) + scene.shape, np.float32))
             null_framebuffer(self.ctx).use()
@@ -136,6 +149,8 @@ class GLLpvBackend(LpvBackend):
                 if self._transmittance is None:
                     self._transmittance = self._texture(1)
                 self._to_device(self._transmittance, scene.transmittance[..., None])
+                if self._geometry:
+                    self._upload_phi(transmission_for(scene.transmittance, np.float32))
             if "axis_transmittance" in fields and scene.axis_transmittance is not None:
                 if self._axis is None:
                     self._axis = self._texture(4)
@@ -149,6 +164,13 @@ class GLLpvBackend(LpvBackend):
                 for ch, texture in enumerate(self._injection):
                     self._to_device(texture, self._rgba(j[ch]))
 
+    def _upload_phi(self, phi: np.ndarray) -> None:
+        """``Phi``, ``(2d,) + grid``, into the geometry textures: four faces a texture."""
+        faces = np.zeros((4 * len(self._phi),) + self.scene.shape, np.float32)
+        faces[: len(phi)] = phi
+        for i, texture in enumerate(self._phi):
+            self._to_device(texture, np.moveaxis(faces[4 * i : 4 * i + 4], 0, -1))
+
     def _step(self, n: int) -> None:
         channels = self.scene.channels
         with self.ctx:
@@ -158,6 +180,9 @@ class GLLpvBackend(LpvBackend):
             if self._axis is not None:
                 self._set("axis", 2 * channels + 1)
                 self._axis.use(2 * channels + 1)
+            for i, texture in enumerate(self._phi):
+                self._set(f"phi_{i}", 2 * channels + 2 + i)
+                texture.use(2 * channels + 2 + i)
             for ch in range(channels):
                 self._set(f"injection_{ch}", channels + ch)
                 self._injection[ch].use(channels + ch)
