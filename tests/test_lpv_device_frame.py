@@ -8,6 +8,8 @@ for both schemes (carry, accumulate)."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -15,12 +17,14 @@ from flowlight import LpvModel, Scene, Simulation
 from flowlight.light.direct import PointLight
 from flowlight.light.dynamic import DynamicSimulation
 from flowlight.model.errors import FlowlightError
+from flowlight.model.geometry import transmission_for
 from flowlight.model.objects import Box, Sphere
 
 from conftest import assert_same_light
 from helpers import assert_close
 from test_frame import LIGHT_ATOL, LIGHT_RTOL, TRANSMITTANCE_ULPS, lights_for, room
 from test_lpv_frame import lpv_engine_options
+from test_lpv_gl import geometry_steps
 
 import naive_lpv
 
@@ -212,5 +216,38 @@ def test_longer_device_frames_propagate_as_the_reference(request, scheme):
             ref.backend.write_coefficients(before)
             ref.step(steps)
         assert_same_light(sim.coefficients, ref.coefficients, atol=atol, context=f"frame {k}, {scheme}")
+    dyn.release()
+    sim.release()
+
+
+class GeometryLpv(LpvModel):
+    """The lpv model under the geometry volume (``LpvConfig(occlusion="geometry")``)."""
+
+    def config(self, scene, **settings):
+        return dataclasses.replace(super().config(scene, **settings), occlusion="geometry")
+
+
+@pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
+def test_gl_frame_builds_the_geometry_volume_on_the_device(request, dims):
+    """Under occlusion="geometry" the GL frame rebuilds Phi on the device from its own T
+    as the objects move, bit for bit the host's builder given that T; carried frames
+    propagate by the rule; the accumulated frame's start is V = J (then N iterations)."""
+    options, atol = lpv_engine_options(request, "gl")
+    scene, lights = scene_for(dims, channels=3 if dims == 2 else 1)
+    sim = Simulation(scene, model=GeometryLpv(), backend="gl", options=options)
+    dyn = DynamicSimulation(sim, lights, path="device")
+    steps = 2
+    for k in range(3):
+        before = sim.coefficients
+        dyn.frame(steps, objects=objects(dims, k))
+        t, j = dyn.transmittance(), dyn.injection()
+        phi = transmission_for(t, np.float32)
+        assert np.array_equal(sim.backend.read_face_transmission(), phi), f"Phi, frame {k}"
+        assert (phi < 1).any() and (t < 1).any()
+        assert_same_light(sim.coefficients, geometry_steps(t, j, before, steps), atol=atol, context=f"{dims}D frame {k}")
+    dyn.engine.start()  # the accumulated frame's start, then its N iterations
+    assert_same_light(sim.coefficients, j, context="V = J")
+    sim.step(steps)
+    assert_same_light(sim.coefficients, geometry_steps(t, j, j, steps), atol=atol, context=f"{dims}D accumulated")
     dyn.release()
     sim.release()

@@ -61,34 +61,33 @@ def test_centre_and_exact_faces_side_by_side_on_one_context(gl):
         sim.release()
 
 
-def _geometry_steps(scene, config, steps: int, v=None) -> np.ndarray:
+def geometry_steps(t, j, v, steps: int, sky=None) -> np.ndarray:
     """``steps`` of DESIGN.md's geometry rule ("Occlusion, the geometry volume", step 4)
-    in a few numpy lines of this test's own (float32, each operation rounding once), from
-    dark or ``v``: Phi from the host's builder, the five weights as naive_lpv's; the
-    boundary dark or a sky. Planar (C, d + 1) + grid."""
-    dims, f = scene.dims, np.float32
+    from ``v`` under T ``t`` and J ``j`` (grid + (C, d + 1)), in a few numpy lines of this
+    test's own, float32, each operation rounding once: Phi from the host's builder, the
+    five weights as naive_lpv's; outside the grid V is 0 or the sky's u0 per channel
+    (``sky``), J is 0."""
+    dims, f = t.ndim, np.float32
     c = {name: naive_lpv.const(dims, name) for name in ("c00", "c0a", "ca0", "caa", "ctt")}
-    phi = transmission_for(scene.transmittance, f)
-    t = scene.transmittance.astype(f)
-    j = injection(scene, config)
-    v = np.zeros_like(j) if v is None else v
-    pad = [(0, 0), (0, 0)] + [(1, 1)] * dims
-    halo = ~np.pad(np.ones(scene.shape, bool), 1)
-    jp = np.pad(j, pad)  # J is 0 outside the grid, whatever the boundary
+    phi = transmission_for(t, f)
+    t = np.asarray(t, f)[..., None, None]
+    pad = [(1, 1)] * dims + [(0, 0), (0, 0)]
+    halo = ~np.pad(np.ones(t.shape[:dims], bool), 1)
+    jp = np.pad(j, pad)
     for _ in range(steps):
         vp = np.pad(v, pad)
-        for ch, value in enumerate(config.sky_coefficient() if config.sky is not None else ()):
-            vp[ch, 0][halo] = value
+        for ch, value in enumerate(() if sky is None else sky):
+            vp[halo, ch, 0] = value
         s = None
         for i, o in enumerate(neighbourhood(dims, 2 * dims)):
             k = next(n for n, step in enumerate(o) if step)
             a, sg = dims - k, f(-o[k])
-            window = (slice(None), slice(None)) + tuple(slice(1 + step, 1 + step + n) for step, n in zip(o, scene.shape))
+            window = tuple(slice(1 + step, 1 + step + n) for step, n in zip(o, t.shape[:dims]))
             js = jp[window]
-            u = js + phi[i] * (vp[window] - js)
+            u = js + phi[i][..., None, None] * (vp[window] - js)
             p = c["ctt"] * u
-            p[:, 0] = c["c00"] * u[:, 0] + (sg * c["c0a"]) * u[:, a]
-            p[:, a] = (sg * c["ca0"]) * u[:, 0] + c["caa"] * u[:, a]
+            p[..., 0] = c["c00"] * u[..., 0] + (sg * c["c0a"]) * u[..., a]
+            p[..., a] = (sg * c["ca0"]) * u[..., 0] + c["caa"] * u[..., a]
             s = p if s is None else s + p
         v = t * s + j
     return v
@@ -112,14 +111,16 @@ def test_geometry_occlusion_is_the_rule(dims, boundary, gl):
     scene = geometry_scene(dims)
     config = LpvConfig(dims, scene.channels, boundary=boundary, occlusion="geometry")
     sim = get_lpv_backend("gl")(scene, config, GLLpvOptions(context=gl))
+    assert np.array_equal(sim.read_face_transmission(), transmission_for(scene.transmittance, np.float32))
     sim.step(9)
-    expected = _geometry_steps(scene, config, 9)
-    assert_same_light(sim.read_coefficients(), np.moveaxis(expected, (0, 1), (-2, -1)), atol=SUBNORMAL_SLACK)
+    j, sky = np.moveaxis(injection(scene, config), (0, 1), (-2, -1)), config.sky_coefficient()
+    expected = geometry_steps(scene.transmittance, j, np.zeros_like(j), 9, sky)
+    assert_same_light(sim.read_coefficients(), expected, atol=SUBNORMAL_SLACK)
     t = scene.transmittance.copy()
     t[(2,) * dims] = 0.0
     edited = scene.replace(transmittance=t)
     sim.update_scene(edited)
     sim.step(3)
-    expected = _geometry_steps(edited, config, 3, expected)
-    assert_same_light(sim.read_coefficients(), np.moveaxis(expected, (0, 1), (-2, -1)), atol=SUBNORMAL_SLACK)
+    expected = geometry_steps(edited.transmittance, j, expected, 3, sky)
+    assert_same_light(sim.read_coefficients(), expected, atol=SUBNORMAL_SLACK)
     sim.release()

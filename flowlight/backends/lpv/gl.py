@@ -29,6 +29,7 @@ import numpy as np
 from flowlight.backends.gl.context import REQUIRED_GL, create_context, null_framebuffer, program
 from flowlight.backends.lpv import register_lpv
 from flowlight.backends.lpv.base import LpvBackend
+from flowlight.backends.lpv.gl_geometry import GLGeometry
 from flowlight.model.atlas import atlas_shape, from_atlas, to_atlas
 from flowlight.model.errors import BackendUnavailableError, FlowlightError, ResourceLimitError
 from flowlight.model.geometry import transmission_for
@@ -96,6 +97,7 @@ class GLLpvBackend(LpvBackend):
             self._transmittance = self._axis = None
             self._injection: list = []
             self._phi = [self._texture(4) for _ in range(scene.dims - 1)] if self._geometry else []
+            self._builder = self._copy = None  # the device's Phi builder (GLGeometry) and J copy: on first use
             self._upload({"transmittance", "axis_transmittance", "emission"})
             self._write_planar(np.zeros((scene.channels, config.coefficients) + scene.shape, np.float32))
             null_framebuffer(self.ctx).use()
@@ -256,6 +258,44 @@ class GLLpvBackend(LpvBackend):
             for fbo in self._fbos:
                 fbo.clear(0.0, 0.0, 0.0, 0.0)
             null_framebuffer(self.ctx).use()
+
+    def start_from_injection(self) -> None:
+        """The coefficients set to J in both texture sets, on the device (the accumulated
+        frame's start under the geometry volume)."""
+        with self.ctx:
+            copy = program(self.ctx, "lpv/cover.vert", "lpv/copy.frag", {"CHANNELS": self.scene.channels})
+            if self._copy is None:
+                self._copy = self._keep(self.ctx.vertex_array(copy, [(self._vbo, "2f", "in_position")]))
+            for ch, texture in enumerate(self._injection):
+                copy[f"source_{ch}"].value = ch
+                texture.use(ch)
+            for fbo in self._fbos:
+                fbo.use()
+                self.ctx.viewport = (0, 0) + self._size
+                self._copy.render(moderngl.TRIANGLE_STRIP)
+            null_framebuffer(self.ctx).use()
+
+    def build_geometry(self) -> None:
+        """Phi rebuilt on the device from the transmittance texture the backend reads
+        (the resident frame's, when its objects moved): :class:`GLGeometry`'s passes."""
+        if not self._geometry:
+            raise FlowlightError("build_geometry: this lpv computes the cell rule (occlusion='cell'): it has no geometry volume")
+        with self.ctx:
+            if self._builder is None:
+                self._builder = self._keep(GLGeometry(self.ctx, self.scene.shape, self._cols, self._phi))
+            self._builder.build(self._transmittance)
+            null_framebuffer(self.ctx).use()
+
+    def read_face_transmission(self) -> np.ndarray:
+        """Phi as the shader reads it, ``(2d,) + grid`` float32 (tests; a FlowlightError
+        under the cell rule)."""
+        if not self._geometry:
+            raise FlowlightError("read_face_transmission: this lpv computes the cell rule (occlusion='cell'): it has no Phi")
+        width, height = self._size
+        with self.ctx:
+            rows = [np.frombuffer(t.read(), np.float32).reshape(height, width, 4) for t in self._phi]
+        faces = [from_atlas(r, self.scene.shape, self._cols) if self.scene.dims == 3 else r for r in rows]
+        return np.moveaxis(np.concatenate(faces, axis=-1), -1, 0)[: 2 * self.scene.dims].copy()
 
     def adopt(self, frame, scene: Scene, transmittance, injection: list) -> None:
         """The resident ``frame``'s textures become the lpv's T (read as ``.x``) and J

@@ -5,7 +5,10 @@ scene's emission plus the scratchpad's points: no bounce), then one pass onto th
 atlas (``shaders/lpv/frame_injection.frag``): each exposed face's direct light by the
 exact traversal (``flow/frame.glsl``, the flow's rule), its b = albedo * r into E and
 into its directional part D, the lpv's further bounce, and J = (K0 E, K1 D) with T
-beside E, which the lpv iteration then reads.
+beside E, which the lpv iteration then reads. Under the geometry volume
+(``occlusion="geometry"``) the frame's first assemble and every one after the objects
+moved rebuild Phi on the device from that T (:meth:`GLLpvBackend.build_geometry`), and
+the accumulated frame starts from V = J (:meth:`start`).
 
 The flow backend holds the flow's layout (its T and E textures, and the albedo's; its
 own light pair stays dark and is never stepped): the memory of a flow simulation of the
@@ -70,6 +73,9 @@ class GLLpvFrame(ResidentFrame):
             self._nlights = 0
             self._made += [self._fbo, self._vao, quad, self._lights]
             lpv.adopt(self, scene, self._et, self._injection)
+        self._geometry = lpv.config.occlusion == "geometry"
+        self._moved = True
+        """Whether T may have changed since Phi was built (the objects moved)."""
 
     # ------------------------------------------------------------------ records in
     def set_lights(self, records: np.ndarray) -> None:
@@ -83,6 +89,7 @@ class GLLpvFrame(ResidentFrame):
 
     def set_objects(self, records: np.ndarray, objects) -> None:
         self._frame.set_objects(records, objects)
+        self._moved = True
 
     def set_scratch(self, cells: np.ndarray, colours: np.ndarray) -> None:
         self._frame.set_scratch(cells, colours)
@@ -104,12 +111,20 @@ class GLLpvFrame(ResidentFrame):
             self.ctx.disable(moderngl.BLEND | moderngl.DEPTH_TEST | moderngl.CULL_FACE)
             self._fbo.use()
             self._vao.render(moderngl.TRIANGLE_STRIP)
+            if self._geometry and self._moved:
+                lpv.build_geometry()
+                self._moved = False
             flow.restore_framebuffer(outer)
 
     def start(self) -> None:
-        """The accumulated frame's start: the coefficients dark on the device."""
+        """The accumulated frame's start on the device: the coefficients dark under the
+        cell rule (its first iteration then makes J), J under the geometry volume
+        (DESIGN.md "The accumulated frame" step 3)."""
         self.backend.note_frame_write()
-        self.backend.clear()
+        if self._geometry:
+            self.backend.start_from_injection()
+        else:
+            self.backend.clear()
 
     def finish(self) -> None:
         with self.ctx:
