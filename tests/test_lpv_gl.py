@@ -61,12 +61,12 @@ def test_centre_and_exact_faces_side_by_side_on_one_context(gl):
         sim.release()
 
 
-def geometry_steps(t, j, v, steps: int, sky=None) -> np.ndarray:
+def geometry_steps(t, j, v, steps: int, boundary="dark") -> np.ndarray:
     """``steps`` of DESIGN.md's geometry rule ("Occlusion, the geometry volume", step 4)
     from ``v`` under T ``t`` and J ``j`` (grid + (C, d + 1)), in a few numpy lines of this
     test's own, float32, each operation rounding once: Phi from the host's builder, the
-    five weights as naive_lpv's; outside the grid V is 0 or the sky's u0 per channel
-    (``sky``), J is 0."""
+    five weights as naive_lpv's; outside the grid V is 0 (``dark``), the nearest cell's
+    (``clamp``) or the sky's u0 per channel (``boundary`` its values), J is 0."""
     dims, f = t.ndim, np.float32
     c = {name: naive_lpv.const(dims, name) for name in ("c00", "c0a", "ca0", "caa", "ctt")}
     phi = transmission_for(t, f)
@@ -75,8 +75,8 @@ def geometry_steps(t, j, v, steps: int, sky=None) -> np.ndarray:
     halo = ~np.pad(np.ones(t.shape[:dims], bool), 1)
     jp = np.pad(j, pad)
     for _ in range(steps):
-        vp = np.pad(v, pad)
-        for ch, value in enumerate(() if sky is None else sky):
+        vp = np.pad(v, pad, mode="edge" if boundary == "clamp" else "constant")
+        for ch, value in enumerate(() if isinstance(boundary, str) else boundary):
             vp[halo, ch, 0] = value
         s = None
         for i, o in enumerate(neighbourhood(dims, 2 * dims)):
@@ -94,16 +94,16 @@ def geometry_steps(t, j, v, steps: int, sky=None) -> np.ndarray:
 
 
 def geometry_scene(dims: int):
-    """shadow_scene with a half-open cell in the wall and a sky-facing lamp near the border."""
+    """shadow_scene with a quarter-open cell by the wall and a lamp on the grid's border."""
     scene = shadow_scene(dims, 12 if dims == 2 else 7)
     t = scene.transmittance.copy()
     t[(4,) * dims] = 0.25
     e = scene.dense_emission().copy()
-    e[(1,) * dims] = 0.5
+    e[(0,) + (1,) * (dims - 1)] = 0.5
     return scene.replace(transmittance=t, emission=e)
 
 
-@pytest.mark.parametrize("boundary", ["dark", (0.5,)], ids=["dark", "sky"])
+@pytest.mark.parametrize("boundary", ["dark", "clamp", (0.5,)], ids=["dark", "clamp", "sky"])
 @pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
 def test_geometry_occlusion_is_the_rule(dims, boundary, gl):
     """occlusion="geometry": Phi from the host's builder, uploaded with T, and the step
@@ -113,14 +113,15 @@ def test_geometry_occlusion_is_the_rule(dims, boundary, gl):
     sim = get_lpv_backend("gl")(scene, config, GLLpvOptions(context=gl))
     assert np.array_equal(sim.read_face_transmission(), transmission_for(scene.transmittance, np.float32))
     sim.step(9)
-    j, sky = np.moveaxis(injection(scene, config), (0, 1), (-2, -1)), config.sky_coefficient()
-    expected = geometry_steps(scene.transmittance, j, np.zeros_like(j), 9, sky)
+    j = np.moveaxis(injection(scene, config), (0, 1), (-2, -1))
+    outside = boundary if config.sky is None else config.sky_coefficient()
+    expected = geometry_steps(scene.transmittance, j, np.zeros_like(j), 9, outside)
     assert_same_light(sim.read_coefficients(), expected, atol=SUBNORMAL_SLACK)
     t = scene.transmittance.copy()
     t[(2,) * dims] = 0.0
     edited = scene.replace(transmittance=t)
     sim.update_scene(edited)
     sim.step(3)
-    expected = geometry_steps(edited.transmittance, j, expected, 3, sky)
+    expected = geometry_steps(edited.transmittance, j, expected, 3, outside)
     assert_same_light(sim.read_coefficients(), expected, atol=SUBNORMAL_SLACK)
     sim.release()
