@@ -57,13 +57,18 @@ ivec2 corner_texel(ivec3 q) {
 #endif
 
 #if PASS == 1
-float delta(ivec3 q, int a) {
+float transmittance_at(ivec3 cell) {
+    return texelFetch(transmittance, cell_texel(cell), 0).x;
+}
+
+// Delta_a of the face at plane q_a between q - e_a and q, T(q) given
+float delta(ivec3 q, int a, float tq) {
     ivec3 low = q;
     low[a] -= 1;
-    if (q[a] == 0 || !all(lessThan(q, grid))) {
+    if (q[a] == 0) {
         return 0.0;
     }
-    precise float d = texelFetch(transmittance, cell_texel(q), 0).x - texelFetch(transmittance, cell_texel(low), 0).x;
+    precise float d = tq - transmittance_at(low);
     return d;
 }
 
@@ -71,13 +76,14 @@ void main() {
     ivec2 texel = ivec2(gl_FragCoord.xy);
     ivec3 q = ivec3(texel.x % cgrid.x, texel.y % cgrid.y, (texel.y / cgrid.y) * CCOLS + texel.x / cgrid.x);
     result_0 = vec4(0.0);
-    if (q.z >= cgrid.z) {
+    if (q.z >= cgrid.z || !all(lessThan(q, grid))) {  // an unused tile, or past the grid along an axis
         return;
     }
-    result_0.x = delta(q, 0);
-    result_0.y = delta(q, 1);
+    float tq = transmittance_at(q);
+    result_0.x = delta(q, 0, tq);
+    result_0.y = delta(q, 1, tq);
 #if DIMS == 3
-    result_0.z = delta(q, 2);
+    result_0.z = delta(q, 2, tq);
 #endif
 }
 
@@ -139,24 +145,22 @@ void main() {
 }
 
 #else
-// Phi of the face of cell c towards the source c + step e_a
-float phi(ivec3 c, int a, int step) {
+// Phi of the face of cell c towards the source c + step e_a, from the cell's corners g
+// (corner c + (dx, dy, dz) at index dx + 2 dy + 4 dz)
+float phi(vec4 g[1 << DIMS], int a, int step) {
     precise float b0 = 0.0;
     precise float ba = 0.0;
     for (int n = 0; n < (1 << (DIMS - 1)); ++n) {
-        ivec3 q = c;
-        q[a] += step > 0 ? 1 : 0;
+        int plane = step > 0 ? 1 : 0;
 #if DIMS == 3
-        q[OTHER_HI(a)] += n >> 1;
-        q[OTHER_LO(a)] += n & 1;
+        int i = (plane << a) | ((n >> 1) << OTHER_HI(a)) | ((n & 1) << OTHER_LO(a));
 #else
-        q[OTHER_HI(a)] += n;
+        int i = (plane << a) | (n << OTHER_HI(a));
 #endif
-        vec4 g = texelFetch(corners, corner_texel(q), 0);
-        precise float n0 = b0 + g.x;
-        precise float na = ba + g[1 + a];
-        b0 = n == 0 ? g.x : n0;
-        ba = n == 0 ? g[1 + a] : na;
+        precise float n0 = b0 + g[i].x;
+        precise float na = ba + g[i][1 + a];
+        b0 = n == 0 ? g[i].x : n0;
+        ba = n == 0 ? g[i][1 + a] : na;
     }
     float directed = step > 0 ? -ba : ba;  // sg * ba, sg = -step: exact
     precise float sum = b0 + directed;
@@ -174,10 +178,16 @@ void main() {
     if (c.z >= grid.z) {
         return;
     }
-    result_0 = vec4(phi(c, 2, -1), phi(c, 1, -1), phi(c, 0, -1), phi(c, 0, 1));
-    result_1.xy = vec2(phi(c, 1, 1), phi(c, 2, 1));
+#endif
+    vec4 g[1 << DIMS];
+    for (int i = 0; i < (1 << DIMS); ++i) {
+        g[i] = texelFetch(corners, corner_texel(c + ivec3(i & 1, (i >> 1) & 1, i >> 2)), 0);
+    }
+#if DIMS == 3
+    result_0 = vec4(phi(g, 2, -1), phi(g, 1, -1), phi(g, 0, -1), phi(g, 0, 1));
+    result_1.xy = vec2(phi(g, 1, 1), phi(g, 2, 1));
 #else
-    result_0 = vec4(phi(c, 1, -1), phi(c, 0, -1), phi(c, 0, 1), phi(c, 1, 1));
+    result_0 = vec4(phi(g, 1, -1), phi(g, 0, -1), phi(g, 0, 1), phi(g, 1, 1));
 #endif
 }
 #endif
