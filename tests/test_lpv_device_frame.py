@@ -24,7 +24,6 @@ from conftest import assert_same_light
 from helpers import assert_close
 from test_frame import LIGHT_ATOL, LIGHT_RTOL, TRANSMITTANCE_ULPS, lights_for, room
 from test_lpv_frame import lpv_engine_options
-from test_lpv_gl import geometry_steps
 
 import naive_lpv
 
@@ -244,10 +243,16 @@ def test_gl_frame_builds_the_geometry_volume_on_the_device(request, dims):
         phi = transmission_for(t, np.float32)
         assert np.array_equal(sim.backend.read_face_transmission(), phi), f"Phi, frame {k}"
         assert (phi < 1).any() and (t < 1).any()
-        assert_same_light(sim.coefficients, geometry_steps(t, j, before, steps), atol=atol, context=f"{dims}D frame {k}")
-    dyn.engine.start()  # the accumulated frame's start, then its N iterations
+        v = before
+        for _ in range(steps):
+            v = naive_lpv.iterate(t, j, v, "dark", phi=phi)
+        assert_same_light(sim.coefficients, v, atol=atol, context=f"{dims}D frame {k}")
+    assert dyn.engine.start() == 0  # the accumulated frame's start: V = J, then its N iterations
     assert_same_light(sim.coefficients, j, context="V = J")
     sim.step(steps)
-    assert_same_light(sim.coefficients, geometry_steps(t, j, j, steps), atol=atol, context=f"{dims}D accumulated")
+    v = j
+    for _ in range(steps):
+        v = naive_lpv.iterate(t, j, v, "dark", phi=phi)
+    assert_same_light(sim.coefficients, v, atol=atol, context=f"{dims}D accumulated")
     dyn.release()
     sim.release()

@@ -114,7 +114,7 @@ def test_the_plain_loop_implementation_agrees_with_the_builder_and_the_engine(di
 
 
 # ------------------------------------------------------------- conformance vectors
-ENGINES = ["numpy"]
+ENGINES = ["numpy", "gl"]
 """The engines that compute the geometry volume, each run on every vector below: an engine
 joins this list (one line) when its ``occlusions`` include "geometry"."""
 PRECISIONS = {"numpy": ("float32", "float64"), "opencl": ("float32", "float64"), "gl": ("float32",)}

@@ -116,15 +116,16 @@ class GLLpvFrame(ResidentFrame):
                 self._moved = False
             flow.restore_framebuffer(outer)
 
-    def start(self) -> None:
-        """The accumulated frame's start on the device: the coefficients dark under the
-        cell rule (its first iteration then makes J), J under the geometry volume
-        (DESIGN.md "The accumulated frame" step 3)."""
+    def start(self) -> int:
+        """The accumulated frame's start on the device (DESIGN.md "The accumulated frame"
+        step 3): the coefficients dark under the cell rule, J under the geometry volume;
+        returns the iterations the frame owes before its N: 1 (that one makes J), 0."""
         self.backend.note_frame_write()
         if self._geometry:
             self.backend.start_from_injection()
-        else:
-            self.backend.clear()
+            return 0
+        self.backend.clear()
+        return 1
 
     def finish(self) -> None:
         with self.ctx:
