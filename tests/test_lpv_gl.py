@@ -1,6 +1,7 @@
 """The LPV in GLSL (Mesa llvmpipe through EGL in CI) against the numpy reference, bit for
-bit in float32 (2^-120 where subnormals flush); its conformance vectors are
-tests/test_conformance.py's."""
+bit in float32 (2^-120 where subnormals flush), under the cell rule and the geometry
+volume; its conformance vectors are tests/test_conformance.py's and, for the geometry
+volume, tests/test_lpv_geometry.py's."""
 
 from __future__ import annotations
 
