@@ -241,7 +241,7 @@ def test_gl_frame_builds_the_geometry_volume_on_the_device(request, dims):
         dyn.frame(steps, objects=objects(dims, k))
         t, j = dyn.transmittance(), dyn.injection()
         phi = transmission_for(t, np.float32)
-        assert np.array_equal(sim.backend.read_face_transmission(), phi), f"Phi, frame {k}"
+        assert np.array_equal(dyn.engine.read_geometry(), phi), f"Phi, frame {k}"
         assert (phi < 1).any() and (t < 1).any()
         v = before
         for _ in range(steps):

@@ -13,6 +13,7 @@ import flowlight as fl
 from flowlight.backends.lpv import get_lpv_backend
 from flowlight.backends.lpv.gl import GLLpvOptions
 from flowlight.model.compare import SUBNORMAL_SLACK
+from flowlight.model.errors import FlowlightError
 from flowlight.model.geometry import transmission_for
 from flowlight.model.lpv import LpvConfig
 
@@ -39,6 +40,9 @@ def test_gl_matches_the_reference_on_a_run(dims, gl):
     ref.step(5)
     sim.step(5)
     assert_same_light(sim.coefficients, ref.coefficients, atol=SUBNORMAL_SLACK)
+    for method in (sim.backend.read_face_transmission, sim.backend.build_geometry):  # the cell rule holds no Phi
+        with pytest.raises(FlowlightError, match=r"^\w+: this lpv computes the cell rule [^\n]*$"):
+            method()
     sim.release()
 
 

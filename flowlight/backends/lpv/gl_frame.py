@@ -158,6 +158,11 @@ class GLLpvFrame(ResidentFrame):
         j = self.read_injection().astype(np.float64)
         return (j[..., :0:-1] / float(self.backend.config.weight("K1"))).astype(np.float32)
 
+    def read_geometry(self) -> np.ndarray:
+        """Phi of the frame's T, ``(2d,) + grid`` float32, the face offsets in the rule's
+        order (tests); a FlowlightError under the cell rule."""
+        return self.backend.read_face_transmission()
+
     def direct_cells(self) -> np.ndarray:
         return self._frame.direct_cells()
 
