@@ -92,3 +92,20 @@ def test_geometry_occlusion_is_the_rule(dims, boundary, gl):
             engine.step(6)
         assert_same_light(sim.read_coefficients(), ref.read_coefficients(), atol=SUBNORMAL_SLACK)
     sim.release()
+
+
+@pytest.mark.parametrize("shape", [(5, 7), (3, 4, 6), (11, 5, 3)], ids=["2d", "3d", "3d-tall"])
+def test_device_builder_is_the_host_builder(shape, gl):
+    """build_geometry (the resident frame's rebuild, shaders/lpv/geometry.frag) run on the
+    backend's own T: Phi bit for bit the host's transmission_for, on grids whose axes all
+    differ (the corner atlas has its own tile columns and unused tiles)."""
+    rng = np.random.default_rng(len(shape))
+    t = rng.choice(np.array([0.0, 0.25, 0.5, 0.9, 1.0], np.float32), size=shape)
+    scene = fl.Scene(transmittance=t, emission=np.ones(shape + (1,), np.float32))
+    sim = get_lpv_backend("gl")(scene, LpvConfig(len(shape), 1, occlusion="geometry"), GLLpvOptions(context=gl))
+    host = transmission_for(t, np.float32)
+    assert np.array_equal(sim.read_face_transmission(), host)  # uploaded from the host
+    sim._upload_phi(np.full_like(host, 7.0))  # the textures hold something else (a private hook: tests only)
+    sim.build_geometry()
+    assert np.array_equal(sim.read_face_transmission(), host)  # drawn on the device
+    sim.release()
