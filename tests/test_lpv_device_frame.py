@@ -8,8 +8,6 @@ for both schemes (carry, accumulate)."""
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
 
@@ -219,12 +217,6 @@ def test_longer_device_frames_propagate_as_the_reference(request, scheme):
     sim.release()
 
 
-class GeometryLpv(LpvModel):
-    """The lpv model under the geometry volume (``LpvConfig(occlusion="geometry")``)."""
-
-    def config(self, scene, **settings):
-        return dataclasses.replace(super().config(scene, **settings), occlusion="geometry")
-
 
 @pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
 def test_gl_frame_builds_the_geometry_volume_on_the_device(request, dims):
@@ -233,26 +225,22 @@ def test_gl_frame_builds_the_geometry_volume_on_the_device(request, dims):
     propagate by the rule; the accumulated frame's start is V = J (then N iterations)."""
     options, atol = lpv_engine_options(request, "gl")
     scene, lights = scene_for(dims, channels=3 if dims == 2 else 1)
-    sim = Simulation(scene, model=GeometryLpv(), backend="gl", options=options)
-    dyn = DynamicSimulation(sim, lights, path="device")
+    model = LpvModel(occlusion="geometry")
     steps = 2
-    for k in range(3):
-        before = sim.coefficients
-        dyn.frame(steps, objects=objects(dims, k))
-        t, j = dyn.transmittance(), dyn.injection()
-        phi = transmission_for(t, np.float32)
-        assert np.array_equal(dyn.engine.read_geometry(), phi), f"Phi, frame {k}"
-        assert (phi < 1).any() and (t < 1).any()
-        v = before
-        for _ in range(steps):
-            v = naive_lpv.iterate(t, j, v, "dark", phi=phi)
-        assert_same_light(sim.coefficients, v, atol=atol, context=f"{dims}D frame {k}")
-    assert dyn.engine.start() == 0  # the accumulated frame's start: V = J, then its N iterations
-    assert_same_light(sim.coefficients, j, context="V = J")
-    sim.step(steps)
-    v = j
-    for _ in range(steps):
-        v = naive_lpv.iterate(t, j, v, "dark", phi=phi)
-    assert_same_light(sim.coefficients, v, atol=atol, context=f"{dims}D accumulated")
-    dyn.release()
-    sim.release()
+    for scheme in ("carry", "accumulate"):
+        sim = Simulation(scene, model=model, backend="gl", options=options)
+        dyn = DynamicSimulation(sim, lights, path="device", scheme=scheme)
+        for k in range(3):
+            before = sim.coefficients
+            dyn.frame(steps, objects=objects(dims, k))
+            t, j = dyn.transmittance(), dyn.injection()
+            phi = transmission_for(t, np.float32)
+            assert np.array_equal(dyn.engine.read_geometry(), phi), f"Phi, frame {k}"
+            assert (phi < 1).any() and (t < 1).any()
+            v = j if scheme == "accumulate" else before  # the accumulated frame: from V = J, N iterations
+            for _ in range(steps):
+                v = naive_lpv.iterate(t, j, v, "dark", phi=phi)
+            assert_same_light(sim.coefficients, v, atol=atol, context=f"{dims}D {scheme} frame {k}")
+        assert sim.iterations == 3 * steps
+        dyn.release()
+        sim.release()
