@@ -28,7 +28,7 @@ from flowlight import Scene
 from flowlight.backends.lpv import get_lpv_backend
 from flowlight.model.lpv import LpvConfig
 
-SIZES = (32, 64)
+SIZES = "32,64"
 RULES = ("cell", "geometry")
 
 
@@ -61,17 +61,11 @@ def load() -> str:
     return ", ".join(f"{v:.2f}" for v in os.getloadavg())
 
 
-def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--engine", default="gl", choices=("gl", "opencl", "numpy"))
-    parser.add_argument("--steps", type=int, default=10, help="iterations a round (default 10)")
-    parser.add_argument("--rounds", type=int, default=5, help="rounds, each rule once a round (default 5)")
-    args = parser.parse_args()
-    print(f"load average (1, 5, 15 min) at the start: {load()}")
-    options = options_for(args.engine)
-    for n in SIZES:
+def measure(engine: str, sizes, steps: int, rounds: int, options=None, log=print) -> None:
+    """Time both rules at each size (see the module) and ``log`` a line each."""
+    for n in sizes:
         scene = room(n)
-        backends = {rule: get_lpv_backend(args.engine)(scene, LpvConfig(3, 1, occlusion=rule), options) for rule in RULES}
+        backends = {rule: get_lpv_backend(engine)(scene, LpvConfig(3, 1, occlusion=rule), options) for rule in RULES}
         for backend in backends.values():
             backend.step(1)  # compile and warm
             backend.finish()
@@ -83,20 +77,31 @@ def main() -> int:
             wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
             best[what] = [min(best[what][0], wall / count), min(best[what][1], cpu / count)]
 
-        for _ in range(args.rounds):
+        for _ in range(rounds):
             for rule, backend in backends.items():
                 backend.finish()
-                timed(rule, lambda: (backend.step(args.steps), backend.finish()), args.steps)
-            if args.engine == "gl":
+                timed(rule, lambda: (backend.step(steps), backend.finish()), steps)
+            if engine == "gl":
                 geometry = backends["geometry"]
                 timed("build", lambda: (geometry.build_geometry(), geometry.finish()), 1)
         for backend in backends.values():
             backend.release()
         (cell, cell_cpu), (geometry, geometry_cpu), (build, build_cpu) = ((1e3 * w, 1e3 * c) for w, c in best.values())
-        print(f"{args.engine} {n}^3, ms per iteration, wall (CPU): cell {cell:.2f} ({cell_cpu:.2f}), "
-              f"geometry {geometry:.2f} ({geometry_cpu:.2f}), {geometry / cell:.2f}x ({geometry_cpu / cell_cpu:.2f}x); "
-              f"best of {args.rounds} rounds of {args.steps}"
-              + (f"; Phi rebuilt on the device: {build:.2f} ms ({build_cpu:.2f})" if args.engine == "gl" else ""))
+        log(f"{engine} {n}^3, ms per iteration, wall (CPU): cell {cell:.2f} ({cell_cpu:.2f}), "
+            f"geometry {geometry:.2f} ({geometry_cpu:.2f}), {geometry / cell:.2f}x ({geometry_cpu / cell_cpu:.2f}x); "
+            f"best of {rounds} rounds of {steps}"
+            + (f"; Phi rebuilt on the device: {build:.2f} ms ({build_cpu:.2f})" if engine == "gl" else ""))
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--engine", default="gl", choices=("gl", "opencl", "numpy"))
+    parser.add_argument("--steps", type=int, default=10, help="iterations a round (default 10)")
+    parser.add_argument("--rounds", type=int, default=5, help="rounds, each rule once a round (default 5)")
+    parser.add_argument("--sizes", default=SIZES, help=f"edges of the cubic grids, comma separated (default {SIZES})")
+    args = parser.parse_args(argv)
+    print(f"load average (1, 5, 15 min) at the start: {load()}")
+    measure(args.engine, [int(word) for word in args.sizes.split(",")], args.steps, args.rounds, options_for(args.engine))
     print(f"load average (1, 5, 15 min) at the end: {load()}")
     return 0
 

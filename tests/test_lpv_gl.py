@@ -5,6 +5,8 @@ volume, tests/test_lpv_geometry.py's."""
 
 from __future__ import annotations
 
+import re
+
 import moderngl  # noqa: F401  a hard dependency: a broken install fails here, never skips
 import numpy as np
 import pytest
@@ -109,3 +111,18 @@ def test_device_builder_is_the_host_builder(shape, gl):
     sim.build_geometry()
     assert np.array_equal(sim.read_face_transmission(), host)  # drawn on the device
     sim.release()
+
+
+def test_the_cost_benchmark_runs(gl):
+    """benchmarks/lpv_occlusion_cost.py (docs/lpv.md's GL cost line) in its smallest form."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "lpv_occlusion_cost.py"
+    spec = importlib.util.spec_from_file_location("lpv_occlusion_cost", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    lines = []
+    module.measure("gl", [6], 1, 1, GLLpvOptions(context=gl), log=lines.append)
+    pattern = r"gl 6\^3, ms per iteration, wall \(CPU\): cell [\d.]+ \([\d.]+\), geometry [\d.]+ .*Phi rebuilt"
+    assert len(lines) == 1 and re.match(pattern, lines[0]), lines
