@@ -20,6 +20,7 @@ import numpy as np
 
 from flowlight.backends.gl.context import program
 from flowlight.model.atlas import atlas_shape
+from flowlight.model.errors import ResourceLimitError
 from flowlight.model.geometry import weights
 
 import moderngl
@@ -37,6 +38,8 @@ class GLGeometry:
             height, width, corner_cols = atlas_shape(corners)
         else:
             (height, width), corner_cols = corners, 1
+        if max(width, height) > ctx.info["GL_MAX_TEXTURE_SIZE"]:
+            raise ResourceLimitError(f"scene: the geometry volume's {width}x{height} corner texture is beyond this GL's limit")
         self._size = (width, height)
         self._target_size = targets[0].size
         self._made: list = []
