@@ -281,10 +281,13 @@ class GLLpvBackend(LpvBackend):
         if not self._geometry:
             raise FlowlightError("build_geometry: this lpv computes the cell rule (occlusion='cell'): it has no geometry volume")
         with self.ctx:
-            if self._builder is None:
-                self._builder = self._keep(GLGeometry(self.ctx, self.scene.shape, self._cols, self._phi))
-            self._builder.build(self._transmittance)
+            self._geometry_builder().build(self._transmittance)
             null_framebuffer(self.ctx).use()
+
+    def _geometry_builder(self) -> GLGeometry:
+        if self._builder is None:
+            self._builder = self._keep(GLGeometry(self.ctx, self.scene.shape, self._cols, self._phi))
+        return self._builder
 
     def read_face_transmission(self) -> np.ndarray:
         """Phi as the shader reads it, ``(2d,) + grid`` float32 (tests; a FlowlightError
@@ -300,6 +303,9 @@ class GLLpvBackend(LpvBackend):
     def adopt(self, frame, scene: Scene, transmittance, injection: list) -> None:
         """The resident ``frame``'s textures become the lpv's T (read as ``.x``) and J
         (one per channel); the backend owns and releases them from now on."""
+        if self._geometry:
+            with self.ctx:
+                self._geometry_builder()  # its textures now: a grid beyond the GL's limit is refused here
         for texture in [self._transmittance, *self._injection]:
             self._objects.remove(texture)
             texture.release()
