@@ -126,3 +126,16 @@ def test_the_cost_benchmark_runs(gl):
     module.measure("gl", [6], 1, 1, GLLpvOptions(context=gl), log=lines.append)
     pattern = r"gl 6\^3, ms per iteration, wall \(CPU\): cell [\d.]+ \([\d.]+\), geometry [\d.]+ .*Phi rebuilt"
     assert len(lines) == 1 and re.match(pattern, lines[0]), lines
+
+
+def test_a_corner_texture_beyond_the_limit_is_refused_in_one_line(gl):
+    """Rows of cells whose atlas fits (four slices, two tile columns) while their corner
+    grid's (five slices, three columns) does not."""
+    from flowlight.model.errors import ResourceLimitError
+
+    n = gl.info["GL_MAX_TEXTURE_SIZE"] // 3
+    scene = fl.Scene(transmittance=np.ones((4, 1, n), np.float32), emission=np.zeros((4, 1, n, 1), np.float32))
+    sim = get_lpv_backend("gl")(scene, LpvConfig(3, 1, occlusion="geometry"), GLLpvOptions(context=gl))
+    with pytest.raises(ResourceLimitError, match=r"^scene: the geometry volume's \d+x4 corner texture is beyond this GL's limit$"):
+        sim.build_geometry()
+    sim.release()
