@@ -136,7 +136,7 @@ def test_what_a_flat_wall_passes_is_what_design_says(dims):
 
 
 # ------------------------------------------------------------- conformance vectors
-ENGINES = ["numpy", "gl"]
+ENGINES = ["numpy", "opencl", "gl"]
 """The engines that compute the geometry volume, each run on every vector below: an engine
 joins this list (one line) when its ``occlusions`` include "geometry"."""
 PRECISIONS = {"numpy": ("float32", "float64"), "opencl": ("float32", "float64"), "gl": ("float32",)}
