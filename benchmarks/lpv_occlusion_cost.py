@@ -7,13 +7,13 @@ The scene: a room of the given size (solid border, a free-standing wall with a
 half-transmitting panel, one lamp), one channel, dark boundary, float32. Both rules'
 backends are made on one engine (GL: one context) and timed alternately: each round
 runs ``--steps`` iterations on each, waiting for the device before and after, and the
-best of ``--rounds`` rounds is kept per rule, since the machine is shared (compare the
-two within one run). The load average (``uptime``'s three figures) is printed at the
+best of ``--rounds`` rounds is kept per rule, as wall-clock time and as the process's
+CPU time (llvmpipe's and PoCL's threads included), since the machine is shared (compare
+the two within one run). The load average (``uptime``'s three figures) is printed at the
 start and the end. Under the geometry rule Phi is built once, from the scene's T, when
-the scene is uploaded; that is not in the figure (the per-iteration cost only). On GL
-the device's rebuild of Phi from T (what a resident frame runs when its objects moved,
-:meth:`~flowlight.backends.lpv.gl.GLLpvBackend.build_geometry`) is timed too, best of
-the rounds.
+the scene is uploaded; that is not in the figure (the per-iteration cost only). On a
+device engine the rebuild of Phi from T on the device (the engine's ``build_geometry``,
+what a resident frame runs when its objects moved) is timed too, best of the rounds.
 """
 
 from __future__ import annotations
@@ -81,8 +81,8 @@ def measure(engine: str, sizes, steps: int, rounds: int, options=None, log=print
             for rule, backend in backends.items():
                 backend.finish()
                 timed(rule, lambda: (backend.step(steps), backend.finish()), steps)
-            if engine == "gl":
-                geometry = backends["geometry"]
+            geometry = backends["geometry"]
+            if hasattr(geometry, "build_geometry"):
                 timed("build", lambda: (geometry.build_geometry(), geometry.finish()), 1)
         for backend in backends.values():
             backend.release()
@@ -90,7 +90,7 @@ def measure(engine: str, sizes, steps: int, rounds: int, options=None, log=print
         log(f"{engine} {n}^3, ms per iteration, wall (CPU): cell {cell:.2f} ({cell_cpu:.2f}), "
             f"geometry {geometry:.2f} ({geometry_cpu:.2f}), {geometry / cell:.2f}x ({geometry_cpu / cell_cpu:.2f}x); "
             f"best of {rounds} rounds of {steps}"
-            + (f"; Phi rebuilt on the device: {build:.2f} ms ({build_cpu:.2f})" if engine == "gl" else ""))
+            + (f"; Phi rebuilt on the device: {build:.2f} ms ({build_cpu:.2f})" if build < float("inf") else ""))
 
 
 def main(argv=None) -> int:
