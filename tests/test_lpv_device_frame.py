@@ -15,6 +15,7 @@ from flowlight import LpvModel, Scene, Simulation
 from flowlight.light.direct import PointLight
 from flowlight.light.dynamic import DynamicSimulation
 from flowlight.model.errors import FlowlightError
+from flowlight.model.geometry import transmission_for
 from flowlight.model.objects import Box, Sphere
 
 from conftest import assert_same_light
@@ -275,3 +276,31 @@ def test_longer_device_frames_propagate_as_the_reference(request, scheme):
     dyn.release()
     sim.release()
 
+
+
+@pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
+def test_gl_frame_builds_the_geometry_volume_on_the_device(request, dims):
+    """Under occlusion="geometry" the GL frame rebuilds Phi on the device from its own T
+    as the objects move, bit for bit the host's builder given that T; carried frames
+    propagate by the rule; the accumulated frame's start is V = J (then N iterations)."""
+    options, atol = lpv_engine_options(request, "gl")
+    scene, lights = scene_for(dims, channels=3 if dims == 2 else 1)
+    model = LpvModel(occlusion="geometry")
+    steps = 2
+    for scheme in ("carry", "accumulate"):
+        sim = Simulation(scene, model=model, backend="gl", options=options)
+        dyn = DynamicSimulation(sim, lights, path="device", scheme=scheme)
+        for k in range(3):
+            before = sim.coefficients
+            dyn.frame(steps, objects=objects(dims, k))
+            t, j = dyn.transmittance(), dyn.injection()
+            phi = transmission_for(t, np.float32)
+            assert np.array_equal(dyn.engine.read_geometry(), phi), f"Phi, frame {k}"
+            assert (phi < 1).any() and (t < 1).any()
+            v = j if scheme == "accumulate" else before  # the accumulated frame: from V = J, N iterations
+            for _ in range(steps):
+                v = naive_lpv.iterate(t, j, v, "dark", phi=phi)
+            assert_same_light(sim.coefficients, v, atol=atol, context=f"{dims}D {scheme} frame {k}")
+        assert sim.iterations == 3 * steps
+        dyn.release()
+        sim.release()
