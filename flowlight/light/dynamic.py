@@ -216,8 +216,7 @@ class DynamicSimulation:
             lap("objects")
             self.engine.assemble()
             if self.scheme == "accumulate":  # the frame's start on the device: V = 0 (or J under geometry)
-                owed = self.engine.start()  # the iterations owed before the N: 1 from dark (it makes J), 0 from J
-                self.sim.step(1 if owed is None else owed)  # None: a frame from before start() returned it (dark)
+                self.sim.step(self.engine.start())  # the iterations owed before the N: 1 from dark (it makes J), 0 from J
             lap("emission")
         else:
             lit = self._lit
