@@ -124,3 +124,34 @@ def test_refusals():
         Cascades(scene, levels=2, iterations=(1, 2, 3))
     with pytest.raises(FlowlightError, match="^centre: "):
         Cascades(scene, centre=(1, 2, 3))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("engine", ("opencl", "gl"))
+def test_engines_match_the_reference(engine, model):
+    """Every level on an engine (its resident frame where it has one): the blended light
+    within float32 rounding of numpy's (the frames' tolerance of tests/test_frame.py)."""
+    scene = box_scene()
+    lights = [PointLight((30.5, 31.5), intensity=1e3), PointLight((8.5, 32.5), intensity=1e3)]
+    expected = settled(Cascades(scene, model=model, iterations=8, lights=lights), 6).light()
+    with Cascades(scene, model=model, iterations=8, lights=lights, backend=engine) as cascades:
+        got = settled(cascades, 6).light()
+    worst = float(np.abs(got - expected).max() / expected.max())
+    assert worst < 1e-5, worst  # measured: 6e-8 (flow), 1.6e-7 (lpv) on PoCL and llvmpipe
+
+
+def test_the_study_section_on_the_quick_profile():
+    """The section's figures for both models, and its Markdown from them alone."""
+    import json
+
+    from flowlight.study.cascades import markdown_cascades, measure_cascades
+    from flowlight.study.scenes import QUICK
+
+    data = json.loads(json.dumps(measure_cascades(QUICK)))
+    assert [r["model"] for r in data["rows"]] == ["flow", "lpv"]
+    for row in data["rows"]:
+        assert 0 < row["cascade_bytes"] < row["one_bytes"] < row["reach_bytes"], row
+        assert row["engines"]["numpy"]["cascades_ms"] > 0 and row["errors"]["settled"]["l2"] < 1
+    text = markdown_cascades(data, QUICK)
+    assert text.startswith("## Cascades against one grid") and text.count("| two rooms 32x32, ") == 4, text

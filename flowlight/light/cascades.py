@@ -209,6 +209,7 @@ class RingFeed:
         border = (index == 0) | (index == n - 1)
         face = border.sum(axis=1) == 1  # a ring cell beside a computed cell: on one face only
         self.cells = index[face]
+        self.keys = list(map(tuple, self.cells.tolist()))  # the scratchpad's cells
         centres = (self.cells[:, ::-1] + 0.5) * fine.scale + np.asarray(fine.origin, np.float64)
         self.points = coarse.to_level(centres)  # (x, y[, z]) in the coarse level's units
         axis_np = np.argmax(border[face], axis=1)  # the numpy axis the ring cell is on the face of
@@ -310,7 +311,7 @@ class Cascades:
             if i < len(self.rings) and self.feed:
                 ring = self.rings[i]
                 values = ring.values(self.sims[i + 1], self.scene.dims)
-                dyn.scratchpad.values = {tuple(int(x) for x in cell): colour for cell, colour in zip(ring.cells, values)}
+                dyn.scratchpad.values = dict(zip(ring.keys, values))
             dyn.frame(counts[i])
 
     def finish(self) -> None:

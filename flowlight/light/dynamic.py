@@ -218,8 +218,8 @@ class DynamicSimulation:
             if lit.received is None:
                 _, lit.received = direct_light(lit.base, lit.lights, lit.faces, cells=False)
             lap("direct")
-            for cell, colour in self.scratchpad.values.items():
-                lit.scratchpad.add(cell, colour)
+            if self.scratchpad.values:  # each cell checked when it was added, once: one add (a cascade's ring feeds thousands)
+                np.add.at(lit.scratchpad.values, tuple(np.array(list(self.scratchpad.values)).T), np.array(list(self.scratchpad.values.values())))
             self._emission, self._directional = lit.frame_injection()
             lit.scratchpad.clear()
             lap("emission")

@@ -30,6 +30,7 @@ from flowlight.io.jsonfile import read_json
 from flowlight.model.errors import FlowlightError
 from flowlight.study.backends import markdown_backends, measure_backends
 from flowlight.study.bleeding import markdown_bleeding, measure_bleeding
+from flowlight.study.cascades import markdown_cascades, measure_cascades
 from flowlight.study.falloff import chart_falloff, markdown_falloff, measure_falloff
 from flowlight.study.iterations import chart_convergence, markdown_iterations, measure_iterations
 from flowlight.study.kernels import markdown_kernels, measure_kernels
@@ -64,6 +65,7 @@ MARKDOWN = {
     "lpv_models": markdown_lpv_models,
     "lpv_cost": markdown_lpv_cost,
     "motion": markdown_motion,
+    "cascades": markdown_cascades,
 }
 # key in results.json -> the function that draws its chart into study/
 CHARTS = {"iterations": chart_convergence, "falloff": chart_falloff, "pareto": chart_pareto, "lpv_cost": chart_lpv_cost, "motion": chart_motion}
@@ -90,6 +92,7 @@ def _steps(profile: Profile, report: dict, log) -> list:
         ("two models: where the light goes", "lpv_models", lambda: measure_lpv_models(profile)),
         ("two models: what the direction costs", "lpv_cost", lambda: measure_lpv_cost(profile, log=log)),
         ("light in motion", "motion", lambda: measure_motion(profile)),
+        ("cascades", "cascades", lambda: measure_cascades(profile)),
     ]
 
 

@@ -35,6 +35,15 @@ class Profile:
     motion_large: int = 64  # the Cornell box of the motion section's frame timings at a large grid (the 60 fps answer)
     batch: int = 2_000_000  # cell updates in one timed batch of the per-iteration timings
     repeats: int = 3  # timed batches (the best is kept)
+    cascade_rooms: int = 64  # the cascades section's 2D two rooms (edge; measured against the physical reference too)
+    cascade_large: int = 128  # its larger two rooms (edge; 0: none)
+    cascade_corridor: int = 64  # its 3D corridor's length (0: none)
+    cascade_cells: int = 32  # cells per axis of each level in 2D
+    cascade_cells_3d: int = 16  # and in 3D
+    cascade_iterations: int = 8  # iterations a frame of each level and of the one grid
+    cascade_frames: int = 16  # frames from dark before the early error; frames timed
+    cascade_physical: bool = True  # the 2D rooms against the physical reference (13 CPU-s at 64^2)
+    cascade_engines: tuple[str, ...] = ("numpy", "opencl", "gl")  # engines the frame is timed on
 
     @property
     def timed(self) -> dict:
@@ -50,7 +59,8 @@ class Profile:
 
 FULL = Profile(sizes=(32, 64, 128, 256), curve=128, methods=(64, 128, 256), open2d=129, open3d=33, shadow2d=64, shadow3d=24, timing=256)
 QUICK = Profile(sizes=(12, 16, 24), curve=16, methods=(16, 24), open2d=21, open3d=11, shadow2d=16, shadow3d=10, timing=32, targets=(1e-2, 1e-3), cornell=12, bounce_face_samples=1,
-                motion_frames=4, motion_physical=0, motion_large=12, batch=200_000, repeats=1)  # one short batch: the same code path, not a figure
+                motion_frames=4, motion_physical=0, motion_large=12, batch=200_000, repeats=1,
+                cascade_rooms=32, cascade_large=0, cascade_corridor=0, cascade_cells=16, cascade_frames=3, cascade_physical=False, cascade_engines=("numpy",))  # one short batch: the same code path, not a figure
 
 
 def open_field(n: int, dims: int, channels: int = 1) -> Scene:
