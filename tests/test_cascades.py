@@ -155,3 +155,20 @@ def test_the_study_section_on_the_quick_profile():
         assert row["engines"]["numpy"]["cascades_ms"] > 0 and row["errors"]["settled"]["l2"] < 1
     text = markdown_cascades(data, QUICK)
     assert text.startswith("## Cascades against one grid") and text.count("| two rooms 32x32, ") == 4, text
+
+
+def test_recentre_moves_whole_cells_and_carries_the_light():
+    """A centre moved by 1 cell: the levels whose origin moved are made again, the
+    light carried over (the blended light close to before at once), and settled again
+    it is a fresh cascade's at the new centre."""
+    scene = box_scene()
+    lights = [PointLight((30.5, 31.5), intensity=1e3)]
+    cascades = settled(Cascades(scene, iterations=128, lights=lights), frames=6)
+    before, fine = cascades.light(), cascades.level_light(0)
+    assert cascades.recentre((33, 32)) == [0, 1]  # the finest moves 1 cell, level 1 one of its cells (a tie goes up), the coarsest not
+    assert [level.origin for level in cascades.levels] == [(25, 24), (18, 16), (0, 0)]
+    assert (cascades.level_light(0)[:, :-1] == fine[:, 1:]).all()  # the finest level's light moved one cell, as it was
+    after = cascades.light()
+    assert np.linalg.norm(after - before) < 0.05 * np.linalg.norm(before)
+    fresh = settled(Cascades(scene, iterations=128, lights=lights, centre=(33, 32)), frames=6).light()
+    assert np.abs(settled(cascades, frames=6).light() - fresh).max() < 1e-4 * fresh.max()

@@ -97,7 +97,8 @@ class Level:
 
 def placement(centre, dims: int, cells: int, levels: int) -> list[Level]:
     """The levels around ``centre`` ((x, y[, z]) scene units), finest first: level i's
-    origin is the multiple of its scale nearest to ``centre - cells * scale / 2``."""
+    origin is the multiple of its scale nearest to ``centre - cells * scale / 2`` (a tie
+    goes up)."""
     if not isinstance(cells, int) or cells < 8 or cells % 2:
         raise FlowlightError(f"cells: {cells!r} is not an even whole number >= 8")
     if not isinstance(levels, int) or not 1 <= levels <= 8:
@@ -108,7 +109,7 @@ def placement(centre, dims: int, cells: int, levels: int) -> list[Level]:
     out = []
     for i in range(levels):
         s = 2**i
-        origin = tuple(int(s * round((x - cells * s / 2) / s)) for x in c)
+        origin = tuple(int(s * np.floor((x - cells * s / 2) / s + 0.5)) for x in c)  # ties upwards
         out.append(Level(i, cells, origin, ring=i < levels - 1))
     return out
 
@@ -255,19 +256,54 @@ class Cascades:
         self.levels = placement(centre, scene.dims, cells, levels)
         self.iterations = self._iterations(iterations)
         self.feed, self.margin = bool(feed), float(margin)
+        self._settings = dict(backend=backend, model=model, kernel=kernel, precision=precision, options=options)
+        self._path = path
         self.sims, self.frames, self.rings = [], [], []
         self.lights, self.objects = [], []
         try:
             for level in self.levels:
-                sim = Simulation(level_scene(scene, level), backend=backend, model=model, kernel=kernel, precision=precision,
-                                 options=options)
-                self.sims.append(sim)
-                self.frames.append(DynamicSimulation(sim, path=path))
+                self._add(level)
             self.rings = [RingFeed(fine, coarse) for fine, coarse in zip(self.levels, self.levels[1:])]
             self.move(lights=lights, objects=objects)
         except BaseException:
             self.release()
             raise
+
+    def _add(self, level: Level, index: int | None = None) -> None:
+        """Level ``level``'s simulation and frame, appended (or put in at ``index``)."""
+        sim = Simulation(level_scene(self.scene, level), **self._settings)
+        try:
+            dyn = DynamicSimulation(sim, path=self._path)
+        except BaseException:
+            sim.release()
+            raise
+        if index is None:
+            self.sims.append(sim)
+            self.frames.append(dyn)
+        else:
+            self.sims[index], self.frames[index] = sim, dyn
+
+    def recentre(self, centre) -> list[int]:
+        """Place the levels around a new ``centre`` (scene units; the view's camera): a
+        level whose origin moves (by whole cells of its own) is made again from the
+        scene, its light carried over where the old and new grids overlap (the lpv's as
+        isotropic light, its mean; dark elsewhere), with the current lights and objects.
+        Returns the indices of the levels made again."""
+        levels = placement(centre, self.scene.dims, self.levels[0].cells, len(self.levels))
+        moved = [i for i, (old, new) in enumerate(zip(self.levels, levels)) if old.origin != new.origin]
+        for i in moved:
+            old, new = self.levels[i], levels[i]
+            light = self.sims[i].light
+            self.frames[i].release()
+            self.sims[i].release()
+            self._add(new, i)
+            shift = [(a - b) // new.scale for a, b in zip(old.origin[::-1], new.origin[::-1])]  # numpy order, whole cells
+            self.sims[i].set_light(_window(light, [-k for k in shift], new.cells))
+            self.levels[i] = new
+        if moved:
+            self.rings = [RingFeed(fine, coarse) for fine, coarse in zip(self.levels, self.levels[1:])]
+            self.move(lights=self.lights, objects=self.objects)
+        return moved
 
     def _iterations(self, iterations) -> list[int]:
         values = [iterations] * len(self.levels) if isinstance(iterations, int) else list(iterations)

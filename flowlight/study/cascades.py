@@ -35,7 +35,7 @@ from flowlight.study.scenes import Profile
 
 MODELS = ("flow", "lpv")
 INTENSITY = 1e3
-COMMAND = "flowlight study --out study-report --section cascades"
+COMMAND = "flowlight study --out OUT --section cascades"
 
 
 def two_rooms(n: int) -> Scene:
@@ -188,6 +188,22 @@ def _pair(e: dict) -> str:
     return f"{num(e['l2'])} / {num(e['max'])}"
 
 
+def _reading(rows: list, frames: int) -> str:
+    """Where the cascades win and where one grid does, from the rows alone."""
+    faster = [f"{r['scene']} {r['model']}" for r in rows if r["errors"]["early"]["l2"] < r["errors"]["one_early"]["l2"]]
+    slower = [f"{r['scene']} {r['model']}" for r in rows if r["errors"]["early"]["l2"] >= r["errors"]["one_early"]["l2"]]
+    memory = ", ".join(f"{num(r['one_bytes'] / r['cascade_bytes'], 2)}x" for r in rows)
+    floor = ", ".join(num(r["errors"]["settled"]["l2"], 2) for r in rows)
+    text = (f"**Reading** (from the figures of this run): one grid over the scene holds {memory} the cascades' bytes "
+            f"(row by row); settled, they stay {floor} (L2) from its steady state, the coarse levels' error (their walls "
+            f"grow to a block, their bounce is coarse), which their rings carry into the finer levels. ")
+    if faster:
+        text += f"After {frames} frames from dark they are closer than one grid at the same iterations a frame in {', '.join(faster)}: each level's light travels as many of its cells a frame, the coarse ones reach the whole scene. "
+    if slower:
+        text += f"One grid is closer in {', '.join(slower)}, where it is small enough to settle in {frames} frames."
+    return text.strip()
+
+
 def markdown_cascades(data: dict, profile: Profile) -> str:
     """The section's Markdown from :func:`measure_cascades`'s figures."""
     rows, timing, physical = [], [], []
@@ -220,6 +236,7 @@ def markdown_cascades(data: dict, profile: Profile) -> str:
         md_table(["scene, model", "engine", "cascades ms / frame", "one grid ms / frame", "paths"], timing),
         "",
     ]
+    out += [_reading(data["rows"], frames), ""]
     if physical:
         out += ["Against the physical reference (direct plus one bounce, one scale fitted to the one grid's steady "
                 "state, the motion study's `model_errors` on its compared cells), relative L2 / max:", "",
