@@ -169,7 +169,7 @@ def scratch_records(values: dict, shape, channels: int) -> tuple[np.ndarray, np.
     """(cells int32 flat indices, colours float32 (n, C)) from a {cell: colour} map."""
     if not values:
         return np.zeros(0, np.int32), np.zeros((0, channels), np.float32)
-    cells = np.array([np.ravel_multi_index(tuple(c), shape) for c in values], np.int32)
+    cells = np.ravel_multi_index(np.array(list(values)).T, shape).astype(np.int32)  # one call: a cascade's ring has thousands
     colours = np.array(list(values.values()), np.float32).reshape(len(values), channels)
     return cells, colours
 

@@ -20,9 +20,10 @@ import time
 
 import numpy as np
 
-from flowlight.light.cascades import Cascades
+from flowlight.light.cascades import Cascades, Level, level_lights, level_scene
 from flowlight.light.direct import PointLight, direct_light
 from flowlight.light.dynamic import DynamicSimulation
+from flowlight.light.sampling import interpolate
 from flowlight.model.errors import BackendUnavailableError
 from flowlight.model.limits import simulation_bytes
 from flowlight.model.lpv import lpv_bytes
@@ -38,16 +39,17 @@ INTENSITY = 1e3
 COMMAND = "flowlight study --out OUT --section cascades"
 
 
-def two_rooms(n: int) -> Scene:
-    """2D, n x n: two rooms side by side, walls n / 16 thick (albedo 0.6), a door n / 4
-    high in the dividing wall."""
+def two_rooms(n: int, dims: int = 2) -> Scene:
+    """n^d: two rooms side by side along x, walls n / 16 thick (albedo 0.6), a door in
+    the dividing wall n / 4 across in each other axis."""
     w = max(1, n // 16)
-    t = np.ones((n, n), np.float32)
-    t[:w], t[-w:], t[:, :w], t[:, -w:] = 0, 0, 0, 0
-    t[:, n // 2 - w // 2 : n // 2 - w // 2 + w] = 0
-    t[n // 2 - n // 8 : n // 2 + n // 8, n // 2 - w // 2 : n // 2 - w // 2 + w] = 1
+    t = np.zeros((n,) * dims, np.float32)
+    t[(slice(w, n - w),) * dims] = 1
+    x = slice(n // 2 - w // 2, n // 2 - w // 2 + w)
+    t[..., x] = 0
+    t[(slice(n // 2 - n // 8, n // 2 + n // 8),) * (dims - 1) + (x,)] = 1
     albedo = np.where(t == 0, 0.6, 0.0).astype(np.float32)[..., None]
-    return Scene(transmittance=t, emission=np.zeros((n, n, 1), np.float32), albedo=albedo, name="two rooms")
+    return Scene(transmittance=t, emission=np.zeros(t.shape + (1,), np.float32), albedo=albedo, name="two rooms")
 
 
 def corridor_3d(n: int) -> Scene:
@@ -170,6 +172,71 @@ def _engine_ms(scene, model, engine, setup, cells, profile) -> dict:
     return dict(cascades_ms=cascade_ms, one_ms=one_ms, path=path, one_path=one_path)
 
 
+def coarsening_check(n: int, dims: int, model: str) -> dict:
+    """The coarsening rule checked (DESIGN.md "Cascades"): a box of edge ``n`` (walls 4
+    cells thick, albedo 0.6) lit by one emitter cell at its centre (``emitter``) or by a
+    point light there (``lit``, the walls' bounce), solved exactly on its own grid and as
+    level 1 and 2 see it (:func:`~flowlight.light.cascades.level_scene`, no ring); per
+    level, the coarse steady state sampled at the fine open cells over the fine one, summed
+    over the cells at least 2 of the level's cells from a wall and 8 cells from the
+    centre (the near field of a point source differs at any width; None where the box has
+    none such). 1 is a match."""
+    shape = (n,) * dims
+    t = np.zeros(shape, np.float32)
+    t[(slice(4, n - 4),) * dims] = 1.0
+    albedo = np.where(t == 0, 0.6, 0.0).astype(np.float32)[..., None]
+    centre = np.full(dims, n / 2 + 0.3)
+    points = np.moveaxis(np.indices(shape)[::-1], 0, -1) + 0.5
+    steady = SteadyStates()
+    out = {}
+    for source in ("emitter", "lit"):
+        e = np.zeros(shape + (1,), np.float32)
+        lights = []
+        if source == "emitter":
+            e[(n // 2,) * dims] = 100.0
+        else:
+            lights = [PointLight(tuple(centre), intensity=INTENSITY)]
+        scene = Scene(transmittance=t, emission=e, albedo=albedo)
+
+        def solve(sc, ls):
+            sim = Simulation(sc, model=model)
+            with DynamicSimulation(sim, lights=ls) as dyn:
+                dyn.frame(0)
+                directional = dyn.directional() if sim.variant.directional else None
+                return steady.of(sim, sc.replace(emission=dyn.emission()), directional)
+
+        fine = solve(scene, lights)[..., 0]
+        far = np.linalg.norm(points - centre, axis=-1) >= 8
+        for index in (1, 2):
+            level = Level(index, n // 2**index, (0,) * dims, ring=False)
+            coarse = solve(level_scene(scene, level), level_lights(lights, level))
+            inside = ((points >= 4 + 2 * level.scale) & (points <= n - 4 - 2 * level.scale)).all(axis=-1) & far
+            sampled = interpolate(coarse, level.to_level(points[inside]))[:, 0]
+            out[f"{source} level {index}"] = float(sampled.sum() / fine[inside].sum()) if inside.any() else None  # None: no such cells
+    return out
+
+
+def large_frames(profile: Profile) -> list:
+    """The frame's milliseconds where one grid is large: the 3D two rooms of edge
+    ``cascade_large_3d`` with levels of ``cascade_cells`` on each device engine of the
+    section (their resident frames; numpy's host frame would trace every face of the
+    large grid on the host), against one grid of the scene; no light is read."""
+    n = profile.cascade_large_3d
+    if not n:
+        return []
+    scene = two_rooms(n, 3)
+    setup = case(scene, profile.cascade_cells)
+    out = []
+    for model in MODELS:
+        for engine in profile.cascade_engines:
+            if engine == "numpy":
+                continue
+            row = dict(scene=scene.name, shape=list(scene.shape), model=model, engine=engine, levels=setup["levels"])
+            row.update(_engine_ms(scene, model, engine, setup, profile.cascade_cells, profile))
+            out.append(row)
+    return out
+
+
 def measure_cascades(profile: Profile) -> dict:
     """The section's figures: one row per scene and model (:func:`measure_case`): the two
     rooms (against the physical reference too, where the profile says), the larger two
@@ -181,7 +248,11 @@ def measure_cascades(profile: Profile) -> dict:
         scenes.append((two_rooms(p.cascade_large), p.cascade_cells, 0.25, False))
     if p.cascade_corridor:
         scenes.append((corridor_3d(p.cascade_corridor), p.cascade_cells_3d, 0.5, False))
-    return dict(rows=[measure_case(scene, model, p, cells, along, physical) for scene, cells, along, physical in scenes for model in MODELS])
+    rows = [measure_case(scene, model, p, cells, along, physical) for scene, cells, along, physical in scenes for model in MODELS]
+    check = {}
+    if p.cascade_check:
+        check = {f"{dims}d {model}": coarsening_check(p.cascade_check // (dims - 1), dims, model) for dims in (2, 3) for model in MODELS}
+    return dict(rows=rows, coarsening=check, large=large_frames(p))
 
 
 def _pair(e: dict) -> str:
@@ -236,7 +307,22 @@ def markdown_cascades(data: dict, profile: Profile) -> str:
         md_table(["scene, model", "engine", "cascades ms / frame", "one grid ms / frame", "paths"], timing),
         "",
     ]
+    large = data.get("large") or []
+    if large:
+        n = large[0]["shape"][0]
+        out += [f"The frame where one grid is large: the 3D two rooms at {n}^3 (one grid of {n ** 3} cells) against "
+                f"{large[0]['levels']} levels of {profile.cascade_cells}^3, the same lights, {k} iterations a frame, no light read:", "",
+                md_table(["model", "engine", "cascades ms / frame", "one grid ms / frame", "paths"],
+                         [[r["model"], r["engine"], "not run: " + r["error"][:70], "-", "-"] if "error" in r else
+                          [r["model"], r["engine"], num(r["cascades_ms"]), num(r["one_ms"]), f"{r['path']} / {r['one_path']}"] for r in large]), ""]
     out += [_reading(data["rows"], frames), ""]
+    check = data.get("coarsening") or {}
+    if check:
+        keys = list(next(iter(check.values())))
+        out += ["**The coarsening rule checked** (`coarsening_check`): a walled box lit by an emitter cell or by a point "
+                "light (the walls' bounce), its exact steady state as levels 1 and 2 see it over the fine one's, away from "
+                "the walls and the source (1 is a match):", "",
+                md_table(["dims, model"] + keys, [[name] + [num(v[k]) for k in keys] for name, v in check.items()]), ""]
     if physical:
         out += ["Against the physical reference (direct plus one bounce, one scale fitted to the one grid's steady "
                 "state, the motion study's `model_errors` on its compared cells), relative L2 / max:", "",

@@ -44,6 +44,8 @@ class Profile:
     cascade_frames: int = 16  # frames from dark before the early error; frames timed
     cascade_physical: bool = True  # the 2D rooms against the physical reference (13 CPU-s at 64^2)
     cascade_engines: tuple[str, ...] = ("numpy", "opencl", "gl")  # engines the frame is timed on
+    cascade_check: int = 64  # the coarsening check's 2D box (edge; 3D: half; 0: none)
+    cascade_large_3d: int = 128  # the 3D two rooms whose frame alone is timed on the device engines (edge; 0: none)
 
     @property
     def timed(self) -> dict:
@@ -60,7 +62,8 @@ class Profile:
 FULL = Profile(sizes=(32, 64, 128, 256), curve=128, methods=(64, 128, 256), open2d=129, open3d=33, shadow2d=64, shadow3d=24, timing=256)
 QUICK = Profile(sizes=(12, 16, 24), curve=16, methods=(16, 24), open2d=21, open3d=11, shadow2d=16, shadow3d=10, timing=32, targets=(1e-2, 1e-3), cornell=12, bounce_face_samples=1,
                 motion_frames=4, motion_physical=0, motion_large=12, batch=200_000, repeats=1,
-                cascade_rooms=32, cascade_large=0, cascade_corridor=0, cascade_cells=16, cascade_frames=3, cascade_physical=False, cascade_engines=("numpy",))  # one short batch: the same code path, not a figure
+                cascade_rooms=32, cascade_large=0, cascade_corridor=0, cascade_cells=16, cascade_frames=3, cascade_physical=False, cascade_engines=("numpy",),
+                cascade_check=0, cascade_large_3d=0)  # one short batch: the same code path, not a figure
 
 
 def open_field(n: int, dims: int, channels: int = 1) -> Scene:
