@@ -261,8 +261,11 @@ def _pair(e: dict) -> str:
 
 def _reading(rows: list, frames: int) -> str:
     """Where the cascades win and where one grid does, from the rows alone."""
-    faster = [f"{r['scene']} {r['model']}" for r in rows if r["errors"]["early"]["l2"] < r["errors"]["one_early"]["l2"]]
-    slower = [f"{r['scene']} {r['model']}" for r in rows if r["errors"]["early"]["l2"] >= r["errors"]["one_early"]["l2"]]
+    def name(r):
+        return f"{r['scene']} {'x'.join(map(str, r['shape'][::-1]))} {r['model']}"
+
+    faster = [name(r) for r in rows if r["errors"]["early"]["l2"] < r["errors"]["one_early"]["l2"]]
+    slower = [name(r) for r in rows if r["errors"]["early"]["l2"] >= r["errors"]["one_early"]["l2"]]
     memory = ", ".join(f"{num(r['one_bytes'] / r['cascade_bytes'], 2)}x" for r in rows)
     floor = ", ".join(num(r["errors"]["settled"]["l2"], 2) for r in rows)
     text = (f"**Reading** (from the figures of this run): one grid over the scene holds {memory} the cascades' bytes "
