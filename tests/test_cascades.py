@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from flowlight import Scene, Simulation
+from flowlight.backends.models import LpvModel
 from flowlight.light.cascades import Cascades, Level, level_lights, level_scene, placement
 from flowlight.light.direct import DirectionalLight, PointLight
 from flowlight.light.dynamic import DynamicSimulation
@@ -67,7 +68,7 @@ def test_coarsening_rule():
     assert level_lights([light], Level(0, 16, (0, 0), ring=True)) == []  # outside its computed cells
 
 
-@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("model", MODELS + (LpvModel(faces="exact"),), ids=["flow", "lpv", "lpv-exact"])
 def test_far_light_lights_the_fine_grid_through_the_coarse_one(model):
     scene = box_scene()
     far = [PointLight((8.5, 32.5), intensity=1e3)]  # 16 cells left of the finest level's box

@@ -227,7 +227,7 @@ class RingFeed:
         v = coarse_sim.coefficients  # grid + (C, d + 1)
         shape = v.shape
         u = interpolate(v.reshape(shape[:-2] + (-1,)), self.points).reshape(len(self.points), shape[-2], shape[-1])
-        k = constants(dims)
+        k = constants(dims, coarse_sim.config.faces)  # the level's own face rule
         along = u[np.arange(len(u)), :, 1 + self.axis] * self.sign[:, None]
         return (k["Y0"] * np.maximum(0.0, u[:, :, 0] + (k["c0a"] / k["c00"]) * along)).astype(np.float32)
 
