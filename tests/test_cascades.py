@@ -125,6 +125,8 @@ def test_refusals():
         Cascades(scene, levels=2, iterations=(1, 2, 3))
     with pytest.raises(FlowlightError, match="^centre: "):
         Cascades(scene, centre=(1, 2, 3))
+    with pytest.raises(FlowlightError, match="^margin: "):
+        Cascades(scene, margin="wide")
 
 
 @pytest.mark.slow

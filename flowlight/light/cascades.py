@@ -40,7 +40,7 @@ from flowlight.light.direct import DirectionalLight
 from flowlight.light.dynamic import DynamicSimulation
 from flowlight.light.sampling import interpolate
 from flowlight.model.errors import FlowlightError
-from flowlight.model.frame import check_objects, listed
+from flowlight.model.frame import check_objects, listed, number
 from flowlight.model.lpv import constants
 from flowlight.model.objects import Box, Sphere
 from flowlight.model.scene import Scene
@@ -249,8 +249,7 @@ class Cascades:
             raise FlowlightError(f"scene: expected a flowlight.Scene, got {type(scene).__name__}")
         if scene.axis_transmittance is not None:
             raise FlowlightError("axis_transmittance: cascades coarsen the transmittance T only; this scene has A")
-        if not margin >= 0:
-            raise FlowlightError(f"margin: {margin!r} is not a number >= 0")
+        margin = number(margin, "margin")  # finite, >= 0: one line otherwise
         self.scene = scene
         centre = [n / 2 for n in scene.shape[::-1]] if centre is None else centre
         self.levels = placement(centre, scene.dims, cells, levels)
