@@ -1,4 +1,4 @@
-"""What the lpv's geometry volume changes (``LpvModel(occlusion="geometry")``, DESIGN.md
+"""The study's section ``lpv_geometry``: what the lpv's geometry volume changes (``LpvModel(occlusion="geometry")``, DESIGN.md
 "Occlusion, the geometry volume", docs/lpv.md): the light leaking through thin walls and
 behind a free-standing wall, cell against geometry occlusion, at rest on the exact
 operator in float64 (:func:`flowlight.model.lpv.lpv_steady_state`) against the physical
@@ -6,7 +6,8 @@ light (:func:`flowlight.light.physical.fluence`), and in motion on the motion st
 scripts and measures (:mod:`flowlight.study.motion`: the lag error, the model error in
 motion and at rest, the milliseconds a frame on the numpy host path).
 
-    .venv/bin/python -m flowlight.study.lpv_geometry
+    flowlight study --out docs --section lpv_geometry
+    .venv/bin/python -m flowlight.study.lpv_geometry      (the figures alone, as JSON)
 """
 
 from __future__ import annotations
@@ -23,9 +24,10 @@ from flowlight.model.lpv import LpvConfig, constants, lpv_steady_state
 from flowlight.model.scene import Scene
 from flowlight.model.steady import steady_state
 from flowlight.solve.simulation import Simulation
+from flowlight.study.formatting import md_table, num
 from flowlight.study.measures import model_error, model_mask
 from flowlight.study.motion import PhysicalReferences, SteadyStates, moving_light_rooms, run_frames, sphere_crossing, summary
-from flowlight.study.scenes import shadow_scene
+from flowlight.study.scenes import Profile, shadow_scene
 
 WALLS = (0.0, 0.25, 0.5)
 """The thin walls' transmittance."""
@@ -161,6 +163,88 @@ def measure_lpv_geometry(quick: bool = False) -> dict:
                    motion=in_motion({"rooms": 12, "sphere": 12}, 12, {"rooms": (8, 11), "sphere": (11,)}), cost=step_cost())
     out["cpu_seconds"] = time.process_time() - start
     return out
+
+
+def measure_section(profile: Profile) -> dict:
+    """The report's measurement: :func:`measure_lpv_geometry` at the profile's sizes."""
+    return measure_lpv_geometry(quick=not profile.lpv_geometry_full)
+
+
+NAMES = ("flow", "lpv cell", "lpv geometry")
+
+
+def markdown_lpv_geometry(data: dict, profile: Profile) -> str:
+    """The section's Markdown from :func:`measure_lpv_geometry`'s figures."""
+    thin_rows = []
+    for dims in (2, 3):
+        for t, row in data.get(f"thin{dims}d", {}).items():
+            thin_rows.append([f"{dims}D", t, num(row["physical"]["leak"])]
+                             + [f"{num(row[name]['leak'])}; {num(row[name]['l2'])}" for name in NAMES])
+    free_rows = []
+    for dims in (2, 3):
+        case = data.get(f"free{dims}d")
+        if case:
+            free_rows += [[f"{dims}D", name, num(case[name]["l2"]), num(case[name]["max"]), num(case[name]["shadow"])] for name in NAMES]
+    motion_rows = [[key, num(row["max"]), num(row["l2"]), num(row.get("model_motion_l2")), num(row.get("model_rest_l2"))]
+                   for key, row in data["motion"].items()]
+    parts = [
+        "## The lpv's occlusion: the cells' transmittance or the geometry volume",
+        "",
+        "The lpv under its two occlusion rules (DESIGN.md \"Occlusion, the geometry volume\"; docs/lpv.md), beside the flow: "
+        "at rest on the exact steady states in float64 against the physical light (direct light of the lamp), errors up to "
+        "scale on the open non-emitter cells (relative L2). A one-cell wall across the grid of transmittance T, the lamp in the "
+        "first room; `leak` is the mean light behind the wall over the mean in front "
+        "(`flowlight study --out OUT --section lpv_geometry` measures it again):",
+        "",
+        md_table(["dims", "wall T", "physical leak", "flow leak; L2", "lpv cell leak; L2", "lpv geometry leak; L2"], thin_rows),
+        "",
+        "The free-standing wall (`scenes.shadow_scene`): the light in its shadow, scaled, over the mean physical light "
+        "(physically 0):",
+        "",
+        md_table(["dims", "model", "L2", "max", "shadow"], free_rows),
+        "",
+        "In motion (the motion study's scripts and measures on numpy's host path: the two rooms' dividing wall and its door "
+        "in 2D, the sphere crossing the Cornell box in 3D with the geometry volume rebuilt every frame; the lag error's max "
+        "and L2, the model error in motion and at rest, L2):",
+        "",
+        md_table(["run (script, occlusion, scheme, steps a frame)", "lag max", "lag L2", "model L2 in motion", "model L2 at rest"], motion_rows),
+        "",
+    ]
+    cost = data.get("cost")
+    if cost:
+        parts += [f"Cost on numpy (the Cornell box at 32^3, best of 5): {num(cost['iteration cell'])} ms an iteration under the "
+                  f"cell rule, {num(cost['iteration geometry'])} ms under the geometry volume, {num(cost['build geometry'])} ms "
+                  "to build it from T (once a frame whose objects moved).", ""]
+    parts += [_reading(data), ""]
+    return "\n".join(parts)
+
+
+def _reading(data: dict) -> str:
+    """Where the paper's choice wins and where the cell rule or the flow does, from the figures."""
+    said = []
+    for dims in (3, 2):
+        case = data.get(f"free{dims}d")
+        if case:
+            g, c, f = (case[name]["shadow"] for name in ("lpv geometry", "lpv cell", "flow"))
+            said.append(f"behind the free-standing wall ({dims}D) the geometry volume leaves {num(g)} in the shadow against "
+                        f"the cell rule's {num(c)} ({'less' if g < c else 'more'}), the flow {num(f)}")
+            break
+    for dims in (3, 2):
+        rows = data.get(f"thin{dims}d")
+        if rows and "0.5" in rows:
+            row = rows["0.5"]
+            said.append(f"through a one-cell wall of T = 0.5 ({dims}D) the physical leak is {num(row['physical']['leak'])}: "
+                        f"the cell rule {num(row['lpv cell']['leak'])}, the geometry volume {num(row['lpv geometry']['leak'])}, "
+                        f"the flow {num(row['flow']['leak'])}, so on fractional walls the paper's choice moves further from "
+                        "the physical light")
+            break
+    rest = {" ".join(key.split(" ")[:2]): row.get("model_rest_l2") for key, row in data["motion"].items()}
+    for script in ("sphere", "rooms"):
+        cell, geometry = rest.get(f"{script} cell"), rest.get(f"{script} geometry")
+        if cell is not None and geometry is not None:
+            said.append(f"the model error at rest in the {script} script is {num(geometry)} under the geometry volume "
+                        f"against {num(cell)} under the cell rule")
+    return "**Reading** (from this run's figures): " + "; ".join(said) + "."
 
 
 if __name__ == "__main__":

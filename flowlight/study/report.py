@@ -34,6 +34,7 @@ from flowlight.study.cascades import markdown_cascades, measure_cascades
 from flowlight.study.falloff import chart_falloff, markdown_falloff, measure_falloff
 from flowlight.study.iterations import chart_convergence, markdown_iterations, measure_iterations
 from flowlight.study.kernels import markdown_kernels, measure_kernels
+from flowlight.study.lpv_geometry import markdown_lpv_geometry, measure_section as measure_lpv_geometry
 from flowlight.study.lpv_cost import chart_lpv_cost, markdown_lpv_cost, measure_lpv_cost
 from flowlight.study.lpv_models import markdown_lpv_models, measure_lpv_models
 from flowlight.study.methods import markdown_methods, measure_methods
@@ -64,6 +65,7 @@ MARKDOWN = {
     "physical_reference": markdown_reference,
     "lpv_models": markdown_lpv_models,
     "lpv_cost": markdown_lpv_cost,
+    "lpv_geometry": markdown_lpv_geometry,
     "motion": markdown_motion,
     "cascades": markdown_cascades,
 }
@@ -91,6 +93,7 @@ def _steps(profile: Profile, report: dict, log) -> list:
         ("physical reference", "physical_reference", lambda: measure_reference(profile)),
         ("two models: where the light goes", "lpv_models", lambda: measure_lpv_models(profile)),
         ("two models: what the direction costs", "lpv_cost", lambda: measure_lpv_cost(profile, log=log)),
+        ("the lpv's occlusion", "lpv_geometry", lambda: measure_lpv_geometry(profile)),
         ("light in motion", "motion", lambda: measure_motion(profile)),
         ("cascades", "cascades", lambda: measure_cascades(profile)),
     ]

@@ -38,6 +38,7 @@ class Profile:
     cascade_rooms: int = 64  # the cascades section's 2D two rooms (edge; measured against the physical reference too)
     cascade_large: int = 128  # its larger two rooms (edge; 0: none)
     cascade_corridor: int = 64  # its 3D corridor's length (0: none)
+    lpv_geometry_full: bool = True  # the geometry volume's section at its documented sizes (False: small grids, 2D only)
     cascade_cells: int = 32  # cells per axis of each level in 2D
     cascade_cells_3d: int = 16  # and in 3D
     cascade_iterations: int = 8  # iterations a frame of each level and of the one grid
@@ -63,7 +64,7 @@ FULL = Profile(sizes=(32, 64, 128, 256), curve=128, methods=(64, 128, 256), open
 QUICK = Profile(sizes=(12, 16, 24), curve=16, methods=(16, 24), open2d=21, open3d=11, shadow2d=16, shadow3d=10, timing=32, targets=(1e-2, 1e-3), cornell=12, bounce_face_samples=1,
                 motion_frames=4, motion_physical=0, motion_large=12, batch=200_000, repeats=1,
                 cascade_rooms=32, cascade_large=0, cascade_corridor=0, cascade_cells=16, cascade_frames=3, cascade_physical=False, cascade_engines=("numpy",),
-                cascade_check=0, cascade_large_3d=0)  # one short batch: the same code path, not a figure
+                cascade_check=0, cascade_large_3d=0, lpv_geometry_full=False)  # one short batch: the same code path, not a figure
 
 
 def open_field(n: int, dims: int, channels: int = 1) -> Scene:
