@@ -216,8 +216,7 @@ class DynamicSimulation:
             lap("objects")
             self.engine.assemble()
             if self.scheme == "accumulate":  # the frame's start on the device: V = 0 (or J under geometry)
-                owed = self.engine.start()  # the iterations owed before the N: 1 from dark (it makes J), 0 from J
-                self.sim.step(1 if owed is None else owed)  # None: a frame from before start() returned it (dark)
+                self.sim.step(self.engine.start())  # the iterations owed before the N: 1 from dark (it makes J), 0 from J
             lap("emission")
         else:
             lit = self._lit
@@ -225,8 +224,8 @@ class DynamicSimulation:
             if lit.received is None:
                 _, lit.received = direct_light(lit.base, lit.lights, lit.faces, cells=False)
             lap("direct")
-            for cell, colour in self.scratchpad.values.items():
-                lit.scratchpad.add(cell, colour)
+            if self.scratchpad.values:  # each cell checked when it was added, once: one add (a cascade's ring feeds thousands)
+                np.add.at(lit.scratchpad.values, tuple(np.array(list(self.scratchpad.values)).T), np.array(list(self.scratchpad.values.values())))
             self._emission, self._directional = lit.frame_injection()
             lit.scratchpad.clear()
             lap("emission")

@@ -6,6 +6,13 @@ v0, vx, vy and an unused 0); a 3D volume lies on the plain sliced atlas of DESIG
 (:mod:`flowlight.model.atlas`). The transmittance, axis transmittance and injection J
 are textures too, written through :meth:`GLLpvBackend._to_device` only. Float32 only.
 
+With ``occlusion="geometry"`` (DESIGN.md "Occlusion, the geometry volume") the shader is
+built with ``GEOMETRY`` and reads the faces' ``Phi`` from one RGBA texture in 2D (the four
+faces in the rule's order) or two in 3D (faces 0..3, then 4 and 5 in r, g), on the same
+atlas as the cells: the host's :func:`flowlight.model.geometry.transmission_for` of the
+transmittance, uploaded with it; a resident frame draws them on the device instead
+(:mod:`flowlight.backends.lpv.gl_geometry`). Under the cell rule they do not exist.
+
 It has a resident frame (:meth:`GLLpvBackend.resident_frame`,
 :class:`~flowlight.backends.lpv.gl_frame.GLLpvFrame`), which draws the transmittance and
 J textures this backend then reads; the members it uses are declared below ("for the
@@ -22,8 +29,10 @@ import numpy as np
 from flowlight.backends.gl.context import REQUIRED_GL, create_context, null_framebuffer, program
 from flowlight.backends.lpv import register_lpv
 from flowlight.backends.lpv.base import LpvBackend
+from flowlight.backends.lpv.gl_geometry import GLGeometry
 from flowlight.model.atlas import atlas_shape, from_atlas, to_atlas
 from flowlight.model.errors import BackendUnavailableError, FlowlightError, ResourceLimitError
+from flowlight.model.geometry import transmission_for
 from flowlight.model.lpv import LpvConfig
 from flowlight.model.scene import Scene
 
@@ -49,6 +58,7 @@ class GLLpvBackend(LpvBackend):
 
     name = "gl"
     options_type = GLLpvOptions
+    occlusions = ("cell", "geometry")
 
     def __init__(self, scene: Scene, config: LpvConfig, options: GLLpvOptions | None = None):
         super().__init__(scene, config, options)
@@ -75,6 +85,9 @@ class GLLpvBackend(LpvBackend):
                 defines["BOUNDARY_CLAMP"] = 1
             if scene.axis_transmittance is not None:
                 defines["AXIS"] = 1
+            self._geometry = config.occlusion == "geometry"
+            if self._geometry:
+                defines["GEOMETRY"] = 1
             self._program = program(self.ctx, "lpv/cover.vert", "lpv/iterate.frag", defines)
             quad = np.array([-1, -1, 1, -1, -1, 1, 1, 1], np.float32)
             self._vbo = self._keep(self.ctx.buffer(quad.tobytes()))
@@ -83,6 +96,8 @@ class GLLpvBackend(LpvBackend):
             self._current = 0
             self._transmittance = self._axis = None
             self._injection: list = []
+            self._phi = [self._texture(4) for _ in range(scene.dims - 1)] if self._geometry else []
+            self._builder = self._copy = None  # the device's Phi builder (GLGeometry) and J copy: on first use
             self._upload({"transmittance", "axis_transmittance", "emission"})
             self._write_planar(np.zeros((scene.channels, config.coefficients) + scene.shape, np.float32))
             null_framebuffer(self.ctx).use()
@@ -136,6 +151,8 @@ class GLLpvBackend(LpvBackend):
                 if self._transmittance is None:
                     self._transmittance = self._texture(1)
                 self._to_device(self._transmittance, scene.transmittance[..., None])
+                if self._geometry:
+                    self._upload_phi(transmission_for(scene.transmittance, np.float32))
             if "axis_transmittance" in fields and scene.axis_transmittance is not None:
                 if self._axis is None:
                     self._axis = self._texture(4)
@@ -149,6 +166,13 @@ class GLLpvBackend(LpvBackend):
                 for ch, texture in enumerate(self._injection):
                     self._to_device(texture, self._rgba(j[ch]))
 
+    def _upload_phi(self, phi: np.ndarray) -> None:
+        """``Phi``, ``(2d,) + grid``, into the geometry textures: four faces a texture."""
+        faces = np.zeros((4 * len(self._phi),) + self.scene.shape, np.float32)
+        faces[: len(phi)] = phi
+        for i, texture in enumerate(self._phi):
+            self._to_device(texture, np.moveaxis(faces[4 * i : 4 * i + 4], 0, -1))
+
     def _step(self, n: int) -> None:
         channels = self.scene.channels
         with self.ctx:
@@ -158,6 +182,9 @@ class GLLpvBackend(LpvBackend):
             if self._axis is not None:
                 self._set("axis", 2 * channels + 1)
                 self._axis.use(2 * channels + 1)
+            for i, texture in enumerate(self._phi):
+                self._set(f"phi_{i}", 2 * channels + 2 + i)
+                texture.use(2 * channels + 2 + i)
             for ch in range(channels):
                 self._set(f"injection_{ch}", channels + ch)
                 self._injection[ch].use(channels + ch)
@@ -232,9 +259,53 @@ class GLLpvBackend(LpvBackend):
                 fbo.clear(0.0, 0.0, 0.0, 0.0)
             null_framebuffer(self.ctx).use()
 
+    def start_from_injection(self) -> None:
+        """The coefficients set to J in both texture sets, on the device (the accumulated
+        frame's start under the geometry volume)."""
+        with self.ctx:
+            copy = program(self.ctx, "lpv/cover.vert", "lpv/copy.frag", {"CHANNELS": self.scene.channels})
+            if self._copy is None:
+                self._copy = self._keep(self.ctx.vertex_array(copy, [(self._vbo, "2f", "in_position")]))
+            for ch, texture in enumerate(self._injection):
+                copy[f"source_{ch}"].value = ch
+                texture.use(ch)
+            for fbo in self._fbos:
+                fbo.use()
+                self.ctx.viewport = (0, 0) + self._size
+                self._copy.render(moderngl.TRIANGLE_STRIP)
+            null_framebuffer(self.ctx).use()
+
+    def build_geometry(self) -> None:
+        """Phi rebuilt on the device from the transmittance texture the backend reads
+        (the resident frame's, when its objects moved): :class:`GLGeometry`'s passes."""
+        if not self._geometry:
+            raise FlowlightError("build_geometry: this lpv computes the cell rule (occlusion='cell'): it has no geometry volume")
+        with self.ctx:
+            self._geometry_builder().build(self._transmittance)
+            null_framebuffer(self.ctx).use()
+
+    def _geometry_builder(self) -> GLGeometry:
+        if self._builder is None:
+            self._builder = self._keep(GLGeometry(self.ctx, self.scene.shape, self._cols, self._phi))
+        return self._builder
+
+    def read_face_transmission(self) -> np.ndarray:
+        """Phi as the shader reads it, ``(2d,) + grid`` float32 (tests; a FlowlightError
+        under the cell rule)."""
+        if not self._geometry:
+            raise FlowlightError("read_face_transmission: this lpv computes the cell rule (occlusion='cell'): it has no Phi")
+        width, height = self._size
+        with self.ctx:
+            rows = [np.frombuffer(t.read(), np.float32).reshape(height, width, 4) for t in self._phi]
+        faces = [from_atlas(r, self.scene.shape, self._cols) if self.scene.dims == 3 else r for r in rows]
+        return np.moveaxis(np.concatenate(faces, axis=-1), -1, 0)[: 2 * self.scene.dims].copy()
+
     def adopt(self, frame, scene: Scene, transmittance, injection: list) -> None:
         """The resident ``frame``'s textures become the lpv's T (read as ``.x``) and J
         (one per channel); the backend owns and releases them from now on."""
+        if self._geometry:
+            with self.ctx:
+                self._geometry_builder()  # its textures now: a grid beyond the GL's limit is refused here
         for texture in [self._transmittance, *self._injection]:
             self._objects.remove(texture)
             texture.release()
