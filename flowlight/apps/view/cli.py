@@ -19,6 +19,7 @@ from flowlight.apps.desktop import add_speed_arguments, add_window_arguments, ru
 from flowlight.apps.desktop import run_window as open_window
 from flowlight.apps.run import check_grid_fits
 from flowlight.apps.view import saved
+from flowlight.apps.view.cascades import check as check_cascades
 from flowlight.apps.view.models import SCHEMES, VIEW_MODELS
 from flowlight.apps.view.script import SCRIPT_FORMAT, load_script
 from flowlight.apps.view.session import MODES, WALLS, Settings, ViewSession
@@ -57,7 +58,7 @@ def opening_scene(source: str | None, args=None):
 
 
 OPTIONS = {"mode": "mode", "walls": "walls", "kernel": "kernel", "iterations": "iterations_per_frame", "tone": "tone",
-           "model": "model", "scheme": "scheme"}
+           "model": "model", "scheme": "scheme", "cascades": "cascades"}
 """The options that start a setting: option -> Settings field."""
 
 
@@ -116,6 +117,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "propagation volumes, drawn from its coefficients, no fudge factor); P switches, from dark")
     p.add_argument("--scheme", choices=SCHEMES, default=None, help="the lpv's frames: carry (default: the volume carried "
                    "across frames) or accumulate (each frame from its own injection, the lpv's operating point); the flow carries")
+    p.add_argument("--cascades", type=whole_number, default=None, metavar="L", help="compute the light with L nested "
+                   "grids (cascades, 1 to 8, each twice as coarse) around the scene's centre, the flow only; X outlines their "
+                   "boxes (default: one grid)")
     p.add_argument("--fresh", action="store_true", help="start from the scene's defaults, not from the view state saved when "
                    "the view last quit on this scene, and do not save it on quit (without --fresh it is saved on quit)")
     add_speed_arguments(p)
@@ -128,6 +132,8 @@ def _checked(args):
     model = get_model(args.model or "flow")
     if args.scheme is not None and args.scheme not in model.frame_schemes:
         raise FlowlightError(f"scheme: the {model.name} model's frames take {', '.join(model.frame_schemes)}, not {args.scheme} (--model lpv takes it)")
+    if args.cascades is not None:
+        check_cascades(Settings(cascades=Settings.checked("cascades", args.cascades), model=args.model or "flow"))
     if args.iterations is not None:
         Settings.checked("iterations_per_frame", args.iterations)  # the bounds of the keys, the slider and the saved state
     scene = opening_scene(args.scene, args)

@@ -18,6 +18,7 @@ import dataclasses
 import numpy as np
 
 from flowlight.apps import explain
+from flowlight.apps.view import cascades as view_cascades
 from flowlight.apps.window import model_options
 from flowlight.backends.models import MODELS, get_model
 from flowlight.light.dynamic import SCHEMES, DynamicSimulation
@@ -32,7 +33,10 @@ VIEW_MODELS = tuple(MODELS)
 def simulate(scene, backend: str, options, settings, lights, objects):
     """The Simulation and DynamicSimulation of ``scene`` for ``settings``' kernel (the
     flow's; the lpv has its face neighbours), model and scheme, with ``lights`` and
-    ``objects``; the simulation released where the frame refuses them."""
+    ``objects``; the simulation released where the frame refuses them. With
+    ``settings.cascades`` levels, the cascades as both (:mod:`flowlight.apps.view.cascades`)."""
+    if settings.cascades:
+        return view_cascades.simulate(scene, backend, options, settings, lights, objects)
     lpv = get_model(settings.model).coefficients
     sim = Simulation(scene, backend=backend, options=model_options(settings.model, backend, options),
                      kernel=None if lpv else settings.kernel, model=settings.model)

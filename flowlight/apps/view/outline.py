@@ -44,11 +44,14 @@ def crease_edges(walls: Surfaces) -> np.ndarray:
 
 
 class Outline:
-    """The walls' crease edges on ``renderer``'s context, drawn with :meth:`draw`."""
+    """The walls' crease edges on ``renderer``'s context, drawn with :meth:`draw`; or
+    other ``edges`` ((n, 2, 3), the cascades' boxes: :mod:`flowlight.apps.view.cascades`)
+    in ``colour``, depth tested or not (``depth``)."""
 
-    def __init__(self, renderer, walls: Surfaces):
+    def __init__(self, renderer, walls: Surfaces | None = None, *, edges=None, colour=COLOUR, depth: bool = True):
         self.renderer, self.ctx = renderer, renderer.ctx
-        self.edges = crease_edges(walls)
+        self.edges = crease_edges(walls) if edges is None else np.asarray(edges, np.float32).reshape(-1, 2, 3)
+        self.colour, self.depth = tuple(colour), depth
         self.vao = self.buffer = None
         with renderer.current():
             self.program = renderer.program("view/outline.vert", "view/outline.frag")
@@ -69,9 +72,9 @@ class Outline:
             return
         ctx = self.ctx
         self.program["u_view_projection"].write(camera.view_projection(tuple(grid), w / h).T.astype(np.float32).tobytes())
-        self.program["u_colour"].value = COLOUR
+        self.program["u_colour"].value = self.colour
         ctx.viewport = ctx.scissor = (x, y, w, h)
-        ctx.enable(moderngl.DEPTH_TEST | moderngl.BLEND)
+        ctx.enable(moderngl.DEPTH_TEST | moderngl.BLEND if self.depth else moderngl.BLEND)
         ctx.depth_func = "<="
         ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
         try:

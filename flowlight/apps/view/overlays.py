@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from flowlight.apps.view import cascades as view_cascades
 from flowlight.apps.view import colours as palette
 from flowlight.apps.view import lag
 from flowlight.apps.view import objects as view_objects
@@ -53,16 +54,22 @@ SLICE_FRAME = 0xFF40D8FF  # imgui ABGR: the highlighted slice's frame, the light
 
 # the overlay keys (session.SHORTCUTS shows them): key -> Settings field toggled
 TOGGLES = {"l": "slices", "8": "arrows", "e": "errors", "d": "lag"}
+LAG_REFUSED = "lag: not with cascades (the overlay solves one grid's steady state)"
 
 
 def press(session, key: str) -> bool:
     """The overlay keys on ``session`` (a ViewSession): V walls per pixel / vertex
     colours, L the slice view, ; and ' the slice down, up (from the selected object's
     slice), 8 the eight-light arrows, E the error overlay, D the lag overlay
-    (:mod:`flowlight.apps.view.lag`; the status line says what it shows). False for
+    (:mod:`flowlight.apps.view.lag`; the status line says what it shows; refused with
+    cascades), X the cascades' extents (:mod:`flowlight.apps.view.cascades`). False for
     another key."""
     s = session.settings
-    if key == "v":
+    if key == "x":
+        view_cascades.press(session)
+    elif key == "d" and view_cascades.active(session) is not None:
+        s.lag, session.status = False, LAG_REFUSED
+    elif key == "v":
         s.walls = "vertex" if s.walls == "pixel" else "pixel"
     elif key in TOGGLES:
         setattr(s, TOGGLES[key], not getattr(s, TOGGLES[key]))
@@ -248,6 +255,8 @@ class Overlays:
         error overlay on the selected object, and with D the lag (measured again only
         where the light changed). Nothing measured while all is off."""
         s = session.settings
+        if s.lag and view_cascades.active(session) is not None:  # a script's set: as D refuses it
+            s.lag, session.status = False, LAG_REFUSED
         self.lag.measure(session)
         if not (s.slices and s.errors):  # the picture is made again when both are on again
             self.slice_error, self._error_key = None, (None, None, None)
@@ -271,6 +280,7 @@ class Overlays:
         if self.slice_error is not None:
             out["slice_error"] = {"slice": self.slice_error[0], "max": self.slice_error[1], "mean": self.slice_error[2]}
         out["lag"] = self.lag.state()
+        out["cascades"] = view_cascades.state(session)
         if self.lights is not None:
             out["lights"] = {"directions": np.asarray(self.lights.directions).tolist(), "colours": np.asarray(self.lights.colours).tolist(),
                              "ambient": np.asarray(self.lights.ambient).tolist()}
@@ -285,6 +295,8 @@ class Overlays:
         imgui.text(f"walls {'per pixel' if s.walls == 'pixel' else 'vertex colours'} (V)")
         imgui.text(f"slices (L) {on[s.slices]}, lag (D) {on[s.lag]}")
         imgui.text(f"arrows (8) {on[s.arrows]}, error (E) {on[s.errors]}")
+        if view_cascades.active(session) is not None:
+            imgui.text(f"cascades {s.cascades} levels, extents (X) {on[s.extents]}")
         if self.errors is not None:
             imgui.text(f"error max {self.errors[1]:.3f}, mean {self.errors[2]:.3f}")
             top = f"{ERROR_FULL_SCALE:g}+"

@@ -74,6 +74,7 @@ SHORTCUTS = (
     Shortcut("8", "eight-light arrows", ("8",), do="overlay_key"),
     Shortcut("E", "eight-light error", ("e",), do="overlay_key"),
     Shortcut("D", "lag: difference from the steady state", ("d",), do="overlay_key"),
+    Shortcut("X", "cascades' extents (--cascades)", ("x",), do="overlay_key"),
     Shortcut("F11", "full screen or window", ("f11",)),
     Shortcut("F12", "screenshot", ("f12",)),
     Shortcut("Esc", "quit", ("esc",)),
@@ -91,7 +92,8 @@ MOVES = {"left": (0, -1.0), "right": (0, 1.0), "up": (2, 1.0), "down": (2, -1.0)
 PgUp towards the ceiling (-y)."""
 
 
-LIMITS = {"fudge": (0.0, 4.0), "iterations_per_frame": (1, 512), "exposure": (-64.0, 64.0), "step": (0.01, 64.0), "slice": (-1, 4096)}
+LIMITS = {"fudge": (0.0, 4.0), "iterations_per_frame": (1, 512), "exposure": (-64.0, 64.0), "step": (0.01, 64.0), "slice": (-1, 4096),
+          "cascades": (0, 8)}
 """The bounds of each numeric setting, inclusive: the command line, the keys, the
 sliders, the scripts and the saved state all keep to these (:meth:`Settings.checked`)."""
 
@@ -138,6 +140,10 @@ class Settings:
     """The model computed (:mod:`flowlight.apps.view.models`): flow or lpv (P switches, from dark)."""
     scheme: str = "carry"
     """The lpv's frame scheme (:data:`flowlight.light.dynamic.SCHEMES`): carry, or accumulate (its operating point)."""
+    cascades: int = 0
+    """Levels of cascades computing the light (0: one grid; :mod:`flowlight.apps.view.cascades`)."""
+    extents: bool = False
+    """The cascades' boxes outlined over the view (X)."""
 
     def __post_init__(self):
         for name in self.__dataclass_fields__:
@@ -492,7 +498,7 @@ class ViewSession:
         self.tone = Tone(s.tone, self.tone.stops)
 
     def overlay_key(self, key: str) -> None:
-        """V, L, ; and ', 8, E, D: the overlays' keys (:func:`overlays.press`)."""
+        """V, L, ; and ', 8, E, D, X: the overlays' keys (:func:`overlays.press`)."""
         overlays.press(self, key)
 
     def state(self) -> dict:

@@ -25,6 +25,7 @@ from flowlight.apps.view import objects as view_objects
 from flowlight.apps.view import saved
 from flowlight.apps.pacing import RenderScale
 from flowlight.apps.shortcuts import Shortcut
+from flowlight.apps.view.cascades import Extents
 from flowlight.apps.view.draw import ResidentDisplay, ScaledView, SceneDrawer
 from flowlight.apps.view.models import VIEW_MODELS, next_model
 from flowlight.apps.view.outline import Outline
@@ -87,6 +88,7 @@ class ViewWindow(DemoWindow):
         self.drawer = SceneDrawer(self.ctx, self.session.walls)
         self.scaled = ScaledView(self.drawer)
         self.outline = Outline(self.drawer.renderer, self.session.walls)
+        self.extents = Extents(self.drawer.renderer)  # the cascades' boxes (X)
         self.overlays = Overlays(self.ctx)
         self._resident_for = None
         self._follow_simulation()
@@ -102,7 +104,7 @@ class ViewWindow(DemoWindow):
             self.resident.release()
             self.resident = None
         if (self.args.display == "auto" and self.backend_label == "gl" and dyn.path == "device"
-                and not self.session.sim.variant.coefficients):
+                and not self.session.sim.variant.coefficients and not getattr(dyn, "cascaded", False)):
             self.resident = ResidentDisplay(self.drawer, dyn)
         self._resident_for = dyn
 
@@ -131,7 +133,7 @@ class ViewWindow(DemoWindow):
         self.parts.mark("read-out")
         drawn = None if session.coefficients is not None else volume  # the lpv's: set above
         self.scaled.draw((x, h - y - rh, rw, rh), self.scale.value, session.camera, s.mode, s.fudge, s.exposure, drawn, walls=s.walls,
-                         tone=session.tone, after=self._outline if self.outlined else None, **shown)
+                         tone=session.tone, after=self._outline if self.outlined or s.extents else None, **shown)
         self.parts.mark("3D view")
         chosen = session.selected
         if s.mode == "fixed-function" and chosen is not None and chosen not in (shown["object_colours"] or {}):
@@ -142,8 +144,11 @@ class ViewWindow(DemoWindow):
         self.all_draw_times.append(self.draw_seconds)
 
     def _outline(self, viewport) -> None:
-        """The wall outlines over the 3D view just drawn (its depth), in ``viewport``."""
-        self.outline.draw(viewport, self.session.camera, self.session.scene.shape)
+        """The wall outlines over the 3D view just drawn (its depth), and the cascades'
+        boxes where X shows them, in ``viewport``."""
+        if self.outlined:
+            self.outline.draw(viewport, self.session.camera, self.session.scene.shape)
+        self.extents.draw(viewport, self.session)
 
     def screenshot_record(self):
         """The view rectangle and the state a screenshot shows, its status line included."""
@@ -421,6 +426,7 @@ class ViewWindow(DemoWindow):
             self.scaled.release()
         if self.outline is not None:
             self.outline.release()
+            self.extents.release()
         if self.drawer is not None:
             self.overlays.release()
             self.drawer.release()
@@ -448,6 +454,7 @@ class ViewWindow(DemoWindow):
             "window": list(self.screen_size()),
             "view_share": self.view_rect[2] * self.view_rect[3] / float(np.prod(self.screen_size())),
             "outline": self.outlined,
+            "extents_drawn": self.extents.shown,  # the cascades' boxes outlined in the last frame (X)
             **self.session.state(),
             **self.overlays.state(self.session),
         }
