@@ -18,6 +18,7 @@ import pytest
 
 from display import DEADLINE
 from flowlight.apps.view import Settings, ViewSession
+from flowlight.apps.view import cascades as view_cascades
 from flowlight.apps.view.cli import _checked, add_arguments
 from flowlight.io.builtins import builtin_scene
 from flowlight.model.errors import FlowlightError
@@ -52,7 +53,8 @@ def test_the_view_computes_cascades_and_x_outlines_their_boxes(display, tmp_path
 
 def test_cascades_refuse_the_lpv_in_one_line():
     """``--cascades`` with ``--model lpv`` is refused before a window opens, in one line;
-    X without cascades says how to get them; D (the lag) is refused with them."""
+    X without cascades says how to get them; D (the lag) and P (the lpv) are refused with
+    them; a pan moves the levels with the camera's target."""
     import argparse
 
     p = argparse.ArgumentParser()
@@ -66,6 +68,10 @@ def test_cascades_refuse_the_lpv_in_one_line():
         assert session.settings.lag is False and session.status.startswith("lag: not with cascades"), session.status
         session.press("p")  # the lpv: refused, the cascades kept
         assert session.sim.model == "flow" and session.status.startswith("model not changed: cascades:"), session.status
+        session.orbit_camera(pan=(4.0, 0.0, 0.0))  # the levels follow the camera's target, by whole cells of their own
+        session.advance()
+        boxes = [b["box"][0] for b in view_cascades.state(session)["boxes"]]
+        assert boxes == [[10.0, 6.0, 6.0], [2.0, -2.0, -2.0]], boxes
     finally:
         session.release()
     one = ViewSession(builtin_scene("cornell-bounce"), "numpy")

@@ -3,8 +3,8 @@ computed by :class:`flowlight.light.cascades.Cascades`, and X showing their exte
 
 This module owns :class:`ViewCascades`, which stands for both the session's simulation
 and its frame (``session.sim`` and ``session.dyn``) where ``Settings.cascades`` is set:
-``L`` levels of :func:`level_cells` cells per axis around the scene's centre (fixed: the
-view's camera target is not followed), the session's moving light and objects given
+``L`` levels of :func:`level_cells` cells per axis around the camera's target (the
+scene's centre until a pan moves it: :func:`follow`), the session's moving light and objects given
 to :meth:`Cascades.frame <flowlight.light.cascades.Cascades.frame>`, and as the volume
 drawn the blended :meth:`~flowlight.light.cascades.Cascades.light` plus the direct light
 of the whole scene (host arrays, uploaded as a read-back volume is). It also owns the
@@ -67,6 +67,7 @@ class ViewCascades:
         self.cascades = Cascades(scene, levels=settings.cascades, cells=level_cells(scene.shape, settings.cascades), backend=backend,
                                  model=settings.model, kernel=settings.kernel, options=model_options(settings.model, backend, options),
                                  iterations=settings.iterations_per_frame, lights=lights, objects=objects)
+        self.centre = tuple(n / 2 for n in scene.shape[::-1])  # (x, y, z): the Cascades' default
         self._direct = None
 
     # the Simulation's side (session.sim)
@@ -149,6 +150,22 @@ def active(session) -> ViewCascades | None:
     return session.sim if getattr(session.sim, "cascaded", False) else None
 
 
+def follow(session) -> list[int]:
+    """Before a frame: the cascades placed around the camera's target (the scene's
+    centre while it has none) where it moved (:meth:`Cascades.recentre
+    <flowlight.light.cascades.Cascades.recentre>`: a level whose origin moves by whole
+    cells of its own is made again, its light carried over); the levels made again."""
+    cascades = active(session)
+    if cascades is None:
+        return []
+    target = session.camera.target
+    centre = tuple(n / 2 for n in session.scene.shape[::-1]) if target is None else tuple(float(v) for v in target)
+    if centre == cascades.centre:
+        return []
+    cascades.centre = centre
+    return cascades.cascades.recentre(centre)
+
+
 def state(session) -> dict:
     """The report's and state's ``cascades``: the levels (0: none), the extents shown
     and each level's boxes (:meth:`ViewCascades.boxes`)."""
@@ -206,4 +223,4 @@ class Extents:
         self.outlines, self._drawn = [], None
 
 
-__all__ = ["COLOURS", "Extents", "ViewCascades", "active", "box_edges", "check", "level_cells", "press", "simulate", "state"]
+__all__ = ["COLOURS", "Extents", "ViewCascades", "active", "box_edges", "check", "follow", "level_cells", "press", "simulate", "state"]

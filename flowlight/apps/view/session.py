@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from flowlight.apps import explain
-from flowlight.apps.view import models, objects as view_objects
+from flowlight.apps.view import cascades as view_cascades, models, objects as view_objects
 from flowlight.apps.view import overlays
 from flowlight.apps.view.placement import default_light, default_sphere, open_position
 from flowlight.apps.shortcuts import Shortcut, actions, press
@@ -247,6 +247,7 @@ class ViewSession:
             _, y, _ = self.light.position
             self._set_light((nx / 2 + radius * math.sin(self.orbit_angle), y, nz / 2 - radius * math.cos(self.orbit_angle)))
         start = time.perf_counter()
+        view_cascades.follow(self)  # cascades around the camera's target
         self.dyn.frame(int(s.iterations_per_frame), lights=[self.light], objects=list(self.objects))
         self.sim.backend.finish()
         self.sim_seconds = time.perf_counter() - start
