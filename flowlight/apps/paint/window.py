@@ -10,7 +10,8 @@ with square cells, the shortcut strip under it, text scaled with the window:
 :mod:`flowlight.apps.paint.layout`), drawing the
 painting and its light (``shaders/paint/``: from a light texture the window uploads, or,
 when the GL backend runs on the window's own context, straight from the backend's light
-textures with nothing read back), turning the mouse and keys into the session's strokes
+textures with nothing read back; each cell's colour once, then the canvas's pixels
+from it), turning the mouse and keys into the session's strokes
 and shortcuts; its own fields of the ``--report`` lines and the ``--state`` file are
 :mod:`flowlight.apps.paint.reporting`. Everything it does to the painting goes
 through :class:`~flowlight.apps.paint.session.PaintSession`.
@@ -19,7 +20,6 @@ through :class:`~flowlight.apps.paint.session.PaintSession`.
 from __future__ import annotations
 
 import sys
-import time
 
 import numpy as np
 
@@ -33,8 +33,11 @@ from flowlight.apps.window import DemoWindow
 from flowlight.io.images import WALL_COLOUR
 from flowlight.io.tone import TONE_CODES
 
-VERTEX, FRAGMENT, BACKEND_FRAGMENT = "paint/display.vert", "paint/display.frag", "paint/display_backend.frag"
-"""The display programs: the light from a texture the window uploads, or from the GL backend's own textures."""
+VERTEX, CELLS, BACKEND_CELLS, CANVAS = "paint/display.vert", "paint/cells.frag", "paint/cells_backend.frag", "paint/canvas.frag"
+"""The display programs: each cell's colour (once per cell) from the light in a texture the
+window uploads, or from the GL backend's own textures; then the canvas, each pixel its
+cell's colour with the grid lines (the picture ``paint/display.frag`` draws in one pass,
+pixel for pixel, with the tone curve per pixel)."""
 
 
 class PaintWindow(WindowReports, DemoWindow):
@@ -67,18 +70,19 @@ class PaintWindow(WindowReports, DemoWindow):
         self.widgets: list = []  # [name, x, y, w, h] of each control drawn this frame (the report's panel)
         self.font_px = 0.0
         self.open_sections: list[str] = []
-        # the demo's own timer, per part of a frame (ms): the iterations (advance), the
-        # canvases (display), the frame; with --timing each part waits for the GPU
-        self.part_times: dict[str, list] = {"iterations": [], "display": []}
         self.textures: dict = {}  # name -> the texture on the window's context
         self._uploaded: dict[str, object] = {}  # texture name -> what it holds (skip same uploads)
         self._arrays: dict = {}  # program -> its vertex array
+        self._cell_targets: dict = {}  # canvas -> the framebuffer of its cell colours
         self.direct_frames = 0  # frames drawn straight from the backend's light textures
 
     # ------------------------------------------------------------------ the start
     def start(self) -> None:
-        """The autosave claimed as the window opens: where another window holds it, this
-        one says so (stderr and the status line) and autosaves to a file of its own."""
+        """The engine the session's light runs on named (``--backend auto`` chose it:
+        :mod:`flowlight.apps.paint.engines`); the autosave claimed as the window opens:
+        where another window holds it, this one says so (stderr and the status line)
+        and autosaves to a file of its own."""
+        self.backend_label = self.session.backend
         note = self.session.claim_autosave()
         if note:
             print(f"flowlight: warning: {note}", file=sys.stderr, flush=True)
@@ -123,29 +127,23 @@ class PaintWindow(WindowReports, DemoWindow):
             return None
         return sim.backend.light_view()
 
-    def _sync(self) -> None:
-        """With ``--timing``: wait until the GPU has done what was asked so far, so that
-        the part just timed holds its GPU work (the frame is a little slower so)."""
-        if self.args.timing:
-            self.ctx.finish()
-
     def draw(self, now: float) -> None:
-        """Step the light and draw the grid, each part timed."""
+        """Step the light and draw the grid, each a part of the frame
+        (:class:`~flowlight.apps.pacing.FrameParts`: ``iterations``, ``display``; with
+        ``--timing`` each waits for the GPU)."""
         self.session.advance()
-        self._sync()
-        start = time.perf_counter()
-        self.part_times["iterations"].append(start - now)
+        self.parts.mark("iterations")
         self.draw_canvases()
-        self._sync()
-        self.part_times["display"].append(time.perf_counter() - start)
+        self.parts.mark("display")
 
     def draw_canvases(self) -> None:
         """Draw the live light (and the steady state beside it) into the canvas
-        rectangles: straight from the GL backend's textures when it shares this context
-        (nothing read back), else from a texture of the light read back this frame."""
+        rectangles: each cell's colour once (:meth:`_cell_colours`: straight from the GL
+        backend's textures when it shares this context, nothing read back; else from a
+        texture of the light read back this frame), then each pixel of the canvas its
+        cell's colour with the grid lines."""
         session = self.session
         ctx = self.ctx
-        w, h = self.begin_screen()
         live = self._light_view()
         if live is not None:
             self.direct_frames += 1
@@ -158,32 +156,53 @@ class PaintWindow(WindowReports, DemoWindow):
         if session.settings.compare:
             steady = session.steady_light()
             views.append(steady if steady is not None else np.zeros(session.painting.shape + (3,), np.float32))
-        painting = session.painting
-        paint_tex = self._texture("painting", painting.pixels, "f1", holds=(painting.version, painting.shape))
-        for i, (rect, view) in enumerate(zip(self.canvas_rects, views)):
-            x, y, rw, rh = rect
-            if isinstance(view, np.ndarray):
-                program, vao = self._program(FRAGMENT, {})
-                holds = None if i == 0 else (session.steady_version, id(view))  # the steady state: once per solve
-                self._texture(f"light{i}", view.astype(np.float32, copy=False), "f4", holds=holds).use(0)
-                program["light"] = 0
-                unit = 1
-            else:
-                program, vao = self._program(BACKEND_FRAGMENT, view.defines)
-                for k, texture in enumerate(view.textures):
-                    texture.use(location=k)
-                    program[f"light_{k}"] = k
-                unit = len(view.textures)
-            paint_tex.use(unit)
-            program["painting"] = unit
-            program["exposure_scale"] = float(2.0 ** exposure)
-            program["tone"] = TONE_CODES[session.settings.tone]
-            program["tone_stops"] = float(session.tone_stops)
-            program["wall_colour"] = tuple(float(v) for v in WALL_COLOUR)
-            program["grid_lines"] = bool(rw / painting.shape[1] >= 8)
+        colours = [self._cell_colours(i, view, exposure) for i, view in enumerate(views[:len(self.canvas_rects)])]
+        w, h = self.begin_screen()
+        program, vao = self._program(CANVAS, {})
+        for (x, y, rw, rh), cells in zip(self.canvas_rects, colours):
+            cells.use(0)
+            program["cells"] = 0
+            program["grid_lines"] = bool(rw / session.painting.shape[1] >= 8)
             ctx.viewport = (int(x), int(h - y - rh), int(rw), int(rh))
             vao.render(mode=ctx.TRIANGLE_STRIP, vertices=4)
         ctx.viewport = (0, 0, w, h)
+
+    def _cell_colours(self, i: int, view, exposure: float):
+        """Canvas ``i``'s cell colours (``paint/cells*.frag``: a texel a cell, RGBA32F)
+        from ``view``, the light read back (an array) or the GL backend's light view,
+        drawn into a framebuffer of the canvas's own; its texture."""
+        session, ctx = self.session, self.ctx
+        painting = session.painting
+        ny, nx = painting.shape
+        fbo = self._cell_targets.get(i)
+        if fbo is None or fbo.size != (nx, ny):
+            if fbo is not None:
+                fbo.color_attachments[0].release()
+                fbo.release()
+            fbo = self._cell_targets[i] = ctx.framebuffer([ctx.texture((nx, ny), 4, dtype="f4")])
+        paint_tex = self._texture("painting", painting.pixels, "f1", holds=(painting.version, painting.shape))
+        if isinstance(view, np.ndarray):
+            program, vao = self._program(CELLS, {})
+            holds = None if i == 0 else (session.steady_version, id(view))  # the steady state: once per solve
+            self._texture(f"light{i}", view.astype(np.float32, copy=False), "f4", holds=holds).use(0)
+            program["light"] = 0
+            unit = 1
+        else:
+            program, vao = self._program(BACKEND_CELLS, view.defines)
+            for k, texture in enumerate(view.textures):
+                texture.use(location=k)
+                program[f"light_{k}"] = k
+            unit = len(view.textures)
+        paint_tex.use(unit)
+        program["painting"] = unit
+        program["exposure_scale"] = float(2.0 ** exposure)
+        program["tone"] = TONE_CODES[session.settings.tone]
+        program["tone_stops"] = float(session.tone_stops)
+        program["wall_colour"] = tuple(float(v) for v in WALL_COLOUR)
+        fbo.use()
+        ctx.viewport = (0, 0, nx, ny)
+        vao.render(mode=ctx.TRIANGLE_STRIP, vertices=4)
+        return fbo.color_attachments[0]
 
     def screenshot_record(self):
         """The canvas rectangles a screenshot shows."""
@@ -248,7 +267,12 @@ class PaintWindow(WindowReports, DemoWindow):
         imgui.push_item_width(self.panel_width * 0.5)  # room for the labels at a large font
         fps, ms = self.rate()
         iters = session.sim.iterations if session.sim is not None else 0
-        ui.text_wrapped(f"{session.painting.shape[1]}x{session.painting.shape[0]} cells, model {s.model} (P), backend {self.backend_label}")
+        engine = session.engine
+        auto = engine is not None and engine.asked == "auto"
+        ui.text_wrapped(f"{session.painting.shape[1]}x{session.painting.shape[0]} cells, model {s.model} (P), "
+                        f"{session.backend}{' (auto)' if auto else ''}")
+        if engine is not None and imgui.is_item_hovered():
+            imgui.set_tooltip(engine.line)  # the trial's times (the status line at the start says them too)
         ui.text(f"iteration {iters}   {ms:.0f} ms ({fps:.0f} fps)")
         if imgui.is_item_hovered():
             imgui.set_tooltip("the iterations of the simulation now running: K, B, P and R start the count again")
