@@ -68,8 +68,12 @@ def test_coarsening_rule():
     assert level_lights([light], Level(0, 16, (0, 0), ring=True)) == []  # outside its computed cells
 
 
-@pytest.mark.parametrize("model", MODELS + (LpvModel(faces="exact"),), ids=["flow", "lpv", "lpv-exact"])
-def test_far_light_lights_the_fine_grid_through_the_coarse_one(model):
+@pytest.mark.parametrize(
+    "model, bound",
+    [(m, 0.05) for m in MODELS + (LpvModel(faces="exact"),)] + [(LpvModel(occlusion="geometry"), 0.25)],
+    ids=["flow", "lpv", "lpv-exact", "lpv-geometry"],
+)
+def test_far_light_lights_the_fine_grid_through_the_coarse_one(model, bound):
     scene = box_scene()
     far = [PointLight((8.5, 32.5), intensity=1e3)]  # 16 cells left of the finest level's box
     fed = settled(Cascades(scene, model=model, iterations=32, lights=far))
@@ -84,7 +88,9 @@ def test_far_light_lights_the_fine_grid_through_the_coarse_one(model):
     expected = interpolate(coarse, fed.levels[1].to_level(centres))[..., 0]
     assert fine.min() > 0.01 * expected.max()
     worst = float(np.abs(fine - expected).max() / expected.max())
-    assert worst < 0.05, worst  # measured: 0.006 (flow), 0.017 (lpv)
+    # measured: 0.006 (flow), 0.017 (lpv); 0.19 under the geometry volume, whose faces at the
+    # ring block part of the feed (DESIGN.md "Cascades": not corrected)
+    assert worst < bound, worst
 
 
 def one_grid_steady(scene, model, lights):

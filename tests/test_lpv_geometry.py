@@ -75,10 +75,16 @@ def test_phi_is_rebuilt_when_the_transmittance_changes(precision):
     assert_same_light(engine.read_coefficients(), fresh.read_coefficients())
 
 
-def test_engines_that_do_not_compute_it_refuse_in_one_line():
+def test_engines_that_do_not_compute_it_refuse_in_one_line(monkeypatch):
     scene = walled_scene(2)
     config = LpvConfig(2, 1, occlusion="geometry")
-    assert "geometry" in get_lpv_backend("numpy").occlusions
+    engine = get_lpv_backend("numpy")
+    assert "geometry" in engine.occlusions
+    monkeypatch.setattr(engine, "occlusions", ("cell",))  # an engine that computes the cell rule only
+    with pytest.raises(FlowlightError, match=r"^occlusion: the numpy lpv engine does not compute 'geometry'") as refused:
+        engine(scene, config)
+    assert "\n" not in str(refused.value)
+    monkeypatch.undo()
     with pytest.raises(FlowlightError, match="occlusion"):
         LpvConfig(2, 1, occlusion="voxels")
     assert config.describe().endswith("geometry occlusion")

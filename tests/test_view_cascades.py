@@ -68,6 +68,12 @@ def test_cascades_refuse_the_lpv_in_one_line():
         assert session.settings.lag is False and session.status.startswith("lag: not with cascades"), session.status
         session.press("p")  # the lpv: refused, the cascades kept
         assert session.sim.model == "flow" and session.status.startswith("model not changed: cascades:"), session.status
+        session.advance()
+        session.dyn.total_light()
+        traced = session.dyn._direct
+        session.advance()  # the same light and objects again: the direct light is not traced again
+        session.dyn.total_light()
+        assert session.dyn._direct is traced
         session.orbit_camera(pan=(4.0, 0.0, 0.0))  # the levels follow the camera's target, by whole cells of their own
         session.advance()
         boxes = [b["box"][0] for b in view_cascades.state(session)["boxes"]]

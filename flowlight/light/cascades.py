@@ -346,7 +346,7 @@ class Cascades:
             if i < len(self.rings) and self.feed:
                 ring = self.rings[i]
                 values = ring.values(self.sims[i + 1], self.scene.dims)
-                dyn.scratchpad.values = dict(zip(ring.keys, values))
+                dyn.scratchpad.replace(ring.keys, values, what=f"cascades: level {i}'s ring")
             dyn.frame(counts[i])
 
     def finish(self) -> None:

@@ -118,6 +118,16 @@ class SparseScratchpad:
         cell, colour = scratch_entry(cell, colour, self.shape, self.channels)
         self.values[cell] = self.values.get(cell, np.zeros(self.channels, np.float32)) + colour
 
+    def replace(self, cells, colours, what: str = "scratchpad") -> None:
+        """This frame's light: exactly ``colours`` (n, C) at ``cells`` (n numpy-order
+        index tuples inside the grid, each once), checked finite and non-negative at once."""
+        colours = np.asarray(colours, np.float32).reshape(-1, self.channels)
+        bad = ~np.isfinite(colours) | (colours < 0)
+        if bad.any():
+            cell = cells[int(np.argwhere(bad.any(axis=1))[0, 0])]
+            raise FlowlightError(f"{what}: light at cell {tuple(int(i) for i in cell)} is not a finite, non-negative value")
+        self.values = dict(zip(cells, colours))
+
     def clear(self) -> None:
         self.values = {}
 

@@ -114,7 +114,7 @@ def in_motion(sizes: dict, frames: int, physical_frames: dict, v: float = 1.0) -
         motion = MOTIONS[key](n, frames, v)
         physical = PhysicalReferences(physical_frames.get(key, ()))
         for occlusion in OCCLUSIONS:
-            steady = SteadyStates()  # its keys do not tell the occlusions apart: one per rule
+            steady = SteadyStates()
             for scheme, iterations in (("accumulate", STEPS), ("carry", 2)):
                 sim = Simulation(motion.scene, model=LpvModel(occlusion=occlusion))
                 run = run_frames(sim, motion, iterations, scheme=scheme, steady=steady, physical=physical, path="host")
@@ -233,9 +233,11 @@ def _reading(data: dict) -> str:
         rows = data.get(f"thin{dims}d")
         if rows and "0.5" in rows:
             row = rows["0.5"]
-            said.append(f"through a one-cell wall of T = 0.5 ({dims}D) the physical leak is {num(row['physical']['leak'])}: "
-                        f"the cell rule {num(row['lpv cell']['leak'])}, the geometry volume {num(row['lpv geometry']['leak'])}, "
-                        f"the flow {num(row['flow']['leak'])}, so on fractional walls the paper's choice moves further from "
+            physical, cell, geometry = (row[name]["leak"] for name in ("physical", "lpv cell", "lpv geometry"))
+            closer = "further from" if abs(geometry - physical) > abs(cell - physical) else "closer to"
+            said.append(f"through a one-cell wall of T = 0.5 ({dims}D) the physical leak is {num(physical)}: "
+                        f"the cell rule {num(cell)}, the geometry volume {num(geometry)}, "
+                        f"the flow {num(row['flow']['leak'])}, so on fractional walls the paper's choice moves {closer} "
                         "the physical light")
             break
     rest = {" ".join(key.split(" ")[:2]): row.get("model_rest_l2") for key, row in data["motion"].items()}

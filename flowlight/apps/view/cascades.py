@@ -69,6 +69,7 @@ class ViewCascades:
                                  iterations=settings.iterations_per_frame, lights=lights, objects=objects)
         self.centre = tuple(n / 2 for n in scene.shape[::-1])  # (x, y, z): the Cascades' default
         self._direct = None
+        self._moved = None  # the lights and objects the direct light was traced for (their repr)
 
     # the Simulation's side (session.sim)
     @property
@@ -107,8 +108,9 @@ class ViewCascades:
 
     def move(self, lights=None, objects=None) -> None:
         self.cascades.move(lights=lights, objects=objects)
-        if lights is not None or objects is not None:
-            self._direct = None
+        moved = repr((self.cascades.lights, self.cascades.objects))  # their values, not the objects' identities
+        if moved != self._moved:
+            self._moved, self._direct = moved, None
 
     def frame(self, iterations: int, *, lights=None, objects=None) -> None:
         self.move(lights=lights, objects=objects)

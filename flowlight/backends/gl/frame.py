@@ -125,12 +125,13 @@ class GLFrame(ResidentFrame):
         self._light_rows = rows
         self._cells_stale = True
 
-    def set_objects(self, records: np.ndarray, objects) -> None:
+    def set_objects(self, records: np.ndarray, objects) -> bool:
+        """The objects' records into T; False (nothing done) when they are the last ones."""
         records = np.asarray(records, np.float32).reshape(-1, OBJECT_WIDTH)
         if len(records) > MAX_OBJECTS:
             raise FlowlightError(f"objects: {len(records)} is more than the GL resident frame takes ({MAX_OBJECTS})")
         if self._object_rows is not None and np.array_equal(records, self._object_rows):
-            return
+            return False
         rows = np.zeros((MAX_OBJECTS, OBJECT_WIDTH), np.float32)
         rows[: len(records)] = records
         bounds = object_bounds(list(objects), self.scene.shape)
@@ -142,6 +143,7 @@ class GLFrame(ResidentFrame):
             self._object_rows = records.copy()
             self._run_objects()
         self._cells_stale = True
+        return True
 
     def set_scratch(self, cells: np.ndarray, colours: np.ndarray) -> None:
         """The scratchpad's cells as points on their texels (drawn after the emission)."""

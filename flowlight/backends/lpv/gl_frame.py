@@ -88,8 +88,8 @@ class GLLpvFrame(ResidentFrame):
         self._nlights = len(records)
 
     def set_objects(self, records: np.ndarray, objects) -> None:
-        self._frame.set_objects(records, objects)
-        self._moved = True
+        if self._frame.set_objects(records, objects):  # new objects written into T (unchanged ones are not)
+            self._moved = True
 
     def set_scratch(self, cells: np.ndarray, colours: np.ndarray) -> None:
         self._frame.set_scratch(cells, colours)
