@@ -19,6 +19,7 @@ from flowlight.apps.desktop import add_speed_arguments, add_window_arguments, ru
 from flowlight.apps.desktop import run_window as open_window
 from flowlight.apps.run import check_grid_fits
 from flowlight.apps.view import saved
+from flowlight.apps.view.engines import choose_engine
 from flowlight.apps.view.models import SCHEMES, VIEW_MODELS
 from flowlight.apps.view.script import SCRIPT_FORMAT, load_script
 from flowlight.apps.view.session import MODES, WALLS, Settings, ViewSession
@@ -81,13 +82,17 @@ def given_settings(args) -> tuple:
 def start_session(args, scene, backend, options) -> ViewSession:
     """The window's session on ``scene``: the command line's settings, then (unless
     ``--fresh``) the view state saved at ``args.view_state`` over the settings the
-    command line did not give; the one line that says so printed and shown."""
-    session = ViewSession(scene, backend, options, starting_settings(args))
-    if not args.fresh and args.view_state:
-        note = saved.restore_saved(session, args.view_state, keep=given_settings(args))
-        if note:
-            print(f"flowlight: {note}", file=sys.stderr, flush=True)
-            session.status = note
+    command line did not give; the one line that says so printed and shown. The engine
+    is ``--backend``'s, or under ``auto`` the faster by a trial of the view's frame
+    (:mod:`flowlight.apps.view.engines`: :attr:`ViewSession.engine`, said on the status line)."""
+    settings = starting_settings(args)
+    engine = choose_engine(args.backend, backend, options, scene, settings, resident=args.display != "readback")
+    session = ViewSession(scene, engine.backend, engine.options, settings)
+    session.engine = engine
+    note = saved.restore_saved(session, args.view_state, keep=given_settings(args)) if not args.fresh and args.view_state else ""
+    if note:
+        print(f"flowlight: {note}", file=sys.stderr, flush=True)
+    session.status = "; ".join(part for part in (note, engine.line if args.backend == "auto" else "") if part)
     return session
 
 

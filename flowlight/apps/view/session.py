@@ -221,6 +221,7 @@ class ViewSession:
         self.frames = 0  # frames the light was computed in
         self.sim_seconds = 0.0  # the last computed frame's, waited for
         self.status = ""
+        self.engine = None  # how the window chose the engine (an apps.engines.EngineChoice; None without a window)
         self._volume = None
         self.coefficients = None  # the lpv's volume as drawn (grid + (C, 4)); None for the flow
         self.light_mean = None  # the mean of the volume last read to the host (None: drawn from the device)

@@ -84,6 +84,7 @@ class ViewWindow(DemoWindow):
 
     # ------------------------------------------------------------------ GL
     def start(self) -> None:
+        self.backend_label = self.session.backend_name  # --backend auto's trial may have chosen another (apps.view.engines)
         self.drawer = SceneDrawer(self.ctx, self.session.walls)
         self.scaled = ScaledView(self.drawer)
         self.outline = Outline(self.drawer.renderer, self.session.walls)
@@ -214,9 +215,10 @@ class ViewWindow(DemoWindow):
         session = self.session
         nz, ny, nx = session.scene.shape
         imgui.text_wrapped(f"{session.scene.name or 'scene'}: {nx}x{ny}x{nz}")
-        imgui.text(f"{self.backend_label}, {session.dyn.path} frame, {self.display_label}")
+        auto = session.engine is not None and session.engine.asked == "auto"
+        imgui.text(f"{self.backend_label}{' (auto)' if auto else ''}, {session.dyn.path} frame, {self.display_label}")
         if imgui.is_item_hovered():
-            imgui.set_tooltip(f"backend {self.backend_label}; the light's frame on the {'device' if session.dyn.path == 'device' else 'host'}; "
+            imgui.set_tooltip(f"{session.engine.line if session.engine else 'backend ' + self.backend_label}; the light's frame on the {'device' if session.dyn.path == 'device' else 'host'}; "
                               f"displayed {'from the backend textures (resident)' if self.resident is not None else 'from the light read back'}")
         imgui.text(f"iteration {session.sim.iterations}" + ("   PAUSED" if session.settings.paused else ""))
         if imgui.is_item_hovered():
@@ -432,7 +434,9 @@ class ViewWindow(DemoWindow):
         window's own frame timer, the screenshots, each with the state it showed, the
         status line and full screen: the base's): the last frame's light and draw
         times, the mean draw time (read-out included; the first five left out), how the
-        light reaches the screen, the cells, the view rectangle in window pixels (x, y
+        light reaches the screen, the engine the light runs on and why (``engine``:
+        :meth:`~flowlight.apps.engines.EngineChoice.record`, ``--backend auto``'s trial
+        times in ``ms``), the cells, the view rectangle in window pixels (x, y
         from the top left, width, height), the window's size and the share of it the
         3D view takes (``view_share``), and the session's state."""
         return {
@@ -440,6 +444,7 @@ class ViewWindow(DemoWindow):
             "draw_ms": self.draw_seconds * 1e3,
             "draw_ms_mean": float(np.mean(self.all_draw_times[5:]) * 1e3) if len(self.all_draw_times) > 5 else 0.0,
             "display": self.display_label,
+            "engine": self.session.engine.record() if self.session.engine is not None else None,
             "render_scale": self.scale.value,
             "render_scale_auto": self.scale.auto,
             "view_pixels": list(ScaledView.scaled(self.view_rect, self.scale.value)),
