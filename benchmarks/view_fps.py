@@ -20,7 +20,7 @@ at ``--size`` and at half its sides.
 the light on the GL engine (resident: drawn from its textures) against OpenCL (read back
 and uploaded), each round alternating them: the view on builtin:cornell-bounce with the
 light and the sphere moving at render scale 0.5, and the paint demo on builtin:room
-painting (its ``--backend auto`` too, which chooses by a trial at the start), all with
+painting (both windows' ``--backend auto`` too, which chooses by a trial at the start), all with
 ``--timing``; the frame and its parts per engine.
 
 ``--table targets`` (docs/benchmarks.md and docs/view.md, ``benchmarks/view_targets.json``):
@@ -308,10 +308,10 @@ def measure_engines(args: argparse.Namespace, words: list[str]) -> int:
     with tempfile.TemporaryDirectory() as tmp, a_display(env):
         folder = Path(tmp)
         for _ in range(args.repeat):
-            for engine in ENGINES:
+            for engine in (*ENGINES, "auto"):
                 extra = ["--backend", engine, "--iterations", str(args.iterations), "--size", size, "--render-scale", "0.5", "--timing"]
                 report = speed.window_run(env, folder, "builtin:cornell-bounce", 24, args.frames, extra)
-                rows.append(_view_row(report, run=f"view 24 {engine}", scale="0.5", load=os.getloadavg()[0]))
+                rows.append(_view_row(report, run=f"view 24 {engine}", scale="0.5", engine=report.get("engine"), load=os.getloadavg()[0]))
                 print(json.dumps(rows[-1]), flush=True)
             for engine in (*ENGINES, "auto"):
                 report = speed.paint_run(env, folder, args.frames, ["--backend", engine, "--size", size, "--timing"])
@@ -352,10 +352,11 @@ def render_engines(document: dict) -> str:
         cells = [_med(parted, "v", run=run) for run in runs]
         lines.append(f"| {name} | " + " | ".join("" if c is None else f"{c:.1f}" for c in cells) + " |")
     lines.append("| **frame** | " + " | ".join(f"**{_med(rows, run=run):.1f}**" for run in runs) + " |")
-    trials = [r["engine"] for r in rows if r["run"] == "paint auto" and r.get("engine")]
-    if trials:
-        lines += ["", "The paint demo's `--backend auto` trial at each start (a frame's light, median of three, ms): "
-                  + "; ".join(", ".join(f"{k} {v:.1f}" for k, v in t["ms"].items()) + f" (chose {t['backend']})" for t in trials) + "."]
+    for run, window in (("view 24 auto", "view's"), ("paint auto", "paint demo's")):
+        trials = [r["engine"] for r in rows if r["run"] == run and r.get("engine")]
+        if trials:
+            lines += ["", f"The {window} `--backend auto` trial at each start (a frame's light, median of three, ms): "
+                      + "; ".join(", ".join(f"{k} {v:.1f}" for k, v in t["ms"].items()) + f" (chose {t['backend']})" for t in trials) + "."]
     return "\n".join(lines) + "\n"
 
 

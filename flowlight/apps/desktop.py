@@ -35,8 +35,8 @@ from flowlight.arguments import positive_number, whole_number, window_size
 from flowlight.model.errors import FlowlightError
 
 BACKENDS = ("auto", "gl", "opencl", "numpy")
-"""A window's ``--backend``: ``auto`` is the window's own choice (the view: gl on its context
-where it is built; the paint demo: the faster of gl and opencl by a trial, apps.paint.engines)."""
+"""A window's ``--backend``: ``auto`` is the window's own choice (the faster of gl on its context
+and opencl by a trial of the window's frame, apps.engines; gl, else numpy, where only one builds)."""
 DISPLAYS = ("auto", "readback")
 """A window's ``--display``: ``auto`` draws straight from the GL backend's textures
 where it runs on the window's context; ``readback`` reads the light back to draw it."""
