@@ -51,10 +51,10 @@ def choose_engine(asked: str, backend: str, options, scene, settings, resident: 
 def _resident(name: str, session: ViewSession, ctx) -> bool:
     """The window draws ``session``'s light from its engine's textures (as
     ``ViewWindow._follow_simulation`` decides: the flow's GL device frame on the
-    window's context ``ctx``)."""
+    window's context ``ctx``; cascades are drawn from the host)."""
     options = session.options
     return (ctx is not None and name == "gl" and getattr(options, "context", None) is ctx
-            and session.dyn.path == "device" and not session.sim.variant.coefficients)
+            and session.dyn.path == "device" and not session.sim.variant.coefficients and not getattr(session.dyn, "cascaded", False))
 
 
 def _frame_light(session: ViewSession, n: int, renderer, resident: bool):

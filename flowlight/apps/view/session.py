@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from flowlight.apps import explain
-from flowlight.apps.view import models, objects as view_objects
+from flowlight.apps.view import cascades as view_cascades, models, objects as view_objects
 from flowlight.apps.view import overlays
 from flowlight.apps.view.placement import default_light, default_sphere, open_position
 from flowlight.apps.shortcuts import Shortcut, actions, press
@@ -74,6 +74,7 @@ SHORTCUTS = (
     Shortcut("8", "eight-light arrows", ("8",), do="overlay_key"),
     Shortcut("E", "eight-light error", ("e",), do="overlay_key"),
     Shortcut("D", "lag: difference from the steady state", ("d",), do="overlay_key"),
+    Shortcut("X", "cascades' extents (--cascades)", ("x",), do="overlay_key"),
     Shortcut("F11", "full screen or window", ("f11",)),
     Shortcut("F12", "screenshot", ("f12",)),
     Shortcut("Esc", "quit", ("esc",)),
@@ -91,7 +92,8 @@ MOVES = {"left": (0, -1.0), "right": (0, 1.0), "up": (2, 1.0), "down": (2, -1.0)
 PgUp towards the ceiling (-y)."""
 
 
-LIMITS = {"fudge": (0.0, 4.0), "iterations_per_frame": (1, 512), "exposure": (-64.0, 64.0), "step": (0.01, 64.0), "slice": (-1, 4096)}
+LIMITS = {"fudge": (0.0, 4.0), "iterations_per_frame": (1, 512), "exposure": (-64.0, 64.0), "step": (0.01, 64.0), "slice": (-1, 4096),
+          "cascades": (0, 8)}
 """The bounds of each numeric setting, inclusive: the command line, the keys, the
 sliders, the scripts and the saved state all keep to these (:meth:`Settings.checked`)."""
 
@@ -138,6 +140,10 @@ class Settings:
     """The model computed (:mod:`flowlight.apps.view.models`): flow or lpv (P switches, from dark)."""
     scheme: str = "carry"
     """The lpv's frame scheme (:data:`flowlight.light.dynamic.SCHEMES`): carry, or accumulate (its operating point)."""
+    cascades: int = 0
+    """Levels of cascades computing the light (0: one grid; :mod:`flowlight.apps.view.cascades`)."""
+    extents: bool = False
+    """The cascades' boxes outlined over the view (X)."""
 
     def __post_init__(self):
         for name in self.__dataclass_fields__:
@@ -242,6 +248,7 @@ class ViewSession:
             _, y, _ = self.light.position
             self._set_light((nx / 2 + radius * math.sin(self.orbit_angle), y, nz / 2 - radius * math.cos(self.orbit_angle)))
         start = time.perf_counter()
+        view_cascades.follow(self)  # cascades around the camera's target
         self.dyn.frame(int(s.iterations_per_frame), lights=[self.light], objects=list(self.objects))
         self.sim.backend.finish()
         self.sim_seconds = time.perf_counter() - start
@@ -493,7 +500,7 @@ class ViewSession:
         self.tone = Tone(s.tone, self.tone.stops)
 
     def overlay_key(self, key: str) -> None:
-        """V, L, ; and ', 8, E, D: the overlays' keys (:func:`overlays.press`)."""
+        """V, L, ; and ', 8, E, D, X: the overlays' keys (:func:`overlays.press`)."""
         overlays.press(self, key)
 
     def state(self) -> dict:
