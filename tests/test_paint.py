@@ -24,6 +24,7 @@ from display import DEADLINE, wait_for
 from helpers import flowlight
 from flowlight.apps.paint import Painting, PaintSession, PaintWindow, Settings, add_arguments, lamp_colour, load_script, read_intensity
 from flowlight.apps.paint.session import SHORTCUTS
+from flowlight.backends.gl.context import null_framebuffer
 from flowlight.io.images import read_image
 from flowlight.io.tone import TONE_CODES
 from flowlight.model.errors import FlowlightError
@@ -620,6 +621,7 @@ def test_the_canvas_drawn_once_per_cell_is_the_one_pass_picture(gl_context):
     rng = np.random.default_rng(24)
     light = (10.0 ** rng.uniform(-4, 3, (ny, nx, 3))).astype(np.float32)
     ctx = gl_context
+    outer = null_framebuffer(ctx)  # bound again before this test's own framebuffers are released
     one, cells, canvas = (program(ctx, "paint/display.vert", f"paint/{name}.frag") for name in ("display", "cells", "canvas"))
     arrays = {p: ctx.vertex_array(p, []) for p in (one, cells, canvas)}
     textures = [ctx.texture((nx, ny), 3, light.tobytes(), dtype="f4"), ctx.texture((nx, ny), 3, painting.pixels.tobytes()),
@@ -655,9 +657,11 @@ def test_the_canvas_drawn_once_per_cell_is_the_one_pass_picture(gl_context):
             k = size[0] // nx
             blocks = a.reshape(ny, k, nx, k, 3)  # each cell's pixels: one colour, but for the grid lines
             assert (blocks != blocks[:, k // 2:k // 2 + 1, :, k // 2:k // 2 + 1]).any() == grid, (size, grid)
+            outer.use()
             for f in screens:
                 f.release()
     finally:
+        outer.use()
         cell_fbo.release()
         for obj in (*arrays.values(), *textures):
             obj.release()

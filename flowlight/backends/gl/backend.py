@@ -375,7 +375,7 @@ class GLBackend(Backend):
         # Leave the framebuffer the caller had bound (a demo's window), or the default
         # one: moderngl rebinds the last framebuffer used when a context is entered,
         # which must not be one of ours after release().
-        if outer is None or self._light.owns(outer) or any(outer is f for f in self._emission_fbos):
+        if outer is None or context.released(outer) or self._light.owns(outer) or any(outer is f for f in self._emission_fbos):
             outer = context.null_framebuffer(self.ctx)
         outer.use()
 

@@ -66,7 +66,7 @@ def program(ctx, vertex: str, fragment: str | None, defines: dict | None = None,
     version = version or glsl_prelude(ctx.version_code)
     defines = defines or {}
     key = (version, vertex, fragment, tuple(defines.items()), tuple(varyings))
-    for gone in [c for c in _PROGRAMS if _released(c)]:
+    for gone in [c for c in _PROGRAMS if released(c)]:
         del _PROGRAMS[gone]
     cache = _PROGRAMS.setdefault(ctx, {})
     if key not in cache:
@@ -79,8 +79,9 @@ def cached_programs(ctx) -> int:
     return len(_PROGRAMS.get(ctx, {}))
 
 
-def _released(ctx) -> bool:
-    return isinstance(ctx.mglo, moderngl.InvalidObject)
+def released(obj) -> bool:
+    """Whether a moderngl object (a context, a framebuffer) has been released."""
+    return isinstance(obj.mglo, moderngl.InvalidObject)
 
 
 def release(ctx) -> None:
