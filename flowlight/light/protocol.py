@@ -65,6 +65,14 @@ class SimulationLike(Protocol):
     def finish(self) -> None:
         """Wait for the queued work (for timing)."""
 
+    @property
+    def engine(self) -> str:
+        """The engine's name (a cascade level's summary, :mod:`flowlight.light.cascades`)."""
+
+    def release(self) -> None:
+        """Free what it holds on its engine: for the simulations the light layer makes
+        itself (the cascades' levels)."""
+
 
 def members(protocol=SimulationLike) -> set[str]:
     """The names a protocol declares (its attributes, properties and methods)."""
