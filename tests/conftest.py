@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import cpu_profile
 from display import display, wait_for  # noqa: F401  (the window tests' Xvfb and wait: tests/display.py)
 from flowlight import Scene
 from helpers import DEADLINE, flowlight
@@ -19,6 +20,12 @@ from flowlight.model.compare import compare
 VECTORS = Path(__file__).parent / "vectors"
 SLOW = os.environ.get("FLOWLIGHT_SLOW") == "1"
 """FLOWLIGHT_SLOW=1: the longer variants run too (tests marked ``slow``)."""
+
+
+def pytest_configure(config):
+    """FLOWLIGHT_CPU_PROFILE=1: the CPU time of every test, fixture and file, children
+    included, into build/cpu-profile.tsv (tests/cpu_profile.py)."""
+    cpu_profile.register(config)
 
 
 def pytest_collection_modifyitems(config, items):
