@@ -8,7 +8,9 @@ scratch folder holding copies of docs/ and benchmarks/ (so a command that rewrit
 doc's section or reads a committed JSON finds them, and the real ones are never
 touched) and a small painting under the names the docs use, in its quick form
 (:func:`quick_form`: the shortest form of each command, so that a long measurement or a
-window still runs its real code path in seconds) and, for the windows, a private Xvfb.
+window still runs its real code path in seconds; the window scripts' copies there wait
+at most :data:`QUICK_WAIT` frames, every action still played) and, for the windows, a
+private Xvfb.
 A command that fails, fails its test, named by file and line; so does one that does not
 write each file it names (``--out``, ``--png``, ``--json``, ``--screenshot``, ``--doc``,
 and the defaults of those it leaves out) as an image, array, JSON or page of its kind,
@@ -26,7 +28,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import QUICK_STUDY
+from conftest import QUICK_STUDY, SLOW
 from flowlight.io.markdown import code_lines
 from helpers import flowlight
 
@@ -39,6 +41,11 @@ DEADLINE = 600
 SCREEN = (1280, 800)
 """The private Xvfb's size for the windows among the commands (the ``display`` fixture,
 tests/display.py)."""
+QUICK_WAIT = 2
+"""The longest ``wait`` (frames) of a window script in the scratch copy of docs/: the
+docs' scripts (``docs/view-docshot.json`` ...) wait 25 to 40 frames for the light to
+settle before their screenshot, about 5 CPU-s a window on llvmpipe, where the command
+proves the same with 2; FLOWLIGHT_SLOW=1 plays them as written."""
 
 
 def _is_synopsis(command: str) -> bool:
@@ -97,6 +104,9 @@ def scratch(tmp_path_factory):
     folder = tmp_path_factory.mktemp("docs-commands")
     for name in ("docs", "benchmarks"):
         shutil.copytree(ROOT / name, folder / name)
+    if not SLOW:
+        for path in (folder / "docs").glob("*.json"):
+            quicken_script(path)
     painting = np.ones((24, 48, 3), np.float32)
     painting[:, 24] = 0.0  # a wall
     painting[4:20, 24] = 1.0  # with a door
@@ -104,6 +114,19 @@ def scratch(tmp_path_factory):
     for name in PAINTINGS:
         write_image(folder / name, painting)
     return folder
+
+
+def quicken_script(path: Path) -> bool:
+    """Cap every ``wait`` of the window script at ``path`` at :data:`QUICK_WAIT` frames,
+    in place; False (the file untouched) if it is not a script (a JSON list of actions
+    with a wait among them)."""
+    script = json.loads(path.read_text(encoding="utf-8"))
+    if not (isinstance(script, list) and script and all(isinstance(a, dict) for a in script)
+            and any("wait" in a for a in script)):
+        return False
+    quick = [dict(a, wait=min(a["wait"], QUICK_WAIT)) if "wait" in a else a for a in script]
+    path.write_text(json.dumps(quick), encoding="utf-8")
+    return True
 
 
 def _option(words: list[str], name: str) -> str | None:
@@ -240,3 +263,20 @@ def test_quick_forms():
     assert outputs(shlex.split("flowlight render builtin:cornell --mode pixel")) == ["render.png"]
     assert outputs(shlex.split("flowlight run x.png --out l.exr --png l.png")) == ["l.exr", "l.png"]
     assert outputs(shlex.split("flowlight bench --quick")) == ["flowlight-bench.json"]
+
+
+def test_quick_scripts_play_every_action_with_short_waits(tmp_path):
+    script = tmp_path / "s.json"
+    script.write_text(json.dumps([{"set": {"paused": False}}, {"wait": 40}, {"key": "m"}, {"wait": 1}]))
+    assert quicken_script(script)
+    assert json.loads(script.read_text()) == [{"set": {"paused": False}}, {"wait": QUICK_WAIT}, {"key": "m"}, {"wait": 1}]
+    results = tmp_path / "results.json"
+    results.write_text(json.dumps({"rows": [{"wait": 40}]}))
+    assert not quicken_script(results) and json.loads(results.read_text()) == {"rows": [{"wait": 40}]}
+    used = {_option(shlex.split(p.values[0]), "--script") for p in COMMANDS} - {None}
+    assert used
+    for name in used:  # every script the docs' commands play is one the scratch copy quickens
+        assert name.startswith("docs/") and name.count("/") == 1, name
+        copy = tmp_path / Path(name).name
+        shutil.copy(ROOT / name, copy)
+        assert quicken_script(copy), name
