@@ -33,7 +33,7 @@ def _umount(folder: Path) -> None:
 class SmallFS:
     """A folder on a file system of its own. ``fill(leave)`` uses up all but ``leave``
     bytes; ``read_only()`` freezes it. Run writers in a child with ``preexec_fn=fs.preexec``
-    (a no-op on a real tmpfs; the injected limit otherwise)."""
+    (None on a real tmpfs; the injected limit otherwise)."""
 
     def __init__(self, root: Path, size: int):
         self.root = root
@@ -67,9 +67,16 @@ class SmallFS:
         else:
             self.root.chmod(0o555)
 
-    def preexec(self) -> None:
-        if self._limit is not None:
-            resource.setrlimit(resource.RLIMIT_FSIZE, (self._limit, self._limit))
+    @property
+    def preexec(self):
+        """What a child that writes here runs before its exec (``preexec_fn``, or
+        tests/helpers.py's ``flowlight(preexec=...)``): the injected limit, or None on a
+        real tmpfs, where there is nothing to inject (so that such a command is forked
+        from the fork server like any other, not a fresh interpreter)."""
+        return None if self._limit is None else self._inject
+
+    def _inject(self) -> None:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (self._limit, self._limit))
 
     @contextlib.contextmanager
     def limited(self):

@@ -8,10 +8,7 @@ from __future__ import annotations
 
 import os
 import signal
-import subprocess
-import sys
 import textwrap
-import time
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +16,7 @@ import pytest
 
 from flowlight import FlowlightError, Scene, save_light, save_scene
 from flowlight.io.images import read_image, write_image
-from helpers import flowlight
+from helpers import flowlight, python_script
 from smallfs import SmallFS
 
 HERE = Path(__file__).parent
@@ -155,37 +152,34 @@ def test_all_or_nothing_rolls_back_the_renames_already_made(tmp_path):
 # --------------------------------------------------------------------------- signals
 CHILD = textwrap.dedent(
     """
-    import os, sys, time
+    import os, signal, sys
     real_fsync = os.fsync
     calls = [0]
-    def slow_fsync(fd):
+    def interrupted_fsync(fd):
         calls[0] += 1
         real_fsync(fd)
         if calls[0] == int(sys.argv[1]):
             print("fsync", flush=True)
-            time.sleep(3)  # the parent signals now; a signal held back waits this out
-    os.fsync = slow_fsync
+            os.kill(os.getpid(), int(sys.argv[2]))  # the signal arrives now, right after this fsync
+    os.fsync = interrupted_fsync
     from flowlight import cli
-    sys.exit(cli.main(sys.argv[2:]))
+    sys.exit(cli.main(sys.argv[3:]))
     """
 )
 
 
 def interrupted_run(tmp_path, fsync_call, signum):
+    """``flowlight run`` with the signal ``signum`` sent to it right after its
+    ``fsync_call``-th fsync (by itself, so that it lands exactly there); the script is
+    forked from the session's fork server, as a command is."""
     out, png = tmp_path / "light.npy", tmp_path / "light.png"
     out.write_bytes(OLD)
     png.write_bytes(OLD)
     args = ["run", "builtin:room", "--iterations", "2", "--out", str(out), "--png", str(png)]
-    env = dict(os.environ)
-    proc = subprocess.Popen([sys.executable, "-c", CHILD, str(fsync_call), *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
-    try:
-        line = proc.stdout.readline()
-        if line.strip() == "fsync":
-            proc.send_signal(signum)
-        stdout, stderr = proc.communicate(timeout=60)
-    finally:
-        proc.kill()
-    return proc.returncode, line + stdout, stderr, out, png
+    script = tmp_path.parent / f"{tmp_path.name}-interrupted.py"  # outside the folder the test lists
+    script.write_text(CHILD)
+    done = python_script(script, fsync_call, int(signum), *args, timeout=60)
+    return done.returncode, done.stdout, done.stderr, out, png
 
 
 FSYNC_CALLS = 3
