@@ -82,17 +82,25 @@ def _forked(args, cwd, env, timeout, script=None, preload=()) -> tuple[int, str,
         return code, out.read_text(errors="replace"), err.read_text(errors="replace")
 
 
+def _environment(env: dict | None) -> dict[str, str]:
+    """This process's environment with ``env``'s names added, those it maps to None
+    left out."""
+    full = dict(os.environ, **(env or {}))
+    return {name: value for name, value in full.items() if value is not None}
+
+
 def flowlight(*args, cwd=None, env=None, timeout=DEADLINE, preexec=None) -> subprocess.CompletedProcess:
     """Run ``python -m flowlight ARGS`` in a child process, as a user would: its exit
     status, stdout and stderr (text). ``env`` adds to this process's environment;
-    ``preexec`` runs in the child before the exec (tests/smallfs.py's mounts). A child
+    ``preexec`` runs in the child before the exec (tests/smallfs.py's mounts); a name
+    ``env`` maps to None is left out of the child's environment (``DISPLAY``). A child
     that outlives ``timeout`` is killed and the test fails, naming the command.
 
     The child is forked from tests/cli_server.py, which has imported flowlight's modules
     once for the session (a CPU-second saved a command), and runs the command as
     ``python -m flowlight`` does; with ``preexec`` (or FLOWLIGHT_TEST_EXEC=1) it is a
     fresh interpreter."""
-    full_env = dict(os.environ, **(env or {}))
+    full_env = _environment(env)
     words = [str(a) for a in args]
     command = [sys.executable, "-m", "flowlight", *words]
     try:
@@ -115,8 +123,9 @@ def flowlight(*args, cwd=None, env=None, timeout=DEADLINE, preexec=None) -> subp
 def python_script(script, *args, cwd=None, env=None, timeout=DEADLINE, preload=()) -> subprocess.CompletedProcess:
     """Run ``python SCRIPT ARGS`` as :func:`flowlight` runs a command: forked from a
     tests/cli_server.py that has imported flowlight and the ``preload`` modules once (a
-    fresh interpreter with FLOWLIGHT_TEST_EXEC=1); its exit status, stdout and stderr."""
-    full_env = dict(os.environ, **(env or {}))
+    fresh interpreter with FLOWLIGHT_TEST_EXEC=1); its exit status, stdout and stderr.
+    ``env`` as for :func:`flowlight`."""
+    full_env = _environment(env)
     words = [str(a) for a in args]
     command = [sys.executable, str(script), *words]
     try:

@@ -41,13 +41,15 @@ def test_the_kept_contract_is_the_teams():
 
 def test_readme_python_snippet_runs_as_pasted(tmp_path):
     import re
-    import subprocess
-    import sys
+
+    from helpers import python_script
 
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
     snippets = re.findall(r"```python\n(.*?)```", readme, flags=re.S)
     assert snippets, "the README has no Python snippet"
-    for code in snippets:
-        done = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    for number, code in enumerate(snippets):
+        script = tmp_path.parent / f"{tmp_path.name}-snippet{number}.py"  # beside the folder it runs in
+        script.write_text(code, encoding="utf-8")
+        done = python_script(script, cwd=tmp_path, timeout=300)
         assert done.returncode == 0, f"the README snippet fails as pasted:\n{done.stderr[-2000:]}"
     assert (tmp_path / "room.exr").is_file()

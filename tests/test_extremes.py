@@ -4,10 +4,7 @@ from __future__ import annotations
 
 import os
 import signal
-import subprocess
-import sys
 import textwrap
-import time
 
 import numpy as np
 import pytest
@@ -17,6 +14,7 @@ from conftest import assert_same_light
 from flowlight import FlowlightError, Scene, Simulation, steady_state
 from flowlight.model.config import KERNELS
 from flowlight.model.errors import LightOverflowError, NotConvergentError
+from helpers import python_script
 
 BACKENDS = ["numpy", "opencl", "gl"]
 SLOW = os.environ.get("FLOWLIGHT_SLOW") == "1"
@@ -145,26 +143,25 @@ def test_a_grid_too_large_is_refused_before_allocating(backend, monkeypatch):
 
 def test_an_interrupted_write_leaves_no_half_written_file(tmp_path):
     """Kill a process in the middle of writing a light file: the target is either the old
-    file or absent, never a partial one."""
+    file or absent, never a partial one. (The process kills itself there, forked from
+    the session's fork server.)"""
     target = tmp_path / "light.npy"
     target.write_bytes(b"old contents")
-    script = textwrap.dedent(
+    script = tmp_path / "killed.py"
+    script.write_text(textwrap.dedent(
         f"""
-        import sys, time, numpy as np
+        import os, signal, numpy as np
         import flowlight.io.scenefiles as io
-        real_save = np.save
-        def slow_save(f, arr, **kw):
+        def killed_save(f, arr, **kw):
             f.write(b"partial" * 1000); f.flush()
             print("writing", flush=True)
-            time.sleep(30)
-        np.save = slow_save
+            os.kill(os.getpid(), signal.SIGKILL)
+        np.save = killed_save
         io.save_light({str(target)!r}, np.zeros((4, 4, 1), np.float32))
         """
-    )
-    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
-    assert proc.stdout.readline().strip() == "writing"
-    proc.send_signal(signal.SIGKILL)
-    proc.wait(timeout=10)
+    ))
+    done = python_script(script, timeout=60)
+    assert done.stdout.strip() == "writing" and done.returncode == -signal.SIGKILL, (done.returncode, done.stderr)
     assert target.read_bytes() == b"old contents"
 
 

@@ -12,7 +12,6 @@ import json
 import os
 import signal
 import subprocess
-import sys
 import warnings
 from contextlib import contextmanager
 from pathlib import Path
@@ -32,6 +31,7 @@ from flowlight.model.lpv import LpvConfig
 from flowlight.model.steady import flow_matrix
 from flowlight.solve.convergence import budget_warning, contraction_bound
 from flowlight.study import report
+from helpers import flowlight
 
 DEADLINE = 20  # seconds: an input that blocks or reads without bound is far past it
 
@@ -253,9 +253,8 @@ def test_a_good_paint_script_passes_the_schema(tmp_path):
 
 
 def command(*args) -> subprocess.CompletedProcess:
-    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
-    return subprocess.run([sys.executable, "-m", "flowlight", *map(str, args)], capture_output=True, text=True,
-                          env=env, timeout=DEADLINE * 3)
+    """``flowlight ARGS`` with no display (DISPLAY and WAYLAND_DISPLAY unset)."""
+    return flowlight(*args, env={"DISPLAY": None, "WAYLAND_DISPLAY": None}, timeout=DEADLINE * 3)
 
 
 def test_a_bad_script_value_is_one_line_and_status_2_before_any_window(tmp_path):

@@ -10,8 +10,6 @@ here. Small grids, so that the whole file stays in seconds beside its OpenCL bui
 
 from __future__ import annotations
 
-import subprocess
-import sys
 import textwrap
 
 import numpy as np
@@ -25,6 +23,7 @@ from flowlight.io.scenefiles import save_scene
 from flowlight.backends.gl.layout import GUTTER
 from flowlight.model.config import KERNEL_SHAPES, KERNELS
 from flowlight.model.errors import FlowlightError, NotConvergentError
+from helpers import python_script
 
 CASES = [(dims, kernel) for dims, kernels in KERNELS.items() for kernel in kernels]
 IDS = [f"{dims}d-k{kernel}" for dims, kernel in CASES]
@@ -93,9 +92,9 @@ def test_convergence_check_refuses_a_lossless_room_for_every_kernel(dims, kernel
 
 
 def test_flowlight_run_runs_every_kernel_on_every_engine(tmp_path):
-    """``flowlight run`` for each kernel and engine, in one subprocess (one interpreter,
-    one import): each case's exit status and summary line, or the traceback that
-    escaped the CLI."""
+    """``flowlight run`` for each kernel and engine, in one child (forked from the fork
+    server: one import): each case's exit status and summary line, or the traceback
+    that escaped the CLI."""
     cases = []
     for dims, kernel in CASES:
         path = tmp_path / f"room{dims}d.npz"
@@ -118,7 +117,9 @@ def test_flowlight_run_runs_every_kernel_on_every_engine(tmp_path):
     )
     import json
 
-    done = subprocess.run([sys.executable, "-c", program, json.dumps(cases)], capture_output=True, text=True, timeout=600)
+    script = tmp_path / "every_kernel.py"
+    script.write_text(program)
+    done = python_script(script, json.dumps(cases), timeout=600)
     lines = [line for line in done.stdout.splitlines() if line.startswith("CASE ")]
     statuses = dict(line[5:].split(" ", 1) for line in lines)
     assert done.returncode == 0, done.stderr[-2000:]
