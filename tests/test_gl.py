@@ -102,12 +102,13 @@ def _covering(factors, strength, among=None):
     def tuples(case):
         return {(g, tuple(case[i] for i in g)) for g in groups}
 
-    uncovered = set().union(*(tuples(case) for case in full))
+    covers = [tuples(case) for case in full]  # made once: the loop below is the file's collection time
+    uncovered = set().union(*covers)
     chosen = []
     while uncovered:
-        best = max(full, key=lambda case: len(tuples(case) & uncovered))
-        chosen.append(best)
-        uncovered -= tuples(best)
+        best = max(range(len(full)), key=lambda i: len(covers[i] & uncovered))  # the first best, as ever
+        chosen.append(full[best])
+        uncovered -= covers[best]
     return chosen
 
 
