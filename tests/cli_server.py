@@ -11,11 +11,13 @@ imported modules (no device, thread or file of a command's is open in it).
 
 A request may name a ``script`` instead: the child then runs that file as ``python
 SCRIPT ARGS`` would (its folder first on ``sys.path``), after the modules named on the
-server's command line (``python tests/cli_server.py altair``) were imported once.
+server's command line (``python tests/cli_server.py altair``) were imported once. A
+request's ``limits`` (``{"AS": bytes}``: resource limits by their ``RLIMIT_`` name) are
+set in the child first, as a ``preexec_fn`` would set them.
 
 Protocol (one request at a time): a JSON line on stdin,
 ``{"args": [...], "cwd": ..., "env": {...}, "stdout": PATH, "stderr": PATH}`` (and
-optionally ``"script": PATH``); the
+optionally ``"script": PATH`` and ``"limits": {...}``); the
 server answers ``{"pid": N}`` once the child runs and ``{"returncode": CODE}`` when it
 has ended (a negative CODE: killed by that signal, as subprocess reports it).
 """
@@ -24,6 +26,7 @@ from __future__ import annotations
 
 import json
 import os
+import resource
 import runpy
 import sys
 
@@ -32,6 +35,7 @@ import flowlight.cli  # noqa: F401  what `python -m flowlight` imports before it
 
 def child(request: dict) -> None:
     """Become ``python -m flowlight ARGS`` (never returns)."""
+    set_limits(request.get("limits", {}))
     os.chdir(request["cwd"])
     os.environ.clear()
     os.environ.update(request["env"])
@@ -52,6 +56,12 @@ def child(request: dict) -> None:
         sys.argv = ["-m", *request["args"]]
         runpy.run_module("flowlight", run_name="__main__", alter_sys=True)
     sys.exit(0)
+
+
+def set_limits(limits: dict[str, int]) -> None:
+    """Each resource limit (soft and hard) by its ``RLIMIT_`` name: ``{"AS": bytes}``."""
+    for name, value in limits.items():
+        resource.setrlimit(getattr(resource, f"RLIMIT_{name}"), (value, value))
 
 
 def serve(requests, replies: int) -> None:

@@ -63,13 +63,15 @@ def _reply(server: subprocess.Popen, deadline: float | None) -> dict:
     return json.loads(line)
 
 
-def _forked(args, cwd, env, timeout, script=None, preload=()) -> tuple[int, str, str]:
+def _forked(args, cwd, env, timeout, script=None, preload=(), limits=None) -> tuple[int, str, str]:
     server = _fork_server(tuple(preload))
     with tempfile.TemporaryDirectory(prefix="flowlight-cli-") as folder:
         out, err = Path(folder) / "stdout", Path(folder) / "stderr"
         request = {"args": args, "cwd": str(cwd or os.getcwd()), "env": env, "stdout": str(out), "stderr": str(err)}
         if script is not None:
             request["script"] = str(script)
+        if limits:
+            request["limits"] = limits
         server.stdin.write(json.dumps(request) + "\n")
         server.stdin.flush()
         pid = _reply(server, None)["pid"]
@@ -120,19 +122,23 @@ def flowlight(*args, cwd=None, env=None, timeout=DEADLINE, preexec=None) -> subp
     return subprocess.CompletedProcess(command, code, stdout, stderr)
 
 
-def python_script(script, *args, cwd=None, env=None, timeout=DEADLINE, preload=()) -> subprocess.CompletedProcess:
+def python_script(script, *args, cwd=None, env=None, timeout=DEADLINE, preload=(), limits=None) -> subprocess.CompletedProcess:
     """Run ``python SCRIPT ARGS`` as :func:`flowlight` runs a command: forked from a
     tests/cli_server.py that has imported flowlight and the ``preload`` modules once (a
     fresh interpreter with FLOWLIGHT_TEST_EXEC=1); its exit status, stdout and stderr.
-    ``env`` as for :func:`flowlight`."""
+    ``env`` as for :func:`flowlight`; ``limits``: resource limits set in the child
+    before it runs, by their ``RLIMIT_`` names (``{"AS": 6 * 2**30}``)."""
     full_env = _environment(env)
     words = [str(a) for a in args]
     command = [sys.executable, str(script), *words]
     try:
         if os.environ.get(EXEC_ENV) != "1":
-            code, stdout, stderr = _forked(words, cwd, full_env, timeout, script=script, preload=preload)
+            code, stdout, stderr = _forked(words, cwd, full_env, timeout, script=script, preload=preload, limits=limits)
         else:
-            done = subprocess.run(command, capture_output=True, text=True, cwd=cwd, env=full_env, timeout=timeout)
+            from cli_server import set_limits
+
+            done = subprocess.run(command, capture_output=True, text=True, cwd=cwd, env=full_env, timeout=timeout,
+                                  preexec_fn=(lambda: set_limits(limits)) if limits else None)
             code, stdout, stderr = done.returncode, done.stdout, done.stderr
     except subprocess.TimeoutExpired:
         pytest.fail(f"python {script} {' '.join(words)} did not finish in {timeout} s (a hang)")

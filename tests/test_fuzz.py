@@ -4,50 +4,51 @@ error; none crashes the process or allocates without bound."""
 from __future__ import annotations
 
 import os
-import resource
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from flowlight import FlowlightError, load_scene
+from helpers import python_script
 
 HERE = Path(__file__).parent
 
 
-def limit_memory():
-    # 6 GiB of address space: a load that tried to allocate without bound fails here
-    resource.setrlimit(resource.RLIMIT_AS, (6 * 2**30, 6 * 2**30))
+LIMITS = {"AS": 6 * 2**30}
+"""6 GiB of address space for each fuzzing child: a load that tried to allocate without
+bound fails there. The children are forked from the session's fork server
+(tests/helpers.py's ``python_script``), each with this limit set first."""
+SLOW = os.environ.get("FLOWLIGHT_SLOW") == "1"
 
 
-def test_fuzzed_files_are_refused_cleanly():
-    done = subprocess.run(
-        [sys.executable, str(HERE / "fuzz_child.py"), "250"],
-        capture_output=True, text=True, timeout=240, preexec_fn=limit_memory, cwd=HERE,
-    )
+def fuzz(child: str, count: int, timeout: float, env=None):
+    """Run tests/CHILD.py COUNT (hypothesis examples) under :data:`LIMITS`; fail unless
+    it ran to its last line, ``fuzz: done``."""
+    done = python_script(HERE / child, count, cwd=HERE, env=env, timeout=timeout, limits=LIMITS)
     last = done.stdout.strip().splitlines()[-1:] or ["(nothing)"]
     assert done.returncode == 0, f"exit {done.returncode} after: {last[0]}\n{done.stderr[-3000:]}"
     assert last[0] == "fuzz: done"
 
 
-SLOW = os.environ.get("FLOWLIGHT_SLOW") == "1"
+def test_the_fuzzing_children_get_the_memory_cap(tmp_path):
+    # what the fuzzers rely on: past LIMITS, an allocation fails in the child (never touched)
+    script = tmp_path / "allocate.py"
+    script.write_text("import numpy as np\ntry:\n    np.empty(LIMIT, np.uint8)\n    print('allocated')\n"
+                      "except MemoryError:\n    print('refused')\n".replace("LIMIT", str(LIMITS["AS"] + 2**30)))
+    done = python_script(script, limits=LIMITS)
+    assert (done.returncode, done.stdout) == (0, "refused\n"), done.stderr
+
+
+def test_fuzzed_files_are_refused_cleanly():
+    fuzz("fuzz_child.py", 250, timeout=240)
 
 
 def test_hostile_files_through_the_command_line():
     """tests/fuzz_cli_child.py: hostile files through ``flowlight run``, in a child with
     a memory cap and FLOWLIGHT_MEMORY_LIMIT; bounded in count (120, 1500 with
     FLOWLIGHT_SLOW=1) and in time (30 s a case, and the whole run)."""
-    count = 1500 if SLOW else 120
-    env = dict(os.environ, FLOWLIGHT_MEMORY_LIMIT="512M")
-    done = subprocess.run(
-        [sys.executable, str(HERE / "fuzz_cli_child.py"), str(count)],
-        capture_output=True, text=True, timeout=3000 if SLOW else 300, preexec_fn=limit_memory, cwd=HERE, env=env,
-    )
-    last = done.stdout.strip().splitlines()[-1:] or ["(nothing)"]
-    assert done.returncode == 0, f"exit {done.returncode} after: {last[0]}\n{done.stderr[-3000:]}"
-    assert last[0] == "fuzz: done"
+    fuzz("fuzz_cli_child.py", 1500 if SLOW else 120, timeout=3000 if SLOW else 300, env={"FLOWLIGHT_MEMORY_LIMIT": "512M"})
 
 
 def test_hostile_json_inputs_are_one_line():
@@ -55,14 +56,7 @@ def test_hostile_json_inputs_are_one_line():
     benchmark JSON (hostile values, mutated bytes, deep brackets, NaN) through their
     readers, numpy warnings as errors, in a child with a memory cap: 12 of each by
     default, 300 with FLOWLIGHT_SLOW=1."""
-    count = 300 if SLOW else 12
-    done = subprocess.run(
-        [sys.executable, str(HERE / "fuzz_inputs_child.py"), str(count)],
-        capture_output=True, text=True, timeout=1800 if SLOW else 180, preexec_fn=limit_memory, cwd=HERE,
-    )
-    last = done.stdout.strip().splitlines()[-1:] or ["(nothing)"]
-    assert done.returncode == 0, f"exit {done.returncode} after: {last[0]}\n{done.stderr[-3000:]}"
-    assert last[0] == "fuzz: done"
+    fuzz("fuzz_inputs_child.py", 300 if SLOW else 12, timeout=1800 if SLOW else 180)
 
 
 def test_many_channels_are_refused(tmp_path):
