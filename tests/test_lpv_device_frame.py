@@ -15,6 +15,7 @@ from flowlight import LpvModel, Scene, Simulation
 from flowlight.light.direct import PointLight
 from flowlight.light.dynamic import DynamicSimulation
 from flowlight.model.errors import FlowlightError
+from flowlight.model.geometry import transmission_for
 from flowlight.model.objects import Box, Sphere
 
 from conftest import assert_same_light
@@ -188,6 +189,66 @@ def test_which_lpv_configurations_have_a_resident_frame(request, cl_context):
         sim.release()
 
 
+# ---------------------------------------------------------------- the geometry volume, OpenCL
+@pytest.mark.parametrize("dims,boundary", [(2, (0.5, 0.25, 1.0)), (3, "dark")], ids=["2d-sky", "3d"])
+def test_opencl_frame_builds_the_geometry_volume_on_the_device(request, dims, boundary):
+    """Under occlusion="geometry" the OpenCL frame rebuilds Phi on the device from its own T
+    each time the objects move, bit for bit the host builder's given that T; a carried
+    frame propagates by naive_lpv's rule; the accumulated frame starts from V = J and runs
+    N iterations (N a frame, not N + 1) by the rule, the sky kept in the halo."""
+    from flowlight.model.geometry import transmission_for
+
+    options, atol = lpv_engine_options(request, "opencl")
+    scene, lights = scene_for(dims, channels=3 if dims == 2 else 1)
+    sky = boundary if isinstance(boundary, str) else list(boundary)
+    model = LpvModel(occlusion="geometry")
+    steps = 2
+    for scheme in ("carry", "accumulate"):
+        sim = Simulation(scene, model=model, backend="opencl", options=options, boundary=boundary)
+        dyn = DynamicSimulation(sim, lights, path="device", scheme=scheme)
+        assert dyn.path == "device"
+        previous = None
+        for k in range(3):
+            before = sim.coefficients
+            dyn.frame(steps, objects=objects(dims, k))
+            t, j = dyn.transmittance(), dyn.injection()
+            phi = transmission_for(t, np.float32)
+            assert_same_light(dyn.engine.read_geometry(), phi, context=f"{dims}D {scheme} Phi, frame {k}")
+            assert previous is None or not np.array_equal(phi, previous), f"Phi did not move with the objects, frame {k}"
+            previous = phi
+        v = j if scheme == "accumulate" else before  # the last frame: its N steps from its start
+        for _ in range(steps):
+            v = naive_lpv.iterate(t, j, v, sky, phi=phi)
+        assert_same_light(sim.coefficients, v, atol=atol, context=f"{dims}D {scheme} frame")
+        assert sim.iterations == 3 * steps
+        dyn.release()
+        sim.release()
+
+
+def test_opencl_frame_under_the_cell_rule_holds_no_geometry_volume(request):
+    """The cell rule's frame builds no Phi (its read refused in one line) and its
+    accumulated start is dark, owing the one iteration that makes J."""
+    options, _ = lpv_engine_options(request, "opencl")
+    scene, lights = scene_for(2)
+    sim = Simulation(scene, model="lpv", backend="opencl", options=options)
+    dyn = DynamicSimulation(sim, lights, path="device")
+    with pytest.raises(FlowlightError, match="^read_face_transmission: .*cell rule") as info:
+        dyn.engine.read_geometry()
+    assert "\n" not in str(info.value)
+    dyn.frame(1)
+    assert dyn.engine.start() == 1
+    assert not sim.coefficients.any()
+    dyn.release()
+    sim.release()
+
+
+def test_opencl_device_frame_matches_the_host_path_under_the_geometry_volume(request):
+    """The device's frame under occlusion="geometry" (its Phi from its own T) against the
+    host path's (Phi from the host's T by the host builder), objects moving, within the
+    flow's device tolerances: the two T differ by rounding only, and Phi with them."""
+    _device_against_host(request, "opencl", 3, True, LpvModel(occlusion="geometry"))
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("scheme", ["carry", "accumulate"])
 def test_longer_device_frames_propagate_as_the_reference(request, scheme):
@@ -214,3 +275,32 @@ def test_longer_device_frames_propagate_as_the_reference(request, scheme):
         assert_same_light(sim.coefficients, ref.coefficients, atol=atol, context=f"frame {k}, {scheme}")
     dyn.release()
     sim.release()
+
+
+
+@pytest.mark.parametrize("dims", [2, 3], ids=["2d", "3d"])
+def test_gl_frame_builds_the_geometry_volume_on_the_device(request, dims):
+    """Under occlusion="geometry" the GL frame rebuilds Phi on the device from its own T
+    as the objects move, bit for bit the host's builder given that T; carried frames
+    propagate by the rule; the accumulated frame's start is V = J (then N iterations)."""
+    options, atol = lpv_engine_options(request, "gl")
+    scene, lights = scene_for(dims, channels=3 if dims == 2 else 1)
+    model = LpvModel(occlusion="geometry")
+    steps = 2
+    for scheme in ("carry", "accumulate"):
+        sim = Simulation(scene, model=model, backend="gl", options=options)
+        dyn = DynamicSimulation(sim, lights, path="device", scheme=scheme)
+        for k in range(3):
+            before = sim.coefficients
+            dyn.frame(steps, objects=objects(dims, k))
+            t, j = dyn.transmittance(), dyn.injection()
+            phi = transmission_for(t, np.float32)
+            assert np.array_equal(dyn.engine.read_geometry(), phi), f"Phi, frame {k}"
+            assert (phi < 1).any() and (t < 1).any()
+            v = j if scheme == "accumulate" else before  # the accumulated frame: from V = J, N iterations
+            for _ in range(steps):
+                v = naive_lpv.iterate(t, j, v, "dark", phi=phi)
+            assert_same_light(sim.coefficients, v, atol=atol, context=f"{dims}D {scheme} frame {k}")
+        assert sim.iterations == 3 * steps
+        dyn.release()
+        sim.release()
