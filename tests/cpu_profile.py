@@ -10,7 +10,8 @@ every descendant still alive (read from ``/proc/PID/stat``: its own time and tha
 the children it reaped). So a command forked by tests/cli_server.py, the Xvfb server
 or a Jupyter kernel counts in the test during which it ran, not only when the server
 or kernel is reaped at the session's end; a process that is orphaned (re-parented
-away from this process tree) stops being counted. Each test's setup, call and
+away from this process tree) stops being counted, as ``time`` never counts it, which
+shows as a negative figure where it leaves. Each test's setup, call and
 teardown are measured apart; a session, package, module or class fixture's set-up is
 also listed on its own (it lands in the setup of the first test that asks for it), and
 ``exclusive`` is a test's time without those shared set-ups. Collection (importing a
