@@ -25,6 +25,7 @@ from flowlight.apps.view import objects as view_objects
 from flowlight.apps.view import saved
 from flowlight.apps.pacing import RenderScale
 from flowlight.apps.shortcuts import Shortcut
+from flowlight.apps.view.cascades import Extents
 from flowlight.apps.view.draw import ResidentDisplay, ScaledView, SceneDrawer
 from flowlight.apps.view.models import VIEW_MODELS, next_model
 from flowlight.apps.view.outline import Outline
@@ -84,9 +85,11 @@ class ViewWindow(DemoWindow):
 
     # ------------------------------------------------------------------ GL
     def start(self) -> None:
+        self.backend_label = self.session.backend_name  # --backend auto's trial may have chosen another (apps.view.engines)
         self.drawer = SceneDrawer(self.ctx, self.session.walls)
         self.scaled = ScaledView(self.drawer)
         self.outline = Outline(self.drawer.renderer, self.session.walls)
+        self.extents = Extents(self.drawer.renderer)  # the cascades' boxes (X)
         self.overlays = Overlays(self.ctx)
         self._resident_for = None
         self._follow_simulation()
@@ -102,7 +105,7 @@ class ViewWindow(DemoWindow):
             self.resident.release()
             self.resident = None
         if (self.args.display == "auto" and self.backend_label == "gl" and dyn.path == "device"
-                and not self.session.sim.variant.coefficients):
+                and not self.session.sim.variant.coefficients and not getattr(dyn, "cascaded", False)):
             self.resident = ResidentDisplay(self.drawer, dyn)
         self._resident_for = dyn
 
@@ -131,7 +134,7 @@ class ViewWindow(DemoWindow):
         self.parts.mark("read-out")
         drawn = None if session.coefficients is not None else volume  # the lpv's: set above
         self.scaled.draw((x, h - y - rh, rw, rh), self.scale.value, session.camera, s.mode, s.fudge, s.exposure, drawn, walls=s.walls,
-                         tone=session.tone, after=self._outline if self.outlined else None, **shown)
+                         tone=session.tone, after=self._outline if self.outlined or s.extents else None, **shown)
         self.parts.mark("3D view")
         chosen = session.selected
         if s.mode == "fixed-function" and chosen is not None and chosen not in (shown["object_colours"] or {}):
@@ -142,8 +145,11 @@ class ViewWindow(DemoWindow):
         self.all_draw_times.append(self.draw_seconds)
 
     def _outline(self, viewport) -> None:
-        """The wall outlines over the 3D view just drawn (its depth), in ``viewport``."""
-        self.outline.draw(viewport, self.session.camera, self.session.scene.shape)
+        """The wall outlines over the 3D view just drawn (its depth), and the cascades'
+        boxes where X shows them, in ``viewport``."""
+        if self.outlined:
+            self.outline.draw(viewport, self.session.camera, self.session.scene.shape)
+        self.extents.draw(viewport, self.session)
 
     def screenshot_record(self):
         """The view rectangle and the state a screenshot shows, its status line included."""
@@ -214,9 +220,10 @@ class ViewWindow(DemoWindow):
         session = self.session
         nz, ny, nx = session.scene.shape
         imgui.text_wrapped(f"{session.scene.name or 'scene'}: {nx}x{ny}x{nz}")
-        imgui.text(f"{self.backend_label}, {session.dyn.path} frame, {self.display_label}")
+        auto = session.engine is not None and session.engine.asked == "auto"
+        imgui.text(f"{self.backend_label}{' (auto)' if auto else ''}, {session.dyn.path} frame, {self.display_label}")
         if imgui.is_item_hovered():
-            imgui.set_tooltip(f"backend {self.backend_label}; the light's frame on the {'device' if session.dyn.path == 'device' else 'host'}; "
+            imgui.set_tooltip(f"{session.engine.line if session.engine else 'backend ' + self.backend_label}; the light's frame on the {'device' if session.dyn.path == 'device' else 'host'}; "
                               f"displayed {'from the backend textures (resident)' if self.resident is not None else 'from the light read back'}")
         imgui.text(f"iteration {session.sim.iterations}" + ("   PAUSED" if session.settings.paused else ""))
         if imgui.is_item_hovered():
@@ -421,6 +428,7 @@ class ViewWindow(DemoWindow):
             self.scaled.release()
         if self.outline is not None:
             self.outline.release()
+            self.extents.release()
         if self.drawer is not None:
             self.overlays.release()
             self.drawer.release()
@@ -432,7 +440,9 @@ class ViewWindow(DemoWindow):
         window's own frame timer, the screenshots, each with the state it showed, the
         status line and full screen: the base's): the last frame's light and draw
         times, the mean draw time (read-out included; the first five left out), how the
-        light reaches the screen, the cells, the view rectangle in window pixels (x, y
+        light reaches the screen, the engine the light runs on and why (``engine``:
+        :meth:`~flowlight.apps.engines.EngineChoice.record`, ``--backend auto``'s trial
+        times in ``ms``), the cells, the view rectangle in window pixels (x, y
         from the top left, width, height), the window's size and the share of it the
         3D view takes (``view_share``), and the session's state."""
         return {
@@ -440,6 +450,7 @@ class ViewWindow(DemoWindow):
             "draw_ms": self.draw_seconds * 1e3,
             "draw_ms_mean": float(np.mean(self.all_draw_times[5:]) * 1e3) if len(self.all_draw_times) > 5 else 0.0,
             "display": self.display_label,
+            "engine": self.session.engine.record() if self.session.engine is not None else None,
             "render_scale": self.scale.value,
             "render_scale_auto": self.scale.auto,
             "view_pixels": list(ScaledView.scaled(self.view_rect, self.scale.value)),
@@ -448,6 +459,7 @@ class ViewWindow(DemoWindow):
             "window": list(self.screen_size()),
             "view_share": self.view_rect[2] * self.view_rect[3] / float(np.prod(self.screen_size())),
             "outline": self.outlined,
+            "extents_drawn": self.extents.shown,  # the cascades' boxes outlined in the last frame (X)
             **self.session.state(),
             **self.overlays.state(self.session),
         }
