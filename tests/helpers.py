@@ -63,13 +63,15 @@ def _reply(server: subprocess.Popen, deadline: float | None) -> dict:
     return json.loads(line)
 
 
-def _forked(args, cwd, env, timeout, script=None, preload=()) -> tuple[int, str, str]:
+def _forked(args, cwd, env, timeout, script=None, preload=(), limits=None) -> tuple[int, str, str]:
     server = _fork_server(tuple(preload))
     with tempfile.TemporaryDirectory(prefix="flowlight-cli-") as folder:
         out, err = Path(folder) / "stdout", Path(folder) / "stderr"
         request = {"args": args, "cwd": str(cwd or os.getcwd()), "env": env, "stdout": str(out), "stderr": str(err)}
         if script is not None:
             request["script"] = str(script)
+        if limits:
+            request["limits"] = limits
         server.stdin.write(json.dumps(request) + "\n")
         server.stdin.flush()
         pid = _reply(server, None)["pid"]
@@ -82,17 +84,25 @@ def _forked(args, cwd, env, timeout, script=None, preload=()) -> tuple[int, str,
         return code, out.read_text(errors="replace"), err.read_text(errors="replace")
 
 
+def _environment(env: dict | None) -> dict[str, str]:
+    """This process's environment with ``env``'s names added, those it maps to None
+    left out."""
+    full = dict(os.environ, **(env or {}))
+    return {name: value for name, value in full.items() if value is not None}
+
+
 def flowlight(*args, cwd=None, env=None, timeout=DEADLINE, preexec=None) -> subprocess.CompletedProcess:
     """Run ``python -m flowlight ARGS`` in a child process, as a user would: its exit
     status, stdout and stderr (text). ``env`` adds to this process's environment;
-    ``preexec`` runs in the child before the exec (tests/smallfs.py's mounts). A child
+    ``preexec`` runs in the child before the exec (tests/smallfs.py's mounts); a name
+    ``env`` maps to None is left out of the child's environment (``DISPLAY``). A child
     that outlives ``timeout`` is killed and the test fails, naming the command.
 
     The child is forked from tests/cli_server.py, which has imported flowlight's modules
     once for the session (a CPU-second saved a command), and runs the command as
     ``python -m flowlight`` does; with ``preexec`` (or FLOWLIGHT_TEST_EXEC=1) it is a
     fresh interpreter."""
-    full_env = dict(os.environ, **(env or {}))
+    full_env = _environment(env)
     words = [str(a) for a in args]
     command = [sys.executable, "-m", "flowlight", *words]
     try:
@@ -112,18 +122,23 @@ def flowlight(*args, cwd=None, env=None, timeout=DEADLINE, preexec=None) -> subp
     return subprocess.CompletedProcess(command, code, stdout, stderr)
 
 
-def python_script(script, *args, cwd=None, env=None, timeout=DEADLINE, preload=()) -> subprocess.CompletedProcess:
+def python_script(script, *args, cwd=None, env=None, timeout=DEADLINE, preload=(), limits=None) -> subprocess.CompletedProcess:
     """Run ``python SCRIPT ARGS`` as :func:`flowlight` runs a command: forked from a
     tests/cli_server.py that has imported flowlight and the ``preload`` modules once (a
-    fresh interpreter with FLOWLIGHT_TEST_EXEC=1); its exit status, stdout and stderr."""
-    full_env = dict(os.environ, **(env or {}))
+    fresh interpreter with FLOWLIGHT_TEST_EXEC=1); its exit status, stdout and stderr.
+    ``env`` as for :func:`flowlight`; ``limits``: resource limits set in the child
+    before it runs, by their ``RLIMIT_`` names (``{"AS": 6 * 2**30}``)."""
+    full_env = _environment(env)
     words = [str(a) for a in args]
     command = [sys.executable, str(script), *words]
     try:
         if os.environ.get(EXEC_ENV) != "1":
-            code, stdout, stderr = _forked(words, cwd, full_env, timeout, script=script, preload=preload)
+            code, stdout, stderr = _forked(words, cwd, full_env, timeout, script=script, preload=preload, limits=limits)
         else:
-            done = subprocess.run(command, capture_output=True, text=True, cwd=cwd, env=full_env, timeout=timeout)
+            from cli_server import set_limits
+
+            done = subprocess.run(command, capture_output=True, text=True, cwd=cwd, env=full_env, timeout=timeout,
+                                  preexec_fn=(lambda: set_limits(limits)) if limits else None)
             code, stdout, stderr = done.returncode, done.stdout, done.stderr
     except subprocess.TimeoutExpired:
         pytest.fail(f"python {script} {' '.join(words)} did not finish in {timeout} s (a hang)")
