@@ -41,6 +41,7 @@ from pathlib import Path
 
 from flowlight.apps.desktop import a_display
 from flowlight.apps.paint import Painting
+from flowlight.io.files import atomic_path
 
 TARGET = 1.3
 """Issue 16's target: the frame with the GL backend at most 1.3 x the paused window's, at 1280 x 800."""
@@ -159,7 +160,8 @@ def main(argv=None) -> int:
     print(f"\ntargets: running / paused <= {TARGET} at 1280 x 800 with the GL backend (issue 16); "
           f"{TARGET_FPS:g} fps at 1280 x 800 on builtin:room, painting (issue 24)")
     if args.json:
-        Path(args.json).write_text(json.dumps({"runs": runs, "table": table, "load": load}, indent=1))
+        with atomic_path(args.json) as tmp:  # never a half-written file
+            Path(tmp).write_text(json.dumps({"runs": runs, "table": table, "load": load}, indent=1))
     return 0
 
 

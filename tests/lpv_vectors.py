@@ -5,6 +5,7 @@ tests/test_lpv_geometry.py, whose files hold naive_lpv's Phi too: :func:`phi_of`
 
 from __future__ import annotations
 
+import importlib.util
 import json
 from pathlib import Path
 
@@ -14,6 +15,15 @@ from flowlight import Scene
 from flowlight.model.lpv import LpvConfig
 
 VECTORS = Path(__file__).parent / "vectors" / "lpv"
+
+
+def vector_maker():
+    """tests/vectors/lpv/make_vectors.py, loaded as a module (its CASES, GEOMETRY_CASES and writers)."""
+    path = Path(__file__).parent / "vectors" / "lpv" / "make_vectors.py"
+    spec = importlib.util.spec_from_file_location("make_lpv_vectors", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def load_lpv_cases(listing: str = "cases.json"):

@@ -13,7 +13,6 @@ the committed arrays bit for bit."""
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +25,7 @@ from flowlight.model.compare import SUBNORMAL_SLACK
 import flow_vectors
 import naive_lpv
 from conftest import assert_same_light, load_vector_cases, vector_config
-from lpv_vectors import case_id, load_lpv_cases, lpv_config
+from lpv_vectors import case_id, load_lpv_cases, lpv_config, vector_maker
 
 FLOW = load_vector_cases()
 LPV = load_lpv_cases()
@@ -120,17 +119,9 @@ def test_flow_generator_reproduces_the_committed_vector(case):
     assert np.array_equal(light.view(np.uint8), data["light"].view(np.uint8)), f"{case['file']}: tests/naive.py's light differs"
 
 
-def make_lpv_vectors():
-    path = Path(__file__).parent / "vectors" / "lpv" / "make_vectors.py"
-    spec = importlib.util.spec_from_file_location("make_lpv_vectors", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-@pytest.mark.parametrize("spec", make_lpv_vectors().CASES, ids=lambda c: f"lpv-{c['file'].removesuffix('.npz')}")
+@pytest.mark.parametrize("spec", vector_maker().CASES, ids=lambda c: f"lpv-{c['file'].removesuffix('.npz')}")
 def test_lpv_generator_reproduces_the_committed_vector(spec):
-    maker = make_lpv_vectors()
+    maker = vector_maker()
     data = maker.scene(spec)
     data["coefficients"] = naive_lpv.run(data["transmittance"], data["emission"], spec["iterations"], spec["boundary"],
                                          a=data.get("axis_transmittance"), d=data.get("directional"),

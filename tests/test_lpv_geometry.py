@@ -3,7 +3,6 @@ engine's step, its Phi rebuilt when T changes, and the free first step of the in
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +18,7 @@ from flowlight.model.objects import Box
 
 import naive_lpv
 from conftest import assert_same_light
-from lpv_vectors import case_id, load_geometry_cases, lpv_config, phi_of
+from lpv_vectors import case_id, load_geometry_cases, lpv_config, phi_of, vector_maker
 from test_frame import lights_for, room
 
 
@@ -187,14 +186,6 @@ def test_engine_reproduces_the_geometry_vector(request, engine, case, scene, dir
         backend.release()
 
 
-def make_vectors():
-    path = Path(__file__).parent / "vectors" / "lpv" / "make_vectors.py"
-    spec = importlib.util.spec_from_file_location("make_lpv_vectors", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_the_vectors_cover_what_they_say():
     """Both dimensions and precisions, each boundary kind, a fractional one-cell wall, a free
     wall, both starts; Phi blocks somewhere in each; the builder's Phi is naive_lpv's."""
@@ -203,7 +194,7 @@ def test_the_vectors_cover_what_they_say():
     assert kinds == {(d, p) for d in (2, 3) for p in ("float32", "float64")}
     assert {str(c["boundary"])[:4] for c in cases} >= {"dark", "clam", "[0.5"}
     assert {c.get("start", "zero") for c in cases} == {"zero", "injection"}
-    maker = make_vectors()
+    maker = vector_maker()
     assert {0.25, 0.5} <= {c["wall"] for c in maker.GEOMETRY_CASES} and any(c["free"] for c in maker.GEOMETRY_CASES)
     for case, scene, _, _ in GEOMETRY:
         phi = phi_of(case)
@@ -211,9 +202,9 @@ def test_the_vectors_cover_what_they_say():
         assert_same_light(transmission_for(scene.transmittance, phi.dtype), phi, context=case_id(case))
 
 
-@pytest.mark.parametrize("spec", make_vectors().GEOMETRY_CASES, ids=lambda c: c["file"].removesuffix(".npz"))
+@pytest.mark.parametrize("spec", vector_maker().GEOMETRY_CASES, ids=lambda c: c["file"].removesuffix(".npz"))
 def test_the_generator_reproduces_the_committed_geometry_vector(spec):
-    maker = make_vectors()
+    maker = vector_maker()
     data = maker.geometry_vector(spec)
     with np.load(maker.HERE / spec["file"], allow_pickle=False) as z:
         committed = {k: z[k] for k in z.files}

@@ -25,7 +25,7 @@ class OpenCLGeometry:
 
     def __init__(self, context, queue, shape: tuple[int, ...]):
         dims = len(shape)
-                # each axis's faces: one more plane than cells along it, a zero face more each side along the others
+        # each axis's faces: one more plane than cells along it, a zero face more each side along the others
         faces = sum(int(np.prod([m + 1 if j == k else m + 2 for j, m in enumerate(shape)])) for k in range(dims))
         corners = int(np.prod([n + 1 for n in shape]))
         self._queue = queue
