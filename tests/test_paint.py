@@ -613,6 +613,11 @@ def test_the_canvas_drawn_once_per_cell_is_the_one_pass_picture(gl_context):
     pixel the picture of the one-pass program that tone-maps every pixel
     (``paint/display.frag``): the room with a light from dark to far past white, on a
     canvas of 13 pixels a cell (grid lines) and of 3 (none), with either curve."""
+    with gl_context:  # current: another test's context may have been made current since
+        _check_canvas(gl_context)
+
+
+def _check_canvas(ctx):
     from flowlight.apps.paint.model import starting_painting
     from flowlight.backends.gl.context import program
 
@@ -620,7 +625,6 @@ def test_the_canvas_drawn_once_per_cell_is_the_one_pass_picture(gl_context):
     ny, nx = painting.shape
     rng = np.random.default_rng(24)
     light = (10.0 ** rng.uniform(-4, 3, (ny, nx, 3))).astype(np.float32)
-    ctx = gl_context
     outer = null_framebuffer(ctx)  # bound again before this test's own framebuffers are released
     one, cells, canvas = (program(ctx, "paint/display.vert", f"paint/{name}.frag") for name in ("display", "cells", "canvas"))
     arrays = {p: ctx.vertex_array(p, []) for p in (one, cells, canvas)}
