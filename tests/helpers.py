@@ -7,6 +7,7 @@ display.py.)"""
 from __future__ import annotations
 
 import atexit
+import itertools
 import json
 import os
 import select
@@ -163,3 +164,24 @@ def assert_close(actual, expected, *, rtol: float, atol: float, what: str, where
             f"{tuple(int(i) for i in worst)}{at}: {actual[worst]!r} vs {expected[worst]!r} "
             f"(relative {error[worst] / max(abs(expected[worst]), 1e-300):.3g})"
         )
+
+
+def covering(factors, strength, among=None):
+    """A small set of cases (of ``among``, else of every combination) that covers every
+    combination of ``strength`` factor values (greedy), so that each case compiles its
+    own shader or kernel variant and a file stays within its time budget with a cold cache."""
+    values = list(factors.values())
+    full = list(itertools.product(*values)) if among is None else list(among)
+    groups = list(itertools.combinations(range(len(values)), strength))
+
+    def tuples(case):
+        return {(g, tuple(case[i] for i in g)) for g in groups}
+
+    covers = [tuples(case) for case in full]  # made once: the loop below is the file's collection time
+    uncovered = set().union(*covers)
+    chosen = []
+    while uncovered:
+        best = max(range(len(full)), key=lambda i: len(covers[i] & uncovered))  # the first best, as ever
+        chosen.append(full[best])
+        uncovered -= covers[best]
+    return chosen

@@ -90,10 +90,13 @@ SELECTION = "2d_k4_dark or release_gives"
 tests/test_frame.py), which the default suite runs whole anyway."""
 
 
-@pytest.mark.parametrize("selection", [pytest.param(SELECTION, id="a-selection"), pytest.param("", id="whole", marks=pytest.mark.slow)])
+@pytest.mark.slow
+@pytest.mark.parametrize("selection", [pytest.param(SELECTION, id="a-selection"), pytest.param("", id="whole")])
 def test_quick_mode_runs_and_summarises(tmp_path, selection):
     # the whole check in its reduced form, on this machine's CPU devices (about 25 s
-    # whole), each of its test runs narrowed to a selection in the default suite
+    # whole; 30 CPU-s even narrowed to a selection: three pytest runs and the frame
+    # benchmark), under FLOWLIGHT_SLOW=1; the default suite holds its plans (the dry runs
+    # above) and runs every file it runs
     done = check("--quick", tmp_path=tmp_path, env={"PYTEST_ADDOPTS": f"-k '{selection}'"} if selection else None)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr
     summary = (tmp_path / "summary.md").read_text()

@@ -10,8 +10,6 @@ subnormal (< 2^-126) cannot move a half value, whose spacing is at least 2^-24.
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -31,6 +29,7 @@ from flowlight.model.compare import SUBNORMAL_SLACK, compare
 from flowlight.model.errors import BackendUnavailableError, FlowlightError, ResourceLimitError
 
 from conftest import assert_same_light
+from helpers import covering
 from scenes_for_tests import config_for, random_scene, scene_strategy
 
 SHAPES = {2: (9, 14), 3: (5, 4, 7)}  # nx % 4 != 0, and 5 slices on a 3x2 atlas
@@ -91,32 +90,11 @@ def _case_id(case):
     return f"{dims}d-k{kernel}-{boundary}-{extra}-{colour}-{storage}-{emission}-{packing}-{read.replace('_', '')}"
 
 
-def _covering(factors, strength, among=None):
-    """A small set of cases (of ``among``, else of every combination) that covers every
-    combination of ``strength`` factor values (greedy), so that each case compiles its
-    own shader variant and the file stays within its time budget with a cold shader cache."""
-    values = list(factors.values())
-    full = list(itertools.product(*values)) if among is None else list(among)
-    groups = list(itertools.combinations(range(len(values)), strength))
-
-    def tuples(case):
-        return {(g, tuple(case[i] for i in g)) for g in groups}
-
-    covers = [tuples(case) for case in full]  # made once: the loop below is the file's collection time
-    uncovered = set().union(*covers)
-    chosen = []
-    while uncovered:
-        best = max(range(len(full)), key=lambda i: len(covers[i] & uncovered))  # the first best, as ever
-        chosen.append(full[best])
-        uncovered -= covers[best]
-    return chosen
-
-
 # every combination of three factors' values (45 cases) after 1 iteration; after 1000,
 # every factor's values (a few of those cases, sharing their compiled shader variants),
 # and all 45 with FLOWLIGHT_SLOW=1
-TRIPLES = _covering(FACTORS, 3)
-SINGLES = _covering(FACTORS, 1, among=TRIPLES)
+TRIPLES = covering(FACTORS, 3)
+SINGLES = covering(FACTORS, 1, among=TRIPLES)
 LONG = [pytest.param(case, id=_case_id(case), marks=() if case in SINGLES else pytest.mark.slow) for case in TRIPLES]
 
 

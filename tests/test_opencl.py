@@ -24,6 +24,7 @@ from flowlight.model import config
 from flowlight.model.compare import compare
 from flowlight.model.errors import BackendUnavailableError, FlowlightError
 
+from helpers import covering
 from conftest import SLOW, assert_same_light
 from scenes_for_tests import config_for, random_scene, scene_strategy
 
@@ -96,10 +97,24 @@ def representative(cases):
 
 
 REPRESENTATIVE = representative(MATRIX)
-# one iteration over the whole matrix; a thousand (the light near its steady state, the
-# halo and the ping-pong pair long used) on the representative cases, and over the whole
-# matrix with FLOWLIGHT_SLOW=1
-RUNS = [pytest.param(*case.values, 1, id=f"{case.id}-1it") for case in MATRIX] + [
+
+
+def _factors(case):
+    dims, kernel, boundary, variant, channels, precision = case.values
+    return (dims, kernel), boundary, variant, channels, precision
+
+
+FACTORS = {"kernel": KERNELS, "boundary": BOUNDARIES, "variant": ("axis", "sw", "axis-sw"), "channels": (1, 3),
+           "precision": ("float32", "float16", "float64")}
+_PAIRED = covering(FACTORS, 2, among=[_factors(case) for case in MATRIX])
+PAIRS = {case.id for case in MATRIX if _factors(case) in _PAIRED} | set(REPRESENTATIVE)
+# one iteration over a covering of every pair of factor values (kernel, boundary, variant,
+# channels, precision: each case a kernel specialisation PoCL compiles cold, 0.5-2 s) and
+# the representative cases; a thousand (the light near its steady state, the halo and the
+# ping-pong pair long used) on the representative cases; the whole matrix at both counts
+# with FLOWLIGHT_SLOW=1
+RUNS = [pytest.param(*case.values, 1, id=f"{case.id}-1it", marks=() if case.id in PAIRS else pytest.mark.slow)
+        for case in MATRIX] + [
     pytest.param(*case.values, 1000, id=f"{case.id}-1000it", marks=() if case.id in REPRESENTATIVE else pytest.mark.slow)
     for case in MATRIX
 ]
