@@ -26,6 +26,16 @@ def vector_maker():
     return module
 
 
+def assert_as_committed(maker, spec, data: dict) -> None:
+    """The generator's arrays ``data`` are the committed vector's, bit for bit."""
+    with np.load(maker.HERE / spec["file"], allow_pickle=False) as z:
+        committed = {k: z[k] for k in z.files}
+    assert sorted(data) == sorted(committed), spec["file"]
+    for name, array in committed.items():
+        assert data[name].dtype == array.dtype and np.array_equal(data[name].view(np.uint8), array.view(np.uint8)), (
+            f"{spec['file']}: the generator's {name} differs from the committed one")
+
+
 def load_lpv_cases(listing: str = "cases.json"):
     cases = json.loads((VECTORS / listing).read_text())
     out = []

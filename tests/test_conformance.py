@@ -25,7 +25,7 @@ from flowlight.model.compare import SUBNORMAL_SLACK
 import flow_vectors
 import naive_lpv
 from conftest import assert_same_light, load_vector_cases, vector_config
-from lpv_vectors import case_id, load_lpv_cases, lpv_config, vector_maker
+from lpv_vectors import case_id, load_lpv_cases, lpv_config, assert_as_committed, vector_maker
 
 FLOW = load_vector_cases()
 LPV = load_lpv_cases()
@@ -127,9 +127,4 @@ def test_lpv_generator_reproduces_the_committed_vector(spec):
                                          a=data.get("axis_transmittance"), d=data.get("directional"),
                                          faces=spec.get("faces", "centre"))
     data["light"] = naive_lpv.light(data["coefficients"])
-    with np.load(maker.HERE / spec["file"], allow_pickle=False) as z:
-        committed = {k: z[k] for k in z.files}
-    assert sorted(data) == sorted(committed), spec["file"]
-    for name, array in committed.items():
-        assert data[name].dtype == array.dtype and np.array_equal(data[name].view(np.uint8), array.view(np.uint8)), (
-            f"{spec['file']}: the generator's {name} differs from the committed one")
+    assert_as_committed(maker, spec, data)

@@ -18,7 +18,7 @@ from flowlight.model.objects import Box
 
 import naive_lpv
 from conftest import assert_same_light
-from lpv_vectors import case_id, load_geometry_cases, lpv_config, phi_of, vector_maker
+from lpv_vectors import case_id, load_geometry_cases, lpv_config, phi_of, assert_as_committed, vector_maker
 from test_frame import lights_for, room
 
 
@@ -206,12 +206,7 @@ def test_the_vectors_cover_what_they_say():
 def test_the_generator_reproduces_the_committed_geometry_vector(spec):
     maker = vector_maker()
     data = maker.geometry_vector(spec)
-    with np.load(maker.HERE / spec["file"], allow_pickle=False) as z:
-        committed = {k: z[k] for k in z.files}
-    assert sorted(data) == sorted(committed), spec["file"]
-    for name, array in committed.items():
-        assert data[name].dtype == array.dtype and np.array_equal(data[name].view(np.uint8), array.view(np.uint8)), (
-            f"{spec['file']}: the generator's {name} differs from the committed one")
+    assert_as_committed(maker, spec, data)
 
 
 # ------------------------------------------------------------- a beam through a wall
