@@ -1,6 +1,8 @@
 # The two set-up commands of the README: `make run` and `make test`.
 # Both create the environment from nothing (Debian packages where apt is there,
 # a virtual environment in .venv with flowlight and its dependencies), then run.
+# pip does not byte-compile the packages (--no-compile): Python compiles what is imported
+# on first import, about 20 CPU-s less than compiling all of them at install.
 
 PYTHON ?= python3
 VENV   := .venv
@@ -16,7 +18,7 @@ $(STAMP): pyproject.toml scripts/system-deps.sh
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	@echo "make: installing flowlight and its Python dependencies into $(VENV) with pip (a few minutes the first time)"
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e '.[test,lessons,docs]'
+	$(PY) -m pip install -q --no-compile -e '.[test,lessons,docs]'
 	@echo "make: $(VENV) is ready"
 	touch $@
 

@@ -86,7 +86,7 @@ def fixed_point(scene, backend, **settings):
         assert sim.iterations < 200_000
 
 
-@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("backend", ["numpy", "opencl", pytest.param("gl", marks=pytest.mark.slow)])  # gl: 8 CPU-s
 def test_long_runs_reach_the_steady_state_and_stay(backend):
     t = np.ones((5, 6), np.float32)
     t[0, 0] = 0.5
