@@ -34,6 +34,15 @@ from flowlight.render.drawer import DeviceVolume, MeshDrawer
 from flowlight.render.probes import VolumeProbes
 
 
+def drawn_on_device(backend: str, session) -> bool:
+    """Whether :class:`ResidentDisplay` can draw ``session``'s light from its engine's
+    textures: the flow (not the lpv's coefficients) on the GL engine's device frame, not
+    cascades (drawn from the host). The window's display and the engine trial ask this."""
+    dyn = session.dyn
+    return (backend == "gl" and dyn.path == "device" and not session.sim.variant.coefficients
+            and not getattr(dyn, "cascaded", False))
+
+
 class ResidentDisplay:
     """The view's light drawn from the GL backend's textures (see the module): made
     with the drawer and the session's :class:`~flowlight.light.dynamic.DynamicSimulation`."""

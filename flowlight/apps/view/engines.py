@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from flowlight.apps.engines import TRIED, EngineChoice, choose
+from flowlight.apps.view.draw import drawn_on_device
 from flowlight.apps.view.session import ViewSession
 from flowlight.light.direct import PointLight
 
@@ -49,12 +50,9 @@ def choose_engine(asked: str, backend: str, options, scene, settings, resident: 
 
 
 def _resident(name: str, session: ViewSession, ctx) -> bool:
-    """The window draws ``session``'s light from its engine's textures (as
-    ``ViewWindow._follow_simulation`` decides: the flow's GL device frame on the
-    window's context ``ctx``; cascades are drawn from the host)."""
-    options = session.options
-    return (ctx is not None and name == "gl" and getattr(options, "context", None) is ctx
-            and session.dyn.path == "device" and not session.sim.variant.coefficients and not getattr(session.dyn, "cascaded", False))
+    """The window draws ``session``'s light from its engine's textures
+    (:func:`~flowlight.apps.view.draw.drawn_on_device`), its engine on the window's context ``ctx``."""
+    return ctx is not None and getattr(session.options, "context", None) is ctx and drawn_on_device(name, session)
 
 
 def _frame_light(session: ViewSession, n: int, renderer, resident: bool):

@@ -26,7 +26,7 @@ from flowlight.apps.view import saved
 from flowlight.apps.pacing import RenderScale
 from flowlight.apps.shortcuts import Shortcut
 from flowlight.apps.view.cascades import Extents
-from flowlight.apps.view.draw import ResidentDisplay, ScaledView, SceneDrawer
+from flowlight.apps.view.draw import ResidentDisplay, ScaledView, SceneDrawer, drawn_on_device
 from flowlight.apps.view.models import VIEW_MODELS, next_model
 from flowlight.apps.view.outline import Outline
 from flowlight.apps.view.overlays import Overlays, drawn_object_colours, host_volume, project
@@ -104,8 +104,7 @@ class ViewWindow(DemoWindow):
         if self.resident is not None:
             self.resident.release()
             self.resident = None
-        if (self.args.display == "auto" and self.backend_label == "gl" and dyn.path == "device"
-                and not self.session.sim.variant.coefficients and not getattr(dyn, "cascaded", False)):
+        if self.args.display == "auto" and drawn_on_device(self.backend_label, self.session):
             self.resident = ResidentDisplay(self.drawer, dyn)
         self._resident_for = dyn
 
