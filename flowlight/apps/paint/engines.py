@@ -29,16 +29,16 @@ def choose_engine(asked: str, backend: str, options, painting, settings, residen
     try:
         return choose(asked, backend, options, settings.iterations_per_frame, lambda name, opts: simulation(painting, settings, name, opts),
                       lambda name, sim: _frame_light(sim, settings.iterations_per_frame, ctx, texture,
-                                                     resident and _drawn_from_textures(sim, ctx)))
+                                                     resident and drawn_from_textures(sim, ctx)))
     finally:
         if texture is not None:
             texture.release()
 
 
-def _drawn_from_textures(sim, ctx) -> bool:
-    """The window draws ``sim``'s light straight from its engine's textures (as
-    ``PaintWindow._light_view`` decides: the GL engine of the flow on the window's
-    context ``ctx``; the lpv's GL engine is read back, its textures being coefficients)."""
+def drawn_from_textures(sim, ctx) -> bool:
+    """Whether the window draws ``sim``'s light straight from its engine's textures: the
+    GL engine of the flow on the window's context ``ctx`` (the lpv's GL engine is read
+    back, its textures being coefficients). The window and the engine trial ask this."""
     return ctx is not None and hasattr(sim.backend, "light_view") and getattr(sim.backend, "ctx", None) is ctx
 
 

@@ -24,6 +24,7 @@ import sys
 import numpy as np
 
 from flowlight.apps.marked import MarkedControls
+from flowlight.apps.paint.engines import drawn_from_textures
 from flowlight.apps.paint.layout import SECTIONS, canvas_layout, text_scale
 from flowlight.apps.paint.model import STARTERS
 from flowlight.apps.paint.reporting import WindowReports
@@ -121,9 +122,7 @@ class PaintWindow(WindowReports, DemoWindow):
         """The GL backend's light as it is now (``GLBackend.light_view``), when this window
         draws it straight from the backend's textures; else None (the light is read back)."""
         sim = self.session.sim
-        if self.args.display == "readback" or sim is None or not hasattr(sim.backend, "light_view"):
-            return None
-        if getattr(sim.backend, "ctx", None) is not self.ctx:
+        if self.args.display == "readback" or sim is None or not drawn_from_textures(sim, self.ctx):
             return None
         return sim.backend.light_view()
 
