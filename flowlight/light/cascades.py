@@ -95,6 +95,11 @@ class Level:
         return np.clip(depth / margin, 0.0, 1.0)
 
 
+def scene_centre(scene: Scene) -> tuple:
+    """The centre of ``scene``'s grid, (x, y[, z]) scene units: where cascades are placed by default."""
+    return tuple(n / 2 for n in scene.shape[::-1])
+
+
 def placement(centre, dims: int, cells: int, levels: int) -> list[Level]:
     """The levels around ``centre`` ((x, y[, z]) scene units), finest first: level i's
     origin is the multiple of its scale nearest to ``centre - cells * scale / 2`` (a tie
@@ -251,8 +256,8 @@ class Cascades:
             raise FlowlightError("axis_transmittance: cascades coarsen the transmittance T only; this scene has A")
         margin = number(margin, "margin")  # finite, >= 0: one line otherwise
         self.scene = scene
-        centre = [n / 2 for n in scene.shape[::-1]] if centre is None else centre
-        self.levels = placement(centre, scene.dims, cells, levels)
+        self.centre = scene_centre(scene) if centre is None else tuple(float(v) for v in centre)
+        self.levels = placement(self.centre, scene.dims, cells, levels)
         self.iterations = self._iterations(iterations)
         self.feed, self.margin = bool(feed), float(margin)
         self._settings = dict(backend=backend, model=model, kernel=kernel, precision=precision, options=options)
@@ -289,6 +294,7 @@ class Cascades:
         isotropic light, its mean; dark elsewhere), with the current lights and objects.
         Returns the indices of the levels made again."""
         levels = placement(centre, self.scene.dims, self.levels[0].cells, len(self.levels))
+        self.centre = tuple(float(v) for v in centre)
         moved = [i for i, (old, new) in enumerate(zip(self.levels, levels)) if old.origin != new.origin]
         for i in moved:
             old, new = self.levels[i], levels[i]

@@ -23,7 +23,7 @@ import numpy as np
 from flowlight.apps.view.outline import Outline
 from flowlight.apps.window import model_options
 from flowlight.backends.models import get_model
-from flowlight.light.cascades import Cascades
+from flowlight.light.cascades import Cascades, scene_centre
 from flowlight.light.direct import direct_light
 from flowlight.model.errors import FlowlightError
 from flowlight.model.objects import with_objects
@@ -67,7 +67,6 @@ class ViewCascades:
         self.cascades = Cascades(scene, levels=settings.cascades, cells=level_cells(scene.shape, settings.cascades), backend=backend,
                                  model=settings.model, kernel=settings.kernel, options=model_options(settings.model, backend, options),
                                  iterations=settings.iterations_per_frame, lights=lights, objects=objects)
-        self.centre = tuple(n / 2 for n in scene.shape[::-1])  # (x, y, z): the Cascades' default
         self._direct = None
         self._moved = None  # the lights and objects the direct light was traced for (their repr)
 
@@ -161,10 +160,9 @@ def follow(session) -> list[int]:
     if cascades is None:
         return []
     target = session.camera.target
-    centre = tuple(n / 2 for n in session.scene.shape[::-1]) if target is None else tuple(float(v) for v in target)
-    if centre == cascades.centre:
+    centre = scene_centre(session.scene) if target is None else tuple(float(v) for v in target)
+    if centre == cascades.cascades.centre:
         return []
-    cascades.centre = centre
     return cascades.cascades.recentre(centre)
 
 
