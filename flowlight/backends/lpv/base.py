@@ -37,6 +37,11 @@ class LpvBackend(Backend):
         super().__init__(scene, config, options)
         self.directional = None
 
+    def _require_geometry(self, what: str, has: str) -> None:
+        """Refuse ``what`` in one line where this engine computes the cell rule (it holds no ``has``)."""
+        if self.config.occlusion != "geometry":
+            raise FlowlightError(f"{what}: this lpv computes the cell rule (occlusion='cell'): it has no {has}")
+
     # Host parts, shared --------------------------------------------------------------
     def injection(self) -> np.ndarray:
         """J for the current scene and directional injection (planar, compute dtype)."""

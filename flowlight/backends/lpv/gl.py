@@ -278,8 +278,7 @@ class GLLpvBackend(LpvBackend):
     def build_geometry(self) -> None:
         """Phi rebuilt on the device from the transmittance texture the backend reads
         (the resident frame's, when its objects moved): :class:`GLGeometry`'s passes."""
-        if not self._geometry:
-            raise FlowlightError("build_geometry: this lpv computes the cell rule (occlusion='cell'): it has no geometry volume")
+        self._require_geometry("build_geometry", "geometry volume")
         with self.ctx:
             self._geometry_builder().build(self._transmittance)
             null_framebuffer(self.ctx).use()
@@ -292,8 +291,7 @@ class GLLpvBackend(LpvBackend):
     def read_face_transmission(self) -> np.ndarray:
         """Phi as the shader reads it, ``(2d,) + grid`` float32 (tests; a FlowlightError
         under the cell rule)."""
-        if not self._geometry:
-            raise FlowlightError("read_face_transmission: this lpv computes the cell rule (occlusion='cell'): it has no Phi")
+        self._require_geometry("read_face_transmission", "Phi")
         width, height = self._size
         with self.ctx:
             rows = [np.frombuffer(t.read(), np.float32).reshape(height, width, 4) for t in self._phi]

@@ -195,8 +195,7 @@ class OpenCLLpvBackend(FrameHost, LpvBackend):
     def build_geometry(self) -> None:
         """Phi rebuilt on the device from the transmittance buffer the backend reads (the
         resident frame's, when its objects moved): :class:`OpenCLGeometry`'s passes."""
-        if not self.geometry:
-            raise FlowlightError("build_geometry: this lpv computes the cell rule (occlusion='cell'): it has no geometry volume")
+        self._require_geometry("build_geometry", "geometry volume")
         if self.config.precision != "float32":
             raise FlowlightError(f"build_geometry: the device builds Phi in float32 (the resident frame's precision); "
                                  f"this lpv is {self.config.precision} and takes the host's Phi")
@@ -207,8 +206,7 @@ class OpenCLLpvBackend(FrameHost, LpvBackend):
     def read_face_transmission(self) -> np.ndarray:
         """Phi as the kernel reads it, ``(2d,) + grid`` in the compute dtype (tests; a
         FlowlightError under the cell rule)."""
-        if not self.geometry:
-            raise FlowlightError("read_face_transmission: this lpv computes the cell rule (occlusion='cell'): it has no Phi")
+        self._require_geometry("read_face_transmission", "Phi")
         host = np.empty((2 * self.scene.dims,) + self.scene.shape, self._real)
         cl.enqueue_copy(self._queue, host, self._phi)
         return host
