@@ -153,6 +153,9 @@ def test_all_or_nothing_rolls_back_the_renames_already_made(tmp_path):
 CHILD = textwrap.dedent(
     """
     import os, signal, sys
+    # Python's own SIGINT handler, as an interactive shell gives it: a shell without job
+    # control starts a background job with SIGINT ignored, and Python keeps that
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     real_fsync = os.fsync
     calls = [0]
     def interrupted_fsync(fd):
