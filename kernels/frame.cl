@@ -6,11 +6,13 @@
      emission       E = E_scene + the bounce of every exposed face around each open
                     cell (a gather: each open cell adds its own faces, no atomics)
                     [+ further bounce albedo * wn * L] ; the direct light of each face
-                    by the exact grid traversal (traverse(), optical_depths' rule);
+                    by the exact grid traversal (traverse(), optical_depths' rule,
+                    kernels/frame_traverse.cl);
                     faces only inside the objects' box (a global offset: the cells
                     whose exposure objects can change)
      emission_exposed   the same at the listed cells in front of the static scene's
-                    exposed faces, outside that box (one work-item a listed cell)
+                    exposed faces, outside that box (one work-item a listed cell, its
+                    faces and static values packed at set-up)
      scratch_add    E += the scratchpad's few cells (unique cells: no atomics)
      scratch_restore    E = E_scene at last frame's scratchpad cells (without FURTHER
                     the host writes the emission again only where something changed)
@@ -56,145 +58,7 @@ inline int flat_of(const int3 c, const int nx, const int ny)
     return (c.z * ny + c.y) * nx + c.x;
 }
 
-/* The optical depth from p to q (cell units, x y z), optical_depths' exact traversal
-   (Amanatides and Woo): each cell crossed adds tau * (length inside it); the cell
-   `skip` adds nothing, nor does the start cell unless count_start. Ties between axes
-   go to z, then y, then x (numpy's argmin over (z, y, x)).
-
-   Two loops, the same sums in the same order: where both ends lie inside the grid
-   (every point light and face; the path then never leaves the cells between them,
-   the last step at most onto the face's own boundary) the flat index moves by a
-   stride per step; else (a sun's ray starts on the grid's far boundary) each step's
-   cell is clamped into the grid, as the host clips it. A path stops early once its
-   depth passes DEPTH_OPAQUE: exp(-depth) is already 0 in float32 (below 2^-149 from
-   a depth of 103.3), and more depth cannot change that. */
-#define DEPTH_OPAQUE 110.0f
-
-/* How many cells from c on, in the octant a path moves in, are clear (tau 0): k > 0
-   means every cell c' with 0 <= (c' - c) * step < k along each axis adds nothing.
-   `clear` is the static scene's for that octant (T0 == 1 cells, capped at CLEAR_MAX;
-   made once at set-up by the host, backends/clear.py `clear_distance`); the objects can
-   change T only inside the box [lo, hi) (x y z; empty when hi <= lo), so k is at most
-   the Chebyshev distance to that box. */
-inline int clear_at(global const uchar* restrict clear, const int j, const int3 c, const int4 lo, const int4 hi)
-{
-    int k = clear[j];
-    if (all(hi.xyz > lo.xyz)) {
-        const int3 gap = max(max(lo.xyz - c, c - (hi.xyz - 1)), (int3)(0));
-        k = min(k, max(max(gap.x, gap.y), gap.z));
-    }
-    return k;
-}
-
-float traverse(global const float* restrict tau, global const uchar* restrict clear, const int4 lo, const int4 hi,
-               const int nx, const int ny, const int nz,
-               const float3 p, const float3 q, const int skip, const bool count_start)
-{
-    const float3 d = q - p;
-    const float length = sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
-    if (!(length > 0.0f))
-        return 0.0f;
-    int3 cell = convert_int3(floor(p));
-    const int3 last = convert_int3(floor(q));
-    const int3 hi_cell = (int3)(nx - 1, ny - 1, nz - 1);
-    const int start = flat_of(clamp(cell, (int3)(0), hi_cell), nx, ny);
-    const int3 step = (int3)(d.x > 0 ? 1 : d.x < 0 ? -1 : 0, d.y > 0 ? 1 : d.y < 0 ? -1 : 0,
-                             d.z > 0 ? 1 : d.z < 0 ? -1 : 0);
-    const float3 inv = (float3)(d.x != 0 ? 1.0f / fabs(d.x) : INFINITY, d.y != 0 ? 1.0f / fabs(d.y) : INFINITY,
-                                d.z != 0 ? 1.0f / fabs(d.z) : INFINITY);
-    const float3 cf = convert_float3(cell);
-    const float3 boundary = (float3)(step.x > 0 ? cf.x + 1.0f : cf.x, step.y > 0 ? cf.y + 1.0f : cf.y,
-                                     step.z > 0 ? cf.z + 1.0f : cf.z);
-    float3 t_max = (float3)(d.x != 0 ? (boundary.x - p.x) / d.x : INFINITY,
-                            d.y != 0 ? (boundary.y - p.y) / d.y : INFINITY,
-                            d.z != 0 ? (boundary.z - p.z) / d.z : INFINITY);
-    float depth = 0.0f, t_now = 0.0f;
-    const int limit = nx + ny + nz + 8;
-    if (all(cell >= (int3)(0)) && all(cell <= hi_cell) && all(last >= (int3)(0)) && all(last <= hi_cell)) {
-        /* Both ends in the grid: optical_depths' incremental traversal, the flat index
-           moving by a stride per step, with one shortcut that changes no value: where
-           the k cells ahead of the path (clear_at, the octant it moves in) are clear,
-           the crossings inside them add tau * seg = 0, so it goes straight to the first
-           crossing that leaves them, each axis's t_max summed up as the steps would
-           (the same float32 additions, no cell read). Ties go to z, then y, then x. */
-        const int sx = step.x, sy = step.y * nx, sz = step.z * nx * ny;
-        global const uchar* restrict ahead = clear + ((step.x > 0) | (step.y > 0) << 1 | (step.z > 0) << 2) * (nx * ny * nz);
-        int f = start;
-        for (int n = 0; n < limit; ++n) {
-            const int k = clear_at(ahead, f, cell, lo, hi);
-            if (k > 0) {
-                /* the crossing that leaves the clear cells: the k-th from here on some axis */
-                float3 out = t_max;
-                for (int m = 1; m < k; ++m)
-                    out = out + inv;
-                const bool out_z = out.z <= out.y && out.z <= out.x;
-                const bool out_y = !out_z && out.y <= out.x;
-                const float t_out = out_z ? out.z : out_y ? out.y : out.x;
-                if (t_out >= 1.0f)
-                    break;  /* the path ends among clear cells */
-                /* every other axis crosses as often as it does before that crossing
-                   (ties: z, then y, then x; one that the exit wins stays below k) */
-                if (out_z) {
-                    cell.z += step.z * k; t_max.z = out.z + inv.z;
-                } else {
-                    while (t_max.z <= t_out) { cell.z += step.z; t_max.z = t_max.z + inv.z; }
-                }
-                if (out_y) {
-                    cell.y += step.y * k; t_max.y = out.y + inv.y;
-                } else {
-                    while (out_z ? t_max.y < t_out : t_max.y <= t_out) { cell.y += step.y; t_max.y = t_max.y + inv.y; }
-                }
-                if (!out_z && !out_y) {
-                    cell.x += step.x * k; t_max.x = out.x + inv.x;
-                } else {
-                    while (t_max.x < t_out) { cell.x += step.x; t_max.x = t_max.x + inv.x; }
-                }
-                t_now = t_out;
-                f = flat_of(cell, nx, ny);
-                continue;
-            }
-            /* the axis the next step crosses, ties to z, then y; its t_max is the
-               smallest of the three (the same value as their fmin) */
-            const bool along_z = t_max.z <= t_max.y && t_max.z <= t_max.x;
-            const bool along_y = !along_z && t_max.y <= t_max.x;
-            const float t_next = fmin(along_z ? t_max.z : along_y ? t_max.y : t_max.x, 1.0f);
-            const float seg = (t_next - t_now) * length;
-            if (f != skip && (count_start || f != start))
-                depth = depth + tau[f] * seg;
-            t_now = t_next;
-            if (t_next >= 1.0f || depth > DEPTH_OPAQUE)
-                break;
-            if (along_z) {
-                f += sz; cell.z += step.z; t_max.z = t_max.z + inv.z;
-            } else if (along_y) {
-                f += sy; cell.y += step.y; t_max.y = t_max.y + inv.y;
-            } else {
-                f += sx; cell.x += step.x; t_max.x = t_max.x + inv.x;
-            }
-        }
-        return depth;
-    }
-    /* a sun's ray from the grid's far boundary: each step's cell clamped into the grid,
-       as the host clips it */
-    for (int n = 0; n < limit; ++n) {
-        const float t_next = fmin(fmin(fmin(t_max.x, t_max.y), t_max.z), 1.0f);
-        const int f = flat_of(clamp(cell, (int3)(0), hi_cell), nx, ny);
-        const float seg = (t_next - t_now) * length;
-        if (f != skip && (count_start || f != start))
-            depth = depth + tau[f] * seg;
-        t_now = t_next;
-        if (t_next >= 1.0f || depth > DEPTH_OPAQUE)
-            break;
-        if (t_max.z <= t_max.y && t_max.z <= t_max.x) {
-            cell.z += step.z; t_max.z = t_max.z + inv.z;
-        } else if (t_max.y <= t_max.x) {
-            cell.y += step.y; t_max.y = t_max.y + inv.y;
-        } else {
-            cell.x += step.x; t_max.x = t_max.x + inv.x;
-        }
-    }
-    return depth;
-}
+#include "frame_traverse.cl"
 
 /* How far from q (inside the grid) along the unit vector t the grid box [0, n] is left. */
 float box_exit(const float3 q, const float3 t, const int nx, const int ny, const int nz)
@@ -237,7 +101,7 @@ float reaching(global const float* restrict tau, global const uchar* restrict cl
         *towards = t;
         if (facing && !(normal.x * t.x + normal.y * t.y + normal.z * t.z > 0.0f))
             return 0.0f;
-        return exp(-traverse(tau, clear, lo, hi, nx, ny, nz, source, q, skip, true));
+        return exp(-traverse(tau, clear, lo, hi, nx, ny, nz, source, q, skip, -1));
     }
     const float3 p = (float3)(L[LIGHT_POSITION], L[LIGHT_POSITION + 1], L[LIGHT_POSITION + 2]);
     const float3 delta = q - p;
@@ -267,8 +131,11 @@ float reaching(global const float* restrict tau, global const uchar* restrict cl
         return 0.0f;
     if (!in_grid_box(p, nx, ny, nz)) /* nothing outside the grid absorbs: the path from where it
                                    enters the grid, first cell counted (the host's clip_to_grid) */
-        return spread * exp(-traverse(tau, clear, lo, hi, nx, ny, nz, q + *towards * box_exit(q, *towards, nx, ny, nz), q, skip, true));
-    return spread * exp(-traverse(tau, clear, lo, hi, nx, ny, nz, p, q, skip, false));
+        return spread * exp(-traverse(tau, clear, lo, hi, nx, ny, nz, q + *towards * box_exit(q, *towards, nx, ny, nz), q, skip, -1));
+    /* the light's own cell not counted; traced from q towards the light, which sits in
+       the open, where the jumps are long (they shrink as a path nears a wall) */
+    const int own = flat_of(clamp(convert_int3(floor(p)), (int3)(0), (int3)(nx - 1, ny - 1, nz - 1)), nx, ny);
+    return spread * exp(-traverse(tau, clear, lo, hi, nx, ny, nz, q, p, skip, own));
 }
 
 /* The cells [offset, offset + size) that objects can touch: T and tau again. */
@@ -380,11 +247,18 @@ float4 face_light(global const float* restrict tau, global const uchar* restrict
 
 #define R(ch) (ch == 0 ? r.x : ch == 1 ? r.y : r.z)
 
-/* The frame's emission at cell c: E_scene, then at an open cell (if `faces_here`) the
-   bounce of each exposed face in front of it (axes z, y, x; from below, then from
-   above: the solid cell s = o - side e_k, the face's normal side e_k), then further
-   bounces. */
-inline void emission_at(const int3 c, const bool faces_here,
+/* The frame's emission at cell c: E_scene, then at an open cell the bounce of each
+   exposed face in front of it (axes z, y, x; from below, then from above: the solid
+   cell s = o - side e_k, the face's normal side e_k), then further bounces.
+   `listed`: the cell's exposed faces as slot bits (a cell of emission_exposed's list,
+   made once at set-up), -1: found here from T (the objects' box), 0: none. E_scene is
+   own[e_at + ch * e_step] and face i's albedo (i counted over this cell's exposed
+   faces in slot order) face_albedo[a_at + i * CHANNELS + ch], or with a_at < 0 the
+   dense albedo of its solid cell: the list's are packed, a listed cell's values side
+   by side. */
+inline void emission_at(const int3 c, const int listed,
+                        global const float* restrict own, const int e_at, const int e_step,
+                        global const float* restrict face_albedo, const int a_at,
                         global const float* restrict transmittance, global const float* restrict tau,
                         global const float* restrict scene_emission, global const float* restrict albedo,
                         global const float* restrict lights, const int nlights,
@@ -395,7 +269,7 @@ inline void emission_at(const int3 c, const bool faces_here,
 {
     const int N = nx * ny * nz;
     const int j = flat_of(c, nx, ny);
-#define DECLARE(ch) float e##ch = scene_emission[ch * N + j]; float fb##ch = 0.0f;
+#define DECLARE(ch) float e##ch = own[e_at + ch * e_step]; float fb##ch = 0.0f;
     FOR_CH(DECLARE)
 #ifdef RECORD_FACES
     for (int face = 0; face < 2 * DIMS; ++face)
@@ -403,13 +277,13 @@ inline void emission_at(const int3 c, const bool faces_here,
             faces[(face * CHANNELS + ch) * N + j] = 0.0f;
 #endif
 #ifdef ALBEDO
-    if (faces_here && transmittance[j] > 0.0f) {
+    if (listed > 0 || (listed < 0 && transmittance[j] > 0.0f)) {
         /* the exposed faces first, then one loop traces them (the traversal
            compiled once, as GL's frame does), in slot order:
            numpy axis order, side -1 then +1 (tests read them in that order); slot's
            face belongs to the solid cell s = c - normal */
         const int SZ = nx * ny;
-        int exposed = 0;
+        int exposed = listed;
 #if DIMS == 3
         const int3 normals[6] = {(int3)(0, 0, -1), (int3)(0, 0, 1), (int3)(0, -1, 0), (int3)(0, 1, 0),
                                  (int3)(-1, 0, 0), (int3)(1, 0, 0)};
@@ -418,25 +292,32 @@ inline void emission_at(const int3 c, const bool faces_here,
         const int3 normals[4] = {(int3)(0, -1, 0), (int3)(0, 1, 0), (int3)(-1, 0, 0), (int3)(1, 0, 0)};
         const bool inside[4] = {c.y + 1 < ny, c.y >= 1, c.x + 1 < nx, c.x >= 1};
 #endif
-        for (int slot = 0; slot < 2 * DIMS; ++slot) {
-            const int3 n = normals[slot];
-            if (inside[slot] && transmittance[j - n.x - n.y * nx - n.z * SZ] == 0.0f)
-                exposed |= 1 << slot;
+        if (listed < 0) {
+            exposed = 0;
+            for (int slot = 0; slot < 2 * DIMS; ++slot) {
+                const int3 n = normals[slot];
+                if (inside[slot] && transmittance[j - n.x - n.y * nx - n.z * SZ] == 0.0f)
+                    exposed |= 1 << slot;
+            }
         }
+        int ai = a_at;
         for (int slot = 0; slot < 2 * DIMS; ++slot) {
             if (!(exposed & (1 << slot)))
                 continue;
             const int3 n = normals[slot];
             const int js = j - n.x - n.y * nx - n.z * SZ;
+            global const float* restrict a = a_at < 0 ? albedo + js : face_albedo + ai;
+            const int a_step = a_at < 0 ? N : 1;
+            ai += CHANNELS;
             const float4 r = face_light(tau, clear, lo, hi, nx, ny, nz, lights, nlights, c - n, convert_float3(n), js);
 #ifdef RECORD_FACES
             for (int ch = 0; ch < CHANNELS; ++ch)
                 faces[(slot * CHANNELS + ch) * N + j] = ch == 0 ? r.x : ch == 1 ? r.y : r.z;
 #endif
 #ifdef FURTHER
-#define BOUNCE(ch) e##ch = e##ch + albedo[ch * N + js] * R(ch); fb##ch = fb##ch + albedo[ch * N + js] * wn;
+#define BOUNCE(ch) e##ch = e##ch + a[ch * a_step] * R(ch); fb##ch = fb##ch + a[ch * a_step] * wn;
 #else
-#define BOUNCE(ch) e##ch = e##ch + albedo[ch * N + js] * R(ch);
+#define BOUNCE(ch) e##ch = e##ch + a[ch * a_step] * R(ch);
 #endif
             FOR_CH(BOUNCE)
         }
@@ -476,13 +357,19 @@ inline bool in_box(const int3 c, const int4 lo, const int4 hi)
 kernel void emission(EMISSION_ARGS, const int4 lo, const int4 hi)
 {
     const int3 c = (int3)(get_global_id(0), get_global_id(1), DIMS == 3 ? get_global_id(2) : 0);
-    emission_at(c, in_box(c, lo, hi), EMISSION_PASS);
+    emission_at(c, in_box(c, lo, hi) ? -1 : 0, scene_emission, flat_of(c, nx, ny), nx * ny * nz, albedo, -1,
+                EMISSION_PASS);
 }
 
 /* The cells of `exposed` (flat indices) outside the objects' box: their emission,
-   faces included, written over emission's. */
+   faces included, written over emission's. Made once at set-up for each listed cell
+   k: slots[k] its exposed faces (emission_at's bits), own[k * CHANNELS ..] its
+   E_scene, face_albedo[first[k] * CHANNELS ..] its faces' albedo, in slot order (read
+   side by side, not from planes a grid apart). */
 kernel void emission_exposed(EMISSION_ARGS, const int4 lo, const int4 hi,
-                             global const int* restrict exposed, const int count)
+                             global const int* restrict exposed, global const uchar* restrict slots,
+                             global const float* restrict own, global const int* restrict first,
+                             global const float* restrict face_albedo, const int count)
 {
     const int k = get_global_id(0);
     if (k >= count)
@@ -490,7 +377,7 @@ kernel void emission_exposed(EMISSION_ARGS, const int4 lo, const int4 hi,
     const int j = exposed[k];
     const int3 c = (int3)(j % nx, (j / nx) % ny, j / (nx * ny));
     if (!in_box(c, lo, hi))
-        emission_at(c, true, EMISSION_PASS);
+        emission_at(c, slots[k], own, k * CHANNELS, 1, face_albedo, first[k] * CHANNELS, EMISSION_PASS);
 }
 
 /* E += the scratchpad (each cell listed once). */

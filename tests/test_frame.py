@@ -16,7 +16,9 @@ Tolerances (float32 device against the float64 host, both from the same float32 
   ~1e-5 for the optical depths of these scenes (< 30 behind the slabs, each step's
   segment rounded relative to 2^-24). ``LIGHT_RTOL = 1e-4`` of each value, plus
   ``LIGHT_ATOL = 1e-6`` of the largest value for light that thick occlusion makes tiny.
-  Measured: worst 2.4e-6 relative on faces, 7.4e-6 on cells (values above 1e-3 of the largest).
+  Measured: worst 3.4e-6 relative on faces (OpenCL's traversal, which counts each axis's
+  crossings and traces towards the light; 2.4e-6 when it summed them from the light), 7.4e-6
+  on cells (values above 1e-3 of the largest).
 - the flow: bit for bit (DESIGN.md's contract) given the device's emission and
   transmittance, read back and handed to the numpy reference.
 """

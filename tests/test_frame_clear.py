@@ -66,7 +66,7 @@ def test_jumps_change_no_value(backend, dims, monkeypatch):  # noqa: F811 - the 
 
     jumped = run()
     monkeypatch.setattr(f"flowlight.backends.{name}.frame.clear_distance",
-                        lambda t: clear_module.clear_distance(t, cap=0))
+                        lambda t, cap=None: clear_module.clear_distance(t, cap=0))
     stepped = run()
     for k, (a, b) in enumerate(zip(jumped, stepped)):
         np.testing.assert_array_equal(a, b, err_msg=f"{name} {dims}D, value {k}")

@@ -38,6 +38,9 @@ except ImportError:  # pragma: no cover - the package depends on pyopencl
     cl = None
 
 
+JUMP_MAX = 32  # the longest jump of frame.cl's traversal, in cells (flowlight.backends.clear)
+
+
 class FrameHost:
     """What :class:`OpenCLFrame` uses of the backend it runs on besides ``adopt`` and
     ``detach`` (the flow's and the lpv's OpenCL backends): the one transfer function, the
@@ -99,10 +102,13 @@ class OpenCLFrame(ResidentFrame):
         # that trace direct light, besides the box around the objects (assemble)
         exposed = exposed_cells(scene.transmittance) if scene.albedo is not None else np.zeros(0, np.int32)
         self._exposed = b.to_device(exposed) if len(exposed) else None
+        # what they read of the static scene, packed side by side (listed_cells)
+        self._listed = {k: b.to_device(v) for k, v in listed_cells(scene, exposed).items()} if len(exposed) else {}
         self._nexposed = len(exposed)
         # how far each cell's surroundings are clear of the static scene's absorbing cells:
-        # the traversal jumps across clear cells (frame.cl's clear_at)
-        self._clear = b.to_device(clear_distance(scene.transmittance))
+        # the traversal jumps across clear cells (frame.cl's traverse), a jump costing the
+        # same however long, so longer than GL's (whose jump sums its steps)
+        self._clear = b.to_device(clear_distance(scene.transmittance, cap=JUMP_MAX))
         mf = cl.mem_flags
         ctx = b.context
         cells = self._n * 4
@@ -225,7 +231,9 @@ class OpenCLFrame(ResidentFrame):
             self._k_emission.set_args(*args)
             self._run(self._k_emission, region)
         if self._nexposed:
-            self._k_exposed.set_args(*args, self._exposed, np.int32(self._nexposed))
+            listed = self._listed
+            self._k_exposed.set_args(*args, self._exposed, listed["slots"], listed["own"], listed["first"],
+                                     listed["face_albedo"], np.int32(self._nexposed))
             cl.enqueue_nd_range_kernel(self._queue, self._k_exposed, (-(-self._nexposed // 64) * 64,), (64,))
         if self._nscratch:
             self._k_scratch.set_args(self._emission, self._scratch_cells, self._scratch_colours,
@@ -276,13 +284,49 @@ class OpenCLFrame(ResidentFrame):
         b = self.backend
         if b.resident is self:
             b.detach()
-        for buf in (self._base, self._scene_emission, self._albedo, self._exposed, self._clear, self._tau, self._faces, self._cells,
+        for buf in (self._base, self._scene_emission, self._albedo, self._exposed, *self._listed.values(), self._clear, self._tau, self._faces, self._cells,
                     self._lights, self._objects, self._scratch_cells, self._scratch_colours, self._widened):
             if buf is not None:
                 buf.release()
         self._base = self._scene_emission = self._albedo = self._exposed = self._clear = None
+        self._listed = {}
         self._tau = self._faces = self._cells = None
         self._lights = self._objects = self._scratch_cells = self._scratch_colours = self._widened = None
+
+
+def listed_cells(scene: Scene, cells: np.ndarray) -> dict[str, np.ndarray]:
+    """What ``emission_exposed`` reads of the static scene at the listed cells ``cells``
+    (flat indices of open cells, increasing), packed side by side, made once:
+    ``slots`` (uint8, one a cell) which of its faces are exposed, bit ``2 * axis``
+    (numpy axis order) where the neighbour one up that axis is solid (T == 0), bit
+    ``2 * axis + 1`` where the one below is (``emission_at``'s slots: the faces' normals
+    point down, then up, each axis); ``own`` (float32 (cells, C)) its E_scene;
+    ``first`` (int32) its first face's row of ``face_albedo`` (float32 (faces, C)), the
+    albedo of each exposed face's solid cell in slot order."""
+    t = np.asarray(scene.transmittance)
+    at = np.unravel_index(np.asarray(cells, np.int64), t.shape)
+    strides = [int(np.prod(t.shape[axis + 1:])) for axis in range(t.ndim)]
+    slots = np.zeros(len(cells), np.uint8)
+    solid_of = np.full((len(cells), 2 * t.ndim), -1, np.int64)  # each slot's solid cell, or -1
+    for axis in range(t.ndim):
+        for slot, side in ((2 * axis, 1), (2 * axis + 1, -1)):
+            nb = list(at)
+            nb[axis] = at[axis] + side
+            inside = (nb[axis] >= 0) & (nb[axis] < t.shape[axis])
+            solid = np.zeros(len(cells), bool)
+            solid[inside] = t[tuple(a[inside] for a in nb)] == 0
+            slots[solid] |= np.uint8(1 << slot)
+            solid_of[solid, slot] = np.asarray(cells, np.int64)[solid] + side * strides[axis]
+    faces = solid_of[solid_of >= 0]  # row-major: cell by cell, slots in order
+    counts = (solid_of >= 0).sum(axis=1)
+    channels = scene.channels
+    albedo = np.asarray(scene.albedo, np.float32).reshape(-1, channels)
+    return {
+        "slots": slots,
+        "own": np.ascontiguousarray(scene.dense_emission().astype(np.float32).reshape(-1, channels)[cells]),
+        "first": (np.cumsum(counts) - counts).astype(np.int32),
+        "face_albedo": np.ascontiguousarray(albedo[faces]),
+    }
 
 
 def _union(a, b):
