@@ -117,6 +117,18 @@ float traverse(global const float* restrict tau, global const uchar* restrict cl
         /* the part of the path inside the objects' box, (enter, leave) in t: there T
            may differ from the static scene's, so the path steps cell by cell */
         const float2 box = box_span(p, d, lo, hi);
+        /* The path's last cells are clear too where the static scene is clear around
+           q: the K cells back from its cell, in the octant the path comes from (K = 0
+           where q's own cell absorbs). Each axis crosses J = |last - first| times; once
+           every axis has made all but K - 1 of its crossings the rest of the path lies
+           in those cells, so the depth is complete at t_end (out of the objects' box
+           too, and at most 1). */
+        const int3 crossings = (last - first) * step;
+        const int K = clear[((step.x < 0) | (step.y < 0) << 1 | (step.z < 0) << 2) * (nx * ny * nz) + flat_of(last, nx, ny)];
+        const int3 m = crossings - K;
+        const float3 at = crossing_t(t0, dt, max(m, (int3)(0)));
+        const float t_clear = fmax(fmax(m.x >= 0 ? at.x : 0.0f, m.y >= 0 ? at.y : 0.0f), m.z >= 0 ? at.z : 0.0f);
+        const float t_end = fmin(1.0f, fmax(t_clear, box.y));
         int3 j = (int3)(0);
         int f = start;
         for (int n = 0; n < limit; ++n) {
@@ -140,7 +152,7 @@ float traverse(global const float* restrict tau, global const uchar* restrict cl
                     const float3 at = crossing_t(t0, dt, to - 1);
                     t_now = fmax(fmax(to.x > j.x ? at.x : t_now, to.y > j.y ? at.y : t_now), to.z > j.z ? at.z : t_now);
                 } else {
-                    if (t_out >= 1.0f)
+                    if (t_out >= t_end)
                         break;  /* the path ends among clear cells */
                     /* every other axis crosses as often as it does before that crossing
                        (ties: z, then y, then x) */
@@ -165,7 +177,7 @@ float traverse(global const float* restrict tau, global const uchar* restrict cl
             if (f != skip && f != uncounted)
                 depth = depth + tau[f] * seg;
             t_now = t_next;
-            if (t_next >= 1.0f || depth > DEPTH_OPAQUE)
+            if (t_next >= t_end || depth > DEPTH_OPAQUE)
                 break;
             if (along_z) {
                 f += sz; cell.z += step.z; j.z += 1;
