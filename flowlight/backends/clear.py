@@ -1,5 +1,5 @@
 """How far each cell's surroundings are clear, for the resident frames' traversal
-(``kernels/frame.cl``, ``shaders/flow/frame.glsl``): where the cells ahead of a path add
+(``kernels/frame_traverse.cl``, ``shaders/flow/frame.glsl``): where the cells ahead of a path add
 no optical depth (T == 1), the traversal goes straight to the crossing that leaves them,
 the same float32 values as stepping cell by cell (docs/bounce.md, "The frame on the
 device"). Made once per resident frame, for the static scene, by :func:`clear_distance`.
@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-CLEAR_MAX = 16  # the longest jump of the traversal, in cells (a uint8 per cell)
+CLEAR_MAX = 16  # the longest jump, in cells (a uint8 per cell): GL's, whose jump sums its steps;
+# OpenCL's costs the same however long and asks for more (opencl/frame.py's JUMP_MAX)
 
 
 def clear_distance(transmittance: np.ndarray, cap: int = CLEAR_MAX) -> np.ndarray:

@@ -11,7 +11,8 @@ front, the further bounces) and ``scratch_add`` completes.
 
 Only the cells that can have an exposed face trace light: the cells in front of the
 static scene's exposed faces, listed once at set-up (``emission_exposed``, one
-work-item each), and the box around the objects, the only cells whose exposure objects
+work-item each, what it reads of the static scene packed side by side:
+:func:`listed_cells`), and the box around the objects, the only cells whose exposure objects
 (which only lower T) can change (``emission`` with a box). Without further bounces any
 other cell's emission is E_scene, frame after frame, so ``emission`` rewrites only the
 box of this frame and the last, and ``scratch_restore`` last frame's scratchpad cells.
