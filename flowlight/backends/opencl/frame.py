@@ -39,7 +39,7 @@ except ImportError:  # pragma: no cover - the package depends on pyopencl
     cl = None
 
 
-JUMP_MAX = 32  # the longest jump of frame.cl's traversal, in cells (flowlight.backends.clear)
+JUMP_MAX = 32  # the longest jump of kernels/frame_traverse.cl, in cells (flowlight.backends.clear)
 
 
 class FrameHost:
@@ -107,7 +107,7 @@ class OpenCLFrame(ResidentFrame):
         self._listed = {k: b.to_device(v) for k, v in listed_cells(scene, exposed).items()} if len(exposed) else {}
         self._nexposed = len(exposed)
         # how far each cell's surroundings are clear of the static scene's absorbing cells:
-        # the traversal jumps across clear cells (frame.cl's traverse), a jump costing the
+        # the traversal jumps across clear cells (frame_traverse.cl), a jump costing the
         # same however long, so longer than GL's (whose jump sums its steps)
         self._clear = b.to_device(clear_distance(scene.transmittance, cap=JUMP_MAX))
         mf = cl.mem_flags
