@@ -150,6 +150,7 @@ def run_window(window, *, title: str, size, font_scale: float, fullscreen: bool 
     params.fps_idling.vsync_to_monitor = False
     gl = params.renderer_backend_options.open_gl_options
     gl.major_version, gl.minor_version, gl.use_core_profile, gl.glsl_version = 4, 3, True, "330"
+    gl.anti_aliasing_samples = 0  # hello_imgui's default asks 8 (4 on llvmpipe): every clear, draw and swap 4x the memory
     params.callbacks.post_init = window.post_init
     params.callbacks.custom_background = window.background
     params.callbacks.show_gui = window.gui
