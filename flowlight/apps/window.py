@@ -119,6 +119,11 @@ class DemoWindow:
     marks_panels = False
     """Every window and control it draws recorded with its rectangle (:class:`MarkedControls`):
     the report's ``panels``."""
+    screen_depth = True
+    """The window draws into the screen against its depth buffer (the view's 3D picture at
+    render scale 1): :meth:`begin_screen` clears the depth too. A window that never depth
+    tests there clears the colour alone (llvmpipe: a depth clear of a 1280 x 800 window,
+    its stencil kept, is a pass over every pixel)."""
 
     def __init__(self, session_factory, args, script=()):
         self.session_factory = session_factory
@@ -331,12 +336,15 @@ class DemoWindow:
 
     def begin_screen(self) -> tuple[int, int]:
         """Draw into the window (a GL backend may have left its own framebuffer bound),
-        all of it, cleared to the background; its size."""
+        all of it, cleared to the background (and its depth, with :attr:`screen_depth`); its size."""
         w, h = self.screen_size()
-        self.ctx.screen.use()
+        screen = self.ctx.screen
+        screen.use()
         self.ctx.viewport = (0, 0, w, h)
         self.ctx.scissor = None
+        screen.depth_mask = self.screen_depth  # moderngl clears the depth where the mask lets it write
         self.ctx.clear(*BACKGROUND, viewport=(0, 0, w, h))
+        screen.depth_mask = True
         return w, h
 
     def rate(self) -> tuple[float, float]:

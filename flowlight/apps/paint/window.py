@@ -49,6 +49,7 @@ class PaintWindow(WindowReports, DemoWindow):
     player = PaintScriptPlayer
     rate_frames = 120
     display_keys = ("tab",)  # the controls opened or folded: the status line stays
+    screen_depth = False  # the canvases are flat: nothing depth tested on the screen
 
     def __init__(self, session_factory, args, script=()):
         super().__init__(session_factory, args, script)
