@@ -83,6 +83,17 @@ REMINDER = ("f1", "esc", "space", "f12", "f11")
 as many as fit on its one line."""
 
 
+def drawn_ui(imgui) -> dict:
+    """What imgui drew this frame (its draw data, after its render): draw lists, draw
+    commands (a draw call each, on imgui's OpenGL renderer), vertices and indices, and
+    its font texture's size in pixels."""
+    data = imgui.get_draw_data()
+    lists = [data.cmd_lists[i] for i in range(data.cmd_lists_count)]
+    texture = imgui.get_io().fonts.tex_data
+    return {"draw_lists": len(lists), "commands": sum(dl.cmd_buffer.size() for dl in lists), "vertices": int(data.total_vtx_count),
+            "indices": int(data.total_idx_count), "font_texture": [int(texture.width), int(texture.height)]}
+
+
 def strip_columns(pairs, avail: float, pad: float) -> int:
     """How many column pairs a strip of ``pairs`` ((key width, text width) each) fits
     in ``avail`` pixels, each pair as wide as its own widest key and text plus four
@@ -153,6 +164,7 @@ class DemoWindow:
         self._names = {name for row in self.keys for name in row.names}
         self._bindings = None
         self.parts = FrameParts()  # where the frame goes (``--report``'s parts_ms); its context once the window opens
+        self.ui_drawn: dict = {}  # with --report: what imgui drew in the last frame (drawn_ui)
 
     # ------------------------------------------------------------------ the runner's callbacks
     def post_init(self) -> None:
@@ -199,6 +211,10 @@ class DemoWindow:
 
     def before_swap(self) -> None:
         self.parts.mark("imgui draw")
+        if self.args.report:
+            from imgui_bundle import imgui
+
+            self.ui_drawn = drawn_ui(imgui)
         if self.pending_screenshot is not None:
             path, self.pending_screenshot = self.pending_screenshot, None
             self.write_screenshot(path)
@@ -485,7 +501,7 @@ class DemoWindow:
         :attr:`rate_frames`), the frame's parts (``parts_ms``, :class:`FrameParts`),
         the backend, the screenshots written (each with
         :meth:`screenshot_record`), the status line, whether it is full screen, the
-        strip's fold, with :attr:`marks_panels` every window drawn in the last frame
+        strip's fold, what imgui drew in the last frame (``imgui``: :func:`drawn_ui`), with :attr:`marks_panels` every window drawn in the last frame
         (``panels``: name -> its rectangle, scroll, content height and controls, as
         :class:`MarkedControls` records them), and the demo's own fields
         (:meth:`report_fields`)."""
@@ -506,6 +522,7 @@ class DemoWindow:
             "strip_rows": list(self.strip_rows) if self.keys_folded else [row.keys for row in self.keys],
             "parts_ms": self.parts.means(self.settled_frames()),
             "timing": self.parts.sync,
+            "imgui": self.ui_drawn,
             **({"panels": self.panels} if self.marks_panels else {}),
             **self.report_fields(),
         }

@@ -275,14 +275,18 @@ class PaintSession:
         return np.array([v, v, v], np.uint8)
 
     def stroke_to(self, x: float, y: float) -> None:
-        """Extend the stroke to (x, y), cell units (a new stroke when none is open)."""
+        """Extend the stroke to (x, y), cell units (a new stroke when none is open). The
+        simulation is given the new scene once, by the next frame's :meth:`advance` or
+        :meth:`end_stroke`, however many points a frame adds (a scene is the painting's
+        every cell)."""
         start = self.stroke_last if self.stroke_last is not None else (x, y)
         self.painting.paint_segment(start, (x, y), self.settings.brush, self.brush_colour())
         self.stroke_last = (x, y)
-        self.sync_scene()
 
     def end_stroke(self) -> None:
+        """The stroke closed: the simulation given its scene, the painting autosaved."""
         self.stroke_last = None
+        self.sync_scene()
         if self.painting.end_stroke():
             self.autosave()
 
