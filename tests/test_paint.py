@@ -227,26 +227,51 @@ def test_bad_script_is_one_clear_error(tmp_path):
 
 # --------------------------------------------------------------------------- the window
 @pytest.fixture(scope="module")
-def two_rooms(display, tmp_path_factory):
-    """One run: a closed wall splits the empty canvas, a lamp is painted left of it,
-    the light flows, then the steady state is shown beside it."""
-    tmp = tmp_path_factory.mktemp("rooms")
-    script = [
+def empty_canvas(display, tmp_path_factory):
+    """One window on the empty canvas (a start costs more CPU than its frames), its
+    script in three parts: strokes undone and redone (each state saved), which leaves
+    the canvas blank; walls, a grey wall and a lamp painted at another intensity, then
+    saved; the empty canvas started again and the light reset to dark (R),
+    a closed wall splitting it, a lamp painted left of it, the light flowing, then the
+    steady state shown beside it."""
+    tmp = tmp_path_factory.mktemp("empty")
+    undo = [
+        {"stroke": [[10, 10], [80, 10]], "tool": "wall", "size": 1},
+        {"stroke": [[10, 40], [80, 40]], "tool": "wall", "size": 1},
+        {"key": "ctrl+z"},
+        {"save": str(tmp / "undone.png")},
+        {"key": "ctrl+y"},
+        {"save": str(tmp / "redone.png")},
+        {"key": "u"},
+        {"key": "u"},
+        {"save": str(tmp / "blank.png")},
+    ]
+    rooms = [
+        {"load": "empty"},
+        {"key": "r"},  # the light to dark: none left of the part before
         {"set": {"iterations_per_frame": 128}},
-        {"stroke": [[48, -2], [48, 66]], "tool": "wall", "size": 1.5},
+        {"stroke": [[48, -2], [48, 66]], "tool": "wall", "size": 1.5, "occlusion": 1.0},  # solid (the part before left 0.6)
         {"stroke": [[20, 30], [22, 32]], "tool": "light", "size": 1.5, "colour": [1.0, 0.8, 0.4]},
         {"wait": 12},
         {"save": str(tmp / "painting.png")},
         {"screenshot": str(tmp / "live.png")},
         {"key": "c"},
         {"wait": 2},
+        {"screenshot": str(tmp / "compare.png")},
     ]
-    report = run_paint(display, tmp, "empty", "--screenshot", tmp / "compare.png", script=script)
+    saved = [
+        {"set": {"intensity": 37.5}},
+        {"stroke": [[5, 5], [60, 50]], "tool": "wall", "size": 2.5},
+        {"stroke": [[70, 5], [70, 60]], "tool": "wall", "size": 3, "occlusion": 0.6},
+        {"stroke": [[30, 40]], "tool": "light", "size": 2, "colour": [0.2, 0.5, 1.0]},
+        {"save": str(tmp / "first.png")},
+    ]
+    report = run_paint(display, tmp, "empty", script=undo + saved + rooms)
     return tmp, report
 
 
-def test_painted_wall_blocks_light(two_rooms):
-    tmp, report = two_rooms
+def test_painted_wall_blocks_light(empty_canvas):
+    tmp, report = empty_canvas
     painting = legend(tmp / "painting.png")
     assert (painting[:, 47:49] == 0).all()  # the wall is closed, top to bottom
     shot = read_image(tmp / "live.png")
@@ -257,8 +282,8 @@ def test_painted_wall_blocks_light(two_rooms):
     assert far.max() == 0.0, f"light crossed the closed wall: {far}"
 
 
-def test_painted_light_lights_its_room(two_rooms):
-    tmp, report = two_rooms
+def test_painted_light_lights_its_room(empty_canvas):
+    tmp, report = empty_canvas
     assert report["iterations"] >= 12 * 128
     shot = read_image(tmp / "live.png")
     rect = report["screenshots"][str(tmp / "live.png")][0]
@@ -268,8 +293,8 @@ def test_painted_light_lights_its_room(two_rooms):
     assert (other == 0).all(), other
 
 
-def test_steady_state_shown_beside(two_rooms):
-    tmp, report = two_rooms
+def test_steady_state_shown_beside(empty_canvas):
+    tmp, report = empty_canvas
     rects = report["screenshots"][str(tmp / "compare.png")]
     assert len(rects) == 2
     shot = read_image(tmp / "compare.png")
@@ -278,35 +303,16 @@ def test_steady_state_shown_beside(two_rooms):
     assert pixel_of(shot, steady, BLANK, 60, 31).max() == 0.0
 
 
-def test_undo_removes_the_last_stroke(display, tmp_path):
-    script = [
-        {"stroke": [[10, 10], [80, 10]], "tool": "wall", "size": 1},
-        {"stroke": [[10, 40], [80, 40]], "tool": "wall", "size": 1},
-        {"key": "ctrl+z"},
-        {"save": str(tmp_path / "undone.png")},
-        {"key": "ctrl+y"},
-        {"save": str(tmp_path / "redone.png")},
-        {"key": "u"},
-        {"key": "u"},
-        {"save": str(tmp_path / "blank.png")},
-    ]
-    run_paint(display, tmp_path, "empty", script=script)
-    undone, redone, blank = (legend(tmp_path / f) for f in ("undone.png", "redone.png", "blank.png"))
+def test_undo_removes_the_last_stroke(empty_canvas):
+    tmp, _ = empty_canvas
+    undone, redone, blank = (legend(tmp / f) for f in ("undone.png", "redone.png", "blank.png"))
     assert (undone[10, 10:80] == 0).all() and (undone[40] == 255).all()
     assert (redone[40, 10:80] == 0).all()
     assert (blank == 255).all()
 
 
-def test_save_and_load_round_trip_exactly(display, tmp_path):
-    first = tmp_path / "first.png"
-    script = [
-        {"set": {"intensity": 37.5}},
-        {"stroke": [[5, 5], [60, 50]], "tool": "wall", "size": 2.5},
-        {"stroke": [[70, 5], [70, 60]], "tool": "wall", "size": 3, "occlusion": 0.6},
-        {"stroke": [[30, 40]], "tool": "light", "size": 2, "colour": [0.2, 0.5, 1.0]},
-        {"save": str(first)},
-    ]
-    run_paint(display, tmp_path, "empty", script=script)
+def test_save_and_load_round_trip_exactly(empty_canvas, display, tmp_path):
+    first = empty_canvas[0] / "first.png"  # the shared window's last part: painted at intensity 37.5, saved
     second, missing = tmp_path / "second.png", tmp_path / "no-such-folder"
     # the writes asked for that fail (a save, a screenshot, the state file into a missing
     # folder): each says so on stderr, once, and the window ends with status 2
@@ -557,24 +563,41 @@ CLOSED_BOX = ([[4, 4], [16, 4]], [[16, 4], [16, 16]], [[16, 16], [4, 16]], [[4, 
 """Solid walls round cells 6 to 14 by 6 to 14, in the lamp's room: no light gets in."""
 
 
-def _gl_light_run(display, tmp_path, mode):
-    """The GL backend on the window's own context, the light drawn ``mode`` (auto: from
-    its textures; readback): a lamp left of a wall that lets 30% through, and a closed
-    box of solid walls beside it."""
-    script = [
-        {"set": {"iterations_per_frame": 128, "auto_exposure": False, "exposure": -1.0}},
-        {"stroke": [[48, -2], [48, 66]], "tool": "wall", "size": 1.5, "occlusion": 0.7},
-        {"stroke": [[20, 30]], "tool": "light", "size": 1.5},
-        *({"stroke": side, "tool": "wall", "size": 1.5, "occlusion": 1.0} for side in CLOSED_BOX),
-        {"wait": 12},  # 1536 iterations in 12 frames (few frames drawn: llvmpipe's cost), 3 residual reads
-        {"screenshot": str(tmp_path / f"{mode}.png")},
-    ]
-    ready, done = run_paint(display, tmp_path, "empty", "--backend", "gl", "--display", mode, script=script, every=True)
-    assert done["backend"] == "gl" and done["message"] == "", done
-    return ready, done
+@pytest.fixture(scope="module")
+def engine_runs(display, tmp_path_factory):
+    """One script on the empty canvas, run by the engines the tests compare, each window
+    started once (a start costs more CPU than its frames): a lamp left of a wall that
+    lets 30% through and a closed box of solid walls beside it, the light flowing; the
+    status line cleared (a shortcut), the screenshot, then the panel opened (its lines
+    in the report). Runs, each made when first asked: ``gl`` (the GL backend on the
+    window's own context, drawn from its textures), ``readback`` (the same, its light
+    read back and drawn), ``auto`` (the faster engine by the window's trial) and
+    ``opencl``; each the ready and exit reports and the screenshot."""
+    tmp = tmp_path_factory.mktemp("engines")
+    runs = {}
+
+    def run(name):
+        if name not in runs:
+            shot = tmp / f"{name}.png"
+            options = {"gl": ("--backend", "gl"), "readback": ("--backend", "gl", "--display", "readback")}.get(name, ("--backend", name))
+            script = [
+                {"set": {"iterations_per_frame": 128, "auto_exposure": False, "exposure": -1.0}},
+                {"stroke": [[48, -2], [48, 66]], "tool": "wall", "size": 1.5, "occlusion": 0.7},
+                {"stroke": [[20, 30]], "tool": "light", "size": 1.5},
+                *({"stroke": side, "tool": "wall", "size": 1.5, "occlusion": 1.0} for side in CLOSED_BOX),
+                {"wait": 12},  # 1536 iterations in 12 frames (few frames drawn: llvmpipe's cost), 3 residual reads
+                {"key": "w"}, {"wait": 1},  # a shortcut clears the status line: every canvas in one place
+                {"screenshot": str(shot)}, {"key": "tab"}, {"wait": 1},
+            ]
+            ready, done = run_paint(display, tmp, "empty", *options, script=script, every=True)
+            assert done["message"] == "", done
+            runs[name] = ready, done, read_image(shot)[..., :3], str(shot)
+        return runs[name]
+
+    return run
 
 
-def test_gl_display_reads_nothing_back_per_frame(display, tmp_path):
+def test_gl_display_reads_nothing_back_per_frame(engine_runs):
     """With the GL backend on the window's context, every frame draws the light straight
     from the backend's textures: after the edits, the light is read back only for the
     residual plot (every RESIDUAL_EVERY frames), never to draw it; the picture is the one
@@ -583,20 +606,19 @@ def test_gl_display_reads_nothing_back_per_frame(display, tmp_path):
     window's own context, as the numpy path computes it on the host)."""
     from flowlight.apps.paint.session import RESIDUAL_EVERY
 
-    ready, done = _gl_light_run(display, tmp_path, "auto")
-    assert done["display"] == "backend" and done["direct_frames"] >= done["frames"], done
+    ready, done, direct, shot = engine_runs("gl")
+    assert done["backend"] == "gl" and done["display"] == "backend" and done["direct_frames"] >= done["frames"], done
     frames = done["frames"] - ready["frames"]
     for name in ("read_light", "read_previous"):
         reads = done["reads"].get(name, 0) - ready["reads"].get(name, 0)
         assert reads <= frames / RESIDUAL_EVERY + 1, f"{reads} {name} calls in {frames} frames: {done['reads']}"
     # the read-back path, as a control that the count sees reads, and its picture
-    ready_rb, done_rb = _gl_light_run(display, tmp_path, "readback")
-    assert done_rb["display"] == "readback", done_rb
+    ready_rb, done_rb, read_back, shot_rb = engine_runs("readback")
+    assert done_rb["backend"] == "gl" and done_rb["display"] == "readback", done_rb
     reads = done_rb["reads"]["read_light"] - ready_rb["reads"]["read_light"]
     assert reads >= done_rb["frames"] - ready_rb["frames"] - 1, done_rb["reads"]
-    direct, read_back = (read_image(tmp_path / f"{m}.png")[..., :3] for m in ("auto", "readback"))
-    rect = done["screenshots"][str(tmp_path / "auto.png")][0]
-    assert rect == done_rb["screenshots"][str(tmp_path / "readback.png")][0]
+    rect = done["screenshots"][shot][0]
+    assert rect == done_rb["screenshots"][shot_rb][0]
     x, y, w, h = rect
     a, b = direct[y:y + h, x:x + w], read_back[y:y + h, x:x + w]
     differ = (a != b).any(axis=-1)
@@ -672,7 +694,7 @@ def _check_canvas(ctx):
 
 
 # --------------------------------------------------------------------------- the engine (issue 24, item 4)
-def test_auto_runs_the_faster_engine_and_both_draw_one_picture(display, tmp_path):
+def test_auto_runs_the_faster_engine_and_both_draw_one_picture(engine_runs):
     """``--backend auto`` times a frame's light on the GL engine and on OpenCL as the
     window opens (flowlight.apps.paint.engines) and runs the faster, and says so: the
     status line at the start with why, the panel's first line (``gl (auto)``) and the
@@ -680,35 +702,20 @@ def test_auto_runs_the_faster_engine_and_both_draw_one_picture(display, tmp_path
     name, draws the same picture pixel for pixel, one drawn from the GL engine's
     textures, the other from OpenCL's light read back and uploaded: the engines' light
     is DESIGN.md's bit for bit (a flushed subnormal's 2^-120 is far below a pixel's 1/255)."""
-    script = [
-        {"set": {"iterations_per_frame": 32, "auto_exposure": False, "exposure": -1.0}},
-        {"stroke": [[48, -2], [48, 66]], "tool": "wall", "size": 1.5, "occlusion": 0.7},
-        {"stroke": [[20, 30]], "tool": "light", "size": 1.5},
-        {"wait": 4},
-        {"key": "w"}, {"wait": 1},  # a shortcut clears the status line: both canvases in one place
-    ]
-    runs = {}
-    for asked in ("auto", None):
-        if asked is None:  # the other engine, by name
-            asked = next(name for name in ("gl", "opencl") if name != runs["auto"][1]["backend"])
-        shot = tmp_path / f"{asked}.png"
-        ready, done = run_paint(display, tmp_path, "empty", "--backend", asked, every=True,
-                                script=[*script, {"screenshot": str(shot)}, {"key": "tab"}, {"wait": 1}])  # then the panel open: its lines in the report
-        runs[asked] = ready, done, read_image(shot)[..., :3]
-    ready, done, auto_shot = runs["auto"]
+    ready, done, auto_shot, shot = engine_runs("auto")
     engine = done["engine"]
     assert engine["asked"] == "auto" and set(engine["ms"]) == {"gl", "opencl"} and not engine["left_out"], engine
     assert done["backend"] == engine["backend"] == min(engine["ms"], key=engine["ms"].get), engine
     assert engine["line"].startswith(f"engine {done['backend']} (auto: a frame's light "), engine["line"]
     assert engine["line"] in ready["status"], (ready["status"], engine["line"])
     assert any(widget[0].endswith(f"(P), {done['backend']} (auto)") for widget in done["panel"]["widgets"]), done["panel"]["widgets"]
-    other = next(name for name in runs if name != "auto")
-    _, done_other, other_shot = runs[other]
+    other = next(name for name in ("gl", "opencl") if name != done["backend"])  # by name: gl's run is the GL display test's
+    _, done_other, other_shot, other_path = engine_runs(other)
     assert done_other["backend"] == other and done_other["engine"]["ms"] == {}, done_other["engine"]
     assert {done["display"], done_other["display"]} == {"backend", "readback"}, (done["display"], done_other["display"])
     assert done["iterations"] == done_other["iterations"] > 0, (done["iterations"], done_other["iterations"])
-    x, y, w, h = done["screenshots"][str(tmp_path / "auto.png")][0]
-    assert [x, y, w, h] == done_other["screenshots"][str(tmp_path / f"{other}.png")][0]
+    x, y, w, h = done["screenshots"][shot][0]
+    assert [x, y, w, h] == done_other["screenshots"][other_path][0]
     a, b = auto_shot[y:y + h, x:x + w], other_shot[y:y + h, x:x + w]
     differ = (a != b).any(axis=-1)
     assert not differ.any(), f"{differ.sum()} of {differ.size} canvas pixels differ between {done['backend']} and {other}"
