@@ -1,5 +1,6 @@
 """The view's window at a render scale (issue 24): the scale and the frame's parts it
-reports, the render scale key, the option's refusals; and (slow) the view's scripted
+reports (and what imgui drew), the render scale key, the option's refusals; the
+windows' framebuffer of one sample a pixel; and (slow) the view's scripted
 tests again at render scale 1 (tests/test_view.py runs them at the default, automatic
 scale). Nothing here times anything: the parts are checked for being there, not fast.
 """
@@ -33,9 +34,31 @@ def test_the_window_reports_its_render_scale_and_its_frames_parts(display, tmp_p
     assert report["view_pixels"] == [math.ceil(w * 0.35 - 1e-9), math.ceil(h * 0.35 - 1e-9)], (report["view_pixels"], report["view"])
     parts = report["parts_ms"]
     assert PARTS <= set(parts) and all(v >= 0 for v in parts.values()), parts
+    drawn = report["imgui"]  # what imgui drew in the last frame: the panel and the strip at least
+    assert drawn["draw_lists"] >= 2 and drawn["commands"] >= drawn["draw_lists"] and drawn["indices"] >= drawn["vertices"] > 0, drawn
+    assert len(drawn["font_texture"]) == 2 and min(drawn["font_texture"]) > 0, drawn
     assert report["screenshots"][str(shot)]["render_scale"] == 0.35
     picture = read_image(shot)[int(y) + 40:int(y + h), int(x):int(x + w), :3]
     assert picture.max() > 0.2 and picture.std() > 0.02, "the view is not drawn"
+
+
+def test_the_window_asks_one_sample_a_pixel(monkeypatch):
+    """The windows' framebuffer is not multisampled (hello_imgui's default asks 8 samples
+    a pixel, which llvmpipe gives as 4: every clear, draw and swap four times over;
+    docs/paint.md, "The window's own cost"): the
+    runner's GL options as :func:`flowlight.apps.desktop.run_window` sets them, the
+    runner itself not started (nor any window)."""
+    from imgui_bundle import immapp
+
+    from flowlight.apps.desktop import run_window
+
+    asked = []
+    monkeypatch.setattr(immapp, "run", lambda params: asked.append(params.renderer_backend_options.open_gl_options))
+    window = argparse.Namespace(**{name: lambda: None for name in ("post_init", "background", "gui", "before_swap", "before_exit")})
+    assert run_window(window, title="test", size=(320, 200), font_scale=1.0) == 0
+    (gl,) = asked
+    assert gl.anti_aliasing_samples == 0, gl.anti_aliasing_samples
+    assert (gl.major_version, gl.minor_version, gl.use_core_profile) == (4, 3, True)
 
 
 @pytest.mark.parametrize("value", ["0", "1.5", "half"])
