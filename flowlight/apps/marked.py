@@ -1,7 +1,8 @@
 """Where a window's controls lie: imgui with every control it draws recorded with its
 rectangle, and every window it begins with its own, so that a window's report says
 where each part of its layout went (the tests check each control lies inside its panel,
-no two overlap and no panel scrolls: issue 25, "Windows that fit").
+no two overlap and no panel scrolls: issue 25, "Windows that fit"); and what imgui drew
+in a frame (:func:`drawn_ui`, the report's ``imgui``).
 
 May import nothing of flowlight's; imgui-bundle's module is handed in.
 """
@@ -91,4 +92,15 @@ class MarkedControls:
         return end
 
 
-__all__ = ["MARKED", "MarkedControls", "window_rect"]
+def drawn_ui(imgui) -> dict:
+    """What imgui drew this frame (its draw data, after its render): draw lists, draw
+    commands (a draw call each, on imgui's OpenGL renderer), vertices and indices, and
+    its font texture's size in pixels."""
+    data = imgui.get_draw_data()
+    lists = [data.cmd_lists[i] for i in range(data.cmd_lists_count)]
+    texture = imgui.get_io().fonts.tex_data
+    return {"draw_lists": len(lists), "commands": sum(dl.cmd_buffer.size() for dl in lists), "vertices": int(data.total_vtx_count),
+            "indices": int(data.total_idx_count), "font_texture": [int(texture.width), int(texture.height)]}
+
+
+__all__ = ["MARKED", "MarkedControls", "drawn_ui", "window_rect"]

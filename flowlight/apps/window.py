@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from flowlight.apps.marked import MarkedControls
+from flowlight.apps.marked import MarkedControls, drawn_ui
 from flowlight.apps.pacing import FrameParts
 from flowlight.apps.scripts import write_state
 from flowlight.apps.shortcuts import Shortcut, key_bindings, resolve
@@ -81,17 +81,6 @@ that F1 shows the rest) or all of it."""
 REMINDER = ("f1", "esc", "space", "f12", "f11")
 """The rows a folded strip shows first (by a name of theirs), then the others in order,
 as many as fit on its one line."""
-
-
-def drawn_ui(imgui) -> dict:
-    """What imgui drew this frame (its draw data, after its render): draw lists, draw
-    commands (a draw call each, on imgui's OpenGL renderer), vertices and indices, and
-    its font texture's size in pixels."""
-    data = imgui.get_draw_data()
-    lists = [data.cmd_lists[i] for i in range(data.cmd_lists_count)]
-    texture = imgui.get_io().fonts.tex_data
-    return {"draw_lists": len(lists), "commands": sum(dl.cmd_buffer.size() for dl in lists), "vertices": int(data.total_vtx_count),
-            "indices": int(data.total_idx_count), "font_texture": [int(texture.width), int(texture.height)]}
 
 
 def strip_columns(pairs, avail: float, pad: float) -> int:
@@ -501,7 +490,7 @@ class DemoWindow:
         :attr:`rate_frames`), the frame's parts (``parts_ms``, :class:`FrameParts`),
         the backend, the screenshots written (each with
         :meth:`screenshot_record`), the status line, whether it is full screen, the
-        strip's fold, what imgui drew in the last frame (``imgui``: :func:`drawn_ui`), with :attr:`marks_panels` every window drawn in the last frame
+        strip's fold, what imgui drew in the last frame (``imgui``: :func:`~flowlight.apps.marked.drawn_ui`), with :attr:`marks_panels` every window drawn in the last frame
         (``panels``: name -> its rectangle, scroll, content height and controls, as
         :class:`MarkedControls` records them), and the demo's own fields
         (:meth:`report_fields`)."""
