@@ -47,8 +47,8 @@ def test_dry_run_plans_every_device_and_the_issues_sizes(tmp_path):
     opencl = [line for line in listed if line.startswith("  OpenCL ")]
     egl = [line for line in listed if line.startswith("  EGL ")]
     runs = _planned(done.stdout)
-    # one test run per device listed, each naming its device, and the benchmark
-    assert len(runs) == 1 + len(opencl) + len(egl) + 1, runs
+    # one test run per device listed, each naming its device, and the two benchmarks (the frame, the view's: tests/test_view_headless.py)
+    assert len(runs) == 1 + len(opencl) + len(egl) + 2, runs
     for line in opencl:
         spec = line.split()[1].rstrip(":")
         assert any(f"FLOWLIGHT_OPENCL_DEVICE={spec} " in cmd and "tests/test_opencl.py" in cmd for cmd in runs.values())
