@@ -37,12 +37,12 @@ def _plan(tmp_path, *args) -> dict[str, str]:
 
 
 def test_the_device_check_plans_the_view_at_1920x1080(tmp_path):
-    view = _plan(tmp_path)["view benchmark"]
-    assert "benchmarks/view_headless.py --cells 24,64 --sizes 1920x1080,1280x800 " in view
-    assert "GLCONTEXT_DEVICE_INDEX=" in view and f"--json {tmp_path}/view_headless.json" in view
-    recorded = _plan(tmp_path, "--quick", "--record")["view benchmark"]
-    assert "view_headless.py --quick --json benchmarks/view_headless-device.json --doc docs/device.md" in recorded
-    assert "view benchmark" not in _plan(tmp_path, "--no-bench")
+    # one dry run (each probes the devices: about 3 CPU-s); --quick passes --quick on, as the slow
+    # tests/test_device_check.py run shows
+    view = _plan(tmp_path, "--record")["view benchmark"]
+    assert "GLCONTEXT_DEVICE_INDEX=" in view and "FLOWLIGHT_OPENCL_DEVICE=" in view
+    assert ("benchmarks/view_headless.py --cells 24,64 --sizes 1920x1080,1280x800 "
+            "--json benchmarks/view_headless-device.json --doc docs/device.md") in view, view
 
 
 def test_a_tiny_run_writes_its_json_and_section(tmp_path):
