@@ -177,9 +177,12 @@ class Mesh:
 
 class MeshDrawer:
     """The walls and the objects of a 3D scene on ``renderer``'s context, kept as
-    meshes (:class:`Mesh`) across frames, drawn with the volume last set."""
+    meshes (:class:`Mesh`) across frames, drawn with the volume last set.
+    ``pixel_walls``: the same walls as fewer, larger faces, drawn where the walls are
+    lit per pixel (the view's, :func:`flowlight.apps.view.walls.merged_walls`); the
+    vertex colours are always ``walls``'. None: ``walls`` both ways."""
 
-    def __init__(self, renderer, walls: Surfaces):
+    def __init__(self, renderer, walls: Surfaces, pixel_walls: Surfaces | None = None):
         import moderngl
 
         self.moderngl = moderngl
@@ -190,6 +193,7 @@ class MeshDrawer:
             # drawable and read back (the view's probe: what the window drew)
             self.dynamic = renderer.program(vertex, fragment, defines, varyings=("v_colour",))
             self._walls = Mesh(self.ctx, walls)
+            self._pixel_walls = self._walls if pixel_walls is None else Mesh(self.ctx, pixel_walls)
         self._meshes: dict = {}  # an object's key -> its Mesh
         self._drawn: list = []  # this frame's objects' keys, in order
         self._volume = None
@@ -286,7 +290,10 @@ class MeshDrawer:
             set_uniform(s, "u_exposure", float(exposure))
             set_tone(s, tone)
             set_uniform(p if walls == "pixel" else s, "u_object_id", 0.0)
-            self._walls.render(p if walls == "pixel" else s, mgl.TRIANGLES)
+            if walls == "pixel":
+                self._pixel_walls.render(p, mgl.TRIANGLES)
+            else:
+                self._walls.render(s, mgl.TRIANGLES)
             d = self.dynamic
             if mode != "pixel":
                 d["u_view_projection"].write(matrix)
@@ -323,7 +330,7 @@ class MeshDrawer:
         """Release the meshes and what the volume uploaded (the programs stay in the
         context's cache; the renderer is the caller's)."""
         with self.renderer.current():
-            for mesh in [self._walls, *self._meshes.values()]:
+            for mesh in {id(m): m for m in [self._walls, self._pixel_walls, *self._meshes.values()]}.values():
                 mesh.release()
             self._release_volume()
         self._meshes, self._drawn = {}, []

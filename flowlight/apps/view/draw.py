@@ -65,10 +65,11 @@ class ResidentDisplay:
 class SceneDrawer(MeshDrawer):
     """The one 3D draw on the window's context (``renderer``, given: a headless
     context's, :mod:`flowlight.apps.view.offscreen`); :meth:`release` releases the
-    renderer too."""
+    renderer too. ``pixel_walls``: the walls drawn per pixel, the session's merged
+    faces (:func:`flowlight.apps.view.walls.merged_walls`; None: ``walls``)."""
 
-    def __init__(self, ctx, walls, renderer: Renderer | None = None):
-        super().__init__(renderer or Renderer(ctx), walls)
+    def __init__(self, ctx, walls, renderer: Renderer | None = None, pixel_walls=None):
+        super().__init__(renderer or Renderer(ctx), walls, pixel_walls)
 
     def release(self) -> None:
         super().release()

@@ -27,7 +27,7 @@ def offscreen_view(session, size=(640, 400)) -> np.ndarray:
     renderer = Renderer(ctx)
     try:
         with renderer.current():  # entered once: the drawing below also uses ctx directly
-            drawer = SceneDrawer(ctx, session.walls, renderer)
+            drawer = SceneDrawer(ctx, session.walls, renderer, pixel_walls=session.pixel_walls)
             overlays = Overlays(ctx)
             fbo = ctx.simple_framebuffer(tuple(size), components=4)
             try:

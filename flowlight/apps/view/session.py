@@ -24,6 +24,7 @@ from flowlight.apps import explain
 from flowlight.apps.view import cascades as view_cascades, models, objects as view_objects
 from flowlight.apps.view import overlays
 from flowlight.apps.view.placement import default_light, default_sphere, open_position
+from flowlight.apps.view.walls import merged_walls
 from flowlight.apps.shortcuts import Shortcut, actions, press
 from flowlight.io.images import auto_exposure
 from flowlight.io.tone import DEFAULT_TONE, TONES, Tone, auto_stops
@@ -41,7 +42,14 @@ from flowlight.render.surfaces import Surfaces, static_vertex_colours, wall_surf
 ORBIT_FRAMES = 240
 """Frames for one turn of the light's orbit (O)."""
 EXPOSURE_SAMPLE = 4
-"""Auto exposure looks at every this many wall vertices (the lamps left out)."""
+"""Auto exposure looks at every this many wall vertices (the lamps left out), or fewer
+(:data:`EXPOSURE_VERTICES`)."""
+EXPOSURE_VERTICES = 4096
+"""At most this many wall vertices for the auto exposure: on a large grid a coarser
+stride than :data:`EXPOSURE_SAMPLE` (the Cornell box at 64^3: every 24th of its 97 960,
+4 082, within a few hundredths of a stop of every fourth's exposure), so that the host's
+share of a frame's read-out does not grow with the walls' area; at 24^3 every fourth
+(3 102)."""
 
 # Every shortcut, as shown on screen (and as a script's "key" names them).
 SHORTCUTS = (
@@ -221,7 +229,8 @@ class ViewSession:
         # the model's simulation and frame (flowlight.apps.view.models: the lpv's options, kernel and scheme)
         self.sim, self.dyn = models.simulate(scene, backend, options, self.settings, [self.light], self.objects)
         self.walls = wall_surfaces(scene)
-        self._exposure_walls = _exposure_sample(self.walls)
+        self.pixel_walls = merged_walls(self.walls)  # the same walls as larger faces, drawn per pixel (apps.view.walls)
+        self._exposure_walls = exposure_sample(self.walls)
         self.camera = Camera()
         self.orbit_angle = 0.0
         self.frames = 0  # frames the light was computed in
@@ -535,10 +544,18 @@ class ViewSession:
         self.sim.release()
 
 
-def _exposure_sample(walls: Surfaces) -> Surfaces:
-    """Every EXPOSURE_SAMPLE-th wall vertex that is not a lamp's: what the auto exposure
-    looks at, the same in both modes (as ``flowlight render``'s, thinned)."""
-    keep = np.flatnonzero(~walls.emission.any(axis=1))[::EXPOSURE_SAMPLE]
+def exposure_stride(vertices: int) -> int:
+    """The stride through ``vertices`` wall vertices (lamps left out) that the auto
+    exposure samples: :data:`EXPOSURE_SAMPLE`, or the smallest that keeps to
+    :data:`EXPOSURE_VERTICES`."""
+    return max(EXPOSURE_SAMPLE, -(-int(vertices) // EXPOSURE_VERTICES))
+
+
+def exposure_sample(walls: Surfaces) -> Surfaces:
+    """Every :func:`exposure_stride`-th wall vertex that is not a lamp's: what the auto
+    exposure looks at, the same in both modes (as ``flowlight render``'s, thinned)."""
+    open_walls = np.flatnonzero(~walls.emission.any(axis=1))
+    keep = open_walls[::exposure_stride(len(open_walls))]
     return Surfaces(walls.positions[keep], walls.normals[keep], np.zeros((0, 3), np.int32), walls.albedo[keep], walls.emission[keep])
 
 

@@ -86,7 +86,7 @@ class ViewWindow(DemoWindow):
     # ------------------------------------------------------------------ GL
     def start(self) -> None:
         self.backend_label = self.session.backend_name  # --backend auto's trial may have chosen another (apps.view.engines)
-        self.drawer = SceneDrawer(self.ctx, self.session.walls)
+        self.drawer = SceneDrawer(self.ctx, self.session.walls, pixel_walls=self.session.pixel_walls)
         self.scaled = ScaledView(self.drawer)
         self.outline = Outline(self.drawer.renderer, self.session.walls)
         self.extents = Extents(self.drawer.renderer)  # the cascades' boxes (X)

@@ -1,0 +1,157 @@
+"""The walls the view draws per pixel: the scene's cell faces merged into larger
+rectangles (issue 24, item 2).
+
+:func:`~flowlight.render.surfaces.wall_surfaces` gives one quad per cell face (48 980
+triangles for the Cornell box at 64^3), which the vertex colours need (V: a colour at
+every cell corner, Gouraud between). Per pixel nothing varies across a face but the
+surface point, which is interpolated linearly either way, so the same faces drawn as a
+few large rectangles are the same picture within float32 rounding; llvmpipe shades the
+pixels of small triangles in partly covered blocks, so the larger ones cost it far
+less (docs/view.md, "Speed without a GPU").
+
+This module owns :func:`merged_walls`: the faces of one plane, side, albedo and
+emission covered greedily by rectangles, and each rectangle's boundary split at every
+corner of another rectangle that lies on it (no T-junction: neighbouring rectangles
+share their edges vertex for vertex, so no pixel falls between them).
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+
+import numpy as np
+
+from flowlight.model.errors import FlowlightError
+from flowlight.render.surfaces import Surfaces
+
+
+def _rectangles(mask: np.ndarray) -> list:
+    """Cover the True cells of a 2D mask greedily with rectangles (row, column, rows, columns)."""
+    todo = mask.copy()
+    out = []
+    rows, cols = todo.shape
+    for r in range(rows):
+        c = 0
+        while True:
+            ahead = np.flatnonzero(todo[r, c:])
+            if not ahead.size:
+                break
+            c += int(ahead[0])
+            gap = np.flatnonzero(~todo[r, c:])
+            w = int(gap[0]) if gap.size else cols - c
+            h = 1
+            while r + h < rows and todo[r + h, c : c + w].all():
+                h += 1
+            todo[r : r + h, c : c + w] = False
+            out.append((r, c, h, w))
+            c += w
+    return out
+
+
+def _unit_quads(walls: Surfaces):
+    """Each quad of ``walls`` as (axis, side, plane, low corner (q, 3) ints); refused
+    unless every quad is one cell face (four whole-number corners, a unit square normal
+    to an axis)."""
+    positions = np.asarray(walls.positions, np.float64)
+    quads = len(positions) // 4
+    if len(positions) != 4 * quads or len(walls.triangles) != 2 * quads:
+        raise FlowlightError("merged walls: the walls are not quads of four vertices and two triangles each")
+    corners = positions.reshape(quads, 4, 3)
+    normals = np.asarray(walls.normals, np.float64).reshape(quads, 4, 3)[:, 0]
+    axis = np.argmax(np.abs(normals), axis=1)
+    low, high = corners.min(axis=1), corners.max(axis=1)
+    span = high - low
+    expected = np.ones((quads, 3))
+    expected[np.arange(quads), axis] = 0.0
+    if not (np.array_equal(span, expected) and np.array_equal(low, np.round(low))
+            and np.allclose(np.abs(normals[np.arange(quads), axis]), 1.0, rtol=0.0, atol=0.0)):
+        raise FlowlightError("merged walls: a quad is not one cell face (whole-number corners, one cell a side, normal to an axis)")
+    side = np.sign(normals[np.arange(quads), axis]).astype(np.int64)
+    return axis, side, low.astype(np.int64)
+
+
+def merged_walls(walls: Surfaces) -> Surfaces:
+    """``walls`` (one quad per cell face, as :func:`~flowlight.render.surfaces.wall_surfaces`
+    makes them) with the faces of one plane, side, albedo and emission merged into
+    rectangles, watertight (see the module): the same surface, far fewer triangles,
+    each wound counter-clockwise seen from the open side as the faces were. A rectangle
+    that shares no edge with a smaller neighbour is two triangles; one whose edges hold
+    other rectangles' corners is a fan around its centre through all of them."""
+    if len(walls.positions) == 0:
+        return walls
+    axis, side, low = _unit_quads(walls)
+    quads = len(axis)
+    first = np.arange(quads) * 4
+    albedo = np.asarray(walls.albedo, np.float32)[first]
+    emission = np.asarray(walls.emission, np.float32)[first]
+    plane = low[np.arange(quads), axis]
+    keys = np.concatenate([axis[:, None], side[:, None], plane[:, None], albedo.view(np.int32), emission.view(np.int32)], axis=1)
+    groups, chosen, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    inverse = inverse.ravel()
+    rects = []  # (axis, side, group, low corner (3,), extents along the two other axes)
+    for g, key in enumerate(groups):
+        a = int(key[0])
+        u, v = [k for k in range(3) if k != a]
+        members = low[inverse == g]
+        origin = members.min(axis=0)
+        shape = members.max(axis=0) - origin + 1
+        mask = np.zeros((shape[u], shape[v]), bool)
+        mask[members[:, u] - origin[u], members[:, v] - origin[v]] = True
+        for r, c, h, w in _rectangles(mask):
+            corner = origin.copy()
+            corner[u] += r
+            corner[v] += c
+            rects.append((a, int(key[1]), g, corner, (h, w)))
+    # every rectangle's corners, by line: (the axis a line runs along, the point's two other coordinates) -> coordinates along it
+    lines = defaultdict(set)
+    outlines = []
+    for a, s, g, corner, (h, w) in rects:
+        u, v = [k for k in range(3) if k != a]
+        ring = []
+        for du, dv in ((0, 0), (h, 0), (h, w), (0, w)):
+            p = corner.copy()
+            p[u] += du
+            p[v] += dv
+            ring.append(p)
+        normal = np.zeros(3)
+        normal[a] = s
+        if np.dot(np.cross(ring[1] - ring[0], ring[2] - ring[0]), normal) < 0:
+            ring = [ring[0], ring[3], ring[2], ring[1]]
+        outlines.append(ring)
+        for p in ring:
+            for along in range(3):
+                lines[(along, *np.delete(p, along))].add(int(p[along]))
+    lines = {key: np.array(sorted(values)) for key, values in lines.items()}
+    positions, normals, albedos, emissions, triangles = [], [], [], [], []
+    for (a, s, g, _, _), ring in zip(rects, outlines):
+        boundary = []
+        for p, q in zip(ring, ring[1:] + ring[:1]):
+            boundary.append(p)
+            along = int(np.flatnonzero(p != q)[0])
+            on = lines[(along, *np.delete(p, along))]
+            lo, hi = sorted((p[along], q[along]))
+            inside = on[(on > lo) & (on < hi)]
+            for t in (inside if q[along] > p[along] else inside[::-1]):
+                point = p.copy()
+                point[along] = t
+                boundary.append(point)
+        base = len(positions)
+        if len(boundary) == 4:
+            ring_points = boundary
+            triangles += [(base, base + 1, base + 2), (base, base + 2, base + 3)]
+        else:
+            centre = np.mean(ring, axis=0)
+            ring_points = [*boundary, centre]
+            k = len(boundary)
+            triangles += [(base + k, base + i, base + (i + 1) % k) for i in range(k)]
+        normal = np.zeros(3)
+        normal[a] = s
+        positions += ring_points
+        normals += [normal] * len(ring_points)
+        albedos += [albedo[chosen[g]]] * len(ring_points)
+        emissions += [emission[chosen[g]]] * len(ring_points)
+    return Surfaces(np.array(positions, np.float32), np.array(normals, np.float32), np.array(triangles, np.int32).reshape(-1, 3),
+                    np.array(albedos, np.float32), np.array(emissions, np.float32))
+
+
+__all__ = ["merged_walls"]
