@@ -524,7 +524,7 @@ def test_options_given_win_over_the_saved_state(tmp_path, capsys):
         ("--fresh",): ("pixel", "pixel", 8, 6),
     }
     for argv, expected in cases.items():
-        args = parser.parse_args(list(argv))
+        args = parser.parse_args(["--backend", "numpy", *argv])  # no engine trial: what is tested is the settings
         args.view_state = None if args.fresh else path  # as run_window sets it: --fresh saves nothing on quit
         session = start_session(args, scene, "numpy", None)
         try:

@@ -10,8 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from flowlight.apps.view.session import EXPOSURE_VERTICES, exposure_sample, exposure_stride
-from flowlight.apps.view.walls import merged_walls
+from flowlight.apps.view.walls import EXPOSURE_VERTICES, exposure_sample, exposure_stride, merged_walls, scene_walls
 from flowlight.io.builtins import builtin_scene, cornell
 from flowlight.io.images import auto_exposure
 from flowlight.model.errors import FlowlightError
@@ -152,3 +151,14 @@ def test_the_exposure_samples_at_most_a_few_thousand_wall_vertices():
                       walls.emission[every_fourth])
     stops = [auto_exposure(static_vertex_colours(light, s, 1.0), tone="log") for s in (fourth, sample)]
     assert abs(stops[0] - stops[1]) < 0.05, stops
+
+
+def test_a_scenes_walls_are_made_once_and_read_only():
+    """Sessions on the same scene (``--backend auto``'s trial opens one per engine)
+    share its walls, made once and read-only; another scene's are its own."""
+    walls, pixel_walls = scene_walls(builtin_scene("cornell-bounce"))
+    again = scene_walls(builtin_scene("cornell-bounce"))
+    assert again[0] is walls and again[1] is pixel_walls and len(pixel_walls.triangles) < len(walls.triangles)
+    assert not walls.positions.flags.writeable and not pixel_walls.albedo.flags.writeable
+    other = scene_walls(builtin_scene("cornell"))[0]
+    assert other is not walls and len(other.positions) == len(wall_surfaces(builtin_scene("cornell")).positions)

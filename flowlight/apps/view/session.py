@@ -24,7 +24,7 @@ from flowlight.apps import explain
 from flowlight.apps.view import cascades as view_cascades, models, objects as view_objects
 from flowlight.apps.view import overlays
 from flowlight.apps.view.placement import default_light, default_sphere, open_position
-from flowlight.apps.view.walls import merged_walls
+from flowlight.apps.view.walls import exposure_sample, scene_walls
 from flowlight.apps.shortcuts import Shortcut, actions, press
 from flowlight.io.images import auto_exposure
 from flowlight.io.tone import DEFAULT_TONE, TONES, Tone, auto_stops
@@ -37,20 +37,10 @@ from flowlight.model.objects import Sphere
 from flowlight.model.scene import Scene
 from flowlight.render.camera import Camera
 from flowlight.render.compose import MODES
-from flowlight.render.surfaces import Surfaces, static_vertex_colours, wall_surfaces
+from flowlight.render.surfaces import static_vertex_colours
 
 ORBIT_FRAMES = 240
 """Frames for one turn of the light's orbit (O)."""
-EXPOSURE_SAMPLE = 4
-"""Auto exposure looks at every this many wall vertices (the lamps left out), or fewer
-(:data:`EXPOSURE_VERTICES`)."""
-EXPOSURE_VERTICES = 4096
-"""At most this many wall vertices for the auto exposure: on a large grid a coarser
-stride than :data:`EXPOSURE_SAMPLE` (the Cornell box at 64^3: every 24th of its 97 960,
-4 082, within a few hundredths of a stop of every fourth's exposure), so that the host's
-share of a frame's read-out does not grow with the walls' area; at 24^3 every fourth
-(3 102)."""
-
 # Every shortcut, as shown on screen (and as a script's "key" names them).
 SHORTCUTS = (
     Shortcut("Left, Right", "light along x", ("left", "right"), repeat=True, do="move_key"),
@@ -228,8 +218,7 @@ class ViewSession:
         self.selected: int | None = 0
         # the model's simulation and frame (flowlight.apps.view.models: the lpv's options, kernel and scheme)
         self.sim, self.dyn = models.simulate(scene, backend, options, self.settings, [self.light], self.objects)
-        self.walls = wall_surfaces(scene)
-        self.pixel_walls = merged_walls(self.walls)  # the same walls as larger faces, drawn per pixel (apps.view.walls)
+        self.walls, self.pixel_walls = scene_walls(scene)  # the cell faces, and the same walls as larger faces drawn per pixel
         self._exposure_walls = exposure_sample(self.walls)
         self.camera = Camera()
         self.orbit_angle = 0.0
@@ -542,21 +531,6 @@ class ViewSession:
     def release(self) -> None:
         self.dyn.release()
         self.sim.release()
-
-
-def exposure_stride(vertices: int) -> int:
-    """The stride through ``vertices`` wall vertices (lamps left out) that the auto
-    exposure samples: :data:`EXPOSURE_SAMPLE`, or the smallest that keeps to
-    :data:`EXPOSURE_VERTICES`."""
-    return max(EXPOSURE_SAMPLE, -(-int(vertices) // EXPOSURE_VERTICES))
-
-
-def exposure_sample(walls: Surfaces) -> Surfaces:
-    """Every :func:`exposure_stride`-th wall vertex that is not a lamp's: what the auto
-    exposure looks at, the same in both modes (as ``flowlight render``'s, thinned)."""
-    open_walls = np.flatnonzero(~walls.emission.any(axis=1))
-    keep = open_walls[::exposure_stride(len(open_walls))]
-    return Surfaces(walls.positions[keep], walls.normals[keep], np.zeros((0, 3), np.int32), walls.albedo[keep], walls.emission[keep])
 
 
 __all__ = ["LIMITS", "MODES", "SHORTCUTS", "WALLS", "Settings", "ViewSession", "default_light", "default_sphere", "open_position", "shell_lights"]

@@ -12,17 +12,31 @@ less (docs/view.md, "Speed without a GPU").
 This module owns :func:`merged_walls`: the faces of one plane, side, albedo and
 emission covered greedily by rectangles, and each rectangle's boundary split at every
 corner of another rectangle that lies on it (no T-junction: neighbouring rectangles
-share their edges vertex for vertex, so no pixel falls between them).
+share their edges vertex for vertex, so no pixel falls between them);
+:func:`scene_walls`, a scene's walls both ways, made once for its cells; and
+:func:`exposure_sample`, the wall vertices the auto exposure looks at.
 """
 
 from __future__ import annotations
 
+import hashlib
 from collections import defaultdict
 
 import numpy as np
 
 from flowlight.model.errors import FlowlightError
-from flowlight.render.surfaces import Surfaces
+from flowlight.model.scene import Scene
+from flowlight.render.surfaces import Surfaces, wall_surfaces
+
+EXPOSURE_SAMPLE = 4
+"""Auto exposure looks at every this many wall vertices (the lamps left out), or fewer
+(:data:`EXPOSURE_VERTICES`)."""
+EXPOSURE_VERTICES = 4096
+"""At most this many wall vertices for the auto exposure: on a large grid a coarser
+stride than :data:`EXPOSURE_SAMPLE` (the Cornell box at 64^3: every 24th of its 97 960,
+4 082, within a few hundredths of a stop of every fourth's exposure), so that the host's
+share of a frame's read-out does not grow with the walls' area; at 24^3 every fourth
+(3 102)."""
 
 
 def _rectangles(mask: np.ndarray) -> list:
@@ -154,4 +168,51 @@ def merged_walls(walls: Surfaces) -> Surfaces:
                     np.array(albedos, np.float32), np.array(emissions, np.float32))
 
 
-__all__ = ["merged_walls"]
+_WALLS: dict = {}
+"""The walls of the scenes last opened (:func:`scene_walls`), by their cells' content."""
+WALLS_KEPT = 2
+"""How many scenes' walls :func:`scene_walls` keeps."""
+
+
+def scene_walls(scene: Scene) -> tuple[Surfaces, Surfaces]:
+    """``scene``'s walls: one quad per cell face (:func:`~flowlight.render.surfaces.wall_surfaces`:
+    the vertex colours, the exposure's sample, the outlines) and the same merged into
+    larger faces (:func:`merged_walls`: drawn per pixel);
+    made once for the scene's cells (its transmittance, albedo and emission) and kept,
+    read-only: ``--backend auto``'s trial opens a session per engine on the same scene
+    before the window's own (:mod:`flowlight.apps.view.engines`), and the faces take
+    seconds to make at 64^3."""
+    digest = hashlib.sha1()
+    for part in (scene.transmittance, scene.albedo, scene.dense_emission()):
+        values = np.ascontiguousarray(np.zeros(0) if part is None else part)
+        digest.update(f"{values.shape}{values.dtype}".encode("ascii"))
+        digest.update(values.tobytes())
+    key = digest.hexdigest()
+    if key not in _WALLS:
+        walls = wall_surfaces(scene)
+        made = (walls, merged_walls(walls))
+        for surfaces in made:
+            for values in vars(surfaces).values():
+                values.setflags(write=False)
+        while len(_WALLS) >= WALLS_KEPT:
+            _WALLS.pop(next(iter(_WALLS)))
+        _WALLS[key] = made
+    return _WALLS[key]
+
+
+def exposure_stride(vertices: int) -> int:
+    """The stride through ``vertices`` wall vertices (lamps left out) that the auto
+    exposure samples: :data:`EXPOSURE_SAMPLE`, or the smallest that keeps to
+    :data:`EXPOSURE_VERTICES`."""
+    return max(EXPOSURE_SAMPLE, -(-int(vertices) // EXPOSURE_VERTICES))
+
+
+def exposure_sample(walls: Surfaces) -> Surfaces:
+    """Every :func:`exposure_stride`-th wall vertex that is not a lamp's: what the auto
+    exposure looks at, the same in both modes (as ``flowlight render``'s, thinned)."""
+    open_walls = np.flatnonzero(~walls.emission.any(axis=1))
+    keep = open_walls[::exposure_stride(len(open_walls))]
+    return Surfaces(walls.positions[keep], walls.normals[keep], np.zeros((0, 3), np.int32), walls.albedo[keep], walls.emission[keep])
+
+
+__all__ = ["EXPOSURE_SAMPLE", "EXPOSURE_VERTICES", "exposure_sample", "exposure_stride", "merged_walls", "scene_walls"]
