@@ -393,8 +393,12 @@ def render_parts(document: dict) -> str:
     lines += ["", "The 3D view's draw alone, headless (the window's driver, llvmpipe), best of 5, ms:", ""]
     costs = document.get("draw_costs", [])
     if costs:
-        keys = [k for k in costs[0] if k not in ("run", "size", "wall_triangles")]
-        lines += ["| draw | " + " | ".join(f"{c['run']} ({c['size'][0]} x {c['size'][1]}, {c['wall_triangles']} wall triangles)" for c in costs) + " |",
+        keys = [k for k in costs[0] if k not in ("run", "size", "wall_triangles", "merged_triangles")]
+
+        def walls(c):  # a document from before the walls were merged has no merged count
+            merged = f", {c['merged_triangles']} merged" if "merged_triangles" in c else ""
+            return f"{c['wall_triangles']} wall triangles{merged}"
+        lines += ["| draw | " + " | ".join(f"{c['run']} ({c['size'][0]} x {c['size'][1]}, {walls(c)})" for c in costs) + " |",
                   "| --- |" + " ---: |" * len(costs)]
         for key in keys:
             lines.append(f"| {key} | " + " | ".join(f"{c[key]:.1f}" for c in costs) + " |")

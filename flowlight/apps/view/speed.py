@@ -48,9 +48,11 @@ def _best_ms(run, repeat: int) -> float:
 def draw_costs(scene, size, repeat: int = 5) -> dict:
     """The 3D view of ``scene`` (its walls and a sphere, a light volume of noise) drawn
     per pixel into a ``size`` (w, h) framebuffer of one RGBA8 attachment, as the window
-    draws it (``outputs=1``), best of ``repeat`` ms, waiting for the GPU; then each of
-    :data:`VARIANTS`, the draw at 8 x 8 pixels, the four-output program (the renderer's,
-    ``outputs=4``), and a clear and one full-window triangle at 1280 x 800."""
+    draws it (``outputs=1``, the walls as merged faces: :func:`~flowlight.apps.view.walls.scene_walls`),
+    best of ``repeat`` ms, waiting for the GPU; then the same with one quad per cell
+    face (the walls before they were merged), each of :data:`VARIANTS`, the draw at
+    8 x 8 pixels, the four-output program (the renderer's, ``outputs=4``), and a clear
+    and one full-window triangle at 1280 x 800."""
     import moderngl
 
     from flowlight.backends.gl.context import null_framebuffer
@@ -59,16 +61,23 @@ def draw_costs(scene, size, repeat: int = 5) -> dict:
     from flowlight.render.camera import Camera
     from flowlight.render.drawer import MeshDrawer
     from flowlight.render.renderer import GLSL_VERSION
-    from flowlight.render.surfaces import OBJECT_ALBEDO, wall_surfaces
+    from flowlight.apps.view.walls import scene_walls
+    from flowlight.render.surfaces import OBJECT_ALBEDO
     from flowlight.resources import glsl
 
     renderer = Renderer()
     ctx = renderer.ctx
     nz, ny, nx = scene.shape
-    drawer = MeshDrawer(renderer, wall_surfaces(scene))
-    drawer.set_volume(np.random.default_rng(0).random(scene.shape + (3,)).astype(np.float32))
-    drawer.set_objects([Sphere((nx / 3, ny * 0.72, nz * 0.42), 0.145 * min(scene.shape))], OBJECT_ALBEDO)
-    out = {"size": list(size), "wall_triangles": int(len(drawer.walls.triangles))}
+    walls, pixel_walls = scene_walls(scene)
+    volume = np.random.default_rng(0).random(scene.shape + (3,)).astype(np.float32)
+    sphere = Sphere((nx / 3, ny * 0.72, nz * 0.42), 0.145 * min(scene.shape))
+    drawers = []
+    for merged in (pixel_walls, None):  # the window's (the walls as merged faces), and one quad per cell face
+        drawers.append(MeshDrawer(renderer, walls, merged))
+        drawers[-1].set_volume(volume)
+        drawers[-1].set_objects([sphere], OBJECT_ALBEDO)
+    drawer, cells = drawers
+    out = {"size": list(size), "wall_triangles": int(len(walls.triangles)), "merged_triangles": int(len(pixel_walls.triangles))}
     made = []
 
     def target(dims):
@@ -77,18 +86,19 @@ def draw_costs(scene, size, repeat: int = 5) -> dict:
         made.extend([fbo, depth, texture])
         return fbo
 
-    def draw(dims, outputs=1):
+    def draw(dims, outputs=1, by=drawer):
         fbo = target(dims)
 
         def run():
             fbo.use()
-            drawer.draw((0, 0, *dims), Camera(), "pixel", 1.0, 0.0, outputs=outputs)
+            by.draw((0, 0, *dims), Camera(), "pixel", 1.0, 0.0, outputs=outputs)
             ctx.finish()
         return run
 
     with renderer.current():
         try:
             out["view"] = _best_ms(draw(tuple(size)), repeat)
+            out["view, one quad per cell face"] = _best_ms(draw(tuple(size), by=cells), repeat)
             out["view, four outputs"] = _best_ms(draw(tuple(size), outputs=4), repeat)
             out["view at 8 x 8"] = _best_ms(draw((8, 8)), repeat)
             source = glsl("render/pixel.frag", version=GLSL_VERSION, defines={"DIMS": 3, "OUTPUTS": 1})
@@ -126,7 +136,8 @@ def draw_costs(scene, size, repeat: int = 5) -> dict:
             null_framebuffer(ctx).use()
             for obj in made:
                 obj.release()
-            drawer.release()
+            for each in drawers:
+                each.release()
     renderer.release()
     return out
 
