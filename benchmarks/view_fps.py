@@ -3,8 +3,11 @@ drawn straight from the GL backend's textures (resident) against read back; wher
 frame's time goes (``--table parts``) and issue 24's targets (``--table targets``).
 
     .venv/bin/python benchmarks/view_fps.py [--table fps|parts|targets|engines] [--cells 64] [--size 1280x800]
-        [--iterations 8] [--frames 60] [--repeat 1] [--backend gl] [--runs paused,resident,readback,...]
+        [--iterations 8] [--frames 60] [--repeat 1] [--backend ENGINE] [--runs paused,resident,readback,...]
         [--json benchmarks/view_fps.json --doc docs/view.md] | --from-json FILE
+
+``--backend``: the view's engine (``gl`` for the fps table by default; for parts and
+targets the window's own default, ``auto``, which chooses by a trial as the window opens).
 
 ``--table parts`` (docs/view.md, ``benchmarks/view_parts.json``): where a frame goes on
 this machine. The view at ``--size`` with the light and the sphere moving, ``--timing``
@@ -190,7 +193,8 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--iterations", type=int, default=8)
     parser.add_argument("--frames", type=int, default=60)
     parser.add_argument("--repeat", type=int, default=1)
-    parser.add_argument("--backend", default="gl")
+    parser.add_argument("--backend", default=None, help="the view's engine: gl, opencl, numpy or auto (default: gl for the "
+                        "fps table, auto, the window's own default, for parts and targets)")
     parser.add_argument("--runs", type=_runs, default=list(RUNS), help=f"which runs, comma separated (default all: {', '.join(RUNS)})")
     parser.add_argument("--table", choices=("fps", "parts", "targets", "engines"), default="fps",
                         help="fps: issue 17's runs (default); parts: where a frame goes; targets: issue 24's window targets; "
@@ -212,6 +216,8 @@ def run(args: argparse.Namespace) -> int:
         return from_json(parser, args, PROGRAM, render_any)
     words = measurement_words(parser, args)
     check_doc(args)
+    if args.backend is None:
+        args.backend = "auto" if args.table in ("parts", "targets") else "gl"
     if args.table == "engines":
         return measure_engines(args, words)
     if args.table != "fps":
@@ -378,8 +384,11 @@ def render_parts(document: dict) -> str:
     views = [(r["run"], r["scale"]) for r in rows if r["run"].startswith("view")]
     views = list(dict.fromkeys(views))
     names = [p for p in PARTS if any(p in r.get("parts_ms", {}) for r in rows)]
+    engines = "; ".join(f"{run}: {r['backend']} ({'resident' if r['display'] in ('resident', 'backend') else 'read back'})"
+                        for run, r in {r["run"]: r for r in rows if r["run"].startswith("view")}.items())
     lines = _header(document) + [
-        "Each part waits for the GPU (`--timing`), so it holds its own GPU work (llvmpipe draws on the CPU's cores).", "",
+        "Each part waits for the GPU (`--timing`), so it holds its own GPU work (llvmpipe draws on the CPU's cores). "
+        f"The light's engine: {engines}.", "",
         "| part, ms | " + " | ".join(f"{run} ({next(r['view_pixels'] for r in rows if (r['run'], r['scale']) == (run, s))[0]} x "
                                        f"{next(r['view_pixels'] for r in rows if (r['run'], r['scale']) == (run, s))[1]} px)"
                                        for run, s in views) + " |",
