@@ -95,7 +95,7 @@ TARGET = 1.5
 """Issue 17: the simulation may add at most 50% to the frame."""
 TARGET_FPS = {"view 24": 30.0, "view 64": 15.0, "paint": 30.0}
 """Issue 24: the frame rates to reach at 1280 x 800."""
-PARTS = ("light", "iterations", "read-out", "display", "3D view", "controls", "imgui draw", "swap", "events", "imgui wait", "screenshot")
+PARTS = ("light", "iterations", "read-out", "window clear", "display", "3D view", "controls", "imgui draw", "swap", "events", "imgui wait", "screenshot")
 """The windows' parts of a frame (flowlight.apps.pacing.FrameParts), in the order of a frame: the
 view's light, read-out and 3D view, the paint demo's iterations and display, then both windows' own."""
 ENGINES = ("gl", "opencl")

@@ -125,12 +125,13 @@ class ViewWindow(DemoWindow):
                 self.drawer.set_volume(volume)
             self._drawn_volume = volume
         self.drawer.set_objects(session.objects, OBJECT_ALBEDO)
-        ctx = self.ctx
-        w, h = self.begin_screen()
-        x, y, rw, rh = self.view_rect
         s = session.settings
         shown = self.overlays.measure(session, volume, self.drawer)
         self.parts.mark("read-out")
+        ctx = self.ctx
+        w, h = self.begin_screen()
+        self.parts.mark("window clear")  # llvmpipe: the window's own framebuffer, all of it (no part of the light's)
+        x, y, rw, rh = self.view_rect
         drawn = None if session.coefficients is not None else volume  # the lpv's: set above
         self.scaled.draw((x, h - y - rh, rw, rh), self.scale.value, session.camera, s.mode, s.fudge, s.exposure, drawn, walls=s.walls,
                          tone=session.tone, after=self._outline if self.outlined or s.extents else None, **shown)
