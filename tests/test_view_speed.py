@@ -49,6 +49,7 @@ def test_merged_walls_are_the_same_surface_watertight(name):
     walls = wall_surfaces(builtin_scene(name))
     merged = merged_walls(walls)
     assert len(merged.triangles) * 20 < len(walls.triangles), (len(merged.triangles), len(walls.triangles))
+    assert 2 * len(merged.triangles) > len(merged.positions), "no rectangle's edge was split: the T-junctions untried"
     assert _area_by_face(merged) == pytest.approx(_area_by_face(walls), rel=0.0, abs=1e-9)
     # no T-junction: no vertex lies inside another triangle's edge
     points = np.unique(merged.positions.astype(np.float64), axis=0)
@@ -63,7 +64,12 @@ def test_merged_walls_are_the_same_surface_watertight(name):
 
 
 def test_merged_walls_refuse_what_is_not_cell_faces():
+    """Faces that are not one cell each are refused in one line; faces each of its own
+    albedo (no two alike in a plane) are kept as they are."""
     walls = wall_surfaces(builtin_scene("cornell-bounce"))
+    speckled = np.repeat(np.random.default_rng(1).random((len(walls.positions) // 4, 3)), 4, axis=0).astype(np.float32)
+    alone = Surfaces(walls.positions, walls.normals, walls.triangles, speckled, walls.emission)
+    assert merged_walls(alone) is alone
     stretched = Surfaces(walls.positions * 1.5, walls.normals, walls.triangles, walls.albedo, walls.emission)
     with pytest.raises(FlowlightError, match="a quad is not one cell face"):
         merged_walls(stretched)

@@ -63,9 +63,9 @@ def _rectangles(mask: np.ndarray) -> list:
 
 
 def _unit_quads(walls: Surfaces):
-    """Each quad of ``walls`` as (axis, side, plane, low corner (q, 3) ints); refused
-    unless every quad is one cell face (four whole-number corners, a unit square normal
-    to an axis)."""
+    """Each quad of ``walls`` as (axis, side, low corner (q, 3) ints); refused unless
+    every quad is one cell face (whole-number corners, a unit square, its normal one
+    axis)."""
     positions = np.asarray(walls.positions, np.float64)
     quads = len(positions) // 4
     if len(positions) != 4 * quads or len(walls.triangles) != 2 * quads:
@@ -73,15 +73,96 @@ def _unit_quads(walls: Surfaces):
     corners = positions.reshape(quads, 4, 3)
     normals = np.asarray(walls.normals, np.float64).reshape(quads, 4, 3)[:, 0]
     axis = np.argmax(np.abs(normals), axis=1)
-    low, high = corners.min(axis=1), corners.max(axis=1)
-    span = high - low
+    low = corners.min(axis=1)
     expected = np.ones((quads, 3))
     expected[np.arange(quads), axis] = 0.0
-    if not (np.array_equal(span, expected) and np.array_equal(low, np.round(low))
-            and np.allclose(np.abs(normals[np.arange(quads), axis]), 1.0, rtol=0.0, atol=0.0)):
+    if not (np.array_equal(corners.max(axis=1) - low, expected) and np.array_equal(low, np.round(low))
+            and np.array_equal(np.abs(normals), 1.0 - expected)):
         raise FlowlightError("merged walls: a quad is not one cell face (whole-number corners, one cell a side, normal to an axis)")
     side = np.sign(normals[np.arange(quads), axis]).astype(np.int64)
     return axis, side, low.astype(np.int64)
+
+
+def _others(a: int) -> tuple[int, int]:
+    """The two axes other than ``a``, in order."""
+    u, v = [k for k in range(3) if k != a]
+    return u, v
+
+
+def _covered(axis, side, low, keys) -> tuple[list, np.ndarray] | None:
+    """The rectangles covering the faces, one group of equal ``keys`` (plane, side,
+    albedo, emission) at a time: (axis, side, group, corner (3 ints), (h, w) along the
+    two other axes) each; and each group's first face. None where most faces are alone
+    in their group (every face its own albedo): merging would buy little."""
+    groups, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    if len(groups) > len(keys) // 2:
+        return None
+    order = np.argsort(inverse.ravel(), kind="stable")
+    starts = np.searchsorted(inverse.ravel()[order], np.arange(len(groups)))
+    rects = []
+    for g, members in enumerate(np.split(low[order], starts[1:])):
+        a, s = int(axis[first[g]]), int(side[first[g]])
+        if len(members) == 1:  # a face of its own
+            rects.append((a, s, g, tuple(int(c) for c in members[0]), (1, 1)))
+            continue
+        u, v = _others(a)
+        origin = members.min(axis=0)
+        shape = members.max(axis=0) - origin + 1
+        mask = np.zeros((shape[u], shape[v]), bool)
+        mask[members[:, u] - origin[u], members[:, v] - origin[v]] = True
+        for r, c, h, w in _rectangles(mask):
+            corner = [int(x) for x in origin]
+            corner[u] += r
+            corner[v] += c
+            rects.append((a, s, g, tuple(corner), (h, w)))
+    return rects, first
+
+
+def _flipped(a: int, s: int) -> bool:
+    """Whether the corners (0, 0), (h, 0), (h, w), (0, w) along the two axes other than
+    ``a`` run clockwise seen from the open side (normal ``s`` along ``a``)."""
+    u, v = _others(a)
+    e_u, e_v, normal = np.zeros(3), np.zeros(3), np.zeros(3)
+    e_u[u], e_v[v], normal[a] = 1.0, 1.0, s
+    return float(np.dot(np.cross(e_u, e_u + e_v), normal)) < 0
+
+
+def _ring(a: int, s: int, corner: tuple, extent, flip: bool) -> list:
+    """A rectangle's four corners (tuples of ints), counter-clockwise seen from the open
+    side (normal ``s`` along axis ``a``; ``flip``: :func:`_flipped`)."""
+    (u, v), (h, w) = _others(a), extent
+    ring = []
+    for du, dv in ((0, 0), (h, 0), (h, w), (0, w)):
+        p = list(corner)
+        p[u] += du
+        p[v] += dv
+        ring.append(tuple(p))
+    return [ring[0], ring[3], ring[2], ring[1]] if flip else ring
+
+
+def _line(p: tuple, along: int) -> tuple:
+    """The key of the line through ``p`` along axis ``along``: the axis and ``p``'s two other coordinates."""
+    return (along, *(c for k, c in enumerate(p) if k != along))
+
+
+def _boundary(ring: list, lines: dict) -> list:
+    """``ring``'s corners with every point of ``lines`` (:func:`_line` -> the sorted
+    coordinates along it of the rectangles' corners on it) that lies inside one of its
+    edges, in order around it."""
+    boundary = []
+    for p, q in zip(ring, ring[1:] + ring[:1]):
+        boundary.append(p)
+        along = next(k for k in range(3) if p[k] != q[k])
+        lo, hi = sorted((p[along], q[along]))
+        if hi - lo < 2:  # no whole number inside
+            continue
+        on = lines[_line(p, along)]
+        inside = on[(on > lo) & (on < hi)]
+        for t in (inside if q[along] > p[along] else inside[::-1]):
+            point = list(p)
+            point[along] = int(t)
+            boundary.append(tuple(point))
+    return boundary
 
 
 def merged_walls(walls: Surfaces) -> Surfaces:
@@ -90,82 +171,47 @@ def merged_walls(walls: Surfaces) -> Surfaces:
     rectangles, watertight (see the module): the same surface, far fewer triangles,
     each wound counter-clockwise seen from the open side as the faces were. A rectangle
     that shares no edge with a smaller neighbour is two triangles; one whose edges hold
-    other rectangles' corners is a fan around its centre through all of them."""
+    other rectangles' corners is a fan around its centre through all of them. Where
+    most faces have no neighbour of their plane, albedo and emission, ``walls`` as they
+    are."""
     if len(walls.positions) == 0:
         return walls
     axis, side, low = _unit_quads(walls)
     quads = len(axis)
-    first = np.arange(quads) * 4
-    albedo = np.asarray(walls.albedo, np.float32)[first]
-    emission = np.asarray(walls.emission, np.float32)[first]
+    albedo = np.asarray(walls.albedo, np.float32)[::4]
+    emission = np.asarray(walls.emission, np.float32)[::4]
     plane = low[np.arange(quads), axis]
     keys = np.concatenate([axis[:, None], side[:, None], plane[:, None], albedo.view(np.int32), emission.view(np.int32)], axis=1)
-    groups, chosen, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
-    inverse = inverse.ravel()
-    rects = []  # (axis, side, group, low corner (3,), extents along the two other axes)
-    for g, key in enumerate(groups):
-        a = int(key[0])
-        u, v = [k for k in range(3) if k != a]
-        members = low[inverse == g]
-        origin = members.min(axis=0)
-        shape = members.max(axis=0) - origin + 1
-        mask = np.zeros((shape[u], shape[v]), bool)
-        mask[members[:, u] - origin[u], members[:, v] - origin[v]] = True
-        for r, c, h, w in _rectangles(mask):
-            corner = origin.copy()
-            corner[u] += r
-            corner[v] += c
-            rects.append((a, int(key[1]), g, corner, (h, w)))
-    # every rectangle's corners, by line: (the axis a line runs along, the point's two other coordinates) -> coordinates along it
-    lines = defaultdict(set)
-    outlines = []
-    for a, s, g, corner, (h, w) in rects:
-        u, v = [k for k in range(3) if k != a]
-        ring = []
-        for du, dv in ((0, 0), (h, 0), (h, w), (0, w)):
-            p = corner.copy()
-            p[u] += du
-            p[v] += dv
-            ring.append(p)
-        normal = np.zeros(3)
-        normal[a] = s
-        if np.dot(np.cross(ring[1] - ring[0], ring[2] - ring[0]), normal) < 0:
-            ring = [ring[0], ring[3], ring[2], ring[1]]
-        outlines.append(ring)
+    covered = _covered(axis, side, low, keys)
+    if covered is None:
+        return walls
+    rects, first = covered
+    flips = {(a, s): _flipped(a, s) for a in range(3) for s in (-1, 1)}
+    rings = [_ring(a, s, corner, extent, flips[(a, s)]) for a, s, _, corner, extent in rects]
+    lines = defaultdict(set)  # every rectangle's corners, by the line through them along each axis
+    for ring in rings:
         for p in ring:
             for along in range(3):
-                lines[(along, *np.delete(p, along))].add(int(p[along]))
+                lines[_line(p, along)].add(p[along])
     lines = {key: np.array(sorted(values)) for key, values in lines.items()}
     positions, normals, albedos, emissions, triangles = [], [], [], [], []
-    for (a, s, g, _, _), ring in zip(rects, outlines):
-        boundary = []
-        for p, q in zip(ring, ring[1:] + ring[:1]):
-            boundary.append(p)
-            along = int(np.flatnonzero(p != q)[0])
-            on = lines[(along, *np.delete(p, along))]
-            lo, hi = sorted((p[along], q[along]))
-            inside = on[(on > lo) & (on < hi)]
-            for t in (inside if q[along] > p[along] else inside[::-1]):
-                point = p.copy()
-                point[along] = t
-                boundary.append(point)
-        base = len(positions)
-        if len(boundary) == 4:
-            ring_points = boundary
+    for (a, s, g, _, _), ring in zip(rects, rings):
+        boundary = _boundary(ring, lines)
+        base, k = len(positions), len(boundary)
+        if k == 4:
+            points = boundary
             triangles += [(base, base + 1, base + 2), (base, base + 2, base + 3)]
         else:
-            centre = np.mean(ring, axis=0)
-            ring_points = [*boundary, centre]
-            k = len(boundary)
+            points = [*boundary, tuple(float(np.mean([p[i] for p in ring])) for i in range(3))]
             triangles += [(base + k, base + i, base + (i + 1) % k) for i in range(k)]
-        normal = np.zeros(3)
-        normal[a] = s
-        positions += ring_points
-        normals += [normal] * len(ring_points)
-        albedos += [albedo[chosen[g]]] * len(ring_points)
-        emissions += [emission[chosen[g]]] * len(ring_points)
+        normal = [0.0, 0.0, 0.0]
+        normal[a] = float(s)
+        positions += points
+        normals += [normal] * len(points)
+        albedos += [first[g]] * len(points)
+        emissions += [first[g]] * len(points)
     return Surfaces(np.array(positions, np.float32), np.array(normals, np.float32), np.array(triangles, np.int32).reshape(-1, 3),
-                    np.array(albedos, np.float32), np.array(emissions, np.float32))
+                    albedo[albedos], emission[emissions])
 
 
 _WALLS: dict = {}
