@@ -77,10 +77,11 @@ def test_merged_walls_refuse_what_is_not_cell_faces():
         merged_walls(Surfaces(walls.positions[:6], walls.normals[:6], walls.triangles[:1], walls.albedo[:6], walls.emission[:6]))
 
 
-def _drawn(gl_context, pixel_walls, light, size=(320, 200)):
+def _drawn(gl_context, pixel_walls, light, model, size=(320, 200)):
     """cornell-bounce with a sphere drawn per pixel (the renderer's four outputs, float)
-    with ``pixel_walls`` (None: the cell faces): the linear colour, and each pixel's
-    normal and object id + 1 (0: nothing drawn) as one (h, w, 4) array."""
+    with ``pixel_walls`` (None: the cell faces), lit by ``light`` (the flow's) or, for
+    the ``lpv`` model, its coefficients: the linear colour, and each pixel's normal and
+    object id + 1 (0: nothing drawn) as one (h, w, 4) array."""
     from flowlight.apps.view.draw import SceneDrawer
     from flowlight.backends.gl.context import null_framebuffer
 
@@ -88,7 +89,10 @@ def _drawn(gl_context, pixel_walls, light, size=(320, 200)):
     drawer = SceneDrawer(gl_context, wall_surfaces(scene), pixel_walls=pixel_walls)
     made = []
     try:
-        drawer.set_volume(light)
+        if model == "flow":
+            drawer.set_volume(light)
+        else:
+            drawer.set_volume(coefficients=light)
         drawer.set_objects([Sphere((8.0, 17.0, 10.0), 3.5)], OBJECT_ALBEDO)
         with drawer.renderer.current():
             textures = [gl_context.texture(size, 4, dtype="f4") for _ in range(4)]
@@ -112,15 +116,20 @@ def _drawn(gl_context, pixel_walls, light, size=(320, 200)):
     return out
 
 
-def test_merged_walls_draw_the_cell_faces_picture(gl_context):
-    """Per pixel, the merged walls' picture is the cell faces' within float32 rounding
-    wherever both drew the same face (the same normal); the few pixels another face
-    owns lie on an edge between two faces of the cell faces' picture."""
+@pytest.mark.parametrize("model", ["flow", "lpv"])
+def test_merged_walls_draw_the_cell_faces_picture(gl_context, model):
+    """Per pixel (the flow's normal rule, the lpv's shading from its coefficients), the
+    merged walls' picture is the cell faces' within float32 rounding wherever both drew
+    the same face (the same normal); the few pixels another face owns lie on an edge
+    between two faces of the cell faces' picture."""
     scene = builtin_scene("cornell-bounce")
-    smooth = np.random.default_rng(7).random((6, 6, 6, 3))
-    light = np.kron(smooth, np.ones((4, 4, 4, 1))).astype(np.float32) + 0.1  # smooth enough that rounding stays small
+    channels = (3,) if model == "flow" else (3, 4)  # the lpv: (v0, vx, vy, vz) a channel, v0 above the rest
+    smooth = np.random.default_rng(7).random((6, 6, 6, *channels))
+    if model == "lpv":
+        smooth[..., 0] += 2.0
+    light = np.kron(smooth, np.ones((4, 4, 4, *(1,) * len(channels)))).astype(np.float32) + 0.1  # smooth: rounding stays small
     assert light.shape[:3] == scene.shape
-    (cells, cell_faces), (merged, merged_faces) = (_drawn(gl_context, walls, light) for walls in
+    (cells, cell_faces), (merged, merged_faces) = (_drawn(gl_context, walls, light, model) for walls in
                                                   (None, merged_walls(wall_surfaces(scene))))
     drawn = cell_faces[..., 3] > 0
     assert drawn.mean() > 0.5 and {1.0, 2.0} <= set(np.unique(cell_faces[..., 3])), "the walls and the sphere in view"
