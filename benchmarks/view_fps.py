@@ -3,8 +3,11 @@ drawn straight from the GL backend's textures (resident) against read back; wher
 frame's time goes (``--table parts``) and issue 24's targets (``--table targets``).
 
     .venv/bin/python benchmarks/view_fps.py [--table fps|parts|targets|engines] [--cells 64] [--size 1280x800]
-        [--iterations 8] [--frames 60] [--repeat 1] [--backend gl] [--runs paused,resident,readback,...]
+        [--iterations 8] [--frames 60] [--repeat 1] [--backend ENGINE] [--runs paused,resident,readback,...]
         [--json benchmarks/view_fps.json --doc docs/view.md] | --from-json FILE
+
+``--backend``: the view's engine (``gl`` for the fps table by default; for parts and
+targets the window's own default, ``auto``, which chooses by a trial as the window opens).
 
 ``--table parts`` (docs/view.md, ``benchmarks/view_parts.json``): where a frame goes on
 this machine. The view at ``--size`` with the light and the sphere moving, ``--timing``
@@ -92,7 +95,7 @@ TARGET = 1.5
 """Issue 17: the simulation may add at most 50% to the frame."""
 TARGET_FPS = {"view 24": 30.0, "view 64": 15.0, "paint": 30.0}
 """Issue 24: the frame rates to reach at 1280 x 800."""
-PARTS = ("light", "iterations", "read-out", "display", "3D view", "controls", "imgui draw", "swap", "events", "imgui wait", "screenshot")
+PARTS = ("light", "iterations", "read-out", "window clear", "display", "3D view", "controls", "imgui draw", "swap", "events", "imgui wait", "screenshot")
 """The windows' parts of a frame (flowlight.apps.pacing.FrameParts), in the order of a frame: the
 view's light, read-out and 3D view, the paint demo's iterations and display, then both windows' own."""
 ENGINES = ("gl", "opencl")
@@ -190,7 +193,8 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--iterations", type=int, default=8)
     parser.add_argument("--frames", type=int, default=60)
     parser.add_argument("--repeat", type=int, default=1)
-    parser.add_argument("--backend", default="gl")
+    parser.add_argument("--backend", default=None, help="the view's engine: gl, opencl, numpy or auto (default: gl for the "
+                        "fps table, auto, the window's own default, for parts and targets)")
     parser.add_argument("--runs", type=_runs, default=list(RUNS), help=f"which runs, comma separated (default all: {', '.join(RUNS)})")
     parser.add_argument("--table", choices=("fps", "parts", "targets", "engines"), default="fps",
                         help="fps: issue 17's runs (default); parts: where a frame goes; targets: issue 24's window targets; "
@@ -212,6 +216,8 @@ def run(args: argparse.Namespace) -> int:
         return from_json(parser, args, PROGRAM, render_any)
     words = measurement_words(parser, args)
     check_doc(args)
+    if args.backend is None:
+        args.backend = "auto" if args.table in ("parts", "targets") else "gl"
     if args.table == "engines":
         return measure_engines(args, words)
     if args.table != "fps":
@@ -378,8 +384,11 @@ def render_parts(document: dict) -> str:
     views = [(r["run"], r["scale"]) for r in rows if r["run"].startswith("view")]
     views = list(dict.fromkeys(views))
     names = [p for p in PARTS if any(p in r.get("parts_ms", {}) for r in rows)]
+    engines = "; ".join(f"{run}: {r['backend']} ({'resident' if r['display'] in ('resident', 'backend') else 'read back'})"
+                        for run, r in {r["run"]: r for r in rows if r["run"].startswith("view")}.items())
     lines = _header(document) + [
-        "Each part waits for the GPU (`--timing`), so it holds its own GPU work (llvmpipe draws on the CPU's cores).", "",
+        "Each part waits for the GPU (`--timing`), so it holds its own GPU work (llvmpipe draws on the CPU's cores). "
+        f"The light's engine: {engines}.", "",
         "| part, ms | " + " | ".join(f"{run} ({next(r['view_pixels'] for r in rows if (r['run'], r['scale']) == (run, s))[0]} x "
                                        f"{next(r['view_pixels'] for r in rows if (r['run'], r['scale']) == (run, s))[1]} px)"
                                        for run, s in views) + " |",
@@ -393,8 +402,12 @@ def render_parts(document: dict) -> str:
     lines += ["", "The 3D view's draw alone, headless (the window's driver, llvmpipe), best of 5, ms:", ""]
     costs = document.get("draw_costs", [])
     if costs:
-        keys = [k for k in costs[0] if k not in ("run", "size", "wall_triangles")]
-        lines += ["| draw | " + " | ".join(f"{c['run']} ({c['size'][0]} x {c['size'][1]}, {c['wall_triangles']} wall triangles)" for c in costs) + " |",
+        keys = [k for k in costs[0] if k not in ("run", "size", "wall_triangles", "merged_triangles")]
+
+        def walls(c):  # a document from before the walls were merged has no merged count
+            merged = f", {c['merged_triangles']} merged" if "merged_triangles" in c else ""
+            return f"{c['wall_triangles']} wall triangles{merged}"
+        lines += ["| draw | " + " | ".join(f"{c['run']} ({c['size'][0]} x {c['size'][1]}, {walls(c)})" for c in costs) + " |",
                   "| --- |" + " ---: |" * len(costs)]
         for key in keys:
             lines.append(f"| {key} | " + " | ".join(f"{c[key]:.1f}" for c in costs) + " |")

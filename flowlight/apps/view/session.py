@@ -24,6 +24,7 @@ from flowlight.apps import explain
 from flowlight.apps.view import cascades as view_cascades, models, objects as view_objects
 from flowlight.apps.view import overlays
 from flowlight.apps.view.placement import default_light, default_sphere, open_position
+from flowlight.apps.view.walls import exposure_sample, scene_walls
 from flowlight.apps.shortcuts import Shortcut, actions, press
 from flowlight.io.images import auto_exposure
 from flowlight.io.tone import DEFAULT_TONE, TONES, Tone, auto_stops
@@ -36,13 +37,10 @@ from flowlight.model.objects import Sphere
 from flowlight.model.scene import Scene
 from flowlight.render.camera import Camera
 from flowlight.render.compose import MODES
-from flowlight.render.surfaces import Surfaces, static_vertex_colours, wall_surfaces
+from flowlight.render.surfaces import static_vertex_colours
 
 ORBIT_FRAMES = 240
 """Frames for one turn of the light's orbit (O)."""
-EXPOSURE_SAMPLE = 4
-"""Auto exposure looks at every this many wall vertices (the lamps left out)."""
-
 # Every shortcut, as shown on screen (and as a script's "key" names them).
 SHORTCUTS = (
     Shortcut("Left, Right", "light along x", ("left", "right"), repeat=True, do="move_key"),
@@ -220,8 +218,8 @@ class ViewSession:
         self.selected: int | None = 0
         # the model's simulation and frame (flowlight.apps.view.models: the lpv's options, kernel and scheme)
         self.sim, self.dyn = models.simulate(scene, backend, options, self.settings, [self.light], self.objects)
-        self.walls = wall_surfaces(scene)
-        self._exposure_walls = _exposure_sample(self.walls)
+        self.walls, self.pixel_walls = scene_walls(scene)  # the cell faces, and the same walls as larger faces drawn per pixel
+        self._exposure_walls = exposure_sample(self.walls)
         self.camera = Camera()
         self.orbit_angle = 0.0
         self.frames = 0  # frames the light was computed in
@@ -533,13 +531,6 @@ class ViewSession:
     def release(self) -> None:
         self.dyn.release()
         self.sim.release()
-
-
-def _exposure_sample(walls: Surfaces) -> Surfaces:
-    """Every EXPOSURE_SAMPLE-th wall vertex that is not a lamp's: what the auto exposure
-    looks at, the same in both modes (as ``flowlight render``'s, thinned)."""
-    keep = np.flatnonzero(~walls.emission.any(axis=1))[::EXPOSURE_SAMPLE]
-    return Surfaces(walls.positions[keep], walls.normals[keep], np.zeros((0, 3), np.int32), walls.albedo[keep], walls.emission[keep])
 
 
 __all__ = ["LIMITS", "MODES", "SHORTCUTS", "WALLS", "Settings", "ViewSession", "default_light", "default_sphere", "open_position", "shell_lights"]

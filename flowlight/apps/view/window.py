@@ -86,7 +86,7 @@ class ViewWindow(DemoWindow):
     # ------------------------------------------------------------------ GL
     def start(self) -> None:
         self.backend_label = self.session.backend_name  # --backend auto's trial may have chosen another (apps.view.engines)
-        self.drawer = SceneDrawer(self.ctx, self.session.walls)
+        self.drawer = SceneDrawer(self.ctx, self.session.walls, pixel_walls=self.session.pixel_walls)
         self.scaled = ScaledView(self.drawer)
         self.outline = Outline(self.drawer.renderer, self.session.walls)
         self.extents = Extents(self.drawer.renderer)  # the cascades' boxes (X)
@@ -125,12 +125,13 @@ class ViewWindow(DemoWindow):
                 self.drawer.set_volume(volume)
             self._drawn_volume = volume
         self.drawer.set_objects(session.objects, OBJECT_ALBEDO)
-        ctx = self.ctx
-        w, h = self.begin_screen()
-        x, y, rw, rh = self.view_rect
         s = session.settings
         shown = self.overlays.measure(session, volume, self.drawer)
         self.parts.mark("read-out")
+        ctx = self.ctx
+        w, h = self.begin_screen()
+        self.parts.mark("window clear")  # llvmpipe: the window's own framebuffer, all of it (no part of the light's)
+        x, y, rw, rh = self.view_rect
         drawn = None if session.coefficients is not None else volume  # the lpv's: set above
         self.scaled.draw((x, h - y - rh, rw, rh), self.scale.value, session.camera, s.mode, s.fudge, s.exposure, drawn, walls=s.walls,
                          tone=session.tone, after=self._outline if self.outlined or s.extents else None, **shown)
