@@ -152,17 +152,26 @@ def _without(words: list[str], name: str) -> list[str]:
     return out
 
 
-def quick_form(words: list[str]) -> list[str]:
+BENCH_CELLS = (("--kernels", "4,6"), ("--channels", "1"))
+"""A benchmark's cells in the quick form (unless the command names its own): a kernel
+of each dimension in grey at both storages, tests/test_bench.py's selection, so that
+PoCL has compiled their kernels already; ``bench --quick`` as written compiles 16 (12
+CPU-s cold) for cells that time the same code path. FLOWLIGHT_SLOW=1 runs every cell."""
+
+
+def quick_form(words: list[str], slow: bool = SLOW) -> list[str]:
     """The command's shortest form, which runs the same code path in seconds: a study on
     its tiny grids; a benchmark (not one that renders a JSON already written) at its quick
-    sizes, once; a window for 3 frames (unless the command says how many); a render of at
-    most 64 pixels a side."""
+    sizes, once, on :data:`BENCH_CELLS` (every cell where ``slow``); a window for 3 frames
+    (unless the command says how many); a render of at most 64 pixels a side."""
     command, words = words[1], list(words)
     if command == "study" and "--quick" not in words:
         words.append("--quick")
     if command == "bench" and _option(words, "--from-json") is None:
         words = _without(_without(words, "--sizes"), "--rounds")
         words += [] if "--quick" in words else ["--quick"]
+        for name, value in () if slow else BENCH_CELLS:
+            words += [] if _option(words, name) is not None else [name, value]
     if command in ("paint", "view") and _option(words, "--frames") is None:
         words += ["--frames", "3"]
     if command == "render":
@@ -253,7 +262,12 @@ def test_doc_command_runs_as_written(command, scratch, display, tmp_path, reques
 def test_quick_forms():
     quick = lambda line: shlex.join(quick_form(shlex.split(line)))  # noqa: E731
     assert quick("flowlight study --out report") == "flowlight study --out report --quick" == shlex.join(QUICK_STUDY)
-    assert quick("flowlight bench --sizes 2d-1024,3d-128 --rounds 3 --json b.json") == "flowlight bench --json b.json --quick"
+    assert quick("flowlight bench --sizes 2d-1024,3d-128 --rounds 3 --json b.json") == (
+        "flowlight bench --json b.json --quick" + ("" if SLOW else " --kernels 4,6 --channels 1"))
+    whole = lambda line: shlex.join(quick_form(shlex.split(line), slow=True))  # noqa: E731
+    assert whole("flowlight bench --sizes 2d-1024,3d-128 --rounds 3 --json b.json") == "flowlight bench --json b.json --quick"
+    assert quick_form(shlex.split("flowlight bench --quick --channels 3"), slow=False) == shlex.split(
+        "flowlight bench --quick --channels 3 --kernels 4,6")  # a command's own cells are kept
     assert quick("flowlight bench --from-json b.json --doc d.md") == "flowlight bench --from-json b.json --doc d.md"
     assert quick("flowlight paint room") == "flowlight paint room --frames 3"
     assert quick("flowlight view --frames 9") == "flowlight view --frames 9"
