@@ -26,8 +26,13 @@ $(STAMP): pyproject.toml scripts/system-deps.sh
 run: $(STAMP)
 	$(VENV)/bin/flowlight demo --out out
 
+# The suite starts many interpreters (the fork servers, the lessons' Jupyter kernels,
+# the windows, the commands that need a fresh one): each compiles what it imports
+# unless a compiled copy is cached. So the run caches them in build/pycache (absolute:
+# the tests change folder), even where the environment says not to write any
+# (PYTHONDONTWRITEBYTECODE, set in some CI images), and none is written beside a source.
 test: $(STAMP)
-	$(PY) -m pytest -q
+	env -u PYTHONDONTWRITEBYTECODE PYTHONPYCACHEPREFIX="$(CURDIR)/build/pycache" $(PY) -m pytest -q
 
 # The lessons in JupyterLab, from this environment. A double click opens lessons/*.py as
 # notebooks (jupytext's "Jupytext Notebook" viewer, set in jupyterlab/settings/overrides.json,
