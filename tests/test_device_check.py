@@ -40,8 +40,16 @@ def _planned(stdout: str) -> dict[str, str]:
     return dict(line.split(": ", 1) for line in lines)
 
 
-def test_dry_run_plans_every_device_and_the_issues_sizes(tmp_path):
-    done = check("--dry-run", tmp_path=tmp_path)
+@pytest.fixture(scope="module")
+def dry_run(tmp_path_factory):
+    """``--dry-run`` once for the module (each run probes the devices in a fresh
+    interpreter): (its folder, the completed process)."""
+    folder = tmp_path_factory.mktemp("dry-run")
+    return folder, check("--dry-run", tmp_path=folder)
+
+
+def test_dry_run_plans_every_device_and_the_issues_sizes(dry_run):
+    tmp_path, done = dry_run
     assert done.returncode == 0, done.stderr
     listed = [line for line in done.stdout.splitlines() if line.startswith("  ")]
     opencl = [line for line in listed if line.startswith("  OpenCL ")]
@@ -63,11 +71,11 @@ def test_dry_run_plans_every_device_and_the_issues_sizes(tmp_path):
     assert not list(tmp_path.glob("run-*.log")), "a dry run ran something"
 
 
-def test_motion_plans_the_study_section_over_the_committed_figures(tmp_path):
+def test_motion_plans_the_study_section_over_the_committed_figures(tmp_path, dry_run):
     done = check("--dry-run", "--no-bench", "--motion", tmp_path=tmp_path)
     assert done.returncode == 0, done.stderr
     assert f"-m flowlight study --out {tmp_path}/study --section motion" in _planned(done.stdout)["motion study"]
-    assert "motion study" not in _planned(check("--dry-run", "--no-bench", tmp_path=tmp_path).stdout)
+    assert "motion study" not in _planned(dry_run[1].stdout)  # only with --motion
 
 
 def test_quick_dry_run_is_the_reduced_mode(tmp_path):
