@@ -96,9 +96,6 @@ def representative(cases):
     return chosen
 
 
-REPRESENTATIVE = representative(MATRIX)
-
-
 def _factors(case):
     dims, kernel, boundary, variant, channels, precision = case.values
     return (dims, kernel), boundary, variant, channels, precision
@@ -107,12 +104,13 @@ def _factors(case):
 FACTORS = {"kernel": KERNELS, "boundary": BOUNDARIES, "variant": ("axis", "sw", "axis-sw"), "channels": (1, 3),
            "precision": ("float32", "float16", "float64")}
 _PAIRED = covering(FACTORS, 2, among=[_factors(case) for case in MATRIX])
-PAIRS = {case.id for case in MATRIX if _factors(case) in _PAIRED} | set(REPRESENTATIVE)
+PAIRS = {case.id for case in MATRIX if _factors(case) in _PAIRED}
+REPRESENTATIVE = representative([case for case in MATRIX if case.id in PAIRS])
 # one iteration over a covering of every pair of factor values (kernel, boundary, variant,
-# channels, precision: each case a kernel specialisation PoCL compiles cold, 0.5-2 s) and
-# the representative cases; a thousand (the light near its steady state, the halo and the
-# ping-pong pair long used) on the representative cases; the whole matrix at both counts
-# with FLOWLIGHT_SLOW=1
+# channels, precision: each case a kernel specialisation PoCL compiles cold, 0.5-2 s); a
+# thousand (the light near its steady state, the halo and the ping-pong pair long used)
+# on the representative cases, taken among those (so that they compile nothing more);
+# the whole matrix at both counts with FLOWLIGHT_SLOW=1
 RUNS = [pytest.param(*case.values, 1, id=f"{case.id}-1it", marks=() if case.id in PAIRS else pytest.mark.slow)
         for case in MATRIX] + [
     pytest.param(*case.values, 1000, id=f"{case.id}-1000it", marks=() if case.id in REPRESENTATIVE else pytest.mark.slow)
@@ -126,6 +124,7 @@ def test_the_representative_cases_take_every_factor():
         everything = {case.values[:2] if index == 0 else case.values[index + 1] for case in MATRIX}
         assert {values[:2] if index == 0 else values[index + 1] for values in chosen} == everything, factor
     assert len(chosen) < len(MATRIX) / 4
+    assert set(REPRESENTATIVE) <= PAIRS  # each 1000-iteration case runs a specialisation the pairs compiled
 
 
 @pytest.mark.parametrize("dims,kernel,boundary,variant,channels,precision,iterations", RUNS)
