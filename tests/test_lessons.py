@@ -16,7 +16,6 @@ lesson as a script."""
 
 from __future__ import annotations
 
-import os
 import re
 import subprocess
 import sys
@@ -191,8 +190,9 @@ SCRIPT_IN_DEFAULT = "02_iterative_flow"
 
 @pytest.mark.parametrize("path", [pytest.param(p, id=p.stem, marks=() if p.stem == SCRIPT_IN_DEFAULT else pytest.mark.slow) for p in LESSONS])
 def test_lesson_runs_as_a_plain_script(path, tmp_path):
-    env = dict(os.environ, FLOWLIGHT_LESSON_QUICK="1", FLOWLIGHT_LESSON_OUT=str(tmp_path))
-    done = subprocess.run([sys.executable, str(path)], capture_output=True, text=True, env=env, cwd=path.parent.parent, timeout=300)
+    # forked as the answers are (tests/helpers.py's python_script: python SCRIPT as run from a fresh interpreter)
+    env = {"FLOWLIGHT_LESSON_QUICK": "1", "FLOWLIGHT_LESSON_OUT": str(tmp_path)}
+    done = python_script(path, env=env, cwd=path.parent.parent, timeout=300, preload=("altair",))
     assert done.returncode == 0, done.stderr[-2000:]
     assert "all claims hold" in done.stdout
 
