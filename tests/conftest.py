@@ -123,9 +123,11 @@ def quick_study_run(tmp_path_factory):
     command runner, in an empty folder: (folder, completed process). test_study reads
     its report; test_doc_commands checks, as for every command of the docs, that it
     wrote what it says and nothing else (the quick study is the suite's costliest
-    command: it is not run twice)."""
+    command: it is not run twice). It is forked from the server that has imported
+    altair (tests/test_lessons.py's answers use it too), which the study imports for its
+    charts: 3 CPU-s in a child of the plain one."""
     folder = tmp_path_factory.mktemp("quick-study")
-    return folder, flowlight(*QUICK_STUDY[1:], cwd=folder, timeout=4 * DEADLINE)
+    return folder, flowlight(*QUICK_STUDY[1:], cwd=folder, timeout=4 * DEADLINE, preload=("altair",))
 
 
 @dataclass

@@ -92,7 +92,7 @@ def _environment(env: dict | None) -> dict[str, str]:
     return {name: value for name, value in full.items() if value is not None}
 
 
-def flowlight(*args, cwd=None, env=None, timeout=DEADLINE, preexec=None) -> subprocess.CompletedProcess:
+def flowlight(*args, cwd=None, env=None, timeout=DEADLINE, preexec=None, preload=()) -> subprocess.CompletedProcess:
     """Run ``python -m flowlight ARGS`` in a child process, as a user would: its exit
     status, stdout and stderr (text). ``env`` adds to this process's environment;
     ``preexec`` runs in the child before the exec (tests/smallfs.py's mounts); a name
@@ -100,15 +100,16 @@ def flowlight(*args, cwd=None, env=None, timeout=DEADLINE, preexec=None) -> subp
     that outlives ``timeout`` is killed and the test fails, naming the command.
 
     The child is forked from tests/cli_server.py, which has imported flowlight's modules
-    once for the session (a CPU-second saved a command), and runs the command as
-    ``python -m flowlight`` does; with ``preexec`` (or FLOWLIGHT_TEST_EXEC=1) it is a
-    fresh interpreter."""
+    once for the session (a CPU-second saved a command), and the ``preload`` modules too
+    (a command that imports them itself: ``("altair",)`` for the study, whose charts
+    need it, 2 to 3 CPU-s an import), and runs the command as ``python -m flowlight``
+    does; with ``preexec`` (or FLOWLIGHT_TEST_EXEC=1) it is a fresh interpreter."""
     full_env = _environment(env)
     words = [str(a) for a in args]
     command = [sys.executable, "-m", "flowlight", *words]
     try:
         if preexec is None and os.environ.get(EXEC_ENV) != "1":
-            code, stdout, stderr = _forked(words, cwd, full_env, timeout)
+            code, stdout, stderr = _forked(words, cwd, full_env, timeout, preload=preload)
         else:
             proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=cwd,
                                     env=full_env, preexec_fn=preexec)
