@@ -12,8 +12,9 @@
    the light (reaching), which sits in the open, where the jumps below are long.
 
    Two loops: where both ends lie inside the grid (every point light and face; the
-   path then never leaves the cells between them, the last step at most onto the
-   face's own boundary) the flat index moves by a stride per step and each axis's
+   path ends at the crossing out of its end's own cell at the latest, so that it never
+   leaves the cells between them even where float32 rounds the crossing onto an end on
+   a cell boundary a hair short of it) the flat index moves by a stride per step and each axis's
    crossings are counted (crossing_t), so that a jump across clear cells lands on the
    very values the steps would have; else (a sun's ray starts on the grid's far
    boundary) each step's cell is clamped into the grid, as the host clips it, each
@@ -128,7 +129,12 @@ float traverse(global const float* restrict tau, global const uchar* restrict cl
         const int3 m = crossings - K;
         const float3 at = crossing_t(t0, dt, max(m, (int3)(0)));
         const float t_clear = fmax(fmax(m.x >= 0 ? at.x : 0.0f, m.y >= 0 ? at.y : 0.0f), m.z >= 0 ? at.z : 0.0f);
-        const float t_end = fmin(1.0f, fmax(t_clear, box.y));
+        /* and never past the crossing out of q's own cell: where q lies on a cell
+           boundary (a lamp at a whole coordinate) the crossing into its cell is at t = 1
+           exactly, which float32 may round a hair below, and the step after it would
+           enter the cell beyond q */
+        const float3 leave = crossing_t(t0, dt, crossings);
+        const float t_end = fmin(fmin(1.0f, fmax(t_clear, box.y)), fmin(fmin(leave.x, leave.y), leave.z));
         int3 j = (int3)(0);
         int f = start;
         for (int n = 0; n < limit; ++n) {
@@ -140,7 +146,7 @@ float traverse(global const float* restrict tau, global const uchar* restrict cl
                 const bool out_y = !out_z && out.y <= out.x;
                 const float t_out = out_z ? out.z : out_y ? out.y : out.x;
                 int3 to;
-                if (t_now < box.x && t_out > box.x) {
+                if (t_now < box.x && t_out > box.x && box.x < t_end) {
                     /* the box comes first: every crossing before it (they are inside
                        the clear cells and outside the box); none: a step */
                     to = (int3)(crossings_before(t0.x, dt.x, rate.x, j.x, box.x, false),

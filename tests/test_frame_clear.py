@@ -17,9 +17,11 @@ import pytest
 from flowlight import Simulation
 from flowlight.backends import clear as clear_module
 from flowlight.backends.clear import clear_distance
+from flowlight.light.direct import PointLight, direct_light
 from flowlight.light.dynamic import DynamicSimulation
 
-from test_frame import backend, lights_for, objects_for, room  # noqa: F401 - backend is a fixture
+from helpers import assert_close
+from test_frame import LIGHT_ATOL, LIGHT_RTOL, backend, lights_for, objects_for, room  # noqa: F401 - backend is a fixture
 
 
 def _brute(t: np.ndarray, cap: int) -> np.ndarray:
@@ -70,3 +72,40 @@ def test_jumps_change_no_value(backend, dims, monkeypatch):  # noqa: F811 - the 
     stepped = run()
     for k, (a, b) in enumerate(zip(jumped, stepped)):
         np.testing.assert_array_equal(a, b, err_msg=f"{name} {dims}D, value {k}")
+
+
+def _boundary_lamps() -> tuple:
+    """A 2D 32^2 room of fog (T 0.9) in solid walls, lit by a lamp on a cell boundary
+    over the floor (y = 1: the lamp's cell is not clear, so no path ends among clear
+    cells) and one on the left wall's face (x = 0), long open paths between: the
+    traversal's path ends on a crossing, where float32 rounds the last crossing's t a
+    hair below 1 (a path traced towards the light must not step past it)."""
+    from flowlight import Scene
+
+    n = 32
+    t = np.zeros((n, n), np.float32)
+    t[1:-1, 1:-1] = 0.9
+    albedo = np.where((t == 0)[..., None], 0.5, 0.0).astype(np.float32)
+    scene = Scene(transmittance=t, emission=np.zeros((n, n, 1), np.float32), albedo=albedo)
+    return scene, [PointLight((15.5, 1.0), intensity=40.0), PointLight((0.0, 15.5), intensity=40.0)]
+
+
+def test_a_lamp_on_a_cell_boundary_lights_what_the_host_lights(backend, monkeypatch):  # noqa: F811 - the fixture
+    name, options = backend
+    scene, lamps = _boundary_lamps()
+
+    def cells():
+        sim = Simulation(scene, backend=name, options=options)
+        dyn = DynamicSimulation(sim, lamps, [], path="device")
+        dyn.frame(1, lights=lamps, objects=[])
+        got = dyn.engine.direct_cells()
+        dyn.release()
+        sim.release()
+        return got
+
+    host, _ = direct_light(scene, lamps)
+    jumped = cells()
+    assert_close(jumped, host, rtol=LIGHT_RTOL, atol=LIGHT_ATOL * host.max(), what=f"{name}: direct light of the cells")
+    monkeypatch.setattr(f"flowlight.backends.{name}.frame.clear_distance",
+                        lambda t, cap=None: clear_module.clear_distance(t, cap=0))
+    np.testing.assert_array_equal(jumped, cells(), err_msg=f"{name}: jumped against stepped")
