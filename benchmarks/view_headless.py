@@ -109,7 +109,7 @@ class HeadlessView:
 
     def __init__(self, session: ViewSession, renderer: Renderer, sizes, scale: float, frames: int):
         self.session, self.renderer, self.ctx, self.scale = session, renderer, renderer.ctx, scale
-        self.drawer = SceneDrawer(self.ctx, session.walls, renderer)
+        self.drawer = SceneDrawer(self.ctx, session.walls, renderer, pixel_walls=session.pixel_walls)
         self.resident = ResidentDisplay(self.drawer, session.dyn) if drawn_on_device(session.backend_name, session) else None
         with renderer.current():
             self.scaled = ScaledView(self.drawer)
