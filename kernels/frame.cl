@@ -16,7 +16,9 @@
      scratch_add    E += the scratchpad's few cells (unique cells: no atomics)
      scratch_restore    E = E_scene at last frame's scratchpad cells (without FURTHER
                     the host writes the emission again only where something changed)
-     direct_cells   the direct light at every open cell's centre (for the renderer)
+     direct_cells   the direct light at every open cell's centre (for the renderer),
+                    kept until the lights or objects move; with the light added,
+                    channel-last (what the view draws, read back once)
 
    Defines: DIMS (2, 3), CHANNELS (1, 3), ALBEDO (the scene has an albedo: bounce),
    FURTHER (further bounces: reads the light),
@@ -403,29 +405,45 @@ kernel void scratch_restore(global float* restrict out, global const float* rest
         out[ch * N + cells[k]] = scene_emission[ch * N + cells[k]];
 }
 
-/* The direct light at every open cell's centre (0 in solid cells): no skip, no cosine. */
+/* The direct light at every open cell's centre (0 in solid cells): no skip, no cosine.
+   trace: the traversal writes it into cells (planar, C x N), else cells holds it from an
+   earlier call (the host traces again only after the lights or objects moved).
+   show: out (channel-last, N x C) = light (the flow's padded planar float32 light) +
+   that direct light, one float32 addition (what the host's float64 sum rounds to). */
 kernel void direct_cells(global const float* restrict transmittance, global const float* restrict tau,
-                         global const float* restrict lights, const int nlights, global float* restrict out,
+                         global const float* restrict lights, const int nlights, global float* restrict cells,
                          const int nx, const int ny, const int nz,
-                         global const uchar* restrict clear, const int4 lo, const int4 hi)
+                         global const uchar* restrict clear, const int4 lo, const int4 hi,
+                         const int trace, const int show, global const float* restrict light, global float* restrict out)
 {
     const int3 c = (int3)(get_global_id(0), get_global_id(1), DIMS == 3 ? get_global_id(2) : 0);
     const int N = nx * ny * nz;
     const int j = flat_of(c, nx, ny);
     FOR_CH(RECEIVED)
-    if (transmittance[j] > 0.0f) {
+    if (trace) {
+        if (transmittance[j] > 0.0f) {
 #if DIMS == 3
-        const float3 q = convert_float3(c) + 0.5f;
+            const float3 q = convert_float3(c) + 0.5f;
 #else
-        const float3 q = (float3)(c.x + 0.5f, c.y + 0.5f, 0.0f);
+            const float3 q = (float3)(c.x + 0.5f, c.y + 0.5f, 0.0f);
 #endif
-        for (int k = 0; k < nlights; ++k) {
-            global const float* L = lights + k * LIGHT_WIDTH;
-            float3 towards;
-            const float g = reaching(tau, clear, lo, hi, nx, ny, nz, L, q, -1, &towards, false, (float3)(0.0f));
-            FOR_CH(ADD)
+            for (int k = 0; k < nlights; ++k) {
+                global const float* L = lights + k * LIGHT_WIDTH;
+                float3 towards;
+                const float g = reaching(tau, clear, lo, hi, nx, ny, nz, L, q, -1, &towards, false, (float3)(0.0f));
+                FOR_CH(ADD)
+            }
         }
+#define STORE_R(ch) cells[ch * N + j] = r##ch;
+        FOR_CH(STORE_R)
+    } else {
+#define LOAD_R(ch) r##ch = cells[ch * N + j];
+        FOR_CH(LOAD_R)
     }
-#define STORE_R(ch) out[ch * N + j] = r##ch;
-    FOR_CH(STORE_R)
+    if (show) {
+        const int P = PADDED_PLANE(nx, ny, nz);
+        const int ip = PADDED_INDEX(c.x, c.y, c.z, nx, ny);
+#define SHOW_R(ch) out[j * CHANNELS + ch] = light[ch * P + ip] + r##ch;
+        FOR_CH(SHOW_R)
+    }
 }

@@ -272,8 +272,16 @@ class ResidentFrame:
 
     def direct_cells(self) -> np.ndarray:
         """The direct light at every open cell's centre, ``grid + (C,)`` float32 (what
-        the renderer adds to the volume's light): one pass, read back."""
+        the renderer adds to the volume's light): one pass, read back (a backend may keep
+        it until the lights or objects change)."""
         raise NotImplementedError
+
+    def display_light(self):
+        """:meth:`direct_cells` plus the backend's light, ``grid + (C,)`` float32, summed
+        on the device in float32 (the float64 sum of the two float32 values rounded to
+        float32: the same numbers) and read back once; None where the backend does not
+        (then the caller sums :meth:`direct_cells` and the light itself)."""
+        return None
 
     def total_atlas(self):
         """:meth:`direct_cells` plus the backend's light, kept on the device for a

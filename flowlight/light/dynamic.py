@@ -294,13 +294,25 @@ class DynamicSimulation:
             return self.engine.read_transmittance()
         return self._lit.base.transmittance
 
-    def total_light(self) -> np.ndarray:
+    def total_light(self, dtype=np.float64) -> np.ndarray:
         """Direct plus indirect light at the open cells (what the renderer shows),
-        float64."""
+        float64, or with ``dtype=np.float32`` what the renderer draws: the float64 sum
+        rounded to float32, the same numbers as the float32 sum of the two float32 parts
+        (float64's 53 bits are over twice float32's 24 plus 2: rounding twice, to float64
+        then to float32, rounds as once, Figueroa 1995),
+        which a backend's resident frame may make on the device and read back once
+        (:meth:`~flowlight.backends.base.ResidentFrame.display_light`)."""
         self._usable("total_light")
-        if self.engine is not None:
-            return self.sim.light.astype(np.float64) + self.engine.direct_cells()
-        return self._lit.total_light()
+        dtype = np.dtype(dtype)
+        if dtype not in (np.float64, np.float32):
+            raise FlowlightError(f"total_light: dtype is float64 or float32, not {dtype}")
+        if self.engine is None:
+            return self._lit.total_light().astype(dtype, copy=False)
+        if dtype == np.float32 and not self.sim.variant.coefficients:
+            shown = self.engine.display_light()
+            if shown is not None:
+                return shown
+        return (self.sim.light.astype(np.float64) + self.engine.direct_cells()).astype(dtype, copy=False)
 
     def total_light_texture(self):
         """:meth:`total_light` without the read back, for a renderer in the GL backend's

@@ -266,7 +266,7 @@ class ViewSession:
                 self.coefficients, self._volume, colours = models.lpv_volume(self.dyn, walls)
             else:
                 self.coefficients = None
-                self._volume = self.dyn.total_light().astype(np.float32) if display is None else display.update()
+                self._volume = self.dyn.total_light(np.float32) if display is None else display.update()
             self.light_mean = float(self._volume.mean()) if isinstance(self._volume, np.ndarray) else None
             if self.settings.auto_exposure:
                 if self.coefficients is None:

@@ -117,10 +117,12 @@ class OpenCLFrame(ResidentFrame):
         transmittance = cl.Buffer(ctx, mf.READ_WRITE, size=cells)
         emission = cl.Buffer(ctx, mf.READ_WRITE, size=cells * channels)
         self._faces = cl.Buffer(ctx, mf.READ_WRITE, size=cells * channels * 2 * scene.dims) if record_faces else None
-        self._cells = None
+        self._cells = self._shown = None
+        self._traced = False  # _cells holds the direct light of the lights and objects now
         self._lights = self._objects = self._scratch_cells = self._scratch_colours = None
         self._nlights = self._nobjects = self._nscratch = 0
         self._object_rows = np.zeros((0, OBJECT_WIDTH), np.float32)
+        self._light_rows = None
         self._object_bounds = None
         defines = {"DIMS": scene.dims, "CHANNELS": channels, "HALO": b.config.halo, **frame_defines()}
         if scene.albedo is not None:
@@ -168,8 +170,11 @@ class OpenCLFrame(ResidentFrame):
 
     def set_lights(self, records: np.ndarray) -> None:
         records = np.asarray(records, np.float32).reshape(-1, LIGHT_WIDTH)
+        if self._nlights == len(records) and self._light_rows is not None and np.array_equal(records, self._light_rows):
+            return
         self._lights = self._put(records, self._lights)
         self._nlights = len(records)
+        self._light_rows, self._traced = records.copy(), False
 
     def set_objects(self, records: np.ndarray, objects) -> None:
         records = np.asarray(records, np.float32).reshape(-1, OBJECT_WIDTH)
@@ -180,6 +185,7 @@ class OpenCLFrame(ResidentFrame):
         self._objects = self._put(records, self._objects)
         self._nobjects = len(records)
         self._object_rows, self._object_bounds = records.copy(), bounds
+        self._traced = False
         if region is not None:
             self._run_objects(region)
 
@@ -271,27 +277,50 @@ class OpenCLFrame(ResidentFrame):
         c, d = self.scene.channels, self.scene.dims
         return self._read_planes(self._faces, 2 * d * c).reshape((2 * d, c) + self.scene.shape)
 
+    def _direct(self, show) -> None:
+        """Queue ``direct_cells``: the direct light traced into ``_cells`` only after the
+        lights or objects moved (``_traced`` False), and with ``show`` (a buffer) the
+        flow's light plus it into ``show``, channel-last."""
+        c, b = self.scene.channels, self.backend
+        if self._cells is None:
+            self._cells = cl.Buffer(b.context, cl.mem_flags.READ_WRITE, size=self._n * c * 4)
+            self._traced = False
+        if self._traced and show is None:
+            return
+        self._k_cells.set_args(self._transmittance, self._tau, self._lights or b.dummy, np.int32(self._nlights), self._cells,
+                               *self._dims, self._clear, *_int4(self._box(), self.scene.dims),
+                               np.int32(not self._traced), np.int32(show is not None),
+                               b.dummy if show is None else b.light_buffer(), b.dummy if show is None else show)
+        cl.enqueue_nd_range_kernel(self._queue, self._k_cells, self._grid_xyz, None)
+        self._traced = True
+
     def direct_cells(self) -> np.ndarray:
         c = self.scene.channels
-        if self._cells is None:
-            self._cells = cl.Buffer(self.backend.context, cl.mem_flags.READ_WRITE, size=self._n * c * 4)
-        self._k_cells.set_args(self._transmittance, self._tau, self._lights or self.backend.dummy,
-                               np.int32(self._nlights), self._cells, *self._dims, self._clear,
-                               *_int4(self._box(), self.scene.dims))
-        cl.enqueue_nd_range_kernel(self._queue, self._k_cells, self._grid_xyz, None)
+        self._direct(None)
         return np.ascontiguousarray(np.moveaxis(self._read_planes(self._cells, c), 0, -1)).reshape(self.scene.shape + (c,))
+
+    def display_light(self):
+        c, b = self.scene.channels, self.backend
+        if b.config.precision != "float32" or tuple(getattr(b, "padded_shape", ()))[:1] != (c,):
+            return None  # float16 storage, the lpv's coefficients (not C planes of light): the caller sums on the host
+        if self._shown is None:
+            self._shown = cl.Buffer(b.context, cl.mem_flags.READ_WRITE, size=self._n * c * 4)
+        self._direct(self._shown)
+        host = np.empty(self.scene.shape + (c,), np.float32)
+        cl.enqueue_copy(self._queue, host, self._shown)  # blocking: waits for the kernel
+        return host
 
     def release(self) -> None:
         b = self.backend
         if b.resident is self:
             b.detach()
-        for buf in (self._base, self._scene_emission, self._albedo, self._exposed, *self._listed.values(), self._clear, self._tau, self._faces, self._cells,
+        for buf in (self._base, self._scene_emission, self._albedo, self._exposed, *self._listed.values(), self._clear, self._tau, self._faces, self._cells, self._shown,
                     self._lights, self._objects, self._scratch_cells, self._scratch_colours, self._widened):
             if buf is not None:
                 buf.release()
         self._base = self._scene_emission = self._albedo = self._exposed = self._clear = None
         self._listed = {}
-        self._tau = self._faces = self._cells = None
+        self._tau = self._faces = self._cells = self._shown = None
         self._lights = self._objects = self._scratch_cells = self._scratch_colours = self._widened = None
 
 
