@@ -71,3 +71,38 @@ def test_a_dtype_other_than_float32_or_float64_is_refused():
     with DynamicSimulation(Simulation(SCENE), *STATES[0]) as dyn:
         with pytest.raises(FlowlightError, match="dtype is float64 or float32"):
             dyn.total_light(np.int32)
+
+
+def test_a_kept_texture_is_written_as_a_new_one_would_be(gl_context):
+    """``Renderer.upload_volume(light, into=texture)``: the kept texture (the atlas's
+    size) holds what a new upload holds and is the one returned; one of another size
+    is left alone and a new one made."""
+    from flowlight.render.renderer import Renderer
+
+    renderer = Renderer(gl_context)
+    rng = np.random.default_rng(7)
+    first, second = (rng.random((12, 12, 12, 3)).astype(np.float32) for _ in range(2))
+    t = np.ones((12, 12, 12), np.float32)
+    t[0] = 0.0
+    made = []  # every texture made here, released at the end
+
+    def upload(*args, **kw):
+        out = renderer.upload_volume(*args, **kw)
+        made.append(out[0])
+        return out
+
+    with renderer.current():
+        try:
+            kept, grid, columns = upload(first)
+            small = upload(first[:6])[0]
+            again = upload(second, t, into=kept)
+            fresh = upload(second, t)
+            assert again[0] is kept and again[1:] == fresh[1:] == (grid, columns)
+            assert kept.read() == fresh[0].read()
+            other = upload(second, t, into=small)
+            assert other[0] is not small and other[0].read() == fresh[0].read()
+            assert small.read() == upload(first[:6])[0].read()
+        finally:
+            for texture in {id(x): x for x in made}.values():
+                texture.release()
+    renderer.release()

@@ -131,23 +131,28 @@ class Renderer:
 
     # -- uploads: one place where arrays go to the device
     @_current
-    def upload_volume(self, light, transmittance=None, emission=None):
+    def upload_volume(self, light, transmittance=None, emission=None, *, into=None):
         """The light as one RGBA32F texture: a 2D field as is, a 3D volume as the DESIGN
-        atlas (no gutters); alpha is the wall mask (solid and not emitting). Returns
+        atlas (no gutters); alpha is the wall mask (solid and not emitting). ``into``: a
+        texture this made before (the caller's, kept instead of released), written again
+        where its size is the atlas's (no new texture a frame), else left alone (still the
+        caller's to release) and a new one made. Returns
         (texture, grid (nx, ny, nz), columns)."""
         light = np.asarray(light)
         if light.ndim not in (3, 4):
             raise FlowlightError(f"light: expected a 2D or 3D field with channels, got shape {light.shape}")
         if not np.isfinite(light).all():
             raise FlowlightError("light: has Inf or NaN values")
-        rgba = np.zeros(light.shape[:-1] + (4,), np.float32)
+        rgba = np.empty(light.shape[:-1] + (4,), np.float32)
         rgba[..., :3] = as_rgb(light)
         if transmittance is not None:
             wall = np.asarray(transmittance) == 0
             if emission is not None:
                 wall &= ~np.asarray(emission).any(axis=-1)
             rgba[..., 3] = wall
-        return self._texture(rgba)
+        else:
+            rgba[..., 3] = 0.0
+        return self._texture(rgba, into)
 
     @_current
     def upload_coefficients(self, coefficients):
@@ -168,9 +173,10 @@ class Renderer:
             textures.append(texture)
         return textures, grid, columns
 
-    def _texture(self, rgba):
+    def _texture(self, rgba, into=None):
         """One RGBA32F texture of ``rgba`` (grid + (4,)): a 2D field as is, a 3D volume as
-        the DESIGN atlas; nearest filtering (cells are read with texelFetch)."""
+        the DESIGN atlas; nearest filtering (cells are read with texelFetch). ``into``
+        (a texture of the atlas's size, four float32 components) is written instead."""
         if rgba.ndim == 4:
             nz, ny, nx = rgba.shape[:3]
             columns = atlas_columns(nz)
@@ -178,10 +184,15 @@ class Renderer:
         else:
             (ny, nx), nz, columns = rgba.shape[:2], 1, 1
             image = rgba
+        size = (image.shape[1], image.shape[0])
+        image = np.ascontiguousarray(image)
+        if into is not None and into.size == size and into.components == 4 and into.dtype == "f4":
+            into.write(image)
+            return into, (nx, ny, nz), columns
         limit = self.ctx.info.get("GL_MAX_TEXTURE_SIZE", 16384)
-        if max(image.shape[:2]) > limit:
-            raise FlowlightError(f"light: the atlas is {image.shape[1]}x{image.shape[0]}, over this GL's {limit} texels")
-        texture = self.ctx.texture((image.shape[1], image.shape[0]), 4, np.ascontiguousarray(image).tobytes(), dtype="f4")
+        if max(size) > limit:
+            raise FlowlightError(f"light: the atlas is {size[0]}x{size[1]}, over this GL's {limit} texels")
+        texture = self.ctx.texture(size, 4, image, dtype="f4")
         moderngl = _gl()
         texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
         return texture, (nx, ny, nz), columns
