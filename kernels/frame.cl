@@ -17,7 +17,8 @@
      scratch_restore    E = E_scene at last frame's scratchpad cells (without FURTHER
                     the host writes the emission again only where something changed)
      direct_cells   the direct light at every open cell's centre (for the renderer),
-                    kept until the lights or objects move; with the light added,
+                    kept until the lights or objects move (objects alone: traced
+                    again only where a path can cross them); with the light added,
                     channel-last (what the view draws, read back once)
 
    Defines: DIMS (2, 3), CHANNELS (1, 3), ALBEDO (the scene has an albedo: bounce),
@@ -405,28 +406,56 @@ kernel void scratch_restore(global float* restrict out, global const float* rest
         out[ch * N + cells[k]] = scene_emission[ch * N + cells[k]];
 }
 
+/* Whether the path of light k (L) to the point q can cross the box [lo, hi) (x y z):
+   the segment from q to a point or spot light, or towards a sun as far as the grid's
+   boundary, against box_span's box (grown by 1e-3 cells): a superset of the path that
+   reaching() traces (a light outside the grid: its part inside), never less. */
+bool path_meets(global const float* L, const float3 q, const int4 lo, const int4 hi, const int nx, const int ny, const int nz)
+{
+    float3 end;
+    if ((int)L[LIGHT_KIND] == LIGHT_SUN) {
+        const float3 t = (float3)(L[LIGHT_DIRECTION], L[LIGHT_DIRECTION + 1], L[LIGHT_DIRECTION + 2]);
+        end = q + t * box_exit(q, t, nx, ny, nz);
+    } else {
+        end = (float3)(L[LIGHT_POSITION], L[LIGHT_POSITION + 1], L[LIGHT_POSITION + 2]);
+    }
+    const float2 span = box_span(q, end - q, lo, hi);
+    return span.x <= span.y;
+}
+
 /* The direct light at every open cell's centre (0 in solid cells): no skip, no cosine.
-   trace: the traversal writes it into cells (planar, C x N), else cells holds it from an
-   earlier call (the host traces again only after the lights or objects moved).
+   trace: TRACE_ALL, the traversal writes it into cells (planar, C x N); TRACE_NONE,
+   cells holds it from an earlier call (nothing moved since); TRACE_MOVED, only the
+   objects moved, the T they rewrote within [mlo, mhi) (x y z): a cell none of whose
+   paths can cross that box keeps its value (the traversal's depth is the stepping
+   one's wherever the objects' box lies: the same number), the others trace again.
    show: out (channel-last, N x C) = light (the flow's padded planar float32 light) +
    that direct light, one float32 addition (what the host's float64 sum rounds to). */
+#ifndef TRACE_MOVED
+#error "the host passes direct_cells' trace values (flowlight.backends.opencl.frame TRACE)"
+#endif
 kernel void direct_cells(global const float* restrict transmittance, global const float* restrict tau,
                          global const float* restrict lights, const int nlights, global float* restrict cells,
                          const int nx, const int ny, const int nz,
                          global const uchar* restrict clear, const int4 lo, const int4 hi,
-                         const int trace, const int show, global const float* restrict light, global float* restrict out)
+                         const int trace, const int4 mlo, const int4 mhi,
+                         const int show, global const float* restrict light, global float* restrict out)
 {
     const int3 c = (int3)(get_global_id(0), get_global_id(1), DIMS == 3 ? get_global_id(2) : 0);
     const int N = nx * ny * nz;
     const int j = flat_of(c, nx, ny);
-    FOR_CH(RECEIVED)
-    if (trace) {
-        if (transmittance[j] > 0.0f) {
 #if DIMS == 3
-            const float3 q = convert_float3(c) + 0.5f;
+    const float3 q = convert_float3(c) + 0.5f;
 #else
-            const float3 q = (float3)(c.x + 0.5f, c.y + 0.5f, 0.0f);
+    const float3 q = (float3)(c.x + 0.5f, c.y + 0.5f, 0.0f);
 #endif
+    bool again = trace == TRACE_ALL;
+    if (trace == TRACE_MOVED)
+        for (int k = 0; k < nlights && !again; ++k)
+            again = path_meets(lights + k * LIGHT_WIDTH, q, mlo, mhi, nx, ny, nz);
+    FOR_CH(RECEIVED)
+    if (again) {
+        if (transmittance[j] > 0.0f) {
             for (int k = 0; k < nlights; ++k) {
                 global const float* L = lights + k * LIGHT_WIDTH;
                 float3 towards;
@@ -436,7 +465,7 @@ kernel void direct_cells(global const float* restrict transmittance, global cons
         }
 #define STORE_R(ch) cells[ch * N + j] = r##ch;
         FOR_CH(STORE_R)
-    } else {
+    } else if (show) {
 #define LOAD_R(ch) r##ch = cells[ch * N + j];
         FOR_CH(LOAD_R)
     }

@@ -12,18 +12,24 @@ import pytest
 
 from flowlight import Simulation
 from flowlight.io.builtins import cornell
-from flowlight.light.direct import PointLight
+from flowlight.light.direct import DirectionalLight, PointLight
 from flowlight.light.dynamic import DynamicSimulation
 from flowlight.model.errors import FlowlightError
 from flowlight.model.objects import Sphere
 
 N = 12
 SCENE = cornell(N, lamps=False)  # RGB, albedo: the bounce makes a volume light to add
-STATES = [  # (lights, objects) frame by frame: the first, the light moved, the sphere moved, nothing moved
+LAMP = PointLight((7.5, 8.5, 5.0), intensity=300.0)
+SUN = DirectionalLight((0.3, 1.0, 0.2), intensity=2.0)  # the hole-less box: it reaches no open cell, but its paths are tested
+STATES = [  # (lights, objects) frame by frame: the first, the light moved, the sphere moved, nothing moved, ...
     ([PointLight((6.0, 8.5, 6.0), intensity=300.0)], [Sphere((5.5, 4.5, 6.0), 1.5)]),
-    ([PointLight((7.5, 8.5, 5.0), intensity=300.0)], [Sphere((5.5, 4.5, 6.0), 1.5)]),
-    ([PointLight((7.5, 8.5, 5.0), intensity=300.0)], [Sphere((6.5, 3.5, 7.0), 1.5)]),
-    ([PointLight((7.5, 8.5, 5.0), intensity=300.0)], [Sphere((6.5, 3.5, 7.0), 1.5)]),
+    ([LAMP], [Sphere((5.5, 4.5, 6.0), 1.5)]),
+    ([LAMP], [Sphere((6.5, 3.5, 7.0), 1.5)]),
+    ([LAMP], [Sphere((6.5, 3.5, 7.0), 1.5)]),
+    ([LAMP, SUN], [Sphere((6.5, 3.5, 7.0), 1.5), Sphere((3.5, 7.5, 8.0), 1.0)]),
+    ([LAMP, SUN], [Sphere((6.5, 5.5, 6.0), 1.5), Sphere((3.5, 7.5, 8.0), 1.0)]),
+    ([LAMP, SUN], [Sphere((8.5, 3.5, 3.5), 1.5)]),  # moved twice before a read: what both moves rewrote
+    ([LAMP, SUN], [Sphere((8.5, 3.5, 5.5), 1.5)]),
 ]
 
 
@@ -60,8 +66,10 @@ def test_a_kept_direct_light_is_a_fresh_trace(request):
     with DynamicSimulation(simulation("opencl", request), *STATES[0]) as dyn:
         assert dyn.path == "device"
         dyn.total_light(np.float32)  # traced once for the first state
-        for lights, objects in STATES[1:]:
+        for k, (lights, objects) in enumerate(STATES[1:], start=1):
             dyn.frame(2, lights=lights, objects=objects)
+            if k == len(STATES) - 2:
+                continue  # no read: the next frame moves the sphere again
             dyn.total_light(np.float32)
             with DynamicSimulation(simulation("opencl", request), lights, objects) as fresh:
                 assert np.array_equal(dyn.engine.direct_cells(), fresh.engine.direct_cells())

@@ -39,6 +39,10 @@ except ImportError:  # pragma: no cover - the package depends on pyopencl
     cl = None
 
 
+TRACE = {"TRACE_NONE": 0, "TRACE_ALL": 1, "TRACE_MOVED": 2}
+"""``direct_cells``'s ``trace`` (kernels/frame.cl, passed as #defines): keep the direct light,
+trace it all, trace it where a path can cross the cells the objects rewrote."""
+TRACE_NONE, TRACE_ALL, TRACE_MOVED = TRACE.values()
 JUMP_MAX = 32  # the longest jump of kernels/frame_traverse.cl, in cells (flowlight.backends.clear)
 
 
@@ -118,13 +122,14 @@ class OpenCLFrame(ResidentFrame):
         emission = cl.Buffer(ctx, mf.READ_WRITE, size=cells * channels)
         self._faces = cl.Buffer(ctx, mf.READ_WRITE, size=cells * channels * 2 * scene.dims) if record_faces else None
         self._cells = self._shown = None
-        self._traced = False  # _cells holds the direct light of the lights and objects now
+        self._retrace = TRACE_ALL  # what the direct light in _cells needs: TRACE_* (kernels/frame.cl direct_cells)
+        self._moved = None  # with TRACE_MOVED: the cells whose T the objects rewrote since, per numpy axis
         self._lights = self._objects = self._scratch_cells = self._scratch_colours = None
         self._nlights = self._nobjects = self._nscratch = 0
         self._object_rows = np.zeros((0, OBJECT_WIDTH), np.float32)
         self._light_rows = None
         self._object_bounds = None
-        defines = {"DIMS": scene.dims, "CHANNELS": channels, "HALO": b.config.halo, **frame_defines()}
+        defines = {"DIMS": scene.dims, "CHANNELS": channels, "HALO": b.config.halo, **frame_defines(), **TRACE}
         if scene.albedo is not None:
             defines["ALBEDO"] = True
         if further_bounces:
@@ -174,7 +179,7 @@ class OpenCLFrame(ResidentFrame):
             return
         self._lights = self._put(records, self._lights)
         self._nlights = len(records)
-        self._light_rows, self._traced = records.copy(), False
+        self._light_rows, self._retrace = records.copy(), TRACE_ALL
 
     def set_objects(self, records: np.ndarray, objects) -> None:
         records = np.asarray(records, np.float32).reshape(-1, OBJECT_WIDTH)
@@ -185,7 +190,8 @@ class OpenCLFrame(ResidentFrame):
         self._objects = self._put(records, self._objects)
         self._nobjects = len(records)
         self._object_rows, self._object_bounds = records.copy(), bounds
-        self._traced = False
+        if region is not None and self._retrace != TRACE_ALL:  # only the paths that can cross what was rewritten
+            self._moved, self._retrace = _union(self._moved if self._retrace == TRACE_MOVED else None, region), TRACE_MOVED
         if region is not None:
             self._run_objects(region)
 
@@ -278,21 +284,22 @@ class OpenCLFrame(ResidentFrame):
         return self._read_planes(self._faces, 2 * d * c).reshape((2 * d, c) + self.scene.shape)
 
     def _direct(self, show) -> None:
-        """Queue ``direct_cells``: the direct light traced into ``_cells`` only after the
-        lights or objects moved (``_traced`` False), and with ``show`` (a buffer) the
+        """Queue ``direct_cells``: the direct light traced into ``_cells`` as far as the
+        lights or objects moved since (``_retrace``: all of it, or only where a path can
+        cross the cells the objects rewrote, ``_moved``), and with ``show`` (a buffer) the
         flow's light plus it into ``show``, channel-last."""
         c, b = self.scene.channels, self.backend
         if self._cells is None:
             self._cells = cl.Buffer(b.context, cl.mem_flags.READ_WRITE, size=self._n * c * 4)
-            self._traced = False
-        if self._traced and show is None:
+            self._retrace = TRACE_ALL
+        if self._retrace == TRACE_NONE and show is None:
             return
         self._k_cells.set_args(self._transmittance, self._tau, self._lights or b.dummy, np.int32(self._nlights), self._cells,
                                *self._dims, self._clear, *_int4(self._box(), self.scene.dims),
-                               np.int32(not self._traced), np.int32(show is not None),
-                               b.dummy if show is None else b.light_buffer(), b.dummy if show is None else show)
+                               np.int32(self._retrace), *_int4(self._moved if self._retrace == TRACE_MOVED else None, self.scene.dims),
+                               np.int32(show is not None), b.dummy if show is None else b.light_buffer(), b.dummy if show is None else show)
         cl.enqueue_nd_range_kernel(self._queue, self._k_cells, self._grid_xyz, None)
-        self._traced = True
+        self._retrace, self._moved = TRACE_NONE, None
 
     def direct_cells(self) -> np.ndarray:
         c = self.scene.channels
