@@ -19,6 +19,11 @@ box of this frame and the last, and ``scratch_restore`` last frame's scratchpad 
 Per frame the host sends only
 :mod:`flowlight.model.frame`'s records: a few dozen bytes per light and object and per
 scratchpad cell, through the backend's one transfer function, ``to_device``.
+
+For the renderer, ``direct_cells`` traces every open cell's centre to the lights into a
+buffer kept until the lights or objects move (after the objects alone, again only at the
+cells whose paths can cross what they rewrote); ``display_light`` adds the flow's light
+to it in float32, channel-last, and reads the sum back once.
 """
 
 from __future__ import annotations
