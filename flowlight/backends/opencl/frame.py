@@ -19,6 +19,11 @@ box of this frame and the last, and ``scratch_restore`` last frame's scratchpad 
 Per frame the host sends only
 :mod:`flowlight.model.frame`'s records: a few dozen bytes per light and object and per
 scratchpad cell, through the backend's one transfer function, ``to_device``.
+
+For the renderer, ``direct_cells`` traces every open cell's centre to the lights into a
+buffer kept until the lights or objects move (after the objects alone, again only at the
+cells whose paths can cross what they rewrote); ``display_light`` adds the flow's light
+to it in float32, channel-last, and reads the sum back once.
 """
 
 from __future__ import annotations
@@ -39,6 +44,10 @@ except ImportError:  # pragma: no cover - the package depends on pyopencl
     cl = None
 
 
+TRACE = {"TRACE_NONE": 0, "TRACE_ALL": 1, "TRACE_MOVED": 2}
+"""``direct_cells``'s ``trace`` (kernels/frame.cl, passed as #defines): keep the direct light,
+trace it all, trace it where a path can cross the cells the objects rewrote."""
+TRACE_NONE, TRACE_ALL, TRACE_MOVED = TRACE.values()
 JUMP_MAX = 32  # the longest jump of kernels/frame_traverse.cl, in cells (flowlight.backends.clear)
 
 
@@ -117,12 +126,15 @@ class OpenCLFrame(ResidentFrame):
         transmittance = cl.Buffer(ctx, mf.READ_WRITE, size=cells)
         emission = cl.Buffer(ctx, mf.READ_WRITE, size=cells * channels)
         self._faces = cl.Buffer(ctx, mf.READ_WRITE, size=cells * channels * 2 * scene.dims) if record_faces else None
-        self._cells = None
+        self._cells = self._shown = None
+        self._retrace = TRACE_ALL  # what the direct light in _cells needs: TRACE_* (kernels/frame.cl direct_cells)
+        self._moved = None  # with TRACE_MOVED: the cells whose T the objects rewrote since, per numpy axis
         self._lights = self._objects = self._scratch_cells = self._scratch_colours = None
         self._nlights = self._nobjects = self._nscratch = 0
         self._object_rows = np.zeros((0, OBJECT_WIDTH), np.float32)
+        self._light_rows = None
         self._object_bounds = None
-        defines = {"DIMS": scene.dims, "CHANNELS": channels, "HALO": b.config.halo, **frame_defines()}
+        defines = {"DIMS": scene.dims, "CHANNELS": channels, "HALO": b.config.halo, **frame_defines(), **TRACE}
         if scene.albedo is not None:
             defines["ALBEDO"] = True
         if further_bounces:
@@ -168,8 +180,11 @@ class OpenCLFrame(ResidentFrame):
 
     def set_lights(self, records: np.ndarray) -> None:
         records = np.asarray(records, np.float32).reshape(-1, LIGHT_WIDTH)
+        if self._nlights == len(records) and self._light_rows is not None and np.array_equal(records, self._light_rows):
+            return
         self._lights = self._put(records, self._lights)
         self._nlights = len(records)
+        self._light_rows, self._retrace = records.copy(), TRACE_ALL
 
     def set_objects(self, records: np.ndarray, objects) -> None:
         records = np.asarray(records, np.float32).reshape(-1, OBJECT_WIDTH)
@@ -180,6 +195,8 @@ class OpenCLFrame(ResidentFrame):
         self._objects = self._put(records, self._objects)
         self._nobjects = len(records)
         self._object_rows, self._object_bounds = records.copy(), bounds
+        if region is not None and self._retrace != TRACE_ALL:  # only the paths that can cross what was rewritten
+            self._moved, self._retrace = _union(self._moved if self._retrace == TRACE_MOVED else None, region), TRACE_MOVED
         if region is not None:
             self._run_objects(region)
 
@@ -271,27 +288,51 @@ class OpenCLFrame(ResidentFrame):
         c, d = self.scene.channels, self.scene.dims
         return self._read_planes(self._faces, 2 * d * c).reshape((2 * d, c) + self.scene.shape)
 
+    def _direct(self, show) -> None:
+        """Queue ``direct_cells``: the direct light traced into ``_cells`` as far as the
+        lights or objects moved since (``_retrace``: all of it, or only where a path can
+        cross the cells the objects rewrote, ``_moved``), and with ``show`` (a buffer) the
+        flow's light plus it into ``show``, channel-last."""
+        c, b = self.scene.channels, self.backend
+        if self._cells is None:
+            self._cells = cl.Buffer(b.context, cl.mem_flags.READ_WRITE, size=self._n * c * 4)
+            self._retrace = TRACE_ALL
+        if self._retrace == TRACE_NONE and show is None:
+            return
+        self._k_cells.set_args(self._transmittance, self._tau, self._lights or b.dummy, np.int32(self._nlights), self._cells,
+                               *self._dims, self._clear, *_int4(self._box(), self.scene.dims),
+                               np.int32(self._retrace), *_int4(self._moved if self._retrace == TRACE_MOVED else None, self.scene.dims),
+                               np.int32(show is not None), b.dummy if show is None else b.light_buffer(), b.dummy if show is None else show)
+        cl.enqueue_nd_range_kernel(self._queue, self._k_cells, self._grid_xyz, None)
+        self._retrace, self._moved = TRACE_NONE, None
+
     def direct_cells(self) -> np.ndarray:
         c = self.scene.channels
-        if self._cells is None:
-            self._cells = cl.Buffer(self.backend.context, cl.mem_flags.READ_WRITE, size=self._n * c * 4)
-        self._k_cells.set_args(self._transmittance, self._tau, self._lights or self.backend.dummy,
-                               np.int32(self._nlights), self._cells, *self._dims, self._clear,
-                               *_int4(self._box(), self.scene.dims))
-        cl.enqueue_nd_range_kernel(self._queue, self._k_cells, self._grid_xyz, None)
+        self._direct(None)
         return np.ascontiguousarray(np.moveaxis(self._read_planes(self._cells, c), 0, -1)).reshape(self.scene.shape + (c,))
+
+    def display_light(self):
+        c, b = self.scene.channels, self.backend
+        if b.config.precision != "float32" or tuple(getattr(b, "padded_shape", ()))[:1] != (c,):
+            return None  # float16 storage, the lpv's coefficients (not C planes of light): the caller sums on the host
+        if self._shown is None:
+            self._shown = cl.Buffer(b.context, cl.mem_flags.READ_WRITE, size=self._n * c * 4)
+        self._direct(self._shown)
+        host = np.empty(self.scene.shape + (c,), np.float32)
+        cl.enqueue_copy(self._queue, host, self._shown)  # blocking: waits for the kernel
+        return host
 
     def release(self) -> None:
         b = self.backend
         if b.resident is self:
             b.detach()
-        for buf in (self._base, self._scene_emission, self._albedo, self._exposed, *self._listed.values(), self._clear, self._tau, self._faces, self._cells,
+        for buf in (self._base, self._scene_emission, self._albedo, self._exposed, *self._listed.values(), self._clear, self._tau, self._faces, self._cells, self._shown,
                     self._lights, self._objects, self._scratch_cells, self._scratch_colours, self._widened):
             if buf is not None:
                 buf.release()
         self._base = self._scene_emission = self._albedo = self._exposed = self._clear = None
         self._listed = {}
-        self._tau = self._faces = self._cells = None
+        self._tau = self._faces = self._cells = self._shown = None
         self._lights = self._objects = self._scratch_cells = self._scratch_colours = self._widened = None
 
 
