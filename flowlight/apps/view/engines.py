@@ -76,7 +76,7 @@ def _frame_light(session: ViewSession, n: int, renderer, resident: bool):
                 for texture in textures:
                     texture.release()
         else:
-            volume = session.dyn.total_light().astype(np.float32)
+            volume = session.dyn.total_light(np.float32)
             if renderer is not None:
                 texture, _, _ = renderer.upload_volume(volume)
                 texture.release()

@@ -92,7 +92,7 @@ def lpv_volume(dyn, walls):
     the direct plus indirect coefficients (grid + (C, 4)), their mean light (grid +
     (C,)) and the colours at ``walls``' vertices (what the drawer shows there)."""
     coefficients = np.ascontiguousarray(dyn.total_coefficients(), np.float32)
-    light = dyn.total_light().astype(np.float32)
+    light = dyn.total_light(np.float32)
     return coefficients, light, lpv_vertex_colours(coefficients, walls)
 
 

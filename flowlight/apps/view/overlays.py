@@ -98,7 +98,7 @@ def host_volume(session, volume) -> np.ndarray:
     """``volume`` as an array, grid + (C,) float32: itself when read back already; a
     :class:`~flowlight.apps.view.draw.DeviceVolume` read back (the session's total
     light: the same frame)."""
-    return volume if isinstance(volume, np.ndarray) else session.dyn.total_light().astype(np.float32)
+    return volume if isinstance(volume, np.ndarray) else session.dyn.total_light(np.float32)
 
 
 # ------------------------------------------------------------------ measures
