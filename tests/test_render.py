@@ -798,7 +798,7 @@ def _drawn_by_the_views_drawer(drawer, size, camera, mode, exposure, light_sets)
             return [np.flipud(np.frombuffer(fbo.read(attachment=k, components=4, dtype="f4"), np.float32).reshape(size[1], size[0], 4))
                     for k in range(4)]
         finally:
-            previous.use()
+            renderer.restore(previous)  # the scratch framebuffer where none was bound (a fresh context)
             for obj in [fbo, depth, *textures]:
                 obj.release()
 
@@ -868,6 +868,56 @@ def test_the_drawer_keeps_its_meshes_across_frames(renderer, cornell):
     finally:
         drawer.release()
 
+
+def test_the_drawer_writes_each_new_light_into_the_texture_it_holds(renderer, cornell, monkeypatch):
+    """A light array after one of the same grid is written into the texture the drawer
+    holds (the same texture object frame after frame, not released): each frame's picture
+    is the one drawn from that light alone, the same light again the same picture; an
+    array of another grid gets a new texture and the old one is released."""
+    from flowlight.render.drawer import MeshDrawer
+    from flowlight.render.surfaces import OBJECT_ALBEDO
+
+    scene, light = cornell
+    uploaded = []  # (into, the texture returned), upload by upload
+    upload = renderer.upload_volume
+
+    def spy(*args, into=None, **kw):
+        out = upload(*args, into=into, **kw)
+        uploaded.append((into, out[0]))
+        return out
+
+    def picture(drawer):
+        return _drawn_by_the_views_drawer(drawer, (48, 40), CAMERA, "pixel", 0.0, None)
+
+    dimmer = light * 0.25
+    alone = MeshDrawer(renderer, R.wall_surfaces(scene))
+    try:
+        alone.set_objects(OBJECTS, OBJECT_ALBEDO)
+        expected = []
+        for frame in (light, dimmer):
+            alone.set_volume(frame)
+            expected.append(picture(alone))
+    finally:
+        alone.release()
+    assert not np.array_equal(expected[0][0], expected[1][0]), "the two lights draw apart"
+    monkeypatch.setattr(renderer, "upload_volume", spy)
+    drawer = MeshDrawer(renderer, R.wall_surfaces(scene))
+    try:
+        drawer.set_objects(OBJECTS, OBJECT_ALBEDO)
+        drawn = []
+        for frame in (light, dimmer, light.copy()):
+            drawer.set_volume(frame)
+            drawn.append(picture(drawer))
+        kept = uploaded[0][1]
+        assert [into for into, _ in uploaded] == [None, kept, kept] and all(texture is kept for _, texture in uploaded)
+        assert not isinstance(kept.mglo, moderngl.InvalidObject), "the kept texture is not released"
+        for k, want in enumerate([expected[0], expected[1], expected[0]]):
+            assert all(np.array_equal(a, b) for a, b in zip(drawn[k], want)), f"frame {k}: not the picture of its light alone"
+        drawer.set_volume(light[:, :-1, :-1])  # another atlas size
+        assert uploaded[-1][0] is kept and uploaded[-1][1] is not kept
+        assert isinstance(kept.mglo, moderngl.InvalidObject), "the texture of the other grid's size is released"
+    finally:
+        drawer.release()
 
 def test_one_program_cache_per_context(renderer):
     """The renderer's programs are the context's one cache's (backends.gl.context

@@ -88,17 +88,23 @@ class DeviceVolume:
 
 class _FlowVolume:
     """The flow's light as the renderer's atlas texture: an array uploaded (and owned
-    here) or a :class:`DeviceVolume`'s (its frame owns it)."""
+    here; into ``into``, the previous volume's texture, where it is the atlas's size) or
+    a :class:`DeviceVolume`'s (its frame owns it)."""
 
-    def __init__(self, renderer, light):
+    def __init__(self, renderer, light, into=None):
         self.source, self.renderer = light, renderer
         if isinstance(light, DeviceVolume):
             (self.texture, self.grid, self.columns), self.owned = light.volume, []
             return
         if np.ndim(light) != 4:
             raise FlowlightError(f"light: the 3D draw takes grid + (C,) of a 3D volume, got shape {np.shape(light)}")
-        self.texture, self.grid, self.columns = renderer.upload_volume(light)
+        self.texture, self.grid, self.columns = renderer.upload_volume(light, into=into)
         self.owned = [self.texture]
+
+    def kept_texture(self):
+        """The texture uploaded here, for the next array to be written into; None for a
+        :class:`DeviceVolume`'s (not ours to write)."""
+        return self.texture if self.owned else None
 
     def pixel_program(self, vertex: str, outputs: int = 4):
         defines = {"DIMS": 3} if outputs == 4 else {"DIMS": 3, "OUTPUTS": outputs}
@@ -205,12 +211,18 @@ class MeshDrawer:
     def set_volume(self, light=None, *, coefficients=None) -> None:
         """The volume to draw with from now on: ``light`` (the flow's, grid + (C,), or a
         :class:`DeviceVolume`) or ``coefficients`` (the lpv model's, grid + (C, 4)).
-        What the previous one uploaded is released."""
+        An array after an array is written into the previous one's texture where the
+        size is the same (no new texture a frame); what the previous one uploaded and the
+        new one does not keep is released."""
         if (light is None) == (coefficients is None):
             raise FlowlightError("volume: give the light or the lpv coefficients, one of them")
         with self.renderer.current():
-            volume = _FlowVolume(self.renderer, light) if coefficients is None else _LpvVolume(self.renderer, coefficients)
-            self._release_volume()
+            if coefficients is None:
+                into = self._volume.kept_texture() if isinstance(self._volume, _FlowVolume) else None
+                volume = _FlowVolume(self.renderer, light, into=into)
+            else:
+                volume = _LpvVolume(self.renderer, coefficients)
+            self._release_volume(keep=volume.owned)
         self._volume = volume
 
     def set_objects(self, objects, albedo) -> None:
@@ -320,10 +332,12 @@ class MeshDrawer:
             ctx.scissor = None
 
     # ------------------------------------------------------------------ the end
-    def _release_volume(self) -> None:
+    def _release_volume(self, keep=()) -> None:
+        """Release what the volume uploaded, but for ``keep`` (what the next one took over)."""
         if self._volume is not None:
             for obj in self._volume.owned:
-                obj.release()
+                if not any(obj is kept for kept in keep):
+                    obj.release()
         self._volume = None
 
     def release(self) -> None:
