@@ -15,7 +15,7 @@ The volume is one of three (:meth:`MeshDrawer.set_volume`), each with its per-pi
 program and its walls' vertex colours:
 
 - the flow's light as an array: uploaded as the renderer's atlas texture
-  (``render/pixel.frag``), the vertex colours
+  (``render/pixel.frag``; the next array of the grid written into the same texture), the vertex colours
   :func:`~flowlight.render.surfaces.static_vertex_colours` on the host;
 - a :class:`DeviceVolume`: the same atlas texture made on the device (the view's
   resident display), the vertex colours sampled there straight into their vertex buffer
