@@ -6,16 +6,17 @@ physical reference all share.
   (Amanatides and Woo): every cell a segment crosses adds ``tau * length inside it``, so
   a path passes ``T**l`` of the light for each length l it spends in a cell;
 - :func:`exposed_faces`: the faces between solid cells and their open neighbours, which
-  receive direct light and cast bounce.
+  receive direct light and cast bounce (:mod:`flowlight.model.faces`'s, imported here for
+  the light layer).
 
 Layer: :mod:`flowlight.light`; imports only :mod:`flowlight.model`.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
+
+from flowlight.model.faces import Faces, exposed_faces  # noqa: F401 (re-exported: the one rule is the model layer's, which the backends share)
 
 _BLOCKED = np.float32(1e30)  # optical depth of a solid cell
 
@@ -110,45 +111,3 @@ def optical_depths(tau: np.ndarray, shape: np.ndarray, p: np.ndarray, targets: n
         stats["steps"] = stats.get("steps", 0) + steps
         stats["cells"] = stats.get("cells", 0) + visits
     return depth
-
-
-@dataclass
-class Faces:
-    """The exposed faces of the solid cells: ``solid`` and ``open`` flat cell indices,
-    ``centres`` (n, d) and ``normals`` (n, d) in (x, y[, z]) cell units."""
-
-    solid: np.ndarray
-    open: np.ndarray
-    centres: np.ndarray
-    normals: np.ndarray
-
-
-def exposed_faces(transmittance: np.ndarray) -> Faces:
-    """Every face between a solid cell (T = 0) and an open neighbour along an axis."""
-    t = np.asarray(transmittance)
-    shape = t.shape
-    dims = t.ndim
-    solid_cells, open_cells, centres, normals = [], [], [], []
-    for axis in range(dims):
-        for side in (-1, 1):
-            idx = np.argwhere(t == 0)
-            nb = idx.copy()
-            nb[:, axis] += side
-            inside = (nb[:, axis] >= 0) & (nb[:, axis] < shape[axis])
-            idx, nb = idx[inside], nb[inside]
-            keep = t[tuple(nb.T)] > 0
-            idx, nb = idx[keep], nb[keep]
-            centre = idx.astype(np.float64) + 0.5
-            centre[:, axis] += 0.5 * side
-            normal = np.zeros((len(idx), dims))
-            normal[:, axis] = side
-            solid_cells.append(np.ravel_multi_index(idx.T, shape))
-            open_cells.append(np.ravel_multi_index(nb.T, shape))
-            centres.append(centre[:, ::-1])  # numpy order -> (x, y[, z])
-            normals.append(normal[:, ::-1])
-    return Faces(
-        np.concatenate(solid_cells).astype(np.int64),
-        np.concatenate(open_cells).astype(np.int64),
-        np.concatenate(centres).reshape(-1, dims),
-        np.concatenate(normals).reshape(-1, dims),
-    )
