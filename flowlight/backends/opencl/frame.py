@@ -31,6 +31,7 @@ from __future__ import annotations
 import numpy as np
 
 from flowlight.model.errors import FlowlightError
+from flowlight.model.faces import exposed_faces, face_slots
 from flowlight.model.frame import LIGHT_WIDTH, OBJECT_WIDTH, exposed_cells, frame_defines, object_bounds
 from flowlight.model.scene import Scene
 from flowlight.backends.base import ResidentFrame
@@ -342,32 +343,28 @@ def listed_cells(scene: Scene, cells: np.ndarray) -> dict[str, np.ndarray]:
     ``slots`` (uint8, one a cell) which of its faces are exposed, bit ``2 * axis``
     (numpy axis order) where the neighbour one up that axis is solid (T == 0), bit
     ``2 * axis + 1`` where the one below is (``emission_at``'s slots: the faces' normals
-    point down, then up, each axis); ``own`` (float32 (cells, C)) its E_scene;
+    point down, then up, each axis; :func:`flowlight.model.faces.face_slots` of the
+    scene's :func:`~flowlight.model.faces.exposed_faces`); ``own`` (float32 (cells, C)) its E_scene;
     ``first`` (int32) its first face's row of ``face_albedo`` (float32 (faces, C)), the
     albedo of each exposed face's solid cell in slot order."""
-    t = np.asarray(scene.transmittance)
-    at = np.unravel_index(np.asarray(cells, np.int64), t.shape)
-    strides = [int(np.prod(t.shape[axis + 1:])) for axis in range(t.ndim)]
+    cells = np.asarray(cells, np.int64)
+    faces = exposed_faces(scene.transmittance)
+    row = np.searchsorted(cells, faces.open)  # each face's open cell's place in the list
+    listed = row < len(cells)
+    listed[listed] = cells[row[listed]] == faces.open[listed]
+    row, slot, solid = row[listed], face_slots(faces)[listed], faces.solid[listed]
+    order = np.lexsort((slot, row))  # cell by cell, slots in order
+    row, slot, solid = row[order], slot[order], solid[order]
     slots = np.zeros(len(cells), np.uint8)
-    solid_of = np.full((len(cells), 2 * t.ndim), -1, np.int64)  # each slot's solid cell, or -1
-    for axis in range(t.ndim):
-        for slot, side in ((2 * axis, 1), (2 * axis + 1, -1)):
-            nb = list(at)
-            nb[axis] = at[axis] + side
-            inside = (nb[axis] >= 0) & (nb[axis] < t.shape[axis])
-            solid = np.zeros(len(cells), bool)
-            solid[inside] = t[tuple(a[inside] for a in nb)] == 0
-            slots[solid] |= np.uint8(1 << slot)
-            solid_of[solid, slot] = np.asarray(cells, np.int64)[solid] + side * strides[axis]
-    faces = solid_of[solid_of >= 0]  # row-major: cell by cell, slots in order
-    counts = (solid_of >= 0).sum(axis=1)
+    np.bitwise_or.at(slots, row, (1 << slot).astype(np.uint8))
+    counts = np.bincount(row, minlength=len(cells))
     channels = scene.channels
     albedo = np.asarray(scene.albedo, np.float32).reshape(-1, channels)
     return {
         "slots": slots,
         "own": np.ascontiguousarray(scene.dense_emission().astype(np.float32).reshape(-1, channels)[cells]),
         "first": (np.cumsum(counts) - counts).astype(np.int32),
-        "face_albedo": np.ascontiguousarray(albedo[faces]),
+        "face_albedo": np.ascontiguousarray(albedo[solid]),
     }
 
 
