@@ -24,6 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from flowlight.model.errors import FlowlightError
+from flowlight.model.faces import exposed_faces
 from flowlight.model.objects import Box, Sphere
 
 LIGHT_POINT, LIGHT_SPOT, LIGHT_SUN = 0, 1, 2
@@ -176,16 +177,8 @@ def scratch_records(values: dict, shape, channels: int) -> tuple[np.ndarray, np.
 
 def exposed_cells(transmittance: np.ndarray) -> np.ndarray:
     """int32 flat indices, increasing, of the open cells (T > 0) with a solid face
-    neighbour (T == 0) inside the grid: the cells in front of an exposed face. A
-    resident frame gathers the bounce only at these (and where objects can have
-    changed T), since objects only ever lower T."""
-    t = np.asarray(transmittance)
-    solid = t == 0
-    near = np.zeros(t.shape, bool)
-    for axis in range(t.ndim):
-        lo = [slice(None)] * t.ndim
-        hi = [slice(None)] * t.ndim
-        lo[axis], hi[axis] = slice(None, -1), slice(1, None)
-        near[tuple(lo)] |= solid[tuple(hi)]
-        near[tuple(hi)] |= solid[tuple(lo)]
-    return np.flatnonzero(near & ~solid).astype(np.int32)
+    neighbour (T == 0) inside the grid: the cells in front of an exposed face
+    (:func:`~flowlight.model.faces.exposed_faces`' open cells). A resident frame
+    gathers the bounce only at these (and where objects can have changed T), since
+    objects only ever lower T."""
+    return np.unique(exposed_faces(transmittance).open).astype(np.int32)
