@@ -132,6 +132,15 @@ class SparseScratchpad:
         self.values = {}
 
 
+def light_dtype(dtype) -> np.dtype:
+    """``total_light``'s ``dtype``, checked: float64 (the default) or float32 (what a
+    renderer draws); anything else is refused in one line."""
+    dtype = np.dtype(dtype)
+    if dtype not in (np.float64, np.float32):
+        raise FlowlightError(f"total_light: dtype is float64 or float32, not {dtype}")
+    return dtype
+
+
 class DynamicSimulation:
     """A simulation whose frames take lights and objects and keep everything else on
     the backend (see the module). ``path``: ``auto`` (the device where the backend
@@ -303,9 +312,7 @@ class DynamicSimulation:
         which a backend's resident frame may make on the device and read back once
         (:meth:`~flowlight.backends.base.ResidentFrame.display_light`)."""
         self._usable("total_light")
-        dtype = np.dtype(dtype)
-        if dtype not in (np.float64, np.float32):
-            raise FlowlightError(f"total_light: dtype is float64 or float32, not {dtype}")
+        dtype = light_dtype(dtype)
         if self.engine is None:
             return self._lit.total_light().astype(dtype, copy=False)
         if dtype == np.float32 and not self.sim.variant.coefficients:

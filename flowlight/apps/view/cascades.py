@@ -25,6 +25,7 @@ from flowlight.apps.window import model_options
 from flowlight.backends.models import get_model
 from flowlight.light.cascades import Cascades, scene_centre
 from flowlight.light.direct import direct_light
+from flowlight.light.dynamic import light_dtype
 from flowlight.model.errors import FlowlightError
 from flowlight.model.objects import with_objects
 
@@ -115,13 +116,16 @@ class ViewCascades:
         self.move(lights=lights, objects=objects)
         self.cascades.frame(int(iterations))
 
-    def total_light(self) -> np.ndarray:
+    def total_light(self, dtype=np.float64) -> np.ndarray:
         """The blended indirect light plus the direct light at the scene's open cells
-        (traced on the host once after the lights or objects moved), float64."""
+        (traced on the host once after the lights or objects moved), float64 or, with
+        ``dtype=np.float32``, rounded to what the view draws (as
+        :meth:`~flowlight.light.dynamic.DynamicSimulation.total_light`)."""
+        dtype = light_dtype(dtype)
         if self._direct is None:
             c = self.cascades
             self._direct = direct_light(with_objects(self.scene, c.objects) if c.objects else self.scene, c.lights)[0]
-        return self.cascades.light() + self._direct
+        return (self.cascades.light() + self._direct).astype(dtype, copy=False)
 
     def transmittance(self):
         raise FlowlightError("lag: the overlay solves one grid's steady state; this view computes cascades")
