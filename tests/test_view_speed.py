@@ -63,6 +63,15 @@ def test_merged_walls_are_the_same_surface_watertight(name):
         assert not inside.any(), f"{int(inside.sum())} vertices lie inside an edge, the first {points[np.argwhere(inside)[0][1]]}"
 
 
+def test_merged_walls_never_have_more_triangles_than_the_cell_faces():
+    # scattered walls of many albedos: the fans round small neighbours outnumber what merging saves
+    from scenes_for_tests import random_scene
+
+    walls = wall_surfaces(random_scene(np.random.default_rng(0), (10, 12, 14)))
+    merged = merged_walls(walls)
+    assert len(merged.triangles) <= len(walls.triangles), (len(merged.triangles), len(walls.triangles))
+
+
 def test_merged_walls_refuse_what_is_not_cell_faces():
     """Faces that are not one cell each are refused in one line; faces each of its own
     albedo (no two alike in a plane) are kept as they are."""

@@ -172,8 +172,8 @@ def merged_walls(walls: Surfaces) -> Surfaces:
     each wound counter-clockwise seen from the open side as the faces were. A rectangle
     that shares no edge with a smaller neighbour is two triangles; one whose edges hold
     other rectangles' corners is a fan around its centre through all of them. Where
-    most faces have no neighbour of their plane, albedo and emission, ``walls`` as they
-    are."""
+    most faces have no neighbour of their plane, albedo and emission, or the merged
+    surface would have as many triangles as ``walls`` or more, ``walls`` as they are."""
     if len(walls.positions) == 0:
         return walls
     axis, side, low = _unit_quads(walls)
@@ -210,6 +210,8 @@ def merged_walls(walls: Surfaces) -> Surfaces:
         normals += [normal] * len(points)
         albedos += [first[g]] * len(points)
         emissions += [first[g]] * len(points)
+    if len(triangles) >= len(walls.triangles):
+        return walls  # the fans around small neighbours outnumber what the merge saved
     return Surfaces(np.array(positions, np.float32), np.array(normals, np.float32), np.array(triangles, np.int32).reshape(-1, 3),
                     albedo[albedos], emission[emissions])
 
