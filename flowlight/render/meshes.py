@@ -32,8 +32,10 @@ class Mesh:
         return len(self.triangles) // 2
 
 
-def _rectangles(mask: np.ndarray, merge: bool):
-    """Cover the True cells of a 2D mask with rectangles (row0, col0, rows, cols)."""
+def rectangles(mask: np.ndarray, merge: bool = True) -> list:
+    """Cover the True cells of a 2D mask greedily with rectangles (row, column, rows,
+    columns): each row's runs from the left, each grown down while the whole run below
+    is still True (``merge=False``: one a cell)."""
     if not merge:
         return [(r, c, 1, 1) for r, c in zip(*np.nonzero(mask))]
     todo = mask.copy()
@@ -41,13 +43,13 @@ def _rectangles(mask: np.ndarray, merge: bool):
     rows, cols = todo.shape
     for r in range(rows):
         c = 0
-        while c < cols:
-            if not todo[r, c]:
-                c += 1
-                continue
-            w = 1
-            while c + w < cols and todo[r, c + w]:
-                w += 1
+        while True:
+            ahead = np.flatnonzero(todo[r, c:])
+            if not ahead.size:
+                break
+            c += int(ahead[0])
+            gap = np.flatnonzero(~todo[r, c:])
+            w = int(gap[0]) if gap.size else cols - c
             h = 1
             while r + h < rows and todo[r + h, c : c + w].all():
                 h += 1
@@ -81,7 +83,7 @@ def wall_mesh(transmittance: np.ndarray, merge: bool = True) -> Mesh:
                 plane = np.take(faces, layer, axis=axis)  # indexed by the two other axes
                 if not plane.any():
                     continue
-                for r0, c0, h, w in _rectangles(plane, merge):
+                for r0, c0, h, w in rectangles(plane, merge):
                     offset = layer + (1 if side == 1 else 0)
                     corners = []
                     for dr, dc in ((0, 0), (h, 0), (h, w), (0, w)):

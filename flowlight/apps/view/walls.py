@@ -26,6 +26,7 @@ import numpy as np
 
 from flowlight.model.errors import FlowlightError
 from flowlight.model.scene import Scene
+from flowlight.render.meshes import rectangles
 from flowlight.render.surfaces import Surfaces, wall_surfaces
 
 EXPOSURE_SAMPLE = 4
@@ -37,29 +38,6 @@ stride than :data:`EXPOSURE_SAMPLE` (the Cornell box at 64^3: every 24th of its 
 4 082, within a few hundredths of a stop of every fourth's exposure), so that the host's
 share of a frame's read-out does not grow with the walls' area; at 24^3 every fourth
 (3 102)."""
-
-
-def _rectangles(mask: np.ndarray) -> list:
-    """Cover the True cells of a 2D mask greedily with rectangles (row, column, rows, columns)."""
-    todo = mask.copy()
-    out = []
-    rows, cols = todo.shape
-    for r in range(rows):
-        c = 0
-        while True:
-            ahead = np.flatnonzero(todo[r, c:])
-            if not ahead.size:
-                break
-            c += int(ahead[0])
-            gap = np.flatnonzero(~todo[r, c:])
-            w = int(gap[0]) if gap.size else cols - c
-            h = 1
-            while r + h < rows and todo[r + h, c : c + w].all():
-                h += 1
-            todo[r : r + h, c : c + w] = False
-            out.append((r, c, h, w))
-            c += w
-    return out
 
 
 def _unit_quads(walls: Surfaces):
@@ -110,7 +88,7 @@ def _covered(axis, side, low, keys) -> tuple[list, np.ndarray] | None:
         shape = members.max(axis=0) - origin + 1
         mask = np.zeros((shape[u], shape[v]), bool)
         mask[members[:, u] - origin[u], members[:, v] - origin[v]] = True
-        for r, c, h, w in _rectangles(mask):
+        for r, c, h, w in rectangles(mask):
             corner = [int(x) for x in origin]
             corner[u] += r
             corner[v] += c
