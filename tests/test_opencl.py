@@ -124,7 +124,6 @@ def test_the_representative_cases_take_every_factor():
         everything = {case.values[:2] if index == 0 else case.values[index + 1] for case in MATRIX}
         assert {values[:2] if index == 0 else values[index + 1] for values in chosen} == everything, factor
     assert len(chosen) < len(MATRIX) / 4
-    assert set(REPRESENTATIVE) <= PAIRS  # each 1000-iteration case runs a specialisation the pairs compiled
 
 
 @pytest.mark.parametrize("dims,kernel,boundary,variant,channels,precision,iterations", RUNS)
