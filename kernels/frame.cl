@@ -19,7 +19,8 @@
      direct_cells   the direct light at every open cell's centre (for the renderer),
                     kept until the lights or objects move (objects alone: traced
                     again only where a path can cross them); with the light added,
-                    channel-last (what the view draws, read back once)
+                    channel-last (what the view draws, read back once), traced
+                    only at the cells the view samples when it says which
 
    Defines: DIMS (2, 3), CHANNELS (1, 3), ALBEDO (the scene has an albedo: bounce),
    FURTHER (further bounces: reads the light),
@@ -430,7 +431,11 @@ bool path_meets(global const float* L, const float3 q, const int4 lo, const int4
    paths can cross that box keeps its value (the traversal's depth is the stepping
    one's wherever the objects' box lies: the same number), the others trace again.
    show: out (channel-last, N x C) = light (the flow's padded planar float32 light) +
-   that direct light, one float32 addition (what the host's float64 sum rounds to). */
+   that direct light, one float32 addition (what the host's float64 sum rounds to).
+   masked: only the cells the view samples (wanted[j], uchar, flowlight.apps.view.sampled):
+   0, not sampled: no trace, cells[j] left as it is, out = light alone; 1, sampled and
+   cells[j] current up to trace; 2, sampled and cells[j] stale (not sampled before):
+   traced whatever trace says. Unmasked, every cell is a 1. */
 #ifndef TRACE_MOVED
 #error "the host passes direct_cells' trace values (flowlight.backends.opencl.frame TRACE)"
 #endif
@@ -439,7 +444,8 @@ kernel void direct_cells(global const float* restrict transmittance, global cons
                          const int nx, const int ny, const int nz,
                          global const uchar* restrict clear, const int4 lo, const int4 hi,
                          const int trace, const int4 mlo, const int4 mhi,
-                         const int show, global const float* restrict light, global float* restrict out)
+                         const int show, global const float* restrict light, global float* restrict out,
+                         const int masked, global const uchar* restrict wanted)
 {
     const int3 c = (int3)(get_global_id(0), get_global_id(1), DIMS == 3 ? get_global_id(2) : 0);
     const int N = nx * ny * nz;
@@ -449,8 +455,9 @@ kernel void direct_cells(global const float* restrict transmittance, global cons
 #else
     const float3 q = (float3)(c.x + 0.5f, c.y + 0.5f, 0.0f);
 #endif
-    bool again = trace == TRACE_ALL;
-    if (trace == TRACE_MOVED)
+    const uchar want = masked ? wanted[j] : 1;
+    bool again = want == 2 || (want == 1 && trace == TRACE_ALL);
+    if (want == 1 && trace == TRACE_MOVED)
         for (int k = 0; k < nlights && !again; ++k)
             again = path_meets(lights + k * LIGHT_WIDTH, q, mlo, mhi, nx, ny, nz);
     FOR_CH(RECEIVED)
@@ -465,7 +472,7 @@ kernel void direct_cells(global const float* restrict transmittance, global cons
         }
 #define STORE_R(ch) cells[ch * N + j] = r##ch;
         FOR_CH(STORE_R)
-    } else if (show) {
+    } else if (show && want) {
 #define LOAD_R(ch) r##ch = cells[ch * N + j];
         FOR_CH(LOAD_R)
     }

@@ -276,11 +276,13 @@ class ResidentFrame:
         it until the lights or objects change)."""
         raise NotImplementedError
 
-    def display_light(self):
+    def display_light(self, wanted=None):
         """:meth:`direct_cells` plus the backend's light, ``grid + (C,)`` float32, summed
         on the device in float32 (the float64 sum of the two float32 values rounded to
         float32: the same numbers) and read back once; None where the backend does not
-        (then the caller sums :meth:`direct_cells` and the light itself)."""
+        (then the caller sums :meth:`direct_cells` and the light itself). ``wanted``
+        (bool, grid; None: all): the only cells the caller reads, which a backend may
+        trace alone, the others then holding the backend's light alone."""
         return None
 
     def total_atlas(self):

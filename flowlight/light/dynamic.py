@@ -294,14 +294,18 @@ class DynamicSimulation:
             return self.engine.read_transmittance()
         return self._lit.base.transmittance
 
-    def total_light(self, dtype=np.float64) -> np.ndarray:
+    def total_light(self, dtype=np.float64, *, wanted=None) -> np.ndarray:
         """Direct plus indirect light at the open cells (what the renderer shows),
         float64, or with ``dtype=np.float32`` what the renderer draws: the float64 sum
         rounded to float32, the same numbers as the float32 sum of the two float32 parts
         (float64's 53 bits are over twice float32's 24 plus 2: rounding twice, to float64
         then to float32, rounds as once, Figueroa 1995),
         which a backend's resident frame may make on the device and read back once
-        (:meth:`~flowlight.backends.base.ResidentFrame.display_light`)."""
+        (:meth:`~flowlight.backends.base.ResidentFrame.display_light`). ``wanted``
+        (bool, grid; None: every cell): with float32, the cells the caller reads (the
+        view's samples, :mod:`flowlight.apps.view.sampled`); a resident frame that reads
+        the sum back may trace the direct light only there, the other cells then holding
+        the flow's light alone (the wanted cells' numbers are the same either way)."""
         self._usable("total_light")
         dtype = np.dtype(dtype)
         if dtype not in (np.float64, np.float32):
@@ -309,7 +313,7 @@ class DynamicSimulation:
         if self.engine is None:
             return self._lit.total_light().astype(dtype, copy=False)
         if dtype == np.float32 and not self.sim.variant.coefficients:
-            shown = self.engine.display_light()
+            shown = self.engine.display_light(wanted)
             if shown is not None:
                 return shown
         return (self.sim.light.astype(np.float64) + self.engine.direct_cells()).astype(dtype, copy=False)

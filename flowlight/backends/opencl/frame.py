@@ -23,7 +23,10 @@ scratchpad cell, through the backend's one transfer function, ``to_device``.
 For the renderer, ``direct_cells`` traces every open cell's centre to the lights into a
 buffer kept until the lights or objects move (after the objects alone, again only at the
 cells whose paths can cross what they rewrote); ``display_light`` adds the flow's light
-to it in float32, channel-last, and reads the sum back once.
+to it in float32, channel-last, and reads the sum back once. Given the cells the caller
+samples (``wanted``: the view's, :mod:`flowlight.apps.view.sampled`) it traces only those,
+the others getting the flow's light alone; which cells hold current direct light
+(``_known``) is kept, so that a cell sampled again after a while is traced again.
 """
 
 from __future__ import annotations
@@ -129,6 +132,8 @@ class OpenCLFrame(ResidentFrame):
         self._cells = self._shown = None
         self._retrace = TRACE_ALL  # what the direct light in _cells needs: TRACE_* (kernels/frame.cl direct_cells)
         self._moved = None  # with TRACE_MOVED: the cells whose T the objects rewrote since, per numpy axis
+        self._known = None  # the cells whose _cells is current up to _retrace (bool, grid); None: all of them
+        self._wanted = None  # direct_cells' wanted codes on the device (uchar, one a cell)
         self._lights = self._objects = self._scratch_cells = self._scratch_colours = None
         self._nlights = self._nobjects = self._nscratch = 0
         self._object_rows = np.zeros((0, OBJECT_WIDTH), np.float32)
@@ -288,22 +293,42 @@ class OpenCLFrame(ResidentFrame):
         c, d = self.scene.channels, self.scene.dims
         return self._read_planes(self._faces, 2 * d * c).reshape((2 * d, c) + self.scene.shape)
 
-    def _direct(self, show) -> None:
+    def _direct(self, show, wanted=None) -> None:
         """Queue ``direct_cells``: the direct light traced into ``_cells`` as far as the
         lights or objects moved since (``_retrace``: all of it, or only where a path can
         cross the cells the objects rewrote, ``_moved``), and with ``show`` (a buffer) the
-        flow's light plus it into ``show``, channel-last."""
+        flow's light plus it into ``show``, channel-last. ``wanted`` (bool, grid): only
+        those cells, and any of them not current (``_known``) traced whatever moved;
+        None: every cell."""
         c, b = self.scene.channels, self.backend
         if self._cells is None:
             self._cells = cl.Buffer(b.context, cl.mem_flags.READ_WRITE, size=self._n * c * 4)
-            self._retrace = TRACE_ALL
-        if self._retrace == TRACE_NONE and show is None:
-            return
+            self._retrace, self._known = TRACE_ALL, None
+        if wanted is None:
+            if self._known is not None:  # some cells went stale while only others were sampled
+                self._retrace, self._moved = TRACE_ALL, None
+            if self._retrace == TRACE_NONE and show is None:
+                return
+            codes = None
+        else:
+            wanted = np.asarray(wanted, bool).reshape(-1)
+            if wanted.size != self._n:
+                raise FlowlightError(f"wanted: {wanted.size} cells, the grid has {self._n}")
+            codes = wanted.astype(np.uint8)
+            if self._known is not None and self._retrace != TRACE_ALL:
+                codes[wanted & ~self._known] = 2  # sampled now, stale since it was not
+            self._wanted = self._put(codes, self._wanted)
         self._k_cells.set_args(self._transmittance, self._tau, self._lights or b.dummy, np.int32(self._nlights), self._cells,
                                *self._dims, self._clear, *_int4(self._box(), self.scene.dims),
                                np.int32(self._retrace), *_int4(self._moved if self._retrace == TRACE_MOVED else None, self.scene.dims),
-                               np.int32(show is not None), b.dummy if show is None else b.light_buffer(), b.dummy if show is None else show)
+                               np.int32(show is not None), b.dummy if show is None else b.light_buffer(), b.dummy if show is None else show,
+                               np.int32(codes is not None), b.dummy if codes is None else self._wanted)
         cl.enqueue_nd_range_kernel(self._queue, self._k_cells, self._grid_xyz, None)
+        if codes is None:
+            self._known = None
+        elif self._retrace != TRACE_NONE or self._known is not None:
+            # current now: the sampled cells, and with nothing moved those current before
+            self._known = wanted.copy() if self._retrace != TRACE_NONE else (self._known | wanted)
         self._retrace, self._moved = TRACE_NONE, None
 
     def direct_cells(self) -> np.ndarray:
@@ -311,13 +336,13 @@ class OpenCLFrame(ResidentFrame):
         self._direct(None)
         return np.ascontiguousarray(np.moveaxis(self._read_planes(self._cells, c), 0, -1)).reshape(self.scene.shape + (c,))
 
-    def display_light(self):
+    def display_light(self, wanted=None):
         c, b = self.scene.channels, self.backend
         if b.config.precision != "float32" or tuple(getattr(b, "padded_shape", ()))[:1] != (c,):
             return None  # float16 storage, the lpv's coefficients (not C planes of light): the caller sums on the host
         if self._shown is None:
             self._shown = cl.Buffer(b.context, cl.mem_flags.READ_WRITE, size=self._n * c * 4)
-        self._direct(self._shown)
+        self._direct(self._shown, wanted)
         host = np.empty(self.scene.shape + (c,), np.float32)
         cl.enqueue_copy(self._queue, host, self._shown)  # blocking: waits for the kernel
         return host
@@ -327,12 +352,13 @@ class OpenCLFrame(ResidentFrame):
         if b.resident is self:
             b.detach()
         for buf in (self._base, self._scene_emission, self._albedo, self._exposed, *self._listed.values(), self._clear, self._tau, self._faces, self._cells, self._shown,
-                    self._lights, self._objects, self._scratch_cells, self._scratch_colours, self._widened):
+                    self._wanted, self._lights, self._objects, self._scratch_cells, self._scratch_colours, self._widened):
             if buf is not None:
                 buf.release()
         self._base = self._scene_emission = self._albedo = self._exposed = self._clear = None
         self._listed = {}
-        self._tau = self._faces = self._cells = self._shown = None
+        self._tau = self._faces = self._cells = self._shown = self._wanted = None
+        self._known = None
         self._lights = self._objects = self._scratch_cells = self._scratch_colours = self._widened = None
 
 

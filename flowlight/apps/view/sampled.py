@@ -1,0 +1,96 @@
+"""The cells the 3D view samples (issue 24): what its picture can read of the volume.
+
+The view reads the volume only by trilinear samples (``shaders/render/sample_volume.glsl``,
+:func:`flowlight.light.sampling.sample`): the normal rule at a surface point p takes
+``sample(p)`` and ``sample(p + n)`` (n a unit normal), each of them the 2 x 2 x 2 cells
+around it (per axis ``lo = floor(clamp(p - 0.5, 0, n - 1))``, at most ``n - 2``, and
+``lo + 1``). Its samples lie on the walls (drawn per pixel on the merged walls, the vertex
+colours at the cell faces' corners, the auto exposure's wall vertices: all on the scene's
+wall triangles) and on or around the objects (their surfaces per pixel, the
+fixed-function shell's eight points ``centre + radius d`` or the box's corners, each with
+its unit normal). So the cells the view can touch are, per wall triangle, the footprint
+of its bounding box and of that box moved one cell along its normals, and per object the
+footprint of its bounding box grown by one cell; each grown by :data:`MARGIN` cells
+besides, so that a rasterised point a rounding outside its triangle is still inside.
+
+This module owns :class:`SampledCells`: the wall band made once per scene's walls, and
+:meth:`SampledCells.cells`, the band plus the objects' boxes of this frame (bool, grid),
+which the session hands to :meth:`~flowlight.light.dynamic.DynamicSimulation.total_light`
+(``wanted=``); an overlay that reads other cells (the slice view, the error overlay,
+the lag) makes the session ask for all of them instead.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from flowlight.apps.view import objects as view_objects
+from flowlight.render.surfaces import Surfaces
+
+MARGIN = 1
+"""Cells added on every side of each sample footprint (a point a rounding off its triangle)."""
+
+
+def footprint(low: np.ndarray, high: np.ndarray, shape) -> tuple[np.ndarray, np.ndarray]:
+    """The cells, (first, stop) per numpy axis as (m, 3) int arrays, whose trilinear
+    weights any point of the (x, y, z) boxes ``[low, high]`` ((m, 3) each, cell units)
+    can use, grown by :data:`MARGIN` and clamped to the grid ``shape`` (numpy order)."""
+    n = np.asarray(shape[::-1], np.int64)  # x y z
+    first = np.clip(np.floor(np.asarray(low, np.float64) - 0.5).astype(np.int64) - MARGIN, 0, n - 1)
+    last = np.clip(np.floor(np.asarray(high, np.float64) - 0.5).astype(np.int64) + 1 + MARGIN, 0, n - 1)
+    return first[:, ::-1], last[:, ::-1] + 1  # numpy order
+
+
+def mark_boxes(shape, first: np.ndarray, stop: np.ndarray) -> np.ndarray:
+    """A bool grid of ``shape`` (3D), True in every box [first, stop) (per numpy axis,
+    (m, 3) each): a difference array summed along each axis."""
+    d = np.zeros(tuple(n + 1 for n in shape), np.int32)
+    for corner in range(8):
+        bits = [(corner >> k) & 1 for k in range(3)]
+        at = tuple(np.where(bit, stop[:, k], first[:, k]) for k, bit in enumerate(bits))
+        np.add.at(d, at, (-1) ** sum(bits))
+    for axis in range(3):
+        np.cumsum(d, axis=axis, out=d)
+    return d[: shape[0], : shape[1], : shape[2]] > 0
+
+
+def wall_band(shape, surfaces: list[Surfaces]) -> np.ndarray:
+    """The cells the samples on ``surfaces``' triangles can read (see the module), bool grid."""
+    firsts, stops = [], []
+    for surf in surfaces:
+        if not len(surf.triangles):
+            continue
+        corners = np.asarray(surf.positions, np.float64)[surf.triangles]  # (m, 3 vertices, xyz)
+        ahead = corners + np.asarray(surf.normals, np.float64)[surf.triangles]
+        both = np.concatenate([corners, ahead], axis=1)
+        first, stop = footprint(both.min(axis=1), both.max(axis=1), shape)
+        firsts.append(first)
+        stops.append(stop)
+    if not firsts:
+        return np.zeros(shape, bool)
+    return mark_boxes(shape, np.concatenate(firsts), np.concatenate(stops))
+
+
+class SampledCells:
+    """The cells the view samples for ``shape``'s walls (see the module): the band made
+    once from ``walls`` (each a :class:`~flowlight.render.surfaces.Surfaces`: the cell
+    faces, the merged walls), the objects' boxes added per call."""
+
+    def __init__(self, shape, walls: list[Surfaces]):
+        self.shape = tuple(int(n) for n in shape)
+        self.band = wall_band(self.shape, walls)
+        self.band.setflags(write=False)
+
+    def cells(self, objects) -> np.ndarray:
+        """The band plus, per object (spheres, boxes), the footprint of its bounding box
+        grown by one cell (its surface's samples one cell along its normals, the
+        fixed-function shell's eight points): bool, grid."""
+        out = self.band.copy()
+        for obj in objects:
+            centre, half = view_objects.centre(obj), view_objects.half_size(obj)
+            first, stop = footprint((centre - half - 1.0)[None], (centre + half + 1.0)[None], self.shape)
+            out[tuple(slice(a, b) for a, b in zip(first[0], stop[0]))] = True
+        return out
+
+
+__all__ = ["MARGIN", "SampledCells", "footprint", "mark_boxes", "wall_band"]
