@@ -10,8 +10,11 @@ wall triangles) and on or around the objects (their surfaces per pixel, the
 fixed-function shell's eight points ``centre + radius d`` or the box's corners, each with
 its unit normal). So the cells the view can touch are, per wall triangle, the footprint
 of its bounding box and of that box moved one cell along its normals, and per object the
-footprint of its bounding box grown by one cell; each grown by :data:`MARGIN` cells
-besides, so that a rasterised point a rounding outside its triangle is still inside.
+footprint of its bounding box grown by one cell, and by :data:`MARGIN` cells besides,
+so that a rasterised point a rounding outside its triangle is still inside. The walls
+need no margin: their triangles' corners lie on integer coordinates, where ``p - 0.5``
+is half a cell from the nearest change of ``floor``, and so does a point one cell along
+their axis-aligned normals.
 
 This module owns :class:`SampledCells`: the wall band made once per scene's walls, and
 :meth:`SampledCells.cells`, the band plus the objects' boxes of this frame (bool, grid),
@@ -28,16 +31,19 @@ from flowlight.apps.view import objects as view_objects
 from flowlight.render.surfaces import Surfaces
 
 MARGIN = 1
-"""Cells added on every side of each sample footprint (a point a rounding off its triangle)."""
+"""Cells added on every side of an object's sample footprint (a point a rounding off its triangle)."""
 
 
-def footprint(low: np.ndarray, high: np.ndarray, shape) -> tuple[np.ndarray, np.ndarray]:
+def footprint(low: np.ndarray, high: np.ndarray, shape, margin: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """The cells, (first, stop) per numpy axis as (m, 3) int arrays, whose trilinear
     weights any point of the (x, y, z) boxes ``[low, high]`` ((m, 3) each, cell units)
-    can use, grown by :data:`MARGIN` and clamped to the grid ``shape`` (numpy order)."""
+    can use, grown by ``margin`` cells and clamped to the grid ``shape`` (numpy order)."""
     n = np.asarray(shape[::-1], np.int64)  # x y z
-    first = np.clip(np.floor(np.asarray(low, np.float64) - 0.5).astype(np.int64) - MARGIN, 0, n - 1)
-    last = np.clip(np.floor(np.asarray(high, np.float64) - 0.5).astype(np.int64) + 1 + MARGIN, 0, n - 1)
+    def lower(p):  # the lower cell of a sample at p, as sampling's: clamped, at most n - 2
+        return np.minimum(np.floor(np.clip(np.asarray(p, np.float64) - 0.5, 0, n - 1)).astype(np.int64), np.maximum(n - 2, 0))
+
+    first = np.maximum(lower(low) - margin, 0)
+    last = np.minimum(lower(high) + 1 + margin, n - 1)
     return first[:, ::-1], last[:, ::-1] + 1  # numpy order
 
 
@@ -84,11 +90,11 @@ class SampledCells:
     def cells(self, objects) -> np.ndarray:
         """The band plus, per object (spheres, boxes), the footprint of its bounding box
         grown by one cell (its surface's samples one cell along its normals, the
-        fixed-function shell's eight points): bool, grid."""
+        fixed-function shell's eight points) and :data:`MARGIN`: bool, grid."""
         out = self.band.copy()
         for obj in objects:
             centre, half = view_objects.centre(obj), view_objects.half_size(obj)
-            first, stop = footprint((centre - half - 1.0)[None], (centre + half + 1.0)[None], self.shape)
+            first, stop = footprint((centre - half - 1.0)[None], (centre + half + 1.0)[None], self.shape, MARGIN)
             out[tuple(slice(a, b) for a, b in zip(first[0], stop[0]))] = True
         return out
 
