@@ -277,7 +277,7 @@ class ViewSession:
                 if wanted is not None:
                     self._volume, self._partial = self.dyn.total_light(np.float32, wanted=wanted), True
                 else:
-                    self._volume = self.dyn.total_light(np.float32) if display is None else display.update()
+                    self._volume = self._whole_light() if display is None else display.update()
             self._light_mean = float(self._volume.mean()) if isinstance(self._volume, np.ndarray) and not self._partial else None
             if self.settings.auto_exposure:
                 if self.coefficients is None:
@@ -299,6 +299,13 @@ class ViewSession:
             self._sampled = SampledCells(self.scene.shape, [self.walls, self.pixel_walls])
         return self._sampled.cells(self.objects)
 
+    def _whole_light(self) -> np.ndarray:
+        """Every cell's light, grid + (C,) float32 (cascades: their float64 sum rounded, as
+        :meth:`~flowlight.light.dynamic.DynamicSimulation.total_light`'s float32 is)."""
+        if getattr(self.dyn, "cascaded", False):
+            return self.dyn.total_light().astype(np.float32)
+        return self.dyn.total_light(np.float32)
+
     def _samples_only(self) -> bool:
         """Whether the read-out may hold the light at the sampled cells alone (:meth:`wanted_cells`)."""
         s = self.settings
@@ -311,7 +318,7 @@ class ViewSession:
         where only the sampled cells were read, the whole volume read when asked (the
         light now)."""
         if self._light_mean is None and self._partial:
-            self._light_mean = float(self.dyn.total_light(np.float32).mean())
+            self._light_mean = float(self._whole_light().mean())
         return self._light_mean
 
     def refresh(self) -> None:
