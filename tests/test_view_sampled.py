@@ -44,7 +44,7 @@ def sessions(cl_context):
 
     scene = cornell(N, lamps=True)
     made = [ViewSession(scene, "opencl", options=OpenCLOptions(context=cl_context)) for _ in range(2)]
-    made[1].sampled_only = False
+    made[1].sampled.on = False
     for s in made:
         s.settings.iterations_per_frame = 3
     return made
@@ -71,8 +71,8 @@ def test_the_picture_is_the_same_with_only_the_sampled_cells_traced(cl_context):
             for s in (sampled, every):
                 s.settings.orbit, s.objects = orbit, list(objects)
                 s.advance()
-            wanted = sampled.wanted_cells()
-            assert every.wanted_cells() is None and 0.3 < wanted.mean() < 0.9
+            wanted = sampled.sampled.wanted(sampled)
+            assert every.sampled.wanted(every) is None and 0.3 < wanted.mean() < 0.9
             a, b = sampled.volume(), every.volume()
             assert np.array_equal(a[wanted], b[wanted]) and not np.array_equal(a, b)
             for mode, walls in MODES:
@@ -81,8 +81,9 @@ def test_the_picture_is_the_same_with_only_the_sampled_cells_traced(cl_context):
                 pictures = [offscreen_view(s, SIZE) for s in (sampled, every)]
                 assert pictures[0].max() > 0 and np.array_equal(*pictures), (mode, walls, objects)
         assert sampled.light_mean == every.light_mean  # read in full when asked
+        assert np.array_equal(sampled.whole_volume(), every.whole_volume())
         sampled.settings.slices = True  # an overlay that reads every cell: the whole volume, at once
-        assert sampled.wanted_cells() is None and np.array_equal(sampled.volume(), every.volume())
+        assert sampled.sampled.wanted(sampled) is None and np.array_equal(sampled.volume(), every.volume())
     finally:
         for s in (sampled, every):
             s.release()

@@ -17,10 +17,12 @@ is half a cell from the nearest change of ``floor``, and so does a point one cel
 their axis-aligned normals.
 
 This module owns :class:`SampledCells`: the wall band made once per scene's walls, and
-:meth:`SampledCells.cells`, the band plus the objects' boxes of this frame (bool, grid),
-which the session hands to :meth:`~flowlight.light.dynamic.DynamicSimulation.total_light`
-(``wanted=``); an overlay that reads other cells (the slice view, the error overlay,
-the lag) makes the session ask for all of them instead.
+:meth:`SampledCells.cells`, the band plus the objects' boxes of this frame (bool, grid);
+and :class:`SampledRead`, the session's read-out by them
+(:meth:`~flowlight.light.dynamic.DynamicSimulation.total_light` ``wanted=``), which
+reads every cell instead while an overlay that reads other cells is on (the slice view,
+the error overlay, the lag), and where the light is not traced on the device (the host
+path, cascades, the lpv's coefficients).
 """
 
 from __future__ import annotations
@@ -99,4 +101,46 @@ class SampledCells:
         return out
 
 
-__all__ = ["MARGIN", "SampledCells", "footprint", "mark_boxes", "wall_band"]
+class SampledRead:
+    """A view session's read-out of the light at the cells its picture samples alone
+    (see the module). ``on``: whether it may (tests compare against off); ``partial``:
+    whether the volume last read holds the light only at those cells (the others the
+    flow's light alone). The session's public parts it reads: ``settings``, ``sim``,
+    ``dyn``, ``scene``, ``walls``, ``pixel_walls``, ``objects``."""
+
+    def __init__(self):
+        self.on = True
+        self.partial = False
+        self._cells = None  # SampledCells, made at the first read
+
+    def applies(self, session) -> bool:
+        """Whether ``session``'s read-out may hold the light at the sampled cells alone."""
+        s = session.settings
+        return not (not self.on or s.slices or s.errors or s.lag or session.sim.variant.coefficients
+                    or getattr(session.dyn, "cascaded", False) or session.dyn.path != "device")
+
+    def wanted(self, session):
+        """The cells ``session``'s picture samples this frame (bool, grid), or None (every
+        cell) where :meth:`applies` says no."""
+        if not self.applies(session):
+            return None
+        if self._cells is None:
+            self._cells = SampledCells(session.scene.shape, [session.walls, session.pixel_walls])
+        return self._cells.cells(session.objects)
+
+    def read(self, session) -> np.ndarray:
+        """``session``'s light, grid + (C,) float32: at the :meth:`wanted` cells, or whole."""
+        wanted = self.wanted(session)
+        self.partial = wanted is not None
+        return whole_light(session.dyn) if wanted is None else session.dyn.total_light(np.float32, wanted=wanted)
+
+
+def whole_light(dyn) -> np.ndarray:
+    """Every cell's light of a view's frame ``dyn``, grid + (C,) float32 (cascades,
+    whose ``total_light`` takes no dtype: their float64 sum rounded, the same numbers)."""
+    if getattr(dyn, "cascaded", False):
+        return dyn.total_light().astype(np.float32)
+    return dyn.total_light(np.float32)
+
+
+__all__ = ["MARGIN", "SampledCells", "SampledRead", "footprint", "mark_boxes", "wall_band", "whole_light"]

@@ -23,7 +23,7 @@ import numpy as np
 from flowlight.apps import explain
 from flowlight.apps.view import cascades as view_cascades, models, objects as view_objects
 from flowlight.apps.view import overlays
-from flowlight.apps.view.sampled import SampledCells
+from flowlight.apps.view.sampled import SampledRead, whole_light
 from flowlight.apps.view.placement import default_light, default_sphere, open_position
 from flowlight.apps.view.walls import exposure_sample, scene_walls
 from flowlight.apps.shortcuts import Shortcut, actions, press
@@ -221,8 +221,6 @@ class ViewSession:
         self.sim, self.dyn = models.simulate(scene, backend, options, self.settings, [self.light], self.objects)
         self.walls, self.pixel_walls = scene_walls(scene)  # the cell faces, and the same walls as larger faces drawn per pixel
         self._exposure_walls = exposure_sample(self.walls)
-        self._sampled = None  # the cells the view samples (apps.view.sampled), made at the first read
-        self.sampled_only = True  # read back only the light at the cells the picture samples, when it can
         self.camera = Camera()
         self.orbit_angle = 0.0
         self.frames = 0  # frames the light was computed in
@@ -231,8 +229,7 @@ class ViewSession:
         self.engine = None  # how the window chose the engine (an apps.engines.EngineChoice; None without a window)
         self._volume = None
         self.coefficients = None  # the lpv's volume as drawn (grid + (C, 4)); None for the flow
-        self._light_mean = None  # the mean of the volume last read to the host (None: drawn from the device)
-        self._partial = False  # the volume last read holds the light only at the sampled cells
+        self._light_mean, self.sampled = None, SampledRead()  # the mean last read (light_mean); the read-out at the sampled cells
         self._step_once = False
 
     # ------------------------------------------------------------------ per frame
@@ -264,21 +261,15 @@ class ViewSession:
         :class:`~flowlight.apps.view.draw.ResidentDisplay`) it stays on the device: the
         :class:`~flowlight.apps.view.draw.DeviceVolume` that ``display.update()`` draws,
         of which the auto exposure reads back only its wall vertices' colours."""
-        if self._partial and not self._samples_only():  # an overlay that reads every cell came on since
-            self._volume = None
-        if self._volume is None:
-            self._partial = False
+        if self._volume is None or (self.sampled.partial and not self.sampled.applies(self)):  # or an overlay reading all came on
+            self.sampled.partial = False
             walls, fudge = self._exposure_walls, self.settings.fudge
             if self.sim.variant.coefficients:  # the lpv: drawn from its coefficients (apps.view.models)
                 self.coefficients, self._volume, colours = models.lpv_volume(self.dyn, walls)
             else:
                 self.coefficients = None
-                wanted = self.wanted_cells() if display is None else None
-                if wanted is not None:
-                    self._volume, self._partial = self.dyn.total_light(np.float32, wanted=wanted), True
-                else:
-                    self._volume = self._whole_light() if display is None else display.update()
-            self._light_mean = float(self._volume.mean()) if isinstance(self._volume, np.ndarray) and not self._partial else None
+                self._volume = self.sampled.read(self) if display is None else display.update()
+            self._light_mean = float(self._volume.mean()) if isinstance(self._volume, np.ndarray) and not self.sampled.partial else None
             if self.settings.auto_exposure:
                 if self.coefficients is None:
                     colours = static_vertex_colours(self._volume, walls, fudge) if display is None else self._volume.vertex_colours(walls, fudge)
@@ -286,39 +277,16 @@ class ViewSession:
                 self.tone = Tone(self.settings.tone, auto_stops(colours))
         return self._volume
 
-    def wanted_cells(self):
-        """The cells the picture samples this frame (bool, grid:
-        :class:`~flowlight.apps.view.sampled.SampledCells`, the walls' band and the
-        objects' boxes), the only ones whose direct light the read-out needs; None (all)
-        with :attr:`sampled_only` off, with an overlay that reads other cells (the slice
-        view, the error overlay, the lag), on the host path, cascades and the lpv
-        (drawn another way)."""
-        if not self._samples_only():
-            return None
-        if self._sampled is None:
-            self._sampled = SampledCells(self.scene.shape, [self.walls, self.pixel_walls])
-        return self._sampled.cells(self.objects)
-
-    def _whole_light(self) -> np.ndarray:
-        """Every cell's light, grid + (C,) float32 (cascades: their float64 sum rounded, as
-        :meth:`~flowlight.light.dynamic.DynamicSimulation.total_light`'s float32 is)."""
-        if getattr(self.dyn, "cascaded", False):
-            return self.dyn.total_light().astype(np.float32)
-        return self.dyn.total_light(np.float32)
-
-    def _samples_only(self) -> bool:
-        """Whether the read-out may hold the light at the sampled cells alone (:meth:`wanted_cells`)."""
-        s = self.settings
-        return not (not self.sampled_only or s.slices or s.errors or s.lag or self.sim.variant.coefficients
-                    or getattr(self.dyn, "cascaded", False) or self.dyn.path != "device")
+    def whole_volume(self, display=None):
+        """:meth:`volume` with every cell's light (a probe's): read again if only the sampled cells were."""
+        volume = self.volume(display)
+        return whole_light(self.dyn) if self.sampled.partial else volume
 
     @property
     def light_mean(self):
-        """The mean of the volume last read to the host (None: drawn from the device);
-        where only the sampled cells were read, the whole volume read when asked (the
-        light now)."""
-        if self._light_mean is None and self._partial:
-            self._light_mean = float(self._whole_light().mean())
+        """The mean of the volume last read to the host (None: drawn from the device; only the sampled cells read: all read when asked)."""
+        if self._light_mean is None and self.sampled.partial:
+            self._light_mean = float(whole_light(self.dyn).mean())
         return self._light_mean
 
     def refresh(self) -> None:
