@@ -21,8 +21,8 @@ This module owns :class:`SampledCells`: the wall band made once per scene's wall
 and :class:`SampledRead`, the session's read-out by them
 (:meth:`~flowlight.light.dynamic.DynamicSimulation.total_light` ``wanted=``), which
 reads every cell instead while an overlay that reads other cells is on (the slice view,
-the error overlay, the lag), and where the light is not traced on the device (the host
-path, cascades, the lpv's coefficients).
+the error overlay, the lag), and where the light is not read that way (the host path,
+cascades, the lpv's coefficients, GL: drawn from its textures, or read back whole).
 """
 
 from __future__ import annotations
@@ -117,7 +117,8 @@ class SampledRead:
         """Whether ``session``'s read-out may hold the light at the sampled cells alone."""
         s = session.settings
         return not (not self.on or s.slices or s.errors or s.lag or session.sim.variant.coefficients
-                    or getattr(session.dyn, "cascaded", False) or session.dyn.path != "device")
+                    or getattr(session.dyn, "cascaded", False) or session.dyn.path != "device"
+                    or session.sim.backend.name != "opencl")  # the read-out that traces the wanted cells alone
 
     def wanted(self, session):
         """The cells ``session``'s picture samples this frame (bool, grid), or None (every
