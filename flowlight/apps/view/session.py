@@ -23,6 +23,7 @@ import numpy as np
 from flowlight.apps import explain
 from flowlight.apps.view import cascades as view_cascades, models, objects as view_objects
 from flowlight.apps.view import overlays
+from flowlight.apps.view.sampled import SampledRead, whole_light
 from flowlight.apps.view.placement import default_light, default_sphere, open_position
 from flowlight.apps.view.walls import exposure_sample, scene_walls
 from flowlight.apps.shortcuts import Shortcut, actions, press
@@ -228,7 +229,7 @@ class ViewSession:
         self.engine = None  # how the window chose the engine (an apps.engines.EngineChoice; None without a window)
         self._volume = None
         self.coefficients = None  # the lpv's volume as drawn (grid + (C, 4)); None for the flow
-        self.light_mean = None  # the mean of the volume last read to the host (None: drawn from the device)
+        self._light_mean, self.sampled = None, SampledRead()  # the mean last read (light_mean); the read-out at the sampled cells
         self._step_once = False
 
     # ------------------------------------------------------------------ per frame
@@ -260,20 +261,33 @@ class ViewSession:
         :class:`~flowlight.apps.view.draw.ResidentDisplay`) it stays on the device: the
         :class:`~flowlight.apps.view.draw.DeviceVolume` that ``display.update()`` draws,
         of which the auto exposure reads back only its wall vertices' colours."""
-        if self._volume is None:
+        if self._volume is None or (self.sampled.partial and not self.sampled.applies(self)):  # or an overlay reading all came on
+            self.sampled.partial = False
             walls, fudge = self._exposure_walls, self.settings.fudge
             if self.sim.variant.coefficients:  # the lpv: drawn from its coefficients (apps.view.models)
                 self.coefficients, self._volume, colours = models.lpv_volume(self.dyn, walls)
             else:
                 self.coefficients = None
-                self._volume = self.dyn.total_light(np.float32) if display is None else display.update()
-            self.light_mean = float(self._volume.mean()) if isinstance(self._volume, np.ndarray) else None
+                self._volume = self.sampled.read(self) if display is None else display.update()
+            self._light_mean = float(self._volume.mean()) if isinstance(self._volume, np.ndarray) and not self.sampled.partial else None
             if self.settings.auto_exposure:
                 if self.coefficients is None:
                     colours = static_vertex_colours(self._volume, walls, fudge) if display is None else self._volume.vertex_colours(walls, fudge)
                 self.settings.exposure = auto_exposure(colours, tone=self.settings.tone)
                 self.tone = Tone(self.settings.tone, auto_stops(colours))
         return self._volume
+
+    def whole_volume(self, display=None):
+        """:meth:`volume` with every cell's light (a probe's): read again if only the sampled cells were."""
+        volume = self.volume(display)
+        return whole_light(self.dyn) if self.sampled.partial else volume
+
+    @property
+    def light_mean(self):
+        """The mean of the volume last read to the host (None: drawn from the device; only the sampled cells read: all read when asked)."""
+        if self._light_mean is None and self.sampled.partial:
+            self._light_mean = float(whole_light(self.dyn).mean())
+        return self._light_mean
 
     def refresh(self) -> None:
         """Read the light again before the next draw (a setting changed what is shown)."""
