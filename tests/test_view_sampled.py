@@ -9,6 +9,7 @@ import numpy as np
 
 from flowlight.apps.view import ViewSession
 from flowlight.apps.view.offscreen import offscreen_view
+from flowlight.apps.view.overlays import host_volume
 from flowlight.apps.view.sampled import footprint
 from flowlight.io.builtins import cornell
 from flowlight.light.direct import PointLight
@@ -82,6 +83,8 @@ def test_the_picture_is_the_same_with_only_the_sampled_cells_traced(cl_context):
                 assert pictures[0].max() > 0 and np.array_equal(*pictures), (mode, walls, objects)
         assert sampled.light_mean == every.light_mean  # read in full when asked
         assert np.array_equal(sampled.whole_volume(), every.whole_volume())
+        # what the slice view's first frame, the errors and a probe read of the volume drawn: every cell
+        assert np.array_equal(host_volume(sampled, sampled.volume()), every.volume())
         sampled.settings.slices = True  # an overlay that reads every cell: the whole volume, at once
         assert sampled.sampled.wanted(sampled) is None and np.array_equal(sampled.volume(), every.volume())
     finally:

@@ -95,10 +95,14 @@ def shown_slice(session) -> int:
 
 
 def host_volume(session, volume) -> np.ndarray:
-    """``volume`` as an array, grid + (C,) float32: itself when read back already; a
-    :class:`~flowlight.apps.view.draw.DeviceVolume` read back (the session's total
-    light: the same frame)."""
-    return volume if isinstance(volume, np.ndarray) else session.dyn.total_light(np.float32)
+    """``volume`` as an array with every cell's light, grid + (C,) float32 (what the slice
+    view, the errors and a probe read): itself when read back whole already; read whole
+    (:meth:`~flowlight.apps.view.session.ViewSession.whole_volume`) where it holds the
+    sampled cells alone; a :class:`~flowlight.apps.view.draw.DeviceVolume` read back
+    (the session's total light: the same frame)."""
+    if not isinstance(volume, np.ndarray):
+        return session.dyn.total_light(np.float32)
+    return session.whole_volume() if session.sampled.partial else volume
 
 
 # ------------------------------------------------------------------ measures

@@ -137,10 +137,7 @@ class SampledRead:
 
 
 def whole_light(dyn) -> np.ndarray:
-    """Every cell's light of a view's frame ``dyn``, grid + (C,) float32 (cascades,
-    whose ``total_light`` takes no dtype: their float64 sum rounded, the same numbers)."""
-    if getattr(dyn, "cascaded", False):
-        return dyn.total_light().astype(np.float32)
+    """Every cell's light of a view's frame ``dyn`` (one grid's or the cascades'), grid + (C,) float32."""
     return dyn.total_light(np.float32)
 
 
