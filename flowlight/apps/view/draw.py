@@ -13,8 +13,9 @@ into the view's rectangle (``render/upscale.frag``; at scale 1 drawn straight in
 window, each pixel the one the view drew before render scales).
 
 The volume comes one of two ways. Read back (``--display readback``, and always on
-numpy): ``total_light()`` as an array, uploaded as the renderer's atlas after each
-change, the fixed-function walls' colours and the exposure sampled on the host. Resident
+numpy): ``total_light(np.float32)`` as an array (on OpenCL traced only at the cells
+the picture samples, :mod:`flowlight.apps.view.sampled`), uploaded as the renderer's
+atlas after each change, the fixed-function walls' colours and the exposure sampled on the host. Resident
 (:class:`ResidentDisplay`, the GL backend on the window's context): the backend draws
 the same atlas texture on the device each changed frame
 (:meth:`~flowlight.light.dynamic.DynamicSimulation.total_light_texture`), and a
