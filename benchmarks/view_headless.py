@@ -136,10 +136,7 @@ class HeadlessView:
         light = clock()
         volume = session.volume(self.resident)
         if volume is not self._drawn:
-            if session.coefficients is not None:  # the lpv: drawn from its coefficients
-                self.drawer.set_volume(coefficients=session.coefficients)
-            else:
-                self.drawer.set_volume(volume)
+            self.drawer.show(session, volume)
             self._drawn = volume
         self.drawer.set_objects(session.objects, OBJECT_ALBEDO)
         shown = self.overlays.measure(session, volume, self.drawer)

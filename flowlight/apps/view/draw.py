@@ -72,6 +72,14 @@ class SceneDrawer(MeshDrawer):
     def __init__(self, ctx, walls, renderer: Renderer | None = None, pixel_walls=None):
         super().__init__(renderer or Renderer(ctx), walls, pixel_walls)
 
+    def show(self, session, volume) -> None:
+        """What ``session.volume()`` gave, ``volume``, as the light drawn: the lpv's
+        coefficients where the session has them (apps.view.models), else ``volume``."""
+        if session.coefficients is not None:
+            self.set_volume(coefficients=session.coefficients)
+        else:
+            self.set_volume(volume)
+
     def release(self) -> None:
         super().release()
         self.renderer.release()

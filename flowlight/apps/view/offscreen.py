@@ -32,7 +32,7 @@ def offscreen_view(session, size=(640, 400)) -> np.ndarray:
             fbo = ctx.simple_framebuffer(tuple(size), components=4)
             try:
                 volume = session.volume()
-                drawer.set_volume(volume)
+                drawer.show(session, volume)
                 drawer.set_objects(session.objects, OBJECT_ALBEDO)
                 shown = overlays.measure(session, volume, drawer)
                 s = session.settings

@@ -119,10 +119,7 @@ class ViewWindow(DemoWindow):
         start = time.perf_counter()
         volume = session.volume(self.resident)
         if volume is not self._drawn_volume:
-            if session.coefficients is not None:  # the lpv: drawn from its coefficients
-                self.drawer.set_volume(coefficients=session.coefficients)
-            else:
-                self.drawer.set_volume(volume)
+            self.drawer.show(session, volume)
             self._drawn_volume = volume
         self.drawer.set_objects(session.objects, OBJECT_ALBEDO)
         s = session.settings
