@@ -319,7 +319,7 @@ class DynamicSimulation:
         dtype = light_dtype(dtype)
         if self.engine is None:
             return self._lit.total_light().astype(dtype, copy=False)
-        if dtype == np.float32 and not self.sim.variant.coefficients:
+        if dtype == np.float32:  # the frame says where it sums on the device (not for the lpv's coefficients)
             shown = self.engine.display_light(wanted)
             if shown is not None:
                 return shown

@@ -50,6 +50,12 @@ class OpenCLLpvFrame(OpenCLFrame):
         self._k_inject = cl.Kernel(build_program(ctx, defines, "lpv_frame.cl"), "inject")
         self._weights = [np.float32(backend.config.weight(name)) for name in ("K0", "K1", "Y0", "c00", "c0a")]
 
+    def display_light(self, wanted=None):
+        """None: the lpv's light is its coefficients, not C planes of light to sum with
+        the direct light (the caller sums :meth:`direct_cells` with the backend's
+        read-out on the host)."""
+        return None
+
     def _run_objects(self, region) -> None:
         """The flow's frame writes the objects into T; under the geometry volume Phi is
         then rebuilt from that T on the device, over the whole grid (three passes, each a

@@ -339,8 +339,8 @@ class OpenCLFrame(ResidentFrame):
 
     def display_light(self, wanted=None):
         c, b = self.scene.channels, self.backend
-        if b.config.precision != "float32" or tuple(getattr(b, "padded_shape", ()))[:1] != (c,):
-            return None  # float16 storage, the lpv's coefficients (not C planes of light): the caller sums on the host
+        if b.config.precision != "float32":
+            return None  # float16 storage: the caller sums on the host
         if self._shown is None:
             self._shown = cl.Buffer(b.context, cl.mem_flags.READ_WRITE, size=self._n * c * 4)
         self._direct(self._shown, wanted)
